@@ -1,0 +1,69 @@
+project('epirect', 'c',
+  version : '0.1.0',
+  license : 'MIT',
+  meson_version : '>= 0.63',
+  default_options : ['c_std=c99', 'warning_level=2', 'werror=true', 'buildtype=release',
+                     'default_library=both'])
+
+cc = meson.get_compiler('c')
+# Same floating-point results on every target: no fused multiply-add contraction.
+add_project_arguments('-ffp-contract=off', language : 'c')
+cross_build = meson.is_cross_build()
+if cross_build
+  # Per-function sections so the firmware link drops what it does not call,
+  # and stack-usage files for the README's worst-case figure.
+  add_project_arguments('-ffunction-sections', '-fdata-sections', '-fstack-usage', language : 'c')
+endif
+
+m_dep = cc.find_library('m', required : false)
+
+inc = include_directories('include')
+
+epr_headers = files(
+  'include/epirect/status.h',
+  'include/epirect/mat3.h',
+  'include/epirect/svd.h',
+  'include/epirect/rotation.h',
+  'include/epirect/min_rotation.h',
+  'include/epirect/fundamental.h',
+  'include/epirect/rectify.h',
+  'include/epirect/remap.h',
+  'include/epirect/epirect.h',
+)
+
+epr_sources = files(
+  'src/status.c',
+  'src/mat3.c',
+  'src/svd.c',
+  'src/rotation.c',
+  'src/min_rotation.c',
+  'src/fundamental.c',
+  'src/rectify.c',
+  'src/remap.c',
+)
+
+if cross_build
+  # Firmware links statically; no shared object on a bare-metal target.
+  libepirect = static_library('epirect', epr_sources,
+    include_directories : inc, dependencies : m_dep, install : true)
+else
+  libepirect = library('epirect', epr_sources,
+    include_directories : inc, dependencies : m_dep,
+    version : meson.project_version(), install : true)
+endif
+
+install_headers(epr_headers, subdir : 'epirect')
+
+epirect_dep = declare_dependency(link_with : libepirect, include_directories : inc,
+  dependencies : m_dep)
+meson.override_dependency('epirect', epirect_dep)
+
+pkg = import('pkgconfig')
+pkg.generate(libepirect, name : 'epirect',
+  description : 'Image reprojection and uncalibrated epipolar rectification for camera firmware',
+  subdirs : '.')
+
+subdir('tests')
+if not cross_build
+  subdir('tools')
+endif

@@ -1,0 +1,3 @@
+/* fundamental: in progress. */
+#include "epirect/fundamental.h"
+typedef int epr_fundamental_placeholder;

@@ -1,0 +1,3 @@
+/* mat3: in progress. */
+#include "epirect/mat3.h"
+typedef int epr_mat3_placeholder;

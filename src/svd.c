@@ -1,0 +1,3 @@
+/* svd: in progress. */
+#include "epirect/svd.h"
+typedef int epr_svd_placeholder;
