@@ -1,6 +1,9 @@
-# The host CLI (libpng for image I/O).
+# The host CLI (libpng for image I/O). One file per subcommand.
 png_dep = dependency('libpng', required : get_option('tool'))
 if png_dep.found()
-  epirect_exe = executable('epirect', files('epirect.c'),
+  epirect_exe = executable('epirect',
+    files('epirect.c', 'cli.c', 'png_io.c',
+          'cmd_selftest.c', 'cmd_fundamental.c', 'cmd_rectify.c', 'cmd_warp.c',
+          'cmd_bench.c', 'cmd_synth.c', 'cmd_rotate.c', 'cmd_interpolate.c'),
     dependencies : [epirect_dep, png_dep, m_dep], install : true)
 endif

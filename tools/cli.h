@@ -1,0 +1,64 @@
+/* epirect CLI — shared pieces: subcommand entry points, a small JSON writer,
+ * the strict match-file parser and argument helpers. Host only (stdio, heap
+ * allowed here; the library in src/ has neither). */
+#ifndef EPIRECT_CLI_H
+#define EPIRECT_CLI_H
+
+#include <stdio.h>
+#include <stddef.h>
+#include "epirect/epirect.h"
+
+/* Exit codes of every subcommand. */
+enum { CLI_OK = 0, CLI_USAGE = 1, CLI_FAILED = 2 };
+
+/* Subcommands: argv[0] is the subcommand name. Each prints its own --help. */
+int cmd_selftest(int argc, char **argv);
+int cmd_fundamental(int argc, char **argv);
+int cmd_rectify(int argc, char **argv);
+int cmd_warp(int argc, char **argv);
+int cmd_bench(int argc, char **argv);
+int cmd_synth(int argc, char **argv);
+int cmd_rotate(int argc, char **argv);
+int cmd_interpolate(int argc, char **argv);
+
+/* ---- JSON writer: streaming, comma/nesting handled for the caller. ---- */
+#define CLI_JSON_MAX_DEPTH 32
+typedef struct cli_json {
+    FILE *f;
+    int depth;
+    int count[CLI_JSON_MAX_DEPTH];  /* members written at each level */
+    int after_key;                  /* a key was just written */
+} cli_json;
+
+void cli_json_init(cli_json *j, FILE *f);
+void cli_json_begin_object(cli_json *j);
+void cli_json_end_object(cli_json *j);
+void cli_json_begin_array(cli_json *j);
+void cli_json_end_array(cli_json *j);
+void cli_json_key(cli_json *j, const char *key);
+void cli_json_string(cli_json *j, const char *s);   /* escaped */
+void cli_json_number(cli_json *j, double v);        /* %.17g; NaN/Inf -> null */
+void cli_json_int(cli_json *j, long long v);
+void cli_json_bool(cli_json *j, int v);
+void cli_json_null(cli_json *j);
+void cli_json_numbers(cli_json *j, const double *v, size_t n);  /* array */
+void cli_json_finish(cli_json *j);                  /* newline + flush */
+
+/* ---- Match files: "x0 y0 x1 y1" per line, '#' comments and blank lines
+ * ignored, anything else rejected with "FILE:LINE: reason" in err.
+ * *out is malloc'ed (caller frees). Returns 0 or -1. ---- */
+int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, size_t errlen);
+
+/* ---- Argument helpers (return 0 on success, -1 with a message in err). ---- */
+int cli_parse_double(const char *s, double *v);                 /* finite only */
+int cli_parse_int(const char *s, long *v);
+int cli_parse_size(const char *s, int *w, int *h);              /* "WxH" */
+int cli_parse_doubles(const char *s, double *v, int n);         /* "a,b,c,..." exactly n */
+
+/* Print "epirect <cmd>: <message>" to stderr. */
+void cli_error(const char *cmd, const char *fmt, ...);
+
+/* Status name for JSON ("ok", "too_few_inliers", ...). */
+const char *cli_status_name(epr_status s);
+
+#endif

@@ -1,0 +1,3 @@
+/* PNG I/O (in progress). */
+#include "cli.h"
+typedef int png_io_placeholder;
