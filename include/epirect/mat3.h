@@ -3,7 +3,8 @@
  * Matrices are row-major: m[3*r + c]. Homogeneous points are column vectors,
  * x' ~ H x. All functions validate their inputs (NULL -> EPR_ERR_NULL,
  * NaN/Inf -> EPR_ERR_NOT_FINITE), never allocate, and allow the output to
- * alias any input.
+ * alias any input. A result that overflows to Inf is also reported as
+ * EPR_ERR_NOT_FINITE (output untouched then).
  */
 #ifndef EPIRECT_MAT3_H
 #define EPIRECT_MAT3_H
