@@ -1,10 +1,588 @@
-/* CLI helpers (in progress: the CLI helper owns this file). */
+/* CLI shared pieces: JSON writer, strict match-file parser, argument helpers.
+ * Host only: stdio and the heap are fine here. */
+#define _POSIX_C_SOURCE 200809L  /* mkstemp, fdopen, fsync, mkdir */
 #include "cli.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
 #include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
 void cli_error(const char *cmd, const char *fmt, ...)
 {
     va_list ap;
     fprintf(stderr, "epirect %s: ", cmd);
-    va_start(ap, fmt); vfprintf(stderr, fmt, ap); va_end(ap);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
     fputc('\n', stderr);
+}
+
+const char *cli_status_name(epr_status s)
+{
+    const char *name = "unknown";
+    if (epr_status_name(s, &name) != EPR_OK || name == NULL)
+        return "unknown";
+    return name;
+}
+
+/* ------------------------------------------------------------------ JSON */
+
+void cli_json_init(cli_json *j, FILE *f)
+{
+    memset(j, 0, sizeof *j);
+    j->f = f;
+}
+
+static void json_indent(cli_json *j)
+{
+    int i;
+    fputc('\n', j->f);
+    for (i = 0; i < j->depth; i++)
+        fputs("  ", j->f);
+}
+
+/* Everything a value needs before it: a comma and a fresh line inside a
+ * container, nothing right after a key. */
+static void json_before_value(cli_json *j)
+{
+    if (j->after_key) {
+        j->after_key = 0;
+        return;
+    }
+    if (j->depth > 0) {
+        if (j->count[j->depth] > 0)
+            fputc(',', j->f);
+        json_indent(j);
+        j->count[j->depth]++;
+    }
+}
+
+static void json_open(cli_json *j, char c)
+{
+    json_before_value(j);
+    fputc(c, j->f);
+    /* Nesting deeper than the table is clamped: output stays valid JSON
+     * only in the comma sense, but nothing writes past the array. */
+    if (j->depth < CLI_JSON_MAX_DEPTH - 1)
+        j->depth++;
+    j->count[j->depth] = 0;
+}
+
+static void json_close(cli_json *j, char c)
+{
+    int had = j->count[j->depth];
+    if (j->depth > 0)
+        j->depth--;
+    if (had > 0)
+        json_indent(j);
+    fputc(c, j->f);
+    j->after_key = 0;
+}
+
+void cli_json_begin_object(cli_json *j) { json_open(j, '{'); }
+void cli_json_end_object(cli_json *j) { json_close(j, '}'); }
+void cli_json_begin_array(cli_json *j) { json_open(j, '['); }
+void cli_json_end_array(cli_json *j) { json_close(j, ']'); }
+
+static void json_write_string(FILE *f, const char *s)
+{
+    const unsigned char *p = (const unsigned char *)(s ? s : "");
+    fputc('"', f);
+    for (; *p; p++) {
+        switch (*p) {
+        case '"': fputs("\\\"", f); break;
+        case '\\': fputs("\\\\", f); break;
+        case '\n': fputs("\\n", f); break;
+        case '\r': fputs("\\r", f); break;
+        case '\t': fputs("\\t", f); break;
+        case '\b': fputs("\\b", f); break;
+        case '\f': fputs("\\f", f); break;
+        default:
+            if (*p < 0x20)
+                fprintf(f, "\\u%04x", (unsigned)*p);
+            else
+                fputc(*p, f);
+        }
+    }
+    fputc('"', f);
+}
+
+void cli_json_key(cli_json *j, const char *key)
+{
+    if (j->depth > 0) {
+        if (j->count[j->depth] > 0)
+            fputc(',', j->f);
+        json_indent(j);
+        j->count[j->depth]++;
+    }
+    json_write_string(j->f, key);
+    fputs(": ", j->f);
+    j->after_key = 1;
+}
+
+void cli_json_string(cli_json *j, const char *s)
+{
+    json_before_value(j);
+    json_write_string(j->f, s);
+}
+
+/* Shortest of %.15g/%.16g/%.17g that reads back to the same double, so
+ * 0.1 prints as 0.1 and every value still round-trips exactly. */
+static void json_format_number(char *buf, size_t len, double v)
+{
+    int prec;
+    for (prec = 15; prec <= 17; prec++) {
+        snprintf(buf, len, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v)
+            return;
+    }
+}
+
+static void json_write_number(FILE *f, double v)
+{
+    char buf[40];
+    if (!isfinite(v)) {
+        fputs("null", f);
+        return;
+    }
+    json_format_number(buf, sizeof buf, v);
+    fputs(buf, f);
+}
+
+void cli_json_number(cli_json *j, double v)
+{
+    json_before_value(j);
+    json_write_number(j->f, v);
+}
+
+void cli_json_int(cli_json *j, long long v)
+{
+    json_before_value(j);
+    fprintf(j->f, "%lld", v);
+}
+
+void cli_json_bool(cli_json *j, int v)
+{
+    json_before_value(j);
+    fputs(v ? "true" : "false", j->f);
+}
+
+void cli_json_null(cli_json *j)
+{
+    json_before_value(j);
+    fputs("null", j->f);
+}
+
+/* Numeric arrays stay on one line: matrices read better that way. */
+void cli_json_numbers(cli_json *j, const double *v, size_t n)
+{
+    size_t i;
+    json_before_value(j);
+    fputc('[', j->f);
+    for (i = 0; i < n; i++) {
+        if (i)
+            fputs(", ", j->f);
+        json_write_number(j->f, v[i]);
+    }
+    fputc(']', j->f);
+}
+
+void cli_json_finish(cli_json *j)
+{
+    fputc('\n', j->f);
+    fflush(j->f);
+}
+
+/* --------------------------------------------------------- match parser */
+
+#define MATCH_LINE_MAX 4096
+
+/* A decimal number token: sign, digits, point, exponent. Rejects inf, nan
+ * and hex floats that strtod would otherwise accept. */
+static int parse_number_token(const char *tok, size_t len, double *v)
+{
+    char buf[128];
+    char *end;
+    size_t i;
+    if (len == 0 || len >= sizeof buf)
+        return -1;
+    for (i = 0; i < len; i++) {
+        char c = tok[i];
+        if (!(isdigit((unsigned char)c) || c == '+' || c == '-' || c == '.' || c == 'e' || c == 'E'))
+            return -1;
+    }
+    memcpy(buf, tok, len);
+    buf[len] = '\0';
+    errno = 0;
+    *v = strtod(buf, &end);
+    if (end != buf + len)
+        return -1;
+    if (!isfinite(*v))
+        return -1;
+    return 0;
+}
+
+/* Parse one non-comment line into a match; reason receives why not. */
+static int parse_match_line(const char *line, epr_match *m, const char **reason)
+{
+    double v[4];
+    int n = 0;
+    const char *p = line;
+    for (;;) {
+        const char *start;
+        while (*p == ' ' || *p == '\t')
+            p++;
+        if (*p == '\0')
+            break;
+        start = p;
+        while (*p && *p != ' ' && *p != '\t')
+            p++;
+        if (n == 4) {
+            *reason = "expected 4 numbers \"x0 y0 x1 y1\", found more";
+            return -1;
+        }
+        if (parse_number_token(start, (size_t)(p - start), &v[n]) != 0) {
+            *reason = "not a finite decimal number";
+            return -1;
+        }
+        n++;
+    }
+    if (n != 4) {
+        *reason = "expected 4 numbers \"x0 y0 x1 y1\", found fewer";
+        return -1;
+    }
+    m->x0 = v[0];
+    m->y0 = v[1];
+    m->x1 = v[2];
+    m->y1 = v[3];
+    return 0;
+}
+
+int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, size_t errlen)
+{
+    FILE *f;
+    char line[MATCH_LINE_MAX + 2];
+    epr_match *arr = NULL;
+    size_t count = 0, cap = 0;
+    long lineno = 0;
+    int c;
+
+    if (err && errlen)
+        err[0] = '\0';
+    if (!path || !out || !n) {
+        if (err) snprintf(err, errlen, "internal error: NULL argument");
+        return -1;
+    }
+    *out = NULL;
+    *n = 0;
+    f = fopen(path, "rb");
+    if (!f) {
+        if (err) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        return -1;
+    }
+
+    for (;;) {
+        size_t len = 0;
+        int too_long = 0, has_nul = 0;
+        const char *p, *reason = NULL;
+        epr_match m;
+
+        c = getc(f);
+        if (c == EOF)
+            break;
+        lineno++;
+        while (c != EOF && c != '\n') {
+            if (c == '\0')
+                has_nul = 1;
+            if (len < MATCH_LINE_MAX)
+                line[len++] = (char)c;
+            else
+                too_long = 1;
+            c = getc(f);
+        }
+        line[len] = '\0';
+        if (len > 0 && line[len - 1] == '\r')  /* CRLF files */
+            line[--len] = '\0';
+        if (has_nul) {
+            if (err) snprintf(err, errlen, "%s:%ld: binary data (NUL byte); not a match file", path, lineno);
+            goto fail;
+        }
+        if (too_long) {
+            if (err) snprintf(err, errlen, "%s:%ld: line longer than %d characters", path, lineno, MATCH_LINE_MAX);
+            goto fail;
+        }
+        p = line;
+        while (*p == ' ' || *p == '\t')
+            p++;
+        if (*p == '\0' || *p == '#')
+            continue;
+        if (parse_match_line(line, &m, &reason) != 0) {
+            if (err) snprintf(err, errlen, "%s:%ld: %s", path, lineno, reason);
+            goto fail;
+        }
+        if (count == cap) {
+            size_t ncap = cap ? cap * 2 : 256;
+            epr_match *na = (epr_match *)realloc(arr, ncap * sizeof *arr);
+            if (!na) {
+                if (err) snprintf(err, errlen, "%s:%ld: out of memory", path, lineno);
+                goto fail;
+            }
+            arr = na;
+            cap = ncap;
+        }
+        arr[count++] = m;
+    }
+    if (ferror(f)) {
+        if (err) snprintf(err, errlen, "%s: read error", path);
+        goto fail;
+    }
+    fclose(f);
+    if (count == 0) {
+        free(arr);
+        if (err) snprintf(err, errlen, "%s: no matches (empty file or only comments)", path);
+        return -1;
+    }
+    *out = arr;
+    *n = count;
+    return 0;
+
+fail:
+    fclose(f);
+    free(arr);
+    return -1;
+}
+
+/* ---------------------------------------------------------- argument helpers */
+
+int cli_parse_double(const char *s, double *v)
+{
+    char *end;
+    double x;
+    if (!s || !v || *s == '\0' || isspace((unsigned char)*s))
+        return -1;
+    errno = 0;
+    x = strtod(s, &end);
+    if (*end != '\0' || !isfinite(x))
+        return -1;
+    *v = x;
+    return 0;
+}
+
+int cli_parse_int(const char *s, long *v)
+{
+    char *end;
+    long x;
+    if (!s || !v || *s == '\0' || isspace((unsigned char)*s))
+        return -1;
+    errno = 0;
+    x = strtol(s, &end, 10);
+    if (*end != '\0' || errno == ERANGE)
+        return -1;
+    *v = x;
+    return 0;
+}
+
+int cli_parse_size(const char *s, int *w, int *h)
+{
+    char buf[64];
+    char *x;
+    long lw, lh;
+    size_t len;
+    if (!s || !w || !h)
+        return -1;
+    len = strlen(s);
+    if (len == 0 || len >= sizeof buf)
+        return -1;
+    memcpy(buf, s, len + 1);
+    x = strchr(buf, 'x');
+    if (!x)
+        x = strchr(buf, 'X');
+    if (!x)
+        return -1;
+    *x = '\0';
+    if (cli_parse_int(buf, &lw) != 0 || cli_parse_int(x + 1, &lh) != 0)
+        return -1;
+    if (buf[0] == '+' || buf[0] == '-' || x[1] == '+' || x[1] == '-')
+        return -1;
+    if (lw < 1 || lh < 1 || lw > INT_MAX || lh > INT_MAX)
+        return -1;
+    *w = (int)lw;
+    *h = (int)lh;
+    return 0;
+}
+
+int cli_parse_doubles(const char *s, double *v, int n)
+{
+    char buf[1024];
+    char *p;
+    int i = 0;
+    size_t len;
+    if (!s || !v || n < 1)
+        return -1;
+    len = strlen(s);
+    if (len >= sizeof buf)
+        return -1;
+    memcpy(buf, s, len + 1);
+    p = buf;
+    for (;;) {
+        char *comma = strchr(p, ',');
+        if (comma)
+            *comma = '\0';
+        if (i >= n || cli_parse_double(p, &v[i]) != 0)
+            return -1;
+        i++;
+        if (!comma)
+            break;
+        p = comma + 1;
+    }
+    return i == n ? 0 : -1;
+}
+
+/* ------------------------------------------------------- atomic output */
+
+char *cli_path_join(const char *dir, const char *name)
+{
+    size_t ld = strlen(dir), ln = strlen(name);
+    int slash = ld > 0 && dir[ld - 1] != '/';
+    char *p = (char *)malloc(ld + ln + 2);
+    if (!p)
+        return NULL;
+    memcpy(p, dir, ld);
+    if (slash)
+        p[ld++] = '/';
+    memcpy(p + ld, name, ln + 1);
+    return p;
+}
+
+static void atomic_release(cli_atomic *a)
+{
+    free(a->path);
+    free(a->tmp);
+    a->path = a->tmp = NULL;
+    a->f = NULL;
+}
+
+int cli_atomic_open(cli_atomic *a, const char *path, char *err, size_t errlen)
+{
+    const char *slash;
+    size_t dirlen, len;
+    int fd;
+    mode_t mask;
+
+    memset(a, 0, sizeof *a);
+    if (!path || !*path) {
+        if (err) snprintf(err, errlen, "empty output path");
+        return -1;
+    }
+    len = strlen(path);
+    slash = strrchr(path, '/');
+    dirlen = slash ? (size_t)(slash - path) + 1 : 0;
+    a->path = (char *)malloc(len + 1);
+    a->tmp = (char *)malloc(len + 16);
+    if (!a->path || !a->tmp) {
+        atomic_release(a);
+        if (err) snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    memcpy(a->path, path, len + 1);
+    /* Same directory as the target so rename() is atomic (same filesystem);
+     * a leading dot keeps the partial file out of casual listings. */
+    memcpy(a->tmp, path, dirlen);
+    snprintf(a->tmp + dirlen, len + 16 - dirlen, ".%s.XXXXXX", path + dirlen);
+    fd = mkstemp(a->tmp);
+    if (fd < 0) {
+        if (err) snprintf(err, errlen, "%s: cannot create: %s", path, strerror(errno));
+        atomic_release(a);
+        return -1;
+    }
+    /* mkstemp makes 0600; give the file the permissions fopen would. */
+    mask = umask(022);
+    umask(mask);
+    if (fchmod(fd, (mode_t)(0666 & ~mask)) != 0) {
+        /* not fatal: the file is still correct, only more private */
+    }
+    a->f = fdopen(fd, "wb");
+    if (!a->f) {
+        if (err) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
+        close(fd);
+        unlink(a->tmp);
+        atomic_release(a);
+        return -1;
+    }
+    return 0;
+}
+
+int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen)
+{
+    int bad = 0;
+    int saved = 0;
+    if (!a->f) {
+        if (err) snprintf(err, errlen, "internal error: file not open");
+        atomic_release(a);
+        return -1;
+    }
+    if (fflush(a->f) != 0 || ferror(a->f)) {
+        bad = 1;
+        saved = errno;
+    } else if (fsync(fileno(a->f)) != 0 && errno != EINVAL) {
+        bad = 1;
+        saved = errno;
+    }
+    if (fclose(a->f) != 0 && !bad) {
+        bad = 1;
+        saved = errno;
+    }
+    a->f = NULL;
+    if (!bad && rename(a->tmp, a->path) != 0) {
+        bad = 1;
+        saved = errno;
+    }
+    if (bad) {
+        if (err) snprintf(err, errlen, "%s: write failed: %s", a->path, strerror(saved ? saved : EIO));
+        unlink(a->tmp);
+        atomic_release(a);
+        return -1;
+    }
+    atomic_release(a);
+    return 0;
+}
+
+void cli_atomic_abort(cli_atomic *a)
+{
+    if (!a)
+        return;
+    if (a->f) {
+        fclose(a->f);
+        a->f = NULL;
+    }
+    if (a->tmp)
+        unlink(a->tmp);
+    atomic_release(a);
+}
+
+int cli_make_dir(const char *path, char *err, size_t errlen)
+{
+    struct stat st;
+    if (!path || !*path) {
+        if (err) snprintf(err, errlen, "empty directory path");
+        return -1;
+    }
+    if (stat(path, &st) == 0) {
+        if (S_ISDIR(st.st_mode))
+            return 0;
+        if (err) snprintf(err, errlen, "%s: exists and is not a directory", path);
+        return -1;
+    }
+    if (mkdir(path, 0777) != 0 && errno != EEXIST) {
+        if (err) snprintf(err, errlen, "%s: cannot create directory: %s", path, strerror(errno));
+        return -1;
+    }
+    return 0;
 }

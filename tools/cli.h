@@ -61,4 +61,35 @@ void cli_error(const char *cmd, const char *fmt, ...);
 /* Status name for JSON ("ok", "too_few_inliers", ...). */
 const char *cli_status_name(epr_status s);
 
+/* ---- Additions (CLI owner): atomic output files and directories. ---- */
+
+/* An output file written atomically: data goes to a temporary file in the
+ * same directory, renamed over the target only by cli_atomic_commit, so a
+ * failure never leaves a half-written file under the final name. */
+typedef struct cli_atomic {
+    FILE *f;              /* write here between open and commit/abort */
+    char *path;           /* final name (malloc'ed) */
+    char *tmp;            /* temporary name (malloc'ed) */
+} cli_atomic;
+
+/* Open a temporary file next to path (mode "wb"). Returns 0, or -1 with
+ * "PATH: reason" in err. */
+int cli_atomic_open(cli_atomic *a, const char *path, char *err, size_t errlen);
+/* Flush, close and rename onto the final name. Returns 0, or -1 with a
+ * message (the temporary file is removed then). Always releases a. */
+int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen);
+/* Close and remove the temporary file; safe on a zeroed or released a. */
+void cli_atomic_abort(cli_atomic *a);
+
+/* Create directory path if it does not exist (parent must exist). 0 if it
+ * exists (as a directory) or was created; -1 with a message otherwise. */
+int cli_make_dir(const char *path, char *err, size_t errlen);
+
+/* Join dir and name with '/' into a malloc'ed string (NULL on OOM). */
+char *cli_path_join(const char *dir, const char *name);
+
+/* Match-file note: cli_read_matches also rejects a file with no match at
+ * all ("FILE: no matches ..."), NUL bytes and lines over 4096 characters;
+ * numbers must be finite decimals (no inf/nan/hex). */
+
 #endif
