@@ -1,4 +1,75 @@
-/* epirect CLI (in progress). */
+/* epirect — the host tool: subcommand dispatch, --help, --version.
+ * Each subcommand parses its own options and prints its own --help. */
 #include <stdio.h>
-#include "epirect/epirect.h"
-int main(void) { printf("epirect %s\n", EPIRECT_VERSION_STRING); return 0; }
+#include <string.h>
+#include "cli.h"
+
+typedef struct subcommand {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+} subcommand;
+
+static const subcommand k_commands[] = {
+    {"rectify", cmd_rectify, "rectify a PNG pair from its matches (left.png, right.png, check.png)"},
+    {"fundamental", cmd_fundamental, "estimate the fundamental matrix of a match file (JSON)"},
+    {"warp", cmd_warp, "apply a homography to a PNG through the fixed-point remap"},
+    {"rotate", cmd_rotate, "reproject a frame as if the camera turned about its optical centre"},
+    {"interpolate", cmd_interpolate, "frames of the fractional rotations M(s), s = 0..1"},
+    {"synth", cmd_synth, "render a synthetic stereo pair with matches and ground truth"},
+    {"bench", cmd_bench, "time F estimation, rectification and the remap (JSON)"},
+    {"selftest", cmd_selftest, "quick sanity check of the library"},
+};
+
+static void usage(FILE *f)
+{
+    size_t i;
+    fprintf(f,
+            "usage: epirect <command> [options]   (epirect <command> --help for details)\n"
+            "       epirect --help | --version\n\n"
+            "Image reprojection and uncalibrated epipolar rectification.\n\n"
+            "commands:\n");
+    for (i = 0; i < sizeof k_commands / sizeof k_commands[0]; i++)
+        fprintf(f, "  %-12s %s\n", k_commands[i].name, k_commands[i].summary);
+    fprintf(f,
+            "\nexit status: 0 ok, 1 bad input or usage, 2 computation failed\n\n"
+            "example:\n"
+            "  epirect synth -o demo && epirect rectify demo/left.png demo/right.png \\\n"
+            "      --matches demo/matches.txt -o demo/out\n");
+}
+
+int main(int argc, char **argv)
+{
+    size_t i;
+    if (argc < 2) {
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        /* "epirect help CMD" is the same as "epirect CMD --help". */
+        if (!strcmp(argv[1], "help") && argc >= 3) {
+            for (i = 0; i < sizeof k_commands / sizeof k_commands[0]; i++) {
+                if (!strcmp(argv[2], k_commands[i].name)) {
+                    char *sub[3];
+                    sub[0] = argv[2];
+                    sub[1] = (char *)"--help";
+                    sub[2] = NULL;
+                    return k_commands[i].run(2, sub);
+                }
+            }
+            fprintf(stderr, "epirect: unknown command '%s' (see epirect --help)\n", argv[2]);
+            return CLI_USAGE;
+        }
+        usage(stdout);
+        return CLI_OK;
+    }
+    if (!strcmp(argv[1], "--version") || !strcmp(argv[1], "-V")) {
+        printf("epirect %s\n", EPIRECT_VERSION_STRING);
+        return CLI_OK;
+    }
+    for (i = 0; i < sizeof k_commands / sizeof k_commands[0]; i++)
+        if (!strcmp(argv[1], k_commands[i].name))
+            return k_commands[i].run(argc - 1, argv + 1);
+    fprintf(stderr, "epirect: unknown command '%s' (see epirect --help)\n", argv[1]);
+    return CLI_USAGE;
+}
