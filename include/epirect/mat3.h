@@ -3,8 +3,9 @@
  * Matrices are row-major: m[3*r + c]. Homogeneous points are column vectors,
  * x' ~ H x. All functions validate their inputs (NULL -> EPR_ERR_NULL,
  * NaN/Inf -> EPR_ERR_NOT_FINITE), never allocate, and allow the output to
- * alias any input. A result that overflows to Inf is also reported as
- * EPR_ERR_NOT_FINITE (output untouched then).
+ * alias any input. A result that overflows (Inf or NaN, e.g. from Inf - Inf in
+ * an intermediate product) is reported as EPR_ERR_NOT_FINITE and the output
+ * is left untouched; only the norms are computed overflow-safe.
  */
 #ifndef EPIRECT_MAT3_H
 #define EPIRECT_MAT3_H
@@ -36,7 +37,8 @@ epr_status epr_mat3_cross_matrix(const epr_vec3 *v, epr_mat3 *out);
 /* out = a v (homogeneous, no division). */
 epr_status epr_mat3_apply(const epr_mat3 *a, const epr_vec3 *v, epr_vec3 *out);
 /* Apply a homography to the pixel (x, y): (u, v) = dehomogenise(a (x, y, 1)).
- * EPR_ERR_SINGULAR if w == 0 (point sent to infinity). */
+ * EPR_ERR_SINGULAR if w == 0, or if w is so small that u or v overflows
+ * (the point is sent to infinity); *u, *v untouched then. */
 epr_status epr_mat3_apply_point(const epr_mat3 *a, double x, double y, double *u, double *v);
 /* out = s a */
 epr_status epr_mat3_scale(const epr_mat3 *a, double s, epr_mat3 *out);
