@@ -12,13 +12,41 @@ test_modules = ['status', 'mat3', 'svd', 'rotation', 'min_rotation', 'fundamenta
 
 testutil = files('testutil.c')
 
+# Known-answer vectors (kat_<module>.c): compiled into the self-test once the
+# file exists, and linked into test_<module> unless that file #includes its
+# kat_<module>.c itself (a second definition would clash).
+kat_sources = []
+kat_args = []
+foreach t : test_modules
+  if fs.exists('kat_' + t + '.c')
+    kat_sources += files('kat_' + t + '.c')
+    kat_args += '-DHAVE_KAT_' + t.to_upper()
+  endif
+endforeach
+
 if cmocka_dep.found()
   foreach t : test_modules
     if fs.exists('test_' + t + '.c')
-      exe = executable('test_' + t, 'test_' + t + '.c', testutil,
+      t_sources = ['test_' + t + '.c', testutil]
+      if fs.exists('kat_' + t + '.c') and not fs.read('test_' + t + '.c').contains('#include "kat_' + t + '.c"')
+        t_sources += 'kat_' + t + '.c'
+      endif
+      exe = executable('test_' + t, t_sources,
         dependencies : [epirect_dep, cmocka_dep])
       test(t, exe, timeout : 300)
     endif
   endforeach
 endif
 
+if cross_build
+  # Bare-metal ELF for qemu mps2-an386, run through the cross file's exe_wrapper.
+  subdir('target')
+else
+  selftest_exe = executable('selftest', 'selftest.c', kat_sources,
+    c_args : kat_args, dependencies : epirect_dep)
+  test('selftest', selftest_exe, timeout : 300)
+  # Must fail: a failing known-answer check has to reach the exit status.
+  selftest_fail_exe = executable('selftest_exit_status', 'selftest.c', kat_sources,
+    c_args : kat_args + ['-DSELFTEST_INJECT_FAILURE'], dependencies : epirect_dep)
+  test('selftest_exit_status', selftest_fail_exe, should_fail : true, timeout : 300)
+endif

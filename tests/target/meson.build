@@ -1,0 +1,21 @@
+# Cortex-M4F self-test: tests/selftest.c + start-up code + the mps2-an386
+# memory map, linked with newlib's rdimon (semihosting) syscalls, which the
+# cross file's c_link_args select (--specs=rdimon.specs; it must not be given
+# twice). -nostartfiles: startup.c replaces rdimon's crt0.
+target_ld = files('mps2-an386.ld')
+target_link_args = ['-nostartfiles',
+                    '-T' + meson.current_source_dir() / 'mps2-an386.ld',
+                    '-Wl,--gc-sections']
+
+selftest_elf = executable('selftest', '../selftest.c', 'startup.c', kat_sources,
+  c_args : kat_args, link_args : target_link_args, link_depends : target_ld,
+  include_directories : include_directories('..'),
+  dependencies : epirect_dep, name_suffix : 'elf')
+test('selftest', selftest_elf, timeout : 600)
+
+# Must fail: proves a failing check becomes qemu's exit status.
+selftest_fail_elf = executable('selftest_exit_status', '../selftest.c', 'startup.c', kat_sources,
+  c_args : kat_args + ['-DSELFTEST_INJECT_FAILURE'], link_args : target_link_args,
+  link_depends : target_ld, include_directories : include_directories('..'),
+  dependencies : epirect_dep, name_suffix : 'elf')
+test('selftest_exit_status', selftest_fail_elf, should_fail : true, timeout : 600)
