@@ -148,22 +148,26 @@ epr_status epr_rotation_homography(const epr_mat3 *K, const epr_mat3 *R, epr_mat
     return epr_mat3_mul(K, &t, M);
 }
 
-/* Axis-angle of R = K^-1 (M / cbrt det M) K. */
+/* Axis-angle of R = K^-1 (M / cbrt det M) K. The det normalisation
+ * (property 2) is applied to the similar matrix K^-1 M K, which has the same
+ * det: its entries are all of one magnitude, whereas M's span ~8 orders
+ * (1e-4 .. 1e4 for f ~ 1e3 px), which a max-entry-relative singularity test
+ * would wrongly flag. */
 static epr_status homography_rotation(const epr_mat3 *M, const epr_mat3 *K,
                                       epr_vec3 *axis, double *theta)
 {
-    epr_mat3 Mn, Ki, t, R;
+    epr_mat3 Ki, t, Q, R;
     epr_status st;
     if (!all_finite(M->m, 9) || !all_finite(K->m, 9)) return EPR_ERR_NOT_FINITE;
     st = epr_mat3_inverse(K, &Ki);
     if (st != EPR_OK) return st;
+    st = epr_mat3_mul(M, K, &t);
+    if (st != EPR_OK) return st;
+    st = epr_mat3_mul(&Ki, &t, &Q);
+    if (st != EPR_OK) return st;
     /* cbrt of a negative det is negative, so the sign of the unknown scale
-     * is fixed too: det(Mn) = +1. */
-    st = epr_mat3_normalize_det(M, &Mn);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_mul(&Mn, K, &t);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_mul(&Ki, &t, &R);
+     * is fixed too: det(R) = +1. */
+    st = epr_mat3_normalize_det(&Q, &R);
     if (st != EPR_OK) return st;
     return epr_axis_angle(&R, axis, theta);
 }
