@@ -1,8 +1,712 @@
-/* epirect synth (in progress). */
+/* epirect synth: render a textured 3-D scene from two cameras with known
+ * K, R, t (ray cast per pixel in double, 2x2 supersampled) and write the
+ * pair, noisy matches with outliers, and the ground truth.
+ *
+ * Conventions: x_cam = R (X - C), t = -R C, pixels x right / y down with
+ * the centre of the top-left pixel at (0, 0), camera y axis pointing down,
+ * z forward. Camera 0 sits at the world origin. */
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
 #include "cli.h"
+#include "png_io.h"
+
+static const char *k_help =
+    "usage: epirect synth -o DIR [--seed N] [--rotation DEG] [--baseline B]\n"
+    "                     [--noise PX] [--outliers FRAC] [--size WxH]\n"
+    "                     [--count N] [--focal PX] [--direction X,Y,Z]\n\n"
+    "Render a textured 3-D scene (floor, back wall, side wall and boxes with\n"
+    "multi-scale procedural texture and sharp edges) from two cameras and write\n"
+    "  DIR/left.png, DIR/right.png   the views (8-bit RGB)\n"
+    "  DIR/matches.txt               \"x0 y0 x1 y1\" per line, noisy, with outliers\n"
+    "  DIR/truth.json                K, R, t, C of both cameras, F (x1^T F x0 = 0),\n"
+    "                                the calibrated rectifying homographies H0, H1,\n"
+    "                                outlier indices and the noise-free matches\n\n"
+    "  -o DIR            output directory (created if missing)\n"
+    "  --seed N          random seed (default 1): same seed, same files\n"
+    "  --rotation DEG    angle of the rotation between the cameras (default 4)\n"
+    "  --baseline B      distance between the optical centres, scene units;\n"
+    "                    the scene spans about 3..14 units in depth (default 0.5)\n"
+    "  --direction X,Y,Z baseline direction in camera-0 axes (default: mostly\n"
+    "                    +x with a small random y, z part); 0,0,1 = forward motion\n"
+    "  --noise PX        std. dev. of the Gaussian noise on match coordinates (0.5)\n"
+    "  --outliers FRAC   fraction of matches replaced by random pairs (0.1)\n"
+    "  --count N         number of matches (default 400)\n"
+    "  --size WxH        image size (default 640x480)\n"
+    "  --focal PX        focal length in pixels (default 0.9 * max(W, H))\n\n"
+    "example:\n  epirect synth -o demo --seed 7 --rotation 10 --noise 0.3\n";
+
+/* ------------------------------------------------------------ random numbers */
+
+typedef struct rng { uint64_t s; } rng;
+
+static uint64_t rng_next(rng *r)
+{
+    /* splitmix64: tiny, seedable, good enough for scene layout and noise. */
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static double rng_uniform(rng *r) { return (double)(rng_next(r) >> 11) * (1.0 / 9007199254740992.0); }
+static double rng_range(rng *r, double a, double b) { return a + (b - a) * rng_uniform(r); }
+
+static double rng_gauss(rng *r)
+{
+    double u = rng_uniform(r), v = rng_uniform(r);
+    if (u < 1e-300)
+        u = 1e-300;
+    return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
+}
+
+/* ------------------------------------------------------------ small vectors */
+
+typedef struct v3 { double x, y, z; } v3;
+
+static v3 v3_make(double x, double y, double z) { v3 r; r.x = x; r.y = y; r.z = z; return r; }
+static v3 v3_add(v3 a, v3 b) { return v3_make(a.x + b.x, a.y + b.y, a.z + b.z); }
+static v3 v3_sub(v3 a, v3 b) { return v3_make(a.x - b.x, a.y - b.y, a.z - b.z); }
+static v3 v3_mul(v3 a, double s) { return v3_make(a.x * s, a.y * s, a.z * s); }
+static double v3_dot(v3 a, v3 b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
+static v3 v3_unit(v3 a) { double n = sqrt(v3_dot(a, a)); return v3_mul(a, 1.0 / n); }
+
+static v3 mat_apply(const epr_mat3 *m, v3 a)
+{
+    const double *q = m->m;
+    return v3_make(q[0] * a.x + q[1] * a.y + q[2] * a.z, q[3] * a.x + q[4] * a.y + q[5] * a.z,
+                   q[6] * a.x + q[7] * a.y + q[8] * a.z);
+}
+
+static v3 mat_apply_t(const epr_mat3 *m, v3 a)
+{
+    const double *q = m->m;
+    return v3_make(q[0] * a.x + q[3] * a.y + q[6] * a.z, q[1] * a.x + q[4] * a.y + q[7] * a.z,
+                   q[2] * a.x + q[5] * a.y + q[8] * a.z);
+}
+
+/* ------------------------------------------------------------------ texture */
+
+static uint32_t hash3(int32_t x, int32_t y, int32_t z, uint32_t seed)
+{
+    uint32_t h = seed ^ 0x9E3779B9u;
+    h ^= (uint32_t)x * 0x85EBCA6Bu;
+    h = (h << 13) | (h >> 19);
+    h ^= (uint32_t)y * 0xC2B2AE35u;
+    h = (h << 13) | (h >> 19);
+    h ^= (uint32_t)z * 0x27D4EB2Fu;
+    h ^= h >> 16;
+    h *= 0x7FEB352Du;
+    h ^= h >> 15;
+    h *= 0x846CA68Bu;
+    h ^= h >> 16;
+    return h;
+}
+
+static double lattice(int32_t x, int32_t y, int32_t z, uint32_t seed)
+{
+    return (double)(hash3(x, y, z, seed) >> 8) * (1.0 / 16777216.0);
+}
+
+static double smooth(double t) { return t * t * (3.0 - 2.0 * t); }
+
+/* Trilinear value noise in [0, 1) with smoothstep weights. */
+static double value_noise(v3 p, uint32_t seed)
+{
+    double fx = floor(p.x), fy = floor(p.y), fz = floor(p.z);
+    int32_t ix = (int32_t)fx, iy = (int32_t)fy, iz = (int32_t)fz;
+    double tx = smooth(p.x - fx), ty = smooth(p.y - fy), tz = smooth(p.z - fz);
+    double c[2][2];
+    int a, b;
+    for (a = 0; a < 2; a++)
+        for (b = 0; b < 2; b++) {
+            double v0 = lattice(ix, iy + a, iz + b, seed), v1 = lattice(ix + 1, iy + a, iz + b, seed);
+            c[a][b] = v0 + tx * (v1 - v0);
+        }
+    {
+        double y0 = c[0][0] + ty * (c[1][0] - c[0][0]);
+        double y1 = c[0][1] + ty * (c[1][1] - c[0][1]);
+        return y0 + tz * (y1 - y0);
+    }
+}
+
+/* Octaves from 2 units down to ~4 mm: detail at every scale the cameras
+ * resolve, with amplitudes falling slowly so fine detail stays visible. */
+static double fractal(v3 p, uint32_t seed)
+{
+    double sum = 0, amp = 1, norm = 0, freq = 0.5;
+    int k;
+    for (k = 0; k < 9; k++) {
+        sum += amp * value_noise(v3_mul(p, freq), seed + 1013u * (uint32_t)k);
+        norm += amp;
+        amp *= 0.7;
+        freq *= 2.03;   /* not exactly 2: octave lattices do not line up */
+    }
+    return sum / norm;
+}
+
+/* ------------------------------------------------------------------- scene */
+
+enum { OBJ_PLANE, OBJ_BOX };
+
+typedef struct object {
+    int kind;
+    v3 n; double d;          /* plane: n.X = d, n facing the cameras */
+    v3 centre, half;         /* box: centre, half extents in its own axes */
+    double yaw;              /* box: turn about the vertical axis */
+    double cy, sy;
+    v3 colour;               /* base colour, 0..1 */
+    double checker;          /* period of sharp-edged pattern (0: none) */
+    uint32_t seed;
+} object;
+
+#define MAX_OBJECTS 12
+
+typedef struct scene {
+    object obj[MAX_OBJECTS];
+    int n;
+    v3 light;                /* unit direction towards the light */
+} scene;
+
+static void scene_build(scene *s, rng *r)
+{
+    int i, nbox = 4 + (int)(rng_uniform(r) * 3.0);
+    object *o;
+    memset(s, 0, sizeof *s);
+    s->light = v3_unit(v3_make(-0.4, -1.0, -0.6));
+    /* floor y = 1.6 (y points down), back wall z = 14, left wall x = -7 */
+    o = &s->obj[s->n++];
+    o->kind = OBJ_PLANE; o->n = v3_make(0, -1, 0); o->d = -1.6;
+    o->colour = v3_make(0.75, 0.65, 0.5); o->checker = 1.0; o->seed = 11;
+    o = &s->obj[s->n++];
+    o->kind = OBJ_PLANE; o->n = v3_make(0, 0, -1); o->d = -14.0;
+    o->colour = v3_make(0.55, 0.7, 0.85); o->checker = 0; o->seed = 23;
+    o = &s->obj[s->n++];
+    o->kind = OBJ_PLANE; o->n = v3_make(1, 0, 0); o->d = -7.0;
+    o->colour = v3_make(0.8, 0.55, 0.55); o->checker = 2.0; o->seed = 37;
+    for (i = 0; i < nbox && s->n < MAX_OBJECTS; i++) {
+        double hx = rng_range(r, 0.3, 0.9), hy = rng_range(r, 0.3, 1.0), hz = rng_range(r, 0.3, 0.9);
+        o = &s->obj[s->n++];
+        o->kind = OBJ_BOX;
+        o->half = v3_make(hx, hy, hz);
+        o->centre = v3_make(rng_range(r, -3.0, 3.0), 1.6 - hy - (i % 2 ? 0 : rng_range(r, 0, 0.8)),
+                            rng_range(r, 3.5, 10.0));
+        o->yaw = rng_range(r, -0.8, 0.8);
+        o->cy = cos(o->yaw);
+        o->sy = sin(o->yaw);
+        o->colour = v3_make(rng_range(r, 0.3, 1.0), rng_range(r, 0.3, 1.0), rng_range(r, 0.3, 1.0));
+        o->checker = (i % 2) ? rng_range(r, 0.15, 0.4) : 0;
+        o->seed = 100u + 17u * (uint32_t)i;
+    }
+}
+
+/* Box axes: rotation about y by yaw. */
+static v3 box_to_local(const object *o, v3 p)
+{
+    return v3_make(o->cy * p.x - o->sy * p.z, p.y, o->sy * p.x + o->cy * p.z);
+}
+
+static v3 box_to_world(const object *o, v3 p)
+{
+    return v3_make(o->cy * p.x + o->sy * p.z, p.y, -o->sy * p.x + o->cy * p.z);
+}
+
+/* Nearest hit along origin + t dir, t > 1e-9; returns -1 if none. */
+static int scene_hit(const scene *s, v3 org, v3 dir, double *t_out, v3 *normal)
+{
+    int i, best = -1;
+    double tbest = INFINITY;
+    v3 nbest = v3_make(0, 0, 0);
+    for (i = 0; i < s->n; i++) {
+        const object *o = &s->obj[i];
+        if (o->kind == OBJ_PLANE) {
+            double den = v3_dot(o->n, dir);
+            double t;
+            if (fabs(den) < 1e-15)
+                continue;
+            t = (o->d - v3_dot(o->n, org)) / den;
+            if (t > 1e-9 && t < tbest) {
+                tbest = t;
+                best = i;
+                nbest = o->n;
+            }
+        } else {
+            v3 lo = box_to_local(o, v3_sub(org, o->centre)), ld = box_to_local(o, dir);
+            double tmin = -INFINITY, tmax = INFINITY;
+            double lov[3] = {lo.x, lo.y, lo.z}, ldv[3] = {ld.x, ld.y, ld.z};
+            double hv[3] = {o->half.x, o->half.y, o->half.z};
+            int axis = -1, k;
+            double sign = 0;
+            for (k = 0; k < 3; k++) {
+                if (fabs(ldv[k]) < 1e-15) {
+                    if (fabs(lov[k]) > hv[k])
+                        break;
+                    continue;
+                }
+                {
+                    double t1 = (-hv[k] - lov[k]) / ldv[k], t2 = (hv[k] - lov[k]) / ldv[k];
+                    double sg = -1;
+                    if (t1 > t2) {
+                        double tt = t1;
+                        t1 = t2;
+                        t2 = tt;
+                        sg = 1;
+                    }
+                    if (t1 > tmin) {
+                        tmin = t1;
+                        axis = k;
+                        sign = sg;
+                    }
+                    if (t2 < tmax)
+                        tmax = t2;
+                }
+            }
+            if (k < 3 || axis < 0 || tmin > tmax || tmin <= 1e-9 || tmin >= tbest)
+                continue;
+            tbest = tmin;
+            best = i;
+            {
+                v3 ln = v3_make(axis == 0 ? sign : 0, axis == 1 ? sign : 0, axis == 2 ? sign : 0);
+                nbest = box_to_world(o, ln);
+            }
+        }
+    }
+    if (best >= 0) {
+        *t_out = tbest;
+        if (normal)
+            *normal = nbest;
+    }
+    return best;
+}
+
+/* Lambertian colour of a surface point: identical from any viewpoint. */
+static v3 shade(const scene *s, int idx, v3 p, v3 n)
+{
+    const object *o = &s->obj[idx];
+    v3 q = o->kind == OBJ_BOX ? box_to_local(o, v3_sub(p, o->centre)) : p;
+    /* Octave averaging narrows the spread: stretch it back. */
+    double tex = 0.5 + 2.4 * (fractal(q, o->seed) - 0.5);
+    double lum, diffuse;
+    tex = tex < 0 ? 0 : tex > 1 ? 1 : tex;
+    if (o->checker > 0) {
+        long cx = (long)floor(q.x / o->checker), cy = (long)floor(q.y / o->checker),
+             cz = (long)floor(q.z / o->checker);
+        if ((cx + cy + cz) & 1)
+            tex = 0.35 * tex;
+    }
+    diffuse = v3_dot(n, s->light);
+    if (diffuse < 0)
+        diffuse = 0;
+    lum = (0.35 + 0.65 * diffuse) * (0.15 + 1.1 * tex);
+    return v3_make(o->colour.x * lum, o->colour.y * lum, o->colour.z * lum);
+}
+
+typedef struct camera {
+    epr_mat3 K, Kinv, R;
+    v3 C;
+} camera;
+
+static v3 pixel_ray(const camera *c, double x, double y)
+{
+    v3 dc = mat_apply(&c->Kinv, v3_make(x, y, 1.0));
+    return v3_unit(mat_apply_t(&c->R, dc));
+}
+
+/* Pixel of world point X, or 0 if behind the camera. */
+static int project(const camera *c, v3 X, double *u, double *v)
+{
+    v3 p = mat_apply(&c->K, mat_apply(&c->R, v3_sub(X, c->C)));
+    if (p.z <= 1e-12)
+        return 0;
+    *u = p.x / p.z;
+    *v = p.y / p.z;
+    return 1;
+}
+
+static unsigned char to_byte(double v)
+{
+    /* Simple gamma so dark texture keeps contrast; clamp to 0..255. */
+    double g = v <= 0 ? 0 : pow(v, 1.0 / 2.2);
+    long q = (long)floor(g * 255.0 + 0.5);
+    return (unsigned char)(q < 0 ? 0 : q > 255 ? 255 : q);
+}
+
+static void render(const scene *s, const camera *c, cli_image *img)
+{
+    static const double off[2] = {-0.25, 0.25};
+    int x, y, a, b;
+    for (y = 0; y < img->h; y++) {
+        unsigned char *row = img->data + (size_t)y * img->stride;
+        for (x = 0; x < img->w; x++) {
+            v3 acc = v3_make(0, 0, 0);
+            for (a = 0; a < 2; a++)
+                for (b = 0; b < 2; b++) {
+                    v3 d = pixel_ray(c, x + off[b], y + off[a]), n;
+                    double t;
+                    int idx = scene_hit(s, c->C, d, &t, &n);
+                    if (idx >= 0)
+                        acc = v3_add(acc, shade(s, idx, v3_add(c->C, v3_mul(d, t)), n));
+                }
+            row[3 * x + 0] = to_byte(acc.x * 0.25);
+            row[3 * x + 1] = to_byte(acc.y * 0.25);
+            row[3 * x + 2] = to_byte(acc.z * 0.25);
+        }
+    }
+}
+
+/* ------------------------------------------------------------------ output */
+
+static int write_matches(const char *path, const epr_match *m, size_t n, long seed, char *err,
+                         size_t errlen)
+{
+    cli_atomic a;
+    size_t i;
+    if (cli_atomic_open(&a, path, err, errlen) != 0)
+        return -1;
+    fprintf(a.f, "# epirect synth --seed %ld: x0 y0 x1 y1 (left pixel, right pixel)\n", seed);
+    for (i = 0; i < n; i++)
+        fprintf(a.f, "%.4f %.4f %.4f %.4f\n", m[i].x0, m[i].y0, m[i].x1, m[i].y1);
+    return cli_atomic_commit(&a, err, errlen);
+}
+
+typedef struct synth_opts {
+    const char *out;
+    long seed, count;
+    double rotation_deg, baseline, noise, outliers, focal;
+    int w, h, have_dir;
+    double dir[3];
+} synth_opts;
+
+static int write_truth(const char *path, const synth_opts *o, const camera cam[2],
+                       const epr_mat3 *F, const epr_mat3 *H0, const epr_mat3 *H1,
+                       const epr_mat3 *Rrect, epr_status rect_status,
+                       const unsigned char *is_outlier, const epr_match *truem, size_t n,
+                       char *err, size_t errlen)
+{
+    cli_atomic a;
+    cli_json j;
+    int i;
+    size_t k;
+    if (cli_atomic_open(&a, path, err, errlen) != 0)
+        return -1;
+    cli_json_init(&j, a.f);
+    cli_json_begin_object(&j);
+    cli_json_key(&j, "generator"); cli_json_string(&j, "epirect synth " EPIRECT_VERSION_STRING);
+    cli_json_key(&j, "seed"); cli_json_int(&j, o->seed);
+    cli_json_key(&j, "width"); cli_json_int(&j, o->w);
+    cli_json_key(&j, "height"); cli_json_int(&j, o->h);
+    cli_json_key(&j, "rotation_deg"); cli_json_number(&j, o->rotation_deg);
+    cli_json_key(&j, "baseline"); cli_json_number(&j, o->baseline);
+    cli_json_key(&j, "noise_px"); cli_json_number(&j, o->noise);
+    cli_json_key(&j, "outlier_fraction"); cli_json_number(&j, o->outliers);
+    cli_json_key(&j, "conventions");
+    cli_json_string(&j, "x_cam = R (X - C), t = -R C, x1^T F x0 = 0 (x0 left), "
+                        "H maps original pixels to rectified pixels, row-major matrices");
+    cli_json_key(&j, "K"); cli_json_numbers(&j, cam[0].K.m, 9);
+    cli_json_key(&j, "cameras");
+    cli_json_begin_array(&j);
+    for (i = 0; i < 2; i++) {
+        v3 t = v3_sub(v3_make(0, 0, 0), mat_apply(&cam[i].R, cam[i].C));  /* no -0 */
+        double tv[3] = {t.x, t.y, t.z}, cv[3] = {cam[i].C.x, cam[i].C.y, cam[i].C.z};
+        cli_json_begin_object(&j);
+        cli_json_key(&j, "K"); cli_json_numbers(&j, cam[i].K.m, 9);
+        cli_json_key(&j, "R"); cli_json_numbers(&j, cam[i].R.m, 9);
+        cli_json_key(&j, "t"); cli_json_numbers(&j, tv, 3);
+        cli_json_key(&j, "C"); cli_json_numbers(&j, cv, 3);
+        cli_json_end_object(&j);
+    }
+    cli_json_end_array(&j);
+    cli_json_key(&j, "F"); cli_json_numbers(&j, F->m, 9);
+    cli_json_key(&j, "rectify_status"); cli_json_string(&j, cli_status_name(rect_status));
+    if (rect_status >= 0) {
+        cli_json_key(&j, "H0"); cli_json_numbers(&j, H0->m, 9);
+        cli_json_key(&j, "H1"); cli_json_numbers(&j, H1->m, 9);
+        cli_json_key(&j, "R_rect"); cli_json_numbers(&j, Rrect->m, 9);
+    } else {
+        cli_json_key(&j, "H0"); cli_json_null(&j);
+        cli_json_key(&j, "H1"); cli_json_null(&j);
+    }
+    cli_json_key(&j, "matches"); cli_json_int(&j, (long long)n);
+    cli_json_key(&j, "outliers");
+    cli_json_begin_array(&j);
+    for (k = 0; k < n; k++)
+        if (is_outlier[k])
+            cli_json_int(&j, (long long)k);
+    cli_json_end_array(&j);
+    /* Noise-free positions of every match (outliers: their true scene
+     * correspondence before being replaced), for scoring. */
+    cli_json_key(&j, "true_matches");
+    cli_json_begin_array(&j);
+    for (k = 0; k < n; k++) {
+        double q[4] = {truem[k].x0, truem[k].y0, truem[k].x1, truem[k].y1};
+        cli_json_numbers(&j, q, 4);
+    }
+    cli_json_end_array(&j);
+    cli_json_end_object(&j);
+    cli_json_finish(&j);
+    return cli_atomic_commit(&a, err, errlen);
+}
+
+/* ------------------------------------------------------------------ command */
+
+static int parse_args(int argc, char **argv, synth_opts *o, int *help)
+{
+    int i;
+    memset(o, 0, sizeof *o);
+    o->seed = 1;
+    o->count = 400;
+    o->rotation_deg = 4.0;
+    o->baseline = 0.5;
+    o->noise = 0.5;
+    o->outliers = 0.1;
+    o->w = 640;
+    o->h = 480;
+    *help = 0;
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+        int bad = 0;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            *help = 1;
+            return 0;
+        }
+        if (a[0] != '-') {
+            cli_error("synth", "unexpected argument '%s' (see epirect synth --help)", a);
+            return -1;
+        }
+        if (!v) {
+            cli_error("synth", "option %s needs a value (see epirect synth --help)", a);
+            return -1;
+        }
+        if (!strcmp(a, "-o") || !strcmp(a, "--output")) o->out = v;
+        else if (!strcmp(a, "--seed")) bad = cli_parse_int(v, &o->seed);
+        else if (!strcmp(a, "--count")) bad = cli_parse_int(v, &o->count) || o->count < 1 || o->count > 1000000;
+        else if (!strcmp(a, "--rotation")) bad = cli_parse_double(v, &o->rotation_deg) || fabs(o->rotation_deg) > 60;
+        else if (!strcmp(a, "--baseline")) bad = cli_parse_double(v, &o->baseline) || !(o->baseline > 0) || o->baseline > 5;
+        else if (!strcmp(a, "--noise")) bad = cli_parse_double(v, &o->noise) || o->noise < 0 || o->noise > 100;
+        else if (!strcmp(a, "--outliers")) bad = cli_parse_double(v, &o->outliers) || o->outliers < 0 || o->outliers > 1;
+        else if (!strcmp(a, "--focal")) bad = cli_parse_double(v, &o->focal) || !(o->focal > 0);
+        else if (!strcmp(a, "--size")) bad = cli_parse_size(v, &o->w, &o->h) || o->w < 16 || o->h < 16 || o->w > 8192 || o->h > 8192;
+        else if (!strcmp(a, "--direction")) {
+            bad = cli_parse_doubles(v, o->dir, 3)
+                  || !(o->dir[0] * o->dir[0] + o->dir[1] * o->dir[1] + o->dir[2] * o->dir[2] > 0);
+            o->have_dir = 1;
+        } else {
+            cli_error("synth", "unknown option '%s' (see epirect synth --help)", a);
+            return -1;
+        }
+        if (bad) {
+            cli_error("synth", "bad value '%s' for %s (see epirect synth --help)", v, a);
+            return -1;
+        }
+        i++;
+    }
+    if (!o->out) {
+        cli_error("synth", "missing -o DIR (see epirect synth --help)");
+        return -1;
+    }
+    return 0;
+}
+
+static epr_mat3 mat_from_rodrigues(v3 axis, double angle)
+{
+    epr_mat3 R;
+    epr_vec3 a;
+    a.v[0] = axis.x; a.v[1] = axis.y; a.v[2] = axis.z;
+    if (epr_rodrigues(&a, angle, &R) != EPR_OK)
+        epr_mat3_identity(&R);
+    return R;
+}
+
+/* F = K1^-T [t]x R K0^-1 with R = R1 R0^T, t = t1 - R t0. */
+static epr_status fundamental_from_cameras(const camera c[2], epr_mat3 *F)
+{
+    epr_mat3 R0t, Rrel, tx, K1it, E, tmp;
+    epr_vec3 tv;
+    v3 t0 = v3_mul(mat_apply(&c[0].R, c[0].C), -1.0), t1 = v3_mul(mat_apply(&c[1].R, c[1].C), -1.0), t;
+    double nrm;
+    epr_status s;
+    epr_mat3_transpose(&c[0].R, &R0t);
+    epr_mat3_mul(&c[1].R, &R0t, &Rrel);
+    t = v3_sub(t1, mat_apply(&Rrel, t0));
+    tv.v[0] = t.x; tv.v[1] = t.y; tv.v[2] = t.z;
+    epr_mat3_cross_matrix(&tv, &tx);
+    epr_mat3_mul(&tx, &Rrel, &E);
+    epr_mat3_transpose(&c[1].Kinv, &K1it);
+    epr_mat3_mul(&K1it, &E, &tmp);
+    s = epr_mat3_mul(&tmp, &c[0].Kinv, F);
+    if (s < 0)
+        return s;
+    s = epr_mat3_frobenius(F, &nrm);
+    if (s < 0)
+        return s;
+    return epr_mat3_scale(F, 1.0 / nrm, F);
+}
+
 int cmd_synth(int argc, char **argv)
 {
-    (void)argc; (void)argv;
-    cli_error("synth", "not implemented yet");
-    return CLI_FAILED;
+    synth_opts o;
+    int help, i, rc = CLI_FAILED;
+    rng r;
+    scene sc;
+    camera cam[2];
+    cli_image img[2];
+    epr_mat3 F, H0, H1, Rrect;
+    epr_vec3 C0v, C1v;
+    epr_status rect_status;
+    epr_match *m = NULL, *truem = NULL;
+    unsigned char *is_out = NULL;
+    size_t n, k, tries;
+    char err[512];
+    char *path = NULL;
+    v3 bdir;
+
+    if (parse_args(argc, argv, &o, &help) != 0)
+        return CLI_USAGE;
+    if (help) {
+        fputs(k_help, stdout);
+        return CLI_OK;
+    }
+    memset(img, 0, sizeof img);
+    r.s = (uint64_t)o.seed * 0x2545F4914F6CDD1Dull + 12345u;
+    scene_build(&sc, &r);
+    if (o.focal <= 0)
+        o.focal = 0.9 * (o.w > o.h ? o.w : o.h);
+
+    /* Camera 0: near the world origin looking down +z with a small tilt;
+     * camera 1: moved by the baseline, turned by --rotation about a random
+     * axis. */
+    for (i = 0; i < 2; i++) {
+        epr_intrinsics(o.focal, 0.5 * (o.w - 1), 0.5 * (o.h - 1), &cam[i].K);
+        epr_mat3_inverse(&cam[i].K, &cam[i].Kinv);
+    }
+    {
+        v3 tilt_axis = v3_unit(v3_make(rng_range(&r, -1, 1), rng_range(&r, -1, 1), rng_range(&r, -1, 1)));
+        v3 rot_axis = v3_unit(v3_make(rng_range(&r, -0.5, 0.5), rng_range(&r, -1, 1), rng_range(&r, -0.5, 0.5)));
+        epr_mat3 Rrel = mat_from_rodrigues(rot_axis, o.rotation_deg * (3.14159265358979323846 / 180.0));
+        cam[0].R = mat_from_rodrigues(tilt_axis, rng_range(&r, 0.0, 3.0) * (3.14159265358979323846 / 180.0));
+        epr_mat3_mul(&Rrel, &cam[0].R, &cam[1].R);
+        cam[0].C = v3_make(0, 0, 0);
+        if (o.have_dir)
+            bdir = v3_unit(v3_make(o.dir[0], o.dir[1], o.dir[2]));
+        else
+            bdir = v3_unit(v3_make(1.0, rng_range(&r, -0.1, 0.1), rng_range(&r, -0.1, 0.1)));
+        /* The direction is given in camera-0 axes. */
+        cam[1].C = mat_apply_t(&cam[0].R, v3_mul(bdir, o.baseline));
+    }
+    if (fundamental_from_cameras(cam, &F) < 0) {
+        cli_error("synth", "internal error: could not form F from the cameras");
+        return CLI_FAILED;
+    }
+    C0v.v[0] = cam[0].C.x; C0v.v[1] = cam[0].C.y; C0v.v[2] = cam[0].C.z;
+    C1v.v[0] = cam[1].C.x; C1v.v[1] = cam[1].C.y; C1v.v[2] = cam[1].C.z;
+    rect_status = epr_rectify_calibrated(&cam[0].K, &cam[0].R, &C0v, &cam[1].K, &cam[1].R, &C1v,
+                                         NULL, &H0, &H1, &Rrect);
+
+    /* Matches: scene points seen by both cameras (not occluded), noisy,
+     * then a fraction replaced by random pairs. */
+    n = (size_t)o.count;
+    m = (epr_match *)malloc(n * sizeof *m);
+    truem = (epr_match *)malloc(n * sizeof *truem);
+    is_out = (unsigned char *)calloc(n, 1);
+    if (!m || !truem || !is_out) {
+        cli_error("synth", "out of memory");
+        goto done;
+    }
+    for (k = 0, tries = 0; k < n && tries < 200 * n; tries++) {
+        double x0 = rng_range(&r, 0, o.w - 1), y0 = rng_range(&r, 0, o.h - 1), x1, y1, t, t1;
+        v3 d0 = pixel_ray(&cam[0], x0, y0), X, d1;
+        if (scene_hit(&sc, cam[0].C, d0, &t, NULL) < 0)
+            continue;
+        X = v3_add(cam[0].C, v3_mul(d0, t));
+        if (!project(&cam[1], X, &x1, &y1) || x1 < 0 || y1 < 0 || x1 > o.w - 1 || y1 > o.h - 1)
+            continue;
+        d1 = v3_unit(v3_sub(X, cam[1].C));
+        if (scene_hit(&sc, cam[1].C, d1, &t1, NULL) < 0)
+            continue;
+        if (fabs(t1 - sqrt(v3_dot(v3_sub(X, cam[1].C), v3_sub(X, cam[1].C)))) > 1e-6 * (1.0 + t1))
+            continue;   /* occluded in the right view */
+        truem[k].x0 = x0; truem[k].y0 = y0; truem[k].x1 = x1; truem[k].y1 = y1;
+        k++;
+    }
+    if (k < n) {
+        cli_error("synth", "only %lu of %ld matches are visible in both views; "
+                  "try a smaller --rotation or --baseline", (unsigned long)k, o.count);
+        rc = CLI_FAILED;
+        goto done;
+    }
+    for (k = 0; k < n; k++) {
+        m[k].x0 = truem[k].x0 + o.noise * rng_gauss(&r);
+        m[k].y0 = truem[k].y0 + o.noise * rng_gauss(&r);
+        m[k].x1 = truem[k].x1 + o.noise * rng_gauss(&r);
+        m[k].y1 = truem[k].y1 + o.noise * rng_gauss(&r);
+    }
+    {
+        /* Exactly round(frac * n) outliers at random indices. */
+        size_t nout = (size_t)floor(o.outliers * (double)n + 0.5), placed = 0;
+        while (placed < nout) {
+            size_t idx = (size_t)(rng_uniform(&r) * (double)n);
+            if (idx >= n || is_out[idx])
+                continue;
+            is_out[idx] = 1;
+            m[idx].x0 = rng_range(&r, 0, o.w - 1);
+            m[idx].y0 = rng_range(&r, 0, o.h - 1);
+            m[idx].x1 = rng_range(&r, 0, o.w - 1);
+            m[idx].y1 = rng_range(&r, 0, o.h - 1);
+            placed++;
+        }
+    }
+
+    for (i = 0; i < 2; i++) {
+        if (cli_image_alloc(&img[i], o.w, o.h, 3, 8, err, sizeof err) != 0) {
+            cli_error("synth", "%s", err);
+            goto done;
+        }
+        render(&sc, &cam[i], &img[i]);
+    }
+
+    /* Everything is computed: only now touch the output directory. */
+    if (cli_make_dir(o.out, err, sizeof err) != 0) {
+        cli_error("synth", "%s", err);
+        rc = CLI_USAGE;
+        goto done;
+    }
+    {
+        static const char *names[2] = {"left.png", "right.png"};
+        for (i = 0; i < 2; i++) {
+            free(path);
+            path = cli_path_join(o.out, names[i]);
+            if (!path || cli_png_save(path, &img[i], err, sizeof err) != 0) {
+                cli_error("synth", "%s", path ? err : "out of memory");
+                goto done;
+            }
+        }
+        free(path);
+        path = cli_path_join(o.out, "matches.txt");
+        if (!path || write_matches(path, m, n, o.seed, err, sizeof err) != 0) {
+            cli_error("synth", "%s", path ? err : "out of memory");
+            goto done;
+        }
+        free(path);
+        path = cli_path_join(o.out, "truth.json");
+        if (!path || write_truth(path, &o, cam, &F, &H0, &H1, &Rrect, rect_status, is_out, truem, n,
+                                 err, sizeof err) != 0) {
+            cli_error("synth", "%s", path ? err : "out of memory");
+            goto done;
+        }
+    }
+    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json} "
+            "(%dx%d, %lu matches, %lu outliers)\n", o.out, o.w, o.h, (unsigned long)n,
+            (unsigned long)floor(o.outliers * (double)n + 0.5));
+    rc = CLI_OK;
+
+done:
+    free(path);
+    free(m);
+    free(truem);
+    free(is_out);
+    cli_image_free(&img[0]);
+    cli_image_free(&img[1]);
+    return rc;
 }
