@@ -1,3 +1,728 @@
-/* remap: in progress. */
+/* Fixed-point, row-streaming remap. Layers (see remap.h): plan (double, once)
+ * -> per-row span generator (exact projection every N pixels, integer spans)
+ * -> integer bilinear sampler over a table of source-row pointers, filled by
+ * the frame, pull or push driver. */
 #include "epirect/remap.h"
-typedef int epr_remap_placeholder;
+#include <math.h>
+#include <string.h>
+
+#define PLAN_MAGIC 0x52504d31u   /* "RPM1" */
+#define RING_MAGIC 0x52494e47u   /* "RING" */
+#define SPAN_CHUNK 64            /* spans generated per call (bounded scratch) */
+#define SAFE ((int32_t)EPR_REMAP_SAFE_MARGIN)
+/* Biased positions: 16.16 + SAFE px + 1/512 px so that (pos >> 8) is the
+ * position rounded to 1/256 px and always non-negative. */
+#define BIAS16 (((int32_t)SAFE << 16) + 128)
+
+typedef struct row_info {
+    int16_t y_first, y_last;   /* source rows read (y_first > y_last: none) */
+    int16_t u_lo, u_hi;        /* output columns that may read the source */
+    int16_t span;              /* N for this row */
+    int16_t emit_after;        /* push: emitted once this source row is in (-1: at once) */
+} row_info;
+
+/* One run of output pixels: position of pixel k is (x + k dx, y + k dy),
+ * biased 16.16 (BIAS16 added). interior: every tap of every pixel is inside
+ * the source, so the sampler can skip all border logic. */
+typedef struct span {
+    int32_t u0, n;
+    int32_t x, y, dx, dy;
+    int32_t interior;
+} span;
+
+struct epr_remap_plan {
+    uint32_t magic;
+    epr_remap_params p;
+    int bpp;                       /* bytes per pixel */
+    double g[9];                   /* output -> source, w > 0 over the output */
+    int ring_rows, window_rows, first_output_after, max_row_lag, min_span, max_span;
+    size_t bytes;
+    row_info *rows;                /* dst_height */
+    const unsigned char **tab;     /* src_height: row pointers for the current output row */
+    span *spans;                   /* SPAN_CHUNK scratch */
+};
+
+struct epr_remap_ring {
+    uint32_t magic;
+    epr_remap_plan *plan;
+    int rows;                      /* slots */
+    int next_y, next_v;
+    int32_t *tags;                 /* source row held by each slot, -1 none */
+    unsigned char *data;           /* rows * src_row_bytes */
+    unsigned char *out;            /* one output row */
+    size_t src_row_bytes;
+};
+
+static size_t align_up(size_t n) { return (n + 15u) & ~(size_t)15u; }
+
+static void *align_ptr(void *buf)
+{
+    uintptr_t a = (uintptr_t)buf;
+    return (void *)(unsigned char *)buf + ((16u - (a & 15u)) & 15u);
+}
+
+epr_status epr_pixel_size(epr_pixel_format format, int *bytes)
+{
+    if (!bytes) return EPR_ERR_NULL;
+    switch (format) {
+    case EPR_PIX_GRAY8: *bytes = 1; return EPR_OK;
+    case EPR_PIX_RGB8: *bytes = 3; return EPR_OK;
+    case EPR_PIX_RGBA8: *bytes = 4; return EPR_OK;
+    case EPR_PIX_GRAY16: *bytes = 2; return EPR_OK;
+    default: return EPR_ERR_ARG;
+    }
+}
+
+static int channels_of(epr_pixel_format f)
+{
+    return f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
+}
+
+epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
+                                    int dst_width, int dst_height, epr_pixel_format format)
+{
+    if (!p) return EPR_ERR_NULL;
+    memset(p, 0, sizeof *p);
+    p->src_width = src_width;
+    p->src_height = src_height;
+    p->dst_width = dst_width;
+    p->dst_height = dst_height;
+    p->format = format;
+    p->border = EPR_BORDER_CONSTANT;
+    p->max_ring_rows = 0;
+    p->max_error_px = 1.0 / 256.0;
+    return EPR_OK;
+}
+
+static epr_status check_params(const epr_remap_params *p, int *bpp)
+{
+    int c, i;
+    epr_status s;
+    if (!p) return EPR_ERR_NULL;
+    if (p->src_width < 1 || p->src_width > EPR_REMAP_MAX_SRC_DIM ||
+        p->src_height < 1 || p->src_height > EPR_REMAP_MAX_SRC_DIM ||
+        p->dst_width < 1 || p->dst_width > EPR_REMAP_MAX_DST_DIM ||
+        p->dst_height < 1 || p->dst_height > EPR_REMAP_MAX_DST_DIM)
+        return EPR_ERR_SIZE;
+    s = epr_pixel_size(p->format, bpp);
+    if (s != EPR_OK) return s;
+    if (p->border != EPR_BORDER_CONSTANT && p->border != EPR_BORDER_REPLICATE) return EPR_ERR_ARG;
+    if (p->max_ring_rows < 0) return EPR_ERR_SIZE;
+    if (!isfinite(p->max_error_px)) return EPR_ERR_NOT_FINITE;
+    if (p->max_error_px != 0.0 && (p->max_error_px < 1.0 / 512.0 || p->max_error_px > 1.0))
+        return EPR_ERR_ARG;
+    c = channels_of(p->format);
+    if (p->format != EPR_PIX_GRAY16)
+        for (i = 0; i < c; i++)
+            if (p->fill[i] > 255) return EPR_ERR_ARG;
+    return EPR_OK;
+}
+
+epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
+{
+    int bpp;
+    epr_status s;
+    if (!p || !bytes) return EPR_ERR_NULL;
+    s = check_params(p, &bpp);
+    if (s != EPR_OK) return s;
+    *bytes = 16 + align_up(sizeof(epr_remap_plan))
+           + align_up((size_t)p->dst_height * sizeof(row_info))
+           + align_up((size_t)p->src_height * sizeof(const unsigned char *))
+           + align_up(SPAN_CHUNK * sizeof(span));
+    return EPR_OK;
+}
+
+/* ---------------------------------------------------------------------------
+ * Span generator: exact projection at the span ends (one divide shared by
+ * x and y), 16.16 start and step in between. Deterministic: IEEE double with
+ * no contraction gives the same integers on every target.
+ * ------------------------------------------------------------------------ */
+
+static double clampd(double a, double lo, double hi) { return a < lo ? lo : a > hi ? hi : a; }
+
+static void project(const epr_remap_plan *pl, double u, double v, double *x, double *y)
+{
+    const double *g = pl->g;
+    double w = g[6] * u + g[7] * v + g[8];
+    double iw = 1.0 / w;
+    double lo = -(double)(SAFE - 1);
+    *x = clampd((g[0] * u + g[1] * v + g[2]) * iw, lo, (double)(pl->p.src_width - 1 + SAFE - 1));
+    *y = clampd((g[3] * u + g[4] * v + g[5]) * iw, lo, (double)(pl->p.src_height - 1 + SAFE - 1));
+}
+
+static int32_t to_fix16(double a) { return (int32_t)floor(a * 65536.0 + 0.5); }
+
+/* Spans of output row v starting at column *u (within [u_lo, u_hi]), at most
+ * SPAN_CHUNK; *u advances. Returns the number of spans written. */
+static int gen_spans(const epr_remap_plan *pl, int v, int *u, span *out)
+{
+    const row_info *ri = &pl->rows[v];
+    int k = 0, u0 = *u, n = ri->span;
+    double vd = (double)v, x0, y0, x1, y1;
+    int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
+    if (u0 > ri->u_hi) return 0;
+    project(pl, (double)u0, vd, &x0, &y0);
+    while (k < SPAN_CHUNK && u0 <= ri->u_hi) {
+        int len = ri->u_hi - u0 + 1;
+        int32_t fx0, fy0, dx, dy, xa, ya, xb, yb;
+        span *s = &out[k++];
+        if (len > n) len = n;
+        project(pl, (double)(u0 + len), vd, &x1, &y1);
+        fx0 = to_fix16(x0);
+        fy0 = to_fix16(y0);
+        dx = to_fix16((x1 - x0) / (double)len);
+        dy = to_fix16((y1 - y0) / (double)len);
+        s->u0 = u0;
+        s->n = len;
+        s->x = fx0 + BIAS16;
+        s->y = fy0 + BIAS16;
+        s->dx = dx;
+        s->dy = dy;
+        /* Integer part of the first and last pixel: stepping is linear, so
+         * these bound the whole span. */
+        xa = ((s->x >> 8) >> 8) - SAFE;
+        ya = ((s->y >> 8) >> 8) - SAFE;
+        xb = (((s->x + (len - 1) * dx) >> 8) >> 8) - SAFE;
+        yb = (((s->y + (len - 1) * dy) >> 8) >> 8) - SAFE;
+        s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
+                      xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
+        u0 += len;
+        x0 = x1;
+        y0 = y1;
+    }
+    *u = u0;
+    return k;
+}
+
+/* ---------------------------------------------------------------------------
+ * Sampler: bilinear with 8-bit weights, result = round-half-up of
+ * ((1-fy)((1-fx) p00 + fx p01) + fy((1-fx) p10 + fx p11)) with fx, fy in
+ * 1/256. Interior spans run a branch-free loop per format.
+ * ------------------------------------------------------------------------ */
+
+static void interior_gray8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
+    int32_t dx = s->dx, dy = s->dy, k, n = s->n;
+    for (k = 0; k < n; k++) {
+        uint32_t qx = (uint32_t)x >> 8, qy = (uint32_t)y >> 8;
+        int32_t fx = (int32_t)(qx & 255u), fy = (int32_t)(qy & 255u);
+        const unsigned char *r0 = tab[qy >> 8] + (qx >> 8);
+        const unsigned char *r1 = tab[(qy >> 8) + 1] + (qx >> 8);
+        int32_t top = ((int32_t)r0[0] << 8) + ((int32_t)r0[1] - r0[0]) * fx;
+        int32_t bot = ((int32_t)r1[0] << 8) + ((int32_t)r1[1] - r1[0]) * fx;
+        o[k] = (unsigned char)((top * 256 + (bot - top) * fy + 32768) >> 16);
+        x += dx;
+        y += dy;
+    }
+}
+
+#define INTERIOR_N8(NAME, C)                                                              \
+static void NAME(const span *s, const unsigned char *const *tab, unsigned char *o)       \
+{                                                                                         \
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);           \
+    int32_t dx = s->dx, dy = s->dy, k, c, n = s->n;                                       \
+    for (k = 0; k < n; k++, o += C) {                                                     \
+        uint32_t qx = (uint32_t)x >> 8, qy = (uint32_t)y >> 8;                            \
+        int32_t fx = (int32_t)(qx & 255u), fy = (int32_t)(qy & 255u);                     \
+        const unsigned char *r0 = tab[qy >> 8] + (qx >> 8) * C;                           \
+        const unsigned char *r1 = tab[(qy >> 8) + 1] + (qx >> 8) * C;                     \
+        for (c = 0; c < C; c++) {                                                         \
+            int32_t top = ((int32_t)r0[c] << 8) + ((int32_t)r0[c + C] - r0[c]) * fx;      \
+            int32_t bot = ((int32_t)r1[c] << 8) + ((int32_t)r1[c + C] - r1[c]) * fx;      \
+            o[c] = (unsigned char)((top * 256 + (bot - top) * fy + 32768) >> 16);         \
+        }                                                                                 \
+        x += dx;                                                                          \
+        y += dy;                                                                          \
+    }                                                                                     \
+}
+INTERIOR_N8(interior_rgb8, 3)
+INTERIOR_N8(interior_rgba8, 4)
+
+static void interior_gray16(const span *s, const unsigned char *const *tab, unsigned char *ob)
+{
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
+    int32_t dx = s->dx, dy = s->dy, k, n = s->n;
+    uint16_t *o = (uint16_t *)(void *)ob;
+    for (k = 0; k < n; k++) {
+        uint32_t qx = (uint32_t)x >> 8, qy = (uint32_t)y >> 8;
+        uint32_t fx = qx & 255u, fy = qy & 255u;
+        const uint16_t *r0 = (const uint16_t *)(const void *)tab[qy >> 8] + (qx >> 8);
+        const uint16_t *r1 = (const uint16_t *)(const void *)tab[(qy >> 8) + 1] + (qx >> 8);
+        /* Unsigned sum of non-negative terms: at most 65535 * 65536 + 32768 < 2^32. */
+        uint32_t top = r0[0] * (256u - fx) + r0[1] * fx;
+        uint32_t bot = r1[0] * (256u - fx) + r1[1] * fx;
+        o[k] = (uint16_t)((top * (256u - fy) + bot * fy + 32768u) >> 16);
+        x += dx;
+        y += dy;
+    }
+}
+
+/* Border-aware path: any pixel, taps outside the source take the fill value
+ * (constant) or the nearest edge pixel (replicate). Same arithmetic. */
+static void edge_span(const epr_remap_plan *pl, const span *s, const unsigned char *const *tab,
+                      unsigned char *o)
+{
+    const int C = channels_of(pl->p.format), bpp = pl->bpp;
+    const int sw = pl->p.src_width, sh = pl->p.src_height;
+    const int rep = pl->p.border == EPR_BORDER_REPLICATE;
+    const int wide = pl->p.format == EPR_PIX_GRAY16;
+    int32_t x = s->x, y = s->y, k;
+    for (k = 0; k < s->n; k++, o += bpp, x += s->dx, y += s->dy) {
+        int32_t qx = x >> 8, qy = y >> 8;
+        uint32_t fx = (uint32_t)qx & 255u, fy = (uint32_t)qy & 255u;
+        int32_t ix = (qx >> 8) - SAFE, iy = (qy >> 8) - SAFE;
+        int32_t xs[2], ys[2];
+        int inx[2], iny[2], c, a, b;
+        xs[0] = ix; xs[1] = ix + 1; ys[0] = iy; ys[1] = iy + 1;
+        for (a = 0; a < 2; a++) {
+            if (rep) {
+                xs[a] = xs[a] < 0 ? 0 : xs[a] >= sw ? sw - 1 : xs[a];
+                ys[a] = ys[a] < 0 ? 0 : ys[a] >= sh ? sh - 1 : ys[a];
+                inx[a] = iny[a] = 1;
+            } else {
+                inx[a] = xs[a] >= 0 && xs[a] < sw;
+                iny[a] = ys[a] >= 0 && ys[a] < sh;
+            }
+        }
+        if (!rep && !((inx[0] || inx[1]) && (iny[0] || iny[1]))) {
+            /* No tap inside: exactly the fill value. */
+            for (c = 0; c < C; c++) {
+                if (wide) ((uint16_t *)(void *)o)[c] = pl->p.fill[c];
+                else o[c] = (unsigned char)pl->p.fill[c];
+            }
+            continue;
+        }
+        for (c = 0; c < C; c++) {
+            uint32_t t[2][2], top, bot;
+            for (a = 0; a < 2; a++)
+                for (b = 0; b < 2; b++) {
+                    if (iny[a] && inx[b]) {
+                        if (wide) t[a][b] = ((const uint16_t *)(const void *)tab[ys[a]])[xs[b]];
+                        else t[a][b] = tab[ys[a]][xs[b] * C + c];
+                    } else {
+                        t[a][b] = pl->p.fill[c];
+                    }
+                }
+            top = t[0][0] * (256u - fx) + t[0][1] * fx;
+            bot = t[1][0] * (256u - fx) + t[1][1] * fx;
+            if (wide) ((uint16_t *)(void *)o)[c] = (uint16_t)((top * (256u - fy) + bot * fy + 32768u) >> 16);
+            else o[c] = (unsigned char)((top * (256u - fy) + bot * fy + 32768u) >> 16);
+        }
+    }
+}
+
+static void fill_pixels(const epr_remap_plan *pl, unsigned char *o, int n)
+{
+    const int C = channels_of(pl->p.format);
+    int k, c;
+    if (n <= 0) return;
+    if (pl->p.format == EPR_PIX_GRAY16) {
+        uint16_t *w = (uint16_t *)(void *)o;
+        for (k = 0; k < n; k++) w[k] = pl->p.fill[0];
+        return;
+    }
+    if (C == 1) {
+        memset(o, pl->p.fill[0], (size_t)n);
+        return;
+    }
+    for (k = 0; k < n; k++, o += C)
+        for (c = 0; c < C; c++) o[c] = (unsigned char)pl->p.fill[c];
+}
+
+/* Output row v from pl->tab (entries y_first..y_last valid). */
+static void sample_row(const epr_remap_plan *pl, int v, unsigned char *dst)
+{
+    const row_info *ri = &pl->rows[v];
+    const int bpp = pl->bpp;
+    const unsigned char *const *tab = pl->tab;
+    int u = ri->u_lo, i, n;
+    fill_pixels(pl, dst, ri->u_lo);
+    while ((n = gen_spans(pl, v, &u, pl->spans)) > 0) {
+        for (i = 0; i < n; i++) {
+            const span *s = &pl->spans[i];
+            unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
+            if (!s->interior) edge_span(pl, s, tab, o);
+            else if (pl->p.format == EPR_PIX_GRAY8) interior_gray8(s, tab, o);
+            else if (pl->p.format == EPR_PIX_RGB8) interior_rgb8(s, tab, o);
+            else if (pl->p.format == EPR_PIX_RGBA8) interior_rgba8(s, tab, o);
+            else interior_gray16(s, tab, o);
+        }
+    }
+    if (ri->u_hi >= ri->u_lo)
+        fill_pixels(pl, dst + (size_t)(ri->u_hi + 1) * (size_t)bpp, pl->p.dst_width - 1 - ri->u_hi);
+    else
+        fill_pixels(pl, dst + (size_t)ri->u_lo * (size_t)bpp, pl->p.dst_width - ri->u_lo);
+}
+
+/* ---------------------------------------------------------------------------
+ * Plan
+ * ------------------------------------------------------------------------ */
+
+static epr_status invert3(const double *a, double *o)
+{
+    double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
+    double det = a[0] * c0 + a[1] * c1 + a[2] * c2, mx = 0.0, id;
+    int i;
+    for (i = 0; i < 9; i++) if (fabs(a[i]) > mx) mx = fabs(a[i]);
+    if (!(mx > 0.0) || !(fabs(det) > 1e-12 * mx * mx * mx)) return EPR_ERR_SINGULAR;
+    id = 1.0 / det;
+    o[0] = c0 * id; o[1] = (a[2] * a[7] - a[1] * a[8]) * id; o[2] = (a[1] * a[5] - a[2] * a[4]) * id;
+    o[3] = c1 * id; o[4] = (a[0] * a[8] - a[2] * a[6]) * id; o[5] = (a[2] * a[3] - a[0] * a[5]) * id;
+    o[6] = c2 * id; o[7] = (a[1] * a[6] - a[0] * a[7]) * id; o[8] = (a[0] * a[4] - a[1] * a[3]) * id;
+    for (i = 0; i < 9; i++) if (!isfinite(o[i])) return EPR_ERR_SINGULAR;
+    return EPR_OK;
+}
+
+/* Columns u in [0, dst_width-1] of row v whose exact source position lies in
+ * the box [lo_x, hi_x] x [lo_y, hi_y]. With w > 0 each bound is a linear
+ * inequality in u, so the set is an interval. */
+static void row_interval(const epr_remap_plan *pl, double v, double lox, double hix,
+                         double loy, double hiy, int *ulo, int *uhi)
+{
+    const double *g = pl->g;
+    double lo = 0.0, hi = (double)(pl->p.dst_width - 1);
+    double ax = g[1] * v + g[2], ay = g[4] * v + g[5], aw = g[7] * v + g[8];
+    double cf[4][2];
+    int i;
+    /* a u + b >= 0 for each of: x - lox w, hix w - x, y - loy w, hiy w - y */
+    cf[0][0] = g[0] - lox * g[6]; cf[0][1] = ax - lox * aw;
+    cf[1][0] = hix * g[6] - g[0]; cf[1][1] = hix * aw - ax;
+    cf[2][0] = g[3] - loy * g[6]; cf[2][1] = ay - loy * aw;
+    cf[3][0] = hiy * g[6] - g[3]; cf[3][1] = hiy * aw - ay;
+    for (i = 0; i < 4; i++) {
+        double a = cf[i][0], b = cf[i][1];
+        if (a > 0.0) { double r = -b / a; if (r > lo) lo = r; }
+        else if (a < 0.0) { double r = -b / a; if (r < hi) hi = r; }
+        else if (b < 0.0) { lo = 1.0; hi = 0.0; }
+    }
+    if (!(lo <= hi)) { *ulo = 1; *uhi = 0; return; }
+    *ulo = (int)ceil(lo);
+    *uhi = (int)floor(hi);
+}
+
+/* Largest N <= EPR_REMAP_MAX_SPAN for which the chord error of x(u), y(u)
+ * over any N-pixel window of [ua, ub] is within budget: chord error
+ * <= N^2/8 max|f''|, and for f = (a + b u)/(c + d u),
+ * f'' = -2 d (b c - a d) / (c + d u)^3, largest where w is smallest. */
+static int row_span(const epr_remap_plan *pl, double v, int ua, int ub, double budget)
+{
+    const double *g = pl->g;
+    double ax = g[1] * v + g[2], ay = g[4] * v + g[5], c = g[7] * v + g[8], d = g[6];
+    double wa = c + d * ua, wb = c + d * ub, wmin = wa < wb ? wa : wb;
+    double kx = fabs(2.0 * d * (g[0] * c - ax * d)), ky = fabs(2.0 * d * (g[3] * c - ay * d));
+    double curv = (kx > ky ? kx : ky) / (wmin * wmin * wmin), n;
+    if (!(curv > 0.0)) return EPR_REMAP_MAX_SPAN;
+    n = floor(sqrt(8.0 * budget / curv));
+    if (!(n < (double)EPR_REMAP_MAX_SPAN)) return EPR_REMAP_MAX_SPAN;
+    return n < 1.0 ? 1 : (int)n;
+}
+
+epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
+                               void *buf, size_t bytes, epr_remap_plan **plan)
+{
+    epr_remap_plan *pl;
+    unsigned char *mem;
+    size_t need;
+    int bpp, i, v, running, sw, sh, dw, dh;
+    double ginv[9], wc[4], wmax, wmin, err, budget;
+    epr_status s;
+
+    if (!H || !p || !buf || !plan) return EPR_ERR_NULL;
+    s = epr_remap_plan_size(p, &need);
+    if (s != EPR_OK) return s;
+    if (bytes < need) return EPR_ERR_WORKSPACE;
+    (void)check_params(p, &bpp);
+    for (i = 0; i < 9; i++) if (!isfinite(H->m[i])) return EPR_ERR_NOT_FINITE;
+    s = invert3(H->m, ginv);
+    if (s != EPR_OK) return s;
+
+    sw = p->src_width; sh = p->src_height; dw = p->dst_width; dh = p->dst_height;
+    /* w over the output rectangle [0, dw] x [0, dh-1] (one column past the
+     * last pixel: the last span's far end is evaluated there). w is linear,
+     * so its sign is constant iff it is at the corners. */
+    wc[0] = ginv[8];
+    wc[1] = ginv[6] * dw + ginv[8];
+    wc[2] = ginv[7] * (dh - 1) + ginv[8];
+    wc[3] = ginv[6] * dw + ginv[7] * (dh - 1) + ginv[8];
+    if (wc[0] < 0.0) for (i = 0; i < 9; i++) ginv[i] = -ginv[i];
+    if (wc[0] < 0.0) for (i = 0; i < 4; i++) wc[i] = -wc[i];
+    wmax = wmin = wc[0];
+    for (i = 1; i < 4; i++) { if (wc[i] > wmax) wmax = wc[i]; if (wc[i] < wmin) wmin = wc[i]; }
+    if (!(wmin > 1e-9 * wmax)) return EPR_ERR_W_SIGN;
+
+    mem = (unsigned char *)align_ptr(buf);
+    pl = (epr_remap_plan *)(void *)mem;
+    memset(pl, 0, sizeof *pl);
+    pl->magic = PLAN_MAGIC;
+    pl->p = *p;
+    pl->bpp = bpp;
+    for (i = 0; i < 9; i++) pl->g[i] = ginv[i] / wmax;   /* w in (0, 1] */
+    pl->bytes = need;
+    mem += align_up(sizeof *pl);
+    pl->rows = (row_info *)(void *)mem;
+    mem += align_up((size_t)dh * sizeof(row_info));
+    pl->tab = (const unsigned char **)(void *)mem;
+    mem += align_up((size_t)sh * sizeof(const unsigned char *));
+    pl->spans = (span *)(void *)mem;
+    for (i = 0; i < sh; i++) pl->tab[i] = NULL;
+
+    err = p->max_error_px == 0.0 ? 1.0 / 256.0 : p->max_error_px;
+    /* Rounding of the start (2^-17) and of the step (2^-17 per pixel, at most
+     * MAX_SPAN - 1 steps) come off the budget for curvature. */
+    budget = err - (double)(EPR_REMAP_MAX_SPAN + 1) / 131072.0;
+
+    pl->ring_rows = 0;
+    pl->window_rows = 0;
+    pl->min_span = EPR_REMAP_MAX_SPAN;
+    pl->max_span = 1;
+    pl->first_output_after = 0;
+    pl->max_row_lag = 0;
+    running = -1;
+    for (v = 0; v < dh; v++) {
+        row_info *ri = &pl->rows[v];
+        int ulo, uhi, u, n, k, yf = sh, yl = -1;
+        if (p->border == EPR_BORDER_CONSTANT) {
+            /* 1 px beyond the region where any tap is inside: later pixels are
+             * decided by the integer positions, not by this double test. */
+            row_interval(pl, (double)v, -2.0, (double)sw + 1.0, -2.0, (double)sh + 1.0, &ulo, &uhi);
+        } else {
+            ulo = 0;
+            uhi = dw - 1;
+        }
+        ri->u_lo = (int16_t)ulo;
+        ri->u_hi = (int16_t)uhi;
+        ri->span = (int16_t)(uhi >= ulo ? row_span(pl, (double)v, ulo, uhi + 1, budget) : EPR_REMAP_MAX_SPAN);
+        if (uhi >= ulo) {
+            if (ri->span < pl->min_span) pl->min_span = ri->span;
+            if (ri->span > pl->max_span) pl->max_span = ri->span;
+        }
+        /* Rows the sampler will read: from the very spans it will use. */
+        u = ulo;
+        while ((n = gen_spans(pl, v, &u, pl->spans)) > 0) {
+            for (k = 0; k < n; k++) {
+                const span *sp = &pl->spans[k];
+                int32_t ya = ((sp->y >> 8) >> 8) - SAFE;
+                int32_t yb = (((sp->y + (sp->n - 1) * sp->dy) >> 8) >> 8) - SAFE;
+                int32_t lo = ya < yb ? ya : yb, hi = (ya < yb ? yb : ya) + 1;
+                if (p->border == EPR_BORDER_REPLICATE) {
+                    lo = lo < 0 ? 0 : lo >= sh ? sh - 1 : lo;
+                    hi = hi < 0 ? 0 : hi >= sh ? sh - 1 : hi;
+                } else {
+                    if (hi < 0 || lo > sh - 1) continue;   /* reads nothing */
+                    if (lo < 0) lo = 0;
+                    if (hi > sh - 1) hi = sh - 1;
+                }
+                if (lo < yf) yf = lo;
+                if (hi > yl) yl = hi;
+            }
+        }
+        if (yl < yf) { yf = 1; yl = 0; }   /* canonical empty range */
+        ri->y_first = (int16_t)yf;
+        ri->y_last = (int16_t)yl;
+        if (yl >= yf) {
+            if (yl > running) running = yl;
+            if (yl - yf + 1 > pl->window_rows) pl->window_rows = yl - yf + 1;
+            /* Push emits v once row `running` is in; the ring must then still
+             * hold y_first. */
+            if (running - yf + 1 > pl->ring_rows) pl->ring_rows = running - yf + 1;
+        }
+        ri->emit_after = (int16_t)running;
+        if (v == 0) pl->first_output_after = running + 1;
+        if (running - v > pl->max_row_lag) pl->max_row_lag = running - v;
+    }
+    if (pl->min_span > pl->max_span) pl->min_span = pl->max_span;
+    if (p->max_ring_rows > 0 && pl->ring_rows > p->max_ring_rows) {
+        pl->magic = 0;
+        return EPR_ERR_RING_LIMIT;
+    }
+    *plan = pl;
+    return EPR_OK;
+}
+
+static int plan_ok(const epr_remap_plan *pl) { return pl && pl->magic == PLAN_MAGIC; }
+
+static size_t src_row_bytes(const epr_remap_plan *pl)
+{
+    return (size_t)pl->p.src_width * (size_t)pl->bpp;
+}
+
+epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t *bytes)
+{
+    if (!plan || !bytes) return EPR_ERR_NULL;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
+    if (ring_rows < 0) return EPR_ERR_SIZE;
+    if (ring_rows == 0) ring_rows = plan->ring_rows;
+    *bytes = 16 + align_up(sizeof(epr_remap_ring))
+           + align_up((size_t)ring_rows * sizeof(int32_t))
+           + align_up((size_t)ring_rows * src_row_bytes(plan))
+           + align_up((size_t)plan->p.dst_width * (size_t)plan->bpp);
+    return EPR_OK;
+}
+
+epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
+{
+    if (!plan || !info) return EPR_ERR_NULL;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
+    info->ring_rows = plan->ring_rows;
+    info->window_rows = plan->window_rows;
+    info->first_output_after = plan->first_output_after;
+    info->max_row_lag = plan->max_row_lag;
+    info->min_span = plan->min_span;
+    info->max_span = plan->max_span;
+    info->plan_bytes = plan->bytes;
+    (void)epr_remap_ring_size(plan, 0, &info->ring_bytes);
+    info->src_row_bytes = src_row_bytes(plan);
+    info->dst_row_bytes = (size_t)plan->p.dst_width * (size_t)plan->bpp;
+    return EPR_OK;
+}
+
+epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, int *y_last)
+{
+    if (!plan || !y_first || !y_last) return EPR_ERR_NULL;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
+    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    *y_first = plan->rows[v].y_first;
+    *y_last = plan->rows[v].y_last;
+    return EPR_OK;
+}
+
+/* ---------------------------------------------------------------------------
+ * Drivers
+ * ------------------------------------------------------------------------ */
+
+static epr_status check_rows(const epr_remap_plan *pl, const void *ptr, size_t stride)
+{
+    if (stride < src_row_bytes(pl) && pl->p.src_height > 1) return EPR_ERR_SIZE;
+    if (pl->p.format == EPR_PIX_GRAY16 && (((uintptr_t)ptr & 1u) || (stride & 1u))) return EPR_ERR_ARG;
+    return EPR_OK;
+}
+
+epr_status epr_remap_frame(epr_remap_plan *plan, const void *src, size_t src_stride,
+                           void *dst, size_t dst_stride)
+{
+    const unsigned char *s = (const unsigned char *)src;
+    unsigned char *d = (unsigned char *)dst;
+    size_t drow;
+    int v, y;
+    epr_status st;
+    if (!plan || !src || !dst) return EPR_ERR_NULL;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
+    st = check_rows(plan, src, src_stride);
+    if (st != EPR_OK) return st;
+    drow = (size_t)plan->p.dst_width * (size_t)plan->bpp;
+    if (dst_stride < drow && plan->p.dst_height > 1) return EPR_ERR_SIZE;
+    if (plan->p.format == EPR_PIX_GRAY16 && (((uintptr_t)dst & 1u) || (dst_stride & 1u))) return EPR_ERR_ARG;
+    for (v = 0; v < plan->p.dst_height; v++) {
+        const row_info *ri = &plan->rows[v];
+        for (y = ri->y_first; y <= ri->y_last; y++) plan->tab[y] = s + (size_t)y * src_stride;
+        sample_row(plan, v, d + (size_t)v * dst_stride);
+    }
+    return EPR_OK;
+}
+
+epr_status epr_remap_pull_row(epr_remap_plan *plan, int v, epr_remap_src_row_fn src_row,
+                              void *user, void *dst_row)
+{
+    const row_info *ri;
+    int y;
+    if (!plan || !src_row || !dst_row) return EPR_ERR_NULL;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
+    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    if (plan->p.format == EPR_PIX_GRAY16 && ((uintptr_t)dst_row & 1u)) return EPR_ERR_ARG;
+    ri = &plan->rows[v];
+    for (y = ri->y_first; y <= ri->y_last; y++) {
+        const void *r = src_row(user, y);
+        if (!r) return EPR_ERR_RING_MISS;
+        if (plan->p.format == EPR_PIX_GRAY16 && ((uintptr_t)r & 1u)) return EPR_ERR_ARG;
+        plan->tab[y] = (const unsigned char *)r;
+    }
+    sample_row(plan, v, (unsigned char *)dst_row);
+    return EPR_OK;
+}
+
+epr_status epr_remap_ring_init(epr_remap_plan *plan, int ring_rows, void *buf, size_t bytes,
+                               epr_remap_ring **ring)
+{
+    epr_remap_ring *r;
+    unsigned char *mem;
+    size_t need;
+    int i;
+    epr_status s;
+    if (!plan || !buf || !ring) return EPR_ERR_NULL;
+    s = epr_remap_ring_size(plan, ring_rows, &need);
+    if (s != EPR_OK) return s;
+    if (bytes < need) return EPR_ERR_WORKSPACE;
+    if (ring_rows == 0) ring_rows = plan->ring_rows;
+    mem = (unsigned char *)align_ptr(buf);
+    r = (epr_remap_ring *)(void *)mem;
+    memset(r, 0, sizeof *r);
+    r->magic = RING_MAGIC;
+    r->plan = plan;
+    r->rows = ring_rows;
+    r->src_row_bytes = src_row_bytes(plan);
+    mem += align_up(sizeof *r);
+    r->tags = (int32_t *)(void *)mem;
+    mem += align_up((size_t)ring_rows * sizeof(int32_t));
+    r->data = mem;
+    mem += align_up((size_t)ring_rows * r->src_row_bytes);
+    r->out = mem;
+    for (i = 0; i < ring_rows; i++) r->tags[i] = -1;
+    *ring = r;
+    return EPR_OK;
+}
+
+static int ring_ok(const epr_remap_ring *r) { return r && r->magic == RING_MAGIC && plan_ok(r->plan); }
+
+epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot)
+{
+    if (!ring || !slot) return EPR_ERR_NULL;
+    if (!ring_ok(ring)) return EPR_ERR_ARG;
+    if (y != ring->next_y) return EPR_ERR_ORDER;
+    if (ring->rows == 0) return EPR_ERR_SIZE;
+    *slot = ring->data + (size_t)(y % ring->rows) * ring->src_row_bytes;
+    return EPR_OK;
+}
+
+epr_status epr_remap_push_row(epr_remap_ring *ring, int y, const void *row,
+                              epr_remap_emit_fn emit, void *user)
+{
+    epr_remap_plan *pl;
+    if (!ring || !emit) return EPR_ERR_NULL;
+    if (!ring_ok(ring)) return EPR_ERR_ARG;
+    pl = ring->plan;
+    if (y < 0 || y >= pl->p.src_height) return EPR_ERR_SIZE;
+    if (y != ring->next_y) return EPR_ERR_ORDER;
+    if (ring->rows > 0) {
+        int slot = y % ring->rows;
+        unsigned char *dst = ring->data + (size_t)slot * ring->src_row_bytes;
+        if (row && row != dst) memcpy(dst, row, ring->src_row_bytes);
+        ring->tags[slot] = y;
+    }
+    ring->next_y = y + 1;
+    while (ring->next_v < pl->p.dst_height && pl->rows[ring->next_v].emit_after <= y) {
+        int v = ring->next_v, r;
+        const row_info *ri = &pl->rows[v];
+        epr_status s;
+        for (r = ri->y_first; r <= ri->y_last; r++) {
+            int slot;
+            if (ring->rows == 0) return EPR_ERR_RING_MISS;
+            slot = r % ring->rows;
+            if (ring->tags[slot] != r) return EPR_ERR_RING_MISS;
+            pl->tab[r] = ring->data + (size_t)slot * ring->src_row_bytes;
+        }
+        sample_row(pl, v, ring->out);
+        ring->next_v = v + 1;
+        s = emit(user, v, ring->out);
+        if (s < 0) return s;
+    }
+    return EPR_OK;
+}
+
+epr_status epr_remap_ring_emitted(const epr_remap_ring *ring, int *rows)
+{
+    if (!ring || !rows) return EPR_ERR_NULL;
+    if (!ring_ok(ring)) return EPR_ERR_ARG;
+    *rows = ring->next_v;
+    return EPR_OK;
+}

@@ -1,5 +1,181 @@
-/* epirect — remap module (in progress). */
+/* epirect — fixed-point, row-streaming remap: warp an image under a
+ * homography from a bounded ring of source rows.
+ *
+ * H maps input (source) pixels to output pixels, x_out ~ H x_in; the plan
+ * inverts it. Pixel centres at integer coordinates, (0, 0) the top-left
+ * pixel. Bilinear interpolation.
+ *
+ * Three layers, kept apart so that another coordinate generator (lens
+ * distortion, polar rectification) can later feed the same sampler and ring:
+ *   1. the plan (built once per homography and sizes, in double): for every
+ *      output row, the source rows it reads, the span length N and the
+ *      output columns that can touch the source;
+ *   2. the per-row span generator: for output row v it evaluates the exact
+ *      projective source position every N pixels and emits integer spans
+ *      (16.16 start + 16.16 step) — no per-pixel divide;
+ *   3. the integer sampler (positions rounded to 1/256 px, 8-bit bilinear
+ *      weights, round-half-up of the exact weighted sum) over a table of
+ *      source-row pointers, which the drivers fill from a frame (whole
+ *      frame), a callback (pull) or a tagged ring (push).
+ *
+ * Accuracy: N is chosen per row so that the 16.16 stepped position differs
+ * from the exact double projection by at most params.max_error_px (default
+ * 1/256 px) for every output pixel whose source position lies within
+ * EPR_REMAP_SAFE_MARGIN px of the source (always true for pixels that read
+ * the source in constant-border mode). The sampler then rounds the position
+ * to 1/256 px: total position error <= 1/256 + 1/512 px.
+ *
+ * Memory: plan (epr_remap_plan_size) + ring (epr_remap_ring_size), both in
+ * caller buffers; nothing else. A plan holds scratch used while a row is
+ * produced, so one plan serves one driver call at a time (not re-entrant).
+ */
 #ifndef EPIRECT_REMAP_H
 #define EPIRECT_REMAP_H
+
+#include <stddef.h>
+#include <stdint.h>
 #include "epirect/status.h"
+#include "epirect/mat3.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Largest source width/height (keeps 16.16 positions plus margin in int32). */
+#define EPR_REMAP_MAX_SRC_DIM 8192
+/* Largest output width/height. */
+#define EPR_REMAP_MAX_DST_DIM 16384
+/* Source positions are clamped to this many px beyond the source before
+ * stepping (replicate mode: pixels further out than this get an
+ * approximate, still in-bounds, edge value). */
+#define EPR_REMAP_SAFE_MARGIN 4096
+/* Longest span (pixels between exact evaluations). */
+#define EPR_REMAP_MAX_SPAN 128
+
+typedef enum epr_pixel_format {
+    EPR_PIX_GRAY8 = 0,   /* 1 byte per pixel */
+    EPR_PIX_RGB8 = 1,    /* 3 interleaved bytes */
+    EPR_PIX_RGBA8 = 2,   /* 4 interleaved bytes (alpha interpolated like colour) */
+    EPR_PIX_GRAY16 = 3   /* one uint16_t in native byte order (raw sensor data) */
+} epr_pixel_format;
+
+typedef enum epr_border {
+    EPR_BORDER_CONSTANT = 0,   /* taps outside the source take the fill value */
+    EPR_BORDER_REPLICATE = 1   /* taps outside are clamped to the nearest edge pixel */
+} epr_border;
+
+typedef struct epr_remap_params {
+    int src_width, src_height;   /* 1..EPR_REMAP_MAX_SRC_DIM */
+    int dst_width, dst_height;   /* 1..EPR_REMAP_MAX_DST_DIM */
+    epr_pixel_format format;
+    epr_border border;
+    uint16_t fill[4];            /* per channel; <= 255 for 8-bit formats */
+    int max_ring_rows;           /* 0: no limit; else plan refuses a larger ring */
+    double max_error_px;         /* stepping error bound, px; 0: 1/256. Range [1/512, 1] */
+} epr_remap_params;
+
+/* Defaults: the given sizes and format, constant border, fill 0, no ring
+ * limit, max_error_px = 1/256. Does not validate the sizes (plan_init does). */
+epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
+                                    int dst_width, int dst_height, epr_pixel_format format);
+
+/* Bytes per pixel of a format (1, 3, 4 or 2). EPR_ERR_ARG for an unknown one. */
+epr_status epr_pixel_size(epr_pixel_format format, int *bytes);
+
+typedef struct epr_remap_plan epr_remap_plan;   /* lives in the caller's buffer */
+
+/* Bytes of plan buffer needed for these params (depends on sizes only, so
+ * it can be asked before the homography is known). Any alignment is fine:
+ * the plan aligns itself inside the buffer. Errors: NULL, SIZE, ARG. */
+epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes);
+
+/* Build a plan for H (source -> output) in buf[bytes]. *plan points into buf.
+ * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (H or max_error_px), EPR_ERR_SIZE,
+ * EPR_ERR_ARG (format, border, fill, error bound), EPR_ERR_WORKSPACE (bytes too small),
+ * EPR_ERR_SINGULAR (H not invertible), EPR_ERR_W_SIGN (w of the inverse
+ * mapping is zero or changes sign over the output rectangle [0, W] x [0, H-1]
+ * — the horizon is in view), EPR_ERR_RING_LIMIT (ring_rows > max_ring_rows). */
+epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
+                               void *buf, size_t bytes, epr_remap_plan **plan);
+
+typedef struct epr_remap_info {
+    int ring_rows;         /* push: source rows the ring must hold (exact for this plan) */
+    int window_rows;       /* largest source-row range one output row reads (pull/frame) */
+    int first_output_after;/* push: source rows fed before output row 0 is emitted */
+    int max_row_lag;       /* push: max over v of (last source row needed so far) - v */
+    int min_span, max_span;/* span length N over the rows (pixels per exact evaluation) */
+    size_t plan_bytes;     /* = epr_remap_plan_size */
+    size_t ring_bytes;     /* = epr_remap_ring_size(plan, 0) */
+    size_t src_row_bytes;  /* packed bytes of one source row in the ring */
+    size_t dst_row_bytes;  /* bytes of one output row */
+} epr_remap_info;
+
+/* Figures of a built plan. */
+epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info);
+
+/* Source rows [*y_first, *y_last] that output row v reads (*y_first > *y_last
+ * when it reads none: the row is all fill). Errors: NULL, SIZE (v out of range). */
+epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, int *y_last);
+
+/* ---- whole frame ---- */
+
+/* Warp a whole frame: src rows at src + y * src_stride, output rows at
+ * dst + v * dst_stride (strides in bytes, at least one packed row; even and
+ * pointers 2-aligned for GRAY16). Errors: NULL, SIZE/ARG (stride, alignment). */
+epr_status epr_remap_frame(epr_remap_plan *plan, const void *src, size_t src_stride,
+                           void *dst, size_t dst_stride);
+
+/* ---- pull ---- */
+
+/* Returns a pointer to packed source row y (0 <= y < src_height), or NULL
+ * if it cannot (the driver then returns EPR_ERR_RING_MISS). */
+typedef const void *(*epr_remap_src_row_fn)(void *user, int y);
+
+/* Produce output row v into dst_row (dst_width pixels), calling src_row for
+ * each source row in epr_remap_row_range(v), ascending. Output rows may be
+ * produced in any order. Errors: NULL, SIZE, RING_MISS (callback NULL). */
+epr_status epr_remap_pull_row(epr_remap_plan *plan, int v, epr_remap_src_row_fn src_row,
+                              void *user, void *dst_row);
+
+/* ---- push (camera firmware) ---- */
+
+typedef struct epr_remap_ring epr_remap_ring;   /* lives in the caller's buffer */
+
+/* Called with each output row as soon as its source rows are in, in order
+ * v = 0, 1, ...; row (dst_width pixels, packed) is valid during the call.
+ * A negative return stops the push and is returned by epr_remap_push_row. */
+typedef epr_status (*epr_remap_emit_fn)(void *user, int v, const void *row);
+
+/* Bytes for a ring of ring_rows slots (0: the plan's ring_rows): slots,
+ * their row tags and one output row. */
+epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t *bytes);
+
+/* Set up a ring in buf[bytes] (ring_rows 0: the plan's figure; fewer is
+ * allowed and then fails with EPR_ERR_RING_MISS when a row has been
+ * overwritten — never stale data). The ring keeps a pointer to plan.
+ * Errors: NULL, SIZE (ring_rows < 0), WORKSPACE. */
+epr_status epr_remap_ring_init(epr_remap_plan *plan, int ring_rows, void *buf, size_t bytes,
+                               epr_remap_ring **ring);
+
+/* Zero-copy: *slot receives the ring slot where source row y (which must be
+ * the next row expected) can be written, e.g. by DMA, before
+ * epr_remap_push_row(ring, y, NULL, ...). Errors: NULL, ORDER, SIZE (a
+ * ring of 0 rows has no slots: push with row == NULL directly). */
+epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot);
+
+/* Feed source row y (rows must come in sensor order 0, 1, ..., src_height-1;
+ * anything else is EPR_ERR_ORDER). row: src_width packed pixels, copied into
+ * the ring; NULL means it was already written via epr_remap_ring_slot. Then
+ * every output row whose source rows are all in is produced and emitted.
+ * After row src_height-1 all output rows have been emitted.
+ * Errors: NULL, ORDER, SIZE, RING_MISS, or the emit callback's status. */
+epr_status epr_remap_push_row(epr_remap_ring *ring, int y, const void *row,
+                              epr_remap_emit_fn emit, void *user);
+
+/* Output rows emitted so far (the next v to be emitted). */
+epr_status epr_remap_ring_emitted(const epr_remap_ring *ring, int *rows);
+
+#ifdef __cplusplus
+}
+#endif
 #endif
