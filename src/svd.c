@@ -1,3 +1,287 @@
-/* svd: in progress. */
+/* svd: one-sided cyclic Jacobi SVD (Hestenes) and cyclic Jacobi symmetric
+ * eigen-decomposition, for at most EPR_SVD_MAX_COLS columns.
+ *
+ * Both solvers first scale the input by a power of two (exact) so that its
+ * largest entry lies in [0.5, 1): sums of squares can then neither overflow
+ * nor lose everything to underflow, whatever the caller's units. The scale
+ * is put back on the singular values / eigenvalues at the end.
+ */
 #include "epirect/svd.h"
-typedef int epr_svd_placeholder;
+#include <float.h>
+#include <limits.h>
+#include <math.h>
+#include <stddef.h>
+
+/* Beyond this |zeta|, zeta^2 would overflow; tan(theta) ~ 1/(2 zeta) there. */
+static const double k_big_zeta = 1e150;
+/* In unit-scaled units, a column of norm <= k_tiny_col has squares near the
+ * underflow threshold: its direction and its dot products are unreliable, so
+ * it is left out of the rotations, its singular value returned as 0 and its
+ * U column rebuilt by completion. The error this allows is <= 1e-140 times the
+ * largest entry, far below rounding. */
+static const double k_tiny_col = 1e-140;
+static const double k_tiny_col2 = 1e-280;
+
+static int all_finite(const double *x, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+/* Power-of-two exponent e with max |x| * 2^-e in [0.5, 1); 0 for all zeros. */
+static int unit_exponent(const double *x, size_t n)
+{
+    double mx = 0.0;
+    size_t i;
+    int e = 0;
+    for (i = 0; i < n; i++)
+        if (fabs(x[i]) > mx) mx = fabs(x[i]);
+    if (mx == 0.0) return 0;
+    (void)frexp(mx, &e);
+    return e;
+}
+
+/* Smaller root of t^2 + 2 zeta t - 1 = 0: tan of the Jacobi angle (|t| <= 1). */
+static double jacobi_tan(double zeta)
+{
+    double az = fabs(zeta), t;
+    if (az > k_big_zeta) t = 0.5 / az;
+    else t = 1.0 / (az + sqrt(1.0 + az * az));
+    return zeta < 0.0 ? -t : t;
+}
+
+static double col_dot(const double *a, size_t m, size_t n, size_t p, size_t q)
+{
+    double acc = 0.0;
+    size_t i;
+    for (i = 0; i < m; i++) acc += a[i * n + p] * a[i * n + q];
+    return acc;
+}
+
+static void swap_cols(double *a, size_t rows, size_t n, size_t p, size_t q)
+{
+    size_t i;
+    for (i = 0; i < rows; i++) {
+        double t = a[i * n + p];
+        a[i * n + p] = a[i * n + q];
+        a[i * n + q] = t;
+    }
+}
+
+/* Replace column j of U (m x n) by a unit vector orthogonal to the columns
+ * flagged in good[]. The start is the basis vector e_k whose row k of the
+ * good columns has the smallest norm: its residual^2 is >= 1 - (n-1)/m >= 1/m,
+ * so Gram-Schmidt (two passes, for orthogonality to rounding) cannot cancel. */
+static void complete_column(double *u, size_t m, size_t n, size_t j, const int *good)
+{
+    size_t i, k, best = 0, pass;
+    double best_r = 0.0, nrm;
+    for (i = 0; i < m; i++) {
+        double r = 0.0;
+        for (k = 0; k < n; k++)
+            if (good[k]) r += u[i * n + k] * u[i * n + k];
+        if (i == 0 || r < best_r) { best_r = r; best = i; }
+    }
+    for (i = 0; i < m; i++) u[i * n + j] = (i == best) ? 1.0 : 0.0;
+    for (pass = 0; pass < 2; pass++) {
+        for (k = 0; k < n; k++) {
+            double d;
+            if (!good[k] || k == j) continue;
+            d = col_dot(u, m, n, k, j);
+            for (i = 0; i < m; i++) u[i * n + j] -= d * u[i * n + k];
+        }
+    }
+    nrm = sqrt(col_dot(u, m, n, j, j));
+    for (i = 0; i < m; i++) u[i * n + j] /= nrm;
+}
+
+epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
+                          int max_sweeps, int *sweeps)
+{
+    size_t M, N, i, j, p, q;
+    int e, sweep, cap, converged = 0;
+    double tol;
+    int good[EPR_SVD_MAX_COLS];
+
+    if (!a || !s || !v) return EPR_ERR_NULL;
+    if (n < 1 || n > EPR_SVD_MAX_COLS || m < n || m > INT_MAX / n) return EPR_ERR_SIZE;
+    if (max_sweeps < 0) return EPR_ERR_ARG;
+    M = (size_t)m;
+    N = (size_t)n;
+    if (!all_finite(a, M * N)) return EPR_ERR_NOT_FINITE;
+    cap = max_sweeps ? max_sweeps : EPR_SVD_MAX_SWEEPS;
+
+    e = unit_exponent(a, M * N);
+    for (i = 0; i < M * N; i++) a[i] = ldexp(a[i], -e);
+    for (i = 0; i < N * N; i++) v[i] = (i % (N + 1) == 0) ? 1.0 : 0.0;
+
+    /* Columns p, q count as orthogonal when |a_p.a_q| <= tol |a_p| |a_q|;
+     * the dot product's own rounding grows like sqrt(m) eps. */
+    tol = sqrt((double)M) * DBL_EPSILON;
+    if (tol < 1e-15) tol = 1e-15;
+
+    for (sweep = 0; sweep < cap && !converged; sweep++) {
+        int rotated = 0;
+        for (p = 0; p + 1 < N; p++) {
+            for (q = p + 1; q < N; q++) {
+                double alpha = col_dot(a, M, N, p, p);
+                double beta = col_dot(a, M, N, q, q);
+                double gamma = col_dot(a, M, N, p, q);
+                double zeta, t, c, sn;
+                if (alpha <= k_tiny_col2 || beta <= k_tiny_col2 || gamma == 0.0 ||
+                    fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta))
+                    continue;
+                rotated = 1;
+                zeta = (beta - alpha) / (2.0 * gamma);
+                t = jacobi_tan(zeta);
+                c = 1.0 / sqrt(1.0 + t * t);
+                sn = c * t;
+                for (i = 0; i < M; i++) {
+                    double x = a[i * N + p], y = a[i * N + q];
+                    a[i * N + p] = c * x - sn * y;
+                    a[i * N + q] = sn * x + c * y;
+                }
+                for (i = 0; i < N; i++) {
+                    double x = v[i * N + p], y = v[i * N + q];
+                    v[i * N + p] = c * x - sn * y;
+                    v[i * N + q] = sn * x + c * y;
+                }
+            }
+        }
+        if (!rotated) converged = 1;
+    }
+    if (sweeps) *sweeps = sweep;
+
+    for (j = 0; j < N; j++) s[j] = sqrt(col_dot(a, M, N, j, j));
+
+    /* Sort decreasing (selection sort: n <= 9), permuting U and V alike. */
+    for (j = 0; j + 1 < N; j++) {
+        size_t best = j;
+        for (p = j + 1; p < N; p++)
+            if (s[p] > s[best]) best = p;
+        if (best != j) {
+            double t = s[j]; s[j] = s[best]; s[best] = t;
+            swap_cols(a, M, N, j, best);
+            swap_cols(v, N, N, j, best);
+        }
+    }
+
+    /* Normalise U; rebuild the columns of (numerically) zero singular values. */
+    for (j = 0; j < N; j++) {
+        good[j] = s[j] > k_tiny_col;
+        if (!good[j]) {
+            s[j] = 0.0;
+            continue;
+        }
+        for (i = 0; i < M; i++) a[i * N + j] /= s[j];
+    }
+    for (j = 0; j < N; j++) {
+        if (good[j]) continue;
+        complete_column(a, M, N, j, good);
+        good[j] = 1;
+    }
+
+    for (j = 0; j < N; j++) {
+        s[j] = ldexp(s[j], e);
+        if (!isfinite(s[j])) return EPR_ERR_NOT_FINITE;
+    }
+    return converged ? EPR_OK : EPR_ERR_NO_CONVERGENCE;
+}
+
+epr_status epr_eig_sym(double *a, int n, double *w, double *v,
+                       int max_sweeps, int *sweeps)
+{
+    size_t N, i, j, p, q, r;
+    int e, sweep, cap, converged = 0;
+    double tol, floor_abs, fro = 0.0;
+
+    if (!a || !w || !v) return EPR_ERR_NULL;
+    if (n < 1 || n > EPR_SVD_MAX_COLS) return EPR_ERR_SIZE;
+    if (max_sweeps < 0) return EPR_ERR_ARG;
+    N = (size_t)n;
+    /* Only the upper triangle is part of the input. */
+    for (i = 0; i < N; i++)
+        for (j = i; j < N; j++)
+            if (!isfinite(a[i * N + j])) return EPR_ERR_NOT_FINITE;
+    cap = max_sweeps ? max_sweeps : EPR_SVD_MAX_SWEEPS;
+
+    /* Exponent from the upper triangle only, then mirror it (scaled). */
+    {
+        double mx = 0.0;
+        e = 0;
+        for (i = 0; i < N; i++)
+            for (j = i; j < N; j++)
+                if (fabs(a[i * N + j]) > mx) mx = fabs(a[i * N + j]);
+        if (mx > 0.0) (void)frexp(mx, &e);
+    }
+    for (i = 0; i < N; i++)
+        for (j = i; j < N; j++) {
+            double x = ldexp(a[i * N + j], -e);
+            a[i * N + j] = x;
+            a[j * N + i] = x;
+            fro += (i == j ? 1.0 : 2.0) * x * x;
+        }
+    fro = sqrt(fro);
+    for (i = 0; i < N * N; i++) v[i] = (i % (N + 1) == 0) ? 1.0 : 0.0;
+
+    /* Off-diagonal a_pq is negligible when tiny next to the geometric mean of
+     * its diagonal pair (relative accuracy, Demmel-Veselic), or far below the
+     * matrix norm (so exact zero eigenvalues still terminate). */
+    tol = (double)N * DBL_EPSILON;
+    floor_abs = fro * DBL_EPSILON * DBL_EPSILON;
+
+    for (sweep = 0; sweep < cap && !converged; sweep++) {
+        int rotated = 0;
+        for (p = 0; p + 1 < N; p++) {
+            for (q = p + 1; q < N; q++) {
+                double apq = a[p * N + q], theta, t, c, sn;
+                if (apq == 0.0 || fabs(apq) <= floor_abs ||
+                    fabs(apq) <= tol * sqrt(fabs(a[p * N + p])) * sqrt(fabs(a[q * N + q])))
+                    continue;
+                rotated = 1;
+                theta = (a[q * N + q] - a[p * N + p]) / (2.0 * apq);
+                t = jacobi_tan(theta);
+                c = 1.0 / sqrt(1.0 + t * t);
+                sn = c * t;
+                a[p * N + p] -= t * apq;
+                a[q * N + q] += t * apq;
+                a[p * N + q] = 0.0;
+                a[q * N + p] = 0.0;
+                for (r = 0; r < N; r++) {
+                    double x, y;
+                    if (r == p || r == q) continue;
+                    x = a[r * N + p];
+                    y = a[r * N + q];
+                    a[r * N + p] = a[p * N + r] = c * x - sn * y;
+                    a[r * N + q] = a[q * N + r] = sn * x + c * y;
+                }
+                for (r = 0; r < N; r++) {
+                    double x = v[r * N + p], y = v[r * N + q];
+                    v[r * N + p] = c * x - sn * y;
+                    v[r * N + q] = sn * x + c * y;
+                }
+            }
+        }
+        if (!rotated) converged = 1;
+    }
+    if (sweeps) *sweeps = sweep;
+
+    for (j = 0; j < N; j++) w[j] = a[j * N + j];
+    /* Sort increasing, permuting V's columns alike. */
+    for (j = 0; j + 1 < N; j++) {
+        size_t best = j;
+        for (p = j + 1; p < N; p++)
+            if (w[p] < w[best]) best = p;
+        if (best != j) {
+            double t = w[j]; w[j] = w[best]; w[best] = t;
+            swap_cols(v, N, N, j, best);
+        }
+    }
+    for (j = 0; j < N; j++) {
+        w[j] = ldexp(w[j], e);
+        if (!isfinite(w[j])) return EPR_ERR_NOT_FINITE;
+    }
+    return converged ? EPR_OK : EPR_ERR_NO_CONVERGENCE;
+}
