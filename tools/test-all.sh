@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Every test: host build + meson test (cmocka unit tests and the self-test),
+# Cortex-M4 cross build + meson test (the self-test under qemu mps2-an386),
+# then the firmware report (size, forbidden symbols, stack). Build dirs are
+# made fresh: build-ci-host and build-ci-m4 under BUILD_ROOT (default: the
+# source tree). Exit status is non-zero if any step failed; all steps run.
+#   bash tools/test-all.sh
+set -euo pipefail
+
+src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+root=${BUILD_ROOT:-$src}
+host=$root/build-ci-host
+m4=$root/build-ci-m4
+failed=()
+
+step() {  # step NAME COMMAND...: run, record a failure, keep going
+    local name=$1
+    shift
+    echo
+    echo "=== $name: $*"
+    if ! "$@"; then
+        echo "=== $name: FAILED"
+        failed+=("$name")
+        return 1
+    fi
+}
+
+rm -rf "$host" "$m4"
+
+if step "host setup" meson setup "$host" "$src" -Dtests=enabled -Dtool=enabled &&
+   step "host build" ninja -C "$host"; then
+    step "host test" meson test -C "$host" --print-errorlogs || true
+fi
+
+if step "m4 setup" meson setup "$m4" "$src" --cross-file "$src/tools/cross/cortex-m4.ini" &&
+   step "m4 build" ninja -C "$m4"; then
+    # -v: show the self-test's output from the target (per-module results,
+    # measured stack high-water).
+    step "m4 test (qemu)" meson test -C "$m4" --print-errorlogs -v || true
+    step "firmware report" bash "$src/tools/fw_report.sh" "$m4" || true
+fi
+
+echo
+if [ ${#failed[@]} -ne 0 ]; then
+    echo "test-all: FAILED: ${failed[*]}"
+    exit 1
+fi
+echo "test-all: all passed"
