@@ -1,3 +1,1094 @@
-/* rectify: in progress. */
+/* rectify: closed-form minimal rotations (eq. 9-11), a Levenberg-Marquardt
+ * refinement that keeps Hi = Knew Ri Ki^-1, gauge choice, framing and the
+ * quality figures. No heap, no globals; every buffer is on the stack and of
+ * fixed size except the caller's inlier mask.
+ *
+ * Model (uncalibrated): Ki = [fi 0 cx; 0 fi cy + dyi; 0 0 1] with (cx, cy)
+ * the image centre, Knew = [f0 0 cx; 0 f0 cy; 0 0 1], Gi = Knew Ri Ki^-1.
+ * The rectified F is [1 0 0]_x, so F = G1^T [1 0 0]_x G0.
+ * A rotation Rx(a) of BOTH cameras about the rectified x axis (the baseline)
+ * leaves F unchanged (Rx^T [i]_x Rx = [i]_x): that gauge is fixed during the
+ * refinement by giving camera 0 no x increment, and chosen afterwards to
+ * minimise distortion.
+ */
 #include "epirect/rectify.h"
-typedef int epr_rectify_placeholder;
+#include "epirect/rotation.h"
+#include "epirect/min_rotation.h"
+#include <math.h>
+#include <stddef.h>
+
+#define NP_MAX 8                 /* parameters of the largest model */
+static const double k_pi = 3.14159265358979323846;
+static const double k_diff_step = 1e-6;  /* central differences: rad, log f, dy/f */
+static const double k_max_dim = 1e6;
+
+/* ------------------------------------------------------------ helpers */
+
+static int finite_n(const double *x, int n)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
+}
+
+static void mul3(const epr_mat3 *a, const epr_mat3 *b, epr_mat3 *o)
+{
+    epr_mat3 t;
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            t.m[3 * r + c] = a->m[3 * r] * b->m[c] + a->m[3 * r + 1] * b->m[3 + c] +
+                             a->m[3 * r + 2] * b->m[6 + c];
+    *o = t;
+}
+
+static void transpose3(const epr_mat3 *a, epr_mat3 *o)
+{
+    epr_mat3 t;
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++) t.m[3 * c + r] = a->m[3 * r + c];
+    *o = t;
+}
+
+/* exp([w]_x) by Rodrigues; exact identity for w == 0 (no axis needed). */
+static void rot_exp(const double w[3], epr_mat3 *R)
+{
+    double t = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    double s, c1, x, y, z;
+    if (t < 1e-300) {
+        R->m[0] = 1; R->m[1] = 0; R->m[2] = 0;
+        R->m[3] = 0; R->m[4] = 1; R->m[5] = 0;
+        R->m[6] = 0; R->m[7] = 0; R->m[8] = 1;
+        return;
+    }
+    x = w[0] / t; y = w[1] / t; z = w[2] / t;
+    s = sin(t);
+    c1 = 1.0 - cos(t);
+    R->m[0] = 1 - c1 * (y * y + z * z); R->m[1] = -s * z + c1 * x * y;     R->m[2] = s * y + c1 * x * z;
+    R->m[3] = s * z + c1 * x * y;       R->m[4] = 1 - c1 * (x * x + z * z); R->m[5] = -s * x + c1 * y * z;
+    R->m[6] = -s * y + c1 * x * z;      R->m[7] = s * x + c1 * y * z;       R->m[8] = 1 - c1 * (x * x + y * y);
+}
+
+static void rot_x(double a, epr_mat3 *R)
+{
+    double w[3];
+    w[0] = a; w[1] = 0.0; w[2] = 0.0;
+    rot_exp(w, R);
+}
+
+/* Re-orthonormalise a rotation that has accumulated rounding (Gram-Schmidt
+ * on the rows), so long refinements stay on SO(3). */
+static void reorthonormalise(epr_mat3 *R)
+{
+    double *a = R->m, *b = R->m + 3, *c = R->m + 6, n, d;
+    n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    a[0] /= n; a[1] /= n; a[2] /= n;
+    d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    b[0] -= d * a[0]; b[1] -= d * a[1]; b[2] -= d * a[2];
+    n = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    b[0] /= n; b[1] /= n; b[2] /= n;
+    c[0] = a[1] * b[2] - a[2] * b[1];
+    c[1] = a[2] * b[0] - a[0] * b[2];
+    c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static void intrinsics(double f, double cx, double cy, epr_mat3 *K)
+{
+    K->m[0] = f;   K->m[1] = 0.0; K->m[2] = cx;
+    K->m[3] = 0.0; K->m[4] = f;   K->m[5] = cy;
+    K->m[6] = 0.0; K->m[7] = 0.0; K->m[8] = 1.0;
+}
+
+/* Inverse of an upper-triangular K (K[8] != 0 checked by the caller). */
+static epr_status inv_upper(const epr_mat3 *K, epr_mat3 *Ki)
+{
+    double a = K->m[0], b = K->m[1], c = K->m[2], d = K->m[4], e = K->m[5], g = K->m[8];
+    if (a == 0.0 || d == 0.0 || g == 0.0) return EPR_ERR_SINGULAR;
+    Ki->m[0] = 1.0 / a; Ki->m[1] = -b / (a * d); Ki->m[2] = (b * e - c * d) / (a * d * g);
+    Ki->m[3] = 0.0;     Ki->m[4] = 1.0 / d;      Ki->m[5] = -e / (d * g);
+    Ki->m[6] = 0.0;     Ki->m[7] = 0.0;          Ki->m[8] = 1.0 / g;
+    return EPR_OK;
+}
+
+static int is_upper_K(const epr_mat3 *K)
+{
+    return K->m[3] == 0.0 && K->m[6] == 0.0 && K->m[7] == 0.0 &&
+           K->m[0] > 0.0 && K->m[4] > 0.0 && K->m[8] > 0.0;
+}
+
+static void frob_normalise(epr_mat3 *F)
+{
+    double s = 0.0;
+    int i;
+    for (i = 0; i < 9; i++) s += F->m[i] * F->m[i];
+    s = sqrt(s);
+    if (s > 0.0)
+        for (i = 0; i < 9; i++) F->m[i] /= s;
+}
+
+/* F = G1^T [1 0 0]_x G0: x1^T F x0 = (G1 x1)_3 (G0 x0)_2 - (G1 x1)_2 (G0 x0)_3. */
+static void rectified_F(const epr_mat3 *G0, const epr_mat3 *G1, epr_mat3 *F)
+{
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            F->m[3 * r + c] = G1->m[6 + r] * G0->m[3 + c] - G1->m[3 + r] * G0->m[6 + c];
+}
+
+static double sampson_sq(const epr_mat3 *F, const epr_match *m)
+{
+    const double *f = F->m;
+    double fx0 = f[0] * m->x0 + f[1] * m->y0 + f[2];
+    double fx1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
+    double fx2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
+    double ft0 = f[0] * m->x1 + f[3] * m->y1 + f[6];
+    double ft1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
+    double num = m->x1 * fx0 + m->y1 * fx1 + fx2;
+    double den = fx0 * fx0 + fx1 * fx1 + ft0 * ft0 + ft1 * ft1;
+    if (!(den > 0.0)) return HUGE_VAL;
+    return num * num / den;
+}
+
+/* Signed Sampson residual (its square is the Sampson error). */
+static double sampson_signed(const epr_mat3 *F, const epr_match *m)
+{
+    const double *f = F->m;
+    double fx0 = f[0] * m->x0 + f[1] * m->y0 + f[2];
+    double fx1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
+    double fx2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
+    double ft0 = f[0] * m->x1 + f[3] * m->y1 + f[6];
+    double ft1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
+    double num = m->x1 * fx0 + m->y1 * fx1 + fx2;
+    double den = fx0 * fx0 + fx1 * fx1 + ft0 * ft0 + ft1 * ft1;
+    if (!(den > 0.0)) return 1e6;
+    return num / sqrt(den);
+}
+
+/* Rectified y of (x, y) under G; *ok = 0 when w <= 0 (behind the camera). */
+static double rect_y(const epr_mat3 *G, double x, double y, int *ok)
+{
+    double v = G->m[3] * x + G->m[4] * y + G->m[5];
+    double w = G->m[6] * x + G->m[7] * y + G->m[8];
+    if (!(w > 0.0)) { *ok = 0; return 0.0; }
+    return v / w;
+}
+
+/* ------------------------------------------------------------ the model */
+
+typedef struct model {
+    epr_mat3 R0, R1;
+    double f0, f1;      /* focal lengths (px) */
+    double dy1;         /* vertical principal-point offset of camera 1 (px) */
+} model;
+
+typedef struct setup {
+    const epr_match *m;
+    size_t n;
+    const unsigned char *mask;
+    double cx, cy;
+    int have_K;
+    epr_mat3 K0, K1;    /* fixed intrinsics when have_K */
+    unsigned free_flags;
+    int np;             /* parameters: 5 rotations (+ f0) (+ f1) (+ dy1) */
+    int idx_f0, idx_f1, idx_dy1;  /* -1 when absent */
+    epr_rectify_cost cost;
+} setup;
+
+typedef struct evalctx { epr_mat3 G0, G1, F; } evalctx;
+
+static void model_K(const setup *s, const model *md, epr_mat3 *K0, epr_mat3 *K1, epr_mat3 *Kn)
+{
+    if (s->have_K) {
+        *K0 = s->K0;
+        *K1 = s->K1;
+        *Kn = s->K0;
+        return;
+    }
+    intrinsics(md->f0, s->cx, s->cy, K0);
+    intrinsics(md->f1, s->cx, s->cy + md->dy1, K1);
+    *Kn = *K0;
+}
+
+static epr_status model_eval(const setup *s, const model *md, evalctx *e)
+{
+    epr_mat3 K0, K1, Kn, K0i, K1i, t;
+    epr_status st;
+    model_K(s, md, &K0, &K1, &Kn);
+    st = inv_upper(&K0, &K0i);
+    if (st != EPR_OK) return st;
+    st = inv_upper(&K1, &K1i);
+    if (st != EPR_OK) return st;
+    mul3(&Kn, &md->R0, &t);
+    mul3(&t, &K0i, &e->G0);
+    mul3(&Kn, &md->R1, &t);
+    mul3(&t, &K1i, &e->G1);
+    rectified_F(&e->G0, &e->G1, &e->F);
+    return EPR_OK;
+}
+
+/* Residual of match j; 0 on success, -1 if not computable (behind camera). */
+static int residual(const setup *s, const evalctx *e, const epr_match *m, double *r)
+{
+    if (s->cost == EPR_RECTIFY_COST_VERTICAL) {
+        int ok = 1;
+        double y0 = rect_y(&e->G0, m->x0, m->y0, &ok);
+        double y1 = rect_y(&e->G1, m->x1, m->y1, &ok);
+        if (!ok) return -1;
+        *r = y0 - y1;
+        return 0;
+    }
+    *r = sampson_signed(&e->F, m);
+    return 0;
+}
+
+/* md + delta: left-multiplied rotation increments (camera 0 has no x
+ * increment: the gauge), log-focal and offset increments. */
+static void model_step(const setup *s, const model *md, const double *d, model *out)
+{
+    double w[3];
+    epr_mat3 dR;
+    model o = *md;
+    w[0] = 0.0; w[1] = d[0]; w[2] = d[1];
+    rot_exp(w, &dR);
+    mul3(&dR, &md->R0, &o.R0);
+    w[0] = d[2]; w[1] = d[3]; w[2] = d[4];
+    rot_exp(w, &dR);
+    mul3(&dR, &md->R1, &o.R1);
+    reorthonormalise(&o.R0);
+    reorthonormalise(&o.R1);
+    if (s->idx_f0 >= 0) {
+        double g = exp(d[s->idx_f0]);
+        o.f0 = md->f0 * g;
+        o.f1 = md->f1 * g;
+    }
+    if (s->idx_f1 >= 0) o.f1 *= exp(d[s->idx_f1]);
+    else if (!s->have_K) o.f1 = o.f0;
+    if (s->idx_dy1 >= 0) o.dy1 = md->dy1 + d[s->idx_dy1] * md->f0;
+    *out = o;
+}
+
+/* Sum of squared residuals over the masked matches; HUGE_VAL if invalid. */
+static double model_cost(const setup *s, const model *md, size_t *count)
+{
+    evalctx e;
+    double sum = 0.0, r;
+    size_t j, c = 0;
+    if (model_eval(s, md, &e) != EPR_OK) return HUGE_VAL;
+    for (j = 0; j < s->n; j++) {
+        if (s->mask && !s->mask[j]) continue;
+        if (residual(s, &e, &s->m[j], &r) != 0) return HUGE_VAL;
+        sum += r * r;
+        c++;
+    }
+    if (count) *count = c;
+    return isfinite(sum) ? sum : HUGE_VAL;
+}
+
+/* Cholesky solve of the n x n SPD system A x = b (A destroyed). */
+static int chol_solve(double *A, double *b, int n)
+{
+    int i, j, k;
+    for (j = 0; j < n; j++) {
+        double d = A[j * n + j];
+        for (k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
+        if (!(d > 0.0)) return -1;
+        d = sqrt(d);
+        A[j * n + j] = d;
+        for (i = j + 1; i < n; i++) {
+            double v = A[i * n + j];
+            for (k = 0; k < j; k++) v -= A[i * n + k] * A[j * n + k];
+            A[i * n + j] = v / d;
+        }
+    }
+    for (i = 0; i < n; i++) {
+        double v = b[i];
+        for (k = 0; k < i; k++) v -= A[i * n + k] * b[k];
+        b[i] = v / A[i * n + i];
+    }
+    for (i = n - 1; i >= 0; i--) {
+        double v = b[i];
+        for (k = i + 1; k < n; k++) v -= A[k * n + i] * b[k];
+        b[i] = v / A[i * n + i];
+    }
+    return 0;
+}
+
+/* Levenberg-Marquardt from *md. Normal equations are accumulated per match
+ * (NP_MAX x NP_MAX), the Jacobian by central differences of the residual
+ * under 2 np perturbed models evaluated once per iteration.
+ * Returns 1 when converged, 0 when the iteration cap was hit, -1 when the
+ * start itself is invalid. */
+static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
+{
+    int np = s->np, it, i, k, converged = 0;
+    double lambda = 1e-3;
+    size_t cnt = 0;
+    double cost = model_cost(s, md, &cnt);
+    *iters = 0;
+    if (!(cost < HUGE_VAL) || cnt < (size_t)np + 1) return -1;
+    for (it = 0; it < max_it; it++) {
+        double JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX], A[NP_MAX * NP_MAX], dx[NP_MAX];
+        evalctx e0, ep[NP_MAX], em[NP_MAX];
+        size_t j;
+        int bad = 0, improved = 0;
+        double d[NP_MAX];
+        model trial;
+
+        if (model_eval(s, md, &e0) != EPR_OK) return -1;
+        for (k = 0; k < np; k++) {
+            model mp, mm;
+            for (i = 0; i < np; i++) d[i] = 0.0;
+            d[k] = k_diff_step;
+            model_step(s, md, d, &mp);
+            d[k] = -k_diff_step;
+            model_step(s, md, d, &mm);
+            if (model_eval(s, &mp, &ep[k]) != EPR_OK || model_eval(s, &mm, &em[k]) != EPR_OK)
+                return -1;
+        }
+        for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
+        for (i = 0; i < np; i++) Jtr[i] = 0.0;
+        for (j = 0; j < s->n && !bad; j++) {
+            double r, rp, rm, J[NP_MAX];
+            if (s->mask && !s->mask[j]) continue;
+            if (residual(s, &e0, &s->m[j], &r) != 0) { bad = 1; break; }
+            for (k = 0; k < np; k++) {
+                if (residual(s, &ep[k], &s->m[j], &rp) != 0 ||
+                    residual(s, &em[k], &s->m[j], &rm) != 0) { bad = 1; break; }
+                J[k] = (rp - rm) / (2.0 * k_diff_step);
+            }
+            if (bad) break;
+            for (k = 0; k < np; k++) {
+                Jtr[k] += J[k] * r;
+                for (i = 0; i <= k; i++) JtJ[k * np + i] += J[k] * J[i];
+            }
+        }
+        if (bad) return -1;
+        for (k = 0; k < np; k++)
+            for (i = 0; i < k; i++) JtJ[i * np + k] = JtJ[k * np + i];
+
+        *iters = it + 1;
+        /* Inner loop: raise lambda until a step lowers the cost. */
+        for (;;) {
+            double newcost, step2 = 0.0;
+            for (i = 0; i < np * np; i++) A[i] = JtJ[i];
+            for (k = 0; k < np; k++) {
+                A[k * np + k] += lambda * (JtJ[k * np + k] + 1e-12);
+                dx[k] = -Jtr[k];
+            }
+            if (chol_solve(A, dx, np) == 0) {
+                model_step(s, md, dx, &trial);
+                newcost = model_cost(s, &trial, NULL);
+                for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
+                if (newcost < cost) {
+                    double rel = (cost - newcost) / (cost > 0.0 ? cost : 1.0);
+                    *md = trial;
+                    cost = newcost;
+                    lambda = lambda * 0.1 > 1e-12 ? lambda * 0.1 : 1e-12;
+                    improved = 1;
+                    if (rel < 1e-10 || step2 < 1e-24) converged = 1;
+                    break;
+                }
+                if (step2 < 1e-24) { converged = 1; break; }
+            }
+            lambda *= 10.0;
+            if (lambda > 1e12) { converged = 1; break; }  /* no descent left: a minimum */
+        }
+        if (converged || !improved) { converged = 1; break; }
+    }
+    if (cost_out) *cost_out = cost;
+    return converged;
+}
+
+/* --------------------------------------------------------- closed form */
+
+/* Fraction 1 - r/d of the way from the farthest corner to the horizon line
+ * of the minimal rotation (see epipole_margin in rectify.h); 1 for an
+ * epipole at infinity. Returns < 0 for an epipole inside the image. */
+static double epipole_clearance(const epr_vec3 *e, int w, int h)
+{
+    double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1);
+    double ex = e->v[0], ey = e->v[1], ez = e->v[2];
+    double dx, dy, d, r = 0.0;
+    int i;
+    /* d = |e/ez - c| computed without dividing by a tiny ez. */
+    dx = ex - cx * ez;
+    dy = ey - cy * ez;
+    d = hypot(dx, dy);
+    if (d == 0.0) return -1.0;
+    if (fabs(ez) * 1e12 <= d) return 1.0;  /* at infinity */
+    dx /= d; dy /= d;
+    for (i = 0; i < 4; i++) {
+        double px = (i & 1) ? (w - 1) - cx : -cx;
+        double py = (i & 2) ? (h - 1) - cy : -cy;
+        double pr = px * dx + py * dy;
+        if (pr > r) r = pr;
+    }
+    d /= fabs(ez);
+    return 1.0 - r / d;
+}
+
+/* Closed-form start: eq. 9-11 minimal rotations with the current K, then the
+ * rotation of camera 1 about the (now common) x axis that aligns rows. */
+static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr_vec3 *e0,
+                                    const epr_vec3 *e1, model *md)
+{
+    epr_min_rotation_result mr0, mr1;
+    epr_mat3 K0, K1, Kn, E, t, Rx;
+    double A, C, beta;
+    epr_status st;
+    model_K(s, md, &K0, &K1, &Kn);
+    st = epr_min_rotation(e0, &K0, &mr0);
+    if (st != EPR_OK) return st;
+    st = epr_min_rotation(e1, &K1, &mr1);
+    if (st != EPR_OK) return st;
+    /* In normalised coordinates the turned pair has E' = R1 K1^T F K0 R0^T
+     * = [0 0 0; 0 B] with B ~ [-sin b, -cos b; cos b, -sin b] for the
+     * remaining rotation Rx(b) between the cameras; Rx(-b) on camera 1
+     * removes it. b is taken in (-pi/2, pi/2]: F's sign is unknown, and the
+     * other choice would turn camera 1 to look backwards. */
+    transpose3(&K1, &t);
+    mul3(&mr1.R, &t, &E);
+    mul3(&E, F, &E);
+    mul3(&E, &K0, &E);
+    transpose3(&mr0.R, &t);
+    mul3(&E, &t, &E);
+    A = 0.5 * (E.m[4] + E.m[8]);    /* ~ -lambda sin b */
+    C = 0.5 * (E.m[7] - E.m[5]);    /* ~  lambda cos b */
+    if (A == 0.0 && C == 0.0) return EPR_ERR_DEGENERATE;
+    beta = atan2(-A, C);
+    if (beta > 0.5 * k_pi) beta -= k_pi;
+    else if (beta <= -0.5 * k_pi) beta += k_pi;
+    rot_x(-beta, &Rx);
+    md->R0 = mr0.R;
+    mul3(&Rx, &mr1.R, &md->R1);
+    return EPR_OK;
+}
+
+/* --------------------------------------------------------- distortion */
+
+static int apply_pt(const epr_mat3 *H, double x, double y, double *u, double *v)
+{
+    double w = H->m[6] * x + H->m[7] * y + H->m[8];
+    if (!(w > 0.0)) return -1;
+    *u = (H->m[0] * x + H->m[1] * y + H->m[2]) / w;
+    *v = (H->m[3] * x + H->m[4] * y + H->m[5]) / w;
+    return 0;
+}
+
+static epr_status distortion(const epr_mat3 *H, int width, int height, double *orth, double *aspect)
+{
+    double W = width - 1.0, Hh = height - 1.0;
+    double px[4][2], pc[4][2], xv[2], yv[2], nx, ny, cosang, d1, d2, r;
+    int i;
+    const double mid[4][2] = {{0.5, 0.0}, {1.0, 0.5}, {0.5, 1.0}, {0.0, 0.5}};
+    const double cor[4][2] = {{0.0, 0.0}, {1.0, 0.0}, {1.0, 1.0}, {0.0, 1.0}};
+    for (i = 0; i < 4; i++) {
+        if (apply_pt(H, mid[i][0] * W, mid[i][1] * Hh, &px[i][0], &px[i][1]) != 0) return EPR_ERR_W_SIGN;
+        if (apply_pt(H, cor[i][0] * W, cor[i][1] * Hh, &pc[i][0], &pc[i][1]) != 0) return EPR_ERR_W_SIGN;
+    }
+    xv[0] = px[1][0] - px[3][0]; xv[1] = px[1][1] - px[3][1];
+    yv[0] = px[2][0] - px[0][0]; yv[1] = px[2][1] - px[0][1];
+    nx = hypot(xv[0], xv[1]);
+    ny = hypot(yv[0], yv[1]);
+    if (!(nx > 0.0) || !(ny > 0.0)) return EPR_ERR_DEGENERATE;
+    cosang = (xv[0] * yv[0] + xv[1] * yv[1]) / nx / ny;
+    if (cosang > 1.0) cosang = 1.0;
+    if (cosang < -1.0) cosang = -1.0;
+    *orth = fabs(90.0 - acos(cosang) * (180.0 / k_pi));
+    d1 = hypot(pc[0][0] - pc[2][0], pc[0][1] - pc[2][1]);
+    d2 = hypot(pc[1][0] - pc[3][0], pc[1][1] - pc[3][1]);
+    if (!(d1 > 0.0) || !(d2 > 0.0)) return EPR_ERR_DEGENERATE;
+    r = d1 / d2;
+    *aspect = r >= 1.0 ? r : 1.0 / r;
+    return EPR_OK;
+}
+
+epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
+                                     double *orthogonality_deg, double *aspect)
+{
+    double o, a;
+    epr_status st;
+    if (!H || !orthogonality_deg || !aspect) return EPR_ERR_NULL;
+    if (!finite_n(H->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    /* A homography is known up to scale: sign-normalise so w > 0 at the centre. */
+    {
+        epr_mat3 G = *H;
+        double wc = G.m[6] * 0.5 * (width - 1) + G.m[7] * 0.5 * (height - 1) + G.m[8];
+        int i;
+        if (wc < 0.0)
+            for (i = 0; i < 9; i++) G.m[i] = -G.m[i];
+        st = distortion(&G, width, height, &o, &a);
+    }
+    if (st != EPR_OK) return st;
+    *orthogonality_deg = o;
+    *aspect = a;
+    return EPR_OK;
+}
+
+epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
+                             const epr_match *m, size_t n, const unsigned char *mask,
+                             double *rms, double *max, size_t *count)
+{
+    size_t j, c = 0;
+    double sum = 0.0, mx = 0.0;
+    if (!H0 || !H1 || !rms || !max || (!m && n > 0)) return EPR_ERR_NULL;
+    if (!finite_n(H0->m, 9) || !finite_n(H1->m, 9)) return EPR_ERR_NOT_FINITE;
+    for (j = 0; j < n; j++) {
+        double v0, w0, v1, w1, d;
+        if (mask && !mask[j]) continue;
+        if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
+            return EPR_ERR_NOT_FINITE;
+        v0 = H0->m[3] * m[j].x0 + H0->m[4] * m[j].y0 + H0->m[5];
+        w0 = H0->m[6] * m[j].x0 + H0->m[7] * m[j].y0 + H0->m[8];
+        v1 = H1->m[3] * m[j].x1 + H1->m[4] * m[j].y1 + H1->m[5];
+        w1 = H1->m[6] * m[j].x1 + H1->m[7] * m[j].y1 + H1->m[8];
+        if (w0 == 0.0 || w1 == 0.0) return EPR_ERR_W_SIGN;
+        d = v0 / w0 - v1 / w1;
+        sum += d * d;
+        if (fabs(d) > mx) mx = fabs(d);
+        c++;
+    }
+    if (c == 0) return EPR_ERR_TOO_FEW_MATCHES;
+    *rms = sqrt(sum / (double)c);
+    *max = mx;
+    if (count) *count = c;
+    return EPR_OK;
+}
+
+epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                                  const epr_match *m, size_t n, const unsigned char *mask,
+                                  epr_rectify_quality *q)
+{
+    epr_status st;
+    epr_rectify_quality r;
+    if (!H0 || !H1 || !q) return EPR_ERR_NULL;
+    r.rms = 0.0;
+    r.max = 0.0;
+    if (n > 0) {
+        st = epr_rectify_error(H0, H1, m, n, mask, &r.rms, &r.max, NULL);
+        if (st != EPR_OK) return st;
+    }
+    st = epr_homography_distortion(H0, width, height, &r.orthogonality_deg[0], &r.aspect[0]);
+    if (st != EPR_OK) return st;
+    st = epr_homography_distortion(H1, width, height, &r.orthogonality_deg[1], &r.aspect[1]);
+    if (st != EPR_OK) return st;
+    *q = r;
+    return EPR_OK;
+}
+
+/* ------------------------------------------------------------ framing */
+
+/* Sign-normalise G so w > 0 at the image centre; fail if any corner has
+ * w <= 0 or if G mirrors (det < 0). */
+static epr_status orient(epr_mat3 *G, int w, int h)
+{
+    double cx = 0.5 * (w - 1), cy = 0.5 * (h - 1), det;
+    int i;
+    double wc = G->m[6] * cx + G->m[7] * cy + G->m[8];
+    if (wc < 0.0)
+        for (i = 0; i < 9; i++) G->m[i] = -G->m[i];
+    for (i = 0; i < 4; i++) {
+        double x = (i & 1) ? w - 1.0 : 0.0, y = (i & 2) ? h - 1.0 : 0.0;
+        if (!(G->m[6] * x + G->m[7] * y + G->m[8] > 0.0)) return EPR_ERR_W_SIGN;
+    }
+    if (epr_mat3_det(G, &det) != EPR_OK || !(det > 0.0)) return EPR_ERR_W_SIGN;
+    return EPR_OK;
+}
+
+/* Linear scale sqrt(|det J|) of G at (x, y): det J = det G / w^3. */
+static double local_scale(const epr_mat3 *G, double x, double y)
+{
+    double det = 0.0, w = G->m[6] * x + G->m[7] * y + G->m[8];
+    (void)epr_mat3_det(G, &det);
+    return sqrt(fabs(det / (w * w * w)));
+}
+
+static void bbox(const epr_mat3 *G, int w, int h, double b[4])
+{
+    int i;
+    b[0] = b[2] = HUGE_VAL;
+    b[1] = b[3] = -HUGE_VAL;
+    for (i = 0; i < 4; i++) {
+        double x = (i & 1) ? w - 1.0 : 0.0, y = (i & 2) ? h - 1.0 : 0.0, u = HUGE_VAL, v = HUGE_VAL;
+        if (apply_pt(G, x, y, &u, &v) != 0) u = v = HUGE_VAL;  /* caught by the finite check */
+        if (u < b[0]) b[0] = u;
+        if (u > b[1]) b[1] = u;
+        if (v < b[2]) b[2] = v;
+        if (v > b[3]) b[3] = v;
+    }
+}
+
+static void frame_mat(double s, double tx, double ty, const epr_mat3 *G, epr_mat3 *H)
+{
+    epr_mat3 A;
+    A.m[0] = s;   A.m[1] = 0.0; A.m[2] = tx;
+    A.m[3] = 0.0; A.m[4] = s;   A.m[5] = ty;
+    A.m[6] = 0.0; A.m[7] = 0.0; A.m[8] = 1.0;
+    mul3(&A, G, H);
+}
+
+epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
+                             int out_w, int out_h, int full,
+                             epr_mat3 *H0, epr_mat3 *H1, int *res_w, int *res_h)
+{
+    epr_mat3 g0, g1;
+    double b0[4], b1[4], s, ymin, ymax, sc0, sc1, cx, cy;
+    epr_status st;
+    if (!G0 || !G1 || !H0 || !H1) return EPR_ERR_NULL;
+    if (full && (!res_w || !res_h)) return EPR_ERR_NULL;
+    if (!finite_n(G0->m, 9) || !finite_n(G1->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (in_w < 2 || in_h < 2 || in_w > k_max_dim || in_h > k_max_dim) return EPR_ERR_SIZE;
+    if (out_w < 0 || out_h < 0 || out_w > k_max_dim || out_h > k_max_dim) return EPR_ERR_SIZE;
+    if (out_w == 0) out_w = in_w;
+    if (out_h == 0) out_h = in_h;
+    g0 = *G0;
+    g1 = *G1;
+    st = orient(&g0, in_w, in_h);
+    if (st != EPR_OK) return st;
+    st = orient(&g1, in_w, in_h);
+    if (st != EPR_OK) return st;
+    /* The same A (rows 2-3) goes on both images, so rows stay aligned. */
+    cx = 0.5 * (in_w - 1);
+    cy = 0.5 * (in_h - 1);
+    sc0 = local_scale(&g0, cx, cy);
+    sc1 = local_scale(&g1, cx, cy);
+    if (!(sc0 > 0.0) || !(sc1 > 0.0) || !isfinite(sc0) || !isfinite(sc1)) return EPR_ERR_DEGENERATE;
+    s = 2.0 / (sc0 + sc1);
+    bbox(&g0, in_w, in_h, b0);
+    bbox(&g1, in_w, in_h, b1);
+    if (!finite_n(b0, 4) || !finite_n(b1, 4)) return EPR_ERR_W_SIGN;
+    ymin = b0[2] < b1[2] ? b0[2] : b1[2];
+    ymax = b0[3] > b1[3] ? b0[3] : b1[3];
+    if (full) {
+        double wspan = (b0[1] - b0[0]) > (b1[1] - b1[0]) ? (b0[1] - b0[0]) : (b1[1] - b1[0]);
+        double hspan = ymax - ymin, cap_w = 8.0 * in_w, cap_h = 8.0 * in_h, rw, rh;
+        /* Cap the output so a near-degenerate pair cannot ask for a huge
+         * image: shrink s until both fit. */
+        if (s * wspan > cap_w - 1.0) s = (cap_w - 1.0) / wspan;
+        if (s * hspan > cap_h - 1.0) s = (cap_h - 1.0) / hspan;
+        rw = ceil(s * wspan - 1e-9) + 1.0;
+        rh = ceil(s * hspan - 1e-9) + 1.0;
+        frame_mat(s, -s * b0[0] + 0.5 * (rw - 1.0 - s * (b0[1] - b0[0])), -s * ymin, &g0, H0);
+        frame_mat(s, -s * b1[0] + 0.5 * (rw - 1.0 - s * (b1[1] - b1[0])), -s * ymin, &g1, H1);
+        *res_w = (int)rw;
+        *res_h = (int)rh;
+        return EPR_OK;
+    }
+    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (b0[0] + b0[1]), 0.5 * (out_h - 1) - 0.5 * s * (ymin + ymax),
+              &g0, H0);
+    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (b1[0] + b1[1]), 0.5 * (out_h - 1) - 0.5 * s * (ymin + ymax),
+              &g1, H1);
+    if (res_w) *res_w = out_w;
+    if (res_h) *res_h = out_h;
+    return EPR_OK;
+}
+
+/* ------------------------------------------------------------ gauge */
+
+/* Worse of the two images' orthogonality errors with both cameras turned
+ * by Rx(a) about the baseline; HUGE_VAL if an image would leave the view. */
+static double gauge_cost(const setup *s, const model *md, double a, int w, int h)
+{
+    model t = *md;
+    epr_mat3 Rx;
+    evalctx e;
+    double o0, o1, a0, a1;
+    rot_x(a, &Rx);
+    mul3(&Rx, &md->R0, &t.R0);
+    mul3(&Rx, &md->R1, &t.R1);
+    if (model_eval(s, &t, &e) != EPR_OK) return HUGE_VAL;
+    if (orient(&e.G0, w, h) != EPR_OK || orient(&e.G1, w, h) != EPR_OK) return HUGE_VAL;
+    if (distortion(&e.G0, w, h, &o0, &a0) != EPR_OK) return HUGE_VAL;
+    if (distortion(&e.G1, w, h, &o1, &a1) != EPR_OK) return HUGE_VAL;
+    /* Aspect as a small tie-break so flat orthogonality does not drift. */
+    return (o0 > o1 ? o0 : o1) + 1e-3 * (a0 + a1);
+}
+
+static void balance_gauge(const setup *s, model *md, int w, int h)
+{
+    double best = gauge_cost(s, md, 0.0, w, h), ba = 0.0, lo, hi;
+    int i;
+    epr_mat3 Rx;
+    const double step = k_pi / 180.0;
+    for (i = -80; i <= 80; i++) {
+        double c = gauge_cost(s, md, i * step, w, h);
+        if (c < best) { best = c; ba = i * step; }
+    }
+    /* Golden-section refinement within one grid step either side. */
+    lo = ba - step;
+    hi = ba + step;
+    for (i = 0; i < 40; i++) {
+        double m1 = hi - 0.6180339887498949 * (hi - lo), m2 = lo + 0.6180339887498949 * (hi - lo);
+        if (gauge_cost(s, md, m1, w, h) < gauge_cost(s, md, m2, w, h)) hi = m2;
+        else lo = m1;
+    }
+    if (gauge_cost(s, md, 0.5 * (lo + hi), w, h) <= best) ba = 0.5 * (lo + hi);
+    rot_x(ba, &Rx);
+    mul3(&Rx, &md->R0, &md->R0);
+    mul3(&Rx, &md->R1, &md->R1);
+}
+
+/* ------------------------------------------------------------ public */
+
+epr_status epr_rectify_params_default(epr_rectify_params *p)
+{
+    epr_status st;
+    if (!p) return EPR_ERR_NULL;
+    st = epr_ransac_params_default(&p->ransac);
+    if (st != EPR_OK) return st;
+    p->have_K = 0;
+    intrinsics(1.0, 0.0, 0.0, &p->K0);
+    p->K1 = p->K0;
+    p->focal = 0.0;
+    p->free_flags = 0u;
+    p->cost = EPR_RECTIFY_COST_SAMPSON;
+    p->start = EPR_RECTIFY_START_CLOSED_FORM;
+    p->max_iterations = 100;
+    p->refit_threshold = 1.5 * p->ransac.threshold;
+    p->balance_gauge = 1;
+    p->out_width = 0;
+    p->out_height = 0;
+    p->full = 0;
+    p->epipole_margin = EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN;
+    return EPR_OK;
+}
+
+static epr_status check_params(const epr_rectify_params *p)
+{
+    if (p->have_K) {
+        if (!finite_n(p->K0.m, 9) || !finite_n(p->K1.m, 9)) return EPR_ERR_NOT_FINITE;
+        if (!is_upper_K(&p->K0) || !is_upper_K(&p->K1)) return EPR_ERR_ARG;
+    }
+    if (!isfinite(p->focal) || !isfinite(p->refit_threshold) || !isfinite(p->epipole_margin))
+        return EPR_ERR_NOT_FINITE;
+    if (p->focal < 0.0 || p->max_iterations < 0 || p->max_iterations > 100000) return EPR_ERR_ARG;
+    if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
+    if (p->cost != EPR_RECTIFY_COST_SAMPSON && p->cost != EPR_RECTIFY_COST_VERTICAL) return EPR_ERR_ARG;
+    if (p->start != EPR_RECTIFY_START_CLOSED_FORM && p->start != EPR_RECTIFY_START_ZERO) return EPR_ERR_ARG;
+    if (p->free_flags & ~(EPR_RECTIFY_FREE_FOCAL1 | EPR_RECTIFY_FREE_CY1)) return EPR_ERR_ARG;
+    if (p->out_width < 0 || p->out_height < 0 || p->out_width > k_max_dim || p->out_height > k_max_dim)
+        return EPR_ERR_SIZE;
+    return EPR_OK;
+}
+
+static epr_status check_matches(const epr_match *m, size_t n)
+{
+    size_t j;
+    for (j = 0; j < n; j++)
+        if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
+            return EPR_ERR_NOT_FINITE;
+    return EPR_OK;
+}
+
+static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m, size_t n,
+                       const unsigned char *mask, int w, int h)
+{
+    int k = 5;
+    s->m = m;
+    s->n = n;
+    s->mask = mask;
+    s->cx = 0.5 * (w - 1);
+    s->cy = 0.5 * (h - 1);
+    s->have_K = p->have_K;
+    s->K0 = p->K0;
+    s->K1 = p->K1;
+    s->free_flags = p->have_K ? 0u : p->free_flags;
+    s->cost = p->cost;
+    s->idx_f0 = s->idx_f1 = s->idx_dy1 = -1;
+    if (!p->have_K) s->idx_f0 = k++;
+    if (s->free_flags & EPR_RECTIFY_FREE_FOCAL1) s->idx_f1 = k++;
+    if (s->free_flags & EPR_RECTIFY_FREE_CY1) s->idx_dy1 = k++;
+    s->np = k;
+}
+
+static void model_init(const setup *s, double f, model *md)
+{
+    (void)epr_mat3_identity(&md->R0);
+    md->R1 = md->R0;
+    md->f0 = s->have_K ? s->K0.m[0] : f;
+    md->f1 = s->have_K ? s->K1.m[0] : f;
+    md->dy1 = 0.0;
+}
+
+/* Homographies, F and quality of a model, framed. */
+static epr_status finish(const setup *s, const model *md, int w, int h, const epr_rectify_params *p,
+                         epr_rectify_result *out)
+{
+    evalctx e;
+    epr_mat3 K0, K1, Kn;
+    epr_status st;
+    st = model_eval(s, md, &e);
+    if (st != EPR_OK) return st;
+    st = epr_rectify_frame(&e.G0, &e.G1, w, h, p->out_width, p->out_height, p->full,
+                           &out->H0, &out->H1, &out->width, &out->height);
+    if (st != EPR_OK) return st;
+    rectified_F(&out->H0, &out->H1, &out->F);
+    frob_normalise(&out->F);
+    model_K(s, md, &K0, &K1, &Kn);
+    out->K0 = K0;
+    out->K1 = K1;
+    out->Knew = Kn;
+    out->R0 = md->R0;
+    out->R1 = md->R1;
+    out->focal = md->f0;
+    out->focal1 = md->f1;
+    return epr_rectify_quality_of(&out->H0, &out->H1, w, h, s->m, s->n, s->mask, &out->quality);
+}
+
+static size_t count_mask(const unsigned char *mask, size_t n)
+{
+    size_t j, c = 0;
+    for (j = 0; j < n; j++) c += mask ? (mask[j] != 0) : 1;
+    return c;
+}
+
+epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, size_t n,
+                                        int width, int height,
+                                        const epr_rectify_params *p,
+                                        unsigned char *inlier_mask,
+                                        epr_rectify_result *out)
+{
+    epr_vec3 e0, e1;
+    setup s;
+    model best, start_best;
+    double best_cost = HUGE_VAL, fbase, cost;
+    int best_conv = 0, best_it = 0, nstart, k, round;
+    double f_start[3];
+    epr_status st;
+    size_t n_in;
+
+    if (!F || !m || !p || !out) return EPR_ERR_NULL;
+    if (p->refit_threshold > 0.0 && !inlier_mask) return EPR_ERR_NULL;
+    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    if (!finite_n(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    st = check_params(p);
+    if (st != EPR_OK) return st;
+    st = check_matches(m, n);
+    if (st != EPR_OK) return st;
+    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    n_in = count_mask(inlier_mask, n);
+    setup_init(&s, p, m, n, inlier_mask, width, height);
+    if (n_in < 8 || n_in < (size_t)s.np + 2) return EPR_ERR_TOO_FEW_INLIERS;
+
+    st = epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL);
+    if (st != EPR_OK) return st;
+    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
+        epipole_clearance(&e1, width, height) < p->epipole_margin)
+        return EPR_ERR_EPIPOLE_IN_IMAGE;
+
+    /* Focal starts: the caller's, or max(w, h) and two multiples (the
+     * refinement's basin in f is wide but not unlimited). */
+    fbase = p->focal > 0.0 ? p->focal : (width > height ? width : height);
+    f_start[0] = fbase;
+    f_start[1] = 0.6 * fbase;
+    f_start[2] = 1.7 * fbase;
+    nstart = (p->focal > 0.0 || p->have_K) ? 1 : 3;
+
+    for (k = 0; k < nstart; k++) {
+        model md;
+        int it = 0, conv;
+        model_init(&s, f_start[k], &md);
+        if (p->start == EPR_RECTIFY_START_CLOSED_FORM) {
+            st = closed_form_start(&s, F, &e0, &e1, &md);
+            if (st != EPR_OK) return st;
+        }
+        if (k == 0) start_best = md;
+        conv = lm_refine(&s, &md, p->max_iterations, &it, &cost);
+        if (conv < 0) continue;
+        if (cost < best_cost) {
+            best_cost = cost;
+            best = md;
+            best_conv = conv;
+            best_it = it;
+        }
+    }
+    if (!(best_cost < HUGE_VAL)) {
+        best = start_best;
+        best_conv = 0;
+    }
+
+    /* Re-classify the matches with the refined model and refine again. */
+    if (best_conv && p->refit_threshold > 0.0) {
+        for (round = 0; round < 3; round++) {
+            evalctx e;
+            size_t j, changed = 0, cnt = 0;
+            double t2 = p->refit_threshold * p->refit_threshold;
+            int it = 0, conv;
+            model md = best;
+            if (model_eval(&s, &best, &e) != EPR_OK) break;
+            for (j = 0; j < n; j++) cnt += sampson_sq(&e.F, &m[j]) < t2;
+            if (cnt < 8 || cnt < (size_t)s.np + 2) break;
+            for (j = 0; j < n; j++) {
+                unsigned char v = sampson_sq(&e.F, &m[j]) < t2;
+                changed += v != inlier_mask[j];
+                inlier_mask[j] = v;
+            }
+            if (!changed) break;
+            conv = lm_refine(&s, &md, p->max_iterations, &it, &cost);
+            if (conv < 0) break;
+            best = md;
+            best_conv = conv;
+            best_it += it;
+            best_cost = cost;
+            if (!conv) break;
+        }
+    }
+
+    if (!best_conv) best = start_best;  /* documented: closed-form result */
+    if (p->balance_gauge) balance_gauge(&s, &best, width, height);
+
+    out->F_ransac = *F;
+    frob_normalise(&out->F_ransac);
+    st = finish(&s, &best, width, height, p, out);
+    if (st != EPR_OK) return st;
+    out->matches = n;
+    out->inliers = count_mask(inlier_mask, n);
+    out->iterations = best_it;
+    out->ransac_iterations = 0;
+    {
+        size_t c = 0;
+        double sum = model_cost(&s, &best, &c);
+        out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : 0.0;
+    }
+    return best_conv ? EPR_OK : EPR_WARN_NOT_CONVERGED;
+}
+
+epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
+                                    const epr_rectify_params *p,
+                                    unsigned char *inlier_mask,
+                                    epr_rectify_result *out)
+{
+    epr_fundamental_result fr;
+    epr_status st;
+    if (!m || !p || !inlier_mask || !out) return EPR_ERR_NULL;
+    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    st = check_params(p);
+    if (st != EPR_OK) return st;
+    st = check_matches(m, n);
+    if (st != EPR_OK) return st;
+    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    st = epr_fundamental_ransac(m, n, &p->ransac, inlier_mask, &fr);
+    if (EPR_FAILED(st)) return st;
+    st = epr_rectify_from_fundamental(&fr.F, m, n, width, height, p, inlier_mask, out);
+    if (EPR_FAILED(st)) return st;
+    out->ransac_iterations = fr.iterations;
+    return st;
+}
+
+epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                       const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                       int width, int height, int minimal,
+                                       const epr_rectify_params *p,
+                                       epr_rectify_result *out)
+{
+    epr_rectify_params dp;
+    epr_mat3 G0, G1, Rc, K0i, K1i, t;
+    epr_vec3 b, e0, e1;
+    double bn;
+    int i;
+    epr_status st;
+    if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !out) return EPR_ERR_NULL;
+    if (!p) {
+        st = epr_rectify_params_default(&dp);
+        if (st != EPR_OK) return st;
+        p = &dp;
+    }
+    if (!finite_n(K0->m, 9) || !finite_n(K1->m, 9) || !finite_n(R0->m, 9) || !finite_n(R1->m, 9) ||
+        !finite_n(C0->v, 3) || !finite_n(C1->v, 3))
+        return EPR_ERR_NOT_FINITE;
+    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    if (!isfinite(p->epipole_margin)) return EPR_ERR_NOT_FINITE;
+    if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
+    if (!is_upper_K(K0) || !is_upper_K(K1)) return EPR_ERR_ARG;
+    st = inv_upper(K0, &K0i);
+    if (st != EPR_OK) return st;
+    st = inv_upper(K1, &K1i);
+    if (st != EPR_OK) return st;
+
+    for (i = 0; i < 3; i++) b.v[i] = C1->v[i] - C0->v[i];
+    bn = sqrt(b.v[0] * b.v[0] + b.v[1] * b.v[1] + b.v[2] * b.v[2]);
+    if (!(bn > 0.0)) return EPR_ERR_DEGENERATE;
+    for (i = 0; i < 3; i++) b.v[i] /= bn;
+    /* Epipoles: image of the other centre, e0 = K0 R0 (C1 - C0). */
+    st = epr_mat3_apply(R0, &b, &e0);
+    if (st != EPR_OK) return st;
+    st = epr_mat3_apply(K0, &e0, &e0);
+    if (st != EPR_OK) return st;
+    st = epr_mat3_apply(R1, &b, &e1);
+    if (st != EPR_OK) return st;
+    st = epr_mat3_apply(K1, &e1, &e1);
+    if (st != EPR_OK) return st;
+    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
+        epipole_clearance(&e1, width, height) < p->epipole_margin)
+        return EPR_ERR_EPIPOLE_IN_IMAGE;
+
+    if (!minimal) {
+        st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
+        if (st != EPR_OK) return st;
+    } else {
+        /* Each camera's eq. 9-11 rotation (+ in-plane turn) gives an
+         * orientation Qi = Mi Ri whose x axis is +-b; take camera 0's sign,
+         * turn camera 1 by 180 degrees about z if it disagrees, and average
+         * the two y axes (both are orthogonal to b). */
+        epr_min_rotation_result mr0, mr1;
+        epr_mat3 Q0, Q1;
+        double q2[3], q1[3], n2, s0, s1;
+        st = epr_min_rotation(&e0, K0, &mr0);
+        if (st != EPR_OK) return st == EPR_ERR_EPIPOLE_AT_CENTRE ? EPR_ERR_EPIPOLE_IN_IMAGE : st;
+        st = epr_min_rotation(&e1, K1, &mr1);
+        if (st != EPR_OK) return st == EPR_ERR_EPIPOLE_AT_CENTRE ? EPR_ERR_EPIPOLE_IN_IMAGE : st;
+        mul3(&mr0.R, R0, &Q0);
+        mul3(&mr1.R, R1, &Q1);
+        s0 = Q0.m[0] * b.v[0] + Q0.m[1] * b.v[1] + Q0.m[2] * b.v[2];
+        s1 = Q1.m[0] * b.v[0] + Q1.m[1] * b.v[1] + Q1.m[2] * b.v[2];
+        for (i = 0; i < 3; i++) {
+            q1[i] = (s0 >= 0.0 ? 1.0 : -1.0) * b.v[i];
+            q2[i] = Q0.m[3 + i] + ((s0 >= 0.0) == (s1 >= 0.0) ? 1.0 : -1.0) * Q1.m[3 + i];
+        }
+        /* Keep q2 exactly orthogonal to the baseline before normalising. */
+        n2 = q2[0] * q1[0] + q2[1] * q1[1] + q2[2] * q1[2];
+        for (i = 0; i < 3; i++) q2[i] -= n2 * q1[i];
+        n2 = sqrt(q2[0] * q2[0] + q2[1] * q2[1] + q2[2] * q2[2]);
+        if (!(n2 > 1e-12)) return EPR_ERR_DEGENERATE;
+        for (i = 0; i < 3; i++) {
+            Rc.m[i] = q1[i];
+            Rc.m[3 + i] = q2[i] / n2;
+        }
+        Rc.m[6] = Rc.m[1] * Rc.m[5] - Rc.m[2] * Rc.m[4];
+        Rc.m[7] = Rc.m[2] * Rc.m[3] - Rc.m[0] * Rc.m[5];
+        Rc.m[8] = Rc.m[0] * Rc.m[4] - Rc.m[1] * Rc.m[3];
+        /* Gi = K0 Rc Ri^T Ki^-1 */
+        transpose3(R0, &t);
+        mul3(&Rc, &t, &t);
+        mul3(K0, &t, &t);
+        mul3(&t, &K0i, &G0);
+        transpose3(R1, &t);
+        mul3(&Rc, &t, &t);
+        mul3(K0, &t, &t);
+        mul3(&t, &K1i, &G1);
+    }
+    st = epr_rectify_frame(&G0, &G1, width, height, p->out_width, p->out_height, p->full,
+                           &out->H0, &out->H1, &out->width, &out->height);
+    if (st != EPR_OK) return st;
+    rectified_F(&out->H0, &out->H1, &out->F);
+    frob_normalise(&out->F);
+    out->F_ransac = out->F;
+    out->K0 = *K0;
+    out->K1 = *K1;
+    out->Knew = *K0;
+    transpose3(R0, &t);
+    mul3(&Rc, &t, &out->R0);
+    transpose3(R1, &t);
+    mul3(&Rc, &t, &out->R1);
+    out->focal = K0->m[0];
+    out->focal1 = K1->m[0];
+    out->matches = 0;
+    out->inliers = 0;
+    out->iterations = 0;
+    out->ransac_iterations = 0;
+    out->cost_rms = 0.0;
+    return epr_rectify_quality_of(&out->H0, &out->H1, width, height, NULL, 0, NULL, &out->quality);
+}
