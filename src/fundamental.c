@@ -1,3 +1,1130 @@
-/* fundamental: in progress. */
+/* Fundamental matrix: normalised 8-point (streaming Givens QR or normal
+ * matrix, then a 9x9 Jacobi SVD), 7-point minimal solver, MSAC with local
+ * optimisation and a DEGENSAC plane check, Sampson LM refinement.
+ *
+ * Memory never grows with n: point sets are described by a selection
+ * (mask, or "inlier of a reference F") that is re-evaluated on every pass
+ * instead of being stored. Internally every estimate lives in Hartley-
+ * normalised coordinates (x_n = s (x - c)); the Sampson distance is still
+ * measured in pixels through the per-image scales (see sampson2). */
+#include <math.h>
+#include <float.h>
 #include "epirect/fundamental.h"
-typedef int epr_fundamental_placeholder;
+#include "epirect/svd.h"
+
+#define SQRT2 1.4142135623730951
+#define PI_D 3.14159265358979323846
+
+/* ------------------------------------------------------------------ */
+/* small dense helpers (row-major 3x3 as double[9])                     */
+
+static void m3_mul(const double *a, const double *b, double *o)
+{
+    double t[9];
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            t[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+    for (r = 0; r < 9; r++) o[r] = t[r];
+}
+
+static void m3_transpose(const double *a, double *o)
+{
+    double t[9];
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++) t[3 * c + r] = a[3 * r + c];
+    for (r = 0; r < 9; r++) o[r] = t[r];
+}
+
+static double m3_det(const double *a)
+{
+    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
+           a[2] * (a[3] * a[7] - a[4] * a[6]);
+}
+
+static void m3_adj(const double *a, double *o)
+{
+    double t[9];
+    int i;
+    t[0] = a[4] * a[8] - a[5] * a[7];
+    t[1] = a[2] * a[7] - a[1] * a[8];
+    t[2] = a[1] * a[5] - a[2] * a[4];
+    t[3] = a[5] * a[6] - a[3] * a[8];
+    t[4] = a[0] * a[8] - a[2] * a[6];
+    t[5] = a[2] * a[3] - a[0] * a[5];
+    t[6] = a[3] * a[7] - a[4] * a[6];
+    t[7] = a[1] * a[6] - a[0] * a[7];
+    t[8] = a[0] * a[4] - a[1] * a[3];
+    for (i = 0; i < 9; i++) o[i] = t[i];
+}
+
+/* trace(a b) */
+static double m3_trace_mul(const double *a, const double *b)
+{
+    double t = 0.0;
+    int r, k;
+    for (r = 0; r < 3; r++)
+        for (k = 0; k < 3; k++) t += a[3 * r + k] * b[3 * k + r];
+    return t;
+}
+
+static void cross3(const double *a, const double *b, double *o)
+{
+    double t0 = a[1] * b[2] - a[2] * b[1];
+    double t1 = a[2] * b[0] - a[0] * b[2];
+    double t2 = a[0] * b[1] - a[1] * b[0];
+    o[0] = t0; o[1] = t1; o[2] = t2;
+}
+
+static void cross_matrix(const double *v, double *o)
+{
+    o[0] = 0.0;   o[1] = -v[2]; o[2] = v[1];
+    o[3] = v[2];  o[4] = 0.0;   o[5] = -v[0];
+    o[6] = -v[1]; o[7] = v[0];  o[8] = 0.0;
+}
+
+static double norm_n(const double *v, int n)
+{
+    double mx = 0.0, s = 0.0;
+    int i;
+    for (i = 0; i < n; i++) if (fabs(v[i]) > mx) mx = fabs(v[i]);
+    if (mx == 0.0) return 0.0;
+    for (i = 0; i < n; i++) { double t = v[i] / mx; s += t * t; }
+    return mx * sqrt(s);
+}
+
+static int all_finite(const double *v, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+static int match_finite(const epr_match *m)
+{
+    return isfinite(m->x0) && isfinite(m->y0) && isfinite(m->x1) && isfinite(m->y1);
+}
+
+/* Unit Frobenius norm, largest-magnitude entry made positive (a fixed sign
+ * makes results comparable across runs and platforms). 0 if F is zero. */
+static int unit_sign(double *F)
+{
+    double nn = norm_n(F, 9), big = 0.0;
+    int i, ib = 0;
+    if (!(nn > 0.0) || !isfinite(nn)) return 0;
+    for (i = 0; i < 9; i++) {
+        F[i] /= nn;
+        if (fabs(F[i]) > big) { big = fabs(F[i]); ib = i; }
+    }
+    if (F[ib] < 0.0) for (i = 0; i < 9; i++) F[i] = -F[i];
+    return 1;
+}
+
+/* 3x3 SVD: a = U diag(s) V^T (U returned in u, may alias a). */
+static epr_status svd3(const double *a, double *u, double *s, double *v)
+{
+    double t[9];
+    int i;
+    for (i = 0; i < 9; i++) t[i] = a[i];
+    {
+        epr_status st = epr_svd_jacobi(t, 3, 3, s, v, 0, NULL);
+        if (EPR_FAILED(st)) return st;
+    }
+    for (i = 0; i < 9; i++) u[i] = t[i];
+    return EPR_OK;
+}
+
+/* Nearest rank-2 matrix (Frobenius), the smallest singular value zeroed. */
+static epr_status rank2(double *f)
+{
+    double u[9], s[3], v[9];
+    int r, c;
+    epr_status st = svd3(f, u, s, v);
+    if (EPR_FAILED(st)) return st;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            f[3 * r + c] = u[3 * r] * s[0] * v[3 * c] + u[3 * r + 1] * s[1] * v[3 * c + 1];
+    return EPR_OK;
+}
+
+static void rodrigues(const double *w, double *R)
+{
+    double th = norm_n(w, 3), k[3], c, s, C;
+    if (th < 1e-300) {
+        R[0] = 1; R[1] = -w[2]; R[2] = w[1];
+        R[3] = w[2]; R[4] = 1; R[5] = -w[0];
+        R[6] = -w[1]; R[7] = w[0]; R[8] = 1;
+        return;
+    }
+    k[0] = w[0] / th; k[1] = w[1] / th; k[2] = w[2] / th;
+    c = cos(th); s = sin(th); C = 1.0 - c;
+    R[0] = c + k[0] * k[0] * C;        R[1] = k[0] * k[1] * C - k[2] * s; R[2] = k[0] * k[2] * C + k[1] * s;
+    R[3] = k[1] * k[0] * C + k[2] * s; R[4] = c + k[1] * k[1] * C;        R[5] = k[1] * k[2] * C - k[0] * s;
+    R[6] = k[2] * k[0] * C - k[1] * s; R[7] = k[2] * k[1] * C + k[0] * s; R[8] = c + k[2] * k[2] * C;
+}
+
+/* ------------------------------------------------------------------ */
+/* normalisation                                                         */
+
+typedef struct xform { double s, cx, cy; } xform;           /* x_n = s (x - c) */
+typedef struct norm_pair { xform t0, t1; } norm_pair;
+
+static void xform_mat(const xform *t, double *T)
+{
+    T[0] = t->s; T[1] = 0.0;  T[2] = -t->s * t->cx;
+    T[3] = 0.0;  T[4] = t->s; T[5] = -t->s * t->cy;
+    T[6] = 0.0;  T[7] = 0.0;  T[8] = 1.0;
+}
+
+static void xform_inv_mat(const xform *t, double *T)
+{
+    T[0] = 1.0 / t->s; T[1] = 0.0;        T[2] = t->cx;
+    T[3] = 0.0;        T[4] = 1.0 / t->s; T[5] = t->cy;
+    T[6] = 0.0;        T[7] = 0.0;        T[8] = 1.0;
+}
+
+static void to_norm(const norm_pair *N, const epr_match *m, double *p)
+{
+    p[0] = N->t0.s * (m->x0 - N->t0.cx);
+    p[1] = N->t0.s * (m->y0 - N->t0.cy);
+    p[2] = N->t1.s * (m->x1 - N->t1.cx);
+    p[3] = N->t1.s * (m->y1 - N->t1.cy);
+}
+
+/* pixel F = T1^T Fn T0 */
+static void denormalise(const norm_pair *N, const double *Fn, double *F)
+{
+    double T0[9], T1[9], T1t[9];
+    xform_mat(&N->t0, T0);
+    xform_mat(&N->t1, T1);
+    m3_transpose(T1, T1t);
+    m3_mul(T1t, Fn, F);
+    m3_mul(F, T0, F);
+}
+
+/* Fn = T1^-T F T0^-1 */
+static void normalise_F(const norm_pair *N, const double *F, double *Fn)
+{
+    double A0[9], A1[9], A1t[9];
+    xform_inv_mat(&N->t0, A0);
+    xform_inv_mat(&N->t1, A1);
+    m3_transpose(A1, A1t);
+    m3_mul(A1t, F, Fn);
+    m3_mul(Fn, A0, Fn);
+}
+
+/* Squared Sampson distance in pixels of the normalised match p under Fn.
+ * Numerator x1n^T Fn x0n equals the pixel one; the pixel gradient terms are
+ * the normalised ones times the other image's scale (w1 = s1^2 multiplies
+ * the (Fn x0n) terms, w0 = s0^2 the (Fn^T x1n) terms). */
+static double sampson2(const double *F, const double *p, double w0, double w1)
+{
+    double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
+    double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
+    double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
+    double b0 = F[0] * p[2] + F[3] * p[3] + F[6];
+    double b1 = F[1] * p[2] + F[4] * p[3] + F[7];
+    double e = p[2] * a0 + p[3] * a1 + a2;
+    double den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1);
+    if (den > 0.0) return e * e / den;
+    return e == 0.0 ? 0.0 : HUGE_VAL;
+}
+
+/* Selection of a point set without storing it: mask, and/or "Sampson
+ * distance under Fref below thr"; optionally rows weighted by 1/den(Fref)
+ * (the Sampson reweighting of the linear fit). */
+typedef struct sel {
+    const unsigned char *mask;
+    const double *Fref;     /* normalised frame of the fit, or NULL */
+    double thr2;
+    int weighted;
+} sel;
+
+static int sel_take(const sel *S, const norm_pair *N, const epr_match *m, size_t i,
+                    double *p, double *w)
+{
+    double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
+    if (S->mask && !S->mask[i]) return 0;
+    to_norm(N, &m[i], p);
+    *w = 1.0;
+    if (S->Fref) {
+        const double *F = S->Fref;
+        double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
+        double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
+        double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
+        double b0 = F[0] * p[2] + F[3] * p[3] + F[6];
+        double b1 = F[1] * p[2] + F[4] * p[3] + F[7];
+        double e = p[2] * a0 + p[3] * a1 + a2;
+        double den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1);
+        if (!(den > 0.0) || !(e * e < S->thr2 * den)) return 0;
+        /* Weight in normalised units so rows stay O(1). */
+        if (S->weighted) *w = (w0 + w1) / den;
+    }
+    return 1;
+}
+
+/* Hartley normalisation of the masked subset (two passes: Welford mean and
+ * scatter, then mean distance). Also rejects coincident/collinear sets. */
+static epr_status hartley(const epr_match *m, size_t n, const unsigned char *mask,
+                          norm_pair *N, size_t *count)
+{
+    double mx[2] = {0, 0}, my[2] = {0, 0}, sxx[2] = {0, 0}, syy[2] = {0, 0}, sxy[2] = {0, 0};
+    double md[2] = {0, 0};
+    size_t i, k = 0;
+    int im;
+    for (i = 0; i < n; i++) {
+        double x[2], y[2];
+        if (mask && !mask[i]) continue;
+        x[0] = m[i].x0; y[0] = m[i].y0; x[1] = m[i].x1; y[1] = m[i].y1;
+        k++;
+        for (im = 0; im < 2; im++) {
+            double dx = x[im] - mx[im], dy = y[im] - my[im];
+            mx[im] += dx / (double)k;
+            my[im] += dy / (double)k;
+            sxx[im] += dx * (x[im] - mx[im]);
+            syy[im] += dy * (y[im] - my[im]);
+            sxy[im] += dx * (y[im] - my[im]);
+        }
+    }
+    *count = k;
+    if (k == 0) return EPR_ERR_TOO_FEW_MATCHES;
+    k = 0;
+    for (i = 0; i < n; i++) {
+        double x[2], y[2];
+        if (mask && !mask[i]) continue;
+        x[0] = m[i].x0; y[0] = m[i].y0; x[1] = m[i].x1; y[1] = m[i].y1;
+        k++;
+        for (im = 0; im < 2; im++)
+            md[im] += (hypot(x[im] - mx[im], y[im] - my[im]) - md[im]) / (double)k;
+    }
+    for (im = 0; im < 2; im++) {
+        double tr = sxx[im] + syy[im], det = sxx[im] * syy[im] - sxy[im] * sxy[im];
+        if (!isfinite(tr) || !isfinite(md[im]) || !isfinite(mx[im]) || !isfinite(my[im]))
+            return EPR_ERR_NOT_FINITE;
+        /* det/tr^2 ~ lambda_min/lambda_max: a 1e-6 relative thickness is a line. */
+        if (!(md[im] > 0.0) || !(tr > 0.0) || det <= 1e-12 * tr * tr) return EPR_ERR_DEGENERATE;
+    }
+    N->t0.s = SQRT2 / md[0]; N->t0.cx = mx[0]; N->t0.cy = my[0];
+    N->t1.s = SQRT2 / md[1]; N->t1.cx = mx[1]; N->t1.cy = my[1];
+    if (!isfinite(N->t0.s) || !isfinite(N->t1.s)) return EPR_ERR_NOT_FINITE;
+    return EPR_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* linear 8-point solve                                                  */
+
+static void epi_row(const double *p, double w, double *r)
+{
+    r[0] = p[2] * p[0]; r[1] = p[2] * p[1]; r[2] = p[2];
+    r[3] = p[3] * p[0]; r[4] = p[3] * p[1]; r[5] = p[3];
+    r[6] = p[0];        r[7] = p[1];        r[8] = 1.0;
+    if (w != 1.0) {
+        double sw = sqrt(w);
+        int k;
+        for (k = 0; k < 9; k++) r[k] *= sw;
+    }
+}
+
+/* R (9x9 upper triangle, row-major) <- QR update with one more row a. */
+static void givens_add(double *R, double *a)
+{
+    int j, k;
+    for (j = 0; j < 9; j++) {
+        double rjj = R[9 * j + j], aj = a[j], h, c, s;
+        if (aj == 0.0) continue;
+        h = hypot(rjj, aj);
+        c = rjj / h; s = aj / h;
+        R[9 * j + j] = h;
+        a[j] = 0.0;
+        for (k = j + 1; k < 9; k++) {
+            double rk = R[9 * j + k], ak = a[k];
+            R[9 * j + k] = c * rk + s * ak;
+            a[k] = c * ak - s * rk;
+        }
+    }
+}
+
+/* Least-squares null vector of the selected epipolar rows, rank 2 enforced,
+ * in the frame N. */
+static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
+                             epr_f8_solver solver, double *f, size_t *count)
+{
+    double A[81], s[9], v[81], p[4], r[9], w;
+    size_t i, k = 0;
+    int j;
+    epr_status st;
+    for (j = 0; j < 81; j++) A[j] = 0.0;
+    for (i = 0; i < n; i++) {
+        if (!sel_take(S, N, m, i, p, &w)) continue;
+        k++;
+        epi_row(p, w, r);
+        if (solver == EPR_F8_QR) {
+            givens_add(A, r);
+        } else {
+            int a, b;
+            for (a = 0; a < 9; a++)
+                for (b = a; b < 9; b++) A[9 * a + b] += r[a] * r[b];
+        }
+    }
+    if (count) *count = k;
+    if (k < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    if (solver == EPR_F8_QR) {
+        st = epr_svd_jacobi(A, 9, 9, s, v, 0, NULL);
+        if (EPR_FAILED(st)) return st;
+        /* A second (near-)zero singular value: the rows do not fix F. */
+        if (!(s[7] > 1e-10 * s[0])) return EPR_ERR_DEGENERATE;
+        for (j = 0; j < 9; j++) f[j] = v[9 * j + 8];
+    } else {
+        st = epr_eig_sym(A, 9, s, v, 0, NULL);
+        if (EPR_FAILED(st)) return st;
+        if (!(s[1] > 1e-15 * s[8])) return EPR_ERR_DEGENERATE;
+        for (j = 0; j < 9; j++) f[j] = v[9 * j + 0];
+    }
+    st = rank2(f);
+    if (EPR_FAILED(st)) return st;
+    if (!unit_sign(f)) return EPR_ERR_DEGENERATE;
+    return EPR_OK;
+}
+
+static epr_status check_matches(const epr_match *m, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) if (!match_finite(&m[i])) return EPR_ERR_NOT_FINITE;
+    return EPR_OK;
+}
+
+epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigned char *mask,
+                                     epr_f8_solver solver, epr_mat3 *F)
+{
+    norm_pair N;
+    sel S;
+    double fn[9], f[9];
+    size_t cnt, i;
+    epr_status st;
+    if (!m || !F) return EPR_ERR_NULL;
+    if (solver != EPR_F8_QR && solver != EPR_F8_NORMAL) return EPR_ERR_ARG;
+    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    st = check_matches(m, n);
+    if (EPR_FAILED(st)) return st;
+    st = hartley(m, n, mask, &N, &cnt);
+    if (cnt < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    if (EPR_FAILED(st)) return st;
+    S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0;
+    st = fit_linear(m, n, &N, &S, solver, fn, &cnt);
+    if (EPR_FAILED(st)) return st;
+    denormalise(&N, fn, f);
+    if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < 9; i++) F->m[i] = f[i];
+    return EPR_OK;
+}
+
+epr_status epr_fundamental_8point_masked(const epr_match *m, size_t n,
+                                         const unsigned char *mask, epr_mat3 *F)
+{
+    return epr_fundamental_8point_ex(m, n, mask, EPR_F8_QR, F);
+}
+
+epr_status epr_fundamental_8point(const epr_match *m, size_t n, epr_mat3 *F)
+{
+    return epr_fundamental_8point_ex(m, n, NULL, EPR_F8_QR, F);
+}
+
+/* ------------------------------------------------------------------ */
+/* 7-point                                                               */
+
+static double cubic_eval(const double *c, double t, double *d)
+{
+    /* c[3] t^3 + c[2] t^2 + c[1] t + c[0] */
+    *d = (3.0 * c[3] * t + 2.0 * c[2]) * t + c[1];
+    return ((c[3] * t + c[2]) * t + c[1]) * t + c[0];
+}
+
+/* Real roots of a cubic whose leading coefficient is not small compared
+ * with the others (the caller rotates the pencil basis to make it so):
+ * closed form (trigonometric / Cardano), then Newton polishing on the
+ * original coefficients. */
+static int cubic_roots(const double *c, double *r)
+{
+    double a = c[2] / c[3], b = c[1] / c[3], cc = c[0] / c[3];
+    double Q = (a * a - 3.0 * b) / 9.0;
+    double R = (2.0 * a * a * a - 9.0 * a * b + 27.0 * cc) / 54.0;
+    double Q3 = Q * Q * Q;
+    int nr, i, it;
+    if (R * R < Q3) {
+        double x = R / sqrt(Q3), th, sq;
+        if (x > 1.0) x = 1.0;
+        if (x < -1.0) x = -1.0;
+        th = acos(x);
+        sq = -2.0 * sqrt(Q);
+        r[0] = sq * cos(th / 3.0) - a / 3.0;
+        r[1] = sq * cos((th + 2.0 * PI_D) / 3.0) - a / 3.0;
+        r[2] = sq * cos((th - 2.0 * PI_D) / 3.0) - a / 3.0;
+        nr = 3;
+    } else {
+        double A = -copysign(cbrt(fabs(R) + sqrt(R * R - Q3)), R);
+        double B = (A != 0.0) ? Q / A : 0.0;
+        r[0] = (A + B) - a / 3.0;
+        nr = 1;
+    }
+    for (i = 0; i < nr; i++) {
+        for (it = 0; it < 4; it++) {
+            double d, f = cubic_eval(c, r[i], &d), t, d2, f2;
+            if (d == 0.0 || f == 0.0) break;
+            t = r[i] - f / d;
+            f2 = cubic_eval(c, t, &d2);
+            if (!(fabs(f2) < fabs(f))) break;
+            r[i] = t;
+        }
+    }
+    return nr;
+}
+
+/* 7-point solve on normalised points p[7][4]; up to 3 rank-2 Fn (unit norm).
+ * Returns the count, or -1 when the 7 rows do not span a 2-D null space. */
+static int solve7(const double p[7][4], double Fs[3][9])
+{
+    double A[81], s[9], v[81], F1[9], F2[9], best = -1.0, bphi = 0.0;
+    double G1[9], G2[9], adj[9], c[4], roots[3];
+    int i, j, k, nr, cnt = 0;
+    for (i = 0; i < 81; i++) A[i] = 0.0;
+    for (i = 0; i < 7; i++) epi_row(p[i], 1.0, &A[9 * i]);
+    if (EPR_FAILED(epr_svd_jacobi(A, 9, 9, s, v, 0, NULL))) return -1;
+    if (!(s[6] > 1e-10 * s[0])) return -1;
+    for (j = 0; j < 9; j++) { F1[j] = v[9 * j + 7]; F2[j] = v[9 * j + 8]; }
+    /* Pick the basis G1 = cos F1 + sin F2, G2 = -sin F1 + cos F2 where
+     * det(G2) (the leading coefficient in t, F = G1 + t G2) is largest, so
+     * no root sits near t = infinity. */
+    for (k = 0; k < 12; k++) {
+        double phi = PI_D * (double)k / 12.0, cs = cos(phi), sn = sin(phi), d;
+        for (j = 0; j < 9; j++) G2[j] = -sn * F1[j] + cs * F2[j];
+        d = fabs(m3_det(G2));
+        if (d > best) { best = d; bphi = phi; }
+    }
+    if (!(best > 1e-12)) return -1;   /* det vanishes on the whole pencil */
+    {
+        double cs = cos(bphi), sn = sin(bphi);
+        for (j = 0; j < 9; j++) {
+            G1[j] = cs * F1[j] + sn * F2[j];
+            G2[j] = -sn * F1[j] + cs * F2[j];
+        }
+    }
+    /* det(A + tB) = det A + t tr(adj(A) B) + t^2 tr(adj(B) A) + t^3 det B */
+    c[0] = m3_det(G1);
+    m3_adj(G1, adj); c[1] = m3_trace_mul(adj, G2);
+    m3_adj(G2, adj); c[2] = m3_trace_mul(adj, G1);
+    c[3] = m3_det(G2);
+    nr = cubic_roots(c, roots);
+    for (i = 0; i < nr; i++) {
+        double *F = Fs[cnt];
+        if (!isfinite(roots[i])) continue;
+        for (j = 0; j < 9; j++) F[j] = G1[j] + roots[i] * G2[j];
+        if (!unit_sign(F)) continue;
+        cnt++;
+    }
+    return cnt;
+}
+
+epr_status epr_fundamental_7point(const epr_match m[7], epr_mat3 F[3], int *count)
+{
+    norm_pair N;
+    double p[7][4], Fs[3][9];
+    size_t cnt;
+    int i, j, nr;
+    epr_status st;
+    if (!m || !F || !count) return EPR_ERR_NULL;
+    *count = 0;
+    st = check_matches(m, 7);
+    if (EPR_FAILED(st)) return st;
+    st = hartley(m, 7, NULL, &N, &cnt);
+    if (EPR_FAILED(st)) return st;
+    for (i = 0; i < 7; i++) to_norm(&N, &m[i], p[i]);
+    nr = solve7((const double (*)[4])p, Fs);
+    if (nr <= 0) return EPR_ERR_DEGENERATE;
+    for (i = 0, j = 0; i < nr; i++) {
+        double f[9];
+        int k;
+        denormalise(&N, Fs[i], f);
+        if (!unit_sign(f) || !all_finite(f, 9)) continue;
+        for (k = 0; k < 9; k++) F[j].m[k] = f[k];
+        j++;
+    }
+    *count = j;
+    return j > 0 ? EPR_OK : EPR_ERR_DEGENERATE;
+}
+
+/* ------------------------------------------------------------------ */
+/* Sampson distance                                                      */
+
+static double sampson2_pix(const double *F, const epr_match *m)
+{
+    double a0 = F[0] * m->x0 + F[1] * m->y0 + F[2];
+    double a1 = F[3] * m->x0 + F[4] * m->y0 + F[5];
+    double a2 = F[6] * m->x0 + F[7] * m->y0 + F[8];
+    double b0 = F[0] * m->x1 + F[3] * m->y1 + F[6];
+    double b1 = F[1] * m->x1 + F[4] * m->y1 + F[7];
+    double e = m->x1 * a0 + m->y1 * a1 + a2;
+    double den = a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1;
+    if (den > 0.0) return e * e / den;
+    return e == 0.0 ? 0.0 : HUGE_VAL;
+}
+
+epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d)
+{
+    double f[9];
+    int i;
+    if (!F || !m || !d) return EPR_ERR_NULL;
+    if (!all_finite(F->m, 9) || !match_finite(m)) return EPR_ERR_NOT_FINITE;
+    /* Scale-free: divide by the norm so tiny/huge F neither under- nor overflow. */
+    for (i = 0; i < 9; i++) f[i] = F->m[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    *d = sqrt(sampson2_pix(f, m));
+    return EPR_OK;
+}
+
+epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
+                           const unsigned char *mask, double *rms)
+{
+    double f[9], acc = 0.0;
+    size_t i, k = 0;
+    if (!F || !m || !rms) return EPR_ERR_NULL;
+    if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < 9; i++) f[i] = F->m[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    for (i = 0; i < n; i++) {
+        if (mask && !mask[i]) continue;
+        if (!match_finite(&m[i])) return EPR_ERR_NOT_FINITE;
+        k++;
+        acc += (sampson2_pix(f, &m[i]) - acc) / (double)k;   /* running mean */
+    }
+    if (k == 0) return EPR_ERR_SIZE;
+    *rms = sqrt(acc);
+    return EPR_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Levenberg-Marquardt on the Sampson cost, F = U diag(1, s, 0) V^T      */
+
+typedef struct lm_model { double U[9], V[9], s; } lm_model;
+
+static void lm_compose(const lm_model *M, double *F)
+{
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            F[3 * r + c] = M->U[3 * r] * M->V[3 * c] + M->s * M->U[3 * r + 1] * M->V[3 * c + 1];
+}
+
+static double lm_cost(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
+                      const double *F)
+{
+    double p[4], w, acc = 0.0, w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (!sel_take(S, N, m, i, p, &w)) continue;
+        acc += sampson2(F, p, w0, w1);
+    }
+    return acc;
+}
+
+/* Cholesky solve of the 7x7 SPD system a x = b (a destroyed). */
+static int chol_solve7(double *a, double *b, double *x)
+{
+    int i, j, k;
+    for (j = 0; j < 7; j++) {
+        double d = a[7 * j + j];
+        for (k = 0; k < j; k++) d -= a[7 * j + k] * a[7 * j + k];
+        if (!(d > 0.0)) return 0;
+        d = sqrt(d);
+        a[7 * j + j] = d;
+        for (i = j + 1; i < 7; i++) {
+            double t = a[7 * i + j];
+            for (k = 0; k < j; k++) t -= a[7 * i + k] * a[7 * j + k];
+            a[7 * i + j] = t / d;
+        }
+    }
+    for (i = 0; i < 7; i++) {
+        double t = b[i];
+        for (k = 0; k < i; k++) t -= a[7 * i + k] * x[k];
+        x[i] = t / a[7 * i + i];
+    }
+    for (i = 6; i >= 0; i--) {
+        double t = x[i];
+        for (k = i + 1; k < 7; k++) t -= a[7 * k + i] * x[k];
+        x[i] = t / a[7 * i + i];
+    }
+    return 1;
+}
+
+/* Refine Fn (frame N) on the selection S (S->Fref, if any, must not alias
+ * Fn). Returns steps taken; *capped set if the cap was hit. */
+static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
+                  double *Fn, int max_it, int *capped)
+{
+    lm_model M, T;
+    double sv[3], F[9], dF[7][9], cost, lambda = 1e-3;
+    double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
+    int it, steps = 0, j, k, done = 0;
+    *capped = 0;
+    if (EPR_FAILED(svd3(Fn, M.U, sv, M.V)) || !(sv[0] > 0.0)) return 0;
+    /* Rotations: flip the third columns (multiplied by the zero singular value). */
+    if (m3_det(M.U) < 0.0) { M.U[2] = -M.U[2]; M.U[5] = -M.U[5]; M.U[8] = -M.U[8]; }
+    if (m3_det(M.V) < 0.0) { M.V[2] = -M.V[2]; M.V[5] = -M.V[5]; M.V[8] = -M.V[8]; }
+    M.s = sv[1] / sv[0];
+    lm_compose(&M, F);
+    cost = lm_cost(m, n, N, S, F);
+    if (!isfinite(cost)) return 0;
+    for (it = 0; it < max_it && !done; it++) {
+        double JtJ[49], Jtr[7], p[4], w;
+        size_t i;
+        /* dF/dparam: U <- U R(wu): U [e_k]x D V^T; V <- V R(wv): -U D [e_k]x V^T;
+         * s: U diag(0,1,0) V^T. */
+        for (k = 0; k < 3; k++) {
+            double E[9], e[3] = {0, 0, 0}, D[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0}, Vt[9], t[9];
+            D[4] = M.s;
+            e[k] = 1.0;
+            cross_matrix(e, E);
+            m3_transpose(M.V, Vt);
+            m3_mul(M.U, E, t); m3_mul(t, D, t); m3_mul(t, Vt, dF[k]);
+            m3_mul(M.U, D, t); m3_mul(t, E, t); m3_mul(t, Vt, dF[3 + k]);
+            for (j = 0; j < 9; j++) dF[3 + k][j] = -dF[3 + k][j];
+        }
+        for (j = 0; j < 9; j++) {
+            int r = j / 3, c = j % 3;
+            dF[6][j] = M.U[3 * r + 1] * M.V[3 * c + 1];
+        }
+        for (j = 0; j < 49; j++) JtJ[j] = 0.0;
+        for (j = 0; j < 7; j++) Jtr[j] = 0.0;
+        for (i = 0; i < n; i++) {
+            double a0, a1, a2, b0, b1, e, den, sd, res, J[7];
+            if (!sel_take(S, N, m, i, p, &w)) continue;
+            a0 = F[0] * p[0] + F[1] * p[1] + F[2];
+            a1 = F[3] * p[0] + F[4] * p[1] + F[5];
+            a2 = F[6] * p[0] + F[7] * p[1] + F[8];
+            b0 = F[0] * p[2] + F[3] * p[3] + F[6];
+            b1 = F[1] * p[2] + F[4] * p[3] + F[7];
+            e = p[2] * a0 + p[3] * a1 + a2;
+            den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1);
+            if (!(den > 0.0)) continue;
+            sd = sqrt(den);
+            res = e / sd;
+            for (k = 0; k < 7; k++) {
+                const double *G = dF[k];
+                double da0 = G[0] * p[0] + G[1] * p[1] + G[2];
+                double da1 = G[3] * p[0] + G[4] * p[1] + G[5];
+                double da2 = G[6] * p[0] + G[7] * p[1] + G[8];
+                double db0 = G[0] * p[2] + G[3] * p[3] + G[6];
+                double db1 = G[1] * p[2] + G[4] * p[3] + G[7];
+                double de = p[2] * da0 + p[3] * da1 + da2;
+                double dden = 2.0 * (w1 * (a0 * da0 + a1 * da1) + w0 * (b0 * db0 + b1 * db1));
+                J[k] = de / sd - 0.5 * res * dden / den;
+            }
+            for (j = 0; j < 7; j++) {
+                Jtr[j] += J[j] * res;
+                for (k = j; k < 7; k++) JtJ[7 * j + k] += J[j] * J[k];
+            }
+        }
+        for (j = 0; j < 7; j++)
+            for (k = 0; k < j; k++) JtJ[7 * j + k] = JtJ[7 * k + j];
+        for (;;) {
+            double A[49], b[7], x[7], Ft[9], c2, R[9];
+            for (j = 0; j < 49; j++) A[j] = JtJ[j];
+            for (j = 0; j < 7; j++) {
+                A[8 * j] += lambda * (JtJ[8 * j] + 1e-12);
+                b[j] = -Jtr[j];
+            }
+            if (chol_solve7(A, b, x) && all_finite(x, 7)) {
+                rodrigues(&x[0], R); m3_mul(M.U, R, T.U);
+                rodrigues(&x[3], R); m3_mul(M.V, R, T.V);
+                T.s = M.s + x[6];
+                lm_compose(&T, Ft);
+                c2 = lm_cost(m, n, N, S, Ft);
+                if (c2 < cost) {
+                    double rel = (cost - c2) / cost;
+                    M = T;
+                    for (j = 0; j < 9; j++) F[j] = Ft[j];
+                    cost = c2;
+                    steps++;
+                    lambda = lambda * 0.1 > 1e-12 ? lambda * 0.1 : 1e-12;
+                    if (rel < 1e-10) done = 1;
+                    break;
+                }
+            }
+            lambda *= 10.0;
+            if (lambda > 1e12) { done = 1; break; }
+        }
+    }
+    if (!done) *capped = 1;
+    for (j = 0; j < 9; j++) Fn[j] = F[j];
+    unit_sign(Fn);
+    return steps;
+}
+
+epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned char *mask,
+                                  int max_iterations, epr_mat3 *F, int *iterations)
+{
+    norm_pair N;
+    sel S;
+    double fn[9], f[9];
+    size_t cnt;
+    int i, capped, steps;
+    epr_status st;
+    if (!m || !F) return EPR_ERR_NULL;
+    if (max_iterations < 0) return EPR_ERR_ARG;
+    if (max_iterations == 0) max_iterations = 50;
+    if (iterations) *iterations = 0;
+    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    st = check_matches(m, n);
+    if (EPR_FAILED(st)) return st;
+    st = hartley(m, n, mask, &N, &cnt);
+    if (cnt < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    if (EPR_FAILED(st)) return st;
+    for (i = 0; i < 9; i++) f[i] = F->m[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    normalise_F(&N, f, fn);
+    if (!unit_sign(fn)) return EPR_ERR_RANK;
+    st = rank2(fn);
+    if (EPR_FAILED(st)) return st;
+    if (!unit_sign(fn)) return EPR_ERR_RANK;
+    S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0;
+    steps = lm_run(m, n, &N, &S, fn, max_iterations, &capped);
+    denormalise(&N, fn, f);
+    if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < 9; i++) F->m[i] = f[i];
+    if (iterations) *iterations = steps;
+    return capped ? EPR_WARN_NOT_CONVERGED : EPR_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Robust estimation                                                     */
+
+typedef struct prng { uint64_t s; } prng;
+
+/* splitmix64: tiny, full period, good enough to draw samples. */
+static uint64_t prng_next(prng *r)
+{
+    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+static size_t prng_index(prng *r, size_t n)
+{
+    return (size_t)(prng_next(r) % (uint64_t)n);
+}
+
+epr_status epr_ransac_params_default(epr_ransac_params *p)
+{
+    if (!p) return EPR_ERR_NULL;
+    p->threshold = 1.0;
+    p->confidence = 0.999;
+    p->seed = 1;
+    p->max_iterations = 5000;
+    p->refine = 1;
+    return EPR_OK;
+}
+
+typedef struct rctx {
+    const epr_match *m;
+    size_t n;
+    norm_pair N;
+    double w0, w1;     /* squared normalisation scales */
+    double t2;         /* squared inlier threshold, px^2 */
+    double conf;
+    prng rng;
+} rctx;
+
+/* Truncated-quadratic (MSAC) cost; stops early once above bound. */
+static double msac(const rctx *C, const double *F, double bound, size_t *inliers)
+{
+    double cost = 0.0, p[4];
+    size_t i, k = 0;
+    for (i = 0; i < C->n; i++) {
+        double d2;
+        to_norm(&C->N, &C->m[i], p);
+        d2 = sampson2(F, p, C->w0, C->w1);
+        if (d2 < C->t2) { cost += d2; k++; } else cost += C->t2;
+        if (cost > bound) break;
+    }
+    if (inliers) *inliers = k;
+    return cost;
+}
+
+/* Iterated re-fit: Sampson-weighted 8-point on the inliers of the current
+ * estimate (threshold shrinking from 2t to t), kept while MSAC improves. */
+static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int iters)
+{
+    double cur[9], nf[9];
+    int k, j;
+    for (j = 0; j < 9; j++) cur[j] = F[j];
+    for (k = 0; k < iters; k++) {
+        sel S;
+        size_t cnt, ni;
+        double c, mult = k == 0 ? 2.0 : (k == 1 ? 1.5 : 1.0);
+        S.mask = NULL; S.Fref = cur; S.thr2 = C->t2 * mult * mult; S.weighted = 1;
+        if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, EPR_F8_QR, nf, &cnt))) break;
+        c = msac(C, nf, HUGE_VAL, &ni);
+        for (j = 0; j < 9; j++) cur[j] = nf[j];
+        if (c < *cost) {
+            *cost = c; *inl = ni;
+            for (j = 0; j < 9; j++) F[j] = nf[j];
+        }
+    }
+}
+
+/* One-image transfer error (px^2, in image 1) of a normalised match under H. */
+static double transfer2(const rctx *C, const double *H, const double *p)
+{
+    double u = H[0] * p[0] + H[1] * p[1] + H[2];
+    double v = H[3] * p[0] + H[4] * p[1] + H[5];
+    double w = H[6] * p[0] + H[7] * p[1] + H[8], dx, dy;
+    if (w == 0.0) return HUGE_VAL;
+    dx = u / w - p[2]; dy = v / w - p[3];
+    return (dx * dx + dy * dy) / C->w1;
+}
+
+/* DEGENSAC test (Chum, Werner, Matas 2005): the homographies compatible with
+ * F through five triplets of the sample (H = A - e' (M^-1 b)^T, A = [e']x F,
+ * Hartley-Zisserman result 13.6); if one of them fits 5+ of the 7 points the
+ * sample is plane-degenerate. Returns 1 with that H. */
+static int degenerate_sample(const rctx *C, const double *F, const double p[7][4], double thr2,
+                             double *Hout)
+{
+    static const int trip[5][3] = {{0, 1, 2}, {3, 4, 5}, {0, 1, 6}, {3, 4, 6}, {2, 5, 6}};
+    double u[9], s[3], v[9], e[3], A[9], E[9];
+    int t, i, j;
+    if (EPR_FAILED(svd3(F, u, s, v))) return 0;
+    e[0] = u[2]; e[1] = u[5]; e[2] = u[8];          /* F^T e' = 0 */
+    cross_matrix(e, E);
+    m3_mul(E, F, A);
+    for (t = 0; t < 5; t++) {
+        double M[9], Mi[9], b[3], x[3], H[9], det;
+        int good = 1, cnt = 0;
+        for (i = 0; i < 3; i++) {
+            const double *q = p[trip[t][i]];
+            double x0[3] = {q[0], q[1], 1.0}, x1[3] = {q[2], q[3], 1.0}, Ax[3], c1[3], c2[3], d;
+            M[3 * i] = x0[0]; M[3 * i + 1] = x0[1]; M[3 * i + 2] = 1.0;
+            for (j = 0; j < 3; j++) Ax[j] = A[3 * j] * x0[0] + A[3 * j + 1] * x0[1] + A[3 * j + 2];
+            cross3(x1, Ax, c1);
+            cross3(x1, e, c2);
+            d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
+            if (!(d > 1e-24)) { good = 0; break; }
+            b[i] = (c1[0] * c2[0] + c1[1] * c2[1] + c1[2] * c2[2]) / d;
+        }
+        if (!good) continue;
+        det = m3_det(M);
+        if (!(fabs(det) > 1e-12)) continue;
+        m3_adj(M, Mi);
+        for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) H[3 * i + j] = A[3 * i + j] - e[i] * x[j];
+        for (i = 0; i < 7; i++) if (transfer2(C, H, p[i]) < thr2) cnt++;
+        if (cnt >= 5) {
+            for (j = 0; j < 9; j++) Hout[j] = H[j];
+            return 1;
+        }
+    }
+    return 0;
+}
+
+/* Plane and parallax: F = [e']x H with e' the intersection of the parallax
+ * lines x1 x (H x0) of two points off the plane, drawn at random. */
+static void plane_parallax(rctx *C, const double *H, double thr2, double *F, double *cost,
+                           size_t *inl)
+{
+    double p[4], q[4], l1[3], l2[3], e[3], E[9], Fc[9], c;
+    size_t i, on_plane = 0, ni;
+    int trial, needed = 200, j;
+    for (i = 0; i < C->n; i++) {
+        to_norm(&C->N, &C->m[i], p);
+        if (transfer2(C, H, p) < thr2) on_plane++;
+    }
+    if (on_plane + 2 > C->n) return;
+    for (trial = 0; trial < needed; trial++) {
+        double *pp[2];
+        double *ll[2];
+        int k, ok = 1;
+        pp[0] = p; pp[1] = q; ll[0] = l1; ll[1] = l2;
+        for (k = 0; k < 2 && ok; k++) {
+            int tries;
+            ok = 0;
+            for (tries = 0; tries < 100; tries++) {
+                size_t idx = prng_index(&C->rng, C->n);
+                to_norm(&C->N, &C->m[idx], pp[k]);
+                if (transfer2(C, H, pp[k]) >= thr2) { ok = 1; break; }
+            }
+            if (ok) {
+                double x0[3] = {pp[k][0], pp[k][1], 1.0}, x1[3] = {pp[k][2], pp[k][3], 1.0}, Hx[3];
+                for (j = 0; j < 3; j++) Hx[j] = H[3 * j] * x0[0] + H[3 * j + 1] * x0[1] + H[3 * j + 2];
+                cross3(x1, Hx, ll[k]);
+            }
+        }
+        if (!ok) return;
+        cross3(l1, l2, e);
+        if (!(norm_n(e, 3) > 0.0)) continue;
+        cross_matrix(e, E);
+        m3_mul(E, H, Fc);
+        if (!unit_sign(Fc)) continue;
+        c = msac(C, Fc, *cost, &ni);
+        if (c < *cost) {
+            double q2, off;
+            *cost = c; *inl = ni;
+            for (j = 0; j < 9; j++) F[j] = Fc[j];
+            /* Adaptive count for 2-point samples among the off-plane points. */
+            off = (double)(C->n - on_plane);
+            q2 = ni > on_plane ? (double)(ni - on_plane) / off : 0.0;
+            q2 *= q2;
+            if (q2 > 0.0) {
+                double need = q2 >= 1.0 ? 1.0 : log(1.0 - C->conf) / log1p(-q2);
+                if (need < (double)needed) needed = (int)ceil(need) > trial + 1 ? (int)ceil(need) : trial + 1;
+            }
+        }
+    }
+}
+
+static int adaptive_count(double conf, size_t inl, size_t n, int cap)
+{
+    double w = (double)inl / (double)n, w7, need;
+    w7 = w * w * w * w * w * w * w;
+    if (w7 >= 1.0) return 1;
+    if (!(w7 > 0.0)) return cap;
+    need = log(1.0 - conf) / log1p(-w7);
+    if (!(need < (double)cap)) return cap;
+    return need < 1.0 ? 1 : (int)ceil(need);
+}
+
+epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac_params *p,
+                                  unsigned char *inlier_mask, epr_fundamental_result *out)
+{
+    epr_ransac_params P;
+    rctx C;
+    double best[9], best_cost = HUGE_VAL, f[9];
+    size_t best_inl = 0, cnt, i;
+    int it = 0, needed, have = 0, j;
+    epr_status st;
+    if (!m || !out) return EPR_ERR_NULL;
+    if (p) P = *p; else epr_ransac_params_default(&P);
+    if (!isfinite(P.threshold) || !(P.threshold > 0.0) || !isfinite(P.confidence) ||
+        !(P.confidence > 0.0 && P.confidence < 1.0) || P.max_iterations < 1)
+        return EPR_ERR_ARG;
+    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    st = check_matches(m, n);
+    if (EPR_FAILED(st)) return st;
+    st = hartley(m, n, NULL, &C.N, &cnt);
+    if (EPR_FAILED(st)) return st;
+    C.m = m; C.n = n;
+    C.w0 = C.N.t0.s * C.N.t0.s; C.w1 = C.N.t1.s * C.N.t1.s;
+    C.t2 = P.threshold * P.threshold;
+    C.conf = P.confidence;
+    C.rng.s = (uint64_t)P.seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
+    needed = P.max_iterations;
+    while (it < needed) {
+        size_t idx[7];
+        double pts[7][4], Fs[3][9];
+        int k, nr;
+        it++;
+        for (k = 0; k < 7; k++) {
+            int dup;
+            do {
+                int q;
+                idx[k] = prng_index(&C.rng, n);
+                dup = 0;
+                for (q = 0; q < k; q++) if (idx[q] == idx[k]) dup = 1;
+            } while (dup);
+            to_norm(&C.N, &m[idx[k]], pts[k]);
+        }
+        nr = solve7((const double (*)[4])pts, Fs);
+        for (k = 0; k < nr; k++) {
+            size_t inl;
+            double c = msac(&C, Fs[k], best_cost, &inl), H[9];
+            if (!(c < best_cost)) continue;
+            /* So-far-the-best: check for a dominant-plane sample first. */
+            if (degenerate_sample(&C, Fs[k], (const double (*)[4])pts, 9.0 * C.t2, H))
+                plane_parallax(&C, H, 9.0 * C.t2, Fs[k], &c, &inl);
+            local_opt(&C, Fs[k], &c, &inl, 4);
+            for (j = 0; j < 9; j++) best[j] = Fs[k][j];
+            best_cost = c; best_inl = inl; have = 1;
+            needed = adaptive_count(C.conf, best_inl, n, P.max_iterations);
+            if (needed < it) needed = it;
+        }
+    }
+    if (!have || best_inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
+    /* Final re-fit on all inliers. */
+    local_opt(&C, best, &best_cost, &best_inl, 6);
+    if (P.refine) {
+        /* LM on the inlier set of the current F (fixed during the run), then
+         * once more on the set of the refined F; kept only if MSAC agrees. */
+        int pass;
+        for (pass = 0; pass < 2; pass++) {
+            double ref[9], cand[9], c;
+            size_t ni;
+            int capped;
+            sel S;
+            for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
+            S.mask = NULL; S.Fref = ref; S.thr2 = C.t2; S.weighted = 0;
+            lm_run(m, n, &C.N, &S, cand, 30, &capped);
+            c = msac(&C, cand, HUGE_VAL, &ni);
+            if (!(c < best_cost)) break;
+            for (j = 0; j < 9; j++) best[j] = cand[j];
+            best_cost = c; best_inl = ni;
+        }
+    }
+    denormalise(&C.N, best, f);
+    if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    /* Inliers of the returned F, measured in pixels (no frame involved). */
+    cnt = 0;
+    for (i = 0; i < n; i++) {
+        int in = sampson2_pix(f, &m[i]) < C.t2;
+        if (inlier_mask) inlier_mask[i] = (unsigned char)in;
+        cnt += (size_t)in;
+    }
+    if (cnt < 8) return EPR_ERR_TOO_FEW_INLIERS;
+    for (j = 0; j < 9; j++) out->F.m[j] = f[j];
+    out->inliers = cnt;
+    out->iterations = it;
+    return EPR_OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Epipoles                                                              */
+
+static void epipole_sign(double *e, int *at_inf)
+{
+    int i, ib = 0;
+    double big = 0.0;
+    int inf = fabs(e[2]) <= 1e-12;
+    if (at_inf) *at_inf = inf;
+    if (!inf) {
+        if (e[2] < 0.0) for (i = 0; i < 3; i++) e[i] = -e[i];
+        return;
+    }
+    /* At infinity the sign is free: make the largest component positive. */
+    for (i = 0; i < 3; i++) if (fabs(e[i]) > big) { big = fabs(e[i]); ib = i; }
+    if (e[ib] < 0.0) for (i = 0; i < 3; i++) e[i] = -e[i];
+}
+
+epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
+                                    int *e0_at_inf, int *e1_at_inf)
+{
+    double f[9], u[9], s[3], v[9], a[3], b[3];
+    int i;
+    epr_status st;
+    if (!F || !e0 || !e1) return EPR_ERR_NULL;
+    if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < 9; i++) f[i] = F->m[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    st = svd3(f, u, s, v);
+    if (EPR_FAILED(st)) return st;
+    if (!(s[1] > 1e-10 * s[0])) return EPR_ERR_RANK;
+    for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
+    {
+        double na = norm_n(a, 3), nb = norm_n(b, 3);
+        for (i = 0; i < 3; i++) { a[i] /= na; b[i] /= nb; }
+    }
+    epipole_sign(a, e0_at_inf);
+    epipole_sign(b, e1_at_inf);
+    for (i = 0; i < 3; i++) { e0->v[i] = a[i]; e1->v[i] = b[i]; }
+    return EPR_OK;
+}

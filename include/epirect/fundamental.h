@@ -72,6 +72,47 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
                                     int *e0_at_inf, int *e1_at_inf);
 
+/* ---- Additions (beyond the first contract) ---- */
+
+/* Linear solver behind the 8-point: a streaming Givens QR of the n x 9
+ * system into a 9x9 triangle followed by a Jacobi SVD of the triangle
+ * (EPR_F8_QR, the default and the more accurate), or the 9x9 normal matrix
+ * A^T A and its symmetric eigen-decomposition (EPR_F8_NORMAL, kept for the
+ * accuracy comparison in the tests). Both need O(1) memory in n. */
+typedef enum epr_f8_solver { EPR_F8_QR = 0, EPR_F8_NORMAL = 1 } epr_f8_solver;
+
+/* epr_fundamental_8point_masked with an explicit solver. Errors as there,
+ * plus EPR_ERR_ARG for an unknown solver. */
+epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n,
+                                     const unsigned char *mask,
+                                     epr_f8_solver solver, epr_mat3 *F);
+
+/* Root-mean-square Sampson distance (px) of the matches with mask[i] != 0
+ * (mask may be NULL: all) under F. EPR_ERR_SIZE when no match is selected,
+ * EPR_ERR_NOT_FINITE for NaN/Inf in F or in a selected match. A match whose
+ * Sampson denominator vanishes (both points on the epipoles) counts 0 if it
+ * satisfies the constraint exactly, else +Inf. */
+epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
+                           const unsigned char *mask, double *rms);
+
+/* Non-linear refinement of a fundamental matrix: Levenberg-Marquardt on the
+ * sum of squared Sampson distances (px) of the matches with mask[i] != 0
+ * (mask may be NULL: all), F kept exactly rank 2 by the parametrisation
+ * F = U diag(1, s, 0) V^T (U, V rotations, updated multiplicatively).
+ * F is read (start, any scale, rank is forced to 2 first) and overwritten
+ * (unit Frobenius norm). The cost never increases. *iterations (may be NULL)
+ * receives the LM steps taken. Returns EPR_OK, EPR_WARN_NOT_CONVERGED when
+ * the step cap (max_iterations, 0 -> 50) was reached (F is still the best
+ * found), EPR_ERR_TOO_FEW_MATCHES for fewer than 8 selected matches, and
+ * the input errors of epr_fundamental_8point. */
+epr_status epr_fundamental_refine(const epr_match *m, size_t n,
+                                  const unsigned char *mask, int max_iterations,
+                                  epr_mat3 *F, int *iterations);
+
+/* Memory: every function above uses a fixed amount of stack (a few KiB),
+ * whatever n is; the robust estimator needs no workspace besides the
+ * optional inlier mask (it re-derives inlier sets from F on the fly). */
+
 #ifdef __cplusplus
 }
 #endif
