@@ -22,6 +22,11 @@
 #define NMAX EPR_SVD_MAX_COLS
 #define TOL 1e-12
 
+/* Worst figures seen over all checks, printed at the end (for the report). */
+static double g_worst_recon, g_worst_orth, g_worst_eig_res, g_worst_eig_orth;
+static int g_max_sweeps, g_max_eig_sweeps;
+static long g_svd_count, g_eig_count;
+
 /* Frobenius norm without overflow/underflow: scaled by the largest entry. */
 static double fro(const double *x, size_t n)
 {
@@ -124,6 +129,11 @@ static void check_svd(const double *a, int m, int n, const char *what)
     re = recon_err(a, u, s, v, m, n);
     eu = orth_err(u, m, n);
     ev = orth_err(v, n, n);
+    g_svd_count++;
+    if (re > g_worst_recon) g_worst_recon = re;
+    if (eu > g_worst_orth) g_worst_orth = eu;
+    if (ev > g_worst_orth) g_worst_orth = ev;
+    if (sweeps > g_max_sweeps) g_max_sweeps = sweeps;
     if (!(re <= TOL && eu <= TOL && ev <= TOL))
         fail_msg("%s %dx%d: recon %.3g, |U'U-I| %.3g, |V'V-I| %.3g", what, m, n, re, eu, ev);
     for (j = 0; j < n; j++) {
@@ -370,6 +380,10 @@ static void check_eig(const double *a_full, int n, const char *what, const doubl
         for (i = 0; i < n * n; i++) res[i] /= na;
     er = fro(res, (size_t)(n * n));
     eo = orth_err(v, n, n);
+    g_eig_count++;
+    if (er > g_worst_eig_res) g_worst_eig_res = er;
+    if (eo > g_worst_eig_orth) g_worst_eig_orth = eo;
+    if (sweeps > g_max_eig_sweeps) g_max_eig_sweeps = sweeps;
     if (!(er <= TOL && eo <= TOL))
         fail_msg("%s n=%d: |AV - VW|/|A| %.3g, |V'V-I| %.3g", what, n, er, eo);
     for (j = 1; j < n; j++)
@@ -529,6 +543,16 @@ static void test_kat(void **state)
     assert_int_equal(kat_svd_in_unit_test(stderr), 0);
 }
 
+static void test_report_figures(void **state)
+{
+    (void)state;
+    print_message("svd: %ld factorisations, worst ||A-USV'||/||A|| %.3g, worst ||Q'Q-I|| %.3g, "
+                  "max sweeps %d\n", g_svd_count, g_worst_recon, g_worst_orth, g_max_sweeps);
+    print_message("eig: %ld decompositions, worst ||AV-VW||/||A|| %.3g, worst ||V'V-I|| %.3g, "
+                  "max sweeps %d\n", g_eig_count, g_worst_eig_res, g_worst_eig_orth, g_max_eig_sweeps);
+    assert_true(g_svd_count > 0 && g_eig_count > 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -545,6 +569,7 @@ int main(void)
         cmocka_unit_test(test_eig_matches_svd),
         cmocka_unit_test(test_eig_validation),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_report_figures),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
