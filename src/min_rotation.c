@@ -16,7 +16,6 @@
 /* rho <= k_centre_rel |p|: epipole on the principal point. */
 static const double k_centre_rel = 1e-12;
 static const double k_half_pi = 1.57079632679489661923;
-static const double k_pi = 3.14159265358979323846;
 
 static int all_finite(const double *x, int n)
 {
@@ -39,14 +38,19 @@ epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
     /* The in-plane turn puts the epipole on the camera x axis; K maps that
      * to the pixel x axis only if its lower triangle is zero. */
     if (K->m[3] != 0.0 || K->m[6] != 0.0 || K->m[7] != 0.0) return EPR_ERR_ARG;
-    st = epr_mat3_inverse(K, &Ki);
+    st = epr_mat3_inverse(K, &Ki);   /* the (relative) singularity test */
     if (st != EPR_OK) return st;
     if (e->v[0] == 0.0 && e->v[1] == 0.0 && e->v[2] == 0.0) return EPR_ERR_SINGULAR;
 
     /* Only the direction of p matters (theta and the axis are scale-free);
      * normalising keeps huge or tiny homogeneous epipoles in range. */
-    st = epr_mat3_apply(&Ki, e, &p);
-    if (st != EPR_OK) return st;
+    /* p = K^-1 e by back-substitution (K is upper triangular): e_x - c_x e_z
+     * is then exact when the epipole shares a coordinate with the principal
+     * point, which the explicit inverse would blur by an ulp of c_x / f. */
+    p.v[2] = e->v[2] / K->m[8];
+    p.v[1] = (e->v[1] - K->m[5] * p.v[2]) / K->m[4];
+    p.v[0] = (e->v[0] - K->m[1] * p.v[1] - K->m[2] * p.v[2]) / K->m[0];
+    if (!all_finite(p.v, 3)) return EPR_ERR_NOT_FINITE;
     st = epr_vec3_normalize(&p, &p);
     if (st != EPR_OK) return st;
     a = p.v[0]; b = p.v[1]; c = p.v[2];
@@ -67,9 +71,12 @@ epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
      * down (the epipole may then land on -x: a point at infinity either way). */
     st = epr_mat3_apply(&Rmin, &p, &d);
     if (st != EPR_OK) return st;
-    phi = atan2(d.v[1], d.v[0]);
-    if (phi > k_half_pi) phi -= k_pi;
-    else if (phi <= -k_half_pi) phi += k_pi;
+    /* atan of the slope is atan2 already reduced to (-pi/2, pi/2), and odd,
+     * so e and -e give bit-identical turns. |d| = 1, so d_x = 0 means a
+     * vertical epipolar direction: pi/2. */
+    phi = d.v[0] != 0.0 ? atan(d.v[1] / d.v[0]) : k_half_pi;
+    /* a slope overflowing to -Inf (or rounding to -pi/2) is vertical too */
+    if (phi <= -k_half_pi) phi = k_half_pi;
     cp = cos(phi);
     sp = sin(phi);
     /* Rz(-phi) */

@@ -24,7 +24,11 @@ typedef struct epr_min_rotation_result {
 
 /* For the homogeneous epipole e (pixels; e[2] == 0 means at infinity) of a
  * camera K: p = K^-1 e = (a, b, c), rho = sqrt(a^2 + b^2).
+ * theta's sign is the one for which R_min p lies in the plane z = 0; e and -e
+ * give the same R (axis and theta both flip). K must be upper triangular
+ * (K[3] = K[6] = K[7] = 0) so the camera x axis is the pixel x axis.
  * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (NaN/Inf in e or K),
+ * EPR_ERR_ARG (K not upper triangular),
  * EPR_ERR_SINGULAR (singular K or e == 0),
  * EPR_ERR_EPIPOLE_AT_CENTRE when rho <= 1e-12 |p| (epipole on the principal
  * point: forward motion, no finite rotation sends it to infinity). */

@@ -7,6 +7,12 @@
  * camera directions (x_cam = R x_world). K is an upper-triangular intrinsic
  * matrix in pixels with K[8] = 1 (principal point at K[2], K[5]; pixel
  * centres at integer coordinates, (0,0) the top-left pixel).
+ *
+ * Every function: EPR_ERR_NULL for a NULL pointer (R in
+ * epr_rectify_calibrated and Knew may be NULL), EPR_ERR_NOT_FINITE for
+ * NaN/Inf inputs, EPR_ERR_SINGULAR for a singular K (relative test of
+ * epr_mat3_inverse), EPR_ERR_NOT_ROTATION where an argument that must be a
+ * rotation (R0, R1) is not one to 1e-6. Outputs are written only on EPR_OK.
  */
 #ifndef EPIRECT_ROTATION_H
 #define EPIRECT_ROTATION_H
