@@ -332,6 +332,13 @@ static void test_svd_validation(void **state)
     }
     /* The input is untouched when rejected. */
     for (i = 0; i < 100; i++) assert_true(a[i] == (double)(i % 11) - 5.0);
+    /* Finite input whose singular value exceeds DBL_MAX: 2 * 1.5e308. */
+    for (i = 0; i < 4; i++) a[i] = 1.5e308;
+    assert_int_equal(epr_svd_jacobi(a, 4, 1, s, v, 0, NULL), EPR_ERR_NOT_FINITE);
+    /* ... while just below it is fine. */
+    for (i = 0; i < 4; i++) a[i] = 0.8e308;
+    assert_int_equal(epr_svd_jacobi(a, 4, 1, s, v, 0, NULL), EPR_OK);
+    assert_true(fabs(s[0] / 1.6e308 - 1.0) <= 1e-15 && fabs(a[0] - 0.5) <= 1e-15);
 }
 
 static void test_svd_sweep_cap(void **state)
