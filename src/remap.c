@@ -587,6 +587,27 @@ epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, 
     return EPR_OK;
 }
 
+epr_status epr_remap_row_coords(epr_remap_plan *plan, int v, int32_t *x16, int32_t *y16,
+                                int *u_lo, int *u_hi)
+{
+    int u, n, i, k;
+    if (!plan || !x16 || !y16 || !u_lo || !u_hi) return EPR_ERR_NULL;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
+    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    *u_lo = plan->rows[v].u_lo;
+    *u_hi = plan->rows[v].u_hi;
+    u = *u_lo;
+    while ((n = gen_spans(plan, v, &u, plan->spans)) > 0)
+        for (i = 0; i < n; i++) {
+            const span *s = &plan->spans[i];
+            for (k = 0; k < s->n; k++) {
+                x16[s->u0 + k] = s->x + k * s->dx - BIAS16;
+                y16[s->u0 + k] = s->y + k * s->dy - BIAS16;
+            }
+        }
+    return EPR_OK;
+}
+
 /* ---------------------------------------------------------------------------
  * Drivers
  * ------------------------------------------------------------------------ */

@@ -117,6 +117,15 @@ epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
  * when it reads none: the row is all fill). Errors: NULL, SIZE (v out of range). */
 epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, int *y_last);
 
+/* The span generator's output for row v, for tests and tools: x16[u], y16[u]
+ * (arrays of dst_width) receive the 16.16 source position the sampler steps
+ * to for each column u in [*u_lo, *u_hi] (columns outside are all fill in
+ * constant mode and are left untouched). The sampler uses
+ * floor((p + 128) / 256) / 256 px, i.e. p rounded to 1/256 px.
+ * Errors: NULL, SIZE (v out of range). */
+epr_status epr_remap_row_coords(epr_remap_plan *plan, int v, int32_t *x16, int32_t *y16,
+                                int *u_lo, int *u_hi);
+
 /* ---- whole frame ---- */
 
 /* Warp a whole frame: src rows at src + y * src_stride, output rows at

@@ -1,0 +1,158 @@
+/* Golden CRC32s of small warped frames (<= 64x48: quick under qemu, small
+ * static buffers). Every format, both borders, rotation-like, perspective,
+ * shrink, enlarge and flip homographies (literal coefficients, so no libm
+ * result can differ between targets). The frame driver and the push driver
+ * (ring of the planned height, one row at a time) must both give the
+ * golden CRC. Public API + stdio only; self-contained. */
+#include "kat_remap.h"
+#include <stdint.h>
+#include <string.h>
+#include "epirect/remap.h"
+
+typedef struct kat_remap_case {
+    int sw, sh, dw, dh;
+    epr_pixel_format fmt;
+    epr_border border;
+    uint16_t fill[4];
+    double H[9];
+    uint32_t crc;        /* golden CRC32 (IEEE, reflected) of the packed output */
+    int ring_rows;       /* golden planned ring height */
+} kat_remap_case;
+
+static const kat_remap_case kat_remap_cases[] = {
+    /* 3 deg rotation about a tilted axis, f = 1.2 w */
+    {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, {0, 0, 0, 0},
+     {0.99938064, -0.04174139, 1.0904376, 0.04195047, 0.99917164, -1.6224453, -2.7e-05, 3.6e-05, 1.0},
+     0xea6983ccu, 5},
+    {48, 32, 48, 32, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+     {0.98, 0.12, -2.5, -0.1, 1.03, 1.25, 0.0004, -0.0003, 1.0},
+     0x114fa372u, 8},
+    {40, 30, 56, 40, EPR_PIX_RGBA8, EPR_BORDER_CONSTANT, {10, 20, 30, 255},
+     {1.3, 0.2, 3.0, -0.15, 1.25, 2.0, 0.002, 0.001, 1.0},
+     0xadf3be84u, 9},
+    {64, 48, 64, 48, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, {4097, 0, 0, 0},
+     {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.006, 0.002, 1.0},
+     0x43fe3a3cu, 15},
+    /* 4x shrink of a 64x48 frame into 16x12 */
+    {64, 48, 16, 12, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+     {0.25, 0.0, 0.375, 0.0, 0.25, 0.375, 0.0, 0.0, 1.0},
+     0x3082004eu, 2},
+    /* 4x enlarge of a 16x12 frame, with a quarter-pixel shift */
+    {16, 12, 64, 48, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+     {4.0, 0.0, -1.25, 0.0, 4.0, -0.5, 0.0, 0.0, 1.0},
+     0x71bf5818u, 2},
+    /* 180 deg turn (ring = whole frame) */
+    {32, 24, 32, 24, EPR_PIX_RGB8, EPR_BORDER_CONSTANT, {1, 2, 3, 0},
+     {-1.0, 0.0, 31.0, 0.0, -1.0, 23.0, 0.0, 0.0, 1.0},
+     0x02a4f12du, 24},
+};
+
+#define KAT_REMAP_MAX_BYTES (64 * 48 * 4)
+
+static uint32_t kat_remap_crc32(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xffffffffu;
+    size_t i;
+    int k;
+    for (i = 0; i < n; i++) {
+        c ^= p[i];
+        for (k = 0; k < 8; k++) c = (c >> 1) ^ (0xedb88320u & (0u - (c & 1u)));
+    }
+    return c ^ 0xffffffffu;
+}
+
+/* Deterministic integer picture: smooth ramps plus a hashed texture and
+ * a few hard edges. */
+static unsigned kat_remap_pixel(int x, int y, int c, int wide)
+{
+    uint32_t h = ((uint32_t)x * 73856093u) ^ ((uint32_t)y * 19349663u) ^ ((uint32_t)c * 83492791u);
+    uint32_t v;
+    h ^= h >> 13; h *= 0x5bd1e995u; h ^= h >> 15;
+    v = (uint32_t)(x * 4 + y * 3 + c * 50) + (h & 31u) + ((((x >> 3) ^ (y >> 2)) & 1) ? 60u : 0u);
+    v &= 255u;
+    return wide ? (v << 8) | (h >> 24) : v;
+}
+
+typedef struct kat_remap_sink { unsigned char *out; size_t row_bytes; } kat_remap_sink;
+
+static epr_status kat_remap_emit(void *user, int v, const void *row)
+{
+    kat_remap_sink *s = (kat_remap_sink *)user;
+    memcpy(s->out + (size_t)v * s->row_bytes, row, s->row_bytes);
+    return EPR_OK;
+}
+
+int kat_remap(FILE *log)
+{
+    /* uint64_t-typed storage keeps every buffer 8-byte aligned. */
+    static uint64_t src64[KAT_REMAP_MAX_BYTES / 8], out64[KAT_REMAP_MAX_BYTES / 8],
+        push64[KAT_REMAP_MAX_BYTES / 8], plan64[2048], ring64[4096];
+    unsigned char *src = (unsigned char *)src64, *out = (unsigned char *)out64,
+                  *push = (unsigned char *)push64;
+    int failures = 0;
+    size_t i;
+    for (i = 0; i < sizeof kat_remap_cases / sizeof kat_remap_cases[0]; i++) {
+        const kat_remap_case *k = &kat_remap_cases[i];
+        epr_remap_params p;
+        epr_remap_plan *plan;
+        epr_remap_ring *ring;
+        epr_remap_info info;
+        epr_mat3 H;
+        kat_remap_sink sink;
+        size_t need, srow, drow;
+        int bpp, C, x, y, c, wide = k->fmt == EPR_PIX_GRAY16;
+        uint32_t crc, crc_push;
+        epr_status s;
+        memcpy(H.m, k->H, sizeof H.m);
+        epr_remap_params_default(&p, k->sw, k->sh, k->dw, k->dh, k->fmt);
+        p.border = k->border;
+        memcpy(p.fill, k->fill, sizeof p.fill);
+        epr_pixel_size(k->fmt, &bpp);
+        C = k->fmt == EPR_PIX_RGB8 ? 3 : k->fmt == EPR_PIX_RGBA8 ? 4 : 1;
+        srow = (size_t)k->sw * (size_t)bpp;
+        drow = (size_t)k->dw * (size_t)bpp;
+        for (y = 0; y < k->sh; y++)
+            for (x = 0; x < k->sw; x++)
+                for (c = 0; c < C; c++) {
+                    unsigned v = kat_remap_pixel(x, y, c, wide);
+                    if (wide) ((uint16_t *)(void *)(src + (size_t)y * srow))[x] = (uint16_t)v;
+                    else src[(size_t)y * srow + (size_t)x * C + c] = (unsigned char)v;
+                }
+        s = epr_remap_plan_size(&p, &need);
+        if (s != EPR_OK || need > sizeof plan64) {
+            fprintf(log, "kat_remap case %u: plan size %d (%lu bytes)\n", (unsigned)i, (int)s, (unsigned long)need);
+            failures++;
+            continue;
+        }
+        s = epr_remap_plan_init(&H, &p, plan64, sizeof plan64, &plan);
+        if (s == EPR_OK) s = epr_remap_frame(plan, src, srow, out, drow);
+        if (s != EPR_OK) {
+            fprintf(log, "kat_remap case %u: status %d\n", (unsigned)i, (int)s);
+            failures++;
+            continue;
+        }
+        crc = kat_remap_crc32(out, drow * (size_t)k->dh);
+        epr_remap_plan_info(plan, &info);
+        if (crc != k->crc || info.ring_rows != k->ring_rows) {
+            fprintf(log, "kat_remap case %u: crc 0x%08lx ring %d, expected 0x%08lx ring %d\n", (unsigned)i,
+                    (unsigned long)crc, info.ring_rows, (unsigned long)k->crc, k->ring_rows);
+            failures++;
+        }
+        /* push, one row at a time, through the planned ring */
+        memset(push, 0xa5, drow * (size_t)k->dh);
+        sink.out = push;
+        sink.row_bytes = drow;
+        s = epr_remap_ring_size(plan, 0, &need);
+        if (s == EPR_OK && need > sizeof ring64) s = EPR_ERR_WORKSPACE;
+        if (s == EPR_OK) s = epr_remap_ring_init(plan, 0, ring64, sizeof ring64, &ring);
+        for (y = 0; y < k->sh && s == EPR_OK; y++)
+            s = epr_remap_push_row(ring, y, src + (size_t)y * srow, kat_remap_emit, &sink);
+        crc_push = kat_remap_crc32(push, drow * (size_t)k->dh);
+        if (s != EPR_OK || crc_push != crc) {
+            fprintf(log, "kat_remap case %u: push status %d crc 0x%08lx, frame crc 0x%08lx\n", (unsigned)i,
+                    (int)s, (unsigned long)crc_push, (unsigned long)crc);
+            failures++;
+        }
+    }
+    return failures;
+}

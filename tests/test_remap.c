@@ -1,0 +1,845 @@
+/* Tests for the fixed-point row-streaming remap: the stepping error bound
+ * against exact double projection, the integer sampler against an exact
+ * formula on its own positions, against a double bilinear reference, the
+ * three drivers byte-identical, the ring exactly as planned, hard
+ * homographies (flip, 4x shrink/enlarge, horizon) and input validation. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "epirect/remap.h"
+#include "testutil.h"
+#define kat_remap kat_remap_in_unit_test
+#include "kat_remap.c"
+#undef kat_remap
+
+/* ---- homographies ---- */
+
+static void mat_mul(const double *a, const double *b, double *o)
+{
+    double t[9];
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            t[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+    memcpy(o, t, sizeof t);
+}
+
+static void rot_axis(const double axis[3], double th, double *R)
+{
+    double n = sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]);
+    double x = axis[0] / n, y = axis[1] / n, z = axis[2] / n, c = cos(th), s = sin(th), t = 1 - c;
+    R[0] = c + x * x * t;     R[1] = x * y * t - z * s; R[2] = x * z * t + y * s;
+    R[3] = y * x * t + z * s; R[4] = c + y * y * t;     R[5] = y * z * t - x * s;
+    R[6] = z * x * t - y * s; R[7] = z * y * t + x * s; R[8] = c + z * z * t;
+}
+
+/* H = K R K^-1 for K = [f 0 cx; 0 f cy; 0 0 1]. */
+static void rot_homography(const double axis[3], double th, double f, double cx, double cy,
+                           epr_mat3 *H)
+{
+    double K[9] = {f, 0, cx, 0, f, cy, 0, 0, 1};
+    double Ki[9] = {1 / f, 0, -cx / f, 0, 1 / f, -cy / f, 0, 0, 1};
+    double R[9];
+    rot_axis(axis, th, R);
+    mat_mul(K, R, H->m);
+    mat_mul(H->m, Ki, H->m);
+}
+
+static void random_rot_homography(tu_rng *r, double max_deg, int w, int h, epr_mat3 *H)
+{
+    double axis[3], th = tu_uniform(r, -max_deg, max_deg) * 3.14159265358979323846 / 180.0;
+    double f = tu_uniform(r, 0.8, 1.6) * w;
+    axis[0] = tu_uniform(r, -1, 1); axis[1] = tu_uniform(r, -1, 1); axis[2] = tu_uniform(r, -1, 1);
+    rot_homography(axis, th, f, (w - 1) / 2.0, (h - 1) / 2.0, H);
+}
+
+static void invert(const double *a, double *o)
+{
+    double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
+    double id = 1.0 / (a[0] * c0 + a[1] * c1 + a[2] * c2);
+    o[0] = c0 * id; o[1] = (a[2] * a[7] - a[1] * a[8]) * id; o[2] = (a[1] * a[5] - a[2] * a[4]) * id;
+    o[3] = c1 * id; o[4] = (a[0] * a[8] - a[2] * a[6]) * id; o[5] = (a[2] * a[3] - a[0] * a[5]) * id;
+    o[6] = c2 * id; o[7] = (a[1] * a[6] - a[0] * a[7]) * id; o[8] = (a[0] * a[4] - a[1] * a[3]) * id;
+}
+
+static void exact_pos(const double *G, int u, int v, double *x, double *y)
+{
+    double w = G[6] * u + G[7] * v + G[8];
+    *x = (G[0] * u + G[1] * v + G[2]) / w;
+    *y = (G[3] * u + G[4] * v + G[5]) / w;
+}
+
+/* ---- images ---- */
+
+typedef struct img {
+    int w, h, bpp, C, wide;
+    size_t stride;
+    unsigned char *d;
+} img;
+
+static img img_new(int w, int h, epr_pixel_format f, size_t pad)
+{
+    img m;
+    assert_int_equal(epr_pixel_size(f, &m.bpp), EPR_OK);
+    m.w = w; m.h = h;
+    m.C = f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
+    m.wide = f == EPR_PIX_GRAY16;
+    m.stride = (size_t)w * m.bpp + pad;
+    m.d = calloc((size_t)h, m.stride);
+    assert_non_null(m.d);
+    return m;
+}
+
+static unsigned get_px(const img *m, int x, int y, int c)
+{
+    const unsigned char *p = m->d + (size_t)y * m->stride;
+    if (m->wide) return ((const uint16_t *)(const void *)p)[x];
+    return p[x * m->C + c];
+}
+
+static void set_px(img *m, int x, int y, int c, unsigned v)
+{
+    unsigned char *p = m->d + (size_t)y * m->stride;
+    if (m->wide) ((uint16_t *)(void *)p)[x] = (uint16_t)v;
+    else p[x * m->C + c] = (unsigned char)v;
+}
+
+/* A smooth "natural-looking" picture: a few low-frequency waves and blobs,
+ * gradient at most a few grey levels per pixel. */
+static void fill_smooth(img *m, tu_rng *r)
+{
+    double fx[4], fy[4], ph[4], a[4];
+    int i, x, y, c;
+    double maxv = m->wide ? 65535.0 : 255.0;
+    for (i = 0; i < 4; i++) {
+        fx[i] = tu_uniform(r, -0.06, 0.06); fy[i] = tu_uniform(r, -0.06, 0.06);
+        ph[i] = tu_uniform(r, 0, 6.28); a[i] = tu_uniform(r, 0.05, 0.12);
+    }
+    for (y = 0; y < m->h; y++)
+        for (x = 0; x < m->w; x++)
+            for (c = 0; c < m->C; c++) {
+                double s = 0.5;
+                for (i = 0; i < 4; i++) s += a[i] * sin(fx[i] * x + fy[i] * y + ph[i] + c);
+                s = s < 0 ? 0 : s > 1 ? 1 : s;
+                set_px(m, x, y, c, (unsigned)floor(s * maxv + 0.5));
+            }
+}
+
+/* Step edges: 8-px checkerboard, full range. */
+static void fill_checker(img *m)
+{
+    int x, y, c;
+    unsigned hi = m->wide ? 65535u : 255u;
+    for (y = 0; y < m->h; y++)
+        for (x = 0; x < m->w; x++)
+            for (c = 0; c < m->C; c++) set_px(m, x, y, c, (((x >> 3) ^ (y >> 3) ^ c) & 1) ? hi : 0u);
+}
+
+static void fill_random(img *m, tu_rng *r)
+{
+    int x, y, c;
+    for (y = 0; y < m->h; y++)
+        for (x = 0; x < m->w; x++)
+            for (c = 0; c < m->C; c++) set_px(m, x, y, c, (unsigned)(tu_next(r) & (m->wide ? 0xffffu : 0xffu)));
+}
+
+/* ---- plans ---- */
+
+typedef struct planbuf { void *mem; epr_remap_plan *plan; } planbuf;
+
+static epr_status make_plan(const epr_mat3 *H, const epr_remap_params *p, planbuf *pb)
+{
+    size_t n;
+    epr_status s = epr_remap_plan_size(p, &n);
+    if (s != EPR_OK) return s;
+    pb->mem = malloc(n + 1);
+    assert_non_null(pb->mem);
+    /* Odd offset: the plan must align itself. */
+    return epr_remap_plan_init(H, p, (unsigned char *)pb->mem + 1, n, &pb->plan);
+}
+
+static void plan_free(planbuf *pb) { free(pb->mem); pb->mem = NULL; }
+
+/* The value a tap reads: border semantics of the library. */
+static double tap(const img *s, int x, int y, int c, epr_border b, const uint16_t *fill)
+{
+    if (b == EPR_BORDER_REPLICATE) {
+        x = x < 0 ? 0 : x >= s->w ? s->w - 1 : x;
+        y = y < 0 ? 0 : y >= s->h ? s->h - 1 : y;
+    } else if (x < 0 || x >= s->w || y < 0 || y >= s->h) {
+        return fill[c];
+    }
+    return get_px(s, x, y, c);
+}
+
+/* Exact integer bilinear on a position already rounded to 1/256 px: what
+ * the sampler must produce bit for bit. */
+static unsigned quantised_ref(const img *s, int32_t x16, int32_t y16, int c, epr_border b,
+                              const uint16_t *fill)
+{
+    int64_t qx = ((int64_t)x16 + 128) >> 8, qy = ((int64_t)y16 + 128) >> 8;
+    int64_t ix = qx >> 8, iy = qy >> 8, fx = qx & 255, fy = qy & 255;
+    int64_t acc;
+    if (b == EPR_BORDER_CONSTANT && (ix < -1 || ix > s->w - 1 || iy < -1 || iy > s->h - 1))
+        return fill[c];
+    acc = (int64_t)tap(s, (int)ix, (int)iy, c, b, fill) * (256 - fx) * (256 - fy)
+        + (int64_t)tap(s, (int)ix + 1, (int)iy, c, b, fill) * fx * (256 - fy)
+        + (int64_t)tap(s, (int)ix, (int)iy + 1, c, b, fill) * (256 - fx) * fy
+        + (int64_t)tap(s, (int)ix + 1, (int)iy + 1, c, b, fill) * fx * fy;
+    return (unsigned)((acc + 32768) >> 16);
+}
+
+/* Double-precision bilinear at the exact projected position. */
+static double double_ref(const img *s, double x, double y, int c, epr_border b, const uint16_t *fill)
+{
+    double fx, fy, x0, y0;
+    int ix, iy;
+    if (b == EPR_BORDER_CONSTANT && (x <= -1 || x >= s->w || y <= -1 || y >= s->h)) return fill[c];
+    if (b == EPR_BORDER_REPLICATE) {
+        if (x < -2.0) x = -2.0;
+        if (x > s->w + 1.0) x = s->w + 1.0;
+        if (y < -2.0) y = -2.0;
+        if (y > s->h + 1.0) y = s->h + 1.0;
+    }
+    x0 = floor(x); y0 = floor(y); fx = x - x0; fy = y - y0;
+    ix = (int)x0; iy = (int)y0;
+    return (1 - fy) * ((1 - fx) * tap(s, ix, iy, c, b, fill) + fx * tap(s, ix + 1, iy, c, b, fill))
+         + fy * ((1 - fx) * tap(s, ix, iy + 1, c, b, fill) + fx * tap(s, ix + 1, iy + 1, c, b, fill));
+}
+
+static img warp_frame(epr_remap_plan *plan, const epr_remap_params *p, const img *src, size_t pad)
+{
+    img out = img_new(p->dst_width, p->dst_height, p->format, pad);
+    assert_int_equal(epr_remap_frame(plan, src->d, src->stride, out.d, out.stride), EPR_OK);
+    return out;
+}
+
+/* ---- tests ---- */
+
+/* The stepped 16.16 positions stay within 1/256 px of exact projection for
+ * every pixel of every row, over random rotations, zooms and shears. */
+static void test_stepping_error_bound(void **state)
+{
+    tu_rng r;
+    int trial;
+    double worst = 0.0;
+    (void)state;
+    tu_seed(&r, 101);
+    for (trial = 0; trial < 40; trial++) {
+        int w = 64 + (int)(tu_next(&r) % 700), h = 48 + (int)(tu_next(&r) % 500);
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        double G[9];
+        int32_t *xs = malloc(sizeof(int32_t) * (size_t)w), *ys = malloc(sizeof(int32_t) * (size_t)w);
+        int v, u, lo, hi;
+        random_rot_homography(&r, trial < 20 ? 6.0 : 25.0, w, h, &H);
+        if (trial % 3 == 1) {   /* add a zoom and shear */
+            double Z[9] = {tu_uniform(&r, 0.3, 3), tu_uniform(&r, -0.3, 0.3), tu_uniform(&r, -50, 50),
+                           tu_uniform(&r, -0.3, 0.3), tu_uniform(&r, 0.3, 3), tu_uniform(&r, -50, 50), 0, 0, 1};
+            mat_mul(Z, H.m, H.m);
+        }
+        epr_remap_params_default(&p, w, h, w, h, EPR_PIX_GRAY8);
+        if (trial % 2) p.border = EPR_BORDER_REPLICATE;
+        if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(xs); free(ys); continue; }
+        invert(H.m, G);
+        for (v = 0; v < h; v++) {
+            assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
+            for (u = lo; u <= hi; u++) {
+                double x, y, e;
+                exact_pos(G, u, v, &x, &y);
+                /* The bound holds inside the safe margin around the source. */
+                if (x < -EPR_REMAP_SAFE_MARGIN + 2 || y < -EPR_REMAP_SAFE_MARGIN + 2 ||
+                    x > w + EPR_REMAP_SAFE_MARGIN - 3 || y > h + EPR_REMAP_SAFE_MARGIN - 3) continue;
+                e = fmax(fabs(xs[u] / 65536.0 - x), fabs(ys[u] / 65536.0 - y));
+                if (e > worst) worst = e;
+                if (e > 1.0 / 256.0)
+                    fail_msg("trial %d row %d col %d: error %.6f px > 1/256", trial, v, u, e);
+            }
+        }
+        plan_free(&pb);
+        free(xs); free(ys);
+    }
+    /* The bound is used, not vacuous: spans are long enough to get close. */
+    assert_true(worst > 1.0 / 4096.0);
+    printf("# stepping: worst position error %.6f px (bound %.6f)\n", worst, 1.0 / 256.0);
+}
+
+/* The sampler is bit-exact w.r.t. the integer bilinear formula on the
+ * positions the generator reports, for every format and border mode, with
+ * random content (exercises interior and edge paths). */
+static void test_sampler_exact_on_its_positions(void **state)
+{
+    tu_rng r;
+    int trial;
+    (void)state;
+    tu_seed(&r, 202);
+    for (trial = 0; trial < 24; trial++) {
+        epr_pixel_format f = (epr_pixel_format)(trial % 4);
+        int sw = 20 + (int)(tu_next(&r) % 90), sh = 16 + (int)(tu_next(&r) % 70);
+        int dw = 20 + (int)(tu_next(&r) % 90), dh = 16 + (int)(tu_next(&r) % 70);
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        img src = img_new(sw, sh, f, (size_t)(trial % 3) * 2), out;
+        int32_t xs[128], ys[128];
+        int v, u, c, lo, hi;
+        fill_random(&src, &r);
+        random_rot_homography(&r, 30.0, sw, sh, &H);
+        {   /* move it about so borders are crossed in every direction */
+            double T[9] = {tu_uniform(&r, 0.5, 2), 0, tu_uniform(&r, -20, 20),
+                           0, tu_uniform(&r, 0.5, 2), tu_uniform(&r, -20, 20), 0, 0, 1};
+            mat_mul(T, H.m, H.m);
+        }
+        epr_remap_params_default(&p, sw, sh, dw, dh, f);
+        p.border = (trial / 4) % 2 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
+        for (c = 0; c < 4; c++) p.fill[c] = (uint16_t)(f == EPR_PIX_GRAY16 ? 1000 * (c + 7) : 40 * c + 17);
+        if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(src.d); continue; }
+        out = warp_frame(pb.plan, &p, &src, 4);
+        for (v = 0; v < dh; v++) {
+            assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
+            for (u = 0; u < dw; u++)
+                for (c = 0; c < src.C; c++) {
+                    unsigned want = (u < lo || u > hi) ? p.fill[c]
+                                  : quantised_ref(&src, xs[u], ys[u], c, p.border, p.fill);
+                    unsigned got = get_px(&out, u, v, c);
+                    if (got != want)
+                        fail_msg("trial %d fmt %d (%d,%d,%d): got %u want %u", trial, f, u, v, c, got, want);
+                }
+        }
+        plan_free(&pb);
+        free(src.d); free(out.d);
+    }
+}
+
+/* Against double bilinear at the exact position: <= 1 grey level on smooth
+ * pictures; on full-range step edges the position error (<= 1/256 + 1/512
+ * px in each axis) times the largest bilinear slope (255/px in each axis)
+ * plus rounding bounds it by 3 levels. */
+static void check_vs_double(int smooth, epr_pixel_format f, epr_border b, unsigned bound, uint64_t seed)
+{
+    tu_rng r;
+    int trial;
+    unsigned worst = 0;
+    tu_seed(&r, seed);
+    for (trial = 0; trial < 6; trial++) {
+        int w = 160 + (int)(tu_next(&r) % 200), h = 120 + (int)(tu_next(&r) % 150);
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        img src = img_new(w, h, f, 0), out;
+        double G[9];
+        int u, v, c;
+        if (smooth) fill_smooth(&src, &r); else fill_checker(&src);
+        random_rot_homography(&r, 12.0, w, h, &H);
+        epr_remap_params_default(&p, w, h, w, h, f);
+        p.border = b;
+        p.fill[0] = p.fill[1] = p.fill[2] = p.fill[3] = (uint16_t)(f == EPR_PIX_GRAY16 ? 30000 : 128);
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+        out = warp_frame(pb.plan, &p, &src, 0);
+        invert(H.m, G);
+        for (v = 0; v < h; v++)
+            for (u = 0; u < w; u++) {
+                double x, y;
+                exact_pos(G, u, v, &x, &y);
+                for (c = 0; c < src.C; c++) {
+                    double ref = double_ref(&src, x, y, c, b, p.fill);
+                    long d = labs((long)get_px(&out, u, v, c) - (long)floor(ref + 0.5));
+                    if ((unsigned)d > worst) worst = (unsigned)d;
+                    if ((unsigned)d > bound)
+                        fail_msg("fmt %d (%d,%d,%d): %u vs ref %.3f", f, u, v, c, get_px(&out, u, v, c), ref);
+                }
+            }
+        plan_free(&pb);
+        free(src.d); free(out.d);
+    }
+    printf("# vs double (%s, fmt %d, border %d): max diff %u (bound %u)\n",
+           smooth ? "smooth" : "step edges", f, b, worst, bound);
+}
+
+static void test_vs_double_smooth(void **state)
+{
+    (void)state;
+    check_vs_double(1, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1, 301);
+    check_vs_double(1, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, 1, 302);
+    check_vs_double(1, EPR_PIX_RGBA8, EPR_BORDER_CONSTANT, 1, 303);
+}
+
+static void test_vs_double_edges(void **state)
+{
+    (void)state;
+    check_vs_double(0, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 3, 304);
+    check_vs_double(0, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, 3, 305);
+}
+
+/* 16-bit: same bound scaled, 65535/255 * 3 levels on full-range edges; on
+ * smooth content 1/256-level accuracy of 8-bit corresponds to 257 levels. */
+static void test_vs_double_gray16(void **state)
+{
+    (void)state;
+    check_vs_double(1, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, 257, 306);
+    check_vs_double(0, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, 771, 307);
+}
+
+/* ---- drivers ---- */
+
+typedef struct pull_ctx { const img *src; int calls, last; } pull_ctx;
+
+static const void *pull_cb(void *user, int y)
+{
+    pull_ctx *c = (pull_ctx *)user;
+    c->calls++;
+    c->last = y;
+    return c->src->d + (size_t)y * c->src->stride;
+}
+
+typedef struct emit_ctx { img *out; int next_v, bad_order, fail_at; } emit_ctx;
+
+static epr_status emit_cb(void *user, int v, const void *row)
+{
+    emit_ctx *e = (emit_ctx *)user;
+    if (v != e->next_v) e->bad_order = 1;
+    e->next_v = v + 1;
+    memcpy(e->out->d + (size_t)v * e->out->stride, row, (size_t)e->out->w * e->out->bpp);
+    return v == e->fail_at ? EPR_ERR_ARG : EPR_OK;
+}
+
+/* Push the whole frame through a ring of ring_rows (0: planned). Returns the
+ * first failing status or EPR_OK. */
+static epr_status push_frame(epr_remap_plan *plan, int ring_rows, const img *src, img *out, int zero_copy)
+{
+    size_t n;
+    void *mem;
+    epr_remap_ring *ring;
+    emit_ctx e;
+    int y, emitted;
+    epr_status s = EPR_OK;
+    assert_int_equal(epr_remap_ring_size(plan, ring_rows, &n), EPR_OK);
+    mem = malloc(n + 3);
+    assert_non_null(mem);
+    assert_int_equal(epr_remap_ring_init(plan, ring_rows, (unsigned char *)mem + 3, n, &ring), EPR_OK);
+    e.out = out; e.next_v = 0; e.bad_order = 0; e.fail_at = -1;
+    for (y = 0; y < src->h && s == EPR_OK; y++) {
+        const unsigned char *row = src->d + (size_t)y * src->stride;
+        if (zero_copy) {
+            void *slot;
+            if (epr_remap_ring_slot(ring, y, &slot) == EPR_OK) {
+                memcpy(slot, row, (size_t)src->w * src->bpp);
+                row = NULL;
+            }
+        }
+        s = epr_remap_push_row(ring, y, row, emit_cb, &e);
+    }
+    if (s == EPR_OK) {
+        assert_int_equal(epr_remap_ring_emitted(ring, &emitted), EPR_OK);
+        assert_int_equal(emitted, out->h);
+        assert_int_equal(e.next_v, out->h);
+    }
+    assert_false(e.bad_order);
+    free(mem);
+    return s;
+}
+
+static void test_drivers_identical_and_ring_exact(void **state)
+{
+    tu_rng r;
+    int trial, tight = 0;
+    (void)state;
+    tu_seed(&r, 404);
+    for (trial = 0; trial < 16; trial++) {
+        epr_pixel_format f = (epr_pixel_format)(trial % 4);
+        int w = 40 + (int)(tu_next(&r) % 200), h = 30 + (int)(tu_next(&r) % 150);
+        int dw = w + (int)(tu_next(&r) % 20), dh = h - (int)(tu_next(&r) % 10);
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        epr_remap_info info;
+        img src = img_new(w, h, f, 6), o1, o2, o3;
+        pull_ctx pc;
+        int v;
+        fill_random(&src, &r);
+        random_rot_homography(&r, 8.0, w, h, &H);
+        epr_remap_params_default(&p, w, h, dw, dh, f);
+        p.border = trial & 4 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
+        p.fill[0] = 9; p.fill[1] = 99; p.fill[2] = 199; p.fill[3] = 250;
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        assert_true(info.ring_rows >= info.window_rows);
+        assert_true(info.ring_rows <= h);
+        o1 = warp_frame(pb.plan, &p, &src, 0);
+        o2 = img_new(dw, dh, f, 0);
+        o3 = img_new(dw, dh, f, 0);
+        /* pull, rows in reverse order to show order does not matter */
+        pc.src = &src;
+        for (v = dh - 1; v >= 0; v--) {
+            int yf, yl;
+            pc.calls = 0;
+            assert_int_equal(epr_remap_pull_row(pb.plan, v, pull_cb, &pc, o2.d + (size_t)v * o2.stride), EPR_OK);
+            assert_int_equal(epr_remap_row_range(pb.plan, v, &yf, &yl), EPR_OK);
+            assert_int_equal(pc.calls, yl >= yf ? yl - yf + 1 : 0);
+        }
+        assert_memory_equal(o1.d, o2.d, (size_t)dh * o1.stride);
+        /* push with exactly the planned ring, rows one at a time */
+        assert_int_equal(push_frame(pb.plan, 0, &src, &o3, trial & 1), EPR_OK);
+        assert_memory_equal(o1.d, o3.d, (size_t)dh * o1.stride);
+        /* the planned ring is tight: one slot fewer misses (never stale data) */
+        if (info.ring_rows > 1) {
+            memset(o3.d, 0, (size_t)dh * o3.stride);
+            assert_int_equal(push_frame(pb.plan, info.ring_rows - 1, &src, &o3, 0), EPR_ERR_RING_MISS);
+            tight++;
+        }
+        /* a strided output equals the packed one */
+        {
+            img o4 = warp_frame(pb.plan, &p, &src, 10);
+            for (v = 0; v < dh; v++)
+                assert_memory_equal(o1.d + (size_t)v * o1.stride, o4.d + (size_t)v * o4.stride, (size_t)dw * o1.bpp);
+            free(o4.d);
+        }
+        plan_free(&pb);
+        free(src.d); free(o1.d); free(o2.d); free(o3.d);
+    }
+    assert_true(tight >= 8);
+}
+
+static void test_push_order_and_callback_errors(void **state)
+{
+    epr_mat3 H = {{1, 0.05, 0, -0.05, 1, 0, 0, 0, 1}};
+    epr_remap_params p;
+    planbuf pb;
+    size_t n;
+    void *mem;
+    epr_remap_ring *ring;
+    img src = img_new(32, 24, EPR_PIX_GRAY8, 0), out = img_new(32, 24, EPR_PIX_GRAY8, 0);
+    emit_ctx e;
+    void *slot;
+    int y;
+    epr_status s = EPR_OK;
+    (void)state;
+    epr_remap_params_default(&p, 32, 24, 32, 24, EPR_PIX_GRAY8);
+    assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+    assert_int_equal(epr_remap_ring_size(pb.plan, 0, &n), EPR_OK);
+    mem = malloc(n);
+    assert_int_equal(epr_remap_ring_init(pb.plan, 0, mem, n - 1, &ring), EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_remap_ring_init(pb.plan, -1, mem, n, &ring), EPR_ERR_SIZE);
+    assert_int_equal(epr_remap_ring_init(pb.plan, 0, mem, n, &ring), EPR_OK);
+    e.out = &out; e.next_v = 0; e.bad_order = 0; e.fail_at = 5;
+    assert_int_equal(epr_remap_push_row(ring, 1, src.d, emit_cb, &e), EPR_ERR_ORDER);
+    assert_int_equal(epr_remap_ring_slot(ring, 1, &slot), EPR_ERR_ORDER);
+    assert_int_equal(epr_remap_push_row(ring, 0, src.d, emit_cb, &e), EPR_OK);
+    assert_int_equal(epr_remap_push_row(ring, 0, src.d, emit_cb, &e), EPR_ERR_ORDER);
+    assert_int_equal(epr_remap_push_row(ring, 24, src.d, emit_cb, &e), EPR_ERR_SIZE);
+    assert_int_equal(epr_remap_push_row(NULL, 1, src.d, emit_cb, &e), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_push_row(ring, 1, src.d, NULL, &e), EPR_ERR_NULL);
+    for (y = 1; y < 24 && s == EPR_OK; y++) s = epr_remap_push_row(ring, y, src.d + y * src.stride, emit_cb, &e);
+    assert_int_equal(s, EPR_ERR_ARG);   /* the callback's status stops the push */
+    free(mem);
+    plan_free(&pb);
+    free(src.d); free(out.d);
+}
+
+/* ---- hard homographies ---- */
+
+static void run_and_check_exact(const epr_mat3 *H, int sw, int sh, int dw, int dh, epr_pixel_format f,
+                                epr_border b, unsigned bound)
+{
+    epr_remap_params p;
+    planbuf pb;
+    tu_rng r;
+    img src = img_new(sw, sh, f, 0), out, o3;
+    double G[9];
+    int u, v, c;
+    tu_seed(&r, 77);
+    fill_smooth(&src, &r);
+    epr_remap_params_default(&p, sw, sh, dw, dh, f);
+    p.border = b;
+    p.fill[0] = p.fill[1] = p.fill[2] = 200;
+    assert_int_equal(make_plan(H, &p, &pb), EPR_OK);
+    out = warp_frame(pb.plan, &p, &src, 0);
+    o3 = img_new(dw, dh, f, 0);
+    assert_int_equal(push_frame(pb.plan, 0, &src, &o3, 0), EPR_OK);
+    assert_memory_equal(out.d, o3.d, (size_t)dh * out.stride);
+    invert(H->m, G);
+    for (v = 0; v < dh; v++)
+        for (u = 0; u < dw; u++) {
+            double x, y;
+            exact_pos(G, u, v, &x, &y);
+            for (c = 0; c < src.C; c++) {
+                double ref = double_ref(&src, x, y, c, b, p.fill);
+                long d = labs((long)get_px(&out, u, v, c) - (long)floor(ref + 0.5));
+                if ((unsigned)d > bound) fail_msg("(%d,%d,%d): %u vs %.3f", u, v, c, get_px(&out, u, v, c), ref);
+            }
+        }
+    plan_free(&pb);
+    free(src.d); free(out.d); free(o3.d);
+}
+
+static void test_flips_shrink_enlarge(void **state)
+{
+    epr_mat3 hflip = {{-1, 0, 99, 0, 1, 0, 0, 0, 1}};
+    epr_mat3 vflip = {{1, 0, 0, 0, -1, 79, 0, 0, 1}};
+    epr_mat3 rot180 = {{-1, 0, 99, 0, -1, 79, 0, 0, 1}};
+    epr_mat3 shrink = {{0.25, 0, 0.375, 0, 0.25, 0.375, 0, 0, 1}};
+    epr_mat3 enlarge = {{4, 0, -1.5, 0, 4, -1.5, 0, 0, 1}};
+    epr_mat3 transpose = {{0, 1, 0, 1, 0, 0, 0, 0, 1}};
+    epr_remap_params p;
+    planbuf pb;
+    epr_remap_info info;
+    (void)state;
+    run_and_check_exact(&hflip, 100, 80, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+    run_and_check_exact(&vflip, 100, 80, 100, 80, EPR_PIX_RGB8, EPR_BORDER_CONSTANT, 1);
+    run_and_check_exact(&rot180, 100, 80, 100, 80, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, 257);
+    run_and_check_exact(&shrink, 400, 320, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+    run_and_check_exact(&enlarge, 100, 80, 400, 320, EPR_PIX_RGBA8, EPR_BORDER_REPLICATE, 1);
+    run_and_check_exact(&transpose, 100, 80, 80, 100, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+    /* a vertical flip needs the whole frame in the ring: a limit refuses it */
+    epr_remap_params_default(&p, 100, 80, 100, 80, EPR_PIX_GRAY8);
+    assert_int_equal(make_plan(&vflip, &p, &pb), EPR_OK);
+    assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+    assert_int_equal(info.ring_rows, 80);
+    assert_int_equal(info.first_output_after, 80);
+    plan_free(&pb);
+    p.max_ring_rows = 79;
+    assert_int_equal(make_plan(&vflip, &p, &pb), EPR_ERR_RING_LIMIT);
+    plan_free(&pb);
+    /* identity: 2 rows (bilinear +1), latency 2 rows; a pure shift by a whole pixel: 1 row */
+    {
+        epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
+        p.max_ring_rows = 2;
+        assert_int_equal(make_plan(&I, &p, &pb), EPR_OK);
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        assert_int_equal(info.ring_rows, 2);
+        assert_int_equal(info.window_rows, 2);
+        assert_int_equal(info.max_span, EPR_REMAP_MAX_SPAN);
+        plan_free(&pb);
+    }
+}
+
+static void test_horizon(void **state)
+{
+    /* w = 1 - u/50 vanishes inside a 100-px-wide output: refused */
+    epr_mat3 H;
+    double G[9] = {1, 0, 0, 0, 1, 0, -0.02, 0, 1};
+    epr_remap_params p;
+    planbuf pb;
+    (void)state;
+    invert(G, H.m);
+    epr_remap_params_default(&p, 100, 80, 100, 80, EPR_PIX_GRAY8);
+    assert_int_equal(make_plan(&H, &p, &pb), EPR_ERR_W_SIGN);
+    plan_free(&pb);
+    /* w vanishing exactly at the last column: refused */
+    G[6] = -0.01;
+    invert(G, H.m);
+    assert_int_equal(make_plan(&H, &p, &pb), EPR_ERR_W_SIGN);
+    plan_free(&pb);
+    /* horizon just outside the output: strong perspective, correct output */
+    G[6] = -1.0 / 104.0;
+    invert(G, H.m);
+    run_and_check_exact(&H, 100, 80, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+    run_and_check_exact(&H, 100, 80, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, 1);
+    /* horizon across the rows */
+    {
+        double G2[9] = {1, 0, 0, 0, 1, 0, 0, -0.03, 1};
+        invert(G2, H.m);
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_ERR_W_SIGN);
+        plan_free(&pb);
+    }
+    /* whole output behind the camera (w < 0 everywhere) is just a sign of H */
+    {
+        epr_mat3 Hn = {{-1, 0, 0, 0, -1, 0, 0, 0, -1}};
+        run_and_check_exact(&Hn, 50, 40, 50, 40, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+    }
+}
+
+static void test_far_outside_and_tiny(void **state)
+{
+    /* output entirely outside the source: all fill, no rows read, ring 0 */
+    epr_mat3 T = {{1, 0, 5000, 0, 1, 0, 0, 0, 1}};
+    epr_remap_params p;
+    planbuf pb;
+    epr_remap_info info;
+    img src = img_new(60, 40, EPR_PIX_RGB8, 0), out, o3;
+    int i;
+    (void)state;
+    epr_remap_params_default(&p, 60, 40, 60, 40, EPR_PIX_RGB8);
+    p.fill[0] = 1; p.fill[1] = 2; p.fill[2] = 3;
+    assert_int_equal(make_plan(&T, &p, &pb), EPR_OK);
+    assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+    assert_int_equal(info.ring_rows, 0);
+    out = warp_frame(pb.plan, &p, &src, 0);
+    for (i = 0; i < 60 * 40 * 3; i++) assert_int_equal(out.d[i], i % 3 + 1);
+    o3 = img_new(60, 40, EPR_PIX_RGB8, 0);
+    assert_int_equal(push_frame(pb.plan, 0, &src, &o3, 1), EPR_OK);
+    assert_memory_equal(out.d, o3.d, 60 * 40 * 3);
+    plan_free(&pb);
+    /* replicate far outside (source x = u - 5000): in-bounds, left-edge values */
+    p.border = EPR_BORDER_REPLICATE;
+    fill_checker(&src);
+    assert_int_equal(make_plan(&T, &p, &pb), EPR_OK);
+    free(out.d);
+    out = warp_frame(pb.plan, &p, &src, 0);
+    for (i = 0; i < 40; i++) assert_int_equal(get_px(&out, 10, i, 0), get_px(&src, 0, i, 0));
+    plan_free(&pb);
+    free(src.d); free(out.d); free(o3.d);
+    /* 1x1 source and output */
+    {
+        epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
+        img s1 = img_new(1, 1, EPR_PIX_GRAY8, 0), o1;
+        s1.d[0] = 77;
+        epr_remap_params_default(&p, 1, 1, 3, 2, EPR_PIX_GRAY8);
+        p.fill[0] = 5;
+        assert_int_equal(make_plan(&I, &p, &pb), EPR_OK);
+        o1 = warp_frame(pb.plan, &p, &s1, 0);
+        assert_int_equal(o1.d[0], 77);
+        assert_int_equal(o1.d[1], 5);
+        assert_int_equal(o1.d[3], 5);
+        plan_free(&pb);
+        free(s1.d); free(o1.d);
+    }
+}
+
+static void test_validation(void **state)
+{
+    epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}}, bad = I, sing = {{1, 2, 3, 2, 4, 6, 0, 0, 1}};
+    epr_remap_params p;
+    epr_remap_plan *plan;
+    size_t n;
+    static unsigned char buf[1 << 16];
+    int bytes;
+    unsigned char row[16];
+    (void)state;
+    assert_int_equal(epr_remap_params_default(NULL, 1, 1, 1, 1, EPR_PIX_GRAY8), EPR_ERR_NULL);
+    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
+    assert_int_equal(epr_remap_plan_size(NULL, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_plan_size(&p, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    assert_int_equal(epr_remap_plan_init(&I, &p, buf, n - 1, &plan), EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_remap_plan_init(NULL, &p, buf, n, &plan), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_plan_init(&I, &p, NULL, n, &plan), EPR_ERR_NULL);
+    bad.m[4] = NAN;
+    assert_int_equal(epr_remap_plan_init(&bad, &p, buf, n, &plan), EPR_ERR_NOT_FINITE);
+    bad.m[4] = INFINITY;
+    assert_int_equal(epr_remap_plan_init(&bad, &p, buf, n, &plan), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_remap_plan_init(&sing, &p, buf, n, &plan), EPR_ERR_SINGULAR);
+    p.src_width = 0; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    p.src_width = EPR_REMAP_MAX_SRC_DIM + 1; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    p.src_width = 16; p.dst_height = -3; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    p.dst_height = 16; p.format = (epr_pixel_format)9; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.format = EPR_PIX_GRAY8; p.fill[0] = 256; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.format = EPR_PIX_GRAY16; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    p.format = EPR_PIX_GRAY8; p.fill[0] = 0; p.border = (epr_border)5; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.border = EPR_BORDER_CONSTANT; p.max_error_px = NAN; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_NOT_FINITE);
+    p.max_error_px = 1e-4; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.max_error_px = 0; p.max_ring_rows = -1; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    p.max_ring_rows = 0;
+    assert_int_equal(epr_pixel_size(EPR_PIX_RGBA8, &bytes), EPR_OK);
+    assert_int_equal(bytes, 4);
+    assert_int_equal(epr_pixel_size((epr_pixel_format)-1, &bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
+    assert_int_equal(epr_remap_frame(plan, row, 8, row, 16), EPR_ERR_SIZE);   /* stride < row */
+    assert_int_equal(epr_remap_frame(plan, NULL, 16, row, 16), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_pull_row(plan, 16, pull_cb, NULL, row), EPR_ERR_SIZE);
+    assert_int_equal(epr_remap_pull_row(plan, -1, pull_cb, NULL, row), EPR_ERR_SIZE);
+    {
+        int yf, yl;
+        assert_int_equal(epr_remap_row_range(plan, 3, &yf, &yl), EPR_OK);
+        assert_int_equal(yf, 3);
+        assert_int_equal(yl, 4);
+        assert_int_equal(epr_remap_row_range(plan, 15, &yf, &yl), EPR_OK);
+        assert_int_equal(yl, 15);   /* the +1 row is clipped at the bottom */
+    }
+    /* a pull callback that cannot deliver */
+    {
+        pull_ctx pc;
+        img s = img_new(16, 16, EPR_PIX_GRAY8, 0);
+        pc.src = &s;
+        assert_int_equal(epr_remap_pull_row(plan, 2, pull_cb, &pc, row), EPR_OK);
+        free(s.d);
+    }
+    /* a plan buffer that was never initialised is rejected */
+    memset(buf, 0, sizeof buf);
+    assert_int_equal(epr_remap_frame((epr_remap_plan *)(void *)buf, row, 16, row, 16), EPR_ERR_ARG);
+    /* 16-bit: odd stride refused */
+    epr_remap_params_default(&p, 4, 4, 4, 4, EPR_PIX_GRAY16);
+    assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
+    {
+        uint16_t s16[32], d16[32];
+        assert_int_equal(epr_remap_frame(plan, s16, 6, d16, 8), EPR_ERR_SIZE);
+        assert_int_equal(epr_remap_frame(plan, s16, 11, d16, 8), EPR_ERR_ARG);
+        assert_int_equal(epr_remap_frame(plan, s16, 8, d16, 8), EPR_OK);
+    }
+}
+
+static const void *null_cb(void *user, int y) { (void)user; (void)y; return NULL; }
+
+static void test_pull_miss(void **state)
+{
+    epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
+    epr_remap_params p;
+    planbuf pb;
+    unsigned char row[16];
+    (void)state;
+    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
+    assert_int_equal(make_plan(&I, &p, &pb), EPR_OK);
+    assert_int_equal(epr_remap_pull_row(pb.plan, 2, null_cb, NULL, row), EPR_ERR_RING_MISS);
+    plan_free(&pb);
+}
+
+/* Ring figures for a rectification-like rotation on 1920x1080 stay a small
+ * fraction of the frame (the README quotes these from `epirect bench`). */
+static void test_ring_fraction_1080p(void **state)
+{
+    const double deg[3] = {2.0, 3.0, 5.0};
+    const double axis[3] = {0.8, 0.6, 0.0};
+    int i;
+    (void)state;
+    for (i = 0; i < 3; i++) {
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        epr_remap_info info;
+        rot_homography(axis, deg[i] * 3.14159265358979323846 / 180.0, 1.2 * 1920, 959.5, 539.5, &H);
+        epr_remap_params_default(&p, 1920, 1080, 1920, 1080, EPR_PIX_GRAY8);
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        printf("# 1920x1080, %.0f deg: ring %d rows (%zu bytes), window %d, lag %d, span %d..%d, plan %zu bytes\n",
+               deg[i], info.ring_rows, info.ring_bytes, info.window_rows, info.max_row_lag,
+               info.min_span, info.max_span, info.plan_bytes);
+        assert_true(info.ring_rows < 1080 / 4);
+        assert_true(info.min_span >= 8);
+        plan_free(&pb);
+    }
+}
+
+static void test_kat(void **state)
+{
+    (void)state;
+    assert_int_equal(kat_remap_in_unit_test(stderr), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_stepping_error_bound),
+        cmocka_unit_test(test_sampler_exact_on_its_positions),
+        cmocka_unit_test(test_vs_double_smooth),
+        cmocka_unit_test(test_vs_double_edges),
+        cmocka_unit_test(test_vs_double_gray16),
+        cmocka_unit_test(test_drivers_identical_and_ring_exact),
+        cmocka_unit_test(test_push_order_and_callback_errors),
+        cmocka_unit_test(test_flips_shrink_enlarge),
+        cmocka_unit_test(test_horizon),
+        cmocka_unit_test(test_far_outside_and_tiny),
+        cmocka_unit_test(test_validation),
+        cmocka_unit_test(test_pull_miss),
+        cmocka_unit_test(test_ring_fraction_1080p),
+        cmocka_unit_test(test_kat),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
