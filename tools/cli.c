@@ -586,3 +586,18 @@ int cli_make_dir(const char *path, char *err, size_t errlen)
     }
     return 0;
 }
+
+/* ------------------------------------------------------ camera rotations */
+
+epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double yaw_deg, epr_mat3 *R)
+{
+    const double deg = 3.14159265358979323846 / 180.0;
+    epr_vec3 ax = {{1, 0, 0}}, ay = {{0, 1, 0}}, az = {{0, 0, 1}};
+    epr_mat3 Rz, Rx, Ry, T;
+    epr_status s;
+    if ((s = epr_rodrigues(&az, roll_deg * deg, &Rz)) < 0) return s;
+    if ((s = epr_rodrigues(&ax, pitch_deg * deg, &Rx)) < 0) return s;
+    if ((s = epr_rodrigues(&ay, yaw_deg * deg, &Ry)) < 0) return s;
+    if ((s = epr_mat3_mul(&Rz, &Rx, &T)) < 0) return s;
+    return epr_mat3_mul(&T, &Ry, R);
+}

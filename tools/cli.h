@@ -92,4 +92,12 @@ char *cli_path_join(const char *dir, const char *name);
  * all ("FILE: no matches ..."), NUL bytes and lines over 4096 characters;
  * numbers must be finite decimals (no inf/nan/hex). */
 
+/* Camera turn from angles in degrees, for rotate/interpolate:
+ * R = Rz(roll) Rx(pitch) Ry(yaw) (right-handed, camera axes x right, y down,
+ * z forward), applied to viewing directions, so M = K R K^-1 maps original
+ * pixels to turned pixels. Seen on screen, a positive roll turns the
+ * content clockwise, a positive pitch moves it up, a positive yaw moves it
+ * right. Returns the library status. */
+epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double yaw_deg, epr_mat3 *R);
+
 #endif

@@ -156,7 +156,10 @@ int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
         return -1;
     }
     if (setjmp(ctx.jb)) {
-        set_err(err, errlen, "%s: corrupt or truncated PNG (%s)", path, ctx.msg);
+        if (feof(s->fp))
+            set_err(err, errlen, "%s: truncated PNG (file ends early; %s)", path, ctx.msg);
+        else
+            set_err(err, errlen, "%s: corrupt PNG (%s)", path, ctx.msg);
         load_cleanup(s);
         free(s);
         return -1;

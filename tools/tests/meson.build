@@ -1,0 +1,13 @@
+# End-to-end tests of the epirect tool, run by `meson test` on the host.
+# pngtool: a helper that measures PSNR, compares images, writes test PNGs
+# with libpng directly and drives the match parser.
+pngtool = executable('pngtool', 'pngtool.c', cli_support_src,
+  include_directories : include_directories('..'),
+  dependencies : [epirect_dep, png_dep, m_dep])
+
+cli_test_sh = find_program('test_cli.sh')
+foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches']
+  test('cli_' + group, cli_test_sh,
+    args : [group, epirect_exe.full_path(), pngtool.full_path()],
+    depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
+endforeach

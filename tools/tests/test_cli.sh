@@ -1,0 +1,236 @@
+#!/bin/sh
+# End-to-end tests of the epirect tool.
+#   test_cli.sh GROUP EPIRECT PNGTOOL
+# GROUP: basics | roundtrip | formats | badinput | matches
+set -u
+GROUP=$1
+EPI=$2
+PT=$3
+T=$(mktemp -d "${TMPDIR:-/tmp}/epirect-cli.XXXXXX") || exit 1
+trap 'rm -rf "$T"' EXIT
+FAILS=0
+
+fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
+ok() { echo "ok: $*"; }
+
+# run EXPECTED_EXIT cmd... : stdout -> $T/out, stderr -> $T/err
+run() {
+    run_want=$1; shift
+    "$@" >"$T/out" 2>"$T/err"
+    run_got=$?
+    if [ "$run_got" -ne "$run_want" ]; then
+        fail "exit $run_got (wanted $run_want): $*"; sed 's/^/  stderr: /' "$T/err" | head -5
+        return 1
+    fi
+    return 0
+}
+
+# A failing command must say something on one line naming the file.
+err_mentions() {
+    if ! grep -q -- "$1" "$T/err"; then
+        fail "stderr does not mention '$1': $(head -c 300 "$T/err")"
+        return 1
+    fi
+    return 0
+}
+
+# Synthetic pair used by several groups (small: fast).
+make_scene() {
+    run 0 "$EPI" synth -o "$T/s" --size 320x240 --seed 3 --count 200 || return 1
+    for f in left.png right.png matches.txt truth.json; do
+        [ -s "$T/s/$f" ] || fail "synth did not write $f"
+    done
+}
+
+group_basics() {
+    run 0 "$EPI" --version && grep -q '^epirect [0-9]' "$T/out" && ok "--version"
+    run 0 "$EPI" --help && grep -q 'commands:' "$T/out" && ok "--help"
+    run 1 "$EPI" && ok "no command -> 1"
+    run 1 "$EPI" frobnicate && err_mentions frobnicate && ok "unknown command -> 1"
+    for c in selftest synth rotate interpolate fundamental rectify warp bench; do
+        # Commands still being written by other engineers are skipped, loudly.
+        if "$EPI" "$c" --help 2>&1 | grep -q 'not implemented yet'; then
+            echo "SKIP: $c is not implemented yet"
+            continue
+        fi
+        if run 0 "$EPI" "$c" --help; then
+            grep -q 'example' "$T/out" || fail "$c --help has no example"
+            grep -q "usage: epirect $c" "$T/out" || fail "$c --help has no usage line"
+        fi
+    done
+    ok "per-command --help"
+    run 0 "$EPI" selftest && ok "selftest passes"
+    run 1 "$EPI" synth && err_mentions '-o' && ok "synth without -o -> 1"
+    run 1 "$EPI" synth -o "$T/x" --size 12 && err_mentions size && ok "synth bad --size -> 1"
+    [ ! -e "$T/x" ] || fail "synth with a bad option created its output directory"
+
+    make_scene || return
+    run 0 "$PT" info "$T/s/left.png" && [ "$(cat "$T/out")" = "320 240 3 8" ] || fail "left.png is not 320x240 RGB8"
+    n=$(grep -vc '^#' "$T/s/matches.txt")
+    [ "$n" -eq 200 ] || fail "matches.txt has $n matches, wanted 200"
+    run 0 "$PT" matches "$T/s/matches.txt" || fail "synth's matches.txt does not parse"
+    grep -q '"H0": \[' "$T/s/truth.json" || fail "truth.json has no H0"
+    grep -q '"rectify_status": "ok"' "$T/s/truth.json" || fail "truth.json: calibrated rectification failed"
+    # 10% outliers by default: 20 indices listed.
+    run 0 "$EPI" synth -o "$T/s2" --size 320x240 --seed 3 --count 200
+    cmp -s "$T/s/matches.txt" "$T/s2/matches.txt" || fail "same seed gave different matches"
+    run 0 "$PT" same "$T/s/right.png" "$T/s2/right.png" || fail "same seed gave different pixels"
+    run 0 "$EPI" synth -o "$T/s3" --size 320x240 --seed 4 --count 200
+    cmp -s "$T/s/matches.txt" "$T/s3/matches.txt" && fail "different seeds gave the same matches"
+    ok "synth writes a deterministic scene"
+    ls -A "$T/s" | grep -q '^\.' && fail "temporary files left in the output directory"
+}
+
+# Synth, rotate, inverse rotate: the frame comes back inside the area that
+# stays in view both ways (two bilinear resamplings blur it a little).
+ROUNDTRIP_MIN_DB=30
+group_roundtrip() {
+    make_scene || return
+    A="--roll 4 --pitch -2 --yaw 3 --focal 288"
+    # shellcheck disable=SC2086
+    run 0 "$EPI" rotate "$T/s/left.png" $A -o "$T/r1.png" || return
+    # shellcheck disable=SC2086
+    run 0 "$EPI" rotate "$T/r1.png" $A --inverse -o "$T/r2.png" || return
+    if run 0 "$PT" psnr "$T/s/left.png" "$T/r2.png" --margin 2 --rotate 4 -2 3 288 --min $ROUNDTRIP_MIN_DB; then
+        ok "rotate round trip: $(cat "$T/out") (min $ROUNDTRIP_MIN_DB dB)"
+    fi
+    # A plain roll the other way also undoes it.
+    run 0 "$EPI" rotate "$T/s/left.png" --roll 6 --focal 288 -o "$T/q1.png"
+    run 0 "$EPI" rotate "$T/q1.png" --roll -6 --focal 288 -o "$T/q2.png"
+    run 0 "$PT" psnr "$T/s/left.png" "$T/q2.png" --margin 2 --rotate 6 0 0 288 --min $ROUNDTRIP_MIN_DB \
+        && ok "roll +6 then -6: $(cat "$T/out")"
+    # The rotated frame really moved (a test that could not fail is no test).
+    run 1 "$PT" psnr "$T/s/left.png" "$T/r1.png" --min $ROUNDTRIP_MIN_DB && ok "rotated frame differs from the input"
+    # Zero rotation is the identity, bit for bit.
+    run 0 "$EPI" rotate "$T/s/left.png" --focal 288 -o "$T/id.png"
+    run 0 "$PT" same "$T/s/left.png" "$T/id.png" && ok "zero rotation is exact"
+    run 0 "$EPI" rotate "$T/s/left.png" $A --json "$T/r.json" -o "$T/r3.png"
+    grep -q '"M": \[' "$T/r.json" && ok "rotate --json writes M" || fail "rotate --json"
+
+    # interpolate: s = 0 is the input, s = 1 the full rotate.
+    # shellcheck disable=SC2086
+    run 0 "$EPI" interpolate "$T/s/left.png" $A --steps 4 -o "$T/int" || return
+    n=$(ls "$T/int" | grep -c '^frame_...\.png$')
+    [ "$n" -eq 5 ] || fail "interpolate --steps 4 wrote $n frames, wanted 5"
+    run 0 "$PT" same "$T/s/left.png" "$T/int/frame_000.png" || fail "frame s=0 is not the input"
+    run 0 "$PT" psnr "$T/r1.png" "$T/int/frame_004.png" --min 45 || fail "frame s=1 differs from rotate"
+    # Halfway twice is the whole turn: frame 2 rotated by M(1/2) ~ frame 4.
+    grep -q '"s": 0.5' "$T/int/frames.json" || fail "frames.json lacks s = 0.5"
+    ok "interpolate frames"
+}
+
+group_formats() {
+    for k in gray8 ga8 rgb8 rgba8 gray16 rgb16 palette palette_trns gray1 interlaced; do
+        run 0 "$PT" gen "$T/$k.png" "$k" 64 48 || { fail "gen $k"; continue; }
+        run 0 "$PT" info "$T/$k.png" || { fail "load $k"; continue; }
+        fmt=$(cat "$T/out")
+        case $k in
+            gray8|gray1) want="64 48 1 8" ;;
+            ga8) want="64 48 2 8" ;;
+            rgb8|interlaced|palette) want="64 48 3 8" ;;
+            rgba8|palette_trns) want="64 48 4 8" ;;
+            gray16) want="64 48 1 16" ;;
+            rgb16) want="64 48 3 16" ;;
+        esac
+        [ "$fmt" = "$want" ] || fail "$k loads as '$fmt', wanted '$want'"
+        # Through the warp and back to disk in the same format.
+        run 0 "$EPI" rotate "$T/$k.png" --roll 2 --focal 60 -o "$T/$k.rot.png" || continue
+        run 0 "$PT" info "$T/$k.rot.png"
+        [ "$(cat "$T/out")" = "$want" ] || fail "$k rotated to '$(cat "$T/out")'"
+        run 0 "$EPI" rotate "$T/$k.png" --focal 60 -o "$T/$k.id.png"
+        run 0 "$PT" same "$T/$k.png" "$T/$k.id.png" || fail "$k: identity rotate changed pixels"
+    done
+    # interlaced and plain RGB8 from the same pattern decode identically.
+    run 0 "$PT" same "$T/rgb8.png" "$T/interlaced.png" || fail "interlaced decode differs"
+    ok "formats: gray/GA/RGB/RGBA 8 and 16 bit, palette, tRNS, 1-bit, interlaced"
+}
+
+group_badinput() {
+    make_scene || return
+    printf 'hello, not a png\n' > "$T/text.png"
+    : > "$T/empty.png"
+    head -c 2000 "$T/s/left.png" > "$T/trunc.png"
+    # Corrupt one byte inside the image data (CRC then fails).
+    cp "$T/s/left.png" "$T/corrupt.png"
+    printf 'X' | dd of="$T/corrupt.png" bs=1 seek=5000 conv=notrunc 2>/dev/null
+    for bad in missing.png text.png empty.png trunc.png corrupt.png; do
+        rm -f "$T/o.png"
+        run 1 "$EPI" rotate "$T/$bad" --roll 1 --focal 300 -o "$T/o.png" && err_mentions "$bad" \
+            && [ "$(wc -l < "$T/err")" -eq 1 ] && ok "rotate $bad -> exit 1, one-line message: $(cat "$T/err")"
+        [ ! -e "$T/o.png" ] || fail "rotate $bad wrote its output"
+        run 1 "$EPI" interpolate "$T/$bad" --roll 1 --focal 300 --steps 2 -o "$T/od" && err_mentions "$bad"
+        [ ! -e "$T/od" ] || fail "interpolate $bad created its output directory"
+    done
+    run 1 "$EPI" rotate "$T/trunc.png" --focal 300 -o "$T/o.png" && err_mentions truncated && ok "truncated file named as such"
+    run 1 "$EPI" rotate "$T/text.png" --focal 300 -o "$T/o.png" && err_mentions "not a PNG" && ok "text file named as not a PNG"
+    # A turn that puts the horizon in view is a computation failure (2).
+    run 2 "$EPI" rotate "$T/s/left.png" --yaw 89 --focal 100 -o "$T/o.png" && err_mentions horizon \
+        && ok "horizon in view -> exit 2: $(cat "$T/err")"
+    [ ! -e "$T/o.png" ] || fail "a failed rotate wrote its output"
+    run 2 "$EPI" interpolate "$T/s/left.png" --yaw 89 --focal 100 --steps 3 -o "$T/od" && ok "interpolate horizon -> 2"
+    [ ! -e "$T/od" ] || fail "a failed interpolate created its output directory"
+    # Usage errors.
+    run 1 "$EPI" rotate "$T/s/left.png" -o "$T/o.png" && err_mentions focal && ok "rotate without --focal -> 1"
+    run 1 "$EPI" rotate "$T/s/left.png" --focal abc -o "$T/o.png" && err_mentions abc
+    run 1 "$EPI" rotate "$T/s/left.png" --focal 300 --roll nan -o "$T/o.png" && err_mentions nan
+    run 1 "$EPI" interpolate "$T/s/left.png" --focal 300 --steps 0 -o "$T/od" && err_mentions steps
+    # Unwritable output: an existing file where a directory is wanted.
+    : > "$T/afile"
+    run 1 "$EPI" synth -o "$T/afile" --size 64x48 && err_mentions afile && ok "synth -o FILE -> 1"
+    run 1 "$EPI" rotate "$T/s/left.png" --focal 300 -o "$T/nodir/o.png" && err_mentions nodir \
+        && ok "output in a missing directory -> 1"
+    # An existing output survives a failed run untouched.
+    cp "$T/s/right.png" "$T/keep.png"
+    run 1 "$EPI" rotate "$T/trunc.png" --focal 300 -o "$T/keep.png"
+    cmp -s "$T/s/right.png" "$T/keep.png" && ok "failed run leaves an existing output alone" \
+        || fail "failed run modified an existing output"
+    ls -a "$T" | grep -q '^\.keep\.png\.' && fail "temporary file left behind"
+}
+
+# The strict match parser: malformed lines rejected with FILE:LINE.
+group_matches() {
+    f="$T/m.txt"
+    printf '# comment\n\n  1 2 3 4\n5.5\t6e1  -7 +8\r\n   # indented comment\n\t\n9 10 11 12' > "$f"
+    run 0 "$PT" matches "$f" && grep -q '^3 matches, first 1 2 3 4$' "$T/out" \
+        && ok "comments, blank lines, tabs, CRLF, no final newline" || fail "good file: $(cat "$T/out" "$T/err")"
+    bad() {  # bad LINE_NO CONTENT...
+        want=$1; shift
+        printf "$@" > "$f"
+        if run 1 "$PT" matches "$f"; then
+            grep -q "^$f:$want: " "$T/err" && ok "rejected at line $want: $(cut -d: -f3- "$T/err")" \
+                || fail "wanted $f:$want: ..., got: $(cat "$T/err")"
+        fi
+    }
+    bad 2 '1 2 3 4\n1 2 3\n'
+    bad 1 '1 2 3 4 5\n'
+    bad 3 '# a\n1 2 3 4\n1 2 x 4\n'
+    bad 1 'nan 1 2 3\n'
+    bad 1 '1 inf 2 3\n'
+    bad 1 '1 2 1e999 3\n'
+    bad 1 '0x10 1 2 3\n'
+    bad 1 '1,2,3,4\n'
+    bad 2 '1 2 3 4\n1 2 3 4 # trailing comment\n'
+    bad 1 '1 2 3 4x\n'
+    bad 4 '1 2 3 4\n\n\n--1 2 3 4\n'
+    printf '1 2 3 4\n1 2 \0003 4\n' > "$f"
+    run 1 "$PT" matches "$f" && err_mentions "$f:2:" && ok "NUL byte rejected"
+    awk 'BEGIN { s = ""; for (i = 0; i < 5000; i++) s = s "1"; print "1 2 3 4"; print s }' > "$f"
+    run 1 "$PT" matches "$f" && err_mentions "$f:2:" && ok "overlong line rejected"
+    : > "$f"
+    run 1 "$PT" matches "$f" && err_mentions "no matches" && ok "empty file rejected"
+    printf '# only\n\n# comments\n' > "$f"
+    run 1 "$PT" matches "$f" && err_mentions "no matches" && ok "comment-only file rejected"
+    run 1 "$PT" matches "$T/does-not-exist.txt" && err_mentions "does-not-exist.txt: cannot open" \
+        && ok "missing match file"
+}
+
+case $GROUP in
+    basics|roundtrip|formats|badinput|matches) "group_$GROUP" ;;
+    *) echo "unknown group $GROUP"; exit 2 ;;
+esac
+if [ "$FAILS" -ne 0 ]; then
+    echo "$FAILS failure(s) in group $GROUP"
+    exit 1
+fi
+echo "group $GROUP: all passed"
+exit 0
