@@ -270,12 +270,22 @@ static void model_step(const setup *s, const model *md, const double *d, model *
 }
 
 /* Sum of squared residuals over the masked matches; HUGE_VAL if invalid. */
+/* Both image centres must stay in front of the turned cameras: the Sampson
+ * cost cannot tell F from -F, and without this the refinement could walk
+ * to a camera looking backwards (a mirrored image). */
+static int centres_in_front(const setup *s, const evalctx *e)
+{
+    return e->G0.m[6] * s->cx + e->G0.m[7] * s->cy + e->G0.m[8] > 0.0 &&
+           e->G1.m[6] * s->cx + e->G1.m[7] * s->cy + e->G1.m[8] > 0.0;
+}
+
 static double model_cost(const setup *s, const model *md, size_t *count)
 {
     evalctx e;
     double sum = 0.0, r;
     size_t j, c = 0;
     if (model_eval(s, md, &e) != EPR_OK) return HUGE_VAL;
+    if (!centres_in_front(s, &e)) return HUGE_VAL;
     for (j = 0; j < s->n; j++) {
         if (s->mask && !s->mask[j]) continue;
         if (residual(s, &e, &s->m[j], &r) != 0) return HUGE_VAL;
@@ -743,10 +753,10 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     intrinsics(1.0, 0.0, 0.0, &p->K0);
     p->K1 = p->K0;
     p->focal = 0.0;
-    p->free_flags = 0u;
+    p->free_flags = EPR_RECTIFY_FREE_FOCAL1;
     p->cost = EPR_RECTIFY_COST_SAMPSON;
     p->start = EPR_RECTIFY_START_CLOSED_FORM;
-    p->max_iterations = 100;
+    p->max_iterations = 300;
     p->refit_threshold = 1.5 * p->ransac.threshold;
     p->balance_gauge = 1;
     p->out_width = 0;
@@ -856,7 +866,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     model best, start_best;
     double best_cost = HUGE_VAL, fbase, cost;
     int best_conv = 0, best_it = 0, nstart, k, round;
-    double f_start[3];
+    double f_start[5];
     epr_status st;
     size_t n_in;
 
@@ -885,7 +895,9 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     f_start[0] = fbase;
     f_start[1] = 0.6 * fbase;
     f_start[2] = 1.7 * fbase;
-    nstart = (p->focal > 0.0 || p->have_K) ? 1 : 3;
+    f_start[3] = 0.3 * fbase;
+    f_start[4] = 3.0 * fbase;
+    nstart = p->have_K ? 1 : 5;
 
     for (k = 0; k < nstart; k++) {
         model md;
@@ -908,6 +920,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     if (!(best_cost < HUGE_VAL)) {
         best = start_best;
         best_conv = 0;
+        best_it = 0;
     }
 
     /* Re-classify the matches with the refined model and refine again. */
@@ -937,13 +950,21 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
         }
     }
 
-    if (!best_conv) best = start_best;  /* documented: closed-form result */
     if (p->balance_gauge) balance_gauge(&s, &best, width, height);
 
     out->F_ransac = *F;
     frob_normalise(&out->F_ransac);
     st = finish(&s, &best, width, height, p, out);
-    if (st != EPR_OK) return st;
+    if (st != EPR_OK && !(best_cost < HUGE_VAL)) return st;
+    if (st != EPR_OK) {
+        /* The refined cameras cannot be framed (an image would reach its
+         * horizon): fall back to the closed-form start, flagged. */
+        best = start_best;
+        best_conv = 0;
+        if (p->balance_gauge) balance_gauge(&s, &best, width, height);
+        st = finish(&s, &best, width, height, p, out);
+        if (st != EPR_OK) return st;
+    }
     out->matches = n;
     out->inliers = count_mask(inlier_mask, n);
     out->iterations = best_it;

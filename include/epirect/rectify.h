@@ -60,15 +60,18 @@ typedef struct epr_rectify_params {
     /* Intrinsics model. If have_K is non-zero, K0/K1 are the cameras'
      * calibrated intrinsics and are kept fixed (rotations only). Otherwise
      * Ki = [f 0 cx; 0 f cy; 0 0 1] with the principal point at the image
-     * centre ((w-1)/2, (h-1)/2) and f estimated, started from `focal`
-     * (0: try max(w,h) and a few multiples of it, keep the best). */
+     * centre ((w-1)/2, (h-1)/2) and f estimated. The refinement is
+     * started from f = F0 x {1, 0.6, 1.7, 0.3, 3} with F0 = `focal`
+     * (0: max(w,h)), and the lowest cost is kept. */
     int have_K;
     epr_mat3 K0, K1;
     double focal;              /* px, >= 0 */
-    unsigned free_flags;       /* EPR_RECTIFY_FREE_*; ignored when have_K */
+    unsigned free_flags;       /* EPR_RECTIFY_FREE_*; ignored when have_K. Default
+                                  EPR_RECTIFY_FREE_FOCAL1 (measured: the second focal
+                                  length halves the error on the shared pairs) */
     epr_rectify_cost cost;
     epr_rectify_start start;
-    int max_iterations;        /* LM iteration cap per run (default 100) */
+    int max_iterations;        /* LM iteration cap per run (default 300) */
     /* Matches are re-classified with the refined model: inliers are those
      * whose Sampson distance is below refit_threshold px (<= 0: keep the
      * RANSAC inliers). Default 1.5 * ransac.threshold. */
@@ -121,7 +124,7 @@ typedef struct epr_rectify_result {
 } epr_rectify_result;
 
 /* Fill p with the defaults documented above (ransac defaults, Sampson cost,
- * closed-form start, no extra freedom, 100 iterations, balanced gauge,
+ * closed-form start, second focal free, 300 iterations, balanced gauge,
  * input-size output, margin 0.25). */
 epr_status epr_rectify_params_default(epr_rectify_params *p);
 
@@ -132,7 +135,9 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * Hi = Knew Ri Ki^-1 -> gauge -> framing.
  * inlier_mask[n] (caller buffer) receives 1 for the inliers used.
  * Returns EPR_OK, or EPR_WARN_NOT_CONVERGED when the refinement did not
- * converge (result then holds the closed-form start, framed). Errors:
+ * converge within max_iterations (the result then holds the best iterate,
+ * whose cost is never above the closed-form start's; if that one cannot be
+ * framed, the closed-form start itself). Errors:
  * EPR_ERR_NULL, EPR_ERR_NOT_FINITE, EPR_ERR_SIZE (width/height < 2 or
  * > 1e6), EPR_ERR_ARG (bad params), EPR_ERR_TOO_FEW_MATCHES (n < 8),
  * EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_DEGENERATE, EPR_ERR_EPIPOLE_IN_IMAGE
