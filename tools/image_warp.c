@@ -5,86 +5,6 @@
 #include <string.h>
 #include "image_warp.h"
 
-/* 1 until the library's remap lands: a plain double-precision bilinear
- * warp with the same conventions stands in (one pass per call). */
-#ifndef CLI_WARP_REFERENCE
-#define CLI_WARP_REFERENCE 1
-#endif
-
-#if CLI_WARP_REFERENCE
-#include <math.h>
-
-/* Reference: dst(u, v) = bilinear src at H^-1 (u, v); taps outside the
- * source take fill. Same contract as the remap in constant-border mode. */
-static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, int sh,
-                            int channels, int bytes, const epr_mat3 *H, int dw, int dh,
-                            unsigned fill, unsigned char *dst, size_t dstride,
-                            cli_warp_stats *st)
-{
-    epr_mat3 Hi;
-    epr_status s = epr_mat3_inverse(H, &Hi);
-    const double *h;
-    double wc[4];
-    int u, v, c, k;
-    if (s < 0)
-        return s;
-    h = Hi.m;
-    wc[0] = h[8];
-    wc[1] = h[6] * dw + h[8];
-    wc[2] = h[7] * (dh - 1) + h[8];
-    wc[3] = h[6] * dw + h[7] * (dh - 1) + h[8];
-    for (k = 1; k < 4; k++)
-        if (wc[k] * wc[0] <= 0)
-            return EPR_ERR_W_SIGN;
-    if (wc[0] == 0)
-        return EPR_ERR_W_SIGN;
-    for (v = 0; v < dh; v++) {
-        unsigned char *orow = dst + (size_t)v * dstride;
-        for (u = 0; u < dw; u++) {
-            double w = h[6] * u + h[7] * v + h[8];
-            double x = (h[0] * u + h[1] * v + h[2]) / w, y = (h[3] * u + h[4] * v + h[5]) / w;
-            double fx, fy;
-            long x0, y0;
-            if (!(x > -2.0 && x < sw + 1.0 && y > -2.0 && y < sh + 1.0)) {
-                for (c = 0; c < channels; c++) {
-                    if (bytes == 2)
-                        ((uint16_t *)(void *)orow)[(size_t)u * channels + c] = (uint16_t)fill;
-                    else
-                        orow[(size_t)u * channels + c] = (unsigned char)fill;
-                }
-                continue;
-            }
-            x0 = (long)floor(x);
-            y0 = (long)floor(y);
-            fx = x - x0;
-            fy = y - y0;
-            for (c = 0; c < channels; c++) {
-                double tap[4], r;
-                int t;
-                for (t = 0; t < 4; t++) {
-                    long xx = x0 + (t & 1), yy = y0 + (t >> 1);
-                    if (xx < 0 || yy < 0 || xx >= sw || yy >= sh) {
-                        tap[t] = fill;
-                    } else {
-                        const unsigned char *row = src + (size_t)yy * sstride;
-                        tap[t] = bytes == 2 ? ((const uint16_t *)(const void *)row)[(size_t)xx * channels + c]
-                                            : row[(size_t)xx * channels + c];
-                    }
-                }
-                r = (1 - fy) * ((1 - fx) * tap[0] + fx * tap[1]) + fy * ((1 - fx) * tap[2] + fx * tap[3]);
-                if (bytes == 2)
-                    ((uint16_t *)(void *)orow)[(size_t)u * channels + c] = (uint16_t)floor(r + 0.5);
-                else
-                    orow[(size_t)u * channels + c] = (unsigned char)floor(r + 0.5);
-            }
-        }
-    }
-    if (st)
-        st->passes++;
-    return EPR_OK;
-}
-#else
-
 static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, int sh,
                             int channels, int bytes, const epr_mat3 *H, int dw, int dh,
                             unsigned fill, unsigned char *dst, size_t dstride,
@@ -134,7 +54,6 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
     free(buf);
     return s;
 }
-#endif
 
 static int remap_takes(const cli_image *img)
 {

@@ -82,8 +82,9 @@ group_basics() {
 }
 
 # Synth, rotate, inverse rotate: the frame comes back inside the area that
-# stays in view both ways (two bilinear resamplings blur it a little).
-ROUNDTRIP_MIN_DB=30
+# stays in view both ways (two bilinear resamplings blur it a little:
+# 41.0 dB measured on this 320x240 scene through the fixed-point remap).
+ROUNDTRIP_MIN_DB=38
 group_roundtrip() {
     make_scene || return
     A="--roll 4 --pitch -2 --yaw 3 --focal 288"
