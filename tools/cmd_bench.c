@@ -1,8 +1,350 @@
-/* epirect bench (in progress). */
+/* epirect bench: throughput of the fixed-point remap (whole frame and push),
+ * its ring/plan sizes, and the time of robust F estimation and uncalibrated
+ * rectification on synthetic data. One JSON object on stdout. Medians of K
+ * runs; single thread. */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static const char k_cmd[] = "bench";
+#define BENCH_PI 3.14159265358979323846
+
+static void usage(FILE *f)
+{
+    fprintf(f,
+        "usage: epirect bench [--size WxH] [--iterations K]\n"
+        "\n"
+        "Prints one JSON object:\n"
+        "  \"remap\": {\"gray8\": {...}, \"rgb8\": {...}, \"ring_by_angle\": [...]}\n"
+        "     each format: mpix_per_s (whole frame), push_mpix_per_s (rows pushed one\n"
+        "     at a time through the planned ring), ring_rows, ring_bytes, plan_bytes,\n"
+        "     under a rotation of 3 deg about the tilted axis (0.8, 0.6, 0.2) through\n"
+        "     the optical centre, f = 1.2 * width, principal point at the centre;\n"
+        "     ring_by_angle: ring rows/bytes for 2, 3 and 5 deg about the same axis.\n"
+        "  \"fundamental\": epr_fundamental_ransac on 1000 synthetic matches, 30%%\n"
+        "     outliers, 0.3 px noise: median_ms, iterations, inliers.\n"
+        "  \"rectify\": epr_rectify_uncalibrated on the same matches: median_ms, rms.\n"
+        "\n"
+        "options:\n"
+        "  --size WxH        frame size for the remap (default 1920x1080)\n"
+        "  --iterations K    runs per figure, the median is reported (default 7)\n"
+        "\n"
+        "exit status: 0 ok, 1 usage error, 2 failure.\n");
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* The fixed rectification-like homography: K R K^-1, R a rotation of deg
+ * degrees about (0.8, 0.6, 0.2), K with f = 1.2 w and the centre. */
+static int bench_homography(int w, int h, double deg, epr_mat3 *H)
+{
+    epr_mat3 K, R;
+    epr_vec3 axis = {{0.8, 0.6, 0.2}};
+    if (epr_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
+    if (epr_rodrigues(&axis, deg * BENCH_PI / 180.0, &R) != EPR_OK) return -1;
+    if (epr_rotation_homography(&K, &R, H) != EPR_OK) return -1;
+    return 0;
+}
+
+/* A textured picture (ramps + hashed noise + edges), deterministic. */
+static void fill_source(unsigned char *img, int w, int h, int C)
+{
+    int x, y, c;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            for (c = 0; c < C; c++) {
+                unsigned hsh = (unsigned)x * 2654435761u ^ (unsigned)y * 2246822519u ^ (unsigned)c * 3266489917u;
+                hsh ^= hsh >> 15;
+                img[((size_t)y * w + x) * C + c] =
+                    (unsigned char)((x / 4 + y / 3 + 40 * c + (hsh & 63u) + (((x >> 5) ^ (y >> 5)) & 1) * 80) & 255);
+            }
+}
+
+typedef struct push_sink { unsigned char *dst; size_t row_bytes; } push_sink;
+
+static epr_status push_emit(void *user, int v, const void *row)
+{
+    push_sink *s = (push_sink *)user;
+    memcpy(s->dst + (size_t)v * s->row_bytes, row, s->row_bytes);
+    return EPR_OK;
+}
+
+typedef struct remap_figures {
+    double mpix_per_s, push_mpix_per_s;
+    epr_remap_info info;
+} remap_figures;
+
+static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figures *out)
+{
+    epr_mat3 H;
+    epr_remap_params p;
+    epr_remap_plan *plan = NULL;
+    epr_remap_ring *ring = NULL;
+    size_t plan_bytes, ring_bytes, row;
+    void *plan_mem = NULL, *ring_mem = NULL;
+    unsigned char *src = NULL, *dst = NULL;
+    double *t = NULL;
+    int bpp, k, y, rc = -1;
+    epr_status s;
+    if (bench_homography(w, h, 3.0, &H)) return -1;
+    epr_remap_params_default(&p, w, h, w, h, fmt);
+    epr_pixel_size(fmt, &bpp);
+    row = (size_t)w * (size_t)bpp;
+    if ((s = epr_remap_plan_size(&p, &plan_bytes)) != EPR_OK) goto done;
+    plan_mem = malloc(plan_bytes);
+    src = malloc(row * (size_t)h);
+    dst = malloc(row * (size_t)h);
+    t = malloc(sizeof *t * (size_t)iters);
+    if (!plan_mem || !src || !dst || !t) goto done;
+    if ((s = epr_remap_plan_init(&H, &p, plan_mem, plan_bytes, &plan)) != EPR_OK) goto done;
+    if ((s = epr_remap_plan_info(plan, &out->info)) != EPR_OK) goto done;
+    fill_source(src, w, h, bpp);
+    (void)epr_remap_frame(plan, src, row, dst, row);   /* warm caches */
+    for (k = 0; k < iters; k++) {
+        double t0 = now_s();
+        if ((s = epr_remap_frame(plan, src, row, dst, row)) != EPR_OK) goto done;
+        t[k] = now_s() - t0;
+    }
+    out->mpix_per_s = (double)w * h / median(t, iters) / 1e6;
+    /* push: rows in sensor order through the planned ring (includes the copy
+     * into the ring, as firmware fed by a sensor would do) */
+    if ((s = epr_remap_ring_size(plan, 0, &ring_bytes)) != EPR_OK) goto done;
+    ring_mem = malloc(ring_bytes);
+    if (!ring_mem) goto done;
+    for (k = 0; k < iters; k++) {
+        push_sink sink;
+        double t0;
+        sink.dst = dst;
+        sink.row_bytes = row;
+        if ((s = epr_remap_ring_init(plan, 0, ring_mem, ring_bytes, &ring)) != EPR_OK) goto done;
+        t0 = now_s();
+        for (y = 0; y < h; y++)
+            if ((s = epr_remap_push_row(ring, y, src + (size_t)y * row, push_emit, &sink)) != EPR_OK) goto done;
+        t[k] = now_s() - t0;
+    }
+    out->push_mpix_per_s = (double)w * h / median(t, iters) / 1e6;
+    rc = 0;
+done:
+    if (rc) cli_error(k_cmd, "remap benchmark failed: %s", cli_status_name(s));
+    free(plan_mem); free(ring_mem); free(src); free(dst); free(t);
+    return rc;
+}
+
+/* ---- synthetic matches: two cameras, 1000 points, 30% outliers ---- */
+
+static unsigned long long bench_rng_next(unsigned long long *s)
+{
+    unsigned long long z = (*s += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+
+static double bench_uniform(unsigned long long *s, double lo, double hi)
+{
+    return lo + (hi - lo) * ((double)(bench_rng_next(s) >> 11) / 9007199254740992.0);
+}
+
+static double bench_gauss(unsigned long long *s)
+{
+    double u = bench_uniform(s, 1e-12, 1.0), v = bench_uniform(s, 0.0, 1.0);
+    return sqrt(-2.0 * log(u)) * cos(2.0 * BENCH_PI * v);
+}
+
+static int make_matches(epr_match *m, size_t n, int w, int h)
+{
+    unsigned long long s = 12345;
+    epr_mat3 K, R1;
+    epr_vec3 axis = {{0.1, 1.0, 0.05}};
+    const double C1[3] = {1.0, 0.05, 0.1};   /* baseline mostly along x */
+    size_t i, outliers = (size_t)(0.3 * (double)n);
+    if (epr_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
+    if (epr_rodrigues(&axis, 4.0 * BENCH_PI / 180.0, &R1) != EPR_OK) return -1;
+    for (i = 0; i < n; i++) {
+        double X[3], Xc[3], x0, y0, x1, y1;
+        int r, tries = 0;
+        do {   /* a point in front of both cameras, visible in both */
+            double u = bench_uniform(&s, 0, w - 1), v = bench_uniform(&s, 0, h - 1);
+            double z = bench_uniform(&s, 4.0, 12.0);
+            X[0] = (u - K.m[2]) / K.m[0] * z; X[1] = (v - K.m[5]) / K.m[4] * z; X[2] = z;
+            x0 = u; y0 = v;
+            for (r = 0; r < 3; r++)
+                Xc[r] = R1.m[3 * r] * (X[0] - C1[0]) + R1.m[3 * r + 1] * (X[1] - C1[1]) + R1.m[3 * r + 2] * (X[2] - C1[2]);
+            x1 = K.m[0] * Xc[0] / Xc[2] + K.m[2];
+            y1 = K.m[4] * Xc[1] / Xc[2] + K.m[5];
+        } while ((Xc[2] <= 0 || x1 < 0 || x1 > w - 1 || y1 < 0 || y1 > h - 1) && ++tries < 100);
+        m[i].x0 = x0 + 0.3 * bench_gauss(&s);
+        m[i].y0 = y0 + 0.3 * bench_gauss(&s);
+        m[i].x1 = x1 + 0.3 * bench_gauss(&s);
+        m[i].y1 = y1 + 0.3 * bench_gauss(&s);
+        if (i < outliers) {   /* spread over the set by a shuffle below */
+            m[i].x1 = bench_uniform(&s, 0, w - 1);
+            m[i].y1 = bench_uniform(&s, 0, h - 1);
+        }
+    }
+    for (i = n - 1; i > 0; i--) {
+        size_t j = (size_t)(bench_rng_next(&s) % (i + 1));
+        epr_match t = m[i]; m[i] = m[j]; m[j] = t;
+    }
+    return 0;
+}
+
 int cmd_bench(int argc, char **argv)
 {
-    (void)argc; (void)argv;
-    cli_error("bench", "not implemented yet");
-    return CLI_FAILED;
+    int w = 1920, h = 1080, iters = 7, i, rc = CLI_FAILED;
+    const double angles[3] = {2.0, 3.0, 5.0};
+    remap_figures g8, c8;
+    cli_json j;
+    const size_t nm = 1000;
+    epr_match *m = NULL;
+    unsigned char *mask = NULL;
+    double *t = NULL;
+    epr_ransac_params rp;
+    epr_fundamental_result fr;
+    epr_rectify_params rcp;
+    epr_rectify_result rr;
+    epr_status fs = EPR_OK, rs = EPR_OK;
+    double f_ms = 0, r_ms = 0;
+
+    for (i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return CLI_OK; }
+        if (!strcmp(argv[i], "--size") && i + 1 < argc) {
+            if (cli_parse_size(argv[++i], &w, &h)) { cli_error(k_cmd, "bad --size '%s'", argv[i]); return CLI_USAGE; }
+        } else if (!strcmp(argv[i], "--iterations") && i + 1 < argc) {
+            long k;
+            if (cli_parse_int(argv[++i], &k) || k < 1 || k > 1000) {
+                cli_error(k_cmd, "--iterations must be 1..1000"); return CLI_USAGE;
+            }
+            iters = (int)k;
+        } else {
+            cli_error(k_cmd, "unknown argument '%s' (see --help)", argv[i]);
+            return CLI_USAGE;
+        }
+    }
+    if (w < 2 || h < 2 || w > EPR_REMAP_MAX_SRC_DIM || h > EPR_REMAP_MAX_SRC_DIM) {
+        cli_error(k_cmd, "--size must be between 2x2 and %dx%d", EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
+        return CLI_USAGE;
+    }
+    if (bench_remap(w, h, EPR_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_PIX_RGB8, iters, &c8))
+        return CLI_FAILED;
+
+    m = malloc(sizeof *m * nm);
+    mask = malloc(nm);
+    t = malloc(sizeof *t * (size_t)iters);
+    if (!m || !mask || !t) { cli_error(k_cmd, "out of memory"); goto done; }
+    if (make_matches(m, nm, 1920, 1080)) { cli_error(k_cmd, "synthetic matches failed"); goto done; }
+    epr_ransac_params_default(&rp);
+    for (i = 0; i < iters && fs >= 0; i++) {
+        double t0 = now_s();
+        fs = epr_fundamental_ransac(m, nm, &rp, mask, &fr);
+        t[i] = now_s() - t0;
+    }
+    f_ms = 1e3 * median(t, i);
+    epr_rectify_params_default(&rcp);
+    for (i = 0; i < iters && rs >= 0; i++) {
+        double t0 = now_s();
+        rs = epr_rectify_uncalibrated(m, nm, 1920, 1080, &rcp, mask, &rr);
+        t[i] = now_s() - t0;
+    }
+    r_ms = 1e3 * median(t, i);
+
+    cli_json_init(&j, stdout);
+    cli_json_begin_object(&j);
+    cli_json_key(&j, "size"); cli_json_begin_array(&j); cli_json_int(&j, w); cli_json_int(&j, h); cli_json_end_array(&j);
+    cli_json_key(&j, "iterations"); cli_json_int(&j, iters);
+    cli_json_key(&j, "remap");
+    cli_json_begin_object(&j);
+    cli_json_key(&j, "homography");
+    cli_json_string(&j, "K R K^-1, R = 3 deg about (0.8,0.6,0.2), f = 1.2*width, centre principal point");
+    for (i = 0; i < 2; i++) {
+        const remap_figures *r = i ? &c8 : &g8;
+        cli_json_key(&j, i ? "rgb8" : "gray8");
+        cli_json_begin_object(&j);
+        cli_json_key(&j, "mpix_per_s"); cli_json_number(&j, floor(r->mpix_per_s * 10 + 0.5) / 10);
+        cli_json_key(&j, "push_mpix_per_s"); cli_json_number(&j, floor(r->push_mpix_per_s * 10 + 0.5) / 10);
+        cli_json_key(&j, "ring_rows"); cli_json_int(&j, r->info.ring_rows);
+        cli_json_key(&j, "ring_bytes"); cli_json_int(&j, (long long)r->info.ring_bytes);
+        cli_json_key(&j, "plan_bytes"); cli_json_int(&j, (long long)r->info.plan_bytes);
+        cli_json_key(&j, "window_rows"); cli_json_int(&j, r->info.window_rows);
+        cli_json_key(&j, "max_row_lag"); cli_json_int(&j, r->info.max_row_lag);
+        cli_json_key(&j, "span_min"); cli_json_int(&j, r->info.min_span);
+        cli_json_key(&j, "span_max"); cli_json_int(&j, r->info.max_span);
+        cli_json_end_object(&j);
+    }
+    cli_json_key(&j, "ring_by_angle");
+    cli_json_begin_array(&j);
+    for (i = 0; i < 3; i++) {
+        epr_mat3 H;
+        epr_remap_params p;
+        epr_remap_plan *plan;
+        epr_remap_info info[2];
+        size_t pb;
+        void *mem;
+        int f;
+        for (f = 0; f < 2; f++) {
+            epr_status s;
+            epr_remap_params_default(&p, w, h, w, h, f ? EPR_PIX_RGB8 : EPR_PIX_GRAY8);
+            if (bench_homography(w, h, angles[i], &H) || epr_remap_plan_size(&p, &pb) != EPR_OK ||
+                !(mem = malloc(pb))) { cli_error(k_cmd, "plan failed"); goto done; }
+            s = epr_remap_plan_init(&H, &p, mem, pb, &plan);
+            if (s == EPR_OK) s = epr_remap_plan_info(plan, &info[f]);
+            free(mem);
+            if (s != EPR_OK) { cli_error(k_cmd, "plan failed: %s", cli_status_name(s)); goto done; }
+        }
+        cli_json_begin_object(&j);
+        cli_json_key(&j, "degrees"); cli_json_number(&j, angles[i]);
+        cli_json_key(&j, "ring_rows"); cli_json_int(&j, info[0].ring_rows);
+        cli_json_key(&j, "ring_fraction_of_frame"); cli_json_number(&j, floor(1e4 * info[0].ring_rows / h + 0.5) / 1e4);
+        cli_json_key(&j, "gray8_ring_bytes"); cli_json_int(&j, (long long)info[0].ring_bytes);
+        cli_json_key(&j, "rgb8_ring_bytes"); cli_json_int(&j, (long long)info[1].ring_bytes);
+        cli_json_key(&j, "plan_bytes"); cli_json_int(&j, (long long)info[0].plan_bytes);
+        cli_json_end_object(&j);
+    }
+    cli_json_end_array(&j);
+    cli_json_end_object(&j);
+
+    cli_json_key(&j, "fundamental");
+    cli_json_begin_object(&j);
+    cli_json_key(&j, "matches"); cli_json_int(&j, (long long)nm);
+    cli_json_key(&j, "outlier_fraction"); cli_json_number(&j, 0.3);
+    cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(fs));
+    cli_json_key(&j, "median_ms"); cli_json_number(&j, floor(f_ms * 1000 + 0.5) / 1000);
+    cli_json_key(&j, "iterations"); cli_json_int(&j, fs >= 0 ? fr.iterations : 0);
+    cli_json_key(&j, "inliers"); cli_json_int(&j, fs >= 0 ? (long long)fr.inliers : 0);
+    cli_json_end_object(&j);
+
+    cli_json_key(&j, "rectify");
+    cli_json_begin_object(&j);
+    cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(rs));
+    cli_json_key(&j, "median_ms"); cli_json_number(&j, floor(r_ms * 1000 + 0.5) / 1000);
+    cli_json_key(&j, "rms_px"); cli_json_number(&j, rs >= 0 ? rr.quality.rms : NAN);
+    cli_json_key(&j, "inliers"); cli_json_int(&j, rs >= 0 ? (long long)rr.inliers : 0);
+    cli_json_end_object(&j);
+    cli_json_end_object(&j);
+    cli_json_finish(&j);
+    rc = (fs < 0 || rs < 0) ? CLI_FAILED : CLI_OK;
+done:
+    free(m); free(mask); free(t);
+    return rc;
 }
