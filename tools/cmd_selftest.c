@@ -11,7 +11,8 @@ static const char *k_help =
     "Run a quick sanity check of the library: 3x3 inverse, Jacobi SVD\n"
     "reconstruction, Rodrigues/axis-angle round trip, recovery of the rotation\n"
     "behind K R K^-1, the group law of the fractional power M(s), and the\n"
-    "closed-form minimal rotation sending an epipole to infinity.\n"
+    "closed-form minimal rotation sending an epipole to infinity, and the\n"
+    "normalised 8-point F on exact matches of a fixed two-view scene.\n"
     "Prints one line per check; exit 0 if all pass, 2 if any fails.\n\n"
     "  --quiet   print only failures and the summary\n\n"
     "example:\n  epirect selftest\n";
@@ -183,6 +184,45 @@ static void check_min_rotation(st_ctx *c)
     }
 }
 
+/* Exact matches of a fixed scene seen by two fixed cameras: the 8-point F
+ * must put every one on its epipolar line. */
+static void check_fundamental(st_ctx *c)
+{
+    epr_mat3 K, R1, F;
+    epr_vec3 ax = {{0.1, 1.0, 0.05}}, uax;
+    epr_match m[40];
+    const double C1[3] = {0.6, 0.05, 0.1};
+    double err = 0;
+    epr_status s = EPR_OK;
+    int i;
+    TRY(epr_intrinsics(700.0, 320.0, 240.0, &K));
+    TRY(epr_vec3_normalize(&ax, &uax));
+    TRY(epr_rodrigues(&uax, 0.08, &R1));
+    for (i = 0; i < 40 && s >= 0; i++) {
+        /* Points spread over the view at depths 3..9 (deterministic). */
+        epr_vec3 X = {{-2.0 + 0.65 * (i % 7), -1.2 + 0.45 * (i % 6),
+                       3.0 + 0.15 * i}}, x0, Xc, x1;
+        TRY(epr_mat3_apply(&K, &X, &x0));
+        Xc.v[0] = X.v[0] - C1[0];
+        Xc.v[1] = X.v[1] - C1[1];
+        Xc.v[2] = X.v[2] - C1[2];
+        TRY(epr_mat3_apply(&R1, &Xc, &x1));
+        TRY(epr_mat3_apply(&K, &x1, &x1));
+        m[i].x0 = x0.v[0] / x0.v[2];
+        m[i].y0 = x0.v[1] / x0.v[2];
+        m[i].x1 = x1.v[0] / x1.v[2];
+        m[i].y1 = x1.v[1] / x1.v[2];
+    }
+    TRY(epr_fundamental_8point(m, 40, &F));
+    for (i = 0; i < 40 && s >= 0; i++) {
+        double d = 0;
+        TRY(epr_sampson_distance(&F, &m[i], &d));
+        if (!(d <= err))
+            err = d;
+    }
+    report(c, "fundamental: 8-point on exact matches (px)", s, err, 1e-6);
+}
+
 int cmd_selftest(int argc, char **argv)
 {
     st_ctx c = {0, 0, 0};
@@ -203,6 +243,7 @@ int cmd_selftest(int argc, char **argv)
     check_axis_angle(&c);
     check_homography(&c);
     check_min_rotation(&c);
+    check_fundamental(&c);
     printf("selftest: %d of %d checks passed (epirect %s)\n", c.checks - c.failures, c.checks,
            EPIRECT_VERSION_STRING);
     return c.failures ? CLI_FAILED : CLI_OK;

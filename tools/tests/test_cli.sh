@@ -78,6 +78,10 @@ group_basics() {
     run 0 "$EPI" synth -o "$T/s3" --size 320x240 --seed 4 --count 200
     cmp -s "$T/s/matches.txt" "$T/s3/matches.txt" && fail "different seeds gave the same matches"
     ok "synth writes a deterministic scene"
+    # Forward motion: the calibrated truth says no rectification exists.
+    run 0 "$EPI" synth -o "$T/fwd" --size 160x120 --count 50 --direction 0,0,1
+    grep -q '"rectify_status": "degenerate"' "$T/fwd/truth.json" && ok "synth --direction 0,0,1 (forward motion)" \
+        || fail "forward-motion truth: $(grep rectify_status "$T/fwd/truth.json")"
     ls -A "$T/s" | grep -q '^\.' && fail "temporary files left in the output directory"
 }
 
@@ -144,6 +148,11 @@ group_formats() {
     # interlaced and plain RGB8 from the same pattern decode identically.
     run 0 "$PT" same "$T/rgb8.png" "$T/interlaced.png" || fail "interlaced decode differs"
     ok "formats: gray/GA/RGB/RGBA 8 and 16 bit, palette, tRNS, 1-bit, interlaced"
+    # Above the documented size limit: refused before any pixel allocation.
+    run 0 "$PT" gen "$T/wide.png" gray8 40000 2
+    run 1 "$EPI" rotate "$T/wide.png" --focal 100 -o "$T/wide.out.png" && err_mentions "too large" \
+        && ok "oversized image refused: $(cat "$T/err")"
+    [ ! -e "$T/wide.out.png" ] || fail "oversized image produced output"
 }
 
 group_badinput() {
