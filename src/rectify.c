@@ -757,6 +757,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     p->cost = EPR_RECTIFY_COST_SAMPSON;
     p->start = EPR_RECTIFY_START_CLOSED_FORM;
     p->max_iterations = 300;
+    p->ransac_runs = 3;
     p->refit_threshold = 1.5 * p->ransac.threshold;
     p->balance_gauge = 1;
     p->out_width = 0;
@@ -775,6 +776,7 @@ static epr_status check_params(const epr_rectify_params *p)
     if (!isfinite(p->focal) || !isfinite(p->refit_threshold) || !isfinite(p->epipole_margin))
         return EPR_ERR_NOT_FINITE;
     if (p->focal < 0.0 || p->max_iterations < 0 || p->max_iterations > 100000) return EPR_ERR_ARG;
+    if (p->ransac_runs < 1 || p->ransac_runs > 64) return EPR_ERR_ARG;
     if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
     if (p->cost != EPR_RECTIFY_COST_SAMPSON && p->cost != EPR_RECTIFY_COST_VERTICAL) return EPR_ERR_ARG;
     if (p->start != EPR_RECTIFY_START_CLOSED_FORM && p->start != EPR_RECTIFY_START_ZERO) return EPR_ERR_ARG;
@@ -991,8 +993,31 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
     st = check_matches(m, n);
     if (st != EPR_OK) return st;
     if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    st = epr_fundamental_ransac(m, n, &p->ransac, inlier_mask, &fr);
-    if (EPR_FAILED(st)) return st;
+    /* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with
+     * the most inliers: one run occasionally locks onto a dominant plane
+     * (measured on the 'books' pair), and a wrong F cannot be refined away.
+     * The mask of the winner is recomputed by re-running it: no second n-byte
+     * buffer is needed. */
+    {
+        epr_ransac_params rp = p->ransac;
+        uint32_t best_seed = rp.seed;
+        size_t best_in = 0;
+        int run, have = 0;
+        for (run = 0; run < p->ransac_runs; run++) {
+            rp.seed = p->ransac.seed + (uint32_t)run;
+            st = epr_fundamental_ransac(m, n, &rp, inlier_mask, &fr);
+            if (EPR_FAILED(st)) continue;
+            if (!have || fr.inliers > best_in) {
+                have = 1;
+                best_in = fr.inliers;
+                best_seed = rp.seed;
+            }
+        }
+        if (!have) return st;
+        rp.seed = best_seed;
+        st = epr_fundamental_ransac(m, n, &rp, inlier_mask, &fr);
+        if (EPR_FAILED(st)) return st;
+    }
     st = epr_rectify_from_fundamental(&fr.F, m, n, width, height, p, inlier_mask, out);
     if (EPR_FAILED(st)) return st;
     out->ransac_iterations = fr.iterations;

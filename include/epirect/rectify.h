@@ -57,6 +57,8 @@ typedef enum epr_rectify_start {
 
 typedef struct epr_rectify_params {
     epr_ransac_params ransac;  /* robust F (threshold, seed, ...); see fundamental.h */
+    int ransac_runs;           /* RANSAC runs with seeds seed, seed+1, ...; the one with the
+                                  most inliers is kept (default 3, range 1..64) */
     /* Intrinsics model. If have_K is non-zero, K0/K1 are the cameras'
      * calibrated intrinsics and are kept fixed (rotations only). Otherwise
      * Ki = [f 0 cx; 0 f cy; 0 0 1] with the principal point at the image
@@ -124,7 +126,7 @@ typedef struct epr_rectify_result {
 } epr_rectify_result;
 
 /* Fill p with the defaults documented above (ransac defaults, Sampson cost,
- * closed-form start, second focal free, 300 iterations, balanced gauge,
+ * closed-form start, second focal free, 300 iterations, 3 RANSAC runs, balanced gauge,
  * input-size output, margin 0.25). */
 epr_status epr_rectify_params_default(epr_rectify_params *p);
 
