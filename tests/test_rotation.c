@@ -187,6 +187,37 @@ static void test_rodrigues_properties(void **state)
     assert_true(worst_ref < 1e-14);
 }
 
+/* Tiny angles keep the second-order term: the symmetric off-diagonal part
+ * of R is (1 - cos theta) n_i n_j, which 1 - cos(theta) in floating point
+ * would lose entirely below ~1e-8 rad. */
+static void test_rodrigues_small_angles(void **state)
+{
+    static const double angles[] = {1e-12, 1e-9, 1e-6, 1e-4};
+    tu_rng rng;
+    size_t k;
+    int t;
+    double worst = 0;
+    (void)state;
+    tu_seed(&rng, 102);
+    for (k = 0; k < sizeof angles / sizeof angles[0]; k++)
+        for (t = 0; t < 200; t++) {
+            epr_vec3 n;
+            epr_mat3 R;
+            double h = sin(0.5 * angles[k]), C = 2.0 * h * h, e;
+            tu_unit_vector(&rng, &n);
+            assert_int_equal(epr_rodrigues(&n, angles[k], &R), EPR_OK);
+            /* R's entries carry the sin term too, so C is only stored to
+             * ~eps theta absolute: measure the error in units of that. */
+            double unit = 1.1e-16 * angles[k];
+            e = fabs(0.5 * (R.m[1] + R.m[3]) - C * n.v[0] * n.v[1]) / unit;
+            if (e > worst) worst = e;
+            e = fabs(0.5 * (R.m[5] + R.m[7]) - C * n.v[1] * n.v[2]) / unit;
+            if (e > worst) worst = e;
+        }
+    print_message("Rodrigues second-order term: worst error %.3g x eps theta\n", worst);
+    assert_true(worst < 4.0);
+}
+
 static void test_rodrigues_errors(void **state)
 {
     epr_vec3 z = {{0, 0, 0}}, n = {{0, 0, 1}}, bad = {{0, NAN, 1}};
@@ -738,6 +769,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_intrinsics),
         cmocka_unit_test(test_rodrigues_properties),
+        cmocka_unit_test(test_rodrigues_small_angles),
         cmocka_unit_test(test_rodrigues_errors),
         cmocka_unit_test(test_axis_angle_round_trip),
         cmocka_unit_test(test_axis_angle_random),
