@@ -194,6 +194,7 @@ typedef struct setup {
     int np;             /* parameters: 5 rotations (+ f0) (+ f1) (+ dy1) */
     int idx_f0, idx_f1, idx_dy1;  /* -1 when absent */
     epr_rectify_cost cost;
+    int shear;          /* Loop-Zhang shear after the rotation (per image) */
 } setup;
 
 typedef struct evalctx { epr_mat3 G0, G1, F; } evalctx;
@@ -696,6 +697,40 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
     return EPR_OK;
 }
 
+/* Horizontal shear [1 k 0; 0 1 0; 0 0 1] after G (leaves every rectified y,
+ * hence the rectification, unchanged; det 1, so area and orientation are
+ * kept) with k chosen so the images of the two midlines are perpendicular
+ * (the Loop-Zhang shearing transform): with x, y the mapped horizontal and
+ * vertical midline vectors, (xu + k xv)(yu + k yv) + xv yv = 0; the root of
+ * smaller |k| is used. Leaves G unchanged if the midlines cannot be mapped. */
+static void apply_shear(epr_mat3 *G, int w, int h)
+{
+    double W = w - 1.0, Hh = h - 1.0, a[2], b[2], c[2], d[2], xu, xv, yu, yv, qa, qb, qc, k;
+    int i;
+    if (apply_pt(G, 0.5 * W, 0.0, &a[0], &a[1]) || apply_pt(G, W, 0.5 * Hh, &b[0], &b[1]) ||
+        apply_pt(G, 0.5 * W, Hh, &c[0], &c[1]) || apply_pt(G, 0.0, 0.5 * Hh, &d[0], &d[1]))
+        return;
+    xu = b[0] - d[0]; xv = b[1] - d[1];
+    yu = c[0] - a[0]; yv = c[1] - a[1];
+    qa = xv * yv;
+    qb = xu * yv + xv * yu;
+    qc = xu * yu + xv * yv;
+    if (fabs(qa) <= 1e-12 * (fabs(qb) + fabs(qc))) {
+        if (qb == 0.0) return;
+        k = -qc / qb;
+    } else {
+        double disc = qb * qb - 4.0 * qa * qc, r1, r2, q;
+        if (disc < 0.0) return;
+        /* Stable roots: q = -(qb + sign(qb) sqrt(disc)) / 2. */
+        q = -0.5 * (qb + (qb >= 0.0 ? sqrt(disc) : -sqrt(disc)));
+        r1 = q / qa;
+        r2 = q != 0.0 ? qc / q : r1;
+        k = fabs(r1) < fabs(r2) ? r1 : r2;
+    }
+    if (!isfinite(k)) return;
+    for (i = 0; i < 3; i++) G->m[i] += k * G->m[3 + i];
+}
+
 /* ------------------------------------------------------------ gauge */
 
 /* Worse of the two images' orthogonality errors with both cameras turned
@@ -711,6 +746,10 @@ static double gauge_cost(const setup *s, const model *md, double a, int w, int h
     mul3(&Rx, &md->R1, &t.R1);
     if (model_eval(s, &t, &e) != EPR_OK) return HUGE_VAL;
     if (orient(&e.G0, w, h) != EPR_OK || orient(&e.G1, w, h) != EPR_OK) return HUGE_VAL;
+    if (s->shear) {
+        apply_shear(&e.G0, w, h);
+        apply_shear(&e.G1, w, h);
+    }
     if (distortion(&e.G0, w, h, &o0, &a0) != EPR_OK) return HUGE_VAL;
     if (distortion(&e.G1, w, h, &o1, &a1) != EPR_OK) return HUGE_VAL;
     /* Aspect as a small tie-break so flat orthogonality does not drift. */
@@ -760,6 +799,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     p->ransac_runs = 3;
     p->refit_threshold = 1.5 * p->ransac.threshold;
     p->balance_gauge = 1;
+    p->shear = 0;
     p->out_width = 0;
     p->out_height = 0;
     p->full = 0;
@@ -809,6 +849,7 @@ static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m
     s->K1 = p->K1;
     s->free_flags = p->have_K ? 0u : p->free_flags;
     s->cost = p->cost;
+    s->shear = p->shear;
     s->idx_f0 = s->idx_f1 = s->idx_dy1 = -1;
     if (!p->have_K) s->idx_f0 = k++;
     if (s->free_flags & EPR_RECTIFY_FREE_FOCAL1) s->idx_f1 = k++;
@@ -834,6 +875,11 @@ static epr_status finish(const setup *s, const model *md, int w, int h, const ep
     epr_status st;
     st = model_eval(s, md, &e);
     if (st != EPR_OK) return st;
+    if (s->shear) {
+        if (orient(&e.G0, w, h) != EPR_OK || orient(&e.G1, w, h) != EPR_OK) return EPR_ERR_W_SIGN;
+        apply_shear(&e.G0, w, h);
+        apply_shear(&e.G1, w, h);
+    }
     st = epr_rectify_frame(&e.G0, &e.G1, w, h, p->out_width, p->out_height, p->full,
                            &out->H0, &out->H1, &out->width, &out->height);
     if (st != EPR_OK) return st;

@@ -37,6 +37,8 @@ static void usage(FILE *f)
         "  --refit PX        re-classify inliers with the refined model at PX (0: off)\n"
         "  --no-balance      leave the baseline gauge with camera 0 (paper) instead of\n"
         "                    minimising the orthogonality error\n"
+        "  --shear           add a horizontal shear per image that zeroes the\n"
+        "                    orthogonality error (Loop-Zhang)\n"
         "\n"
         "example:\n"
         "  epirect rectify --matches matches.txt --size 800x600 --json -\n"
@@ -112,6 +114,8 @@ static int parse_args(int argc, char **argv, opts *o)
             o->p.ransac.seed = (uint32_t)s;
         } else if (!strcmp(a, "--full")) {
             o->p.full = 1;
+        } else if (!strcmp(a, "--shear")) {
+            o->p.shear = 1;
         } else if (!strcmp(a, "--no-balance")) {
             o->p.balance_gauge = 0;
         } else if (!strcmp(a, "--cost")) {

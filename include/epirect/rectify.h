@@ -83,6 +83,10 @@ typedef struct epr_rectify_params {
      * Mallon-Whelan orthogonality error. Zero: leave camera 0 without
      * rotation about the baseline (the paper). */
     int balance_gauge;
+    /* Non-zero: after the rotation, a horizontal shear per image (Knew gets
+     * a skew term; rectified rows are untouched) that makes the images of
+     * the midlines perpendicular (Loop-Zhang). Default 0. */
+    int shear;
     /* Output framing: out_width x out_height (0: the input size). If full
      * is non-zero the output size is chosen instead to contain both whole
      * images at the same scale. */
