@@ -9,6 +9,8 @@
  *        libpng directly, KIND one of gray8 ga8 rgb8 rgba8 gray16 rgb16
  *        palette palette_trns gray1 interlaced
  *   pngtool same A B                     -> exit 0 iff same size, format, pixels
+ *   pngtool mutate IN OUT SEED           -> copy of IN with a few bytes
+ *        changed and, for odd seeds, cut at a random length (fuzzing)
  *   pngtool matches FILE                 -> cli_read_matches: "N matches" or
  *        its error message on stderr and exit 1
  */
@@ -116,6 +118,8 @@ static int cmd_same(int argc, char **argv)
         same = !memcmp(a.data + (size_t)y * a.stride, b.data + (size_t)y * b.stride,
                        (size_t)a.w * a.channels * (a.bitdepth / 8));
     printf("%s\n", same ? "same" : "different");
+    cli_image_free(&a);
+    cli_image_free(&b);
     return same ? 0 : 1;
 }
 
@@ -221,6 +225,43 @@ static int cmd_gen(int argc, char **argv)
     return fclose(f) == 0 ? 0 : 2;
 }
 
+static int cmd_mutate(const char *in, const char *out, unsigned long seed)
+{
+    FILE *f = fopen(in, "rb");
+    unsigned char *buf;
+    long len, k, nflip;
+    unsigned long state = seed * 2654435761ul + 1;
+    if (!f)
+        return 2;
+    fseek(f, 0, SEEK_END);
+    len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    buf = (unsigned char *)malloc((size_t)len + 1);
+    if (!buf || fread(buf, 1, (size_t)len, f) != (size_t)len) {
+        fclose(f);
+        free(buf);
+        return 2;
+    }
+    fclose(f);
+    /* Small LCG: reproducible from the seed, no libc rand state. */
+#define NEXT() (state = state * 6364136223846793005ul + 1442695040888963407ul, (state >> 33))
+    nflip = 1 + (long)(NEXT() % 8);
+    for (k = 0; k < nflip && len > 8; k++) {
+        /* Mostly in the first kilobyte: headers and chunk lengths. */
+        long pos = 8 + (long)(NEXT() % (unsigned long)((k & 1) ? len - 8 : (len < 1024 ? len - 8 : 1016)));
+        buf[pos] = (unsigned char)NEXT();
+    }
+    if (seed & 1)
+        len = 8 + (long)(NEXT() % (unsigned long)(len - 8));
+#undef NEXT
+    f = fopen(out, "wb");
+    if (!f)
+        return 2;
+    fwrite(buf, 1, (size_t)len, f);
+    free(buf);
+    return fclose(f) == 0 ? 0 : 2;
+}
+
 int main(int argc, char **argv)
 {
     if (argc >= 3 && !strcmp(argv[1], "info")) {
@@ -244,6 +285,8 @@ int main(int argc, char **argv)
         free(m);
         return 0;
     }
+    if (argc >= 5 && !strcmp(argv[1], "mutate"))
+        return cmd_mutate(argv[2], argv[3], strtoul(argv[4], NULL, 10));
     if (argc >= 2 && !strcmp(argv[1], "psnr"))
         return cmd_psnr(argc, argv);
     if (argc >= 2 && !strcmp(argv[1], "gen"))

@@ -179,6 +179,20 @@ group_badinput() {
     [ ! -e "$T/o.png" ] || fail "a failed rotate wrote its output"
     run 2 "$EPI" interpolate "$T/s/left.png" --yaw 89 --focal 100 --steps 3 -o "$T/od" && ok "interpolate horizon -> 2"
     [ ! -e "$T/od" ] || fail "a failed interpolate created its output directory"
+    # Fuzz: damaged copies of a real PNG never crash the loader (exit 0 if
+    # libpng could still decode it, 1 otherwise; never a signal or 2).
+    run 0 "$EPI" synth -o "$T/small" --size 64x48 --count 20
+    i=0; crashes=0
+    while [ $i -lt 80 ]; do
+        "$PT" mutate "$T/small/left.png" "$T/fz.png" $i || { fail "mutate $i"; break; }
+        "$EPI" rotate "$T/fz.png" --roll 1 --focal 60 -o "$T/fz.out.png" >/dev/null 2>"$T/fz.err"
+        rc=$?
+        if [ $rc -ne 0 ] && [ $rc -ne 1 ]; then
+            crashes=$((crashes + 1)); fail "mutated PNG seed $i: exit $rc $(head -c 200 "$T/fz.err")"
+        fi
+        i=$((i + 1))
+    done
+    [ $crashes -eq 0 ] && ok "80 damaged PNGs: no crash"
     # Usage errors.
     run 1 "$EPI" rotate "$T/s/left.png" -o "$T/o.png" && err_mentions focal && ok "rotate without --focal -> 1"
     run 1 "$EPI" rotate "$T/s/left.png" --focal abc -o "$T/o.png" && err_mentions abc
