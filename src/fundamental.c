@@ -885,41 +885,60 @@ static double transfer2(const rctx *C, const double *H, const double *p)
     return (dx * dx + dy * dy) / C->w1;
 }
 
+/* e' (F^T e' = 0) and A = [e']x F: with them, three matches fix the
+ * homography of their plane compatible with F (Hartley-Zisserman 13.6). */
+static int plane_basis(const double *F, double *e, double *A)
+{
+    double u[9], s[3], v[9], E[9];
+    if (EPR_FAILED(svd3(F, u, s, v))) return 0;
+    e[0] = u[2]; e[1] = u[5]; e[2] = u[8];
+    cross_matrix(e, E);
+    m3_mul(E, F, A);
+    return 1;
+}
+
+/* H = A - e' (M^-1 b)^T, M rows x0_i^T, b_i = (x1 x A x0)^T (x1 x e') / |x1 x e'|^2. */
+static int h_from_triplet(const double *A, const double *e, const double *q0,
+                          const double *q1, const double *q2, double *H)
+{
+    const double *q[3];
+    double M[9], Mi[9], b[3], x[3], det;
+    int i, j;
+    q[0] = q0; q[1] = q1; q[2] = q2;
+    for (i = 0; i < 3; i++) {
+        double x0[3], x1[3], Ax[3], c1[3], c2[3], d;
+        x0[0] = q[i][0]; x0[1] = q[i][1]; x0[2] = 1.0;
+        x1[0] = q[i][2]; x1[1] = q[i][3]; x1[2] = 1.0;
+        M[3 * i] = x0[0]; M[3 * i + 1] = x0[1]; M[3 * i + 2] = 1.0;
+        for (j = 0; j < 3; j++) Ax[j] = A[3 * j] * x0[0] + A[3 * j + 1] * x0[1] + A[3 * j + 2];
+        cross3(x1, Ax, c1);
+        cross3(x1, e, c2);
+        d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
+        if (!(d > 1e-24)) return 0;
+        b[i] = (c1[0] * c2[0] + c1[1] * c2[1] + c1[2] * c2[2]) / d;
+    }
+    det = m3_det(M);
+    if (!(fabs(det) > 1e-12)) return 0;
+    m3_adj(M, Mi);
+    for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) H[3 * i + j] = A[3 * i + j] - e[i] * x[j];
+    return all_finite(H, 9);
+}
+
 /* DEGENSAC test (Chum, Werner, Matas 2005): the homographies compatible with
- * F through five triplets of the sample (H = A - e' (M^-1 b)^T, A = [e']x F,
- * Hartley-Zisserman result 13.6); if one of them fits 5+ of the 7 points the
- * sample is plane-degenerate. Returns 1 with that H. */
+ * the sample's F through five triplets of the sample; if one of them fits 5+
+ * of the 7 points the sample is plane-degenerate. Returns 1 with that H. */
 static int degenerate_sample(const rctx *C, const double *F, const double p[7][4], double thr2,
                              double *Hout)
 {
     static const int trip[5][3] = {{0, 1, 2}, {3, 4, 5}, {0, 1, 6}, {3, 4, 6}, {2, 5, 6}};
-    double u[9], s[3], v[9], e[3], A[9], E[9];
+    double e[3], A[9], H[9];
     int t, i, j;
-    if (EPR_FAILED(svd3(F, u, s, v))) return 0;
-    e[0] = u[2]; e[1] = u[5]; e[2] = u[8];          /* F^T e' = 0 */
-    cross_matrix(e, E);
-    m3_mul(E, F, A);
+    if (!plane_basis(F, e, A)) return 0;
     for (t = 0; t < 5; t++) {
-        double M[9], Mi[9], b[3], x[3], H[9], det;
-        int good = 1, cnt = 0;
-        for (i = 0; i < 3; i++) {
-            const double *q = p[trip[t][i]];
-            double x0[3] = {q[0], q[1], 1.0}, x1[3] = {q[2], q[3], 1.0}, Ax[3], c1[3], c2[3], d;
-            M[3 * i] = x0[0]; M[3 * i + 1] = x0[1]; M[3 * i + 2] = 1.0;
-            for (j = 0; j < 3; j++) Ax[j] = A[3 * j] * x0[0] + A[3 * j + 1] * x0[1] + A[3 * j + 2];
-            cross3(x1, Ax, c1);
-            cross3(x1, e, c2);
-            d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
-            if (!(d > 1e-24)) { good = 0; break; }
-            b[i] = (c1[0] * c2[0] + c1[1] * c2[1] + c1[2] * c2[2]) / d;
-        }
-        if (!good) continue;
-        det = m3_det(M);
-        if (!(fabs(det) > 1e-12)) continue;
-        m3_adj(M, Mi);
-        for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
-        for (i = 0; i < 3; i++)
-            for (j = 0; j < 3; j++) H[3 * i + j] = A[3 * i + j] - e[i] * x[j];
+        int cnt = 0;
+        if (!h_from_triplet(A, e, p[trip[t][0]], p[trip[t][1]], p[trip[t][2]], H)) continue;
         for (i = 0; i < 7; i++) if (transfer2(C, H, p[i]) < thr2) cnt++;
         if (cnt >= 5) {
             for (j = 0; j < 9; j++) Hout[j] = H[j];
@@ -929,14 +948,95 @@ static int degenerate_sample(const rctx *C, const double *F, const double p[7][4
     return 0;
 }
 
+/* The local optimisation can turn a sound sample into a plane-degenerate
+ * model (an 8-point fit dominated by plane points), which the sample test
+ * cannot see. Look for the dominant plane among the model's inliers: H from
+ * F and random inlier triplets, scored by their transfer inliers; the model
+ * is suspect when one plane holds half of its support. */
+static int degenerate_support(rctx *C, const double *F, size_t inliers, double thr2,
+                              double *Hout, size_t *plane_count)
+{
+    double e[3], A[9], H[9], pts[3][4], p[4];
+    size_t best = 0, i;
+    int trial, k, tries, j;
+    *plane_count = 0;
+    if (!plane_basis(F, e, A)) return 0;
+    for (trial = 0; trial < 20; trial++) {
+        size_t cnt = 0;
+        for (k = 0, tries = 0; tries < 300 && k < 3; tries++) {
+            size_t idx = prng_index(&C->rng, C->n);
+            to_norm(&C->N, &C->m[idx], pts[k]);
+            if (sampson2(F, pts[k], C->w0, C->w1) < C->t2) k++;
+        }
+        if (k < 3) return 0;
+        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], H)) continue;
+        for (i = 0; i < C->n; i++) {
+            to_norm(&C->N, &C->m[i], p);
+            if (transfer2(C, H, p) < thr2) cnt++;
+        }
+        if (cnt > best) {
+            best = cnt;
+            for (j = 0; j < 9; j++) Hout[j] = H[j];
+        }
+    }
+    *plane_count = best;
+    return best >= 8 && 2 * best >= inliers;
+}
+
+static size_t count_plane(const rctx *C, const double *H, double thr2)
+{
+    double p[4];
+    size_t i, cnt = 0;
+    for (i = 0; i < C->n; i++) {
+        to_norm(&C->N, &C->m[i], p);
+        if (transfer2(C, H, p) < thr2) cnt++;
+    }
+    return cnt;
+}
+
+/* Least-squares homography (DLT in the normalised frame, streaming QR) on
+ * the points whose transfer error under Href is below thr2; iterated so the
+ * plane estimated from a noisy triplet becomes the plane of all its points. */
+static void refit_homography(const rctx *C, double *Hm, double thr2)
+{
+    int pass, j;
+    for (pass = 0; pass < 3; pass++) {
+        double R[81], r[9], s[9], v[81], p[4];
+        size_t i, k = 0;
+        for (j = 0; j < 81; j++) R[j] = 0.0;
+        for (i = 0; i < C->n; i++) {
+            to_norm(&C->N, &C->m[i], p);
+            if (!(transfer2(C, Hm, p) < thr2)) continue;
+            k++;
+            r[0] = 0; r[1] = 0; r[2] = 0;
+            r[3] = -p[0]; r[4] = -p[1]; r[5] = -1.0;
+            r[6] = p[3] * p[0]; r[7] = p[3] * p[1]; r[8] = p[3];
+            givens_add(R, r);
+            r[0] = p[0]; r[1] = p[1]; r[2] = 1.0;
+            r[3] = 0; r[4] = 0; r[5] = 0;
+            r[6] = -p[2] * p[0]; r[7] = -p[2] * p[1]; r[8] = -p[2];
+            givens_add(R, r);
+        }
+        if (k < 5) return;
+        if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return;
+        if (!(s[7] > 1e-10 * s[0])) return;
+        for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
+        if (!all_finite(r, 9)) return;
+        for (j = 0; j < 9; j++) Hm[j] = r[j];
+    }
+}
+
 /* Plane and parallax: F = [e']x H with e' the intersection of the parallax
  * lines x1 x (H x0) of two points off the plane, drawn at random. */
 static void plane_parallax(rctx *C, const double *H, double thr2, double *F, double *cost,
                            size_t *inl)
 {
+    /* F, *cost, *inl receive the best plane-and-parallax model (cost
+     * HUGE_VAL if none). */
     double p[4], q[4], l1[3], l2[3], e[3], E[9], Fc[9], c;
     size_t i, on_plane = 0, ni;
     int trial, needed = 200, j;
+    *cost = HUGE_VAL; *inl = 0;
     for (i = 0; i < C->n; i++) {
         to_norm(&C->N, &C->m[i], p);
         if (transfer2(C, H, p) < thr2) on_plane++;
@@ -982,6 +1082,38 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
             }
         }
     }
+}
+
+/* Noise level of the inliers of F: Sampson distances of inliers are
+ * |N(0, sigma)| cut at t, whose mean square is
+ * sigma^2 (1 - 2 c phi(c) / erf(c / sqrt 2)), c = t / sigma; solved for sigma
+ * by fixed-point iteration. Returns a huge value when the inliers look
+ * uniform in [0, t) (no usable estimate). */
+static double noise_sigma(const rctx *C, const double *F)
+{
+    double p[4], m2 = 0.0, sig, t = sqrt(C->t2);
+    size_t i, k = 0;
+    int it;
+    for (i = 0; i < C->n; i++) {
+        double d2;
+        to_norm(&C->N, &C->m[i], p);
+        d2 = sampson2(F, p, C->w0, C->w1);
+        if (d2 < C->t2) { k++; m2 += (d2 - m2) / (double)k; }
+    }
+    if (k < 8 || !(m2 > 0.0)) return 0.0;
+    if (m2 >= 0.95 * C->t2 / 3.0) return HUGE_VAL;
+    sig = sqrt(m2);
+    for (it = 0; it < 50; it++) {
+        double c = t / sig;
+        double g = 1.0 - 2.0 * c * exp(-0.5 * c * c) / (sqrt(2.0 * PI_D) * erf(c / SQRT2));
+        double ns;
+        if (!(g > 1e-6)) return HUGE_VAL;
+        ns = sqrt(m2 / g);
+        if (fabs(ns - sig) <= 1e-9 * sig) { sig = ns; break; }
+        sig = ns;
+        if (sig > 1e3 * t) return HUGE_VAL;
+    }
+    return sig;
 }
 
 static int adaptive_count(double conf, size_t inl, size_t n, int cap)
@@ -1038,12 +1170,38 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
         nr = solve7((const double (*)[4])pts, Fs);
         for (k = 0; k < nr; k++) {
             size_t inl;
-            double c = msac(&C, Fs[k], best_cost, &inl), H[9];
+            double c = msac(&C, Fs[k], best_cost, &inl), H[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, raw[9];
             if (!(c < best_cost)) continue;
             /* So-far-the-best: check for a dominant-plane sample first. */
-            if (degenerate_sample(&C, Fs[k], (const double (*)[4])pts, 9.0 * C.t2, H))
-                plane_parallax(&C, H, 9.0 * C.t2, Fs[k], &c, &inl);
+            for (j = 0; j < 9; j++) raw[j] = Fs[k][j];
             local_opt(&C, Fs[k], &c, &inl, 4);
+            /* A plane-degenerate F explains the plane better than any noisy
+             * 7-point F explains the scene: recover the true F from the
+             * plane's homography and the parallax of off-plane points, let
+             * it compete after its own LO, and check the winner again (the
+             * recovered model can itself lean on another plane). */
+            {
+                int round, d1 = degenerate_sample(&C, raw, (const double (*)[4])pts, 9.0 * C.t2, H);
+                for (round = 0; round < 3; round++) {
+                    double H2[9], Fp[9], cp;
+                    size_t c2 = 0, ip;
+                    int d2;
+                    for (j = 0; j < 9; j++) H2[j] = H[j];
+                    d2 = degenerate_support(&C, Fs[k], inl, 9.0 * C.t2, H2, &c2);
+                    /* Take the better-supported of the two planes. */
+                    if (d2 || (d1 && c2 > count_plane(&C, H, 9.0 * C.t2)))
+                        for (j = 0; j < 9; j++) H[j] = H2[j];
+                    if (!d1 && !d2) break;
+                    d1 = 0;
+                    refit_homography(&C, H, 9.0 * C.t2);
+                    plane_parallax(&C, H, 9.0 * C.t2, Fp, &cp, &ip);
+                    if (!(cp < HUGE_VAL)) break;
+                    local_opt(&C, Fp, &cp, &ip, 4);
+                    if (!(cp < c)) break;
+                    c = cp; inl = ip;
+                    for (j = 0; j < 9; j++) Fs[k][j] = Fp[j];
+                }
+            }
             for (j = 0; j < 9; j++) best[j] = Fs[k][j];
             best_cost = c; best_inl = inl; have = 1;
             needed = adaptive_count(C.conf, best_inl, n, P.max_iterations);
@@ -1051,24 +1209,35 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
         }
     }
     if (!have || best_inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
-    /* Final re-fit on all inliers. */
-    local_opt(&C, best, &best_cost, &best_inl, 6);
-    if (P.refine) {
-        /* LM on the inlier set of the current F (fixed during the run), then
-         * once more on the set of the refined F; kept only if MSAC agrees. */
-        int pass;
-        for (pass = 0; pass < 2; pass++) {
-            double ref[9], cand[9], c;
-            size_t ni;
-            int capped;
-            sel S;
-            for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
-            S.mask = NULL; S.Fref = ref; S.thr2 = C.t2; S.weighted = 0;
-            lm_run(m, n, &C.N, &S, cand, 30, &capped);
-            c = msac(&C, cand, HUGE_VAL, &ni);
-            if (!(c < best_cost)) break;
-            for (j = 0; j < 9; j++) best[j] = cand[j];
-            best_cost = c; best_inl = ni;
+    /* Final re-fit on all inliers. The threshold is a user choice (often
+     * ~2 sigma): the last fits use 3 sigma-hat instead, clamped to [t, 3t],
+     * so true inliers in the tails still inform F (MSAC cost at that
+     * threshold is the criterion from here on). */
+    {
+        rctx CF = C;
+        double tf = 3.0 * noise_sigma(&C, best);
+        if (!(tf > P.threshold)) tf = P.threshold;
+        if (tf > 3.0 * P.threshold) tf = 3.0 * P.threshold;
+        CF.t2 = tf * tf;
+        best_cost = msac(&CF, best, HUGE_VAL, &best_inl);
+        local_opt(&CF, best, &best_cost, &best_inl, 6);
+        if (P.refine) {
+            /* LM on the inlier set of the current F (fixed during the run),
+             * repeated on the refined F's set; kept only if MSAC agrees. */
+            int pass;
+            for (pass = 0; pass < 3; pass++) {
+                double ref[9], cand[9], c;
+                size_t ni;
+                int capped;
+                sel S;
+                for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
+                S.mask = NULL; S.Fref = ref; S.thr2 = CF.t2; S.weighted = 0;
+                lm_run(m, n, &CF.N, &S, cand, 30, &capped);
+                c = msac(&CF, cand, HUGE_VAL, &ni);
+                if (!(c < best_cost)) break;
+                for (j = 0; j < 9; j++) best[j] = cand[j];
+                best_cost = c; best_inl = ni;
+            }
         }
     }
     denormalise(&C.N, best, f);

@@ -10,7 +10,10 @@
 #include <math.h>
 #include <stddef.h>
 
-/* Relative singularity threshold: |det a| <= k_sing_rel * (max |a_ij|)^3. */
+/* Relative singularity threshold: |det a| <= k_sing_rel * h(a), where h(a) is
+ * the larger Hadamard bound max(prod of row norms, prod of column norms).
+ * Relative to rows and columns rather than to max |a_ij|^3, so homographies
+ * K R K^-1 whose entries span 1e-4..1e4 are not called singular. */
 static const double k_sing_rel = 1e-12;
 
 static int all_finite(const double *x, int n)
@@ -50,6 +53,18 @@ static void adj3(const double *a, double *o)
     o[6] = a[3] * a[7] - a[4] * a[6];
     o[7] = a[1] * a[6] - a[0] * a[7];
     o[8] = a[0] * a[4] - a[1] * a[3];
+}
+
+/* max(prod_i |row_i|, prod_j |col_j|) of a matrix scaled to max |a| < 1. */
+static double hadamard_bound(const double *a)
+{
+    double pr = 1.0, pc = 1.0;
+    int i;
+    for (i = 0; i < 3; i++) {
+        pr *= sqrt(a[3 * i] * a[3 * i] + a[3 * i + 1] * a[3 * i + 1] + a[3 * i + 2] * a[3 * i + 2]);
+        pc *= sqrt(a[i] * a[i] + a[3 + i] * a[3 + i] + a[6 + i] * a[6 + i]);
+    }
+    return pr > pc ? pr : pc;
 }
 
 /* Scale a by 2^-e so that max |a_s| lies in [0.5, 1); returns e through *e.
@@ -124,15 +139,14 @@ epr_status epr_mat3_adjugate(const epr_mat3 *a, epr_mat3 *out)
 
 epr_status epr_mat3_inverse(const epr_mat3 *a, epr_mat3 *out)
 {
-    double s[9], t[9], d, mx;
+    double s[9], t[9], d;
     int i, e;
     if (!a || !out) return EPR_ERR_NULL;
     if (!all_finite(a->m, 9)) return EPR_ERR_NOT_FINITE;
     if (!scale_to_unit(a->m, s, &e)) return EPR_ERR_SINGULAR;
     /* a = 2^e s, so a^-1 = 2^-e s^-1 and the relative test is scale-free. */
     d = det3(s);
-    mx = max_abs(s, 9);
-    if (fabs(d) <= k_sing_rel * mx * mx * mx) return EPR_ERR_SINGULAR;
+    if (fabs(d) <= k_sing_rel * hadamard_bound(s)) return EPR_ERR_SINGULAR;
     adj3(s, t);
     for (i = 0; i < 9; i++) t[i] = ldexp(t[i] / d, -e);
     if (!all_finite(t, 9)) return EPR_ERR_NOT_FINITE;
@@ -198,15 +212,14 @@ epr_status epr_mat3_scale(const epr_mat3 *a, double s, epr_mat3 *out)
 
 epr_status epr_mat3_normalize_det(const epr_mat3 *a, epr_mat3 *out)
 {
-    double s[9], d, mx, c;
+    double s[9], d, c;
     int i, e;
     if (!a || !out) return EPR_ERR_NULL;
     if (!all_finite(a->m, 9)) return EPR_ERR_NOT_FINITE;
     if (!scale_to_unit(a->m, s, &e)) return EPR_ERR_SINGULAR;
     /* a / cbrt(det a) == s / cbrt(det s): the power-of-two scale cancels. */
     d = det3(s);
-    mx = max_abs(s, 9);
-    if (fabs(d) <= k_sing_rel * mx * mx * mx) return EPR_ERR_SINGULAR;
+    if (fabs(d) <= k_sing_rel * hadamard_bound(s)) return EPR_ERR_SINGULAR;
     c = cbrt(d);
     for (i = 0; i < 9; i++) out->m[i] = s[i] / c;
     return EPR_OK;

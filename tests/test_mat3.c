@@ -417,14 +417,34 @@ static void test_singular_relative(void **state)
         for (i = 0; i < 9; i++) z.m[i] = (double)((i / 3 + 1) * (i % 3 + 1));
         assert_int_equal(epr_mat3_inverse(&z, &o), EPR_ERR_SINGULAR);
     }
-    /* Just either side of the documented threshold |det| <= 1e-12 max^3. */
+    /* Just either side of the documented threshold |det| <= 1e-12 * the
+     * larger Hadamard bound (here sqrt(2), from the rows). */
     {
-        epr_mat3 d = {{1, 0, 0, 0, 1, 0, 0, 0, 0}}, o;
+        epr_mat3 d = {{1, 0, 0, 0, 1, 0, 1, 1, 0}}, o;
         d.m[8] = 0.5e-12;
         assert_int_equal(epr_mat3_inverse(&d, &o), EPR_ERR_SINGULAR);
         d.m[8] = 2e-12;
         assert_int_equal(epr_mat3_inverse(&d, &o), EPR_OK);
         assert_true(fabs(o.m[8] - 0.5e12) <= 1e-3);
+    }
+    /* A well-conditioned pixel homography K R K^-1 (f = 12000, det 1, entries
+     * from 1e-4 to 1e4) is not singular: the test is not max|a|^3-relative. */
+    {
+        const double f = 12000.0, cx = 2000.0, cy = 1500.0, t = 1.5;
+        const double c = cos(t), sn = sin(t);
+        epr_mat3 K = {{f, 0, cx, 0, f, cy, 0, 0, 1}};
+        epr_mat3 Ki = {{1 / f, 0, -cx / f, 0, 1 / f, -cy / f, 0, 0, 1}};
+        epr_mat3 R = {{c, 0, sn, 0, 1, 0, -sn, 0, c}}, M, o, p, id;
+        double det;
+        assert_int_equal(epr_mat3_mul(&K, &R, &M), EPR_OK);
+        assert_int_equal(epr_mat3_mul(&M, &Ki, &M), EPR_OK);
+        assert_int_equal(epr_mat3_inverse(&M, &o), EPR_OK);
+        assert_int_equal(epr_mat3_mul(&M, &o, &p), EPR_OK);
+        epr_mat3_identity(&id);
+        assert_true(tu_mat3_maxdiff(&p, &id) <= 1e-9);
+        assert_int_equal(epr_mat3_normalize_det(&M, &o), EPR_OK);
+        assert_int_equal(epr_mat3_det(&o, &det), EPR_OK);
+        assert_true(fabs(det - 1.0) <= 1e-9);
     }
 }
 

@@ -29,7 +29,9 @@ epr_status epr_mat3_transpose(const epr_mat3 *a, epr_mat3 *out);
 epr_status epr_mat3_det(const epr_mat3 *a, double *det);
 /* out = adj(a) (transpose of the cofactor matrix; a adj(a) = det(a) I). */
 epr_status epr_mat3_adjugate(const epr_mat3 *a, epr_mat3 *out);
-/* out = a^-1. EPR_ERR_SINGULAR when |det a| <= 1e-12 * (max |a_ij|)^3,
+/* out = a^-1. EPR_ERR_SINGULAR when |det a| <= 1e-12 * max(prod of row norms,
+ * prod of column norms) (Hadamard's bounds on |det a|), so homographies
+ * whose entries span many decades (K R K^-1 in pixels) are not singular;
  * i.e. the test is relative to the matrix scale (out untouched then). */
 epr_status epr_mat3_inverse(const epr_mat3 *a, epr_mat3 *out);
 /* out = [v]_x, the matrix with [v]_x w = v x w. */

@@ -1,0 +1,670 @@
+/* Tests of the fundamental module: exact and noisy synthetic scenes built
+ * here (random cameras, 3-D points in front of both), outliers, a dominant
+ * plane, every bad-input status, and the known-answer vectors. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <math.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "epirect/fundamental.h"
+#include "testutil.h"
+#include "kat_fundamental.h"
+
+#define W 800.0
+#define H 600.0
+#define MAXN 2000
+
+/* ---- scene construction ------------------------------------------------ */
+
+typedef struct scene {
+    epr_mat3 K0, K1, R, F;   /* P0 = K0 [I | 0], P1 = K1 [R | t] */
+    double t[3];
+    double plane_n[3], plane_d;   /* n . X = d */
+} scene;
+
+static void mat_vec(const epr_mat3 *A, const double *x, double *y)
+{
+    int i;
+    for (i = 0; i < 3; i++) y[i] = A->m[3 * i] * x[0] + A->m[3 * i + 1] * x[1] + A->m[3 * i + 2] * x[2];
+}
+
+static void mul3(const epr_mat3 *a, const epr_mat3 *b, epr_mat3 *o)
+{
+    epr_mat3 t;
+    int r, c;
+    for (r = 0; r < 3; r++)
+        for (c = 0; c < 3; c++)
+            t.m[3 * r + c] = a->m[3 * r] * b->m[c] + a->m[3 * r + 1] * b->m[3 + c] + a->m[3 * r + 2] * b->m[6 + c];
+    *o = t;
+}
+
+static void inv_K(const epr_mat3 *K, epr_mat3 *Ki)
+{
+    double f = K->m[0], g = K->m[4], cx = K->m[2], cy = K->m[5];
+    memset(Ki, 0, sizeof *Ki);
+    Ki->m[0] = 1.0 / f; Ki->m[2] = -cx / f;
+    Ki->m[4] = 1.0 / g; Ki->m[5] = -cy / g;
+    Ki->m[8] = 1.0;
+}
+
+static void unit_F(epr_mat3 *F)
+{
+    double s = 0.0;
+    int i;
+    for (i = 0; i < 9; i++) s += F->m[i] * F->m[i];
+    s = sqrt(s);
+    for (i = 0; i < 9; i++) F->m[i] /= s;
+}
+
+/* Random cameras: rotation up to max_rot rad, baseline mostly sideways with
+ * a forward component up to fwd; F = K1^-T [t]x R K0^-1. */
+static void make_scene(tu_rng *r, double max_rot, double fwd, scene *S)
+{
+    epr_mat3 Tx, E, K0i, K1i, K1it;
+    double n;
+    int i, j;
+    tu_random_K(r, 500.0, 1200.0, W, H, &S->K0);
+    tu_random_K(r, 500.0, 1200.0, W, H, &S->K1);
+    tu_random_rotation(r, max_rot, &S->R);
+    S->t[0] = tu_uniform(r, 0.0, 1.0) < 0.5 ? -1.0 : 1.0;
+    S->t[1] = tu_uniform(r, -0.3, 0.3);
+    S->t[2] = tu_uniform(r, -fwd, fwd);
+    n = sqrt(S->t[0] * S->t[0] + S->t[1] * S->t[1] + S->t[2] * S->t[2]);
+    for (i = 0; i < 3; i++) S->t[i] /= n;
+    memset(&Tx, 0, sizeof Tx);
+    Tx.m[1] = -S->t[2]; Tx.m[2] = S->t[1];
+    Tx.m[3] = S->t[2];  Tx.m[5] = -S->t[0];
+    Tx.m[6] = -S->t[1]; Tx.m[7] = S->t[0];
+    mul3(&Tx, &S->R, &E);
+    inv_K(&S->K0, &K0i);
+    inv_K(&S->K1, &K1i);
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) K1it.m[3 * i + j] = K1i.m[3 * j + i];
+    mul3(&K1it, &E, &S->F);
+    mul3(&S->F, &K0i, &S->F);
+    unit_F(&S->F);
+    /* A plane about 8 units ahead, normal tilted up to ~50 deg. */
+    S->plane_n[0] = tu_uniform(r, -0.6, 0.6);
+    S->plane_n[1] = tu_uniform(r, -0.6, 0.6);
+    S->plane_n[2] = 1.0;
+    n = sqrt(S->plane_n[0] * S->plane_n[0] + S->plane_n[1] * S->plane_n[1] + 1.0);
+    for (i = 0; i < 3; i++) S->plane_n[i] /= n;
+    S->plane_d = 8.0 * S->plane_n[2];
+}
+
+/* One correspondence: a pixel in image 0, a depth (or the plane), checked
+ * to be in front of camera 1 and near image 1. Returns 0 if rejected. */
+static int make_point(tu_rng *r, const scene *S, int on_plane, epr_match *m)
+{
+    epr_mat3 K0i;
+    double u[3], ray[3], X[3], Y[3], y[3], z;
+    int i;
+    inv_K(&S->K0, &K0i);
+    u[0] = tu_uniform(r, 0.0, W - 1.0); u[1] = tu_uniform(r, 0.0, H - 1.0); u[2] = 1.0;
+    mat_vec(&K0i, u, ray);
+    if (on_plane) {
+        double d = S->plane_n[0] * ray[0] + S->plane_n[1] * ray[1] + S->plane_n[2] * ray[2];
+        if (fabs(d) < 1e-6) return 0;
+        z = S->plane_d / d;
+        if (!(z > 0.5)) return 0;
+    } else {
+        z = tu_uniform(r, 3.0, 15.0);
+    }
+    for (i = 0; i < 3; i++) X[i] = z * ray[i];
+    mat_vec(&S->R, X, Y);
+    for (i = 0; i < 3; i++) Y[i] += S->t[i];
+    if (Y[2] < 0.5) return 0;
+    mat_vec(&S->K1, Y, y);
+    y[0] /= y[2]; y[1] /= y[2];
+    if (y[0] < -0.25 * W || y[0] > 1.25 * W || y[1] < -0.25 * H || y[1] > 1.25 * H) return 0;
+    m->x0 = u[0]; m->y0 = u[1]; m->x1 = y[0]; m->y1 = y[1];
+    return 1;
+}
+
+typedef struct scene_opts {
+    size_t n;             /* matches */
+    double noise;         /* px, Gaussian, per coordinate */
+    double outliers;      /* fraction of matches replaced by random pairs */
+    double plane;         /* fraction of inliers on the plane */
+} scene_opts;
+
+/* Fills m[n]; truth[i] = 1 for an inlier. */
+static void make_matches(tu_rng *r, const scene *S, const scene_opts *o, epr_match *m,
+                         unsigned char *truth)
+{
+    size_t i;
+    size_t n_out = (size_t)floor(o->outliers * (double)o->n + 0.5);
+    for (i = 0; i < o->n; i++) {
+        if (i < n_out) {
+            m[i].x0 = tu_uniform(r, 0, W - 1); m[i].y0 = tu_uniform(r, 0, H - 1);
+            m[i].x1 = tu_uniform(r, 0, W - 1); m[i].y1 = tu_uniform(r, 0, H - 1);
+            if (truth) truth[i] = 0;
+        } else {
+            int on_plane = tu_uniform(r, 0.0, 1.0) < o->plane;
+            while (!make_point(r, S, on_plane, &m[i])) {}
+            m[i].x0 += o->noise * tu_gauss(r); m[i].y0 += o->noise * tu_gauss(r);
+            m[i].x1 += o->noise * tu_gauss(r); m[i].y1 += o->noise * tu_gauss(r);
+            if (truth) truth[i] = 1;
+        }
+    }
+    /* Shuffle so that outliers are not a prefix. */
+    for (i = o->n; i > 1; i--) {
+        size_t j = (size_t)(tu_next(r) % (uint64_t)i);
+        epr_match t = m[i - 1]; m[i - 1] = m[j]; m[j] = t;
+        if (truth) { unsigned char b = truth[i - 1]; truth[i - 1] = truth[j]; truth[j] = b; }
+    }
+}
+
+/* Relative difference of two F up to sign (both unit norm). */
+static double f_diff(const epr_mat3 *a, const epr_mat3 *b)
+{
+    double dp = 0.0, dm = 0.0;
+    int i;
+    for (i = 0; i < 9; i++) {
+        dp = fmax(dp, fabs(a->m[i] - b->m[i]));
+        dm = fmax(dm, fabs(a->m[i] + b->m[i]));
+    }
+    return fmin(dp, dm);
+}
+
+static double rms_on(const epr_mat3 *F, const epr_match *m, size_t n)
+{
+    double r = -1.0;
+    assert_int_equal(epr_sampson_rms(F, m, n, NULL, &r), EPR_OK);
+    return r;
+}
+
+static epr_match g_m[MAXN], g_test[MAXN];
+static unsigned char g_truth[MAXN], g_mask[MAXN];
+
+/* ---- 8-point ------------------------------------------------------------ */
+
+static void test_8point_exact(void **state)
+{
+    tu_rng r;
+    int seed;
+    (void)state;
+    for (seed = 0; seed < 60; seed++) {
+        scene S;
+        scene_opts o = {0, 0.0, 0.0, 0.0};
+        epr_mat3 F;
+        size_t i;
+        tu_seed(&r, 1000 + (uint64_t)seed);
+        make_scene(&r, 0.5, 0.5, &S);
+        o.n = 8 + (size_t)(tu_next(&r) % 300);
+        make_matches(&r, &S, &o, g_m, NULL);
+        assert_int_equal(epr_fundamental_8point(g_m, o.n, &F), EPR_OK);
+        assert_true(f_diff(&F, &S.F) < 1e-9);
+        for (i = 0; i < o.n; i++) {
+            double d;
+            assert_int_equal(epr_sampson_distance(&F, &g_m[i], &d), EPR_OK);
+            assert_true(d < 1e-9);
+        }
+    }
+}
+
+/* Keep the more accurate of the two O(1)-memory solvers as the default:
+ * this fails if the normal-matrix route were the better one. */
+static void test_8point_qr_vs_normal(void **state)
+{
+    tu_rng r;
+    int seed;
+    double worst_qr = 0.0, worst_ne = 0.0, sum_qr = 0.0, sum_ne = 0.0;
+    (void)state;
+    for (seed = 0; seed < 40; seed++) {
+        scene S;
+        scene_opts o = {200, 0.0, 0.0, 0.0};
+        epr_mat3 Fq, Fn;
+        double dq, dn;
+        tu_seed(&r, 2000 + (uint64_t)seed);
+        /* Mild motion and a narrow field: the worse-conditioned case. */
+        make_scene(&r, 0.05, 0.05, &S);
+        make_matches(&r, &S, &o, g_m, NULL);
+        assert_int_equal(epr_fundamental_8point_ex(g_m, o.n, NULL, EPR_F8_QR, &Fq), EPR_OK);
+        assert_int_equal(epr_fundamental_8point_ex(g_m, o.n, NULL, EPR_F8_NORMAL, &Fn), EPR_OK);
+        dq = f_diff(&Fq, &S.F);
+        dn = f_diff(&Fn, &S.F);
+        worst_qr = fmax(worst_qr, dq); worst_ne = fmax(worst_ne, dn);
+        sum_qr += dq; sum_ne += dn;
+    }
+    print_message("8-point exact data, max |F - F_true|: QR %.3g, normal matrix %.3g\n",
+                  worst_qr, worst_ne);
+    assert_true(worst_qr < 1e-9);
+    assert_true(sum_qr <= sum_ne);
+}
+
+static void test_8point_masked_and_large(void **state)
+{
+    tu_rng r;
+    scene S;
+    scene_opts o = {MAXN, 0.0, 0.3, 0.0};
+    epr_mat3 F;
+    size_t i;
+    (void)state;
+    tu_seed(&r, 77);
+    make_scene(&r, 0.3, 0.3, &S);
+    make_matches(&r, &S, &o, g_m, g_truth);
+    assert_int_equal(epr_fundamental_8point_masked(g_m, o.n, g_truth, &F), EPR_OK);
+    assert_true(f_diff(&F, &S.F) < 1e-9);
+    /* All of them (with outliers) gives something else. */
+    assert_int_equal(epr_fundamental_8point(g_m, o.n, &F), EPR_OK);
+    assert_true(f_diff(&F, &S.F) > 1e-3);
+    /* A mask with 7 entries set is too few. */
+    memset(g_mask, 0, sizeof g_mask);
+    for (i = 0; i < 7; i++) g_mask[i] = 1;
+    assert_int_equal(epr_fundamental_8point_masked(g_m, o.n, g_mask, &F), EPR_ERR_TOO_FEW_MATCHES);
+}
+
+/* ---- 7-point ------------------------------------------------------------ */
+
+static void test_7point_exact(void **state)
+{
+    tu_rng r;
+    int seed, found_all = 0;
+    (void)state;
+    for (seed = 0; seed < 300; seed++) {
+        scene S;
+        scene_opts o = {7, 0.0, 0.0, 0.0};
+        epr_mat3 F[3];
+        int cnt = -1, k, hit = 0;
+        tu_seed(&r, 3000 + (uint64_t)seed);
+        make_scene(&r, 0.6, 0.5, &S);
+        make_matches(&r, &S, &o, g_m, NULL);
+        assert_int_equal(epr_fundamental_7point(g_m, F, &cnt), EPR_OK);
+        assert_true(cnt >= 1 && cnt <= 3);
+        for (k = 0; k < cnt; k++) {
+            epr_vec3 e0, e1;
+            size_t i;
+            /* Every solution is rank 2 and fits the 7 points. */
+            assert_int_equal(epr_fundamental_epipoles(&F[k], &e0, &e1, NULL, NULL), EPR_OK);
+            for (i = 0; i < 7; i++) {
+                double d;
+                assert_int_equal(epr_sampson_distance(&F[k], &g_m[i], &d), EPR_OK);
+                assert_true(d < 1e-6);
+            }
+            if (f_diff(&F[k], &S.F) < 1e-7) hit = 1;
+        }
+        found_all += hit;
+    }
+    assert_int_equal(found_all, 300);
+}
+
+/* The cubic solver on pencils where det vanishes near the basis ends. */
+static void test_7point_ill_posed_pencil(void **state)
+{
+    /* A pure translation along x (F = [e]x): the pencil is still fine, and
+     * for points with equal y in both images every root is real or one. */
+    tu_rng r;
+    int seed, ok = 0;
+    (void)state;
+    for (seed = 0; seed < 200; seed++) {
+        epr_match m[7];
+        epr_mat3 F[3];
+        int i, cnt = 0;
+        tu_seed(&r, 4000 + (uint64_t)seed);
+        for (i = 0; i < 7; i++) {
+            double y = tu_uniform(&r, 0, H);
+            m[i].x0 = tu_uniform(&r, 0, W); m[i].y0 = y;
+            m[i].x1 = m[i].x0 - tu_uniform(&r, 5, 80); m[i].y1 = y;
+        }
+        if (epr_fundamental_7point(m, F, &cnt) == EPR_OK) {
+            int k, hit = 0;
+            for (k = 0; k < cnt; k++) {
+                epr_mat3 T = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+                unit_F(&T);
+                if (f_diff(&F[k], &T) < 1e-6) hit = 1;
+            }
+            ok += hit;
+        }
+    }
+    assert_int_equal(ok, 200);
+}
+
+/* ---- Sampson ------------------------------------------------------------ */
+
+static void test_sampson_known(void **state)
+{
+    /* Rectified pair: F = [0 0 0; 0 0 -1; 0 1 0], x1^T F x0 = y0 - y1; the
+     * first-order geometric error is |y0 - y1| / sqrt(2) (exact here). */
+    epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+    epr_match m = {10.0, 20.0, 3.0, 23.0};
+    epr_match ms[2] = {{10.0, 20.0, 3.0, 23.0}, {0.0, 5.0, 1.0, 6.0}};
+    double d, rms;
+    (void)state;
+    assert_int_equal(epr_sampson_distance(&F, &m, &d), EPR_OK);
+    assert_true(fabs(d - 3.0 / sqrt(2.0)) < 1e-14);
+    /* Scale-free. */
+    {
+        epr_mat3 G;
+        int i;
+        for (i = 0; i < 9; i++) G.m[i] = 1e-200 * F.m[i];
+        assert_int_equal(epr_sampson_distance(&G, &m, &d), EPR_OK);
+        assert_true(fabs(d - 3.0 / sqrt(2.0)) < 1e-14);
+    }
+    assert_int_equal(epr_sampson_rms(&F, ms, 2, NULL, &rms), EPR_OK);
+    assert_true(fabs(rms - sqrt((4.5 + 0.5) / 2.0)) < 1e-14);
+    assert_int_equal(epr_sampson_rms(&F, ms, 0, NULL, &rms), EPR_ERR_SIZE);
+    m.x0 = NAN;
+    assert_int_equal(epr_sampson_distance(&F, &m, &d), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_sampson_distance(NULL, &m, &d), EPR_ERR_NULL);
+}
+
+/* ---- robust estimation -------------------------------------------------- */
+
+/* Held-out error of the robust F vs that of the best fit (8-point then
+ * Sampson LM) to the true inliers alone, 0..50% outliers. The held-out
+ * error of one scene is itself noisy (one random outlier that happens to lie
+ * near its epipolar line is indistinguishable from an inlier), so the 1.2x
+ * bound is on the mean over 12 scenes per outlier rate; a single scene may
+ * not exceed 2.5x. */
+static void test_ransac_outliers(void **state)
+{
+    static const double fracs[6] = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5};
+    tu_rng r;
+    int f, seed;
+    double worst = 0.0;
+    (void)state;
+    for (f = 0; f < 6; f++) {
+        double sum_rob = 0.0, sum_ref = 0.0;
+        for (seed = 0; seed < 12; seed++) {
+            scene S;
+            scene_opts o = {400, 0.5, 0.0, 0.0}, ot = {300, 0.0, 0.0, 0.0};
+            epr_ransac_params P;
+            epr_fundamental_result res;
+            epr_mat3 Ft;
+            double e_rob, e_ref;
+            size_t i, missed = 0;
+            o.outliers = fracs[f];
+            tu_seed(&r, 5000 + 100 * (uint64_t)f + (uint64_t)seed);
+            make_scene(&r, 0.4, 0.4, &S);
+            make_matches(&r, &S, &o, g_m, g_truth);
+            make_matches(&r, &S, &ot, g_test, NULL);
+            epr_ransac_params_default(&P);
+            P.seed = (uint32_t)seed;
+            assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_OK);
+            assert_int_equal(epr_fundamental_8point_masked(g_m, o.n, g_truth, &Ft), EPR_OK);
+            assert_true(epr_fundamental_refine(g_m, o.n, g_truth, 0, &Ft, NULL) >= 0);
+            e_rob = rms_on(&res.F, g_test, ot.n);
+            e_ref = rms_on(&Ft, g_test, ot.n);
+            sum_rob += e_rob; sum_ref += e_ref;
+            worst = fmax(worst, e_rob / e_ref);
+            for (i = 0; i < o.n; i++)
+                if (g_truth[i] && !g_mask[i]) missed++;
+            assert_true(e_rob <= 2.5 * e_ref);
+            assert_true(res.inliers >= 8 && res.iterations >= 1);
+            /* 1 px = 2 sigma: about 4.6% of inliers fall outside. */
+            assert_true(missed < o.n / 10);
+        }
+        print_message("outliers %2.0f%%: mean held-out RMS Sampson robust %.4f, true-inlier fit %.4f (ratio %.3f)\n",
+                      100.0 * fracs[f], sum_rob / 12.0, sum_ref / 12.0, sum_rob / sum_ref);
+        assert_true(sum_rob <= 1.2 * sum_ref);
+    }
+    print_message("robust / true-inlier held-out RMS Sampson, worst single scene: %.3f\n", worst);
+}
+
+/* 80% of the points on one plane, plus 10% outliers: DEGENSAC must still
+ * find F for every seed. */
+static void test_ransac_dominant_plane(void **state)
+{
+    tu_rng r;
+    int seed, good = 0;
+    double worst = 0.0;
+    (void)state;
+    for (seed = 0; seed < 50; seed++) {
+        scene S;
+        scene_opts o = {300, 0.5, 0.1, 0.8}, ot = {200, 0.0, 0.0, 0.0};
+        epr_ransac_params P;
+        epr_fundamental_result res;
+        double e;
+        tu_seed(&r, 6000 + (uint64_t)seed);
+        make_scene(&r, 0.3, 0.3, &S);
+        make_matches(&r, &S, &o, g_m, g_truth);
+        make_matches(&r, &S, &ot, g_test, NULL);
+        epr_ransac_params_default(&P);
+        P.seed = (uint32_t)seed + 1;
+        assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_OK);
+        e = rms_on(&res.F, g_test, ot.n);
+        worst = fmax(worst, e);
+        if (e < 1.0) good++;
+    }
+    print_message("dominant plane: %d of 50 under 1 px, worst %.3f px\n", good, worst);
+    assert_int_equal(good, 50);
+}
+
+static void test_ransac_deterministic(void **state)
+{
+    tu_rng r;
+    scene S;
+    scene_opts o = {300, 0.5, 0.3, 0.0};
+    epr_ransac_params P;
+    epr_fundamental_result a, b;
+    static unsigned char mask2[MAXN];
+    (void)state;
+    tu_seed(&r, 99);
+    make_scene(&r, 0.3, 0.3, &S);
+    make_matches(&r, &S, &o, g_m, g_truth);
+    epr_ransac_params_default(&P);
+    P.seed = 1234;
+    assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &a), EPR_OK);
+    assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, mask2, &b), EPR_OK);
+    assert_memory_equal(&a.F, &b.F, sizeof a.F);
+    assert_memory_equal(g_mask, mask2, o.n);
+    assert_int_equal(a.iterations, b.iterations);
+    /* NULL params = defaults; NULL mask allowed. */
+    assert_int_equal(epr_fundamental_ransac(g_m, o.n, NULL, NULL, &b), EPR_OK);
+    P.seed = 1;
+    assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, NULL, &a), EPR_OK);
+    assert_memory_equal(&a.F, &b.F, sizeof a.F);
+}
+
+/* Refinement: rank 2 kept, Sampson cost never above the start. */
+static void test_refine(void **state)
+{
+    tu_rng r;
+    int seed;
+    (void)state;
+    for (seed = 0; seed < 20; seed++) {
+        scene S;
+        scene_opts o = {150, 1.0, 0.0, 0.0};
+        epr_mat3 F, G;
+        epr_vec3 e0, e1;
+        double c0, c1, d;
+        int its = -1;
+        epr_status st;
+        tu_seed(&r, 7000 + (uint64_t)seed);
+        make_scene(&r, 0.4, 0.4, &S);
+        make_matches(&r, &S, &o, g_m, NULL);
+        assert_int_equal(epr_fundamental_8point(g_m, o.n, &F), EPR_OK);
+        G = F;
+        st = epr_fundamental_refine(g_m, o.n, NULL, 0, &G, &its);
+        assert_true(st == EPR_OK || st == EPR_WARN_NOT_CONVERGED);
+        assert_true(its >= 1);
+        c0 = rms_on(&F, g_m, o.n);
+        c1 = rms_on(&G, g_m, o.n);
+        assert_true(c1 <= c0);
+        assert_int_equal(epr_fundamental_epipoles(&G, &e0, &e1, NULL, NULL), EPR_OK);
+        assert_int_equal(epr_mat3_det(&G, &d), EPR_OK);
+        assert_true(fabs(d) < 1e-12);
+    }
+}
+
+/* ---- epipoles ----------------------------------------------------------- */
+
+static void test_epipoles(void **state)
+{
+    tu_rng r;
+    int seed;
+    (void)state;
+    for (seed = 0; seed < 30; seed++) {
+        scene S;
+        epr_vec3 e0, e1;
+        epr_mat3 Rt;
+        double c1[3], c[3], t0[3], t1[3], n0 = 0, n1 = 0;
+        int i, j, inf0 = -1, inf1 = -1;
+        tu_seed(&r, 8000 + (uint64_t)seed);
+        make_scene(&r, 0.4, 0.5, &S);
+        assert_int_equal(epr_fundamental_epipoles(&S.F, &e0, &e1, &inf0, &inf1), EPR_OK);
+        /* e0 ~ K0 C1 with C1 = -R^T t; e1 ~ K1 t. */
+        for (i = 0; i < 3; i++)
+            for (j = 0; j < 3; j++) Rt.m[3 * i + j] = S.R.m[3 * j + i];
+        mat_vec(&Rt, S.t, c1);
+        for (i = 0; i < 3; i++) c1[i] = -c1[i];
+        mat_vec(&S.K0, c1, t0);
+        mat_vec(&S.K1, S.t, t1);
+        for (i = 0; i < 3; i++) { n0 += t0[i] * t0[i]; n1 += t1[i] * t1[i]; }
+        n0 = sqrt(n0) * (t0[2] < 0 ? -1 : 1); n1 = sqrt(n1) * (t1[2] < 0 ? -1 : 1);
+        for (i = 0; i < 3; i++) {
+            assert_true(fabs(e0.v[i] - t0[i] / n0) < 1e-9);
+            assert_true(fabs(e1.v[i] - t1[i] / n1) < 1e-9);
+        }
+        assert_true(e0.v[2] >= 0.0 && e1.v[2] >= 0.0);
+        assert_int_equal(inf0, 0);
+        assert_int_equal(inf1, 0);
+        (void)c;
+    }
+    {
+        /* Sideways translation: both epipoles at infinity. */
+        epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+        epr_vec3 e0, e1;
+        int inf0 = 0, inf1 = 0;
+        assert_int_equal(epr_fundamental_epipoles(&F, &e0, &e1, &inf0, &inf1), EPR_OK);
+        assert_int_equal(inf0, 1);
+        assert_int_equal(inf1, 1);
+        assert_true(fabs(e0.v[0] - 1.0) < 1e-15 && fabs(e1.v[0] - 1.0) < 1e-15);
+    }
+}
+
+/* ---- bad input ---------------------------------------------------------- */
+
+static void test_bad_inputs(void **state)
+{
+    tu_rng r;
+    scene S;
+    scene_opts o = {50, 0.0, 0.0, 0.0};
+    epr_mat3 F, Fs[3];
+    epr_vec3 e0, e1;
+    epr_ransac_params P;
+    epr_fundamental_result res;
+    epr_match m[50];
+    int cnt, i;
+    (void)state;
+    tu_seed(&r, 9);
+    make_scene(&r, 0.3, 0.3, &S);
+    make_matches(&r, &S, &o, m, NULL);
+    epr_ransac_params_default(&P);
+
+    /* NULL */
+    assert_int_equal(epr_fundamental_8point(NULL, 50, &F), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_8point(m, 50, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_7point(NULL, Fs, &cnt), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_7point(m, Fs, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_ransac(NULL, 50, &P, NULL, &res), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_epipoles(NULL, &e0, &e1, NULL, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_ransac_params_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_refine(m, 50, NULL, 0, NULL, NULL), EPR_ERR_NULL);
+
+    /* Too few matches */
+    assert_int_equal(epr_fundamental_8point(m, 7, &F), EPR_ERR_TOO_FEW_MATCHES);
+    assert_int_equal(epr_fundamental_8point(m, 0, &F), EPR_ERR_TOO_FEW_MATCHES);
+    assert_int_equal(epr_fundamental_ransac(m, 7, &P, NULL, &res), EPR_ERR_TOO_FEW_MATCHES);
+    assert_int_equal(epr_fundamental_refine(m, 7, NULL, 0, &S.F, NULL), EPR_ERR_TOO_FEW_MATCHES);
+
+    /* NaN / Inf */
+    {
+        epr_match bad[50];
+        memcpy(bad, m, sizeof bad);
+        bad[13].y1 = NAN;
+        assert_int_equal(epr_fundamental_8point(bad, 50, &F), EPR_ERR_NOT_FINITE);
+        assert_int_equal(epr_fundamental_ransac(bad, 50, &P, NULL, &res), EPR_ERR_NOT_FINITE);
+        bad[13].y1 = m[13].y1;
+        bad[3].x0 = INFINITY;
+        assert_int_equal(epr_fundamental_7point(bad, Fs, &cnt), EPR_ERR_NOT_FINITE);
+        assert_int_equal(epr_fundamental_8point(bad, 50, &F), EPR_ERR_NOT_FINITE);
+        F = S.F; F.m[4] = NAN;
+        assert_int_equal(epr_fundamental_epipoles(&F, &e0, &e1, NULL, NULL), EPR_ERR_NOT_FINITE);
+    }
+
+    /* Collinear (in one image) and coincident points */
+    {
+        epr_match bad[50];
+        memcpy(bad, m, sizeof bad);
+        for (i = 0; i < 50; i++) { bad[i].x1 = 3.0 * i + 1.0; bad[i].y1 = 0.5 * bad[i].x1 - 7.0; }
+        assert_int_equal(epr_fundamental_8point(bad, 50, &F), EPR_ERR_DEGENERATE);
+        assert_int_equal(epr_fundamental_ransac(bad, 50, &P, NULL, &res), EPR_ERR_DEGENERATE);
+        assert_int_equal(epr_fundamental_7point(bad, Fs, &cnt), EPR_ERR_DEGENERATE);
+        memcpy(bad, m, sizeof bad);
+        for (i = 0; i < 50; i++) { bad[i].x0 = 100.0; bad[i].y0 = 200.0; }
+        assert_int_equal(epr_fundamental_8point(bad, 50, &F), EPR_ERR_DEGENERATE);
+        assert_int_equal(epr_fundamental_ransac(bad, 50, &P, NULL, &res), EPR_ERR_DEGENERATE);
+        /* All points on one plane (exact): a 3-D null space. */
+        {
+            scene_opts op = {50, 0.0, 0.0, 1.0};
+            make_matches(&r, &S, &op, bad, NULL);
+            assert_int_equal(epr_fundamental_8point(bad, 50, &F), EPR_ERR_DEGENERATE);
+            assert_int_equal(epr_fundamental_7point(bad, Fs, &cnt), EPR_ERR_DEGENERATE);
+        }
+    }
+
+    /* Fewer than 8 inliers: pure noise with a tight threshold. */
+    {
+        epr_match bad[50];
+        for (i = 0; i < 50; i++) {
+            bad[i].x0 = tu_uniform(&r, 0, W); bad[i].y0 = tu_uniform(&r, 0, H);
+            bad[i].x1 = tu_uniform(&r, 0, W); bad[i].y1 = tu_uniform(&r, 0, H);
+        }
+        P.threshold = 1e-4;   /* only the 7 sample points can fit */
+        assert_int_equal(epr_fundamental_ransac(bad, 50, &P, NULL, &res), EPR_ERR_TOO_FEW_INLIERS);
+    }
+
+    /* Bad parameters */
+    epr_ransac_params_default(&P);
+    P.threshold = 0.0;
+    assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
+    P.threshold = NAN;
+    assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
+    epr_ransac_params_default(&P);
+    P.confidence = 1.0;
+    assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
+    epr_ransac_params_default(&P);
+    P.max_iterations = 0;
+    assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
+    assert_int_equal(epr_fundamental_8point_ex(m, 50, NULL, (epr_f8_solver)7, &F), EPR_ERR_ARG);
+
+    /* Rank < 2 */
+    {
+        epr_mat3 R1 = {{1, 2, 3, 2, 4, 6, -1, -2, -3}}, Z = {{0}};
+        assert_int_equal(epr_fundamental_epipoles(&R1, &e0, &e1, NULL, NULL), EPR_ERR_RANK);
+        assert_int_equal(epr_fundamental_epipoles(&Z, &e0, &e1, NULL, NULL), EPR_ERR_RANK);
+    }
+}
+
+static void test_kat(void **state)
+{
+    (void)state;
+    assert_int_equal(kat_fundamental(stderr), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_8point_exact),
+        cmocka_unit_test(test_8point_qr_vs_normal),
+        cmocka_unit_test(test_8point_masked_and_large),
+        cmocka_unit_test(test_7point_exact),
+        cmocka_unit_test(test_7point_ill_posed_pencil),
+        cmocka_unit_test(test_sampson_known),
+        cmocka_unit_test(test_ransac_outliers),
+        cmocka_unit_test(test_ransac_dominant_plane),
+        cmocka_unit_test(test_ransac_deterministic),
+        cmocka_unit_test(test_refine),
+        cmocka_unit_test(test_epipoles),
+        cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_kat),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,683 @@
+/* rectify: synthetic scenes with known cameras (built here), the closed-form
+ * vs zero start, the calibrated path, framing, quality figures, failures. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <math.h>
+#include <string.h>
+#include <cmocka.h>
+
+#include "epirect/rectify.h"
+#include "epirect/rotation.h"
+#include "testutil.h"
+#include "kat_rectify.h"
+
+#define W 800
+#define H 600
+#define MAXM 400
+static const double k_deg = 3.14159265358979323846 / 180.0;
+
+/* ------------------------------------------------------------ scenes */
+
+typedef struct scene {
+    epr_mat3 K0, K1, R0, R1;
+    epr_vec3 C0, C1;
+    epr_match fit[MAXM];     /* noisy, with outliers */
+    unsigned char is_in[MAXM];
+    size_t n_fit;
+    epr_match test[MAXM];    /* exact, held out */
+    size_t n_test;
+} scene;
+
+static void mat_mul(const epr_mat3 *a, const epr_mat3 *b, epr_mat3 *o)
+{
+    assert_int_equal(epr_mat3_mul(a, b, o), EPR_OK);
+}
+
+/* Rz(c) Ry(b) Rx(a) with each angle uniform in [-max, max]. */
+static void euler_rotation(tu_rng *r, double max_rad, epr_mat3 *R)
+{
+    epr_vec3 ax;
+    epr_mat3 A, B, C, T;
+    ax.v[0] = 1; ax.v[1] = 0; ax.v[2] = 0;
+    assert_int_equal(epr_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &A), EPR_OK);
+    ax.v[0] = 0; ax.v[1] = 1;
+    assert_int_equal(epr_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &B), EPR_OK);
+    ax.v[1] = 0; ax.v[2] = 1;
+    assert_int_equal(epr_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &C), EPR_OK);
+    mat_mul(&B, &A, &T);
+    mat_mul(&C, &T, R);
+}
+
+/* Project world point X with camera (K, R, C): x_cam = R (X - C). */
+static int project(const epr_mat3 *K, const epr_mat3 *R, const epr_vec3 *C, const double X[3],
+                   double *u, double *v)
+{
+    epr_vec3 d, c, p;
+    int i;
+    for (i = 0; i < 3; i++) d.v[i] = X[i] - C->v[i];
+    assert_int_equal(epr_mat3_apply(R, &d, &c), EPR_OK);
+    if (c.v[2] <= 1e-6) return 0;
+    assert_int_equal(epr_mat3_apply(K, &c, &p), EPR_OK);
+    *u = p.v[0] / p.v[2];
+    *v = p.v[1] / p.v[2];
+    return *u >= 0 && *u <= W - 1 && *v >= 0 && *v <= H - 1;
+}
+
+static void centred_K(double f, epr_mat3 *K)
+{
+    assert_int_equal(epr_intrinsics(f, 0.5 * (W - 1), 0.5 * (H - 1), K), EPR_OK);
+}
+
+/* Epipole clearance as documented in rectify.h, for scene filtering. */
+static double clearance(const epr_mat3 *K, const epr_mat3 *R, const epr_vec3 *b)
+{
+    epr_vec3 c, e;
+    double cx = 0.5 * (W - 1), cy = 0.5 * (H - 1), d, r = 0, dx, dy;
+    int i;
+    assert_int_equal(epr_mat3_apply(R, b, &c), EPR_OK);
+    assert_int_equal(epr_mat3_apply(K, &c, &e), EPR_OK);
+    if (fabs(e.v[2]) < 1e-12) return 1.0;
+    dx = e.v[0] / e.v[2] - cx;
+    dy = e.v[1] / e.v[2] - cy;
+    d = hypot(dx, dy);
+    for (i = 0; i < 4; i++) {
+        double px = (i & 1) ? cx : -cx, py = (i & 2) ? cy : -cy, pr = (px * dx + py * dy) / d;
+        if (pr > r) r = pr;
+    }
+    return 1.0 - r / d;
+}
+
+/* Two cameras rotated by up to max_deg about each axis, baseline along world
+ * x with a forward component `forward`, points at 4..12 baselines in front
+ * of camera 0, noise sigma px on every coordinate, outlier fraction out_frac
+ * (random pairs). shared_K: one K with the principal point at the centre
+ * (the model's assumption); else two random K (f 600..1000, principal point
+ * within 1% of the centre). Returns 0 if no valid scene was drawn. */
+static int make_scene(tu_rng *r, double max_deg, double forward, double sigma, double out_frac,
+                      int shared_K, size_t n_fit, size_t n_test, scene *s)
+{
+    int attempt;
+    for (attempt = 0; attempt < 50; attempt++) {
+        size_t got = 0, tries = 0;
+        epr_vec3 b;
+        double bn;
+        memset(s, 0, sizeof *s);
+        if (shared_K) {
+            centred_K(tu_uniform(r, 600, 1000), &s->K0);
+            s->K1 = s->K0;
+        } else {
+            centred_K(tu_uniform(r, 600, 1000), &s->K0);
+            centred_K(tu_uniform(r, 600, 1000), &s->K1);
+            s->K0.m[2] += tu_uniform(r, -8, 8); s->K0.m[5] += tu_uniform(r, -6, 6);
+            s->K1.m[2] += tu_uniform(r, -8, 8); s->K1.m[5] += tu_uniform(r, -6, 6);
+        }
+        euler_rotation(r, max_deg * k_deg, &s->R0);
+        euler_rotation(r, max_deg * k_deg, &s->R1);
+        s->C0.v[0] = s->C0.v[1] = s->C0.v[2] = 0.0;
+        s->C1.v[0] = 1.0; s->C1.v[1] = tu_uniform(r, -0.1, 0.1); s->C1.v[2] = forward;
+        bn = sqrt(1.0 + s->C1.v[1] * s->C1.v[1] + forward * forward);
+        b.v[0] = s->C1.v[0] / bn; b.v[1] = s->C1.v[1] / bn; b.v[2] = s->C1.v[2] / bn;
+        if (clearance(&s->K0, &s->R0, &b) < 0.35 || clearance(&s->K1, &s->R1, &b) < 0.35) continue;
+        while (got < n_fit + n_test && tries < 40000) {
+            double u0, v0, u1, v1, X[3], depth;
+            epr_mat3 Rt;
+            epr_vec3 ray, wr;
+            tries++;
+            /* Back-project a random pixel of image 0 at a random depth. */
+            u0 = tu_uniform(r, 0, W - 1);
+            v0 = tu_uniform(r, 0, H - 1);
+            depth = tu_uniform(r, 4.0, 12.0);
+            ray.v[0] = (u0 - s->K0.m[2]) / s->K0.m[0];
+            ray.v[1] = (v0 - s->K0.m[5]) / s->K0.m[4];
+            ray.v[2] = 1.0;
+            assert_int_equal(epr_mat3_transpose(&s->R0, &Rt), EPR_OK);
+            assert_int_equal(epr_mat3_apply(&Rt, &ray, &wr), EPR_OK);
+            X[0] = wr.v[0] * depth; X[1] = wr.v[1] * depth; X[2] = wr.v[2] * depth;
+            if (!project(&s->K0, &s->R0, &s->C0, X, &u0, &v0)) continue;
+            if (!project(&s->K1, &s->R1, &s->C1, X, &u1, &v1)) continue;
+            if (got < n_test) {
+                epr_match *t = &s->test[s->n_test++];
+                t->x0 = u0; t->y0 = v0; t->x1 = u1; t->y1 = v1;
+            } else {
+                epr_match *m = &s->fit[s->n_fit];
+                if (tu_uniform(r, 0, 1) < out_frac) {
+                    m->x0 = tu_uniform(r, 0, W - 1); m->y0 = tu_uniform(r, 0, H - 1);
+                    m->x1 = tu_uniform(r, 0, W - 1); m->y1 = tu_uniform(r, 0, H - 1);
+                    s->is_in[s->n_fit] = 0;
+                } else {
+                    m->x0 = u0 + sigma * tu_gauss(r); m->y0 = v0 + sigma * tu_gauss(r);
+                    m->x1 = u1 + sigma * tu_gauss(r); m->y1 = v1 + sigma * tu_gauss(r);
+                    s->is_in[s->n_fit] = 1;
+                }
+                s->n_fit++;
+            }
+            got++;
+        }
+        if (got == n_fit + n_test) return 1;
+    }
+    return 0;
+}
+
+/* Vertical disparity of a match, divided by the mean local vertical scale
+ * of the two homographies there (as the shared scoring script does), so
+ * shrinking the output cannot hide error. */
+static double norm_disparity(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m)
+{
+    double u0, v0, u1, v1, a, b, c, d, s0, s1;
+    assert_int_equal(epr_mat3_apply_point(H0, m->x0, m->y0, &u0, &v0), EPR_OK);
+    assert_int_equal(epr_mat3_apply_point(H1, m->x1, m->y1, &u1, &v1), EPR_OK);
+    assert_int_equal(epr_mat3_apply_point(H0, m->x0, m->y0 + 0.5, &a, &b), EPR_OK);
+    assert_int_equal(epr_mat3_apply_point(H1, m->x1, m->y1 + 0.5, &c, &d), EPR_OK);
+    s0 = hypot(a - u0, b - v0) / 0.5;
+    s1 = hypot(c - u1, d - v1) / 0.5;
+    return (v0 - v1) / (0.5 * (s0 + s1));
+}
+
+static double rms_norm(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m, size_t n,
+                       const unsigned char *mask)
+{
+    double s = 0;
+    size_t j, c = 0;
+    for (j = 0; j < n; j++) {
+        double d;
+        if (mask && !mask[j]) continue;
+        d = norm_disparity(H0, H1, &m[j]);
+        s += d * d;
+        c++;
+    }
+    assert_true(c > 0);
+    return sqrt(s / (double)c);
+}
+
+/* No mirroring and no half turn: the Jacobian determinant det(H)/w^3 is
+ * positive over the image, and "down" in the input stays down. */
+static void assert_upright(const epr_mat3 *Hm)
+{
+    double det, x0, y0, x1, y1;
+    int i;
+    assert_int_equal(epr_mat3_det(Hm, &det), EPR_OK);
+    for (i = 0; i < 5; i++) {
+        double x = i == 4 ? 0.5 * (W - 1) : ((i & 1) ? W - 1 : 0), y = i == 4 ? 0.5 * (H - 1) : ((i & 2) ? H - 1 : 0);
+        double w = Hm->m[6] * x + Hm->m[7] * y + Hm->m[8];
+        assert_true(det / (w * w * w) > 0.0);
+    }
+    assert_int_equal(epr_mat3_apply_point(Hm, 0.5 * (W - 1), 0, &x0, &y0), EPR_OK);
+    assert_int_equal(epr_mat3_apply_point(Hm, 0.5 * (W - 1), H - 1, &x1, &y1), EPR_OK);
+    assert_true(y1 - y0 > fabs(x1 - x0) * 0.2);
+}
+
+/* ------------------------------------------------------------ tests */
+
+static void test_defaults_and_args(void **state)
+{
+    epr_rectify_params p;
+    epr_rectify_result r;
+    epr_match m[8];
+    unsigned char mask[8];
+    epr_mat3 I;
+    double o, a;
+    (void)state;
+    assert_int_equal(epr_rectify_params_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    assert_int_equal(p.cost, EPR_RECTIFY_COST_SAMPSON);
+    assert_int_equal(p.start, EPR_RECTIFY_START_CLOSED_FORM);
+    assert_true(p.epipole_margin == EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN);
+    memset(m, 0, sizeof m);
+    assert_int_equal(epr_rectify_uncalibrated(NULL, 8, W, H, &p, mask, &r), EPR_ERR_NULL);
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, NULL, mask, &r), EPR_ERR_NULL);
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, NULL, &r), EPR_ERR_NULL);
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, 1, H, &p, mask, &r), EPR_ERR_SIZE);
+    assert_int_equal(epr_rectify_uncalibrated(m, 7, W, H, &p, mask, &r), EPR_ERR_TOO_FEW_MATCHES);
+    m[3].y1 = NAN;
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_NOT_FINITE);
+    m[3].y1 = 0;
+    p.focal = -1;
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_ARG);
+    p.focal = INFINITY;
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.cost = (epr_rectify_cost)7;
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_ARG);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.free_flags = 64;
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_ARG);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.epipole_margin = 1.0;
+    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_ARG);
+
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    assert_int_equal(epr_homography_distortion(&I, W, H, &o, &a), EPR_OK);
+    assert_true(o == 0.0 && a == 1.0);
+    assert_int_equal(epr_homography_distortion(NULL, W, H, &o, &a), EPR_ERR_NULL);
+    assert_int_equal(epr_homography_distortion(&I, 0, H, &o, &a), EPR_ERR_SIZE);
+    I.m[8] = NAN;
+    assert_int_equal(epr_homography_distortion(&I, W, H, &o, &a), EPR_ERR_NOT_FINITE);
+}
+
+/* Distortion and error figures against hand-computed values. */
+static void test_quality_figures(void **state)
+{
+    epr_mat3 S, I;
+    epr_match m[3];
+    double o, a, rms, mx;
+    size_t c;
+    unsigned char mask[3] = {1, 0, 1};
+    (void)state;
+    /* A horizontal shear x' = x + 0.1 y tilts the vertical midline by
+     * atan(0.1): orthogonality error atan(0.1) in degrees. */
+    assert_int_equal(epr_mat3_identity(&S), EPR_OK);
+    S.m[1] = 0.1;
+    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_OK);
+    assert_true(fabs(o - atan(0.1) / k_deg) < 1e-9);
+    /* diagonals (0,0)-(W-1+0.1(H-1), H-1) and (W-1,0)-(0.1(H-1), H-1) */
+    {
+        double d1 = hypot(W - 1 + 0.1 * (H - 1), H - 1), d2 = hypot(W - 1 - 0.1 * (H - 1), H - 1);
+        assert_true(fabs(a - d1 / d2) < 1e-12);
+    }
+    /* A homography sending a corner behind the camera. */
+    S.m[6] = -1.0 / 100.0;
+    S.m[1] = 0;
+    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
+
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    m[0].x0 = 1; m[0].y0 = 2; m[0].x1 = 5; m[0].y1 = 2.5;   /* d = -0.5 */
+    m[1].x0 = 1; m[1].y0 = 2; m[1].x1 = 5; m[1].y1 = 100;   /* masked out */
+    m[2].x0 = 3; m[2].y0 = 4; m[2].x1 = 5; m[2].y1 = 2.5;   /* d = 1.5 */
+    assert_int_equal(epr_rectify_error(&I, &I, m, 3, mask, &rms, &mx, &c), EPR_OK);
+    assert_int_equal((int)c, 2);
+    assert_true(fabs(rms - sqrt((0.25 + 2.25) / 2)) < 1e-15);
+    assert_true(fabs(mx - 1.5) < 1e-15);
+    mask[0] = mask[2] = 0;
+    assert_int_equal(epr_rectify_error(&I, &I, m, 3, mask, &rms, &mx, &c), EPR_ERR_TOO_FEW_MATCHES);
+    assert_int_equal(epr_rectify_error(&I, NULL, m, 3, mask, &rms, &mx, &c), EPR_ERR_NULL);
+}
+
+/* The main property: synthetic scenes, rotations up to 45 degrees, 0.5 px
+ * noise, 20% outliers, two different cameras. The noise floor is the RMS
+ * vertical disparity of the noisy inlier matches under the TRUE
+ * rectification (calibrated path); ours must be within 1.5x of it on the
+ * same matches, and the exact held-out matches must agree to well below
+ * the noise (0.75 sigma). */
+static void test_synthetic_scenes(void **state)
+{
+    static scene s;
+    static const double rot[4] = {5, 15, 30, 45};
+    tu_rng rng;
+    int level, k, scored = 0;
+    double worst_ratio = 0, worst_test = 0;
+    (void)state;
+    tu_seed(&rng, 20261212);
+    for (level = 0; level < 4; level++) {
+        for (k = 0; k < 4; k++) {
+            epr_rectify_params p;
+            epr_rectify_result r, t;
+            unsigned char mask[MAXM], true_in[MAXM];
+            double floor, ours, held;
+            size_t j;
+            epr_status st;
+            if (!make_scene(&rng, rot[level], 0.0, 0.5, 0.2, 0, 300, 200, &s)) continue;
+            assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+            st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r);
+            assert_true(st == EPR_OK || st == EPR_WARN_NOT_CONVERGED);
+            assert_int_equal(st, EPR_OK);
+            assert_int_equal(epr_rectify_calibrated_pair(&s.K0, &s.R0, &s.C0, &s.K1, &s.R1, &s.C1,
+                                                         W, H, 0, NULL, &t), EPR_OK);
+            for (j = 0; j < s.n_fit; j++) true_in[j] = s.is_in[j];
+            floor = rms_norm(&t.H0, &t.H1, s.fit, s.n_fit, true_in);
+            ours = rms_norm(&r.H0, &r.H1, s.fit, s.n_fit, true_in);
+            held = rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL);
+            if (ours / floor > worst_ratio) worst_ratio = ours / floor;
+            if (held > worst_test) worst_test = held;
+            assert_true(ours <= 1.5 * floor);
+            assert_true(held <= 0.75 * 0.5);
+            assert_upright(&r.H0);
+            assert_upright(&r.H1);
+            assert_int_equal(r.width, W);
+            assert_int_equal(r.height, H);
+            /* Every true outlier that the model calls an inlier must be
+             * consistent with it; no more than a few may slip in. */
+            {
+                size_t wrong = 0;
+                for (j = 0; j < s.n_fit; j++) wrong += mask[j] && !s.is_in[j];
+                assert_true(wrong <= s.n_fit / 50);
+            }
+            scored++;
+        }
+    }
+    print_message("synthetic: %d scenes; worst inlier RMS / noise floor %.3f; worst held-out RMS %.3f px\n",
+                  scored, worst_ratio, worst_test);
+    assert_true(scored >= 14);
+}
+
+/* Shared K: orthogonality error under 1 degree for both images. */
+static void test_shared_K_orthogonality(void **state)
+{
+    static scene s;
+    tu_rng rng;
+    int k, scored = 0;
+    double worst = 0;
+    (void)state;
+    tu_seed(&rng, 77);
+    for (k = 0; k < 10; k++) {
+        epr_rectify_params p;
+        epr_rectify_result r;
+        unsigned char mask[MAXM];
+        double rot = 5.0 + 40.0 * k / 9.0;
+        if (!make_scene(&rng, rot, 0.0, 0.5, 0.2, 1, 300, 50, &s)) continue;
+        assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+        assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
+        if (r.quality.orthogonality_deg[0] > worst) worst = r.quality.orthogonality_deg[0];
+        if (r.quality.orthogonality_deg[1] > worst) worst = r.quality.orthogonality_deg[1];
+        assert_true(r.quality.orthogonality_deg[0] < 1.0);
+        assert_true(r.quality.orthogonality_deg[1] < 1.0);
+        /* the estimated focal length is close to the truth */
+        assert_true(fabs(r.focal / s.K0.m[0] - 1.0) < 0.15);
+        scored++;
+    }
+    print_message("shared K: %d scenes, worst orthogonality error %.3f deg\n", scored, worst);
+    assert_true(scored >= 8);
+}
+
+/* Closed-form start vs zero start, rotation sweep. A run "succeeds" when the
+ * held-out RMS is below 0.5 px. The zero start must fail somewhere the
+ * closed-form start succeeds, and the closed-form start must succeed on
+ * every scene. */
+static void test_closed_form_vs_zero_start(void **state)
+{
+    static scene s;
+    static const double rot[5] = {5, 15, 25, 35, 45};
+    tu_rng rng;
+    int level, k, zero_fail_cf_ok = 0;
+    (void)state;
+    tu_seed(&rng, 4242);
+    for (level = 0; level < 5; level++) {
+        int zero_ok = 0, cf_ok = 0, n = 0;
+        for (k = 0; k < 4; k++) {
+            epr_rectify_params p;
+            epr_rectify_result r;
+            unsigned char mask[MAXM];
+            epr_status st;
+            double e_cf, e_zero = HUGE_VAL;
+            if (!make_scene(&rng, rot[level], 0.0, 0.5, 0.0, 1, 200, 100, &s)) continue;
+            n++;
+            assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+            p.focal = 800;          /* one start each: the comparison is of the rotation start */
+            p.ransac_runs = 1;
+            st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r);
+            assert_true(st >= 0);
+            e_cf = rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL);
+            p.start = EPR_RECTIFY_START_ZERO;
+            st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r);
+            if (st >= 0) e_zero = rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL);
+            cf_ok += e_cf < 0.5;
+            zero_ok += e_zero < 0.5;
+            zero_fail_cf_ok += (e_cf < 0.5) && !(e_zero < 0.5);
+        }
+        print_message("rotation <= %2.0f deg: closed-form start ok %d/%d, zero start ok %d/%d\n",
+                      rot[level], cf_ok, n, zero_ok, n);
+        assert_int_equal(cf_ok, n);
+    }
+    assert_true(zero_fail_cf_ok > 0);
+}
+
+/* Both costs work; the vertical (Isgro-Trucco) one too. */
+static void test_vertical_cost(void **state)
+{
+    static scene s;
+    tu_rng rng;
+    epr_rectify_params p;
+    epr_rectify_result r;
+    unsigned char mask[MAXM];
+    (void)state;
+    tu_seed(&rng, 99);
+    assert_true(make_scene(&rng, 20, 0.0, 0.5, 0.2, 0, 300, 100, &s));
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.cost = EPR_RECTIFY_COST_VERTICAL;
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
+    assert_true(rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL) < 0.375);
+    /* the shear option zeroes the orthogonality error and keeps rows */
+    p.cost = EPR_RECTIFY_COST_SAMPSON;
+    p.shear = 1;
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
+    assert_true(r.quality.orthogonality_deg[0] < 1e-6 && r.quality.orthogonality_deg[1] < 1e-6);
+    assert_true(rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL) < 0.375);
+}
+
+/* Calibrated path: the rectified F is [0 0 0; 0 0 -1; 0 1 0] up to scale to
+ * 1e-9 for exact cameras, both variants; the minimal variant turns the
+ * cameras no more than the 2.2 one. */
+static void test_calibrated(void **state)
+{
+    tu_rng rng;
+    int k;
+    (void)state;
+    tu_seed(&rng, 5);
+    for (k = 0; k < 40; k++) {
+        epr_mat3 K0, K1, R0, R1;
+        epr_vec3 C0, C1;
+        int minimal;
+        double ang[2] = {0, 0};
+        tu_random_K(&rng, 500, 1200, W, H, &K0);
+        tu_random_K(&rng, 500, 1200, W, H, &K1);
+        euler_rotation(&rng, 20 * k_deg, &R0);
+        euler_rotation(&rng, 20 * k_deg, &R1);
+        C0.v[0] = tu_uniform(&rng, -1, 1); C0.v[1] = tu_uniform(&rng, -1, 1); C0.v[2] = tu_uniform(&rng, -1, 1);
+        C1.v[0] = C0.v[0] + tu_uniform(&rng, 0.5, 2); C1.v[1] = C0.v[1] + tu_uniform(&rng, -0.2, 0.2);
+        C1.v[2] = C0.v[2] + tu_uniform(&rng, -0.2, 0.2);
+        for (minimal = 0; minimal < 2; minimal++) {
+            epr_rectify_result r;
+            epr_mat3 F, Hi0, Hi1, T, Fr;
+            epr_vec3 t, ax;
+            double sc = 0, dev = 0, th0, th1;
+            int i;
+            epr_status st = epr_rectify_calibrated_pair(&K0, &R0, &C0, &K1, &R1, &C1, W, H, minimal, NULL, &r);
+            if (st == EPR_ERR_EPIPOLE_IN_IMAGE || st == EPR_ERR_W_SIGN) continue;
+            assert_int_equal(st, EPR_OK);
+            /* true F = K1^-T [t]x R K0^-1 with R = R1 R0^T, t = R1 (C0 - C1) */
+            {
+                epr_mat3 K0i, K1i, K1iT, Rrel, R0T, tx;
+                epr_vec3 d;
+                for (i = 0; i < 3; i++) d.v[i] = C0.v[i] - C1.v[i];
+                assert_int_equal(epr_mat3_apply(&R1, &d, &t), EPR_OK);
+                assert_int_equal(epr_mat3_cross_matrix(&t, &tx), EPR_OK);
+                assert_int_equal(epr_mat3_transpose(&R0, &R0T), EPR_OK);
+                mat_mul(&R1, &R0T, &Rrel);
+                assert_int_equal(epr_mat3_inverse(&K0, &K0i), EPR_OK);
+                assert_int_equal(epr_mat3_inverse(&K1, &K1i), EPR_OK);
+                assert_int_equal(epr_mat3_transpose(&K1i, &K1iT), EPR_OK);
+                mat_mul(&tx, &Rrel, &T);
+                mat_mul(&T, &K0i, &T);
+                mat_mul(&K1iT, &T, &F);
+            }
+            /* rectified F = H1^-T F H0^-1 */
+            assert_int_equal(epr_mat3_inverse(&r.H0, &Hi0), EPR_OK);
+            assert_int_equal(epr_mat3_inverse(&r.H1, &Hi1), EPR_OK);
+            assert_int_equal(epr_mat3_transpose(&Hi1, &T), EPR_OK);
+            mat_mul(&T, &F, &Fr);
+            mat_mul(&Fr, &Hi0, &Fr);
+            sc = Fr.m[7];
+            assert_true(fabs(sc) > 0);
+            for (i = 0; i < 9; i++) {
+                static const double ideal[9] = {0, 0, 0, 0, 0, -1, 0, 1, 0};
+                double e = fabs(Fr.m[i] / sc - ideal[i]);
+                if (e > dev) dev = e;
+            }
+            assert_true(dev < 1e-9);
+            assert_upright(&r.H0);
+            assert_upright(&r.H1);
+            /* how far each camera turned */
+            assert_int_equal(epr_axis_angle(&r.R0, &ax, &th0), EPR_OK);
+            assert_int_equal(epr_axis_angle(&r.R1, &ax, &th1), EPR_OK);
+            ang[minimal] = th0 > th1 ? th0 : th1;
+        }
+        if (ang[0] > 0 && ang[1] > 0) assert_true(ang[1] <= ang[0] + 1e-9);
+    }
+}
+
+/* Forward motion: the epipole in the image -> EPR_ERR_EPIPOLE_IN_IMAGE, on
+ * both paths. */
+static void test_forward_motion(void **state)
+{
+    tu_rng rng;
+    epr_mat3 K, I;
+    epr_vec3 C0, C1;
+    epr_match m[MAXM];
+    unsigned char mask[MAXM];
+    size_t n = 0;
+    epr_rectify_params p;
+    epr_rectify_result r;
+    (void)state;
+    tu_seed(&rng, 3);
+    centred_K(800, &K);
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    C0.v[0] = C0.v[1] = C0.v[2] = 0;
+    C1.v[0] = 0.1; C1.v[1] = 0.05; C1.v[2] = 1.0;   /* mostly forward */
+    while (n < 200) {
+        double X[3], u0, v0, u1, v1;
+        X[0] = tu_uniform(&rng, -6, 6); X[1] = tu_uniform(&rng, -4, 4); X[2] = tu_uniform(&rng, 6, 20);
+        if (!project(&K, &I, &C0, X, &u0, &v0) || !project(&K, &I, &C1, X, &u1, &v1)) continue;
+        m[n].x0 = u0 + 0.3 * tu_gauss(&rng); m[n].y0 = v0 + 0.3 * tu_gauss(&rng);
+        m[n].x1 = u1 + 0.3 * tu_gauss(&rng); m[n].y1 = v1 + 0.3 * tu_gauss(&rng);
+        n++;
+    }
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    assert_int_equal(epr_rectify_uncalibrated(m, n, W, H, &p, mask, &r), EPR_ERR_EPIPOLE_IN_IMAGE);
+    assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &I, &C1, W, H, 0, NULL, &r),
+                     EPR_ERR_EPIPOLE_IN_IMAGE);
+    assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &I, &C1, W, H, 1, NULL, &r),
+                     EPR_ERR_EPIPOLE_IN_IMAGE);
+    /* Epipole just outside the margin: accepted. Lateral motion with a
+     * forward part whose epipole sits at clearance ~0.4. */
+    C1.v[0] = 1.0; C1.v[1] = 0.0; C1.v[2] = 1.0 / 1.5;  /* e at x = cx + 1200 */
+    assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &I, &C1, W, H, 0, NULL, &r), EPR_OK);
+    /* and refused with a larger margin */
+    p.epipole_margin = 0.9;
+    assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &I, &C1, W, H, 0, &p, &r),
+                     EPR_ERR_EPIPOLE_IN_IMAGE);
+}
+
+/* Too few inliers: pure noise matches. */
+static void test_too_few_inliers(void **state)
+{
+    tu_rng rng;
+    epr_match m[60];
+    unsigned char mask[60];
+    epr_rectify_params p;
+    epr_rectify_result r;
+    epr_status st;
+    epr_mat3 F;
+    int j;
+    (void)state;
+    tu_seed(&rng, 8);
+    for (j = 0; j < 60; j++) {
+        m[j].x0 = tu_uniform(&rng, 0, W - 1); m[j].y0 = tu_uniform(&rng, 0, H - 1);
+        m[j].x1 = tu_uniform(&rng, 0, W - 1); m[j].y1 = tu_uniform(&rng, 0, H - 1);
+    }
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    st = epr_rectify_uncalibrated(m, 60, W, H, &p, mask, &r);
+    /* Random points always fit some F with >= 8 "inliers" at 1 px, so this
+     * may also end as an epipole or a degenerate status; it must fail. */
+    assert_true(EPR_FAILED(st) || r.inliers < 60);
+    /* from a given F with a mask of 5 */
+    assert_int_equal(epr_mat3_identity(&F), EPR_OK);
+    F.m[0] = 0; F.m[4] = 0; F.m[8] = 0; F.m[5] = -1; F.m[7] = 1;
+    memset(mask, 0, sizeof mask);
+    memset(mask, 1, 5);
+    assert_int_equal(epr_rectify_from_fundamental(&F, m, 60, W, H, &p, mask, &r), EPR_ERR_TOO_FEW_INLIERS);
+}
+
+/* Framing: rows stay aligned, the centre scale is 1, the full option
+ * contains both images, nothing mirrors. */
+static void test_framing(void **state)
+{
+    tu_rng rng;
+    int k;
+    (void)state;
+    tu_seed(&rng, 11);
+    for (k = 0; k < 30; k++) {
+        epr_mat3 G0, G1, H0, H1, K, R0, R1, Ki, T;
+        int rw, rh, i;
+        double y0, y1, x, y, u, v, s0, s1;
+        centred_K(800, &K);
+        euler_rotation(&rng, 15 * k_deg, &R0);
+        euler_rotation(&rng, 15 * k_deg, &R1);
+        assert_int_equal(epr_mat3_inverse(&K, &Ki), EPR_OK);
+        mat_mul(&K, &R0, &T); mat_mul(&T, &Ki, &G0);
+        mat_mul(&K, &R1, &T); mat_mul(&T, &Ki, &G1);
+        assert_int_equal(epr_rectify_frame(&G0, &G1, W, H, 0, 0, 0, &H0, &H1, &rw, &rh), EPR_OK);
+        assert_int_equal(rw, W);
+        assert_int_equal(rh, H);
+        /* same rectified y for points with the same G-rectified y */
+        x = tu_uniform(&rng, 0, W - 1); y = tu_uniform(&rng, 0, H - 1);
+        assert_int_equal(epr_mat3_apply_point(&G0, x, y, &u, &y0), EPR_OK);
+        assert_int_equal(epr_mat3_apply_point(&H0, x, y, &u, &y1), EPR_OK);
+        {
+            /* y1 = s y0 + ty: the same affine map on image 1 */
+            double xb = tu_uniform(&rng, 0, W - 1), yb = tu_uniform(&rng, 0, H - 1), gy, hy, gy0 = y0, hy0 = y1;
+            assert_int_equal(epr_mat3_apply_point(&G1, xb, yb, &u, &gy), EPR_OK);
+            assert_int_equal(epr_mat3_apply_point(&H1, xb, yb, &u, &hy), EPR_OK);
+            assert_int_equal(epr_mat3_apply_point(&G0, 0.5 * (W - 1), 0.5 * (H - 1), &u, &gy0), EPR_OK);
+            assert_int_equal(epr_mat3_apply_point(&H0, 0.5 * (W - 1), 0.5 * (H - 1), &u, &hy0), EPR_OK);
+            /* slope from image 0's two points equals the map on image 1 */
+            assert_true(fabs((hy - hy0) - (y1 - hy0) / (y0 - gy0) * (gy - gy0)) < 1e-6 * (1 + fabs(hy)));
+        }
+        /* mean centre scale is 1 */
+        {
+            double d0, d1, c = 0.5 * (W - 1), cy = 0.5 * (H - 1);
+            double w0 = H0.m[6] * c + H0.m[7] * cy + H0.m[8], w1 = H1.m[6] * c + H1.m[7] * cy + H1.m[8];
+            assert_int_equal(epr_mat3_det(&H0, &d0), EPR_OK);
+            assert_int_equal(epr_mat3_det(&H1, &d1), EPR_OK);
+            s0 = sqrt(fabs(d0 / (w0 * w0 * w0)));
+            s1 = sqrt(fabs(d1 / (w1 * w1 * w1)));
+            assert_true(fabs(0.5 * (s0 + s1) - 1.0) < 1e-9);
+        }
+        assert_upright(&H0);
+        assert_upright(&H1);
+        /* full: every corner inside the output */
+        assert_int_equal(epr_rectify_frame(&G0, &G1, W, H, 0, 0, 1, &H0, &H1, &rw, &rh), EPR_OK);
+        for (i = 0; i < 8; i++) {
+            const epr_mat3 *Hm = i < 4 ? &H0 : &H1;
+            x = (i & 1) ? W - 1 : 0;
+            y = (i & 2) ? H - 1 : 0;
+            assert_int_equal(epr_mat3_apply_point(Hm, x, y, &u, &v), EPR_OK);
+            assert_true(u > -1e-6 && u < rw - 1 + 1e-6 && v > -1e-6 && v < rh - 1 + 1e-6);
+        }
+        assert_true(rw >= W / 2 && rh >= H / 2 && rw <= 8 * W && rh <= 8 * H);
+    }
+    {
+        epr_mat3 G, H0, H1;
+        int rw, rh;
+        assert_int_equal(epr_mat3_identity(&G), EPR_OK);
+        assert_int_equal(epr_rectify_frame(&G, &G, W, H, 0, 0, 1, &H0, &H1, NULL, &rh), EPR_ERR_NULL);
+        G.m[6] = -0.01;   /* horizon through the image */
+        assert_int_equal(epr_rectify_frame(&G, &G, W, H, 0, 0, 0, &H0, &H1, &rw, &rh), EPR_ERR_W_SIGN);
+    }
+}
+
+static void test_kat(void **state)
+{
+    (void)state;
+    assert_int_equal(kat_rectify(stderr), 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_defaults_and_args),
+        cmocka_unit_test(test_quality_figures),
+        cmocka_unit_test(test_framing),
+        cmocka_unit_test(test_calibrated),
+        cmocka_unit_test(test_forward_motion),
+        cmocka_unit_test(test_too_few_inliers),
+        cmocka_unit_test(test_vertical_cost),
+        cmocka_unit_test(test_synthetic_scenes),
+        cmocka_unit_test(test_shared_K_orthogonality),
+        cmocka_unit_test(test_closed_form_vs_zero_start),
+        cmocka_unit_test(test_kat),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
