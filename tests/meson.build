@@ -49,4 +49,7 @@ else
   selftest_fail_exe = executable('selftest_exit_status', 'selftest.c', kat_sources,
     c_args : kat_args + ['-DSELFTEST_INJECT_FAILURE'], dependencies : epirect_dep)
   test('selftest_exit_status', selftest_fail_exe, should_fail : true, timeout : 300)
+  # The README's firmware example (plan once, push rows), checked against the frame driver.
+  test('example_firmware', executable('example_firmware', 'example_firmware.c',
+    dependencies : epirect_dep))
 endif
