@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# The main job on generated data: build the tool, render a synthetic stereo
+# pair with known geometry (epirect synth), rectify it from its noisy matches
+# (epirect rectify) and print the figures. Output in demo/ (or $1).
+#   bash tools/demo.sh [OUT_DIR]
+set -euo pipefail
+
+src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+out=${1:-$src/demo}
+build=${BUILD_DIR:-$src/build}
+
+if [ ! -f "$build/build.ninja" ]; then
+    meson setup "$build" "$src" -Dtool=enabled
+fi
+ninja -C "$build"
+epirect=$build/tools/epirect
+
+rm -rf "$out"
+mkdir -p "$out"
+"$epirect" synth -o "$out/scene" --seed 1 --rotation 10 --size 640x480
+"$epirect" rectify "$out/scene/left.png" "$out/scene/right.png" \
+    --matches "$out/scene/matches.txt" -o "$out/rectified" --json "$out/rectified.json"
+echo
+echo "demo: scene in $out/scene (truth.json holds the true cameras)"
+echo "demo: rectified pair in $out/rectified (check.png: rows through matched points)"
+echo "demo: figures in $out/rectified.json"
