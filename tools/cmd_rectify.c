@@ -1,11 +1,17 @@
 /* epirect rectify: matches (+ optional PNG pair) -> rectifying homographies,
- * figures as JSON, and with images the rectified PNGs and a check picture. */
+ * figures as JSON, and with images the rectified PNGs and check pictures
+ * (warped through the library's row-streaming remap, cli_image_warp). */
+#define _POSIX_C_SOURCE 200809L  /* getpid, stat */
 #include "cli.h"
+#include "image_warp.h"
 #include "png_io.h"
 
+#include <errno.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 static const char k_cmd[] = "rectify";
 
@@ -17,9 +23,13 @@ static void usage(FILE *f)
         "\n"
         "Uncalibrated epipolar rectification from point matches (x0 y0 x1 y1 per line,\n"
         "left image first). Prints the homographies (original -> rectified pixels,\n"
-        "row-major) and the figures as JSON. With two PNGs it also writes DIR/left.png,\n"
-        "DIR/right.png (rectified, same format as the input) and DIR/check.png (side by\n"
-        "side with horizontal lines through matched points), and a summary on stderr.\n"
+        "row-major) and the figures as JSON. With two PNGs it writes, all or nothing:\n"
+        "  DIR/left.png, DIR/right.png  the rectified images (same format as the input)\n"
+        "  DIR/check.png        both rectified images side by side (RGB), with a 1-px\n"
+        "                       line at the row of a few inliers spread over the height\n"
+        "                       and a cross on each point: the right points sit on them\n"
+        "  DIR/check_input.png  the same lines and crosses on the unrectified pair\n"
+        "and a summary on stderr (JSON only with --json). DIR is created if missing.\n"
         "\n"
         "options:\n"
         "  --matches FILE    match file (required)\n"
@@ -44,7 +54,9 @@ static void usage(FILE *f)
         "  epirect rectify --matches matches.txt --size 800x600 --json -\n"
         "  epirect rectify left.png right.png --matches matches.txt -o out\n"
         "\n"
-        "exit status: 0 ok, 1 usage error, 2 failure (JSON has \"status\" and \"message\").\n");
+        "exit status: 0 ok; 1 usage error, unreadable or bad input (PNG, match file,\n"
+        "sizes), unwritable output; 2 no rectification found (degenerate matches,\n"
+        "epipole in the image, ...). On failure the JSON has \"status\" and \"message\".\n");
 }
 
 typedef struct opts {
@@ -233,23 +245,171 @@ static int json_close(json_out *o, char *err, size_t errlen)
     return cli_atomic_commit(&o->a, err, errlen);
 }
 
-/* Report a failure as JSON (where JSON was asked for) and on stderr. */
-static int fail(const char *json_path, int to_stdout_default, const char *status, const char *fmt_msg)
+/* Report a failure as JSON (where JSON was asked for) and on stderr (one
+ * line). rc: CLI_USAGE for bad input, CLI_FAILED when the computation
+ * failed. */
+static int fail(const char *json_path, int to_stdout_default, int rc, const char *status,
+                const char *msg)
 {
     char err[512];
     json_out jo;
-    cli_error(k_cmd, "%s", fmt_msg);
+    cli_error(k_cmd, "%s", msg);
     if (json_path || to_stdout_default) {
         if (json_open(&jo, json_path, err, sizeof err) == 0) {
-            write_error_json(jo.f, status, fmt_msg);
+            write_error_json(jo.f, status, msg);
             if (json_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
         }
     }
-    return CLI_FAILED;
+    return rc;
 }
 
-static int rectify_images(const opts *o, const epr_match *m, size_t n, const unsigned char *mask,
-                   const epr_rectify_result *r, char *err, size_t errlen);
+/* ------------------------------------------------------------ image form */
+
+enum { OUT_LEFT, OUT_RIGHT, OUT_CHECK, OUT_CHECK_INPUT, N_OUT };
+static const char *const k_out_names[N_OUT] = {"left.png", "right.png", "check.png", "check_input.png"};
+
+/* The four output images in memory, then staged as hidden files in DIR and
+ * renamed together at the end, so a failure leaves DIR as it was. */
+typedef struct staged {
+    cli_image img[N_OUT];
+    char *final_path[N_OUT], *tmp_path[N_OUT];
+    int saved[N_OUT];
+    int made_dir;
+} staged;
+
+static void staged_free(staged *s, const char *dir)
+{
+    int k;
+    for (k = 0; k < N_OUT; k++) {
+        if (s->saved[k] && s->tmp_path[k]) remove(s->tmp_path[k]);
+        cli_image_free(&s->img[k]);
+        free(s->final_path[k]);
+        free(s->tmp_path[k]);
+    }
+    if (s->made_dir) remove(dir);  /* only succeeds while it is empty */
+    memset(s, 0, sizeof *s);
+}
+
+#define MAX_LINES 10
+
+/* Inliers whose rectified points both land in the output, one per
+ * horizontal band of the output (the one nearest the band's middle), so
+ * the check lines spread over the height. Returns how many were found. */
+static int pick_lines(const epr_rectify_result *r, const epr_match *m, size_t n,
+                      const unsigned char *mask, size_t pick[MAX_LINES])
+{
+    int b, count = 0;
+    const double band = (double)r->height / MAX_LINES;
+    for (b = 0; b < MAX_LINES; b++) {
+        double target = (b + 0.5) * band, best = 0.5 * band;
+        size_t i, besti = n;
+        for (i = 0; i < n; i++) {
+            double u0, v0, u1, v1;
+            if (!mask[i]) continue;
+            if (epr_mat3_apply_point(&r->H0, m[i].x0, m[i].y0, &u0, &v0) != EPR_OK ||
+                epr_mat3_apply_point(&r->H1, m[i].x1, m[i].y1, &u1, &v1) != EPR_OK)
+                continue;
+            if (!(u0 >= 0 && u0 <= r->width - 1 && u1 >= 0 && u1 <= r->width - 1 &&
+                  v0 >= 0 && v0 <= r->height - 1 && v1 >= 0 && v1 <= r->height - 1))
+                continue;
+            if (fabs(v0 - target) < best) { best = fabs(v0 - target); besti = i; }
+        }
+        if (besti < n) pick[count++] = besti;
+    }
+    return count;
+}
+
+static const unsigned char k_colours[MAX_LINES][3] = {
+    {255, 40, 40}, {40, 220, 40}, {60, 120, 255}, {255, 220, 0}, {255, 0, 255},
+    {0, 230, 230}, {255, 140, 0}, {160, 255, 60}, {255, 120, 190}, {140, 90, 255},
+};
+
+/* Side by side a|b with, for each picked match, a 1-px line across both
+ * halves at the left point's row and small crosses on both points (the
+ * right one offset by a's width). H0/H1 NULL: the points as matched. */
+static int draw_check(const cli_image *a, const cli_image *b, const epr_mat3 *H0, const epr_mat3 *H1,
+                      const epr_match *m, const size_t *pick, int npick, cli_image *out,
+                      char *err, size_t errlen)
+{
+    int k;
+    if (cli_image_side_by_side(a, b, 0, out, err, errlen) != 0) return -1;
+    for (k = 0; k < npick; k++) {
+        const epr_match *p = &m[pick[k]];
+        double u0 = p->x0, v0 = p->y0, u1 = p->x1, v1 = p->y1;
+        if (H0) (void)epr_mat3_apply_point(H0, p->x0, p->y0, &u0, &v0);
+        if (H1) (void)epr_mat3_apply_point(H1, p->x1, p->y1, &u1, &v1);
+        cli_image_draw_hline(out, (int)floor(v0 + 0.5), 0, out->w - 1, k_colours[k]);
+        cli_image_draw_cross(out, u0, v0, 4, k_colours[k]);
+        cli_image_draw_cross(out, u1 + a->w, v1, 4, k_colours[k]);
+    }
+    return 0;
+}
+
+/* Warp both images, draw the check pictures, write everything to hidden
+ * files in o->out_dir. Returns 0, or an exit code with a message in err. */
+static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
+                          const epr_match *m, size_t n, const unsigned char *mask,
+                          const epr_rectify_result *r, staged *s, char *err, size_t errlen)
+{
+    size_t pick[MAX_LINES];
+    int npick, k;
+    epr_status st;
+    char sub[512];
+
+    memset(s, 0, sizeof *s);
+    st = cli_image_warp(L, &r->H0, r->width, r->height, 0, &s->img[OUT_LEFT], NULL);
+    if (st >= 0) st = cli_image_warp(R, &r->H1, r->width, r->height, 0, &s->img[OUT_RIGHT], NULL);
+    if (st < 0) {
+        snprintf(err, errlen, "%s: cannot warp to %dx%d: %s%s", st >= 0 ? o->right : o->left,
+                 r->width, r->height, cli_status_name(st),
+                 st == EPR_ERR_W_SIGN ? " (the rectified view would contain the horizon)" : "");
+        return st == EPR_ERR_WORKSPACE || st == EPR_ERR_SIZE ? CLI_USAGE : CLI_FAILED;
+    }
+    npick = pick_lines(r, m, n, mask, pick);
+    if (draw_check(&s->img[OUT_LEFT], &s->img[OUT_RIGHT], &r->H0, &r->H1, m, pick, npick,
+                   &s->img[OUT_CHECK], sub, sizeof sub) != 0 ||
+        draw_check(L, R, NULL, NULL, m, pick, npick, &s->img[OUT_CHECK_INPUT], sub, sizeof sub) != 0) {
+        snprintf(err, errlen, "check picture: %.400s", sub);
+        return CLI_USAGE;
+    }
+    {   /* -o DIR: one level is created if missing. */
+        struct stat sb;
+        int existed = stat(o->out_dir, &sb) == 0;
+        if (cli_make_dir(o->out_dir, err, errlen) != 0) return CLI_USAGE;
+        s->made_dir = !existed;
+    }
+    for (k = 0; k < N_OUT; k++) {
+        char tmpname[64];
+        snprintf(tmpname, sizeof tmpname, ".epirect-%ld-%s", (long)getpid(), k_out_names[k]);
+        s->final_path[k] = cli_path_join(o->out_dir, k_out_names[k]);
+        s->tmp_path[k] = cli_path_join(o->out_dir, tmpname);
+        if (!s->final_path[k] || !s->tmp_path[k]) {
+            snprintf(err, errlen, "out of memory");
+            return CLI_USAGE;
+        }
+        if (cli_png_save(s->tmp_path[k], &s->img[k], sub, sizeof sub) != 0) {
+            snprintf(err, errlen, "%.200s: cannot write (%.250s)", s->final_path[k], sub);
+            return CLI_USAGE;
+        }
+        s->saved[k] = 1;
+    }
+    return 0;
+}
+
+/* Rename the staged files onto their names. */
+static int commit_images(staged *s, char *err, size_t errlen)
+{
+    int k;
+    for (k = 0; k < N_OUT; k++) {
+        if (rename(s->tmp_path[k], s->final_path[k]) != 0) {
+            snprintf(err, errlen, "%s: cannot write: %s", s->final_path[k], strerror(errno));
+            return -1;
+        }
+        s->saved[k] = 0;
+    }
+    s->made_dir = 0;
+    return 0;
+}
 
 int cmd_rectify(int argc, char **argv)
 {
@@ -263,6 +423,7 @@ int cmd_rectify(int argc, char **argv)
     int rc, w, h, images;
     cli_image L, R;
     json_out jo;
+    staged stg;
 
     rc = parse_args(argc, argv, &o);
     if (rc > 0) return CLI_OK;
@@ -270,20 +431,21 @@ int cmd_rectify(int argc, char **argv)
     images = o.left != NULL;
     memset(&L, 0, sizeof L);
     memset(&R, 0, sizeof R);
+    memset(&stg, 0, sizeof stg);
 
     if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
-        return fail(o.json, !images, "bad_input", err);
+        return fail(o.json, !images, CLI_USAGE, "bad_input", err);
     if (images) {
         if (cli_png_load(o.left, &L, err, sizeof err) != 0 || cli_png_load(o.right, &R, err, sizeof err) != 0) {
             cli_image_free(&L);
             free(m);
-            return fail(o.json, 0, "bad_input", err);
+            return fail(o.json, 0, CLI_USAGE, "bad_input", err);
         }
         if (L.w != R.w || L.h != R.h) {
             snprintf(msg, sizeof msg, "%s is %dx%d but %s is %dx%d: the images must have the same size",
                      o.left, L.w, L.h, o.right, R.w, R.h);
             cli_image_free(&L); cli_image_free(&R); free(m);
-            return fail(o.json, 0, "bad_input", msg);
+            return fail(o.json, 0, CLI_USAGE, "bad_input", msg);
         }
         w = L.w;
         h = L.h;
@@ -294,53 +456,65 @@ int cmd_rectify(int argc, char **argv)
     mask = (unsigned char *)calloc(n ? n : 1, 1);
     if (!mask) {
         cli_image_free(&L); cli_image_free(&R); free(m);
-        return fail(o.json, !images, "out_of_memory", "out of memory");
+        return fail(o.json, !images, CLI_FAILED, "out_of_memory", "out of memory");
     }
     memset(&r, 0, sizeof r);
     st = epr_rectify_uncalibrated(m, n, w, h, &o.p, mask, &r);
     if (EPR_FAILED(st)) {
         const char *text = "";
         (void)epr_status_message(st, &text);
-        snprintf(msg, sizeof msg, "%s: %s", o.matches, text);
+        if (st == EPR_ERR_TOO_FEW_MATCHES || st == EPR_ERR_TOO_FEW_INLIERS)
+            snprintf(msg, sizeof msg, "%s: %s (%zu matches given)", o.matches, text, n);
+        else
+            snprintf(msg, sizeof msg, "%s: %s", o.matches, text);
         cli_image_free(&L); cli_image_free(&R); free(m); free(mask);
-        return fail(o.json, !images, cli_status_name(st), msg);
+        /* Too few matches or a NaN is the file's fault; the rest is geometry. */
+        return fail(o.json, !images, st == EPR_ERR_TOO_FEW_MATCHES ? CLI_USAGE : CLI_FAILED,
+                    cli_status_name(st), msg);
     }
 
     if (images) {
-        (void)L; (void)R;
+        rc = rectify_images(&o, &L, &R, m, n, mask, &r, &stg, err, sizeof err);
         cli_image_free(&L); cli_image_free(&R);
-        if (rectify_images(&o, m, n, mask, &r, err, sizeof err) != 0) {
+        if (rc != 0) {
+            staged_free(&stg, o.out_dir);
             free(m); free(mask);
-            return fail(o.json, 0, "io_error", err);
+            return fail(o.json, 0, rc, rc == CLI_FAILED ? "warp_failed" : "io_error", err);
         }
-        fprintf(stderr, "epirect rectify: %zu of %zu matches inliers; vertical error RMS %.3f px, max %.3f px; "
-                "orthogonality %.2f / %.2f deg, aspect %.3f / %.3f; focal %.1f px%s\n",
-                r.inliers, r.matches, r.quality.rms, r.quality.max,
-                r.quality.orthogonality_deg[0], r.quality.orthogonality_deg[1],
-                r.quality.aspect[0], r.quality.aspect[1], r.focal,
-                st == EPR_WARN_NOT_CONVERGED ? " (refinement did not converge: closed-form result)" : "");
     }
     free(m);
     free(mask);
+    /* A JSON file is committed before the images are renamed: if it cannot
+     * be written, DIR is left untouched. */
     if (o.json || !images) {
         if (json_open(&jo, o.json, err, sizeof err) != 0) {
+            staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
-            return CLI_FAILED;
+            return CLI_USAGE;
         }
         write_result_json(jo.f, st, &r);
         if (json_close(&jo, err, sizeof err) != 0) {
+            staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
-            return CLI_FAILED;
+            return CLI_USAGE;
         }
     }
+    if (images) {
+        if (commit_images(&stg, err, sizeof err) != 0) {
+            staged_free(&stg, o.out_dir);
+            cli_error(k_cmd, "%s", err);
+            return CLI_USAGE;
+        }
+        staged_free(&stg, o.out_dir);
+        fprintf(stderr, "epirect rectify: %zu of %zu matches are inliers; vertical error RMS %.3f px, max %.3f px%s\n",
+                r.inliers, r.matches, r.quality.rms, r.quality.max,
+                st == EPR_WARN_NOT_CONVERGED ? " (refinement did not converge: best iterate kept)" : "");
+        fprintf(stderr, "epirect rectify: distortion left: orthogonality %.2f deg, aspect %.3f; "
+                "right: orthogonality %.2f deg, aspect %.3f; focal %.1f px\n",
+                r.quality.orthogonality_deg[0], r.quality.aspect[0],
+                r.quality.orthogonality_deg[1], r.quality.aspect[1], r.focal);
+        fprintf(stderr, "epirect rectify: wrote %s/{left,right,check,check_input}.png (rectified %dx%d)\n",
+                o.out_dir, r.width, r.height);
+    }
     return CLI_OK;
-}
-
-/* Image form: implemented below once the remap lands. */
-static int rectify_images(const opts *o, const epr_match *m, size_t n, const unsigned char *mask,
-                   const epr_rectify_result *r, char *err, size_t errlen)
-{
-    (void)o; (void)m; (void)n; (void)mask; (void)r;
-    snprintf(err, errlen, "writing rectified images is not implemented yet");
-    return -1;
 }

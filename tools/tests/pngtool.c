@@ -13,6 +13,14 @@
  *        changed and, for odd seeds, cut at a random length (fuzzing)
  *   pngtool matches FILE                 -> cli_read_matches: "N matches" or
  *        its error message on stderr and exit 1
+ *   pngtool gray IN OUT                  -> 8-bit gray (integer luma) copy of IN
+ *   pngtool hmat JSON KEY                -> the 9 numbers of "KEY": [...] in
+ *        JSON, comma separated (for epirect warp -H)
+ *   pngtool rowcheck RECT.json MATCHES TRUTH.json [--max-rms PX] [--max-true-rms PX]
+ *        applies H_left / H_right of RECT.json (epirect rectify) to the
+ *        matches that TRUTH.json (epirect synth) does not list as outliers,
+ *        and to their noise-free versions ("true_matches"); prints the RMS
+ *        and max of y_left' - y_right' for both. Exit 1 over a bound.
  */
 #include <math.h>
 #include <png.h>
@@ -262,6 +270,193 @@ static int cmd_mutate(const char *in, const char *out, unsigned long seed)
     return fclose(f) == 0 ? 0 : 2;
 }
 
+static int cmd_gray(const char *in, const char *out)
+{
+    cli_image a, rgb, g;
+    char err[512];
+    int x, y;
+    if (load(in, &a))
+        return 2;
+    if (cli_image_to_rgb8(&a, &rgb, err, sizeof err) != 0 || cli_image_alloc(&g, a.w, a.h, 1, 8, err, sizeof err) != 0) {
+        fprintf(stderr, "pngtool gray: %s\n", err);
+        cli_image_free(&a);
+        cli_image_free(&rgb);
+        return 2;
+    }
+    for (y = 0; y < a.h; y++)
+        for (x = 0; x < a.w; x++) {
+            const unsigned char *p = rgb.data + (size_t)y * rgb.stride + 3 * (size_t)x;
+            g.data[(size_t)y * g.stride + x] = (unsigned char)((77 * p[0] + 150 * p[1] + 29 * p[2] + 128) >> 8);
+        }
+    x = cli_png_save(out, &g, err, sizeof err);
+    if (x != 0)
+        fprintf(stderr, "pngtool gray: %s\n", err);
+    cli_image_free(&a);
+    cli_image_free(&rgb);
+    cli_image_free(&g);
+    return x != 0 ? 2 : 0;
+}
+
+/* Whole file as a NUL-terminated string (malloc'ed), NULL on failure. */
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    char *buf;
+    long len;
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    len = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    buf = len >= 0 ? (char *)malloc((size_t)len + 1) : NULL;
+    if (!buf || fread(buf, 1, (size_t)len, f) != (size_t)len) {
+        fclose(f);
+        free(buf);
+        return NULL;
+    }
+    fclose(f);
+    buf[len] = '\0';
+    return buf;
+}
+
+/* Position just after the '[' of "key": [ in text, or NULL. */
+static const char *json_array(const char *text, const char *key)
+{
+    char pat[128];
+    const char *p;
+    snprintf(pat, sizeof pat, "\"%s\":", key);
+    p = strstr(text, pat);
+    if (!p)
+        return NULL;
+    p = strchr(p + strlen(pat), '[');
+    return p ? p + 1 : NULL;
+}
+
+/* Next number of a JSON array at *p (skipping '[', ',', blanks); -1 at ']'. */
+static int json_next_number(const char **p, double *v)
+{
+    char *end;
+    while (**p == ' ' || **p == '\n' || **p == ',' || **p == '[' || **p == '\t' || **p == '\r')
+        (*p)++;
+    if (**p == ']' || **p == '\0')
+        return -1;
+    *v = strtod(*p, &end);
+    if (end == *p)
+        return -1;
+    *p = end;
+    return 0;
+}
+
+static int json_mat3(const char *text, const char *key, epr_mat3 *M)
+{
+    const char *p = json_array(text, key);
+    int k;
+    if (!p)
+        return -1;
+    for (k = 0; k < 9; k++)
+        if (json_next_number(&p, &M->m[k]) != 0)
+            return -1;
+    return 0;
+}
+
+static int cmd_hmat(const char *path, const char *key)
+{
+    char *text = slurp(path);
+    epr_mat3 M;
+    int k;
+    if (!text || json_mat3(text, key, &M) != 0) {
+        fprintf(stderr, "pngtool hmat: no \"%s\" matrix in %s\n", key, path);
+        free(text);
+        return 2;
+    }
+    for (k = 0; k < 9; k++)
+        printf("%s%.17g", k ? "," : "", M.m[k]);
+    printf("\n");
+    free(text);
+    return 0;
+}
+
+static double dy_of(const epr_mat3 *H0, const epr_mat3 *H1, double x0, double y0, double x1, double y1)
+{
+    double u0, v0, u1, v1;
+    epr_mat3_apply_point(H0, x0, y0, &u0, &v0);
+    epr_mat3_apply_point(H1, x1, y1, &u1, &v1);
+    return v0 - v1;
+}
+
+static int cmd_rowcheck(int argc, char **argv)
+{
+    char *rect, *truth, err[512];
+    epr_mat3 H0, H1;
+    epr_match *m = NULL;
+    size_t n = 0, i;
+    unsigned char *outlier;
+    const char *p;
+    double v, max_rms = 1e300, max_true_rms = 1e300;
+    double s2 = 0, mx = 0, t2 = 0, tmx = 0;
+    long cnt = 0, tcnt = 0;
+    int bad, k;
+    if (argc < 5)
+        return 2;
+    for (k = 5; k < argc; k++) {
+        if (!strcmp(argv[k], "--max-rms") && k + 1 < argc) max_rms = atof(argv[++k]);
+        else if (!strcmp(argv[k], "--max-true-rms") && k + 1 < argc) max_true_rms = atof(argv[++k]);
+        else { fprintf(stderr, "pngtool rowcheck: bad option %s\n", argv[k]); return 2; }
+    }
+    rect = slurp(argv[2]);
+    truth = slurp(argv[4]);
+    if (!rect || !truth || json_mat3(rect, "H_left", &H0) != 0 || json_mat3(rect, "H_right", &H1) != 0) {
+        fprintf(stderr, "pngtool rowcheck: cannot read H_left/H_right from %s or %s\n", argv[2], argv[4]);
+        free(rect); free(truth);
+        return 2;
+    }
+    if (cli_read_matches(argv[3], &m, &n, err, sizeof err) != 0) {
+        fprintf(stderr, "pngtool rowcheck: %s\n", err);
+        free(rect); free(truth);
+        return 2;
+    }
+    outlier = (unsigned char *)calloc(n, 1);
+    p = json_array(truth, "outliers");
+    if (!outlier || !p) {
+        fprintf(stderr, "pngtool rowcheck: no outlier list in %s\n", argv[4]);
+        free(rect); free(truth); free(m); free(outlier);
+        return 2;
+    }
+    while (json_next_number(&p, &v) == 0)
+        if (v >= 0 && v < (double)n)
+            outlier[(size_t)v] = 1;
+    for (i = 0; i < n; i++) {
+        double d;
+        if (outlier[i]) continue;
+        d = dy_of(&H0, &H1, m[i].x0, m[i].y0, m[i].x1, m[i].y1);
+        s2 += d * d; cnt++;
+        if (fabs(d) > mx) mx = fabs(d);
+    }
+    /* true_matches: [[x0, y0, x1, y1], ...] in match order. */
+    p = json_array(truth, "true_matches");
+    for (i = 0; p && i < n; i++) {
+        double q[4], d;
+        for (k = 0; k < 4; k++)
+            if (json_next_number(&p, &q[k]) != 0) break;
+        if (k < 4) break;
+        while (*p == ']' || *p == ' ' || *p == '\n') p++;   /* close this pair */
+        if (outlier[i]) continue;
+        d = dy_of(&H0, &H1, q[0], q[1], q[2], q[3]);
+        t2 += d * d; tcnt++;
+        if (fabs(d) > tmx) tmx = fabs(d);
+    }
+    if (cnt == 0 || tcnt != cnt) {
+        fprintf(stderr, "pngtool rowcheck: %ld inliers, %ld noise-free matches\n", cnt, tcnt);
+        free(rect); free(truth); free(m); free(outlier);
+        return 2;
+    }
+    printf("%ld inliers: dy RMS %.3f max %.3f px; noise-free: RMS %.3f max %.3f px\n",
+           cnt, sqrt(s2 / cnt), mx, sqrt(t2 / tcnt), tmx);
+    bad = sqrt(s2 / cnt) > max_rms || sqrt(t2 / tcnt) > max_true_rms;
+    free(rect); free(truth); free(m); free(outlier);
+    return bad ? 1 : 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc >= 3 && !strcmp(argv[1], "info")) {
@@ -293,6 +488,12 @@ int main(int argc, char **argv)
         return cmd_gen(argc, argv);
     if (argc >= 2 && !strcmp(argv[1], "same"))
         return cmd_same(argc, argv);
-    fprintf(stderr, "usage: pngtool info|psnr|gen|same ...\n");
+    if (argc >= 4 && !strcmp(argv[1], "gray"))
+        return cmd_gray(argv[2], argv[3]);
+    if (argc >= 4 && !strcmp(argv[1], "hmat"))
+        return cmd_hmat(argv[2], argv[3]);
+    if (argc >= 2 && !strcmp(argv[1], "rowcheck"))
+        return cmd_rowcheck(argc, argv);
+    fprintf(stderr, "usage: pngtool info|psnr|gen|same|mutate|matches|gray|hmat|rowcheck ...\n");
     return 2;
 }

@@ -1,7 +1,7 @@
 #!/bin/sh
 # End-to-end tests of the epirect tool.
 #   test_cli.sh GROUP EPIRECT PNGTOOL
-# GROUP: basics | roundtrip | formats | badinput | matches
+# GROUP: basics | roundtrip | formats | badinput | matches | rectify | rectify_bad
 set -u
 GROUP=$1
 EPI=$2
@@ -248,8 +248,133 @@ group_matches() {
         && ok "missing match file"
 }
 
+# synth -> rectify with images. The rectified rows of the inliers agree:
+# applying H_left / H_right of the JSON to synth's matches (outliers from
+# truth.json left out) gives |y_left' - y_right'| of the match noise
+# (0.5 px per coordinate, so ~0.71 px RMS expected; 0.700 measured), and on
+# the noise-free matches the estimation error alone (0.240 px RMS measured,
+# seed 3; 0.07..0.24 over seeds 1..10).
+RECT_MAX_RMS=1.0
+RECT_MAX_TRUE_RMS=0.4
+group_rectify() {
+    make_scene || return
+    run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/s/matches.txt" \
+        -o "$T/o" --json "$T/o.json" || return
+    for f in left.png right.png check.png check_input.png; do
+        [ -s "$T/o/$f" ] || fail "rectify did not write $f"
+    done
+    ls -A "$T/o" | grep -q '^\.' && fail "temporary files left in the output directory"
+    grep -q 'inliers' "$T/err" && grep -q 'RMS' "$T/err" && grep -q 'orthogonality' "$T/err" \
+        && ok "summary on stderr: $(head -1 "$T/err")" || fail "no summary on stderr: $(cat "$T/err")"
+    grep -q '"status": "ok"' "$T/o.json" && grep -q '"H_left": \[' "$T/o.json" || fail "rectify JSON"
+    run 0 "$PT" info "$T/o/left.png" && [ "$(cat "$T/out")" = "320 240 3 8" ] || fail "left.png: $(cat "$T/out")"
+    run 0 "$PT" info "$T/o/check.png" && [ "$(cat "$T/out")" = "640 240 3 8" ] \
+        && ok "check.png is 2W x H RGB" || fail "check.png: $(cat "$T/out")"
+    run 0 "$PT" info "$T/o/check_input.png" && [ "$(cat "$T/out")" = "640 240 3 8" ] || fail "check_input.png: $(cat "$T/out")"
+    run 0 "$PT" rowcheck "$T/o.json" "$T/s/matches.txt" "$T/s/truth.json" \
+        --max-rms $RECT_MAX_RMS --max-true-rms $RECT_MAX_TRUE_RMS \
+        && ok "rectified rows agree: $(cat "$T/out") (bounds $RECT_MAX_RMS / $RECT_MAX_TRUE_RMS)"
+    # The same check on the unrectified pair must fail (the check can fail).
+    printf '{"H_left": [1,0,0,0,1,0,0,0,1], "H_right": [1,0,0,0,1,0,0,0,1]}\n' > "$T/id.json"
+    run 1 "$PT" rowcheck "$T/id.json" "$T/s/matches.txt" "$T/s/truth.json" --max-rms $RECT_MAX_RMS \
+        && ok "unrectified rows disagree: $(cat "$T/out")"
+    # left.png / right.png are the inputs under H_left / H_right (same remap
+    # as epirect warp, bit for bit).
+    run 0 "$EPI" warp "$T/s/left.png" -H "$("$PT" hmat "$T/o.json" H_left)" -o "$T/wl.png"
+    run 0 "$EPI" warp "$T/s/right.png" -H "$("$PT" hmat "$T/o.json" H_right)" -o "$T/wr.png"
+    run 0 "$PT" same "$T/wl.png" "$T/o/left.png" && run 0 "$PT" same "$T/wr.png" "$T/o/right.png" \
+        && ok "left.png/right.png = inputs warped by H_left/H_right"
+    # Same JSON as the --size form.
+    run 0 "$EPI" rectify --matches "$T/s/matches.txt" --size 320x240 --json "$T/size.json"
+    cmp -s "$T/o.json" "$T/size.json" && ok "image form JSON = --size form JSON" || fail "JSON differs from the --size form"
+    # --json - prints it on stdout; an existing DIR is reused.
+    run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/s/matches.txt" -o "$T/o" --json - \
+        && cmp -s "$T/o.json" "$T/out" && ok "--json - on stdout, existing DIR reused"
+    # --full: output holds both whole images; sizes follow the JSON.
+    run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/s/matches.txt" -o "$T/full" \
+        --full --json "$T/full.json" || return
+    fw=$(sed -n 's/^  "width": \([0-9]*\),$/\1/p' "$T/full.json")
+    fh=$(sed -n 's/^  "height": \([0-9]*\),$/\1/p' "$T/full.json")
+    run 0 "$PT" info "$T/full/left.png" && [ "$(cat "$T/out")" = "$fw $fh 3 8" ] \
+        && run 0 "$PT" info "$T/full/check.png" && [ "$(cat "$T/out")" = "$((2 * fw)) $fh 3 8" ] \
+        && [ "$fw" -ne 320 -o "$fh" -ne 240 ] && ok "--full: ${fw}x${fh}, check $((2 * fw))x$fh" \
+        || fail "--full sizes: json ${fw}x${fh}, check $(cat "$T/out")"
+    # Gray input: gray rectified images, RGB check picture (coloured lines).
+    run 0 "$PT" gray "$T/s/left.png" "$T/gl.png" && run 0 "$PT" gray "$T/s/right.png" "$T/gr.png" || return
+    run 0 "$EPI" rectify "$T/gl.png" "$T/gr.png" --matches "$T/s/matches.txt" -o "$T/g" || return
+    run 0 "$PT" info "$T/g/right.png" && [ "$(cat "$T/out")" = "320 240 1 8" ] \
+        && run 0 "$PT" info "$T/g/check.png" && [ "$(cat "$T/out")" = "640 240 3 8" ] \
+        && ok "gray pair: gray outputs, RGB check.png" || fail "gray pair: $(cat "$T/out")"
+}
+
+# rectify on bad input: one-line message naming the problem, exit 1 (bad
+# input) or 2 (no rectification exists), and nothing under -o.
+group_rectify_bad() {
+    make_scene || return
+    run 0 "$EPI" synth -o "$T/small" --size 160x120 --count 100 || return
+    run 0 "$EPI" synth -o "$T/fwd" --size 320x240 --direction 0,0,1 || return
+    printf 'hello, not a png\n' > "$T/text.png"
+    head -c 2000 "$T/s/left.png" > "$T/trunc.png"
+    : > "$T/empty.txt"
+    printf '1 2 3 4\n1 2 x 4\n' > "$T/malformed.txt"
+    head -5 "$T/s/matches.txt" > "$T/few.txt"
+    S="$T/s"
+    rbad() {  # rbad EXIT MENTION NAME ARGS... : rectify ARGS -o $T/od
+        want=$1; mention=$2; name=$3; shift 3
+        rm -rf "$T/od"
+        if run "$want" "$EPI" rectify "$@" -o "$T/od" && err_mentions "$mention"; then
+            if [ "$(wc -l < "$T/err")" -ne 1 ]; then
+                fail "$name: message is not one line: $(cat "$T/err")"
+            elif [ -e "$T/od" ]; then
+                fail "$name: wrote to -o: $(ls -A "$T/od")"
+            else
+                ok "$name -> exit $want, nothing written: $(cat "$T/err")"
+            fi
+        fi
+    }
+    rbad 1 missing.png "missing file" "$T/missing.png" "$S/right.png" --matches "$S/matches.txt"
+    rbad 1 "not a PNG" "not a PNG" "$S/left.png" "$T/text.png" --matches "$S/matches.txt"
+    rbad 1 truncated "truncated PNG" "$T/trunc.png" "$S/right.png" --matches "$S/matches.txt"
+    rbad 1 "same size" "different sizes" "$S/left.png" "$T/small/right.png" --matches "$S/matches.txt"
+    rbad 1 "empty.txt: no matches" "empty match file" "$S/left.png" "$S/right.png" --matches "$T/empty.txt"
+    rbad 1 "malformed.txt:2:" "malformed match file" "$S/left.png" "$S/right.png" --matches "$T/malformed.txt"
+    rbad 1 "few.txt" "5 matches" "$S/left.png" "$S/right.png" --matches "$T/few.txt"
+    rbad 1 "nomatch.txt: cannot open" "missing match file" "$S/left.png" "$S/right.png" --matches "$T/nomatch.txt"
+    rbad 2 epipole "forward motion" "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt"
+    # The JSON file, if asked for, carries the status instead of the result.
+    rm -rf "$T/od"
+    run 2 "$EPI" rectify "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt" -o "$T/od" \
+        --json "$T/e.json" && grep -q '"status": "epipole_in_image"' "$T/e.json" \
+        && ok "forward motion: JSON status $(grep -o '"status": "[a-z_]*"' "$T/e.json")"
+    [ -e "$T/od" ] && fail "failed run created -o"
+    # Output places that cannot be used.
+    : > "$T/afile"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/afile" \
+        && err_mentions "not a directory" && ok "-o FILE -> 1: $(cat "$T/err")"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/nodir/od" \
+        && err_mentions nodir && ok "-o in a missing directory -> 1: $(cat "$T/err")"
+    [ -e "$T/nodir" ] && fail "rectify created more than one directory level"
+    rm -rf "$T/od"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/od" \
+        --json "$T/nodir/x.json" && err_mentions nodir && [ ! -e "$T/od" ] \
+        && ok "unwritable --json: -o untouched"
+    # A failed run leaves an existing DIR's files alone.
+    run 0 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/keep" || return
+    cp "$T/keep/check.png" "$T/keep.check.png"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$T/malformed.txt" -o "$T/keep"
+    cmp -s "$T/keep/check.png" "$T/keep.check.png" && [ "$(ls -A "$T/keep" | wc -l)" -eq 4 ] \
+        && ok "failed run leaves an existing -o alone" || fail "failed run changed $T/keep: $(ls -A "$T/keep")"
+    # Usage errors.
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" && err_mentions "-o DIR" \
+        && ok "images without -o -> 1"
+    run 1 "$EPI" rectify "$S/left.png" --matches "$S/matches.txt" -o "$T/od" && err_mentions RIGHT && ok "one image -> 1"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/od" --focal -3 \
+        && err_mentions focal && ok "bad --focal -> 1"
+    [ -e "$T/od" ] && fail "usage error created -o"
+}
+
 case $GROUP in
-    basics|roundtrip|formats|badinput|matches) "group_$GROUP" ;;
+    basics|roundtrip|formats|badinput|matches|rectify|rectify_bad) "group_$GROUP" ;;
     *) echo "unknown group $GROUP"; exit 2 ;;
 esac
 if [ "$FAILS" -ne 0 ]; then
