@@ -1132,7 +1132,7 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
 {
     epr_ransac_params P;
     rctx C;
-    double best[9], best_cost = HUGE_VAL, f[9];
+    double best[9], best_cost = HUGE_VAL, best_raw = HUGE_VAL, f[9];
     size_t best_inl = 0, cnt, i;
     int it = 0, needed, have = 0, j;
     epr_status st;
@@ -1170,8 +1170,12 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
         nr = solve7((const double (*)[4])pts, Fs);
         for (k = 0; k < nr; k++) {
             size_t inl;
-            double c = msac(&C, Fs[k], best_cost, &inl), H[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, raw[9];
-            if (!(c < best_cost)) continue;
+            double c = msac(&C, Fs[k], best_raw, &inl), H[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, raw[9];
+            /* So-far-the-best among the raw sample models (not against the
+             * locally optimised best: a noisy all-inlier 7-point model
+             * rarely beats that, and would never be polished). */
+            if (!(c < best_raw)) continue;
+            best_raw = c;
             /* So-far-the-best: check for a dominant-plane sample first. */
             for (j = 0; j < 9; j++) raw[j] = Fs[k][j];
             local_opt(&C, Fs[k], &c, &inl, 4);
@@ -1202,6 +1206,7 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
                     for (j = 0; j < 9; j++) Fs[k][j] = Fp[j];
                 }
             }
+            if (!(c < best_cost)) continue;
             for (j = 0; j < 9; j++) best[j] = Fs[k][j];
             best_cost = c; best_inl = inl; have = 1;
             needed = adaptive_count(C.conf, best_inl, n, P.max_iterations);
