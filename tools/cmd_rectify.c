@@ -331,16 +331,17 @@ static int draw_check(const cli_image *a, const cli_image *b, const epr_mat3 *H0
                       const epr_match *m, const size_t *pick, int npick, cli_image *out,
                       char *err, size_t errlen)
 {
-    int k;
+    int k, r;
     if (cli_image_side_by_side(a, b, 0, out, err, errlen) != 0) return -1;
+    r = 3 + out->h / 150;  /* crosses stay visible on larger pictures */
     for (k = 0; k < npick; k++) {
         const epr_match *p = &m[pick[k]];
         double u0 = p->x0, v0 = p->y0, u1 = p->x1, v1 = p->y1;
         if (H0) (void)epr_mat3_apply_point(H0, p->x0, p->y0, &u0, &v0);
         if (H1) (void)epr_mat3_apply_point(H1, p->x1, p->y1, &u1, &v1);
         cli_image_draw_hline(out, (int)floor(v0 + 0.5), 0, out->w - 1, k_colours[k]);
-        cli_image_draw_cross(out, u0, v0, 4, k_colours[k]);
-        cli_image_draw_cross(out, u1 + a->w, v1, 4, k_colours[k]);
+        cli_image_draw_cross(out, u0, v0, r, k_colours[k]);
+        cli_image_draw_cross(out, u1 + a->w, v1, r, k_colours[k]);
     }
     return 0;
 }

@@ -480,7 +480,7 @@ static int parse_args(int argc, char **argv, synth_opts *o, int *help)
             return -1;
         }
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) o->out = v;
-        else if (!strcmp(a, "--seed")) bad = cli_parse_int(v, &o->seed);
+        else if (!strcmp(a, "--seed")) bad = cli_parse_int(v, &o->seed) || o->seed < 0 || o->seed > 4294967295L;
         else if (!strcmp(a, "--count")) bad = cli_parse_int(v, &o->count) || o->count < 1 || o->count > 1000000;
         else if (!strcmp(a, "--rotation")) bad = cli_parse_double(v, &o->rotation_deg) || fabs(o->rotation_deg) > 60;
         else if (!strcmp(a, "--baseline")) bad = cli_parse_double(v, &o->baseline) || !(o->baseline > 0) || o->baseline > 5;
