@@ -64,7 +64,9 @@ static const char *method_name(method m)
     return m == M_RANSAC ? "ransac" : (m == M_8POINT ? "8point" : "7point");
 }
 
-static int parse_args(int argc, char **argv, opts *o)
+/* Usage problems are written to msg (the caller reports them like any
+ * other failure: stderr and JSON). */
+static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
 {
     int i;
     memset(o, 0, sizeof *o);
@@ -73,7 +75,7 @@ static int parse_args(int argc, char **argv, opts *o)
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
-#define NEED_VALUE() do { if (!v) { cli_error(k_cmd, "%s needs a value", a); return -1; } i++; } while (0)
+#define NEED_VALUE() do { if (!v) { snprintf(msg, len, "%s needs a value", a); return -1; } i++; } while (0)
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
             usage(stdout);
             return 1;
@@ -86,25 +88,25 @@ static int parse_args(int argc, char **argv, opts *o)
             if (!strcmp(v, "ransac")) o->meth = M_RANSAC;
             else if (!strcmp(v, "8point")) o->meth = M_8POINT;
             else if (!strcmp(v, "7point")) o->meth = M_7POINT;
-            else { cli_error(k_cmd, "--method: expected ransac, 8point or 7point, got '%s'", v); return -1; }
+            else { snprintf(msg, len, "--method: expected ransac, 8point or 7point, got '%s'", v); return -1; }
         } else if (!strcmp(a, "--threshold")) {
             NEED_VALUE();
             if (cli_parse_double(v, &o->p.threshold) != 0 || !(o->p.threshold > 0.0)) {
-                cli_error(k_cmd, "--threshold: expected a positive number of pixels, got '%s'", v);
+                snprintf(msg, len, "--threshold: expected a positive number of pixels, got '%s'", v);
                 return -1;
             }
         } else if (!strcmp(a, "--confidence")) {
             NEED_VALUE();
             if (cli_parse_double(v, &o->p.confidence) != 0 ||
                 !(o->p.confidence > 0.0 && o->p.confidence < 1.0)) {
-                cli_error(k_cmd, "--confidence: expected a number strictly between 0 and 1, got '%s'", v);
+                snprintf(msg, len, "--confidence: expected a number strictly between 0 and 1, got '%s'", v);
                 return -1;
             }
         } else if (!strcmp(a, "--seed")) {
             long s;
             NEED_VALUE();
             if (cli_parse_int(v, &s) != 0 || s < 0 || s > 4294967295L) {
-                cli_error(k_cmd, "--seed: expected an integer 0..4294967295, got '%s'", v);
+                snprintf(msg, len, "--seed: expected an integer 0..4294967295, got '%s'", v);
                 return -1;
             }
             o->p.seed = (uint32_t)s;
@@ -112,19 +114,19 @@ static int parse_args(int argc, char **argv, opts *o)
             long k;
             NEED_VALUE();
             if (cli_parse_int(v, &k) != 0 || k < 1 || k > 10000000L) {
-                cli_error(k_cmd, "--max-iterations: expected an integer 1..10000000, got '%s'", v);
+                snprintf(msg, len, "--max-iterations: expected an integer 1..10000000, got '%s'", v);
                 return -1;
             }
             o->p.max_iterations = (int)k;
         } else if (!strcmp(a, "--no-refine")) {
             o->p.refine = 0;
         } else {
-            cli_error(k_cmd, "unexpected argument '%s' (see --help)", a);
+            snprintf(msg, len, "unexpected argument '%s' (see --help)", a);
             return -1;
         }
 #undef NEED_VALUE
     }
-    if (!o->matches) { cli_error(k_cmd, "--matches FILE is required (see --help)"); return -1; }
+    if (!o->matches) { snprintf(msg, len, "--matches FILE is required (see --help)"); return -1; }
     return 0;
 }
 
@@ -161,7 +163,9 @@ static int fail(const opts *o, int code, const char *status, const char *msg)
     cli_json_init(&j, jo.f);
     cli_json_begin_object(&j);
     cli_json_key(&j, "status"); cli_json_string(&j, status);
-    cli_json_key(&j, "method"); cli_json_string(&j, method_name(o->meth));
+    if (code != CLI_USAGE || strcmp(status, "usage_error") != 0) {
+        cli_json_key(&j, "method"); cli_json_string(&j, method_name(o->meth));
+    }
     cli_json_key(&j, "message"); cli_json_string(&j, msg);
     cli_json_end_object(&j);
     cli_json_finish(&j);
@@ -268,9 +272,15 @@ int cmd_fundamental(int argc, char **argv)
     json_out jo;
     int rc;
 
-    rc = parse_args(argc, argv, &o);
+    rc = parse_args(argc, argv, &o, msg, sizeof msg);
     if (rc > 0) return CLI_OK;
-    if (rc < 0) return CLI_USAGE;
+    if (rc < 0) {
+        /* The JSON still goes where it was asked for, if --json came at all. */
+        int i;
+        o.json = NULL;
+        for (i = 1; i + 1 < argc; i++) if (!strcmp(argv[i], "--json")) o.json = argv[++i];
+        return fail(&o, CLI_USAGE, "usage_error", msg);
+    }
     if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
         return fail(&o, CLI_USAGE, "bad_input", err);
     mask = (unsigned char *)calloc(n ? n : 1, 1);

@@ -11,3 +11,4 @@ foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'recti
     args : [group, epirect_exe.full_path(), pngtool.full_path()],
     depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
 endforeach
+test('cli_fundamental', find_program('test_cli_fundamental.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
