@@ -17,7 +17,7 @@ epirect=$build/tools/epirect
 
 rm -rf "$out"
 mkdir -p "$out"
-"$epirect" synth -o "$out/scene" --seed 1 --rotation 10 --size 640x480
+"$epirect" synth -o "$out/scene" --seed 1 --size 400x300 --rotation 10
 "$epirect" rectify "$out/scene/left.png" "$out/scene/right.png" \
     --matches "$out/scene/matches.txt" -o "$out/rectified" --json "$out/rectified.json"
 echo
