@@ -465,6 +465,25 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
     mul3(&E, &K0, &E);
     transpose3(&mr0.R, &t);
     mul3(&E, &t, &E);
+    /* Each in-plane turn was reduced to (-90, 90] degrees on its own, so the
+     * two x axes may point opposite ways along the baseline (a roll near
+     * 90 degrees, or a relative roll beyond it). Then B is a reflection,
+     * det B < 0, and no Rx(b) can align rows: turn one camera by a further
+     * 180 degrees about its optical axis: the one whose |phi| is larger, so
+     * the larger in-plane turn stays as small as possible. */
+    if (E.m[4] * E.m[8] - E.m[5] * E.m[7] < 0.0) {
+        epr_mat3 Rz;
+        Rz.m[0] = -1.0; Rz.m[1] = 0.0;  Rz.m[2] = 0.0;
+        Rz.m[3] = 0.0;  Rz.m[4] = -1.0; Rz.m[5] = 0.0;
+        Rz.m[6] = 0.0;  Rz.m[7] = 0.0;  Rz.m[8] = 1.0;
+        if (fabs(mr1.phi) >= fabs(mr0.phi)) {
+            mul3(&Rz, &mr1.R, &mr1.R);
+            mul3(&Rz, &E, &E);
+        } else {
+            mul3(&Rz, &mr0.R, &mr0.R);
+            mul3(&E, &Rz, &E);   /* Rz^T = Rz */
+        }
+    }
     A = 0.5 * (E.m[4] + E.m[8]);    /* ~ -lambda sin b */
     C = 0.5 * (E.m[7] - E.m[5]);    /* ~  lambda cos b */
     if (A == 0.0 && C == 0.0) return EPR_ERR_DEGENERATE;
@@ -1070,6 +1089,76 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
     return st;
 }
 
+/* Trace of Rc(a) Ri^T for the orientation family of minimal_orientation:
+ * c + p cos a + q sin a. */
+typedef struct trig { double c, p, q; } trig;
+
+static double trig_at(const trig *t, double a) { return t->c + t->p * cos(a) + t->q * sin(a); }
+
+/* The minimal-rotation variant of the calibrated path. A common orientation
+ * Rc rectifies the pair iff its x axis is +-b (both epipoles go to
+ * infinity on the x axis, which is what eq. 9-11 + the in-plane turn does
+ * for one image alone); what is left is the angle a about b and the sign s:
+ * rows r1 = s b, r2 = cos a u + sin a v, r3 = r1 x r2 with (b, u, v) right
+ * handed. Camera i turns by Rc Ri^T, whose angle acos((tr - 1) / 2) falls
+ * as its trace tr_i(a) = c_i + p_i cos a + q_i sin a rises. So the larger of
+ * the two turns is smallest where min(tr_0, tr_1) is largest: at the peak
+ * of one sinusoid, or where the two cross. Closed form: every candidate
+ * (both signs) is evaluated and the best kept. The 2.2 orientation is one
+ * member of the family, so this never turns a camera more than 2.2 does
+ * in the worse of the two. */
+static epr_status minimal_orientation(const epr_mat3 *R0, const epr_mat3 *R1, const epr_vec3 *b,
+                                      epr_mat3 *Rc)
+{
+    double u[3], v[3], nu, best = -HUGE_VAL, best_a = 0.0, best_s = 1.0;
+    int i, k, sgn;
+    /* u: the world axis least aligned with b, made orthogonal to it. */
+    k = 0;
+    for (i = 1; i < 3; i++)
+        if (fabs(b->v[i]) < fabs(b->v[k])) k = i;
+    for (i = 0; i < 3; i++) u[i] = (i == k ? 1.0 : 0.0) - b->v[k] * b->v[i];
+    nu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    if (!(nu > 0.0)) return EPR_ERR_DEGENERATE;
+    for (i = 0; i < 3; i++) u[i] /= nu;
+    v[0] = b->v[1] * u[2] - b->v[2] * u[1];
+    v[1] = b->v[2] * u[0] - b->v[0] * u[2];
+    v[2] = b->v[0] * u[1] - b->v[1] * u[0];
+    for (sgn = 0; sgn < 2; sgn++) {
+        double s = sgn ? -1.0 : 1.0, cand[6], A, B, Rr;
+        trig t[2];
+        int nc = 0, c;
+        for (k = 0; k < 2; k++) {
+            const double *x = (k ? R1 : R0)->m, *y = x + 3, *z = x + 6;
+            /* r3 = s (cos a v - sin a u) since b x u = v, b x v = -u. */
+            t[k].c = s * (b->v[0] * x[0] + b->v[1] * x[1] + b->v[2] * x[2]);
+            t[k].p = u[0] * y[0] + u[1] * y[1] + u[2] * y[2] + s * (v[0] * z[0] + v[1] * z[1] + v[2] * z[2]);
+            t[k].q = v[0] * y[0] + v[1] * y[1] + v[2] * y[2] - s * (u[0] * z[0] + u[1] * z[1] + u[2] * z[2]);
+            cand[nc++] = atan2(t[k].q, t[k].p);
+        }
+        A = t[0].p - t[1].p;
+        B = t[0].q - t[1].q;
+        Rr = hypot(A, B);
+        if (Rr > 0.0) {
+            double r = (t[1].c - t[0].c) / Rr;
+            if (r >= -1.0 && r <= 1.0) {
+                cand[nc++] = atan2(B, A) + acos(r);
+                cand[nc++] = atan2(B, A) - acos(r);
+            }
+        }
+        for (c = 0; c < nc; c++) {
+            double g0 = trig_at(&t[0], cand[c]), g1 = trig_at(&t[1], cand[c]), g = g0 < g1 ? g0 : g1;
+            if (g > best) { best = g; best_a = cand[c]; best_s = s; }
+        }
+    }
+    if (!isfinite(best)) return EPR_ERR_DEGENERATE;
+    for (i = 0; i < 3; i++) {
+        Rc->m[i] = best_s * b->v[i];
+        Rc->m[3 + i] = cos(best_a) * u[i] + sin(best_a) * v[i];
+        Rc->m[6 + i] = best_s * (cos(best_a) * v[i] - sin(best_a) * u[i]);
+    }
+    return EPR_OK;
+}
+
 epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
                                        const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
                                        int width, int height, int minimal,
@@ -1121,37 +1210,8 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
         st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
         if (st != EPR_OK) return st;
     } else {
-        /* Each camera's eq. 9-11 rotation (+ in-plane turn) gives an
-         * orientation Qi = Mi Ri whose x axis is +-b; take camera 0's sign,
-         * turn camera 1 by 180 degrees about z if it disagrees, and average
-         * the two y axes (both are orthogonal to b). */
-        epr_min_rotation_result mr0, mr1;
-        epr_mat3 Q0, Q1;
-        double q2[3], q1[3], n2, s0, s1;
-        st = epr_min_rotation(&e0, K0, &mr0);
-        if (st != EPR_OK) return st == EPR_ERR_EPIPOLE_AT_CENTRE ? EPR_ERR_EPIPOLE_IN_IMAGE : st;
-        st = epr_min_rotation(&e1, K1, &mr1);
-        if (st != EPR_OK) return st == EPR_ERR_EPIPOLE_AT_CENTRE ? EPR_ERR_EPIPOLE_IN_IMAGE : st;
-        mul3(&mr0.R, R0, &Q0);
-        mul3(&mr1.R, R1, &Q1);
-        s0 = Q0.m[0] * b.v[0] + Q0.m[1] * b.v[1] + Q0.m[2] * b.v[2];
-        s1 = Q1.m[0] * b.v[0] + Q1.m[1] * b.v[1] + Q1.m[2] * b.v[2];
-        for (i = 0; i < 3; i++) {
-            q1[i] = (s0 >= 0.0 ? 1.0 : -1.0) * b.v[i];
-            q2[i] = Q0.m[3 + i] + ((s0 >= 0.0) == (s1 >= 0.0) ? 1.0 : -1.0) * Q1.m[3 + i];
-        }
-        /* Keep q2 exactly orthogonal to the baseline before normalising. */
-        n2 = q2[0] * q1[0] + q2[1] * q1[1] + q2[2] * q1[2];
-        for (i = 0; i < 3; i++) q2[i] -= n2 * q1[i];
-        n2 = sqrt(q2[0] * q2[0] + q2[1] * q2[1] + q2[2] * q2[2]);
-        if (!(n2 > 1e-12)) return EPR_ERR_DEGENERATE;
-        for (i = 0; i < 3; i++) {
-            Rc.m[i] = q1[i];
-            Rc.m[3 + i] = q2[i] / n2;
-        }
-        Rc.m[6] = Rc.m[1] * Rc.m[5] - Rc.m[2] * Rc.m[4];
-        Rc.m[7] = Rc.m[2] * Rc.m[3] - Rc.m[0] * Rc.m[5];
-        Rc.m[8] = Rc.m[0] * Rc.m[4] - Rc.m[1] * Rc.m[3];
+        st = minimal_orientation(R0, R1, &b, &Rc);
+        if (st != EPR_OK) return st;
         /* Gi = K0 Rc Ri^T Ki^-1 */
         transpose3(R0, &t);
         mul3(&Rc, &t, &t);

@@ -136,8 +136,10 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
 
 /* Uncalibrated rectification from n matches of two width x height images:
  * robust F (epr_fundamental_ransac) -> epipoles -> eq. 9-11 minimal rotation
- * of each image + in-plane turn -> rotation of the right camera about the
- * baseline that aligns rows -> Levenberg-Marquardt on the inliers keeping
+ * of each image + in-plane turn (each within +-90 degrees; if the two x axes
+ * then point opposite ways along the baseline, the camera with the larger
+ * turn is turned by a further 180 degrees) -> rotation of the right camera
+ * about the baseline that aligns rows -> Levenberg-Marquardt on the inliers keeping
  * Hi = Knew Ri Ki^-1 -> gauge -> framing.
  * inlier_mask[n] (caller buffer) receives 1 for the inliers used.
  * Returns EPR_OK, or EPR_WARN_NOT_CONVERGED when the refinement did not
@@ -168,10 +170,13 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * Ki, rotation Ri (x_cam = Ri (X - Ci)) and optical centre Ci; both images
  * width x height. minimal == 0: the common orientation of section 2.2
  * (epr_rectify_calibrated: r1 along the baseline, r2 = k x r1 with k camera
- * 0's optical axis). minimal != 0: the paper's minimal-rotation variant:
- * each camera's eq. 9-11 rotation sends its epipole to infinity, and the
- * common orientation about the baseline is the mean of the two, so each
- * camera turns about as little as possible. Knew = K0 (before framing).
+ * 0's optical axis). minimal != 0: the minimal-rotation variant (section
+ * 2.3 applied to the pair): a common orientation Rc rectifies iff its x
+ * axis is +-(C1 - C0), which leaves the angle about the baseline and the
+ * sign free; of these, the one that minimises the larger of the two turns,
+ * max_i angle(Rc Ri^T), is taken (closed form). So the worse camera never
+ * turns more than with minimal == 0 (that orientation is in the family).
+ * out->R0/R1 are the turns Rc Ri^T. Knew = K0 (before framing).
  * p supplies only the framing fields (out_width, out_height, full) and the
  * epipole margin; p may be NULL (defaults). out->F is the rectified
  * pair's F, out->matches/inliers are 0 and quality.rms/max are 0.
