@@ -234,12 +234,16 @@ static double sampson2(const double *F, const double *p, double w0, double w1)
 /* Selection of a point set without storing it: mask, and/or "Sampson
  * distance under Fref below thr"; optionally rows weighted by 1/den(Fref)
  * (the Sampson reweighting of the linear fit). */
+struct lev;
 typedef struct sel {
     const unsigned char *mask;
     const double *Fref;     /* normalised frame of the fit, or NULL */
     double thr2;
     int weighted;
+    const struct lev *lev;  /* with Fref: leave-one-out test (see lev_take) */
 } sel;
+
+static int lev_take(const struct lev *L, const double *p, double w0, double w1, double thr2);
 
 static int sel_take(const sel *S, const norm_pair *N, const epr_match *m, size_t i,
                     double *p, double *w)
@@ -260,6 +264,7 @@ static int sel_take(const sel *S, const norm_pair *N, const epr_match *m, size_t
         if (!(den > 0.0) || !(e * e < S->thr2 * den)) return 0;
         /* Weight in normalised units so rows stay O(1). */
         if (S->weighted) *w = (w0 + w1) / den;
+        if (S->lev && !lev_take(S->lev, p, w0, w1, S->thr2)) return 0;
     }
     return 1;
 }
@@ -410,7 +415,7 @@ epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigne
     st = hartley(m, n, mask, &N, &cnt);
     if (cnt < 8) return EPR_ERR_TOO_FEW_MATCHES;
     if (EPR_FAILED(st)) return st;
-    S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0;
+    S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0; S.lev = NULL;
     st = fit_linear(m, n, &N, &S, solver, fn, &cnt);
     if (EPR_FAILED(st)) return st;
     denormalise(&N, fn, f);
@@ -627,8 +632,8 @@ static double lm_cost(const epr_match *m, size_t n, const norm_pair *N, const se
     return acc;
 }
 
-/* Cholesky solve of the 7x7 SPD system a x = b (a destroyed). */
-static int chol_solve7(double *a, double *b, double *x)
+/* In-place Cholesky factor (lower triangle) of the 7x7 SPD matrix a. */
+static int chol7(double *a)
 {
     int i, j, k;
     for (j = 0; j < 7; j++) {
@@ -643,6 +648,14 @@ static int chol_solve7(double *a, double *b, double *x)
             a[7 * i + j] = t / d;
         }
     }
+    return 1;
+}
+
+/* Cholesky solve of the 7x7 SPD system a x = b (a destroyed). */
+static int chol_solve7(double *a, double *b, double *x)
+{
+    int i, k;
+    if (!chol7(a)) return 0;
     for (i = 0; i < 7; i++) {
         double t = b[i];
         for (k = 0; k < i; k++) t -= a[7 * i + k] * x[k];
@@ -656,69 +669,149 @@ static int chol_solve7(double *a, double *b, double *x)
     return 1;
 }
 
+/* F = U diag(1, s, 0) V^T from a rank-2 Fn, U and V made rotations (their
+ * third columns only meet the zero singular value, so flipping is free). */
+static int lm_model_from(const double *Fn, lm_model *M)
+{
+    double sv[3];
+    if (EPR_FAILED(svd3(Fn, M->U, sv, M->V)) || !(sv[0] > 0.0)) return 0;
+    if (m3_det(M->U) < 0.0) { M->U[2] = -M->U[2]; M->U[5] = -M->U[5]; M->U[8] = -M->U[8]; }
+    if (m3_det(M->V) < 0.0) { M->V[2] = -M->V[2]; M->V[5] = -M->V[5]; M->V[8] = -M->V[8]; }
+    M->s = sv[1] / sv[0];
+    return 1;
+}
+
+/* dF/dparam: U <- U R(wu): U [e_k]x D V^T; V <- V R(wv): -U D [e_k]x V^T;
+ * s: U diag(0,1,0) V^T. */
+static void lm_basis(const lm_model *M, double dF[7][9])
+{
+    int j, k;
+    for (k = 0; k < 3; k++) {
+        double E[9], e[3] = {0, 0, 0}, D[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0}, Vt[9], t[9];
+        D[4] = M->s;
+        e[k] = 1.0;
+        cross_matrix(e, E);
+        m3_transpose(M->V, Vt);
+        m3_mul(M->U, E, t); m3_mul(t, D, t); m3_mul(t, Vt, dF[k]);
+        m3_mul(M->U, D, t); m3_mul(t, E, t); m3_mul(t, Vt, dF[3 + k]);
+        for (j = 0; j < 9; j++) dF[3 + k][j] = -dF[3 + k][j];
+    }
+    for (j = 0; j < 9; j++) {
+        int r = j / 3, c = j % 3;
+        dF[6][j] = M->U[3 * r + 1] * M->V[3 * c + 1];
+    }
+}
+
+/* Signed Sampson residual (px) of the normalised match p under F and its
+ * gradient J[7] along dF. 0 when the denominator vanishes. */
+static int lm_point(const double *F, const double dF[7][9], const double *p, double w0, double w1,
+                    double *res, double *J)
+{
+    double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
+    double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
+    double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
+    double b0 = F[0] * p[2] + F[3] * p[3] + F[6];
+    double b1 = F[1] * p[2] + F[4] * p[3] + F[7];
+    double e = p[2] * a0 + p[3] * a1 + a2;
+    double den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1), sd, r;
+    int k;
+    if (!(den > 0.0)) return 0;
+    sd = sqrt(den);
+    r = e / sd;
+    for (k = 0; k < 7; k++) {
+        const double *G = dF[k];
+        double da0 = G[0] * p[0] + G[1] * p[1] + G[2];
+        double da1 = G[3] * p[0] + G[4] * p[1] + G[5];
+        double da2 = G[6] * p[0] + G[7] * p[1] + G[8];
+        double db0 = G[0] * p[2] + G[3] * p[3] + G[6];
+        double db1 = G[1] * p[2] + G[4] * p[3] + G[7];
+        double de = p[2] * da0 + p[3] * da1 + da2;
+        double dden = 2.0 * (w1 * (a0 * da0 + a1 * da1) + w0 * (b0 * db0 + b1 * db1));
+        J[k] = de / sd - 0.5 * r * dden / den;
+    }
+    *res = r;
+    return 1;
+}
+
+/* Leave-one-out view of a least-squares fit: a match with leverage h (its
+ * share of the fit, h = J^T (sum J J^T)^-1 J) that is fitted with residual
+ * r would have residual r / (1 - h) if left out. A wrong match that happens
+ * to lie near its epipolar line pulls a 200-point fit towards itself
+ * enough to pass a distance test, yet fails this one; an inlier's deleted
+ * residual is only slightly larger than its own. */
+typedef struct lev {
+    double F[9], dF[7][9];
+    double L[49];           /* Cholesky factor of sum J J^T over the base set */
+} lev;
+
+/* Keep p when its externally studentised residual r^2 / (1 - h) is below
+ * thr2 (same scale as the plain distance test). */
+static int lev_take(const lev *L, const double *p, double w0, double w1, double thr2)
+{
+    double r, J[7], y[7], h = 0.0;
+    int i, k;
+    if (!lm_point(L->F, (const double (*)[9])L->dF, p, w0, w1, &r, J)) return 0;
+    for (i = 0; i < 7; i++) {
+        double t = J[i];
+        for (k = 0; k < i; k++) t -= L->L[7 * i + k] * y[k];
+        y[i] = t / L->L[8 * i];
+        h += y[i] * y[i];
+    }
+    return h < 1.0 && r * r < thr2 * (1.0 - h) * (1.0 - h);
+}
+
+/* Build the leave-one-out view of the fit Fn on selection S (no lev). */
+static int lev_build(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
+                     const double *Fn, lev *L)
+{
+    lm_model M;
+    double A[49], p[4], w, r, J[7];
+    double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
+    size_t i, cnt = 0;
+    int j, k;
+    if (!lm_model_from(Fn, &M)) return 0;
+    lm_compose(&M, L->F);
+    lm_basis(&M, L->dF);
+    for (j = 0; j < 49; j++) A[j] = 0.0;
+    for (i = 0; i < n; i++) {
+        if (!sel_take(S, N, m, i, p, &w)) continue;
+        if (!lm_point(L->F, (const double (*)[9])L->dF, p, w0, w1, &r, J)) continue;
+        cnt++;
+        for (j = 0; j < 7; j++)
+            for (k = 0; k <= j; k++) A[7 * j + k] += J[j] * J[k];
+    }
+    if (cnt < 8) return 0;
+    for (j = 0; j < 7; j++)
+        for (k = j + 1; k < 7; k++) A[7 * j + k] = A[7 * k + j];
+    if (!chol7(A)) return 0;
+    for (j = 0; j < 49; j++) L->L[j] = A[j];
+    return all_finite(L->L, 49);
+}
+
 /* Refine Fn (frame N) on the selection S (S->Fref, if any, must not alias
  * Fn). Returns steps taken; *capped set if the cap was hit. */
 static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
                   double *Fn, int max_it, int *capped)
 {
     lm_model M, T;
-    double sv[3], F[9], dF[7][9], cost, lambda = 1e-3;
+    double F[9], dF[7][9], cost, lambda = 1e-3;
     double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
     int it, steps = 0, j, k, done = 0;
     *capped = 0;
-    if (EPR_FAILED(svd3(Fn, M.U, sv, M.V)) || !(sv[0] > 0.0)) return 0;
-    /* Rotations: flip the third columns (multiplied by the zero singular value). */
-    if (m3_det(M.U) < 0.0) { M.U[2] = -M.U[2]; M.U[5] = -M.U[5]; M.U[8] = -M.U[8]; }
-    if (m3_det(M.V) < 0.0) { M.V[2] = -M.V[2]; M.V[5] = -M.V[5]; M.V[8] = -M.V[8]; }
-    M.s = sv[1] / sv[0];
+    if (!lm_model_from(Fn, &M)) return 0;
     lm_compose(&M, F);
     cost = lm_cost(m, n, N, S, F);
     if (!isfinite(cost)) return 0;
     for (it = 0; it < max_it && !done; it++) {
         double JtJ[49], Jtr[7], p[4], w;
         size_t i;
-        /* dF/dparam: U <- U R(wu): U [e_k]x D V^T; V <- V R(wv): -U D [e_k]x V^T;
-         * s: U diag(0,1,0) V^T. */
-        for (k = 0; k < 3; k++) {
-            double E[9], e[3] = {0, 0, 0}, D[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0}, Vt[9], t[9];
-            D[4] = M.s;
-            e[k] = 1.0;
-            cross_matrix(e, E);
-            m3_transpose(M.V, Vt);
-            m3_mul(M.U, E, t); m3_mul(t, D, t); m3_mul(t, Vt, dF[k]);
-            m3_mul(M.U, D, t); m3_mul(t, E, t); m3_mul(t, Vt, dF[3 + k]);
-            for (j = 0; j < 9; j++) dF[3 + k][j] = -dF[3 + k][j];
-        }
-        for (j = 0; j < 9; j++) {
-            int r = j / 3, c = j % 3;
-            dF[6][j] = M.U[3 * r + 1] * M.V[3 * c + 1];
-        }
+        lm_basis(&M, dF);
         for (j = 0; j < 49; j++) JtJ[j] = 0.0;
         for (j = 0; j < 7; j++) Jtr[j] = 0.0;
         for (i = 0; i < n; i++) {
-            double a0, a1, a2, b0, b1, e, den, sd, res, J[7];
+            double res, J[7];
             if (!sel_take(S, N, m, i, p, &w)) continue;
-            a0 = F[0] * p[0] + F[1] * p[1] + F[2];
-            a1 = F[3] * p[0] + F[4] * p[1] + F[5];
-            a2 = F[6] * p[0] + F[7] * p[1] + F[8];
-            b0 = F[0] * p[2] + F[3] * p[3] + F[6];
-            b1 = F[1] * p[2] + F[4] * p[3] + F[7];
-            e = p[2] * a0 + p[3] * a1 + a2;
-            den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1);
-            if (!(den > 0.0)) continue;
-            sd = sqrt(den);
-            res = e / sd;
-            for (k = 0; k < 7; k++) {
-                const double *G = dF[k];
-                double da0 = G[0] * p[0] + G[1] * p[1] + G[2];
-                double da1 = G[3] * p[0] + G[4] * p[1] + G[5];
-                double da2 = G[6] * p[0] + G[7] * p[1] + G[8];
-                double db0 = G[0] * p[2] + G[3] * p[3] + G[6];
-                double db1 = G[1] * p[2] + G[4] * p[3] + G[7];
-                double de = p[2] * da0 + p[3] * da1 + da2;
-                double dden = 2.0 * (w1 * (a0 * da0 + a1 * da1) + w0 * (b0 * db0 + b1 * db1));
-                J[k] = de / sd - 0.5 * res * dden / den;
-            }
+            if (!lm_point(F, (const double (*)[9])dF, p, w0, w1, &res, J)) continue;
             for (j = 0; j < 7; j++) {
                 Jtr[j] += J[j] * res;
                 for (k = j; k < 7; k++) JtJ[7 * j + k] += J[j] * J[k];
@@ -787,7 +880,7 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     st = rank2(fn);
     if (EPR_FAILED(st)) return st;
     if (!unit_sign(fn)) return EPR_ERR_RANK;
-    S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0;
+    S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0; S.lev = NULL;
     steps = lm_run(m, n, &N, &S, fn, max_iterations, &capped);
     denormalise(&N, fn, f);
     if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
@@ -863,7 +956,7 @@ static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int i
         sel S;
         size_t cnt, ni;
         double c, mult = k == 0 ? 2.0 : (k == 1 ? 1.5 : 1.0);
-        S.mask = NULL; S.Fref = cur; S.thr2 = C->t2 * mult * mult; S.weighted = 1;
+        S.mask = NULL; S.Fref = cur; S.thr2 = C->t2 * mult * mult; S.weighted = 1; S.lev = NULL;
         if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, EPR_F8_QR, nf, &cnt))) break;
         c = msac(C, nf, HUGE_VAL, &ni);
         for (j = 0; j < 9; j++) cur[j] = nf[j];
@@ -1236,12 +1329,33 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
                 int capped;
                 sel S;
                 for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
-                S.mask = NULL; S.Fref = ref; S.thr2 = CF.t2; S.weighted = 0;
+                S.mask = NULL; S.Fref = ref; S.thr2 = CF.t2; S.weighted = 0; S.lev = NULL;
                 lm_run(m, n, &CF.N, &S, cand, 30, &capped);
                 c = msac(&CF, cand, HUGE_VAL, &ni);
                 if (!(c < best_cost)) break;
                 for (j = 0; j < 9; j++) best[j] = cand[j];
                 best_cost = c; best_inl = ni;
+            }
+            /* Drop the matches that only pass because they pulled the fit
+             * towards themselves (leave-one-out residual above the
+             * threshold), refit without them. MSAC cannot judge this step
+             * (it counts such matches as inliers): it is kept when it
+             * removes only a few matches. */
+            for (pass = 0; pass < 2; pass++) {
+                double ref[9], cand[9], p4[4], w;
+                size_t base = 0, kept = 0;
+                int capped;
+                sel S;
+                lev L;
+                for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
+                S.mask = NULL; S.Fref = ref; S.thr2 = CF.t2; S.weighted = 0; S.lev = NULL;
+                if (!lev_build(m, n, &CF.N, &S, ref, &L)) break;
+                for (i = 0; i < n; i++) base += (size_t)sel_take(&S, &CF.N, m, i, p4, &w);
+                S.lev = &L;
+                for (i = 0; i < n; i++) kept += (size_t)sel_take(&S, &CF.N, m, i, p4, &w);
+                if (kept == base || kept < 8 || 20 * (base - kept) > base) break;
+                lm_run(m, n, &CF.N, &S, cand, 30, &capped);
+                for (j = 0; j < 9; j++) best[j] = cand[j];
             }
         }
     }
