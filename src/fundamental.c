@@ -744,8 +744,9 @@ typedef struct lev {
     double L[49];           /* Cholesky factor of sum J J^T over the base set */
 } lev;
 
-/* Keep p when its externally studentised residual r^2 / (1 - h) is below
- * thr2 (same scale as the plain distance test). */
+/* Keep p when its leave-one-out residual r / (1 - h) passes the distance
+ * test (r / sqrt(1 - h), the studentised form, was tried: too lenient to
+ * catch the outliers that matter). */
 static int lev_take(const lev *L, const double *p, double w0, double w1, double thr2)
 {
     double r, J[7], y[7], h = 0.0;
