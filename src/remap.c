@@ -217,6 +217,21 @@ static void interior_gray8(const span *s, const unsigned char *const *tab, unsig
     }
 }
 
+/* Multi-channel 8-bit: two implementations, bit-identical (the golden CRCs
+ * hold for both). Targets with a vector unit the compiler can use for
+ * 16-bit lanes get the staged one; scalar cores (Cortex-M) the direct
+ * per-channel loop, which is fewer instructions there. Define
+ * EPR_REMAP_STAGED to 0 or 1 to choose. */
+#ifndef EPR_REMAP_STAGED
+#if defined(__SSE2__) || defined(_M_X64) || defined(__ARM_NEON) || defined(__ARM_NEON__) || \
+    defined(__aarch64__) || defined(__ALTIVEC__) || defined(__riscv_vector)
+#define EPR_REMAP_STAGED 1
+#else
+#define EPR_REMAP_STAGED 0
+#endif
+#endif
+
+#if !EPR_REMAP_STAGED
 #define INTERIOR_N8(NAME, C)                                                              \
 static void NAME(const span *s, const unsigned char *const *tab, unsigned char *o)       \
 {                                                                                         \
@@ -238,6 +253,75 @@ static void NAME(const span *s, const unsigned char *const *tab, unsigned char *
 }
 INTERIOR_N8(interior_rgb8, 3)
 INTERIOR_N8(interior_rgba8, 4)
+#else
+/* Staged: per span, (1) gather the four taps and the weights of every pixel
+ * into small buffers laid out like the output row, with one 4-byte copy per
+ * tap (C = 3: the stray fourth byte is overwritten by the next pixel or lands
+ * in the padding), then (2) interpolate every byte in a loop the compiler
+ * vectorises, 16-bit arithmetic only. The vertical step t (256 - fy) + u fy
+ * needs 24 bits, so it is split exactly: with t = 256 th + tl, u = 256 uh + ul,
+ *   H = th (256 - fy) + uh fy, L = tl (256 - fy) + ul fy  (both in [0, 65280])
+ *   floor((t (256 - fy) + u fy + 32768) / 65536) = floor((H + floor(L / 256) + 128) / 256)
+ * (the left side is 256 H + L + 32768 over 65536; dropping L mod 256 < 256
+ * cannot cross a multiple of 256 in the numerator's quotient), and
+ * H + floor(L / 256) + 128 <= 65535 because the result is <= 255.
+ * Each lane's (b - a) fx and friends are exact mod 2^16 since the true
+ * results lie in [0, 65280]. */
+#define STAGE_MAX (EPR_REMAP_MAX_SPAN * 4)
+
+static void stage_lerp(const unsigned char *restrict a, const unsigned char *restrict b,
+                       const unsigned char *restrict c, const unsigned char *restrict d,
+                       const unsigned char *restrict wx, const unsigned char *restrict wy,
+                       unsigned char *restrict o, int n)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        uint16_t fx = wx[i], fy = wy[i];
+        uint16_t t = (uint16_t)((a[i] << 8) + (uint16_t)(b[i] - a[i]) * fx);
+        uint16_t u = (uint16_t)((c[i] << 8) + (uint16_t)(d[i] - c[i]) * fx);
+        uint16_t th = (uint16_t)(t >> 8), uh = (uint16_t)(u >> 8);
+        uint16_t tl = (uint16_t)(t & 255u), ul = (uint16_t)(u & 255u);
+        uint16_t hi = (uint16_t)((th << 8) + (uint16_t)(uh - th) * fy);
+        uint16_t lo = (uint16_t)((tl << 8) + (uint16_t)(ul - tl) * fy);
+        o[i] = (unsigned char)((uint16_t)(hi + (lo >> 8) + 128u) >> 8);
+    }
+}
+
+/* C = 3: the right taps' 4-byte copy reads one byte past the pixel pair,
+ * allowed only while that byte is still in the source row (ix <= sw - 3 for
+ * the whole span; else exact 3-byte copies). */
+#define STAGED_N8(NAME, C)                                                                    \
+static void NAME(const span *s, const unsigned char *const *tab, unsigned char *o, int sw)    \
+{                                                                                             \
+    unsigned char A[STAGE_MAX + 4], B[STAGE_MAX + 4], Cc[STAGE_MAX + 4], D[STAGE_MAX + 4];    \
+    unsigned char FX[STAGE_MAX + 4], FY[STAGE_MAX + 4];                                       \
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);               \
+    int32_t dx = s->dx, dy = s->dy, k, n = s->n, xl = x + (n - 1) * dx;                       \
+    const int wide = C == 4 || ((x > xl ? x : xl) >> 16) <= sw - 3;                           \
+    for (k = 0; k < n; k++) {                                                                 \
+        uint32_t qx = (uint32_t)x >> 8, qy = (uint32_t)y >> 8;                                \
+        uint32_t wx = (qx & 255u) * 0x01010101u, wy = (qy & 255u) * 0x01010101u;              \
+        const unsigned char *r0 = tab[qy >> 8] + (qx >> 8) * C;                               \
+        const unsigned char *r1 = tab[(qy >> 8) + 1] + (qx >> 8) * C;                         \
+        memcpy(A + C * k, r0, 4);                                                             \
+        memcpy(Cc + C * k, r1, 4);                                                            \
+        if (wide) {                                                                           \
+            memcpy(B + C * k, r0 + C, 4);                                                     \
+            memcpy(D + C * k, r1 + C, 4);                                                     \
+        } else {                                                                              \
+            memcpy(B + C * k, r0 + C, 3);                                                     \
+            memcpy(D + C * k, r1 + C, 3);                                                     \
+        }                                                                                     \
+        memcpy(FX + C * k, &wx, 4);                                                           \
+        memcpy(FY + C * k, &wy, 4);                                                           \
+        x += dx;                                                                              \
+        y += dy;                                                                              \
+    }                                                                                         \
+    stage_lerp(A, B, Cc, D, FX, FY, o, C * n);                                                \
+}
+STAGED_N8(staged_rgb8, 3)
+STAGED_N8(staged_rgba8, 4)
+#endif
 
 static void interior_gray16(const span *s, const unsigned char *const *tab, unsigned char *ob)
 {
@@ -344,8 +428,13 @@ static void sample_row(const epr_remap_plan *pl, int v, unsigned char *dst)
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
             if (!s->interior) edge_span(pl, s, tab, o);
             else if (pl->p.format == EPR_PIX_GRAY8) interior_gray8(s, tab, o);
+#if EPR_REMAP_STAGED
+            else if (pl->p.format == EPR_PIX_RGB8) staged_rgb8(s, tab, o, pl->p.src_width);
+            else if (pl->p.format == EPR_PIX_RGBA8) staged_rgba8(s, tab, o, pl->p.src_width);
+#else
             else if (pl->p.format == EPR_PIX_RGB8) interior_rgb8(s, tab, o);
             else if (pl->p.format == EPR_PIX_RGBA8) interior_rgba8(s, tab, o);
+#endif
             else interior_gray16(s, tab, o);
         }
     }
