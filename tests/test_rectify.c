@@ -786,16 +786,102 @@ static void test_too_few_inliers(void **state)
         m[j].x1 = tu_uniform(&rng, 0, W - 1); m[j].y1 = tu_uniform(&rng, 0, H - 1);
     }
     assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    /* Ten random matches: no F keeps 8 of them within 1 px (measured). */
+    assert_int_equal(epr_rectify_uncalibrated(m, 10, W, H, &p, mask, &r), EPR_ERR_TOO_FEW_INLIERS);
+    /* Sixty: random points always fit some F with >= 8 "inliers" at 1 px,
+     * whose epipoles then land in the image (measured: EPIPOLE_IN_IMAGE);
+     * whatever the reason, it must fail. */
     st = epr_rectify_uncalibrated(m, 60, W, H, &p, mask, &r);
-    /* Random points always fit some F with >= 8 "inliers" at 1 px, so this
-     * may also end as an epipole or a degenerate status; it must fail. */
-    assert_true(EPR_FAILED(st) || r.inliers < 60);
-    /* from a given F with a mask of 5 */
+    assert_true(EPR_FAILED(st));
+    /* From a given F: 5 selected matches; 8 selected but fewer than the
+     * model's parameters + 2 (7 + 2 with both focal lengths free); with K
+     * given (5 parameters) 8 are enough. */
     assert_int_equal(epr_mat3_identity(&F), EPR_OK);
     F.m[0] = 0; F.m[4] = 0; F.m[8] = 0; F.m[5] = -1; F.m[7] = 1;
     memset(mask, 0, sizeof mask);
     memset(mask, 1, 5);
     assert_int_equal(epr_rectify_from_fundamental(&F, m, 60, W, H, &p, mask, &r), EPR_ERR_TOO_FEW_INLIERS);
+    memset(mask, 1, 8);
+    p.refit_threshold = 0.0;
+    assert_int_equal(epr_rectify_from_fundamental(&F, m, 60, W, H, &p, mask, &r), EPR_ERR_TOO_FEW_INLIERS);
+    p.have_K = 1;
+    centred_K(800, &p.K0);
+    p.K1 = p.K0;
+    st = epr_rectify_from_fundamental(&F, m, 60, W, H, &p, mask, &r);
+    assert_true(st != EPR_ERR_TOO_FEW_INLIERS);
+}
+
+/* A refinement that does not converge within max_iterations returns
+ * EPR_WARN_NOT_CONVERGED. max_iterations 0: the closed-form start itself
+ * (framed); a small cap: the best iterate, whose cost is never above the
+ * closed-form start's (rectify.h). Both still rectify, unmirrored. */
+static void test_not_converged(void **state)
+{
+    static scene s;
+    tu_rng rng;
+    epr_rectify_params p;
+    epr_rectify_result r0, r1, rf;
+    unsigned char mask[MAXM];
+    int k;
+    (void)state;
+    tu_seed(&rng, 31);
+    assert_true(make_scene(&rng, 30, 0.0, 0.5, 0.2, 0, 300, 100, &s));
+    for (k = 0; k < 2; k++) {
+        double h0, h1, hf;
+        assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+        p.refit_threshold = 0.0;   /* same inliers in all three runs, so costs compare */
+        if (k) {
+            p.have_K = 1;          /* the true cameras: the closed form is exact up to F's noise */
+            p.K0 = s.K0;
+            p.K1 = s.K1;
+        }
+        p.max_iterations = 0;
+        assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r0), EPR_WARN_NOT_CONVERGED);
+        assert_int_equal(r0.iterations, 0);
+        p.max_iterations = 1;
+        assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r1), EPR_WARN_NOT_CONVERGED);
+        p.max_iterations = 300;
+        assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &rf), EPR_OK);
+        h0 = rms_norm(&r0.H0, &r0.H1, s.test, s.n_test, NULL);
+        h1 = rms_norm(&r1.H0, &r1.H1, s.test, s.n_test, NULL);
+        hf = rms_norm(&rf.H0, &rf.H1, s.test, s.n_test, NULL);
+        print_message("not converged (%s): closed-form start cost %.3f px, held-out %.3f px; after 1 iteration "
+                      "%.3f / %.3f; converged (%d iterations) %.3f / %.3f\n", k ? "K given" : "K estimated",
+                      r0.cost_rms, h0, r1.cost_rms, h1, rf.iterations, rf.cost_rms, hf);
+        assert_true(r1.cost_rms <= r0.cost_rms);
+        assert_true(rf.cost_rms <= r1.cost_rms);
+        assert_int_equal(r0.width, W);
+        assert_int_equal(r0.height, H);
+        assert_not_mirrored(&r0.H0);
+        assert_not_mirrored(&r0.H1);
+        assert_not_mirrored(&r1.H0);
+        assert_not_mirrored(&r1.H1);
+        /* with the true K the closed form alone rectifies to about the noise */
+        if (k) assert_true(h0 < 1.0);
+    }
+}
+
+/* The framing rule: Hi ~ Ai Gi with Ai = [s 0 txi; 0 s ty; 0 0 1], one
+ * scale s > 0 and one vertical shift ty for both images, a horizontal shift
+ * per image. */
+static void assert_framing_form(const epr_mat3 *G0, const epr_mat3 *G1, const epr_mat3 *H0,
+                                const epr_mat3 *H1)
+{
+    epr_mat3 Gi, A[2];
+    double d;
+    int i, k;
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(epr_mat3_inverse(k ? G1 : G0, &Gi), EPR_OK);
+        mat_mul(k ? H1 : H0, &Gi, &A[k]);
+        d = A[k].m[8];
+        assert_true(fabs(d) > 0.0);
+        for (i = 0; i < 9; i++) A[k].m[i] /= d;
+        assert_true(fabs(A[k].m[1]) < 1e-9 && fabs(A[k].m[3]) < 1e-9);
+        assert_true(fabs(A[k].m[6]) < 1e-12 && fabs(A[k].m[7]) < 1e-12);
+        assert_true(A[k].m[0] > 0.0 && fabs(A[k].m[4] - A[k].m[0]) < 1e-9 * A[k].m[0]);
+    }
+    assert_true(fabs(A[1].m[0] - A[0].m[0]) < 1e-9 * A[0].m[0]);
+    assert_true(fabs(A[1].m[5] - A[0].m[5]) < 1e-6 * (1.0 + fabs(A[0].m[5])));
 }
 
 /* Framing: rows stay aligned, the centre scale is 1, the full option
@@ -845,8 +931,15 @@ static void test_framing(void **state)
         }
         assert_upright(&H0);
         assert_upright(&H1);
+        assert_framing_form(&G0, &G1, &H0, &H1);
+        /* a caller-chosen output size: same form, centred */
+        assert_int_equal(epr_rectify_frame(&G0, &G1, W, H, 1000, 500, 0, &H0, &H1, &rw, &rh), EPR_OK);
+        assert_int_equal(rw, 1000);
+        assert_int_equal(rh, 500);
+        assert_framing_form(&G0, &G1, &H0, &H1);
         /* full: every corner inside the output */
         assert_int_equal(epr_rectify_frame(&G0, &G1, W, H, 0, 0, 1, &H0, &H1, &rw, &rh), EPR_OK);
+        assert_framing_form(&G0, &G1, &H0, &H1);
         for (i = 0; i < 8; i++) {
             const epr_mat3 *Hm = i < 4 ? &H0 : &H1;
             x = (i & 1) ? W - 1 : 0;
@@ -881,6 +974,7 @@ int main(void)
         cmocka_unit_test(test_calibrated),
         cmocka_unit_test(test_forward_motion),
         cmocka_unit_test(test_too_few_inliers),
+        cmocka_unit_test(test_not_converged),
         cmocka_unit_test(test_vertical_cost),
         cmocka_unit_test(test_synthetic_scenes),
         cmocka_unit_test(test_shared_K_orthogonality),
