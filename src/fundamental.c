@@ -487,16 +487,61 @@ static int cubic_roots(const double *c, double *r)
 
 /* 7-point solve on normalised points p[7][4]; up to 3 rank-2 Fn (unit norm).
  * Returns the count, or -1 when the 7 rows do not span a 2-D null space. */
+/* Orthonormal basis F1, F2 of the null space of the 7x9 epipolar rows of
+ * p: Gaussian elimination with full pivoting (the 9x9 Jacobi SVD it
+ * replaces cost most of a RANSAC run), then Gram-Schmidt. 0 when the rows
+ * have rank < 7 (a pivot below 1e-10 of the first). */
+static int null2_7x9(const double p[7][4], double *F1, double *F2)
+{
+    double A[63], x[2][9], piv0 = 0.0, d;
+    int col[9], r, c, i, j, k;
+    for (i = 0; i < 7; i++) epi_row(p[i], 1.0, &A[9 * i]);
+    for (j = 0; j < 9; j++) col[j] = j;
+    for (k = 0; k < 7; k++) {
+        int br = k, bc = k;
+        double big = -1.0, t;
+        for (r = k; r < 7; r++)
+            for (c = k; c < 9; c++)
+                if (fabs(A[9 * r + col[c]]) > big) { big = fabs(A[9 * r + col[c]]); br = r; bc = c; }
+        if (k == 0) piv0 = big;
+        if (!(big > 1e-10 * piv0) || !isfinite(big)) return 0;
+        if (br != k)
+            for (c = 0; c < 9; c++) { t = A[9 * k + c]; A[9 * k + c] = A[9 * br + c]; A[9 * br + c] = t; }
+        if (bc != k) { int tc = col[k]; col[k] = col[bc]; col[bc] = tc; }
+        for (r = k + 1; r < 7; r++) {
+            double f = A[9 * r + col[k]] / A[9 * k + col[k]];
+            if (f == 0.0) continue;
+            for (c = k; c < 9; c++) A[9 * r + col[c]] -= f * A[9 * k + col[c]];
+        }
+    }
+    /* One null vector per free column (col[7], col[8]): back substitution. */
+    for (i = 0; i < 2; i++) {
+        for (j = 0; j < 9; j++) x[i][j] = 0.0;
+        x[i][col[7 + i]] = 1.0;
+        for (k = 6; k >= 0; k--) {
+            double t = 0.0;
+            for (c = k + 1; c < 9; c++) t += A[9 * k + col[c]] * x[i][col[c]];
+            x[i][col[k]] = -t / A[9 * k + col[k]];
+        }
+    }
+    d = norm_n(x[0], 9);
+    if (!(d > 0.0) || !isfinite(d)) return 0;
+    for (j = 0; j < 9; j++) F1[j] = x[0][j] / d;
+    d = 0.0;
+    for (j = 0; j < 9; j++) d += F1[j] * x[1][j];
+    for (j = 0; j < 9; j++) F2[j] = x[1][j] - d * F1[j];
+    d = norm_n(F2, 9);
+    if (!(d > 0.0) || !isfinite(d)) return 0;
+    for (j = 0; j < 9; j++) F2[j] /= d;
+    return 1;
+}
+
 static int solve7(const double p[7][4], double Fs[3][9])
 {
-    double A[81], s[9], v[81], F1[9], F2[9], best = -1.0, bphi = 0.0;
+    double F1[9], F2[9], best = -1.0, bphi = 0.0;
     double G1[9], G2[9], adj[9], c[4], roots[3];
     int i, j, k, nr, cnt = 0;
-    for (i = 0; i < 81; i++) A[i] = 0.0;
-    for (i = 0; i < 7; i++) epi_row(p[i], 1.0, &A[9 * i]);
-    if (EPR_FAILED(epr_svd_jacobi(A, 9, 9, s, v, 0, NULL))) return -1;
-    if (!(s[6] > 1e-10 * s[0])) return -1;
-    for (j = 0; j < 9; j++) { F1[j] = v[9 * j + 7]; F2[j] = v[9 * j + 8]; }
+    if (!null2_7x9(p, F1, F2)) return -1;
     /* Pick the basis G1 = cos F1 + sin F2, G2 = -sin F1 + cos F2 where
      * det(G2) (the leading coefficient in t, F = G1 + t G2) is largest, so
      * no root sits near t = infinity. */
