@@ -34,7 +34,10 @@ extern "C" {
 typedef enum epr_rectify_cost {
     /* First-order geometric (Sampson) error of the matches under the
      * rectified epipolar constraint F = H1^T [1 0 0]_x H0 (the default:
-     * it measured better on the shared evaluation pairs, see README). */
+     * on the 17 shared evaluation pairs its median held-out rectification
+     * error is 0.133 px normalised vs 0.145 px for the vertical cost; the
+     * vertical cost had the lower worst orthogonality error, 3.4 vs 6.5
+     * degrees). */
     EPR_RECTIFY_COST_SAMPSON = 0,
     /* Isgro-Trucco: the vertical disparity y0' - y1' of the matches, in
      * rectified pixels (the criterion the paper uses). */
