@@ -1276,6 +1276,8 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
     int it = 0, needed, have = 0, j;
     epr_status st;
     if (!m || !out) return EPR_ERR_NULL;
+    /* Zero until the end: a failed call leaves no stale inlier set behind. */
+    if (inlier_mask) for (i = 0; i < n; i++) inlier_mask[i] = 0;
     if (p) P = *p; else epr_ransac_params_default(&P);
     if (!isfinite(P.threshold) || !(P.threshold > 0.0) || !isfinite(P.confidence) ||
         !(P.confidence > 0.0 && P.confidence < 1.0) || P.max_iterations < 1)
@@ -1414,7 +1416,10 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
         if (inlier_mask) inlier_mask[i] = (unsigned char)in;
         cnt += (size_t)in;
     }
-    if (cnt < 8) return EPR_ERR_TOO_FEW_INLIERS;
+    if (cnt < 8) {
+        if (inlier_mask) for (i = 0; i < n; i++) inlier_mask[i] = 0;
+        return EPR_ERR_TOO_FEW_INLIERS;
+    }
     for (j = 0; j < 9; j++) out->F.m[j] = f[j];
     out->inliers = cnt;
     out->iterations = it;

@@ -406,8 +406,8 @@ static void test_ransac_outliers(void **state)
     print_message("robust / true-inlier held-out RMS Sampson, worst single scene: %.3f\n", worst);
 }
 
-/* 80% of the points on one plane, plus 10% outliers: DEGENSAC must still
- * find F for every seed. */
+/* 80% of all matches on one plane (0.8 / 0.9 of the inliers), 10%
+ * outliers: DEGENSAC must still find F for every seed. */
 static void test_ransac_dominant_plane(void **state)
 {
     tu_rng r;
@@ -416,7 +416,7 @@ static void test_ransac_dominant_plane(void **state)
     (void)state;
     for (seed = 0; seed < 50; seed++) {
         scene S;
-        scene_opts o = {300, 0.5, 0.1, 0.8}, ot = {200, 0.0, 0.0, 0.0};
+        scene_opts o = {300, 0.5, 0.1, 0.8 / 0.9}, ot = {200, 0.0, 0.0, 0.0};
         epr_ransac_params P;
         epr_fundamental_result res;
         double e;
@@ -643,6 +643,131 @@ static void test_bad_inputs(void **state)
     }
 }
 
+/* Each kind of bad input has its own status, the same from every entry
+ * point, and no output is written (no half-made F to be mistaken for a
+ * result): sentinels survive, the robust mask is all zero. */
+typedef struct bad_case { const char *name; epr_status want8, want7, wantr; } bad_case;
+
+static void check_untouched(const epr_match *m, size_t n, const bad_case *c, double thr)
+{
+    epr_mat3 F, Fs[3], G;
+    epr_vec3 e0 = {{7, 7, 7}}, e1 = {{7, 7, 7}};
+    epr_fundamental_result res;
+    epr_ransac_params P;
+    size_t i;
+    int cnt = 5, j;
+    static unsigned char mask[MAXN];
+    for (j = 0; j < 9; j++) F.m[j] = 42.0;
+    for (j = 0; j < 3; j++) Fs[j] = F;
+    res.F = F; res.inliers = 4242; res.iterations = 4242;
+    memset(mask, 1, n);
+    epr_ransac_params_default(&P);
+    P.threshold = thr;
+    print_message("bad input '%s': 8-point %d, 7-point %d, ransac %d\n", c->name,
+                  (int)epr_fundamental_8point(m, n, &F),
+                  n >= 7 ? (int)epr_fundamental_7point(m, Fs, &cnt) : 0,
+                  (int)epr_fundamental_ransac(m, n, &P, mask, &res));
+    assert_int_equal(epr_fundamental_8point(m, n, &F), c->want8);
+    assert_int_equal(epr_fundamental_8point_masked(m, n, NULL, &F), c->want8);
+    if (n >= 7) {
+        assert_int_equal(epr_fundamental_7point(m, Fs, &cnt), c->want7);
+        if (EPR_FAILED(c->want7)) assert_int_equal(cnt, 0);
+    }
+    assert_int_equal(epr_fundamental_ransac(m, n, &P, mask, &res), c->wantr);
+    for (j = 0; j < 9; j++) {
+        assert_true(F.m[j] == 42.0);
+        assert_true(res.F.m[j] == 42.0);
+        if (EPR_FAILED(c->want7)) assert_true(Fs[0].m[j] == 42.0 && Fs[2].m[j] == 42.0);
+    }
+    assert_true(res.inliers == 4242 && res.iterations == 4242);
+    for (i = 0; i < n; i++) assert_int_equal(mask[i], 0);
+    /* The F-consuming entry points refuse too, and write nothing (the
+     * all-42 F has rank 1). */
+    assert_int_equal(epr_fundamental_epipoles(&F, &e0, &e1, NULL, NULL), EPR_ERR_RANK);
+    assert_true(e0.v[0] == 7 && e1.v[2] == 7);
+    if (c->want8 != EPR_OK) {
+        G = F;
+        for (j = 0; j < 9; j++) G.m[j] = (double)(j % 4) - 1.5;
+        F = G;
+        assert_true(EPR_FAILED(epr_fundamental_refine(m, n, NULL, 0, &F, NULL)));
+        assert_memory_equal(&F, &G, sizeof F);
+    }
+}
+
+static void test_bad_inputs_distinct(void **state)
+{
+    static epr_match m[300], bad[300];
+    tu_rng r;
+    scene S;
+    scene_opts o = {300, 0.3, 0.2, 0.0};
+    size_t i;
+    (void)state;
+    tu_seed(&r, 31);
+    make_scene(&r, 0.3, 0.3, &S);
+    make_matches(&r, &S, &o, m, NULL);
+    {
+        bad_case c = {"7 matches", EPR_ERR_TOO_FEW_MATCHES, EPR_OK, EPR_ERR_TOO_FEW_MATCHES};
+        /* 7 is enough for the minimal solver, not for the others. */
+        check_untouched(m, 7, &c, 1.0);
+    }
+    {
+        bad_case c = {"3 matches", EPR_ERR_TOO_FEW_MATCHES, EPR_OK, EPR_ERR_TOO_FEW_MATCHES};
+        check_untouched(m, 3, &c, 1.0);
+    }
+    {
+        bad_case c = {"NaN", EPR_ERR_NOT_FINITE, EPR_ERR_NOT_FINITE, EPR_ERR_NOT_FINITE};
+        memcpy(bad, m, sizeof bad);
+        bad[4].x1 = NAN;
+        check_untouched(bad, 300, &c, 1.0);
+        bad[4].x1 = m[4].x1;
+        bad[299].y0 = NAN;   /* last one too: every match is checked */
+        c.want7 = EPR_OK;
+        check_untouched(bad, 300, &c, 1.0);
+    }
+    {
+        bad_case c = {"Inf", EPR_ERR_NOT_FINITE, EPR_ERR_NOT_FINITE, EPR_ERR_NOT_FINITE};
+        memcpy(bad, m, sizeof bad);
+        bad[0].y0 = -INFINITY;
+        check_untouched(bad, 300, &c, 1.0);
+    }
+    {
+        bad_case c = {"collinear left", EPR_ERR_DEGENERATE, EPR_ERR_DEGENERATE, EPR_ERR_DEGENERATE};
+        memcpy(bad, m, sizeof bad);
+        for (i = 0; i < 300; i++) { bad[i].x0 = 2.0 * (double)i; bad[i].y0 = 300.0 - 0.75 * (double)i; }
+        check_untouched(bad, 300, &c, 1.0);
+    }
+    {
+        bad_case c = {"coincident right", EPR_ERR_DEGENERATE, EPR_ERR_DEGENERATE, EPR_ERR_DEGENERATE};
+        memcpy(bad, m, sizeof bad);
+        for (i = 0; i < 300; i++) { bad[i].x1 = 321.5; bad[i].y1 = 17.25; }
+        check_untouched(bad, 300, &c, 1.0);
+    }
+    {
+        /* No structure and a tiny threshold: the 7 sample points fit, no more. */
+        bad_case c = {"too few inliers", EPR_OK, EPR_OK, EPR_ERR_TOO_FEW_INLIERS};
+        for (i = 0; i < 300; i++) {
+            bad[i].x0 = tu_uniform(&r, 0, W); bad[i].y0 = tu_uniform(&r, 0, H);
+            bad[i].x1 = tu_uniform(&r, 0, W); bad[i].y1 = tu_uniform(&r, 0, H);
+        }
+        {
+            epr_fundamental_result res;
+            epr_ransac_params P;
+            static unsigned char mask[300];
+            epr_ransac_params_default(&P);
+            P.threshold = 1e-4;
+            P.max_iterations = 300;
+            memset(mask, 1, sizeof mask);
+            res.inliers = 4242;
+            assert_int_equal(epr_fundamental_ransac(bad, 300, &P, mask, &res), c.wantr);
+            assert_true(res.inliers == 4242);
+            for (i = 0; i < 300; i++) assert_int_equal(mask[i], 0);
+        }
+    }
+    /* The statuses themselves are distinct. */
+    assert_true(EPR_ERR_TOO_FEW_MATCHES != EPR_ERR_NOT_FINITE && EPR_ERR_NOT_FINITE != EPR_ERR_DEGENERATE &&
+                EPR_ERR_DEGENERATE != EPR_ERR_TOO_FEW_INLIERS && EPR_ERR_TOO_FEW_INLIERS != EPR_ERR_TOO_FEW_MATCHES);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -664,6 +789,7 @@ int main(void)
         cmocka_unit_test(test_refine),
         cmocka_unit_test(test_epipoles),
         cmocka_unit_test(test_bad_inputs),
+        cmocka_unit_test(test_bad_inputs_distinct),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -58,7 +58,11 @@ typedef struct epr_fundamental_result {
  * iteration count, local optimisation, dominant-plane (DEGENSAC) check and a
  * final 8-point re-fit on all inliers (then optional refinement).
  * inlier_mask[n] (caller buffer) receives 1 for inliers, 0 otherwise.
- * Errors: as 8-point, plus EPR_ERR_TOO_FEW_INLIERS (< 8 inliers). */
+ * Errors: as 8-point, plus EPR_ERR_TOO_FEW_INLIERS (< 8 inliers), EPR_ERR_ARG
+ * (bad parameters). On any error *out is untouched and inlier_mask (when
+ * out and m are not NULL) is all zero. Every other function here also
+ * leaves its outputs untouched on error (7-point: *count = 0; refine:
+ * *iterations = 0). */
 epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
                                   const epr_ransac_params *p,
                                   unsigned char *inlier_mask,
