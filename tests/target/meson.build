@@ -19,3 +19,8 @@ selftest_fail_elf = executable('selftest_exit_status', '../selftest.c', 'startup
   link_depends : target_ld, include_directories : include_directories('..'),
   dependencies : epirect_dep, name_suffix : 'elf')
 test('selftest_exit_status', selftest_fail_elf, should_fail : true, timeout : 600)
+
+# Remap instructions per output pixel (a benchmark, not a test: it needs
+# qemu's -icount, see tools/bench/m4_instructions.sh).
+executable('remap_bench', 'remap_bench.c', 'startup.c', link_args : target_link_args,
+  link_depends : target_ld, dependencies : epirect_dep, name_suffix : 'elf')

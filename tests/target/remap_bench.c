@@ -1,0 +1,197 @@
+/* Instructions per output pixel of the remap on Cortex-M4 (qemu mps2-an386).
+ *
+ * Not a test: run it with tools/bench/m4_instructions.sh, which starts qemu
+ * with -icount shift=0. In that mode qemu's virtual clock advances exactly
+ * 1 ns per guest instruction, and SysTick (processor clock, 25 MHz on this
+ * board) counts that virtual clock: 1 tick = 40 instructions. The ratio is
+ * not assumed but calibrated against a loop of known length (2 instructions
+ * per iteration), and the cost of an empty measurement (the two SysTick
+ * reads) is subtracted from every figure.
+ *
+ * Per format (gray8, rgb8, rgba8, gray16) at WxH = 320x240, under the bench
+ * homography of `epirect bench` (3 deg about the axis (0.8, 0.6, 0.2)
+ * through the optical centre, f = 1.2 w), constant border: instructions of
+ * epr_remap_plan_init, of one whole frame (epr_remap_frame) and of one frame
+ * pushed row by row through the planned ring (epr_remap_push_row, including
+ * the copy of each row into the ring); and, for the split between span
+ * generator and sampler, epr_remap_row_coords over all rows (the span
+ * generator plus two stores per pixel). Prints one JSON object. */
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+#include "epirect/epirect.h"
+
+#define BW 320
+#define BH 240
+#define BENCH_PI 3.14159265358979323846
+
+/* SysTick (ARMv7-M system control space) */
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+
+static uint64_t src64[BW * BH * 4 / 8], dst64[BW * BH * 4 / 8];
+static uint64_t plan64[8192], ring64[16384];
+static int32_t x16[BW], y16[BW];
+
+/* 24-bit down-counter, free running without interrupt; every measured region
+ * is far below 2^24 ticks (671 M instructions), so one wrap at most. */
+static void tick_start(void)
+{
+    SYST_CSR = 0;
+    SYST_RVR = 0x00FFFFFFu;
+    SYST_CVR = 0;              /* any write clears it; reloads on the next tick */
+    SYST_CSR = 5u;             /* ENABLE | CLKSOURCE = processor clock, no TICKINT */
+}
+
+static uint32_t tick_now(void) { return SYST_CVR; }
+
+static uint32_t tick_diff(uint32_t t0, uint32_t t1) { return (t0 - t1) & 0x00FFFFFFu; }
+
+/* 2 * n instructions (subs + bne per iteration). */
+static void __attribute__((noinline)) known_loop(uint32_t n)
+{
+    __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
+}
+
+typedef struct figures { uint64_t plan, frame, push, coords; } figures;
+
+static uint32_t g_empty;        /* ticks of an empty region */
+static uint64_t g_num, g_den;   /* instructions per tick = g_num / g_den */
+
+static uint64_t instructions(uint32_t ticks)
+{
+    uint32_t t = ticks > g_empty ? ticks - g_empty : 0;
+    return ((uint64_t)t * g_num + g_den / 2) / g_den;
+}
+
+static void fill_source(unsigned char *img, int w, int h, int bpp)
+{
+    int x, y, c;
+    for (y = 0; y < h; y++)
+        for (x = 0; x < w; x++)
+            for (c = 0; c < bpp; c++) {
+                uint32_t hsh = (uint32_t)x * 2654435761u ^ (uint32_t)y * 2246822519u ^ (uint32_t)c * 3266489917u;
+                hsh ^= hsh >> 15;
+                img[((size_t)y * w + x) * bpp + c] =
+                    (unsigned char)((x / 4 + y / 3 + 40 * c + (hsh & 63u) + (((x >> 5) ^ (y >> 5)) & 1) * 80) & 255);
+            }
+}
+
+typedef struct sink { unsigned char *dst; size_t row; } sink;
+
+static epr_status emit(void *user, int v, const void *row)
+{
+    sink *s = (sink *)user;
+    memcpy(s->dst + (size_t)v * s->row, row, s->row);
+    return EPR_OK;
+}
+
+static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr_remap_info *info)
+{
+    epr_remap_params p;
+    epr_remap_plan *plan;
+    epr_remap_ring *ring;
+    unsigned char *src = (unsigned char *)src64, *dst = (unsigned char *)dst64;
+    size_t need, row;
+    uint32_t t0, t1;
+    int bpp, y;
+    epr_status s;
+    sink sk;
+    epr_remap_params_default(&p, BW, BH, BW, BH, fmt);
+    epr_pixel_size(fmt, &bpp);
+    row = (size_t)BW * (size_t)bpp;
+    fill_source(src, BW, BH, bpp);
+    if (epr_remap_plan_size(&p, &need) != EPR_OK || need > sizeof plan64) return -1;
+    t0 = tick_now();
+    s = epr_remap_plan_init(H, &p, plan64, sizeof plan64, &plan);
+    t1 = tick_now();
+    if (s != EPR_OK) return -1;
+    f->plan = instructions(tick_diff(t0, t1));
+    epr_remap_plan_info(plan, info);
+    t0 = tick_now();
+    s = epr_remap_frame(plan, src, row, dst, row);
+    t1 = tick_now();
+    if (s != EPR_OK) return -1;
+    f->frame = instructions(tick_diff(t0, t1));
+    /* the span generator alone: every row's coordinates, no sampling (plus
+     * two stores per pixel into x16, y16) */
+    t0 = tick_now();
+    for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) {
+        int ulo, uhi;
+        s = epr_remap_row_coords(plan, y, x16, y16, &ulo, &uhi);
+    }
+    t1 = tick_now();
+    if (s != EPR_OK) return -1;
+    f->coords = instructions(tick_diff(t0, t1));
+    if (epr_remap_ring_size(plan, 0, &need) != EPR_OK || need > sizeof ring64) return -1;
+    if (epr_remap_ring_init(plan, 0, ring64, sizeof ring64, &ring) != EPR_OK) return -1;
+    sk.dst = dst;
+    sk.row = row;
+    t0 = tick_now();
+    for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) s = epr_remap_push_row(ring, y, src + (size_t)y * row, emit, &sk);
+    t1 = tick_now();
+    if (s != EPR_OK) return -1;
+    f->push = instructions(tick_diff(t0, t1));
+    return 0;
+}
+
+/* x / n with two decimals, rounded */
+static void print_per_px(uint64_t x, uint32_t n)
+{
+    uint64_t c = (x * 100u + n / 2) / n;
+    printf("%lu.%02lu", (unsigned long)(c / 100u), (unsigned long)(c % 100u));
+}
+
+int main(void)
+{
+    static const struct { const char *name; epr_pixel_format fmt; } fmts[] = {
+        {"gray8", EPR_PIX_GRAY8}, {"rgb8", EPR_PIX_RGB8}, {"rgba8", EPR_PIX_RGBA8}, {"gray16", EPR_PIX_GRAY16}};
+    const uint32_t loop_n = 1000000u;
+    epr_mat3 K, R, H;
+    epr_vec3 axis = {{0.8, 0.6, 0.2}};
+    uint32_t t0, t1, cal;
+    unsigned i;
+    int rc = 0;
+
+    tick_start();
+    t0 = tick_now();
+    t1 = tick_now();
+    g_empty = tick_diff(t0, t1);
+    t0 = tick_now();
+    known_loop(loop_n);
+    t1 = tick_now();
+    cal = tick_diff(t0, t1) - g_empty;
+    g_num = 2u * (uint64_t)loop_n;
+    g_den = cal ? cal : 1u;
+
+    if (epr_intrinsics(1.2 * BW, (BW - 1) / 2.0, (BH - 1) / 2.0, &K) != EPR_OK ||
+        epr_rodrigues(&axis, 3.0 * BENCH_PI / 180.0, &R) != EPR_OK ||
+        epr_rotation_homography(&K, &R, &H) != EPR_OK) {
+        printf("{\"error\": \"homography\"}\n");
+        return 1;
+    }
+    printf("{\"target\": \"cortex-m4 (qemu mps2-an386, -icount shift=0)\", \"size\": [%d, %d],\n", BW, BH);
+    printf(" \"calibration\": {\"loop_instructions\": %lu, \"ticks\": %lu, \"empty_ticks\": %lu},\n",
+           (unsigned long)g_num, (unsigned long)cal, (unsigned long)g_empty);
+    for (i = 0; i < sizeof fmts / sizeof fmts[0]; i++) {
+        figures f;
+        epr_remap_info info;
+        if (bench_format(&H, fmts[i].fmt, &f, &info)) {
+            printf(" \"%s\": {\"error\": \"remap failed\"}%s\n", fmts[i].name, i + 1 < sizeof fmts / sizeof fmts[0] ? "," : "");
+            rc = 1;
+            continue;
+        }
+        printf(" \"%s\": {\"frame_instructions\": %lu, \"frame_instr_per_px\": ", fmts[i].name, (unsigned long)f.frame);
+        print_per_px(f.frame, BW * BH);
+        printf(", \"push_instructions\": %lu, \"push_instr_per_px\": ", (unsigned long)f.push);
+        print_per_px(f.push, BW * BH);
+        printf(", \"row_coords_instr_per_px\": ");
+        print_per_px(f.coords, BW * BH);
+        printf(", \"plan_init_instructions\": %lu, \"min_span\": %d, \"max_span\": %d, \"ring_rows\": %d, \"ring_bytes\": %lu, \"plan_bytes\": %lu}%s\n",
+               (unsigned long)f.plan, info.min_span, info.max_span, info.ring_rows, (unsigned long)info.ring_bytes, (unsigned long)info.plan_bytes,
+               i + 1 < sizeof fmts / sizeof fmts[0] ? "," : "");
+    }
+    printf("}\n");
+    return rc;
+}
