@@ -818,7 +818,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     p->ransac_runs = 3;
     p->refit_threshold = 1.5 * p->ransac.threshold;
     p->balance_gauge = 1;
-    p->shear = 0;
+    p->shear = 1;
     p->out_width = 0;
     p->out_height = 0;
     p->full = 0;

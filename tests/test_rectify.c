@@ -432,6 +432,8 @@ static void test_shared_K_orthogonality(void **state)
         if (!make_scene(&rng, rot, 0.0, 0.5, 0.2, 1, 300, 50, &s)) continue;
         bound = true_orthogonality_bound(&s);
         assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+        assert_int_equal(p.shear, 1);
+        p.shear = 0;   /* first the rotation-only form */
         assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
         o = r.quality.orthogonality_deg[0] > r.quality.orthogonality_deg[1] ? r.quality.orthogonality_deg[0]
                                                                               : r.quality.orthogonality_deg[1];

@@ -42,12 +42,14 @@ static void usage(FILE *f)
         "  --full            output size holding both whole rectified images\n"
         "  --out-size WxH    output size (default: the input size)\n"
         "  --cost sampson|vertical   refinement cost (default sampson)\n"
-        "  --free LIST       extra camera freedom: f1, cy1 or f1,cy1 (default none)\n"
+        "  --free LIST       extra camera freedom: none, f1, cy1 or f1,cy1 (default f1:\n"
+        "                    a second focal length for the right camera)\n"
         "  --start closed|zero       refinement start (default closed: eq. 9-11)\n"
         "  --refit PX        re-classify inliers with the refined model at PX (0: off)\n"
         "  --no-balance      leave the baseline gauge with camera 0 (paper) instead of\n"
         "                    minimising the orthogonality error\n"
-        "  --shear           add a horizontal shear per image that zeroes the\n"
+        "  --no-shear        rotation only (K' R K^-1, the paper's form); by default a\n"
+        "                    horizontal shear per image (rows untouched) zeroes the\n"
         "                    orthogonality error (Loop-Zhang)\n"
         "\n"
         "example:\n"
@@ -128,6 +130,8 @@ static int parse_args(int argc, char **argv, opts *o)
             o->p.full = 1;
         } else if (!strcmp(a, "--shear")) {
             o->p.shear = 1;
+        } else if (!strcmp(a, "--no-shear")) {
+            o->p.shear = 0;
         } else if (!strcmp(a, "--no-balance")) {
             o->p.balance_gauge = 0;
         } else if (!strcmp(a, "--cost")) {
@@ -210,6 +214,7 @@ static void write_result_json(FILE *f, epr_status st, const epr_rectify_result *
     cli_json_end_object(&j);
     cli_json_end_object(&j);
     cli_json_key(&j, "focal"); cli_json_number(&j, r->focal);
+    cli_json_key(&j, "focal_right"); cli_json_number(&j, r->focal1);
     cli_json_key(&j, "iterations"); cli_json_int(&j, r->iterations);
     cli_json_end_object(&j);
     cli_json_finish(&j);

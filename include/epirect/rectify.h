@@ -86,9 +86,16 @@ typedef struct epr_rectify_params {
      * Mallon-Whelan orthogonality error. Zero: leave camera 0 without
      * rotation about the baseline (the paper). */
     int balance_gauge;
-    /* Non-zero: after the rotation, a horizontal shear per image (Knew gets
-     * a skew term; rectified rows are untouched) that makes the images of
-     * the midlines perpendicular (Loop-Zhang). Default 0. */
+    /* Non-zero (default): after the rotation, a horizontal shear per image
+     * (Knew gets a skew term; rectified rows, hence the rectification
+     * error, are untouched) that makes the images of the midlines
+     * perpendicular (Loop-Zhang). Rotation-only rectification cannot always
+     * do that: with independently turned cameras the keystone is set by
+     * the geometry (tests/test_rectify.c measures up to ~3.8 deg for the
+     * true cameras themselves). Measured on the shared evaluation pairs:
+     * orthogonality error 0.00 deg on all 17 with the shear, up to 6.5 deg
+     * without; same rectification error. Zero: Hi = Ai Knew Ri Ki^-1 with
+     * a skew-free Knew (the paper's form). */
     int shear;
     /* Output framing: out_width x out_height (0: the input size). If full
      * is non-zero the output size is chosen instead to contain both whole
