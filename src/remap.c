@@ -140,17 +140,42 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
 
 static double clampd(double a, double lo, double hi) { return a < lo ? lo : a > hi ? hi : a; }
 
-static void project(const epr_remap_plan *pl, double u, double v, double *x, double *y)
+/* Row-constant parts of the projection of output row v. They are the very
+ * products the full expression g[0] u + g[1] v + g[2] forms first, so the
+ * results are bit-identical to evaluating it whole; precomputing them only
+ * saves work (the span ends are soft-float on cores without a double FPU,
+ * where they dominate the cost of a row). */
+typedef struct row_proj { double g1v, g4v, g7v, lo, hix, hiy; } row_proj;
+
+static void row_proj_init(const epr_remap_plan *pl, double v, row_proj *r)
 {
     const double *g = pl->g;
-    double w = g[6] * u + g[7] * v + g[8];
-    double iw = 1.0 / w;
-    double lo = -(double)(SAFE - 1);
-    *x = clampd((g[0] * u + g[1] * v + g[2]) * iw, lo, (double)(pl->p.src_width - 1 + SAFE - 1));
-    *y = clampd((g[3] * u + g[4] * v + g[5]) * iw, lo, (double)(pl->p.src_height - 1 + SAFE - 1));
+    r->g1v = g[1] * v;
+    r->g4v = g[4] * v;
+    r->g7v = g[7] * v;
+    r->lo = -(double)(SAFE - 1);
+    r->hix = (double)(pl->p.src_width - 1 + SAFE - 1);
+    r->hiy = (double)(pl->p.src_height - 1 + SAFE - 1);
 }
 
-static int32_t to_fix16(double a) { return (int32_t)floor(a * 65536.0 + 0.5); }
+static void project(const epr_remap_plan *pl, const row_proj *r, double u, double *x, double *y)
+{
+    const double *g = pl->g;
+    double w = g[6] * u + r->g7v + g[8];
+    double iw = 1.0 / w;
+    *x = clampd((g[0] * u + r->g1v + g[2]) * iw, r->lo, r->hix);
+    *y = clampd((g[3] * u + r->g4v + g[5]) * iw, r->lo, r->hiy);
+}
+
+/* floor(a * 65536 + 0.5) for |a| < 2^15 (clamped positions and their
+ * steps): truncation toward zero, then one compare for negatives. The same
+ * integer as floor(), and much cheaper in soft-float. */
+static int32_t to_fix16(double a)
+{
+    double t = a * 65536.0 + 0.5;
+    int32_t i = (int32_t)t;
+    return (double)i > t ? i - 1 : i;
+}
 
 /* Spans of output row v starting at column *u (within [u_lo, u_hi]), at most
  * SPAN_CHUNK; *u advances. Returns the number of spans written. */
@@ -158,16 +183,18 @@ static int gen_spans(const epr_remap_plan *pl, int v, int *u, span *out)
 {
     const row_info *ri = &pl->rows[v];
     int k = 0, u0 = *u, n = ri->span;
-    double vd = (double)v, x0, y0, x1, y1;
+    double x0, y0, x1, y1;
+    row_proj rp;
     int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
     if (u0 > ri->u_hi) return 0;
-    project(pl, (double)u0, vd, &x0, &y0);
+    row_proj_init(pl, (double)v, &rp);
+    project(pl, &rp, (double)u0, &x0, &y0);
     while (k < SPAN_CHUNK && u0 <= ri->u_hi) {
         int len = ri->u_hi - u0 + 1;
         int32_t fx0, fy0, dx, dy, xa, ya, xb, yb;
         span *s = &out[k++];
         if (len > n) len = n;
-        project(pl, (double)(u0 + len), vd, &x1, &y1);
+        project(pl, &rp, (double)(u0 + len), &x1, &y1);
         fx0 = to_fix16(x0);
         fy0 = to_fix16(y0);
         dx = to_fix16((x1 - x0) / (double)len);

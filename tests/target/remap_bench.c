@@ -21,8 +21,12 @@
 #include <string.h>
 #include "epirect/epirect.h"
 
+#ifndef BW
 #define BW 320
+#endif
+#ifndef BH
 #define BH 240
+#endif
 #define BENCH_PI 3.14159265358979323846
 
 /* SysTick (ARMv7-M system control space) */
