@@ -338,7 +338,10 @@ static void givens_add(double *R, double *a)
     for (j = 0; j < 9; j++) {
         double rjj = R[9 * j + j], aj = a[j], h, c, s;
         if (aj == 0.0) continue;
-        h = hypot(rjj, aj);
+        /* Rows are O(1) in the normalised frame: plain sqrt (hypot was a
+         * sixth of a RANSAC run); hypot only if the squares underflow. */
+        h = sqrt(rjj * rjj + aj * aj);
+        if (!(h > 0.0)) h = hypot(rjj, aj);
         c = rjj / h; s = aj / h;
         R[9 * j + j] = h;
         a[j] = 0.0;

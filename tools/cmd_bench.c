@@ -26,7 +26,9 @@ static void usage(FILE *f)
         "     the optical centre, f = 1.2 * width, principal point at the centre;\n"
         "     ring_by_angle: ring rows/bytes for 2, 3 and 5 deg about the same axis.\n"
         "  \"fundamental\": epr_fundamental_ransac on 1000 synthetic matches, 30%%\n"
-        "     outliers, 0.3 px noise: median_ms, iterations, inliers.\n"
+        "     outliers, 0.3 px noise, K runs with seeds 1..K: median_ms, iterations\n"
+        "     (median, min, max), inliers (min, max); baseline_median_ms: the plain\n"
+        "     8-point on the same matches, and ratio_to_baseline = median_ms / it.\n"
         "  \"rectify\": epr_rectify_uncalibrated on the same matches: median_ms, rms.\n"
         "\n"
         "options:\n"
@@ -215,6 +217,59 @@ static int make_matches(epr_match *m, size_t n, int w, int h)
     return 0;
 }
 
+/* ---- "fundamental": robust F on the synthetic matches, K runs with seeds
+ * 1..K (median time, iterations), and the plain normalised 8-point on the
+ * same 1000 matches in the same process as the baseline of the ratio. ---- */
+
+typedef struct fund_figures {
+    double median_ms, eight_ms;
+    int it_median, it_min, it_max;
+    size_t inl_min, inl_max;
+    epr_status eight_status;
+} fund_figures;
+
+static epr_status bench_fundamental(const epr_match *m, size_t nm, int iters, epr_ransac_params *rp,
+                                    unsigned char *mask, double *t, epr_fundamental_result *fr,
+                                    fund_figures *ff)
+{
+    double *its = malloc(sizeof *its * (size_t)iters);
+    epr_status fs = EPR_OK;
+    epr_mat3 F;
+    int k, r, reps = 20;
+    memset(ff, 0, sizeof *ff);
+    if (!its) return EPR_ERR_WORKSPACE;
+    (void)epr_fundamental_ransac(m, nm, rp, mask, fr);   /* warm caches */
+    ff->it_min = 1 << 30;
+    ff->inl_min = nm;
+    for (k = 0; k < iters && fs >= 0; k++) {
+        double t0;
+        rp->seed = (uint32_t)(k + 1);
+        t0 = now_s();
+        fs = epr_fundamental_ransac(m, nm, rp, mask, fr);
+        t[k] = now_s() - t0;
+        if (fs < 0) break;
+        its[k] = fr->iterations;
+        if (fr->iterations < ff->it_min) ff->it_min = fr->iterations;
+        if (fr->iterations > ff->it_max) ff->it_max = fr->iterations;
+        if (fr->inliers < ff->inl_min) ff->inl_min = fr->inliers;
+        if (fr->inliers > ff->inl_max) ff->inl_max = fr->inliers;
+    }
+    rp->seed = 1;
+    if (fs >= 0) {
+        ff->median_ms = 1e3 * median(t, iters);
+        ff->it_median = (int)floor(median(its, iters) + 0.5);
+        /* Baseline: 8-point on all matches, timed in batches (~0.1 ms each). */
+        for (k = 0; k < iters; k++) {
+            double t0 = now_s();
+            for (r = 0; r < reps; r++) ff->eight_status = epr_fundamental_8point(m, nm, &F);
+            t[k] = (now_s() - t0) / reps;
+        }
+        ff->eight_ms = 1e3 * median(t, iters);
+    }
+    free(its);
+    return fs;
+}
+
 int cmd_bench(int argc, char **argv)
 {
     int w = 1920, h = 1080, iters = 7, i, rc = CLI_FAILED;
@@ -231,6 +286,7 @@ int cmd_bench(int argc, char **argv)
     epr_rectify_result rr;
     epr_status fs = EPR_OK, rs = EPR_OK;
     double f_ms = 0, r_ms = 0;
+    fund_figures ff;
 
     for (i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return CLI_OK; }
@@ -260,12 +316,8 @@ int cmd_bench(int argc, char **argv)
     if (!m || !mask || !t) { cli_error(k_cmd, "out of memory"); goto done; }
     if (make_matches(m, nm, 1920, 1080)) { cli_error(k_cmd, "synthetic matches failed"); goto done; }
     epr_ransac_params_default(&rp);
-    for (i = 0; i < iters && fs >= 0; i++) {
-        double t0 = now_s();
-        fs = epr_fundamental_ransac(m, nm, &rp, mask, &fr);
-        t[i] = now_s() - t0;
-    }
-    f_ms = 1e3 * median(t, i);
+    fs = bench_fundamental(m, nm, iters, &rp, mask, t, &fr, &ff);
+    f_ms = ff.median_ms;
     epr_rectify_params_default(&rcp);
     for (i = 0; i < iters && rs >= 0; i++) {
         double t0 = now_s();
@@ -335,8 +387,18 @@ int cmd_bench(int argc, char **argv)
     cli_json_key(&j, "outlier_fraction"); cli_json_number(&j, 0.3);
     cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(fs));
     cli_json_key(&j, "median_ms"); cli_json_number(&j, floor(f_ms * 1000 + 0.5) / 1000);
-    cli_json_key(&j, "iterations"); cli_json_int(&j, fs >= 0 ? fr.iterations : 0);
-    cli_json_key(&j, "inliers"); cli_json_int(&j, fs >= 0 ? (long long)fr.inliers : 0);
+    cli_json_key(&j, "seeds"); cli_json_string(&j, "1..K, one run each");
+    cli_json_key(&j, "iterations"); cli_json_int(&j, fs >= 0 ? ff.it_median : 0);
+    cli_json_key(&j, "iterations_min"); cli_json_int(&j, fs >= 0 ? ff.it_min : 0);
+    cli_json_key(&j, "iterations_max"); cli_json_int(&j, fs >= 0 ? ff.it_max : 0);
+    cli_json_key(&j, "inliers_min"); cli_json_int(&j, fs >= 0 ? (long long)ff.inl_min : 0);
+    cli_json_key(&j, "inliers_max"); cli_json_int(&j, fs >= 0 ? (long long)ff.inl_max : 0);
+    cli_json_key(&j, "baseline");
+    cli_json_string(&j, "epr_fundamental_8point on the same 1000 matches (outliers in), same process");
+    cli_json_key(&j, "baseline_status"); cli_json_string(&j, cli_status_name(ff.eight_status));
+    cli_json_key(&j, "baseline_median_ms"); cli_json_number(&j, floor(ff.eight_ms * 1000 + 0.5) / 1000);
+    cli_json_key(&j, "ratio_to_baseline");
+    cli_json_number(&j, fs >= 0 && ff.eight_ms > 0 ? floor(f_ms / ff.eight_ms * 10 + 0.5) / 10 : NAN);
     cli_json_end_object(&j);
 
     cli_json_key(&j, "rectify");
