@@ -360,7 +360,7 @@ static void test_sampson_known(void **state)
  * error of one scene is itself noisy (one random outlier that happens to lie
  * near its epipolar line is indistinguishable from an inlier), so the 1.2x
  * bound is on the mean over 12 scenes per outlier rate; a single scene may
- * not exceed 2.5x. */
+ * not exceed 2x (1.81 measured). */
 static void test_ransac_outliers(void **state)
 {
     static const double fracs[6] = {0.0, 0.1, 0.2, 0.3, 0.4, 0.5};
@@ -394,7 +394,7 @@ static void test_ransac_outliers(void **state)
             worst = fmax(worst, e_rob / e_ref);
             for (i = 0; i < o.n; i++)
                 if (g_truth[i] && !g_mask[i]) missed++;
-            assert_true(e_rob <= 2.5 * e_ref);
+            assert_true(e_rob <= 2.0 * e_ref);
             assert_true(res.inliers >= 8 && res.iterations >= 1);
             /* 1 px = 2 sigma: about 4.6% of inliers fall outside. */
             assert_true(missed < o.n / 10);
