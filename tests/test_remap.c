@@ -704,6 +704,70 @@ static void test_far_outside_and_tiny(void **state)
     }
 }
 
+/* Taps at the last pixel pair of a row, on the last row: every output pixel
+ * reads ix = sw - 2 .. and iy = sh - 2 at its extreme, all spans interior,
+ * moving right and (flipped) left. Each source row sits in its own
+ * allocation of exactly sw pixels (pull driver) and the frame is packed with
+ * nothing after it, so a read past a row (e.g. a 4-byte copy of a 3-byte
+ * pixel) is caught by ASan; the output must still equal the integer formula
+ * bit for bit. */
+typedef struct rows_ctx { unsigned char **rows; } rows_ctx;
+
+static const void *rows_cb(void *user, int y) { return ((rows_ctx *)user)->rows[y]; }
+
+static void test_taps_at_the_row_end(void **state)
+{
+    static const int sws[] = {2, 3, 5, 17, 64, 301}, shs[] = {2, 3, 9};
+    tu_rng r;
+    int f, i, j, flip;
+    (void)state;
+    tu_seed(&r, 909);
+    for (f = 0; f < 4; f++)
+        for (i = 0; i < (int)(sizeof sws / sizeof sws[0]); i++)
+            for (j = 0; j < (int)(sizeof shs / sizeof shs[0]); j++)
+                for (flip = 0; flip < 2; flip++) {
+                    int sw = sws[i], sh = shs[j], dw = sw - 1, dh = sh - 1, u, v, c, y, lo, hi;
+                    /* source x = u + 0.3 (or sw - 1.7 - u), y = v + 0.6 */
+                    epr_mat3 H = {{flip ? -1.0 : 1.0, 0, flip ? sw - 1.7 : -0.3, 0, 1, -0.6, 0, 0, 1}};
+                    epr_remap_params p;
+                    planbuf pb;
+                    img src = img_new(sw, sh, (epr_pixel_format)f, 0), out, o2;
+                    int32_t *xs = malloc(sizeof *xs * (size_t)dw), *ys = malloc(sizeof *ys * (size_t)dw);
+                    unsigned char **rows = malloc(sizeof *rows * (size_t)sh);
+                    rows_ctx rc;
+                    assert_non_null(xs); assert_non_null(ys); assert_non_null(rows);
+                    fill_random(&src, &r);
+                    for (y = 0; y < sh; y++) {
+                        rows[y] = malloc(src.stride);
+                        assert_non_null(rows[y]);
+                        memcpy(rows[y], src.d + (size_t)y * src.stride, src.stride);
+                    }
+                    rc.rows = rows;
+                    epr_remap_params_default(&p, sw, sh, dw, dh, (epr_pixel_format)f);
+                    assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+                    out = warp_frame(pb.plan, &p, &src, 0);
+                    o2 = img_new(dw, dh, (epr_pixel_format)f, 0);
+                    for (v = 0; v < dh; v++)
+                        assert_int_equal(epr_remap_pull_row(pb.plan, v, rows_cb, &rc, o2.d + (size_t)v * o2.stride), EPR_OK);
+                    assert_memory_equal(out.d, o2.d, (size_t)dh * out.stride);
+                    for (v = 0; v < dh; v++) {
+                        assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
+                        assert_int_equal(lo, 0);
+                        assert_int_equal(hi, dw - 1);
+                        for (u = 0; u < dw; u++)
+                            for (c = 0; c < src.C; c++) {
+                                unsigned want = quantised_ref(&src, xs[u], ys[u], c, p.border, p.fill);
+                                if (get_px(&out, u, v, c) != want)
+                                    fail_msg("fmt %d %dx%d flip %d (%d,%d,%d): got %u want %u", f, sw, sh, flip,
+                                             u, v, c, get_px(&out, u, v, c), want);
+                            }
+                    }
+                    for (y = 0; y < sh; y++) free(rows[y]);
+                    plan_free(&pb);
+                    free(rows); free(xs); free(ys); free(src.d); free(out.d); free(o2.d);
+                }
+}
+
 static void test_validation(void **state)
 {
     epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}}, bad = I, sing = {{1, 2, 3, 2, 4, 6, 0, 0, 1}};
@@ -836,6 +900,7 @@ int main(void)
         cmocka_unit_test(test_flips_shrink_enlarge),
         cmocka_unit_test(test_horizon),
         cmocka_unit_test(test_far_outside_and_tiny),
+        cmocka_unit_test(test_taps_at_the_row_end),
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_pull_miss),
         cmocka_unit_test(test_ring_fraction_1080p),
