@@ -177,17 +177,37 @@ static int32_t to_fix16(double a)
     return (double)i > t ? i - 1 : i;
 }
 
+/* to_fix16(d / len) without the divide when len == n (all but a row's last
+ * span), for cores that divide doubles in software (the divide dominates
+ * there). inv65 = 65536 / n rounded, so t = d inv65 + 0.5 differs from the
+ * exact path's fl(fl(d / n) 65536 + 0.5) by < 2^-19 (|d / n| < 2^15: the
+ * reciprocal and product add < 3.01 ulp relative, < 2^-20 absolute at 2^31,
+ * and each +0.5 rounds by <= 2^-22). When t is at least 2^-18 from every
+ * integer both floor to the same value; otherwise divide. Bit-identical. */
+static int32_t step_fix16(double d, int len, int n, double inv65)
+{
+    if (len == n) {
+        double t = d * inv65 + 0.5, f;
+        int32_t i = (int32_t)t;
+        if ((double)i > t) i--;
+        f = t - (double)i;
+        if (f >= 0x1p-18 && f <= 1.0 - 0x1p-18) return i;
+    }
+    return to_fix16(d / (double)len);
+}
+
 /* Spans of output row v starting at column *u (within [u_lo, u_hi]), at most
  * SPAN_CHUNK; *u advances. Returns the number of spans written. */
 static int gen_spans(const epr_remap_plan *pl, int v, int *u, span *out)
 {
     const row_info *ri = &pl->rows[v];
     int k = 0, u0 = *u, n = ri->span;
-    double x0, y0, x1, y1;
+    double x0, y0, x1, y1, inv65;
     row_proj rp;
     int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
     if (u0 > ri->u_hi) return 0;
     row_proj_init(pl, (double)v, &rp);
+    inv65 = 65536.0 / (double)n;
     project(pl, &rp, (double)u0, &x0, &y0);
     while (k < SPAN_CHUNK && u0 <= ri->u_hi) {
         int len = ri->u_hi - u0 + 1;
@@ -197,8 +217,8 @@ static int gen_spans(const epr_remap_plan *pl, int v, int *u, span *out)
         project(pl, &rp, (double)(u0 + len), &x1, &y1);
         fx0 = to_fix16(x0);
         fy0 = to_fix16(y0);
-        dx = to_fix16((x1 - x0) / (double)len);
-        dy = to_fix16((y1 - y0) / (double)len);
+        dx = step_fix16(x1 - x0, len, n, inv65);
+        dy = step_fix16(y1 - y0, len, n, inv65);
         s->u0 = u0;
         s->n = len;
         s->x = fx0 + BIAS16;
