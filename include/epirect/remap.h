@@ -28,6 +28,16 @@
  * Memory: plan (epr_remap_plan_size) + ring (epr_remap_ring_size), both in
  * caller buffers; nothing else. A plan holds scratch used while a row is
  * produced, so one plan serves one driver call at a time (not re-entrant).
+ * The RGB8/RGBA8 sampler on targets with a vector unit (SSE2, NEON, ...)
+ * also uses ~3 KB of stack per span for its staging buffers; build with
+ * -DEPR_REMAP_STAGED=0 to use the scalar loop everywhere (same output).
+ *
+ * Cost: the span ends are evaluated in double, so on cores without a
+ * double FPU (Cortex-M4F) they are soft-float and dominate: at 320x240
+ * (spans of 11-12 px) about 280 instructions per output pixel for gray8,
+ * of which the integer sampler is about 20 (rgba8: about 70). N grows with
+ * the focal length in pixels (28 px at 1920x1080), so the span share per
+ * pixel falls with frame size. Figures: tools/bench/m4_instructions.sh.
  */
 #ifndef EPIRECT_REMAP_H
 #define EPIRECT_REMAP_H
