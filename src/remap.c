@@ -336,35 +336,38 @@ static void stage_lerp(const unsigned char *restrict a, const unsigned char *res
 
 /* C = 3: the right taps' 4-byte copy reads one byte past the pixel pair,
  * allowed only while that byte is still in the source row (ix <= sw - 3 for
- * the whole span; else exact 3-byte copies). */
-#define STAGED_N8(NAME, C)                                                                    \
-static void NAME(const span *s, const unsigned char *const *tab, unsigned char *o, int sw)    \
-{                                                                                             \
-    unsigned char A[STAGE_MAX + 4], B[STAGE_MAX + 4], Cc[STAGE_MAX + 4], D[STAGE_MAX + 4];    \
-    unsigned char FX[STAGE_MAX + 4], FY[STAGE_MAX + 4];                                       \
-    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);               \
-    int32_t dx = s->dx, dy = s->dy, k, n = s->n, xl = x + (n - 1) * dx;                       \
-    const int wide = C == 4 || ((x > xl ? x : xl) >> 16) <= sw - 3;                           \
+ * the whole span; else exact 3-byte copies). The six buffers are rows of one
+ * array so that a single base register addresses all of them. */
+#define STAGE_ROW (STAGE_MAX + 4)
+#define STAGED_GATHER(C, NB)                                                                  \
     for (k = 0; k < n; k++) {                                                                 \
         uint32_t qx = (uint32_t)x >> 8, qy = (uint32_t)y >> 8;                                \
         uint32_t wx = (qx & 255u) * 0x01010101u, wy = (qy & 255u) * 0x01010101u;              \
         const unsigned char *r0 = tab[qy >> 8] + (qx >> 8) * C;                               \
         const unsigned char *r1 = tab[(qy >> 8) + 1] + (qx >> 8) * C;                         \
-        memcpy(A + C * k, r0, 4);                                                             \
-        memcpy(Cc + C * k, r1, 4);                                                            \
-        if (wide) {                                                                           \
-            memcpy(B + C * k, r0 + C, 4);                                                     \
-            memcpy(D + C * k, r1 + C, 4);                                                     \
-        } else {                                                                              \
-            memcpy(B + C * k, r0 + C, 3);                                                     \
-            memcpy(D + C * k, r1 + C, 3);                                                     \
-        }                                                                                     \
-        memcpy(FX + C * k, &wx, 4);                                                           \
-        memcpy(FY + C * k, &wy, 4);                                                           \
+        unsigned char *q = st + C * k;                                                        \
+        memcpy(q, r0, 4);                                                                     \
+        memcpy(q + STAGE_ROW, r0 + C, NB);                                                    \
+        memcpy(q + 2 * STAGE_ROW, r1, 4);                                                     \
+        memcpy(q + 3 * STAGE_ROW, r1 + C, NB);                                                \
+        memcpy(q + 4 * STAGE_ROW, &wx, 4);                                                    \
+        memcpy(q + 5 * STAGE_ROW, &wy, 4);                                                    \
         x += dx;                                                                              \
         y += dy;                                                                              \
+    }
+#define STAGED_N8(NAME, C)                                                                    \
+static void NAME(const span *s, const unsigned char *const *tab, unsigned char *o, int sw)    \
+{                                                                                             \
+    unsigned char st[6 * STAGE_ROW];                                                          \
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);               \
+    int32_t dx = s->dx, dy = s->dy, k, n = s->n, xl = x + (n - 1) * dx;                       \
+    if (C == 4 || ((x > xl ? x : xl) >> 16) <= sw - 3) {                                      \
+        STAGED_GATHER(C, 4)                                                                   \
+    } else {                                                                                  \
+        STAGED_GATHER(C, 3)                                                                   \
     }                                                                                         \
-    stage_lerp(A, B, Cc, D, FX, FY, o, C * n);                                                \
+    stage_lerp(st, st + STAGE_ROW, st + 2 * STAGE_ROW, st + 3 * STAGE_ROW, st + 4 * STAGE_ROW, \
+               st + 5 * STAGE_ROW, o, C * n);                                                 \
 }
 STAGED_N8(staged_rgb8, 3)
 STAGED_N8(staged_rgba8, 4)
