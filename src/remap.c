@@ -316,21 +316,42 @@ INTERIOR_N8(interior_rgba8, 4)
  * results lie in [0, 65280]. */
 #define STAGE_MAX (EPR_REMAP_MAX_SPAN * 4)
 
-static void stage_lerp(const unsigned char *restrict a, const unsigned char *restrict b,
-                       const unsigned char *restrict c, const unsigned char *restrict d,
-                       const unsigned char *restrict wx, const unsigned char *restrict wy,
-                       unsigned char *restrict o, int n)
+static uint16_t lerp_byte(unsigned a, unsigned b, unsigned c, unsigned d, uint16_t fx, uint16_t fy)
+{
+    uint16_t t = (uint16_t)((a << 8) + (uint16_t)(b - a) * fx);
+    uint16_t u = (uint16_t)((c << 8) + (uint16_t)(d - c) * fx);
+    uint16_t th = (uint16_t)(t >> 8), uh = (uint16_t)(u >> 8);
+    uint16_t tl = (uint16_t)(t & 255u), ul = (uint16_t)(u & 255u);
+    uint16_t hi = (uint16_t)((th << 8) + (uint16_t)(uh - th) * fy);
+    uint16_t lo = (uint16_t)((tl << 8) + (uint16_t)(ul - tl) * fy);
+    return (uint16_t)((uint16_t)(hi + (lo >> 8) + 128u) >> 8);
+}
+
+/* Exactly 16 bytes: one or two vector iterations, no remainder loop. */
+static void stage_lerp16(const unsigned char *restrict a, const unsigned char *restrict b,
+                         const unsigned char *restrict c, const unsigned char *restrict d,
+                         const unsigned char *restrict wx, const unsigned char *restrict wy,
+                         unsigned char *restrict o)
 {
     int i;
-    for (i = 0; i < n; i++) {
-        uint16_t fx = wx[i], fy = wy[i];
-        uint16_t t = (uint16_t)((a[i] << 8) + (uint16_t)(b[i] - a[i]) * fx);
-        uint16_t u = (uint16_t)((c[i] << 8) + (uint16_t)(d[i] - c[i]) * fx);
-        uint16_t th = (uint16_t)(t >> 8), uh = (uint16_t)(u >> 8);
-        uint16_t tl = (uint16_t)(t & 255u), ul = (uint16_t)(u & 255u);
-        uint16_t hi = (uint16_t)((th << 8) + (uint16_t)(uh - th) * fy);
-        uint16_t lo = (uint16_t)((tl << 8) + (uint16_t)(ul - tl) * fy);
-        o[i] = (unsigned char)((uint16_t)(hi + (lo >> 8) + 128u) >> 8);
+    for (i = 0; i < 16; i++) o[i] = (unsigned char)lerp_byte(a[i], b[i], c[i], d[i], wx[i], wy[i]);
+}
+
+/* n bytes in blocks of 16; the last block overlaps the one before (its
+ * bytes are recomputed to the same values), so no scalar tail. */
+static void stage_lerp(const unsigned char *a, const unsigned char *b, const unsigned char *c,
+                       const unsigned char *d, const unsigned char *wx, const unsigned char *wy,
+                       unsigned char *o, int n)
+{
+    int i;
+    if (n < 16) {
+        for (i = 0; i < n; i++) o[i] = (unsigned char)lerp_byte(a[i], b[i], c[i], d[i], wx[i], wy[i]);
+        return;
+    }
+    for (i = 0; i + 16 <= n; i += 16) stage_lerp16(a + i, b + i, c + i, d + i, wx + i, wy + i, o + i);
+    if (i < n) {
+        i = n - 16;
+        stage_lerp16(a + i, b + i, c + i, d + i, wx + i, wy + i, o + i);
     }
 }
 
