@@ -3,6 +3,7 @@
  * -> integer bilinear sampler over a table of source-row pointers, filled by
  * the frame, pull or push driver. */
 #include "epirect/remap.h"
+#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -138,14 +139,74 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
  * no contraction gives the same integers on every target.
  * ------------------------------------------------------------------------ */
 
+/* Compares and floors of the span generator on the IEEE-754 bit pattern
+ * when doubles are binary64 stored in the integer byte order: on cores
+ * without a double FPU each soft-float compare or conversion costs tens of
+ * instructions, these a few integer operations, with the same answers.
+ * -DEPR_REMAP_DBL_BITS=0 selects plain double code (same results). */
+#ifndef EPR_REMAP_DBL_BITS
+#if defined(__BYTE_ORDER__) && defined(__FLOAT_WORD_ORDER__) && __BYTE_ORDER__ == __FLOAT_WORD_ORDER__ && \
+    FLT_RADIX == 2 && DBL_MANT_DIG == 53 && DBL_MAX_EXP == 1024
+#define EPR_REMAP_DBL_BITS 1
+#else
+#define EPR_REMAP_DBL_BITS 0
+#endif
+#endif
+
+#if EPR_REMAP_DBL_BITS
+static uint64_t dbl_bits(double a)
+{
+    uint64_t b;
+    memcpy(&b, &a, sizeof b);
+    return b;
+}
+
+/* Order-preserving key: a < b iff key(a) < key(b) for finite a, b unless
+ * both are zeros (every compare below has a nonzero side). */
+static uint64_t dbl_key(double a)
+{
+    uint64_t b = dbl_bits(a);
+    return (b >> 63) ? ~b : b | 0x8000000000000000ull;
+}
+
+/* floor(t) for finite |t| < 2^31; *clear (if not NULL) is set when t is at
+ * least 2^-18 from every integer, tested exactly on the fraction bits. */
+static int32_t dbl_floor(double t, int *clear)
+{
+    uint64_t b = dbl_bits(t), m = (b & 0x000fffffffffffffull) | 0x0010000000000000ull, frac, one;
+    int ex = (int)((b >> 52) & 0x7ffu), sh = 1075 - ex;   /* |t| = m 2^-sh, sh >= 22 */
+    int64_t ip;
+    if (ex == 0) {                                       /* zero or subnormal */
+        m &= 0x000fffffffffffffull;
+        sh = 1074;
+    }
+    if (sh >= 64) {                                      /* |t| < 2^-11 */
+        if (clear) *clear = 0;
+        return (b >> 63) && m ? -1 : 0;
+    }
+    one = (uint64_t)1 << sh;
+    frac = m & (one - 1u);
+    if (clear) *clear = frac >= (one >> 18) && one - frac >= (one >> 18);
+    ip = (int64_t)(m >> sh);
+    return (int32_t)((b >> 63) ? -(ip + (frac != 0)) : ip);
+}
+#endif
+
+#if !EPR_REMAP_DBL_BITS
 static double clampd(double a, double lo, double hi) { return a < lo ? lo : a > hi ? hi : a; }
+#endif
 
 /* Row-constant parts of the projection of output row v. They are the very
  * products the full expression g[0] u + g[1] v + g[2] forms first, so the
  * results are bit-identical to evaluating it whole; precomputing them only
  * saves work (the span ends are soft-float on cores without a double FPU,
  * where they dominate the cost of a row). */
-typedef struct row_proj { double g1v, g4v, g7v, lo, hix, hiy; } row_proj;
+typedef struct row_proj {
+    double g1v, g4v, g7v, lo, hix, hiy;
+#if EPR_REMAP_DBL_BITS
+    uint64_t klo, khix, khiy;   /* dbl_key of the bounds */
+#endif
+} row_proj;
 
 static void row_proj_init(const epr_remap_plan *pl, double v, row_proj *r)
 {
@@ -156,6 +217,11 @@ static void row_proj_init(const epr_remap_plan *pl, double v, row_proj *r)
     r->lo = -(double)(SAFE - 1);
     r->hix = (double)(pl->p.src_width - 1 + SAFE - 1);
     r->hiy = (double)(pl->p.src_height - 1 + SAFE - 1);
+#if EPR_REMAP_DBL_BITS
+    r->klo = dbl_key(r->lo);
+    r->khix = dbl_key(r->hix);
+    r->khiy = dbl_key(r->hiy);
+#endif
 }
 
 static void project(const epr_remap_plan *pl, const row_proj *r, double u, double *x, double *y)
@@ -163,18 +229,29 @@ static void project(const epr_remap_plan *pl, const row_proj *r, double u, doubl
     const double *g = pl->g;
     double w = g[6] * u + r->g7v + g[8];
     double iw = 1.0 / w;
-    *x = clampd((g[0] * u + r->g1v + g[2]) * iw, r->lo, r->hix);
-    *y = clampd((g[3] * u + r->g4v + g[5]) * iw, r->lo, r->hiy);
+    double xx = (g[0] * u + r->g1v + g[2]) * iw, yy = (g[3] * u + r->g4v + g[5]) * iw;
+#if EPR_REMAP_DBL_BITS
+    uint64_t kx = dbl_key(xx), ky = dbl_key(yy);
+    *x = kx < r->klo ? r->lo : kx > r->khix ? r->hix : xx;
+    *y = ky < r->klo ? r->lo : ky > r->khiy ? r->hiy : yy;
+#else
+    *x = clampd(xx, r->lo, r->hix);
+    *y = clampd(yy, r->lo, r->hiy);
+#endif
 }
 
 /* floor(a * 65536 + 0.5) for |a| < 2^15 (clamped positions and their
- * steps): truncation toward zero, then one compare for negatives. The same
- * integer as floor(), and much cheaper in soft-float. */
+ * steps). */
 static int32_t to_fix16(double a)
 {
     double t = a * 65536.0 + 0.5;
+#if EPR_REMAP_DBL_BITS
+    return dbl_floor(t, NULL);
+#else
+    /* truncation toward zero, one compare for negatives: cheaper than floor() */
     int32_t i = (int32_t)t;
     return (double)i > t ? i - 1 : i;
+#endif
 }
 
 /* to_fix16(d / len) without the divide when len == n (all but a row's last
@@ -187,11 +264,18 @@ static int32_t to_fix16(double a)
 static int32_t step_fix16(double d, int len, int n, double inv65)
 {
     if (len == n) {
-        double t = d * inv65 + 0.5, f;
+        double t = d * inv65 + 0.5;
+#if EPR_REMAP_DBL_BITS
+        int clear;
+        int32_t i = dbl_floor(t, &clear);
+        if (clear) return i;
+#else
+        double f;
         int32_t i = (int32_t)t;
         if ((double)i > t) i--;
         f = t - (double)i;
         if (f >= 0x1p-18 && f <= 1.0 - 0x1p-18) return i;
+#endif
     }
     return to_fix16(d / (double)len);
 }
