@@ -22,5 +22,9 @@ test('selftest_exit_status', selftest_fail_elf, should_fail : true, timeout : 60
 
 # Remap instructions per output pixel (a benchmark, not a test: it needs
 # qemu's -icount, see tools/bench/m4_instructions.sh).
-executable('remap_bench', 'remap_bench.c', 'startup.c', link_args : target_link_args,
-  link_depends : target_ld, dependencies : epirect_dep, name_suffix : 'elf')
+foreach sz : [[320, 240], [640, 480]]
+  executable('remap_bench_@0@x@1@'.format(sz[0], sz[1]), 'remap_bench.c', 'startup.c',
+    c_args : ['-DBW=@0@'.format(sz[0]), '-DBH=@0@'.format(sz[1])],
+    link_args : target_link_args, link_depends : target_ld, dependencies : epirect_dep,
+    name_suffix : 'elf')
+endforeach

@@ -8,7 +8,8 @@
  * per iteration), and the cost of an empty measurement (the two SysTick
  * reads) is subtracted from every figure.
  *
- * Per format (gray8, rgb8, rgba8, gray16) at WxH = 320x240, under the bench
+ * Per format (gray8, rgb8, rgba8, gray16) at WxH (BW x BH, 320x240 unless
+ * defined; the build makes 320x240 and 640x480), under the bench
  * homography of `epirect bench` (3 deg about the axis (0.8, 0.6, 0.2)
  * through the optical centre, f = 1.2 w), constant border: instructions of
  * epr_remap_plan_init, of one whole frame (epr_remap_frame) and of one frame
