@@ -139,13 +139,17 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
  * no contraction gives the same integers on every target.
  * ------------------------------------------------------------------------ */
 
-/* Compares and floors of the span generator on the IEEE-754 bit pattern
- * when doubles are binary64 stored in the integer byte order: on cores
- * without a double FPU each soft-float compare or conversion costs tens of
- * instructions, these a few integer operations, with the same answers.
- * -DEPR_REMAP_DBL_BITS=0 selects plain double code (same results). */
+/* Compares and floors of the span generator on the IEEE-754 bit pattern,
+ * for cores that do doubles in software (Cortex-M4F: single-precision FPU
+ * only), where each soft-float add, multiply, compare or conversion costs
+ * tens of instructions and these integer versions a few, with the same
+ * answers. Needs binary64 doubles stored in the integer byte order. Cores
+ * with a double FPU keep the plain code (faster there). -DEPR_REMAP_DBL_BITS
+ * =0 or 1 overrides. */
 #ifndef EPR_REMAP_DBL_BITS
-#if defined(__BYTE_ORDER__) && defined(__FLOAT_WORD_ORDER__) && __BYTE_ORDER__ == __FLOAT_WORD_ORDER__ && \
+#if ((defined(__arm__) && (!defined(__ARM_FP) || !(__ARM_FP & 8))) || \
+     (defined(__riscv) && (!defined(__riscv_flen) || __riscv_flen < 64))) && \
+    defined(__BYTE_ORDER__) && defined(__FLOAT_WORD_ORDER__) && __BYTE_ORDER__ == __FLOAT_WORD_ORDER__ && \
     FLT_RADIX == 2 && DBL_MANT_DIG == 53 && DBL_MAX_EXP == 1024
 #define EPR_REMAP_DBL_BITS 1
 #else
@@ -169,26 +173,41 @@ static uint64_t dbl_key(double a)
     return (b >> 63) ? ~b : b | 0x8000000000000000ull;
 }
 
-/* floor(t) for finite |t| < 2^31; *clear (if not NULL) is set when t is at
- * least 2^-18 from every integer, tested exactly on the fraction bits. */
-static int32_t dbl_floor(double t, int *clear)
+/* floor(fl(a 2^k + 0.5)) for finite a with |a 2^k| < 2^31, k = 0 or 16
+ * (a 2^16 is exact in double: only the exponent moves), without the
+ * soft-float multiply and add: the exact sum in units of the last place of
+ * a 2^k, rounded to 53 significant bits as the add rounds (nearest, ties to
+ * even), then floored. *clear (if not NULL) is set when that rounded sum is
+ * at least 2^-18 from every integer, tested exactly on its fraction bits. */
+static int32_t dbl_floor_half(double a, int k, int *clear)
 {
-    uint64_t b = dbl_bits(t), m = (b & 0x000fffffffffffffull) | 0x0010000000000000ull, frac, one;
-    int ex = (int)((b >> 52) & 0x7ffu), sh = 1075 - ex;   /* |t| = m 2^-sh, sh >= 22 */
-    int64_t ip;
-    if (ex == 0) {                                       /* zero or subnormal */
-        m &= 0x000fffffffffffffull;
-        sh = 1074;
+    uint64_t b = dbl_bits(a), m, u, one, frac;
+    int ex = (int)((b >> 52) & 0x7ffu), sh = 1075 - ex - k, drop = 0;
+    int64_t sum, ip;
+    if (ex == 0 || sh >= 64) {       /* |a 2^k| < 2^-11: the sum rounds to within 2^-11 of 0.5 */
+        if (clear) *clear = 1;
+        return 0;
     }
-    if (sh >= 64) {                                      /* |t| < 2^-11 */
+    /* |a 2^k| = m 2^-sh, 22 <= sh <= 63 */
+    m = (b & 0x000fffffffffffffull) | 0x0010000000000000ull;
+    sum = (int64_t)((uint64_t)1 << (sh - 1)) + ((b >> 63) ? -(int64_t)m : (int64_t)m);
+    if (sum == 0) {                  /* exactly zero */
         if (clear) *clear = 0;
-        return (b >> 63) && m ? -1 : 0;
+        return 0;
+    }
+    u = sum < 0 ? (uint64_t)-sum : (uint64_t)sum;   /* < 2^63 */
+    while (u >> (53 + drop)) drop++;
+    if (drop) {
+        uint64_t half = (uint64_t)1 << (drop - 1), rem = u & ((half << 1) - 1u);
+        u >>= drop;
+        if (rem > half || (rem == half && (u & 1u))) u++;
+        u <<= drop;
     }
     one = (uint64_t)1 << sh;
-    frac = m & (one - 1u);
+    frac = u & (one - 1u);
     if (clear) *clear = frac >= (one >> 18) && one - frac >= (one >> 18);
-    ip = (int64_t)(m >> sh);
-    return (int32_t)((b >> 63) ? -(ip + (frac != 0)) : ip);
+    ip = (int64_t)(u >> sh);
+    return (int32_t)(sum < 0 ? -(ip + (frac != 0)) : ip);
 }
 #endif
 
@@ -244,10 +263,10 @@ static void project(const epr_remap_plan *pl, const row_proj *r, double u, doubl
  * steps). */
 static int32_t to_fix16(double a)
 {
-    double t = a * 65536.0 + 0.5;
 #if EPR_REMAP_DBL_BITS
-    return dbl_floor(t, NULL);
+    return dbl_floor_half(a, 16, NULL);
 #else
+    double t = a * 65536.0 + 0.5;
     /* truncation toward zero, one compare for negatives: cheaper than floor() */
     int32_t i = (int32_t)t;
     return (double)i > t ? i - 1 : i;
@@ -264,13 +283,12 @@ static int32_t to_fix16(double a)
 static int32_t step_fix16(double d, int len, int n, double inv65)
 {
     if (len == n) {
-        double t = d * inv65 + 0.5;
 #if EPR_REMAP_DBL_BITS
         int clear;
-        int32_t i = dbl_floor(t, &clear);
+        int32_t i = dbl_floor_half(d * inv65, 0, &clear);
         if (clear) return i;
 #else
-        double f;
+        double t = d * inv65 + 0.5, f;
         int32_t i = (int32_t)t;
         if ((double)i > t) i--;
         f = t - (double)i;
