@@ -150,7 +150,7 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
 #if ((defined(__arm__) && (!defined(__ARM_FP) || !(__ARM_FP & 8))) || \
      (defined(__riscv) && (!defined(__riscv_flen) || __riscv_flen < 64))) && \
     defined(__BYTE_ORDER__) && defined(__FLOAT_WORD_ORDER__) && __BYTE_ORDER__ == __FLOAT_WORD_ORDER__ && \
-    FLT_RADIX == 2 && DBL_MANT_DIG == 53 && DBL_MAX_EXP == 1024
+    FLT_RADIX == 2 && DBL_MANT_DIG == 53 && DBL_MAX_EXP == 1024 && FLT_MANT_DIG == 24 && FLT_MAX_EXP == 128
 #define EPR_REMAP_DBL_BITS 1
 #else
 #define EPR_REMAP_DBL_BITS 0
@@ -209,6 +209,78 @@ static int32_t dbl_floor_half(double a, int k, int *clear)
     ip = (int64_t)(u >> sh);
     return (int32_t)(sum < 0 ? -(ip + (frac != 0)) : ip);
 }
+
+/* x / 2^k rounded toward minus infinity (>> of a negative value is
+ * implementation-defined in C). */
+static int64_t floor_shift(int64_t x, int k)
+{
+    return x >= 0 ? (int64_t)((uint64_t)x >> k) : -(int64_t)(((uint64_t)-x + (((uint64_t)1 << k) - 1u)) >> k);
+}
+
+/* a b as a 128-bit (hi, lo) pair from 32-bit halves. */
+static void mul_64x64(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
+{
+    uint64_t a0 = (uint32_t)a, a1 = a >> 32, b0 = (uint32_t)b, b1 = b >> 32;
+    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0, p11 = a1 * b1;
+    uint64_t mid = (p00 >> 32) + (uint32_t)p01 + (uint32_t)p10;
+    *lo = (mid << 32) | (uint32_t)p00;
+    *hi = p11 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+}
+
+/* e = 2^116 - q mm as a signed 128-bit (hi, lo) pair (|e| < 2^127). */
+static void recip_residual(uint64_t q, uint64_t mm, uint64_t *hi, uint64_t *lo)
+{
+    uint64_t ph, pl;
+    mul_64x64(q, mm, &ph, &pl);
+    *lo = 0u - pl;
+    *hi = ((uint64_t)1 << 52) - ph - (pl != 0u);
+}
+
+/* 2^116 / mm rounded to nearest, for mm in (2^63, 2^64) not a power of two:
+ * the 53-bit significand of a correctly rounded reciprocal. A float divide
+ * gives 22 bits (|q0 - Q| < 2^30.2), two Newton steps on the exact residual
+ * bring it within 2 (step 1: < 2^8.4 quadratic + 4 truncation; step 2:
+ * < 2), and the exact residual then fixes floor(Q) and the rounding
+ * (no ties: 2^117 = (2q + 1) mm has no solution). */
+static uint64_t recip_round(uint64_t mm)
+{
+    uint32_t d = (uint32_t)(mm >> 32), fb;
+    float yf = 1.0f / (float)d;
+    uint64_t q, eh, el;
+    memcpy(&fb, &yf, sizeof fb);
+    /* yf = F 2^(E - 150), q0 = yf 2^84 = F 2^(E - 66), E in {95, 96} */
+    q = (uint64_t)((fb & 0x7fffffu) | 0x800000u) << (((fb >> 23) & 0xffu) - 66u);
+    recip_residual(q, mm, &eh, &el);           /* |e| < 2^94.2 */
+    q += (uint64_t)floor_shift((int64_t)eh * (int64_t)(q >> 21), 31);
+    recip_residual(q, mm, &eh, &el);           /* |e| < 2^73 */
+    q += (uint64_t)floor_shift((int64_t)((eh << 20) | (el >> 44)) * (int64_t)(q >> 21), 51);
+    recip_residual(q, mm, &eh, &el);
+    while ((int64_t)eh < 0) {                  /* q > Q */
+        q--;
+        el += mm;
+        eh += (el < mm);
+    }
+    while (eh != 0 || el >= mm) {              /* q + 1 <= Q */
+        q++;
+        eh -= (el < mm);
+        el -= mm;
+    }
+    return el > (mm >> 1) ? q + 1u : q;        /* 0 <= e < mm: round */
+}
+
+/* 1 / w for a positive normal w, correctly rounded (the same double as the
+ * division) from integers; outside [2^-1022, 2^1021] it divides. */
+static double dbl_recip(double w)
+{
+    uint64_t b = dbl_bits(w), m = (b & 0x000fffffffffffffull) | 0x0010000000000000ull, r;
+    unsigned ew = (unsigned)((b >> 52) & 0x7ffu);
+    double out;
+    if ((b >> 63) || ew == 0u || ew > 2044u) return 1.0 / w;
+    if (m == 0x0010000000000000ull) r = (uint64_t)(2046u - ew) << 52;   /* a power of two */
+    else r = ((uint64_t)(2045u - ew) << 52) | (recip_round(m << 11) - 0x0010000000000000ull);
+    memcpy(&out, &r, sizeof out);
+    return out;
+}
 #endif
 
 #if !EPR_REMAP_DBL_BITS
@@ -247,7 +319,11 @@ static void project(const epr_remap_plan *pl, const row_proj *r, double u, doubl
 {
     const double *g = pl->g;
     double w = g[6] * u + r->g7v + g[8];
+#if EPR_REMAP_DBL_BITS
+    double iw = dbl_recip(w);
+#else
     double iw = 1.0 / w;
+#endif
     double xx = (g[0] * u + r->g1v + g[2]) * iw, yy = (g[3] * u + r->g4v + g[5]) * iw;
 #if EPR_REMAP_DBL_BITS
     uint64_t kx = dbl_key(xx), ky = dbl_key(yy);

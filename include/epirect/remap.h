@@ -34,7 +34,7 @@
  *
  * Cost: the span ends are evaluated in double, so on cores without a
  * double FPU (Cortex-M4F) they are soft-float and dominate: at 320x240
- * (spans of 11-12 px) about 195 instructions per output pixel for gray8,
+ * (spans of 11-12 px) about 165 instructions per output pixel for gray8,
  * of which the integer sampler is about 20 (rgba8: about 70). N grows with
  * the focal length in pixels (28 px at 1920x1080), so the span share per
  * pixel falls with frame size. Figures: tools/bench/m4_instructions.sh.
