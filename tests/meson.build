@@ -36,6 +36,23 @@ if cmocka_dep.found()
       test(t, exe, timeout : 300)
     endif
   endforeach
+
+  # The remap's code paths for cores without a double FPU or vector unit
+  # (Cortex-M4: scalar sampler, integer versions of the soft-float span
+  # operations) compiled on the host too, so the unit tests, the golden
+  # CRCs and the sanitizers see them, not only the qemu self-test.
+  if fs.exists('test_remap.c')
+    m4paths_lib = static_library('epirect_m4paths', epr_sources,
+      include_directories : inc, dependencies : m_dep,
+      c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_DBL_BITS=1'])
+    m4paths_src = ['test_remap.c', testutil]
+    if fs.exists('kat_remap.c') and not fs.read('test_remap.c').contains('#include "kat_remap.c"')
+      m4paths_src += 'kat_remap.c'
+    endif
+    test('remap_m4paths', executable('test_remap_m4paths', m4paths_src,
+      include_directories : inc, link_with : m4paths_lib,
+      dependencies : [cmocka_dep, m_dep]), timeout : 300)
+  endif
 endif
 
 if cross_build
