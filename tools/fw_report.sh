@@ -23,7 +23,7 @@ if [ ! -f "$lib" ]; then
     echo "  meson setup $build --cross-file tools/cross/cortex-m4.ini && ninja -C $build" >&2
     exit 1
 fi
-if ! arm-none-eabi-readelf -h "$lib" 2>/dev/null | grep -q "Machine:.*ARM"; then
+if ! arm-none-eabi-readelf -h "$lib" 2>/dev/null | grep "Machine:.*ARM" >/dev/null; then
     echo "fw_report: $lib is not an ARM library (not a cross build?)" >&2
     exit 1
 fi
