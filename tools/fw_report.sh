@@ -164,6 +164,12 @@ if indirect:
 if recursive:
     print("fw_report: recursion (chain figures are a lower bound): "
           + ", ".join(sorted(r.rsplit(":", 1)[-1] for r in recursive)))
+# The per-frame path of firmware that only warps (plan once, push rows).
+remap = [(c, t) for c, t in ranked if t.rsplit(":", 1)[-1].startswith("epr_remap_")]
+if remap:
+    (total, path), t = remap[0]
+    print(f"fw_report: remap worst stack {total} bytes, from {t.rsplit(':', 1)[-1]} (" +
+          " -> ".join(p.rsplit(":", 1)[-1] for p in path) + ")")
 if ranked:
     (total, path), t = ranked[0]
     print(f"fw_report: worst stack {total} bytes, from {t.rsplit(':', 1)[-1]}")
