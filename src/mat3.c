@@ -55,28 +55,42 @@ static void adj3(const double *a, double *o)
     o[8] = a[0] * a[4] - a[1] * a[3];
 }
 
-/* max(prod_i |row_i|, prod_j |col_j|) of a matrix scaled to max |a| < 1. */
-static double hadamard_bound(const double *a)
+/* Scale row i of a by 2^-r[i] (stride 3, step 1) or column i (stride 1,
+ * step 3) so its largest entry lies in [0.5, 1). Exact (powers of two). 0 if
+ * a row/column is zero. */
+static int scale_lines(const double *a, int stride, int step, double *o, int *r)
 {
-    double pr = 1.0, pc = 1.0;
-    int i;
+    int i, j;
     for (i = 0; i < 3; i++) {
-        pr *= sqrt(a[3 * i] * a[3 * i] + a[3 * i + 1] * a[3 * i + 1] + a[3 * i + 2] * a[3 * i + 2]);
-        pc *= sqrt(a[i] * a[i] + a[3 + i] * a[3 + i] + a[6 + i] * a[6 + i]);
+        double mx = 0.0;
+        for (j = 0; j < 3; j++)
+            if (fabs(a[stride * i + step * j]) > mx) mx = fabs(a[stride * i + step * j]);
+        if (mx == 0.0) return 0;
+        (void)frexp(mx, &r[i]);
+        for (j = 0; j < 3; j++) o[stride * i + step * j] = ldexp(a[stride * i + step * j], -r[i]);
     }
-    return pr > pc ? pr : pc;
+    return 1;
 }
 
-/* Scale a by 2^-e so that max |a_s| lies in [0.5, 1); returns e through *e.
- * Returns 0 for the zero matrix (a_s then untouched). Exact: powers of two. */
-static int scale_to_unit(const double *a, double *a_s, int *e)
+/* Relative regularity test |det a| > k_sing_rel * max(prod of row norms,
+ * prod of column norms), evaluated as two tests on copies with unit-scaled
+ * rows (for the row bound) and columns (for the column bound): scaling a line
+ * by 2^-r scales det and that bound alike, so each test is exactly the
+ * unscaled one, but neither det nor the bound can underflow (diag(1, 1e-170,
+ * 1e-170) is regular). Returns 1 if regular; rs (row-scaled a), r[] (row
+ * exponents) and *d = det(rs) are then set for the caller. */
+static int regular(const double *a, double *rs, int *r, double *d)
 {
-    int i;
-    double mx = max_abs(a, 9);
-    if (mx == 0.0) return 0;
-    (void)frexp(mx, e);
-    for (i = 0; i < 9; i++) a_s[i] = ldexp(a[i], -*e);
-    return 1;
+    double cs[9], pr = 1.0, pc = 1.0, dc;
+    int c[3], i;
+    if (!scale_lines(a, 3, 1, rs, r) || !scale_lines(a, 1, 3, cs, c)) return 0;
+    for (i = 0; i < 3; i++) {
+        pr *= sqrt(rs[3 * i] * rs[3 * i] + rs[3 * i + 1] * rs[3 * i + 1] + rs[3 * i + 2] * rs[3 * i + 2]);
+        pc *= sqrt(cs[i] * cs[i] + cs[3 + i] * cs[3 + i] + cs[6 + i] * cs[6 + i]);
+    }
+    *d = det3(rs);
+    dc = det3(cs);
+    return fabs(*d) > k_sing_rel * pr && fabs(dc) > k_sing_rel * pc;
 }
 
 epr_status epr_mat3_identity(epr_mat3 *out)
@@ -140,15 +154,14 @@ epr_status epr_mat3_adjugate(const epr_mat3 *a, epr_mat3 *out)
 epr_status epr_mat3_inverse(const epr_mat3 *a, epr_mat3 *out)
 {
     double s[9], t[9], d;
-    int i, e;
+    int i, r[3];
     if (!a || !out) return EPR_ERR_NULL;
     if (!all_finite(a->m, 9)) return EPR_ERR_NOT_FINITE;
-    if (!scale_to_unit(a->m, s, &e)) return EPR_ERR_SINGULAR;
-    /* a = 2^e s, so a^-1 = 2^-e s^-1 and the relative test is scale-free. */
-    d = det3(s);
-    if (fabs(d) <= k_sing_rel * hadamard_bound(s)) return EPR_ERR_SINGULAR;
+    if (!regular(a->m, s, r, &d)) return EPR_ERR_SINGULAR;
+    /* a = diag(2^r) s, so a^-1 = s^-1 diag(2^-r): column j of s^-1 takes
+     * 2^-r[j]. |det s| > 1e-12 * pr >= 1.25e-13 here, so s^-1 is finite. */
     adj3(s, t);
-    for (i = 0; i < 9; i++) t[i] = ldexp(t[i] / d, -e);
+    for (i = 0; i < 9; i++) t[i] = ldexp(t[i] / d, -r[i % 3]);
     if (!all_finite(t, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < 9; i++) out->m[i] = t[i];
     return EPR_OK;
@@ -212,16 +225,19 @@ epr_status epr_mat3_scale(const epr_mat3 *a, double s, epr_mat3 *out)
 
 epr_status epr_mat3_normalize_det(const epr_mat3 *a, epr_mat3 *out)
 {
-    double s[9], d, c;
-    int i, e;
+    double s[9], t[9], d, c;
+    int i, r[3], E, q;
     if (!a || !out) return EPR_ERR_NULL;
     if (!all_finite(a->m, 9)) return EPR_ERR_NOT_FINITE;
-    if (!scale_to_unit(a->m, s, &e)) return EPR_ERR_SINGULAR;
-    /* a / cbrt(det a) == s / cbrt(det s): the power-of-two scale cancels. */
-    d = det3(s);
-    if (fabs(d) <= k_sing_rel * hadamard_bound(s)) return EPR_ERR_SINGULAR;
-    c = cbrt(d);
-    for (i = 0; i < 9; i++) out->m[i] = s[i] / c;
+    if (!regular(a->m, s, r, &d)) return EPR_ERR_SINGULAR;
+    /* det a = d 2^E with E = r0 + r1 + r2 = 3q + (E - 3q), 0 <= E - 3q < 3:
+     * cbrt(det a) = cbrt(d 2^(E-3q)) 2^q, computed without under/overflow. */
+    E = r[0] + r[1] + r[2];
+    q = E >= 0 ? E / 3 : -((-E + 2) / 3);
+    c = cbrt(ldexp(d, E - 3 * q));
+    for (i = 0; i < 9; i++) t[i] = ldexp(s[i] / c, r[i / 3] - q);   /* a_ij = s_ij 2^r_i */
+    if (!all_finite(t, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < 9; i++) out->m[i] = t[i];
     return EPR_OK;
 }
 

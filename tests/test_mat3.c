@@ -643,6 +643,49 @@ static void test_overflow_reported(void **state)
     assert_true(fabs(w.v[0] - 1.0 / sqrt(3.0)) <= 1e-15);
 }
 
+/* The relative singularity test must not be fooled by underflow: with
+ * entries of 1e-170 both det (1e-340) and the Hadamard bound underflow to 0
+ * in a direct evaluation, yet the matrix is regular (each row and column
+ * has one entry) and its inverse finite. */
+static void test_singular_underflow(void **state)
+{
+    epr_mat3 d = {{1, 0, 0, 0, 1e-170, 0, 0, 0, 1e-170}}, o, p, n;
+    epr_mat3 m = {{1, 0, 0, 1e-170, 1e-170, 3e-170, 2e-170, 1e-170, 1e-170}};
+    double det;
+    (void)state;
+    assert_int_equal(epr_mat3_inverse(&d, &o), EPR_OK);
+    assert_true(o.m[0] == 1.0 && fabs(o.m[4] - 1e170) <= 1e155 && fabs(o.m[8] - 1e170) <= 1e155);
+    assert_true(o.m[1] == 0 && o.m[2] == 0 && o.m[3] == 0 && o.m[5] == 0 && o.m[6] == 0 && o.m[7] == 0);
+    /* normalize_det: det(d) = 1e-340, cbrt = 1e-113.33; the result has det 1. */
+    assert_int_equal(epr_mat3_normalize_det(&d, &n), EPR_OK);
+    assert_true(fabs(n.m[0] * n.m[4] * n.m[8] - 1.0) <= 1e-14);
+    assert_true(fabs(n.m[4] / n.m[0] - 1e-170) <= 1e-184);
+    /* A non-diagonal one (det = 1 * (1e-340 - 3e-340) = -2e-340; rows and
+     * columns each of one scale, so regular): m m^-1 = I (entries of m^-1
+     * reach 1.5e170, the products are O(1)). */
+    assert_int_equal(epr_mat3_inverse(&m, &o), EPR_OK);
+    assert_int_equal(epr_mat3_mul(&m, &o, &p), EPR_OK);
+    {
+        epr_mat3 id;
+        epr_mat3_identity(&id);
+        assert_true(tu_mat3_maxdiff(&p, &id) <= 1e-14);
+    }
+    assert_int_equal(epr_mat3_normalize_det(&m, &n), EPR_OK);
+    assert_int_equal(epr_mat3_det(&n, &det), EPR_OK);
+    assert_true(fabs(det - 1.0) <= 1e-13);
+    /* Still singular when it is: rank 2 at that scale. */
+    m.m[6] = 1e-170;     /* rows 2 and 3 equal */
+    m.m[7] = 1e-170;
+    m.m[8] = 3e-170;
+    assert_int_equal(epr_mat3_inverse(&m, &o), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_mat3_normalize_det(&m, &o), EPR_ERR_SINGULAR);
+    /* And an inverse that overflows is reported, not returned. */
+    {
+        epr_mat3 t = {{1, 0, 0, 0, 1e-310, 0, 0, 0, 1}};
+        assert_int_equal(epr_mat3_inverse(&t, &o), EPR_ERR_NOT_FINITE);
+    }
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -672,6 +715,7 @@ int main(void)
         cmocka_unit_test(test_null),
         cmocka_unit_test(test_not_finite),
         cmocka_unit_test(test_overflow_reported),
+        cmocka_unit_test(test_singular_underflow),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -32,7 +32,10 @@ epr_status epr_mat3_adjugate(const epr_mat3 *a, epr_mat3 *out);
 /* out = a^-1. EPR_ERR_SINGULAR when |det a| <= 1e-12 * max(prod of row norms,
  * prod of column norms) (Hadamard's bounds on |det a|), so homographies
  * whose entries span many decades (K R K^-1 in pixels) are not singular;
- * i.e. the test is relative to the matrix scale (out untouched then). */
+ * i.e. the test is relative to the matrix scale (out untouched then). It is
+ * evaluated with rows (resp. columns) rescaled by powers of two, so it does
+ * not underflow: diag(1, 1e-170, 1e-170) is regular. EPR_ERR_NOT_FINITE if
+ * the inverse overflows (e.g. diag(1, 1e-310, 1)). */
 epr_status epr_mat3_inverse(const epr_mat3 *a, epr_mat3 *out);
 /* out = [v]_x, the matrix with [v]_x w = v x w. */
 epr_status epr_mat3_cross_matrix(const epr_vec3 *v, epr_mat3 *out);
@@ -45,7 +48,9 @@ epr_status epr_mat3_apply_point(const epr_mat3 *a, double x, double y, double *u
 /* out = s a */
 epr_status epr_mat3_scale(const epr_mat3 *a, double s, epr_mat3 *out);
 /* Property 2 of the paper: out = a / cbrt(det a), so det(out) = 1.
- * EPR_ERR_SINGULAR for a singular a (relative test as epr_mat3_inverse). */
+ * EPR_ERR_SINGULAR for a singular a (relative test as epr_mat3_inverse;
+ * det a itself may be far below DBL_MIN), EPR_ERR_NOT_FINITE if out
+ * overflows. */
 epr_status epr_mat3_normalize_det(const epr_mat3 *a, epr_mat3 *out);
 /* *norm = Frobenius norm of a. */
 epr_status epr_mat3_frobenius(const epr_mat3 *a, double *norm);
