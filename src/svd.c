@@ -11,6 +11,7 @@
 #include <limits.h>
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
 
 /* Beyond this |zeta|, zeta^2 would overflow; tan(theta) ~ 1/(2 zeta) there. */
 static const double k_big_zeta = 1e150;
@@ -28,6 +29,16 @@ static int all_finite(const double *x, size_t n)
     for (i = 0; i < n; i++)
         if (!isfinite(x[i])) return 0;
     return 1;
+}
+
+/* 1 if the arrays x[nx] and y[ny] share a byte. Comparing pointers into
+ * different objects is undefined in C, so the addresses are compared as
+ * uintptr_t: implementation-defined, but on every flat-address target
+ * (all we build for) exactly the overlap test. */
+static int overlap(const double *x, size_t nx, const double *y, size_t ny)
+{
+    uintptr_t a = (uintptr_t)x, b = (uintptr_t)y;
+    return a < b + ny * sizeof(double) && b < a + nx * sizeof(double);
 }
 
 /* Power-of-two exponent e with max |x| * 2^-e in [0.5, 1); 0 for all zeros. */
@@ -110,6 +121,8 @@ epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
     if (max_sweeps < 0) return EPR_ERR_ARG;
     M = (size_t)m;
     N = (size_t)n;
+    if (overlap(a, M * N, s, N) || overlap(a, M * N, v, N * N) || overlap(s, N, v, N * N))
+        return EPR_ERR_ARG;
     if (!all_finite(a, M * N)) return EPR_ERR_NOT_FINITE;
     cap = max_sweeps ? max_sweeps : EPR_SVD_MAX_SWEEPS;
 
@@ -201,6 +214,8 @@ epr_status epr_eig_sym(double *a, int n, double *w, double *v,
     if (n < 1 || n > EPR_SVD_MAX_COLS) return EPR_ERR_SIZE;
     if (max_sweeps < 0) return EPR_ERR_ARG;
     N = (size_t)n;
+    if (overlap(a, N * N, w, N) || overlap(a, N * N, v, N * N) || overlap(w, N, v, N * N))
+        return EPR_ERR_ARG;
     /* Only the upper triangle is part of the input. */
     for (i = 0; i < N; i++)
         for (j = i; j < N; j++)

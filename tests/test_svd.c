@@ -544,6 +544,35 @@ static void test_eig_validation(void **state)
     assert_int_equal(sweeps, 1);
 }
 
+/* Overlapping a / s / v (or a / w / v) is refused with EPR_ERR_ARG before a
+ * is touched; adjacent (non-overlapping) slices of one array are fine. */
+static void test_overlap_rejected(void **state)
+{
+    double buf[9 + 3 + 9], a0[9] = {4, 1, 0, 1, 3, 1, 0, 1, 2}, copy[9];
+    double s[3], v[9];
+    int i;
+    (void)state;
+    for (i = 0; i < 9; i++) buf[i] = a0[i];
+    memcpy(copy, buf, sizeof copy);
+    /* s == a, s inside a, v overlapping a's tail, v overlapping s. */
+    assert_int_equal(epr_svd_jacobi(buf, 3, 3, buf, v, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_jacobi(buf, 3, 3, buf + 4, v, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_jacobi(buf, 3, 3, s, buf + 8, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_jacobi(buf, 3, 3, buf + 9, buf + 11, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_jacobi(buf, 3, 3, s, s, 0, NULL), EPR_ERR_ARG);
+    assert_memory_equal(buf, copy, sizeof copy);
+    assert_int_equal(epr_eig_sym(buf, 3, buf, v, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_eig_sym(buf, 3, s, buf + 1, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_eig_sym(buf, 3, buf + 9, buf + 11, 0, NULL), EPR_ERR_ARG);
+    assert_memory_equal(buf, copy, sizeof copy);
+    /* Adjacent slices of one buffer: a = buf[0..8], s = buf[9..11], v = buf[12..20]. */
+    assert_int_equal(epr_svd_jacobi(buf, 3, 3, buf + 9, buf + 12, 0, NULL), EPR_OK);
+    assert_true(buf[9] >= buf[10] && buf[10] >= buf[11] && buf[11] > 0.0);
+    memcpy(buf, a0, sizeof a0);
+    assert_int_equal(epr_eig_sym(buf, 3, buf + 9, buf + 12, 0, NULL), EPR_OK);
+    assert_true(buf[9] <= buf[10] && buf[10] <= buf[11] && buf[9] > 0.0);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -575,6 +604,7 @@ int main(void)
         cmocka_unit_test(test_eig_special),
         cmocka_unit_test(test_eig_matches_svd),
         cmocka_unit_test(test_eig_validation),
+        cmocka_unit_test(test_overlap_rejected),
         cmocka_unit_test(test_kat),
         cmocka_unit_test(test_report_figures),
     };

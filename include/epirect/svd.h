@@ -28,9 +28,11 @@ extern "C" {
  * |a_p . a_q| <= max(1e-15, sqrt(m) DBL_EPSILON) |a_p| |a_q|. The input is
  * first scaled by a power of two (exact), so any finite scale works; singular
  * values below 1e-140 times the largest |a_ij| are returned as 0 (their U
- * columns completed). a, s and v must not overlap.
+ * columns completed). a (m*n), s (n) and v (n*n) must not overlap: checked,
+ * EPR_ERR_ARG (the check compares addresses as uintptr_t, which C leaves
+ * implementation-defined; exact on flat-address targets).
  * Status: EPR_ERR_NULL; EPR_ERR_SIZE (n < 1, n > 9, m < n, m*n > INT_MAX);
- * EPR_ERR_ARG (max_sweeps < 0); EPR_ERR_NOT_FINITE (NaN/Inf in a, or a
+ * EPR_ERR_ARG (max_sweeps < 0, overlap); EPR_ERR_NOT_FINITE (NaN/Inf in a, or a
  * singular value overflows); EPR_ERR_NO_CONVERGENCE. a is untouched when an
  * argument is rejected. */
 epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
@@ -43,7 +45,8 @@ epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
  * Same sweep cap, status codes and power-of-two prescaling as epr_svd_jacobi
  * (NaN/Inf is checked in the upper triangle only). a_pq counts as zero when
  * |a_pq| <= n DBL_EPSILON sqrt(|a_pp| |a_qq|) or |a_pq| <= DBL_EPSILON^2 ||A||_F.
- * a, w and v must not overlap. */
+ * a (n*n), w (n) and v (n*n) must not overlap (checked as in
+ * epr_svd_jacobi: EPR_ERR_ARG, a untouched). */
 epr_status epr_eig_sym(double *a, int n, double *w, double *v,
                        int max_sweeps, int *sweeps);
 
