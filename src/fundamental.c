@@ -622,36 +622,113 @@ static double sampson2_pix(const double *F, const epr_match *m)
     return e == 0.0 ? 0.0 : HUGE_VAL;
 }
 
+/* num / den * 2^k for num >= 0, den > 0 without intermediate over/underflow:
+ * the mantissas are divided and the exponents added. */
+static double ratio_ldexp(double num, double den, int k)
+{
+    int en, ed;
+    double mn = frexp(num, &en), md = frexp(den, &ed);
+    return ldexp(mn / md, en - ed + k);
+}
+
+/* *d = Sampson distance (not squared) of one match under a unit-norm F, for
+ * any finite coordinates; returns 0, or -1 if d exceeds DBL_MAX. Below 2^64 px (every real image) and with a normal
+ * denominator it is sqrt of sampson2_pix. Otherwise each homogeneous point
+ * x_i = (x, y, 1) is written 2^p_i u_i with max |u_i| in [0.5, 1): with
+ * a = F u0, b = F^T u1, e = u1^T F u0 (all bounded by |F| = 1),
+ *   d = 2^(p0+p1) |e| / hypot(2^p0 |a_12|, 2^p1 |b_12|)
+ *     = 2^min(p0,p1) |e| / hypot(2^(p0-pm) |a_12|, 2^(p1-pm) |b_12|),
+ * pm = max(p0, p1); the larger hypot argument is unscaled, so nothing
+ * overflows and only negligible terms underflow. *d = Inf (returning 0)
+ * when the denominator vanishes and e != 0 (both points on the epipoles). */
+static int sampson_pix(const double *F, const epr_match *m, double *d)
+{
+    static const double k_fast = 18446744073709551616.0;   /* 2^64 */
+    double u0[3], u1[3], a0, a1, a2, b0, b1, e, ka, kb, h, r;
+    int p0, p1, pm, pn;
+    if (fabs(m->x0) <= k_fast && fabs(m->y0) <= k_fast &&
+        fabs(m->x1) <= k_fast && fabs(m->y1) <= k_fast) {
+        double a0f = F[0] * m->x0 + F[1] * m->y0 + F[2];
+        double a1f = F[3] * m->x0 + F[4] * m->y0 + F[5];
+        double b0f = F[0] * m->x1 + F[3] * m->y1 + F[6];
+        double b1f = F[1] * m->x1 + F[4] * m->y1 + F[7];
+        if (a0f * a0f + a1f * a1f + b0f * b0f + b1f * b1f >= DBL_MIN) {
+            *d = sqrt(sampson2_pix(F, m));
+            return 0;
+        }
+    }
+    (void)frexp(fmax(fmax(fabs(m->x0), fabs(m->y0)), 1.0), &p0);
+    (void)frexp(fmax(fmax(fabs(m->x1), fabs(m->y1)), 1.0), &p1);
+    u0[0] = ldexp(m->x0, -p0); u0[1] = ldexp(m->y0, -p0); u0[2] = ldexp(1.0, -p0);
+    u1[0] = ldexp(m->x1, -p1); u1[1] = ldexp(m->y1, -p1); u1[2] = ldexp(1.0, -p1);
+    a0 = F[0] * u0[0] + F[1] * u0[1] + F[2] * u0[2];
+    a1 = F[3] * u0[0] + F[4] * u0[1] + F[5] * u0[2];
+    a2 = F[6] * u0[0] + F[7] * u0[1] + F[8] * u0[2];
+    b0 = F[0] * u1[0] + F[3] * u1[1] + F[6] * u1[2];
+    b1 = F[1] * u1[0] + F[4] * u1[1] + F[7] * u1[2];
+    e = fabs(u1[0] * a0 + u1[1] * a1 + u1[2] * a2);
+    ka = hypot(a0, a1);
+    kb = hypot(b0, b1);
+    if (ka == 0.0 && kb == 0.0) {
+        *d = e == 0.0 ? 0.0 : HUGE_VAL;
+        return 0;
+    }
+    if (e == 0.0) r = 0.0;
+    /* One gradient zero: d = 2^(p0+p1) e / (2^p_other k). */
+    else if (ka == 0.0) r = ratio_ldexp(e, kb, p0);
+    else if (kb == 0.0) r = ratio_ldexp(e, ka, p1);
+    else {
+        pm = p0 > p1 ? p0 : p1;
+        pn = p0 < p1 ? p0 : p1;
+        h = hypot(ldexp(ka, p0 - pm), ldexp(kb, p1 - pm));
+        r = ratio_ldexp(e, h, pn);
+    }
+    if (!isfinite(r)) return -1;
+    *d = r;
+    return 0;
+}
+
 epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d)
 {
-    double f[9];
+    double f[9], r;
     int i;
     if (!F || !m || !d) return EPR_ERR_NULL;
     if (!all_finite(F->m, 9) || !match_finite(m)) return EPR_ERR_NOT_FINITE;
     /* Scale-free: divide by the norm so tiny/huge F neither under- nor overflow. */
     for (i = 0; i < 9; i++) f[i] = F->m[i];
     if (!unit_sign(f)) return EPR_ERR_RANK;
-    *d = sqrt(sampson2_pix(f, m));
+    if (sampson_pix(f, m, &r) != 0) return EPR_ERR_NOT_FINITE;
+    *d = r;
     return EPR_OK;
 }
 
 epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
                            const unsigned char *mask, double *rms)
 {
-    double f[9], acc = 0.0;
+    double f[9], scale = 0.0, ssq = 0.0;
     size_t i, k = 0;
+    int inf = 0;
     if (!F || !m || !rms) return EPR_ERR_NULL;
     if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < 9; i++) f[i] = F->m[i];
     if (!unit_sign(f)) return EPR_ERR_RANK;
+    /* sum d_i^2 = scale^2 ssq (the dnrm2 recurrence): squares of distances
+     * near DBL_MAX cannot overflow, and the RMS is finite whenever every
+     * distance is. */
     for (i = 0; i < n; i++) {
+        double d;
         if (mask && !mask[i]) continue;
         if (!match_finite(&m[i])) return EPR_ERR_NOT_FINITE;
         k++;
-        acc += (sampson2_pix(f, &m[i]) - acc) / (double)k;   /* running mean */
+        if (sampson_pix(f, &m[i], &d) != 0) return EPR_ERR_NOT_FINITE;
+        if (isinf(d)) inf = 1;
+        else if (d > 0.0) {
+            if (d > scale) { ssq = 1.0 + ssq * (scale / d) * (scale / d); scale = d; }
+            else ssq += (d / scale) * (d / scale);
+        }
     }
     if (k == 0) return EPR_ERR_SIZE;
-    *rms = sqrt(acc);
+    *rms = inf ? HUGE_VAL : scale * sqrt(ssq / (double)k);
     return EPR_OK;
 }
 
@@ -911,10 +988,10 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     size_t cnt;
     int i, capped, steps;
     epr_status st;
+    if (iterations) *iterations = 0;   /* on every error, as documented */
     if (!m || !F) return EPR_ERR_NULL;
     if (max_iterations < 0) return EPR_ERR_ARG;
     if (max_iterations == 0) max_iterations = 50;
-    if (iterations) *iterations = 0;
     if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
     if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     st = check_matches(m, n);

@@ -353,6 +353,76 @@ static void test_sampson_known(void **state)
     assert_int_equal(epr_sampson_distance(NULL, &m, &d), EPR_ERR_NULL);
 }
 
+/* Huge but finite coordinates: no NaN from Inf/Inf, a finite distance (or
+ * EPR_ERR_NOT_FINITE when the distance itself exceeds DBL_MAX). For large t,
+ * d(t u) / t -> |u1^T A u0| / sqrt(|A u0|^2 + |A^T u1|^2) with A the upper
+ * left 2x2 block of F (the quadratic terms dominate), which is the reference
+ * for random u and F here. */
+static void test_sampson_huge(void **state)
+{
+    tu_rng r;
+    scene S;
+    epr_mat3 Fr = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+    epr_mat3 Fx = {{0, 0, 1, 0, 0, 0, 1, 0, 0}};   /* e = x0 + x1, den = 2 */
+    epr_match m = {1e200, 1e200, 3e200, 2e200}, ms[2];
+    double d, rms;
+    int k;
+    (void)state;
+    /* Rectified F: d = |y0 - y1| / sqrt(2) (e^2 = 1e400 overflowed before). */
+    assert_int_equal(epr_sampson_distance(&Fr, &m, &d), EPR_OK);
+    assert_true(fabs(d / (1e200 / sqrt(2.0)) - 1.0) < 1e-14);
+    /* The reviewer's case: all four 1e200 under a valid F. */
+    tu_seed(&r, 77);
+    make_scene(&r, 0.3, 0.3, &S);
+    for (k = 0; k < 500; k++) {
+        double u[4], t = k % 2 ? 1e300 : 1e200, a0, a1, b0, b1, g;
+        const double *f = S.F.m;
+        int i;
+        for (i = 0; i < 4; i++) u[i] = k == 0 ? 1.0 : tu_uniform(&r, -1, 1);
+        m.x0 = t * u[0]; m.y0 = t * u[1]; m.x1 = t * u[2]; m.y1 = t * u[3];
+        a0 = f[0] * u[0] + f[1] * u[1]; a1 = f[3] * u[0] + f[4] * u[1];
+        b0 = f[0] * u[2] + f[3] * u[3]; b1 = f[1] * u[2] + f[4] * u[3];
+        g = fabs(u[2] * a0 + u[3] * a1) / sqrt(a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1);
+        assert_int_equal(epr_sampson_distance(&S.F, &m, &d), EPR_OK);
+        assert_true(isfinite(d));
+        assert_true(fabs(d / t - g) <= 1e-13);
+        ms[k % 2] = m;
+        if (k % 2) {
+            /* rms of a 1e200 and a 1e300 match: the 1e300 one (d) dominates. */
+            assert_int_equal(epr_sampson_rms(&S.F, ms, 2, NULL, &rms), EPR_OK);
+            assert_true(fabs(rms - d / sqrt(2.0)) <= 1e-14 * d);
+        }
+    }
+    /* d = |x0 + x1| / sqrt(2): 1.2e308 is representable, 2.4e308 is not. */
+    m.x0 = m.x1 = 0.85e308; m.y0 = m.y1 = 0.0;
+    assert_int_equal(epr_sampson_distance(&Fx, &m, &d), EPR_OK);
+    assert_true(fabs(d / (1.7e308 / sqrt(2.0)) - 1.0) < 1e-14);
+    ms[0] = m; ms[1] = m;
+    assert_int_equal(epr_sampson_rms(&Fx, ms, 2, NULL, &rms), EPR_OK);
+    assert_true(fabs(rms / d - 1.0) < 1e-14);
+    m.x0 = m.x1 = 1.7e308;
+    d = -1.0;
+    assert_int_equal(epr_sampson_distance(&Fx, &m, &d), EPR_ERR_NOT_FINITE);
+    assert_true(d == -1.0);
+    ms[1] = m;
+    assert_int_equal(epr_sampson_rms(&Fx, ms, 2, NULL, &rms), EPR_ERR_NOT_FINITE);
+    /* Both points on the epipoles (denominator exactly 0): documented +Inf,
+     * or 0 when the constraint holds exactly. F = 0: EPR_ERR_RANK. */
+    m.x0 = 0; m.y0 = 0; m.x1 = 0; m.y1 = 0;
+    {
+        epr_mat3 Fe = {{1, 0, 0, 0, 1, 0, 0, 0, 0}}, Z = {{0}};
+        assert_int_equal(epr_sampson_distance(&Fe, &m, &d), EPR_OK);
+        assert_true(d == 0.0);
+        Fe.m[8] = 0.0;
+        Fe.m[2] = 0.0;
+        Fe.m[4] = 0.0;   /* F = diag(1, 0, 0) at the origin: a = b = 0, e = 0 */
+        assert_int_equal(epr_sampson_distance(&Fe, &m, &d), EPR_OK);
+        assert_true(d == 0.0);
+        assert_int_equal(epr_sampson_distance(&Z, &m, &d), EPR_ERR_RANK);
+        assert_int_equal(epr_sampson_rms(&Z, &m, 1, NULL, &rms), EPR_ERR_RANK);
+    }
+}
+
 /* ---- robust estimation -------------------------------------------------- */
 
 /* Held-out error of the robust F vs that of the best fit (8-point then
@@ -567,6 +637,30 @@ static void test_bad_inputs(void **state)
     assert_int_equal(epr_fundamental_epipoles(NULL, &e0, &e1, NULL, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_ransac_params_default(NULL), EPR_ERR_NULL);
     assert_int_equal(epr_fundamental_refine(m, 50, NULL, 0, NULL, NULL), EPR_ERR_NULL);
+    /* *iterations = 0 on every error, including the argument checks. */
+    {
+        int its = 77;
+        F = S.F;
+        assert_int_equal(epr_fundamental_refine(m, 50, NULL, -1, &F, &its), EPR_ERR_ARG);
+        assert_int_equal(its, 0);
+        its = 77;
+        assert_int_equal(epr_fundamental_refine(NULL, 50, NULL, 0, &F, &its), EPR_ERR_NULL);
+        assert_int_equal(its, 0);
+        its = 77;
+        assert_int_equal(epr_fundamental_refine(m, 7, NULL, 0, &F, &its), EPR_ERR_TOO_FEW_MATCHES);
+        assert_int_equal(its, 0);
+    }
+
+    /* p == NULL means the defaults (documented): same result as &P. */
+    {
+        epr_fundamental_result r1, r2;
+        unsigned char k1[50], k2[50];
+        assert_int_equal(epr_fundamental_ransac(m, 50, NULL, k1, &r1), EPR_OK);
+        assert_int_equal(epr_fundamental_ransac(m, 50, &P, k2, &r2), EPR_OK);
+        assert_memory_equal(&r1.F, &r2.F, sizeof r1.F);
+        assert_memory_equal(k1, k2, sizeof k1);
+        assert_true(r1.inliers == r2.inliers && r1.iterations == r2.iterations);
+    }
 
     /* Too few matches */
     assert_int_equal(epr_fundamental_8point(m, 7, &F), EPR_ERR_TOO_FEW_MATCHES);
@@ -787,6 +881,7 @@ int main(void)
         cmocka_unit_test(test_ransac_dominant_plane),
         cmocka_unit_test(test_ransac_deterministic),
         cmocka_unit_test(test_refine),
+        cmocka_unit_test(test_sampson_huge),
         cmocka_unit_test(test_epipoles),
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_bad_inputs_distinct),

@@ -34,7 +34,13 @@ epr_status epr_fundamental_8point_masked(const epr_match *m, size_t n,
 epr_status epr_fundamental_7point(const epr_match m[7], epr_mat3 F[3], int *count);
 
 /* Sampson distance in pixels (square root of the first-order geometric
- * error) of one match under F. */
+ * error) of one match under F (any nonzero scale). Computed scale-safely:
+ * any finite coordinates give a finite distance (e.g. 1e200 px), unless the
+ * distance itself exceeds DBL_MAX: EPR_ERR_NOT_FINITE then (*d untouched).
+ * A match whose Sampson denominator vanishes (both points on the epipoles)
+ * gets 0 if it satisfies the constraint exactly, else +Inf (EPR_OK).
+ * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (NaN/Inf in F or m, or the
+ * overflow above), EPR_ERR_RANK (F = 0). */
 epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d);
 
 typedef struct epr_ransac_params {
@@ -54,9 +60,10 @@ typedef struct epr_fundamental_result {
     int iterations;        /* RANSAC samples drawn */
 } epr_fundamental_result;
 
-/* Robust F: MSAC on 7-point samples scored by the Sampson distance, adaptive
- * iteration count, local optimisation, dominant-plane (DEGENSAC) check and a
- * final 8-point re-fit on all inliers (then optional refinement).
+/* Robust F: MSAC on 7-point samples scored by the Sampson distance,
+ * adaptive iteration count, local optimisation, dominant-plane (DEGENSAC)
+ * check and a final 8-point re-fit on all inliers (then optional
+ * refinement). p may be NULL: the defaults of epr_ransac_params_default.
  * inlier_mask[n] (caller buffer) receives 1 for inliers, 0 otherwise.
  * Errors: as 8-point, plus EPR_ERR_TOO_FEW_INLIERS (< 8 inliers), EPR_ERR_ARG
  * (bad parameters). On any error *out is untouched and inlier_mask (when
@@ -93,9 +100,12 @@ epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n,
 
 /* Root-mean-square Sampson distance (px) of the matches with mask[i] != 0
  * (mask may be NULL: all) under F. EPR_ERR_SIZE when no match is selected,
- * EPR_ERR_NOT_FINITE for NaN/Inf in F or in a selected match. A match whose
- * Sampson denominator vanishes (both points on the epipoles) counts 0 if it
- * satisfies the constraint exactly, else +Inf. */
+ * EPR_ERR_NOT_FINITE for NaN/Inf in F or in a selected match, or a selected
+ * match whose distance exceeds DBL_MAX (see epr_sampson_distance; the sum of
+ * squares is accumulated scaled, so the RMS is finite whenever every
+ * distance is), EPR_ERR_RANK for F = 0. A match whose Sampson denominator
+ * vanishes (both points on the epipoles) counts 0 if it satisfies the
+ * constraint exactly, else +Inf (the RMS is then +Inf, EPR_OK). */
 epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
                            const unsigned char *mask, double *rms);
 
@@ -107,8 +117,10 @@ epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
  * (unit Frobenius norm). The cost never increases. *iterations (may be NULL)
  * receives the LM steps taken. Returns EPR_OK, EPR_WARN_NOT_CONVERGED when
  * the step cap (max_iterations, 0 -> 50) was reached (F is still the best
- * found), EPR_ERR_TOO_FEW_MATCHES for fewer than 8 selected matches, and
- * the input errors of epr_fundamental_8point. */
+ * found), EPR_ERR_ARG for max_iterations < 0, EPR_ERR_TOO_FEW_MATCHES for
+ * fewer than 8 selected matches, EPR_ERR_RANK for F = 0, and the input
+ * errors of epr_fundamental_8point. On every error F is untouched and
+ * *iterations (when not NULL) is 0. */
 epr_status epr_fundamental_refine(const epr_match *m, size_t n,
                                   const unsigned char *mask, int max_iterations,
                                   epr_mat3 *F, int *iterations);
