@@ -14,6 +14,7 @@
 #include "epirect/rectify.h"
 #include "epirect/rotation.h"
 #include "epirect/min_rotation.h"
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 
@@ -21,6 +22,8 @@
 static const double k_pi = 3.14159265358979323846;
 static const double k_diff_step = 1e-6;  /* central differences: rad, log f, dy/f */
 static const double k_max_dim = 1e6;
+/* |C1 - C0| <= this x max(|C0|, |C1|): no baseline (epr_rectify_calibrated's test). */
+static const double k_baseline_rel = 1e-12;
 
 /* ------------------------------------------------------------ helpers */
 
@@ -116,6 +119,19 @@ static int is_upper_K(const epr_mat3 *K)
 {
     return K->m[3] == 0.0 && K->m[6] == 0.0 && K->m[7] == 0.0 &&
            K->m[0] > 0.0 && K->m[4] > 0.0 && K->m[8] > 0.0;
+}
+
+/* Calibrated K: upper triangular (else EPR_ERR_ARG), regular by the
+ * relative test of epr_mat3_inverse (else EPR_ERR_SINGULAR; K = 0 included),
+ * positive diagonal (else EPR_ERR_ARG: a mirrored camera). */
+static epr_status check_calibrated_K(const epr_mat3 *K)
+{
+    epr_mat3 Ki;
+    epr_status st;
+    if (K->m[3] != 0.0 || K->m[6] != 0.0 || K->m[7] != 0.0) return EPR_ERR_ARG;
+    st = epr_mat3_inverse(K, &Ki);
+    if (st != EPR_OK) return st;
+    return is_upper_K(K) ? EPR_OK : EPR_ERR_ARG;
 }
 
 static void frob_normalise(epr_mat3 *F)
@@ -498,39 +514,65 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
 
 /* --------------------------------------------------------- distortion */
 
+/* Map (x, y) by H; -1 unless w > 0 and the mapped point is finite (a tiny
+ * w or huge entries send it to infinity just as w == 0 does). */
 static int apply_pt(const epr_mat3 *H, double x, double y, double *u, double *v)
 {
     double w = H->m[6] * x + H->m[7] * y + H->m[8];
-    if (!(w > 0.0)) return -1;
-    *u = (H->m[0] * x + H->m[1] * y + H->m[2]) / w;
-    *v = (H->m[3] * x + H->m[4] * y + H->m[5]) / w;
+    double nu = H->m[0] * x + H->m[1] * y + H->m[2];
+    double nv = H->m[3] * x + H->m[4] * y + H->m[5];
+    double ru, rv;
+    if (!(w > 0.0) || !isfinite(w) || !isfinite(nu) || !isfinite(nv)) return -1;
+    ru = nu / w;
+    rv = nv / w;
+    if (!isfinite(ru) || !isfinite(rv)) return -1;
+    *u = ru;
+    *v = rv;
     return 0;
+}
+
+/* d = (p - q) 2^-*e with max |d_i| in [0.5, 1) (0 if p == q): the halves
+ * cannot overflow and the power-of-two scalings are exact, so angles and
+ * ratios computed from d are those of p - q, bit for bit, whenever p - q
+ * itself is representable. Returns 0 for p == q. */
+static int diff_scaled(const double *p, const double *q, double *d, int *e)
+{
+    double x = 0.5 * p[0] - 0.5 * q[0], y = 0.5 * p[1] - 0.5 * q[1];
+    double mx = fabs(x) > fabs(y) ? fabs(x) : fabs(y);
+    if (!(mx > 0.0)) return 0;
+    (void)frexp(mx, e);
+    d[0] = ldexp(x, -*e);
+    d[1] = ldexp(y, -*e);
+    return 1;
 }
 
 static epr_status distortion(const epr_mat3 *H, int width, int height, double *orth, double *aspect)
 {
     double W = width - 1.0, Hh = height - 1.0;
-    double px[4][2], pc[4][2], xv[2], yv[2], nx, ny, cosang, d1, d2, r;
-    int i;
+    double px[4][2], pc[4][2], xv[2], yv[2], g1[2], g2[2], nx, ny, cosang, d1, d2, r;
+    int i, ex, ey, e1, e2;
     const double mid[4][2] = {{0.5, 0.0}, {1.0, 0.5}, {0.5, 1.0}, {0.0, 0.5}};
     const double cor[4][2] = {{0.0, 0.0}, {1.0, 0.0}, {1.0, 1.0}, {0.0, 1.0}};
     for (i = 0; i < 4; i++) {
         if (apply_pt(H, mid[i][0] * W, mid[i][1] * Hh, &px[i][0], &px[i][1]) != 0) return EPR_ERR_W_SIGN;
         if (apply_pt(H, cor[i][0] * W, cor[i][1] * Hh, &pc[i][0], &pc[i][1]) != 0) return EPR_ERR_W_SIGN;
     }
-    xv[0] = px[1][0] - px[3][0]; xv[1] = px[1][1] - px[3][1];
-    yv[0] = px[2][0] - px[0][0]; yv[1] = px[2][1] - px[0][1];
+    /* Mapped points may be near DBL_MAX: work on scaled differences. */
+    if (!diff_scaled(px[1], px[3], xv, &ex) || !diff_scaled(px[2], px[0], yv, &ey))
+        return EPR_ERR_DEGENERATE;
     nx = hypot(xv[0], xv[1]);
     ny = hypot(yv[0], yv[1]);
-    if (!(nx > 0.0) || !(ny > 0.0)) return EPR_ERR_DEGENERATE;
     cosang = (xv[0] * yv[0] + xv[1] * yv[1]) / nx / ny;
     if (cosang > 1.0) cosang = 1.0;
     if (cosang < -1.0) cosang = -1.0;
     *orth = fabs(90.0 - acos(cosang) * (180.0 / k_pi));
-    d1 = hypot(pc[0][0] - pc[2][0], pc[0][1] - pc[2][1]);
-    d2 = hypot(pc[1][0] - pc[3][0], pc[1][1] - pc[3][1]);
-    if (!(d1 > 0.0) || !(d2 > 0.0)) return EPR_ERR_DEGENERATE;
-    r = d1 / d2;
+    if (!diff_scaled(pc[0], pc[2], g1, &e1) || !diff_scaled(pc[1], pc[3], g2, &e2))
+        return EPR_ERR_DEGENERATE;
+    d1 = hypot(g1[0], g1[1]);
+    d2 = hypot(g2[0], g2[1]);
+    r = ldexp(d1 / d2, e1 - e2);
+    /* A ratio beyond the double range: one diagonal has collapsed. */
+    if (!(r > 0.0) || !isfinite(r)) return EPR_ERR_DEGENERATE;
     *aspect = r >= 1.0 ? r : 1.0 / r;
     return EPR_OK;
 }
@@ -558,31 +600,60 @@ epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
     return EPR_OK;
 }
 
+/* Vertical disparity of match m under H0, H1: EPR_ERR_W_SIGN if either
+ * point is sent to infinity (w == 0, or a quotient that overflows),
+ * EPR_ERR_NOT_FINITE if the difference itself overflows. */
+static epr_status disparity(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m, double *d)
+{
+    double v0 = H0->m[3] * m->x0 + H0->m[4] * m->y0 + H0->m[5];
+    double w0 = H0->m[6] * m->x0 + H0->m[7] * m->y0 + H0->m[8];
+    double v1 = H1->m[3] * m->x1 + H1->m[4] * m->y1 + H1->m[5];
+    double w1 = H1->m[6] * m->x1 + H1->m[7] * m->y1 + H1->m[8];
+    double y0, y1;
+    if (!isfinite(v0) || !isfinite(w0) || !isfinite(v1) || !isfinite(w1) || w0 == 0.0 || w1 == 0.0)
+        return EPR_ERR_W_SIGN;
+    y0 = v0 / w0;
+    y1 = v1 / w1;
+    if (!isfinite(y0) || !isfinite(y1)) return EPR_ERR_W_SIGN;
+    *d = y0 - y1;
+    return isfinite(*d) ? EPR_OK : EPR_ERR_NOT_FINITE;
+}
+
 epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
                              const epr_match *m, size_t n, const unsigned char *mask,
                              double *rms, double *max, size_t *count)
 {
     size_t j, c = 0;
-    double sum = 0.0, mx = 0.0;
+    double sum = 0.0, mx = 0.0, r;
+    epr_status st;
     if (!H0 || !H1 || !rms || !max || (!m && n > 0)) return EPR_ERR_NULL;
     if (!finite_n(H0->m, 9) || !finite_n(H1->m, 9)) return EPR_ERR_NOT_FINITE;
     for (j = 0; j < n; j++) {
-        double v0, w0, v1, w1, d;
+        double d;
         if (mask && !mask[j]) continue;
         if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
             return EPR_ERR_NOT_FINITE;
-        v0 = H0->m[3] * m[j].x0 + H0->m[4] * m[j].y0 + H0->m[5];
-        w0 = H0->m[6] * m[j].x0 + H0->m[7] * m[j].y0 + H0->m[8];
-        v1 = H1->m[3] * m[j].x1 + H1->m[4] * m[j].y1 + H1->m[5];
-        w1 = H1->m[6] * m[j].x1 + H1->m[7] * m[j].y1 + H1->m[8];
-        if (w0 == 0.0 || w1 == 0.0) return EPR_ERR_W_SIGN;
-        d = v0 / w0 - v1 / w1;
+        st = disparity(H0, H1, &m[j], &d);
+        if (st != EPR_OK) return st;
         sum += d * d;
         if (fabs(d) > mx) mx = fabs(d);
         c++;
     }
     if (c == 0) return EPR_ERR_TOO_FEW_MATCHES;
-    *rms = sqrt(sum / (double)c);
+    r = sqrt(sum / (double)c);
+    /* Squares beyond the double range (or lost below it): a second pass on
+     * d / max, whose squares are in [0, 1]. */
+    if (!isfinite(r) || (mx > 0.0 && !(sum >= DBL_MIN))) {
+        sum = 0.0;
+        for (j = 0; j < n; j++) {
+            double d = 0.0;
+            if (mask && !mask[j]) continue;
+            (void)disparity(H0, H1, &m[j], &d);
+            sum += (d / mx) * (d / mx);
+        }
+        r = mx * sqrt(sum / (double)c);
+    }
+    *rms = r;
     *max = mx;
     if (count) *count = c;
     return EPR_OK;
@@ -1168,7 +1239,7 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     epr_rectify_params dp;
     epr_mat3 G0, G1, Rc, K0i, K1i, t;
     epr_vec3 b, e0, e1;
-    double bn;
+    double bn, c0n, c1n;
     int i;
     epr_status st;
     if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !out) return EPR_ERR_NULL;
@@ -1183,15 +1254,34 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
     if (!isfinite(p->epipole_margin)) return EPR_ERR_NOT_FINITE;
     if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
-    if (!is_upper_K(K0) || !is_upper_K(K1)) return EPR_ERR_ARG;
+    st = check_calibrated_K(K0);
+    if (st != EPR_OK) return st;
+    st = check_calibrated_K(K1);
+    if (st != EPR_OK) return st;
     st = inv_upper(K0, &K0i);
     if (st != EPR_OK) return st;
     st = inv_upper(K1, &K1i);
     if (st != EPR_OK) return st;
+    /* Both paths need rotations (minimal_orientation assumes them too);
+     * epr_axis_angle applies the 1e-6 test of epr_rectify_calibrated. */
+    {
+        epr_vec3 ax;
+        double th;
+        if (epr_axis_angle(R0, &ax, &th) != EPR_OK || epr_axis_angle(R1, &ax, &th) != EPR_OK)
+            return EPR_ERR_NOT_ROTATION;
+    }
 
+    /* Baseline, overflow-safe, and degenerate relative to the centres'
+     * magnitude (as epr_rectify_calibrated: 1e-12). */
     for (i = 0; i < 3; i++) b.v[i] = C1->v[i] - C0->v[i];
-    bn = sqrt(b.v[0] * b.v[0] + b.v[1] * b.v[1] + b.v[2] * b.v[2]);
-    if (!(bn > 0.0)) return EPR_ERR_DEGENERATE;
+    if (!finite_n(b.v, 3)) return EPR_ERR_NOT_FINITE;
+    st = epr_vec3_norm(&b, &bn);
+    if (st != EPR_OK) return st;
+    st = epr_vec3_norm(C0, &c0n);
+    if (st != EPR_OK) return st;
+    st = epr_vec3_norm(C1, &c1n);
+    if (st != EPR_OK) return st;
+    if (!(bn > 0.0) || bn <= k_baseline_rel * (c0n > c1n ? c0n : c1n)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 3; i++) b.v[i] /= bn;
     /* Epipoles: image of the other centre, e0 = K0 R0 (C1 - C0). */
     st = epr_mat3_apply(R0, &b, &e0);

@@ -315,6 +315,115 @@ static void test_quality_figures(void **state)
     assert_int_equal(epr_rectify_error(&I, NULL, m, 3, mask, &rms, &mx, &c), EPR_ERR_NULL);
 }
 
+/* Points sent to infinity by huge entries or a tiny w are reported
+ * (EPR_ERR_W_SIGN), never returned as NaN/Inf figures; mapped points near
+ * the double limits whose differences overflow still give the figures of the
+ * same homography at a sane scale. */
+static void test_quality_extreme(void **state)
+{
+    epr_mat3 S, B, I;
+    epr_match m[2];
+    double o, a, o_ref, a_ref, rms, mx;
+    int i;
+    (void)state;
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    /* homography_distortion: huge scale, tiny w, rank 1 */
+    S = I; S.m[0] = 1e308; S.m[4] = 1e308;
+    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
+    S = I; S.m[8] = 1e-320;
+    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
+    {
+        epr_mat3 R1 = {{0, 0, 1, 0, 0, 2, 0, 0, 1}};   /* everything to (1, 2) */
+        assert_int_equal(epr_homography_distortion(&R1, W, H, &o, &a), EPR_ERR_DEGENERATE);
+    }
+    /* The shear of test_quality_figures, centred, its top rows scaled by
+     * 3.5e302 and w = 1e-3: the mapped points stay below 1.51e308 (and so
+     * do the products that give them), their differences (up to 3e308) do
+     * not. */
+    S = I; S.m[1] = 0.1;
+    assert_int_equal(epr_homography_distortion(&S, W, H, &o_ref, &a_ref), EPR_OK);
+    B = S;
+    for (i = 0; i < 6; i++) B.m[i] *= 3.5e302;
+    B.m[2] = -0.5 * 3.5e302 * (W - 1 + 0.1 * (H - 1));
+    B.m[5] = -0.5 * 3.5e302 * (H - 1);
+    B.m[8] = 1e-3;
+    assert_int_equal(epr_homography_distortion(&B, W, H, &o, &a), EPR_OK);
+    assert_true(fabs(o - o_ref) < 1e-9 && fabs(a - a_ref) < 1e-12);
+
+    /* rectify_error: tiny w, overflowing y', overflowing disparity, and an
+     * RMS whose squares overflow. */
+    m[0].x0 = 3; m[0].y0 = 2; m[0].x1 = 5; m[0].y1 = 1;
+    m[1].x0 = 7; m[1].y0 = 4; m[1].x1 = 1; m[1].y1 = 3;
+    S = I; S.m[8] = 1e-320;
+    assert_int_equal(epr_rectify_error(&S, &I, m, 2, NULL, &rms, &mx, NULL), EPR_ERR_W_SIGN);
+    assert_int_equal(epr_rectify_error(&I, &S, m, 2, NULL, &rms, &mx, NULL), EPR_ERR_W_SIGN);
+    S = I; S.m[4] = 1e308;
+    assert_int_equal(epr_rectify_error(&S, &I, m, 2, NULL, &rms, &mx, NULL), EPR_ERR_W_SIGN);
+    S = I; S.m[4] = 1e200;   /* y0' = 2e200, 4e200; y1' = 1e200, 3e200: d = 1e200 each */
+    B = S;
+    assert_int_equal(epr_rectify_error(&S, &B, m, 2, NULL, &rms, &mx, NULL), EPR_OK);
+    assert_true(fabs(rms / 1e200 - 1.0) < 1e-15 && fabs(mx / 1e200 - 1.0) < 1e-15);
+    S.m[4] = 0.7e308; B.m[4] = -0.7e308;   /* 1.4e308 - (-0.7e308) > DBL_MAX */
+    assert_int_equal(epr_rectify_error(&S, &B, m, 1, NULL, &rms, &mx, NULL), EPR_ERR_NOT_FINITE);
+}
+
+/* epr_rectify_calibrated_pair: statuses as documented, on both paths. */
+static void test_calibrated_statuses(void **state)
+{
+    epr_mat3 K, I, Z, bad;
+    epr_vec3 C0 = {{0, 0, 0}}, C1 = {{1, 0, 0}};
+    epr_rectify_result r, r1;
+    epr_rectify_params p;
+    int minimal;
+    (void)state;
+    centred_K(800, &K);
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    memset(&Z, 0, sizeof Z);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    for (minimal = 0; minimal < 2; minimal++) {
+        assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &I, &C1, W, H, minimal, NULL, &r), EPR_OK);
+        /* Not rotations. */
+        bad = I; bad.m[0] = 2.0;
+        assert_int_equal(epr_rectify_calibrated_pair(&K, &bad, &C0, &K, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_NOT_ROTATION);
+        assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &bad, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_NOT_ROTATION);
+        bad = I; bad.m[8] = -1.0; bad.m[4] = -1.0; bad.m[0] = -1.0;   /* orthogonal, det -1 */
+        assert_int_equal(epr_rectify_calibrated_pair(&K, &bad, &C0, &K, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_NOT_ROTATION);
+        /* Singular K (K = 0 included) vs a K of the wrong form. */
+        assert_int_equal(epr_rectify_calibrated_pair(&Z, &I, &C0, &K, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_SINGULAR);
+        bad = K; bad.m[4] = 0.0;
+        assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &bad, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_SINGULAR);
+        bad = K; bad.m[3] = 1.0;
+        assert_int_equal(epr_rectify_calibrated_pair(&bad, &I, &C0, &K, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_ARG);
+        bad = K; bad.m[0] = -800.0;
+        assert_int_equal(epr_rectify_calibrated_pair(&bad, &I, &C0, &K, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_ARG);
+        p.epipole_margin = 1.0;
+        assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &C0, &K, &I, &C1, W, H, minimal, &p, &r),
+                         EPR_ERR_ARG);
+        p.epipole_margin = EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN;
+        /* Baseline: overflow-safe norm (1e200 m gives the same rectification
+         * as 1 m), degeneracy relative to the centres' magnitude. */
+        {
+            epr_vec3 c0 = {{0, 0, 0}}, c1 = {{1e200, 0, 0}};
+            assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &c0, &K, &I, &c1, W, H, minimal, NULL, &r1),
+                             EPR_OK);
+            assert_true(tu_mat3_maxdiff(&r.H0, &r1.H0) < 1e-9 && tu_mat3_maxdiff(&r.H1, &r1.H1) < 1e-9);
+            c0.v[0] = 1e10; c1.v[0] = 1e10 + 1e-3;
+            assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &c0, &K, &I, &c1, W, H, minimal, NULL, &r1),
+                             EPR_ERR_DEGENERATE);
+            c0.v[0] = 1.5e308; c1.v[0] = -1.5e308; c1.v[1] = 0.0;   /* C1 - C0 overflows */
+            assert_int_equal(epr_rectify_calibrated_pair(&K, &I, &c0, &K, &I, &c1, W, H, minimal, NULL, &r1),
+                             EPR_ERR_NOT_FINITE);
+        }
+    }
+}
+
 /* The main property: synthetic scenes, rotations up to 45 degrees, 0.5 px
  * noise, 20% outliers, two different cameras. The noise floor is the RMS
  * vertical disparity of the noisy inlier matches under the TRUE
@@ -972,6 +1081,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_defaults_and_args),
         cmocka_unit_test(test_quality_figures),
+        cmocka_unit_test(test_quality_extreme),
+        cmocka_unit_test(test_calibrated_statuses),
         cmocka_unit_test(test_framing),
         cmocka_unit_test(test_calibrated),
         cmocka_unit_test(test_forward_motion),

@@ -158,9 +158,10 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * framed, the closed-form start itself). Errors:
  * EPR_ERR_NULL, EPR_ERR_NOT_FINITE, EPR_ERR_SIZE (width/height < 2 or
  * > 1e6), EPR_ERR_ARG (bad params), EPR_ERR_TOO_FEW_MATCHES (n < 8),
- * EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_DEGENERATE, EPR_ERR_EPIPOLE_IN_IMAGE
- * (see epipole_margin), EPR_ERR_EPIPOLE_AT_CENTRE, EPR_ERR_W_SIGN (a
- * rectified image would contain its horizon). */
+ * EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_DEGENERATE, EPR_ERR_RANK (the
+ * fundamental matrix has rank < 2, see epr_fundamental_epipoles),
+ * EPR_ERR_EPIPOLE_IN_IMAGE (see epipole_margin), EPR_ERR_EPIPOLE_AT_CENTRE,
+ * EPR_ERR_W_SIGN (a rectified image would contain its horizon). */
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
                                     const epr_rectify_params *p,
                                     unsigned char *inlier_mask,
@@ -169,7 +170,10 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
 /* Same, from a fundamental matrix the caller already has: inlier_mask[n]
  * (may be NULL: all matches) selects the matches to refine on, and is
  * updated with the re-classified inliers when refit_threshold > 0 (it must
- * then be non-NULL). p->ransac is ignored. */
+ * then be non-NULL: EPR_ERR_NULL otherwise). p->ransac is ignored. Errors as
+ * epr_rectify_uncalibrated; in particular EPR_ERR_RANK for an F of rank
+ * < 2 (e.g. rank 1), EPR_ERR_TOO_FEW_INLIERS when fewer than 8 matches
+ * (or than the model's parameters + 2) are selected. */
 epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, size_t n,
                                         int width, int height,
                                         const epr_rectify_params *p,
@@ -190,9 +194,16 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * p supplies only the framing fields (out_width, out_height, full) and the
  * epipole margin; p may be NULL (defaults). out->F is the rectified
  * pair's F, out->matches/inliers are 0 and quality.rms/max are 0.
- * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE, EPR_ERR_SIZE, EPR_ERR_SINGULAR
- * (singular K), EPR_ERR_NOT_ROTATION, EPR_ERR_DEGENERATE (C0 == C1, or the
- * baseline along camera 0's optical axis), EPR_ERR_EPIPOLE_IN_IMAGE. */
+ * Errors (checked in this order, on both paths): EPR_ERR_NULL,
+ * EPR_ERR_NOT_FINITE (NaN/Inf input, or C1 - C0 overflows), EPR_ERR_SIZE,
+ * EPR_ERR_ARG (epipole_margin outside [0, 1); a K that is not upper
+ * triangular, K[3] = K[6] = K[7] = 0, or that has a non-positive diagonal),
+ * EPR_ERR_SINGULAR (singular K, e.g. K = 0: relative test of
+ * epr_mat3_inverse), EPR_ERR_NOT_ROTATION (R0 or R1 not a rotation to
+ * 1e-6), EPR_ERR_DEGENERATE (|C1 - C0| <= 1e-12 max(|C0|, |C1|), or, for
+ * minimal == 0, the baseline along camera 0's optical axis),
+ * EPR_ERR_EPIPOLE_IN_IMAGE, and the errors of epr_rectify_frame
+ * (EPR_ERR_W_SIGN, EPR_ERR_DEGENERATE). */
 epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
                                        const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
                                        int width, int height, int minimal,
@@ -209,7 +220,10 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
  * whole rectified images at scale s (capped at 8x the input in each
  * direction, then s is reduced to fit). res_w/res_h may be NULL when full
  * == 0. Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE, EPR_ERR_SIZE, EPR_ERR_W_SIGN
- * (a corner of an input image is sent to or behind infinity). */
+ * (a corner of an input image is sent to or behind infinity, or Gi
+ * mirrors the image: det Gi <= 0 once w > 0 at the centre),
+ * EPR_ERR_DEGENERATE (the local linear scale of G0 or G1 at the image
+ * centre is 0 or not finite). */
 epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
                              int out_w, int out_h, int full,
                              epr_mat3 *H0, epr_mat3 *H1, int *res_w, int *res_h);
@@ -218,17 +232,27 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
  * the lines joining opposite edge midpoints, (W/2, 0)-(W/2, Hh) and
  * (0, Hh/2)-(W, Hh/2) with W = width-1, Hh = height-1, are mapped and
  * *orthogonality_deg = |90 - their angle| (degrees); *aspect = ratio of the
- * mapped diagonals, >= 1. Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE,
- * EPR_ERR_SIZE, EPR_ERR_W_SIGN (a sample point sent to infinity or behind). */
+ * mapped diagonals, >= 1. H is known up to scale (its sign is fixed so that
+ * w > 0 at the image centre). Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE,
+ * EPR_ERR_SIZE, EPR_ERR_W_SIGN (a sample point with w <= 0, or mapped
+ * beyond the double range, i.e. sent to infinity: a tiny w as in
+ * diag(1, 1, 1e-320), or huge entries as in diag(1e308, 1e308, 1)),
+ * EPR_ERR_DEGENERATE (a midline or a diagonal is mapped to a single point,
+ * e.g. by a rank-1 H, or the diagonal ratio exceeds the double range). The
+ * figures are computed on scaled differences, so mapped points anywhere in
+ * the double range give finite results. */
 epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
                                      double *orthogonality_deg, double *aspect);
 
 /* Rectification error of the matches with mask[i] != 0 (mask may be NULL:
  * all): *rms and *max of the vertical disparity y0' - y1' (rectified px)
  * with y0' from H0 (x0, y0) and y1' from H1 (x1, y1). *count (may be NULL)
- * receives the number of matches used. Errors: EPR_ERR_NULL,
- * EPR_ERR_NOT_FINITE, EPR_ERR_TOO_FEW_MATCHES (no match selected),
- * EPR_ERR_W_SIGN (a match sent to infinity). */
+ * receives the number of matches used. w may have either sign (H is known
+ * up to scale). The RMS is accumulated without overflow (finite whenever
+ * every disparity is). Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (NaN/Inf
+ * input, or a disparity y0' - y1' beyond the double range),
+ * EPR_ERR_TOO_FEW_MATCHES (no match selected), EPR_ERR_W_SIGN (a match sent
+ * to infinity: w == 0, or y' overflows as for H[8] = 1e-320). */
 epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
                              const epr_match *m, size_t n, const unsigned char *mask,
                              double *rms, double *max, size_t *count);
