@@ -367,6 +367,32 @@ static void test_quality_extreme(void **state)
     assert_int_equal(epr_rectify_error(&S, &B, m, 1, NULL, &rms, &mx, NULL), EPR_ERR_NOT_FINITE);
 }
 
+/* Statuses the headers list besides the common ones: rectify_frame's
+ * EPR_ERR_DEGENERATE (local scale at the centre not finite) and W_SIGN for
+ * a mirroring G; from_fundamental's EPR_ERR_RANK for a rank-1 F. */
+static void test_documented_statuses(void **state)
+{
+    epr_mat3 I, G, H0, H1, F1 = {{1, 2, 0, 2, 4, 0, 0, 0, 0}};
+    epr_match m[20];
+    unsigned char mask[20];
+    epr_rectify_params p;
+    epr_rectify_result r;
+    int i;
+    (void)state;
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    G = I; G.m[8] = 1e-200;   /* det 1e-200 > 0 but det / w^3 overflows */
+    assert_int_equal(epr_rectify_frame(&G, &I, W, H, 0, 0, 0, &H0, &H1, NULL, NULL), EPR_ERR_DEGENERATE);
+    G = I; G.m[0] = -1.0;     /* mirrors */
+    assert_int_equal(epr_rectify_frame(&G, &I, W, H, 0, 0, 0, &H0, &H1, NULL, NULL), EPR_ERR_W_SIGN);
+    assert_int_equal(epr_rectify_frame(&I, &I, W, H, 0, 0, 0, &H0, &H1, NULL, NULL), EPR_OK);
+    for (i = 0; i < 20; i++) {
+        m[i].x0 = 37.0 * i; m[i].y0 = 11.0 * i * i - 5; m[i].x1 = 300 - 13.0 * i; m[i].y1 = 7.0 * i;
+        mask[i] = 1;
+    }
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    assert_int_equal(epr_rectify_from_fundamental(&F1, m, 20, W, H, &p, mask, &r), EPR_ERR_RANK);
+}
+
 /* epr_rectify_calibrated_pair: statuses as documented, on both paths. */
 static void test_calibrated_statuses(void **state)
 {
@@ -1083,6 +1109,7 @@ int main(void)
         cmocka_unit_test(test_quality_figures),
         cmocka_unit_test(test_quality_extreme),
         cmocka_unit_test(test_calibrated_statuses),
+        cmocka_unit_test(test_documented_statuses),
         cmocka_unit_test(test_framing),
         cmocka_unit_test(test_calibrated),
         cmocka_unit_test(test_forward_motion),
