@@ -24,6 +24,10 @@ static const double k_diff_step = 1e-6;  /* central differences: rad, log f, dy/
 static const double k_max_dim = 1e6;
 /* |C1 - C0| <= this x max(|C0|, |C1|): no baseline (epr_rectify_calibrated's test). */
 static const double k_baseline_rel = 1e-12;
+/* EPR_ERR_NO_CONVERGENCE when the refined cameras leave the inliers with an
+ * RMS residual above this many RANSAC thresholds (see rectify.h). */
+static const double k_fail_rms_factor = 3.0;
+static const int k_fail_min_iterations = 20;
 
 /* ------------------------------------------------------------ helpers */
 
@@ -1110,8 +1114,16 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     {
         size_t c = 0;
         double sum = model_cost(&s, &best, &c);
-        out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : 0.0;
+        out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
     }
+    /* The inliers fit F within the threshold; cameras that cannot fit them
+     * to within a few thresholds do not explain the pair (e.g. forward
+     * motion read through a wrong F from few matches): no result rather
+     * than a badly distorted one. A caller who capped the refinement
+     * (fewer than k_fail_min_iterations) gets what it asked for, flagged. */
+    if (p->max_iterations >= k_fail_min_iterations &&
+        !(out->cost_rms <= k_fail_rms_factor * p->ransac.threshold))
+        return EPR_ERR_NO_CONVERGENCE;
     return best_conv ? EPR_OK : EPR_WARN_NOT_CONVERGED;
 }
 

@@ -952,6 +952,39 @@ static void test_too_few_inliers(void **state)
  * EPR_WARN_NOT_CONVERGED. max_iterations 0: the closed-form start itself
  * (framed); a small cap: the best iterate, whose cost is never above the
  * closed-form start's (rectify.h). Both still rectify, unmirrored. */
+/* Matches no pair of cameras turning about their centres explains (here:
+ * random points, refined from an F whose epipoles are far outside): no
+ * result (EPR_ERR_NO_CONVERGENCE) rather than a badly rectified pair; with
+ * the refinement capped below 20 iterations the caller gets the capped
+ * result, flagged. */
+static void test_unexplained_matches_refused(void **state)
+{
+    static epr_match m[200];
+    static unsigned char mask[200];
+    epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};   /* rows aligned: epipoles at x infinity */
+    epr_rectify_params p;
+    epr_rectify_result r;
+    tu_rng rng;
+    epr_status st;
+    size_t i;
+    (void)state;
+    tu_seed(&rng, 5);
+    for (i = 0; i < 200; i++) {
+        m[i].x0 = tu_uniform(&rng, 0, W - 1);
+        m[i].y0 = tu_uniform(&rng, 0, H - 1);
+        m[i].x1 = tu_uniform(&rng, 0, W - 1);
+        m[i].y1 = tu_uniform(&rng, 0, H - 1);
+        mask[i] = 1;
+    }
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.refit_threshold = 0.0;
+    assert_int_equal(epr_rectify_from_fundamental(&F, m, 200, W, H, &p, mask, &r), EPR_ERR_NO_CONVERGENCE);
+    p.max_iterations = 5;
+    st = epr_rectify_from_fundamental(&F, m, 200, W, H, &p, mask, &r);
+    assert_true(st == EPR_WARN_NOT_CONVERGED || st == EPR_OK);
+    assert_true(r.cost_rms > 3.0 * p.ransac.threshold);
+}
+
 static void test_not_converged(void **state)
 {
     static scene s;
@@ -1115,6 +1148,7 @@ int main(void)
         cmocka_unit_test(test_forward_motion),
         cmocka_unit_test(test_too_few_inliers),
         cmocka_unit_test(test_not_converged),
+        cmocka_unit_test(test_unexplained_matches_refused),
         cmocka_unit_test(test_vertical_cost),
         cmocka_unit_test(test_synthetic_scenes),
         cmocka_unit_test(test_shared_K_orthogonality),

@@ -471,6 +471,9 @@ int cmd_rectify(int argc, char **argv)
         (void)epr_status_message(st, &text);
         if (st == EPR_ERR_TOO_FEW_MATCHES || st == EPR_ERR_TOO_FEW_INLIERS)
             snprintf(msg, sizeof msg, "%s: %s (%zu matches given)", o.matches, text, n);
+        else if (st == EPR_ERR_NO_CONVERGENCE)
+            snprintf(msg, sizeof msg, "%s: no rectification fits these matches (RMS residual %.3g px "
+                     "after refinement; forward motion, or too few good matches?)", o.matches, r.cost_rms);
         else
             snprintf(msg, sizeof msg, "%s: %s", o.matches, text);
         cli_image_free(&L); cli_image_free(&R); free(m); free(mask);

@@ -161,7 +161,14 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_DEGENERATE, EPR_ERR_RANK (the
  * fundamental matrix has rank < 2, see epr_fundamental_epipoles),
  * EPR_ERR_EPIPOLE_IN_IMAGE (see epipole_margin), EPR_ERR_EPIPOLE_AT_CENTRE,
- * EPR_ERR_W_SIGN (a rectified image would contain its horizon). */
+ * EPR_ERR_W_SIGN (a rectified image would contain its horizon),
+ * EPR_ERR_NO_CONVERGENCE (no usable result: with max_iterations >= 20, the
+ * refined cameras leave the inliers with an RMS residual (cost_rms) above
+ * 3 x ransac.threshold px, i.e. two
+ * cameras turning about their centres do not explain the matches — seen
+ * with forward motion read through a wrong F from few matches; a pair so
+ * distorted is refused rather than returned). On error *out is not a
+ * result. */
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
                                     const epr_rectify_params *p,
                                     unsigned char *inlier_mask,
@@ -170,7 +177,8 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
 /* Same, from a fundamental matrix the caller already has: inlier_mask[n]
  * (may be NULL: all matches) selects the matches to refine on, and is
  * updated with the re-classified inliers when refit_threshold > 0 (it must
- * then be non-NULL: EPR_ERR_NULL otherwise). p->ransac is ignored. Errors as
+ * then be non-NULL: EPR_ERR_NULL otherwise). p->ransac is ignored but for
+ * ransac.threshold, the unit of the EPR_ERR_NO_CONVERGENCE test. Errors as
  * epr_rectify_uncalibrated; in particular EPR_ERR_RANK for an F of rank
  * < 2 (e.g. rank 1), EPR_ERR_TOO_FEW_INLIERS when fewer than 8 matches
  * (or than the model's parameters + 2) are selected. */

@@ -341,6 +341,12 @@ group_rectify_bad() {
     rbad 1 "few.txt" "5 matches" "$S/left.png" "$S/right.png" --matches "$T/few.txt"
     rbad 1 "nomatch.txt: cannot open" "missing match file" "$S/left.png" "$S/right.png" --matches "$T/nomatch.txt"
     rbad 2 epipole "forward motion" "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt"
+    # Forward motion seen through only 50 matches: the robust F puts the
+    # epipole outside the image, but no pair of turned cameras fits the
+    # matches; refused, not returned badly rectified.
+    run 0 "$EPI" synth -o "$T/fwd50" --size 160x120 --count 50 --direction 0,0,1 || return
+    rbad 2 "no rectification fits" "forward motion, 50 matches" "$T/fwd50/left.png" "$T/fwd50/right.png" \
+        --matches "$T/fwd50/matches.txt"
     # The JSON file, if asked for, carries the status instead of the result.
     rm -rf "$T/od"
     run 2 "$EPI" rectify "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt" -o "$T/od" \
