@@ -2,7 +2,7 @@ project('epirect', 'c',
   version : '0.1.0',
   license : 'MIT',
   meson_version : '>= 0.63',
-  default_options : ['c_std=c99', 'warning_level=2', 'werror=true', 'buildtype=release',
+  default_options : ['c_std=c99', 'warning_level=3', 'werror=true', 'buildtype=release',
                      'default_library=both'])
 
 cc = meson.get_compiler('c')

@@ -59,7 +59,7 @@ static size_t align_up(size_t n) { return (n + 15u) & ~(size_t)15u; }
 static void *align_ptr(void *buf)
 {
     uintptr_t a = (uintptr_t)buf;
-    return (void *)(unsigned char *)buf + ((16u - (a & 15u)) & 15u);
+    return (unsigned char *)buf + ((16u - (a & 15u)) & 15u);
 }
 
 epr_status epr_pixel_size(epr_pixel_format format, int *bytes)
@@ -700,10 +700,13 @@ static void sample_row(const epr_remap_plan *pl, int v, unsigned char *dst)
 static epr_status invert3(const double *a, double *o)
 {
     double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
-    double det = a[0] * c0 + a[1] * c1 + a[2] * c2, mx = 0.0, id;
+    double det = a[0] * c0 + a[1] * c1 + a[2] * c2, bound = 1.0, id;
     int i;
-    for (i = 0; i < 9; i++) if (fabs(a[i]) > mx) mx = fabs(a[i]);
-    if (!(mx > 0.0) || !(fabs(det) > 1e-12 * mx * mx * mx)) return EPR_ERR_SINGULAR;
+    /* Relative to the product of the row norms (Hadamard's bound on |det|),
+     * not to max |a_ij|^3: a pure translation by 20000 px or a 4x shrink
+     * with a large shift is far from singular. */
+    for (i = 0; i < 3; i++) bound *= sqrt(a[3 * i] * a[3 * i] + a[3 * i + 1] * a[3 * i + 1] + a[3 * i + 2] * a[3 * i + 2]);
+    if (!(bound > 0.0) || !(fabs(det) > 1e-12 * bound)) return EPR_ERR_SINGULAR;
     id = 1.0 / det;
     o[0] = c0 * id; o[1] = (a[2] * a[7] - a[1] * a[8]) * id; o[2] = (a[1] * a[5] - a[2] * a[4]) * id;
     o[3] = c1 * id; o[4] = (a[0] * a[8] - a[2] * a[6]) * id; o[5] = (a[2] * a[3] - a[0] * a[5]) * id;
@@ -889,7 +892,9 @@ epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t
 {
     if (!plan || !bytes) return EPR_ERR_NULL;
     if (!plan_ok(plan)) return EPR_ERR_ARG;
-    if (ring_rows < 0) return EPR_ERR_SIZE;
+    /* More slots than source rows are never used; the cap also keeps the
+     * size arithmetic far from overflow with a 32-bit size_t. */
+    if (ring_rows < 0 || ring_rows > plan->p.src_height) return EPR_ERR_SIZE;
     if (ring_rows == 0) ring_rows = plan->ring_rows;
     *bytes = 16 + align_up(sizeof(epr_remap_ring))
            + align_up((size_t)ring_rows * sizeof(int32_t))
@@ -1037,6 +1042,7 @@ epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot)
 {
     if (!ring || !slot) return EPR_ERR_NULL;
     if (!ring_ok(ring)) return EPR_ERR_ARG;
+    if (y < 0 || y >= ring->plan->p.src_height) return EPR_ERR_SIZE;
     if (y != ring->next_y) return EPR_ERR_ORDER;
     if (ring->rows == 0) return EPR_ERR_SIZE;
     *slot = ring->data + (size_t)(y % ring->rows) * ring->src_row_bytes;

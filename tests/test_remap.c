@@ -768,6 +768,47 @@ static void test_taps_at_the_row_end(void **state)
                 }
 }
 
+static epr_status emit_discard(void *user, int v, const void *row)
+{
+    (void)user; (void)v; (void)row;
+    return EPR_OK;
+}
+
+/* Reviewer's cases: the plan's singularity test is relative to the rows
+ * (a large shift is not singular); ring sizes beyond the source height and
+ * slots past the last row are refused. */
+static void test_validation_limits(void **state)
+{
+    epr_mat3 T = {{1, 0, 20000, 0, 1, 0, 0, 0, 1}}, S = {{0.25, 0, 4000, 0, 0.25, 0, 0, 0, 1}};
+    epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
+    epr_remap_params p;
+    epr_remap_plan *plan;
+    epr_remap_ring *ring;
+    static unsigned char buf[1 << 16], rbuf[1 << 16];
+    unsigned char row[16];
+    void *slot;
+    size_t n;
+    int y;
+    (void)state;
+    memset(row, 7, sizeof row);
+    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    assert_int_equal(epr_remap_plan_init(&T, &p, buf, sizeof buf, &plan), EPR_OK);
+    assert_int_equal(epr_remap_plan_init(&S, &p, buf, sizeof buf, &plan), EPR_OK);
+    assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
+    assert_int_equal(epr_remap_ring_size(plan, 17, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_remap_ring_size(plan, 16, &n), EPR_OK);
+    assert_int_equal(epr_remap_ring_init(plan, 17, rbuf, sizeof rbuf, &ring), EPR_ERR_SIZE);
+    assert_int_equal(epr_remap_ring_init(plan, 0, rbuf, sizeof rbuf, &ring), EPR_OK);
+    assert_int_equal(epr_remap_ring_slot(ring, -1, &slot), EPR_ERR_SIZE);
+    for (y = 0; y < 16; y++) {
+        assert_int_equal(epr_remap_ring_slot(ring, y, &slot), EPR_OK);
+        memcpy(slot, row, 16);
+        assert_int_equal(epr_remap_push_row(ring, y, NULL, emit_discard, NULL), EPR_OK);
+    }
+    assert_int_equal(epr_remap_ring_slot(ring, 16, &slot), EPR_ERR_SIZE);
+}
+
 static void test_validation(void **state)
 {
     epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}}, bad = I, sing = {{1, 2, 3, 2, 4, 6, 0, 0, 1}};
@@ -902,6 +943,7 @@ int main(void)
         cmocka_unit_test(test_far_outside_and_tiny),
         cmocka_unit_test(test_taps_at_the_row_end),
         cmocka_unit_test(test_validation),
+        cmocka_unit_test(test_validation_limits),
         cmocka_unit_test(test_pull_miss),
         cmocka_unit_test(test_ring_fraction_1080p),
         cmocka_unit_test(test_kat),

@@ -102,7 +102,8 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes);
 /* Build a plan for H (source -> output) in buf[bytes]. *plan points into buf.
  * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (H or max_error_px), EPR_ERR_SIZE,
  * EPR_ERR_ARG (format, border, fill, error bound), EPR_ERR_WORKSPACE (bytes too small),
- * EPR_ERR_SINGULAR (H not invertible), EPR_ERR_W_SIGN (w of the inverse
+ * EPR_ERR_SINGULAR (H not invertible: |det H| <= 1e-12 x the product of
+ * its row norms), EPR_ERR_W_SIGN (w of the inverse
  * mapping is zero or changes sign over the output rectangle [0, W] x [0, H-1]
  * — the horizon is in view), EPR_ERR_RING_LIMIT (ring_rows > max_ring_rows). */
 epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
@@ -166,20 +167,22 @@ typedef struct epr_remap_ring epr_remap_ring;   /* lives in the caller's buffer 
 typedef epr_status (*epr_remap_emit_fn)(void *user, int v, const void *row);
 
 /* Bytes for a ring of ring_rows slots (0: the plan's ring_rows): slots,
- * their row tags and one output row. */
+ * their row tags and one output row. Errors: NULL, ARG (not a plan), SIZE
+ * (ring_rows < 0 or > src_height). */
 epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t *bytes);
 
 /* Set up a ring in buf[bytes] (ring_rows 0: the plan's figure; fewer is
  * allowed and then fails with EPR_ERR_RING_MISS when a row has been
  * overwritten — never stale data). The ring keeps a pointer to plan.
- * Errors: NULL, SIZE (ring_rows < 0), WORKSPACE. */
+ * Errors: NULL, SIZE (ring_rows < 0 or > src_height), WORKSPACE. */
 epr_status epr_remap_ring_init(epr_remap_plan *plan, int ring_rows, void *buf, size_t bytes,
                                epr_remap_ring **ring);
 
 /* Zero-copy: *slot receives the ring slot where source row y (which must be
  * the next row expected) can be written, e.g. by DMA, before
- * epr_remap_push_row(ring, y, NULL, ...). Errors: NULL, ORDER, SIZE (a
- * ring of 0 rows has no slots: push with row == NULL directly). */
+ * epr_remap_push_row(ring, y, NULL, ...). Errors: NULL, ORDER, SIZE (y
+ * outside [0, src_height), or a ring of 0 rows, which has no slots: push
+ * with row == NULL directly). */
 epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot);
 
 /* Feed source row y (rows must come in sensor order 0, 1, ..., src_height-1;
