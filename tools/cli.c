@@ -601,3 +601,19 @@ epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double ya
     if ((s = epr_mat3_mul(&Rz, &Rx, &T)) < 0) return s;
     return epr_mat3_mul(&T, &Ry, R);
 }
+
+int cli_json_out_open(cli_json_out *o, const char *path, char *err, size_t errlen)
+{
+    memset(o, 0, sizeof *o);
+    if (!path || !strcmp(path, "-")) { o->f = stdout; return 0; }
+    if (cli_atomic_open(&o->a, path, err, errlen) != 0) return -1;
+    o->f = o->a.f;
+    o->atomic = 1;
+    return 0;
+}
+
+int cli_json_out_close(cli_json_out *o, char *err, size_t errlen)
+{
+    if (!o->atomic) { fflush(o->f); return 0; }
+    return cli_atomic_commit(&o->a, err, errlen);
+}

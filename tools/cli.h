@@ -81,6 +81,16 @@ int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen);
 /* Close and remove the temporary file; safe on a zeroed or released a. */
 void cli_atomic_abort(cli_atomic *a);
 
+/* A JSON destination: path NULL or "-" is stdout; a file is written
+ * atomically (cli_atomic), committed by cli_json_out_close. */
+typedef struct cli_json_out { FILE *f; cli_atomic a; int atomic; } cli_json_out;
+
+/* 0, or -1 with a message in err. */
+int cli_json_out_open(cli_json_out *o, const char *path, char *err, size_t errlen);
+
+/* Flush stdout or commit the file: 0, or -1 with a message in err. */
+int cli_json_out_close(cli_json_out *o, char *err, size_t errlen);
+
 /* Create directory path if it does not exist (parent must exist). 0 if it
  * exists (as a directory) or was created; -1 with a message otherwise. */
 int cli_make_dir(const char *path, char *err, size_t errlen);

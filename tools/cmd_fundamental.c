@@ -130,33 +130,14 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
     return 0;
 }
 
-/* JSON destination: "-" (or none) is stdout; a file is written atomically. */
-typedef struct json_out { FILE *f; cli_atomic a; int atomic; } json_out;
-
-static int json_open(json_out *o, const char *path, char *err, size_t errlen)
-{
-    memset(o, 0, sizeof *o);
-    if (!path || !strcmp(path, "-")) { o->f = stdout; return 0; }
-    if (cli_atomic_open(&o->a, path, err, errlen) != 0) return -1;
-    o->f = o->a.f;
-    o->atomic = 1;
-    return 0;
-}
-
-static int json_close(json_out *o, char *err, size_t errlen)
-{
-    if (!o->atomic) { fflush(o->f); return 0; }
-    return cli_atomic_commit(&o->a, err, errlen);
-}
-
 /* Report a failure on stderr and as JSON {"status", "message"}. */
 static int fail(const opts *o, int code, const char *status, const char *msg)
 {
     char err[512];
-    json_out jo;
+    cli_json_out jo;
     cli_json j;
     cli_error(k_cmd, "%s", msg);
-    if (json_open(&jo, o->json, err, sizeof err) != 0) {
+    if (cli_json_out_open(&jo, o->json, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
         return code;
     }
@@ -169,7 +150,7 @@ static int fail(const opts *o, int code, const char *status, const char *msg)
     cli_json_key(&j, "message"); cli_json_string(&j, msg);
     cli_json_end_object(&j);
     cli_json_finish(&j);
-    if (json_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
+    if (cli_json_out_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
     return code;
 }
 
@@ -269,7 +250,7 @@ int cmd_fundamental(int argc, char **argv)
     epr_fundamental_result r;
     epr_status st;
     char err[512], msg[700];
-    json_out jo;
+    cli_json_out jo;
     int rc;
 
     rc = parse_args(argc, argv, &o, msg, sizeof msg);
@@ -309,14 +290,14 @@ int cmd_fundamental(int argc, char **argv)
         free(m); free(mask);
         return fail(&o, CLI_FAILED, cli_status_name(st), msg);
     }
-    if (json_open(&jo, o.json, err, sizeof err) != 0) {
+    if (cli_json_out_open(&jo, o.json, err, sizeof err) != 0) {
         free(m); free(mask);
         cli_error(k_cmd, "%s", err);
         return CLI_USAGE;
     }
     write_result(jo.f, &o, st, &r, m, n, mask);
     free(m); free(mask);
-    if (json_close(&jo, err, sizeof err) != 0) {
+    if (cli_json_out_close(&jo, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
         return CLI_FAILED;
     }

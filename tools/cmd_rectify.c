@@ -231,25 +231,6 @@ static void write_error_json(FILE *f, const char *status, const char *message)
     cli_json_finish(&j);
 }
 
-/* JSON destination: "-" is stdout; a file is written atomically. */
-typedef struct json_out { FILE *f; cli_atomic a; int atomic; } json_out;
-
-static int json_open(json_out *o, const char *path, char *err, size_t errlen)
-{
-    memset(o, 0, sizeof *o);
-    if (!path || !strcmp(path, "-")) { o->f = stdout; return 0; }
-    if (cli_atomic_open(&o->a, path, err, errlen) != 0) return -1;
-    o->f = o->a.f;
-    o->atomic = 1;
-    return 0;
-}
-
-static int json_close(json_out *o, char *err, size_t errlen)
-{
-    if (!o->atomic) { fflush(o->f); return 0; }
-    return cli_atomic_commit(&o->a, err, errlen);
-}
-
 /* Report a failure as JSON (where JSON was asked for) and on stderr (one
  * line). rc: CLI_USAGE for bad input, CLI_FAILED when the computation
  * failed. */
@@ -257,12 +238,12 @@ static int fail(const char *json_path, int to_stdout_default, int rc, const char
                 const char *msg)
 {
     char err[512];
-    json_out jo;
+    cli_json_out jo;
     cli_error(k_cmd, "%s", msg);
     if (json_path || to_stdout_default) {
-        if (json_open(&jo, json_path, err, sizeof err) == 0) {
+        if (cli_json_out_open(&jo, json_path, err, sizeof err) == 0) {
             write_error_json(jo.f, status, msg);
-            if (json_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
+            if (cli_json_out_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
         }
     }
     return rc;
@@ -428,7 +409,7 @@ int cmd_rectify(int argc, char **argv)
     char err[512], msg[700];
     int rc, w, h, images;
     cli_image L, R;
-    json_out jo;
+    cli_json_out jo;
     staged stg;
 
     rc = parse_args(argc, argv, &o);
@@ -496,13 +477,13 @@ int cmd_rectify(int argc, char **argv)
     /* A JSON file is committed before the images are renamed: if it cannot
      * be written, DIR is left untouched. */
     if (o.json || !images) {
-        if (json_open(&jo, o.json, err, sizeof err) != 0) {
+        if (cli_json_out_open(&jo, o.json, err, sizeof err) != 0) {
             staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
             return CLI_USAGE;
         }
         write_result_json(jo.f, st, &r);
-        if (json_close(&jo, err, sizeof err) != 0) {
+        if (cli_json_out_close(&jo, err, sizeof err) != 0) {
             staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
             return CLI_USAGE;
