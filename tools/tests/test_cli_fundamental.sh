@@ -8,24 +8,8 @@
 set -u
 EPI=$1
 command -v python3 >/dev/null 2>&1 || { echo "SKIP: no python3 to read the JSON"; exit 77; }
-T=$(mktemp -d "${TMPDIR:-/tmp}/epirect-fund.XXXXXX") || exit 1
-trap 'rm -rf "$T"' EXIT
-FAILS=0
-
-fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
-ok() { echo "ok: $*"; }
-
-# run EXPECTED_EXIT cmd... : stdout -> $T/out, stderr -> $T/err
-run() {
-    run_want=$1; shift
-    "$@" >"$T/out" 2>"$T/err"
-    run_got=$?
-    if [ "$run_got" -ne "$run_want" ]; then
-        fail "exit $run_got (wanted $run_want): $*"; sed 's/^/  stderr: /' "$T/err" | head -5
-        return 1
-    fi
-    return 0
-}
+CLI_LIB_NAME=epirect-fund
+. "$(dirname "$0")/cli_lib.sh"
 
 # check PYTHON_CODE: runs with js = the JSON in $T/out (and truth = truth.json
 # when it exists); the code raises/asserts on failure.
