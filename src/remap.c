@@ -31,11 +31,22 @@ typedef struct span {
     int32_t interior;
 } span;
 
+/* Integer span ends (see gen_spans_int): the numerators of x, y and w at
+ * (u, v) are gx[0] u + gx[1] v + gx[2] etc., w in 2^-61 units, x, y in
+ * 2^-sx, 2^-sy units. */
+typedef struct int_proj {
+    int64_t gx[3], gy[3], gw[3];
+    int shx, shy;                  /* sx - 40, sy - 40 */
+} int_proj;
+
 struct epr_remap_plan {
     uint32_t magic;
     epr_remap_params p;
     int bpp;                       /* bytes per pixel */
     double g[9];                   /* output -> source, w > 0 over the output */
+    int int_spans;                 /* 1: span ends from ip (integers); 0: double */
+    int_proj ip;
+    double end_err;                /* bound on a span end's error before its 16.16 rounding */
     int ring_rows, window_rows, first_output_after, max_row_lag, min_span, max_span;
     size_t bytes;
     row_info *rows;                /* dst_height */
@@ -374,49 +385,240 @@ static int32_t step_fix16(double d, int len, int n, double inv65)
     return to_fix16(d / (double)len);
 }
 
+/* Which side of the clamp box [lo, hi] a (16.16) position is on: 0 inside,
+ * 1 at or below lo, 2 at or above hi. */
+static int clamp_side(int32_t p, int32_t lo, int32_t hi) { return p <= lo ? 1 : p >= hi ? 2 : 0; }
+
+static void set_interior(const epr_remap_plan *pl, span *s);
+
 /* Spans of output row v starting at column *u (within [u_lo, u_hi]), at most
- * SPAN_CHUNK; *u advances. Returns the number of spans written. */
-static int gen_spans(const epr_remap_plan *pl, int v, int *u, span *out)
+ * SPAN_CHUNK; *u advances. Returns the number of spans written. A span
+ * whose ends lie on different sides of the clamp box (the chord to a clamped
+ * end is not the function) is cut to one pixel: such pixels are evaluated
+ * exactly until the span no longer straddles the box edge. */
+static int gen_spans_dbl(const epr_remap_plan *pl, int v, int *u, span *out)
 {
     const row_info *ri = &pl->rows[v];
-    int k = 0, u0 = *u, n = ri->span;
+    const int32_t lo = -((int32_t)(SAFE - 1) << 16);
+    const int32_t hix = (int32_t)(pl->p.src_width - 2 + SAFE) << 16;
+    const int32_t hiy = (int32_t)(pl->p.src_height - 2 + SAFE) << 16;
+    int k = 0, u0 = *u, n = ri->span, side0;
     double x0, y0, x1, y1, inv65;
+    int32_t fx0, fy0;
     row_proj rp;
-    int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
     if (u0 > ri->u_hi) return 0;
     row_proj_init(pl, (double)v, &rp);
     inv65 = 65536.0 / (double)n;
     project(pl, &rp, (double)u0, &x0, &y0);
+    fx0 = to_fix16(x0);
+    fy0 = to_fix16(y0);
+    side0 = clamp_side(fx0, lo, hix) | clamp_side(fy0, lo, hiy) << 2;
     while (k < SPAN_CHUNK && u0 <= ri->u_hi) {
-        int len = ri->u_hi - u0 + 1;
-        int32_t fx0, fy0, dx, dy, xa, ya, xb, yb;
+        int len = ri->u_hi - u0 + 1, side1;
+        int32_t fx1, fy1;
         span *s = &out[k++];
         if (len > n) len = n;
         project(pl, &rp, (double)(u0 + len), &x1, &y1);
-        fx0 = to_fix16(x0);
-        fy0 = to_fix16(y0);
-        dx = step_fix16(x1 - x0, len, n, inv65);
-        dy = step_fix16(y1 - y0, len, n, inv65);
+        fx1 = to_fix16(x1);
+        fy1 = to_fix16(y1);
+        side1 = clamp_side(fx1, lo, hix) | clamp_side(fy1, lo, hiy) << 2;
+        if (side1 != side0 && len > 1) {
+            len = 1;
+            project(pl, &rp, (double)(u0 + 1), &x1, &y1);
+            fx1 = to_fix16(x1);
+            fy1 = to_fix16(y1);
+            side1 = clamp_side(fx1, lo, hix) | clamp_side(fy1, lo, hiy) << 2;
+        }
         s->u0 = u0;
         s->n = len;
         s->x = fx0 + BIAS16;
         s->y = fy0 + BIAS16;
-        s->dx = dx;
-        s->dy = dy;
-        /* Integer part of the first and last pixel: stepping is linear, so
-         * these bound the whole span. */
-        xa = ((s->x >> 8) >> 8) - SAFE;
-        ya = ((s->y >> 8) >> 8) - SAFE;
-        xb = (((s->x + (len - 1) * dx) >> 8) >> 8) - SAFE;
-        yb = (((s->y + (len - 1) * dy) >> 8) >> 8) - SAFE;
-        s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
-                      xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
+        s->dx = step_fix16(x1 - x0, len, n, inv65);
+        s->dy = step_fix16(y1 - y0, len, n, inv65);
+        set_interior(pl, s);
         u0 += len;
         x0 = x1;
         y0 = y1;
+        fx0 = fx1;
+        fy0 = fy1;
+        side0 = side1;
     }
     *u = u0;
     return k;
+}
+
+/* ---------------------------------------------------------------------------
+ * Integer span generator (every plan whose w and source positions are
+ * moderate, see plan_int_proj): the numerators X, Y and W of the projection
+ * are exact 64-bit integers stepped by integer increments, 1 / W is carried
+ * from span end to span end by a Newton step from an extrapolated guess, and
+ * x = X (1 / W) is a 64x64 high product. No floating point, no divide but
+ * one 32-bit one per row, so it costs the same everywhere and gives the same
+ * integers on every target. Accuracy (bounded by the plan in end_err):
+ * coefficient rounding (2^-sx, 2^-61 units), 1 / W within 2^-50 relative,
+ * truncations below 2^-31 px.
+ * ------------------------------------------------------------------------ */
+
+/* floor(a b / 2^64) */
+static uint64_t mulhi_u64(uint64_t a, uint64_t b)
+{
+    uint64_t a0 = (uint32_t)a, a1 = a >> 32, b0 = (uint32_t)b, b1 = b >> 32;
+    uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0;
+    uint64_t mid = (p00 >> 32) + (uint32_t)p01 + (uint32_t)p10;
+    return a1 * b1 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+}
+
+#define R_ONE ((uint64_t)1 << 53)   /* w r for r = 2^117 / w, in 2^-53 units */
+
+/* 2^117 / w within 2^-9 relative, for w in [2^55, 2^61 + 2^45): one 32-bit
+ * divide by the top bits (d in [2^10, 2^16]). */
+static uint64_t recip_crude(uint64_t w)
+{
+    uint32_t d = (uint32_t)(w >> 45);
+    return (uint64_t)(0xffffffffu / d) << 40;
+}
+
+/* r = 2^117 / w with |1 - w r 2^-117| < 2^-50.9, refined from the guess r
+ * (anything; a guess off by more than 2^-4 restarts from recip_crude).
+ * Newton: r' = r (1 + e), e = 1 - w r, leaves e^2 + 2^-52.9 (truncation of
+ * e to 2^-53, of r e to 1 unit of r >= 2^55); it stops after the step made
+ * with |e| <= 2^-26. */
+static uint64_t recip_refine(uint64_t w, uint64_t r)
+{
+    for (;;) {
+        uint64_t t = mulhi_u64(w, r), a, c;
+        if (t > R_ONE + (R_ONE >> 4) || t < R_ONE - (R_ONE >> 4)) {
+            r = recip_crude(w);
+            continue;
+        }
+        a = t > R_ONE ? t - R_ONE : R_ONE - t;   /* |e| 2^53 <= 2^49 */
+        c = mulhi_u64(r, a << 11);               /* r |e| */
+        r = t > R_ONE ? r - c : r + c;
+        if (a <= ((uint64_t)1 << 27)) return r;
+    }
+}
+
+/* Biased 16.16 position (BIAS16 added) of numerator X (2^-(sh + 40) units)
+ * over the w whose reciprocal is r, clamped to [lo, hi] (2^-32 px units),
+ * rounded to nearest. */
+static int32_t end_fix(int64_t X, uint64_t r, int sh, int64_t lo, int64_t hi)
+{
+    uint64_t a = X < 0 ? (uint64_t)0 - (uint64_t)X : (uint64_t)X;
+    int64_t q = (int64_t)(mulhi_u64(a, r) >> sh);   /* |x| 2^32 < 2^59 */
+    if (X < 0) q = -q;
+    q = q < lo ? lo : q > hi ? hi : q;
+    return (int32_t)((uint64_t)(q + ((int64_t)SAFE << 32) + 32768) >> 16) + 128;
+}
+
+/* round(d / len) (halves up) for len >= 1 */
+static int32_t div_round(int32_t d, int32_t len)
+{
+    int32_t t = d + len / 2, q = t / len;
+    return q * len > t ? q - 1 : q;
+}
+
+static void set_interior(const epr_remap_plan *pl, span *s)
+{
+    int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
+    int32_t xa = ((s->x >> 8) >> 8) - SAFE, ya = ((s->y >> 8) >> 8) - SAFE;
+    int32_t xb = (((s->x + (s->n - 1) * s->dx) >> 8) >> 8) - SAFE;
+    int32_t yb = (((s->y + (s->n - 1) * s->dy) >> 8) >> 8) - SAFE;
+    /* stepping is linear, so the first and last pixel bound the span */
+    s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
+                  xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
+}
+
+/* As gen_spans_dbl, from the integer numerators. */
+static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
+{
+    const row_info *ri = &pl->rows[v];
+    const int_proj *ip = &pl->ip;
+    const int shx = ip->shx, shy = ip->shy;
+    const int64_t lo = -((int64_t)(SAFE - 1) << 32);
+    const int64_t hix = (int64_t)(pl->p.src_width - 2 + SAFE) << 32;
+    const int64_t hiy = (int64_t)(pl->p.src_height - 2 + SAFE) << 32;
+    /* the same bounds as biased 16.16 positions (end_fix of lo, hi) */
+    const int32_t blo = ((int32_t)1 << 16) + 128;
+    const int32_t bhix = (int32_t)(pl->p.src_width - 2 + 2 * SAFE) * 65536 + 128;
+    const int32_t bhiy = (int32_t)(pl->p.src_height - 2 + 2 * SAFE) * 65536 + 128;
+    int k = 0, u0 = *u, n = ri->span, uhi = ri->u_hi, even, side0;
+    int64_t X, Y, W, dX, dY, dW;
+    uint64_t r0, r1 = 0, r2 = 0;   /* 1 / W at the last three span ends, r0 the latest */
+    int32_t px, py;
+    if (u0 > uhi) return 0;
+    if (n > uhi - u0 + 1) n = uhi - u0 + 1;   /* one span; keeps gx[0] n within the output */
+    X = ip->gx[0] * u0 + ip->gx[1] * v + ip->gx[2];
+    Y = ip->gy[0] * u0 + ip->gy[1] * v + ip->gy[2];
+    W = ip->gw[0] * u0 + ip->gw[1] * v + ip->gw[2];
+    dX = ip->gx[0] * n;
+    dY = ip->gy[0] * n;
+    dW = ip->gw[0] * n;
+    r0 = recip_refine((uint64_t)W, recip_crude((uint64_t)W));
+    even = 1;   /* ends so far n apart in a row, the latest included (guess order) */
+    px = end_fix(X, r0, shx, lo, hix);
+    py = end_fix(Y, r0, shy, lo, hiy);
+    side0 = clamp_side(px, blo, bhix) | clamp_side(py, blo, bhiy) << 2;
+    while (k < SPAN_CHUNK && u0 <= uhi) {
+        int len = uhi - u0 + 1, side1;
+        span *s = &out[k];
+        int64_t X1, Y1, W1;
+        uint64_t guess, r;
+        int32_t qx, qy;
+        if (len >= n) {
+            len = n;
+            X1 = X + dX;
+            Y1 = Y + dY;
+            W1 = W + dW;
+            /* polynomial through the last ends (equal spacing); the modular
+             * arithmetic is exact whenever the result is a sane guess */
+            guess = even >= 3 ? 3u * r0 - 3u * r1 + r2 : even == 2 ? 2u * r0 - r1 : r0;
+        } else {
+            X1 = X + ip->gx[0] * len;
+            Y1 = Y + ip->gy[0] * len;
+            W1 = W + ip->gw[0] * len;
+            guess = r0;
+        }
+        r = recip_refine((uint64_t)W1, guess);
+        qx = end_fix(X1, r, shx, lo, hix);
+        qy = end_fix(Y1, r, shy, lo, hiy);
+        side1 = clamp_side(qx, blo, bhix) | clamp_side(qy, blo, bhiy) << 2;
+        if (side1 != side0 && len > 1) {
+            len = 1;
+            X1 = X + ip->gx[0];
+            Y1 = Y + ip->gy[0];
+            W1 = W + ip->gw[0];
+            r = recip_refine((uint64_t)W1, r0);
+            qx = end_fix(X1, r, shx, lo, hix);
+            qy = end_fix(Y1, r, shy, lo, hiy);
+            side1 = clamp_side(qx, blo, bhix) | clamp_side(qy, blo, bhiy) << 2;
+        }
+        even = len == n ? even + 1 : 1;
+        r2 = r1;
+        r1 = r0;
+        r0 = r;
+        s->u0 = u0;
+        s->n = len;
+        s->x = px;
+        s->y = py;
+        s->dx = div_round(qx - px, len);
+        s->dy = div_round(qy - py, len);
+        set_interior(pl, s);
+        k++;
+        u0 += len;
+        X = X1;
+        Y = Y1;
+        W = W1;
+        px = qx;
+        py = qy;
+        side0 = side1;
+    }
+    *u = u0;
+    return k;
+}
+
+static int gen_spans(const epr_remap_plan *pl, int v, int *u, span *out)
+{
+    return pl->int_spans ? gen_spans_int(pl, v, u, out) : gen_spans_dbl(pl, v, u, out);
 }
 
 /* ---------------------------------------------------------------------------
@@ -742,21 +944,69 @@ static void row_interval(const epr_remap_plan *pl, double v, double lox, double 
     *uhi = (int)floor(hi);
 }
 
-/* Largest N <= EPR_REMAP_MAX_SPAN for which the chord error of x(u), y(u)
- * over any N-pixel window of [ua, ub] is within budget: chord error
- * <= N^2/8 max|f''|, and for f = (a + b u)/(c + d u),
- * f'' = -2 d (b c - a d) / (c + d u)^3, largest where w is smallest. */
-static int row_span(const epr_remap_plan *pl, double v, int ua, int ub, double budget)
+/* Largest N <= EPR_REMAP_MAX_SPAN with N^2/8 max|f''| + (N + 1) 2^-17 + end_err
+ * <= err over [ua, ub], f = x(u) and y(u). Pixel k of a span of len <= N
+ * is start + k step: the chord through the exact ends is within
+ * len^2/8 max|f''| of f (and for f = (a + b u)/(c + d u),
+ * f'' = -2 d (b c - a d) / (c + d u)^3, largest where w is smallest); the
+ * rounded ends move it by at most 2^-17 + end_err (a convex combination of
+ * the two end errors); the rounded step by 2^-17 per pixel, k <= N - 1;
+ * 2^-17 spare. */
+static int row_span(const epr_remap_plan *pl, double v, int ua, int ub, double err)
 {
-    const double *g = pl->g;
+    const double *g = pl->g, q = 1.0 / 131072.0;
     double ax = g[1] * v + g[2], ay = g[4] * v + g[5], c = g[7] * v + g[8], d = g[6];
     double wa = c + d * ua, wb = c + d * ub, wmin = wa < wb ? wa : wb;
     double kx = fabs(2.0 * d * (g[0] * c - ax * d)), ky = fabs(2.0 * d * (g[3] * c - ay * d));
-    double curv = (kx > ky ? kx : ky) / (wmin * wmin * wmin), n;
-    if (!(curv > 0.0)) return EPR_REMAP_MAX_SPAN;
-    n = floor(sqrt(8.0 * budget / curv));
-    if (!(n < (double)EPR_REMAP_MAX_SPAN)) return EPR_REMAP_MAX_SPAN;
-    return n < 1.0 ? 1 : (int)n;
+    double curv = (kx > ky ? kx : ky) / (wmin * wmin * wmin), b = err - pl->end_err - q, n;
+    int i;
+    if (!(curv > 0.0)) n = floor(b / q);
+    else n = floor((sqrt(q * q + 0.5 * curv * b) - q) / (0.25 * curv));   /* root of curv/8 n^2 + q n = b */
+    if (!(n < (double)EPR_REMAP_MAX_SPAN)) n = (double)EPR_REMAP_MAX_SPAN;
+    i = n < 1.0 ? 1 : (int)n;
+    while (i > 1 && (double)i * i * curv / 8.0 + (double)(i + 1) * q + pl->end_err > err) i--;
+    return i;
+}
+
+/* Chooses the integer span generator when it fits: w >= 1/63 over the
+ * output (w in 2^-61 units stays in [2^55, 2^61], 1 / w in recip_crude's
+ * range) and numerators small enough for 2^-40 units or finer (|x| 2^32
+ * then fits). sets end_err: coefficient rounding (<= 1 unit each, times
+ * u + v + 1 <= dw + dh), 1 / w (2^-50 relative), truncations (2^-31). */
+static void plan_int_proj(epr_remap_plan *pl, double wmin)
+{
+    const double *g = pl->g;
+    const double span = (double)pl->p.dst_width + (double)pl->p.dst_height;
+    const double du = (double)pl->p.dst_width, dv = (double)(pl->p.dst_height - 1);
+    double sc[3], tx, ty, ex, ey, ew, xq;
+    int sh[2], i, j;
+    int64_t *dst[3];
+    pl->int_spans = 0;
+    pl->end_err = 1.0 / 1073741824.0;   /* double path: rounding of the double operations */
+    if (!(wmin >= 1.0 / 63.0)) return;
+    tx = fabs(g[0]) * du + fabs(g[1]) * dv + fabs(g[2]);   /* bounds every partial sum */
+    ty = fabs(g[3]) * du + fabs(g[4]) * dv + fabs(g[5]);
+    for (j = 0; j < 2; j++) {
+        double t = j ? ty : tx, ps = 4611686018427387904.0;   /* 2^62 */
+        int s = 62;
+        while (s >= 40 && ps * t > 2305843009213693952.0) { ps *= 0.5; s--; }   /* t 2^s <= 2^61 */
+        if (s < 40) return;
+        sh[j] = s;
+        sc[j] = ps;
+    }
+    sc[2] = 2305843009213693952.0;   /* 2^61 */
+    dst[0] = pl->ip.gx; dst[1] = pl->ip.gy; dst[2] = pl->ip.gw;
+    for (j = 0; j < 3; j++)
+        for (i = 0; i < 3; i++) dst[j][i] = (int64_t)floor(g[3 * j + i] * sc[j] + 0.5);
+    pl->ip.shx = sh[0] - 40;
+    pl->ip.shy = sh[1] - 40;
+    ex = span / sc[0];
+    ey = span / sc[1];
+    ew = span / sc[2];
+    /* positions that matter lie in the clamp box, |x|, |y| < 2^14 */
+    xq = 16384.0;
+    pl->end_err = ((ex > ey ? ex : ey) + xq * ew) / (wmin - ew) + xq * 0x1p-50 + 0x1p-31;
+    pl->int_spans = 1;
 }
 
 epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
@@ -766,7 +1016,7 @@ epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
     unsigned char *mem;
     size_t need;
     int bpp, i, v, running, sw, sh, dw, dh;
-    double ginv[9], wc[4], wmax, wmin, err, budget;
+    double ginv[9], wc[4], wmax, wmin, err;
     epr_status s;
 
     if (!H || !p || !buf || !plan) return EPR_ERR_NULL;
@@ -809,9 +1059,7 @@ epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
     for (i = 0; i < sh; i++) pl->tab[i] = NULL;
 
     err = p->max_error_px == 0.0 ? 1.0 / 256.0 : p->max_error_px;
-    /* Rounding of the start (2^-17) and of the step (2^-17 per pixel, at most
-     * MAX_SPAN - 1 steps) come off the budget for curvature. */
-    budget = err - (double)(EPR_REMAP_MAX_SPAN + 1) / 131072.0;
+    plan_int_proj(pl, wmin / wmax);
 
     pl->ring_rows = 0;
     pl->window_rows = 0;
@@ -833,7 +1081,7 @@ epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
         }
         ri->u_lo = (int16_t)ulo;
         ri->u_hi = (int16_t)uhi;
-        ri->span = (int16_t)(uhi >= ulo ? row_span(pl, (double)v, ulo, uhi + 1, budget) : EPR_REMAP_MAX_SPAN);
+        ri->span = (int16_t)(uhi >= ulo ? row_span(pl, (double)v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
         if (uhi >= ulo) {
             if (ri->span < pl->min_span) pl->min_span = ri->span;
             if (ri->span > pl->max_span) pl->max_span = ri->span;
@@ -917,6 +1165,7 @@ epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
     (void)epr_remap_ring_size(plan, 0, &info->ring_bytes);
     info->src_row_bytes = src_row_bytes(plan);
     info->dst_row_bytes = (size_t)plan->p.dst_width * (size_t)plan->bpp;
+    info->int_spans = plan->int_spans;
     return EPR_OK;
 }
 

@@ -1,8 +1,8 @@
 /* Golden CRC32s of small warped frames (<= 64x48: quick under qemu, small
  * static buffers). Every format, both borders, rotation-like, perspective,
- * shrink, enlarge, flip and strong-perspective homographies, one with the
- * tightest stepping bound (literal coefficients, so no libm
- * result can differ between targets). The frame driver and the push driver
+ * shrink, enlarge, flip, strong-perspective and far zoom-out homographies
+ * (both span generators), one with the tightest stepping bound (literal
+ * coefficients, so no libm result can differ between targets). The frame driver and the push driver
  * (ring of the planned height, one row at a time) must both give the
  * golden CRC. Public API + stdio only; self-contained. */
 #include "kat_remap.h"
@@ -19,47 +19,59 @@ typedef struct kat_remap_case {
     uint32_t crc;        /* golden CRC32 (IEEE, reflected) of the packed output */
     int ring_rows;       /* golden planned ring height */
     double max_error_px; /* 0: default */
+    int dbl_spans;       /* 1: the plan must take the double span generator */
 } kat_remap_case;
 
 static const kat_remap_case kat_remap_cases[] = {
     /* 3 deg rotation about a tilted axis, f = 1.2 w */
     {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, {0, 0, 0, 0},
      {0.99938064, -0.04174139, 1.0904376, 0.04195047, 0.99917164, -1.6224453, -2.7e-05, 3.6e-05, 1.0},
-     0xea6983ccu, 5, 0.0},
+     0xee7bfdfcu, 5, 0.0, 0},
     {48, 32, 48, 32, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.98, 0.12, -2.5, -0.1, 1.03, 1.25, 0.0004, -0.0003, 1.0},
-     0x114fa372u, 8, 0.0},
+     0x8cb66b20u, 8, 0.0, 0},
     {40, 30, 56, 40, EPR_PIX_RGBA8, EPR_BORDER_CONSTANT, {10, 20, 30, 255},
      {1.3, 0.2, 3.0, -0.15, 1.25, 2.0, 0.002, 0.001, 1.0},
-     0xadf3be84u, 9, 0.0},
+     0xde0656ffu, 9, 0.0, 0},
     {64, 48, 64, 48, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, {4097, 0, 0, 0},
      {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.006, 0.002, 1.0},
-     0x43fe3a3cu, 15, 0.0},
+     0x43fe3a3cu, 15, 0.0, 0},
     /* 4x shrink of a 64x48 frame into 16x12 */
     {64, 48, 16, 12, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.25, 0.0, 0.375, 0.0, 0.25, 0.375, 0.0, 0.0, 1.0},
-     0x3082004eu, 2, 0.0},
+     0x3082004eu, 2, 0.0, 0},
     /* 4x enlarge of a 16x12 frame, with a quarter-pixel shift */
     {16, 12, 64, 48, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
      {4.0, 0.0, -1.25, 0.0, 4.0, -0.5, 0.0, 0.0, 1.0},
-     0x71bf5818u, 2, 0.0},
+     0x71bf5818u, 2, 0.0, 0},
     /* 180 deg turn (ring = whole frame) */
     {32, 24, 32, 24, EPR_PIX_RGB8, EPR_BORDER_CONSTANT, {1, 2, 3, 0},
      {-1.0, 0.0, 31.0, 0.0, -1.0, 23.0, 0.0, 0.0, 1.0},
-     0x02a4f12du, 24, 0.0},
+     0x02a4f12du, 24, 0.0, 0},
     /* strong perspective (w falls to ~0.3 across the output): short spans,
      * many exact span ends (on Cortex-M4 those take the integer path) */
     {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, {77, 0, 0, 0},
      {1.1, 0.05, -3.0, 0.02, 1.05, 1.5, 0.011, -0.004, 1.0},
-     0x978c3a60u, 21, 0.0},
+     0x978c3a60u, 21, 0.0, 0},
     /* 25 deg turn, 0.7 scale, odd sizes, replicate */
     {61, 37, 53, 41, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.6344, -0.2958, 12.25, 0.2958, 0.6344, -4.5, 0.0007, 0.0011, 1.0},
-     0x8f3ea4ebu, 35, 0.0},
+     0xc2b116c2u, 35, 0.0, 0},
     /* tightest stepping bound (1/512 px) on a perspective 16-bit warp */
     {50, 50, 47, 45, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, {100, 0, 0, 0},
      {0.97, -0.08, 2.0, 0.07, 1.02, -1.0, -0.003, 0.005, 1.0},
-     0xda927264u, 13, 1.0 / 512.0},
+     0xda927264u, 13, 1.0 / 512.0, 0},
+    /* w of the inverse falls > 63x across the output: the double span
+     * generator (soft-float on Cortex-M4), single-pixel spans, positions
+     * far beyond the source clamped; replicate */
+    {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+     {0.5, 0.05, 0.0, 0.0, 1.0, 0.0, 0.0077, 0.001, 1.0},
+     0x633abd79u, 46, 0.0, 1},
+    /* 80x zoom-out, replicate: integer span ends beyond the clamp box, spans
+     * straddling its edge cut to single pixels */
+    {64, 48, 64, 48, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+     {0.012, 0.001, 0.2, -0.0005, 0.015, 0.3, 0.0, 0.0, 1.0},
+     0xc3d45a85u, 48, 0.0, 0},
 };
 
 #define KAT_REMAP_MAX_BYTES (64 * 48 * 4)
@@ -149,9 +161,10 @@ int kat_remap(FILE *log)
         }
         crc = kat_remap_crc32(out, drow * (size_t)k->dh);
         epr_remap_plan_info(plan, &info);
-        if (crc != k->crc || info.ring_rows != k->ring_rows) {
-            fprintf(log, "kat_remap case %u: crc 0x%08lx ring %d, expected 0x%08lx ring %d\n", (unsigned)i,
-                    (unsigned long)crc, info.ring_rows, (unsigned long)k->crc, k->ring_rows);
+        if (crc != k->crc || info.ring_rows != k->ring_rows || info.int_spans != !k->dbl_spans) {
+            fprintf(log, "kat_remap case %u: crc 0x%08lx ring %d int spans %d, expected 0x%08lx ring %d int spans %d\n",
+                    (unsigned)i, (unsigned long)crc, info.ring_rows, info.int_spans, (unsigned long)k->crc,
+                    k->ring_rows, !k->dbl_spans);
             failures++;
         }
         /* push, one row at a time, through the planned ring */

@@ -223,32 +223,46 @@ static img warp_frame(epr_remap_plan *plan, const epr_remap_params *p, const img
 
 /* ---- tests ---- */
 
-/* The stepped 16.16 positions stay within 1/256 px of exact projection for
- * every pixel of every row, over random rotations, zooms and shears. */
+/* The stepped 16.16 positions stay within max_error_px of the exact
+ * projection for every pixel of every row, over random rotations, zooms,
+ * shears and strong perspective (w of the inverse falling 2x to 200x across
+ * the output), at the default bound and at random bounds in [1/512, 1/16];
+ * both span generators (integer and double) are exercised. */
 static void test_stepping_error_bound(void **state)
 {
     tu_rng r;
-    int trial;
+    int trial, used[2] = {0, 0};
     double worst = 0.0;
     (void)state;
     tu_seed(&r, 101);
-    for (trial = 0; trial < 40; trial++) {
+    for (trial = 0; trial < 100; trial++) {
         int w = 64 + (int)(tu_next(&r) % 700), h = 48 + (int)(tu_next(&r) % 500);
         epr_mat3 H;
         epr_remap_params p;
+        epr_remap_info info;
         planbuf pb;
-        double G[9];
+        double G[9], bound;
         int32_t *xs = malloc(sizeof(int32_t) * (size_t)w), *ys = malloc(sizeof(int32_t) * (size_t)w);
         int v, u, lo, hi;
-        random_rot_homography(&r, trial < 20 ? 6.0 : 25.0, w, h, &H);
+        random_rot_homography(&r, trial < 20 ? 6.0 : trial < 60 ? 25.0 : (trial / 2) % 2 ? 0.3 : 3.0, w, h, &H);
         if (trial % 3 == 1) {   /* add a zoom and shear */
             double Z[9] = {tu_uniform(&r, 0.3, 3), tu_uniform(&r, -0.3, 0.3), tu_uniform(&r, -50, 50),
                            tu_uniform(&r, -0.3, 0.3), tu_uniform(&r, 0.3, 3), tu_uniform(&r, -50, 50), 0, 0, 1};
             mat_mul(Z, H.m, H.m);
         }
+        if (trial >= 60) {   /* strong perspective: w of the inverse drops by `drop` over the output */
+            double drop = 1.0 - pow(10.0, (trial / 2) % 2 ? -tu_uniform(&r, 1.85, 2.3) : -tu_uniform(&r, 0.3, 1.6));
+            double a = tu_uniform(&r, 0.0, 1.0);
+            double P[9] = {1, 0, 0, 0, 1, 0, a * drop / w, (1.0 - a) * drop / h, 1};
+            mat_mul(P, H.m, H.m);
+        }
         epr_remap_params_default(&p, w, h, w, h, EPR_PIX_GRAY8);
         if (trial % 2) p.border = EPR_BORDER_REPLICATE;
+        if (trial >= 40 && trial % 4 != 0) p.max_error_px = pow(2.0, -tu_uniform(&r, 4.0, 9.0));
+        bound = p.max_error_px;
         if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(xs); free(ys); continue; }
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        used[info.int_spans != 0]++;
         invert(H.m, G);
         for (v = 0; v < h; v++) {
             assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
@@ -259,17 +273,21 @@ static void test_stepping_error_bound(void **state)
                 if (x < -EPR_REMAP_SAFE_MARGIN + 2 || y < -EPR_REMAP_SAFE_MARGIN + 2 ||
                     x > w + EPR_REMAP_SAFE_MARGIN - 3 || y > h + EPR_REMAP_SAFE_MARGIN - 3) continue;
                 e = fmax(fabs(xs[u] / 65536.0 - x), fabs(ys[u] / 65536.0 - y));
-                if (e > worst) worst = e;
-                if (e > 1.0 / 256.0)
-                    fail_msg("trial %d row %d col %d: error %.6f px > 1/256", trial, v, u, e);
+                if (e / bound > worst) worst = e / bound;
+                if (e > bound)
+                    fail_msg("trial %d row %d col %d: error %.7f px > %.7f (int spans %d) at (%.2f, %.2f) of %dx%d", trial, v, u, e,
+                             bound, info.int_spans, x, y, w, h);
             }
         }
         plan_free(&pb);
         free(xs); free(ys);
     }
-    /* The bound is used, not vacuous: spans are long enough to get close. */
-    assert_true(worst > 1.0 / 4096.0);
-    printf("# stepping: worst position error %.6f px (bound %.6f)\n", worst, 1.0 / 256.0);
+    /* Both generators ran, and the bound is used, not vacuous: spans are
+     * long enough to get close to it. */
+    assert_true(used[0] >= 5 && used[1] >= 40);
+    assert_true(worst > 0.5);
+    printf("# stepping: worst position error %.3f of the bound; plans with integer / double spans %d / %d\n",
+           worst, used[1], used[0]);
 }
 
 /* The sampler is bit-exact w.r.t. the integer bilinear formula on the

@@ -12,7 +12,12 @@
  *      output columns that can touch the source;
  *   2. the per-row span generator: for output row v it evaluates the exact
  *      projective source position every N pixels and emits integer spans
- *      (16.16 start + 16.16 step) — no per-pixel divide;
+ *      (16.16 start + 16.16 step) — no per-pixel divide. The ends come from
+ *      64-bit integer numerators stepped exactly and a reciprocal carried
+ *      from end to end by Newton steps (integers only, no divide); plans
+ *      with extreme perspective (w of the inverse varying more than 63x
+ *      over the output, or positions beyond ~2^21 px) evaluate them in
+ *      double instead (epr_remap_info.int_spans);
  *   3. the integer sampler (positions rounded to 1/256 px, 8-bit bilinear
  *      weights, round-half-up of the exact weighted sum) over a table of
  *      source-row pointers, which the drivers fill from a frame (whole
@@ -22,8 +27,13 @@
  * from the exact double projection by at most params.max_error_px (default
  * 1/256 px) for every output pixel whose source position lies within
  * EPR_REMAP_SAFE_MARGIN px of the source (always true for pixels that read
- * the source in constant-border mode). The sampler then rounds the position
- * to 1/256 px: total position error <= 1/256 + 1/512 px.
+ * the source in constant-border mode): curvature of the chord, rounding of
+ * the ends and steps and the ends' own error (integer generator: below
+ * 2^-19 px, bounded by the plan) all come off the bound. Source positions
+ * are clamped a little beyond that margin; a span whose ends fall on
+ * different sides of the clamp is cut to single exactly evaluated pixels.
+ * The sampler then rounds the position to 1/256 px: total position error
+ * <= max_error_px + 1/512 px.
  *
  * Memory: plan (epr_remap_plan_size) + ring (epr_remap_ring_size), both in
  * caller buffers; nothing else. A plan holds scratch used while a row is
@@ -32,12 +42,13 @@
  * also uses ~3 KB of stack per span for its staging buffers; build with
  * -DEPR_REMAP_STAGED=0 to use the scalar loop everywhere (same output).
  *
- * Cost: the span ends are evaluated in double, so on cores without a
- * double FPU (Cortex-M4F) they are soft-float and dominate: at 320x240
- * (spans of 11-12 px) about 165 instructions per output pixel for gray8,
- * of which the integer sampler is about 20 (rgba8: about 70). N grows with
- * the focal length in pixels (28 px at 1920x1080), so the span share per
- * pixel falls with frame size. Figures: tools/bench/m4_instructions.sh.
+ * Cost: integer span ends cost about 150-250 instructions on Cortex-M4
+ * (one Newton step and a few 64x64 high products), so at 320x240 (spans of
+ * 13 px) about 55 instructions per output pixel for gray8 (sampler about
+ * 15, rgb8 about 90 in all), 46 at 640x480; the double generator (strong
+ * perspective) is soft-float there and costs several times more. N grows
+ * with the focal length in pixels (32 px at 1920x1080). Figures:
+ * tools/bench/m4_instructions.sh.
  */
 #ifndef EPIRECT_REMAP_H
 #define EPIRECT_REMAP_H
@@ -119,6 +130,9 @@ typedef struct epr_remap_info {
     size_t ring_bytes;     /* = epr_remap_ring_size(plan, 0) */
     size_t src_row_bytes;  /* packed bytes of one source row in the ring */
     size_t dst_row_bytes;  /* bytes of one output row */
+    int int_spans;         /* 1: span ends in integer arithmetic (w of the inverse within
+                              1:63 over the output and positions below ~2^21 px, see
+                              Cost); 0: in double (strong perspective) */
 } epr_remap_info;
 
 /* Figures of a built plan. */
