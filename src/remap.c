@@ -31,12 +31,12 @@ typedef struct span {
     int32_t interior;
 } span;
 
-/* Integer span ends (see gen_spans_int): the numerators of x, y and w at
- * (u, v) are gx[0] u + gx[1] v + gx[2] etc., w in 2^-61 units, x, y in
- * 2^-sx, 2^-sy units. */
+/* Integer span ends (see gen_spans_int): at (u, v) the numerators of
+ * x + SAFE and y + SAFE are gx[0] u + gx[1] v + gx[2] and likewise gy, in
+ * 2^-40 units, and w is gw[0] u + gw[1] v + gw[2] in 2^-61 units. */
 typedef struct int_proj {
     int64_t gx[3], gy[3], gw[3];
-    int shx, shy;                  /* sx - 40, sy - 40 */
+    int clamp_free;                /* every position of the output lies inside the clamp box */
 } int_proj;
 
 struct epr_remap_plan {
@@ -459,13 +459,18 @@ static int gen_spans_dbl(const epr_remap_plan *pl, int v, int *u, span *out)
  * truncations below 2^-31 px.
  * ------------------------------------------------------------------------ */
 
-/* floor(a b / 2^64) */
+/* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
 static uint64_t mulhi_u64(uint64_t a, uint64_t b)
 {
+#if defined(__SIZEOF_INT128__) && !defined(EPR_REMAP_NO_INT128)
+    __extension__ typedef unsigned __int128 u128_t;
+    return (uint64_t)(((u128_t)a * b) >> 64);
+#else
     uint64_t a0 = (uint32_t)a, a1 = a >> 32, b0 = (uint32_t)b, b1 = b >> 32;
     uint64_t p00 = a0 * b0, p01 = a0 * b1, p10 = a1 * b0;
     uint64_t mid = (p00 >> 32) + (uint32_t)p01 + (uint32_t)p10;
     return a1 * b1 + (p01 >> 32) + (p10 >> 32) + (mid >> 32);
+#endif
 }
 
 #define R_ONE ((uint64_t)1 << 53)   /* w r for r = 2^117 / w, in 2^-53 units */
@@ -498,16 +503,20 @@ static uint64_t recip_refine(uint64_t w, uint64_t r)
     }
 }
 
-/* Biased 16.16 position (BIAS16 added) of numerator X (2^-(sh + 40) units)
- * over the w whose reciprocal is r, clamped to [lo, hi] (2^-32 px units),
- * rounded to nearest. */
-static int32_t end_fix(int64_t X, uint64_t r, int sh, int64_t lo, int64_t hi)
+/* Biased 16.16 position (BIAS16 added), rounded to nearest, from the
+ * numerator X of x + SAFE and r = 1 / w: X r 2^-64 is (x + SAFE) 2^32.
+ * end_fix: any X, the position clamped to [lo, hi] (2^-32 px units, lo >= 1);
+ * end_fix_in: X > 0 and the position inside [lo, hi]. */
+static int32_t end_fix_in(int64_t X, uint64_t r)
 {
-    uint64_t a = X < 0 ? (uint64_t)0 - (uint64_t)X : (uint64_t)X;
-    int64_t q = (int64_t)(mulhi_u64(a, r) >> sh);   /* |x| 2^32 < 2^59 */
-    if (X < 0) q = -q;
+    return (int32_t)((mulhi_u64((uint64_t)X, r) + 32768u) >> 16) + 128;
+}
+
+static int32_t end_fix(int64_t X, uint64_t r, uint64_t lo, uint64_t hi)
+{
+    uint64_t q = X <= 0 ? lo : mulhi_u64((uint64_t)X, r);
     q = q < lo ? lo : q > hi ? hi : q;
-    return (int32_t)((uint64_t)(q + ((int64_t)SAFE << 32) + 32768) >> 16) + 128;
+    return (int32_t)((q + 32768u) >> 16) + 128;
 }
 
 /* round(d / len) (halves up) for len >= 1 */
@@ -528,20 +537,12 @@ static void set_interior(const epr_remap_plan *pl, span *s)
                   xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
 }
 
-/* As gen_spans_dbl, from the integer numerators. */
-static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
+/* Spans of a clamp-free plan: no end is clamped, none straddles. */
+static int gen_spans_int_in(const epr_remap_plan *pl, int v, int *u, span *out)
 {
     const row_info *ri = &pl->rows[v];
     const int_proj *ip = &pl->ip;
-    const int shx = ip->shx, shy = ip->shy;
-    const int64_t lo = -((int64_t)(SAFE - 1) << 32);
-    const int64_t hix = (int64_t)(pl->p.src_width - 2 + SAFE) << 32;
-    const int64_t hiy = (int64_t)(pl->p.src_height - 2 + SAFE) << 32;
-    /* the same bounds as biased 16.16 positions (end_fix of lo, hi) */
-    const int32_t blo = ((int32_t)1 << 16) + 128;
-    const int32_t bhix = (int32_t)(pl->p.src_width - 2 + 2 * SAFE) * 65536 + 128;
-    const int32_t bhiy = (int32_t)(pl->p.src_height - 2 + 2 * SAFE) * 65536 + 128;
-    int k = 0, u0 = *u, n = ri->span, uhi = ri->u_hi, even, side0;
+    int k = 0, u0 = *u, n = ri->span, uhi = ri->u_hi, even;
     int64_t X, Y, W, dX, dY, dW;
     uint64_t r0, r1 = 0, r2 = 0;   /* 1 / W at the last three span ends, r0 the latest */
     int32_t px, py;
@@ -555,8 +556,79 @@ static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
     dW = ip->gw[0] * n;
     r0 = recip_refine((uint64_t)W, recip_crude((uint64_t)W));
     even = 1;   /* ends so far n apart in a row, the latest included (guess order) */
-    px = end_fix(X, r0, shx, lo, hix);
-    py = end_fix(Y, r0, shy, lo, hiy);
+    px = end_fix_in(X, r0);
+    py = end_fix_in(Y, r0);
+    while (k < SPAN_CHUNK && u0 <= uhi) {
+        int len = uhi - u0 + 1;
+        span *s = &out[k];
+        uint64_t guess;
+        int32_t qx, qy;
+        if (len >= n) {
+            len = n;
+            X += dX;
+            Y += dY;
+            W += dW;
+            /* polynomial through the last ends (equal spacing); the modular
+             * arithmetic is exact whenever the result is a sane guess */
+            guess = even >= 3 ? 3u * (r0 - r1) + r2 : even == 2 ? 2u * r0 - r1 : r0;
+            even++;
+        } else {
+            X += ip->gx[0] * len;
+            Y += ip->gy[0] * len;
+            W += ip->gw[0] * len;
+            guess = r0;
+        }
+        r2 = r1;
+        r1 = r0;
+        r0 = recip_refine((uint64_t)W, guess);
+        qx = end_fix_in(X, r0);
+        qy = end_fix_in(Y, r0);
+        s->u0 = u0;
+        s->n = len;
+        s->x = px;
+        s->y = py;
+        s->dx = div_round(qx - px, len);
+        s->dy = div_round(qy - py, len);
+        set_interior(pl, s);
+        k++;
+        u0 += len;
+        px = qx;
+        py = qy;
+    }
+    *u = u0;
+    return k;
+}
+
+/* As gen_spans_dbl, from the integer numerators. */
+static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
+{
+    const row_info *ri = &pl->rows[v];
+    const int_proj *ip = &pl->ip;
+    /* clamp box [-(SAFE - 1), size - 2 + SAFE] shifted by SAFE, in 2^-32 px
+     * and as biased 16.16 positions (end_fix of lo, hi) */
+    const uint64_t lo = (uint64_t)1 << 32;
+    const uint64_t hix = (uint64_t)(pl->p.src_width - 2 + 2 * SAFE) << 32;
+    const uint64_t hiy = (uint64_t)(pl->p.src_height - 2 + 2 * SAFE) << 32;
+    const int32_t blo = ((int32_t)1 << 16) + 128;
+    const int32_t bhix = (int32_t)(pl->p.src_width - 2 + 2 * SAFE) * 65536 + 128;
+    const int32_t bhiy = (int32_t)(pl->p.src_height - 2 + 2 * SAFE) * 65536 + 128;
+    int k = 0, u0 = *u, n = ri->span, uhi = ri->u_hi, even, side0;
+    int64_t X, Y, W, dX, dY, dW;
+    uint64_t r0, r1 = 0, r2 = 0;
+    int32_t px, py;
+    if (ip->clamp_free) return gen_spans_int_in(pl, v, u, out);
+    if (u0 > uhi) return 0;
+    if (n > uhi - u0 + 1) n = uhi - u0 + 1;
+    X = ip->gx[0] * u0 + ip->gx[1] * v + ip->gx[2];
+    Y = ip->gy[0] * u0 + ip->gy[1] * v + ip->gy[2];
+    W = ip->gw[0] * u0 + ip->gw[1] * v + ip->gw[2];
+    dX = ip->gx[0] * n;
+    dY = ip->gy[0] * n;
+    dW = ip->gw[0] * n;
+    r0 = recip_refine((uint64_t)W, recip_crude((uint64_t)W));
+    even = 1;
+    px = end_fix(X, r0, lo, hix);
+    py = end_fix(Y, r0, lo, hiy);
     side0 = clamp_side(px, blo, bhix) | clamp_side(py, blo, bhiy) << 2;
     while (k < SPAN_CHUNK && u0 <= uhi) {
         int len = uhi - u0 + 1, side1;
@@ -569,9 +641,7 @@ static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
             X1 = X + dX;
             Y1 = Y + dY;
             W1 = W + dW;
-            /* polynomial through the last ends (equal spacing); the modular
-             * arithmetic is exact whenever the result is a sane guess */
-            guess = even >= 3 ? 3u * r0 - 3u * r1 + r2 : even == 2 ? 2u * r0 - r1 : r0;
+            guess = even >= 3 ? 3u * (r0 - r1) + r2 : even == 2 ? 2u * r0 - r1 : r0;
         } else {
             X1 = X + ip->gx[0] * len;
             Y1 = Y + ip->gy[0] * len;
@@ -579,17 +649,17 @@ static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
             guess = r0;
         }
         r = recip_refine((uint64_t)W1, guess);
-        qx = end_fix(X1, r, shx, lo, hix);
-        qy = end_fix(Y1, r, shy, lo, hiy);
+        qx = end_fix(X1, r, lo, hix);
+        qy = end_fix(Y1, r, lo, hiy);
         side1 = clamp_side(qx, blo, bhix) | clamp_side(qy, blo, bhiy) << 2;
-        if (side1 != side0 && len > 1) {
+        if (side1 != side0 && len > 1) {   /* straddles the box edge: one exact pixel */
             len = 1;
             X1 = X + ip->gx[0];
             Y1 = Y + ip->gy[0];
             W1 = W + ip->gw[0];
             r = recip_refine((uint64_t)W1, r0);
-            qx = end_fix(X1, r, shx, lo, hix);
-            qy = end_fix(Y1, r, shy, lo, hiy);
+            qx = end_fix(X1, r, lo, hix);
+            qy = end_fix(Y1, r, lo, hiy);
             side1 = clamp_side(qx, blo, bhix) | clamp_side(qy, blo, bhiy) << 2;
         }
         even = len == n ? even + 1 : 1;
@@ -970,42 +1040,46 @@ static int row_span(const epr_remap_plan *pl, double v, int ua, int ub, double e
 
 /* Chooses the integer span generator when it fits: w >= 1/63 over the
  * output (w in 2^-61 units stays in [2^55, 2^61], 1 / w in recip_crude's
- * range) and numerators small enough for 2^-40 units or finer (|x| 2^32
- * then fits). sets end_err: coefficient rounding (<= 1 unit each, times
- * u + v + 1 <= dw + dh), 1 / w (2^-50 relative), truncations (2^-31). */
+ * range) and numerators of x + SAFE, y + SAFE below 2^21 (2^61 in 2^-40
+ * units, every partial sum included). Sets end_err: rounding of the
+ * coefficients (<= 1 unit each, times u + v + 1 <= dw + dh) and of the
+ * double sums g + SAFE g_w that make them, 1 / w (2^-50 relative; the
+ * shifted positions that matter are below 2^15), truncations (2^-31). */
 static void plan_int_proj(epr_remap_plan *pl, double wmin)
 {
     const double *g = pl->g;
     const double span = (double)pl->p.dst_width + (double)pl->p.dst_height;
     const double du = (double)pl->p.dst_width, dv = (double)(pl->p.dst_height - 1);
-    double sc[3], tx, ty, ex, ey, ew, xq;
-    int sh[2], i, j;
-    int64_t *dst[3];
+    const double sf = (double)SAFE, xlo = -(double)(SAFE - 1) + 1.0;
+    const double xhi = (double)(pl->p.src_width - 2 + SAFE) - 1.0, yhi = (double)(pl->p.src_height - 2 + SAFE) - 1.0;
+    double gs[6], t[2], tw, ex, ew, xq = 32768.0;
+    int i, j, in = 1;
     pl->int_spans = 0;
     pl->end_err = 1.0 / 1073741824.0;   /* double path: rounding of the double operations */
     if (!(wmin >= 1.0 / 63.0)) return;
-    tx = fabs(g[0]) * du + fabs(g[1]) * dv + fabs(g[2]);   /* bounds every partial sum */
-    ty = fabs(g[3]) * du + fabs(g[4]) * dv + fabs(g[5]);
+    for (j = 0; j < 2; j++)
+        for (i = 0; i < 3; i++) gs[3 * j + i] = g[3 * j + i] + sf * g[6 + i];
     for (j = 0; j < 2; j++) {
-        double t = j ? ty : tx, ps = 4611686018427387904.0;   /* 2^62 */
-        int s = 62;
-        while (s >= 40 && ps * t > 2305843009213693952.0) { ps *= 0.5; s--; }   /* t 2^s <= 2^61 */
-        if (s < 40) return;
-        sh[j] = s;
-        sc[j] = ps;
+        t[j] = fabs(gs[3 * j]) * du + fabs(gs[3 * j + 1]) * dv + fabs(gs[3 * j + 2]);
+        if (!(t[j] <= 2097152.0)) return;   /* 2^21 */
     }
-    sc[2] = 2305843009213693952.0;   /* 2^61 */
-    dst[0] = pl->ip.gx; dst[1] = pl->ip.gy; dst[2] = pl->ip.gw;
-    for (j = 0; j < 3; j++)
-        for (i = 0; i < 3; i++) dst[j][i] = (int64_t)floor(g[3 * j + i] * sc[j] + 0.5);
-    pl->ip.shx = sh[0] - 40;
-    pl->ip.shy = sh[1] - 40;
-    ex = span / sc[0];
-    ey = span / sc[1];
-    ew = span / sc[2];
-    /* positions that matter lie in the clamp box, |x|, |y| < 2^14 */
-    xq = 16384.0;
-    pl->end_err = ((ex > ey ? ex : ey) + xq * ew) / (wmin - ew) + xq * 0x1p-50 + 0x1p-31;
+    tw = fabs(g[6]) * du + fabs(g[7]) * dv + fabs(g[8]);
+    for (i = 0; i < 3; i++) {
+        pl->ip.gx[i] = (int64_t)floor(gs[i] * 1099511627776.0 + 0.5);        /* 2^40 */
+        pl->ip.gy[i] = (int64_t)floor(gs[3 + i] * 1099511627776.0 + 0.5);
+        pl->ip.gw[i] = (int64_t)floor(g[6 + i] * 2305843009213693952.0 + 0.5);   /* 2^61 */
+    }
+    /* x = X / w is quasi-linear: its extremes over the output rectangle are
+     * at the corners. 1 px to spare for the integer errors. */
+    for (i = 0; i < 4; i++) {
+        double uu = i & 1 ? du : 0.0, vv = i & 2 ? dv : 0.0, w = g[6] * uu + g[7] * vv + g[8];
+        double x = (g[0] * uu + g[1] * vv + g[2]) / w, y = (g[3] * uu + g[4] * vv + g[5]) / w;
+        if (!(x >= xlo && x <= xhi && y >= xlo && y <= yhi)) in = 0;
+    }
+    pl->ip.clamp_free = in;
+    ex = span / 1099511627776.0 + ((t[0] > t[1] ? t[0] : t[1]) + 2.0 * sf * tw) * 0x1p-52;
+    ew = span / 2305843009213693952.0;
+    pl->end_err = (ex + xq * ew) / (wmin - ew) + xq * 0x1p-50 + 0x1p-31;
     pl->int_spans = 1;
 }
 
@@ -1191,10 +1265,13 @@ epr_status epr_remap_row_coords(epr_remap_plan *plan, int v, int32_t *x16, int32
     u = *u_lo;
     while ((n = gen_spans(plan, v, &u, plan->spans)) > 0)
         for (i = 0; i < n; i++) {
+            /* locals: the stores could alias the span */
             const span *s = &plan->spans[i];
-            for (k = 0; k < s->n; k++) {
-                x16[s->u0 + k] = s->x + k * s->dx - BIAS16;
-                y16[s->u0 + k] = s->y + k * s->dy - BIAS16;
+            int32_t x = s->x - BIAS16, y = s->y - BIAS16, dx = s->dx, dy = s->dy, len = s->n;
+            int32_t *xo = x16 + s->u0, *yo = y16 + s->u0;
+            for (k = 0; k < len; k++, x += dx, y += dy) {
+                xo[k] = x;
+                yo[k] = y;
             }
         }
     return EPR_OK;

@@ -42,12 +42,13 @@
  * also uses ~3 KB of stack per span for its staging buffers; build with
  * -DEPR_REMAP_STAGED=0 to use the scalar loop everywhere (same output).
  *
- * Cost: integer span ends cost about 150-250 instructions on Cortex-M4
- * (one Newton step and a few 64x64 high products), so at 320x240 (spans of
- * 13 px) about 55 instructions per output pixel for gray8 (sampler about
- * 15, rgb8 about 90 in all), 46 at 640x480; the double generator (strong
- * perspective) is soft-float there and costs several times more. N grows
- * with the focal length in pixels (32 px at 1920x1080). Figures:
+ * Cost on Cortex-M4 (instructions, bench homography): an integer span end
+ * is about 250 (a Newton step and four 64x64 high products in 32-bit
+ * limbs), so at 320x240 (spans of 13 px) the span generator takes about 20
+ * per output pixel and a whole gray8 frame about 53 (rgb8 87, rgba8 104);
+ * at 640x480 (18 px) gray8 44. The double generator (strong perspective
+ * only) is soft-float there and several times dearer. N grows with the
+ * focal length in pixels (32 px at 1920x1080). Figures:
  * tools/bench/m4_instructions.sh.
  */
 #ifndef EPIRECT_REMAP_H
