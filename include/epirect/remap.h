@@ -14,10 +14,12 @@
  *      projective source position every N pixels and emits integer spans
  *      (16.16 start + 16.16 step) — no per-pixel divide. The ends come from
  *      64-bit integer numerators stepped exactly and a reciprocal carried
- *      from end to end by Newton steps (integers only, no divide); plans
- *      with extreme perspective (w of the inverse varying more than 63x
- *      over the output, or positions beyond ~2^21 px) evaluate them in
- *      double instead (epr_remap_info.int_spans);
+ *      from end to end by Newton steps (integers only, one 32-bit divide
+ *      per row); plans with extreme perspective or zoom (w of the inverse
+ *      varying more than 63x over the output, or homogeneous source
+ *      coordinates of 2^21 px and more) evaluate them in double instead
+ *      (epr_remap_info.int_spans). Either way the integers are the same on
+ *      every target;
  *   3. the integer sampler (positions rounded to 1/256 px, 8-bit bilinear
  *      weights, round-half-up of the exact weighted sum) over a table of
  *      source-row pointers, which the drivers fill from a frame (whole
@@ -132,8 +134,8 @@ typedef struct epr_remap_info {
     size_t src_row_bytes;  /* packed bytes of one source row in the ring */
     size_t dst_row_bytes;  /* bytes of one output row */
     int int_spans;         /* 1: span ends in integer arithmetic (w of the inverse within
-                              1:63 over the output and positions below ~2^21 px, see
-                              Cost); 0: in double (strong perspective) */
+                              1:63 over the output, moderate positions); 0: in double
+                              (extreme perspective or zoom; see layer 2 above) */
 } epr_remap_info;
 
 /* Figures of a built plan. */
