@@ -81,7 +81,7 @@ static void check_step(double d, int n)
     if (got != want && ++g_bad <= 10) printf("step(%.17g, %d) = %ld, want %ld\n", d, n, (long)got, (long)want);
 }
 
-typedef unsigned __int128 u128;
+__extension__ typedef unsigned __int128 u128;
 
 static void check_recip_int(uint64_t w, uint64_t guess)
 {
