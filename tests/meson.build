@@ -44,7 +44,7 @@ if cmocka_dep.found()
   if fs.exists('test_remap.c')
     m4paths_lib = static_library('epirect_m4paths', epr_sources,
       include_directories : inc, dependencies : m_dep,
-      c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_DBL_BITS=1'])
+      c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_DBL_BITS=1', '-DEPR_REMAP_NO_INT128'])
     m4paths_src = ['test_remap.c', testutil]
     if fs.exists('kat_remap.c') and not fs.read('test_remap.c').contains('#include "kat_remap.c"')
       m4paths_src += 'kat_remap.c'
@@ -53,6 +53,15 @@ if cmocka_dep.found()
       include_directories : inc, link_with : m4paths_lib,
       dependencies : [cmocka_dep, m_dep]), timeout : 300)
   endif
+
+  # The integer replacements of the span generator (reciprocal, floors,
+  # high products) against the double operations, bit for bit, with and
+  # without the 128-bit product: 2 million random and boundary cases each.
+  bits_check = files('../tools/bench/remap_bits_check.c')
+  foreach v : [['remap_bits', []], ['remap_bits_no_int128', ['-DEPR_REMAP_NO_INT128']]]
+    test(v[0], executable('check_' + v[0], bits_check, include_directories : inc,
+      c_args : v[1], dependencies : m_dep), args : ['2'], timeout : 300)
+  endforeach
 endif
 
 if cross_build

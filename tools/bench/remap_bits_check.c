@@ -13,8 +13,9 @@
  *                            [2^55, 2^61 + 2^45), from near and wild guesses
  *   mulhi_u64(a, b)          floor(a b 2^-64)
  *   div_round(d, len)        floor(d / len + 1/2)
- * over random and boundary inputs. Not part of `meson test` (several
- * seconds for the default count). Build and run from the top of the tree:
+ * over random and boundary inputs. `meson test` runs it with 2 million
+ * cases, with and without __int128 (remap_bits, remap_bits_no_int128); the
+ * default count takes several seconds. By hand, from the top of the tree:
  *   cc -O2 -std=c99 -ffp-contract=off -Iinclude tools/bench/remap_bits_check.c -lm -o /tmp/bits_check
  *   /tmp/bits_check [millions of cases, default 20]
  * and again with -DEPR_REMAP_NO_INT128 for the 32-bit-limb mulhi_u64 that
