@@ -384,18 +384,37 @@ static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
 }
 
 /* Rename the staged files onto their names. */
+/* Rename the staged files into place, all or none: first check that no
+ * target is in the way (a directory, say), then rename; if a rename still
+ * fails, the files already renamed are removed again. */
 static int commit_images(staged *s, char *err, size_t errlen)
 {
-    int k;
+    int k, j;
+    struct stat sb;
+    for (k = 0; k < N_OUT; k++) {
+        if (lstat(s->final_path[k], &sb) == 0 && !S_ISREG(sb.st_mode)) {
+            snprintf(err, errlen, "%s: cannot write: exists and is not a regular file", s->final_path[k]);
+            return -1;
+        }
+    }
     for (k = 0; k < N_OUT; k++) {
         if (rename(s->tmp_path[k], s->final_path[k]) != 0) {
             snprintf(err, errlen, "%s: cannot write: %s", s->final_path[k], strerror(errno));
+            for (j = 0; j < k; j++) remove(s->final_path[j]);
             return -1;
         }
         s->saved[k] = 0;
     }
     s->made_dir = 0;
     return 0;
+}
+
+/* Undo commit_images (the JSON could not be committed after it). */
+static void uncommit_images(staged *s, const char *dir, int made_dir)
+{
+    int k;
+    for (k = 0; k < N_OUT; k++) remove(s->final_path[k]);
+    if (made_dir) remove(dir);
 }
 
 int cmd_rectify(int argc, char **argv)
@@ -474,8 +493,10 @@ int cmd_rectify(int argc, char **argv)
     }
     free(m);
     free(mask);
-    /* A JSON file is committed before the images are renamed: if it cannot
-     * be written, DIR is left untouched. */
+    /* The JSON (to a temporary file) and the images are staged; the images
+     * are renamed into place, then the JSON. If either step fails, nothing
+     * is left: DIR as it was (removed if this run made it), no JSON file. */
+    memset(&jo, 0, sizeof jo);
     if (o.json || !images) {
         if (cli_json_out_open(&jo, o.json, err, sizeof err) != 0) {
             staged_free(&stg, o.out_dir);
@@ -483,14 +504,17 @@ int cmd_rectify(int argc, char **argv)
             return CLI_USAGE;
         }
         write_result_json(jo.f, st, &r);
-        if (cli_json_out_close(&jo, err, sizeof err) != 0) {
+    }
+    if (images) {
+        int made_dir = stg.made_dir;
+        if (commit_images(&stg, err, sizeof err) != 0) {
+            if (jo.atomic) cli_atomic_abort(&jo.a);
             staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
             return CLI_USAGE;
         }
-    }
-    if (images) {
-        if (commit_images(&stg, err, sizeof err) != 0) {
+        if (jo.f && cli_json_out_close(&jo, err, sizeof err) != 0) {
+            uncommit_images(&stg, o.out_dir, made_dir);
             staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
             return CLI_USAGE;
@@ -505,6 +529,9 @@ int cmd_rectify(int argc, char **argv)
                 r.quality.orthogonality_deg[1], r.quality.aspect[1], r.focal);
         fprintf(stderr, "epirect rectify: wrote %s/{left,right,check,check_input}.png (rectified %dx%d)\n",
                 o.out_dir, r.width, r.height);
+    } else if (cli_json_out_close(&jo, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        return CLI_USAGE;
     }
     return CLI_OK;
 }

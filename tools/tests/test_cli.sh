@@ -328,6 +328,17 @@ group_rectify_bad() {
         --json "$T/e.json" && grep -q '"status": "epipole_in_image"' "$T/e.json" \
         && ok "forward motion: JSON status $(grep -o '"status": "[a-z_]*"' "$T/e.json")"
     [ -e "$T/od" ] && fail "failed run created -o"
+    # A directory in the way of one output: nothing else is written either
+    # (no left.png, no JSON claiming success).
+    rm -rf "$T/od" "$T/od.json"
+    mkdir -p "$T/od/check.png/x"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/od" \
+        --json "$T/od.json" && err_mentions "check.png" \
+        && { [ -e "$T/od/left.png" ] || [ -e "$T/od/right.png" ] || [ -e "$T/od.json" ] \
+             || [ -n "$(ls -A "$T/od" | grep -v '^check.png$')" ]; } \
+        && fail "an output in the way left other outputs behind: $(ls -A "$T/od") $(ls "$T" | grep od.json)"
+    [ -e "$T/od/left.png" ] || [ -e "$T/od.json" ] || ok "output in the way -> 1, nothing else written"
+    rm -rf "$T/od"
     # Output places that cannot be used.
     : > "$T/afile"
     run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" -o "$T/afile" \
