@@ -35,8 +35,6 @@ static void usage(FILE *f)
         "  --size WxH        frame size for the remap (default 1920x1080)\n"
         "  --iterations K    runs per figure, the median is reported (default 7)\n"
         "\n"
-        "example: epirect bench --size 1280x720 --iterations 9\n"
-        "\n"
         "example:\n"
         "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n"
         "\n"
