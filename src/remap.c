@@ -537,6 +537,20 @@ static void set_interior(const epr_remap_plan *pl, span *s)
                   xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
 }
 
+/* A span of the integer generators from its exact ends (px, py) at u0 and
+ * (qx, qy) at u0 + len (biased 16.16). */
+static void put_span(const epr_remap_plan *pl, span *s, int u0, int len, int32_t px, int32_t py,
+                     int32_t qx, int32_t qy)
+{
+    s->u0 = u0;
+    s->n = len;
+    s->x = px;
+    s->y = py;
+    s->dx = div_round(qx - px, len);
+    s->dy = div_round(qy - py, len);
+    set_interior(pl, s);
+}
+
 /* Spans of a clamp-free plan: no end is clamped, none straddles. */
 static int gen_spans_int_in(const epr_remap_plan *pl, int v, int *u, span *out)
 {
@@ -583,13 +597,7 @@ static int gen_spans_int_in(const epr_remap_plan *pl, int v, int *u, span *out)
         r0 = recip_refine((uint64_t)W, guess);
         qx = end_fix_in(X, r0);
         qy = end_fix_in(Y, r0);
-        s->u0 = u0;
-        s->n = len;
-        s->x = px;
-        s->y = py;
-        s->dx = div_round(qx - px, len);
-        s->dy = div_round(qy - py, len);
-        set_interior(pl, s);
+        put_span(pl, s, u0, len, px, py, qx, qy);
         k++;
         u0 += len;
         px = qx;
@@ -666,13 +674,7 @@ static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
         r2 = r1;
         r1 = r0;
         r0 = r;
-        s->u0 = u0;
-        s->n = len;
-        s->x = px;
-        s->y = py;
-        s->dx = div_round(qx - px, len);
-        s->dy = div_round(qy - py, len);
-        set_interior(pl, s);
+        put_span(pl, s, u0, len, px, py, qx, qy);
         k++;
         u0 += len;
         X = X1;
