@@ -4,6 +4,7 @@
  * runs; single thread. */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "bench/bench_scene.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -11,7 +12,6 @@
 #include <time.h>
 
 static const char k_cmd[] = "bench";
-#define BENCH_PI 3.14159265358979323846
 
 static void usage(FILE *f)
 {
@@ -60,41 +60,6 @@ static double median(double *v, int n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* The fixed rectification-like homography: K R K^-1, R a rotation of deg
- * degrees about (0.8, 0.6, 0.2), K with f = 1.2 w and the centre. */
-static int bench_homography(int w, int h, double deg, epr_mat3 *H)
-{
-    epr_mat3 K, R;
-    epr_vec3 axis = {{0.8, 0.6, 0.2}};
-    if (epr_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
-    if (epr_rodrigues(&axis, deg * BENCH_PI / 180.0, &R) != EPR_OK) return -1;
-    if (epr_rotation_homography(&K, &R, H) != EPR_OK) return -1;
-    return 0;
-}
-
-/* A textured picture (ramps + hashed noise + edges), deterministic. */
-static void fill_source(unsigned char *img, int w, int h, int C)
-{
-    int x, y, c;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++)
-            for (c = 0; c < C; c++) {
-                unsigned hsh = (unsigned)x * 2654435761u ^ (unsigned)y * 2246822519u ^ (unsigned)c * 3266489917u;
-                hsh ^= hsh >> 15;
-                img[((size_t)y * w + x) * C + c] =
-                    (unsigned char)((x / 4 + y / 3 + 40 * c + (hsh & 63u) + (((x >> 5) ^ (y >> 5)) & 1) * 80) & 255);
-            }
-}
-
-typedef struct push_sink { unsigned char *dst; size_t row_bytes; } push_sink;
-
-static epr_status push_emit(void *user, int v, const void *row)
-{
-    push_sink *s = (push_sink *)user;
-    memcpy(s->dst + (size_t)v * s->row_bytes, row, s->row_bytes);
-    return EPR_OK;
-}
-
 typedef struct remap_figures {
     double mpix_per_s, push_mpix_per_s;
     epr_remap_info info;
@@ -124,7 +89,7 @@ static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figu
     if (!plan_mem || !src || !dst || !t) goto done;
     if ((s = epr_remap_plan_init(&H, &p, plan_mem, plan_bytes, &plan)) != EPR_OK) goto done;
     if ((s = epr_remap_plan_info(plan, &out->info)) != EPR_OK) goto done;
-    fill_source(src, w, h, bpp);
+    bench_fill_source(src, w, h, bpp);
     (void)epr_remap_frame(plan, src, row, dst, row);   /* warm caches */
     for (k = 0; k < iters; k++) {
         double t0 = now_s();
@@ -138,14 +103,14 @@ static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figu
     ring_mem = malloc(ring_bytes);
     if (!ring_mem) goto done;
     for (k = 0; k < iters; k++) {
-        push_sink sink;
+        bench_sink sink;
         double t0;
         sink.dst = dst;
         sink.row_bytes = row;
         if ((s = epr_remap_ring_init(plan, 0, ring_mem, ring_bytes, &ring)) != EPR_OK) goto done;
         t0 = now_s();
         for (y = 0; y < h; y++)
-            if ((s = epr_remap_push_row(ring, y, src + (size_t)y * row, push_emit, &sink)) != EPR_OK) goto done;
+            if ((s = epr_remap_push_row(ring, y, src + (size_t)y * row, bench_emit, &sink)) != EPR_OK) goto done;
         t[k] = now_s() - t0;
     }
     out->push_mpix_per_s = (double)w * h / median(t, iters) / 1e6;

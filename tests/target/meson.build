@@ -24,6 +24,7 @@ test('selftest_exit_status', selftest_fail_elf, should_fail : true, timeout : 60
 # qemu's -icount, see tools/bench/m4_instructions.sh).
 foreach sz : [[320, 240], [640, 480]]
   executable('remap_bench_@0@x@1@'.format(sz[0], sz[1]), 'remap_bench.c', 'startup.c',
+    include_directories : include_directories('../../tools/bench'),
     c_args : ['-DBW=@0@'.format(sz[0]), '-DBH=@0@'.format(sz[1])],
     link_args : target_link_args, link_depends : target_ld, dependencies : epirect_dep,
     name_suffix : 'elf')

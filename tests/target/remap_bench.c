@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "epirect/epirect.h"
+#include "bench_scene.h"
 
 #ifndef BW
 #define BW 320
@@ -28,7 +29,6 @@
 #ifndef BH
 #define BH 240
 #endif
-#define BENCH_PI 3.14159265358979323846
 
 /* SysTick (ARMv7-M system control space) */
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
@@ -70,28 +70,6 @@ static uint64_t instructions(uint32_t ticks)
     return ((uint64_t)t * g_num + g_den / 2) / g_den;
 }
 
-static void fill_source(unsigned char *img, int w, int h, int bpp)
-{
-    int x, y, c;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++)
-            for (c = 0; c < bpp; c++) {
-                uint32_t hsh = (uint32_t)x * 2654435761u ^ (uint32_t)y * 2246822519u ^ (uint32_t)c * 3266489917u;
-                hsh ^= hsh >> 15;
-                img[((size_t)y * w + x) * bpp + c] =
-                    (unsigned char)((x / 4 + y / 3 + 40 * c + (hsh & 63u) + (((x >> 5) ^ (y >> 5)) & 1) * 80) & 255);
-            }
-}
-
-typedef struct sink { unsigned char *dst; size_t row; } sink;
-
-static epr_status emit(void *user, int v, const void *row)
-{
-    sink *s = (sink *)user;
-    memcpy(s->dst + (size_t)v * s->row, row, s->row);
-    return EPR_OK;
-}
-
 static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr_remap_info *info)
 {
     epr_remap_params p;
@@ -102,11 +80,11 @@ static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr
     uint32_t t0, t1;
     int bpp, y;
     epr_status s;
-    sink sk;
+    bench_sink sk;
     epr_remap_params_default(&p, BW, BH, BW, BH, fmt);
     epr_pixel_size(fmt, &bpp);
     row = (size_t)BW * (size_t)bpp;
-    fill_source(src, BW, BH, bpp);
+    bench_fill_source(src, BW, BH, bpp);
     if (epr_remap_plan_size(&p, &need) != EPR_OK || need > sizeof plan64) return -1;
     t0 = tick_now();
     s = epr_remap_plan_init(H, &p, plan64, sizeof plan64, &plan);
@@ -132,9 +110,9 @@ static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr
     if (epr_remap_ring_size(plan, 0, &need) != EPR_OK || need > sizeof ring64) return -1;
     if (epr_remap_ring_init(plan, 0, ring64, sizeof ring64, &ring) != EPR_OK) return -1;
     sk.dst = dst;
-    sk.row = row;
+    sk.row_bytes = row;
     t0 = tick_now();
-    for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) s = epr_remap_push_row(ring, y, src + (size_t)y * row, emit, &sk);
+    for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) s = epr_remap_push_row(ring, y, src + (size_t)y * row, bench_emit, &sk);
     t1 = tick_now();
     if (s != EPR_OK) return -1;
     f->push = instructions(tick_diff(t0, t1));
@@ -153,8 +131,7 @@ int main(void)
     static const struct { const char *name; epr_pixel_format fmt; } fmts[] = {
         {"gray8", EPR_PIX_GRAY8}, {"rgb8", EPR_PIX_RGB8}, {"rgba8", EPR_PIX_RGBA8}, {"gray16", EPR_PIX_GRAY16}};
     const uint32_t loop_n = 1000000u;
-    epr_mat3 K, R, H;
-    epr_vec3 axis = {{0.8, 0.6, 0.2}};
+    epr_mat3 H;
     uint32_t t0, t1, cal;
     unsigned i;
     int rc = 0;
@@ -170,9 +147,7 @@ int main(void)
     g_num = 2u * (uint64_t)loop_n;
     g_den = cal ? cal : 1u;
 
-    if (epr_intrinsics(1.2 * BW, (BW - 1) / 2.0, (BH - 1) / 2.0, &K) != EPR_OK ||
-        epr_rodrigues(&axis, 3.0 * BENCH_PI / 180.0, &R) != EPR_OK ||
-        epr_rotation_homography(&K, &R, &H) != EPR_OK) {
+    if (bench_homography(BW, BH, 3.0, &H) != 0) {
         printf("{\"error\": \"homography\"}\n");
         return 1;
     }
