@@ -214,21 +214,41 @@ static void normalise_F(const norm_pair *N, const double *F, double *Fn)
     m3_mul(Fn, A0, Fn);
 }
 
+/* The terms of the Sampson distance of the normalised match p =
+ * (x0, y0, x1, y1) under a 3x3 F (or its derivative: they are linear in F):
+ * a = F x0 (the epipolar line in image 1), b0, b1 = the first two of
+ * F^T x1, e = x1^T F x0. */
+typedef struct epi_terms { double a0, a1, a2, b0, b1, e; } epi_terms;
+
+static inline epi_terms epi_terms_of(const double *F, const double *p)
+{
+    /* By value from locals: stores through a pointer could alias F and p
+     * and force reloads in the hot scoring loop. */
+    epi_terms t;
+    double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
+    double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
+    double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
+    t.b0 = F[0] * p[2] + F[3] * p[3] + F[6];
+    t.b1 = F[1] * p[2] + F[4] * p[3] + F[7];
+    t.a0 = a0;
+    t.a1 = a1;
+    t.a2 = a2;
+    t.e = p[2] * a0 + p[3] * a1 + a2;
+    return t;
+}
+
 /* Squared Sampson distance in pixels of the normalised match p under Fn.
  * Numerator x1n^T Fn x0n equals the pixel one; the pixel gradient terms are
  * the normalised ones times the other image's scale (w1 = s1^2 multiplies
  * the (Fn x0n) terms, w0 = s0^2 the (Fn^T x1n) terms). */
 static double sampson2(const double *F, const double *p, double w0, double w1)
 {
-    double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
-    double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
-    double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
-    double b0 = F[0] * p[2] + F[3] * p[3] + F[6];
-    double b1 = F[1] * p[2] + F[4] * p[3] + F[7];
-    double e = p[2] * a0 + p[3] * a1 + a2;
-    double den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1);
-    if (den > 0.0) return e * e / den;
-    return e == 0.0 ? 0.0 : HUGE_VAL;
+    epi_terms t;
+    double den;
+    t = epi_terms_of(F, p);
+    den = w1 * (t.a0 * t.a0 + t.a1 * t.a1) + w0 * (t.b0 * t.b0 + t.b1 * t.b1);
+    if (den > 0.0) return t.e * t.e / den;
+    return t.e == 0.0 ? 0.0 : HUGE_VAL;
 }
 
 /* Selection of a point set without storing it: mask, and/or "Sampson
@@ -245,7 +265,7 @@ typedef struct sel {
 
 static int lev_take(const struct lev *L, const double *p, double w0, double w1, double thr2);
 
-static int sel_take(const sel *S, const norm_pair *N, const epr_match *m, size_t i,
+static inline int sel_take(const sel *S, const norm_pair *N, const epr_match *m, size_t i,
                     double *p, double *w)
 {
     double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
@@ -253,15 +273,11 @@ static int sel_take(const sel *S, const norm_pair *N, const epr_match *m, size_t
     to_norm(N, &m[i], p);
     *w = 1.0;
     if (S->Fref) {
-        const double *F = S->Fref;
-        double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
-        double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
-        double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
-        double b0 = F[0] * p[2] + F[3] * p[3] + F[6];
-        double b1 = F[1] * p[2] + F[4] * p[3] + F[7];
-        double e = p[2] * a0 + p[3] * a1 + a2;
-        double den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1);
-        if (!(den > 0.0) || !(e * e < S->thr2 * den)) return 0;
+        epi_terms t;
+        double den;
+        t = epi_terms_of(S->Fref, p);
+        den = w1 * (t.a0 * t.a0 + t.a1 * t.a1) + w0 * (t.b0 * t.b0 + t.b1 * t.b1);
+        if (!(den > 0.0) || !(t.e * t.e < S->thr2 * den)) return 0;
         /* Weight in normalised units so rows stay O(1). */
         if (S->weighted) *w = (w0 + w1) / den;
         if (S->lev && !lev_take(S->lev, p, w0, w1, S->thr2)) return 0;
@@ -832,27 +848,19 @@ static void lm_basis(const lm_model *M, double dF[7][9])
 static int lm_point(const double *F, const double dF[7][9], const double *p, double w0, double w1,
                     double *res, double *J)
 {
-    double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
-    double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
-    double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
-    double b0 = F[0] * p[2] + F[3] * p[3] + F[6];
-    double b1 = F[1] * p[2] + F[4] * p[3] + F[7];
-    double e = p[2] * a0 + p[3] * a1 + a2;
-    double den = w1 * (a0 * a0 + a1 * a1) + w0 * (b0 * b0 + b1 * b1), sd, r;
+    epi_terms t, d;
+    double den, sd, r;
     int k;
+    t = epi_terms_of(F, p);
+    den = w1 * (t.a0 * t.a0 + t.a1 * t.a1) + w0 * (t.b0 * t.b0 + t.b1 * t.b1);
     if (!(den > 0.0)) return 0;
     sd = sqrt(den);
-    r = e / sd;
+    r = t.e / sd;
     for (k = 0; k < 7; k++) {
-        const double *G = dF[k];
-        double da0 = G[0] * p[0] + G[1] * p[1] + G[2];
-        double da1 = G[3] * p[0] + G[4] * p[1] + G[5];
-        double da2 = G[6] * p[0] + G[7] * p[1] + G[8];
-        double db0 = G[0] * p[2] + G[3] * p[3] + G[6];
-        double db1 = G[1] * p[2] + G[4] * p[3] + G[7];
-        double de = p[2] * da0 + p[3] * da1 + da2;
-        double dden = 2.0 * (w1 * (a0 * da0 + a1 * da1) + w0 * (b0 * db0 + b1 * db1));
-        J[k] = de / sd - 0.5 * r * dden / den;
+        double dden;
+        d = epi_terms_of(dF[k], p);
+        dden = 2.0 * (w1 * (t.a0 * d.a0 + t.a1 * d.a1) + w0 * (t.b0 * d.b0 + t.b1 * d.b1));
+        J[k] = d.e / sd - 0.5 * r * dden / den;
     }
     *res = r;
     return 1;
