@@ -537,6 +537,27 @@ static void set_interior(const epr_remap_plan *pl, span *s)
                   xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
 }
 
+/* Next reciprocal guess: the polynomial through the last span ends while
+ * they are equally spaced (even of them in a row, the latest included); the
+ * modular arithmetic is exact whenever the result is a sane guess. */
+static uint64_t recip_guess(int even, uint64_t r0, uint64_t r1, uint64_t r2)
+{
+    return even >= 3 ? 3u * (r0 - r1) + r2 : even == 2 ? 2u * r0 - r1 : r0;
+}
+
+/* Numerators at (u0, v), their steps over n columns, and 1 / W there. */
+static uint64_t int_row_start(const int_proj *ip, int u0, int v, int n, int64_t *X, int64_t *Y,
+                              int64_t *W, int64_t *dX, int64_t *dY, int64_t *dW)
+{
+    *X = ip->gx[0] * u0 + ip->gx[1] * v + ip->gx[2];
+    *Y = ip->gy[0] * u0 + ip->gy[1] * v + ip->gy[2];
+    *W = ip->gw[0] * u0 + ip->gw[1] * v + ip->gw[2];
+    *dX = ip->gx[0] * n;
+    *dY = ip->gy[0] * n;
+    *dW = ip->gw[0] * n;
+    return recip_refine((uint64_t)*W, recip_crude((uint64_t)*W));
+}
+
 /* A span of the integer generators from its exact ends (px, py) at u0 and
  * (qx, qy) at u0 + len (biased 16.16). */
 static void put_span(const epr_remap_plan *pl, span *s, int u0, int len, int32_t px, int32_t py,
@@ -562,13 +583,7 @@ static int gen_spans_int_in(const epr_remap_plan *pl, int v, int *u, span *out)
     int32_t px, py;
     if (u0 > uhi) return 0;
     if (n > uhi - u0 + 1) n = uhi - u0 + 1;   /* one span; keeps gx[0] n within the output */
-    X = ip->gx[0] * u0 + ip->gx[1] * v + ip->gx[2];
-    Y = ip->gy[0] * u0 + ip->gy[1] * v + ip->gy[2];
-    W = ip->gw[0] * u0 + ip->gw[1] * v + ip->gw[2];
-    dX = ip->gx[0] * n;
-    dY = ip->gy[0] * n;
-    dW = ip->gw[0] * n;
-    r0 = recip_refine((uint64_t)W, recip_crude((uint64_t)W));
+    r0 = int_row_start(ip, u0, v, n, &X, &Y, &W, &dX, &dY, &dW);
     even = 1;   /* ends so far n apart in a row, the latest included (guess order) */
     px = end_fix_in(X, r0);
     py = end_fix_in(Y, r0);
@@ -582,9 +597,7 @@ static int gen_spans_int_in(const epr_remap_plan *pl, int v, int *u, span *out)
             X += dX;
             Y += dY;
             W += dW;
-            /* polynomial through the last ends (equal spacing); the modular
-             * arithmetic is exact whenever the result is a sane guess */
-            guess = even >= 3 ? 3u * (r0 - r1) + r2 : even == 2 ? 2u * r0 - r1 : r0;
+            guess = recip_guess(even, r0, r1, r2);
             even++;
         } else {
             X += ip->gx[0] * len;
@@ -626,14 +639,8 @@ static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
     int32_t px, py;
     if (ip->clamp_free) return gen_spans_int_in(pl, v, u, out);
     if (u0 > uhi) return 0;
-    if (n > uhi - u0 + 1) n = uhi - u0 + 1;
-    X = ip->gx[0] * u0 + ip->gx[1] * v + ip->gx[2];
-    Y = ip->gy[0] * u0 + ip->gy[1] * v + ip->gy[2];
-    W = ip->gw[0] * u0 + ip->gw[1] * v + ip->gw[2];
-    dX = ip->gx[0] * n;
-    dY = ip->gy[0] * n;
-    dW = ip->gw[0] * n;
-    r0 = recip_refine((uint64_t)W, recip_crude((uint64_t)W));
+    if (n > uhi - u0 + 1) n = uhi - u0 + 1;   /* one span; keeps gx[0] n within the output */
+    r0 = int_row_start(ip, u0, v, n, &X, &Y, &W, &dX, &dY, &dW);
     even = 1;
     px = end_fix(X, r0, lo, hix);
     py = end_fix(Y, r0, lo, hiy);
@@ -649,7 +656,7 @@ static int gen_spans_int(const epr_remap_plan *pl, int v, int *u, span *out)
             X1 = X + dX;
             Y1 = Y + dY;
             W1 = W + dW;
-            guess = even >= 3 ? 3u * (r0 - r1) + r2 : even == 2 ? 2u * r0 - r1 : r0;
+            guess = recip_guess(even, r0, r1, r2);
         } else {
             X1 = X + ip->gx[0] * len;
             Y1 = Y + ip->gy[0] * len;
