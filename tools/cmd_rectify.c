@@ -405,16 +405,15 @@ static int commit_images(staged *s, char *err, size_t errlen)
         }
         s->saved[k] = 0;
     }
-    s->made_dir = 0;
     return 0;
 }
 
-/* Undo commit_images (the JSON could not be committed after it). */
-static void uncommit_images(staged *s, const char *dir, int made_dir)
+/* Undo commit_images (the JSON could not be committed after it);
+ * staged_free then removes DIR if this run made it. */
+static void uncommit_images(staged *s)
 {
     int k;
     for (k = 0; k < N_OUT; k++) remove(s->final_path[k]);
-    if (made_dir) remove(dir);
 }
 
 int cmd_rectify(int argc, char **argv)
@@ -506,7 +505,6 @@ int cmd_rectify(int argc, char **argv)
         write_result_json(jo.f, st, &r);
     }
     if (images) {
-        int made_dir = stg.made_dir;
         if (commit_images(&stg, err, sizeof err) != 0) {
             if (jo.atomic) cli_atomic_abort(&jo.a);
             staged_free(&stg, o.out_dir);
@@ -514,11 +512,12 @@ int cmd_rectify(int argc, char **argv)
             return CLI_USAGE;
         }
         if (jo.f && cli_json_out_close(&jo, err, sizeof err) != 0) {
-            uncommit_images(&stg, o.out_dir, made_dir);
+            uncommit_images(&stg);
             staged_free(&stg, o.out_dir);
             cli_error(k_cmd, "%s", err);
             return CLI_USAGE;
         }
+        stg.made_dir = 0;   /* everything is in place: DIR stays */
         staged_free(&stg, o.out_dir);
         fprintf(stderr, "epirect rectify: %zu of %zu matches are inliers; vertical error RMS %.3f px, max %.3f px%s\n",
                 r.inliers, r.matches, r.quality.rms, r.quality.max,
