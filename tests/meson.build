@@ -1,40 +1,40 @@
-# Unit tests: one cmocka file per module (host). Files are picked up as their
-# modules land; the target self-test (selftest.c) runs on host and Cortex-M4.
-fs = import('fs')
+# Unit tests: one cmocka file per module (host); the target self-test
+# (selftest.c) runs the known-answer vectors on host and Cortex-M4.
+fs = import('fs')  # still read by the remap_m4paths block below
 if cross_build
   cmocka_dep = dependency('', required : false)  # no cmocka on bare metal
 else
   cmocka_dep = dependency('cmocka', required : get_option('tests'))
 endif
 
-test_modules = ['status', 'mat3', 'svd', 'rotation', 'min_rotation', 'fundamental',
-                'rectify', 'remap']
-
 testutil = files('testutil.c')
 
-# Known-answer vectors (kat_<module>.c): compiled into the self-test once the
-# file exists, and linked into test_<module> unless that file #includes its
-# kat_<module>.c itself (a second definition would clash).
-kat_sources = []
-kat_args = []
-foreach t : test_modules
-  if fs.exists('kat_' + t + '.c')
-    kat_sources += files('kat_' + t + '.c')
-    kat_args += '-DHAVE_KAT_' + t.to_upper()
-  endif
-endforeach
+# Known-answer vectors, one kat_<module>.c per module: all of them compiled
+# into the self-test, which runs a module's vectors under HAVE_KAT_<MODULE>.
+kat_sources = files('kat_status.c', 'kat_mat3.c', 'kat_svd.c', 'kat_rotation.c',
+                    'kat_min_rotation.c', 'kat_fundamental.c', 'kat_rectify.c',
+                    'kat_remap.c')
+kat_args = ['-DHAVE_KAT_STATUS', '-DHAVE_KAT_MAT3', '-DHAVE_KAT_SVD', '-DHAVE_KAT_ROTATION',
+            '-DHAVE_KAT_MIN_ROTATION', '-DHAVE_KAT_FUNDAMENTAL', '-DHAVE_KAT_RECTIFY',
+            '-DHAVE_KAT_REMAP']
 
 if cmocka_dep.found()
-  foreach t : test_modules
-    if fs.exists('test_' + t + '.c')
-      t_sources = ['test_' + t + '.c', testutil]
-      if fs.exists('kat_' + t + '.c') and not fs.read('test_' + t + '.c').contains('#include "kat_' + t + '.c"')
-        t_sources += 'kat_' + t + '.c'
-      endif
-      exe = executable('test_' + t, t_sources,
-        dependencies : [epirect_dep, cmocka_dep])
-      test(t, exe, timeout : 300)
-    endif
+  # One line per module test: its name and sources. A test that #includes
+  # its kat_<module>.c (to reach static vectors) must not link it again.
+  unit_tests = [
+    ['status',       ['test_status.c', 'kat_status.c']],
+    ['mat3',         ['test_mat3.c']],                  # #includes kat_mat3.c
+    ['svd',          ['test_svd.c']],                   # #includes kat_svd.c
+    ['rotation',     ['test_rotation.c', 'kat_rotation.c']],
+    ['min_rotation', ['test_min_rotation.c', 'kat_min_rotation.c']],
+    ['fundamental',  ['test_fundamental.c', 'kat_fundamental.c']],
+    ['rectify',      ['test_rectify.c', 'kat_rectify.c']],
+    ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
+  ]
+  foreach t : unit_tests
+    exe = executable('test_' + t[0], t[1], testutil,
+      dependencies : [epirect_dep, cmocka_dep])
+    test(t[0], exe, timeout : 300)
   endforeach
 
   # The remap's code paths for cores without a double FPU or vector unit
