@@ -11,7 +11,8 @@ Accuracy (optional, --accuracy): a smooth textured test picture warped by
 reference at the exact projected positions (max and RMS grey-level error).
 
 Benchmark helper only: installs nothing and is no build or test dependency.
-Needs Debian's python3-opencv and python3-numpy; run with /usr/bin/python3:
+Needs Debian's python3-opencv and python3-numpy (exit status 2 with a message
+when they are missing); run with /usr/bin/python3:
   /usr/bin/python3 tools/bench/compare_opencv.py --epirect build/tools/epirect
 """
 import argparse
@@ -24,8 +25,14 @@ import sys
 import tempfile
 import time
 
-import cv2
-import numpy as np
+try:
+    import cv2
+    import numpy as np
+except ImportError as e:
+    print("compare_opencv.py: %s. This benchmark needs OpenCV for Python and numpy (Debian: "
+          "apt-get install python3-opencv python3-numpy) and runs with /usr/bin/python3; "
+          "`epirect bench` alone needs neither." % e, file=sys.stderr)
+    sys.exit(2)
 
 
 def bench_homography(w, h, deg=3.0):

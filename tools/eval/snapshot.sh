@@ -8,6 +8,7 @@
 #   bash tools/eval/snapshot.sh /tmp/epirect-old tools/eval/pairs /tmp/old
 #   bash tools/eval/snapshot.sh build/tools/epirect tools/eval/pairs /tmp/new
 #   diff -r /tmp/old /tmp/new && echo same
+# compare-snapshots.sh does both snapshots and the diff in one command.
 # A pair is a directory with fit.txt and meta.json (width, height) and, for
 # real pairs, left.png and right.png.
 set -uo pipefail
