@@ -43,6 +43,7 @@ import statistics
 import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.dont_write_bytecode = True  # no __pycache__ left in the source tree
 sys.path.insert(0, os.path.join(HERE, '..', 'eval'))
 import score  # noqa: E402  (tools/eval/score.py: pairs, matches, figures)
 
