@@ -20,13 +20,8 @@ here=$(cd "$(dirname "$0")" && pwd)
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# rotation forward seed
-specs="5 0 1   5 0 2   15 0 1  15 0 2  25 0 1  25 0 2  35 0 1  35 0 2  45 0 1  45 0 2
-       15 0.3 1  15 0.3 2  30 0.3 1  30 0.3 2"
-set -- $specs
-while [ $# -ge 3 ]; do
-    rot=$1 fwd=$2 seed=$3
-    shift 3
+# rotation (deg), forward part of the baseline, seed: one pair per line
+while read -r rot fwd seed; do
     name=$(printf 'synth_r%02d_f%.1f_s%d' "$rot" "$fwd" "$seed")
     dir=()
     [ "$fwd" = 0 ] || dir=(--direction "1,0,$fwd")
@@ -40,5 +35,20 @@ while [ $# -ge 3 ]; do
     python3 "$here/split_synth.py" "$tmp/s" "$out/$name" \
         "epirect synth --seed $seed --rotation $rot ${dir[*]} --size 800x600 --count 600 --outliers 0.1 --noise 0.5" \
         "$rot" "$fwd"
-done
-echo "make-synth: $(ls -d "$out"/synth_* | wc -l) synthetic pairs in $out"
+done <<'PAIRS'
+5 0 1
+5 0 2
+15 0 1
+15 0 2
+25 0 1
+25 0 2
+35 0 1
+35 0 2
+45 0 1
+45 0 2
+15 0.3 1
+15 0.3 2
+30 0.3 1
+30 0.3 2
+PAIRS
+echo "make-synth: $(find "$out" -maxdepth 1 -name 'synth_*' | wc -l) synthetic pairs in $out"

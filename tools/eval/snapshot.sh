@@ -21,6 +21,7 @@ size_of() {  # size_of META: WxH from meta.json
     python3 -c 'import json,sys; m=json.load(open(sys.argv[1])); print("%dx%d" % (m["width"], m["height"]))' "$1"
 }
 
+# shellcheck disable=SC2154  # name is set by each caller: name=... run ARGS
 run() {  # run NAME ARGS...: stdout, stderr and the exit status into OUTDIR/NAME
     "$exe" "$@" >"$out/$name.out" 2>"$out/$name.err"
     echo "exit $?" >>"$out/$name.out"
@@ -58,4 +59,4 @@ for dir in "$pairs"/*/; do
 done
 # Output paths in messages differ between runs; keep only what the binary decides.
 sed -i "s|$tmp|TMP|g" "$out"/*
-echo "snapshot: $(ls "$out" | wc -l) files in $out"
+echo "snapshot: $(find "$out" -maxdepth 1 -type f | wc -l) files in $out"
