@@ -216,11 +216,17 @@ def main():
     ap.add_argument('--pairs', default=os.path.join(HERE, 'pairs'), help='directory of pairs')
     ap.add_argument('--only', nargs='*', help='pair names to score')
     ap.add_argument('--seed', type=int, default=1, help='rectify --seed (default 1)')
-    ap.add_argument('--options', default='', help='extra epirect options, e.g. "--no-shear"')
+    ap.add_argument('--options', default='', metavar='OPTS',
+                    help='extra epirect options, e.g. --options=--no-shear or --options "--cost vertical" '
+                         '(a single option needs the = form)')
     ap.add_argument('--fundamental', action='store_true', help='score `epirect fundamental` instead')
     ap.add_argument('--seeds', type=int, default=20, help='with --fundamental: seeds 1..N (default 20)')
     ap.add_argument('--json', metavar='FILE', help='also write the figures as JSON')
     args = ap.parse_args()
+    if not os.access(args.epirect, os.X_OK):
+        print('score.py: %s is not an executable (build it: meson setup build -Dtool=enabled '
+              '&& ninja -C build)' % args.epirect, file=sys.stderr)
+        return 1
     names = pair_names(args.pairs, args.only)
     if not names:
         print('score.py: no pairs in %s' % args.pairs, file=sys.stderr)
