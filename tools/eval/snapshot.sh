@@ -9,6 +9,8 @@
 #   bash tools/eval/snapshot.sh build/tools/epirect tools/eval/pairs /tmp/new
 #   diff -r /tmp/old /tmp/new && echo same
 # compare-snapshots.sh does both snapshots and the diff in one command.
+# The pairs directory and temporary paths in messages are written as PAIRS
+# and TMP, so the spelling of PAIRS_DIR does not matter.
 # A pair is a directory with fit.txt and meta.json (width, height) and, for
 # real pairs, left.png and right.png.
 set -uo pipefail
@@ -57,6 +59,7 @@ for dir in "$pairs"/*/; do
         md5sum <"$tmp/r.png" >"$out/$p.rotate.md5"
     fi
 done
-# Output paths in messages differ between runs; keep only what the binary decides.
-sed -i "s|$tmp|TMP|g" "$out"/*
+# Output paths in messages differ between runs, and the pairs directory
+# between spellings of it; keep only what the binary decides.
+sed -i -e "s|$tmp|TMP|g" -e "s|$pairs|PAIRS|g" "$out"/*
 echo "snapshot: $(find "$out" -maxdepth 1 -type f | wc -l) files in $out"
