@@ -1,4 +1,5 @@
-/* CLI shared pieces: JSON writer, strict match-file parser, argument helpers.
+/* CLI shared pieces: JSON writer and failure reports, strict match-file
+ * parser, atomic output files, camera turns.
  * Host only: stdio and the heap are fine here. */
 #define _POSIX_C_SOURCE 200809L  /* mkstemp, fdopen, fsync, mkdir */
 #include "cli.h"
@@ -194,10 +195,61 @@ void cli_json_numbers(cli_json *j, const double *v, size_t n)
     fputc(']', j->f);
 }
 
+/* Match masks stay on one line without spaces: they can be long. */
+void cli_json_flags(cli_json *j, const unsigned char *v, size_t n)
+{
+    size_t i;
+    json_before_value(j);
+    fputc('[', j->f);
+    for (i = 0; i < n; i++)
+        fputs(i ? (v[i] ? ",1" : ",0") : (v[i] ? "1" : "0"), j->f);
+    fputc(']', j->f);
+}
+
 void cli_json_finish(cli_json *j)
 {
     fputc('\n', j->f);
     fflush(j->f);
+}
+
+int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *err, size_t errlen)
+{
+    cli_json_out o;
+    cli_json j;
+    if (cli_json_out_open(&o, path, err, errlen) != 0) return -1;
+    cli_json_init(&j, o.f);
+    body(&j, ctx);
+    cli_json_finish(&j);
+    return cli_json_out_close(&o, err, errlen);
+}
+
+typedef struct fail_doc { const char *status, *msg, *extra_key, *extra_value; } fail_doc;
+
+static void write_fail_doc(cli_json *j, const void *ctx)
+{
+    const fail_doc *d = (const fail_doc *)ctx;
+    cli_json_begin_object(j);
+    cli_json_key(j, "status"); cli_json_string(j, d->status);
+    if (d->extra_key) { cli_json_key(j, d->extra_key); cli_json_string(j, d->extra_value); }
+    cli_json_key(j, "message"); cli_json_string(j, d->msg);
+    cli_json_end_object(j);
+}
+
+int cli_fail_json(const char *cmd, const char *json, int rc, const char *status, const char *msg,
+                  const char *extra_key, const char *extra_value)
+{
+    char err[512];
+    fail_doc d;
+    cli_error(cmd, "%s", msg);
+    if (!json) return rc;
+    d.status = status; d.msg = msg; d.extra_key = extra_key; d.extra_value = extra_value;
+    if (cli_json_write(json, write_fail_doc, &d, err, sizeof err) != 0) cli_error(cmd, "%s", err);
+    return rc;
+}
+
+int cli_exit_for(epr_status s)
+{
+    return s == EPR_ERR_TOO_FEW_MATCHES ? CLI_USAGE : CLI_FAILED;
 }
 
 /* --------------------------------------------------------- match parser */
@@ -265,14 +317,80 @@ static int parse_match_line(const char *line, epr_match *m, const char **reason)
     return 0;
 }
 
+/* One line of f into line (at most MATCH_LINE_MAX characters kept, a final
+ * CR dropped). Returns 0 at end of file, else 1 with the line's flaws. */
+static int read_line(FILE *f, char *line, int *too_long, int *has_nul)
+{
+    size_t len = 0;
+    int c = getc(f);
+    *too_long = *has_nul = 0;
+    if (c == EOF)
+        return 0;
+    while (c != EOF && c != '\n') {
+        if (c == '\0')
+            *has_nul = 1;
+        if (len < MATCH_LINE_MAX)
+            line[len++] = (char)c;
+        else
+            *too_long = 1;
+        c = getc(f);
+    }
+    line[len] = '\0';
+    if (len > 0 && line[len - 1] == '\r')  /* CRLF files */
+        line[--len] = '\0';
+    return 1;
+}
+
+/* A growing array of matches. */
+typedef struct match_list { epr_match *m; size_t n, cap; } match_list;
+
+static int match_list_add(match_list *l, const epr_match *m)
+{
+    if (l->n == l->cap) {
+        size_t ncap = l->cap ? l->cap * 2 : 256;
+        epr_match *na = (epr_match *)realloc(l->m, ncap * sizeof *na);
+        if (!na)
+            return -1;
+        l->m = na;
+        l->cap = ncap;
+    }
+    l->m[l->n++] = *m;
+    return 0;
+}
+
+/* Check one line and add its match (comments and blank lines add none).
+ * Returns 0, or -1 with "PATH:LINE: reason" in err. */
+static int take_match_line(const char *line, int too_long, int has_nul, match_list *l,
+                           const char *path, long lineno, char *err, size_t errlen)
+{
+    const char *p = line, *reason = NULL;
+    epr_match m;
+    if (has_nul)
+        reason = "binary data (NUL byte); not a match file";
+    else if (too_long) {
+        if (err) snprintf(err, errlen, "%s:%ld: line longer than %d characters", path, lineno, MATCH_LINE_MAX);
+        return -1;
+    }
+    while (!reason && (*p == ' ' || *p == '\t'))
+        p++;
+    if (!reason && (*p == '\0' || *p == '#'))
+        return 0;
+    if (!reason && parse_match_line(line, &m, &reason) == 0) {
+        if (match_list_add(l, &m) == 0)
+            return 0;
+        reason = "out of memory";
+    }
+    if (err) snprintf(err, errlen, "%s:%ld: %s", path, lineno, reason);
+    return -1;
+}
+
 int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, size_t errlen)
 {
     FILE *f;
     char line[MATCH_LINE_MAX + 2];
-    epr_match *arr = NULL;
-    size_t count = 0, cap = 0;
+    match_list l = {NULL, 0, 0};
     long lineno = 0;
-    int c;
+    int too_long, has_nul, bad = 0;
 
     if (err && errlen)
         err[0] = '\0';
@@ -287,162 +405,24 @@ int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, si
         if (err) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
         return -1;
     }
-
-    for (;;) {
-        size_t len = 0;
-        int too_long = 0, has_nul = 0;
-        const char *p, *reason = NULL;
-        epr_match m;
-
-        c = getc(f);
-        if (c == EOF)
-            break;
-        lineno++;
-        while (c != EOF && c != '\n') {
-            if (c == '\0')
-                has_nul = 1;
-            if (len < MATCH_LINE_MAX)
-                line[len++] = (char)c;
-            else
-                too_long = 1;
-            c = getc(f);
-        }
-        line[len] = '\0';
-        if (len > 0 && line[len - 1] == '\r')  /* CRLF files */
-            line[--len] = '\0';
-        if (has_nul) {
-            if (err) snprintf(err, errlen, "%s:%ld: binary data (NUL byte); not a match file", path, lineno);
-            goto fail;
-        }
-        if (too_long) {
-            if (err) snprintf(err, errlen, "%s:%ld: line longer than %d characters", path, lineno, MATCH_LINE_MAX);
-            goto fail;
-        }
-        p = line;
-        while (*p == ' ' || *p == '\t')
-            p++;
-        if (*p == '\0' || *p == '#')
-            continue;
-        if (parse_match_line(line, &m, &reason) != 0) {
-            if (err) snprintf(err, errlen, "%s:%ld: %s", path, lineno, reason);
-            goto fail;
-        }
-        if (count == cap) {
-            size_t ncap = cap ? cap * 2 : 256;
-            epr_match *na = (epr_match *)realloc(arr, ncap * sizeof *arr);
-            if (!na) {
-                if (err) snprintf(err, errlen, "%s:%ld: out of memory", path, lineno);
-                goto fail;
-            }
-            arr = na;
-            cap = ncap;
-        }
-        arr[count++] = m;
-    }
-    if (ferror(f)) {
+    while (!bad && read_line(f, line, &too_long, &has_nul))
+        bad = take_match_line(line, too_long, has_nul, &l, path, ++lineno, err, errlen) != 0;
+    if (!bad && ferror(f)) {
         if (err) snprintf(err, errlen, "%s: read error", path);
-        goto fail;
+        bad = 1;
     }
     fclose(f);
-    if (count == 0) {
-        free(arr);
+    if (!bad && l.n == 0) {
         if (err) snprintf(err, errlen, "%s: no matches (empty file or only comments)", path);
+        bad = 1;
+    }
+    if (bad) {
+        free(l.m);
         return -1;
     }
-    *out = arr;
-    *n = count;
+    *out = l.m;
+    *n = l.n;
     return 0;
-
-fail:
-    fclose(f);
-    free(arr);
-    return -1;
-}
-
-/* ---------------------------------------------------------- argument helpers */
-
-int cli_parse_double(const char *s, double *v)
-{
-    char *end;
-    double x;
-    if (!s || !v || *s == '\0' || isspace((unsigned char)*s))
-        return -1;
-    errno = 0;
-    x = strtod(s, &end);
-    if (*end != '\0' || !isfinite(x))
-        return -1;
-    *v = x;
-    return 0;
-}
-
-int cli_parse_int(const char *s, long *v)
-{
-    char *end;
-    long x;
-    if (!s || !v || *s == '\0' || isspace((unsigned char)*s))
-        return -1;
-    errno = 0;
-    x = strtol(s, &end, 10);
-    if (*end != '\0' || errno == ERANGE)
-        return -1;
-    *v = x;
-    return 0;
-}
-
-int cli_parse_size(const char *s, int *w, int *h)
-{
-    char buf[64];
-    char *x;
-    long lw, lh;
-    size_t len;
-    if (!s || !w || !h)
-        return -1;
-    len = strlen(s);
-    if (len == 0 || len >= sizeof buf)
-        return -1;
-    memcpy(buf, s, len + 1);
-    x = strchr(buf, 'x');
-    if (!x)
-        x = strchr(buf, 'X');
-    if (!x)
-        return -1;
-    *x = '\0';
-    if (cli_parse_int(buf, &lw) != 0 || cli_parse_int(x + 1, &lh) != 0)
-        return -1;
-    if (buf[0] == '+' || buf[0] == '-' || x[1] == '+' || x[1] == '-')
-        return -1;
-    if (lw < 1 || lh < 1 || lw > INT_MAX || lh > INT_MAX)
-        return -1;
-    *w = (int)lw;
-    *h = (int)lh;
-    return 0;
-}
-
-int cli_parse_doubles(const char *s, double *v, int n)
-{
-    char buf[1024];
-    char *p;
-    int i = 0;
-    size_t len;
-    if (!s || !v || n < 1)
-        return -1;
-    len = strlen(s);
-    if (len >= sizeof buf)
-        return -1;
-    memcpy(buf, s, len + 1);
-    p = buf;
-    for (;;) {
-        char *comma = strchr(p, ',');
-        if (comma)
-            *comma = '\0';
-        if (i >= n || cli_parse_double(p, &v[i]) != 0)
-            return -1;
-        i++;
-        if (!comma)
-            break;
-        p = comma + 1;
-    }
-    return i == n ? 0 : -1;
 }
 
 /* ------------------------------------------------------- atomic output */

@@ -1,5 +1,5 @@
-/* epirect CLI — shared pieces: subcommand entry points, a small JSON writer,
- * the strict match-file parser and argument helpers. Host only (stdio, heap
+/* epirect CLI — shared pieces: subcommand entry points, the JSON writer,
+ * the strict match-file parser and the argument parser. Host only (stdio, heap
  * allowed here; the library in src/ has neither). */
 #ifndef EPIRECT_CLI_H
 #define EPIRECT_CLI_H
@@ -8,7 +8,9 @@
 #include <stddef.h>
 #include "epirect/epirect.h"
 
-/* Exit codes of every subcommand. */
+/* Exit codes of every subcommand (cli_exit_help says them to the user):
+ * 0 ok; 1 usage error, bad or unreadable input, unwritable output; 2 the
+ * computation failed on valid input. */
 enum { CLI_OK = 0, CLI_USAGE = 1, CLI_FAILED = 2 };
 
 /* Subcommands: argv[0] is the subcommand name. Each prints its own --help. */
@@ -42,17 +44,89 @@ void cli_json_int(cli_json *j, long long v);
 void cli_json_bool(cli_json *j, int v);
 void cli_json_null(cli_json *j);
 void cli_json_numbers(cli_json *j, const double *v, size_t n);  /* array */
+void cli_json_flags(cli_json *j, const unsigned char *v, size_t n); /* [1,0,...] one line */
 void cli_json_finish(cli_json *j);                  /* newline + flush */
 
 /* ---- Match files: "x0 y0 x1 y1" per line, '#' comments and blank lines
  * ignored, anything else rejected with "FILE:LINE: reason" in err.
- * *out is malloc'ed (caller frees). Returns 0 or -1. ---- */
+ * Also rejected: a file with no match at all ("FILE: no matches ..."), NUL
+ * bytes, lines over 4096 characters; numbers must be finite decimals (no
+ * inf/nan/hex). *out is malloc'ed (caller frees). Returns 0 or -1. ---- */
 int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, size_t errlen);
 
-/* ---- Argument helpers (return 0 on success, -1 with a message in err). ---- */
+/* ---- Argument parser: every subcommand describes its options in a table
+ * (cli_opt, ended by a zeroed entry) and calls cli_parse_args once.
+ * Arguments are read left to right: "--help"/"-h" prints the help and
+ * cli_exit_help; an option given twice keeps its last value; a word not
+ * starting with '-' (or "-" alone) is positional. Values may start with
+ * '-' ("--roll -3"). Errors are one line in msg:
+ *   --threshold: expected a number > 0, got 'x'
+ *   --seed needs a value / unknown option '--x' / --matches FILE is required */
+typedef enum cli_kind {
+    CLI_FLAG,     /* no value: *(int *)dst = ival */
+    CLI_INT,      /* integer lo..hi -> int */
+    CLI_LONG,     /* integer lo..hi -> long */
+    CLI_UINT32,   /* integer lo..hi (at most 0..4294967295) -> uint32_t */
+    CLI_DOUBLE,   /* finite number (no NaN/Inf) within the flags' bounds -> double */
+    CLI_SIZE,     /* "WxH", each lo..hi -> int[2] {W, H} */
+    CLI_STRING,   /* any text -> const char * */
+    CLI_PATH,     /* a file or directory name -> const char * */
+    CLI_LIST,     /* exactly hi comma-separated finite numbers -> double[hi] */
+    CLI_CHOICE    /* one of the '|'-separated words in choices -> int (its index) */
+} cli_kind;
+
+/* cli_opt.flags: CLI_REQUIRED, and the bounds a CLI_DOUBLE checks
+ * (x >= lo, x > lo, x <= hi, x < hi; none: any finite number). */
+enum { CLI_REQUIRED = 1, CLI_GE = 2, CLI_GT = 4, CLI_LE = 8, CLI_LT = 16 };
+
+typedef struct cli_opt {
+    const char *name;      /* "--threshold" (NULL ends the table) */
+    cli_kind kind;
+    void *dst;             /* where the value goes (type: see cli_kind) */
+    double lo, hi;         /* range (integers, sizes, doubles); CLI_LIST: count */
+    unsigned flags;
+    const char *meta;      /* "FILE", for "--matches FILE is required" */
+    const char *alias;     /* another spelling ("-o" / "--output"), or NULL */
+    const char *choices;   /* CLI_CHOICE: "sampson|vertical" */
+    const char *expect;    /* what "expected ..." says, when not derived from the range */
+    int ival;              /* CLI_FLAG: the value stored */
+    int *seen;             /* NULL, or receives the argv index of the last use */
+} cli_opt;
+
+#define CLI_MAX_OPTS 32    /* entries of one table */
+
+typedef struct cli_spec {
+    const char *cmd;                 /* "rectify" */
+    const char *help;                /* --help text (cli_exit_help follows it) */
+    const cli_opt *opts;
+    const char **pos;                /* positional arguments land here, in order */
+    int min_pos, max_pos;
+    const char *const *pos_names;    /* "input IN.png": "missing input IN.png" */
+    int *npos;                       /* NULL, or receives how many came */
+} cli_spec;
+
+enum { CLI_HELP_SHOWN = 1 };
+
+/* 0 parsed, CLI_HELP_SHOWN (help printed on stdout), or -1 with the
+ * reason in msg. */
+int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t len);
+/* The same, printing the reason as "epirect CMD: reason" on stderr. */
+int cli_parse_or_report(const cli_spec *s, int argc, char **argv);
+/* The value after the last "name" in argv (for reports after a parse
+ * error), or NULL. */
+const char *cli_arg_value(int argc, char **argv, const char *name);
+
+/* The one text on exit codes, shown by `epirect --help` and every --help. */
+extern const char cli_exit_help[];
+
+/* Exit code of a failed library estimation: CLI_USAGE when the input
+ * itself is short (too few matches), CLI_FAILED otherwise. */
+int cli_exit_for(epr_status s);
+
+/* Value parsers (0, or -1 if s is not such a value). */
 int cli_parse_double(const char *s, double *v);                 /* finite only */
 int cli_parse_int(const char *s, long *v);
-int cli_parse_size(const char *s, int *w, int *h);              /* "WxH" */
+int cli_parse_size(const char *s, int *w, int *h);              /* "WxH", W, H >= 1 */
 int cli_parse_doubles(const char *s, double *v, int n);         /* "a,b,c,..." exactly n */
 
 /* Print "epirect <cmd>: <message>" to stderr. */
@@ -61,7 +135,7 @@ void cli_error(const char *cmd, const char *fmt, ...);
 /* Status name for JSON ("ok", "too_few_inliers", ...). */
 const char *cli_status_name(epr_status s);
 
-/* ---- Additions (CLI owner): atomic output files and directories. ---- */
+/* ---- Atomic output files and directories. ---- */
 
 /* An output file written atomically: data goes to a temporary file in the
  * same directory, renamed over the target only by cli_atomic_commit, so a
@@ -91,16 +165,24 @@ int cli_json_out_open(cli_json_out *o, const char *path, char *err, size_t errle
 /* Flush stdout or commit the file: 0, or -1 with a message in err. */
 int cli_json_out_close(cli_json_out *o, char *err, size_t errlen);
 
+/* Write one JSON document to path (NULL or "-": stdout; a file atomically):
+ * body(j, ctx) writes the value, this function the final newline. 0, or -1
+ * with a message in err. */
+typedef void (*cli_json_body)(cli_json *j, const void *ctx);
+int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *err, size_t errlen);
+
+/* Report a failure: "epirect CMD: MSG" on stderr and, when json is not
+ * NULL, {"status": STATUS, [extra_key: extra_value,] "message": MSG} written
+ * to json ("-": stdout). extra_key may be NULL. Returns rc. */
+int cli_fail_json(const char *cmd, const char *json, int rc, const char *status, const char *msg,
+                  const char *extra_key, const char *extra_value);
+
 /* Create directory path if it does not exist (parent must exist). 0 if it
  * exists (as a directory) or was created; -1 with a message otherwise. */
 int cli_make_dir(const char *path, char *err, size_t errlen);
 
 /* Join dir and name with '/' into a malloc'ed string (NULL on OOM). */
 char *cli_path_join(const char *dir, const char *name);
-
-/* Match-file note: cli_read_matches also rejects a file with no match at
- * all ("FILE: no matches ..."), NUL bytes and lines over 4096 characters;
- * numbers must be finite decimals (no inf/nan/hex). */
 
 /* Camera turn from angles in degrees, for rotate/interpolate:
  * R = Rz(roll) Rx(pitch) Ry(yaw) (right-handed, camera axes x right, y down,

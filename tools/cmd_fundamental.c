@@ -9,57 +9,55 @@
 
 static const char k_cmd[] = "fundamental";
 
-static void usage(FILE *f)
-{
-    fprintf(f,
-        "usage: epirect fundamental --matches FILE [options] [--json FILE|-]\n"
-        "\n"
-        "Fundamental matrix of point matches (x0 y0 x1 y1 per line, left image first;\n"
-        "'#' comments and blank lines ignored). Prints one JSON object:\n"
-        "  status         \"ok\", or the name of the failure (then also \"message\")\n"
-        "  method         ransac, 8point or 7point\n"
-        "  F              9 numbers, row-major, x1^T F x0 = 0 (x0 left, x1 right),\n"
-        "                 unit Frobenius norm, rank 2, largest entry positive\n"
-        "  matches        matches in the file\n"
-        "  inliers        matches with Sampson distance < threshold under F\n"
-        "  inlier_mask    0/1 per match, in file order\n"
-        "  inlier_rms     RMS Sampson distance of the inliers (px)\n"
-        "  iterations     RANSAC samples drawn (0 for 8point, 1 for 7point)\n"
-        "  epipole_left   epipole in image 0 (left): F e = 0, unit homogeneous\n"
-        "                 3-vector, last component >= 0\n"
-        "  epipole_right  epipole in image 1 (right): F^T e = 0, same normalisation\n"
-        "  epipole_left_at_infinity, epipole_right_at_infinity   booleans\n"
-        "\n"
-        "options:\n"
-        "  --matches FILE      match file (required)\n"
-        "  --method M          ransac (default: MSAC + local optimisation + DEGENSAC\n"
-        "                      + Sampson refinement), 8point (normalised 8-point on\n"
-        "                      all matches), 7point (first 7 matches; of up to three\n"
-        "                      solutions the one with most support on all matches)\n"
-        "  --threshold PX      inlier Sampson distance in px (default 1)\n"
-        "  --confidence P      RANSAC confidence, 0 < P < 1 (default 0.999)\n"
-        "  --seed N            RANSAC seed, 0..4294967295 (default 1): same seed, same F\n"
-        "  --max-iterations N  RANSAC sample cap (default 5000)\n"
-        "  --no-refine         skip the final Sampson refinement (ransac)\n"
-        "  --json FILE|-       write the JSON there (default: stdout)\n"
-        "\n"
-        "example:\n"
-        "  epirect synth -o demo && epirect fundamental --matches demo/matches.txt --json -\n"
-        "\n"
-        "exit status: 0 ok, 1 usage error or unreadable/malformed match file,\n"
-        "2 estimation failed (too_few_matches, not_finite, degenerate, too_few_inliers);\n"
-        "on failure the JSON has \"status\" and \"message\", and the message is on stderr.\n");
-}
+static const char k_help[] =
+    "usage: epirect fundamental --matches FILE [options] [--json FILE|-]\n"
+    "\n"
+    "Fundamental matrix of point matches (x0 y0 x1 y1 per line, left image first;\n"
+    "'#' comments and blank lines ignored). Prints one JSON object:\n"
+    "  status         \"ok\", or the name of the failure (then also \"message\")\n"
+    "  method         ransac, 8point or 7point\n"
+    "  F              9 numbers, row-major, x1^T F x0 = 0 (x0 left, x1 right),\n"
+    "                 unit Frobenius norm, rank 2, largest entry positive\n"
+    "  matches        matches in the file\n"
+    "  inliers        matches with Sampson distance < threshold under F\n"
+    "  inlier_mask    0/1 per match, in file order\n"
+    "  inlier_rms     RMS Sampson distance of the inliers (px)\n"
+    "  iterations     RANSAC samples drawn (0 for 8point, 1 for 7point)\n"
+    "  epipole_left   epipole in image 0 (left): F e = 0, unit homogeneous\n"
+    "                 3-vector, last component >= 0\n"
+    "  epipole_right  epipole in image 1 (right): F^T e = 0, same normalisation\n"
+    "  epipole_left_at_infinity, epipole_right_at_infinity   booleans\n"
+    "\n"
+    "options:\n"
+    "  --matches FILE      match file (required)\n"
+    "  --method M          ransac (default: MSAC + local optimisation + DEGENSAC\n"
+    "                      + Sampson refinement), 8point (normalised 8-point on\n"
+    "                      all matches), 7point (first 7 matches; of up to three\n"
+    "                      solutions the one with most support on all matches)\n"
+    "  --threshold PX      inlier Sampson distance in px (default 1)\n"
+    "  --confidence P      RANSAC confidence, 0 < P < 1 (default 0.999)\n"
+    "  --seed N            RANSAC seed, 0..4294967295 (default 1): same seed, same F\n"
+    "  --max-iterations N  RANSAC sample cap (default 5000)\n"
+    "  --no-refine         skip the final Sampson refinement (ransac)\n"
+    "  --json FILE|-       write the JSON there (default: stdout)\n"
+    "\n"
+    "example:\n"
+    "  epirect synth -o demo && epirect fundamental --matches demo/matches.txt --json -\n"
+    "\n"
+    "Failures: an unreadable or malformed match file (bad_input) and too few\n"
+    "matches (too_few_matches) are bad input; not_finite, degenerate and\n"
+    "too_few_inliers mean the estimation failed. The JSON then has \"status\" and\n"
+    "\"message\", and the message is on stderr.\n";
 
 typedef enum method { M_RANSAC, M_8POINT, M_7POINT } method;
 
 typedef struct opts {
     const char *matches, *json;
-    method meth;
+    int meth;   /* a method */
     epr_ransac_params p;
 } opts;
 
-static const char *method_name(method m)
+static const char *method_name(int m)
 {
     return m == M_RANSAC ? "ransac" : (m == M_8POINT ? "8point" : "7point");
 }
@@ -68,90 +66,36 @@ static const char *method_name(method m)
  * other failure: stderr and JSON). */
 static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
 {
-    int i;
+    int refine = 1, rc;
+    const cli_opt table[] = {
+        {"--matches", CLI_PATH, .dst = &o->matches, .flags = CLI_REQUIRED, .meta = "FILE"},
+        {"--json", CLI_PATH, .dst = &o->json},
+        {"--method", CLI_CHOICE, .dst = &o->meth, .choices = "ransac|8point|7point"},
+        {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .flags = CLI_GT,
+         .expect = "a positive number of pixels"},
+        {"--confidence", CLI_DOUBLE, .dst = &o->p.confidence, .lo = 0, .hi = 1,
+         .flags = CLI_GT | CLI_LT},
+        {"--seed", CLI_UINT32, .dst = &o->p.seed, .lo = 0, .hi = 4294967295.0},
+        {"--max-iterations", CLI_INT, .dst = &o->p.max_iterations, .lo = 1, .hi = 10000000},
+        {"--no-refine", CLI_FLAG, .dst = &refine, .ival = 0},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
     memset(o, 0, sizeof *o);
     if (epr_ransac_params_default(&o->p) != EPR_OK) return -1;
     o->meth = M_RANSAC;
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
-#define NEED_VALUE() do { if (!v) { snprintf(msg, len, "%s needs a value", a); return -1; } i++; } while (0)
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 1;
-        } else if (!strcmp(a, "--matches")) {
-            NEED_VALUE(); o->matches = v;
-        } else if (!strcmp(a, "--json")) {
-            NEED_VALUE(); o->json = v;
-        } else if (!strcmp(a, "--method")) {
-            NEED_VALUE();
-            if (!strcmp(v, "ransac")) o->meth = M_RANSAC;
-            else if (!strcmp(v, "8point")) o->meth = M_8POINT;
-            else if (!strcmp(v, "7point")) o->meth = M_7POINT;
-            else { snprintf(msg, len, "--method: expected ransac, 8point or 7point, got '%s'", v); return -1; }
-        } else if (!strcmp(a, "--threshold")) {
-            NEED_VALUE();
-            if (cli_parse_double(v, &o->p.threshold) != 0 || !(o->p.threshold > 0.0)) {
-                snprintf(msg, len, "--threshold: expected a positive number of pixels, got '%s'", v);
-                return -1;
-            }
-        } else if (!strcmp(a, "--confidence")) {
-            NEED_VALUE();
-            if (cli_parse_double(v, &o->p.confidence) != 0 ||
-                !(o->p.confidence > 0.0 && o->p.confidence < 1.0)) {
-                snprintf(msg, len, "--confidence: expected a number strictly between 0 and 1, got '%s'", v);
-                return -1;
-            }
-        } else if (!strcmp(a, "--seed")) {
-            long s;
-            NEED_VALUE();
-            if (cli_parse_int(v, &s) != 0 || s < 0 || s > 4294967295L) {
-                snprintf(msg, len, "--seed: expected an integer 0..4294967295, got '%s'", v);
-                return -1;
-            }
-            o->p.seed = (uint32_t)s;
-        } else if (!strcmp(a, "--max-iterations")) {
-            long k;
-            NEED_VALUE();
-            if (cli_parse_int(v, &k) != 0 || k < 1 || k > 10000000L) {
-                snprintf(msg, len, "--max-iterations: expected an integer 1..10000000, got '%s'", v);
-                return -1;
-            }
-            o->p.max_iterations = (int)k;
-        } else if (!strcmp(a, "--no-refine")) {
-            o->p.refine = 0;
-        } else {
-            snprintf(msg, len, "unexpected argument '%s' (see --help)", a);
-            return -1;
-        }
-#undef NEED_VALUE
-    }
-    if (!o->matches) { snprintf(msg, len, "--matches FILE is required (see --help)"); return -1; }
-    return 0;
+    rc = cli_parse_args(&spec, argc, argv, msg, len);
+    if (!refine) o->p.refine = 0;
+    return rc;
 }
 
-/* Report a failure on stderr and as JSON {"status", "message"}. */
+/* Report a failure on stderr and as JSON {"status", "method", "message"}
+ * (usage errors: no method). */
 static int fail(const opts *o, int code, const char *status, const char *msg)
 {
-    char err[512];
-    cli_json_out jo;
-    cli_json j;
-    cli_error(k_cmd, "%s", msg);
-    if (cli_json_out_open(&jo, o->json, err, sizeof err) != 0) {
-        cli_error(k_cmd, "%s", err);
-        return code;
-    }
-    cli_json_init(&j, jo.f);
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "status"); cli_json_string(&j, status);
-    if (code != CLI_USAGE || strcmp(status, "usage_error") != 0) {
-        cli_json_key(&j, "method"); cli_json_string(&j, method_name(o->meth));
-    }
-    cli_json_key(&j, "message"); cli_json_string(&j, msg);
-    cli_json_end_object(&j);
-    cli_json_finish(&j);
-    if (cli_json_out_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
-    return code;
+    int usage = code == CLI_USAGE && !strcmp(status, "usage_error");
+    return cli_fail_json(k_cmd, o->json ? o->json : "-", code, status, msg,
+                         usage ? NULL : "method", method_name(o->meth));
 }
 
 /* Inliers of F at threshold t (Sampson, px): mask and count. */
@@ -202,43 +146,70 @@ static epr_status fit_7point(const epr_match *m, size_t n, double t, unsigned ch
     return classify(&r->F, m, n, t, mask, &r->inliers);
 }
 
-static void write_result(FILE *f, const opts *o, epr_status st, const epr_fundamental_result *r,
-                         const epr_match *m, size_t n, const unsigned char *mask)
+/* What the result JSON is made of. */
+typedef struct result_doc {
+    const opts *o;
+    epr_status st;
+    const epr_fundamental_result *r;
+    const epr_match *m;
+    size_t n;
+    const unsigned char *mask;
+} result_doc;
+
+/* key: the vector, or null when the epipoles are unknown. */
+static void json_epipole(cli_json *j, const char *key, int have_e, const epr_vec3 *e)
 {
-    cli_json j;
+    cli_json_key(j, key);
+    if (have_e) cli_json_numbers(j, e->v, 3); else cli_json_null(j);
+}
+
+static void json_at_infinity(cli_json *j, const char *key, int have_e, int inf)
+{
+    cli_json_key(j, key);
+    if (have_e) cli_json_bool(j, inf); else cli_json_null(j);
+}
+
+static void write_result(cli_json *j, const void *ctx)
+{
+    const result_doc *d = (const result_doc *)ctx;
+    const epr_fundamental_result *r = d->r;
     epr_vec3 e0, e1;
     int inf0 = 0, inf1 = 0, have_e;
     double rms = NAN;
-    size_t i;
     have_e = epr_fundamental_epipoles(&r->F, &e0, &e1, &inf0, &inf1) == EPR_OK;
-    if (r->inliers > 0) (void)epr_sampson_rms(&r->F, m, n, mask, &rms);
-    cli_json_init(&j, f);
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(st));
-    cli_json_key(&j, "method"); cli_json_string(&j, method_name(o->meth));
-    cli_json_key(&j, "F"); cli_json_numbers(&j, r->F.m, 9);
-    cli_json_key(&j, "matches"); cli_json_int(&j, (long long)n);
-    cli_json_key(&j, "inliers"); cli_json_int(&j, (long long)r->inliers);
-    cli_json_key(&j, "threshold"); cli_json_number(&j, o->p.threshold);
-    cli_json_key(&j, "inlier_rms"); cli_json_number(&j, rms);
-    cli_json_key(&j, "iterations"); cli_json_int(&j, r->iterations);
-    cli_json_key(&j, "seed"); cli_json_int(&j, (long long)o->p.seed);
-    cli_json_key(&j, "epipole_left");
-    if (have_e) cli_json_numbers(&j, e0.v, 3); else cli_json_null(&j);
-    cli_json_key(&j, "epipole_right");
-    if (have_e) cli_json_numbers(&j, e1.v, 3); else cli_json_null(&j);
-    cli_json_key(&j, "epipole_left_at_infinity");
-    if (have_e) cli_json_bool(&j, inf0); else cli_json_null(&j);
-    cli_json_key(&j, "epipole_right_at_infinity");
-    if (have_e) cli_json_bool(&j, inf1); else cli_json_null(&j);
-    /* One line for the mask: it can be long. */
-    cli_json_key(&j, "inlier_mask");
-    fputs("[", f);
-    for (i = 0; i < n; i++) fputs(i ? (mask[i] ? ",1" : ",0") : (mask[i] ? "1" : "0"), f);
-    fputs("]", f);
-    j.after_key = 0;   /* the value above was written by hand */
-    cli_json_end_object(&j);
-    cli_json_finish(&j);
+    if (r->inliers > 0) (void)epr_sampson_rms(&r->F, d->m, d->n, d->mask, &rms);
+    cli_json_begin_object(j);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(d->st));
+    cli_json_key(j, "method"); cli_json_string(j, method_name(d->o->meth));
+    cli_json_key(j, "F"); cli_json_numbers(j, r->F.m, 9);
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)d->n);
+    cli_json_key(j, "inliers"); cli_json_int(j, (long long)r->inliers);
+    cli_json_key(j, "threshold"); cli_json_number(j, d->o->p.threshold);
+    cli_json_key(j, "inlier_rms"); cli_json_number(j, rms);
+    cli_json_key(j, "iterations"); cli_json_int(j, r->iterations);
+    cli_json_key(j, "seed"); cli_json_int(j, (long long)d->o->p.seed);
+    json_epipole(j, "epipole_left", have_e, &e0);
+    json_epipole(j, "epipole_right", have_e, &e1);
+    json_at_infinity(j, "epipole_left_at_infinity", have_e, inf0);
+    json_at_infinity(j, "epipole_right_at_infinity", have_e, inf1);
+    cli_json_key(j, "inlier_mask"); cli_json_flags(j, d->mask, d->n);
+    cli_json_end_object(j);
+}
+
+/* The chosen method on m: F, inliers (mask) and iterations in *r. */
+static epr_status estimate(const opts *o, const epr_match *m, size_t n, unsigned char *mask,
+                           epr_fundamental_result *r)
+{
+    epr_status st;
+    memset(r, 0, sizeof *r);
+    if (o->meth == M_RANSAC)
+        return epr_fundamental_ransac(m, n, &o->p, mask, r);
+    if (o->meth == M_7POINT)
+        return fit_7point(m, n, o->p.threshold, mask, r);
+    st = epr_fundamental_8point(m, n, &r->F);
+    if (!EPR_FAILED(st)) st = classify(&r->F, m, n, o->p.threshold, mask, &r->inliers);
+    r->iterations = 0;
+    return st;
 }
 
 int cmd_fundamental(int argc, char **argv)
@@ -250,16 +221,14 @@ int cmd_fundamental(int argc, char **argv)
     epr_fundamental_result r;
     epr_status st;
     char err[512], msg[700];
-    cli_json_out jo;
+    result_doc doc;
     int rc;
 
     rc = parse_args(argc, argv, &o, msg, sizeof msg);
     if (rc > 0) return CLI_OK;
     if (rc < 0) {
         /* The JSON still goes where it was asked for, if --json came at all. */
-        int i;
-        o.json = NULL;
-        for (i = 1; i + 1 < argc; i++) if (!strcmp(argv[i], "--json")) o.json = argv[++i];
+        o.json = cli_arg_value(argc, argv, "--json");
         return fail(&o, CLI_USAGE, "usage_error", msg);
     }
     if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
@@ -269,37 +238,17 @@ int cmd_fundamental(int argc, char **argv)
         free(m);
         return fail(&o, CLI_FAILED, "out_of_memory", "out of memory");
     }
-    memset(&r, 0, sizeof r);
-    switch (o.meth) {
-    case M_RANSAC:
-        st = epr_fundamental_ransac(m, n, &o.p, mask, &r);
-        break;
-    case M_8POINT:
-        st = epr_fundamental_8point(m, n, &r.F);
-        if (!EPR_FAILED(st)) st = classify(&r.F, m, n, o.p.threshold, mask, &r.inliers);
-        r.iterations = 0;
-        break;
-    default:
-        st = fit_7point(m, n, o.p.threshold, mask, &r);
-        break;
-    }
+    st = estimate(&o, m, n, mask, &r);
     if (EPR_FAILED(st)) {
         const char *text = "";
         (void)epr_status_message(st, &text);
         snprintf(msg, sizeof msg, "%s: %zu matches: %s", o.matches, n, text);
         free(m); free(mask);
-        return fail(&o, CLI_FAILED, cli_status_name(st), msg);
+        return fail(&o, cli_exit_for(st), cli_status_name(st), msg);
     }
-    if (cli_json_out_open(&jo, o.json, err, sizeof err) != 0) {
-        free(m); free(mask);
-        cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
-    }
-    write_result(jo.f, &o, st, &r, m, n, mask);
+    doc.o = &o; doc.st = st; doc.r = &r; doc.m = m; doc.n = n; doc.mask = mask;
+    rc = cli_json_write(o.json, write_result, &doc, err, sizeof err) != 0 ? CLI_USAGE : CLI_OK;
+    if (rc != CLI_OK) cli_error(k_cmd, "%s", err);
     free(m); free(mask);
-    if (cli_json_out_close(&jo, err, sizeof err) != 0) {
-        cli_error(k_cmd, "%s", err);
-        return CLI_FAILED;
-    }
-    return CLI_OK;
+    return rc;
 }

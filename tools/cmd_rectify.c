@@ -7,6 +7,7 @@
 #include "png_io.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -15,9 +16,7 @@
 
 static const char k_cmd[] = "rectify";
 
-static void usage(FILE *f)
-{
-    fprintf(f,
+static const char k_help[] =
         "usage: epirect rectify --matches FILE --size WxH [options] [--json FILE|-]\n"
         "       epirect rectify LEFT.png RIGHT.png --matches FILE -o DIR [options] [--json FILE|-]\n"
         "\n"
@@ -56,10 +55,10 @@ static void usage(FILE *f)
         "  epirect rectify --matches matches.txt --size 800x600 --json -\n"
         "  epirect rectify left.png right.png --matches matches.txt -o out\n"
         "\n"
-        "exit status: 0 ok; 1 usage error, unreadable or bad input (PNG, match file,\n"
-        "sizes), unwritable output; 2 no rectification found (degenerate matches,\n"
-        "epipole in the image, ...). On failure the JSON has \"status\" and \"message\".\n");
-}
+        "Failures: an unreadable PNG or match file, too few matches, images of\n"
+        "different sizes or an unusable -o are bad input; no rectification found\n"
+        "(degenerate matches, epipole in the image, ...) is a failed computation.\n"
+        "The JSON then has \"status\" and \"message\".\n";
 
 typedef struct opts {
     const char *matches, *out_dir, *json, *left, *right;
@@ -67,113 +66,87 @@ typedef struct opts {
     epr_rectify_params p;
 } opts;
 
+/* The choices of --cost, --start and --free, in the order of their words. */
+static const epr_rectify_cost k_costs[] = {EPR_RECTIFY_COST_SAMPSON, EPR_RECTIFY_COST_VERTICAL};
+static const epr_rectify_start k_starts[] = {EPR_RECTIFY_START_CLOSED_FORM, EPR_RECTIFY_START_ZERO};
+static const unsigned k_frees[] = {0, EPR_RECTIFY_FREE_FOCAL1, EPR_RECTIFY_FREE_CY1,
+                                   EPR_RECTIFY_FREE_FOCAL1 | EPR_RECTIFY_FREE_CY1,
+                                   EPR_RECTIFY_FREE_FOCAL1 | EPR_RECTIFY_FREE_CY1};
+
+/* Options parsed into plain ints first, then given to the parameters. */
+typedef struct raw_opts {
+    int size[2], out_size[2], size_at, out_size_at, threshold_at, refit_at;
+    int full, shear, balance, cost, start, free_;
+} raw_opts;
+
+static void apply_raw(const raw_opts *r, opts *o)
+{
+    o->have_size = r->size_at > 0;
+    o->w = r->size[0];
+    o->h = r->size[1];
+    if (r->out_size_at) { o->p.out_width = r->out_size[0]; o->p.out_height = r->out_size[1]; }
+    /* --threshold also moves the refit threshold, unless --refit came later. */
+    if (r->threshold_at > r->refit_at) o->p.refit_threshold = 1.5 * o->p.ransac.threshold;
+    if (r->full) o->p.full = 1;
+    if (r->shear >= 0) o->p.shear = r->shear;
+    if (!r->balance) o->p.balance_gauge = 0;
+    if (r->cost >= 0) o->p.cost = k_costs[r->cost];
+    if (r->start >= 0) o->p.start = k_starts[r->start];
+    if (r->free_ >= 0) o->p.free_flags = k_frees[r->free_];
+}
+
+/* The two forms: LEFT RIGHT -o DIR, or --size WxH. */
+static int check_form(const opts *o, int npos)
+{
+    const char *why = NULL;
+    if (npos == 1) why = "give both LEFT.png and RIGHT.png, or --size";
+    else if (npos == 2 && o->have_size) why = "--size is for the form without images";
+    else if (npos == 2 && !o->out_dir) why = "-o DIR is required with images";
+    else if (npos == 0 && !o->have_size) why = "--size WxH is required without images (see --help)";
+    else if (npos == 0 && o->out_dir) why = "-o needs LEFT.png RIGHT.png";
+    if (why) cli_error(k_cmd, "%s", why);
+    return why ? -1 : 0;
+}
+
 static int parse_args(int argc, char **argv, opts *o)
 {
-    int i, npos = 0;
+    raw_opts r = {{0, 0}, {0, 0}, 0, 0, 0, 0, 0, -1, 1, -1, -1, -1};
+    const char *pos[2] = {NULL, NULL};
+    int npos = 0, rc;
+    const cli_opt table[] = {
+        {"--matches", CLI_PATH, .dst = &o->matches, .flags = CLI_REQUIRED, .meta = "FILE"},
+        {"--size", CLI_SIZE, .dst = r.size, .lo = 2, .hi = INT_MAX, .seen = &r.size_at,
+         .expect = "WxH with W, H >= 2"},
+        {"--out-size", CLI_SIZE, .dst = r.out_size, .lo = 2, .hi = INT_MAX,
+         .seen = &r.out_size_at, .expect = "WxH with W, H >= 2"},
+        {"-o", CLI_PATH, .dst = &o->out_dir},
+        {"--json", CLI_PATH, .dst = &o->json},
+        {"--focal", CLI_DOUBLE, .dst = &o->p.focal, .flags = CLI_GT,
+         .expect = "a positive number of pixels"},
+        {"--threshold", CLI_DOUBLE, .dst = &o->p.ransac.threshold, .flags = CLI_GT,
+         .seen = &r.threshold_at, .expect = "a positive number of pixels"},
+        {"--refit", CLI_DOUBLE, .dst = &o->p.refit_threshold, .flags = CLI_GE,
+         .seen = &r.refit_at, .expect = "a number of pixels >= 0"},
+        {"--seed", CLI_UINT32, .dst = &o->p.ransac.seed, .lo = 0, .hi = 4294967295.0},
+        {"--full", CLI_FLAG, .dst = &r.full, .ival = 1},
+        {"--shear", CLI_FLAG, .dst = &r.shear, .ival = 1},
+        {"--no-shear", CLI_FLAG, .dst = &r.shear, .ival = 0},
+        {"--no-balance", CLI_FLAG, .dst = &r.balance, .ival = 0},
+        {"--cost", CLI_CHOICE, .dst = &r.cost, .choices = "sampson|vertical"},
+        {"--start", CLI_CHOICE, .dst = &r.start, .choices = "closed|zero"},
+        {"--free", CLI_CHOICE, .dst = &r.free_, .choices = "none|f1|cy1|f1,cy1|cy1,f1",
+         .expect = "none, f1, cy1 or f1,cy1"},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, pos, 0, 2, NULL, &npos};
     memset(o, 0, sizeof *o);
     if (epr_rectify_params_default(&o->p) != EPR_OK) return -1;
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = (i + 1 < argc) ? argv[i + 1] : NULL;
-#define NEED_VALUE() do { if (!v) { cli_error(k_cmd, "%s needs a value", a); return -1; } i++; } while (0)
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            usage(stdout);
-            return 1;
-        } else if (!strcmp(a, "--matches")) {
-            NEED_VALUE(); o->matches = v;
-        } else if (!strcmp(a, "--size")) {
-            NEED_VALUE();
-            if (cli_parse_size(v, &o->w, &o->h) != 0 || o->w < 2 || o->h < 2) {
-                cli_error(k_cmd, "--size: expected WxH with W, H >= 2, got '%s'", v);
-                return -1;
-            }
-            o->have_size = 1;
-        } else if (!strcmp(a, "--out-size")) {
-            NEED_VALUE();
-            if (cli_parse_size(v, &o->p.out_width, &o->p.out_height) != 0 ||
-                o->p.out_width < 2 || o->p.out_height < 2) {
-                cli_error(k_cmd, "--out-size: expected WxH, got '%s'", v);
-                return -1;
-            }
-        } else if (!strcmp(a, "-o")) {
-            NEED_VALUE(); o->out_dir = v;
-        } else if (!strcmp(a, "--json")) {
-            NEED_VALUE(); o->json = v;
-        } else if (!strcmp(a, "--focal")) {
-            NEED_VALUE();
-            if (cli_parse_double(v, &o->p.focal) != 0 || !(o->p.focal > 0.0)) {
-                cli_error(k_cmd, "--focal: expected a positive number of pixels, got '%s'", v);
-                return -1;
-            }
-        } else if (!strcmp(a, "--threshold")) {
-            NEED_VALUE();
-            if (cli_parse_double(v, &o->p.ransac.threshold) != 0 || !(o->p.ransac.threshold > 0.0)) {
-                cli_error(k_cmd, "--threshold: expected a positive number of pixels, got '%s'", v);
-                return -1;
-            }
-            o->p.refit_threshold = 1.5 * o->p.ransac.threshold;
-        } else if (!strcmp(a, "--refit")) {
-            NEED_VALUE();
-            if (cli_parse_double(v, &o->p.refit_threshold) != 0 || o->p.refit_threshold < 0.0) {
-                cli_error(k_cmd, "--refit: expected a number of pixels >= 0, got '%s'", v);
-                return -1;
-            }
-        } else if (!strcmp(a, "--seed")) {
-            long s;
-            NEED_VALUE();
-            if (cli_parse_int(v, &s) != 0 || s < 0 || s > 4294967295L) {
-                cli_error(k_cmd, "--seed: expected an integer 0..4294967295, got '%s'", v);
-                return -1;
-            }
-            o->p.ransac.seed = (uint32_t)s;
-        } else if (!strcmp(a, "--full")) {
-            o->p.full = 1;
-        } else if (!strcmp(a, "--shear")) {
-            o->p.shear = 1;
-        } else if (!strcmp(a, "--no-shear")) {
-            o->p.shear = 0;
-        } else if (!strcmp(a, "--no-balance")) {
-            o->p.balance_gauge = 0;
-        } else if (!strcmp(a, "--cost")) {
-            NEED_VALUE();
-            if (!strcmp(v, "sampson")) o->p.cost = EPR_RECTIFY_COST_SAMPSON;
-            else if (!strcmp(v, "vertical")) o->p.cost = EPR_RECTIFY_COST_VERTICAL;
-            else { cli_error(k_cmd, "--cost: expected sampson or vertical, got '%s'", v); return -1; }
-        } else if (!strcmp(a, "--start")) {
-            NEED_VALUE();
-            if (!strcmp(v, "closed")) o->p.start = EPR_RECTIFY_START_CLOSED_FORM;
-            else if (!strcmp(v, "zero")) o->p.start = EPR_RECTIFY_START_ZERO;
-            else { cli_error(k_cmd, "--start: expected closed or zero, got '%s'", v); return -1; }
-        } else if (!strcmp(a, "--free")) {
-            NEED_VALUE();
-            o->p.free_flags = 0;
-            if (!strcmp(v, "none")) ;
-            else if (!strcmp(v, "f1")) o->p.free_flags = EPR_RECTIFY_FREE_FOCAL1;
-            else if (!strcmp(v, "cy1")) o->p.free_flags = EPR_RECTIFY_FREE_CY1;
-            else if (!strcmp(v, "f1,cy1") || !strcmp(v, "cy1,f1"))
-                o->p.free_flags = EPR_RECTIFY_FREE_FOCAL1 | EPR_RECTIFY_FREE_CY1;
-            else { cli_error(k_cmd, "--free: expected none, f1, cy1 or f1,cy1, got '%s'", v); return -1; }
-        } else if (a[0] == '-' && a[1] != '\0') {
-            cli_error(k_cmd, "unknown option '%s' (see --help)", a);
-            return -1;
-        } else {
-            if (npos == 0) o->left = a;
-            else if (npos == 1) o->right = a;
-            else { cli_error(k_cmd, "unexpected argument '%s'", a); return -1; }
-            npos++;
-        }
-#undef NEED_VALUE
-    }
-    if (!o->matches) { cli_error(k_cmd, "--matches FILE is required (see --help)"); return -1; }
-    if (npos == 1) { cli_error(k_cmd, "give both LEFT.png and RIGHT.png, or --size"); return -1; }
-    if (npos == 2) {
-        if (o->have_size) { cli_error(k_cmd, "--size is for the form without images"); return -1; }
-        if (!o->out_dir) { cli_error(k_cmd, "-o DIR is required with images"); return -1; }
-    } else {
-        if (!o->have_size) { cli_error(k_cmd, "--size WxH is required without images (see --help)"); return -1; }
-        if (o->out_dir) { cli_error(k_cmd, "-o needs LEFT.png RIGHT.png"); return -1; }
-    }
-    return 0;
+    rc = cli_parse_or_report(&spec, argc, argv);
+    if (rc != 0) return rc;
+    apply_raw(&r, o);
+    o->left = pos[0];
+    o->right = pos[1];
+    return check_form(o, npos);
 }
 
 static void json_mat(cli_json *j, const char *key, const epr_mat3 *M)
@@ -182,71 +155,57 @@ static void json_mat(cli_json *j, const char *key, const epr_mat3 *M)
     cli_json_numbers(j, M->m, 9);
 }
 
-static void write_result_json(FILE *f, epr_status st, const epr_rectify_result *r)
+static void json_distortion(cli_json *j, const char *key, const epr_rectify_quality *q, int k)
 {
-    cli_json j;
-    cli_json_init(&j, f);
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(st));
-    cli_json_key(&j, "width"); cli_json_int(&j, r->width);
-    cli_json_key(&j, "height"); cli_json_int(&j, r->height);
-    json_mat(&j, "F", &r->F);
-    json_mat(&j, "H_left", &r->H0);
-    json_mat(&j, "H_right", &r->H1);
-    cli_json_key(&j, "inliers"); cli_json_int(&j, (long long)r->inliers);
-    cli_json_key(&j, "matches"); cli_json_int(&j, (long long)r->matches);
-    cli_json_key(&j, "error");
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "rms"); cli_json_number(&j, r->quality.rms);
-    cli_json_key(&j, "max"); cli_json_number(&j, r->quality.max);
-    cli_json_end_object(&j);
-    cli_json_key(&j, "distortion");
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "left");
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "orthogonality_deg"); cli_json_number(&j, r->quality.orthogonality_deg[0]);
-    cli_json_key(&j, "aspect"); cli_json_number(&j, r->quality.aspect[0]);
-    cli_json_end_object(&j);
-    cli_json_key(&j, "right");
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "orthogonality_deg"); cli_json_number(&j, r->quality.orthogonality_deg[1]);
-    cli_json_key(&j, "aspect"); cli_json_number(&j, r->quality.aspect[1]);
-    cli_json_end_object(&j);
-    cli_json_end_object(&j);
-    cli_json_key(&j, "focal"); cli_json_number(&j, r->focal);
-    cli_json_key(&j, "focal_right"); cli_json_number(&j, r->focal1);
-    cli_json_key(&j, "iterations"); cli_json_int(&j, r->iterations);
-    cli_json_end_object(&j);
-    cli_json_finish(&j);
+    cli_json_key(j, key);
+    cli_json_begin_object(j);
+    cli_json_key(j, "orthogonality_deg"); cli_json_number(j, q->orthogonality_deg[k]);
+    cli_json_key(j, "aspect"); cli_json_number(j, q->aspect[k]);
+    cli_json_end_object(j);
 }
 
-static void write_error_json(FILE *f, const char *status, const char *message)
+typedef struct result_doc { epr_status st; const epr_rectify_result *r; } result_doc;
+
+static void write_result_json(cli_json *j, const void *ctx)
 {
-    cli_json j;
-    cli_json_init(&j, f);
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "status"); cli_json_string(&j, status);
-    cli_json_key(&j, "message"); cli_json_string(&j, message);
-    cli_json_end_object(&j);
-    cli_json_finish(&j);
+    const result_doc *d = (const result_doc *)ctx;
+    const epr_rectify_result *r = d->r;
+    cli_json_begin_object(j);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(d->st));
+    cli_json_key(j, "width"); cli_json_int(j, r->width);
+    cli_json_key(j, "height"); cli_json_int(j, r->height);
+    json_mat(j, "F", &r->F);
+    json_mat(j, "H_left", &r->H0);
+    json_mat(j, "H_right", &r->H1);
+    cli_json_key(j, "inliers"); cli_json_int(j, (long long)r->inliers);
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)r->matches);
+    cli_json_key(j, "error");
+    cli_json_begin_object(j);
+    cli_json_key(j, "rms"); cli_json_number(j, r->quality.rms);
+    cli_json_key(j, "max"); cli_json_number(j, r->quality.max);
+    cli_json_end_object(j);
+    cli_json_key(j, "distortion");
+    cli_json_begin_object(j);
+    json_distortion(j, "left", &r->quality, 0);
+    json_distortion(j, "right", &r->quality, 1);
+    cli_json_end_object(j);
+    cli_json_key(j, "focal"); cli_json_number(j, r->focal);
+    cli_json_key(j, "focal_right"); cli_json_number(j, r->focal1);
+    cli_json_key(j, "iterations"); cli_json_int(j, r->iterations);
+    cli_json_end_object(j);
 }
 
-/* Report a failure as JSON (where JSON was asked for) and on stderr (one
- * line). rc: CLI_USAGE for bad input, CLI_FAILED when the computation
- * failed. */
-static int fail(const char *json_path, int to_stdout_default, int rc, const char *status,
-                const char *msg)
+/* Where a failure's JSON goes: --json if given, else stdout in the --size
+ * form and nowhere in the image form. */
+static const char *fail_json_path(const opts *o)
 {
-    char err[512];
-    cli_json_out jo;
-    cli_error(k_cmd, "%s", msg);
-    if (json_path || to_stdout_default) {
-        if (cli_json_out_open(&jo, json_path, err, sizeof err) == 0) {
-            write_error_json(jo.f, status, msg);
-            if (cli_json_out_close(&jo, err, sizeof err) != 0) cli_error(k_cmd, "%s", err);
-        }
-    }
-    return rc;
+    return o->json ? o->json : (o->left ? NULL : "-");
+}
+
+/* Report a failure (one line on stderr, JSON where fail_json_path says). */
+static int fail(const opts *o, int rc, const char *status, const char *msg)
+{
+    return cli_fail_json(k_cmd, fail_json_path(o), rc, status, msg, NULL, NULL);
 }
 
 /* ------------------------------------------------------------ image form */
@@ -332,39 +291,34 @@ static int draw_check(const cli_image *a, const cli_image *b, const epr_mat3 *H0
     return 0;
 }
 
-/* Warp both images, draw the check pictures, write everything to hidden
- * files in o->out_dir. Returns 0, or an exit code with a message in err. */
-static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
-                          const epr_match *m, size_t n, const unsigned char *mask,
-                          const epr_rectify_result *r, staged *s, char *err, size_t errlen)
+/* Warp both images to the rectified size. Returns 0, or an exit code with
+ * a message naming the image that failed in err. */
+static int warp_pair(const opts *o, const cli_image *L, const cli_image *R,
+                     const epr_rectify_result *r, staged *s, char *err, size_t errlen)
 {
-    size_t pick[MAX_LINES];
-    int npick, k;
-    epr_status st;
-    char sub[512];
+    const char *name = o->left;
+    epr_status st = cli_image_warp(L, &r->H0, r->width, r->height, 0, &s->img[OUT_LEFT], NULL);
+    if (st >= 0) {
+        name = o->right;
+        st = cli_image_warp(R, &r->H1, r->width, r->height, 0, &s->img[OUT_RIGHT], NULL);
+    }
+    if (st >= 0)
+        return 0;
+    snprintf(err, errlen, "%s: cannot warp to %dx%d: %s%s", name, r->width, r->height,
+             cli_status_name(st),
+             st == EPR_ERR_W_SIGN ? " (the rectified view would contain the horizon)" : "");
+    return st == EPR_ERR_WORKSPACE || st == EPR_ERR_SIZE ? CLI_USAGE : CLI_FAILED;
+}
 
-    memset(s, 0, sizeof *s);
-    st = cli_image_warp(L, &r->H0, r->width, r->height, 0, &s->img[OUT_LEFT], NULL);
-    if (st >= 0) st = cli_image_warp(R, &r->H1, r->width, r->height, 0, &s->img[OUT_RIGHT], NULL);
-    if (st < 0) {
-        snprintf(err, errlen, "%s: cannot warp to %dx%d: %s%s", st >= 0 ? o->right : o->left,
-                 r->width, r->height, cli_status_name(st),
-                 st == EPR_ERR_W_SIGN ? " (the rectified view would contain the horizon)" : "");
-        return st == EPR_ERR_WORKSPACE || st == EPR_ERR_SIZE ? CLI_USAGE : CLI_FAILED;
-    }
-    npick = pick_lines(r, m, n, mask, pick);
-    if (draw_check(&s->img[OUT_LEFT], &s->img[OUT_RIGHT], &r->H0, &r->H1, m, pick, npick,
-                   &s->img[OUT_CHECK], sub, sizeof sub) != 0 ||
-        draw_check(L, R, NULL, NULL, m, pick, npick, &s->img[OUT_CHECK_INPUT], sub, sizeof sub) != 0) {
-        snprintf(err, errlen, "check picture: %.400s", sub);
-        return CLI_USAGE;
-    }
-    {   /* -o DIR: one level is created if missing. */
-        struct stat sb;
-        int existed = stat(o->out_dir, &sb) == 0;
-        if (cli_make_dir(o->out_dir, err, errlen) != 0) return CLI_USAGE;
-        s->made_dir = !existed;
-    }
+/* -o DIR (one level is created if missing) and the four images saved
+ * there under hidden names. 0, or -1 with a message in err. */
+static int stage_files(const opts *o, staged *s, char *err, size_t errlen)
+{
+    struct stat sb;
+    int k, existed = stat(o->out_dir, &sb) == 0;
+    char sub[512];
+    if (cli_make_dir(o->out_dir, err, errlen) != 0) return -1;
+    s->made_dir = !existed;
     for (k = 0; k < N_OUT; k++) {
         char tmpname[64];
         snprintf(tmpname, sizeof tmpname, ".epirect-%ld-%s", (long)getpid(), k_out_names[k]);
@@ -372,18 +326,40 @@ static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
         s->tmp_path[k] = cli_path_join(o->out_dir, tmpname);
         if (!s->final_path[k] || !s->tmp_path[k]) {
             snprintf(err, errlen, "out of memory");
-            return CLI_USAGE;
+            return -1;
         }
         if (cli_png_save(s->tmp_path[k], &s->img[k], sub, sizeof sub) != 0) {
             snprintf(err, errlen, "%.200s: cannot write (%.250s)", s->final_path[k], sub);
-            return CLI_USAGE;
+            return -1;
         }
         s->saved[k] = 1;
     }
     return 0;
 }
 
-/* Rename the staged files onto their names. */
+/* Warp both images, draw the check pictures, write everything to hidden
+ * files in o->out_dir. Returns 0, or an exit code with a message in err. */
+static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
+                          const epr_match *m, size_t n, const unsigned char *mask,
+                          const epr_rectify_result *r, staged *s, char *err, size_t errlen)
+{
+    size_t pick[MAX_LINES];
+    int npick, rc;
+    char sub[512];
+
+    memset(s, 0, sizeof *s);
+    if ((rc = warp_pair(o, L, R, r, s, err, errlen)) != 0)
+        return rc;
+    npick = pick_lines(r, m, n, mask, pick);
+    if (draw_check(&s->img[OUT_LEFT], &s->img[OUT_RIGHT], &r->H0, &r->H1, m, pick, npick,
+                   &s->img[OUT_CHECK], sub, sizeof sub) != 0 ||
+        draw_check(L, R, NULL, NULL, m, pick, npick, &s->img[OUT_CHECK_INPUT], sub, sizeof sub) != 0) {
+        snprintf(err, errlen, "check picture: %.400s", sub);
+        return CLI_USAGE;
+    }
+    return stage_files(o, s, err, errlen) != 0 ? CLI_USAGE : 0;
+}
+
 /* Rename the staged files into place, all or none: first check that no
  * target is in the way (a directory, say), then rename; if a rename still
  * fails, the files already renamed are removed again. */
@@ -416,121 +392,144 @@ static void uncommit_images(staged *s)
     for (k = 0; k < N_OUT; k++) remove(s->final_path[k]);
 }
 
-int cmd_rectify(int argc, char **argv)
-{
+/* What a run holds: the inputs, the result and the staged outputs. */
+typedef struct run {
     opts o;
-    epr_match *m = NULL;
-    size_t n = 0;
-    unsigned char *mask = NULL;
+    epr_match *m;
+    size_t n;
+    unsigned char *mask;
+    cli_image L, R;
     epr_rectify_result r;
     epr_status st;
-    char err[512], msg[700];
-    int rc, w, h, images;
-    cli_image L, R;
-    cli_json_out jo;
     staged stg;
+} run;
 
-    rc = parse_args(argc, argv, &o);
-    if (rc > 0) return CLI_OK;
-    if (rc < 0) return CLI_USAGE;
-    images = o.left != NULL;
-    memset(&L, 0, sizeof L);
-    memset(&R, 0, sizeof R);
-    memset(&stg, 0, sizeof stg);
+static void run_free(run *u)
+{
+    staged_free(&u->stg, u->o.out_dir);
+    cli_image_free(&u->L);
+    cli_image_free(&u->R);
+    free(u->m);
+    free(u->mask);
+}
 
-    if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
-        return fail(o.json, !images, CLI_USAGE, "bad_input", err);
-    if (images) {
-        if (cli_png_load(o.left, &L, err, sizeof err) != 0 || cli_png_load(o.right, &R, err, sizeof err) != 0) {
-            cli_image_free(&L);
-            free(m);
-            return fail(o.json, 0, CLI_USAGE, "bad_input", err);
-        }
-        if (L.w != R.w || L.h != R.h) {
-            snprintf(msg, sizeof msg, "%s is %dx%d but %s is %dx%d: the images must have the same size",
-                     o.left, L.w, L.h, o.right, R.w, R.h);
-            cli_image_free(&L); cli_image_free(&R); free(m);
-            return fail(o.json, 0, CLI_USAGE, "bad_input", msg);
-        }
-        w = L.w;
-        h = L.h;
-    } else {
-        w = o.w;
-        h = o.h;
+/* Matches, and the two PNGs in the image form. 0, or an exit code (the
+ * failure reported). */
+static int load_inputs(run *u)
+{
+    char err[512], msg[700];
+    const opts *o = &u->o;
+    if (cli_read_matches(o->matches, &u->m, &u->n, err, sizeof err) != 0)
+        return fail(o, CLI_USAGE, "bad_input", err);
+    if (!o->left)
+        return 0;
+    if (cli_png_load(o->left, &u->L, err, sizeof err) != 0 ||
+        cli_png_load(o->right, &u->R, err, sizeof err) != 0)
+        return fail(o, CLI_USAGE, "bad_input", err);
+    if (u->L.w != u->R.w || u->L.h != u->R.h) {
+        snprintf(msg, sizeof msg, "%s is %dx%d but %s is %dx%d: the images must have the same size",
+                 o->left, u->L.w, u->L.h, o->right, u->R.w, u->R.h);
+        return fail(o, CLI_USAGE, "bad_input", msg);
     }
-    mask = (unsigned char *)calloc(n ? n : 1, 1);
-    if (!mask) {
-        cli_image_free(&L); cli_image_free(&R); free(m);
-        return fail(o.json, !images, CLI_FAILED, "out_of_memory", "out of memory");
-    }
-    memset(&r, 0, sizeof r);
-    st = epr_rectify_uncalibrated(m, n, w, h, &o.p, mask, &r);
-    if (EPR_FAILED(st)) {
-        const char *text = "";
-        (void)epr_status_message(st, &text);
-        if (st == EPR_ERR_TOO_FEW_MATCHES || st == EPR_ERR_TOO_FEW_INLIERS)
-            snprintf(msg, sizeof msg, "%s: %s (%zu matches given)", o.matches, text, n);
-        else if (st == EPR_ERR_NO_CONVERGENCE)
-            snprintf(msg, sizeof msg, "%s: no rectification fits these matches (RMS residual %.3g px "
-                     "after refinement; forward motion, or too few good matches?)", o.matches, r.cost_rms);
-        else
-            snprintf(msg, sizeof msg, "%s: %s", o.matches, text);
-        cli_image_free(&L); cli_image_free(&R); free(m); free(mask);
-        /* Too few matches or a NaN is the file's fault; the rest is geometry. */
-        return fail(o.json, !images, st == EPR_ERR_TOO_FEW_MATCHES ? CLI_USAGE : CLI_FAILED,
-                    cli_status_name(st), msg);
-    }
+    return 0;
+}
 
-    if (images) {
-        rc = rectify_images(&o, &L, &R, m, n, mask, &r, &stg, err, sizeof err);
-        cli_image_free(&L); cli_image_free(&R);
-        if (rc != 0) {
-            staged_free(&stg, o.out_dir);
-            free(m); free(mask);
-            return fail(o.json, 0, rc, rc == CLI_FAILED ? "warp_failed" : "io_error", err);
-        }
-    }
-    free(m);
-    free(mask);
-    /* The JSON (to a temporary file) and the images are staged; the images
-     * are renamed into place, then the JSON. If either step fails, nothing
-     * is left: DIR as it was (removed if this run made it), no JSON file. */
+/* The rectification itself. 0, or an exit code (the failure reported). */
+static int estimate(run *u)
+{
+    const opts *o = &u->o;
+    const char *text = "";
+    char msg[700];
+    int w = o->left ? u->L.w : o->w, h = o->left ? u->L.h : o->h;
+    u->mask = (unsigned char *)calloc(u->n ? u->n : 1, 1);
+    if (!u->mask)
+        return fail(o, CLI_FAILED, "out_of_memory", "out of memory");
+    u->st = epr_rectify_uncalibrated(u->m, u->n, w, h, &o->p, u->mask, &u->r);
+    if (!EPR_FAILED(u->st))
+        return 0;
+    (void)epr_status_message(u->st, &text);
+    if (u->st == EPR_ERR_TOO_FEW_MATCHES || u->st == EPR_ERR_TOO_FEW_INLIERS)
+        snprintf(msg, sizeof msg, "%s: %s (%zu matches given)", o->matches, text, u->n);
+    else if (u->st == EPR_ERR_NO_CONVERGENCE)
+        snprintf(msg, sizeof msg, "%s: no rectification fits these matches (RMS residual %.3g px "
+                 "after refinement; forward motion, or too few good matches?)", o->matches, u->r.cost_rms);
+    else
+        snprintf(msg, sizeof msg, "%s: %s", o->matches, text);
+    return fail(o, cli_exit_for(u->st), cli_status_name(u->st), msg);
+}
+
+/* The JSON (to a temporary file) and the images are staged; the images
+ * are renamed into place, then the JSON. If either step fails, nothing is
+ * left: DIR as it was (removed if this run made it), no JSON file.
+ * 0, or an exit code with the message in err. */
+static int commit_outputs(run *u, char *err, size_t errlen)
+{
+    const opts *o = &u->o;
+    result_doc doc;
+    cli_json_out jo;
+    cli_json j;
+    doc.st = u->st;
+    doc.r = &u->r;
+    if (!o->left)
+        return cli_json_write(o->json, write_result_json, &doc, err, errlen) != 0 ? CLI_USAGE : 0;
     memset(&jo, 0, sizeof jo);
-    if (o.json || !images) {
-        if (cli_json_out_open(&jo, o.json, err, sizeof err) != 0) {
-            staged_free(&stg, o.out_dir);
-            cli_error(k_cmd, "%s", err);
-            return CLI_USAGE;
-        }
-        write_result_json(jo.f, st, &r);
+    if (o->json) {
+        if (cli_json_out_open(&jo, o->json, err, errlen) != 0) return CLI_USAGE;
+        cli_json_init(&j, jo.f);
+        write_result_json(&j, &doc);
+        cli_json_finish(&j);
     }
-    if (images) {
-        if (commit_images(&stg, err, sizeof err) != 0) {
-            if (jo.atomic) cli_atomic_abort(&jo.a);
-            staged_free(&stg, o.out_dir);
-            cli_error(k_cmd, "%s", err);
-            return CLI_USAGE;
-        }
-        if (jo.f && cli_json_out_close(&jo, err, sizeof err) != 0) {
-            uncommit_images(&stg);
-            staged_free(&stg, o.out_dir);
-            cli_error(k_cmd, "%s", err);
-            return CLI_USAGE;
-        }
-        stg.made_dir = 0;   /* everything is in place: DIR stays */
-        staged_free(&stg, o.out_dir);
-        fprintf(stderr, "epirect rectify: %zu of %zu matches are inliers; vertical error RMS %.3f px, max %.3f px%s\n",
-                r.inliers, r.matches, r.quality.rms, r.quality.max,
-                st == EPR_WARN_NOT_CONVERGED ? " (refinement did not converge: best iterate kept)" : "");
-        fprintf(stderr, "epirect rectify: distortion left: orthogonality %.2f deg, aspect %.3f; "
-                "right: orthogonality %.2f deg, aspect %.3f; focal %.1f px\n",
-                r.quality.orthogonality_deg[0], r.quality.aspect[0],
-                r.quality.orthogonality_deg[1], r.quality.aspect[1], r.focal);
-        fprintf(stderr, "epirect rectify: wrote %s/{left,right,check,check_input}.png (rectified %dx%d)\n",
-                o.out_dir, r.width, r.height);
-    } else if (cli_json_out_close(&jo, err, sizeof err) != 0) {
-        cli_error(k_cmd, "%s", err);
+    if (commit_images(&u->stg, err, errlen) != 0) {
+        if (jo.atomic) cli_atomic_abort(&jo.a);
         return CLI_USAGE;
     }
-    return CLI_OK;
+    if (jo.f && cli_json_out_close(&jo, err, errlen) != 0) {
+        uncommit_images(&u->stg);
+        return CLI_USAGE;
+    }
+    u->stg.made_dir = 0;   /* everything is in place: DIR stays */
+    return 0;
+}
+
+static void print_summary(const run *u)
+{
+    const epr_rectify_result *r = &u->r;
+    fprintf(stderr, "epirect rectify: %zu of %zu matches are inliers; vertical error RMS %.3f px, max %.3f px%s\n",
+            r->inliers, r->matches, r->quality.rms, r->quality.max,
+            u->st == EPR_WARN_NOT_CONVERGED ? " (refinement did not converge: best iterate kept)" : "");
+    fprintf(stderr, "epirect rectify: distortion left: orthogonality %.2f deg, aspect %.3f; "
+            "right: orthogonality %.2f deg, aspect %.3f; focal %.1f px\n",
+            r->quality.orthogonality_deg[0], r->quality.aspect[0],
+            r->quality.orthogonality_deg[1], r->quality.aspect[1], r->focal);
+    fprintf(stderr, "epirect rectify: wrote %s/{left,right,check,check_input}.png (rectified %dx%d)\n",
+            u->o.out_dir, r->width, r->height);
+}
+
+int cmd_rectify(int argc, char **argv)
+{
+    run u;
+    char err[512];
+    int rc;
+
+    memset(&u, 0, sizeof u);
+    rc = parse_args(argc, argv, &u.o);
+    if (rc != 0)
+        return rc > 0 ? CLI_OK : CLI_USAGE;
+    rc = load_inputs(&u);
+    if (rc == 0)
+        rc = estimate(&u);
+    if (rc == 0 && u.o.left) {
+        rc = rectify_images(&u.o, &u.L, &u.R, u.m, u.n, u.mask, &u.r, &u.stg, err, sizeof err);
+        if (rc != 0)
+            fail(&u.o, rc, rc == CLI_FAILED ? "warp_failed" : "io_error", err);
+    }
+    if (rc == 0) {
+        rc = commit_outputs(&u, err, sizeof err);
+        if (rc != 0)
+            cli_error(k_cmd, "%s", err);
+        else if (u.o.left)
+            print_summary(&u);
+    }
+    run_free(&u);
+    return rc;
 }

@@ -322,6 +322,16 @@ group_rectify_bad() {
     run 0 "$EPI" synth -o "$T/fwd50" --size 160x120 --count 50 --direction 0,0,1 || return
     rbad 2 "no rectification fits" "forward motion, 50 matches" "$T/fwd50/left.png" "$T/fwd50/right.png" \
         --matches "$T/fwd50/matches.txt"
+    # A rectified view that would contain the horizon (a wide lens turned by
+    # 30 degrees, shown on a large --out-size): the message names the image
+    # whose warp failed, right (seed 2) or left (seed 3).
+    for k in 2:right:1000x1000 3:left:1200x1200; do
+        seed=${k%%:*}; side=${k#*:}; side=${side%%:*}; osz=${k##*:}
+        run 0 "$EPI" synth -o "$T/wide$seed" --size 320x240 --seed "$seed" --count 150 --rotation 30 \
+            --focal 200 || return
+        rbad 2 "wide$seed/$side.png: cannot warp" "horizon in the $side view" "$T/wide$seed/left.png" \
+            "$T/wide$seed/right.png" --matches "$T/wide$seed/matches.txt" --out-size "$osz"
+    done
     # The JSON file, if asked for, carries the status instead of the result.
     rm -rf "$T/od"
     run 2 "$EPI" rectify "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt" -o "$T/od" \

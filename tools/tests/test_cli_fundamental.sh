@@ -164,12 +164,13 @@ bad_inputs() {
     bad 1 bad_input "inf.txt:2:" --matches "$T/inf.txt"
     : > "$T/empty.txt"
     bad 1 bad_input "no matches" --matches "$T/empty.txt"
-    # Fewer than 8 (ransac, 8point) / 7 (7point) matches.
+    # Fewer than 8 (ransac, 8point) / 7 (7point) matches: bad input (1), as
+    # in rectify.
     head -7 "$T/exact.txt" > "$T/m7.txt"
     head -6 "$T/exact.txt" > "$T/m6.txt"
-    bad 2 too_few_matches "7 matches" --matches "$T/m7.txt"
-    bad 2 too_few_matches "7 matches" --matches "$T/m7.txt" --method 8point
-    bad 2 too_few_matches "6 matches" --matches "$T/m6.txt" --method 7point
+    bad 1 too_few_matches "7 matches" --matches "$T/m7.txt"
+    bad 1 too_few_matches "7 matches" --matches "$T/m7.txt" --method 8point
+    bad 1 too_few_matches "6 matches" --matches "$T/m6.txt" --method 7point
     # Collinear points (left image) and coincident points: degenerate.
     awk '{ printf "%d %d %s %s\n", 3 * NR, 2 * NR + 1, $3, $4 }' "$T/exact.txt" > "$T/collinear.txt"
     bad 2 degenerate "degenerate" --matches "$T/collinear.txt"
@@ -189,9 +190,16 @@ bad_inputs() {
     bad 1 usage_error "matches FILE is required" --method 8point
     bad 1 usage_error "frobnicate" --matches "$T/exact.txt" --frobnicate
     # A failure's JSON goes to --json FILE when given.
-    run 2 "$EPI" fundamental --matches "$T/m7.txt" --json "$T/fail.json" && [ ! -s "$T/out" ] \
+    run 1 "$EPI" fundamental --matches "$T/m7.txt" --json "$T/fail.json" && [ ! -s "$T/out" ] \
         && grep -q '"status": "too_few_matches"' "$T/fail.json" && ok "failure JSON in --json FILE" \
         || fail "failure JSON not in --json FILE"
+    # An unwritable --json is an output problem (1), whether it fails at
+    # open (missing directory) or at the final rename (a directory there).
+    run 1 "$EPI" fundamental --matches "$T/exact.txt" --json "$T/nodir/f.json" && err_mentions nodir \
+        && ok "--json in a missing directory -> 1"
+    mkdir -p "$T/jdir"
+    run 1 "$EPI" fundamental --matches "$T/exact.txt" --json "$T/jdir" && err_mentions jdir \
+        && ok "--json onto a directory -> 1: $(cat "$T/err")"
 }
 
 good_runs
