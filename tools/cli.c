@@ -3,6 +3,7 @@
  * Host only: stdio and the heap are fine here. */
 #define _POSIX_C_SOURCE 200809L  /* mkstemp, fdopen, fsync, mkdir */
 #include "cli.h"
+#include "png_io.h"
 
 #include <ctype.h>
 #include <errno.h>
@@ -580,6 +581,32 @@ epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double ya
     if ((s = epr_rodrigues(&ay, yaw_deg * deg, &Ry)) < 0) return s;
     if ((s = epr_mat3_mul(&Rz, &Rx, &T)) < 0) return s;
     return epr_mat3_mul(&T, &Ry, R);
+}
+
+epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr_mat3 *R,
+                               epr_mat3 *M)
+{
+    epr_status s = epr_intrinsics(t->focal, 0.5 * (w - 1), 0.5 * (h - 1), K);
+    if (s >= 0)
+        s = cli_rotation_from_angles(t->roll, t->pitch, t->yaw, R);
+    if (s >= 0)
+        s = epr_rotation_homography(K, R, M);
+    return s;
+}
+
+int cli_load_source(const char *cmd, const char *path, int fill, cli_image *img)
+{
+    char err[512];
+    if (cli_png_load(path, img, err, sizeof err) != 0) {
+        cli_error(cmd, "%s", err);
+        return -1;
+    }
+    if (img->bitdepth == 8 && fill > 255) {
+        cli_error(cmd, "--fill %d is above 255 for the 8-bit image %s", fill, path);
+        cli_image_free(img);
+        return -1;
+    }
+    return 0;
 }
 
 int cli_json_out_open(cli_json_out *o, const char *path, char *err, size_t errlen)

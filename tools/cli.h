@@ -192,4 +192,19 @@ char *cli_path_join(const char *dir, const char *name);
  * right. Returns the library status. */
 epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double yaw_deg, epr_mat3 *R);
 
+/* A camera turn as rotate and interpolate take it: focal length (px) and
+ * angles (degrees), principal point at the image centre. */
+typedef struct cli_turn { double focal, roll, pitch, yaw; } cli_turn;
+
+/* K = [f 0 cx; 0 f cy; 0 0 1] for a w x h image, R from the angles and
+ * M = K R K^-1. Returns the library status. */
+epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr_mat3 *R,
+                               epr_mat3 *M);
+
+/* Load the PNG a warp reads (struct cli_image, png_io.h) and check that
+ * fill fits its samples (at most 255 for 8 bits). 0, or -1 with the reason
+ * reported as "epirect CMD: ..." (the image is then released). */
+struct cli_image;
+int cli_load_source(const char *cmd, const char *path, int fill, struct cli_image *img);
+
 #endif

@@ -299,8 +299,7 @@ int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t l
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(s->help, stdout);
-            fputs(cli_exit_help, stdout);
+            printf("%s\n%s", s->help, cli_exit_help);
             return CLI_HELP_SHOWN;
         }
         if (a[0] != '-' || a[1] == '\0') {

@@ -13,9 +13,7 @@
 
 static const char k_cmd[] = "bench";
 
-static void usage(FILE *f)
-{
-    fprintf(f,
+static const char k_help[] =
         "usage: epirect bench [--size WxH] [--iterations K]\n"
         "\n"
         "Prints one JSON object:\n"
@@ -36,10 +34,7 @@ static void usage(FILE *f)
         "  --iterations K    runs per figure, the median is reported (default 7)\n"
         "\n"
         "example:\n"
-        "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n"
-        "\n"
-        "exit status: 0 ok, 1 usage error, 2 failure.\n");
-}
+        "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n";
 
 static double now_s(void)
 {
@@ -233,61 +228,125 @@ static epr_status bench_fundamental(const epr_match *m, size_t nm, int iters, ep
     return fs;
 }
 
-int cmd_bench(int argc, char **argv)
+#define k_bench_matches ((size_t)1000)
+
+/* Figures of F estimation and rectification on the synthetic matches. */
+typedef struct estimator_figures {
+    epr_status fs, rs;
+    double f_ms, r_ms;
+    fund_figures ff;
+    epr_rectify_result rr;
+} estimator_figures;
+
+/* 1000 synthetic matches (1920x1080), then robust F and rectification
+ * timed on them. 0, or -1 (reported) if the run could not be set up. */
+static int bench_estimators(int iters, estimator_figures *e)
 {
-    int w = 1920, h = 1080, iters = 7, i, rc = CLI_FAILED;
-    const double angles[3] = {2.0, 3.0, 5.0};
-    remap_figures g8, c8;
-    cli_json j;
-    const size_t nm = 1000;
-    epr_match *m = NULL;
-    unsigned char *mask = NULL;
-    double *t = NULL;
+    const size_t nm = k_bench_matches;
+    epr_match *m = malloc(sizeof *m * nm);
+    unsigned char *mask = malloc(nm);
+    double *t = malloc(sizeof *t * (size_t)iters);
     epr_ransac_params rp;
     epr_fundamental_result fr;
     epr_rectify_params rcp;
-    epr_rectify_result rr;
-    epr_status fs = EPR_OK, rs = EPR_OK;
-    double f_ms = 0, r_ms = 0;
-    fund_figures ff;
-
-    for (i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { usage(stdout); return CLI_OK; }
-        if (!strcmp(argv[i], "--size") && i + 1 < argc) {
-            if (cli_parse_size(argv[++i], &w, &h)) { cli_error(k_cmd, "bad --size '%s'", argv[i]); return CLI_USAGE; }
-        } else if (!strcmp(argv[i], "--iterations") && i + 1 < argc) {
-            long k;
-            if (cli_parse_int(argv[++i], &k) || k < 1 || k > 1000) {
-                cli_error(k_cmd, "--iterations must be 1..1000"); return CLI_USAGE;
-            }
-            iters = (int)k;
-        } else {
-            cli_error(k_cmd, "unknown argument '%s' (see --help)", argv[i]);
-            return CLI_USAGE;
-        }
-    }
-    if (w < 2 || h < 2 || w > EPR_REMAP_MAX_SRC_DIM || h > EPR_REMAP_MAX_SRC_DIM) {
-        cli_error(k_cmd, "--size must be between 2x2 and %dx%d", EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
-        return CLI_USAGE;
-    }
-    if (bench_remap(w, h, EPR_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_PIX_RGB8, iters, &c8))
-        return CLI_FAILED;
-
-    m = malloc(sizeof *m * nm);
-    mask = malloc(nm);
-    t = malloc(sizeof *t * (size_t)iters);
+    int i, rc = -1;
+    memset(e, 0, sizeof *e);
     if (!m || !mask || !t) { cli_error(k_cmd, "out of memory"); goto done; }
     if (make_matches(m, nm, 1920, 1080)) { cli_error(k_cmd, "synthetic matches failed"); goto done; }
     epr_ransac_params_default(&rp);
-    fs = bench_fundamental(m, nm, iters, &rp, mask, t, &fr, &ff);
-    f_ms = ff.median_ms;
+    e->fs = bench_fundamental(m, nm, iters, &rp, mask, t, &fr, &e->ff);
+    e->f_ms = e->ff.median_ms;
     epr_rectify_params_default(&rcp);
-    for (i = 0; i < iters && rs >= 0; i++) {
+    for (i = 0; i < iters && e->rs >= 0; i++) {
         double t0 = now_s();
-        rs = epr_rectify_uncalibrated(m, nm, 1920, 1080, &rcp, mask, &rr);
+        e->rs = epr_rectify_uncalibrated(m, nm, 1920, 1080, &rcp, mask, &e->rr);
         t[i] = now_s() - t0;
     }
-    r_ms = 1e3 * median(t, i);
+    e->r_ms = 1e3 * median(t, i);
+    rc = 0;
+done:
+    free(m); free(mask); free(t);
+    return rc;
+}
+
+static int parse_args(int argc, char **argv, int wh[2], int *iters)
+{
+    const cli_opt table[] = {
+        {"--size", CLI_SIZE, .dst = wh, .lo = 2, .hi = EPR_REMAP_MAX_SRC_DIM},
+        {"--iterations", CLI_INT, .dst = iters, .lo = 1, .hi = 1000},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
+    return cli_parse_or_report(&spec, argc, argv);
+}
+
+/* Throughput rounded to 0.1 Mpix/s, plan and ring figures of one format. */
+static void json_remap_format(cli_json *j, const char *key, const remap_figures *r)
+{
+    cli_json_key(j, key);
+    cli_json_begin_object(j);
+    cli_json_key(j, "mpix_per_s"); cli_json_number(j, floor(r->mpix_per_s * 10 + 0.5) / 10);
+    cli_json_key(j, "push_mpix_per_s"); cli_json_number(j, floor(r->push_mpix_per_s * 10 + 0.5) / 10);
+    cli_json_key(j, "ring_rows"); cli_json_int(j, r->info.ring_rows);
+    cli_json_key(j, "ring_bytes"); cli_json_int(j, (long long)r->info.ring_bytes);
+    cli_json_key(j, "plan_bytes"); cli_json_int(j, (long long)r->info.plan_bytes);
+    cli_json_key(j, "window_rows"); cli_json_int(j, r->info.window_rows);
+    cli_json_key(j, "max_row_lag"); cli_json_int(j, r->info.max_row_lag);
+    cli_json_key(j, "span_min"); cli_json_int(j, r->info.min_span);
+    cli_json_key(j, "span_max"); cli_json_int(j, r->info.max_span);
+    cli_json_end_object(j);
+}
+
+static void json_fundamental(cli_json *j, size_t nm, epr_status fs, double f_ms, const fund_figures *ff)
+{
+    cli_json_key(j, "fundamental");
+    cli_json_begin_object(j);
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)nm);
+    cli_json_key(j, "outlier_fraction"); cli_json_number(j, 0.3);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(fs));
+    cli_json_key(j, "median_ms"); cli_json_number(j, floor(f_ms * 1000 + 0.5) / 1000);
+    cli_json_key(j, "seeds"); cli_json_string(j, "1..K, one run each");
+    cli_json_key(j, "iterations"); cli_json_int(j, fs >= 0 ? ff->it_median : 0);
+    cli_json_key(j, "iterations_min"); cli_json_int(j, fs >= 0 ? ff->it_min : 0);
+    cli_json_key(j, "iterations_max"); cli_json_int(j, fs >= 0 ? ff->it_max : 0);
+    cli_json_key(j, "inliers_min"); cli_json_int(j, fs >= 0 ? (long long)ff->inl_min : 0);
+    cli_json_key(j, "inliers_max"); cli_json_int(j, fs >= 0 ? (long long)ff->inl_max : 0);
+    cli_json_key(j, "baseline");
+    cli_json_string(j, "epr_fundamental_8point on the same 1000 matches (outliers in), same process");
+    cli_json_key(j, "baseline_status"); cli_json_string(j, cli_status_name(ff->eight_status));
+    cli_json_key(j, "baseline_median_ms"); cli_json_number(j, floor(ff->eight_ms * 1000 + 0.5) / 1000);
+    cli_json_key(j, "ratio_to_baseline");
+    cli_json_number(j, fs >= 0 && ff->eight_ms > 0 ? floor(f_ms / ff->eight_ms * 10 + 0.5) / 10 : NAN);
+    cli_json_end_object(j);
+}
+
+static void json_rectify(cli_json *j, epr_status rs, double r_ms, const epr_rectify_result *rr)
+{
+    cli_json_key(j, "rectify");
+    cli_json_begin_object(j);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(rs));
+    cli_json_key(j, "median_ms"); cli_json_number(j, floor(r_ms * 1000 + 0.5) / 1000);
+    cli_json_key(j, "rms_px"); cli_json_number(j, rs >= 0 ? rr->quality.rms : NAN);
+    cli_json_key(j, "inliers"); cli_json_int(j, rs >= 0 ? (long long)rr->inliers : 0);
+    cli_json_end_object(j);
+}
+
+int cmd_bench(int argc, char **argv)
+{
+    int wh[2] = {1920, 1080}, w, h, iters = 7, i, rc = CLI_FAILED;
+    const double angles[3] = {2.0, 3.0, 5.0};
+    remap_figures g8, c8;
+    cli_json j;
+    estimator_figures e;
+
+    if ((i = parse_args(argc, argv, wh, &iters)) != 0)
+        return i > 0 ? CLI_OK : CLI_USAGE;
+    w = wh[0];
+    h = wh[1];
+    if (bench_remap(w, h, EPR_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_PIX_RGB8, iters, &c8))
+        return CLI_FAILED;
+    if (bench_estimators(iters, &e) != 0)
+        return CLI_FAILED;
 
     cli_json_init(&j, stdout);
     cli_json_begin_object(&j);
@@ -297,21 +356,8 @@ int cmd_bench(int argc, char **argv)
     cli_json_begin_object(&j);
     cli_json_key(&j, "homography");
     cli_json_string(&j, "K R K^-1, R = 3 deg about (0.8,0.6,0.2), f = 1.2*width, centre principal point");
-    for (i = 0; i < 2; i++) {
-        const remap_figures *r = i ? &c8 : &g8;
-        cli_json_key(&j, i ? "rgb8" : "gray8");
-        cli_json_begin_object(&j);
-        cli_json_key(&j, "mpix_per_s"); cli_json_number(&j, floor(r->mpix_per_s * 10 + 0.5) / 10);
-        cli_json_key(&j, "push_mpix_per_s"); cli_json_number(&j, floor(r->push_mpix_per_s * 10 + 0.5) / 10);
-        cli_json_key(&j, "ring_rows"); cli_json_int(&j, r->info.ring_rows);
-        cli_json_key(&j, "ring_bytes"); cli_json_int(&j, (long long)r->info.ring_bytes);
-        cli_json_key(&j, "plan_bytes"); cli_json_int(&j, (long long)r->info.plan_bytes);
-        cli_json_key(&j, "window_rows"); cli_json_int(&j, r->info.window_rows);
-        cli_json_key(&j, "max_row_lag"); cli_json_int(&j, r->info.max_row_lag);
-        cli_json_key(&j, "span_min"); cli_json_int(&j, r->info.min_span);
-        cli_json_key(&j, "span_max"); cli_json_int(&j, r->info.max_span);
-        cli_json_end_object(&j);
-    }
+    json_remap_format(&j, "gray8", &g8);
+    json_remap_format(&j, "rgb8", &c8);
     cli_json_key(&j, "ring_by_angle");
     cli_json_begin_array(&j);
     for (i = 0; i < 3; i++) {
@@ -344,37 +390,11 @@ int cmd_bench(int argc, char **argv)
     cli_json_end_array(&j);
     cli_json_end_object(&j);
 
-    cli_json_key(&j, "fundamental");
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "matches"); cli_json_int(&j, (long long)nm);
-    cli_json_key(&j, "outlier_fraction"); cli_json_number(&j, 0.3);
-    cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(fs));
-    cli_json_key(&j, "median_ms"); cli_json_number(&j, floor(f_ms * 1000 + 0.5) / 1000);
-    cli_json_key(&j, "seeds"); cli_json_string(&j, "1..K, one run each");
-    cli_json_key(&j, "iterations"); cli_json_int(&j, fs >= 0 ? ff.it_median : 0);
-    cli_json_key(&j, "iterations_min"); cli_json_int(&j, fs >= 0 ? ff.it_min : 0);
-    cli_json_key(&j, "iterations_max"); cli_json_int(&j, fs >= 0 ? ff.it_max : 0);
-    cli_json_key(&j, "inliers_min"); cli_json_int(&j, fs >= 0 ? (long long)ff.inl_min : 0);
-    cli_json_key(&j, "inliers_max"); cli_json_int(&j, fs >= 0 ? (long long)ff.inl_max : 0);
-    cli_json_key(&j, "baseline");
-    cli_json_string(&j, "epr_fundamental_8point on the same 1000 matches (outliers in), same process");
-    cli_json_key(&j, "baseline_status"); cli_json_string(&j, cli_status_name(ff.eight_status));
-    cli_json_key(&j, "baseline_median_ms"); cli_json_number(&j, floor(ff.eight_ms * 1000 + 0.5) / 1000);
-    cli_json_key(&j, "ratio_to_baseline");
-    cli_json_number(&j, fs >= 0 && ff.eight_ms > 0 ? floor(f_ms / ff.eight_ms * 10 + 0.5) / 10 : NAN);
-    cli_json_end_object(&j);
-
-    cli_json_key(&j, "rectify");
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "status"); cli_json_string(&j, cli_status_name(rs));
-    cli_json_key(&j, "median_ms"); cli_json_number(&j, floor(r_ms * 1000 + 0.5) / 1000);
-    cli_json_key(&j, "rms_px"); cli_json_number(&j, rs >= 0 ? rr.quality.rms : NAN);
-    cli_json_key(&j, "inliers"); cli_json_int(&j, rs >= 0 ? (long long)rr.inliers : 0);
-    cli_json_end_object(&j);
+    json_fundamental(&j, k_bench_matches, e.fs, e.f_ms, &e.ff);
+    json_rectify(&j, e.rs, e.r_ms, &e.rr);
     cli_json_end_object(&j);
     cli_json_finish(&j);
-    rc = (fs < 0 || rs < 0) ? CLI_FAILED : CLI_OK;
+    rc = (e.fs < 0 || e.rs < 0) ? CLI_FAILED : CLI_OK;
 done:
-    free(m); free(mask); free(t);
     return rc;
 }

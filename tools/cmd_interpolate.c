@@ -9,7 +9,9 @@
 
 #define MAX_STEPS 240
 
-static const char *k_help =
+static const char k_cmd[] = "interpolate";
+
+static const char k_help[] =
     "usage: epirect interpolate IN.png --focal PX [--roll DEG] [--pitch DEG] [--yaw DEG]\n"
     "                           --steps N [--fill V] -o DIR\n\n"
     "Write N+1 frames DIR/frame_000.png .. DIR/frame_NNN.png showing IN.png\n"
@@ -23,166 +25,170 @@ static const char *k_help =
     "  --steps N   number of intervals, 1..240 (N+1 frames)\n"
     "  -o DIR      output directory (created if missing)\n\n"
     "example (a smooth 10-degree pan in 20 steps):\n"
-    "  epirect interpolate in.png --yaw 10 --focal 800 --steps 20 -o pan\n";
+    "  epirect interpolate in.png --yaw 10 --focal 800 --steps 20 -o pan\n\n"
+    "A turn that puts the horizon in view of a frame is a failed computation;\n"
+    "a frame or frames.json that cannot be written is an output problem.\n";
+
+typedef struct interp_opts {
+    const char *in, *out;
+    cli_turn turn;
+    int fill, steps;
+} interp_opts;
+
+static int parse_args(int argc, char **argv, interp_opts *o)
+{
+    static const char *const pos_names[] = {"input IN.png"};
+    const cli_opt table[] = {
+        {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "DIR"},
+        {"--focal", CLI_DOUBLE, .dst = &o->turn.focal, .flags = CLI_GT | CLI_REQUIRED, .meta = "PX"},
+        {"--roll", CLI_DOUBLE, .dst = &o->turn.roll},
+        {"--pitch", CLI_DOUBLE, .dst = &o->turn.pitch},
+        {"--yaw", CLI_DOUBLE, .dst = &o->turn.yaw},
+        {"--steps", CLI_INT, .dst = &o->steps, .lo = 1, .hi = MAX_STEPS, .flags = CLI_REQUIRED,
+         .meta = "N"},
+        {"--fill", CLI_INT, .dst = &o->fill, .lo = 0, .hi = 65535},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, &o->in, 1, 1, pos_names, NULL};
+    memset(o, 0, sizeof *o);
+    return cli_parse_or_report(&spec, argc, argv);
+}
+
+/* Everything the frames are made of: K, R, M(s) and the warped frames. */
+typedef struct frames {
+    int steps;
+    epr_mat3 K, R, *Ms;
+    cli_image *img;
+} frames;
+
+static void frames_free(frames *f)
+{
+    int k;
+    if (f->img)
+        for (k = 0; k <= f->steps; k++)
+            cli_image_free(&f->img[k]);
+    free(f->img);
+    free(f->Ms);
+}
+
+static double frame_s(const frames *f, int k) { return (double)k / (double)f->steps; }
+
+/* M(s) and the warp of every frame, in memory. 0, or an exit code
+ * (reported). */
+static int compute_frames(const interp_opts *o, const cli_image *src, frames *f)
+{
+    epr_mat3 M;
+    epr_status s;
+    int k;
+    f->img = (cli_image *)calloc((size_t)f->steps + 1, sizeof *f->img);
+    f->Ms = (epr_mat3 *)calloc((size_t)f->steps + 1, sizeof *f->Ms);
+    if (!f->img || !f->Ms) {
+        cli_error(k_cmd, "out of memory");
+        return CLI_FAILED;
+    }
+    s = cli_turn_homography(&o->turn, src->w, src->h, &f->K, &f->R, &M);
+    if (s < 0) {
+        cli_error(k_cmd, "cannot form K R K^-1: %s", cli_status_name(s));
+        return CLI_FAILED;
+    }
+    for (k = 0; k <= f->steps; k++) {
+        s = epr_rotation_power(&M, &f->K, frame_s(f, k), &f->Ms[k]);
+        if (s < 0) {
+            cli_error(k_cmd, "M(%g) failed: %s", frame_s(f, k), cli_status_name(s));
+            return CLI_FAILED;
+        }
+        s = cli_image_warp(src, &f->Ms[k], src->w, src->h, (unsigned)o->fill, &f->img[k], NULL);
+        if (s < 0) {
+            cli_error(k_cmd, "%s: warp of frame %d (s = %g) failed: %s%s", o->in, k, frame_s(f, k),
+                      cli_status_name(s), s == EPR_ERR_W_SIGN ? " (the turn puts the horizon in view)" : "");
+            return CLI_FAILED;
+        }
+    }
+    return CLI_OK;
+}
+
+static void frame_name(char *buf, size_t len, int k)
+{
+    snprintf(buf, len, "frame_%03d.png", k);
+}
+
+static void write_frames_json(cli_json *j, const void *ctx)
+{
+    const frames *f = (const frames *)ctx;
+    int k;
+    cli_json_begin_object(j);
+    cli_json_key(j, "K"); cli_json_numbers(j, f->K.m, 9);
+    cli_json_key(j, "R"); cli_json_numbers(j, f->R.m, 9);
+    cli_json_key(j, "frames");
+    cli_json_begin_array(j);
+    for (k = 0; k <= f->steps; k++) {
+        char name[32];
+        frame_name(name, sizeof name, k);
+        cli_json_begin_object(j);
+        cli_json_key(j, "file"); cli_json_string(j, name);
+        cli_json_key(j, "s"); cli_json_number(j, frame_s(f, k));
+        cli_json_key(j, "M"); cli_json_numbers(j, f->Ms[k].m, 9);
+        cli_json_end_object(j);
+    }
+    cli_json_end_array(j);
+    cli_json_end_object(j);
+}
+
+/* DIR/name written by save (a PNG or frames.json). 0, or -1 (reported). */
+static int write_in_dir(const char *dir, const char *name, const frames *f, int k)
+{
+    char err[512];
+    char *path = cli_path_join(dir, name);
+    int bad = !path || (k >= 0 ? cli_png_save(path, &f->img[k], err, sizeof err)
+                               : cli_json_write(path, write_frames_json, f, err, sizeof err)) != 0;
+    if (bad) cli_error(k_cmd, "%s", path ? err : "out of memory");
+    free(path);
+    return bad ? -1 : 0;
+}
+
+/* DIR, its frames and frames.json. 0, or CLI_USAGE (reported): a write
+ * failure is an output problem. */
+static int write_frames(const char *dir, const frames *f)
+{
+    char err[512], name[32];
+    int k;
+    if (cli_make_dir(dir, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        return CLI_USAGE;
+    }
+    for (k = 0; k <= f->steps; k++) {
+        frame_name(name, sizeof name, k);
+        if (write_in_dir(dir, name, f, k) != 0) return CLI_USAGE;
+    }
+    return write_in_dir(dir, "frames.json", f, -1) != 0 ? CLI_USAGE : CLI_OK;
+}
 
 int cmd_interpolate(int argc, char **argv)
 {
-    const char *in = NULL, *out = NULL;
-    double roll = 0, pitch = 0, yaw = 0, focal = 0;
-    long fill = 0, steps = 0;
-    int have_focal = 0, i, k, rc = CLI_FAILED;
-    cli_image src, *frames = NULL;
-    epr_mat3 K, R, M, *Ms = NULL;
-    epr_status s;
-    char err[512];
-    char *path = NULL;
+    interp_opts o;
+    cli_image src;
+    frames f;
+    int rc = parse_args(argc, argv, &o);
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        int bad = 0;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(k_help, stdout);
-            return CLI_OK;
-        }
-        if (a[0] != '-' || !strcmp(a, "-")) {
-            if (in) {
-                cli_error("interpolate", "unexpected argument '%s' (one input file)", a);
-                return CLI_USAGE;
-            }
-            in = a;
-            continue;
-        }
-        if (!v) {
-            cli_error("interpolate", "option %s needs a value (see epirect interpolate --help)", a);
-            return CLI_USAGE;
-        }
-        if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
-        else if (!strcmp(a, "--roll")) bad = cli_parse_double(v, &roll);
-        else if (!strcmp(a, "--pitch")) bad = cli_parse_double(v, &pitch);
-        else if (!strcmp(a, "--yaw")) bad = cli_parse_double(v, &yaw);
-        else if (!strcmp(a, "--focal")) { bad = cli_parse_double(v, &focal) || !(focal > 0); have_focal = 1; }
-        else if (!strcmp(a, "--steps")) bad = cli_parse_int(v, &steps) || steps < 1 || steps > MAX_STEPS;
-        else if (!strcmp(a, "--fill")) bad = cli_parse_int(v, &fill) || fill < 0 || fill > 65535;
-        else {
-            cli_error("interpolate", "unknown option '%s' (see epirect interpolate --help)", a);
-            return CLI_USAGE;
-        }
-        if (bad) {
-            cli_error("interpolate", "bad value '%s' for %s", v, a);
-            return CLI_USAGE;
-        }
-        i++;
-    }
-    if (!in || !out || !have_focal || steps < 1) {
-        cli_error("interpolate", "%s (see epirect interpolate --help)",
-                  !in ? "missing input IN.png" : !out ? "missing -o DIR"
-                  : !have_focal ? "missing --focal PX" : "missing --steps N");
+    if (rc != 0)
+        return rc > 0 ? CLI_OK : CLI_USAGE;
+    if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
         return CLI_USAGE;
-    }
-    if (cli_png_load(in, &src, err, sizeof err) != 0) {
-        cli_error("interpolate", "%s", err);
-        return CLI_USAGE;
-    }
-    if (src.bitdepth == 8 && fill > 255) {
-        cli_error("interpolate", "--fill %ld is above 255 for the 8-bit image %s", fill, in);
-        cli_image_free(&src);
-        return CLI_USAGE;
-    }
     /* All frames live in memory until every warp has succeeded. */
-    if ((double)src.h * (double)src.stride * (double)(steps + 1) > 2.0e9) {
-        cli_error("interpolate", "%s: %ld frames of %dx%d would need over 2 GB; use fewer --steps",
-                  in, steps + 1, src.w, src.h);
+    if ((double)src.h * (double)src.stride * (double)(o.steps + 1) > 2.0e9) {
+        cli_error(k_cmd, "%s: %d frames of %dx%d would need over 2 GB; use fewer --steps",
+                  o.in, o.steps + 1, src.w, src.h);
         cli_image_free(&src);
         return CLI_USAGE;
     }
-    frames = (cli_image *)calloc((size_t)steps + 1, sizeof *frames);
-    Ms = (epr_mat3 *)calloc((size_t)steps + 1, sizeof *Ms);
-    if (!frames || !Ms) {
-        cli_error("interpolate", "out of memory");
-        goto done;
-    }
-    s = epr_intrinsics(focal, 0.5 * (src.w - 1), 0.5 * (src.h - 1), &K);
-    if (s >= 0)
-        s = cli_rotation_from_angles(roll, pitch, yaw, &R);
-    if (s >= 0)
-        s = epr_rotation_homography(&K, &R, &M);
-    for (k = 0; k <= steps && s >= 0; k++) {
-        s = epr_rotation_power(&M, &K, (double)k / (double)steps, &Ms[k]);
-        if (s < 0) {
-            cli_error("interpolate", "M(%g) failed: %s", (double)k / (double)steps, cli_status_name(s));
-            goto done;
-        }
-        s = cli_image_warp(&src, &Ms[k], src.w, src.h, (unsigned)fill, &frames[k], NULL);
-        if (s < 0) {
-            cli_error("interpolate", "%s: warp of frame %d (s = %g) failed: %s%s", in, k,
-                      (double)k / (double)steps, cli_status_name(s),
-                      s == EPR_ERR_W_SIGN ? " (the turn puts the horizon in view)" : "");
-            goto done;
-        }
-    }
-    if (s < 0) {
-        cli_error("interpolate", "cannot form K R K^-1: %s", cli_status_name(s));
-        goto done;
-    }
-
-    if (cli_make_dir(out, err, sizeof err) != 0) {
-        cli_error("interpolate", "%s", err);
-        rc = CLI_USAGE;
-        goto done;
-    }
-    for (k = 0; k <= steps; k++) {
-        char name[32];
-        snprintf(name, sizeof name, "frame_%03d.png", k);
-        free(path);
-        path = cli_path_join(out, name);
-        if (!path || cli_png_save(path, &frames[k], err, sizeof err) != 0) {
-            cli_error("interpolate", "%s", path ? err : "out of memory");
-            rc = CLI_USAGE;
-            goto done;
-        }
-    }
-    {
-        cli_atomic a;
-        cli_json j;
-        free(path);
-        path = cli_path_join(out, "frames.json");
-        if (!path || cli_atomic_open(&a, path, err, sizeof err) != 0) {
-            cli_error("interpolate", "%s", path ? err : "out of memory");
-            goto done;
-        }
-        cli_json_init(&j, a.f);
-        cli_json_begin_object(&j);
-        cli_json_key(&j, "K"); cli_json_numbers(&j, K.m, 9);
-        cli_json_key(&j, "R"); cli_json_numbers(&j, R.m, 9);
-        cli_json_key(&j, "frames");
-        cli_json_begin_array(&j);
-        for (k = 0; k <= steps; k++) {
-            char name[32];
-            snprintf(name, sizeof name, "frame_%03d.png", k);
-            cli_json_begin_object(&j);
-            cli_json_key(&j, "file"); cli_json_string(&j, name);
-            cli_json_key(&j, "s"); cli_json_number(&j, (double)k / (double)steps);
-            cli_json_key(&j, "M"); cli_json_numbers(&j, Ms[k].m, 9);
-            cli_json_end_object(&j);
-        }
-        cli_json_end_array(&j);
-        cli_json_end_object(&j);
-        cli_json_finish(&j);
-        if (cli_atomic_commit(&a, err, sizeof err) != 0) {
-            cli_error("interpolate", "%s", err);
-            goto done;
-        }
-    }
-    fprintf(stderr, "epirect interpolate: wrote %ld frames to %s\n", steps + 1, out);
-    rc = CLI_OK;
-
-done:
-    if (frames)
-        for (k = 0; k <= steps; k++)
-            cli_image_free(&frames[k]);
-    free(frames);
-    free(Ms);
-    free(path);
+    memset(&f, 0, sizeof f);
+    f.steps = o.steps;
+    rc = compute_frames(&o, &src, &f);
     cli_image_free(&src);
+    if (rc == CLI_OK)
+        rc = write_frames(o.out, &f);
+    if (rc == CLI_OK)
+        fprintf(stderr, "epirect interpolate: wrote %d frames to %s\n", o.steps + 1, o.out);
+    frames_free(&f);
     return rc;
 }

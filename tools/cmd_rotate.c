@@ -7,7 +7,9 @@
 #include "cli.h"
 #include "image_warp.h"
 
-static const char *k_help =
+static const char k_cmd[] = "rotate";
+
+static const char k_help[] =
     "usage: epirect rotate IN.png --focal PX [--roll DEG] [--pitch DEG] [--yaw DEG]\n"
     "                      [--inverse] [--fill V] [--json FILE|-] -o OUT.png\n\n"
     "Reproject IN.png as if the camera had turned about its optical centre:\n"
@@ -24,131 +26,100 @@ static const char *k_help =
     "  --json FILE|-   write K, R, M as JSON (- for stdout)\n"
     "  -o OUT.png      output file (written atomically)\n\n"
     "example (level a frame rolled by 3 degrees, seen by a 1000 px lens):\n"
-    "  epirect rotate tilted.png --roll -3 --focal 1000 -o level.png\n";
+    "  epirect rotate tilted.png --roll -3 --focal 1000 -o level.png\n\n"
+    "A turn that puts the horizon in view is a failed computation.\n";
 
-static int write_json(const char *path, const epr_mat3 *K, const epr_mat3 *R, const epr_mat3 *M,
-                      const cli_warp_stats *st, char *err, size_t errlen)
+typedef struct rotate_opts {
+    const char *in, *out, *json;
+    cli_turn turn;
+    int fill, inverse;
+} rotate_opts;
+
+static int parse_args(int argc, char **argv, rotate_opts *o)
 {
-    cli_atomic a;
-    cli_json j;
-    FILE *f = stdout;
-    int to_stdout = !strcmp(path, "-");
-    if (!to_stdout) {
-        if (cli_atomic_open(&a, path, err, errlen) != 0)
-            return -1;
-        f = a.f;
+    static const char *const pos_names[] = {"input IN.png"};
+    const cli_opt table[] = {
+        {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "OUT.png"},
+        {"--focal", CLI_DOUBLE, .dst = &o->turn.focal, .flags = CLI_GT | CLI_REQUIRED, .meta = "PX"},
+        {"--roll", CLI_DOUBLE, .dst = &o->turn.roll},
+        {"--pitch", CLI_DOUBLE, .dst = &o->turn.pitch},
+        {"--yaw", CLI_DOUBLE, .dst = &o->turn.yaw},
+        {"--inverse", CLI_FLAG, .dst = &o->inverse, .ival = 1},
+        {"--fill", CLI_INT, .dst = &o->fill, .lo = 0, .hi = 65535},
+        {"--json", CLI_PATH, .dst = &o->json},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, &o->in, 1, 1, pos_names, NULL};
+    memset(o, 0, sizeof *o);
+    return cli_parse_or_report(&spec, argc, argv);
+}
+
+typedef struct rotate_doc { epr_mat3 K, R, M; cli_warp_stats st; } rotate_doc;
+
+static void write_rotate_json(cli_json *j, const void *ctx)
+{
+    const rotate_doc *d = (const rotate_doc *)ctx;
+    cli_json_begin_object(j);
+    cli_json_key(j, "K"); cli_json_numbers(j, d->K.m, 9);
+    cli_json_key(j, "R"); cli_json_numbers(j, d->R.m, 9);
+    cli_json_key(j, "M"); cli_json_numbers(j, d->M.m, 9);
+    cli_json_key(j, "ring_rows"); cli_json_int(j, d->st.ring_rows);
+    cli_json_key(j, "plan_bytes"); cli_json_int(j, (long long)d->st.plan_bytes);
+    cli_json_key(j, "ring_bytes"); cli_json_int(j, (long long)d->st.ring_bytes);
+    cli_json_end_object(j);
+}
+
+/* K, R and M (or M^-1 with --inverse) of the turn for src. */
+static epr_status turn_of(const rotate_opts *o, const cli_image *src, rotate_doc *d)
+{
+    epr_mat3 Mi;
+    epr_status s = cli_turn_homography(&o->turn, src->w, src->h, &d->K, &d->R, &d->M);
+    if (s >= 0 && o->inverse) {
+        s = epr_mat3_inverse(&d->M, &Mi);
+        d->M = Mi;
     }
-    cli_json_init(&j, f);
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "K"); cli_json_numbers(&j, K->m, 9);
-    cli_json_key(&j, "R"); cli_json_numbers(&j, R->m, 9);
-    cli_json_key(&j, "M"); cli_json_numbers(&j, M->m, 9);
-    cli_json_key(&j, "ring_rows"); cli_json_int(&j, st->ring_rows);
-    cli_json_key(&j, "plan_bytes"); cli_json_int(&j, (long long)st->plan_bytes);
-    cli_json_key(&j, "ring_bytes"); cli_json_int(&j, (long long)st->ring_bytes);
-    cli_json_end_object(&j);
-    cli_json_finish(&j);
-    return to_stdout ? 0 : cli_atomic_commit(&a, err, errlen);
+    return s;
+}
+
+/* Warp src by d->M into dst. 0, or an exit code (reported). */
+static int warp(const rotate_opts *o, const cli_image *src, rotate_doc *d, cli_image *dst)
+{
+    epr_status s = turn_of(o, src, d);
+    if (s < 0) {
+        cli_error(k_cmd, "cannot form K R K^-1: %s", cli_status_name(s));
+        return CLI_FAILED;
+    }
+    s = cli_image_warp(src, &d->M, src->w, src->h, (unsigned)o->fill, dst, &d->st);
+    if (s < 0) {
+        cli_error(k_cmd, "%s: warp failed: %s%s", o->in, cli_status_name(s),
+                  s == EPR_ERR_W_SIGN ? " (the turn puts the horizon in view: use a smaller angle or a longer focal)" : "");
+        return CLI_FAILED;
+    }
+    return CLI_OK;
 }
 
 int cmd_rotate(int argc, char **argv)
 {
-    const char *in = NULL, *out = NULL, *json = NULL;
-    double roll = 0, pitch = 0, yaw = 0, focal = 0;
-    long fill = 0;
-    int inverse = 0, have_focal = 0, i, rc = CLI_FAILED;
+    rotate_opts o;
     cli_image src, dst;
-    epr_mat3 K, R, M, Mi;
-    epr_status s;
-    cli_warp_stats st;
+    rotate_doc d;
     char err[512];
+    int rc = parse_args(argc, argv, &o);
 
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
-        int bad = 0;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            fputs(k_help, stdout);
-            return CLI_OK;
-        }
-        if (!strcmp(a, "--inverse")) {
-            inverse = 1;
-            continue;
-        }
-        if (a[0] != '-' || !strcmp(a, "-")) {
-            if (in) {
-                cli_error("rotate", "unexpected argument '%s' (one input file)", a);
-                return CLI_USAGE;
-            }
-            in = a;
-            continue;
-        }
-        if (!v) {
-            cli_error("rotate", "option %s needs a value (see epirect rotate --help)", a);
-            return CLI_USAGE;
-        }
-        if (!strcmp(a, "-o") || !strcmp(a, "--output")) out = v;
-        else if (!strcmp(a, "--json")) json = v;
-        else if (!strcmp(a, "--roll")) bad = cli_parse_double(v, &roll);
-        else if (!strcmp(a, "--pitch")) bad = cli_parse_double(v, &pitch);
-        else if (!strcmp(a, "--yaw")) bad = cli_parse_double(v, &yaw);
-        else if (!strcmp(a, "--focal")) { bad = cli_parse_double(v, &focal) || !(focal > 0); have_focal = 1; }
-        else if (!strcmp(a, "--fill")) bad = cli_parse_int(v, &fill) || fill < 0 || fill > 65535;
-        else {
-            cli_error("rotate", "unknown option '%s' (see epirect rotate --help)", a);
-            return CLI_USAGE;
-        }
-        if (bad) {
-            cli_error("rotate", "bad value '%s' for %s", v, a);
-            return CLI_USAGE;
-        }
-        i++;
-    }
-    if (!in || !out || !have_focal) {
-        cli_error("rotate", "%s (see epirect rotate --help)",
-                  !in ? "missing input IN.png" : !out ? "missing -o OUT.png" : "missing --focal PX");
+    if (rc != 0)
+        return rc > 0 ? CLI_OK : CLI_USAGE;
+    if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
         return CLI_USAGE;
-    }
-    if (cli_png_load(in, &src, err, sizeof err) != 0) {
-        cli_error("rotate", "%s", err);
-        return CLI_USAGE;
-    }
-    if (src.bitdepth == 8 && fill > 255) {
-        cli_error("rotate", "--fill %ld is above 255 for the 8-bit image %s", fill, in);
-        cli_image_free(&src);
-        return CLI_USAGE;
-    }
-    s = epr_intrinsics(focal, 0.5 * (src.w - 1), 0.5 * (src.h - 1), &K);
-    if (s >= 0)
-        s = cli_rotation_from_angles(roll, pitch, yaw, &R);
-    if (s >= 0)
-        s = epr_rotation_homography(&K, &R, &M);
-    if (s >= 0 && inverse) {
-        s = epr_mat3_inverse(&M, &Mi);
-        M = Mi;
-    }
-    if (s < 0) {
-        cli_error("rotate", "cannot form K R K^-1: %s", cli_status_name(s));
-        cli_image_free(&src);
-        return CLI_FAILED;
-    }
-    s = cli_image_warp(&src, &M, src.w, src.h, (unsigned)fill, &dst, &st);
-    if (s < 0) {
-        cli_error("rotate", "%s: warp failed: %s%s", in, cli_status_name(s),
-                  s == EPR_ERR_W_SIGN ? " (the turn puts the horizon in view: use a smaller angle or a longer focal)" : "");
-        cli_image_free(&src);
-        return CLI_FAILED;
-    }
-    /* Output paths the tool cannot write are bad usage (1), like bad input. */
-    if (cli_png_save(out, &dst, err, sizeof err) != 0) {
-        cli_error("rotate", "%s", err);
-        rc = CLI_USAGE;
-    } else if (json && write_json(json, &K, &R, &M, &st, err, sizeof err) != 0) {
-        cli_error("rotate", "%s", err);
-        rc = CLI_USAGE;
-    } else {
-        rc = CLI_OK;
-    }
+    rc = warp(&o, &src, &d, &dst);
     cli_image_free(&src);
+    if (rc != CLI_OK)
+        return rc;
+    /* Output paths the tool cannot write are bad usage (1), like bad input. */
+    if (cli_png_save(o.out, &dst, err, sizeof err) != 0 ||
+        (o.json && cli_json_write(o.json, write_rotate_json, &d, err, sizeof err) != 0)) {
+        cli_error(k_cmd, "%s", err);
+        rc = CLI_USAGE;
+    }
     cli_image_free(&dst);
     return rc;
 }

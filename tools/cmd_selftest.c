@@ -6,7 +6,7 @@
 #include <string.h>
 #include "cli.h"
 
-static const char *k_help =
+static const char k_help[] =
     "usage: epirect selftest [--quiet]\n\n"
     "Run a quick sanity check of the library: 3x3 inverse, Jacobi SVD\n"
     "reconstruction, Rodrigues/axis-angle round trip, recovery of the rotation\n"
@@ -226,18 +226,14 @@ static void check_fundamental(st_ctx *c)
 int cmd_selftest(int argc, char **argv)
 {
     st_ctx c = {0, 0, 0};
-    int i;
-    for (i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
-            fputs(k_help, stdout);
-            return CLI_OK;
-        } else if (!strcmp(argv[i], "--quiet") || !strcmp(argv[i], "-q")) {
-            c.quiet = 1;
-        } else {
-            cli_error("selftest", "unknown option '%s' (see epirect selftest --help)", argv[i]);
-            return CLI_USAGE;
-        }
-    }
+    const cli_opt table[] = {
+        {"--quiet", CLI_FLAG, .dst = &c.quiet, .alias = "-q", .ival = 1},
+        {0},
+    };
+    const cli_spec spec = {"selftest", k_help, table, NULL, 0, 0, NULL, NULL};
+    int rc = cli_parse_or_report(&spec, argc, argv);
+    if (rc != 0)
+        return rc > 0 ? CLI_OK : CLI_USAGE;
     check_inverse(&c);
     check_svd(&c);
     check_axis_angle(&c);

@@ -12,7 +12,9 @@
 #include "cli.h"
 #include "png_io.h"
 
-static const char *k_help =
+static const char k_cmd[] = "synth";
+
+static const char k_help[] =
     "usage: epirect synth -o DIR [--seed N] [--rotation DEG] [--baseline B]\n"
     "                     [--noise PX] [--outliers FRAC] [--size WxH]\n"
     "                     [--count N] [--focal PX] [--direction X,Y,Z]\n\n"
@@ -35,7 +37,9 @@ static const char *k_help =
     "  --count N         number of matches (default 400)\n"
     "  --size WxH        image size (default 640x480)\n"
     "  --focal PX        focal length in pixels (default 0.9 * max(W, H))\n\n"
-    "example:\n  epirect synth -o demo --seed 7 --rotation 10 --noise 0.3\n";
+    "example:\n  epirect synth -o demo --seed 7 --rotation 10 --noise 0.3\n\n"
+    "Too few matches visible in both views is a failed computation (try a\n"
+    "smaller --rotation or --baseline).\n";
 
 /* ------------------------------------------------------------ random numbers */
 
@@ -378,81 +382,113 @@ typedef struct synth_opts {
     double dir[3];
 } synth_opts;
 
-static int write_truth(const char *path, const synth_opts *o, const camera cam[2],
-                       const epr_mat3 *F, const epr_mat3 *H0, const epr_mat3 *H1,
-                       const epr_mat3 *Rrect, epr_status rect_status,
-                       const unsigned char *is_outlier, const epr_match *truem, size_t n,
-                       char *err, size_t errlen)
+/* Everything the files are made of. */
+typedef struct synth_world {
+    rng r;
+    scene sc;
+    camera cam[2];
+    epr_mat3 F, H0, H1, Rrect;
+    epr_status rect_status;
+    size_t n;
+    epr_match *m, *truem;        /* noisy (with outliers), noise-free */
+    unsigned char *is_out;       /* 1: match m[k] was replaced by a random pair */
+    cli_image img[2];
+} synth_world;
+
+typedef struct truth_doc { const synth_opts *o; const synth_world *w; } truth_doc;
+
+static void json_cameras(cli_json *j, const camera cam[2])
 {
-    cli_atomic a;
-    cli_json j;
     int i;
-    size_t k;
-    if (cli_atomic_open(&a, path, err, errlen) != 0)
-        return -1;
-    cli_json_init(&j, a.f);
-    cli_json_begin_object(&j);
-    cli_json_key(&j, "generator"); cli_json_string(&j, "epirect synth " EPIRECT_VERSION_STRING);
-    cli_json_key(&j, "seed"); cli_json_int(&j, o->seed);
-    cli_json_key(&j, "width"); cli_json_int(&j, o->w);
-    cli_json_key(&j, "height"); cli_json_int(&j, o->h);
-    cli_json_key(&j, "rotation_deg"); cli_json_number(&j, o->rotation_deg);
-    cli_json_key(&j, "baseline"); cli_json_number(&j, o->baseline);
-    cli_json_key(&j, "noise_px"); cli_json_number(&j, o->noise);
-    cli_json_key(&j, "outlier_fraction"); cli_json_number(&j, o->outliers);
-    cli_json_key(&j, "conventions");
-    cli_json_string(&j, "x_cam = R (X - C), t = -R C, x1^T F x0 = 0 (x0 left), "
-                        "H maps original pixels to rectified pixels, row-major matrices");
-    cli_json_key(&j, "K"); cli_json_numbers(&j, cam[0].K.m, 9);
-    cli_json_key(&j, "cameras");
-    cli_json_begin_array(&j);
+    cli_json_key(j, "cameras");
+    cli_json_begin_array(j);
     for (i = 0; i < 2; i++) {
         v3 t = v3_sub(v3_make(0, 0, 0), mat_apply(&cam[i].R, cam[i].C));  /* no -0 */
         double tv[3] = {t.x, t.y, t.z}, cv[3] = {cam[i].C.x, cam[i].C.y, cam[i].C.z};
-        cli_json_begin_object(&j);
-        cli_json_key(&j, "K"); cli_json_numbers(&j, cam[i].K.m, 9);
-        cli_json_key(&j, "R"); cli_json_numbers(&j, cam[i].R.m, 9);
-        cli_json_key(&j, "t"); cli_json_numbers(&j, tv, 3);
-        cli_json_key(&j, "C"); cli_json_numbers(&j, cv, 3);
-        cli_json_end_object(&j);
+        cli_json_begin_object(j);
+        cli_json_key(j, "K"); cli_json_numbers(j, cam[i].K.m, 9);
+        cli_json_key(j, "R"); cli_json_numbers(j, cam[i].R.m, 9);
+        cli_json_key(j, "t"); cli_json_numbers(j, tv, 3);
+        cli_json_key(j, "C"); cli_json_numbers(j, cv, 3);
+        cli_json_end_object(j);
     }
-    cli_json_end_array(&j);
-    cli_json_key(&j, "F"); cli_json_numbers(&j, F->m, 9);
-    cli_json_key(&j, "rectify_status"); cli_json_string(&j, cli_status_name(rect_status));
-    if (rect_status >= 0) {
-        cli_json_key(&j, "H0"); cli_json_numbers(&j, H0->m, 9);
-        cli_json_key(&j, "H1"); cli_json_numbers(&j, H1->m, 9);
-        cli_json_key(&j, "R_rect"); cli_json_numbers(&j, Rrect->m, 9);
+    cli_json_end_array(j);
+}
+
+/* The outlier indices and the noise-free positions of every match
+ * (outliers: their true scene correspondence before being replaced), for
+ * scoring. */
+static void json_match_truth(cli_json *j, const synth_world *w)
+{
+    size_t k;
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)w->n);
+    cli_json_key(j, "outliers");
+    cli_json_begin_array(j);
+    for (k = 0; k < w->n; k++)
+        if (w->is_out[k])
+            cli_json_int(j, (long long)k);
+    cli_json_end_array(j);
+    cli_json_key(j, "true_matches");
+    cli_json_begin_array(j);
+    for (k = 0; k < w->n; k++) {
+        double q[4] = {w->truem[k].x0, w->truem[k].y0, w->truem[k].x1, w->truem[k].y1};
+        cli_json_numbers(j, q, 4);
+    }
+    cli_json_end_array(j);
+}
+
+static void write_truth(cli_json *j, const void *ctx)
+{
+    const synth_opts *o = ((const truth_doc *)ctx)->o;
+    const synth_world *w = ((const truth_doc *)ctx)->w;
+    cli_json_begin_object(j);
+    cli_json_key(j, "generator"); cli_json_string(j, "epirect synth " EPIRECT_VERSION_STRING);
+    cli_json_key(j, "seed"); cli_json_int(j, o->seed);
+    cli_json_key(j, "width"); cli_json_int(j, o->w);
+    cli_json_key(j, "height"); cli_json_int(j, o->h);
+    cli_json_key(j, "rotation_deg"); cli_json_number(j, o->rotation_deg);
+    cli_json_key(j, "baseline"); cli_json_number(j, o->baseline);
+    cli_json_key(j, "noise_px"); cli_json_number(j, o->noise);
+    cli_json_key(j, "outlier_fraction"); cli_json_number(j, o->outliers);
+    cli_json_key(j, "conventions");
+    cli_json_string(j, "x_cam = R (X - C), t = -R C, x1^T F x0 = 0 (x0 left), "
+                       "H maps original pixels to rectified pixels, row-major matrices");
+    cli_json_key(j, "K"); cli_json_numbers(j, w->cam[0].K.m, 9);
+    json_cameras(j, w->cam);
+    cli_json_key(j, "F"); cli_json_numbers(j, w->F.m, 9);
+    cli_json_key(j, "rectify_status"); cli_json_string(j, cli_status_name(w->rect_status));
+    if (w->rect_status >= 0) {
+        cli_json_key(j, "H0"); cli_json_numbers(j, w->H0.m, 9);
+        cli_json_key(j, "H1"); cli_json_numbers(j, w->H1.m, 9);
+        cli_json_key(j, "R_rect"); cli_json_numbers(j, w->Rrect.m, 9);
     } else {
-        cli_json_key(&j, "H0"); cli_json_null(&j);
-        cli_json_key(&j, "H1"); cli_json_null(&j);
+        cli_json_key(j, "H0"); cli_json_null(j);
+        cli_json_key(j, "H1"); cli_json_null(j);
     }
-    cli_json_key(&j, "matches"); cli_json_int(&j, (long long)n);
-    cli_json_key(&j, "outliers");
-    cli_json_begin_array(&j);
-    for (k = 0; k < n; k++)
-        if (is_outlier[k])
-            cli_json_int(&j, (long long)k);
-    cli_json_end_array(&j);
-    /* Noise-free positions of every match (outliers: their true scene
-     * correspondence before being replaced), for scoring. */
-    cli_json_key(&j, "true_matches");
-    cli_json_begin_array(&j);
-    for (k = 0; k < n; k++) {
-        double q[4] = {truem[k].x0, truem[k].y0, truem[k].x1, truem[k].y1};
-        cli_json_numbers(&j, q, 4);
-    }
-    cli_json_end_array(&j);
-    cli_json_end_object(&j);
-    cli_json_finish(&j);
-    return cli_atomic_commit(&a, err, errlen);
+    json_match_truth(j, w);
+    cli_json_end_object(j);
 }
 
 /* ------------------------------------------------------------------ command */
 
-static int parse_args(int argc, char **argv, synth_opts *o, int *help)
+static int parse_args(int argc, char **argv, synth_opts *o)
 {
-    int i;
+    int size[2] = {640, 480}, dir_at = 0, rc;
+    const cli_opt table[] = {
+        {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "DIR"},
+        {"--seed", CLI_LONG, .dst = &o->seed, .lo = 0, .hi = 4294967295.0},
+        {"--count", CLI_LONG, .dst = &o->count, .lo = 1, .hi = 1000000},
+        {"--rotation", CLI_DOUBLE, .dst = &o->rotation_deg, .lo = -60, .hi = 60, .flags = CLI_GE | CLI_LE},
+        {"--baseline", CLI_DOUBLE, .dst = &o->baseline, .lo = 0, .hi = 5, .flags = CLI_GT | CLI_LE},
+        {"--noise", CLI_DOUBLE, .dst = &o->noise, .lo = 0, .hi = 100, .flags = CLI_GE | CLI_LE},
+        {"--outliers", CLI_DOUBLE, .dst = &o->outliers, .lo = 0, .hi = 1, .flags = CLI_GE | CLI_LE},
+        {"--focal", CLI_DOUBLE, .dst = &o->focal, .flags = CLI_GT},
+        {"--size", CLI_SIZE, .dst = size, .lo = 16, .hi = 8192},
+        {"--direction", CLI_LIST, .dst = o->dir, .hi = 3, .seen = &dir_at,
+         .expect = "X,Y,Z, three finite numbers, not all zero"},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
     memset(o, 0, sizeof *o);
     o->seed = 1;
     o->count = 400;
@@ -460,53 +496,17 @@ static int parse_args(int argc, char **argv, synth_opts *o, int *help)
     o->baseline = 0.5;
     o->noise = 0.5;
     o->outliers = 0.1;
-    o->w = 640;
-    o->h = 480;
-    *help = 0;
-    for (i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-        int bad = 0;
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            *help = 1;
-            return 0;
-        }
-        if (a[0] != '-') {
-            cli_error("synth", "unexpected argument '%s' (see epirect synth --help)", a);
-            return -1;
-        }
-        if (!v) {
-            cli_error("synth", "option %s needs a value (see epirect synth --help)", a);
-            return -1;
-        }
-        if (!strcmp(a, "-o") || !strcmp(a, "--output")) o->out = v;
-        else if (!strcmp(a, "--seed")) bad = cli_parse_int(v, &o->seed) || o->seed < 0 || o->seed > 4294967295L;
-        else if (!strcmp(a, "--count")) bad = cli_parse_int(v, &o->count) || o->count < 1 || o->count > 1000000;
-        else if (!strcmp(a, "--rotation")) bad = cli_parse_double(v, &o->rotation_deg) || fabs(o->rotation_deg) > 60;
-        else if (!strcmp(a, "--baseline")) bad = cli_parse_double(v, &o->baseline) || !(o->baseline > 0) || o->baseline > 5;
-        else if (!strcmp(a, "--noise")) bad = cli_parse_double(v, &o->noise) || o->noise < 0 || o->noise > 100;
-        else if (!strcmp(a, "--outliers")) bad = cli_parse_double(v, &o->outliers) || o->outliers < 0 || o->outliers > 1;
-        else if (!strcmp(a, "--focal")) bad = cli_parse_double(v, &o->focal) || !(o->focal > 0);
-        else if (!strcmp(a, "--size")) bad = cli_parse_size(v, &o->w, &o->h) || o->w < 16 || o->h < 16 || o->w > 8192 || o->h > 8192;
-        else if (!strcmp(a, "--direction")) {
-            bad = cli_parse_doubles(v, o->dir, 3)
-                  || !(o->dir[0] * o->dir[0] + o->dir[1] * o->dir[1] + o->dir[2] * o->dir[2] > 0);
-            o->have_dir = 1;
-        } else {
-            cli_error("synth", "unknown option '%s' (see epirect synth --help)", a);
-            return -1;
-        }
-        if (bad) {
-            cli_error("synth", "bad value '%s' for %s (see epirect synth --help)", v, a);
-            return -1;
-        }
-        i++;
-    }
-    if (!o->out) {
-        cli_error("synth", "missing -o DIR (see epirect synth --help)");
+    rc = cli_parse_or_report(&spec, argc, argv);
+    o->w = size[0];
+    o->h = size[1];
+    o->have_dir = dir_at > 0;
+    if (rc == 0 && o->have_dir &&
+        !(o->dir[0] * o->dir[0] + o->dir[1] * o->dir[1] + o->dir[2] * o->dir[2] > 0)) {
+        cli_error(k_cmd, "--direction: expected X,Y,Z, three finite numbers, not all zero, got '%s'",
+                  argv[dir_at + 1]);
         return -1;
     }
-    return 0;
+    return rc;
 }
 
 static epr_mat3 mat_from_rodrigues(v3 axis, double angle)
@@ -544,169 +544,200 @@ static epr_status fundamental_from_cameras(const camera c[2], epr_mat3 *F)
     return epr_mat3_scale(F, 1.0 / nrm, F);
 }
 
-int cmd_synth(int argc, char **argv)
+/* Camera 0: near the world origin looking down +z with a small tilt;
+ * camera 1: moved by the baseline, turned by --rotation about a random
+ * axis. Then F and the calibrated rectification of the pair. */
+static int place_cameras(const synth_opts *o, synth_world *w)
 {
-    synth_opts o;
-    int help, i, rc = CLI_FAILED;
-    rng r;
-    scene sc;
-    camera cam[2];
-    cli_image img[2];
-    epr_mat3 F, H0, H1, Rrect;
+    camera *cam = w->cam;
     epr_vec3 C0v, C1v;
-    epr_status rect_status;
-    epr_match *m = NULL, *truem = NULL;
-    unsigned char *is_out = NULL;
-    size_t n, k, tries;
-    char err[512];
-    char *path = NULL;
     v3 bdir;
-
-    if (parse_args(argc, argv, &o, &help) != 0)
-        return CLI_USAGE;
-    if (help) {
-        fputs(k_help, stdout);
-        return CLI_OK;
-    }
-    memset(img, 0, sizeof img);
-    r.s = (uint64_t)o.seed * 0x2545F4914F6CDD1Dull + 12345u;
-    scene_build(&sc, &r);
-    if (o.focal <= 0)
-        o.focal = 0.9 * (o.w > o.h ? o.w : o.h);
-
-    /* Camera 0: near the world origin looking down +z with a small tilt;
-     * camera 1: moved by the baseline, turned by --rotation about a random
-     * axis. */
+    int i;
     for (i = 0; i < 2; i++) {
-        epr_intrinsics(o.focal, 0.5 * (o.w - 1), 0.5 * (o.h - 1), &cam[i].K);
+        epr_intrinsics(o->focal, 0.5 * (o->w - 1), 0.5 * (o->h - 1), &cam[i].K);
         epr_mat3_inverse(&cam[i].K, &cam[i].Kinv);
     }
     {
-        v3 tilt_axis = v3_unit(v3_make(rng_range(&r, -1, 1), rng_range(&r, -1, 1), rng_range(&r, -1, 1)));
-        v3 rot_axis = v3_unit(v3_make(rng_range(&r, -0.5, 0.5), rng_range(&r, -1, 1), rng_range(&r, -0.5, 0.5)));
-        epr_mat3 Rrel = mat_from_rodrigues(rot_axis, o.rotation_deg * (3.14159265358979323846 / 180.0));
-        cam[0].R = mat_from_rodrigues(tilt_axis, rng_range(&r, 0.0, 3.0) * (3.14159265358979323846 / 180.0));
+        rng *r = &w->r;
+        v3 tilt_axis = v3_unit(v3_make(rng_range(r, -1, 1), rng_range(r, -1, 1), rng_range(r, -1, 1)));
+        v3 rot_axis = v3_unit(v3_make(rng_range(r, -0.5, 0.5), rng_range(r, -1, 1), rng_range(r, -0.5, 0.5)));
+        epr_mat3 Rrel = mat_from_rodrigues(rot_axis, o->rotation_deg * (3.14159265358979323846 / 180.0));
+        cam[0].R = mat_from_rodrigues(tilt_axis, rng_range(r, 0.0, 3.0) * (3.14159265358979323846 / 180.0));
         epr_mat3_mul(&Rrel, &cam[0].R, &cam[1].R);
         cam[0].C = v3_make(0, 0, 0);
-        if (o.have_dir)
-            bdir = v3_unit(v3_make(o.dir[0], o.dir[1], o.dir[2]));
+        if (o->have_dir)
+            bdir = v3_unit(v3_make(o->dir[0], o->dir[1], o->dir[2]));
         else
-            bdir = v3_unit(v3_make(1.0, rng_range(&r, -0.1, 0.1), rng_range(&r, -0.1, 0.1)));
+            bdir = v3_unit(v3_make(1.0, rng_range(r, -0.1, 0.1), rng_range(r, -0.1, 0.1)));
         /* The direction is given in camera-0 axes. */
-        cam[1].C = mat_apply_t(&cam[0].R, v3_mul(bdir, o.baseline));
+        cam[1].C = mat_apply_t(&cam[0].R, v3_mul(bdir, o->baseline));
     }
-    if (fundamental_from_cameras(cam, &F) < 0) {
-        cli_error("synth", "internal error: could not form F from the cameras");
+    if (fundamental_from_cameras(cam, &w->F) < 0) {
+        cli_error(k_cmd, "internal error: could not form F from the cameras");
         return CLI_FAILED;
     }
     C0v.v[0] = cam[0].C.x; C0v.v[1] = cam[0].C.y; C0v.v[2] = cam[0].C.z;
     C1v.v[0] = cam[1].C.x; C1v.v[1] = cam[1].C.y; C1v.v[2] = cam[1].C.z;
-    rect_status = epr_rectify_calibrated(&cam[0].K, &cam[0].R, &C0v, &cam[1].K, &cam[1].R, &C1v,
-                                         NULL, &H0, &H1, &Rrect);
+    w->rect_status = epr_rectify_calibrated(&cam[0].K, &cam[0].R, &C0v, &cam[1].K, &cam[1].R, &C1v,
+                                            NULL, &w->H0, &w->H1, &w->Rrect);
+    return CLI_OK;
+}
 
-    /* Matches: scene points seen by both cameras (not occluded), noisy,
-     * then a fraction replaced by random pairs. */
-    n = (size_t)o.count;
-    m = (epr_match *)malloc(n * sizeof *m);
-    truem = (epr_match *)malloc(n * sizeof *truem);
-    is_out = (unsigned char *)calloc(n, 1);
-    if (!m || !truem || !is_out) {
-        cli_error("synth", "out of memory");
-        goto done;
-    }
+/* Noise-free matches: scene points seen by both cameras (not occluded).
+ * Returns how many were found (at most w->n). */
+static size_t visible_matches(const synth_opts *o, synth_world *w)
+{
+    const camera *cam = w->cam;
+    rng *r = &w->r;
+    size_t k, tries, n = w->n;
     for (k = 0, tries = 0; k < n && tries < 200 * n; tries++) {
-        double x0 = rng_range(&r, 0, o.w - 1), y0 = rng_range(&r, 0, o.h - 1), x1, y1, t, t1;
+        double x0 = rng_range(r, 0, o->w - 1), y0 = rng_range(r, 0, o->h - 1), x1, y1, t, t1;
         v3 d0 = pixel_ray(&cam[0], x0, y0), X, d1;
-        if (scene_hit(&sc, cam[0].C, d0, &t, NULL) < 0)
+        if (scene_hit(&w->sc, cam[0].C, d0, &t, NULL) < 0)
             continue;
         X = v3_add(cam[0].C, v3_mul(d0, t));
-        if (!project(&cam[1], X, &x1, &y1) || x1 < 0 || y1 < 0 || x1 > o.w - 1 || y1 > o.h - 1)
+        if (!project(&cam[1], X, &x1, &y1) || x1 < 0 || y1 < 0 || x1 > o->w - 1 || y1 > o->h - 1)
             continue;
         d1 = v3_unit(v3_sub(X, cam[1].C));
-        if (scene_hit(&sc, cam[1].C, d1, &t1, NULL) < 0)
+        if (scene_hit(&w->sc, cam[1].C, d1, &t1, NULL) < 0)
             continue;
         if (fabs(t1 - sqrt(v3_dot(v3_sub(X, cam[1].C), v3_sub(X, cam[1].C)))) > 1e-6 * (1.0 + t1))
             continue;   /* occluded in the right view */
-        truem[k].x0 = x0; truem[k].y0 = y0; truem[k].x1 = x1; truem[k].y1 = y1;
+        w->truem[k].x0 = x0; w->truem[k].y0 = y0; w->truem[k].x1 = x1; w->truem[k].y1 = y1;
         k++;
     }
+    return k;
+}
+
+static size_t outlier_count(const synth_opts *o, size_t n)
+{
+    return (size_t)floor(o->outliers * (double)n + 0.5);
+}
+
+/* The matches: noise-free ones, noisy copies, then exactly
+ * round(frac * n) of them replaced by random pairs at random indices. */
+static int make_matches(const synth_opts *o, synth_world *w)
+{
+    size_t n = w->n, k, placed = 0, nout = outlier_count(o, n);
+    rng *r = &w->r;
+    w->m = (epr_match *)malloc(n * sizeof *w->m);
+    w->truem = (epr_match *)malloc(n * sizeof *w->truem);
+    w->is_out = (unsigned char *)calloc(n, 1);
+    if (!w->m || !w->truem || !w->is_out) {
+        cli_error(k_cmd, "out of memory");
+        return CLI_FAILED;
+    }
+    k = visible_matches(o, w);
     if (k < n) {
-        cli_error("synth", "only %lu of %ld matches are visible in both views; "
-                  "try a smaller --rotation or --baseline", (unsigned long)k, o.count);
-        rc = CLI_FAILED;
-        goto done;
+        cli_error(k_cmd, "only %lu of %ld matches are visible in both views; "
+                  "try a smaller --rotation or --baseline", (unsigned long)k, o->count);
+        return CLI_FAILED;
     }
     for (k = 0; k < n; k++) {
-        m[k].x0 = truem[k].x0 + o.noise * rng_gauss(&r);
-        m[k].y0 = truem[k].y0 + o.noise * rng_gauss(&r);
-        m[k].x1 = truem[k].x1 + o.noise * rng_gauss(&r);
-        m[k].y1 = truem[k].y1 + o.noise * rng_gauss(&r);
+        w->m[k].x0 = w->truem[k].x0 + o->noise * rng_gauss(r);
+        w->m[k].y0 = w->truem[k].y0 + o->noise * rng_gauss(r);
+        w->m[k].x1 = w->truem[k].x1 + o->noise * rng_gauss(r);
+        w->m[k].y1 = w->truem[k].y1 + o->noise * rng_gauss(r);
     }
-    {
-        /* Exactly round(frac * n) outliers at random indices. */
-        size_t nout = (size_t)floor(o.outliers * (double)n + 0.5), placed = 0;
-        while (placed < nout) {
-            size_t idx = (size_t)(rng_uniform(&r) * (double)n);
-            if (idx >= n || is_out[idx])
-                continue;
-            is_out[idx] = 1;
-            m[idx].x0 = rng_range(&r, 0, o.w - 1);
-            m[idx].y0 = rng_range(&r, 0, o.h - 1);
-            m[idx].x1 = rng_range(&r, 0, o.w - 1);
-            m[idx].y1 = rng_range(&r, 0, o.h - 1);
-            placed++;
-        }
+    while (placed < nout) {
+        size_t idx = (size_t)(rng_uniform(r) * (double)n);
+        if (idx >= n || w->is_out[idx])
+            continue;
+        w->is_out[idx] = 1;
+        w->m[idx].x0 = rng_range(r, 0, o->w - 1);
+        w->m[idx].y0 = rng_range(r, 0, o->h - 1);
+        w->m[idx].x1 = rng_range(r, 0, o->w - 1);
+        w->m[idx].y1 = rng_range(r, 0, o->h - 1);
+        placed++;
     }
+    return CLI_OK;
+}
 
-    for (i = 0; i < 2; i++) {
-        if (cli_image_alloc(&img[i], o.w, o.h, 3, 8, err, sizeof err) != 0) {
-            cli_error("synth", "%s", err);
-            goto done;
-        }
-        render(&sc, &cam[i], &img[i]);
-    }
-
-    /* Everything is computed: only now touch the output directory. */
-    if (cli_make_dir(o.out, err, sizeof err) != 0) {
-        cli_error("synth", "%s", err);
-        rc = CLI_USAGE;
-        goto done;
-    }
-    {
-        static const char *names[2] = {"left.png", "right.png"};
-        for (i = 0; i < 2; i++) {
-            free(path);
-            path = cli_path_join(o.out, names[i]);
-            if (!path || cli_png_save(path, &img[i], err, sizeof err) != 0) {
-                cli_error("synth", "%s", path ? err : "out of memory");
-                goto done;
-            }
-        }
-        free(path);
-        path = cli_path_join(o.out, "matches.txt");
-        if (!path || write_matches(path, m, n, o.seed, err, sizeof err) != 0) {
-            cli_error("synth", "%s", path ? err : "out of memory");
-            goto done;
-        }
-        free(path);
-        path = cli_path_join(o.out, "truth.json");
-        if (!path || write_truth(path, &o, cam, &F, &H0, &H1, &Rrect, rect_status, is_out, truem, n,
-                                 err, sizeof err) != 0) {
-            cli_error("synth", "%s", path ? err : "out of memory");
-            goto done;
-        }
-    }
-    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json} "
-            "(%dx%d, %lu matches, %lu outliers)\n", o.out, o.w, o.h, (unsigned long)n,
-            (unsigned long)floor(o.outliers * (double)n + 0.5));
-    rc = CLI_OK;
-
-done:
+/* DIR/name: the PNG img, or (img NULL) matches.txt or truth.json.
+ * 0, or -1 (reported). */
+static int write_in_dir(const synth_opts *o, const synth_world *w, const char *name,
+                        const cli_image *img)
+{
+    char err[512];
+    char *path = cli_path_join(o->out, name);
+    truth_doc d;
+    int bad;
+    d.o = o;
+    d.w = w;
+    if (!path)
+        bad = 1;
+    else if (img)
+        bad = cli_png_save(path, img, err, sizeof err) != 0;
+    else if (!strcmp(name, "matches.txt"))
+        bad = write_matches(path, w->m, w->n, o->seed, err, sizeof err) != 0;
+    else
+        bad = cli_json_write(path, write_truth, &d, err, sizeof err) != 0;
+    if (bad) cli_error(k_cmd, "%s", path ? err : "out of memory");
     free(path);
-    free(m);
-    free(truem);
-    free(is_out);
-    cli_image_free(&img[0]);
-    cli_image_free(&img[1]);
+    return bad ? -1 : 0;
+}
+
+/* Everything is computed: only now touch the output directory. A write
+ * failure is an output problem (CLI_USAGE). */
+static int write_outputs(const synth_opts *o, const synth_world *w)
+{
+    char err[512];
+    if (cli_make_dir(o->out, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        return CLI_USAGE;
+    }
+    if (write_in_dir(o, w, "left.png", &w->img[0]) != 0 ||
+        write_in_dir(o, w, "right.png", &w->img[1]) != 0 ||
+        write_in_dir(o, w, "matches.txt", NULL) != 0 ||
+        write_in_dir(o, w, "truth.json", NULL) != 0)
+        return CLI_USAGE;
+    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json} "
+            "(%dx%d, %lu matches, %lu outliers)\n", o->out, o->w, o->h, (unsigned long)w->n,
+            (unsigned long)outlier_count(o, w->n));
+    return CLI_OK;
+}
+
+static int render_views(const synth_opts *o, synth_world *w)
+{
+    char err[512];
+    int i;
+    for (i = 0; i < 2; i++) {
+        if (cli_image_alloc(&w->img[i], o->w, o->h, 3, 8, err, sizeof err) != 0) {
+            cli_error(k_cmd, "%s", err);
+            return CLI_FAILED;
+        }
+        render(&w->sc, &w->cam[i], &w->img[i]);
+    }
+    return CLI_OK;
+}
+
+int cmd_synth(int argc, char **argv)
+{
+    synth_opts o;
+    synth_world *w;
+    int rc = parse_args(argc, argv, &o);
+
+    if (rc != 0)
+        return rc > 0 ? CLI_OK : CLI_USAGE;
+    w = (synth_world *)calloc(1, sizeof *w);
+    if (!w) {
+        cli_error(k_cmd, "out of memory");
+        return CLI_FAILED;
+    }
+    w->r.s = (uint64_t)o.seed * 0x2545F4914F6CDD1Dull + 12345u;
+    scene_build(&w->sc, &w->r);
+    if (o.focal <= 0)
+        o.focal = 0.9 * (o.w > o.h ? o.w : o.h);
+    w->n = (size_t)o.count;
+    rc = place_cameras(&o, w);
+    if (rc == CLI_OK) rc = make_matches(&o, w);
+    if (rc == CLI_OK) rc = render_views(&o, w);
+    if (rc == CLI_OK) rc = write_outputs(&o, w);
+    free(w->m);
+    free(w->truem);
+    free(w->is_out);
+    cli_image_free(&w->img[0]);
+    cli_image_free(&w->img[1]);
+    free(w);
     return rc;
 }

@@ -22,7 +22,7 @@ run() {
 
 # A failing command must say something on one line naming the file.
 err_mentions() {
-    if ! grep -q -- "$1" "$T/err"; then
+    if ! grep -qF -- "$1" "$T/err"; then
         fail "stderr does not mention '$1': $(head -c 300 "$T/err")"
         return 1
     fi

@@ -39,7 +39,38 @@ group_basics() {
     run 1 "$EPI" synth -o "$T/x" --size 12 && err_mentions size && ok "synth bad --size -> 1"
     [ ! -e "$T/x" ] || fail "synth with a bad option created its output directory"
 
+    # One parser for every command: the same one-line messages, exit 1.
+    argbad() {  # argbad MESSAGE ARGS...
+        want=$1; shift
+        if run 1 "$EPI" "$@" && err_mentions "$want"; then
+            [ "$(wc -l < "$T/err")" -eq 1 ] && ok "$1: $(cat "$T/err")" || fail "not one line: $(cat "$T/err")"
+        fi
+    }
+    for c in rectify fundamental warp rotate interpolate synth bench selftest; do
+        argbad "epirect $c: unknown option '--frobnicate'" "$c" --frobnicate
+    done
+    argbad "epirect rectify: --threshold: expected a positive number of pixels, got 'x'" \
+        rectify --matches m.txt --size 10x10 --threshold x
+    argbad "epirect rectify: --seed needs a value" rectify --matches m.txt --size 10x10 --seed
+    argbad "epirect warp: -H: expected nine finite numbers" warp in.png -o o.png -H 1,2,3
+    argbad "epirect warp: --size: expected WxH, each 1..16384, got '0x5'" warp in.png -o o.png \
+        -H 1,0,0,0,1,0,0,0,1 --size 0x5
+    argbad "epirect rotate: --yaw: expected a finite number, got 'inf'" rotate in.png --focal 9 --yaw inf -o o.png
+    argbad "epirect interpolate: --steps: expected an integer 1..240, got '241'" \
+        interpolate in.png --focal 9 --steps 241 -o "$T/d"
+    argbad "epirect synth: --outliers: expected a number in [0, 1], got '1.5'" synth -o "$T/d" --outliers 1.5
+    argbad "epirect synth: --direction: expected X,Y,Z" synth -o "$T/d" --direction 0,0,0
+    argbad "epirect bench: --iterations: expected an integer 1..1000, got '0'" bench --iterations 0
+    argbad "epirect fundamental: --method: expected ransac, 8point or 7point, got 'x'" \
+        fundamental --matches m.txt --method x
+    argbad "epirect rotate: unexpected argument 'b.png'" rotate a.png b.png --focal 9 -o o.png
+    argbad "epirect warp: missing input IN.png" warp -H 1,0,0,0,1,0,0,0,1 -o o.png
+    argbad "epirect rotate: --focal PX is required" rotate a.png -o o.png
+
     make_scene || return
+    # An option given twice keeps its last value.
+    run 0 "$EPI" rotate "$T/s/left.png" --focal 288 --roll 9 --roll 0 -o "$T/twice.png" \
+        && run 0 "$PT" same "$T/s/left.png" "$T/twice.png" && ok "repeated option: the last value counts"
     run 0 "$PT" info "$T/s/left.png" && [ "$(cat "$T/out")" = "320 240 3 8" ] || fail "left.png is not 320x240 RGB8"
     n=$(grep -vc '^#' "$T/s/matches.txt")
     [ "$n" -eq 200 ] || fail "matches.txt has $n matches, wanted 200"
@@ -178,6 +209,20 @@ group_badinput() {
     run 1 "$EPI" synth -o "$T/afile" --size 64x48 && err_mentions afile && ok "synth -o FILE -> 1"
     run 1 "$EPI" rotate "$T/s/left.png" --focal 300 -o "$T/nodir/o.png" && err_mentions nodir \
         && ok "output in a missing directory -> 1"
+    # Any output that cannot be written is exit 1 (an output problem), for a
+    # frame, for interpolate's frames.json and for each file of synth: a
+    # directory stands where the file should go.
+    for f in frame_001.png frames.json; do
+        rm -rf "$T/wf"; mkdir -p "$T/wf/$f"
+        run 1 "$EPI" interpolate "$T/s/left.png" --roll 1 --focal 300 --steps 2 -o "$T/wf" \
+            && err_mentions "$f" && ok "interpolate: $f unwritable -> 1: $(cat "$T/err")"
+    done
+    for f in left.png matches.txt truth.json; do
+        rm -rf "$T/wf"; mkdir -p "$T/wf/$f"
+        run 1 "$EPI" synth -o "$T/wf" --size 64x48 --count 20 && err_mentions "$f" \
+            && ok "synth: $f unwritable -> 1: $(cat "$T/err")"
+    done
+    rm -rf "$T/wf"
     # An existing output survives a failed run untouched.
     cp "$T/s/right.png" "$T/keep.png"
     run 1 "$EPI" rotate "$T/trunc.png" --focal 300 -o "$T/keep.png"
