@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# The main job on generated data: build the tool, render a synthetic stereo
-# pair with known geometry (epirect synth), rectify it from its noisy matches
-# (epirect rectify) and print the figures. Output in demo/ (or $1).
+# The main job on generated data: build the tool (only the tool, quietly:
+# the build's output goes to a log shown only if the build fails), render a
+# synthetic stereo pair with known geometry (epirect synth), rectify it from
+# its noisy matches (epirect rectify) and print the figures. Output in demo/
+# (or $1); BUILD_DIR (default build/) is the build directory.
 #   bash tools/demo.sh [OUT_DIR]
 set -euo pipefail
 
@@ -9,10 +11,20 @@ src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 out=${1:-$src/demo}
 build=${BUILD_DIR:-$src/build}
 
-if [ ! -f "$build/build.ninja" ]; then
-    meson setup "$build" "$src" -Dtool=enabled
+log=$(mktemp "${TMPDIR:-/tmp}/epirect-demo-build.XXXXXX")
+trap 'rm -f "$log"' EXIT
+build_tool() {
+    if [ ! -f "$build/build.ninja" ]; then
+        meson setup "$build" "$src" -Dtool=enabled -Dtests=disabled || return
+    fi
+    ninja -C "$build" tools/epirect
+}
+echo "demo: building epirect in $build"
+if ! build_tool >"$log" 2>&1; then
+    cat "$log"
+    echo "demo: the build failed (output above)" >&2
+    exit 1
 fi
-ninja -C "$build"
 epirect=$build/tools/epirect
 
 rm -rf "$out"
