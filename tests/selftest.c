@@ -32,10 +32,11 @@
 #ifdef SELFTEST_INJECT_FAILURE
 /* Built only into the 'selftest_exit_status' test, which must fail: it proves
  * a failing check reaches the exit status (on Cortex-M4: through semihosting
- * to qemu's exit status). */
+ * to qemu's exit status). It reports nothing itself: main says whether the
+ * failure was seen as intended. */
 static int kat_injected_failure(FILE *log)
 {
-    fprintf(log, "kat_injected_failure: deliberate failure\n");
+    (void)log;
     return 1;
 }
 #endif
@@ -76,13 +77,30 @@ static const kat_entry k_kats[] = {
     {NULL, NULL} /* keeps the array non-empty in any configuration */
 };
 
+/* The injected failure (built with SELFTEST_INJECT_FAILURE) is expected:
+ * it is reported as detected, not as a failing check. */
+static int is_injected(const kat_entry *k)
+{
+#ifdef SELFTEST_INJECT_FAILURE
+    return k->run == kat_injected_failure;
+#else
+    (void)k;
+    return 0;
+#endif
+}
+
 int main(void)
 {
-    int passed = 0, failed = 0;
+    int passed = 0, failed = 0, injected = 0, has_injected = 0;
     size_t i;
 
     for (i = 0; k_kats[i].run != NULL; i++) {
         int fails = k_kats[i].run(stdout);
+        if (is_injected(&k_kats[i])) {
+            has_injected = 1;
+            injected = fails != 0;
+            continue;
+        }
         printf("kat_%s: %s", k_kats[i].name, fails == 0 ? "ok" : "FAILED");
         if (fails != 0) printf(" (%d failing checks)", fails);
         printf("\n");
@@ -92,7 +110,11 @@ int main(void)
             failed++;
     }
     printf("selftest: %d passed, %d failed\n", passed, failed);
+    if (has_injected)
+        printf(injected ? "selftest: injected failure detected as intended (exit 1)\n"
+                        : "selftest: the injected failure was not detected\n");
     fflush(stdout);
-    /* A self-test that checked nothing must not pass. */
-    return (failed == 0 && passed > 0) ? 0 : 1;
+    /* A self-test that checked nothing must not pass; the injected failure
+     * must reach the exit status. */
+    return (failed == 0 && passed > 0 && !injected) ? 0 : 1;
 }
