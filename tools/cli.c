@@ -224,6 +224,18 @@ int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *
     return cli_json_out_close(&o, err, errlen);
 }
 
+int cli_save_outputs(const char *cmd, const char *png_path, const cli_image *img,
+                     const char *json_path, cli_json_body body, const void *ctx)
+{
+    char err[512];
+    if (cli_png_save(png_path, img, err, sizeof err) != 0 ||
+        (json_path && cli_json_write(json_path, body, ctx, err, sizeof err) != 0)) {
+        cli_error(cmd, "%s", err);
+        return CLI_USAGE;
+    }
+    return CLI_OK;
+}
+
 typedef struct fail_doc { const char *status, *msg, *extra_key, *extra_value; } fail_doc;
 
 static void write_fail_doc(cli_json *j, const void *ctx)

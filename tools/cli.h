@@ -112,6 +112,9 @@ enum { CLI_HELP_SHOWN = 1 };
 int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t len);
 /* The same, printing the reason as "epirect CMD: reason" on stderr. */
 int cli_parse_or_report(const cli_spec *s, int argc, char **argv);
+/* cli_parse_or_report for a command with one input file (IN.png) into *in. */
+int cli_parse_with_input(const char *cmd, const char *help, const cli_opt *table, const char **in,
+                         int argc, char **argv);
 /* The value after the last "name" in argv (for reports after a parse
  * error), or NULL. */
 const char *cli_arg_value(int argc, char **argv, const char *name);
@@ -171,6 +174,13 @@ int cli_json_out_close(cli_json_out *o, char *err, size_t errlen);
 typedef void (*cli_json_body)(cli_json *j, const void *ctx);
 int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *err, size_t errlen);
 
+/* The output of a warp command: the PNG img to png_path, then (json_path
+ * not NULL) the JSON document body(ctx) to json_path. 0, or CLI_USAGE with
+ * the reason reported as "epirect CMD: ..." (an unwritable output). */
+struct cli_image;
+int cli_save_outputs(const char *cmd, const char *png_path, const struct cli_image *img,
+                     const char *json_path, cli_json_body body, const void *ctx);
+
 /* Report a failure: "epirect CMD: MSG" on stderr and, when json is not
  * NULL, {"status": STATUS, [extra_key: extra_value,] "message": MSG} written
  * to json ("-": stdout). extra_key may be NULL. Returns rc. */
@@ -196,6 +206,17 @@ epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double ya
  * angles (degrees), principal point at the image centre. */
 typedef struct cli_turn { double focal, roll, pitch, yaw; } cli_turn;
 
+/* The parser table entry of --fill (a sample value, 0..65535; cli_load_source
+ * checks it against the image's bit depth). */
+#define CLI_FILL_OPTION(fill) {"--fill", CLI_INT, .dst = &(fill), .lo = 0, .hi = 65535}
+
+/* The parser table entries of a turn t (--focal required). */
+#define CLI_TURN_OPTIONS(t) \
+    {"--focal", CLI_DOUBLE, .dst = &(t).focal, .flags = CLI_GT | CLI_REQUIRED, .meta = "PX"}, \
+    {"--roll", CLI_DOUBLE, .dst = &(t).roll}, \
+    {"--pitch", CLI_DOUBLE, .dst = &(t).pitch}, \
+    {"--yaw", CLI_DOUBLE, .dst = &(t).yaw}
+
 /* K = [f 0 cx; 0 f cy; 0 0 1] for a w x h image, R from the angles and
  * M = K R K^-1. Returns the library status. */
 epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr_mat3 *R,
@@ -204,7 +225,6 @@ epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr
 /* Load the PNG a warp reads (struct cli_image, png_io.h) and check that
  * fill fits its samples (at most 255 for 8 bits). 0, or -1 with the reason
  * reported as "epirect CMD: ..." (the image is then released). */
-struct cli_image;
 int cli_load_source(const char *cmd, const char *path, int fill, struct cli_image *img);
 
 #endif

@@ -320,6 +320,14 @@ int cli_parse_or_report(const cli_spec *s, int argc, char **argv)
     return rc;
 }
 
+int cli_parse_with_input(const char *cmd, const char *help, const cli_opt *table, const char **in,
+                         int argc, char **argv)
+{
+    static const char *const pos_names[] = {"input IN.png"};
+    const cli_spec spec = {cmd, help, table, in, 1, 1, pos_names, NULL};
+    return cli_parse_or_report(&spec, argc, argv);
+}
+
 const char *cli_arg_value(int argc, char **argv, const char *name)
 {
     const char *v = NULL;

@@ -37,21 +37,16 @@ typedef struct interp_opts {
 
 static int parse_args(int argc, char **argv, interp_opts *o)
 {
-    static const char *const pos_names[] = {"input IN.png"};
     const cli_opt table[] = {
         {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "DIR"},
-        {"--focal", CLI_DOUBLE, .dst = &o->turn.focal, .flags = CLI_GT | CLI_REQUIRED, .meta = "PX"},
-        {"--roll", CLI_DOUBLE, .dst = &o->turn.roll},
-        {"--pitch", CLI_DOUBLE, .dst = &o->turn.pitch},
-        {"--yaw", CLI_DOUBLE, .dst = &o->turn.yaw},
+        CLI_TURN_OPTIONS(o->turn),
         {"--steps", CLI_INT, .dst = &o->steps, .lo = 1, .hi = MAX_STEPS, .flags = CLI_REQUIRED,
          .meta = "N"},
-        {"--fill", CLI_INT, .dst = &o->fill, .lo = 0, .hi = 65535},
+        CLI_FILL_OPTION(o->fill),
         {0},
     };
-    const cli_spec spec = {k_cmd, k_help, table, &o->in, 1, 1, pos_names, NULL};
     memset(o, 0, sizeof *o);
-    return cli_parse_or_report(&spec, argc, argv);
+    return cli_parse_with_input(k_cmd, k_help, table, &o->in, argc, argv);
 }
 
 /* Everything the frames are made of: K, R, M(s) and the warped frames. */

@@ -37,21 +37,16 @@ typedef struct rotate_opts {
 
 static int parse_args(int argc, char **argv, rotate_opts *o)
 {
-    static const char *const pos_names[] = {"input IN.png"};
     const cli_opt table[] = {
         {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "OUT.png"},
-        {"--focal", CLI_DOUBLE, .dst = &o->turn.focal, .flags = CLI_GT | CLI_REQUIRED, .meta = "PX"},
-        {"--roll", CLI_DOUBLE, .dst = &o->turn.roll},
-        {"--pitch", CLI_DOUBLE, .dst = &o->turn.pitch},
-        {"--yaw", CLI_DOUBLE, .dst = &o->turn.yaw},
+        CLI_TURN_OPTIONS(o->turn),
         {"--inverse", CLI_FLAG, .dst = &o->inverse, .ival = 1},
-        {"--fill", CLI_INT, .dst = &o->fill, .lo = 0, .hi = 65535},
+        CLI_FILL_OPTION(o->fill),
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
-    const cli_spec spec = {k_cmd, k_help, table, &o->in, 1, 1, pos_names, NULL};
     memset(o, 0, sizeof *o);
-    return cli_parse_or_report(&spec, argc, argv);
+    return cli_parse_with_input(k_cmd, k_help, table, &o->in, argc, argv);
 }
 
 typedef struct rotate_doc { epr_mat3 K, R, M; cli_warp_stats st; } rotate_doc;
@@ -103,7 +98,6 @@ int cmd_rotate(int argc, char **argv)
     rotate_opts o;
     cli_image src, dst;
     rotate_doc d;
-    char err[512];
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
@@ -114,12 +108,7 @@ int cmd_rotate(int argc, char **argv)
     cli_image_free(&src);
     if (rc != CLI_OK)
         return rc;
-    /* Output paths the tool cannot write are bad usage (1), like bad input. */
-    if (cli_png_save(o.out, &dst, err, sizeof err) != 0 ||
-        (o.json && cli_json_write(o.json, write_rotate_json, &d, err, sizeof err) != 0)) {
-        cli_error(k_cmd, "%s", err);
-        rc = CLI_USAGE;
-    }
+    rc = cli_save_outputs(k_cmd, o.out, &dst, o.json, write_rotate_json, &d);
     cli_image_free(&dst);
     return rc;
 }

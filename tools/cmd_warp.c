@@ -35,19 +35,17 @@ typedef struct warp_opts {
 
 static int parse_args(int argc, char **argv, warp_opts *o)
 {
-    static const char *const pos_names[] = {"input IN.png"};
     const cli_opt table[] = {
         {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "OUT.png"},
         {"-H", CLI_LIST, .dst = o->H.m, .hi = 9, .flags = CLI_REQUIRED, .meta = "h11,...,h33",
          .expect = "nine finite numbers, comma separated"},
         {"--size", CLI_SIZE, .dst = o->size, .lo = 1, .hi = EPR_REMAP_MAX_DST_DIM, .seen = &o->size_at},
-        {"--fill", CLI_INT, .dst = &o->fill, .lo = 0, .hi = 65535},
+        CLI_FILL_OPTION(o->fill),
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
-    const cli_spec spec = {k_cmd, k_help, table, &o->in, 1, 1, pos_names, NULL};
     memset(o, 0, sizeof *o);
-    return cli_parse_or_report(&spec, argc, argv);
+    return cli_parse_with_input(k_cmd, k_help, table, &o->in, argc, argv);
 }
 
 typedef struct warp_doc { const warp_opts *o; int w, h; const cli_warp_stats *st; } warp_doc;
@@ -64,18 +62,6 @@ static void write_warp_json(cli_json *j, const void *ctx)
     cli_json_key(j, "ring_bytes"); cli_json_int(j, (long long)d->st->ring_bytes);
     cli_json_key(j, "plan_bytes"); cli_json_int(j, (long long)d->st->plan_bytes);
     cli_json_end_object(j);
-}
-
-/* The warped image (and the JSON) to their files. 0, or an exit code. */
-static int save_outputs(const warp_opts *o, const cli_image *dst, const warp_doc *d)
-{
-    char err[512];
-    if (cli_png_save(o->out, dst, err, sizeof err) != 0 ||
-        (o->json && cli_json_write(o->json, write_warp_json, d, err, sizeof err) != 0)) {
-        cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
-    }
-    return CLI_OK;
 }
 
 int cmd_warp(int argc, char **argv)
@@ -109,7 +95,7 @@ int cmd_warp(int argc, char **argv)
                   : s == EPR_ERR_SINGULAR ? " (H is not invertible)" : "");
         return CLI_FAILED;
     }
-    rc = save_outputs(&o, &dst, &d);
+    rc = cli_save_outputs(k_cmd, o.out, &dst, o.json, write_warp_json, &d);
     cli_image_free(&dst);
     return rc;
 }
