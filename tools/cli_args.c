@@ -296,6 +296,12 @@ static int check_required(const cli_spec *s, int npos, int *given, char *msg, si
 int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t len)
 {
     int i, npos = 0, given[CLI_MAX_OPTS] = {0};
+    const cli_opt *o;
+    for (o = s->opts; o && o->name; o++)
+        if (o - s->opts >= CLI_MAX_OPTS) {
+            snprintf(msg, len, "internal error: more than %d options", CLI_MAX_OPTS);
+            return -1;
+        }
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
