@@ -23,7 +23,7 @@ static const char k_help[] =
         "     under a rotation of 3 deg about the tilted axis (0.8, 0.6, 0.2) through\n"
         "     the optical centre, f = 1.2 * width, principal point at the centre;\n"
         "     ring_by_angle: ring rows/bytes for 2, 3 and 5 deg about the same axis.\n"
-        "  \"fundamental\": epr_fundamental_ransac on 1000 synthetic matches, 30%%\n"
+        "  \"fundamental\": epr_fundamental_ransac on 1000 synthetic matches, 30%\n"
         "     outliers, 0.3 px noise, K runs with seeds 1..K: median_ms, iterations\n"
         "     (median, min, max), inliers (min, max); baseline_median_ms: the plain\n"
         "     8-point on the same matches, and ratio_to_baseline = median_ms / it.\n"
