@@ -18,6 +18,8 @@ endif
 m_dep = cc.find_library('m', required : false)
 
 inc = include_directories('include')
+# The internal kernel layer (src/kernel/*.h) for sources in src/ and src/<sub>/.
+src_inc = include_directories('src')
 
 epr_headers = files(
   'include/epirect/status.h',
@@ -45,10 +47,10 @@ epr_sources = files(
 if cross_build
   # Firmware links statically; no shared object on a bare-metal target.
   libepirect = static_library('epirect', epr_sources,
-    include_directories : inc, dependencies : m_dep, install : true)
+    include_directories : [inc, src_inc], dependencies : m_dep, install : true)
 else
   libepirect = library('epirect', epr_sources,
-    include_directories : inc, dependencies : m_dep,
+    include_directories : [inc, src_inc], dependencies : m_dep,
     version : meson.project_version(), install : true)
 endif
 

@@ -1,0 +1,85 @@
+/* kernel/sampson.h: the Sampson distance of a match (x0, y0) <-> (x1, y1)
+ * under a 3x3 F (internal, unchecked).
+ *
+ * Terms: a = F x0 (the epipolar line of x0 in image 1), b0, b1 = the first
+ * two entries of F^T x1, e = x1^T F x0. The distance is |e| / sqrt(den) with
+ * den = a0^2 + a1^2 + b0^2 + b1^2, or, when the coordinates are Hartley-
+ * normalised (x_n = s (x - c)) but the distance is wanted in pixels,
+ * den = w1 (a0^2 + a1^2) + w0 (b0^2 + b1^2) with w_i = s_i^2.
+ *
+ * Convention for a vanishing denominator (both points on the epipoles):
+ *   squared distance: 0 if e == 0 (an exact fit), else +Inf;
+ *   signed residual:  not defined; the function returns 0 (failure) and the
+ *                     caller decides (skip the match, or refuse the model).
+ * The terms are linear in F, so the terms of a derivative dF are the
+ * derivatives of the terms.
+ */
+#ifndef EPR_KERNEL_SAMPSON_H
+#define EPR_KERNEL_SAMPSON_H
+
+#include <math.h>
+
+typedef struct epr_k_epi { double a0, a1, a2, b0, b1, e; } epr_k_epi;
+
+/* The terms of (x0, y0) <-> (x1, y1) under F. By value from locals: stores
+ * through a pointer could alias F and force reloads in hot loops. */
+static inline epr_k_epi epr_k_epi_terms(const double *F, double x0, double y0,
+                                        double x1, double y1)
+{
+    epr_k_epi t;
+    double a0 = F[0] * x0 + F[1] * y0 + F[2];
+    double a1 = F[3] * x0 + F[4] * y0 + F[5];
+    double a2 = F[6] * x0 + F[7] * y0 + F[8];
+    t.b0 = F[0] * x1 + F[3] * y1 + F[6];
+    t.b1 = F[1] * x1 + F[4] * y1 + F[7];
+    t.a0 = a0;
+    t.a1 = a1;
+    t.a2 = a2;
+    t.e = x1 * a0 + y1 * a1 + a2;
+    return t;
+}
+
+/* The denominator in the coordinates of the terms. */
+static inline double epr_k_epi_den(const epr_k_epi *t)
+{
+    return t->a0 * t->a0 + t->a1 * t->a1 + t->b0 * t->b0 + t->b1 * t->b1;
+}
+
+/* The pixel denominator of terms taken in normalised coordinates. */
+static inline double epr_k_epi_den_w(const epr_k_epi *t, double w0, double w1)
+{
+    return w1 * (t->a0 * t->a0 + t->a1 * t->a1) + w0 * (t->b0 * t->b0 + t->b1 * t->b1);
+}
+
+/* Squared Sampson distance e^2 / den (convention above for den <= 0). */
+static inline double epr_k_sampson2(double e, double den)
+{
+    if (den > 0.0) return e * e / den;
+    return e == 0.0 ? 0.0 : HUGE_VAL;
+}
+
+/* Signed residual *r = e / sqrt(den) (its square is the squared distance),
+ * and *sd = sqrt(den) unless sd is NULL (the Jacobian needs it). Returns 1,
+ * or 0 with *r and *sd untouched when den is not positive. */
+static inline int epr_k_sampson_signed(double e, double den, double *r, double *sd)
+{
+    double q;
+    if (!(den > 0.0)) return 0;
+    q = sqrt(den);
+    *r = e / q;
+    if (sd) *sd = q;
+    return 1;
+}
+
+/* Derivative of the signed residual r = t.e / sd (sd = sqrt(den), den the
+ * weighted denominator of t) along a change dF of F whose terms at the same
+ * match are d. */
+static inline double epr_k_sampson_signed_deriv(const epr_k_epi *t, const epr_k_epi *d,
+                                                double w0, double w1, double den,
+                                                double sd, double r)
+{
+    double dden = 2.0 * (w1 * (t->a0 * d->a0 + t->a1 * d->a1) + w0 * (t->b0 * d->b0 + t->b1 * d->b1));
+    return d->e / sd - 0.5 * r * dden / den;
+}
+
+#endif
