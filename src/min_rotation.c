@@ -10,20 +10,13 @@
  */
 #include "epirect/min_rotation.h"
 #include "epirect/rotation.h"
+#include "kernel/mat3.h"
 #include <math.h>
 #include <stddef.h>
 
 /* rho <= k_centre_rel |p|: epipole on the principal point. */
 static const double k_centre_rel = 1e-12;
 static const double k_half_pi = 1.57079632679489661923;
-
-static int all_finite(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
 
 epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
                             epr_min_rotation_result *out)
@@ -34,7 +27,7 @@ epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
     epr_status st;
 
     if (!e || !K || !out) return EPR_ERR_NULL;
-    if (!all_finite(e->v, 3) || !all_finite(K->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(e->v, 3) || !epr_k_all_finite(K->m, 9)) return EPR_ERR_NOT_FINITE;
     /* The in-plane turn puts the epipole on the camera x axis; K maps that
      * to the pixel x axis only if its lower triangle is zero. */
     if (K->m[3] != 0.0 || K->m[6] != 0.0 || K->m[7] != 0.0) return EPR_ERR_ARG;
@@ -50,7 +43,7 @@ epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
     p.v[2] = e->v[2] / K->m[8];
     p.v[1] = (e->v[1] - K->m[5] * p.v[2]) / K->m[4];
     p.v[0] = (e->v[0] - K->m[1] * p.v[1] - K->m[2] * p.v[2]) / K->m[0];
-    if (!all_finite(p.v, 3)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(p.v, 3)) return EPR_ERR_NOT_FINITE;
     st = epr_vec3_normalize(&p, &p);
     if (st != EPR_OK) return st;
     a = p.v[0]; b = p.v[1]; c = p.v[2];

@@ -5,6 +5,9 @@
  * outputs only on success.
  */
 #include "epirect/rotation.h"
+#include "kernel/const.h"
+#include "kernel/mat3.h"
+#include "kernel/rotation.h"
 #include <math.h>
 #include <stddef.h>
 
@@ -13,16 +16,6 @@ static const double k_rot_tol = 1e-6;
 /* Below this sine the baseline counts as parallel to the optical axis in
  * section 2.2 (r2 = k x r1 would be mostly rounding noise). */
 static const double k_parallel_sin = 1e-9;
-/* Relative size below which the baseline counts as zero. */
-static const double k_baseline_rel = 1e-12;
-
-static int all_finite(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
 
 /* 0 unless R is orthonormal with det +1 to k_rot_tol. */
 static int is_rotation(const double *r)
@@ -35,27 +28,8 @@ static int is_rotation(const double *r)
             for (k = 0; k < 3; k++) d += r[3 * i + k] * r[3 * j + k];
             if (fabs(d - (i == j ? 1.0 : 0.0)) > k_rot_tol) return 0;
         }
-    det = r[0] * (r[4] * r[8] - r[5] * r[7])
-        - r[1] * (r[3] * r[8] - r[5] * r[6])
-        + r[2] * (r[3] * r[7] - r[4] * r[6]);
+    det = epr_k_m3_det(r);
     return fabs(det - 1.0) <= k_rot_tol;
-}
-
-/* Rodrigues for a unit axis n. 1 - cos(theta) is written as 2 sin^2(theta/2)
- * so that tiny angles keep their relative accuracy. */
-static void rodrigues_unit(const double *n, double theta, double *r)
-{
-    double s = sin(theta), h = sin(0.5 * theta), C = 2.0 * h * h;
-    double x = n[0], y = n[1], z = n[2];
-    r[0] = 1.0 - C * (y * y + z * z);
-    r[1] = C * x * y - s * z;
-    r[2] = C * x * z + s * y;
-    r[3] = C * x * y + s * z;
-    r[4] = 1.0 - C * (x * x + z * z);
-    r[5] = C * y * z - s * x;
-    r[6] = C * x * z - s * y;
-    r[7] = C * y * z + s * x;
-    r[8] = 1.0 - C * (x * x + y * y);
 }
 
 epr_status epr_intrinsics(double f, double cx, double cy, epr_mat3 *K)
@@ -63,9 +37,7 @@ epr_status epr_intrinsics(double f, double cx, double cy, epr_mat3 *K)
     if (!K) return EPR_ERR_NULL;
     if (!isfinite(f) || !isfinite(cx) || !isfinite(cy)) return EPR_ERR_NOT_FINITE;
     if (f <= 0.0) return EPR_ERR_ARG;
-    K->m[0] = f;   K->m[1] = 0.0; K->m[2] = cx;
-    K->m[3] = 0.0; K->m[4] = f;   K->m[5] = cy;
-    K->m[6] = 0.0; K->m[7] = 0.0; K->m[8] = 1.0;
+    epr_k_m3_intrinsics(f, cx, cy, K->m);
     return EPR_OK;
 }
 
@@ -74,10 +46,10 @@ epr_status epr_rodrigues(const epr_vec3 *axis, double theta, epr_mat3 *R)
     epr_vec3 n;
     epr_status st;
     if (!axis || !R) return EPR_ERR_NULL;
-    if (!all_finite(axis->v, 3) || !isfinite(theta)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(axis->v, 3) || !isfinite(theta)) return EPR_ERR_NOT_FINITE;
     st = epr_vec3_normalize(axis, &n);
     if (st != EPR_OK) return st;
-    rodrigues_unit(n.v, theta, R->m);
+    epr_k_rot_axis_angle(n.v, theta, R->m);
     return EPR_OK;
 }
 
@@ -88,7 +60,7 @@ epr_status epr_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *theta)
     int i;
     if (!R || !axis || !theta) return EPR_ERR_NULL;
     r = R->m;
-    if (!all_finite(r, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(r, 9)) return EPR_ERR_NOT_FINITE;
     if (!is_rotation(r)) return EPR_ERR_NOT_ROTATION;
 
     /* Skew part: (R - R^T)/2 = sin(theta) [n]x, so v = sin(theta) n. */
@@ -140,7 +112,7 @@ epr_status epr_rotation_homography(const epr_mat3 *K, const epr_mat3 *R, epr_mat
     epr_mat3 Ki, t;
     epr_status st;
     if (!K || !R || !M) return EPR_ERR_NULL;
-    if (!all_finite(K->m, 9) || !all_finite(R->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(K->m, 9) || !epr_k_all_finite(R->m, 9)) return EPR_ERR_NOT_FINITE;
     st = epr_mat3_inverse(K, &Ki);
     if (st != EPR_OK) return st;
     st = epr_mat3_mul(R, &Ki, &t);
@@ -158,7 +130,7 @@ static epr_status homography_rotation(const epr_mat3 *M, const epr_mat3 *K,
 {
     epr_mat3 Ki, t, Q, R;
     epr_status st;
-    if (!all_finite(M->m, 9) || !all_finite(K->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(M->m, 9) || !epr_k_all_finite(K->m, 9)) return EPR_ERR_NOT_FINITE;
     st = epr_mat3_inverse(K, &Ki);
     if (st != EPR_OK) return st;
     st = epr_mat3_mul(M, K, &t);
@@ -196,7 +168,7 @@ epr_status epr_rotation_power(const epr_mat3 *M, const epr_mat3 *K, double s, ep
     if (!isfinite(s)) return EPR_ERR_NOT_FINITE;
     st = homography_rotation(M, K, &n, &t);
     if (st != EPR_OK) return st;
-    rodrigues_unit(n.v, s * t, Rs.m);
+    epr_k_rot_axis_angle(n.v, s * t, Rs.m);
     return epr_rotation_homography(K, &Rs, Ms);
 }
 
@@ -207,8 +179,8 @@ epr_status epr_reproject_to_parallel(const epr_mat3 *K0, const epr_mat3 *R0,
     epr_mat3 K1i, R1t, t, u;
     epr_status st;
     if (!K0 || !R0 || !K1 || !R1 || !M) return EPR_ERR_NULL;
-    if (!all_finite(K0->m, 9) || !all_finite(R0->m, 9) ||
-        !all_finite(K1->m, 9) || !all_finite(R1->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(K0->m, 9) || !epr_k_all_finite(R0->m, 9) ||
+        !epr_k_all_finite(K1->m, 9) || !epr_k_all_finite(R1->m, 9)) return EPR_ERR_NOT_FINITE;
     if (!is_rotation(R0->m) || !is_rotation(R1->m)) return EPR_ERR_NOT_ROTATION;
     st = epr_mat3_inverse(K1, &K1i);
     if (st != EPR_OK) return st;
@@ -235,17 +207,17 @@ epr_status epr_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const 
     int i;
     epr_status st;
     if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !H0 || !H1) return EPR_ERR_NULL;
-    if (!all_finite(K0->m, 9) || !all_finite(R0->m, 9) || !all_finite(C0->v, 3) ||
-        !all_finite(K1->m, 9) || !all_finite(R1->m, 9) || !all_finite(C1->v, 3))
+    if (!epr_k_all_finite(K0->m, 9) || !epr_k_all_finite(R0->m, 9) || !epr_k_all_finite(C0->v, 3) ||
+        !epr_k_all_finite(K1->m, 9) || !epr_k_all_finite(R1->m, 9) || !epr_k_all_finite(C1->v, 3))
         return EPR_ERR_NOT_FINITE;
     Kn = Knew ? *Knew : *K0;
-    if (!all_finite(Kn.m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(Kn.m, 9)) return EPR_ERR_NOT_FINITE;
     if (!is_rotation(R0->m) || !is_rotation(R1->m)) return EPR_ERR_NOT_ROTATION;
     st = epr_mat3_inverse(&Kn, &tmp);   /* Knew must be invertible */
     if (st != EPR_OK) return st;
 
     for (i = 0; i < 3; i++) base.v[i] = C1->v[i] - C0->v[i];
-    if (!all_finite(base.v, 3)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(base.v, 3)) return EPR_ERR_NOT_FINITE;
     st = epr_vec3_norm(&base, &blen);
     if (st != EPR_OK) return st;
     st = epr_vec3_norm(C0, &c0n);
@@ -253,7 +225,7 @@ epr_status epr_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const 
     st = epr_vec3_norm(C1, &c1n);
     if (st != EPR_OK) return st;
     cscale = c0n > c1n ? c0n : c1n;
-    if (blen == 0.0 || blen <= k_baseline_rel * cscale) return EPR_ERR_DEGENERATE;
+    if (blen == 0.0 || blen <= epr_k_baseline_rel * cscale) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 3; i++) r1.v[i] = base.v[i] / blen;
     /* The rows of R0 are camera 0's axes in world coordinates; the optical
      * axis is the third. Renormalised so k x r1 has the sine as its length. */
