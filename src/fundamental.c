@@ -11,95 +11,12 @@
 #include <float.h>
 #include "epirect/fundamental.h"
 #include "epirect/svd.h"
+#include "kernel/chol.h"
+#include "kernel/mat3.h"
+#include "kernel/sampson.h"
 
 #define SQRT2 1.4142135623730951
 #define PI_D 3.14159265358979323846
-
-/* ------------------------------------------------------------------ */
-/* small dense helpers (row-major 3x3 as double[9])                     */
-
-static void m3_mul(const double *a, const double *b, double *o)
-{
-    double t[9];
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++)
-            t[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
-    for (r = 0; r < 9; r++) o[r] = t[r];
-}
-
-static void m3_transpose(const double *a, double *o)
-{
-    double t[9];
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++) t[3 * c + r] = a[3 * r + c];
-    for (r = 0; r < 9; r++) o[r] = t[r];
-}
-
-static double m3_det(const double *a)
-{
-    return a[0] * (a[4] * a[8] - a[5] * a[7]) - a[1] * (a[3] * a[8] - a[5] * a[6]) +
-           a[2] * (a[3] * a[7] - a[4] * a[6]);
-}
-
-static void m3_adj(const double *a, double *o)
-{
-    double t[9];
-    int i;
-    t[0] = a[4] * a[8] - a[5] * a[7];
-    t[1] = a[2] * a[7] - a[1] * a[8];
-    t[2] = a[1] * a[5] - a[2] * a[4];
-    t[3] = a[5] * a[6] - a[3] * a[8];
-    t[4] = a[0] * a[8] - a[2] * a[6];
-    t[5] = a[2] * a[3] - a[0] * a[5];
-    t[6] = a[3] * a[7] - a[4] * a[6];
-    t[7] = a[1] * a[6] - a[0] * a[7];
-    t[8] = a[0] * a[4] - a[1] * a[3];
-    for (i = 0; i < 9; i++) o[i] = t[i];
-}
-
-/* trace(a b) */
-static double m3_trace_mul(const double *a, const double *b)
-{
-    double t = 0.0;
-    int r, k;
-    for (r = 0; r < 3; r++)
-        for (k = 0; k < 3; k++) t += a[3 * r + k] * b[3 * k + r];
-    return t;
-}
-
-static void cross3(const double *a, const double *b, double *o)
-{
-    double t0 = a[1] * b[2] - a[2] * b[1];
-    double t1 = a[2] * b[0] - a[0] * b[2];
-    double t2 = a[0] * b[1] - a[1] * b[0];
-    o[0] = t0; o[1] = t1; o[2] = t2;
-}
-
-static void cross_matrix(const double *v, double *o)
-{
-    o[0] = 0.0;   o[1] = -v[2]; o[2] = v[1];
-    o[3] = v[2];  o[4] = 0.0;   o[5] = -v[0];
-    o[6] = -v[1]; o[7] = v[0];  o[8] = 0.0;
-}
-
-static double norm_n(const double *v, int n)
-{
-    double mx = 0.0, s = 0.0;
-    int i;
-    for (i = 0; i < n; i++) if (fabs(v[i]) > mx) mx = fabs(v[i]);
-    if (mx == 0.0) return 0.0;
-    for (i = 0; i < n; i++) { double t = v[i] / mx; s += t * t; }
-    return mx * sqrt(s);
-}
-
-static int all_finite(const double *v, int n)
-{
-    int i;
-    for (i = 0; i < n; i++) if (!isfinite(v[i])) return 0;
-    return 1;
-}
 
 static int match_finite(const epr_match *m)
 {
@@ -110,7 +27,7 @@ static int match_finite(const epr_match *m)
  * makes results comparable across runs and platforms). 0 if F is zero. */
 static int unit_sign(double *F)
 {
-    double nn = norm_n(F, 9), big = 0.0;
+    double nn = epr_k_norm_n(F, 9), big = 0.0;
     int i, ib = 0;
     if (!(nn > 0.0) || !isfinite(nn)) return 0;
     for (i = 0; i < 9; i++) {
@@ -150,7 +67,7 @@ static epr_status rank2(double *f)
 
 static void rodrigues(const double *w, double *R)
 {
-    double th = norm_n(w, 3), k[3], c, s, C;
+    double th = epr_k_norm_n(w, 3), k[3], c, s, C;
     if (th < 1e-300) {
         R[0] = 1; R[1] = -w[2]; R[2] = w[1];
         R[3] = w[2]; R[4] = 1; R[5] = -w[0];
@@ -198,9 +115,9 @@ static void denormalise(const norm_pair *N, const double *Fn, double *F)
     double T0[9], T1[9], T1t[9];
     xform_mat(&N->t0, T0);
     xform_mat(&N->t1, T1);
-    m3_transpose(T1, T1t);
-    m3_mul(T1t, Fn, F);
-    m3_mul(F, T0, F);
+    epr_k_m3_transpose(T1, T1t);
+    epr_k_m3_mul(T1t, Fn, F);
+    epr_k_m3_mul(F, T0, F);
 }
 
 /* Fn = T1^-T F T0^-1 */
@@ -209,32 +126,16 @@ static void normalise_F(const norm_pair *N, const double *F, double *Fn)
     double A0[9], A1[9], A1t[9];
     xform_inv_mat(&N->t0, A0);
     xform_inv_mat(&N->t1, A1);
-    m3_transpose(A1, A1t);
-    m3_mul(A1t, F, Fn);
-    m3_mul(Fn, A0, Fn);
+    epr_k_m3_transpose(A1, A1t);
+    epr_k_m3_mul(A1t, F, Fn);
+    epr_k_m3_mul(Fn, A0, Fn);
 }
 
-/* The terms of the Sampson distance of the normalised match p =
- * (x0, y0, x1, y1) under a 3x3 F (or its derivative: they are linear in F):
- * a = F x0 (the epipolar line in image 1), b0, b1 = the first two of
- * F^T x1, e = x1^T F x0. */
-typedef struct epi_terms { double a0, a1, a2, b0, b1, e; } epi_terms;
-
-static inline epi_terms epi_terms_of(const double *F, const double *p)
+/* The Sampson terms (kernel/sampson.h) of the normalised match p =
+ * (x0, y0, x1, y1) under a 3x3 F (or its derivative: they are linear in F). */
+static inline epr_k_epi epi_terms_of(const double *F, const double *p)
 {
-    /* By value from locals: stores through a pointer could alias F and p
-     * and force reloads in the hot scoring loop. */
-    epi_terms t;
-    double a0 = F[0] * p[0] + F[1] * p[1] + F[2];
-    double a1 = F[3] * p[0] + F[4] * p[1] + F[5];
-    double a2 = F[6] * p[0] + F[7] * p[1] + F[8];
-    t.b0 = F[0] * p[2] + F[3] * p[3] + F[6];
-    t.b1 = F[1] * p[2] + F[4] * p[3] + F[7];
-    t.a0 = a0;
-    t.a1 = a1;
-    t.a2 = a2;
-    t.e = p[2] * a0 + p[3] * a1 + a2;
-    return t;
+    return epr_k_epi_terms(F, p[0], p[1], p[2], p[3]);
 }
 
 /* Squared Sampson distance in pixels of the normalised match p under Fn.
@@ -243,12 +144,8 @@ static inline epi_terms epi_terms_of(const double *F, const double *p)
  * the (Fn x0n) terms, w0 = s0^2 the (Fn^T x1n) terms). */
 static double sampson2(const double *F, const double *p, double w0, double w1)
 {
-    epi_terms t;
-    double den;
-    t = epi_terms_of(F, p);
-    den = w1 * (t.a0 * t.a0 + t.a1 * t.a1) + w0 * (t.b0 * t.b0 + t.b1 * t.b1);
-    if (den > 0.0) return t.e * t.e / den;
-    return t.e == 0.0 ? 0.0 : HUGE_VAL;
+    epr_k_epi t = epi_terms_of(F, p);
+    return epr_k_sampson2(t.e, epr_k_epi_den_w(&t, w0, w1));
 }
 
 /* Selection of a point set without storing it: mask, and/or "Sampson
@@ -273,10 +170,8 @@ static inline int sel_take(const sel *S, const norm_pair *N, const epr_match *m,
     to_norm(N, &m[i], p);
     *w = 1.0;
     if (S->Fref) {
-        epi_terms t;
-        double den;
-        t = epi_terms_of(S->Fref, p);
-        den = w1 * (t.a0 * t.a0 + t.a1 * t.a1) + w0 * (t.b0 * t.b0 + t.b1 * t.b1);
+        epr_k_epi t = epi_terms_of(S->Fref, p);
+        double den = epr_k_epi_den_w(&t, w0, w1);
         if (!(den > 0.0) || !(t.e * t.e < S->thr2 * den)) return 0;
         /* Weight in normalised units so rows stay O(1). */
         if (S->weighted) *w = (w0 + w1) / den;
@@ -438,7 +333,7 @@ epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigne
     st = fit_linear(m, n, &N, &S, solver, fn, &cnt);
     if (EPR_FAILED(st)) return st;
     denormalise(&N, fn, f);
-    if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     return EPR_OK;
 }
@@ -543,13 +438,13 @@ static int null2_7x9(const double p[7][4], double *F1, double *F2)
             x[i][col[k]] = -t / A[9 * k + col[k]];
         }
     }
-    d = norm_n(x[0], 9);
+    d = epr_k_norm_n(x[0], 9);
     if (!(d > 0.0) || !isfinite(d)) return 0;
     for (j = 0; j < 9; j++) F1[j] = x[0][j] / d;
     d = 0.0;
     for (j = 0; j < 9; j++) d += F1[j] * x[1][j];
     for (j = 0; j < 9; j++) F2[j] = x[1][j] - d * F1[j];
-    d = norm_n(F2, 9);
+    d = epr_k_norm_n(F2, 9);
     if (!(d > 0.0) || !isfinite(d)) return 0;
     for (j = 0; j < 9; j++) F2[j] /= d;
     return 1;
@@ -567,7 +462,7 @@ static int solve7(const double p[7][4], double Fs[3][9])
     for (k = 0; k < 12; k++) {
         double phi = PI_D * (double)k / 12.0, cs = cos(phi), sn = sin(phi), d;
         for (j = 0; j < 9; j++) G2[j] = -sn * F1[j] + cs * F2[j];
-        d = fabs(m3_det(G2));
+        d = fabs(epr_k_m3_det(G2));
         if (d > best) { best = d; bphi = phi; }
     }
     if (!(best > 1e-12)) return -1;   /* det vanishes on the whole pencil */
@@ -579,10 +474,10 @@ static int solve7(const double p[7][4], double Fs[3][9])
         }
     }
     /* det(A + tB) = det A + t tr(adj(A) B) + t^2 tr(adj(B) A) + t^3 det B */
-    c[0] = m3_det(G1);
-    m3_adj(G1, adj); c[1] = m3_trace_mul(adj, G2);
-    m3_adj(G2, adj); c[2] = m3_trace_mul(adj, G1);
-    c[3] = m3_det(G2);
+    c[0] = epr_k_m3_det(G1);
+    epr_k_m3_adj(G1, adj); c[1] = epr_k_m3_trace_mul(adj, G2);
+    epr_k_m3_adj(G2, adj); c[2] = epr_k_m3_trace_mul(adj, G1);
+    c[3] = epr_k_m3_det(G2);
     nr = cubic_roots(c, roots);
     for (i = 0; i < nr; i++) {
         double *F = Fs[cnt];
@@ -614,7 +509,7 @@ epr_status epr_fundamental_7point(const epr_match m[7], epr_mat3 F[3], int *coun
         double f[9];
         int k;
         denormalise(&N, Fs[i], f);
-        if (!unit_sign(f) || !all_finite(f, 9)) continue;
+        if (!unit_sign(f) || !epr_k_all_finite(f, 9)) continue;
         for (k = 0; k < 9; k++) F[j].m[k] = f[k];
         j++;
     }
@@ -625,17 +520,11 @@ epr_status epr_fundamental_7point(const epr_match m[7], epr_mat3 F[3], int *coun
 /* ------------------------------------------------------------------ */
 /* Sampson distance                                                      */
 
+/* Squared Sampson distance in pixels of a pixel match. */
 static double sampson2_pix(const double *F, const epr_match *m)
 {
-    double a0 = F[0] * m->x0 + F[1] * m->y0 + F[2];
-    double a1 = F[3] * m->x0 + F[4] * m->y0 + F[5];
-    double a2 = F[6] * m->x0 + F[7] * m->y0 + F[8];
-    double b0 = F[0] * m->x1 + F[3] * m->y1 + F[6];
-    double b1 = F[1] * m->x1 + F[4] * m->y1 + F[7];
-    double e = m->x1 * a0 + m->y1 * a1 + a2;
-    double den = a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1;
-    if (den > 0.0) return e * e / den;
-    return e == 0.0 ? 0.0 : HUGE_VAL;
+    epr_k_epi t = epr_k_epi_terms(F, m->x0, m->y0, m->x1, m->y1);
+    return epr_k_sampson2(t.e, epr_k_epi_den(&t));
 }
 
 /* num / den * 2^k for num >= 0, den > 0 without intermediate over/underflow:
@@ -660,16 +549,16 @@ static double ratio_ldexp(double num, double den, int k)
 static int sampson_pix(const double *F, const epr_match *m, double *d)
 {
     static const double k_fast = 18446744073709551616.0;   /* 2^64 */
-    double u0[3], u1[3], a0, a1, a2, b0, b1, e, ka, kb, h, r;
+    double u0[3], u1[3], e, ka, kb, h, r;
+    epr_k_epi t;
     int p0, p1, pm, pn;
     if (fabs(m->x0) <= k_fast && fabs(m->y0) <= k_fast &&
         fabs(m->x1) <= k_fast && fabs(m->y1) <= k_fast) {
-        double a0f = F[0] * m->x0 + F[1] * m->y0 + F[2];
-        double a1f = F[3] * m->x0 + F[4] * m->y0 + F[5];
-        double b0f = F[0] * m->x1 + F[3] * m->y1 + F[6];
-        double b1f = F[1] * m->x1 + F[4] * m->y1 + F[7];
-        if (a0f * a0f + a1f * a1f + b0f * b0f + b1f * b1f >= DBL_MIN) {
-            *d = sqrt(sampson2_pix(F, m));
+        double den;
+        t = epr_k_epi_terms(F, m->x0, m->y0, m->x1, m->y1);
+        den = epr_k_epi_den(&t);
+        if (den >= DBL_MIN) {
+            *d = sqrt(epr_k_sampson2(t.e, den));
             return 0;
         }
     }
@@ -677,16 +566,12 @@ static int sampson_pix(const double *F, const epr_match *m, double *d)
     (void)frexp(fmax(fmax(fabs(m->x1), fabs(m->y1)), 1.0), &p1);
     u0[0] = ldexp(m->x0, -p0); u0[1] = ldexp(m->y0, -p0); u0[2] = ldexp(1.0, -p0);
     u1[0] = ldexp(m->x1, -p1); u1[1] = ldexp(m->y1, -p1); u1[2] = ldexp(1.0, -p1);
-    a0 = F[0] * u0[0] + F[1] * u0[1] + F[2] * u0[2];
-    a1 = F[3] * u0[0] + F[4] * u0[1] + F[5] * u0[2];
-    a2 = F[6] * u0[0] + F[7] * u0[1] + F[8] * u0[2];
-    b0 = F[0] * u1[0] + F[3] * u1[1] + F[6] * u1[2];
-    b1 = F[1] * u1[0] + F[4] * u1[1] + F[7] * u1[2];
-    e = fabs(u1[0] * a0 + u1[1] * a1 + u1[2] * a2);
-    ka = hypot(a0, a1);
-    kb = hypot(b0, b1);
+    t = epr_k_epi_terms_h(F, u0[0], u0[1], u0[2], u1[0], u1[1], u1[2]);
+    e = fabs(t.e);
+    ka = hypot(t.a0, t.a1);
+    kb = hypot(t.b0, t.b1);
     if (ka == 0.0 && kb == 0.0) {
-        *d = e == 0.0 ? 0.0 : HUGE_VAL;
+        *d = e == 0.0 ? 0.0 : HUGE_VAL;   /* the kernel's convention */
         return 0;
     }
     if (e == 0.0) r = 0.0;
@@ -709,7 +594,7 @@ epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d
     double f[9], r;
     int i;
     if (!F || !m || !d) return EPR_ERR_NULL;
-    if (!all_finite(F->m, 9) || !match_finite(m)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(F->m, 9) || !match_finite(m)) return EPR_ERR_NOT_FINITE;
     /* Scale-free: divide by the norm so tiny/huge F neither under- nor overflow. */
     for (i = 0; i < 9; i++) f[i] = F->m[i];
     if (!unit_sign(f)) return EPR_ERR_RANK;
@@ -725,7 +610,7 @@ epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
     size_t i, k = 0;
     int inf = 0;
     if (!F || !m || !rms) return EPR_ERR_NULL;
-    if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < 9; i++) f[i] = F->m[i];
     if (!unit_sign(f)) return EPR_ERR_RANK;
     /* sum d_i^2 = scale^2 ssq (the dnrm2 recurrence): squares of distances
@@ -773,51 +658,14 @@ static double lm_cost(const epr_match *m, size_t n, const norm_pair *N, const se
     return acc;
 }
 
-/* In-place Cholesky factor (lower triangle) of the 7x7 SPD matrix a. */
-static int chol7(double *a)
-{
-    int i, j, k;
-    for (j = 0; j < 7; j++) {
-        double d = a[7 * j + j];
-        for (k = 0; k < j; k++) d -= a[7 * j + k] * a[7 * j + k];
-        if (!(d > 0.0)) return 0;
-        d = sqrt(d);
-        a[7 * j + j] = d;
-        for (i = j + 1; i < 7; i++) {
-            double t = a[7 * i + j];
-            for (k = 0; k < j; k++) t -= a[7 * i + k] * a[7 * j + k];
-            a[7 * i + j] = t / d;
-        }
-    }
-    return 1;
-}
-
-/* Cholesky solve of the 7x7 SPD system a x = b (a destroyed). */
-static int chol_solve7(double *a, double *b, double *x)
-{
-    int i, k;
-    if (!chol7(a)) return 0;
-    for (i = 0; i < 7; i++) {
-        double t = b[i];
-        for (k = 0; k < i; k++) t -= a[7 * i + k] * x[k];
-        x[i] = t / a[7 * i + i];
-    }
-    for (i = 6; i >= 0; i--) {
-        double t = x[i];
-        for (k = i + 1; k < 7; k++) t -= a[7 * k + i] * x[k];
-        x[i] = t / a[7 * i + i];
-    }
-    return 1;
-}
-
 /* F = U diag(1, s, 0) V^T from a rank-2 Fn, U and V made rotations (their
  * third columns only meet the zero singular value, so flipping is free). */
 static int lm_model_from(const double *Fn, lm_model *M)
 {
     double sv[3];
     if (EPR_FAILED(svd3(Fn, M->U, sv, M->V)) || !(sv[0] > 0.0)) return 0;
-    if (m3_det(M->U) < 0.0) { M->U[2] = -M->U[2]; M->U[5] = -M->U[5]; M->U[8] = -M->U[8]; }
-    if (m3_det(M->V) < 0.0) { M->V[2] = -M->V[2]; M->V[5] = -M->V[5]; M->V[8] = -M->V[8]; }
+    if (epr_k_m3_det(M->U) < 0.0) { M->U[2] = -M->U[2]; M->U[5] = -M->U[5]; M->U[8] = -M->U[8]; }
+    if (epr_k_m3_det(M->V) < 0.0) { M->V[2] = -M->V[2]; M->V[5] = -M->V[5]; M->V[8] = -M->V[8]; }
     M->s = sv[1] / sv[0];
     return 1;
 }
@@ -831,10 +679,10 @@ static void lm_basis(const lm_model *M, double dF[7][9])
         double E[9], e[3] = {0, 0, 0}, D[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0}, Vt[9], t[9];
         D[4] = M->s;
         e[k] = 1.0;
-        cross_matrix(e, E);
-        m3_transpose(M->V, Vt);
-        m3_mul(M->U, E, t); m3_mul(t, D, t); m3_mul(t, Vt, dF[k]);
-        m3_mul(M->U, D, t); m3_mul(t, E, t); m3_mul(t, Vt, dF[3 + k]);
+        epr_k_m3_cross_matrix(e, E);
+        epr_k_m3_transpose(M->V, Vt);
+        epr_k_m3_mul(M->U, E, t); epr_k_m3_mul(t, D, t); epr_k_m3_mul(t, Vt, dF[k]);
+        epr_k_m3_mul(M->U, D, t); epr_k_m3_mul(t, E, t); epr_k_m3_mul(t, Vt, dF[3 + k]);
         for (j = 0; j < 9; j++) dF[3 + k][j] = -dF[3 + k][j];
     }
     for (j = 0; j < 9; j++) {
@@ -848,19 +696,15 @@ static void lm_basis(const lm_model *M, double dF[7][9])
 static int lm_point(const double *F, const double dF[7][9], const double *p, double w0, double w1,
                     double *res, double *J)
 {
-    epi_terms t, d;
+    epr_k_epi t, d;
     double den, sd, r;
     int k;
     t = epi_terms_of(F, p);
-    den = w1 * (t.a0 * t.a0 + t.a1 * t.a1) + w0 * (t.b0 * t.b0 + t.b1 * t.b1);
-    if (!(den > 0.0)) return 0;
-    sd = sqrt(den);
-    r = t.e / sd;
+    den = epr_k_epi_den_w(&t, w0, w1);
+    if (!epr_k_sampson_signed(t.e, den, &r, &sd)) return 0;
     for (k = 0; k < 7; k++) {
-        double dden;
         d = epi_terms_of(dF[k], p);
-        dden = 2.0 * (w1 * (t.a0 * d.a0 + t.a1 * d.a1) + w0 * (t.b0 * d.b0 + t.b1 * d.b1));
-        J[k] = d.e / sd - 0.5 * r * dden / den;
+        J[k] = epr_k_sampson_signed_deriv(&t, &d, w0, w1, den, sd, r);
     }
     *res = r;
     return 1;
@@ -883,14 +727,10 @@ typedef struct lev {
 static int lev_take(const lev *L, const double *p, double w0, double w1, double thr2)
 {
     double r, J[7], y[7], h = 0.0;
-    int i, k;
+    int i;
     if (!lm_point(L->F, (const double (*)[9])L->dF, p, w0, w1, &r, J)) return 0;
-    for (i = 0; i < 7; i++) {
-        double t = J[i];
-        for (k = 0; k < i; k++) t -= L->L[7 * i + k] * y[k];
-        y[i] = t / L->L[8 * i];
-        h += y[i] * y[i];
-    }
+    epr_k_chol_forward(L->L, 7, J, y);   /* h = |L^-1 J|^2 */
+    for (i = 0; i < 7; i++) h += y[i] * y[i];
     return h < 1.0 && r * r < thr2 * (1.0 - h) * (1.0 - h);
 }
 
@@ -917,9 +757,9 @@ static int lev_build(const epr_match *m, size_t n, const norm_pair *N, const sel
     if (cnt < 8) return 0;
     for (j = 0; j < 7; j++)
         for (k = j + 1; k < 7; k++) A[7 * j + k] = A[7 * k + j];
-    if (!chol7(A)) return 0;
+    if (!epr_k_chol_factor(A, 7)) return 0;
     for (j = 0; j < 49; j++) L->L[j] = A[j];
-    return all_finite(L->L, 49);
+    return epr_k_all_finite(L->L, 49);
 }
 
 /* Refine Fn (frame N) on the selection S (S->Fref, if any, must not alias
@@ -960,9 +800,9 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
                 A[8 * j] += lambda * (JtJ[8 * j] + 1e-12);
                 b[j] = -Jtr[j];
             }
-            if (chol_solve7(A, b, x) && all_finite(x, 7)) {
-                rodrigues(&x[0], R); m3_mul(M.U, R, T.U);
-                rodrigues(&x[3], R); m3_mul(M.V, R, T.V);
+            if (epr_k_chol_solve(A, 7, b, x) && epr_k_all_finite(x, 7)) {
+                rodrigues(&x[0], R); epr_k_m3_mul(M.U, R, T.U);
+                rodrigues(&x[3], R); epr_k_m3_mul(M.V, R, T.V);
                 T.s = M.s + x[6];
                 lm_compose(&T, Ft);
                 c2 = lm_cost(m, n, N, S, Ft);
@@ -1001,7 +841,7 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     if (max_iterations < 0) return EPR_ERR_ARG;
     if (max_iterations == 0) max_iterations = 50;
     if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     st = check_matches(m, n);
     if (EPR_FAILED(st)) return st;
     st = hartley(m, n, mask, &N, &cnt);
@@ -1017,7 +857,7 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     S.mask = mask; S.Fref = NULL; S.thr2 = 0.0; S.weighted = 0; S.lev = NULL;
     steps = lm_run(m, n, &N, &S, fn, max_iterations, &capped);
     denormalise(&N, fn, f);
-    if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     if (iterations) *iterations = steps;
     return capped ? EPR_WARN_NOT_CONVERGED : EPR_OK;
@@ -1119,8 +959,8 @@ static int plane_basis(const double *F, double *e, double *A)
     double u[9], s[3], v[9], E[9];
     if (EPR_FAILED(svd3(F, u, s, v))) return 0;
     e[0] = u[2]; e[1] = u[5]; e[2] = u[8];
-    cross_matrix(e, E);
-    m3_mul(E, F, A);
+    epr_k_m3_cross_matrix(e, E);
+    epr_k_m3_mul(E, F, A);
     return 1;
 }
 
@@ -1138,19 +978,19 @@ static int h_from_triplet(const double *A, const double *e, const double *q0,
         x1[0] = q[i][2]; x1[1] = q[i][3]; x1[2] = 1.0;
         M[3 * i] = x0[0]; M[3 * i + 1] = x0[1]; M[3 * i + 2] = 1.0;
         for (j = 0; j < 3; j++) Ax[j] = A[3 * j] * x0[0] + A[3 * j + 1] * x0[1] + A[3 * j + 2];
-        cross3(x1, Ax, c1);
-        cross3(x1, e, c2);
+        epr_k_v3_cross(x1, Ax, c1);
+        epr_k_v3_cross(x1, e, c2);
         d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
         if (!(d > 1e-24)) return 0;
         b[i] = (c1[0] * c2[0] + c1[1] * c2[1] + c1[2] * c2[2]) / d;
     }
-    det = m3_det(M);
+    det = epr_k_m3_det(M);
     if (!(fabs(det) > 1e-12)) return 0;
-    m3_adj(M, Mi);
+    epr_k_m3_adj(M, Mi);
     for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++) H[3 * i + j] = A[3 * i + j] - e[i] * x[j];
-    return all_finite(H, 9);
+    return epr_k_all_finite(H, 9);
 }
 
 /* DEGENSAC test (Chum, Werner, Matas 2005): the homographies compatible with
@@ -1248,7 +1088,7 @@ static void refit_homography(const rctx *C, double *Hm, double thr2)
         if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return;
         if (!(s[7] > 1e-10 * s[0])) return;
         for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
-        if (!all_finite(r, 9)) return;
+        if (!epr_k_all_finite(r, 9)) return;
         for (j = 0; j < 9; j++) Hm[j] = r[j];
     }
 }
@@ -1285,14 +1125,14 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
             if (ok) {
                 double x0[3] = {pp[k][0], pp[k][1], 1.0}, x1[3] = {pp[k][2], pp[k][3], 1.0}, Hx[3];
                 for (j = 0; j < 3; j++) Hx[j] = H[3 * j] * x0[0] + H[3 * j + 1] * x0[1] + H[3 * j + 2];
-                cross3(x1, Hx, ll[k]);
+                epr_k_v3_cross(x1, Hx, ll[k]);
             }
         }
         if (!ok) return;
-        cross3(l1, l2, e);
-        if (!(norm_n(e, 3) > 0.0)) continue;
-        cross_matrix(e, E);
-        m3_mul(E, H, Fc);
+        epr_k_v3_cross(l1, l2, e);
+        if (!(epr_k_norm_n(e, 3) > 0.0)) continue;
+        epr_k_m3_cross_matrix(e, E);
+        epr_k_m3_mul(E, H, Fc);
         if (!unit_sign(Fc)) continue;
         c = msac(C, Fc, *cost, &ni);
         if (c < *cost) {
@@ -1496,7 +1336,7 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
         }
     }
     denormalise(&C.N, best, f);
-    if (!unit_sign(f) || !all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
     /* Inliers of the returned F, measured in pixels (no frame involved). */
     cnt = 0;
     for (i = 0; i < n; i++) {
@@ -1539,7 +1379,7 @@ epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e
     int i;
     epr_status st;
     if (!F || !e0 || !e1) return EPR_ERR_NULL;
-    if (!all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < 9; i++) f[i] = F->m[i];
     if (!unit_sign(f)) return EPR_ERR_RANK;
     st = svd3(f, u, s, v);
@@ -1547,7 +1387,7 @@ epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e
     if (!(s[1] > 1e-10 * s[0])) return EPR_ERR_RANK;
     for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
     {
-        double na = norm_n(a, 3), nb = norm_n(b, 3);
+        double na = epr_k_norm_n(a, 3), nb = epr_k_norm_n(b, 3);
         for (i = 0; i < 3; i++) { a[i] /= na; b[i] /= nb; }
     }
     epipole_sign(a, e0_at_inf);

@@ -21,22 +21,31 @@
 
 typedef struct epr_k_epi { double a0, a1, a2, b0, b1, e; } epr_k_epi;
 
-/* The terms of (x0, y0) <-> (x1, y1) under F. By value from locals: stores
- * through a pointer could alias F and force reloads in hot loops. */
-static inline epr_k_epi epr_k_epi_terms(const double *F, double x0, double y0,
-                                        double x1, double y1)
+/* The terms of the homogeneous match (x0, y0, z0) <-> (x1, y1, z1) under F.
+ * By value from locals: stores through a pointer could alias F and force
+ * reloads in hot loops. */
+static inline epr_k_epi epr_k_epi_terms_h(const double *F, double x0, double y0, double z0,
+                                          double x1, double y1, double z1)
 {
     epr_k_epi t;
-    double a0 = F[0] * x0 + F[1] * y0 + F[2];
-    double a1 = F[3] * x0 + F[4] * y0 + F[5];
-    double a2 = F[6] * x0 + F[7] * y0 + F[8];
-    t.b0 = F[0] * x1 + F[3] * y1 + F[6];
-    t.b1 = F[1] * x1 + F[4] * y1 + F[7];
+    double a0 = F[0] * x0 + F[1] * y0 + F[2] * z0;
+    double a1 = F[3] * x0 + F[4] * y0 + F[5] * z0;
+    double a2 = F[6] * x0 + F[7] * y0 + F[8] * z0;
+    t.b0 = F[0] * x1 + F[3] * y1 + F[6] * z1;
+    t.b1 = F[1] * x1 + F[4] * y1 + F[7] * z1;
     t.a0 = a0;
     t.a1 = a1;
     t.a2 = a2;
-    t.e = x1 * a0 + y1 * a1 + a2;
+    t.e = x1 * a0 + y1 * a1 + z1 * a2;
     return t;
+}
+
+/* The terms of the match (x0, y0) <-> (x1, y1) under F (z = 1: the
+ * products by 1 are exact, so these are bit for bit the affine sums). */
+static inline epr_k_epi epr_k_epi_terms(const double *F, double x0, double y0,
+                                        double x1, double y1)
+{
+    return epr_k_epi_terms_h(F, x0, y0, 1.0, x1, y1, 1.0);
 }
 
 /* The denominator in the coordinates of the terms. */
