@@ -13,6 +13,7 @@
 #include "epirect/svd.h"
 #include "kernel/chol.h"
 #include "kernel/mat3.h"
+#include "kernel/rotation.h"
 #include "kernel/sampson.h"
 
 #define SQRT2 1.4142135623730951
@@ -63,22 +64,6 @@ static epr_status rank2(double *f)
         for (c = 0; c < 3; c++)
             f[3 * r + c] = u[3 * r] * s[0] * v[3 * c] + u[3 * r + 1] * s[1] * v[3 * c + 1];
     return EPR_OK;
-}
-
-static void rodrigues(const double *w, double *R)
-{
-    double th = epr_k_norm_n(w, 3), k[3], c, s, C;
-    if (th < 1e-300) {
-        R[0] = 1; R[1] = -w[2]; R[2] = w[1];
-        R[3] = w[2]; R[4] = 1; R[5] = -w[0];
-        R[6] = -w[1]; R[7] = w[0]; R[8] = 1;
-        return;
-    }
-    k[0] = w[0] / th; k[1] = w[1] / th; k[2] = w[2] / th;
-    c = cos(th); s = sin(th); C = 1.0 - c;
-    R[0] = c + k[0] * k[0] * C;        R[1] = k[0] * k[1] * C - k[2] * s; R[2] = k[0] * k[2] * C + k[1] * s;
-    R[3] = k[1] * k[0] * C + k[2] * s; R[4] = c + k[1] * k[1] * C;        R[5] = k[1] * k[2] * C - k[0] * s;
-    R[6] = k[2] * k[0] * C - k[1] * s; R[7] = k[2] * k[1] * C + k[0] * s; R[8] = c + k[2] * k[2] * C;
 }
 
 /* ------------------------------------------------------------------ */
@@ -801,8 +786,8 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
                 b[j] = -Jtr[j];
             }
             if (epr_k_chol_solve(A, 7, b, x) && epr_k_all_finite(x, 7)) {
-                rodrigues(&x[0], R); epr_k_m3_mul(M.U, R, T.U);
-                rodrigues(&x[3], R); epr_k_m3_mul(M.V, R, T.V);
+                epr_k_rot_exp_cos(&x[0], R); epr_k_m3_mul(M.U, R, T.U);
+                epr_k_rot_exp_cos(&x[3], R); epr_k_m3_mul(M.V, R, T.V);
                 T.s = M.s + x[6];
                 lm_compose(&T, Ft);
                 c2 = lm_cost(m, n, N, S, Ft);
