@@ -878,6 +878,22 @@ epr_status epr_ransac_params_default(epr_ransac_params *p)
     return EPR_OK;
 }
 
+/* Robust-estimation tuning. */
+/* Plane transfer tolerance (3 t)^2, in units of the squared threshold t^2. */
+static const double k_plane_tol2 = 9.0;
+static const int k_plane_rounds = 3;        /* plane recoveries per best sample */
+static const int k_lo_sample_iters = 4;     /* local optimisation of a sample model */
+static const int k_lo_final_iters = 6;      /* ... of the final model */
+static const int k_support_trials = 20;     /* inlier triplets tried for a dominant plane */
+static const int k_support_draws = 300;     /* draws to find one triplet's 3 inliers */
+static const int k_parallax_trials = 200;   /* 2-point parallax samples (adaptive below) */
+static const int k_parallax_draws = 100;    /* draws to find one off-plane point */
+static const double k_final_sigmas = 3.0;   /* final threshold in noise sigmas */
+static const int k_lm_passes = 3;           /* final LM re-runs on the new inlier set */
+static const int k_lm_final_iters = 30;     /* LM step cap in RANSAC */
+static const int k_loo_passes = 2;          /* leave-one-out prunes */
+static const int k_loo_max_drop = 20;       /* a prune may drop 1/20 of the inliers */
+
 typedef struct rctx {
     const epr_match *m;
     size_t n;
@@ -1013,9 +1029,9 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
     int trial, k, tries, j;
     *plane_count = 0;
     if (!plane_basis(F, e, A)) return 0;
-    for (trial = 0; trial < 20; trial++) {
+    for (trial = 0; trial < k_support_trials; trial++) {
         size_t cnt = 0;
-        for (k = 0, tries = 0; tries < 300 && k < 3; tries++) {
+        for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
             size_t idx = prng_index(&C->rng, C->n);
             to_norm(&C->N, &C->m[idx], pts[k]);
             if (sampson2(F, pts[k], C->w0, C->w1) < C->t2) k++;
@@ -1087,7 +1103,7 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
      * HUGE_VAL if none). */
     double p[4], q[4], l1[3], l2[3], e[3], E[9], Fc[9], c;
     size_t i, on_plane = 0, ni;
-    int trial, needed = 200, j;
+    int trial, needed = k_parallax_trials, j;
     *cost = HUGE_VAL; *inl = 0;
     for (i = 0; i < C->n; i++) {
         to_norm(&C->N, &C->m[i], p);
@@ -1102,7 +1118,7 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
         for (k = 0; k < 2 && ok; k++) {
             int tries;
             ok = 0;
-            for (tries = 0; tries < 100; tries++) {
+            for (tries = 0; tries < k_parallax_draws; tries++) {
                 size_t idx = prng_index(&C->rng, C->n);
                 to_norm(&C->N, &C->m[idx], pp[k]);
                 if (transfer2(C, H, pp[k]) >= thr2) { ok = 1; break; }
@@ -1179,160 +1195,242 @@ static int adaptive_count(double conf, size_t inl, size_t n, int cap)
     return need < 1.0 ? 1 : (int)ceil(need);
 }
 
+/* Best model of the sample loop. */
+typedef struct search {
+    double F[9];       /* best locally optimised model (normalised frame) */
+    double cost;       /* its MSAC cost */
+    double raw;        /* best MSAC cost of a raw 7-point model */
+    size_t inl;        /* its inliers */
+    int have;
+} search;
+
+/* Seven distinct random matches, normalised. */
+static void draw_sample(rctx *C, double pts[7][4])
+{
+    size_t idx[7];
+    int k;
+    for (k = 0; k < 7; k++) {
+        int dup;
+        do {
+            int q;
+            idx[k] = prng_index(&C->rng, C->n);
+            dup = 0;
+            for (q = 0; q < k; q++) if (idx[q] == idx[k]) dup = 1;
+        } while (dup);
+        to_norm(&C->N, &C->m[idx[k]], pts[k]);
+    }
+}
+
+/* A plane-degenerate F explains the plane better than any noisy 7-point F
+ * explains the scene: recover the true F from the plane's homography and
+ * the parallax of off-plane points, let it compete after its own LO, and
+ * check the winner again (the recovered model can itself lean on another
+ * plane). raw is the sample's model before LO, F (cost *c, *inl inliers)
+ * after; F, *c and *inl are replaced by any better recovered model. */
+static void plane_recovery(rctx *C, const double *raw, const double pts[7][4], double *F,
+                           double *c, size_t *inl)
+{
+    double H[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, thr2 = k_plane_tol2 * C->t2;
+    int round, j, d1 = degenerate_sample(C, raw, pts, thr2, H);
+    for (round = 0; round < k_plane_rounds; round++) {
+        double H2[9], Fp[9], cp;
+        size_t c2 = 0, ip;
+        int d2;
+        for (j = 0; j < 9; j++) H2[j] = H[j];
+        d2 = degenerate_support(C, F, *inl, thr2, H2, &c2);
+        /* Take the better-supported of the two planes. */
+        if (d2 || (d1 && c2 > count_plane(C, H, thr2)))
+            for (j = 0; j < 9; j++) H[j] = H2[j];
+        if (!d1 && !d2) break;
+        d1 = 0;
+        refit_homography(C, H, thr2);
+        plane_parallax(C, H, thr2, Fp, &cp, &ip);
+        if (!(cp < HUGE_VAL)) break;
+        local_opt(C, Fp, &cp, &ip, k_lo_sample_iters);
+        if (!(cp < *c)) break;
+        *c = cp; *inl = ip;
+        for (j = 0; j < 9; j++) F[j] = Fp[j];
+    }
+}
+
+/* Score one 7-point model F of the sample pts; polish it (LO, plane
+ * recovery) when it is the best raw model so far. Returns 1 when it became
+ * the best model. */
+static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
+{
+    size_t inl;
+    double c = msac(C, F, B->raw, &inl), raw[9];
+    int j;
+    /* So-far-the-best among the raw sample models (not against the locally
+     * optimised best: a noisy all-inlier 7-point model rarely beats that,
+     * and would never be polished). */
+    if (!(c < B->raw)) return 0;
+    B->raw = c;
+    for (j = 0; j < 9; j++) raw[j] = F[j];
+    local_opt(C, F, &c, &inl, k_lo_sample_iters);
+    plane_recovery(C, raw, pts, F, &c, &inl);
+    if (!(c < B->cost)) return 0;
+    for (j = 0; j < 9; j++) B->F[j] = F[j];
+    B->cost = c; B->inl = inl; B->have = 1;
+    return 1;
+}
+
+/* The sample loop: 7-point samples until the adaptive count (capped at
+ * max_it) is reached. Returns the samples drawn. */
+static int sample_loop(rctx *C, int max_it, search *B)
+{
+    int it = 0, needed = max_it;
+    B->cost = HUGE_VAL; B->raw = HUGE_VAL; B->inl = 0; B->have = 0;
+    while (it < needed) {
+        double pts[7][4], Fs[3][9];
+        int k, nr;
+        it++;
+        draw_sample(C, pts);
+        nr = solve7((const double (*)[4])pts, Fs);
+        for (k = 0; k < nr; k++) {
+            if (!try_model(C, (const double (*)[4])pts, Fs[k], B)) continue;
+            needed = adaptive_count(C->conf, B->inl, C->n, max_it);
+            if (needed < it) needed = it;
+        }
+    }
+    return it;
+}
+
+/* The final threshold: the user's threshold t is often ~2 sigma; the last
+ * fits use k_final_sigmas sigma-hat instead, clamped to [t, k_final_sigmas t],
+ * so true inliers in the tails still inform F. */
+static double final_threshold(const rctx *C, const double *F, double t)
+{
+    double tf = k_final_sigmas * noise_sigma(C, F);
+    if (!(tf > t)) tf = t;
+    if (tf > k_final_sigmas * t) tf = k_final_sigmas * t;
+    return tf;
+}
+
+/* LM on the inlier set of the current F (fixed during the run), repeated on
+ * the refined F's set; kept only if MSAC agrees. */
+static void final_lm(const rctx *CF, double *best, double *cost, size_t *inl)
+{
+    int pass, j;
+    for (pass = 0; pass < k_lm_passes; pass++) {
+        double ref[9], cand[9], c;
+        size_t ni;
+        int capped;
+        sel S;
+        for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
+        S.mask = NULL; S.Fref = ref; S.thr2 = CF->t2; S.weighted = 0; S.lev = NULL;
+        lm_run(CF->m, CF->n, &CF->N, &S, cand, k_lm_final_iters, &capped);
+        c = msac(CF, cand, HUGE_VAL, &ni);
+        if (!(c < *cost)) break;
+        for (j = 0; j < 9; j++) best[j] = cand[j];
+        *cost = c; *inl = ni;
+    }
+}
+
+/* Drop the matches that only pass because they pulled the fit towards
+ * themselves (leave-one-out residual above the threshold), refit without
+ * them. MSAC cannot judge this step (it counts such matches as inliers): it
+ * is kept when it removes at most 1/k_loo_max_drop of the matches. */
+static void prune_leverage(const rctx *CF, double *best)
+{
+    int pass, j;
+    size_t i;
+    for (pass = 0; pass < k_loo_passes; pass++) {
+        double ref[9], cand[9], p4[4], w;
+        size_t base = 0, kept = 0;
+        int capped;
+        sel S;
+        lev L;
+        for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
+        S.mask = NULL; S.Fref = ref; S.thr2 = CF->t2; S.weighted = 0; S.lev = NULL;
+        if (!lev_build(CF->m, CF->n, &CF->N, &S, ref, &L)) break;
+        for (i = 0; i < CF->n; i++) base += (size_t)sel_take(&S, &CF->N, CF->m, i, p4, &w);
+        S.lev = &L;
+        for (i = 0; i < CF->n; i++) kept += (size_t)sel_take(&S, &CF->N, CF->m, i, p4, &w);
+        if (kept == base || kept < 8 || (size_t)k_loo_max_drop * (base - kept) > base) break;
+        lm_run(CF->m, CF->n, &CF->N, &S, cand, k_lm_final_iters, &capped);
+        for (j = 0; j < 9; j++) best[j] = cand[j];
+    }
+}
+
+/* Final re-fit on all inliers of B at the final threshold (MSAC cost at
+ * that threshold is the criterion from here on), then the optional LM. */
+static void final_fit(const rctx *C, const epr_ransac_params *P, search *B)
+{
+    rctx CF = *C;
+    double tf = final_threshold(C, B->F, P->threshold);
+    CF.t2 = tf * tf;
+    B->cost = msac(&CF, B->F, HUGE_VAL, &B->inl);
+    local_opt(&CF, B->F, &B->cost, &B->inl, k_lo_final_iters);
+    if (!P->refine) return;
+    final_lm(&CF, B->F, &B->cost, &B->inl);
+    prune_leverage(&CF, B->F);
+}
+
+/* Validated parameters (NULL: the defaults) and the context of a run. */
+static epr_status ransac_setup(const epr_match *m, size_t n, const epr_ransac_params *p,
+                               epr_ransac_params *P, rctx *C)
+{
+    size_t cnt;
+    epr_status st;
+    if (p) *P = *p; else epr_ransac_params_default(P);
+    if (!isfinite(P->threshold) || !(P->threshold > 0.0) || !isfinite(P->confidence) ||
+        !(P->confidence > 0.0 && P->confidence < 1.0) || P->max_iterations < 1)
+        return EPR_ERR_ARG;
+    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
+    st = check_matches(m, n);
+    if (EPR_FAILED(st)) return st;
+    st = hartley(m, n, NULL, &C->N, &cnt);
+    if (EPR_FAILED(st)) return st;
+    C->m = m; C->n = n;
+    C->w0 = C->N.t0.s * C->N.t0.s; C->w1 = C->N.t1.s * C->N.t1.s;
+    C->t2 = P->threshold * P->threshold;
+    C->conf = P->confidence;
+    C->rng.s = (uint64_t)P->seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
+    return EPR_OK;
+}
+
+/* Pixel F from the normalised Fn; its inliers, measured in pixels (no frame
+ * involved), into mask (may be NULL) and *count. */
+static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *mask,
+                                double *f, size_t *count)
+{
+    size_t i, cnt = 0;
+    denormalise(&C->N, Fn, f);
+    if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < C->n; i++) {
+        int in = sampson2_pix(f, &C->m[i]) < C->t2;
+        if (mask) mask[i] = (unsigned char)in;
+        cnt += (size_t)in;
+    }
+    if (cnt < 8) {
+        if (mask) for (i = 0; i < C->n; i++) mask[i] = 0;
+        return EPR_ERR_TOO_FEW_INLIERS;
+    }
+    *count = cnt;
+    return EPR_OK;
+}
+
 epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac_params *p,
                                   unsigned char *inlier_mask, epr_fundamental_result *out)
 {
     epr_ransac_params P;
     rctx C;
-    double best[9], best_cost = HUGE_VAL, best_raw = HUGE_VAL, f[9];
-    size_t best_inl = 0, cnt, i;
-    int it = 0, needed, have = 0, j;
+    search B;
+    double f[9];
+    size_t cnt, i;
+    int it, j;
     epr_status st;
     if (!m || !out) return EPR_ERR_NULL;
     /* Zero until the end: a failed call leaves no stale inlier set behind. */
     if (inlier_mask) for (i = 0; i < n; i++) inlier_mask[i] = 0;
-    if (p) P = *p; else epr_ransac_params_default(&P);
-    if (!isfinite(P.threshold) || !(P.threshold > 0.0) || !isfinite(P.confidence) ||
-        !(P.confidence > 0.0 && P.confidence < 1.0) || P.max_iterations < 1)
-        return EPR_ERR_ARG;
-    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    st = check_matches(m, n);
+    st = ransac_setup(m, n, p, &P, &C);
     if (EPR_FAILED(st)) return st;
-    st = hartley(m, n, NULL, &C.N, &cnt);
+    it = sample_loop(&C, P.max_iterations, &B);
+    if (!B.have || B.inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
+    final_fit(&C, &P, &B);
+    st = ransac_output(&C, B.F, inlier_mask, f, &cnt);
     if (EPR_FAILED(st)) return st;
-    C.m = m; C.n = n;
-    C.w0 = C.N.t0.s * C.N.t0.s; C.w1 = C.N.t1.s * C.N.t1.s;
-    C.t2 = P.threshold * P.threshold;
-    C.conf = P.confidence;
-    C.rng.s = (uint64_t)P.seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
-    needed = P.max_iterations;
-    while (it < needed) {
-        size_t idx[7];
-        double pts[7][4], Fs[3][9];
-        int k, nr;
-        it++;
-        for (k = 0; k < 7; k++) {
-            int dup;
-            do {
-                int q;
-                idx[k] = prng_index(&C.rng, n);
-                dup = 0;
-                for (q = 0; q < k; q++) if (idx[q] == idx[k]) dup = 1;
-            } while (dup);
-            to_norm(&C.N, &m[idx[k]], pts[k]);
-        }
-        nr = solve7((const double (*)[4])pts, Fs);
-        for (k = 0; k < nr; k++) {
-            size_t inl;
-            double c = msac(&C, Fs[k], best_raw, &inl), H[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, raw[9];
-            /* So-far-the-best among the raw sample models (not against the
-             * locally optimised best: a noisy all-inlier 7-point model
-             * rarely beats that, and would never be polished). */
-            if (!(c < best_raw)) continue;
-            best_raw = c;
-            /* So-far-the-best: check for a dominant-plane sample first. */
-            for (j = 0; j < 9; j++) raw[j] = Fs[k][j];
-            local_opt(&C, Fs[k], &c, &inl, 4);
-            /* A plane-degenerate F explains the plane better than any noisy
-             * 7-point F explains the scene: recover the true F from the
-             * plane's homography and the parallax of off-plane points, let
-             * it compete after its own LO, and check the winner again (the
-             * recovered model can itself lean on another plane). */
-            {
-                int round, d1 = degenerate_sample(&C, raw, (const double (*)[4])pts, 9.0 * C.t2, H);
-                for (round = 0; round < 3; round++) {
-                    double H2[9], Fp[9], cp;
-                    size_t c2 = 0, ip;
-                    int d2;
-                    for (j = 0; j < 9; j++) H2[j] = H[j];
-                    d2 = degenerate_support(&C, Fs[k], inl, 9.0 * C.t2, H2, &c2);
-                    /* Take the better-supported of the two planes. */
-                    if (d2 || (d1 && c2 > count_plane(&C, H, 9.0 * C.t2)))
-                        for (j = 0; j < 9; j++) H[j] = H2[j];
-                    if (!d1 && !d2) break;
-                    d1 = 0;
-                    refit_homography(&C, H, 9.0 * C.t2);
-                    plane_parallax(&C, H, 9.0 * C.t2, Fp, &cp, &ip);
-                    if (!(cp < HUGE_VAL)) break;
-                    local_opt(&C, Fp, &cp, &ip, 4);
-                    if (!(cp < c)) break;
-                    c = cp; inl = ip;
-                    for (j = 0; j < 9; j++) Fs[k][j] = Fp[j];
-                }
-            }
-            if (!(c < best_cost)) continue;
-            for (j = 0; j < 9; j++) best[j] = Fs[k][j];
-            best_cost = c; best_inl = inl; have = 1;
-            needed = adaptive_count(C.conf, best_inl, n, P.max_iterations);
-            if (needed < it) needed = it;
-        }
-    }
-    if (!have || best_inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
-    /* Final re-fit on all inliers. The threshold is a user choice (often
-     * ~2 sigma): the last fits use 3 sigma-hat instead, clamped to [t, 3t],
-     * so true inliers in the tails still inform F (MSAC cost at that
-     * threshold is the criterion from here on). */
-    {
-        rctx CF = C;
-        double tf = 3.0 * noise_sigma(&C, best);
-        if (!(tf > P.threshold)) tf = P.threshold;
-        if (tf > 3.0 * P.threshold) tf = 3.0 * P.threshold;
-        CF.t2 = tf * tf;
-        best_cost = msac(&CF, best, HUGE_VAL, &best_inl);
-        local_opt(&CF, best, &best_cost, &best_inl, 6);
-        if (P.refine) {
-            /* LM on the inlier set of the current F (fixed during the run),
-             * repeated on the refined F's set; kept only if MSAC agrees. */
-            int pass;
-            for (pass = 0; pass < 3; pass++) {
-                double ref[9], cand[9], c;
-                size_t ni;
-                int capped;
-                sel S;
-                for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
-                S.mask = NULL; S.Fref = ref; S.thr2 = CF.t2; S.weighted = 0; S.lev = NULL;
-                lm_run(m, n, &CF.N, &S, cand, 30, &capped);
-                c = msac(&CF, cand, HUGE_VAL, &ni);
-                if (!(c < best_cost)) break;
-                for (j = 0; j < 9; j++) best[j] = cand[j];
-                best_cost = c; best_inl = ni;
-            }
-            /* Drop the matches that only pass because they pulled the fit
-             * towards themselves (leave-one-out residual above the
-             * threshold), refit without them. MSAC cannot judge this step
-             * (it counts such matches as inliers): it is kept when it
-             * removes only a few matches. */
-            for (pass = 0; pass < 2; pass++) {
-                double ref[9], cand[9], p4[4], w;
-                size_t base = 0, kept = 0;
-                int capped;
-                sel S;
-                lev L;
-                for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
-                S.mask = NULL; S.Fref = ref; S.thr2 = CF.t2; S.weighted = 0; S.lev = NULL;
-                if (!lev_build(m, n, &CF.N, &S, ref, &L)) break;
-                for (i = 0; i < n; i++) base += (size_t)sel_take(&S, &CF.N, m, i, p4, &w);
-                S.lev = &L;
-                for (i = 0; i < n; i++) kept += (size_t)sel_take(&S, &CF.N, m, i, p4, &w);
-                if (kept == base || kept < 8 || 20 * (base - kept) > base) break;
-                lm_run(m, n, &CF.N, &S, cand, 30, &capped);
-                for (j = 0; j < 9; j++) best[j] = cand[j];
-            }
-        }
-    }
-    denormalise(&C.N, best, f);
-    if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
-    /* Inliers of the returned F, measured in pixels (no frame involved). */
-    cnt = 0;
-    for (i = 0; i < n; i++) {
-        int in = sampson2_pix(f, &m[i]) < C.t2;
-        if (inlier_mask) inlier_mask[i] = (unsigned char)in;
-        cnt += (size_t)in;
-    }
-    if (cnt < 8) {
-        if (inlier_mask) for (i = 0; i < n; i++) inlier_mask[i] = 0;
-        return EPR_ERR_TOO_FEW_INLIERS;
-    }
     for (j = 0; j < 9; j++) out->F.m[j] = f[j];
     out->inliers = cnt;
     out->iterations = it;
