@@ -7,6 +7,7 @@
  * is put back on the singular values / eigenvalues at the end.
  */
 #include "epirect/svd.h"
+#include "kernel/mat3.h"
 #include <float.h>
 #include <limits.h>
 #include <math.h>
@@ -22,14 +23,6 @@ static const double k_big_zeta = 1e150;
  * largest entry, far below rounding. */
 static const double k_tiny_col = 1e-140;
 static const double k_tiny_col2 = 1e-280;
-
-static int all_finite(const double *x, size_t n)
-{
-    size_t i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
 
 /* 1 if the arrays x[nx] and y[ny] share a byte. Comparing pointers into
  * different objects is undefined in C, so the addresses are compared as
@@ -108,68 +101,66 @@ static void complete_column(double *u, size_t m, size_t n, size_t j, const int *
     for (i = 0; i < m; i++) u[i * n + j] /= nrm;
 }
 
-epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
-                          int max_sweeps, int *sweeps)
+/* Columns p, q of the rows x n matrix x <- (c x_p - sn x_q, sn x_p + c x_q). */
+static void rotate_cols(double *x, size_t rows, size_t n, size_t p, size_t q, double c, double sn)
 {
-    size_t M, N, i, j, p, q;
-    int e, sweep, cap, converged = 0;
-    double tol;
-    int good[EPR_SVD_MAX_COLS];
+    size_t i;
+    for (i = 0; i < rows; i++) {
+        double xp = x[i * n + p], xq = x[i * n + q];
+        x[i * n + p] = c * xp - sn * xq;
+        x[i * n + q] = sn * xp + c * xq;
+    }
+}
 
-    if (!a || !s || !v) return EPR_ERR_NULL;
-    if (n < 1 || n > EPR_SVD_MAX_COLS || m < n || m > INT_MAX / n) return EPR_ERR_SIZE;
-    if (max_sweeps < 0) return EPR_ERR_ARG;
-    M = (size_t)m;
-    N = (size_t)n;
-    if (overlap(a, M * N, s, N) || overlap(a, M * N, v, N * N) || overlap(s, N, v, N * N))
-        return EPR_ERR_ARG;
-    if (!all_finite(a, M * N)) return EPR_ERR_NOT_FINITE;
-    cap = max_sweeps ? max_sweeps : EPR_SVD_MAX_SWEEPS;
+/* One one-sided Jacobi rotation of columns p, q of a (and of V) unless they
+ * are orthogonal to tol already; returns 1 when it rotated. */
+static int svd_rotate_pair(double *a, size_t M, size_t N, double *v, size_t p, size_t q,
+                           double tol)
+{
+    double alpha = col_dot(a, M, N, p, p);
+    double beta = col_dot(a, M, N, q, q);
+    double gamma = col_dot(a, M, N, p, q);
+    double zeta, t, c, sn;
+    if (alpha <= k_tiny_col2 || beta <= k_tiny_col2 || gamma == 0.0 ||
+        fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta))
+        return 0;
+    zeta = (beta - alpha) / (2.0 * gamma);
+    t = jacobi_tan(zeta);
+    c = 1.0 / sqrt(1.0 + t * t);
+    sn = c * t;
+    rotate_cols(a, M, N, p, q, c, sn);
+    rotate_cols(v, N, N, p, q, c, sn);
+    return 1;
+}
 
-    e = unit_exponent(a, M * N);
-    for (i = 0; i < M * N; i++) a[i] = ldexp(a[i], -e);
-    for (i = 0; i < N * N; i++) v[i] = (i % (N + 1) == 0) ? 1.0 : 0.0;
-
+/* Cyclic sweeps until one rotates nothing or cap is hit; returns the sweeps
+ * done, *converged set when the last one rotated nothing. */
+static int svd_sweeps(double *a, size_t M, size_t N, double *v, int cap, int *converged)
+{
+    int sweep;
+    size_t p, q;
     /* Columns p, q count as orthogonal when |a_p.a_q| <= tol |a_p| |a_q|;
      * the dot product's own rounding grows like sqrt(m) eps. */
-    tol = sqrt((double)M) * DBL_EPSILON;
+    double tol = sqrt((double)M) * DBL_EPSILON;
     if (tol < 1e-15) tol = 1e-15;
-
-    for (sweep = 0; sweep < cap && !converged; sweep++) {
+    *converged = 0;
+    for (sweep = 0; sweep < cap && !*converged; sweep++) {
         int rotated = 0;
-        for (p = 0; p + 1 < N; p++) {
-            for (q = p + 1; q < N; q++) {
-                double alpha = col_dot(a, M, N, p, p);
-                double beta = col_dot(a, M, N, q, q);
-                double gamma = col_dot(a, M, N, p, q);
-                double zeta, t, c, sn;
-                if (alpha <= k_tiny_col2 || beta <= k_tiny_col2 || gamma == 0.0 ||
-                    fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta))
-                    continue;
-                rotated = 1;
-                zeta = (beta - alpha) / (2.0 * gamma);
-                t = jacobi_tan(zeta);
-                c = 1.0 / sqrt(1.0 + t * t);
-                sn = c * t;
-                for (i = 0; i < M; i++) {
-                    double x = a[i * N + p], y = a[i * N + q];
-                    a[i * N + p] = c * x - sn * y;
-                    a[i * N + q] = sn * x + c * y;
-                }
-                for (i = 0; i < N; i++) {
-                    double x = v[i * N + p], y = v[i * N + q];
-                    v[i * N + p] = c * x - sn * y;
-                    v[i * N + q] = sn * x + c * y;
-                }
-            }
-        }
-        if (!rotated) converged = 1;
+        for (p = 0; p + 1 < N; p++)
+            for (q = p + 1; q < N; q++) rotated |= svd_rotate_pair(a, M, N, v, p, q, tol);
+        if (!rotated) *converged = 1;
     }
-    if (sweeps) *sweeps = sweep;
+    return sweep;
+}
 
+/* s = the column norms of a, sorted decreasing (selection sort: n <= 9)
+ * with U and V permuted alike; U normalised and the columns of
+ * (numerically) zero singular values rebuilt. */
+static void svd_finish(double *a, size_t M, size_t N, double *s, double *v)
+{
+    int good[EPR_SVD_MAX_COLS];
+    size_t i, j, p;
     for (j = 0; j < N; j++) s[j] = sqrt(col_dot(a, M, N, j, j));
-
-    /* Sort decreasing (selection sort: n <= 9), permuting U and V alike. */
     for (j = 0; j + 1 < N; j++) {
         size_t best = j;
         for (p = j + 1; p < N; p++)
@@ -180,8 +171,6 @@ epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
             swap_cols(v, N, N, j, best);
         }
     }
-
-    /* Normalise U; rebuild the columns of (numerically) zero singular values. */
     for (j = 0; j < N; j++) {
         good[j] = s[j] > k_tiny_col;
         if (!good[j]) {
@@ -195,20 +184,124 @@ epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
         complete_column(a, M, N, j, good);
         good[j] = 1;
     }
+}
 
-    for (j = 0; j < N; j++) {
-        s[j] = ldexp(s[j], e);
-        if (!isfinite(s[j])) return EPR_ERR_NOT_FINITE;
+/* x[i] = x[i] 2^e for i < n; 0 if one overflows. */
+static int unscale(double *x, size_t n, int e)
+{
+    size_t j;
+    for (j = 0; j < n; j++) {
+        x[j] = ldexp(x[j], e);
+        if (!isfinite(x[j])) return 0;
     }
+    return 1;
+}
+
+static void identity_n(double *v, size_t N)
+{
+    size_t i;
+    for (i = 0; i < N * N; i++) v[i] = (i % (N + 1) == 0) ? 1.0 : 0.0;
+}
+
+epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
+                          int max_sweeps, int *sweeps)
+{
+    size_t M, N, i;
+    int e, sweep, converged;
+
+    if (!a || !s || !v) return EPR_ERR_NULL;
+    if (n < 1 || n > EPR_SVD_MAX_COLS || m < n || m > INT_MAX / n) return EPR_ERR_SIZE;
+    if (max_sweeps < 0) return EPR_ERR_ARG;
+    M = (size_t)m;
+    N = (size_t)n;
+    if (overlap(a, M * N, s, N) || overlap(a, M * N, v, N * N) || overlap(s, N, v, N * N))
+        return EPR_ERR_ARG;
+    if (!epr_k_all_finite(a, (int)(M * N))) return EPR_ERR_NOT_FINITE;   /* m n <= INT_MAX */
+
+    e = unit_exponent(a, M * N);
+    for (i = 0; i < M * N; i++) a[i] = ldexp(a[i], -e);
+    identity_n(v, N);
+    sweep = svd_sweeps(a, M, N, v, max_sweeps ? max_sweeps : EPR_SVD_MAX_SWEEPS, &converged);
+    if (sweeps) *sweeps = sweep;
+    svd_finish(a, M, N, s, v);
+    if (!unscale(s, N, e)) return EPR_ERR_NOT_FINITE;
     return converged ? EPR_OK : EPR_ERR_NO_CONVERGENCE;
+}
+
+/* Scale the upper triangle of a by 2^-*e (max entry in [0.5, 1)) and mirror
+ * it; returns the Frobenius norm of the scaled matrix. */
+static double eig_prescale(double *a, size_t N, int *e)
+{
+    double mx = 0.0, fro = 0.0;
+    size_t i, j;
+    *e = 0;
+    for (i = 0; i < N; i++)
+        for (j = i; j < N; j++)
+            if (fabs(a[i * N + j]) > mx) mx = fabs(a[i * N + j]);
+    if (mx > 0.0) (void)frexp(mx, e);
+    for (i = 0; i < N; i++)
+        for (j = i; j < N; j++) {
+            double x = ldexp(a[i * N + j], -*e);
+            a[i * N + j] = x;
+            a[j * N + i] = x;
+            fro += (i == j ? 1.0 : 2.0) * x * x;
+        }
+    return sqrt(fro);
+}
+
+/* One two-sided Jacobi rotation annihilating a_pq (and V updated) unless it
+ * is negligible: |a_pq| <= floor_abs, or <= tol sqrt(|a_pp| |a_qq|)
+ * (relative accuracy, Demmel-Veselic). Returns 1 when it rotated. */
+static int eig_rotate_pair(double *a, size_t N, double *v, size_t p, size_t q, double tol,
+                           double floor_abs)
+{
+    double apq = a[p * N + q], theta, t, c, sn;
+    size_t r;
+    if (apq == 0.0 || fabs(apq) <= floor_abs ||
+        fabs(apq) <= tol * sqrt(fabs(a[p * N + p])) * sqrt(fabs(a[q * N + q])))
+        return 0;
+    theta = (a[q * N + q] - a[p * N + p]) / (2.0 * apq);
+    t = jacobi_tan(theta);
+    c = 1.0 / sqrt(1.0 + t * t);
+    sn = c * t;
+    a[p * N + p] -= t * apq;
+    a[q * N + q] += t * apq;
+    a[p * N + q] = 0.0;
+    a[q * N + p] = 0.0;
+    for (r = 0; r < N; r++) {
+        double x, y;
+        if (r == p || r == q) continue;
+        x = a[r * N + p];
+        y = a[r * N + q];
+        a[r * N + p] = a[p * N + r] = c * x - sn * y;
+        a[r * N + q] = a[q * N + r] = sn * x + c * y;
+    }
+    rotate_cols(v, N, N, p, q, c, sn);
+    return 1;
+}
+
+/* w = diag(a) sorted increasing, V's columns permuted alike. */
+static void eig_finish(const double *a, size_t N, double *w, double *v)
+{
+    size_t j, p;
+    for (j = 0; j < N; j++) w[j] = a[j * N + j];
+    for (j = 0; j + 1 < N; j++) {
+        size_t best = j;
+        for (p = j + 1; p < N; p++)
+            if (w[p] < w[best]) best = p;
+        if (best != j) {
+            double t = w[j]; w[j] = w[best]; w[best] = t;
+            swap_cols(v, N, N, j, best);
+        }
+    }
 }
 
 epr_status epr_eig_sym(double *a, int n, double *w, double *v,
                        int max_sweeps, int *sweeps)
 {
-    size_t N, i, j, p, q, r;
+    size_t N, i, j, p, q;
     int e, sweep, cap, converged = 0;
-    double tol, floor_abs, fro = 0.0;
+    double tol, floor_abs, fro;
 
     if (!a || !w || !v) return EPR_ERR_NULL;
     if (n < 1 || n > EPR_SVD_MAX_COLS) return EPR_ERR_SIZE;
@@ -221,82 +314,19 @@ epr_status epr_eig_sym(double *a, int n, double *w, double *v,
         for (j = i; j < N; j++)
             if (!isfinite(a[i * N + j])) return EPR_ERR_NOT_FINITE;
     cap = max_sweeps ? max_sweeps : EPR_SVD_MAX_SWEEPS;
-
-    /* Exponent from the upper triangle only, then mirror it (scaled). */
-    {
-        double mx = 0.0;
-        e = 0;
-        for (i = 0; i < N; i++)
-            for (j = i; j < N; j++)
-                if (fabs(a[i * N + j]) > mx) mx = fabs(a[i * N + j]);
-        if (mx > 0.0) (void)frexp(mx, &e);
-    }
-    for (i = 0; i < N; i++)
-        for (j = i; j < N; j++) {
-            double x = ldexp(a[i * N + j], -e);
-            a[i * N + j] = x;
-            a[j * N + i] = x;
-            fro += (i == j ? 1.0 : 2.0) * x * x;
-        }
-    fro = sqrt(fro);
-    for (i = 0; i < N * N; i++) v[i] = (i % (N + 1) == 0) ? 1.0 : 0.0;
-
-    /* Off-diagonal a_pq is negligible when tiny next to the geometric mean of
-     * its diagonal pair (relative accuracy, Demmel-Veselic), or far below the
-     * matrix norm (so exact zero eigenvalues still terminate). */
+    fro = eig_prescale(a, N, &e);
+    identity_n(v, N);
+    /* The norm floor lets exact zero eigenvalues terminate too. */
     tol = (double)N * DBL_EPSILON;
     floor_abs = fro * DBL_EPSILON * DBL_EPSILON;
-
     for (sweep = 0; sweep < cap && !converged; sweep++) {
         int rotated = 0;
-        for (p = 0; p + 1 < N; p++) {
-            for (q = p + 1; q < N; q++) {
-                double apq = a[p * N + q], theta, t, c, sn;
-                if (apq == 0.0 || fabs(apq) <= floor_abs ||
-                    fabs(apq) <= tol * sqrt(fabs(a[p * N + p])) * sqrt(fabs(a[q * N + q])))
-                    continue;
-                rotated = 1;
-                theta = (a[q * N + q] - a[p * N + p]) / (2.0 * apq);
-                t = jacobi_tan(theta);
-                c = 1.0 / sqrt(1.0 + t * t);
-                sn = c * t;
-                a[p * N + p] -= t * apq;
-                a[q * N + q] += t * apq;
-                a[p * N + q] = 0.0;
-                a[q * N + p] = 0.0;
-                for (r = 0; r < N; r++) {
-                    double x, y;
-                    if (r == p || r == q) continue;
-                    x = a[r * N + p];
-                    y = a[r * N + q];
-                    a[r * N + p] = a[p * N + r] = c * x - sn * y;
-                    a[r * N + q] = a[q * N + r] = sn * x + c * y;
-                }
-                for (r = 0; r < N; r++) {
-                    double x = v[r * N + p], y = v[r * N + q];
-                    v[r * N + p] = c * x - sn * y;
-                    v[r * N + q] = sn * x + c * y;
-                }
-            }
-        }
+        for (p = 0; p + 1 < N; p++)
+            for (q = p + 1; q < N; q++) rotated |= eig_rotate_pair(a, N, v, p, q, tol, floor_abs);
         if (!rotated) converged = 1;
     }
     if (sweeps) *sweeps = sweep;
-
-    for (j = 0; j < N; j++) w[j] = a[j * N + j];
-    /* Sort increasing, permuting V's columns alike. */
-    for (j = 0; j + 1 < N; j++) {
-        size_t best = j;
-        for (p = j + 1; p < N; p++)
-            if (w[p] < w[best]) best = p;
-        if (best != j) {
-            double t = w[j]; w[j] = w[best]; w[best] = t;
-            swap_cols(v, N, N, j, best);
-        }
-    }
-    for (j = 0; j < N; j++) {
-        w[j] = ldexp(w[j], e);
-        if (!isfinite(w[j])) return EPR_ERR_NOT_FINITE;
-    }
+    eig_finish(a, N, w, v);
+    if (!unscale(w, N, e)) return EPR_ERR_NOT_FINITE;
     return converged ? EPR_OK : EPR_ERR_NO_CONVERGENCE;
 }
