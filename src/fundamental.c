@@ -1016,6 +1016,18 @@ static int degenerate_sample(const rctx *C, const double *F, const double p[7][4
     return 0;
 }
 
+/* Matches whose transfer error under H is below thr2. */
+static size_t count_plane(const rctx *C, const double *H, double thr2)
+{
+    double p[4];
+    size_t i, cnt = 0;
+    for (i = 0; i < C->n; i++) {
+        to_norm(&C->N, &C->m[i], p);
+        if (transfer2(C, H, p) < thr2) cnt++;
+    }
+    return cnt;
+}
+
 /* The local optimisation can turn a sound sample into a plane-degenerate
  * model (an 8-point fit dominated by plane points), which the sample test
  * cannot see. Look for the dominant plane among the model's inliers: H from
@@ -1024,8 +1036,8 @@ static int degenerate_sample(const rctx *C, const double *F, const double p[7][4
 static int degenerate_support(rctx *C, const double *F, size_t inliers, double thr2,
                               double *Hout, size_t *plane_count)
 {
-    double e[3], A[9], H[9], pts[3][4], p[4];
-    size_t best = 0, i;
+    double e[3], A[9], H[9], pts[3][4];
+    size_t best = 0;
     int trial, k, tries, j;
     *plane_count = 0;
     if (!plane_basis(F, e, A)) return 0;
@@ -1038,10 +1050,7 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
         }
         if (k < 3) return 0;
         if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], H)) continue;
-        for (i = 0; i < C->n; i++) {
-            to_norm(&C->N, &C->m[i], p);
-            if (transfer2(C, H, p) < thr2) cnt++;
-        }
+        cnt = count_plane(C, H, thr2);
         if (cnt > best) {
             best = cnt;
             for (j = 0; j < 9; j++) Hout[j] = H[j];
@@ -1049,17 +1058,6 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
     }
     *plane_count = best;
     return best >= 8 && 2 * best >= inliers;
-}
-
-static size_t count_plane(const rctx *C, const double *H, double thr2)
-{
-    double p[4];
-    size_t i, cnt = 0;
-    for (i = 0; i < C->n; i++) {
-        to_norm(&C->N, &C->m[i], p);
-        if (transfer2(C, H, p) < thr2) cnt++;
-    }
-    return cnt;
 }
 
 /* Least-squares homography (DLT in the normalised frame, streaming QR) on
@@ -1102,13 +1100,10 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
     /* F, *cost, *inl receive the best plane-and-parallax model (cost
      * HUGE_VAL if none). */
     double p[4], q[4], l1[3], l2[3], e[3], E[9], Fc[9], c;
-    size_t i, on_plane = 0, ni;
+    size_t on_plane, ni;
     int trial, needed = k_parallax_trials, j;
     *cost = HUGE_VAL; *inl = 0;
-    for (i = 0; i < C->n; i++) {
-        to_norm(&C->N, &C->m[i], p);
-        if (transfer2(C, H, p) < thr2) on_plane++;
-    }
+    on_plane = count_plane(C, H, thr2);
     if (on_plane + 2 > C->n) return;
     for (trial = 0; trial < needed; trial++) {
         double *pp[2];
