@@ -12,12 +12,12 @@
 #include "epirect/fundamental.h"
 #include "epirect/svd.h"
 #include "kernel/chol.h"
+#include "kernel/const.h"
 #include "kernel/mat3.h"
 #include "kernel/rotation.h"
 #include "kernel/sampson.h"
 
 #define SQRT2 1.4142135623730951
-#define PI_D 3.14159265358979323846
 
 static int match_finite(const epr_match *m)
 {
@@ -65,6 +65,9 @@ static epr_status rank2(double *f)
             f[3 * r + c] = u[3 * r] * s[0] * v[3 * c] + u[3 * r + 1] * s[1] * v[3 * c + 1];
     return EPR_OK;
 }
+
+/* LM step cap of epr_fundamental_refine when the caller passes 0. */
+static const int k_refine_default_iters = 50;
 
 /* ------------------------------------------------------------------ */
 /* normalisation                                                         */
@@ -362,8 +365,8 @@ static int cubic_roots(const double *c, double *r)
         th = acos(x);
         sq = -2.0 * sqrt(Q);
         r[0] = sq * cos(th / 3.0) - a / 3.0;
-        r[1] = sq * cos((th + 2.0 * PI_D) / 3.0) - a / 3.0;
-        r[2] = sq * cos((th - 2.0 * PI_D) / 3.0) - a / 3.0;
+        r[1] = sq * cos((th + 2.0 * epr_k_pi) / 3.0) - a / 3.0;
+        r[2] = sq * cos((th - 2.0 * epr_k_pi) / 3.0) - a / 3.0;
         nr = 3;
     } else {
         double A = -copysign(cbrt(fabs(R) + sqrt(R * R - Q3)), R);
@@ -384,8 +387,6 @@ static int cubic_roots(const double *c, double *r)
     return nr;
 }
 
-/* 7-point solve on normalised points p[7][4]; up to 3 rank-2 Fn (unit norm).
- * Returns the count, or -1 when the 7 rows do not span a 2-D null space. */
 /* Orthonormal basis F1, F2 of the null space of the 7x9 epipolar rows of
  * p: Gaussian elimination with full pivoting (the 9x9 Jacobi SVD it
  * replaces cost most of a RANSAC run), then Gram-Schmidt. 0 when the rows
@@ -435,6 +436,8 @@ static int null2_7x9(const double p[7][4], double *F1, double *F2)
     return 1;
 }
 
+/* 7-point solve on normalised points p[7][4]; up to 3 rank-2 Fn (unit norm).
+ * Returns the count, or -1 when the 7 rows do not span a 2-D null space. */
 static int solve7(const double p[7][4], double Fs[3][9])
 {
     double F1[9], F2[9], best = -1.0, bphi = 0.0;
@@ -445,7 +448,7 @@ static int solve7(const double p[7][4], double Fs[3][9])
      * det(G2) (the leading coefficient in t, F = G1 + t G2) is largest, so
      * no root sits near t = infinity. */
     for (k = 0; k < 12; k++) {
-        double phi = PI_D * (double)k / 12.0, cs = cos(phi), sn = sin(phi), d;
+        double phi = epr_k_pi * (double)k / 12.0, cs = cos(phi), sn = sin(phi), d;
         for (j = 0; j < 9; j++) G2[j] = -sn * F1[j] + cs * F2[j];
         d = fabs(epr_k_m3_det(G2));
         if (d > best) { best = d; bphi = phi; }
@@ -824,7 +827,7 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     if (iterations) *iterations = 0;   /* on every error, as documented */
     if (!m || !F) return EPR_ERR_NULL;
     if (max_iterations < 0) return EPR_ERR_ARG;
-    if (max_iterations == 0) max_iterations = 50;
+    if (max_iterations == 0) max_iterations = k_refine_default_iters;
     if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
     if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     st = check_matches(m, n);
@@ -874,7 +877,7 @@ epr_status epr_ransac_params_default(epr_ransac_params *p)
     p->confidence = 0.999;
     p->seed = 1;
     p->max_iterations = 5000;
-    p->refine = 1;
+    p->refine = true;
     return EPR_OK;
 }
 
@@ -1168,7 +1171,7 @@ static double noise_sigma(const rctx *C, const double *F)
     sig = sqrt(m2);
     for (it = 0; it < 50; it++) {
         double c = t / sig;
-        double g = 1.0 - 2.0 * c * exp(-0.5 * c * c) / (sqrt(2.0 * PI_D) * erf(c / SQRT2));
+        double g = 1.0 - 2.0 * c * exp(-0.5 * c * c) / (sqrt(2.0 * epr_k_pi) * erf(c / SQRT2));
         double ns;
         if (!(g > 1e-6)) return HUGE_VAL;
         ns = sqrt(m2 / g);

@@ -8,6 +8,7 @@
 #ifndef EPIRECT_FUNDAMENTAL_H
 #define EPIRECT_FUNDAMENTAL_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include "epirect/mat3.h"
@@ -48,7 +49,7 @@ typedef struct epr_ransac_params {
     double confidence;     /* for the adaptive iteration count (default 0.999) */
     uint32_t seed;         /* PRNG seed: same seed, same result (default 1) */
     int max_iterations;    /* hard cap (default 5000) */
-    int refine;            /* non-zero: non-linear Sampson refinement on the inliers */
+    bool refine;           /* Sampson LM refinement on the inliers (default true) */
 } epr_ransac_params;
 
 /* Fill p with the defaults above. */
@@ -83,13 +84,12 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
                                     int *e0_at_inf, int *e1_at_inf);
 
-/* ---- Additions (beyond the first contract) ---- */
 
 /* Linear solver behind the 8-point: a streaming Givens QR of the n x 9
  * system into a 9x9 triangle followed by a Jacobi SVD of the triangle
  * (EPR_F8_QR, the default and the more accurate), or the 9x9 normal matrix
- * A^T A and its symmetric eigen-decomposition (EPR_F8_NORMAL, kept for the
- * accuracy comparison in the tests). Both need O(1) memory in n. */
+ * A^T A and its symmetric eigen-decomposition (EPR_F8_NORMAL: squares the
+ * condition number). Both need O(1) memory in n. */
 typedef enum epr_f8_solver { EPR_F8_QR = 0, EPR_F8_NORMAL = 1 } epr_f8_solver;
 
 /* epr_fundamental_8point_masked with an explicit solver. Errors as there,

@@ -1,5 +1,5 @@
 /* epirect — the paper's closed-form minimal rotation (section 2.3, eq. 9-11,
- * with the design notes' corrections): the smallest rotation about the
+ * with theta's sign as stated at epr_min_rotation): the smallest rotation about the
  * optical centre that sends an epipole to infinity, followed by the in-plane
  * turn that makes epipolar lines horizontal.
  */

@@ -1,7 +1,6 @@
 /* epirect — rotations about the optical centre and the homographies they
  * induce (sections 1 and 2 of Liao, Xu, Liu, "Image reprojection and its
- * application to epipolar line rectification"; see the design notes for the
- * misprints corrected here).
+ * application to epipolar line rectification").
  *
  * Angles are radians. Rotation matrices map world/camera-0 directions to
  * camera directions (x_cam = R x_world). K is an upper-triangular intrinsic
