@@ -2,6 +2,7 @@
  * here (random cameras, 3-D points in front of both), outliers, a dominant
  * plane, every bad-input status, and the known-answer vectors. */
 #include <stdarg.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include <setjmp.h>
 #include <stdint.h>
@@ -17,6 +18,7 @@
 #define W 800.0
 #define H 600.0
 #define MAXN 2000
+#define LM_GAIN_SEEDS 40
 
 /* ---- scene construction ------------------------------------------------ */
 
@@ -862,6 +864,46 @@ static void test_bad_inputs_distinct(void **state)
                 EPR_ERR_DEGENERATE != EPR_ERR_TOO_FEW_INLIERS && EPR_ERR_TOO_FEW_INLIERS != EPR_ERR_TOO_FEW_MATCHES);
 }
 
+/* What the final LM inside RANSAC buys: on seeded scenes (1 px noise, 30%
+ * outliers, threshold 3 sigma), the held-out error of the returned F (RMS
+ * Sampson distance of noise-free matches of the true scene) with refinement
+ * against the same run without it. The LM minimises the Sampson cost on the
+ * inliers, the linear re-fit it polishes only approximates that: about 11%
+ * lower on average, better in 33 of 40 scenes (without the LM passes, the
+ * leave-one-out prune alone: 4% and 4 of 40). */
+static void test_ransac_lm_gain(void **state)
+{
+    tu_rng r;
+    int seed, better = 0;
+    double sum_on = 0.0, sum_off = 0.0;
+    (void)state;
+    for (seed = 0; seed < LM_GAIN_SEEDS; seed++) {
+        scene S;
+        scene_opts o = {300, 1.0, 0.3, 0.0}, ot = {300, 0.0, 0.0, 0.0};
+        epr_ransac_params P;
+        epr_fundamental_result on, off;
+        double e_on, e_off;
+        tu_seed(&r, 8000 + (uint64_t)seed);
+        make_scene(&r, 0.4, 0.4, &S);
+        make_matches(&r, &S, &o, g_m, NULL);
+        make_matches(&r, &S, &ot, g_test, NULL);
+        epr_ransac_params_default(&P);
+        P.threshold = 3.0;
+        P.seed = (uint32_t)seed + 1;
+        assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, NULL, &on), EPR_OK);
+        P.refine = false;
+        assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, NULL, &off), EPR_OK);
+        e_on = rms_on(&on.F, g_test, ot.n);
+        e_off = rms_on(&off.F, g_test, ot.n);
+        sum_on += e_on; sum_off += e_off;
+        if (e_on < e_off) better++;
+    }
+    print_message("RANSAC LM: mean held-out RMS Sampson %.4f px refined, %.4f px not (ratio %.3f); better in %d of %d\n",
+                  sum_on / LM_GAIN_SEEDS, sum_off / LM_GAIN_SEEDS, sum_on / sum_off, better, LM_GAIN_SEEDS);
+    assert_true(sum_on < 0.93 * sum_off);
+    assert_true(better >= LM_GAIN_SEEDS * 7 / 10);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -886,6 +928,7 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_bad_inputs_distinct),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_ransac_lm_gain),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
