@@ -579,9 +579,27 @@ static void test_kat(void **state)
     assert_int_equal(kat_svd_in_unit_test(stderr), 0);
 }
 
+/* The figures come from every test that checks a factorisation: run them
+ * all again from zero here, so the figures do not depend on which tests
+ * ran before (each test seeds its own generator). */
 static void test_report_figures(void **state)
 {
-    (void)state;
+    g_worst_recon = g_worst_orth = g_worst_eig_res = g_worst_eig_orth = 0.0;
+    g_max_sweeps = g_max_eig_sweeps = 0;
+    g_svd_count = g_eig_count = 0;
+    test_svd_random_shapes(state);
+    test_svd_prescribed_spectrum(state);
+    test_svd_rank_deficient(state);
+    test_svd_special(state);
+    test_svd_scaling(state);
+    test_svd_validation(state);
+    test_svd_sweep_cap(state);
+    test_eig_random(state);
+    test_eig_prescribed(state);
+    test_eig_special(state);
+    test_eig_matches_svd(state);
+    test_eig_validation(state);
+    test_overlap_rejected(state);
     print_message("svd: %ld factorisations, worst ||A-USV'||/||A|| %.3g, worst ||Q'Q-I|| %.3g, "
                   "max sweeps %d\n", g_svd_count, g_worst_recon, g_worst_orth, g_max_sweeps);
     print_message("eig: %ld decompositions, worst ||AV-VW||/||A|| %.3g, worst ||V'V-I|| %.3g, "
