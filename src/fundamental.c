@@ -97,26 +97,31 @@ static void to_norm(const norm_pair *N, const epr_match *m, double *p)
     p[3] = N->t1.s * (m->y1 - N->t1.cy);
 }
 
+/* o = A1^T F A0: F carried between two frames by their point transforms. */
+static void frame_change(const double *A1, const double *F, const double *A0, double *o)
+{
+    double A1t[9];
+    epr_k_m3_transpose(A1, A1t);
+    epr_k_m3_mul(A1t, F, o);
+    epr_k_m3_mul(o, A0, o);
+}
+
 /* pixel F = T1^T Fn T0 */
 static void denormalise(const norm_pair *N, const double *Fn, double *F)
 {
-    double T0[9], T1[9], T1t[9];
+    double T0[9], T1[9];
     xform_mat(&N->t0, T0);
     xform_mat(&N->t1, T1);
-    epr_k_m3_transpose(T1, T1t);
-    epr_k_m3_mul(T1t, Fn, F);
-    epr_k_m3_mul(F, T0, F);
+    frame_change(T1, Fn, T0, F);
 }
 
 /* Fn = T1^-T F T0^-1 */
 static void normalise_F(const norm_pair *N, const double *F, double *Fn)
 {
-    double A0[9], A1[9], A1t[9];
+    double A0[9], A1[9];
     xform_inv_mat(&N->t0, A0);
     xform_inv_mat(&N->t1, A1);
-    epr_k_m3_transpose(A1, A1t);
-    epr_k_m3_mul(A1t, F, Fn);
-    epr_k_m3_mul(Fn, A0, Fn);
+    frame_change(A1, F, A0, Fn);
 }
 
 /* The Sampson terms (kernel/sampson.h) of the normalised match p =

@@ -18,12 +18,21 @@
 static const double k_centre_rel = 1e-12;
 static const double k_half_pi = 1.57079632679489661923;
 
+/* Rz(-phi), the turn by -phi about the optical axis. */
+static void rot_z_neg(double phi, epr_mat3 *Rz)
+{
+    double cp = cos(phi), sp = sin(phi);
+    Rz->m[0] = cp;  Rz->m[1] = sp;  Rz->m[2] = 0.0;
+    Rz->m[3] = -sp; Rz->m[4] = cp;  Rz->m[5] = 0.0;
+    Rz->m[6] = 0.0; Rz->m[7] = 0.0; Rz->m[8] = 1.0;
+}
+
 epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
                             epr_min_rotation_result *out)
 {
     epr_mat3 Ki, Rmin, Rz, R, M;
     epr_vec3 p, axis, d, me;
-    double a, b, c, rho, theta, phi, cp, sp;
+    double a, b, c, rho, theta, phi;
     epr_status st;
 
     if (!e || !K || !out) return EPR_ERR_NULL;
@@ -70,12 +79,7 @@ epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
     phi = d.v[0] != 0.0 ? atan(d.v[1] / d.v[0]) : k_half_pi;
     /* a slope overflowing to -Inf (or rounding to -pi/2) is vertical too */
     if (phi <= -k_half_pi) phi = k_half_pi;
-    cp = cos(phi);
-    sp = sin(phi);
-    /* Rz(-phi) */
-    Rz.m[0] = cp;  Rz.m[1] = sp;  Rz.m[2] = 0.0;
-    Rz.m[3] = -sp; Rz.m[4] = cp;  Rz.m[5] = 0.0;
-    Rz.m[6] = 0.0; Rz.m[7] = 0.0; Rz.m[8] = 1.0;
+    rot_z_neg(phi, &Rz);
     st = epr_mat3_mul(&Rz, &Rmin, &R);
     if (st != EPR_OK) return st;
     st = epr_rotation_homography(K, &R, &M);
