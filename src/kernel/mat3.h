@@ -232,18 +232,17 @@ static inline int epr_k_m3_regular(const double *a, double *rs, int *r, double *
 }
 
 /* o = a^-1 for a finite a that passes epr_k_m3_regular; returns 0 (o
- * untouched) when it does not. The result may still overflow for extreme
- * scalings: callers that need finiteness check o. */
+ * untouched) when it does not. o may alias a. The result may still
+ * overflow for extreme scalings: callers that need finiteness check o. */
 static inline int epr_k_m3_inverse(const double *a, double *o)
 {
-    double s[9], t[9], d;
+    double s[9], d;
     int i, r[3];
     if (!epr_k_m3_regular(a, s, r, &d)) return 0;
     /* a = diag(2^r) s, so a^-1 = s^-1 diag(2^-r): column j of s^-1 takes
      * 2^-r[j]. |det s| > 1e-12 * pr >= 1.25e-13 here, so s^-1 is finite. */
-    epr_k_m3_adj(s, t);
-    for (i = 0; i < 9; i++) t[i] = ldexp(t[i] / d, -r[i % 3]);
-    epr_k_m3_copy(t, o);
+    epr_k_m3_adj(s, o);
+    for (i = 0; i < 9; i++) o[i] = ldexp(o[i] / d, -r[i % 3]);
     return 1;
 }
 
