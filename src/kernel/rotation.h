@@ -1,8 +1,9 @@
 /* kernel/rotation.h: the Rodrigues exponential map (internal, unchecked).
  *
  * R = exp(theta [n]_x) = I + sin(theta) [n]_x + (1 - cos(theta)) [n]_x^2
- * for a unit axis n, written with the diagonal as 1 - C (sum of the other
- * two squares) so that R stays exactly I for theta == 0.
+ * for a unit axis n. epr_k_rot_axis_sc is the one formula, its diagonal
+ * written as 1 - C (sum of the other two squares) so that R is exactly I
+ * for theta == 0; epr_k_rot_exp_cos (below) is the F refinement's form.
  */
 #ifndef EPR_KERNEL_ROTATION_H
 #define EPR_KERNEL_ROTATION_H
