@@ -39,7 +39,14 @@ epr_sources = files(
   'src/min_rotation.c',
   'src/fundamental.c',
   'src/rectify.c',
-  'src/remap.c',
+  'src/remap/plan.c',
+  'src/remap/homography.c',
+  'src/remap/span_int.c',
+  'src/remap/span_double.c',
+  'src/remap/sample.c',
+  'src/remap/work.c',
+  'src/remap/drivers.c',
+  'src/remap/ring.c',
 )
 
 if cross_build

@@ -10,7 +10,7 @@
 #define H 480
 
 static unsigned char frame[H][W], ref[H][W], out[H][W];
-static unsigned char plan_buf[64 * 1024], ring_buf[64 * 1024];
+static unsigned char plan_buf[64 * 1024], ring_buf[64 * 1024], scratch_buf[8 * 1024];
 
 static epr_status emit(void *user, int v, const void *row)
 {
@@ -51,7 +51,7 @@ int main(void)
     /* README snippet ends here */
 
     epr_remap_plan_info(plan, &info);
-    if (epr_remap_frame(plan, frame, W, ref, W) != EPR_OK) return 1;
+    if (epr_remap_frame(plan, frame, W, ref, W, scratch_buf, sizeof scratch_buf) != EPR_OK) return 1;
     if (memcmp(ref, out, sizeof out) != 0) {
         fprintf(stderr, "example_firmware: push output differs from the whole frame\n");
         return 1;

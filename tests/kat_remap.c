@@ -113,7 +113,7 @@ int kat_remap(FILE *log)
 {
     /* uint64_t-typed storage keeps every buffer 8-byte aligned. */
     static uint64_t src64[KAT_REMAP_MAX_BYTES / 8], out64[KAT_REMAP_MAX_BYTES / 8],
-        push64[KAT_REMAP_MAX_BYTES / 8], plan64[2048], ring64[4096];
+        push64[KAT_REMAP_MAX_BYTES / 8], plan64[2048], ring64[4096], scratch64[512];
     unsigned char *src = (unsigned char *)src64, *out = (unsigned char *)out64,
                   *push = (unsigned char *)push64;
     int failures = 0;
@@ -153,7 +153,7 @@ int kat_remap(FILE *log)
             continue;
         }
         s = epr_remap_plan_init(&H, &p, plan64, sizeof plan64, &plan);
-        if (s == EPR_OK) s = epr_remap_frame(plan, src, srow, out, drow);
+        if (s == EPR_OK) s = epr_remap_frame(plan, src, srow, out, drow, scratch64, sizeof scratch64);
         if (s != EPR_OK) {
             fprintf(log, "kat_remap case %u: status %d\n", (unsigned)i, (int)s);
             failures++;

@@ -44,7 +44,7 @@ if cmocka_dep.found()
   if fs.exists('test_remap.c')
     m4paths_lib = static_library('epirect_m4paths', epr_sources,
       include_directories : inc, dependencies : m_dep,
-      c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_DBL_BITS=1', '-DEPR_REMAP_NO_INT128'])
+      c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_NO_INT128'])
     m4paths_src = ['test_remap.c', testutil]
     if fs.exists('kat_remap.c') and not fs.read('test_remap.c').contains('#include "kat_remap.c"')
       m4paths_src += 'kat_remap.c'

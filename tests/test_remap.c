@@ -167,6 +167,44 @@ static epr_status make_plan(const epr_mat3 *H, const epr_remap_params *p, planbu
 
 static void plan_free(planbuf *pb) { free(pb->mem); pb->mem = NULL; }
 
+/* The drivers with a scratch of exactly epr_remap_scratch_size bytes at an
+ * odd address (the drivers must align inside it; 0 bytes for a non-plan). */
+static void *scratch_new(const epr_remap_plan *plan, size_t *n)
+{
+    unsigned char *m;
+    if (epr_remap_scratch_size(plan, n) != EPR_OK) *n = 0;
+    m = (unsigned char *)malloc(*n + 1);
+    assert_non_null(m);
+    return m;
+}
+
+static epr_status frame_s(const epr_remap_plan *plan, const void *src, size_t ss, void *dst, size_t ds)
+{
+    size_t n;
+    unsigned char *m = (unsigned char *)scratch_new(plan, &n);
+    epr_status s = epr_remap_frame(plan, src, ss, dst, ds, m + 1, n);
+    free(m);
+    return s;
+}
+
+static epr_status pull_s(const epr_remap_plan *plan, int v, epr_remap_src_row_fn f, void *user, void *dst)
+{
+    size_t n;
+    unsigned char *m = (unsigned char *)scratch_new(plan, &n);
+    epr_status s = epr_remap_pull_row(plan, v, f, user, dst, m + 1, n);
+    free(m);
+    return s;
+}
+
+static epr_status coords_s(const epr_remap_plan *plan, int v, int32_t *x, int32_t *y, int *lo, int *hi)
+{
+    size_t n;
+    unsigned char *m = (unsigned char *)scratch_new(plan, &n);
+    epr_status s = epr_remap_row_coords(plan, v, x, y, lo, hi, m + 1, n);
+    free(m);
+    return s;
+}
+
 /* The value a tap reads: border semantics of the library. */
 static double tap(const img *s, int x, int y, int c, epr_border b, const uint16_t *fill)
 {
@@ -217,7 +255,7 @@ static double double_ref(const img *s, double x, double y, int c, epr_border b, 
 static img warp_frame(epr_remap_plan *plan, const epr_remap_params *p, const img *src, size_t pad)
 {
     img out = img_new(p->dst_width, p->dst_height, p->format, pad);
-    assert_int_equal(epr_remap_frame(plan, src->d, src->stride, out.d, out.stride), EPR_OK);
+    assert_int_equal(frame_s(plan, src->d, src->stride, out.d, out.stride), EPR_OK);
     return out;
 }
 
@@ -265,7 +303,7 @@ static void test_stepping_error_bound(void **state)
         used[info.int_spans != 0]++;
         invert(H.m, G);
         for (v = 0; v < h; v++) {
-            assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
+            assert_int_equal(coords_s(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
             for (u = lo; u <= hi; u++) {
                 double x, y, e;
                 exact_pos(G, u, v, &x, &y);
@@ -322,7 +360,7 @@ static void test_sampler_exact_on_its_positions(void **state)
         if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(src.d); continue; }
         out = warp_frame(pb.plan, &p, &src, 4);
         for (v = 0; v < dh; v++) {
-            assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
+            assert_int_equal(coords_s(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
             for (u = 0; u < dw; u++)
                 for (c = 0; c < src.C; c++) {
                     unsigned want = (u < lo || u > hi) ? p.fill[c]
@@ -499,7 +537,7 @@ static void test_drivers_identical_and_ring_exact(void **state)
         for (v = dh - 1; v >= 0; v--) {
             int yf, yl;
             pc.calls = 0;
-            assert_int_equal(epr_remap_pull_row(pb.plan, v, pull_cb, &pc, o2.d + (size_t)v * o2.stride), EPR_OK);
+            assert_int_equal(pull_s(pb.plan, v, pull_cb, &pc, o2.d + (size_t)v * o2.stride), EPR_OK);
             assert_int_equal(epr_remap_row_range(pb.plan, v, &yf, &yl), EPR_OK);
             assert_int_equal(pc.calls, yl >= yf ? yl - yf + 1 : 0);
         }
@@ -766,10 +804,10 @@ static void test_taps_at_the_row_end(void **state)
                     out = warp_frame(pb.plan, &p, &src, 0);
                     o2 = img_new(dw, dh, (epr_pixel_format)f, 0);
                     for (v = 0; v < dh; v++)
-                        assert_int_equal(epr_remap_pull_row(pb.plan, v, rows_cb, &rc, o2.d + (size_t)v * o2.stride), EPR_OK);
+                        assert_int_equal(pull_s(pb.plan, v, rows_cb, &rc, o2.d + (size_t)v * o2.stride), EPR_OK);
                     assert_memory_equal(out.d, o2.d, (size_t)dh * out.stride);
                     for (v = 0; v < dh; v++) {
-                        assert_int_equal(epr_remap_row_coords(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
+                        assert_int_equal(coords_s(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
                         assert_int_equal(lo, 0);
                         assert_int_equal(hi, dw - 1);
                         for (u = 0; u < dw; u++)
@@ -865,10 +903,10 @@ static void test_validation(void **state)
     assert_int_equal(bytes, 4);
     assert_int_equal(epr_pixel_size((epr_pixel_format)-1, &bytes), EPR_ERR_ARG);
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
-    assert_int_equal(epr_remap_frame(plan, row, 8, row, 16), EPR_ERR_SIZE);   /* stride < row */
-    assert_int_equal(epr_remap_frame(plan, NULL, 16, row, 16), EPR_ERR_NULL);
-    assert_int_equal(epr_remap_pull_row(plan, 16, pull_cb, NULL, row), EPR_ERR_SIZE);
-    assert_int_equal(epr_remap_pull_row(plan, -1, pull_cb, NULL, row), EPR_ERR_SIZE);
+    assert_int_equal(frame_s(plan, row, 8, row, 16), EPR_ERR_SIZE);   /* stride < row */
+    assert_int_equal(frame_s(plan, NULL, 16, row, 16), EPR_ERR_NULL);
+    assert_int_equal(pull_s(plan, 16, pull_cb, NULL, row), EPR_ERR_SIZE);
+    assert_int_equal(pull_s(plan, -1, pull_cb, NULL, row), EPR_ERR_SIZE);
     {
         int yf, yl;
         assert_int_equal(epr_remap_row_range(plan, 3, &yf, &yl), EPR_OK);
@@ -882,20 +920,20 @@ static void test_validation(void **state)
         pull_ctx pc;
         img s = img_new(16, 16, EPR_PIX_GRAY8, 0);
         pc.src = &s;
-        assert_int_equal(epr_remap_pull_row(plan, 2, pull_cb, &pc, row), EPR_OK);
+        assert_int_equal(pull_s(plan, 2, pull_cb, &pc, row), EPR_OK);
         free(s.d);
     }
     /* a plan buffer that was never initialised is rejected */
     memset(buf, 0, sizeof buf);
-    assert_int_equal(epr_remap_frame((epr_remap_plan *)(void *)buf, row, 16, row, 16), EPR_ERR_ARG);
+    assert_int_equal(frame_s((epr_remap_plan *)(void *)buf, row, 16, row, 16), EPR_ERR_ARG);
     /* 16-bit: odd stride refused */
     epr_remap_params_default(&p, 4, 4, 4, 4, EPR_PIX_GRAY16);
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
     {
         uint16_t s16[32], d16[32];
-        assert_int_equal(epr_remap_frame(plan, s16, 6, d16, 8), EPR_ERR_SIZE);
-        assert_int_equal(epr_remap_frame(plan, s16, 11, d16, 8), EPR_ERR_ARG);
-        assert_int_equal(epr_remap_frame(plan, s16, 8, d16, 8), EPR_OK);
+        assert_int_equal(frame_s(plan, s16, 6, d16, 8), EPR_ERR_SIZE);
+        assert_int_equal(frame_s(plan, s16, 11, d16, 8), EPR_ERR_ARG);
+        assert_int_equal(frame_s(plan, s16, 8, d16, 8), EPR_OK);
     }
 }
 
@@ -910,7 +948,7 @@ static void test_pull_miss(void **state)
     (void)state;
     epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
     assert_int_equal(make_plan(&I, &p, &pb), EPR_OK);
-    assert_int_equal(epr_remap_pull_row(pb.plan, 2, null_cb, NULL, row), EPR_ERR_RING_MISS);
+    assert_int_equal(pull_s(pb.plan, 2, null_cb, NULL, row), EPR_ERR_RING_MISS);
     plan_free(&pb);
 }
 

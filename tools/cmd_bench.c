@@ -71,8 +71,8 @@ static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figu
     epr_remap_params p;
     epr_remap_plan *plan = NULL;
     epr_remap_ring *ring = NULL;
-    size_t plan_bytes, ring_bytes, row;
-    void *plan_mem = NULL, *ring_mem = NULL;
+    size_t plan_bytes, ring_bytes, scratch_bytes, row;
+    void *plan_mem = NULL, *ring_mem = NULL, *scratch = NULL;
     unsigned char *src = NULL, *dst = NULL;
     double *t = NULL;
     int bpp, k, y, rc = -1;
@@ -90,10 +90,12 @@ static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figu
     if ((s = epr_remap_plan_init(&H, &p, plan_mem, plan_bytes, &plan)) != EPR_OK) goto done;
     if ((s = epr_remap_plan_info(plan, &out->info)) != EPR_OK) goto done;
     bench_fill_source(src, w, h, bpp);
-    (void)epr_remap_frame(plan, src, row, dst, row);   /* warm caches */
+    if ((s = epr_remap_scratch_size(plan, &scratch_bytes)) != EPR_OK) goto done;
+    if (!(scratch = malloc(scratch_bytes))) goto done;
+    (void)epr_remap_frame(plan, src, row, dst, row, scratch, scratch_bytes);   /* warm caches */
     for (k = 0; k < iters; k++) {
         double t0 = now_s();
-        if ((s = epr_remap_frame(plan, src, row, dst, row)) != EPR_OK) goto done;
+        if ((s = epr_remap_frame(plan, src, row, dst, row, scratch, scratch_bytes)) != EPR_OK) goto done;
         t[k] = now_s() - t0;
     }
     out->mpix_per_s = (double)w * h / median(t, iters) / 1e6;
@@ -117,7 +119,7 @@ static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figu
     rc = 0;
 done:
     if (rc) cli_error(k_cmd, "remap benchmark failed: %s", cli_status_name(s));
-    free(plan_mem); free(ring_mem); free(src); free(dst); free(t);
+    free(plan_mem); free(ring_mem); free(scratch); free(src); free(dst); free(t);
     return rc;
 }
 

@@ -14,8 +14,8 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
     epr_remap_plan *plan = NULL;
     epr_remap_info info;
     epr_pixel_format fmt;
-    size_t bytes_needed = 0;
-    void *buf;
+    size_t bytes_needed = 0, scratch_bytes = 0;
+    void *buf, *scratch = NULL;
     epr_status s;
     int c;
 
@@ -42,7 +42,11 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
         return EPR_ERR_WORKSPACE;
     s = epr_remap_plan_init(H, &p, buf, bytes_needed, &plan);
     if (s >= 0)
-        s = epr_remap_frame(plan, src, sstride, dst, dstride);
+        s = epr_remap_scratch_size(plan, &scratch_bytes);
+    if (s >= 0 && !(scratch = malloc(scratch_bytes)))
+        s = EPR_ERR_WORKSPACE;
+    if (s >= 0)
+        s = epr_remap_frame(plan, src, sstride, dst, dstride, scratch, scratch_bytes);
     if (s >= 0 && st && epr_remap_plan_info(plan, &info) >= 0) {
         if (info.ring_rows > st->ring_rows)
             st->ring_rows = info.ring_rows;
@@ -51,6 +55,7 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
     }
     if (s >= 0 && st)
         st->passes++;
+    free(scratch);
     free(buf);
     return s;
 }

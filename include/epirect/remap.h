@@ -1,25 +1,41 @@
 /* epirect — fixed-point, row-streaming remap: warp an image under a
  * homography from a bounded ring of source rows.
  *
+ * BUILD SWITCHES (define to 0 or 1 on the compiler command line; every
+ * setting gives the same output, bit for bit, on every target: the golden
+ * CRCs of tests/kat_remap.c hold for all of them)
+ *
+ *   EPR_REMAP_STAGED     default: 1 where the compiler has 16-bit vector
+ *                        lanes (SSE2, NEON, AltiVec, RISC-V V), else 0.
+ *                        1: the RGB8/RGBA8 interior sampler gathers a span's
+ *                        taps and weights into staging buffers (about 3 KB
+ *                        of stack per span) and interpolates them in a loop
+ *                        the compiler vectorises; 0: a scalar per-channel
+ *                        loop, no staging (fewer instructions on scalar
+ *                        cores such as Cortex-M).
+ *   EPR_REMAP_NO_INT128  default: undefined (the 64x64 -> 128-bit high
+ *                        product of the integer span generator uses
+ *                        unsigned __int128 where the compiler has it).
+ *                        Defined: 32-bit limbs everywhere, as on 32-bit
+ *                        targets (lets a 64-bit host test that path).
+ *
  * H maps input (source) pixels to output pixels, x_out ~ H x_in; the plan
  * inverts it. Pixel centres at integer coordinates, (0, 0) the top-left
  * pixel. Bilinear interpolation.
  *
- * Three layers, kept apart so that another coordinate generator (lens
- * distortion, polar rectification) can later feed the same sampler and ring:
+ * Stages:
  *   1. the plan (built once per homography and sizes, in double): for every
  *      output row, the source rows it reads, the span length N and the
  *      output columns that can touch the source;
  *   2. the per-row span generator: for output row v it evaluates the exact
  *      projective source position every N pixels and emits integer spans
- *      (16.16 start + 16.16 step) — no per-pixel divide. The ends come from
- *      64-bit integer numerators stepped exactly and a reciprocal carried
- *      from end to end by Newton steps (integers only, one 32-bit divide
- *      per row); plans with extreme perspective or zoom (w of the inverse
- *      varying more than 63x over the output, or homogeneous source
- *      coordinates of 2^21 px and more) evaluate them in double instead
- *      (epr_remap_info.int_spans). Either way the integers are the same on
- *      every target;
+ *      (16.16 start + 16.16 step), no per-pixel divide. The ends come from
+ *      64-bit integer numerators and a reciprocal carried by Newton steps
+ *      (integers only, one 32-bit divide per row); plans with extreme
+ *      perspective or zoom (w of the inverse varying more than 63x over the
+ *      output, or homogeneous source coordinates of 2^21 px and more)
+ *      evaluate them in double instead (epr_remap_info.int_spans). Either
+ *      way the integers are the same on every target;
  *   3. the integer sampler (positions rounded to 1/256 px, 8-bit bilinear
  *      weights, round-half-up of the exact weighted sum) over a table of
  *      source-row pointers, which the drivers fill from a frame (whole
@@ -37,21 +53,15 @@
  * The sampler then rounds the position to 1/256 px: total position error
  * <= max_error_px + 1/512 px.
  *
- * Memory: plan (epr_remap_plan_size) + ring (epr_remap_ring_size), both in
- * caller buffers; nothing else. A plan holds scratch used while a row is
- * produced, so one plan serves one driver call at a time (not re-entrant).
- * The RGB8/RGBA8 sampler on targets with a vector unit (SSE2, NEON, ...)
- * also uses ~3 KB of stack per span for its staging buffers; build with
- * -DEPR_REMAP_STAGED=0 to use the scalar loop everywhere (same output).
- *
- * Cost on Cortex-M4 (instructions, bench homography): an integer span end
- * is about 250 (a Newton step and four 64x64 high products in 32-bit
- * limbs), so at 320x240 (spans of 13 px) the span generator takes about 20
- * per output pixel and a whole gray8 frame about 53 (rgb8 87, rgba8 104);
- * at 640x480 (18 px) gray8 44. The double generator (strong perspective
- * only) is soft-float there and several times dearer. N grows with the
- * focal length in pixels (32 px at 1920x1080). Figures:
- * tools/bench/m4_instructions.sh.
+ * Memory, all in caller buffers, nothing else: the plan
+ * (epr_remap_plan_size), read-only once built; per stream either a ring
+ * (epr_remap_ring_size: slots, one output row and the stream's scratch) or,
+ * for the frame and pull drivers and epr_remap_row_coords, a scratch
+ * buffer (epr_remap_scratch_size: the source-row table and the span
+ * buffer). One plan serves any number of streams at once (e.g. two rings on
+ * two DMA channels), each with its own ring or scratch; a ring or scratch
+ * serves one call at a time. epr_remap_plan_init uses about 2 KB of stack
+ * for spans while it builds the row table.
  */
 #ifndef EPIRECT_REMAP_H
 #define EPIRECT_REMAP_H
@@ -116,8 +126,8 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes);
 /* Build a plan for H (source -> output) in buf[bytes]. *plan points into buf.
  * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (H or max_error_px), EPR_ERR_SIZE,
  * EPR_ERR_ARG (format, border, fill, error bound), EPR_ERR_WORKSPACE (bytes too small),
- * EPR_ERR_SINGULAR (H not invertible: |det H| <= 1e-12 x the product of
- * its row norms), EPR_ERR_W_SIGN (w of the inverse
+ * EPR_ERR_SINGULAR (H not invertible: the test of epr_mat3_inverse, or its
+ * inverse overflows), EPR_ERR_W_SIGN (w of the inverse
  * mapping is zero or changes sign over the output rectangle [0, W] x [0, H-1]
  * — the horizon is in view), EPR_ERR_RING_LIMIT (ring_rows > max_ring_rows). */
 epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
@@ -131,11 +141,12 @@ typedef struct epr_remap_info {
     int min_span, max_span;/* span length N over the rows (pixels per exact evaluation) */
     size_t plan_bytes;     /* = epr_remap_plan_size */
     size_t ring_bytes;     /* = epr_remap_ring_size(plan, 0) */
+    size_t scratch_bytes;  /* = epr_remap_scratch_size */
     size_t src_row_bytes;  /* packed bytes of one source row in the ring */
     size_t dst_row_bytes;  /* bytes of one output row */
     int int_spans;         /* 1: span ends in integer arithmetic (w of the inverse within
                               1:63 over the output, moderate positions); 0: in double
-                              (extreme perspective or zoom; see layer 2 above) */
+                              (extreme perspective or zoom; see stage 2 above) */
 } epr_remap_info;
 
 /* Figures of a built plan. */
@@ -145,22 +156,31 @@ epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
  * when it reads none: the row is all fill). Errors: NULL, SIZE (v out of range). */
 epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, int *y_last);
 
+/* Bytes of scratch that epr_remap_frame, epr_remap_pull_row and
+ * epr_remap_row_coords need for this plan (any alignment: the drivers align
+ * inside it). Contents need no initialisation and are not kept between
+ * calls. Errors: NULL, ARG (not a plan). */
+epr_status epr_remap_scratch_size(const epr_remap_plan *plan, size_t *bytes);
+
 /* The span generator's output for row v, for tests and tools: x16[u], y16[u]
  * (arrays of dst_width) receive the 16.16 source position the sampler steps
  * to for each column u in [*u_lo, *u_hi] (columns outside are all fill in
  * constant mode and are left untouched). The sampler uses
  * floor((p + 128) / 256) / 256 px, i.e. p rounded to 1/256 px.
- * Errors: NULL, SIZE (v out of range). */
-epr_status epr_remap_row_coords(epr_remap_plan *plan, int v, int32_t *x16, int32_t *y16,
-                                int *u_lo, int *u_hi);
+ * scratch[scratch_bytes]: see epr_remap_scratch_size.
+ * Errors: NULL, SIZE (v out of range), WORKSPACE (scratch too small). */
+epr_status epr_remap_row_coords(const epr_remap_plan *plan, int v, int32_t *x16, int32_t *y16,
+                                int *u_lo, int *u_hi, void *scratch, size_t scratch_bytes);
 
 /* ---- whole frame ---- */
 
 /* Warp a whole frame: src rows at src + y * src_stride, output rows at
  * dst + v * dst_stride (strides in bytes, at least one packed row; even and
- * pointers 2-aligned for GRAY16). Errors: NULL, SIZE/ARG (stride, alignment). */
-epr_status epr_remap_frame(epr_remap_plan *plan, const void *src, size_t src_stride,
-                           void *dst, size_t dst_stride);
+ * pointers 2-aligned for GRAY16). scratch[scratch_bytes]: see
+ * epr_remap_scratch_size. Errors: NULL, SIZE/ARG (stride, alignment),
+ * WORKSPACE (scratch too small). */
+epr_status epr_remap_frame(const epr_remap_plan *plan, const void *src, size_t src_stride,
+                           void *dst, size_t dst_stride, void *scratch, size_t scratch_bytes);
 
 /* ---- pull ---- */
 
@@ -170,9 +190,10 @@ typedef const void *(*epr_remap_src_row_fn)(void *user, int y);
 
 /* Produce output row v into dst_row (dst_width pixels), calling src_row for
  * each source row in epr_remap_row_range(v), ascending. Output rows may be
- * produced in any order. Errors: NULL, SIZE, RING_MISS (callback NULL). */
-epr_status epr_remap_pull_row(epr_remap_plan *plan, int v, epr_remap_src_row_fn src_row,
-                              void *user, void *dst_row);
+ * produced in any order. scratch[scratch_bytes]: see epr_remap_scratch_size.
+ * Errors: NULL, SIZE, RING_MISS (callback NULL), WORKSPACE (scratch too small). */
+epr_status epr_remap_pull_row(const epr_remap_plan *plan, int v, epr_remap_src_row_fn src_row,
+                              void *user, void *dst_row, void *scratch, size_t scratch_bytes);
 
 /* ---- push (camera firmware) ---- */
 
@@ -184,7 +205,7 @@ typedef struct epr_remap_ring epr_remap_ring;   /* lives in the caller's buffer 
 typedef epr_status (*epr_remap_emit_fn)(void *user, int v, const void *row);
 
 /* Bytes for a ring of ring_rows slots (0: the plan's ring_rows): slots,
- * their row tags and one output row. Errors: NULL, ARG (not a plan), SIZE
+ * their row tags, one output row and the stream's scratch. Errors: NULL, ARG (not a plan), SIZE
  * (ring_rows < 0 or > src_height). */
 epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t *bytes);
 
@@ -192,7 +213,7 @@ epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t
  * allowed and then fails with EPR_ERR_RING_MISS when a row has been
  * overwritten — never stale data). The ring keeps a pointer to plan.
  * Errors: NULL, SIZE (ring_rows < 0 or > src_height), WORKSPACE. */
-epr_status epr_remap_ring_init(epr_remap_plan *plan, int ring_rows, void *buf, size_t bytes,
+epr_status epr_remap_ring_init(const epr_remap_plan *plan, int ring_rows, void *buf, size_t bytes,
                                epr_remap_ring **ring);
 
 /* Zero-copy: *slot receives the ring slot where source row y (which must be

@@ -36,7 +36,7 @@
 #define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
 
 static uint64_t src64[BW * BH * 4 / 8], dst64[BW * BH * 4 / 8];
-static uint64_t plan64[8192], ring64[16384];
+static uint64_t plan64[8192], ring64[16384], scratch64[1024];
 static int32_t x16[BW], y16[BW];
 
 /* 24-bit down-counter, free running without interrupt; every measured region
@@ -93,7 +93,7 @@ static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr
     f->plan = instructions(tick_diff(t0, t1));
     epr_remap_plan_info(plan, info);
     t0 = tick_now();
-    s = epr_remap_frame(plan, src, row, dst, row);
+    s = epr_remap_frame(plan, src, row, dst, row, scratch64, sizeof scratch64);
     t1 = tick_now();
     if (s != EPR_OK) return -1;
     f->frame = instructions(tick_diff(t0, t1));
@@ -102,7 +102,7 @@ static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr
     t0 = tick_now();
     for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) {
         int ulo, uhi;
-        s = epr_remap_row_coords(plan, y, x16, y16, &ulo, &uhi);
+        s = epr_remap_row_coords(plan, y, x16, y16, &ulo, &uhi, scratch64, sizeof scratch64);
     }
     t1 = tick_now();
     if (s != EPR_OK) return -1;

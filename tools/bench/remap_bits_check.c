@@ -1,18 +1,11 @@
-/* Check of the remap's integer helpers (src/remap.c).
- * 1. Replacements for soft-float double operations (EPR_REMAP_DBL_BITS, the
- *    double span generator on cores without a double FPU, e.g. Cortex-M4F,
- *    so the host unit tests do not run them). On a host with IEEE doubles,
- *    compares bit for bit:
- *   dbl_recip(w)             with 1.0 / w
- *   dbl_floor_half(a, k, &c) with floor(a 2^k + 0.5), and c against the
- *                            distance of a 2^k + 0.5 from the integers
- *   step_fix16(d, n, n, inv) with to_fix16(d / n) of the plain double code
- * 2. The integer span generator's arithmetic, against exact 128-bit
- *    products (GCC/Clang unsigned __int128):
+/* Check of the remap's integer helpers (src/remap/span_int.c) and of the
+ * double generator's divide-free step (src/remap/span_double.c):
  *   recip_refine(w, guess)   |1 - w r 2^-117| < 2^-50.9 for w in
  *                            [2^55, 2^61 + 2^45), from near and wild guesses
- *   mulhi_u64(a, b)          floor(a b 2^-64)
+ *   mulhi_u64(a, b)          floor(a b 2^-64), against exact 128-bit
+ *                            products (GCC/Clang unsigned __int128)
  *   div_round(d, len)        floor(d / len + 1/2)
+ *   step_fix16(d, n, n, inv) with to_fix16(d / n) of the plain double code
  * over random and boundary inputs. `meson test` runs it with 2 million
  * cases, with and without __int128 (remap_bits, remap_bits_no_int128); the
  * default count takes several seconds. By hand, from the top of the tree:
@@ -21,8 +14,8 @@
  * and again with -DEPR_REMAP_NO_INT128 for the 32-bit-limb mulhi_u64 that
  * 32-bit targets (Cortex-M) use.
  * Exit status 0 when every case agrees. */
-#define EPR_REMAP_DBL_BITS 1
-#include "../../src/remap.c"
+#include "../../src/remap/span_int.c"
+#include "../../src/remap/span_double.c"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -37,36 +30,7 @@ static uint64_t next(void)
     return z ^ (z >> 31);
 }
 
-static double from_bits(uint64_t b)
-{
-    double d;
-    memcpy(&d, &b, sizeof d);
-    return d;
-}
-
 static long g_bad;
-
-static void check_recip(double w)
-{
-    double a, b;
-    if (!(w > 0.0) || !isfinite(w)) return;
-    a = dbl_recip(w);
-    b = 1.0 / w;
-    if (memcmp(&a, &b, sizeof a) != 0 && ++g_bad <= 10) printf("recip(%.17g) = %.17g, want %.17g\n", w, a, b);
-}
-
-static void check_floor_half(double a, int k)
-{
-    double t = ldexp(a, k) + 0.5, f, dist;
-    int clear;
-    int32_t got;
-    if (!(fabs(ldexp(a, k)) < 2147483648.0)) return;
-    f = floor(t);
-    dist = fmin(t - f, f + 1.0 - t);
-    got = dbl_floor_half(a, k, &clear);
-    if (((double)got != f || (clear && dist < 0x1p-18)) && ++g_bad <= 10)
-        printf("floor_half(%.17g, %d) = %ld clear %d, want %.0f (distance %g)\n", a, k, (long)got, clear, f, dist);
-}
 
 /* the plain double code's to_fix16 */
 static int32_t plain_fix16(double a)
@@ -128,38 +92,11 @@ int main(int argc, char **argv)
     for (i = 0; i < n; i++) {
         uint64_t r = next();
         int len = 1 + (int)(next() % EPR_REMAP_MAX_SPAN);
-        double a;
-        /* reciprocal: any normal, mantissas near 2^52 and 2^53, the remap's (0, 1] */
-        switch (i % 4) {
-        case 0: check_recip(from_bits((uint64_t)(1u + next() % 2046u) << 52 | (r & 0xfffffffffffffull))); break;
-        case 1: check_recip(from_bits((uint64_t)(990u + next() % 60u) << 52 | (r % 64u))); break;
-        case 2: check_recip(from_bits((uint64_t)(990u + next() % 60u) << 52 | (0xfffffffffffffull - r % 64u))); break;
-        default: check_recip((double)(r >> 11) / 9007199254740992.0); break;
-        }
-        /* floor_half: random magnitudes, sums at / next to integers, near the 2^-18 margins */
-        switch (i % 5) {
-        case 0: a = ldexp((double)(int64_t)(r >> 12) / 4503599627370496.0, (int)(next() % 80u) - 48); break;
-        case 1: a = (double)((int64_t)(r % 4294967296u) - 2147483648LL) - 0.5; break;
-        case 2: a = nextafter((double)((int64_t)(r % 4294967296u) - 2147483648LL) - 0.5, (next() & 1u) ? 1e300 : -1e300); break;
-        case 3: a = floor((double)(int64_t)r / 4294967296.0) - 0.5 + ((next() & 1u) ? 0x1p-18 : 1.0 - 0x1p-18); break;
-        default: a = from_bits(r); if (!isfinite(a)) a = 0.0; break;
-        }
-        check_floor_half(a, 0);
-        check_floor_half(-a, 0);
-        check_floor_half(ldexp(a, -16), 16);
         /* steps: span-end differences in the clamped range, and exact multiples of 2^-17 */
         if (i % 2) check_step(((double)(int64_t)(r >> 11) / 4503599627370496.0 - 1.0) * 16000.0, len);
         else check_step((double)((int64_t)(r % 4294967296u) - 2147483648LL) / 131072.0 * len / 128.0, len);
         check_int_case(r);
     }
-    check_recip(1.0);
-    check_recip(2.2250738585072014e-308);
-    check_recip(8.98846567431158e307);
-    check_floor_half(0.0, 0);
-    check_floor_half(-0.0, 16);
-    check_floor_half(0.49999999999999994, 0);
-    check_floor_half(-0.49999999999999994, 0);
-    check_floor_half(5e-324, 16);
     printf("{\"cases\": %ld, \"mismatches\": %ld}\n", n, g_bad);
     return g_bad != 0;
 }

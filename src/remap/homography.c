@@ -1,0 +1,111 @@
+/* The homography coordinate generator (the first span_gen): set-up from H,
+ * the columns of a row that touch the source, the span length, and the
+ * spans, whose ends come from span_int.c (integers) or span_double.c. */
+#include "remap_internal.h"
+#include <math.h>
+
+#define STEP_ROUND_PX 0x1p-17   /* rounding of a 16.16 end or step, px */
+#define W_SIGN_REL 1e-9         /* least w over the output, relative to the largest */
+
+/* H^-1 (row-major) into o. Singular exactly when epr_mat3_inverse says so
+ * (the library's one singularity test); the inverse itself keeps the
+ * remap's arithmetic (adjugate times 1 / det), whose rounding the golden
+ * CRCs pin. */
+static epr_status invert3(const epr_mat3 *H, double *o)
+{
+    const double *a = H->m;
+    double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
+    double det = a[0] * c0 + a[1] * c1 + a[2] * c2, id;
+    epr_mat3 check;
+    int i;
+    if (epr_mat3_inverse(H, &check) != EPR_OK) return EPR_ERR_SINGULAR;
+    id = 1.0 / det;
+    o[0] = c0 * id; o[1] = (a[2] * a[7] - a[1] * a[8]) * id; o[2] = (a[1] * a[5] - a[2] * a[4]) * id;
+    o[3] = c1 * id; o[4] = (a[0] * a[8] - a[2] * a[6]) * id; o[5] = (a[2] * a[3] - a[0] * a[5]) * id;
+    o[6] = c2 * id; o[7] = (a[1] * a[6] - a[0] * a[7]) * id; o[8] = (a[0] * a[4] - a[1] * a[3]) * id;
+    for (i = 0; i < 9; i++) if (!isfinite(o[i])) return EPR_ERR_SINGULAR;
+    return EPR_OK;
+}
+
+/* Columns u in [0, dst_width-1] of row v whose exact source position lies in
+ * the box [lo_x, hi_x] x [lo_y, hi_y]. With w > 0 each bound is a linear
+ * inequality in u, so the set is an interval. */
+static void hom_columns(const plan_t *pl, int vi, const double box[4], int *ulo, int *uhi)
+{
+    const double *g = pl->gs.hom.g, v = (double)vi;
+    const double lox = box[0], hix = box[1], loy = box[2], hiy = box[3];
+    double lo = 0.0, hi = (double)(pl->p.dst_width - 1);
+    double ax = g[1] * v + g[2], ay = g[4] * v + g[5], aw = g[7] * v + g[8];
+    double cf[4][2];
+    int i;
+    /* a u + b >= 0 for each of: x - lox w, hix w - x, y - loy w, hiy w - y */
+    cf[0][0] = g[0] - lox * g[6]; cf[0][1] = ax - lox * aw;
+    cf[1][0] = hix * g[6] - g[0]; cf[1][1] = hix * aw - ax;
+    cf[2][0] = g[3] - loy * g[6]; cf[2][1] = ay - loy * aw;
+    cf[3][0] = hiy * g[6] - g[3]; cf[3][1] = hiy * aw - ay;
+    for (i = 0; i < 4; i++) {
+        double a = cf[i][0], b = cf[i][1];
+        if (a > 0.0) { double r = -b / a; if (r > lo) lo = r; }
+        else if (a < 0.0) { double r = -b / a; if (r < hi) hi = r; }
+        else if (b < 0.0) { lo = 1.0; hi = 0.0; }
+    }
+    if (!(lo <= hi)) { *ulo = 1; *uhi = 0; return; }
+    *ulo = (int)ceil(lo);
+    *uhi = (int)floor(hi);
+}
+
+/* Largest N <= EPR_REMAP_MAX_SPAN with N^2/8 max|f''| + (N + 1) 2^-17 + end_err
+ * <= err over [ua, ub], f = x(u) and y(u). Pixel k of a span of len <= N
+ * is start + k step: the chord through the exact ends is within
+ * len^2/8 max|f''| of f (and for f = (a + b u)/(c + d u),
+ * f'' = -2 d (b c - a d) / (c + d u)^3, largest where w is smallest); the
+ * rounded ends move it by at most 2^-17 + end_err (a convex combination of
+ * the two end errors); the rounded step by 2^-17 per pixel, k <= N - 1;
+ * 2^-17 spare. */
+static int hom_span_len(const plan_t *pl, int vi, int ua, int ub, double err)
+{
+    const double *g = pl->gs.hom.g, q = STEP_ROUND_PX, v = (double)vi, end_err = pl->gs.hom.end_err;
+    double ax = g[1] * v + g[2], ay = g[4] * v + g[5], c = g[7] * v + g[8], d = g[6];
+    double wa = c + d * ua, wb = c + d * ub, wmin = wa < wb ? wa : wb;
+    double kx = fabs(2.0 * d * (g[0] * c - ax * d)), ky = fabs(2.0 * d * (g[3] * c - ay * d));
+    double curv = (kx > ky ? kx : ky) / (wmin * wmin * wmin), b = err - end_err - q, n;
+    int i;
+    if (!(curv > 0.0)) n = floor(b / q);
+    else n = floor((sqrt(q * q + 0.5 * curv * b) - q) / (0.25 * curv));   /* root of curv/8 n^2 + q n = b */
+    if (!(n < (double)EPR_REMAP_MAX_SPAN)) n = (double)EPR_REMAP_MAX_SPAN;
+    i = n < 1.0 ? 1 : (int)n;
+    while (i > 1 && (double)i * i * curv / 8.0 + (double)(i + 1) * q + end_err > err) i--;
+    return i;
+}
+
+static int hom_spans(const plan_t *pl, int v, int *u, span *out)
+{
+    return pl->int_spans ? epr_rm_hom_spans_int(pl, v, u, out) : epr_rm_hom_spans_double(pl, v, u, out);
+}
+
+static const span_gen hom_span_gen = {hom_columns, hom_span_len, hom_spans};
+
+epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
+{
+    const double dw = (double)pl->p.dst_width, dh1 = (double)(pl->p.dst_height - 1);
+    double ginv[9], wc[4], wmax, wmin;
+    int i;
+    epr_status s = invert3(H, ginv);
+    if (s != EPR_OK) return s;
+    /* w over the output rectangle [0, dw] x [0, dh-1] (one column past the
+     * last pixel: the last span's far end is evaluated there). w is linear,
+     * so its sign is constant iff it is at the corners. */
+    wc[0] = ginv[8];
+    wc[1] = ginv[6] * dw + ginv[8];
+    wc[2] = ginv[7] * dh1 + ginv[8];
+    wc[3] = ginv[6] * dw + ginv[7] * dh1 + ginv[8];
+    if (wc[0] < 0.0) for (i = 0; i < 9; i++) ginv[i] = -ginv[i];
+    if (wc[0] < 0.0) for (i = 0; i < 4; i++) wc[i] = -wc[i];
+    wmax = wmin = wc[0];
+    for (i = 1; i < 4; i++) { if (wc[i] > wmax) wmax = wc[i]; if (wc[i] < wmin) wmin = wc[i]; }
+    if (!(wmin > W_SIGN_REL * wmax)) return EPR_ERR_W_SIGN;
+    pl->gen = &hom_span_gen;
+    for (i = 0; i < 9; i++) pl->gs.hom.g[i] = ginv[i] / wmax;   /* w in (0, 1] */
+    epr_rm_hom_int_setup(pl, wmin / wmax);
+    return EPR_OK;
+}

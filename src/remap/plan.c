@@ -1,0 +1,239 @@
+/* The plan: parameters, the plan's layout in the caller's buffer, and its
+ * row table (geometry -> for every output row the columns that touch the
+ * source, the span length N and the source rows read; from those the ring
+ * height and the push schedule). The geometry itself is the generator's
+ * (homography.c); the rows read come from the very spans the sampler will
+ * use. */
+#include "remap_internal.h"
+#include <math.h>
+#include <string.h>
+
+#define MIN_ERROR_PX (1.0 / 512.0)   /* range of params.max_error_px */
+#define MAX_ERROR_PX 1.0
+#define FILL_MAX_8BIT 255u
+/* Constant border: columns whose exact position lies within this box (1 px
+ * beyond the region where any tap is inside) may read the source; the
+ * integer positions decide the rest. */
+#define TAP_BOX_MARGIN 2.0
+
+epr_status epr_pixel_size(epr_pixel_format format, int *bytes)
+{
+    if (!bytes) return EPR_ERR_NULL;
+    switch (format) {
+    case EPR_PIX_GRAY8: *bytes = 1; return EPR_OK;
+    case EPR_PIX_RGB8: *bytes = 3; return EPR_OK;
+    case EPR_PIX_RGBA8: *bytes = 4; return EPR_OK;
+    case EPR_PIX_GRAY16: *bytes = 2; return EPR_OK;
+    default: return EPR_ERR_ARG;
+    }
+}
+
+epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
+                                    int dst_width, int dst_height, epr_pixel_format format)
+{
+    if (!p) return EPR_ERR_NULL;
+    memset(p, 0, sizeof *p);
+    p->src_width = src_width;
+    p->src_height = src_height;
+    p->dst_width = dst_width;
+    p->dst_height = dst_height;
+    p->format = format;
+    p->border = EPR_BORDER_CONSTANT;
+    p->max_ring_rows = 0;
+    p->max_error_px = DEFAULT_MAX_ERROR_PX;
+    return EPR_OK;
+}
+
+static epr_status check_params(const epr_remap_params *p, int *bpp)
+{
+    int c, i;
+    epr_status s;
+    if (!p) return EPR_ERR_NULL;
+    if (p->src_width < 1 || p->src_width > EPR_REMAP_MAX_SRC_DIM ||
+        p->src_height < 1 || p->src_height > EPR_REMAP_MAX_SRC_DIM ||
+        p->dst_width < 1 || p->dst_width > EPR_REMAP_MAX_DST_DIM ||
+        p->dst_height < 1 || p->dst_height > EPR_REMAP_MAX_DST_DIM)
+        return EPR_ERR_SIZE;
+    s = epr_pixel_size(p->format, bpp);
+    if (s != EPR_OK) return s;
+    if (p->border != EPR_BORDER_CONSTANT && p->border != EPR_BORDER_REPLICATE) return EPR_ERR_ARG;
+    if (p->max_ring_rows < 0) return EPR_ERR_SIZE;
+    if (!isfinite(p->max_error_px)) return EPR_ERR_NOT_FINITE;
+    if (p->max_error_px != 0.0 && (p->max_error_px < MIN_ERROR_PX || p->max_error_px > MAX_ERROR_PX))
+        return EPR_ERR_ARG;
+    c = channels_of(p->format);
+    if (p->format != EPR_PIX_GRAY16)
+        for (i = 0; i < c; i++)
+            if (p->fill[i] > FILL_MAX_8BIT) return EPR_ERR_ARG;
+    return EPR_OK;
+}
+
+/* The plan's one layout (see carve): the plan, then its row table. Returns
+ * the bytes from the aligned base; sets the plan's rows when carving. */
+static size_t plan_layout(const epr_remap_params *p, unsigned char *base)
+{
+    size_t off = 0;
+    epr_remap_plan *pl = (epr_remap_plan *)carve(base, &off, sizeof(epr_remap_plan));
+    row_info *rows = (row_info *)carve(base, &off, (size_t)p->dst_height * sizeof(row_info));
+    if (pl) pl->rows = rows;
+    return off;
+}
+
+epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
+{
+    int bpp;
+    epr_status s;
+    if (!p || !bytes) return EPR_ERR_NULL;
+    s = check_params(p, &bpp);
+    if (s != EPR_OK) return s;
+    *bytes = MEM_ALIGN + plan_layout(p, NULL);
+    return EPR_OK;
+}
+
+/* Source rows [*yf, *yl] that output row v reads, from the spans the
+ * sampler will use (*yf > *yl: none). */
+static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int *yl)
+{
+    const int sh = pl->p.src_height;
+    int u = pl->rows[v].u_lo, n, k;
+    *yf = sh;
+    *yl = -1;
+    while ((n = pl->gen->spans(pl, v, &u, spans)) > 0) {
+        for (k = 0; k < n; k++) {
+            const span *sp = &spans[k];
+            int32_t ya = ((sp->y >> 8) >> 8) - SAFE;
+            int32_t yb = (((sp->y + (sp->n - 1) * sp->dy) >> 8) >> 8) - SAFE;
+            int32_t lo = ya < yb ? ya : yb, hi = (ya < yb ? yb : ya) + 1;
+            if (pl->p.border == EPR_BORDER_REPLICATE) {
+                lo = lo < 0 ? 0 : lo >= sh ? sh - 1 : lo;
+                hi = hi < 0 ? 0 : hi >= sh ? sh - 1 : hi;
+            } else {
+                if (hi < 0 || lo > sh - 1) continue;   /* reads nothing */
+                if (lo < 0) lo = 0;
+                if (hi > sh - 1) hi = sh - 1;
+            }
+            if (lo < *yf) *yf = lo;
+            if (hi > *yl) *yl = hi;
+        }
+    }
+    if (*yl < *yf) { *yf = 1; *yl = 0; }   /* canonical empty range */
+}
+
+/* Columns and span length of row v. */
+static void row_columns(epr_remap_plan *pl, int v, double err)
+{
+    row_info *ri = &pl->rows[v];
+    int ulo = 0, uhi = pl->p.dst_width - 1;
+    if (pl->p.border == EPR_BORDER_CONSTANT) {
+        const double box[4] = {-TAP_BOX_MARGIN, (double)pl->p.src_width + TAP_BOX_MARGIN - 1.0,
+                               -TAP_BOX_MARGIN, (double)pl->p.src_height + TAP_BOX_MARGIN - 1.0};
+        pl->gen->columns(pl, v, box, &ulo, &uhi);
+    }
+    ri->u_lo = (int16_t)ulo;
+    ri->u_hi = (int16_t)uhi;
+    ri->span = (int16_t)(uhi >= ulo ? pl->gen->span_len(pl, v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
+    if (uhi >= ulo) {
+        if (ri->span < pl->min_span) pl->min_span = ri->span;
+        if (ri->span > pl->max_span) pl->max_span = ri->span;
+    }
+}
+
+/* The row table and the figures derived from it (ring height, push
+ * schedule, windows). */
+static void build_rows(epr_remap_plan *pl, double err)
+{
+    span spans[SPAN_CHUNK];
+    int v, running = -1;
+    pl->min_span = EPR_REMAP_MAX_SPAN;
+    pl->max_span = 1;
+    for (v = 0; v < pl->p.dst_height; v++) {
+        row_info *ri = &pl->rows[v];
+        int yf, yl;
+        row_columns(pl, v, err);
+        row_reads(pl, v, spans, &yf, &yl);
+        ri->y_first = (int16_t)yf;
+        ri->y_last = (int16_t)yl;
+        if (yl >= yf) {
+            if (yl > running) running = yl;
+            if (yl - yf + 1 > pl->window_rows) pl->window_rows = yl - yf + 1;
+            /* Push emits v once row `running` is in; the ring must then still
+             * hold y_first. */
+            if (running - yf + 1 > pl->ring_rows) pl->ring_rows = running - yf + 1;
+        }
+        ri->emit_after = (int16_t)running;
+        if (v == 0) pl->first_output_after = running + 1;
+        if (running - v > pl->max_row_lag) pl->max_row_lag = running - v;
+    }
+    if (pl->min_span > pl->max_span) pl->min_span = pl->max_span;
+}
+
+epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
+                               void *buf, size_t bytes, epr_remap_plan **plan)
+{
+    epr_remap_plan *pl;
+    unsigned char *base;
+    size_t need;
+    int bpp, i;
+    epr_status s;
+    if (!H || !p || !buf || !plan) return EPR_ERR_NULL;
+    s = epr_remap_plan_size(p, &need);
+    if (s != EPR_OK) return s;
+    if (bytes < need) return EPR_ERR_WORKSPACE;
+    (void)check_params(p, &bpp);
+    for (i = 0; i < 9; i++) if (!isfinite(H->m[i])) return EPR_ERR_NOT_FINITE;
+    base = align_ptr(buf);
+    pl = (epr_remap_plan *)(void *)base;
+    memset(pl, 0, sizeof *pl);
+    (void)plan_layout(p, base);
+    pl->p = *p;
+    pl->bpp = bpp;
+    pl->bytes = need;
+    s = epr_rm_hom_init(pl, H);
+    if (s != EPR_OK) return s;
+    build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px);
+    if (p->max_ring_rows > 0 && pl->ring_rows > p->max_ring_rows) return EPR_ERR_RING_LIMIT;
+    pl->magic = PLAN_MAGIC;
+    *plan = pl;
+    return EPR_OK;
+}
+
+int epr_rm_plan_ok(const epr_remap_plan *pl) { return pl && pl->magic == PLAN_MAGIC; }
+
+size_t epr_rm_src_row_bytes(const epr_remap_plan *pl)
+{
+    return (size_t)pl->p.src_width * (size_t)pl->bpp;
+}
+
+size_t epr_rm_dst_row_bytes(const epr_remap_plan *pl)
+{
+    return (size_t)pl->p.dst_width * (size_t)pl->bpp;
+}
+
+epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
+{
+    if (!plan || !info) return EPR_ERR_NULL;
+    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    info->ring_rows = plan->ring_rows;
+    info->window_rows = plan->window_rows;
+    info->first_output_after = plan->first_output_after;
+    info->max_row_lag = plan->max_row_lag;
+    info->min_span = plan->min_span;
+    info->max_span = plan->max_span;
+    info->plan_bytes = plan->bytes;
+    (void)epr_remap_ring_size(plan, 0, &info->ring_bytes);
+    info->scratch_bytes = epr_rm_work_bytes(plan);
+    info->src_row_bytes = epr_rm_src_row_bytes(plan);
+    info->dst_row_bytes = epr_rm_dst_row_bytes(plan);
+    info->int_spans = plan->int_spans;
+    return EPR_OK;
+}
+
+epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, int *y_last)
+{
+    if (!plan || !y_first || !y_last) return EPR_ERR_NULL;
+    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    *y_first = plan->rows[v].y_first;
+    *y_last = plan->rows[v].y_last;
+    return EPR_OK;
+}

@@ -1,0 +1,187 @@
+/* Internal types of the remap, shared by its stages (not installed).
+ *
+ * Stages and who may call whom:
+ *   plan.c        params, the plan's layout and its row table; calls the
+ *                 generator (through span_gen) to learn the rows each output
+ *                 row reads.
+ *   homography.c  the homography coordinate generator: set-up from H,
+ *                 columns, span length; its spans come from span_int.c or
+ *                 span_double.c.
+ *   span_int.c, span_double.c  the two evaluations of a homography's span
+ *                 ends (integers; double for extreme plans).
+ *   sample.c      the samplers per pixel format and one output row from
+ *                 spans; calls the plan's generator.
+ *   work.c        the per-stream scratch (source-row table, span buffer).
+ *   drivers.c     frame, pull and row_coords; ring.c the push driver. Both
+ *                 call sample.c and work.c only.
+ * The plan is read-only after epr_remap_plan_init: everything a driver
+ * writes while producing a row lives in a remap_work. */
+#ifndef EPIRECT_REMAP_INTERNAL_H
+#define EPIRECT_REMAP_INTERNAL_H
+
+#include "epirect/remap.h"
+#include <stdint.h>
+
+#define PLAN_MAGIC 0x52504d31u   /* "RPM1" */
+#define RING_MAGIC 0x52494e47u   /* "RING" */
+#define SPAN_CHUNK 64            /* spans one generator call writes at most */
+#define SAFE ((int32_t)EPR_REMAP_SAFE_MARGIN)
+/* Biased positions: 16.16 + SAFE px + 1/512 px so that (pos >> 8) is the
+ * position rounded to 1/256 px and always non-negative. */
+#define BIAS16 (((int32_t)SAFE << 16) + 128)
+#define MEM_ALIGN 16u            /* alignment of every region carved from a caller buffer */
+#define DEFAULT_MAX_ERROR_PX (1.0 / 256.0)
+
+typedef struct row_info {
+    int16_t y_first, y_last;   /* source rows read (y_first > y_last: none) */
+    int16_t u_lo, u_hi;        /* output columns that may read the source */
+    int16_t span;              /* N for this row */
+    int16_t emit_after;        /* push: emitted once this source row is in (-1: at once) */
+} row_info;
+
+/* One run of output pixels: position of pixel k is (x + k dx, y + k dy),
+ * biased 16.16 (BIAS16 added). interior: every tap of every pixel is inside
+ * the source, so the sampler can skip all border logic. */
+typedef struct span {
+    int32_t u0, n;
+    int32_t x, y, dx, dy;
+    int32_t interior;
+} span;
+
+/* ---------------------------------------------------------------------------
+ * The coordinate generator: the one interface between a geometric map and
+ * the rest of the remap (plan table, samplers, ring, drivers). A second map
+ * (e.g. lens distortion) is a second span_gen with its own state in
+ * gen_state; nothing else changes.
+ *
+ * Contract, for a plan pl whose generator state is set:
+ *  columns(pl, v, box, &ulo, &uhi)   plan time. The output columns u in
+ *      [0, dst_width - 1] of row v whose exact source position lies in the
+ *      box [box[0], box[1]] x [box[2], box[3]] (source px), as one interval
+ *      (*ulo > *uhi: none). Used for the constant border only.
+ *  span_len(pl, v, ua, ub, err)   plan time. The span length N in
+ *      [1, EPR_REMAP_MAX_SPAN] for columns [ua, ub] of row v: every pixel of
+ *      a span of at most N pixels, stepped from its exact (rounded) ends,
+ *      lies within err px of its exact source position, for positions
+ *      within EPR_REMAP_SAFE_MARGIN px of the source.
+ *  spans(pl, v, &u, out)   run time. The spans of output row v from column
+ *      *u (pl->rows[v].u_lo <= *u) on, at most SPAN_CHUNK of them, in
+ *      ascending u, each of n in [1, rows[v].span] pixels, contiguous, none
+ *      past rows[v].u_hi; *u advances past the last one; returns how many (0
+ *      when *u > u_hi). Positions biased 16.16, clamped to
+ *      [-(SAFE - 1), size - 2 + SAFE] px, interior set by span_set_interior.
+ *      A pure function of (pl, v, *u): it reads the plan only (re-entrant),
+ *      and the same call gives the same spans, so the plan can derive from
+ *      them the source rows the sampler will read.
+ * ------------------------------------------------------------------------ */
+
+/* Homography state: output -> source g (w > 0 over the output, w <= 1), and
+ * the integer form of its numerators (see span_int.c): at (u, v) the
+ * numerators of x + SAFE and y + SAFE are gx[0] u + gx[1] v + gx[2] and
+ * likewise gy, in 2^-40 units, and w is gw[0] u + gw[1] v + gw[2] in 2^-61
+ * units, used when the plan's int_spans is set. */
+typedef struct hom_gen {
+    double g[9];
+    int64_t gx[3], gy[3], gw[3];
+    int clamp_free;    /* every position of the output lies inside the clamp box */
+    double end_err;    /* bound on a span end's error before its 16.16 rounding */
+} hom_gen;
+
+typedef union gen_state {
+    hom_gen hom;
+} gen_state;
+
+typedef struct epr_remap_plan plan_t;
+
+typedef struct span_gen {
+    void (*columns)(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
+    int (*span_len)(const plan_t *pl, int v, int ua, int ub, double err);
+    int (*spans)(const plan_t *pl, int v, int *u, span *out);
+} span_gen;
+
+struct epr_remap_plan {
+    uint32_t magic;
+    epr_remap_params p;
+    int bpp;                       /* bytes per pixel */
+    const span_gen *gen;           /* the coordinate generator */
+    gen_state gs;                  /* its fixed tables */
+    int int_spans;                 /* epr_remap_info.int_spans, set by the generator */
+    int ring_rows, window_rows, first_output_after, max_row_lag, min_span, max_span;
+    size_t bytes;
+    row_info *rows;                /* dst_height */
+};
+
+/* Per-stream scratch: what a driver writes while it produces a row. */
+typedef struct remap_work {
+    const unsigned char **tab;     /* src_height: row pointers for the current output row */
+    span *spans;                   /* SPAN_CHUNK */
+} remap_work;
+
+static inline size_t align_up(size_t n) { return (n + (MEM_ALIGN - 1u)) & ~(size_t)(MEM_ALIGN - 1u); }
+
+static inline unsigned char *align_ptr(void *buf)
+{
+    uintptr_t a = (uintptr_t)buf;
+    return (unsigned char *)buf + ((MEM_ALIGN - (a & (MEM_ALIGN - 1u))) & (MEM_ALIGN - 1u));
+}
+
+/* Reserves n bytes (rounded up to MEM_ALIGN) at offset *off of base and
+ * returns them; NULL when only measuring (base NULL). Every layout (plan,
+ * ring, work) is one function run twice: to measure, then to carve. */
+static inline void *carve(unsigned char *base, size_t *off, size_t n)
+{
+    void *p = base ? (void *)(base + *off) : NULL;
+    *off += align_up(n);
+    return p;
+}
+
+static inline int channels_of(epr_pixel_format f)
+{
+    return f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
+}
+
+/* Which side of the clamp box [lo, hi] a (16.16) position is on: 0 inside,
+ * 1 at or below lo, 2 at or above hi. */
+static inline int clamp_side(int32_t p, int32_t lo, int32_t hi) { return p <= lo ? 1 : p >= hi ? 2 : 0; }
+
+/* Sets s->interior from its first and last pixel (stepping is linear, so
+ * they bound the span). */
+static inline void span_set_interior(const plan_t *pl, span *s)
+{
+    int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
+    int32_t xa = ((s->x >> 8) >> 8) - SAFE, ya = ((s->y >> 8) >> 8) - SAFE;
+    int32_t xb = (((s->x + (s->n - 1) * s->dx) >> 8) >> 8) - SAFE;
+    int32_t yb = (((s->y + (s->n - 1) * s->dy) >> 8) >> 8) - SAFE;
+    s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
+                  xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
+}
+
+/* plan.c */
+int epr_rm_plan_ok(const plan_t *pl);
+size_t epr_rm_src_row_bytes(const plan_t *pl);
+size_t epr_rm_dst_row_bytes(const plan_t *pl);
+
+/* homography.c: sets pl->gen, pl->gs.hom and pl->int_spans for H (source ->
+ * output) over the output of pl->p. SINGULAR, W_SIGN. */
+epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H);
+
+/* span_int.c: the integer form of pl->gs.hom when it fits (sets int_spans,
+ * gx, gy, gw, clamp_free, end_err), given the least w over the output. */
+void epr_rm_hom_int_setup(plan_t *pl, double wmin);
+int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out);
+
+/* span_double.c */
+int epr_rm_hom_spans_double(const plan_t *pl, int v, int *u, span *out);
+
+/* sample.c: output row v (dst_width pixels) from w->tab, whose entries
+ * rows[v].y_first..y_last are set; w->spans is overwritten. */
+void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst);
+
+/* work.c: the layout of one remap_work at *off of base (as carve), the
+ * bytes a caller's scratch needs for one (alignment slack included), and a
+ * remap_work in the caller's buf[bytes] (WORKSPACE if too small). */
+void epr_rm_work_layout(const plan_t *pl, unsigned char *base, size_t *off, remap_work *w);
+size_t epr_rm_work_bytes(const plan_t *pl);
+epr_status epr_rm_work_bind(const plan_t *pl, void *buf, size_t bytes, remap_work *w);
+
+#endif
