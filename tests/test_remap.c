@@ -328,13 +328,15 @@ static void test_stepping_error_bound(void **state)
            worst, used[1], used[0]);
 }
 
+#define SAMPLER_DRAWS_MIN 22   /* of the 24 draws of test_sampler_exact_on_its_positions */
+
 /* The sampler is bit-exact w.r.t. the integer bilinear formula on the
  * positions the generator reports, for every format and border mode, with
  * random content (exercises interior and edge paths). */
 static void test_sampler_exact_on_its_positions(void **state)
 {
     tu_rng r;
-    int trial;
+    int trial, used = 0;
     (void)state;
     tu_seed(&r, 202);
     for (trial = 0; trial < 24; trial++) {
@@ -358,6 +360,7 @@ static void test_sampler_exact_on_its_positions(void **state)
         p.border = (trial / 4) % 2 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
         for (c = 0; c < 4; c++) p.fill[c] = (uint16_t)(f == EPR_PIX_GRAY16 ? 1000 * (c + 7) : 40 * c + 17);
         if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(src.d); continue; }
+        used++;
         out = warp_frame(pb.plan, &p, &src, 4);
         for (v = 0; v < dh; v++) {
             assert_int_equal(coords_s(pb.plan, v, xs, ys, &lo, &hi), EPR_OK);
@@ -373,6 +376,9 @@ static void test_sampler_exact_on_its_positions(void **state)
         plan_free(&pb);
         free(src.d); free(out.d);
     }
+    /* The draws whose plan is refused are skipped: most must be used. */
+    printf("# sampler: %d of 24 draws used\n", used);
+    assert_true(used >= SAMPLER_DRAWS_MIN);
 }
 
 /* Against double bilinear at the exact position: <= 1 grey level on smooth
@@ -562,6 +568,74 @@ static void test_drivers_identical_and_ring_exact(void **state)
         free(src.d); free(o1.d); free(o2.d); free(o3.d);
     }
     assert_true(tight >= 8);
+}
+
+/* One const plan serves two streams at once (left and right camera on two
+ * DMA channels): two rings on it, source rows pushed interleaved, plus pull
+ * rows with their own scratch in between; each output equals its
+ * single-stream frame, and the plan's bytes are not written by any driver. */
+static void test_two_streams_on_one_const_plan(void **state)
+{
+    tu_rng r;
+    int trial;
+    (void)state;
+    tu_seed(&r, 909);
+    for (trial = 0; trial < 8; trial++) {
+        epr_pixel_format f = (epr_pixel_format)(trial % 4);
+        int w = 40 + (int)(tu_next(&r) % 120), h = 30 + (int)(tu_next(&r) % 90), y, k;
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        const epr_remap_plan *plan;
+        img src[2], ref[2], out[2], pulled;
+        epr_remap_ring *ring[2];
+        void *mem[2], *scratch, *plan_copy;
+        emit_ctx e[2];
+        size_t n, plan_bytes;
+        random_rot_homography(&r, 8.0, w, h, &H);
+        epr_remap_params_default(&p, w, h, w, h, f);
+        p.border = trial & 4 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
+        assert_int_equal(epr_remap_plan_size(&p, &plan_bytes), EPR_OK);
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+        plan = pb.plan;
+        pulled = img_new(w, h, f, 0);
+        for (k = 0; k < 2; k++) {
+            src[k] = img_new(w, h, f, (size_t)k * 4);
+            fill_random(&src[k], &r);
+            ref[k] = warp_frame(pb.plan, &p, &src[k], 0);
+            out[k] = img_new(w, h, f, 0);
+            assert_int_equal(epr_remap_ring_size(plan, 0, &n), EPR_OK);
+            mem[k] = malloc(n + 5);
+            assert_non_null(mem[k]);
+            assert_int_equal(epr_remap_ring_init(plan, 0, (unsigned char *)mem[k] + 5, n, &ring[k]), EPR_OK);
+            e[k].out = &out[k]; e[k].next_v = 0; e[k].bad_order = 0; e[k].fail_at = -1;
+        }
+        assert_int_equal(epr_remap_scratch_size(plan, &n), EPR_OK);
+        scratch = malloc(n);
+        plan_copy = malloc(plan_bytes);
+        assert_non_null(scratch);
+        assert_non_null(plan_copy);
+        memcpy(plan_copy, (unsigned char *)pb.mem + 1, plan_bytes);   /* make_plan's offset */
+        for (y = 0; y < h; y++) {
+            pull_ctx pc;
+            pc.src = &src[1];
+            for (k = 0; k < 2; k++)
+                assert_int_equal(epr_remap_push_row(ring[k], y, src[k].d + (size_t)y * src[k].stride,
+                                                    emit_cb, &e[k]), EPR_OK);
+            assert_int_equal(epr_remap_pull_row(plan, h - 1 - y, pull_cb, &pc,
+                                                pulled.d + (size_t)(h - 1 - y) * pulled.stride, scratch, n), EPR_OK);
+        }
+        assert_memory_equal(plan_copy, (unsigned char *)pb.mem + 1, plan_bytes);
+        for (k = 0; k < 2; k++) {
+            assert_int_equal(e[k].next_v, h);
+            assert_false(e[k].bad_order);
+            assert_memory_equal(ref[k].d, out[k].d, (size_t)h * ref[k].stride);
+            if (k == 1) assert_memory_equal(ref[1].d, pulled.d, (size_t)h * ref[1].stride);
+            free(mem[k]); free(src[k].d); free(ref[k].d); free(out[k].d);
+        }
+        free(scratch); free(plan_copy); free(pulled.d);
+        plan_free(&pb);
+    }
 }
 
 static void test_push_order_and_callback_errors(void **state)
@@ -905,6 +979,26 @@ static void test_validation(void **state)
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
     assert_int_equal(frame_s(plan, row, 8, row, 16), EPR_ERR_SIZE);   /* stride < row */
     assert_int_equal(frame_s(plan, NULL, 16, row, 16), EPR_ERR_NULL);
+    {   /* the caller's scratch: exactly epr_remap_scratch_size bytes, NULL or one byte fewer refused */
+        static uint64_t sc[1024];
+        int32_t xs[16], ys[16];
+        int lo, hi;
+        size_t ns;
+        epr_remap_info info;
+        assert_int_equal(epr_remap_scratch_size(plan, &ns), EPR_OK);
+        assert_int_equal(epr_remap_scratch_size(NULL, &ns), EPR_ERR_NULL);
+        assert_int_equal(epr_remap_scratch_size(plan, NULL), EPR_ERR_NULL);
+        assert_int_equal(epr_remap_plan_info(plan, &info), EPR_OK);
+        assert_int_equal(info.scratch_bytes, ns);
+        assert_true(ns <= sizeof sc);
+        assert_int_equal(epr_remap_frame(plan, row, 16, row, 16, sc, ns - 1), EPR_ERR_WORKSPACE);
+        assert_int_equal(epr_remap_frame(plan, row, 16, row, 16, NULL, ns), EPR_ERR_NULL);
+        assert_int_equal(epr_remap_pull_row(plan, 0, pull_cb, NULL, row, sc, ns - 1), EPR_ERR_WORKSPACE);
+        assert_int_equal(epr_remap_pull_row(plan, 0, pull_cb, NULL, row, NULL, ns), EPR_ERR_NULL);
+        assert_int_equal(epr_remap_row_coords(plan, 0, xs, ys, &lo, &hi, sc, ns - 1), EPR_ERR_WORKSPACE);
+        assert_int_equal(epr_remap_row_coords(plan, 0, xs, ys, &lo, &hi, NULL, ns), EPR_ERR_NULL);
+        assert_int_equal(epr_remap_row_coords(plan, 0, xs, ys, &lo, &hi, (unsigned char *)sc + 3, ns), EPR_OK);
+    }
     assert_int_equal(pull_s(plan, 16, pull_cb, NULL, row), EPR_ERR_SIZE);
     assert_int_equal(pull_s(plan, -1, pull_cb, NULL, row), EPR_ERR_SIZE);
     {
@@ -993,6 +1087,7 @@ int main(void)
         cmocka_unit_test(test_vs_double_edges),
         cmocka_unit_test(test_vs_double_gray16),
         cmocka_unit_test(test_drivers_identical_and_ring_exact),
+        cmocka_unit_test(test_two_streams_on_one_const_plan),
         cmocka_unit_test(test_push_order_and_callback_errors),
         cmocka_unit_test(test_flips_shrink_enlarge),
         cmocka_unit_test(test_horizon),
