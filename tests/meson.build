@@ -37,10 +37,10 @@ if cmocka_dep.found()
     endif
   endforeach
 
-  # The remap's code paths for cores without a double FPU or vector unit
-  # (Cortex-M4: scalar sampler, integer versions of the soft-float span
-  # operations) compiled on the host too, so the unit tests, the golden
-  # CRCs and the sanitizers see them, not only the qemu self-test.
+  # The remap's code paths for 32-bit scalar cores (Cortex-M4: the scalar
+  # RGB8/RGBA8 sampler, EPR_REMAP_STAGED=0, and the 32-bit-limb high product,
+  # EPR_REMAP_NO_INT128) compiled on the host too, so the unit tests, the
+  # golden CRCs and the sanitizers see them, not only the qemu self-test.
   if fs.exists('test_remap.c')
     m4paths_lib = static_library('epirect_m4paths', epr_sources,
       include_directories : inc, dependencies : m_dep,
@@ -54,9 +54,10 @@ if cmocka_dep.found()
       dependencies : [cmocka_dep, m_dep]), timeout : 300)
   endif
 
-  # The integer replacements of the span generator (reciprocal, floors,
-  # high products) against the double operations, bit for bit, with and
-  # without the 128-bit product: 2 million random and boundary cases each.
+  # The integer span generator's arithmetic (reciprocal, high product,
+  # rounding divide) and the double generator's divide-free step, against
+  # exact references, with and without the 128-bit product: 2 million random
+  # and boundary cases each.
   bits_check = files('../tools/bench/remap_bits_check.c')
   foreach v : [['remap_bits', []], ['remap_bits_no_int128', ['-DEPR_REMAP_NO_INT128']]]
     test(v[0], executable('check_' + v[0], bits_check, include_directories : inc,
