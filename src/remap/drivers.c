@@ -24,7 +24,7 @@ epr_status epr_remap_row_coords(const epr_remap_plan *plan, int v, int32_t *x16,
     *u_lo = plan->rows[v].u_lo;
     *u_hi = plan->rows[v].u_hi;
     u = *u_lo;
-    while ((n = plan->gen->spans(plan, v, &u, w.spans)) > 0)
+    while ((n = plan->gen.spans(plan, v, &u, w.spans)) > 0)
         for (i = 0; i < n; i++) {
             /* locals: the stores could alias the span */
             const span *s = &w.spans[i];

@@ -1,6 +1,6 @@
 /* The homography coordinate generator (the first span_gen): set-up from H,
- * the columns of a row that touch the source, the span length, and the
- * spans, whose ends come from span_int.c (integers) or span_double.c. */
+ * the columns of a row that touch the source and the span length; its
+ * spans are span_int.c's (integers) or span_double.c's. */
 #include "remap_internal.h"
 #include <math.h>
 
@@ -78,19 +78,14 @@ static int hom_span_len(const plan_t *pl, int vi, int ua, int ub, double err)
     return i;
 }
 
-static int hom_spans(const plan_t *pl, int v, int *u, span *out)
-{
-    return pl->int_spans ? epr_rm_hom_spans_int(pl, v, u, out) : epr_rm_hom_spans_double(pl, v, u, out);
-}
-
-static const span_gen hom_span_gen = {hom_columns, hom_span_len, hom_spans};
-
 epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
 {
     const double dw = (double)pl->p.dst_width, dh1 = (double)(pl->p.dst_height - 1);
     double ginv[9], wc[4], wmax, wmin;
     int i;
-    epr_status s = invert3(H, ginv);
+    epr_status s;
+    for (i = 0; i < 9; i++) if (!isfinite(H->m[i])) return EPR_ERR_NOT_FINITE;
+    s = invert3(H, ginv);
     if (s != EPR_OK) return s;
     /* w over the output rectangle [0, dw] x [0, dh-1] (one column past the
      * last pixel: the last span's far end is evaluated there). w is linear,
@@ -104,8 +99,10 @@ epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
     wmax = wmin = wc[0];
     for (i = 1; i < 4; i++) { if (wc[i] > wmax) wmax = wc[i]; if (wc[i] < wmin) wmin = wc[i]; }
     if (!(wmin > W_SIGN_REL * wmax)) return EPR_ERR_W_SIGN;
-    pl->gen = &hom_span_gen;
+    pl->gen.columns = hom_columns;
+    pl->gen.span_len = hom_span_len;
     for (i = 0; i < 9; i++) pl->gs.hom.g[i] = ginv[i] / wmax;   /* w in (0, 1] */
     epr_rm_hom_int_setup(pl, wmin / wmax);
+    pl->gen.spans = pl->int_spans ? epr_rm_hom_spans_int : epr_rm_hom_spans_double;
     return EPR_OK;
 }

@@ -98,7 +98,7 @@ static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int
     int u = pl->rows[v].u_lo, n, k;
     *yf = sh;
     *yl = -1;
-    while ((n = pl->gen->spans(pl, v, &u, spans)) > 0) {
+    while ((n = pl->gen.spans(pl, v, &u, spans)) > 0) {
         for (k = 0; k < n; k++) {
             const span *sp = &spans[k];
             int32_t ya = ((sp->y >> 8) >> 8) - SAFE;
@@ -127,11 +127,11 @@ static void row_columns(epr_remap_plan *pl, int v, double err)
     if (pl->p.border == EPR_BORDER_CONSTANT) {
         const double box[4] = {-TAP_BOX_MARGIN, (double)pl->p.src_width + TAP_BOX_MARGIN - 1.0,
                                -TAP_BOX_MARGIN, (double)pl->p.src_height + TAP_BOX_MARGIN - 1.0};
-        pl->gen->columns(pl, v, box, &ulo, &uhi);
+        pl->gen.columns(pl, v, box, &ulo, &uhi);
     }
     ri->u_lo = (int16_t)ulo;
     ri->u_hi = (int16_t)uhi;
-    ri->span = (int16_t)(uhi >= ulo ? pl->gen->span_len(pl, v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
+    ri->span = (int16_t)(uhi >= ulo ? pl->gen.span_len(pl, v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
     if (uhi >= ulo) {
         if (ri->span < pl->min_span) pl->min_span = ri->span;
         if (ri->span > pl->max_span) pl->max_span = ri->span;
@@ -167,20 +167,23 @@ static void build_rows(epr_remap_plan *pl, double err)
     if (pl->min_span > pl->max_span) pl->min_span = pl->max_span;
 }
 
-epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
-                               void *buf, size_t bytes, epr_remap_plan **plan)
+/* Sets up a generator's state in the plan from its geometry (the one step
+ * that differs between maps). */
+typedef epr_status (*gen_init_fn)(epr_remap_plan *pl, const void *geometry);
+
+/* A plan in buf[bytes] for the generator gen_init sets up from geometry:
+ * the layout, the generator, then the row table. */
+static epr_status plan_build(const epr_remap_params *p, gen_init_fn gen_init, const void *geometry,
+                             void *buf, size_t bytes, epr_remap_plan **plan)
 {
     epr_remap_plan *pl;
     unsigned char *base;
     size_t need;
-    int bpp, i;
-    epr_status s;
-    if (!H || !p || !buf || !plan) return EPR_ERR_NULL;
-    s = epr_remap_plan_size(p, &need);
+    int bpp;
+    epr_status s = epr_remap_plan_size(p, &need);
     if (s != EPR_OK) return s;
     if (bytes < need) return EPR_ERR_WORKSPACE;
     (void)check_params(p, &bpp);
-    for (i = 0; i < 9; i++) if (!isfinite(H->m[i])) return EPR_ERR_NOT_FINITE;
     base = align_ptr(buf);
     pl = (epr_remap_plan *)(void *)base;
     memset(pl, 0, sizeof *pl);
@@ -188,13 +191,22 @@ epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
     pl->p = *p;
     pl->bpp = bpp;
     pl->bytes = need;
-    s = epr_rm_hom_init(pl, H);
+    s = gen_init(pl, geometry);
     if (s != EPR_OK) return s;
     build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px);
     if (p->max_ring_rows > 0 && pl->ring_rows > p->max_ring_rows) return EPR_ERR_RING_LIMIT;
     pl->magic = PLAN_MAGIC;
     *plan = pl;
     return EPR_OK;
+}
+
+static epr_status hom_init(epr_remap_plan *pl, const void *H) { return epr_rm_hom_init(pl, (const epr_mat3 *)H); }
+
+epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
+                               void *buf, size_t bytes, epr_remap_plan **plan)
+{
+    if (!H || !p || !buf || !plan) return EPR_ERR_NULL;
+    return plan_build(p, hom_init, H, buf, bytes, plan);
 }
 
 int epr_rm_plan_ok(const epr_remap_plan *pl) { return pl && pl->magic == PLAN_MAGIC; }

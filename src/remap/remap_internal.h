@@ -2,8 +2,9 @@
  *
  * Stages and who may call whom:
  *   plan.c        params, the plan's layout and its row table; calls the
- *                 generator (through span_gen) to learn the rows each output
- *                 row reads.
+ *                 generator's init and then (through plan->gen) its
+ *                 functions, to learn the columns, N and rows of each
+ *                 output row.
  *   homography.c  the homography coordinate generator: set-up from H,
  *                 columns, span length; its spans come from span_int.c or
  *                 span_double.c.
@@ -51,8 +52,10 @@ typedef struct span {
 /* ---------------------------------------------------------------------------
  * The coordinate generator: the one interface between a geometric map and
  * the rest of the remap (plan table, samplers, ring, drivers). A second map
- * (e.g. lens distortion) is a second span_gen with its own state in
- * gen_state; nothing else changes.
+ * (e.g. lens distortion) is a second generator: its state in gen_state, an
+ * init that fills it and the plan's gen (plan.c's plan_build takes it), and
+ * its three functions; nothing else changes. The function pointers live in
+ * the plan (no static tables).
  *
  * Contract, for a plan pl whose generator state is set:
  *  columns(pl, v, box, &ulo, &uhi)   plan time. The output columns u in
@@ -103,7 +106,7 @@ struct epr_remap_plan {
     uint32_t magic;
     epr_remap_params p;
     int bpp;                       /* bytes per pixel */
-    const span_gen *gen;           /* the coordinate generator */
+    span_gen gen;                  /* the coordinate generator (set by its init) */
     gen_state gs;                  /* its fixed tables */
     int int_spans;                 /* epr_remap_info.int_spans, set by the generator */
     int ring_rows, window_rows, first_output_after, max_row_lag, min_span, max_span;
@@ -162,7 +165,7 @@ size_t epr_rm_src_row_bytes(const plan_t *pl);
 size_t epr_rm_dst_row_bytes(const plan_t *pl);
 
 /* homography.c: sets pl->gen, pl->gs.hom and pl->int_spans for H (source ->
- * output) over the output of pl->p. SINGULAR, W_SIGN. */
+ * output) over the output of pl->p. NOT_FINITE, SINGULAR, W_SIGN. */
 epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H);
 
 /* span_int.c: the integer form of pl->gs.hom when it fits (sets int_spans,

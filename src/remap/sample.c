@@ -263,7 +263,7 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     const unsigned char *const *tab = w->tab;
     int u = ri->u_lo, i, n;
     fill_pixels(pl, dst, ri->u_lo);
-    while ((n = pl->gen->spans(pl, v, &u, w->spans)) > 0) {
+    while ((n = pl->gen.spans(pl, v, &u, w->spans)) > 0) {
         for (i = 0; i < n; i++) {
             const span *s = &w->spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
