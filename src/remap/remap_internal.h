@@ -29,7 +29,8 @@
 #define SAFE ((int32_t)EPR_REMAP_SAFE_MARGIN)
 /* Biased positions: 16.16 + SAFE px + 1/512 px so that (pos >> 8) is the
  * position rounded to 1/256 px and always non-negative. */
-#define BIAS16 (((int32_t)SAFE << 16) + 128)
+#define BIAS_ROUND 128           /* 1/512 px in 16.16 */
+#define BIAS16 (((int32_t)SAFE << 16) + BIAS_ROUND)
 #define MEM_ALIGN 16u            /* alignment of every region carved from a caller buffer */
 #define DEFAULT_MAX_ERROR_PX (1.0 / 256.0)
 

@@ -15,6 +15,7 @@
 #define NUM_MAX_PX 0x1p21        /* numerators (px) must stay below: 2^61 units */
 #define W_RATIO_MAX 63.0         /* w over the output within 1:63 (1 / w in recip_crude's range) */
 #define POS_MAX_PX 32768.0       /* the shifted positions that matter are below 2^15 px */
+#define FIX32_TO_16_HALF 32768u /* 2^-32 px units to 16.16, rounded: + 2^15, >> 16 */
 #define DOUBLE_END_ERR 0x1p-30   /* double span ends: rounding of the double operations */
 
 /* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
@@ -67,14 +68,14 @@ static uint64_t recip_refine(uint64_t w, uint64_t r)
  * end_fix_in: X > 0 and the position inside [lo, hi]. */
 static int32_t end_fix_in(int64_t X, uint64_t r)
 {
-    return (int32_t)((mulhi_u64((uint64_t)X, r) + 32768u) >> 16) + 128;
+    return (int32_t)((mulhi_u64((uint64_t)X, r) + FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
 }
 
 static int32_t end_fix(int64_t X, uint64_t r, uint64_t lo, uint64_t hi)
 {
     uint64_t q = X <= 0 ? lo : mulhi_u64((uint64_t)X, r);
     q = q < lo ? lo : q > hi ? hi : q;
-    return (int32_t)((q + 32768u) >> 16) + 128;
+    return (int32_t)((q + FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
 }
 
 /* round(d / len) (halves up) for len >= 1 */
@@ -181,9 +182,9 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
     const uint64_t lo = (uint64_t)1 << 32;
     const uint64_t hix = (uint64_t)(pl->p.src_width - 2 + 2 * SAFE) << 32;
     const uint64_t hiy = (uint64_t)(pl->p.src_height - 2 + 2 * SAFE) << 32;
-    const int32_t blo = ((int32_t)1 << 16) + 128;
-    const int32_t bhix = (int32_t)(pl->p.src_width - 2 + 2 * SAFE) * 65536 + 128;
-    const int32_t bhiy = (int32_t)(pl->p.src_height - 2 + 2 * SAFE) * 65536 + 128;
+    const int32_t blo = ((int32_t)1 << 16) + BIAS_ROUND;
+    const int32_t bhix = (int32_t)(pl->p.src_width - 2 + 2 * SAFE) * 65536 + BIAS_ROUND;
+    const int32_t bhiy = (int32_t)(pl->p.src_height - 2 + 2 * SAFE) * 65536 + BIAS_ROUND;
     int k = 0, u0 = *u, n = ri->span, uhi = ri->u_hi, even, side0;
     int64_t X, Y, W, dX, dY, dW;
     uint64_t r0, r1 = 0, r2 = 0;
