@@ -17,14 +17,14 @@ epr_status epr_remap_row_coords(const epr_remap_plan *plan, int v, int32_t *x16,
     int u, n, i, k;
     epr_status st;
     if (!plan || !x16 || !y16 || !u_lo || !u_hi || !scratch) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;
     *u_lo = plan->rows[v].u_lo;
     *u_hi = plan->rows[v].u_hi;
     u = *u_lo;
-    while ((n = plan->gen.spans(plan, v, &u, w.spans)) > 0)
+    while ((n = gen_spans(plan, v, &u, w.spans)) > 0)
         for (i = 0; i < n; i++) {
             /* locals: the stores could alias the span */
             const span *s = &w.spans[i];
@@ -47,7 +47,7 @@ epr_status epr_remap_frame(const epr_remap_plan *plan, const void *src, size_t s
     int v, y;
     epr_status st;
     if (!plan || !src || !dst || !scratch) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     st = check_rows(plan, src, src_stride);
     if (st != EPR_OK) return st;
     if (dst_stride < epr_rm_dst_row_bytes(plan) && plan->p.dst_height > 1) return EPR_ERR_SIZE;
@@ -70,7 +70,7 @@ epr_status epr_remap_pull_row(const epr_remap_plan *plan, int v, epr_remap_src_r
     int y;
     epr_status st;
     if (!plan || !src_row || !dst_row || !scratch) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
     if (plan->p.format == EPR_PIX_GRAY16 && ((uintptr_t)dst_row & 1u)) return EPR_ERR_ARG;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);

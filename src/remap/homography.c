@@ -1,6 +1,6 @@
-/* The homography coordinate generator (the first span_gen): set-up from H,
- * the columns of a row that touch the source and the span length; its
- * spans are span_int.c's (integers) or span_double.c's. */
+/* The homography coordinate generator (the first one behind gen_spans):
+ * set-up from H, the columns of a row that touch the source and the span
+ * length; its spans are span_int.c's (integers) or span_double.c's. */
 #include "remap_internal.h"
 #include <math.h>
 
@@ -30,7 +30,7 @@ static epr_status invert3(const epr_mat3 *H, double *o)
 /* Columns u in [0, dst_width-1] of row v whose exact source position lies in
  * the box [lo_x, hi_x] x [lo_y, hi_y]. With w > 0 each bound is a linear
  * inequality in u, so the set is an interval. */
-static void hom_columns(const plan_t *pl, int vi, const double box[4], int *ulo, int *uhi)
+void epr_rm_hom_columns(const plan_t *pl, int vi, const double box[4], int *ulo, int *uhi)
 {
     const double *g = pl->gs.hom.g, v = (double)vi;
     const double lox = box[0], hix = box[1], loy = box[2], hiy = box[3];
@@ -62,7 +62,7 @@ static void hom_columns(const plan_t *pl, int vi, const double box[4], int *ulo,
  * rounded ends move it by at most 2^-17 + end_err (a convex combination of
  * the two end errors); the rounded step by 2^-17 per pixel, k <= N - 1;
  * 2^-17 spare. */
-static int hom_span_len(const plan_t *pl, int vi, int ua, int ub, double err)
+int epr_rm_hom_span_len(const plan_t *pl, int vi, int ua, int ub, double err)
 {
     const double *g = pl->gs.hom.g, q = STEP_ROUND_PX, v = (double)vi, end_err = pl->gs.hom.end_err;
     double ax = g[1] * v + g[2], ay = g[4] * v + g[5], c = g[7] * v + g[8], d = g[6];
@@ -99,10 +99,8 @@ epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
     wmax = wmin = wc[0];
     for (i = 1; i < 4; i++) { if (wc[i] > wmax) wmax = wc[i]; if (wc[i] < wmin) wmin = wc[i]; }
     if (!(wmin > W_SIGN_REL * wmax)) return EPR_ERR_W_SIGN;
-    pl->gen.columns = hom_columns;
-    pl->gen.span_len = hom_span_len;
+    pl->gen = GEN_HOMOGRAPHY;
     for (i = 0; i < 9; i++) pl->gs.hom.g[i] = ginv[i] / wmax;   /* w in (0, 1] */
     epr_rm_hom_int_setup(pl, wmin / wmax);
-    pl->gen.spans = pl->int_spans ? epr_rm_hom_spans_int : epr_rm_hom_spans_double;
     return EPR_OK;
 }

@@ -98,7 +98,7 @@ static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int
     int u = pl->rows[v].u_lo, n, k;
     *yf = sh;
     *yl = -1;
-    while ((n = pl->gen.spans(pl, v, &u, spans)) > 0) {
+    while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (k = 0; k < n; k++) {
             const span *sp = &spans[k];
             int32_t ya = ((sp->y >> 8) >> 8) - SAFE;
@@ -127,11 +127,11 @@ static void row_columns(epr_remap_plan *pl, int v, double err)
     if (pl->p.border == EPR_BORDER_CONSTANT) {
         const double box[4] = {-TAP_BOX_MARGIN, (double)pl->p.src_width + TAP_BOX_MARGIN - 1.0,
                                -TAP_BOX_MARGIN, (double)pl->p.src_height + TAP_BOX_MARGIN - 1.0};
-        pl->gen.columns(pl, v, box, &ulo, &uhi);
+        gen_columns(pl, v, box, &ulo, &uhi);
     }
     ri->u_lo = (int16_t)ulo;
     ri->u_hi = (int16_t)uhi;
-    ri->span = (int16_t)(uhi >= ulo ? pl->gen.span_len(pl, v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
+    ri->span = (int16_t)(uhi >= ulo ? gen_span_len(pl, v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
     if (uhi >= ulo) {
         if (ri->span < pl->min_span) pl->min_span = ri->span;
         if (ri->span > pl->max_span) pl->max_span = ri->span;
@@ -209,8 +209,6 @@ epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
     return plan_build(p, hom_init, H, buf, bytes, plan);
 }
 
-int epr_rm_plan_ok(const epr_remap_plan *pl) { return pl && pl->magic == PLAN_MAGIC; }
-
 size_t epr_rm_src_row_bytes(const epr_remap_plan *pl)
 {
     return (size_t)pl->p.src_width * (size_t)pl->bpp;
@@ -224,7 +222,7 @@ size_t epr_rm_dst_row_bytes(const epr_remap_plan *pl)
 epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
 {
     if (!plan || !info) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     info->ring_rows = plan->ring_rows;
     info->window_rows = plan->window_rows;
     info->first_output_after = plan->first_output_after;
@@ -243,7 +241,7 @@ epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
 epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, int *y_last)
 {
     if (!plan || !y_first || !y_last) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
     *y_first = plan->rows[v].y_first;
     *y_last = plan->rows[v].y_last;

@@ -2,16 +2,16 @@
  *
  * Stages and who may call whom:
  *   plan.c        params, the plan's layout and its row table; calls the
- *                 generator's init and then (through plan->gen) its
- *                 functions, to learn the columns, N and rows of each
- *                 output row.
+ *                 generator's init, then its functions (gen_columns,
+ *                 gen_span_len, gen_spans) to learn the columns, N and
+ *                 rows of each output row.
  *   homography.c  the homography coordinate generator: set-up from H,
- *                 columns, span length; its spans come from span_int.c or
- *                 span_double.c.
+ *                 columns, span length; its spans are span_int.c's or
+ *                 span_double.c's.
  *   span_int.c, span_double.c  the two evaluations of a homography's span
  *                 ends (integers; double for extreme plans).
  *   sample.c      the samplers per pixel format and one output row from
- *                 spans; calls the plan's generator.
+ *                 the generator's spans (gen_spans).
  *   work.c        the per-stream scratch (source-row table, span buffer).
  *   drivers.c     frame, pull and row_coords; ring.c the push driver. Both
  *                 call sample.c and work.c only.
@@ -53,23 +53,26 @@ typedef struct span {
 /* ---------------------------------------------------------------------------
  * The coordinate generator: the one interface between a geometric map and
  * the rest of the remap (plan table, samplers, ring, drivers). A second map
- * (e.g. lens distortion) is a second generator: its state in gen_state, an
- * init that fills it and the plan's gen (plan.c's plan_build takes it), and
- * its three functions; nothing else changes. The function pointers live in
- * the plan (no static tables).
+ * (e.g. lens distortion) is a second generator: a gen_kind, its state in
+ * gen_state, an init that fills both (plan.c's plan_build takes it), its
+ * three functions and their cases in gen_columns, gen_span_len and
+ * gen_spans below; nothing else changes. Direct calls through a switch, not
+ * function pointers: the call graph stays static (stack analysis of
+ * tools/fw_report.sh) and the plan holds no code addresses.
  *
- * Contract, for a plan pl whose generator state is set:
- *  columns(pl, v, box, &ulo, &uhi)   plan time. The output columns u in
+ * Contract of gen_columns, gen_span_len and gen_spans, for a plan pl whose
+ * generator is set:
+ *  gen_columns(pl, v, box, &ulo, &uhi)   plan time. The output columns u in
  *      [0, dst_width - 1] of row v whose exact source position lies in the
  *      box [box[0], box[1]] x [box[2], box[3]] (source px), as one interval
  *      (*ulo > *uhi: none). Used for the constant border only.
- *  span_len(pl, v, ua, ub, err)   plan time. The span length N in
+ *  gen_span_len(pl, v, ua, ub, err)   plan time. The span length N in
  *      [1, EPR_REMAP_MAX_SPAN] for columns [ua, ub] of row v: every pixel of
  *      a span of at most N pixels, stepped from its exact (rounded) ends,
  *      lies within err px of its exact source position, for positions
  *      within EPR_REMAP_SAFE_MARGIN px of the source.
- *  spans(pl, v, &u, out)   run time. The spans of output row v from column
- *      *u (pl->rows[v].u_lo <= *u) on, at most SPAN_CHUNK of them, in
+ *  gen_spans(pl, v, &u, out)   run time. The spans of output row v from
+ *      column *u (pl->rows[v].u_lo <= *u) on, at most SPAN_CHUNK of them, in
  *      ascending u, each of n in [1, rows[v].span] pixels, contiguous, none
  *      past rows[v].u_hi; *u advances past the last one; returns how many (0
  *      when *u > u_hi). Positions biased 16.16, clamped to
@@ -97,17 +100,14 @@ typedef union gen_state {
 
 typedef struct epr_remap_plan plan_t;
 
-typedef struct span_gen {
-    void (*columns)(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
-    int (*span_len)(const plan_t *pl, int v, int ua, int ub, double err);
-    int (*spans)(const plan_t *pl, int v, int *u, span *out);
-} span_gen;
+/* The generators (one so far). */
+typedef enum gen_kind { GEN_HOMOGRAPHY = 1 } gen_kind;
 
 struct epr_remap_plan {
     uint32_t magic;
     epr_remap_params p;
     int bpp;                       /* bytes per pixel */
-    span_gen gen;                  /* the coordinate generator (set by its init) */
+    gen_kind gen;                  /* the coordinate generator (set by its init) */
     gen_state gs;                  /* its fixed tables */
     int int_spans;                 /* epr_remap_info.int_spans, set by the generator */
     int ring_rows, window_rows, first_output_after, max_row_lag, min_span, max_span;
@@ -144,6 +144,9 @@ static inline int channels_of(epr_pixel_format f)
     return f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
 }
 
+/* pl is a built plan (not just any pointer into a buffer). */
+static inline int plan_ok(const plan_t *pl) { return pl && pl->magic == PLAN_MAGIC; }
+
 /* Which side of the clamp box [lo, hi] a (16.16) position is on: 0 inside,
  * 1 at or below lo, 2 at or above hi. */
 static inline int clamp_side(int32_t p, int32_t lo, int32_t hi) { return p <= lo ? 1 : p >= hi ? 2 : 0; }
@@ -161,7 +164,6 @@ static inline void span_set_interior(const plan_t *pl, span *s)
 }
 
 /* plan.c */
-int epr_rm_plan_ok(const plan_t *pl);
 size_t epr_rm_src_row_bytes(const plan_t *pl);
 size_t epr_rm_dst_row_bytes(const plan_t *pl);
 
@@ -187,5 +189,34 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
 void epr_rm_work_layout(const plan_t *pl, unsigned char *base, size_t *off, remap_work *w);
 size_t epr_rm_work_bytes(const plan_t *pl);
 epr_status epr_rm_work_bind(const plan_t *pl, void *buf, size_t bytes, remap_work *w);
+
+/* homography.c */
+void epr_rm_hom_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
+int epr_rm_hom_span_len(const plan_t *pl, int v, int ua, int ub, double err);
+
+/* The generator interface (contract above): one case per generator. */
+static inline void gen_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi)
+{
+    switch (pl->gen) {
+    case GEN_HOMOGRAPHY: epr_rm_hom_columns(pl, v, box, ulo, uhi); return;
+    }
+}
+
+static inline int gen_span_len(const plan_t *pl, int v, int ua, int ub, double err)
+{
+    switch (pl->gen) {
+    case GEN_HOMOGRAPHY: return epr_rm_hom_span_len(pl, v, ua, ub, err);
+    }
+    return 1;
+}
+
+static inline int gen_spans(const plan_t *pl, int v, int *u, span *out)
+{
+    switch (pl->gen) {
+    case GEN_HOMOGRAPHY:
+        return pl->int_spans ? epr_rm_hom_spans_int(pl, v, u, out) : epr_rm_hom_spans_double(pl, v, u, out);
+    }
+    return 0;
+}
 
 #endif

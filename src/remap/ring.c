@@ -39,7 +39,7 @@ static size_t ring_layout(const epr_remap_plan *pl, int ring_rows, unsigned char
 epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t *bytes)
 {
     if (!plan || !bytes) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     /* More slots than source rows are never used; the cap also keeps the
      * size arithmetic far from overflow with a 32-bit size_t. */
     if (ring_rows < 0 || ring_rows > plan->p.src_height) return EPR_ERR_SIZE;
@@ -74,7 +74,7 @@ epr_status epr_remap_ring_init(const epr_remap_plan *plan, int ring_rows, void *
     return EPR_OK;
 }
 
-static int ring_ok(const epr_remap_ring *r) { return r && r->magic == RING_MAGIC && epr_rm_plan_ok(r->plan); }
+static int ring_ok(const epr_remap_ring *r) { return r && r->magic == RING_MAGIC && plan_ok(r->plan); }
 
 epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot)
 {

@@ -242,33 +242,41 @@ static void fill_pixels(const plan_t *pl, unsigned char *o, int n)
         for (c = 0; c < C; c++) o[c] = (unsigned char)pl->p.fill[c];
 }
 
-/* The interior sampler of the plan's format (every tap inside the source). */
-static void interior_span(const plan_t *pl, const span *s, const unsigned char *const *tab, unsigned char *o)
+/* The interior sampler of format fmt (every tap inside the source; sw the
+ * source width). */
+static void interior_span(epr_pixel_format fmt, int sw, const span *s, const unsigned char *const *tab,
+                          unsigned char *o)
 {
-    if (pl->p.format == EPR_PIX_GRAY8) interior_gray8(s, tab, o);
+    if (fmt == EPR_PIX_GRAY8) interior_gray8(s, tab, o);
 #if EPR_REMAP_STAGED
-    else if (pl->p.format == EPR_PIX_RGB8) staged_rgb8(s, tab, o, pl->p.src_width);
-    else if (pl->p.format == EPR_PIX_RGBA8) staged_rgba8(s, tab, o, pl->p.src_width);
+    else if (fmt == EPR_PIX_RGB8) staged_rgb8(s, tab, o, sw);
+    else if (fmt == EPR_PIX_RGBA8) staged_rgba8(s, tab, o, sw);
 #else
-    else if (pl->p.format == EPR_PIX_RGB8) interior_rgb8(s, tab, o);
-    else if (pl->p.format == EPR_PIX_RGBA8) interior_rgba8(s, tab, o);
+    else if (fmt == EPR_PIX_RGB8) interior_rgb8(s, tab, o);
+    else if (fmt == EPR_PIX_RGBA8) interior_rgba8(s, tab, o);
 #endif
     else interior_gray16(s, tab, o);
+#if !EPR_REMAP_STAGED
+    (void)sw;
+#endif
 }
 
 void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst)
 {
+    /* Locals: the output stores (bytes) could alias the plan and the work. */
     const row_info *ri = &pl->rows[v];
-    const int bpp = pl->bpp;
+    const int bpp = pl->bpp, sw = pl->p.src_width;
+    const epr_pixel_format fmt = pl->p.format;
     const unsigned char *const *tab = w->tab;
+    span *const spans = w->spans;
     int u = ri->u_lo, i, n;
     fill_pixels(pl, dst, ri->u_lo);
-    while ((n = pl->gen.spans(pl, v, &u, w->spans)) > 0) {
+    while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (i = 0; i < n; i++) {
-            const span *s = &w->spans[i];
+            const span *s = &spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
             if (!s->interior) edge_span(pl, s, tab, o);
-            else interior_span(pl, s, tab, o);
+            else interior_span(fmt, sw, s, tab, o);
         }
     }
     if (ri->u_hi >= ri->u_lo)

@@ -88,8 +88,8 @@ static void dbl_end_at(const plan_t *pl, const row_proj *rp, int u, dbl_end *e)
     e->side = clamp_side(e->fx, lo, hix) | clamp_side(e->fy, lo, hiy) << 2;
 }
 
-/* As epr_rm_hom_spans_int (contract: span_gen.spans), from the double
- * projection. */
+/* As epr_rm_hom_spans_int (contract: gen_spans in remap_internal.h), from
+ * the double projection. */
 int epr_rm_hom_spans_double(const plan_t *pl, int v, int *u, span *out)
 {
     const row_info *ri = &pl->rows[v];

@@ -168,7 +168,7 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
     return k;
 }
 
-/* The homography's spans from the integer numerators (contract: span_gen.spans
+/* The homography's spans from the integer numerators (contract: gen_spans
  * in remap_internal.h). A span whose ends lie on different sides of the
  * clamp box (the chord to a clamped end is not the function) is cut to one
  * pixel: such pixels are evaluated exactly until the span no longer

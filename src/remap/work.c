@@ -33,7 +33,7 @@ epr_status epr_rm_work_bind(const plan_t *pl, void *buf, size_t bytes, remap_wor
 epr_status epr_remap_scratch_size(const epr_remap_plan *plan, size_t *bytes)
 {
     if (!plan || !bytes) return EPR_ERR_NULL;
-    if (!epr_rm_plan_ok(plan)) return EPR_ERR_ARG;
+    if (!plan_ok(plan)) return EPR_ERR_ARG;
     *bytes = epr_rm_work_bytes(plan);
     return EPR_OK;
 }
