@@ -1,9 +1,10 @@
 /* epirect — fixed-point, row-streaming remap: warp an image under a
  * homography from a bounded ring of source rows.
  *
- * BUILD SWITCHES (define to 0 or 1 on the compiler command line; every
- * setting gives the same output, bit for bit, on every target: the golden
- * CRCs of tests/kat_remap.c hold for all of them)
+ * BUILD SWITCHES (define to 0 or 1 on the compiler command line, e.g.
+ * -DEPR_REMAP_STAGED=0; a bare -DNAME means 1). Every setting gives the
+ * same output, bit for bit, on every target: the golden CRCs of
+ * tests/kat_remap.c hold for all of them.
  *
  *   EPR_REMAP_STAGED     default: 1 where the compiler has 16-bit vector
  *                        lanes (SSE2, NEON, AltiVec, RISC-V V), else 0.
@@ -13,11 +14,11 @@
  *                        the compiler vectorises; 0: a scalar per-channel
  *                        loop, no staging (fewer instructions on scalar
  *                        cores such as Cortex-M).
- *   EPR_REMAP_NO_INT128  default: undefined (the 64x64 -> 128-bit high
- *                        product of the integer span generator uses
- *                        unsigned __int128 where the compiler has it).
- *                        Defined: 32-bit limbs everywhere, as on 32-bit
- *                        targets (lets a 64-bit host test that path).
+ *   EPR_REMAP_NO_INT128  default: 0. 0: the integer span generator's
+ *                        64x64 -> 128-bit high product uses unsigned
+ *                        __int128 where the compiler has it; 1: 32-bit
+ *                        limbs everywhere, as on 32-bit targets (lets a
+ *                        64-bit host test that path).
  *
  * H maps input (source) pixels to output pixels, x_out ~ H x_in; the plan
  * inverts it. Pixel centres at integer coordinates, (0, 0) the top-left

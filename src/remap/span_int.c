@@ -10,6 +10,11 @@
 #include "remap_internal.h"
 #include <math.h>
 
+/* 1: no unsigned __int128 (see remap.h) */
+#ifndef EPR_REMAP_NO_INT128
+#define EPR_REMAP_NO_INT128 0
+#endif
+
 #define NUM_UNIT 0x1p40          /* numerators of x + SAFE, y + SAFE: 2^-40 px units */
 #define W_UNIT 0x1p61            /* w: 2^-61 units */
 #define NUM_MAX_PX 0x1p21        /* numerators (px) must stay below: 2^61 units */
@@ -21,7 +26,7 @@
 /* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
 static uint64_t mulhi_u64(uint64_t a, uint64_t b)
 {
-#if defined(__SIZEOF_INT128__) && !defined(EPR_REMAP_NO_INT128)
+#if defined(__SIZEOF_INT128__) && !EPR_REMAP_NO_INT128
     __extension__ typedef unsigned __int128 u128_t;
     return (uint64_t)(((u128_t)a * b) >> 64);
 #else
