@@ -263,10 +263,9 @@ static void interior_span(epr_pixel_format fmt, int sw, const span *s, const uns
 
 void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst)
 {
-    /* Locals: the output stores (bytes) could alias the plan and the work. */
+    /* Locals: the output stores (bytes) could alias the work. */
     const row_info *ri = &pl->rows[v];
-    const int bpp = pl->bpp, sw = pl->p.src_width;
-    const epr_pixel_format fmt = pl->p.format;
+    const int bpp = pl->bpp;
     const unsigned char *const *tab = w->tab;
     span *const spans = w->spans;
     int u = ri->u_lo, i, n;
@@ -276,7 +275,7 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
             const span *s = &spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
             if (!s->interior) edge_span(pl, s, tab, o);
-            else interior_span(fmt, sw, s, tab, o);
+            else interior_span(pl->p.format, pl->p.src_width, s, tab, o);
         }
     }
     if (ri->u_hi >= ri->u_lo)
