@@ -113,7 +113,7 @@ static uint64_t int_row_start(const hom_gen *ip, int u0, int v, int n, int64_t *
 
 /* A span of the integer generators from its exact ends (px, py) at u0 and
  * (qx, qy) at u0 + len (biased 16.16). */
-static void put_span(span *s, int u0, int len, int32_t px, int32_t py,
+static void put_span(const plan_t *pl, span *s, int u0, int len, int32_t px, int32_t py,
                      int32_t qx, int32_t qy)
 {
     s->u0 = u0;
@@ -122,6 +122,7 @@ static void put_span(span *s, int u0, int len, int32_t px, int32_t py,
     s->y = py;
     s->dx = div_round(qx - px, len);
     s->dy = div_round(qy - py, len);
+    span_set_interior(pl, s);
 }
 
 /* Spans of a clamp-free plan: no end is clamped, none straddles. */
@@ -162,8 +163,7 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
         r0 = recip_refine((uint64_t)W, guess);
         qx = end_fix_in(X, r0);
         qy = end_fix_in(Y, r0);
-        put_span(s, u0, len, px, py, qx, qy);
-        span_set_interior(pl, s);
+        put_span(pl, s, u0, len, px, py, qx, qy);
         k++;
         u0 += len;
         px = qx;
@@ -238,8 +238,7 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
         r2 = r1;
         r1 = r0;
         r0 = r;
-        put_span(s, u0, len, px, py, qx, qy);
-        span_set_interior(pl, s);
+        put_span(pl, s, u0, len, px, py, qx, qy);
         k++;
         u0 += len;
         X = X1;
