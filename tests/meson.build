@@ -1,6 +1,5 @@
 # Unit tests: one cmocka file per module (host); the target self-test
 # (selftest.c) runs the known-answer vectors on host and Cortex-M4.
-fs = import('fs')  # still read by the remap_m4paths block below
 if cross_build
   cmocka_dep = dependency('', required : false)  # no cmocka on bare metal
 else
@@ -37,26 +36,22 @@ if cmocka_dep.found()
     test(t[0], exe, timeout : 300)
   endforeach
 
-  # The remap's code paths for cores without a double FPU or vector unit
-  # (Cortex-M4: scalar sampler, integer versions of the soft-float span
-  # operations) compiled on the host too, so the unit tests, the golden
-  # CRCs and the sanitizers see them, not only the qemu self-test.
-  if fs.exists('test_remap.c')
-    m4paths_lib = static_library('epirect_m4paths', epr_sources,
-      include_directories : [inc, src_inc], dependencies : m_dep,
-      c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_DBL_BITS=1', '-DEPR_REMAP_NO_INT128'])
-    m4paths_src = ['test_remap.c', testutil]
-    if fs.exists('kat_remap.c') and not fs.read('test_remap.c').contains('#include "kat_remap.c"')
-      m4paths_src += 'kat_remap.c'
-    endif
-    test('remap_m4paths', executable('test_remap_m4paths', m4paths_src,
-      include_directories : inc, link_with : m4paths_lib,
-      dependencies : [cmocka_dep, m_dep]), timeout : 300)
-  endif
+  # The remap's code paths for 32-bit scalar cores (Cortex-M4: the scalar
+  # RGB8/RGBA8 sampler, EPR_REMAP_STAGED=0, and the 32-bit-limb high product,
+  # EPR_REMAP_NO_INT128) compiled on the host too, so the unit tests, the
+  # golden CRCs and the sanitizers see them, not only the qemu self-test.
+  m4paths_lib = static_library('epirect_m4paths', epr_sources,
+    include_directories : [inc, src_inc], dependencies : m_dep,
+    c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_NO_INT128'])
+  m4paths_src = ['test_remap.c', testutil]            # #includes kat_remap.c
+  test('remap_m4paths', executable('test_remap_m4paths', m4paths_src,
+    include_directories : inc, link_with : m4paths_lib,
+    dependencies : [cmocka_dep, m_dep]), timeout : 300)
 
-  # The integer replacements of the span generator (reciprocal, floors,
-  # high products) against the double operations, bit for bit, with and
-  # without the 128-bit product: 2 million random and boundary cases each.
+  # The integer span generator's arithmetic (reciprocal, high product,
+  # rounding divide) and the double generator's divide-free step, against
+  # exact references, with and without the 128-bit product: 2 million random
+  # and boundary cases each.
   bits_check = files('../tools/bench/remap_bits_check.c')
   foreach v : [['remap_bits', []], ['remap_bits_no_int128', ['-DEPR_REMAP_NO_INT128']]]
     test(v[0], executable('check_' + v[0], bits_check, include_directories : inc,
