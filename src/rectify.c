@@ -17,13 +17,15 @@
 #include <float.h>
 #include <math.h>
 #include <stddef.h>
+#include "kernel/const.h"
+#include "kernel/mat3.h"
+#include "kernel/rotation.h"
+#include "kernel/chol.h"
+#include "kernel/sampson.h"
 
 #define NP_MAX 8                 /* parameters of the largest model */
-static const double k_pi = 3.14159265358979323846;
 static const double k_diff_step = 1e-6;  /* central differences: rad, log f, dy/f */
 static const double k_max_dim = 1e6;
-/* |C1 - C0| <= this x max(|C0|, |C1|): no baseline (epr_rectify_calibrated's test). */
-static const double k_baseline_rel = 1e-12;
 /* EPR_ERR_NO_CONVERGENCE when the refined cameras leave the inliers with an
  * RMS residual above this many RANSAC thresholds (see rectify.h). */
 static const double k_fail_rms_factor = 3.0;
@@ -31,58 +33,11 @@ static const int k_fail_min_iterations = 20;
 
 /* ------------------------------------------------------------ helpers */
 
-static int finite_n(const double *x, int n)
-{
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
-static void mul3(const epr_mat3 *a, const epr_mat3 *b, epr_mat3 *o)
-{
-    epr_mat3 t;
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++)
-            t.m[3 * r + c] = a->m[3 * r] * b->m[c] + a->m[3 * r + 1] * b->m[3 + c] +
-                             a->m[3 * r + 2] * b->m[6 + c];
-    *o = t;
-}
-
-static void transpose3(const epr_mat3 *a, epr_mat3 *o)
-{
-    epr_mat3 t;
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++) t.m[3 * c + r] = a->m[3 * r + c];
-    *o = t;
-}
-
-/* exp([w]_x) by Rodrigues; exact identity for w == 0 (no axis needed). */
-static void rot_exp(const double w[3], epr_mat3 *R)
-{
-    double t = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-    double s, c1, x, y, z;
-    if (t < 1e-300) {
-        R->m[0] = 1; R->m[1] = 0; R->m[2] = 0;
-        R->m[3] = 0; R->m[4] = 1; R->m[5] = 0;
-        R->m[6] = 0; R->m[7] = 0; R->m[8] = 1;
-        return;
-    }
-    x = w[0] / t; y = w[1] / t; z = w[2] / t;
-    s = sin(t);
-    c1 = 1.0 - cos(t);
-    R->m[0] = 1 - c1 * (y * y + z * z); R->m[1] = -s * z + c1 * x * y;     R->m[2] = s * y + c1 * x * z;
-    R->m[3] = s * z + c1 * x * y;       R->m[4] = 1 - c1 * (x * x + z * z); R->m[5] = -s * x + c1 * y * z;
-    R->m[6] = -s * y + c1 * x * z;      R->m[7] = s * x + c1 * y * z;       R->m[8] = 1 - c1 * (x * x + y * y);
-}
-
 static void rot_x(double a, epr_mat3 *R)
 {
     double w[3];
     w[0] = a; w[1] = 0.0; w[2] = 0.0;
-    rot_exp(w, R);
+    epr_k_rot_exp(w, R->m);
 }
 
 /* Re-orthonormalise a rotation that has accumulated rounding (Gram-Schmidt
@@ -99,24 +54,6 @@ static void reorthonormalise(epr_mat3 *R)
     c[0] = a[1] * b[2] - a[2] * b[1];
     c[1] = a[2] * b[0] - a[0] * b[2];
     c[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static void intrinsics(double f, double cx, double cy, epr_mat3 *K)
-{
-    K->m[0] = f;   K->m[1] = 0.0; K->m[2] = cx;
-    K->m[3] = 0.0; K->m[4] = f;   K->m[5] = cy;
-    K->m[6] = 0.0; K->m[7] = 0.0; K->m[8] = 1.0;
-}
-
-/* Inverse of an upper-triangular K (K[8] != 0 checked by the caller). */
-static epr_status inv_upper(const epr_mat3 *K, epr_mat3 *Ki)
-{
-    double a = K->m[0], b = K->m[1], c = K->m[2], d = K->m[4], e = K->m[5], g = K->m[8];
-    if (a == 0.0 || d == 0.0 || g == 0.0) return EPR_ERR_SINGULAR;
-    Ki->m[0] = 1.0 / a; Ki->m[1] = -b / (a * d); Ki->m[2] = (b * e - c * d) / (a * d * g);
-    Ki->m[3] = 0.0;     Ki->m[4] = 1.0 / d;      Ki->m[5] = -e / (d * g);
-    Ki->m[6] = 0.0;     Ki->m[7] = 0.0;          Ki->m[8] = 1.0 / g;
-    return EPR_OK;
 }
 
 static int is_upper_K(const epr_mat3 *K)
@@ -157,33 +94,11 @@ static void rectified_F(const epr_mat3 *G0, const epr_mat3 *G1, epr_mat3 *F)
             F->m[3 * r + c] = G1->m[6 + r] * G0->m[3 + c] - G1->m[3 + r] * G0->m[6 + c];
 }
 
-static double sampson_sq(const epr_mat3 *F, const epr_match *m)
+/* Squared Sampson distance of m under F (the kernel's convention). */
+static double sampson2_of(const epr_mat3 *F, const epr_match *m)
 {
-    const double *f = F->m;
-    double fx0 = f[0] * m->x0 + f[1] * m->y0 + f[2];
-    double fx1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
-    double fx2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
-    double ft0 = f[0] * m->x1 + f[3] * m->y1 + f[6];
-    double ft1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
-    double num = m->x1 * fx0 + m->y1 * fx1 + fx2;
-    double den = fx0 * fx0 + fx1 * fx1 + ft0 * ft0 + ft1 * ft1;
-    if (!(den > 0.0)) return HUGE_VAL;
-    return num * num / den;
-}
-
-/* Signed Sampson residual (its square is the Sampson error). */
-static double sampson_signed(const epr_mat3 *F, const epr_match *m)
-{
-    const double *f = F->m;
-    double fx0 = f[0] * m->x0 + f[1] * m->y0 + f[2];
-    double fx1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
-    double fx2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
-    double ft0 = f[0] * m->x1 + f[3] * m->y1 + f[6];
-    double ft1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
-    double num = m->x1 * fx0 + m->y1 * fx1 + fx2;
-    double den = fx0 * fx0 + fx1 * fx1 + ft0 * ft0 + ft1 * ft1;
-    if (!(den > 0.0)) return 1e6;
-    return num / sqrt(den);
+    epr_k_epi t = epr_k_epi_terms(F->m, m->x0, m->y0, m->x1, m->y1);
+    return epr_k_sampson2(t.e, epr_k_epi_den(&t));
 }
 
 /* Rectified y of (x, y) under G; *ok = 0 when w <= 0 (behind the camera). */
@@ -227,24 +142,20 @@ static void model_K(const setup *s, const model *md, epr_mat3 *K0, epr_mat3 *K1,
         *Kn = s->K0;
         return;
     }
-    intrinsics(md->f0, s->cx, s->cy, K0);
-    intrinsics(md->f1, s->cx, s->cy + md->dy1, K1);
+    epr_k_m3_intrinsics(md->f0, s->cx, s->cy, K0->m);
+    epr_k_m3_intrinsics(md->f1, s->cx, s->cy + md->dy1, K1->m);
     *Kn = *K0;
 }
 
 static epr_status model_eval(const setup *s, const model *md, evalctx *e)
 {
     epr_mat3 K0, K1, Kn, K0i, K1i, t;
-    epr_status st;
     model_K(s, md, &K0, &K1, &Kn);
-    st = inv_upper(&K0, &K0i);
-    if (st != EPR_OK) return st;
-    st = inv_upper(&K1, &K1i);
-    if (st != EPR_OK) return st;
-    mul3(&Kn, &md->R0, &t);
-    mul3(&t, &K0i, &e->G0);
-    mul3(&Kn, &md->R1, &t);
-    mul3(&t, &K1i, &e->G1);
+    if (!epr_k_m3_inv_upper(K0.m, K0i.m) || !epr_k_m3_inv_upper(K1.m, K1i.m)) return EPR_ERR_SINGULAR;
+    epr_k_m3_mul(Kn.m, md->R0.m, t.m);
+    epr_k_m3_mul(t.m, K0i.m, e->G0.m);
+    epr_k_m3_mul(Kn.m, md->R1.m, t.m);
+    epr_k_m3_mul(t.m, K1i.m, e->G1.m);
     rectified_F(&e->G0, &e->G1, &e->F);
     return EPR_OK;
 }
@@ -260,8 +171,10 @@ static int residual(const setup *s, const evalctx *e, const epr_match *m, double
         *r = y0 - y1;
         return 0;
     }
-    *r = sampson_signed(&e->F, m);
-    return 0;
+    {
+        epr_k_epi t = epr_k_epi_terms(e->F.m, m->x0, m->y0, m->x1, m->y1);
+        return epr_k_sampson_signed(t.e, epr_k_epi_den(&t), r, NULL) ? 0 : -1;
+    }
 }
 
 /* md + delta: left-multiplied rotation increments (camera 0 has no x
@@ -272,11 +185,11 @@ static void model_step(const setup *s, const model *md, const double *d, model *
     epr_mat3 dR;
     model o = *md;
     w[0] = 0.0; w[1] = d[0]; w[2] = d[1];
-    rot_exp(w, &dR);
-    mul3(&dR, &md->R0, &o.R0);
+    epr_k_rot_exp(w, dR.m);
+    epr_k_m3_mul(dR.m, md->R0.m, o.R0.m);
     w[0] = d[2]; w[1] = d[3]; w[2] = d[4];
-    rot_exp(w, &dR);
-    mul3(&dR, &md->R1, &o.R1);
+    epr_k_rot_exp(w, dR.m);
+    epr_k_m3_mul(dR.m, md->R1.m, o.R1.m);
     reorthonormalise(&o.R0);
     reorthonormalise(&o.R1);
     if (s->idx_f0 >= 0) {
@@ -315,35 +228,6 @@ static double model_cost(const setup *s, const model *md, size_t *count)
     }
     if (count) *count = c;
     return isfinite(sum) ? sum : HUGE_VAL;
-}
-
-/* Cholesky solve of the n x n SPD system A x = b (A destroyed). */
-static int chol_solve(double *A, double *b, int n)
-{
-    int i, j, k;
-    for (j = 0; j < n; j++) {
-        double d = A[j * n + j];
-        for (k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > 0.0)) return -1;
-        d = sqrt(d);
-        A[j * n + j] = d;
-        for (i = j + 1; i < n; i++) {
-            double v = A[i * n + j];
-            for (k = 0; k < j; k++) v -= A[i * n + k] * A[j * n + k];
-            A[i * n + j] = v / d;
-        }
-    }
-    for (i = 0; i < n; i++) {
-        double v = b[i];
-        for (k = 0; k < i; k++) v -= A[i * n + k] * b[k];
-        b[i] = v / A[i * n + i];
-    }
-    for (i = n - 1; i >= 0; i--) {
-        double v = b[i];
-        for (k = i + 1; k < n; k++) v -= A[k * n + i] * b[k];
-        b[i] = v / A[i * n + i];
-    }
-    return 0;
 }
 
 /* Levenberg-Marquardt from *md. Normal equations are accumulated per match
@@ -408,7 +292,7 @@ static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *
                 A[k * np + k] += lambda * (JtJ[k * np + k] + 1e-12);
                 dx[k] = -Jtr[k];
             }
-            if (chol_solve(A, dx, np) == 0) {
+            if (epr_k_chol_solve(A, np, dx, dx)) {
                 model_step(s, md, dx, &trial);
                 newcost = model_cost(s, &trial, NULL);
                 for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
@@ -479,12 +363,12 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
      * remaining rotation Rx(b) between the cameras; Rx(-b) on camera 1
      * removes it. b is taken in (-pi/2, pi/2]: F's sign is unknown, and the
      * other choice would turn camera 1 to look backwards. */
-    transpose3(&K1, &t);
-    mul3(&mr1.R, &t, &E);
-    mul3(&E, F, &E);
-    mul3(&E, &K0, &E);
-    transpose3(&mr0.R, &t);
-    mul3(&E, &t, &E);
+    epr_k_m3_transpose(K1.m, t.m);
+    epr_k_m3_mul(mr1.R.m, t.m, E.m);
+    epr_k_m3_mul(E.m, F->m, E.m);
+    epr_k_m3_mul(E.m, K0.m, E.m);
+    epr_k_m3_transpose(mr0.R.m, t.m);
+    epr_k_m3_mul(E.m, t.m, E.m);
     /* Each in-plane turn was reduced to (-90, 90] degrees on its own, so the
      * two x axes may point opposite ways along the baseline (a roll near
      * 90 degrees, or a relative roll beyond it). Then B is a reflection,
@@ -497,43 +381,26 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
         Rz.m[3] = 0.0;  Rz.m[4] = -1.0; Rz.m[5] = 0.0;
         Rz.m[6] = 0.0;  Rz.m[7] = 0.0;  Rz.m[8] = 1.0;
         if (fabs(mr1.phi) >= fabs(mr0.phi)) {
-            mul3(&Rz, &mr1.R, &mr1.R);
-            mul3(&Rz, &E, &E);
+            epr_k_m3_mul(Rz.m, mr1.R.m, mr1.R.m);
+            epr_k_m3_mul(Rz.m, E.m, E.m);
         } else {
-            mul3(&Rz, &mr0.R, &mr0.R);
-            mul3(&E, &Rz, &E);   /* Rz^T = Rz */
+            epr_k_m3_mul(Rz.m, mr0.R.m, mr0.R.m);
+            epr_k_m3_mul(E.m, Rz.m, E.m);   /* Rz^T = Rz */
         }
     }
     A = 0.5 * (E.m[4] + E.m[8]);    /* ~ -lambda sin b */
     C = 0.5 * (E.m[7] - E.m[5]);    /* ~  lambda cos b */
     if (A == 0.0 && C == 0.0) return EPR_ERR_DEGENERATE;
     beta = atan2(-A, C);
-    if (beta > 0.5 * k_pi) beta -= k_pi;
-    else if (beta <= -0.5 * k_pi) beta += k_pi;
+    if (beta > 0.5 * epr_k_pi) beta -= epr_k_pi;
+    else if (beta <= -0.5 * epr_k_pi) beta += epr_k_pi;
     rot_x(-beta, &Rx);
     md->R0 = mr0.R;
-    mul3(&Rx, &mr1.R, &md->R1);
+    epr_k_m3_mul(Rx.m, mr1.R.m, md->R1.m);
     return EPR_OK;
 }
 
 /* --------------------------------------------------------- distortion */
-
-/* Map (x, y) by H; -1 unless w > 0 and the mapped point is finite (a tiny
- * w or huge entries send it to infinity just as w == 0 does). */
-static int apply_pt(const epr_mat3 *H, double x, double y, double *u, double *v)
-{
-    double w = H->m[6] * x + H->m[7] * y + H->m[8];
-    double nu = H->m[0] * x + H->m[1] * y + H->m[2];
-    double nv = H->m[3] * x + H->m[4] * y + H->m[5];
-    double ru, rv;
-    if (!(w > 0.0) || !isfinite(w) || !isfinite(nu) || !isfinite(nv)) return -1;
-    ru = nu / w;
-    rv = nv / w;
-    if (!isfinite(ru) || !isfinite(rv)) return -1;
-    *u = ru;
-    *v = rv;
-    return 0;
-}
 
 /* d = (p - q) 2^-*e with max |d_i| in [0.5, 1) (0 if p == q): the halves
  * cannot overflow and the power-of-two scalings are exact, so angles and
@@ -558,8 +425,8 @@ static epr_status distortion(const epr_mat3 *H, int width, int height, double *o
     const double mid[4][2] = {{0.5, 0.0}, {1.0, 0.5}, {0.5, 1.0}, {0.0, 0.5}};
     const double cor[4][2] = {{0.0, 0.0}, {1.0, 0.0}, {1.0, 1.0}, {0.0, 1.0}};
     for (i = 0; i < 4; i++) {
-        if (apply_pt(H, mid[i][0] * W, mid[i][1] * Hh, &px[i][0], &px[i][1]) != 0) return EPR_ERR_W_SIGN;
-        if (apply_pt(H, cor[i][0] * W, cor[i][1] * Hh, &pc[i][0], &pc[i][1]) != 0) return EPR_ERR_W_SIGN;
+        if (!epr_k_m3_map_front(H->m, mid[i][0] * W, mid[i][1] * Hh, &px[i][0], &px[i][1])) return EPR_ERR_W_SIGN;
+        if (!epr_k_m3_map_front(H->m, cor[i][0] * W, cor[i][1] * Hh, &pc[i][0], &pc[i][1])) return EPR_ERR_W_SIGN;
     }
     /* Mapped points may be near DBL_MAX: work on scaled differences. */
     if (!diff_scaled(px[1], px[3], xv, &ex) || !diff_scaled(px[2], px[0], yv, &ey))
@@ -569,7 +436,7 @@ static epr_status distortion(const epr_mat3 *H, int width, int height, double *o
     cosang = (xv[0] * yv[0] + xv[1] * yv[1]) / nx / ny;
     if (cosang > 1.0) cosang = 1.0;
     if (cosang < -1.0) cosang = -1.0;
-    *orth = fabs(90.0 - acos(cosang) * (180.0 / k_pi));
+    *orth = fabs(90.0 - acos(cosang) * (180.0 / epr_k_pi));
     if (!diff_scaled(pc[0], pc[2], g1, &e1) || !diff_scaled(pc[1], pc[3], g2, &e2))
         return EPR_ERR_DEGENERATE;
     d1 = hypot(g1[0], g1[1]);
@@ -587,7 +454,7 @@ epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
     double o, a;
     epr_status st;
     if (!H || !orthogonality_deg || !aspect) return EPR_ERR_NULL;
-    if (!finite_n(H->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(H->m, 9)) return EPR_ERR_NOT_FINITE;
     if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
     /* A homography is known up to scale: sign-normalise so w > 0 at the centre. */
     {
@@ -631,7 +498,7 @@ epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
     double sum = 0.0, mx = 0.0, r;
     epr_status st;
     if (!H0 || !H1 || !rms || !max || (!m && n > 0)) return EPR_ERR_NULL;
-    if (!finite_n(H0->m, 9) || !finite_n(H1->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(H0->m, 9) || !epr_k_all_finite(H1->m, 9)) return EPR_ERR_NOT_FINITE;
     for (j = 0; j < n; j++) {
         double d;
         if (mask && !mask[j]) continue;
@@ -718,7 +585,7 @@ static void bbox(const epr_mat3 *G, int w, int h, double b[4])
     b[1] = b[3] = -HUGE_VAL;
     for (i = 0; i < 4; i++) {
         double x = (i & 1) ? w - 1.0 : 0.0, y = (i & 2) ? h - 1.0 : 0.0, u = HUGE_VAL, v = HUGE_VAL;
-        if (apply_pt(G, x, y, &u, &v) != 0) u = v = HUGE_VAL;  /* caught by the finite check */
+        if (!epr_k_m3_map_front(G->m, x, y, &u, &v)) u = v = HUGE_VAL;  /* caught by the finite check */
         if (u < b[0]) b[0] = u;
         if (u > b[1]) b[1] = u;
         if (v < b[2]) b[2] = v;
@@ -732,7 +599,7 @@ static void frame_mat(double s, double tx, double ty, const epr_mat3 *G, epr_mat
     A.m[0] = s;   A.m[1] = 0.0; A.m[2] = tx;
     A.m[3] = 0.0; A.m[4] = s;   A.m[5] = ty;
     A.m[6] = 0.0; A.m[7] = 0.0; A.m[8] = 1.0;
-    mul3(&A, G, H);
+    epr_k_m3_mul(A.m, G->m, H->m);
 }
 
 epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
@@ -744,7 +611,7 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
     epr_status st;
     if (!G0 || !G1 || !H0 || !H1) return EPR_ERR_NULL;
     if (full && (!res_w || !res_h)) return EPR_ERR_NULL;
-    if (!finite_n(G0->m, 9) || !finite_n(G1->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(G0->m, 9) || !epr_k_all_finite(G1->m, 9)) return EPR_ERR_NOT_FINITE;
     if (in_w < 2 || in_h < 2 || in_w > k_max_dim || in_h > k_max_dim) return EPR_ERR_SIZE;
     if (out_w < 0 || out_h < 0 || out_w > k_max_dim || out_h > k_max_dim) return EPR_ERR_SIZE;
     if (out_w == 0) out_w = in_w;
@@ -764,7 +631,7 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
     s = 2.0 / (sc0 + sc1);
     bbox(&g0, in_w, in_h, b0);
     bbox(&g1, in_w, in_h, b1);
-    if (!finite_n(b0, 4) || !finite_n(b1, 4)) return EPR_ERR_W_SIGN;
+    if (!epr_k_all_finite(b0, 4) || !epr_k_all_finite(b1, 4)) return EPR_ERR_W_SIGN;
     ymin = b0[2] < b1[2] ? b0[2] : b1[2];
     ymax = b0[3] > b1[3] ? b0[3] : b1[3];
     if (full) {
@@ -801,8 +668,10 @@ static void apply_shear(epr_mat3 *G, int w, int h)
 {
     double W = w - 1.0, Hh = h - 1.0, a[2], b[2], c[2], d[2], xu, xv, yu, yv, qa, qb, qc, k;
     int i;
-    if (apply_pt(G, 0.5 * W, 0.0, &a[0], &a[1]) || apply_pt(G, W, 0.5 * Hh, &b[0], &b[1]) ||
-        apply_pt(G, 0.5 * W, Hh, &c[0], &c[1]) || apply_pt(G, 0.0, 0.5 * Hh, &d[0], &d[1]))
+    if (!epr_k_m3_map_front(G->m, 0.5 * W, 0.0, &a[0], &a[1]) ||
+        !epr_k_m3_map_front(G->m, W, 0.5 * Hh, &b[0], &b[1]) ||
+        !epr_k_m3_map_front(G->m, 0.5 * W, Hh, &c[0], &c[1]) ||
+        !epr_k_m3_map_front(G->m, 0.0, 0.5 * Hh, &d[0], &d[1]))
         return;
     xu = b[0] - d[0]; xv = b[1] - d[1];
     yu = c[0] - a[0]; yv = c[1] - a[1];
@@ -836,8 +705,8 @@ static double gauge_cost(const setup *s, const model *md, double a, int w, int h
     evalctx e;
     double o0, o1, a0, a1;
     rot_x(a, &Rx);
-    mul3(&Rx, &md->R0, &t.R0);
-    mul3(&Rx, &md->R1, &t.R1);
+    epr_k_m3_mul(Rx.m, md->R0.m, t.R0.m);
+    epr_k_m3_mul(Rx.m, md->R1.m, t.R1.m);
     if (model_eval(s, &t, &e) != EPR_OK) return HUGE_VAL;
     if (orient(&e.G0, w, h) != EPR_OK || orient(&e.G1, w, h) != EPR_OK) return HUGE_VAL;
     if (s->shear) {
@@ -855,7 +724,7 @@ static void balance_gauge(const setup *s, model *md, int w, int h)
     double best = gauge_cost(s, md, 0.0, w, h), ba = 0.0, lo, hi;
     int i;
     epr_mat3 Rx;
-    const double step = k_pi / 180.0;
+    const double step = epr_k_pi / 180.0;
     for (i = -80; i <= 80; i++) {
         double c = gauge_cost(s, md, i * step, w, h);
         if (c < best) { best = c; ba = i * step; }
@@ -870,8 +739,8 @@ static void balance_gauge(const setup *s, model *md, int w, int h)
     }
     if (gauge_cost(s, md, 0.5 * (lo + hi), w, h) <= best) ba = 0.5 * (lo + hi);
     rot_x(ba, &Rx);
-    mul3(&Rx, &md->R0, &md->R0);
-    mul3(&Rx, &md->R1, &md->R1);
+    epr_k_m3_mul(Rx.m, md->R0.m, md->R0.m);
+    epr_k_m3_mul(Rx.m, md->R1.m, md->R1.m);
 }
 
 /* ------------------------------------------------------------ public */
@@ -883,7 +752,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     st = epr_ransac_params_default(&p->ransac);
     if (st != EPR_OK) return st;
     p->have_K = 0;
-    intrinsics(1.0, 0.0, 0.0, &p->K0);
+    epr_k_m3_intrinsics(1.0, 0.0, 0.0, p->K0.m);
     p->K1 = p->K0;
     p->focal = 0.0;
     p->free_flags = EPR_RECTIFY_FREE_FOCAL1;
@@ -904,7 +773,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
 static epr_status check_params(const epr_rectify_params *p)
 {
     if (p->have_K) {
-        if (!finite_n(p->K0.m, 9) || !finite_n(p->K1.m, 9)) return EPR_ERR_NOT_FINITE;
+        if (!epr_k_all_finite(p->K0.m, 9) || !epr_k_all_finite(p->K1.m, 9)) return EPR_ERR_NOT_FINITE;
         if (!is_upper_K(&p->K0) || !is_upper_K(&p->K1)) return EPR_ERR_ARG;
     }
     if (!isfinite(p->focal) || !isfinite(p->refit_threshold) || !isfinite(p->epipole_margin))
@@ -1015,7 +884,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     if (!F || !m || !p || !out) return EPR_ERR_NULL;
     if (p->refit_threshold > 0.0 && !inlier_mask) return EPR_ERR_NULL;
     if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
-    if (!finite_n(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     st = check_params(p);
     if (st != EPR_OK) return st;
     st = check_matches(m, n);
@@ -1074,10 +943,10 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
             int it = 0, conv;
             model md = best;
             if (model_eval(&s, &best, &e) != EPR_OK) break;
-            for (j = 0; j < n; j++) cnt += sampson_sq(&e.F, &m[j]) < t2;
+            for (j = 0; j < n; j++) cnt += sampson2_of(&e.F, &m[j]) < t2;
             if (cnt < 8 || cnt < (size_t)s.np + 2) break;
             for (j = 0; j < n; j++) {
-                unsigned char v = sampson_sq(&e.F, &m[j]) < t2;
+                unsigned char v = sampson2_of(&e.F, &m[j]) < t2;
                 changed += v != inlier_mask[j];
                 inlier_mask[j] = v;
             }
@@ -1260,8 +1129,8 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
         if (st != EPR_OK) return st;
         p = &dp;
     }
-    if (!finite_n(K0->m, 9) || !finite_n(K1->m, 9) || !finite_n(R0->m, 9) || !finite_n(R1->m, 9) ||
-        !finite_n(C0->v, 3) || !finite_n(C1->v, 3))
+    if (!epr_k_all_finite(K0->m, 9) || !epr_k_all_finite(K1->m, 9) || !epr_k_all_finite(R0->m, 9) || !epr_k_all_finite(R1->m, 9) ||
+        !epr_k_all_finite(C0->v, 3) || !epr_k_all_finite(C1->v, 3))
         return EPR_ERR_NOT_FINITE;
     if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
     if (!isfinite(p->epipole_margin)) return EPR_ERR_NOT_FINITE;
@@ -1270,10 +1139,7 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     if (st != EPR_OK) return st;
     st = check_calibrated_K(K1);
     if (st != EPR_OK) return st;
-    st = inv_upper(K0, &K0i);
-    if (st != EPR_OK) return st;
-    st = inv_upper(K1, &K1i);
-    if (st != EPR_OK) return st;
+    if (!epr_k_m3_inv_upper(K0->m, K0i.m) || !epr_k_m3_inv_upper(K1->m, K1i.m)) return EPR_ERR_SINGULAR;
     /* Both paths need rotations (minimal_orientation assumes them too);
      * epr_axis_angle applies the 1e-6 test of epr_rectify_calibrated. */
     {
@@ -1286,14 +1152,14 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     /* Baseline, overflow-safe, and degenerate relative to the centres'
      * magnitude (as epr_rectify_calibrated: 1e-12). */
     for (i = 0; i < 3; i++) b.v[i] = C1->v[i] - C0->v[i];
-    if (!finite_n(b.v, 3)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(b.v, 3)) return EPR_ERR_NOT_FINITE;
     st = epr_vec3_norm(&b, &bn);
     if (st != EPR_OK) return st;
     st = epr_vec3_norm(C0, &c0n);
     if (st != EPR_OK) return st;
     st = epr_vec3_norm(C1, &c1n);
     if (st != EPR_OK) return st;
-    if (!(bn > 0.0) || bn <= k_baseline_rel * (c0n > c1n ? c0n : c1n)) return EPR_ERR_DEGENERATE;
+    if (!(bn > 0.0) || bn <= epr_k_baseline_rel * (c0n > c1n ? c0n : c1n)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 3; i++) b.v[i] /= bn;
     /* Epipoles: image of the other centre, e0 = K0 R0 (C1 - C0). */
     st = epr_mat3_apply(R0, &b, &e0);
@@ -1315,14 +1181,14 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
         st = minimal_orientation(R0, R1, &b, &Rc);
         if (st != EPR_OK) return st;
         /* Gi = K0 Rc Ri^T Ki^-1 */
-        transpose3(R0, &t);
-        mul3(&Rc, &t, &t);
-        mul3(K0, &t, &t);
-        mul3(&t, &K0i, &G0);
-        transpose3(R1, &t);
-        mul3(&Rc, &t, &t);
-        mul3(K0, &t, &t);
-        mul3(&t, &K1i, &G1);
+        epr_k_m3_transpose(R0->m, t.m);
+        epr_k_m3_mul(Rc.m, t.m, t.m);
+        epr_k_m3_mul(K0->m, t.m, t.m);
+        epr_k_m3_mul(t.m, K0i.m, G0.m);
+        epr_k_m3_transpose(R1->m, t.m);
+        epr_k_m3_mul(Rc.m, t.m, t.m);
+        epr_k_m3_mul(K0->m, t.m, t.m);
+        epr_k_m3_mul(t.m, K1i.m, G1.m);
     }
     st = epr_rectify_frame(&G0, &G1, width, height, p->out_width, p->out_height, p->full,
                            &out->H0, &out->H1, &out->width, &out->height);
@@ -1333,10 +1199,10 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     out->K0 = *K0;
     out->K1 = *K1;
     out->Knew = *K0;
-    transpose3(R0, &t);
-    mul3(&Rc, &t, &out->R0);
-    transpose3(R1, &t);
-    mul3(&Rc, &t, &out->R1);
+    epr_k_m3_transpose(R0->m, t.m);
+    epr_k_m3_mul(Rc.m, t.m, out->R0.m);
+    epr_k_m3_transpose(R1->m, t.m);
+    epr_k_m3_mul(Rc.m, t.m, out->R1.m);
     out->focal = K0->m[0];
     out->focal1 = K1->m[0];
     out->matches = 0;
