@@ -16,6 +16,7 @@
 #include "epirect/min_rotation.h"
 #include <float.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
 #include "kernel/const.h"
 #include "kernel/mat3.h"
@@ -101,13 +102,39 @@ static double sampson2_of(const epr_mat3 *F, const epr_match *m)
     return epr_k_sampson2(t.e, epr_k_epi_den(&t));
 }
 
-/* Rectified y of (x, y) under G; *ok = 0 when w <= 0 (behind the camera). */
-static double rect_y(const epr_mat3 *G, double x, double y, int *ok)
+/* Rectified y of (x, y) under the last two rows g of a homography; *ok = 0
+ * when w <= 0 (behind the camera). */
+static double rect_y(const double *g, double x, double y, int *ok)
 {
-    double v = G->m[3] * x + G->m[4] * y + G->m[5];
-    double w = G->m[6] * x + G->m[7] * y + G->m[8];
+    double v = g[0] * x + g[1] * y + g[2];
+    double w = g[3] * x + g[4] * y + g[5];
     if (!(w > 0.0)) { *ok = 0; return 0.0; }
     return v / w;
+}
+
+/* ------------------------------------------------------------ selection */
+
+/* The matches that take part: mask[j] != 0 when there is a mask; else,
+ * when by_F, those whose squared Sampson distance under F is below t2 (the
+ * re-classified inliers of a caller who gave no mask); else all. */
+typedef struct selection {
+    const unsigned char *mask;
+    bool by_F;
+    epr_mat3 F;
+    double t2;
+} selection;
+
+static int selected(const selection *sel, const epr_match *m, size_t j)
+{
+    if (sel->mask) return sel->mask[j] != 0;
+    return !sel->by_F || sampson2_of(&sel->F, &m[j]) < sel->t2;
+}
+
+static size_t count_selected(const selection *sel, const epr_match *m, size_t n)
+{
+    size_t j, c = 0;
+    for (j = 0; j < n; j++) c += (size_t)selected(sel, m, j);
+    return c;
 }
 
 /* ------------------------------------------------------------ the model */
@@ -121,25 +148,33 @@ typedef struct model {
 typedef struct setup {
     const epr_match *m;
     size_t n;
-    const unsigned char *mask;
+    selection sel;      /* the matches refined on */
     double cx, cy;
-    int have_K;
-    epr_mat3 K0, K1;    /* fixed intrinsics when have_K */
+    bool have_K;
+    const epr_mat3 *K0, *K1;  /* fixed intrinsics when have_K */
     unsigned free_flags;
     int np;             /* parameters: 5 rotations (+ f0) (+ f1) (+ dy1) */
     int idx_f0, idx_f1, idx_dy1;  /* -1 when absent */
     epr_rectify_cost cost;
-    int shear;          /* Loop-Zhang shear after the rotation (per image) */
+    bool shear;         /* Loop-Zhang shear after the rotation (per image) */
 } setup;
 
 typedef struct evalctx { epr_mat3 G0, G1, F; } evalctx;
 
+/* What a residual needs of an evaluated model: F (Sampson cost) or the
+ * last two rows of G0 and G1 (vertical cost). The refinement keeps one per
+ * perturbed model, so it is kept small. */
+typedef union resmodel {
+    epr_mat3 F;
+    struct { double g0[6], g1[6]; } v;
+} resmodel;
+
 static void model_K(const setup *s, const model *md, epr_mat3 *K0, epr_mat3 *K1, epr_mat3 *Kn)
 {
     if (s->have_K) {
-        *K0 = s->K0;
-        *K1 = s->K1;
-        *Kn = s->K0;
+        *K0 = *s->K0;
+        *K1 = *s->K1;
+        *Kn = *s->K0;
         return;
     }
     epr_k_m3_intrinsics(md->f0, s->cx, s->cy, K0->m);
@@ -160,21 +195,34 @@ static epr_status model_eval(const setup *s, const model *md, evalctx *e)
     return EPR_OK;
 }
 
-/* Residual of match j; 0 on success, -1 if not computable (behind camera). */
-static int residual(const setup *s, const evalctx *e, const epr_match *m, double *r)
+static void resmodel_of(const setup *s, const evalctx *e, resmodel *rm)
 {
+    int i;
+    if (s->cost != EPR_RECTIFY_COST_VERTICAL) {
+        rm->F = e->F;
+        return;
+    }
+    for (i = 0; i < 6; i++) {
+        rm->v.g0[i] = e->G0.m[3 + i];
+        rm->v.g1[i] = e->G1.m[3 + i];
+    }
+}
+
+/* Residual of match m; 0 on success, -1 if not computable (a point behind
+ * its camera, or, for the Sampson cost, both points on the epipoles). */
+static int residual(const setup *s, const resmodel *rm, const epr_match *m, double *r)
+{
+    epr_k_epi t;
     if (s->cost == EPR_RECTIFY_COST_VERTICAL) {
         int ok = 1;
-        double y0 = rect_y(&e->G0, m->x0, m->y0, &ok);
-        double y1 = rect_y(&e->G1, m->x1, m->y1, &ok);
+        double y0 = rect_y(rm->v.g0, m->x0, m->y0, &ok);
+        double y1 = rect_y(rm->v.g1, m->x1, m->y1, &ok);
         if (!ok) return -1;
         *r = y0 - y1;
         return 0;
     }
-    {
-        epr_k_epi t = epr_k_epi_terms(e->F.m, m->x0, m->y0, m->x1, m->y1);
-        return epr_k_sampson_signed(t.e, epr_k_epi_den(&t), r, NULL) ? 0 : -1;
-    }
+    t = epr_k_epi_terms(rm->F.m, m->x0, m->y0, m->x1, m->y1);
+    return epr_k_sampson_signed(t.e, epr_k_epi_den(&t), r, NULL) ? 0 : -1;
 }
 
 /* md + delta: left-multiplied rotation increments (camera 0 has no x
@@ -203,7 +251,6 @@ static void model_step(const setup *s, const model *md, const double *d, model *
     *out = o;
 }
 
-/* Sum of squared residuals over the masked matches; HUGE_VAL if invalid. */
 /* Both image centres must stay in front of the turned cameras: the Sampson
  * cost cannot tell F from -F, and without this the refinement could walk
  * to a camera looking backwards (a mirrored image). */
@@ -213,16 +260,20 @@ static int centres_in_front(const setup *s, const evalctx *e)
            e->G1.m[6] * s->cx + e->G1.m[7] * s->cy + e->G1.m[8] > 0.0;
 }
 
+/* Sum of squared residuals over the selected matches; HUGE_VAL if invalid.
+ * *count (may be NULL) receives the number of matches summed. */
 static double model_cost(const setup *s, const model *md, size_t *count)
 {
     evalctx e;
+    resmodel rm;
     double sum = 0.0, r;
     size_t j, c = 0;
     if (model_eval(s, md, &e) != EPR_OK) return HUGE_VAL;
     if (!centres_in_front(s, &e)) return HUGE_VAL;
+    resmodel_of(s, &e, &rm);
     for (j = 0; j < s->n; j++) {
-        if (s->mask && !s->mask[j]) continue;
-        if (residual(s, &e, &s->m[j], &r) != 0) return HUGE_VAL;
+        if (!selected(&s->sel, s->m, j)) continue;
+        if (residual(s, &rm, &s->m[j], &r) != 0) return HUGE_VAL;
         sum += r * r;
         c++;
     }
@@ -230,87 +281,120 @@ static double model_cost(const setup *s, const model *md, size_t *count)
     return isfinite(sum) ? sum : HUGE_VAL;
 }
 
-/* Levenberg-Marquardt from *md. Normal equations are accumulated per match
- * (NP_MAX x NP_MAX), the Jacobian by central differences of the residual
- * under 2 np perturbed models evaluated once per iteration.
+/* ------------------------------------------------------ Levenberg-Marquardt */
+
+static const double k_lm_lambda0 = 1e-3;       /* initial damping */
+static const double k_lm_lambda_min = 1e-12;
+static const double k_lm_lambda_max = 1e12;    /* beyond: no descent left, a minimum */
+static const double k_lm_lambda_down = 0.1;    /* after a step that lowered the cost */
+static const double k_lm_lambda_up = 10.0;     /* after one that did not */
+static const double k_lm_diag_floor = 1e-12;   /* damps a parameter the matches do not see */
+static const double k_lm_rel_tol = 1e-10;      /* converged: relative cost decrease below */
+static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
+
+/* The models md -/+ k_diff_step along each parameter, evaluated: 0, or -1
+ * if one cannot be. */
+static int lm_perturbed(const setup *s, const model *md, resmodel *em, resmodel *ep)
+{
+    double d[NP_MAX];
+    int i, k;
+    for (k = 0; k < s->np; k++) {
+        model mp, mm;
+        evalctx e;
+        for (i = 0; i < s->np; i++) d[i] = 0.0;
+        d[k] = k_diff_step;
+        model_step(s, md, d, &mp);
+        d[k] = -k_diff_step;
+        model_step(s, md, d, &mm);
+        if (model_eval(s, &mp, &e) != EPR_OK) return -1;
+        resmodel_of(s, &e, &ep[k]);
+        if (model_eval(s, &mm, &e) != EPR_OK) return -1;
+        resmodel_of(s, &e, &em[k]);
+    }
+    return 0;
+}
+
+/* J^T J (np x np) and J^T r over the selected matches at md, the Jacobian
+ * by central differences: 0, or -1 if a residual cannot be computed. */
+static int lm_normal_equations(const setup *s, const model *md, double *JtJ, double *Jtr)
+{
+    resmodel r0, em[NP_MAX], ep[NP_MAX];
+    evalctx e;
+    int np = s->np, i, k;
+    size_t j;
+    if (model_eval(s, md, &e) != EPR_OK) return -1;
+    resmodel_of(s, &e, &r0);
+    if (lm_perturbed(s, md, em, ep) != 0) return -1;
+    for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
+    for (i = 0; i < np; i++) Jtr[i] = 0.0;
+    for (j = 0; j < s->n; j++) {
+        double r, rp, rm, J[NP_MAX];
+        if (!selected(&s->sel, s->m, j)) continue;
+        if (residual(s, &r0, &s->m[j], &r) != 0) return -1;
+        for (k = 0; k < np; k++) {
+            if (residual(s, &ep[k], &s->m[j], &rp) != 0 || residual(s, &em[k], &s->m[j], &rm) != 0)
+                return -1;
+            J[k] = (rp - rm) / (2.0 * k_diff_step);
+        }
+        for (k = 0; k < np; k++) {
+            Jtr[k] += J[k] * r;
+            for (i = 0; i <= k; i++) JtJ[k * np + i] += J[k] * J[i];
+        }
+    }
+    for (k = 0; k < np; k++)
+        for (i = 0; i < k; i++) JtJ[i * np + k] = JtJ[k * np + i];
+    return 0;
+}
+
+/* One LM step from *md (cost *cost): raise *lambda until a damped step
+ * lowers the cost, then take it. Returns 1 when converged (the decrease or
+ * the step is negligible, or no step lowers the cost: a minimum). */
+static int lm_damped_step(const setup *s, model *md, const double *JtJ, const double *Jtr,
+                          double *lambda, double *cost)
+{
+    int np = s->np, i, k;
+    for (;;) {
+        double A[NP_MAX * NP_MAX], dx[NP_MAX], newcost, step2 = 0.0;
+        model trial;
+        for (i = 0; i < np * np; i++) A[i] = JtJ[i];
+        for (k = 0; k < np; k++) {
+            A[k * np + k] += *lambda * (JtJ[k * np + k] + k_lm_diag_floor);
+            dx[k] = -Jtr[k];
+        }
+        if (epr_k_chol_solve(A, np, dx, dx)) {
+            model_step(s, md, dx, &trial);
+            newcost = model_cost(s, &trial, NULL);
+            for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
+            if (newcost < *cost) {
+                double rel = (*cost - newcost) / (*cost > 0.0 ? *cost : 1.0), down = *lambda * k_lm_lambda_down;
+                *md = trial;
+                *cost = newcost;
+                *lambda = down > k_lm_lambda_min ? down : k_lm_lambda_min;
+                return rel < k_lm_rel_tol || step2 < k_lm_step2_tol;
+            }
+            if (step2 < k_lm_step2_tol) return 1;
+        }
+        *lambda *= k_lm_lambda_up;
+        if (*lambda > k_lm_lambda_max) return 1;
+    }
+}
+
+/* Levenberg-Marquardt from *md on the selected matches, at most max_it
+ * iterations (*iters receives the number done, *cost_out the final cost).
  * Returns 1 when converged, 0 when the iteration cap was hit, -1 when the
  * start itself is invalid. */
 static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
 {
-    int np = s->np, it, i, k, converged = 0;
-    double lambda = 1e-3;
+    double lambda = k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
+    int it, converged = 0;
     size_t cnt = 0;
     double cost = model_cost(s, md, &cnt);
     *iters = 0;
-    if (!(cost < HUGE_VAL) || cnt < (size_t)np + 1) return -1;
-    for (it = 0; it < max_it; it++) {
-        double JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX], A[NP_MAX * NP_MAX], dx[NP_MAX];
-        evalctx e0, ep[NP_MAX], em[NP_MAX];
-        size_t j;
-        int bad = 0, improved = 0;
-        double d[NP_MAX];
-        model trial;
-
-        if (model_eval(s, md, &e0) != EPR_OK) return -1;
-        for (k = 0; k < np; k++) {
-            model mp, mm;
-            for (i = 0; i < np; i++) d[i] = 0.0;
-            d[k] = k_diff_step;
-            model_step(s, md, d, &mp);
-            d[k] = -k_diff_step;
-            model_step(s, md, d, &mm);
-            if (model_eval(s, &mp, &ep[k]) != EPR_OK || model_eval(s, &mm, &em[k]) != EPR_OK)
-                return -1;
-        }
-        for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
-        for (i = 0; i < np; i++) Jtr[i] = 0.0;
-        for (j = 0; j < s->n && !bad; j++) {
-            double r, rp, rm, J[NP_MAX];
-            if (s->mask && !s->mask[j]) continue;
-            if (residual(s, &e0, &s->m[j], &r) != 0) { bad = 1; break; }
-            for (k = 0; k < np; k++) {
-                if (residual(s, &ep[k], &s->m[j], &rp) != 0 ||
-                    residual(s, &em[k], &s->m[j], &rm) != 0) { bad = 1; break; }
-                J[k] = (rp - rm) / (2.0 * k_diff_step);
-            }
-            if (bad) break;
-            for (k = 0; k < np; k++) {
-                Jtr[k] += J[k] * r;
-                for (i = 0; i <= k; i++) JtJ[k * np + i] += J[k] * J[i];
-            }
-        }
-        if (bad) return -1;
-        for (k = 0; k < np; k++)
-            for (i = 0; i < k; i++) JtJ[i * np + k] = JtJ[k * np + i];
-
+    if (!(cost < HUGE_VAL) || cnt < (size_t)s->np + 1) return -1;
+    for (it = 0; it < max_it && !converged; it++) {
+        if (lm_normal_equations(s, md, JtJ, Jtr) != 0) return -1;
         *iters = it + 1;
-        /* Inner loop: raise lambda until a step lowers the cost. */
-        for (;;) {
-            double newcost, step2 = 0.0;
-            for (i = 0; i < np * np; i++) A[i] = JtJ[i];
-            for (k = 0; k < np; k++) {
-                A[k * np + k] += lambda * (JtJ[k * np + k] + 1e-12);
-                dx[k] = -Jtr[k];
-            }
-            if (epr_k_chol_solve(A, np, dx, dx)) {
-                model_step(s, md, dx, &trial);
-                newcost = model_cost(s, &trial, NULL);
-                for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
-                if (newcost < cost) {
-                    double rel = (cost - newcost) / (cost > 0.0 ? cost : 1.0);
-                    *md = trial;
-                    cost = newcost;
-                    lambda = lambda * 0.1 > 1e-12 ? lambda * 0.1 : 1e-12;
-                    improved = 1;
-                    if (rel < 1e-10 || step2 < 1e-24) converged = 1;
-                    break;
-                }
-                if (step2 < 1e-24) { converged = 1; break; }
-            }
-            lambda *= 10.0;
-            if (lambda > 1e12) { converged = 1; break; }  /* no descent left: a minimum */
-        }
-        if (converged || !improved) { converged = 1; break; }
+        converged = lm_damped_step(s, md, JtJ, Jtr, &lambda, &cost);
     }
     if (cost_out) *cost_out = cost;
     return converged;
@@ -490,9 +574,25 @@ static epr_status disparity(const epr_mat3 *H0, const epr_mat3 *H1, const epr_ma
     return isfinite(*d) ? EPR_OK : EPR_ERR_NOT_FINITE;
 }
 
-epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
-                             const epr_match *m, size_t n, const unsigned char *mask,
-                             double *rms, double *max, size_t *count)
+/* Sum of squared disparities of the selected matches divided by scale^2
+ * (the second, overflow-safe pass of error_sel); all computable. */
+static double scaled_square_sum(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m,
+                                size_t n, const selection *sel, double scale)
+{
+    double sum = 0.0;
+    size_t j;
+    for (j = 0; j < n; j++) {
+        double d = 0.0;
+        if (!selected(sel, m, j)) continue;
+        (void)disparity(H0, H1, &m[j], &d);
+        sum += (d / scale) * (d / scale);
+    }
+    return sum;
+}
+
+/* epr_rectify_error on the matches of sel. */
+static epr_status error_sel(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m, size_t n,
+                            const selection *sel, double *rms, double *max, size_t *count)
 {
     size_t j, c = 0;
     double sum = 0.0, mx = 0.0, r;
@@ -501,7 +601,7 @@ epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
     if (!epr_k_all_finite(H0->m, 9) || !epr_k_all_finite(H1->m, 9)) return EPR_ERR_NOT_FINITE;
     for (j = 0; j < n; j++) {
         double d;
-        if (mask && !mask[j]) continue;
+        if (!selected(sel, m, j)) continue;
         if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
             return EPR_ERR_NOT_FINITE;
         st = disparity(H0, H1, &m[j], &d);
@@ -514,25 +614,28 @@ epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
     r = sqrt(sum / (double)c);
     /* Squares beyond the double range (or lost below it): a second pass on
      * d / max, whose squares are in [0, 1]. */
-    if (!isfinite(r) || (mx > 0.0 && !(sum >= DBL_MIN))) {
-        sum = 0.0;
-        for (j = 0; j < n; j++) {
-            double d = 0.0;
-            if (mask && !mask[j]) continue;
-            (void)disparity(H0, H1, &m[j], &d);
-            sum += (d / mx) * (d / mx);
-        }
-        r = mx * sqrt(sum / (double)c);
-    }
+    if (!isfinite(r) || (mx > 0.0 && !(sum >= DBL_MIN)))
+        r = mx * sqrt(scaled_square_sum(H0, H1, m, n, sel, mx) / (double)c);
     *rms = r;
     *max = mx;
     if (count) *count = c;
     return EPR_OK;
 }
 
-epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
-                                  const epr_match *m, size_t n, const unsigned char *mask,
-                                  epr_rectify_quality *q)
+epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
+                             const epr_match *m, size_t n, const unsigned char *mask,
+                             double *rms, double *max, size_t *count)
+{
+    selection sel;
+    sel.mask = mask;
+    sel.by_F = false;
+    return error_sel(H0, H1, m, n, &sel, rms, max, count);
+}
+
+/* epr_rectify_quality_of on the matches of sel. */
+static epr_status quality_sel(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                              const epr_match *m, size_t n, const selection *sel,
+                              epr_rectify_quality *q)
 {
     epr_status st;
     epr_rectify_quality r;
@@ -540,7 +643,7 @@ epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int wi
     r.rms = 0.0;
     r.max = 0.0;
     if (n > 0) {
-        st = epr_rectify_error(H0, H1, m, n, mask, &r.rms, &r.max, NULL);
+        st = error_sel(H0, H1, m, n, sel, &r.rms, &r.max, NULL);
         if (st != EPR_OK) return st;
     }
     st = epr_homography_distortion(H0, width, height, &r.orthogonality_deg[0], &r.aspect[0]);
@@ -549,6 +652,16 @@ epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int wi
     if (st != EPR_OK) return st;
     *q = r;
     return EPR_OK;
+}
+
+epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                                  const epr_match *m, size_t n, const unsigned char *mask,
+                                  epr_rectify_quality *q)
+{
+    selection sel;
+    sel.mask = mask;
+    sel.by_F = false;
+    return quality_sel(H0, H1, width, height, m, n, &sel, q);
 }
 
 /* ------------------------------------------------------------ framing */
@@ -603,7 +716,7 @@ static void frame_mat(double s, double tx, double ty, const epr_mat3 *G, epr_mat
 }
 
 epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
-                             int out_w, int out_h, int full,
+                             int out_w, int out_h, bool full,
                              epr_mat3 *H0, epr_mat3 *H1, int *res_w, int *res_h)
 {
     epr_mat3 g0, g1;
@@ -743,7 +856,13 @@ static void balance_gauge(const setup *s, model *md, int w, int h)
     epr_k_m3_mul(Rx.m, md->R1.m, md->R1.m);
 }
 
-/* ------------------------------------------------------------ public */
+/* ------------------------------------------------------------ parameters */
+
+static const int k_default_max_iterations = 300;
+static const int k_max_max_iterations = 100000;
+static const int k_default_ransac_runs = 3;
+static const int k_max_ransac_runs = 64;
+static const double k_default_refit_factor = 1.5;   /* refit_threshold / ransac.threshold */
 
 epr_status epr_rectify_params_default(epr_rectify_params *p)
 {
@@ -751,23 +870,28 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     if (!p) return EPR_ERR_NULL;
     st = epr_ransac_params_default(&p->ransac);
     if (st != EPR_OK) return st;
-    p->have_K = 0;
+    p->have_K = false;
     epr_k_m3_intrinsics(1.0, 0.0, 0.0, p->K0.m);
     p->K1 = p->K0;
     p->focal = 0.0;
     p->free_flags = EPR_RECTIFY_FREE_FOCAL1;
     p->cost = EPR_RECTIFY_COST_SAMPSON;
     p->start = EPR_RECTIFY_START_CLOSED_FORM;
-    p->max_iterations = 300;
-    p->ransac_runs = 3;
-    p->refit_threshold = 1.5 * p->ransac.threshold;
-    p->balance_gauge = 1;
-    p->shear = 1;
+    p->max_iterations = k_default_max_iterations;
+    p->ransac_runs = k_default_ransac_runs;
+    p->refit_threshold = k_default_refit_factor * p->ransac.threshold;
+    p->balance_gauge = true;
+    p->shear = true;
     p->out_width = 0;
     p->out_height = 0;
-    p->full = 0;
+    p->full = false;
     p->epipole_margin = EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN;
     return EPR_OK;
+}
+
+static int size_ok(int w, int h)
+{
+    return w >= 2 && h >= 2 && w <= k_max_dim && h <= k_max_dim;
 }
 
 static epr_status check_params(const epr_rectify_params *p)
@@ -778,8 +902,8 @@ static epr_status check_params(const epr_rectify_params *p)
     }
     if (!isfinite(p->focal) || !isfinite(p->refit_threshold) || !isfinite(p->epipole_margin))
         return EPR_ERR_NOT_FINITE;
-    if (p->focal < 0.0 || p->max_iterations < 0 || p->max_iterations > 100000) return EPR_ERR_ARG;
-    if (p->ransac_runs < 1 || p->ransac_runs > 64) return EPR_ERR_ARG;
+    if (p->focal < 0.0 || p->max_iterations < 0 || p->max_iterations > k_max_max_iterations) return EPR_ERR_ARG;
+    if (p->ransac_runs < 1 || p->ransac_runs > k_max_ransac_runs) return EPR_ERR_ARG;
     if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
     if (p->cost != EPR_RECTIFY_COST_SAMPSON && p->cost != EPR_RECTIFY_COST_VERTICAL) return EPR_ERR_ARG;
     if (p->start != EPR_RECTIFY_START_CLOSED_FORM && p->start != EPR_RECTIFY_START_ZERO) return EPR_ERR_ARG;
@@ -789,14 +913,19 @@ static epr_status check_params(const epr_rectify_params *p)
     return EPR_OK;
 }
 
-static epr_status check_matches(const epr_match *m, size_t n)
+/* Parameters, then the matches (finite, at least 8). */
+static epr_status check_params_matches(const epr_rectify_params *p, const epr_match *m, size_t n)
 {
     size_t j;
+    epr_status st = check_params(p);
+    if (st != EPR_OK) return st;
     for (j = 0; j < n; j++)
         if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
             return EPR_ERR_NOT_FINITE;
-    return EPR_OK;
+    return n < 8 ? EPR_ERR_TOO_FEW_MATCHES : EPR_OK;
 }
+
+/* ------------------------------------------------------------ uncalibrated */
 
 static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m, size_t n,
                        const unsigned char *mask, int w, int h)
@@ -804,12 +933,13 @@ static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m
     int k = 5;
     s->m = m;
     s->n = n;
-    s->mask = mask;
+    s->sel.mask = mask;
+    s->sel.by_F = false;
     s->cx = 0.5 * (w - 1);
     s->cy = 0.5 * (h - 1);
     s->have_K = p->have_K;
-    s->K0 = p->K0;
-    s->K1 = p->K1;
+    s->K0 = &p->K0;
+    s->K1 = &p->K1;
     s->free_flags = p->have_K ? 0u : p->free_flags;
     s->cost = p->cost;
     s->shear = p->shear;
@@ -820,13 +950,115 @@ static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m
     s->np = k;
 }
 
+/* Enough matches for the model: 8, and two more than its parameters. */
+static int enough_for(const setup *s, size_t count)
+{
+    return count >= 8 && count >= (size_t)s->np + 2;
+}
+
 static void model_init(const setup *s, double f, model *md)
 {
-    (void)epr_mat3_identity(&md->R0);
+    epr_k_m3_identity(md->R0.m);
     md->R1 = md->R0;
-    md->f0 = s->have_K ? s->K0.m[0] : f;
-    md->f1 = s->have_K ? s->K1.m[0] : f;
+    md->f0 = s->have_K ? s->K0->m[0] : f;
+    md->f1 = s->have_K ? s->K1->m[0] : f;
     md->dy1 = 0.0;
+}
+
+/* The refinement's outcome: the lowest-cost refined model, the first start
+ * (the fallback when nothing could be refined or framed). */
+typedef struct fit {
+    model best, start;
+    double cost;        /* of best; HUGE_VAL when no start could be refined */
+    int converged;      /* 1, or 0 when best is an iterate at the cap */
+    int iterations;
+} fit;
+
+/* Focal starts, times the caller's focal or max(w, h): the refinement's
+ * basin in f is wide but not unlimited. */
+static const double k_focal_starts[] = {1.0, 0.6, 1.7, 0.3, 3.0};
+#define N_FOCAL_STARTS ((int)(sizeof k_focal_starts / sizeof k_focal_starts[0]))
+
+/* LM from each start (one with K given), keeping the lowest cost. */
+static epr_status refine_multistart(const setup *s, const epr_rectify_params *p, const epr_mat3 *F,
+                                    const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, fit *f)
+{
+    double fbase = p->focal > 0.0 ? p->focal : (w > h ? w : h);
+    int k, nstart = p->have_K ? 1 : N_FOCAL_STARTS;
+    f->cost = HUGE_VAL;
+    f->converged = 0;
+    f->iterations = 0;
+    for (k = 0; k < nstart; k++) {
+        model md;
+        int it = 0, conv;
+        double cost;
+        model_init(s, k_focal_starts[k] * fbase, &md);
+        if (p->start == EPR_RECTIFY_START_CLOSED_FORM) {
+            epr_status st = closed_form_start(s, F, e0, e1, &md);
+            if (st != EPR_OK) return st;
+        }
+        if (k == 0) f->start = md;
+        conv = lm_refine(s, &md, p->max_iterations, &it, &cost);
+        if (conv < 0 || !(cost < f->cost)) continue;
+        f->cost = cost;
+        f->best = md;
+        f->converged = conv;
+        f->iterations = it;
+    }
+    if (!(f->cost < HUGE_VAL)) {
+        f->best = f->start;
+        f->converged = 0;
+        f->iterations = 0;
+    }
+    return EPR_OK;
+}
+
+/* Re-classify the matches by their Sampson distance under F (squared,
+ * below t2): mask (or, without one, s->sel) receives the new inliers.
+ * Returns how many matches changed class; 0, with nothing changed, when
+ * too few inliers would be left for the model. */
+static size_t reclassify(setup *s, const epr_mat3 *F, double t2, unsigned char *mask)
+{
+    size_t j, cnt = 0, changed = 0;
+    for (j = 0; j < s->n; j++) cnt += sampson2_of(F, &s->m[j]) < t2;
+    if (!enough_for(s, cnt)) return 0;
+    for (j = 0; j < s->n; j++) {
+        unsigned char v = sampson2_of(F, &s->m[j]) < t2;
+        changed += v != (mask ? mask[j] : (unsigned char)selected(&s->sel, s->m, j));
+        if (mask) mask[j] = v;
+    }
+    if (!mask) {
+        s->sel.by_F = true;
+        s->sel.F = *F;
+        s->sel.t2 = t2;
+    }
+    return changed;
+}
+
+/* Rounds of the refined model re-classifying the matches and being refined
+ * again on the new inliers: RANSAC's inliers were judged by a noisier F,
+ * so matches near its threshold are often misfiled. */
+#define REFIT_ROUNDS 3
+static void refit_rounds(setup *s, const epr_rectify_params *p, unsigned char *mask, fit *f)
+{
+    double t2 = p->refit_threshold * p->refit_threshold;
+    int round;
+    if (!f->converged || !(p->refit_threshold > 0.0)) return;
+    for (round = 0; round < REFIT_ROUNDS; round++) {
+        evalctx e;
+        model md = f->best;
+        int it = 0, conv;
+        double cost;
+        if (model_eval(s, &f->best, &e) != EPR_OK) break;
+        if (reclassify(s, &e.F, t2, mask) == 0) break;
+        conv = lm_refine(s, &md, p->max_iterations, &it, &cost);
+        if (conv < 0) break;
+        f->best = md;
+        f->converged = conv;
+        f->iterations += it;
+        f->cost = cost;
+        if (!conv) break;
+    }
 }
 
 /* Homographies, F and quality of a model, framed. */
@@ -856,14 +1088,69 @@ static epr_status finish(const setup *s, const model *md, int w, int h, const ep
     out->R1 = md->R1;
     out->focal = md->f0;
     out->focal1 = md->f1;
-    return epr_rectify_quality_of(&out->H0, &out->H1, w, h, s->m, s->n, s->mask, &out->quality);
+    return quality_sel(&out->H0, &out->H1, w, h, s->m, s->n, &s->sel, &out->quality);
 }
 
-static size_t count_mask(const unsigned char *mask, size_t n)
+/* Gauge and framing of the fit. If the refined cameras cannot be framed
+ * (an image would reach its horizon), the closed-form start instead,
+ * flagged as not converged. */
+static epr_status frame_fit(const setup *s, const epr_rectify_params *p, int w, int h, fit *f,
+                            epr_rectify_result *out)
 {
-    size_t j, c = 0;
-    for (j = 0; j < n; j++) c += mask ? (mask[j] != 0) : 1;
-    return c;
+    epr_status st;
+    if (p->balance_gauge) balance_gauge(s, &f->best, w, h);
+    st = finish(s, &f->best, w, h, p, out);
+    if (st == EPR_OK || !(f->cost < HUGE_VAL)) return st;
+    f->best = f->start;
+    f->converged = 0;
+    if (p->balance_gauge) balance_gauge(s, &f->best, w, h);
+    return finish(s, &f->best, w, h, p, out);
+}
+
+/* The inliers fit F within the threshold; cameras that cannot fit them to
+ * within a few thresholds do not explain the pair (e.g. forward motion read
+ * through a wrong F from few matches): no result rather than a badly
+ * distorted one. A caller who capped the refinement (fewer than
+ * k_fail_min_iterations) gets what it asked for, flagged. */
+static int unexplained(const epr_rectify_params *p, double cost_rms)
+{
+    return p->max_iterations >= k_fail_min_iterations &&
+           !(cost_rms <= k_fail_rms_factor * p->ransac.threshold);
+}
+
+/* epr_rectify_from_fundamental with p resolved, checked, and n_in >= 8. */
+static epr_status rectify_from_F(const epr_mat3 *F, const epr_match *m, size_t n, int width,
+                                 int height, const epr_rectify_params *p,
+                                 unsigned char *inlier_mask, epr_rectify_result *out)
+{
+    epr_vec3 e0, e1;
+    setup s;
+    fit f;
+    epr_status st;
+    size_t c = 0;
+    double sum;
+    setup_init(&s, p, m, n, inlier_mask, width, height);
+    if (!enough_for(&s, count_selected(&s.sel, m, n))) return EPR_ERR_TOO_FEW_INLIERS;
+    st = epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL);
+    if (st != EPR_OK) return st;
+    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
+        epipole_clearance(&e1, width, height) < p->epipole_margin)
+        return EPR_ERR_EPIPOLE_IN_IMAGE;
+    st = refine_multistart(&s, p, F, &e0, &e1, width, height, &f);
+    if (st != EPR_OK) return st;
+    refit_rounds(&s, p, inlier_mask, &f);
+    out->F_ransac = *F;
+    frob_normalise(&out->F_ransac);
+    st = frame_fit(&s, p, width, height, &f, out);
+    if (st != EPR_OK) return st;
+    out->matches = n;
+    out->inliers = count_selected(&s.sel, m, n);
+    out->iterations = f.iterations;
+    out->ransac_iterations = 0;
+    sum = model_cost(&s, &f.best, &c);
+    out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
+    if (unexplained(p, out->cost_rms)) return EPR_ERR_NO_CONVERGENCE;
+    return f.converged ? EPR_OK : EPR_WARN_NOT_CONVERGED;
 }
 
 epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, size_t n,
@@ -872,128 +1159,46 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
                                         unsigned char *inlier_mask,
                                         epr_rectify_result *out)
 {
-    epr_vec3 e0, e1;
-    setup s;
-    model best, start_best;
-    double best_cost = HUGE_VAL, fbase, cost;
-    int best_conv = 0, best_it = 0, nstart, k, round;
-    double f_start[5];
+    epr_rectify_params dp;
     epr_status st;
-    size_t n_in;
-
-    if (!F || !m || !p || !out) return EPR_ERR_NULL;
-    if (p->refit_threshold > 0.0 && !inlier_mask) return EPR_ERR_NULL;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
-    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
-    st = check_params(p);
-    if (st != EPR_OK) return st;
-    st = check_matches(m, n);
-    if (st != EPR_OK) return st;
-    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    n_in = count_mask(inlier_mask, n);
-    setup_init(&s, p, m, n, inlier_mask, width, height);
-    if (n_in < 8 || n_in < (size_t)s.np + 2) return EPR_ERR_TOO_FEW_INLIERS;
-
-    st = epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL);
-    if (st != EPR_OK) return st;
-    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
-        epipole_clearance(&e1, width, height) < p->epipole_margin)
-        return EPR_ERR_EPIPOLE_IN_IMAGE;
-
-    /* Focal starts: the caller's, or max(w, h) and two multiples (the
-     * refinement's basin in f is wide but not unlimited). */
-    fbase = p->focal > 0.0 ? p->focal : (width > height ? width : height);
-    f_start[0] = fbase;
-    f_start[1] = 0.6 * fbase;
-    f_start[2] = 1.7 * fbase;
-    f_start[3] = 0.3 * fbase;
-    f_start[4] = 3.0 * fbase;
-    nstart = p->have_K ? 1 : 5;
-
-    for (k = 0; k < nstart; k++) {
-        model md;
-        int it = 0, conv;
-        model_init(&s, f_start[k], &md);
-        if (p->start == EPR_RECTIFY_START_CLOSED_FORM) {
-            st = closed_form_start(&s, F, &e0, &e1, &md);
-            if (st != EPR_OK) return st;
-        }
-        if (k == 0) start_best = md;
-        conv = lm_refine(&s, &md, p->max_iterations, &it, &cost);
-        if (conv < 0) continue;
-        if (cost < best_cost) {
-            best_cost = cost;
-            best = md;
-            best_conv = conv;
-            best_it = it;
-        }
-    }
-    if (!(best_cost < HUGE_VAL)) {
-        best = start_best;
-        best_conv = 0;
-        best_it = 0;
-    }
-
-    /* Re-classify the matches with the refined model and refine again. */
-    if (best_conv && p->refit_threshold > 0.0) {
-        for (round = 0; round < 3; round++) {
-            evalctx e;
-            size_t j, changed = 0, cnt = 0;
-            double t2 = p->refit_threshold * p->refit_threshold;
-            int it = 0, conv;
-            model md = best;
-            if (model_eval(&s, &best, &e) != EPR_OK) break;
-            for (j = 0; j < n; j++) cnt += sampson2_of(&e.F, &m[j]) < t2;
-            if (cnt < 8 || cnt < (size_t)s.np + 2) break;
-            for (j = 0; j < n; j++) {
-                unsigned char v = sampson2_of(&e.F, &m[j]) < t2;
-                changed += v != inlier_mask[j];
-                inlier_mask[j] = v;
-            }
-            if (!changed) break;
-            conv = lm_refine(&s, &md, p->max_iterations, &it, &cost);
-            if (conv < 0) break;
-            best = md;
-            best_conv = conv;
-            best_it += it;
-            best_cost = cost;
-            if (!conv) break;
-        }
-    }
-
-    if (p->balance_gauge) balance_gauge(&s, &best, width, height);
-
-    out->F_ransac = *F;
-    frob_normalise(&out->F_ransac);
-    st = finish(&s, &best, width, height, p, out);
-    if (st != EPR_OK && !(best_cost < HUGE_VAL)) return st;
-    if (st != EPR_OK) {
-        /* The refined cameras cannot be framed (an image would reach its
-         * horizon): fall back to the closed-form start, flagged. */
-        best = start_best;
-        best_conv = 0;
-        if (p->balance_gauge) balance_gauge(&s, &best, width, height);
-        st = finish(&s, &best, width, height, p, out);
+    if (!F || !m || !out) return EPR_ERR_NULL;
+    if (!p) {
+        st = epr_rectify_params_default(&dp);
         if (st != EPR_OK) return st;
+        p = &dp;
     }
-    out->matches = n;
-    out->inliers = count_mask(inlier_mask, n);
-    out->iterations = best_it;
-    out->ransac_iterations = 0;
-    {
-        size_t c = 0;
-        double sum = model_cost(&s, &best, &c);
-        out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    st = check_params_matches(p, m, n);
+    if (st != EPR_OK) return st;
+    return rectify_from_F(F, m, n, width, height, p, inlier_mask, out);
+}
+
+/* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with the
+ * most inliers: one run occasionally locks onto a dominant plane, and a
+ * wrong F cannot be refined away. The winner's mask is recomputed by
+ * running it again: no second n-byte buffer is needed. */
+static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
+                                      unsigned char *inlier_mask, epr_fundamental_result *fr)
+{
+    epr_ransac_params rp = p->ransac;
+    uint32_t best_seed = rp.seed;
+    size_t best_in = 0;
+    int run, have = 0;
+    epr_status st = EPR_OK;
+    for (run = 0; run < p->ransac_runs; run++) {
+        rp.seed = p->ransac.seed + (uint32_t)run;
+        st = epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
+        if (EPR_FAILED(st)) continue;
+        if (!have || fr->inliers > best_in) {
+            have = 1;
+            best_in = fr->inliers;
+            best_seed = rp.seed;
+        }
     }
-    /* The inliers fit F within the threshold; cameras that cannot fit them
-     * to within a few thresholds do not explain the pair (e.g. forward
-     * motion read through a wrong F from few matches): no result rather
-     * than a badly distorted one. A caller who capped the refinement
-     * (fewer than k_fail_min_iterations) gets what it asked for, flagged. */
-    if (p->max_iterations >= k_fail_min_iterations &&
-        !(out->cost_rms <= k_fail_rms_factor * p->ransac.threshold))
-        return EPR_ERR_NO_CONVERGENCE;
-    return best_conv ? EPR_OK : EPR_WARN_NOT_CONVERGED;
+    if (!have) return st;
+    rp.seed = best_seed;
+    return epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
 }
 
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
@@ -1001,45 +1206,27 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
                                     unsigned char *inlier_mask,
                                     epr_rectify_result *out)
 {
+    epr_rectify_params dp;
     epr_fundamental_result fr;
     epr_status st;
-    if (!m || !p || !inlier_mask || !out) return EPR_ERR_NULL;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
-    st = check_params(p);
-    if (st != EPR_OK) return st;
-    st = check_matches(m, n);
-    if (st != EPR_OK) return st;
-    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    /* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with
-     * the most inliers: one run occasionally locks onto a dominant plane
-     * (measured on the 'books' pair), and a wrong F cannot be refined away.
-     * The mask of the winner is recomputed by re-running it: no second n-byte
-     * buffer is needed. */
-    {
-        epr_ransac_params rp = p->ransac;
-        uint32_t best_seed = rp.seed;
-        size_t best_in = 0;
-        int run, have = 0;
-        for (run = 0; run < p->ransac_runs; run++) {
-            rp.seed = p->ransac.seed + (uint32_t)run;
-            st = epr_fundamental_ransac(m, n, &rp, inlier_mask, &fr);
-            if (EPR_FAILED(st)) continue;
-            if (!have || fr.inliers > best_in) {
-                have = 1;
-                best_in = fr.inliers;
-                best_seed = rp.seed;
-            }
-        }
-        if (!have) return st;
-        rp.seed = best_seed;
-        st = epr_fundamental_ransac(m, n, &rp, inlier_mask, &fr);
-        if (EPR_FAILED(st)) return st;
+    if (!m || !inlier_mask || !out) return EPR_ERR_NULL;
+    if (!p) {
+        st = epr_rectify_params_default(&dp);
+        if (st != EPR_OK) return st;
+        p = &dp;
     }
-    st = epr_rectify_from_fundamental(&fr.F, m, n, width, height, p, inlier_mask, out);
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
+    st = check_params_matches(p, m, n);
+    if (st != EPR_OK) return st;
+    st = ransac_best_of_runs(m, n, p, inlier_mask, &fr);
+    if (EPR_FAILED(st)) return st;
+    st = rectify_from_F(&fr.F, m, n, width, height, p, inlier_mask, out);
     if (EPR_FAILED(st)) return st;
     out->ransac_iterations = fr.iterations;
     return st;
 }
+
+/* ------------------------------------------------------------ calibrated */
 
 /* Trace of Rc(a) Ri^T for the orientation family of minimal_orientation:
  * c + p cos a + q sin a. */
@@ -1113,7 +1300,7 @@ static epr_status minimal_orientation(const epr_mat3 *R0, const epr_mat3 *R1, co
 
 epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
                                        const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
-                                       int width, int height, int minimal,
+                                       int width, int height, bool minimal,
                                        const epr_rectify_params *p,
                                        epr_rectify_result *out)
 {

@@ -246,7 +246,6 @@ static void test_defaults_and_args(void **state)
     assert_true(p.epipole_margin == EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN);
     memset(m, 0, sizeof m);
     assert_int_equal(epr_rectify_uncalibrated(NULL, 8, W, H, &p, mask, &r), EPR_ERR_NULL);
-    assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, NULL, mask, &r), EPR_ERR_NULL);
     assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, NULL, &r), EPR_ERR_NULL);
     assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_rectify_uncalibrated(m, 8, 1, H, &p, mask, &r), EPR_ERR_SIZE);
@@ -1129,6 +1128,129 @@ static void test_framing(void **state)
     }
 }
 
+/* NULL params mean the defaults on every entry point; a NULL inlier_mask
+ * of epr_rectify_from_fundamental starts from all matches and re-classifies
+ * them as a mask of ones would, with the same result bit for bit (noisy
+ * matches without outliers, so that all of them are a sane start). */
+static void test_null_params_and_mask(void **state)
+{
+    static scene s;
+    tu_rng rng;
+    epr_rectify_params p;
+    epr_rectify_result r, rn;
+    epr_mat3 F;
+    unsigned char mask[MAXM];
+    size_t j, ones = 0;
+    (void)state;
+    tu_seed(&rng, 41);
+    assert_true(make_scene(&rng, 20, 0.0, 0.5, 0.0, 0, 300, 50, &s));
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, NULL, mask, &rn), EPR_OK);
+    assert_memory_equal(&r.H0, &rn.H0, sizeof r.H0);
+    assert_memory_equal(&r.H1, &rn.H1, sizeof r.H1);
+    assert_int_equal(r.inliers, rn.inliers);
+    /* From the robust F: every match selected, by a mask of ones or by NULL. */
+    F = r.F_ransac;
+    memset(mask, 1, s.n_fit);
+    assert_int_equal(epr_rectify_from_fundamental(&F, s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
+    for (j = 0; j < s.n_fit; j++) ones += mask[j] == 1;
+    assert_true(ones == r.inliers && r.inliers < s.n_fit);   /* re-classified: the worst dropped */
+    assert_int_equal(epr_rectify_from_fundamental(&F, s.fit, s.n_fit, W, H, NULL, NULL, &rn), EPR_OK);
+    assert_memory_equal(&r.H0, &rn.H0, sizeof r.H0);
+    assert_memory_equal(&r.H1, &rn.H1, sizeof r.H1);
+    assert_memory_equal(&r.quality, &rn.quality, sizeof r.quality);
+    assert_int_equal(r.inliers, rn.inliers);
+    assert_int_equal(r.iterations, rn.iterations);
+    /* Without re-classification a NULL mask is all matches. */
+    p.refit_threshold = 0.0;
+    assert_int_equal(epr_rectify_from_fundamental(&F, s.fit, s.n_fit, W, H, &p, NULL, &rn), EPR_OK);
+    assert_int_equal(rn.inliers, s.n_fit);
+    assert_int_equal(epr_rectify_calibrated_pair(&s.K0, &s.R0, &s.C0, &s.K1, &s.R1, &s.C1, W, H, false,
+                                                 NULL, &r), EPR_OK);
+}
+
+/* Squared Sampson distance of m under F. */
+static double sampson2(const epr_mat3 *F, const epr_match *m)
+{
+    const double *f = F->m;
+    double a0 = f[0] * m->x0 + f[1] * m->y0 + f[2], a1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
+    double a2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
+    double b0 = f[0] * m->x1 + f[3] * m->y1 + f[6], b1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
+    double e = m->x1 * a0 + m->y1 * a1 + a2;
+    return e * e / (a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1);
+}
+
+/* Outliers near the threshold: a fraction frac of the inlier matches get
+ * their right point moved off its true epipolar line (F) by 1.6..4 px. */
+static void add_near_outliers(tu_rng *r, const epr_mat3 *F, double frac, scene *s)
+{
+    size_t j;
+    for (j = 0; j < s->n_fit; j++) {
+        epr_match *m = &s->fit[j];
+        double a, b, n, d;
+        if (!s->is_in[j] || tu_uniform(r, 0, 1) >= frac) continue;
+        a = F->m[0] * m->x0 + F->m[1] * m->y0 + F->m[2];
+        b = F->m[3] * m->x0 + F->m[4] * m->y0 + F->m[5];
+        n = hypot(a, b);
+        d = tu_uniform(r, 1.6, 4.0) * (tu_uniform(r, 0, 1) < 0.5 ? -1.0 : 1.0);
+        m->x1 += d * a / n;
+        m->y1 += d * b / n;
+        s->is_in[j] = 0;
+    }
+}
+
+/* What the re-classification rounds buy: RANSAC judges its inliers by a
+ * noisy F, so with outliers near the threshold and noise that puts true
+ * matches beyond it, its set is misfiled in many places. The refined model
+ * re-classifies them (refit_threshold, default 1.5 RANSAC thresholds): on
+ * seeded scenes the misfiled matches (true outliers kept, true inliers
+ * within refit_threshold of the true F left out) must fall by at least a
+ * third against refit_threshold = 0 (the RANSAC set kept), and the held-out
+ * rectification error must not rise. */
+static void test_reclassification(void **state)
+{
+    static scene s;
+    tu_rng rng;
+    int k, scored = 0;
+    size_t mis[2] = {0, 0};
+    double held[2] = {0, 0};
+    (void)state;
+    tu_seed(&rng, 2027);
+    for (k = 0; k < 10; k++) {
+        epr_rectify_params p;
+        epr_rectify_result r, t;
+        unsigned char mask[MAXM];
+        int refit;
+        if (!make_scene(&rng, 10.0 + 2.0 * k, 0.0, 0.6, 0.1, 0, 300, 100, &s)) continue;
+        assert_int_equal(epr_rectify_calibrated_pair(&s.K0, &s.R0, &s.C0, &s.K1, &s.R1, &s.C1,
+                                                     W, H, false, NULL, &t), EPR_OK);
+        add_near_outliers(&rng, &t.F, 0.15, &s);
+        for (refit = 0; refit < 2; refit++) {
+            size_t j;
+            double t2;
+            epr_status st;
+            assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+            t2 = p.refit_threshold * p.refit_threshold;
+            if (!refit) p.refit_threshold = 0.0;
+            st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r);
+            assert_true(st == EPR_OK || st == EPR_WARN_NOT_CONVERGED);
+            for (j = 0; j < s.n_fit; j++) {
+                int good = s.is_in[j] && sampson2(&t.F, &s.fit[j]) < t2;
+                mis[refit] += (mask[j] != 0) != good && (s.is_in[j] || mask[j]);
+            }
+            held[refit] += rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL);
+        }
+        scored++;
+    }
+    print_message("re-classification: %d scenes; misfiled matches %lu with, %lu without; "
+                  "mean held-out RMS %.4f px with, %.4f px without\n", scored,
+                  (unsigned long)mis[1], (unsigned long)mis[0], held[1] / scored, held[0] / scored);
+    assert_true(scored >= 8);
+    assert_true(3 * mis[1] <= 2 * mis[0]);
+    assert_true(held[1] <= held[0]);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -1153,6 +1275,8 @@ int main(void)
         cmocka_unit_test(test_synthetic_scenes),
         cmocka_unit_test(test_shared_K_orthogonality),
         cmocka_unit_test(test_closed_form_vs_zero_start),
+        cmocka_unit_test(test_null_params_and_mask),
+        cmocka_unit_test(test_reclassification),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -1,5 +1,5 @@
-/* epirect — epipolar rectification (sections 2.2, 2.3 and 3 of Liao, Xu,
- * Liu, read with the design notes' corrections).
+/* epirect — epipolar rectification (after sections 2.2, 2.3 and 3 of
+ * Liao, Xu, Liu).
  *
  * A rectifying homography Hi maps ORIGINAL pixels of image i to RECTIFIED
  * pixels (x' ~ Hi x). After rectification a match (x0, x1) satisfies
@@ -17,10 +17,14 @@
  * Pixel convention: x right, y down, centre of the top-left pixel (0, 0).
  * No allocation: the only buffer that grows with the match count is the
  * caller's inlier mask (n bytes).
+ *
+ * Parameters: every function that takes `const epr_rectify_params *p`
+ * accepts p == NULL for the defaults of epr_rectify_params_default.
  */
 #ifndef EPIRECT_RECTIFY_H
 #define EPIRECT_RECTIFY_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include "epirect/mat3.h"
@@ -33,11 +37,7 @@ extern "C" {
 /* Cost minimised by the refinement. */
 typedef enum epr_rectify_cost {
     /* First-order geometric (Sampson) error of the matches under the
-     * rectified epipolar constraint F = H1^T [1 0 0]_x H0 (the default:
-     * on the 17 shared evaluation pairs its median held-out rectification
-     * error is 0.133 px normalised vs 0.145 px for the vertical cost; the
-     * vertical cost had the lower worst orthogonality error, 3.4 vs 6.5
-     * degrees). */
+     * rectified epipolar constraint F = H1^T [1 0 0]_x H0 (the default). */
     EPR_RECTIFY_COST_SAMPSON = 0,
     /* Isgro-Trucco: the vertical disparity y0' - y1' of the matches, in
      * rectified pixels (the criterion the paper uses). */
@@ -62,46 +62,43 @@ typedef struct epr_rectify_params {
     epr_ransac_params ransac;  /* robust F (threshold, seed, ...); see fundamental.h */
     int ransac_runs;           /* RANSAC runs with seeds seed, seed+1, ...; the one with the
                                   most inliers is kept (default 3, range 1..64) */
-    /* Intrinsics model. If have_K is non-zero, K0/K1 are the cameras'
+    /* Intrinsics model. If have_K, K0/K1 are the cameras'
      * calibrated intrinsics and are kept fixed (rotations only). Otherwise
      * Ki = [f 0 cx; 0 f cy; 0 0 1] with the principal point at the image
      * centre ((w-1)/2, (h-1)/2) and f estimated. The refinement is
      * started from f = F0 x {1, 0.6, 1.7, 0.3, 3} with F0 = `focal`
      * (0: max(w,h)), and the lowest cost is kept. */
-    int have_K;
+    bool have_K;
     epr_mat3 K0, K1;
     double focal;              /* px, >= 0 */
     unsigned free_flags;       /* EPR_RECTIFY_FREE_*; ignored when have_K. Default
-                                  EPR_RECTIFY_FREE_FOCAL1 (measured: the second focal
-                                  length halves the error on the shared pairs) */
+                                  EPR_RECTIFY_FREE_FOCAL1 */
     epr_rectify_cost cost;
     epr_rectify_start start;
     int max_iterations;        /* LM iteration cap per run (default 300) */
-    /* Matches are re-classified with the refined model: inliers are those
-     * whose Sampson distance is below refit_threshold px (<= 0: keep the
-     * RANSAC inliers). Default 1.5 * ransac.threshold. */
+    /* Matches are re-classified with the refined model (up to 3 rounds of
+     * re-classifying and refining again): inliers are those whose Sampson
+     * distance is below refit_threshold px (<= 0: keep the RANSAC
+     * inliers). Default 1.5 * ransac.threshold. */
     double refit_threshold;
     /* Gauge: the common rotation of both cameras about the baseline is
-     * free. Non-zero (default): choose it to minimise the worse image's
-     * Mallon-Whelan orthogonality error. Zero: leave camera 0 without
+     * free. true (default): choose it to minimise the worse image's
+     * Mallon-Whelan orthogonality error. false: leave camera 0 without
      * rotation about the baseline (the paper). */
-    int balance_gauge;
-    /* Non-zero (default): after the rotation, a horizontal shear per image
+    bool balance_gauge;
+    /* true (default): after the rotation, a horizontal shear per image
      * (Knew gets a skew term; rectified rows, hence the rectification
      * error, are untouched) that makes the images of the midlines
-     * perpendicular (Loop-Zhang). Rotation-only rectification cannot always
-     * do that: with independently turned cameras the keystone is set by
-     * the geometry (tests/test_rectify.c measures up to ~3.8 deg for the
-     * true cameras themselves). Measured on the shared evaluation pairs:
-     * orthogonality error 0.00 deg on all 17 with the shear, up to 6.5 deg
-     * without; same rectification error. Zero: Hi = Ai Knew Ri Ki^-1 with
-     * a skew-free Knew (the paper's form). */
-    int shear;
-    /* Output framing: out_width x out_height (0: the input size). If full
-     * is non-zero the output size is chosen instead to contain both whole
-     * images at the same scale. */
+     * perpendicular (Loop-Zhang), which rotation-only rectification cannot
+     * always do: with independently turned cameras the keystone is set by
+     * the geometry. false: Hi = Ai Knew Ri Ki^-1 with a skew-free Knew (the
+     * paper's form). */
+    bool shear;
+    /* Output framing: out_width x out_height (0: the input size). If full,
+     * the output size is chosen instead to contain both whole images at the
+     * same scale. */
     int out_width, out_height;
-    int full;
+    bool full;
     /* EPR_ERR_EPIPOLE_IN_IMAGE when, for either image, the epipole e lies
      * inside the image or so near it that the rectifying rotation would
      * send a corner close to infinity: with d the distance from the image
@@ -140,8 +137,9 @@ typedef struct epr_rectify_result {
 } epr_rectify_result;
 
 /* Fill p with the defaults documented above (ransac defaults, Sampson cost,
- * closed-form start, second focal free, 300 iterations, 3 RANSAC runs, balanced gauge,
- * input-size output, margin 0.25). */
+ * closed-form start, second focal free, 300 iterations, 3 RANSAC runs,
+ * refit at 1.5 x the RANSAC threshold, balanced gauge, shear, input-size
+ * output, margin 0.25). */
 epr_status epr_rectify_params_default(epr_rectify_params *p);
 
 /* Uncalibrated rectification from n matches of two width x height images:
@@ -150,8 +148,9 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * then point opposite ways along the baseline, the camera with the larger
  * turn is turned by a further 180 degrees) -> rotation of the right camera
  * about the baseline that aligns rows -> Levenberg-Marquardt on the inliers keeping
- * Hi = Knew Ri Ki^-1 -> gauge -> framing.
- * inlier_mask[n] (caller buffer) receives 1 for the inliers used.
+ * Hi = Knew Ri Ki^-1 -> re-classification (refit_threshold) -> gauge ->
+ * framing. p may be NULL (defaults). inlier_mask[n] (caller buffer, not
+ * NULL) receives 1 for the inliers used.
  * Returns EPR_OK, or EPR_WARN_NOT_CONVERGED when the refinement did not
  * converge within max_iterations (the result then holds the best iterate,
  * whose cost is never above the closed-form start's; if that one cannot be
@@ -175,10 +174,12 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
                                     epr_rectify_result *out);
 
 /* Same, from a fundamental matrix the caller already has: inlier_mask[n]
- * (may be NULL: all matches) selects the matches to refine on, and is
- * updated with the re-classified inliers when refit_threshold > 0 (it must
- * then be non-NULL: EPR_ERR_NULL otherwise). p->ransac is ignored but for
- * ransac.threshold, the unit of the EPR_ERR_NO_CONVERGENCE test. Errors as
+ * selects the matches to refine on (non-zero entries), and receives the
+ * re-classified inliers (1/0) when refit_threshold > 0. inlier_mask may be
+ * NULL: the refinement starts from all matches, re-classifies them the
+ * same way, and out->inliers and out->quality count the final inliers (not
+ * stored anywhere else). p may be NULL (defaults); p->ransac is ignored but
+ * for ransac.threshold, the unit of the EPR_ERR_NO_CONVERGENCE test. Errors as
  * epr_rectify_uncalibrated; in particular EPR_ERR_RANK for an F of rank
  * < 2 (e.g. rank 1), EPR_ERR_TOO_FEW_INLIERS when fewer than 8 matches
  * (or than the model's parameters + 2) are selected. */
@@ -190,14 +191,14 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
 
 /* Calibrated rectification (section 2.2): cameras i = 0, 1 with intrinsics
  * Ki, rotation Ri (x_cam = Ri (X - Ci)) and optical centre Ci; both images
- * width x height. minimal == 0: the common orientation of section 2.2
+ * width x height. minimal false: the common orientation of section 2.2
  * (epr_rectify_calibrated: r1 along the baseline, r2 = k x r1 with k camera
- * 0's optical axis). minimal != 0: the minimal-rotation variant (section
+ * 0's optical axis). minimal true: the minimal-rotation variant (section
  * 2.3 applied to the pair): a common orientation Rc rectifies iff its x
  * axis is +-(C1 - C0), which leaves the angle about the baseline and the
  * sign free; of these, the one that minimises the larger of the two turns,
  * max_i angle(Rc Ri^T), is taken (closed form). So the worse camera never
- * turns more than with minimal == 0 (that orientation is in the family).
+ * turns more than without minimal (that orientation is in the family).
  * out->R0/R1 are the turns Rc Ri^T. Knew = K0 (before framing).
  * p supplies only the framing fields (out_width, out_height, full) and the
  * epipole margin; p may be NULL (defaults). out->F is the rectified
@@ -209,12 +210,12 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * EPR_ERR_SINGULAR (singular K, e.g. K = 0: relative test of
  * epr_mat3_inverse), EPR_ERR_NOT_ROTATION (R0 or R1 not a rotation to
  * 1e-6), EPR_ERR_DEGENERATE (|C1 - C0| <= 1e-12 max(|C0|, |C1|), or, for
- * minimal == 0, the baseline along camera 0's optical axis),
+ * minimal false, the baseline along camera 0's optical axis),
  * EPR_ERR_EPIPOLE_IN_IMAGE, and the errors of epr_rectify_frame
  * (EPR_ERR_W_SIGN, EPR_ERR_DEGENERATE). */
 epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
                                        const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
-                                       int width, int height, int minimal,
+                                       int width, int height, bool minimal,
                                        const epr_rectify_params *p,
                                        epr_rectify_result *out);
 
@@ -223,17 +224,17 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
  * [s 0 txi; 0 s ty; 0 0 1]. s makes the mean local linear scale at the two
  * image centres 1 (the resolution at the centre is kept); ty centres the
  * union of the two images' rectified row spans, txi centres image i's
- * rectified column span. full == 0: output out_w x out_h (0: in_w x
- * in_h). full != 0: *res_w x *res_h is the smallest size containing both
+ * rectified column span. full false: output out_w x out_h (0: in_w x
+ * in_h). full true: *res_w x *res_h is the smallest size containing both
  * whole rectified images at scale s (capped at 8x the input in each
- * direction, then s is reduced to fit). res_w/res_h may be NULL when full
- * == 0. Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE, EPR_ERR_SIZE, EPR_ERR_W_SIGN
+ * direction, then s is reduced to fit). res_w/res_h may be NULL unless
+ * full. Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE, EPR_ERR_SIZE, EPR_ERR_W_SIGN
  * (a corner of an input image is sent to or behind infinity, or Gi
  * mirrors the image: det Gi <= 0 once w > 0 at the centre),
  * EPR_ERR_DEGENERATE (the local linear scale of G0 or G1 at the image
  * centre is 0 or not finite). */
 epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
-                             int out_w, int out_h, int full,
+                             int out_w, int out_h, bool full,
                              epr_mat3 *H0, epr_mat3 *H1, int *res_w, int *res_h);
 
 /* Mallon-Whelan distortion of a homography H over a width x height image:
