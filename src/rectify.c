@@ -95,10 +95,16 @@ static void rectified_F(const epr_mat3 *G0, const epr_mat3 *G1, epr_mat3 *F)
             F->m[3 * r + c] = G1->m[6 + r] * G0->m[3 + c] - G1->m[3 + r] * G0->m[6 + c];
 }
 
+/* The Sampson terms of m under F (one copy of the code for both uses). */
+static epr_k_epi sampson_terms(const epr_mat3 *F, const epr_match *m)
+{
+    return epr_k_epi_terms(F->m, m->x0, m->y0, m->x1, m->y1);
+}
+
 /* Squared Sampson distance of m under F (the kernel's convention). */
 static double sampson2_of(const epr_mat3 *F, const epr_match *m)
 {
-    epr_k_epi t = epr_k_epi_terms(F->m, m->x0, m->y0, m->x1, m->y1);
+    epr_k_epi t = sampson_terms(F, m);
     return epr_k_sampson2(t.e, epr_k_epi_den(&t));
 }
 
@@ -221,7 +227,7 @@ static int residual(const setup *s, const resmodel *rm, const epr_match *m, doub
         *r = y0 - y1;
         return 0;
     }
-    t = epr_k_epi_terms(rm->F.m, m->x0, m->y0, m->x1, m->y1);
+    t = sampson_terms(&rm->F, m);
     return epr_k_sampson_signed(t.e, epr_k_epi_den(&t), r, NULL) ? 0 : -1;
 }
 
@@ -426,6 +432,15 @@ static double epipole_clearance(const epr_vec3 *e, int w, int h)
     }
     d /= fabs(ez);
     return 1.0 - r / d;
+}
+
+/* EPR_ERR_EPIPOLE_IN_IMAGE unless both epipoles clear their image by the
+ * margin (epipole_margin in rectify.h). */
+static epr_status epipoles_clear(const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, double margin)
+{
+    if (epipole_clearance(e0, w, h) < margin || epipole_clearance(e1, w, h) < margin)
+        return EPR_ERR_EPIPOLE_IN_IMAGE;
+    return EPR_OK;
 }
 
 /* Closed-form start: eq. 9-11 minimal rotations with the current K, then the
@@ -889,6 +904,16 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     return EPR_OK;
 }
 
+/* *p, or the defaults in *dp when *p is NULL (the rule of rectify.h). */
+static epr_status params_or_defaults(const epr_rectify_params **p, epr_rectify_params *dp)
+{
+    epr_status st;
+    if (*p) return EPR_OK;
+    st = epr_rectify_params_default(dp);
+    *p = dp;
+    return st;
+}
+
 static int size_ok(int w, int h)
 {
     return w >= 2 && h >= 2 && w <= k_max_dim && h <= k_max_dim;
@@ -1133,9 +1158,8 @@ static epr_status rectify_from_F(const epr_mat3 *F, const epr_match *m, size_t n
     if (!enough_for(&s, count_selected(&s.sel, m, n))) return EPR_ERR_TOO_FEW_INLIERS;
     st = epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL);
     if (st != EPR_OK) return st;
-    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
-        epipole_clearance(&e1, width, height) < p->epipole_margin)
-        return EPR_ERR_EPIPOLE_IN_IMAGE;
+    st = epipoles_clear(&e0, &e1, width, height, p->epipole_margin);
+    if (st != EPR_OK) return st;
     st = refine_multistart(&s, p, F, &e0, &e1, width, height, &f);
     if (st != EPR_OK) return st;
     refit_rounds(&s, p, inlier_mask, &f);
@@ -1162,11 +1186,8 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     epr_rectify_params dp;
     epr_status st;
     if (!F || !m || !out) return EPR_ERR_NULL;
-    if (!p) {
-        st = epr_rectify_params_default(&dp);
-        if (st != EPR_OK) return st;
-        p = &dp;
-    }
+    st = params_or_defaults(&p, &dp);
+    if (st != EPR_OK) return st;
     if (!size_ok(width, height)) return EPR_ERR_SIZE;
     if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     st = check_params_matches(p, m, n);
@@ -1210,11 +1231,8 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
     epr_fundamental_result fr;
     epr_status st;
     if (!m || !inlier_mask || !out) return EPR_ERR_NULL;
-    if (!p) {
-        st = epr_rectify_params_default(&dp);
-        if (st != EPR_OK) return st;
-        p = &dp;
-    }
+    st = params_or_defaults(&p, &dp);
+    if (st != EPR_OK) return st;
     if (!size_ok(width, height)) return EPR_ERR_SIZE;
     st = check_params_matches(p, m, n);
     if (st != EPR_OK) return st;
@@ -1298,98 +1316,96 @@ static epr_status minimal_orientation(const epr_mat3 *R0, const epr_mat3 *R1, co
     return EPR_OK;
 }
 
-epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
-                                       const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
-                                       int width, int height, bool minimal,
-                                       const epr_rectify_params *p,
-                                       epr_rectify_result *out)
+/* Inputs of the calibrated path, in the documented order: finite, size,
+ * margin, the two K, the two rotations. */
+static epr_status check_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                   const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                   int width, int height, const epr_rectify_params *p)
 {
-    epr_rectify_params dp;
-    epr_mat3 G0, G1, Rc, K0i, K1i, t;
-    epr_vec3 b, e0, e1;
-    double bn, c0n, c1n;
-    int i;
+    epr_vec3 ax;
+    double th;
     epr_status st;
-    if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !out) return EPR_ERR_NULL;
-    if (!p) {
-        st = epr_rectify_params_default(&dp);
-        if (st != EPR_OK) return st;
-        p = &dp;
-    }
-    if (!epr_k_all_finite(K0->m, 9) || !epr_k_all_finite(K1->m, 9) || !epr_k_all_finite(R0->m, 9) || !epr_k_all_finite(R1->m, 9) ||
-        !epr_k_all_finite(C0->v, 3) || !epr_k_all_finite(C1->v, 3))
+    if (!epr_k_all_finite(K0->m, 9) || !epr_k_all_finite(K1->m, 9) || !epr_k_all_finite(R0->m, 9) ||
+        !epr_k_all_finite(R1->m, 9) || !epr_k_all_finite(C0->v, 3) || !epr_k_all_finite(C1->v, 3))
         return EPR_ERR_NOT_FINITE;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
     if (!isfinite(p->epipole_margin)) return EPR_ERR_NOT_FINITE;
     if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
     st = check_calibrated_K(K0);
     if (st != EPR_OK) return st;
     st = check_calibrated_K(K1);
     if (st != EPR_OK) return st;
-    if (!epr_k_m3_inv_upper(K0->m, K0i.m) || !epr_k_m3_inv_upper(K1->m, K1i.m)) return EPR_ERR_SINGULAR;
     /* Both paths need rotations (minimal_orientation assumes them too);
      * epr_axis_angle applies the 1e-6 test of epr_rectify_calibrated. */
-    {
-        epr_vec3 ax;
-        double th;
-        if (epr_axis_angle(R0, &ax, &th) != EPR_OK || epr_axis_angle(R1, &ax, &th) != EPR_OK)
-            return EPR_ERR_NOT_ROTATION;
-    }
+    if (epr_axis_angle(R0, &ax, &th) != EPR_OK || epr_axis_angle(R1, &ax, &th) != EPR_OK)
+        return EPR_ERR_NOT_ROTATION;
+    return EPR_OK;
+}
 
-    /* Baseline, overflow-safe, and degenerate relative to the centres'
-     * magnitude (as epr_rectify_calibrated: 1e-12). */
-    for (i = 0; i < 3; i++) b.v[i] = C1->v[i] - C0->v[i];
-    if (!epr_k_all_finite(b.v, 3)) return EPR_ERR_NOT_FINITE;
-    st = epr_vec3_norm(&b, &bn);
+/* The epipoles ei = Ki Ri b (image of the other centre) both clear of
+ * their image by the margin. */
+static epr_status calibrated_epipoles_clear(const epr_mat3 *K0, const epr_mat3 *R0,
+                                            const epr_mat3 *K1, const epr_mat3 *R1,
+                                            const epr_vec3 *b, int w, int h, double margin)
+{
+    epr_vec3 e0, e1;
+    epr_status st = epr_mat3_apply(R0, b, &e0);
+    if (st == EPR_OK) st = epr_mat3_apply(K0, &e0, &e0);
+    if (st == EPR_OK) st = epr_mat3_apply(R1, b, &e1);
+    if (st == EPR_OK) st = epr_mat3_apply(K1, &e1, &e1);
     if (st != EPR_OK) return st;
-    st = epr_vec3_norm(C0, &c0n);
-    if (st != EPR_OK) return st;
-    st = epr_vec3_norm(C1, &c1n);
+    return epipoles_clear(&e0, &e1, w, h, margin);
+}
+
+/* b = (C1 - C0) / |C1 - C0|, overflow-safe; EPR_ERR_DEGENERATE when
+ * |C1 - C0| <= epr_k_baseline_rel max(|C0|, |C1|) (as epr_rectify_calibrated). */
+static epr_status baseline_unit(const epr_vec3 *C0, const epr_vec3 *C1, epr_vec3 *b)
+{
+    double bn, c0n, c1n;
+    int i;
+    epr_status st;
+    for (i = 0; i < 3; i++) b->v[i] = C1->v[i] - C0->v[i];
+    st = epr_vec3_norm(b, &bn);   /* NOT_FINITE for an overflowing difference too */
+    if (st == EPR_OK) st = epr_vec3_norm(C0, &c0n);
+    if (st == EPR_OK) st = epr_vec3_norm(C1, &c1n);
     if (st != EPR_OK) return st;
     if (!(bn > 0.0) || bn <= epr_k_baseline_rel * (c0n > c1n ? c0n : c1n)) return EPR_ERR_DEGENERATE;
-    for (i = 0; i < 3; i++) b.v[i] /= bn;
-    /* Epipoles: image of the other centre, e0 = K0 R0 (C1 - C0). */
-    st = epr_mat3_apply(R0, &b, &e0);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_apply(K0, &e0, &e0);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_apply(R1, &b, &e1);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_apply(K1, &e1, &e1);
-    if (st != EPR_OK) return st;
-    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
-        epipole_clearance(&e1, width, height) < p->epipole_margin)
-        return EPR_ERR_EPIPOLE_IN_IMAGE;
+    for (i = 0; i < 3; i++) b->v[i] /= bn;
+    return EPR_OK;
+}
 
-    if (!minimal) {
-        st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
-        if (st != EPR_OK) return st;
-    } else {
-        st = minimal_orientation(R0, R1, &b, &Rc);
-        if (st != EPR_OK) return st;
-        /* Gi = K0 Rc Ri^T Ki^-1 */
-        epr_k_m3_transpose(R0->m, t.m);
-        epr_k_m3_mul(Rc.m, t.m, t.m);
-        epr_k_m3_mul(K0->m, t.m, t.m);
-        epr_k_m3_mul(t.m, K0i.m, G0.m);
-        epr_k_m3_transpose(R1->m, t.m);
-        epr_k_m3_mul(Rc.m, t.m, t.m);
-        epr_k_m3_mul(K0->m, t.m, t.m);
-        epr_k_m3_mul(t.m, K1i.m, G1.m);
-    }
-    st = epr_rectify_frame(&G0, &G1, width, height, p->out_width, p->out_height, p->full,
-                           &out->H0, &out->H1, &out->width, &out->height);
-    if (st != EPR_OK) return st;
+/* T = Rc Ri^T, the turn of camera i. */
+static void turn_of(const epr_mat3 *Rc, const epr_mat3 *Ri, epr_mat3 *T)
+{
+    epr_mat3 t;
+    epr_k_m3_transpose(Ri->m, t.m);
+    epr_k_m3_mul(Rc->m, t.m, T->m);
+}
+
+/* Gi = Kn (Rc Ri^T) Ki^-1; EPR_ERR_SINGULAR for a zero on Ki's diagonal. */
+static epr_status calibrated_G(const epr_mat3 *Kn, const epr_mat3 *Rc, const epr_mat3 *Ri,
+                               const epr_mat3 *Ki, epr_mat3 *G)
+{
+    epr_mat3 t, Kii;
+    if (!epr_k_m3_inv_upper(Ki->m, Kii.m)) return EPR_ERR_SINGULAR;
+    turn_of(Rc, Ri, &t);
+    epr_k_m3_mul(Kn->m, t.m, t.m);
+    epr_k_m3_mul(t.m, Kii.m, G->m);
+    return EPR_OK;
+}
+
+/* Everything but H0, H1, width, height of a calibrated result. */
+static void calibrated_fields(const epr_mat3 *K0, const epr_mat3 *R0, const epr_mat3 *K1,
+                              const epr_mat3 *R1, const epr_mat3 *Rc, epr_rectify_result *out)
+{
     rectified_F(&out->H0, &out->H1, &out->F);
     frob_normalise(&out->F);
     out->F_ransac = out->F;
     out->K0 = *K0;
     out->K1 = *K1;
     out->Knew = *K0;
-    epr_k_m3_transpose(R0->m, t.m);
-    epr_k_m3_mul(Rc.m, t.m, out->R0.m);
-    epr_k_m3_transpose(R1->m, t.m);
-    epr_k_m3_mul(Rc.m, t.m, out->R1.m);
+    turn_of(Rc, R0, &out->R0);
+    turn_of(Rc, R1, &out->R1);
     out->focal = K0->m[0];
     out->focal1 = K1->m[0];
     out->matches = 0;
@@ -1397,5 +1413,40 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     out->iterations = 0;
     out->ransac_iterations = 0;
     out->cost_rms = 0.0;
+}
+
+epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                       const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                       int width, int height, bool minimal,
+                                       const epr_rectify_params *p,
+                                       epr_rectify_result *out)
+{
+    epr_rectify_params dp;
+    epr_mat3 G0, G1, Rc;
+    epr_vec3 b;
+    epr_status st;
+    if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !out) return EPR_ERR_NULL;
+    st = params_or_defaults(&p, &dp);
+    if (st != EPR_OK) return st;
+    st = check_calibrated(K0, R0, C0, K1, R1, C1, width, height, p);
+    if (st != EPR_OK) return st;
+    st = baseline_unit(C0, C1, &b);
+    if (st != EPR_OK) return st;
+    st = calibrated_epipoles_clear(K0, R0, K1, R1, &b, width, height, p->epipole_margin);
+    if (st != EPR_OK) return st;
+    if (!minimal) {
+        st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
+        if (st != EPR_OK) return st;
+    } else {
+        st = minimal_orientation(R0, R1, &b, &Rc);
+        if (st != EPR_OK) return st;
+        st = calibrated_G(K0, &Rc, R0, K0, &G0);
+        if (st == EPR_OK) st = calibrated_G(K0, &Rc, R1, K1, &G1);
+        if (st != EPR_OK) return st;
+    }
+    st = epr_rectify_frame(&G0, &G1, width, height, p->out_width, p->out_height, p->full,
+                           &out->H0, &out->H1, &out->width, &out->height);
+    if (st != EPR_OK) return st;
+    calibrated_fields(K0, R0, K1, R1, &Rc, out);
     return epr_rectify_quality_of(&out->H0, &out->H1, width, height, NULL, 0, NULL, &out->quality);
 }
