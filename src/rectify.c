@@ -24,13 +24,23 @@
 #include "kernel/chol.h"
 #include "kernel/sampson.h"
 
+#define N_ROTATION_PARAMS 5      /* 2 for camera 0 (the gauge fixes its x), 3 for camera 1 */
 #define NP_MAX 8                 /* parameters of the largest model */
 static const double k_diff_step = 1e-6;  /* central differences: rad, log f, dy/f */
-static const double k_max_dim = 1e6;
+static const double k_max_dim = 1e6;     /* largest image side (EPR_ERR_SIZE) */
 /* EPR_ERR_NO_CONVERGENCE when the refined cameras leave the inliers with an
  * RMS residual above this many RANSAC thresholds (see rectify.h). */
 static const double k_fail_rms_factor = 3.0;
 static const int k_fail_min_iterations = 20;
+/* An epipole with |ez| * this <= its distance from the centre is at infinity. */
+static const double k_epipole_infinite = 1e12;
+/* Full framing: output at most this many times the input in each
+ * direction; sizes rounded up but for this much rounding slack. */
+static const double k_full_cap = 8.0;
+static const double k_full_ceil_slack = 1e-9;
+/* The shear's quadratic is solved as linear below this relative size of
+ * its leading coefficient. */
+static const double k_shear_linear_rel = 1e-12;
 
 /* ------------------------------------------------------------ helpers */
 
@@ -422,7 +432,7 @@ static double epipole_clearance(const epr_vec3 *e, int w, int h)
     dy = ey - cy * ez;
     d = hypot(dx, dy);
     if (d == 0.0) return -1.0;
-    if (fabs(ez) * 1e12 <= d) return 1.0;  /* at infinity */
+    if (fabs(ez) * k_epipole_infinite <= d) return 1.0;
     dx /= d; dy /= d;
     for (i = 0; i < 4; i++) {
         double px = (i & 1) ? (w - 1) - cx : -cx;
@@ -764,13 +774,13 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
     ymax = b0[3] > b1[3] ? b0[3] : b1[3];
     if (full) {
         double wspan = (b0[1] - b0[0]) > (b1[1] - b1[0]) ? (b0[1] - b0[0]) : (b1[1] - b1[0]);
-        double hspan = ymax - ymin, cap_w = 8.0 * in_w, cap_h = 8.0 * in_h, rw, rh;
+        double hspan = ymax - ymin, cap_w = k_full_cap * in_w, cap_h = k_full_cap * in_h, rw, rh;
         /* Cap the output so a near-degenerate pair cannot ask for a huge
          * image: shrink s until both fit. */
         if (s * wspan > cap_w - 1.0) s = (cap_w - 1.0) / wspan;
         if (s * hspan > cap_h - 1.0) s = (cap_h - 1.0) / hspan;
-        rw = ceil(s * wspan - 1e-9) + 1.0;
-        rh = ceil(s * hspan - 1e-9) + 1.0;
+        rw = ceil(s * wspan - k_full_ceil_slack) + 1.0;
+        rh = ceil(s * hspan - k_full_ceil_slack) + 1.0;
         frame_mat(s, -s * b0[0] + 0.5 * (rw - 1.0 - s * (b0[1] - b0[0])), -s * ymin, &g0, H0);
         frame_mat(s, -s * b1[0] + 0.5 * (rw - 1.0 - s * (b1[1] - b1[0])), -s * ymin, &g1, H1);
         *res_w = (int)rw;
@@ -806,7 +816,7 @@ static void apply_shear(epr_mat3 *G, int w, int h)
     qa = xv * yv;
     qb = xu * yv + xv * yu;
     qc = xu * yu + xv * yv;
-    if (fabs(qa) <= 1e-12 * (fabs(qb) + fabs(qc))) {
+    if (fabs(qa) <= k_shear_linear_rel * (fabs(qb) + fabs(qc))) {
         if (qb == 0.0) return;
         k = -qc / qb;
     } else {
@@ -823,6 +833,14 @@ static void apply_shear(epr_mat3 *G, int w, int h)
 }
 
 /* ------------------------------------------------------------ gauge */
+
+/* The gauge search: a grid of GAUGE_GRID_STEPS one-degree steps either
+ * side of 0, then golden-section iterations within one step of the best. */
+#define GAUGE_GRID_STEPS 80
+#define GAUGE_GOLDEN_ITERATIONS 40
+static const double k_golden = 0.6180339887498949;   /* (sqrt 5 - 1) / 2 */
+/* Aspect as a small tie-break so flat orthogonality does not drift. */
+static const double k_gauge_aspect_weight = 1e-3;
 
 /* Worse of the two images' orthogonality errors with both cameras turned
  * by Rx(a) about the baseline; HUGE_VAL if an image would leave the view. */
@@ -843,8 +861,7 @@ static double gauge_cost(const setup *s, const model *md, double a, int w, int h
     }
     if (distortion(&e.G0, w, h, &o0, &a0) != EPR_OK) return HUGE_VAL;
     if (distortion(&e.G1, w, h, &o1, &a1) != EPR_OK) return HUGE_VAL;
-    /* Aspect as a small tie-break so flat orthogonality does not drift. */
-    return (o0 > o1 ? o0 : o1) + 1e-3 * (a0 + a1);
+    return (o0 > o1 ? o0 : o1) + k_gauge_aspect_weight * (a0 + a1);
 }
 
 static void balance_gauge(const setup *s, model *md, int w, int h)
@@ -853,15 +870,15 @@ static void balance_gauge(const setup *s, model *md, int w, int h)
     int i;
     epr_mat3 Rx;
     const double step = epr_k_pi / 180.0;
-    for (i = -80; i <= 80; i++) {
+    for (i = -GAUGE_GRID_STEPS; i <= GAUGE_GRID_STEPS; i++) {
         double c = gauge_cost(s, md, i * step, w, h);
         if (c < best) { best = c; ba = i * step; }
     }
     /* Golden-section refinement within one grid step either side. */
     lo = ba - step;
     hi = ba + step;
-    for (i = 0; i < 40; i++) {
-        double m1 = hi - 0.6180339887498949 * (hi - lo), m2 = lo + 0.6180339887498949 * (hi - lo);
+    for (i = 0; i < GAUGE_GOLDEN_ITERATIONS; i++) {
+        double m1 = hi - k_golden * (hi - lo), m2 = lo + k_golden * (hi - lo);
         if (gauge_cost(s, md, m1, w, h) < gauge_cost(s, md, m2, w, h)) hi = m2;
         else lo = m1;
     }
@@ -955,7 +972,7 @@ static epr_status check_params_matches(const epr_rectify_params *p, const epr_ma
 static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m, size_t n,
                        const unsigned char *mask, int w, int h)
 {
-    int k = 5;
+    int k = N_ROTATION_PARAMS;
     s->m = m;
     s->n = n;
     s->sel.mask = mask;
