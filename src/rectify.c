@@ -10,6 +10,12 @@
  * leaves F unchanged (Rx^T [i]_x Rx = [i]_x): that gauge is fixed during the
  * refinement by giving camera 0 no x increment, and chosen afterwards to
  * minimise distortion.
+ *
+ * In this file, in order: helpers; the selection of matches; the model and
+ * its cost; Levenberg-Marquardt; the closed-form start; distortion and
+ * rectification error; framing; gauge; parameters and checks; the
+ * uncalibrated stages (multi-start refinement, re-classification,
+ * framing, refusal) and entry points; the calibrated path.
  */
 #include "epirect/rectify.h"
 #include "epirect/rotation.h"
@@ -43,6 +49,12 @@ static const double k_full_ceil_slack = 1e-9;
 static const double k_shear_linear_rel = 1e-12;
 
 /* ------------------------------------------------------------ helpers */
+
+/* An image size the library accepts (else EPR_ERR_SIZE). */
+static int size_ok(int w, int h)
+{
+    return w >= 2 && h >= 2 && w <= k_max_dim && h <= k_max_dim;
+}
 
 static void rot_x(double a, epr_mat3 *R)
 {
@@ -509,7 +521,7 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
     return EPR_OK;
 }
 
-/* --------------------------------------------------------- distortion */
+/* ------------------------------------- distortion and rectification error */
 
 /* d = (p - q) 2^-*e with max |d_i| in [0.5, 1) (0 if p == q): the halves
  * cannot overflow and the power-of-two scalings are exact, so angles and
@@ -564,7 +576,7 @@ epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
     epr_status st;
     if (!H || !orthogonality_deg || !aspect) return EPR_ERR_NULL;
     if (!epr_k_all_finite(H->m, 9)) return EPR_ERR_NOT_FINITE;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
     /* A homography is known up to scale: sign-normalise so w > 0 at the centre. */
     {
         epr_mat3 G = *H;
@@ -750,7 +762,7 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
     if (!G0 || !G1 || !H0 || !H1) return EPR_ERR_NULL;
     if (full && (!res_w || !res_h)) return EPR_ERR_NULL;
     if (!epr_k_all_finite(G0->m, 9) || !epr_k_all_finite(G1->m, 9)) return EPR_ERR_NOT_FINITE;
-    if (in_w < 2 || in_h < 2 || in_w > k_max_dim || in_h > k_max_dim) return EPR_ERR_SIZE;
+    if (!size_ok(in_w, in_h)) return EPR_ERR_SIZE;
     if (out_w < 0 || out_h < 0 || out_w > k_max_dim || out_h > k_max_dim) return EPR_ERR_SIZE;
     if (out_w == 0) out_w = in_w;
     if (out_h == 0) out_h = in_h;
@@ -929,11 +941,6 @@ static epr_status params_or_defaults(const epr_rectify_params **p, epr_rectify_p
     st = epr_rectify_params_default(dp);
     *p = dp;
     return st;
-}
-
-static int size_ok(int w, int h)
-{
-    return w >= 2 && h >= 2 && w <= k_max_dim && h <= k_max_dim;
 }
 
 static epr_status check_params(const epr_rectify_params *p)
