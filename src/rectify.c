@@ -752,12 +752,70 @@ static void frame_mat(double s, double tx, double ty, const epr_mat3 *G, epr_mat
     epr_k_m3_mul(A.m, G->m, H->m);
 }
 
+/* A pair being framed: G0, G1 oriented (w > 0, not mirrored), the common
+ * scale s, each image's rectified bounding box b = (xmin, xmax, ymin, ymax)
+ * and the union of their row spans. */
+typedef struct framing {
+    epr_mat3 g0, g1;
+    double s, b0[4], b1[4], ymin, ymax;
+} framing;
+
+/* The framing of G0, G1 before the output size is chosen. The same A
+ * (rows 2-3) goes on both images, so rows stay aligned. */
+static epr_status frame_prepare(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h, framing *f)
+{
+    double cx = 0.5 * (in_w - 1), cy = 0.5 * (in_h - 1), sc0, sc1;
+    epr_status st;
+    f->g0 = *G0;
+    f->g1 = *G1;
+    st = orient(&f->g0, in_w, in_h);
+    if (st != EPR_OK) return st;
+    st = orient(&f->g1, in_w, in_h);
+    if (st != EPR_OK) return st;
+    sc0 = local_scale(&f->g0, cx, cy);
+    sc1 = local_scale(&f->g1, cx, cy);
+    if (!(sc0 > 0.0) || !(sc1 > 0.0) || !isfinite(sc0) || !isfinite(sc1)) return EPR_ERR_DEGENERATE;
+    f->s = 2.0 / (sc0 + sc1);
+    bbox(&f->g0, in_w, in_h, f->b0);
+    bbox(&f->g1, in_w, in_h, f->b1);
+    if (!epr_k_all_finite(f->b0, 4) || !epr_k_all_finite(f->b1, 4)) return EPR_ERR_W_SIGN;
+    f->ymin = f->b0[2] < f->b1[2] ? f->b0[2] : f->b1[2];
+    f->ymax = f->b0[3] > f->b1[3] ? f->b0[3] : f->b1[3];
+    return EPR_OK;
+}
+
+/* full: the smallest output holding both whole images, capped so a
+ * near-degenerate pair cannot ask for a huge image (s shrinks to fit). */
+static void frame_full(const framing *f, int in_w, int in_h, epr_mat3 *H0, epr_mat3 *H1,
+                       int *res_w, int *res_h)
+{
+    const double *b0 = f->b0, *b1 = f->b1;
+    double wspan = (b0[1] - b0[0]) > (b1[1] - b1[0]) ? (b0[1] - b0[0]) : (b1[1] - b1[0]);
+    double hspan = f->ymax - f->ymin, cap_w = k_full_cap * in_w, cap_h = k_full_cap * in_h, rw, rh;
+    double s = f->s;
+    if (s * wspan > cap_w - 1.0) s = (cap_w - 1.0) / wspan;
+    if (s * hspan > cap_h - 1.0) s = (cap_h - 1.0) / hspan;
+    rw = ceil(s * wspan - k_full_ceil_slack) + 1.0;
+    rh = ceil(s * hspan - k_full_ceil_slack) + 1.0;
+    frame_mat(s, -s * b0[0] + 0.5 * (rw - 1.0 - s * (b0[1] - b0[0])), -s * f->ymin, &f->g0, H0);
+    frame_mat(s, -s * b1[0] + 0.5 * (rw - 1.0 - s * (b1[1] - b1[0])), -s * f->ymin, &f->g1, H1);
+    *res_w = (int)rw;
+    *res_h = (int)rh;
+}
+
+/* A given output size: each image centred in it. */
+static void frame_centred(const framing *f, int out_w, int out_h, epr_mat3 *H0, epr_mat3 *H1)
+{
+    double s = f->s, ty = 0.5 * (out_h - 1) - 0.5 * s * (f->ymin + f->ymax);
+    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (f->b0[0] + f->b0[1]), ty, &f->g0, H0);
+    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (f->b1[0] + f->b1[1]), ty, &f->g1, H1);
+}
+
 epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
                              int out_w, int out_h, bool full,
                              epr_mat3 *H0, epr_mat3 *H1, int *res_w, int *res_h)
 {
-    epr_mat3 g0, g1;
-    double b0[4], b1[4], s, ymin, ymax, sc0, sc1, cx, cy;
+    framing f;
     epr_status st;
     if (!G0 || !G1 || !H0 || !H1) return EPR_ERR_NULL;
     if (full && (!res_w || !res_h)) return EPR_ERR_NULL;
@@ -766,43 +824,13 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
     if (out_w < 0 || out_h < 0 || out_w > k_max_dim || out_h > k_max_dim) return EPR_ERR_SIZE;
     if (out_w == 0) out_w = in_w;
     if (out_h == 0) out_h = in_h;
-    g0 = *G0;
-    g1 = *G1;
-    st = orient(&g0, in_w, in_h);
+    st = frame_prepare(G0, G1, in_w, in_h, &f);
     if (st != EPR_OK) return st;
-    st = orient(&g1, in_w, in_h);
-    if (st != EPR_OK) return st;
-    /* The same A (rows 2-3) goes on both images, so rows stay aligned. */
-    cx = 0.5 * (in_w - 1);
-    cy = 0.5 * (in_h - 1);
-    sc0 = local_scale(&g0, cx, cy);
-    sc1 = local_scale(&g1, cx, cy);
-    if (!(sc0 > 0.0) || !(sc1 > 0.0) || !isfinite(sc0) || !isfinite(sc1)) return EPR_ERR_DEGENERATE;
-    s = 2.0 / (sc0 + sc1);
-    bbox(&g0, in_w, in_h, b0);
-    bbox(&g1, in_w, in_h, b1);
-    if (!epr_k_all_finite(b0, 4) || !epr_k_all_finite(b1, 4)) return EPR_ERR_W_SIGN;
-    ymin = b0[2] < b1[2] ? b0[2] : b1[2];
-    ymax = b0[3] > b1[3] ? b0[3] : b1[3];
     if (full) {
-        double wspan = (b0[1] - b0[0]) > (b1[1] - b1[0]) ? (b0[1] - b0[0]) : (b1[1] - b1[0]);
-        double hspan = ymax - ymin, cap_w = k_full_cap * in_w, cap_h = k_full_cap * in_h, rw, rh;
-        /* Cap the output so a near-degenerate pair cannot ask for a huge
-         * image: shrink s until both fit. */
-        if (s * wspan > cap_w - 1.0) s = (cap_w - 1.0) / wspan;
-        if (s * hspan > cap_h - 1.0) s = (cap_h - 1.0) / hspan;
-        rw = ceil(s * wspan - k_full_ceil_slack) + 1.0;
-        rh = ceil(s * hspan - k_full_ceil_slack) + 1.0;
-        frame_mat(s, -s * b0[0] + 0.5 * (rw - 1.0 - s * (b0[1] - b0[0])), -s * ymin, &g0, H0);
-        frame_mat(s, -s * b1[0] + 0.5 * (rw - 1.0 - s * (b1[1] - b1[0])), -s * ymin, &g1, H1);
-        *res_w = (int)rw;
-        *res_h = (int)rh;
+        frame_full(&f, in_w, in_h, H0, H1, res_w, res_h);
         return EPR_OK;
     }
-    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (b0[0] + b0[1]), 0.5 * (out_h - 1) - 0.5 * s * (ymin + ymax),
-              &g0, H0);
-    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (b1[0] + b1[1]), 0.5 * (out_h - 1) - 0.5 * s * (ymin + ymax),
-              &g1, H1);
+    frame_centred(&f, out_w, out_h, H0, H1);
     if (res_w) *res_w = out_w;
     if (res_h) *res_h = out_h;
     return EPR_OK;
