@@ -465,6 +465,29 @@ static epr_status epipoles_clear(const epr_vec3 *e0, const epr_vec3 *e1, int w, 
     return EPR_OK;
 }
 
+/* Each in-plane turn was reduced to (-90, 90] degrees on its own, so the
+ * two x axes may point opposite ways along the baseline (a roll near 90
+ * degrees, or a relative roll beyond it). Then B (see closed_form_start)
+ * is a reflection, det B < 0, and no Rx(b) can align rows: turn one camera
+ * by a further 180 degrees about its optical axis: the one whose |phi| is
+ * larger, so the larger in-plane turn stays as small as possible. E is
+ * updated to match. */
+static void align_x_axes(epr_min_rotation_result *mr0, epr_min_rotation_result *mr1, epr_mat3 *E)
+{
+    epr_mat3 Rz;
+    if (!(E->m[4] * E->m[8] - E->m[5] * E->m[7] < 0.0)) return;
+    Rz.m[0] = -1.0; Rz.m[1] = 0.0;  Rz.m[2] = 0.0;
+    Rz.m[3] = 0.0;  Rz.m[4] = -1.0; Rz.m[5] = 0.0;
+    Rz.m[6] = 0.0;  Rz.m[7] = 0.0;  Rz.m[8] = 1.0;
+    if (fabs(mr1->phi) >= fabs(mr0->phi)) {
+        epr_k_m3_mul(Rz.m, mr1->R.m, mr1->R.m);
+        epr_k_m3_mul(Rz.m, E->m, E->m);
+    } else {
+        epr_k_m3_mul(Rz.m, mr0->R.m, mr0->R.m);
+        epr_k_m3_mul(E->m, Rz.m, E->m);   /* Rz^T = Rz */
+    }
+}
+
 /* Closed-form start: eq. 9-11 minimal rotations with the current K, then the
  * rotation of camera 1 about the (now common) x axis that aligns rows. */
 static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr_vec3 *e0,
@@ -490,25 +513,7 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
     epr_k_m3_mul(E.m, K0.m, E.m);
     epr_k_m3_transpose(mr0.R.m, t.m);
     epr_k_m3_mul(E.m, t.m, E.m);
-    /* Each in-plane turn was reduced to (-90, 90] degrees on its own, so the
-     * two x axes may point opposite ways along the baseline (a roll near
-     * 90 degrees, or a relative roll beyond it). Then B is a reflection,
-     * det B < 0, and no Rx(b) can align rows: turn one camera by a further
-     * 180 degrees about its optical axis: the one whose |phi| is larger, so
-     * the larger in-plane turn stays as small as possible. */
-    if (E.m[4] * E.m[8] - E.m[5] * E.m[7] < 0.0) {
-        epr_mat3 Rz;
-        Rz.m[0] = -1.0; Rz.m[1] = 0.0;  Rz.m[2] = 0.0;
-        Rz.m[3] = 0.0;  Rz.m[4] = -1.0; Rz.m[5] = 0.0;
-        Rz.m[6] = 0.0;  Rz.m[7] = 0.0;  Rz.m[8] = 1.0;
-        if (fabs(mr1.phi) >= fabs(mr0.phi)) {
-            epr_k_m3_mul(Rz.m, mr1.R.m, mr1.R.m);
-            epr_k_m3_mul(Rz.m, E.m, E.m);
-        } else {
-            epr_k_m3_mul(Rz.m, mr0.R.m, mr0.R.m);
-            epr_k_m3_mul(E.m, Rz.m, E.m);   /* Rz^T = Rz */
-        }
-    }
+    align_x_axes(&mr0, &mr1, &E);
     A = 0.5 * (E.m[4] + E.m[8]);    /* ~ -lambda sin b */
     C = 0.5 * (E.m[7] - E.m[5]);    /* ~  lambda cos b */
     if (A == 0.0 && C == 0.0) return EPR_ERR_DEGENERATE;
