@@ -10,79 +10,57 @@
  * leaves F unchanged (Rx^T [i]_x Rx = [i]_x): that gauge is fixed during the
  * refinement by giving camera 0 no x increment, and chosen afterwards to
  * minimise distortion.
+ *
+ * In this file, in order: helpers; the selection of matches; the model and
+ * its cost; Levenberg-Marquardt; the closed-form start; distortion and
+ * rectification error; framing; gauge; parameters and checks; the
+ * uncalibrated stages (multi-start refinement, re-classification,
+ * framing, refusal) and entry points; the calibrated path.
  */
 #include "epirect/rectify.h"
 #include "epirect/rotation.h"
 #include "epirect/min_rotation.h"
 #include <float.h>
 #include <math.h>
+#include <stdbool.h>
 #include <stddef.h>
+#include "kernel/const.h"
+#include "kernel/mat3.h"
+#include "kernel/rotation.h"
+#include "kernel/chol.h"
+#include "kernel/sampson.h"
 
+#define N_ROTATION_PARAMS 5      /* 2 for camera 0 (the gauge fixes its x), 3 for camera 1 */
 #define NP_MAX 8                 /* parameters of the largest model */
-static const double k_pi = 3.14159265358979323846;
 static const double k_diff_step = 1e-6;  /* central differences: rad, log f, dy/f */
-static const double k_max_dim = 1e6;
-/* |C1 - C0| <= this x max(|C0|, |C1|): no baseline (epr_rectify_calibrated's test). */
-static const double k_baseline_rel = 1e-12;
+static const double k_max_dim = 1e6;     /* largest image side (EPR_ERR_SIZE) */
 /* EPR_ERR_NO_CONVERGENCE when the refined cameras leave the inliers with an
  * RMS residual above this many RANSAC thresholds (see rectify.h). */
 static const double k_fail_rms_factor = 3.0;
 static const int k_fail_min_iterations = 20;
+/* An epipole with |ez| * this <= its distance from the centre is at infinity. */
+static const double k_epipole_infinite = 1e12;
+/* Full framing: output at most this many times the input in each
+ * direction; sizes rounded up but for this much rounding slack. */
+static const double k_full_cap = 8.0;
+static const double k_full_ceil_slack = 1e-9;
+/* The shear's quadratic is solved as linear below this relative size of
+ * its leading coefficient. */
+static const double k_shear_linear_rel = 1e-12;
 
 /* ------------------------------------------------------------ helpers */
 
-static int finite_n(const double *x, int n)
+/* An image size the library accepts (else EPR_ERR_SIZE). */
+static int size_ok(int w, int h)
 {
-    int i;
-    for (i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 0;
-    return 1;
-}
-
-static void mul3(const epr_mat3 *a, const epr_mat3 *b, epr_mat3 *o)
-{
-    epr_mat3 t;
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++)
-            t.m[3 * r + c] = a->m[3 * r] * b->m[c] + a->m[3 * r + 1] * b->m[3 + c] +
-                             a->m[3 * r + 2] * b->m[6 + c];
-    *o = t;
-}
-
-static void transpose3(const epr_mat3 *a, epr_mat3 *o)
-{
-    epr_mat3 t;
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++) t.m[3 * c + r] = a->m[3 * r + c];
-    *o = t;
-}
-
-/* exp([w]_x) by Rodrigues; exact identity for w == 0 (no axis needed). */
-static void rot_exp(const double w[3], epr_mat3 *R)
-{
-    double t = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-    double s, c1, x, y, z;
-    if (t < 1e-300) {
-        R->m[0] = 1; R->m[1] = 0; R->m[2] = 0;
-        R->m[3] = 0; R->m[4] = 1; R->m[5] = 0;
-        R->m[6] = 0; R->m[7] = 0; R->m[8] = 1;
-        return;
-    }
-    x = w[0] / t; y = w[1] / t; z = w[2] / t;
-    s = sin(t);
-    c1 = 1.0 - cos(t);
-    R->m[0] = 1 - c1 * (y * y + z * z); R->m[1] = -s * z + c1 * x * y;     R->m[2] = s * y + c1 * x * z;
-    R->m[3] = s * z + c1 * x * y;       R->m[4] = 1 - c1 * (x * x + z * z); R->m[5] = -s * x + c1 * y * z;
-    R->m[6] = -s * y + c1 * x * z;      R->m[7] = s * x + c1 * y * z;       R->m[8] = 1 - c1 * (x * x + y * y);
+    return w >= 2 && h >= 2 && w <= k_max_dim && h <= k_max_dim;
 }
 
 static void rot_x(double a, epr_mat3 *R)
 {
     double w[3];
     w[0] = a; w[1] = 0.0; w[2] = 0.0;
-    rot_exp(w, R);
+    epr_k_rot_exp(w, R->m);
 }
 
 /* Re-orthonormalise a rotation that has accumulated rounding (Gram-Schmidt
@@ -99,24 +77,6 @@ static void reorthonormalise(epr_mat3 *R)
     c[0] = a[1] * b[2] - a[2] * b[1];
     c[1] = a[2] * b[0] - a[0] * b[2];
     c[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static void intrinsics(double f, double cx, double cy, epr_mat3 *K)
-{
-    K->m[0] = f;   K->m[1] = 0.0; K->m[2] = cx;
-    K->m[3] = 0.0; K->m[4] = f;   K->m[5] = cy;
-    K->m[6] = 0.0; K->m[7] = 0.0; K->m[8] = 1.0;
-}
-
-/* Inverse of an upper-triangular K (K[8] != 0 checked by the caller). */
-static epr_status inv_upper(const epr_mat3 *K, epr_mat3 *Ki)
-{
-    double a = K->m[0], b = K->m[1], c = K->m[2], d = K->m[4], e = K->m[5], g = K->m[8];
-    if (a == 0.0 || d == 0.0 || g == 0.0) return EPR_ERR_SINGULAR;
-    Ki->m[0] = 1.0 / a; Ki->m[1] = -b / (a * d); Ki->m[2] = (b * e - c * d) / (a * d * g);
-    Ki->m[3] = 0.0;     Ki->m[4] = 1.0 / d;      Ki->m[5] = -e / (d * g);
-    Ki->m[6] = 0.0;     Ki->m[7] = 0.0;          Ki->m[8] = 1.0 / g;
-    return EPR_OK;
 }
 
 static int is_upper_K(const epr_mat3 *K)
@@ -157,42 +117,52 @@ static void rectified_F(const epr_mat3 *G0, const epr_mat3 *G1, epr_mat3 *F)
             F->m[3 * r + c] = G1->m[6 + r] * G0->m[3 + c] - G1->m[3 + r] * G0->m[6 + c];
 }
 
-static double sampson_sq(const epr_mat3 *F, const epr_match *m)
+/* The Sampson terms of m under F (one copy of the code for both uses). */
+static epr_k_epi sampson_terms(const epr_mat3 *F, const epr_match *m)
 {
-    const double *f = F->m;
-    double fx0 = f[0] * m->x0 + f[1] * m->y0 + f[2];
-    double fx1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
-    double fx2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
-    double ft0 = f[0] * m->x1 + f[3] * m->y1 + f[6];
-    double ft1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
-    double num = m->x1 * fx0 + m->y1 * fx1 + fx2;
-    double den = fx0 * fx0 + fx1 * fx1 + ft0 * ft0 + ft1 * ft1;
-    if (!(den > 0.0)) return HUGE_VAL;
-    return num * num / den;
+    return epr_k_epi_terms(F->m, m->x0, m->y0, m->x1, m->y1);
 }
 
-/* Signed Sampson residual (its square is the Sampson error). */
-static double sampson_signed(const epr_mat3 *F, const epr_match *m)
+/* Squared Sampson distance of m under F (the kernel's convention). */
+static double sampson2_of(const epr_mat3 *F, const epr_match *m)
 {
-    const double *f = F->m;
-    double fx0 = f[0] * m->x0 + f[1] * m->y0 + f[2];
-    double fx1 = f[3] * m->x0 + f[4] * m->y0 + f[5];
-    double fx2 = f[6] * m->x0 + f[7] * m->y0 + f[8];
-    double ft0 = f[0] * m->x1 + f[3] * m->y1 + f[6];
-    double ft1 = f[1] * m->x1 + f[4] * m->y1 + f[7];
-    double num = m->x1 * fx0 + m->y1 * fx1 + fx2;
-    double den = fx0 * fx0 + fx1 * fx1 + ft0 * ft0 + ft1 * ft1;
-    if (!(den > 0.0)) return 1e6;
-    return num / sqrt(den);
+    epr_k_epi t = sampson_terms(F, m);
+    return epr_k_sampson2(t.e, epr_k_epi_den(&t));
 }
 
-/* Rectified y of (x, y) under G; *ok = 0 when w <= 0 (behind the camera). */
-static double rect_y(const epr_mat3 *G, double x, double y, int *ok)
+/* Rectified y of (x, y) under the last two rows g of a homography; *ok = 0
+ * when w <= 0 (behind the camera). */
+static double rect_y(const double *g, double x, double y, int *ok)
 {
-    double v = G->m[3] * x + G->m[4] * y + G->m[5];
-    double w = G->m[6] * x + G->m[7] * y + G->m[8];
+    double v = g[0] * x + g[1] * y + g[2];
+    double w = g[3] * x + g[4] * y + g[5];
     if (!(w > 0.0)) { *ok = 0; return 0.0; }
     return v / w;
+}
+
+/* ------------------------------------------------------------ selection */
+
+/* The matches that take part: mask[j] != 0 when there is a mask; else,
+ * when by_F, those whose squared Sampson distance under F is below t2 (the
+ * re-classified inliers of a caller who gave no mask); else all. */
+typedef struct selection {
+    const unsigned char *mask;
+    bool by_F;
+    epr_mat3 F;
+    double t2;
+} selection;
+
+static int selected(const selection *sel, const epr_match *m, size_t j)
+{
+    if (sel->mask) return sel->mask[j] != 0;
+    return !sel->by_F || sampson2_of(&sel->F, &m[j]) < sel->t2;
+}
+
+static size_t count_selected(const selection *sel, const epr_match *m, size_t n)
+{
+    size_t j, c = 0;
+    for (j = 0; j < n; j++) c += (size_t)selected(sel, m, j);
+    return c;
 }
 
 /* ------------------------------------------------------------ the model */
@@ -206,62 +176,81 @@ typedef struct model {
 typedef struct setup {
     const epr_match *m;
     size_t n;
-    const unsigned char *mask;
+    selection sel;      /* the matches refined on */
     double cx, cy;
-    int have_K;
-    epr_mat3 K0, K1;    /* fixed intrinsics when have_K */
+    bool have_K;
+    const epr_mat3 *K0, *K1;  /* fixed intrinsics when have_K */
     unsigned free_flags;
     int np;             /* parameters: 5 rotations (+ f0) (+ f1) (+ dy1) */
     int idx_f0, idx_f1, idx_dy1;  /* -1 when absent */
     epr_rectify_cost cost;
-    int shear;          /* Loop-Zhang shear after the rotation (per image) */
+    bool shear;         /* Loop-Zhang shear after the rotation (per image) */
 } setup;
 
 typedef struct evalctx { epr_mat3 G0, G1, F; } evalctx;
 
+/* What a residual needs of an evaluated model: F (Sampson cost) or the
+ * last two rows of G0 and G1 (vertical cost). The refinement keeps one per
+ * perturbed model, so it is kept small. */
+typedef union resmodel {
+    epr_mat3 F;
+    struct { double g0[6], g1[6]; } v;
+} resmodel;
+
 static void model_K(const setup *s, const model *md, epr_mat3 *K0, epr_mat3 *K1, epr_mat3 *Kn)
 {
     if (s->have_K) {
-        *K0 = s->K0;
-        *K1 = s->K1;
-        *Kn = s->K0;
+        *K0 = *s->K0;
+        *K1 = *s->K1;
+        *Kn = *s->K0;
         return;
     }
-    intrinsics(md->f0, s->cx, s->cy, K0);
-    intrinsics(md->f1, s->cx, s->cy + md->dy1, K1);
+    epr_k_m3_intrinsics(md->f0, s->cx, s->cy, K0->m);
+    epr_k_m3_intrinsics(md->f1, s->cx, s->cy + md->dy1, K1->m);
     *Kn = *K0;
 }
 
 static epr_status model_eval(const setup *s, const model *md, evalctx *e)
 {
     epr_mat3 K0, K1, Kn, K0i, K1i, t;
-    epr_status st;
     model_K(s, md, &K0, &K1, &Kn);
-    st = inv_upper(&K0, &K0i);
-    if (st != EPR_OK) return st;
-    st = inv_upper(&K1, &K1i);
-    if (st != EPR_OK) return st;
-    mul3(&Kn, &md->R0, &t);
-    mul3(&t, &K0i, &e->G0);
-    mul3(&Kn, &md->R1, &t);
-    mul3(&t, &K1i, &e->G1);
+    if (!epr_k_m3_inv_upper(K0.m, K0i.m) || !epr_k_m3_inv_upper(K1.m, K1i.m)) return EPR_ERR_SINGULAR;
+    epr_k_m3_mul(Kn.m, md->R0.m, t.m);
+    epr_k_m3_mul(t.m, K0i.m, e->G0.m);
+    epr_k_m3_mul(Kn.m, md->R1.m, t.m);
+    epr_k_m3_mul(t.m, K1i.m, e->G1.m);
     rectified_F(&e->G0, &e->G1, &e->F);
     return EPR_OK;
 }
 
-/* Residual of match j; 0 on success, -1 if not computable (behind camera). */
-static int residual(const setup *s, const evalctx *e, const epr_match *m, double *r)
+static void resmodel_of(const setup *s, const evalctx *e, resmodel *rm)
 {
+    int i;
+    if (s->cost != EPR_RECTIFY_COST_VERTICAL) {
+        rm->F = e->F;
+        return;
+    }
+    for (i = 0; i < 6; i++) {
+        rm->v.g0[i] = e->G0.m[3 + i];
+        rm->v.g1[i] = e->G1.m[3 + i];
+    }
+}
+
+/* Residual of match m; 0 on success, -1 if not computable (a point behind
+ * its camera, or, for the Sampson cost, both points on the epipoles). */
+static int residual(const setup *s, const resmodel *rm, const epr_match *m, double *r)
+{
+    epr_k_epi t;
     if (s->cost == EPR_RECTIFY_COST_VERTICAL) {
         int ok = 1;
-        double y0 = rect_y(&e->G0, m->x0, m->y0, &ok);
-        double y1 = rect_y(&e->G1, m->x1, m->y1, &ok);
+        double y0 = rect_y(rm->v.g0, m->x0, m->y0, &ok);
+        double y1 = rect_y(rm->v.g1, m->x1, m->y1, &ok);
         if (!ok) return -1;
         *r = y0 - y1;
         return 0;
     }
-    *r = sampson_signed(&e->F, m);
-    return 0;
+    t = sampson_terms(&rm->F, m);
+    return epr_k_sampson_signed(t.e, epr_k_epi_den(&t), r, NULL) ? 0 : -1;
 }
 
 /* md + delta: left-multiplied rotation increments (camera 0 has no x
@@ -272,11 +261,11 @@ static void model_step(const setup *s, const model *md, const double *d, model *
     epr_mat3 dR;
     model o = *md;
     w[0] = 0.0; w[1] = d[0]; w[2] = d[1];
-    rot_exp(w, &dR);
-    mul3(&dR, &md->R0, &o.R0);
+    epr_k_rot_exp(w, dR.m);
+    epr_k_m3_mul(dR.m, md->R0.m, o.R0.m);
     w[0] = d[2]; w[1] = d[3]; w[2] = d[4];
-    rot_exp(w, &dR);
-    mul3(&dR, &md->R1, &o.R1);
+    epr_k_rot_exp(w, dR.m);
+    epr_k_m3_mul(dR.m, md->R1.m, o.R1.m);
     reorthonormalise(&o.R0);
     reorthonormalise(&o.R1);
     if (s->idx_f0 >= 0) {
@@ -290,7 +279,6 @@ static void model_step(const setup *s, const model *md, const double *d, model *
     *out = o;
 }
 
-/* Sum of squared residuals over the masked matches; HUGE_VAL if invalid. */
 /* Both image centres must stay in front of the turned cameras: the Sampson
  * cost cannot tell F from -F, and without this the refinement could walk
  * to a camera looking backwards (a mirrored image). */
@@ -300,16 +288,20 @@ static int centres_in_front(const setup *s, const evalctx *e)
            e->G1.m[6] * s->cx + e->G1.m[7] * s->cy + e->G1.m[8] > 0.0;
 }
 
+/* Sum of squared residuals over the selected matches; HUGE_VAL if invalid.
+ * *count (may be NULL) receives the number of matches summed. */
 static double model_cost(const setup *s, const model *md, size_t *count)
 {
     evalctx e;
+    resmodel rm;
     double sum = 0.0, r;
     size_t j, c = 0;
     if (model_eval(s, md, &e) != EPR_OK) return HUGE_VAL;
     if (!centres_in_front(s, &e)) return HUGE_VAL;
+    resmodel_of(s, &e, &rm);
     for (j = 0; j < s->n; j++) {
-        if (s->mask && !s->mask[j]) continue;
-        if (residual(s, &e, &s->m[j], &r) != 0) return HUGE_VAL;
+        if (!selected(&s->sel, s->m, j)) continue;
+        if (residual(s, &rm, &s->m[j], &r) != 0) return HUGE_VAL;
         sum += r * r;
         c++;
     }
@@ -317,116 +309,120 @@ static double model_cost(const setup *s, const model *md, size_t *count)
     return isfinite(sum) ? sum : HUGE_VAL;
 }
 
-/* Cholesky solve of the n x n SPD system A x = b (A destroyed). */
-static int chol_solve(double *A, double *b, int n)
+/* ------------------------------------------------------ Levenberg-Marquardt */
+
+static const double k_lm_lambda0 = 1e-3;       /* initial damping */
+static const double k_lm_lambda_min = 1e-12;
+static const double k_lm_lambda_max = 1e12;    /* beyond: no descent left, a minimum */
+static const double k_lm_lambda_down = 0.1;    /* after a step that lowered the cost */
+static const double k_lm_lambda_up = 10.0;     /* after one that did not */
+static const double k_lm_diag_floor = 1e-12;   /* damps a parameter the matches do not see */
+static const double k_lm_rel_tol = 1e-10;      /* converged: relative cost decrease below */
+static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
+
+/* The models md -/+ k_diff_step along each parameter, evaluated: 0, or -1
+ * if one cannot be. */
+static int lm_perturbed(const setup *s, const model *md, resmodel *em, resmodel *ep)
 {
-    int i, j, k;
-    for (j = 0; j < n; j++) {
-        double d = A[j * n + j];
-        for (k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > 0.0)) return -1;
-        d = sqrt(d);
-        A[j * n + j] = d;
-        for (i = j + 1; i < n; i++) {
-            double v = A[i * n + j];
-            for (k = 0; k < j; k++) v -= A[i * n + k] * A[j * n + k];
-            A[i * n + j] = v / d;
-        }
-    }
-    for (i = 0; i < n; i++) {
-        double v = b[i];
-        for (k = 0; k < i; k++) v -= A[i * n + k] * b[k];
-        b[i] = v / A[i * n + i];
-    }
-    for (i = n - 1; i >= 0; i--) {
-        double v = b[i];
-        for (k = i + 1; k < n; k++) v -= A[k * n + i] * b[k];
-        b[i] = v / A[i * n + i];
+    double d[NP_MAX];
+    int i, k;
+    for (k = 0; k < s->np; k++) {
+        model mp, mm;
+        evalctx e;
+        for (i = 0; i < s->np; i++) d[i] = 0.0;
+        d[k] = k_diff_step;
+        model_step(s, md, d, &mp);
+        d[k] = -k_diff_step;
+        model_step(s, md, d, &mm);
+        if (model_eval(s, &mp, &e) != EPR_OK) return -1;
+        resmodel_of(s, &e, &ep[k]);
+        if (model_eval(s, &mm, &e) != EPR_OK) return -1;
+        resmodel_of(s, &e, &em[k]);
     }
     return 0;
 }
 
-/* Levenberg-Marquardt from *md. Normal equations are accumulated per match
- * (NP_MAX x NP_MAX), the Jacobian by central differences of the residual
- * under 2 np perturbed models evaluated once per iteration.
+/* J^T J (np x np) and J^T r over the selected matches at md, the Jacobian
+ * by central differences: 0, or -1 if a residual cannot be computed. */
+static int lm_normal_equations(const setup *s, const model *md, double *JtJ, double *Jtr)
+{
+    resmodel r0, em[NP_MAX], ep[NP_MAX];
+    evalctx e;
+    int np = s->np, i, k;
+    size_t j;
+    if (model_eval(s, md, &e) != EPR_OK) return -1;
+    resmodel_of(s, &e, &r0);
+    if (lm_perturbed(s, md, em, ep) != 0) return -1;
+    for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
+    for (i = 0; i < np; i++) Jtr[i] = 0.0;
+    for (j = 0; j < s->n; j++) {
+        double r, rp, rm, J[NP_MAX];
+        if (!selected(&s->sel, s->m, j)) continue;
+        if (residual(s, &r0, &s->m[j], &r) != 0) return -1;
+        for (k = 0; k < np; k++) {
+            if (residual(s, &ep[k], &s->m[j], &rp) != 0 || residual(s, &em[k], &s->m[j], &rm) != 0)
+                return -1;
+            J[k] = (rp - rm) / (2.0 * k_diff_step);
+        }
+        for (k = 0; k < np; k++) {
+            Jtr[k] += J[k] * r;
+            for (i = 0; i <= k; i++) JtJ[k * np + i] += J[k] * J[i];
+        }
+    }
+    for (k = 0; k < np; k++)
+        for (i = 0; i < k; i++) JtJ[i * np + k] = JtJ[k * np + i];
+    return 0;
+}
+
+/* One LM step from *md (cost *cost): raise *lambda until a damped step
+ * lowers the cost, then take it. Returns 1 when converged (the decrease or
+ * the step is negligible, or no step lowers the cost: a minimum). */
+static int lm_damped_step(const setup *s, model *md, const double *JtJ, const double *Jtr,
+                          double *lambda, double *cost)
+{
+    int np = s->np, i, k;
+    for (;;) {
+        double A[NP_MAX * NP_MAX], dx[NP_MAX], newcost, step2 = 0.0;
+        model trial;
+        for (i = 0; i < np * np; i++) A[i] = JtJ[i];
+        for (k = 0; k < np; k++) {
+            A[k * np + k] += *lambda * (JtJ[k * np + k] + k_lm_diag_floor);
+            dx[k] = -Jtr[k];
+        }
+        if (epr_k_chol_solve(A, np, dx, dx)) {
+            model_step(s, md, dx, &trial);
+            newcost = model_cost(s, &trial, NULL);
+            for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
+            if (newcost < *cost) {
+                double rel = (*cost - newcost) / (*cost > 0.0 ? *cost : 1.0), down = *lambda * k_lm_lambda_down;
+                *md = trial;
+                *cost = newcost;
+                *lambda = down > k_lm_lambda_min ? down : k_lm_lambda_min;
+                return rel < k_lm_rel_tol || step2 < k_lm_step2_tol;
+            }
+            if (step2 < k_lm_step2_tol) return 1;
+        }
+        *lambda *= k_lm_lambda_up;
+        if (*lambda > k_lm_lambda_max) return 1;
+    }
+}
+
+/* Levenberg-Marquardt from *md on the selected matches, at most max_it
+ * iterations (*iters receives the number done, *cost_out the final cost).
  * Returns 1 when converged, 0 when the iteration cap was hit, -1 when the
  * start itself is invalid. */
 static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
 {
-    int np = s->np, it, i, k, converged = 0;
-    double lambda = 1e-3;
+    double lambda = k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
+    int it, converged = 0;
     size_t cnt = 0;
     double cost = model_cost(s, md, &cnt);
     *iters = 0;
-    if (!(cost < HUGE_VAL) || cnt < (size_t)np + 1) return -1;
-    for (it = 0; it < max_it; it++) {
-        double JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX], A[NP_MAX * NP_MAX], dx[NP_MAX];
-        evalctx e0, ep[NP_MAX], em[NP_MAX];
-        size_t j;
-        int bad = 0, improved = 0;
-        double d[NP_MAX];
-        model trial;
-
-        if (model_eval(s, md, &e0) != EPR_OK) return -1;
-        for (k = 0; k < np; k++) {
-            model mp, mm;
-            for (i = 0; i < np; i++) d[i] = 0.0;
-            d[k] = k_diff_step;
-            model_step(s, md, d, &mp);
-            d[k] = -k_diff_step;
-            model_step(s, md, d, &mm);
-            if (model_eval(s, &mp, &ep[k]) != EPR_OK || model_eval(s, &mm, &em[k]) != EPR_OK)
-                return -1;
-        }
-        for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
-        for (i = 0; i < np; i++) Jtr[i] = 0.0;
-        for (j = 0; j < s->n && !bad; j++) {
-            double r, rp, rm, J[NP_MAX];
-            if (s->mask && !s->mask[j]) continue;
-            if (residual(s, &e0, &s->m[j], &r) != 0) { bad = 1; break; }
-            for (k = 0; k < np; k++) {
-                if (residual(s, &ep[k], &s->m[j], &rp) != 0 ||
-                    residual(s, &em[k], &s->m[j], &rm) != 0) { bad = 1; break; }
-                J[k] = (rp - rm) / (2.0 * k_diff_step);
-            }
-            if (bad) break;
-            for (k = 0; k < np; k++) {
-                Jtr[k] += J[k] * r;
-                for (i = 0; i <= k; i++) JtJ[k * np + i] += J[k] * J[i];
-            }
-        }
-        if (bad) return -1;
-        for (k = 0; k < np; k++)
-            for (i = 0; i < k; i++) JtJ[i * np + k] = JtJ[k * np + i];
-
+    if (!(cost < HUGE_VAL) || cnt < (size_t)s->np + 1) return -1;
+    for (it = 0; it < max_it && !converged; it++) {
+        if (lm_normal_equations(s, md, JtJ, Jtr) != 0) return -1;
         *iters = it + 1;
-        /* Inner loop: raise lambda until a step lowers the cost. */
-        for (;;) {
-            double newcost, step2 = 0.0;
-            for (i = 0; i < np * np; i++) A[i] = JtJ[i];
-            for (k = 0; k < np; k++) {
-                A[k * np + k] += lambda * (JtJ[k * np + k] + 1e-12);
-                dx[k] = -Jtr[k];
-            }
-            if (chol_solve(A, dx, np) == 0) {
-                model_step(s, md, dx, &trial);
-                newcost = model_cost(s, &trial, NULL);
-                for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
-                if (newcost < cost) {
-                    double rel = (cost - newcost) / (cost > 0.0 ? cost : 1.0);
-                    *md = trial;
-                    cost = newcost;
-                    lambda = lambda * 0.1 > 1e-12 ? lambda * 0.1 : 1e-12;
-                    improved = 1;
-                    if (rel < 1e-10 || step2 < 1e-24) converged = 1;
-                    break;
-                }
-                if (step2 < 1e-24) { converged = 1; break; }
-            }
-            lambda *= 10.0;
-            if (lambda > 1e12) { converged = 1; break; }  /* no descent left: a minimum */
-        }
-        if (converged || !improved) { converged = 1; break; }
+        converged = lm_damped_step(s, md, JtJ, Jtr, &lambda, &cost);
     }
     if (cost_out) *cost_out = cost;
     return converged;
@@ -448,7 +444,7 @@ static double epipole_clearance(const epr_vec3 *e, int w, int h)
     dy = ey - cy * ez;
     d = hypot(dx, dy);
     if (d == 0.0) return -1.0;
-    if (fabs(ez) * 1e12 <= d) return 1.0;  /* at infinity */
+    if (fabs(ez) * k_epipole_infinite <= d) return 1.0;
     dx /= d; dy /= d;
     for (i = 0; i < 4; i++) {
         double px = (i & 1) ? (w - 1) - cx : -cx;
@@ -458,6 +454,38 @@ static double epipole_clearance(const epr_vec3 *e, int w, int h)
     }
     d /= fabs(ez);
     return 1.0 - r / d;
+}
+
+/* EPR_ERR_EPIPOLE_IN_IMAGE unless both epipoles clear their image by the
+ * margin (epipole_margin in rectify.h). */
+static epr_status epipoles_clear(const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, double margin)
+{
+    if (epipole_clearance(e0, w, h) < margin || epipole_clearance(e1, w, h) < margin)
+        return EPR_ERR_EPIPOLE_IN_IMAGE;
+    return EPR_OK;
+}
+
+/* Each in-plane turn was reduced to (-90, 90] degrees on its own, so the
+ * two x axes may point opposite ways along the baseline (a roll near 90
+ * degrees, or a relative roll beyond it). Then B (see closed_form_start)
+ * is a reflection, det B < 0, and no Rx(b) can align rows: turn one camera
+ * by a further 180 degrees about its optical axis: the one whose |phi| is
+ * larger, so the larger in-plane turn stays as small as possible. E is
+ * updated to match. */
+static void align_x_axes(epr_min_rotation_result *mr0, epr_min_rotation_result *mr1, epr_mat3 *E)
+{
+    epr_mat3 Rz;
+    if (!(E->m[4] * E->m[8] - E->m[5] * E->m[7] < 0.0)) return;
+    Rz.m[0] = -1.0; Rz.m[1] = 0.0;  Rz.m[2] = 0.0;
+    Rz.m[3] = 0.0;  Rz.m[4] = -1.0; Rz.m[5] = 0.0;
+    Rz.m[6] = 0.0;  Rz.m[7] = 0.0;  Rz.m[8] = 1.0;
+    if (fabs(mr1->phi) >= fabs(mr0->phi)) {
+        epr_k_m3_mul(Rz.m, mr1->R.m, mr1->R.m);
+        epr_k_m3_mul(Rz.m, E->m, E->m);
+    } else {
+        epr_k_m3_mul(Rz.m, mr0->R.m, mr0->R.m);
+        epr_k_m3_mul(E->m, Rz.m, E->m);   /* Rz^T = Rz */
+    }
 }
 
 /* Closed-form start: eq. 9-11 minimal rotations with the current K, then the
@@ -479,61 +507,26 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
      * remaining rotation Rx(b) between the cameras; Rx(-b) on camera 1
      * removes it. b is taken in (-pi/2, pi/2]: F's sign is unknown, and the
      * other choice would turn camera 1 to look backwards. */
-    transpose3(&K1, &t);
-    mul3(&mr1.R, &t, &E);
-    mul3(&E, F, &E);
-    mul3(&E, &K0, &E);
-    transpose3(&mr0.R, &t);
-    mul3(&E, &t, &E);
-    /* Each in-plane turn was reduced to (-90, 90] degrees on its own, so the
-     * two x axes may point opposite ways along the baseline (a roll near
-     * 90 degrees, or a relative roll beyond it). Then B is a reflection,
-     * det B < 0, and no Rx(b) can align rows: turn one camera by a further
-     * 180 degrees about its optical axis: the one whose |phi| is larger, so
-     * the larger in-plane turn stays as small as possible. */
-    if (E.m[4] * E.m[8] - E.m[5] * E.m[7] < 0.0) {
-        epr_mat3 Rz;
-        Rz.m[0] = -1.0; Rz.m[1] = 0.0;  Rz.m[2] = 0.0;
-        Rz.m[3] = 0.0;  Rz.m[4] = -1.0; Rz.m[5] = 0.0;
-        Rz.m[6] = 0.0;  Rz.m[7] = 0.0;  Rz.m[8] = 1.0;
-        if (fabs(mr1.phi) >= fabs(mr0.phi)) {
-            mul3(&Rz, &mr1.R, &mr1.R);
-            mul3(&Rz, &E, &E);
-        } else {
-            mul3(&Rz, &mr0.R, &mr0.R);
-            mul3(&E, &Rz, &E);   /* Rz^T = Rz */
-        }
-    }
+    epr_k_m3_transpose(K1.m, t.m);
+    epr_k_m3_mul(mr1.R.m, t.m, E.m);
+    epr_k_m3_mul(E.m, F->m, E.m);
+    epr_k_m3_mul(E.m, K0.m, E.m);
+    epr_k_m3_transpose(mr0.R.m, t.m);
+    epr_k_m3_mul(E.m, t.m, E.m);
+    align_x_axes(&mr0, &mr1, &E);
     A = 0.5 * (E.m[4] + E.m[8]);    /* ~ -lambda sin b */
     C = 0.5 * (E.m[7] - E.m[5]);    /* ~  lambda cos b */
     if (A == 0.0 && C == 0.0) return EPR_ERR_DEGENERATE;
     beta = atan2(-A, C);
-    if (beta > 0.5 * k_pi) beta -= k_pi;
-    else if (beta <= -0.5 * k_pi) beta += k_pi;
+    if (beta > 0.5 * epr_k_pi) beta -= epr_k_pi;
+    else if (beta <= -0.5 * epr_k_pi) beta += epr_k_pi;
     rot_x(-beta, &Rx);
     md->R0 = mr0.R;
-    mul3(&Rx, &mr1.R, &md->R1);
+    epr_k_m3_mul(Rx.m, mr1.R.m, md->R1.m);
     return EPR_OK;
 }
 
-/* --------------------------------------------------------- distortion */
-
-/* Map (x, y) by H; -1 unless w > 0 and the mapped point is finite (a tiny
- * w or huge entries send it to infinity just as w == 0 does). */
-static int apply_pt(const epr_mat3 *H, double x, double y, double *u, double *v)
-{
-    double w = H->m[6] * x + H->m[7] * y + H->m[8];
-    double nu = H->m[0] * x + H->m[1] * y + H->m[2];
-    double nv = H->m[3] * x + H->m[4] * y + H->m[5];
-    double ru, rv;
-    if (!(w > 0.0) || !isfinite(w) || !isfinite(nu) || !isfinite(nv)) return -1;
-    ru = nu / w;
-    rv = nv / w;
-    if (!isfinite(ru) || !isfinite(rv)) return -1;
-    *u = ru;
-    *v = rv;
-    return 0;
-}
+/* ------------------------------------- distortion and rectification error */
 
 /* d = (p - q) 2^-*e with max |d_i| in [0.5, 1) (0 if p == q): the halves
  * cannot overflow and the power-of-two scalings are exact, so angles and
@@ -558,8 +551,8 @@ static epr_status distortion(const epr_mat3 *H, int width, int height, double *o
     const double mid[4][2] = {{0.5, 0.0}, {1.0, 0.5}, {0.5, 1.0}, {0.0, 0.5}};
     const double cor[4][2] = {{0.0, 0.0}, {1.0, 0.0}, {1.0, 1.0}, {0.0, 1.0}};
     for (i = 0; i < 4; i++) {
-        if (apply_pt(H, mid[i][0] * W, mid[i][1] * Hh, &px[i][0], &px[i][1]) != 0) return EPR_ERR_W_SIGN;
-        if (apply_pt(H, cor[i][0] * W, cor[i][1] * Hh, &pc[i][0], &pc[i][1]) != 0) return EPR_ERR_W_SIGN;
+        if (!epr_k_m3_map_front(H->m, mid[i][0] * W, mid[i][1] * Hh, &px[i][0], &px[i][1])) return EPR_ERR_W_SIGN;
+        if (!epr_k_m3_map_front(H->m, cor[i][0] * W, cor[i][1] * Hh, &pc[i][0], &pc[i][1])) return EPR_ERR_W_SIGN;
     }
     /* Mapped points may be near DBL_MAX: work on scaled differences. */
     if (!diff_scaled(px[1], px[3], xv, &ex) || !diff_scaled(px[2], px[0], yv, &ey))
@@ -569,7 +562,7 @@ static epr_status distortion(const epr_mat3 *H, int width, int height, double *o
     cosang = (xv[0] * yv[0] + xv[1] * yv[1]) / nx / ny;
     if (cosang > 1.0) cosang = 1.0;
     if (cosang < -1.0) cosang = -1.0;
-    *orth = fabs(90.0 - acos(cosang) * (180.0 / k_pi));
+    *orth = fabs(90.0 - acos(cosang) * (180.0 / epr_k_pi));
     if (!diff_scaled(pc[0], pc[2], g1, &e1) || !diff_scaled(pc[1], pc[3], g2, &e2))
         return EPR_ERR_DEGENERATE;
     d1 = hypot(g1[0], g1[1]);
@@ -587,8 +580,8 @@ epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
     double o, a;
     epr_status st;
     if (!H || !orthogonality_deg || !aspect) return EPR_ERR_NULL;
-    if (!finite_n(H->m, 9)) return EPR_ERR_NOT_FINITE;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    if (!epr_k_all_finite(H->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
     /* A homography is known up to scale: sign-normalise so w > 0 at the centre. */
     {
         epr_mat3 G = *H;
@@ -623,18 +616,34 @@ static epr_status disparity(const epr_mat3 *H0, const epr_mat3 *H1, const epr_ma
     return isfinite(*d) ? EPR_OK : EPR_ERR_NOT_FINITE;
 }
 
-epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
-                             const epr_match *m, size_t n, const unsigned char *mask,
-                             double *rms, double *max, size_t *count)
+/* Sum of squared disparities of the selected matches divided by scale^2
+ * (the second, overflow-safe pass of error_sel); all computable. */
+static double scaled_square_sum(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m,
+                                size_t n, const selection *sel, double scale)
+{
+    double sum = 0.0;
+    size_t j;
+    for (j = 0; j < n; j++) {
+        double d = 0.0;
+        if (!selected(sel, m, j)) continue;
+        (void)disparity(H0, H1, &m[j], &d);
+        sum += (d / scale) * (d / scale);
+    }
+    return sum;
+}
+
+/* epr_rectify_error on the matches of sel. */
+static epr_status error_sel(const epr_mat3 *H0, const epr_mat3 *H1, const epr_match *m, size_t n,
+                            const selection *sel, double *rms, double *max, size_t *count)
 {
     size_t j, c = 0;
     double sum = 0.0, mx = 0.0, r;
     epr_status st;
     if (!H0 || !H1 || !rms || !max || (!m && n > 0)) return EPR_ERR_NULL;
-    if (!finite_n(H0->m, 9) || !finite_n(H1->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(H0->m, 9) || !epr_k_all_finite(H1->m, 9)) return EPR_ERR_NOT_FINITE;
     for (j = 0; j < n; j++) {
         double d;
-        if (mask && !mask[j]) continue;
+        if (!selected(sel, m, j)) continue;
         if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
             return EPR_ERR_NOT_FINITE;
         st = disparity(H0, H1, &m[j], &d);
@@ -647,25 +656,28 @@ epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
     r = sqrt(sum / (double)c);
     /* Squares beyond the double range (or lost below it): a second pass on
      * d / max, whose squares are in [0, 1]. */
-    if (!isfinite(r) || (mx > 0.0 && !(sum >= DBL_MIN))) {
-        sum = 0.0;
-        for (j = 0; j < n; j++) {
-            double d = 0.0;
-            if (mask && !mask[j]) continue;
-            (void)disparity(H0, H1, &m[j], &d);
-            sum += (d / mx) * (d / mx);
-        }
-        r = mx * sqrt(sum / (double)c);
-    }
+    if (!isfinite(r) || (mx > 0.0 && !(sum >= DBL_MIN)))
+        r = mx * sqrt(scaled_square_sum(H0, H1, m, n, sel, mx) / (double)c);
     *rms = r;
     *max = mx;
     if (count) *count = c;
     return EPR_OK;
 }
 
-epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
-                                  const epr_match *m, size_t n, const unsigned char *mask,
-                                  epr_rectify_quality *q)
+epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
+                             const epr_match *m, size_t n, const unsigned char *mask,
+                             double *rms, double *max, size_t *count)
+{
+    selection sel;
+    sel.mask = mask;
+    sel.by_F = false;
+    return error_sel(H0, H1, m, n, &sel, rms, max, count);
+}
+
+/* epr_rectify_quality_of on the matches of sel. */
+static epr_status quality_sel(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                              const epr_match *m, size_t n, const selection *sel,
+                              epr_rectify_quality *q)
 {
     epr_status st;
     epr_rectify_quality r;
@@ -673,7 +685,7 @@ epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int wi
     r.rms = 0.0;
     r.max = 0.0;
     if (n > 0) {
-        st = epr_rectify_error(H0, H1, m, n, mask, &r.rms, &r.max, NULL);
+        st = error_sel(H0, H1, m, n, sel, &r.rms, &r.max, NULL);
         if (st != EPR_OK) return st;
     }
     st = epr_homography_distortion(H0, width, height, &r.orthogonality_deg[0], &r.aspect[0]);
@@ -682,6 +694,16 @@ epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int wi
     if (st != EPR_OK) return st;
     *q = r;
     return EPR_OK;
+}
+
+epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                                  const epr_match *m, size_t n, const unsigned char *mask,
+                                  epr_rectify_quality *q)
+{
+    selection sel;
+    sel.mask = mask;
+    sel.by_F = false;
+    return quality_sel(H0, H1, width, height, m, n, &sel, q);
 }
 
 /* ------------------------------------------------------------ framing */
@@ -718,7 +740,7 @@ static void bbox(const epr_mat3 *G, int w, int h, double b[4])
     b[1] = b[3] = -HUGE_VAL;
     for (i = 0; i < 4; i++) {
         double x = (i & 1) ? w - 1.0 : 0.0, y = (i & 2) ? h - 1.0 : 0.0, u = HUGE_VAL, v = HUGE_VAL;
-        if (apply_pt(G, x, y, &u, &v) != 0) u = v = HUGE_VAL;  /* caught by the finite check */
+        if (!epr_k_m3_map_front(G->m, x, y, &u, &v)) u = v = HUGE_VAL;  /* caught by the finite check */
         if (u < b[0]) b[0] = u;
         if (u > b[1]) b[1] = u;
         if (v < b[2]) b[2] = v;
@@ -732,60 +754,88 @@ static void frame_mat(double s, double tx, double ty, const epr_mat3 *G, epr_mat
     A.m[0] = s;   A.m[1] = 0.0; A.m[2] = tx;
     A.m[3] = 0.0; A.m[4] = s;   A.m[5] = ty;
     A.m[6] = 0.0; A.m[7] = 0.0; A.m[8] = 1.0;
-    mul3(&A, G, H);
+    epr_k_m3_mul(A.m, G->m, H->m);
+}
+
+/* A pair being framed: G0, G1 oriented (w > 0, not mirrored), the common
+ * scale s, each image's rectified bounding box b = (xmin, xmax, ymin, ymax)
+ * and the union of their row spans. */
+typedef struct framing {
+    epr_mat3 g0, g1;
+    double s, b0[4], b1[4], ymin, ymax;
+} framing;
+
+/* The framing of G0, G1 before the output size is chosen. The same A
+ * (rows 2-3) goes on both images, so rows stay aligned. */
+static epr_status frame_prepare(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h, framing *f)
+{
+    double cx = 0.5 * (in_w - 1), cy = 0.5 * (in_h - 1), sc0, sc1;
+    epr_status st;
+    f->g0 = *G0;
+    f->g1 = *G1;
+    st = orient(&f->g0, in_w, in_h);
+    if (st != EPR_OK) return st;
+    st = orient(&f->g1, in_w, in_h);
+    if (st != EPR_OK) return st;
+    sc0 = local_scale(&f->g0, cx, cy);
+    sc1 = local_scale(&f->g1, cx, cy);
+    if (!(sc0 > 0.0) || !(sc1 > 0.0) || !isfinite(sc0) || !isfinite(sc1)) return EPR_ERR_DEGENERATE;
+    f->s = 2.0 / (sc0 + sc1);
+    bbox(&f->g0, in_w, in_h, f->b0);
+    bbox(&f->g1, in_w, in_h, f->b1);
+    if (!epr_k_all_finite(f->b0, 4) || !epr_k_all_finite(f->b1, 4)) return EPR_ERR_W_SIGN;
+    f->ymin = f->b0[2] < f->b1[2] ? f->b0[2] : f->b1[2];
+    f->ymax = f->b0[3] > f->b1[3] ? f->b0[3] : f->b1[3];
+    return EPR_OK;
+}
+
+/* full: the smallest output holding both whole images, capped so a
+ * near-degenerate pair cannot ask for a huge image (s shrinks to fit). */
+static void frame_full(const framing *f, int in_w, int in_h, epr_mat3 *H0, epr_mat3 *H1,
+                       int *res_w, int *res_h)
+{
+    const double *b0 = f->b0, *b1 = f->b1;
+    double wspan = (b0[1] - b0[0]) > (b1[1] - b1[0]) ? (b0[1] - b0[0]) : (b1[1] - b1[0]);
+    double hspan = f->ymax - f->ymin, cap_w = k_full_cap * in_w, cap_h = k_full_cap * in_h, rw, rh;
+    double s = f->s;
+    if (s * wspan > cap_w - 1.0) s = (cap_w - 1.0) / wspan;
+    if (s * hspan > cap_h - 1.0) s = (cap_h - 1.0) / hspan;
+    rw = ceil(s * wspan - k_full_ceil_slack) + 1.0;
+    rh = ceil(s * hspan - k_full_ceil_slack) + 1.0;
+    frame_mat(s, -s * b0[0] + 0.5 * (rw - 1.0 - s * (b0[1] - b0[0])), -s * f->ymin, &f->g0, H0);
+    frame_mat(s, -s * b1[0] + 0.5 * (rw - 1.0 - s * (b1[1] - b1[0])), -s * f->ymin, &f->g1, H1);
+    *res_w = (int)rw;
+    *res_h = (int)rh;
+}
+
+/* A given output size: each image centred in it. */
+static void frame_centred(const framing *f, int out_w, int out_h, epr_mat3 *H0, epr_mat3 *H1)
+{
+    double s = f->s, ty = 0.5 * (out_h - 1) - 0.5 * s * (f->ymin + f->ymax);
+    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (f->b0[0] + f->b0[1]), ty, &f->g0, H0);
+    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (f->b1[0] + f->b1[1]), ty, &f->g1, H1);
 }
 
 epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, int in_h,
-                             int out_w, int out_h, int full,
+                             int out_w, int out_h, bool full,
                              epr_mat3 *H0, epr_mat3 *H1, int *res_w, int *res_h)
 {
-    epr_mat3 g0, g1;
-    double b0[4], b1[4], s, ymin, ymax, sc0, sc1, cx, cy;
+    framing f;
     epr_status st;
     if (!G0 || !G1 || !H0 || !H1) return EPR_ERR_NULL;
     if (full && (!res_w || !res_h)) return EPR_ERR_NULL;
-    if (!finite_n(G0->m, 9) || !finite_n(G1->m, 9)) return EPR_ERR_NOT_FINITE;
-    if (in_w < 2 || in_h < 2 || in_w > k_max_dim || in_h > k_max_dim) return EPR_ERR_SIZE;
+    if (!epr_k_all_finite(G0->m, 9) || !epr_k_all_finite(G1->m, 9)) return EPR_ERR_NOT_FINITE;
+    if (!size_ok(in_w, in_h)) return EPR_ERR_SIZE;
     if (out_w < 0 || out_h < 0 || out_w > k_max_dim || out_h > k_max_dim) return EPR_ERR_SIZE;
     if (out_w == 0) out_w = in_w;
     if (out_h == 0) out_h = in_h;
-    g0 = *G0;
-    g1 = *G1;
-    st = orient(&g0, in_w, in_h);
+    st = frame_prepare(G0, G1, in_w, in_h, &f);
     if (st != EPR_OK) return st;
-    st = orient(&g1, in_w, in_h);
-    if (st != EPR_OK) return st;
-    /* The same A (rows 2-3) goes on both images, so rows stay aligned. */
-    cx = 0.5 * (in_w - 1);
-    cy = 0.5 * (in_h - 1);
-    sc0 = local_scale(&g0, cx, cy);
-    sc1 = local_scale(&g1, cx, cy);
-    if (!(sc0 > 0.0) || !(sc1 > 0.0) || !isfinite(sc0) || !isfinite(sc1)) return EPR_ERR_DEGENERATE;
-    s = 2.0 / (sc0 + sc1);
-    bbox(&g0, in_w, in_h, b0);
-    bbox(&g1, in_w, in_h, b1);
-    if (!finite_n(b0, 4) || !finite_n(b1, 4)) return EPR_ERR_W_SIGN;
-    ymin = b0[2] < b1[2] ? b0[2] : b1[2];
-    ymax = b0[3] > b1[3] ? b0[3] : b1[3];
     if (full) {
-        double wspan = (b0[1] - b0[0]) > (b1[1] - b1[0]) ? (b0[1] - b0[0]) : (b1[1] - b1[0]);
-        double hspan = ymax - ymin, cap_w = 8.0 * in_w, cap_h = 8.0 * in_h, rw, rh;
-        /* Cap the output so a near-degenerate pair cannot ask for a huge
-         * image: shrink s until both fit. */
-        if (s * wspan > cap_w - 1.0) s = (cap_w - 1.0) / wspan;
-        if (s * hspan > cap_h - 1.0) s = (cap_h - 1.0) / hspan;
-        rw = ceil(s * wspan - 1e-9) + 1.0;
-        rh = ceil(s * hspan - 1e-9) + 1.0;
-        frame_mat(s, -s * b0[0] + 0.5 * (rw - 1.0 - s * (b0[1] - b0[0])), -s * ymin, &g0, H0);
-        frame_mat(s, -s * b1[0] + 0.5 * (rw - 1.0 - s * (b1[1] - b1[0])), -s * ymin, &g1, H1);
-        *res_w = (int)rw;
-        *res_h = (int)rh;
+        frame_full(&f, in_w, in_h, H0, H1, res_w, res_h);
         return EPR_OK;
     }
-    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (b0[0] + b0[1]), 0.5 * (out_h - 1) - 0.5 * s * (ymin + ymax),
-              &g0, H0);
-    frame_mat(s, 0.5 * (out_w - 1) - 0.5 * s * (b1[0] + b1[1]), 0.5 * (out_h - 1) - 0.5 * s * (ymin + ymax),
-              &g1, H1);
+    frame_centred(&f, out_w, out_h, H0, H1);
     if (res_w) *res_w = out_w;
     if (res_h) *res_h = out_h;
     return EPR_OK;
@@ -801,15 +851,17 @@ static void apply_shear(epr_mat3 *G, int w, int h)
 {
     double W = w - 1.0, Hh = h - 1.0, a[2], b[2], c[2], d[2], xu, xv, yu, yv, qa, qb, qc, k;
     int i;
-    if (apply_pt(G, 0.5 * W, 0.0, &a[0], &a[1]) || apply_pt(G, W, 0.5 * Hh, &b[0], &b[1]) ||
-        apply_pt(G, 0.5 * W, Hh, &c[0], &c[1]) || apply_pt(G, 0.0, 0.5 * Hh, &d[0], &d[1]))
+    if (!epr_k_m3_map_front(G->m, 0.5 * W, 0.0, &a[0], &a[1]) ||
+        !epr_k_m3_map_front(G->m, W, 0.5 * Hh, &b[0], &b[1]) ||
+        !epr_k_m3_map_front(G->m, 0.5 * W, Hh, &c[0], &c[1]) ||
+        !epr_k_m3_map_front(G->m, 0.0, 0.5 * Hh, &d[0], &d[1]))
         return;
     xu = b[0] - d[0]; xv = b[1] - d[1];
     yu = c[0] - a[0]; yv = c[1] - a[1];
     qa = xv * yv;
     qb = xu * yv + xv * yu;
     qc = xu * yu + xv * yv;
-    if (fabs(qa) <= 1e-12 * (fabs(qb) + fabs(qc))) {
+    if (fabs(qa) <= k_shear_linear_rel * (fabs(qb) + fabs(qc))) {
         if (qb == 0.0) return;
         k = -qc / qb;
     } else {
@@ -827,6 +879,14 @@ static void apply_shear(epr_mat3 *G, int w, int h)
 
 /* ------------------------------------------------------------ gauge */
 
+/* The gauge search: a grid of GAUGE_GRID_STEPS one-degree steps either
+ * side of 0, then golden-section iterations within one step of the best. */
+#define GAUGE_GRID_STEPS 80
+#define GAUGE_GOLDEN_ITERATIONS 40
+static const double k_golden = 0.6180339887498949;   /* (sqrt 5 - 1) / 2 */
+/* Aspect as a small tie-break so flat orthogonality does not drift. */
+static const double k_gauge_aspect_weight = 1e-3;
+
 /* Worse of the two images' orthogonality errors with both cameras turned
  * by Rx(a) about the baseline; HUGE_VAL if an image would leave the view. */
 static double gauge_cost(const setup *s, const model *md, double a, int w, int h)
@@ -836,8 +896,8 @@ static double gauge_cost(const setup *s, const model *md, double a, int w, int h
     evalctx e;
     double o0, o1, a0, a1;
     rot_x(a, &Rx);
-    mul3(&Rx, &md->R0, &t.R0);
-    mul3(&Rx, &md->R1, &t.R1);
+    epr_k_m3_mul(Rx.m, md->R0.m, t.R0.m);
+    epr_k_m3_mul(Rx.m, md->R1.m, t.R1.m);
     if (model_eval(s, &t, &e) != EPR_OK) return HUGE_VAL;
     if (orient(&e.G0, w, h) != EPR_OK || orient(&e.G1, w, h) != EPR_OK) return HUGE_VAL;
     if (s->shear) {
@@ -846,8 +906,7 @@ static double gauge_cost(const setup *s, const model *md, double a, int w, int h
     }
     if (distortion(&e.G0, w, h, &o0, &a0) != EPR_OK) return HUGE_VAL;
     if (distortion(&e.G1, w, h, &o1, &a1) != EPR_OK) return HUGE_VAL;
-    /* Aspect as a small tie-break so flat orthogonality does not drift. */
-    return (o0 > o1 ? o0 : o1) + 1e-3 * (a0 + a1);
+    return (o0 > o1 ? o0 : o1) + k_gauge_aspect_weight * (a0 + a1);
 }
 
 static void balance_gauge(const setup *s, model *md, int w, int h)
@@ -855,26 +914,32 @@ static void balance_gauge(const setup *s, model *md, int w, int h)
     double best = gauge_cost(s, md, 0.0, w, h), ba = 0.0, lo, hi;
     int i;
     epr_mat3 Rx;
-    const double step = k_pi / 180.0;
-    for (i = -80; i <= 80; i++) {
+    const double step = epr_k_pi / 180.0;
+    for (i = -GAUGE_GRID_STEPS; i <= GAUGE_GRID_STEPS; i++) {
         double c = gauge_cost(s, md, i * step, w, h);
         if (c < best) { best = c; ba = i * step; }
     }
     /* Golden-section refinement within one grid step either side. */
     lo = ba - step;
     hi = ba + step;
-    for (i = 0; i < 40; i++) {
-        double m1 = hi - 0.6180339887498949 * (hi - lo), m2 = lo + 0.6180339887498949 * (hi - lo);
+    for (i = 0; i < GAUGE_GOLDEN_ITERATIONS; i++) {
+        double m1 = hi - k_golden * (hi - lo), m2 = lo + k_golden * (hi - lo);
         if (gauge_cost(s, md, m1, w, h) < gauge_cost(s, md, m2, w, h)) hi = m2;
         else lo = m1;
     }
     if (gauge_cost(s, md, 0.5 * (lo + hi), w, h) <= best) ba = 0.5 * (lo + hi);
     rot_x(ba, &Rx);
-    mul3(&Rx, &md->R0, &md->R0);
-    mul3(&Rx, &md->R1, &md->R1);
+    epr_k_m3_mul(Rx.m, md->R0.m, md->R0.m);
+    epr_k_m3_mul(Rx.m, md->R1.m, md->R1.m);
 }
 
-/* ------------------------------------------------------------ public */
+/* ------------------------------------------------------------ parameters */
+
+static const int k_default_max_iterations = 300;
+static const int k_max_max_iterations = 100000;
+static const int k_default_ransac_runs = 3;
+static const int k_max_ransac_runs = 64;
+static const double k_default_refit_factor = 1.5;   /* refit_threshold / ransac.threshold */
 
 epr_status epr_rectify_params_default(epr_rectify_params *p)
 {
@@ -882,35 +947,45 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
     if (!p) return EPR_ERR_NULL;
     st = epr_ransac_params_default(&p->ransac);
     if (st != EPR_OK) return st;
-    p->have_K = 0;
-    intrinsics(1.0, 0.0, 0.0, &p->K0);
+    p->have_K = false;
+    epr_k_m3_intrinsics(1.0, 0.0, 0.0, p->K0.m);
     p->K1 = p->K0;
     p->focal = 0.0;
     p->free_flags = EPR_RECTIFY_FREE_FOCAL1;
     p->cost = EPR_RECTIFY_COST_SAMPSON;
     p->start = EPR_RECTIFY_START_CLOSED_FORM;
-    p->max_iterations = 300;
-    p->ransac_runs = 3;
-    p->refit_threshold = 1.5 * p->ransac.threshold;
-    p->balance_gauge = 1;
-    p->shear = 1;
+    p->max_iterations = k_default_max_iterations;
+    p->ransac_runs = k_default_ransac_runs;
+    p->refit_threshold = k_default_refit_factor * p->ransac.threshold;
+    p->balance_gauge = true;
+    p->shear = true;
     p->out_width = 0;
     p->out_height = 0;
-    p->full = 0;
+    p->full = false;
     p->epipole_margin = EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN;
     return EPR_OK;
+}
+
+/* *p, or the defaults in *dp when *p is NULL (the rule of rectify.h). */
+static epr_status params_or_defaults(const epr_rectify_params **p, epr_rectify_params *dp)
+{
+    epr_status st;
+    if (*p) return EPR_OK;
+    st = epr_rectify_params_default(dp);
+    *p = dp;
+    return st;
 }
 
 static epr_status check_params(const epr_rectify_params *p)
 {
     if (p->have_K) {
-        if (!finite_n(p->K0.m, 9) || !finite_n(p->K1.m, 9)) return EPR_ERR_NOT_FINITE;
+        if (!epr_k_all_finite(p->K0.m, 9) || !epr_k_all_finite(p->K1.m, 9)) return EPR_ERR_NOT_FINITE;
         if (!is_upper_K(&p->K0) || !is_upper_K(&p->K1)) return EPR_ERR_ARG;
     }
     if (!isfinite(p->focal) || !isfinite(p->refit_threshold) || !isfinite(p->epipole_margin))
         return EPR_ERR_NOT_FINITE;
-    if (p->focal < 0.0 || p->max_iterations < 0 || p->max_iterations > 100000) return EPR_ERR_ARG;
-    if (p->ransac_runs < 1 || p->ransac_runs > 64) return EPR_ERR_ARG;
+    if (p->focal < 0.0 || p->max_iterations < 0 || p->max_iterations > k_max_max_iterations) return EPR_ERR_ARG;
+    if (p->ransac_runs < 1 || p->ransac_runs > k_max_ransac_runs) return EPR_ERR_ARG;
     if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
     if (p->cost != EPR_RECTIFY_COST_SAMPSON && p->cost != EPR_RECTIFY_COST_VERTICAL) return EPR_ERR_ARG;
     if (p->start != EPR_RECTIFY_START_CLOSED_FORM && p->start != EPR_RECTIFY_START_ZERO) return EPR_ERR_ARG;
@@ -920,27 +995,33 @@ static epr_status check_params(const epr_rectify_params *p)
     return EPR_OK;
 }
 
-static epr_status check_matches(const epr_match *m, size_t n)
+/* Parameters, then the matches (finite, at least 8). */
+static epr_status check_params_matches(const epr_rectify_params *p, const epr_match *m, size_t n)
 {
     size_t j;
+    epr_status st = check_params(p);
+    if (st != EPR_OK) return st;
     for (j = 0; j < n; j++)
         if (!isfinite(m[j].x0) || !isfinite(m[j].y0) || !isfinite(m[j].x1) || !isfinite(m[j].y1))
             return EPR_ERR_NOT_FINITE;
-    return EPR_OK;
+    return n < 8 ? EPR_ERR_TOO_FEW_MATCHES : EPR_OK;
 }
+
+/* ------------------------------------------------------------ uncalibrated */
 
 static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m, size_t n,
                        const unsigned char *mask, int w, int h)
 {
-    int k = 5;
+    int k = N_ROTATION_PARAMS;
     s->m = m;
     s->n = n;
-    s->mask = mask;
+    s->sel.mask = mask;
+    s->sel.by_F = false;
     s->cx = 0.5 * (w - 1);
     s->cy = 0.5 * (h - 1);
     s->have_K = p->have_K;
-    s->K0 = p->K0;
-    s->K1 = p->K1;
+    s->K0 = &p->K0;
+    s->K1 = &p->K1;
     s->free_flags = p->have_K ? 0u : p->free_flags;
     s->cost = p->cost;
     s->shear = p->shear;
@@ -951,13 +1032,115 @@ static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m
     s->np = k;
 }
 
+/* Enough matches for the model: 8, and two more than its parameters. */
+static int enough_for(const setup *s, size_t count)
+{
+    return count >= 8 && count >= (size_t)s->np + 2;
+}
+
 static void model_init(const setup *s, double f, model *md)
 {
-    (void)epr_mat3_identity(&md->R0);
+    epr_k_m3_identity(md->R0.m);
     md->R1 = md->R0;
-    md->f0 = s->have_K ? s->K0.m[0] : f;
-    md->f1 = s->have_K ? s->K1.m[0] : f;
+    md->f0 = s->have_K ? s->K0->m[0] : f;
+    md->f1 = s->have_K ? s->K1->m[0] : f;
     md->dy1 = 0.0;
+}
+
+/* The refinement's outcome: the lowest-cost refined model, the first start
+ * (the fallback when nothing could be refined or framed). */
+typedef struct fit {
+    model best, start;
+    double cost;        /* of best; HUGE_VAL when no start could be refined */
+    int converged;      /* 1, or 0 when best is an iterate at the cap */
+    int iterations;
+} fit;
+
+/* Focal starts, times the caller's focal or max(w, h): the refinement's
+ * basin in f is wide but not unlimited. */
+static const double k_focal_starts[] = {1.0, 0.6, 1.7, 0.3, 3.0};
+#define N_FOCAL_STARTS ((int)(sizeof k_focal_starts / sizeof k_focal_starts[0]))
+
+/* LM from each start (one with K given), keeping the lowest cost. */
+static epr_status refine_multistart(const setup *s, const epr_rectify_params *p, const epr_mat3 *F,
+                                    const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, fit *f)
+{
+    double fbase = p->focal > 0.0 ? p->focal : (w > h ? w : h);
+    int k, nstart = p->have_K ? 1 : N_FOCAL_STARTS;
+    f->cost = HUGE_VAL;
+    f->converged = 0;
+    f->iterations = 0;
+    for (k = 0; k < nstart; k++) {
+        model md;
+        int it = 0, conv;
+        double cost;
+        model_init(s, k_focal_starts[k] * fbase, &md);
+        if (p->start == EPR_RECTIFY_START_CLOSED_FORM) {
+            epr_status st = closed_form_start(s, F, e0, e1, &md);
+            if (st != EPR_OK) return st;
+        }
+        if (k == 0) f->start = md;
+        conv = lm_refine(s, &md, p->max_iterations, &it, &cost);
+        if (conv < 0 || !(cost < f->cost)) continue;
+        f->cost = cost;
+        f->best = md;
+        f->converged = conv;
+        f->iterations = it;
+    }
+    if (!(f->cost < HUGE_VAL)) {
+        f->best = f->start;
+        f->converged = 0;
+        f->iterations = 0;
+    }
+    return EPR_OK;
+}
+
+/* Re-classify the matches by their Sampson distance under F (squared,
+ * below t2): mask (or, without one, s->sel) receives the new inliers.
+ * Returns how many matches changed class; 0, with nothing changed, when
+ * too few inliers would be left for the model. */
+static size_t reclassify(setup *s, const epr_mat3 *F, double t2, unsigned char *mask)
+{
+    size_t j, cnt = 0, changed = 0;
+    for (j = 0; j < s->n; j++) cnt += sampson2_of(F, &s->m[j]) < t2;
+    if (!enough_for(s, cnt)) return 0;
+    for (j = 0; j < s->n; j++) {
+        unsigned char v = sampson2_of(F, &s->m[j]) < t2;
+        changed += v != (mask ? mask[j] : (unsigned char)selected(&s->sel, s->m, j));
+        if (mask) mask[j] = v;
+    }
+    if (!mask) {
+        s->sel.by_F = true;
+        s->sel.F = *F;
+        s->sel.t2 = t2;
+    }
+    return changed;
+}
+
+/* Rounds of the refined model re-classifying the matches and being refined
+ * again on the new inliers: RANSAC's inliers were judged by a noisier F,
+ * so matches near its threshold are often misfiled. */
+#define REFIT_ROUNDS 3
+static void refit_rounds(setup *s, const epr_rectify_params *p, unsigned char *mask, fit *f)
+{
+    double t2 = p->refit_threshold * p->refit_threshold;
+    int round;
+    if (!f->converged || !(p->refit_threshold > 0.0)) return;
+    for (round = 0; round < REFIT_ROUNDS; round++) {
+        evalctx e;
+        model md = f->best;
+        int it = 0, conv;
+        double cost;
+        if (model_eval(s, &f->best, &e) != EPR_OK) break;
+        if (reclassify(s, &e.F, t2, mask) == 0) break;
+        conv = lm_refine(s, &md, p->max_iterations, &it, &cost);
+        if (conv < 0) break;
+        f->best = md;
+        f->converged = conv;
+        f->iterations += it;
+        f->cost = cost;
+        if (!conv) break;
+    }
 }
 
 /* Homographies, F and quality of a model, framed. */
@@ -987,14 +1170,68 @@ static epr_status finish(const setup *s, const model *md, int w, int h, const ep
     out->R1 = md->R1;
     out->focal = md->f0;
     out->focal1 = md->f1;
-    return epr_rectify_quality_of(&out->H0, &out->H1, w, h, s->m, s->n, s->mask, &out->quality);
+    return quality_sel(&out->H0, &out->H1, w, h, s->m, s->n, &s->sel, &out->quality);
 }
 
-static size_t count_mask(const unsigned char *mask, size_t n)
+/* Gauge and framing of the fit. If the refined cameras cannot be framed
+ * (an image would reach its horizon), the closed-form start instead,
+ * flagged as not converged. */
+static epr_status frame_fit(const setup *s, const epr_rectify_params *p, int w, int h, fit *f,
+                            epr_rectify_result *out)
 {
-    size_t j, c = 0;
-    for (j = 0; j < n; j++) c += mask ? (mask[j] != 0) : 1;
-    return c;
+    epr_status st;
+    if (p->balance_gauge) balance_gauge(s, &f->best, w, h);
+    st = finish(s, &f->best, w, h, p, out);
+    if (st == EPR_OK || !(f->cost < HUGE_VAL)) return st;
+    f->best = f->start;
+    f->converged = 0;
+    if (p->balance_gauge) balance_gauge(s, &f->best, w, h);
+    return finish(s, &f->best, w, h, p, out);
+}
+
+/* The inliers fit F within the threshold; cameras that cannot fit them to
+ * within a few thresholds do not explain the pair (e.g. forward motion read
+ * through a wrong F from few matches): no result rather than a badly
+ * distorted one. A caller who capped the refinement (fewer than
+ * k_fail_min_iterations) gets what it asked for, flagged. */
+static int unexplained(const epr_rectify_params *p, double cost_rms)
+{
+    return p->max_iterations >= k_fail_min_iterations &&
+           !(cost_rms <= k_fail_rms_factor * p->ransac.threshold);
+}
+
+/* epr_rectify_from_fundamental with p resolved, checked, and n_in >= 8. */
+static epr_status rectify_from_F(const epr_mat3 *F, const epr_match *m, size_t n, int width,
+                                 int height, const epr_rectify_params *p,
+                                 unsigned char *inlier_mask, epr_rectify_result *out)
+{
+    epr_vec3 e0, e1;
+    setup s;
+    fit f;
+    epr_status st;
+    size_t c = 0;
+    double sum;
+    setup_init(&s, p, m, n, inlier_mask, width, height);
+    if (!enough_for(&s, count_selected(&s.sel, m, n))) return EPR_ERR_TOO_FEW_INLIERS;
+    st = epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL);
+    if (st != EPR_OK) return st;
+    st = epipoles_clear(&e0, &e1, width, height, p->epipole_margin);
+    if (st != EPR_OK) return st;
+    st = refine_multistart(&s, p, F, &e0, &e1, width, height, &f);
+    if (st != EPR_OK) return st;
+    refit_rounds(&s, p, inlier_mask, &f);
+    out->F_ransac = *F;
+    frob_normalise(&out->F_ransac);
+    st = frame_fit(&s, p, width, height, &f, out);
+    if (st != EPR_OK) return st;
+    out->matches = n;
+    out->inliers = count_selected(&s.sel, m, n);
+    out->iterations = f.iterations;
+    out->ransac_iterations = 0;
+    sum = model_cost(&s, &f.best, &c);
+    out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
+    if (unexplained(p, out->cost_rms)) return EPR_ERR_NO_CONVERGENCE;
+    return f.converged ? EPR_OK : EPR_WARN_NOT_CONVERGED;
 }
 
 epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, size_t n,
@@ -1003,128 +1240,43 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
                                         unsigned char *inlier_mask,
                                         epr_rectify_result *out)
 {
-    epr_vec3 e0, e1;
-    setup s;
-    model best, start_best;
-    double best_cost = HUGE_VAL, fbase, cost;
-    int best_conv = 0, best_it = 0, nstart, k, round;
-    double f_start[5];
+    epr_rectify_params dp;
     epr_status st;
-    size_t n_in;
-
-    if (!F || !m || !p || !out) return EPR_ERR_NULL;
-    if (p->refit_threshold > 0.0 && !inlier_mask) return EPR_ERR_NULL;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
-    if (!finite_n(F->m, 9)) return EPR_ERR_NOT_FINITE;
-    st = check_params(p);
+    if (!F || !m || !out) return EPR_ERR_NULL;
+    st = params_or_defaults(&p, &dp);
     if (st != EPR_OK) return st;
-    st = check_matches(m, n);
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    st = check_params_matches(p, m, n);
     if (st != EPR_OK) return st;
-    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    n_in = count_mask(inlier_mask, n);
-    setup_init(&s, p, m, n, inlier_mask, width, height);
-    if (n_in < 8 || n_in < (size_t)s.np + 2) return EPR_ERR_TOO_FEW_INLIERS;
+    return rectify_from_F(F, m, n, width, height, p, inlier_mask, out);
+}
 
-    st = epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL);
-    if (st != EPR_OK) return st;
-    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
-        epipole_clearance(&e1, width, height) < p->epipole_margin)
-        return EPR_ERR_EPIPOLE_IN_IMAGE;
-
-    /* Focal starts: the caller's, or max(w, h) and two multiples (the
-     * refinement's basin in f is wide but not unlimited). */
-    fbase = p->focal > 0.0 ? p->focal : (width > height ? width : height);
-    f_start[0] = fbase;
-    f_start[1] = 0.6 * fbase;
-    f_start[2] = 1.7 * fbase;
-    f_start[3] = 0.3 * fbase;
-    f_start[4] = 3.0 * fbase;
-    nstart = p->have_K ? 1 : 5;
-
-    for (k = 0; k < nstart; k++) {
-        model md;
-        int it = 0, conv;
-        model_init(&s, f_start[k], &md);
-        if (p->start == EPR_RECTIFY_START_CLOSED_FORM) {
-            st = closed_form_start(&s, F, &e0, &e1, &md);
-            if (st != EPR_OK) return st;
-        }
-        if (k == 0) start_best = md;
-        conv = lm_refine(&s, &md, p->max_iterations, &it, &cost);
-        if (conv < 0) continue;
-        if (cost < best_cost) {
-            best_cost = cost;
-            best = md;
-            best_conv = conv;
-            best_it = it;
+/* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with the
+ * most inliers: one run occasionally locks onto a dominant plane, and a
+ * wrong F cannot be refined away. The winner's mask is recomputed by
+ * running it again: no second n-byte buffer is needed. */
+static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
+                                      unsigned char *inlier_mask, epr_fundamental_result *fr)
+{
+    epr_ransac_params rp = p->ransac;
+    uint32_t best_seed = rp.seed;
+    size_t best_in = 0;
+    int run, have = 0;
+    epr_status st = EPR_OK;
+    for (run = 0; run < p->ransac_runs; run++) {
+        rp.seed = p->ransac.seed + (uint32_t)run;
+        st = epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
+        if (EPR_FAILED(st)) continue;
+        if (!have || fr->inliers > best_in) {
+            have = 1;
+            best_in = fr->inliers;
+            best_seed = rp.seed;
         }
     }
-    if (!(best_cost < HUGE_VAL)) {
-        best = start_best;
-        best_conv = 0;
-        best_it = 0;
-    }
-
-    /* Re-classify the matches with the refined model and refine again. */
-    if (best_conv && p->refit_threshold > 0.0) {
-        for (round = 0; round < 3; round++) {
-            evalctx e;
-            size_t j, changed = 0, cnt = 0;
-            double t2 = p->refit_threshold * p->refit_threshold;
-            int it = 0, conv;
-            model md = best;
-            if (model_eval(&s, &best, &e) != EPR_OK) break;
-            for (j = 0; j < n; j++) cnt += sampson_sq(&e.F, &m[j]) < t2;
-            if (cnt < 8 || cnt < (size_t)s.np + 2) break;
-            for (j = 0; j < n; j++) {
-                unsigned char v = sampson_sq(&e.F, &m[j]) < t2;
-                changed += v != inlier_mask[j];
-                inlier_mask[j] = v;
-            }
-            if (!changed) break;
-            conv = lm_refine(&s, &md, p->max_iterations, &it, &cost);
-            if (conv < 0) break;
-            best = md;
-            best_conv = conv;
-            best_it += it;
-            best_cost = cost;
-            if (!conv) break;
-        }
-    }
-
-    if (p->balance_gauge) balance_gauge(&s, &best, width, height);
-
-    out->F_ransac = *F;
-    frob_normalise(&out->F_ransac);
-    st = finish(&s, &best, width, height, p, out);
-    if (st != EPR_OK && !(best_cost < HUGE_VAL)) return st;
-    if (st != EPR_OK) {
-        /* The refined cameras cannot be framed (an image would reach its
-         * horizon): fall back to the closed-form start, flagged. */
-        best = start_best;
-        best_conv = 0;
-        if (p->balance_gauge) balance_gauge(&s, &best, width, height);
-        st = finish(&s, &best, width, height, p, out);
-        if (st != EPR_OK) return st;
-    }
-    out->matches = n;
-    out->inliers = count_mask(inlier_mask, n);
-    out->iterations = best_it;
-    out->ransac_iterations = 0;
-    {
-        size_t c = 0;
-        double sum = model_cost(&s, &best, &c);
-        out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
-    }
-    /* The inliers fit F within the threshold; cameras that cannot fit them
-     * to within a few thresholds do not explain the pair (e.g. forward
-     * motion read through a wrong F from few matches): no result rather
-     * than a badly distorted one. A caller who capped the refinement
-     * (fewer than k_fail_min_iterations) gets what it asked for, flagged. */
-    if (p->max_iterations >= k_fail_min_iterations &&
-        !(out->cost_rms <= k_fail_rms_factor * p->ransac.threshold))
-        return EPR_ERR_NO_CONVERGENCE;
-    return best_conv ? EPR_OK : EPR_WARN_NOT_CONVERGED;
+    if (!have) return st;
+    rp.seed = best_seed;
+    return epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
 }
 
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
@@ -1132,45 +1284,24 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
                                     unsigned char *inlier_mask,
                                     epr_rectify_result *out)
 {
+    epr_rectify_params dp;
     epr_fundamental_result fr;
     epr_status st;
-    if (!m || !p || !inlier_mask || !out) return EPR_ERR_NULL;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
-    st = check_params(p);
+    if (!m || !inlier_mask || !out) return EPR_ERR_NULL;
+    st = params_or_defaults(&p, &dp);
     if (st != EPR_OK) return st;
-    st = check_matches(m, n);
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
+    st = check_params_matches(p, m, n);
     if (st != EPR_OK) return st;
-    if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    /* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with
-     * the most inliers: one run occasionally locks onto a dominant plane
-     * (measured on the 'books' pair), and a wrong F cannot be refined away.
-     * The mask of the winner is recomputed by re-running it: no second n-byte
-     * buffer is needed. */
-    {
-        epr_ransac_params rp = p->ransac;
-        uint32_t best_seed = rp.seed;
-        size_t best_in = 0;
-        int run, have = 0;
-        for (run = 0; run < p->ransac_runs; run++) {
-            rp.seed = p->ransac.seed + (uint32_t)run;
-            st = epr_fundamental_ransac(m, n, &rp, inlier_mask, &fr);
-            if (EPR_FAILED(st)) continue;
-            if (!have || fr.inliers > best_in) {
-                have = 1;
-                best_in = fr.inliers;
-                best_seed = rp.seed;
-            }
-        }
-        if (!have) return st;
-        rp.seed = best_seed;
-        st = epr_fundamental_ransac(m, n, &rp, inlier_mask, &fr);
-        if (EPR_FAILED(st)) return st;
-    }
-    st = epr_rectify_from_fundamental(&fr.F, m, n, width, height, p, inlier_mask, out);
+    st = ransac_best_of_runs(m, n, p, inlier_mask, &fr);
+    if (EPR_FAILED(st)) return st;
+    st = rectify_from_F(&fr.F, m, n, width, height, p, inlier_mask, out);
     if (EPR_FAILED(st)) return st;
     out->ransac_iterations = fr.iterations;
     return st;
 }
+
+/* ------------------------------------------------------------ calibrated */
 
 /* Trace of Rc(a) Ri^T for the orientation family of minimal_orientation:
  * c + p cos a + q sin a. */
@@ -1242,101 +1373,96 @@ static epr_status minimal_orientation(const epr_mat3 *R0, const epr_mat3 *R1, co
     return EPR_OK;
 }
 
-epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
-                                       const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
-                                       int width, int height, int minimal,
-                                       const epr_rectify_params *p,
-                                       epr_rectify_result *out)
+/* Inputs of the calibrated path, in the documented order: finite, size,
+ * margin, the two K, the two rotations. */
+static epr_status check_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                   const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                   int width, int height, const epr_rectify_params *p)
 {
-    epr_rectify_params dp;
-    epr_mat3 G0, G1, Rc, K0i, K1i, t;
-    epr_vec3 b, e0, e1;
-    double bn, c0n, c1n;
-    int i;
+    epr_vec3 ax;
+    double th;
     epr_status st;
-    if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !out) return EPR_ERR_NULL;
-    if (!p) {
-        st = epr_rectify_params_default(&dp);
-        if (st != EPR_OK) return st;
-        p = &dp;
-    }
-    if (!finite_n(K0->m, 9) || !finite_n(K1->m, 9) || !finite_n(R0->m, 9) || !finite_n(R1->m, 9) ||
-        !finite_n(C0->v, 3) || !finite_n(C1->v, 3))
+    if (!epr_k_all_finite(K0->m, 9) || !epr_k_all_finite(K1->m, 9) || !epr_k_all_finite(R0->m, 9) ||
+        !epr_k_all_finite(R1->m, 9) || !epr_k_all_finite(C0->v, 3) || !epr_k_all_finite(C1->v, 3))
         return EPR_ERR_NOT_FINITE;
-    if (width < 2 || height < 2 || width > k_max_dim || height > k_max_dim) return EPR_ERR_SIZE;
+    if (!size_ok(width, height)) return EPR_ERR_SIZE;
     if (!isfinite(p->epipole_margin)) return EPR_ERR_NOT_FINITE;
     if (p->epipole_margin < 0.0 || p->epipole_margin >= 1.0) return EPR_ERR_ARG;
     st = check_calibrated_K(K0);
     if (st != EPR_OK) return st;
     st = check_calibrated_K(K1);
     if (st != EPR_OK) return st;
-    st = inv_upper(K0, &K0i);
-    if (st != EPR_OK) return st;
-    st = inv_upper(K1, &K1i);
-    if (st != EPR_OK) return st;
     /* Both paths need rotations (minimal_orientation assumes them too);
      * epr_axis_angle applies the 1e-6 test of epr_rectify_calibrated. */
-    {
-        epr_vec3 ax;
-        double th;
-        if (epr_axis_angle(R0, &ax, &th) != EPR_OK || epr_axis_angle(R1, &ax, &th) != EPR_OK)
-            return EPR_ERR_NOT_ROTATION;
-    }
+    if (epr_axis_angle(R0, &ax, &th) != EPR_OK || epr_axis_angle(R1, &ax, &th) != EPR_OK)
+        return EPR_ERR_NOT_ROTATION;
+    return EPR_OK;
+}
 
-    /* Baseline, overflow-safe, and degenerate relative to the centres'
-     * magnitude (as epr_rectify_calibrated: 1e-12). */
-    for (i = 0; i < 3; i++) b.v[i] = C1->v[i] - C0->v[i];
-    if (!finite_n(b.v, 3)) return EPR_ERR_NOT_FINITE;
-    st = epr_vec3_norm(&b, &bn);
+/* The epipoles ei = Ki Ri b (image of the other centre) both clear of
+ * their image by the margin. */
+static epr_status calibrated_epipoles_clear(const epr_mat3 *K0, const epr_mat3 *R0,
+                                            const epr_mat3 *K1, const epr_mat3 *R1,
+                                            const epr_vec3 *b, int w, int h, double margin)
+{
+    epr_vec3 e0, e1;
+    epr_status st = epr_mat3_apply(R0, b, &e0);
+    if (st == EPR_OK) st = epr_mat3_apply(K0, &e0, &e0);
+    if (st == EPR_OK) st = epr_mat3_apply(R1, b, &e1);
+    if (st == EPR_OK) st = epr_mat3_apply(K1, &e1, &e1);
     if (st != EPR_OK) return st;
-    st = epr_vec3_norm(C0, &c0n);
-    if (st != EPR_OK) return st;
-    st = epr_vec3_norm(C1, &c1n);
-    if (st != EPR_OK) return st;
-    if (!(bn > 0.0) || bn <= k_baseline_rel * (c0n > c1n ? c0n : c1n)) return EPR_ERR_DEGENERATE;
-    for (i = 0; i < 3; i++) b.v[i] /= bn;
-    /* Epipoles: image of the other centre, e0 = K0 R0 (C1 - C0). */
-    st = epr_mat3_apply(R0, &b, &e0);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_apply(K0, &e0, &e0);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_apply(R1, &b, &e1);
-    if (st != EPR_OK) return st;
-    st = epr_mat3_apply(K1, &e1, &e1);
-    if (st != EPR_OK) return st;
-    if (epipole_clearance(&e0, width, height) < p->epipole_margin ||
-        epipole_clearance(&e1, width, height) < p->epipole_margin)
-        return EPR_ERR_EPIPOLE_IN_IMAGE;
+    return epipoles_clear(&e0, &e1, w, h, margin);
+}
 
-    if (!minimal) {
-        st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
-        if (st != EPR_OK) return st;
-    } else {
-        st = minimal_orientation(R0, R1, &b, &Rc);
-        if (st != EPR_OK) return st;
-        /* Gi = K0 Rc Ri^T Ki^-1 */
-        transpose3(R0, &t);
-        mul3(&Rc, &t, &t);
-        mul3(K0, &t, &t);
-        mul3(&t, &K0i, &G0);
-        transpose3(R1, &t);
-        mul3(&Rc, &t, &t);
-        mul3(K0, &t, &t);
-        mul3(&t, &K1i, &G1);
-    }
-    st = epr_rectify_frame(&G0, &G1, width, height, p->out_width, p->out_height, p->full,
-                           &out->H0, &out->H1, &out->width, &out->height);
+/* b = (C1 - C0) / |C1 - C0|, overflow-safe; EPR_ERR_DEGENERATE when
+ * |C1 - C0| <= epr_k_baseline_rel max(|C0|, |C1|) (as epr_rectify_calibrated). */
+static epr_status baseline_unit(const epr_vec3 *C0, const epr_vec3 *C1, epr_vec3 *b)
+{
+    double bn, c0n, c1n;
+    int i;
+    epr_status st;
+    for (i = 0; i < 3; i++) b->v[i] = C1->v[i] - C0->v[i];
+    st = epr_vec3_norm(b, &bn);   /* NOT_FINITE for an overflowing difference too */
+    if (st == EPR_OK) st = epr_vec3_norm(C0, &c0n);
+    if (st == EPR_OK) st = epr_vec3_norm(C1, &c1n);
     if (st != EPR_OK) return st;
+    if (!(bn > 0.0) || bn <= epr_k_baseline_rel * (c0n > c1n ? c0n : c1n)) return EPR_ERR_DEGENERATE;
+    for (i = 0; i < 3; i++) b->v[i] /= bn;
+    return EPR_OK;
+}
+
+/* T = Rc Ri^T, the turn of camera i. */
+static void turn_of(const epr_mat3 *Rc, const epr_mat3 *Ri, epr_mat3 *T)
+{
+    epr_mat3 t;
+    epr_k_m3_transpose(Ri->m, t.m);
+    epr_k_m3_mul(Rc->m, t.m, T->m);
+}
+
+/* Gi = Kn (Rc Ri^T) Ki^-1; EPR_ERR_SINGULAR for a zero on Ki's diagonal. */
+static epr_status calibrated_G(const epr_mat3 *Kn, const epr_mat3 *Rc, const epr_mat3 *Ri,
+                               const epr_mat3 *Ki, epr_mat3 *G)
+{
+    epr_mat3 t, Kii;
+    if (!epr_k_m3_inv_upper(Ki->m, Kii.m)) return EPR_ERR_SINGULAR;
+    turn_of(Rc, Ri, &t);
+    epr_k_m3_mul(Kn->m, t.m, t.m);
+    epr_k_m3_mul(t.m, Kii.m, G->m);
+    return EPR_OK;
+}
+
+/* Everything but H0, H1, width, height of a calibrated result. */
+static void calibrated_fields(const epr_mat3 *K0, const epr_mat3 *R0, const epr_mat3 *K1,
+                              const epr_mat3 *R1, const epr_mat3 *Rc, epr_rectify_result *out)
+{
     rectified_F(&out->H0, &out->H1, &out->F);
     frob_normalise(&out->F);
     out->F_ransac = out->F;
     out->K0 = *K0;
     out->K1 = *K1;
     out->Knew = *K0;
-    transpose3(R0, &t);
-    mul3(&Rc, &t, &out->R0);
-    transpose3(R1, &t);
-    mul3(&Rc, &t, &out->R1);
+    turn_of(Rc, R0, &out->R0);
+    turn_of(Rc, R1, &out->R1);
     out->focal = K0->m[0];
     out->focal1 = K1->m[0];
     out->matches = 0;
@@ -1344,5 +1470,40 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     out->iterations = 0;
     out->ransac_iterations = 0;
     out->cost_rms = 0.0;
+}
+
+epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                       const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                       int width, int height, bool minimal,
+                                       const epr_rectify_params *p,
+                                       epr_rectify_result *out)
+{
+    epr_rectify_params dp;
+    epr_mat3 G0, G1, Rc;
+    epr_vec3 b;
+    epr_status st;
+    if (!K0 || !R0 || !C0 || !K1 || !R1 || !C1 || !out) return EPR_ERR_NULL;
+    st = params_or_defaults(&p, &dp);
+    if (st != EPR_OK) return st;
+    st = check_calibrated(K0, R0, C0, K1, R1, C1, width, height, p);
+    if (st != EPR_OK) return st;
+    st = baseline_unit(C0, C1, &b);
+    if (st != EPR_OK) return st;
+    st = calibrated_epipoles_clear(K0, R0, K1, R1, &b, width, height, p->epipole_margin);
+    if (st != EPR_OK) return st;
+    if (!minimal) {
+        st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
+        if (st != EPR_OK) return st;
+    } else {
+        st = minimal_orientation(R0, R1, &b, &Rc);
+        if (st != EPR_OK) return st;
+        st = calibrated_G(K0, &Rc, R0, K0, &G0);
+        if (st == EPR_OK) st = calibrated_G(K0, &Rc, R1, K1, &G1);
+        if (st != EPR_OK) return st;
+    }
+    st = epr_rectify_frame(&G0, &G1, width, height, p->out_width, p->out_height, p->full,
+                           &out->H0, &out->H1, &out->width, &out->height);
+    if (st != EPR_OK) return st;
+    calibrated_fields(K0, R0, K1, R1, &Rc, out);
     return epr_rectify_quality_of(&out->H0, &out->H1, width, height, NULL, 0, NULL, &out->quality);
 }
