@@ -260,7 +260,7 @@ static void givens_add(double *R, double *a)
 /* Least-squares null vector of the selected epipolar rows, rank 2 enforced,
  * in the frame N. */
 static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
-                             epr_f8_solver solver, double *f, size_t *count)
+                             epr_fundamental_8point_solver solver, double *f, size_t *count)
 {
     double A[81], s[9], v[81], p[4], r[9], w;
     size_t i, k = 0;
@@ -288,7 +288,7 @@ static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, c
         if (!(s[7] > 1e-10 * s[0])) return EPR_ERR_DEGENERATE;
         for (j = 0; j < 9; j++) f[j] = v[9 * j + 8];
     } else {
-        st = epr_eig_sym(A, 9, s, v, 0, NULL);
+        st = epr_svd_eig_sym(A, 9, s, v, 0, NULL);
         if (EPR_FAILED(st)) return st;
         if (!(s[1] > 1e-15 * s[8])) return EPR_ERR_DEGENERATE;
         for (j = 0; j < 9; j++) f[j] = v[9 * j + 0];
@@ -307,7 +307,7 @@ static epr_status check_matches(const epr_match *m, size_t n)
 }
 
 epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigned char *mask,
-                                     epr_f8_solver solver, epr_mat3 *F)
+                                     epr_fundamental_8point_solver solver, epr_mat3 *F)
 {
     norm_pair N;
     sel S;
@@ -582,7 +582,7 @@ static int sampson_pix(const double *F, const epr_match *m, double *d)
     return 0;
 }
 
-epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d)
+epr_status epr_fundamental_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d)
 {
     double f[9], r;
     int i;
@@ -596,8 +596,8 @@ epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d
     return EPR_OK;
 }
 
-epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
-                           const unsigned char *mask, double *rms)
+epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
+                                       const unsigned char *mask, double *rms)
 {
     double f[9], scale = 0.0, ssq = 0.0;
     size_t i, k = 0;
@@ -875,7 +875,7 @@ static size_t prng_index(prng *r, size_t n)
     return (size_t)(prng_next(r) % (uint64_t)n);
 }
 
-epr_status epr_ransac_params_default(epr_ransac_params *p)
+epr_status epr_fundamental_ransac_params_default(epr_fundamental_ransac_params *p)
 {
     if (!p) return EPR_ERR_NULL;
     p->threshold = 1.0;
@@ -1358,7 +1358,7 @@ static void prune_leverage(const rctx *CF, double *best)
 
 /* Final re-fit on all inliers of B at the final threshold (MSAC cost at
  * that threshold is the criterion from here on), then the optional LM. */
-static void final_fit(const rctx *C, const epr_ransac_params *P, search *B)
+static void final_fit(const rctx *C, const epr_fundamental_ransac_params *P, search *B)
 {
     rctx CF = *C;
     double tf = final_threshold(C, B->F, P->threshold);
@@ -1371,12 +1371,12 @@ static void final_fit(const rctx *C, const epr_ransac_params *P, search *B)
 }
 
 /* Validated parameters (NULL: the defaults) and the context of a run. */
-static epr_status ransac_setup(const epr_match *m, size_t n, const epr_ransac_params *p,
-                               epr_ransac_params *P, rctx *C)
+static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundamental_ransac_params *p,
+                               epr_fundamental_ransac_params *P, rctx *C)
 {
     size_t cnt;
     epr_status st;
-    if (p) *P = *p; else epr_ransac_params_default(P);
+    if (p) *P = *p; else epr_fundamental_ransac_params_default(P);
     if (!isfinite(P->threshold) || !(P->threshold > 0.0) || !isfinite(P->confidence) ||
         !(P->confidence > 0.0 && P->confidence < 1.0) || P->max_iterations < 1)
         return EPR_ERR_ARG;
@@ -1414,10 +1414,10 @@ static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *
     return EPR_OK;
 }
 
-epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac_params *p,
+epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_fundamental_ransac_params *p,
                                   unsigned char *inlier_mask, epr_fundamental_result *out)
 {
-    epr_ransac_params P;
+    epr_fundamental_ransac_params P;
     rctx C;
     search B;
     double f[9];
@@ -1443,11 +1443,11 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_ransac
 /* ------------------------------------------------------------------ */
 /* Epipoles                                                              */
 
-static void epipole_sign(double *e, int *at_inf)
+static void epipole_sign(double *e, bool *at_inf)
 {
     int i, ib = 0;
     double big = 0.0;
-    int inf = fabs(e[2]) <= 1e-12;
+    bool inf = fabs(e[2]) <= 1e-12;
     if (at_inf) *at_inf = inf;
     if (!inf) {
         if (e[2] < 0.0) for (i = 0; i < 3; i++) e[i] = -e[i];
@@ -1459,7 +1459,7 @@ static void epipole_sign(double *e, int *at_inf)
 }
 
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
-                                    int *e0_at_inf, int *e1_at_inf)
+                                    bool *e0_at_inf, bool *e1_at_inf)
 {
     double f[9], u[9], s[3], v[9], a[3], b[3];
     int i;

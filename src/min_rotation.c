@@ -27,8 +27,8 @@ static void rot_z_neg(double phi, epr_mat3 *Rz)
     Rz->m[6] = 0.0; Rz->m[7] = 0.0; Rz->m[8] = 1.0;
 }
 
-epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
-                            epr_min_rotation_result *out)
+epr_status epr_min_rotation_solve(const epr_vec3 *e, const epr_mat3 *K,
+                                  epr_min_rotation_result *out)
 {
     epr_mat3 Ki, Rmin, Rz, R, M;
     epr_vec3 p, axis, d, me;
@@ -65,7 +65,7 @@ epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
     axis.v[1] = -a / rho;
     axis.v[2] = 0.0;
     theta = atan(-c / rho);
-    st = epr_rodrigues(&axis, theta, &Rmin);   /* eq. 9 */
+    st = epr_rotation_rodrigues(&axis, theta, &Rmin);   /* eq. 9 */
     if (st != EPR_OK) return st;
 
     /* Turn about the optical axis so the turned epipole lies on the x axis;

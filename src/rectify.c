@@ -498,9 +498,9 @@ static epr_status closed_form_start(const setup *s, const epr_mat3 *F, const epr
     double A, C, beta;
     epr_status st;
     model_K(s, md, &K0, &K1, &Kn);
-    st = epr_min_rotation(e0, &K0, &mr0);
+    st = epr_min_rotation_solve(e0, &K0, &mr0);
     if (st != EPR_OK) return st;
-    st = epr_min_rotation(e1, &K1, &mr1);
+    st = epr_min_rotation_solve(e1, &K1, &mr1);
     if (st != EPR_OK) return st;
     /* In normalised coordinates the turned pair has E' = R1 K1^T F K0 R0^T
      * = [0 0 0; 0 B] with B ~ [-sin b, -cos b; cos b, -sin b] for the
@@ -574,8 +574,8 @@ static epr_status distortion(const epr_mat3 *H, int width, int height, double *o
     return EPR_OK;
 }
 
-epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
-                                     double *orthogonality_deg, double *aspect)
+epr_status epr_rectify_distortion(const epr_mat3 *H, int width, int height,
+                                  double *orthogonality_deg, double *aspect)
 {
     double o, a;
     epr_status st;
@@ -674,7 +674,7 @@ epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
     return error_sel(H0, H1, m, n, &sel, rms, max, count);
 }
 
-/* epr_rectify_quality_of on the matches of sel. */
+/* epr_rectify_quality_info on the matches of sel. */
 static epr_status quality_sel(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
                               const epr_match *m, size_t n, const selection *sel,
                               epr_rectify_quality *q)
@@ -688,17 +688,17 @@ static epr_status quality_sel(const epr_mat3 *H0, const epr_mat3 *H1, int width,
         st = error_sel(H0, H1, m, n, sel, &r.rms, &r.max, NULL);
         if (st != EPR_OK) return st;
     }
-    st = epr_homography_distortion(H0, width, height, &r.orthogonality_deg[0], &r.aspect[0]);
+    st = epr_rectify_distortion(H0, width, height, &r.orthogonality_deg[0], &r.aspect[0]);
     if (st != EPR_OK) return st;
-    st = epr_homography_distortion(H1, width, height, &r.orthogonality_deg[1], &r.aspect[1]);
+    st = epr_rectify_distortion(H1, width, height, &r.orthogonality_deg[1], &r.aspect[1]);
     if (st != EPR_OK) return st;
     *q = r;
     return EPR_OK;
 }
 
-epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
-                                  const epr_match *m, size_t n, const unsigned char *mask,
-                                  epr_rectify_quality *q)
+epr_status epr_rectify_quality_info(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                                    const epr_match *m, size_t n, const unsigned char *mask,
+                                    epr_rectify_quality *q)
 {
     selection sel;
     sel.mask = mask;
@@ -945,7 +945,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p)
 {
     epr_status st;
     if (!p) return EPR_ERR_NULL;
-    st = epr_ransac_params_default(&p->ransac);
+    st = epr_fundamental_ransac_params_default(&p->ransac);
     if (st != EPR_OK) return st;
     p->have_K = false;
     epr_k_m3_intrinsics(1.0, 0.0, 0.0, p->K0.m);
@@ -1259,7 +1259,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
 static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
                                       unsigned char *inlier_mask, epr_fundamental_result *fr)
 {
-    epr_ransac_params rp = p->ransac;
+    epr_fundamental_ransac_params rp = p->ransac;
     uint32_t best_seed = rp.seed;
     size_t best_in = 0;
     int run, have = 0;
@@ -1393,8 +1393,8 @@ static epr_status check_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const
     st = check_calibrated_K(K1);
     if (st != EPR_OK) return st;
     /* Both paths need rotations (minimal_orientation assumes them too);
-     * epr_axis_angle applies the 1e-6 test of epr_rectify_calibrated. */
-    if (epr_axis_angle(R0, &ax, &th) != EPR_OK || epr_axis_angle(R1, &ax, &th) != EPR_OK)
+     * epr_rotation_axis_angle applies the 1e-6 test of epr_rotation_rectify_calibrated. */
+    if (epr_rotation_axis_angle(R0, &ax, &th) != EPR_OK || epr_rotation_axis_angle(R1, &ax, &th) != EPR_OK)
         return EPR_ERR_NOT_ROTATION;
     return EPR_OK;
 }
@@ -1415,7 +1415,7 @@ static epr_status calibrated_epipoles_clear(const epr_mat3 *K0, const epr_mat3 *
 }
 
 /* b = (C1 - C0) / |C1 - C0|, overflow-safe; EPR_ERR_DEGENERATE when
- * |C1 - C0| <= epr_k_baseline_rel max(|C0|, |C1|) (as epr_rectify_calibrated). */
+ * |C1 - C0| <= epr_k_baseline_rel max(|C0|, |C1|) (as epr_rotation_rectify_calibrated). */
 static epr_status baseline_unit(const epr_vec3 *C0, const epr_vec3 *C1, epr_vec3 *b)
 {
     double bn, c0n, c1n;
@@ -1492,7 +1492,7 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
     st = calibrated_epipoles_clear(K0, R0, K1, R1, &b, width, height, p->epipole_margin);
     if (st != EPR_OK) return st;
     if (!minimal) {
-        st = epr_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
+        st = epr_rotation_rectify_calibrated(K0, R0, C0, K1, R1, C1, K0, &G0, &G1, &Rc);
         if (st != EPR_OK) return st;
     } else {
         st = minimal_orientation(R0, R1, &b, &Rc);
@@ -1505,5 +1505,5 @@ epr_status epr_rectify_calibrated_pair(const epr_mat3 *K0, const epr_mat3 *R0, c
                            &out->H0, &out->H1, &out->width, &out->height);
     if (st != EPR_OK) return st;
     calibrated_fields(K0, R0, K1, R1, &Rc, out);
-    return epr_rectify_quality_of(&out->H0, &out->H1, width, height, NULL, 0, NULL, &out->quality);
+    return epr_rectify_quality_info(&out->H0, &out->H1, width, height, NULL, 0, NULL, &out->quality);
 }

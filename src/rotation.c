@@ -32,7 +32,7 @@ static int is_rotation(const double *r)
     return fabs(det - 1.0) <= k_rot_tol;
 }
 
-epr_status epr_intrinsics(double f, double cx, double cy, epr_mat3 *K)
+epr_status epr_rotation_intrinsics(double f, double cx, double cy, epr_mat3 *K)
 {
     if (!K) return EPR_ERR_NULL;
     if (!isfinite(f) || !isfinite(cx) || !isfinite(cy)) return EPR_ERR_NOT_FINITE;
@@ -41,7 +41,7 @@ epr_status epr_intrinsics(double f, double cx, double cy, epr_mat3 *K)
     return EPR_OK;
 }
 
-epr_status epr_rodrigues(const epr_vec3 *axis, double theta, epr_mat3 *R)
+epr_status epr_rotation_rodrigues(const epr_vec3 *axis, double theta, epr_mat3 *R)
 {
     epr_vec3 n;
     epr_status st;
@@ -53,7 +53,7 @@ epr_status epr_rodrigues(const epr_vec3 *axis, double theta, epr_mat3 *R)
     return EPR_OK;
 }
 
-epr_status epr_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *theta)
+epr_status epr_rotation_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *theta)
 {
     const double *r;
     double v[3], n[3], s, c, t, len;
@@ -141,11 +141,11 @@ static epr_status homography_rotation(const epr_mat3 *M, const epr_mat3 *K,
      * is fixed too: det(R) = +1. */
     st = epr_mat3_normalize_det(&Q, &R);
     if (st != EPR_OK) return st;
-    return epr_axis_angle(&R, axis, theta);
+    return epr_rotation_axis_angle(&R, axis, theta);
 }
 
-epr_status epr_homography_axis_angle(const epr_mat3 *M, const epr_mat3 *K,
-                                     epr_vec3 *axis, double *theta)
+epr_status epr_rotation_homography_axis_angle(const epr_mat3 *M, const epr_mat3 *K,
+                                              epr_vec3 *axis, double *theta)
 {
     epr_vec3 n;
     double t;
@@ -172,9 +172,9 @@ epr_status epr_rotation_power(const epr_mat3 *M, const epr_mat3 *K, double s, ep
     return epr_rotation_homography(K, &Rs, Ms);
 }
 
-epr_status epr_reproject_to_parallel(const epr_mat3 *K0, const epr_mat3 *R0,
-                                     const epr_mat3 *K1, const epr_mat3 *R1,
-                                     epr_mat3 *M)
+epr_status epr_rotation_reproject(const epr_mat3 *K0, const epr_mat3 *R0,
+                                  const epr_mat3 *K1, const epr_mat3 *R1,
+                                  epr_mat3 *M)
 {
     epr_mat3 K1i, R1t, t, u;
     epr_status st;
@@ -196,10 +196,10 @@ epr_status epr_reproject_to_parallel(const epr_mat3 *K0, const epr_mat3 *R0,
     return epr_mat3_mul(K0, &u, M);
 }
 
-epr_status epr_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
-                                  const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
-                                  const epr_mat3 *Knew,
-                                  epr_mat3 *H0, epr_mat3 *H1, epr_mat3 *R)
+epr_status epr_rotation_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                           const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                           const epr_mat3 *Knew,
+                                           epr_mat3 *H0, epr_mat3 *H1, epr_mat3 *R)
 {
     epr_vec3 base, r1, k, r2, r3;
     epr_mat3 Rc, h0, h1, Kn, tmp;
@@ -247,9 +247,9 @@ epr_status epr_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const 
         Rc.m[6 + i] = r3.v[i];
     }
     /* H_i = Knew R R_i^T K_i^-1: the 2.1 reprojection onto the common plane. */
-    st = epr_reproject_to_parallel(&Kn, &Rc, K0, R0, &h0);
+    st = epr_rotation_reproject(&Kn, &Rc, K0, R0, &h0);
     if (st != EPR_OK) return st;
-    st = epr_reproject_to_parallel(&Kn, &Rc, K1, R1, &h1);
+    st = epr_rotation_reproject(&Kn, &Rc, K1, R1, &h1);
     if (st != EPR_OK) return st;
     *H0 = h0;
     *H1 = h1;

@@ -296,8 +296,8 @@ static void eig_finish(const double *a, size_t N, double *w, double *v)
     }
 }
 
-epr_status epr_eig_sym(double *a, int n, double *w, double *v,
-                       int max_sweeps, int *sweeps)
+epr_status epr_svd_eig_sym(double *a, int n, double *w, double *v,
+                           int max_sweeps, int *sweeps)
 {
     size_t N, i, j, p, q;
     int e, sweep, cap, converged = 0;

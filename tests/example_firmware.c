@@ -38,8 +38,8 @@ int main(void)
         }
 
     /* README snippet starts here */
-    epr_intrinsics(1.2 * W, (W - 1) / 2.0, (H - 1) / 2.0, &K);
-    epr_rodrigues(&axis, -4.0 * 3.14159265358979 / 180.0, &R);     /* undo a 4 deg roll */
+    epr_rotation_intrinsics(1.2 * W, (W - 1) / 2.0, (H - 1) / 2.0, &K);
+    epr_rotation_rodrigues(&axis, -4.0 * 3.14159265358979 / 180.0, &R);     /* undo a 4 deg roll */
     epr_rotation_homography(&K, &R, &M);                            /* M = K R K^-1 */
     epr_remap_params_default(&p, W, H, W, H, EPR_PIX_GRAY8);
     if (epr_remap_plan_size(&p, &need) != EPR_OK || need > sizeof plan_buf) return 1;

@@ -99,7 +99,7 @@ int kat_fundamental(FILE *log)
         epr_mat3 R = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
         epr_match m = {10.0, 20.0, 3.0, 23.0};
         double d = 0.0;
-        if (epr_sampson_distance(&R, &m, &d) != EPR_OK || fabs(d - 2.1213203435596424) > 1e-12) {
+        if (epr_fundamental_sampson_distance(&R, &m, &d) != EPR_OK || fabs(d - 2.1213203435596424) > 1e-12) {
             fprintf(log, "kat_fundamental: sampson %.17g\n", d);
             fails++;
         }
@@ -110,7 +110,7 @@ int kat_fundamental(FILE *log)
         if (st == EPR_OK)
             for (i = 0; i < KAT_N; i++) {
                 double d = 1.0;
-                if (inl[i] && epr_sampson_distance(&F, &k_m[i], &d) == EPR_OK) worst = fmax(worst, d);
+                if (inl[i] && epr_fundamental_sampson_distance(&F, &k_m[i], &d) == EPR_OK) worst = fmax(worst, d);
             }
         if (st != EPR_OK || maxdiff(F.m, Fe) > 1e-9 || worst > 1e-9) {
             fprintf(log, "kat_fundamental: 8-point status %d, |F - F_true| %.3g, worst Sampson %.3g px\n",
@@ -159,7 +159,7 @@ int kat_fundamental(FILE *log)
         epr_mat3 Fi;
         epr_vec3 e0, e1;
         double u0[3], u1[3], d = 0.0;
-        int inf0 = -1, inf1 = -1;
+        bool inf0 = true, inf1 = true;
         epr_status st;
         for (i = 0; i < 9; i++) Fi.m[i] = k_F_int[i];
         st = epr_fundamental_epipoles(&Fi, &e0, &e1, &inf0, &inf1);

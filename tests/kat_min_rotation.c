@@ -1,4 +1,4 @@
-/* Known-answer vectors for epr_min_rotation. Expected values computed once by
+/* Known-answer vectors for epr_min_rotation_solve. Expected values computed once by
  * an independent plain-Python implementation of eq. 9-11 (homogeneous eq. 10)
  * and the in-plane turn, then hard-coded. Tolerance: 1e-12 relative to the
  * largest expected entry of each group (at least 1). Self-contained: public
@@ -72,8 +72,8 @@ int kat_min_rotation(FILE *log)
         epr_status st;
         double tp[2];
         e.v[0] = c->e[0]; e.v[1] = c->e[1]; e.v[2] = c->e[2];
-        st = epr_intrinsics(c->f, c->cx, c->cy, &K);
-        if (st == EPR_OK) st = epr_min_rotation(&e, &K, &r);
+        st = epr_rotation_intrinsics(c->f, c->cx, c->cy, &K);
+        if (st == EPR_OK) st = epr_min_rotation_solve(&e, &K, &r);
         if (st != EPR_OK) {
             if (log) fprintf(log, "kat_min_rotation: %s returned status %d\n", c->name, (int)st);
             fails++;

@@ -26,8 +26,8 @@ static int kat_rolled_pair(FILE *log)
     epr_status st;
     double det0, det1;
     int j, k, pass, fails = 0;
-    (void)epr_rodrigues(&ax0, 0.04, &R0);
-    (void)epr_rodrigues(&axz, 150.0 * 3.14159265358979323846 / 180.0, &Rz);
+    (void)epr_rotation_rodrigues(&ax0, 0.04, &R0);
+    (void)epr_rotation_rodrigues(&axz, 150.0 * 3.14159265358979323846 / 180.0, &Rz);
     (void)epr_mat3_mul(&Rz, &R0, &R1);
     for (j = 0; j < 12; j++) {
         for (k = 0; k < 2; k++) {
@@ -93,7 +93,7 @@ int kat_rectify(FILE *log)
     epr_rectify_result r;
     double o = -1, a = -1;
 
-    if (epr_rodrigues(&ax0, 0.05, &R0) != EPR_OK || epr_rodrigues(&ax1, -0.08, &R1) != EPR_OK) {
+    if (epr_rotation_rodrigues(&ax0, 0.05, &R0) != EPR_OK || epr_rotation_rodrigues(&ax1, -0.08, &R1) != EPR_OK) {
         fprintf(log, "kat_rectify: rodrigues failed\n");
         return 1;
     }
@@ -133,7 +133,7 @@ int kat_rectify(FILE *log)
         }
     }
     (void)epr_mat3_identity(&I);
-    if (epr_homography_distortion(&I, 640, 480, &o, &a) != EPR_OK || !near(o, 0, 1e-12) || !near(a, 1, 1e-12)) {
+    if (epr_rectify_distortion(&I, 640, 480, &o, &a) != EPR_OK || !near(o, 0, 1e-12) || !near(a, 1, 1e-12)) {
         fprintf(log, "kat_rectify: identity distortion %.17g %.17g\n", o, a);
         fails++;
     }
@@ -141,7 +141,7 @@ int kat_rectify(FILE *log)
         /* A horizontal shear x' = x + 0.1 y: the vertical midline turns by
          * atan(0.1) = 5.7105931374996 deg. */
         epr_mat3 S = {{1, 0.1, 0, 0, 1, 0, 0, 0, 1}};
-        if (epr_homography_distortion(&S, 640, 480, &o, &a) != EPR_OK ||
+        if (epr_rectify_distortion(&S, 640, 480, &o, &a) != EPR_OK ||
             !near(o, 5.7105931374996425, 1e-9)) {
             fprintf(log, "kat_rectify: shear orthogonality %.17g\n", o);
             fails++;

@@ -12,8 +12,8 @@
 
 typedef struct kat_remap_case {
     int sw, sh, dw, dh;
-    epr_pixel_format fmt;
-    epr_border border;
+    epr_remap_pixel_format fmt;
+    epr_remap_border border;
     uint16_t fill[4];
     double H[9];
     uint32_t crc;        /* golden CRC32 (IEEE, reflected) of the packed output */
@@ -135,7 +135,7 @@ int kat_remap(FILE *log)
         p.border = k->border;
         if (k->max_error_px != 0.0) p.max_error_px = k->max_error_px;
         memcpy(p.fill, k->fill, sizeof p.fill);
-        epr_pixel_size(k->fmt, &bpp);
+        epr_remap_pixel_size(k->fmt, &bpp);
         C = k->fmt == EPR_PIX_RGB8 ? 3 : k->fmt == EPR_PIX_RGBA8 ? 4 : 1;
         srow = (size_t)k->sw * (size_t)bpp;
         drow = (size_t)k->dw * (size_t)bpp;

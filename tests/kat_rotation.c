@@ -71,20 +71,20 @@ int kat_rotation(FILE *log)
     double got[4], th;
 
     /* Rodrigues of the (unnormalised) axis (1, 2, 3), 0.7 rad */
-    st = epr_rodrigues(&n, 0.7, &R);
+    st = epr_rotation_rodrigues(&n, 0.7, &R);
     fails += kat_status(log, "rodrigues", st);
     if (st == EPR_OK) fails += kat_check(log, "rodrigues", R.m, R_want, 9);
 
     /* axis-angle of that literal matrix, and of one 1e-7 short of pi */
     for (i = 0; i < 9; i++) R.m[i] = R_want[i];
-    st = epr_axis_angle(&R, &ax, &th);
+    st = epr_rotation_axis_angle(&R, &ax, &th);
     fails += kat_status(log, "axis_angle", st);
     if (st == EPR_OK) {
         got[0] = ax.v[0]; got[1] = ax.v[1]; got[2] = ax.v[2]; got[3] = th;
         fails += kat_check(log, "axis_angle", got, axis_want, 4);
     }
     for (i = 0; i < 9; i++) Rpi.m[i] = Rpi_in[i];
-    st = epr_axis_angle(&Rpi, &ax, &th);
+    st = epr_rotation_axis_angle(&Rpi, &ax, &th);
     fails += kat_status(log, "axis_angle_pi", st);
     if (st == EPR_OK) {
         got[0] = ax.v[0]; got[1] = ax.v[1]; got[2] = ax.v[2]; got[3] = th;
@@ -92,13 +92,13 @@ int kat_rotation(FILE *log)
     }
 
     /* M = K R K^-1 for K = (800, 319.5, 239.5), and its recovery from -2.5 M */
-    st = epr_intrinsics(800.0, 319.5, 239.5, &K);
+    st = epr_rotation_intrinsics(800.0, 319.5, 239.5, &K);
     fails += kat_status(log, "intrinsics", st);
     st = epr_rotation_homography(&K, &R, &M);
     fails += kat_status(log, "rotation_homography", st);
     if (st == EPR_OK) fails += kat_check(log, "rotation_homography", M.m, M_want, 9);
     for (i = 0; i < 9; i++) Ms.m[i] = -2.5 * M_want[i];
-    st = epr_homography_axis_angle(&Ms, &K, &ax, &th);
+    st = epr_rotation_homography_axis_angle(&Ms, &K, &ax, &th);
     fails += kat_status(log, "homography_axis_angle", st);
     if (st == EPR_OK) {
         got[0] = ax.v[0]; got[1] = ax.v[1]; got[2] = ax.v[2]; got[3] = th;
@@ -110,13 +110,13 @@ int kat_rotation(FILE *log)
     if (st == EPR_OK) fails += kat_check(log, "rotation_power", M025.m, M025_want, 9);
 
     /* 2.2: camera 0 = (K, I, 0), camera 1 = ((820, 300, 250), Ry(0.1), (1, 0.1, 0.2)) */
-    st = epr_intrinsics(820.0, 300.0, 250.0, &K1);
+    st = epr_rotation_intrinsics(820.0, 300.0, 250.0, &K1);
     fails += kat_status(log, "intrinsics", st);
     st = epr_mat3_identity(&R0);
     fails += kat_status(log, "identity", st);
-    st = epr_rodrigues(&ny, 0.1, &R1);
+    st = epr_rotation_rodrigues(&ny, 0.1, &R1);
     fails += kat_status(log, "rodrigues_y", st);
-    st = epr_rectify_calibrated(&K, &R0, &C0, &K1, &R1, &C1, NULL, &H0, &H1, &Rc);
+    st = epr_rotation_rectify_calibrated(&K, &R0, &C0, &K1, &R1, &C1, NULL, &H0, &H1, &Rc);
     fails += kat_status(log, "rectify_calibrated", st);
     if (st == EPR_OK) {
         fails += kat_check(log, "rectify_calibrated.R", Rc.m, Rc_want, 9);

@@ -1,4 +1,4 @@
-/* Known answers for epr_svd_jacobi and epr_eig_sym. Expected singular values
+/* Known answers for epr_svd_jacobi and epr_svd_eig_sym. Expected singular values
  * and eigenvalues were computed once with mpmath (svd_r / eigsy at 60 digits)
  * on the exact double inputs below and rounded to 17 significant digits.
  * Besides the values, each case checks the factorisation itself
@@ -129,7 +129,7 @@ static int kat_one_eig(FILE *log, const kat_eig_case *c)
     double scale = 0.0, worst = 0.0;
     epr_status st;
     for (i = 0; i < n * n; i++) a[i] = c->a[i];
-    st = epr_eig_sym(a, n, w, v, 0, NULL);
+    st = epr_svd_eig_sym(a, n, w, v, 0, NULL);
     if (st != EPR_OK) {
         fprintf(log, "kat_svd: eig %s: status %d\n", c->name, (int)st);
         return 1;

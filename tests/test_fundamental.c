@@ -176,7 +176,7 @@ static double f_diff(const epr_mat3 *a, const epr_mat3 *b)
 static double rms_on(const epr_mat3 *F, const epr_match *m, size_t n)
 {
     double r = -1.0;
-    assert_int_equal(epr_sampson_rms(F, m, n, NULL, &r), EPR_OK);
+    assert_int_equal(epr_fundamental_sampson_rms(F, m, n, NULL, &r), EPR_OK);
     return r;
 }
 
@@ -203,7 +203,7 @@ static void test_8point_exact(void **state)
         assert_true(f_diff(&F, &S.F) < 1e-9);
         for (i = 0; i < o.n; i++) {
             double d;
-            assert_int_equal(epr_sampson_distance(&F, &g_m[i], &d), EPR_OK);
+            assert_int_equal(epr_fundamental_sampson_distance(&F, &g_m[i], &d), EPR_OK);
             assert_true(d < 1e-9);
         }
     }
@@ -285,7 +285,7 @@ static void test_7point_exact(void **state)
             assert_int_equal(epr_fundamental_epipoles(&F[k], &e0, &e1, NULL, NULL), EPR_OK);
             for (i = 0; i < 7; i++) {
                 double d;
-                assert_int_equal(epr_sampson_distance(&F[k], &g_m[i], &d), EPR_OK);
+                assert_int_equal(epr_fundamental_sampson_distance(&F[k], &g_m[i], &d), EPR_OK);
                 assert_true(d < 1e-6);
             }
             if (f_diff(&F[k], &S.F) < 1e-7) hit = 1;
@@ -337,22 +337,22 @@ static void test_sampson_known(void **state)
     epr_match ms[2] = {{10.0, 20.0, 3.0, 23.0}, {0.0, 5.0, 1.0, 6.0}};
     double d, rms;
     (void)state;
-    assert_int_equal(epr_sampson_distance(&F, &m, &d), EPR_OK);
+    assert_int_equal(epr_fundamental_sampson_distance(&F, &m, &d), EPR_OK);
     assert_true(fabs(d - 3.0 / sqrt(2.0)) < 1e-14);
     /* Scale-free. */
     {
         epr_mat3 G;
         int i;
         for (i = 0; i < 9; i++) G.m[i] = 1e-200 * F.m[i];
-        assert_int_equal(epr_sampson_distance(&G, &m, &d), EPR_OK);
+        assert_int_equal(epr_fundamental_sampson_distance(&G, &m, &d), EPR_OK);
         assert_true(fabs(d - 3.0 / sqrt(2.0)) < 1e-14);
     }
-    assert_int_equal(epr_sampson_rms(&F, ms, 2, NULL, &rms), EPR_OK);
+    assert_int_equal(epr_fundamental_sampson_rms(&F, ms, 2, NULL, &rms), EPR_OK);
     assert_true(fabs(rms - sqrt((4.5 + 0.5) / 2.0)) < 1e-14);
-    assert_int_equal(epr_sampson_rms(&F, ms, 0, NULL, &rms), EPR_ERR_SIZE);
+    assert_int_equal(epr_fundamental_sampson_rms(&F, ms, 0, NULL, &rms), EPR_ERR_SIZE);
     m.x0 = NAN;
-    assert_int_equal(epr_sampson_distance(&F, &m, &d), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_sampson_distance(NULL, &m, &d), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_sampson_distance(&F, &m, &d), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_fundamental_sampson_distance(NULL, &m, &d), EPR_ERR_NULL);
 }
 
 /* Huge but finite coordinates: no NaN from Inf/Inf, a finite distance (or
@@ -371,7 +371,7 @@ static void test_sampson_huge(void **state)
     int k;
     (void)state;
     /* Rectified F: d = |y0 - y1| / sqrt(2) (e^2 = 1e400 overflowed before). */
-    assert_int_equal(epr_sampson_distance(&Fr, &m, &d), EPR_OK);
+    assert_int_equal(epr_fundamental_sampson_distance(&Fr, &m, &d), EPR_OK);
     assert_true(fabs(d / (1e200 / sqrt(2.0)) - 1.0) < 1e-14);
     /* The reviewer's case: all four 1e200 under a valid F. */
     tu_seed(&r, 77);
@@ -385,43 +385,43 @@ static void test_sampson_huge(void **state)
         a0 = f[0] * u[0] + f[1] * u[1]; a1 = f[3] * u[0] + f[4] * u[1];
         b0 = f[0] * u[2] + f[3] * u[3]; b1 = f[1] * u[2] + f[4] * u[3];
         g = fabs(u[2] * a0 + u[3] * a1) / sqrt(a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1);
-        assert_int_equal(epr_sampson_distance(&S.F, &m, &d), EPR_OK);
+        assert_int_equal(epr_fundamental_sampson_distance(&S.F, &m, &d), EPR_OK);
         assert_true(isfinite(d));
         assert_true(fabs(d / t - g) <= 1e-13);
         ms[k % 2] = m;
         if (k % 2) {
             /* rms of a 1e200 and a 1e300 match: the 1e300 one (d) dominates. */
-            assert_int_equal(epr_sampson_rms(&S.F, ms, 2, NULL, &rms), EPR_OK);
+            assert_int_equal(epr_fundamental_sampson_rms(&S.F, ms, 2, NULL, &rms), EPR_OK);
             assert_true(fabs(rms - d / sqrt(2.0)) <= 1e-14 * d);
         }
     }
     /* d = |x0 + x1| / sqrt(2): 1.2e308 is representable, 2.4e308 is not. */
     m.x0 = m.x1 = 0.85e308; m.y0 = m.y1 = 0.0;
-    assert_int_equal(epr_sampson_distance(&Fx, &m, &d), EPR_OK);
+    assert_int_equal(epr_fundamental_sampson_distance(&Fx, &m, &d), EPR_OK);
     assert_true(fabs(d / (1.7e308 / sqrt(2.0)) - 1.0) < 1e-14);
     ms[0] = m; ms[1] = m;
-    assert_int_equal(epr_sampson_rms(&Fx, ms, 2, NULL, &rms), EPR_OK);
+    assert_int_equal(epr_fundamental_sampson_rms(&Fx, ms, 2, NULL, &rms), EPR_OK);
     assert_true(fabs(rms / d - 1.0) < 1e-14);
     m.x0 = m.x1 = 1.7e308;
     d = -1.0;
-    assert_int_equal(epr_sampson_distance(&Fx, &m, &d), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_fundamental_sampson_distance(&Fx, &m, &d), EPR_ERR_NOT_FINITE);
     assert_true(d == -1.0);
     ms[1] = m;
-    assert_int_equal(epr_sampson_rms(&Fx, ms, 2, NULL, &rms), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_fundamental_sampson_rms(&Fx, ms, 2, NULL, &rms), EPR_ERR_NOT_FINITE);
     /* Both points on the epipoles (denominator exactly 0): documented +Inf,
      * or 0 when the constraint holds exactly. F = 0: EPR_ERR_RANK. */
     m.x0 = 0; m.y0 = 0; m.x1 = 0; m.y1 = 0;
     {
         epr_mat3 Fe = {{1, 0, 0, 0, 1, 0, 0, 0, 0}}, Z = {{0}};
-        assert_int_equal(epr_sampson_distance(&Fe, &m, &d), EPR_OK);
+        assert_int_equal(epr_fundamental_sampson_distance(&Fe, &m, &d), EPR_OK);
         assert_true(d == 0.0);
         Fe.m[8] = 0.0;
         Fe.m[2] = 0.0;
         Fe.m[4] = 0.0;   /* F = diag(1, 0, 0) at the origin: a = b = 0, e = 0 */
-        assert_int_equal(epr_sampson_distance(&Fe, &m, &d), EPR_OK);
+        assert_int_equal(epr_fundamental_sampson_distance(&Fe, &m, &d), EPR_OK);
         assert_true(d == 0.0);
-        assert_int_equal(epr_sampson_distance(&Z, &m, &d), EPR_ERR_RANK);
-        assert_int_equal(epr_sampson_rms(&Z, &m, 1, NULL, &rms), EPR_ERR_RANK);
+        assert_int_equal(epr_fundamental_sampson_distance(&Z, &m, &d), EPR_ERR_RANK);
+        assert_int_equal(epr_fundamental_sampson_rms(&Z, &m, 1, NULL, &rms), EPR_ERR_RANK);
     }
 }
 
@@ -445,7 +445,7 @@ static void test_ransac_outliers(void **state)
         for (seed = 0; seed < 12; seed++) {
             scene S;
             scene_opts o = {400, 0.5, 0.0, 0.0}, ot = {300, 0.0, 0.0, 0.0};
-            epr_ransac_params P;
+            epr_fundamental_ransac_params P;
             epr_fundamental_result res;
             epr_mat3 Ft;
             double e_rob, e_ref;
@@ -455,7 +455,7 @@ static void test_ransac_outliers(void **state)
             make_scene(&r, 0.4, 0.4, &S);
             make_matches(&r, &S, &o, g_m, g_truth);
             make_matches(&r, &S, &ot, g_test, NULL);
-            epr_ransac_params_default(&P);
+            epr_fundamental_ransac_params_default(&P);
             P.seed = (uint32_t)seed;
             assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_OK);
             assert_int_equal(epr_fundamental_8point_masked(g_m, o.n, g_truth, &Ft), EPR_OK);
@@ -489,14 +489,14 @@ static void test_ransac_dominant_plane(void **state)
     for (seed = 0; seed < 50; seed++) {
         scene S;
         scene_opts o = {300, 0.5, 0.1, 0.8 / 0.9}, ot = {200, 0.0, 0.0, 0.0};
-        epr_ransac_params P;
+        epr_fundamental_ransac_params P;
         epr_fundamental_result res;
         double e;
         tu_seed(&r, 6000 + (uint64_t)seed);
         make_scene(&r, 0.3, 0.3, &S);
         make_matches(&r, &S, &o, g_m, g_truth);
         make_matches(&r, &S, &ot, g_test, NULL);
-        epr_ransac_params_default(&P);
+        epr_fundamental_ransac_params_default(&P);
         P.seed = (uint32_t)seed + 1;
         assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_OK);
         e = rms_on(&res.F, g_test, ot.n);
@@ -512,14 +512,14 @@ static void test_ransac_deterministic(void **state)
     tu_rng r;
     scene S;
     scene_opts o = {300, 0.5, 0.3, 0.0};
-    epr_ransac_params P;
+    epr_fundamental_ransac_params P;
     epr_fundamental_result a, b;
     static unsigned char mask2[MAXN];
     (void)state;
     tu_seed(&r, 99);
     make_scene(&r, 0.3, 0.3, &S);
     make_matches(&r, &S, &o, g_m, g_truth);
-    epr_ransac_params_default(&P);
+    epr_fundamental_ransac_params_default(&P);
     P.seed = 1234;
     assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &a), EPR_OK);
     assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, mask2, &b), EPR_OK);
@@ -576,7 +576,8 @@ static void test_epipoles(void **state)
         epr_vec3 e0, e1;
         epr_mat3 Rt;
         double c1[3], c[3], t0[3], t1[3], n0 = 0, n1 = 0;
-        int i, j, inf0 = -1, inf1 = -1;
+        int i, j;
+        bool inf0 = true, inf1 = true;
         tu_seed(&r, 8000 + (uint64_t)seed);
         make_scene(&r, 0.4, 0.5, &S);
         assert_int_equal(epr_fundamental_epipoles(&S.F, &e0, &e1, &inf0, &inf1), EPR_OK);
@@ -602,7 +603,7 @@ static void test_epipoles(void **state)
         /* Sideways translation: both epipoles at infinity. */
         epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
         epr_vec3 e0, e1;
-        int inf0 = 0, inf1 = 0;
+        bool inf0 = false, inf1 = false;
         assert_int_equal(epr_fundamental_epipoles(&F, &e0, &e1, &inf0, &inf1), EPR_OK);
         assert_int_equal(inf0, 1);
         assert_int_equal(inf1, 1);
@@ -619,7 +620,7 @@ static void test_bad_inputs(void **state)
     scene_opts o = {50, 0.0, 0.0, 0.0};
     epr_mat3 F, Fs[3];
     epr_vec3 e0, e1;
-    epr_ransac_params P;
+    epr_fundamental_ransac_params P;
     epr_fundamental_result res;
     epr_match m[50];
     int cnt, i;
@@ -627,7 +628,7 @@ static void test_bad_inputs(void **state)
     tu_seed(&r, 9);
     make_scene(&r, 0.3, 0.3, &S);
     make_matches(&r, &S, &o, m, NULL);
-    epr_ransac_params_default(&P);
+    epr_fundamental_ransac_params_default(&P);
 
     /* NULL */
     assert_int_equal(epr_fundamental_8point(NULL, 50, &F), EPR_ERR_NULL);
@@ -637,7 +638,7 @@ static void test_bad_inputs(void **state)
     assert_int_equal(epr_fundamental_ransac(NULL, 50, &P, NULL, &res), EPR_ERR_NULL);
     assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_fundamental_epipoles(NULL, &e0, &e1, NULL, NULL), EPR_ERR_NULL);
-    assert_int_equal(epr_ransac_params_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_ransac_params_default(NULL), EPR_ERR_NULL);
     assert_int_equal(epr_fundamental_refine(m, 50, NULL, 0, NULL, NULL), EPR_ERR_NULL);
     /* *iterations = 0 on every error, including the argument checks. */
     {
@@ -718,18 +719,18 @@ static void test_bad_inputs(void **state)
     }
 
     /* Bad parameters */
-    epr_ransac_params_default(&P);
+    epr_fundamental_ransac_params_default(&P);
     P.threshold = 0.0;
     assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
     P.threshold = NAN;
     assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
-    epr_ransac_params_default(&P);
+    epr_fundamental_ransac_params_default(&P);
     P.confidence = 1.0;
     assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
-    epr_ransac_params_default(&P);
+    epr_fundamental_ransac_params_default(&P);
     P.max_iterations = 0;
     assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
-    assert_int_equal(epr_fundamental_8point_ex(m, 50, NULL, (epr_f8_solver)7, &F), EPR_ERR_ARG);
+    assert_int_equal(epr_fundamental_8point_ex(m, 50, NULL, (epr_fundamental_8point_solver)7, &F), EPR_ERR_ARG);
 
     /* Rank < 2 */
     {
@@ -749,7 +750,7 @@ static void check_untouched(const epr_match *m, size_t n, const bad_case *c, dou
     epr_mat3 F, Fs[3], G;
     epr_vec3 e0 = {{7, 7, 7}}, e1 = {{7, 7, 7}};
     epr_fundamental_result res;
-    epr_ransac_params P;
+    epr_fundamental_ransac_params P;
     size_t i;
     int cnt = 5, j;
     static unsigned char mask[MAXN];
@@ -757,7 +758,7 @@ static void check_untouched(const epr_match *m, size_t n, const bad_case *c, dou
     for (j = 0; j < 3; j++) Fs[j] = F;
     res.F = F; res.inliers = 4242; res.iterations = 4242;
     memset(mask, 1, n);
-    epr_ransac_params_default(&P);
+    epr_fundamental_ransac_params_default(&P);
     P.threshold = thr;
     print_message("bad input '%s': 8-point %d, 7-point %d, ransac %d\n", c->name,
                   (int)epr_fundamental_8point(m, n, &F),
@@ -847,9 +848,9 @@ static void test_bad_inputs_distinct(void **state)
         }
         {
             epr_fundamental_result res;
-            epr_ransac_params P;
+            epr_fundamental_ransac_params P;
             static unsigned char mask[300];
-            epr_ransac_params_default(&P);
+            epr_fundamental_ransac_params_default(&P);
             P.threshold = 1e-4;
             P.max_iterations = 300;
             memset(mask, 1, sizeof mask);
@@ -880,14 +881,14 @@ static void test_ransac_lm_gain(void **state)
     for (seed = 0; seed < LM_GAIN_SEEDS; seed++) {
         scene S;
         scene_opts o = {300, 1.0, 0.3, 0.0}, ot = {300, 0.0, 0.0, 0.0};
-        epr_ransac_params P;
+        epr_fundamental_ransac_params P;
         epr_fundamental_result on, off;
         double e_on, e_off;
         tu_seed(&r, 8000 + (uint64_t)seed);
         make_scene(&r, 0.4, 0.4, &S);
         make_matches(&r, &S, &o, g_m, NULL);
         make_matches(&r, &S, &ot, g_test, NULL);
-        epr_ransac_params_default(&P);
+        epr_fundamental_ransac_params_default(&P);
         P.threshold = 3.0;
         P.seed = (uint32_t)seed + 1;
         assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, NULL, &on), EPR_OK);

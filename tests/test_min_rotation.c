@@ -1,4 +1,4 @@
-/* Tests of epr_min_rotation (section 2.3, eq. 9-11 with the design notes'
+/* Tests of epr_min_rotation_solve (section 2.3, eq. 9-11 with the design notes'
  * corrections): the result sends the epipole exactly to infinity on the x
  * axis, its angle is the angle between K^-1 e and the image plane, no other
  * rotation doing the same is smaller, and bad inputs are rejected. */
@@ -119,7 +119,7 @@ static void test_sends_epipole_to_x_infinity(void **state)
             random_K(&rng, &K);
             random_epipole(&rng, &K, kind, e);
             for (i = 0; i < 3; i++) ev.v[i] = e[i];
-            assert_int_equal(epr_min_rotation(&ev, &K, &r), EPR_OK);
+            assert_int_equal(epr_min_rotation_solve(&ev, &K, &r), EPR_OK);
 
             /* M e = (X, 0, 0): a point at infinity on the x axis */
             matvec(&r.M, e, me);
@@ -197,7 +197,7 @@ static void test_sign_convention(void **state)
         random_K(&rng, &K);
         random_epipole(&rng, &K, EP_FINITE, e);
         for (i = 0; i < 3; i++) ev.v[i] = e[i];
-        assert_int_equal(epr_min_rotation(&ev, &K, &r), EPR_OK);
+        assert_int_equal(epr_min_rotation_solve(&ev, &K, &r), EPR_OK);
         back_project(&K, e, p);
         pn = norm3(p);
         for (i = 0; i < 3; i++) p[i] /= pn;
@@ -228,8 +228,8 @@ static void test_sign_of_e_irrelevant(void **state)
             random_K(&rng, &K);
             random_epipole(&rng, &K, kind, e);
             for (i = 0; i < 3; i++) { ev.v[i] = e[i]; en.v[i] = -e[i]; }
-            assert_int_equal(epr_min_rotation(&ev, &K, &r1), EPR_OK);
-            assert_int_equal(epr_min_rotation(&en, &K, &r2), EPR_OK);
+            assert_int_equal(epr_min_rotation_solve(&ev, &K, &r1), EPR_OK);
+            assert_int_equal(epr_min_rotation_solve(&en, &K, &r2), EPR_OK);
             assert_true(fabs(r1.theta + r2.theta) <= 1e-15);
             assert_true(r1.phi == r2.phi);
             d = tu_mat3_maxdiff(&r1.R, &r2.R);
@@ -256,7 +256,7 @@ static void test_minimality(void **state)
             random_K(&rng, &K);
             random_epipole(&rng, &K, kind, e);
             for (i = 0; i < 3; i++) ev.v[i] = e[i];
-            assert_int_equal(epr_min_rotation(&ev, &K, &r), EPR_OK);
+            assert_int_equal(epr_min_rotation_solve(&ev, &K, &r), EPR_OK);
             back_project(&K, e, p);
             pn = norm3(p);
             for (i = 0; i < 3; i++) p[i] /= pn;
@@ -312,11 +312,11 @@ static void test_vertical_epipole(void **state)
     epr_min_rotation_result r;
     size_t k;
     (void)state;
-    assert_int_equal(epr_intrinsics(1000.0, 639.5, 359.5, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(1000.0, 639.5, 359.5, &K), EPR_OK);
     for (k = 0; k < sizeof dy / sizeof dy[0]; k++) {
         double me[3];
         e.v[0] = 639.5; e.v[1] = 359.5 + dy[k]; e.v[2] = 1.0;
-        assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_OK);
+        assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_OK);
         /* K^-1 e has a rounding-level x, so phi is within an ulp or so of
          * either end of (-pi/2, pi/2], but never -pi/2 itself */
         assert_true(fabs(fabs(r.phi) - PI / 2) < 1e-15);
@@ -325,12 +325,12 @@ static void test_vertical_epipole(void **state)
         assert_true(fabs(me[1]) <= 1e-12 * norm3(me) && fabs(me[2]) <= 1e-12 * norm3(me));
         /* a hair off vertical on the -y side: the slope is huge and negative */
         e.v[0] = 639.5 + 1e-300 * (dy[k] > 0 ? 1.0 : -1.0);
-        assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_OK);
+        assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_OK);
         assert_true(r.phi > -PI / 2 && r.phi <= PI / 2);
     }
     /* at infinity, straight down */
     e.v[0] = 1e-300; e.v[1] = -1.0; e.v[2] = 0.0;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_OK);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_OK);
     assert_true(r.phi == PI / 2);
     assert_true(r.theta == 0.0);
 }
@@ -342,39 +342,39 @@ static void test_errors(void **state)
     epr_min_rotation_result r;
     int i;
     (void)state;
-    assert_int_equal(epr_intrinsics(1000.0, 639.5, 359.5, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(1000.0, 639.5, 359.5, &K), EPR_OK);
 
     /* epipole on the principal point (any homogeneous scale): forward motion */
     e.v[0] = 639.5; e.v[1] = 359.5; e.v[2] = 1.0;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_ERR_EPIPOLE_AT_CENTRE);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_ERR_EPIPOLE_AT_CENTRE);
     for (i = 0; i < 3; i++) e.v[i] *= -3.0e5;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_ERR_EPIPOLE_AT_CENTRE);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_ERR_EPIPOLE_AT_CENTRE);
     /* 1e-10 px off: rho = 1e-13 |p|, still the centre */
     e.v[0] = 639.5 + 1e-10; e.v[1] = 359.5; e.v[2] = 1.0;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_ERR_EPIPOLE_AT_CENTRE);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_ERR_EPIPOLE_AT_CENTRE);
     /* 1e-6 px off is a (very steep) valid epipole */
     e.v[0] = 639.5 + 1e-6;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_OK);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_OK);
 
     e.v[0] = NAN; e.v[1] = 0; e.v[2] = 1;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_ERR_NOT_FINITE);
     e.v[0] = 10; e.v[2] = INFINITY;
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_ERR_NOT_FINITE);
     e.v[2] = 1;
     Kbad = K; Kbad.m[4] = NAN;
-    assert_int_equal(epr_min_rotation(&e, &Kbad, &r), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_min_rotation_solve(&e, &Kbad, &r), EPR_ERR_NOT_FINITE);
     Kbad = K; Kbad.m[2] = -INFINITY;
-    assert_int_equal(epr_min_rotation(&e, &Kbad, &r), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_min_rotation_solve(&e, &Kbad, &r), EPR_ERR_NOT_FINITE);
     Kbad = K; Kbad.m[0] = 0.0;                /* singular K */
-    assert_int_equal(epr_min_rotation(&e, &Kbad, &r), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_min_rotation_solve(&e, &Kbad, &r), EPR_ERR_SINGULAR);
     Kbad = K; Kbad.m[7] = 1e-3;               /* not upper triangular */
-    assert_int_equal(epr_min_rotation(&e, &Kbad, &r), EPR_ERR_ARG);
+    assert_int_equal(epr_min_rotation_solve(&e, &Kbad, &r), EPR_ERR_ARG);
     e.v[0] = 0; e.v[1] = 0; e.v[2] = 0;       /* no epipole at all */
-    assert_int_equal(epr_min_rotation(&e, &K, &r), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_ERR_SINGULAR);
     e.v[0] = 1;
-    assert_int_equal(epr_min_rotation(NULL, &K, &r), EPR_ERR_NULL);
-    assert_int_equal(epr_min_rotation(&e, NULL, &r), EPR_ERR_NULL);
-    assert_int_equal(epr_min_rotation(&e, &K, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_min_rotation_solve(NULL, &K, &r), EPR_ERR_NULL);
+    assert_int_equal(epr_min_rotation_solve(&e, NULL, &r), EPR_ERR_NULL);
+    assert_int_equal(epr_min_rotation_solve(&e, &K, NULL), EPR_ERR_NULL);
 }
 
 static void test_kat(void **state)

@@ -42,11 +42,11 @@ static void euler_rotation(tu_rng *r, double max_rad, epr_mat3 *R)
     epr_vec3 ax;
     epr_mat3 A, B, C, T;
     ax.v[0] = 1; ax.v[1] = 0; ax.v[2] = 0;
-    assert_int_equal(epr_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &A), EPR_OK);
+    assert_int_equal(epr_rotation_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &A), EPR_OK);
     ax.v[0] = 0; ax.v[1] = 1;
-    assert_int_equal(epr_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &B), EPR_OK);
+    assert_int_equal(epr_rotation_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &B), EPR_OK);
     ax.v[1] = 0; ax.v[2] = 1;
-    assert_int_equal(epr_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &C), EPR_OK);
+    assert_int_equal(epr_rotation_rodrigues(&ax, tu_uniform(r, -max_rad, max_rad), &C), EPR_OK);
     mat_mul(&B, &A, &T);
     mat_mul(&C, &T, R);
 }
@@ -68,7 +68,7 @@ static int project(const epr_mat3 *K, const epr_mat3 *R, const epr_vec3 *C, cons
 
 static void centred_K(double f, epr_mat3 *K)
 {
-    assert_int_equal(epr_intrinsics(f, 0.5 * (W - 1), 0.5 * (H - 1), K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(f, 0.5 * (W - 1), 0.5 * (H - 1), K), EPR_OK);
 }
 
 /* Epipole clearance as documented in rectify.h, for scene filtering. */
@@ -268,12 +268,12 @@ static void test_defaults_and_args(void **state)
     assert_int_equal(epr_rectify_uncalibrated(m, 8, W, H, &p, mask, &r), EPR_ERR_ARG);
 
     assert_int_equal(epr_mat3_identity(&I), EPR_OK);
-    assert_int_equal(epr_homography_distortion(&I, W, H, &o, &a), EPR_OK);
+    assert_int_equal(epr_rectify_distortion(&I, W, H, &o, &a), EPR_OK);
     assert_true(o == 0.0 && a == 1.0);
-    assert_int_equal(epr_homography_distortion(NULL, W, H, &o, &a), EPR_ERR_NULL);
-    assert_int_equal(epr_homography_distortion(&I, 0, H, &o, &a), EPR_ERR_SIZE);
+    assert_int_equal(epr_rectify_distortion(NULL, W, H, &o, &a), EPR_ERR_NULL);
+    assert_int_equal(epr_rectify_distortion(&I, 0, H, &o, &a), EPR_ERR_SIZE);
     I.m[8] = NAN;
-    assert_int_equal(epr_homography_distortion(&I, W, H, &o, &a), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rectify_distortion(&I, W, H, &o, &a), EPR_ERR_NOT_FINITE);
 }
 
 /* Distortion and error figures against hand-computed values. */
@@ -289,7 +289,7 @@ static void test_quality_figures(void **state)
      * atan(0.1): orthogonality error atan(0.1) in degrees. */
     assert_int_equal(epr_mat3_identity(&S), EPR_OK);
     S.m[1] = 0.1;
-    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_OK);
+    assert_int_equal(epr_rectify_distortion(&S, W, H, &o, &a), EPR_OK);
     assert_true(fabs(o - atan(0.1) / k_deg) < 1e-9);
     /* diagonals (0,0)-(W-1+0.1(H-1), H-1) and (W-1,0)-(0.1(H-1), H-1) */
     {
@@ -299,7 +299,7 @@ static void test_quality_figures(void **state)
     /* A homography sending a corner behind the camera. */
     S.m[6] = -1.0 / 100.0;
     S.m[1] = 0;
-    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
+    assert_int_equal(epr_rectify_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
 
     assert_int_equal(epr_mat3_identity(&I), EPR_OK);
     m[0].x0 = 1; m[0].y0 = 2; m[0].x1 = 5; m[0].y1 = 2.5;   /* d = -0.5 */
@@ -328,25 +328,25 @@ static void test_quality_extreme(void **state)
     assert_int_equal(epr_mat3_identity(&I), EPR_OK);
     /* homography_distortion: huge scale, tiny w, rank 1 */
     S = I; S.m[0] = 1e308; S.m[4] = 1e308;
-    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
+    assert_int_equal(epr_rectify_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
     S = I; S.m[8] = 1e-320;
-    assert_int_equal(epr_homography_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
+    assert_int_equal(epr_rectify_distortion(&S, W, H, &o, &a), EPR_ERR_W_SIGN);
     {
         epr_mat3 R1 = {{0, 0, 1, 0, 0, 2, 0, 0, 1}};   /* everything to (1, 2) */
-        assert_int_equal(epr_homography_distortion(&R1, W, H, &o, &a), EPR_ERR_DEGENERATE);
+        assert_int_equal(epr_rectify_distortion(&R1, W, H, &o, &a), EPR_ERR_DEGENERATE);
     }
     /* The shear of test_quality_figures, centred, its top rows scaled by
      * 3.5e302 and w = 1e-3: the mapped points stay below 1.51e308 (and so
      * do the products that give them), their differences (up to 3e308) do
      * not. */
     S = I; S.m[1] = 0.1;
-    assert_int_equal(epr_homography_distortion(&S, W, H, &o_ref, &a_ref), EPR_OK);
+    assert_int_equal(epr_rectify_distortion(&S, W, H, &o_ref, &a_ref), EPR_OK);
     B = S;
     for (i = 0; i < 6; i++) B.m[i] *= 3.5e302;
     B.m[2] = -0.5 * 3.5e302 * (W - 1 + 0.1 * (H - 1));
     B.m[5] = -0.5 * 3.5e302 * (H - 1);
     B.m[8] = 1e-3;
-    assert_int_equal(epr_homography_distortion(&B, W, H, &o, &a), EPR_OK);
+    assert_int_equal(epr_rectify_distortion(&B, W, H, &o, &a), EPR_OK);
     assert_true(fabs(o - o_ref) < 1e-9 && fabs(a - a_ref) < 1e-12);
 
     /* rectify_error: tiny w, overflowing y', overflowing disparity, and an
@@ -524,14 +524,14 @@ static double true_orthogonality_bound(const scene *s)
     mat_mul(&t.R0, &s->R0, &Rc);
     assert_int_equal(epr_mat3_inverse(&s->K0, &Ki), EPR_OK);
     for (g = -900; g <= 900; g++) {
-        assert_int_equal(epr_rodrigues(&xa, g * 0.1 * k_deg, &Rx), EPR_OK);
+        assert_int_equal(epr_rotation_rodrigues(&xa, g * 0.1 * k_deg, &Rx), EPR_OK);
         mat_mul(&Rx, &Rc, &Q);
         assert_int_equal(epr_mat3_transpose(&s->R0, &Rt), EPR_OK);
         mat_mul(&Q, &Rt, &T); mat_mul(&s->K0, &T, &T); mat_mul(&T, &Ki, &G0);
         assert_int_equal(epr_mat3_transpose(&s->R1, &Rt), EPR_OK);
         mat_mul(&Q, &Rt, &T); mat_mul(&s->K0, &T, &T); mat_mul(&T, &Ki, &G1);
-        if (epr_homography_distortion(&G0, W, H, &o0, &a) != EPR_OK ||
-            epr_homography_distortion(&G1, W, H, &o1, &a) != EPR_OK)
+        if (epr_rectify_distortion(&G0, W, H, &o0, &a) != EPR_OK ||
+            epr_rectify_distortion(&G1, W, H, &o1, &a) != EPR_OK)
             continue;
         if ((o0 > o1 ? o0 : o1) < best) best = o0 > o1 ? o0 : o1;
     }
@@ -606,7 +606,7 @@ static void rot_about(int axis, double deg, epr_mat3 *R)
 {
     epr_vec3 a = {{0, 0, 0}};
     a.v[axis] = 1.0;
-    assert_int_equal(epr_rodrigues(&a, deg * k_deg, R), EPR_OK);
+    assert_int_equal(epr_rotation_rodrigues(&a, deg * k_deg, R), EPR_OK);
 }
 
 /* One start on scene s with the default parameters (five focal starts,
@@ -757,10 +757,10 @@ static double worst_turn(const epr_mat3 *Q, const epr_mat3 *R0, const epr_mat3 *
     double a0, a1;
     assert_int_equal(epr_mat3_transpose(R0, &Rt), EPR_OK);
     mat_mul(Q, &Rt, &T);
-    assert_int_equal(epr_axis_angle(&T, &ax, &a0), EPR_OK);
+    assert_int_equal(epr_rotation_axis_angle(&T, &ax, &a0), EPR_OK);
     assert_int_equal(epr_mat3_transpose(R1, &Rt), EPR_OK);
     mat_mul(Q, &Rt, &T);
-    assert_int_equal(epr_axis_angle(&T, &ax, &a1), EPR_OK);
+    assert_int_equal(epr_rotation_axis_angle(&T, &ax, &a1), EPR_OK);
     return a0 > a1 ? a0 : a1;
 }
 
@@ -830,8 +830,8 @@ static void test_calibrated(void **state)
             assert_upright(&r.H0);
             assert_upright(&r.H1);
             /* how far each camera turned */
-            assert_int_equal(epr_axis_angle(&r.R0, &ax, &th0), EPR_OK);
-            assert_int_equal(epr_axis_angle(&r.R1, &ax, &th1), EPR_OK);
+            assert_int_equal(epr_rotation_axis_angle(&r.R0, &ax, &th0), EPR_OK);
+            assert_int_equal(epr_rotation_axis_angle(&r.R1, &ax, &th1), EPR_OK);
             ang[minimal] = th0 > th1 ? th0 : th1;
             if (minimal) {
                 /* r.Ri = Rc Ri^T: recover Rc and sweep the family. */
@@ -840,10 +840,10 @@ static void test_calibrated(void **state)
                 int g, flip;
                 mat_mul(&r.R0, &R0, &Rc);
                 assert_true(fabs(worst_turn(&Rc, &R0, &R1) - ang[1]) < 1e-12);
-                assert_int_equal(epr_rodrigues(&za, 3.14159265358979323846, &Rz), EPR_OK);
+                assert_int_equal(epr_rotation_rodrigues(&za, 3.14159265358979323846, &Rz), EPR_OK);
                 for (flip = 0; flip < 2; flip++)
                     for (g = 0; g < 1440; g++) {
-                        assert_int_equal(epr_rodrigues(&xa, g * 0.25 * k_deg, &Rx), EPR_OK);
+                        assert_int_equal(epr_rotation_rodrigues(&xa, g * 0.25 * k_deg, &Rx), EPR_OK);
                         mat_mul(&Rx, &Rc, &Q);
                         if (flip) mat_mul(&Rz, &Q, &Q);
                         assert_true(worst_turn(&Q, &R0, &R1) >= ang[1] - 1e-9);

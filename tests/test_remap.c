@@ -84,10 +84,10 @@ typedef struct img {
     unsigned char *d;
 } img;
 
-static img img_new(int w, int h, epr_pixel_format f, size_t pad)
+static img img_new(int w, int h, epr_remap_pixel_format f, size_t pad)
 {
     img m;
-    assert_int_equal(epr_pixel_size(f, &m.bpp), EPR_OK);
+    assert_int_equal(epr_remap_pixel_size(f, &m.bpp), EPR_OK);
     m.w = w; m.h = h;
     m.C = f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
     m.wide = f == EPR_PIX_GRAY16;
@@ -206,7 +206,7 @@ static epr_status coords_s(const epr_remap_plan *plan, int v, int32_t *x, int32_
 }
 
 /* The value a tap reads: border semantics of the library. */
-static double tap(const img *s, int x, int y, int c, epr_border b, const uint16_t *fill)
+static double tap(const img *s, int x, int y, int c, epr_remap_border b, const uint16_t *fill)
 {
     if (b == EPR_BORDER_REPLICATE) {
         x = x < 0 ? 0 : x >= s->w ? s->w - 1 : x;
@@ -219,7 +219,7 @@ static double tap(const img *s, int x, int y, int c, epr_border b, const uint16_
 
 /* Exact integer bilinear on a position already rounded to 1/256 px: what
  * the sampler must produce bit for bit. */
-static unsigned quantised_ref(const img *s, int32_t x16, int32_t y16, int c, epr_border b,
+static unsigned quantised_ref(const img *s, int32_t x16, int32_t y16, int c, epr_remap_border b,
                               const uint16_t *fill)
 {
     int64_t qx = ((int64_t)x16 + 128) >> 8, qy = ((int64_t)y16 + 128) >> 8;
@@ -235,7 +235,7 @@ static unsigned quantised_ref(const img *s, int32_t x16, int32_t y16, int c, epr
 }
 
 /* Double-precision bilinear at the exact projected position. */
-static double double_ref(const img *s, double x, double y, int c, epr_border b, const uint16_t *fill)
+static double double_ref(const img *s, double x, double y, int c, epr_remap_border b, const uint16_t *fill)
 {
     double fx, fy, x0, y0;
     int ix, iy;
@@ -340,7 +340,7 @@ static void test_sampler_exact_on_its_positions(void **state)
     (void)state;
     tu_seed(&r, 202);
     for (trial = 0; trial < 24; trial++) {
-        epr_pixel_format f = (epr_pixel_format)(trial % 4);
+        epr_remap_pixel_format f = (epr_remap_pixel_format)(trial % 4);
         int sw = 20 + (int)(tu_next(&r) % 90), sh = 16 + (int)(tu_next(&r) % 70);
         int dw = 20 + (int)(tu_next(&r) % 90), dh = 16 + (int)(tu_next(&r) % 70);
         epr_mat3 H;
@@ -385,7 +385,7 @@ static void test_sampler_exact_on_its_positions(void **state)
  * pictures; on full-range step edges the position error (<= 1/256 + 1/512
  * px in each axis) times the largest bilinear slope (255/px in each axis)
  * plus rounding bounds it by 3 levels. */
-static void check_vs_double(int smooth, epr_pixel_format f, epr_border b, unsigned bound, uint64_t seed)
+static void check_vs_double(int smooth, epr_remap_pixel_format f, epr_remap_border b, unsigned bound, uint64_t seed)
 {
     tu_rng r;
     int trial;
@@ -500,7 +500,7 @@ static epr_status push_frame(epr_remap_plan *plan, int ring_rows, const img *src
         s = epr_remap_push_row(ring, y, row, emit_cb, &e);
     }
     if (s == EPR_OK) {
-        assert_int_equal(epr_remap_ring_emitted(ring, &emitted), EPR_OK);
+        assert_int_equal(epr_remap_ring_rows_emitted(ring, &emitted), EPR_OK);
         assert_int_equal(emitted, out->h);
         assert_int_equal(e.next_v, out->h);
     }
@@ -516,7 +516,7 @@ static void test_drivers_identical_and_ring_exact(void **state)
     (void)state;
     tu_seed(&r, 404);
     for (trial = 0; trial < 16; trial++) {
-        epr_pixel_format f = (epr_pixel_format)(trial % 4);
+        epr_remap_pixel_format f = (epr_remap_pixel_format)(trial % 4);
         int w = 40 + (int)(tu_next(&r) % 200), h = 30 + (int)(tu_next(&r) % 150);
         int dw = w + (int)(tu_next(&r) % 20), dh = h - (int)(tu_next(&r) % 10);
         epr_mat3 H;
@@ -581,7 +581,7 @@ static void test_two_streams_on_one_const_plan(void **state)
     (void)state;
     tu_seed(&r, 909);
     for (trial = 0; trial < 8; trial++) {
-        epr_pixel_format f = (epr_pixel_format)(trial % 4);
+        epr_remap_pixel_format f = (epr_remap_pixel_format)(trial % 4);
         int w = 40 + (int)(tu_next(&r) % 120), h = 30 + (int)(tu_next(&r) % 90), y, k;
         epr_mat3 H;
         epr_remap_params p;
@@ -676,8 +676,8 @@ static void test_push_order_and_callback_errors(void **state)
 
 /* ---- hard homographies ---- */
 
-static void run_and_check_exact(const epr_mat3 *H, int sw, int sh, int dw, int dh, epr_pixel_format f,
-                                epr_border b, unsigned bound)
+static void run_and_check_exact(const epr_mat3 *H, int sw, int sh, int dw, int dh, epr_remap_pixel_format f,
+                                epr_remap_border b, unsigned bound)
 {
     epr_remap_params p;
     planbuf pb;
@@ -861,7 +861,7 @@ static void test_taps_at_the_row_end(void **state)
                     epr_mat3 H = {{flip ? -1.0 : 1.0, 0, flip ? sw - 1.7 : -0.3, 0, 1, -0.6, 0, 0, 1}};
                     epr_remap_params p;
                     planbuf pb;
-                    img src = img_new(sw, sh, (epr_pixel_format)f, 0), out, o2;
+                    img src = img_new(sw, sh, (epr_remap_pixel_format)f, 0), out, o2;
                     int32_t *xs = malloc(sizeof *xs * (size_t)dw), *ys = malloc(sizeof *ys * (size_t)dw);
                     unsigned char **rows = malloc(sizeof *rows * (size_t)sh);
                     rows_ctx rc;
@@ -873,10 +873,10 @@ static void test_taps_at_the_row_end(void **state)
                         memcpy(rows[y], src.d + (size_t)y * src.stride, src.stride);
                     }
                     rc.rows = rows;
-                    epr_remap_params_default(&p, sw, sh, dw, dh, (epr_pixel_format)f);
+                    epr_remap_params_default(&p, sw, sh, dw, dh, (epr_remap_pixel_format)f);
                     assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
                     out = warp_frame(pb.plan, &p, &src, 0);
-                    o2 = img_new(dw, dh, (epr_pixel_format)f, 0);
+                    o2 = img_new(dw, dh, (epr_remap_pixel_format)f, 0);
                     for (v = 0; v < dh; v++)
                         assert_int_equal(pull_s(pb.plan, v, rows_cb, &rc, o2.d + (size_t)v * o2.stride), EPR_OK);
                     assert_memory_equal(out.d, o2.d, (size_t)dh * out.stride);
@@ -965,17 +965,17 @@ static void test_validation(void **state)
     p.src_width = 0; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
     p.src_width = EPR_REMAP_MAX_SRC_DIM + 1; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
     p.src_width = 16; p.dst_height = -3; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
-    p.dst_height = 16; p.format = (epr_pixel_format)9; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.dst_height = 16; p.format = (epr_remap_pixel_format)9; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
     p.format = EPR_PIX_GRAY8; p.fill[0] = 256; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
     p.format = EPR_PIX_GRAY16; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
-    p.format = EPR_PIX_GRAY8; p.fill[0] = 0; p.border = (epr_border)5; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.format = EPR_PIX_GRAY8; p.fill[0] = 0; p.border = (epr_remap_border)5; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
     p.border = EPR_BORDER_CONSTANT; p.max_error_px = NAN; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_NOT_FINITE);
     p.max_error_px = 1e-4; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
     p.max_error_px = 0; p.max_ring_rows = -1; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
     p.max_ring_rows = 0;
-    assert_int_equal(epr_pixel_size(EPR_PIX_RGBA8, &bytes), EPR_OK);
+    assert_int_equal(epr_remap_pixel_size(EPR_PIX_RGBA8, &bytes), EPR_OK);
     assert_int_equal(bytes, 4);
-    assert_int_equal(epr_pixel_size((epr_pixel_format)-1, &bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_remap_pixel_size((epr_remap_pixel_format)-1, &bytes), EPR_ERR_ARG);
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
     assert_int_equal(frame_s(plan, row, 8, row, 16), EPR_ERR_SIZE);   /* stride < row */
     assert_int_equal(frame_s(plan, NULL, 16, row, 16), EPR_ERR_NULL);

@@ -119,21 +119,21 @@ static void unit_eigvec(const epr_mat3 *M, double *v)
     for (i = 0; i < 3; i++) v[i] /= best;
 }
 
-/* ---- epr_intrinsics ---- */
+/* ---- epr_rotation_intrinsics ---- */
 
 static void test_intrinsics(void **state)
 {
     epr_mat3 K;
     (void)state;
-    assert_int_equal(epr_intrinsics(800.0, 319.5, 239.5, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(800.0, 319.5, 239.5, &K), EPR_OK);
     assert_true(K.m[0] == 800.0 && K.m[4] == 800.0 && K.m[2] == 319.5 && K.m[5] == 239.5);
     assert_true(K.m[1] == 0.0 && K.m[3] == 0.0 && K.m[6] == 0.0 && K.m[7] == 0.0 && K.m[8] == 1.0);
-    assert_int_equal(epr_intrinsics(0.0, 1, 1, &K), EPR_ERR_ARG);
-    assert_int_equal(epr_intrinsics(-5.0, 1, 1, &K), EPR_ERR_ARG);
-    assert_int_equal(epr_intrinsics(NAN, 1, 1, &K), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_intrinsics(1, INFINITY, 1, &K), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_intrinsics(1, 1, NAN, &K), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_intrinsics(1, 1, 1, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_intrinsics(0.0, 1, 1, &K), EPR_ERR_ARG);
+    assert_int_equal(epr_rotation_intrinsics(-5.0, 1, 1, &K), EPR_ERR_ARG);
+    assert_int_equal(epr_rotation_intrinsics(NAN, 1, 1, &K), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_intrinsics(1, INFINITY, 1, &K), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_intrinsics(1, 1, NAN, &K), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_intrinsics(1, 1, 1, NULL), EPR_ERR_NULL);
 }
 
 /* ---- Rodrigues ---- */
@@ -152,7 +152,7 @@ static void test_rodrigues_properties(void **state)
         double u[3], nu[3], e;
         tu_unit_vector(&rng, &n);
         for (i = 0; i < 3; i++) a.v[i] = scale * n.v[i];   /* axis need not be unit */
-        assert_int_equal(epr_rodrigues(&a, th, &R), EPR_OK);
+        assert_int_equal(epr_rotation_rodrigues(&a, th, &R), EPR_OK);
         e = orth_err(&R); if (e > worst_orth) worst_orth = e;
         e = fabs(det(&R) - 1.0); if (e > worst_det) worst_det = e;
         apply(&R, &n, &Rn);                                 /* the axis is fixed */
@@ -205,7 +205,7 @@ static void test_rodrigues_small_angles(void **state)
             epr_mat3 R;
             double h = sin(0.5 * angles[k]), C = 2.0 * h * h, e;
             tu_unit_vector(&rng, &n);
-            assert_int_equal(epr_rodrigues(&n, angles[k], &R), EPR_OK);
+            assert_int_equal(epr_rotation_rodrigues(&n, angles[k], &R), EPR_OK);
             /* R's entries carry the sin term too, so C is only stored to
              * ~eps theta absolute: measure the error in units of that. */
             double unit = 1.1e-16 * angles[k];
@@ -223,12 +223,12 @@ static void test_rodrigues_errors(void **state)
     epr_vec3 z = {{0, 0, 0}}, n = {{0, 0, 1}}, bad = {{0, NAN, 1}};
     epr_mat3 R;
     (void)state;
-    assert_int_equal(epr_rodrigues(&z, 0.3, &R), EPR_ERR_SINGULAR);
-    assert_int_equal(epr_rodrigues(&bad, 0.3, &R), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_rodrigues(&n, INFINITY, &R), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_rodrigues(&n, NAN, &R), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_rodrigues(NULL, 0.3, &R), EPR_ERR_NULL);
-    assert_int_equal(epr_rodrigues(&n, 0.3, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_rodrigues(&z, 0.3, &R), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_rotation_rodrigues(&bad, 0.3, &R), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_rodrigues(&n, INFINITY, &R), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_rodrigues(&n, NAN, &R), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_rodrigues(NULL, 0.3, &R), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_rodrigues(&n, 0.3, NULL), EPR_ERR_NULL);
 }
 
 /* ---- axis-angle ---- */
@@ -253,8 +253,8 @@ static void test_axis_angle_round_trip(void **state)
             double th = angles[k], got, sgn = (t & 1) ? -1.0 : 1.0, e;
             tu_unit_vector(&rng, &n);
             /* negative angles come back as (-axis, |theta|) */
-            assert_int_equal(epr_rodrigues(&n, sgn * th, &R), EPR_OK);
-            assert_int_equal(epr_axis_angle(&R, &ax, &got), EPR_OK);
+            assert_int_equal(epr_rotation_rodrigues(&n, sgn * th, &R), EPR_OK);
+            assert_int_equal(epr_rotation_axis_angle(&R, &ax, &got), EPR_OK);
             assert_true(got >= 0.0 && got <= PI);
             e = fabs(got - th); if (e > worst_th) worst_th = e;
             assert_true(fabs(norm3(ax.v) - 1.0) < 1e-15);
@@ -280,7 +280,7 @@ static void test_axis_angle_round_trip(void **state)
             }
             if (e > worst_ax) worst_ax = e;
             /* and the pair rebuilds R */
-            assert_int_equal(epr_rodrigues(&ax, got, &R2), EPR_OK);
+            assert_int_equal(epr_rotation_rodrigues(&ax, got, &R2), EPR_OK);
             assert_true(tu_mat3_maxdiff(&R, &R2) < 1e-14);
         }
     }
@@ -302,7 +302,7 @@ static void test_axis_angle_random(void **state)
         epr_vec3 ax;
         double th;
         tu_random_rotation(&rng, PI, &R);
-        assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_OK);
+        assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_OK);
         assert_true(th >= 0.0 && th <= PI);
         ref_rodrigues(ax.v, th, &R2);
         if (tu_mat3_maxdiff(&R, &R2) > worst) worst = tu_mat3_maxdiff(&R, &R2);
@@ -317,20 +317,20 @@ static void test_axis_angle_rejects(void **state)
     double th;
     (void)state;
     R = I3; R.m[8] = -1.0;                         /* reflection, det -1 */
-    assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_ERR_NOT_ROTATION);
+    assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_ERR_NOT_ROTATION);
     R = I3; R.m[0] = 1.0 + 1e-5;                   /* not orthonormal */
-    assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_ERR_NOT_ROTATION);
+    assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_ERR_NOT_ROTATION);
     R = I3; R.m[1] = 2e-6;                         /* just outside 1e-6 */
-    assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_ERR_NOT_ROTATION);
+    assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_ERR_NOT_ROTATION);
     R = I3; R.m[1] = 1e-7;                         /* within tolerance */
-    assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_OK);
+    assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_OK);
     R = I3; R.m[4] = NAN;
-    assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_ERR_NOT_FINITE);
     R = I3; R.m[2] = -INFINITY;
-    assert_int_equal(epr_axis_angle(&R, &ax, &th), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_axis_angle(NULL, &ax, &th), EPR_ERR_NULL);
-    assert_int_equal(epr_axis_angle(&I3, NULL, &th), EPR_ERR_NULL);
-    assert_int_equal(epr_axis_angle(&I3, &ax, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_axis_angle(NULL, &ax, &th), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_axis_angle(&I3, NULL, &th), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_axis_angle(&I3, &ax, NULL), EPR_ERR_NULL);
 }
 
 /* ---- M = K R K^-1: properties 1, 2, 4 ---- */
@@ -368,7 +368,7 @@ static void test_homography_properties(void **state)
         lambda = tu_uniform(&rng, -3.0, 3.0);
         lambda = (lambda < 0 ? -1.0 : 1.0) * pow(10.0, lambda);
         assert_int_equal(epr_mat3_scale(&M, lambda, &Ms), EPR_OK);
-        assert_int_equal(epr_homography_axis_angle(&Ms, &K, &ax, &got), EPR_OK);
+        assert_int_equal(epr_rotation_homography_axis_angle(&Ms, &K, &ax, &got), EPR_OK);
         e = fabs(got - th); if (e > worst_th) worst_th = e;
         for (i = 0; i < 3; i++) {
             e = fabs(ax.v[i] - n.v[i]);
@@ -415,9 +415,9 @@ static void test_homography_small_angles(void **state)
             double got;
             random_K(&rng, &K);
             tu_unit_vector(&rng, &n);
-            assert_int_equal(epr_rodrigues(&n, angles[k], &R), EPR_OK);
+            assert_int_equal(epr_rotation_rodrigues(&n, angles[k], &R), EPR_OK);
             assert_int_equal(epr_rotation_homography(&K, &R, &M), EPR_OK);
-            assert_int_equal(epr_homography_axis_angle(&M, &K, &ax, &got), EPR_OK);
+            assert_int_equal(epr_rotation_homography_axis_angle(&M, &K, &ax, &got), EPR_OK);
             assert_true(fabs(got - angles[k]) < 1e-10);
         }
 }
@@ -430,20 +430,20 @@ static void test_homography_errors(void **state)
     epr_vec3 ax;
     double th;
     (void)state;
-    assert_int_equal(epr_intrinsics(700, 320, 240, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(700, 320, 240, &K), EPR_OK);
     assert_int_equal(epr_rotation_homography(&Kbad, &R, &M), EPR_ERR_SINGULAR);
     assert_int_equal(epr_rotation_homography(NULL, &R, &M), EPR_ERR_NULL);
     assert_int_equal(epr_rotation_homography(&K, NULL, &M), EPR_ERR_NULL);
     assert_int_equal(epr_rotation_homography(&K, &R, NULL), EPR_ERR_NULL);
     R.m[3] = NAN;
     assert_int_equal(epr_rotation_homography(&K, &R, &M), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_homography_axis_angle(&R, &K, &ax, &th), EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_homography_axis_angle(&S, &K, &ax, &th), EPR_ERR_SINGULAR);
-    assert_int_equal(epr_homography_axis_angle(&A, &K, &ax, &th), EPR_ERR_NOT_ROTATION);
-    assert_int_equal(epr_homography_axis_angle(&K, &Kbad, &ax, &th), EPR_ERR_SINGULAR);
-    assert_int_equal(epr_homography_axis_angle(NULL, &K, &ax, &th), EPR_ERR_NULL);
-    assert_int_equal(epr_homography_axis_angle(&K, &K, NULL, &th), EPR_ERR_NULL);
-    assert_int_equal(epr_homography_axis_angle(&K, &K, &ax, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_homography_axis_angle(&R, &K, &ax, &th), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_homography_axis_angle(&S, &K, &ax, &th), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_rotation_homography_axis_angle(&A, &K, &ax, &th), EPR_ERR_NOT_ROTATION);
+    assert_int_equal(epr_rotation_homography_axis_angle(&K, &Kbad, &ax, &th), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_rotation_homography_axis_angle(NULL, &K, &ax, &th), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_homography_axis_angle(&K, &K, NULL, &th), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_homography_axis_angle(&K, &K, &ax, NULL), EPR_ERR_NULL);
 }
 
 /* ---- property 3: the fractional power ---- */
@@ -517,7 +517,7 @@ static void test_power_errors(void **state)
 {
     epr_mat3 K, M, out, A = {{1, 0.5, 0, 0, 1, 0, 0, 0, 1}};
     (void)state;
-    assert_int_equal(epr_intrinsics(700, 320, 240, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(700, 320, 240, &K), EPR_OK);
     assert_int_equal(epr_mat3_identity(&M), EPR_OK);
     assert_int_equal(epr_rotation_power(&M, &K, NAN, &out), EPR_ERR_NOT_FINITE);
     assert_int_equal(epr_rotation_power(&M, &K, INFINITY, &out), EPR_ERR_NOT_FINITE);
@@ -556,7 +556,7 @@ static void test_reproject_to_parallel(void **state)
             tu_random_rotation(&rng, 0.6, &d);   /* camera 1 near camera 0 */
             mul(&d, &R0, &R1);
         }
-        assert_int_equal(epr_reproject_to_parallel(&K0, &R0, &K1, &R1, &M), EPR_OK);
+        assert_int_equal(epr_rotation_reproject(&K0, &R0, &K1, &R1, &M), EPR_OK);
         for (j = 0; j < 20; j++) {
             double X[3], u0, v0, u1, v1, ur, vr, e;
             epr_vec3 cam;
@@ -586,16 +586,16 @@ static void test_reproject_errors(void **state)
 {
     epr_mat3 K, R, M, bad = {{1, 0.5, 0, 0, 1, 0, 0, 0, 1}}, Kbad = {{0, 0, 0, 0, 1, 0, 0, 0, 1}};
     (void)state;
-    assert_int_equal(epr_intrinsics(700, 320, 240, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(700, 320, 240, &K), EPR_OK);
     assert_int_equal(epr_mat3_identity(&R), EPR_OK);
-    assert_int_equal(epr_reproject_to_parallel(&K, &bad, &K, &R, &M), EPR_ERR_NOT_ROTATION);
-    assert_int_equal(epr_reproject_to_parallel(&K, &R, &K, &bad, &M), EPR_ERR_NOT_ROTATION);
-    assert_int_equal(epr_reproject_to_parallel(&K, &R, &Kbad, &R, &M), EPR_ERR_SINGULAR);
-    assert_int_equal(epr_reproject_to_parallel(&Kbad, &R, &K, &R, &M), EPR_ERR_SINGULAR);
-    assert_int_equal(epr_reproject_to_parallel(NULL, &R, &K, &R, &M), EPR_ERR_NULL);
-    assert_int_equal(epr_reproject_to_parallel(&K, &R, &K, &R, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_reproject(&K, &bad, &K, &R, &M), EPR_ERR_NOT_ROTATION);
+    assert_int_equal(epr_rotation_reproject(&K, &R, &K, &bad, &M), EPR_ERR_NOT_ROTATION);
+    assert_int_equal(epr_rotation_reproject(&K, &R, &Kbad, &R, &M), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_rotation_reproject(&Kbad, &R, &K, &R, &M), EPR_ERR_SINGULAR);
+    assert_int_equal(epr_rotation_reproject(NULL, &R, &K, &R, &M), EPR_ERR_NULL);
+    assert_int_equal(epr_rotation_reproject(&K, &R, &K, &R, NULL), EPR_ERR_NULL);
     K.m[2] = NAN;
-    assert_int_equal(epr_reproject_to_parallel(&K, &R, &K, &R, &M), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_rotation_reproject(&K, &R, &K, &R, &M), EPR_ERR_NOT_FINITE);
 }
 
 /* ---- section 2.2 ---- */
@@ -657,8 +657,8 @@ static void test_rectify_calibrated(void **state)
         blen = tu_uniform(&rng, 0.05, 2.0);
         for (i = 0; i < 3; i++) C1.v[i] = C0.v[i] + blen * bdir.v[i];
 
-        assert_int_equal(epr_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, kn,
-                                                &H0, &H1, &Rc), EPR_OK);
+        assert_int_equal(epr_rotation_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, kn,
+                                                         &H0, &H1, &Rc), EPR_OK);
         e = orth_err(&Rc); if (e > worst_R) worst_R = e;
         assert_true(fabs(det(&Rc) - 1.0) < 1e-14);
         {
@@ -722,9 +722,9 @@ static void test_rectify_calibrated_knew_default(void **state)
     random_K(&rng, &K1);
     tu_random_rotation(&rng, 0.2, &R0);
     tu_random_rotation(&rng, 0.2, &R1);
-    assert_int_equal(epr_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, NULL, &A0, &A1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, NULL, &A0, &A1, NULL),
                      EPR_OK);
-    assert_int_equal(epr_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, &K0, &B0, &B1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, &K0, &B0, &B1, NULL),
                      EPR_OK);
     assert_true(tu_mat3_maxdiff(&A0, &B0) == 0.0);
     assert_true(tu_mat3_maxdiff(&A1, &B1) == 0.0);
@@ -735,26 +735,26 @@ static void test_rectify_calibrated_errors(void **state)
     epr_mat3 K, R, H0, H1, bad = {{1, 0.5, 0, 0, 1, 0, 0, 0, 1}}, Kbad = {{0, 0, 0, 0, 1, 0, 0, 0, 1}};
     epr_vec3 C0 = {{1, 2, 3}}, C1 = {{2, 2, 3}}, Cz = {{1, 2, 4}}, Cn = {{1, NAN, 3}};
     (void)state;
-    assert_int_equal(epr_intrinsics(700, 320, 240, &K), EPR_OK);
+    assert_int_equal(epr_rotation_intrinsics(700, 320, 240, &K), EPR_OK);
     assert_int_equal(epr_mat3_identity(&R), EPR_OK);
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &K, &R, &C1, NULL, &H0, &H1, NULL), EPR_OK);
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &K, &R, &C1, NULL, &H0, &H1, NULL), EPR_OK);
     /* coincident centres */
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &K, &R, &C0, NULL, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &K, &R, &C0, NULL, &H0, &H1, NULL),
                      EPR_ERR_DEGENERATE);
     /* baseline along the optical axis (forward motion) */
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &K, &R, &Cz, NULL, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &K, &R, &Cz, NULL, &H0, &H1, NULL),
                      EPR_ERR_DEGENERATE);
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &K, &R, &Cn, NULL, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &K, &R, &Cn, NULL, &H0, &H1, NULL),
                      EPR_ERR_NOT_FINITE);
-    assert_int_equal(epr_rectify_calibrated(&K, &bad, &C0, &K, &R, &C1, NULL, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &bad, &C0, &K, &R, &C1, NULL, &H0, &H1, NULL),
                      EPR_ERR_NOT_ROTATION);
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &Kbad, &R, &C1, NULL, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &Kbad, &R, &C1, NULL, &H0, &H1, NULL),
                      EPR_ERR_SINGULAR);
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &K, &R, &C1, &Kbad, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &K, &R, &C1, &Kbad, &H0, &H1, NULL),
                      EPR_ERR_SINGULAR);
-    assert_int_equal(epr_rectify_calibrated(&K, &R, &C0, &K, &R, &C1, NULL, NULL, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, &C0, &K, &R, &C1, NULL, NULL, &H1, NULL),
                      EPR_ERR_NULL);
-    assert_int_equal(epr_rectify_calibrated(&K, &R, NULL, &K, &R, &C1, NULL, &H0, &H1, NULL),
+    assert_int_equal(epr_rotation_rectify_calibrated(&K, &R, NULL, &K, &R, &C1, NULL, &H0, &H1, NULL),
                      EPR_ERR_NULL);
 }
 

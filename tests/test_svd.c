@@ -374,7 +374,7 @@ static void check_eig(const double *a_full, int n, const char *what, const doubl
     /* Only the upper triangle may be read: poison the strict lower one. */
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++) a[i * n + j] = (j >= i) ? a_full[i * n + j] : NAN;
-    st = epr_eig_sym(a, n, w, v, 0, &sweeps);
+    st = epr_svd_eig_sym(a, n, w, v, 0, &sweeps);
     if (st != EPR_OK) fail_msg("%s n=%d: status %d", what, n, (int)st);
     for (i = 0; i < n; i++)
         for (j = 0; j < n; j++) {
@@ -472,11 +472,11 @@ static void test_eig_special(void **state)
     check_eig(a, 3, "diagonal", e);
     /* [[0,1],[1,0]]: eigenvalues -1, 1 */
     a[0] = 0; a[1] = 1; a[2] = 1; a[3] = 0;
-    assert_int_equal(epr_eig_sym(a, 2, w, v, 0, NULL), EPR_OK);
+    assert_int_equal(epr_svd_eig_sym(a, 2, w, v, 0, NULL), EPR_OK);
     assert_true(fabs(w[0] + 1) <= 1e-15 && fabs(w[1] - 1) <= 1e-15);
     /* 1 x 1 */
     a[0] = -3.25;
-    assert_int_equal(epr_eig_sym(a, 1, w, v, 0, NULL), EPR_OK);
+    assert_int_equal(epr_svd_eig_sym(a, 1, w, v, 0, NULL), EPR_OK);
     assert_true(w[0] == -3.25 && v[0] == 1.0);
     /* Second-difference matrix, n = 9: w_k = 2 - 2 cos(k pi / 10). */
     {
@@ -509,7 +509,7 @@ static void test_eig_matches_svd(void **state)
             }
         memcpy(u, a, sizeof a);
         assert_int_equal(epr_svd_jacobi(u, 20, 9, s, v, 0, NULL), EPR_OK);
-        assert_int_equal(epr_eig_sym(g, 9, w, ve, 0, NULL), EPR_OK);
+        assert_int_equal(epr_svd_eig_sym(g, 9, w, ve, 0, NULL), EPR_OK);
         for (j = 0; j < 9; j++)
             assert_true(fabs(w[8 - j] - s[j] * s[j]) <= 1e-12 * s[0] * s[0]);
     }
@@ -522,25 +522,25 @@ static void test_eig_validation(void **state)
     tu_rng r;
     (void)state;
     for (i = 0; i < 100; i++) a[i] = 1.0;
-    assert_int_equal(epr_eig_sym(NULL, 3, w, v, 0, NULL), EPR_ERR_NULL);
-    assert_int_equal(epr_eig_sym(a, 3, NULL, v, 0, NULL), EPR_ERR_NULL);
-    assert_int_equal(epr_eig_sym(a, 3, w, NULL, 0, NULL), EPR_ERR_NULL);
-    assert_int_equal(epr_eig_sym(a, 0, w, v, 0, NULL), EPR_ERR_SIZE);
-    assert_int_equal(epr_eig_sym(a, -1, w, v, 0, NULL), EPR_ERR_SIZE);
-    assert_int_equal(epr_eig_sym(a, 10, w, v, 0, NULL), EPR_ERR_SIZE);
-    assert_int_equal(epr_eig_sym(a, 3, w, v, -2, &sweeps), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_eig_sym(NULL, 3, w, v, 0, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_svd_eig_sym(a, 3, NULL, v, 0, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_svd_eig_sym(a, 3, w, NULL, 0, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_svd_eig_sym(a, 0, w, v, 0, NULL), EPR_ERR_SIZE);
+    assert_int_equal(epr_svd_eig_sym(a, -1, w, v, 0, NULL), EPR_ERR_SIZE);
+    assert_int_equal(epr_svd_eig_sym(a, 10, w, v, 0, NULL), EPR_ERR_SIZE);
+    assert_int_equal(epr_svd_eig_sym(a, 3, w, v, -2, &sweeps), EPR_ERR_ARG);
     assert_int_equal(sweeps, 777);
     /* NaN/Inf in the upper triangle (diagonal included) is rejected. */
     for (i = 0; i < 3; i++)
         for (j = i; j < 3; j++) {
             a[i * 3 + j] = (i == j) ? INFINITY : NAN;
-            assert_int_equal(epr_eig_sym(a, 3, w, v, 0, NULL), EPR_ERR_NOT_FINITE);
+            assert_int_equal(epr_svd_eig_sym(a, 3, w, v, 0, NULL), EPR_ERR_NOT_FINITE);
             a[i * 3 + j] = 1.0;
         }
     /* Sweep cap: one sweep on a random 9 x 9 cannot confirm convergence. */
     tu_seed(&r, 9);
     for (i = 0; i < 81; i++) a[i] = tu_gauss(&r);
-    assert_int_equal(epr_eig_sym(a, 9, w, v, 1, &sweeps), EPR_ERR_NO_CONVERGENCE);
+    assert_int_equal(epr_svd_eig_sym(a, 9, w, v, 1, &sweeps), EPR_ERR_NO_CONVERGENCE);
     assert_int_equal(sweeps, 1);
 }
 
@@ -561,15 +561,15 @@ static void test_overlap_rejected(void **state)
     assert_int_equal(epr_svd_jacobi(buf, 3, 3, buf + 9, buf + 11, 0, NULL), EPR_ERR_ARG);
     assert_int_equal(epr_svd_jacobi(buf, 3, 3, s, s, 0, NULL), EPR_ERR_ARG);
     assert_memory_equal(buf, copy, sizeof copy);
-    assert_int_equal(epr_eig_sym(buf, 3, buf, v, 0, NULL), EPR_ERR_ARG);
-    assert_int_equal(epr_eig_sym(buf, 3, s, buf + 1, 0, NULL), EPR_ERR_ARG);
-    assert_int_equal(epr_eig_sym(buf, 3, buf + 9, buf + 11, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_eig_sym(buf, 3, buf, v, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_eig_sym(buf, 3, s, buf + 1, 0, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_svd_eig_sym(buf, 3, buf + 9, buf + 11, 0, NULL), EPR_ERR_ARG);
     assert_memory_equal(buf, copy, sizeof copy);
     /* Adjacent slices of one buffer: a = buf[0..8], s = buf[9..11], v = buf[12..20]. */
     assert_int_equal(epr_svd_jacobi(buf, 3, 3, buf + 9, buf + 12, 0, NULL), EPR_OK);
     assert_true(buf[9] >= buf[10] && buf[10] >= buf[11] && buf[11] > 0.0);
     memcpy(buf, a0, sizeof a0);
-    assert_int_equal(epr_eig_sym(buf, 3, buf + 9, buf + 12, 0, NULL), EPR_OK);
+    assert_int_equal(epr_svd_eig_sym(buf, 3, buf + 9, buf + 12, 0, NULL), EPR_OK);
     assert_true(buf[9] <= buf[10] && buf[10] <= buf[11] && buf[9] > 0.0);
 }
 

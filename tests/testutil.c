@@ -34,7 +34,7 @@ void tu_unit_vector(tu_rng *r, epr_vec3 *v)
 
 void tu_random_rotation(tu_rng *r, double max_angle, epr_mat3 *R)
 {
-    /* Written out here (not via epr_rodrigues) so tests of the rotation
+    /* Written out here (not via epr_rotation_rodrigues) so tests of the rotation
      * module do not depend on the code under test. */
     epr_vec3 n;
     double t, c, s, C;

@@ -588,9 +588,9 @@ epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double ya
     epr_vec3 ax = {{1, 0, 0}}, ay = {{0, 1, 0}}, az = {{0, 0, 1}};
     epr_mat3 Rz, Rx, Ry, T;
     epr_status s;
-    if ((s = epr_rodrigues(&az, roll_deg * deg, &Rz)) < 0) return s;
-    if ((s = epr_rodrigues(&ax, pitch_deg * deg, &Rx)) < 0) return s;
-    if ((s = epr_rodrigues(&ay, yaw_deg * deg, &Ry)) < 0) return s;
+    if ((s = epr_rotation_rodrigues(&az, roll_deg * deg, &Rz)) < 0) return s;
+    if ((s = epr_rotation_rodrigues(&ax, pitch_deg * deg, &Rx)) < 0) return s;
+    if ((s = epr_rotation_rodrigues(&ay, yaw_deg * deg, &Ry)) < 0) return s;
     if ((s = epr_mat3_mul(&Rz, &Rx, &T)) < 0) return s;
     return epr_mat3_mul(&T, &Ry, R);
 }
@@ -598,7 +598,7 @@ epr_status cli_rotation_from_angles(double roll_deg, double pitch_deg, double ya
 epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr_mat3 *R,
                                epr_mat3 *M)
 {
-    epr_status s = epr_intrinsics(t->focal, 0.5 * (w - 1), 0.5 * (h - 1), K);
+    epr_status s = epr_rotation_intrinsics(t->focal, 0.5 * (w - 1), 0.5 * (h - 1), K);
     if (s >= 0)
         s = cli_rotation_from_angles(t->roll, t->pitch, t->yaw, R);
     if (s >= 0)

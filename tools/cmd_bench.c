@@ -60,7 +60,7 @@ typedef struct remap_figures {
     epr_remap_info info;
 } remap_figures;
 
-static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figures *out)
+static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int iters, remap_figures *out)
 {
     epr_mat3 H;
     epr_remap_params p;
@@ -74,7 +74,7 @@ static int bench_remap(int w, int h, epr_pixel_format fmt, int iters, remap_figu
     epr_status s;
     if (bench_homography(w, h, 3.0, &H)) return -1;
     epr_remap_params_default(&p, w, h, w, h, fmt);
-    epr_pixel_size(fmt, &bpp);
+    epr_remap_pixel_size(fmt, &bpp);
     row = (size_t)w * (size_t)bpp;
     if ((s = epr_remap_plan_size(&p, &plan_bytes)) != EPR_OK) goto done;
     plan_mem = malloc(plan_bytes);
@@ -146,8 +146,8 @@ static int make_matches(epr_match *m, size_t n, int w, int h)
     epr_vec3 axis = {{0.1, 1.0, 0.05}};
     const double C1[3] = {1.0, 0.05, 0.1};   /* baseline mostly along x */
     size_t i, outliers = (size_t)(0.3 * (double)n);
-    if (epr_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
-    if (epr_rodrigues(&axis, 4.0 * BENCH_PI / 180.0, &R1) != EPR_OK) return -1;
+    if (epr_rotation_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
+    if (epr_rotation_rodrigues(&axis, 4.0 * BENCH_PI / 180.0, &R1) != EPR_OK) return -1;
     for (i = 0; i < n; i++) {
         double X[3], Xc[3], x0, y0, x1, y1;
         int r, tries = 0;
@@ -188,7 +188,7 @@ typedef struct fund_figures {
     epr_status eight_status;
 } fund_figures;
 
-static epr_status bench_fundamental(const epr_match *m, size_t nm, int iters, epr_ransac_params *rp,
+static epr_status bench_fundamental(const epr_match *m, size_t nm, int iters, epr_fundamental_ransac_params *rp,
                                     unsigned char *mask, double *t, epr_fundamental_result *fr,
                                     fund_figures *ff)
 {
@@ -248,14 +248,14 @@ static int bench_estimators(int iters, estimator_figures *e)
     epr_match *m = malloc(sizeof *m * nm);
     unsigned char *mask = malloc(nm);
     double *t = malloc(sizeof *t * (size_t)iters);
-    epr_ransac_params rp;
+    epr_fundamental_ransac_params rp;
     epr_fundamental_result fr;
     epr_rectify_params rcp;
     int i, rc = -1;
     memset(e, 0, sizeof *e);
     if (!m || !mask || !t) { cli_error(k_cmd, "out of memory"); goto done; }
     if (make_matches(m, nm, 1920, 1080)) { cli_error(k_cmd, "synthetic matches failed"); goto done; }
-    epr_ransac_params_default(&rp);
+    epr_fundamental_ransac_params_default(&rp);
     e->fs = bench_fundamental(m, nm, iters, &rp, mask, t, &fr, &e->ff);
     e->f_ms = e->ff.median_ms;
     epr_rectify_params_default(&rcp);

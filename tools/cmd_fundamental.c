@@ -54,7 +54,7 @@ typedef enum method { M_RANSAC, M_8POINT, M_7POINT } method;
 typedef struct opts {
     const char *matches, *json;
     int meth;   /* a method */
-    epr_ransac_params p;
+    epr_fundamental_ransac_params p;
 } opts;
 
 static const char *method_name(int m)
@@ -82,7 +82,7 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
     };
     const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
     memset(o, 0, sizeof *o);
-    if (epr_ransac_params_default(&o->p) != EPR_OK) return -1;
+    if (epr_fundamental_ransac_params_default(&o->p) != EPR_OK) return -1;
     o->meth = M_RANSAC;
     rc = cli_parse_args(&spec, argc, argv, msg, len);
     if (!refine) o->p.refine = 0;
@@ -105,7 +105,7 @@ static epr_status classify(const epr_mat3 *F, const epr_match *m, size_t n, doub
     size_t i, k = 0;
     for (i = 0; i < n; i++) {
         double d;
-        epr_status st = epr_sampson_distance(F, &m[i], &d);
+        epr_status st = epr_fundamental_sampson_distance(F, &m[i], &d);
         if (EPR_FAILED(st)) return st;
         mask[i] = (unsigned char)(d < t);
         k += mask[i];
@@ -132,7 +132,7 @@ static epr_status fit_7point(const epr_match *m, size_t n, double t, unsigned ch
         double cost = 0.0;
         for (i = 0; i < n; i++) {
             double d;
-            st = epr_sampson_distance(&Fs[k], &m[i], &d);
+            st = epr_fundamental_sampson_distance(&Fs[k], &m[i], &d);
             if (EPR_FAILED(st)) return st;
             if (d < t) { inl++; cost += d * d; } else cost += t * t;
         }
@@ -174,10 +174,11 @@ static void write_result(cli_json *j, const void *ctx)
     const result_doc *d = (const result_doc *)ctx;
     const epr_fundamental_result *r = d->r;
     epr_vec3 e0, e1;
-    int inf0 = 0, inf1 = 0, have_e;
+    bool inf0 = false, inf1 = false;
+    int have_e;
     double rms = NAN;
     have_e = epr_fundamental_epipoles(&r->F, &e0, &e1, &inf0, &inf1) == EPR_OK;
-    if (r->inliers > 0) (void)epr_sampson_rms(&r->F, d->m, d->n, d->mask, &rms);
+    if (r->inliers > 0) (void)epr_fundamental_sampson_rms(&r->F, d->m, d->n, d->mask, &rms);
     cli_json_begin_object(j);
     cli_json_key(j, "status"); cli_json_string(j, cli_status_name(d->st));
     cli_json_key(j, "method"); cli_json_string(j, method_name(d->o->meth));

@@ -95,8 +95,8 @@ static void check_axis_angle(st_ctx *c)
         epr_mat3 R;
         double th = 0;
         TRY(epr_vec3_normalize(&n, &un));
-        TRY(epr_rodrigues(&un, angles[i], &R));
-        TRY(epr_axis_angle(&R, &out, &th));
+        TRY(epr_rotation_rodrigues(&un, angles[i], &R));
+        TRY(epr_rotation_axis_angle(&R, &out, &th));
         if (s < 0)
             break;
         if (fabs(th - angles[i]) > err)
@@ -116,13 +116,13 @@ static void check_homography(st_ctx *c)
     double th = 0, err = 0, d;
     epr_status s = EPR_OK;
     int k;
-    TRY(epr_intrinsics(900.0, 320.0, 240.0, &K));
+    TRY(epr_rotation_intrinsics(900.0, 320.0, 240.0, &K));
     TRY(epr_vec3_normalize(&n, &un));
-    TRY(epr_rodrigues(&un, 0.35, &R));
+    TRY(epr_rotation_rodrigues(&un, 0.35, &R));
     TRY(epr_rotation_homography(&K, &R, &M));
     /* Known only up to scale: the recovery must not care. */
     TRY(epr_mat3_scale(&M, -2.5, &Mh));
-    TRY(epr_homography_axis_angle(&Mh, &K, &axis, &th));
+    TRY(epr_rotation_homography_axis_angle(&Mh, &K, &axis, &th));
     if (s >= 0) {
         err = fabs(th - 0.35);
         for (k = 0; k < 3; k++)
@@ -156,12 +156,12 @@ static void check_min_rotation(st_ctx *c)
     epr_status s = EPR_OK;
     double err = 0;
     int i;
-    TRY(epr_intrinsics(800.0, 320.0, 240.0, &K));
+    TRY(epr_rotation_intrinsics(800.0, 320.0, 240.0, &K));
     for (i = 0; i < 3 && s >= 0; i++) {
         epr_vec3 e = {{ep[i][0], ep[i][1], ep[i][2]}}, me;
         epr_min_rotation_result r;
         double nrm = 0;
-        TRY(epr_min_rotation(&e, &K, &r));
+        TRY(epr_min_rotation_solve(&e, &K, &r));
         TRY(epr_mat3_apply(&r.M, &e, &me));
         TRY(epr_vec3_norm(&me, &nrm));
         if (s < 0)
@@ -178,7 +178,7 @@ static void check_min_rotation(st_ctx *c)
         /* Forward motion must be a status, never a NaN. */
         epr_vec3 e = {{320, 240, 1}};
         epr_min_rotation_result r;
-        epr_status fs = epr_min_rotation(&e, &K, &r);
+        epr_status fs = epr_min_rotation_solve(&e, &K, &r);
         report(c, "min_rotation: forward motion refused",
                fs == EPR_ERR_EPIPOLE_AT_CENTRE ? EPR_OK : (fs < 0 ? fs : EPR_ERR_ARG), 0, 0);
     }
@@ -195,9 +195,9 @@ static void check_fundamental(st_ctx *c)
     double err = 0;
     epr_status s = EPR_OK;
     int i;
-    TRY(epr_intrinsics(700.0, 320.0, 240.0, &K));
+    TRY(epr_rotation_intrinsics(700.0, 320.0, 240.0, &K));
     TRY(epr_vec3_normalize(&ax, &uax));
-    TRY(epr_rodrigues(&uax, 0.08, &R1));
+    TRY(epr_rotation_rodrigues(&uax, 0.08, &R1));
     for (i = 0; i < 40 && s >= 0; i++) {
         /* Points spread over the view at depths 3..9 (deterministic). */
         epr_vec3 X = {{-2.0 + 0.65 * (i % 7), -1.2 + 0.45 * (i % 6),
@@ -216,7 +216,7 @@ static void check_fundamental(st_ctx *c)
     TRY(epr_fundamental_8point(m, 40, &F));
     for (i = 0; i < 40 && s >= 0; i++) {
         double d = 0;
-        TRY(epr_sampson_distance(&F, &m[i], &d));
+        TRY(epr_fundamental_sampson_distance(&F, &m[i], &d));
         if (!(d <= err))
             err = d;
     }

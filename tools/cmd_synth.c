@@ -514,7 +514,7 @@ static epr_mat3 mat_from_rodrigues(v3 axis, double angle)
     epr_mat3 R;
     epr_vec3 a;
     a.v[0] = axis.x; a.v[1] = axis.y; a.v[2] = axis.z;
-    if (epr_rodrigues(&a, angle, &R) != EPR_OK)
+    if (epr_rotation_rodrigues(&a, angle, &R) != EPR_OK)
         epr_mat3_identity(&R);
     return R;
 }
@@ -554,7 +554,7 @@ static int place_cameras(const synth_opts *o, synth_world *w)
     v3 bdir;
     int i;
     for (i = 0; i < 2; i++) {
-        epr_intrinsics(o->focal, 0.5 * (o->w - 1), 0.5 * (o->h - 1), &cam[i].K);
+        epr_rotation_intrinsics(o->focal, 0.5 * (o->w - 1), 0.5 * (o->h - 1), &cam[i].K);
         epr_mat3_inverse(&cam[i].K, &cam[i].Kinv);
     }
     {
@@ -578,8 +578,8 @@ static int place_cameras(const synth_opts *o, synth_world *w)
     }
     C0v.v[0] = cam[0].C.x; C0v.v[1] = cam[0].C.y; C0v.v[2] = cam[0].C.z;
     C1v.v[0] = cam[1].C.x; C1v.v[1] = cam[1].C.y; C1v.v[2] = cam[1].C.z;
-    w->rect_status = epr_rectify_calibrated(&cam[0].K, &cam[0].R, &C0v, &cam[1].K, &cam[1].R, &C1v,
-                                            NULL, &w->H0, &w->H1, &w->Rrect);
+    w->rect_status = epr_rotation_rectify_calibrated(&cam[0].K, &cam[0].R, &C0v, &cam[1].K, &cam[1].R, &C1v,
+                                                     NULL, &w->H0, &w->H1, &w->Rrect);
     return CLI_OK;
 }
 

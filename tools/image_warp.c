@@ -13,7 +13,7 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
     epr_remap_params p;
     epr_remap_plan *plan = NULL;
     epr_remap_info info;
-    epr_pixel_format fmt;
+    epr_remap_pixel_format fmt;
     size_t bytes_needed = 0, scratch_bytes = 0;
     void *buf, *scratch = NULL;
     epr_status s;

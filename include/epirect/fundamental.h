@@ -42,18 +42,18 @@ epr_status epr_fundamental_7point(const epr_match m[7], epr_mat3 F[3], int *coun
  * gets 0 if it satisfies the constraint exactly, else +Inf (EPR_OK).
  * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (NaN/Inf in F or m, or the
  * overflow above), EPR_ERR_RANK (F = 0). */
-epr_status epr_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d);
+epr_status epr_fundamental_sampson_distance(const epr_mat3 *F, const epr_match *m, double *d);
 
-typedef struct epr_ransac_params {
+typedef struct epr_fundamental_ransac_params {
     double threshold;      /* inlier Sampson distance, px (default 1.0) */
     double confidence;     /* for the adaptive iteration count (default 0.999) */
     uint32_t seed;         /* PRNG seed: same seed, same result (default 1) */
     int max_iterations;    /* hard cap (default 5000) */
     bool refine;           /* Sampson LM refinement on the inliers (default true) */
-} epr_ransac_params;
+} epr_fundamental_ransac_params;
 
 /* Fill p with the defaults above. */
-epr_status epr_ransac_params_default(epr_ransac_params *p);
+epr_status epr_fundamental_ransac_params_default(epr_fundamental_ransac_params *p);
 
 typedef struct epr_fundamental_result {
     epr_mat3 F;            /* unit Frobenius norm, rank 2 */
@@ -64,7 +64,7 @@ typedef struct epr_fundamental_result {
 /* Robust F: MSAC on 7-point samples scored by the Sampson distance,
  * adaptive iteration count, local optimisation, dominant-plane (DEGENSAC)
  * check and a final 8-point re-fit on all inliers (then optional
- * refinement). p may be NULL: the defaults of epr_ransac_params_default.
+ * refinement). p may be NULL: the defaults of epr_fundamental_ransac_params_default.
  * inlier_mask[n] (caller buffer) receives 1 for inliers, 0 otherwise.
  * Errors: as 8-point, plus EPR_ERR_TOO_FEW_INLIERS (< 8 inliers), EPR_ERR_ARG
  * (bad parameters). On any error *out is untouched and inlier_mask (when
@@ -72,17 +72,17 @@ typedef struct epr_fundamental_result {
  * leaves its outputs untouched on error (7-point: *count = 0; refine:
  * *iterations = 0). */
 epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
-                                  const epr_ransac_params *p,
+                                  const epr_fundamental_ransac_params *p,
                                   unsigned char *inlier_mask,
                                   epr_fundamental_result *out);
 
 /* Epipoles of a rank-2 F: e0 (F e0 = 0, left) and e1 (F^T e1 = 0, right),
  * unit-norm homogeneous vectors with the last component >= 0. *_at_inf
- * (may be NULL) set to 1 when |e[2]| <= 1e-12 (at infinity).
+ * (may be NULL) set to true when |e[2]| <= 1e-12 (at infinity), else false.
  * EPR_ERR_RANK when F has rank < 2 (two smallest singular values both
  * <= 1e-10 of the largest). */
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
-                                    int *e0_at_inf, int *e1_at_inf);
+                                    bool *e0_at_inf, bool *e1_at_inf);
 
 
 /* Linear solver behind the 8-point: a streaming Givens QR of the n x 9
@@ -90,24 +90,27 @@ epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e
  * (EPR_F8_QR, the default and the more accurate), or the 9x9 normal matrix
  * A^T A and its symmetric eigen-decomposition (EPR_F8_NORMAL: squares the
  * condition number). Both need O(1) memory in n. */
-typedef enum epr_f8_solver { EPR_F8_QR = 0, EPR_F8_NORMAL = 1 } epr_f8_solver;
+typedef enum epr_fundamental_8point_solver {
+    EPR_F8_QR = 0,
+    EPR_F8_NORMAL = 1
+} epr_fundamental_8point_solver;
 
 /* epr_fundamental_8point_masked with an explicit solver. Errors as there,
  * plus EPR_ERR_ARG for an unknown solver. */
 epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n,
                                      const unsigned char *mask,
-                                     epr_f8_solver solver, epr_mat3 *F);
+                                     epr_fundamental_8point_solver solver, epr_mat3 *F);
 
 /* Root-mean-square Sampson distance (px) of the matches with mask[i] != 0
  * (mask may be NULL: all) under F. EPR_ERR_SIZE when no match is selected,
  * EPR_ERR_NOT_FINITE for NaN/Inf in F or in a selected match, or a selected
- * match whose distance exceeds DBL_MAX (see epr_sampson_distance; the sum of
+ * match whose distance exceeds DBL_MAX (see epr_fundamental_sampson_distance; the sum of
  * squares is accumulated scaled, so the RMS is finite whenever every
  * distance is), EPR_ERR_RANK for F = 0. A match whose Sampson denominator
  * vanishes (both points on the epipoles) counts 0 if it satisfies the
  * constraint exactly, else +Inf (the RMS is then +Inf, EPR_OK). */
-epr_status epr_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
-                           const unsigned char *mask, double *rms);
+epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
+                                       const unsigned char *mask, double *rms);
 
 /* Non-linear refinement of a fundamental matrix: Levenberg-Marquardt on the
  * sum of squared Sampson distances (px) of the matches with mask[i] != 0

@@ -1,5 +1,5 @@
 /* epirect — the paper's closed-form minimal rotation (section 2.3, eq. 9-11,
- * with theta's sign as stated at epr_min_rotation): the smallest rotation about the
+ * with theta's sign as stated at epr_min_rotation_solve): the smallest rotation about the
  * optical centre that sends an epipole to infinity, followed by the in-plane
  * turn that makes epipolar lines horizontal.
  */
@@ -32,8 +32,8 @@ typedef struct epr_min_rotation_result {
  * EPR_ERR_SINGULAR (singular K or e == 0),
  * EPR_ERR_EPIPOLE_AT_CENTRE when rho <= 1e-12 |p| (epipole on the principal
  * point: forward motion, no finite rotation sends it to infinity). */
-epr_status epr_min_rotation(const epr_vec3 *e, const epr_mat3 *K,
-                            epr_min_rotation_result *out);
+epr_status epr_min_rotation_solve(const epr_vec3 *e, const epr_mat3 *K,
+                                  epr_min_rotation_result *out);
 
 #ifdef __cplusplus
 }

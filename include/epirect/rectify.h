@@ -59,7 +59,7 @@ typedef enum epr_rectify_start {
 #define EPR_RECTIFY_DEFAULT_EPIPOLE_MARGIN 0.25
 
 typedef struct epr_rectify_params {
-    epr_ransac_params ransac;  /* robust F (threshold, seed, ...); see fundamental.h */
+    epr_fundamental_ransac_params ransac;  /* robust F (threshold, seed, ...); see fundamental.h */
     int ransac_runs;           /* RANSAC runs with seeds seed, seed+1, ...; the one with the
                                   most inliers is kept (default 3, range 1..64) */
     /* Intrinsics model. If have_K, K0/K1 are the cameras'
@@ -112,7 +112,7 @@ typedef struct epr_rectify_params {
 } epr_rectify_params;
 
 /* Quality figures of a pair of rectifying homographies (see
- * epr_rectify_quality_of). */
+ * epr_rectify_quality_info). */
 typedef struct epr_rectify_quality {
     double rms, max;           /* vertical disparity |y0' - y1'| of the matches, rectified px */
     double orthogonality_deg[2]; /* Mallon-Whelan: |90 - angle| between the images of the lines
@@ -192,7 +192,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
 /* Calibrated rectification (section 2.2): cameras i = 0, 1 with intrinsics
  * Ki, rotation Ri (x_cam = Ri (X - Ci)) and optical centre Ci; both images
  * width x height. minimal false: the common orientation of section 2.2
- * (epr_rectify_calibrated: r1 along the baseline, r2 = k x r1 with k camera
+ * (epr_rotation_rectify_calibrated: r1 along the baseline, r2 = k x r1 with k camera
  * 0's optical axis). minimal true: the minimal-rotation variant (section
  * 2.3 applied to the pair): a common orientation Rc rectifies iff its x
  * axis is +-(C1 - C0), which leaves the angle about the baseline and the
@@ -250,8 +250,8 @@ epr_status epr_rectify_frame(const epr_mat3 *G0, const epr_mat3 *G1, int in_w, i
  * e.g. by a rank-1 H, or the diagonal ratio exceeds the double range). The
  * figures are computed on scaled differences, so mapped points anywhere in
  * the double range give finite results. */
-epr_status epr_homography_distortion(const epr_mat3 *H, int width, int height,
-                                     double *orthogonality_deg, double *aspect);
+epr_status epr_rectify_distortion(const epr_mat3 *H, int width, int height,
+                                  double *orthogonality_deg, double *aspect);
 
 /* Rectification error of the matches with mask[i] != 0 (mask may be NULL:
  * all): *rms and *max of the vertical disparity y0' - y1' (rectified px)
@@ -268,9 +268,9 @@ epr_status epr_rectify_error(const epr_mat3 *H0, const epr_mat3 *H1,
 
 /* All quality figures at once: error on the masked matches (m may be NULL
  * with n == 0: rms = max = 0) and the distortion of both homographies. */
-epr_status epr_rectify_quality_of(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
-                                  const epr_match *m, size_t n, const unsigned char *mask,
-                                  epr_rectify_quality *q);
+epr_status epr_rectify_quality_info(const epr_mat3 *H0, const epr_mat3 *H1, int width, int height,
+                                    const epr_match *m, size_t n, const unsigned char *mask,
+                                    epr_rectify_quality *q);
 
 #ifdef __cplusplus
 }

@@ -67,6 +67,7 @@
 #ifndef EPIRECT_REMAP_H
 #define EPIRECT_REMAP_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include "epirect/status.h"
@@ -87,23 +88,23 @@ extern "C" {
 /* Longest span (pixels between exact evaluations). */
 #define EPR_REMAP_MAX_SPAN 128
 
-typedef enum epr_pixel_format {
+typedef enum epr_remap_pixel_format {
     EPR_PIX_GRAY8 = 0,   /* 1 byte per pixel */
     EPR_PIX_RGB8 = 1,    /* 3 interleaved bytes */
     EPR_PIX_RGBA8 = 2,   /* 4 interleaved bytes (alpha interpolated like colour) */
     EPR_PIX_GRAY16 = 3   /* one uint16_t in native byte order (raw sensor data) */
-} epr_pixel_format;
+} epr_remap_pixel_format;
 
-typedef enum epr_border {
+typedef enum epr_remap_border {
     EPR_BORDER_CONSTANT = 0,   /* taps outside the source take the fill value */
     EPR_BORDER_REPLICATE = 1   /* taps outside are clamped to the nearest edge pixel */
-} epr_border;
+} epr_remap_border;
 
 typedef struct epr_remap_params {
     int src_width, src_height;   /* 1..EPR_REMAP_MAX_SRC_DIM */
     int dst_width, dst_height;   /* 1..EPR_REMAP_MAX_DST_DIM */
-    epr_pixel_format format;
-    epr_border border;
+    epr_remap_pixel_format format;
+    epr_remap_border border;
     uint16_t fill[4];            /* per channel; <= 255 for 8-bit formats */
     int max_ring_rows;           /* 0: no limit; else plan refuses a larger ring */
     double max_error_px;         /* stepping error bound, px; 0: 1/256. Range [1/512, 1] */
@@ -112,10 +113,10 @@ typedef struct epr_remap_params {
 /* Defaults: the given sizes and format, constant border, fill 0, no ring
  * limit, max_error_px = 1/256. Does not validate the sizes (plan_init does). */
 epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
-                                    int dst_width, int dst_height, epr_pixel_format format);
+                                    int dst_width, int dst_height, epr_remap_pixel_format format);
 
 /* Bytes per pixel of a format (1, 3, 4 or 2). EPR_ERR_ARG for an unknown one. */
-epr_status epr_pixel_size(epr_pixel_format format, int *bytes);
+epr_status epr_remap_pixel_size(epr_remap_pixel_format format, int *bytes);
 
 typedef struct epr_remap_plan epr_remap_plan;   /* lives in the caller's buffer */
 
@@ -145,8 +146,8 @@ typedef struct epr_remap_info {
     size_t scratch_bytes;  /* = epr_remap_scratch_size */
     size_t src_row_bytes;  /* packed bytes of one source row in the ring */
     size_t dst_row_bytes;  /* bytes of one output row */
-    int int_spans;         /* 1: span ends in integer arithmetic (w of the inverse within
-                              1:63 over the output, moderate positions); 0: in double
+    bool int_spans;        /* true: span ends in integer arithmetic (w of the inverse within
+                              1:63 over the output, moderate positions); false: in double
                               (extreme perspective or zoom; see stage 2 above) */
 } epr_remap_info;
 
@@ -234,7 +235,7 @@ epr_status epr_remap_push_row(epr_remap_ring *ring, int y, const void *row,
                               epr_remap_emit_fn emit, void *user);
 
 /* Output rows emitted so far (the next v to be emitted). */
-epr_status epr_remap_ring_emitted(const epr_remap_ring *ring, int *rows);
+epr_status epr_remap_ring_rows_emitted(const epr_remap_ring *ring, int *rows);
 
 #ifdef __cplusplus
 }

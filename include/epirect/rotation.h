@@ -8,7 +8,7 @@
  * centres at integer coordinates, (0,0) the top-left pixel).
  *
  * Every function: EPR_ERR_NULL for a NULL pointer (R in
- * epr_rectify_calibrated and Knew may be NULL), EPR_ERR_NOT_FINITE for
+ * epr_rotation_rectify_calibrated and Knew may be NULL), EPR_ERR_NOT_FINITE for
  * NaN/Inf inputs, EPR_ERR_SINGULAR for a singular K (relative test of
  * epr_mat3_inverse), EPR_ERR_NOT_ROTATION where an argument that must be a
  * rotation (R0, R1) is not one to 1e-6. Outputs are written only on EPR_OK.
@@ -24,17 +24,17 @@ extern "C" {
 
 /* Build K = [f 0 cx; 0 f cy; 0 0 1] (square pixels, zero skew).
  * EPR_ERR_ARG if f <= 0. */
-epr_status epr_intrinsics(double f, double cx, double cy, epr_mat3 *K);
+epr_status epr_rotation_intrinsics(double f, double cx, double cy, epr_mat3 *K);
 
 /* Eq. 7 (Rodrigues): R = I + sin(theta) [n]x + (1 - cos(theta)) [n]x^2 for the
  * axis n (normalised here; EPR_ERR_SINGULAR for a zero axis). */
-epr_status epr_rodrigues(const epr_vec3 *axis, double theta, epr_mat3 *R);
+epr_status epr_rotation_rodrigues(const epr_vec3 *axis, double theta, epr_mat3 *R);
 
 /* Axis-angle of a rotation matrix: unit axis, theta in [0, pi]. Stable near
  * 0 (axis from the skew part, any unit axis returned when theta == 0: (0,0,1))
  * and near pi (axis from the symmetric part). EPR_ERR_NOT_ROTATION if R is not
  * orthonormal with det +1 to 1e-6. */
-epr_status epr_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *theta);
+epr_status epr_rotation_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *theta);
 
 /* M = K R K^-1: the homography a pure rotation R of a camera K induces on its
  * image (eq. 1-2). EPR_ERR_SINGULAR for a singular K. */
@@ -45,8 +45,8 @@ epr_status epr_rotation_homography(const epr_mat3 *K, const epr_mat3 *R, epr_mat
  * (property 2; sign of scale fixed so det > 0), R = K^-1 M K is checked to be
  * a rotation (EPR_ERR_NOT_ROTATION, tolerance 1e-6) and its axis-angle
  * returned. The axis equals K^-1 n3 normalised (n3: M's eigenvector for 1). */
-epr_status epr_homography_axis_angle(const epr_mat3 *M, const epr_mat3 *K,
-                                     epr_vec3 *axis, double *theta);
+epr_status epr_rotation_homography_axis_angle(const epr_mat3 *M, const epr_mat3 *K,
+                                              epr_vec3 *axis, double *theta);
 
 /* Property 3: the fractional power M(s) = K R(axis, s theta) K^-1 of a
  * rotation homography M (known up to scale). A one-parameter group:
@@ -57,9 +57,9 @@ epr_status epr_rotation_power(const epr_mat3 *M, const epr_mat3 *K, double s, ep
 /* Section 2.1: the homography M = K0 R0 R1^T K1^-1 that reprojects image 1
  * (camera K1, rotation R1) onto the image plane of camera 0 (K0, R0), same
  * optical centre. Pass K1 == K0 for one camera. */
-epr_status epr_reproject_to_parallel(const epr_mat3 *K0, const epr_mat3 *R0,
-                                     const epr_mat3 *K1, const epr_mat3 *R1,
-                                     epr_mat3 *M);
+epr_status epr_rotation_reproject(const epr_mat3 *K0, const epr_mat3 *R0,
+                                  const epr_mat3 *K1, const epr_mat3 *R1,
+                                  epr_mat3 *M);
 
 /* Section 2.2, calibrated rectification. Cameras i = 0, 1 with intrinsics Ki,
  * rotation Ri and optical centre Ci (world coordinates). The common rotation
@@ -68,10 +68,10 @@ epr_status epr_reproject_to_parallel(const epr_mat3 *K0, const epr_mat3 *R0,
  * Hi = Knew R Ri^T Ki^-1 maps original pixels of image i to rectified pixels.
  * Knew may be NULL (then K0 is used). R (may be NULL) receives the common
  * rotation. EPR_ERR_DEGENERATE if C0 == C1 or the baseline is parallel to k. */
-epr_status epr_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
-                                  const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
-                                  const epr_mat3 *Knew,
-                                  epr_mat3 *H0, epr_mat3 *H1, epr_mat3 *R);
+epr_status epr_rotation_rectify_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const epr_vec3 *C0,
+                                           const epr_mat3 *K1, const epr_mat3 *R1, const epr_vec3 *C1,
+                                           const epr_mat3 *Knew,
+                                           epr_mat3 *H0, epr_mat3 *H1, epr_mat3 *R);
 
 #ifdef __cplusplus
 }

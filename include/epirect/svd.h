@@ -47,8 +47,8 @@ epr_status epr_svd_jacobi(double *a, int m, int n, double *s, double *v,
  * |a_pq| <= n DBL_EPSILON sqrt(|a_pp| |a_qq|) or |a_pq| <= DBL_EPSILON^2 ||A||_F.
  * a (n*n), w (n) and v (n*n) must not overlap (checked as in
  * epr_svd_jacobi: EPR_ERR_ARG, a untouched). */
-epr_status epr_eig_sym(double *a, int n, double *w, double *v,
-                       int max_sweeps, int *sweeps);
+epr_status epr_svd_eig_sym(double *a, int n, double *w, double *v,
+                           int max_sweeps, int *sweeps);
 
 #ifdef __cplusplus
 }

@@ -16,7 +16,7 @@
  * integer positions decide the rest. */
 #define TAP_BOX_MARGIN 2.0
 
-epr_status epr_pixel_size(epr_pixel_format format, int *bytes)
+epr_status epr_remap_pixel_size(epr_remap_pixel_format format, int *bytes)
 {
     if (!bytes) return EPR_ERR_NULL;
     switch (format) {
@@ -29,7 +29,7 @@ epr_status epr_pixel_size(epr_pixel_format format, int *bytes)
 }
 
 epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
-                                    int dst_width, int dst_height, epr_pixel_format format)
+                                    int dst_width, int dst_height, epr_remap_pixel_format format)
 {
     if (!p) return EPR_ERR_NULL;
     memset(p, 0, sizeof *p);
@@ -54,7 +54,7 @@ static epr_status check_params(const epr_remap_params *p, int *bpp)
         p->dst_width < 1 || p->dst_width > EPR_REMAP_MAX_DST_DIM ||
         p->dst_height < 1 || p->dst_height > EPR_REMAP_MAX_DST_DIM)
         return EPR_ERR_SIZE;
-    s = epr_pixel_size(p->format, bpp);
+    s = epr_remap_pixel_size(p->format, bpp);
     if (s != EPR_OK) return s;
     if (p->border != EPR_BORDER_CONSTANT && p->border != EPR_BORDER_REPLICATE) return EPR_ERR_ARG;
     if (p->max_ring_rows < 0) return EPR_ERR_SIZE;
@@ -234,7 +234,7 @@ epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
     info->scratch_bytes = epr_rm_work_bytes(plan);
     info->src_row_bytes = epr_rm_src_row_bytes(plan);
     info->dst_row_bytes = epr_rm_dst_row_bytes(plan);
-    info->int_spans = plan->int_spans;
+    info->int_spans = plan->int_spans != 0;
     return EPR_OK;
 }
 

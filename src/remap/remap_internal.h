@@ -139,7 +139,7 @@ static inline void *carve(unsigned char *base, size_t *off, size_t n)
     return p;
 }
 
-static inline int channels_of(epr_pixel_format f)
+static inline int channels_of(epr_remap_pixel_format f)
 {
     return f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
 }

@@ -131,7 +131,7 @@ epr_status epr_remap_push_row(epr_remap_ring *ring, int y, const void *row,
     return EPR_OK;
 }
 
-epr_status epr_remap_ring_emitted(const epr_remap_ring *ring, int *rows)
+epr_status epr_remap_ring_rows_emitted(const epr_remap_ring *ring, int *rows)
 {
     if (!ring || !rows) return EPR_ERR_NULL;
     if (!ring_ok(ring)) return EPR_ERR_ARG;

@@ -244,7 +244,7 @@ static void fill_pixels(const plan_t *pl, unsigned char *o, int n)
 
 /* The interior sampler of format fmt (every tap inside the source; sw the
  * source width). */
-static void interior_span(epr_pixel_format fmt, int sw, const span *s, const unsigned char *const *tab,
+static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, const unsigned char *const *tab,
                           unsigned char *o)
 {
     if (fmt == EPR_PIX_GRAY8) interior_gray8(s, tab, o);

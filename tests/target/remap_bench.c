@@ -70,7 +70,7 @@ static uint64_t instructions(uint32_t ticks)
     return ((uint64_t)t * g_num + g_den / 2) / g_den;
 }
 
-static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr_remap_info *info)
+static int bench_format(const epr_mat3 *H, epr_remap_pixel_format fmt, figures *f, epr_remap_info *info)
 {
     epr_remap_params p;
     epr_remap_plan *plan;
@@ -82,7 +82,7 @@ static int bench_format(const epr_mat3 *H, epr_pixel_format fmt, figures *f, epr
     epr_status s;
     bench_sink sk;
     epr_remap_params_default(&p, BW, BH, BW, BH, fmt);
-    epr_pixel_size(fmt, &bpp);
+    epr_remap_pixel_size(fmt, &bpp);
     row = (size_t)BW * (size_t)bpp;
     bench_fill_source(src, BW, BH, bpp);
     if (epr_remap_plan_size(&p, &need) != EPR_OK || need > sizeof plan64) return -1;
@@ -128,7 +128,7 @@ static void print_per_px(uint64_t x, uint32_t n)
 
 int main(void)
 {
-    static const struct { const char *name; epr_pixel_format fmt; } fmts[] = {
+    static const struct { const char *name; epr_remap_pixel_format fmt; } fmts[] = {
         {"gray8", EPR_PIX_GRAY8}, {"rgb8", EPR_PIX_RGB8}, {"rgba8", EPR_PIX_RGBA8}, {"gray16", EPR_PIX_GRAY16}};
     const uint32_t loop_n = 1000000u;
     epr_mat3 H;

@@ -19,8 +19,8 @@ static int bench_homography(int w, int h, double deg, epr_mat3 *H)
 {
     epr_mat3 K, R;
     epr_vec3 axis = {{0.8, 0.6, 0.2}};
-    if (epr_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
-    if (epr_rodrigues(&axis, deg * BENCH_PI / 180.0, &R) != EPR_OK) return -1;
+    if (epr_rotation_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
+    if (epr_rotation_rodrigues(&axis, deg * BENCH_PI / 180.0, &R) != EPR_OK) return -1;
     if (epr_rotation_homography(&K, &R, H) != EPR_OK) return -1;
     return 0;
 }

@@ -77,7 +77,7 @@ static int cmd_psnr(int argc, char **argv)
         return 2;
     }
     if (use_rot) {
-        epr_intrinsics(rot[3], 0.5 * (a.w - 1), 0.5 * (a.h - 1), &K);
+        epr_rotation_intrinsics(rot[3], 0.5 * (a.w - 1), 0.5 * (a.h - 1), &K);
         cli_rotation_from_angles(rot[0], rot[1], rot[2], &R);
         epr_rotation_homography(&K, &R, &M);
     }
