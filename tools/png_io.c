@@ -115,57 +115,43 @@ static void load_cleanup(load_state *s)
     cli_image_free(&s->img);
 }
 
-int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
+/* Opens path and checks the signature, then creates the libpng structs
+ * (errors reported through ctx). 0, or -1 with err set. */
+static int load_open(load_state *s, png_err_ctx *ctx, const char *path, char *err, size_t errlen)
 {
-    load_state *s;
-    png_err_ctx ctx;
     unsigned char sig[8];
     size_t got;
-    png_uint_32 w, h;
-    int bit_depth, color_type, interlace, channels, y;
-    char sub[160];
-
-    memset(out, 0, sizeof *out);
-    /* Heap, so the state is not a local the longjmp could leave stale. */
-    s = (load_state *)calloc(1, sizeof *s);
-    if (!s) {
-        set_err(err, errlen, "%s: out of memory%s", path, "");
-        return -1;
-    }
     s->fp = fopen(path, "rb");
     if (!s->fp) {
         set_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-        free(s);
         return -1;
     }
     got = fread(sig, 1, sizeof sig, s->fp);
     if (got < sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) {
         set_err(err, errlen, "%s: not a PNG file%s", path, got == 0 ? " (empty)" : "");
-        load_cleanup(s);
-        free(s);
         return -1;
     }
-    memset(&ctx, 0, sizeof ctx);
-    s->png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &ctx, on_png_error, on_png_warning);
+    memset(ctx, 0, sizeof *ctx);
+    s->png = png_create_read_struct(PNG_LIBPNG_VER_STRING, ctx, on_png_error, on_png_warning);
     if (s->png)
         s->info = png_create_info_struct(s->png);
     if (!s->png || !s->info) {
         set_err(err, errlen, "%s: out of memory%s", path, "");
-        load_cleanup(s);
-        free(s);
-        return -1;
-    }
-    if (setjmp(ctx.jb)) {
-        if (feof(s->fp))
-            set_err(err, errlen, "%s: truncated PNG (file ends early; %s)", path, ctx.msg);
-        else
-            set_err(err, errlen, "%s: corrupt PNG (%s)", path, ctx.msg);
-        load_cleanup(s);
-        free(s);
         return -1;
     }
     png_init_io(s->png, s->fp);
     png_set_sig_bytes(s->png, (int)sizeof sig);
+    return 0;
+}
+
+/* Reads the header, refuses images above the limits and sets up the
+ * conversions to 8/16-bit gray, gray+alpha, RGB or RGBA in host order.
+ * Called under the caller's setjmp (libpng errors longjmp out). */
+static int load_header(load_state *s, const char *path, char *err, size_t errlen)
+{
+    png_uint_32 w, h;
+    int bit_depth, color_type, interlace;
+    char sub[64];
     /* libpng's own limit a little above ours: our check below gives the
      * friendlier message for anything in between. */
     png_set_user_limits(s->png, 0x7fffffffL, 0x7fffffffL);
@@ -176,8 +162,6 @@ int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
         snprintf(sub, sizeof sub, "%lux%lu", (unsigned long)w, (unsigned long)h);
         set_err(err, errlen, "%s: image %s is too large (limit 32768 per side, 33554432 pixels)",
                 path, sub);
-        load_cleanup(s);
-        free(s);
         return -1;
     }
     if (color_type == PNG_COLOR_TYPE_PALETTE)
@@ -190,26 +174,28 @@ int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
         png_set_swap(s->png);
     png_set_interlace_handling(s->png);
     png_read_update_info(s->png, s->info);
+    return 0;
+}
 
-    channels = png_get_channels(s->png, s->info);
-    bit_depth = png_get_bit_depth(s->png, s->info);
+/* Allocates the image and reads every row, then to IEND. Under the
+ * caller's setjmp. */
+static int load_pixels(load_state *s, const char *path, char *err, size_t errlen)
+{
+    png_uint_32 w = png_get_image_width(s->png, s->info), h = png_get_image_height(s->png, s->info);
+    int channels = png_get_channels(s->png, s->info), bit_depth = png_get_bit_depth(s->png, s->info);
+    int y;
+    char sub[160];
     if (cli_image_alloc(&s->img, (int)w, (int)h, channels, bit_depth, sub, sizeof sub) != 0) {
         set_err(err, errlen, "%s: %s", path, sub);
-        load_cleanup(s);
-        free(s);
         return -1;
     }
     if (png_get_rowbytes(s->png, s->info) != s->img.stride) {
         set_err(err, errlen, "%s: unexpected row size after conversion%s", path, "");
-        load_cleanup(s);
-        free(s);
         return -1;
     }
     s->rows = (png_bytep *)malloc((size_t)h * sizeof *s->rows);
     if (!s->rows) {
         set_err(err, errlen, "%s: out of memory%s", path, "");
-        load_cleanup(s);
-        free(s);
         return -1;
     }
     for (y = 0; y < (int)h; y++)
@@ -217,12 +203,45 @@ int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
     png_read_image(s->png, s->rows);
     /* Reading to IEND catches a file cut after the image data. */
     png_read_end(s->png, NULL);
+    return 0;
+}
 
-    *out = s->img;
-    memset(&s->img, 0, sizeof s->img);
+/* The decoding under setjmp: libpng errors longjmp back here. Nothing
+ * this frame changes after setjmp lives in a local. */
+static int load_decode(load_state *s, png_err_ctx *ctx, const char *path, char *err, size_t errlen)
+{
+    if (setjmp(ctx->jb)) {
+        if (feof(s->fp))
+            set_err(err, errlen, "%s: truncated PNG (file ends early; %s)", path, ctx->msg);
+        else
+            set_err(err, errlen, "%s: corrupt PNG (%s)", path, ctx->msg);
+        return -1;
+    }
+    if (load_header(s, path, err, errlen) != 0) return -1;
+    return load_pixels(s, path, err, errlen);
+}
+
+int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
+{
+    load_state *s;
+    png_err_ctx ctx;
+    int rc = -1;
+
+    memset(out, 0, sizeof *out);
+    /* Heap, so the state is not a local the longjmp could leave stale. */
+    s = (load_state *)calloc(1, sizeof *s);
+    if (!s) {
+        set_err(err, errlen, "%s: out of memory%s", path, "");
+        return -1;
+    }
+    if (load_open(s, &ctx, path, err, errlen) == 0 && load_decode(s, &ctx, path, err, errlen) == 0) {
+        *out = s->img;
+        memset(&s->img, 0, sizeof s->img);
+        rc = 0;
+    }
     load_cleanup(s);
     free(s);
-    return 0;
+    return rc;
 }
 
 /* ------------------------------------------------------------------ save */
