@@ -271,7 +271,7 @@ static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, c
         if (!sel_take(S, N, m, i, p, &w)) continue;
         k++;
         epi_row(p, w, r);
-        if (solver == EPR_F8_QR) {
+        if (solver == EPR_FUNDAMENTAL_8POINT_QR) {
             givens_add(A, r);
         } else {
             int a, b;
@@ -281,7 +281,7 @@ static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, c
     }
     if (count) *count = k;
     if (k < 8) return EPR_ERR_TOO_FEW_MATCHES;
-    if (solver == EPR_F8_QR) {
+    if (solver == EPR_FUNDAMENTAL_8POINT_QR) {
         st = epr_svd_jacobi(A, 9, 9, s, v, 0, NULL);
         if (EPR_FAILED(st)) return st;
         /* A second (near-)zero singular value: the rows do not fix F. */
@@ -306,8 +306,8 @@ static epr_status check_matches(const epr_match *m, size_t n)
     return EPR_OK;
 }
 
-epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigned char *mask,
-                                     epr_fundamental_8point_solver solver, epr_mat3 *F)
+epr_status epr_fundamental_8point_with_solver(const epr_match *m, size_t n, const unsigned char *mask,
+                                              epr_fundamental_8point_solver solver, epr_mat3 *F)
 {
     norm_pair N;
     sel S;
@@ -315,7 +315,7 @@ epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigne
     size_t cnt, i;
     epr_status st;
     if (!m || !F) return EPR_ERR_NULL;
-    if (solver != EPR_F8_QR && solver != EPR_F8_NORMAL) return EPR_ERR_ARG;
+    if (solver != EPR_FUNDAMENTAL_8POINT_QR && solver != EPR_FUNDAMENTAL_8POINT_NORMAL) return EPR_ERR_ARG;
     if (n < 8) return EPR_ERR_TOO_FEW_MATCHES;
     st = check_matches(m, n);
     if (EPR_FAILED(st)) return st;
@@ -334,12 +334,12 @@ epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n, const unsigne
 epr_status epr_fundamental_8point_masked(const epr_match *m, size_t n,
                                          const unsigned char *mask, epr_mat3 *F)
 {
-    return epr_fundamental_8point_ex(m, n, mask, EPR_F8_QR, F);
+    return epr_fundamental_8point_with_solver(m, n, mask, EPR_FUNDAMENTAL_8POINT_QR, F);
 }
 
 epr_status epr_fundamental_8point(const epr_match *m, size_t n, epr_mat3 *F)
 {
-    return epr_fundamental_8point_ex(m, n, NULL, EPR_F8_QR, F);
+    return epr_fundamental_8point_with_solver(m, n, NULL, EPR_FUNDAMENTAL_8POINT_QR, F);
 }
 
 /* ------------------------------------------------------------------ */
@@ -940,7 +940,7 @@ static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int i
         size_t cnt, ni;
         double c, mult = k == 0 ? 2.0 : (k == 1 ? 1.5 : 1.0);
         S.mask = NULL; S.Fref = cur; S.thr2 = C->t2 * mult * mult; S.weighted = 1; S.lev = NULL;
-        if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, EPR_F8_QR, nf, &cnt))) break;
+        if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, EPR_FUNDAMENTAL_8POINT_QR, nf, &cnt))) break;
         c = msac(C, nf, HUGE_VAL, &ni);
         for (j = 0; j < 9; j++) cur[j] = nf[j];
         if (c < *cost) {

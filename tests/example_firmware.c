@@ -41,7 +41,7 @@ int main(void)
     epr_rotation_intrinsics(1.2 * W, (W - 1) / 2.0, (H - 1) / 2.0, &K);
     epr_rotation_rodrigues(&axis, -4.0 * 3.14159265358979 / 180.0, &R); /* undo a 4 deg roll */
     epr_rotation_homography(&K, &R, &M);                                /* M = K R K^-1 */
-    epr_remap_params_default(&p, W, H, W, H, EPR_PIX_GRAY8);
+    epr_remap_params_default(&p, W, H, W, H, EPR_REMAP_PIX_GRAY8);
     if (epr_remap_plan_size(&p, &need) != EPR_OK || need > sizeof plan_buf) return 1;
     if (epr_remap_plan_init(&M, &p, plan_buf, sizeof plan_buf, &plan) != EPR_OK) return 1;
     if (epr_remap_ring_size(plan, 0, &need) != EPR_OK || need > sizeof ring_buf) return 1;

@@ -24,52 +24,52 @@ typedef struct kat_remap_case {
 
 static const kat_remap_case kat_remap_cases[] = {
     /* 3 deg rotation about a tilted axis, f = 1.2 w */
-    {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, {0, 0, 0, 0},
+    {64, 48, 64, 48, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, {0, 0, 0, 0},
      {0.99938064, -0.04174139, 1.0904376, 0.04195047, 0.99917164, -1.6224453, -2.7e-05, 3.6e-05, 1.0},
      0xee7bfdfcu, 5, 0.0, 0},
-    {48, 32, 48, 32, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+    {48, 32, 48, 32, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.98, 0.12, -2.5, -0.1, 1.03, 1.25, 0.0004, -0.0003, 1.0},
      0x8cb66b20u, 8, 0.0, 0},
-    {40, 30, 56, 40, EPR_PIX_RGBA8, EPR_BORDER_CONSTANT, {10, 20, 30, 255},
+    {40, 30, 56, 40, EPR_REMAP_PIX_RGBA8, EPR_REMAP_BORDER_CONSTANT, {10, 20, 30, 255},
      {1.3, 0.2, 3.0, -0.15, 1.25, 2.0, 0.002, 0.001, 1.0},
      0xde0656ffu, 9, 0.0, 0},
-    {64, 48, 64, 48, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, {4097, 0, 0, 0},
+    {64, 48, 64, 48, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_CONSTANT, {4097, 0, 0, 0},
      {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.006, 0.002, 1.0},
      0x43fe3a3cu, 15, 0.0, 0},
     /* 4x shrink of a 64x48 frame into 16x12 */
-    {64, 48, 16, 12, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+    {64, 48, 16, 12, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.25, 0.0, 0.375, 0.0, 0.25, 0.375, 0.0, 0.0, 1.0},
      0x3082004eu, 2, 0.0, 0},
     /* 4x enlarge of a 16x12 frame, with a quarter-pixel shift */
-    {16, 12, 64, 48, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+    {16, 12, 64, 48, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {4.0, 0.0, -1.25, 0.0, 4.0, -0.5, 0.0, 0.0, 1.0},
      0x71bf5818u, 2, 0.0, 0},
     /* 180 deg turn (ring = whole frame) */
-    {32, 24, 32, 24, EPR_PIX_RGB8, EPR_BORDER_CONSTANT, {1, 2, 3, 0},
+    {32, 24, 32, 24, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_CONSTANT, {1, 2, 3, 0},
      {-1.0, 0.0, 31.0, 0.0, -1.0, 23.0, 0.0, 0.0, 1.0},
      0x02a4f12du, 24, 0.0, 0},
     /* strong perspective (w falls to ~0.3 across the output): short spans,
      * many exact span ends (on Cortex-M4 those take the integer path) */
-    {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, {77, 0, 0, 0},
+    {64, 48, 64, 48, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, {77, 0, 0, 0},
      {1.1, 0.05, -3.0, 0.02, 1.05, 1.5, 0.011, -0.004, 1.0},
      0x978c3a60u, 21, 0.0, 0},
     /* 25 deg turn, 0.7 scale, odd sizes, replicate */
-    {61, 37, 53, 41, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+    {61, 37, 53, 41, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.6344, -0.2958, 12.25, 0.2958, 0.6344, -4.5, 0.0007, 0.0011, 1.0},
      0xc2b116c2u, 35, 0.0, 0},
     /* tightest stepping bound (1/512 px) on a perspective 16-bit warp */
-    {50, 50, 47, 45, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, {100, 0, 0, 0},
+    {50, 50, 47, 45, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_CONSTANT, {100, 0, 0, 0},
      {0.97, -0.08, 2.0, 0.07, 1.02, -1.0, -0.003, 0.005, 1.0},
      0xda927264u, 13, 1.0 / 512.0, 0},
     /* w of the inverse falls > 63x across the output: the double span
      * generator (soft-float on Cortex-M4), single-pixel spans, positions
      * far beyond the source clamped; replicate */
-    {64, 48, 64, 48, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+    {64, 48, 64, 48, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.5, 0.05, 0.0, 0.0, 1.0, 0.0, 0.0077, 0.001, 1.0},
      0x633abd79u, 46, 0.0, 1},
     /* 80x zoom-out, replicate: integer span ends beyond the clamp box, spans
      * straddling its edge cut to single pixels */
-    {64, 48, 64, 48, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, {0, 0, 0, 0},
+    {64, 48, 64, 48, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.012, 0.001, 0.2, -0.0005, 0.015, 0.3, 0.0, 0.0, 1.0},
      0xc3d45a85u, 48, 0.0, 0},
 };
@@ -127,7 +127,7 @@ int kat_remap(FILE *log)
         epr_mat3 H;
         kat_remap_sink sink;
         size_t need, srow, drow;
-        int bpp, C, x, y, c, wide = k->fmt == EPR_PIX_GRAY16;
+        int bpp, C, x, y, c, wide = k->fmt == EPR_REMAP_PIX_GRAY16;
         uint32_t crc, crc_push;
         epr_status s;
         memcpy(H.m, k->H, sizeof H.m);
@@ -136,7 +136,7 @@ int kat_remap(FILE *log)
         if (k->max_error_px != 0.0) p.max_error_px = k->max_error_px;
         memcpy(p.fill, k->fill, sizeof p.fill);
         epr_remap_pixel_size(k->fmt, &bpp);
-        C = k->fmt == EPR_PIX_RGB8 ? 3 : k->fmt == EPR_PIX_RGBA8 ? 4 : 1;
+        C = k->fmt == EPR_REMAP_PIX_RGB8 ? 3 : k->fmt == EPR_REMAP_PIX_RGBA8 ? 4 : 1;
         srow = (size_t)k->sw * (size_t)bpp;
         drow = (size_t)k->dw * (size_t)bpp;
         for (y = 0; y < k->sh; y++)

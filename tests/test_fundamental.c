@@ -226,8 +226,8 @@ static void test_8point_qr_vs_normal(void **state)
         /* Mild motion and a narrow field: the worse-conditioned case. */
         make_scene(&r, 0.05, 0.05, &S);
         make_matches(&r, &S, &o, g_m, NULL);
-        assert_int_equal(epr_fundamental_8point_ex(g_m, o.n, NULL, EPR_F8_QR, &Fq), EPR_OK);
-        assert_int_equal(epr_fundamental_8point_ex(g_m, o.n, NULL, EPR_F8_NORMAL, &Fn), EPR_OK);
+        assert_int_equal(epr_fundamental_8point_with_solver(g_m, o.n, NULL, EPR_FUNDAMENTAL_8POINT_QR, &Fq), EPR_OK);
+        assert_int_equal(epr_fundamental_8point_with_solver(g_m, o.n, NULL, EPR_FUNDAMENTAL_8POINT_NORMAL, &Fn), EPR_OK);
         dq = f_diff(&Fq, &S.F);
         dn = f_diff(&Fn, &S.F);
         worst_qr = fmax(worst_qr, dq); worst_ne = fmax(worst_ne, dn);
@@ -730,7 +730,7 @@ static void test_bad_inputs(void **state)
     epr_fundamental_ransac_params_default(&P);
     P.max_iterations = 0;
     assert_int_equal(epr_fundamental_ransac(m, 50, &P, NULL, &res), EPR_ERR_ARG);
-    assert_int_equal(epr_fundamental_8point_ex(m, 50, NULL, (epr_fundamental_8point_solver)7, &F), EPR_ERR_ARG);
+    assert_int_equal(epr_fundamental_8point_with_solver(m, 50, NULL, (epr_fundamental_8point_solver)7, &F), EPR_ERR_ARG);
 
     /* Rank < 2 */
     {

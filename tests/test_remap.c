@@ -89,8 +89,8 @@ static img img_new(int w, int h, epr_remap_pixel_format f, size_t pad)
     img m;
     assert_int_equal(epr_remap_pixel_size(f, &m.bpp), EPR_OK);
     m.w = w; m.h = h;
-    m.C = f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
-    m.wide = f == EPR_PIX_GRAY16;
+    m.C = f == EPR_REMAP_PIX_RGB8 ? 3 : f == EPR_REMAP_PIX_RGBA8 ? 4 : 1;
+    m.wide = f == EPR_REMAP_PIX_GRAY16;
     m.stride = (size_t)w * m.bpp + pad;
     m.d = calloc((size_t)h, m.stride);
     assert_non_null(m.d);
@@ -208,7 +208,7 @@ static epr_status coords_s(const epr_remap_plan *plan, int v, int32_t *x, int32_
 /* The value a tap reads: border semantics of the library. */
 static double tap(const img *s, int x, int y, int c, epr_remap_border b, const uint16_t *fill)
 {
-    if (b == EPR_BORDER_REPLICATE) {
+    if (b == EPR_REMAP_BORDER_REPLICATE) {
         x = x < 0 ? 0 : x >= s->w ? s->w - 1 : x;
         y = y < 0 ? 0 : y >= s->h ? s->h - 1 : y;
     } else if (x < 0 || x >= s->w || y < 0 || y >= s->h) {
@@ -225,7 +225,7 @@ static unsigned quantised_ref(const img *s, int32_t x16, int32_t y16, int c, epr
     int64_t qx = ((int64_t)x16 + 128) >> 8, qy = ((int64_t)y16 + 128) >> 8;
     int64_t ix = qx >> 8, iy = qy >> 8, fx = qx & 255, fy = qy & 255;
     int64_t acc;
-    if (b == EPR_BORDER_CONSTANT && (ix < -1 || ix > s->w - 1 || iy < -1 || iy > s->h - 1))
+    if (b == EPR_REMAP_BORDER_CONSTANT && (ix < -1 || ix > s->w - 1 || iy < -1 || iy > s->h - 1))
         return fill[c];
     acc = (int64_t)tap(s, (int)ix, (int)iy, c, b, fill) * (256 - fx) * (256 - fy)
         + (int64_t)tap(s, (int)ix + 1, (int)iy, c, b, fill) * fx * (256 - fy)
@@ -239,8 +239,8 @@ static double double_ref(const img *s, double x, double y, int c, epr_remap_bord
 {
     double fx, fy, x0, y0;
     int ix, iy;
-    if (b == EPR_BORDER_CONSTANT && (x <= -1 || x >= s->w || y <= -1 || y >= s->h)) return fill[c];
-    if (b == EPR_BORDER_REPLICATE) {
+    if (b == EPR_REMAP_BORDER_CONSTANT && (x <= -1 || x >= s->w || y <= -1 || y >= s->h)) return fill[c];
+    if (b == EPR_REMAP_BORDER_REPLICATE) {
         if (x < -2.0) x = -2.0;
         if (x > s->w + 1.0) x = s->w + 1.0;
         if (y < -2.0) y = -2.0;
@@ -294,8 +294,8 @@ static void test_stepping_error_bound(void **state)
             double P[9] = {1, 0, 0, 0, 1, 0, a * drop / w, (1.0 - a) * drop / h, 1};
             mat_mul(P, H.m, H.m);
         }
-        epr_remap_params_default(&p, w, h, w, h, EPR_PIX_GRAY8);
-        if (trial % 2) p.border = EPR_BORDER_REPLICATE;
+        epr_remap_params_default(&p, w, h, w, h, EPR_REMAP_PIX_GRAY8);
+        if (trial % 2) p.border = EPR_REMAP_BORDER_REPLICATE;
         if (trial >= 40 && trial % 4 != 0) p.max_error_px = pow(2.0, -tu_uniform(&r, 4.0, 9.0));
         bound = p.max_error_px;
         if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(xs); free(ys); continue; }
@@ -357,8 +357,8 @@ static void test_sampler_exact_on_its_positions(void **state)
             mat_mul(T, H.m, H.m);
         }
         epr_remap_params_default(&p, sw, sh, dw, dh, f);
-        p.border = (trial / 4) % 2 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
-        for (c = 0; c < 4; c++) p.fill[c] = (uint16_t)(f == EPR_PIX_GRAY16 ? 1000 * (c + 7) : 40 * c + 17);
+        p.border = (trial / 4) % 2 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        for (c = 0; c < 4; c++) p.fill[c] = (uint16_t)(f == EPR_REMAP_PIX_GRAY16 ? 1000 * (c + 7) : 40 * c + 17);
         if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); free(src.d); continue; }
         used++;
         out = warp_frame(pb.plan, &p, &src, 4);
@@ -403,7 +403,7 @@ static void check_vs_double(int smooth, epr_remap_pixel_format f, epr_remap_bord
         random_rot_homography(&r, 12.0, w, h, &H);
         epr_remap_params_default(&p, w, h, w, h, f);
         p.border = b;
-        p.fill[0] = p.fill[1] = p.fill[2] = p.fill[3] = (uint16_t)(f == EPR_PIX_GRAY16 ? 30000 : 128);
+        p.fill[0] = p.fill[1] = p.fill[2] = p.fill[3] = (uint16_t)(f == EPR_REMAP_PIX_GRAY16 ? 30000 : 128);
         assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
         out = warp_frame(pb.plan, &p, &src, 0);
         invert(H.m, G);
@@ -429,16 +429,16 @@ static void check_vs_double(int smooth, epr_remap_pixel_format f, epr_remap_bord
 static void test_vs_double_smooth(void **state)
 {
     (void)state;
-    check_vs_double(1, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1, 301);
-    check_vs_double(1, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, 1, 302);
-    check_vs_double(1, EPR_PIX_RGBA8, EPR_BORDER_CONSTANT, 1, 303);
+    check_vs_double(1, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1, 301);
+    check_vs_double(1, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, 1, 302);
+    check_vs_double(1, EPR_REMAP_PIX_RGBA8, EPR_REMAP_BORDER_CONSTANT, 1, 303);
 }
 
 static void test_vs_double_edges(void **state)
 {
     (void)state;
-    check_vs_double(0, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 3, 304);
-    check_vs_double(0, EPR_PIX_RGB8, EPR_BORDER_REPLICATE, 3, 305);
+    check_vs_double(0, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 3, 304);
+    check_vs_double(0, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, 3, 305);
 }
 
 /* 16-bit: same bound scaled, 65535/255 * 3 levels on full-range edges; on
@@ -446,8 +446,8 @@ static void test_vs_double_edges(void **state)
 static void test_vs_double_gray16(void **state)
 {
     (void)state;
-    check_vs_double(1, EPR_PIX_GRAY16, EPR_BORDER_CONSTANT, 257, 306);
-    check_vs_double(0, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, 771, 307);
+    check_vs_double(1, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_CONSTANT, 257, 306);
+    check_vs_double(0, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_REPLICATE, 771, 307);
 }
 
 /* ---- drivers ---- */
@@ -529,7 +529,7 @@ static void test_drivers_identical_and_ring_exact(void **state)
         fill_random(&src, &r);
         random_rot_homography(&r, 8.0, w, h, &H);
         epr_remap_params_default(&p, w, h, dw, dh, f);
-        p.border = trial & 4 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
+        p.border = trial & 4 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
         p.fill[0] = 9; p.fill[1] = 99; p.fill[2] = 199; p.fill[3] = 250;
         assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
         assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
@@ -594,7 +594,7 @@ static void test_two_streams_on_one_const_plan(void **state)
         size_t n, plan_bytes;
         random_rot_homography(&r, 8.0, w, h, &H);
         epr_remap_params_default(&p, w, h, w, h, f);
-        p.border = trial & 4 ? EPR_BORDER_REPLICATE : EPR_BORDER_CONSTANT;
+        p.border = trial & 4 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
         assert_int_equal(epr_remap_plan_size(&p, &plan_bytes), EPR_OK);
         assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
         plan = pb.plan;
@@ -646,13 +646,13 @@ static void test_push_order_and_callback_errors(void **state)
     size_t n;
     void *mem;
     epr_remap_ring *ring;
-    img src = img_new(32, 24, EPR_PIX_GRAY8, 0), out = img_new(32, 24, EPR_PIX_GRAY8, 0);
+    img src = img_new(32, 24, EPR_REMAP_PIX_GRAY8, 0), out = img_new(32, 24, EPR_REMAP_PIX_GRAY8, 0);
     emit_ctx e;
     void *slot;
     int y;
     epr_status s = EPR_OK;
     (void)state;
-    epr_remap_params_default(&p, 32, 24, 32, 24, EPR_PIX_GRAY8);
+    epr_remap_params_default(&p, 32, 24, 32, 24, EPR_REMAP_PIX_GRAY8);
     assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
     assert_int_equal(epr_remap_ring_size(pb.plan, 0, &n), EPR_OK);
     mem = malloc(n);
@@ -722,14 +722,14 @@ static void test_flips_shrink_enlarge(void **state)
     planbuf pb;
     epr_remap_info info;
     (void)state;
-    run_and_check_exact(&hflip, 100, 80, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
-    run_and_check_exact(&vflip, 100, 80, 100, 80, EPR_PIX_RGB8, EPR_BORDER_CONSTANT, 1);
-    run_and_check_exact(&rot180, 100, 80, 100, 80, EPR_PIX_GRAY16, EPR_BORDER_REPLICATE, 257);
-    run_and_check_exact(&shrink, 400, 320, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
-    run_and_check_exact(&enlarge, 100, 80, 400, 320, EPR_PIX_RGBA8, EPR_BORDER_REPLICATE, 1);
-    run_and_check_exact(&transpose, 100, 80, 80, 100, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+    run_and_check_exact(&hflip, 100, 80, 100, 80, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1);
+    run_and_check_exact(&vflip, 100, 80, 100, 80, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_CONSTANT, 1);
+    run_and_check_exact(&rot180, 100, 80, 100, 80, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_REPLICATE, 257);
+    run_and_check_exact(&shrink, 400, 320, 100, 80, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1);
+    run_and_check_exact(&enlarge, 100, 80, 400, 320, EPR_REMAP_PIX_RGBA8, EPR_REMAP_BORDER_REPLICATE, 1);
+    run_and_check_exact(&transpose, 100, 80, 80, 100, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1);
     /* a vertical flip needs the whole frame in the ring: a limit refuses it */
-    epr_remap_params_default(&p, 100, 80, 100, 80, EPR_PIX_GRAY8);
+    epr_remap_params_default(&p, 100, 80, 100, 80, EPR_REMAP_PIX_GRAY8);
     assert_int_equal(make_plan(&vflip, &p, &pb), EPR_OK);
     assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
     assert_int_equal(info.ring_rows, 80);
@@ -760,7 +760,7 @@ static void test_horizon(void **state)
     planbuf pb;
     (void)state;
     invert(G, H.m);
-    epr_remap_params_default(&p, 100, 80, 100, 80, EPR_PIX_GRAY8);
+    epr_remap_params_default(&p, 100, 80, 100, 80, EPR_REMAP_PIX_GRAY8);
     assert_int_equal(make_plan(&H, &p, &pb), EPR_ERR_W_SIGN);
     plan_free(&pb);
     /* w vanishing exactly at the last column: refused */
@@ -771,8 +771,8 @@ static void test_horizon(void **state)
     /* horizon just outside the output: strong perspective, correct output */
     G[6] = -1.0 / 104.0;
     invert(G, H.m);
-    run_and_check_exact(&H, 100, 80, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
-    run_and_check_exact(&H, 100, 80, 100, 80, EPR_PIX_GRAY8, EPR_BORDER_REPLICATE, 1);
+    run_and_check_exact(&H, 100, 80, 100, 80, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1);
+    run_and_check_exact(&H, 100, 80, 100, 80, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_REPLICATE, 1);
     /* horizon across the rows */
     {
         double G2[9] = {1, 0, 0, 0, 1, 0, 0, -0.03, 1};
@@ -783,7 +783,7 @@ static void test_horizon(void **state)
     /* whole output behind the camera (w < 0 everywhere) is just a sign of H */
     {
         epr_mat3 Hn = {{-1, 0, 0, 0, -1, 0, 0, 0, -1}};
-        run_and_check_exact(&Hn, 50, 40, 50, 40, EPR_PIX_GRAY8, EPR_BORDER_CONSTANT, 1);
+        run_and_check_exact(&Hn, 50, 40, 50, 40, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1);
     }
 }
 
@@ -794,22 +794,22 @@ static void test_far_outside_and_tiny(void **state)
     epr_remap_params p;
     planbuf pb;
     epr_remap_info info;
-    img src = img_new(60, 40, EPR_PIX_RGB8, 0), out, o3;
+    img src = img_new(60, 40, EPR_REMAP_PIX_RGB8, 0), out, o3;
     int i;
     (void)state;
-    epr_remap_params_default(&p, 60, 40, 60, 40, EPR_PIX_RGB8);
+    epr_remap_params_default(&p, 60, 40, 60, 40, EPR_REMAP_PIX_RGB8);
     p.fill[0] = 1; p.fill[1] = 2; p.fill[2] = 3;
     assert_int_equal(make_plan(&T, &p, &pb), EPR_OK);
     assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
     assert_int_equal(info.ring_rows, 0);
     out = warp_frame(pb.plan, &p, &src, 0);
     for (i = 0; i < 60 * 40 * 3; i++) assert_int_equal(out.d[i], i % 3 + 1);
-    o3 = img_new(60, 40, EPR_PIX_RGB8, 0);
+    o3 = img_new(60, 40, EPR_REMAP_PIX_RGB8, 0);
     assert_int_equal(push_frame(pb.plan, 0, &src, &o3, 1), EPR_OK);
     assert_memory_equal(out.d, o3.d, 60 * 40 * 3);
     plan_free(&pb);
     /* replicate far outside (source x = u - 5000): in-bounds, left-edge values */
-    p.border = EPR_BORDER_REPLICATE;
+    p.border = EPR_REMAP_BORDER_REPLICATE;
     fill_checker(&src);
     assert_int_equal(make_plan(&T, &p, &pb), EPR_OK);
     free(out.d);
@@ -820,9 +820,9 @@ static void test_far_outside_and_tiny(void **state)
     /* 1x1 source and output */
     {
         epr_mat3 I = {{1, 0, 0, 0, 1, 0, 0, 0, 1}};
-        img s1 = img_new(1, 1, EPR_PIX_GRAY8, 0), o1;
+        img s1 = img_new(1, 1, EPR_REMAP_PIX_GRAY8, 0), o1;
         s1.d[0] = 77;
-        epr_remap_params_default(&p, 1, 1, 3, 2, EPR_PIX_GRAY8);
+        epr_remap_params_default(&p, 1, 1, 3, 2, EPR_REMAP_PIX_GRAY8);
         p.fill[0] = 5;
         assert_int_equal(make_plan(&I, &p, &pb), EPR_OK);
         o1 = warp_frame(pb.plan, &p, &s1, 0);
@@ -921,7 +921,7 @@ static void test_validation_limits(void **state)
     int y;
     (void)state;
     memset(row, 7, sizeof row);
-    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
+    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_REMAP_PIX_GRAY8);
     assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
     assert_int_equal(epr_remap_plan_init(&T, &p, buf, sizeof buf, &plan), EPR_OK);
     assert_int_equal(epr_remap_plan_init(&S, &p, buf, sizeof buf, &plan), EPR_OK);
@@ -949,8 +949,8 @@ static void test_validation(void **state)
     int bytes;
     unsigned char row[16];
     (void)state;
-    assert_int_equal(epr_remap_params_default(NULL, 1, 1, 1, 1, EPR_PIX_GRAY8), EPR_ERR_NULL);
-    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
+    assert_int_equal(epr_remap_params_default(NULL, 1, 1, 1, 1, EPR_REMAP_PIX_GRAY8), EPR_ERR_NULL);
+    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_REMAP_PIX_GRAY8);
     assert_int_equal(epr_remap_plan_size(NULL, &n), EPR_ERR_NULL);
     assert_int_equal(epr_remap_plan_size(&p, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
@@ -966,14 +966,14 @@ static void test_validation(void **state)
     p.src_width = EPR_REMAP_MAX_SRC_DIM + 1; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
     p.src_width = 16; p.dst_height = -3; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
     p.dst_height = 16; p.format = (epr_remap_pixel_format)9; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
-    p.format = EPR_PIX_GRAY8; p.fill[0] = 256; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
-    p.format = EPR_PIX_GRAY16; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
-    p.format = EPR_PIX_GRAY8; p.fill[0] = 0; p.border = (epr_remap_border)5; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
-    p.border = EPR_BORDER_CONSTANT; p.max_error_px = NAN; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_NOT_FINITE);
+    p.format = EPR_REMAP_PIX_GRAY8; p.fill[0] = 256; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.format = EPR_REMAP_PIX_GRAY16; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    p.format = EPR_REMAP_PIX_GRAY8; p.fill[0] = 0; p.border = (epr_remap_border)5; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    p.border = EPR_REMAP_BORDER_CONSTANT; p.max_error_px = NAN; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_NOT_FINITE);
     p.max_error_px = 1e-4; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
     p.max_error_px = 0; p.max_ring_rows = -1; assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
     p.max_ring_rows = 0;
-    assert_int_equal(epr_remap_pixel_size(EPR_PIX_RGBA8, &bytes), EPR_OK);
+    assert_int_equal(epr_remap_pixel_size(EPR_REMAP_PIX_RGBA8, &bytes), EPR_OK);
     assert_int_equal(bytes, 4);
     assert_int_equal(epr_remap_pixel_size((epr_remap_pixel_format)-1, &bytes), EPR_ERR_ARG);
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
@@ -1012,7 +1012,7 @@ static void test_validation(void **state)
     /* a pull callback that cannot deliver */
     {
         pull_ctx pc;
-        img s = img_new(16, 16, EPR_PIX_GRAY8, 0);
+        img s = img_new(16, 16, EPR_REMAP_PIX_GRAY8, 0);
         pc.src = &s;
         assert_int_equal(pull_s(plan, 2, pull_cb, &pc, row), EPR_OK);
         free(s.d);
@@ -1021,7 +1021,7 @@ static void test_validation(void **state)
     memset(buf, 0, sizeof buf);
     assert_int_equal(frame_s((epr_remap_plan *)(void *)buf, row, 16, row, 16), EPR_ERR_ARG);
     /* 16-bit: odd stride refused */
-    epr_remap_params_default(&p, 4, 4, 4, 4, EPR_PIX_GRAY16);
+    epr_remap_params_default(&p, 4, 4, 4, 4, EPR_REMAP_PIX_GRAY16);
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
     {
         uint16_t s16[32], d16[32];
@@ -1040,7 +1040,7 @@ static void test_pull_miss(void **state)
     planbuf pb;
     unsigned char row[16];
     (void)state;
-    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_PIX_GRAY8);
+    epr_remap_params_default(&p, 16, 16, 16, 16, EPR_REMAP_PIX_GRAY8);
     assert_int_equal(make_plan(&I, &p, &pb), EPR_OK);
     assert_int_equal(pull_s(pb.plan, 2, null_cb, NULL, row), EPR_ERR_RING_MISS);
     plan_free(&pb);
@@ -1060,7 +1060,7 @@ static void test_ring_fraction_1080p(void **state)
         planbuf pb;
         epr_remap_info info;
         rot_homography(axis, deg[i] * 3.14159265358979323846 / 180.0, 1.2 * 1920, 959.5, 539.5, &H);
-        epr_remap_params_default(&p, 1920, 1080, 1920, 1080, EPR_PIX_GRAY8);
+        epr_remap_params_default(&p, 1920, 1080, 1920, 1080, EPR_REMAP_PIX_GRAY8);
         assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
         assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
         printf("# 1920x1080, %.0f deg: ring %d rows (%zu bytes), window %d, lag %d, span %d..%d, plan %zu bytes\n",

@@ -345,7 +345,7 @@ int cmd_bench(int argc, char **argv)
         return i > 0 ? CLI_OK : CLI_USAGE;
     w = wh[0];
     h = wh[1];
-    if (bench_remap(w, h, EPR_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_PIX_RGB8, iters, &c8))
+    if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, iters, &c8))
         return CLI_FAILED;
     if (bench_estimators(iters, &e) != 0)
         return CLI_FAILED;
@@ -372,7 +372,7 @@ int cmd_bench(int argc, char **argv)
         int f;
         for (f = 0; f < 2; f++) {
             epr_status s;
-            epr_remap_params_default(&p, w, h, w, h, f ? EPR_PIX_RGB8 : EPR_PIX_GRAY8);
+            epr_remap_params_default(&p, w, h, w, h, f ? EPR_REMAP_PIX_RGB8 : EPR_REMAP_PIX_GRAY8);
             if (bench_homography(w, h, angles[i], &H) || epr_remap_plan_size(&p, &pb) != EPR_OK ||
                 !(mem = malloc(pb))) { cli_error(k_cmd, "plan failed"); goto done; }
             s = epr_remap_plan_init(&H, &p, mem, pb, &plan);

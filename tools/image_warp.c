@@ -20,13 +20,13 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
     int c;
 
     if (bytes == 2 && channels == 1)
-        fmt = EPR_PIX_GRAY16;
+        fmt = EPR_REMAP_PIX_GRAY16;
     else if (bytes == 1 && channels == 1)
-        fmt = EPR_PIX_GRAY8;
+        fmt = EPR_REMAP_PIX_GRAY8;
     else if (bytes == 1 && channels == 3)
-        fmt = EPR_PIX_RGB8;
+        fmt = EPR_REMAP_PIX_RGB8;
     else if (bytes == 1 && channels == 4)
-        fmt = EPR_PIX_RGBA8;
+        fmt = EPR_REMAP_PIX_RGBA8;
     else
         return EPR_ERR_ARG;
     s = epr_remap_params_default(&p, sw, sh, dw, dh, fmt);

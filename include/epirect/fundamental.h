@@ -87,19 +87,19 @@ epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e
 
 /* Linear solver behind the 8-point: a streaming Givens QR of the n x 9
  * system into a 9x9 triangle followed by a Jacobi SVD of the triangle
- * (EPR_F8_QR, the default and the more accurate), or the 9x9 normal matrix
- * A^T A and its symmetric eigen-decomposition (EPR_F8_NORMAL: squares the
+ * (EPR_FUNDAMENTAL_8POINT_QR, the default and the more accurate), or the 9x9 normal matrix
+ * A^T A and its symmetric eigen-decomposition (EPR_FUNDAMENTAL_8POINT_NORMAL: squares the
  * condition number). Both need O(1) memory in n. */
 typedef enum epr_fundamental_8point_solver {
-    EPR_F8_QR = 0,
-    EPR_F8_NORMAL = 1
+    EPR_FUNDAMENTAL_8POINT_QR = 0,
+    EPR_FUNDAMENTAL_8POINT_NORMAL = 1
 } epr_fundamental_8point_solver;
 
 /* epr_fundamental_8point_masked with an explicit solver. Errors as there,
  * plus EPR_ERR_ARG for an unknown solver. */
-epr_status epr_fundamental_8point_ex(const epr_match *m, size_t n,
-                                     const unsigned char *mask,
-                                     epr_fundamental_8point_solver solver, epr_mat3 *F);
+epr_status epr_fundamental_8point_with_solver(const epr_match *m, size_t n,
+                                              const unsigned char *mask,
+                                              epr_fundamental_8point_solver solver, epr_mat3 *F);
 
 /* Root-mean-square Sampson distance (px) of the matches with mask[i] != 0
  * (mask may be NULL: all) under F. EPR_ERR_SIZE when no match is selected,

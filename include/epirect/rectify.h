@@ -163,11 +163,9 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * EPR_ERR_W_SIGN (a rectified image would contain its horizon),
  * EPR_ERR_NO_CONVERGENCE (no usable result: with max_iterations >= 20, the
  * refined cameras leave the inliers with an RMS residual (cost_rms) above
- * 3 x ransac.threshold px, i.e. two
- * cameras turning about their centres do not explain the matches — seen
- * with forward motion read through a wrong F from few matches; a pair so
- * distorted is refused rather than returned). On error *out is not a
- * result. */
+ * 3 x ransac.threshold px: two cameras turning about their centres do not
+ * explain the matches, and a pair so distorted is refused rather than
+ * returned). On error *out is not a result. */
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
                                     const epr_rectify_params *p,
                                     unsigned char *inlier_mask,

@@ -89,15 +89,15 @@ extern "C" {
 #define EPR_REMAP_MAX_SPAN 128
 
 typedef enum epr_remap_pixel_format {
-    EPR_PIX_GRAY8 = 0,   /* 1 byte per pixel */
-    EPR_PIX_RGB8 = 1,    /* 3 interleaved bytes */
-    EPR_PIX_RGBA8 = 2,   /* 4 interleaved bytes (alpha interpolated like colour) */
-    EPR_PIX_GRAY16 = 3   /* one uint16_t in native byte order (raw sensor data) */
+    EPR_REMAP_PIX_GRAY8 = 0,   /* 1 byte per pixel */
+    EPR_REMAP_PIX_RGB8 = 1,    /* 3 interleaved bytes */
+    EPR_REMAP_PIX_RGBA8 = 2,   /* 4 interleaved bytes (alpha interpolated like colour) */
+    EPR_REMAP_PIX_GRAY16 = 3   /* one uint16_t in native byte order (raw sensor data) */
 } epr_remap_pixel_format;
 
 typedef enum epr_remap_border {
-    EPR_BORDER_CONSTANT = 0,   /* taps outside the source take the fill value */
-    EPR_BORDER_REPLICATE = 1   /* taps outside are clamped to the nearest edge pixel */
+    EPR_REMAP_BORDER_CONSTANT = 0,   /* taps outside the source take the fill value */
+    EPR_REMAP_BORDER_REPLICATE = 1   /* taps outside are clamped to the nearest edge pixel */
 } epr_remap_border;
 
 typedef struct epr_remap_params {
@@ -122,7 +122,10 @@ typedef struct epr_remap_plan epr_remap_plan;   /* lives in the caller's buffer 
 
 /* Bytes of plan buffer needed for these params (depends on sizes only, so
  * it can be asked before the homography is known). Any alignment is fine:
- * the plan aligns itself inside the buffer. Errors: NULL, SIZE, ARG. */
+ * the plan aligns itself inside the buffer. p is required here and in
+ * epr_remap_plan_init (it carries the sizes, which have no default; the
+ * library's rule "NULL params mean defaults" is for tuning parameters):
+ * Errors: NULL, SIZE, ARG. */
 epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes);
 
 /* Build a plan for H (source -> output) in buf[bytes]. *plan points into buf.

@@ -6,7 +6,7 @@
 static epr_status check_rows(const epr_remap_plan *pl, const void *ptr, size_t stride)
 {
     if (stride < epr_rm_src_row_bytes(pl) && pl->p.src_height > 1) return EPR_ERR_SIZE;
-    if (pl->p.format == EPR_PIX_GRAY16 && (((uintptr_t)ptr & 1u) || (stride & 1u))) return EPR_ERR_ARG;
+    if (pl->p.format == EPR_REMAP_PIX_GRAY16 && (((uintptr_t)ptr & 1u) || (stride & 1u))) return EPR_ERR_ARG;
     return EPR_OK;
 }
 
@@ -51,7 +51,7 @@ epr_status epr_remap_frame(const epr_remap_plan *plan, const void *src, size_t s
     st = check_rows(plan, src, src_stride);
     if (st != EPR_OK) return st;
     if (dst_stride < epr_rm_dst_row_bytes(plan) && plan->p.dst_height > 1) return EPR_ERR_SIZE;
-    if (plan->p.format == EPR_PIX_GRAY16 && (((uintptr_t)dst & 1u) || (dst_stride & 1u))) return EPR_ERR_ARG;
+    if (plan->p.format == EPR_REMAP_PIX_GRAY16 && (((uintptr_t)dst & 1u) || (dst_stride & 1u))) return EPR_ERR_ARG;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;
     for (v = 0; v < plan->p.dst_height; v++) {
@@ -72,14 +72,14 @@ epr_status epr_remap_pull_row(const epr_remap_plan *plan, int v, epr_remap_src_r
     if (!plan || !src_row || !dst_row || !scratch) return EPR_ERR_NULL;
     if (!plan_ok(plan)) return EPR_ERR_ARG;
     if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
-    if (plan->p.format == EPR_PIX_GRAY16 && ((uintptr_t)dst_row & 1u)) return EPR_ERR_ARG;
+    if (plan->p.format == EPR_REMAP_PIX_GRAY16 && ((uintptr_t)dst_row & 1u)) return EPR_ERR_ARG;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;
     ri = &plan->rows[v];
     for (y = ri->y_first; y <= ri->y_last; y++) {
         const void *r = src_row(user, y);
         if (!r) return EPR_ERR_RING_MISS;
-        if (plan->p.format == EPR_PIX_GRAY16 && ((uintptr_t)r & 1u)) return EPR_ERR_ARG;
+        if (plan->p.format == EPR_REMAP_PIX_GRAY16 && ((uintptr_t)r & 1u)) return EPR_ERR_ARG;
         w.tab[y] = (const unsigned char *)r;
     }
     epr_rm_sample_row(plan, &w, v, (unsigned char *)dst_row);

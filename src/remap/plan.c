@@ -20,10 +20,10 @@ epr_status epr_remap_pixel_size(epr_remap_pixel_format format, int *bytes)
 {
     if (!bytes) return EPR_ERR_NULL;
     switch (format) {
-    case EPR_PIX_GRAY8: *bytes = 1; return EPR_OK;
-    case EPR_PIX_RGB8: *bytes = 3; return EPR_OK;
-    case EPR_PIX_RGBA8: *bytes = 4; return EPR_OK;
-    case EPR_PIX_GRAY16: *bytes = 2; return EPR_OK;
+    case EPR_REMAP_PIX_GRAY8: *bytes = 1; return EPR_OK;
+    case EPR_REMAP_PIX_RGB8: *bytes = 3; return EPR_OK;
+    case EPR_REMAP_PIX_RGBA8: *bytes = 4; return EPR_OK;
+    case EPR_REMAP_PIX_GRAY16: *bytes = 2; return EPR_OK;
     default: return EPR_ERR_ARG;
     }
 }
@@ -38,7 +38,7 @@ epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_
     p->dst_width = dst_width;
     p->dst_height = dst_height;
     p->format = format;
-    p->border = EPR_BORDER_CONSTANT;
+    p->border = EPR_REMAP_BORDER_CONSTANT;
     p->max_ring_rows = 0;
     p->max_error_px = DEFAULT_MAX_ERROR_PX;
     return EPR_OK;
@@ -56,13 +56,13 @@ static epr_status check_params(const epr_remap_params *p, int *bpp)
         return EPR_ERR_SIZE;
     s = epr_remap_pixel_size(p->format, bpp);
     if (s != EPR_OK) return s;
-    if (p->border != EPR_BORDER_CONSTANT && p->border != EPR_BORDER_REPLICATE) return EPR_ERR_ARG;
+    if (p->border != EPR_REMAP_BORDER_CONSTANT && p->border != EPR_REMAP_BORDER_REPLICATE) return EPR_ERR_ARG;
     if (p->max_ring_rows < 0) return EPR_ERR_SIZE;
     if (!isfinite(p->max_error_px)) return EPR_ERR_NOT_FINITE;
     if (p->max_error_px != 0.0 && (p->max_error_px < MIN_ERROR_PX || p->max_error_px > MAX_ERROR_PX))
         return EPR_ERR_ARG;
     c = channels_of(p->format);
-    if (p->format != EPR_PIX_GRAY16)
+    if (p->format != EPR_REMAP_PIX_GRAY16)
         for (i = 0; i < c; i++)
             if (p->fill[i] > FILL_MAX_8BIT) return EPR_ERR_ARG;
     return EPR_OK;
@@ -104,7 +104,7 @@ static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int
             int32_t ya = ((sp->y >> 8) >> 8) - SAFE;
             int32_t yb = (((sp->y + (sp->n - 1) * sp->dy) >> 8) >> 8) - SAFE;
             int32_t lo = ya < yb ? ya : yb, hi = (ya < yb ? yb : ya) + 1;
-            if (pl->p.border == EPR_BORDER_REPLICATE) {
+            if (pl->p.border == EPR_REMAP_BORDER_REPLICATE) {
                 lo = lo < 0 ? 0 : lo >= sh ? sh - 1 : lo;
                 hi = hi < 0 ? 0 : hi >= sh ? sh - 1 : hi;
             } else {
@@ -124,7 +124,7 @@ static void row_columns(epr_remap_plan *pl, int v, double err)
 {
     row_info *ri = &pl->rows[v];
     int ulo = 0, uhi = pl->p.dst_width - 1;
-    if (pl->p.border == EPR_BORDER_CONSTANT) {
+    if (pl->p.border == EPR_REMAP_BORDER_CONSTANT) {
         const double box[4] = {-TAP_BOX_MARGIN, (double)pl->p.src_width + TAP_BOX_MARGIN - 1.0,
                                -TAP_BOX_MARGIN, (double)pl->p.src_height + TAP_BOX_MARGIN - 1.0};
         gen_columns(pl, v, box, &ulo, &uhi);

@@ -141,7 +141,7 @@ static inline void *carve(unsigned char *base, size_t *off, size_t n)
 
 static inline int channels_of(epr_remap_pixel_format f)
 {
-    return f == EPR_PIX_RGB8 ? 3 : f == EPR_PIX_RGBA8 ? 4 : 1;
+    return f == EPR_REMAP_PIX_RGB8 ? 3 : f == EPR_REMAP_PIX_RGBA8 ? 4 : 1;
 }
 
 /* pl is a built plan (not just any pointer into a buffer). */

@@ -177,8 +177,8 @@ static void edge_span(const plan_t *pl, const span *s, const unsigned char *cons
 {
     const int C = channels_of(pl->p.format), bpp = pl->bpp;
     const int sw = pl->p.src_width, sh = pl->p.src_height;
-    const int rep = pl->p.border == EPR_BORDER_REPLICATE;
-    const int wide = pl->p.format == EPR_PIX_GRAY16;
+    const int rep = pl->p.border == EPR_REMAP_BORDER_REPLICATE;
+    const int wide = pl->p.format == EPR_REMAP_PIX_GRAY16;
     int32_t x = s->x, y = s->y, k;
     for (k = 0; k < s->n; k++, o += bpp, x += s->dx, y += s->dy) {
         int32_t qx = x >> 8, qy = y >> 8;
@@ -229,7 +229,7 @@ static void fill_pixels(const plan_t *pl, unsigned char *o, int n)
     const int C = channels_of(pl->p.format);
     int k, c;
     if (n <= 0) return;
-    if (pl->p.format == EPR_PIX_GRAY16) {
+    if (pl->p.format == EPR_REMAP_PIX_GRAY16) {
         uint16_t *w = (uint16_t *)(void *)o;
         for (k = 0; k < n; k++) w[k] = pl->p.fill[0];
         return;
@@ -247,13 +247,13 @@ static void fill_pixels(const plan_t *pl, unsigned char *o, int n)
 static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, const unsigned char *const *tab,
                           unsigned char *o)
 {
-    if (fmt == EPR_PIX_GRAY8) interior_gray8(s, tab, o);
+    if (fmt == EPR_REMAP_PIX_GRAY8) interior_gray8(s, tab, o);
 #if EPR_REMAP_STAGED
-    else if (fmt == EPR_PIX_RGB8) staged_rgb8(s, tab, o, sw);
-    else if (fmt == EPR_PIX_RGBA8) staged_rgba8(s, tab, o, sw);
+    else if (fmt == EPR_REMAP_PIX_RGB8) staged_rgb8(s, tab, o, sw);
+    else if (fmt == EPR_REMAP_PIX_RGBA8) staged_rgba8(s, tab, o, sw);
 #else
-    else if (fmt == EPR_PIX_RGB8) interior_rgb8(s, tab, o);
-    else if (fmt == EPR_PIX_RGBA8) interior_rgba8(s, tab, o);
+    else if (fmt == EPR_REMAP_PIX_RGB8) interior_rgb8(s, tab, o);
+    else if (fmt == EPR_REMAP_PIX_RGBA8) interior_rgba8(s, tab, o);
 #endif
     else interior_gray16(s, tab, o);
 #if !EPR_REMAP_STAGED

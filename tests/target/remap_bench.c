@@ -129,7 +129,7 @@ static void print_per_px(uint64_t x, uint32_t n)
 int main(void)
 {
     static const struct { const char *name; epr_remap_pixel_format fmt; } fmts[] = {
-        {"gray8", EPR_PIX_GRAY8}, {"rgb8", EPR_PIX_RGB8}, {"rgba8", EPR_PIX_RGBA8}, {"gray16", EPR_PIX_GRAY16}};
+        {"gray8", EPR_REMAP_PIX_GRAY8}, {"rgb8", EPR_REMAP_PIX_RGB8}, {"rgba8", EPR_REMAP_PIX_RGBA8}, {"gray16", EPR_REMAP_PIX_GRAY16}};
     const uint32_t loop_n = 1000000u;
     epr_mat3 H;
     uint32_t t0, t1, cal;
