@@ -41,6 +41,7 @@ epr_sources = files(
   'src/min_rotation.c',
   'src/fundamental.c',
   'src/rectify.c',
+  'src/kernel/kernel.c',
   'src/remap/plan.c',
   'src/remap/homography.c',
   'src/remap/span_int.c',

@@ -10,23 +10,7 @@
 /* In place: the lower triangle of the SPD matrix A becomes L, A = L L^T
  * (the strict upper triangle is not read). Returns 0 when a pivot is not
  * positive (A not positive definite to rounding, or NaN). */
-static inline int epr_k_chol_factor(double *A, int n)
-{
-    int i, j, k;
-    for (j = 0; j < n; j++) {
-        double d = A[j * n + j];
-        for (k = 0; k < j; k++) d -= A[j * n + k] * A[j * n + k];
-        if (!(d > 0.0)) return 0;
-        d = sqrt(d);
-        A[j * n + j] = d;
-        for (i = j + 1; i < n; i++) {
-            double v = A[i * n + j];
-            for (k = 0; k < j; k++) v -= A[i * n + k] * A[j * n + k];
-            A[i * n + j] = v / d;
-        }
-    }
-    return 1;
-}
+int epr_k_chol_factor(double *A, int n);
 
 /* y = L^-1 b (forward substitution on a factor; y may alias b). */
 static inline void epr_k_chol_forward(const double *L, int n, const double *b, double *y)
@@ -52,12 +36,6 @@ static inline void epr_k_chol_backward(const double *L, int n, double *x)
 
 /* x = A^-1 b for SPD A (A destroyed: it holds the factor; x may alias b).
  * Returns 0 (x untouched) when A is not positive definite. */
-static inline int epr_k_chol_solve(double *A, int n, const double *b, double *x)
-{
-    if (!epr_k_chol_factor(A, n)) return 0;
-    epr_k_chol_forward(A, n, b, x);
-    epr_k_chol_backward(A, n, x);
-    return 1;
-}
+int epr_k_chol_solve(double *A, int n, const double *b, double *x);
 
 #endif

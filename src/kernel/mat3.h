@@ -61,25 +61,10 @@ static inline void epr_k_m3_identity(double *o)
 }
 
 /* o = a b */
-static inline void epr_k_m3_mul(const double *a, const double *b, double *o)
-{
-    double t[9];
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++)
-            t[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
-    epr_k_m3_copy(t, o);
-}
+void epr_k_m3_mul(const double *a, const double *b, double *o);
 
 /* o = a^T */
-static inline void epr_k_m3_transpose(const double *a, double *o)
-{
-    double t[9];
-    int r, c;
-    for (r = 0; r < 3; r++)
-        for (c = 0; c < 3; c++) t[3 * c + r] = a[3 * r + c];
-    epr_k_m3_copy(t, o);
-}
+void epr_k_m3_transpose(const double *a, double *o);
 
 /* det a, cofactor expansion along the first row. */
 static inline double epr_k_m3_det(const double *a)
@@ -90,20 +75,7 @@ static inline double epr_k_m3_det(const double *a)
 }
 
 /* o = adj(a) (a adj(a) = det(a) I). */
-static inline void epr_k_m3_adj(const double *a, double *o)
-{
-    double t[9];
-    t[0] = a[4] * a[8] - a[5] * a[7];
-    t[1] = a[2] * a[7] - a[1] * a[8];
-    t[2] = a[1] * a[5] - a[2] * a[4];
-    t[3] = a[5] * a[6] - a[3] * a[8];
-    t[4] = a[0] * a[8] - a[2] * a[6];
-    t[5] = a[2] * a[3] - a[0] * a[5];
-    t[6] = a[3] * a[7] - a[4] * a[6];
-    t[7] = a[1] * a[6] - a[0] * a[7];
-    t[8] = a[0] * a[4] - a[1] * a[3];
-    epr_k_m3_copy(t, o);
-}
+void epr_k_m3_adj(const double *a, double *o);
 
 /* trace(a b) */
 static inline double epr_k_m3_trace_mul(const double *a, const double *b)
@@ -181,32 +153,12 @@ static inline void epr_k_m3_intrinsics(double f, double cx, double cy, double *K
 
 /* Ki = K^-1 for an upper-triangular K (the lower triangle is not read).
  * Returns 0 (Ki untouched) when a diagonal entry is zero. */
-static inline int epr_k_m3_inv_upper(const double *K, double *Ki)
-{
-    double a = K[0], b = K[1], c = K[2], d = K[4], e = K[5], g = K[8];
-    if (a == 0.0 || d == 0.0 || g == 0.0) return 0;
-    Ki[0] = 1.0 / a; Ki[1] = -b / (a * d); Ki[2] = (b * e - c * d) / (a * d * g);
-    Ki[3] = 0.0;     Ki[4] = 1.0 / d;      Ki[5] = -e / (d * g);
-    Ki[6] = 0.0;     Ki[7] = 0.0;          Ki[8] = 1.0 / g;
-    return 1;
-}
+int epr_k_m3_inv_upper(const double *K, double *Ki);
 
 /* Scale line i of a (row: stride 3, step 1; column: stride 1, step 3) by
  * 2^-r[i] so its largest entry lies in [0.5, 1). Exact (powers of two).
  * 0 if a line is zero. */
-static inline int epr_k_m3_scale_lines(const double *a, int stride, int step, double *o, int *r)
-{
-    int i, j;
-    for (i = 0; i < 3; i++) {
-        double mx = 0.0;
-        for (j = 0; j < 3; j++)
-            if (fabs(a[stride * i + step * j]) > mx) mx = fabs(a[stride * i + step * j]);
-        if (mx == 0.0) return 0;
-        (void)frexp(mx, &r[i]);
-        for (j = 0; j < 3; j++) o[stride * i + step * j] = ldexp(a[stride * i + step * j], -r[i]);
-    }
-    return 1;
-}
+int epr_k_m3_scale_lines(const double *a, int stride, int step, double *o, int *r);
 
 /* The library's one singularity test for a finite a:
  * regular iff |det a| > epr_k_sing_rel * max(prod of row norms, prod of
@@ -217,33 +169,11 @@ static inline int epr_k_m3_scale_lines(const double *a, int stride, int step, do
  * alike, so each test is exactly the unscaled one, but neither can underflow
  * (diag(1, 1e-170, 1e-170) is regular). Returns 1 if regular; rs (row-scaled
  * a, a = diag(2^r) rs), r[] and *d = det(rs) are then set. */
-static inline int epr_k_m3_regular(const double *a, double *rs, int *r, double *d)
-{
-    double cs[9], pr = 1.0, pc = 1.0, dc;
-    int c[3], i;
-    if (!epr_k_m3_scale_lines(a, 3, 1, rs, r) || !epr_k_m3_scale_lines(a, 1, 3, cs, c)) return 0;
-    for (i = 0; i < 3; i++) {
-        pr *= sqrt(rs[3 * i] * rs[3 * i] + rs[3 * i + 1] * rs[3 * i + 1] + rs[3 * i + 2] * rs[3 * i + 2]);
-        pc *= sqrt(cs[i] * cs[i] + cs[3 + i] * cs[3 + i] + cs[6 + i] * cs[6 + i]);
-    }
-    *d = epr_k_m3_det(rs);
-    dc = epr_k_m3_det(cs);
-    return fabs(*d) > epr_k_sing_rel * pr && fabs(dc) > epr_k_sing_rel * pc;
-}
+int epr_k_m3_regular(const double *a, double *rs, int *r, double *d);
 
 /* o = a^-1 for a finite a that passes epr_k_m3_regular; returns 0 (o
  * untouched) when it does not. o may alias a. The result may still
  * overflow for extreme scalings: callers that need finiteness check o. */
-static inline int epr_k_m3_inverse(const double *a, double *o)
-{
-    double s[9], d;
-    int i, r[3];
-    if (!epr_k_m3_regular(a, s, r, &d)) return 0;
-    /* a = diag(2^r) s, so a^-1 = s^-1 diag(2^-r): column j of s^-1 takes
-     * 2^-r[j]. |det s| > 1e-12 * pr >= 1.25e-13 here, so s^-1 is finite. */
-    epr_k_m3_adj(s, o);
-    for (i = 0; i < 9; i++) o[i] = ldexp(o[i] / d, -r[i % 3]);
-    return 1;
-}
+int epr_k_m3_inverse(const double *a, double *o);
 
 #endif
