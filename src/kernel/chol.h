@@ -3,8 +3,6 @@
 #ifndef EPR_KERNEL_CHOL_H
 #define EPR_KERNEL_CHOL_H
 
-#include <math.h>
-
 #define EPR_K_CHOL_MAX 9
 
 /* In place: the lower triangle of the SPD matrix A becomes L, A = L L^T

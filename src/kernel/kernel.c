@@ -7,7 +7,6 @@
 #include "kernel/mat3.h"
 #include "kernel/rotation.h"
 
-
 void epr_k_m3_mul(const double *a, const double *b, double *o)
 {
     double t[9];

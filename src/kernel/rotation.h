@@ -8,9 +8,6 @@
 #ifndef EPR_KERNEL_ROTATION_H
 #define EPR_KERNEL_ROTATION_H
 
-#include <math.h>
-#include "mat3.h"
-
 /* R from a unit axis n, s = sin(theta) and C = 1 - cos(theta). */
 void epr_k_rot_axis_sc(const double *n, double s, double C, double *R);
 
