@@ -231,7 +231,7 @@ int cli_save_outputs(const char *cmd, const char *png_path, const cli_image *img
     if (cli_png_save(png_path, img, err, sizeof err) != 0 ||
         (json_path && cli_json_write(json_path, body, ctx, err, sizeof err) != 0)) {
         cli_error(cmd, "%s", err);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     return CLI_OK;
 }
@@ -262,7 +262,7 @@ int cli_fail_json(const char *cmd, const char *json, int rc, const char *status,
 
 int cli_exit_for(epr_status s)
 {
-    return s == EPR_ERR_TOO_FEW_MATCHES ? CLI_USAGE : CLI_FAILED;
+    return s == EPR_ERR_TOO_FEW_MATCHES ? CLI_BAD_INPUT : CLI_FAILED;
 }
 
 /* --------------------------------------------------------- match parser */

@@ -11,7 +11,7 @@
 /* Exit codes of every subcommand (cli_exit_help says them to the user):
  * 0 ok; 1 usage error, bad or unreadable input, unwritable output; 2 the
  * computation failed on valid input. */
-enum { CLI_OK = 0, CLI_USAGE = 1, CLI_FAILED = 2 };
+enum { CLI_OK = 0, CLI_BAD_INPUT = 1, CLI_FAILED = 2 };
 
 /* Subcommands: argv[0] is the subcommand name. Each prints its own --help. */
 int cmd_selftest(int argc, char **argv);
@@ -122,7 +122,7 @@ const char *cli_arg_value(int argc, char **argv, const char *name);
 /* The one text on exit codes, shown by `epirect --help` and every --help. */
 extern const char cli_exit_help[];
 
-/* Exit code of a failed library estimation: CLI_USAGE when the input
+/* Exit code of a failed library estimation: CLI_BAD_INPUT when the input
  * itself is short (too few matches), CLI_FAILED otherwise. */
 int cli_exit_for(epr_status s);
 
@@ -175,7 +175,7 @@ typedef void (*cli_json_body)(cli_json *j, const void *ctx);
 int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *err, size_t errlen);
 
 /* The output of a warp command: the PNG img to png_path, then (json_path
- * not NULL) the JSON document body(ctx) to json_path. 0, or CLI_USAGE with
+ * not NULL) the JSON document body(ctx) to json_path. 0, or CLI_BAD_INPUT with
  * the reason reported as "epirect CMD: ..." (an unwritable output). */
 struct cli_image;
 int cli_save_outputs(const char *cmd, const char *png_path, const struct cli_image *img,

@@ -342,7 +342,7 @@ int cmd_bench(int argc, char **argv)
     estimator_figures e;
 
     if ((i = parse_args(argc, argv, wh, &iters)) != 0)
-        return i > 0 ? CLI_OK : CLI_USAGE;
+        return i > 0 ? CLI_OK : CLI_BAD_INPUT;
     w = wh[0];
     h = wh[1];
     if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, iters, &c8))

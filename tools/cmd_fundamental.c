@@ -93,7 +93,7 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
  * (usage errors: no method). */
 static int fail(const opts *o, int code, const char *status, const char *msg)
 {
-    int usage = code == CLI_USAGE && !strcmp(status, "usage_error");
+    int usage = code == CLI_BAD_INPUT && !strcmp(status, "usage_error");
     return cli_fail_json(k_cmd, o->json ? o->json : "-", code, status, msg,
                          usage ? NULL : "method", method_name(o->meth));
 }
@@ -230,10 +230,10 @@ int cmd_fundamental(int argc, char **argv)
     if (rc < 0) {
         /* The JSON still goes where it was asked for, if --json came at all. */
         o.json = cli_arg_value(argc, argv, "--json");
-        return fail(&o, CLI_USAGE, "usage_error", msg);
+        return fail(&o, CLI_BAD_INPUT, "usage_error", msg);
     }
     if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
-        return fail(&o, CLI_USAGE, "bad_input", err);
+        return fail(&o, CLI_BAD_INPUT, "bad_input", err);
     mask = (unsigned char *)calloc(n ? n : 1, 1);
     if (!mask) {
         free(m);
@@ -248,7 +248,7 @@ int cmd_fundamental(int argc, char **argv)
         return fail(&o, cli_exit_for(st), cli_status_name(st), msg);
     }
     doc.o = &o; doc.st = st; doc.r = &r; doc.m = m; doc.n = n; doc.mask = mask;
-    rc = cli_json_write(o.json, write_result, &doc, err, sizeof err) != 0 ? CLI_USAGE : CLI_OK;
+    rc = cli_json_write(o.json, write_result, &doc, err, sizeof err) != 0 ? CLI_BAD_INPUT : CLI_OK;
     if (rc != CLI_OK) cli_error(k_cmd, "%s", err);
     free(m); free(mask);
     return rc;

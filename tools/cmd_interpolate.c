@@ -141,7 +141,7 @@ static int write_in_dir(const char *dir, const char *name, const frames *f, int 
     return bad ? -1 : 0;
 }
 
-/* DIR, its frames and frames.json. 0, or CLI_USAGE (reported): a write
+/* DIR, its frames and frames.json. 0, or CLI_BAD_INPUT (reported): a write
  * failure is an output problem. */
 static int write_frames(const char *dir, const frames *f)
 {
@@ -149,13 +149,13 @@ static int write_frames(const char *dir, const frames *f)
     int k;
     if (cli_make_dir(dir, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     for (k = 0; k <= f->steps; k++) {
         frame_name(name, sizeof name, k);
-        if (write_in_dir(dir, name, f, k) != 0) return CLI_USAGE;
+        if (write_in_dir(dir, name, f, k) != 0) return CLI_BAD_INPUT;
     }
-    return write_in_dir(dir, "frames.json", f, -1) != 0 ? CLI_USAGE : CLI_OK;
+    return write_in_dir(dir, "frames.json", f, -1) != 0 ? CLI_BAD_INPUT : CLI_OK;
 }
 
 int cmd_interpolate(int argc, char **argv)
@@ -166,15 +166,15 @@ int cmd_interpolate(int argc, char **argv)
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_USAGE;
+        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     /* All frames live in memory until every warp has succeeded. */
     if ((double)src.h * (double)src.stride * (double)(o.steps + 1) > 2.0e9) {
         cli_error(k_cmd, "%s: %d frames of %dx%d would need over 2 GB; use fewer --steps",
                   o.in, o.steps + 1, src.w, src.h);
         cli_image_free(&src);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     memset(&f, 0, sizeof f);
     f.steps = o.steps;

@@ -307,7 +307,7 @@ static int warp_pair(const opts *o, const cli_image *L, const cli_image *R,
     snprintf(err, errlen, "%s: cannot warp to %dx%d: %s%s", name, r->width, r->height,
              cli_status_name(st),
              st == EPR_ERR_W_SIGN ? " (the rectified view would contain the horizon)" : "");
-    return st == EPR_ERR_WORKSPACE || st == EPR_ERR_SIZE ? CLI_USAGE : CLI_FAILED;
+    return st == EPR_ERR_WORKSPACE || st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
 }
 
 /* -o DIR (one level is created if missing) and the four images saved
@@ -355,9 +355,9 @@ static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
                    &s->img[OUT_CHECK], sub, sizeof sub) != 0 ||
         draw_check(L, R, NULL, NULL, m, pick, npick, &s->img[OUT_CHECK_INPUT], sub, sizeof sub) != 0) {
         snprintf(err, errlen, "check picture: %.400s", sub);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
-    return stage_files(o, s, err, errlen) != 0 ? CLI_USAGE : 0;
+    return stage_files(o, s, err, errlen) != 0 ? CLI_BAD_INPUT : 0;
 }
 
 /* Rename the staged files into place, all or none: first check that no
@@ -420,16 +420,16 @@ static int load_inputs(run *u)
     char err[512], msg[700];
     const opts *o = &u->o;
     if (cli_read_matches(o->matches, &u->m, &u->n, err, sizeof err) != 0)
-        return fail(o, CLI_USAGE, "bad_input", err);
+        return fail(o, CLI_BAD_INPUT, "bad_input", err);
     if (!o->left)
         return 0;
     if (cli_png_load(o->left, &u->L, err, sizeof err) != 0 ||
         cli_png_load(o->right, &u->R, err, sizeof err) != 0)
-        return fail(o, CLI_USAGE, "bad_input", err);
+        return fail(o, CLI_BAD_INPUT, "bad_input", err);
     if (u->L.w != u->R.w || u->L.h != u->R.h) {
         snprintf(msg, sizeof msg, "%s is %dx%d but %s is %dx%d: the images must have the same size",
                  o->left, u->L.w, u->L.h, o->right, u->R.w, u->R.h);
-        return fail(o, CLI_USAGE, "bad_input", msg);
+        return fail(o, CLI_BAD_INPUT, "bad_input", msg);
     }
     return 0;
 }
@@ -471,21 +471,21 @@ static int commit_outputs(run *u, char *err, size_t errlen)
     doc.st = u->st;
     doc.r = &u->r;
     if (!o->left)
-        return cli_json_write(o->json, write_result_json, &doc, err, errlen) != 0 ? CLI_USAGE : 0;
+        return cli_json_write(o->json, write_result_json, &doc, err, errlen) != 0 ? CLI_BAD_INPUT : 0;
     memset(&jo, 0, sizeof jo);
     if (o->json) {
-        if (cli_json_out_open(&jo, o->json, err, errlen) != 0) return CLI_USAGE;
+        if (cli_json_out_open(&jo, o->json, err, errlen) != 0) return CLI_BAD_INPUT;
         cli_json_init(&j, jo.f);
         write_result_json(&j, &doc);
         cli_json_finish(&j);
     }
     if (commit_images(&u->stg, err, errlen) != 0) {
         if (jo.atomic) cli_atomic_abort(&jo.a);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     if (jo.f && cli_json_out_close(&jo, err, errlen) != 0) {
         uncommit_images(&u->stg);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     u->stg.made_dir = 0;   /* everything is in place: DIR stays */
     return 0;
@@ -514,7 +514,7 @@ int cmd_rectify(int argc, char **argv)
     memset(&u, 0, sizeof u);
     rc = parse_args(argc, argv, &u.o);
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_USAGE;
+        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     rc = load_inputs(&u);
     if (rc == 0)
         rc = estimate(&u);

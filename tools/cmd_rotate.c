@@ -101,9 +101,9 @@ int cmd_rotate(int argc, char **argv)
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_USAGE;
+        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     rc = warp(&o, &src, &d, &dst);
     cli_image_free(&src);
     if (rc != CLI_OK)

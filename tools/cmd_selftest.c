@@ -233,7 +233,7 @@ int cmd_selftest(int argc, char **argv)
     const cli_spec spec = {"selftest", k_help, table, NULL, 0, 0, NULL, NULL};
     int rc = cli_parse_or_report(&spec, argc, argv);
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_USAGE;
+        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     check_inverse(&c);
     check_svd(&c);
     check_axis_angle(&c);

@@ -678,19 +678,19 @@ static int write_in_dir(const synth_opts *o, const synth_world *w, const char *n
 }
 
 /* Everything is computed: only now touch the output directory. A write
- * failure is an output problem (CLI_USAGE). */
+ * failure is an output problem (CLI_BAD_INPUT). */
 static int write_outputs(const synth_opts *o, const synth_world *w)
 {
     char err[512];
     if (cli_make_dir(o->out, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     if (write_in_dir(o, w, "left.png", &w->img[0]) != 0 ||
         write_in_dir(o, w, "right.png", &w->img[1]) != 0 ||
         write_in_dir(o, w, "matches.txt", NULL) != 0 ||
         write_in_dir(o, w, "truth.json", NULL) != 0)
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json} "
             "(%dx%d, %lu matches, %lu outliers)\n", o->out, o->w, o->h, (unsigned long)w->n,
             (unsigned long)outlier_count(o, w->n));
@@ -718,7 +718,7 @@ int cmd_synth(int argc, char **argv)
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_USAGE;
+        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     w = (synth_world *)calloc(1, sizeof *w);
     if (!w) {
         cli_error(k_cmd, "out of memory");

@@ -74,14 +74,14 @@ int cmd_warp(int argc, char **argv)
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_USAGE;
+        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     if (src.w > EPR_REMAP_MAX_SRC_DIM || src.h > EPR_REMAP_MAX_SRC_DIM) {
         cli_error(k_cmd, "%s: %dx%d is above the remap's %dx%d source limit", o.in, src.w, src.h,
                   EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
         cli_image_free(&src);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     d.o = &o;
     d.w = o.size_at ? o.size[0] : src.w;

@@ -43,7 +43,7 @@ int main(int argc, char **argv)
     size_t i;
     if (argc < 2) {
         usage(stderr);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
         /* "epirect help CMD" is the same as "epirect CMD --help". */
@@ -58,7 +58,7 @@ int main(int argc, char **argv)
                 }
             }
             fprintf(stderr, "epirect: unknown command '%s' (see epirect --help)\n", argv[2]);
-            return CLI_USAGE;
+            return CLI_BAD_INPUT;
         }
         usage(stdout);
         return CLI_OK;
@@ -71,5 +71,5 @@ int main(int argc, char **argv)
         if (!strcmp(argv[1], k_commands[i].name))
             return k_commands[i].run(argc - 1, argv + 1);
     fprintf(stderr, "epirect: unknown command '%s' (see epirect --help)\n", argv[1]);
-    return CLI_USAGE;
+    return CLI_BAD_INPUT;
 }
