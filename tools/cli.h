@@ -115,9 +115,11 @@ int cli_parse_or_report(const cli_spec *s, int argc, char **argv);
 /* cli_parse_or_report for a command with one input file (IN.png) into *in. */
 int cli_parse_with_input(const char *cmd, const char *help, const cli_opt *table, const char **in,
                          int argc, char **argv);
-/* The value after the last "name" in argv (for reports after a parse
- * error), or NULL. */
-const char *cli_arg_value(int argc, char **argv, const char *name);
+/* The same parse after cli_parse_args failed, to learn where the failure
+ * JSON goes: stores every value it can read and skips the rest (unknown
+ * options, bad values, extra positionals, --help); checks nothing is
+ * missing, prints nothing. */
+void cli_parse_lenient(const cli_spec *s, int argc, char **argv);
 
 /* The one text on exit codes, shown by `epirect --help` and every --help. */
 extern const char cli_exit_help[];

@@ -293,7 +293,9 @@ static int check_required(const cli_spec *s, int npos, int *given, char *msg, si
     return 0;
 }
 
-int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t len)
+/* The parse itself. lenient: skip what does not parse (unknown options,
+ * bad values, extra positionals, --help) and check nothing is missing. */
+static int parse(const cli_spec *s, int argc, char **argv, int lenient, char *msg, size_t len)
 {
     int i, npos = 0, given[CLI_MAX_OPTS] = {0};
     const cli_opt *o;
@@ -304,18 +306,31 @@ int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t l
         }
     for (i = 1; i < argc; i++) {
         const char *a = argv[i];
+        int bad;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            if (lenient) continue;
             printf("%s\n%s", s->help, cli_exit_help);
             return CLI_HELP_SHOWN;
         }
-        if (a[0] != '-' || a[1] == '\0') {
-            if (take_positional(s, a, &npos, msg, len) != 0) return -1;
-            continue;
-        }
-        if (take_option(s, argc, argv, &i, given, msg, len) != 0) return -1;
+        if (a[0] != '-' || a[1] == '\0')
+            bad = take_positional(s, a, &npos, msg, len);
+        else
+            bad = take_option(s, argc, argv, &i, given, msg, len);
+        if (bad && !lenient) return -1;
     }
     if (s->npos) *s->npos = npos;
-    return check_required(s, npos, given, msg, len);
+    return lenient ? 0 : check_required(s, npos, given, msg, len);
+}
+
+int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t len)
+{
+    return parse(s, argc, argv, 0, msg, len);
+}
+
+void cli_parse_lenient(const cli_spec *s, int argc, char **argv)
+{
+    char msg[600];
+    (void)parse(s, argc, argv, 1, msg, sizeof msg);
 }
 
 int cli_parse_or_report(const cli_spec *s, int argc, char **argv)
@@ -332,13 +347,4 @@ int cli_parse_with_input(const char *cmd, const char *help, const cli_opt *table
     static const char *const pos_names[] = {"input IN.png"};
     const cli_spec spec = {cmd, help, table, in, 1, 1, pos_names, NULL};
     return cli_parse_or_report(&spec, argc, argv);
-}
-
-const char *cli_arg_value(int argc, char **argv, const char *name)
-{
-    const char *v = NULL;
-    int i;
-    for (i = 1; i + 1 < argc; i++)
-        if (!strcmp(argv[i], name)) v = argv[++i];
-    return v;
 }

@@ -63,7 +63,8 @@ static const char *method_name(int m)
 }
 
 /* Usage problems are written to msg (the caller reports them like any
- * other failure: stderr and JSON). */
+ * other failure: stderr and JSON); o->json is then what a lenient parse
+ * found, so that the failure JSON goes where it was asked for. */
 static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
 {
     int refine = 1, rc;
@@ -85,6 +86,7 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
     if (epr_fundamental_ransac_params_default(&o->p) != EPR_OK) return -1;
     o->meth = M_RANSAC;
     rc = cli_parse_args(&spec, argc, argv, msg, len);
+    if (rc < 0) cli_parse_lenient(&spec, argc, argv);
     if (!refine) o->p.refine = 0;
     return rc;
 }
@@ -227,11 +229,7 @@ int cmd_fundamental(int argc, char **argv)
 
     rc = parse_args(argc, argv, &o, msg, sizeof msg);
     if (rc > 0) return CLI_OK;
-    if (rc < 0) {
-        /* The JSON still goes where it was asked for, if --json came at all. */
-        o.json = cli_arg_value(argc, argv, "--json");
-        return fail(&o, CLI_BAD_INPUT, "usage_error", msg);
-    }
+    if (rc < 0) return fail(&o, CLI_BAD_INPUT, "usage_error", msg);
     if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
         return fail(&o, CLI_BAD_INPUT, "bad_input", err);
     mask = (unsigned char *)calloc(n ? n : 1, 1);

@@ -193,6 +193,10 @@ bad_inputs() {
     run 1 "$EPI" fundamental --matches "$T/m7.txt" --json "$T/fail.json" && [ ! -s "$T/out" ] \
         && grep -q '"status": "too_few_matches"' "$T/fail.json" && ok "failure JSON in --json FILE" \
         || fail "failure JSON not in --json FILE"
+    # ... usage errors included, even with --json after the bad option.
+    run 1 "$EPI" fundamental --matches "$T/exact.txt" --frobnicate --threshold x --json "$T/use.json" \
+        && [ ! -s "$T/out" ] && grep -q '"status": "usage_error"' "$T/use.json" \
+        && ok "usage-error JSON in --json FILE" || fail "usage-error JSON not in --json FILE"
     # An unwritable --json is an output problem (1), whether it fails at
     # open (missing directory) or at the final rename (a directory there).
     run 1 "$EPI" fundamental --matches "$T/exact.txt" --json "$T/nodir/f.json" && err_mentions nodir \
