@@ -228,8 +228,9 @@ int cli_save_outputs(const char *cmd, const char *png_path, const cli_image *img
                      const char *json_path, cli_json_body body, const void *ctx)
 {
     char err[512];
-    if (cli_png_save(png_path, img, err, sizeof err) != 0 ||
-        (json_path && cli_json_write(json_path, body, ctx, err, sizeof err) != 0)) {
+    if (cli_png_save(png_path, img, err, sizeof err) != 0)
+        return cli_fail_json(cmd, json_path, CLI_BAD_INPUT, "io_error", err, NULL, NULL);
+    if (json_path && cli_json_write(json_path, body, ctx, err, sizeof err) != 0) {
         cli_error(cmd, "%s", err);
         return CLI_BAD_INPUT;
     }
@@ -260,9 +261,21 @@ int cli_fail_json(const char *cmd, const char *json, int rc, const char *status,
     return rc;
 }
 
+const char *cli_fail_json_path(const char *json, int json_by_default)
+{
+    return json ? json : (json_by_default ? "-" : NULL);
+}
+
 int cli_exit_for(epr_status s)
 {
     return s == EPR_ERR_TOO_FEW_MATCHES ? CLI_BAD_INPUT : CLI_FAILED;
+}
+
+void cli_fit_failure_message(char *buf, size_t len, const char *path, size_t n, epr_status st)
+{
+    const char *text = "";
+    (void)epr_status_message(st, &text);
+    snprintf(buf, len, "%s: %s (%zu matches given)", path, text, n);
 }
 
 /* --------------------------------------------------------- match parser */
@@ -606,17 +619,15 @@ epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr
     return s;
 }
 
-int cli_load_source(const char *cmd, const char *path, int fill, cli_image *img)
+int cli_load_source(const char *cmd, const char *path, int fill, const char *json, cli_image *img)
 {
     char err[512];
-    if (cli_png_load(path, img, err, sizeof err) != 0) {
-        cli_error(cmd, "%s", err);
-        return -1;
-    }
+    if (cli_png_load(path, img, err, sizeof err) != 0)
+        return cli_fail_json(cmd, json, -1, "bad_input", err, NULL, NULL);
     if (img->bitdepth == 8 && fill > 255) {
-        cli_error(cmd, "--fill %d is above 255 for the 8-bit image %s", fill, path);
+        snprintf(err, sizeof err, "--fill %d is above 255 for the 8-bit image %s", fill, path);
         cli_image_free(img);
-        return -1;
+        return cli_fail_json(cmd, json, -1, "bad_input", err, NULL, NULL);
     }
     return 0;
 }

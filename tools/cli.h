@@ -112,9 +112,11 @@ enum { CLI_HELP_SHOWN = 1 };
 int cli_parse_args(const cli_spec *s, int argc, char **argv, char *msg, size_t len);
 /* The same, printing the reason as "epirect CMD: reason" on stderr. */
 int cli_parse_or_report(const cli_spec *s, int argc, char **argv);
-/* cli_parse_or_report for a command with one input file (IN.png) into *in. */
+/* cli_parse_args for a command with one input file (IN.png) into *in,
+ * reporting a usage error with cli_fail_json (status usage_error) to *json,
+ * the --json the table stores (json NULL: a command without --json). */
 int cli_parse_with_input(const char *cmd, const char *help, const cli_opt *table, const char **in,
-                         int argc, char **argv);
+                         const char *const *json, int argc, char **argv);
 /* The same parse after cli_parse_args failed, to learn where the failure
  * JSON goes: stores every value it can read and skips the rest (unknown
  * options, bad values, extra positionals, --help); checks nothing is
@@ -124,9 +126,17 @@ void cli_parse_lenient(const cli_spec *s, int argc, char **argv);
 /* The one text on exit codes, shown by `epirect --help` and every --help. */
 extern const char cli_exit_help[];
 
+/* The one rule on failure JSON, shown by `epirect --help`. */
+extern const char cli_fail_json_help[];
+
 /* Exit code of a failed library estimation: CLI_BAD_INPUT when the input
  * itself is short (too few matches), CLI_FAILED otherwise. */
 int cli_exit_for(epr_status s);
+
+/* The message of an estimation on the matches of path (n of them) that
+ * failed with st, the same for every command:
+ * "PATH: <status message> (N matches given)". */
+void cli_fit_failure_message(char *buf, size_t len, const char *path, size_t n, epr_status st);
 
 /* Value parsers (0, or -1 if s is not such a value). */
 int cli_parse_double(const char *s, double *v);                 /* finite only */
@@ -178,16 +188,24 @@ int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *
 
 /* The output of a warp command: the PNG img to png_path, then (json_path
  * not NULL) the JSON document body(ctx) to json_path. 0, or CLI_BAD_INPUT with
- * the reason reported as "epirect CMD: ..." (an unwritable output). */
+ * the reason reported as "epirect CMD: ..." (an unwritable output) and, for
+ * an unwritable PNG, as failure JSON (io_error) to json_path. */
 struct cli_image;
 int cli_save_outputs(const char *cmd, const char *png_path, const struct cli_image *img,
                      const char *json_path, cli_json_body body, const void *ctx);
 
 /* Report a failure: "epirect CMD: MSG" on stderr and, when json is not
  * NULL, {"status": STATUS, [extra_key: extra_value,] "message": MSG} written
- * to json ("-": stdout). extra_key may be NULL. Returns rc. */
+ * to json ("-": stdout). extra_key may be NULL. Returns rc.
+ * Where the failure JSON goes (cli_fail_json_help) is cli_fail_json_path. */
 int cli_fail_json(const char *cmd, const char *json, int rc, const char *status, const char *msg,
                   const char *extra_key, const char *extra_value);
+
+/* Where a failure's JSON goes: where the success JSON would have gone.
+ * json (the --json FILE|- given, or NULL) if given; else stdout ("-") for a
+ * command whose default output is JSON (json_by_default), else NULL (no
+ * failure JSON: the command's main output is files). */
+const char *cli_fail_json_path(const char *json, int json_by_default);
 
 /* Create directory path if it does not exist (parent must exist). 0 if it
  * exists (as a directory) or was created; -1 with a message otherwise. */
@@ -226,7 +244,9 @@ epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr
 
 /* Load the PNG a warp reads (struct cli_image, png_io.h) and check that
  * fill fits its samples (at most 255 for 8 bits). 0, or -1 with the reason
- * reported as "epirect CMD: ..." (the image is then released). */
-int cli_load_source(const char *cmd, const char *path, int fill, struct cli_image *img);
+ * reported by cli_fail_json (bad_input) to json (NULL: stderr only; the
+ * image is then released). */
+int cli_load_source(const char *cmd, const char *path, int fill, const char *json,
+                    struct cli_image *img);
 
 #endif

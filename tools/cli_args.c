@@ -13,6 +13,14 @@ const char cli_exit_help[] =
     "exit status: 0 ok; 1 usage error, bad or unreadable input (too few matches\n"
     "included), unwritable output; 2 the computation failed on valid input.\n";
 
+const char cli_fail_json_help[] =
+    "failure JSON: a command that writes JSON writes, on any failure (usage errors\n"
+    "included), {\"status\": NAME, \"message\": TEXT} where the success JSON would\n"
+    "have gone: to --json FILE|- when given, else to stdout when JSON is the\n"
+    "command's default output (fundamental, rectify --size, bench), else nowhere\n"
+    "(rectify with images, warp, rotate, interpolate: their main output is files).\n"
+    "The message is also on stderr.\n";
+
 /* ------------------------------------------------------- value parsers */
 
 int cli_parse_double(const char *s, double *v)
@@ -342,9 +350,13 @@ int cli_parse_or_report(const cli_spec *s, int argc, char **argv)
 }
 
 int cli_parse_with_input(const char *cmd, const char *help, const cli_opt *table, const char **in,
-                         int argc, char **argv)
+                         const char *const *json, int argc, char **argv)
 {
     static const char *const pos_names[] = {"input IN.png"};
     const cli_spec spec = {cmd, help, table, in, 1, 1, pos_names, NULL};
-    return cli_parse_or_report(&spec, argc, argv);
+    char msg[600];
+    int rc = cli_parse_args(&spec, argc, argv, msg, sizeof msg);
+    if (rc >= 0) return rc;
+    cli_parse_lenient(&spec, argc, argv);
+    return cli_fail_json(cmd, json ? *json : NULL, -1, "usage_error", msg, NULL, NULL);
 }

@@ -7,6 +7,7 @@
 #include "bench/bench_scene.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -59,6 +60,18 @@ typedef struct remap_figures {
     double mpix_per_s, push_mpix_per_s;
     epr_remap_info info;
 } remap_figures;
+
+/* A failure before the JSON began: stderr and the failure JSON on stdout
+ * (the command's default output). */
+static void bench_fail(const char *status, const char *fmt, ...)
+{
+    char msg[300];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    (void)cli_fail_json(k_cmd, cli_fail_json_path(NULL, 1), CLI_FAILED, status, msg, NULL, NULL);
+}
 
 static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int iters, remap_figures *out)
 {
@@ -113,7 +126,7 @@ static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int iters, rema
     out->push_mpix_per_s = (double)w * h / median(t, iters) / 1e6;
     rc = 0;
 done:
-    if (rc) cli_error(k_cmd, "remap benchmark failed: %s", cli_status_name(s));
+    if (rc) bench_fail("remap_failed", "remap benchmark failed: %s", cli_status_name(s));
     free(plan_mem); free(ring_mem); free(scratch); free(src); free(dst); free(t);
     return rc;
 }
@@ -253,8 +266,8 @@ static int bench_estimators(int iters, estimator_figures *e)
     epr_rectify_params rcp;
     int i, rc = -1;
     memset(e, 0, sizeof *e);
-    if (!m || !mask || !t) { cli_error(k_cmd, "out of memory"); goto done; }
-    if (make_matches(m, nm, 1920, 1080)) { cli_error(k_cmd, "synthetic matches failed"); goto done; }
+    if (!m || !mask || !t) { bench_fail("out_of_memory", "out of memory"); goto done; }
+    if (make_matches(m, nm, 1920, 1080)) { bench_fail("bad_input", "synthetic matches failed"); goto done; }
     epr_fundamental_ransac_params_default(&rp);
     e->fs = bench_fundamental(m, nm, iters, &rp, mask, t, &fr, &e->ff);
     e->f_ms = e->ff.median_ms;
@@ -279,7 +292,12 @@ static int parse_args(int argc, char **argv, int wh[2], int *iters)
         {0},
     };
     const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
-    return cli_parse_or_report(&spec, argc, argv);
+    char msg[600];
+    int rc = cli_parse_args(&spec, argc, argv, msg, sizeof msg);
+    if (rc < 0)
+        (void)cli_fail_json(k_cmd, cli_fail_json_path(NULL, 1), CLI_BAD_INPUT, "usage_error", msg,
+                            NULL, NULL);
+    return rc;
 }
 
 /* Throughput rounded to 0.1 Mpix/s, plan and ring figures of one format. */

@@ -96,7 +96,7 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
 static int fail(const opts *o, int code, const char *status, const char *msg)
 {
     int usage = code == CLI_BAD_INPUT && !strcmp(status, "usage_error");
-    return cli_fail_json(k_cmd, o->json ? o->json : "-", code, status, msg,
+    return cli_fail_json(k_cmd, cli_fail_json_path(o->json, 1), code, status, msg,
                          usage ? NULL : "method", method_name(o->meth));
 }
 
@@ -239,9 +239,7 @@ int cmd_fundamental(int argc, char **argv)
     }
     st = estimate(&o, m, n, mask, &r);
     if (EPR_FAILED(st)) {
-        const char *text = "";
-        (void)epr_status_message(st, &text);
-        snprintf(msg, sizeof msg, "%s: %zu matches: %s", o.matches, n, text);
+        cli_fit_failure_message(msg, sizeof msg, o.matches, n, st);
         free(m); free(mask);
         return fail(&o, cli_exit_for(st), cli_status_name(st), msg);
     }

@@ -95,8 +95,9 @@ static void apply_raw(const raw_opts *r, opts *o)
     if (r->free_ >= 0) o->p.free_flags = k_frees[r->free_];
 }
 
-/* The two forms: LEFT RIGHT -o DIR, or --size WxH. */
-static int check_form(const opts *o, int npos)
+/* The two forms: LEFT RIGHT -o DIR, or --size WxH. 0, or -1 with the
+ * reason in msg. */
+static int check_form(const opts *o, int npos, char *msg, size_t len)
 {
     const char *why = NULL;
     if (npos == 1) why = "give both LEFT.png and RIGHT.png, or --size";
@@ -104,11 +105,13 @@ static int check_form(const opts *o, int npos)
     else if (npos == 2 && !o->out_dir) why = "-o DIR is required with images";
     else if (npos == 0 && !o->have_size) why = "--size WxH is required without images (see --help)";
     else if (npos == 0 && o->out_dir) why = "-o needs LEFT.png RIGHT.png";
-    if (why) cli_error(k_cmd, "%s", why);
+    if (why) snprintf(msg, len, "%s", why);
     return why ? -1 : 0;
 }
 
-static int parse_args(int argc, char **argv, opts *o)
+/* 0, CLI_HELP_SHOWN, or -1 with the reason in msg; o->json and the form
+ * (o->left) are then what a lenient parse found, for the failure JSON. */
+static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
 {
     raw_opts r = {{0, 0}, {0, 0}, 0, 0, 0, 0, 0, -1, 1, -1, -1, -1};
     const char *pos[2] = {NULL, NULL};
@@ -140,13 +143,17 @@ static int parse_args(int argc, char **argv, opts *o)
     };
     const cli_spec spec = {k_cmd, k_help, table, pos, 0, 2, NULL, &npos};
     memset(o, 0, sizeof *o);
-    if (epr_rectify_params_default(&o->p) != EPR_OK) return -1;
-    rc = cli_parse_or_report(&spec, argc, argv);
-    if (rc != 0) return rc;
+    if (epr_rectify_params_default(&o->p) != EPR_OK) {
+        snprintf(msg, len, "internal error: no default parameters");
+        return -1;
+    }
+    rc = cli_parse_args(&spec, argc, argv, msg, len);
+    if (rc < 0) cli_parse_lenient(&spec, argc, argv);
+    if (rc > 0) return rc;
     apply_raw(&r, o);
     o->left = pos[0];
     o->right = pos[1];
-    return check_form(o, npos);
+    return rc < 0 ? -1 : check_form(o, npos, msg, len);
 }
 
 static void json_mat(cli_json *j, const char *key, const epr_mat3 *M)
@@ -195,17 +202,11 @@ static void write_result_json(cli_json *j, const void *ctx)
     cli_json_end_object(j);
 }
 
-/* Where a failure's JSON goes: --json if given, else stdout in the --size
- * form and nowhere in the image form. */
-static const char *fail_json_path(const opts *o)
-{
-    return o->json ? o->json : (o->left ? NULL : "-");
-}
-
-/* Report a failure (one line on stderr, JSON where fail_json_path says). */
+/* Report a failure (one line on stderr, JSON where cli_fail_json_path
+ * says: the --size form's default output is JSON, the image form's files). */
 static int fail(const opts *o, int rc, const char *status, const char *msg)
 {
-    return cli_fail_json(k_cmd, fail_json_path(o), rc, status, msg, NULL, NULL);
+    return cli_fail_json(k_cmd, cli_fail_json_path(o->json, !o->left), rc, status, msg, NULL, NULL);
 }
 
 /* ------------------------------------------------------------ image form */
@@ -449,7 +450,7 @@ static int estimate(run *u)
         return 0;
     (void)epr_status_message(u->st, &text);
     if (u->st == EPR_ERR_TOO_FEW_MATCHES || u->st == EPR_ERR_TOO_FEW_INLIERS)
-        snprintf(msg, sizeof msg, "%s: %s (%zu matches given)", o->matches, text, u->n);
+        cli_fit_failure_message(msg, sizeof msg, o->matches, u->n, u->st);
     else if (u->st == EPR_ERR_NO_CONVERGENCE)
         snprintf(msg, sizeof msg, "%s: no rectification fits these matches (RMS residual %.3g px "
                  "after refinement; forward motion, or too few good matches?)", o->matches, u->r.cost_rms);
@@ -508,13 +509,13 @@ static void print_summary(const run *u)
 int cmd_rectify(int argc, char **argv)
 {
     run u;
-    char err[512];
+    char err[600];
     int rc;
 
     memset(&u, 0, sizeof u);
-    rc = parse_args(argc, argv, &u.o);
+    rc = parse_args(argc, argv, &u.o, err, sizeof err);
     if (rc != 0)
-        return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
+        return rc > 0 ? CLI_OK : fail(&u.o, CLI_BAD_INPUT, "usage_error", err);
     rc = load_inputs(&u);
     if (rc == 0)
         rc = estimate(&u);

@@ -46,7 +46,7 @@ static int parse_args(int argc, char **argv, rotate_opts *o)
         {0},
     };
     memset(o, 0, sizeof *o);
-    return cli_parse_with_input(k_cmd, k_help, table, &o->in, argc, argv);
+    return cli_parse_with_input(k_cmd, k_help, table, &o->in, &o->json, argc, argv);
 }
 
 typedef struct rotate_doc { epr_mat3 K, R, M; cli_warp_stats st; } rotate_doc;
@@ -79,16 +79,17 @@ static epr_status turn_of(const rotate_opts *o, const cli_image *src, rotate_doc
 /* Warp src by d->M into dst. 0, or an exit code (reported). */
 static int warp(const rotate_opts *o, const cli_image *src, rotate_doc *d, cli_image *dst)
 {
+    char msg[700];
     epr_status s = turn_of(o, src, d);
     if (s < 0) {
-        cli_error(k_cmd, "cannot form K R K^-1: %s", cli_status_name(s));
-        return CLI_FAILED;
+        snprintf(msg, sizeof msg, "cannot form K R K^-1: %s", cli_status_name(s));
+        return cli_fail_json(k_cmd, o->json, CLI_FAILED, cli_status_name(s), msg, NULL, NULL);
     }
     s = cli_image_warp(src, &d->M, src->w, src->h, (unsigned)o->fill, dst, &d->st);
     if (s < 0) {
-        cli_error(k_cmd, "%s: warp failed: %s%s", o->in, cli_status_name(s),
-                  s == EPR_ERR_W_SIGN ? " (the turn puts the horizon in view: use a smaller angle or a longer focal)" : "");
-        return CLI_FAILED;
+        snprintf(msg, sizeof msg, "%s: warp failed: %s%s", o->in, cli_status_name(s),
+                 s == EPR_ERR_W_SIGN ? " (the turn puts the horizon in view: use a smaller angle or a longer focal)" : "");
+        return cli_fail_json(k_cmd, o->json, CLI_FAILED, cli_status_name(s), msg, NULL, NULL);
     }
     return CLI_OK;
 }
@@ -102,7 +103,7 @@ int cmd_rotate(int argc, char **argv)
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
+    if (cli_load_source(k_cmd, o.in, o.fill, o.json, &src) != 0)
         return CLI_BAD_INPUT;
     rc = warp(&o, &src, &d, &dst);
     cli_image_free(&src);

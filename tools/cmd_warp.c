@@ -45,7 +45,7 @@ static int parse_args(int argc, char **argv, warp_opts *o)
         {0},
     };
     memset(o, 0, sizeof *o);
-    return cli_parse_with_input(k_cmd, k_help, table, &o->in, argc, argv);
+    return cli_parse_with_input(k_cmd, k_help, table, &o->in, &o->json, argc, argv);
 }
 
 typedef struct warp_doc { const warp_opts *o; int w, h; const cli_warp_stats *st; } warp_doc;
@@ -71,17 +71,18 @@ int cmd_warp(int argc, char **argv)
     cli_warp_stats st;
     warp_doc d;
     epr_status s;
+    char msg[700];
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    if (cli_load_source(k_cmd, o.in, o.fill, &src) != 0)
+    if (cli_load_source(k_cmd, o.in, o.fill, o.json, &src) != 0)
         return CLI_BAD_INPUT;
     if (src.w > EPR_REMAP_MAX_SRC_DIM || src.h > EPR_REMAP_MAX_SRC_DIM) {
-        cli_error(k_cmd, "%s: %dx%d is above the remap's %dx%d source limit", o.in, src.w, src.h,
-                  EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
+        snprintf(msg, sizeof msg, "%s: %dx%d is above the remap's %dx%d source limit", o.in, src.w,
+                 src.h, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
         cli_image_free(&src);
-        return CLI_BAD_INPUT;
+        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
     }
     d.o = &o;
     d.w = o.size_at ? o.size[0] : src.w;
@@ -90,10 +91,10 @@ int cmd_warp(int argc, char **argv)
     s = cli_image_warp(&src, &o.H, d.w, d.h, (unsigned)o.fill, &dst, &st);
     cli_image_free(&src);
     if (s < 0) {
-        cli_error(k_cmd, "%s: warp failed: %s%s", o.in, cli_status_name(s),
-                  s == EPR_ERR_W_SIGN ? " (H sends part of the output to infinity: the horizon is in view)"
-                  : s == EPR_ERR_SINGULAR ? " (H is not invertible)" : "");
-        return CLI_FAILED;
+        snprintf(msg, sizeof msg, "%s: warp failed: %s%s", o.in, cli_status_name(s),
+                 s == EPR_ERR_W_SIGN ? " (H sends part of the output to infinity: the horizon is in view)"
+                 : s == EPR_ERR_SINGULAR ? " (H is not invertible)" : "");
+        return cli_fail_json(k_cmd, o.json, CLI_FAILED, cli_status_name(s), msg, NULL, NULL);
     }
     rc = cli_save_outputs(k_cmd, o.out, &dst, o.json, write_warp_json, &d);
     cli_image_free(&dst);

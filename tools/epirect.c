@@ -32,10 +32,10 @@ static void usage(FILE *f)
     for (i = 0; i < sizeof k_commands / sizeof k_commands[0]; i++)
         fprintf(f, "  %-12s %s\n", k_commands[i].name, k_commands[i].summary);
     fprintf(f,
-            "\n%s\n"
+            "\n%s\n%s\n"
             "example:\n"
             "  epirect synth -o demo && epirect rectify demo/left.png demo/right.png \\\n"
-            "      --matches demo/matches.txt -o demo/out\n", cli_exit_help);
+            "      --matches demo/matches.txt -o demo/out\n", cli_exit_help, cli_fail_json_help);
 }
 
 int main(int argc, char **argv)
