@@ -6,7 +6,7 @@ pngtool = executable('pngtool', 'pngtool.c', cli_support_src,
   dependencies : [epirect_dep, png_dep, m_dep])
 
 cli_test_sh = find_program('test_cli.sh')
-foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'rectify', 'rectify_bad']
+foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'rectify', 'rectify_bad', 'failjson']
   test('cli_' + group, cli_test_sh,
     args : [group, epirect_exe.full_path(), pngtool.full_path()],
     depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')

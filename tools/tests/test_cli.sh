@@ -1,7 +1,7 @@
 #!/bin/sh
 # End-to-end tests of the epirect tool.
 #   test_cli.sh GROUP EPIRECT PNGTOOL
-# GROUP: basics | roundtrip | formats | badinput | matches | rectify | rectify_bad
+# GROUP: basics | roundtrip | formats | badinput | matches | rectify | rectify_bad | failjson
 set -u
 GROUP=$1
 EPI=$2
@@ -420,8 +420,50 @@ group_rectify_bad() {
     [ -e "$T/od" ] && fail "usage error created -o"
 }
 
+# The one failure-JSON rule (epirect --help): where the success JSON would
+# have gone; stdout by default only where JSON is the default output.
+group_failjson() {
+    make_scene || return
+    S="$T/s"
+    head -5 "$S/matches.txt" > "$T/few.txt"
+    # status_in FILE STATUS: FILE is one failure JSON with that status.
+    status_in() { grep -q "\"status\": \"$2\"" "$1" && grep -q '"message": ' "$1"; }
+    run 1 "$EPI" rectify --matches "$S/matches.txt" --size 320x240 --focal -3 \
+        && status_in "$T/out" usage_error && ok "rectify --size: usage-error JSON on stdout" \
+        || fail "rectify --size usage error: no JSON on stdout"
+    run 1 "$EPI" rectify --matches "$S/matches.txt" --focal -3 "$S/left.png" "$S/right.png" -o "$T/od" \
+        && [ ! -s "$T/out" ] && ok "rectify with images: no failure JSON by default" \
+        || fail "rectify with images wrote to stdout: $(head -c 200 "$T/out")"
+    run 1 "$EPI" rectify "$S/left.png" "$S/right.png" --matches "$S/matches.txt" --focal -3 \
+        --json "$T/r.json" -o "$T/od" && status_in "$T/r.json" usage_error \
+        && ok "rectify with images: usage-error JSON in --json FILE" || fail "rectify: no JSON in --json FILE"
+    run 1 "$EPI" bench --size 1 && status_in "$T/out" usage_error && ok "bench: usage-error JSON on stdout" \
+        || fail "bench usage error: no JSON on stdout"
+    for c in warp rotate; do
+        if [ $c = warp ]; then a="-H 1,0,0,0,1,0,0,0,0"; st=singular; else a="--yaw 89 --focal 100"; st=horizon_in_view; fi
+        # shellcheck disable=SC2086
+        run 2 "$EPI" $c "$S/left.png" $a -o "$T/o.png" && [ ! -s "$T/out" ] \
+            && ok "$c failure: no JSON without --json" || fail "$c failure wrote to stdout"
+        # shellcheck disable=SC2086
+        run 2 "$EPI" $c "$S/left.png" $a -o "$T/o.png" --json - && status_in "$T/out" "$st" \
+            && ok "$c failure: JSON on --json -" || fail "$c failure: no $st JSON on --json -: $(cat "$T/out")"
+        run 1 "$EPI" $c "$T/missing.png" $a -o "$T/o.png" --json "$T/w.json" \
+            && status_in "$T/w.json" bad_input && ok "$c unreadable input: JSON in --json FILE" \
+            || fail "$c unreadable input: no JSON in --json FILE"
+        run 1 "$EPI" $c "$S/left.png" --frobnicate -o "$T/o.png" --json "$T/u.json" \
+            && status_in "$T/u.json" usage_error && ok "$c usage error: JSON in --json FILE" \
+            || fail "$c usage error: no JSON in --json FILE"
+    done
+    # One wording of "too few matches" in every command.
+    run 1 "$EPI" fundamental --matches "$T/few.txt" && sed 's/^epirect fundamental: //' "$T/err" > "$T/f.msg"
+    run 1 "$EPI" rectify --matches "$T/few.txt" --size 320x240 && sed 's/^epirect rectify: //' "$T/err" > "$T/r.msg"
+    cmp -s "$T/f.msg" "$T/r.msg" && grep -q " matches given)" "$T/f.msg" \
+        && ok "too few matches, one wording: $(cat "$T/f.msg")" \
+        || fail "too few matches worded apart: '$(cat "$T/f.msg")' vs '$(cat "$T/r.msg")'"
+}
+
 case $GROUP in
-    basics|roundtrip|formats|badinput|matches|rectify|rectify_bad) "group_$GROUP" ;;
+    basics|roundtrip|formats|badinput|matches|rectify|rectify_bad|failjson) "group_$GROUP" ;;
     *) echo "unknown group $GROUP"; exit 2 ;;
 esac
 if [ "$FAILS" -ne 0 ]; then
