@@ -63,7 +63,8 @@ static const char *method_name(int m)
 }
 
 /* Usage problems are written to msg (the caller reports them like any
- * other failure: stderr and JSON). */
+ * other failure: stderr and JSON); o->json is then what a lenient parse
+ * found, so that the failure JSON goes where it was asked for. */
 static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
 {
     int refine = 1, rc;
@@ -85,6 +86,7 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
     if (epr_fundamental_ransac_params_default(&o->p) != EPR_OK) return -1;
     o->meth = M_RANSAC;
     rc = cli_parse_args(&spec, argc, argv, msg, len);
+    if (rc < 0) cli_parse_lenient(&spec, argc, argv);
     if (!refine) o->p.refine = 0;
     return rc;
 }
@@ -93,8 +95,8 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
  * (usage errors: no method). */
 static int fail(const opts *o, int code, const char *status, const char *msg)
 {
-    int usage = code == CLI_USAGE && !strcmp(status, "usage_error");
-    return cli_fail_json(k_cmd, o->json ? o->json : "-", code, status, msg,
+    int usage = code == CLI_BAD_INPUT && !strcmp(status, "usage_error");
+    return cli_fail_json(k_cmd, cli_fail_json_path(o->json, 1), code, status, msg,
                          usage ? NULL : "method", method_name(o->meth));
 }
 
@@ -227,13 +229,9 @@ int cmd_fundamental(int argc, char **argv)
 
     rc = parse_args(argc, argv, &o, msg, sizeof msg);
     if (rc > 0) return CLI_OK;
-    if (rc < 0) {
-        /* The JSON still goes where it was asked for, if --json came at all. */
-        o.json = cli_arg_value(argc, argv, "--json");
-        return fail(&o, CLI_USAGE, "usage_error", msg);
-    }
+    if (rc < 0) return fail(&o, CLI_BAD_INPUT, "usage_error", msg);
     if (cli_read_matches(o.matches, &m, &n, err, sizeof err) != 0)
-        return fail(&o, CLI_USAGE, "bad_input", err);
+        return fail(&o, CLI_BAD_INPUT, "bad_input", err);
     mask = (unsigned char *)calloc(n ? n : 1, 1);
     if (!mask) {
         free(m);
@@ -241,14 +239,12 @@ int cmd_fundamental(int argc, char **argv)
     }
     st = estimate(&o, m, n, mask, &r);
     if (EPR_FAILED(st)) {
-        const char *text = "";
-        (void)epr_status_message(st, &text);
-        snprintf(msg, sizeof msg, "%s: %zu matches: %s", o.matches, n, text);
+        cli_fit_failure_message(msg, sizeof msg, o.matches, n, st);
         free(m); free(mask);
         return fail(&o, cli_exit_for(st), cli_status_name(st), msg);
     }
     doc.o = &o; doc.st = st; doc.r = &r; doc.m = m; doc.n = n; doc.mask = mask;
-    rc = cli_json_write(o.json, write_result, &doc, err, sizeof err) != 0 ? CLI_USAGE : CLI_OK;
+    rc = cli_json_write(o.json, write_result, &doc, err, sizeof err) != 0 ? CLI_BAD_INPUT : CLI_OK;
     if (rc != CLI_OK) cli_error(k_cmd, "%s", err);
     free(m); free(mask);
     return rc;
