@@ -2,29 +2,25 @@
  * set-up from H, the columns of a row that touch the source and the span
  * length; its spans are span_int.c's (integers) or span_double.c's. */
 #include "remap_internal.h"
+#include "kernel/mat3.h"
 #include <math.h>
 
 #define STEP_ROUND_PX 0x1p-17   /* rounding of a 16.16 end or step, px */
 #define W_SIGN_REL 1e-9         /* least w over the output, relative to the largest */
 
-/* H^-1 (row-major) into o. Singular exactly when epr_mat3_inverse says so
- * (the library's one singularity test); the inverse itself keeps the
- * remap's arithmetic (adjugate times 1 / det), whose rounding the golden
- * CRCs pin. */
+/* H^-1 (row-major) into o for a finite H. Singular exactly when the
+ * library's one singularity test (epr_k_m3_regular) says so; the inverse
+ * itself keeps the remap's arithmetic (adjugate times 1 / det), whose
+ * rounding the golden CRCs pin. */
 static epr_status invert3(const epr_mat3 *H, double *o)
 {
-    const double *a = H->m;
-    double c0 = a[4] * a[8] - a[5] * a[7], c1 = a[5] * a[6] - a[3] * a[8], c2 = a[3] * a[7] - a[4] * a[6];
-    double det = a[0] * c0 + a[1] * c1 + a[2] * c2, id;
-    epr_mat3 check;
-    int i;
-    if (epr_mat3_inverse(H, &check) != EPR_OK) return EPR_ERR_SINGULAR;
-    id = 1.0 / det;
-    o[0] = c0 * id; o[1] = (a[2] * a[7] - a[1] * a[8]) * id; o[2] = (a[1] * a[5] - a[2] * a[4]) * id;
-    o[3] = c1 * id; o[4] = (a[0] * a[8] - a[2] * a[6]) * id; o[5] = (a[2] * a[3] - a[0] * a[5]) * id;
-    o[6] = c2 * id; o[7] = (a[1] * a[6] - a[0] * a[7]) * id; o[8] = (a[0] * a[4] - a[1] * a[3]) * id;
-    for (i = 0; i < 9; i++) if (!isfinite(o[i])) return EPR_ERR_SINGULAR;
-    return EPR_OK;
+    double rs[9], drs, id;
+    int r[3], i;
+    if (!epr_k_m3_regular(H->m, rs, r, &drs)) return EPR_ERR_SINGULAR;
+    id = 1.0 / epr_k_m3_det(H->m);
+    epr_k_m3_adj(H->m, o);
+    for (i = 0; i < 9; i++) o[i] *= id;
+    return epr_k_all_finite(o, 9) ? EPR_OK : EPR_ERR_SINGULAR;
 }
 
 /* Columns u in [0, dst_width-1] of row v whose exact source position lies in
@@ -84,7 +80,7 @@ epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
     double ginv[9], wc[4], wmax, wmin;
     int i;
     epr_status s;
-    for (i = 0; i < 9; i++) if (!isfinite(H->m[i])) return EPR_ERR_NOT_FINITE;
+    if (!epr_k_all_finite(H->m, 9)) return EPR_ERR_NOT_FINITE;
     s = invert3(H, ginv);
     if (s != EPR_OK) return s;
     /* w over the output rectangle [0, dw] x [0, dh-1] (one column past the
