@@ -68,15 +68,13 @@ static void rot_x(double a, epr_mat3 *R)
 static void reorthonormalise(epr_mat3 *R)
 {
     double *a = R->m, *b = R->m + 3, *c = R->m + 6, n, d;
-    n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    n = epr_k_v3_len(a);
     a[0] /= n; a[1] /= n; a[2] /= n;
-    d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    d = epr_k_v3_dot(a, b);
     b[0] -= d * a[0]; b[1] -= d * a[1]; b[2] -= d * a[2];
-    n = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    n = epr_k_v3_len(b);
     b[0] /= n; b[1] /= n; b[2] /= n;
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
+    epr_k_v3_cross(a, b, c);
 }
 
 static int is_upper_K(const epr_mat3 *K)
@@ -1331,12 +1329,10 @@ static epr_status minimal_orientation(const epr_mat3 *R0, const epr_mat3 *R1, co
     for (i = 1; i < 3; i++)
         if (fabs(b->v[i]) < fabs(b->v[k])) k = i;
     for (i = 0; i < 3; i++) u[i] = (i == k ? 1.0 : 0.0) - b->v[k] * b->v[i];
-    nu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    nu = epr_k_v3_len(u);
     if (!(nu > 0.0)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 3; i++) u[i] /= nu;
-    v[0] = b->v[1] * u[2] - b->v[2] * u[1];
-    v[1] = b->v[2] * u[0] - b->v[0] * u[2];
-    v[2] = b->v[0] * u[1] - b->v[1] * u[0];
+    epr_k_v3_cross(b->v, u, v);
     for (sgn = 0; sgn < 2; sgn++) {
         double s = sgn ? -1.0 : 1.0, cand[6], A, B, Rr;
         trig t[2];

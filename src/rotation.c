@@ -68,7 +68,7 @@ epr_status epr_rotation_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *th
     v[1] = 0.5 * (r[2] - r[6]);
     v[2] = 0.5 * (r[3] - r[1]);
     c = 0.5 * (r[0] + r[4] + r[8] - 1.0);
-    s = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    s = epr_k_v3_len(v);
 
     if (c >= 0.0) {
         /* theta <= pi/2: sin(theta) is at least as well conditioned as cos. */
@@ -91,11 +91,11 @@ epr_status epr_rotation_axis_angle(const epr_mat3 *R, epr_vec3 *axis, double *th
         for (i = 1; i < 3; i++)
             if (b[4 * i] > b[4 * best]) best = i;
         for (i = 0; i < 3; i++) n[i] = b[3 * i + best];
-        len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        len = epr_k_v3_len(n);
         /* len >= (1 - c)/3 > 1/3 here, never zero. */
         for (i = 0; i < 3; i++) n[i] /= len;
         /* Projecting the skew part on the axis gives a signed sine. */
-        s = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+        s = epr_k_v3_dot(v, n);
         if (s < 0.0) {
             for (i = 0; i < 3; i++) n[i] = -n[i];
             s = -s;

@@ -246,4 +246,11 @@ static inline int epr_k_m3_inverse(const double *a, double *o)
     return 1;
 }
 
+/* |a|, unscaled (sqrt of a . a): for vectors whose squares can neither
+ * overflow nor underflow (rotation rows, unit-sized axes); else epr_k_norm_n. */
+static inline double epr_k_v3_len(const double *a)
+{
+    return sqrt(epr_k_v3_dot(a, a));
+}
+
 #endif
