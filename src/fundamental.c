@@ -13,6 +13,7 @@
 #include "epirect/svd.h"
 #include "kernel/chol.h"
 #include "kernel/const.h"
+#include "kernel/lm.h"
 #include "kernel/mat3.h"
 #include "kernel/rotation.h"
 #include "kernel/sampson.h"
@@ -761,7 +762,7 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
                   double *Fn, int max_it, int *capped)
 {
     lm_model M, T;
-    double F[9], dF[7][9], cost, lambda = 1e-3;
+    double F[9], dF[7][9], cost, lambda = epr_k_lm_lambda0;
     double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
     int it, steps = 0, j, k, done = 0;
     *capped = 0;
@@ -788,11 +789,7 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
             for (k = 0; k < j; k++) JtJ[7 * j + k] = JtJ[7 * k + j];
         for (;;) {
             double A[49], b[7], x[7], Ft[9], c2, R[9];
-            for (j = 0; j < 49; j++) A[j] = JtJ[j];
-            for (j = 0; j < 7; j++) {
-                A[8 * j] += lambda * (JtJ[8 * j] + 1e-12);
-                b[j] = -Jtr[j];
-            }
+            epr_k_lm_damped(JtJ, Jtr, 7, lambda, A, b);
             if (epr_k_chol_solve(A, 7, b, x) && epr_k_all_finite(x, 7)) {
                 epr_k_rot_exp_cos(&x[0], R); epr_k_m3_mul(M.U, R, T.U);
                 epr_k_rot_exp_cos(&x[3], R); epr_k_m3_mul(M.V, R, T.V);
@@ -805,13 +802,12 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
                     for (j = 0; j < 9; j++) F[j] = Ft[j];
                     cost = c2;
                     steps++;
-                    lambda = lambda * 0.1 > 1e-12 ? lambda * 0.1 : 1e-12;
-                    if (rel < 1e-10) done = 1;
+                    lambda = epr_k_lm_accepted(lambda);
+                    if (rel < epr_k_lm_rel_tol) done = 1;
                     break;
                 }
             }
-            lambda *= 10.0;
-            if (lambda > 1e12) { done = 1; break; }
+            if (epr_k_lm_rejected(&lambda)) { done = 1; break; }
         }
     }
     if (!done) *capped = 1;

@@ -25,6 +25,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include "kernel/const.h"
+#include "kernel/lm.h"
 #include "kernel/mat3.h"
 #include "kernel/rotation.h"
 #include "kernel/chol.h"
@@ -309,13 +310,7 @@ static double model_cost(const setup *s, const model *md, size_t *count)
 
 /* ------------------------------------------------------ Levenberg-Marquardt */
 
-static const double k_lm_lambda0 = 1e-3;       /* initial damping */
-static const double k_lm_lambda_min = 1e-12;
-static const double k_lm_lambda_max = 1e12;    /* beyond: no descent left, a minimum */
-static const double k_lm_lambda_down = 0.1;    /* after a step that lowered the cost */
-static const double k_lm_lambda_up = 10.0;     /* after one that did not */
-static const double k_lm_diag_floor = 1e-12;   /* damps a parameter the matches do not see */
-static const double k_lm_rel_tol = 1e-10;      /* converged: relative cost decrease below */
+/* The damping schedule is kernel/lm.h's (shared with the refinement of F). */
 static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
 
 /* The models md -/+ k_diff_step along each parameter, evaluated: 0, or -1
@@ -378,30 +373,25 @@ static int lm_normal_equations(const setup *s, const model *md, double *JtJ, dou
 static int lm_damped_step(const setup *s, model *md, const double *JtJ, const double *Jtr,
                           double *lambda, double *cost)
 {
-    int np = s->np, i, k;
+    int np = s->np, k;
     for (;;) {
         double A[NP_MAX * NP_MAX], dx[NP_MAX], newcost, step2 = 0.0;
         model trial;
-        for (i = 0; i < np * np; i++) A[i] = JtJ[i];
-        for (k = 0; k < np; k++) {
-            A[k * np + k] += *lambda * (JtJ[k * np + k] + k_lm_diag_floor);
-            dx[k] = -Jtr[k];
-        }
+        epr_k_lm_damped(JtJ, Jtr, np, *lambda, A, dx);
         if (epr_k_chol_solve(A, np, dx, dx)) {
             model_step(s, md, dx, &trial);
             newcost = model_cost(s, &trial, NULL);
             for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
             if (newcost < *cost) {
-                double rel = (*cost - newcost) / (*cost > 0.0 ? *cost : 1.0), down = *lambda * k_lm_lambda_down;
+                double rel = (*cost - newcost) / (*cost > 0.0 ? *cost : 1.0);
                 *md = trial;
                 *cost = newcost;
-                *lambda = down > k_lm_lambda_min ? down : k_lm_lambda_min;
-                return rel < k_lm_rel_tol || step2 < k_lm_step2_tol;
+                *lambda = epr_k_lm_accepted(*lambda);
+                return rel < epr_k_lm_rel_tol || step2 < k_lm_step2_tol;
             }
             if (step2 < k_lm_step2_tol) return 1;
         }
-        *lambda *= k_lm_lambda_up;
-        if (*lambda > k_lm_lambda_max) return 1;
+        if (epr_k_lm_rejected(lambda)) return 1;
     }
 }
 
@@ -411,7 +401,7 @@ static int lm_damped_step(const setup *s, model *md, const double *JtJ, const do
  * start itself is invalid. */
 static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
 {
-    double lambda = k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
+    double lambda = epr_k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
     int it, converged = 0;
     size_t cnt = 0;
     double cost = model_cost(s, md, &cnt);
