@@ -20,6 +20,27 @@
 
 #define SQRT2 1.4142135623730951
 
+/* Rank and degeneracy tolerances (relative unless said otherwise). */
+/* det/tr^2 of a point set's scatter (~ lambda_min/lambda_max) at or below:
+ * a 1e-6 relative thickness, the points lie on a line. */
+static const double k_line_rel = 1e-12;
+/* s_8 / s_1 of the epipolar rows at or below: a second (near-)null vector,
+ * the rows do not fix the model (F or a homography). */
+static const double k_null2_rel = 1e-10;
+/* The same through the normal equations' eigenvalues (squared singular
+ * values, half the digits lost in forming A^T A). */
+static const double k_null2_eig_rel = 1e-15;
+/* A pivot of the 7x9 elimination at or below this part of the first: rank < 7. */
+static const double k_pivot_rel = 1e-10;
+/* Angles sampled over [0, pi) for the 7-point pencil's basis (15 degrees). */
+static const int k_pencil_steps = 12;
+/* Largest |det G2| over the samples at or below: det vanishes on the pencil. */
+static const double k_pencil_det_min = 1e-12;
+/* s_2 / s_1 of F at or below: rank 1, no epipoles. */
+static const double k_rank2_rel = 1e-10;
+/* |e_3| at or below (e unit): the epipole is at infinity. */
+static const double k_epipole_inf = 1e-12;
+
 static int match_finite(const epr_match *m)
 {
     return isfinite(m->x0) && isfinite(m->y0) && isfinite(m->x1) && isfinite(m->y1);
@@ -213,7 +234,7 @@ static epr_status hartley(const epr_match *m, size_t n, const unsigned char *mas
         if (!isfinite(tr) || !isfinite(md[im]) || !isfinite(mx[im]) || !isfinite(my[im]))
             return EPR_ERR_NOT_FINITE;
         /* det/tr^2 ~ lambda_min/lambda_max: a 1e-6 relative thickness is a line. */
-        if (!(md[im] > 0.0) || !(tr > 0.0) || det <= 1e-12 * tr * tr) return EPR_ERR_DEGENERATE;
+        if (!(md[im] > 0.0) || !(tr > 0.0) || det <= k_line_rel * tr * tr) return EPR_ERR_DEGENERATE;
     }
     N->t0.s = SQRT2 / md[0]; N->t0.cx = mx[0]; N->t0.cy = my[0];
     N->t1.s = SQRT2 / md[1]; N->t1.cx = mx[1]; N->t1.cy = my[1];
@@ -286,12 +307,12 @@ static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, c
         st = epr_svd_jacobi(A, 9, 9, s, v, 0, NULL);
         if (EPR_FAILED(st)) return st;
         /* A second (near-)zero singular value: the rows do not fix F. */
-        if (!(s[7] > 1e-10 * s[0])) return EPR_ERR_DEGENERATE;
+        if (!(s[7] > k_null2_rel * s[0])) return EPR_ERR_DEGENERATE;
         for (j = 0; j < 9; j++) f[j] = v[9 * j + 8];
     } else {
         st = epr_svd_eig_sym(A, 9, s, v, 0, NULL);
         if (EPR_FAILED(st)) return st;
-        if (!(s[1] > 1e-15 * s[8])) return EPR_ERR_DEGENERATE;
+        if (!(s[1] > k_null2_eig_rel * s[8])) return EPR_ERR_DEGENERATE;
         for (j = 0; j < 9; j++) f[j] = v[9 * j + 0];
     }
     st = rank2(f);
@@ -396,7 +417,7 @@ static int cubic_roots(const double *c, double *r)
 /* Orthonormal basis F1, F2 of the null space of the 7x9 epipolar rows of
  * p: Gaussian elimination with full pivoting (the 9x9 Jacobi SVD it
  * replaces cost most of a RANSAC run), then Gram-Schmidt. 0 when the rows
- * have rank < 7 (a pivot below 1e-10 of the first). */
+ * have rank < 7 (a pivot at or below k_pivot_rel of the first). */
 static int null2_7x9(const double p[7][4], double *F1, double *F2)
 {
     double A[63], x[2][9], piv0 = 0.0, d;
@@ -410,7 +431,7 @@ static int null2_7x9(const double p[7][4], double *F1, double *F2)
             for (c = k; c < 9; c++)
                 if (fabs(A[9 * r + col[c]]) > big) { big = fabs(A[9 * r + col[c]]); br = r; bc = c; }
         if (k == 0) piv0 = big;
-        if (!(big > 1e-10 * piv0) || !isfinite(big)) return 0;
+        if (!(big > k_pivot_rel * piv0) || !isfinite(big)) return 0;
         if (br != k)
             for (c = 0; c < 9; c++) { t = A[9 * k + c]; A[9 * k + c] = A[9 * br + c]; A[9 * br + c] = t; }
         if (bc != k) { int tc = col[k]; col[k] = col[bc]; col[bc] = tc; }
@@ -453,13 +474,13 @@ static int solve7(const double p[7][4], double Fs[3][9])
     /* Pick the basis G1 = cos F1 + sin F2, G2 = -sin F1 + cos F2 where
      * det(G2) (the leading coefficient in t, F = G1 + t G2) is largest, so
      * no root sits near t = infinity. */
-    for (k = 0; k < 12; k++) {
-        double phi = epr_k_pi * (double)k / 12.0, cs = cos(phi), sn = sin(phi), d;
+    for (k = 0; k < k_pencil_steps; k++) {
+        double phi = epr_k_pi * (double)k / (double)k_pencil_steps, cs = cos(phi), sn = sin(phi), d;
         for (j = 0; j < 9; j++) G2[j] = -sn * F1[j] + cs * F2[j];
         d = fabs(epr_k_m3_det(G2));
         if (d > best) { best = d; bphi = phi; }
     }
-    if (!(best > 1e-12)) return -1;   /* det vanishes on the whole pencil */
+    if (!(best > k_pencil_det_min)) return -1;   /* det vanishes on the whole pencil */
     {
         double cs = cos(bphi), sn = sin(bphi);
         for (j = 0; j < 9; j++) {
@@ -897,6 +918,18 @@ static const int k_lm_passes = 3;           /* final LM re-runs on the new inlie
 static const int k_lm_final_iters = 30;     /* LM step cap in RANSAC */
 static const int k_loo_passes = 2;          /* leave-one-out prunes */
 static const int k_loo_max_drop = 20;       /* a prune may drop 1/20 of the inliers */
+/* |x1 x e'|^2 at or below: the point lies on the epipole (normalised frame),
+ * its plane constraint is void. */
+static const double k_plane_cross2_min = 1e-24;
+/* |det| of the triplet's three points at or below: collinear, no plane. */
+static const double k_plane_det_min = 1e-12;
+/* Noise estimate: the inliers' mean square at or above this part of
+ * uniform's t^2/3 looks uniform in [0, t). */
+static const double k_sigma_uniform = 0.95;
+static const int k_sigma_iters = 50;          /* fixed-point iterations (cap) */
+static const double k_sigma_g_min = 1e-6;     /* the cut factor below: sigma >> t, none */
+static const double k_sigma_rel_tol = 1e-9;   /* converged: relative change below */
+static const double k_sigma_max_rel = 1e3;    /* sigma beyond this many t: no estimate */
 
 typedef struct rctx {
     const epr_match *m;
@@ -986,11 +1019,11 @@ static int h_from_triplet(const double *A, const double *e, const double *q0,
         epr_k_v3_cross(x1, Ax, c1);
         epr_k_v3_cross(x1, e, c2);
         d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
-        if (!(d > 1e-24)) return 0;
+        if (!(d > k_plane_cross2_min)) return 0;
         b[i] = (c1[0] * c2[0] + c1[1] * c2[1] + c1[2] * c2[2]) / d;
     }
     det = epr_k_m3_det(M);
-    if (!(fabs(det) > 1e-12)) return 0;
+    if (!(fabs(det) > k_plane_det_min)) return 0;
     epr_k_m3_adj(M, Mi);
     for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
     for (i = 0; i < 3; i++)
@@ -1089,7 +1122,7 @@ static void refit_homography(const rctx *C, double *Hm, double thr2)
         }
         if (k < 5) return;
         if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return;
-        if (!(s[7] > 1e-10 * s[0])) return;
+        if (!(s[7] > k_null2_rel * s[0])) return;
         for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
         if (!epr_k_all_finite(r, 9)) return;
         for (j = 0; j < 9; j++) Hm[j] = r[j];
@@ -1168,17 +1201,17 @@ static double noise_sigma(const rctx *C, const double *F)
         if (d2 < C->t2) { k++; m2 += (d2 - m2) / (double)k; }
     }
     if (k < 8 || !(m2 > 0.0)) return 0.0;
-    if (m2 >= 0.95 * C->t2 / 3.0) return HUGE_VAL;
+    if (m2 >= k_sigma_uniform * C->t2 / 3.0) return HUGE_VAL;
     sig = sqrt(m2);
-    for (it = 0; it < 50; it++) {
+    for (it = 0; it < k_sigma_iters; it++) {
         double c = t / sig;
         double g = 1.0 - 2.0 * c * exp(-0.5 * c * c) / (sqrt(2.0 * epr_k_pi) * erf(c / SQRT2));
         double ns;
-        if (!(g > 1e-6)) return HUGE_VAL;
+        if (!(g > k_sigma_g_min)) return HUGE_VAL;
         ns = sqrt(m2 / g);
-        if (fabs(ns - sig) <= 1e-9 * sig) { sig = ns; break; }
+        if (fabs(ns - sig) <= k_sigma_rel_tol * sig) { sig = ns; break; }
         sig = ns;
-        if (sig > 1e3 * t) return HUGE_VAL;
+        if (sig > k_sigma_max_rel * t) return HUGE_VAL;
     }
     return sig;
 }
@@ -1443,7 +1476,7 @@ static void epipole_sign(double *e, bool *at_inf)
 {
     int i, ib = 0;
     double big = 0.0;
-    bool inf = fabs(e[2]) <= 1e-12;
+    bool inf = fabs(e[2]) <= k_epipole_inf;
     if (at_inf) *at_inf = inf;
     if (!inf) {
         if (e[2] < 0.0) for (i = 0; i < 3; i++) e[i] = -e[i];
@@ -1466,7 +1499,7 @@ epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e
     if (!unit_sign(f)) return EPR_ERR_RANK;
     st = svd3(f, u, s, v);
     if (EPR_FAILED(st)) return st;
-    if (!(s[1] > 1e-10 * s[0])) return EPR_ERR_RANK;
+    if (!(s[1] > k_rank2_rel * s[0])) return EPR_ERR_RANK;
     for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
     {
         double na = epr_k_norm_n(a, 3), nb = epr_k_norm_n(b, 3);

@@ -23,6 +23,9 @@ static const double k_big_zeta = 1e150;
  * largest entry, far below rounding. */
 static const double k_tiny_col = 1e-140;
 static const double k_tiny_col2 = 1e-280;
+/* Least orthogonality tolerance of a sweep (~4.5 eps): below, rounding of
+ * the dot product alone would keep small columns rotating. */
+static const double k_orth_tol_min = 1e-15;
 
 /* 1 if the arrays x[nx] and y[ny] share a byte. Comparing pointers into
  * different objects is undefined in C, so the addresses are compared as
@@ -142,7 +145,7 @@ static int svd_sweeps(double *a, size_t M, size_t N, double *v, int cap, int *co
     /* Columns p, q count as orthogonal when |a_p.a_q| <= tol |a_p| |a_q|;
      * the dot product's own rounding grows like sqrt(m) eps. */
     double tol = sqrt((double)M) * DBL_EPSILON;
-    if (tol < 1e-15) tol = 1e-15;
+    if (tol < k_orth_tol_min) tol = k_orth_tol_min;
     *converged = 0;
     for (sweep = 0; sweep < cap && !*converged; sweep++) {
         int rotated = 0;
