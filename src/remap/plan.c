@@ -101,9 +101,10 @@ static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int
     while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (k = 0; k < n; k++) {
             const span *sp = &spans[k];
-            int32_t ya = ((sp->y >> 8) >> 8) - SAFE;
-            int32_t yb = (((sp->y + (sp->n - 1) * sp->dy) >> 8) >> 8) - SAFE;
-            int32_t lo = ya < yb ? ya : yb, hi = (ya < yb ? yb : ya) + 1;
+            int32_t ya, yb, lo, hi;
+            span_rows(sp, &ya, &yb);
+            lo = ya < yb ? ya : yb;
+            hi = (ya < yb ? yb : ya) + 1;
             if (pl->p.border == EPR_REMAP_BORDER_REPLICATE) {
                 lo = lo < 0 ? 0 : lo >= sh ? sh - 1 : lo;
                 hi = hi < 0 ? 0 : hi >= sh ? sh - 1 : hi;

@@ -153,12 +153,25 @@ static inline int clamp_side(int32_t p, int32_t lo, int32_t hi) { return p <= lo
 
 /* Sets s->interior from its first and last pixel (stepping is linear, so
  * they bound the span). */
+/* The source pixel (integer part) of the biased position p of a span's
+ * pixel k: p = start + k step. */
+static inline int32_t span_px(int32_t start, int32_t step, int32_t k)
+{
+    return (((start + k * step) >> 8) >> 8) - SAFE;
+}
+
+/* The source rows of a span's first and last pixels. */
+static inline void span_rows(const span *s, int32_t *ya, int32_t *yb)
+{
+    *ya = ((s->y >> 8) >> 8) - SAFE;
+    *yb = span_px(s->y, s->dy, s->n - 1);
+}
+
 static inline void span_set_interior(const plan_t *pl, span *s)
 {
     int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
-    int32_t xa = ((s->x >> 8) >> 8) - SAFE, ya = ((s->y >> 8) >> 8) - SAFE;
-    int32_t xb = (((s->x + (s->n - 1) * s->dx) >> 8) >> 8) - SAFE;
-    int32_t yb = (((s->y + (s->n - 1) * s->dy) >> 8) >> 8) - SAFE;
+    int32_t xa = ((s->x >> 8) >> 8) - SAFE, xb = span_px(s->x, s->dx, s->n - 1), ya, yb;
+    span_rows(s, &ya, &yb);
     s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
                   xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
 }
@@ -199,6 +212,7 @@ static inline void gen_columns(const plan_t *pl, int v, const double box[4], int
 {
     switch (pl->gen) {
     case GEN_HOMOGRAPHY: epr_rm_hom_columns(pl, v, box, ulo, uhi); return;
+    default: *ulo = 1; *uhi = 0; return;   /* unknown generator: no columns */
     }
 }
 
@@ -206,8 +220,8 @@ static inline int gen_span_len(const plan_t *pl, int v, int ua, int ub, double e
 {
     switch (pl->gen) {
     case GEN_HOMOGRAPHY: return epr_rm_hom_span_len(pl, v, ua, ub, err);
+    default: return 1;
     }
-    return 1;
 }
 
 static inline int gen_spans(const plan_t *pl, int v, int *u, span *out)
@@ -215,8 +229,8 @@ static inline int gen_spans(const plan_t *pl, int v, int *u, span *out)
     switch (pl->gen) {
     case GEN_HOMOGRAPHY:
         return pl->int_spans ? epr_rm_hom_spans_int(pl, v, u, out) : epr_rm_hom_spans_double(pl, v, u, out);
+    default: return 0;   /* no spans */
     }
-    return 0;
 }
 
 #endif
