@@ -163,6 +163,14 @@ static double sampson2(const double *F, const double *p, double w0, double w1)
     return epr_k_sampson2(t.e, epr_k_epi_den_w(&t, w0, w1));
 }
 
+/* The same for an inlier test: +Inf for a match on both epipoles
+ * (kernel/sampson.h: never an inlier, as sel_take). */
+static double sampson2_inl(const double *F, const double *p, double w0, double w1)
+{
+    epr_k_epi t = epi_terms_of(F, p);
+    return epr_k_sampson2_inl(t.e, epr_k_epi_den_w(&t, w0, w1));
+}
+
 /* Selection of a point set without storing it: mask, and/or "Sampson
  * distance under Fref below thr"; optionally rows weighted by 1/den(Fref)
  * (the Sampson reweighting of the linear fit). */
@@ -535,11 +543,12 @@ epr_status epr_fundamental_7point(const epr_match m[7], epr_mat3 F[3], int *coun
 /* ------------------------------------------------------------------ */
 /* Sampson distance                                                      */
 
-/* Squared Sampson distance in pixels of a pixel match. */
-static double sampson2_pix(const double *F, const epr_match *m)
+/* Squared Sampson distance in pixels of a pixel match, for an inlier test
+ * (+Inf on both epipoles: never an inlier). */
+static double sampson2_pix_inl(const double *F, const epr_match *m)
 {
     epr_k_epi t = epr_k_epi_terms(F, m->x0, m->y0, m->x1, m->y1);
-    return epr_k_sampson2(t.e, epr_k_epi_den(&t));
+    return epr_k_sampson2_inl(t.e, epr_k_epi_den(&t));
 }
 
 /* num / den * 2^k for num >= 0, den > 0 without intermediate over/underflow:
@@ -553,7 +562,7 @@ static double ratio_ldexp(double num, double den, int k)
 
 /* *d = Sampson distance (not squared) of one match under a unit-norm F, for
  * any finite coordinates; returns 0, or -1 if d exceeds DBL_MAX. Below 2^64 px (every real image) and with a normal
- * denominator it is sqrt of sampson2_pix. Otherwise each homogeneous point
+ * denominator it is sqrt of the kernel's squared distance. Otherwise each homogeneous point
  * x_i = (x, y, 1) is written 2^p_i u_i with max |u_i| in [0.5, 1): with
  * a = F u0, b = F^T u1, e = u1^T F u0 (all bounded by |F| = 1),
  *   d = 2^(p0+p1) |e| / hypot(2^p0 |a_12|, 2^p1 |b_12|)
@@ -949,7 +958,7 @@ static double msac(const rctx *C, const double *F, double bound, size_t *inliers
     for (i = 0; i < C->n; i++) {
         double d2;
         to_norm(&C->N, &C->m[i], p);
-        d2 = sampson2(F, p, C->w0, C->w1);
+        d2 = sampson2_inl(F, p, C->w0, C->w1);
         if (d2 < C->t2) { cost += d2; k++; } else cost += C->t2;
         if (cost > bound) break;
     }
@@ -1083,7 +1092,7 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
         for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
             size_t idx = prng_index(&C->rng, C->n);
             to_norm(&C->N, &C->m[idx], pts[k]);
-            if (sampson2(F, pts[k], C->w0, C->w1) < C->t2) k++;
+            if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
         }
         if (k < 3) return 0;
         if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], H)) continue;
@@ -1197,7 +1206,7 @@ static double noise_sigma(const rctx *C, const double *F)
     for (i = 0; i < C->n; i++) {
         double d2;
         to_norm(&C->N, &C->m[i], p);
-        d2 = sampson2(F, p, C->w0, C->w1);
+        d2 = sampson2_inl(F, p, C->w0, C->w1);
         if (d2 < C->t2) { k++; m2 += (d2 - m2) / (double)k; }
     }
     if (k < 8 || !(m2 > 0.0)) return 0.0;
@@ -1431,7 +1440,7 @@ static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *
     denormalise(&C->N, Fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
     for (i = 0; i < C->n; i++) {
-        int in = sampson2_pix(f, &C->m[i]) < C->t2;
+        int in = sampson2_pix_inl(f, &C->m[i]) < C->t2;
         if (mask) mask[i] = (unsigned char)in;
         cnt += (size_t)in;
     }

@@ -122,11 +122,13 @@ static epr_k_epi sampson_terms(const epr_mat3 *F, const epr_match *m)
     return epr_k_epi_terms(F->m, m->x0, m->y0, m->x1, m->y1);
 }
 
-/* Squared Sampson distance of m under F (the kernel's convention). */
+/* Squared Sampson distance of m under F for an inlier test: +Inf on both
+ * epipoles (kernel/sampson.h: never an inlier, so a selected match always
+ * has the signed residual the refinement needs). */
 static double sampson2_of(const epr_mat3 *F, const epr_match *m)
 {
     epr_k_epi t = sampson_terms(F, m);
-    return epr_k_sampson2(t.e, epr_k_epi_den(&t));
+    return epr_k_sampson2_inl(t.e, epr_k_epi_den(&t));
 }
 
 /* Rectified y of (x, y) under the last two rows g of a homography; *ok = 0

@@ -7,6 +7,7 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <float.h>
 #include <math.h>
 #include <string.h>
 #include <cmocka.h>
@@ -14,6 +15,7 @@
 #include "epirect/fundamental.h"
 #include "testutil.h"
 #include "kat_fundamental.h"
+#include "../src/kernel/sampson.h"   /* the convention on both epipoles */
 
 #define W 800.0
 #define H 600.0
@@ -353,6 +355,27 @@ static void test_sampson_known(void **state)
     m.x0 = NAN;
     assert_int_equal(epr_fundamental_sampson_distance(&F, &m, &d), EPR_ERR_NOT_FINITE);
     assert_int_equal(epr_fundamental_sampson_distance(NULL, &m, &d), EPR_ERR_NULL);
+}
+
+/* A match with both points exactly on the epipoles (F = [e]x, e = (100,
+ * 50, 1): F e = F^T e = 0 exactly): den == 0 and e == 0. Its distance is 0
+ * (an exact fit), its signed residual undefined, and so it is never an
+ * inlier, whatever the threshold (kernel/sampson.h). */
+static void test_sampson_on_epipoles(void **state)
+{
+    epr_mat3 F = {{0, -1, 50, 1, 0, -100, -50, 100, 0}};
+    epr_match m = {100.0, 50.0, 100.0, 50.0};
+    epr_k_epi t = epr_k_epi_terms(F.m, m.x0, m.y0, m.x1, m.y1);
+    double den = epr_k_epi_den(&t), r = 7.0, d = -1.0;
+    (void)state;
+    assert_true(den == 0.0 && t.e == 0.0);
+    assert_true(epr_k_sampson2(t.e, den) == 0.0);
+    assert_false(epr_k_sampson_signed(t.e, den, &r, NULL));
+    assert_true(r == 7.0);
+    assert_false(epr_k_sampson2_inl(t.e, den) < DBL_MAX);
+    assert_false(epr_k_sampson2_inl(t.e, epr_k_epi_den_w(&t, 2.0, 3.0)) < DBL_MAX);
+    assert_int_equal(epr_fundamental_sampson_distance(&F, &m, &d), EPR_OK);
+    assert_true(d == 0.0);
 }
 
 /* Huge but finite coordinates: no NaN from Inf/Inf, a finite distance (or
@@ -929,6 +952,7 @@ int main(void)
         cmocka_unit_test(test_bad_inputs),
         cmocka_unit_test(test_bad_inputs_distinct),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_sampson_on_epipoles),
         cmocka_unit_test(test_ransac_lm_gain),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

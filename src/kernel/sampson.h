@@ -10,7 +10,9 @@
  * Convention for a vanishing denominator (both points on the epipoles):
  *   squared distance: 0 if e == 0 (an exact fit), else +Inf;
  *   signed residual:  not defined; the function returns 0 (failure) and the
- *                     caller decides (skip the match, or refuse the model).
+ *                     caller decides (skip the match, or refuse the model);
+ *   inlier:           never (an inlier's signed residual must be defined):
+ *                     inlier tests and truncated costs take epr_k_sampson2_inl.
  * The terms are linear in F, so the terms of a derivative dF are the
  * derivatives of the terms.
  */
@@ -89,6 +91,13 @@ static inline double epr_k_sampson_signed_deriv(const epr_k_epi *t, const epr_k_
 {
     double dden = 2.0 * (w1 * (t->a0 * d->a0 + t->a1 * d->a1) + w0 * (t->b0 * d->b0 + t->b1 * d->b1));
     return d->e / sd - 0.5 * r * dden / den;
+}
+
+/* Squared distance for an inlier test: e^2 / den, +Inf when den is not
+ * positive (convention above), so no threshold admits such a match. */
+static inline double epr_k_sampson2_inl(double e, double den)
+{
+    return den > 0.0 ? e * e / den : HUGE_VAL;
 }
 
 #endif
