@@ -25,6 +25,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include "kernel/const.h"
+#include "kernel/lm.h"
 #include "kernel/mat3.h"
 #include "kernel/rotation.h"
 #include "kernel/chol.h"
@@ -68,15 +69,13 @@ static void rot_x(double a, epr_mat3 *R)
 static void reorthonormalise(epr_mat3 *R)
 {
     double *a = R->m, *b = R->m + 3, *c = R->m + 6, n, d;
-    n = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+    n = epr_k_v3_len(a);
     a[0] /= n; a[1] /= n; a[2] /= n;
-    d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    d = epr_k_v3_dot(a, b);
     b[0] -= d * a[0]; b[1] -= d * a[1]; b[2] -= d * a[2];
-    n = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    n = epr_k_v3_len(b);
     b[0] /= n; b[1] /= n; b[2] /= n;
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
+    epr_k_v3_cross(a, b, c);
 }
 
 static int is_upper_K(const epr_mat3 *K)
@@ -123,11 +122,13 @@ static epr_k_epi sampson_terms(const epr_mat3 *F, const epr_match *m)
     return epr_k_epi_terms(F->m, m->x0, m->y0, m->x1, m->y1);
 }
 
-/* Squared Sampson distance of m under F (the kernel's convention). */
+/* Squared Sampson distance of m under F for an inlier test: +Inf on both
+ * epipoles (kernel/sampson.h: never an inlier, so a selected match always
+ * has the signed residual the refinement needs). */
 static double sampson2_of(const epr_mat3 *F, const epr_match *m)
 {
     epr_k_epi t = sampson_terms(F, m);
-    return epr_k_sampson2(t.e, epr_k_epi_den(&t));
+    return epr_k_sampson2_inl(t.e, epr_k_epi_den(&t));
 }
 
 /* Rectified y of (x, y) under the last two rows g of a homography; *ok = 0
@@ -311,13 +312,7 @@ static double model_cost(const setup *s, const model *md, size_t *count)
 
 /* ------------------------------------------------------ Levenberg-Marquardt */
 
-static const double k_lm_lambda0 = 1e-3;       /* initial damping */
-static const double k_lm_lambda_min = 1e-12;
-static const double k_lm_lambda_max = 1e12;    /* beyond: no descent left, a minimum */
-static const double k_lm_lambda_down = 0.1;    /* after a step that lowered the cost */
-static const double k_lm_lambda_up = 10.0;     /* after one that did not */
-static const double k_lm_diag_floor = 1e-12;   /* damps a parameter the matches do not see */
-static const double k_lm_rel_tol = 1e-10;      /* converged: relative cost decrease below */
+/* The damping schedule is kernel/lm.h's (shared with the refinement of F). */
 static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
 
 /* The models md -/+ k_diff_step along each parameter, evaluated: 0, or -1
@@ -380,30 +375,25 @@ static int lm_normal_equations(const setup *s, const model *md, double *JtJ, dou
 static int lm_damped_step(const setup *s, model *md, const double *JtJ, const double *Jtr,
                           double *lambda, double *cost)
 {
-    int np = s->np, i, k;
+    int np = s->np, k;
     for (;;) {
         double A[NP_MAX * NP_MAX], dx[NP_MAX], newcost, step2 = 0.0;
         model trial;
-        for (i = 0; i < np * np; i++) A[i] = JtJ[i];
-        for (k = 0; k < np; k++) {
-            A[k * np + k] += *lambda * (JtJ[k * np + k] + k_lm_diag_floor);
-            dx[k] = -Jtr[k];
-        }
+        epr_k_lm_damped(JtJ, Jtr, np, *lambda, A, dx);
         if (epr_k_chol_solve(A, np, dx, dx)) {
             model_step(s, md, dx, &trial);
             newcost = model_cost(s, &trial, NULL);
             for (k = 0; k < np; k++) step2 += dx[k] * dx[k];
             if (newcost < *cost) {
-                double rel = (*cost - newcost) / (*cost > 0.0 ? *cost : 1.0), down = *lambda * k_lm_lambda_down;
+                double rel = (*cost - newcost) / (*cost > 0.0 ? *cost : 1.0);
                 *md = trial;
                 *cost = newcost;
-                *lambda = down > k_lm_lambda_min ? down : k_lm_lambda_min;
-                return rel < k_lm_rel_tol || step2 < k_lm_step2_tol;
+                *lambda = epr_k_lm_accepted(*lambda);
+                return rel < epr_k_lm_rel_tol || step2 < k_lm_step2_tol;
             }
             if (step2 < k_lm_step2_tol) return 1;
         }
-        *lambda *= k_lm_lambda_up;
-        if (*lambda > k_lm_lambda_max) return 1;
+        if (epr_k_lm_rejected(lambda)) return 1;
     }
 }
 
@@ -413,7 +403,7 @@ static int lm_damped_step(const setup *s, model *md, const double *JtJ, const do
  * start itself is invalid. */
 static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
 {
-    double lambda = k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
+    double lambda = epr_k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
     int it, converged = 0;
     size_t cnt = 0;
     double cost = model_cost(s, md, &cnt);
@@ -1331,12 +1321,10 @@ static epr_status minimal_orientation(const epr_mat3 *R0, const epr_mat3 *R1, co
     for (i = 1; i < 3; i++)
         if (fabs(b->v[i]) < fabs(b->v[k])) k = i;
     for (i = 0; i < 3; i++) u[i] = (i == k ? 1.0 : 0.0) - b->v[k] * b->v[i];
-    nu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    nu = epr_k_v3_len(u);
     if (!(nu > 0.0)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 3; i++) u[i] /= nu;
-    v[0] = b->v[1] * u[2] - b->v[2] * u[1];
-    v[1] = b->v[2] * u[0] - b->v[0] * u[2];
-    v[2] = b->v[0] * u[1] - b->v[1] * u[0];
+    epr_k_v3_cross(b->v, u, v);
     for (sgn = 0; sgn < 2; sgn++) {
         double s = sgn ? -1.0 : 1.0, cand[6], A, B, Rr;
         trig t[2];

@@ -176,4 +176,11 @@ int epr_k_m3_regular(const double *a, double *rs, int *r, double *d);
  * overflow for extreme scalings: callers that need finiteness check o. */
 int epr_k_m3_inverse(const double *a, double *o);
 
+/* |a|, unscaled (sqrt of a . a): for vectors whose squares can neither
+ * overflow nor underflow (rotation rows, unit-sized axes); else epr_k_norm_n. */
+static inline double epr_k_v3_len(const double *a)
+{
+    return sqrt(epr_k_v3_dot(a, a));
+}
+
 #endif
