@@ -9,16 +9,14 @@
 #define W_SIGN_REL 1e-9         /* least w over the output, relative to the largest */
 
 /* H^-1 (row-major) into o for a finite H. Singular exactly when the
- * library's one singularity test (epr_k_m3_regular) says so, reached
- * through epr_mat3_inverse's out-of-line copy (inlining it here costs
- * ~640 B of -Os .text); the inverse itself keeps the remap's arithmetic
- * (adjugate times 1 / det), whose rounding the golden CRCs pin. */
+ * library's one singularity test (epr_k_m3_regular) says so; the inverse
+ * itself keeps the remap's arithmetic (adjugate times 1 / det), whose
+ * rounding the golden CRCs pin. */
 static epr_status invert3(const epr_mat3 *H, double *o)
 {
-    epr_mat3 check;
-    double id;
-    int i;
-    if (epr_mat3_inverse(H, &check) != EPR_OK) return EPR_ERR_SINGULAR;
+    double rs[9], dr, id;
+    int r[3], i;
+    if (!epr_k_m3_regular(H->m, rs, r, &dr)) return EPR_ERR_SINGULAR;
     id = 1.0 / epr_k_m3_det(H->m);
     epr_k_m3_adj(H->m, o);
     for (i = 0; i < 9; i++) o[i] *= id;
