@@ -30,6 +30,7 @@ epr_headers = files(
   'include/epirect/fundamental.h',
   'include/epirect/rectify.h',
   'include/epirect/remap.h',
+  'include/epirect/features.h',
   'include/epirect/epirect.h',
 )
 
@@ -49,6 +50,10 @@ epr_sources = files(
   'src/remap/work.c',
   'src/remap/drivers.c',
   'src/remap/ring.c',
+  'src/features/detect.c',
+  'src/features/describe.c',
+  'src/features/match.c',
+  'src/features/pattern.c',
 )
 
 if cross_build

@@ -28,6 +28,9 @@
 #ifdef HAVE_KAT_REMAP
 #include "kat_remap.h"
 #endif
+#ifdef HAVE_KAT_FEATURES
+#include "kat_features.h"
+#endif
 
 #ifdef SELFTEST_INJECT_FAILURE
 /* Built only into the 'selftest_exit_status' test, which must fail: it proves
@@ -70,6 +73,9 @@ static const kat_entry k_kats[] = {
 #endif
 #ifdef HAVE_KAT_REMAP
     {"remap", kat_remap},
+#endif
+#ifdef HAVE_KAT_FEATURES
+    {"features", kat_features},
 #endif
 #ifdef SELFTEST_INJECT_FAILURE
     {"injected_failure", kat_injected_failure},

@@ -13,5 +13,6 @@
 #include "epirect/fundamental.h"
 #include "epirect/rectify.h"
 #include "epirect/remap.h"
+#include "epirect/features.h"
 
 #endif
