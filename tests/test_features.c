@@ -87,8 +87,13 @@ static pair_stats run_pair(const epr_mat3 *Hm, double tol)
 
 static void test_precision_recall_rotation_scale(void **state)
 {
-    static const double cases[][2] = {{0, 1}, {10, 1}, {20, 1}, {30, 1}, {0, 1.5}, {15, 1.5},
-                                      {0, 2}, {30, 2}, {0, 0.5}};
+    /* rotation deg, zoom, then the floors measured (a little under):
+     * precision, recall, correct matches. Zoom 1.5 falls between two
+     * octaves of the 2x pyramid: few matches, but still mostly right. */
+    static const double cases[][5] = {
+        {0, 1, 0.99, 0.95, 400}, {10, 1, 0.9, 0.7, 200}, {20, 1, 0.88, 0.7, 170},
+        {30, 1, 0.85, 0.68, 150}, {0, 1.5, 0.45, 0.12, 18}, {15, 1.5, 0.33, 0.09, 12},
+        {0, 2, 0.75, 0.7, 50}, {30, 2, 0.72, 0.4, 30}, {0, 0.5, 0.88, 0.4, 90}};
     size_t k;
     (void)state;
     for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
@@ -99,13 +104,152 @@ static void test_precision_recall_rotation_scale(void **state)
         printf("rot %4.1f deg zoom %.2f: features %zu/%zu matches %zu correct %zu "
                "precision %.3f recall %.3f\n", cases[k][0], cases[k][1], ps.na, ps.nb,
                ps.matches, ps.correct, ps.precision, ps.recall);
+        assert_true(ps.precision >= cases[k][2]);
+        assert_true(ps.recall >= cases[k][3]);
+        assert_true(ps.correct >= (size_t)cases[k][4]);
     }
+}
+
+/* A sub-pixel translation: mean position error of the true matches with
+ * the quadratic fit and with the integer maxima it refines. */
+static void test_subpixel_accuracy(void **state)
+{
+    static uint8_t a[W * H], b[W * H], t[W * H];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF];
+    static epr_features_pair pr[MAXF];
+    const double tx = 0.37, ty = -0.61;
+    epr_mat3 Hm = {{1, 0, tx, 0, 1, ty, 0, 0, 1}};
+    void *work = work_buffer();
+    size_t na, nb, nm, i, n = 0;
+    double e_sub = 0, e_int = 0;
+    (void)state;
+    kat_features_texture(4242u, W, H, a, t);
+    assert_int_equal(kat_features_warp(&Hm, a, W, H, b, W, H, work, WORK_BYTES), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, b, W, W, H, work, WORK_BYTES, fb, MAXF, &nb), EPR_OK);
+    assert_int_equal(epr_features_match(fa, na, fb, nb, NULL, m, pr, MAXF, &nm), EPR_OK);
+    for (i = 0; i < nm; i++) {
+        double ex = m[i].x1 - m[i].x0 - tx, ey = m[i].y1 - m[i].y0 - ty;
+        double s = (double)(1 << fa[pr[i].a].level);
+        double ix = floor((m[i].x1 + 0.5) / s) - floor((m[i].x0 + 0.5) / s);
+        double iy = floor((m[i].y1 + 0.5) / s) - floor((m[i].y0 + 0.5) / s);
+        if (hypot(ex, ey) > 2.0 || fa[pr[i].a].level != 0)
+            continue;
+        e_sub += hypot(ex, ey);
+        e_int += hypot(ix - tx, iy - ty);
+        n++;
+    }
+    free(work);
+    assert_true(n >= 100);
+    e_sub /= (double)n;
+    e_int /= (double)n;
+    printf("sub-pixel: %zu level-0 matches, mean error %.3f px (integer maxima %.3f px)\n", n,
+           e_sub, e_int);
+    assert_true(e_sub < 0.8 * e_int);
+}
+
+/* Same input, same output: twice, and with a misaligned workspace. */
+static void test_determinism(void **state)
+{
+    static uint8_t a[W * H], t[W * H];
+    static epr_feature f1[MAXF], f2[MAXF];
+    unsigned char *work = (unsigned char *)work_buffer();
+    size_t n1, n2;
+    (void)state;
+    kat_features_texture(99u, W, H, a, t);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, f1, MAXF, &n1), EPR_OK);
+    memset(f2, 0xA5, sizeof f2);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work + 3, WORK_BYTES - 3, f2, MAXF, &n2),
+                     EPR_OK);
+    assert_int_equal(n1, n2);
+    assert_true(n1 > 100);
+    assert_int_equal(kat_features_crc_features(f1, n1), kat_features_crc_features(f2, n2));
+    free(work);
+}
+
+static void test_workspace_figures(void **state)
+{
+    static const int sizes[][2] = {{640, 480}, {1280, 720}};
+    epr_features_config cfg;
+    size_t k, bytes;
+    (void)state;
+    epr_features_config_default(&cfg);
+    assert_int_equal(cfg.max_features, 500);
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(epr_features_workspace_size(&cfg, sizes[k][0], sizes[k][1], &bytes), EPR_OK);
+        printf("workspace %dx%d at %d features: %zu bytes (+ %zu bytes of features)\n", sizes[k][0],
+               sizes[k][1], cfg.max_features, bytes, (size_t)cfg.max_features * sizeof(epr_feature));
+        assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1]);
+    }
+}
+
+static void test_statuses(void **state)
+{
+    static uint8_t img[64 * 64];
+    static epr_feature f[MAXF];
+    static epr_match m[4];
+    unsigned char work[65536];
+    epr_features_config cfg, bad;
+    epr_features_match_config mc;
+    size_t n = 7, bytes;
+    (void)state;
+    memset(img, 100, sizeof img);
+    assert_int_equal(epr_features_config_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_config_default(NULL), EPR_ERR_NULL);
+    epr_features_config_default(&cfg);
+    assert_int_equal(epr_features_workspace_size(&cfg, 64, 64, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_workspace_size(&cfg, 0, 64, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_workspace_size(&cfg, 64, EPR_FEATURES_MAX_DIM + 1, &bytes), EPR_ERR_SIZE);
+    bad = cfg; bad.levels = 0;
+    assert_int_equal(epr_features_workspace_size(&bad, 64, 64, &bytes), EPR_ERR_ARG);
+    bad = cfg; bad.cell_cap = 65;
+    assert_int_equal(epr_features_workspace_size(&bad, 64, 64, &bytes), EPR_ERR_ARG);
+    bad = cfg; bad.fast_threshold = 0;
+    assert_int_equal(epr_features_detect_frame(&bad, img, 64, 64, 64, work, sizeof work, f, MAXF, &n), EPR_ERR_ARG);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, sizeof work, f, MAXF, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, NULL, 64, 64, 64, work, sizeof work, f, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, NULL, sizeof work, f, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, sizeof work, NULL, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, -1, work, sizeof work, f, MAXF, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, sizeof work, f, 499, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 63, 64, 64, work, sizeof work, f, MAXF, &n), EPR_ERR_ARG);
+    assert_int_equal(epr_features_workspace_size(&cfg, 64, 64, &bytes), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, bytes - 1, f, MAXF, &n),
+                     EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, bytes, f, MAXF, &n), EPR_OK);
+    assert_int_equal(n, 0); /* flat image: no corner */
+    memset(f, 0, 2 * sizeof f[0]);
+    assert_int_equal(epr_features_match(f, 2, f, 2, NULL, m, NULL, 4, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match(NULL, 2, f, 2, NULL, m, NULL, 4, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match(f, 2, f, 2, NULL, NULL, NULL, 4, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match(f, EPR_FEATURES_MAX_FEATURES + 1u, f, 2, NULL, m, NULL, 4, &n),
+                     EPR_ERR_SIZE);
+    epr_features_match_config_default(&mc);
+    mc.ratio = NAN;
+    assert_int_equal(epr_features_match(f, 2, f, 2, &mc, m, NULL, 4, &n), EPR_ERR_NOT_FINITE);
+    mc.ratio = 1.5;
+    assert_int_equal(epr_features_match(f, 2, f, 2, &mc, m, NULL, 4, &n), EPR_ERR_ARG);
+    mc.ratio = 0.8;
+    mc.max_distance = 257;
+    assert_int_equal(epr_features_match(f, 2, f, 2, &mc, m, NULL, 4, &n), EPR_ERR_ARG);
+    f[1].x = INFINITY;
+    assert_int_equal(epr_features_match(f, 2, f, 2, NULL, m, NULL, 4, &n), EPR_ERR_NOT_FINITE);
+    assert_int_equal(n, 0);
+    f[1].x = 0;
+    assert_int_equal(epr_features_match(f, 0, f, 2, NULL, m, NULL, 4, &n), EPR_OK);
+    assert_int_equal(n, 0);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_precision_recall_rotation_scale),
+        cmocka_unit_test(test_subpixel_accuracy),
+        cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_workspace_figures),
+        cmocka_unit_test(test_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
