@@ -22,6 +22,7 @@ int cmd_bench(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 int cmd_rotate(int argc, char **argv);
 int cmd_interpolate(int argc, char **argv);
+int cmd_match(int argc, char **argv);
 
 /* ---- JSON writer: streaming, comma/nesting handled for the caller. ---- */
 #define CLI_JSON_MAX_DEPTH 32

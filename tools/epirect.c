@@ -12,6 +12,7 @@ typedef struct subcommand {
 
 static const subcommand k_commands[] = {
     {"rectify", cmd_rectify, "rectify a PNG pair from its matches (left.png, right.png, check.png)"},
+    {"match", cmd_match, "match two PNG images: a match file of sub-pixel point pairs"},
     {"fundamental", cmd_fundamental, "estimate the fundamental matrix of a match file (JSON)"},
     {"warp", cmd_warp, "apply a homography to a PNG through the fixed-point remap"},
     {"rotate", cmd_rotate, "reproject a frame as if the camera turned about its optical centre"},

@@ -1,0 +1,294 @@
+/* epirect match: two images -> a match file (x0 y0 x1 y1 per line) from
+ * the library's features: detection, Hamming matching, robust F, guided
+ * re-matching along the epipolar lines, robust F again. */
+#include "cli.h"
+#include "png_io.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char k_cmd[] = "match";
+
+static const char k_help[] =
+    "usage: epirect match LEFT.png RIGHT.png -o MATCHES.txt [--max N] [--all]\n"
+    "                     [--json FILE|-]\n"
+    "\n"
+    "Point matches of a stereo pair from the pixels alone, in the match-file\n"
+    "format that fundamental and rectify read: one 'x0 y0 x1 y1' line per match\n"
+    "(left point, right point, sub-pixel, %.3f, pixel centres at integers).\n"
+    "\n"
+    "Pipeline: FAST-9 corners with a Harris score on a 4-level 2x pyramid,\n"
+    "spread over a grid, sub-pixel by a quadratic fit; a steered 256-bit binary\n"
+    "descriptor; Hamming nearest neighbour with ratio test 0.8 and a mutual\n"
+    "check; robust F (MSAC, 1 px Sampson); then guided re-matching: every left\n"
+    "feature against the right features within 2 px (Sampson) of its epipolar\n"
+    "line, ratio test 0.9 among those; robust F again on the guided matches.\n"
+    "Written: the inliers of that last F (--all: every guided match).\n"
+    "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
+    "\n"
+    "options:\n"
+    "  -o, --output FILE   match file to write (required)\n"
+    "  --max N             features per image, 16..65536 (default 2000)\n"
+    "  --all               write every guided match, not only the inliers\n"
+    "  --json FILE|-       a summary as JSON: status, features_left,\n"
+    "                      features_right, matches (descriptor matches),\n"
+    "                      guided, inliers, written, F\n"
+    "\n"
+    "example:\n"
+    "  epirect match left.png right.png -o m.txt && epirect rectify left.png right.png --matches m.txt -o out\n";
+
+typedef struct opts {
+    const char *in[2], *out, *json;
+    int max, all, fast;
+    double ratio;
+} opts;
+
+static int parse_args(int argc, char **argv, opts *o)
+{
+    static const char *const names[] = {"input LEFT.png", "input RIGHT.png"};
+    const cli_opt table[] = {
+        {"--output", CLI_PATH, .dst = &o->out, .flags = CLI_REQUIRED, .meta = "FILE", .alias = "-o"},
+        {"--max", CLI_INT, .dst = &o->max, .lo = 16, .hi = EPR_FEATURES_MAX_FEATURES},
+        {"--all", CLI_FLAG, .dst = &o->all, .ival = 1},
+        {"--fast-threshold", CLI_INT, .dst = &o->fast, .lo = 1, .hi = 254},
+        {"--ratio", CLI_DOUBLE, .dst = &o->ratio, .lo = 0, .hi = 1, .flags = CLI_GT | CLI_LE},
+        {"--json", CLI_PATH, .dst = &o->json},
+        {0},
+    };
+    const cli_spec spec = {k_cmd, k_help, table, o->in, 2, 2, names, NULL};
+    memset(o, 0, sizeof *o);
+    o->max = 2000;
+    o->fast = 10;
+    o->ratio = 0.8;
+    return cli_parse_or_report(&spec, argc, argv);
+}
+
+/* 8-bit gray of any image cli_png_load returns (16-bit: the high byte). */
+static unsigned char *to_gray(const cli_image *im)
+{
+    unsigned char *g = (unsigned char *)malloc((size_t)im->w * (size_t)im->h);
+    int x, y, c, bps = im->bitdepth / 8;
+    if (!g) return NULL;
+    for (y = 0; y < im->h; y++) {
+        const unsigned char *row = im->data + (size_t)y * im->stride;
+        for (x = 0; x < im->w; x++) {
+            unsigned v[3];
+            for (c = 0; c < 3; c++) {
+                int ch = im->channels >= 3 ? c : 0;
+                const unsigned char *p = row + ((size_t)x * (size_t)im->channels + (size_t)ch) * (size_t)bps;
+                v[c] = bps == 2 ? (unsigned)(*(const uint16_t *)(const void *)p >> 8) : *p;
+            }
+            g[(size_t)y * (size_t)im->w + (size_t)x] =
+                (unsigned char)((77u * v[0] + 151u * v[1] + 28u * v[2] + 128u) >> 8);
+        }
+    }
+    return g;
+}
+
+/* Features of one image file into *f (malloc'ed), *n of them. */
+static int detect_file(const char *path, const opts *o, epr_feature **f, size_t *n, int *w, int *h)
+{
+    cli_image im;
+    epr_features_config cfg;
+    unsigned char *g = NULL;
+    void *work = NULL;
+    size_t bytes = 0;
+    char err[512];
+    epr_status st;
+    if (cli_png_load(path, &im, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        return CLI_USAGE;
+    }
+    epr_features_config_default(&cfg);
+    cfg.max_features = o->max;
+    cfg.fast_threshold = o->fast;
+    *w = im.w;
+    *h = im.h;
+    /* Room in the cells for twice the features asked for. */
+    cfg.cell_cap = (int)((2L * o->max * cfg.cell_size * cfg.cell_size) / ((long)im.w * im.h) + 1);
+    if (cfg.cell_cap < 4) cfg.cell_cap = 4;
+    if (cfg.cell_cap > 64) cfg.cell_cap = 64;
+    st = epr_features_workspace_size(&cfg, im.w, im.h, &bytes);
+    g = to_gray(&im);
+    cli_image_free(&im);
+    work = malloc(bytes ? bytes : 1);
+    *f = (epr_feature *)malloc((size_t)o->max * sizeof **f);
+    if (st == EPR_OK && (!g || !work || !*f)) st = EPR_ERR_WORKSPACE;
+    if (st == EPR_OK)
+        st = epr_features_detect_frame(&cfg, g, (size_t)*w, *w, *h, work, bytes, *f, (size_t)o->max, n);
+    free(g);
+    free(work);
+    if (st != EPR_OK) {
+        cli_error(k_cmd, "%s: %s", path, cli_status_name(st));
+        return st == EPR_ERR_SIZE ? CLI_USAGE : CLI_FAILED;
+    }
+    return CLI_OK;
+}
+
+static unsigned hamming(const epr_feature *a, const epr_feature *b)
+{
+    unsigned n = 0;
+    int i;
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++) {
+        unsigned v = (unsigned)(a->desc[i] ^ b->desc[i]);
+        for (; v; v &= v - 1) n++;
+    }
+    return n;
+}
+
+/* Guided re-matching: for each left feature the right features within
+ * `tol` px (Sampson) of its epipolar line under F, best Hamming distance
+ * kept with a ratio test; a right feature claimed twice keeps the closer
+ * descriptor. Writes up to na matches into m, returns how many. */
+static size_t guided(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
+                     size_t nb, double tol, epr_match *m)
+{
+    const double *f = F->m;
+    size_t i, j, n = 0;
+    long *owner = (long *)malloc((nb ? nb : 1) * sizeof *owner);
+    unsigned *dist = (unsigned *)malloc((nb ? nb : 1) * sizeof *dist);
+    size_t *pick = (size_t *)malloc((na ? na : 1) * sizeof *pick);
+    if (!owner || !dist || !pick) { free(owner); free(dist); free(pick); return 0; }
+    for (j = 0; j < nb; j++) { owner[j] = -1; dist[j] = 1000; }
+    for (i = 0; i < na; i++) {
+        double x0 = a[i].x, y0 = a[i].y;
+        double l0 = f[0] * x0 + f[1] * y0 + f[2], l1 = f[3] * x0 + f[4] * y0 + f[5];
+        double l2 = f[6] * x0 + f[7] * y0 + f[8];
+        unsigned d1 = 1000, d2 = 1000;
+        size_t best = nb;
+        pick[i] = nb;
+        for (j = 0; j < nb; j++) {
+            double x1 = b[j].x, y1 = b[j].y, e = x1 * l0 + y1 * l1 + l2;
+            double g0 = f[0] * x1 + f[3] * y1 + f[6], g1 = f[1] * x1 + f[4] * y1 + f[7];
+            unsigned d;
+            if (e * e > tol * tol * (l0 * l0 + l1 * l1 + g0 * g0 + g1 * g1)) continue;
+            d = hamming(&a[i], &b[j]);
+            if (d < d1) { d2 = d1; d1 = d; best = j; } else if (d < d2) d2 = d;
+        }
+        if (best == nb || d1 > 80 || (d2 < 1000 && !((double)d1 < 0.9 * (double)d2))) continue;
+        pick[i] = best;
+        if (d1 < dist[best]) { dist[best] = d1; owner[best] = (long)i; }
+    }
+    for (i = 0; i < na; i++) {
+        if (pick[i] == nb || owner[pick[i]] != (long)i) continue;
+        m[n].x0 = a[i].x; m[n].y0 = a[i].y; m[n].x1 = b[pick[i]].x; m[n].y1 = b[pick[i]].y;
+        n++;
+    }
+    free(owner); free(dist); free(pick);
+    return n;
+}
+
+typedef struct summary {
+    epr_status st;
+    size_t fl, fr, matches, guided, inliers, written;
+    epr_mat3 F;
+} summary;
+
+static void write_summary(cli_json *j, const void *ctx)
+{
+    const summary *s = (const summary *)ctx;
+    cli_json_begin_object(j);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(s->st));
+    cli_json_key(j, "features_left"); cli_json_int(j, (long long)s->fl);
+    cli_json_key(j, "features_right"); cli_json_int(j, (long long)s->fr);
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)s->matches);
+    cli_json_key(j, "guided"); cli_json_int(j, (long long)s->guided);
+    cli_json_key(j, "inliers"); cli_json_int(j, (long long)s->inliers);
+    cli_json_key(j, "written"); cli_json_int(j, (long long)s->written);
+    cli_json_key(j, "F"); cli_json_numbers(j, s->F.m, 9);
+    cli_json_end_object(j);
+}
+
+/* Write m (only mask entries set, when mask is not NULL) to path. */
+static int write_matches(const char *path, const epr_match *m, size_t n, const unsigned char *mask,
+                         size_t *written)
+{
+    cli_atomic a;
+    char err[512];
+    size_t i;
+    *written = 0;
+    if (cli_atomic_open(&a, path, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        return CLI_USAGE;
+    }
+    fprintf(a.f, "# epirect match: x0 y0 x1 y1 (left, right)\n");
+    for (i = 0; i < n; i++) {
+        if (mask && !mask[i]) continue;
+        fprintf(a.f, "%.3f %.3f %.3f %.3f\n", m[i].x0, m[i].y0, m[i].x1, m[i].y1);
+        (*written)++;
+    }
+    if (cli_atomic_commit(&a, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        return CLI_USAGE;
+    }
+    return CLI_OK;
+}
+
+/* Descriptor matches, F on them, guided matches into *g (malloc'ed), F
+ * again with its inlier mask into *mask (malloc'ed). */
+static epr_status pipeline(const opts *o, const epr_feature *fa, size_t na, const epr_feature *fb, size_t nb,
+                           summary *s, epr_match **g, unsigned char **mask)
+{
+    size_t cap = na > nb ? na : nb;
+    epr_match *m = (epr_match *)malloc((cap ? cap : 1) * sizeof *m);
+    unsigned char *mk = (unsigned char *)calloc(cap ? cap : 1, 1);
+    epr_fundamental_result r;
+    epr_features_match_config mc;
+    epr_status st;
+    epr_features_match_config_default(&mc);
+    mc.ratio = o->ratio;
+    *g = (epr_match *)malloc((cap ? cap : 1) * sizeof **g);
+    *mask = mk;
+    if (!m || !mk || !*g) { free(m); return EPR_ERR_WORKSPACE; }
+    st = epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
+    if (st == EPR_OK) st = epr_fundamental_ransac(m, s->matches, NULL, mk, &r);
+    free(m);
+    if (EPR_FAILED(st)) return st;
+    s->F = r.F;
+    s->inliers = r.inliers;
+    s->guided = guided(&r.F, fa, na, fb, nb, 2.0, *g);
+    memset(mk, 0, cap ? cap : 1);
+    st = epr_fundamental_ransac(*g, s->guided, NULL, mk, &r);
+    if (EPR_FAILED(st)) return st;
+    s->F = r.F;
+    s->inliers = r.inliers;
+    return st;
+}
+
+int cmd_match(int argc, char **argv)
+{
+    opts o;
+    epr_feature *f[2] = {NULL, NULL};
+    size_t n[2] = {0, 0};
+    epr_match *g = NULL;
+    unsigned char *mask = NULL;
+    summary s;
+    int rc, k, w, h;
+    char err[512];
+    rc = parse_args(argc, argv, &o);
+    if (rc != 0) return rc > 0 ? CLI_OK : CLI_USAGE;
+    memset(&s, 0, sizeof s);
+    for (k = 0, rc = CLI_OK; k < 2 && rc == CLI_OK; k++)
+        rc = detect_file(o.in[k], &o, &f[k], &n[k], &w, &h);
+    s.fl = n[0];
+    s.fr = n[1];
+    if (rc == CLI_OK) {
+        s.st = pipeline(&o, f[0], n[0], f[1], n[1], &s, &g, &mask);
+        if (EPR_FAILED(s.st)) {
+            const char *text = "";
+            (void)epr_status_message(s.st, &text);
+            snprintf(err, sizeof err, "%s, %s: %zu and %zu features, %zu matches: %s", o.in[0],
+                     o.in[1], n[0], n[1], s.matches, text);
+            rc = cli_fail_json(k_cmd, o.json, cli_exit_for(s.st), cli_status_name(s.st), err, NULL, NULL);
+        } else {
+            rc = write_matches(o.out, g, s.guided, o.all ? NULL : mask, &s.written);
+        }
+    }
+    if (rc == CLI_OK && o.json && cli_json_write(o.json, write_summary, &s, err, sizeof err) != 0) {
+        cli_error(k_cmd, "%s", err);
+        rc = CLI_USAGE;
+    }
+    free(f[0]); free(f[1]); free(g); free(mask);
+    return rc;
+}
