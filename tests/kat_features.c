@@ -9,9 +9,9 @@
 #define KAT_H 192
 #define KAT_MAXF 300
 /* Golden values: features of the texture, of its warp, and the matches. */
-#define KAT_CRC_A 0x96eed431u
-#define KAT_CRC_B 0x5bec4aebu
-#define KAT_CRC_M 0xffd34c6cu
+#define KAT_CRC_A 0x576eecc8u
+#define KAT_CRC_B 0x683d1097u
+#define KAT_CRC_M 0xd0e24a97u
 
 static uint32_t xs32(uint32_t *s)
 {

@@ -88,13 +88,13 @@ static pair_stats run_pair(const epr_mat3 *Hm, double tol)
 static void test_precision_recall_rotation_scale(void **state)
 {
     /* rotation deg, zoom, then the floors measured (a little under):
-     * precision, recall, correct matches. Zoom 1.5 falls between two
-     * octaves of the 2x pyramid: few matches, but still mostly right. */
+     * precision, recall, correct matches (default config: half octaves). */
     static const double cases[][5] = {
-        {0, 1, 0.99, 0.95, 400}, {10, 1, 0.9, 0.7, 200}, {20, 1, 0.88, 0.7, 170},
-        {30, 1, 0.85, 0.68, 150}, {0, 1.5, 0.45, 0.12, 18}, {15, 1.5, 0.33, 0.09, 12},
-        {0, 2, 0.75, 0.7, 50}, {30, 2, 0.72, 0.4, 30}, {0, 0.5, 0.88, 0.4, 90}};
+        {0, 1, 0.99, 0.95, 450}, {10, 1, 0.9, 0.65, 230}, {20, 1, 0.86, 0.6, 185},
+        {30, 1, 0.8, 0.57, 150}, {0, 1.5, 0.84, 0.5, 85}, {15, 1.5, 0.79, 0.53, 85},
+        {0, 2, 0.82, 0.65, 55}, {30, 2, 0.68, 0.38, 33}, {0, 0.5, 0.9, 0.3, 100}};
     size_t k;
+    int below = 0;
     (void)state;
     for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         epr_mat3 Hm;
@@ -104,10 +104,10 @@ static void test_precision_recall_rotation_scale(void **state)
         printf("rot %4.1f deg zoom %.2f: features %zu/%zu matches %zu correct %zu "
                "precision %.3f recall %.3f\n", cases[k][0], cases[k][1], ps.na, ps.nb,
                ps.matches, ps.correct, ps.precision, ps.recall);
-        assert_true(ps.precision >= cases[k][2]);
-        assert_true(ps.recall >= cases[k][3]);
-        assert_true(ps.correct >= (size_t)cases[k][4]);
+        below += ps.precision < cases[k][2] || ps.recall < cases[k][3] ||
+                 ps.correct < (size_t)cases[k][4];
     }
+    assert_int_equal(below, 0);
 }
 
 /* A sub-pixel translation: mean position error of the true matches with
@@ -180,7 +180,8 @@ static void test_workspace_figures(void **state)
         assert_int_equal(epr_features_workspace_size(&cfg, sizes[k][0], sizes[k][1], &bytes), EPR_OK);
         printf("workspace %dx%d at %d features: %zu bytes (+ %zu bytes of features)\n", sizes[k][0],
                sizes[k][1], cfg.max_features, bytes, (size_t)cfg.max_features * sizeof(epr_feature));
-        assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1]);
+        /* the half-octave pyramid below the input is about w h bytes */
+        assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1] * 5 / 4);
     }
 }
 

@@ -3,8 +3,8 @@
  * every target gives the same output bit for bit.
  *
  * Stages (each in its own source file):
- *   1. detect: a scale pyramid (each level the 2x2 box mean of the one
- *      above, rounded half up), on each level a FAST-9 segment test, a
+ *   1. detect: a scale pyramid (octaves or half octaves, see
+ *      epr_features_config, integer resampling), on each level a FAST-9 segment test, a
  *      Harris score (7x7 window, k = 1/16, 64-bit integers) on the corners
  *      that pass, 3x3 non-maximum suppression, a cap per grid cell so that
  *      corners spread, and a sub-pixel position from a quadratic fit of the
@@ -28,8 +28,9 @@
  * _stream_init into a caller buffer, then epr_features_push_row(stream,
  * row) in sensor order. It will hold, per pyramid level, a ring of the
  * last 2 * EPR_FEATURES_BORDER + 1 rows (the descriptor patch height), the
- * three score rows and the cell buckets of the current band of cells; level
- * l + 1 receives a row each time level l has produced two. Features are
+ * three score rows and the cell buckets of the current band of cells; a
+ * level receives a row each time its source level has produced the rows
+ * it reads (two for a box level, one or two for a half-octave one). Features are
  * described as soon as their patch is in the ring and the per-level cap is
  * then applied over buckets instead of over the frame, so the ring replaces
  * the frame-sized pyramid and epr_features_detect_frame becomes a loop
@@ -50,7 +51,7 @@ extern "C" {
 /* Largest image width/height. */
 #define EPR_FEATURES_MAX_DIM 8192
 /* Most pyramid levels. */
-#define EPR_FEATURES_MAX_LEVELS 6
+#define EPR_FEATURES_MAX_LEVELS 8
 /* Most features per frame. */
 #define EPR_FEATURES_MAX_FEATURES 65536
 /* Orientation bins (12 degrees each). */
@@ -66,8 +67,13 @@ typedef struct epr_features_config {
      * Default 500. */
     int max_features;
     /* Pyramid levels, 1..EPR_FEATURES_MAX_LEVELS; levels whose image is
-     * smaller than 2 * EPR_FEATURES_BORDER + 1 px are skipped. Default 4. */
+     * smaller than 2 * EPR_FEATURES_BORDER + 1 px are skipped. Default 6. */
     int levels;
+    /* 0: each level is the 2x2 box mean of the one above (scale step 2).
+     * 1: half octaves (scale step about 2^1/2): level 2k is the 2x2 box
+     * mean of level 2k - 2, level 2k + 1 is level 2k resampled bilinearly
+     * (16.16 positions, 8-bit weights) to 181/256 of its size. Default 1. */
+    int half_octaves;
     /* FAST intensity threshold: a circle pixel counts as brighter or darker
      * when it differs from the centre by more than this, 1..254. Default 20. */
     int fast_threshold;
@@ -85,7 +91,7 @@ typedef struct epr_feature {
     float x, y;            /* sub-pixel position in input pixels (pixel centres at integers) */
     int64_t score;         /* Harris score at the level's integer maximum (> 0) */
     float angle;           /* orientation, radians in [0, 2 pi): bin * 2 pi / EPR_FEATURES_ANGLE_BINS */
-    uint8_t level;         /* pyramid level (0: input resolution) */
+    uint8_t level;         /* pyramid level (0: input resolution; see half_octaves) */
     uint8_t angle_bin;     /* 0..EPR_FEATURES_ANGLE_BINS - 1 */
     uint8_t desc[EPR_FEATURES_DESC_BYTES];   /* test i is bit (i & 7) of desc[i >> 3] */
 } epr_feature;
@@ -100,9 +106,9 @@ epr_status epr_features_workspace_size(const epr_features_config *cfg, int width
 /* Detect and describe features on a whole 8-bit gray frame img (row y at
  * img + y * stride). cfg NULL: defaults. feat[capacity] receives *count <=
  * cfg->max_features features ordered by level, then by descending score
- * (ties: by row, then column). The features of level l are at most a share
- * of max_features proportional to 2^-l (unused shares pass to the next
- * level). The output depends only on the pixels and cfg.
+ * (ties: by row, then column). The features of a level are at most a
+ * share of max_features proportional to its linear size (unused shares
+ * pass to the next level). The output depends only on the pixels and cfg.
  * Errors: NULL, SIZE (dimensions, or capacity < max_features), ARG (stride
  * < width, config), WORKSPACE (work_bytes too small). On error *count is 0. */
 epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8_t *img,

@@ -8,6 +8,9 @@
 #define HARRIS_RADIUS 3
 #define MIN_LEVEL_DIM (2 * EPR_FEATURES_BORDER + 1)
 #define ALIGN 16u
+/* Half-octave resampling: 181/256 of the size, source step 2^24 / 181 in 16.16. */
+#define HALF_NUM 181
+#define HALF_STEP ((1L << 24) / HALF_NUM)
 
 typedef struct cand {
     int64_t score;
@@ -25,6 +28,9 @@ typedef struct level_img {
 typedef struct layout {
     int levels;                          /* levels actually used */
     size_t pyr[EPR_FEATURES_MAX_LEVELS]; /* offset of level l >= 1 */
+    int w[EPR_FEATURES_MAX_LEVELS], h[EPR_FEATURES_MAX_LEVELS];
+    double scale[EPR_FEATURES_MAX_LEVELS];   /* input px per level px */
+    uint32_t weight[EPR_FEATURES_MAX_LEVELS];/* share of the features, 2^16 / scale */
     size_t scores, cands, counts, total;
     int cells_x, cells_y;                /* grid of level 0 */
 } layout;
@@ -39,7 +45,8 @@ epr_status epr_features_config_default(epr_features_config *cfg)
     if (!cfg)
         return EPR_ERR_NULL;
     cfg->max_features = 500;
-    cfg->levels = 4;
+    cfg->levels = 6;
+    cfg->half_octaves = 1;
     cfg->fast_threshold = 20;
     cfg->cell_size = 32;
     cfg->cell_cap = 4;
@@ -53,6 +60,7 @@ static epr_status config_resolve(const epr_features_config *in, epr_features_con
     *out = *in;
     if (out->max_features < 1 || out->max_features > EPR_FEATURES_MAX_FEATURES ||
         out->levels < 1 || out->levels > EPR_FEATURES_MAX_LEVELS ||
+        out->half_octaves < 0 || out->half_octaves > 1 ||
         out->fast_threshold < 1 || out->fast_threshold > 254 ||
         out->cell_size < 8 || out->cell_size > 256 || out->cell_cap < 1 || out->cell_cap > 64)
         return EPR_ERR_ARG;
@@ -64,16 +72,37 @@ static size_t align_up(size_t n)
     return (n + (ALIGN - 1)) & ~(size_t)(ALIGN - 1);
 }
 
+/* Size of level l and its scale (input px per level px). By octaves:
+ * level l is the 2x2 box mean of level l - 1. By half octaves: level 2k is
+ * the box mean of level 2k - 2, level 2k + 1 level 2k resampled by
+ * HALF_NUM / 256 (about 2^-1/2). */
+static void level_size(int half, int l, int w, int h, int *lw, int *lh, double *scale)
+{
+    int k = half ? l / 2 : l;
+    *lw = w >> k;
+    *lh = h >> k;
+    *scale = (double)(1L << k);
+    if (half && (l & 1)) {
+        *lw = (int)(((long)*lw * HALF_NUM) >> 8);
+        *lh = (int)(((long)*lh * HALF_NUM) >> 8);
+        *scale *= (double)HALF_STEP / 65536.0;
+    }
+}
+
 static void make_layout(const epr_features_config *cfg, int w, int h, layout *L)
 {
     size_t off = 0;
     int l;
     L->levels = 0;
-    for (l = 0; l < cfg->levels && (w >> l) >= MIN_LEVEL_DIM && (h >> l) >= MIN_LEVEL_DIM; l++) {
+    for (l = 0; l < cfg->levels; l++) {
+        level_size(cfg->half_octaves, l, w, h, &L->w[l], &L->h[l], &L->scale[l]);
+        if (L->w[l] < MIN_LEVEL_DIM || L->h[l] < MIN_LEVEL_DIM)
+            break;
         L->levels = l + 1;
+        L->weight[l] = (uint32_t)(65536.0 / L->scale[l]);
         if (l > 0) {
             L->pyr[l] = off;
-            off = align_up(off + (size_t)(w >> l) * (size_t)(h >> l));
+            off = align_up(off + (size_t)L->w[l] * (size_t)L->h[l]);
         }
     }
     L->cells_x = (w + cfg->cell_size - 1) / cfg->cell_size;
@@ -113,6 +142,26 @@ static void downsample(const level_img *src, uint8_t *dst, int w, int h)
         for (x = 0; x < w; x++)
             dst[(size_t)y * (size_t)w + (size_t)x] =
                 (uint8_t)((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+    }
+}
+
+/* Level 2k + 1 from level 2k: bilinear at (x + 1/2) * HALF_STEP - 1/2 in
+ * 16.16, 8-bit weights, rounded half up (integers: the same everywhere). */
+static void resample_half(const level_img *src, uint8_t *dst, int w, int h)
+{
+    int x, y;
+    for (y = 0; y < h; y++) {
+        int32_t sy = (int32_t)(((2L * y + 1) * HALF_STEP) / 2 - 32768);
+        int iy = sy >> 16, fy = (sy >> 8) & 255, iy1 = iy + 1 < src->h ? iy + 1 : iy;
+        const uint8_t *r0 = src->p + (size_t)iy * src->stride, *r1 = src->p + (size_t)iy1 * src->stride;
+        for (x = 0; x < w; x++) {
+            int32_t sx = (int32_t)(((2L * x + 1) * HALF_STEP) / 2 - 32768);
+            int ix = sx >> 16, fx = (sx >> 8) & 255, ix1 = ix + 1 < src->w ? ix + 1 : ix;
+            uint32_t top = (uint32_t)(r0[ix] * (256 - fx) + r0[ix1] * fx);
+            uint32_t bot = (uint32_t)(r1[ix] * (256 - fx) + r1[ix1] * fx);
+            dst[(size_t)y * (size_t)w + (size_t)x] =
+                (uint8_t)((top * (uint32_t)(256 - fy) + bot * (uint32_t)fy + 32768u) >> 16);
+        }
     }
 }
 
@@ -168,9 +217,12 @@ static int64_t harris(const uint8_t *c, size_t stride)
 typedef struct scan {
     level_img im;
     int level, cell_size, cell_cap, cells_x, threshold;
+    double scale;      /* input px per level px */
     int64_t *rows;     /* 3 rows of w scores, row y at (y % 3) */
     cand *cands;       /* cell_cap per cell */
     uint8_t *counts;   /* per cell */
+    const uint8_t *base;   /* the input (level 0) */
+    size_t base_stride;
 } scan;
 
 static const uint8_t *pix(const level_img *im, int x, int y)
@@ -222,7 +274,7 @@ static int is_local_max(const scan *s, int x, int y)
 static void suppress_row(scan *s, int y)
 {
     const int64_t *mid = s->rows + (size_t)(y % 3) * (size_t)s->im.w;
-    double scale = (double)(1 << s->level);
+    double scale = s->scale;
     int x;
     for (x = EPR_FEATURES_BORDER; x < s->im.w - EPR_FEATURES_BORDER; x++) {
         cand c;
@@ -312,11 +364,38 @@ static epr_status detect_check(const epr_features_config *cfg, const uint8_t *im
     return capacity < (size_t)c->max_features ? EPR_ERR_SIZE : EPR_OK;
 }
 
-/* Level l's share of what is left: weight 2^-l over the remaining levels. */
-static size_t level_quota(size_t left, int l, int levels)
+/* Level l's share of what is left: its weight over the remaining levels'. */
+static size_t level_quota(size_t left, int l, const layout *L)
 {
-    size_t wsum = ((size_t)1 << (levels - l)) - 1, wl = (size_t)1 << (levels - 1 - l);
-    return l == levels - 1 ? left : left * wl / wsum;
+    uint64_t wsum = 0;
+    int j;
+    for (j = l; j < L->levels; j++)
+        wsum += L->weight[j];
+    return l == L->levels - 1 ? left : (size_t)((uint64_t)left * L->weight[l] / wsum);
+}
+
+/* Level j of the pyramid: the input (j = 0) or its workspace slot. */
+static level_img level_view(const scan *s, const layout *L, uint8_t *base, int j)
+{
+    level_img v;
+    v.p = j == 0 ? s->base : base + L->pyr[j];
+    v.stride = j == 0 ? s->base_stride : (size_t)L->w[j];
+    v.w = L->w[j];
+    v.h = L->h[j];
+    return v;
+}
+
+/* Level l (>= 1) into its workspace slot, from level l - 1 (octaves, or an
+ * odd level) or l - 2 (an even level by half octaves); s->im becomes it. */
+static void build_level(scan *s, const layout *L, uint8_t *base, int half, int l)
+{
+    level_img src = level_view(s, L, base, half && !(l & 1) ? l - 2 : l - 1);
+    uint8_t *dst = base + L->pyr[l];
+    if (half && (l & 1))
+        resample_half(&src, dst, L->w[l], L->h[l]);
+    else
+        downsample(&src, dst, L->w[l], L->h[l]);
+    s->im = level_view(s, L, base, l);
 }
 
 epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8_t *img,
@@ -343,6 +422,8 @@ epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8
     base = (uint8_t *)work + ((ALIGN - (uintptr_t)work % ALIGN) % ALIGN);
     s.im.p = img;
     s.im.stride = stride;
+    s.base = img;
+    s.base_stride = stride;
     s.im.w = width;
     s.im.h = height;
     s.cell_size = c.cell_size;
@@ -354,19 +435,14 @@ epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8
     left = (size_t)c.max_features;
     for (l = 0; l < L.levels; l++) {
         size_t got;
-        if (l > 0) {
-            uint8_t *dst = base + L.pyr[l];
-            downsample(&s.im, dst, width >> l, height >> l);
-            s.im.p = dst;
-            s.im.stride = (size_t)(width >> l);
-            s.im.w = width >> l;
-            s.im.h = height >> l;
-        }
+        if (l > 0)
+            build_level(&s, &L, base, c.half_octaves, l);
         s.level = l;
+        s.scale = L.scale[l];
         s.cells_x = (s.im.w + c.cell_size - 1) / c.cell_size;
         memset(s.counts, 0, (size_t)L.cells_x * (size_t)L.cells_y);
         scan_level(&s);
-        got = emit_level(&s, level_quota(left, l, L.levels), feat + n);
+        got = emit_level(&s, level_quota(left, l, &L), feat + n);
         n += got;
         left -= got;
     }

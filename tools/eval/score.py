@@ -25,6 +25,9 @@ and scores the JSON's F, H_left and H_right on test.txt:
   aspect  ratio of the lengths of the transformed diagonals, worst image
           (>= 1; 1 = no change of aspect)
 
+--matches-dir DIR: epirect gets DIR/NAME.txt for pair NAME instead of its
+fit.txt (e.g. `epirect match` output); the scoring is unchanged.
+
 --fundamental: runs `epirect fundamental --matches fit.txt --seed S [OPTS]
 --json -` for S = 1..SEEDS and prints the held-out RMS Sampson distance of
 seed 1, the median and worst over the seeds, how many seeds stay under 1 px,
@@ -153,13 +156,18 @@ def median_of(rows, key):
     return statistics.median(v) if v else None
 
 
+def fit_path(args, d, name):
+    """The matches given to epirect: the pair's fit.txt, or --matches-dir's NAME.txt."""
+    return os.path.join(args.matches_dir, name + '.txt') if args.matches_dir else os.path.join(d, 'fit.txt')
+
+
 def score_rectify(args, names):
     print('%-18s | %6s %6s | %6s %6s %6s | %5s %6s' % (
         'pair', 'F', 'truth', 'rect', 'norm', 'max', 'orth', 'aspect'))
     rows = []
     for name in names:
         d, meta, test = load_pair(args.pairs, name)
-        cmd = [args.epirect, 'rectify', '--matches', os.path.join(d, 'fit.txt'),
+        cmd = [args.epirect, 'rectify', '--matches', fit_path(args, d, name),
                '--size', '%dx%d' % (meta['width'], meta['height']), '--seed', str(args.seed)]
         js, err = run_json(cmd + shlex.split(args.options) + ['--json', '-'])
         if err:
@@ -191,7 +199,7 @@ def score_fundamental(args, names):
         d, meta, test = load_pair(args.pairs, name)
         errs, fails = [], []
         for s in range(1, args.seeds + 1):
-            cmd = [args.epirect, 'fundamental', '--matches', os.path.join(d, 'fit.txt'), '--seed', str(s)]
+            cmd = [args.epirect, 'fundamental', '--matches', fit_path(args, d, name), '--seed', str(s)]
             js, err = run_json(cmd + shlex.split(args.options) + ['--json', '-'])
             if err:
                 fails.append('seed %d: %s' % (s, err))
@@ -219,6 +227,9 @@ def main():
     ap.add_argument('--options', default='', metavar='OPTS',
                     help='extra epirect options, e.g. --options=--no-shear or --options "--cost vertical" '
                          '(a single option needs the = form)')
+    ap.add_argument('--matches-dir', metavar='DIR',
+                    help='give epirect DIR/NAME.txt instead of each pair\'s fit.txt (e.g. matches '
+                         'made by `epirect match` from the images); test.txt still scores')
     ap.add_argument('--fundamental', action='store_true', help='score `epirect fundamental` instead')
     ap.add_argument('--seeds', type=int, default=20, help='with --fundamental: seeds 1..N (default 20)')
     ap.add_argument('--json', metavar='FILE', help='also write the figures as JSON')
