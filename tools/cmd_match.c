@@ -18,18 +18,22 @@ static const char k_help[] =
     "format that fundamental and rectify read: one 'x0 y0 x1 y1' line per match\n"
     "(left point, right point, sub-pixel, %.3f, pixel centres at integers).\n"
     "\n"
-    "Pipeline: FAST-9 corners with a Harris score on a 4-level 2x pyramid,\n"
+    "Pipeline: FAST-9 corners with a Harris score on a 6-level half-octave pyramid,\n"
     "spread over a grid, sub-pixel by a quadratic fit; a steered 256-bit binary\n"
-    "descriptor; Hamming nearest neighbour with ratio test 0.8 and a mutual\n"
+    "descriptor; Hamming nearest neighbour with a ratio test and a mutual\n"
     "check; robust F (MSAC, 1 px Sampson); then guided re-matching: every left\n"
     "feature against the right features within 2 px (Sampson) of its epipolar\n"
-    "line, ratio test 0.9 among those; robust F again on the guided matches.\n"
+    "line, Hamming distance <= 64 and ratio test 0.8 among those; robust F\n"
+    "again on the guided matches.\n"
     "Written: the inliers of that last F (--all: every guided match).\n"
     "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
     "\n"
     "options:\n"
     "  -o, --output FILE   match file to write (required)\n"
-    "  --max N             features per image, 16..65536 (default 2000)\n"
+    "  --max N             features per image, 16..65536 (default 4000)\n"
+    "  --fast-threshold T  FAST intensity threshold, 1..254 (default 10)\n"
+    "  --ratio R           ratio test of the descriptor matches, 0 < R <= 1\n"
+    "                      (default 0.8)\n"
     "  --all               write every guided match, not only the inliers\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches),\n"
@@ -58,7 +62,7 @@ static int parse_args(int argc, char **argv, opts *o)
     };
     const cli_spec spec = {k_cmd, k_help, table, o->in, 2, 2, names, NULL};
     memset(o, 0, sizeof *o);
-    o->max = 2000;
+    o->max = 4000;
     o->fast = 10;
     o->ratio = 0.8;
     return cli_parse_or_report(&spec, argc, argv);
@@ -166,7 +170,7 @@ static size_t guided(const epr_mat3 *F, const epr_feature *a, size_t na, const e
             d = hamming(&a[i], &b[j]);
             if (d < d1) { d2 = d1; d1 = d; best = j; } else if (d < d2) d2 = d;
         }
-        if (best == nb || d1 > 80 || (d2 < 1000 && !((double)d1 < 0.9 * (double)d2))) continue;
+        if (best == nb || d1 > 64 || (d2 < 1000 && !((double)d1 < 0.8 * (double)d2))) continue;
         pick[i] = best;
         if (d1 < dist[best]) { dist[best] = d1; owner[best] = (long)i; }
     }

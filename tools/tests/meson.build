@@ -12,3 +12,4 @@ foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'recti
     depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
 endforeach
 test('cli_fundamental', find_program('test_cli_fundamental.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
+test('cli_match', find_program('test_cli_match.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')

@@ -1,0 +1,84 @@
+#!/bin/sh
+# End-to-end tests of `epirect match`.
+#   test_cli_match.sh EPIRECT
+# A synthetic pair from `epirect synth` (truth.json has the true F): the
+# match file's format, its accuracy under the true F, determinism, the
+# JSON summary, a rectification from it; then bad input. Needs python3
+# (the interpreter Meson runs on); exit 77 (skipped) without it.
+set -u
+EPI=$1
+command -v python3 >/dev/null 2>&1 || { echo "SKIP: no python3 to read the JSON"; exit 77; }
+CLI_LIB_NAME=epirect-match
+. "$(dirname "$0")/cli_lib.sh"
+
+good_runs() {
+    "$EPI" synth -o "$T/s" >/dev/null 2>&1 || { fail "synth"; return; }
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m.txt" --json "$T/m.json" \
+        && ok "match on a synthetic pair"
+    python3 -S - "$T/m.txt" "$T/s/truth.json" "$T/m.json" <<'PY' && ok "format, count and accuracy under the true F" || fail "match file check"
+import json, math, re, sys
+lines = [l for l in open(sys.argv[1]) if not l.startswith('#')]
+F = json.load(open(sys.argv[2]))['F']
+F = [v for row in F for v in row] if isinstance(F[0], list) else F
+js = json.load(open(sys.argv[3]))
+num = r'-?\d+\.\d{3}'
+assert all(re.fullmatch(r'%s %s %s %s\n' % (num, num, num, num), l) for l in lines), 'format'
+assert js['status'] == 'ok' and js['written'] == len(lines) and js['inliers'] == len(lines), js
+assert len(lines) >= 300, len(lines)
+def sampson(m):
+    x0, y0, x1, y1 = m
+    a = (F[0]*x0 + F[1]*y0 + F[2], F[3]*x0 + F[4]*y0 + F[5], F[6]*x0 + F[7]*y0 + F[8])
+    b = (F[0]*x1 + F[3]*y1 + F[6], F[1]*x1 + F[4]*y1 + F[7])
+    e = x1*a[0] + y1*a[1] + a[2]
+    return math.sqrt(e*e / (a[0]**2 + a[1]**2 + b[0]**2 + b[1]**2))
+d = [sampson(list(map(float, l.split()))) for l in lines]
+good = sum(x < 1.5 for x in d) / len(d)
+print('matches %d, under 1.5 px of the true F: %.3f' % (len(d), good))
+assert good >= 0.95, good
+PY
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m2.txt" \
+        && cmp -s "$T/m.txt" "$T/m2.txt" && ok "same input, same match file" || fail "not deterministic"
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/all.txt" --all --json - \
+        && [ "$(grep -vc '^#' "$T/all.txt")" -ge "$(grep -vc '^#' "$T/m.txt")" ] \
+        && ok "--all writes at least the inliers" || fail "--all"
+    run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/m.txt" -o "$T/r" \
+        && ok "rectify from the match file"
+}
+
+bad_inputs() {
+    run 1 "$EPI" match "$T/none.png" "$T/s/right.png" -o "$T/x.txt" && err_mentions none.png \
+        && ok "missing image -> 1"
+    run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" && err_mentions "required" \
+        && ok "no -o -> 1"
+    run 1 "$EPI" match "$T/s/left.png" -o "$T/x.txt" && ok "one image -> 1"
+    run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/x.txt" --max 3 && err_mentions max \
+        && ok "--max out of range -> 1"
+    # A flat image has no corner: too few matches, no match file written.
+    python3 -S - "$T/flat.png" <<'PY'
+import struct, sys, zlib
+w, h = 200, 150
+def chunk(t, d):
+    return struct.pack('>I', len(d)) + t + d + struct.pack('>I', zlib.crc32(t + d) & 0xffffffff)
+raw = b''.join(b'\x00' + bytes([90]) * w for _ in range(h))
+open(sys.argv[1], 'wb').write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', w, h, 8, 0, 0, 0, 0))
+                             + chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
+PY
+    "$EPI" match "$T/flat.png" "$T/flat.png" -o "$T/flat.txt" --json "$T/flat.json" >"$T/out" 2>"$T/err"
+    rc=$?
+    if [ "$rc" -ne 0 ] && [ ! -e "$T/flat.txt" ] && grep -q '"status": "too_few_matches"' "$T/flat.json"; then
+        ok "flat images: exit $rc, too_few_matches, no match file"
+    else
+        fail "flat images: exit $rc: $(cat "$T/err")"
+    fi
+    run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/nodir/m.txt" && err_mentions nodir \
+        && ok "unwritable output -> 1"
+}
+
+good_runs
+bad_inputs
+if [ "$FAILS" -ne 0 ]; then
+    echo "$FAILS failure(s)"
+    exit 1
+fi
+echo "match CLI: all passed"
+exit 0
