@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <cmocka.h>
 
 #include "epirect/features.h"
@@ -185,6 +186,39 @@ static void test_workspace_figures(void **state)
     }
 }
 
+/* Host time of a 640x480 pair at the default 500 features: detection and
+ * description of both images, then matching (printed, not asserted). */
+static void test_host_time_640x480(void **state)
+{
+    enum { TW = 640, TH = 480, REPS = 5 };
+    static uint8_t a[TW * TH], b[TW * TH], t[TW * TH];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF];
+    epr_mat3 Hm;
+    void *work = work_buffer();
+    size_t na = 0, nb = 0, nm = 0;
+    double best_d = 1e9, best_m = 1e9;
+    int r;
+    (void)state;
+    similarity(10, 1.2, &Hm);
+    kat_features_texture(31u, TW, TH, a, t);
+    assert_int_equal(kat_features_warp(&Hm, a, TW, TH, b, TW, TH, work, WORK_BYTES), EPR_OK);
+    for (r = 0; r < REPS; r++) {
+        clock_t c0 = clock(), c1, c2;
+        assert_int_equal(epr_features_detect_frame(NULL, a, TW, TW, TH, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+        assert_int_equal(epr_features_detect_frame(NULL, b, TW, TW, TH, work, WORK_BYTES, fb, MAXF, &nb), EPR_OK);
+        c1 = clock();
+        assert_int_equal(epr_features_match(fa, na, fb, nb, NULL, m, NULL, MAXF, &nm), EPR_OK);
+        c2 = clock();
+        if ((double)(c1 - c0) < best_d) best_d = (double)(c1 - c0);
+        if ((double)(c2 - c1) < best_m) best_m = (double)(c2 - c1);
+    }
+    printf("host time 640x480 pair, %zu + %zu features: detect+describe both %.1f ms, match %.1f ms "
+           "(%zu matches; best of %d)\n", na, nb, 1e3 * best_d / CLOCKS_PER_SEC,
+           1e3 * best_m / CLOCKS_PER_SEC, nm, REPS);
+    free(work);
+}
+
 static void test_statuses(void **state)
 {
     static uint8_t img[64 * 64];
@@ -250,6 +284,7 @@ int main(void)
         cmocka_unit_test(test_subpixel_accuracy),
         cmocka_unit_test(test_determinism),
         cmocka_unit_test(test_workspace_figures),
+        cmocka_unit_test(test_host_time_640x480),
         cmocka_unit_test(test_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
