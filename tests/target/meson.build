@@ -29,3 +29,13 @@ foreach sz : [[320, 240], [640, 480]]
     link_args : target_link_args, link_depends : target_ld, dependencies : epirect_dep,
     name_suffix : 'elf')
 endforeach
+
+# Feature detection/description instructions per pixel (a benchmark, like
+# remap_bench: tools/bench/m4_instructions.sh --features).
+foreach sz : [[320, 240], [640, 480]]
+  executable('features_bench_@0@x@1@'.format(sz[0], sz[1]), 'features_bench.c', '../kat_features.c',
+    'startup.c', include_directories : include_directories('..'),
+    c_args : ['-DBW=@0@'.format(sz[0]), '-DBH=@0@'.format(sz[1])],
+    link_args : target_link_args, link_depends : target_ld, dependencies : epirect_dep,
+    name_suffix : 'elf')
+endforeach

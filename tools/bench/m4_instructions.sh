@@ -1,7 +1,7 @@
 #!/bin/sh
 # Remap instructions per output pixel on Cortex-M4, counted by qemu.
 #
-#   tools/bench/m4_instructions.sh [CROSS_BUILD_DIR [WxH]]
+#   tools/bench/m4_instructions.sh [--features] [CROSS_BUILD_DIR [WxH]]
 #       CROSS_BUILD_DIR default build-m4; WxH 320x240 (default) or 640x480
 #
 # Builds tests/target/remap_bench_WxH.elf in a cross build directory (configured
@@ -19,6 +19,13 @@
 # (loads 2 cycles unless pipelined, taken branches 2-4, no caches on most
 # parts but flash wait states). Not part of `meson test`: a benchmark.
 set -eu
+# --features: the features module instead (tests/target/features_bench.c:
+# detection + description per pixel, matching per feature pair).
+bench=remap_bench
+if [ "${1:-}" = --features ]; then
+    bench=features_bench
+    shift
+fi
 dir=${1:-build-m4}
 size=${2:-320x240}
 case $size in
@@ -30,8 +37,8 @@ if [ ! -f "$dir/build.ninja" ]; then
     echo "  meson setup $dir --cross-file tools/cross/cortex-m4.ini" >&2
     exit 1
 fi
-ninja -C "$dir" "tests/target/remap_bench_$size.elf" >/dev/null
+ninja -C "$dir" "tests/target/${bench}_$size.elf" >/dev/null
 # startup.c prints a "target: stack high-water ..." line after main: drop it.
 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -icount shift=0 \
     -semihosting-config enable=on,target=native -nographic -monitor none -serial none \
-    -kernel "$dir/tests/target/remap_bench_$size.elf" | grep -v '^target:'
+    -kernel "$dir/tests/target/${bench}_$size.elf" | grep -v '^target:'
