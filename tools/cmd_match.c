@@ -24,7 +24,8 @@ static const char k_help[] =
     "check; robust F (MSAC, 1 px Sampson); then guided re-matching: every left\n"
     "feature against the right features within 2 px (Sampson) of its epipolar\n"
     "line, Hamming distance <= 64 and ratio test 0.8 among those; robust F\n"
-    "again on the guided matches.\n"
+    "again on the guided matches. Five tries (RANSAC seeds 1..5); the one with\n"
+    "the most final inliers is kept, so the output is deterministic.\n"
     "Written: the inliers of that last F (--all: every guided match).\n"
     "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
     "\n"
@@ -229,35 +230,61 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
     return CLI_OK;
 }
 
-/* Descriptor matches, F on them, guided matches into *g (malloc'ed), F
- * again with its inlier mask into *mask (malloc'ed). */
-static epr_status pipeline(const opts *o, const epr_feature *fa, size_t na, const epr_feature *fb, size_t nb,
-                           summary *s, epr_match **g, unsigned char **mask)
+/* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
+ * guided matches into g, F again with its mask; the counts into *s. */
+static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const epr_feature *fa,
+                          size_t na, const epr_feature *fb, size_t nb, epr_match *g,
+                          unsigned char *mask, summary *s)
 {
-    size_t cap = na > nb ? na : nb;
-    epr_match *m = (epr_match *)malloc((cap ? cap : 1) * sizeof *m);
-    unsigned char *mk = (unsigned char *)calloc(cap ? cap : 1, 1);
+    epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
-    epr_features_match_config mc;
     epr_status st;
-    epr_features_match_config_default(&mc);
-    mc.ratio = o->ratio;
-    *g = (epr_match *)malloc((cap ? cap : 1) * sizeof **g);
-    *mask = mk;
-    if (!m || !mk || !*g) { free(m); return EPR_ERR_WORKSPACE; }
-    st = epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
-    if (st == EPR_OK) st = epr_fundamental_ransac(m, s->matches, NULL, mk, &r);
-    free(m);
+    epr_fundamental_ransac_params_default(&rp);
+    rp.seed = seed;
+    st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    s->F = r.F;
-    s->inliers = r.inliers;
-    s->guided = guided(&r.F, fa, na, fb, nb, 2.0, *g);
-    memset(mk, 0, cap ? cap : 1);
-    st = epr_fundamental_ransac(*g, s->guided, NULL, mk, &r);
+    s->guided = guided(&r.F, fa, na, fb, nb, 2.0, g);
+    memset(mask, 0, na > nb ? na : nb);
+    st = epr_fundamental_ransac(g, s->guided, NULL, mask, &r);
     if (EPR_FAILED(st)) return st;
     s->F = r.F;
     s->inliers = r.inliers;
     return st;
+}
+
+/* Descriptor matches, then MATCH_TRIES attempts (RANSAC seeds 1..): the
+ * one with the most final inliers gives *g and *mask (malloc'ed). */
+#define MATCH_TRIES 5
+static epr_status pipeline(const opts *o, const epr_feature *fa, size_t na, const epr_feature *fb, size_t nb,
+                           summary *s, epr_match **g, unsigned char **mask)
+{
+    size_t cap = (na > nb ? na : nb) + 1;
+    epr_match *m = (epr_match *)malloc(cap * sizeof *m), *tg = (epr_match *)malloc(cap * sizeof *tg);
+    unsigned char *tm = (unsigned char *)calloc(cap, 1);
+    epr_features_match_config mc;
+    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
+    uint32_t seed;
+    epr_features_match_config_default(&mc);
+    mc.ratio = o->ratio;
+    *g = (epr_match *)malloc(cap * sizeof **g);
+    *mask = (unsigned char *)calloc(cap, 1);
+    st = !m || !tg || !tm || !*g || !*mask ? EPR_ERR_WORKSPACE
+                                           : epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
+    for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES; seed++) {
+        summary t = *s;
+        epr_status ts = attempt(seed, m, s->matches, fa, na, fb, nb, tg, tm, &t);
+        if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
+            epr_match *sw = *g;
+            unsigned char *sm = *mask;
+            *g = tg; tg = sw; *mask = tm; tm = sm;
+            *s = t;
+            best = ts;
+        } else if (EPR_FAILED(best)) {
+            best = ts;
+        }
+    }
+    free(m); free(tg); free(tm);
+    return st == EPR_OK ? best : st;
 }
 
 int cmd_match(int argc, char **argv)
