@@ -1,7 +1,6 @@
 /* Corner detection: pyramid, FAST-9 segment test, Harris score, 3x3
  * non-maximum suppression, per-cell cap, sub-pixel fit, per-level share,
  * and the whole-frame entry point. */
-#include <stdlib.h>
 #include <string.h>
 #include "features_internal.h"
 
@@ -312,18 +311,44 @@ static void scan_level(scan *s)
     }
 }
 
-static int cand_order(const void *pa, const void *pb)
+/* Best first: higher score, then smaller y, then smaller x (a total order,
+ * so every correct sort gives the same list). */
+static int cand_before(const cand *a, const cand *b)
 {
-    const cand *a = (const cand *)pa, *b = (const cand *)pb;
-    if (a->score != b->score)
-        return a->score > b->score ? -1 : 1;
-    if (a->y != b->y)
-        return a->y < b->y ? -1 : 1;
-    return (a->x > b->x) - (a->x < b->x);
+    if (a->score != b->score) return a->score > b->score;
+    if (a->y != b->y) return a->y < b->y;
+    return a->x < b->x;
 }
 
-/* Compact the buckets, order them (a total order: the same on every libc)
- * and describe the best `quota`. Returns how many were written. */
+/* Restores the heap property below node i of a[0..n) (root = last in order). */
+static void cand_sift(cand *a, size_t i, size_t n)
+{
+    for (;;) {
+        size_t c = 2 * i + 1;
+        cand t;
+        if (c >= n) return;
+        if (c + 1 < n && cand_before(&a[c], &a[c + 1])) c++;
+        if (!cand_before(&a[i], &a[c])) return;
+        t = a[i]; a[i] = a[c]; a[c] = t;
+        i = c;
+    }
+}
+
+/* In-place heapsort into cand_before order: no allocation (libc qsort may
+ * allocate) and O(n log n) worst case. */
+static void cand_sort(cand *a, size_t n)
+{
+    size_t i;
+    for (i = n / 2; i-- > 0;) cand_sift(a, i, n);
+    for (i = n; i-- > 1;) {
+        cand t = a[0];
+        a[0] = a[i]; a[i] = t;
+        cand_sift(a, 0, i);
+    }
+}
+
+/* Compact the buckets, order them best first and describe the best
+ * `quota`. Returns how many were written. */
 static size_t emit_level(scan *s, size_t quota, epr_feature *out)
 {
     size_t cells = (size_t)s->cells_x * (size_t)((s->im.h + s->cell_size - 1) / s->cell_size);
@@ -333,7 +358,7 @@ static size_t emit_level(scan *s, size_t quota, epr_feature *out)
         for (k = 0; k < s->counts[i]; k++)
             s->cands[n++] = s->cands[i * (size_t)s->cell_cap + k];
     }
-    qsort(s->cands, n, sizeof(cand), cand_order);
+    cand_sort(s->cands, n);
     if (n > quota)
         n = quota;
     for (i = 0; i < n; i++) {
