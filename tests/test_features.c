@@ -1,0 +1,291 @@
+/* Tests for the features module: match precision and recall on synthetic
+ * pairs with a known homography (rotations 0-30 deg, scale up to 2x),
+ * sub-pixel accuracy, determinism, the workspace figures and every status. */
+#include <stdarg.h>
+#include <stddef.h>
+#include <setjmp.h>
+#include <stdint.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <cmocka.h>
+
+#include "epirect/features.h"
+#include "kat_features.h"
+
+#define W 480
+#define H 360
+#define MAXF 500
+#define WORK_BYTES (1u << 20)
+
+typedef struct pair_stats {
+    size_t na, nb, matches, correct, repeatable;
+    double precision, recall;
+} pair_stats;
+
+/* H = T(c) * s R(deg) * T(-c): rotation and zoom about the centre. */
+static void similarity(double deg, double zoom, epr_mat3 *Hm)
+{
+    double t = deg * 3.14159265358979323846 / 180.0, c = cos(t) * zoom, s = sin(t) * zoom;
+    double cx = (W - 1) / 2.0, cy = (H - 1) / 2.0;
+    epr_mat3 h = {{c, -s, cx - c * cx + s * cy, s, c, cy - s * cx - c * cy, 0, 0, 1}};
+    *Hm = h;
+}
+
+static void apply(const epr_mat3 *Hm, double x, double y, double *u, double *v)
+{
+    const double *m = Hm->m;
+    double w = m[6] * x + m[7] * y + m[8];
+    *u = (m[0] * x + m[1] * y + m[2]) / w;
+    *v = (m[3] * x + m[4] * y + m[5]) / w;
+}
+
+static void *work_buffer(void)
+{
+    void *w = malloc(WORK_BYTES);
+    assert_non_null(w);
+    return w;
+}
+
+/* Detect on the texture and its warp, match, and score against Hm:
+ * correct = within tol px; repeatable = A features with some B feature
+ * within tol of their image. */
+static pair_stats run_pair(const epr_mat3 *Hm, double tol)
+{
+    static uint8_t a[W * H], b[W * H], t[W * H];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF];
+    pair_stats ps;
+    void *work = work_buffer();
+    size_t i, j;
+    memset(&ps, 0, sizeof ps);
+    kat_features_texture(777u, W, H, a, t);
+    assert_int_equal(kat_features_warp(Hm, a, W, H, b, W, H, work, WORK_BYTES), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, fa, MAXF, &ps.na), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, b, W, W, H, work, WORK_BYTES, fb, MAXF, &ps.nb), EPR_OK);
+    assert_int_equal(epr_features_match(fa, ps.na, fb, ps.nb, NULL, m, NULL, MAXF, &ps.matches), EPR_OK);
+    for (i = 0; i < ps.matches; i++) {
+        double u, v;
+        apply(Hm, m[i].x0, m[i].y0, &u, &v);
+        ps.correct += hypot(u - m[i].x1, v - m[i].y1) <= tol;
+    }
+    for (i = 0; i < ps.na; i++) {
+        double u, v;
+        apply(Hm, fa[i].x, fa[i].y, &u, &v);
+        for (j = 0; j < ps.nb; j++)
+            if (hypot(u - fb[j].x, v - fb[j].y) <= tol) {
+                ps.repeatable++;
+                break;
+            }
+    }
+    ps.precision = ps.matches ? (double)ps.correct / (double)ps.matches : 0.0;
+    ps.recall = ps.repeatable ? (double)ps.correct / (double)ps.repeatable : 0.0;
+    free(work);
+    return ps;
+}
+
+static void test_precision_recall_rotation_scale(void **state)
+{
+    /* rotation deg, zoom, then the floors measured (a little under):
+     * precision, recall, correct matches (default config: half octaves). */
+    static const double cases[][5] = {
+        {0, 1, 0.99, 0.95, 450}, {10, 1, 0.9, 0.65, 230}, {20, 1, 0.86, 0.6, 185},
+        {30, 1, 0.8, 0.57, 150}, {0, 1.5, 0.84, 0.5, 85}, {15, 1.5, 0.79, 0.53, 85},
+        {0, 2, 0.82, 0.65, 55}, {30, 2, 0.68, 0.38, 33}, {0, 0.5, 0.9, 0.3, 100}};
+    size_t k;
+    int below = 0;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        epr_mat3 Hm;
+        pair_stats ps;
+        similarity(cases[k][0], cases[k][1], &Hm);
+        ps = run_pair(&Hm, 2.0 * (cases[k][1] > 1 ? cases[k][1] : 1));
+        printf("rot %4.1f deg zoom %.2f: features %zu/%zu matches %zu correct %zu "
+               "precision %.3f recall %.3f\n", cases[k][0], cases[k][1], ps.na, ps.nb,
+               ps.matches, ps.correct, ps.precision, ps.recall);
+        below += ps.precision < cases[k][2] || ps.recall < cases[k][3] ||
+                 ps.correct < (size_t)cases[k][4];
+    }
+    assert_int_equal(below, 0);
+}
+
+/* A sub-pixel translation: mean position error of the true matches with
+ * the quadratic fit and with the integer maxima it refines. */
+static void test_subpixel_accuracy(void **state)
+{
+    static uint8_t a[W * H], b[W * H], t[W * H];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF];
+    static epr_features_pair pr[MAXF];
+    const double tx = 0.37, ty = -0.61;
+    epr_mat3 Hm = {{1, 0, tx, 0, 1, ty, 0, 0, 1}};
+    void *work = work_buffer();
+    size_t na, nb, nm, i, n = 0;
+    double e_sub = 0, e_int = 0;
+    (void)state;
+    kat_features_texture(4242u, W, H, a, t);
+    assert_int_equal(kat_features_warp(&Hm, a, W, H, b, W, H, work, WORK_BYTES), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, b, W, W, H, work, WORK_BYTES, fb, MAXF, &nb), EPR_OK);
+    assert_int_equal(epr_features_match(fa, na, fb, nb, NULL, m, pr, MAXF, &nm), EPR_OK);
+    for (i = 0; i < nm; i++) {
+        double ex = m[i].x1 - m[i].x0 - tx, ey = m[i].y1 - m[i].y0 - ty;
+        double s = (double)(1 << fa[pr[i].a].level);
+        double ix = floor((m[i].x1 + 0.5) / s) - floor((m[i].x0 + 0.5) / s);
+        double iy = floor((m[i].y1 + 0.5) / s) - floor((m[i].y0 + 0.5) / s);
+        if (hypot(ex, ey) > 2.0 || fa[pr[i].a].level != 0)
+            continue;
+        e_sub += hypot(ex, ey);
+        e_int += hypot(ix - tx, iy - ty);
+        n++;
+    }
+    free(work);
+    assert_true(n >= 100);
+    e_sub /= (double)n;
+    e_int /= (double)n;
+    printf("sub-pixel: %zu level-0 matches, mean error %.3f px (integer maxima %.3f px)\n", n,
+           e_sub, e_int);
+    assert_true(e_sub < 0.8 * e_int);
+}
+
+/* Same input, same output: twice, and with a misaligned workspace. */
+static void test_determinism(void **state)
+{
+    static uint8_t a[W * H], t[W * H];
+    static epr_feature f1[MAXF], f2[MAXF];
+    unsigned char *work = (unsigned char *)work_buffer();
+    size_t n1, n2;
+    (void)state;
+    kat_features_texture(99u, W, H, a, t);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, f1, MAXF, &n1), EPR_OK);
+    memset(f2, 0xA5, sizeof f2);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work + 3, WORK_BYTES - 3, f2, MAXF, &n2),
+                     EPR_OK);
+    assert_int_equal(n1, n2);
+    assert_true(n1 > 100);
+    assert_int_equal(kat_features_crc_features(f1, n1), kat_features_crc_features(f2, n2));
+    free(work);
+}
+
+static void test_workspace_figures(void **state)
+{
+    static const int sizes[][2] = {{640, 480}, {1280, 720}};
+    epr_features_config cfg;
+    size_t k, bytes;
+    (void)state;
+    epr_features_config_default(&cfg);
+    assert_int_equal(cfg.max_features, 500);
+    for (k = 0; k < 2; k++) {
+        assert_int_equal(epr_features_workspace_size(&cfg, sizes[k][0], sizes[k][1], &bytes), EPR_OK);
+        printf("workspace %dx%d at %d features: %zu bytes (+ %zu bytes of features)\n", sizes[k][0],
+               sizes[k][1], cfg.max_features, bytes, (size_t)cfg.max_features * sizeof(epr_feature));
+        /* the half-octave pyramid below the input is about w h bytes */
+        assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1] * 5 / 4);
+    }
+}
+
+/* Host time of a 640x480 pair at the default 500 features: detection and
+ * description of both images, then matching (printed, not asserted). */
+static void test_host_time_640x480(void **state)
+{
+    enum { TW = 640, TH = 480, REPS = 5 };
+    static uint8_t a[TW * TH], b[TW * TH], t[TW * TH];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF];
+    epr_mat3 Hm;
+    void *work = work_buffer();
+    size_t na = 0, nb = 0, nm = 0;
+    double best_d = 1e9, best_m = 1e9;
+    int r;
+    (void)state;
+    similarity(10, 1.2, &Hm);
+    kat_features_texture(31u, TW, TH, a, t);
+    assert_int_equal(kat_features_warp(&Hm, a, TW, TH, b, TW, TH, work, WORK_BYTES), EPR_OK);
+    for (r = 0; r < REPS; r++) {
+        clock_t c0 = clock(), c1, c2;
+        assert_int_equal(epr_features_detect_frame(NULL, a, TW, TW, TH, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+        assert_int_equal(epr_features_detect_frame(NULL, b, TW, TW, TH, work, WORK_BYTES, fb, MAXF, &nb), EPR_OK);
+        c1 = clock();
+        assert_int_equal(epr_features_match(fa, na, fb, nb, NULL, m, NULL, MAXF, &nm), EPR_OK);
+        c2 = clock();
+        if ((double)(c1 - c0) < best_d) best_d = (double)(c1 - c0);
+        if ((double)(c2 - c1) < best_m) best_m = (double)(c2 - c1);
+    }
+    printf("host time 640x480 pair, %zu + %zu features: detect+describe both %.1f ms, match %.1f ms "
+           "(%zu matches; best of %d)\n", na, nb, 1e3 * best_d / CLOCKS_PER_SEC,
+           1e3 * best_m / CLOCKS_PER_SEC, nm, REPS);
+    free(work);
+}
+
+static void test_statuses(void **state)
+{
+    static uint8_t img[64 * 64];
+    static epr_feature f[MAXF];
+    static epr_match m[4];
+    unsigned char work[65536];
+    epr_features_config cfg, bad;
+    epr_features_match_config mc;
+    size_t n = 7, bytes;
+    (void)state;
+    memset(img, 100, sizeof img);
+    assert_int_equal(epr_features_config_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_config_default(NULL), EPR_ERR_NULL);
+    epr_features_config_default(&cfg);
+    assert_int_equal(epr_features_workspace_size(&cfg, 64, 64, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_workspace_size(&cfg, 0, 64, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_workspace_size(&cfg, 64, EPR_FEATURES_MAX_DIM + 1, &bytes), EPR_ERR_SIZE);
+    bad = cfg; bad.levels = 0;
+    assert_int_equal(epr_features_workspace_size(&bad, 64, 64, &bytes), EPR_ERR_ARG);
+    bad = cfg; bad.cell_cap = 65;
+    assert_int_equal(epr_features_workspace_size(&bad, 64, 64, &bytes), EPR_ERR_ARG);
+    bad = cfg; bad.fast_threshold = 0;
+    assert_int_equal(epr_features_detect_frame(&bad, img, 64, 64, 64, work, sizeof work, f, MAXF, &n), EPR_ERR_ARG);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, sizeof work, f, MAXF, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, NULL, 64, 64, 64, work, sizeof work, f, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, NULL, sizeof work, f, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, sizeof work, NULL, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, -1, work, sizeof work, f, MAXF, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, sizeof work, f, 499, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 63, 64, 64, work, sizeof work, f, MAXF, &n), EPR_ERR_ARG);
+    assert_int_equal(epr_features_workspace_size(&cfg, 64, 64, &bytes), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, bytes - 1, f, MAXF, &n),
+                     EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_features_detect_frame(&cfg, img, 64, 64, 64, work, bytes, f, MAXF, &n), EPR_OK);
+    assert_int_equal(n, 0); /* flat image: no corner */
+    memset(f, 0, 2 * sizeof f[0]);
+    assert_int_equal(epr_features_match(f, 2, f, 2, NULL, m, NULL, 4, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match(NULL, 2, f, 2, NULL, m, NULL, 4, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match(f, 2, f, 2, NULL, NULL, NULL, 4, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match(f, EPR_FEATURES_MAX_FEATURES + 1u, f, 2, NULL, m, NULL, 4, &n),
+                     EPR_ERR_SIZE);
+    epr_features_match_config_default(&mc);
+    mc.ratio = NAN;
+    assert_int_equal(epr_features_match(f, 2, f, 2, &mc, m, NULL, 4, &n), EPR_ERR_NOT_FINITE);
+    mc.ratio = 1.5;
+    assert_int_equal(epr_features_match(f, 2, f, 2, &mc, m, NULL, 4, &n), EPR_ERR_ARG);
+    mc.ratio = 0.8;
+    mc.max_distance = 257;
+    assert_int_equal(epr_features_match(f, 2, f, 2, &mc, m, NULL, 4, &n), EPR_ERR_ARG);
+    f[1].x = INFINITY;
+    assert_int_equal(epr_features_match(f, 2, f, 2, NULL, m, NULL, 4, &n), EPR_ERR_NOT_FINITE);
+    assert_int_equal(n, 0);
+    f[1].x = 0;
+    assert_int_equal(epr_features_match(f, 0, f, 2, NULL, m, NULL, 4, &n), EPR_OK);
+    assert_int_equal(n, 0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_precision_recall_rotation_scale),
+        cmocka_unit_test(test_subpixel_accuracy),
+        cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_workspace_figures),
+        cmocka_unit_test(test_host_time_640x480),
+        cmocka_unit_test(test_statuses),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
