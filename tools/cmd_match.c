@@ -103,7 +103,7 @@ static int detect_file(const char *path, const opts *o, epr_feature **f, size_t 
     epr_status st;
     if (cli_png_load(path, &im, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     epr_features_config_default(&cfg);
     cfg.max_features = o->max;
@@ -126,7 +126,7 @@ static int detect_file(const char *path, const opts *o, epr_feature **f, size_t 
     free(work);
     if (st != EPR_OK) {
         cli_error(k_cmd, "%s: %s", path, cli_status_name(st));
-        return st == EPR_ERR_SIZE ? CLI_USAGE : CLI_FAILED;
+        return st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
     }
     return CLI_OK;
 }
@@ -215,7 +215,7 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
     *written = 0;
     if (cli_atomic_open(&a, path, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     fprintf(a.f, "# epirect match: x0 y0 x1 y1 (left, right)\n");
     for (i = 0; i < n; i++) {
@@ -225,7 +225,7 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
     }
     if (cli_atomic_commit(&a, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
-        return CLI_USAGE;
+        return CLI_BAD_INPUT;
     }
     return CLI_OK;
 }
@@ -298,7 +298,7 @@ int cmd_match(int argc, char **argv)
     int rc, k, w, h;
     char err[512];
     rc = parse_args(argc, argv, &o);
-    if (rc != 0) return rc > 0 ? CLI_OK : CLI_USAGE;
+    if (rc != 0) return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     memset(&s, 0, sizeof s);
     for (k = 0, rc = CLI_OK; k < 2 && rc == CLI_OK; k++)
         rc = detect_file(o.in[k], &o, &f[k], &n[k], &w, &h);
@@ -318,7 +318,7 @@ int cmd_match(int argc, char **argv)
     }
     if (rc == CLI_OK && o.json && cli_json_write(o.json, write_summary, &s, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
-        rc = CLI_USAGE;
+        rc = CLI_BAD_INPUT;
     }
     free(f[0]); free(f[1]); free(g); free(mask);
     return rc;
