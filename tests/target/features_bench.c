@@ -7,6 +7,7 @@
 #include <stdint.h>
 #include <stdio.h>
 #include "epirect/epirect.h"
+#include "systick.h"
 #include "kat_features.h"
 
 #ifndef BW
@@ -16,31 +17,10 @@
 #define BH 240
 #endif
 
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-
 static uint64_t a64[BW * BH / 8], b64[BW * BH / 8], t64[BW * BH / 8];
 static uint64_t work64[(BW * BH * 5 / 4 + 65536) / 8];
 static epr_feature fa[500], fb[500];
 static epr_match m[500];
-
-static void tick_start(void)
-{
-    SYST_CSR = 0;
-    SYST_RVR = 0x00FFFFFFu;
-    SYST_CVR = 0;
-    SYST_CSR = 5u;
-}
-
-static uint32_t tick_now(void) { return SYST_CVR; }
-
-static uint32_t tick_diff(uint32_t t0, uint32_t t1) { return (t0 - t1) & 0x00FFFFFFu; }
-
-static void __attribute__((noinline)) known_loop(uint32_t n)
-{
-    __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
-}
 
 int main(void)
 {

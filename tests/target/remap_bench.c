@@ -21,6 +21,7 @@
 #include <stdio.h>
 #include <string.h>
 #include "epirect/epirect.h"
+#include "systick.h"
 #include "bench_scene.h"
 
 #ifndef BW
@@ -30,35 +31,12 @@
 #define BH 240
 #endif
 
-/* SysTick (ARMv7-M system control space) */
-#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
-#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
-#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
-
 static uint64_t src64[BW * BH * 4 / 8], dst64[BW * BH * 4 / 8];
 static uint64_t plan64[8192], ring64[16384], scratch64[1024];
 static int32_t x16[BW], y16[BW];
 
 /* 24-bit down-counter, free running without interrupt; every measured region
  * is far below 2^24 ticks (671 M instructions), so one wrap at most. */
-static void tick_start(void)
-{
-    SYST_CSR = 0;
-    SYST_RVR = 0x00FFFFFFu;
-    SYST_CVR = 0;              /* any write clears it; reloads on the next tick */
-    SYST_CSR = 5u;             /* ENABLE | CLKSOURCE = processor clock, no TICKINT */
-}
-
-static uint32_t tick_now(void) { return SYST_CVR; }
-
-static uint32_t tick_diff(uint32_t t0, uint32_t t1) { return (t0 - t1) & 0x00FFFFFFu; }
-
-/* 2 * n instructions (subs + bne per iteration). */
-static void __attribute__((noinline)) known_loop(uint32_t n)
-{
-    __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
-}
-
 typedef struct figures { uint64_t plan, frame, push, coords; } figures;
 
 static uint32_t g_empty;        /* ticks of an empty region */

@@ -1,0 +1,35 @@
+/* SysTick as an instruction counter for the Cortex-M4 benchmarks under qemu
+ * mps2-an386 with -icount shift=0 (tools/bench/m4_instructions.sh): the
+ * virtual clock then advances 1 ns per guest instruction and SysTick (the
+ * 25 MHz processor clock) counts it, 40 instructions per tick; the ratio is
+ * calibrated against known_loop rather than assumed. */
+#ifndef EPR_TARGET_SYSTICK_H
+#define EPR_TARGET_SYSTICK_H
+#include <stdint.h>
+
+/* SysTick (ARMv7-M system control space) */
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+
+/* 24-bit down-counter, free running without interrupt; every measured region
+ * is far below 2^24 ticks (671 M instructions), so one wrap at most. */
+static void tick_start(void)
+{
+    SYST_CSR = 0;
+    SYST_RVR = 0x00FFFFFFu;
+    SYST_CVR = 0;              /* any write clears it; reloads on the next tick */
+    SYST_CSR = 5u;             /* ENABLE | CLKSOURCE = processor clock, no TICKINT */
+}
+
+static uint32_t tick_now(void) { return SYST_CVR; }
+
+static uint32_t tick_diff(uint32_t t0, uint32_t t1) { return (t0 - t1) & 0x00FFFFFFu; }
+
+/* 2 * n instructions (subs + bne per iteration). */
+static void __attribute__((noinline)) known_loop(uint32_t n)
+{
+    __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
+}
+
+#endif
