@@ -33,14 +33,7 @@ int main(void)
     size_t na = 0, nb = 0, nm = 0, ws = 0;
     double per_tick;
     epr_status st;
-    tick_start();
-    t0 = tick_now();
-    t1 = tick_now();
-    empty = tick_diff(t0, t1);
-    t0 = tick_now();
-    known_loop(loop_n);
-    t1 = tick_now();
-    cal = tick_diff(t0, t1) - empty;
+    tick_calibrate(loop_n, &empty, &cal);
     per_tick = 2.0 * loop_n / (cal ? cal : 1u);
     kat_features_texture(31u, BW, BH, (uint8_t *)a64, (uint8_t *)t64);
     st = kat_features_warp(&H, (uint8_t *)a64, BW, BH, (uint8_t *)b64, BW, BH, work64, sizeof work64);

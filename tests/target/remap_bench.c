@@ -110,18 +110,11 @@ int main(void)
         {"gray8", EPR_REMAP_PIX_GRAY8}, {"rgb8", EPR_REMAP_PIX_RGB8}, {"rgba8", EPR_REMAP_PIX_RGBA8}, {"gray16", EPR_REMAP_PIX_GRAY16}};
     const uint32_t loop_n = 1000000u;
     epr_mat3 H;
-    uint32_t t0, t1, cal;
+    uint32_t cal;
     unsigned i;
     int rc = 0;
 
-    tick_start();
-    t0 = tick_now();
-    t1 = tick_now();
-    g_empty = tick_diff(t0, t1);
-    t0 = tick_now();
-    known_loop(loop_n);
-    t1 = tick_now();
-    cal = tick_diff(t0, t1) - g_empty;
+    tick_calibrate(loop_n, &g_empty, &cal);
     g_num = 2u * (uint64_t)loop_n;
     g_den = cal ? cal : 1u;
 

@@ -32,4 +32,19 @@ static void __attribute__((noinline)) known_loop(uint32_t n)
     __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
 }
 
+/* Starts SysTick and calibrates it: *empty = ticks of an empty region,
+ * *cal = ticks of known_loop(loop_n) (2 loop_n instructions) less *empty. */
+static void tick_calibrate(uint32_t loop_n, uint32_t *empty, uint32_t *cal)
+{
+    uint32_t t0, t1;
+    tick_start();
+    t0 = tick_now();
+    t1 = tick_now();
+    *empty = tick_diff(t0, t1);
+    t0 = tick_now();
+    known_loop(loop_n);
+    t1 = tick_now();
+    *cal = tick_diff(t0, t1) - *empty;
+}
+
 #endif
