@@ -367,8 +367,22 @@ static int read_line(FILE *f, char *line, int *too_long, int *has_nul)
     return 1;
 }
 
-/* A growing array of matches. */
-typedef struct match_list { epr_match *m; size_t n, cap; } match_list;
+/* A growing array of matches; w, h > 0: the image size they must lie in. */
+typedef struct match_list { epr_match *m; size_t n, cap; int w, h; } match_list;
+
+/* NULL if m lies in the w x h image of l (pixel centres at integers: x in
+ * [-0.5, w-0.5], y in [-0.5, h-0.5]), else which point is outside. */
+static const char *outside_image(const match_list *l, const epr_match *m)
+{
+    double xm = l->w - 0.5, ym = l->h - 0.5;
+    if (l->w <= 0 || l->h <= 0)
+        return NULL;
+    if (!(m->x0 >= -0.5 && m->x0 <= xm && m->y0 >= -0.5 && m->y0 <= ym))
+        return "left";
+    if (!(m->x1 >= -0.5 && m->x1 <= xm && m->y1 >= -0.5 && m->y1 <= ym))
+        return "right";
+    return NULL;
+}
 
 static int match_list_add(match_list *l, const epr_match *m)
 {
@@ -402,6 +416,14 @@ static int take_match_line(const char *line, int too_long, int has_nul, match_li
     if (!reason && (*p == '\0' || *p == '#'))
         return 0;
     if (!reason && parse_match_line(line, &m, &reason) == 0) {
+        const char *side = outside_image(l, &m);
+        if (side) {
+            if (err) snprintf(err, errlen, "%s:%ld: the %s point (%g, %g) is outside the %dx%d image "
+                              "(x in [-0.5, %g], y in [-0.5, %g])", path, lineno, side,
+                              side[0] == 'l' ? m.x0 : m.x1, side[0] == 'l' ? m.y0 : m.y1,
+                              l->w, l->h, l->w - 0.5, l->h - 0.5);
+            return -1;
+        }
         if (match_list_add(l, &m) == 0)
             return 0;
         reason = "out of memory";
@@ -412,9 +434,15 @@ static int take_match_line(const char *line, int too_long, int has_nul, match_li
 
 int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, size_t errlen)
 {
+    return cli_read_matches_in(path, 0, 0, out, n, err, errlen);
+}
+
+int cli_read_matches_in(const char *path, int w, int h, epr_match **out, size_t *n, char *err,
+                        size_t errlen)
+{
     FILE *f;
     char line[MATCH_LINE_MAX + 2];
-    match_list l = {NULL, 0, 0};
+    match_list l = {NULL, 0, 0, 0, 0};
     long lineno = 0;
     int too_long, has_nul, bad = 0;
 
@@ -426,6 +454,8 @@ int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, si
     }
     *out = NULL;
     *n = 0;
+    l.w = w;
+    l.h = h;
     f = fopen(path, "rb");
     if (!f) {
         if (err) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));

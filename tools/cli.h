@@ -54,6 +54,12 @@ void cli_json_finish(cli_json *j);                  /* newline + flush */
  * bytes, lines over 4096 characters; numbers must be finite decimals (no
  * inf/nan/hex). *out is malloc'ed (caller frees). Returns 0 or -1. ---- */
 int cli_read_matches(const char *path, epr_match **out, size_t *n, char *err, size_t errlen);
+/* The same, also rejecting the first match with a point outside a w x h
+ * image (pixel centres at integers: x in [-0.5, w-0.5], y in [-0.5, h-0.5])
+ * as "FILE:LINE: the left|right point (x, y) is outside the WxH image ...".
+ * w or h <= 0: no size check (cli_read_matches). */
+int cli_read_matches_in(const char *path, int w, int h, epr_match **out, size_t *n, char *err,
+                        size_t errlen);
 
 /* ---- Argument parser: every subcommand describes its options in a table
  * (cli_opt, ended by a zeroed entry) and calls cli_parse_args once.

@@ -414,24 +414,23 @@ static void run_free(run *u)
     free(u->mask);
 }
 
-/* Matches, and the two PNGs in the image form. 0, or an exit code (the
- * failure reported). */
+/* The two PNGs in the image form, then the matches, which must lie in
+ * the images (or in --size). 0, or an exit code (the failure reported). */
 static int load_inputs(run *u)
 {
     char err[512], msg[700];
     const opts *o = &u->o;
-    if (cli_read_matches(o->matches, &u->m, &u->n, err, sizeof err) != 0)
+    if (o->left && (cli_png_load(o->left, &u->L, err, sizeof err) != 0 ||
+                    cli_png_load(o->right, &u->R, err, sizeof err) != 0))
         return fail(o, CLI_BAD_INPUT, "bad_input", err);
-    if (!o->left)
-        return 0;
-    if (cli_png_load(o->left, &u->L, err, sizeof err) != 0 ||
-        cli_png_load(o->right, &u->R, err, sizeof err) != 0)
-        return fail(o, CLI_BAD_INPUT, "bad_input", err);
-    if (u->L.w != u->R.w || u->L.h != u->R.h) {
+    if (o->left && (u->L.w != u->R.w || u->L.h != u->R.h)) {
         snprintf(msg, sizeof msg, "%s is %dx%d but %s is %dx%d: the images must have the same size",
                  o->left, u->L.w, u->L.h, o->right, u->R.w, u->R.h);
         return fail(o, CLI_BAD_INPUT, "bad_input", msg);
     }
+    if (cli_read_matches_in(o->matches, o->left ? u->L.w : o->w, o->left ? u->L.h : o->h, &u->m,
+                            &u->n, err, sizeof err) != 0)
+        return fail(o, CLI_BAD_INPUT, "bad_input", err);
     return 0;
 }
 

@@ -614,6 +614,12 @@ static size_t outlier_count(const synth_opts *o, size_t n)
     return (size_t)floor(o->outliers * (double)n + 0.5);
 }
 
+/* v clamped to [-0.5, n - 0.5], the pixels of an image n wide. */
+static double in_range(double v, int n)
+{
+    return v < -0.5 ? -0.5 : v > n - 0.5 ? n - 0.5 : v;
+}
+
 /* The matches: noise-free ones, noisy copies, then exactly
  * round(frac * n) of them replaced by random pairs at random indices. */
 static int make_matches(const synth_opts *o, synth_world *w)
@@ -633,11 +639,11 @@ static int make_matches(const synth_opts *o, synth_world *w)
                   "try a smaller --rotation or --baseline", (unsigned long)k, o->count);
         return CLI_FAILED;
     }
-    for (k = 0; k < n; k++) {
-        w->m[k].x0 = w->truem[k].x0 + o->noise * rng_gauss(r);
-        w->m[k].y0 = w->truem[k].y0 + o->noise * rng_gauss(r);
-        w->m[k].x1 = w->truem[k].x1 + o->noise * rng_gauss(r);
-        w->m[k].y1 = w->truem[k].y1 + o->noise * rng_gauss(r);
+    for (k = 0; k < n; k++) {   /* a measured point stays in the image (rectify checks it) */
+        w->m[k].x0 = in_range(w->truem[k].x0 + o->noise * rng_gauss(r), o->w);
+        w->m[k].y0 = in_range(w->truem[k].y0 + o->noise * rng_gauss(r), o->h);
+        w->m[k].x1 = in_range(w->truem[k].x1 + o->noise * rng_gauss(r), o->w);
+        w->m[k].y1 = in_range(w->truem[k].y1 + o->noise * rng_gauss(r), o->h);
     }
     while (placed < nout) {
         size_t idx = (size_t)(rng_uniform(r) * (double)n);
