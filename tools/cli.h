@@ -256,4 +256,32 @@ epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr
 int cli_load_source(const char *cmd, const char *path, int fill, const char *json,
                     struct cli_image *img);
 
+/* ---- The matcher of `epirect match`, shared by rectify and bench. ---- */
+typedef struct cli_match_params {
+    int max;        /* features per image */
+    int fast;       /* FAST threshold */
+    double ratio;   /* ratio test of the descriptor matches */
+} cli_match_params;
+
+/* max 4000, fast 10, ratio 0.8 (match's defaults). */
+void cli_match_params_default(cli_match_params *p);
+
+typedef struct cli_match_result {
+    epr_status st;                  /* of the last robust F (or the failure) */
+    size_t features_left, features_right;
+    size_t matches;                 /* descriptor matches */
+    size_t guided;                  /* guided matches: m[guided] */
+    size_t inliers;                 /* of them, inliers of F (mask set) */
+    epr_mat3 F;
+    epr_match *m;                   /* malloc'ed; cli_match_result_free */
+    unsigned char *mask;
+} cli_match_result;
+
+/* Matches of the decoded pair im[0] (left), im[1] (right), names[] for the
+ * messages. CLI_OK, or an exit code with the reason in err (r->st says the
+ * status; nothing to free then). */
+int cli_match_images(const struct cli_image *im[2], const char *const names[2],
+                     const cli_match_params *p, cli_match_result *r, char *err, size_t errlen);
+void cli_match_result_free(cli_match_result *r);
+
 #endif

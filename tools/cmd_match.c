@@ -45,27 +45,32 @@ static const char k_help[] =
 
 typedef struct opts {
     const char *in[2], *out, *json;
-    int max, all, fast;
-    double ratio;
+    int all;
+    cli_match_params p;
 } opts;
+
+void cli_match_params_default(cli_match_params *p)
+{
+    p->max = 4000;
+    p->fast = 10;
+    p->ratio = 0.8;
+}
 
 static int parse_args(int argc, char **argv, opts *o)
 {
     static const char *const names[] = {"input LEFT.png", "input RIGHT.png"};
     const cli_opt table[] = {
         {"--output", CLI_PATH, .dst = &o->out, .flags = CLI_REQUIRED, .meta = "FILE", .alias = "-o"},
-        {"--max", CLI_INT, .dst = &o->max, .lo = 16, .hi = EPR_FEATURES_MAX_FEATURES},
+        {"--max", CLI_INT, .dst = &o->p.max, .lo = 16, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--all", CLI_FLAG, .dst = &o->all, .ival = 1},
-        {"--fast-threshold", CLI_INT, .dst = &o->fast, .lo = 1, .hi = 254},
-        {"--ratio", CLI_DOUBLE, .dst = &o->ratio, .lo = 0, .hi = 1, .flags = CLI_GT | CLI_LE},
+        {"--fast-threshold", CLI_INT, .dst = &o->p.fast, .lo = 1, .hi = 254},
+        {"--ratio", CLI_DOUBLE, .dst = &o->p.ratio, .lo = 0, .hi = 1, .flags = CLI_GT | CLI_LE},
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
     const cli_spec spec = {k_cmd, k_help, table, o->in, 2, 2, names, NULL};
     memset(o, 0, sizeof *o);
-    o->max = 4000;
-    o->fast = 10;
-    o->ratio = 0.8;
+    cli_match_params_default(&o->p);
     return cli_parse_or_report(&spec, argc, argv);
 }
 
@@ -91,44 +96,33 @@ static unsigned char *to_gray(const cli_image *im)
     return g;
 }
 
-/* Features of one image file into *f (malloc'ed), *n of them. */
-static int detect_file(const char *path, const opts *o, epr_feature **f, size_t *n, int *w, int *h)
+/* Features of one decoded image into *f (malloc'ed), *n of them. */
+static epr_status detect_image(const cli_image *im, const cli_match_params *o, epr_feature **f,
+                               size_t *n)
 {
-    cli_image im;
     epr_features_config cfg;
     unsigned char *g = NULL;
     void *work = NULL;
     size_t bytes = 0;
-    char err[512];
     epr_status st;
-    if (cli_png_load(path, &im, err, sizeof err) != 0) {
-        cli_error(k_cmd, "%s", err);
-        return CLI_BAD_INPUT;
-    }
     epr_features_config_default(&cfg);
     cfg.max_features = o->max;
     cfg.fast_threshold = o->fast;
-    *w = im.w;
-    *h = im.h;
     /* Room in the cells for twice the features asked for. */
-    cfg.cell_cap = (int)((2L * o->max * cfg.cell_size * cfg.cell_size) / ((long)im.w * im.h) + 1);
+    cfg.cell_cap = (int)((2L * o->max * cfg.cell_size * cfg.cell_size) / ((long)im->w * im->h) + 1);
     if (cfg.cell_cap < 4) cfg.cell_cap = 4;
     if (cfg.cell_cap > 64) cfg.cell_cap = 64;
-    st = epr_features_workspace_size(&cfg, im.w, im.h, &bytes);
-    g = to_gray(&im);
-    cli_image_free(&im);
+    st = epr_features_workspace_size(&cfg, im->w, im->h, &bytes);
+    g = to_gray(im);
     work = malloc(bytes ? bytes : 1);
     *f = (epr_feature *)malloc((size_t)o->max * sizeof **f);
     if (st == EPR_OK && (!g || !work || !*f)) st = EPR_ERR_WORKSPACE;
     if (st == EPR_OK)
-        st = epr_features_detect_frame(&cfg, g, (size_t)*w, *w, *h, work, bytes, *f, (size_t)o->max, n);
+        st = epr_features_detect_frame(&cfg, g, (size_t)im->w, im->w, im->h, work, bytes, *f,
+                                       (size_t)o->max, n);
     free(g);
     free(work);
-    if (st != EPR_OK) {
-        cli_error(k_cmd, "%s: %s", path, cli_status_name(st));
-        return st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
-    }
-    return CLI_OK;
+    return st;
 }
 
 static unsigned hamming(const epr_feature *a, const epr_feature *b)
@@ -184,23 +178,24 @@ static size_t guided(const epr_mat3 *F, const epr_feature *a, size_t na, const e
     return n;
 }
 
+/* What match reports: the matcher's result and how many lines it wrote. */
 typedef struct summary {
-    epr_status st;
-    size_t fl, fr, matches, guided, inliers, written;
-    epr_mat3 F;
+    cli_match_result r;
+    size_t written;
 } summary;
 
 static void write_summary(cli_json *j, const void *ctx)
 {
-    const summary *s = (const summary *)ctx;
+    const summary *u = (const summary *)ctx;
+    const cli_match_result *s = &u->r;
     cli_json_begin_object(j);
     cli_json_key(j, "status"); cli_json_string(j, cli_status_name(s->st));
-    cli_json_key(j, "features_left"); cli_json_int(j, (long long)s->fl);
-    cli_json_key(j, "features_right"); cli_json_int(j, (long long)s->fr);
+    cli_json_key(j, "features_left"); cli_json_int(j, (long long)s->features_left);
+    cli_json_key(j, "features_right"); cli_json_int(j, (long long)s->features_right);
     cli_json_key(j, "matches"); cli_json_int(j, (long long)s->matches);
     cli_json_key(j, "guided"); cli_json_int(j, (long long)s->guided);
     cli_json_key(j, "inliers"); cli_json_int(j, (long long)s->inliers);
-    cli_json_key(j, "written"); cli_json_int(j, (long long)s->written);
+    cli_json_key(j, "written"); cli_json_int(j, (long long)u->written);
     cli_json_key(j, "F"); cli_json_numbers(j, s->F.m, 9);
     cli_json_end_object(j);
 }
@@ -234,7 +229,7 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
  * guided matches into g, F again with its mask; the counts into *s. */
 static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const epr_feature *fa,
                           size_t na, const epr_feature *fb, size_t nb, epr_match *g,
-                          unsigned char *mask, summary *s)
+                          unsigned char *mask, cli_match_result *s)
 {
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
@@ -255,8 +250,9 @@ static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const ep
 /* Descriptor matches, then MATCH_TRIES attempts (RANSAC seeds 1..): the
  * one with the most final inliers gives *g and *mask (malloc'ed). */
 #define MATCH_TRIES 5
-static epr_status pipeline(const opts *o, const epr_feature *fa, size_t na, const epr_feature *fb, size_t nb,
-                           summary *s, epr_match **g, unsigned char **mask)
+static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, size_t na,
+                           const epr_feature *fb, size_t nb, cli_match_result *s, epr_match **g,
+                           unsigned char **mask)
 {
     size_t cap = (na > nb ? na : nb) + 1;
     epr_match *m = (epr_match *)malloc(cap * sizeof *m), *tg = (epr_match *)malloc(cap * sizeof *tg);
@@ -271,7 +267,7 @@ static epr_status pipeline(const opts *o, const epr_feature *fa, size_t na, cons
     st = !m || !tg || !tm || !*g || !*mask ? EPR_ERR_WORKSPACE
                                            : epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
     for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES; seed++) {
-        summary t = *s;
+        cli_match_result t = *s;
         epr_status ts = attempt(seed, m, s->matches, fa, na, fb, nb, tg, tm, &t);
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
             epr_match *sw = *g;
@@ -287,39 +283,75 @@ static epr_status pipeline(const opts *o, const epr_feature *fa, size_t na, cons
     return st == EPR_OK ? best : st;
 }
 
+void cli_match_result_free(cli_match_result *r)
+{
+    free(r->m);
+    free(r->mask);
+    r->m = NULL;
+    r->mask = NULL;
+}
+
+int cli_match_images(const cli_image *im[2], const char *const names[2], const cli_match_params *p,
+                     cli_match_result *r, char *err, size_t errlen)
+{
+    epr_feature *f[2] = {NULL, NULL};
+    size_t n[2] = {0, 0};
+    int k;
+    const char *text = "";
+    memset(r, 0, sizeof *r);
+    for (k = 0, r->st = EPR_OK; k < 2 && r->st == EPR_OK; k++) {
+        r->st = detect_image(im[k], p, &f[k], &n[k]);
+        if (r->st != EPR_OK) snprintf(err, errlen, "%s: %s", names[k], cli_status_name(r->st));
+    }
+    r->features_left = n[0];
+    r->features_right = n[1];
+    if (r->st == EPR_OK) {
+        epr_match *g = NULL;
+        unsigned char *mask = NULL;
+        r->st = pipeline(p, f[0], n[0], f[1], n[1], r, &g, &mask);
+        r->m = g;   /* after: pipeline copies whole results */
+        r->mask = mask;
+        (void)epr_status_message(r->st, &text);
+        if (EPR_FAILED(r->st))
+            snprintf(err, errlen, "%s, %s: %zu and %zu features, %zu matches: %s", names[0], names[1],
+                     n[0], n[1], r->matches, text);
+        k = EPR_FAILED(r->st) ? cli_exit_for(r->st) : CLI_OK;
+    } else {
+        k = r->st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
+    }
+    free(f[0]); free(f[1]);
+    if (k != CLI_OK) cli_match_result_free(r);
+    return k;
+}
+
 int cmd_match(int argc, char **argv)
 {
     opts o;
-    epr_feature *f[2] = {NULL, NULL};
-    size_t n[2] = {0, 0};
-    epr_match *g = NULL;
-    unsigned char *mask = NULL;
+    cli_image im[2];
+    const cli_image *pim[2] = {&im[0], &im[1]};
     summary s;
-    int rc, k, w, h;
+    int rc;
     char err[512];
     rc = parse_args(argc, argv, &o);
     if (rc != 0) return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
     memset(&s, 0, sizeof s);
-    for (k = 0, rc = CLI_OK; k < 2 && rc == CLI_OK; k++)
-        rc = detect_file(o.in[k], &o, &f[k], &n[k], &w, &h);
-    s.fl = n[0];
-    s.fr = n[1];
-    if (rc == CLI_OK) {
-        s.st = pipeline(&o, f[0], n[0], f[1], n[1], &s, &g, &mask);
-        if (EPR_FAILED(s.st)) {
-            const char *text = "";
-            (void)epr_status_message(s.st, &text);
-            snprintf(err, sizeof err, "%s, %s: %zu and %zu features, %zu matches: %s", o.in[0],
-                     o.in[1], n[0], n[1], s.matches, text);
-            rc = cli_fail_json(k_cmd, o.json, cli_exit_for(s.st), cli_status_name(s.st), err, NULL, NULL);
-        } else {
-            rc = write_matches(o.out, g, s.guided, o.all ? NULL : mask, &s.written);
-        }
+    memset(im, 0, sizeof im);
+    if (cli_png_load(o.in[0], &im[0], err, sizeof err) != 0 || cli_png_load(o.in[1], &im[1], err, sizeof err) != 0) {
+        cli_image_free(&im[0]);
+        cli_error(k_cmd, "%s", err);
+        return CLI_BAD_INPUT;
     }
+    rc = cli_match_images(pim, o.in, &o.p, &s.r, err, sizeof err);
+    cli_image_free(&im[0]);
+    cli_image_free(&im[1]);
+    if (rc != CLI_OK)
+        rc = cli_fail_json(k_cmd, o.json, rc, cli_status_name(s.r.st), err, NULL, NULL);
+    else
+        rc = write_matches(o.out, s.r.m, s.r.guided, o.all ? NULL : s.r.mask, &s.written);
     if (rc == CLI_OK && o.json && cli_json_write(o.json, write_summary, &s, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
         rc = CLI_BAD_INPUT;
     }
-    free(f[0]); free(f[1]); free(g); free(mask);
+    cli_match_result_free(&s.r);
     return rc;
 }

@@ -18,7 +18,7 @@ static const char k_cmd[] = "rectify";
 
 static const char k_help[] =
         "usage: epirect rectify --matches FILE --size WxH [options] [--json FILE|-]\n"
-        "       epirect rectify LEFT.png RIGHT.png --matches FILE -o DIR [options] [--json FILE|-]\n"
+        "       epirect rectify LEFT.png RIGHT.png -o DIR [--matches FILE] [options] [--json FILE|-]\n"
         "\n"
         "Uncalibrated epipolar rectification from point matches (x0 y0 x1 y1 per line,\n"
         "left image first). Prints the homographies (original -> rectified pixels,\n"
@@ -29,9 +29,14 @@ static const char k_help[] =
         "                       and a cross on each point: the right points sit on them\n"
         "  DIR/check_input.png  the same lines and crosses on the unrectified pair\n"
         "and a summary on stderr (JSON only with --json). DIR is created if missing.\n"
+        "Without --matches, the image form first runs the matcher of `epirect match`\n"
+        "(its defaults) on the pair and rectifies from its inliers; \"matches_source\"\n"
+        "in the JSON says \"matcher\" then, else the match file. Matches outside the\n"
+        "images (or --size) are refused: x in [-0.5, W-0.5], y in [-0.5, H-0.5].\n"
         "\n"
         "options:\n"
-        "  --matches FILE    match file (required)\n"
+        "  --matches FILE    match file (required with --size; with images: instead of\n"
+        "                    the matcher)\n"
         "  --size WxH        image size when no images are given\n"
         "  -o DIR            output directory (image form)\n"
         "  --json FILE|-     write the JSON there (default: stdout in the --size form)\n"
@@ -53,6 +58,7 @@ static const char k_help[] =
         "\n"
         "example:\n"
         "  epirect rectify --matches matches.txt --size 800x600 --json -\n"
+        "  epirect rectify left.png right.png -o out\n"
         "  epirect rectify left.png right.png --matches matches.txt -o out\n"
         "\n"
         "Failures: an unreadable PNG or match file, too few matches, images of\n"
@@ -105,6 +111,7 @@ static int check_form(const opts *o, int npos, char *msg, size_t len)
     else if (npos == 2 && !o->out_dir) why = "-o DIR is required with images";
     else if (npos == 0 && !o->have_size) why = "--size WxH is required without images (see --help)";
     else if (npos == 0 && o->out_dir) why = "-o needs LEFT.png RIGHT.png";
+    else if (npos == 0 && !o->matches) why = "--matches FILE is required without images";
     if (why) snprintf(msg, len, "%s", why);
     return why ? -1 : 0;
 }
@@ -117,7 +124,7 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
     const char *pos[2] = {NULL, NULL};
     int npos = 0, rc;
     const cli_opt table[] = {
-        {"--matches", CLI_PATH, .dst = &o->matches, .flags = CLI_REQUIRED, .meta = "FILE"},
+        {"--matches", CLI_PATH, .dst = &o->matches, .meta = "FILE"},
         {"--size", CLI_SIZE, .dst = r.size, .lo = 2, .hi = INT_MAX, .seen = &r.size_at,
          .expect = "WxH with W, H >= 2"},
         {"--out-size", CLI_SIZE, .dst = r.out_size, .lo = 2, .hi = INT_MAX,
@@ -171,7 +178,11 @@ static void json_distortion(cli_json *j, const char *key, const epr_rectify_qual
     cli_json_end_object(j);
 }
 
-typedef struct result_doc { epr_status st; const epr_rectify_result *r; } result_doc;
+typedef struct result_doc {
+    epr_status st;
+    const epr_rectify_result *r;
+    const char *source;   /* "matcher" or the match file */
+} result_doc;
 
 static void write_result_json(cli_json *j, const void *ctx)
 {
@@ -186,6 +197,7 @@ static void write_result_json(cli_json *j, const void *ctx)
     json_mat(j, "H_right", &r->H1);
     cli_json_key(j, "inliers"); cli_json_int(j, (long long)r->inliers);
     cli_json_key(j, "matches"); cli_json_int(j, (long long)r->matches);
+    cli_json_key(j, "matches_source"); cli_json_string(j, d->source);
     cli_json_key(j, "error");
     cli_json_begin_object(j);
     cli_json_key(j, "rms"); cli_json_number(j, r->quality.rms);
@@ -403,7 +415,11 @@ typedef struct run {
     epr_rectify_result r;
     epr_status st;
     staged stg;
+    const char *src;          /* the match file, or k_matcher */
+    cli_match_result mr;      /* the matcher's figures (no --matches) */
 } run;
+
+static const char k_matcher[] = "matcher";
 
 static void run_free(run *u)
 {
@@ -414,8 +430,32 @@ static void run_free(run *u)
     free(u->mask);
 }
 
+/* The matcher's inliers on the pair as u->m. 0, or an exit code (the
+ * failure reported). */
+static int match_pair(run *u)
+{
+    const cli_image *im[2] = {&u->L, &u->R};
+    const char *const names[2] = {u->o.left, u->o.right};
+    char err[700];
+    size_t i;
+    cli_match_params p;
+    int rc;
+    cli_match_params_default(&p);
+    rc = cli_match_images(im, names, &p, &u->mr, err, sizeof err);
+    if (rc != CLI_OK)
+        return fail(&u->o, rc, cli_status_name(u->mr.st), err);
+    u->m = (epr_match *)malloc((u->mr.inliers ? u->mr.inliers : 1) * sizeof *u->m);
+    if (!u->m)
+        return fail(&u->o, CLI_FAILED, "out_of_memory", "out of memory");
+    for (i = 0, u->n = 0; i < u->mr.guided; i++)
+        if (u->mr.mask[i]) u->m[u->n++] = u->mr.m[i];
+    cli_match_result_free(&u->mr);
+    return 0;
+}
+
 /* The two PNGs in the image form, then the matches, which must lie in
- * the images (or in --size). 0, or an exit code (the failure reported). */
+ * the images (or in --size), or the matcher's. 0, or an exit code (the
+ * failure reported). */
 static int load_inputs(run *u)
 {
     char err[512], msg[700];
@@ -428,6 +468,9 @@ static int load_inputs(run *u)
                  o->left, u->L.w, u->L.h, o->right, u->R.w, u->R.h);
         return fail(o, CLI_BAD_INPUT, "bad_input", msg);
     }
+    u->src = o->matches ? o->matches : k_matcher;
+    if (!o->matches)
+        return match_pair(u);
     if (cli_read_matches_in(o->matches, o->left ? u->L.w : o->w, o->left ? u->L.h : o->h, &u->m,
                             &u->n, err, sizeof err) != 0)
         return fail(o, CLI_BAD_INPUT, "bad_input", err);
@@ -449,12 +492,12 @@ static int estimate(run *u)
         return 0;
     (void)epr_status_message(u->st, &text);
     if (u->st == EPR_ERR_TOO_FEW_MATCHES || u->st == EPR_ERR_TOO_FEW_INLIERS)
-        cli_fit_failure_message(msg, sizeof msg, o->matches, u->n, u->st);
+        cli_fit_failure_message(msg, sizeof msg, u->src, u->n, u->st);
     else if (u->st == EPR_ERR_NO_CONVERGENCE)
         snprintf(msg, sizeof msg, "%s: no rectification fits these matches (RMS residual %.3g px "
-                 "after refinement; forward motion, or too few good matches?)", o->matches, u->r.cost_rms);
+                 "after refinement; forward motion, or too few good matches?)", u->src, u->r.cost_rms);
     else
-        snprintf(msg, sizeof msg, "%s: %s", o->matches, text);
+        snprintf(msg, sizeof msg, "%s: %s", u->src, text);
     return fail(o, cli_exit_for(u->st), cli_status_name(u->st), msg);
 }
 
@@ -470,6 +513,7 @@ static int commit_outputs(run *u, char *err, size_t errlen)
     cli_json j;
     doc.st = u->st;
     doc.r = &u->r;
+    doc.source = u->src;
     if (!o->left)
         return cli_json_write(o->json, write_result_json, &doc, err, errlen) != 0 ? CLI_BAD_INPUT : 0;
     memset(&jo, 0, sizeof jo);
@@ -494,6 +538,10 @@ static int commit_outputs(run *u, char *err, size_t errlen)
 static void print_summary(const run *u)
 {
     const epr_rectify_result *r = &u->r;
+    if (u->src == k_matcher)
+        fprintf(stderr, "epirect rectify: matches from the matcher: %zu and %zu features, %zu inliers "
+                "of %zu guided matches\n", u->mr.features_left, u->mr.features_right, u->mr.inliers,
+                u->mr.guided);
     fprintf(stderr, "epirect rectify: %zu of %zu matches are inliers; vertical error RMS %.3f px, max %.3f px%s\n",
             r->inliers, r->matches, r->quality.rms, r->quality.max,
             u->st == EPR_WARN_NOT_CONVERGED ? " (refinement did not converge: best iterate kept)" : "");

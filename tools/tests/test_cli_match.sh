@@ -43,6 +43,14 @@ PY
         && ok "--all writes at least the inliers" || fail "--all"
     run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/m.txt" -o "$T/r" \
         && ok "rectify from the match file"
+    # Without --matches, rectify runs the matcher itself and says so.
+    run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" -o "$T/rm" --json "$T/rm.json" \
+        && grep -q '"matches_source": "matcher"' "$T/rm.json" && [ -s "$T/rm/check_input.png" ] \
+        && err_mentions "matches from the matcher" \
+        && python3 -S -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["status"] in ("ok", "not_converged") and j["inliers"] >= 300 and j["error"]["rms"] < 1, j' "$T/rm.json" \
+        && ok "rectify without --matches: the matcher's matches" || fail "rectify without --matches"
+    run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/m.txt" -o "$T/r2" --json - \
+        && grep -q "\"matches_source\": \"$T/m.txt\"" "$T/out" && ok "--matches overrides the matcher" || fail "--matches source"
 }
 
 bad_inputs() {
