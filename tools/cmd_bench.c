@@ -5,6 +5,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 #include "bench/bench_scene.h"
+#include "png_io.h"
 
 #include <math.h>
 #include <stdarg.h>
@@ -15,7 +16,7 @@
 static const char k_cmd[] = "bench";
 
 static const char k_help[] =
-        "usage: epirect bench [--size WxH] [--iterations K]\n"
+        "usage: epirect bench [--size WxH] [--iterations K] [--match LEFT.png RIGHT.png]\n"
         "\n"
         "Prints one JSON object:\n"
         "  \"remap\": {\"gray8\": {...}, \"rgb8\": {...}, \"ring_by_angle\": [...]}\n"
@@ -29,13 +30,19 @@ static const char k_help[] =
         "     (median, min, max), inliers (min, max); baseline_median_ms: the plain\n"
         "     8-point on the same matches, and ratio_to_baseline = median_ms / it.\n"
         "  \"rectify\": epr_rectify_uncalibrated on the same matches: median_ms, rms.\n"
+        "  \"match\" (with --match): the matcher of `epirect match` (its defaults) on\n"
+        "     the pair, decoding excluded (gray conversion included), K runs:\n"
+        "     median_ms, features_left, features_right, matches (descriptor\n"
+        "     matches), guided, inliers.\n"
         "\n"
         "options:\n"
         "  --size WxH        frame size for the remap (default 1920x1080)\n"
         "  --iterations K    runs per figure, the median is reported (default 7)\n"
+        "  --match           also time the matcher on the pair LEFT.png RIGHT.png\n"
         "\n"
         "example:\n"
-        "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n";
+        "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n"
+        "  epirect bench --match left.png right.png --iterations 5\n";
 
 static double now_s(void)
 {
@@ -284,16 +291,83 @@ done:
     return rc;
 }
 
-static int parse_args(int argc, char **argv, int wh[2], int *iters)
+/* ---- "match": the matcher on a decoded pair, K runs. ---- */
+
+typedef struct match_figures {
+    int on;                  /* --match given */
+    const char *in[2];       /* LEFT.png, RIGHT.png */
+    double median_ms;
+    cli_match_result r;      /* counts of the last run (m, mask freed) */
+} match_figures;
+
+/* Decode the pair once, then time cli_match_images K times. 0, or an
+ * exit code (reported). */
+static int bench_match(int iters, match_figures *mf)
 {
+    cli_image im[2];
+    const cli_image *pim[2] = {&im[0], &im[1]};
+    cli_match_params p;
+    double *t = malloc(sizeof *t * (size_t)iters);
+    char err[600];
+    int k, rc = 0;
+    memset(im, 0, sizeof im);
+    cli_match_params_default(&p);
+    if (!t || cli_png_load(mf->in[0], &im[0], err, sizeof err) != 0 ||
+        cli_png_load(mf->in[1], &im[1], err, sizeof err) != 0) {
+        bench_fail("bad_input", "%s", t ? err : "out of memory");
+        rc = CLI_BAD_INPUT;
+    }
+    for (k = 0; rc == 0 && k < iters; k++) {
+        double t0 = now_s();
+        rc = cli_match_images(pim, mf->in, &p, &mf->r, err, sizeof err);
+        if (rc != CLI_OK) {
+            bench_fail(cli_status_name(mf->r.st), "%s", err);
+            break;
+        }
+        t[k] = now_s() - t0;
+        cli_match_result_free(&mf->r);
+    }
+    if (rc == 0) mf->median_ms = 1e3 * median(t, iters);
+    cli_image_free(&im[0]);
+    cli_image_free(&im[1]);
+    free(t);
+    return rc;
+}
+
+static void json_match(cli_json *j, const match_figures *mf)
+{
+    cli_json_key(j, "match");
+    cli_json_begin_object(j);
+    cli_json_key(j, "left"); cli_json_string(j, mf->in[0]);
+    cli_json_key(j, "right"); cli_json_string(j, mf->in[1]);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(mf->r.st));
+    cli_json_key(j, "median_ms"); cli_json_number(j, floor(mf->median_ms * 1000 + 0.5) / 1000);
+    cli_json_key(j, "features_left"); cli_json_int(j, (long long)mf->r.features_left);
+    cli_json_key(j, "features_right"); cli_json_int(j, (long long)mf->r.features_right);
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)mf->r.matches);
+    cli_json_key(j, "guided"); cli_json_int(j, (long long)mf->r.guided);
+    cli_json_key(j, "inliers"); cli_json_int(j, (long long)mf->r.inliers);
+    cli_json_end_object(j);
+}
+
+static int parse_args(int argc, char **argv, int wh[2], int *iters, match_figures *mf)
+{
+    static const char *const names[] = {"input LEFT.png", "input RIGHT.png"};
     const cli_opt table[] = {
         {"--size", CLI_SIZE, .dst = wh, .lo = 2, .hi = EPR_REMAP_MAX_SRC_DIM},
         {"--iterations", CLI_INT, .dst = iters, .lo = 1, .hi = 1000},
+        {"--match", CLI_FLAG, .dst = &mf->on, .ival = 1},
         {0},
     };
-    const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
+    int npos = 0;
+    const cli_spec spec = {k_cmd, k_help, table, mf->in, 0, 2, names, &npos};
     char msg[600];
     int rc = cli_parse_args(&spec, argc, argv, msg, sizeof msg);
+    if (rc == 0 && mf->on != (npos > 0))
+        rc = -1, snprintf(msg, sizeof msg, "%s", mf->on ? "--match needs LEFT.png RIGHT.png"
+                                                         : "images are for --match LEFT.png RIGHT.png");
+    else if (rc == 0 && mf->on && npos != 2)
+        rc = -1, snprintf(msg, sizeof msg, "--match needs LEFT.png RIGHT.png");
     if (rc < 0)
         (void)cli_fail_json(k_cmd, cli_fail_json_path(NULL, 1), CLI_BAD_INPUT, "usage_error", msg,
                             NULL, NULL);
@@ -358,9 +432,13 @@ int cmd_bench(int argc, char **argv)
     remap_figures g8, c8;
     cli_json j;
     estimator_figures e;
+    match_figures mf;
 
-    if ((i = parse_args(argc, argv, wh, &iters)) != 0)
+    memset(&mf, 0, sizeof mf);
+    if ((i = parse_args(argc, argv, wh, &iters, &mf)) != 0)
         return i > 0 ? CLI_OK : CLI_BAD_INPUT;
+    if (mf.on && (i = bench_match(iters, &mf)) != 0)
+        return i;
     w = wh[0];
     h = wh[1];
     if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, iters, &c8))
@@ -412,6 +490,7 @@ int cmd_bench(int argc, char **argv)
 
     json_fundamental(&j, k_bench_matches, e.fs, e.f_ms, &e.ff);
     json_rectify(&j, e.rs, e.r_ms, &e.rr);
+    if (mf.on) json_match(&j, &mf);
     cli_json_end_object(&j);
     cli_json_finish(&j);
     rc = (e.fs < 0 || e.rs < 0) ? CLI_FAILED : CLI_OK;

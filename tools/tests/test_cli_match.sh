@@ -51,6 +51,13 @@ PY
         && ok "rectify without --matches: the matcher's matches" || fail "rectify without --matches"
     run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/m.txt" -o "$T/r2" --json - \
         && grep -q "\"matches_source\": \"$T/m.txt\"" "$T/out" && ok "--matches overrides the matcher" || fail "--matches source"
+    # bench --match: the matcher's figures in the JSON.
+    run 0 "$EPI" bench --size 64x48 --iterations 1 --match "$T/s/left.png" "$T/s/right.png" \
+        && python3 -S -c 'import json,sys; m=json.load(open(sys.argv[1]))["match"]
+for k in ("median_ms", "features_left", "features_right", "matches", "inliers"): assert k in m, k
+assert m["median_ms"] > 0 and m["inliers"] >= 300 and m["features_left"] >= m["matches"], m' "$T/out" \
+        && ok "bench --match: median_ms, features, matches, inliers" || fail "bench --match"
+    run 1 "$EPI" bench --match "$T/s/left.png" && err_mentions "LEFT.png RIGHT.png" && ok "bench --match with one image -> 1"
 }
 
 bad_inputs() {
