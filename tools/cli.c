@@ -370,16 +370,27 @@ static int read_line(FILE *f, char *line, int *too_long, int *has_nul)
 /* A growing array of matches; w, h > 0: the image size they must lie in. */
 typedef struct match_list { epr_match *m; size_t n, cap; int w, h; } match_list;
 
-/* NULL if m lies in the w x h image of l (pixel centres at integers: x in
- * [-0.5, w-0.5], y in [-0.5, h-0.5]), else which point is outside. */
+/* How far beyond the pixel area a measured point may lie: localisation
+ * noise near the border (synthetic pairs made with 0.5 px noise reach
+ * about 0.9 px), not a point of another image size. */
+#define MATCH_MARGIN_PX 2.0
+
+static int point_in(double x, double y, const match_list *l)
+{
+    const double lo = -0.5 - MATCH_MARGIN_PX;
+    return x >= lo && x <= l->w - 0.5 + MATCH_MARGIN_PX && y >= lo && y <= l->h - 0.5 + MATCH_MARGIN_PX;
+}
+
+/* NULL if m lies in the w x h image of l (pixel centres at integers: the
+ * pixel area is x in [-0.5, w-0.5], y in [-0.5, h-0.5], plus
+ * MATCH_MARGIN_PX), else which point is outside. */
 static const char *outside_image(const match_list *l, const epr_match *m)
 {
-    double xm = l->w - 0.5, ym = l->h - 0.5;
     if (l->w <= 0 || l->h <= 0)
         return NULL;
-    if (!(m->x0 >= -0.5 && m->x0 <= xm && m->y0 >= -0.5 && m->y0 <= ym))
+    if (!point_in(m->x0, m->y0, l))
         return "left";
-    if (!(m->x1 >= -0.5 && m->x1 <= xm && m->y1 >= -0.5 && m->y1 <= ym))
+    if (!point_in(m->x1, m->y1, l))
         return "right";
     return NULL;
 }
@@ -419,9 +430,10 @@ static int take_match_line(const char *line, int too_long, int has_nul, match_li
         const char *side = outside_image(l, &m);
         if (side) {
             if (err) snprintf(err, errlen, "%s:%ld: the %s point (%g, %g) is outside the %dx%d image "
-                              "(x in [-0.5, %g], y in [-0.5, %g])", path, lineno, side,
+                              "(x in [%g, %g], y in [%g, %g])", path, lineno, side,
                               side[0] == 'l' ? m.x0 : m.x1, side[0] == 'l' ? m.y0 : m.y1,
-                              l->w, l->h, l->w - 0.5, l->h - 0.5);
+                              l->w, l->h, -0.5 - MATCH_MARGIN_PX, l->w - 0.5 + MATCH_MARGIN_PX,
+                              -0.5 - MATCH_MARGIN_PX, l->h - 0.5 + MATCH_MARGIN_PX);
             return -1;
         }
         if (match_list_add(l, &m) == 0)

@@ -32,7 +32,7 @@ static const char k_help[] =
         "Without --matches, the image form first runs the matcher of `epirect match`\n"
         "(its defaults) on the pair and rectifies from its inliers; \"matches_source\"\n"
         "in the JSON says \"matcher\" then, else the match file. Matches outside the\n"
-        "images (or --size) are refused: x in [-0.5, W-0.5], y in [-0.5, H-0.5].\n"
+        "images (or --size) are refused: x in [-0.5, W-0.5], y in [-0.5, H-0.5], 2 px of noise allowed.\n"
         "\n"
         "options:\n"
         "  --matches FILE    match file (required with --size; with images: instead of\n"

@@ -362,19 +362,20 @@ group_rectify_bad() {
     rbad 1 "nomatch.txt: cannot open" "missing match file" "$S/left.png" "$S/right.png" --matches "$T/nomatch.txt"
     # Matches outside the images (a 640x480 match file on 320x240 images):
     # refused, naming the first offending line; pixel centres at integers, so
-    # the edges -0.5 and W-0.5 are in.
+    # the pixel area is [-0.5, W-0.5], and 2 px beyond it are allowed for
+    # localisation noise.
     run 0 "$EPI" synth -o "$T/big" --size 640x480 --count 400 || return
-    first=$(awk '!/^#/ && ($1 > 319.5 || $2 > 239.5 || $3 > 319.5 || $4 > 239.5) { print NR; exit }' \
+    first=$(awk '!/^#/ && ($1 > 321.5 || $2 > 241.5 || $3 > 321.5 || $4 > 241.5) { print NR; exit }' \
         "$T/big/matches.txt")
     rbad 1 "big/matches.txt:$first: the" "640x480 matches on 320x240 images" "$S/left.png" "$S/right.png" \
         --matches "$T/big/matches.txt"
     run 1 "$EPI" rectify --matches "$T/big/matches.txt" --size 320x240 && err_mentions "matches.txt:$first:" \
         && ok "640x480 matches with --size 320x240 -> 1: $(cat "$T/err")"
-    { cat "$S/matches.txt"; echo "319.5 239.5 -0.5 -0.5"; } > "$T/edge.txt"
-    { cat "$S/matches.txt"; echo "319.6 0 0 0"; } > "$T/over.txt"
+    { cat "$S/matches.txt"; echo "321.5 241.5 -2.5 -2.5"; } > "$T/edge.txt"
+    { cat "$S/matches.txt"; echo "321.6 0 0 0"; } > "$T/over.txt"
     n=$(wc -l < "$T/over.txt")
-    run 0 "$EPI" rectify --matches "$T/edge.txt" --size 320x240 && ok "matches on the image edge accepted"
-    rbad 1 "over.txt:$n: the left point" "a match 0.1 px past the edge" "$S/left.png" "$S/right.png" \
+    run 0 "$EPI" rectify --matches "$T/edge.txt" --size 320x240 && ok "matches 2 px past the pixel area accepted"
+    rbad 1 "over.txt:$n: the left point" "a match 2.1 px past the pixel area" "$S/left.png" "$S/right.png" \
         --matches "$T/over.txt"
     rbad 2 epipole "forward motion" "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt"
     # Forward motion seen through only 50 matches: the robust F puts the
