@@ -3,7 +3,11 @@
  * setjmp in this file, so a corrupt or truncated file becomes a message. */
 #include "png_io.h"
 #include "cli.h"
+#if EPR_TOOL_JPEG
+#include "jpeg_io.h"
+#endif
 
+#include <ctype.h>
 #include <errno.h>
 #include <png.h>
 #include <setjmp.h>
@@ -128,7 +132,7 @@ static int load_open(load_state *s, png_err_ctx *ctx, const char *path, char *er
     }
     got = fread(sig, 1, sizeof sig, s->fp);
     if (got < sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) {
-        set_err(err, errlen, "%s: not a PNG file%s", path, got == 0 ? " (empty)" : "");
+        set_err(err, errlen, "%s: not a PNG or JPEG file%s", path, got == 0 ? " (empty)" : "");
         return -1;
     }
     memset(ctx, 0, sizeof *ctx);
@@ -221,7 +225,7 @@ static int load_decode(load_state *s, png_err_ctx *ctx, const char *path, char *
     return load_pixels(s, path, err, errlen);
 }
 
-int cli_png_load(const char *path, cli_image *out, char *err, size_t errlen)
+static int png_load_file(const char *path, cli_image *out, char *err, size_t errlen)
 {
     load_state *s;
     png_err_ctx ctx;
@@ -252,7 +256,7 @@ typedef struct save_state {
     cli_atomic out;
 } save_state;
 
-int cli_png_save(const char *path, const cli_image *img, char *err, size_t errlen)
+static int png_save_file(const char *path, const cli_image *img, char *err, size_t errlen)
 {
     save_state *s;
     png_err_ctx ctx;
@@ -316,6 +320,92 @@ fail:
     cli_atomic_abort(&s->out);
     free(s);
     return -1;
+}
+
+/* ------------------------------------------- dispatch by signature / name */
+
+#define K_NO_JPEG "built without JPEG support (rebuild with libjpeg, -Djpeg=enabled)"
+
+/* 1 if name ends with ext (case-insensitive). */
+static int ends_with_ci(const char *name, const char *ext)
+{
+    size_t n = strlen(name), e = strlen(ext), i;
+    if (n < e)
+        return 0;
+    for (i = 0; i < e; i++)
+        if (tolower((unsigned char)name[n - e + i]) != tolower((unsigned char)ext[i]))
+            return 0;
+    return 1;
+}
+
+static int is_jpeg_name(const char *path)
+{
+    return ends_with_ci(path, ".jpg") || ends_with_ci(path, ".jpeg");
+}
+
+int cli_image_check_save_path(const char *path, char *err, size_t errlen)
+{
+    if (!path) {
+        set_err(err, errlen, "no output file%s%s", "", "");
+        return -1;
+    }
+    if (ends_with_ci(path, ".png"))
+        return 0;
+    if (is_jpeg_name(path)) {
+#if EPR_TOOL_JPEG
+        return 0;
+#else
+        set_err(err, errlen, "%s: cannot write JPEG: %s", path, K_NO_JPEG);
+        return -1;
+#endif
+    }
+    set_err(err, errlen, "%s: cannot write this file type (the output name must end in "
+            "%s)", path, EPR_TOOL_JPEG ? ".png, .jpg or .jpeg" : ".png");
+    return -1;
+}
+
+/* 1 if the file starts with the JPEG signature FF D8 FF, 0 if not (or it
+ * cannot be read: the PNG path then gives the message). */
+static int file_is_jpeg(const char *path)
+{
+    unsigned char sig[3];
+    FILE *f = fopen(path, "rb");
+    size_t got;
+    if (!f)
+        return 0;
+    got = fread(sig, 1, sizeof sig, f);
+    fclose(f);
+    return got == sizeof sig && sig[0] == 0xFF && sig[1] == 0xD8 && sig[2] == 0xFF;
+}
+
+int cli_png_load(const char *path, cli_image *img, char *err, size_t errlen)
+{
+    if (file_is_jpeg(path)) {
+#if EPR_TOOL_JPEG
+        return cli_jpeg_load(path, img, err, errlen);
+#else
+        memset(img, 0, sizeof *img);
+        set_err(err, errlen, "%s: a JPEG file, but %s", path, K_NO_JPEG);
+        return -1;
+#endif
+    }
+    return png_load_file(path, img, err, errlen);
+}
+
+int cli_png_save(const char *path, const cli_image *img, char *err, size_t errlen)
+{
+    if (cli_image_check_save_path(path, err, errlen) != 0)
+        return -1;
+#if EPR_TOOL_JPEG
+    if (is_jpeg_name(path)) {
+        if (!img || !img->data) {
+            set_err(err, errlen, "%s: cannot write: %s", path, "no image");
+            return -1;
+        }
+        return cli_jpeg_save(path, img, err, errlen);
+    }
+#endif
+    return png_save_file(path, img, err, errlen);
 }
 
 /* ---------------------------------------------------------------- helpers */

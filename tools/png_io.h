@@ -1,4 +1,4 @@
-/* epirect CLI — PNG files in and out (libpng), and a few image helpers the
+/* epirect CLI — PNG (libpng) and JPEG (libjpeg, optional) files in and out, and a few image helpers the
  * subcommands share (format conversion, planes, side-by-side, lines).
  *
  * In memory an image is interleaved, row-major, top row first:
@@ -43,7 +43,12 @@ void cli_image_free(cli_image *img);
 /* Bytes per sample (1 or 2) and per pixel. */
 int cli_image_bytes_per_pixel(const cli_image *img);
 
-/* Read a PNG. Palette images are expanded to RGB (RGBA if they carry
+/* Read an image file, PNG or JPEG, chosen by the file's signature (FF D8 FF
+ * is JPEG), not its name. JPEG (only when built with libjpeg,
+ * EPR_TOOL_JPEG=1; otherwise refused with "built without JPEG support"):
+ * 8-bit gray or 8-bit RGB; CMYK and damaged files refused; EXIF
+ * orientation ignored (pixels as stored); same size limits.
+ * PNG: palette images are expanded to RGB (RGBA if they carry
  * transparency), gray below 8 bits is expanded to 8 bits, a tRNS chunk
  * becomes an alpha channel, 16-bit samples are kept (host byte order),
  * interlaced files are de-interlaced. A missing file, a non-PNG, a
@@ -52,10 +57,19 @@ int cli_image_bytes_per_pixel(const cli_image *img);
  * setjmp). */
 int cli_png_load(const char *path, cli_image *img, char *err, size_t errlen);
 
-/* Write img as a PNG with its own channels and bit depth, atomically: into
- * a temporary file in the same directory, then renamed over path. On
- * failure nothing is left under path (an existing file there is kept). */
+/* Write img, atomically: into a temporary file in the same directory, then
+ * renamed over path. On failure nothing is left under path (an existing
+ * file there is kept). The format follows path's extension
+ * (case-insensitive): .png writes a PNG with img's own channels and bit
+ * depth; .jpg/.jpeg a JPEG at quality 95 (8-bit gray or RGB only: 16-bit
+ * and alpha are refused); anything else is refused (see
+ * cli_image_check_save_path). */
 int cli_png_save(const char *path, const cli_image *img, char *err, size_t errlen);
+
+/* 0 if path names a file type cli_png_save can write in this build (.png,
+ * and .jpg/.jpeg when built with libjpeg), else -1 with a message. Lets a
+ * command refuse a bad -o before doing any work. */
+int cli_image_check_save_path(const char *path, char *err, size_t errlen);
 
 /* Channel plane c of src as a 1-channel image of the same bit depth
  * (allocated here). Lets a caller warp formats the remap does not take

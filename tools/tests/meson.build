@@ -3,7 +3,8 @@
 # with libpng directly and drives the match parser.
 pngtool = executable('pngtool', 'pngtool.c', cli_support_src,
   include_directories : include_directories('..'),
-  dependencies : [epirect_dep, png_dep, m_dep])
+  c_args : cli_c_args,
+  dependencies : [epirect_dep, m_dep] + cli_image_deps)
 
 cli_test_sh = find_program('test_cli.sh')
 foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'rectify', 'rectify_bad', 'failjson']
@@ -13,3 +14,4 @@ foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'recti
 endforeach
 test('cli_fundamental', find_program('test_cli_fundamental.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
 test('cli_match', find_program('test_cli_match.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
+test('cli_jpeg', find_program('test_cli_jpeg.sh'), args : [epirect_exe.full_path(), pngtool.full_path(), jpeg_dep.found() ? 'jpeg' : 'nojpeg'], depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
