@@ -24,7 +24,8 @@ static const char k_help[] =
     "  --inverse       apply M^-1 instead (undoes the same rotate command)\n"
     "  --fill V        value of pixels outside the input (default 0)\n"
     "  --json FILE|-   write K, R, M as JSON (- for stdout)\n"
-    "  -o OUT.png      output file (written atomically)\n\n"
+    "  -o OUT.png      output file (written atomically): .png, or .jpg/.jpeg\n"
+    "                  (JPEG at quality 95, 8-bit gray or RGB only)\n\n"
     "example (level a frame rolled by 3 degrees, seen by a 1000 px lens):\n"
     "  epirect rotate tilted.png --roll -3 --focal 1000 -o level.png\n\n"
     "A turn that puts the horizon in view is a failed computation.\n";
@@ -99,10 +100,14 @@ int cmd_rotate(int argc, char **argv)
     rotate_opts o;
     cli_image src, dst;
     rotate_doc d;
+    char msg[700];
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
+    /* A file type we cannot write is refused before any work. */
+    if (cli_image_check_save_path(o.out, msg, sizeof msg) != 0)
+        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
     if (cli_load_source(k_cmd, o.in, o.fill, o.json, &src) != 0)
         return CLI_BAD_INPUT;
     rc = warp(&o, &src, &d, &dst);

@@ -21,7 +21,8 @@ static const char k_help[] =
     "  --fill V        value of output pixels that see outside the input, every\n"
     "                  channel (default 0; at most 255 for 8-bit images)\n"
     "  --json FILE|-   write the plan figures (ring rows/bytes, plan bytes) as JSON\n"
-    "  -o OUT.png      output file (written atomically)\n\n"
+    "  -o OUT.png      output file (written atomically): .png, or .jpg/.jpeg\n"
+    "                  (JPEG at quality 95, 8-bit gray or RGB only)\n\n"
     "example (shift right by 10.5 px and shrink by 2):\n"
     "  epirect warp in.png -H 0.5,0,10.5,0,0.5,0,0,0,1 -o out.png\n\n"
     "A homography that cannot be applied (singular, or the horizon is in view)\n"
@@ -76,6 +77,9 @@ int cmd_warp(int argc, char **argv)
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
+    /* A file type we cannot write is refused before any work. */
+    if (cli_image_check_save_path(o.out, msg, sizeof msg) != 0)
+        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
     if (cli_load_source(k_cmd, o.in, o.fill, o.json, &src) != 0)
         return CLI_BAD_INPUT;
     if (src.w > EPR_REMAP_MAX_SRC_DIM || src.h > EPR_REMAP_MAX_SRC_DIM) {

@@ -33,6 +33,12 @@ static void usage(FILE *f)
     for (i = 0; i < sizeof k_commands / sizeof k_commands[0]; i++)
         fprintf(f, "  %-12s %s\n", k_commands[i].name, k_commands[i].summary);
     fprintf(f,
+            "\nimages: PNG (8/16-bit gray, gray+alpha, RGB, RGBA) and, when built with\n"
+            "libjpeg, JPEG (8-bit gray or RGB; CMYK refused), read by the file's\n"
+            "signature, not its name. An output image's type follows its extension:\n"
+            ".png, or .jpg/.jpeg (JPEG quality 95); other extensions are refused.\n"
+            "EXIF orientation is ignored: pixels are used as stored; rotate the file\n"
+            "first.\n"
             "\n%s\n%s\n"
             "example:\n"
             "  epirect synth -o demo && epirect rectify demo/left.png demo/right.png \\\n"
