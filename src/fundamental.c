@@ -939,10 +939,6 @@ static const int k_sigma_iters = 50;          /* fixed-point iterations (cap) */
 static const double k_sigma_g_min = 1e-6;     /* the cut factor below: sigma >> t, none */
 static const double k_sigma_rel_tol = 1e-9;   /* converged: relative change below */
 static const double k_sigma_max_rel = 1e3;    /* sigma beyond this many t: no estimate */
-/* Final model refused when fewer of its inliers than this part lie off its
- * dominant plane. */
-static const double k_parallax_min_part = 0.05;
-static const int k_plane_check_trials = 200; /* 4-point homography samples */
 
 typedef struct rctx {
     const epr_match *m;
@@ -1113,46 +1109,32 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
 /* Least-squares homography (DLT in the normalised frame, streaming QR) on
  * the points whose transfer error under Href is below thr2; iterated so the
  * plane estimated from a noisy triplet becomes the plane of all its points. */
-static void h_rows_add(double *R, const double *p)
-{
-    double r[9];
-    r[0] = 0; r[1] = 0; r[2] = 0;
-    r[3] = -p[0]; r[4] = -p[1]; r[5] = -1.0;
-    r[6] = p[3] * p[0]; r[7] = p[3] * p[1]; r[8] = p[3];
-    givens_add(R, r);
-    r[0] = p[0]; r[1] = p[1]; r[2] = 1.0;
-    r[3] = 0; r[4] = 0; r[5] = 0;
-    r[6] = -p[2] * p[0]; r[7] = -p[2] * p[1]; r[8] = -p[2];
-    givens_add(R, r);
-}
-
-/* H from the accumulated DLT rows R (null vector); 0 when not determined. */
-static int h_solve(double *R, double *H)
-{
-    double s[9], v[81], r[9];
-    int j;
-    if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return 0;
-    if (!(s[7] > k_null2_rel * s[0])) return 0;
-    for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
-    if (!epr_k_all_finite(r, 9)) return 0;
-    for (j = 0; j < 9; j++) H[j] = r[j];
-    return 1;
-}
-
 static void refit_homography(const rctx *C, double *Hm, double thr2)
 {
     int pass, j;
     for (pass = 0; pass < 3; pass++) {
-        double R[81], p[4];
+        double R[81], r[9], s[9], v[81], p[4];
         size_t i, k = 0;
         for (j = 0; j < 81; j++) R[j] = 0.0;
         for (i = 0; i < C->n; i++) {
             to_norm(&C->N, &C->m[i], p);
             if (!(transfer2(C, Hm, p) < thr2)) continue;
             k++;
-            h_rows_add(R, p);
+            r[0] = 0; r[1] = 0; r[2] = 0;
+            r[3] = -p[0]; r[4] = -p[1]; r[5] = -1.0;
+            r[6] = p[3] * p[0]; r[7] = p[3] * p[1]; r[8] = p[3];
+            givens_add(R, r);
+            r[0] = p[0]; r[1] = p[1]; r[2] = 1.0;
+            r[3] = 0; r[4] = 0; r[5] = 0;
+            r[6] = -p[2] * p[0]; r[7] = -p[2] * p[1]; r[8] = -p[2];
+            givens_add(R, r);
         }
-        if (k < 5 || !h_solve(R, Hm)) return;
+        if (k < 5) return;
+        if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return;
+        if (!(s[7] > k_null2_rel * s[0])) return;
+        for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
+        if (!epr_k_all_finite(r, 9)) return;
+        for (j = 0; j < 9; j++) Hm[j] = r[j];
     }
 }
 
@@ -1449,41 +1431,6 @@ static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundament
     return EPR_OK;
 }
 
-/* Plane check of the final model: the dominant plane among its inliers
- * (DEGENSAC support search on a copy of the context, so the caller's random
- * stream is untouched), refitted on its points. The model is refused when
- * fewer than k_parallax_min_part of its inliers lie off that plane: the
- * epipole, and so F, is then fixed by a handful of points or by noise. */
-static int plane_explains(const rctx *C, const double *F)
-{
-    rctx D = *C;
-    double H[9], Hb[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, thr2 = k_plane_tol2 * C->t2, p[4];
-    size_t i, on = 0, in = 0, best = 0;
-    int trial, j;
-    for (trial = 0; trial < k_plane_check_trials; trial++) {
-        double R[81];
-        int k, tries;
-        for (j = 0; j < 81; j++) R[j] = 0.0;
-        for (k = 0, tries = 0; tries < k_support_draws && k < 4; tries++) {
-            to_norm(&C->N, &C->m[prng_index(&D.rng, C->n)], p);
-            if (sampson2_inl(F, p, C->w0, C->w1) < C->t2) { h_rows_add(R, p); k++; }
-        }
-        if (k < 4) return 0;
-        if (!h_solve(R, H)) continue;
-        on = count_plane(C, H, thr2);
-        if (on > best) { best = on; for (j = 0; j < 9; j++) Hb[j] = H[j]; }
-    }
-    if (best < 8) return 0;
-    refit_homography(&D, Hb, thr2);
-    for (i = 0, on = 0; i < C->n; i++) {
-        to_norm(&C->N, &C->m[i], p);
-        if (!(sampson2_inl(F, p, C->w0, C->w1) < C->t2)) continue;
-        in++;
-        on += (size_t)(transfer2(C, Hb, p) < thr2);
-    }
-    return (double)(in - on) < k_parallax_min_part * (double)in;
-}
-
 /* Pixel F from the normalised Fn; its inliers, measured in pixels (no frame
  * involved), into mask (may be NULL) and *count. */
 static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *mask,
@@ -1523,7 +1470,6 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_fundam
     it = sample_loop(&C, P.max_iterations, &B);
     if (!B.have || B.inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
     final_fit(&C, &P, &B);
-    if (plane_explains(&C, B.F)) return EPR_ERR_PLANAR;
     st = ransac_output(&C, B.F, inlier_mask, f, &cnt);
     if (EPR_FAILED(st)) return st;
     for (j = 0; j < 9; j++) out->F.m[j] = f[j];

@@ -530,32 +530,6 @@ static void test_ransac_dominant_plane(void **state)
     assert_int_equal(good, 50);
 }
 
-/* 98% of the matches on one plane, the 6 others off it (below the 5% of
- * the inliers a determined F needs): the plane explains the matches, F is
- * not determined, so the estimate is refused, for every seed. The
- * dominant-plane test above keeps 10% off the plane and must pass. */
-static void test_ransac_planar_refused(void **state)
-{
-    tu_rng r;
-    int seed;
-    (void)state;
-    for (seed = 0; seed < 20; seed++) {
-        scene S;
-        scene_opts o = {300, 0.5, 0.0, 0.98};
-        epr_fundamental_ransac_params P;
-        epr_fundamental_result res;
-        size_t i;
-        tu_seed(&r, 7000 + (uint64_t)seed);
-        make_scene(&r, 0.3, 0.3, &S);
-        make_matches(&r, &S, &o, g_m, g_truth);
-        epr_fundamental_ransac_params_default(&P);
-        P.seed = (uint32_t)seed + 1;
-        for (i = 0; i < o.n; i++) g_mask[i] = 1;
-        assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_ERR_PLANAR);
-        for (i = 0; i < o.n; i++) assert_int_equal(g_mask[i], 0);
-    }
-}
-
 static void test_ransac_deterministic(void **state)
 {
     tu_rng r;
@@ -971,7 +945,6 @@ int main(void)
         cmocka_unit_test(test_sampson_known),
         cmocka_unit_test(test_ransac_outliers),
         cmocka_unit_test(test_ransac_dominant_plane),
-        cmocka_unit_test(test_ransac_planar_refused),
         cmocka_unit_test(test_ransac_deterministic),
         cmocka_unit_test(test_refine),
         cmocka_unit_test(test_sampson_huge),

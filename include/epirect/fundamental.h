@@ -67,9 +67,7 @@ typedef struct epr_fundamental_result {
  * refinement). p may be NULL: the defaults of epr_fundamental_ransac_params_default.
  * inlier_mask[n] (caller buffer) receives 1 for inliers, 0 otherwise.
  * Errors: as 8-point, plus EPR_ERR_TOO_FEW_INLIERS (< 8 inliers), EPR_ERR_ARG
- * (bad parameters), EPR_ERR_PLANAR (fewer than 5% of the final inliers lie
- * more than 3 thresholds off the homography that best fits the others: one
- * plane explains the matches and F is not determined by them). On any error *out is untouched and inlier_mask (when
+ * (bad parameters). On any error *out is untouched and inlier_mask (when
  * out and m are not NULL) is all zero. Every other function here also
  * leaves its outputs untouched on error (7-point: *count = 0; refine:
  * *iterations = 0). */
