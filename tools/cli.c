@@ -661,9 +661,12 @@ epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr
     return s;
 }
 
-int cli_load_source(const char *cmd, const char *path, int fill, const char *json, cli_image *img)
+int cli_load_source(const char *cmd, const char *path, const char *out, int fill,
+                    const char *json, cli_image *img)
 {
-    char err[512];
+    char err[700];
+    if (out && cli_image_check_save_path(out, err, sizeof err) != 0)
+        return cli_fail_json(cmd, json, -1, "bad_input", err, NULL, NULL);
     if (cli_png_load(path, img, err, sizeof err) != 0)
         return cli_fail_json(cmd, json, -1, "bad_input", err, NULL, NULL);
     if (img->bitdepth == 8 && fill > 255) {

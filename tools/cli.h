@@ -249,12 +249,14 @@ typedef struct cli_turn { double focal, roll, pitch, yaw; } cli_turn;
 epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr_mat3 *R,
                                epr_mat3 *M);
 
-/* Load the PNG a warp reads (struct cli_image, png_io.h) and check that
- * fill fits its samples (at most 255 for 8 bits). 0, or -1 with the reason
- * reported by cli_fail_json (bad_input) to json (NULL: stderr only; the
- * image is then released). */
-int cli_load_source(const char *cmd, const char *path, int fill, const char *json,
-                    struct cli_image *img);
+/* Load the image a warp reads (struct cli_image, png_io.h) and check that
+ * fill fits its samples (at most 255 for 8 bits). out (may be NULL) is the
+ * image the command will write: a file type that cannot be written is
+ * refused first, before any work. 0, or -1 with the reason reported by
+ * cli_fail_json (bad_input) to json (NULL: stderr only; the image is then
+ * released). */
+int cli_load_source(const char *cmd, const char *path, const char *out, int fill,
+                    const char *json, struct cli_image *img);
 
 /* ---- The matcher of `epirect match`, shared by rectify and bench. ---- */
 typedef struct cli_match_params {

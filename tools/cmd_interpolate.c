@@ -167,7 +167,7 @@ int cmd_interpolate(int argc, char **argv)
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    if (cli_load_source(k_cmd, o.in, o.fill, NULL, &src) != 0)
+    if (cli_load_source(k_cmd, o.in, NULL, o.fill, NULL, &src) != 0)
         return CLI_BAD_INPUT;
     /* All frames live in memory until every warp has succeeded. */
     if ((double)src.h * (double)src.stride * (double)(o.steps + 1) > 2.0e9) {

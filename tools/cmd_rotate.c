@@ -100,15 +100,11 @@ int cmd_rotate(int argc, char **argv)
     rotate_opts o;
     cli_image src, dst;
     rotate_doc d;
-    char msg[700];
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    /* A file type we cannot write is refused before any work. */
-    if (cli_image_check_save_path(o.out, msg, sizeof msg) != 0)
-        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
-    if (cli_load_source(k_cmd, o.in, o.fill, o.json, &src) != 0)
+    if (cli_load_source(k_cmd, o.in, o.out, o.fill, o.json, &src) != 0)
         return CLI_BAD_INPUT;
     rc = warp(&o, &src, &d, &dst);
     cli_image_free(&src);

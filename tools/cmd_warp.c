@@ -77,10 +77,7 @@ int cmd_warp(int argc, char **argv)
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    /* A file type we cannot write is refused before any work. */
-    if (cli_image_check_save_path(o.out, msg, sizeof msg) != 0)
-        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
-    if (cli_load_source(k_cmd, o.in, o.fill, o.json, &src) != 0)
+    if (cli_load_source(k_cmd, o.in, o.out, o.fill, o.json, &src) != 0)
         return CLI_BAD_INPUT;
     if (src.w > EPR_REMAP_MAX_SRC_DIM || src.h > EPR_REMAP_MAX_SRC_DIM) {
         snprintf(msg, sizeof msg, "%s: %dx%d is above the remap's %dx%d source limit", o.in, src.w,
