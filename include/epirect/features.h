@@ -39,6 +39,7 @@
 #ifndef EPIRECT_FEATURES_H
 #define EPIRECT_FEATURES_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 #include "epirect/status.h"
@@ -72,8 +73,8 @@ typedef struct epr_features_config {
     /* 0: each level is the 2x2 box mean of the one above (scale step 2).
      * 1: half octaves (scale step about 2^1/2): level 2k is the 2x2 box
      * mean of level 2k - 2, level 2k + 1 is level 2k resampled bilinearly
-     * (16.16 positions, 8-bit weights) to 181/256 of its size. Default 1. */
-    int half_octaves;
+     * (16.16 positions, 8-bit weights) to 181/256 of its size. Default true. */
+    bool half_octaves;
     /* FAST intensity threshold: a circle pixel counts as brighter or darker
      * when it differs from the centre by more than this, 1..254. Default 20. */
     int fast_threshold;
@@ -122,9 +123,9 @@ typedef struct epr_features_match_config {
     double ratio;
     /* Largest Hamming distance kept, 0..256. Default 64. */
     int max_distance;
-    /* Nonzero: keep only pairs that are each other's nearest neighbour.
-     * Default 1. */
-    int mutual;
+    /* true: keep only pairs that are each other's nearest neighbour.
+     * Default true. */
+    bool mutual;
 } epr_features_match_config;
 
 /* Fill *cfg with the defaults above. Errors: NULL. */

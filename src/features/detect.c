@@ -45,7 +45,7 @@ epr_status epr_features_config_default(epr_features_config *cfg)
         return EPR_ERR_NULL;
     cfg->max_features = 500;
     cfg->levels = 6;
-    cfg->half_octaves = 1;
+    cfg->half_octaves = true;
     cfg->fast_threshold = 20;
     cfg->cell_size = 32;
     cfg->cell_cap = 4;
@@ -59,7 +59,6 @@ static epr_status config_resolve(const epr_features_config *in, epr_features_con
     *out = *in;
     if (out->max_features < 1 || out->max_features > EPR_FEATURES_MAX_FEATURES ||
         out->levels < 1 || out->levels > EPR_FEATURES_MAX_LEVELS ||
-        out->half_octaves < 0 || out->half_octaves > 1 ||
         out->fast_threshold < 1 || out->fast_threshold > 254 ||
         out->cell_size < 8 || out->cell_size > 256 || out->cell_cap < 1 || out->cell_cap > 64)
         return EPR_ERR_ARG;

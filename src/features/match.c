@@ -8,7 +8,7 @@ epr_status epr_features_match_config_default(epr_features_match_config *cfg)
         return EPR_ERR_NULL;
     cfg->ratio = 0.8;
     cfg->max_distance = 64;
-    cfg->mutual = 1;
+    cfg->mutual = true;
     return EPR_OK;
 }
 
