@@ -55,6 +55,9 @@ epr_sources = files(
   'src/features/describe.c',
   'src/features/match.c',
   'src/features/pattern.c',
+  'src/features/stream.c',
+  'src/features/stream_pool.c',
+  'src/features/stream_push.c',
 )
 
 if cross_build

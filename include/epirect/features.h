@@ -18,23 +18,17 @@
  *      distance cap and a mutual check. Cost: at most 2 na nb descriptor
  *      distances (256-bit XOR and popcount each), no workspace.
  *
- * Memory: the whole-frame detector uses a caller workspace
- * (epr_features_workspace_size): the pyramid levels below the input, three
- * rows of scores and the cell buckets. Nothing is kept between calls.
- *
- * Streaming (planned, not yet provided): a row-push API will sit beside
- * epr_features_detect_frame with the same config and the same output, like
- * epr_remap_push_row beside epr_remap_frame: epr_features_stream_size /
- * _stream_init into a caller buffer, then epr_features_push_row(stream,
- * row) in sensor order. It will hold, per pyramid level, a ring of the
- * last 2 * EPR_FEATURES_BORDER + 1 rows (the descriptor patch height), the
- * three score rows and the cell buckets of the current band of cells; a
- * level receives a row each time its source level has produced the rows
- * it reads (two for a box level, one or two for a half-octave one). Features are
- * described as soon as their patch is in the ring and the per-level cap is
- * then applied over buckets instead of over the frame, so the ring replaces
- * the frame-sized pyramid and epr_features_detect_frame becomes a loop
- * over push_row.
+ * Streaming (firmware): rows pushed in sensor order, like
+ * epr_remap_push_row, never a frame buffer. The stream holds per pyramid
+ * level a ring of 31 rows (the descriptor patch, +-15 rows), three rows of
+ * FAST bits, the cell buckets of one band of cells and a candidate store;
+ * a level receives a row each time its source level has the rows it reads.
+ * A corner is found 5 rows after its own row arrives and described 15
+ * rows after, while its patch is in the ring; each level keeps its best
+ * candidates (as many as its share of max_features can ever be) and
+ * epr_features_stream_finish selects the shares. epr_features_detect_frame
+ * is a loop over epr_features_stream_push_row: one implementation, the same
+ * output.
  */
 #ifndef EPIRECT_FEATURES_H
 #define EPIRECT_FEATURES_H
@@ -98,7 +92,8 @@ typedef struct epr_feature {
 } epr_feature;
 
 /* Bytes of workspace epr_features_detect_frame needs for cfg (NULL:
- * defaults) and a width x height image. Any alignment is fine.
+ * defaults) and a width x height image: that of a stream
+ * (epr_features_stream_workspace_size). Any alignment is fine.
  * Errors: NULL (bytes), SIZE (width or height outside 1..EPR_FEATURES_MAX_DIM),
  * ARG (a config field out of range). */
 epr_status epr_features_workspace_size(const epr_features_config *cfg, int width, int height,
@@ -116,6 +111,40 @@ epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8
                                      size_t stride, int width, int height, void *work,
                                      size_t work_bytes, epr_feature *feat, size_t capacity,
                                      size_t *count);
+
+/* ---- streaming (camera firmware) ---- */
+
+typedef struct epr_features_stream epr_features_stream;   /* lives in the caller's workspace */
+
+/* Bytes of workspace a stream needs for cfg (NULL: defaults) and a width x
+ * height image, any alignment; *candidate_bytes (may be NULL) receives the
+ * part of it that is the candidate store (described candidates, per level
+ * as many as its share of max_features can reach, plus one band of cells),
+ * the rest being the rings, FAST bits, buckets and state.
+ * Errors: NULL (bytes), SIZE (width or height outside 1..EPR_FEATURES_MAX_DIM),
+ * ARG (a config field out of range). */
+epr_status epr_features_stream_workspace_size(const epr_features_config *cfg, int width, int height,
+                                              size_t *bytes, size_t *candidate_bytes);
+
+/* Set up a stream for width x height frames in work[work_bytes] (cfg NULL:
+ * defaults; cfg is copied). *st is NULL on error. One stream serves one
+ * frame; init again for the next.
+ * Errors: NULL, SIZE, ARG (config), WORKSPACE (work_bytes too small). */
+epr_status epr_features_stream_init(epr_features_stream **st, const epr_features_config *cfg, int width,
+                                    int height, void *work, size_t work_bytes);
+
+/* Feed row y (width pixels, copied; rows in sensor order 0, 1, ...,
+ * height - 1). Errors: NULL, ARG (st not set up by
+ * epr_features_stream_init), SIZE (y outside [0, height)), ORDER (y not
+ * the next row, or the stream finished). */
+epr_status epr_features_stream_push_row(epr_features_stream *st, int y, const uint8_t *row);
+
+/* After the last row: the frame's features into feat[capacity], *count of
+ * them, exactly what epr_features_detect_frame gives for the same pixels
+ * and cfg. Errors: NULL, ARG (not a stream), ORDER (rows missing, or
+ * finished already), SIZE (capacity < max_features). On error *count is 0. */
+epr_status epr_features_stream_finish(epr_features_stream *st, epr_feature *feat, size_t capacity,
+                                      size_t *count);
 
 typedef struct epr_features_match_config {
     /* Ratio test: keep a match when best < ratio * second best distance,

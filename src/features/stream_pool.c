@@ -1,0 +1,126 @@
+/* The candidate store of a stream level: a pool of slots, a heap of the
+ * best finished candidates (root: the worst kept) and the list of finished
+ * candidates whose patch is not yet in the ring. */
+#include "features_internal.h"
+
+/* Best first: higher score, then smaller y, then smaller x (a total order,
+ * so every correct selection gives the same list). */
+int epr_features_cand_before(const epr_fcand *a, const epr_fcand *b)
+{
+    if (a->score != b->score) return a->score > b->score;
+    if (a->y != b->y) return a->y < b->y;
+    return a->x < b->x;
+}
+
+uint32_t epr_features_slot_alloc(epr_flevel *lv)
+{
+    return lv->free_slots[--lv->n_free];
+}
+
+void epr_features_slot_free(epr_flevel *lv, uint32_t s)
+{
+    lv->pool[s].state = EPR_FCAND_FREE;
+    lv->free_slots[lv->n_free++] = s;
+}
+
+int epr_features_cand_viable(const epr_flevel *lv, const epr_fcand *c)
+{
+    return lv->n_heap < lv->heap_cap ||
+           (lv->n_heap > 0 && epr_features_cand_before(c, &lv->pool[lv->heap[0]]));
+}
+
+/* Restores the heap below node i: a parent ranks after its children. */
+static void heap_sift(const epr_fcand *pool, uint32_t *h, uint32_t i, uint32_t n)
+{
+    for (;;) {
+        uint32_t c = 2 * i + 1, t;
+        if (c >= n) return;
+        if (c + 1 < n && epr_features_cand_before(&pool[h[c]], &pool[h[c + 1]])) c++;
+        if (!epr_features_cand_before(&pool[h[i]], &pool[h[c]])) return;
+        t = h[i]; h[i] = h[c]; h[c] = t;
+        i = c;
+    }
+}
+
+static void heap_push(epr_flevel *lv, uint32_t s)
+{
+    uint32_t i = lv->n_heap++;
+    while (i > 0) {
+        uint32_t p = (i - 1) / 2;
+        if (!epr_features_cand_before(&lv->pool[lv->heap[p]], &lv->pool[s])) break;
+        lv->heap[i] = lv->heap[p];
+        i = p;
+    }
+    lv->heap[i] = s;
+}
+
+/* A finished candidate into the heap (or dropped); an undescribed one
+ * that stays is listed as pending. */
+static void heap_offer(epr_flevel *lv, uint32_t s)
+{
+    if (lv->n_heap < lv->heap_cap) {
+        heap_push(lv, s);
+    } else if (lv->n_heap > 0 && epr_features_cand_before(&lv->pool[s], &lv->pool[lv->heap[0]])) {
+        epr_features_slot_free(lv, lv->heap[0]);
+        lv->heap[0] = s;
+        heap_sift(lv->pool, lv->heap, 0, lv->n_heap);
+    } else {
+        epr_features_slot_free(lv, s);
+        return;
+    }
+    if (lv->pool[s].state == EPR_FCAND_FOUND)
+        lv->pending[lv->n_pending++] = s;
+}
+
+void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv)
+{
+    int cell, k;
+    for (cell = 0; cell < lv->cells_x; cell++) {
+        const uint32_t *b = lv->bucket + (size_t)cell * (size_t)st->cell_cap;
+        for (k = 0; k < lv->counts[cell]; k++)
+            heap_offer(lv, b[k]);
+        lv->counts[cell] = 0;
+    }
+}
+
+static void describe_slot(epr_flevel *lv, const uint8_t *const *rows, uint32_t s)
+{
+    epr_fcand *c = &lv->pool[s];
+    c->bin = epr_features_describe(rows, c->x, c->desc);
+    c->state = EPR_FCAND_DESCRIBED;
+}
+
+void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
+{
+    uint32_t i, kept = 0;
+    int cell, k;
+    for (cell = 0; cell < lv->cells_x; cell++) {
+        const uint32_t *b = lv->bucket + (size_t)cell * (size_t)st->cell_cap;
+        for (k = 0; k < lv->counts[cell]; k++)
+            if (lv->pool[b[k]].y == y && lv->pool[b[k]].state == EPR_FCAND_FOUND)
+                describe_slot(lv, rows, b[k]);
+    }
+    /* Pending entries freed since (state FREE) or described go. */
+    for (i = 0; i < lv->n_pending; i++) {
+        uint32_t s = lv->pending[i];
+        if (lv->pool[s].state != EPR_FCAND_FOUND)
+            continue;
+        if (lv->pool[s].y == y)
+            describe_slot(lv, rows, s);
+        else
+            lv->pending[kept++] = s;
+    }
+    lv->n_pending = kept;
+}
+
+/* In-place heapsort of the heap into best-first order. */
+void epr_features_heap_sort(epr_flevel *lv)
+{
+    uint32_t i;
+    for (i = lv->n_heap; i-- > 1;) {
+        uint32_t t = lv->heap[0];
+        lv->heap[0] = lv->heap[i];
+        lv->heap[i] = t;
+        heap_sift(lv->pool, lv->heap, 0, i);
+    }
+}

@@ -1,0 +1,194 @@
+/* Row-streaming features: rows pushed in sensor order go into level 0's
+ * ring; each level row made feeds the levels below it (2x2 box or the
+ * half-octave resampling), and each level, on every new row, describes the
+ * candidates whose patch is now whole, finds the corners of the row
+ * EPR_FEATURES_NMS_LAG rows up and closes a band of cells when it ends.
+ * finish selects each level's share; the whole-frame detector is a loop
+ * over push_row. */
+#include <string.h>
+#include "features_internal.h"
+
+#define HALF_NUM 181
+#define HALF_STEP ((1L << 24) / HALF_NUM)
+
+static uint8_t *ring_row(const epr_flevel *lv, int y)
+{
+    return lv->ring + (size_t)(y % EPR_FEATURES_RING_ROWS) * (size_t)lv->w;
+}
+
+/* Source row of level row y by half octaves: bilinear at (y + 1/2) * HALF_STEP - 1/2. */
+static int32_t half_pos(int y)
+{
+    return (int32_t)(((2L * y + 1) * HALF_STEP) / 2 - 32768);
+}
+
+/* Last source row level lv's next row reads. */
+static int source_last(const epr_flevel *lv, const epr_flevel *src)
+{
+    int y = lv->rows, iy;
+    if (!lv->half)
+        return 2 * y + 1;
+    iy = half_pos(y) >> 16;
+    return iy + 1 < src->h ? iy + 1 : iy;
+}
+
+/* Row y of a box level: each pixel the 2x2 box mean of the source, rounded half up. */
+static void box_row(const epr_flevel *src, epr_flevel *lv, int y)
+{
+    const uint8_t *r0 = ring_row(src, 2 * y), *r1 = ring_row(src, 2 * y + 1);
+    uint8_t *d = ring_row(lv, y);
+    int x;
+    for (x = 0; x < lv->w; x++)
+        d[x] = (uint8_t)((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
+}
+
+/* Row y of a half-octave level: bilinear in 16.16, 8-bit weights, rounded
+ * half up (integers: the same everywhere). */
+static void half_row(const epr_flevel *src, epr_flevel *lv, int y)
+{
+    int32_t sy = half_pos(y);
+    int iy = sy >> 16, fy = (sy >> 8) & 255, iy1 = iy + 1 < src->h ? iy + 1 : iy, x;
+    const uint8_t *r0 = ring_row(src, iy), *r1 = ring_row(src, iy1);
+    uint8_t *d = ring_row(lv, y);
+    for (x = 0; x < lv->w; x++) {
+        int32_t sx = half_pos(x);
+        int ix = sx >> 16, fx = (sx >> 8) & 255, ix1 = ix + 1 < src->w ? ix + 1 : ix;
+        uint32_t top = (uint32_t)(r0[ix] * (256 - fx) + r0[ix1] * fx);
+        uint32_t bot = (uint32_t)(r1[ix] * (256 - fx) + r1[ix1] * fx);
+        d[x] = (uint8_t)((top * (uint32_t)(256 - fy) + bot * (uint32_t)fy + 32768u) >> 16);
+    }
+}
+
+/* The work of level row r (just written): describe the candidates of row
+ * r - 15, FAST bits of row r - 4, corners of row r - 5, close its band. */
+static void level_row(epr_features_stream *st, epr_flevel *lv)
+{
+    const int B = EPR_FEATURES_BORDER, R = EPR_FEATURES_RING_ROWS;
+    int r = lv->rows, k, y = r - EPR_FEATURES_NMS_LAG;
+    for (k = 0; k < R; k++)
+        st->rowp[k] = ring_row(lv, (r - (R - 1) + k + R) % R);
+    if (r >= EPR_FEATURES_DESC_LAG)
+        epr_features_describe_due(st, lv, st->rowp + (R - 1 - EPR_FEATURES_DESC_LAG), r - EPR_FEATURES_DESC_LAG);
+    if (y + 1 >= 0)
+        epr_features_fast_row(st, lv, st->rowp + (R - EPR_FEATURES_NMS_LAG), y + 1);
+    if (y >= B && y < lv->h - B) {
+        epr_features_detect_row(st, lv, st->rowp + (R - 1 - EPR_FEATURES_NMS_LAG), y);
+        if (y % st->cell_size == st->cell_size - 1 || y == lv->h - B - 1)
+            epr_features_band_finish(st, lv);
+    }
+    lv->rows++;
+}
+
+epr_status epr_features_stream_push_row(epr_features_stream *st, int y, const uint8_t *row)
+{
+    int l;
+    if (!st || !row)
+        return EPR_ERR_NULL;
+    if (!epr_features_stream_valid(st))
+        return EPR_ERR_ARG;
+    if (y < 0 || y >= st->height)
+        return EPR_ERR_SIZE;
+    if (st->finished || y != st->next_row)
+        return EPR_ERR_ORDER;
+    if (st->levels > 0) {
+        memcpy(ring_row(&st->lv[0], y), row, (size_t)st->width);
+        level_row(st, &st->lv[0]);
+    }
+    /* A source always comes before the levels made from it. */
+    for (l = 1; l < st->levels; l++) {
+        epr_flevel *lv = &st->lv[l];
+        const epr_flevel *src = &st->lv[lv->src];
+        while (lv->rows < lv->h && source_last(lv, src) < src->rows) {
+            if (lv->half)
+                half_row(src, lv, lv->rows);
+            else
+                box_row(src, lv, lv->rows);
+            level_row(st, lv);
+        }
+    }
+    st->next_row++;
+    return EPR_OK;
+}
+
+/* Level l's share of what is left: its weight over the remaining levels'. */
+static size_t level_quota(const epr_features_stream *st, size_t left, int l)
+{
+    uint64_t wsum = 0;
+    int j;
+    for (j = l; j < st->levels; j++)
+        wsum += st->lv[j].weight;
+    return l == st->levels - 1 ? left : (size_t)((uint64_t)left * st->lv[l].weight / wsum);
+}
+
+static void emit(int l, const epr_fcand *c, epr_feature *f)
+{
+    f->x = c->fx;
+    f->y = c->fy;
+    f->score = c->score;
+    f->angle = epr_features_bin_angle(c->bin);
+    f->level = (uint8_t)l;
+    f->angle_bin = c->bin;
+    memcpy(f->desc, c->desc, sizeof f->desc);
+}
+
+epr_status epr_features_stream_finish(epr_features_stream *st, epr_feature *feat, size_t capacity,
+                                      size_t *count)
+{
+    size_t left, n = 0;
+    int l;
+    if (!count)
+        return EPR_ERR_NULL;
+    *count = 0;
+    if (!st || !feat)
+        return EPR_ERR_NULL;
+    if (!epr_features_stream_valid(st))
+        return EPR_ERR_ARG;
+    if (st->finished || st->next_row != st->height)
+        return EPR_ERR_ORDER;
+    if (capacity < (size_t)st->max_features)
+        return EPR_ERR_SIZE;
+    left = (size_t)st->max_features;
+    for (l = 0; l < st->levels; l++) {
+        epr_flevel *lv = &st->lv[l];
+        size_t q = level_quota(st, left, l), i;
+        epr_features_heap_sort(lv);
+        if (q > lv->n_heap)
+            q = lv->n_heap;
+        for (i = 0; i < q; i++)
+            emit(l, &lv->pool[lv->heap[i]], &feat[n + i]);
+        n += q;
+        left -= q;
+    }
+    st->finished = 1;
+    *count = n;
+    return EPR_OK;
+}
+
+epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8_t *img,
+                                     size_t stride, int width, int height, void *work,
+                                     size_t work_bytes, epr_feature *feat, size_t capacity,
+                                     size_t *count)
+{
+    epr_features_config c;
+    epr_features_stream *st;
+    epr_status s;
+    int y;
+    if (!count)
+        return EPR_ERR_NULL;
+    *count = 0;
+    if (!img || !work || !feat)
+        return EPR_ERR_NULL;
+    if (width < 1 || height < 1 || width > EPR_FEATURES_MAX_DIM || height > EPR_FEATURES_MAX_DIM)
+        return EPR_ERR_SIZE;
+    s = epr_features_config_resolve(cfg, &c);
+    if (s != EPR_OK)
+        return s;
+    if (stride < (size_t)width)
+        return EPR_ERR_ARG;
+    if (capacity < (size_t)c.max_features)
+        return EPR_ERR_SIZE;
+    s = epr_features_stream_init(&st, &c, width, height, work, work_bytes);
+    for (y = 0; y < height && s == EPR_OK; y++)
+        s = epr_features_stream_push_row(st, y, img + (size_t)y * stride);
+    return s == EPR_OK ? epr_features_stream_finish(st, feat, capacity, count) : s;
+}
