@@ -7,24 +7,33 @@
 #define TEST_SIDE (2 * EPR_FEATURES_TEST_RADIUS + 1)
 
 /* The bin whose direction has the largest dot product with the intensity
- * centroid (m10, m01): an integer argmax, so no atan2 and no libm. */
+ * centroid (m10, m01) over the disc dx^2 + dy^2 <= r^2: an integer argmax,
+ * so no atan2 and no libm. Row sums fit 32 bits. */
 static uint8_t orientation_bin(const uint8_t *const *rows, int x)
 {
     const int r = EPR_FEATURES_PATCH_RADIUS;
-    int64_t m10 = 0, m01 = 0, best = INT64_MIN;
-    int dx, dy, k;
+    int32_t m10 = 0, m01 = 0;
+    int64_t best = INT64_MIN;
+    int dx, dy, k, chord[EPR_FEATURES_PATCH_RADIUS + 1], c = r;
     uint8_t bin = 0;
+    for (dy = 0; dy <= r; dy++) {
+        while (c * c + dy * dy > r * r)
+            c--;
+        chord[dy] = c;
+    }
     for (dy = -r; dy <= r; dy++) {
         const uint8_t *row = rows[dy] + x;
-        for (dx = -r; dx <= r; dx++) {
-            if (dx * dx + dy * dy <= r * r) {
-                m10 += (int64_t)dx * row[dx];
-                m01 += (int64_t)dy * row[dx];
-            }
+        int32_t s0 = 0, s1 = 0;
+        c = chord[dy < 0 ? -dy : dy];
+        for (dx = -c; dx <= c; dx++) {
+            s0 += row[dx];
+            s1 += dx * row[dx];
         }
+        m10 += s1;
+        m01 += dy * s0;
     }
     for (k = 0; k < EPR_FEATURES_ANGLE_BINS; k++) {
-        int64_t d = m10 * epr_features_bin_cs[k][0] + m01 * epr_features_bin_cs[k][1];
+        int64_t d = (int64_t)m10 * epr_features_bin_cs[k][0] + (int64_t)m01 * epr_features_bin_cs[k][1];
         if (d > best) {
             best = d;
             bin = (uint8_t)k;
@@ -34,28 +43,32 @@ static uint8_t orientation_bin(const uint8_t *const *rows, int x)
 }
 
 /* 5x5 box mean (rounded half up) of the test area around column x:
- * separable sums. */
+ * separable running sums. */
 static void smooth_patch(const uint8_t *const *rows, int x, uint8_t out[TEST_SIDE * TEST_SIDE])
 {
-    enum { ROWS = TEST_SIDE + 2 * SMOOTH_RADIUS };
+    enum { ROWS = TEST_SIDE + 2 * SMOOTH_RADIUS, TAPS = 2 * SMOOTH_RADIUS + 1 };
     uint16_t hsum[ROWS][TEST_SIDE];
     const int r = EPR_FEATURES_TEST_RADIUS, s = SMOOTH_RADIUS;
     int i, j, k;
     for (i = 0; i < ROWS; i++) {
-        const uint8_t *row = rows[i - r - s] + (x - r);
+        const uint8_t *row = rows[i - r - s] + (x - r - s);
+        unsigned sum = 0;
+        for (k = 0; k < TAPS - 1; k++)
+            sum += row[k];
         for (j = 0; j < TEST_SIDE; j++) {
-            uint16_t sum = 0;
-            for (k = -s; k <= s; k++)
-                sum = (uint16_t)(sum + row[j + k]);
-            hsum[i][j] = sum;
+            sum += row[j + TAPS - 1];
+            hsum[i][j] = (uint16_t)sum;
+            sum -= row[j];
         }
     }
-    for (i = 0; i < TEST_SIDE; i++) {
-        for (j = 0; j < TEST_SIDE; j++) {
-            unsigned sum = 0;
-            for (k = 0; k <= 2 * s; k++)
-                sum += hsum[i + k][j];
+    for (j = 0; j < TEST_SIDE; j++) {
+        unsigned sum = 0;
+        for (k = 0; k < TAPS - 1; k++)
+            sum += hsum[k][j];
+        for (i = 0; i < TEST_SIDE; i++) {
+            sum += hsum[i + TAPS - 1][j];
             out[i * TEST_SIDE + j] = (uint8_t)((sum + 12) / 25);
+            sum -= hsum[i][j];
         }
     }
 }

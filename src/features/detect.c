@@ -11,11 +11,6 @@
 #define HALF_NUM 181
 #define HALF_STEP ((1L << 24) / HALF_NUM)
 
-/* Bresenham circle of radius 3, clockwise from 12 o'clock. */
-static const int8_t k_circle[16][2] = {
-    {0, -3}, {1, -3}, {2, -2}, {3, -1}, {3, 0}, {3, 1}, {2, 2}, {1, 3},
-    {0, 3}, {-1, 3}, {-2, 2}, {-3, 1}, {-3, 0}, {-3, -1}, {-2, -2}, {-1, -3}};
-
 epr_status epr_features_config_default(epr_features_config *cfg)
 {
     if (!cfg)
@@ -60,22 +55,24 @@ void epr_features_level_size(int half, int l, int w, int h, int *lw, int *lh, do
 }
 
 /* FAST-9: 9 contiguous circle pixels all brighter than p + t or all darker
- * than p - t. A 9-arc covers two of the four compass pixels: quick reject. */
+ * than p - t. A 9-arc covers two of the four compass pixels: quick reject.
+ * Bit i is circle pixel i, clockwise from 12 o'clock (Bresenham, radius 3). */
 static int fast9(const uint8_t *const *r, int x, int t)
 {
+    const uint8_t *m3 = r[-3] + x, *m2 = r[-2] + x, *m1 = r[-1] + x, *z = r[0] + x;
+    const uint8_t *p1 = r[1] + x, *p2 = r[2] + x, *p3 = r[3] + x;
+    int c[16], p = z[0], hi = p + t, lo = p - t, i, nb, nd;
     uint32_t bright = 0, dark = 0, run;
-    int p = r[0][x], i, nb = 0, nd = 0;
-    for (i = 0; i < 16; i += 4) {
-        int v = r[k_circle[i][1]][x + k_circle[i][0]];
-        nb += v > p + t;
-        nd += v < p - t;
-    }
+    c[0] = m3[0]; c[4] = z[3]; c[8] = p3[0]; c[12] = z[-3];
+    nb = (c[0] > hi) + (c[4] > hi) + (c[8] > hi) + (c[12] > hi);
+    nd = (c[0] < lo) + (c[4] < lo) + (c[8] < lo) + (c[12] < lo);
     if (nb < 2 && nd < 2)
         return 0;
+    c[1] = m3[1]; c[2] = m2[2]; c[3] = m1[3]; c[5] = p1[3]; c[6] = p2[2]; c[7] = p3[1];
+    c[9] = p3[-1]; c[10] = p2[-2]; c[11] = p1[-3]; c[13] = m1[-3]; c[14] = m2[-2]; c[15] = m3[-1];
     for (i = 0; i < 16; i++) {
-        int v = r[k_circle[i][1]][x + k_circle[i][0]];
-        bright |= (uint32_t)(v > p + t) << i;
-        dark |= (uint32_t)(v < p - t) << i;
+        bright |= (uint32_t)(c[i] > hi) << i;
+        dark |= (uint32_t)(c[i] < lo) << i;
     }
     bright |= bright << 16;
     dark |= dark << 16;
@@ -120,15 +117,31 @@ void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const 
             bits[x >> 3] = (uint8_t)(bits[x >> 3] | (1u << (x & 7)));
 }
 
+static int fast_bit(const epr_flevel *lv, int x, int y)
+{
+    return (lv->fast[(size_t)(y % 3) * lv->fast_stride + (size_t)(x >> 3)] >> (x & 7)) & 1;
+}
+
+/* Harris values of row y at x - 1, x, x + 1 (raw, may be negative), each
+ * computed at most once while x moves along the row; and of (x, y -+ 1). */
+typedef struct window {
+    int64_t h[3], up, dn;
+    int known[3], up_known, dn_known;
+} window;
+
+static int64_t raw_at(window *w, const uint8_t *const *r, int x, int k)
+{
+    if (!w->known[k]) {
+        w->h[k] = harris(r, x + k - 1);
+        w->known[k] = 1;
+    }
+    return w->h[k];
+}
+
 /* The score the suppression compares: Harris where FAST passed (clamped
  * at 0), 0 elsewhere (the FAST bits are 0 outside the border). */
-static int64_t score_at(const epr_flevel *lv, const uint8_t *const *rows, int x, int y)
+static int64_t clamp0(int64_t v)
 {
-    const uint8_t *bits = lv->fast + (size_t)(y % 3) * lv->fast_stride;
-    int64_t v;
-    if (!((bits[x >> 3] >> (x & 7)) & 1))
-        return 0;
-    v = harris(rows, x);
     return v > 0 ? v : 0;
 }
 
@@ -172,36 +185,52 @@ static void bucket_insert(const epr_features_stream *st, epr_flevel *lv, const e
 }
 
 /* Strict maximum over the earlier neighbours in raster order, at least
- * equal to the later ones: one winner per plateau, deterministically.
- * *prev caches the score of (x - 1, y) (or -1), *next that of (x + 1, y). */
-static int is_local_max(const epr_flevel *lv, const uint8_t *const *r, int x, int y, int64_t v,
-                        int64_t prev, int64_t *next)
+ * equal to the later ones: one winner per plateau, deterministically. */
+static int is_local_max(const epr_flevel *lv, const uint8_t *const *r, int x, int y, int64_t v, window *w)
 {
     int dx;
-    if (v <= 0 || v <= (prev >= 0 ? prev : score_at(lv, r, x - 1, y)))
+    if (v <= 0)
         return 0;
-    *next = score_at(lv, r, x + 1, y);
-    if (v < *next)
+    if (fast_bit(lv, x - 1, y) && v <= clamp0(raw_at(w, r, x, 0)))
         return 0;
-    for (dx = -1; dx <= 1; dx++)
-        if (v <= score_at(lv, r - 1, x + dx, y - 1))
-            return 0;
-    for (dx = -1; dx <= 1; dx++)
-        if (v < score_at(lv, r + 1, x + dx, y + 1))
-            return 0;
+    if (fast_bit(lv, x + 1, y) && v < clamp0(raw_at(w, r, x, 2)))
+        return 0;
+    for (dx = -1; dx <= 1; dx++) {
+        if (fast_bit(lv, x + dx, y - 1)) {
+            int64_t u = harris(r - 1, x + dx);
+            if (dx == 0) {
+                w->up = u;
+                w->up_known = 1;
+            }
+            if (v <= clamp0(u))
+                return 0;
+        }
+    }
+    for (dx = -1; dx <= 1; dx++) {
+        if (fast_bit(lv, x + dx, y + 1)) {
+            int64_t d = harris(r + 1, x + dx);
+            if (dx == 0) {
+                w->dn = d;
+                w->dn_known = 1;
+            }
+            if (v < clamp0(d))
+                return 0;
+        }
+    }
     return 1;
 }
 
 static void found(const epr_features_stream *st, epr_flevel *lv, const uint8_t *const *r, int x, int y,
-                  int64_t v)
+                  int64_t v, window *w)
 {
     epr_fcand c;
+    int64_t up = w->up_known ? w->up : harris(r - 1, x), dn = w->dn_known ? w->dn : harris(r + 1, x);
     memset(&c, 0, sizeof c);
     c.score = v;
     c.x = (int16_t)x;
     c.y = (int16_t)y;
-    c.fx = (float)((x + vertex(harris(r, x - 1), v, harris(r, x + 1)) + 0.5) * lv->scale - 0.5);
-    c.fy = (float)((y + vertex(harris(r - 1, x), v, harris(r + 1, x)) + 0.5) * lv->scale - 0.5);
+    c.fx = (float)((x + vertex(raw_at(w, r, x, 0), v, raw_at(w, r, x, 2)) + 0.5) * lv->scale - 0.5);
+    c.fy = (float)((y + vertex(up, v, dn) + 0.5) * lv->scale - 0.5);
     c.state = EPR_FCAND_FOUND;
     bucket_insert(st, lv, &c);
 }
@@ -209,20 +238,20 @@ static void found(const epr_features_stream *st, epr_flevel *lv, const uint8_t *
 void epr_features_detect_row(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
 {
     const int B = EPR_FEATURES_BORDER;
-    const uint8_t *bits = lv->fast + (size_t)(y % 3) * lv->fast_stride;
-    int64_t prev = -1, next = -1;   /* scores of (x - 1, y), (x + 1, y) when known */
+    window w;
     int x;
+    memset(&w, 0, sizeof w);
     for (x = B; x < lv->w - B; x++) {
-        int64_t v, nx = -1;
-        if (!((bits[x >> 3] >> (x & 7)) & 1)) {
-            prev = 0;
-            next = -1;
+        int64_t v;
+        /* slide the window to x */
+        w.h[0] = w.h[1]; w.known[0] = w.known[1];
+        w.h[1] = w.h[2]; w.known[1] = w.known[2];
+        w.known[2] = 0;
+        if (!fast_bit(lv, x, y))
             continue;
-        }
-        v = next >= 0 ? next : score_at(lv, rows, x, y);
-        if (is_local_max(lv, rows, x, y, v, prev, &nx))
-            found(st, lv, rows, x, y, v);
-        prev = v;
-        next = nx;
+        v = clamp0(raw_at(&w, rows, x, 1));
+        w.up_known = w.dn_known = 0;
+        if (is_local_max(lv, rows, x, y, v, &w))
+            found(st, lv, rows, x, y, v, &w);
     }
 }

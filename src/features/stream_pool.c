@@ -97,7 +97,9 @@ void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const ui
     for (cell = 0; cell < lv->cells_x; cell++) {
         const uint32_t *b = lv->bucket + (size_t)cell * (size_t)st->cell_cap;
         for (k = 0; k < lv->counts[cell]; k++)
-            if (lv->pool[b[k]].y == y && lv->pool[b[k]].state == EPR_FCAND_FOUND)
+            /* one the heap already beats is never reported: not described */
+            if (lv->pool[b[k]].y == y && lv->pool[b[k]].state == EPR_FCAND_FOUND &&
+                epr_features_cand_viable(lv, &lv->pool[b[k]]))
                 describe_slot(lv, rows, b[k]);
     }
     /* Pending entries freed since (state FREE) or described go. */
