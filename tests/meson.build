@@ -29,7 +29,7 @@ if cmocka_dep.found()
     ['fundamental',  ['test_fundamental.c', 'kat_fundamental.c']],
     ['rectify',      ['test_rectify.c', 'kat_rectify.c']],
     ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
-    ['features',     ['test_features.c', 'kat_features.c']],
+    ['features',     ['test_features.c', 'kat_features.c', 'features_ref.c']],
   ]
   foreach t : unit_tests
     exe = executable('test_' + t[0], t[1], testutil,

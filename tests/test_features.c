@@ -14,6 +14,8 @@
 
 #include "epirect/features.h"
 #include "kat_features.h"
+#include "features_ref.h"
+#include "../src/features/features_internal.h"
 
 #define W 480
 #define H 360
@@ -277,6 +279,264 @@ static void test_statuses(void **state)
     assert_int_equal(n, 0);
 }
 
+
+static uint32_t xs32(uint32_t *s)
+{
+    *s ^= *s << 13;
+    *s ^= *s >> 17;
+    *s ^= *s << 5;
+    return *s;
+}
+
+/* kind 0: the synthetic texture; 1: seeded uniform noise (dense corners);
+ * 2: noise blurred by a 3x3 box then quantised to 4 levels (plateaus, so
+ * equal scores and ties). */
+static void test_image(int kind, uint32_t seed, int w, int h, uint8_t *img)
+{
+    size_t n = (size_t)w * (size_t)h, i;
+    uint8_t *tmp = (uint8_t *)malloc(n);
+    uint32_t s = seed ? seed : 1u;
+    assert_non_null(tmp);
+    if (kind == 0) {
+        kat_features_texture(seed, w, h, img, tmp);
+    } else {
+        for (i = 0; i < n; i++)
+            img[i] = (uint8_t)(xs32(&s) >> 24);
+        if (kind == 2)
+            for (i = 0; i < n; i++)
+                img[i] = (uint8_t)((img[i] >> 6) * 85);
+    }
+    free(tmp);
+}
+
+/* Rows pushed one at a time from a row buffer that is overwritten after
+ * each push (the stream must copy), into a workspace of exactly the size
+ * asked for, at an odd address, filled with junk first. */
+static epr_status stream_run(const epr_features_config *cfg, const uint8_t *img, int w, int h,
+                             epr_feature *out, size_t cap, size_t *n)
+{
+    size_t bytes = 0;
+    unsigned char *work, *row = (unsigned char *)malloc((size_t)w);
+    epr_features_stream *st;
+    epr_status s;
+    int y;
+    assert_int_equal(epr_features_stream_workspace_size(cfg, w, h, &bytes, NULL), EPR_OK);
+    work = (unsigned char *)malloc(bytes + 1);
+    assert_non_null(work);
+    memset(work, 0x5A, bytes + 1);
+    s = epr_features_stream_init(&st, cfg, w, h, work + 1, bytes);
+    for (y = 0; y < h && s == EPR_OK; y++) {
+        memcpy(row, img + (size_t)y * (size_t)w, (size_t)w);
+        s = epr_features_stream_push_row(st, y, row);
+        memset(row, 0xC3, (size_t)w);
+    }
+    if (s == EPR_OK)
+        s = epr_features_stream_finish(st, out, cap, n);
+    free(work);
+    free(row);
+    return s;
+}
+
+static void assert_same_features(const epr_feature *a, size_t na, const epr_feature *b, size_t nb)
+{
+    size_t i;
+    assert_int_equal(na, nb);
+    for (i = 0; i < na; i++) {
+        if (memcmp(&a[i].x, &b[i].x, sizeof a[i].x) || memcmp(&a[i].y, &b[i].y, sizeof a[i].y) ||
+            a[i].score != b[i].score || a[i].level != b[i].level || a[i].angle_bin != b[i].angle_bin ||
+            memcmp(&a[i].angle, &b[i].angle, sizeof a[i].angle) || memcmp(a[i].desc, b[i].desc, sizeof a[i].desc)) {
+            printf("feature %zu differs: (%.3f %.3f l%d s%lld) vs (%.3f %.3f l%d s%lld)\n", i, a[i].x,
+                   a[i].y, a[i].level, (long long)a[i].score, b[i].x, b[i].y, b[i].level, (long long)b[i].score);
+            fail();
+        }
+    }
+}
+
+/* The stream (rows one at a time) and the whole-frame wrapper against the
+ * plain reference (tests/features_ref.c), on textures, noise and plateaus,
+ * odd and even sizes, octaves and half octaves, small and large cells,
+ * shares that fill up (max_features small) and the defaults. */
+static void test_stream_equals_reference(void **state)
+{
+    static const int sizes[][2] = {{37, 37}, {38, 61}, {64, 48}, {101, 77}, {255, 129}, {333, 251},
+                                   {320, 240}, {640, 480}};
+    enum { NCFG = 7 };
+    epr_feature *fr = (epr_feature *)malloc(2000 * sizeof *fr), *fs = (epr_feature *)malloc(2000 * sizeof *fs);
+    epr_feature *ff = (epr_feature *)malloc(2000 * sizeof *ff);
+    size_t k, total = 0, cases = 0;
+    int c, kind;
+    (void)state;
+    assert_true(fr && fs && ff);
+    for (k = 0; k < sizeof sizes / sizeof sizes[0]; k++) {
+        const int w = sizes[k][0], h = sizes[k][1];
+        uint8_t *img = (uint8_t *)malloc((size_t)w * (size_t)h);
+        void *work;
+        size_t bytes;
+        assert_non_null(img);
+        for (kind = 0; kind < 3; kind++) {
+            test_image(kind, (uint32_t)(1000 * k + 7 * (size_t)kind + 1), w, h, img);
+            for (c = 0; c < NCFG; c++) {
+                epr_features_config cfg;
+                size_t nr = 0, ns = 0, nf = 0;
+                epr_features_config_default(&cfg);
+                if (c == 1) { cfg.half_octaves = false; cfg.levels = 4; }
+                if (c == 2) { cfg.cell_size = 8; cfg.cell_cap = 1; cfg.max_features = 2000; }
+                if (c == 3) { cfg.cell_size = 13; cfg.cell_cap = 3; cfg.max_features = 37; }
+                if (c == 4) { cfg.max_features = 1; cfg.levels = 8; }
+                if (c == 5) { cfg.fast_threshold = 5; cfg.cell_size = 9; cfg.cell_cap = 64; cfg.max_features = 700; }
+                if (c == 6) { cfg.cell_size = 256; cfg.cell_cap = 2; cfg.half_octaves = false; cfg.levels = 8; }
+                if (w * h > 100000 && c != 0 && c != 3)
+                    continue;
+                ref_features_detect(&cfg, img, w, h, fr, &nr);
+                assert_int_equal(stream_run(&cfg, img, w, h, fs, 2000, &ns), EPR_OK);
+                assert_same_features(fr, nr, fs, ns);
+                assert_int_equal(epr_features_workspace_size(&cfg, w, h, &bytes), EPR_OK);
+                work = malloc(bytes);
+                assert_int_equal(epr_features_detect_frame(&cfg, img, (size_t)w, w, h, work, bytes, ff, 2000, &nf),
+                                 EPR_OK);
+                free(work);
+                assert_same_features(fr, nr, ff, nf);
+                total += nr;
+                cases++;
+            }
+        }
+        free(img);
+    }
+    printf("stream = frame = reference: %zu cases, %zu features in all\n", cases, total);
+    assert_true(total > 5000);
+    free(fr);
+    free(fs);
+    free(ff);
+}
+
+/* A stride wider than the width, and an image region: the frame wrapper
+ * reads rows at img + y * stride. */
+static void test_stream_stride(void **state)
+{
+    enum { SW = 200, SH = 150, STRIDE = 263 };
+    static uint8_t img[SW * SH], wide[STRIDE * SH];
+    static epr_feature fa[MAXF], fb[MAXF];
+    size_t na, nb, bytes;
+    void *work;
+    int y;
+    (void)state;
+    test_image(0, 5u, SW, SH, img);
+    memset(wide, 0, sizeof wide);
+    for (y = 0; y < SH; y++)
+        memcpy(wide + (size_t)y * STRIDE, img + (size_t)y * SW, SW);
+    ref_features_detect(NULL, img, SW, SH, fa, &na);
+    assert_int_equal(epr_features_workspace_size(NULL, SW, SH, &bytes), EPR_OK);
+    work = malloc(bytes);
+    assert_int_equal(epr_features_detect_frame(NULL, wide, STRIDE, SW, SH, work, bytes, fb, MAXF, &nb), EPR_OK);
+    free(work);
+    assert_true(na > 50);
+    assert_same_features(fa, na, fb, nb);
+}
+
+/* The descriptor's rotated test points stay within the radius the ring
+ * height is derived from. */
+static void test_pattern_bound(void **state)
+{
+    int b, i, k, worst = 0;
+    (void)state;
+    for (b = 0; b < EPR_FEATURES_ANGLE_BINS; b++)
+        for (i = 0; i < EPR_FEATURES_PAIRS; i++)
+            for (k = 0; k < 4; k++) {
+                int v = epr_features_pattern[b][i][k];
+                worst = v < 0 ? (-v > worst ? -v : worst) : (v > worst ? v : worst);
+            }
+    assert_true(worst <= EPR_FEATURES_TEST_RADIUS);
+    assert_true(EPR_FEATURES_TEST_RADIUS + 2 <= EPR_FEATURES_PATCH_RADIUS);
+}
+
+/* Same pixels, same list: twice, from different junk in the workspace. */
+static void test_stream_determinism(void **state)
+{
+    enum { DW = 211, DH = 173 };
+    static uint8_t img[DW * DH];
+    static epr_feature f1[MAXF], f2[MAXF];
+    size_t n1 = 0, n2 = 0, bytes;
+    unsigned char *work;
+    epr_features_stream *st;
+    int y;
+    (void)state;
+    test_image(1, 77u, DW, DH, img);
+    assert_int_equal(stream_run(NULL, img, DW, DH, f1, MAXF, &n1), EPR_OK);
+    assert_int_equal(epr_features_stream_workspace_size(NULL, DW, DH, &bytes, NULL), EPR_OK);
+    work = (unsigned char *)malloc(bytes + 8);
+    memset(work, 0xFF, bytes + 8);
+    assert_int_equal(epr_features_stream_init(&st, NULL, DW, DH, work + 8, bytes), EPR_OK);
+    for (y = 0; y < DH; y++)
+        assert_int_equal(epr_features_stream_push_row(st, y, img + (size_t)y * DW), EPR_OK);
+    assert_int_equal(epr_features_stream_finish(st, f2, MAXF, &n2), EPR_OK);
+    free(work);
+    assert_true(n1 > 100);
+    assert_same_features(f1, n1, f2, n2);
+}
+
+static void test_stream_statuses(void **state)
+{
+    static uint8_t img[64 * 64];
+    static epr_feature f[MAXF];
+    unsigned char *work;
+    epr_features_config cfg, bad;
+    epr_features_stream *st = (epr_features_stream *)img;
+    size_t bytes = 0, cand = 0, n = 9;
+    int y;
+    (void)state;
+    memset(img, 100, sizeof img);
+    epr_features_config_default(&cfg);
+    assert_int_equal(epr_features_stream_workspace_size(&cfg, 64, 64, NULL, &cand), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_workspace_size(&cfg, 0, 64, &bytes, NULL), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_workspace_size(&cfg, 64, EPR_FEATURES_MAX_DIM + 1, &bytes, NULL), EPR_ERR_SIZE);
+    bad = cfg; bad.max_features = 0;
+    assert_int_equal(epr_features_stream_workspace_size(&bad, 64, 64, &bytes, NULL), EPR_ERR_ARG);
+    assert_int_equal(epr_features_stream_workspace_size(&cfg, 64, 64, &bytes, &cand), EPR_OK);
+    assert_true(cand > 0 && cand < bytes);
+    work = (unsigned char *)malloc(bytes);
+    assert_int_equal(epr_features_stream_init(NULL, &cfg, 64, 64, work, bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_init(&st, &cfg, 64, 64, NULL, bytes), EPR_ERR_NULL);
+    assert_null(st);
+    assert_int_equal(epr_features_stream_init(&st, &cfg, 64, -3, work, bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_init(&st, &bad, 64, 64, work, bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_features_stream_init(&st, &cfg, 64, 64, work, bytes - 1), EPR_ERR_WORKSPACE);
+    assert_null(st);
+    assert_int_equal(epr_features_stream_init(&st, &cfg, 64, 64, work, bytes), EPR_OK);
+    assert_int_equal(epr_features_stream_push_row(NULL, 0, img), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_push_row(st, 0, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_push_row(st, 64, img), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_push_row(st, -1, img), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_push_row(st, 1, img), EPR_ERR_ORDER);   /* row 0 first */
+    assert_int_equal(epr_features_stream_push_row(st, 0, img), EPR_OK);
+    assert_int_equal(epr_features_stream_push_row(st, 0, img), EPR_ERR_ORDER);   /* again */
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_ERR_ORDER); /* rows missing */
+    assert_int_equal(n, 0);
+    for (y = 1; y < 64; y++)   /* a refused row leaves the stream as it was */
+        assert_int_equal(epr_features_stream_push_row(st, y, img + y), EPR_OK);
+    assert_int_equal(epr_features_stream_push_row(st, 63, img), EPR_ERR_ORDER);
+    n = 9;
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_finish(NULL, f, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_stream_finish(st, NULL, MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF - 1, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_OK);
+    assert_int_equal(n, 0);   /* flat image */
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_ERR_ORDER); /* finished */
+    assert_int_equal(epr_features_stream_push_row(st, 0, img), EPR_ERR_ORDER);
+    memset(work, 0, bytes);   /* not a stream any more */
+    assert_int_equal(epr_features_stream_push_row(st, 0, img), EPR_ERR_ARG);
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_ERR_ARG);
+    /* too small for any level: rows are taken, nothing is found */
+    assert_int_equal(epr_features_stream_workspace_size(&cfg, 36, 500, &bytes, NULL), EPR_OK);
+    assert_int_equal(epr_features_stream_init(&st, &cfg, 36, 500, work, bytes), EPR_OK);
+    for (y = 0; y < 500; y++)
+        assert_int_equal(epr_features_stream_push_row(st, y, img), EPR_OK);
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_OK);
+    assert_int_equal(n, 0);
+    free(work);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -286,6 +546,11 @@ int main(void)
         cmocka_unit_test(test_workspace_figures),
         cmocka_unit_test(test_host_time_640x480),
         cmocka_unit_test(test_statuses),
+        cmocka_unit_test(test_stream_equals_reference),
+        cmocka_unit_test(test_stream_stride),
+        cmocka_unit_test(test_pattern_bound),
+        cmocka_unit_test(test_stream_determinism),
+        cmocka_unit_test(test_stream_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
