@@ -170,6 +170,11 @@ if remap:
     (total, path), t = remap[0]
     print(f"fw_report: remap worst stack {total} bytes, from {t.rsplit(':', 1)[-1]} (" +
           " -> ".join(p.rsplit(":", 1)[-1] for p in path) + ")")
+# The features stream's entry points (firmware: init once per frame, push rows, finish).
+for (total, path), t in ranked:
+    if t.rsplit(":", 1)[-1].startswith("epr_features_stream_"):
+        print(f"fw_report: features stream stack {total} bytes, from {t.rsplit(':', 1)[-1]} (" +
+              " -> ".join(p.rsplit(":", 1)[-1] for p in path) + ")")
 if ranked:
     (total, path), t = ranked[0]
     print(f"fw_report: worst stack {total} bytes, from {t.rsplit(':', 1)[-1]}")

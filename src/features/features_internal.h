@@ -97,7 +97,7 @@ void epr_features_heap_sort(epr_flevel *lv);
 void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y);
 
 /* stream.c: whether st was set up by epr_features_stream_init. */
-int epr_features_stream_valid(const epr_features_stream *st);
+int epr_features_is_stream(const epr_features_stream *st);
 /* detect.c: config validation with defaults for NULL, level geometry. */
 epr_status epr_features_config_resolve(const epr_features_config *in, epr_features_config *out);
 void epr_features_level_size(int half, int l, int w, int h, int *lw, int *lh, double *scale);

@@ -196,7 +196,7 @@ epr_status epr_features_stream_init(epr_features_stream **st, const epr_features
     return EPR_OK;
 }
 
-int epr_features_stream_valid(const epr_features_stream *st)
+int epr_features_is_stream(const epr_features_stream *st)
 {
     return st->magic == STREAM_MAGIC;
 }

@@ -84,7 +84,7 @@ epr_status epr_features_stream_push_row(epr_features_stream *st, int y, const ui
     int l;
     if (!st || !row)
         return EPR_ERR_NULL;
-    if (!epr_features_stream_valid(st))
+    if (!epr_features_is_stream(st))
         return EPR_ERR_ARG;
     if (y < 0 || y >= st->height)
         return EPR_ERR_SIZE;
@@ -141,7 +141,7 @@ epr_status epr_features_stream_finish(epr_features_stream *st, epr_feature *feat
     *count = 0;
     if (!st || !feat)
         return EPR_ERR_NULL;
-    if (!epr_features_stream_valid(st))
+    if (!epr_features_is_stream(st))
         return EPR_ERR_ARG;
     if (st->finished || st->next_row != st->height)
         return EPR_ERR_ORDER;
