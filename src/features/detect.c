@@ -3,6 +3,7 @@
  * current band of cells. Rows come by pointer (a ring's rows are not
  * evenly spaced); scores are recomputed from the ring when a neighbour
  * needs them, so no score rows are kept. */
+#include <limits.h>
 #include <string.h>
 #include "features_internal.h"
 
@@ -86,22 +87,79 @@ static int fast9(const uint8_t *const *r, int x, int t)
 }
 
 /* Harris response det(M) - tr(M)^2 / 16 of the 7x7 structure tensor of
- * central differences: every sum fits 32 bits, the products 64. */
-static int64_t harris(const uint8_t *const *r, int x)
+ * central differences, from per-column sums that slide along a row: a
+ * value next to the last one costs one new column instead of seven.
+ * Integer sums (every one fits 32 bits, the products 64): the same value
+ * in any order. A memo keeps the last values asked for. */
+typedef struct hrow {
+    const uint8_t *const *r;  /* the row's neighbourhood: r[dy], |dy| <= 4 */
+    int x;                    /* centre of a, b, d (INT_MIN: none) */
+    int32_t col[7][3];        /* column sums, column j at j % 7 */
+    int32_t a, b, d;
+    int memo_x[4];
+    int64_t memo_v[4];
+} hrow;
+
+static void hrow_init(hrow *h, const uint8_t *const *r)
+{
+    int k;
+    h->r = r;
+    h->x = INT_MIN;
+    for (k = 0; k < 4; k++)
+        h->memo_x[k] = -1;
+}
+
+static void col_sums(const uint8_t *const *r, int j, int32_t *s, int sign, int32_t *abd)
 {
     int32_t a = 0, b = 0, d = 0;
-    int dx, dy;
+    int dy;
     for (dy = -HARRIS_RADIUS; dy <= HARRIS_RADIUS; dy++) {
-        const uint8_t *row = r[dy] + x, *up = r[dy - 1] + x, *dn = r[dy + 1] + x;
-        for (dx = -HARRIS_RADIUS; dx <= HARRIS_RADIUS; dx++) {
-            int32_t gx = row[dx + 1] - row[dx - 1];
-            int32_t gy = dn[dx] - up[dx];
-            a += gx * gx;
-            b += gx * gy;
-            d += gy * gy;
-        }
+        const uint8_t *row = r[dy];
+        int32_t gx = row[j + 1] - row[j - 1], gy = r[dy + 1][j] - r[dy - 1][j];
+        a += gx * gx;
+        b += gx * gy;
+        d += gy * gy;
     }
-    return (int64_t)a * d - (int64_t)b * b - (((int64_t)a + d) * ((int64_t)a + d) >> 4);
+    if (sign) {   /* the column that leaves, then the new one in its slot */
+        abd[0] -= s[0];
+        abd[1] -= s[1];
+        abd[2] -= s[2];
+    }
+    s[0] = a;
+    s[1] = b;
+    s[2] = d;
+    abd[0] += a;
+    abd[1] += b;
+    abd[2] += d;
+}
+
+static int64_t harris(hrow *h, int x)
+{
+    int32_t abd[3];
+    int64_t v;
+    int k;
+    if (h->memo_x[x & 3] == x)
+        return h->memo_v[x & 3];
+    abd[0] = h->a;
+    abd[1] = h->b;
+    abd[2] = h->d;
+    if (h->x != INT_MIN && x > h->x && x - h->x < 7) {
+        for (k = h->x + 1 + HARRIS_RADIUS; k <= x + HARRIS_RADIUS; k++)
+            col_sums(h->r, k, h->col[k % 7], 1, abd);
+    } else {
+        abd[0] = abd[1] = abd[2] = 0;
+        for (k = x - HARRIS_RADIUS; k <= x + HARRIS_RADIUS; k++)
+            col_sums(h->r, k, h->col[k % 7], 0, abd);
+    }
+    h->a = abd[0];
+    h->b = abd[1];
+    h->d = abd[2];
+    h->x = x;
+    v = (int64_t)abd[0] * abd[2] - (int64_t)abd[1] * abd[1] -
+        (((int64_t)abd[0] + abd[2]) * ((int64_t)abd[0] + abd[2]) >> 4);
+    h->memo_x[x & 3] = x;
+    h->memo_v[x & 3] = v;
+    return v;
 }
 
 void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
@@ -120,22 +178,6 @@ void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const 
 static int fast_bit(const epr_flevel *lv, int x, int y)
 {
     return (lv->fast[(size_t)(y % 3) * lv->fast_stride + (size_t)(x >> 3)] >> (x & 7)) & 1;
-}
-
-/* Harris values of row y at x - 1, x, x + 1 (raw, may be negative), each
- * computed at most once while x moves along the row; and of (x, y -+ 1). */
-typedef struct window {
-    int64_t h[3], up, dn;
-    int known[3], up_known, dn_known;
-} window;
-
-static int64_t raw_at(window *w, const uint8_t *const *r, int x, int k)
-{
-    if (!w->known[k]) {
-        w->h[k] = harris(r, x + k - 1);
-        w->known[k] = 1;
-    }
-    return w->h[k];
 }
 
 /* The score the suppression compares: Harris where FAST passed (clamped
@@ -185,52 +227,35 @@ static void bucket_insert(const epr_features_stream *st, epr_flevel *lv, const e
 }
 
 /* Strict maximum over the earlier neighbours in raster order, at least
- * equal to the later ones: one winner per plateau, deterministically. */
-static int is_local_max(const epr_flevel *lv, const uint8_t *const *r, int x, int y, int64_t v, window *w)
+ * equal to the later ones: one winner per plateau, deterministically.
+ * h[0..2]: rows y - 1, y, y + 1. */
+static int is_local_max(const epr_flevel *lv, hrow *h, int x, int y, int64_t v)
 {
     int dx;
     if (v <= 0)
         return 0;
-    if (fast_bit(lv, x - 1, y) && v <= clamp0(raw_at(w, r, x, 0)))
+    if (fast_bit(lv, x - 1, y) && v <= clamp0(harris(&h[1], x - 1)))
         return 0;
-    if (fast_bit(lv, x + 1, y) && v < clamp0(raw_at(w, r, x, 2)))
+    if (fast_bit(lv, x + 1, y) && v < clamp0(harris(&h[1], x + 1)))
         return 0;
-    for (dx = -1; dx <= 1; dx++) {
-        if (fast_bit(lv, x + dx, y - 1)) {
-            int64_t u = harris(r - 1, x + dx);
-            if (dx == 0) {
-                w->up = u;
-                w->up_known = 1;
-            }
-            if (v <= clamp0(u))
-                return 0;
-        }
-    }
-    for (dx = -1; dx <= 1; dx++) {
-        if (fast_bit(lv, x + dx, y + 1)) {
-            int64_t d = harris(r + 1, x + dx);
-            if (dx == 0) {
-                w->dn = d;
-                w->dn_known = 1;
-            }
-            if (v < clamp0(d))
-                return 0;
-        }
-    }
+    for (dx = -1; dx <= 1; dx++)
+        if (fast_bit(lv, x + dx, y - 1) && v <= clamp0(harris(&h[0], x + dx)))
+            return 0;
+    for (dx = -1; dx <= 1; dx++)
+        if (fast_bit(lv, x + dx, y + 1) && v < clamp0(harris(&h[2], x + dx)))
+            return 0;
     return 1;
 }
 
-static void found(const epr_features_stream *st, epr_flevel *lv, const uint8_t *const *r, int x, int y,
-                  int64_t v, window *w)
+static void found(const epr_features_stream *st, epr_flevel *lv, hrow *h, int x, int y, int64_t v)
 {
     epr_fcand c;
-    int64_t up = w->up_known ? w->up : harris(r - 1, x), dn = w->dn_known ? w->dn : harris(r + 1, x);
     memset(&c, 0, sizeof c);
     c.score = v;
     c.x = (int16_t)x;
     c.y = (int16_t)y;
-    c.fx = (float)((x + vertex(raw_at(w, r, x, 0), v, raw_at(w, r, x, 2)) + 0.5) * lv->scale - 0.5);
-    c.fy = (float)((y + vertex(up, v, dn) + 0.5) * lv->scale - 0.5);
+    c.fx = (float)((x + vertex(harris(&h[1], x - 1), v, harris(&h[1], x + 1)) + 0.5) * lv->scale - 0.5);
+    c.fy = (float)((y + vertex(harris(&h[0], x), v, harris(&h[2], x)) + 0.5) * lv->scale - 0.5);
     c.state = EPR_FCAND_FOUND;
     bucket_insert(st, lv, &c);
 }
@@ -238,20 +263,17 @@ static void found(const epr_features_stream *st, epr_flevel *lv, const uint8_t *
 void epr_features_detect_row(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
 {
     const int B = EPR_FEATURES_BORDER;
-    window w;
+    hrow h[3];
     int x;
-    memset(&w, 0, sizeof w);
+    hrow_init(&h[0], rows - 1);
+    hrow_init(&h[1], rows);
+    hrow_init(&h[2], rows + 1);
     for (x = B; x < lv->w - B; x++) {
         int64_t v;
-        /* slide the window to x */
-        w.h[0] = w.h[1]; w.known[0] = w.known[1];
-        w.h[1] = w.h[2]; w.known[1] = w.known[2];
-        w.known[2] = 0;
         if (!fast_bit(lv, x, y))
             continue;
-        v = clamp0(raw_at(&w, rows, x, 1));
-        w.up_known = w.dn_known = 0;
-        if (is_local_max(lv, rows, x, y, v, &w))
-            found(st, lv, rows, x, y, v, &w);
+        v = clamp0(harris(&h[1], x));
+        if (is_local_max(lv, h, x, y, v))
+            found(st, lv, h, x, y, v);
     }
 }
