@@ -92,6 +92,8 @@ int epr_features_cand_viable(const epr_flevel *lv, const epr_fcand *c);
 /* The band's bucket survivors into the heap; clears the buckets. */
 void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv);
 /* Describe the candidates of row y (rows[dy]: the row dy away, |dy| <= 15). */
+/* After a band closes: every level's heap cut to what its share can still be. */
+void epr_features_caps_update(epr_features_stream *st);
 /* The heap in best-first order (finish). */
 void epr_features_heap_sort(epr_flevel *lv);
 void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y);

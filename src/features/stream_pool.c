@@ -126,3 +126,37 @@ void epr_features_heap_sort(epr_flevel *lv)
         heap_sift(lv->pool, lv->heap, 0, i);
     }
 }
+
+/* Tighten every level's heap to the most its share can still reach. The
+ * share of level l is floor(left * weight_l / sum of weight_j, j >= l),
+ * left being what the levels above got: min(survivors, share). Bounds on
+ * left from bounds on what each level above gets (at least what its heap
+ * holds, up to its share; at most its cap) give bounds on each share; a
+ * heap over its upper bound drops its worst, which can then never be
+ * reported. */
+void epr_features_caps_update(epr_features_stream *st)
+{
+    int64_t ub_left = st->max_features, lb_left = st->max_features;
+    uint64_t wsum = 0;
+    int l;
+    for (l = 0; l < st->levels; l++)
+        wsum += st->lv[l].weight;
+    for (l = 0; l < st->levels; l++) {
+        epr_flevel *lv = &st->lv[l];
+        int last = l == st->levels - 1;
+        int64_t ub_q = last ? ub_left : (int64_t)((uint64_t)ub_left * lv->weight / wsum);
+        int64_t lb_q = last ? lb_left : (int64_t)((uint64_t)lb_left * lv->weight / wsum);
+        if (ub_q < (int64_t)lv->heap_cap)
+            lv->heap_cap = (uint32_t)ub_q;
+        while (lv->n_heap > lv->heap_cap) {
+            epr_features_slot_free(lv, lv->heap[0]);
+            lv->heap[0] = lv->heap[--lv->n_heap];
+            heap_sift(lv->pool, lv->heap, 0, lv->n_heap);
+        }
+        ub_left -= (int64_t)lv->n_heap < lb_q ? (int64_t)lv->n_heap : lb_q;
+        lb_left -= (int64_t)lv->heap_cap;
+        if (lb_left < 0)
+            lb_left = 0;
+        wsum -= lv->weight;
+    }
+}

@@ -73,8 +73,10 @@ static void level_row(epr_features_stream *st, epr_flevel *lv)
         epr_features_fast_row(st, lv, st->rowp + (R - EPR_FEATURES_NMS_LAG), y + 1);
     if (y >= B && y < lv->h - B) {
         epr_features_detect_row(st, lv, st->rowp + (R - 1 - EPR_FEATURES_NMS_LAG), y);
-        if (y % st->cell_size == st->cell_size - 1 || y == lv->h - B - 1)
+        if (y % st->cell_size == st->cell_size - 1 || y == lv->h - B - 1) {
             epr_features_band_finish(st, lv);
+            epr_features_caps_update(st);
+        }
     }
     lv->rows++;
 }
