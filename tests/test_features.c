@@ -180,11 +180,18 @@ static void test_workspace_figures(void **state)
     epr_features_config_default(&cfg);
     assert_int_equal(cfg.max_features, 500);
     for (k = 0; k < 2; k++) {
-        assert_int_equal(epr_features_workspace_size(&cfg, sizes[k][0], sizes[k][1], &bytes), EPR_OK);
-        printf("workspace %dx%d at %d features: %zu bytes (+ %zu bytes of features)\n", sizes[k][0],
-               sizes[k][1], cfg.max_features, bytes, (size_t)cfg.max_features * sizeof(epr_feature));
-        /* the half-octave pyramid below the input is about w h bytes */
-        assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1] * 5 / 4);
+        size_t frame, cand;
+        assert_int_equal(epr_features_workspace_size(&cfg, sizes[k][0], sizes[k][1], &frame), EPR_OK);
+        assert_int_equal(epr_features_stream_workspace_size(&cfg, sizes[k][0], sizes[k][1], &bytes, &cand),
+                         EPR_OK);
+        printf("workspace %dx%d at %d features: %zu bytes: %zu rings, FAST bits, buckets and state, %zu "
+               "candidate store (+ %zu bytes of features)\n", sizes[k][0], sizes[k][1], cfg.max_features,
+               bytes, bytes - cand, cand, (size_t)cfg.max_features * sizeof(epr_feature));
+        assert_int_equal(frame, bytes);   /* the frame detector is a stream */
+        /* no frame buffer: well under the w h bytes of one frame */
+        assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1] / 2);
+        if (k == 0)
+            assert_true(bytes - cand < 65536);
     }
 }
 
