@@ -5,6 +5,8 @@
 #define SMOOTH_RADIUS 2
 /* The smoothed values the tests read: +-EPR_FEATURES_TEST_RADIUS. */
 #define TEST_SIDE (2 * EPR_FEATURES_TEST_RADIUS + 1)
+/* Columns of the column sums: the test area and the smoothing margin. */
+#define VS_W (TEST_SIDE + 2 * SMOOTH_RADIUS)
 
 /* The bin whose direction has the largest dot product with the intensity
  * centroid (m10, m01) over the disc dx^2 + dy^2 <= r^2: an integer argmax,
@@ -42,49 +44,43 @@ static uint8_t orientation_bin(const uint8_t *const *rows, int x)
     return bin;
 }
 
-/* 5x5 box mean (rounded half up) of the test area around column x:
- * separable running sums. */
-static void smooth_patch(const uint8_t *const *rows, int x, uint8_t out[TEST_SIDE * TEST_SIDE])
+/* Vertical 5-row sums of the test area's rows (+-TEST_RADIUS) over its
+ * columns and the 2 on each side: a running sum down each column. */
+static void column_sums(const uint8_t *const *rows, int x, uint16_t vs[TEST_SIDE][VS_W])
 {
-    enum { ROWS = TEST_SIDE + 2 * SMOOTH_RADIUS, TAPS = 2 * SMOOTH_RADIUS + 1 };
-    uint16_t hsum[ROWS][TEST_SIDE];
-    const int r = EPR_FEATURES_TEST_RADIUS, s = SMOOTH_RADIUS;
+    const int r = EPR_FEATURES_TEST_RADIUS, s = SMOOTH_RADIUS, x0 = x - r - s;
     int i, j, k;
-    for (i = 0; i < ROWS; i++) {
-        const uint8_t *row = rows[i - r - s] + (x - r - s);
+    for (j = 0; j < VS_W; j++) {
         unsigned sum = 0;
-        for (k = 0; k < TAPS - 1; k++)
-            sum += row[k];
-        for (j = 0; j < TEST_SIDE; j++) {
-            sum += row[j + TAPS - 1];
-            hsum[i][j] = (uint16_t)sum;
-            sum -= row[j];
-        }
+        for (k = -s; k <= s; k++)
+            sum += rows[-r + k][x0 + j];
+        vs[0][j] = (uint16_t)sum;
     }
-    for (j = 0; j < TEST_SIDE; j++) {
-        unsigned sum = 0;
-        for (k = 0; k < TAPS - 1; k++)
-            sum += hsum[k][j];
-        for (i = 0; i < TEST_SIDE; i++) {
-            sum += hsum[i + TAPS - 1][j];
-            out[i * TEST_SIDE + j] = (uint8_t)((sum + 12) / 25);
-            sum -= hsum[i][j];
-        }
+    for (i = 1; i < TEST_SIDE; i++) {
+        const uint8_t *add = rows[i - r + s] + x0, *sub = rows[i - r - s - 1] + x0;
+        for (j = 0; j < VS_W; j++)
+            vs[i][j] = (uint16_t)(vs[i - 1][j] + add[j] - sub[j]);
     }
+}
+
+/* The 5x5 box mean, rounded half up, at test point (px, py). */
+static unsigned box_mean(const uint16_t *vs, int px, int py)
+{
+    const uint16_t *v = vs + (py + EPR_FEATURES_TEST_RADIUS) * VS_W + px + EPR_FEATURES_TEST_RADIUS;
+    return ((unsigned)v[0] + v[1] + v[2] + v[3] + v[4] + 12u) / 25u;
 }
 
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
-    uint8_t patch[TEST_SIDE * TEST_SIDE];
-    const uint8_t *c = patch + EPR_FEATURES_TEST_RADIUS * TEST_SIDE + EPR_FEATURES_TEST_RADIUS;
+    uint16_t vs[TEST_SIDE][VS_W];
     uint8_t bin = orientation_bin(rows, x);
     int i;
-    smooth_patch(rows, x, patch);
+    column_sums(rows, x, vs);
     for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++)
         desc[i] = 0;
     for (i = 0; i < EPR_FEATURES_PAIRS; i++) {
         const int8_t *t = epr_features_pattern[bin][i];
-        if (c[t[1] * TEST_SIDE + t[0]] < c[t[3] * TEST_SIDE + t[2]])
+        if (box_mean(vs[0], t[0], t[1]) < box_mean(vs[0], t[2], t[3]))
             desc[i >> 3] = (uint8_t)(desc[i >> 3] | (1u << (i & 7)));
     }
     return bin;

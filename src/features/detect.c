@@ -93,6 +93,7 @@ static int fast9(const uint8_t *const *r, int x, int t)
  * in any order. A memo keeps the last values asked for. */
 typedef struct hrow {
     const uint8_t *const *r;  /* the row's neighbourhood: r[dy], |dy| <= 4 */
+    const uint8_t *bits;      /* the row's FAST bits */
     int x;                    /* centre of a, b, d (INT_MIN: none) */
     int32_t col[7][3];        /* column sums, column j at j % 7 */
     int32_t a, b, d;
@@ -166,18 +167,27 @@ void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const 
 {
     const int B = EPR_FEATURES_BORDER;
     uint8_t *bits = lv->fast + (size_t)(y % 3) * lv->fast_stride;
-    int x;
+    const uint8_t *r[7];   /* a local copy: the byte stores below cannot alias it */
+    unsigned byte = 0;
+    int x, k;
     memset(bits, 0, lv->fast_stride);
     if (y < B || y >= lv->h - B)
         return;
-    for (x = B; x < lv->w - B; x++)
-        if (fast9(rows, x, st->threshold))
-            bits[x >> 3] = (uint8_t)(bits[x >> 3] | (1u << (x & 7)));
+    for (k = 0; k < 7; k++)
+        r[k] = rows[k - 3];
+    for (x = B; x < lv->w - B; x++) {
+        byte |= (unsigned)fast9(r + 3, x, st->threshold) << (x & 7);
+        if ((x & 7) == 7) {
+            bits[x >> 3] = (uint8_t)byte;
+            byte = 0;
+        }
+    }
+    bits[x >> 3] = (uint8_t)(bits[x >> 3] | byte);
 }
 
-static int fast_bit(const epr_flevel *lv, int x, int y)
+static int fast_bit(const uint8_t *bits, int x)
 {
-    return (lv->fast[(size_t)(y % 3) * lv->fast_stride + (size_t)(x >> 3)] >> (x & 7)) & 1;
+    return (bits[x >> 3] >> (x & 7)) & 1;
 }
 
 /* The score the suppression compares: Harris where FAST passed (clamped
@@ -229,20 +239,20 @@ static void bucket_insert(const epr_features_stream *st, epr_flevel *lv, const e
 /* Strict maximum over the earlier neighbours in raster order, at least
  * equal to the later ones: one winner per plateau, deterministically.
  * h[0..2]: rows y - 1, y, y + 1. */
-static int is_local_max(const epr_flevel *lv, hrow *h, int x, int y, int64_t v)
+static int is_local_max(hrow *h, int x, int64_t v)
 {
     int dx;
     if (v <= 0)
         return 0;
-    if (fast_bit(lv, x - 1, y) && v <= clamp0(harris(&h[1], x - 1)))
+    if (fast_bit(h[1].bits, x - 1) && v <= clamp0(harris(&h[1], x - 1)))
         return 0;
-    if (fast_bit(lv, x + 1, y) && v < clamp0(harris(&h[1], x + 1)))
+    if (fast_bit(h[1].bits, x + 1) && v < clamp0(harris(&h[1], x + 1)))
         return 0;
     for (dx = -1; dx <= 1; dx++)
-        if (fast_bit(lv, x + dx, y - 1) && v <= clamp0(harris(&h[0], x + dx)))
+        if (fast_bit(h[0].bits, x + dx) && v <= clamp0(harris(&h[0], x + dx)))
             return 0;
     for (dx = -1; dx <= 1; dx++)
-        if (fast_bit(lv, x + dx, y + 1) && v < clamp0(harris(&h[2], x + dx)))
+        if (fast_bit(h[2].bits, x + dx) && v < clamp0(harris(&h[2], x + dx)))
             return 0;
     return 1;
 }
@@ -265,15 +275,21 @@ void epr_features_detect_row(epr_features_stream *st, epr_flevel *lv, const uint
     const int B = EPR_FEATURES_BORDER;
     hrow h[3];
     int x;
-    hrow_init(&h[0], rows - 1);
-    hrow_init(&h[1], rows);
-    hrow_init(&h[2], rows + 1);
-    for (x = B; x < lv->w - B; x++) {
-        int64_t v;
-        if (!fast_bit(lv, x, y))
-            continue;
-        v = clamp0(harris(&h[1], x));
-        if (is_local_max(lv, h, x, y, v))
-            found(st, lv, h, x, y, v);
+    int k;
+    for (k = 0; k < 3; k++) {
+        hrow_init(&h[k], rows + k - 1);
+        h[k].bits = lv->fast + (size_t)((y + k - 1) % 3) * lv->fast_stride;
+    }
+    /* FAST bits are 0 outside [B, w - B): visit the set ones, a byte at a time */
+    for (x = B & ~7; x < lv->w - B; x += 8) {
+        unsigned byte = h[1].bits[x >> 3];
+        for (k = 0; byte; k++, byte >>= 1) {
+            int64_t v;
+            if (!(byte & 1u))
+                continue;
+            v = clamp0(harris(&h[1], x + k));
+            if (is_local_max(h, x + k, v))
+                found(st, lv, h, x + k, y, v);
+        }
     }
 }
