@@ -5,6 +5,7 @@
  * the per-level shares, and the descriptor read straight off the level
  * image (disc moments, a 5x5 box mean per test point). Slow, heap-using
  * test code: the row-streaming library must give exactly this list. */
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include "features_ref.h"
@@ -88,13 +89,13 @@ static int64_t ref_harris(const rimg *im, int x, int y)
     return a * d - b * b - ((a + d) * (a + d) >> 4);
 }
 
+/* The parabola's vertex through (-1, m), (0, c), (1, p), clamped to
+ * +-0.5; 0 when it opens upwards or is flat. */
 static double ref_vertex(int64_t m, int64_t c, int64_t p)
 {
-    double den = (double)m - 2.0 * (double)c + (double)p, off;
-    if (den >= 0.0)
-        return 0.0;
-    off = 0.5 * ((double)m - (double)p) / den;
-    return off > 0.5 ? 0.5 : (off < -0.5 ? -0.5 : off);
+    double den = (double)m - 2.0 * (double)c + (double)p;
+    double off = den < 0.0 ? 0.5 * ((double)m - (double)p) / den : 0.0;
+    return fmin(0.5, fmax(-0.5, off));
 }
 
 static int ref_before(const void *pa, const void *pb)

@@ -110,7 +110,9 @@ static void hrow_init(hrow *h, const uint8_t *const *r)
         h->memo_x[k] = -1;
 }
 
-static void col_sums(const uint8_t *const *r, int j, int32_t *s, int sign, int32_t *abd)
+/* The sums of column j into s and added to abd; slide: s held the column
+ * 7 to the left, which leaves abd first. */
+static void col_sums(const uint8_t *const *r, int j, int32_t *s, int slide, int32_t *abd)
 {
     int32_t a = 0, b = 0, d = 0;
     int dy;
@@ -121,7 +123,7 @@ static void col_sums(const uint8_t *const *r, int j, int32_t *s, int sign, int32
         b += gx * gy;
         d += gy * gy;
     }
-    if (sign) {   /* the column that leaves, then the new one in its slot */
+    if (slide) {
         abd[0] -= s[0];
         abd[1] -= s[1];
         abd[2] -= s[2];
