@@ -1246,25 +1246,37 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * most inliers: one run occasionally locks onto a dominant plane, and a
  * wrong F cannot be refined away. The winner's mask is recomputed by
  * running it again: no second n-byte buffer is needed. */
+/* The run with the most inliers (the first of equals) among seeds
+ * seed..seed+runs-1; fr and the mask hold its result. Seed+1 runs first and
+ * seed second: when they agree on the count, the mask already holds the
+ * choice and the other runs are skipped (independent draws reaching the same
+ * consensus); else the rest run, and the best is run again if it was not the
+ * last. */
 static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
                                       unsigned char *inlier_mask, epr_fundamental_result *fr)
 {
     epr_fundamental_ransac_params rp = p->ransac;
-    uint32_t best_seed = rp.seed;
-    size_t best_in = 0;
+    uint32_t best_seed = rp.seed, last_seed = rp.seed;
+    size_t best_in = 0, first_in = 0;
     int run, have = 0;
-    epr_status st = EPR_OK;
+    epr_status st = EPR_OK, best_st = EPR_OK;
     for (run = 0; run < p->ransac_runs; run++) {
-        rp.seed = p->ransac.seed + (uint32_t)run;
+        int k = run == 0 && p->ransac_runs > 1 ? 1 : (run == 1 ? 0 : run);
+        rp.seed = p->ransac.seed + (uint32_t)k;
         st = epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
+        last_seed = rp.seed;
+        if (run == 0) first_in = EPR_FAILED(st) ? 0 : fr->inliers + 1;
         if (EPR_FAILED(st)) continue;
-        if (!have || fr->inliers > best_in) {
+        if (!have || fr->inliers > best_in || (fr->inliers == best_in && k < (int)(best_seed - p->ransac.seed))) {
             have = 1;
             best_in = fr->inliers;
             best_seed = rp.seed;
+            best_st = st;
         }
+        if (run == 1 && first_in == fr->inliers + 1) return st;
     }
     if (!have) return st;
+    if (best_seed == last_seed) return best_st;
     rp.seed = best_seed;
     return epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
 }

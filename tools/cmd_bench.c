@@ -16,7 +16,8 @@
 static const char k_cmd[] = "bench";
 
 static const char k_help[] =
-        "usage: epirect bench [--size WxH] [--iterations K] [--match LEFT.png RIGHT.png]\n"
+        "usage: epirect bench [--size WxH] [--iterations K] [--matches FILE]\n"
+        "                     [--match LEFT RIGHT]\n"
         "\n"
         "Prints one JSON object:\n"
         "  \"remap\": {\"gray8\": {...}, \"rgb8\": {...}, \"ring_by_angle\": [...]}\n"
@@ -30,6 +31,10 @@ static const char k_help[] =
         "     (median, min, max), inliers (min, max); baseline_median_ms: the plain\n"
         "     8-point on the same matches, and ratio_to_baseline = median_ms / it.\n"
         "  \"rectify\": epr_rectify_uncalibrated on the same matches: median_ms, rms.\n"
+        "     With --matches FILE, both are timed on the matches of FILE instead\n"
+        "     (x0 y0 x1 y1 per line, as `epirect fundamental` reads), the image size\n"
+        "     for rectify being --size if given, else the smallest WxH that holds\n"
+        "     every point; \"matches_file\" names it.\n"
         "  \"match\" (with --match): the matcher of `epirect match` (its defaults) on\n"
         "     the pair, decoding excluded (gray conversion included), K runs:\n"
         "     median_ms, features_left, features_right, matches (descriptor\n"
@@ -38,11 +43,13 @@ static const char k_help[] =
         "options:\n"
         "  --size WxH        frame size for the remap (default 1920x1080)\n"
         "  --iterations K    runs per figure, the median is reported (default 7)\n"
-        "  --match           also time the matcher on the pair LEFT.png RIGHT.png\n"
+        "  --matches FILE    time F and rectify on these matches (see above)\n"
+        "  --match           also time the matcher on the pair LEFT RIGHT (PNG or JPEG)\n"
         "\n"
         "example:\n"
         "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n"
-        "  epirect bench --match left.png right.png --iterations 5\n";
+        "  epirect bench --match left.png right.png --iterations 5\n"
+        "  epirect bench --matches matches.txt --iterations 15\n";
 
 static double now_s(void)
 {
@@ -258,34 +265,63 @@ typedef struct estimator_figures {
     double f_ms, r_ms;
     fund_figures ff;
     epr_rectify_result rr;
+    size_t nm;               /* matches timed */
+    int wh[2];               /* their image size */
 } estimator_figures;
 
-/* 1000 synthetic matches (1920x1080), then robust F and rectification
- * timed on them. 0, or -1 (reported) if the run could not be set up. */
-static int bench_estimators(int iters, estimator_figures *e)
+/* The matches to time: FILE's (size: mw x mh if given, else the smallest
+ * that holds every point), or 1000 synthetic ones at 1920x1080. 0, or an
+ * exit code (reported). */
+static int bench_load_matches(const char *file, int mw, int mh, epr_match **m, size_t *nm, int wh[2])
 {
-    const size_t nm = k_bench_matches;
-    epr_match *m = malloc(sizeof *m * nm);
-    unsigned char *mask = malloc(nm);
+    char err[600];
+    size_t i;
+    if (!file) {
+        *nm = k_bench_matches;
+        wh[0] = 1920, wh[1] = 1080;
+        if (!(*m = malloc(sizeof **m * *nm))) { bench_fail("out_of_memory", "out of memory"); return CLI_FAILED; }
+        if (make_matches(*m, *nm, 1920, 1080) == 0) return 0;
+        bench_fail("bad_input", "synthetic matches failed");
+        return CLI_FAILED;
+    }
+    if (cli_read_matches_in(file, mw, mh, m, nm, err, sizeof err) != 0) {
+        bench_fail("bad_input", "%s", err);
+        return CLI_BAD_INPUT;
+    }
+    wh[0] = mw, wh[1] = mh;
+    for (i = 0; mw == 0 && i < *nm; i++) {   /* pixel centres at integers: 0..w-1 */
+        double x = fmax((*m)[i].x0, (*m)[i].x1), y = fmax((*m)[i].y0, (*m)[i].y1);
+        if (x + 1 > wh[0]) wh[0] = (int)ceil(x + 1);
+        if (y + 1 > wh[1]) wh[1] = (int)ceil(y + 1);
+    }
+    return 0;
+}
+
+/* Robust F and rectification timed on the matches (bench_load_matches).
+ * 0, or an exit code (reported) if the run could not be set up. */
+static int bench_estimators(int iters, const char *file, int mw, int mh, estimator_figures *e)
+{
+    epr_match *m = NULL;
+    unsigned char *mask = NULL;
     double *t = malloc(sizeof *t * (size_t)iters);
     epr_fundamental_ransac_params rp;
     epr_fundamental_result fr;
     epr_rectify_params rcp;
-    int i, rc = -1;
+    int i, rc;
     memset(e, 0, sizeof *e);
-    if (!m || !mask || !t) { bench_fail("out_of_memory", "out of memory"); goto done; }
-    if (make_matches(m, nm, 1920, 1080)) { bench_fail("bad_input", "synthetic matches failed"); goto done; }
+    if ((rc = bench_load_matches(file, mw, mh, &m, &e->nm, e->wh)) != 0) goto done;
+    mask = malloc(e->nm ? e->nm : 1);
+    if (!mask || !t) { bench_fail("out_of_memory", "out of memory"); rc = CLI_FAILED; goto done; }
     epr_fundamental_ransac_params_default(&rp);
-    e->fs = bench_fundamental(m, nm, iters, &rp, mask, t, &fr, &e->ff);
+    e->fs = bench_fundamental(m, e->nm, iters, &rp, mask, t, &fr, &e->ff);
     e->f_ms = e->ff.median_ms;
     epr_rectify_params_default(&rcp);
     for (i = 0; i < iters && e->rs >= 0; i++) {
         double t0 = now_s();
-        e->rs = epr_rectify_uncalibrated(m, nm, 1920, 1080, &rcp, mask, &e->rr);
+        e->rs = epr_rectify_uncalibrated(m, e->nm, e->wh[0], e->wh[1], &rcp, mask, &e->rr);
         t[i] = now_s() - t0;
     }
     e->r_ms = 1e3 * median(t, i);
-    rc = 0;
 done:
     free(m); free(mask); free(t);
     return rc;
@@ -350,13 +386,14 @@ static void json_match(cli_json *j, const match_figures *mf)
     cli_json_end_object(j);
 }
 
-static int parse_args(int argc, char **argv, int wh[2], int *iters, match_figures *mf)
+static int parse_args(int argc, char **argv, int wh[2], int *iters, const char **matches, match_figures *mf)
 {
     static const char *const names[] = {"input LEFT.png", "input RIGHT.png"};
     const cli_opt table[] = {
         {"--size", CLI_SIZE, .dst = wh, .lo = 2, .hi = EPR_REMAP_MAX_SRC_DIM},
         {"--iterations", CLI_INT, .dst = iters, .lo = 1, .hi = 1000},
         {"--match", CLI_FLAG, .dst = &mf->on, .ival = 1},
+        {"--matches", CLI_PATH, .dst = matches},
         {0},
     };
     int npos = 0;
@@ -391,12 +428,17 @@ static void json_remap_format(cli_json *j, const char *key, const remap_figures 
     cli_json_end_object(j);
 }
 
-static void json_fundamental(cli_json *j, size_t nm, epr_status fs, double f_ms, const fund_figures *ff)
+static void json_fundamental(cli_json *j, const char *file, size_t nm, epr_status fs, double f_ms,
+                             const fund_figures *ff)
 {
     cli_json_key(j, "fundamental");
     cli_json_begin_object(j);
     cli_json_key(j, "matches"); cli_json_int(j, (long long)nm);
-    cli_json_key(j, "outlier_fraction"); cli_json_number(j, 0.3);
+    if (file) {
+        cli_json_key(j, "matches_file"); cli_json_string(j, file);
+    } else {
+        cli_json_key(j, "outlier_fraction"); cli_json_number(j, 0.3);
+    }
     cli_json_key(j, "status"); cli_json_string(j, cli_status_name(fs));
     cli_json_key(j, "median_ms"); cli_json_number(j, floor(f_ms * 1000 + 0.5) / 1000);
     cli_json_key(j, "seeds"); cli_json_string(j, "1..K, one run each");
@@ -406,7 +448,7 @@ static void json_fundamental(cli_json *j, size_t nm, epr_status fs, double f_ms,
     cli_json_key(j, "inliers_min"); cli_json_int(j, fs >= 0 ? (long long)ff->inl_min : 0);
     cli_json_key(j, "inliers_max"); cli_json_int(j, fs >= 0 ? (long long)ff->inl_max : 0);
     cli_json_key(j, "baseline");
-    cli_json_string(j, "epr_fundamental_8point on the same 1000 matches (outliers in), same process");
+    cli_json_string(j, "epr_fundamental_8point on the same matches (outliers in), same process");
     cli_json_key(j, "baseline_status"); cli_json_string(j, cli_status_name(ff->eight_status));
     cli_json_key(j, "baseline_median_ms"); cli_json_number(j, floor(ff->eight_ms * 1000 + 0.5) / 1000);
     cli_json_key(j, "ratio_to_baseline");
@@ -427,7 +469,8 @@ static void json_rectify(cli_json *j, epr_status rs, double r_ms, const epr_rect
 
 int cmd_bench(int argc, char **argv)
 {
-    int wh[2] = {1920, 1080}, w, h, iters = 7, i, rc = CLI_FAILED;
+    int wh[2] = {0, 0}, w, h, iters = 7, i, rc = CLI_FAILED;
+    const char *matches = NULL;
     const double angles[3] = {2.0, 3.0, 5.0};
     remap_figures g8, c8;
     cli_json j;
@@ -435,16 +478,16 @@ int cmd_bench(int argc, char **argv)
     match_figures mf;
 
     memset(&mf, 0, sizeof mf);
-    if ((i = parse_args(argc, argv, wh, &iters, &mf)) != 0)
+    if ((i = parse_args(argc, argv, wh, &iters, &matches, &mf)) != 0)
         return i > 0 ? CLI_OK : CLI_BAD_INPUT;
     if (mf.on && (i = bench_match(iters, &mf)) != 0)
         return i;
-    w = wh[0];
-    h = wh[1];
+    w = wh[0] ? wh[0] : 1920;   /* remap frame: --size, default 1920x1080 */
+    h = wh[0] ? wh[1] : 1080;
     if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, iters, &c8))
         return CLI_FAILED;
-    if (bench_estimators(iters, &e) != 0)
-        return CLI_FAILED;
+    if ((i = bench_estimators(iters, matches, wh[0], wh[1], &e)) != 0)
+        return i;
 
     cli_json_init(&j, stdout);
     cli_json_begin_object(&j);
@@ -488,7 +531,7 @@ int cmd_bench(int argc, char **argv)
     cli_json_end_array(&j);
     cli_json_end_object(&j);
 
-    json_fundamental(&j, k_bench_matches, e.fs, e.f_ms, &e.ff);
+    json_fundamental(&j, matches, e.nm, e.fs, e.f_ms, &e.ff);
     json_rectify(&j, e.rs, e.r_ms, &e.rr);
     if (mf.on) json_match(&j, &mf);
     cli_json_end_object(&j);
