@@ -967,8 +967,12 @@ static double msac(const rctx *C, const double *F, double bound, size_t *inliers
 }
 
 /* Iterated re-fit: Sampson-weighted 8-point on the inliers of the current
- * estimate (threshold shrinking from 2t to t), kept while MSAC improves. */
-static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int iters)
+ * estimate (threshold shrinking from 2t to t), kept while MSAC improves.
+ * The solver: the normal equations for the many sample LOs (a third of the
+ * QR's work per row; the normalised rows keep A^T A well conditioned), QR
+ * for the final model's. */
+static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int iters,
+                      epr_fundamental_8point_solver solver)
 {
     double cur[9], nf[9];
     int k, j;
@@ -978,7 +982,7 @@ static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int i
         size_t cnt, ni;
         double c, mult = k == 0 ? 2.0 : (k == 1 ? 1.5 : 1.0);
         S.mask = NULL; S.Fref = cur; S.thr2 = C->t2 * mult * mult; S.weighted = 1; S.lev = NULL;
-        if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, EPR_FUNDAMENTAL_8POINT_QR, nf, &cnt))) break;
+        if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, solver, nf, &cnt))) break;
         c = msac(C, nf, HUGE_VAL, &ni);
         for (j = 0; j < 9; j++) cur[j] = nf[j];
         if (c < *cost) {
@@ -1287,7 +1291,7 @@ static void plane_recovery(rctx *C, const double *raw, const double pts[7][4], d
         refit_homography(C, H, thr2);
         plane_parallax(C, H, thr2, Fp, &cp, &ip);
         if (!(cp < HUGE_VAL)) break;
-        local_opt(C, Fp, &cp, &ip, k_lo_sample_iters);
+        local_opt(C, Fp, &cp, &ip, k_lo_sample_iters, EPR_FUNDAMENTAL_8POINT_NORMAL);
         if (!(cp < *c)) break;
         *c = cp; *inl = ip;
         for (j = 0; j < 9; j++) F[j] = Fp[j];
@@ -1308,7 +1312,7 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
     if (!(c < B->raw)) return 0;
     B->raw = c;
     for (j = 0; j < 9; j++) raw[j] = F[j];
-    local_opt(C, F, &c, &inl, k_lo_sample_iters);
+    local_opt(C, F, &c, &inl, k_lo_sample_iters, EPR_FUNDAMENTAL_8POINT_NORMAL);
     plane_recovery(C, raw, pts, F, &c, &inl);
     if (!(c < B->cost)) return 0;
     for (j = 0; j < 9; j++) B->F[j] = F[j];
@@ -1402,7 +1406,7 @@ static void final_fit(const rctx *C, const epr_fundamental_ransac_params *P, sea
     double tf = final_threshold(C, B->F, P->threshold);
     CF.t2 = tf * tf;
     B->cost = msac(&CF, B->F, HUGE_VAL, &B->inl);
-    local_opt(&CF, B->F, &B->cost, &B->inl, k_lo_final_iters);
+    local_opt(&CF, B->F, &B->cost, &B->inl, k_lo_final_iters, EPR_FUNDAMENTAL_8POINT_QR);
     if (!P->refine) return;
     final_lm(&CF, B->F, &B->cost, &B->inl);
     prune_leverage(&CF, B->F);
