@@ -315,49 +315,46 @@ static double model_cost(const setup *s, const model *md, size_t *count)
 /* The damping schedule is kernel/lm.h's (shared with the refinement of F). */
 static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
 
-/* The models md -/+ k_diff_step along each parameter, evaluated: 0, or -1
+/* The models md + k_diff_step along each parameter, evaluated: 0, or -1
  * if one cannot be. */
-static int lm_perturbed(const setup *s, const model *md, resmodel *em, resmodel *ep)
+static int lm_perturbed(const setup *s, const model *md, resmodel *ep)
 {
     double d[NP_MAX];
     int i, k;
     for (k = 0; k < s->np; k++) {
-        model mp, mm;
+        model mp;
         evalctx e;
         for (i = 0; i < s->np; i++) d[i] = 0.0;
         d[k] = k_diff_step;
         model_step(s, md, d, &mp);
-        d[k] = -k_diff_step;
-        model_step(s, md, d, &mm);
         if (model_eval(s, &mp, &e) != EPR_OK) return -1;
         resmodel_of(s, &e, &ep[k]);
-        if (model_eval(s, &mm, &e) != EPR_OK) return -1;
-        resmodel_of(s, &e, &em[k]);
     }
     return 0;
 }
 
 /* J^T J (np x np) and J^T r over the selected matches at md, the Jacobian
- * by central differences: 0, or -1 if a residual cannot be computed. */
+ * by forward differences (the cost LM compares is exact; a step direction
+ * off by O(k_diff_step) costs nothing, and it halves the residuals
+ * evaluated): 0, or -1 if a residual cannot be computed. */
 static int lm_normal_equations(const setup *s, const model *md, double *JtJ, double *Jtr)
 {
-    resmodel r0, em[NP_MAX], ep[NP_MAX];
+    resmodel r0, ep[NP_MAX];
     evalctx e;
     int np = s->np, i, k;
     size_t j;
     if (model_eval(s, md, &e) != EPR_OK) return -1;
     resmodel_of(s, &e, &r0);
-    if (lm_perturbed(s, md, em, ep) != 0) return -1;
+    if (lm_perturbed(s, md, ep) != 0) return -1;
     for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
     for (i = 0; i < np; i++) Jtr[i] = 0.0;
     for (j = 0; j < s->n; j++) {
-        double r, rp, rm, J[NP_MAX];
+        double r, rp, J[NP_MAX];
         if (!selected(&s->sel, s->m, j)) continue;
         if (residual(s, &r0, &s->m[j], &r) != 0) return -1;
         for (k = 0; k < np; k++) {
-            if (residual(s, &ep[k], &s->m[j], &rp) != 0 || residual(s, &em[k], &s->m[j], &rm) != 0)
-                return -1;
-            J[k] = (rp - rm) / (2.0 * k_diff_step);
+            if (residual(s, &ep[k], &s->m[j], &rp) != 0) return -1;
+            J[k] = (rp - r) / k_diff_step;
         }
         for (k = 0; k < np; k++) {
             Jtr[k] += J[k] * r;
