@@ -33,8 +33,8 @@ static const char k_help[] =
         "  \"rectify\": epr_rectify_uncalibrated on the same matches: median_ms, rms.\n"
         "     With --matches FILE, both are timed on the matches of FILE instead\n"
         "     (x0 y0 x1 y1 per line, as `epirect fundamental` reads), the image size\n"
-        "     for rectify being --size if given, else the smallest WxH that holds\n"
-        "     every point; \"matches_file\" names it.\n"
+        "     for rectify being the smallest WxH that holds every point (\"size\");\n"
+        "     \"matches_file\" names it. Too few matches: exit 1.\n"
         "  \"match\" (with --match): the matcher of `epirect match` (its defaults) on\n"
         "     the pair, decoding excluded (gray conversion included), K runs:\n"
         "     median_ms, features_left, features_right, matches (descriptor\n"
@@ -269,10 +269,9 @@ typedef struct estimator_figures {
     int wh[2];               /* their image size */
 } estimator_figures;
 
-/* The matches to time: FILE's (size: mw x mh if given, else the smallest
- * that holds every point), or 1000 synthetic ones at 1920x1080. 0, or an
- * exit code (reported). */
-static int bench_load_matches(const char *file, int mw, int mh, epr_match **m, size_t *nm, int wh[2])
+/* The matches to time: FILE's (size: the smallest that holds every point),
+ * or 1000 synthetic ones at 1920x1080. 0, or an exit code (reported). */
+static int bench_load_matches(const char *file, epr_match **m, size_t *nm, int wh[2])
 {
     char err[600];
     size_t i;
@@ -284,12 +283,12 @@ static int bench_load_matches(const char *file, int mw, int mh, epr_match **m, s
         bench_fail("bad_input", "synthetic matches failed");
         return CLI_FAILED;
     }
-    if (cli_read_matches_in(file, mw, mh, m, nm, err, sizeof err) != 0) {
+    if (cli_read_matches(file, m, nm, err, sizeof err) != 0) {
         bench_fail("bad_input", "%s", err);
         return CLI_BAD_INPUT;
     }
-    wh[0] = mw, wh[1] = mh;
-    for (i = 0; mw == 0 && i < *nm; i++) {   /* pixel centres at integers: 0..w-1 */
+    wh[0] = wh[1] = 1;
+    for (i = 0; i < *nm; i++) {   /* pixel centres at integers: 0..w-1 */
         double x = fmax((*m)[i].x0, (*m)[i].x1), y = fmax((*m)[i].y0, (*m)[i].y1);
         if (x + 1 > wh[0]) wh[0] = (int)ceil(x + 1);
         if (y + 1 > wh[1]) wh[1] = (int)ceil(y + 1);
@@ -299,7 +298,7 @@ static int bench_load_matches(const char *file, int mw, int mh, epr_match **m, s
 
 /* Robust F and rectification timed on the matches (bench_load_matches).
  * 0, or an exit code (reported) if the run could not be set up. */
-static int bench_estimators(int iters, const char *file, int mw, int mh, estimator_figures *e)
+static int bench_estimators(int iters, const char *file, estimator_figures *e)
 {
     epr_match *m = NULL;
     unsigned char *mask = NULL;
@@ -309,7 +308,7 @@ static int bench_estimators(int iters, const char *file, int mw, int mh, estimat
     epr_rectify_params rcp;
     int i, rc;
     memset(e, 0, sizeof *e);
-    if ((rc = bench_load_matches(file, mw, mh, &m, &e->nm, e->wh)) != 0) goto done;
+    if ((rc = bench_load_matches(file, &m, &e->nm, e->wh)) != 0) goto done;
     mask = malloc(e->nm ? e->nm : 1);
     if (!mask || !t) { bench_fail("out_of_memory", "out of memory"); rc = CLI_FAILED; goto done; }
     epr_fundamental_ransac_params_default(&rp);
@@ -447,6 +446,10 @@ static void json_fundamental(cli_json *j, const char *file, size_t nm, epr_statu
     cli_json_key(j, "iterations_max"); cli_json_int(j, fs >= 0 ? ff->it_max : 0);
     cli_json_key(j, "inliers_min"); cli_json_int(j, fs >= 0 ? (long long)ff->inl_min : 0);
     cli_json_key(j, "inliers_max"); cli_json_int(j, fs >= 0 ? (long long)ff->inl_max : 0);
+    if (fs < 0) {   /* the baseline runs only beside a robust F */
+        cli_json_end_object(j);
+        return;
+    }
     cli_json_key(j, "baseline");
     cli_json_string(j, "epr_fundamental_8point on the same matches (outliers in), same process");
     cli_json_key(j, "baseline_status"); cli_json_string(j, cli_status_name(ff->eight_status));
@@ -456,10 +459,13 @@ static void json_fundamental(cli_json *j, const char *file, size_t nm, epr_statu
     cli_json_end_object(j);
 }
 
-static void json_rectify(cli_json *j, epr_status rs, double r_ms, const epr_rectify_result *rr)
+static void json_rectify(cli_json *j, epr_status rs, double r_ms, const epr_rectify_result *rr,
+                         const int wh[2])
 {
     cli_json_key(j, "rectify");
     cli_json_begin_object(j);
+    cli_json_key(j, "size");
+    cli_json_begin_array(j); cli_json_int(j, wh[0]); cli_json_int(j, wh[1]); cli_json_end_array(j);
     cli_json_key(j, "status"); cli_json_string(j, cli_status_name(rs));
     cli_json_key(j, "median_ms"); cli_json_number(j, floor(r_ms * 1000 + 0.5) / 1000);
     cli_json_key(j, "rms_px"); cli_json_number(j, rs >= 0 ? rr->quality.rms : NAN);
@@ -486,7 +492,7 @@ int cmd_bench(int argc, char **argv)
     h = wh[0] ? wh[1] : 1080;
     if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, iters, &c8))
         return CLI_FAILED;
-    if ((i = bench_estimators(iters, matches, wh[0], wh[1], &e)) != 0)
+    if ((i = bench_estimators(iters, matches, &e)) != 0)
         return i;
 
     cli_json_init(&j, stdout);
@@ -532,11 +538,11 @@ int cmd_bench(int argc, char **argv)
     cli_json_end_object(&j);
 
     json_fundamental(&j, matches, e.nm, e.fs, e.f_ms, &e.ff);
-    json_rectify(&j, e.rs, e.r_ms, &e.rr);
+    json_rectify(&j, e.rs, e.r_ms, &e.rr, e.wh);
     if (mf.on) json_match(&j, &mf);
     cli_json_end_object(&j);
     cli_json_finish(&j);
-    rc = (e.fs < 0 || e.rs < 0) ? CLI_FAILED : CLI_OK;
+    rc = e.fs < 0 ? cli_exit_for(e.fs) : (e.rs < 0 ? cli_exit_for(e.rs) : CLI_OK);
 done:
     return rc;
 }

@@ -58,6 +58,20 @@ for k in ("median_ms", "features_left", "features_right", "matches", "inliers"):
 assert m["median_ms"] > 0 and m["inliers"] >= 300 and m["features_left"] >= m["matches"], m' "$T/out" \
         && ok "bench --match: median_ms, features, matches, inliers" || fail "bench --match"
     run 1 "$EPI" bench --match "$T/s/left.png" && err_mentions "LEFT.png RIGHT.png" && ok "bench --match with one image -> 1"
+    # bench --matches: F and rectify timed on the user's matches.
+    run 0 "$EPI" bench --size 64x48 --iterations 2 --matches "$T/m.txt" \
+        && python3 -S -c 'import json,sys; j=json.load(open(sys.argv[1])); f=j["fundamental"]; r=j["rectify"]
+n=sum(1 for l in open(sys.argv[2]) if l.strip() and not l.startswith("#"))
+assert f["matches"] == n and f["matches_file"] == sys.argv[2] and "outlier_fraction" not in f, f
+assert f["median_ms"] > 0 and r["median_ms"] > 0 and r["status"] in ("ok", "not_converged"), j
+assert r["size"][0] >= max(max(float(l.split()[0]), float(l.split()[2])) for l in open(sys.argv[2]) if l.strip() and not l.startswith("#")), r' "$T/out" "$T/m.txt" \
+        && ok "bench --matches: F and rectify on the file's matches" || fail "bench --matches: $(head -c 300 "$T/out")"
+    run 1 "$EPI" bench --size 64x48 --iterations 1 --matches "$T/none.txt" && err_mentions none.txt \
+        && ok "bench --matches missing file -> 1" || fail "bench --matches missing file"
+    printf '1 1 2 2\n' > "$T/one.txt"
+    run 1 "$EPI" bench --size 64x48 --iterations 1 --matches "$T/one.txt" \
+        && grep -q '"status": "too_few_matches"' "$T/out" && ! grep -q baseline_status "$T/out" \
+        && ok "bench --matches with one match -> 1, too_few_matches" || fail "bench --matches one match: $(cat "$T/out")"
 }
 
 bad_inputs() {
