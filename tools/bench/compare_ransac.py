@@ -12,7 +12,8 @@ with a uniformly random right point; plus 300 held-out noise-free matches
 of the same scene for scoring. Written to a temporary file, then in R
 alternating rounds (default 3):
 
-  epirect  `epirect bench --matches FILE --size 1920x1080 --iterations K`:
+  epirect  `epirect bench --matches FILE --iterations K` (--size 64x48: the
+           remap part of bench kept small):
            fundamental.median_ms (epr_fundamental_ransac, seeds 1..K) and
            rectify.median_ms (epr_rectify_uncalibrated)
   OpenCV   cv2.findFundamentalMat(FM_RANSAC, 1 px, 0.99) and USAC_DEFAULT,
@@ -97,7 +98,7 @@ def opencv_ms(m, method, iters):
 
 
 def epirect_ms(exe, path, iters):
-    out = subprocess.run([exe, "bench", "--matches", path, "--size", "%dx%d" % (W, H),
+    out = subprocess.run([exe, "bench", "--matches", path, "--size", "64x48",
                           "--iterations", str(iters)], check=True, capture_output=True, text=True).stdout
     d = json.loads(out)
     return d["fundamental"]["median_ms"], d["rectify"]["median_ms"], d
