@@ -834,6 +834,31 @@ static void test_far_outside_and_tiny(void **state)
     }
 }
 
+/* A one-row output leaves the v coefficients of the inverse unbounded (v
+ * is 0 everywhere): the integer generator must not convert them (a
+ * float-to-int64 overflow, undefined behaviour); the plan falls back to the
+ * double generator, and the output is still the exact projection. */
+static void test_one_row_unbounded_v(void **state)
+{
+    static const epr_mat3 Hs[] = {{{1, 0, 0, 0, 1, 0, 0, 8191.75, 8191.75}},
+                                  {{1, 0, 0, 0, 1, 0, 0, 1e6, 1}}, {{1, 0, 0, 0, 1, 0, 0, -3e7, 1}}};
+    static const int dws[] = {1, 64, 17};
+    int i;
+    (void)state;
+    for (i = 0; i < 3; i++) {
+        epr_remap_params p;
+        planbuf pb;
+        epr_remap_info info;
+        epr_remap_params_default(&p, 64, 48, dws[i], 1, EPR_REMAP_PIX_GRAY8);
+        assert_int_equal(make_plan(&Hs[i], &p, &pb), EPR_OK);
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        assert_false(info.int_spans);
+        plan_free(&pb);
+        run_and_check_exact(&Hs[i], 64, 48, dws[i], 1, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 1);
+        run_and_check_exact(&Hs[i], 64, 48, dws[i], 1, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, 1);
+    }
+}
+
 /* Taps at the last pixel pair of a row, on the last row: every output pixel
  * reads ix = sw - 2 .. and iy = sh - 2 at its extreme, all spans interior,
  * moving right and (flipped) left. Each source row sits in its own
@@ -1092,6 +1117,7 @@ int main(void)
         cmocka_unit_test(test_flips_shrink_enlarge),
         cmocka_unit_test(test_horizon),
         cmocka_unit_test(test_far_outside_and_tiny),
+        cmocka_unit_test(test_one_row_unbounded_v),
         cmocka_unit_test(test_taps_at_the_row_end),
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_validation_limits),

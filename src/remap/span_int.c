@@ -22,6 +22,8 @@
 #define POS_MAX_PX 32768.0       /* the shifted positions that matter are below 2^15 px */
 #define FIX32_TO_16_HALF 32768u /* 2^-32 px units to 16.16, rounded: + 2^15, >> 16 */
 #define DOUBLE_END_ERR 0x1p-30   /* double span ends: rounding of the double operations */
+#define COEF_MAX_PX 0x1p22       /* |coefficient| of a numerator: 2^62 units */
+#define COEF_MAX_W 2.0           /* |coefficient| of w: 2^62 units */
 
 /* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
 static uint64_t mulhi_u64(uint64_t a, uint64_t b)
@@ -280,6 +282,11 @@ void epr_rm_hom_int_setup(plan_t *pl, double wmin)
         if (!(t[j] <= NUM_MAX_PX)) return;
     }
     tw = fabs(g[6]) * du + fabs(g[7]) * dv + fabs(g[8]);
+    /* The bounds above leave a coefficient free when its variable is 0 over
+     * the output (g[1], g[4], g[7] on a one-row output): keep each one in
+     * int64 range (2^62 units) so the conversion below is defined. */
+    for (i = 0; i < 3; i++)
+        if (!(fabs(gs[i]) < COEF_MAX_PX && fabs(gs[3 + i]) < COEF_MAX_PX && fabs(g[6 + i]) < COEF_MAX_W)) return;
     for (i = 0; i < 3; i++) {
         h->gx[i] = (int64_t)floor(gs[i] * NUM_UNIT + 0.5);
         h->gy[i] = (int64_t)floor(gs[3 + i] * NUM_UNIT + 0.5);
