@@ -859,6 +859,54 @@ static void test_one_row_unbounded_v(void **state)
     }
 }
 
+/* Inverses of extreme scale (reachable from any scale of H since the
+ * inverse is scale-free): the numerators of the source position overflow
+ * the double range with opposite signs (inf - inf = NaN) across most of
+ * the output; every converted position must still be in range (UBSan's
+ * float-cast-overflow watches), the drivers agree, and the constant border
+ * gives the one pixel that maps near the source (u = v = 0) and fill
+ * elsewhere. Scaled copies of H give the same output. */
+static void test_overflowing_numerators(void **state)
+{
+    static const double sc[] = {1.0, 1e-100, 1e190};
+    tu_rng r;
+    int b, k, i;
+    (void)state;
+    tu_seed(&r, 4242);
+    for (b = 0; b < 2; b++) {
+        img src = img_new(64, 48, EPR_REMAP_PIX_GRAY8, 0), first, out, o3;
+        fill_random(&src, &r);
+        first.d = NULL;
+        for (k = 0; k < 3; k++) {
+            epr_mat3 H = {{1e-200, 1e-200, 0, -1e-200, 1e-200, 0, 0, 0, 1e107}};   /* ~ (1, 1, 0; -1, 1, 0; 0, 0, 1e307) */
+            epr_remap_params p;
+            planbuf pb;
+            for (i = 0; i < 9; i++) H.m[i] *= sc[k];
+            epr_remap_params_default(&p, 64, 48, 64, 48, EPR_REMAP_PIX_GRAY8);
+            p.border = b ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+            p.fill[0] = 9;
+            assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+            out = warp_frame(pb.plan, &p, &src, 0);
+            o3 = img_new(64, 48, EPR_REMAP_PIX_GRAY8, 0);
+            assert_int_equal(push_frame(pb.plan, 0, &src, &o3, 0), EPR_OK);
+            assert_memory_equal(out.d, o3.d, 48 * out.stride);
+            if (!b) {
+                assert_int_equal(get_px(&out, 0, 0, 0), get_px(&src, 0, 0, 0));
+                for (i = 1; i < 64 * 48; i++) assert_int_equal(get_px(&out, i % 64, i / 64, 0), 9);
+            }
+            if (k == 0) first = out;
+            else {
+                assert_memory_equal(first.d, out.d, 48 * out.stride);
+                free(out.d);
+            }
+            plan_free(&pb);
+            free(o3.d);
+        }
+        free(first.d);
+        free(src.d);
+    }
+}
+
 /* Taps at the last pixel pair of a row, on the last row: every output pixel
  * reads ix = sw - 2 .. and iy = sh - 2 at its extreme, all spans interior,
  * moving right and (flipped) left. Each source row sits in its own
@@ -950,6 +998,14 @@ static void test_validation_limits(void **state)
     assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
     assert_int_equal(epr_remap_plan_init(&T, &p, buf, sizeof buf, &plan), EPR_OK);
     assert_int_equal(epr_remap_plan_init(&S, &p, buf, sizeof buf, &plan), EPR_OK);
+    {   /* any scale of H is the same map (det would under/overflow) */
+        epr_mat3 Is = I;
+        int k;
+        for (k = 0; k < 9; k += 4) Is.m[k] = 1e-110;
+        assert_int_equal(epr_remap_plan_init(&Is, &p, buf, sizeof buf, &plan), EPR_OK);
+        for (k = 0; k < 9; k += 4) Is.m[k] = 1e103;
+        assert_int_equal(epr_remap_plan_init(&Is, &p, buf, sizeof buf, &plan), EPR_OK);
+    }
     assert_int_equal(epr_remap_plan_init(&I, &p, buf, sizeof buf, &plan), EPR_OK);
     assert_int_equal(epr_remap_ring_size(plan, 17, &n), EPR_ERR_SIZE);
     assert_int_equal(epr_remap_ring_size(plan, 16, &n), EPR_OK);
@@ -1118,6 +1174,7 @@ int main(void)
         cmocka_unit_test(test_horizon),
         cmocka_unit_test(test_far_outside_and_tiny),
         cmocka_unit_test(test_one_row_unbounded_v),
+        cmocka_unit_test(test_overflowing_numerators),
         cmocka_unit_test(test_taps_at_the_row_end),
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_validation_limits),

@@ -11,15 +11,19 @@
 /* H^-1 (row-major) into o for a finite H. Singular exactly when the
  * library's one singularity test (epr_k_m3_regular) says so; the inverse
  * itself keeps the remap's arithmetic (adjugate times 1 / det), whose
- * rounding the golden CRCs pin. */
+ * rounding the golden CRCs pin, but on the row-scaled rs (H = diag(2^r)
+ * rs, so H^-1 = rs^-1 diag(2^-r)): power-of-two scalings are exact, so the
+ * result is the same bits as on H itself wherever H's own det and adjugate
+ * neither overflow nor underflow, and any scale of H (1e-110 I, 1e103 I)
+ * gives the same inverse up to scale. */
 static epr_status invert3(const epr_mat3 *H, double *o)
 {
     double rs[9], dr, id;
     int r[3], i;
     if (!epr_k_m3_regular(H->m, rs, r, &dr)) return EPR_ERR_SINGULAR;
-    id = 1.0 / epr_k_m3_det(H->m);
-    epr_k_m3_adj(H->m, o);
-    for (i = 0; i < 9; i++) o[i] *= id;
+    id = 1.0 / dr;
+    epr_k_m3_adj(rs, o);
+    for (i = 0; i < 9; i++) o[i] = ldexp(o[i] * id, -r[i % 3]);
     return epr_k_all_finite(o, 9) ? EPR_OK : EPR_ERR_SINGULAR;
 }
 

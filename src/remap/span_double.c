@@ -9,7 +9,9 @@
 #define FIX16_ONE 65536.0
 #define STEP_CLEAR 0x1p-18   /* distance from the integers that makes the fast step exact */
 
-static double clampd(double a, double lo, double hi) { return a < lo ? lo : a > hi ? hi : a; }
+/* NaN (numerators overflowing in opposite signs, far outside) goes to lo,
+ * so every position converted to 16.16 is in range. */
+static double clampd(double a, double lo, double hi) { return a > lo ? (a < hi ? a : hi) : lo; }
 
 /* Row-constant parts of the projection of output row v. They are the very
  * products the full expression g[0] u + g[1] v + g[2] forms first, so the
