@@ -997,6 +997,50 @@ static epr_status check_params_matches(const epr_rectify_params *p, const epr_ma
     return n < 8 ? EPR_ERR_TOO_FEW_MATCHES : EPR_OK;
 }
 
+/* ------------------------------------------------------------ plausibility */
+
+/* Given intrinsics a width x height image can have (else
+ * EPR_ERR_IMPLAUSIBLE): focal lengths within [1/16, 1000] x max(w, h) (a
+ * pinhole of less than 1/16 of the image would see over 165 degrees; f = 1
+ * px on pixel matches is the K = I of the paper, not a camera), pixel
+ * aspect fy / fx within [1/4, 4], skew at most fx, and the principal point
+ * within one image size of the image. */
+static const double k_K_focal_min_rel = 1.0 / 16.0;
+static const double k_K_focal_max_rel = 1000.0;
+static const double k_K_aspect_max = 4.0;
+
+static epr_status K_plausible(const epr_mat3 *K, int w, int h)
+{
+    const double *k = K->m, side = w > h ? w : h;
+    double fx = k[0] / k[8], fy = k[4] / k[8], cx = k[2] / k[8], cy = k[5] / k[8];
+    if (!(fx >= k_K_focal_min_rel * side && fx <= k_K_focal_max_rel * side &&
+          fy >= k_K_focal_min_rel * side && fy <= k_K_focal_max_rel * side))
+        return EPR_ERR_IMPLAUSIBLE;
+    if (!(fy <= k_K_aspect_max * fx && fx <= k_K_aspect_max * fy) || !(fabs(k[1] / k[8]) <= fx))
+        return EPR_ERR_IMPLAUSIBLE;
+    if (!(cx >= -(double)w && cx <= 2.0 * w && cy >= -(double)h && cy <= 2.0 * h)) return EPR_ERR_IMPLAUSIBLE;
+    return EPR_OK;
+}
+
+static epr_status Ks_plausible(const epr_mat3 *K0, const epr_mat3 *K1, int w, int h)
+{
+    epr_status st = K_plausible(K0, w, h);
+    return st != EPR_OK ? st : K_plausible(K1, w, h);
+}
+
+/* A result the library's own checks accept: H0 and H1 regular by the one
+ * singularity test (epr_mat3_inverse's), else EPR_ERR_IMPLAUSIBLE. The
+ * status must not rest on an internal cost alone: a near-singular pair can
+ * have a tiny cost and rows hundreds of pixels apart. */
+static epr_status result_plausible(const epr_rectify_result *out)
+{
+    double rs[9], d;
+    int r[3];
+    if (!epr_k_m3_regular(out->H0.m, rs, r, &d) || !epr_k_m3_regular(out->H1.m, rs, r, &d))
+        return EPR_ERR_IMPLAUSIBLE;
+    return EPR_OK;
+}
+
 /* ------------------------------------------------------------ uncalibrated */
 
 static void setup_init(setup *s, const epr_rectify_params *p, const epr_match *m, size_t n,
@@ -1220,7 +1264,10 @@ static epr_status rectify_from_F(const epr_mat3 *F, const epr_match *m, size_t n
     out->ransac_iterations = 0;
     sum = model_cost(&s, &f.best, &c);
     out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
-    if (unexplained(p, out->cost_rms)) return EPR_ERR_NO_CONVERGENCE;
+    st = result_plausible(out);
+    if (st != EPR_OK) return st;
+    /* the residual as refined and as measured in rectified pixels */
+    if (unexplained(p, out->cost_rms) || unexplained(p, out->quality.rms)) return EPR_ERR_NO_CONVERGENCE;
     return f.converged ? EPR_OK : EPR_WARN_NOT_CONVERGED;
 }
 
@@ -1238,6 +1285,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
     if (!size_ok(width, height)) return EPR_ERR_SIZE;
     if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
     st = check_params_matches(p, m, n);
+    if (st == EPR_OK && p->have_K) st = Ks_plausible(&p->K0, &p->K1, width, height);
     if (st != EPR_OK) return st;
     return rectify_from_F(F, m, n, width, height, p, inlier_mask, out);
 }
@@ -1282,6 +1330,7 @@ epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int
     if (st != EPR_OK) return st;
     if (!size_ok(width, height)) return EPR_ERR_SIZE;
     st = check_params_matches(p, m, n);
+    if (st == EPR_OK && p->have_K) st = Ks_plausible(&p->K0, &p->K1, width, height);
     if (st != EPR_OK) return st;
     st = ransac_best_of_runs(m, n, p, inlier_mask, &fr);
     if (EPR_FAILED(st)) return st;
@@ -1379,6 +1428,7 @@ static epr_status check_calibrated(const epr_mat3 *K0, const epr_mat3 *R0, const
     st = check_calibrated_K(K0);
     if (st != EPR_OK) return st;
     st = check_calibrated_K(K1);
+    if (st == EPR_OK) st = Ks_plausible(K0, K1, width, height);
     if (st != EPR_OK) return st;
     /* Both paths need rotations (minimal_orientation assumes them too);
      * epr_rotation_axis_angle applies the 1e-6 test of epr_rotation_rectify_calibrated. */

@@ -26,6 +26,7 @@ static const struct { epr_status s; const char *name; } k_names[] = {
     {EPR_ERR_RING_MISS, "ring_miss"},
     {EPR_ERR_ORDER, "order"},
     {EPR_ERR_NOT_ROTATION, "not_rotation"},
+    {EPR_ERR_IMPLAUSIBLE, "implausible"},
 };
 #define N_NAMES (sizeof k_names / sizeof k_names[0])
 

@@ -984,6 +984,113 @@ static void test_unexplained_matches_refused(void **state)
     assert_true(r.cost_rms > 3.0 * p.ransac.threshold);
 }
 
+/* Implausible intrinsics for the image size are refused on every path
+ * (EPR_ERR_IMPLAUSIBLE), K = I (f = 1 px on pixel matches: the paper's
+ * K = I) first of all; each bound is exact: on it accepted, just past it
+ * refused. */
+static void test_implausible_K_refused(void **state)
+{
+    static scene s;
+    epr_mat3 I, K, Kb;
+    epr_vec3 C0 = {{0, 0, 0}}, C1 = {{1, 0, 0}};
+    epr_rectify_params p;
+    epr_rectify_result r;
+    unsigned char mask[MAXM];
+    tu_rng rng;
+    const double side = W, past = 1.0 + 1e-9;
+    /* K entry (-1: both focal lengths), value on the bound, value just past it */
+    const struct { int i; double on, off; } b[] = {
+        {-1, side / 16.0, side / 16.0 / past}, {-1, side * 1000.0, side * 1000.0 * past},
+        {4, 4.0 * 800.0, 4.0 * 800.0 * past}, {0, 4.0 * 800.0, 4.0 * 800.0 * past},
+        {1, 800.0, 800.0 * past}, {1, -800.0, -800.0 * past},
+        {2, -(double)W, -(double)W * past}, {2, 2.0 * W, 2.0 * W * past},
+        {5, -(double)H, -(double)H * past}, {5, 2.0 * H, 2.0 * H * past}};
+    size_t k;
+    int minimal;
+    (void)state;
+    tu_seed(&rng, 2113);
+    assert_true(make_scene(&rng, 10, 0.0, 0.5, 0.1, 1, 300, 10, &s));
+    assert_int_equal(epr_mat3_identity(&I), EPR_OK);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.have_K = 1;
+    p.K0 = p.K1 = I;
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_ERR_IMPLAUSIBLE);
+    {
+        epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+        assert_int_equal(epr_rectify_from_fundamental(&F, s.fit, s.n_fit, W, H, &p, NULL, &r),
+                         EPR_ERR_IMPLAUSIBLE);
+    }
+    for (minimal = 0; minimal < 2; minimal++)
+        assert_int_equal(epr_rectify_calibrated_pair(&I, &I, &C0, &I, &I, &C1, W, H, minimal, NULL, &r),
+                         EPR_ERR_IMPLAUSIBLE);
+    /* the bounds, on the calibrated path (lateral baseline: always rectifiable) */
+    centred_K(800, &K);
+    for (k = 0; k < sizeof b / sizeof b[0]; k++) {
+        const int i = b[k].i < 0 ? 0 : b[k].i;
+        Kb = K;
+        Kb.m[i] = b[k].on;
+        if (b[k].i < 0) Kb.m[4] = b[k].on;
+        if (epr_rectify_calibrated_pair(&Kb, &I, &C0, &K, &I, &C1, W, H, 0, NULL, &r) != EPR_OK)
+            fail_msg("K[%d] = %.17g refused", b[k].i, b[k].on);
+        Kb.m[i] = b[k].off;
+        if (b[k].i < 0) Kb.m[4] = b[k].off;
+        if (epr_rectify_calibrated_pair(&Kb, &I, &C0, &K, &I, &C1, W, H, 0, NULL, &r) != EPR_ERR_IMPLAUSIBLE ||
+            epr_rectify_calibrated_pair(&K, &I, &C0, &Kb, &I, &C1, W, H, 1, NULL, &r) != EPR_ERR_IMPLAUSIBLE)
+            fail_msg("K[%d] = %.17g not refused", b[k].i, b[k].off);
+    }
+    /* the true cameras of the scene are plausible: rectified */
+    p.K0 = s.K0;
+    p.K1 = s.K1;
+    assert_true(!EPR_FAILED(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r)));
+}
+
+/* Forward motion with the epipole just outside the image and the margin
+ * switched off: the rectified scale varies strongly across the image, so a
+ * refined model whose cost (Sampson, original pixels) is well under the
+ * refusal threshold can leave the inliers several pixels apart in the
+ * rectified images. No OK or warning then: a returned result has regular
+ * H0, H1 and an RMS error on its inliers, in rectified pixels, within the
+ * same 3 thresholds. */
+static void test_status_agrees_with_rectified_error(void **state)
+{
+    static scene s;
+    epr_rectify_params p;
+    epr_rectify_result r;
+    unsigned char mask[MAXM];
+    tu_rng rng;
+    int t, ok = 0, refused = 0;
+    (void)state;
+    tu_seed(&rng, 1801);
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.epipole_margin = 0.0;
+    for (t = 0; t < 24; t++) {
+        epr_status st;
+        epr_mat3 inv;
+        memset(&s, 0, sizeof s);
+        centred_K(tu_uniform(&rng, 500, 900), &s.K0);
+        s.K1 = s.K0;
+        euler_rotation(&rng, 2 * k_deg, &s.R0);
+        euler_rotation(&rng, 2 * k_deg, &s.R1);
+        s.C1.v[0] = 1.0;
+        s.C1.v[2] = tu_uniform(&rng, 0.9, 1.4);   /* epipole about the image's own size from the centre */
+        if (!fill_matches(&rng, 4.0, 12.0, 1.0, 0.1, 300, 10, &s)) continue;
+        r.cost_rms = HUGE_VAL;   /* set by a refusal on the rectified error only */
+        st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r);
+        if (EPR_FAILED(st)) {
+            refused += st == EPR_ERR_NO_CONVERGENCE && r.cost_rms <= 3.0 * p.ransac.threshold;
+            continue;
+        }
+        ok++;
+        if (!(r.quality.rms <= 3.0 * p.ransac.threshold))
+            fail_msg("scene %d: status %d with cost %.3f px but %.3f px RMS in rectified pixels", t, (int)st,
+                     r.cost_rms, r.quality.rms);
+        assert_true(epr_mat3_inverse(&r.H0, &inv) == EPR_OK && epr_mat3_inverse(&r.H1, &inv) == EPR_OK);
+    }
+    print_message("forward scenes: %d returned, %d refused on the rectified error alone\n", ok, refused);
+    assert_true(ok > 0);
+    assert_true(refused > 0);
+}
+
 static void test_not_converged(void **state)
 {
     static scene s;
@@ -1277,6 +1384,8 @@ int main(void)
         cmocka_unit_test(test_closed_form_vs_zero_start),
         cmocka_unit_test(test_null_params_and_mask),
         cmocka_unit_test(test_reclassification),
+        cmocka_unit_test(test_implausible_K_refused),
+        cmocka_unit_test(test_status_agrees_with_rectified_error),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -165,7 +165,13 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * refined cameras leave the inliers with an RMS residual (cost_rms) above
  * 3 x ransac.threshold px: two cameras turning about their centres do not
  * explain the matches, and a pair so distorted is refused rather than
- * returned). On error *out is not a result. */
+ * returned; the same test is applied to the RMS error of the inliers in
+ * rectified pixels, quality.rms), EPR_ERR_IMPLAUSIBLE (have_K with
+ * intrinsics implausible for the image size: a focal length outside
+ * [1/16, 1000] x max(width, height), fy / fx outside [1/4, 4], |skew| > fx,
+ * or the principal point more than one image size outside the image; or
+ * an H0 or H1 that epr_mat3_inverse calls singular). On error *out is not
+ * a result. */
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,
                                     const epr_rectify_params *p,
                                     unsigned char *inlier_mask,
@@ -206,7 +212,8 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * EPR_ERR_ARG (epipole_margin outside [0, 1); a K that is not upper
  * triangular, K[3] = K[6] = K[7] = 0, or that has a non-positive diagonal),
  * EPR_ERR_SINGULAR (singular K, e.g. K = 0: relative test of
- * epr_mat3_inverse), EPR_ERR_NOT_ROTATION (R0 or R1 not a rotation to
+ * epr_mat3_inverse), EPR_ERR_IMPLAUSIBLE (a K implausible for the image
+ * size, as for epr_rectify_uncalibrated), EPR_ERR_NOT_ROTATION (R0 or R1 not a rotation to
  * 1e-6), EPR_ERR_DEGENERATE (|C1 - C0| <= 1e-12 max(|C0|, |C1|), or, for
  * minimal false, the baseline along camera 0's optical axis),
  * EPR_ERR_EPIPOLE_IN_IMAGE, and the errors of epr_rectify_frame
