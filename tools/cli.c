@@ -26,6 +26,8 @@ void cli_error(const char *cmd, const char *fmt, ...)
     fputc('\n', stderr);
 }
 
+static char *hidden_name(const char *fin, const char *tag);
+
 const char *cli_status_name(epr_status s)
 {
     const char *name = "unknown";
@@ -224,17 +226,47 @@ int cli_json_write(const char *path, cli_json_body body, const void *ctx, char *
     return cli_json_out_close(&o, err, errlen);
 }
 
+/* The image to a hidden name next to png_path (cli_png_save is itself
+ * atomic), the JSON finished, then both placed: the image swapped in (the
+ * earlier one set aside), the JSON placed, the earlier image restored if
+ * that fails. */
 int cli_save_outputs(const char *cmd, const char *png_path, const cli_image *img,
                      const char *json_path, cli_json_body body, const void *ctx)
 {
     char err[512];
-    if (cli_png_save(png_path, img, err, sizeof err) != 0)
+    char *tmp = hidden_name(png_path, "epirect-new");
+    cli_json_out jo;
+    cli_json j;
+    cli_swap sw;
+    int rc = CLI_BAD_INPUT;
+    memset(&jo, 0, sizeof jo);
+    if (!tmp) { cli_error(cmd, "out of memory"); return CLI_BAD_INPUT; }
+    if (cli_png_save(tmp, img, err, sizeof err) != 0) {
+        free(tmp);
         return cli_fail_json(cmd, json_path, CLI_BAD_INPUT, "io_error", err, NULL, NULL);
-    if (json_path && cli_json_write(json_path, body, ctx, err, sizeof err) != 0) {
-        cli_error(cmd, "%s", err);
-        return CLI_BAD_INPUT;
     }
+    if (json_path) {
+        if (cli_json_out_open(&jo, json_path, err, sizeof err) != 0) goto fail;
+        cli_json_init(&j, jo.f);
+        body(&j, ctx);
+        cli_json_finish(&j);
+        if (jo.atomic ? cli_atomic_finish(&jo.a, err, sizeof err) != 0 : cli_stdout_check(err, sizeof err) != 0)
+            goto fail;
+    }
+    if (cli_swap_in(&sw, 1, (const char *const *)&tmp, &png_path, err, sizeof err) != 0) goto fail;
+    if (jo.atomic && cli_atomic_place(&jo.a, err, sizeof err) != 0) {
+        cli_swap_undo(&sw);
+        goto fail;
+    }
+    cli_swap_keep(&sw);
+    free(tmp);
     return CLI_OK;
+fail:
+    cli_error(cmd, "%s", err);
+    if (jo.atomic) cli_atomic_abort(&jo.a);
+    remove(tmp);
+    free(tmp);
+    return rc;
 }
 
 typedef struct fail_doc { const char *status, *msg, *extra_key, *extra_value; } fail_doc;
@@ -513,8 +545,24 @@ static void atomic_release(cli_atomic *a)
 {
     free(a->path);
     free(a->tmp);
-    a->path = a->tmp = NULL;
+    free(a->buf);
+    a->path = a->tmp = a->buf = NULL;
     a->f = NULL;
+}
+
+/* Open path as a write-through target (it exists and is a symlink,
+ * character device or FIFO): the data goes to memory until commit. */
+static int atomic_open_through(cli_atomic *a, const char *path, char *err, size_t errlen)
+{
+    a->path = (char *)malloc(strlen(path) + 1);
+    if (a->path) strcpy(a->path, path);
+    a->f = a->path ? open_memstream(&a->buf, &a->len) : NULL;
+    if (!a->f) {
+        if (err) snprintf(err, errlen, "%s: out of memory", path);
+        atomic_release(a);
+        return -1;
+    }
+    return 0;
 }
 
 int cli_atomic_open(cli_atomic *a, const char *path, char *err, size_t errlen)
@@ -523,10 +571,17 @@ int cli_atomic_open(cli_atomic *a, const char *path, char *err, size_t errlen)
     size_t dirlen, len;
     int fd;
     mode_t mask;
+    struct stat sb;
 
     memset(a, 0, sizeof *a);
     if (!path || !*path) {
         if (err) snprintf(err, errlen, "empty output path");
+        return -1;
+    }
+    if (lstat(path, &sb) == 0 && (S_ISLNK(sb.st_mode) || S_ISCHR(sb.st_mode) || S_ISFIFO(sb.st_mode)))
+        return atomic_open_through(a, path, err, errlen);
+    if (lstat(path, &sb) == 0 && S_ISDIR(sb.st_mode)) {
+        if (err) snprintf(err, errlen, "%s: cannot write: is a directory", path);
         return -1;
     }
     len = strlen(path);
@@ -567,10 +622,24 @@ int cli_atomic_open(cli_atomic *a, const char *path, char *err, size_t errlen)
     return 0;
 }
 
-int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen)
+/* The data of a write-through target, written to the path itself. */
+static int place_through(cli_atomic *a, char *err, size_t errlen)
 {
-    int bad = 0;
-    int saved = 0;
+    FILE *f = fopen(a->path, "wb");
+    int bad = !f, saved = errno;
+    if (f) {
+        if (a->len > 0 && fwrite(a->buf, 1, a->len, f) != a->len) { bad = 1; saved = errno; }
+        if (fflush(f) != 0 || ferror(f)) { if (!bad) saved = errno; bad = 1; }
+        if (fclose(f) != 0) { if (!bad) saved = errno; bad = 1; }
+    }
+    if (bad && err) snprintf(err, errlen, "%s: write failed: %s", a->path, strerror(saved ? saved : EIO));
+    atomic_release(a);
+    return bad ? -1 : 0;
+}
+
+int cli_atomic_finish(cli_atomic *a, char *err, size_t errlen)
+{
+    int bad = 0, saved = 0;
     if (!a->f) {
         if (err) snprintf(err, errlen, "internal error: file not open");
         atomic_release(a);
@@ -579,7 +648,7 @@ int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen)
     if (fflush(a->f) != 0 || ferror(a->f)) {
         bad = 1;
         saved = errno;
-    } else if (fsync(fileno(a->f)) != 0 && errno != EINVAL) {
+    } else if (a->tmp && fsync(fileno(a->f)) != 0 && errno != EINVAL) {
         bad = 1;
         saved = errno;
     }
@@ -588,17 +657,115 @@ int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen)
         saved = errno;
     }
     a->f = NULL;
-    if (!bad && rename(a->tmp, a->path) != 0) {
-        bad = 1;
-        saved = errno;
-    }
     if (bad) {
         if (err) snprintf(err, errlen, "%s: write failed: %s", a->path, strerror(saved ? saved : EIO));
+        if (a->tmp) unlink(a->tmp);
+        atomic_release(a);
+        return -1;
+    }
+    return 0;
+}
+
+int cli_atomic_place(cli_atomic *a, char *err, size_t errlen)
+{
+    if (!a->tmp) return place_through(a, err, errlen);
+    if (rename(a->tmp, a->path) != 0) {
+        if (err) snprintf(err, errlen, "%s: write failed: %s", a->path, strerror(errno));
         unlink(a->tmp);
         atomic_release(a);
         return -1;
     }
     atomic_release(a);
+    return 0;
+}
+
+int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen)
+{
+    if (cli_atomic_finish(a, err, errlen) != 0) return -1;
+    return cli_atomic_place(a, err, errlen);
+}
+
+/* A hidden name next to fin: fin's directory, ".TAG-PID-NAME" (NAME last,
+ * so the extension that picks an image format is kept). */
+static char *hidden_name(const char *fin, const char *tag)
+{
+    const char *slash = strrchr(fin, '/');
+    size_t dirlen = slash ? (size_t)(slash - fin) + 1 : 0, len = strlen(fin) + strlen(tag) + 40;
+    char *b = (char *)malloc(len);
+    if (!b) return NULL;
+    memcpy(b, fin, dirlen);
+    snprintf(b + dirlen, len - dirlen, ".%s-%ld-%s", tag, (long)getpid(), fin + dirlen);
+    return b;
+}
+
+void cli_swap_undo(cli_swap *s)
+{
+    int k;
+    for (k = s->n - 1; k >= 0; k--) {
+        if (s->placed[k]) remove(s->fin[k]);
+        if (s->bak[k]) rename(s->bak[k], s->fin[k]);
+        free(s->bak[k]);
+        s->bak[k] = NULL;
+        s->placed[k] = 0;
+    }
+    s->n = 0;
+}
+
+void cli_swap_keep(cli_swap *s)
+{
+    int k;
+    for (k = 0; k < s->n; k++) {
+        if (s->bak[k]) remove(s->bak[k]);
+        free(s->bak[k]);
+        s->bak[k] = NULL;
+    }
+    s->n = 0;
+}
+
+int cli_swap_in(cli_swap *s, int n, const char *const tmp[], const char *const fin[], char *err, size_t errlen)
+{
+    struct stat sb;
+    int k;
+    memset(s, 0, sizeof *s);
+    if (n > CLI_SWAP_MAX) {
+        snprintf(err, errlen, "internal error: too many outputs");
+        return -1;
+    }
+    for (k = 0; k < n; k++) {
+        s->tmp[k] = tmp[k];
+        s->fin[k] = fin[k];
+        s->n = k + 1;
+        if (lstat(fin[k], &sb) == 0) {
+            if (!S_ISREG(sb.st_mode)) {
+                snprintf(err, errlen, "%s: cannot write: exists and is not a regular file", fin[k]);
+                cli_swap_undo(s);
+                return -1;
+            }
+            s->bak[k] = hidden_name(fin[k], "epirect-old");
+            if (!s->bak[k] || rename(fin[k], s->bak[k]) != 0) {
+                snprintf(err, errlen, "%s: cannot write: %s", fin[k], s->bak[k] ? strerror(errno) : "out of memory");
+                free(s->bak[k]);
+                s->bak[k] = NULL;
+                cli_swap_undo(s);
+                return -1;
+            }
+        }
+        if (rename(tmp[k], fin[k]) != 0) {
+            snprintf(err, errlen, "%s: cannot write: %s", fin[k], strerror(errno));
+            cli_swap_undo(s);
+            return -1;
+        }
+        s->placed[k] = 1;
+    }
+    return 0;
+}
+
+int cli_stdout_check(char *err, size_t errlen)
+{
+    if (fflush(stdout) != 0 || ferror(stdout)) {
+        snprintf(err, errlen, "standard output: write failed: %s", strerror(errno ? errno : EIO));
+        return -1;
+    }
     return 0;
 }
 
@@ -689,6 +856,6 @@ int cli_json_out_open(cli_json_out *o, const char *path, char *err, size_t errle
 
 int cli_json_out_close(cli_json_out *o, char *err, size_t errlen)
 {
-    if (!o->atomic) { fflush(o->f); return 0; }
+    if (!o->atomic) return cli_stdout_check(err, errlen);
     return cli_atomic_commit(&o->a, err, errlen);
 }

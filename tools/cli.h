@@ -165,15 +165,43 @@ const char *cli_status_name(epr_status s);
 typedef struct cli_atomic {
     FILE *f;              /* write here between open and commit/abort */
     char *path;           /* final name (malloc'ed) */
-    char *tmp;            /* temporary name (malloc'ed) */
+    char *tmp;            /* temporary name (malloc'ed; NULL when writing through) */
+    char *buf;            /* writing through: the data, kept in memory until commit */
+    size_t len;
 } cli_atomic;
 
-/* Open a temporary file next to path (mode "wb"). Returns 0, or -1 with
- * "PATH: reason" in err. */
+/* Open a temporary file next to path (mode "wb"). A path that exists and is
+ * a symlink, character device or FIFO is written through instead (renaming
+ * over it would replace the link or device): the data is kept in memory and
+ * written to the path itself on commit. A directory is refused. Returns 0,
+ * or -1 with "PATH: reason" in err. */
 int cli_atomic_open(cli_atomic *a, const char *path, char *err, size_t errlen);
 /* Flush, close and rename onto the final name. Returns 0, or -1 with a
  * message (the temporary file is removed then). Always releases a. */
 int cli_atomic_commit(cli_atomic *a, char *err, size_t errlen);
+/* The two halves of commit: finish (flush, sync and close the temporary
+ * file; 0 or -1 with a message, a released on failure) and then place it
+ * (rename, or write through; always releases a). */
+int cli_atomic_finish(cli_atomic *a, char *err, size_t errlen);
+int cli_atomic_place(cli_atomic *a, char *err, size_t errlen);
+
+/* Several finished temporaries renamed into place, all or none: a regular
+ * file already at a final name is renamed aside first, and put back if any
+ * later step fails (cli_swap_undo), removed once all succeeded
+ * (cli_swap_keep). So a failed run leaves the earlier outputs as they were. */
+#define CLI_SWAP_MAX 8
+typedef struct cli_swap {
+    int n;
+    const char *tmp[CLI_SWAP_MAX], *fin[CLI_SWAP_MAX];
+    char *bak[CLI_SWAP_MAX];
+    int placed[CLI_SWAP_MAX];
+} cli_swap;
+/* 0, or -1 with a message in err (then everything is already undone). */
+int cli_swap_in(cli_swap *s, int n, const char *const tmp[], const char *const fin[], char *err, size_t errlen);
+void cli_swap_keep(cli_swap *s);
+void cli_swap_undo(cli_swap *s);
+/* 0 if stdout took everything written to it, else -1 with a message. */
+int cli_stdout_check(char *err, size_t errlen);
 /* Close and remove the temporary file; safe on a zeroed or released a. */
 void cli_atomic_abort(cli_atomic *a);
 

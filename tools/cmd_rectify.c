@@ -373,38 +373,6 @@ static int rectify_images(const opts *o, const cli_image *L, const cli_image *R,
     return stage_files(o, s, err, errlen) != 0 ? CLI_BAD_INPUT : 0;
 }
 
-/* Rename the staged files into place, all or none: first check that no
- * target is in the way (a directory, say), then rename; if a rename still
- * fails, the files already renamed are removed again. */
-static int commit_images(staged *s, char *err, size_t errlen)
-{
-    int k, j;
-    struct stat sb;
-    for (k = 0; k < N_OUT; k++) {
-        if (lstat(s->final_path[k], &sb) == 0 && !S_ISREG(sb.st_mode)) {
-            snprintf(err, errlen, "%s: cannot write: exists and is not a regular file", s->final_path[k]);
-            return -1;
-        }
-    }
-    for (k = 0; k < N_OUT; k++) {
-        if (rename(s->tmp_path[k], s->final_path[k]) != 0) {
-            snprintf(err, errlen, "%s: cannot write: %s", s->final_path[k], strerror(errno));
-            for (j = 0; j < k; j++) remove(s->final_path[j]);
-            return -1;
-        }
-        s->saved[k] = 0;
-    }
-    return 0;
-}
-
-/* Undo commit_images (the JSON could not be committed after it);
- * staged_free then removes DIR if this run made it. */
-static void uncommit_images(staged *s)
-{
-    int k;
-    for (k = 0; k < N_OUT; k++) remove(s->final_path[k]);
-}
-
 /* What a run holds: the inputs, the result and the staged outputs. */
 typedef struct run {
     opts o;
@@ -501,16 +469,19 @@ static int estimate(run *u)
     return fail(o, cli_exit_for(u->st), cli_status_name(u->st), msg);
 }
 
-/* The JSON (to a temporary file) and the images are staged; the images
- * are renamed into place, then the JSON. If either step fails, nothing is
- * left: DIR as it was (removed if this run made it), no JSON file.
- * 0, or an exit code with the message in err. */
+/* The JSON (finished in a temporary file, or in memory for a target
+ * written through) and the images are staged; the images are swapped in
+ * (earlier ones set aside), then the JSON is placed. If any step fails,
+ * nothing is lost: DIR and the JSON file as they were (DIR removed if this
+ * run made it). 0, or an exit code with the message in err. */
 static int commit_outputs(run *u, char *err, size_t errlen)
 {
     const opts *o = &u->o;
     result_doc doc;
     cli_json_out jo;
     cli_json j;
+    cli_swap sw;
+    int k;
     doc.st = u->st;
     doc.r = &u->r;
     doc.source = u->src;
@@ -522,15 +493,20 @@ static int commit_outputs(run *u, char *err, size_t errlen)
         cli_json_init(&j, jo.f);
         write_result_json(&j, &doc);
         cli_json_finish(&j);
+        if (jo.atomic ? cli_atomic_finish(&jo.a, err, errlen) != 0 : cli_stdout_check(err, errlen) != 0)
+            return CLI_BAD_INPUT;
     }
-    if (commit_images(&u->stg, err, errlen) != 0) {
+    if (cli_swap_in(&sw, N_OUT, (const char *const *)u->stg.tmp_path, (const char *const *)u->stg.final_path,
+                    err, errlen) != 0) {
         if (jo.atomic) cli_atomic_abort(&jo.a);
         return CLI_BAD_INPUT;
     }
-    if (jo.f && cli_json_out_close(&jo, err, errlen) != 0) {
-        uncommit_images(&u->stg);
+    for (k = 0; k < N_OUT; k++) u->stg.saved[k] = 0;
+    if (jo.atomic && cli_atomic_place(&jo.a, err, errlen) != 0) {
+        cli_swap_undo(&sw);
         return CLI_BAD_INPUT;
     }
+    cli_swap_keep(&sw);
     u->stg.made_dir = 0;   /* everything is in place: DIR stays */
     return 0;
 }

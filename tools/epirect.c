@@ -1,5 +1,6 @@
 /* epirect — the host tool: subcommand dispatch, --help, --version.
  * Each subcommand parses its own options and prints its own --help. */
+#include <errno.h>
 #include <stdio.h>
 #include <string.h>
 #include "cli.h"
@@ -45,6 +46,18 @@ static void usage(FILE *f)
             "      --matches demo/matches.txt -o demo/out\n", cli_exit_help, cli_fail_json_help);
 }
 
+/* Every write to stdout reached it (a full disk or /dev/full included):
+ * else a message and a non-zero exit, whatever the command said. */
+static int stdout_closed(int rc)
+{
+    int bad = fflush(stdout) != 0 || ferror(stdout);
+    if (fclose(stdout) != 0) bad = 1;
+    if (!bad) return rc;
+    if (rc != CLI_OK) return rc;   /* the command has reported its failure */
+    fprintf(stderr, "epirect: standard output: write failed: %s\n", strerror(errno ? errno : EIO));
+    return CLI_BAD_INPUT;
+}
+
 int main(int argc, char **argv)
 {
     size_t i;
@@ -61,22 +74,22 @@ int main(int argc, char **argv)
                     sub[0] = argv[2];
                     sub[1] = (char *)"--help";
                     sub[2] = NULL;
-                    return k_commands[i].run(2, sub);
+                    return stdout_closed(k_commands[i].run(2, sub));
                 }
             }
             fprintf(stderr, "epirect: unknown command '%s' (see epirect --help)\n", argv[2]);
             return CLI_BAD_INPUT;
         }
         usage(stdout);
-        return CLI_OK;
+        return stdout_closed(CLI_OK);
     }
     if (!strcmp(argv[1], "--version") || !strcmp(argv[1], "-V")) {
         printf("epirect %s\n", EPIRECT_VERSION_STRING);
-        return CLI_OK;
+        return stdout_closed(CLI_OK);
     }
     for (i = 0; i < sizeof k_commands / sizeof k_commands[0]; i++)
         if (!strcmp(argv[1], k_commands[i].name))
-            return k_commands[i].run(argc - 1, argv + 1);
+            return stdout_closed(k_commands[i].run(argc - 1, argv + 1));
     fprintf(stderr, "epirect: unknown command '%s' (see epirect --help)\n", argv[1]);
     return CLI_BAD_INPUT;
 }
