@@ -406,6 +406,11 @@ typedef struct match_list { epr_match *m; size_t n, cap; int w, h; } match_list;
  * noise near the border (synthetic pairs made with 0.5 px noise reach
  * about 0.9 px), not a point of another image size. */
 #define MATCH_MARGIN_PX 2.0
+/* Coordinates beyond this are not pixels of any image (and overflow the
+ * estimators' normalisation near 1e308): refused, naming the line. */
+#define MATCH_COORD_MAX 1e7
+/* Above this many matches the reader says, before any work, that it takes a while. */
+#define MATCH_MANY 200000
 
 static int point_in(double x, double y, const match_list *l)
 {
@@ -460,6 +465,12 @@ static int take_match_line(const char *line, int too_long, int has_nul, match_li
         return 0;
     if (!reason && parse_match_line(line, &m, &reason) == 0) {
         const char *side = outside_image(l, &m);
+        const double big = fmax(fmax(fabs(m.x0), fabs(m.y0)), fmax(fabs(m.x1), fabs(m.y1)));
+        if (big > MATCH_COORD_MAX) {
+            if (err) snprintf(err, errlen, "%s:%ld: coordinate %g is out of range (at most %g px in size: "
+                              "no image is that large)", path, lineno, big, MATCH_COORD_MAX);
+            return -1;
+        }
         if (side) {
             if (err) snprintf(err, errlen, "%s:%ld: the %s point (%g, %g) is outside the %dx%d image "
                               "(x in [%g, %g], y in [%g, %g])", path, lineno, side,
@@ -500,6 +511,10 @@ int cli_read_matches_in(const char *path, int w, int h, epr_match **out, size_t 
     *n = 0;
     l.w = w;
     l.h = h;
+    if (cli_is_directory(path)) {
+        if (err) snprintf(err, errlen, "%s: is a directory, not a match file", path);
+        return -1;
+    }
     f = fopen(path, "rb");
     if (!f) {
         if (err) snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
@@ -512,6 +527,9 @@ int cli_read_matches_in(const char *path, int w, int h, epr_match **out, size_t 
         bad = 1;
     }
     fclose(f);
+    if (!bad && l.n > MATCH_MANY)
+        fprintf(stderr, "epirect: note: %s: %zu matches; robust estimation takes time in proportion to the "
+                "count (about a minute per million matches on one desktop core)\n", path, l.n);
     if (!bad && l.n == 0) {
         if (err) snprintf(err, errlen, "%s: no matches (empty file or only comments)", path);
         bad = 1;
@@ -758,6 +776,12 @@ int cli_swap_in(cli_swap *s, int n, const char *const tmp[], const char *const f
         s->placed[k] = 1;
     }
     return 0;
+}
+
+int cli_is_directory(const char *path)
+{
+    struct stat sb;
+    return stat(path, &sb) == 0 && S_ISDIR(sb.st_mode);
 }
 
 int cli_stdout_check(char *err, size_t errlen)

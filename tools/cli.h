@@ -200,6 +200,8 @@ typedef struct cli_swap {
 int cli_swap_in(cli_swap *s, int n, const char *const tmp[], const char *const fin[], char *err, size_t errlen);
 void cli_swap_keep(cli_swap *s);
 void cli_swap_undo(cli_swap *s);
+/* 1 if path names a directory (input files are refused with that reason). */
+int cli_is_directory(const char *path);
 /* 0 if stdout took everything written to it, else -1 with a message. */
 int cli_stdout_check(char *err, size_t errlen);
 /* Close and remove the temporary file; safe on a zeroed or released a. */

@@ -89,6 +89,12 @@ int cmd_warp(int argc, char **argv)
     d.w = o.size_at ? o.size[0] : src.w;
     d.h = o.size_at ? o.size[1] : src.h;
     d.st = &st;
+    if ((long)d.w * d.h > CLI_IMAGE_MAX_PIXELS) {
+        snprintf(msg, sizeof msg, "%s: the %dx%d output is above the tool's image limit of %ld pixels "
+                 "(e.g. 8192x4096)", o.in, d.w, d.h, (long)CLI_IMAGE_MAX_PIXELS);
+        cli_image_free(&src);
+        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
+    }
     s = cli_image_warp(&src, &o.H, d.w, d.h, (unsigned)o.fill, &dst, &st);
     cli_image_free(&src);
     if (s < 0) {

@@ -130,6 +130,10 @@ static int load_open(load_state *s, png_err_ctx *ctx, const char *path, char *er
         set_err(err, errlen, "%s: cannot open: %s", path, strerror(errno));
         return -1;
     }
+    if (cli_is_directory(path)) {
+        set_err(err, errlen, "%s: is a directory, not an image file%s", path, "");
+        return -1;
+    }
     got = fread(sig, 1, sizeof sig, s->fp);
     if (got < sizeof sig || png_sig_cmp(sig, 0, sizeof sig) != 0) {
         set_err(err, errlen, "%s: not a PNG or JPEG file%s", path, got == 0 ? " (empty)" : "");

@@ -85,6 +85,24 @@ run 0 "$EPI" warp "$S/left.png" -H 1,0,0,0,1,0,0,0,1 -o "$T/w.png" --json "$T/re
     grep -q '"H"' "$T/reg.json" && grep -q old "$T/reg2.json" && ok "--json to a regular file: replaced by rename" ||
     fail "--json to a regular file: not replaced by rename"
 
+# ---- finding 6: clear one-line errors, limits said
+run 1 "$EPI" warp "$T" -H 1,0,0,0,1,0,0,0,1 -o "$T/x.png" && err_mentions 'is a directory' &&
+    ok "a directory as the input image: said so"
+run 1 "$EPI" fundamental --matches "$T" && err_mentions 'is a directory' && ok "a directory as the match file: said so"
+{ head -20 "$S/matches.txt"; echo "1e308 2 3 4"; sed -n 21,60p "$S/matches.txt"; } >"$T/big.txt"
+run 1 "$EPI" fundamental --matches "$T/big.txt" && err_mentions 'big.txt:21: coordinate 1e+308 is out of range' &&
+    ok "a finite 1e308 among good matches: its line and what is wrong"
+run 1 "$EPI" warp "$S/left.png" -H 1,0,0,0,1,0,0,0,1 --size 16384x16384 -o "$T/x.png" &&
+    err_mentions 'image limit of 33554432 pixels' && ok "--size 16384x16384: the limit is said"
+run 1 "$EPI" warp "$S/left.png" -H 1,0,0,0,1,0,0,0,1 --size 8192x4097 -o "$T/x.png" &&
+    err_mentions 'image limit' && ok "warp output 8192x4097 (one row above 2^25 pixels) refused"
+run 0 "$EPI" warp "$S/left.png" -H 1,0,0,0,1,0,0,0,1 --size 8192x4096 -o "$T/x.png" &&
+    ok "warp output 8192x4096 (2^25 pixels, the largest) written"
+rm -f "$T/x.png"
+awk 'BEGIN { for (i = 0; i < 200001; i++) printf "%d %d %d %d\n", i % 640, (i * 7) % 480, (i * 3) % 640, (i * 11) % 480 }' >"$T/many.txt"
+"$EPI" fundamental --matches "$T/many.txt" --method 8point >/dev/null 2>"$T/err"
+err_mentions '200001 matches; robust estimation takes time' && ok "200001 matches: said before starting"
+
 echo
 [ "$FAILS" -eq 0 ] && echo "all passed" || echo "$FAILS failed"
 [ "$FAILS" -eq 0 ]
