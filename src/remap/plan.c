@@ -5,6 +5,7 @@
  * (homography.c); the rows read come from the very spans the sampler will
  * use. */
 #include "remap_internal.h"
+#include "remap_simd.h"
 #include <math.h>
 #include <string.h>
 
@@ -192,6 +193,7 @@ static epr_status plan_build(const epr_remap_params *p, gen_init_fn gen_init, co
     pl->p = *p;
     pl->bpp = bpp;
     pl->bytes = need;
+    pl->kernel = epr_rm_kernel_best();
     s = gen_init(pl, geometry);
     if (s != EPR_OK) return s;
     build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px);

@@ -110,6 +110,7 @@ struct epr_remap_plan {
     gen_kind gen;                  /* the coordinate generator (set by its init) */
     gen_state gs;                  /* its fixed tables */
     int int_spans;                 /* epr_remap_info.int_spans, set by the generator */
+    int kernel;                    /* interior sampler kind (remap_simd.h), set at plan set-up */
     int ring_rows, window_rows, first_output_after, max_row_lag, min_span, max_span;
     size_t bytes;
     row_info *rows;                /* dst_height */
@@ -195,6 +196,13 @@ int epr_rm_hom_spans_double(const plan_t *pl, int v, int *u, span *out);
 /* sample.c: output row v (dst_width pixels) from w->tab, whose entries
  * rows[v].y_first..y_last are set; w->spans is overwritten. */
 void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst);
+
+/* simd.c: samples the interior spans at the start of s[0..n) (contiguous,
+ * output row dst) with the plan's SIMD kernel and returns how many; 0
+ * (portable kernel, a format or source layout the kernel does not take):
+ * s[0] is left to the portable sampler. */
+int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
+                       unsigned char *dst);
 
 /* work.c: the layout of one remap_work at *off of base (as carve), the
  * bytes a caller's scratch needs for one (alignment slack included), and a

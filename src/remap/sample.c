@@ -274,7 +274,9 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
         for (i = 0; i < n; i++) {
             const span *s = &spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
+            int m;
             if (!s->interior) edge_span(pl, s, tab, o);
+            else if ((m = epr_rm_sample_simd(pl, s, n - i, tab, dst)) > 0) i += m - 1;
             else interior_span(pl->p.format, pl->p.src_width, s, tab, o);
         }
     }
