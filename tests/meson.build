@@ -60,7 +60,9 @@ if cmocka_dep.found()
   endforeach
 endif
 
-if cross_build
+# Bare metal (Cortex-M) only: a cross Linux target (aarch64) runs the host
+# self-test below under the cross file's qemu-user.
+if cross_build and host_machine.system() == 'none'
   # Bare-metal ELF for qemu mps2-an386, run through the cross file's exe_wrapper.
   subdir('target')
 else

@@ -253,7 +253,6 @@ int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned c
 }
 
 #else
-typedef int epr_rm_no_avx512;
 int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o)
 {
     (void)fmt; (void)q; (void)o;

@@ -79,6 +79,13 @@ static void run_extent(const span *s, int n, int *m, int32_t *lo, int32_t *hi)
     *m = i;
 }
 
+/* 1: kernel kind k has a sampler for fmt (every kernel takes the 8-bit
+ * formats; the gather kernels gray16 too). */
+static int kernel_takes(int k, epr_remap_pixel_format fmt)
+{
+    return fmt != EPR_REMAP_PIX_GRAY16 || k == EPR_RM_KERNEL_AVX2 || k == EPR_RM_KERNEL_AVX512;
+}
+
 /* The kernel call for pixels [0, q->n) of the run (q->n <= SIMD_RUN_MAX). */
 static int run_kernel(int kernel, epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o)
 {
@@ -102,7 +109,8 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
     int32_t lo, hi, k, p = 0, j;
     simd_run q;
     int m, i;
-    if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4) return 0;
+    if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4 || !kernel_takes(pl->kernel, pl->p.format))
+        return 0;
     run_extent(s, n, &m, &lo, &hi);
     if (m == 0 || s[0].n > SIMD_RUN_MAX) return 0;
     if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) {
@@ -111,11 +119,17 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
         if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
     }
     for (i = 0; i < m; i++) {
-        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
-        for (k = 0; k < s[i].n; k++, p++) {
-            xs[p] = x + (int32_t)((uint32_t)s[i].dx * (uint32_t)k);
-            ys[p] = y + (int32_t)((uint32_t)s[i].dy * (uint32_t)k);
+        /* unsigned: the compiler vectorises the induction */
+        uint32_t x = (uint32_t)s[i].x - ((uint32_t)SAFE << 16), y = (uint32_t)s[i].y - ((uint32_t)SAFE << 16);
+        uint32_t dx = (uint32_t)s[i].dx, dy = (uint32_t)s[i].dy;
+        int32_t *px = xs + p, *py = ys + p;
+        for (k = 0; k < s[i].n; k++) {
+            px[k] = (int32_t)x;
+            py[k] = (int32_t)y;
+            x += dx;
+            y += dy;
         }
+        p += s[i].n;
     }
     for (j = p; j % SIMD_GROUP; j++) {
         xs[j] = xs[p - 1];
