@@ -15,6 +15,7 @@
 
 #include "epirect/remap.h"
 #include "testutil.h"
+#include "../src/remap/remap_simd.h"   /* internal: the SIMD kernel hooks */
 #define kat_remap kat_remap_in_unit_test
 #include "kat_remap.c"
 #undef kat_remap
@@ -898,6 +899,201 @@ static void test_taps_at_the_row_end(void **state)
                 }
 }
 
+/* ---- SIMD kernels ---- */
+
+/* A random homography of one of four kinds: turn, zoom (1/4 to 4x) with
+ * a turn, mirror, strong perspective. */
+static void kernel_homography(tu_rng *r, int kind, int w, int h, epr_mat3 *H)
+{
+    double s = exp(tu_uniform(r, log(0.25), log(4.0))), a = tu_uniform(r, -0.3, 0.3);
+    double c = cos(a) * s, sn = sin(a) * s;
+    epr_mat3 Z = {{c, -sn, tu_uniform(r, -8, 8), sn, c, tu_uniform(r, -8, 8), 0, 0, 1}};
+    if (kind == 0) random_rot_homography(r, 10.0, w, h, H);
+    else if (kind == 1) *H = Z;
+    else if (kind == 2) {
+        epr_mat3 M = {{-1, 0, w - 1 + tu_uniform(r, -3, 3), 0, tu_next(r) & 1 ? -1.0 : 1.0, 0, 0, 0, 1}};
+        if (M.m[4] < 0) M.m[5] = h - 1 + tu_uniform(r, -3, 3);
+        *H = M;
+    } else {
+        epr_mat3 P = {{1.1, 0.05, -3.0, 0.02, 1.05, 1.5, tu_uniform(r, -2, 2) / w, tu_uniform(r, -2, 2) / h, 1.0}};
+        *H = P;
+    }
+}
+
+/* out (frame, pull from separately allocated rows, push through the
+ * planned ring) with the plan's current kernel equals ref byte for byte. */
+static void kernel_check(epr_remap_plan *plan, const epr_remap_params *p, const img *src, const img *ref,
+                         const char *what)
+{
+    img o = warp_frame(plan, p, src, 0), o2 = img_new(p->dst_width, p->dst_height, p->format, 0);
+    unsigned char **rows = malloc(sizeof *rows * (size_t)src->h);
+    size_t i, n = (size_t)p->dst_height * ref->stride;
+    rows_ctx rc;
+    int y, v;
+    assert_non_null(rows);
+    for (i = 0; i < n && o.d[i] == ref->d[i]; i++) {}
+    if (i < n) fail_msg("%s: frame differs at row %d byte %d: %u, portable %u", what, (int)(i / ref->stride),
+                        (int)(i % ref->stride), o.d[i], ref->d[i]);
+    for (y = 0; y < src->h; y++) {
+        rows[y] = malloc((size_t)src->w * src->bpp);
+        assert_non_null(rows[y]);
+        memcpy(rows[y], src->d + (size_t)y * src->stride, (size_t)src->w * src->bpp);
+    }
+    rc.rows = rows;
+    for (v = 0; v < p->dst_height; v++)
+        assert_int_equal(pull_s(plan, v, rows_cb, &rc, o2.d + (size_t)v * o2.stride), EPR_OK);
+    if (memcmp(o2.d, ref->d, n)) fail_msg("%s: pull differs", what);
+    memset(o2.d, 0, n);
+    assert_int_equal(push_frame(plan, 0, src, &o2, 0), EPR_OK);
+    if (memcmp(o2.d, ref->d, n)) fail_msg("%s: push differs", what);
+    for (y = 0; y < src->h; y++) free(rows[y]);
+    free(rows); free(o.d); free(o2.d);
+}
+
+/* Every SIMD kernel this build and CPU can run (remap_simd.h) gives the
+ * portable sampler's output byte for byte, through all three drivers, on
+ * seeded random plans: every format and border, widths on and off the
+ * vector widths, sources narrower than a vector, zooms that defeat the
+ * AVX-512 row windows (its gather path), mirrors and strong perspective. */
+static void test_simd_kernels_identical(void **state)
+{
+    static const int widths[] = {4, 5, 7, 15, 16, 17, 31, 33, 63, 64, 65, 97, 130, 257};
+    tu_rng r;
+    int trial, k, kernels = 0;
+    (void)state;
+    for (k = 1; k < EPR_RM_KERNEL_COUNT; k++) kernels += epr_rm_kernel_available(k);
+    print_message("# simd kernels: %d available besides portable (best %d)\n", kernels, epr_rm_kernel_best());
+    tu_seed(&r, 1212);
+    for (trial = 0; trial < 96; trial++) {
+        epr_remap_pixel_format f = (epr_remap_pixel_format)(trial % 4);
+        int w = widths[tu_next(&r) % (sizeof widths / sizeof widths[0])], h = 2 + (int)(tu_next(&r) % 60);
+        int dw = trial & 1 ? widths[tu_next(&r) % (sizeof widths / sizeof widths[0])] : 1 + (int)(tu_next(&r) % 300);
+        int dh = 1 + (int)(tu_next(&r) % 50);
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        img src = img_new(w, h, f, 0), ref;
+        char what[160];
+        fill_random(&src, &r);
+        kernel_homography(&r, (trial / 4) % 4, w, h, &H);
+        epr_remap_params_default(&p, w, h, dw, dh, f);
+        p.border = trial & 8 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.fill[0] = 7; p.fill[1] = 77; p.fill[2] = 177; p.fill[3] = 250;
+        if (make_plan(&H, &p, &pb) != EPR_OK) {   /* e.g. the horizon in view */
+            plan_free(&pb);
+            free(src.d);
+            continue;
+        }
+        assert_int_equal(epr_rm_plan_set_kernel(pb.plan, EPR_RM_KERNEL_PORTABLE), EPR_OK);
+        ref = warp_frame(pb.plan, &p, &src, 0);
+        for (k = 1; k < EPR_RM_KERNEL_COUNT; k++) {
+            if (!epr_rm_kernel_available(k)) {
+                assert_int_equal(epr_rm_plan_set_kernel(pb.plan, k), EPR_ERR_ARG);
+                continue;
+            }
+            assert_int_equal(epr_rm_plan_set_kernel(pb.plan, k), EPR_OK);
+            snprintf(what, sizeof what, "kernel %d trial %d fmt %d %dx%d -> %dx%d border %d", k, trial, (int)f,
+                     w, h, dw, dh, (int)p.border);
+            kernel_check(pb.plan, &p, &src, &ref, what);
+        }
+        plan_free(&pb);
+        free(src.d); free(ref.d);
+    }
+    assert_int_equal(epr_rm_plan_set_kernel(NULL, 0), EPR_ERR_ARG);
+}
+
+/* The kernels' arithmetic at its rounding boundaries, called directly: each
+ * of NB pixels reads its own 2x2 block (blocks `spacing` px apart: 2 keeps
+ * a group inside the AVX-512 row windows, 5 sends it to the gathers) whose
+ * taps and weights put the exact weighted sum at 32767 or 32768 mod 65536,
+ * where a rounding off by one shows (random images reach it once in 65536
+ * pixels). */
+typedef int (*kernel_fn)(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
+
+static kernel_fn kernel_of(int k)
+{
+    switch (k) {
+    case EPR_RM_KERNEL_SSE2: return epr_rm_span_sse2;
+    case EPR_RM_KERNEL_AVX2: return epr_rm_span_avx2;
+    case EPR_RM_KERNEL_AVX512: return epr_rm_span_avx512;
+    case EPR_RM_KERNEL_NEON: return epr_rm_span_neon;
+    default: return NULL;
+    }
+}
+
+typedef struct quad { unsigned t[4], fx, fy; } quad;
+
+static uint64_t quad_sum(const quad *q)
+{
+    uint64_t top = (uint64_t)q->t[0] * (256 - q->fx) + (uint64_t)q->t[1] * q->fx;
+    uint64_t bot = (uint64_t)q->t[2] * (256 - q->fx) + (uint64_t)q->t[3] * q->fx;
+    return top * (256 - q->fy) + bot * q->fy;
+}
+
+static void boundary_quads(tu_rng *r, unsigned maxv, quad *qs, int n)
+{
+    int i = 0, j;
+    while (i < n) {
+        quad q;
+        for (j = 0; j < 4; j++) q.t[j] = (unsigned)(tu_next(r) % (maxv + 1u));
+        q.fx = (unsigned)(tu_next(r) & 255u);
+        q.fy = (unsigned)(tu_next(r) & 255u);
+        if ((quad_sum(&q) & 0xffffu) == (i & 1 ? 32768u : 32767u)) qs[i++] = q;
+    }
+}
+
+#define NB 37
+static void kernel_boundaries(int fmt, int spacing, const quad *qs)
+{
+    int32_t xs[NB + SIMD_GROUP], ys[NB + SIMD_GROUP];
+    int C = fmt == EPR_REMAP_PIX_RGB8 ? 3 : fmt == EPR_REMAP_PIX_RGBA8 ? 4 : 1, bpp, sw = spacing * NB + 2;
+    img src;
+    simd_run q;
+    int i, c, k;
+    assert_int_equal(epr_remap_pixel_size((epr_remap_pixel_format)fmt, &bpp), EPR_OK);
+    src = img_new(sw, 2, (epr_remap_pixel_format)fmt, 0);
+    for (i = 0; i < NB + SIMD_GROUP; i++) {
+        const quad *b = &qs[i < NB ? i : NB - 1];
+        xs[i] = (int32_t)((uint32_t)(spacing * (i < NB ? i : NB - 1)) << 16 | b->fx << 8 | 128u);
+        ys[i] = (int32_t)(b->fy << 8 | 128u);
+        for (c = 0; i < NB && c < C; c++) {
+            set_px(&src, spacing * i, 0, c, b->t[0]);
+            set_px(&src, spacing * i + 1, 0, c, b->t[1]);
+            set_px(&src, spacing * i, 1, c, b->t[2]);
+            set_px(&src, spacing * i + 1, 1, c, b->t[3]);
+        }
+    }
+    q.r0 = src.d; q.stride = (int32_t)src.stride; q.y0 = 0; q.y1 = 1; q.sw = sw; q.n = NB; q.x = xs; q.y = ys;
+    for (k = 1; k < EPR_RM_KERNEL_COUNT; k++) {
+        img out = img_new(NB, 1, (epr_remap_pixel_format)fmt, 0);
+        if (epr_rm_kernel_available(k) && kernel_of(k)((epr_remap_pixel_format)fmt, &q, out.d))
+            for (i = 0; i < NB; i++)
+                for (c = 0; c < C; c++) {
+                    unsigned want = (unsigned)((quad_sum(&qs[i]) + 32768u) >> 16);
+                    if (get_px(&out, i, 0, c) != want)
+                        fail_msg("kernel %d fmt %d spacing %d pixel %d: got %u want %u (sum %% 65536 = %u)", k, fmt,
+                                 spacing, i, get_px(&out, i, 0, c), want, (unsigned)(quad_sum(&qs[i]) & 0xffffu));
+                }
+        free(out.d);
+    }
+    free(src.d);
+}
+
+static void test_simd_kernel_rounding_boundaries(void **state)
+{
+    quad qs[NB];
+    tu_rng r;
+    int fmt;
+    (void)state;
+    tu_seed(&r, 1313);
+    for (fmt = 0; fmt < 4; fmt++) {
+        boundary_quads(&r, fmt == EPR_REMAP_PIX_GRAY16 ? 65535u : 255u, qs, NB);
+        kernel_boundaries(fmt, 2, qs);
+        kernel_boundaries(fmt, 5, qs);
+    }
+}
+#undef NB
+
 static epr_status emit_discard(void *user, int v, const void *row)
 {
     (void)user; (void)v; (void)row;
@@ -1093,6 +1289,8 @@ int main(void)
         cmocka_unit_test(test_horizon),
         cmocka_unit_test(test_far_outside_and_tiny),
         cmocka_unit_test(test_taps_at_the_row_end),
+        cmocka_unit_test(test_simd_kernels_identical),
+        cmocka_unit_test(test_simd_kernel_rounding_boundaries),
         cmocka_unit_test(test_validation),
         cmocka_unit_test(test_validation_limits),
         cmocka_unit_test(test_pull_miss),
