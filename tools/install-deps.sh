@@ -5,7 +5,8 @@
 set -euo pipefail
 
 pkgs=(gcc libc6-dev meson ninja-build pkg-config python3 libpng-dev libjpeg62-turbo-dev libcmocka-dev
-      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+      gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user)
 
 missing=()
 for p in "${pkgs[@]}"; do

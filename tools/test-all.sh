@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Every test: host build + meson test (cmocka unit tests and the self-test),
 # Cortex-M4 cross build + meson test (the self-test under qemu mps2-an386),
-# then the firmware report (size, forbidden symbols, stack). Build dirs are
-# made fresh: build-ci-host and build-ci-m4 under BUILD_ROOT (default: the
-# source tree). Exit status is non-zero if any step failed; all steps run.
+# then the firmware report (size, forbidden symbols, stack), then an aarch64
+# Linux cross build whose self-test runs under qemu-user (the NEON remap
+# kernels against the golden CRCs). Build dirs are made fresh: build-ci-host,
+# build-ci-m4 and build-ci-a64 under BUILD_ROOT (default: the source tree).
+# Exit status is non-zero if any step failed; all steps run.
 #   bash tools/test-all.sh
 set -euo pipefail
 
@@ -11,6 +13,7 @@ src=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 root=${BUILD_ROOT:-$src}
 host=$root/build-ci-host
 m4=$root/build-ci-m4
+a64=$root/build-ci-a64
 failed=()
 
 step() {  # step NAME COMMAND...: run, record a failure, keep going
@@ -26,6 +29,7 @@ step() {  # step NAME COMMAND...: run, record a failure, keep going
 }
 
 rm -rf "$host" "$m4"
+rm -rf "$a64"
 
 if step "host setup" meson setup "$host" "$src" -Dtests=enabled -Dtool=enabled &&
    step "host build" ninja -C "$host"; then
@@ -38,6 +42,12 @@ if step "m4 setup" meson setup "$m4" "$src" --cross-file "$src/tools/cross/corte
     # measured stack high-water).
     step "m4 test (qemu)" meson test -C "$m4" --print-errorlogs -v || true
     step "firmware report" bash "$src/tools/fw_report.sh" "$m4" || true
+fi
+
+# Time-boxed: qemu-user runs the self-test in seconds; a hang must not stall CI.
+if step "aarch64 setup" meson setup "$a64" "$src" --cross-file "$src/tools/cross/aarch64-linux.ini" &&
+   step "aarch64 build" timeout 900 ninja -C "$a64"; then
+    step "aarch64 test (qemu-user)" timeout 600 meson test -C "$a64" --print-errorlogs || true
 fi
 
 echo
