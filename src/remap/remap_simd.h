@@ -14,6 +14,10 @@
 
 #ifndef EPR_REMAP_NO_SIMD
 #define EPR_REMAP_NO_SIMD 0
+/* Positions x + k dx, y + k dy for k < n into xs, ys (whole vectors: up to
+ * SIMD_GROUP - 1 entries past n are written too). */
+void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys);
+
 #endif
 
 /* Which instruction sets this compiler/target can build kernels for. */
@@ -21,11 +25,19 @@
 #define EPR_RM_HAVE_X86 1
 #else
 #define EPR_RM_HAVE_X86 0
+/* Positions x + k dx, y + k dy for k < n into xs, ys (whole vectors: up to
+ * SIMD_GROUP - 1 entries past n are written too). */
+void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys);
+
 #endif
 #if !EPR_REMAP_NO_SIMD && defined(__aarch64__) && defined(__ARM_NEON) && !defined(__ARM_BIG_ENDIAN)
 #define EPR_RM_HAVE_NEON 1
 #else
 #define EPR_RM_HAVE_NEON 0
+/* Positions x + k dx, y + k dy for k < n into xs, ys (whole vectors: up to
+ * SIMD_GROUP - 1 entries past n are written too). */
+void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys);
+
 #endif
 
 /* Kernel kinds (values are stable: tests iterate over them). */
@@ -43,8 +55,8 @@ enum {
  * reads rows iy, iy + 1 at r0 + (iy - y0) stride + ix bpp, with
  * ix = x[k] >> 16, iy = y[k] >> 16 and weights bits 8..15 of x[k], y[k]
  * (positions unbiased, BIAS_ROUND included, non-negative). x, y hold n
- * positions and then copies of the last one up to a multiple of
- * SIMD_GROUP, so a kernel may read whole groups. Rows y0..y1 are valid;
+ * positions and then SIMD_GROUP copies of the last one, so a kernel may
+ * read whole groups. Rows y0..y1 are valid;
  * every tap offset, plus one row, fits in int32. */
 #define SIMD_GROUP 16
 #define SIMD_RUN_MAX 256   /* pixels per kernel call */
@@ -69,5 +81,9 @@ int epr_rm_span_sse2(epr_remap_pixel_format fmt, const simd_run *q, unsigned cha
 int epr_rm_span_avx2(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
 int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
 int epr_rm_span_neon(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
+
+/* Positions x + k dx, y + k dy for k < n into xs, ys (whole vectors: up to
+ * SIMD_GROUP - 1 entries past n are written too). */
+void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys);
 
 #endif

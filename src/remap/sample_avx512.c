@@ -16,6 +16,21 @@
 
 #define T512 __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi")))
 
+T512 static void fill16(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys)
+{
+    const __m512i iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+    __m512i vx = _mm512_add_epi32(_mm512_set1_epi32(x), _mm512_mullo_epi32(iota, _mm512_set1_epi32(dx)));
+    __m512i vy = _mm512_add_epi32(_mm512_set1_epi32(y), _mm512_mullo_epi32(iota, _mm512_set1_epi32(dy)));
+    __m512i sx = _mm512_slli_epi32(_mm512_set1_epi32(dx), 4), sy = _mm512_slli_epi32(_mm512_set1_epi32(dy), 4);
+    int32_t k;
+    for (k = 0; k < n; k += 16) {
+        _mm512_storeu_si512((void *)(xs + k), vx);
+        _mm512_storeu_si512((void *)(ys + k), vy);
+        vx = _mm512_add_epi32(vx, sx);
+        vy = _mm512_add_epi32(vy, sy);
+    }
+}
+
 /* The three 64-byte windows of rows ya, ya + 1, ya + 2 (or y1, the last
  * valid row) from byte xs of each. */
 typedef struct windows {
@@ -241,6 +256,11 @@ T512 static void rgb_n(const simd_run *q, unsigned char *o, int C)
     }
 }
 
+void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys)
+{
+    fill16(x, y, dx, dy, n, xs, ys);
+}
+
 int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o)
 {
     switch (fmt) {
@@ -257,5 +277,10 @@ int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned c
 {
     (void)fmt; (void)q; (void)o;
     return 0;
+}
+
+void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys)
+{
+    (void)x; (void)y; (void)dx; (void)dy; (void)n; (void)xs; (void)ys;
 }
 #endif

@@ -98,28 +98,14 @@ static int run_kernel(int kernel, epr_remap_pixel_format fmt, const simd_run *q,
     }
 }
 
-/* Samples the interior spans at the start of s[0..n) (output at dst, the
- * row) with the plan's kernel; returns how many, 0 to leave s[0] to the
- * portable sampler. The positions are written out per pixel so that the
- * kernel works on whole groups across span boundaries. */
-int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
-                       unsigned char *dst)
+/* Positions of every pixel of spans s[0..m) (unbiased) into xs, ys: the
+ * portable form (the compiler vectorises the induction) or, where the
+ * kernel has one, its own. Returns the pixel count. */
+static int32_t fill_portable(const span *s, int m, int32_t *xs, int32_t *ys)
 {
-    int32_t xs[SIMD_RUN_MAX + SIMD_GROUP], ys[SIMD_RUN_MAX + SIMD_GROUP];
-    int32_t lo, hi, k, p = 0, j;
-    simd_run q;
-    int m, i;
-    if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4 || !kernel_takes(pl->kernel, pl->p.format))
-        return 0;
-    run_extent(s, n, &m, &lo, &hi);
-    if (m == 0 || s[0].n > SIMD_RUN_MAX) return 0;
-    if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) {
-        /* e.g. a ring that wraps within the run: try the first span alone */
-        run_extent(s, 1, &m, &lo, &hi);
-        if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
-    }
+    int32_t p = 0, k;
+    int i;
     for (i = 0; i < m; i++) {
-        /* unsigned: the compiler vectorises the induction */
         uint32_t x = (uint32_t)s[i].x - ((uint32_t)SAFE << 16), y = (uint32_t)s[i].y - ((uint32_t)SAFE << 16);
         uint32_t dx = (uint32_t)s[i].dx, dy = (uint32_t)s[i].dy;
         int32_t *px = xs + p, *py = ys + p;
@@ -131,7 +117,45 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
         }
         p += s[i].n;
     }
-    for (j = p; j % SIMD_GROUP; j++) {
+    return p;
+}
+
+static int32_t fill_positions(int kernel, const span *s, int m, int32_t *xs, int32_t *ys)
+{
+    int32_t p = 0;
+    int i;
+    if (kernel != EPR_RM_KERNEL_AVX512) return fill_portable(s, m, xs, ys);
+    for (i = 0; i < m; i++) {
+        epr_rm_fill_avx512(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
+                           s[i].n, xs + p, ys + p);
+        p += s[i].n;
+    }
+    return p;
+}
+
+/* Samples the interior spans at the start of s[0..n) (output at dst, the
+ * row) with the plan's kernel; returns how many, 0 to leave s[0] to the
+ * portable sampler. The positions are written out per pixel so that the
+ * kernel works on whole groups across span boundaries. */
+int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
+                       unsigned char *dst)
+{
+    /* room for a fill's last whole vector past the run, then the padding */
+    int32_t xs[SIMD_RUN_MAX + 2 * SIMD_GROUP], ys[SIMD_RUN_MAX + 2 * SIMD_GROUP];
+    int32_t lo, hi, p, j;
+    simd_run q;
+    int m;
+    if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4 || !kernel_takes(pl->kernel, pl->p.format))
+        return 0;
+    run_extent(s, n, &m, &lo, &hi);
+    if (m == 0 || s[0].n > SIMD_RUN_MAX) return 0;
+    if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) {
+        /* e.g. a ring that wraps within the run: try the first span alone */
+        run_extent(s, 1, &m, &lo, &hi);
+        if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
+    }
+    p = fill_positions(pl->kernel, s, m, xs, ys);
+    for (j = p; j < p + SIMD_GROUP; j++) {
         xs[j] = xs[p - 1];
         ys[j] = ys[p - 1];
     }
