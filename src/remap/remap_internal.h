@@ -203,6 +203,10 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
  * s[0] is left to the portable sampler. */
 int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
                        unsigned char *dst);
+/* simd.c: with a SIMD kernel, a border span cut into up to 3 parts (same
+ * pixels, same positions): border, interior, border; returns how many, 0 to
+ * leave it whole (portable kernel, short span, little inside). */
+int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3]);
 
 /* work.c: the layout of one remap_work at *off of base (as carve), the
  * bytes a caller's scratch needs for one (alignment slack included), and a

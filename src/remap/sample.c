@@ -274,8 +274,14 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
         for (i = 0; i < n; i++) {
             const span *s = &spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
-            int m;
-            if (!s->interior) edge_span(pl, s, tab, o);
+            span part[3];
+            int m, j;
+            if (!s->interior && (m = epr_rm_split_edge(pl, s, part)) > 0) {
+                for (j = 0; j < m; j++)
+                    if (!part[j].interior) edge_span(pl, &part[j], tab, dst + (size_t)part[j].u0 * (size_t)bpp);
+                    else if (!epr_rm_sample_simd(pl, &part[j], 1, tab, dst))
+                        interior_span(pl->p.format, pl->p.src_width, &part[j], tab, dst + (size_t)part[j].u0 * (size_t)bpp);
+            } else if (!s->interior) edge_span(pl, s, tab, o);
             else if ((m = epr_rm_sample_simd(pl, s, n - i, tab, dst)) > 0) i += m - 1;
             else interior_span(pl->p.format, pl->p.src_width, s, tab, o);
         }

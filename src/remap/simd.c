@@ -168,3 +168,34 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
     q.y = ys;
     return run_kernel(pl->kernel, pl->p.format, &q, dst + (size_t)s[0].u0 * (size_t)pl->bpp) ? m : 0;
 }
+
+/* 1: pixel k of span s has every tap inside the source. */
+static int px_inside(const span *s, int32_t k, int32_t ixmax, int32_t iymax)
+{
+    int32_t ix = span_px(s->x, s->dx, k), iy = span_px(s->y, s->dy, k);
+    return ix >= 0 && iy >= 0 && ix <= ixmax && iy <= iymax;
+}
+
+int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3])
+{
+    const int32_t ixmax = pl->p.src_width - 2, iymax = pl->p.src_height - 2;
+    int32_t a = 0, b = s->n, k;
+    int np = 0;
+    if (pl->kernel == EPR_RM_KERNEL_PORTABLE || s->n < 2 * SIMD_GROUP) return 0;
+    /* positions are linear in k, so the inside pixels are one interval */
+    while (a < b && !px_inside(s, a, ixmax, iymax)) a++;
+    while (b > a && !px_inside(s, b - 1, ixmax, iymax)) b--;
+    if (b - a < SIMD_GROUP) return 0;
+    for (k = 0; k < 3; k++) {
+        int32_t k0 = k == 0 ? 0 : k == 1 ? a : b, k1 = k == 0 ? a : k == 1 ? b : s->n;
+        if (k1 <= k0) continue;
+        part[np] = *s;
+        part[np].u0 = s->u0 + k0;
+        part[np].n = k1 - k0;
+        part[np].x = s->x + (int32_t)((uint32_t)s->dx * (uint32_t)k0);
+        part[np].y = s->y + (int32_t)((uint32_t)s->dy * (uint32_t)k0);
+        part[np].interior = k == 1;
+        np++;
+    }
+    return np;
+}
