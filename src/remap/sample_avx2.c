@@ -1,5 +1,6 @@
 /* AVX2 interior samplers (chosen at run time; the rest of the library stays
- * built for the baseline): taps by hardware gathers at 32-bit offsets,
+ * built for the baseline): taps by byte shuffles of row loads (gray8, when
+ * they fit) or hardware gathers at 32-bit offsets,
  * the portable sampler's arithmetic bit for bit (sample.c):
  *   top = p00 (256 - fx) + p01 fx, bot likewise,
  *   out = (top 256 + (bot - top) fy + 32768) >> 16.
@@ -29,6 +30,37 @@ T2 static void gather32(const simd_run *q, __m256i bx, __m256i iy, int32_t rb, _
 /* A tail group's bytes. */
 static void put_bytes(unsigned char *o, const void *v, size_t cnt) { memcpy(o, v, cnt); }
 
+/* Gathers are slow on some cores, so a group of 8 pixels whose taps lie
+ * within 16 bytes of three consecutive rows (small zoom and turn) takes
+ * them as 16-bit pairs p0 | p1 << 16 by byte shuffles of three 16-byte row
+ * loads (each starting at most at the row's last 16 bytes); 0 otherwise. */
+T2 static int g8_window(const simd_run *q, int32_t k, __m256i ix, __m256i iy, __m256i *pt, __m256i *pb)
+{
+    int32_t x0 = q->x[k] >> 16, x1 = q->x[k + 7] >> 16, xs = x0 < x1 ? x0 : x1;
+    int32_t ya = (q->y[k] < q->y[k + 7] ? q->y[k] : q->y[k + 7]) >> 16, yc;
+    __m256i dx, dy, ok, idx, lower, wa, wb, wc;
+    const unsigned char *ra;
+    if (q->sw < 16) return 0;
+    xs = xs < q->sw - 16 ? xs : q->sw - 16;
+    dx = _mm256_sub_epi32(ix, _mm256_set1_epi32(xs));
+    dy = _mm256_sub_epi32(iy, _mm256_set1_epi32(ya));
+    ok = _mm256_and_si256(_mm256_cmpeq_epi32(_mm256_max_epu32(dx, _mm256_set1_epi32(14)), _mm256_set1_epi32(14)),
+                          _mm256_cmpeq_epi32(_mm256_max_epu32(dy, _mm256_set1_epi32(1)), _mm256_set1_epi32(1)));
+    if (_mm256_movemask_epi8(ok) != -1) return 0;
+    ra = q->r0 + (ya - q->y0) * q->stride + xs;
+    yc = ya + 2 > q->y1 ? q->y1 : ya + 2;
+    wa = _mm256_broadcastsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)ra));
+    wb = _mm256_broadcastsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)(ra + q->stride)));
+    wc = _mm256_broadcastsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)(ra + (yc - ya) * q->stride)));
+    /* bytes 0, 2 of each lane: dx, dx + 1; bytes 1, 3 zeroed (bit 7) */
+    idx = _mm256_or_si256(_mm256_add_epi32(dx, _mm256_slli_epi32(_mm256_add_epi32(dx, _mm256_set1_epi32(1)), 16)),
+                          _mm256_set1_epi32((int)0x80008000));
+    lower = _mm256_cmpeq_epi32(dy, _mm256_setzero_si256());   /* taps from the first row of the pair */
+    *pt = _mm256_blendv_epi8(_mm256_shuffle_epi8(wb, idx), _mm256_shuffle_epi8(wa, idx), lower);
+    *pb = _mm256_blendv_epi8(_mm256_shuffle_epi8(wc, idx), _mm256_shuffle_epi8(wb, idx), lower);
+    return 1;
+}
+
 T2 static void gray8(const simd_run *q, unsigned char *o)
 {
     const __m256i m8 = _mm256_set1_epi32(255), half = _mm256_set1_epi32(32768), w256 = _mm256_set1_epi32(256);
@@ -41,11 +73,15 @@ T2 static void gray8(const simd_run *q, unsigned char *o)
         __m256i vy = _mm256_loadu_si256((const __m256i *)(const void *)(q->y + k));
         __m256i fx = _mm256_and_si256(_mm256_srli_epi32(vx, 8), m8), fy = _mm256_and_si256(_mm256_srli_epi32(vy, 8), m8);
         __m256i wx = _mm256_add_epi32(_mm256_slli_epi32(fx, 16), _mm256_sub_epi32(w256, fx));
-        __m256i a, b, top, bot, acc;
+        __m256i ix = _mm256_srli_epi32(vx, 16), iy = _mm256_srli_epi32(vy, 16), a, b, top, bot, acc;
         __m128i r;
-        gather32(q, _mm256_srli_epi32(vx, 16), _mm256_srli_epi32(vy, 16), q->sw, &a, &b);
-        top = _mm256_madd_epi16(_mm256_shuffle_epi8(a, pair), wx);   /* p00 (256 - fx) + p01 fx */
-        bot = _mm256_madd_epi16(_mm256_shuffle_epi8(b, pair), wx);
+        if (!g8_window(q, k, ix, iy, &a, &b)) {
+            gather32(q, ix, iy, q->sw, &a, &b);
+            a = _mm256_shuffle_epi8(a, pair);
+            b = _mm256_shuffle_epi8(b, pair);
+        }
+        top = _mm256_madd_epi16(a, wx);   /* p00 (256 - fx) + p01 fx */
+        bot = _mm256_madd_epi16(b, wx);
         acc = _mm256_add_epi32(_mm256_slli_epi32(top, 8), _mm256_mullo_epi32(_mm256_sub_epi32(bot, top), fy));
         acc = _mm256_srli_epi32(_mm256_add_epi32(acc, half), 16);
         acc = _mm256_packus_epi16(_mm256_packus_epi32(acc, acc), acc);   /* bytes 0..3 of each half */
