@@ -1003,11 +1003,14 @@ static void test_simd_kernels_identical(void **state)
 }
 
 /* The kernels' arithmetic at its rounding boundaries, called directly: each
- * of NB pixels reads its own 2x2 block (blocks `spacing` px apart: 2 keeps
- * a group inside the AVX-512 row windows, 5 sends it to the gathers) whose
- * taps and weights put the exact weighted sum at 32767 or 32768 mod 65536,
- * where a rounding off by one shows (random images reach it once in 65536
- * pixels). */
+ * of NB pixels reads its own 2x2 block, whose taps and weights put the exact
+ * weighted sum at 32767 or 32768 mod 65536, where a rounding off by one
+ * shows (random images reach it once in 65536 pixels). The blocks of each
+ * group of G pixels spread over L + 1 columns (and, with rows, over three
+ * rows), L on both sides of each kernel's row-window limits (AVX-512: 16
+ * gray8 pixels within 63 bytes, 8 rgb8/rgba8 pixels within 64 - 2C; AVX2: 8
+ * gray8 pixels within 15; two rows), so both the window and the gather
+ * paths and their edges are checked. */
 typedef int (*kernel_fn)(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
 
 static kernel_fn kernel_of(int k)
@@ -1043,27 +1046,31 @@ static void boundary_quads(tu_rng *r, unsigned maxv, quad *qs, int n)
 }
 
 #define NB 37
-static void kernel_boundaries(int fmt, int spacing, const quad *qs)
+static void kernel_boundaries(int fmt, int G, int L, int rows, const quad *qs)
 {
-    int32_t xs[NB + SIMD_GROUP], ys[NB + SIMD_GROUP];
-    int C = fmt == EPR_REMAP_PIX_RGB8 ? 3 : fmt == EPR_REMAP_PIX_RGBA8 ? 4 : 1, bpp, sw = spacing * NB + 2;
+    int32_t xs[NB + SIMD_GROUP], ys[NB + SIMD_GROUP], bx[NB], by[NB];
+    int C = fmt == EPR_REMAP_PIX_RGB8 ? 3 : fmt == EPR_REMAP_PIX_RGBA8 ? 4 : 1, sw;
     img src;
     simd_run q;
     int i, c, k;
-    assert_int_equal(epr_remap_pixel_size((epr_remap_pixel_format)fmt, &bpp), EPR_OK);
-    src = img_new(sw, 2, (epr_remap_pixel_format)fmt, 0);
+    for (i = 0; i < NB; i++) {
+        bx[i] = (i / G) * (L + 2) + (i % G) * L / (G - 1);
+        by[i] = rows ? (i % G == G - 1 ? 2 : i & 1) : 0;
+    }
+    sw = bx[NB - 1] + 2;
+    src = img_new(sw, 4, (epr_remap_pixel_format)fmt, 0);
     for (i = 0; i < NB + SIMD_GROUP; i++) {
-        const quad *b = &qs[i < NB ? i : NB - 1];
-        xs[i] = (int32_t)((uint32_t)(spacing * (i < NB ? i : NB - 1)) << 16 | b->fx << 8 | 128u);
-        ys[i] = (int32_t)(b->fy << 8 | 128u);
+        int b = i < NB ? i : NB - 1;
+        xs[i] = (int32_t)((uint32_t)bx[b] << 16 | qs[b].fx << 8 | 128u);
+        ys[i] = (int32_t)((uint32_t)by[b] << 16 | qs[b].fy << 8 | 128u);
         for (c = 0; i < NB && c < C; c++) {
-            set_px(&src, spacing * i, 0, c, b->t[0]);
-            set_px(&src, spacing * i + 1, 0, c, b->t[1]);
-            set_px(&src, spacing * i, 1, c, b->t[2]);
-            set_px(&src, spacing * i + 1, 1, c, b->t[3]);
+            set_px(&src, bx[i], by[i], c, qs[i].t[0]);
+            set_px(&src, bx[i] + 1, by[i], c, qs[i].t[1]);
+            set_px(&src, bx[i], by[i] + 1, c, qs[i].t[2]);
+            set_px(&src, bx[i] + 1, by[i] + 1, c, qs[i].t[3]);
         }
     }
-    q.r0 = src.d; q.stride = (int32_t)src.stride; q.y0 = 0; q.y1 = 1; q.sw = sw; q.n = NB; q.x = xs; q.y = ys;
+    q.r0 = src.d; q.stride = (int32_t)src.stride; q.y0 = 0; q.y1 = 3; q.sw = sw; q.n = NB; q.x = xs; q.y = ys;
     for (k = 1; k < EPR_RM_KERNEL_COUNT; k++) {
         img out = img_new(NB, 1, (epr_remap_pixel_format)fmt, 0);
         if (epr_rm_kernel_available(k) && kernel_of(k)((epr_remap_pixel_format)fmt, &q, out.d))
@@ -1071,8 +1078,9 @@ static void kernel_boundaries(int fmt, int spacing, const quad *qs)
                 for (c = 0; c < C; c++) {
                     unsigned want = (unsigned)((quad_sum(&qs[i]) + 32768u) >> 16);
                     if (get_px(&out, i, 0, c) != want)
-                        fail_msg("kernel %d fmt %d spacing %d pixel %d: got %u want %u (sum %% 65536 = %u)", k, fmt,
-                                 spacing, i, get_px(&out, i, 0, c), want, (unsigned)(quad_sum(&qs[i]) & 0xffffu));
+                        fail_msg("kernel %d fmt %d G %d L %d rows %d pixel %d: got %u want %u (sum %% 65536 = %u)",
+                                 k, fmt, G, L, rows, i, get_px(&out, i, 0, c), want,
+                                 (unsigned)(quad_sum(&qs[i]) & 0xffffu));
                 }
         free(out.d);
     }
@@ -1081,15 +1089,18 @@ static void kernel_boundaries(int fmt, int spacing, const quad *qs)
 
 static void test_simd_kernel_rounding_boundaries(void **state)
 {
+    static const int L8[] = {14, 15, 16, 19, 20, 21, 40}, L16[] = {30, 61, 62, 63, 64, 75};
     quad qs[NB];
     tu_rng r;
-    int fmt;
+    int fmt, i, rows;
     (void)state;
     tu_seed(&r, 1313);
     for (fmt = 0; fmt < 4; fmt++) {
         boundary_quads(&r, fmt == EPR_REMAP_PIX_GRAY16 ? 65535u : 255u, qs, NB);
-        kernel_boundaries(fmt, 2, qs);
-        kernel_boundaries(fmt, 5, qs);
+        for (rows = 0; rows < 2; rows++) {
+            for (i = 0; i < (int)(sizeof L8 / sizeof L8[0]); i++) kernel_boundaries(fmt, 8, L8[i], rows, qs);
+            for (i = 0; i < (int)(sizeof L16 / sizeof L16[0]); i++) kernel_boundaries(fmt, 16, L16[i], rows, qs);
+        }
     }
 }
 #undef NB
