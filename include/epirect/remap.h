@@ -19,6 +19,15 @@
  *                        __int128 where the compiler has it; 1: 32-bit
  *                        limbs everywhere, as on 32-bit targets (lets a
  *                        64-bit host test that path).
+ *   EPR_REMAP_NO_SIMD    default: 0. 0: on x86-64 (GCC or Clang) the
+ *                        interior samplers have AVX-512 (f/bw/vl/dq/vbmi)
+ *                        and AVX2 kernels, chosen at plan set-up from what
+ *                        the CPU reports (stored in the plan; the library
+ *                        itself stays built for the SSE2 baseline), and an
+ *                        SSE2 kernel (not chosen: no faster than the
+ *                        portable path there); on little-endian aarch64 a
+ *                        NEON kernel. Elsewhere, and with 1, the portable C
+ *                        samplers only. Source files: src/remap/sample_*.c.
  *
  * H maps input (source) pixels to output pixels, x_out ~ H x_in; the plan
  * inverts it. Pixel centres at integer coordinates, (0, 0) the top-left

@@ -42,22 +42,32 @@ static __m128i to_pairs(__m128i v)
     return _mm_or_si128(_mm_and_si128(v, _mm_set1_epi32(255)), _mm_slli_epi32(_mm_srli_epi32(v, 8), 16));
 }
 
+/* (iy - y0) stride + ix for 4 lanes: SSE2 has no 32-bit multiply, so the
+ * even and odd lanes go through the 32x32 -> 64 one. */
+static __m128i offsets(const simd_run *q, __m128i vx, __m128i vy)
+{
+    __m128i dy = _mm_sub_epi32(_mm_srli_epi32(vy, 16), _mm_set1_epi32(q->y0)), st = _mm_set1_epi32(q->stride);
+    __m128i ev = _mm_mul_epu32(dy, st), od = _mm_mul_epu32(_mm_srli_epi64(dy, 32), st);
+    __m128i rows = _mm_unpacklo_epi32(_mm_shuffle_epi32(ev, 0x08), _mm_shuffle_epi32(od, 0x08));
+    return _mm_add_epi32(rows, _mm_srli_epi32(vx, 16));
+}
+
 static void gray8(const simd_run *q, unsigned char *o)
 {
     const __m128i m8 = _mm_set1_epi32(255);
-    int32_t k, j;
+    const unsigned char *r0 = q->r0, *r1 = q->r0 + q->stride;
+    int32_t k;
     for (k = 0; k < q->n; k += 4) {
         __m128i vx = _mm_loadu_si128((const __m128i *)(const void *)(q->x + k));
         __m128i vy = _mm_loadu_si128((const __m128i *)(const void *)(q->y + k));
-        __m128i wx = pair_weights(vx), wy = pair_weights(vy), t, b, top, bot, ph, pl, h, l;
-        uint32_t tt[4], bb[4], r;
-        for (j = 0; j < 4; j++) {
-            const unsigned char *p = q->r0 + ((q->y[k + j] >> 16) - q->y0) * q->stride + (q->x[k + j] >> 16);
-            tt[j] = load16(p);
-            bb[j] = load16(p + q->stride);
-        }
-        t = _mm_setr_epi32((int)tt[0], (int)tt[1], (int)tt[2], (int)tt[3]);
-        b = _mm_setr_epi32((int)bb[0], (int)bb[1], (int)bb[2], (int)bb[3]);
+        __m128i wx = pair_weights(vx), wy = pair_weights(vy), off = offsets(q, vx, vy), t, b, top, bot, ph, pl, h, l;
+        int32_t o0 = _mm_cvtsi128_si32(off), o1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(off, 0x55));
+        int32_t o2 = _mm_cvtsi128_si32(_mm_shuffle_epi32(off, 0xaa)), o3 = _mm_cvtsi128_si32(_mm_shuffle_epi32(off, 0xff));
+        uint32_t r;
+        t = _mm_insert_epi16(_mm_insert_epi16(_mm_insert_epi16(_mm_cvtsi32_si128((int)load16(r0 + o0)),
+                             (int)load16(r0 + o1), 2), (int)load16(r0 + o2), 4), (int)load16(r0 + o3), 6);
+        b = _mm_insert_epi16(_mm_insert_epi16(_mm_insert_epi16(_mm_cvtsi32_si128((int)load16(r1 + o0)),
+                             (int)load16(r1 + o1), 2), (int)load16(r1 + o2), 4), (int)load16(r1 + o3), 6);
         top = _mm_madd_epi16(to_pairs(t), wx);   /* p00 (256 - fx) + p01 fx, exact */
         bot = _mm_madd_epi16(to_pairs(b), wx);
         ph = _mm_or_si128(_mm_srli_epi32(top, 8), _mm_slli_epi32(_mm_srli_epi32(bot, 8), 16));
@@ -67,7 +77,8 @@ static void gray8(const simd_run *q, unsigned char *o)
         h = _mm_srli_epi32(_mm_add_epi32(_mm_add_epi32(h, _mm_srli_epi32(l, 8)), _mm_set1_epi32(128)), 8);
         h = _mm_packs_epi32(h, h);
         r = (uint32_t)_mm_cvtsi128_si32(_mm_packus_epi16(h, h));
-        memcpy(o + k, &r, (size_t)(q->n - k >= 4 ? 4 : q->n - k));
+        if (q->n - k >= 4) memcpy(o + k, &r, 4);
+        else memcpy(o + k, &r, (size_t)(q->n - k));
     }
 }
 

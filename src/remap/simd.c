@@ -29,11 +29,15 @@ int epr_rm_kernel_available(int k)
     }
 }
 
+/* SSE2 is not chosen: without gathers or byte shuffles it measured no
+ * faster than the portable path, which the compiler already vectorises for
+ * SSE2 (it stays available to epr_rm_plan_set_kernel, and tested). */
 int epr_rm_kernel_best(void)
 {
-    int k;
-    for (k = EPR_RM_KERNEL_COUNT - 1; k > EPR_RM_KERNEL_PORTABLE; k--)
-        if (epr_rm_kernel_available(k)) return k;
+    static const int order[] = {EPR_RM_KERNEL_AVX512, EPR_RM_KERNEL_AVX2, EPR_RM_KERNEL_NEON};
+    int i;
+    for (i = 0; i < (int)(sizeof order / sizeof order[0]); i++)
+        if (epr_rm_kernel_available(order[i])) return order[i];
     return EPR_RM_KERNEL_PORTABLE;
 }
 
