@@ -38,12 +38,13 @@ if cmocka_dep.found()
   endforeach
 
   # The remap's code paths for 32-bit scalar cores (Cortex-M4: the scalar
-  # RGB8/RGBA8 sampler, EPR_REMAP_STAGED=0, and the 32-bit-limb high product,
-  # EPR_REMAP_NO_INT128) compiled on the host too, so the unit tests, the
-  # golden CRCs and the sanitizers see them, not only the qemu self-test.
+  # RGB8/RGBA8 sampler, EPR_REMAP_STAGED=0, the 32-bit-limb high product,
+  # EPR_REMAP_NO_INT128, no SIMD kernels, EPR_REMAP_NO_SIMD) compiled on the
+  # host too, so the unit tests, the golden CRCs and the sanitizers see them,
+  # not only the qemu self-test.
   m4paths_lib = static_library('epirect_m4paths', epr_sources,
     include_directories : [inc, src_inc], dependencies : m_dep,
-    c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_NO_INT128'])
+    c_args : ['-DEPR_REMAP_STAGED=0', '-DEPR_REMAP_NO_INT128', '-DEPR_REMAP_NO_SIMD'])
   m4paths_src = ['test_remap.c', testutil]            # #includes kat_remap.c
   test('remap_m4paths', executable('test_remap_m4paths', m4paths_src,
     include_directories : inc, link_with : m4paths_lib,
