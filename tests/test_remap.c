@@ -1007,9 +1007,9 @@ static void test_simd_kernels_identical(void **state)
  * weighted sum at 32767 or 32768 mod 65536, where a rounding off by one
  * shows (random images reach it once in 65536 pixels). The blocks of each
  * group of G pixels spread over L + 1 columns (and, with rows, over three
- * rows), L on both sides of each kernel's row-window limits (AVX-512: 16
- * gray8 pixels within 63 bytes, 8 rgb8/rgba8 pixels within 64 - 2C; AVX2: 8
- * gray8 pixels within 15; two rows), so both the window and the gather
+ * rows), L on both sides of each kernel's row-window limits (AVX-512: 32
+ * or 16 gray8 pixels within 63 bytes, 8 rgb8/rgba8 pixels within 64 - 2C;
+ * AVX2: 8 gray8 pixels within 15; two rows), so both the window and the gather
  * paths and their edges are checked. */
 typedef int (*kernel_fn)(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
 
@@ -1089,7 +1089,7 @@ static void kernel_boundaries(int fmt, int G, int L, int rows, const quad *qs)
 
 static void test_simd_kernel_rounding_boundaries(void **state)
 {
-    static const int L8[] = {14, 15, 16, 19, 20, 21, 40}, L16[] = {30, 61, 62, 63, 64, 75};
+    static const int L8[] = {14, 15, 16, 19, 20, 21, 40}, L16[] = {30, 61, 62, 63, 64, 75}, L32[] = {62, 63, 64};
     quad qs[NB];
     tu_rng r;
     int fmt, i, rows;
@@ -1100,6 +1100,7 @@ static void test_simd_kernel_rounding_boundaries(void **state)
         for (rows = 0; rows < 2; rows++) {
             for (i = 0; i < (int)(sizeof L8 / sizeof L8[0]); i++) kernel_boundaries(fmt, 8, L8[i], rows, qs);
             for (i = 0; i < (int)(sizeof L16 / sizeof L16[0]); i++) kernel_boundaries(fmt, 16, L16[i], rows, qs);
+            for (i = 0; i < (int)(sizeof L32 / sizeof L32[0]); i++) kernel_boundaries(fmt, 32, L32[i], rows, qs);
         }
     }
 }

@@ -92,28 +92,6 @@ T512 static void g8_gather(const simd_run *q, __m512i ix, __m512i iy, __m512i *p
     *pb = _mm512_shuffle_epi8(b, ctl);
 }
 
-T512 static void gray8(const simd_run *q, unsigned char *o)
-{
-    const __m512i m8 = _mm512_set1_epi32(255), half = _mm512_set1_epi32(32768), w256 = _mm512_set1_epi32(256);
-    int32_t k;
-    for (k = 0; k < q->n; k += 16) {
-        __m512i vx = _mm512_loadu_si512((const void *)(q->x + k)), vy = _mm512_loadu_si512((const void *)(q->y + k));
-        __m512i ix = _mm512_srli_epi32(vx, 16), iy = _mm512_srli_epi32(vy, 16);
-        __m512i fx = _mm512_and_si512(_mm512_srli_epi32(vx, 8), m8);
-        __m512i fy = _mm512_and_si512(_mm512_srli_epi32(vy, 8), m8);
-        __m512i wx = _mm512_add_epi32(_mm512_slli_epi32(fx, 16), _mm512_sub_epi32(w256, fx));
-        __m512i pt, pb, top, bot, acc;
-        __m128i r;
-        if (!g8_window(q, k, ix, iy, &pt, &pb)) g8_gather(q, ix, iy, &pt, &pb);
-        top = _mm512_madd_epi16(pt, wx);   /* p00 (256 - fx) + p01 fx, exact */
-        bot = _mm512_madd_epi16(pb, wx);
-        acc = _mm512_add_epi32(_mm512_slli_epi32(top, 8), _mm512_mullo_epi32(_mm512_sub_epi32(bot, top), fy));
-        r = _mm512_cvtepi32_epi8(_mm512_srli_epi32(_mm512_add_epi32(acc, half), 16));
-        if (q->n - k >= 16) _mm_storeu_si128((__m128i *)(void *)(o + k), r);
-        else _mm_mask_storeu_epi8(o + k, (__mmask16)((1u << (q->n - k)) - 1u), r);
-    }
-}
-
 /* ---- gray16: 16 pixels per group, gathers ---- */
 
 T512 static void gray16(const simd_run *q, unsigned char *ob)
@@ -161,6 +139,74 @@ T512 static __m512i lerp_c16(__m512i t0, __m512i t1, __m512i b0, __m512i b1, __m
     __m512i lo = _mm512_add_epi16(_mm512_slli_epi16(tl, 8), _mm512_mullo_epi16(_mm512_sub_epi16(bl, tl), fy));
     hi = _mm512_add_epi16(_mm512_add_epi16(hi, _mm512_srli_epi16(lo, 8)), _mm512_set1_epi16(128));
     return _mm512_srli_epi16(hi, 8);
+}
+
+/* gray8, 32 pixels at once in 16-bit lanes (positions relative to the
+ * window, 8.8), when all their taps lie in the windows of rows ya..ya + 2
+ * (a small roll keeps 32 pixels within one row step); the arithmetic is
+ * lerp_c16's. 0: not taken. */
+T512 static int g8_window32(const simd_run *q, int32_t k, unsigned char *o)
+{
+    const __m512i ev = _mm512_set_epi16(62, 60, 58, 56, 54, 52, 50, 48, 46, 44, 42, 40, 38, 36, 34, 32,
+                                        30, 28, 26, 24, 22, 20, 18, 16, 14, 12, 10, 8, 6, 4, 2, 0);
+    const __mmask64 even = 0x5555555555555555ull;
+    int32_t xs = window_start(q->x[k] >> 16, q->x[k + 31] >> 16, q->sw);
+    int32_t ya = (q->y[k] < q->y[k + 31] ? q->y[k] : q->y[k + 31]) >> 16;
+    __m512i bx = _mm512_set1_epi32((int32_t)((uint32_t)xs << 16)), by = _mm512_set1_epi32((int32_t)((uint32_t)ya << 16));
+    __m512i x0 = _mm512_sub_epi32(_mm512_loadu_si512((const void *)(q->x + k)), bx);
+    __m512i x1 = _mm512_sub_epi32(_mm512_loadu_si512((const void *)(q->x + k + 16)), bx);
+    __m512i y0 = _mm512_sub_epi32(_mm512_loadu_si512((const void *)(q->y + k)), by);
+    __m512i y1 = _mm512_sub_epi32(_mm512_loadu_si512((const void *)(q->y + k + 16)), by);
+    __m512i lx = _mm512_set1_epi32((62 << 16) | 0xffff), ly = _mm512_set1_epi32((1 << 16) | 0xffff);
+    __m512i qx, qy, ix, iy, idx, m8 = _mm512_set1_epi16(255), one = _mm512_set1_epi16(1);
+    windows w;
+    if (q->sw < 64) return 0;
+    if (_mm512_cmpgt_epu32_mask(x0, lx) | _mm512_cmpgt_epu32_mask(x1, lx) | _mm512_cmpgt_epu32_mask(y0, ly) |
+        _mm512_cmpgt_epu32_mask(y1, ly))
+        return 0;
+    load_windows(q, ya, xs, &w);
+    qx = _mm512_permutex2var_epi16(_mm512_srli_epi32(x0, 8), ev, _mm512_srli_epi32(x1, 8));
+    qy = _mm512_permutex2var_epi16(_mm512_srli_epi32(y0, 8), ev, _mm512_srli_epi32(y1, 8));
+    ix = _mm512_srli_epi16(qx, 8);
+    iy = _mm512_srli_epi16(qy, 8);
+    idx = _mm512_add_epi16(_mm512_slli_epi16(iy, 6), ix);   /* <= 126 */
+    {
+        __m512i t0 = _mm512_maskz_permutex2var_epi8(even, w.a, idx, w.b);
+        __m512i t1 = _mm512_maskz_permutex2var_epi8(even, w.a, _mm512_add_epi16(idx, one), w.b);
+        __m512i b0 = _mm512_maskz_permutex2var_epi8(even, w.b, idx, w.c);
+        __m512i b1 = _mm512_maskz_permutex2var_epi8(even, w.b, _mm512_add_epi16(idx, one), w.c);
+        __m512i r = lerp_c16(t0, t1, b0, b1, _mm512_and_si512(qx, m8), _mm512_and_si512(qy, m8));
+        _mm256_storeu_si256((__m256i *)(void *)o, _mm512_cvtepi16_epi8(r));
+    }
+    return 1;
+}
+
+T512 static void gray8(const simd_run *q, unsigned char *o)
+{
+    const __m512i m8 = _mm512_set1_epi32(255), half = _mm512_set1_epi32(32768), w256 = _mm512_set1_epi32(256);
+    int32_t k;
+    for (k = 0; k < q->n; k += 16) {
+        if (q->n - k >= 32 && g8_window32(q, k, o + k)) {
+            k += 16;   /* 32 done */
+            continue;
+        }
+        {
+        __m512i vx = _mm512_loadu_si512((const void *)(q->x + k)), vy = _mm512_loadu_si512((const void *)(q->y + k));
+        __m512i ix = _mm512_srli_epi32(vx, 16), iy = _mm512_srli_epi32(vy, 16);
+        __m512i fx = _mm512_and_si512(_mm512_srli_epi32(vx, 8), m8);
+        __m512i fy = _mm512_and_si512(_mm512_srli_epi32(vy, 8), m8);
+        __m512i wx = _mm512_add_epi32(_mm512_slli_epi32(fx, 16), _mm512_sub_epi32(w256, fx));
+        __m512i pt, pb, top, bot, acc;
+        __m128i r;
+        if (!g8_window(q, k, ix, iy, &pt, &pb)) g8_gather(q, ix, iy, &pt, &pb);
+        top = _mm512_madd_epi16(pt, wx);   /* p00 (256 - fx) + p01 fx, exact */
+        bot = _mm512_madd_epi16(pb, wx);
+        acc = _mm512_add_epi32(_mm512_slli_epi32(top, 8), _mm512_mullo_epi32(_mm512_sub_epi32(bot, top), fy));
+        r = _mm512_cvtepi32_epi8(_mm512_srli_epi32(_mm512_add_epi32(acc, half), 16));
+        if (q->n - k >= 16) _mm_storeu_si128((__m128i *)(void *)(o + k), r);
+        else _mm_mask_storeu_epi8(o + k, (__mmask16)((1u << (q->n - k)) - 1u), r);
+        }
+    }
 }
 
 /* 16-bit lane 4 i + c of 8 pixels: the low word of 32-bit lane i of v
