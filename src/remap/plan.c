@@ -5,7 +5,6 @@
  * (homography.c); the rows read come from the very spans the sampler will
  * use. */
 #include "remap_internal.h"
-#include "remap_simd.h"
 #include <math.h>
 #include <string.h>
 

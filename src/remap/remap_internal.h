@@ -21,6 +21,7 @@
 #define EPIRECT_REMAP_INTERNAL_H
 
 #include "epirect/remap.h"
+#include "remap_simd.h"
 #include <stdint.h>
 
 #define PLAN_MAGIC 0x52504d31u   /* "RPM1" */
@@ -200,13 +201,28 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
 /* simd.c: samples the interior spans at the start of s[0..n) (contiguous,
  * output row dst) with the plan's SIMD kernel and returns how many; 0
  * (portable kernel, a format or source layout the kernel does not take):
- * s[0] is left to the portable sampler. */
+ * s[0] is left to the portable sampler. And, with a SIMD kernel, a border
+ * span cut into up to 3 parts (same pixels, same positions): border,
+ * interior, border; returns how many, 0 to leave it whole (portable kernel,
+ * short span, little inside). Targets without SIMD kernels (e.g. Cortex-M)
+ * compile both to 0: no call, no stack. */
+#if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
 int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
                        unsigned char *dst);
-/* simd.c: with a SIMD kernel, a border span cut into up to 3 parts (same
- * pixels, same positions): border, interior, border; returns how many, 0 to
- * leave it whole (portable kernel, short span, little inside). */
 int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3]);
+#else
+static inline int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
+                                     unsigned char *dst)
+{
+    (void)pl; (void)s; (void)n; (void)tab; (void)dst;
+    return 0;
+}
+static inline int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3])
+{
+    (void)pl; (void)s; (void)part;
+    return 0;
+}
+#endif
 
 /* work.c: the layout of one remap_work at *off of base (as carve), the
  * bytes a caller's scratch needs for one (alignment slack included), and a

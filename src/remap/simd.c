@@ -5,7 +5,6 @@
  * pull callback's may not be), which the kernels need to address taps as
  * 32-bit offsets. Anything else takes the portable sampler. */
 #include "remap_internal.h"
-#include "remap_simd.h"
 
 int epr_rm_kernel_available(int k)
 {
@@ -48,6 +47,7 @@ epr_status epr_rm_plan_set_kernel(epr_remap_plan *plan, int k)
     return EPR_OK;
 }
 
+#if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
 /* Rows lo..hi of tab equally spaced: *stride their spacing, and every tap
  * offset (hi - lo - 1) |stride| + row_bytes within int32. */
 static int rows_uniform(const unsigned char *const *tab, int32_t lo, int32_t hi, size_t row_bytes,
@@ -203,3 +203,4 @@ int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3])
     }
     return np;
 }
+#endif
