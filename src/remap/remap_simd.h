@@ -77,6 +77,13 @@ epr_status epr_rm_plan_set_kernel(epr_remap_plan *plan, int k);
 /* Per instruction set: 1 if the run was sampled into o (q->n pixels), 0
  * (a format the kernel does not take) to leave it to the portable sampler.
  * Every kernel takes sw >= 4. */
+/* The entry point of a kernel not compiled in: takes nothing. */
+#define EPR_RM_NO_KERNEL(name)                                                   \
+    int name(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o)   \
+    {                                                                            \
+        (void)fmt; (void)q; (void)o;                                             \
+        return 0;                                                                \
+    }
 int epr_rm_span_sse2(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
 int epr_rm_span_avx2(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);
 int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o);

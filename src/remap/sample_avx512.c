@@ -319,11 +319,7 @@ int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned c
 }
 
 #else
-int epr_rm_span_avx512(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o)
-{
-    (void)fmt; (void)q; (void)o;
-    return 0;
-}
+EPR_RM_NO_KERNEL(epr_rm_span_avx512)
 
 void epr_rm_fill_avx512(int32_t x, int32_t y, int32_t dx, int32_t dy, int32_t n, int32_t *xs, int32_t *ys)
 {

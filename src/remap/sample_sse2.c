@@ -148,9 +148,5 @@ int epr_rm_span_sse2(epr_remap_pixel_format fmt, const simd_run *q, unsigned cha
 }
 
 #else
-int epr_rm_span_sse2(epr_remap_pixel_format fmt, const simd_run *q, unsigned char *o)
-{
-    (void)fmt; (void)q; (void)o;
-    return 0;
-}
+EPR_RM_NO_KERNEL(epr_rm_span_sse2)
 #endif
