@@ -48,6 +48,7 @@ epr_sources = files(
   'src/remap/span_int.c',
   'src/remap/span_double.c',
   'src/remap/sample.c',
+  'src/remap/sample_dsp.c',
   'src/remap/work.c',
   'src/remap/drivers.c',
   'src/remap/ring.c',

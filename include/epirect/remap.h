@@ -14,6 +14,11 @@
  *                        the compiler vectorises; 0: a scalar per-channel
  *                        loop, no staging (fewer instructions on scalar
  *                        cores such as Cortex-M).
+ *   EPR_REMAP_DSP        default: 1 where the core has the Armv7E-M DSP
+ *                        extension (__ARM_FEATURE_DSP: Cortex-M4, M7, M33),
+ *                        else 0. 1: the GRAY8, GRAY16 and RGBA8 interior
+ *                        samplers use its 16-bit lane instructions; 1
+ *                        without the extension is a compile error.
  *   EPR_REMAP_NO_INT128  default: 0. 0: the integer span generator's
  *                        64x64 -> 128-bit high product uses unsigned
  *                        __int128 where the compiler has it; 1: 32-bit

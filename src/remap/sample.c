@@ -4,6 +4,7 @@
  * 1/256. Interior spans (every tap inside) run a branch-free loop per
  * format; the rest the border-aware edge_span. */
 #include "remap_internal.h"
+#include "sample_dsp.h"
 #include <string.h>
 
 /* The staged RGB8/RGBA8 sampler where the compiler can use 16-bit vector
@@ -247,6 +248,11 @@ static void fill_pixels(const plan_t *pl, unsigned char *o, int n)
 static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, const unsigned char *const *tab,
                           unsigned char *o)
 {
+#if EPR_REMAP_DSP   /* the DSP extension's samplers (sample_dsp.c), same bytes */
+    if (fmt == EPR_REMAP_PIX_GRAY8) { epr_rm_dsp_gray8(s, tab, o); return; }
+    if (fmt == EPR_REMAP_PIX_RGBA8) { epr_rm_dsp_rgba8(s, tab, o); return; }
+    if (fmt == EPR_REMAP_PIX_GRAY16) { epr_rm_dsp_gray16(s, tab, o); return; }
+#endif
     if (fmt == EPR_REMAP_PIX_GRAY8) interior_gray8(s, tab, o);
 #if EPR_REMAP_STAGED
     else if (fmt == EPR_REMAP_PIX_RGB8) staged_rgb8(s, tab, o, sw);

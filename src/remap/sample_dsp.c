@@ -1,0 +1,140 @@
+/* The interior samplers with the DSP extension's 16-bit lane instructions
+ * (see sample_dsp.h). Why each is exact, against sample.c's formula
+ *   top = p00 (256 - fx) + p01 fx, bot likewise,
+ *   out = (top (256 - fy) + bot fy + 32768) >> 16:
+ *  - UXTB16 spreads two bytes into 16-bit lanes; SMUAD/SMLAD multiply lane
+ *    by lane, signed: bytes and the weights 256 - f, f (0..256) are valid
+ *    int16, so p00 (256 - fx) + p01 fx comes out exact.
+ *  - Two channels' tops in the lanes of one word (MUL + MLA on packed
+ *    lanes): every lane result is <= 65280, so no carry crosses lanes.
+ *  - A top or bot (0..65535) is not an int16, but t ^ 0x8000 read as int16
+ *    is t - 32768; then SMLAD((t, b) - 32768, (256 - fy, fy), K) with
+ *    K = 256 * 32768 + 32768 is exactly top (256 - fy) + bot fy + 32768
+ *    (the weights sum to 256), < 2^24. */
+#include "sample_dsp.h"
+
+#if EPR_REMAP_DSP
+#include <arm_acle.h>
+#include <string.h>
+
+#define LANE_BIAS 0x80008000u                 /* t -> t - 32768 in both int16 lanes */
+#define VERT_K ((int32_t)(256 * 32768 + 32768))
+#define W_OF(f) ((uint32_t)(f) * 0xffffu + 256u) /* lanes (256 - f, f) */
+
+static inline uint32_t ld16(const unsigned char *p) { uint16_t v; memcpy(&v, p, 2); return v; }
+static inline uint32_t ld32(const unsigned char *p) { uint32_t v; memcpy(&v, p, 4); return v; }
+/* UXTB16 of v rotated by 8: bytes 1 and 3 (the compiler does not fold
+ * the rotation into the instruction by itself). */
+static inline uint32_t uxtb16_ror8(uint32_t v)
+{
+    uint32_t r;
+    __asm__("uxtb16 %0, %1, ror #8" : "=r"(r) : "r"(v));
+    return r;
+}
+static inline void st32(unsigned char *p, uint32_t v) { memcpy(p, &v, 4); }
+
+/* An opaque copy of v: keeps the compiler from rebuilding a loop
+ * invariant (a constant multiplier, tab + 1) inside the loop, where it
+ * would cost an instruction per pixel. */
+#define OPAQUE(v) __asm__("" : "+r"(v))
+
+/* [p00 p01 p10 p11] in one word, UXTB16 twice: lanes (p00, p10) and
+ * (p01, p11); both rows' horizontal lerps in the lanes of one MUL + MLA
+ * (top | bot << 16), then the vertical one by SMLAD. */
+static inline unsigned char gray8_px(const unsigned char *r0, const unsigned char *r1, uint32_t fx,
+                                     int32_t wy, int32_t k)
+{
+    uint32_t p = ld16(r0) | (ld16(r1) << 16);
+    uint32_t tb = __uxtb16(p) * (256u - fx) + uxtb16_ror8(p) * fx;
+    return (unsigned char)((uint32_t)__smlad((int32_t)(tb ^ LANE_BIAS), wy, k) >> 16);
+}
+
+void epr_rm_dsp_gray8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    const unsigned char *const *tab1 = tab + 1;
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
+    const int32_t dx = s->dx, dy = s->dy;
+    uint32_t k1 = 0xffffu, k2 = 256u;
+    int32_t k = VERT_K;
+    unsigned char *const end = o + s->n;
+    OPAQUE(tab1);
+    OPAQUE(k1);
+    OPAQUE(k2);
+    OPAQUE(k);
+    while (o < end) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        int32_t ix = x >> 16, iy = y >> 16;
+        *o++ = gray8_px(tab[iy] + ix, tab1[iy] + ix, fx, (int32_t)(fy * k1 + k2), k);
+        x += dx;
+        y += dy;
+    }
+}
+
+/* Two channels' horizontal lerps in lanes: a, b hold pixel A's and B's
+ * bytes (channels c, c + 2 at bytes 0, 2 after UXTB16). */
+static inline uint32_t hlerp2(uint32_t a, uint32_t b, uint32_t nfx, uint32_t fx)
+{
+    return __uxtb16(a) * nfx + __uxtb16(b) * fx;
+}
+
+static inline uint32_t hlerp2o(uint32_t a, uint32_t b, uint32_t nfx, uint32_t fx)
+{
+    return uxtb16_ror8(a) * nfx + uxtb16_ror8(b) * fx;
+}
+
+/* Channel pair (c, c + 2) of a pixel: the two lane results t (top row)
+ * and u (bottom row) -> outputs in bytes 0 and 2. */
+static inline uint32_t vlerp2(uint32_t t, uint32_t u, int32_t wy)
+{
+    int32_t lo = __smlad((int32_t)(((t & 0xffffu) | (u << 16)) ^ LANE_BIAS), wy, VERT_K);
+    int32_t hi = __smlad((int32_t)(((t >> 16) | (u & 0xffff0000u)) ^ LANE_BIAS), wy, VERT_K);
+    return ((uint32_t)lo >> 16) | ((uint32_t)hi & 0xffff0000u);
+}
+
+/* One 4-channel pixel (C = 4), or the first three of four bytes (C = 3,
+ * whose fourth lane is don't-care): RGBA-ordered output word. */
+static inline uint32_t pixel4(uint32_t a0, uint32_t b0, uint32_t a1, uint32_t b1, uint32_t fx,
+                              int32_t wy)
+{
+    const uint32_t nfx = 256u - fx;
+    uint32_t te = hlerp2(a0, b0, nfx, fx), to = hlerp2o(a0, b0, nfx, fx);
+    uint32_t ue = hlerp2(a1, b1, nfx, fx), uo = hlerp2o(a1, b1, nfx, fx);
+    return vlerp2(te, ue, wy) | (vlerp2(to, uo, wy) << 8);
+}
+
+void epr_rm_dsp_rgba8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    const unsigned char *const *tab1 = tab + 1;
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
+    const int32_t dx = s->dx, dy = s->dy;
+    unsigned char *const end = o + 4 * s->n;
+    for (; o < end; o += 4) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        const unsigned char *r0 = tab[y >> 16] + 4 * (x >> 16), *r1 = tab1[y >> 16] + 4 * (x >> 16);
+        st32(o, pixel4(ld32(r0), ld32(r0 + 4), ld32(r1), ld32(r1 + 4), fx, (int32_t)W_OF(fy)));
+        x += dx;
+        y += dy;
+    }
+}
+
+/* 16-bit: both taps of a row in one word, biased to int16 lanes:
+ * SMLAD(p - 32768, (256 - fx, fx), 256 * 32768) = p0 (256 - fx) + p1 fx. */
+void epr_rm_dsp_gray16(const span *s, const unsigned char *const *tab, unsigned char *ob)
+{
+    const unsigned char *const *tab1 = tab + 1;
+    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
+    const int32_t dx = s->dx, dy = s->dy;
+    uint16_t *o = (uint16_t *)(void *)ob, *const end = o + s->n;
+    while (o < end) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        int32_t ix = 2 * (x >> 16), iy = y >> 16, wx = (int32_t)W_OF(fx);
+        uint32_t top = (uint32_t)__smlad((int32_t)(ld32(tab[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
+        uint32_t bot = (uint32_t)__smlad((int32_t)(ld32(tab1[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
+        *o++ = (uint16_t)((top * 256u + (bot - top) * fy + 32768u) >> 16);
+        x += dx;
+        y += dy;
+    }
+}
+#else
+typedef int epr_rm_sample_dsp_unused;   /* ISO C: no empty translation unit */
+#endif
