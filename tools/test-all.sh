@@ -40,6 +40,17 @@ if step "m4 setup" meson setup "$m4" "$src" --cross-file "$src/tools/cross/corte
     step "firmware report" bash "$src/tools/fw_report.sh" "$m4" || true
 fi
 
+# Cortex-M0+ (no FPU, no DSP; run on qemu's Cortex-M3 board, see its cross
+# file) and Cortex-M7 (DSP, double FPU): build and the same self-test.
+for core in m0plus m7; do
+    dir=$root/build-ci-$core
+    rm -rf "$dir"
+    if step "$core setup" meson setup "$dir" "$src" --cross-file "$src/tools/cross/cortex-$core.ini" &&
+       step "$core build" ninja -C "$dir"; then
+        step "$core test (qemu)" meson test -C "$dir" --print-errorlogs || true
+    fi
+done
+
 echo
 if [ ${#failed[@]} -ne 0 ]; then
     echo "test-all: FAILED: ${failed[*]}"

@@ -24,6 +24,15 @@
 #include "systick.h"
 #include "bench_scene.h"
 
+/* the core this build is for (tools/bench/m4_instructions.sh picks its qemu board) */
+#if defined(__ARM_ARCH_ISA_THUMB) && __ARM_ARCH_ISA_THUMB == 1
+#define TARGET_NAME "armv6-m (cortex-m0plus build)"
+#elif defined(__ARM_FP) && (__ARM_FP & 8)
+#define TARGET_NAME "armv7e-m + double FPU (cortex-m7 build)"
+#else
+#define TARGET_NAME "armv7e-m (cortex-m4 build)"
+#endif
+
 #ifndef BW
 #define BW 320
 #endif
@@ -122,7 +131,7 @@ int main(void)
         printf("{\"error\": \"homography\"}\n");
         return 1;
     }
-    printf("{\"target\": \"cortex-m4 (qemu mps2-an386, -icount shift=0)\", \"size\": [%d, %d],\n", BW, BH);
+    printf("{\"target\": \"%s (qemu, -icount shift=0)\", \"size\": [%d, %d],\n", TARGET_NAME, BW, BH);
     printf(" \"calibration\": {\"loop_instructions\": %lu, \"ticks\": %lu, \"empty_ticks\": %lu},\n",
            (unsigned long)g_num, (unsigned long)cal, (unsigned long)g_empty);
     for (i = 0; i < sizeof fmts / sizeof fmts[0]; i++) {

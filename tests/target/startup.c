@@ -34,6 +34,7 @@ void _fini(void);
  * vector 0. */
 __attribute__((naked, noreturn)) void epr_reset_handler(void)
 {
+#if defined(__ARM_FP)   /* cores without an FPU (Cortex-M0+): nothing to enable */
     __asm__ volatile(
         "movw r0, #0xED88\n\t"          /* CPACR = 0xE000ED88 */
         "movt r0, #0xE000\n\t"
@@ -43,6 +44,9 @@ __attribute__((naked, noreturn)) void epr_reset_handler(void)
         "dsb\n\t"
         "isb\n\t"
         "b    epr_c_start\n\t");
+#else
+    __asm__ volatile("b    epr_c_start\n\t");
+#endif
 }
 
 #define STACK_PAINT 0xA5A5A5A5u

@@ -29,7 +29,13 @@ static uint32_t tick_diff(uint32_t t0, uint32_t t1) { return (t0 - t1) & 0x00FFF
 /* 2 * n instructions (subs + bne per iteration). */
 static void __attribute__((noinline)) known_loop(uint32_t n)
 {
+#if defined(__ARM_ARCH_ISA_THUMB) && __ARM_ARCH_ISA_THUMB == 1
+    /* ARMv6-M: GCC passes Thumb-1 inline assembly in divided syntax, where
+     * the 16-bit "sub" sets the flags */
+    __asm__ volatile("1: sub %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
+#else
     __asm__ volatile("1: subs %0, %0, #1\n\tbne 1b\n\t" : "+r"(n) : : "cc");
+#endif
 }
 
 /* Starts SysTick and calibrates it: *empty = ticks of an empty region,
