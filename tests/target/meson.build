@@ -20,6 +20,14 @@ selftest_fail_elf = executable('selftest_exit_status', '../selftest.c', 'startup
   dependencies : epirect_dep, name_suffix : 'elf')
 test('selftest_exit_status', selftest_fail_elf, should_fail : true, timeout : 600)
 
+# The DSP samplers against the portable formula, pixel by pixel (a build
+# without the DSP extension has nothing to check and passes).
+dsp_check_elf = executable('dsp_check', 'dsp_check.c', 'startup.c',
+  link_args : target_link_args, link_depends : target_ld,
+  include_directories : include_directories('../../src'),
+  dependencies : epirect_dep, name_suffix : 'elf')
+test('dsp_check', dsp_check_elf, timeout : 300)
+
 # Remap instructions per output pixel (a benchmark, not a test: it needs
 # qemu's -icount, see tools/bench/m4_instructions.sh).
 foreach sz : [[320, 240], [640, 480]]
