@@ -35,7 +35,7 @@ static const kat_remap_case kat_remap_cases[] = {
      0xde0656ffu, 9, 0.0, 0},
     {64, 48, 64, 48, EPR_REMAP_PIX_GRAY16, EPR_REMAP_BORDER_CONSTANT, {4097, 0, 0, 0},
      {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, -0.006, 0.002, 1.0},
-     0x43fe3a3cu, 15, 0.0, 0},
+     0x3445e64eu, 15, 0.0, 0},
     /* 4x shrink of a 64x48 frame into 16x12 */
     {64, 48, 16, 12, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.25, 0.0, 0.375, 0.0, 0.25, 0.375, 0.0, 0.0, 1.0},

@@ -91,6 +91,7 @@ typedef struct hom_gen {
     double g[9];
     int64_t gx[3], gy[3], gw[3];
     int clamp_free;    /* every position of the output lies inside the clamp box */
+    int chord;         /* span ends from each row's exact chord plus a float deviation (span_int.c) */
     double end_err;    /* bound on a span end's error before its 16.16 rounding */
 } hom_gen;
 
@@ -185,7 +186,7 @@ size_t epr_rm_dst_row_bytes(const plan_t *pl);
 epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H);
 
 /* span_int.c: the integer form of pl->gs.hom when it fits (sets int_spans,
- * gx, gy, gw, clamp_free, end_err), given the least w over the output. */
+ * gx, gy, gw, clamp_free, chord, end_err), given the least w over the output. */
 void epr_rm_hom_int_setup(plan_t *pl, double wmin);
 int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out);
 

@@ -22,6 +22,11 @@
 #define POS_MAX_PX 32768.0       /* the shifted positions that matter are below 2^15 px */
 #define FIX32_TO_16_HALF 32768u /* 2^-32 px units to 16.16, rounded: + 2^15, >> 16 */
 #define DOUBLE_END_ERR 0x1p-30   /* double span ends: rounding of the double operations */
+#define DEV_SCALE 0x1p-12f       /* 2^-32 px (chord) -> 2^-20 px (deviation) units */
+#define DEV_UNIT_PX 0x1p-20      /* the deviation's unit (truncated to it) */
+#define DEV_MAX_PX 512.0         /* chord form only while |deviation| stays below (int32 units) */
+#define CHORD_MAX_WIDTH 8192     /* t (L - t) <= 2^24: exact in float */
+#define FLT_EPS 0x1p-24          /* float rounding, relative */
 
 /* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
 static uint64_t mulhi_u64(uint64_t a, uint64_t b)
@@ -173,6 +178,130 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
     return k;
 }
 
+/* ---------------------------------------------------------------------------
+ * The chord form, for clamp-free plans of moderate curvature. Along row v,
+ * with X, W linear in t = u - u_a, x(t) = X(t) / W(t) is exactly
+ *   x(t) = x(0) + D t / L + D k t (L - t) / (L (1 + k t)),
+ * D = x(L) - x(0), k = dW/du / W(0): the chord through the row's two exact
+ * ends (u_a = u_lo and u_a + L = u_hi + 1, integers as above) plus a
+ * deviation. The chord is stepped in 64-bit integers (2^-32 px); the
+ * deviation, at most a few px, is evaluated in float (a handful of
+ * operations and one divide per span end instead of a reciprocal and two
+ * 64x64 products), so its relative error stays near 2^-21 and its absolute
+ * error far below the span ends' budget (epr_rm_hom_int_setup bounds it).
+ * IEEE float with one rounding per operation (each result is assigned to a
+ * float: C99 drops any excess precision there; no contraction) gives the same
+ * integers on every target, hardware or software float.
+ * ------------------------------------------------------------------------ */
+typedef struct chord_row {
+    int64_t cx, cy;        /* chord at the current span end, 2^-32 px (SAFE included) */
+    int64_t sx, sy;        /* chord step over one span of n px */
+    int64_t qxl, qyl;      /* exact far end (t = L) */
+    float k, gx, gy, lf;   /* 1 / W(0) dW/du; D k / L in deviation units; L */
+} chord_row;
+
+/* round(a / b) (halves up), b >= 1 */
+static int64_t div_round64(int64_t a, int64_t b)
+{
+    int64_t t = a + b / 2, q = t / b;
+    return q * b > t ? q - 1 : q;
+}
+
+/* (x + SAFE) 2^32 at t = 0 and t = L of row v and the row's float terms. */
+static void chord_row_init(const hom_gen *ip, int ua, int v, int L, int n, chord_row *c, int64_t *qx0,
+                           int64_t *qy0)
+{
+    int64_t X, Y, W, dX, dY, dW, dx, dy;
+    uint64_t r = int_row_start(ip, ua, v, L, &X, &Y, &W, &dX, &dY, &dW), rl;
+    float fw, fd;
+    *qx0 = (int64_t)mulhi_u64((uint64_t)X, r);
+    *qy0 = (int64_t)mulhi_u64((uint64_t)Y, r);
+    rl = recip_refine((uint64_t)(W + dW), recip_crude((uint64_t)(W + dW)));
+    c->qxl = (int64_t)mulhi_u64((uint64_t)(X + dX), rl);
+    c->qyl = (int64_t)mulhi_u64((uint64_t)(Y + dY), rl);
+    dx = c->qxl - *qx0;
+    dy = c->qyl - *qy0;
+    c->sx = div_round64(dx * n, L);
+    c->sy = div_round64(dy * n, L);
+    c->lf = (float)L;
+    fw = (float)W;
+    c->k = (float)ip->gw[0];
+    c->k = c->k / fw;
+    fd = (float)dx;
+    fd = fd * c->k;
+    fd = fd / c->lf;
+    c->gx = fd * DEV_SCALE;
+    fd = (float)dy;
+    fd = fd * c->k;
+    fd = fd / c->lf;
+    c->gy = fd * DEV_SCALE;
+}
+
+/* The biased 16.16 position of a chord c (2^-32 px) plus a deviation d
+ * (2^-20 px), rounded to nearest. */
+static int32_t chord_fix(int64_t c, int32_t d)
+{
+    return (int32_t)((c + (int64_t)d * 4096 + (int64_t)FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
+}
+
+/* Spans of a chord-form row (contract: gen_spans). Ends at t = j n and at
+ * t = L; the state at *u (a span end of an earlier call) is recomputed, so
+ * the same call gives the same spans. */
+static int gen_spans_chord(const plan_t *pl, int v, int *u, span *out)
+{
+    const row_info *ri = &pl->rows[v];
+    const int ua = ri->u_lo, L = ri->u_hi + 1 - ri->u_lo, n = ri->span;
+    int k = 0, t = *u - ua;
+    int64_t qx0, qy0;
+    int32_t px, py;
+    chord_row c;
+    float tf, nf = (float)n;
+    if (*u > ri->u_hi) return 0;
+    chord_row_init(&pl->gs.hom, ua, v, L, n, &c, &qx0, &qy0);
+    c.cx = qx0 + c.sx * (t / n);
+    c.cy = qy0 + c.sy * (t / n);
+    tf = (float)t;
+    {   /* the deviation at t (0 at t = 0) */
+        float a = c.lf - tf, den = c.k * tf, h, dv;
+        a = a * tf;
+        den = den + 1.0f;
+        h = a / den;
+        dv = c.gx * h;
+        px = chord_fix(c.cx, (int32_t)dv);
+        dv = c.gy * h;
+        py = chord_fix(c.cy, (int32_t)dv);
+    }
+    while (k < SPAN_CHUNK && t < L) {
+        int len = L - t < n ? L - t : n;
+        int32_t qx, qy;
+        if (t + len == L) {   /* the far end: exact */
+            qx = (int32_t)((c.qxl + (int64_t)FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
+            qy = (int32_t)((c.qyl + (int64_t)FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
+        } else {
+            float a, den, h, dv;
+            c.cx += c.sx;
+            c.cy += c.sy;
+            tf = tf + nf;
+            a = c.lf - tf;
+            a = a * tf;
+            den = c.k * tf;
+            den = den + 1.0f;
+            h = a / den;
+            dv = c.gx * h;
+            qx = chord_fix(c.cx, (int32_t)dv);
+            dv = c.gy * h;
+            qy = chord_fix(c.cy, (int32_t)dv);
+        }
+        put_span(pl, &out[k], ua + t, len, px, py, qx, qy);
+        k++;
+        t += len;
+        px = qx;
+        py = qy;
+    }
+    *u = ua + t;
+    return k;
+}
+
 /* The homography's spans from the integer numerators (contract: gen_spans
  * in remap_internal.h). A span whose ends lie on different sides of the
  * clamp box (the chord to a clamped end is not the function) is cut to one
@@ -194,6 +323,7 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
     int64_t X, Y, W, dX, dY, dW;
     uint64_t r0, r1 = 0, r2 = 0;
     int32_t px, py;
+    if (ip->chord) return gen_spans_chord(pl, v, u, out);
     if (ip->clamp_free) return gen_spans_int_in(pl, v, u, out);
     if (u0 > uhi) return 0;
     if (n > uhi - u0 + 1) n = uhi - u0 + 1;   /* one span; keeps gx[0] n within the output */
@@ -253,6 +383,39 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
 }
 
 
+/* The chord form (gen_spans_chord) when the plan is clamp-free, at most
+ * CHORD_MAX_WIDTH wide and its rows deviate from their chords by at most
+ * DEV_MAX_PX. Its end error adds to the exact ends' (end_err): the chord's
+ * steps (1/2 unit of 2^-32 px each, dst_width of them at most), D's own
+ * rounding, the deviation's float error and its truncation to 2^-20 px.
+ * Deviation: |x(t) - chord| <= L^2/8 max|x''| with x'' as in
+ * epr_rm_hom_span_len (largest where w is least; its coefficient is linear
+ * in v inside the absolute value, so rows 0 and dst_height - 1 bound it).
+ * Float error of the deviation, relative, first order: k 3 eps, D k / L
+ * 3 eps, 1 + k t (4 |k t| + 1) eps with |k t| / (1 + k t) <= 1 / wmin - 1,
+ * the divide and the last product 2 eps. */
+static void chord_setup(plan_t *pl, double wmin)
+{
+    hom_gen *h = &pl->gs.hom;
+    const double *g = h->g, d = g[6], L = (double)pl->p.dst_width;
+    double curv = 0.0, dev, rel;
+    int i;
+    h->chord = 0;
+    if (!h->clamp_free || pl->p.dst_width > CHORD_MAX_WIDTH) return;
+    for (i = 0; i < 2; i++) {
+        double v = i ? (double)(pl->p.dst_height - 1) : 0.0, c = g[7] * v + g[8];
+        double kx = fabs(2.0 * d * (g[0] * c - (g[1] * v + g[2]) * d));
+        double ky = fabs(2.0 * d * (g[3] * c - (g[4] * v + g[5]) * d));
+        if (kx > curv) curv = kx;
+        if (ky > curv) curv = ky;
+    }
+    dev = (L * L / 8.0) * curv / (wmin * wmin * wmin) * 1.01 + 1.0;   /* 1 px for the integer model */
+    if (!(dev <= DEV_MAX_PX)) return;
+    rel = (4.0 * (1.0 / wmin - 1.0) + 9.0) * FLT_EPS * 1.01;
+    h->end_err += L * 0x1p-33 + 0x1p-31 + dev * rel + DEV_UNIT_PX;
+    h->chord = 1;
+}
+
 /* Chooses the integer span generator when it fits: w >= 1/63 over the
  * output (w in 2^-61 units stays in [2^55, 2^61], 1 / w in recip_crude's
  * range) and numerators of x + SAFE, y + SAFE below 2^21 (2^61 in 2^-40
@@ -297,4 +460,5 @@ void epr_rm_hom_int_setup(plan_t *pl, double wmin)
     ew = span / W_UNIT;
     h->end_err = (ex + xq * ew) / (wmin - ew) + xq * 0x1p-50 + 0x1p-31;
     pl->int_spans = 1;
+    chord_setup(pl, wmin);
 }
