@@ -170,11 +170,13 @@ static inline void span_rows(const span *s, int32_t *ya, int32_t *yb)
 
 static inline void span_set_interior(const plan_t *pl, span *s)
 {
-    int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
-    int32_t xa = ((s->x >> 8) >> 8) - SAFE, xb = span_px(s->x, s->dx, s->n - 1), ya, yb;
-    span_rows(s, &ya, &yb);
-    s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
-                  xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
+    /* integer part in [0, size - 2] <=> biased p - SAFE 2^16 in [0, (size - 1) 2^16) */
+    const uint32_t lo = (uint32_t)SAFE << 16;
+    const uint32_t wx = (uint32_t)(pl->p.src_width - 1) << 16, wy = (uint32_t)(pl->p.src_height - 1) << 16;
+    const uint32_t last = (uint32_t)(s->n - 1);
+    uint32_t xa = (uint32_t)s->x - lo, ya = (uint32_t)s->y - lo;
+    uint32_t xb = (uint32_t)s->x + last * (uint32_t)s->dx - lo, yb = (uint32_t)s->y + last * (uint32_t)s->dy - lo;
+    s->interior = (xa < wx) & (xb < wx) & (ya < wy) & (yb < wy);
 }
 
 /* plan.c */

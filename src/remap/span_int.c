@@ -24,7 +24,7 @@
 #define DOUBLE_END_ERR 0x1p-30   /* double span ends: rounding of the double operations */
 #define DEV_SCALE 0x1p-12f       /* 2^-32 px (chord) -> 2^-20 px (deviation) units */
 #define DEV_UNIT_PX 0x1p-20      /* the deviation's unit (truncated to it) */
-#define DEV_MAX_PX 512.0         /* chord form only while |deviation| stays below (int32 units) */
+#define DEV_MAX_PX 512.0         /* chord form only while |deviation| stays below */
 #define CHORD_MAX_WIDTH 8192     /* t (L - t) <= 2^24: exact in float */
 #define FLT_EPS 0x1p-24          /* float rounding, relative */
 
@@ -194,17 +194,36 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
  * integers on every target, hardware or software float.
  * ------------------------------------------------------------------------ */
 typedef struct chord_row {
-    int64_t cx, cy;        /* chord at the current span end, 2^-32 px (SAFE included) */
+    int64_t cx, cy;        /* chord at the current span end, 2^-32 px (SAFE included), plus
+                              CHORD_BIAS (so that >> 16 is the biased 16.16 chord, rounded) */
     int64_t sx, sy;        /* chord step over one span of n px */
     int64_t qxl, qyl;      /* exact far end (t = L) */
     float k, gx, gy, lf;   /* 1 / W(0) dW/du; D k / L in deviation units; L */
 } chord_row;
 
-/* round(a / b) (halves up), b >= 1 */
+#define CHORD_BIAS (((int64_t)BIAS_ROUND << 16) + (int64_t)FIX32_TO_16_HALF)
+
+/* floor(a / b) for b in [1, 2^16): four 16-bit digits of 32-bit divides
+ * (a 64-bit divide is a long library routine on 32-bit cores) */
+static uint64_t udiv64_16(uint64_t a, uint32_t b)
+{
+    uint64_t q = 0;
+    uint32_t r = 0;
+    int i;
+    for (i = 48; i >= 0; i -= 16) {
+        uint32_t t = (r << 16) | (uint32_t)((a >> i) & 0xffffu);
+        q = (q << 16) | (t / b);
+        r = t % b;
+    }
+    return q;
+}
+
+/* round(a / b) (halves up), b in [1, 2^16) */
 static int64_t div_round64(int64_t a, int64_t b)
 {
-    int64_t t = a + b / 2, q = t / b;
-    return q * b > t ? q - 1 : q;
+    int64_t t = a + b / 2;
+    if (t >= 0) return (int64_t)udiv64_16((uint64_t)t, (uint32_t)b);
+    return -(int64_t)udiv64_16((uint64_t)(-t) + (uint64_t)(b - 1), (uint32_t)b);
 }
 
 /* (x + SAFE) 2^32 at t = 0 and t = L of row v and the row's float terms. */
@@ -237,11 +256,20 @@ static void chord_row_init(const hom_gen *ip, int ua, int v, int L, int n, chord
     c->gy = fd * DEV_SCALE;
 }
 
-/* The biased 16.16 position of a chord c (2^-32 px) plus a deviation d
- * (2^-20 px), rounded to nearest. */
-static int32_t chord_fix(int64_t c, int32_t d)
+/* The biased 16.16 position: chord c (biased, 2^-32 px) plus deviation d
+ * (2^-20 px, truncated toward zero), rounded to nearest. */
+static inline int32_t chord_fix(int64_t c, float d)
 {
-    return (int32_t)((c + (int64_t)d * 4096 + (int64_t)FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
+    return (int32_t)((c + (int64_t)(int32_t)d * 4096) >> 16);
+}
+
+/* The deviation's factor t (L - t) / (1 + k t) at t (0 at t = 0) */
+static inline float chord_h(const chord_row *c, float t)
+{
+    float a = c->lf - t, den = c->k * t;
+    a = a * t;
+    den = den + 1.0f;
+    return a / den;
 }
 
 /* Spans of a chord-form row (contract: gen_spans). Ends at t = j n and at
@@ -255,42 +283,28 @@ static int gen_spans_chord(const plan_t *pl, int v, int *u, span *out)
     int64_t qx0, qy0;
     int32_t px, py;
     chord_row c;
-    float tf, nf = (float)n;
+    float tf, h, nf = (float)n;
     if (*u > ri->u_hi) return 0;
     chord_row_init(&pl->gs.hom, ua, v, L, n, &c, &qx0, &qy0);
-    c.cx = qx0 + c.sx * (t / n);
-    c.cy = qy0 + c.sy * (t / n);
+    c.cx = qx0 + CHORD_BIAS + c.sx * (t / n);
+    c.cy = qy0 + CHORD_BIAS + c.sy * (t / n);
     tf = (float)t;
-    {   /* the deviation at t (0 at t = 0) */
-        float a = c.lf - tf, den = c.k * tf, h, dv;
-        a = a * tf;
-        den = den + 1.0f;
-        h = a / den;
-        dv = c.gx * h;
-        px = chord_fix(c.cx, (int32_t)dv);
-        dv = c.gy * h;
-        py = chord_fix(c.cy, (int32_t)dv);
-    }
+    h = chord_h(&c, tf);
+    px = chord_fix(c.cx, c.gx * h);
+    py = chord_fix(c.cy, c.gy * h);
     while (k < SPAN_CHUNK && t < L) {
         int len = L - t < n ? L - t : n;
         int32_t qx, qy;
         if (t + len == L) {   /* the far end: exact */
-            qx = (int32_t)((c.qxl + (int64_t)FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
-            qy = (int32_t)((c.qyl + (int64_t)FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
+            qx = chord_fix(c.qxl + CHORD_BIAS, 0.0f);
+            qy = chord_fix(c.qyl + CHORD_BIAS, 0.0f);
         } else {
-            float a, den, h, dv;
             c.cx += c.sx;
             c.cy += c.sy;
             tf = tf + nf;
-            a = c.lf - tf;
-            a = a * tf;
-            den = c.k * tf;
-            den = den + 1.0f;
-            h = a / den;
-            dv = c.gx * h;
-            qx = chord_fix(c.cx, (int32_t)dv);
-            dv = c.gy * h;
-            qy = chord_fix(c.cy, (int32_t)dv);
+            h = chord_h(&c, tf);
+            qx = chord_fix(c.cx, c.gx * h);
+            qy = chord_fix(c.cy, c.gy * h);
         }
         put_span(pl, &out[k], ua + t, len, px, py, qx, qy);
         k++;
