@@ -37,7 +37,12 @@
  *      projective source position every N pixels and emits integer spans
  *      (16.16 start + 16.16 step), no per-pixel divide. The ends come from
  *      64-bit integer numerators and a reciprocal carried by Newton steps
- *      (integers only, one 32-bit divide per row); plans with extreme
+ *      (integers only, one 32-bit divide per row); when every position of
+ *      the output lies inside the clamp box and rows stay within 512 px of
+ *      their chords, only each row's two end points are evaluated so, the
+ *      span ends between them being the chord (64-bit integers) plus the
+ *      exact rational deviation from it evaluated in IEEE float (one float
+ *      divide per span end, bounded in the plan); plans with extreme
  *      perspective or zoom (w of the inverse varying more than 63x over the
  *      output, or homogeneous source coordinates of 2^21 px and more)
  *      evaluate them in double instead (epr_remap_info.int_spans). Either
@@ -53,7 +58,8 @@
  * EPR_REMAP_SAFE_MARGIN px of the source (always true for pixels that read
  * the source in constant-border mode): curvature of the chord, rounding of
  * the ends and steps and the ends' own error (integer generator: below
- * 2^-19 px, bounded by the plan) all come off the bound. Source positions
+ * 2^-19 px, chord form below 2^-11 px, both bounded by the plan) all come
+ * off the bound. Source positions
  * are clamped a little beyond that margin; a span whose ends fall on
  * different sides of the clamp is cut to single exactly evaluated pixels.
  * The sampler then rounds the position to 1/256 px: total position error
