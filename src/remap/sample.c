@@ -267,6 +267,44 @@ static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, con
 #endif
 }
 
+/* Pixel k of span s has every tap inside the source (as span_set_interior
+ * for one pixel). */
+static int px_inside(const plan_t *pl, const span *s, int32_t k)
+{
+    const uint32_t lo = (uint32_t)SAFE << 16;
+    uint32_t x = (uint32_t)s->x + (uint32_t)k * (uint32_t)s->dx - lo;
+    uint32_t y = (uint32_t)s->y + (uint32_t)k * (uint32_t)s->dy - lo;
+    return (x < ((uint32_t)(pl->p.src_width - 1) << 16)) & (y < ((uint32_t)(pl->p.src_height - 1) << 16));
+}
+
+/* A span not wholly inside: positions are linear in k and the inside is a
+ * box, so its inside pixels are one run [a, b); that run takes the interior
+ * sampler, the pixels before and after it the border-aware one (same bytes
+ * either way, far fewer instructions). */
+static void mixed_span(const plan_t *pl, const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    int32_t a = 0, b = s->n;
+    span part = *s;
+    while (a < b && !px_inside(pl, s, a)) a++;
+    while (b > a && !px_inside(pl, s, b - 1)) b--;
+    if (a > 0) {
+        part.n = a;
+        edge_span(pl, &part, tab, o);
+    }
+    if (b > a) {
+        part.x = s->x + a * s->dx;
+        part.y = s->y + a * s->dy;
+        part.n = b - a;
+        interior_span(pl->p.format, pl->p.src_width, &part, tab, o + (size_t)a * (size_t)pl->bpp);
+    }
+    if (b < s->n) {
+        part.x = s->x + b * s->dx;
+        part.y = s->y + b * s->dy;
+        part.n = s->n - b;
+        edge_span(pl, &part, tab, o + (size_t)b * (size_t)pl->bpp);
+    }
+}
+
 void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst)
 {
     /* Locals: the output stores (bytes) could alias the work. */
@@ -280,7 +318,7 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
         for (i = 0; i < n; i++) {
             const span *s = &spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
-            if (!s->interior) edge_span(pl, s, tab, o);
+            if (!s->interior) mixed_span(pl, s, tab, o);
             else interior_span(pl->p.format, pl->p.src_width, s, tab, o);
         }
     }
