@@ -27,6 +27,7 @@
 #define DEV_MAX_PX 512.0         /* chord form only while |deviation| stays below */
 #define CHORD_MAX_WIDTH 8192     /* t (L - t) <= 2^24: exact in float */
 #define FLT_EPS 0x1p-24          /* float rounding, relative */
+#define CHORD_MAX_EXTRA_PX 0x1p-12 /* most the chord form may add to a span end's error */
 
 /* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
 static uint64_t mulhi_u64(uint64_t a, uint64_t b)
@@ -401,18 +402,22 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
  * CHORD_MAX_WIDTH wide and its rows deviate from their chords by at most
  * DEV_MAX_PX. Its end error adds to the exact ends' (end_err): the chord's
  * steps (1/2 unit of 2^-32 px each, dst_width of them at most), D's own
- * rounding, the deviation's float error and its truncation to 2^-20 px.
+ * error times the deviation's factor, the deviation's float error and its
+ * truncation to 2^-20 px.
  * Deviation: |x(t) - chord| <= L^2/8 max|x''| with x'' as in
  * epr_rm_hom_span_len (largest where w is least; its coefficient is linear
  * in v inside the absolute value, so rows 0 and dst_height - 1 bound it).
  * Float error of the deviation, relative, first order: k 3 eps, D k / L
  * 3 eps, 1 + k t (4 |k t| + 1) eps with |k t| / (1 + k t) <= 1 / wmin - 1,
- * the divide and the last product 2 eps. */
+ * the divide and the last product 2 eps. D's error (the two ends', 2
+ * end_err) times the deviation's factor k t (L - t) / (L (1 + k t)), at most
+ * 1 / wmin - 1 in size. Plans whose extra error would exceed
+ * CHORD_MAX_EXTRA_PX keep the span-end generator. */
 static void chord_setup(plan_t *pl, double wmin)
 {
     hom_gen *h = &pl->gs.hom;
     const double *g = h->g, d = g[6], L = (double)pl->p.dst_width;
-    double curv = 0.0, dev, rel;
+    double curv = 0.0, dev, rel, extra;
     int i;
     h->chord = 0;
     if (!h->clamp_free || pl->p.dst_width > CHORD_MAX_WIDTH) return;
@@ -426,7 +431,9 @@ static void chord_setup(plan_t *pl, double wmin)
     dev = (L * L / 8.0) * curv / (wmin * wmin * wmin) * 1.01 + 1.0;   /* 1 px for the integer model */
     if (!(dev <= DEV_MAX_PX)) return;
     rel = (4.0 * (1.0 / wmin - 1.0) + 9.0) * FLT_EPS * 1.01;
-    h->end_err += L * 0x1p-33 + 0x1p-31 + dev * rel + DEV_UNIT_PX;
+    extra = L * 0x1p-33 + 2.0 * h->end_err * (1.0 / wmin - 1.0) + dev * rel + DEV_UNIT_PX;
+    if (!(extra <= CHORD_MAX_EXTRA_PX)) return;
+    h->end_err += extra;
     h->chord = 1;
 }
 
