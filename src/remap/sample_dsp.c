@@ -49,25 +49,40 @@ static inline unsigned char gray8_px(const unsigned char *r0, const unsigned cha
     return (unsigned char)((uint32_t)__smlad((int32_t)(tb ^ LANE_BIAS), wy, k) >> 16);
 }
 
-void epr_rm_dsp_gray8(const span *s, const unsigned char *const *tab, unsigned char *o)
+/* The interior spans s[0], s[1], ... (up to count, stopping before the first
+ * that is not interior) of an output row dst: one call for the run, so the
+ * set-up is paid once, not per span. Returns how many it sampled. */
+int epr_rm_dsp_gray8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
     const unsigned char *const *tab1 = tab + 1;
-    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
-    const int32_t dx = s->dx, dy = s->dy;
     uint32_t k1 = 0xffffu, k2 = 256u;
     int32_t k = VERT_K;
-    unsigned char *const end = o + s->n;
+    int i;
     OPAQUE(tab1);
     OPAQUE(k1);
     OPAQUE(k2);
     OPAQUE(k);
-    while (o < end) {
-        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-        int32_t ix = x >> 16, iy = y >> 16;
-        *o++ = gray8_px(tab[iy] + ix, tab1[iy] + ix, fx, (int32_t)(fy * k1 + k2), k);
-        x += dx;
-        y += dy;
+    for (i = 0; i < count && s[i].interior; i++) {
+        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
+        const int32_t dx = s[i].dx, dy = s[i].dy;
+        unsigned char *o = dst + s[i].u0, *const end = o + s[i].n;
+        while (o < end) {
+            uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+            int32_t ix = x >> 16, iy = y >> 16;
+            *o++ = gray8_px(tab[iy] + ix, tab1[iy] + ix, fx, (int32_t)(fy * k1 + k2), k);
+            x += dx;
+            y += dy;
+        }
     }
+    return i;
+}
+
+void epr_rm_dsp_gray8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    span one = *s;
+    one.u0 = 0;
+    one.interior = 1;
+    (void)epr_rm_dsp_gray8_run(&one, 1, tab, o);
 }
 
 /* Two channels' horizontal lerps in lanes: a, b hold pixel A's and B's
