@@ -318,9 +318,9 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
         for (i = 0; i < n; i++) {
             const span *s = &spans[i];
             unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
-#if EPR_REMAP_DSP   /* gray8: a run of interior spans in one call */
-            if (s->interior && pl->p.format == EPR_REMAP_PIX_GRAY8) {
-                i += epr_rm_dsp_gray8_run(s, n - i, tab, dst) - 1;
+#if EPR_REMAP_DSP   /* a run of interior spans in one call */
+            if (s->interior && pl->p.format != EPR_REMAP_PIX_RGB8) {
+                i += epr_rm_dsp_run(pl->p.format, s, n - i, tab, dst) - 1;
                 continue;
             }
 #endif

@@ -52,7 +52,7 @@ static inline unsigned char gray8_px(const unsigned char *r0, const unsigned cha
 /* The interior spans s[0], s[1], ... (up to count, stopping before the first
  * that is not interior) of an output row dst: one call for the run, so the
  * set-up is paid once, not per span. Returns how many it sampled. */
-int epr_rm_dsp_gray8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
+static int gray8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
     const unsigned char *const *tab1 = tab + 1;
     uint32_t k1 = 0xffffu, k2 = 256u;
@@ -77,13 +77,6 @@ int epr_rm_dsp_gray8_run(const span *s, int count, const unsigned char *const *t
     return i;
 }
 
-void epr_rm_dsp_gray8(const span *s, const unsigned char *const *tab, unsigned char *o)
-{
-    span one = *s;
-    one.u0 = 0;
-    one.interior = 1;
-    (void)epr_rm_dsp_gray8_run(&one, 1, tab, o);
-}
 
 /* Two channels' horizontal lerps in lanes: a, b hold pixel A's and B's
  * bytes (channels c, c + 2 at bytes 0, 2 after UXTB16). */
@@ -117,38 +110,79 @@ static inline uint32_t pixel4(uint32_t a0, uint32_t b0, uint32_t a1, uint32_t b1
     return vlerp2(te, ue, wy) | (vlerp2(to, uo, wy) << 8);
 }
 
-void epr_rm_dsp_rgba8(const span *s, const unsigned char *const *tab, unsigned char *o)
+static int rgba8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
     const unsigned char *const *tab1 = tab + 1;
-    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
-    const int32_t dx = s->dx, dy = s->dy;
-    unsigned char *const end = o + 4 * s->n;
-    for (; o < end; o += 4) {
-        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-        const unsigned char *r0 = tab[y >> 16] + 4 * (x >> 16), *r1 = tab1[y >> 16] + 4 * (x >> 16);
-        st32(o, pixel4(ld32(r0), ld32(r0 + 4), ld32(r1), ld32(r1 + 4), fx, (int32_t)W_OF(fy)));
-        x += dx;
-        y += dy;
+    int i;
+    for (i = 0; i < count && s[i].interior; i++) {
+        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
+        const int32_t dx = s[i].dx, dy = s[i].dy;
+        unsigned char *o = dst + 4 * s[i].u0, *const end = o + 4 * s[i].n;
+        for (; o < end; o += 4) {
+            uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+            const unsigned char *r0 = tab[y >> 16] + 4 * (x >> 16), *r1 = tab1[y >> 16] + 4 * (x >> 16);
+            st32(o, pixel4(ld32(r0), ld32(r0 + 4), ld32(r1), ld32(r1 + 4), fx, (int32_t)W_OF(fy)));
+            x += dx;
+            y += dy;
+        }
     }
+    return i;
 }
 
 /* 16-bit: both taps of a row in one word, biased to int16 lanes:
  * SMLAD(p - 32768, (256 - fx, fx), 256 * 32768) = p0 (256 - fx) + p1 fx. */
-void epr_rm_dsp_gray16(const span *s, const unsigned char *const *tab, unsigned char *ob)
+static int gray16_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
     const unsigned char *const *tab1 = tab + 1;
-    int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
-    const int32_t dx = s->dx, dy = s->dy;
-    uint16_t *o = (uint16_t *)(void *)ob, *const end = o + s->n;
-    while (o < end) {
-        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-        int32_t ix = 2 * (x >> 16), iy = y >> 16, wx = (int32_t)W_OF(fx);
-        uint32_t top = (uint32_t)__smlad((int32_t)(ld32(tab[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
-        uint32_t bot = (uint32_t)__smlad((int32_t)(ld32(tab1[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
-        *o++ = (uint16_t)((top * 256u + (bot - top) * fy + 32768u) >> 16);
-        x += dx;
-        y += dy;
+    int i;
+    for (i = 0; i < count && s[i].interior; i++) {
+        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
+        const int32_t dx = s[i].dx, dy = s[i].dy;
+        uint16_t *o = (uint16_t *)(void *)dst + s[i].u0, *const end = o + s[i].n;
+        while (o < end) {
+            uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+            int32_t ix = 2 * (x >> 16), iy = y >> 16, wx = (int32_t)W_OF(fx);
+            uint32_t top = (uint32_t)__smlad((int32_t)(ld32(tab[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
+            uint32_t bot = (uint32_t)__smlad((int32_t)(ld32(tab1[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
+            *o++ = (uint16_t)((top * 256u + (bot - top) * fy + 32768u) >> 16);
+            x += dx;
+            y += dy;
+        }
     }
+    return i;
+}
+
+int epr_rm_dsp_run(epr_remap_pixel_format fmt, const span *s, int count, const unsigned char *const *tab,
+                   unsigned char *dst)
+{
+    if (fmt == EPR_REMAP_PIX_GRAY8) return gray8_run(s, count, tab, dst);
+    if (fmt == EPR_REMAP_PIX_RGBA8) return rgba8_run(s, count, tab, dst);
+    return gray16_run(s, count, tab, dst);
+}
+
+/* One span into o (the checks' entry points). */
+static void one_span(epr_remap_pixel_format fmt, const span *s, const unsigned char *const *tab,
+                     unsigned char *o)
+{
+    span one = *s;
+    one.u0 = 0;
+    one.interior = 1;
+    (void)epr_rm_dsp_run(fmt, &one, 1, tab, o);
+}
+
+void epr_rm_dsp_gray8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    one_span(EPR_REMAP_PIX_GRAY8, s, tab, o);
+}
+
+void epr_rm_dsp_rgba8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    one_span(EPR_REMAP_PIX_RGBA8, s, tab, o);
+}
+
+void epr_rm_dsp_gray16(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    one_span(EPR_REMAP_PIX_GRAY16, s, tab, o);
 }
 #else
 typedef int epr_rm_sample_dsp_unused;   /* ISO C: no empty translation unit */

@@ -22,9 +22,11 @@
 
 #if EPR_REMAP_DSP
 void epr_rm_dsp_gray8(const span *s, const unsigned char *const *tab, unsigned char *o);
-/* The run of interior spans at s (at most count) of the gray8 row dst,
- * each at dst + u0; returns how many. */
-int epr_rm_dsp_gray8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst);
+/* The run of interior spans at s (at most count, stopping before the first
+ * that is not interior) of the output row dst, each at its u0, in format
+ * fmt (not RGB8); returns how many. */
+int epr_rm_dsp_run(epr_remap_pixel_format fmt, const span *s, int count, const unsigned char *const *tab,
+                   unsigned char *dst);
 void epr_rm_dsp_rgba8(const span *s, const unsigned char *const *tab, unsigned char *o);
 void epr_rm_dsp_gray16(const span *s, const unsigned char *const *tab, unsigned char *o);
 #endif
