@@ -53,6 +53,7 @@ epr_sources = files(
   'src/remap/sample_avx2.c',
   'src/remap/sample_avx512.c',
   'src/remap/sample_neon.c',
+  'src/remap/sample_dsp.c',
   'src/remap/work.c',
   'src/remap/drivers.c',
   'src/remap/ring.c',

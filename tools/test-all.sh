@@ -49,6 +49,16 @@ if step "aarch64 setup" meson setup "$a64" "$src" --cross-file "$src/tools/cross
    step "aarch64 build" timeout 900 ninja -C "$a64"; then
     step "aarch64 test (qemu-user)" timeout 600 meson test -C "$a64" --print-errorlogs || true
 fi
+# Cortex-M0+ (no FPU, no DSP; run on qemu's Cortex-M3 board, see its cross
+# file) and Cortex-M7 (DSP, double FPU): build and the same self-test.
+for core in m0plus m7; do
+    dir=$root/build-ci-$core
+    rm -rf "$dir"
+    if step "$core setup" meson setup "$dir" "$src" --cross-file "$src/tools/cross/cortex-$core.ini" &&
+       step "$core build" ninja -C "$dir"; then
+        step "$core test (qemu)" meson test -C "$dir" --print-errorlogs || true
+    fi
+done
 
 echo
 if [ ${#failed[@]} -ne 0 ]; then

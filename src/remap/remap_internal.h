@@ -92,6 +92,7 @@ typedef struct hom_gen {
     double g[9];
     int64_t gx[3], gy[3], gw[3];
     int clamp_free;    /* every position of the output lies inside the clamp box */
+    int chord;         /* span ends from each row's exact chord plus a float deviation (span_int.c) */
     double end_err;    /* bound on a span end's error before its 16.16 rounding */
 } hom_gen;
 
@@ -171,11 +172,13 @@ static inline void span_rows(const span *s, int32_t *ya, int32_t *yb)
 
 static inline void span_set_interior(const plan_t *pl, span *s)
 {
-    int32_t ixmax = (int32_t)(pl->p.src_width - 2), iymax = (int32_t)(pl->p.src_height - 2);
-    int32_t xa = ((s->x >> 8) >> 8) - SAFE, xb = span_px(s->x, s->dx, s->n - 1), ya, yb;
-    span_rows(s, &ya, &yb);
-    s->interior = xa >= 0 && xb >= 0 && ya >= 0 && yb >= 0 &&
-                  xa <= ixmax && xb <= ixmax && ya <= iymax && yb <= iymax;
+    /* integer part in [0, size - 2] <=> biased p - SAFE 2^16 in [0, (size - 1) 2^16) */
+    const uint32_t lo = (uint32_t)SAFE << 16;
+    const uint32_t wx = (uint32_t)(pl->p.src_width - 1) << 16, wy = (uint32_t)(pl->p.src_height - 1) << 16;
+    const uint32_t last = (uint32_t)(s->n - 1);
+    uint32_t xa = (uint32_t)s->x - lo, ya = (uint32_t)s->y - lo;
+    uint32_t xb = (uint32_t)s->x + last * (uint32_t)s->dx - lo, yb = (uint32_t)s->y + last * (uint32_t)s->dy - lo;
+    s->interior = (xa < wx) & (xb < wx) & (ya < wy) & (yb < wy);
 }
 
 /* plan.c */
@@ -187,7 +190,7 @@ size_t epr_rm_dst_row_bytes(const plan_t *pl);
 epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H);
 
 /* span_int.c: the integer form of pl->gs.hom when it fits (sets int_spans,
- * gx, gy, gw, clamp_free, end_err), given the least w over the output. */
+ * gx, gy, gw, clamp_free, chord, end_err), given the least w over the output. */
 void epr_rm_hom_int_setup(plan_t *pl, double wmin);
 int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out);
 
@@ -201,25 +204,16 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
 /* simd.c: samples the interior spans at the start of s[0..n) (contiguous,
  * output row dst) with the plan's SIMD kernel and returns how many; 0
  * (portable kernel, a format or source layout the kernel does not take):
- * s[0] is left to the portable sampler. And, with a SIMD kernel, a border
- * span cut into up to 3 parts (same pixels, same positions): border,
- * interior, border; returns how many, 0 to leave it whole (portable kernel,
- * short span, little inside). Targets without SIMD kernels (e.g. Cortex-M)
- * compile both to 0: no call, no stack. */
+ * s[0] is left to the portable sampler. Targets without SIMD kernels
+ * (e.g. Cortex-M) compile it to 0: no call, no stack. */
 #if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
 int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
                        unsigned char *dst);
-int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3]);
 #else
 static inline int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
                                      unsigned char *dst)
 {
     (void)pl; (void)s; (void)n; (void)tab; (void)dst;
-    return 0;
-}
-static inline int epr_rm_split_edge(const plan_t *pl, const span *s, span part[3])
-{
-    (void)pl; (void)s; (void)part;
     return 0;
 }
 #endif

@@ -4,6 +4,7 @@
  * 1/256. Interior spans (every tap inside) run a branch-free loop per
  * format; the rest the border-aware edge_span. */
 #include "remap_internal.h"
+#include "sample_dsp.h"
 #include <string.h>
 
 /* The staged RGB8/RGBA8 sampler where the compiler can use 16-bit vector
@@ -247,6 +248,11 @@ static void fill_pixels(const plan_t *pl, unsigned char *o, int n)
 static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, const unsigned char *const *tab,
                           unsigned char *o)
 {
+#if EPR_REMAP_DSP   /* the DSP extension's samplers (sample_dsp.c), same bytes */
+    if (fmt == EPR_REMAP_PIX_GRAY8) { epr_rm_dsp_gray8(s, tab, o); return; }
+    if (fmt == EPR_REMAP_PIX_RGBA8) { epr_rm_dsp_rgba8(s, tab, o); return; }
+    if (fmt == EPR_REMAP_PIX_GRAY16) { epr_rm_dsp_gray16(s, tab, o); return; }
+#endif
     if (fmt == EPR_REMAP_PIX_GRAY8) interior_gray8(s, tab, o);
 #if EPR_REMAP_STAGED
     else if (fmt == EPR_REMAP_PIX_RGB8) staged_rgb8(s, tab, o, sw);
@@ -261,6 +267,64 @@ static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, con
 #endif
 }
 
+/* Pixel k of span s has every tap inside the source (as span_set_interior
+ * for one pixel). */
+static int px_inside(const plan_t *pl, const span *s, int32_t k)
+{
+    const uint32_t lo = (uint32_t)SAFE << 16;
+    uint32_t x = (uint32_t)s->x + (uint32_t)k * (uint32_t)s->dx - lo;
+    uint32_t y = (uint32_t)s->y + (uint32_t)k * (uint32_t)s->dy - lo;
+    return (x < ((uint32_t)(pl->p.src_width - 1) << 16)) & (y < ((uint32_t)(pl->p.src_height - 1) << 16));
+}
+
+/* Interior spans from s[0] (count of them at most, contiguous, output row
+ * dst): the target's fast sampler where there is one (DSP extension, or the
+ * plan's SIMD kernel), else the portable one. Returns the spans done. */
+static int interior_run(const plan_t *pl, const span *s, int count, const unsigned char *const *tab,
+                        unsigned char *dst)
+{
+    int m;
+#if EPR_REMAP_DSP
+    if (pl->p.format != EPR_REMAP_PIX_RGB8) return epr_rm_dsp_run(pl->p.format, s, count, tab, dst);
+#endif
+    if ((m = epr_rm_sample_simd(pl, s, count, tab, dst)) > 0) return m;
+    interior_span(pl->p.format, pl->p.src_width, s, tab, dst + (size_t)s->u0 * (size_t)pl->bpp);
+    return 1;
+}
+
+/* A span not wholly inside (output row dst): positions are linear in k and
+ * the inside is a box, so its inside pixels are one run [a, b); that run
+ * takes the interior sampler, the pixels before and after it the
+ * border-aware one (same bytes either way, far fewer instructions). */
+static void mixed_span(const plan_t *pl, const span *s, const unsigned char *const *tab, unsigned char *dst)
+{
+    int32_t a = 0, b = s->n;
+    span part = *s;
+    unsigned char *o = dst + (size_t)s->u0 * (size_t)pl->bpp;
+    while (a < b && !px_inside(pl, s, a)) a++;
+    while (b > a && !px_inside(pl, s, b - 1)) b--;
+    if (a > 0) {
+        part.n = a;
+        edge_span(pl, &part, tab, o);
+    }
+    if (b > a) {
+        part.u0 = s->u0 + a;
+        part.x = (int32_t)((uint32_t)s->x + (uint32_t)a * (uint32_t)s->dx);
+        part.y = (int32_t)((uint32_t)s->y + (uint32_t)a * (uint32_t)s->dy);
+        part.n = b - a;
+        part.interior = 1;
+        (void)interior_run(pl, &part, 1, tab, dst);
+    }
+    if (b < s->n) {
+        part.u0 = s->u0 + b;
+        part.x = (int32_t)((uint32_t)s->x + (uint32_t)b * (uint32_t)s->dx);
+        part.y = (int32_t)((uint32_t)s->y + (uint32_t)b * (uint32_t)s->dy);
+        part.n = s->n - b;
+        part.interior = 0;
+        edge_span(pl, &part, tab, o + (size_t)b * (size_t)pl->bpp);
+    }
+}
+
 void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst)
 {
     /* Locals: the output stores (bytes) could alias the work. */
@@ -272,18 +336,8 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     fill_pixels(pl, dst, ri->u_lo);
     while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (i = 0; i < n; i++) {
-            const span *s = &spans[i];
-            unsigned char *o = dst + (size_t)s->u0 * (size_t)bpp;
-            span part[3];
-            int m, j;
-            if (!s->interior && (m = epr_rm_split_edge(pl, s, part)) > 0) {
-                for (j = 0; j < m; j++)
-                    if (!part[j].interior) edge_span(pl, &part[j], tab, dst + (size_t)part[j].u0 * (size_t)bpp);
-                    else if (!epr_rm_sample_simd(pl, &part[j], 1, tab, dst))
-                        interior_span(pl->p.format, pl->p.src_width, &part[j], tab, dst + (size_t)part[j].u0 * (size_t)bpp);
-            } else if (!s->interior) edge_span(pl, s, tab, o);
-            else if ((m = epr_rm_sample_simd(pl, s, n - i, tab, dst)) > 0) i += m - 1;
-            else interior_span(pl->p.format, pl->p.src_width, s, tab, o);
+            if (!spans[i].interior) mixed_span(pl, &spans[i], tab, dst);
+            else i += interior_run(pl, &spans[i], n - i, tab, dst) - 1;
         }
     }
     if (ri->u_hi >= ri->u_lo)
