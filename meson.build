@@ -54,6 +54,7 @@ epr_sources = files(
   'src/features/detect.c',
   'src/features/describe.c',
   'src/features/match.c',
+  'src/features/guided.c',
   'src/features/pattern.c',
 )
 

@@ -277,6 +277,220 @@ static void test_statuses(void **state)
     assert_int_equal(n, 0);
 }
 
+/* The guided matcher's rule written plainly (the tool's former code):
+ * every candidate pair scanned, claims resolved after the scan. */
+static size_t guided_reference(const epr_mat3 *Fm, const epr_feature *a, size_t na,
+                               const epr_feature *b, size_t nb, double tol, epr_features_pair *out)
+{
+    static long owner[MAXF];
+    static unsigned dist[MAXF];
+    static size_t pick[MAXF];
+    const double *f = Fm->m;
+    size_t i, j, n = 0;
+    for (j = 0; j < nb; j++) { owner[j] = -1; dist[j] = 1000; }
+    for (i = 0; i < na; i++) {
+        double l0 = f[0] * a[i].x + f[1] * a[i].y + f[2], l1 = f[3] * a[i].x + f[4] * a[i].y + f[5];
+        double l2 = f[6] * a[i].x + f[7] * a[i].y + f[8];
+        unsigned d1 = 1000, d2 = 1000;
+        size_t best = nb;
+        pick[i] = nb;
+        for (j = 0; j < nb; j++) {
+            double x1 = b[j].x, y1 = b[j].y, e = x1 * l0 + y1 * l1 + l2;
+            double g0 = f[0] * x1 + f[3] * y1 + f[6], g1 = f[1] * x1 + f[4] * y1 + f[7];
+            unsigned d = 0;
+            int k;
+            if (e * e > tol * tol * (l0 * l0 + l1 * l1 + g0 * g0 + g1 * g1)) continue;
+            for (k = 0; k < EPR_FEATURES_DESC_BYTES; k++) {
+                unsigned v = (unsigned)(a[i].desc[k] ^ b[j].desc[k]);
+                for (; v; v &= v - 1) d++;
+            }
+            if (d < d1) { d2 = d1; d1 = d; best = j; } else if (d < d2) d2 = d;
+        }
+        if (best == nb || d1 > 64 || (d2 < 1000 && !((double)d1 < 0.8 * (double)d2))) continue;
+        pick[i] = best;
+        if (d1 < dist[best]) { dist[best] = d1; owner[best] = (long)i; }
+    }
+    for (i = 0; i < na; i++) {
+        if (pick[i] == nb || owner[pick[i]] != (long)i) continue;
+        out[n].a = (uint32_t)i; out[n].b = (uint32_t)pick[i]; out[n].distance = dist[pick[i]];
+        n++;
+    }
+    return n;
+}
+
+static uint32_t lcg(uint32_t *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return *s >> 8;
+}
+
+/* F of a pure horizontal translation: epipolar lines are rows (y1 = y0). */
+static const epr_mat3 k_rows_F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+
+/* Hand-built cases: the band, the ratio test among band candidates, the
+ * claim rule and the capacity. */
+static void test_guided_rules(void **state)
+{
+    static epr_feature a[3], b[4];
+    epr_features_pair pr[4];
+    epr_match m[4];
+    size_t n = 9;
+    (void)state;
+    memset(a, 0, sizeof a);
+    memset(b, 0, sizeof b);
+    a[0].x = 10; a[0].y = 20; memset(a[0].desc, 0x0F, sizeof a[0].desc);
+    a[1].x = 50; a[1].y = 80; memset(a[1].desc, 0x33, sizeof a[1].desc);
+    a[2].x = 60; a[2].y = 80; memset(a[2].desc, 0x33, sizeof a[2].desc);
+    a[2].desc[0] = 0x32;                           /* a[2]: 1 bit from b[1] */
+    b[0].x = 90; b[0].y = 21.5; memset(b[0].desc, 0x0F, sizeof b[0].desc); b[0].desc[3] = 0x0E;
+    b[1].x = 70; b[1].y = 80.5; memset(b[1].desc, 0x33, sizeof b[1].desc); b[1].desc[1] = 0x32;
+    b[2].x = 30; b[2].y = 30;   memset(b[2].desc, 0x0F, sizeof b[2].desc);  /* off a[0]'s band */
+    b[3].x = 0;  b[3].y = 200;  memset(b[3].desc, 0x33, sizeof b[3].desc);  /* off every band */
+    assert_int_equal(epr_features_match_guided(&k_rows_F, a, 3, b, 4, NULL, m, pr, 4, &n), EPR_OK);
+    /* a[0] -> b[0] (b[2] has the exact descriptor but lies 10 px off the
+     * row); a[1] is 1 bit from b[1], a[2] 2 bits: the claim goes to a[1]. */
+    assert_int_equal(n, 2);
+    assert_int_equal(pr[0].a, 0); assert_int_equal(pr[0].b, 0); assert_int_equal(pr[0].distance, 1);
+    assert_int_equal(pr[1].a, 1); assert_int_equal(pr[1].b, 1); assert_int_equal(pr[1].distance, 1);
+    assert_true(m[1].x0 == 50.0 && m[1].y0 == 80.0 && m[1].x1 == 70.0 && m[1].y1 == 80.5);
+    /* Capacity 1: a[1] cannot add a second match. */
+    assert_int_equal(epr_features_match_guided(&k_rows_F, a, 3, b, 4, NULL, NULL, pr, 1, &n), EPR_OK);
+    assert_int_equal(n, 1);
+    assert_int_equal(pr[0].a, 0);
+    /* A second band candidate as close as the first: the ratio test drops it. */
+    b[2].y = 20;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, a, 1, b, 3, NULL, NULL, pr, 4, &n), EPR_OK);
+    assert_int_equal(n, 1);
+    assert_int_equal(pr[0].b, 2);                  /* exact descriptor, 0 vs 1: 0 < 0.8 */
+    b[0].desc[3] = 0x0F;                           /* now a tie: 0 vs 0 fails the ratio test */
+    assert_int_equal(epr_features_match_guided(&k_rows_F, a, 1, b, 3, NULL, NULL, pr, 4, &n), EPR_OK);
+    assert_int_equal(n, 0);
+}
+
+/* Seeded random features and a random F: the same pairs, in the same
+ * order, as the plain reference rule. */
+static void test_guided_matches_reference(void **state)
+{
+    static epr_feature a[MAXF], b[MAXF];
+    static epr_features_pair got[MAXF], want[MAXF];
+    uint32_t seed = 12345u;
+    size_t total = 0;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 20; trial++) {
+        epr_mat3 Fm;
+        size_t i, k, n = 0, nr, na = 100 + lcg(&seed) % 300, nb = 100 + lcg(&seed) % 300;
+        epr_features_guided_config gc;
+        for (i = 0; i < 9; i++) Fm.m[i] = ((double)(lcg(&seed) % 2001) - 1000.0) / 1000.0;
+        /* Lines through the image mostly: a small translation-like F. */
+        Fm.m[0] *= 1e-6; Fm.m[1] *= 1e-6; Fm.m[3] *= 1e-6; Fm.m[4] *= 1e-6;
+        Fm.m[2] *= 1e-3; Fm.m[5] *= 1e-3; Fm.m[6] *= 1e-3; Fm.m[7] *= 1e-3;
+        for (i = 0; i < na || i < nb; i++) {
+            epr_feature *f = i < na ? &a[i] : &b[i];
+            for (k = 0; k < 2 && (k == 0 ? i < na : i < nb); k++) {
+                f = k == 0 ? &a[i] : &b[i];
+                f->x = (float)(lcg(&seed) % 64000) / 100.0f;
+                f->y = (float)(lcg(&seed) % 48000) / 100.0f;
+                for (n = 0; n < EPR_FEATURES_DESC_BYTES; n++)
+                    f->desc[n] = (uint8_t)(n < 24 ? ((i % 8u) * 37u + n) & 0xFF : lcg(&seed) & 0xFF);
+            }
+        }
+        epr_features_guided_config_default(&gc);
+        gc.tolerance = 3.0;
+        nr = guided_reference(&Fm, a, na, b, nb, 3.0, want);
+        total += nr;
+        assert_int_equal(epr_features_match_guided(&Fm, a, na, b, nb, &gc, NULL, got, MAXF, &n), EPR_OK);
+        assert_int_equal(n, nr);
+        for (i = 0; i < n; i++) {
+            assert_int_equal(got[i].a, want[i].a);
+            assert_int_equal(got[i].b, want[i].b);
+            assert_int_equal(got[i].distance, want[i].distance);
+        }
+    }
+    printf("guided against the reference: %zu matches over 20 trials\n", total);
+    assert_true(total > 200);
+}
+
+/* On a textured pair related by a homography Hm, any F = [e']x Hm puts
+ * every true match on its epipolar line: guided matching there finds more
+ * correct matches than the unguided matcher, at the same precision. */
+static void test_guided_recovers_matches(void **state)
+{
+    static uint8_t a[W * H], b[W * H], t[W * H];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF];
+    static epr_features_pair pr[MAXF];
+    epr_mat3 Hm, E = {{0, -1, 40, 1, 0, -300, -40, 300, 0}}, Fm;   /* e' = (300, 40, 1) */
+    void *work = work_buffer();
+    size_t na, nb, nm, ng, i, good_m = 0, good_g = 0;
+    (void)state;
+    similarity(30.0, 1.0, &Hm);
+    assert_int_equal(epr_mat3_mul(&E, &Hm, &Fm), EPR_OK);
+    kat_features_texture(777u, W, H, a, t);
+    assert_int_equal(kat_features_warp(&Hm, a, W, H, b, W, H, work, WORK_BYTES), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, b, W, W, H, work, WORK_BYTES, fb, MAXF, &nb), EPR_OK);
+    assert_int_equal(epr_features_match(fa, na, fb, nb, NULL, m, NULL, MAXF, &nm), EPR_OK);
+    for (i = 0; i < nm; i++) {
+        double u, v;
+        apply(&Hm, m[i].x0, m[i].y0, &u, &v);
+        good_m += hypot(u - m[i].x1, v - m[i].y1) <= 2.0;
+    }
+    assert_int_equal(epr_features_match_guided(&Fm, fa, na, fb, nb, NULL, m, pr, MAXF, &ng), EPR_OK);
+    for (i = 0; i < ng; i++) {
+        double u, v;
+        apply(&Hm, m[i].x0, m[i].y0, &u, &v);
+        good_g += hypot(u - m[i].x1, v - m[i].y1) <= 2.0;
+    }
+    printf("guided at 30 deg: %zu of %zu correct (unguided %zu of %zu)\n", good_g, ng, good_m, nm);
+    assert_true(good_g > good_m + good_m / 10);
+    assert_true((double)good_g / (double)ng >= (double)good_m / (double)nm - 0.03);
+    free(work);
+}
+
+static void test_guided_statuses(void **state)
+{
+    static epr_feature f[2];
+    epr_features_pair pr[2];
+    epr_features_guided_config gc;
+    epr_mat3 zero = {{0}}, bad = k_rows_F;
+    size_t n = 7;
+    (void)state;
+    memset(f, 0, sizeof f);
+    assert_int_equal(epr_features_guided_config_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, NULL, NULL, pr, 2, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, NULL, NULL, NULL, 2, &n), EPR_ERR_NULL);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_match_guided(NULL, f, 2, f, 2, NULL, NULL, pr, 2, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, NULL, 2, f, 2, NULL, NULL, pr, 2, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, NULL, 2, NULL, NULL, pr, 2, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, EPR_FEATURES_MAX_FEATURES + 1u, f, 2, NULL,
+                                               NULL, pr, 2, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_match_guided(&zero, f, 2, f, 2, NULL, NULL, pr, 2, &n), EPR_ERR_RANK);
+    bad.m[4] = NAN;
+    assert_int_equal(epr_features_match_guided(&bad, f, 2, f, 2, NULL, NULL, pr, 2, &n), EPR_ERR_NOT_FINITE);
+    epr_features_guided_config_default(&gc);
+    gc.tolerance = 0.0;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, &gc, NULL, pr, 2, &n), EPR_ERR_ARG);
+    gc.tolerance = INFINITY;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, &gc, NULL, pr, 2, &n), EPR_ERR_NOT_FINITE);
+    epr_features_guided_config_default(&gc);
+    gc.ratio = 0.0;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, &gc, NULL, pr, 2, &n), EPR_ERR_ARG);
+    gc.ratio = NAN;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, &gc, NULL, pr, 2, &n), EPR_ERR_NOT_FINITE);
+    epr_features_guided_config_default(&gc);
+    gc.max_distance = -1;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 2, &gc, NULL, pr, 2, &n), EPR_ERR_ARG);
+    f[1].y = NAN;
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 2, f, 1, NULL, NULL, pr, 2, &n), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 1, f, 2, NULL, NULL, pr, 2, &n), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 1, f, 1, NULL, NULL, pr, 2, &n), EPR_OK);
+    assert_int_equal(n, 1);
+    assert_int_equal(epr_features_match_guided(&k_rows_F, f, 0, f, 1, NULL, NULL, pr, 2, &n), EPR_OK);
+    assert_int_equal(n, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -286,6 +500,10 @@ int main(void)
         cmocka_unit_test(test_workspace_figures),
         cmocka_unit_test(test_host_time_640x480),
         cmocka_unit_test(test_statuses),
+        cmocka_unit_test(test_guided_rules),
+        cmocka_unit_test(test_guided_matches_reference),
+        cmocka_unit_test(test_guided_recovers_matches),
+        cmocka_unit_test(test_guided_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

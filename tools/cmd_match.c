@@ -125,59 +125,6 @@ static epr_status detect_image(const cli_image *im, const cli_match_params *o, e
     return st;
 }
 
-static unsigned hamming(const epr_feature *a, const epr_feature *b)
-{
-    unsigned n = 0;
-    int i;
-    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++) {
-        unsigned v = (unsigned)(a->desc[i] ^ b->desc[i]);
-        for (; v; v &= v - 1) n++;
-    }
-    return n;
-}
-
-/* Guided re-matching: for each left feature the right features within
- * `tol` px (Sampson) of its epipolar line under F, best Hamming distance
- * kept with a ratio test; a right feature claimed twice keeps the closer
- * descriptor. Writes up to na matches into m, returns how many. */
-static size_t guided(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
-                     size_t nb, double tol, epr_match *m)
-{
-    const double *f = F->m;
-    size_t i, j, n = 0;
-    long *owner = (long *)malloc((nb ? nb : 1) * sizeof *owner);
-    unsigned *dist = (unsigned *)malloc((nb ? nb : 1) * sizeof *dist);
-    size_t *pick = (size_t *)malloc((na ? na : 1) * sizeof *pick);
-    if (!owner || !dist || !pick) { free(owner); free(dist); free(pick); return 0; }
-    for (j = 0; j < nb; j++) { owner[j] = -1; dist[j] = 1000; }
-    for (i = 0; i < na; i++) {
-        double x0 = a[i].x, y0 = a[i].y;
-        double l0 = f[0] * x0 + f[1] * y0 + f[2], l1 = f[3] * x0 + f[4] * y0 + f[5];
-        double l2 = f[6] * x0 + f[7] * y0 + f[8];
-        unsigned d1 = 1000, d2 = 1000;
-        size_t best = nb;
-        pick[i] = nb;
-        for (j = 0; j < nb; j++) {
-            double x1 = b[j].x, y1 = b[j].y, e = x1 * l0 + y1 * l1 + l2;
-            double g0 = f[0] * x1 + f[3] * y1 + f[6], g1 = f[1] * x1 + f[4] * y1 + f[7];
-            unsigned d;
-            if (e * e > tol * tol * (l0 * l0 + l1 * l1 + g0 * g0 + g1 * g1)) continue;
-            d = hamming(&a[i], &b[j]);
-            if (d < d1) { d2 = d1; d1 = d; best = j; } else if (d < d2) d2 = d;
-        }
-        if (best == nb || d1 > 64 || (d2 < 1000 && !((double)d1 < 0.8 * (double)d2))) continue;
-        pick[i] = best;
-        if (d1 < dist[best]) { dist[best] = d1; owner[best] = (long)i; }
-    }
-    for (i = 0; i < na; i++) {
-        if (pick[i] == nb || owner[pick[i]] != (long)i) continue;
-        m[n].x0 = a[i].x; m[n].y0 = a[i].y; m[n].x1 = b[pick[i]].x; m[n].y1 = b[pick[i]].y;
-        n++;
-    }
-    free(owner); free(dist); free(pick);
-    return n;
-}
-
 /* What match reports: the matcher's result and how many lines it wrote. */
 typedef struct summary {
     cli_match_result r;
@@ -226,10 +173,12 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
 }
 
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
- * guided matches into g, F again with its mask; the counts into *s. */
+ * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
+ * their indices), F again with its mask; the counts into *s. */
 static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const epr_feature *fa,
                           size_t na, const epr_feature *fb, size_t nb, epr_match *g,
-                          unsigned char *mask, cli_match_result *s)
+                          epr_features_pair *pairs, size_t cap, unsigned char *mask,
+                          cli_match_result *s)
 {
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
@@ -238,8 +187,9 @@ static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const ep
     rp.seed = seed;
     st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    s->guided = guided(&r.F, fa, na, fb, nb, 2.0, g);
-    memset(mask, 0, na > nb ? na : nb);
+    st = epr_features_match_guided(&r.F, fa, na, fb, nb, NULL, g, pairs, cap, &s->guided);
+    if (EPR_FAILED(st)) return st;
+    memset(mask, 0, cap);
     st = epr_fundamental_ransac(g, s->guided, NULL, mask, &r);
     if (EPR_FAILED(st)) return st;
     s->F = r.F;
@@ -257,6 +207,7 @@ static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, siz
     size_t cap = (na > nb ? na : nb) + 1;
     epr_match *m = (epr_match *)malloc(cap * sizeof *m), *tg = (epr_match *)malloc(cap * sizeof *tg);
     unsigned char *tm = (unsigned char *)calloc(cap, 1);
+    epr_features_pair *pairs = (epr_features_pair *)malloc(cap * sizeof *pairs);
     epr_features_match_config mc;
     epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
     uint32_t seed;
@@ -264,11 +215,11 @@ static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, siz
     mc.ratio = o->ratio;
     *g = (epr_match *)malloc(cap * sizeof **g);
     *mask = (unsigned char *)calloc(cap, 1);
-    st = !m || !tg || !tm || !*g || !*mask ? EPR_ERR_WORKSPACE
+    st = !m || !tg || !tm || !pairs || !*g || !*mask ? EPR_ERR_WORKSPACE
                                            : epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
     for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES; seed++) {
         cli_match_result t = *s;
-        epr_status ts = attempt(seed, m, s->matches, fa, na, fb, nb, tg, tm, &t);
+        epr_status ts = attempt(seed, m, s->matches, fa, na, fb, nb, tg, pairs, cap, tm, &t);
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
             epr_match *sw = *g;
             unsigned char *sm = *mask;
@@ -279,7 +230,7 @@ static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, siz
             best = ts;
         }
     }
-    free(m); free(tg); free(tm);
+    free(m); free(tg); free(tm); free(pairs);
     return st == EPR_OK ? best : st;
 }
 

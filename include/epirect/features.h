@@ -16,7 +16,9 @@
  *      from a fixed-seed PRNG;
  *   3. match: Hamming nearest neighbour with a ratio test, an absolute
  *      distance cap and a mutual check. Cost: at most 2 na nb descriptor
- *      distances (256-bit XOR and popcount each), no workspace.
+ *      distances (256-bit XOR and popcount each), no workspace;
+ *   4. guided: once an F is known, re-matching restricted to a band about
+ *      each epipolar line (epr_features_match_guided).
  *
  * Memory: the whole-frame detector uses a caller workspace
  * (epr_features_workspace_size): the pyramid levels below the input, three
@@ -149,6 +151,43 @@ typedef struct epr_features_pair {
 epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                               const epr_features_match_config *cfg, epr_match *m,
                               epr_features_pair *pairs, size_t capacity, size_t *count);
+
+typedef struct epr_features_guided_config {
+    /* Band half-width: a right feature is a candidate when its Sampson
+     * distance to the left feature under F is at most this, px, > 0.
+     * Default 2.0. */
+    double tolerance;
+    /* Ratio test among the candidates of the band, in (0, 1]. Default 0.8. */
+    double ratio;
+    /* Largest Hamming distance kept, 0..256. Default 64. */
+    int max_distance;
+} epr_features_guided_config;
+
+/* Fill *cfg with the defaults above. Errors: NULL. */
+epr_status epr_features_guided_config_default(epr_features_guided_config *cfg);
+
+/* Guided re-matching along the epipolar lines of F (x1^T F x0 = 0, a on
+ * the left): for each a[i] in order, the right features within
+ * cfg->tolerance (Sampson) of its epipolar line are the candidates; the
+ * nearest by Hamming distance (lowest index on ties) is kept when it
+ * passes the distance cap and the ratio test among the candidates (a
+ * single candidate passes). A right feature claimed by several left ones
+ * goes to the lowest distance (the first on a tie); the others get none.
+ * pairs[capacity] receives the indices ordered by a, m[capacity] (may be
+ * NULL) the positions (a.x, a.y, b.x, b.y), *count of them; once capacity
+ * is reached a new left feature only replaces a claim. cfg NULL: defaults.
+ * Cost, bounded: na * nb band tests (about 15 floating-point operations
+ * each, no division), a Hamming distance (256-bit XOR and popcount) per
+ * candidate in a band, and O(count) per kept match; no workspace. For
+ * N features per image: N^2 band tests and about N^2 * (2 tolerance /
+ * image height) Hamming distances.
+ * Errors: NULL, NOT_FINITE (F, a position, tolerance or ratio), RANK
+ * (F = 0), SIZE (na or nb over EPR_FEATURES_MAX_FEATURES), ARG (config
+ * out of range). On error *count is 0. */
+epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, size_t na,
+                                     const epr_feature *b, size_t nb,
+                                     const epr_features_guided_config *cfg, epr_match *m,
+                                     epr_features_pair *pairs, size_t capacity, size_t *count);
 
 #ifdef __cplusplus
 }

@@ -22,4 +22,7 @@ extern const int8_t epr_features_pattern[EPR_FEATURES_ANGLE_BINS][EPR_FEATURES_P
  * f->angle and f->desc. */
 void epr_features_describe(const uint8_t *img, size_t stride, int x, int y, epr_feature *f);
 
+/* Hamming distance of two descriptors (match.c). */
+uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b);
+
 #endif

@@ -13,7 +13,7 @@ epr_status epr_features_match_config_default(epr_features_match_config *cfg)
 }
 
 /* Bits set in 32 bytes, assembled into words byte by byte (any endianness). */
-static uint32_t hamming(const uint8_t *a, const uint8_t *b)
+uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b)
 {
     uint32_t n = 0;
     int i;
@@ -37,7 +37,7 @@ static size_t nearest(const epr_feature *q, const epr_feature *set, size_t n, ui
     *d1 = 257;
     *d2 = 257;
     for (i = 0; i < n; i++) {
-        uint32_t d = hamming(q->desc, set[i].desc);
+        uint32_t d = epr_features_hamming(q->desc, set[i].desc);
         if (d < *d1) {
             *d2 = *d1;
             *d1 = d;
