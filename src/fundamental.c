@@ -1431,6 +1431,114 @@ static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundament
     return EPR_OK;
 }
 
+/* Plane test of the final model. An F fitted to matches that one plane
+ * explains is fixed by the few points off it (or by noise), and a
+ * repeated pattern on a plane (a chessboard, tiles) gives "parallax" that
+ * is only the pattern shifted by a period: a matched right point, carried
+ * back through the plane's homography, lands on another left point of
+ * the pattern (an echo) far more often than chance. */
+static const int k_planar_trials = 60;          /* inlier triplets tried for the plane */
+static const double k_planar_off_part = 0.05;   /* fewer inliers than this part off the plane: planar */
+static const size_t k_planar_off_min = 8;       /* ... or fewer than this many */
+static const double k_echo_r2 = 9.0;            /* echo radius^2, px^2 */
+static const double k_echo_part = 0.2;          /* echoes beyond chance over this part: repeated */
+static const size_t k_echo_probes = 128;        /* off-plane inliers probed for echoes (at most) */
+/* Offsets (px) of the chance control: echoes counted at these shifts. */
+#define ECHO_CTL 4
+static const double k_echo_ctl[ECHO_CTL][2] = {{11.0, 5.0}, {-5.0, 11.0}, {-11.0, -5.0}, {5.0, -11.0}};
+static const double k_echo_box = 14.5;          /* > largest control offset + echo radius, px */
+
+/* Echoes of the off-plane inlier i (normalised p) under H^-1 (Hi): is
+ * another inlier's left point within the echo radius of p's right point
+ * carried back (*own), and of that point at each control offset (added to
+ * *ctl)? One pass over the matches in pixels, the distance test first. */
+static void echo_count(const rctx *C, const double *F, const double *Hi, size_t i, const double *p,
+                       int *own, int *ctl)
+{
+    const xform *t = &C->N.t0;
+    double u = Hi[0] * p[2] + Hi[1] * p[3] + Hi[2], v = Hi[3] * p[2] + Hi[4] * p[3] + Hi[5];
+    double w = Hi[6] * p[2] + Hi[7] * p[3] + Hi[8], q[ECHO_CTL + 1][2], pj[4];
+    int hit[ECHO_CTL + 1] = {0}, k;
+    size_t j;
+    if (w == 0.0) return;
+    q[0][0] = u / (w * t->s) + t->cx;
+    q[0][1] = v / (w * t->s) + t->cy;
+    for (k = 1; k <= ECHO_CTL; k++) {
+        q[k][0] = q[0][0] + k_echo_ctl[k - 1][0];
+        q[k][1] = q[0][1] + k_echo_ctl[k - 1][1];
+    }
+    for (j = 0; j < C->n; j++) {
+        /* Every query lies within k_echo_box px of q[0] in x and y. */
+        if (!(fabs(C->m[j].x0 - q[0][0]) < k_echo_box && fabs(C->m[j].y0 - q[0][1]) < k_echo_box))
+            continue;
+        for (k = 0; k <= ECHO_CTL; k++) {
+            double dx = C->m[j].x0 - q[k][0], dy = C->m[j].y0 - q[k][1];
+            if (hit[k] || j == i || !(dx * dx + dy * dy < k_echo_r2)) continue;
+            to_norm(&C->N, &C->m[j], pj);
+            hit[k] = sampson2_inl(F, pj, C->w0, C->w1) < C->t2;
+        }
+    }
+    *own += hit[0];
+    for (k = 1; k <= ECHO_CTL; k++) *ctl += hit[k];
+}
+
+/* Dominant plane among the inliers of F (DEGENSAC's support search on a
+ * copy of the context, so the caller's random stream is untouched). */
+static int planar_plane(const rctx *C, const double *F, double thr2, double *H)
+{
+    rctx D = *C;
+    double e[3], A[9], Ht[9], pts[3][4];
+    size_t best = 0;
+    int trial, k, tries, j;
+    if (!plane_basis(F, e, A)) return 0;
+    for (trial = 0; trial < k_planar_trials; trial++) {
+        size_t cnt;
+        for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
+            to_norm(&C->N, &C->m[prng_index(&D.rng, C->n)], pts[k]);
+            if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
+        }
+        if (k < 3) return 0;
+        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], Ht)) continue;
+        cnt = count_plane(C, Ht, thr2);
+        if (cnt > best) { best = cnt; for (j = 0; j < 9; j++) H[j] = Ht[j]; }
+    }
+    return best >= 4;
+}
+
+/* Is the normalised match p an inlier of F, and off the plane H? */
+static int planar_role(const rctx *C, const double *F, const double *H, double thr2,
+                       const epr_match *m, double *p, int *off)
+{
+    to_norm(&C->N, m, p);
+    if (!(sampson2_inl(F, p, C->w0, C->w1) < C->t2)) return 0;
+    *off = !(transfer2(C, H, p) < thr2);
+    return 1;
+}
+
+/* 1 when the inliers of the final model do not determine it: too few of
+ * them off its dominant plane, or off-plane inliers that are mostly echoes
+ * of the plane's own points (a repeated pattern). At most k_echo_probes
+ * off-plane inliers (evenly spread) are probed, so the cost stays
+ * O(k_planar_trials n + k_echo_probes n). */
+static int planar_model(const rctx *C, const double *F)
+{
+    double H[9], Hi[9], p[4], thr2 = k_plane_tol2 * C->t2;
+    size_t i, in = 0, off = 0, seen = 0, step, probes = 0;
+    int echo = 0, ctl = 0, o;
+    if (!planar_plane(C, F, thr2, H)) return 0;
+    epr_k_m3_adj(H, Hi);
+    for (i = 0; i < C->n; i++)
+        if (planar_role(C, F, H, thr2, &C->m[i], p, &o)) { in++; off += (size_t)o; }
+    if (off < k_planar_off_min || (double)off < k_planar_off_part * (double)in) return 1;
+    step = (off + k_echo_probes - 1) / k_echo_probes;
+    for (i = 0; i < C->n; i++) {
+        if (!planar_role(C, F, H, thr2, &C->m[i], p, &o) || !o || seen++ % step != 0) continue;
+        probes++;
+        echo_count(C, F, Hi, i, p, &echo, &ctl);
+    }
+    return (double)echo - (double)ctl / ECHO_CTL > k_echo_part * (double)probes;
+}
+
 /* Pixel F from the normalised Fn; its inliers, measured in pixels (no frame
  * involved), into mask (may be NULL) and *count. */
 static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *mask,
@@ -1470,6 +1578,7 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_fundam
     it = sample_loop(&C, P.max_iterations, &B);
     if (!B.have || B.inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
     final_fit(&C, &P, &B);
+    if (planar_model(&C, B.F)) return EPR_ERR_PLANAR;
     st = ransac_output(&C, B.F, inlier_mask, f, &cnt);
     if (EPR_FAILED(st)) return st;
     for (j = 0; j < 9; j++) out->F.m[j] = f[j];

@@ -1244,7 +1244,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
 
 /* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with the
  * most inliers: one run occasionally locks onto a dominant plane, and a
- * wrong F cannot be refined away. The winner's mask is recomputed by
+ * wrong F cannot be refined away. EPR_ERR_PLANAR when any run says so. The winner's mask is recomputed by
  * running it again: no second n-byte buffer is needed. */
 static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
                                       unsigned char *inlier_mask, epr_fundamental_result *fr)
@@ -1252,11 +1252,12 @@ static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_re
     epr_fundamental_ransac_params rp = p->ransac;
     uint32_t best_seed = rp.seed;
     size_t best_in = 0;
-    int run, have = 0;
+    int run, have = 0, planar = 0;
     epr_status st = EPR_OK;
     for (run = 0; run < p->ransac_runs; run++) {
         rp.seed = p->ransac.seed + (uint32_t)run;
         st = epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
+        planar |= st == EPR_ERR_PLANAR;
         if (EPR_FAILED(st)) continue;
         if (!have || fr->inliers > best_in) {
             have = 1;
@@ -1264,6 +1265,9 @@ static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_re
             best_seed = rp.seed;
         }
     }
+    /* One run's model explained by a plane (or a repeated pattern) means
+     * the matches do not pin F: another run's model is no more trustworthy. */
+    if (planar) return EPR_ERR_PLANAR;
     if (!have) return st;
     rp.seed = best_seed;
     return epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);

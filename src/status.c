@@ -25,6 +25,7 @@ static const status_entry k_status[] = {
     {EPR_ERR_RING_MISS, "ring_miss", "a needed source row is not in the ring"},
     {EPR_ERR_ORDER, "order", "rows supplied out of the expected order"},
     {EPR_ERR_NOT_ROTATION, "not_rotation", "matrix is not a rotation (or not K R K^-1)"},
+    {EPR_ERR_PLANAR, "planar", "the matches are explained by one plane (or a repeated pattern on it): they do not determine the fundamental matrix"},
 };
 
 static const status_entry *find(epr_status s)

@@ -530,6 +530,114 @@ static void test_ransac_dominant_plane(void **state)
     assert_int_equal(good, 50);
 }
 
+/* 98% (and then all) of 300 matches on one plane, the rest off it, below
+ * the 5% of the inliers a determined F needs: refused, for every seed,
+ * with a zero mask. test_ransac_dominant_plane keeps 11% off the plane
+ * and must pass. */
+static void test_ransac_planar_refused(void **state)
+{
+    static const double on[2] = {0.98, 1.0};
+    tu_rng r;
+    int seed, k;
+    (void)state;
+    for (k = 0; k < 2; k++)
+        for (seed = 0; seed < 20; seed++) {
+            scene S;
+            scene_opts o = {300, 0.5, 0.0, on[k]};
+            epr_fundamental_ransac_params P;
+            epr_fundamental_result res;
+            size_t i;
+            tu_seed(&r, 7000 + (uint64_t)seed);
+            make_scene(&r, 0.3, 0.3, &S);
+            make_matches(&r, &S, &o, g_m, g_truth);
+            epr_fundamental_ransac_params_default(&P);
+            P.seed = (uint32_t)seed + 1;
+            for (i = 0; i < o.n; i++) g_mask[i] = 1;
+            assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_ERR_PLANAR);
+            for (i = 0; i < o.n; i++) assert_int_equal(g_mask[i], 0);
+        }
+}
+
+/* Both images of the grid point (a, b) of period 0.45 on the scene's plane
+ * (centred where the optical axis meets it); 0 when either falls outside. */
+static int grid_point(const scene *S, double a, double b, double *x0, double *x1)
+{
+    double u[3], v[3], X[3], Y[3], y[3], c = S->plane_d / S->plane_n[2];
+    int i;
+    u[0] = S->plane_n[2]; u[1] = 0.0; u[2] = -S->plane_n[0];
+    for (i = 0, c = sqrt(u[0] * u[0] + u[2] * u[2]); i < 3; i++) u[i] /= c;
+    v[0] = S->plane_n[1] * u[2] - S->plane_n[2] * u[1];
+    v[1] = S->plane_n[2] * u[0] - S->plane_n[0] * u[2];
+    v[2] = S->plane_n[0] * u[1] - S->plane_n[1] * u[0];
+    for (i = 0; i < 3; i++) X[i] = (i == 2 ? S->plane_d / S->plane_n[2] : 0.0) + 0.45 * (a * u[i] + b * v[i]);
+    mat_vec(&S->K0, X, y);
+    if (!(y[2] > 0.5)) return 0;
+    x0[0] = y[0] / y[2]; x0[1] = y[1] / y[2];
+    mat_vec(&S->R, X, Y);
+    for (i = 0; i < 3; i++) Y[i] += S->t[i];
+    mat_vec(&S->K1, Y, y);
+    if (!(y[2] > 0.5)) return 0;
+    x1[0] = y[0] / y[2]; x1[1] = y[1] / y[2];
+    return x0[0] >= 0 && x0[0] <= W - 1 && x0[1] >= 0 && x0[1] <= H - 1 && x1[0] >= 0 &&
+           x1[0] <= W - 1 && x1[1] >= 0 && x1[1] <= H - 1;
+}
+
+/* A chessboard-like grid on the plane, its corners matched with shifts
+ * of 0, 1 or 2 periods along one board axis (a repetitive pattern fools
+ * the descriptors), plus n_bg true matches off the plane. Returns n. */
+static size_t grid_matches(tu_rng *r, const scene *S, int shifted, size_t n_bg, epr_match *m)
+{
+    size_t n = 0, i;
+    int a, b;
+    for (a = -14; a <= 14; a++)
+        for (b = -11; b <= 11; b++) {
+            double x0[2], x1[2], y0[2], y1[2];
+            int k = shifted ? (int)(tu_next(r) % 3u) : 0;
+            if (!grid_point(S, a, b, x0, y0) || !grid_point(S, a + k, b, y1, x1)) continue;
+            m[n].x0 = x0[0] + 0.3 * tu_gauss(r); m[n].y0 = x0[1] + 0.3 * tu_gauss(r);
+            m[n].x1 = x1[0] + 0.3 * tu_gauss(r); m[n].y1 = x1[1] + 0.3 * tu_gauss(r);
+            n++;
+        }
+    for (i = 0; i < n_bg; i++, n++) {
+        while (!make_point(r, S, 0, &m[n])) {}
+        m[n].x0 += 0.3 * tu_gauss(r); m[n].y0 += 0.3 * tu_gauss(r);
+        m[n].x1 += 0.3 * tu_gauss(r); m[n].y1 += 0.3 * tu_gauss(r);
+    }
+    return n;
+}
+
+/* The repeated pattern: its shifted matches fit a wrong F (the board's
+ * rows as epipolar lines) better than the true background does; that F is
+ * refused as planar for every scene. The same grid matched correctly,
+ * with 60 background points, is accepted and the F is right. */
+static void test_ransac_repeated_pattern(void **state)
+{
+    tu_rng r;
+    int seed, refused = 0, sized = 0;
+    (void)state;
+    for (seed = 0; seed < 20; seed++) {
+        scene S;
+        epr_fundamental_ransac_params P;
+        epr_fundamental_result res;
+        scene_opts ot = {200, 0.0, 0.0, 0.0};
+        size_t n;
+        tu_seed(&r, 9100 + (uint64_t)seed);
+        make_scene(&r, 0.2, 0.1, &S);
+        epr_fundamental_ransac_params_default(&P);
+        P.seed = (uint32_t)seed + 1;
+        n = grid_matches(&r, &S, 1, 15, g_m);
+        sized += n >= 60;
+        refused += epr_fundamental_ransac(g_m, n, &P, g_mask, &res) == EPR_ERR_PLANAR;
+        n = grid_matches(&r, &S, 0, 60, g_m);
+        make_matches(&r, &S, &ot, g_test, NULL);
+        assert_int_equal(epr_fundamental_ransac(g_m, n, &P, g_mask, &res), EPR_OK);
+        assert_true(rms_on(&res.F, g_test, ot.n) < 1.0);
+    }
+    print_message("repeated pattern: %d of 20 refused as planar (%d with 60+ matches)\n", refused, sized);
+    assert_int_equal(sized, 20);
+    assert_int_equal(refused, 20);
+}
+
 static void test_ransac_deterministic(void **state)
 {
     tu_rng r;
@@ -945,6 +1053,8 @@ int main(void)
         cmocka_unit_test(test_sampson_known),
         cmocka_unit_test(test_ransac_outliers),
         cmocka_unit_test(test_ransac_dominant_plane),
+        cmocka_unit_test(test_ransac_planar_refused),
+        cmocka_unit_test(test_ransac_repeated_pattern),
         cmocka_unit_test(test_ransac_deterministic),
         cmocka_unit_test(test_refine),
         cmocka_unit_test(test_sampson_huge),

@@ -67,7 +67,14 @@ typedef struct epr_fundamental_result {
  * refinement). p may be NULL: the defaults of epr_fundamental_ransac_params_default.
  * inlier_mask[n] (caller buffer) receives 1 for inliers, 0 otherwise.
  * Errors: as 8-point, plus EPR_ERR_TOO_FEW_INLIERS (< 8 inliers), EPR_ERR_ARG
- * (bad parameters). On any error *out is untouched and inlier_mask (when
+ * (bad parameters), EPR_ERR_PLANAR (the final model's inliers do not
+ * determine it: fewer than 8, or than 5%, of them lie more than 3
+ * thresholds off the homography of their dominant plane; or the off-plane
+ * ones are echoes of a repeated pattern on that plane: carried back
+ * through its homography, more than 20% beyond chance land within 3 px of
+ * another inlier's left point, e.g. a chessboard matched one square
+ * off). The test costs O(n) per plane trial (60 trials) plus O(n) per
+ * probed off-plane inlier (at most 128). On any error *out is untouched and inlier_mask (when
  * out and m are not NULL) is all zero. Every other function here also
  * leaves its outputs untouched on error (7-point: *count = 0; refine:
  * *iterations = 0). */

@@ -159,6 +159,7 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * > 1e6), EPR_ERR_ARG (bad params), EPR_ERR_TOO_FEW_MATCHES (n < 8),
  * EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_DEGENERATE, EPR_ERR_RANK (the
  * fundamental matrix has rank < 2, see epr_fundamental_epipoles),
+ * EPR_ERR_PLANAR (any of the RANSAC runs: see epr_fundamental_ransac),
  * EPR_ERR_EPIPOLE_IN_IMAGE (see epipole_margin), EPR_ERR_EPIPOLE_AT_CENTRE,
  * EPR_ERR_W_SIGN (a rectified image would contain its horizon),
  * EPR_ERR_NO_CONVERGENCE (no usable result: with max_iterations >= 20, the

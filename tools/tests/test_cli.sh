@@ -378,11 +378,11 @@ group_rectify_bad() {
     rbad 1 "over.txt:$n: the left point" "a match 2.1 px past the pixel area" "$S/left.png" "$S/right.png" \
         --matches "$T/over.txt"
     rbad 2 epipole "forward motion" "$T/fwd/left.png" "$T/fwd/right.png" --matches "$T/fwd/matches.txt"
-    # Forward motion seen through only 50 matches: the robust F puts the
-    # epipole outside the image, but no pair of turned cameras fits the
-    # matches; refused, not returned badly rectified.
+    # Forward motion seen through only 50 matches on a 160x120 image: all
+    # but 2 of the inliers lie within 3 px of one homography, so they do
+    # not determine F; refused as planar, not returned badly rectified.
     run 0 "$EPI" synth -o "$T/fwd50" --size 160x120 --count 50 --direction 0,0,1 || return
-    rbad 2 "no rectification fits" "forward motion, 50 matches" "$T/fwd50/left.png" "$T/fwd50/right.png" \
+    rbad 2 "explained by one plane" "forward motion, 50 matches" "$T/fwd50/left.png" "$T/fwd50/right.png" \
         --matches "$T/fwd50/matches.txt"
     # A rectified view that would contain the horizon (a wide lens turned by
     # 30 degrees, shown on a large --out-size): the message names the image

@@ -89,8 +89,25 @@ PY
         && ok "unwritable output -> 1"
 }
 
+# rig_dev (tools/eval/pairs): a chessboard fills the view, its corners
+# match one square off, and the F they fit is wrong (11 px on the
+# held-out matches). rectify and match refuse it: exit 2, status planar in
+# the failure JSON, nothing written.
+planar_pair() {
+    P="$(dirname "$0")/../eval/pairs/rig_dev"
+    [ -f "$P/left.png" ] || { echo "SKIP: no $P"; return; }
+    run 2 "$EPI" rectify "$P/left.png" "$P/right.png" -o "$T/rig" --json "$T/rig.json" \
+        && err_mentions "explained by one plane" && [ ! -e "$T/rig" ] \
+        && grep -q '"status": "planar"' "$T/rig.json" \
+        && ok "rig_dev from pixels: rectify refuses (planar), nothing written" || fail "rig_dev rectify"
+    run 2 "$EPI" match "$P/left.png" "$P/right.png" -o "$T/rig.txt" --json - \
+        && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/rig.txt" ] \
+        && ok "rig_dev from pixels: match refuses (planar)" || fail "rig_dev match"
+}
+
 good_runs
 bad_inputs
+planar_pair
 if [ "$FAILS" -ne 0 ]; then
     echo "$FAILS failure(s)"
     exit 1
