@@ -315,49 +315,46 @@ static double model_cost(const setup *s, const model *md, size_t *count)
 /* The damping schedule is kernel/lm.h's (shared with the refinement of F). */
 static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
 
-/* The models md -/+ k_diff_step along each parameter, evaluated: 0, or -1
+/* The models md + k_diff_step along each parameter, evaluated: 0, or -1
  * if one cannot be. */
-static int lm_perturbed(const setup *s, const model *md, resmodel *em, resmodel *ep)
+static int lm_perturbed(const setup *s, const model *md, resmodel *ep)
 {
     double d[NP_MAX];
     int i, k;
     for (k = 0; k < s->np; k++) {
-        model mp, mm;
+        model mp;
         evalctx e;
         for (i = 0; i < s->np; i++) d[i] = 0.0;
         d[k] = k_diff_step;
         model_step(s, md, d, &mp);
-        d[k] = -k_diff_step;
-        model_step(s, md, d, &mm);
         if (model_eval(s, &mp, &e) != EPR_OK) return -1;
         resmodel_of(s, &e, &ep[k]);
-        if (model_eval(s, &mm, &e) != EPR_OK) return -1;
-        resmodel_of(s, &e, &em[k]);
     }
     return 0;
 }
 
 /* J^T J (np x np) and J^T r over the selected matches at md, the Jacobian
- * by central differences: 0, or -1 if a residual cannot be computed. */
+ * by forward differences (the cost LM compares is exact; a step direction
+ * off by O(k_diff_step) costs nothing, and it halves the residuals
+ * evaluated): 0, or -1 if a residual cannot be computed. */
 static int lm_normal_equations(const setup *s, const model *md, double *JtJ, double *Jtr)
 {
-    resmodel r0, em[NP_MAX], ep[NP_MAX];
+    resmodel r0, ep[NP_MAX];
     evalctx e;
     int np = s->np, i, k;
     size_t j;
     if (model_eval(s, md, &e) != EPR_OK) return -1;
     resmodel_of(s, &e, &r0);
-    if (lm_perturbed(s, md, em, ep) != 0) return -1;
+    if (lm_perturbed(s, md, ep) != 0) return -1;
     for (i = 0; i < np * np; i++) JtJ[i] = 0.0;
     for (i = 0; i < np; i++) Jtr[i] = 0.0;
     for (j = 0; j < s->n; j++) {
-        double r, rp, rm, J[NP_MAX];
+        double r, rp, J[NP_MAX];
         if (!selected(&s->sel, s->m, j)) continue;
         if (residual(s, &r0, &s->m[j], &r) != 0) return -1;
         for (k = 0; k < np; k++) {
-            if (residual(s, &ep[k], &s->m[j], &rp) != 0 || residual(s, &em[k], &s->m[j], &rm) != 0)
-                return -1;
-            J[k] = (rp - rm) / (2.0 * k_diff_step);
+            if (residual(s, &ep[k], &s->m[j], &rp) != 0) return -1;
+            J[k] = (rp - r) / k_diff_step;
         }
         for (k = 0; k < np; k++) {
             Jtr[k] += J[k] * r;
@@ -1244,31 +1241,44 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
 
 /* Several RANSAC runs (seeds seed, seed+1, ...), keeping the one with the
  * most inliers: one run occasionally locks onto a dominant plane, and a
- * wrong F cannot be refined away. EPR_ERR_PLANAR when any run says so. The winner's mask is recomputed by
- * running it again: no second n-byte buffer is needed. */
+ * wrong F cannot be refined away. EPR_ERR_PLANAR when any run made says
+ * so. The winner's mask is recomputed by running it again: no second
+ * n-byte buffer is needed. */
+/* The run with the most inliers (the first of equals) among seeds
+ * seed..seed+runs-1; fr and the mask hold its result. Seed+1 runs first and
+ * seed second: when they agree on the count, the mask already holds the
+ * choice and the other runs are skipped (independent draws reaching the same
+ * consensus); else the rest run, and the best is run again if it was not the
+ * last. */
 static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
                                       unsigned char *inlier_mask, epr_fundamental_result *fr)
 {
     epr_fundamental_ransac_params rp = p->ransac;
-    uint32_t best_seed = rp.seed;
-    size_t best_in = 0;
+    uint32_t best_seed = rp.seed, last_seed = rp.seed;
+    size_t best_in = 0, first_in = 0;
     int run, have = 0, planar = 0;
-    epr_status st = EPR_OK;
+    epr_status st = EPR_OK, best_st = EPR_OK;
     for (run = 0; run < p->ransac_runs; run++) {
-        rp.seed = p->ransac.seed + (uint32_t)run;
+        int k = run == 0 && p->ransac_runs > 1 ? 1 : (run == 1 ? 0 : run);
+        rp.seed = p->ransac.seed + (uint32_t)k;
         st = epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
         planar |= st == EPR_ERR_PLANAR;
+        last_seed = rp.seed;
+        if (run == 0) first_in = EPR_FAILED(st) ? 0 : fr->inliers + 1;
         if (EPR_FAILED(st)) continue;
-        if (!have || fr->inliers > best_in) {
+        if (!have || fr->inliers > best_in || (fr->inliers == best_in && k < (int)(best_seed - p->ransac.seed))) {
             have = 1;
             best_in = fr->inliers;
             best_seed = rp.seed;
+            best_st = st;
         }
+        if (run == 1 && first_in == fr->inliers + 1) return st;
     }
     /* One run's model explained by a plane (or a repeated pattern) means
      * the matches do not pin F: another run's model is no more trustworthy. */
     if (planar) return EPR_ERR_PLANAR;
     if (!have) return st;
+    if (best_seed == last_seed) return best_st;
     rp.seed = best_seed;
     return epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
 }
