@@ -25,4 +25,9 @@ void epr_features_describe(const uint8_t *img, size_t stride, int x, int y, epr_
 /* Hamming distance of two descriptors (match.c). */
 uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b);
 
+/* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
+ * EPR_OK (match.c). */
+epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const epr_feature *b,
+                                         size_t nb);
+
 #endif

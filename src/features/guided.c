@@ -40,13 +40,7 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
     if (!(c->tolerance > 0.0) || !(c->ratio > 0.0 && c->ratio <= 1.0) || c->max_distance < 0 ||
         c->max_distance > 256)
         return EPR_ERR_ARG;
-    for (i = 0; i < na; i++)
-        if (!isfinite(a[i].x) || !isfinite(a[i].y))
-            return EPR_ERR_NOT_FINITE;
-    for (i = 0; i < nb; i++)
-        if (!isfinite(b[i].x) || !isfinite(b[i].y))
-            return EPR_ERR_NOT_FINITE;
-    return EPR_OK;
+    return epr_features_positions_finite(a, na, b, nb);
 }
 
 /* Best and second-best Hamming distance from q to the b[j] within the band

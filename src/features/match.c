@@ -49,10 +49,22 @@ static size_t nearest(const epr_feature *q, const epr_feature *set, size_t n, ui
     return best;
 }
 
+epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const epr_feature *b,
+                                         size_t nb)
+{
+    size_t i;
+    for (i = 0; i < na; i++)
+        if (!isfinite(a[i].x) || !isfinite(a[i].y))
+            return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < nb; i++)
+        if (!isfinite(b[i].x) || !isfinite(b[i].y))
+            return EPR_ERR_NOT_FINITE;
+    return EPR_OK;
+}
+
 static epr_status match_check(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                               const epr_features_match_config *in, epr_features_match_config *c)
 {
-    size_t i;
     if (!a || !b)
         return EPR_ERR_NULL;
     if (na > EPR_FEATURES_MAX_FEATURES || nb > EPR_FEATURES_MAX_FEATURES)
@@ -65,13 +77,7 @@ static epr_status match_check(const epr_feature *a, size_t na, const epr_feature
         return EPR_ERR_NOT_FINITE;
     if (!(c->ratio > 0.0 && c->ratio <= 1.0) || c->max_distance < 0 || c->max_distance > 256)
         return EPR_ERR_ARG;
-    for (i = 0; i < na; i++)
-        if (!isfinite(a[i].x) || !isfinite(a[i].y))
-            return EPR_ERR_NOT_FINITE;
-    for (i = 0; i < nb; i++)
-        if (!isfinite(b[i].x) || !isfinite(b[i].y))
-            return EPR_ERR_NOT_FINITE;
-    return EPR_OK;
+    return epr_features_positions_finite(a, na, b, nb);
 }
 
 epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
