@@ -37,6 +37,7 @@ typedef enum epr_status {
     EPR_ERR_RING_MISS = -16,         /* a needed source row is not in the ring */
     EPR_ERR_ORDER = -17,             /* rows pushed/pulled out of the expected order */
     EPR_ERR_NOT_ROTATION = -18,      /* a matrix that must be a rotation (or K R K^-1) is not */
+    EPR_ERR_PLANAR = -19,            /* the matches are explained by one plane (or its repetition): F is not determined */
     EPR_ERR_IMPLAUSIBLE = -21        /* an input (e.g. intrinsics) or a result fails the library's own checks */
 } epr_status;
 

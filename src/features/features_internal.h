@@ -104,4 +104,12 @@ int epr_features_is_stream(const epr_features_stream *st);
 epr_status epr_features_config_resolve(const epr_features_config *in, epr_features_config *out);
 void epr_features_level_size(int half, int l, int w, int h, int *lw, int *lh, double *scale);
 
+/* Hamming distance of two descriptors (match.c). */
+uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b);
+
+/* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
+ * EPR_OK (match.c). */
+epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const epr_feature *b,
+                                         size_t nb);
+
 #endif
