@@ -51,6 +51,8 @@ epr_sources = files(
   'src/remap/work.c',
   'src/remap/drivers.c',
   'src/remap/ring.c',
+  'src/remap/yuv.c',
+  'src/remap/sample_yuv.c',
   'src/features/detect.c',
   'src/features/describe.c',
   'src/features/match.c',

@@ -72,6 +72,18 @@ static const kat_remap_case kat_remap_cases[] = {
     {64, 48, 64, 48, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
      {0.012, 0.001, 0.2, -0.0005, 0.015, 0.3, 0.0, 0.0, 1.0},
      0xc3d45a85u, 48, 0.0, 0},
+    /* camera formats: NV12 (MPEG-2 chroma siting) under the 3 deg turn,
+     * constant border with a YUV fill; YUYV under a perspective warp,
+     * replicate; NV12 2x shrink (chroma at source rows 2j + 1/4) */
+    {64, 48, 64, 48, EPR_REMAP_PIX_NV12, EPR_REMAP_BORDER_CONSTANT, {16, 128, 240, 0},
+     {0.99938064, -0.04174139, 1.0904376, 0.04195047, 0.99917164, -1.6224453, -2.7e-05, 3.6e-05, 1.0},
+     0x055c904bu, 5, 0.0, 0},
+    {48, 32, 48, 32, EPR_REMAP_PIX_YUYV, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
+     {0.98, 0.12, -2.5, -0.1, 1.03, 1.25, 0.0004, -0.0003, 1.0},
+     0x73de907du, 8, 0.0, 0},
+    {64, 48, 32, 24, EPR_REMAP_PIX_NV12, EPR_REMAP_BORDER_REPLICATE, {0, 0, 0, 0},
+     {0.5, 0.0, 0.25, 0.0, 0.5, 0.25, 0.0, 0.0, 1.0},
+     0x8242dfa6u, 2, 0.0, 0},
 };
 
 #define KAT_REMAP_MAX_BYTES (64 * 48 * 4)
@@ -128,6 +140,10 @@ int kat_remap(FILE *log)
         kat_remap_sink sink;
         size_t need, srow, drow;
         int bpp, C, x, y, c, wide = k->fmt == EPR_REMAP_PIX_GRAY16;
+        /* NV12 and YUYV frames are rows of bytes in memory numbering (NV12:
+         * Y rows, then UV rows; pushed Y 2j, Y 2j+1, UV j) */
+        int nv12 = k->fmt == EPR_REMAP_PIX_NV12, yuv = nv12 || k->fmt == EPR_REMAP_PIX_YUYV;
+        int srows = nv12 ? k->sh + k->sh / 2 : k->sh, drows = nv12 ? k->dh + k->dh / 2 : k->dh;
         uint32_t crc, crc_push;
         epr_status s;
         memcpy(H.m, k->H, sizeof H.m);
@@ -139,7 +155,9 @@ int kat_remap(FILE *log)
         C = k->fmt == EPR_REMAP_PIX_RGB8 ? 3 : k->fmt == EPR_REMAP_PIX_RGBA8 ? 4 : 1;
         srow = (size_t)k->sw * (size_t)bpp;
         drow = (size_t)k->dw * (size_t)bpp;
-        for (y = 0; y < k->sh; y++)
+        for (y = 0; y < srows && yuv; y++)
+            for (x = 0; x < (int)srow; x++) src[(size_t)y * srow + (size_t)x] = (unsigned char)kat_remap_pixel(x, y, 0, 0);
+        for (y = 0; y < k->sh && !yuv; y++)
             for (x = 0; x < k->sw; x++)
                 for (c = 0; c < C; c++) {
                     unsigned v = kat_remap_pixel(x, y, c, wide);
@@ -159,7 +177,7 @@ int kat_remap(FILE *log)
             failures++;
             continue;
         }
-        crc = kat_remap_crc32(out, drow * (size_t)k->dh);
+        crc = kat_remap_crc32(out, drow * (size_t)drows);
         epr_remap_plan_info(plan, &info);
         if (crc != k->crc || info.ring_rows != k->ring_rows || info.int_spans != !k->dbl_spans) {
             fprintf(log, "kat_remap case %u: crc 0x%08lx ring %d int spans %d, expected 0x%08lx ring %d int spans %d\n",
@@ -168,15 +186,17 @@ int kat_remap(FILE *log)
             failures++;
         }
         /* push, one row at a time, through the planned ring */
-        memset(push, 0xa5, drow * (size_t)k->dh);
+        memset(push, 0xa5, drow * (size_t)drows);
         sink.out = push;
         sink.row_bytes = drow;
         s = epr_remap_ring_size(plan, 0, &need);
         if (s == EPR_OK && need > sizeof ring64) s = EPR_ERR_WORKSPACE;
         if (s == EPR_OK) s = epr_remap_ring_init(plan, 0, ring64, sizeof ring64, &ring);
-        for (y = 0; y < k->sh && s == EPR_OK; y++)
-            s = epr_remap_push_row(ring, y, src + (size_t)y * srow, kat_remap_emit, &sink);
-        crc_push = kat_remap_crc32(push, drow * (size_t)k->dh);
+        for (y = 0; y < srows && s == EPR_OK; y++) {
+            int r = !nv12 ? y : y % 3 < 2 ? 2 * (y / 3) + y % 3 : k->sh + y / 3;
+            s = epr_remap_push_row(ring, r, src + (size_t)r * srow, kat_remap_emit, &sink);
+        }
+        crc_push = kat_remap_crc32(push, drow * (size_t)drows);
         if (s != EPR_OK || crc_push != crc) {
             fprintf(log, "kat_remap case %u: push status %d crc 0x%08lx, frame crc 0x%08lx\n", (unsigned)i,
                     (int)s, (unsigned long)crc_push, (unsigned long)crc);

@@ -1072,6 +1072,277 @@ static void test_ring_fraction_1080p(void **state)
     }
 }
 
+/* ---- camera formats (NV12, YUYV) ---- */
+
+/* A YUV frame as three GRAY8 planes; chroma cw x ch. */
+typedef struct yuv { epr_remap_pixel_format f; int w, h, cw, ch; img P[3]; } yuv;
+
+static int yuv_mem_rows(epr_remap_pixel_format f, int h) { return f == EPR_REMAP_PIX_NV12 ? h + h / 2 : h; }
+static size_t yuv_row_bytes(epr_remap_pixel_format f, int w) { return f == EPR_REMAP_PIX_NV12 ? (size_t)w : 2u * (size_t)w; }
+
+static yuv yuv_new(epr_remap_pixel_format f, int w, int h)
+{
+    yuv m;
+    m.f = f; m.w = w; m.h = h; m.cw = w / 2; m.ch = f == EPR_REMAP_PIX_NV12 ? h / 2 : h;
+    m.P[0] = img_new(w, h, EPR_REMAP_PIX_GRAY8, 0);
+    m.P[1] = img_new(m.cw, m.ch, EPR_REMAP_PIX_GRAY8, 0);
+    m.P[2] = img_new(m.cw, m.ch, EPR_REMAP_PIX_GRAY8, 0);
+    return m;
+}
+
+static void yuv_free(yuv *m) { int i; for (i = 0; i < 3; i++) free(m->P[i].d); }
+
+/* Byte of sample (x, y) of plane c in a packed frame buffer. */
+static size_t yuv_offset(const yuv *m, int c, int x, int y, size_t stride)
+{
+    if (m->f == EPR_REMAP_PIX_NV12)
+        return c == 0 ? (size_t)y * stride + (size_t)x : (size_t)(m->h + y) * stride + 2u * (size_t)x + (size_t)(c - 1);
+    return (size_t)y * stride + (c == 0 ? 2u * (size_t)x : 4u * (size_t)x + (c == 1 ? 1u : 3u));
+}
+
+static unsigned char *yuv_pack(const yuv *m, size_t stride)
+{
+    unsigned char *b = calloc((size_t)yuv_mem_rows(m->f, m->h), stride);
+    int c, x, y;
+    assert_non_null(b);
+    for (c = 0; c < 3; c++)
+        for (y = 0; y < m->P[c].h; y++)
+            for (x = 0; x < m->P[c].w; x++) b[yuv_offset(m, c, x, y, stride)] = (unsigned char)get_px(&m->P[c], x, y, 0);
+    return b;
+}
+
+static unsigned yuv_get(const yuv *m, const unsigned char *b, size_t stride, int c, int x, int y)
+{
+    return b[yuv_offset(m, c, x, y, stride)];
+}
+
+/* Plane c's chroma siting: plane coordinates -> luma coordinates. */
+static void yuv_pa(epr_remap_pixel_format f, int c, double pa[4])
+{
+    pa[0] = c ? 2.0 : 1.0; pa[1] = 0.0;
+    pa[2] = c && f == EPR_REMAP_PIX_NV12 ? 2.0 : 1.0;
+    pa[3] = c && f == EPR_REMAP_PIX_NV12 ? 0.5 : 0.0;
+}
+
+/* Exact source position, in plane c's grid, of output sample (i, j) of plane c. */
+static void yuv_exact(const double *G, epr_remap_pixel_format f, int c, int i, int j, double *x, double *y)
+{
+    double pa[4], u, v, w;
+    yuv_pa(f, c, pa);
+    u = pa[0] * i + pa[1];
+    v = pa[2] * j + pa[3];
+    w = G[6] * u + G[7] * v + G[8];
+    *x = ((G[0] * u + G[1] * v + G[2]) / w - pa[1]) / pa[0];
+    *y = ((G[3] * u + G[4] * v + G[5]) / w - pa[3]) / pa[2];
+}
+
+typedef struct yuv_sink { unsigned char *out; size_t stride, row_bytes; int next[2], dh, bad; } yuv_sink;
+
+static epr_status yuv_emit(void *user, int r, const void *row)
+{
+    yuv_sink *s = (yuv_sink *)user;
+    int plane = r >= s->dh;
+    if (r != s->next[plane]) s->bad = 1;
+    s->next[plane] = r + 1;
+    memcpy(s->out + (size_t)r * s->stride, row, s->row_bytes);
+    return EPR_OK;
+}
+
+/* Push a packed frame (sw x sh, stride ss) in sensor order (NV12: Y 2j,
+ * Y 2j+1, UV j) through a ring of ring_rows; out gets rows by memory number. */
+typedef struct yuv_io { const unsigned char *src; size_t ss; int sw, sh; unsigned char *out; size_t ds; int dw, dh; } yuv_io;
+
+static epr_status yuv_push(const epr_remap_plan *plan, epr_remap_pixel_format f, int ring_rows, const yuv_io *io,
+                           int zero_copy)
+{
+    size_t n;
+    void *mem;
+    epr_remap_ring *ring;
+    yuv_sink sink;
+    int q, emitted, nrows = yuv_mem_rows(f, io->sh);
+    epr_status s = EPR_OK;
+    assert_int_equal(epr_remap_ring_size(plan, ring_rows, &n), EPR_OK);
+    mem = malloc(n + 5);
+    assert_non_null(mem);
+    assert_int_equal(epr_remap_ring_init(plan, ring_rows, (unsigned char *)mem + 5, n, &ring), EPR_OK);
+    sink.out = io->out; sink.stride = io->ds; sink.row_bytes = yuv_row_bytes(f, io->dw);
+    sink.next[0] = 0; sink.next[1] = io->dh; sink.dh = f == EPR_REMAP_PIX_NV12 ? io->dh : 1 << 30; sink.bad = 0;
+    for (q = 0; q < nrows && s == EPR_OK; q++) {
+        int y = f != EPR_REMAP_PIX_NV12 ? q : q % 3 < 2 ? 2 * (q / 3) + q % 3 : io->sh + q / 3;
+        const unsigned char *row = io->src + (size_t)y * io->ss;
+        void *slot;
+        /* any other row is out of order */
+        if (y > 0) assert_int_equal(epr_remap_push_row(ring, y - 1, row, yuv_emit, &sink), EPR_ERR_ORDER);
+        if (zero_copy && epr_remap_ring_slot(ring, y, &slot) == EPR_OK) {
+            memcpy(slot, row, yuv_row_bytes(f, io->sw));
+            row = NULL;
+        }
+        s = epr_remap_push_row(ring, y, row, yuv_emit, &sink);
+    }
+    if (s == EPR_OK) {
+        assert_int_equal(epr_remap_ring_rows_emitted(ring, &emitted), EPR_OK);
+        assert_int_equal(emitted, yuv_mem_rows(f, io->dh));
+    }
+    assert_false(sink.bad);
+    free(mem);
+    return s;
+}
+
+typedef struct yuv_pull_ctx { const unsigned char *src; size_t ss; int rows; } yuv_pull_ctx;
+
+static const void *yuv_pull_cb(void *user, int y)
+{
+    yuv_pull_ctx *c = (yuv_pull_ctx *)user;
+    c->rows++;
+    return c->src + (size_t)y * c->ss;
+}
+
+/* Frame = pull = push (planned ring, rows one at a time, zero-copy or not),
+ * and each plane against a double bilinear at its exact position (smooth
+ * planes: within 1 level), over random rotations, sizes, borders. */
+static void check_yuv(epr_remap_pixel_format f, uint64_t seed)
+{
+    tu_rng r;
+    int trial, c, worst = 0;
+    tu_seed(&r, seed);
+    for (trial = 0; trial < 8; trial++) {
+        int w = 2 * (20 + (int)(tu_next(&r) % 100)), h = 2 * (15 + (int)(tu_next(&r) % 70));
+        int dw = w + 2 * (int)(tu_next(&r) % 8), dh = h - 2 * (int)(tu_next(&r) % 5), i, j, v;
+        yuv src = yuv_new(f, w, h), shape = src;
+        epr_mat3 H;
+        epr_remap_params p;
+        planbuf pb;
+        epr_remap_info info;
+        yuv_io io;
+        yuv_pull_ctx pc;
+        size_t ss = yuv_row_bytes(f, w) + 3, ds = yuv_row_bytes(f, dw) + (trial & 1);
+        size_t obytes = (size_t)yuv_mem_rows(f, dh) * ds;
+        unsigned char *sb, *o1 = calloc(1, obytes), *o2 = calloc(1, obytes), *o3 = calloc(1, obytes);
+        double G[9];
+        assert_true(o1 && o2 && o3);
+        for (c = 0; c < 3; c++) fill_smooth(&src.P[c], &r);
+        sb = yuv_pack(&src, ss);
+        random_rot_homography(&r, 10.0, w, h, &H);
+        if (trial == 7) { memset(H.m, 0, sizeof H.m); H.m[0] = 0.5; H.m[4] = 0.5; H.m[8] = 1.0; H.m[2] = 3.0; }
+        epr_remap_params_default(&p, w, h, dw, dh, f);
+        p.border = trial & 2 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.fill[0] = 16; p.fill[1] = 100; p.fill[2] = 200;
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        assert_true(f == EPR_REMAP_PIX_NV12 ? info.chroma_ring_rows > 0 : info.chroma_ring_rows == 0);
+        assert_int_equal(frame_s(pb.plan, sb, ss, o1, ds), EPR_OK);
+        pc.src = sb; pc.ss = ss;
+        for (v = yuv_mem_rows(f, dh) - 1; v >= 0; v--) {
+            int yf, yl;
+            pc.rows = 0;
+            assert_int_equal(pull_s(pb.plan, v, yuv_pull_cb, &pc, o2 + (size_t)v * ds), EPR_OK);
+            assert_int_equal(epr_remap_row_range(pb.plan, v, &yf, &yl), EPR_OK);
+            assert_int_equal(pc.rows, yl >= yf ? yl - yf + 1 : 0);
+        }
+        assert_memory_equal(o1, o2, obytes);
+        io.src = sb; io.ss = ss; io.sw = w; io.sh = h; io.out = o3; io.ds = ds; io.dw = dw; io.dh = dh;
+        assert_int_equal(yuv_push(pb.plan, f, 0, &io, trial & 1), EPR_OK);
+        assert_memory_equal(o1, o3, obytes);
+        /* YUYV: one ring for both planes, exact: a slot fewer misses */
+        if (f == EPR_REMAP_PIX_YUYV && info.ring_rows > 1)
+            assert_int_equal(yuv_push(pb.plan, f, info.ring_rows - 1, &io, 0), EPR_ERR_RING_MISS);
+        invert(H.m, G);
+        shape.w = dw; shape.h = dh;   /* the output's layout */
+        for (c = 0; c < 3; c++)
+            for (j = 0; j < (c ? (f == EPR_REMAP_PIX_NV12 ? dh / 2 : dh) : dh); j++)
+                for (i = 0; i < (c ? dw / 2 : dw); i++) {
+                    double x, y, ref;
+                    int d;
+                    yuv_exact(G, f, c, i, j, &x, &y);
+                    ref = double_ref(&src.P[c], x, y, 0, p.border, &p.fill[c]);
+                    d = abs((int)yuv_get(&shape, o1, ds, c, i, j) - (int)floor(ref + 0.5));
+                    if (d > worst) worst = d;
+                    if (d > 1) fail_msg("fmt %d plane %d (%d,%d) at (%.3f, %.3f), trial %d: %u vs ref %.3f", f, c, i, j,
+                                        x, y, trial, yuv_get(&shape, o1, ds, c, i, j), ref);
+                }
+        plan_free(&pb);
+        yuv_free(&src);
+        free(sb); free(o1); free(o2); free(o3);
+    }
+    printf("# %s vs double per plane: max diff %d (bound 1)\n", f == EPR_REMAP_PIX_NV12 ? "NV12" : "YUYV", worst);
+}
+
+static void test_yuv_drivers_and_vs_double(void **state)
+{
+    (void)state;
+    check_yuv(EPR_REMAP_PIX_NV12, 501);
+    check_yuv(EPR_REMAP_PIX_YUYV, 502);
+}
+
+/* The chroma siting, on known values: a 2x shrink. NV12: output chroma row
+ * j sits at luma 2j + 1/2, i.e. source luma 4j + 1, source chroma row
+ * 2j + 1/4: a U plane of 8 per row gives 16 j + 2 (left/MPEG-2 siting; a
+ * centre-agnostic 2j would give 16 j). YUYV: output chroma i at luma 2i,
+ * source luma 4i, source chroma 2i: U = 8 i there gives 16 i. */
+static void test_yuv_siting(void **state)
+{
+    int k;
+    (void)state;
+    for (k = 0; k < 2; k++) {
+        epr_remap_pixel_format f = k ? EPR_REMAP_PIX_YUYV : EPR_REMAP_PIX_NV12;
+        const int w = 32, h = 32, dw = 16, dh = 16;
+        yuv src = yuv_new(f, w, h), dst = yuv_new(f, dw, dh);
+        epr_mat3 H = {{0.5, 0, 0, 0, 0.5, 0, 0, 0, 1}};
+        epr_remap_params p;
+        planbuf pb;
+        size_t ss = yuv_row_bytes(f, w), ds = yuv_row_bytes(f, dw);
+        unsigned char *sb, *ob = calloc((size_t)yuv_mem_rows(f, dh), ds);
+        int i, j;
+        for (j = 0; j < src.ch; j++)
+            for (i = 0; i < src.cw; i++) {
+                set_px(&src.P[1], i, j, 0, (unsigned)(k ? 8 * i : 8 * j));
+                set_px(&src.P[2], i, j, 0, 77);
+            }
+        sb = yuv_pack(&src, ss);
+        epr_remap_params_default(&p, w, h, dw, dh, f);
+        p.border = EPR_REMAP_BORDER_REPLICATE;
+        assert_int_equal(make_plan(&H, &p, &pb), EPR_OK);
+        assert_int_equal(frame_s(pb.plan, sb, ss, ob, ds), EPR_OK);
+        for (j = 0; j < dst.ch - 1; j++)
+            for (i = 0; i < dst.cw - 1; i++) {
+                assert_int_equal(yuv_get(&dst, ob, ds, 1, i, j), k ? 16 * i : 16 * j + 2);
+                assert_int_equal(yuv_get(&dst, ob, ds, 2, i, j), 77);
+            }
+        plan_free(&pb);
+        yuv_free(&src); yuv_free(&dst);
+        free(sb); free(ob);
+    }
+}
+
+/* Odd sizes are refused; the pixel size and the memory rows. */
+static void test_yuv_validation(void **state)
+{
+    epr_remap_params p;
+    size_t n;
+    int b;
+    (void)state;
+    assert_int_equal(epr_remap_pixel_size(EPR_REMAP_PIX_NV12, &b), EPR_OK);
+    assert_int_equal(b, 1);
+    assert_int_equal(epr_remap_pixel_size(EPR_REMAP_PIX_YUYV, &b), EPR_OK);
+    assert_int_equal(b, 2);
+    assert_int_equal(epr_remap_pixel_size((epr_remap_pixel_format)16, &b), EPR_ERR_ARG);
+    epr_remap_params_default(&p, 33, 32, 32, 32, EPR_REMAP_PIX_NV12);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    epr_remap_params_default(&p, 32, 31, 32, 32, EPR_REMAP_PIX_NV12);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    epr_remap_params_default(&p, 32, 32, 32, 31, EPR_REMAP_PIX_NV12);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    epr_remap_params_default(&p, 32, 31, 30, 31, EPR_REMAP_PIX_YUYV);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    epr_remap_params_default(&p, 32, 31, 31, 31, EPR_REMAP_PIX_YUYV);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    epr_remap_params_default(&p, 32, 32, 32, 32, (epr_remap_pixel_format)17);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+    epr_remap_params_default(&p, 32, 32, 32, 32, EPR_REMAP_PIX_NV12);
+    p.fill[2] = 256;
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -1097,6 +1368,9 @@ int main(void)
         cmocka_unit_test(test_validation_limits),
         cmocka_unit_test(test_pull_miss),
         cmocka_unit_test(test_ring_fraction_1080p),
+        cmocka_unit_test(test_yuv_drivers_and_vs_double),
+        cmocka_unit_test(test_yuv_siting),
+        cmocka_unit_test(test_yuv_validation),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

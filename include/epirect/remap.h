@@ -54,6 +54,26 @@
  * The sampler then rounds the position to 1/256 px: total position error
  * <= max_error_px + 1/512 px.
  *
+ * CAMERA FORMATS (NV12, YUYV; source and output in the same format). Each
+ * plane or channel is sampled at its own resolution from the same geometry:
+ * a chroma sample's output position is mapped to luma coordinates, through
+ * the map, and back to the source's chroma grid. Siting (pixel centres at
+ * integers, luma coordinates): NV12 chroma sample (i, j) sits at (2i, 2j + 0.5)
+ * (MPEG-2 / "left" siting: co-sited with the even luma column, halfway
+ * between the two luma rows); YUYV chroma sample i at (2i, y) (co-sited with
+ * the even luma pixel). fill[0], fill[1], fill[2] are Y, U, V.
+ * Rows are numbered as they lie in memory. YUYV: row y is one packed row of
+ * 2 * width bytes. NV12: rows 0..height-1 are the Y rows, rows height + j
+ * (j < height / 2) the UV rows, each width bytes; a frame buffer is
+ * contiguous (the UV plane starts at row height, same stride, as V4L2 NV12).
+ * epr_remap_frame reads and writes such buffers, epr_remap_pull_row makes
+ * one output row of that numbering (calling src_row with source rows of it),
+ * epr_remap_row_range and epr_remap_row_coords take it (NV12 chroma
+ * positions in units of the UV grid). Push, NV12: rows in sensor order Y
+ * 2j, Y 2j+1, then UV j (the chroma row of a row pair is complete after its
+ * second Y row); the emit callback gets Y rows in order and UV rows in
+ * order, each as soon as it can be made, the two interleaved.
+ *
  * Memory, all in caller buffers, nothing else: the plan
  * (epr_remap_plan_size), read-only once built; per stream either a ring
  * (epr_remap_ring_size: slots, one output row and the stream's scratch) or,
@@ -92,7 +112,10 @@ typedef enum epr_remap_pixel_format {
     EPR_REMAP_PIX_GRAY8 = 0,   /* 1 byte per pixel */
     EPR_REMAP_PIX_RGB8 = 1,    /* 3 interleaved bytes */
     EPR_REMAP_PIX_RGBA8 = 2,   /* 4 interleaved bytes (alpha interpolated like colour) */
-    EPR_REMAP_PIX_GRAY16 = 3   /* one uint16_t in native byte order (raw sensor data) */
+    EPR_REMAP_PIX_GRAY16 = 3,  /* one uint16_t in native byte order (raw sensor data) */
+    EPR_REMAP_PIX_NV12 = 4,    /* 4:2:0 (see CAMERA FORMATS): a Y plane, then U,V interleaved at half
+                                  width and height; widths and heights even */
+    EPR_REMAP_PIX_YUYV = 5     /* 4:2:2 packed (see CAMERA FORMATS): Y0 U Y1 V per pixel pair; widths even */
 } epr_remap_pixel_format;
 
 typedef enum epr_remap_border {
@@ -115,7 +138,8 @@ typedef struct epr_remap_params {
 epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
                                     int dst_width, int dst_height, epr_remap_pixel_format format);
 
-/* Bytes per pixel of a format (1, 3, 4 or 2). EPR_ERR_ARG for an unknown one. */
+/* Bytes per pixel of a format (1, 3, 4 or 2; NV12 1: each Y or UV row is width
+ * bytes; YUYV 2). EPR_ERR_ARG for an unknown one. */
 epr_status epr_remap_pixel_size(epr_remap_pixel_format format, int *bytes);
 
 typedef struct epr_remap_plan epr_remap_plan;   /* lives in the caller's buffer */
@@ -152,6 +176,7 @@ typedef struct epr_remap_info {
     bool int_spans;        /* true: span ends in integer arithmetic (w of the inverse within
                               1:63 over the output, moderate positions); false: in double
                               (extreme perspective or zoom; see stage 2 above) */
+    int chroma_ring_rows;  /* NV12: UV rows the push ring holds besides ring_rows Y rows; else 0 */
 } epr_remap_info;
 
 /* Figures of a built plan. */
@@ -210,8 +235,9 @@ typedef struct epr_remap_ring epr_remap_ring;   /* lives in the caller's buffer 
 typedef epr_status (*epr_remap_emit_fn)(void *user, int v, const void *row);
 
 /* Bytes for a ring of ring_rows slots (0: the plan's ring_rows): slots,
- * their row tags, one output row and the stream's scratch. Errors: NULL, ARG (not a plan), SIZE
- * (ring_rows < 0 or > src_height). */
+ * their row tags, one output row and the stream's scratch (NV12: ring_rows Y
+ * slots and (ring_rows + 1) / 2 UV slots; 0: the plan's two figures).
+ * Errors: NULL, ARG (not a plan), SIZE (ring_rows < 0 or > src_height). */
 epr_status epr_remap_ring_size(const epr_remap_plan *plan, int ring_rows, size_t *bytes);
 
 /* Set up a ring in buf[bytes] (ring_rows 0: the plan's figure; fewer is
@@ -228,8 +254,8 @@ epr_status epr_remap_ring_init(const epr_remap_plan *plan, int ring_rows, void *
  * with row == NULL directly). */
 epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot);
 
-/* Feed source row y (rows must come in sensor order 0, 1, ..., src_height-1;
- * anything else is EPR_ERR_ORDER). row: src_width packed pixels, copied into
+/* Feed source row y (rows must come in sensor order 0, 1, ..., src_height-1,
+ * NV12: the order of CAMERA FORMATS; anything else is EPR_ERR_ORDER). row: src_width packed pixels, copied into
  * the ring; NULL means it was already written via epr_remap_ring_slot. Then
  * every output row whose source rows are all in is produced and emitted.
  * After row src_height-1 all output rows have been emitted.
@@ -237,7 +263,8 @@ epr_status epr_remap_ring_slot(epr_remap_ring *ring, int y, void **slot);
 epr_status epr_remap_push_row(epr_remap_ring *ring, int y, const void *row,
                               epr_remap_emit_fn emit, void *user);
 
-/* Output rows emitted so far (the next v to be emitted). */
+/* Output rows emitted so far (the next v to be emitted; NV12: Y and UV rows
+ * together). */
 epr_status epr_remap_ring_rows_emitted(const epr_remap_ring *ring, int *rows);
 
 #ifdef __cplusplus

@@ -10,6 +10,16 @@ static epr_status check_rows(const epr_remap_plan *pl, const void *ptr, size_t s
     return EPR_OK;
 }
 
+/* The plane plan whose positions row_coords lists for output row *v
+ * (memory numbering; NV12 chroma rows: the chroma plane's row). */
+static const epr_remap_plan *coords_plane(const epr_remap_plan *pl, int *v)
+{
+    if (!is_yuv_fmt(pl->p.format)) return pl;
+    if (*v < pl->p.dst_height) return pl->sub[0];
+    *v -= pl->p.dst_height;
+    return pl->sub[1];
+}
+
 epr_status epr_remap_row_coords(const epr_remap_plan *plan, int v, int32_t *x16, int32_t *y16,
                                 int *u_lo, int *u_hi, void *scratch, size_t scratch_bytes)
 {
@@ -18,9 +28,10 @@ epr_status epr_remap_row_coords(const epr_remap_plan *plan, int v, int32_t *x16,
     epr_status st;
     if (!plan || !x16 || !y16 || !u_lo || !u_hi || !scratch) return EPR_ERR_NULL;
     if (!plan_ok(plan)) return EPR_ERR_ARG;
-    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    if (v < 0 || v >= plan->out_rows) return EPR_ERR_SIZE;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;
+    plan = coords_plane(plan, &v);
     *u_lo = plan->rows[v].u_lo;
     *u_hi = plan->rows[v].u_hi;
     u = *u_lo;
@@ -54,7 +65,7 @@ epr_status epr_remap_frame(const epr_remap_plan *plan, const void *src, size_t s
     if (plan->p.format == EPR_REMAP_PIX_GRAY16 && (((uintptr_t)dst & 1u) || (dst_stride & 1u))) return EPR_ERR_ARG;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;
-    for (v = 0; v < plan->p.dst_height; v++) {
+    for (v = 0; v < plan->out_rows; v++) {
         const row_info *ri = &plan->rows[v];
         for (y = ri->y_first; y <= ri->y_last; y++) w.tab[y] = s + (size_t)y * src_stride;
         epr_rm_sample_row(plan, &w, v, d + (size_t)v * dst_stride);
@@ -71,7 +82,7 @@ epr_status epr_remap_pull_row(const epr_remap_plan *plan, int v, epr_remap_src_r
     epr_status st;
     if (!plan || !src_row || !dst_row || !scratch) return EPR_ERR_NULL;
     if (!plan_ok(plan)) return EPR_ERR_ARG;
-    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    if (v < 0 || v >= plan->out_rows) return EPR_ERR_SIZE;
     if (plan->p.format == EPR_REMAP_PIX_GRAY16 && ((uintptr_t)dst_row & 1u)) return EPR_ERR_ARG;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;

@@ -5,6 +5,7 @@
  * (homography.c); the rows read come from the very spans the sampler will
  * use. */
 #include "remap_internal.h"
+#include "kernel/mat3.h"
 #include <math.h>
 #include <string.h>
 
@@ -24,8 +25,31 @@ epr_status epr_remap_pixel_size(epr_remap_pixel_format format, int *bytes)
     case EPR_REMAP_PIX_RGB8: *bytes = 3; return EPR_OK;
     case EPR_REMAP_PIX_RGBA8: *bytes = 4; return EPR_OK;
     case EPR_REMAP_PIX_GRAY16: *bytes = 2; return EPR_OK;
+    case EPR_REMAP_PIX_NV12: *bytes = 1; return EPR_OK;
+    case EPR_REMAP_PIX_YUYV: *bytes = 2; return EPR_OK;
     default: return EPR_ERR_ARG;
     }
+}
+
+/* Bytes per pixel of any format, the sub-plans' plane formats included
+ * (0: unknown). */
+static int fmt_bpp(epr_remap_pixel_format f)
+{
+    int b;
+    if (f == PIX_UV8 || f == PIX_YUYV_Y) return 2;
+    if (f == PIX_YUYV_UV) return 4;
+    return epr_remap_pixel_size(f, &b) == EPR_OK ? b : 0;
+}
+
+/* Rows of a frame in memory numbering (NV12: Y rows, then UV rows). */
+static int mem_rows(epr_remap_pixel_format f, int h) { return f == EPR_REMAP_PIX_NV12 ? h + h / 2 : h; }
+
+/* Camera formats: even widths, NV12 even heights. */
+static int yuv_sizes_ok(const epr_remap_params *p)
+{
+    if (!is_yuv_fmt(p->format)) return 1;
+    if ((p->src_width & 1) || (p->dst_width & 1)) return 0;
+    return p->format != EPR_REMAP_PIX_NV12 || !((p->src_height & 1) || (p->dst_height & 1));
 }
 
 epr_status epr_remap_params_default(epr_remap_params *p, int src_width, int src_height,
@@ -56,6 +80,7 @@ static epr_status check_params(const epr_remap_params *p, int *bpp)
         return EPR_ERR_SIZE;
     s = epr_remap_pixel_size(p->format, bpp);
     if (s != EPR_OK) return s;
+    if (!yuv_sizes_ok(p)) return EPR_ERR_SIZE;
     if (p->border != EPR_REMAP_BORDER_CONSTANT && p->border != EPR_REMAP_BORDER_REPLICATE) return EPR_ERR_ARG;
     if (p->max_ring_rows < 0) return EPR_ERR_SIZE;
     if (!isfinite(p->max_error_px)) return EPR_ERR_NOT_FINITE;
@@ -68,15 +93,31 @@ static epr_status check_params(const epr_remap_params *p, int *bpp)
     return EPR_OK;
 }
 
-/* The plan's one layout (see carve): the plan, then its row table. Returns
+/* The plan's one layout (see carve): the plan, then its row table (and a
+ * camera format's two sub-plan buffers, sub[i] of subn[i] bytes). Returns
  * the bytes from the aligned base; sets the plan's rows when carving. */
-static size_t plan_layout(const epr_remap_params *p, unsigned char *base)
+static size_t plan_layout(const epr_remap_params *p, unsigned char *base, void *sub[2], size_t subn[2])
 {
     size_t off = 0;
     epr_remap_plan *pl = (epr_remap_plan *)carve(base, &off, sizeof(epr_remap_plan));
-    row_info *rows = (row_info *)carve(base, &off, (size_t)p->dst_height * sizeof(row_info));
+    row_info *rows = (row_info *)carve(base, &off, (size_t)mem_rows(p->format, p->dst_height) * sizeof(row_info));
+    int i;
     if (pl) pl->rows = rows;
+    for (i = 0; i < 2 && is_yuv_fmt(p->format); i++) {
+        epr_remap_params sp;
+        double pa[4];
+        epr_rm_yuv_sub_params(p, i, &sp, pa);
+        subn[i] = epr_rm_plan_bytes(&sp);
+        sub[i] = carve(base, &off, subn[i]);
+    }
     return off;
+}
+
+size_t epr_rm_plan_bytes(const epr_remap_params *p)
+{
+    void *sub[2];
+    size_t subn[2];
+    return MEM_ALIGN + plan_layout(p, NULL, sub, subn);
 }
 
 epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
@@ -86,7 +127,7 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
     if (!p || !bytes) return EPR_ERR_NULL;
     s = check_params(p, &bpp);
     if (s != EPR_OK) return s;
-    *bytes = MEM_ALIGN + plan_layout(p, NULL);
+    *bytes = epr_rm_plan_bytes(p);
     return EPR_OK;
 }
 
@@ -148,66 +189,97 @@ static void build_rows(epr_remap_plan *pl, double err)
     pl->min_span = EPR_REMAP_MAX_SPAN;
     pl->max_span = 1;
     for (v = 0; v < pl->p.dst_height; v++) {
-        row_info *ri = &pl->rows[v];
         int yf, yl;
         row_columns(pl, v, err);
         row_reads(pl, v, spans, &yf, &yl);
-        ri->y_first = (int16_t)yf;
-        ri->y_last = (int16_t)yl;
-        if (yl >= yf) {
-            if (yl > running) running = yl;
-            if (yl - yf + 1 > pl->window_rows) pl->window_rows = yl - yf + 1;
-            /* Push emits v once row `running` is in; the ring must then still
-             * hold y_first. */
-            if (running - yf + 1 > pl->ring_rows) pl->ring_rows = running - yf + 1;
-        }
-        ri->emit_after = (int16_t)running;
-        if (v == 0) pl->first_output_after = running + 1;
-        if (running - v > pl->max_row_lag) pl->max_row_lag = running - v;
+        epr_rm_schedule_row(pl, v, yf, yl, &running);
     }
     if (pl->min_span > pl->max_span) pl->min_span = pl->max_span;
 }
 
-/* Sets up a generator's state in the plan from its geometry (the one step
- * that differs between maps). */
-typedef epr_status (*gen_init_fn)(epr_remap_plan *pl, const void *geometry);
+void epr_rm_schedule_row(epr_remap_plan *pl, int v, int yf, int yl, int *running)
+{
+    row_info *ri = &pl->rows[v];
+    ri->y_first = (int16_t)yf;
+    ri->y_last = (int16_t)yl;
+    if (yl >= yf) {
+        if (yl > *running) *running = yl;
+        if (yl - yf + 1 > pl->window_rows) pl->window_rows = yl - yf + 1;
+        /* Push emits v once row `running` is in; the ring must then still
+         * hold y_first. */
+        if (*running - yf + 1 > pl->ring_rows) pl->ring_rows = *running - yf + 1;
+    }
+    ri->emit_after = (int16_t)*running;
+    if (v == 0) pl->first_output_after = *running + 1;
+    if (*running - v > pl->max_row_lag) pl->max_row_lag = *running - v;
+}
 
 /* A plan in buf[bytes] for the generator gen_init sets up from geometry:
- * the layout, the generator, then the row table. */
-static epr_status plan_build(const epr_remap_params *p, gen_init_fn gen_init, const void *geometry,
-                             void *buf, size_t bytes, epr_remap_plan **plan)
+ * the layout, the generator (or a camera format's sub-plans), then the row
+ * table. p is checked by the caller. */
+epr_status epr_rm_plan_build(const epr_remap_params *p, const double *pa, gen_init_fn gen_init,
+                             const void *geometry, void *buf, size_t bytes, epr_remap_plan **plan)
 {
     epr_remap_plan *pl;
     unsigned char *base;
-    size_t need;
-    int bpp;
-    epr_status s = epr_remap_plan_size(p, &need);
-    if (s != EPR_OK) return s;
+    void *sub[2];
+    size_t subn[2], need = epr_rm_plan_bytes(p);
+    epr_status s;
     if (bytes < need) return EPR_ERR_WORKSPACE;
-    (void)check_params(p, &bpp);
     base = align_ptr(buf);
     pl = (epr_remap_plan *)(void *)base;
     memset(pl, 0, sizeof *pl);
-    (void)plan_layout(p, base);
+    (void)plan_layout(p, base, sub, subn);
     pl->p = *p;
-    pl->bpp = bpp;
+    pl->bpp = fmt_bpp(p->format);
     pl->bytes = need;
-    s = gen_init(pl, geometry);
-    if (s != EPR_OK) return s;
-    build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px);
-    if (p->max_ring_rows > 0 && pl->ring_rows > p->max_ring_rows) return EPR_ERR_RING_LIMIT;
+    pl->in_rows = mem_rows(p->format, p->src_height);
+    pl->out_rows = mem_rows(p->format, p->dst_height);
+    if (pa) {
+        pl->pa_set = 1;
+        memcpy(pl->pa, pa, sizeof pl->pa);
+    }
+    if (is_yuv_fmt(p->format)) {
+        s = epr_rm_yuv_build(pl, sub, subn, gen_init, geometry);
+        if (s != EPR_OK) return s;
+    } else {
+        s = gen_init(pl, geometry);
+        if (s != EPR_OK) return s;
+        build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px);
+    }
+    if (p->max_ring_rows > 0 && (pl->ring_rows > p->max_ring_rows || pl->chroma_ring_rows > p->max_ring_rows))
+        return EPR_ERR_RING_LIMIT;
     pl->magic = PLAN_MAGIC;
     *plan = pl;
     return EPR_OK;
 }
 
-static epr_status hom_init(epr_remap_plan *pl, const void *H) { return epr_rm_hom_init(pl, (const epr_mat3 *)H); }
+/* The homography generator, for a plane plan on A^-1 H A (A: pl->pa as a
+ * matrix, plane -> luma coordinates). */
+static epr_status hom_init(epr_remap_plan *pl, const void *Hv)
+{
+    const epr_mat3 *H = (const epr_mat3 *)Hv;
+    epr_mat3 Hp;
+    double A[9] = {0}, Ai[9] = {0}, t[9];
+    if (!pl->pa_set) return epr_rm_hom_init(pl, H);
+    if (!epr_k_all_finite(H->m, 9)) return EPR_ERR_NOT_FINITE;
+    A[0] = pl->pa[0]; A[2] = pl->pa[1]; A[4] = pl->pa[2]; A[5] = pl->pa[3]; A[8] = 1.0;
+    Ai[0] = 1.0 / pl->pa[0]; Ai[2] = -pl->pa[1] / pl->pa[0];
+    Ai[4] = 1.0 / pl->pa[2]; Ai[5] = -pl->pa[3] / pl->pa[2]; Ai[8] = 1.0;
+    epr_k_m3_mul(H->m, A, t);
+    epr_k_m3_mul(Ai, t, Hp.m);
+    return epr_rm_hom_init(pl, &Hp);
+}
 
 epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
                                void *buf, size_t bytes, epr_remap_plan **plan)
 {
+    int bpp;
+    epr_status s;
     if (!H || !p || !buf || !plan) return EPR_ERR_NULL;
-    return plan_build(p, hom_init, H, buf, bytes, plan);
+    s = check_params(p, &bpp);
+    if (s != EPR_OK) return s;
+    return epr_rm_plan_build(p, NULL, hom_init, H, buf, bytes, plan);
 }
 
 size_t epr_rm_src_row_bytes(const epr_remap_plan *pl)
@@ -236,6 +308,7 @@ epr_status epr_remap_plan_info(const epr_remap_plan *plan, epr_remap_info *info)
     info->src_row_bytes = epr_rm_src_row_bytes(plan);
     info->dst_row_bytes = epr_rm_dst_row_bytes(plan);
     info->int_spans = plan->int_spans != 0;
+    info->chroma_ring_rows = plan->chroma_ring_rows;
     return EPR_OK;
 }
 
@@ -243,7 +316,7 @@ epr_status epr_remap_row_range(const epr_remap_plan *plan, int v, int *y_first, 
 {
     if (!plan || !y_first || !y_last) return EPR_ERR_NULL;
     if (!plan_ok(plan)) return EPR_ERR_ARG;
-    if (v < 0 || v >= plan->p.dst_height) return EPR_ERR_SIZE;
+    if (v < 0 || v >= plan->out_rows) return EPR_ERR_SIZE;
     *y_first = plan->rows[v].y_first;
     *y_last = plan->rows[v].y_last;
     return EPR_OK;

@@ -103,10 +103,38 @@ typedef struct epr_remap_plan plan_t;
 /* The generators (one so far). */
 typedef enum gen_kind { GEN_HOMOGRAPHY = 1 } gen_kind;
 
+/* Plane formats of the camera formats' sub-plans (never in a caller's
+ * params): the NV12 chroma plane (U,V interleaved), a YUYV row's luma (byte
+ * 2x) and chroma (bytes 4i + 1, 4i + 3). The NV12 luma plane is GRAY8. */
+#define PIX_UV8 ((epr_remap_pixel_format)16)
+#define PIX_YUYV_Y ((epr_remap_pixel_format)17)
+#define PIX_YUYV_UV ((epr_remap_pixel_format)18)
+
+static inline int is_plane_fmt(epr_remap_pixel_format f)
+{
+    return f == PIX_UV8 || f == PIX_YUYV_Y || f == PIX_YUYV_UV;
+}
+
+static inline int is_yuv_fmt(epr_remap_pixel_format f)
+{
+    return f == EPR_REMAP_PIX_NV12 || f == EPR_REMAP_PIX_YUYV;
+}
+
 struct epr_remap_plan {
     uint32_t magic;
     epr_remap_params p;
     int bpp;                       /* bytes per pixel */
+    /* Camera formats (see yuv.c): a plan of format NV12 or YUYV is a
+     * container of two plane plans, sub[0] luma and sub[1] chroma, built in
+     * its buffer; its own rows (out_rows of them, memory-row numbering)
+     * carry the push schedule. pa: a plane plan's coordinates -> luma
+     * coordinates, x_l = pa[0] x + pa[1], y_l = pa[2] y + pa[3] (source and
+     * output alike); the generator's init composes it (identity: pa_set 0). */
+    int in_rows, out_rows;         /* source / output rows in memory numbering */
+    int pa_set;
+    double pa[4];
+    const struct epr_remap_plan *sub[2];
+    int chroma_ring_rows;          /* NV12 container: the UV ring */
     gen_kind gen;                  /* the coordinate generator (set by its init) */
     gen_state gs;                  /* its fixed tables */
     int int_spans;                 /* epr_remap_info.int_spans, set by the generator */
@@ -141,7 +169,8 @@ static inline void *carve(unsigned char *base, size_t *off, size_t n)
 
 static inline int channels_of(epr_remap_pixel_format f)
 {
-    return f == EPR_REMAP_PIX_RGB8 ? 3 : f == EPR_REMAP_PIX_RGBA8 ? 4 : 1;
+    return f == EPR_REMAP_PIX_RGB8 || is_yuv_fmt(f) ? 3 : f == EPR_REMAP_PIX_RGBA8 ? 4 :
+           f == PIX_UV8 || f == PIX_YUYV_UV ? 2 : 1;
 }
 
 /* pl is a built plan (not just any pointer into a buffer). */
@@ -179,6 +208,32 @@ static inline void span_set_interior(const plan_t *pl, span *s)
 /* plan.c */
 size_t epr_rm_src_row_bytes(const plan_t *pl);
 size_t epr_rm_dst_row_bytes(const plan_t *pl);
+
+/* plan.c: a plan for params p (any format, plane formats included) in
+ * buf[bytes], its generator set up by gen_init from geometry after pl->pa
+ * is set from pa (NULL: identity). */
+typedef epr_status (*gen_init_fn)(plan_t *pl, const void *geometry);
+epr_status epr_rm_plan_build(const epr_remap_params *p, const double *pa, gen_init_fn gen_init,
+                             const void *geometry, void *buf, size_t bytes, plan_t **plan);
+/* plan.c: row v's source rows [yf, yl] (yf > yl: none) into the row table
+ * and the push schedule (running: the last source row needed so far, -1 at
+ * the start; ring_rows, window_rows, first_output_after, max_row_lag). */
+void epr_rm_schedule_row(plan_t *pl, int v, int yf, int yl, int *running);
+/* plan.c: bytes of plan buffer for params p (any format), no checks. */
+size_t epr_rm_plan_bytes(const epr_remap_params *p);
+
+/* yuv.c: the camera-format containers. sub_params: the params of plane i
+ * (0 luma, 1 chroma) of a container with params p, and its pa (4 doubles).
+ * build: sets up the sub-plans in the container pl (layout already carved,
+ * sub buffers given) and its schedule. */
+void epr_rm_yuv_sub_params(const epr_remap_params *p, int i, epr_remap_params *sp, double *pa);
+epr_status epr_rm_yuv_build(plan_t *pl, void *const subbuf[2], const size_t subbytes[2],
+                            gen_init_fn gen_init, const void *geometry);
+/* yuv.c: output row r (memory numbering) of a container from w. */
+void epr_rm_yuv_sample_row(const plan_t *pl, const remap_work *w, int r, unsigned char *dst);
+/* sample_yuv.c: one row of a plane plan (format PIX_UV8, PIX_YUYV_Y or
+ * PIX_YUYV_UV); writes only that plane's bytes of dst. */
+void epr_rm_sample_plane_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst);
 
 /* homography.c: sets pl->gen, pl->gs.hom and pl->int_spans for H (source ->
  * output) over the output of pl->p. NOT_FINITE, SINGULAR, W_SIGN. */

@@ -269,6 +269,8 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     const unsigned char *const *tab = w->tab;
     span *const spans = w->spans;
     int u = ri->u_lo, i, n;
+    if (is_yuv_fmt(pl->p.format)) { epr_rm_yuv_sample_row(pl, w, v, dst); return; }
+    if (is_plane_fmt(pl->p.format)) { epr_rm_sample_plane_row(pl, w, v, dst); return; }
     fill_pixels(pl, dst, ri->u_lo);
     while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (i = 0; i < n; i++) {

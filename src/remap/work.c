@@ -6,7 +6,7 @@
 void epr_rm_work_layout(const plan_t *pl, unsigned char *base, size_t *off, remap_work *w)
 {
     const unsigned char **tab = (const unsigned char **)carve(base, off,
-        (size_t)pl->p.src_height * sizeof(const unsigned char *));
+        (size_t)pl->in_rows * sizeof(const unsigned char *));
     span *spans = (span *)carve(base, off, SPAN_CHUNK * sizeof(span));
     if (w) {
         w->tab = tab;
