@@ -31,6 +31,7 @@ epr_headers = files(
   'include/epirect/rectify.h',
   'include/epirect/remap.h',
   'include/epirect/features.h',
+  'include/epirect/lens.h',
   'include/epirect/epirect.h',
 )
 
@@ -43,6 +44,8 @@ epr_sources = files(
   'src/fundamental.c',
   'src/rectify.c',
   'src/kernel/kernel.c',
+  'src/kernel/lens.c',
+  'src/lens.c',
   'src/remap/plan.c',
   'src/remap/homography.c',
   'src/remap/span_int.c',

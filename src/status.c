@@ -25,6 +25,7 @@ static const status_entry k_status[] = {
     {EPR_ERR_RING_MISS, "ring_miss", "a needed source row is not in the ring"},
     {EPR_ERR_ORDER, "order", "rows supplied out of the expected order"},
     {EPR_ERR_NOT_ROTATION, "not_rotation", "matrix is not a rotation (or not K R K^-1)"},
+    {EPR_ERR_LENS_FOLD, "lens_fold", "the lens model folds back (is not monotonic) over the field, or a point lies outside its valid field"},
 };
 
 static const status_entry *find(epr_status s)

@@ -26,6 +26,7 @@ static const struct { epr_status s; const char *name; } k_names[] = {
     {EPR_ERR_RING_MISS, "ring_miss"},
     {EPR_ERR_ORDER, "order"},
     {EPR_ERR_NOT_ROTATION, "not_rotation"},
+    {EPR_ERR_LENS_FOLD, "lens_fold"},
 };
 #define N_NAMES (sizeof k_names / sizeof k_names[0])
 
@@ -74,7 +75,7 @@ int kat_status(FILE *log)
 
     /* Codes outside the enum: EPR_ERR_ARG and "unknown". */
     {
-        static const int unknown[] = {2, -19, -1000, 1000};
+        static const int unknown[] = {2, -19, -26, -1000, 1000};
         for (i = 0; i < sizeof unknown / sizeof unknown[0]; i++) {
             epr_status st = epr_status_name((epr_status)unknown[i], &s);
             if (st != EPR_ERR_ARG || !s || strcmp(s, "unknown") != 0) {

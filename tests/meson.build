@@ -30,6 +30,7 @@ if cmocka_dep.found()
     ['rectify',      ['test_rectify.c', 'kat_rectify.c']],
     ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
     ['features',     ['test_features.c', 'kat_features.c']],
+    ['lens',         ['test_lens.c']],
   ]
   foreach t : unit_tests
     exe = executable('test_' + t[0], t[1], testutil,

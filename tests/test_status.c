@@ -16,6 +16,7 @@ static const epr_status k_all[] = {
     EPR_ERR_EPIPOLE_AT_CENTRE, EPR_ERR_TOO_FEW_MATCHES, EPR_ERR_DEGENERATE,
     EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_RANK, EPR_ERR_EPIPOLE_IN_IMAGE, EPR_ERR_W_SIGN,
     EPR_ERR_RING_LIMIT, EPR_ERR_RING_MISS, EPR_ERR_ORDER, EPR_ERR_NOT_ROTATION,
+    EPR_ERR_LENS_FOLD,
 };
 #define N_ALL (sizeof k_all / sizeof k_all[0])
 
@@ -67,7 +68,7 @@ static void test_known_names(void **state)
 
 static void test_unknown_code(void **state)
 {
-    static const int bad[] = {2, 3, 100, -19, -100, 0x7fffffff, -0x7fffffff - 1};
+    static const int bad[] = {2, 3, 100, -19, -26, -100, 0x7fffffff, -0x7fffffff - 1};
     size_t i;
     (void)state;
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {

@@ -14,5 +14,6 @@
 #include "epirect/rectify.h"
 #include "epirect/remap.h"
 #include "epirect/features.h"
+#include "epirect/lens.h"
 
 #endif

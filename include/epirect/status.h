@@ -36,7 +36,8 @@ typedef enum epr_status {
     EPR_ERR_RING_LIMIT = -15,        /* remap ring would exceed the caller's limit */
     EPR_ERR_RING_MISS = -16,         /* a needed source row is not in the ring */
     EPR_ERR_ORDER = -17,             /* rows pushed/pulled out of the expected order */
-    EPR_ERR_NOT_ROTATION = -18       /* a matrix that must be a rotation (or K R K^-1) is not */
+    EPR_ERR_NOT_ROTATION = -18,      /* a matrix that must be a rotation (or K R K^-1) is not */
+    EPR_ERR_LENS_FOLD = -20          /* lens model not monotonic (folds back) over the field, or a point outside its valid field */
 } epr_status;
 
 /* Stable lowercase identifier of a status ("ok", "epipole_in_image", ...).
