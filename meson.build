@@ -56,6 +56,7 @@ epr_sources = files(
   'src/remap/ring.c',
   'src/remap/yuv.c',
   'src/remap/sample_yuv.c',
+  'src/remap/span_lens.c',
   'src/features/detect.c',
   'src/features/describe.c',
   'src/features/match.c',

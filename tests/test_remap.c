@@ -14,6 +14,8 @@
 #include <cmocka.h>
 
 #include "epirect/remap.h"
+#include "epirect/lens.h"
+#include "epirect/rotation.h"
 #include "testutil.h"
 #define kat_remap kat_remap_in_unit_test
 #include "kat_remap.c"
@@ -1343,6 +1345,294 @@ static void test_yuv_validation(void **state)
     assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_ARG);
 }
 
+/* ---- lens plans (maps that are not homographies) ---- */
+
+typedef struct lens_case { epr_mat3 Kn, R, Ks; epr_lens lens; } lens_case;
+
+static void cam(double f, double ar, double cx, double cy, epr_mat3 *K)
+{
+    double k[9] = {f, 0, cx, 0, f * ar, cy, 0, 0, 1};
+    memcpy(K->m, k, sizeof k);
+}
+
+/* A seeded random lens: Brown (barrel or pincushion, tangential), rational
+ * or fisheye, with coefficients of real calibrations. */
+static void random_lens(tu_rng *r, int model, epr_lens *L)
+{
+    double c[8] = {0};
+    int n = 5;
+    if (model == EPR_LENS_FISHEYE) {
+        c[0] = tu_uniform(r, -0.05, 0.1); c[1] = tu_uniform(r, -0.02, 0.02);
+        c[2] = tu_uniform(r, -0.01, 0.01); c[3] = tu_uniform(r, -0.004, 0.004);
+        n = 4;
+    } else {
+        c[0] = tu_uniform(r, -0.4, 0.25); c[1] = tu_uniform(r, -0.1, 0.15);
+        c[2] = tu_uniform(r, -0.003, 0.003); c[3] = tu_uniform(r, -0.003, 0.003);
+        c[4] = tu_uniform(r, -0.03, 0.03);
+        if (model == EPR_LENS_RATIONAL) {
+            c[5] = tu_uniform(r, -0.2, 0.2); c[6] = tu_uniform(r, -0.05, 0.05); c[7] = tu_uniform(r, -0.02, 0.02);
+            n = 8;
+        }
+    }
+    assert_int_equal(epr_lens_init((epr_lens_model)model, c, n, L), EPR_OK);
+}
+
+static void random_lens_case(tu_rng *r, int model, int w, int h, lens_case *lc)
+{
+    double fs = tu_uniform(r, 0.6, 1.2) * w, fn = fs * tu_uniform(r, 0.8, 1.05);
+    cam(fs, tu_uniform(r, 0.98, 1.02), (w - 1) / 2.0 + tu_uniform(r, -5, 5), (h - 1) / 2.0 + tu_uniform(r, -5, 5), &lc->Ks);
+    cam(fn, 1.0, (w - 1) / 2.0, (h - 1) / 2.0, &lc->Kn);
+    tu_random_rotation(r, 10.0 * 3.14159265358979323846 / 180.0, &lc->R);
+    random_lens(r, model, &lc->lens);
+}
+
+/* Reference: the source position of output (u, v) through the lens
+ * module's checked API (not the remap's code), in double. */
+static int lens_ref(const lens_case *lc, double u, double v, double *x, double *y)
+{
+    const double *K = lc->Kn.m, *R = lc->R.m;
+    double yn = (v - K[5]) / K[4], xn = (u - K[2] - K[1] * yn) / K[0];
+    epr_vec3 ray;
+    ray.v[0] = R[0] * xn + R[3] * yn + R[6];
+    ray.v[1] = R[1] * xn + R[4] * yn + R[7];
+    ray.v[2] = R[2] * xn + R[5] * yn + R[8];
+    return epr_lens_project(&lc->lens, &lc->Ks, &ray, x, y) == EPR_OK;
+}
+
+static epr_status make_lens_plan(const lens_case *lc, const epr_remap_params *p, planbuf *pb)
+{
+    size_t n;
+    epr_status s = epr_remap_plan_size(p, &n);
+    if (s != EPR_OK) return s;
+    pb->mem = malloc(n + 1);
+    assert_non_null(pb->mem);
+    return epr_remap_plan_init_lens(&lc->Kn, &lc->R, &lc->Ks, &lc->lens, p, (unsigned char *)pb->mem + 1, n, &pb->plan);
+}
+
+/* The stepped 16.16 positions of lens plans stay within max_error_px of the
+ * double reference for every pixel of every row (positions within the
+ * source's safe margin), over seeded random lenses of the three models,
+ * rotations up to 10 deg, focal lengths and sizes, at the default bound and
+ * at random bounds in [1/512, 1/16]. */
+static void test_lens_stepping_error_bound(void **state)
+{
+    tu_rng r;
+    int trial, plans = 0, folds = 0;
+    double worst_ratio = 0.0, worst = 0.0;
+    long evals = 0, pixels = 0;
+    (void)state;
+    tu_seed(&r, 611);
+    for (trial = 0; trial < 60; trial++) {
+        int model = 1 + trial % 3, w = 64 + (int)(tu_next(&r) % 400), h = 48 + (int)(tu_next(&r) % 300);
+        lens_case lc;
+        epr_remap_params p;
+        planbuf pb;
+        epr_remap_info info;
+        int32_t *x16 = malloc(sizeof(int32_t) * (size_t)w), *y16 = malloc(sizeof(int32_t) * (size_t)w);
+        double bound;
+        int u, v, lo, hi;
+        epr_status s;
+        random_lens_case(&r, model, w, h, &lc);
+        epr_remap_params_default(&p, w, h, w, h, EPR_REMAP_PIX_GRAY8);
+        p.border = trial & 1 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        if (trial % 4 == 3) p.max_error_px = tu_uniform(&r, 1.0 / 512.0, 1.0 / 16.0);
+        bound = p.max_error_px;
+        s = make_lens_plan(&lc, &p, &pb);
+        if (s == EPR_ERR_LENS_FOLD) { folds++; free(pb.mem); free(x16); free(y16); continue; }
+        assert_int_equal(s, EPR_OK);
+        plans++;
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        assert_false(info.int_spans);
+        for (v = 0; v < h; v++) {
+            assert_int_equal(coords_s(pb.plan, v, x16, y16, &lo, &hi), EPR_OK);
+            for (u = lo; u <= hi; u++) {
+                double x, y, e;
+                assert_true(lens_ref(&lc, u, v, &x, &y));
+                if (fabs(x) > EPR_REMAP_SAFE_MARGIN - 8 || fabs(y) > EPR_REMAP_SAFE_MARGIN - 8) continue;
+                e = fmax(fabs(x16[u] / 65536.0 - x), fabs(y16[u] / 65536.0 - y));
+                if (e > worst) worst = e;
+                if (e / bound > worst_ratio) worst_ratio = e / bound;
+                pixels++;
+                if (e > bound) fail_msg("trial %d model %d (%d,%d): error %.6f > %.6f px", trial, model, u, v, e, bound);
+            }
+        }
+        evals += info.max_span;
+        plan_free(&pb);
+        free(x16); free(y16);
+    }
+    printf("# lens plans: %d built, %d refused (fold), %ld pixels, worst error %.6f px, worst error/bound %.3f\n",
+           plans, folds, pixels, worst, worst_ratio);
+    assert_true(plans >= 45);
+    (void)evals;
+}
+
+/* Lens plans through every driver: frame = pull = push with the planned
+ * ring fed one row at a time, and the pushed output equal, pixel for pixel,
+ * to the exact integer bilinear at the plan's own positions (so the push
+ * driver never read a row the plan did not hold: a stale slot would show);
+ * one slot fewer misses. Barrel distortion bows the rows: the ring is
+ * compared with the same camera without distortion. Also NV12 and YUYV. */
+static void test_lens_drivers_and_ring(void **state)
+{
+    tu_rng r;
+    int trial, tight = 0;
+    (void)state;
+    tu_seed(&r, 612);
+    for (trial = 0; trial < 12; trial++) {
+        int model = 1 + trial % 3, w = 2 * (40 + (int)(tu_next(&r) % 120)), h = 2 * (30 + (int)(tu_next(&r) % 90));
+        epr_remap_pixel_format f = trial < 8 ? (epr_remap_pixel_format)(trial % 2) : trial % 2 ? EPR_REMAP_PIX_NV12 : EPR_REMAP_PIX_YUYV;
+        int yuv_f = f == EPR_REMAP_PIX_NV12 || f == EPR_REMAP_PIX_YUYV;
+        lens_case lc, flat;
+        epr_remap_params p;
+        planbuf pb, pf;
+        epr_remap_info info, finfo;
+        size_t rb = yuv_f ? yuv_row_bytes(f, w) : (size_t)w * (f == EPR_REMAP_PIX_RGB8 ? 3 : 1);
+        int rows = yuv_f ? yuv_mem_rows(f, h) : h, v, u, i;
+        size_t bytes = (size_t)rows * rb;
+        unsigned char *sb = malloc(bytes), *o1 = calloc(1, bytes), *o2 = calloc(1, bytes), *o3 = calloc(1, bytes);
+        yuv_pull_ctx pc;
+        yuv_io io;
+        for (i = 0; i < (int)bytes; i++) sb[i] = (unsigned char)(tu_next(&r) & 255u);
+        random_lens_case(&r, model, w, h, &lc);
+        if (model == EPR_LENS_BROWN) lc.lens.k[0] = -0.3;   /* strong barrel */
+        epr_remap_params_default(&p, w, h, w, h, f);
+        p.border = trial & 2 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.fill[0] = 7; p.fill[1] = 70; p.fill[2] = 170;
+        if (make_lens_plan(&lc, &p, &pb) != EPR_OK) { free(pb.mem); free(sb); free(o1); free(o2); free(o3); continue; }
+        assert_int_equal(epr_remap_plan_info(pb.plan, &info), EPR_OK);
+        flat = lc;
+        assert_int_equal(epr_lens_init(EPR_LENS_NONE, NULL, 0, &flat.lens), EPR_OK);
+        assert_int_equal(make_lens_plan(&flat, &p, &pf), EPR_OK);
+        assert_int_equal(epr_remap_plan_info(pf.plan, &finfo), EPR_OK);
+        printf("# lens plan %d (model %d, fmt %d, %dx%d): ring %d rows (undistorted %d), spans %d..%d, plan %zu bytes\n",
+               trial, model, f, w, h, info.ring_rows, finfo.ring_rows, info.min_span, info.max_span, info.plan_bytes);
+        assert_int_equal(frame_s(pb.plan, sb, rb, o1, rb), EPR_OK);
+        pc.src = sb; pc.ss = rb;
+        for (v = yuv_f ? yuv_mem_rows(f, h) - 1 : h - 1; v >= 0; v--)
+            assert_int_equal(pull_s(pb.plan, v, yuv_pull_cb, &pc, o2 + (size_t)v * rb), EPR_OK);
+        assert_memory_equal(o1, o2, bytes);
+        io.src = sb; io.ss = rb; io.sw = w; io.sh = h; io.out = o3; io.ds = rb; io.dw = w; io.dh = h;
+        if (yuv_f) {
+            assert_int_equal(yuv_push(pb.plan, f, 0, &io, trial & 1), EPR_OK);
+        } else {
+            img s = {0}, o = {0};
+            s.w = o.w = w; s.h = o.h = h; s.bpp = o.bpp = s.C = o.C = (int)(rb / (size_t)w);
+            s.stride = o.stride = rb; s.d = sb; o.d = o3;
+            assert_int_equal(push_frame(pb.plan, 0, &s, &o, trial & 1), EPR_OK);
+            if (f == EPR_REMAP_PIX_GRAY8) {
+                int32_t *x16 = malloc(sizeof(int32_t) * (size_t)w), *y16 = malloc(sizeof(int32_t) * (size_t)w);
+                for (v = 0; v < h; v++) {
+                    int lo, hi;
+                    assert_int_equal(coords_s(pb.plan, v, x16, y16, &lo, &hi), EPR_OK);
+                    for (u = lo; u <= hi; u++)
+                        assert_int_equal(o3[(size_t)v * rb + (size_t)u], quantised_ref(&s, x16[u], y16[u], 0, p.border, p.fill));
+                }
+                free(x16); free(y16);
+            }
+            if (info.ring_rows > 1) {
+                assert_int_equal(push_frame(pb.plan, info.ring_rows - 1, &s, &o, 0), EPR_ERR_RING_MISS);
+                tight++;
+            }
+        }
+        assert_memory_equal(o1, o3, bytes);
+        plan_free(&pb); plan_free(&pf);
+        free(sb); free(o1); free(o2); free(o3);
+    }
+    assert_true(tight >= 6);
+}
+
+/* Lens plans refused: a radial polynomial that folds back inside the
+ * output (LENS_FOLD), rays behind the camera (W_SIGN), and every argument
+ * check. */
+static void test_lens_refusals(void **state)
+{
+    lens_case lc;
+    epr_remap_params p;
+    planbuf pb;
+    double barrel[5] = {-0.6, 0.0, 0.0, 0.0, 0.0};
+    epr_mat3 bad;
+    epr_lens junk;
+    static unsigned char buf[1 << 16];
+    epr_remap_plan *plan;
+    (void)state;
+    cam(300, 1, 159.5, 119.5, &lc.Kn);
+    cam(300, 1, 159.5, 119.5, &lc.Ks);
+    memset(&lc.R, 0, sizeof lc.R);
+    lc.R.m[0] = lc.R.m[4] = lc.R.m[8] = 1.0;
+    assert_int_equal(epr_lens_init(EPR_LENS_BROWN, barrel, 5, &lc.lens), EPR_OK);
+    epr_remap_params_default(&p, 320, 240, 320, 240, EPR_REMAP_PIX_GRAY8);
+    /* the output corner's ray has r = 0.67 > the fold radius 1/sqrt(3 * 0.6) = 0.75? no: wider output */
+    cam(120, 1, 159.5, 119.5, &lc.Kn);   /* r at the corner 1.66: folded */
+    assert_int_equal(make_lens_plan(&lc, &p, &pb), EPR_ERR_LENS_FOLD);
+    free(pb.mem);
+    cam(300, 1, 159.5, 119.5, &lc.Kn);
+    assert_int_equal(make_lens_plan(&lc, &p, &pb), EPR_OK);
+    plan_free(&pb);
+    /* turned 95 deg: part of the output looks backwards */
+    {
+        epr_vec3 ax = {{0, 1, 0}};
+        epr_lens none;
+        lens_case l2 = lc;
+        assert_int_equal(epr_lens_init(EPR_LENS_NONE, NULL, 0, &none), EPR_OK);
+        l2.lens = none;
+        assert_int_equal(epr_rotation_rodrigues(&ax, 95.0 * 3.14159265358979323846 / 180.0, &l2.R), EPR_OK);
+        assert_int_equal(make_lens_plan(&l2, &p, &pb), EPR_ERR_W_SIGN);
+        free(pb.mem);
+    }
+    assert_int_equal(epr_remap_plan_init_lens(NULL, &lc.R, &lc.Ks, &lc.lens, &p, buf, sizeof buf, &plan), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_plan_init_lens(&lc.Kn, &lc.R, &lc.Ks, NULL, &p, buf, sizeof buf, &plan), EPR_ERR_NULL);
+    assert_int_equal(epr_remap_plan_init_lens(&lc.Kn, &lc.R, &lc.Ks, &lc.lens, &p, buf, 100, &plan), EPR_ERR_WORKSPACE);
+    bad = lc.Kn; bad.m[3] = 0.5;
+    assert_int_equal(epr_remap_plan_init_lens(&bad, &lc.R, &lc.Ks, &lc.lens, &p, buf, sizeof buf, &plan), EPR_ERR_ARG);
+    bad = lc.Ks; bad.m[4] = -1.0;
+    assert_int_equal(epr_remap_plan_init_lens(&lc.Kn, &lc.R, &bad, &lc.lens, &p, buf, sizeof buf, &plan), EPR_ERR_ARG);
+    bad = lc.Kn; bad.m[2] = NAN;
+    assert_int_equal(epr_remap_plan_init_lens(&bad, &lc.R, &lc.Ks, &lc.lens, &p, buf, sizeof buf, &plan), EPR_ERR_NOT_FINITE);
+    bad = lc.R; bad.m[0] = 1.1;
+    assert_int_equal(epr_remap_plan_init_lens(&lc.Kn, &bad, &lc.Ks, &lc.lens, &p, buf, sizeof buf, &plan), EPR_ERR_NOT_ROTATION);
+    junk = lc.lens; junk.r_valid = 0.0;
+    assert_int_equal(epr_remap_plan_init_lens(&lc.Kn, &lc.R, &lc.Ks, &junk, &p, buf, sizeof buf, &plan), EPR_ERR_ARG);
+    p.format = (epr_remap_pixel_format)9;
+    assert_int_equal(epr_remap_plan_init_lens(&lc.Kn, &lc.R, &lc.Ks, &lc.lens, &p, buf, sizeof buf, &plan), EPR_ERR_ARG);
+}
+
+/* The image of a lens plan against a double bilinear at the exact
+ * positions (smooth image): within 1 grey level. */
+static void test_lens_vs_double(void **state)
+{
+    tu_rng r;
+    int trial;
+    unsigned worst = 0;
+    (void)state;
+    tu_seed(&r, 613);
+    for (trial = 0; trial < 6; trial++) {
+        int model = 1 + trial % 3, w = 160 + (int)(tu_next(&r) % 200), h = 120 + (int)(tu_next(&r) % 150), u, v;
+        lens_case lc;
+        epr_remap_params p;
+        planbuf pb;
+        img src = img_new(w, h, EPR_REMAP_PIX_GRAY8, 0), out;
+        fill_smooth(&src, &r);
+        random_lens_case(&r, model, w, h, &lc);
+        epr_remap_params_default(&p, w, h, w, h, EPR_REMAP_PIX_GRAY8);
+        p.fill[0] = 128;
+        if (make_lens_plan(&lc, &p, &pb) != EPR_OK) { free(pb.mem); free(src.d); continue; }
+        out = warp_frame(pb.plan, &p, &src, 0);
+        for (v = 0; v < h; v++)
+            for (u = 0; u < w; u++) {
+                double x, y, ref;
+                unsigned d;
+                assert_true(lens_ref(&lc, u, v, &x, &y));
+                ref = double_ref(&src, x, y, 0, p.border, p.fill);
+                d = (unsigned)labs((long)get_px(&out, u, v, 0) - (long)floor(ref + 0.5));
+                if (d > worst) worst = d;
+                if (d > 1) fail_msg("lens trial %d (%d,%d): %u vs %.3f", trial, u, v, get_px(&out, u, v, 0), ref);
+            }
+        plan_free(&pb);
+        free(src.d); free(out.d);
+    }
+    printf("# lens plans vs double bilinear (smooth): max diff %u (bound 1)\n", worst);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -1371,6 +1661,10 @@ int main(void)
         cmocka_unit_test(test_yuv_drivers_and_vs_double),
         cmocka_unit_test(test_yuv_siting),
         cmocka_unit_test(test_yuv_validation),
+        cmocka_unit_test(test_lens_stepping_error_bound),
+        cmocka_unit_test(test_lens_drivers_and_ring),
+        cmocka_unit_test(test_lens_refusals),
+        cmocka_unit_test(test_lens_vs_double),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -92,6 +92,7 @@
 #include <stdint.h>
 #include "epirect/status.h"
 #include "epirect/mat3.h"
+#include "epirect/lens.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -161,6 +162,31 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes);
  * — the horizon is in view), EPR_ERR_RING_LIMIT (ring_rows > max_ring_rows). */
 epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
                                void *buf, size_t bytes, epr_remap_plan **plan);
+
+/* A plan for a map that is not a homography: a camera with lens
+ * distortion seen through a new pinhole camera, turned (undistortion,
+ * calibrated rectification). Output pixel (u, v) -> ray R^T K_new^-1 (u, v, 1)
+ * in the source camera (R: source camera -> output camera, OpenCV's R of
+ * initUndistortRectifyMap, R1/R2 of stereoRectify) -> normalised (x/z, y/z)
+ * -> lens (lens.h) -> K_src -> source pixel. K_new, K_src: upper triangular,
+ * K[8] = 1, fx, fy > 0.
+ * Spans: the exact source position (double) at knots every K pixels of a
+ * row and each interval's midpoint, a quadratic through them evaluated
+ * every n pixels, linear 16.16 steps in between; K and n are chosen per
+ * row at plan time so that the measured quadratic error (counted 5/4 times)
+ * plus the chord and rounding terms stay <= max_error_px (so the same
+ * bound as for homographies, for positions within EPR_REMAP_SAFE_MARGIN px
+ * of the source; total with the sampler's rounding <= max_error_px + 1/512).
+ * The ring height and row table are exact over each row's curved
+ * footprint (derived from the very spans the sampler uses).
+ * Errors: those of epr_remap_plan_init, EPR_ERR_ARG (K not a camera matrix,
+ * lens not built by epr_lens_init), EPR_ERR_NOT_ROTATION, EPR_ERR_W_SIGN
+ * (a ray of the output at or behind the source camera), EPR_ERR_LENS_FOLD
+ * (the output's rays reach past the lens's valid field, where the model is
+ * not monotonic). Plan time evaluates the lens a few times per output pixel. */
+epr_status epr_remap_plan_init_lens(const epr_mat3 *K_new, const epr_mat3 *R, const epr_mat3 *K_src,
+                                    const epr_lens *lens, const epr_remap_params *p,
+                                    void *buf, size_t bytes, epr_remap_plan **plan);
 
 typedef struct epr_remap_info {
     int ring_rows;         /* push: source rows the ring must hold (exact for this plan) */

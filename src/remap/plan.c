@@ -6,6 +6,7 @@
  * use. */
 #include "remap_internal.h"
 #include "kernel/mat3.h"
+#include "epirect/rotation.h"
 #include <math.h>
 #include <string.h>
 
@@ -280,6 +281,40 @@ epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,
     s = check_params(p, &bpp);
     if (s != EPR_OK) return s;
     return epr_rm_plan_build(p, NULL, hom_init, H, buf, bytes, plan);
+}
+
+static epr_status lens_init(epr_remap_plan *pl, const void *m) { return epr_rm_lens_init(pl, (const epr_rm_lens_map *)m); }
+
+/* K upper triangular, K[8] = 1, fx, fy > 0 (finite checked before). */
+static int camera_ok(const epr_mat3 *K)
+{
+    const double *k = K->m;
+    return k[3] == 0.0 && k[6] == 0.0 && k[7] == 0.0 && k[8] == 1.0 && k[0] > 0.0 && k[4] > 0.0;
+}
+
+epr_status epr_remap_plan_init_lens(const epr_mat3 *K_new, const epr_mat3 *R, const epr_mat3 *K_src,
+                                    const epr_lens *lens, const epr_remap_params *p,
+                                    void *buf, size_t bytes, epr_remap_plan **plan)
+{
+    epr_rm_lens_map m;
+    epr_vec3 axis;
+    double th;
+    int bpp;
+    epr_status s;
+    if (!K_new || !R || !K_src || !lens || !p || !buf || !plan) return EPR_ERR_NULL;
+    s = check_params(p, &bpp);
+    if (s != EPR_OK) return s;
+    if (!epr_k_all_finite(K_new->m, 9) || !epr_k_all_finite(R->m, 9) || !epr_k_all_finite(K_src->m, 9))
+        return EPR_ERR_NOT_FINITE;
+    if (!camera_ok(K_new) || !camera_ok(K_src)) return EPR_ERR_ARG;
+    if (epr_rotation_axis_angle(R, &axis, &th) != EPR_OK) return EPR_ERR_NOT_ROTATION;
+    s = epr_lens_check_radius(lens, 0.0);   /* the lens is one epr_lens_init built */
+    if (s != EPR_OK) return s;
+    m.K_new = K_new;
+    m.R = R;
+    m.K_src = K_src;
+    m.lens = lens;
+    return epr_rm_plan_build(p, NULL, lens_init, &m, buf, bytes, plan);
 }
 
 size_t epr_rm_src_row_bytes(const epr_remap_plan *pl)

@@ -21,6 +21,7 @@
 #define EPIRECT_REMAP_INTERNAL_H
 
 #include "epirect/remap.h"
+#include "epirect/lens.h"
 #include <stdint.h>
 
 #define PLAN_MAGIC 0x52504d31u   /* "RPM1" */
@@ -39,6 +40,7 @@ typedef struct row_info {
     int16_t u_lo, u_hi;        /* output columns that may read the source */
     int16_t span;              /* N for this row */
     int16_t emit_after;        /* push: emitted once this source row is in (-1: at once) */
+    int16_t knot;              /* lens generator: pixels between exact evaluations */
 } row_info;
 
 /* One run of output pixels: position of pixel k is (x + k dx, y + k dy),
@@ -94,14 +96,23 @@ typedef struct hom_gen {
     double end_err;    /* bound on a span end's error before its 16.16 rounding */
 } hom_gen;
 
+/* Lens state (span_lens.c): output plane pixel (u, v, 1) -> ray in the
+ * source camera M = R^T K_new^-1 A; distorted normalised (xd, yd, 1) ->
+ * source plane pixel: rows P of A^-1 K_src; the model (kernel/lens.h). */
+typedef struct lens_gen {
+    double M[9], P[6], k[8];
+    int model;
+} lens_gen;
+
 typedef union gen_state {
     hom_gen hom;
+    lens_gen lens;
 } gen_state;
 
 typedef struct epr_remap_plan plan_t;
 
-/* The generators (one so far). */
-typedef enum gen_kind { GEN_HOMOGRAPHY = 1 } gen_kind;
+/* The generators. */
+typedef enum gen_kind { GEN_HOMOGRAPHY = 1, GEN_LENS = 2 } gen_kind;
 
 /* Plane formats of the camera formats' sub-plans (never in a caller's
  * params): the NV12 chroma plane (U,V interleaved), a YUYV row's luma (byte
@@ -262,19 +273,34 @@ epr_status epr_rm_work_bind(const plan_t *pl, void *buf, size_t bytes, remap_wor
 void epr_rm_hom_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
 int epr_rm_hom_span_len(const plan_t *pl, int v, int ua, int ub, double err);
 
+/* span_lens.c: the lens generator's geometry (epr_remap_plan_init_lens's
+ * arguments, checked) and its functions. init: W_SIGN (a ray of the output
+ * at or behind the source camera), LENS_FOLD (the output reaches past the
+ * lens's valid field). span_len also sets rows[v].knot. */
+typedef struct epr_rm_lens_map {
+    const epr_mat3 *K_new, *R, *K_src;
+    const epr_lens *lens;
+} epr_rm_lens_map;
+epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m);
+void epr_rm_lens_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
+int epr_rm_lens_span_len(plan_t *pl, int v, int ua, int ub, double err);
+int epr_rm_lens_spans(const plan_t *pl, int v, int *u, span *out);
+
 /* The generator interface (contract above): one case per generator. */
 static inline void gen_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi)
 {
     switch (pl->gen) {
     case GEN_HOMOGRAPHY: epr_rm_hom_columns(pl, v, box, ulo, uhi); return;
+    case GEN_LENS: epr_rm_lens_columns(pl, v, box, ulo, uhi); return;
     default: *ulo = 1; *uhi = 0; return;   /* unknown generator: no columns */
     }
 }
 
-static inline int gen_span_len(const plan_t *pl, int v, int ua, int ub, double err)
+static inline int gen_span_len(plan_t *pl, int v, int ua, int ub, double err)
 {
     switch (pl->gen) {
     case GEN_HOMOGRAPHY: return epr_rm_hom_span_len(pl, v, ua, ub, err);
+    case GEN_LENS: return epr_rm_lens_span_len(pl, v, ua, ub, err);
     default: return 1;
     }
 }
@@ -284,6 +310,7 @@ static inline int gen_spans(const plan_t *pl, int v, int *u, span *out)
     switch (pl->gen) {
     case GEN_HOMOGRAPHY:
         return pl->int_spans ? epr_rm_hom_spans_int(pl, v, u, out) : epr_rm_hom_spans_double(pl, v, u, out);
+    case GEN_LENS: return epr_rm_lens_spans(pl, v, u, out);
     default: return 0;   /* no spans */
     }
 }

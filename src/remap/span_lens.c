@@ -1,0 +1,295 @@
+/* The lens coordinate generator: output pixel -> ray (K_new^-1) -> rotation
+ * (R^T) -> lens model -> source pixel (K_src), for maps that are not
+ * homographies (undistortion, calibrated rectification with distortion).
+ *
+ * Run time, per output row: the exact source position (double) at knots
+ * every K pixels and at each interval's midpoint, a quadratic through the
+ * three, evaluated at sub-span ends every n pixels, linear 16.16 stepping in
+ * between (the spans every sampler takes). Error of a pixel, bounded at plan
+ * time per row (K, n chosen so that the sum stays <= max_error_px):
+ *   quadratic interpolation error e_q, measured at the extremes of the
+ *   cubic remainder t (t - h)(t - 2h) (t = h (1 -+ 1/sqrt 3), h = L / 2) in
+ *   every interval of the row and counted 5/4 times (the remainder is not
+ *   exactly cubic), and at most half the bound;
+ *   + the chord of the quadratic over a sub-span, n^2 |C| / 4 (q'' = 2C);
+ *   + rounding of the 16.16 ends (2^-17) and of the step taken from them
+ *   ((n + 1) 2^-17 over the span), and of the double arithmetic and the
+ *   2^-32 px second differences (2^-19).
+ * tests/test_remap.c checks the bound on every pixel of many seeded random
+ * lenses and rotations against a double-precision reference.
+ * Deterministic: IEEE double without contraction and the lens kernels'
+ * own atan (no libm transcendental): the same integers on every target. */
+#include "remap_internal.h"
+#include "kernel/lens.h"
+#include "kernel/mat3.h"
+#include <math.h>
+
+#define FIX16_ONE 65536.0
+#define STEP_ROUND_PX 0x1p-17
+#define INT_ERR_PX 0x1p-19        /* double and 2^-32 differencing rounding (<= 128 steps) */
+#define QUAD_SAFETY 1.25
+#define Z_MIN_REL 1e-9           /* least ray z over the output, relative to |ray| */
+#define R_SLACK 1e-9             /* relative slack on the output's largest radius */
+/* Knots this far inside the clamp box keep the interval's positions inside it. */
+#define KNOT_MARGIN 64.0
+#define TAP_MARGIN 2.0
+static const int KNOTS[] = {128, 96, 64, 48, 32, 24, 16, 12, 8, 6, 4, 2};
+#define N_KNOTS ((int)(sizeof KNOTS / sizeof KNOTS[0]))
+
+static double clampd(double a, double lo, double hi) { return a < lo ? lo : a > hi ? hi : a; }
+
+/* floor(a * 65536 + 0.5) for |a| < 2^15. */
+static int32_t to_fix16(double a)
+{
+    double t = a * FIX16_ONE + 0.5;
+    int32_t i = (int32_t)t;
+    return (double)i > t ? i - 1 : i;
+}
+
+/* Exact source position (plane pixels) of output point (u, v). */
+static void lens_eval(const lens_gen *g, double u, double v, double *x, double *y)
+{
+    const double *M = g->M, *P = g->P;
+    double rx = M[0] * u + M[1] * v + M[2], ry = M[3] * u + M[4] * v + M[5];
+    double rz = M[6] * u + M[7] * v + M[8], iz = 1.0 / rz, xd, yd;
+    epr_k_lens_distort(g->model, g->k, rx * iz, ry * iz, &xd, &yd, NULL);
+    *x = P[0] * xd + P[1] * yd + P[2];
+    *y = P[3] * xd + P[4] * yd + P[5];
+}
+
+/* One knot interval [a, a + L] of a row: q(t) = p0 + t (b + t c) per axis
+ * through the exact positions at t = 0, L/2, L; inside: every knot well
+ * inside the clamp box. */
+typedef struct lens_iv {
+    double p0[2], p1[2], b[2], c[2];
+    int a, L, inside;
+} lens_iv;
+
+static void iv_init(const plan_t *pl, double v, int a, int L, lens_iv *iv)
+{
+    const lens_gen *g = &pl->gs.lens;
+    const double lo = -(double)(SAFE - 1) + KNOT_MARGIN;
+    const double hix = (double)(pl->p.src_width - 2 + SAFE) - KNOT_MARGIN;
+    const double hiy = (double)(pl->p.src_height - 2 + SAFE) - KNOT_MARGIN;
+    double pm[2], il = 1.0 / (double)L;
+    int i;
+    iv->a = a;
+    iv->L = L;
+    lens_eval(g, (double)a, v, &iv->p0[0], &iv->p0[1]);
+    lens_eval(g, (double)a + 0.5 * (double)L, v, &pm[0], &pm[1]);
+    lens_eval(g, (double)(a + L), v, &iv->p1[0], &iv->p1[1]);
+    iv->inside = 1;
+    for (i = 0; i < 2; i++) {
+        const double hi = i ? hiy : hix;
+        iv->b[i] = (4.0 * pm[i] - 3.0 * iv->p0[i] - iv->p1[i]) * il;
+        iv->c[i] = 2.0 * (iv->p0[i] + iv->p1[i] - 2.0 * pm[i]) * il * il;
+        if (!(iv->p0[i] > lo && iv->p0[i] < hi && pm[i] > lo && pm[i] < hi && iv->p1[i] > lo && iv->p1[i] < hi))
+            iv->inside = 0;
+    }
+}
+
+/* Sets up the generator from a lens map (see epr_rm_lens_init). */
+static void lens_setup(plan_t *pl, const epr_rm_lens_map *m)
+{
+    lens_gen *g = &pl->gs.lens;
+    double Kni[9], Rt[9], A[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, t[9];
+    const double *Ks = m->K_src->m;
+    double ai0 = 1.0, ai1 = 0.0, ai2 = 1.0, ai3 = 0.0;
+    int i;
+    if (pl->pa_set) {
+        A[0] = pl->pa[0]; A[2] = pl->pa[1]; A[4] = pl->pa[2]; A[5] = pl->pa[3];
+        ai0 = 1.0 / pl->pa[0]; ai1 = -pl->pa[1] / pl->pa[0];
+        ai2 = 1.0 / pl->pa[2]; ai3 = -pl->pa[3] / pl->pa[2];
+    }
+    (void)epr_k_m3_inv_upper(m->K_new->m, Kni);
+    epr_k_m3_transpose(m->R->m, Rt);
+    epr_k_m3_mul(Kni, A, t);
+    epr_k_m3_mul(Rt, t, g->M);
+    /* source plane = A^-1 K_src (xd, yd, 1) */
+    g->P[0] = ai0 * Ks[0]; g->P[1] = ai0 * Ks[1]; g->P[2] = ai0 * Ks[2] + ai1;
+    g->P[3] = 0.0;         g->P[4] = ai2 * Ks[4]; g->P[5] = ai2 * Ks[5] + ai3;
+    g->model = (int)m->lens->model;
+    for (i = 0; i < 8; i++) g->k[i] = m->lens->k[i];
+}
+
+epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m)
+{
+    const double cu[4] = {0.0, (double)pl->p.dst_width, 0.0, (double)pl->p.dst_width};
+    const double cv[4] = {0.0, 0.0, (double)(pl->p.dst_height - 1), (double)(pl->p.dst_height - 1)};
+    double rmax = 0.0;
+    int i;
+    lens_setup(pl, m);
+    /* z is linear over the output, so positive at the corners means
+     * positive everywhere; the rays' normalised image of the rectangle is
+     * then convex, its largest radius at a corner. */
+    for (i = 0; i < 4; i++) {
+        double r[3], in[3] = {cu[i], cv[i], 1.0}, rr;
+        epr_k_m3_apply(pl->gs.lens.M, in, r);
+        if (!(r[2] > Z_MIN_REL * epr_k_v3_len(r))) return EPR_ERR_W_SIGN;
+        rr = sqrt(r[0] * r[0] + r[1] * r[1]) / r[2];
+        if (rr > rmax) rmax = rr;
+    }
+    rmax *= 1.0 + R_SLACK;
+    if (!(rmax <= m->lens->r_valid)) return EPR_ERR_LENS_FOLD;
+    if (epr_lens_check_radius(m->lens, rmax) != EPR_OK) return EPR_ERR_LENS_FOLD;
+    pl->gen = GEN_LENS;
+    pl->int_spans = 0;
+    return EPR_OK;
+}
+
+/* Columns of row v whose exact position lies in the box: every pixel is
+ * evaluated (a curved row can enter and leave the box anywhere); the hull
+ * of them, a superset of the contract's interval. */
+void epr_rm_lens_columns(const plan_t *pl, int vi, const double box[4], int *ulo, int *uhi)
+{
+    int u;
+    *ulo = 1;
+    *uhi = 0;
+    for (u = 0; u < pl->p.dst_width; u++) {
+        double x, y;
+        lens_eval(&pl->gs.lens, (double)u, (double)vi, &x, &y);
+        if (x >= box[0] && x <= box[1] && y >= box[2] && y <= box[3]) {
+            if (*ulo > *uhi) *ulo = u;
+            *uhi = u;
+        }
+    }
+}
+
+/* Measured quadratic error and largest |c| over the intervals of knot
+ * spacing K of row v, columns [ua, ub). */
+static void row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K, double *eq, double *cmax)
+{
+    const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
+    int a;
+    *eq = 0.0;
+    *cmax = 0.0;
+    for (a = ua; a < ub; a += K) {
+        lens_iv iv;
+        int L = ub - a < K ? ub - a : K, j, i;
+        iv_init(pl, v, a, L, &iv);
+        for (i = 0; i < 2; i++)
+            if (fabs(iv.c[i]) > *cmax) *cmax = fabs(iv.c[i]);
+        if (!iv.inside) continue;   /* single exact pixels there */
+        for (j = 0; j < 2; j++) {
+            double t = 0.5 * L * (1.0 + (j ? s3 : -s3)), x, y, q[2];
+            lens_eval(&pl->gs.lens, (double)a + t, v, &x, &y);
+            for (i = 0; i < 2; i++) q[i] = iv.p0[i] + t * (iv.b[i] + t * iv.c[i]);
+            if (fabs(q[0] - x) > *eq) *eq = fabs(q[0] - x);
+            if (fabs(q[1] - y) > *eq) *eq = fabs(q[1] - y);
+        }
+    }
+}
+
+/* Plan time: the knot spacing K of row v (the largest whose quadratic
+ * error is at most half the bound; 2: every knot exact) and the sub-span n
+ * (returned) for the rest of the budget. */
+int epr_rm_lens_span_len(plan_t *pl, int vi, int ua, int ub, double err)
+{
+    double eq = 0.0, cmax = 0.0, b;
+    int i, n;
+    for (i = 0; i < N_KNOTS; i++) {
+        row_quad_err(pl, vi, ua, ub, KNOTS[i], &eq, &cmax);
+        if (QUAD_SAFETY * eq <= 0.5 * err) break;
+    }
+    if (i == N_KNOTS) i = N_KNOTS - 1;
+    pl->rows[vi].knot = (int16_t)KNOTS[i];
+    b = err - QUAD_SAFETY * eq - INT_ERR_PX;
+    for (n = KNOTS[i]; n > 1; n--)
+        if ((double)n * n * cmax / 4.0 + (double)(n + 2) * STEP_ROUND_PX <= b) break;
+    return n;
+}
+
+/* A span from q0 to q1 over len pixels at column u0, q clamped (the
+ * single exactly evaluated pixels near or beyond the clamp box). */
+static void put_span(const plan_t *pl, span *s, int u0, int len, const double *q0, const double *q1)
+{
+    const double lo = -(double)(SAFE - 1);
+    const double hix = (double)(pl->p.src_width - 1 + SAFE - 1), hiy = (double)(pl->p.src_height - 1 + SAFE - 1);
+    double x0 = clampd(q0[0], lo, hix), y0 = clampd(q0[1], lo, hiy);
+    double x1 = clampd(q1[0], lo, hix), y1 = clampd(q1[1], lo, hiy);
+    s->u0 = u0;
+    s->n = len;
+    s->x = to_fix16(x0) + BIAS16;
+    s->y = to_fix16(y0) + BIAS16;
+    s->dx = to_fix16((x1 - x0) / (double)len);
+    s->dy = to_fix16((y1 - y0) / (double)len);
+    span_set_interior(pl, s);
+}
+
+/* The quadratic of an inside interval in integers: positions + SAFE in
+ * 2^-32 px (positive there), sub-span ends by exact second differences:
+ * X_j = X0 + j D + j (j - 1) / 2 DD, the same integers wherever a call
+ * starts. */
+typedef struct lens_fd {
+    int64_t x0[2], d[2], dd[2], end[2];
+} lens_fd;
+
+static int64_t to_fix32(double a) { return (int64_t)floor(a * 4294967296.0 + 0.5); }
+
+static void fd_init(const lens_iv *iv, int n, lens_fd *f)
+{
+    const double nn = (double)n;
+    int i;
+    for (i = 0; i < 2; i++) {
+        f->x0[i] = to_fix32(iv->p0[i] + (double)SAFE);
+        f->end[i] = to_fix32(iv->p1[i] + (double)SAFE);
+        f->d[i] = to_fix32(nn * iv->b[i] + nn * nn * iv->c[i]);
+        f->dd[i] = to_fix32(2.0 * nn * nn * iv->c[i]);
+    }
+}
+
+/* 16.16 of position + SAFE (rounded half up) at sub-span end j (t = j n),
+ * or at the interval end. */
+static int32_t fd_at(const lens_fd *f, int i, int64_t j, int last)
+{
+    int64_t X = last ? f->end[i] : f->x0[i] + j * f->d[i] + (j * (j - 1) / 2) * f->dd[i];
+    return (int32_t)((X + 32768) >> 16);
+}
+
+/* round(d / len) for the step, half away from zero. */
+static int32_t div_round(int32_t d, int32_t len) { return (d >= 0 ? d + len / 2 : d - len / 2) / len; }
+
+/* Spans (contract: gen_spans in remap_internal.h). *u is always at a
+ * sub-span end of its knot interval; an interval cut by a full chunk is
+ * set up again on the next call (the same integers). An interval whose
+ * knots are near the clamp box's edge or beyond is made of single, exactly
+ * evaluated pixels. */
+int epr_rm_lens_spans(const plan_t *pl, int vi, int *u, span *out)
+{
+    const row_info *ri = &pl->rows[vi];
+    const double v = (double)vi;
+    const int K = ri->knot, n = ri->span;
+    int k = 0, uu = *u;
+    while (k < SPAN_CHUNK && uu <= ri->u_hi) {
+        int a = ri->u_lo + (uu - ri->u_lo) / K * K, end = ri->u_hi + 1, L, t;
+        lens_iv iv;
+        lens_fd fd = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
+        L = end - a < K ? end - a : K;
+        iv_init(pl, v, a, L, &iv);
+        if (iv.inside) fd_init(&iv, n, &fd);
+        for (t = uu - a; t < L && k < SPAN_CHUNK;) {
+            span *s = &out[k++];
+            if (iv.inside) {
+                int len = L - t < n ? L - t : n, j = t / n, last = t + len == L;
+                int32_t x1 = fd_at(&fd, 0, j + 1, last), y1 = fd_at(&fd, 1, j + 1, last);
+                s->u0 = a + t;
+                s->n = len;
+                s->x = fd_at(&fd, 0, j, 0) + BIAS_ROUND;
+                s->y = fd_at(&fd, 1, j, 0) + BIAS_ROUND;
+                s->dx = div_round(x1 + BIAS_ROUND - s->x, len);
+                s->dy = div_round(y1 + BIAS_ROUND - s->y, len);
+                span_set_interior(pl, s);
+                t += len;
+            } else {
+                double q0[2], q1[2];
+                lens_eval(&pl->gs.lens, (double)(a + t), v, &q0[0], &q0[1]);
+                lens_eval(&pl->gs.lens, (double)(a + t + 1), v, &q1[0], &q1[1]);
+                put_span(pl, s, a + t, 1, q0, q1);
+                t++;
+            }
+        }
+        uu = a + t;
+    }
+    *u = uu;
+    return k;
+}
