@@ -9,7 +9,7 @@
 
 static int lens_ok(const epr_lens *L)
 {
-    if (L->model < EPR_LENS_NONE || L->model > EPR_LENS_FISHEYE) return 0;
+    if ((unsigned)L->model > (unsigned)EPR_LENS_FISHEYE) return 0;  /* negative values wrap above */
     return L->r_valid > 0.0 && L->r_valid <= EPR_LENS_R_MAX && L->rd_valid > 0.0;
 }
 
@@ -52,7 +52,7 @@ epr_status epr_lens_init(epr_lens_model model, const double *coeffs, int n, epr_
     epr_lens L;
     int i;
     if (!lens || (n > 0 && !coeffs)) return EPR_ERR_NULL;
-    if (model < EPR_LENS_NONE || model > EPR_LENS_FISHEYE) return EPR_ERR_ARG;
+    if ((unsigned)model > (unsigned)EPR_LENS_FISHEYE) return EPR_ERR_ARG;
     if ((model == EPR_LENS_NONE && n != 0) || (model == EPR_LENS_BROWN && n != 4 && n != 5) ||
         (model == EPR_LENS_RATIONAL && n != 8) || (model == EPR_LENS_FISHEYE && n != 4))
         return EPR_ERR_SIZE;

@@ -12,10 +12,10 @@ testutil = files('testutil.c')
 # into the self-test, which runs a module's vectors under HAVE_KAT_<MODULE>.
 kat_sources = files('kat_status.c', 'kat_mat3.c', 'kat_svd.c', 'kat_rotation.c',
                     'kat_min_rotation.c', 'kat_fundamental.c', 'kat_rectify.c',
-                    'kat_remap.c', 'kat_features.c')
+                    'kat_remap.c', 'kat_features.c', 'kat_lens.c')
 kat_args = ['-DHAVE_KAT_STATUS', '-DHAVE_KAT_MAT3', '-DHAVE_KAT_SVD', '-DHAVE_KAT_ROTATION',
             '-DHAVE_KAT_MIN_ROTATION', '-DHAVE_KAT_FUNDAMENTAL', '-DHAVE_KAT_RECTIFY',
-            '-DHAVE_KAT_REMAP', '-DHAVE_KAT_FEATURES']
+            '-DHAVE_KAT_REMAP', '-DHAVE_KAT_FEATURES', '-DHAVE_KAT_LENS']
 
 if cmocka_dep.found()
   # One line per module test: its name and sources. A test that #includes
@@ -30,7 +30,7 @@ if cmocka_dep.found()
     ['rectify',      ['test_rectify.c', 'kat_rectify.c']],
     ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
     ['features',     ['test_features.c', 'kat_features.c']],
-    ['lens',         ['test_lens.c']],
+    ['lens',         ['test_lens.c', 'kat_lens.c']],
   ]
   foreach t : unit_tests
     exe = executable('test_' + t[0], t[1], testutil,

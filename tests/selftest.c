@@ -31,6 +31,9 @@
 #ifdef HAVE_KAT_FEATURES
 #include "kat_features.h"
 #endif
+#ifdef HAVE_KAT_LENS
+#include "kat_lens.h"
+#endif
 
 #ifdef SELFTEST_INJECT_FAILURE
 /* Built only into the 'selftest_exit_status' test, which must fail: it proves
@@ -76,6 +79,9 @@ static const kat_entry k_kats[] = {
 #endif
 #ifdef HAVE_KAT_FEATURES
     {"features", kat_features},
+#endif
+#ifdef HAVE_KAT_LENS
+    {"lens", kat_lens},
 #endif
 #ifdef SELFTEST_INJECT_FAILURE
     {"injected_failure", kat_injected_failure},

@@ -8,11 +8,13 @@
 #include <setjmp.h>
 #include <stdint.h>
 #include <math.h>
+#include <stdio.h>
 #include <cmocka.h>
 
 #include "epirect/lens.h"
 #include "epirect/rotation.h"
 #include "testutil.h"
+#include "kat_lens.h"
 
 static const double k_brown[5] = {-0.28, 0.07, 0.0012, -0.0008, -0.01};
 static const double k_rational[8] = {0.3, -0.12, 0.0005, 0.0011, 0.02, 0.55, -0.09, 0.04};
@@ -378,6 +380,13 @@ static void test_fisheye_vs_libm(void **state)
     assert_true(worst <= 2e-15);
 }
 
+/* The self-test's vectors (also run on the Cortex-M4). */
+static void test_kat(void **state)
+{
+    (void)state;
+    assert_int_equal(kat_lens(stdout), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -390,6 +399,7 @@ int main(void)
         cmocka_unit_test(test_fold_checks),
         cmocka_unit_test(test_statuses),
         cmocka_unit_test(test_fisheye_vs_libm),
+        cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
