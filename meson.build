@@ -32,6 +32,7 @@ epr_headers = files(
   'include/epirect/remap.h',
   'include/epirect/features.h',
   'include/epirect/lens.h',
+  'include/epirect/stereo.h',
   'include/epirect/epirect.h',
 )
 
@@ -46,6 +47,7 @@ epr_sources = files(
   'src/kernel/kernel.c',
   'src/kernel/lens.c',
   'src/lens.c',
+  'src/stereo.c',
   'src/remap/plan.c',
   'src/remap/homography.c',
   'src/remap/span_int.c',

@@ -31,6 +31,7 @@ if cmocka_dep.found()
     ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
     ['features',     ['test_features.c', 'kat_features.c']],
     ['lens',         ['test_lens.c', 'kat_lens.c']],
+    ['stereo',       ['test_stereo.c']],
   ]
   foreach t : unit_tests
     exe = executable('test_' + t[0], t[1], testutil,

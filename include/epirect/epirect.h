@@ -15,5 +15,6 @@
 #include "epirect/remap.h"
 #include "epirect/features.h"
 #include "epirect/lens.h"
+#include "epirect/stereo.h"
 
 #endif
