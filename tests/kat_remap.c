@@ -4,11 +4,14 @@
  * (both span generators), one with the tightest stepping bound (literal
  * coefficients, so no libm result can differ between targets). The frame driver and the push driver
  * (ring of the planned height, one row at a time) must both give the
- * golden CRC. Public API + stdio only; self-contained. */
+ * golden CRC. Camera formats (NV12, YUYV) and lens plans (Brown, rational,
+ * fisheye through epr_remap_plan_init_lens) too. Public API + stdio only;
+ * self-contained. */
 #include "kat_remap.h"
 #include <stdint.h>
 #include <string.h>
 #include "epirect/remap.h"
+#include "epirect/lens.h"
 
 typedef struct kat_remap_case {
     int sw, sh, dw, dh;
@@ -86,6 +89,38 @@ static const kat_remap_case kat_remap_cases[] = {
      0x8242dfa6u, 2, 0.0, 0},
 };
 
+/* Lens plans (epr_remap_plan_init_lens): K_new = [fn 0 cx; 0 fn cy], K_src
+ * = [fs 0 cx; 0 fs*ar cy] (cx = (w-1)/2, cy = (h-1)/2), R literal
+ * rotations of 3, 5 and 2 deg, coefficients in OpenCV's order. */
+typedef struct kat_lens_case {
+    int w, h;
+    epr_remap_pixel_format fmt;
+    epr_remap_border border;
+    double fn, fs, ar, R[9];
+    int model, ncoef;
+    double coef[8];
+    uint32_t crc;
+    int ring_rows;
+} kat_lens_case;
+
+static const kat_lens_case kat_lens_cases[] = {
+    /* strong barrel (Brown), constant border */
+    {64, 48, EPR_REMAP_PIX_GRAY8, EPR_REMAP_BORDER_CONSTANT, 40.0, 44.0, 1.01,
+     {0.9987386868537671, -0.009482864910265499, 0.049306294270676898, 0.010210545571553729, 0.99984233585672089,
+      -0.01452749764093501, -0.049160758138419247, 0.015012618081793831, 0.99867804679865968},
+     1, 5, {-0.28, 0.07, 0.0012, -0.0008, -0.01, 0, 0, 0}, 0xbfb9f513u, 6},
+    /* rational model, RGB8, replicate */
+    {48, 32, EPR_REMAP_PIX_RGB8, EPR_REMAP_BORDER_REPLICATE, 42.0, 40.0, 1.0,
+     {0.99936578301529089, -0.031190560561297365, -0.017180822742421373, 0.032458994530715518, 0.99632154148868735,
+      0.079308257071132468, 0.014643954803585069, -0.079815630658899725, 0.99670207167951286},
+     2, 8, {0.12, -0.05, -0.001, 0.002, 0.004, 0.1, -0.02, 0.003}, 0x2a0388b6u, 4},
+    /* fisheye, NV12 */
+    {64, 48, EPR_REMAP_PIX_NV12, EPR_REMAP_BORDER_CONSTANT, 30.0, 34.0, 1.0,
+     {0.99939679930322223, -0.034549678626977366, 0.0035152879323755095, 0.034561623195230394, 0.99939679930322223,
+      -0.0033958422498452669, -0.0033958422498452669, 0.0035152879323755095, 0.99998805543174696},
+     3, 4, {0.03, -0.01, 0.004, -0.001, 0, 0, 0, 0}, 0xae5250d7u, 7},
+};
+
 #define KAT_REMAP_MAX_BYTES (64 * 48 * 4)
 
 static uint32_t kat_remap_crc32(const unsigned char *p, size_t n)
@@ -119,6 +154,64 @@ static epr_status kat_remap_emit(void *user, int v, const void *row)
     kat_remap_sink *s = (kat_remap_sink *)user;
     memcpy(s->out + (size_t)v * s->row_bytes, row, s->row_bytes);
     return EPR_OK;
+}
+
+/* The lens cases: frame CRC and ring height golden, push equal to frame. */
+static int kat_remap_lens(FILE *log, unsigned char *src, unsigned char *out, unsigned char *push, uint64_t *plan64,
+                          size_t plan_bytes, uint64_t *ring64, size_t ring_bytes, uint64_t *scratch64, size_t scratch_bytes)
+{
+    int failures = 0;
+    size_t i;
+    for (i = 0; i < sizeof kat_lens_cases / sizeof kat_lens_cases[0]; i++) {
+        const kat_lens_case *k = &kat_lens_cases[i];
+        const double cx = (k->w - 1) / 2.0, cy = (k->h - 1) / 2.0;
+        epr_mat3 Kn = {{0}}, Ks = {{0}}, R;
+        epr_lens lens;
+        epr_remap_params p;
+        epr_remap_plan *plan;
+        epr_remap_ring *ring;
+        epr_remap_info info;
+        kat_remap_sink sink;
+        int bpp, nv12 = k->fmt == EPR_REMAP_PIX_NV12, y;
+        int srows = nv12 ? k->h + k->h / 2 : k->h;
+        size_t row, x, need;
+        uint32_t crc = 0, crc_push = 0;
+        epr_status s;
+        Kn.m[0] = Kn.m[4] = k->fn; Kn.m[2] = cx; Kn.m[5] = cy; Kn.m[8] = 1.0;
+        Ks.m[0] = k->fs; Ks.m[4] = k->fs * k->ar; Ks.m[2] = cx; Ks.m[5] = cy; Ks.m[8] = 1.0;
+        memcpy(R.m, k->R, sizeof R.m);
+        epr_remap_params_default(&p, k->w, k->h, k->w, k->h, k->fmt);
+        p.border = k->border;
+        p.fill[0] = 20; p.fill[1] = 120; p.fill[2] = 220;
+        epr_remap_pixel_size(k->fmt, &bpp);
+        row = (size_t)k->w * (size_t)bpp;
+        for (x = 0; x < row * (size_t)srows; x++)
+            src[x] = (unsigned char)kat_remap_pixel((int)(x % row), (int)(x / row), 0, 0);
+        s = epr_lens_init((epr_lens_model)k->model, k->coef, k->ncoef, &lens);
+        if (s == EPR_OK) s = epr_remap_plan_init_lens(&Kn, &R, &Ks, &lens, &p, plan64, plan_bytes, &plan);
+        if (s == EPR_OK) s = epr_remap_frame(plan, src, row, out, row, scratch64, scratch_bytes);
+        if (s == EPR_OK) {
+            crc = kat_remap_crc32(out, row * (size_t)srows);
+            epr_remap_plan_info(plan, &info);
+            s = epr_remap_ring_size(plan, 0, &need);
+            if (s == EPR_OK && need > ring_bytes) s = EPR_ERR_WORKSPACE;
+        }
+        if (s == EPR_OK) s = epr_remap_ring_init(plan, 0, ring64, ring_bytes, &ring);
+        sink.out = push;
+        sink.row_bytes = row;
+        for (y = 0; y < srows && s == EPR_OK; y++) {
+            int r = !nv12 ? y : y % 3 < 2 ? 2 * (y / 3) + y % 3 : k->h + y / 3;
+            s = epr_remap_push_row(ring, r, src + (size_t)r * row, kat_remap_emit, &sink);
+        }
+        if (s == EPR_OK) crc_push = kat_remap_crc32(push, row * (size_t)srows);
+        if (s != EPR_OK || crc != k->crc || info.ring_rows != k->ring_rows || crc_push != crc) {
+            fprintf(log, "kat_remap lens case %u: status %d crc 0x%08lx push 0x%08lx ring %d, expected 0x%08lx ring %d\n",
+                    (unsigned)i, (int)s, (unsigned long)crc, (unsigned long)crc_push, s == EPR_OK ? info.ring_rows : -1,
+                    (unsigned long)k->crc, k->ring_rows);
+            failures++;
+        }
+    }
+    return failures;
 }
 
 int kat_remap(FILE *log)
@@ -203,5 +296,7 @@ int kat_remap(FILE *log)
             failures++;
         }
     }
+    failures += kat_remap_lens(log, src, out, push, plan64, sizeof plan64, ring64, sizeof ring64, scratch64,
+                               sizeof scratch64);
     return failures;
 }
