@@ -24,7 +24,9 @@ static const char k_help[] =
         "     at a time through the planned ring), ring_rows, ring_bytes, plan_bytes,\n"
         "     under a rotation of 3 deg about the tilted axis (0.8, 0.6, 0.2) through\n"
         "     the optical centre, f = 1.2 * width, principal point at the centre;\n"
-        "     ring_by_angle: ring rows/bytes for 2, 3 and 5 deg about the same axis.\n"
+        "     ring_by_angle: ring rows/bytes for 2, 3 and 5 deg about the same axis;\n"
+        "     gray8_lens: the same with a distorting lens (epr_remap_plan_init_lens,\n"
+        "     Brown k1 -0.25 k2 0.08 p1 0.001 p2 -0.0005), gray8_lens_plan_ms its plan.\n"
         "  \"fundamental\": epr_fundamental_ransac on 1000 synthetic matches, 30%\n"
         "     outliers, 0.3 px noise, K runs with seeds 1..K: median_ms, iterations\n"
         "     (median, min, max), inliers (min, max); baseline_median_ms: the plain\n"
@@ -64,7 +66,7 @@ static double median(double *v, int n)
 }
 
 typedef struct remap_figures {
-    double mpix_per_s, push_mpix_per_s;
+    double mpix_per_s, push_mpix_per_s, plan_ms;
     epr_remap_info info;
 } remap_figures;
 
@@ -80,9 +82,12 @@ static void bench_fail(const char *status, const char *fmt, ...)
     (void)cli_fail_json(k_cmd, cli_fail_json_path(NULL, 1), CLI_FAILED, status, msg, NULL, NULL);
 }
 
-static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int iters, remap_figures *out)
+/* lens: the distortion plan of bench_lens instead of the homography. */
+static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int lens, int iters, remap_figures *out)
 {
     epr_mat3 H;
+    bench_lens_map lm;
+    double tp;
     epr_remap_params p;
     epr_remap_plan *plan = NULL;
     epr_remap_ring *ring = NULL;
@@ -92,7 +97,7 @@ static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int iters, rema
     double *t = NULL;
     int bpp, k, y, rc = -1;
     epr_status s;
-    if (bench_homography(w, h, 3.0, &H)) return -1;
+    if (bench_homography(w, h, 3.0, &H) || bench_lens(w, h, 3.0, &lm)) return -1;
     epr_remap_params_default(&p, w, h, w, h, fmt);
     epr_remap_pixel_size(fmt, &bpp);
     row = (size_t)w * (size_t)bpp;
@@ -102,7 +107,11 @@ static int bench_remap(int w, int h, epr_remap_pixel_format fmt, int iters, rema
     dst = malloc(row * (size_t)h);
     t = malloc(sizeof *t * (size_t)iters);
     if (!plan_mem || !src || !dst || !t) goto done;
-    if ((s = epr_remap_plan_init(&H, &p, plan_mem, plan_bytes, &plan)) != EPR_OK) goto done;
+    tp = now_s();
+    if (lens) s = epr_remap_plan_init_lens(&lm.K_new, &lm.R, &lm.K_src, &lm.lens, &p, plan_mem, plan_bytes, &plan);
+    else s = epr_remap_plan_init(&H, &p, plan_mem, plan_bytes, &plan);
+    out->plan_ms = 1e3 * (now_s() - tp);
+    if (s != EPR_OK) goto done;
     if ((s = epr_remap_plan_info(plan, &out->info)) != EPR_OK) goto done;
     bench_fill_source(src, w, h, bpp);
     if ((s = epr_remap_scratch_size(plan, &scratch_bytes)) != EPR_OK) goto done;
@@ -429,7 +438,7 @@ int cmd_bench(int argc, char **argv)
 {
     int wh[2] = {1920, 1080}, w, h, iters = 7, i, rc = CLI_FAILED;
     const double angles[3] = {2.0, 3.0, 5.0};
-    remap_figures g8, c8;
+    remap_figures g8, c8, g8l;
     cli_json j;
     estimator_figures e;
     match_figures mf;
@@ -441,7 +450,8 @@ int cmd_bench(int argc, char **argv)
         return i;
     w = wh[0];
     h = wh[1];
-    if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, iters, &c8))
+    if (bench_remap(w, h, EPR_REMAP_PIX_GRAY8, 0, iters, &g8) || bench_remap(w, h, EPR_REMAP_PIX_RGB8, 0, iters, &c8) ||
+        bench_remap(w, h, EPR_REMAP_PIX_GRAY8, 1, iters, &g8l))
         return CLI_FAILED;
     if (bench_estimators(iters, &e) != 0)
         return CLI_FAILED;
@@ -456,6 +466,10 @@ int cmd_bench(int argc, char **argv)
     cli_json_string(&j, "K R K^-1, R = 3 deg about (0.8,0.6,0.2), f = 1.2*width, centre principal point");
     json_remap_format(&j, "gray8", &g8);
     json_remap_format(&j, "rgb8", &c8);
+    cli_json_key(&j, "lens");
+    cli_json_string(&j, "epr_remap_plan_init_lens: the same R and K, Brown k1 -0.25 k2 0.08 p1 0.001 p2 -0.0005");
+    json_remap_format(&j, "gray8_lens", &g8l);
+    cli_json_key(&j, "gray8_lens_plan_ms"); cli_json_number(&j, floor(g8l.plan_ms * 10 + 0.5) / 10);
     cli_json_key(&j, "ring_by_angle");
     cli_json_begin_array(&j);
     for (i = 0; i < 3; i++) {

@@ -65,7 +65,9 @@ typedef struct lens_iv {
     int a, L, inside;
 } lens_iv;
 
-static void iv_init(const plan_t *pl, double v, int a, int L, lens_iv *iv)
+/* prev (may be NULL): the interval before, whose end is this start (the
+ * same value as evaluating it again, one evaluation fewer). */
+static void iv_init(const plan_t *pl, double v, int a, int L, const lens_iv *prev, lens_iv *iv)
 {
     const lens_gen *g = &pl->gs.lens;
     const double lo = -(double)(SAFE - 1) + KNOT_MARGIN;
@@ -73,9 +75,14 @@ static void iv_init(const plan_t *pl, double v, int a, int L, lens_iv *iv)
     const double hiy = (double)(pl->p.src_height - 2 + SAFE) - KNOT_MARGIN;
     double pm[2], il = 1.0 / (double)L;
     int i;
+    if (prev && prev->a + prev->L == a) {
+        iv->p0[0] = prev->p1[0];
+        iv->p0[1] = prev->p1[1];
+    } else {
+        lens_eval(g, (double)a, v, &iv->p0[0], &iv->p0[1]);
+    }
     iv->a = a;
     iv->L = L;
-    lens_eval(g, (double)a, v, &iv->p0[0], &iv->p0[1]);
     lens_eval(g, (double)a + 0.5 * (double)L, v, &pm[0], &pm[1]);
     lens_eval(g, (double)(a + L), v, &iv->p1[0], &iv->p1[1]);
     iv->inside = 1;
@@ -161,12 +168,12 @@ static void row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K, double
 {
     const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
     int a;
+    lens_iv iv;
     *eq = 0.0;
     *cmax = 0.0;
     for (a = ua; a < ub; a += K) {
-        lens_iv iv;
         int L = ub - a < K ? ub - a : K, j, i;
-        iv_init(pl, v, a, L, &iv);
+        iv_init(pl, v, a, L, a > ua ? &iv : NULL, &iv);
         for (i = 0; i < 2; i++)
             if (fabs(iv.c[i]) > *cmax) *cmax = fabs(iv.c[i]);
         if (!iv.inside) continue;   /* single exact pixels there */
@@ -259,13 +266,14 @@ int epr_rm_lens_spans(const plan_t *pl, int vi, int *u, span *out)
     const row_info *ri = &pl->rows[vi];
     const double v = (double)vi;
     const int K = ri->knot, n = ri->span;
-    int k = 0, uu = *u;
+    int k = 0, uu = *u, have = 0;
+    lens_iv iv;
     while (k < SPAN_CHUNK && uu <= ri->u_hi) {
         int a = ri->u_lo + (uu - ri->u_lo) / K * K, end = ri->u_hi + 1, L, t;
-        lens_iv iv;
         lens_fd fd = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
         L = end - a < K ? end - a : K;
-        iv_init(pl, v, a, L, &iv);
+        iv_init(pl, v, a, L, have ? &iv : NULL, &iv);
+        have = 1;
         if (iv.inside) fd_init(&iv, n, &fd);
         for (t = uu - a; t < L && k < SPAN_CHUNK;) {
             span *s = &out[k++];

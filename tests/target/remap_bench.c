@@ -8,7 +8,8 @@
  * per iteration), and the cost of an empty measurement (the two SysTick
  * reads) is subtracted from every figure.
  *
- * Per format (gray8, rgb8, rgba8, gray16) at WxH (BW x BH, 320x240 unless
+ * Per format (gray8, rgb8, rgba8, gray16, nv12, yuyv; gray8_lens and
+ * nv12_lens: the distortion plan of bench_lens, epr_remap_plan_init_lens) at WxH (BW x BH, 320x240 unless
  * defined; the build makes 320x240 and 640x480), under the bench
  * homography of `epirect bench` (3 deg about the axis (0.8, 0.6, 0.2)
  * through the optical centre, f = 1.2 w), constant border: instructions of
@@ -48,7 +49,8 @@ static uint64_t instructions(uint32_t ticks)
     return ((uint64_t)t * g_num + g_den / 2) / g_den;
 }
 
-static int bench_format(const epr_mat3 *H, epr_remap_pixel_format fmt, figures *f, epr_remap_info *info)
+static int bench_format(const epr_mat3 *H, const bench_lens_map *lm, epr_remap_pixel_format fmt, figures *f,
+                        epr_remap_info *info)
 {
     epr_remap_params p;
     epr_remap_plan *plan;
@@ -56,16 +58,18 @@ static int bench_format(const epr_mat3 *H, epr_remap_pixel_format fmt, figures *
     unsigned char *src = (unsigned char *)src64, *dst = (unsigned char *)dst64;
     size_t need, row;
     uint32_t t0, t1;
-    int bpp, y;
+    int bpp, y, rows;
     epr_status s;
     bench_sink sk;
     epr_remap_params_default(&p, BW, BH, BW, BH, fmt);
     epr_remap_pixel_size(fmt, &bpp);
     row = (size_t)BW * (size_t)bpp;
-    bench_fill_source(src, BW, BH, bpp);
+    rows = fmt == EPR_REMAP_PIX_NV12 ? BH + BH / 2 : BH;   /* memory rows (NV12: Y, then UV) */
+    bench_fill_source(src, BW, rows, bpp);
     if (epr_remap_plan_size(&p, &need) != EPR_OK || need > sizeof plan64) return -1;
     t0 = tick_now();
-    s = epr_remap_plan_init(H, &p, plan64, sizeof plan64, &plan);
+    if (lm) s = epr_remap_plan_init_lens(&lm->K_new, &lm->R, &lm->K_src, &lm->lens, &p, plan64, sizeof plan64, &plan);
+    else s = epr_remap_plan_init(H, &p, plan64, sizeof plan64, &plan);
     t1 = tick_now();
     if (s != EPR_OK) return -1;
     f->plan = instructions(tick_diff(t0, t1));
@@ -78,7 +82,7 @@ static int bench_format(const epr_mat3 *H, epr_remap_pixel_format fmt, figures *
     /* the span generator alone: every row's coordinates, no sampling (plus
      * two stores per pixel into x16, y16) */
     t0 = tick_now();
-    for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) {
+    for (y = 0, s = EPR_OK; y < rows && s == EPR_OK; y++) {
         int ulo, uhi;
         s = epr_remap_row_coords(plan, y, x16, y16, &ulo, &uhi, scratch64, sizeof scratch64);
     }
@@ -90,7 +94,11 @@ static int bench_format(const epr_mat3 *H, epr_remap_pixel_format fmt, figures *
     sk.dst = dst;
     sk.row_bytes = row;
     t0 = tick_now();
-    for (y = 0, s = EPR_OK; y < BH && s == EPR_OK; y++) s = epr_remap_push_row(ring, y, src + (size_t)y * row, bench_emit, &sk);
+    for (y = 0, s = EPR_OK; y < rows && s == EPR_OK; y++) {
+        /* sensor order; NV12: Y 2j, Y 2j+1, UV j */
+        int r = fmt != EPR_REMAP_PIX_NV12 ? y : y % 3 < 2 ? 2 * (y / 3) + y % 3 : BH + y / 3;
+        s = epr_remap_push_row(ring, r, src + (size_t)r * row, bench_emit, &sk);
+    }
     t1 = tick_now();
     if (s != EPR_OK) return -1;
     f->push = instructions(tick_diff(t0, t1));
@@ -106,8 +114,11 @@ static void print_per_px(uint64_t x, uint32_t n)
 
 int main(void)
 {
-    static const struct { const char *name; epr_remap_pixel_format fmt; } fmts[] = {
-        {"gray8", EPR_REMAP_PIX_GRAY8}, {"rgb8", EPR_REMAP_PIX_RGB8}, {"rgba8", EPR_REMAP_PIX_RGBA8}, {"gray16", EPR_REMAP_PIX_GRAY16}};
+    static const struct { const char *name; epr_remap_pixel_format fmt; int lens; } fmts[] = {
+        {"gray8", EPR_REMAP_PIX_GRAY8, 0}, {"rgb8", EPR_REMAP_PIX_RGB8, 0}, {"rgba8", EPR_REMAP_PIX_RGBA8, 0},
+        {"gray16", EPR_REMAP_PIX_GRAY16, 0}, {"nv12", EPR_REMAP_PIX_NV12, 0}, {"yuyv", EPR_REMAP_PIX_YUYV, 0},
+        {"gray8_lens", EPR_REMAP_PIX_GRAY8, 1}, {"nv12_lens", EPR_REMAP_PIX_NV12, 1}};
+    bench_lens_map lm;
     const uint32_t loop_n = 1000000u;
     epr_mat3 H;
     uint32_t cal;
@@ -118,7 +129,7 @@ int main(void)
     g_num = 2u * (uint64_t)loop_n;
     g_den = cal ? cal : 1u;
 
-    if (bench_homography(BW, BH, 3.0, &H) != 0) {
+    if (bench_homography(BW, BH, 3.0, &H) != 0 || bench_lens(BW, BH, 3.0, &lm) != 0) {
         printf("{\"error\": \"homography\"}\n");
         return 1;
     }
@@ -128,7 +139,7 @@ int main(void)
     for (i = 0; i < sizeof fmts / sizeof fmts[0]; i++) {
         figures f;
         epr_remap_info info;
-        if (bench_format(&H, fmts[i].fmt, &f, &info)) {
+        if (bench_format(&H, fmts[i].lens ? &lm : NULL, fmts[i].fmt, &f, &info)) {
             printf(" \"%s\": {\"error\": \"remap failed\"}%s\n", fmts[i].name, i + 1 < sizeof fmts / sizeof fmts[0] ? "," : "");
             rc = 1;
             continue;

@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <string.h>
 #include "epirect/epirect.h"
+#include "epirect/lens.h"
 
 #define BENCH_PI 3.14159265358979323846
 
@@ -22,6 +23,23 @@ static int bench_homography(int w, int h, double deg, epr_mat3 *H)
     if (epr_rotation_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &K) != EPR_OK) return -1;
     if (epr_rotation_rodrigues(&axis, deg * BENCH_PI / 180.0, &R) != EPR_OK) return -1;
     if (epr_rotation_homography(&K, &R, H) != EPR_OK) return -1;
+    return 0;
+}
+
+/* The distortion plan's camera: the bench rotation (deg about (0.8, 0.6,
+ * 0.2)), K_new = K_src with f = 1.2 w and the centre, and a barrel lens of
+ * a typical calibration (Brown k1 -0.25, k2 0.08, p1 0.001, p2 -0.0005).
+ * 0, or -1 if the library refuses. */
+typedef struct bench_lens_map { epr_mat3 K_new, R, K_src; epr_lens lens; } bench_lens_map;
+
+static int bench_lens(int w, int h, double deg, bench_lens_map *m)
+{
+    static const double coef[5] = {-0.25, 0.08, 0.001, -0.0005, 0.0};
+    epr_vec3 axis = {{0.8, 0.6, 0.2}};
+    if (epr_rotation_intrinsics(1.2 * w, (w - 1) / 2.0, (h - 1) / 2.0, &m->K_src) != EPR_OK) return -1;
+    m->K_new = m->K_src;
+    if (epr_rotation_rodrigues(&axis, deg * BENCH_PI / 180.0, &m->R) != EPR_OK) return -1;
+    if (epr_lens_init(EPR_LENS_BROWN, coef, 5, &m->lens) != EPR_OK) return -1;
     return 0;
 }
 
