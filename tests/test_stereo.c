@@ -93,6 +93,7 @@ static void check_rig_accuracy(tu_rng *r, int model, int minimal, double *worst_
     assert_int_equal(epr_stereo_params_default(&p), EPR_OK);
     p.minimal = minimal;
     p.alpha = tu_uniform(r, 0.0, 1.0);
+    p.zero_disparity = (tu_next(r) & 1u) != 0;   /* Q's (cx1 - cx0) term is exercised */
     assert_int_equal(epr_stereo_rectify(&c, W, H, &p, &o), EPR_OK);
     for (tries = 0; tries < 4000 && n < 200; tries++) {
         double X[3], u0, v0, u1, v1, a0, b0, a1, b1, q[4], Xr[3], d;
