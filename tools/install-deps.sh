@@ -4,7 +4,7 @@
 #   bash tools/install-deps.sh
 set -euo pipefail
 
-pkgs=(gcc libc6-dev meson ninja-build pkg-config python3 libpng-dev libjpeg62-turbo-dev libcmocka-dev
+pkgs=(gcc libc6-dev meson ninja-build pkg-config python3 libpng-dev libjpeg62-turbo-dev libyaml-dev libcmocka-dev
       gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
 
 missing=()

@@ -15,3 +15,12 @@ endforeach
 test('cli_fundamental', find_program('test_cli_fundamental.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
 test('cli_match', find_program('test_cli_match.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
 test('cli_jpeg', find_program('test_cli_jpeg.sh'), args : [epirect_exe.full_path(), pngtool.full_path(), jpeg_dep.found() ? 'jpeg' : 'nojpeg'], depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
+
+# Calibration files (tools/calib_io.c): calibtool prints what the reader got
+# and fuzzes it; the script writes the files (and, if python3 has cv2, one
+# through cv2.FileStorage).
+calibtool = executable('calibtool', 'calibtool.c', cli_support_src,
+  include_directories : include_directories('..'),
+  c_args : cli_c_args,
+  dependencies : [epirect_dep, m_dep] + cli_image_deps)
+test('cli_calib', find_program('test_cli_calib.sh'), args : [calibtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml'], depends : [calibtool], timeout : 120, suite : 'cli')
