@@ -21,6 +21,7 @@ int cmd_warp(int argc, char **argv);
 int cmd_bench(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 int cmd_rotate(int argc, char **argv);
+int cmd_undistort(int argc, char **argv);
 int cmd_interpolate(int argc, char **argv);
 int cmd_match(int argc, char **argv);
 

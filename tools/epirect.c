@@ -16,6 +16,7 @@ static const subcommand k_commands[] = {
     {"fundamental", cmd_fundamental, "estimate the fundamental matrix of a match file (JSON)"},
     {"warp", cmd_warp, "apply a homography to a PNG through the fixed-point remap"},
     {"rotate", cmd_rotate, "reproject a frame as if the camera turned about its optical centre"},
+    {"undistort", cmd_undistort, "remove a camera's lens distortion (OpenCV calibration file)"},
     {"interpolate", cmd_interpolate, "frames of the fractional rotations M(s), s = 0..1"},
     {"synth", cmd_synth, "render a synthetic stereo pair with matches and ground truth"},
     {"bench", cmd_bench, "time F estimation, rectification and the remap (JSON)"},

@@ -1,12 +1,47 @@
 /* Warp a cli_image under a homography through the library's remap.
  * The remap takes gray8, RGB8, RGBA8 and gray16; other layouts are split
  * into planes, warped as gray, and merged back. */
+#define _POSIX_C_SOURCE 200809L
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include "image_warp.h"
 
+static double now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return 1e3 * (double)ts.tv_sec + 1e-6 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* st->frame_ms: the median of st->repeat more runs of the frame driver. */
+static epr_status time_frames(const epr_remap_plan *plan, const unsigned char *src, size_t sstride,
+                              unsigned char *dst, size_t dstride, void *scratch, size_t scratch_bytes,
+                              cli_warp_stats *st)
+{
+    double *t = malloc(sizeof *t * (size_t)st->repeat);
+    epr_status s = EPR_OK;
+    int k;
+    if (!t) return EPR_ERR_WORKSPACE;
+    for (k = 0; k < st->repeat && s >= 0; k++) {
+        double t0 = now_ms();
+        s = epr_remap_frame(plan, src, sstride, dst, dstride, scratch, scratch_bytes);
+        t[k] = now_ms() - t0;
+    }
+    qsort(t, (size_t)st->repeat, sizeof *t, cmp_double);
+    st->frame_ms = t[st->repeat / 2];
+    free(t);
+    return s;
+}
+
 static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, int sh,
-                            int channels, int bytes, const epr_mat3 *H, int dw, int dh,
+                            int channels, int bytes, const epr_mat3 *H, const cli_lens_map *lm, int dw, int dh,
                             unsigned fill, unsigned char *dst, size_t dstride,
                             cli_warp_stats *st)
 {
@@ -40,13 +75,21 @@ static epr_status warp_pass(const unsigned char *src, size_t sstride, int sw, in
     buf = malloc(bytes_needed ? bytes_needed : 1);
     if (!buf)
         return EPR_ERR_WORKSPACE;
-    s = epr_remap_plan_init(H, &p, buf, bytes_needed, &plan);
+    double t0 = now_ms();
+    if (lm)
+        s = epr_remap_plan_init_lens(&lm->K_new, &lm->R, &lm->K_src, &lm->lens, &p, buf, bytes_needed, &plan);
+    else
+        s = epr_remap_plan_init(H, &p, buf, bytes_needed, &plan);
+    if (st)
+        st->plan_ms = now_ms() - t0;
     if (s >= 0)
         s = epr_remap_scratch_size(plan, &scratch_bytes);
     if (s >= 0 && !(scratch = malloc(scratch_bytes)))
         s = EPR_ERR_WORKSPACE;
     if (s >= 0)
         s = epr_remap_frame(plan, src, sstride, dst, dstride, scratch, scratch_bytes);
+    if (s >= 0 && st && st->repeat > 1)
+        s = time_frames(plan, src, sstride, dst, dstride, scratch, scratch_bytes, st);
     if (s >= 0 && st && epr_remap_plan_info(plan, &info) >= 0) {
         if (info.ring_rows > st->ring_rows)
             st->ring_rows = info.ring_rows;
@@ -67,8 +110,9 @@ static int remap_takes(const cli_image *img)
     return img->channels == 1;
 }
 
-epr_status cli_image_warp(const cli_image *src, const epr_mat3 *H, int dw, int dh,
-                          unsigned fill, cli_image *dst, cli_warp_stats *stats)
+/* Either map: H, or lm when H is NULL. */
+static epr_status image_warp(const cli_image *src, const epr_mat3 *H, const cli_lens_map *lm, int dw, int dh,
+                             unsigned fill, int repeat, cli_image *dst, cli_warp_stats *stats)
 {
     unsigned maxv;
     epr_status s = EPR_OK;
@@ -76,9 +120,11 @@ epr_status cli_image_warp(const cli_image *src, const epr_mat3 *H, int dw, int d
 
     if (dst)
         memset(dst, 0, sizeof *dst);
-    if (stats)
+    if (stats) {
         memset(stats, 0, sizeof *stats);
-    if (!src || !src->data || !H || !dst)
+        stats->repeat = repeat;
+    }
+    if (!src || !src->data || (!H && !lm) || !dst)
         return EPR_ERR_NULL;
     maxv = src->bitdepth == 16 ? 65535u : 255u;
     if (fill > maxv)
@@ -87,7 +133,7 @@ epr_status cli_image_warp(const cli_image *src, const epr_mat3 *H, int dw, int d
         return dw < 1 || dh < 1 || dw > CLI_IMAGE_MAX_DIM || dh > CLI_IMAGE_MAX_DIM
                    ? EPR_ERR_SIZE : EPR_ERR_WORKSPACE;
     if (remap_takes(src)) {
-        s = warp_pass(src->data, src->stride, src->w, src->h, src->channels, src->bitdepth / 8, H,
+        s = warp_pass(src->data, src->stride, src->w, src->h, src->channels, src->bitdepth / 8, H, lm,
                       dw, dh, fill, dst->data, dst->stride, stats);
     } else {
         for (c = 0; c < src->channels && s >= 0; c++) {
@@ -99,7 +145,7 @@ epr_status cli_image_warp(const cli_image *src, const epr_mat3 *H, int dw, int d
             else if (cli_image_alloc(&out, dw, dh, 1, src->bitdepth, NULL, 0) != 0)
                 s = EPR_ERR_WORKSPACE;
             if (s >= 0)
-                s = warp_pass(in.data, in.stride, in.w, in.h, 1, src->bitdepth / 8, H, dw, dh, fill,
+                s = warp_pass(in.data, in.stride, in.w, in.h, 1, src->bitdepth / 8, H, lm, dw, dh, fill,
                               out.data, out.stride, stats);
             if (s >= 0 && cli_image_insert_plane(dst, c, &out, NULL, 0) != 0)
                 s = EPR_ERR_WORKSPACE;
@@ -110,4 +156,24 @@ epr_status cli_image_warp(const cli_image *src, const epr_mat3 *H, int dw, int d
     if (s < 0)
         cli_image_free(dst);
     return s;
+}
+
+epr_status cli_image_warp(const cli_image *src, const epr_mat3 *H, int dw, int dh,
+                          unsigned fill, cli_image *dst, cli_warp_stats *stats)
+{
+    if (!H) {
+        if (dst) memset(dst, 0, sizeof *dst);
+        return EPR_ERR_NULL;
+    }
+    return image_warp(src, H, NULL, dw, dh, fill, 0, dst, stats);
+}
+
+epr_status cli_image_warp_lens(const cli_image *src, const cli_lens_map *lm, int dw, int dh,
+                               unsigned fill, int repeat, cli_image *dst, cli_warp_stats *stats)
+{
+    if (!lm) {
+        if (dst) memset(dst, 0, sizeof *dst);
+        return EPR_ERR_NULL;
+    }
+    return image_warp(src, NULL, lm, dw, dh, fill, repeat, dst, stats);
 }

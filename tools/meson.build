@@ -21,7 +21,7 @@ if png_dep.found()
   epirect_exe = executable('epirect',
     files('epirect.c',
           'cmd_selftest.c', 'cmd_fundamental.c', 'cmd_rectify.c', 'cmd_warp.c',
-          'cmd_bench.c', 'cmd_synth.c', 'cmd_rotate.c', 'cmd_interpolate.c', 'cmd_match.c') + cli_support_src,
+          'cmd_bench.c', 'cmd_synth.c', 'cmd_rotate.c', 'cmd_interpolate.c', 'cmd_match.c', 'cmd_undistort.c') + cli_support_src,
     c_args : cli_c_args,
     dependencies : [epirect_dep, m_dep] + cli_image_deps, install : true)
   # End-to-end CLI tests (host): tools/tests/.

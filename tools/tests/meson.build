@@ -24,3 +24,4 @@ calibtool = executable('calibtool', 'calibtool.c', cli_support_src,
   c_args : cli_c_args,
   dependencies : [epirect_dep, m_dep] + cli_image_deps)
 test('cli_calib', find_program('test_cli_calib.sh'), args : [calibtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml'], depends : [calibtool], timeout : 120, suite : 'cli')
+test('cli_undistort', find_program('test_cli_undistort.sh'), args : [epirect_exe.full_path(), pngtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml'], depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
