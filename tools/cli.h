@@ -22,6 +22,9 @@ int cmd_bench(int argc, char **argv);
 int cmd_synth(int argc, char **argv);
 int cmd_rotate(int argc, char **argv);
 int cmd_undistort(int argc, char **argv);
+/* A copy of argv (free it) whose second "--calib" reads "--calib2", so a
+ * one-value option table takes --calib FILE twice (cmd_undistort.c). */
+char **cli_second_calib_argv(int argc, char **argv);
 int cmd_interpolate(int argc, char **argv);
 int cmd_match(int argc, char **argv);
 

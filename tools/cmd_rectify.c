@@ -3,6 +3,7 @@
  * (warped through the library's row-streaming remap, cli_image_warp). */
 #define _POSIX_C_SOURCE 200809L  /* getpid, stat */
 #include "cli.h"
+#include "calib_io.h"
 #include "image_warp.h"
 #include "png_io.h"
 
@@ -19,6 +20,8 @@ static const char k_cmd[] = "rectify";
 static const char k_help[] =
         "usage: epirect rectify --matches FILE --size WxH [options] [--json FILE|-]\n"
         "       epirect rectify LEFT.png RIGHT.png -o DIR [--matches FILE] [options] [--json FILE|-]\n"
+        "       epirect rectify LEFT.png RIGHT.png --calib FILE [--calib FILE2] -o DIR [--alpha A]\n"
+        "                       [--json FILE|-]\n"
         "\n"
         "Uncalibrated epipolar rectification from point matches (x0 y0 x1 y1 per line,\n"
         "left image first). Prints the homographies (original -> rectified pixels,\n"
@@ -33,6 +36,17 @@ static const char k_help[] =
         "(its defaults) on the pair and rectifies from its inliers; \"matches_source\"\n"
         "in the JSON says \"matcher\" then, else the match file. Matches outside the\n"
         "images (or --size) are refused: x in [-0.5, W-0.5], y in [-0.5, H-0.5], 2 px of noise allowed.\n"
+        "\n"
+        "Calibrated (--calib: OpenCV FileStorage YAML with M1 D1 M2 D2 R T, the names\n"
+        "of OpenCV's stereo_calib sample; twice to merge intrinsics.yml and\n"
+        "extrinsics.yml; a fisheye calibration by its top-level `distortion_model:\n"
+        "fisheye` key): no estimation; the lenses are undone and the pair rectified\n"
+        "in one streaming pass per image (epr_stereo_rectify, then a lens remap plan).\n"
+        "--alpha A in [0, 1] frames the output as OpenCV's stereoRectify (0: every\n"
+        "pixel valid, default; 1: the whole sources visible). The same four images\n"
+        "(the check lines through the matcher's inliers, or --matches); the JSON\n"
+        "adds the new camera matrices K_left_new/K_right_new, R1, R2, P1, P2, Q and\n"
+        "the vertical error of those matches after rectification.\n"
         "\n"
         "options:\n"
         "  --matches FILE    match file (required with --size; with images: instead of\n"
@@ -67,7 +81,8 @@ static const char k_help[] =
         "The JSON then has \"status\" and \"message\".\n";
 
 typedef struct opts {
-    const char *matches, *out_dir, *json, *left, *right;
+    const char *matches, *out_dir, *json, *left, *right, *calib[2];
+    double alpha;
     int have_size, w, h;
     epr_rectify_params p;
 } opts;
@@ -112,6 +127,8 @@ static int check_form(const opts *o, int npos, char *msg, size_t len)
     else if (npos == 0 && !o->have_size) why = "--size WxH is required without images (see --help)";
     else if (npos == 0 && o->out_dir) why = "-o needs LEFT.png RIGHT.png";
     else if (npos == 0 && !o->matches) why = "--matches FILE is required without images";
+    else if (o->calib[0] && npos != 2) why = "--calib needs LEFT.png RIGHT.png";
+    else if (!o->calib[0] && o->alpha >= 0.0) why = "--alpha is for the calibrated form (--calib)";
     if (why) snprintf(msg, len, "%s", why);
     return why ? -1 : 0;
 }
@@ -146,16 +163,28 @@ static int parse_args(int argc, char **argv, opts *o, char *msg, size_t len)
         {"--start", CLI_CHOICE, .dst = &r.start, .choices = "closed|zero"},
         {"--free", CLI_CHOICE, .dst = &r.free_, .choices = "none|f1|cy1|f1,cy1|cy1,f1",
          .expect = "none, f1, cy1 or f1,cy1"},
+        {"--calib", CLI_PATH, .dst = &o->calib[0], .meta = "FILE"},
+        {"--calib2", CLI_PATH, .dst = &o->calib[1], .meta = "FILE"},
+        {"--alpha", CLI_DOUBLE, .dst = &o->alpha, .flags = CLI_GE | CLI_LE, .lo = 0, .hi = 1},
         {0},
     };
+    char **av = cli_second_calib_argv(argc, argv);
     const cli_spec spec = {k_cmd, k_help, table, pos, 0, 2, NULL, &npos};
     memset(o, 0, sizeof *o);
+    o->alpha = -1.0;
+    if (!av) {
+        snprintf(msg, len, "out of memory");
+        return -1;
+    }
+    argv = av;
     if (epr_rectify_params_default(&o->p) != EPR_OK) {
+        free(av);
         snprintf(msg, len, "internal error: no default parameters");
         return -1;
     }
     rc = cli_parse_args(&spec, argc, argv, msg, len);
     if (rc < 0) cli_parse_lenient(&spec, argc, argv);
+    free(av);
     if (rc > 0) return rc;
     apply_raw(&r, o);
     o->left = pos[0];
@@ -182,12 +211,47 @@ typedef struct result_doc {
     epr_status st;
     const epr_rectify_result *r;
     const char *source;   /* "matcher" or the match file */
+    const epr_stereo_rect *rect;   /* the calibrated form's result, else NULL */
+    double vrms, vmax;    /* calibrated: vertical error of the matches */
+    size_t vn;            /* ... over this many */
 } result_doc;
+
+/* The calibrated form's JSON: new cameras, R1/R2, P1/P2, Q, the vertical
+ * error of the matches after rectification. */
+static void write_calib_json(cli_json *j, const result_doc *d)
+{
+    const epr_stereo_rect *r = d->rect;
+    cli_json_begin_object(j);
+    cli_json_key(j, "status"); cli_json_string(j, cli_status_name(d->st));
+    cli_json_key(j, "calibrated"); cli_json_bool(j, 1);
+    cli_json_key(j, "width"); cli_json_int(j, r->width);
+    cli_json_key(j, "height"); cli_json_int(j, r->height);
+    json_mat(j, "K_left_new", &r->Kn0);
+    json_mat(j, "K_right_new", &r->Kn1);
+    json_mat(j, "R1", &r->R0);
+    json_mat(j, "R2", &r->R1);
+    cli_json_key(j, "P1"); cli_json_numbers(j, r->P0, 12);
+    cli_json_key(j, "P2"); cli_json_numbers(j, r->P1, 12);
+    cli_json_key(j, "Q"); cli_json_numbers(j, r->Q, 16);
+    cli_json_key(j, "baseline"); cli_json_number(j, r->baseline);
+    cli_json_key(j, "matches"); cli_json_int(j, (long long)d->vn);
+    cli_json_key(j, "matches_source"); cli_json_string(j, d->source);
+    cli_json_key(j, "error");
+    cli_json_begin_object(j);
+    cli_json_key(j, "rms"); cli_json_number(j, d->vrms);
+    cli_json_key(j, "max"); cli_json_number(j, d->vmax);
+    cli_json_end_object(j);
+    cli_json_end_object(j);
+}
 
 static void write_result_json(cli_json *j, const void *ctx)
 {
     const result_doc *d = (const result_doc *)ctx;
     const epr_rectify_result *r = d->r;
+    if (d->rect) {
+        write_calib_json(j, d);
+        return;
+    }
     cli_json_begin_object(j);
     cli_json_key(j, "status"); cli_json_string(j, cli_status_name(d->st));
     cli_json_key(j, "width"); cli_json_int(j, r->width);
@@ -417,6 +481,11 @@ typedef struct run {
     staged stg;
     const char *src;          /* the match file, or k_matcher */
     cli_match_result mr;      /* the matcher's figures (no --matches) */
+    epr_stereo_calib sc;      /* calibrated form: the rig, its result, */
+    epr_stereo_rect rect;
+    epr_match *cm;            /* the matches in rectified pixels (mask: mapped) */
+    double vrms, vmax;        /* and their vertical error */
+    size_t vn;
 } run;
 
 static const char k_matcher[] = "matcher";
@@ -428,6 +497,7 @@ static void run_free(run *u)
     cli_image_free(&u->R);
     free(u->m);
     free(u->mask);
+    free(u->cm);
 }
 
 /* The matcher's inliers on the pair as u->m. 0, or an exit code (the
@@ -442,6 +512,13 @@ static int match_pair(run *u)
     int rc;
     cli_match_params_default(&p);
     rc = cli_match_images(im, names, &p, &u->mr, err, sizeof err);
+    if (rc != CLI_OK && u->o.calib[0]) {
+        /* calibrated: the matches only draw the check lines */
+        cli_match_result_free(&u->mr);
+        memset(&u->mr, 0, sizeof u->mr);
+        u->m = (epr_match *)malloc(sizeof *u->m);
+        return u->m ? 0 : fail(&u->o, CLI_FAILED, "out_of_memory", "out of memory");
+    }
     if (rc != CLI_OK)
         return fail(&u->o, rc, cli_status_name(u->mr.st), err);
     u->m = (epr_match *)malloc((u->mr.inliers ? u->mr.inliers : 1) * sizeof *u->m);
@@ -501,6 +578,102 @@ static int estimate(run *u)
     return fail(o, cli_exit_for(u->st), cli_status_name(u->st), msg);
 }
 
+/* ------------------------------------------------------- calibrated form */
+
+/* The matches in rectified pixels and their vertical error. 0, or -1 (memory). */
+static int calib_errors(run *u)
+{
+    size_t i;
+    double se = 0.0;
+    u->cm = (epr_match *)malloc((u->n ? u->n : 1) * sizeof *u->cm);
+    u->mask = (unsigned char *)calloc(u->n ? u->n : 1, 1);
+    if (!u->cm || !u->mask) return -1;
+    for (i = 0; i < u->n; i++) {
+        const epr_match *m = &u->m[i];
+        epr_match *c = &u->cm[i];
+        double dv;
+        if (epr_stereo_rectify_point(&u->sc, &u->rect, 0, m->x0, m->y0, &c->x0, &c->y0) != EPR_OK ||
+            epr_stereo_rectify_point(&u->sc, &u->rect, 1, m->x1, m->y1, &c->x1, &c->y1) != EPR_OK)
+            continue;
+        u->mask[i] = 1;
+        dv = fabs(c->y1 - c->y0);
+        se += dv * dv;
+        if (dv > u->vmax) u->vmax = dv;
+        u->vn++;
+    }
+    u->vrms = u->vn ? sqrt(se / (double)u->vn) : 0.0;
+    return 0;
+}
+
+/* The rig of the calibration files and its rectification. 0, or an exit
+ * code (the failure reported). */
+static int estimate_calib(run *u)
+{
+    const char *paths[2] = {u->o.calib[0], u->o.calib[1]};
+    const char *text = "";
+    cli_calib c;
+    char err[700];
+    epr_stereo_params sp;
+    if (cli_calib_load(paths, paths[1] ? 2 : 1, &c, err, sizeof err) != 0 ||
+        cli_calib_stereo(&c, &u->sc, err, sizeof err) != 0)
+        return fail(&u->o, CLI_BAD_INPUT, "bad_calibration", err);
+    (void)epr_stereo_params_default(&sp);
+    if (u->o.alpha >= 0.0) sp.alpha = u->o.alpha;
+    sp.out_width = u->o.p.out_width;
+    sp.out_height = u->o.p.out_height;
+    u->st = epr_stereo_rectify(&u->sc, u->L.w, u->L.h, &sp, &u->rect);
+    if (u->st != EPR_OK) {
+        (void)epr_status_message(u->st, &text);
+        snprintf(err, sizeof err, "%s: calibrated rectification failed: %s", u->o.calib[0], text);
+        return fail(&u->o, u->st == EPR_ERR_ARG || u->st == EPR_ERR_NOT_ROTATION ? CLI_BAD_INPUT : CLI_FAILED,
+                    cli_status_name(u->st), err);
+    }
+    if (calib_errors(u) != 0) return fail(&u->o, CLI_FAILED, "out_of_memory", "out of memory");
+    return 0;
+}
+
+/* Both images through their lens plans, the check pictures, all staged.
+ * 0, or an exit code with a message in err. */
+static int rectify_images_calib(run *u, char *err, size_t errlen)
+{
+    const cli_image *in[2] = {&u->L, &u->R};
+    const char *names[2] = {u->o.left, u->o.right};
+    staged *s = &u->stg;
+    epr_rectify_result frame;
+    size_t pick[MAX_LINES];
+    int k, npick;
+    char sub[512];
+    memset(s, 0, sizeof *s);
+    for (k = 0; k < 2; k++) {
+        cli_lens_map m;
+        epr_status st;
+        m.K_new = k ? u->rect.Kn1 : u->rect.Kn0;
+        m.R = k ? u->rect.R1 : u->rect.R0;
+        m.K_src = k ? u->sc.K1 : u->sc.K0;
+        m.lens = k ? u->sc.lens1 : u->sc.lens0;
+        st = cli_image_warp_lens(in[k], &m, u->rect.width, u->rect.height, 0, 0, &s->img[k], NULL);
+        if (st < 0) {
+            snprintf(err, errlen, "%s: cannot rectify to %dx%d: %s", names[k], u->rect.width, u->rect.height,
+                     cli_status_name(st));
+            return st == EPR_ERR_WORKSPACE || st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
+        }
+    }
+    /* the lines: pick_lines on the rectified points, through identities */
+    memset(&frame, 0, sizeof frame);
+    frame.H0.m[0] = frame.H0.m[4] = frame.H0.m[8] = 1.0;
+    frame.H1 = frame.H0;
+    frame.width = u->rect.width;
+    frame.height = u->rect.height;
+    npick = pick_lines(&frame, u->cm, u->n, u->mask, pick);
+    if (draw_check(&s->img[OUT_LEFT], &s->img[OUT_RIGHT], NULL, NULL, u->cm, pick, npick, &s->img[OUT_CHECK], sub,
+                   sizeof sub) != 0 ||
+        draw_check(&u->L, &u->R, NULL, NULL, u->m, pick, npick, &s->img[OUT_CHECK_INPUT], sub, sizeof sub) != 0) {
+        snprintf(err, errlen, "check picture: %.400s", sub);
+        return CLI_BAD_INPUT;
+    }
+    return stage_files(&u->o, s, err, errlen) != 0 ? CLI_BAD_INPUT : 0;
+}
+
 /* The JSON (to a temporary file) and the images are staged; the images
  * are renamed into place, then the JSON. If either step fails, nothing is
  * left: DIR as it was (removed if this run made it), no JSON file.
@@ -514,6 +687,10 @@ static int commit_outputs(run *u, char *err, size_t errlen)
     doc.st = u->st;
     doc.r = &u->r;
     doc.source = u->src;
+    doc.rect = o->calib[0] ? &u->rect : NULL;
+    doc.vrms = u->vrms;
+    doc.vmax = u->vmax;
+    doc.vn = u->vn;
     if (!o->left)
         return cli_json_write(o->json, write_result_json, &doc, err, errlen) != 0 ? CLI_BAD_INPUT : 0;
     memset(&jo, 0, sizeof jo);
@@ -538,6 +715,14 @@ static int commit_outputs(run *u, char *err, size_t errlen)
 static void print_summary(const run *u)
 {
     const epr_rectify_result *r = &u->r;
+    if (u->o.calib[0]) {
+        fprintf(stderr, "epirect rectify: calibrated (%s): focal %.1f px, baseline %.4g; vertical error of %zu "
+                "matches RMS %.3f px, max %.3f px\n", u->o.calib[0], u->rect.Kn0.m[0], u->rect.baseline, u->vn,
+                u->vrms, u->vmax);
+        fprintf(stderr, "epirect rectify: wrote %s/{left,right,check,check_input}.png (rectified %dx%d)\n",
+                u->o.out_dir, u->rect.width, u->rect.height);
+        return;
+    }
     if (u->src == k_matcher)
         fprintf(stderr, "epirect rectify: matches from the matcher: %zu and %zu features, %zu inliers "
                 "of %zu guided matches\n", u->mr.features_left, u->mr.features_right, u->mr.inliers,
@@ -565,9 +750,12 @@ int cmd_rectify(int argc, char **argv)
         return rc > 0 ? CLI_OK : fail(&u.o, CLI_BAD_INPUT, "usage_error", err);
     rc = load_inputs(&u);
     if (rc == 0)
-        rc = estimate(&u);
+        rc = u.o.calib[0] ? estimate_calib(&u) : estimate(&u);
     if (rc == 0 && u.o.left) {
-        rc = rectify_images(&u.o, &u.L, &u.R, u.m, u.n, u.mask, &u.r, &u.stg, err, sizeof err);
+        if (u.o.calib[0])
+            rc = rectify_images_calib(&u, err, sizeof err);
+        else
+            rc = rectify_images(&u.o, &u.L, &u.R, u.m, u.n, u.mask, &u.r, &u.stg, err, sizeof err);
         if (rc != 0)
             fail(&u.o, rc, rc == CLI_FAILED ? "warp_failed" : "io_error", err);
     }

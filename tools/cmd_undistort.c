@@ -30,6 +30,19 @@ static const char k_help[] =
     "example:\n"
     "  epirect undistort left.png --calib intrinsics.yml -o left_undistorted.png\n";
 
+char **cli_second_calib_argv(int argc, char **argv)
+{
+    char **av = malloc(sizeof *av * (size_t)(argc + 1));
+    int i, n = 0;
+    if (!av) return NULL;
+    for (i = 0; i < argc; i++) {
+        av[i] = argv[i];
+        if (strcmp(argv[i], "--calib") == 0 && ++n == 2) av[i] = (char *)"--calib2";
+    }
+    av[argc] = NULL;
+    return av;
+}
+
 typedef struct undistort_opts {
     const char *in, *out, *json, *calib[2];
     int camera, fill, has_alpha, iterations;
@@ -50,18 +63,12 @@ static int parse_args(int argc, char **argv, undistort_opts *o)
         {"--iterations", CLI_INT, .dst = &o->iterations, .lo = 1, .hi = 1000},
         {0},
     };
-    int i, rc, n = 0;
-    char **av = malloc(sizeof *av * (size_t)(argc + 1));
+    int rc;
+    char **av = cli_second_calib_argv(argc, argv);
     memset(o, 0, sizeof *o);
     o->camera = 1;
     o->alpha = -1.0;
     if (!av) return -1;
-    /* a second --calib is the second file: rename it for the one-value parser */
-    for (i = 0; i < argc; i++) {
-        av[i] = argv[i];
-        if (strcmp(argv[i], "--calib") == 0 && ++n == 2) av[i] = (char *)"--calib2";
-    }
-    av[argc] = NULL;
     rc = cli_parse_with_input(k_cmd, k_help, table, &o->in, &o->json, argc, av);
     free(av);
     o->calib[1] = c2;
