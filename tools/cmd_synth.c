@@ -11,20 +11,25 @@
 #include <string.h>
 #include "cli.h"
 #include "png_io.h"
+#include "epirect/lens.h"
 
 static const char k_cmd[] = "synth";
 
 static const char k_help[] =
     "usage: epirect synth -o DIR [--seed N] [--rotation DEG] [--baseline B]\n"
     "                     [--noise PX] [--outliers FRAC] [--size WxH]\n"
-    "                     [--count N] [--focal PX] [--direction X,Y,Z]\n\n"
+    "                     [--count N] [--focal PX] [--direction X,Y,Z]\n"
+    "                     [--distortion K1,K2,P1,P2,K3 | --fisheye K1,K2,K3,K4]\n\n"
     "Render a textured 3-D scene (floor, back wall, side wall and boxes with\n"
     "multi-scale procedural texture and sharp edges) from two cameras and write\n"
     "  DIR/left.png, DIR/right.png   the views (8-bit RGB)\n"
     "  DIR/matches.txt               \"x0 y0 x1 y1\" per line, noisy, with outliers\n"
     "  DIR/truth.json                K, R, t, C of both cameras, F (x1^T F x0 = 0),\n"
     "                                the calibrated rectifying homographies H0, H1,\n"
-    "                                outlier indices and the noise-free matches\n\n"
+    "                                outlier indices and the noise-free matches\n"
+    "                                (with a lens: its model and coefficients)\n"
+    "  DIR/calib.yml                 with a lens only: the rig as OpenCV's\n"
+    "                                stereo_calib writes it (M1 D1 M2 D2 R T)\n\n"
     "  -o DIR            output directory (created if missing)\n"
     "  --seed N          random seed (default 1): same seed, same files\n"
     "  --rotation DEG    angle of the rotation between the cameras (default 4)\n"
@@ -36,7 +41,11 @@ static const char k_help[] =
     "  --outliers FRAC   fraction of matches replaced by random pairs (0.1)\n"
     "  --count N         number of matches (default 400)\n"
     "  --size WxH        image size (default 640x480)\n"
-    "  --focal PX        focal length in pixels (default 0.9 * max(W, H))\n\n"
+    "  --focal PX        focal length in pixels (default 0.9 * max(W, H))\n"
+    "  --distortion K1,K2,P1,P2,K3  both cameras render through a Brown-Conrady\n"
+    "                    lens (OpenCV order); matches are distorted pixels\n"
+    "  --fisheye K1,K2,K3,K4  the same through an equidistant fisheye (cv::fisheye)\n"
+    "                    A lens that folds back inside the image is refused.\n\n"
     "example:\n  epirect synth -o demo --seed 7 --rotation 10 --noise 0.3\n\n"
     "Too few matches visible in both views is a failed computation (try a\n"
     "smaller --rotation or --baseline).\n";
@@ -309,18 +318,37 @@ static v3 shade(const scene *s, int idx, v3 p, v3 n)
 typedef struct camera {
     epr_mat3 K, Kinv, R;
     v3 C;
+    epr_lens lens;           /* EPR_LENS_NONE: a pinhole */
 } camera;
 
-static v3 pixel_ray(const camera *c, double x, double y)
+/* World direction of the (distorted) pixel (x, y); 0 where the lens has
+ * no ray (outside its valid field). */
+static int pixel_ray(const camera *c, double x, double y, v3 *d)
 {
-    v3 dc = mat_apply(&c->Kinv, v3_make(x, y, 1.0));
-    return v3_unit(mat_apply_t(&c->R, dc));
+    v3 dc;
+    if (c->lens.model != EPR_LENS_NONE) {
+        epr_vec3 r;
+        if (epr_lens_ray(&c->lens, &c->K, x, y, &r) != EPR_OK)
+            return 0;
+        dc = v3_make(r.v[0], r.v[1], r.v[2]);
+    } else {
+        dc = mat_apply(&c->Kinv, v3_make(x, y, 1.0));
+    }
+    *d = v3_unit(mat_apply_t(&c->R, dc));
+    return 1;
 }
 
-/* Pixel of world point X, or 0 if behind the camera. */
+/* Pixel of world point X, or 0 if behind the camera (or outside the
+ * lens's valid field). */
 static int project(const camera *c, v3 X, double *u, double *v)
 {
-    v3 p = mat_apply(&c->K, mat_apply(&c->R, v3_sub(X, c->C)));
+    v3 q = mat_apply(&c->R, v3_sub(X, c->C)), p;
+    if (c->lens.model != EPR_LENS_NONE) {
+        epr_vec3 r;
+        r.v[0] = q.x; r.v[1] = q.y; r.v[2] = q.z;
+        return q.z > 1e-12 && epr_lens_project(&c->lens, &c->K, &r, u, v) == EPR_OK;
+    }
+    p = mat_apply(&c->K, q);
     if (p.z <= 1e-12)
         return 0;
     *u = p.x / p.z;
@@ -346,9 +374,9 @@ static void render(const scene *s, const camera *c, cli_image *img)
             v3 acc = v3_make(0, 0, 0);
             for (a = 0; a < 2; a++)
                 for (b = 0; b < 2; b++) {
-                    v3 d = pixel_ray(c, x + off[b], y + off[a]), n;
+                    v3 d, n;
                     double t;
-                    int idx = scene_hit(s, c->C, d, &t, &n);
+                    int idx = pixel_ray(c, x + off[b], y + off[a], &d) ? scene_hit(s, c->C, d, &t, &n) : -1;
                     if (idx >= 0)
                         acc = v3_add(acc, shade(s, idx, v3_add(c->C, v3_mul(d, t)), n));
                 }
@@ -380,6 +408,8 @@ typedef struct synth_opts {
     double rotation_deg, baseline, noise, outliers, focal;
     int w, h, have_dir;
     double dir[3];
+    double dist[5], fish[4];
+    int dist_at, fish_at;
 } synth_opts;
 
 /* Everything the files are made of. */
@@ -465,8 +495,55 @@ static void write_truth(cli_json *j, const void *ctx)
         cli_json_key(j, "H0"); cli_json_null(j);
         cli_json_key(j, "H1"); cli_json_null(j);
     }
+    if (w->cam[0].lens.model != EPR_LENS_NONE) {
+        const epr_lens *L = &w->cam[0].lens;
+        cli_json_key(j, "lens");
+        cli_json_begin_object(j);
+        cli_json_key(j, "model");
+        cli_json_string(j, L->model == EPR_LENS_FISHEYE ? "fisheye" : "plumb_bob");
+        cli_json_key(j, "D");
+        if (L->model == EPR_LENS_FISHEYE) cli_json_numbers(j, L->k, 4);
+        else { double d[5] = {L->k[0], L->k[1], L->k[2], L->k[3], L->k[4]}; cli_json_numbers(j, d, 5); }
+        cli_json_end_object(j);
+    }
     json_match_truth(j, w);
     cli_json_end_object(j);
+}
+
+/* One !!opencv-matrix entry, %.17g so the file holds the exact values. */
+static void yml_matrix(FILE *f, const char *key, const double *v, int rows, int cols)
+{
+    int i;
+    fprintf(f, "%s: !!opencv-matrix\n   rows: %d\n   cols: %d\n   dt: d\n   data: [", key, rows, cols);
+    for (i = 0; i < rows * cols; i++) fprintf(f, "%s %.17g", i ? "," : "", v[i]);
+    fprintf(f, " ]\n");
+}
+
+/* The rig as OpenCV's stereo_calib writes it: X1 = R X0 + T with
+ * R = R1 R0^T, T = -R1 (C1 - C0) (camera i: x = Ri (X - Ci)). */
+static int write_calib(const char *path, const synth_world *w, char *err, size_t errlen)
+{
+    const camera *c = w->cam;
+    const epr_lens *L = &c[0].lens;
+    epr_mat3 R0t, R;
+    v3 t = mat_apply(&c[1].R, v3_sub(c[1].C, c[0].C));
+    double T[3] = {-t.x, -t.y, -t.z}, d[5] = {L->k[0], L->k[1], L->k[2], L->k[3], L->k[4]};
+    int nd = L->model == EPR_LENS_FISHEYE ? 4 : 5, i;
+    cli_atomic a;
+    epr_mat3_transpose(&c[0].R, &R0t);
+    epr_mat3_mul(&c[1].R, &R0t, &R);
+    if (cli_atomic_open(&a, path, err, errlen) != 0)
+        return -1;
+    fprintf(a.f, "%%YAML:1.0\n---\n");
+    if (L->model == EPR_LENS_FISHEYE) fprintf(a.f, "distortion_model: fisheye\n");
+    for (i = 0; i < 2; i++) {
+        yml_matrix(a.f, i ? "M2" : "M1", c[i].K.m, 3, 3);
+        /* fisheye: 4x1 as cv::fisheye::calibrate writes it (and cv2 wants it) */
+        yml_matrix(a.f, i ? "D2" : "D1", d, nd == 4 ? 4 : 1, nd == 4 ? 1 : 5);
+    }
+    yml_matrix(a.f, "R", R.m, 3, 3);
+    yml_matrix(a.f, "T", T, 3, 1);
+    return cli_atomic_commit(&a, err, errlen);
 }
 
 /* ------------------------------------------------------------------ command */
@@ -486,6 +563,8 @@ static int parse_args(int argc, char **argv, synth_opts *o)
         {"--size", CLI_SIZE, .dst = size, .lo = 16, .hi = 8192},
         {"--direction", CLI_LIST, .dst = o->dir, .hi = 3, .seen = &dir_at,
          .expect = "X,Y,Z, three finite numbers, not all zero"},
+        {"--distortion", CLI_LIST, .dst = o->dist, .hi = 5, .seen = &o->dist_at, .meta = "K1,K2,P1,P2,K3"},
+        {"--fisheye", CLI_LIST, .dst = o->fish, .hi = 4, .seen = &o->fish_at, .meta = "K1,K2,K3,K4"},
         {0},
     };
     const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
@@ -504,6 +583,10 @@ static int parse_args(int argc, char **argv, synth_opts *o)
         !(o->dir[0] * o->dir[0] + o->dir[1] * o->dir[1] + o->dir[2] * o->dir[2] > 0)) {
         cli_error(k_cmd, "--direction: expected X,Y,Z, three finite numbers, not all zero, got '%s'",
                   argv[dir_at + 1]);
+        return -1;
+    }
+    if (rc == 0 && o->dist_at > 0 && o->fish_at > 0) {
+        cli_error(k_cmd, "--distortion and --fisheye: one lens model only");
         return -1;
     }
     return rc;
@@ -583,6 +666,31 @@ static int place_cameras(const synth_opts *o, synth_world *w)
     return CLI_OK;
 }
 
+/* Both cameras get the lens of --distortion / --fisheye (if any); refused
+ * when it folds back inside the image. */
+static int setup_lens(const synth_opts *o, synth_world *w)
+{
+    epr_lens L;
+    epr_status st;
+    const char *opt = o->fish_at > 0 ? "--fisheye" : "--distortion";
+    int i;
+    if (o->dist_at == 0 && o->fish_at == 0)
+        st = epr_lens_init(EPR_LENS_NONE, NULL, 0, &L);
+    else if (o->fish_at > 0)
+        st = epr_lens_init(EPR_LENS_FISHEYE, o->fish, 4, &L);
+    else
+        st = epr_lens_init(EPR_LENS_BROWN, o->dist, 5, &L);
+    if (st == EPR_OK) st = epr_lens_check_field(&L, &w->cam[0].K, o->w, o->h);
+    if (st != EPR_OK) {
+        cli_error(k_cmd, "%s: %s (at focal %g px over %dx%d; try smaller coefficients or a longer --focal)",
+                  opt, st == EPR_ERR_LENS_FOLD ? "the lens folds back inside the image" : cli_status_name(st),
+                  o->focal, o->w, o->h);
+        return CLI_BAD_INPUT;
+    }
+    for (i = 0; i < 2; i++) w->cam[i].lens = L;
+    return CLI_OK;
+}
+
 /* Noise-free matches: scene points seen by both cameras (not occluded).
  * Returns how many were found (at most w->n). */
 static size_t visible_matches(const synth_opts *o, synth_world *w)
@@ -592,8 +700,8 @@ static size_t visible_matches(const synth_opts *o, synth_world *w)
     size_t k, tries, n = w->n;
     for (k = 0, tries = 0; k < n && tries < 200 * n; tries++) {
         double x0 = rng_range(r, 0, o->w - 1), y0 = rng_range(r, 0, o->h - 1), x1, y1, t, t1;
-        v3 d0 = pixel_ray(&cam[0], x0, y0), X, d1;
-        if (scene_hit(&w->sc, cam[0].C, d0, &t, NULL) < 0)
+        v3 d0, X, d1;
+        if (!pixel_ray(&cam[0], x0, y0, &d0) || scene_hit(&w->sc, cam[0].C, d0, &t, NULL) < 0)
             continue;
         X = v3_add(cam[0].C, v3_mul(d0, t));
         if (!project(&cam[1], X, &x1, &y1) || x1 < 0 || y1 < 0 || x1 > o->w - 1 || y1 > o->h - 1)
@@ -676,6 +784,8 @@ static int write_in_dir(const synth_opts *o, const synth_world *w, const char *n
         bad = cli_png_save(path, img, err, sizeof err) != 0;
     else if (!strcmp(name, "matches.txt"))
         bad = write_matches(path, w->m, w->n, o->seed, err, sizeof err) != 0;
+    else if (!strcmp(name, "calib.yml"))
+        bad = write_calib(path, w, err, sizeof err) != 0;
     else
         bad = cli_json_write(path, write_truth, &d, err, sizeof err) != 0;
     if (bad) cli_error(k_cmd, "%s", path ? err : "out of memory");
@@ -695,10 +805,12 @@ static int write_outputs(const synth_opts *o, const synth_world *w)
     if (write_in_dir(o, w, "left.png", &w->img[0]) != 0 ||
         write_in_dir(o, w, "right.png", &w->img[1]) != 0 ||
         write_in_dir(o, w, "matches.txt", NULL) != 0 ||
-        write_in_dir(o, w, "truth.json", NULL) != 0)
+        write_in_dir(o, w, "truth.json", NULL) != 0 ||
+        (w->cam[0].lens.model != EPR_LENS_NONE && write_in_dir(o, w, "calib.yml", NULL) != 0))
         return CLI_BAD_INPUT;
-    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json} "
-            "(%dx%d, %lu matches, %lu outliers)\n", o->out, o->w, o->h, (unsigned long)w->n,
+    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json%s} "
+            "(%dx%d, %lu matches, %lu outliers)\n", o->out,
+            w->cam[0].lens.model != EPR_LENS_NONE ? ",calib.yml" : "", o->w, o->h, (unsigned long)w->n,
             (unsigned long)outlier_count(o, w->n));
     return CLI_OK;
 }
@@ -736,6 +848,7 @@ int cmd_synth(int argc, char **argv)
         o.focal = 0.9 * (o.w > o.h ? o.w : o.h);
     w->n = (size_t)o.count;
     rc = place_cameras(&o, w);
+    if (rc == CLI_OK) rc = setup_lens(&o, w);
     if (rc == CLI_OK) rc = make_matches(&o, w);
     if (rc == CLI_OK) rc = render_views(&o, w);
     if (rc == CLI_OK) rc = write_outputs(&o, w);

@@ -23,4 +23,4 @@ calibtool = executable('calibtool', 'calibtool.c', cli_support_src,
   include_directories : include_directories('..'),
   c_args : cli_c_args,
   dependencies : [epirect_dep, m_dep] + cli_image_deps)
-test('cli_calib', find_program('test_cli_calib.sh'), args : [calibtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml'], depends : [calibtool], timeout : 120, suite : 'cli')
+test('cli_calib', find_program('test_cli_calib.sh'), args : [calibtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml', epirect_exe.full_path()], depends : [calibtool, epirect_exe], timeout : 300, suite : 'cli')

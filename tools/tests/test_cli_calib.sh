@@ -4,10 +4,13 @@
 # merging; the %YAML:1.0 first line; !!opencv-matrix; distortion_model:
 # fisheye), malformed files refused with FILE:LINE, a seeded mutation fuzz,
 # and, if /usr/bin/python3 has cv2, a file written by cv2.FileStorage.
-#   test_cli_calib.sh CALIBTOOL yaml|noyaml
+# Then `epirect synth --distortion/--fisheye`: its calib.yml reads back,
+# and (with cv2) its true matches, undistorted by cv2, satisfy the truth's F.
+#   test_cli_calib.sh CALIBTOOL yaml|noyaml EPIRECT
 set -u
 CT=$1
 MODE=$2
+EPI=$3
 CLI_LIB_NAME=epirect-calib
 . "$(dirname "$0")/cli_lib.sh"
 
@@ -173,6 +176,47 @@ EOF
 else
     echo "skip: /usr/bin/python3 without cv2"
 fi
+
+# 6. synth through a lens: calib.yml, truth, refusals
+for lens in "--distortion -0.25,0.06,0.001,-0.0005,0.01" "--fisheye 0.02,-0.01,0.003,0"; do
+    rm -rf "$T/syn"
+    # shellcheck disable=SC2086
+    if run 0 "$EPI" synth -o "$T/syn" $lens --noise 0 --outliers 0 --count 200 --rotation 6 --size 320x240; then
+        [ -f "$T/syn/calib.yml" ] || fail "synth $lens: no calib.yml"
+        if run 0 "$CT" print "$T/syn/calib.yml"; then
+            grep -qx "have 0x3f" "$T/out" || fail "synth $lens: calib.yml lacks keys"
+        fi
+        if /usr/bin/python3 -c 'import cv2' 2>/dev/null; then
+            if /usr/bin/python3 - "$T/syn" <<'EOF'; then ok "synth $lens: true matches undistorted by cv2 fit F (and cv2 reads calib.yml)"; else fail "synth $lens: matches do not fit the truth through cv2"; fi
+import json, sys, cv2, numpy as np
+d = sys.argv[1]
+t = json.load(open(d + "/truth.json"))
+fs = cv2.FileStorage(d + "/calib.yml", cv2.FILE_STORAGE_READ)
+M1, D1, M2, D2 = (fs.getNode(k).mat() for k in ("M1", "D1", "M2", "D2"))
+assert not (t["lens"]["model"] == "fisheye" and D1.shape != (4, 1)), D1.shape
+m = np.array(t["true_matches"], float)
+fish = t["lens"]["model"] == "fisheye"
+def und(p, M, D):
+    p = np.ascontiguousarray(p).reshape(-1, 1, 2)   # cv2 misreads a strided slice
+    if fish:
+        return cv2.fisheye.undistortPoints(p, M, D, P=M, criteria=(3, 100, 1e-14)).reshape(-1, 2)
+    return cv2.undistortPointsIter(p, M, D, None, M, (3, 100, 1e-14)).reshape(-1, 2)
+p0 = und(m[:, 0:2], M1, D1)
+p1 = und(m[:, 2:4], M2, D2)
+F = np.array(t["F"]).reshape(3, 3)
+h0 = np.hstack([p0, np.ones((len(p0), 1))]); h1 = np.hstack([p1, np.ones((len(p1), 1))])
+l = h0 @ F.T
+e = np.abs(np.sum(h1 * l, axis=1)) / np.hypot(l[:, 0], l[:, 1])
+print("max epipolar distance after cv2 undistortion: %.3g px" % e.max())
+assert e.max() < 0.01, e.max()
+EOF
+        fi
+    fi
+done
+run 1 "$EPI" synth -o "$T/fold" --distortion -0.6,0,0,0,0 && err_mentions "folds back inside the image"
+run 1 "$EPI" synth -o "$T/fold" --distortion -0.1,0,0 && err_mentions "5 finite numbers"
+run 1 "$EPI" synth -o "$T/fold" --distortion -0.1,0,0,0,0 --fisheye 0,0,0,0 && err_mentions "one lens model only"
+[ -e "$T/fold" ] && fail "a refused synth left an output directory"
 
 [ "$FAILS" -eq 0 ] && { echo "all passed"; exit 0; }
 echo "$FAILS failed"
