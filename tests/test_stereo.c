@@ -238,7 +238,6 @@ static void test_statuses(void **state)
     epr_stereo_calib c, b;
     epr_stereo_params p, q;
     epr_stereo_rect o;
-    double u, v;
     static const double fold[5] = {-0.45, 0, 0, 0, 0};
     (void)state;
     tu_seed(&r, 2013);
@@ -292,8 +291,19 @@ static void test_statuses(void **state)
     /* the section 2.2 path refuses a baseline along camera 0's axis */
     q = p; q.minimal = false; q.epipole_margin = 0.0;
     assert_int_equal(epr_stereo_rectify(&b, W, H, &q, &o), EPR_ERR_EPIPOLE_IN_IMAGE);
+}
 
-    assert_int_equal(epr_stereo_rectify(&c, W, H, &p, &o), EPR_OK);
+/* Every status of the point maps. */
+static void test_point_statuses(void **state)
+{
+    tu_rng r;
+    epr_stereo_calib c;
+    epr_stereo_rect o;
+    double u, v;
+    (void)state;
+    tu_seed(&r, 2014);
+    make_rig(&r, 0, 5.0, 1.0, &c);
+    assert_int_equal(epr_stereo_rectify(&c, W, H, NULL, &o), EPR_OK);
     assert_int_equal(epr_stereo_rectify_point(NULL, &o, 0, 1, 1, &u, &v), EPR_ERR_NULL);
     assert_int_equal(epr_stereo_rectify_point(&c, NULL, 0, 1, 1, &u, &v), EPR_ERR_NULL);
     assert_int_equal(epr_stereo_rectify_point(&c, &o, 0, 1, 1, NULL, &v), EPR_ERR_NULL);
@@ -321,6 +331,7 @@ int main(void)
         cmocka_unit_test(test_vertical_disparity_and_depth),
         cmocka_unit_test(test_framing),
         cmocka_unit_test(test_statuses),
+        cmocka_unit_test(test_point_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
