@@ -177,42 +177,36 @@ epr_status epr_lens_undistort(const epr_lens *lens, double xd, double yd, double
     return EPR_OK;
 }
 
-epr_status epr_lens_distort_pixel(const epr_lens *lens, const epr_mat3 *K, double u, double v,
-                                  double *ud, double *vd)
+/* Pixel -> normalised -> distort (or undistort) -> pixel, the same K. */
+static epr_status pixel_map(const epr_lens *lens, const epr_mat3 *K, double u, double v,
+                            double *ou, double *ov, int inverse)
 {
     double x, y, a, b;
     epr_status st;
-    if (!lens || !K || !ud || !vd) return EPR_ERR_NULL;
+    if (!lens || !K || !ou || !ov) return EPR_ERR_NULL;
     st = check_lens_K(lens, K);
     if (st != EPR_OK) return st;
     if (!isfinite(u) || !isfinite(v)) return EPR_ERR_NOT_FINITE;
     to_norm(K, u, v, &x, &y);
-    st = epr_lens_distort(lens, x, y, &x, &y);
+    st = inverse ? epr_lens_undistort(lens, x, y, &x, &y, NULL) : epr_lens_distort(lens, x, y, &x, &y);
     if (st != EPR_OK) return st;
     to_pixel(K, x, y, &a, &b);
     if (!isfinite(a) || !isfinite(b)) return EPR_ERR_NOT_FINITE;
-    *ud = a;
-    *vd = b;
+    *ou = a;
+    *ov = b;
     return EPR_OK;
+}
+
+epr_status epr_lens_distort_pixel(const epr_lens *lens, const epr_mat3 *K, double u, double v,
+                                  double *ud, double *vd)
+{
+    return pixel_map(lens, K, u, v, ud, vd, 0);
 }
 
 epr_status epr_lens_undistort_pixel(const epr_lens *lens, const epr_mat3 *K, double ud, double vd,
                                     double *u, double *v)
 {
-    double x, y, a, b;
-    epr_status st;
-    if (!lens || !K || !u || !v) return EPR_ERR_NULL;
-    st = check_lens_K(lens, K);
-    if (st != EPR_OK) return st;
-    if (!isfinite(ud) || !isfinite(vd)) return EPR_ERR_NOT_FINITE;
-    to_norm(K, ud, vd, &x, &y);
-    st = epr_lens_undistort(lens, x, y, &x, &y, NULL);
-    if (st != EPR_OK) return st;
-    to_pixel(K, x, y, &a, &b);
-    if (!isfinite(a) || !isfinite(b)) return EPR_ERR_NOT_FINITE;
-    *u = a;
-    *v = b;
-    return EPR_OK;
+    return pixel_map(lens, K, ud, vd, u, v, 1);
 }
 
 epr_status epr_lens_project(const epr_lens *lens, const epr_mat3 *K, const epr_vec3 *ray,
