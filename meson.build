@@ -31,6 +31,8 @@ epr_headers = files(
   'include/epirect/rectify.h',
   'include/epirect/remap.h',
   'include/epirect/features.h',
+  'include/epirect/lens.h',
+  'include/epirect/stereo.h',
   'include/epirect/epirect.h',
 )
 
@@ -43,6 +45,9 @@ epr_sources = files(
   'src/fundamental.c',
   'src/rectify.c',
   'src/kernel/kernel.c',
+  'src/kernel/lens.c',
+  'src/lens.c',
+  'src/stereo.c',
   'src/remap/plan.c',
   'src/remap/homography.c',
   'src/remap/span_int.c',
@@ -57,6 +62,9 @@ epr_sources = files(
   'src/remap/work.c',
   'src/remap/drivers.c',
   'src/remap/ring.c',
+  'src/remap/yuv.c',
+  'src/remap/sample_yuv.c',
+  'src/remap/span_lens.c',
   'src/features/detect.c',
   'src/features/describe.c',
   'src/features/match.c',

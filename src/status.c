@@ -26,6 +26,7 @@ static const status_entry k_status[] = {
     {EPR_ERR_ORDER, "order", "rows supplied out of the expected order"},
     {EPR_ERR_NOT_ROTATION, "not_rotation", "matrix is not a rotation (or not K R K^-1)"},
     {EPR_ERR_PLANAR, "planar", "the matches are explained by one plane (or a repeated pattern on it): they do not determine the fundamental matrix"},
+    {EPR_ERR_LENS_FOLD, "lens_fold", "the lens model folds back (is not monotonic) over the field, or a point lies outside its valid field"},
     {EPR_ERR_IMPLAUSIBLE, "implausible", "an input (e.g. intrinsics for this image size) or a result fails the library's plausibility checks"},
 };
 

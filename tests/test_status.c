@@ -17,6 +17,7 @@ static const epr_status k_all[] = {
     EPR_ERR_TOO_FEW_INLIERS, EPR_ERR_RANK, EPR_ERR_EPIPOLE_IN_IMAGE, EPR_ERR_W_SIGN,
     EPR_ERR_RING_LIMIT, EPR_ERR_RING_MISS, EPR_ERR_ORDER, EPR_ERR_NOT_ROTATION,
     EPR_ERR_PLANAR,
+    EPR_ERR_LENS_FOLD,
     EPR_ERR_IMPLAUSIBLE,
 };
 #define N_ALL (sizeof k_all / sizeof k_all[0])

@@ -14,5 +14,7 @@
 #include "epirect/rectify.h"
 #include "epirect/remap.h"
 #include "epirect/features.h"
+#include "epirect/lens.h"
+#include "epirect/stereo.h"
 
 #endif

@@ -38,6 +38,7 @@ typedef enum epr_status {
     EPR_ERR_ORDER = -17,             /* rows pushed/pulled out of the expected order */
     EPR_ERR_NOT_ROTATION = -18,      /* a matrix that must be a rotation (or K R K^-1) is not */
     EPR_ERR_PLANAR = -19,            /* the matches are explained by one plane (or its repetition): F is not determined */
+    EPR_ERR_LENS_FOLD = -20,         /* lens model not monotonic (folds back) over the field, or a point outside its valid field */
     EPR_ERR_IMPLAUSIBLE = -21        /* an input (e.g. intrinsics) or a result fails the library's own checks */
 } epr_status;
 

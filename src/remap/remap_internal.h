@@ -22,6 +22,7 @@
 
 #include "epirect/remap.h"
 #include "remap_simd.h"
+#include "epirect/lens.h"
 #include <stdint.h>
 
 #define PLAN_MAGIC 0x52504d31u   /* "RPM1" */
@@ -40,6 +41,7 @@ typedef struct row_info {
     int16_t u_lo, u_hi;        /* output columns that may read the source */
     int16_t span;              /* N for this row */
     int16_t emit_after;        /* push: emitted once this source row is in (-1: at once) */
+    int16_t knot;              /* lens generator: pixels between exact evaluations */
 } row_info;
 
 /* One run of output pixels: position of pixel k is (x + k dx, y + k dy),
@@ -96,19 +98,56 @@ typedef struct hom_gen {
     double end_err;    /* bound on a span end's error before its 16.16 rounding */
 } hom_gen;
 
+/* Lens state (span_lens.c): output plane pixel (u, v, 1) -> ray in the
+ * source camera M = R^T K_new^-1 A; distorted normalised (xd, yd, 1) ->
+ * source plane pixel: rows P of A^-1 K_src; the model (kernel/lens.h). */
+typedef struct lens_gen {
+    double M[9], P[6], k[8];
+    int model;
+} lens_gen;
+
 typedef union gen_state {
     hom_gen hom;
+    lens_gen lens;
 } gen_state;
 
 typedef struct epr_remap_plan plan_t;
 
-/* The generators (one so far). */
-typedef enum gen_kind { GEN_HOMOGRAPHY = 1 } gen_kind;
+/* The generators. */
+typedef enum gen_kind { GEN_HOMOGRAPHY = 1, GEN_LENS = 2 } gen_kind;
+
+/* Plane formats of the camera formats' sub-plans (never in a caller's
+ * params): the NV12 chroma plane (U,V interleaved), a YUYV row's luma (byte
+ * 2x) and chroma (bytes 4i + 1, 4i + 3). The NV12 luma plane is GRAY8. */
+#define PIX_UV8 ((epr_remap_pixel_format)16)
+#define PIX_YUYV_Y ((epr_remap_pixel_format)17)
+#define PIX_YUYV_UV ((epr_remap_pixel_format)18)
+
+static inline int is_plane_fmt(epr_remap_pixel_format f)
+{
+    return f == PIX_UV8 || f == PIX_YUYV_Y || f == PIX_YUYV_UV;
+}
+
+static inline int is_yuv_fmt(epr_remap_pixel_format f)
+{
+    return f == EPR_REMAP_PIX_NV12 || f == EPR_REMAP_PIX_YUYV;
+}
 
 struct epr_remap_plan {
     uint32_t magic;
     epr_remap_params p;
     int bpp;                       /* bytes per pixel */
+    /* Camera formats (see yuv.c): a plan of format NV12 or YUYV is a
+     * container of two plane plans, sub[0] luma and sub[1] chroma, built in
+     * its buffer; its own rows (out_rows of them, memory-row numbering)
+     * carry the push schedule. pa: a plane plan's coordinates -> luma
+     * coordinates, x_l = pa[0] x + pa[1], y_l = pa[2] y + pa[3] (source and
+     * output alike); the generator's init composes it (identity: pa_set 0). */
+    int in_rows, out_rows;         /* source / output rows in memory numbering */
+    int pa_set;
+    double pa[4];
+    const struct epr_remap_plan *sub[2];
+    int chroma_ring_rows;          /* NV12 container: the UV ring */
     gen_kind gen;                  /* the coordinate generator (set by its init) */
     gen_state gs;                  /* its fixed tables */
     int int_spans;                 /* epr_remap_info.int_spans, set by the generator */
@@ -144,7 +183,8 @@ static inline void *carve(unsigned char *base, size_t *off, size_t n)
 
 static inline int channels_of(epr_remap_pixel_format f)
 {
-    return f == EPR_REMAP_PIX_RGB8 ? 3 : f == EPR_REMAP_PIX_RGBA8 ? 4 : 1;
+    return f == EPR_REMAP_PIX_RGB8 || is_yuv_fmt(f) ? 3 : f == EPR_REMAP_PIX_RGBA8 ? 4 :
+           f == PIX_UV8 || f == PIX_YUYV_UV ? 2 : 1;
 }
 
 /* pl is a built plan (not just any pointer into a buffer). */
@@ -184,6 +224,32 @@ static inline void span_set_interior(const plan_t *pl, span *s)
 /* plan.c */
 size_t epr_rm_src_row_bytes(const plan_t *pl);
 size_t epr_rm_dst_row_bytes(const plan_t *pl);
+
+/* plan.c: a plan for params p (any format, plane formats included) in
+ * buf[bytes], its generator set up by gen_init from geometry after pl->pa
+ * is set from pa (NULL: identity). */
+typedef epr_status (*gen_init_fn)(plan_t *pl, const void *geometry);
+epr_status epr_rm_plan_build(const epr_remap_params *p, const double *pa, gen_init_fn gen_init,
+                             const void *geometry, void *buf, size_t bytes, plan_t **plan);
+/* plan.c: row v's source rows [yf, yl] (yf > yl: none) into the row table
+ * and the push schedule (running: the last source row needed so far, -1 at
+ * the start; ring_rows, window_rows, first_output_after, max_row_lag). */
+void epr_rm_schedule_row(plan_t *pl, int v, int yf, int yl, int *running);
+/* plan.c: bytes of plan buffer for params p (any format), no checks. */
+size_t epr_rm_plan_bytes(const epr_remap_params *p);
+
+/* yuv.c: the camera-format containers. sub_params: the params of plane i
+ * (0 luma, 1 chroma) of a container with params p, and its pa (4 doubles).
+ * build: sets up the sub-plans in the container pl (layout already carved,
+ * sub buffers given) and its schedule. */
+void epr_rm_yuv_sub_params(const epr_remap_params *p, int i, epr_remap_params *sp, double *pa);
+epr_status epr_rm_yuv_build(plan_t *pl, void *const subbuf[2], const size_t subbytes[2],
+                            gen_init_fn gen_init, const void *geometry);
+/* yuv.c: output row r (memory numbering) of a container from w. */
+void epr_rm_yuv_sample_row(const plan_t *pl, const remap_work *w, int r, unsigned char *dst);
+/* sample_yuv.c: one row of a plane plan (format PIX_UV8, PIX_YUYV_Y or
+ * PIX_YUYV_UV); writes only that plane's bytes of dst. */
+void epr_rm_sample_plane_row(const plan_t *pl, const remap_work *w, int v, unsigned char *dst);
 
 /* homography.c: sets pl->gen, pl->gs.hom and pl->int_spans for H (source ->
  * output) over the output of pl->p. NOT_FINITE, SINGULAR, W_SIGN. */
@@ -229,19 +295,34 @@ epr_status epr_rm_work_bind(const plan_t *pl, void *buf, size_t bytes, remap_wor
 void epr_rm_hom_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
 int epr_rm_hom_span_len(const plan_t *pl, int v, int ua, int ub, double err);
 
+/* span_lens.c: the lens generator's geometry (epr_remap_plan_init_lens's
+ * arguments, checked) and its functions. init: W_SIGN (a ray of the output
+ * at or behind the source camera), LENS_FOLD (the output reaches past the
+ * lens's valid field). span_len also sets rows[v].knot. */
+typedef struct epr_rm_lens_map {
+    const epr_mat3 *K_new, *R, *K_src;
+    const epr_lens *lens;
+} epr_rm_lens_map;
+epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m);
+void epr_rm_lens_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
+int epr_rm_lens_span_len(plan_t *pl, int v, int ua, int ub, double err);
+int epr_rm_lens_spans(const plan_t *pl, int v, int *u, span *out);
+
 /* The generator interface (contract above): one case per generator. */
 static inline void gen_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi)
 {
     switch (pl->gen) {
     case GEN_HOMOGRAPHY: epr_rm_hom_columns(pl, v, box, ulo, uhi); return;
+    case GEN_LENS: epr_rm_lens_columns(pl, v, box, ulo, uhi); return;
     default: *ulo = 1; *uhi = 0; return;   /* unknown generator: no columns */
     }
 }
 
-static inline int gen_span_len(const plan_t *pl, int v, int ua, int ub, double err)
+static inline int gen_span_len(plan_t *pl, int v, int ua, int ub, double err)
 {
     switch (pl->gen) {
     case GEN_HOMOGRAPHY: return epr_rm_hom_span_len(pl, v, ua, ub, err);
+    case GEN_LENS: return epr_rm_lens_span_len(pl, v, ua, ub, err);
     default: return 1;
     }
 }
@@ -251,6 +332,7 @@ static inline int gen_spans(const plan_t *pl, int v, int *u, span *out)
     switch (pl->gen) {
     case GEN_HOMOGRAPHY:
         return pl->int_spans ? epr_rm_hom_spans_int(pl, v, u, out) : epr_rm_hom_spans_double(pl, v, u, out);
+    case GEN_LENS: return epr_rm_lens_spans(pl, v, u, out);
     default: return 0;   /* no spans */
     }
 }
