@@ -82,3 +82,7 @@ subdir('tests')
 if not cross_build
   subdir('tools')
 endif
+# libFuzzer targets (CC=clang, -Dfuzz=enabled): tests/fuzz/.
+if not cross_build
+  subdir('tests/fuzz')
+endif

@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""Writes the seed corpus of one fuzz target into a directory (the build
+dir, nothing committed):  make-corpus.py NAME OUTDIR [--epirect CLI]
+
+Byte-decoded targets (remap, fundamental, rectify) get fixed pseudo-random
+byte strings, one per mode the target's first bytes select; matches gets
+small match files (good, commented, malformed); png gets PNGs of every
+colour type and depth, written here with zlib; jpeg gets JPEGs that the
+CLI (--epirect) converts from those PNGs. Same seeds every run."""
+import random
+import struct
+import subprocess
+import sys
+import tempfile
+import zlib
+from pathlib import Path
+
+
+def byte_seeds(out, name, modes, length):
+    rng = random.Random(name)
+    for mode in range(modes):
+        for k in range(3):
+            data = bytes([mode]) + bytes(rng.randrange(256) for _ in range(length))
+            (out / f"{name}-{mode}-{k}").write_bytes(data)
+
+
+def matches_seeds(out):
+    rng = random.Random(7)
+    lines = [f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f} "
+             f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f}" for _ in range(12)]
+    # first line: the image size the target checks against (w h)
+    (out / "good").write_text("640 480\n" + "\n".join(lines) + "\n")
+    (out / "comments").write_text("64 48\n# x0 y0 x1 y1\n\n1 2 3 4\n  5.5 6e0 7 8  \n# end")
+    (out / "bad").write_text("0 0\n1 2 3\n1 2 3 4 5\nnan 1 2 3\n0x10 1 2 3\n1e400 1 2 3\n")
+    (out / "edge").write_text("2 2\n-0.5 -0.5 1.5 1.5\n-2.5 1 1 1\n" + "9" * 4090 + " 1 1 1\n")
+
+
+def png_chunk(kind, data):
+    return (struct.pack(">I", len(data)) + kind + data +
+            struct.pack(">I", zlib.crc32(kind + data) & 0xffffffff))
+
+
+def png(w, h, color, depth, extra=b"", seed=1):
+    rng = random.Random(seed)
+    chans = {0: 1, 2: 3, 3: 1, 4: 2, 6: 4}[color]
+    row_bytes = (w * chans * depth + 7) // 8
+    raw = b"".join(bytes([rng.randrange(5)]) + bytes(rng.randrange(256) for _ in range(row_bytes))
+                   for _ in range(h))
+    ihdr = struct.pack(">IIBBBBB", w, h, depth, color, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + png_chunk(b"IHDR", ihdr) + extra +
+            png_chunk(b"IDAT", zlib.compress(raw)) + png_chunk(b"IEND", b""))
+
+
+def png_seeds(out):
+    plte = png_chunk(b"PLTE", bytes(range(48)))
+    (out / "gray8.png").write_bytes(png(7, 5, 0, 8))
+    (out / "gray1.png").write_bytes(png(9, 3, 0, 1))
+    (out / "gray16.png").write_bytes(png(4, 4, 0, 16))
+    (out / "ga8.png").write_bytes(png(3, 6, 4, 8))
+    (out / "rgb8.png").write_bytes(png(5, 5, 2, 8))
+    (out / "rgb16.png").write_bytes(png(2, 3, 2, 16))
+    (out / "rgba8.png").write_bytes(png(6, 2, 6, 8))
+    (out / "pal4.png").write_bytes(png(8, 4, 3, 4, plte))
+    (out / "pal8trns.png").write_bytes(png(4, 4, 3, 8, plte + png_chunk(b"tRNS", b"\x00\x80")))
+    (out / "graytrns.png").write_bytes(png(4, 4, 0, 8, png_chunk(b"tRNS", b"\x00\x10")))
+
+
+def jpeg_seeds(out, cli):
+    if not cli:
+        return
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        for name, data in (("gray", png(16, 8, 0, 8)), ("rgb", png(9, 17, 2, 8))):
+            src = t / f"{name}.png"
+            src.write_bytes(data)
+            subprocess.run([cli, "warp", str(src), "-H", "1,0,0,0,1,0,0,0,1",
+                            "-o", str(out / f"{name}.jpg")], check=True,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def main():
+    args = sys.argv[1:]
+    cli = None
+    if "--epirect" in args:
+        i = args.index("--epirect")
+        cli = args[i + 1]
+        del args[i:i + 2]
+    name, out = args[0], Path(args[1])
+    out.mkdir(parents=True, exist_ok=True)
+    if name == "remap":
+        byte_seeds(out, name, 8, 120)
+    elif name == "fundamental":
+        byte_seeds(out, name, 4, 300)
+    elif name == "rectify":
+        byte_seeds(out, name, 6, 300)
+    elif name == "matches":
+        matches_seeds(out)
+    elif name == "png":
+        png_seeds(out)
+    elif name == "jpeg":
+        jpeg_seeds(out, cli)
+    else:
+        sys.exit(f"make-corpus.py: no seeds for '{name}'")
+
+
+main()
