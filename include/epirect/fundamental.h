@@ -77,8 +77,10 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
                                   epr_fundamental_result *out);
 
 /* Epipoles of a rank-2 F: e0 (F e0 = 0, left) and e1 (F^T e1 = 0, right),
- * unit-norm homogeneous vectors with the last component >= 0. *_at_inf
- * (may be NULL) set to true when |e[2]| <= 1e-12 (at infinity), else false.
+ * unit-norm homogeneous vectors with the last component > 0, or, at
+ * infinity, the largest component > 0 (the last may then be slightly
+ * negative). *_at_inf (may be NULL) set to true when |e[2]| <= 1e-12 (at
+ * infinity), else false.
  * EPR_ERR_RANK when F has rank < 2 (two smallest singular values both
  * <= 1e-10 of the largest). */
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,

@@ -1,0 +1,176 @@
+/* Fuzz target: fundamental matrix estimation on raw matches (any doubles),
+ * synthetic scenes (noise, outliers, planar) and mutated scenes. Properties
+ * (a failure traps):
+ *   - determinism: the robust estimator twice gives the same bytes;
+ *   - on error the result is untouched and the mask all zero (documented);
+ *   - an OK F is finite, of unit Frobenius norm, its epipoles null vectors,
+ *     its mask count equal to `inliers` (>= 8);
+ *   - on an exact, non-planar scene the robust F is OK and explains every
+ *     match (RMS Sampson distance far below the threshold), and every
+ *     7-point solution explains its 7 matches;
+ *   - the refinement never raises the cost. */
+#include "fuzz_scene.h"
+#include <stdlib.h>
+
+static double frob(const epr_mat3 *F)
+{
+    double s = 0.0;
+    int i;
+    for (i = 0; i < 9; i++) s += F->m[i] * F->m[i];
+    return sqrt(s);
+}
+
+static int all_finite(const epr_mat3 *F)
+{
+    int i;
+    for (i = 0; i < 9; i++)
+        if (!isfinite(F->m[i])) return 0;
+    return 1;
+}
+
+static void check_unit_f(const epr_mat3 *F)
+{
+    FUZZ_CHECK(all_finite(F));
+    FUZZ_CHECK(fabs(frob(F) - 1.0) < 1e-9);
+}
+
+static int largest_positive(const epr_vec3 *e)
+{
+    int i, ib = 0;
+    for (i = 1; i < 3; i++)
+        if (fabs(e->v[i]) > fabs(e->v[ib])) ib = i;
+    return e->v[ib] > 0.0;
+}
+
+static void check_epipoles(const epr_mat3 *F)
+{
+    epr_vec3 e0, e1;
+    bool i0, i1;
+    int r;
+    if (epr_fundamental_epipoles(F, &e0, &e1, &i0, &i1) != EPR_OK) return;
+    for (r = 0; r < 3; r++) {
+        const double *a = F->m + 3 * r;
+        FUZZ_CHECK(fabs(a[0] * e0.v[0] + a[1] * e0.v[1] + a[2] * e0.v[2]) < 1e-8);
+        FUZZ_CHECK(fabs(F->m[r] * e1.v[0] + F->m[r + 3] * e1.v[1] + F->m[r + 6] * e1.v[2]) < 1e-8);
+    }
+    FUZZ_CHECK(i0 ? largest_positive(&e0) : e0.v[2] > 0.0);
+    FUZZ_CHECK(i1 ? largest_positive(&e1) : e1.v[2] > 0.0);
+}
+
+static void pick_ransac(fuzz_bytes *b, epr_fundamental_ransac_params *p)
+{
+    epr_fundamental_ransac_params_default(p);
+    p->max_iterations = 500;   /* keeps one input in milliseconds */
+    if (fb_u8(b) < 160) return;
+    p->threshold = fb_double(b, 0.1, 5.0);
+    p->confidence = fb_u8(b) < 200 ? p->confidence : fb_double(b, 0.5, 1.0);
+    p->seed = fb_u32(b);
+    p->max_iterations = fb_u8(b) < 200 ? fb_int(b, 1, 500) : fb_int(b, -2, 6000);
+    p->refine = fb_u8(b) & 1;
+}
+
+static void run_ransac(fuzz_bytes *b, const scene *s)
+{
+    epr_fundamental_ransac_params p;
+    epr_fundamental_result r[2];
+    unsigned char *mask[2];
+    size_t i, count = 0, nm = s->n ? s->n : 1;
+    epr_status st[2];
+    int k;
+    pick_ransac(b, &p);
+    for (k = 0; k < 2; k++) {
+        mask[k] = (unsigned char *)malloc(nm);
+        if (!mask[k]) abort();
+        memset(mask[k], 0x77, nm);
+        memset(&r[k], 0x3c, sizeof r[k]);
+        st[k] = epr_fundamental_ransac(s->m, s->n, &p, mask[k], &r[k]);
+    }
+    FUZZ_CHECK(st[0] == st[1] && memcmp(&r[0], &r[1], sizeof r[0]) == 0);
+    FUZZ_CHECK(memcmp(mask[0], mask[1], s->n) == 0);
+    if (st[0] != EPR_OK) {
+        epr_fundamental_result untouched;
+        memset(&untouched, 0x3c, sizeof untouched);
+        FUZZ_CHECK(memcmp(&r[0], &untouched, sizeof untouched) == 0);
+        if (st[0] != EPR_ERR_NULL && st[0] != EPR_ERR_ARG)
+            for (i = 0; i < s->n; i++) FUZZ_CHECK(mask[0][i] == 0);
+        FUZZ_CHECK(!(s->exact && !s->planar && s->n >= 16 && p.max_iterations >= 100 &&
+                     p.threshold >= 0.5 && st[0] != EPR_ERR_ARG));
+    } else {
+        double rms = 0.0, before = 0.0, after = 0.0;
+        epr_mat3 F = r[0].F;
+        check_unit_f(&r[0].F);
+        check_epipoles(&r[0].F);
+        for (i = 0; i < s->n; i++) {
+            FUZZ_CHECK(mask[0][i] <= 1);
+            count += mask[0][i];
+        }
+        FUZZ_CHECK(count == r[0].inliers && count >= 8);
+        if (s->exact && !s->planar) {
+            FUZZ_CHECK(epr_fundamental_sampson_rms(&r[0].F, s->m, s->n, NULL, &rms) == EPR_OK);
+            FUZZ_CHECK(rms < 0.01 * p.threshold);
+        }
+        if (epr_fundamental_sampson_rms(&F, s->m, s->n, mask[0], &before) == EPR_OK &&
+            isfinite(before)) {
+            epr_status rs = epr_fundamental_refine(s->m, s->n, mask[0], 20, &F, NULL);
+            if (rs == EPR_OK || rs == EPR_WARN_NOT_CONVERGED) {
+                check_unit_f(&F);
+                FUZZ_CHECK(epr_fundamental_sampson_rms(&F, s->m, s->n, mask[0], &after) == EPR_OK);
+                FUZZ_CHECK(after <= before * (1.0 + 1e-9) + 1e-12);
+            }
+        }
+    }
+    free(mask[0]);
+    free(mask[1]);
+}
+
+static void run_minimal(const scene *s)
+{
+    epr_mat3 F[3], F8;
+    int count = -1, k, i;
+    epr_status st;
+    if (epr_fundamental_8point(s->m, s->n, &F8) == EPR_OK) {
+        check_unit_f(&F8);
+        if (s->exact && !s->planar) {
+            double rms = 0.0;
+            FUZZ_CHECK(epr_fundamental_sampson_rms(&F8, s->m, s->n, NULL, &rms) == EPR_OK);
+            FUZZ_CHECK(rms < 1e-3);
+        }
+    }
+    if (s->n < 7) return;
+    st = epr_fundamental_7point(s->m, F, &count);
+    if (st != EPR_OK) {
+        FUZZ_CHECK(count == 0);
+        return;
+    }
+    FUZZ_CHECK(count >= 1 && count <= 3);
+    for (k = 0; k < count; k++) {
+        check_unit_f(&F[k]);
+        if (!s->exact || s->planar) continue;
+        for (i = 0; i < 7; i++) {
+            double d = 0.0;
+            FUZZ_CHECK(epr_fundamental_sampson_distance(&F[k], &s->m[i], &d) == EPR_OK);
+            FUZZ_CHECK(d < 1e-3);
+        }
+    }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static scene s;   /* large; fuzz harness only */
+    fuzz_bytes b;
+    int mode;
+    b.p = data;
+    b.n = size;
+    mode = fb_u8(&b) % 4;
+    if (mode == 0) {
+        scene_raw(&b, &s);
+    } else {
+        scene_make(&b, &s);
+        if (mode == 2) scene_mutate(&b, &s);
+        if (mode == 3) s.planar = 1, s.exact = 0;  /* scene as is, weaker checks */
+    }
+    run_minimal(&s);
+    run_ransac(&b, &s);
+    return 0;
+}
