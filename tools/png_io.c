@@ -145,6 +145,10 @@ static int load_open(load_state *s, png_err_ctx *ctx, const char *path, char *er
     }
     png_init_io(s->png, s->fp);
     png_set_sig_bytes(s->png, (int)sizeof sig);
+#ifdef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION
+    /* Fuzz builds only (tests/fuzz): ignore CRCs so mutations reach the decoder. */
+    png_set_crc_action(s->png, PNG_CRC_QUIET_USE, PNG_CRC_QUIET_USE);
+#endif
     return 0;
 }
 

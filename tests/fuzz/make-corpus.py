@@ -28,11 +28,10 @@ def matches_seeds(out):
     rng = random.Random(7)
     lines = [f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f} "
              f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f}" for _ in range(12)]
-    # first line: the image size the target checks against (w h)
-    (out / "good").write_text("640 480\n" + "\n".join(lines) + "\n")
-    (out / "comments").write_text("64 48\n# x0 y0 x1 y1\n\n1 2 3 4\n  5.5 6e0 7 8  \n# end")
-    (out / "bad").write_text("0 0\n1 2 3\n1 2 3 4 5\nnan 1 2 3\n0x10 1 2 3\n1e400 1 2 3\n")
-    (out / "edge").write_text("2 2\n-0.5 -0.5 1.5 1.5\n-2.5 1 1 1\n" + "9" * 4090 + " 1 1 1\n")
+    (out / "good").write_text("\n".join(lines) + "\n")
+    (out / "comments").write_text("# x0 y0 x1 y1\n\n1 2 3 4\n  5.5 6e0 7 8  \n# end")
+    (out / "bad").write_text("1 2 3\n1 2 3 4 5\nnan 1 2 3\n0x10 1 2 3\n1e400 1 2 3\n")
+    (out / "edge").write_text("-0.5 -0.5 1.5 1.5\n-2.5 1 1 1\n" + "9" * 4090 + " 1 1 1\n")
 
 
 def png_chunk(kind, data):

@@ -11,7 +11,9 @@ endif
 # checked by ASan + UBSan (UB is fatal: -fno-sanitize-recover).
 fuzz_sanitize = ['-fsanitize=address,undefined', '-fno-sanitize-recover=undefined',
                  '-fno-omit-frame-pointer', '-g']
-fuzz_c_args = fuzz_sanitize + ['-fsanitize=fuzzer-no-link']
+# FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION (the usual name): png_io.c skips
+# CRC checks then, so mutated files reach the decoder.
+fuzz_c_args = fuzz_sanitize + ['-fsanitize=fuzzer-no-link', '-DFUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION']
 fuzz_link_args = ['-fsanitize=fuzzer,address,undefined']
 fuzz_lib = static_library('epirect_fuzz', epr_sources,
   include_directories : [inc, src_inc], dependencies : m_dep, c_args : fuzz_c_args)
