@@ -73,7 +73,12 @@ if [ ${#su_files[@]} -eq 0 ]; then
     echo "fw_report: FAIL: no .su files in $objdir (cross build without -fstack-usage?)"
     exit 1
 fi
-python3 - "${#su_files[@]}" "${su_files[@]}" "${ci_files[@]}" <<'PY'
+# 4. Stack budget: every public function's worst chain against its line in
+#    tools/stack_budget.txt (or $STACK_BUDGET); fails when one is over or
+#    missing. STACK_BUDGET_WRITE=FILE writes a fresh budget there instead.
+budget=${STACK_BUDGET:-$(dirname "${BASH_SOURCE[0]}")/stack_budget.txt}
+export STACK_BUDGET=$budget STACK_BUDGET_WRITE=${STACK_BUDGET_WRITE:-}
+python3 - "${#su_files[@]}" "${su_files[@]}" "${ci_files[@]}" <<'PY' || status=1
 import re, sys
 
 n_su = int(sys.argv[1])
@@ -173,5 +178,42 @@ if remap:
 if ranked:
     (total, path), t = ranked[0]
     print(f"fw_report: worst stack {total} bytes, from {t.rsplit(':', 1)[-1]}")
+
+import os
+worst = {t.rsplit(":", 1)[-1]: c[0] for c, t in ranked}
+out = os.environ.get("STACK_BUDGET_WRITE")
+if out:
+    # Budget = measured chain + 25% (at least 256 B), rounded up to 64 B: room
+    # for libgcc/libm frames (counted 0 here) and ordinary change.
+    with open(out, "w") as f:
+        f.write("# Cortex-M4 stack budget per public entry point, bytes (tools/fw_report.sh checks it).\n"
+                "# Budget = worst call chain from -fstack-usage/-fcallgraph-info (release -O3,\n"
+                "# libgcc/libm callees and callbacks count 0) + 25% (at least 256 B), rounded up\n"
+                "# to 64 B. Regenerate: STACK_BUDGET_WRITE=tools/stack_budget.txt bash tools/fw_report.sh DIR\n"
+                "# function  budget  (measured)\n")
+        for name in sorted(worst):
+            b = worst[name] + max(worst[name] // 4, 256)
+            f.write(f"{name} {(b + 63) // 64 * 64}  # {worst[name]}\n")
+    print(f"fw_report: stack budget written to {out}")
+    sys.exit(0)
+path = os.environ.get("STACK_BUDGET", "")
+if not os.path.exists(path):
+    print(f"fw_report: FAIL: no stack budget file {path}")
+    sys.exit(1)
+budget = {}
+for line in open(path):
+    line = line.split("#", 1)[0].split()
+    if len(line) >= 2:
+        budget[line[0]] = int(line[1])
+over = [(n, w, budget[n]) for n, w in sorted(worst.items()) if n in budget and w > budget[n]]
+missing = sorted(n for n in worst if n not in budget)
+for n, w, b in over:
+    print(f"fw_report: FAIL: {n} needs {w} bytes of stack, budget {b} ({path})")
+for n in missing:
+    print(f"fw_report: FAIL: {n} has no stack budget in {path}")
+tight = sorted(worst, key=lambda n: -worst[n] / budget.get(n, 1))[:3]
+print(f"fw_report: stack budget: {len(worst) - len(over) - len(missing)} of {len(worst)} entry points "
+      "within budget; closest: " + ", ".join(f"{n} {worst[n]}/{budget.get(n, 0)}" for n in tight))
+sys.exit(1 if over or missing else 0)
 PY
 exit $status
