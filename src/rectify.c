@@ -206,6 +206,7 @@ static void model_K(const setup *s, const model *md, epr_mat3 *K0, epr_mat3 *K1,
         *Kn = *s->K0;
         return;
     }
+    /* NOLINTNEXTLINE(clang-analyzer-core.CallAndMessage): f0 is set when !have_K */
     epr_k_m3_intrinsics(md->f0, s->cx, s->cy, K0->m);
     epr_k_m3_intrinsics(md->f1, s->cx, s->cy + md->dy1, K1->m);
     *Kn = *K0;

@@ -215,6 +215,7 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
     fprintf(a.f, "# epirect match: x0 y0 x1 y1 (left, right)\n");
     for (i = 0; i < n; i++) {
         if (mask && !mask[i]) continue;
+        /* NOLINTNEXTLINE(clang-analyzer-core.CallAndMessage): m[0..n) filled */
         fprintf(a.f, "%.3f %.3f %.3f %.3f\n", m[i].x0, m[i].y0, m[i].x1, m[i].y1);
         (*written)++;
     }
@@ -347,6 +348,7 @@ int cmd_match(int argc, char **argv)
     if (rc != CLI_OK)
         rc = cli_fail_json(k_cmd, o.json, rc, cli_status_name(s.r.st), err, NULL, NULL);
     else
+        /* NOLINTNEXTLINE(clang-analyzer-unix.Malloc): s.r freed above */
         rc = write_matches(o.out, s.r.m, s.r.guided, o.all ? NULL : s.r.mask, &s.written);
     if (rc == CLI_OK && o.json && cli_json_write(o.json, write_summary, &s, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);

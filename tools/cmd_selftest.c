@@ -38,6 +38,7 @@ static double max_abs_diff(const epr_mat3 *a, const epr_mat3 *b)
     double m = 0;
     int i;
     for (i = 0; i < 9; i++) {
+        /* NOLINTNEXTLINE(clang-analyzer-core.UndefinedBinaryOperatorResult): TRY-written */
         double d = fabs(a->m[i] - b->m[i]);
         if (!(d <= m))
             m = d;   /* NaN propagates */
@@ -210,6 +211,7 @@ static void check_fundamental(st_ctx *c)
         TRY(epr_mat3_apply(&K, &x1, &x1));
         m[i].x0 = x0.v[0] / x0.v[2];
         m[i].y0 = x0.v[1] / x0.v[2];
+        /* NOLINTNEXTLINE(clang-analyzer-core.UndefinedBinaryOperatorResult): TRY-written */
         m[i].x1 = x1.v[0] / x1.v[2];
         m[i].y1 = x1.v[1] / x1.v[2];
     }

@@ -5,7 +5,8 @@
 set -euo pipefail
 
 pkgs=(gcc libc6-dev meson ninja-build pkg-config python3 libpng-dev libjpeg62-turbo-dev libcmocka-dev
-      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm)
+      gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+      clang libclang-rt-14-dev cppcheck clang-tidy)   # fuzz targets (libFuzzer) and static checks
 
 missing=()
 for p in "${pkgs[@]}"; do

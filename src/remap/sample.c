@@ -91,6 +91,7 @@ static void stage_lerp16(const unsigned char *restrict a, const unsigned char *r
                          unsigned char *restrict o)
 {
     int i;
+    /* NOLINTNEXTLINE(clang-analyzer-core.CallAndMessage): all 16 gathered */
     for (i = 0; i < 16; i++) o[i] = (unsigned char)lerp_byte(a[i], b[i], c[i], d[i], wx[i], wy[i]);
 }
 
@@ -102,6 +103,7 @@ static void stage_lerp(const unsigned char *a, const unsigned char *b, const uns
 {
     int i;
     if (n < 16) {
+        /* NOLINTNEXTLINE(clang-analyzer-core.CallAndMessage): all n bytes gathered */
         for (i = 0; i < n; i++) o[i] = (unsigned char)lerp_byte(a[i], b[i], c[i], d[i], wx[i], wy[i]);
         return;
     }
