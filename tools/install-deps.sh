@@ -6,7 +6,8 @@ set -euo pipefail
 
 pkgs=(gcc libc6-dev meson ninja-build pkg-config python3 libpng-dev libjpeg62-turbo-dev libyaml-dev libcmocka-dev
       gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
-      gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user)
+      gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user
+      clang libclang-rt-14-dev cppcheck clang-tidy)   # fuzz targets (libFuzzer) and static checks
 
 missing=()
 for p in "${pkgs[@]}"; do
