@@ -110,20 +110,6 @@ static void check_result(const epr_rectify_result *r, const scene *s, const epr_
     }
 }
 
-/* TODO(issue 13, finding 2; hfix): with have_K and an implausible K (f = 1 px
- * at (0, 0) and the like) rectification returns OK with singular H, which
- * check_h traps. Until the library refuses such K, inputs with a K far from
- * the image size are skipped: f outside [max(w,h)/10, 100 max(w,h)], skew or
- * a principal point outside the image. Remove once finding 2 is fixed. */
-static int implausible_k(const epr_mat3 *K, const scene *s)
-{
-    double big = s->w > s->h ? s->w : s->h;
-    const double *k = K->m;
-    if (!(k[0] >= big / 10 && k[0] <= 100 * big && k[4] >= big / 10 && k[4] <= 100 * big))
-        return 1;
-    return k[1] != 0.0 || !(k[2] >= 0 && k[2] <= s->w - 1 && k[5] >= 0 && k[5] <= s->h - 1);
-}
-
 /* Uncalibrated (mode 0) or from F (mode 1: the scene's own F or the robust
  * one, with or without a mask), each twice. */
 static void run_uncal(fuzz_bytes *b, const scene *s, int from_f)
@@ -136,7 +122,6 @@ static void run_uncal(fuzz_bytes *b, const scene *s, int from_f)
     size_t nm = s->n ? s->n : 1;
     int k, use_mask = !from_f || fb_u8(b) < 200;
     pick_params(b, s, &p);
-    if (p.have_K && (implausible_k(&p.K0, s) || implausible_k(&p.K1, s))) return;
     if (from_f) {
         epr_fundamental_result fr;
         unsigned char *fm = (unsigned char *)malloc(nm);

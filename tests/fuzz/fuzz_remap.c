@@ -304,10 +304,6 @@ static void run(fuzz_bytes *b)
     int bpp, v, ulo, uhi;
     pick_params(b, &p);
     pick_h(b, p.src_width, p.src_height, &H);
-    /* TODO(issue 13, finding 1; hfix): plan_int_proj's float-to-int64
-     * conversion overflows (UB) for some H when the output is one row high;
-     * such plans are skipped until that fix lands. Remove then. */
-    if (p.dst_height == 1) return;
     if (!build_plans(b, &H, &p, bufs, plan)) { free(bufs[0]); free(bufs[1]); return; }
     FUZZ_CHECK(epr_remap_plan_info(plan[0], &info) == EPR_OK);
     FUZZ_CHECK(epr_remap_scratch_size(plan[0], &sbytes) == EPR_OK && sbytes == info.scratch_bytes);
