@@ -26,3 +26,6 @@ calibtool = executable('calibtool', 'calibtool.c', cli_support_src,
   dependencies : [epirect_dep, m_dep] + cli_image_deps)
 test('cli_calib', find_program('test_cli_calib.sh'), args : [calibtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml', epirect_exe.full_path()], depends : [calibtool, epirect_exe], timeout : 300, suite : 'cli')
 test('cli_undistort', find_program('test_cli_undistort.sh'), args : [epirect_exe.full_path(), pngtool.full_path(), yaml_dep.found() ? 'yaml' : 'noyaml'], depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
+# Bad inputs across the readers, arguments and outputs (the README's table):
+# every one must exit 1 or 2 with a message, none 0 or by a signal.
+test('cli_bad_inputs', find_program('bad_inputs.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
