@@ -245,6 +245,21 @@ static void test_statuses(void **state)
     assert_int_equal(epr_features_workspace_size(&cfg, 64, 64, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_workspace_size(&cfg, 0, 64, &bytes), EPR_ERR_SIZE);
     assert_int_equal(epr_features_workspace_size(&cfg, 64, EPR_FEATURES_MAX_DIM + 1, &bytes), EPR_ERR_SIZE);
+    {   /* the largest workspace (largest frame, smallest cells, most of
+         * everything) fits a 32-bit size_t with room: README, "Sizes on
+         * 32-bit targets" */
+        epr_features_config big = cfg;
+        big.max_features = EPR_FEATURES_MAX_FEATURES;
+        big.levels = EPR_FEATURES_MAX_LEVELS;
+        big.cell_size = 8;
+        big.cell_cap = 64;
+        assert_int_equal(epr_features_workspace_size(&big, EPR_FEATURES_MAX_DIM, EPR_FEATURES_MAX_DIM, &bytes),
+                         EPR_OK);
+        print_message("# largest features workspace: %zu bytes\n", bytes);
+        assert_true((uint64_t)bytes < ((uint64_t)1 << 28));
+        assert_int_equal(epr_features_workspace_size(&big, EPR_FEATURES_MAX_DIM + 1, EPR_FEATURES_MAX_DIM, &bytes),
+                         EPR_ERR_SIZE);
+    }
     bad = cfg; bad.levels = 0;
     assert_int_equal(epr_features_workspace_size(&bad, 64, 64, &bytes), EPR_ERR_ARG);
     bad = cfg; bad.cell_cap = 65;

@@ -1922,6 +1922,51 @@ static void test_lens_vs_double(void **state)
     printf("# lens plans vs double bilinear (smooth): max diff %u (bound 1)\n", worst);
 }
 
+/* Sizes at the accepted limits fit a 32-bit size_t (README, "Sizes on
+ * 32-bit targets"): the largest RGBA8 plan (8192^2 source, 16384^2 output)
+ * and its largest ring (one slot per source row, 8192 * 8192 * 4 = 2^28 bytes
+ * of rows) stay below 2^32; one more is refused. A stride whose last row
+ * offset wraps size_t is refused, not wrapped. */
+static void test_sizes_fit_32bit(void **state)
+{
+    const uint64_t rows_bytes = (uint64_t)EPR_REMAP_MAX_SRC_DIM * EPR_REMAP_MAX_SRC_DIM * 4u;
+    epr_mat3 S = {{2, 0, 0, 0, 2, 0, 0, 0, 1}};
+    epr_remap_params p;
+    planbuf pb;
+    size_t n, n1;
+    unsigned char px[64];
+    (void)state;
+    assert_int_equal(epr_remap_params_default(&p, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM,
+                                              EPR_REMAP_MAX_DST_DIM, EPR_REMAP_MAX_DST_DIM,
+                                              EPR_REMAP_PIX_RGBA8), EPR_OK);
+    assert_int_equal(make_plan(&S, &p, &pb), EPR_OK);
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    print_message("# largest plan: %zu bytes\n", n);
+    assert_true((uint64_t)n < ((uint64_t)1 << 20));   /* row table: 16384 entries */
+    assert_int_equal(epr_remap_ring_size(pb.plan, EPR_REMAP_MAX_SRC_DIM, &n), EPR_OK);
+    assert_int_equal(epr_remap_ring_size(pb.plan, 1, &n1), EPR_OK);
+    /* 8191 more slots of 32 768 bytes, and their tags: 8192 * 4 bytes
+     * against one tag's 16 (regions are 16-byte aligned) */
+    assert_true((uint64_t)(n - n1) == (uint64_t)(EPR_REMAP_MAX_SRC_DIM - 1) * 32768u + 32768u - 16u);
+    print_message("# largest ring: %zu bytes\n", n);
+    assert_true((uint64_t)n < rows_bytes + ((uint64_t)1 << 20));
+    assert_true((uint64_t)n < ((uint64_t)1 << 32));
+    assert_int_equal(epr_remap_ring_size(pb.plan, EPR_REMAP_MAX_SRC_DIM + 1, &n), EPR_ERR_SIZE);
+    assert_int_equal(epr_remap_scratch_size(pb.plan, &n), EPR_OK);
+    assert_true((uint64_t)n < ((uint64_t)1 << 20));
+    /* (8191 rows) * stride past SIZE_MAX: no such buffer */
+    assert_int_equal(frame_s(pb.plan, px, SIZE_MAX / (EPR_REMAP_MAX_SRC_DIM - 1) + 1, px, 65536),
+                     EPR_ERR_SIZE);
+    assert_int_equal(frame_s(pb.plan, px, 32768, px, SIZE_MAX / (EPR_REMAP_MAX_DST_DIM - 1) + 1),
+                     EPR_ERR_SIZE);
+    plan_free(&pb);
+    p.src_width = EPR_REMAP_MAX_SRC_DIM + 1;
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+    p.src_width = EPR_REMAP_MAX_SRC_DIM;
+    p.dst_height = EPR_REMAP_MAX_DST_DIM + 1;
+    assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+}
+
 static void test_kat(void **state)
 {
     (void)state;
@@ -1958,6 +2003,7 @@ int main(void)
         cmocka_unit_test(test_lens_drivers_and_ring),
         cmocka_unit_test(test_lens_refusals),
         cmocka_unit_test(test_lens_vs_double),
+        cmocka_unit_test(test_sizes_fit_32bit),
         cmocka_unit_test(test_kat),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -252,9 +252,9 @@ epr_status epr_remap_row_coords(const epr_remap_plan *plan, int v, int32_t *x16,
 
 /* Warp a whole frame: src rows at src + y * src_stride, output rows at
  * dst + v * dst_stride (strides in bytes, at least one packed row; even and
- * pointers 2-aligned for GRAY16). scratch[scratch_bytes]: see
- * epr_remap_scratch_size. Errors: NULL, SIZE/ARG (stride, alignment),
- * WORKSPACE (scratch too small). */
+ * pointers 2-aligned for GRAY16; (rows - 1) * stride within SIZE_MAX).
+ * scratch[scratch_bytes]: see epr_remap_scratch_size. Errors: NULL,
+ * SIZE/ARG (stride, alignment), WORKSPACE (scratch too small). */
 epr_status epr_remap_frame(const epr_remap_plan *plan, const void *src, size_t src_stride,
                            void *dst, size_t dst_stride, void *scratch, size_t scratch_bytes);
 

@@ -3,9 +3,17 @@
  * row_coords, lists the generator's positions). The push driver is ring.c. */
 #include "remap_internal.h"
 
+/* A stride whose last row offset (rows - 1) * stride wraps size_t (32 bits
+ * on the M4) describes no buffer: refused, not wrapped into a wrong row. */
+static int stride_wraps(size_t stride, int rows)
+{
+    return rows > 1 && stride > SIZE_MAX / (size_t)(rows - 1);
+}
+
 static epr_status check_rows(const epr_remap_plan *pl, const void *ptr, size_t stride)
 {
     if (stride < epr_rm_src_row_bytes(pl) && pl->p.src_height > 1) return EPR_ERR_SIZE;
+    if (stride_wraps(stride, pl->in_rows)) return EPR_ERR_SIZE;
     if (pl->p.format == EPR_REMAP_PIX_GRAY16 && (((uintptr_t)ptr & 1u) || (stride & 1u))) return EPR_ERR_ARG;
     return EPR_OK;
 }
@@ -62,6 +70,7 @@ epr_status epr_remap_frame(const epr_remap_plan *plan, const void *src, size_t s
     st = check_rows(plan, src, src_stride);
     if (st != EPR_OK) return st;
     if (dst_stride < epr_rm_dst_row_bytes(plan) && plan->p.dst_height > 1) return EPR_ERR_SIZE;
+    if (stride_wraps(dst_stride, plan->out_rows)) return EPR_ERR_SIZE;
     if (plan->p.format == EPR_REMAP_PIX_GRAY16 && (((uintptr_t)dst & 1u) || (dst_stride & 1u))) return EPR_ERR_ARG;
     st = epr_rm_work_bind(plan, scratch, scratch_bytes, &w);
     if (st != EPR_OK) return st;
