@@ -107,6 +107,7 @@ typedef struct load_state {
     png_infop info;
     png_bytep *rows;
     cli_image img;
+    int palette; /* rows are read as 8-bit indices, expanded by expand_palette */
 } load_state;
 
 static void load_cleanup(load_state *s)
@@ -176,16 +177,54 @@ static int load_header(load_state *s, const char *path, char *err, size_t errlen
                 path, sub);
         return -1;
     }
-    if (color_type == PNG_COLOR_TYPE_PALETTE)
-        png_set_palette_to_rgb(s->png);
+    /* Palette indices are expanded here, not by libpng, which would only
+     * warn about an index beyond PLTE and show its padding colour. */
+    s->palette = color_type == PNG_COLOR_TYPE_PALETTE;
+    if (s->palette)
+        png_set_packing(s->png);
     if (color_type == PNG_COLOR_TYPE_GRAY && bit_depth < 8)
         png_set_expand_gray_1_2_4_to_8(s->png);
-    if (png_get_valid(s->png, s->info, PNG_INFO_tRNS))
+    if (!s->palette && png_get_valid(s->png, s->info, PNG_INFO_tRNS))
         png_set_tRNS_to_alpha(s->png);
     if (bit_depth == 16 && host_is_little_endian())
         png_set_swap(s->png);
     png_set_interlace_handling(s->png);
     png_read_update_info(s->png, s->info);
+    return 0;
+}
+
+/* Rows hold one index byte per pixel at their start; expands them in
+ * place (backwards, so no index is overwritten before it is read) to
+ * RGB, or RGBA with tRNS. Refuses an index beyond PLTE. */
+static int expand_palette(load_state *s, const char *path, char *err, size_t errlen)
+{
+    png_colorp pal = NULL;
+    png_bytep trns = NULL;
+    int npal = 0, ntrns = 0, x, y, c = s->img.channels;
+    char sub[96];
+    if (png_get_PLTE(s->png, s->info, &pal, &npal) != PNG_INFO_PLTE)
+        npal = 0;
+    if (png_get_tRNS(s->png, s->info, &trns, &ntrns, NULL) != PNG_INFO_tRNS)
+        ntrns = 0;
+    for (y = 0; y < s->img.h; y++) {
+        unsigned char *row = s->img.data + (size_t)y * s->img.stride;
+        for (x = 0; x < s->img.w; x++)
+            if (row[x] >= npal) {
+                snprintf(sub, sizeof sub, "palette index %d beyond the %d-entry palette (pixel %d,%d)",
+                         row[x], npal, x, y);
+                set_err(err, errlen, "%s: %s", path, sub);
+                return -1;
+            }
+        for (x = s->img.w - 1; x >= 0; x--) {
+            unsigned k = row[x];
+            unsigned char *px = row + (size_t)x * (size_t)c;
+            if (c == 4)
+                px[3] = (unsigned char)((int)k < ntrns ? trns[k] : 255);
+            px[2] = pal[k].blue;
+            px[1] = pal[k].green;
+            px[0] = pal[k].red;
+        }
+    }
     return 0;
 }
 
@@ -197,11 +236,19 @@ static int load_pixels(load_state *s, const char *path, char *err, size_t errlen
     int channels = png_get_channels(s->png, s->info), bit_depth = png_get_bit_depth(s->png, s->info);
     int y;
     char sub[160];
+    size_t rowbytes = png_get_rowbytes(s->png, s->info);
+    if (s->palette) {
+        channels = png_get_valid(s->png, s->info, PNG_INFO_tRNS) ? 4 : 3;
+        if (bit_depth != 8 || rowbytes != (size_t)w) {
+            set_err(err, errlen, "%s: unexpected row size after conversion%s", path, "");
+            return -1;
+        }
+    }
     if (cli_image_alloc(&s->img, (int)w, (int)h, channels, bit_depth, sub, sizeof sub) != 0) {
         set_err(err, errlen, "%s: %s", path, sub);
         return -1;
     }
-    if (png_get_rowbytes(s->png, s->info) != s->img.stride) {
+    if (!s->palette && rowbytes != s->img.stride) {
         set_err(err, errlen, "%s: unexpected row size after conversion%s", path, "");
         return -1;
     }
@@ -215,7 +262,7 @@ static int load_pixels(load_state *s, const char *path, char *err, size_t errlen
     png_read_image(s->png, s->rows);
     /* Reading to IEND catches a file cut after the image data. */
     png_read_end(s->png, NULL);
-    return 0;
+    return s->palette ? expand_palette(s, path, err, errlen) : 0;
 }
 
 /* The decoding under setjmp: libpng errors longjmp back here. Nothing

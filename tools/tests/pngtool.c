@@ -7,7 +7,8 @@
  *        survives a rotate / inverse-rotate round trip. Exit 1 if < --min.
  *   pngtool gen OUT KIND W H             -> a test pattern PNG written with
  *        libpng directly, KIND one of gray8 ga8 rgb8 rgba8 gray16 rgb16
- *        palette palette_trns gray1 interlaced
+ *        palette palette_trns gray1 interlaced palette_bad (a 16-entry
+ *        PLTE with indices up to 31, which the loader must refuse)
  *   pngtool same A B                     -> exit 0 iff same size, format, pixels
  *   pngtool mutate IN OUT SEED           -> copy of IN with a few bytes
  *        changed and, for odd seeds, cut at a random length (fuzzing)
@@ -146,6 +147,8 @@ static int gen_write(FILE *f, const char *kind, int w, int h, int ct, int depth,
     png_init_io(png, f);
     png_set_IHDR(png, info, (png_uint_32)w, (png_uint_32)h, depth, ct, interlace,
                  PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+    if (!strcmp(kind, "palette_bad"))
+        png_set_check_for_invalid_index(png, 0); /* libpng would refuse to write it */
     if (ct == PNG_COLOR_TYPE_PALETTE) {
         png_color pal[16];
         png_byte trns[16];
@@ -180,7 +183,7 @@ static int gen_write(FILE *f, const char *kind, int w, int h, int ct, int depth,
                             if (((x >> 2) ^ (y >> 2)) & 1)
                                 row[x >> 3] |= (unsigned char)(0x80 >> (x & 7));
                         } else if (ct == PNG_COLOR_TYPE_PALETTE) {
-                            row[x] = (unsigned char)((x + y) & 15);
+                            row[x] = (unsigned char)((x + y) & (strcmp(kind, "palette_bad") ? 15 : 31));
                         } else {
                             row[x * spp + c] = (unsigned char)v;
                         }
@@ -215,7 +218,7 @@ static int cmd_gen(int argc, char **argv)
     else if (!strcmp(kind, "rgba8")) { ct = PNG_COLOR_TYPE_RGB_ALPHA; spp = 4; }
     else if (!strcmp(kind, "gray16")) { ct = PNG_COLOR_TYPE_GRAY; spp = 1; depth = 16; }
     else if (!strcmp(kind, "rgb16")) { ct = PNG_COLOR_TYPE_RGB; spp = 3; depth = 16; }
-    else if (!strcmp(kind, "palette") || !strcmp(kind, "palette_trns")) { ct = PNG_COLOR_TYPE_PALETTE; spp = 1; }
+    else if (!strcmp(kind, "palette") || !strcmp(kind, "palette_trns") || !strcmp(kind, "palette_bad")) { ct = PNG_COLOR_TYPE_PALETTE; spp = 1; }
     else if (!strcmp(kind, "gray1")) { ct = PNG_COLOR_TYPE_GRAY; spp = 1; depth = 1; }
     else if (!strcmp(kind, "interlaced")) { ct = PNG_COLOR_TYPE_RGB; spp = 3; interlace = PNG_INTERLACE_ADAM7; }
     else {

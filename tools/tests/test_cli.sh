@@ -154,6 +154,13 @@ group_formats() {
     # interlaced and plain RGB8 from the same pattern decode identically.
     run 0 "$PT" same "$T/rgb8.png" "$T/interlaced.png" || fail "interlaced decode differs"
     ok "formats: gray/GA/RGB/RGBA 8 and 16 bit, palette, tRNS, 1-bit, interlaced"
+    # Palette indices beyond PLTE (16 entries, indices up to 31): refused,
+    # naming the file, and no output written.
+    run 0 "$PT" gen "$T/palbad.png" palette_bad 64 48 || fail "gen palette_bad"
+    run 1 "$EPI" rotate "$T/palbad.png" --roll 2 --focal 60 -o "$T/palbad.out.png" \
+        && err_mentions "palbad.png: palette index 16 beyond the 16-entry palette (pixel 16,0)" \
+        && { [ ! -e "$T/palbad.out.png" ] || fail "palette_bad: output written"; } \
+        && ok "palette index beyond PLTE refused: $(cat "$T/err")"
     # Above the documented size limit: refused before any pixel allocation.
     run 0 "$PT" gen "$T/wide.png" gray8 40000 2
     run 1 "$EPI" rotate "$T/wide.png" --focal 100 -o "$T/wide.out.png" && err_mentions "too large" \
