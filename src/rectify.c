@@ -1224,12 +1224,14 @@ static epr_status frame_fit(const setup *s, const epr_rectify_params *p, int w, 
 /* The inliers fit F within the threshold; cameras that cannot fit them to
  * within a few thresholds do not explain the pair (e.g. forward motion read
  * through a wrong F from few matches): no result rather than a badly
- * distorted one. A caller who capped the refinement (fewer than
- * k_fail_min_iterations) gets what it asked for, flagged. */
-static int unexplained(const epr_rectify_params *p, double cost_rms)
+ * distorted one. The rectified-pixel error (quality.rms) is what the
+ * caller gets, so it is tested at any max_iterations; the refined cost
+ * only once the refinement had k_fail_min_iterations to lower it. */
+static int unexplained(const epr_rectify_params *p, const epr_rectify_result *out)
 {
-    return p->max_iterations >= k_fail_min_iterations &&
-           !(cost_rms <= k_fail_rms_factor * p->ransac.threshold);
+    const double limit = k_fail_rms_factor * p->ransac.threshold;
+    return !(out->quality.rms <= limit) ||
+           (p->max_iterations >= k_fail_min_iterations && !(out->cost_rms <= limit));
 }
 
 /* epr_rectify_from_fundamental with p resolved, checked, and n_in >= 8. */
@@ -1264,8 +1266,7 @@ static epr_status rectify_from_F(const epr_mat3 *F, const epr_match *m, size_t n
     out->cost_rms = c > 0 && sum < HUGE_VAL ? sqrt(sum / (double)c) : HUGE_VAL;
     st = result_plausible(out);
     if (st != EPR_OK) return st;
-    /* the residual as refined and as measured in rectified pixels */
-    if (unexplained(p, out->cost_rms) || unexplained(p, out->quality.rms)) return EPR_ERR_NO_CONVERGENCE;
+    if (unexplained(p, out)) return EPR_ERR_NO_CONVERGENCE;
     return f.converged ? EPR_OK : EPR_WARN_NOT_CONVERGED;
 }
 

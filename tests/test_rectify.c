@@ -947,15 +947,9 @@ static void test_too_few_inliers(void **state)
     assert_true(st != EPR_ERR_TOO_FEW_INLIERS);
 }
 
-/* A refinement that does not converge within max_iterations returns
- * EPR_WARN_NOT_CONVERGED. max_iterations 0: the closed-form start itself
- * (framed); a small cap: the best iterate, whose cost is never above the
- * closed-form start's (rectify.h). Both still rectify, unmirrored. */
 /* Matches no pair of cameras turning about their centres explains (here:
  * random points, refined from an F whose epipoles are far outside): no
- * result (EPR_ERR_NO_CONVERGENCE) rather than a badly rectified pair; with
- * the refinement capped below 20 iterations the caller gets the capped
- * result, flagged. */
+ * result (EPR_ERR_NO_CONVERGENCE) rather than a badly rectified pair. */
 static void test_unexplained_matches_refused(void **state)
 {
     static epr_match m[200];
@@ -964,7 +958,6 @@ static void test_unexplained_matches_refused(void **state)
     epr_rectify_params p;
     epr_rectify_result r;
     tu_rng rng;
-    epr_status st;
     size_t i;
     (void)state;
     tu_seed(&rng, 5);
@@ -978,10 +971,45 @@ static void test_unexplained_matches_refused(void **state)
     assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
     p.refit_threshold = 0.0;
     assert_int_equal(epr_rectify_from_fundamental(&F, m, 200, W, H, &p, mask, &r), EPR_ERR_NO_CONVERGENCE);
-    p.max_iterations = 5;
-    st = epr_rectify_from_fundamental(&F, m, 200, W, H, &p, mask, &r);
-    assert_true(st == EPR_WARN_NOT_CONVERGED || st == EPR_OK);
-    assert_true(r.cost_rms > 3.0 * p.ransac.threshold);
+}
+
+/* The refusal on the rectified error holds whatever max_iterations is: a
+ * capped refinement (0, 1, 5, 19 iterations) that leaves the inliers of
+ * random matches many px off their rows is EPR_ERR_NO_CONVERGENCE, never
+ * OK or a warning, on both entry points. */
+static void test_capped_refinement_refused(void **state)
+{
+    static epr_match m[200];
+    static unsigned char mask[200];
+    static const int caps[] = {0, 1, 5, 19};
+    epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};   /* rows aligned: epipoles at x infinity */
+    epr_rectify_params p;
+    epr_rectify_result r;
+    tu_rng rng;
+    epr_status st;
+    size_t i, k;
+    (void)state;
+    tu_seed(&rng, 5);
+    for (i = 0; i < 200; i++) {
+        m[i].x0 = tu_uniform(&rng, 0, W - 1);
+        m[i].y0 = tu_uniform(&rng, 0, H - 1);
+        m[i].x1 = tu_uniform(&rng, 0, W - 1);
+        m[i].y1 = tu_uniform(&rng, 0, H - 1);
+    }
+    for (k = 0; k < sizeof caps / sizeof caps[0]; k++) {
+        assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+        p.refit_threshold = 0.0;
+        p.max_iterations = caps[k];
+        memset(mask, 1, sizeof mask);
+        st = epr_rectify_from_fundamental(&F, m, 200, W, H, &p, mask, &r);
+        if (st != EPR_ERR_NO_CONVERGENCE)
+            fail_msg("from F, max_iterations %d: status %d, rectified RMS %.1f px (limit %.1f)", caps[k],
+                     (int)st, r.quality.rms, 3.0 * p.ransac.threshold);
+        st = epr_rectify_uncalibrated(m, 200, W, H, &p, mask, &r);
+        if (!EPR_FAILED(st) && !(r.quality.rms <= 3.0 * p.ransac.threshold))
+            fail_msg("uncalibrated, max_iterations %d: status %d, rectified RMS %.1f px (limit %.1f)", caps[k],
+                     (int)st, r.quality.rms, 3.0 * p.ransac.threshold);
+    }
 }
 
 /* Implausible intrinsics for the image size are refused on every path
@@ -1091,6 +1119,12 @@ static void test_status_agrees_with_rectified_error(void **state)
     assert_true(refused > 0);
 }
 
+/* A refinement that does not converge within max_iterations returns
+ * EPR_WARN_NOT_CONVERGED. max_iterations 0: the closed-form start itself
+ * (framed); a small cap: the best iterate, whose cost is never above the
+ * closed-form start's (rectify.h). Both still rectify, unmirrored, unless
+ * the inliers are off their rows by more than the refusal bound: then
+ * EPR_ERR_NO_CONVERGENCE, capped or not. */
 static void test_not_converged(void **state)
 {
     static scene s;
@@ -1098,6 +1132,7 @@ static void test_not_converged(void **state)
     epr_rectify_params p;
     epr_rectify_result r0, r1, rf;
     unsigned char mask[MAXM];
+    epr_status st;
     int k;
     (void)state;
     tu_seed(&rng, 31);
@@ -1112,17 +1147,23 @@ static void test_not_converged(void **state)
             p.K1 = s.K1;
         }
         p.max_iterations = 0;
-        assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r0), EPR_WARN_NOT_CONVERGED);
-        assert_int_equal(r0.iterations, 0);
+        st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r0);
+        /* K estimated: the closed-form start leaves the inliers several px
+         * off their rows, refused even though the caller capped the
+         * refinement; with the true K it rectifies. */
+        assert_int_equal(st, k ? EPR_WARN_NOT_CONVERGED : EPR_ERR_NO_CONVERGENCE);
+        if (k) assert_int_equal(r0.iterations, 0);
         p.max_iterations = 1;
         assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r1), EPR_WARN_NOT_CONVERGED);
+        if (!k) r0 = r1;   /* no start result to compare: the checks below on r1 */
         p.max_iterations = 300;
         assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &rf), EPR_OK);
         h0 = rms_norm(&r0.H0, &r0.H1, s.test, s.n_test, NULL);
         h1 = rms_norm(&r1.H0, &r1.H1, s.test, s.n_test, NULL);
         hf = rms_norm(&rf.H0, &rf.H1, s.test, s.n_test, NULL);
         print_message("not converged (%s): closed-form start cost %.3f px, held-out %.3f px; after 1 iteration "
-                      "%.3f / %.3f; converged (%d iterations) %.3f / %.3f\n", k ? "K given" : "K estimated",
+                      "%.3f / %.3f; converged (%d iterations) %.3f / %.3f\n",
+                      k ? "K given" : "K estimated, start refused, 1 iteration shown for it",
                       r0.cost_rms, h0, r1.cost_rms, h1, rf.iterations, rf.cost_rms, hf);
         assert_true(r1.cost_rms <= r0.cost_rms);
         assert_true(rf.cost_rms <= r1.cost_rms);
@@ -1378,6 +1419,7 @@ int main(void)
         cmocka_unit_test(test_too_few_inliers),
         cmocka_unit_test(test_not_converged),
         cmocka_unit_test(test_unexplained_matches_refused),
+        cmocka_unit_test(test_capped_refinement_refused),
         cmocka_unit_test(test_vertical_cost),
         cmocka_unit_test(test_synthetic_scenes),
         cmocka_unit_test(test_shared_K_orthogonality),

@@ -162,12 +162,14 @@ epr_status epr_rectify_params_default(epr_rectify_params *p);
  * EPR_ERR_PLANAR (any of the RANSAC runs: see epr_fundamental_ransac),
  * EPR_ERR_EPIPOLE_IN_IMAGE (see epipole_margin), EPR_ERR_EPIPOLE_AT_CENTRE,
  * EPR_ERR_W_SIGN (a rectified image would contain its horizon),
- * EPR_ERR_NO_CONVERGENCE (no usable result: with max_iterations >= 20, the
+ * EPR_ERR_NO_CONVERGENCE (no usable result: the RMS error of the inliers
+ * in rectified pixels, quality.rms, is above 3 x ransac.threshold px,
+ * whatever max_iterations is, so a capped refinement is never returned
+ * with its inliers off their rows; or, with max_iterations >= 20, the
  * refined cameras leave the inliers with an RMS residual (cost_rms) above
- * 3 x ransac.threshold px: two cameras turning about their centres do not
- * explain the matches, and a pair so distorted is refused rather than
- * returned; the same test is applied to the RMS error of the inliers in
- * rectified pixels, quality.rms), EPR_ERR_IMPLAUSIBLE (have_K with
+ * the same bound: two cameras turning about their centres do not explain
+ * the matches, and a pair so distorted is refused rather than returned),
+ * EPR_ERR_IMPLAUSIBLE (have_K with
  * intrinsics implausible for the image size: a focal length outside
  * [1/16, 1000] x max(width, height), fy / fx outside [1/4, 4], |skew| > fx,
  * or the principal point more than one image size outside the image; or

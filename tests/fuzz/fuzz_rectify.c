@@ -54,11 +54,8 @@ static void pick_params(fuzz_bytes *b, const scene *s, epr_rectify_params *p)
     p->free_flags = fb_u8(b) & 3u;
     p->cost = (epr_rectify_cost)(fb_u8(b) & 1);
     p->start = (epr_rectify_start)(fb_u8(b) & 1);
-    /* TODO(issue 13, new finding A, reported to hfix): with max_iterations
-     * < 20 the NO_CONVERGENCE refusal is skipped (documented), so OK/warn
-     * comes back with inliers tens of px off their rows; kept >= 20 until
-     * the rule "never OK with a wrong answer" covers it. */
-    p->max_iterations = fb_u8(b) < 200 ? 300 : fb_int(b, 20, 60);
+    /* caps below 20 too: the rectified-error refusal holds at any cap */
+    p->max_iterations = fb_u8(b) < 200 ? 300 : fb_int(b, 0, 60);
     if (fb_u8(b) > 200) p->refit_threshold = fb_double(b, -1.0, 5.0);
     p->balance_gauge = fb_u8(b) & 1;
     p->shear = fb_u8(b) & 1;
