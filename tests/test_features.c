@@ -758,6 +758,34 @@ static void test_guided_statuses(void **state)
     assert_int_equal(n, 0);
 }
 
+/* The matcher's largest image, exactly: EPR_FEATURES_MAX_DIM on either
+ * side is sized, one more is EPR_ERR_SIZE, for the frame and the stream
+ * workspace queries alike. */
+static void test_size_limit_exact(void **state)
+{
+    const int mx = EPR_FEATURES_MAX_DIM;
+    const int ok_sizes[][2] = {{mx, 1}, {1, mx}, {mx, mx}};
+    const int bad_sizes[][2] = {{mx + 1, 1}, {1, mx + 1}, {mx + 1, mx}, {mx, mx + 1}};
+    size_t bytes, cand, k;
+    (void)state;
+    assert_int_equal(mx, 8192);
+    for (k = 0; k < sizeof ok_sizes / sizeof ok_sizes[0]; k++) {
+        bytes = 0;
+        assert_int_equal(epr_features_workspace_size(NULL, ok_sizes[k][0], ok_sizes[k][1], &bytes), EPR_OK);
+        assert_true(bytes > 0);
+        bytes = 0;
+        assert_int_equal(epr_features_stream_workspace_size(NULL, ok_sizes[k][0], ok_sizes[k][1], &bytes, &cand),
+                         EPR_OK);
+        assert_true(bytes > 0 && cand <= bytes);
+    }
+    for (k = 0; k < sizeof bad_sizes / sizeof bad_sizes[0]; k++) {
+        assert_int_equal(epr_features_workspace_size(NULL, bad_sizes[k][0], bad_sizes[k][1], &bytes),
+                         EPR_ERR_SIZE);
+        assert_int_equal(epr_features_stream_workspace_size(NULL, bad_sizes[k][0], bad_sizes[k][1], &bytes,
+                                                            &cand), EPR_ERR_SIZE);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -767,6 +795,7 @@ int main(void)
         cmocka_unit_test(test_workspace_figures),
         cmocka_unit_test(test_host_time_640x480),
         cmocka_unit_test(test_statuses),
+        cmocka_unit_test(test_size_limit_exact),
         cmocka_unit_test(test_stream_equals_reference),
         cmocka_unit_test(test_stream_stride),
         cmocka_unit_test(test_pattern_bound),

@@ -1189,7 +1189,8 @@ static epr_status emit_discard(void *user, int v, const void *row)
 
 /* Reviewer's cases: the plan's singularity test is relative to the rows
  * (a large shift is not singular); ring sizes beyond the source height and
- * slots past the last row are refused. */
+ * slots past the last row are refused; the source and output size limits
+ * hold exactly. */
 static void test_validation_limits(void **state)
 {
     epr_mat3 T = {{1, 0, 20000, 0, 1, 0, 0, 0, 1}}, S = {{0.25, 0, 4000, 0, 0.25, 0, 0, 0, 1}};
@@ -1228,6 +1229,25 @@ static void test_validation_limits(void **state)
         assert_int_equal(epr_remap_push_row(ring, y, NULL, emit_discard, NULL), EPR_OK);
     }
     assert_int_equal(epr_remap_ring_slot(ring, 16, &slot), EPR_ERR_SIZE);
+    {   /* the size limits exactly: the largest sized, one more refused */
+        int *dims[4];
+        const int lim[4] = {EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_DST_DIM,
+                            EPR_REMAP_MAX_DST_DIM};
+        int k;
+        assert_int_equal(EPR_REMAP_MAX_SRC_DIM, 8192);
+        assert_int_equal(EPR_REMAP_MAX_DST_DIM, 16384);
+        dims[0] = &p.src_width; dims[1] = &p.src_height; dims[2] = &p.dst_width; dims[3] = &p.dst_height;
+        for (k = 0; k < 4; k++) {
+            epr_remap_params_default(&p, 16, 16, 16, 16, EPR_REMAP_PIX_GRAY8);
+            *dims[k] = lim[k];
+            assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+            *dims[k] = lim[k] + 1;
+            assert_int_equal(epr_remap_plan_size(&p, &n), EPR_ERR_SIZE);
+        }
+        epr_remap_params_default(&p, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_DST_DIM,
+                                 EPR_REMAP_MAX_DST_DIM, EPR_REMAP_PIX_RGBA8);
+        assert_int_equal(epr_remap_plan_size(&p, &n), EPR_OK);
+    }
 }
 
 static void test_validation(void **state)

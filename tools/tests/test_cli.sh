@@ -162,6 +162,18 @@ group_formats() {
         && { [ ! -e "$T/palbad.out.png" ] || fail "palette_bad: output written"; } \
         && ok "palette index beyond PLTE refused: $(cat "$T/err")"
     # Above the documented size limit: refused before any pixel allocation.
+    # The loader's limits exactly: 32768 on a side and 2^25 pixels load,
+    # one more column or row is refused with the limit said.
+    for sz in "32768 1" "1 32768" "8192 4096"; do
+        run 0 "$PT" gen "$T/lim.png" gray8 $sz && run 0 "$PT" info "$T/lim.png" \
+            && ok "PNG input ${sz% *}x${sz#* } (at the limit) read" || fail "PNG input $sz at the limit"
+    done
+    for sz in "32769 1" "1 32769" "8192 4097"; do
+        run 0 "$PT" gen "$T/lim.png" gray8 $sz && run 2 "$PT" info "$T/lim.png" \
+            && err_mentions "too large (limit 32768 per side, 33554432 pixels)" \
+            && ok "PNG input ${sz% *}x${sz#* } (one past the limit) refused"
+    done
+    rm -f "$T/lim.png"
     run 0 "$PT" gen "$T/wide.png" gray8 40000 2
     run 1 "$EPI" rotate "$T/wide.png" --focal 100 -o "$T/wide.out.png" && err_mentions "too large" \
         && ok "oversized image refused: $(cat "$T/err")"
@@ -267,6 +279,16 @@ group_matches() {
     run 1 "$PT" matches "$f" && err_mentions "$f:2:" && ok "NUL byte rejected"
     awk 'BEGIN { s = ""; for (i = 0; i < 5000; i++) s = s "1"; print "1 2 3 4"; print s }' > "$f"
     run 1 "$PT" matches "$f" && err_mentions "$f:2:" && ok "overlong line rejected"
+    # The limits exactly: a 4096-character line is read, 4097 is not; a
+    # coordinate of 1e7 is read, one above it is not.
+    awk 'BEGIN { s = "1 2 3 4"; while (length(s) < 4096) s = s " "; print s }' > "$f"
+    run 0 "$PT" matches "$f" && ok "4096-character line read" || fail "4096-character line: $(cat "$T/err")"
+    awk 'BEGIN { s = "1 2 3 4"; while (length(s) < 4097) s = s " "; print s }' > "$f"
+    run 1 "$PT" matches "$f" && err_mentions "$f:1: line longer than 4096" && ok "4097-character line rejected"
+    printf '10000000 2 -10000000 4\n' > "$f"
+    run 0 "$PT" matches "$f" && ok "coordinate 1e7 read" || fail "coordinate 1e7: $(cat "$T/err")"
+    printf '1 10000000.001 3 4\n' > "$f"
+    run 1 "$PT" matches "$f" && err_mentions "$f:1: coordinate" && ok "coordinate above 1e7 rejected"
     : > "$f"
     run 1 "$PT" matches "$f" && err_mentions "no matches" && ok "empty file rejected"
     printf '# only\n\n# comments\n' > "$f"
