@@ -50,6 +50,8 @@ static int ref_line(const char *s, size_t len, epr_match *m, int *added)
         while (i < len && (s[i] == ' ' || s[i] == '\t')) i++;
     }
     if (n != 4) return 0;
+    for (n = 0; n < 4; n++)   /* the documented range: |coordinate| <= 1e7 px */
+        if (!(fabs(v[n]) <= 1e7)) return 0;
     m->x0 = v[0]; m->y0 = v[1]; m->x1 = v[2]; m->y1 = v[3];
     *added = 1;
     return 1;

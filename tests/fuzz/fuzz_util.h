@@ -9,7 +9,8 @@
 #include <string.h>
 
 /* A property failure is a finding: trap, so libFuzzer saves the input. */
-#define FUZZ_CHECK(cond) do { if (!(cond)) __builtin_trap(); } while (0)
+#include <stdio.h>
+#define FUZZ_CHECK(cond) do { if (!(cond)) { fprintf(stderr, "FUZZ_CHECK failed: %s at %s:%d\n", #cond, __FILE__, __LINE__); __builtin_trap(); } } while (0)
 
 typedef struct fuzz_bytes {
     const uint8_t *p;
