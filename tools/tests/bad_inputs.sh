@@ -71,9 +71,7 @@ row "PNG cut at 1000 bytes" "PNG (warp)" warp_in "$T/trunc.png"
 row "text file named .png" "PNG (warp)" warp_in "$T/text.png"
 row "directory as input" "PNG (warp)" warp_in "$T/dir.png"
 row "wrong IHDR CRC" "PNG (warp)" warp_in "$T/crc.png"
-# Known and still open (issue 13, finding 6): accepted, indices beyond PLTE
-# read as black. Listed, not counted as a failure.
-KNOWN=1 row "palette index beyond PLTE" "PNG (warp)" warp_in "$T/palette.png"
+row "palette index beyond PLTE" "PNG (warp)" warp_in "$T/palette.png"
 row "0x0 IHDR" "PNG (warp)" warp_in "$T/zero.png"
 row "interlace method 7" "PNG (warp)" warp_in "$T/interl.png"
 row "missing file" "PNG (warp)" warp_in "$T/nonexistent.png"
