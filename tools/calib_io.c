@@ -364,12 +364,12 @@ int cli_calib_load(const char *const paths[], int n, cli_calib *out, char *err, 
 int cli_calib_stereo(const cli_calib *c, epr_stereo_calib *s, char *err, size_t errlen)
 {
     char missing[64] = "";
+    size_t used = 0;
     int i;
     for (i = 0; i < 6; i++)
-        if (!(c->have & (1u << i))) {
-            strcat(missing, missing[0] ? " " : "");
-            strcat(missing, k_key_names[i]);
-        }
+        if (!(c->have & (1u << i)))
+            used += (size_t)snprintf(missing + used, sizeof missing - used, "%s%s", used ? " " : "",
+                                     k_key_names[i]);
     if (missing[0]) {
         set_err(err, errlen, "calibration: missing %s (a stereo rig needs M1 D1 M2 D2 R T)", missing);
         return -1;

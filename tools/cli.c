@@ -572,8 +572,9 @@ static void atomic_release(cli_atomic *a)
  * character device or FIFO): the data goes to memory until commit. */
 static int atomic_open_through(cli_atomic *a, const char *path, char *err, size_t errlen)
 {
-    a->path = (char *)malloc(strlen(path) + 1);
-    if (a->path) strcpy(a->path, path);
+    size_t len = strlen(path) + 1;
+    a->path = (char *)malloc(len);
+    if (a->path) memcpy(a->path, path, len);
     a->f = a->path ? open_memstream(&a->buf, &a->len) : NULL;
     if (!a->f) {
         if (err) snprintf(err, errlen, "%s: out of memory", path);

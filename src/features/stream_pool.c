@@ -136,7 +136,8 @@ void epr_features_heap_sort(epr_flevel *lv)
  * reported. */
 void epr_features_caps_update(epr_features_stream *st)
 {
-    int64_t ub_left = st->max_features, lb_left = st->max_features;
+    int64_t ub_left = st->max_features;
+    int64_t lb_left = ub_left;
     uint64_t wsum = 0;
     int l;
     for (l = 0; l < st->levels; l++)

@@ -97,6 +97,7 @@ static epr_status check_params(const epr_remap_params *p, int *bpp)
 /* The plan's one layout (see carve): the plan, then its row table (and a
  * camera format's two sub-plan buffers, sub[i] of subn[i] bytes). Returns
  * the bytes from the aligned base; sets the plan's rows when carving. */
+/* NOLINTNEXTLINE(misc-no-recursion): depth 1, a camera format's planes are never camera formats */
 static size_t plan_layout(const epr_remap_params *p, unsigned char *base, void *sub[2], size_t subn[2])
 {
     size_t off = 0;
@@ -114,6 +115,7 @@ static size_t plan_layout(const epr_remap_params *p, unsigned char *base, void *
     return off;
 }
 
+/* NOLINTNEXTLINE(misc-no-recursion): see plan_layout */
 size_t epr_rm_plan_bytes(const epr_remap_params *p)
 {
     void *sub[2];

@@ -117,7 +117,7 @@ T2 static void gray16(const simd_run *q, unsigned char *ob)
         else {
             unsigned char t16[16];
             _mm_storeu_si128((__m128i *)(void *)t16, _mm256_castsi256_si128(acc));
-            put_bytes(ob + 2 * k, t16, (size_t)(2 * (q->n - k)));
+            put_bytes(ob + 2 * k, t16, 2 * (size_t)(q->n - k));
         }
     }
 }
@@ -182,7 +182,7 @@ T2 static void rgb_n(const simd_run *q, unsigned char *o, int C)
         else {
             unsigned char t[16];
             _mm_storeu_si128((__m128i *)(void *)t, v);
-            put_bytes(o + C * k, t, (size_t)(C * cnt));
+            put_bytes(o + C * k, t, (size_t)C * (size_t)cnt);
         }
     }
 }

@@ -159,7 +159,8 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
         if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
     }
     p = fill_positions(pl->kernel, s, m, xs, ys);
-    for (j = p; j < p + SIMD_GROUP; j++) {
+    for (j = p; j < p + SIMD_GROUP; j++) {   /* p >= 1: m >= 1 spans of n >= 1 */
+        /* NOLINTNEXTLINE(clang-analyzer-core.uninitialized.Assign): xs[0..p) filled above */
         xs[j] = xs[p - 1];
         ys[j] = ys[p - 1];
     }
