@@ -46,6 +46,9 @@ except ImportError as e:
           % e, file=sys.stderr)
     sys.exit(2)
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'eval'))
+import score  # noqa: E402  (tools/eval/score.py: the one Sampson distance of the scripts)
+
 W, H = 1920, 1080
 
 
@@ -74,16 +77,6 @@ def scene(rng, n, noise, outliers):
     m[:k, 3] = rng.uniform(0, H - 1, k)
     rng.shuffle(m)
     return np.clip(m, 0, [W - 1, H - 1, W - 1, H - 1])
-
-
-def sampson_rms(F, m):
-    x0 = np.column_stack([m[:, 0], m[:, 1], np.ones(len(m))])
-    x1 = np.column_stack([m[:, 2], m[:, 3], np.ones(len(m))])
-    Fx0 = x0 @ F.T
-    Ftx1 = x1 @ F
-    e = np.sum(x1 * Fx0, axis=1)
-    d = Fx0[:, 0] ** 2 + Fx0[:, 1] ** 2 + Ftx1[:, 0] ** 2 + Ftx1[:, 1] ** 2
-    return float(np.sqrt(np.mean(e * e / d)))
 
 
 def opencv_ms(m, method, iters):
@@ -141,7 +134,7 @@ def main():
           (a.matches, 100 * a.outliers, a.iterations, a.rounds))
     print("%-16s %9s %9s %12s" % ("", "ms", "ratio", "held-out px"))
     for k in ("epirect F", "FM_RANSAC", "USAC_DEFAULT", "epirect rectify"):
-        ho = "%.3f" % sampson_rms(Fs[k], test) if k in Fs and Fs[k] is not None else "-"
+        ho = "%.3f" % score.sampson_rms(Fs[k], test.tolist()) if k in Fs and Fs[k] is not None else "-"
         print("%-16s %9.2f %9.2f %12s" % (k, med[k], med[k] / base, ho))
     ok = med["epirect F"] <= base and med["epirect rectify"] <= 2.0 * base
     print("targets (F <= 1.0x FM_RANSAC, rectify <= 2.0x): %s" % ("PASS" if ok else "FAIL"))
