@@ -1,6 +1,8 @@
 /* OpenCV FileStorage YAML calibration files (see calib_io.h). */
 #include "calib_io.h"
 
+#include "epirect/mat3.h"
+
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -29,7 +31,7 @@ void cli_calib_init(cli_calib *out)
 {
     int i;
     memset(out, 0, sizeof *out);
-    out->model = -1;
+    out->model[0] = out->model[1] = -1;
     for (i = 0; i < 2; i++) (void)epr_lens_init(EPR_LENS_NONE, NULL, 0, &out->lens[i]);
 }
 
@@ -42,6 +44,8 @@ typedef struct pctx {
     cli_calib *out;
     char *err;
     size_t errlen;
+    int per_camera;   /* this file has camera_matrix: one camera's file */
+    int cam;          /* which camera its per-camera keys fill (0 or 1) */
 } pctx;
 
 static int line_of(const yaml_node_t *n) { return (int)n->start_mark.line + 1; }
@@ -176,6 +180,15 @@ static int parse_RT(pctx *c, const yaml_node_t *v, int isT)
     return claim(c, v, isT ? CLI_CALIB_T : CLI_CALIB_R, isT ? 5 : 4);
 }
 
+static int set_model(pctx *c, const yaml_node_t *v, int cam, int m)
+{
+    if (c->out->model[cam] >= 0 && c->out->model[cam] != m)
+        return fail(c, v, "%s: differs from another file's", "distortion_model");
+    c->out->model[cam] = m;
+    c->out->model_line[cam] = line_of(v);
+    return 0;
+}
+
 static int parse_model(pctx *c, const yaml_node_t *v)
 {
     const char *s = scalar(v);
@@ -185,18 +198,56 @@ static int parse_model(pctx *c, const yaml_node_t *v)
     else if (strcmp(s, "plumb_bob") == 0 || strcmp(s, "radtan") == 0) m = EPR_LENS_BROWN;
     else if (strcmp(s, "rational_polynomial") == 0) m = EPR_LENS_RATIONAL;
     else return fail(c, v, "distortion_model: unknown model '%.60s' (fisheye, equidistant, plumb_bob, radtan, rational_polynomial)", s);
-    if (c->out->model >= 0 && c->out->model != m) return fail(c, v, "%s: differs from another file's", "distortion_model");
-    c->out->model = m;
-    c->out->model_line = line_of(v);
+    if (c->per_camera) return set_model(c, v, c->cam, m);
+    if (set_model(c, v, 0, m) != 0) return -1;
+    return set_model(c, v, 1, m);
+}
+
+/* A rotation to 1e-6 (R^T R = I, det +1), as ROS writes R_i. */
+static int is_rotation(const double *r)
+{
+    int i, j, k;
+    double det;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) {
+            double d = 0;
+            for (k = 0; k < 3; k++) d += r[3 * k + i] * r[3 * k + j];
+            if (fabs(d - (i == j)) > 1e-6) return 0;
+        }
+    det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
+          r[2] * (r[3] * r[7] - r[4] * r[6]);
+    return det > 0;
+}
+
+/* ROS rectification_matrix (isP 0, 3x3 rotation) or projection_matrix
+ * (isP 1, 3x4 K'[I | t]) of this file's camera. */
+static int parse_ros(pctx *c, const yaml_node_t *v, int isP)
+{
+    double m[64];
+    int n, i, cam = c->cam;
+    const char *key = isP ? "projection_matrix" : "rectification_matrix";
+    if (parse_matrix(c, v, key, m, 64, &n) != 0) return -1;
+    if (n != (isP ? 12 : 9)) return fail(c, v, "%s: wrong size", isP ? "projection_matrix (3x4 expected)" : "rectification_matrix (3x3 expected)");
+    if (!isP && !is_rotation(m)) return fail(c, v, "%s: not a rotation", key);
+    if (isP && (m[4] != 0.0 || m[8] != 0.0 || m[9] != 0.0 || m[10] != 1.0 || !(m[0] > 0.0) || !(m[5] > 0.0)))
+        return fail(c, v, "%s: not of the form [fx' s cx' Tx; 0 fy' cy' Ty; 0 0 1 Tz]", key);
+    if (c->out->ros[cam] & (isP ? 2u : 1u)) return fail(c, v, "%s given twice", key);
+    for (i = 0; i < n; i++) (isP ? c->out->proj[cam] : c->out->rect[cam])[i] = m[i];
+    c->out->ros[cam] |= isP ? 2u : 1u;
+    if (isP) c->out->ros_line[cam] = line_of(v);
     return 0;
 }
 
 /* One top-level key. */
 static int parse_key(pctx *c, const char *k, const yaml_node_t *v)
 {
-    if (strcmp(k, "M1") == 0 || strcmp(k, "camera_matrix") == 0) return parse_camera_matrix(c, v, 0);
+    if (strcmp(k, "camera_matrix") == 0) return parse_camera_matrix(c, v, c->cam);
+    if (strcmp(k, "distortion_coefficients") == 0) return parse_distortion(c, v, c->cam);
+    if (c->per_camera && strcmp(k, "rectification_matrix") == 0) return parse_ros(c, v, 0);
+    if (c->per_camera && strcmp(k, "projection_matrix") == 0) return parse_ros(c, v, 1);
+    if (strcmp(k, "M1") == 0) return parse_camera_matrix(c, v, 0);
     if (strcmp(k, "M2") == 0) return parse_camera_matrix(c, v, 1);
-    if (strcmp(k, "D1") == 0 || strcmp(k, "distortion_coefficients") == 0) return parse_distortion(c, v, 0);
+    if (strcmp(k, "D1") == 0) return parse_distortion(c, v, 0);
     if (strcmp(k, "D2") == 0) return parse_distortion(c, v, 1);
     if (strcmp(k, "R") == 0) return parse_RT(c, v, 0);
     if (strcmp(k, "T") == 0) return parse_RT(c, v, 1);
@@ -212,6 +263,14 @@ static int walk(pctx *c)
     yaml_node_pair_t *p;
     if (!root) return fail(c, NULL, "%s", "no YAML document (empty file?)");
     if (root->type != YAML_MAPPING_NODE) return fail(c, root, "%s", "the top level must be a mapping of keys (M1: ..., D1: ...)");
+    c->per_camera = lookup(c, root, "camera_matrix") != NULL;
+    c->cam = 0;
+    if (c->per_camera) {
+        if (c->out->ncam_files >= 2)
+            return fail(c, root, "%s", "a third one-camera file (camera_matrix): a rig has two cameras");
+        c->cam = c->out->ncam_files++;
+        c->out->cam_file[c->cam] = c->name;
+    }
     for (p = root->data.mapping.pairs.start; p < root->data.mapping.pairs.top; p++) {
         yaml_node_t *kn = yaml_document_get_node(c->doc, p->key), *vn = yaml_document_get_node(c->doc, p->value);
         const char *k = scalar(kn);
@@ -286,7 +345,7 @@ int cli_calib_parse(const char *text, size_t len, const char *name, cli_calib *o
 /* Model of camera cam's coefficients: the distortion_model key, else by count. */
 static int build_lens(cli_calib *c, int cam, char *err, size_t errlen)
 {
-    int n = c->nd[cam], m = c->model;
+    int n = c->nd[cam], m = c->model[cam];
     const char *key = cam ? "D2" : "D1";
     epr_status st;
     if (n == 0) return 0;
@@ -294,7 +353,7 @@ static int build_lens(cli_calib *c, int cam, char *err, size_t errlen)
     if ((m == EPR_LENS_FISHEYE && n != 4) || (m == EPR_LENS_RATIONAL && n != 8) ||
         (m == EPR_LENS_BROWN && n != 4 && n != 5)) {
         set_err(err, errlen, "%s:%d: %s: %d coefficients do not fit distortion_model (line %d)",
-                c->d_file[cam], c->d_line[cam], key, n, c->model_line);
+                c->d_file[cam], c->d_line[cam], key, n, c->model_line[cam]);
         return -1;
     }
     st = epr_lens_init((epr_lens_model)m, c->d[cam], n, &c->lens[cam]);
@@ -307,10 +366,48 @@ static int build_lens(cli_calib *c, int cam, char *err, size_t errlen)
     return 0;
 }
 
+/* t of P = K'[I | t] by back-substitution (K' upper triangular). */
+static void ros_translation(const double *P, double t[3])
+{
+    t[2] = P[11];
+    t[1] = (P[7] - P[6] * t[2]) / P[5];
+    t[0] = (P[3] - P[1] * t[1] - P[2] * t[2]) / P[0];
+}
+
+/* R, T of a rig given as two ROS camera_info files (see calib_io.h). */
+static int derive_rig(cli_calib *c, char *err, size_t errlen)
+{
+    epr_mat3 R1, R2, R2t;
+    epr_vec3 d;
+    double t1[3], t2[3];
+    int i;
+    if ((c->have & (CLI_CALIB_R | CLI_CALIB_T)) || c->ros[0] != 3u || c->ros[1] != 3u) return 0;
+    ros_translation(c->proj[0], t1);
+    ros_translation(c->proj[1], t2);
+    for (i = 0; i < 3; i++) d.v[i] = t2[i] - t1[i];
+    if (!(d.v[0] * d.v[0] + d.v[1] * d.v[1] + d.v[2] * d.v[2] > 0.0)) {
+        set_err(err, errlen, "%s:%d: projection_matrix: the two cameras' P give no baseline (same Tx, Ty, Tz: "
+                "monocular calibrations?); give the rig's R and T in another file",
+                c->cam_file[1], c->ros_line[1]);
+        return -1;
+    }
+    for (i = 0; i < 9; i++) {
+        R1.m[i] = c->rect[0][i];
+        R2.m[i] = c->rect[1][i];
+    }
+    epr_mat3_transpose(&R2, &R2t);
+    epr_mat3_mul(&R2t, &R1, &c->R);
+    epr_mat3_apply(&R2t, &d, &c->T);
+    c->have |= CLI_CALIB_R | CLI_CALIB_T;
+    c->key_file[4] = c->key_file[5] = c->cam_file[1];
+    return 0;
+}
+
 int cli_calib_finish(cli_calib *out, char *err, size_t errlen)
 {
     if (build_lens(out, 0, err, errlen) != 0) return -1;
-    return build_lens(out, 1, err, errlen);
+    if (build_lens(out, 1, err, errlen) != 0) return -1;
+    return derive_rig(out, err, errlen);
 }
 
 /* Whole file into memory (at most K_MAX_BYTES + 1 bytes read). */

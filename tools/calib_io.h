@@ -13,6 +13,15 @@
  * by the number of coefficients (4 or 5: plumb bob, 8: rational). Several
  * files merge; a key given in two files is an error.
  *
+ * Per-camera files (a `camera_matrix` key: OpenCV's single-camera sample or
+ * ROS camera_info YAML, one file per camera) fill camera 1, then camera 2,
+ * in the order given; their distortion_model is that camera's. When no file
+ * gives R or T and both per-camera files carry ROS's rectification_matrix
+ * (R_i: camera i -> rectified frame) and projection_matrix
+ * (P_i = K'_i [I | t_i], t_i in the common rectified frame), the rig is
+ * derived from them: R = R_2^T R_1, T = R_2^T (t_2 - t_1). A rig without a
+ * baseline there (t_1 = t_2, as a monocular calibration writes) is refused.
+ *
  * Every error is one line "FILE:LINE: what" (LINE of the offending node or
  * of libyaml's problem), never a crash; on error *out is unspecified.
  */
@@ -41,8 +50,13 @@ typedef struct cli_calib {
     /* internal: raw coefficients until the model is known */
     double d[2][8];
     int nd[2];
-    int model;             /* -1 unknown, else an epr_lens_model */
-    int model_line;
+    int model[2];          /* -1 unknown, else an epr_lens_model */
+    int model_line[2];
+    int ncam_files;        /* per-camera files read so far */
+    double rect[2][9], proj[2][12];  /* ROS rectification_matrix, projection_matrix */
+    unsigned ros[2];       /* bit 1: rect found, bit 2: proj found */
+    int ros_line[2];
+    const char *cam_file[2];
     int d_line[2];
     const char *key_file[6];
     const char *d_file[2];

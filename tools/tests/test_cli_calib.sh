@@ -4,6 +4,7 @@
 # merging; the %YAML:1.0 first line; !!opencv-matrix; distortion_model:
 # fisheye), malformed files refused with FILE:LINE, a seeded mutation fuzz,
 # and, if /usr/bin/python3 has cv2, a file written by cv2.FileStorage.
+# ROS camera_info pairs (the rig from R_i, P_i).
 # Then `epirect synth --distortion/--fisheye`: its calib.yml reads back,
 # and (with cv2) its true matches, undistorted by cv2, satisfy the truth's F.
 #   test_cli_calib.sh CALIBTOOL yaml|noyaml EPIRECT
@@ -217,6 +218,87 @@ run 1 "$EPI" synth -o "$T/fold" --distortion -0.6,0,0,0,0 && err_mentions "folds
 run 1 "$EPI" synth -o "$T/fold" --distortion -0.1,0,0 && err_mentions "5 finite numbers"
 run 1 "$EPI" synth -o "$T/fold" --distortion -0.1,0,0,0,0 --fisheye 0,0,0,0 && err_mentions "one lens model only"
 [ -e "$T/fold" ] && fail "a refused synth left an output directory"
+
+# 7. ROS camera_info YAML, one file per camera: camera 1 then 2; the rig
+# from rectification_matrix / projection_matrix (R = R2^T R1,
+# T = R2^T (t2 - t1)), equal to the same rig as an OpenCV file.
+ros_cam() {   # ros_cam NAME RECT(9) PROJ(12) MODEL COEFFS
+    cat >"$T/$1" <<EOF
+image_width: 320
+image_height: 240
+camera_name: $1
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [500, 0, 159.5, 0, 501, 119.5, 0, 0, 1]
+distortion_model: $4
+distortion_coefficients:
+  rows: 1
+  cols: $(echo "$5" | tr ',' '\n' | wc -l)
+  data: [$5]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [$2]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [$3]
+EOF
+}
+ROT="0.99875026039496628, 0, 0.049979169270678331, 0, 1, 0, -0.049979169270678331, 0, 0.99875026039496628"
+EYE="1, 0, 0, 0, 1, 0, 0, 0, 1"
+ros_cam rosl.yaml "$ROT" "480, 0, 160, 0, 0, 480, 120, 0, 0, 0, 1, 0" plumb_bob "-0.1, 0.02, 0.001, 0, 0"
+ros_cam rosr.yaml "$EYE" "480, 0, 160, -60, 0, 480, 120, 0, 0, 0, 1, 0" equidistant "0.01, -0.002, 0, 0"
+cat >"$T/rosrig.yml" <<EOF
+%YAML:1.0
+---
+distortion_model: plumb_bob
+M1: [500, 0, 159.5, 0, 501, 119.5, 0, 0, 1]
+D1: [-0.1, 0.02, 0.001, 0, 0]
+M2: [500, 0, 159.5, 0, 501, 119.5, 0, 0, 1]
+D2: [0, 0, 0, 0, 0]
+R: [$ROT]
+T: [-0.125, 0, 0]
+EOF
+if run 0 "$CT" print "$T/rosl.yaml" "$T/rosr.yaml"; then
+    mv "$T/out" "$T/ros.out"
+    grep -qx "have 0x3f" "$T/ros.out" || fail "ROS pair: not a whole rig: $(head -1 "$T/ros.out")"
+    { grep -qx "model1 1" "$T/ros.out" && grep -qx "model2 3" "$T/ros.out"; } || fail "ROS pair: per-camera distortion_model not kept"
+    grep -qx "T -0.125 0 0" "$T/ros.out" || fail "ROS pair: T = R2^T (t2 - t1) wrong: $(grep ^T "$T/ros.out")"
+    if run 0 "$CT" print "$T/rosrig.yml"; then
+        [ "$(grep '^R ' "$T/ros.out")" = "$(grep '^R ' "$T/out")" ] || fail "ROS pair: R = R2^T R1 differs from the OpenCV file's"
+    fi
+    ok "ROS camera_info pair: cameras 1, 2 and the rig from R_i, P_i"
+fi
+# the same rig both ways gives the same images (camera 2 without distortion)
+ros_cam rosr0.yaml "$EYE" "480, 0, 160, -60, 0, 480, 120, 0, 0, 0, 1, 0" plumb_bob "0, 0, 0, 0, 0"
+"$EPI" synth -o "$T/rosimg" --size 320x240 --count 50 >/dev/null 2>&1 || fail "synth for the ROS images"
+if run 0 "$EPI" rectify "$T/rosimg/left.png" "$T/rosimg/right.png" --calib "$T/rosl.yaml" --calib "$T/rosr0.yaml" -o "$T/ros1" &&
+   run 0 "$EPI" rectify "$T/rosimg/left.png" "$T/rosimg/right.png" --calib "$T/rosrig.yml" -o "$T/ros2"; then
+    if cmp -s "$T/ros1/left.png" "$T/ros2/left.png" && cmp -s "$T/ros1/right.png" "$T/ros2/right.png"; then
+        ok "rectify --calib with the ROS pair = with the same rig as an OpenCV file"
+    else
+        fail "rectify: the ROS pair and the OpenCV file give different images"
+    fi
+fi
+run 0 "$EPI" undistort "$T/rosimg/right.png" --calib "$T/rosl.yaml" --calib "$T/rosr.yaml" --camera 2 -o "$T/rosu.png" &&
+    ok "undistort --camera 2 from the ROS pair"
+# with an explicit extrinsics file, its R and T are used
+if run 0 "$CT" print "$T/rosl.yaml" "$T/rosr.yaml" "$T/extrinsics.yml"; then
+    if grep -qx "T -0.12 0.001 -0.002" "$T/out"; then ok "ROS pair + extrinsics.yml: the file's R T"; else fail "ROS pair + extrinsics: $(grep ^T "$T/out")"; fi
+fi
+ros_cam rosz.yaml "$EYE" "480, 0, 160, 0, 0, 480, 120, 0, 0, 0, 1, 0" plumb_bob "0, 0, 0, 0, 0"
+if run 1 "$CT" print "$T/rosl.yaml" "$T/rosz.yaml"; then
+    err_mentions "rosz.yaml:18:" && err_mentions "no baseline" && ok "ROS pair without a baseline refused"
+fi
+ros_cam rosq.yaml "1, 0, 0, 0, 1, 0, 0, 0, 2" "480, 0, 160, 0, 0, 480, 120, 0, 0, 0, 1, 0" plumb_bob "0, 0, 0, 0, 0"
+run 1 "$CT" print "$T/rosq.yaml" && err_mentions "rosq.yaml:14:" && err_mentions "rectification_matrix: not a rotation"
+ros_cam rosp.yaml "$EYE" "480, 0, 160, 0, 0, 480, 120, 0, 0, 1, 1, 0" plumb_bob "0, 0, 0, 0, 0"
+run 1 "$CT" print "$T/rosp.yaml" && err_mentions "rosp.yaml:18:" && err_mentions "projection_matrix: not of the form"
+run 1 "$CT" print "$T/rosl.yaml" "$T/rosr.yaml" "$T/rosz.yaml" && err_mentions "a third one-camera file"
+run 1 "$EPI" rectify "$T/rosimg/left.png" "$T/rosimg/right.png" --calib "$T/rosl.yaml" -o "$T/ros3" &&
+    err_mentions "missing M2 D2 R T"
 
 [ "$FAILS" -eq 0 ] && { echo "all passed"; exit 0; }
 echo "$FAILS failed"
