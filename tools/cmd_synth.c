@@ -19,7 +19,8 @@ static const char k_help[] =
     "usage: epirect synth -o DIR [--seed N] [--rotation DEG] [--baseline B]\n"
     "                     [--noise PX] [--outliers FRAC] [--size WxH]\n"
     "                     [--count N] [--focal PX] [--direction X,Y,Z]\n"
-    "                     [--distortion K1,K2,P1,P2,K3 | --fisheye K1,K2,K3,K4]\n\n"
+    "                     [--distortion K1,K2,P1,P2,K3 | --fisheye K1,K2,K3,K4]\n"
+    "                     [--target scene|chessboard [--board CxR]]\n\n"
     "Render a textured 3-D scene (floor, back wall, side wall and boxes with\n"
     "multi-scale procedural texture and sharp edges) from two cameras and write\n"
     "  DIR/left.png, DIR/right.png   the views (8-bit RGB)\n"
@@ -29,7 +30,11 @@ static const char k_help[] =
     "                                outlier indices and the noise-free matches\n"
     "                                (with a lens: its model and coefficients)\n"
     "  DIR/calib.yml                 with a lens only: the rig as OpenCV's\n"
-    "                                stereo_calib writes it (M1 D1 M2 D2 R T)\n\n"
+    "                                stereo_calib writes it (M1 D1 M2 D2 R T)\n"
+    "  DIR/corners.txt               with --target chessboard only: the board's\n"
+    "                                inner corners seen in both views, row by row,\n"
+    "                                noise-free \"x0 y0 x1 y1\" (truth.json \"board\":\n"
+    "                                size, square, pose, each corner's index)\n\n"
     "  -o DIR            output directory (created if missing)\n"
     "  --seed N          random seed (default 1): same seed, same files\n"
     "  --rotation DEG    angle of the rotation between the cameras (default 4)\n"
@@ -45,7 +50,11 @@ static const char k_help[] =
     "  --distortion K1,K2,P1,P2,K3  both cameras render through a Brown-Conrady\n"
     "                    lens (OpenCV order); matches are distorted pixels\n"
     "  --fisheye K1,K2,K3,K4  the same through an equidistant fisheye (cv::fisheye)\n"
-    "                    A lens that folds back inside the image is refused.\n\n"
+    "                    A lens that folds back inside the image is refused.\n"
+    "  --target chessboard  put a calibration board (black and white squares,\n"
+    "                    a white margin) in front of the scene, about 2.5 units\n"
+    "                    from camera 0, tilted at random by the seed\n"
+    "  --board CxR       its inner corners (default 9x6; 2..40 each)\n\n"
     "example:\n  epirect synth -o demo --seed 7 --rotation 10 --noise 0.3\n\n"
     "Too few matches visible in both views is a failed computation (try a\n"
     "smaller --rotation or --baseline).\n";
@@ -161,7 +170,7 @@ static double fractal(v3 p, uint32_t seed)
 
 /* ------------------------------------------------------------------- scene */
 
-enum { OBJ_PLANE, OBJ_BOX };
+enum { OBJ_PLANE, OBJ_BOX, OBJ_BOARD };
 
 typedef struct object {
     int kind;
@@ -169,6 +178,9 @@ typedef struct object {
     v3 centre, half;         /* box: centre, half extents in its own axes */
     double yaw;              /* box: turn about the vertical axis */
     double cy, sy;
+    v3 u, v;                 /* board: in-plane axes (unit), centre = centre */
+    int sq_x, sq_y;          /* board: squares across and down (inner corners + 1) */
+    double square;           /* board: side of a square */
     v3 colour;               /* base colour, 0..1 */
     double checker;          /* period of sharp-edged pattern (0: none) */
     uint32_t seed;
@@ -225,6 +237,38 @@ static v3 box_to_world(const object *o, v3 p)
     return v3_make(o->cy * p.x + o->sy * p.z, p.y, -o->sy * p.x + o->cy * p.z);
 }
 
+/* Half extents of a board: its squares plus a margin of one square. */
+static double board_half(const object *o, int axis)
+{
+    return 0.5 * (double)((axis ? o->sq_y : o->sq_x) + 2) * o->square;
+}
+
+/* Ray org + t dir against the board's rectangle. */
+static int board_hit(const object *o, v3 org, v3 dir, double *t)
+{
+    double den = v3_dot(o->n, dir);
+    v3 q;
+    if (fabs(den) < 1e-15)
+        return 0;
+    *t = v3_dot(o->n, v3_sub(o->centre, org)) / den;
+    if (!(*t > 1e-9))
+        return 0;
+    q = v3_sub(v3_add(org, v3_mul(dir, *t)), o->centre);
+    return fabs(v3_dot(q, o->u)) <= board_half(o, 0) && fabs(v3_dot(q, o->v)) <= board_half(o, 1);
+}
+
+/* Board albedo at p: squares alternate black/white, the square at the
+ * top-left corner black; the margin white. */
+static double board_albedo(const object *o, v3 p)
+{
+    v3 q = v3_sub(p, o->centre);
+    double a = v3_dot(q, o->u) + 0.5 * o->sq_x * o->square, b = v3_dot(q, o->v) + 0.5 * o->sq_y * o->square;
+    long i = (long)floor(a / o->square), j = (long)floor(b / o->square);
+    if (i < 0 || j < 0 || i >= o->sq_x || j >= o->sq_y)
+        return 0.85;
+    return ((i + j) & 1) ? 0.85 : 0.04;
+}
+
 /* Nearest hit along origin + t dir, t > 1e-9; returns -1 if none. */
 static int scene_hit(const scene *s, v3 org, v3 dir, double *t_out, v3 *normal)
 {
@@ -243,6 +287,13 @@ static int scene_hit(const scene *s, v3 org, v3 dir, double *t_out, v3 *normal)
                 tbest = t;
                 best = i;
                 nbest = o->n;
+            }
+        } else if (o->kind == OBJ_BOARD) {
+            double t;
+            if (board_hit(o, org, dir, &t) && t < tbest) {
+                tbest = t;
+                best = i;
+                nbest = v3_dot(o->n, dir) < 0 ? o->n : v3_mul(o->n, -1.0);
             }
         } else {
             v3 lo = box_to_local(o, v3_sub(org, o->centre)), ld = box_to_local(o, dir);
@@ -298,9 +349,13 @@ static v3 shade(const scene *s, int idx, v3 p, v3 n)
 {
     const object *o = &s->obj[idx];
     v3 q = o->kind == OBJ_BOX ? box_to_local(o, v3_sub(p, o->centre)) : p;
+    double tex, lum, diffuse;
+    if (o->kind == OBJ_BOARD) {   /* matte print: flat, lit from the front */
+        lum = (0.7 + 0.3 * fabs(v3_dot(n, s->light))) * board_albedo(o, p);
+        return v3_make(lum, lum, lum);
+    }
     /* Octave averaging narrows the spread: stretch it back. */
-    double tex = 0.5 + 2.4 * (fractal(q, o->seed) - 0.5);
-    double lum, diffuse;
+    tex = 0.5 + 2.4 * (fractal(q, o->seed) - 0.5);
     tex = tex < 0 ? 0 : tex > 1 ? 1 : tex;
     if (o->checker > 0) {
         long cx = (long)floor(q.x / o->checker), cy = (long)floor(q.y / o->checker),
@@ -389,14 +444,14 @@ static void render(const scene *s, const camera *c, cli_image *img)
 
 /* ------------------------------------------------------------------ output */
 
-static int write_matches(const char *path, const epr_match *m, size_t n, long seed, char *err,
-                         size_t errlen)
+static int write_matches(const char *path, const epr_match *m, size_t n, const char *what, long seed,
+                         char *err, size_t errlen)
 {
     cli_atomic a;
     size_t i;
     if (cli_atomic_open(&a, path, err, errlen) != 0)
         return -1;
-    fprintf(a.f, "# epirect synth --seed %ld: x0 y0 x1 y1 (left pixel, right pixel)\n", seed);
+    fprintf(a.f, "# epirect synth --seed %ld%s: x0 y0 x1 y1 (left pixel, right pixel)\n", seed, what);
     for (i = 0; i < n; i++)
         fprintf(a.f, "%.4f %.4f %.4f %.4f\n", m[i].x0, m[i].y0, m[i].x1, m[i].y1);
     return cli_atomic_commit(&a, err, errlen);
@@ -410,7 +465,11 @@ typedef struct synth_opts {
     double dir[3];
     double dist[5], fish[4];
     int dist_at, fish_at;
+    int target;                  /* 0 scene, 1 chessboard */
+    int board[2];                /* inner corners across, down */
 } synth_opts;
+
+#define MAX_BOARD 40             /* inner corners per side */
 
 /* Everything the files are made of. */
 typedef struct synth_world {
@@ -423,6 +482,10 @@ typedef struct synth_world {
     epr_match *m, *truem;        /* noisy (with outliers), noise-free */
     unsigned char *is_out;       /* 1: match m[k] was replaced by a random pair */
     cli_image img[2];
+    int board;                   /* index of the board object, -1: none */
+    size_t ncorners;             /* board corners seen in both views: */
+    epr_match corner[MAX_BOARD * MAX_BOARD];     /* their pixels */
+    int corner_ij[MAX_BOARD * MAX_BOARD][2];     /* their indices (across, down) */
 } synth_world;
 
 typedef struct truth_doc { const synth_opts *o; const synth_world *w; } truth_doc;
@@ -467,6 +530,36 @@ static void json_match_truth(cli_json *j, const synth_world *w)
     cli_json_end_array(j);
 }
 
+/* The board: size, square, pose (world), and each corner seen in both
+ * views as [i, j, x0, y0, x1, y1] (i across, j down, from 0). */
+static void json_board(cli_json *j, const synth_world *w)
+{
+    const object *o = &w->sc.obj[w->board];
+    double c[3] = {o->centre.x, o->centre.y, o->centre.z}, u[3] = {o->u.x, o->u.y, o->u.z},
+           v[3] = {o->v.x, o->v.y, o->v.z};
+    size_t k;
+    cli_json_key(j, "board");
+    cli_json_begin_object(j);
+    cli_json_key(j, "inner_corners");
+    cli_json_begin_array(j);
+    cli_json_int(j, o->sq_x - 1);
+    cli_json_int(j, o->sq_y - 1);
+    cli_json_end_array(j);
+    cli_json_key(j, "square"); cli_json_number(j, o->square);
+    cli_json_key(j, "centre"); cli_json_numbers(j, c, 3);
+    cli_json_key(j, "u"); cli_json_numbers(j, u, 3);
+    cli_json_key(j, "v"); cli_json_numbers(j, v, 3);
+    cli_json_key(j, "corners");
+    cli_json_begin_array(j);
+    for (k = 0; k < w->ncorners; k++) {
+        const epr_match *m = &w->corner[k];
+        double q[6] = {w->corner_ij[k][0], w->corner_ij[k][1], m->x0, m->y0, m->x1, m->y1};
+        cli_json_numbers(j, q, 6);
+    }
+    cli_json_end_array(j);
+    cli_json_end_object(j);
+}
+
 static void write_truth(cli_json *j, const void *ctx)
 {
     const synth_opts *o = ((const truth_doc *)ctx)->o;
@@ -506,6 +599,7 @@ static void write_truth(cli_json *j, const void *ctx)
         else { double d[5] = {L->k[0], L->k[1], L->k[2], L->k[3], L->k[4]}; cli_json_numbers(j, d, 5); }
         cli_json_end_object(j);
     }
+    if (w->board >= 0) json_board(j, w);
     json_match_truth(j, w);
     cli_json_end_object(j);
 }
@@ -550,7 +644,7 @@ static int write_calib(const char *path, const synth_world *w, char *err, size_t
 
 static int parse_args(int argc, char **argv, synth_opts *o)
 {
-    int size[2] = {640, 480}, dir_at = 0, rc;
+    int size[2] = {640, 480}, dir_at = 0, board_at = 0, rc;
     const cli_opt table[] = {
         {"-o", CLI_PATH, .dst = &o->out, .alias = "--output", .flags = CLI_REQUIRED, .meta = "DIR"},
         {"--seed", CLI_LONG, .dst = &o->seed, .lo = 0, .hi = 4294967295.0},
@@ -565,6 +659,8 @@ static int parse_args(int argc, char **argv, synth_opts *o)
          .expect = "X,Y,Z, three finite numbers, not all zero"},
         {"--distortion", CLI_LIST, .dst = o->dist, .hi = 5, .seen = &o->dist_at, .meta = "K1,K2,P1,P2,K3"},
         {"--fisheye", CLI_LIST, .dst = o->fish, .hi = 4, .seen = &o->fish_at, .meta = "K1,K2,K3,K4"},
+        {"--target", CLI_CHOICE, .dst = &o->target, .choices = "scene|chessboard"},
+        {"--board", CLI_SIZE, .dst = o->board, .lo = 2, .hi = MAX_BOARD, .seen = &board_at, .meta = "CxR"},
         {0},
     };
     const cli_spec spec = {k_cmd, k_help, table, NULL, 0, 0, NULL, NULL};
@@ -575,6 +671,8 @@ static int parse_args(int argc, char **argv, synth_opts *o)
     o->baseline = 0.5;
     o->noise = 0.5;
     o->outliers = 0.1;
+    o->board[0] = 9;
+    o->board[1] = 6;
     rc = cli_parse_or_report(&spec, argc, argv);
     o->w = size[0];
     o->h = size[1];
@@ -583,6 +681,10 @@ static int parse_args(int argc, char **argv, synth_opts *o)
         !(o->dir[0] * o->dir[0] + o->dir[1] * o->dir[1] + o->dir[2] * o->dir[2] > 0)) {
         cli_error(k_cmd, "--direction: expected X,Y,Z, three finite numbers, not all zero, got '%s'",
                   argv[dir_at + 1]);
+        return -1;
+    }
+    if (rc == 0 && board_at > 0 && o->target != 1) {
+        cli_error(k_cmd, "--board: only with --target chessboard");
         return -1;
     }
     if (rc == 0 && o->dist_at > 0 && o->fish_at > 0) {
@@ -691,6 +793,20 @@ static int setup_lens(const synth_opts *o, synth_world *w)
     return CLI_OK;
 }
 
+/* Pixel (x, y) of scene point X in camera c if it lies in the image and
+ * nothing occludes it. */
+static int visible_in(const synth_opts *o, const scene *sc, const camera *c, v3 X, double *x, double *y)
+{
+    double t;
+    v3 d;
+    if (!project(c, X, x, y) || *x < 0 || *y < 0 || *x > o->w - 1 || *y > o->h - 1)
+        return 0;
+    d = v3_unit(v3_sub(X, c->C));
+    if (scene_hit(sc, c->C, d, &t, NULL) < 0)
+        return 0;
+    return fabs(t - sqrt(v3_dot(v3_sub(X, c->C), v3_sub(X, c->C)))) <= 1e-6 * (1.0 + t);
+}
+
 /* Noise-free matches: scene points seen by both cameras (not occluded).
  * Returns how many were found (at most w->n). */
 static size_t visible_matches(const synth_opts *o, synth_world *w)
@@ -699,22 +815,72 @@ static size_t visible_matches(const synth_opts *o, synth_world *w)
     rng *r = &w->r;
     size_t k, tries, n = w->n;
     for (k = 0, tries = 0; k < n && tries < 200 * n; tries++) {
-        double x0 = rng_range(r, 0, o->w - 1), y0 = rng_range(r, 0, o->h - 1), x1, y1, t, t1;
-        v3 d0, X, d1;
+        double x0 = rng_range(r, 0, o->w - 1), y0 = rng_range(r, 0, o->h - 1), x1, y1, t;
+        v3 d0, X;
         if (!pixel_ray(&cam[0], x0, y0, &d0) || scene_hit(&w->sc, cam[0].C, d0, &t, NULL) < 0)
             continue;
         X = v3_add(cam[0].C, v3_mul(d0, t));
-        if (!project(&cam[1], X, &x1, &y1) || x1 < 0 || y1 < 0 || x1 > o->w - 1 || y1 > o->h - 1)
-            continue;
-        d1 = v3_unit(v3_sub(X, cam[1].C));
-        if (scene_hit(&w->sc, cam[1].C, d1, &t1, NULL) < 0)
-            continue;
-        if (fabs(t1 - sqrt(v3_dot(v3_sub(X, cam[1].C), v3_sub(X, cam[1].C)))) > 1e-6 * (1.0 + t1))
-            continue;   /* occluded in the right view */
+        if (!visible_in(o, &w->sc, &cam[1], X, &x1, &y1))
+            continue;   /* outside or occluded in the right view */
         w->truem[k].x0 = x0; w->truem[k].y0 = y0; w->truem[k].x1 = x1; w->truem[k].y1 = y1;
         k++;
     }
     return k;
+}
+
+/* --target chessboard: the board in camera 0's view, its centre 2.5 units
+ * ahead, turned by up to 25 degrees about each of its axes; with its margin
+ * it spans 55% of the view's width or 80% of its height. */
+static void place_board(const synth_opts *o, synth_world *w)
+{
+    const double deg = 3.14159265358979323846 / 180.0, zb = 2.5;
+    const camera *c0 = &w->cam[0];
+    object *b = &w->sc.obj[w->sc.n];
+    epr_mat3 Rx, Ry, Rt;
+    double sw, sh;
+    w->board = -1;
+    if (o->target != 1)
+        return;
+    Rx = mat_from_rodrigues(v3_make(1, 0, 0), rng_range(&w->r, -25, 25) * deg);
+    Ry = mat_from_rodrigues(v3_make(0, 1, 0), rng_range(&w->r, -25, 25) * deg);
+    epr_mat3_mul(&Ry, &Rx, &Rt);
+    w->board = w->sc.n++;
+    memset(b, 0, sizeof *b);
+    b->kind = OBJ_BOARD;
+    b->sq_x = o->board[0] + 1;
+    b->sq_y = o->board[1] + 1;
+    sw = 0.55 * zb * o->w / o->focal / (b->sq_x + 2);
+    sh = 0.80 * zb * o->h / o->focal / (b->sq_y + 2);
+    b->square = sw < sh ? sw : sh;
+    /* board axes in camera 0, then world: X = R0^T x + C0 */
+    b->u = mat_apply_t(&c0->R, mat_apply(&Rt, v3_make(1, 0, 0)));
+    b->v = mat_apply_t(&c0->R, mat_apply(&Rt, v3_make(0, 1, 0)));
+    b->n = mat_apply_t(&c0->R, mat_apply(&Rt, v3_make(0, 0, -1)));
+    b->centre = v3_add(c0->C, mat_apply_t(&c0->R, v3_make(0, 0, zb)));
+}
+
+/* The board's inner corners seen (in the image, not occluded) by both
+ * cameras, row by row. */
+static void board_corners(const synth_opts *o, synth_world *w)
+{
+    const object *b;
+    int i, j;
+    w->ncorners = 0;
+    if (w->board < 0)
+        return;
+    b = &w->sc.obj[w->board];
+    for (j = 1; j < b->sq_y; j++)
+        for (i = 1; i < b->sq_x; i++) {
+            v3 X = v3_add(b->centre, v3_add(v3_mul(b->u, (i - 0.5 * b->sq_x) * b->square),
+                                            v3_mul(b->v, (j - 0.5 * b->sq_y) * b->square)));
+            epr_match *m = &w->corner[w->ncorners];
+            if (!visible_in(o, &w->sc, &w->cam[0], X, &m->x0, &m->y0) ||
+                !visible_in(o, &w->sc, &w->cam[1], X, &m->x1, &m->y1))
+                continue;
+            w->corner_ij[w->ncorners][0] = i - 1;
+            w->corner_ij[w->ncorners][1] = j - 1;
+            w->ncorners++;
+        }
 }
 
 static size_t outlier_count(const synth_opts *o, size_t n)
@@ -783,7 +949,10 @@ static int write_in_dir(const synth_opts *o, const synth_world *w, const char *n
     else if (img)
         bad = cli_png_save(path, img, err, sizeof err) != 0;
     else if (!strcmp(name, "matches.txt"))
-        bad = write_matches(path, w->m, w->n, o->seed, err, sizeof err) != 0;
+        bad = write_matches(path, w->m, w->n, "", o->seed, err, sizeof err) != 0;
+    else if (!strcmp(name, "corners.txt"))
+        bad = write_matches(path, w->corner, w->ncorners, " --target chessboard, the inner corners row by row",
+                            o->seed, err, sizeof err) != 0;
     else if (!strcmp(name, "calib.yml"))
         bad = write_calib(path, w, err, sizeof err) != 0;
     else
@@ -806,12 +975,13 @@ static int write_outputs(const synth_opts *o, const synth_world *w)
         write_in_dir(o, w, "right.png", &w->img[1]) != 0 ||
         write_in_dir(o, w, "matches.txt", NULL) != 0 ||
         write_in_dir(o, w, "truth.json", NULL) != 0 ||
-        (w->cam[0].lens.model != EPR_LENS_NONE && write_in_dir(o, w, "calib.yml", NULL) != 0))
+        (w->cam[0].lens.model != EPR_LENS_NONE && write_in_dir(o, w, "calib.yml", NULL) != 0) ||
+        (w->board >= 0 && write_in_dir(o, w, "corners.txt", NULL) != 0))
         return CLI_BAD_INPUT;
-    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json%s} "
+    fprintf(stderr, "epirect synth: wrote %s/{left.png,right.png,matches.txt,truth.json%s%s} "
             "(%dx%d, %lu matches, %lu outliers)\n", o->out,
-            w->cam[0].lens.model != EPR_LENS_NONE ? ",calib.yml" : "", o->w, o->h, (unsigned long)w->n,
-            (unsigned long)outlier_count(o, w->n));
+            w->cam[0].lens.model != EPR_LENS_NONE ? ",calib.yml" : "", w->board >= 0 ? ",corners.txt" : "",
+            o->w, o->h, (unsigned long)w->n, (unsigned long)outlier_count(o, w->n));
     return CLI_OK;
 }
 
@@ -849,7 +1019,11 @@ int cmd_synth(int argc, char **argv)
     w->n = (size_t)o.count;
     rc = place_cameras(&o, w);
     if (rc == CLI_OK) rc = setup_lens(&o, w);
-    if (rc == CLI_OK) rc = make_matches(&o, w);
+    if (rc == CLI_OK) {
+        place_board(&o, w);
+        board_corners(&o, w);
+        rc = make_matches(&o, w);
+    }
     if (rc == CLI_OK) rc = render_views(&o, w);
     if (rc == CLI_OK) rc = write_outputs(&o, w);
     free(w->m);

@@ -88,6 +88,62 @@ group_basics() {
     run 0 "$EPI" synth -o "$T/fwd" --size 160x120 --count 50 --direction 0,0,1
     grep -q '"rectify_status": "degenerate"' "$T/fwd/truth.json" && ok "synth --direction 0,0,1 (forward motion)" \
         || fail "forward-motion truth: $(grep rectify_status "$T/fwd/truth.json")"
+    # A calibration board: every inner corner seen, each where the squares
+    # meet (the four squares around it alternate dark and bright), and
+    # the planar board alone does not determine F.
+    run 0 "$EPI" synth -o "$T/cb" --size 320x240 --seed 2 --target chessboard --board 7x5
+    n=$(grep -vc '^#' "$T/cb/corners.txt")
+    [ "$n" -eq 35 ] || fail "chessboard 7x5: $n corners in corners.txt, wanted 35"
+    grep -q '"inner_corners"' "$T/cb/truth.json" || fail "truth.json: no board"
+    if command -v python3 >/dev/null 2>&1; then
+        python3 - "$T/cb" <<'EOF' && ok "synth --target chessboard: corners where the squares meet" || fail "chessboard corners off the squares"
+import struct, sys, zlib
+def png_gray(path):   # 8-bit RGB, non-interlaced, as epirect writes it
+    b = open(path, "rb").read()
+    pos, idat, w = 8, b"", 0
+    while pos < len(b):
+        n, t = struct.unpack(">I4s", b[pos:pos + 8])
+        if t == b"IHDR":
+            w, h, depth, ctype = struct.unpack(">IIBB", b[pos + 8:pos + 18])
+            assert depth == 8 and ctype == 2
+        if t == b"IDAT":
+            idat += b[pos + 8:pos + 8 + n]
+        pos += 12 + n
+    raw, bpp, st = zlib.decompress(idat), 3, 3 * w
+    rows, prev = [], bytearray(st)
+    for y in range(h):
+        f, line = raw[y * (st + 1)], bytearray(raw[y * (st + 1) + 1:(y + 1) * (st + 1)])
+        for i in range(st):
+            a = line[i - bpp] if i >= bpp else 0
+            c = prev[i - bpp] if i >= bpp else 0
+            p = (a + prev[i] - c)
+            pred = [0, a, prev[i], (a + prev[i]) // 2,
+                    a if abs(p - a) <= abs(p - prev[i]) and abs(p - a) <= abs(p - c) else prev[i] if abs(p - prev[i]) <= abs(p - c) else c][f]
+            line[i] = (line[i] + pred) & 255
+        rows.append([sum(line[3 * x:3 * x + 3]) / 3 for x in range(w)])
+        prev = line
+    return rows
+d = sys.argv[1]
+img = [png_gray(d + "/left.png"), png_gray(d + "/right.png")]
+bad = 0
+for line in open(d + "/corners.txt"):
+    if line.startswith("#"):
+        continue
+    v = [float(t) for t in line.split()]
+    for k in range(2):
+        x, y = int(round(v[2 * k])), int(round(v[2 * k + 1]))
+        q = [img[k][y + dy][x + dx] for dy, dx in ((-3, -3), (-3, 3), (3, 3), (3, -3))]
+        if min(abs(q[0] - q[1]), abs(q[1] - q[2]), abs(q[2] - q[3]), abs(q[3] - q[0])) < 60 or \
+           abs(q[0] - q[2]) > 40 or abs(q[1] - q[3]) > 40:
+            bad += 1
+print("corners off the squares:", bad)
+sys.exit(1 if bad else 0)
+EOF
+    fi
+    run 2 "$EPI" rectify "$T/cb/left.png" "$T/cb/right.png" --matches "$T/cb/corners.txt" -o "$T/cbr" &&
+        err_mentions "explained by one plane" && ok "the board's corners alone: rectify refuses (planar)"
+    run 1 "$EPI" synth -o "$T/cbx" --board 7x5 && err_mentions "only with --target chessboard"
+    run 1 "$EPI" synth -o "$T/cbx" --target chessboard --board 1x5 && err_mentions "--board"
     ls -A "$T/s" | grep -q '^\.' && fail "temporary files left in the output directory"
 }
 
