@@ -95,8 +95,9 @@ group_basics() {
     n=$(grep -vc '^#' "$T/cb/corners.txt")
     [ "$n" -eq 35 ] || fail "chessboard 7x5: $n corners in corners.txt, wanted 35"
     grep -q '"inner_corners"' "$T/cb/truth.json" || fail "truth.json: no board"
+    run 0 "$EPI" synth -o "$T/cbd" --size 320x240 --seed 5 --target chessboard --distortion -0.25,0.06,0,0,0
     if command -v python3 >/dev/null 2>&1; then
-        python3 - "$T/cb" <<'EOF' && ok "synth --target chessboard: corners where the squares meet" || fail "chessboard corners off the squares"
+        python3 - "$T/cb" "$T/cbd" <<'EOF' && ok "synth --target chessboard (pinhole, Brown lens): corners where the squares meet" || fail "chessboard corners off the squares"
 import struct, sys, zlib
 def png_gray(path):   # 8-bit RGB, non-interlaced, as epirect writes it
     b = open(path, "rb").read()
@@ -123,21 +124,22 @@ def png_gray(path):   # 8-bit RGB, non-interlaced, as epirect writes it
         rows.append([sum(line[3 * x:3 * x + 3]) / 3 for x in range(w)])
         prev = line
     return rows
-d = sys.argv[1]
-img = [png_gray(d + "/left.png"), png_gray(d + "/right.png")]
-bad = 0
-for line in open(d + "/corners.txt"):
-    if line.startswith("#"):
-        continue
-    v = [float(t) for t in line.split()]
-    for k in range(2):
-        x, y = int(round(v[2 * k])), int(round(v[2 * k + 1]))
-        q = [img[k][y + dy][x + dx] for dy, dx in ((-3, -3), (-3, 3), (3, 3), (3, -3))]
-        if min(abs(q[0] - q[1]), abs(q[1] - q[2]), abs(q[2] - q[3]), abs(q[3] - q[0])) < 60 or \
-           abs(q[0] - q[2]) > 40 or abs(q[1] - q[3]) > 40:
-            bad += 1
-print("corners off the squares:", bad)
-sys.exit(1 if bad else 0)
+bad = seen = 0
+for d in sys.argv[1:]:
+    img = [png_gray(d + "/left.png"), png_gray(d + "/right.png")]
+    for line in open(d + "/corners.txt"):
+        if line.startswith("#"):
+            continue
+        v = [float(t) for t in line.split()]
+        for k in range(2):
+            x, y = int(round(v[2 * k])), int(round(v[2 * k + 1]))
+            q = [img[k][y + dy][x + dx] for dy, dx in ((-3, -3), (-3, 3), (3, 3), (3, -3))]
+            seen += 1
+            if min(abs(q[0] - q[1]), abs(q[1] - q[2]), abs(q[2] - q[3]), abs(q[3] - q[0])) < 60 or \
+               abs(q[0] - q[2]) > 40 or abs(q[1] - q[3]) > 40:
+                bad += 1
+print("corners off the squares: %d of %d" % (bad, seen))
+sys.exit(1 if bad or seen < 100 else 0)
 EOF
     fi
     run 2 "$EPI" rectify "$T/cb/left.png" "$T/cb/right.png" --matches "$T/cb/corners.txt" -o "$T/cbr" &&
