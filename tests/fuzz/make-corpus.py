@@ -6,7 +6,8 @@ Byte-decoded targets (remap, fundamental, rectify) get fixed pseudo-random
 byte strings, one per mode the target's first bytes select; matches gets
 small match files (good, commented, malformed); png gets PNGs of every
 colour type and depth, written here with zlib; jpeg gets JPEGs that the
-CLI (--epirect) converts from those PNGs. Same seeds every run."""
+CLI (--epirect) converts from those PNGs; calib gets OpenCV and ROS
+calibration files, single and in pairs. Same seeds every run."""
 import random
 import struct
 import subprocess
@@ -77,6 +78,60 @@ def jpeg_seeds(out, cli):
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
+CALIB_STEREO = """%YAML:1.0
+---
+M1: !!opencv-matrix
+   rows: 3
+   cols: 3
+   dt: d
+   data: [ 700., 0., 319.5, 0., 701., 239.5, 0., 0., 1. ]
+D1: !!opencv-matrix
+   rows: 1
+   cols: 5
+   dt: d
+   data: [ -0.28, 0.07, 0.0012, -0.0008, -0.01 ]
+M2: [ 690., 0., 320., 0., 691., 240., 0., 0., 1. ]
+D2: [ 0.3, -0.12, 0.0005, 0.0011, 0.02, 0.55, -0.09, 0.04 ]
+R: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]
+T: [ -0.12, 0.001, -0.002 ]
+"""
+
+CALIB_ROS = """image_width: 640
+image_height: 480
+camera_name: {name}
+camera_matrix:
+  rows: 3
+  cols: 3
+  data: [500, 0, 319.5, 0, 501, 239.5, 0, 0, 1]
+distortion_model: {model}
+distortion_coefficients:
+  rows: 1
+  cols: {n}
+  data: [{d}]
+rectification_matrix:
+  rows: 3
+  cols: 3
+  data: [0.99875026039496628, 0, 0.049979169270678331, 0, 1, 0, -0.049979169270678331, 0, 0.99875026039496628]
+projection_matrix:
+  rows: 3
+  cols: 4
+  data: [480, 0, 320, {tx}, 0, 480, 240, 0, 0, 0, 1, 0]
+"""
+
+
+def calib_seeds(out):
+    """Header: mode byte (bit 0: two files), then the split offset (16 bits)."""
+    left = CALIB_ROS.format(name="left", model="plumb_bob", n=5, d="-0.1, 0.02, 0.001, 0, 0", tx=0)
+    right = CALIB_ROS.format(name="right", model="equidistant", n=4, d="0.01, -0.002, 0, 0", tx=-60)
+    one = [CALIB_STEREO, left, CALIB_STEREO.replace("M1:", "distortion_model: fisheye\nM1:")]
+    for k, text in enumerate(one):
+        (out / f"calib-one-{k}").write_bytes(bytes([0, 0, 0]) + text.encode())
+    for name, first, second in (("ros-pair", left, right), ("merge", CALIB_STEREO[:CALIB_STEREO.index("R:")],
+                                "%YAML:1.0\n---\n" + CALIB_STEREO[CALIB_STEREO.index("R:"):])):
+        cut = len(first.encode())
+        (out / f"calib-{name}").write_bytes(bytes([1, cut >> 8, cut & 255]) + (first + second).encode())
+
+
 def main():
     args = sys.argv[1:]
     cli = None
@@ -98,6 +153,8 @@ def main():
         png_seeds(out)
     elif name == "jpeg":
         jpeg_seeds(out, cli)
+    elif name == "calib":
+        calib_seeds(out)
     else:
         sys.exit(f"make-corpus.py: no seeds for '{name}'")
 
