@@ -1591,6 +1591,24 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_fundam
     return EPR_OK;
 }
 
+epr_status epr_fundamental_ransac_consensus(const epr_match *m, size_t n,
+                                            const epr_fundamental_ransac_params *p,
+                                            size_t *inliers, int *iterations)
+{
+    epr_fundamental_ransac_params P;
+    rctx C;
+    search B;
+    int it;
+    epr_status st;
+    if (!m || !inliers) return EPR_ERR_NULL;
+    st = ransac_setup(m, n, p, &P, &C);
+    if (EPR_FAILED(st)) return st;
+    it = sample_loop(&C, P.max_iterations, &B);
+    *inliers = B.have ? B.inl : 0;
+    if (iterations) *iterations = it;
+    return EPR_OK;
+}
+
 /* ------------------------------------------------------------------ */
 /* Epipoles                                                              */
 

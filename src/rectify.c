@@ -1093,31 +1093,80 @@ typedef struct fit {
 static const double k_focal_starts[] = {1.0, 0.6, 1.7, 0.3, 3.0};
 #define N_FOCAL_STARTS ((int)(sizeof k_focal_starts / sizeof k_focal_starts[0]))
 
-/* LM from each start (one with K given), keeping the lowest cost. */
-static epr_status refine_multistart(const setup *s, const epr_rectify_params *p, const epr_mat3 *F,
-                                    const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, fit *f)
+/* Two refined starts whose costs agree to this relative part reached the
+ * same minimum (LM stops at a relative decrease of 1e-10; distinct minima
+ * differ by far more). */
+static const double k_same_minimum_rel = 1e-7;
+
+/* The starts, each from its focal (closed form if asked), with its cost
+ * before refinement (HUGE_VAL when invalid). */
+static epr_status make_starts(const setup *s, const epr_rectify_params *p, const epr_mat3 *F,
+                              const epr_vec3 *e0, const epr_vec3 *e1, double fbase, int nstart,
+                              model *md, double *c0)
 {
-    double fbase = p->focal > 0.0 ? p->focal : (w > h ? w : h);
-    int k, nstart = p->have_K ? 1 : N_FOCAL_STARTS;
-    f->cost = HUGE_VAL;
-    f->converged = 0;
-    f->iterations = 0;
+    int k;
     for (k = 0; k < nstart; k++) {
-        model md;
-        int it = 0, conv;
-        double cost;
-        model_init(s, k_focal_starts[k] * fbase, &md);
+        model_init(s, k_focal_starts[k] * fbase, &md[k]);
         if (p->start == EPR_RECTIFY_START_CLOSED_FORM) {
-            epr_status st = closed_form_start(s, F, e0, e1, &md);
+            epr_status st = closed_form_start(s, F, e0, e1, &md[k]);
             if (st != EPR_OK) return st;
         }
-        if (k == 0) f->start = md;
-        conv = lm_refine(s, &md, p->max_iterations, &it, &cost);
-        if (conv < 0 || !(cost < f->cost)) continue;
-        f->cost = cost;
+        c0[k] = model_cost(s, &md[k], NULL);
+    }
+    return EPR_OK;
+}
+
+/* order[] = 0..n-1 by ascending c0 (stable: equal costs keep the order of
+ * k_focal_starts). */
+static void order_starts(const double *c0, int n, int *order)
+{
+    int i, j;
+    for (i = 0; i < n; i++) {
+        int k = i;
+        for (j = i; j > 0 && c0[order[j - 1]] > c0[k]; j--) order[j] = order[j - 1];
+        order[j] = k;
+    }
+}
+
+/* LM from *md; kept in f when it beats f's cost. Returns 2 when it
+ * converged, 1 when capped, 0 when the start was invalid. */
+static int refine_start(const setup *s, const epr_rectify_params *p, model md, fit *f,
+                        double *cost)
+{
+    int it = 0, conv = lm_refine(s, &md, p->max_iterations, &it, cost);
+    if (conv < 0) return 0;
+    if (*cost < f->cost) {
+        f->cost = *cost;
         f->best = md;
         f->converged = conv;
         f->iterations = it;
+    }
+    return conv + 1;
+}
+
+/* LM from the starts (one with K given), cheapest start first, keeping the
+ * lowest cost. The refinement's basin is wide: once the two cheapest
+ * starts converge to the same minimum, the others (which only guard
+ * against a local minimum) are skipped. */
+static epr_status refine_multistart(const setup *s, const epr_rectify_params *p, const epr_mat3 *F,
+                                    const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, fit *f)
+{
+    double fbase = p->focal > 0.0 ? p->focal : (w > h ? w : h), c0[N_FOCAL_STARTS];
+    double cost[N_FOCAL_STARTS];
+    model md[N_FOCAL_STARTS];
+    int k, order[N_FOCAL_STARTS], ran[N_FOCAL_STARTS], nstart = p->have_K ? 1 : N_FOCAL_STARTS;
+    epr_status st = make_starts(s, p, F, e0, e1, fbase, nstart, md, c0);
+    if (st != EPR_OK) return st;
+    f->start = md[0];
+    f->cost = HUGE_VAL;
+    f->converged = 0;
+    f->iterations = 0;
+    order_starts(c0, nstart, order);
+    for (k = 0; k < nstart; k++) {
+        ran[k] = refine_start(s, p, md[order[k]], f, &cost[k]);
+        if (k == 1 && ran[0] == 2 && ran[1] == 2 &&
+            fabs(cost[0] - cost[1]) <= k_same_minimum_rel * f->cost)
+            break;
     }
     if (!(f->cost < HUGE_VAL)) {
         f->best = f->start;
@@ -1297,7 +1346,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * they agree on the count, the mask already holds the choice and the other
  * runs are skipped (independent draws reaching the same consensus); else
  * the rest run, and the best is run again if it was not the last. */
-static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
+static epr_status ransac_all_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
                                       unsigned char *inlier_mask, epr_fundamental_result *fr)
 {
     epr_fundamental_ransac_params rp = p->ransac;
@@ -1328,6 +1377,29 @@ static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_re
     if (best_seed == last_seed) return best_st;
     rp.seed = best_seed;
     return epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
+}
+
+/* ransac_all_runs, cheaper when the runs would agree: the run with seed
+ * (the one kept when the first two agree) first; then only the sample
+ * stage of seed+1. When that finds no larger consensus than the first
+ * run's inliers, the first run is the answer (independent draws reaching
+ * the same consensus, as above); else, or when the first run failed, all
+ * runs as ransac_all_runs. A planar first run is final: any planar run
+ * makes the answer EPR_ERR_PLANAR. */
+static epr_status ransac_best_of_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
+                                      unsigned char *inlier_mask, epr_fundamental_result *fr)
+{
+    epr_fundamental_ransac_params rp = p->ransac;
+    size_t other = 0;
+    epr_status st;
+    if (p->ransac_runs < 2) return ransac_all_runs(m, n, p, inlier_mask, fr);
+    st = epr_fundamental_ransac(m, n, &rp, inlier_mask, fr);
+    if (st == EPR_ERR_PLANAR) return st;
+    if (EPR_FAILED(st)) return ransac_all_runs(m, n, p, inlier_mask, fr);
+    rp.seed = p->ransac.seed + 1u;
+    if (epr_fundamental_ransac_consensus(m, n, &rp, &other, NULL) == EPR_OK && other <= fr->inliers)
+        return st;
+    return ransac_all_runs(m, n, p, inlier_mask, fr);
 }
 
 epr_status epr_rectify_uncalibrated(const epr_match *m, size_t n, int width, int height,

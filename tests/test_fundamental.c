@@ -1042,6 +1042,62 @@ static void test_kat(void **state)
     assert_int_equal(kat_fundamental(stderr), 0);
 }
 
+/* epr_fundamental_ransac_consensus: the sample stage of the full estimator
+ * (same samples for a seed, so the same count drawn), its consensus near
+ * the full estimate's inliers, deterministic; input errors leave the
+ * outputs untouched. */
+static void test_ransac_consensus(void **state)
+{
+    tu_rng r;
+    scene S;
+    scene_opts o = {400, 0.5, 0.3, 0.0};
+    epr_fundamental_ransac_params P;
+    epr_fundamental_result res;
+    size_t inl = 7, inl2 = 7, n_true = 0, i;
+    int it = -1, it2 = -1, seed;
+    epr_match bad[8];
+    (void)state;
+    tu_seed(&r, 4242);
+    make_scene(&r, 0.3, 0.3, &S);
+    make_matches(&r, &S, &o, g_m, g_truth);
+    for (i = 0; i < o.n; i++) n_true += g_truth[i];
+    epr_fundamental_ransac_params_default(&P);
+    for (seed = 1; seed <= 4; seed++) {
+        P.seed = (uint32_t)seed;
+        assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, NULL, &res), EPR_OK);
+        assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, &inl, &it), EPR_OK);
+        assert_int_equal(it, res.iterations);
+        /* The sample stage's model is the final fit's start: about as many
+         * inliers (1 px = 2 sigma), and most of the true ones. */
+        assert_true(inl + o.n / 20 >= res.inliers && inl <= res.inliers + o.n / 20);
+        assert_true(inl >= n_true * 8 / 10);
+        assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, &inl2, NULL), EPR_OK);
+        assert_int_equal(inl2, inl);
+    }
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, NULL, &inl2, &it2), EPR_OK);
+    P.seed = 1;
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, &inl, &it), EPR_OK);
+    assert_int_equal(inl2, inl);
+    assert_int_equal(it2, it);
+    /* Errors: outputs untouched. */
+    inl = 77; it = -5;
+    assert_int_equal(epr_fundamental_ransac_consensus(NULL, o.n, &P, &inl, &it), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, NULL, &it), EPR_ERR_NULL);
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, 7, &P, &inl, &it), EPR_ERR_TOO_FEW_MATCHES);
+    P.threshold = NAN;
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, &inl, &it), EPR_ERR_ARG);
+    P.threshold = 1.0; P.confidence = 1.0;
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, &inl, &it), EPR_ERR_ARG);
+    P.confidence = 0.99; P.max_iterations = 0;
+    assert_int_equal(epr_fundamental_ransac_consensus(g_m, o.n, &P, &inl, &it), EPR_ERR_ARG);
+    P.max_iterations = 100;
+    for (i = 0; i < 8; i++) bad[i] = g_m[i];
+    bad[3].y1 = INFINITY;
+    assert_int_equal(epr_fundamental_ransac_consensus(bad, 8, &P, &inl, &it), EPR_ERR_NOT_FINITE);
+    assert_int_equal((int)inl, 77);
+    assert_int_equal(it, -5);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1064,6 +1120,7 @@ int main(void)
         cmocka_unit_test(test_kat),
         cmocka_unit_test(test_sampson_on_epipoles),
         cmocka_unit_test(test_ransac_lm_gain),
+        cmocka_unit_test(test_ransac_consensus),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1405,6 +1405,69 @@ static void test_kat(void **state)
     assert_int_equal(kat_rectify(stderr), 0);
 }
 
+/* The robust F behind the rectification: with the default three runs, the
+ * run with the caller's seed is the answer when the other seeds find no
+ * larger consensus (the common case: one RANSAC and one sample stage, not
+ * three RANSACs), so F_ransac and the RANSAC samples are that run's; and a
+ * scene on one plane (matches related by a homography: a pure rotation)
+ * is still refused as planar. */
+static void test_ransac_runs_shortcut(void **state)
+{
+    tu_rng r;
+    scene s;
+    int k, checked = 0;
+    (void)state;
+    tu_seed(&r, 8128);
+    for (k = 0; k < 6; k++) {
+        epr_rectify_params p;
+        epr_rectify_result out;
+        epr_fundamental_result fr;
+        unsigned char mask[MAXM];
+        size_t other = 0;
+        int i;
+        double dp = 0.0, dm = 0.0;
+        if (!make_scene(&r, 10.0, 0.1, 0.5, 0.3, 1, 300, 50, &s)) continue;
+        assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+        p.ransac.seed = (uint32_t)(11 + k);
+        assert_int_equal(epr_fundamental_ransac(s.fit, s.n_fit, &p.ransac, NULL, &fr), EPR_OK);
+        p.ransac.seed++;
+        assert_int_equal(epr_fundamental_ransac_consensus(s.fit, s.n_fit, &p.ransac, &other, NULL), EPR_OK);
+        p.ransac.seed--;
+        if (other > fr.inliers) continue;
+        assert_false(EPR_FAILED(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &out)));
+        for (i = 0; i < 9; i++) {
+            dp = fmax(dp, fabs(out.F_ransac.m[i] - fr.F.m[i]));
+            dm = fmax(dm, fabs(out.F_ransac.m[i] + fr.F.m[i]));
+        }
+        assert_true(fmin(dp, dm) < 1e-12);
+        assert_int_equal(out.ransac_iterations, fr.iterations);
+        checked++;
+    }
+    assert_true(checked >= 4);
+    for (k = 0; k < 3; k++) {
+        epr_mat3 Hm, t, K0i, Rt;
+        unsigned char mask[MAXM];
+        epr_rectify_result out;
+        size_t j;
+        assert_true(make_scene(&r, 10.0, 0.1, 0.5, 0.3, 1, 300, 0, &s));
+        assert_int_equal(epr_mat3_inverse(&s.K0, &K0i), EPR_OK);
+        assert_int_equal(epr_mat3_transpose(&s.R0, &Rt), EPR_OK);
+        assert_int_equal(epr_mat3_mul(&s.K1, &s.R1, &t), EPR_OK);
+        assert_int_equal(epr_mat3_mul(&t, &Rt, &t), EPR_OK);
+        assert_int_equal(epr_mat3_mul(&t, &K0i, &Hm), EPR_OK);
+        for (j = 0; j < s.n_fit; j++) {
+            epr_match *m = &s.fit[j];
+            double u, v;
+            if (!s.is_in[j]) continue;
+            assert_int_equal(epr_mat3_apply_point(&Hm, m->x0, m->y0, &u, &v), EPR_OK);
+            m->x1 = u + 0.3 * tu_gauss(&r);
+            m->y1 = v + 0.3 * tu_gauss(&r);
+        }
+        assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, NULL, mask, &out),
+                         EPR_ERR_PLANAR);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1429,6 +1492,7 @@ int main(void)
         cmocka_unit_test(test_implausible_K_refused),
         cmocka_unit_test(test_status_agrees_with_rectified_error),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_ransac_runs_shortcut),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -137,6 +137,18 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n,
                                   const unsigned char *mask, int max_iterations,
                                   epr_mat3 *F, int *iterations);
 
+/* The sample stage of epr_fundamental_ransac alone (same parameters, same
+ * samples for the same seed; no final fit, no plane test): *inliers
+ * receives the number of matches within the threshold of its best locally
+ * optimised model (0 when no sample gave a model), *iterations (may be
+ * NULL) the samples drawn. A cheap second opinion on a consensus: about
+ * two thirds of the cost of epr_fundamental_ransac. Errors: those of
+ * epr_fundamental_ransac's input checks (NULL, parameters, matches); on
+ * error the outputs are untouched. */
+epr_status epr_fundamental_ransac_consensus(const epr_match *m, size_t n,
+                                            const epr_fundamental_ransac_params *p,
+                                            size_t *inliers, int *iterations);
+
 /* Memory: every function above uses a fixed amount of stack (a few KiB),
  * whatever n is; the robust estimator needs no workspace besides the
  * optional inlier mask (it re-derives inlier sets from F on the fly). */
