@@ -1093,10 +1093,22 @@ typedef struct fit {
 static const double k_focal_starts[] = {1.0, 0.6, 1.7, 0.3, 3.0};
 #define N_FOCAL_STARTS ((int)(sizeof k_focal_starts / sizeof k_focal_starts[0]))
 
-/* Two refined starts whose costs agree to this relative part reached the
- * same minimum (LM stops at a relative decrease of 1e-10; distinct minima
- * differ by far more). */
+/* Two refined starts reached the same minimum when their costs agree to
+ * this relative part (LM stops at a relative decrease of 1e-10) and their
+ * intrinsics (focal lengths, offset) to k_same_intrinsics_rel: where the
+ * cost is flat along the intrinsics, starts stop at different points of
+ * the valley, and all starts compete. */
 static const double k_same_minimum_rel = 1e-7;
+static const double k_same_intrinsics_rel = 1e-3;
+
+static int same_minimum(const model *a, double ca, const model *b, double cb)
+{
+    double f = fmax(fabs(a->f0), fabs(b->f0));
+    return fabs(ca - cb) <= k_same_minimum_rel * fmax(ca, cb) &&
+           fabs(a->f0 - b->f0) <= k_same_intrinsics_rel * f &&
+           fabs(a->f1 - b->f1) <= k_same_intrinsics_rel * fmax(fabs(a->f1), fabs(b->f1)) &&
+           fabs(a->dy1 - b->dy1) <= k_same_intrinsics_rel * f;
+}
 
 /* The starts, each from its focal (closed form if asked), with its cost
  * before refinement (HUGE_VAL when invalid). */
@@ -1128,16 +1140,17 @@ static void order_starts(const double *c0, int n, int *order)
     }
 }
 
-/* LM from *md; kept in f when it beats f's cost. Returns 2 when it
- * converged, 1 when capped, 0 when the start was invalid. */
-static int refine_start(const setup *s, const epr_rectify_params *p, model md, fit *f,
+/* LM from *md (refined in place); kept in f when it beats f's cost.
+ * Returns 2 when it converged, 1 when capped, 0 when the start was
+ * invalid. */
+static int refine_start(const setup *s, const epr_rectify_params *p, model *md, fit *f,
                         double *cost)
 {
-    int it = 0, conv = lm_refine(s, &md, p->max_iterations, &it, cost);
+    int it = 0, conv = lm_refine(s, md, p->max_iterations, &it, cost);
     if (conv < 0) return 0;
     if (*cost < f->cost) {
         f->cost = *cost;
-        f->best = md;
+        f->best = *md;
         f->converged = conv;
         f->iterations = it;
     }
@@ -1146,8 +1159,8 @@ static int refine_start(const setup *s, const epr_rectify_params *p, model md, f
 
 /* LM from the starts (one with K given), cheapest start first, keeping the
  * lowest cost. The refinement's basin is wide: once the two cheapest
- * starts converge to the same minimum, the others (which only guard
- * against a local minimum) are skipped. */
+ * starts converge to the same minimum (same_minimum), the others (which
+ * only guard against a local minimum) are skipped. */
 static epr_status refine_multistart(const setup *s, const epr_rectify_params *p, const epr_mat3 *F,
                                     const epr_vec3 *e0, const epr_vec3 *e1, int w, int h, fit *f)
 {
@@ -1157,15 +1170,15 @@ static epr_status refine_multistart(const setup *s, const epr_rectify_params *p,
     int k, order[N_FOCAL_STARTS], ran[N_FOCAL_STARTS], nstart = p->have_K ? 1 : N_FOCAL_STARTS;
     epr_status st = make_starts(s, p, F, e0, e1, fbase, nstart, md, c0);
     if (st != EPR_OK) return st;
-    f->start = md[0];
+    f->start = md[0];   /* before md[0] is refined */
     f->cost = HUGE_VAL;
     f->converged = 0;
     f->iterations = 0;
     order_starts(c0, nstart, order);
     for (k = 0; k < nstart; k++) {
-        ran[k] = refine_start(s, p, md[order[k]], f, &cost[k]);
+        ran[k] = refine_start(s, p, &md[order[k]], f, &cost[k]);
         if (k == 1 && ran[0] == 2 && ran[1] == 2 &&
-            fabs(cost[0] - cost[1]) <= k_same_minimum_rel * f->cost)
+            same_minimum(&md[order[0]], cost[0], &md[order[1]], cost[1]))
             break;
     }
     if (!(f->cost < HUGE_VAL)) {
