@@ -61,13 +61,18 @@ typedef enum epr_rectify_start {
 typedef struct epr_rectify_params {
     epr_fundamental_ransac_params ransac;  /* robust F (threshold, seed, ...); see fundamental.h */
     int ransac_runs;           /* RANSAC runs with seeds seed, seed+1, ...; the one with the
-                                  most inliers is kept (default 3, range 1..64) */
+                                  most inliers is kept (default 3, range 1..64). With 2 or
+                                  more, the run with seed is kept without further full
+                                  runs when the sample stage of seed+1
+                                  (epr_fundamental_ransac_consensus) finds no more inliers */
     /* Intrinsics model. If have_K, K0/K1 are the cameras'
      * calibrated intrinsics and are kept fixed (rotations only). Otherwise
      * Ki = [f 0 cx; 0 f cy; 0 0 1] with the principal point at the image
      * centre ((w-1)/2, (h-1)/2) and f estimated. The refinement is
      * started from f = F0 x {1, 0.6, 1.7, 0.3, 3} with F0 = `focal`
-     * (0: max(w,h)), and the lowest cost is kept. */
+     * (0: max(w,h)), and the lowest cost is kept; the starts are refined in
+     * order of their starting cost, and when the first two reach the same
+     * minimum (cost and intrinsics), the others are skipped. */
     bool have_K;
     epr_mat3 K0, K1;
     double focal;              /* px, >= 0 */
