@@ -1360,7 +1360,7 @@ epr_status epr_rectify_from_fundamental(const epr_mat3 *F, const epr_match *m, s
  * runs are skipped (independent draws reaching the same consensus); else
  * the rest run, and the best is run again if it was not the last. */
 static epr_status ransac_all_runs(const epr_match *m, size_t n, const epr_rectify_params *p,
-                                      unsigned char *inlier_mask, epr_fundamental_result *fr)
+                                  unsigned char *inlier_mask, epr_fundamental_result *fr)
 {
     epr_fundamental_ransac_params rp = p->ransac;
     uint32_t best_seed = rp.seed, last_seed = rp.seed;
