@@ -50,6 +50,7 @@ epr_sources = files(
   'src/stereo.c',
   'src/remap/plan.c',
   'src/remap/homography.c',
+  'src/remap/hom_rows.c',
   'src/remap/span_int.c',
   'src/remap/span_double.c',
   'src/remap/sample.c',

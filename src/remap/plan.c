@@ -164,40 +164,70 @@ static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int
     if (*yl < *yf) { *yf = 1; *yl = 0; }   /* canonical empty range */
 }
 
-/* Columns and span length of row v. */
-static void row_columns(epr_remap_plan *pl, int v, double err)
+/* The constant border's tap box (see TAP_BOX_MARGIN). */
+static void tap_box(const epr_remap_plan *pl, double box[4])
+{
+    box[0] = -TAP_BOX_MARGIN;
+    box[1] = (double)pl->p.src_width + TAP_BOX_MARGIN - 1.0;
+    box[2] = -TAP_BOX_MARGIN;
+    box[3] = (double)pl->p.src_height + TAP_BOX_MARGIN - 1.0;
+}
+
+/* Columns and span length of row v (f: the homography's float path, or
+ * NULL); returns whether f gave both. */
+static int row_columns(epr_remap_plan *pl, int v, double err, const hom_fast *f)
 {
     row_info *ri = &pl->rows[v];
-    int ulo = 0, uhi = pl->p.dst_width - 1;
-    if (pl->p.border == EPR_REMAP_BORDER_CONSTANT) {
-        const double box[4] = {-TAP_BOX_MARGIN, (double)pl->p.src_width + TAP_BOX_MARGIN - 1.0,
-                               -TAP_BOX_MARGIN, (double)pl->p.src_height + TAP_BOX_MARGIN - 1.0};
+    int ulo = 0, uhi = pl->p.dst_width - 1, n = EPR_REMAP_MAX_SPAN, fast = f != NULL;
+    if (pl->p.border == EPR_REMAP_BORDER_CONSTANT && !(fast && epr_rm_hom_columns_fast(pl, f, v, &ulo, &uhi))) {
+        double box[4];
+        tap_box(pl, box);
         gen_columns(pl, v, box, &ulo, &uhi);
+        fast = 0;
+    }
+    if (uhi >= ulo && !(f && epr_rm_hom_span_len_fast(f, v, ulo, uhi + 1, &n))) {
+        n = gen_span_len(pl, v, ulo, uhi + 1, err);
+        fast = 0;
     }
     ri->u_lo = (int16_t)ulo;
     ri->u_hi = (int16_t)uhi;
-    ri->span = (int16_t)(uhi >= ulo ? gen_span_len(pl, v, ulo, uhi + 1, err) : EPR_REMAP_MAX_SPAN);
+    ri->span = (int16_t)n;
     if (uhi >= ulo) {
         if (ri->span < pl->min_span) pl->min_span = ri->span;
         if (ri->span > pl->max_span) pl->max_span = ri->span;
     }
+    return fast;
 }
 
 /* The row table and the figures derived from it (ring height, push
- * schedule, windows). */
-static void build_rows(epr_remap_plan *pl, double err)
+ * schedule, windows). A homography's rows take the float path where it
+ * decides (hom_rows.c: the same table). */
+int epr_rm_build_rows(epr_remap_plan *pl, double err, int fast)
 {
     span spans[SPAN_CHUNK];
-    int v, running = -1;
+    hom_fast hf;
+    const hom_fast *f = NULL;
+    int v, running = -1, nfast = 0;
     pl->min_span = EPR_REMAP_MAX_SPAN;
     pl->max_span = 1;
+    pl->ring_rows = pl->window_rows = pl->first_output_after = pl->max_row_lag = 0;
+    if (fast && pl->gen == GEN_HOMOGRAPHY) {
+        double box[4];
+        tap_box(pl, box);
+        epr_rm_hom_fast_setup(pl, box, err, &hf);
+        f = &hf;
+    }
     for (v = 0; v < pl->p.dst_height; v++) {
-        int yf, yl;
-        row_columns(pl, v, err);
-        row_reads(pl, v, spans, &yf, &yl);
+        int yf, yl, rf = row_columns(pl, v, err, f);
+        if (!(f && epr_rm_hom_reads_fast(pl, f, v, &yf, &yl))) {
+            row_reads(pl, v, spans, &yf, &yl);
+            rf = 0;
+        }
+        nfast += rf;
         epr_rm_schedule_row(pl, v, yf, yl, &running);
     }
     if (pl->min_span > pl->max_span) pl->min_span = pl->max_span;
+    return nfast;
 }
 
 void epr_rm_schedule_row(epr_remap_plan *pl, int v, int yf, int yl, int *running)
@@ -249,7 +279,7 @@ epr_status epr_rm_plan_build(const epr_remap_params *p, const double *pa, gen_in
     } else {
         s = gen_init(pl, geometry);
         if (s != EPR_OK) return s;
-        build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px);
+        (void)epr_rm_build_rows(pl, p->max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : p->max_error_px, 1);
     }
     if (p->max_ring_rows > 0 && (pl->ring_rows > p->max_ring_rows || pl->chroma_ring_rows > p->max_ring_rows))
         return EPR_ERR_RING_LIMIT;

@@ -295,6 +295,27 @@ epr_status epr_rm_work_bind(const plan_t *pl, void *buf, size_t bytes, remap_wor
 void epr_rm_hom_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
 int epr_rm_hom_span_len(const plan_t *pl, int v, int ua, int ub, double err);
 
+/* hom_rows.c: the homography's row table in float, plan time (on the
+ * stack, not in the plan). setup: the constants for plan pl (generator
+ * set), the constant border's tap box and error bound err. Each function
+ * returns 1 with the double path's answer (epr_rm_hom_columns,
+ * epr_rm_hom_span_len, the rows of the row's spans), bit for bit, or 0
+ * when its float bound cannot decide: the caller then runs that path. */
+typedef struct hom_fast {
+    float g[9];
+    int cols, len, len_const, reads;      /* which answers it can give (len_const: N of every row) */
+    float ca[4], cb1[4], cb0[4], ck[4], cm[4];
+    float lx1, lx0, ly1, ly0, ex, ey, ew, d2, b, tmin;
+    float margin;
+} hom_fast;
+void epr_rm_hom_fast_setup(plan_t *pl, const double box[4], double err, hom_fast *f);
+int epr_rm_hom_columns_fast(const plan_t *pl, const hom_fast *f, int v, int *ulo, int *uhi);
+int epr_rm_hom_span_len_fast(const hom_fast *f, int v, int ua, int ub, int *n);
+int epr_rm_hom_reads_fast(const plan_t *pl, const hom_fast *f, int v, int *yf, int *yl);
+/* plan.c: (re)builds pl's row table and its figures, with the float path
+ * (fast 1) or without; returns how many rows took the float path whole. */
+int epr_rm_build_rows(plan_t *pl, double err, int fast);
+
 /* span_lens.c: the lens generator's geometry (epr_remap_plan_init_lens's
  * arguments, checked) and its functions. init: W_SIGN (a ray of the output
  * at or behind the source camera), LENS_FOLD (the output reaches past the
