@@ -1993,6 +1993,117 @@ static void test_kat(void **state)
     assert_int_equal(kat_remap_in_unit_test(stderr), 0);
 }
 
+/* ---- plan set-up: the row table's float path (hom_rows.c) ---- */
+
+#include "../src/remap/remap_internal.h"   /* internal: epr_rm_build_rows */
+
+typedef struct rows_figs { int ring, window, first, lag, mins, maxs; } rows_figs;
+
+static rows_figs figs_of(const epr_remap_plan *pl)
+{
+    rows_figs f;
+    f.ring = pl->ring_rows; f.window = pl->window_rows; f.first = pl->first_output_after;
+    f.lag = pl->max_row_lag; f.mins = pl->min_span; f.maxs = pl->max_span;
+    return f;
+}
+
+/* The plan's row table (built with the float path) equals the double
+ * path's byte for byte, figures included; counts the float path's rows. */
+static void rows_same_as_double(epr_remap_plan *pl, long *nfast, long *nrows)
+{
+    const double err = pl->p.max_error_px == 0.0 ? DEFAULT_MAX_ERROR_PX : pl->p.max_error_px;
+    const size_t n = (size_t)pl->p.dst_height * sizeof(row_info);
+    row_info *saved = malloc(n);
+    rows_figs f0 = figs_of(pl), f1;
+    int nf;
+    assert_non_null(saved);
+    memcpy(saved, pl->rows, n);
+    (void)epr_rm_build_rows(pl, err, 0);
+    f1 = figs_of(pl);
+    assert_memory_equal(saved, pl->rows, n);
+    assert_memory_equal(&f0, &f1, sizeof f0);
+    nf = epr_rm_build_rows(pl, err, 1);
+    assert_memory_equal(saved, pl->rows, n);
+    assert_true(nf >= 0 && nf <= pl->p.dst_height);
+    *nfast += nf;
+    *nrows += pl->p.dst_height;
+    free(saved);
+}
+
+/* Case k of the random set: turns (small and large), zoom and turn,
+ * mirrors, strong perspective, translations by near-boundary fractions
+ * (rows and columns whose bounds sit just at an integer), a quarter turn. */
+static void rows_case(tu_rng *r, int k, int w, int h, epr_mat3 *H)
+{
+    const int kind = k % 7;
+    if (kind == 0) random_rot_homography(r, 3.0, w, h, H);
+    else if (kind <= 4) kernel_homography(r, kind - 1, w, h, H);
+    else if (kind == 5) {
+        const double tx = (double)(int)tu_uniform(r, -9, 9) + (double)(int)tu_uniform(r, -3, 4) / 1024.0;
+        const double ty = (double)(int)tu_uniform(r, -9, 9) + (double)(int)tu_uniform(r, -3, 4) / 1024.0;
+        epr_mat3 T = {{1, 0, tx, 0, 1, ty, 0, 0, 1}};
+        if (tu_next(r) & 1) T.m[6] = tu_uniform(r, -1e-9, 1e-9);   /* (near-)affine: tiny w slope */
+        *H = T;
+    } else {
+        epr_mat3 Q = {{0, -1, h - 1, 1, 0, 0, 0, 0, 1}};
+        if (tu_next(r) & 1) random_rot_homography(r, 30.0, w, h, H);
+        else *H = Q;
+    }
+}
+
+static void test_plan_rows_float_path(void **state)
+{
+    static const epr_remap_pixel_format fmts[] = {EPR_REMAP_PIX_GRAY8, EPR_REMAP_PIX_RGB8,
+                                                  EPR_REMAP_PIX_NV12, EPR_REMAP_PIX_YUYV};
+    static const double errs[] = {0.0, 1.0 / 512.0, 1.0 / 64.0, 1.0};
+    tu_rng r;
+    long nfast = 0, nrows = 0, tfast = 0, trows = 0;
+    int k, built = 0;
+    (void)state;
+    tu_seed(&r, 0x706c616e2d726f77u);
+    for (k = 0; k < 1400; k++) {
+        const int sw = 2 * (int)tu_uniform(&r, 8, 200), sh = 2 * (int)tu_uniform(&r, 8, 160);
+        const int dw = 2 * (int)tu_uniform(&r, 1, 200), dh = 2 * (int)tu_uniform(&r, 1, 160);
+        epr_remap_params p;
+        epr_mat3 H;
+        planbuf pb;
+        int i;
+        rows_case(&r, k, sw, sh, &H);
+        epr_remap_params_default(&p, sw, sh, dw, dh, fmts[(k / 7) % 4]);
+        p.border = (k / 28) % 2 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.max_error_px = errs[(k / 56) % 4];
+        if (make_plan(&H, &p, &pb) != EPR_OK) { plan_free(&pb); continue; }
+        built++;
+        if (is_yuv_fmt(p.format))
+            for (i = 0; i < 2; i++) rows_same_as_double((epr_remap_plan *)pb.plan->sub[i], &nfast, &nrows);
+        else if (k % 7 == 0 && p.max_error_px == 0.0) rows_same_as_double(pb.plan, &tfast, &trows);
+        else rows_same_as_double(pb.plan, &nfast, &nrows);
+        plan_free(&pb);
+    }
+    print_message("# %d plans; float path: %ld of %ld rows (small turns, default error bound: %ld of %ld)\n", built, nfast + tfast,
+                  nrows + trows, tfast, trows);
+    assert_true(built > 1000);
+    /* coarse bounds on curved maps: stepped positions far from the exact
+     * ones, so a row margin short of the bound shows */
+    for (k = 0; k < 1500; k++) {
+        const int sw = 2 * (int)tu_uniform(&r, 16, 120), sh = 2 * (int)tu_uniform(&r, 16, 120);
+        epr_remap_params p;
+        epr_mat3 H;
+        planbuf pb;
+        kernel_homography(&r, 3, sw, sh, &H);
+        H.m[6] *= 2.0;
+        H.m[7] *= 2.0;
+        epr_remap_params_default(&p, sw, sh, sw, sh, EPR_REMAP_PIX_GRAY8);
+        p.border = k % 2 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.max_error_px = tu_uniform(&r, 0.05, 0.2);
+        if (make_plan(&H, &p, &pb) == EPR_OK) rows_same_as_double(pb.plan, &nfast, &nrows);
+        plan_free(&pb);
+    }
+    /* the use case (small turns, default bound) takes the float path nearly
+     * everywhere (the rows' margin is the error bound: large bounds fall back more) */
+    assert_true(tfast * 100 >= trows * 95);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -2025,6 +2136,7 @@ int main(void)
         cmocka_unit_test(test_lens_vs_double),
         cmocka_unit_test(test_sizes_fit_32bit),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_plan_rows_float_path),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
