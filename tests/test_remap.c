@@ -2099,6 +2099,22 @@ static void test_plan_rows_float_path(void **state)
         if (make_plan(&H, &p, &pb) == EPR_OK) rows_same_as_double(pb.plan, &nfast, &nrows);
         plan_free(&pb);
     }
+    /* nearly flat rows (y slope 1e-6..1e-4 px/px) just above a row boundary,
+     * long spans (coarse bounds): interior pixels' rounded steps dip below
+     * the row ends' positions */
+    for (k = 0; k < 1500; k++) {
+        const int sw = 2 * (int)tu_uniform(&r, 100, 200), sh = 2 * (int)tu_uniform(&r, 4, 40);
+        const double e = tu_uniform(&r, 1e-6, 1e-4) * (k & 1 ? 1.0 : -1.0);
+        const double ty = (double)(int)tu_uniform(&r, -3, 3) - 1.0 / 512.0 + tu_uniform(&r, -0.002, 0.002);
+        epr_mat3 H = {{1, 0, tu_uniform(&r, -2, 2), e, 1, ty, tu_uniform(&r, -1e-7, 1e-7), 0, 1}};
+        epr_remap_params p;
+        planbuf pb;
+        epr_remap_params_default(&p, sw, sh, sw, sh, EPR_REMAP_PIX_GRAY8);
+        p.border = k % 4 < 2 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.max_error_px = k % 3 ? 1.0 : 0.25;
+        if (make_plan(&H, &p, &pb) == EPR_OK) rows_same_as_double(pb.plan, &nfast, &nrows);
+        plan_free(&pb);
+    }
     /* the use case (small turns, default bound) takes the float path nearly
      * everywhere (the rows' margin is the error bound: large bounds fall back more) */
     assert_true(tfast * 100 >= trows * 95);

@@ -19,7 +19,9 @@
 #define ROOT_REL 0x1p-18f     /* the span length's float root: relative widening */
 #define CURV_REL 0x1p-19f     /* the curvature's float quotient: relative widening */
 #define CANCEL_MIN 0x1p-20    /* least 0.5 curv b / q^2: the double path's sqrt(q^2 + t) - q keeps 30 bits */
-#define READ_SLACK 0x1p-12    /* rows: beyond max_error_px (the double projection, 16.16 rounding) */
+#define READ_SLACK 0x1p-14    /* rows: beyond the position bounds (they are against the double projection) */
+#define READ_EPS8 0x1p-21     /* 8 eps */
+#define READ_W_REL 0x1p-16f   /* w <= 1 up to the rounding of its normalisation */
 #define STEP_MAX 0.5          /* constant border: |dy/du| bound, so rows of neighbouring pixels differ by <= 1 */
 #define STEP_ROUND_PX 0x1p-17 /* as homography.c: rounding of a 16.16 end or step */
 #define BIAS_PX 0x1p-9f       /* BIAS_ROUND in px: rows are floor(position + 1/512) */
@@ -105,23 +107,31 @@ static void len_setup(plan_t *pl, double err, double wl, hom_fast *f)
     f->len = 1;
 }
 
-/* Rows: y = Y / w at a row's two ends, within ry of the exact value
- * (|Y| <= sy, w >= wl, both sums within FAST_REL of their magnitudes). */
+/* Rows: y = Y / w at a row's two ends is within ry of the exact value:
+ * |Y| <= sy and w >= wl, Y and w within 4 eps of their magnitudes' sums,
+ * the quotient and the few operations after it within eps (ym + 2) each
+ * (8 eps taken for 5). dy/du = P(v) / w^2, P = (g3 g7 - g4 g6) v + g3 g8 -
+ * g5 g6, and w <= 1: |dy/du| >= |P| (sp1, sp0 within es). */
 static void reads_setup(const plan_t *pl, double err, double wl, hom_fast *f)
 {
     const double *g = pl->gs.hom.g, vm = (double)(pl->p.dst_height - 1), dw = (double)pl->p.dst_width;
     const double sy = fabs(g[3]) * dw + fabs(g[4]) * vm + fabs(g[5]);
     const double sw = fabs(g[6]) * dw + fabs(g[7]) * vm + fabs(g[8]);
-    const double ym = sy / wl, ry = FAST_REL * (sy + ym * sw) / wl + 2.0 * FAST_REL * ym;
-    /* dy/du = ((g3 g7 - g4 g6) v + g3 g8 - g5 g6) / w^2 */
+    const double ym = sy / wl, ry = READ_EPS8 * (sy + ym * sw) / wl + READ_EPS8 * (ym + 2.0);
     const double s1 = g[3] * g[7] - g[4] * g[6], s0 = g[3] * g[8] - g[5] * g[6];
+    const double sp = fabs(g[3]) * (fabs(g[7]) * vm + fabs(g[8])) + (fabs(g[4]) * vm + fabs(g[5])) * fabs(g[6]);
     const double step = (fabs(s0) > fabs(s1 * vm + s0) ? fabs(s0) : fabs(s1 * vm + s0)) / (wl * wl) * 1.01;
     f->reads = 0;
     /* only where no position is clamped: then every pixel is within err
      * of its exact position (the span length's contract) */
     if (!pl->int_spans || !pl->gs.hom.clamp_free || !(FAST_REL * sw <= 0.25 * wl)) return;
     if (pl->p.border == EPR_REMAP_BORDER_CONSTANT && !(step + 2.0 * (err + READ_SLACK) <= STEP_MAX)) return;
-    f->margin = (float)(err + ry + READ_SLACK);
+    f->ry = (float)ry;
+    f->err = (float)(err + READ_SLACK);
+    f->e0 = (float)(pl->gs.hom.end_err + STEP_ROUND_PX + READ_SLACK);
+    f->sp1 = (float)s1;
+    f->sp0 = (float)s0;
+    f->es = (float)(FAST_REL * sp);
     f->reads = 1;
 }
 
@@ -231,31 +241,49 @@ static float y_at(const hom_fast *f, float u, float yv, float wv)
     return y / w;
 }
 
-/* Along a row y is monotonic (w > 0), so its extremes are at the row's end
- * pixels u_lo, u_hi; every pixel's stepped position is within err of its
- * exact one, so the rows read are those of the ends' positions +- margin
- * when that does not straddle a row boundary. Constant border: spans
- * wholly outside the source are skipped; neighbouring pixels' rows differ
- * by <= 1 (STEP_MAX), so the spans' row ranges are contiguous and the
- * skipping is the clamp of their union. */
+/* Along a row y is monotonic (w > 0) with |dy/du| >= s: its extremes are
+ * at the end pixels u_lo (a span's first pixel: within e0 = end_err +
+ * 2^-17 of exact) and u_hi (pixel len - 1 of a span of len <= N: within e0,
+ * plus (N - 1) 2^-17 of rounded steps, plus the chord's K (N - 1) / 2 with
+ * K <= curv <= 8 err / N^2, as the span length's test passed, or N = 1),
+ * and every other pixel is >= 1 px from them: at least s past the extreme
+ * and within err. So the least row read is decided when the lowest
+ * position any pixel may have and the highest the lower end pixel may have
+ * fall in one row (likewise the greatest). Constant border: spans wholly
+ * outside the source are skipped; neighbouring pixels' rows differ by <= 1
+ * (STEP_MAX), so the spans' row ranges are contiguous and the skipping is
+ * the clamp of their union. */
 int epr_rm_hom_reads_fast(const plan_t *pl, const hom_fast *f, int v, int *yf, int *yl)
 {
     const row_info *ri = &pl->rows[v];
     const int sh = pl->p.src_height;
-    const float vf = (float)v;
-    float yv = f->g[4] * vf, wv = f->g[7] * vf, ya, yb, lo, hi;
+    const float vf = (float)v, n1 = (float)(ri->span - 1), nn = (float)ri->span * (float)ri->span;
+    float yv = f->g[4] * vf, wv = f->g[7] * vf, s = f->sp1 * vf, ya, yb, ea = f->e0, eb, lo, hi;
     int l, h;
     if (!f->reads) return 0;
     if (ri->u_lo > ri->u_hi) { *yf = 1; *yl = 0; return 1; }
     yv = yv + f->g[5];
     wv = wv + f->g[8];
-    ya = y_at(f, (float)ri->u_lo, yv, wv);
-    yb = y_at(f, (float)ri->u_hi, yv, wv);
-    lo = (ya < yb ? ya : yb) + BIAS_PX;
-    hi = (ya < yb ? yb : ya) + BIAS_PX;
-    l = floor_f(lo - f->margin);
-    h = floor_f(hi - f->margin);
-    if (l != floor_f(lo + f->margin) || h != floor_f(hi + f->margin)) return 0;
+    s = fabsf(s + f->sp0) - f->es;
+    s = s > 0.0f ? s * (1.0f - READ_W_REL) : 0.0f;
+    eb = (float)STEP_ROUND_PX + (4.04f * f->err) / nn;
+    eb = ea + n1 * eb;
+    ya = y_at(f, (float)ri->u_lo, yv, wv) + BIAS_PX;
+    yb = y_at(f, (float)ri->u_hi, yv, wv) + BIAS_PX;
+    /* least row: all pixels >= lo, the lower end pixel <= hi */
+    lo = ya - ea < yb - eb ? ya - ea : yb - eb;
+    hi = (ya < yb ? ya : yb) + s - f->err;
+    lo = (lo < hi ? lo : hi) - f->ry;
+    hi = (ya + ea < yb + eb ? ya + ea : yb + eb) + f->ry;
+    l = floor_f(lo);
+    if (l != floor_f(hi)) return 0;
+    /* greatest row: all pixels <= hi, the upper end pixel >= lo */
+    hi = ya + ea > yb + eb ? ya + ea : yb + eb;
+    lo = (ya > yb ? ya : yb) - s + f->err;
+    hi = (hi > lo ? hi : lo) + f->ry;
+    lo = (ya - ea > yb - eb ? ya - ea : yb - eb) - f->ry;
+    h = floor_f(hi);
+    if (h != floor_f(lo)) return 0;
     h++;   /* the lower tap's row below */
     if (pl->p.border == EPR_REMAP_BORDER_REPLICATE) {
         *yf = l < 0 ? 0 : l >= sh ? sh - 1 : l;

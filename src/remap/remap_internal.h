@@ -306,7 +306,7 @@ typedef struct hom_fast {
     int cols, len, len_const, reads;      /* which answers it can give (len_const: N of every row) */
     float ca[4], cb1[4], cb0[4], ck[4], cm[4];
     float lx1, lx0, ly1, ly0, ex, ey, ew, d2, b, tmin;
-    float margin;
+    float ry, e0, err, sp1, sp0, es;
 } hom_fast;
 void epr_rm_hom_fast_setup(plan_t *pl, const double box[4], double err, hom_fast *f);
 int epr_rm_hom_columns_fast(const plan_t *pl, const hom_fast *f, int v, int *ulo, int *uhi);
