@@ -24,6 +24,8 @@
 #define READ_W_REL 0x1p-16f   /* w <= 1 up to the rounding of its normalisation */
 #define STEP_MAX 0.5          /* constant border: |dy/du| bound, so rows of neighbouring pixels differ by <= 1 */
 #define STEP_ROUND_PX 0x1p-17 /* as homography.c: rounding of a 16.16 end or step */
+#define G_MAX 0x1p50          /* range of the generator coefficients the float path takes */
+#define G_MIN 0x1p-50
 #define BIAS_PX 0x1p-9f       /* BIAS_ROUND in px: rows are floor(position + 1/512) */
 
 /* floor and ceil of a float well inside int range */
@@ -140,8 +142,13 @@ void epr_rm_hom_fast_setup(plan_t *pl, const double box[4], double err, hom_fast
     const double *g = pl->gs.hom.g;
     const double wl = w_least(pl);
     int i;
-    for (i = 0; i < 9; i++) f->g[i] = (float)g[i];
     f->cols = f->len = f->reads = 0;
+    /* nonzero coefficients within 2^-50..2^50: every float product and sum
+     * below stays finite, and normal wherever its rounding matters */
+    for (i = 0; i < 9; i++) {
+        if (g[i] != 0.0 && !(fabs(g[i]) >= G_MIN && fabs(g[i]) <= G_MAX)) return;
+        f->g[i] = (float)g[i];
+    }
     if (!(wl > 0.0)) return;
     if (pl->p.border == EPR_REMAP_BORDER_CONSTANT) cols_setup(pl, box, f);
     len_setup(pl, err, wl, f);
