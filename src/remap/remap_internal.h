@@ -8,6 +8,8 @@
  *   homography.c  the homography coordinate generator: set-up from H,
  *                 columns, span length; its spans are span_int.c's or
  *                 span_double.c's.
+ *   hom_rows.c    the homography's row table in float where a bound
+ *                 proves it equals the double path's (plan.c calls it).
  *   span_int.c, span_double.c  the two evaluations of a homography's span
  *                 ends (integers; double for extreme plans).
  *   sample.c      the samplers per pixel format and one output row from
