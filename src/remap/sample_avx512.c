@@ -286,6 +286,55 @@ T512 static __m512i spread_weight(__m256i p)
     return _mm512_and_si512(spread4(_mm256_srli_epi32(p, 8)), _mm512_set1_epi16(255));
 }
 
+/* Output bytes of 16 RGB8 pixels from two lerp_c16 results (8 pixels each). */
+static const unsigned char pack3x2[64] = {
+    0, 2, 4, 8, 10, 12, 16, 18, 20, 24, 26, 28, 32, 34, 36, 40,
+    42, 44, 48, 50, 52, 56, 58, 60, 64, 66, 68, 72, 74, 76, 80, 82,
+    84, 88, 90, 92, 96, 98, 100, 104, 106, 108, 112, 114, 116, 120, 122, 124,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+
+/* RGB8, 16 pixels from one set of windows when all their taps fit (c_window's
+ * permutes for two groups of 8, one window set-up and one 48-byte store);
+ * 0: not taken. */
+T512 static int rgb16_window(const simd_run *q, int32_t k, unsigned char *o)
+{
+    const __mmask64 even = 0x5555555555555555ull;
+    const __m512i chan = _mm512_set4_epi32(0x00030002, 0x00010000, 0x00030002, 0x00010000);
+    const __m512i c3 = _mm512_set1_epi16(3);
+    __m512i vx = _mm512_loadu_si512((const void *)(q->x + k)), vy = _mm512_loadu_si512((const void *)(q->y + k));
+    __m512i ix = _mm512_srli_epi32(vx, 16), bx = _mm512_add_epi32(ix, _mm512_slli_epi32(ix, 1));
+    int32_t xs = window_start(3 * (q->x[k] >> 16), 3 * (q->x[k + 15] >> 16), 3 * q->sw);
+    int32_t ya = (q->y[k] < q->y[k + 15] ? q->y[k] : q->y[k + 15]) >> 16;
+    __m512i dx = _mm512_sub_epi32(bx, _mm512_set1_epi32(xs));
+    __m512i dy = _mm512_sub_epi32(_mm512_srli_epi32(vy, 16), _mm512_set1_epi32(ya));
+    __m512i base, ia, ib, ta[4], tb[4], ra, rb;
+    windows w;
+    if (3 * q->sw < 64) return 0;
+    if (_mm512_cmpgt_epu32_mask(dx, _mm512_set1_epi32(64 - 6)) | _mm512_cmpgt_epu32_mask(dy, _mm512_set1_epi32(1)))
+        return 0;
+    load_windows(q, ya, xs, &w);
+    base = _mm512_add_epi32(_mm512_slli_epi32(dy, 6), dx);
+    ia = _mm512_add_epi16(spread4(_mm512_castsi512_si256(base)), chan);
+    ib = _mm512_add_epi16(spread4(_mm512_extracti64x4_epi64(base, 1)), chan);
+    /* the padding lane of ia + 3, ib + 3 may wrap; its result is unused */
+    ta[0] = _mm512_maskz_permutex2var_epi8(even, w.a, ia, w.b);
+    ta[1] = _mm512_maskz_permutex2var_epi8(even, w.a, _mm512_add_epi16(ia, c3), w.b);
+    ta[2] = _mm512_maskz_permutex2var_epi8(even, w.b, ia, w.c);
+    ta[3] = _mm512_maskz_permutex2var_epi8(even, w.b, _mm512_add_epi16(ia, c3), w.c);
+    tb[0] = _mm512_maskz_permutex2var_epi8(even, w.a, ib, w.b);
+    tb[1] = _mm512_maskz_permutex2var_epi8(even, w.a, _mm512_add_epi16(ib, c3), w.b);
+    tb[2] = _mm512_maskz_permutex2var_epi8(even, w.b, ib, w.c);
+    tb[3] = _mm512_maskz_permutex2var_epi8(even, w.b, _mm512_add_epi16(ib, c3), w.c);
+    ra = lerp_c16(ta[0], ta[1], ta[2], ta[3], spread_weight(_mm512_castsi512_si256(vx)),
+                  spread_weight(_mm512_castsi512_si256(vy)));
+    rb = lerp_c16(tb[0], tb[1], tb[2], tb[3], spread_weight(_mm512_extracti64x4_epi64(vx, 1)),
+                  spread_weight(_mm512_extracti64x4_epi64(vy, 1)));
+    ra = _mm512_permutex2var_epi8(ra, _mm512_loadu_si512((const void *)pack3x2), rb);
+    _mm256_storeu_si256((__m256i *)(void *)o, _mm512_castsi512_si256(ra));
+    _mm_storeu_si128((__m128i *)(void *)(o + 32), _mm512_extracti32x4_epi32(ra, 2));
+    return 1;
+}
+
 T512 static void rgb_n(const simd_run *q, unsigned char *o, int C)
 {
     const __m512i perm = _mm512_loadu_si512((const void *)(C == 3 ? pack3 : pack4));
@@ -297,6 +346,10 @@ T512 static void rgb_n(const simd_run *q, unsigned char *o, int C)
         __m256i bx = _mm256_mullo_epi32(_mm256_srli_epi32(vx, 16), cc), iy = _mm256_srli_epi32(vy, 16);
         int32_t cnt = q->n - k >= 8 ? 8 : q->n - k;
         __m512i t[4], r;
+        if (C == 3 && q->n - k >= 16 && rgb16_window(q, k, o + 3 * k)) {
+            k += 8;   /* 16 done */
+            continue;
+        }
         if (!c_window(q, k, C, bx, iy, t)) c_gather(q, C, bx, iy, t);
         r = lerp_c16(t[0], t[1], t[2], t[3], spread_weight(vx), spread_weight(vy));
         r = _mm512_permutexvar_epi8(perm, r);

@@ -6,6 +6,11 @@ Speed: single-thread INTER_LINEAR throughput of OpenCV and `epirect bench`
 homography (3 deg about the axis (0.8, 0.6, 0.2) through the optical centre,
 f = 1.2 * width). Reports the median of the per-round ratios.
 
+With --lib PATH (libepirect.so) both run in this process instead and each
+frame is timed by this thread's CPU time (time.thread_time), so the ratio
+holds on a loaded machine; epirect is called through ctypes on the same H,
+frame driver (epr_remap_frame), the same kernel `epirect bench` chooses.
+
 Accuracy (optional, --accuracy): a smooth textured test picture warped by
 `epirect warp` and by OpenCV, each compared with a double-precision bilinear
 reference at the exact projected positions (max and RMS grey-level error).
@@ -14,8 +19,10 @@ Benchmark helper only: installs nothing and is no build or test dependency.
 Needs Debian's python3-opencv and python3-numpy (exit status 2 with a message
 when they are missing); run with /usr/bin/python3:
   /usr/bin/python3 tools/bench/compare_opencv.py --epirect build/tools/epirect
+  /usr/bin/python3 tools/bench/compare_opencv.py --lib build/libepirect.so --rounds 7
 """
 import argparse
+import ctypes
 import json
 import math
 import os
@@ -52,16 +59,75 @@ def texture(w, h, channels, seed=1):
     return img[:, :, 0] if channels == 1 else img
 
 
-def opencv_mpix(img, H, iters):
+def opencv_mpix(img, H, iters, clock=time.perf_counter):
     h, w = img.shape[:2]
     cv2.warpPerspective(img, H, (w, h), flags=cv2.INTER_LINEAR)  # warm up
     t = []
     for _ in range(iters):
-        t0 = time.perf_counter()
+        t0 = clock()
         cv2.warpPerspective(img, H, (w, h), flags=cv2.INTER_LINEAR,
                             borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        t.append(time.perf_counter() - t0)
+        t.append(clock() - t0)
     return w * h / statistics.median(t) / 1e6
+
+
+class RemapParams(ctypes.Structure):
+    """epr_remap_params (include/epirect/remap.h)"""
+    _fields_ = [("src_width", ctypes.c_int), ("src_height", ctypes.c_int), ("dst_width", ctypes.c_int),
+                ("dst_height", ctypes.c_int), ("format", ctypes.c_int), ("border", ctypes.c_int),
+                ("fill", ctypes.c_uint16 * 4), ("max_ring_rows", ctypes.c_int), ("max_error_px", ctypes.c_double)]
+
+
+class LibRemap:
+    """One epirect plan for img's size and format (0 gray8, 1 rgb8) and H, run by epr_remap_frame."""
+
+    def __init__(self, lib, img, H):
+        h, w = img.shape[:2]
+        fmt = 0 if img.ndim == 2 else 1
+        size = ctypes.c_size_t()
+        self.lib, self.p, self.plan = lib, RemapParams(), ctypes.c_void_p()
+        self.src = np.ascontiguousarray(img)
+        self.dst = np.empty_like(self.src)
+        self.row = self.src.strides[0]
+        mat = (ctypes.c_double * 9)(*[float(c) for c in H.ravel()])
+        st = lib.epr_remap_params_default(ctypes.byref(self.p), w, h, w, h, fmt)
+        st = st or lib.epr_remap_plan_size(ctypes.byref(self.p), ctypes.byref(size))
+        self.plan_mem = ctypes.create_string_buffer(max(size.value, 1))
+        st = st or lib.epr_remap_plan_init(mat, ctypes.byref(self.p), self.plan_mem, size,
+                                           ctypes.byref(self.plan))
+        st = st or lib.epr_remap_scratch_size(self.plan, ctypes.byref(size))
+        if st:
+            raise RuntimeError("epirect plan set-up failed: status %d" % st)
+        self.scratch = ctypes.create_string_buffer(max(size.value, 1))
+        self.scratch_bytes = size
+
+    def run(self):
+        st = self.lib.epr_remap_frame(self.plan, self.src.ctypes.data_as(ctypes.c_void_p), ctypes.c_size_t(self.row),
+                                      self.dst.ctypes.data_as(ctypes.c_void_p), ctypes.c_size_t(self.row),
+                                      self.scratch, self.scratch_bytes)
+        if st:
+            raise RuntimeError("epr_remap_frame failed: status %d" % st)
+
+
+def lib_mpix(rm, iters):
+    rm.run()  # warm up
+    t = []
+    for _ in range(iters):
+        t0 = time.thread_time()
+        rm.run()
+        t.append(time.thread_time() - t0)
+    h, w = rm.src.shape[:2]
+    return w * h / statistics.median(t) / 1e6
+
+
+def load_lib(path):
+    lib = ctypes.CDLL(path)
+    lib.epr_remap_plan_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
+                                        ctypes.c_void_p]
+    lib.epr_remap_scratch_size.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    lib.epr_remap_frame.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p,
+                                    ctypes.c_size_t, ctypes.c_void_p, ctypes.c_size_t]
+    return lib
 
 
 def epirect_bench(exe, w, h, iters):
@@ -140,6 +206,7 @@ def main():
     ap.add_argument("--size", default="1920x1080")
     ap.add_argument("--iterations", type=int, default=9, help="runs per measurement (median)")
     ap.add_argument("--rounds", type=int, default=3, help="alternating rounds (median ratio)")
+    ap.add_argument("--lib", help="libepirect.so: run epirect in this process, both timed by thread CPU time")
     ap.add_argument("--accuracy", action="store_true", help="also compare accuracy (needs `epirect warp`)")
     a = ap.parse_args()
     w, h = (int(s) for s in a.size.lower().split("x"))
@@ -147,12 +214,19 @@ def main():
     H = bench_homography(w, h)
     imgs = {"gray8": texture(w, h, 1), "rgb8": texture(w, h, 3)}
     rounds = []
+    lib = load_lib(a.lib) if a.lib else None
+    rms = {k: LibRemap(lib, v, H) for k, v in imgs.items()} if lib else None
     for _ in range(a.rounds):
+        if lib:
+            ocv = {k: opencv_mpix(v, H, a.iterations, time.thread_time) for k, v in imgs.items()}
+            rounds.append({k: (round(lib_mpix(rms[k], a.iterations), 1), ocv[k]) for k in imgs})
+            continue
         ocv = {k: opencv_mpix(v, H, a.iterations) for k, v in imgs.items()}
         ours = epirect_bench(a.epirect, w, h, a.iterations)["remap"]
         rounds.append({k: (ours[k]["mpix_per_s"], ocv[k]) for k in imgs})
     result = {"size": [w, h], "opencv_version": cv2.__version__, "opencv_threads": cv2.getNumThreads(),
-              "rounds": a.rounds, "iterations": a.iterations}
+              "rounds": a.rounds, "iterations": a.iterations,
+              "timing": "in-process, thread CPU time" if lib else "epirect bench (wall), OpenCV wall"}
     for k in imgs:
         ratios = [r[k][0] / r[k][1] for r in rounds]
         result[k] = {"epirect_mpix_per_s": [r[k][0] for r in rounds],
