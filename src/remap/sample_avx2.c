@@ -52,6 +52,8 @@ T2 static int g8_window(const simd_run *q, int32_t k, __m256i ix, __m256i iy, __
     wa = _mm256_broadcastsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)ra));
     wb = _mm256_broadcastsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)(ra + q->stride)));
     wc = _mm256_broadcastsi128_si256(_mm_loadu_si128((const __m128i *)(const void *)(ra + (yc - ya) * q->stride)));
+    /* the row after: the next output row's taps (as in sample_avx512.c) */
+    if (ya + 3 <= q->y1) _mm_prefetch((const char *)(ra + 3 * q->stride), _MM_HINT_T0);
     /* bytes 0, 2 of each lane: dx, dx + 1; bytes 1, 3 zeroed (bit 7) */
     idx = _mm256_or_si256(_mm256_add_epi32(dx, _mm256_slli_epi32(_mm256_add_epi32(dx, _mm256_set1_epi32(1)), 16)),
                           _mm256_set1_epi32((int)0x80008000));

@@ -44,6 +44,8 @@ T512 static void load_windows(const simd_run *q, int32_t ya, int32_t xs, windows
     w->a = _mm512_loadu_si512((const void *)ra);
     w->b = _mm512_loadu_si512((const void *)(ra + q->stride));
     w->c = _mm512_loadu_si512((const void *)(ra + (yc - ya) * q->stride));
+    /* the row after, which the next output row reads here: a cache miss
+     * hidden now instead of a stall then */
     if (ya + 3 <= q->y1) {
         const char *rp = (const char *)(ra + 3 * q->stride);
         _mm_prefetch(rp, _MM_HINT_T0);
