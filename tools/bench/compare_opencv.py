@@ -121,7 +121,11 @@ def lib_mpix(rm, iters):
 
 
 def load_lib(path):
-    lib = ctypes.CDLL(path)
+    try:
+        lib = ctypes.CDLL(path)
+    except OSError as e:
+        print("compare_opencv.py: --lib: %s" % e, file=sys.stderr)
+        sys.exit(2)
     lib.epr_remap_plan_init.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t,
                                         ctypes.c_void_p]
     lib.epr_remap_scratch_size.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
