@@ -53,6 +53,7 @@ epr_sources = files(
   'src/remap/span_int.c',
   'src/remap/span_double.c',
   'src/remap/sample.c',
+  'src/remap/sample_lens.c',
   'src/remap/simd.c',
   'src/remap/sample_sse2.c',
   'src/remap/sample_avx2.c',

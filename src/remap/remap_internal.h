@@ -275,7 +275,19 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
 #if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
 int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
                        unsigned char *dst);
+/* simd.c: n (1..SIMD_RUN_MAX) interior pixels at positions xs, ys
+ * (unbiased 16.16 with BIAS_ROUND, as simd_run's; SIMD_GROUP entries
+ * writable past n), reading source rows [lo, hi], into o with the plan's
+ * kernel; returns 1, or 0 to leave them to the caller. */
+int epr_rm_sample_coords_simd(const plan_t *pl, int32_t *xs, int32_t *ys, int n, int32_t lo, int32_t hi,
+                              const unsigned char *const *tab, unsigned char *o);
 #else
+static inline int epr_rm_sample_coords_simd(const plan_t *pl, int32_t *xs, int32_t *ys, int n, int32_t lo,
+                                            int32_t hi, const unsigned char *const *tab, unsigned char *o)
+{
+    (void)pl; (void)xs; (void)ys; (void)n; (void)lo; (void)hi; (void)tab; (void)o;
+    return 0;
+}
 static inline int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned char *const *tab,
                                      unsigned char *dst)
 {
@@ -307,6 +319,38 @@ epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m);
 void epr_rm_lens_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
 int epr_rm_lens_span_len(plan_t *pl, int v, int ua, int ub, double err);
 int epr_rm_lens_spans(const plan_t *pl, int v, int *u, span *out);
+
+/* span_lens.c: one knot interval of a lens row, columns [a, a + L): with
+ * quad set, the position of pixel a + t (biased as a span's, in 2^-32 px:
+ * X >> 16 is the biased 16.16) is X_t = x + t d + t (t - 1) / 2 dd per axis
+ * (0 x, 1 y), the same integers whether stepped (X += d, d += dd) or in
+ * closed form; quad 0: the pixels are evaluated exactly (near or beyond the
+ * clamp box: epr_rm_lens_px). p1: the exact position at a + L. */
+#define EPR_RM_LENS_KNOT_MAX 128   /* the largest knot spacing (pixels of a run) */
+typedef struct lens_run {
+    int a, L, quad;
+    int64_t x[2], d[2], dd[2];
+    double p1[2];
+} lens_run;
+/* The interval of row v holding column u (rows[v].u_lo <= u <= u_hi);
+ * chain: r holds the interval before (its end is reused, same bits). */
+void epr_rm_lens_run(const plan_t *pl, int v, int u, int chain, lens_run *r);
+/* Pixel t of r as a one-pixel span (the generator's spans). */
+void epr_rm_lens_px(const plan_t *pl, int v, const lens_run *r, int t, span *s);
+
+static inline int32_t lens_run_at(const lens_run *r, int i, int t)
+{
+    int64_t t64 = t;
+    return (int32_t)((r->x[i] + t64 * r->d[i] + (t64 * (t64 - 1) / 2) * r->dd[i]) >> 16);
+}
+
+/* sample_lens.c: columns rows[v].u_lo..u_hi of output row v of a lens plan
+ * (non-YUV format) from tab, the quadratic stepped per pixel; spans: a
+ * SPAN_CHUNK scratch. */
+void epr_rm_lens_sample_row(const plan_t *pl, const unsigned char *const *tab, span *spans, int v,
+                            unsigned char *dst);
+/* sample.c: spans s[0..n) (contiguous) of output row dst, any of them. */
+void epr_rm_sample_spans(const plan_t *pl, span *s, int n, const unsigned char *const *tab, unsigned char *dst);
 
 /* The generator interface (contract above): one case per generator. */
 static inline void gen_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi)

@@ -338,6 +338,10 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     if (is_yuv_fmt(pl->p.format)) { epr_rm_yuv_sample_row(pl, w, v, dst); return; }
     if (is_plane_fmt(pl->p.format)) { epr_rm_sample_plane_row(pl, w, v, dst); return; }
     fill_pixels(pl, dst, ri->u_lo);
+    if (pl->gen == GEN_LENS) {   /* the quadratic stepped per pixel (sample_lens.c) */
+        epr_rm_lens_sample_row(pl, tab, spans, v, dst);
+        u = ri->u_hi + 1;
+    }
     while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (i = 0; i < n; i++) {
             if (!spans[i].interior) mixed_span(pl, &spans[i], tab, dst);
@@ -348,4 +352,14 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
         fill_pixels(pl, dst + (size_t)(ri->u_hi + 1) * (size_t)bpp, pl->p.dst_width - 1 - ri->u_hi);
     else
         fill_pixels(pl, dst + (size_t)ri->u_lo * (size_t)bpp, pl->p.dst_width - ri->u_lo);
+}
+
+/* For the lens sampler's pixels near or beyond the edges. */
+void epr_rm_sample_spans(const plan_t *pl, span *s, int n, const unsigned char *const *tab, unsigned char *dst)
+{
+    int i;
+    for (i = 0; i < n; i++) {
+        if (!s[i].interior) mixed_span(pl, &s[i], tab, dst);
+        else i += interior_run(pl, &s[i], n - i, tab, dst) - 1;
+    }
 }

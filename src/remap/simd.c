@@ -174,4 +174,27 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
     return run_kernel(pl->kernel, pl->p.format, &q, dst + (size_t)s[0].u0 * (size_t)pl->bpp) ? m : 0;
 }
 
+/* The lens sampler's coordinate lists (contract in remap_internal.h). */
+int epr_rm_sample_coords_simd(const plan_t *pl, int32_t *xs, int32_t *ys, int n, int32_t lo, int32_t hi,
+                              const unsigned char *const *tab, unsigned char *o)
+{
+    simd_run q;
+    int j;
+    if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4 || !kernel_takes(pl->kernel, pl->p.format))
+        return 0;
+    if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
+    for (j = n; j < n + SIMD_GROUP; j++) {
+        xs[j] = xs[n - 1];
+        ys[j] = ys[n - 1];
+    }
+    q.r0 = tab[lo];
+    q.y0 = lo;
+    q.y1 = hi;
+    q.sw = pl->p.src_width;
+    q.n = n;
+    q.x = xs;
+    q.y = ys;
+    return run_kernel(pl->kernel, pl->p.format, &q, o);
+}
+
 #endif

@@ -25,16 +25,19 @@
 #include <math.h>
 
 #define FIX16_ONE 65536.0
-#define STEP_ROUND_PX 0x1p-17
-#define INT_ERR_PX 0x1p-19        /* double and 2^-32 differencing rounding (<= 128 steps) */
+/* 16.16 rounding of a position (2^-17), and of the double arithmetic and
+ * the 2^-32 px differences over <= 128 steps (2^-19). */
+#define FIX_ERR_PX (0x1p-17 + 0x1p-19)
 #define QUAD_SAFETY 1.25
 #define Z_MIN_REL 1e-9           /* least ray z over the output, relative to |ray| */
 #define R_SLACK 1e-9             /* relative slack on the output's largest radius */
 /* Knots this far inside the clamp box keep the interval's positions inside it. */
 #define KNOT_MARGIN 64.0
 #define TAP_MARGIN 2.0
-static const int KNOTS[] = {128, 96, 64, 48, 32, 24, 16, 12, 8, 6, 4, 2};
+#define KNOTS_FIRST 128
+static const int KNOTS[] = {KNOTS_FIRST, 96, 64, 48, 32, 24, 16, 12, 8, 6, 4, 2};
 #define N_KNOTS ((int)(sizeof KNOTS / sizeof KNOTS[0]))
+typedef char knot_max_check[KNOTS_FIRST <= EPR_RM_LENS_KNOT_MAX ? 1 : -1];
 
 static double clampd(double a, double lo, double hi) { return a < lo ? lo : a > hi ? hi : a; }
 
@@ -65,9 +68,9 @@ typedef struct lens_iv {
     int a, L, inside;
 } lens_iv;
 
-/* prev (may be NULL): the interval before, whose end is this start (the
- * same value as evaluating it again, one evaluation fewer). */
-static void iv_init(const plan_t *pl, double v, int a, int L, const lens_iv *prev, lens_iv *iv)
+/* p0 (may be NULL): the exact position at a, already known (the end of
+ * the interval before: one evaluation fewer, the same value). */
+static void iv_init(const plan_t *pl, double v, int a, int L, const double *p0, lens_iv *iv)
 {
     const lens_gen *g = &pl->gs.lens;
     const double lo = -(double)(SAFE - 1) + KNOT_MARGIN;
@@ -75,9 +78,9 @@ static void iv_init(const plan_t *pl, double v, int a, int L, const lens_iv *pre
     const double hiy = (double)(pl->p.src_height - 2 + SAFE) - KNOT_MARGIN;
     double pm[2], il = 1.0 / (double)L;
     int i;
-    if (prev && prev->a + prev->L == a) {
-        iv->p0[0] = prev->p1[0];
-        iv->p0[1] = prev->p1[1];
+    if (p0) {
+        iv->p0[0] = p0[0];
+        iv->p0[1] = p0[1];
     } else {
         lens_eval(g, (double)a, v, &iv->p0[0], &iv->p0[1]);
     }
@@ -162,141 +165,104 @@ void epr_rm_lens_columns(const plan_t *pl, int vi, const double box[4], int *ulo
     }
 }
 
-/* Measured quadratic error and largest |c| over the intervals of knot
- * spacing K of row v, columns [ua, ub). */
-static void row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K, double *eq, double *cmax)
+/* Measured quadratic error over the intervals of knot spacing K of row v,
+ * columns [ua, ub). */
+static double row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K)
 {
     const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
+    double eq = 0.0;
     int a;
     lens_iv iv;
-    *eq = 0.0;
-    *cmax = 0.0;
     for (a = ua; a < ub; a += K) {
         int L = ub - a < K ? ub - a : K, j, i;
-        iv_init(pl, v, a, L, a > ua ? &iv : NULL, &iv);
-        for (i = 0; i < 2; i++)
-            if (fabs(iv.c[i]) > *cmax) *cmax = fabs(iv.c[i]);
+        iv_init(pl, v, a, L, a > ua ? iv.p1 : NULL, &iv);
         if (!iv.inside) continue;   /* single exact pixels there */
         for (j = 0; j < 2; j++) {
-            double t = 0.5 * L * (1.0 + (j ? s3 : -s3)), x, y, q[2];
-            lens_eval(&pl->gs.lens, (double)a + t, v, &x, &y);
-            for (i = 0; i < 2; i++) q[i] = iv.p0[i] + t * (iv.b[i] + t * iv.c[i]);
-            if (fabs(q[0] - x) > *eq) *eq = fabs(q[0] - x);
-            if (fabs(q[1] - y) > *eq) *eq = fabs(q[1] - y);
+            double t = 0.5 * L * (1.0 + (j ? s3 : -s3)), p[2], q;
+            lens_eval(&pl->gs.lens, (double)a + t, v, &p[0], &p[1]);
+            for (i = 0; i < 2; i++) {
+                q = iv.p0[i] + t * (iv.b[i] + t * iv.c[i]);
+                if (fabs(q - p[i]) > eq) eq = fabs(q - p[i]);
+            }
         }
     }
+    return eq;
 }
 
-/* Plan time: the knot spacing K of row v (the largest whose quadratic
- * error is at most half the bound; 2: every knot exact) and the sub-span n
- * (returned) for the rest of the budget. */
+/* Plan time: the knot spacing K of row v, the largest whose quadratic
+ * error leaves room for the fixed-point rounding (2: every pixel a knot or
+ * a midpoint, exact). Spans are single pixels (returns 1): the samplers
+ * step the quadratic per pixel (epr_rm_lens_run). */
 int epr_rm_lens_span_len(plan_t *pl, int vi, int ua, int ub, double err)
 {
-    double eq = 0.0, cmax = 0.0, b;
-    int i, n;
-    for (i = 0; i < N_KNOTS; i++) {
-        row_quad_err(pl, vi, ua, ub, KNOTS[i], &eq, &cmax);
-        if (QUAD_SAFETY * eq <= 0.5 * err) break;
-    }
-    if (i == N_KNOTS) i = N_KNOTS - 1;
+    int i;
+    for (i = 0; i < N_KNOTS - 1; i++)
+        if (QUAD_SAFETY * row_quad_err(pl, vi, ua, ub, KNOTS[i]) + FIX_ERR_PX <= err) break;
     pl->rows[vi].knot = (int16_t)KNOTS[i];
-    b = err - QUAD_SAFETY * eq - INT_ERR_PX;
-    for (n = KNOTS[i]; n > 1; n--)
-        if ((double)n * n * cmax / 4.0 + (double)(n + 2) * STEP_ROUND_PX <= b) break;
-    return n;
+    return 1;
 }
-
-/* A span from q0 to q1 over len pixels at column u0, q clamped (the
- * single exactly evaluated pixels near or beyond the clamp box). */
-static void put_span(const plan_t *pl, span *s, int u0, int len, const double *q0, const double *q1)
-{
-    const double lo = -(double)(SAFE - 1);
-    const double hix = (double)(pl->p.src_width - 1 + SAFE - 1), hiy = (double)(pl->p.src_height - 1 + SAFE - 1);
-    double x0 = clampd(q0[0], lo, hix), y0 = clampd(q0[1], lo, hiy);
-    double x1 = clampd(q1[0], lo, hix), y1 = clampd(q1[1], lo, hiy);
-    s->u0 = u0;
-    s->n = len;
-    s->x = to_fix16(x0) + BIAS16;
-    s->y = to_fix16(y0) + BIAS16;
-    s->dx = to_fix16((x1 - x0) / (double)len);
-    s->dy = to_fix16((y1 - y0) / (double)len);
-    span_set_interior(pl, s);
-}
-
-/* The quadratic of an inside interval in integers: positions + SAFE in
- * 2^-32 px (positive there), sub-span ends by exact second differences:
- * X_j = X0 + j D + j (j - 1) / 2 DD, the same integers wherever a call
- * starts. */
-typedef struct lens_fd {
-    int64_t x0[2], d[2], dd[2], end[2];
-} lens_fd;
 
 static int64_t to_fix32(double a) { return (int64_t)floor(a * 4294967296.0 + 0.5); }
 
-static void fd_init(const lens_iv *iv, int n, lens_fd *f)
+/* The knot interval of row v that holds column u (contract in
+ * remap_internal.h). The quadratic in integers: X_t = x + t d + t (t - 1)
+ * / 2 dd exactly, so stepping X += d, d += dd gives the same integers as
+ * the closed form, wherever a caller starts. */
+void epr_rm_lens_run(const plan_t *pl, int vi, int u, int chain, lens_run *r)
 {
-    const double nn = (double)n;
+    const row_info *ri = &pl->rows[vi];
+    const int K = ri->knot, a = ri->u_lo + (u - ri->u_lo) / K * K;
+    const int L = ri->u_hi + 1 - a < K ? ri->u_hi + 1 - a : K;
+    lens_iv iv;
     int i;
+    iv_init(pl, (double)vi, a, L, chain && r->a + r->L == a ? r->p1 : NULL, &iv);
+    r->a = a;
+    r->L = L;
+    r->quad = iv.inside;
     for (i = 0; i < 2; i++) {
-        f->x0[i] = to_fix32(iv->p0[i] + (double)SAFE);
-        f->end[i] = to_fix32(iv->p1[i] + (double)SAFE);
-        f->d[i] = to_fix32(nn * iv->b[i] + nn * nn * iv->c[i]);
-        f->dd[i] = to_fix32(2.0 * nn * nn * iv->c[i]);
+        r->p1[i] = iv.p1[i];
+        /* + SAFE px, + 2^-17 px: X >> 16 is 16.16 rounded to nearest; + BIAS_ROUND */
+        r->x[i] = to_fix32(iv.p0[i] + (double)SAFE) + ((int64_t)BIAS_ROUND << 16) + ((int64_t)1 << 15);
+        r->d[i] = to_fix32(iv.b[i] + iv.c[i]);
+        r->dd[i] = to_fix32(2.0 * iv.c[i]);
     }
 }
 
-/* 16.16 of position + SAFE (rounded half up) at sub-span end j (t = j n),
- * or at the interval end. */
-static int32_t fd_at(const lens_fd *f, int i, int64_t j, int last)
+/* Pixel t of run r as a one-pixel span (biased 16.16, interior set): the
+ * quadratic's position, or (no quadratic: near or beyond the clamp box)
+ * the exact one, clamped. */
+void epr_rm_lens_px(const plan_t *pl, int vi, const lens_run *r, int t, span *s)
 {
-    int64_t X = last ? f->end[i] : f->x0[i] + j * f->d[i] + (j * (j - 1) / 2) * f->dd[i];
-    return (int32_t)((X + 32768) >> 16);
+    s->u0 = r->a + t;
+    s->n = 1;
+    s->dx = 0;
+    s->dy = 0;
+    if (r->quad) {
+        s->x = lens_run_at(r, 0, t);
+        s->y = lens_run_at(r, 1, t);
+    } else {
+        const double lo = -(double)(SAFE - 1);
+        const double hix = (double)(pl->p.src_width - 1 + SAFE - 1), hiy = (double)(pl->p.src_height - 1 + SAFE - 1);
+        double x, y;
+        lens_eval(&pl->gs.lens, (double)(r->a + t), (double)vi, &x, &y);
+        s->x = to_fix16(clampd(x, lo, hix)) + BIAS16;
+        s->y = to_fix16(clampd(y, lo, hiy)) + BIAS16;
+    }
+    span_set_interior(pl, s);
 }
 
-/* round(d / len) for the step, half away from zero. */
-static int32_t div_round(int32_t d, int32_t len) { return (d >= 0 ? d + len / 2 : d - len / 2) / len; }
-
-/* Spans (contract: gen_spans in remap_internal.h). *u is always at a
- * sub-span end of its knot interval; an interval cut by a full chunk is
- * set up again on the next call (the same integers). An interval whose
- * knots are near the clamp box's edge or beyond is made of single, exactly
- * evaluated pixels. */
+/* Spans (contract: gen_spans in remap_internal.h): one per pixel, the
+ * positions the lens sampler (sample_lens.c) steps to. */
 int epr_rm_lens_spans(const plan_t *pl, int vi, int *u, span *out)
 {
     const row_info *ri = &pl->rows[vi];
-    const double v = (double)vi;
-    const int K = ri->knot, n = ri->span;
-    int k = 0, uu = *u, have = 0;
-    lens_iv iv;
+    int k = 0, uu = *u, chain = 0, t;
+    lens_run r;
     while (k < SPAN_CHUNK && uu <= ri->u_hi) {
-        int a = ri->u_lo + (uu - ri->u_lo) / K * K, end = ri->u_hi + 1, L, t;
-        lens_fd fd = {{0, 0}, {0, 0}, {0, 0}, {0, 0}};
-        L = end - a < K ? end - a : K;
-        iv_init(pl, v, a, L, have ? &iv : NULL, &iv);
-        have = 1;
-        if (iv.inside) fd_init(&iv, n, &fd);
-        for (t = uu - a; t < L && k < SPAN_CHUNK;) {
-            span *s = &out[k++];
-            if (iv.inside) {
-                int len = L - t < n ? L - t : n, j = t / n, last = t + len == L;
-                int32_t x1 = fd_at(&fd, 0, j + 1, last), y1 = fd_at(&fd, 1, j + 1, last);
-                s->u0 = a + t;
-                s->n = len;
-                s->x = fd_at(&fd, 0, j, 0) + BIAS_ROUND;
-                s->y = fd_at(&fd, 1, j, 0) + BIAS_ROUND;
-                s->dx = div_round(x1 + BIAS_ROUND - s->x, len);
-                s->dy = div_round(y1 + BIAS_ROUND - s->y, len);
-                span_set_interior(pl, s);
-                t += len;
-            } else {
-                double q0[2], q1[2];
-                lens_eval(&pl->gs.lens, (double)(a + t), v, &q0[0], &q0[1]);
-                lens_eval(&pl->gs.lens, (double)(a + t + 1), v, &q1[0], &q1[1]);
-                put_span(pl, s, a + t, 1, q0, q1);
-                t++;
-            }
-        }
-        uu = a + t;
+        epr_rm_lens_run(pl, vi, uu, chain, &r);
+        chain = 1;
+        for (t = uu - r.a; t < r.L && k < SPAN_CHUNK; t++) epr_rm_lens_px(pl, vi, &r, t, &out[k++]);
+        uu = r.a + t;
     }
     *u = uu;
     return k;
