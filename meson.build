@@ -54,6 +54,7 @@ epr_sources = files(
   'src/remap/span_double.c',
   'src/remap/sample.c',
   'src/remap/sample_lens.c',
+  'src/remap/lens_avx2.c',
   'src/remap/simd.c',
   'src/remap/sample_sse2.c',
   'src/remap/sample_avx2.c',

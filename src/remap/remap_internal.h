@@ -349,6 +349,12 @@ static inline int32_t lens_run_at(const lens_run *r, int i, int t)
  * SPAN_CHUNK scratch. */
 void epr_rm_lens_sample_row(const plan_t *pl, const unsigned char *const *tab, span *spans, int v,
                             unsigned char *dst);
+#if EPR_RM_HAVE_X86
+/* lens_avx2.c: the positions of run r as run_coords gives them (unbiased
+ * 16.16, BIAS_ROUND included) into xs, ys, in whole groups of 8 (room for
+ * them); the CPU must have AVX2. */
+void epr_rm_lens_coords_avx2(const lens_run *r, int32_t *xs, int32_t *ys);
+#endif
 /* sample.c: spans s[0..n) (contiguous) of output row dst, any of them. */
 void epr_rm_sample_spans(const plan_t *pl, span *s, int n, const unsigned char *const *tab, unsigned char *dst);
 

@@ -130,11 +130,16 @@ static void interior_run(const plan_t *pl, const lens_run *r, int32_t ylo, int32
                          const unsigned char *const *tab, unsigned char *o)
 {
     /* a SIMD kernel's last whole group past the run, then its padding */
-    int32_t xs[EPR_RM_LENS_KNOT_MAX + 2 * SIMD_GROUP], ys[EPR_RM_LENS_KNOT_MAX + 2 * SIMD_GROUP];
+    int32_t xs[EPR_RM_LENS_KNOT_MAX + 8 + 2 * SIMD_GROUP], ys[EPR_RM_LENS_KNOT_MAX + 8 + 2 * SIMD_GROUP];
     const epr_remap_pixel_format f = pl->p.format;
 #if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
     if (pl->kernel != EPR_RM_KERNEL_PORTABLE) {
+#if EPR_RM_HAVE_X86
+        if (pl->kernel == EPR_RM_KERNEL_AVX2 || pl->kernel == EPR_RM_KERNEL_AVX512) epr_rm_lens_coords_avx2(r, xs, ys);
+        else run_coords(r, xs, ys);
+#else
         run_coords(r, xs, ys);
+#endif
         if (epr_rm_sample_coords_simd(pl, xs, ys, r->L, ylo, yhi, tab, o)) return;
     }
 #else
