@@ -31,8 +31,15 @@ static inline double epr_k_lens_s(const double *k, double r2, double *ds)
 {
     double r4 = r2 * r2, r6 = r4 * r2;
     double num = 1.0 + k[0] * r2 + k[1] * r4 + k[4] * r6;
-    double den = 1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6;
-    double s = num / den;
+    double den, s;
+    if (k[5] == 0.0 && k[6] == 0.0 && k[7] == 0.0) {
+        /* Brown: den is exactly 1 and num / 1 exactly num (same bits, no
+         * division: soft-float targets pay most for it) */
+        if (ds) *ds = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r4;
+        return num;
+    }
+    den = 1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6;
+    s = num / den;
     if (ds) {
         double dn = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r4;
         double dd = k[5] + 2.0 * k[6] * r2 + 3.0 * k[7] * r4;

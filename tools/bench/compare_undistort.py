@@ -2,13 +2,17 @@
 """Undistortion: epirect's one streaming pass against OpenCV, same calibration, one run.
 
     /usr/bin/python3 tools/bench/compare_undistort.py [--epirect BUILD/tools/epirect]
-                     [--size 1920x1080] [--iterations 15] [--json FILE]
+                     [--size 1920x1080] [--iterations 15] [--rounds 5] [--json FILE]
 
 OpenCV: cv2.initUndistortRectifyMap (CV_16SC2, built once, not timed) then
 cv2.remap (INTER_LINEAR), the median of K frames. epirect: `epirect undistort
 --iterations K` on the same image and calibration file: the median of K passes
 of the frame driver on the built plan (PNG decoding and the plan excluded;
 the plan's time is reported apart). Both on one thread (cv2.setNumThreads(1)).
+The two alternate for R rounds (a loaded machine slows both alike within a
+round): the speed ratio is the median of the rounds' ratios, the frame
+times the medians of the rounds' medians; also the ratio of the fastest
+rounds (the least disturbed by other load).
 
 Accuracy: each output against a double-precision bilinear at the exact source
 positions (the model evaluated in float64 here), over interior pixels (both
@@ -81,11 +85,36 @@ def diff(out, ref, mask):
     return float(np.max(np.abs(d))), float(np.sqrt(np.mean(d * d)))
 
 
+def timed_rounds(a, img, src, calib, out, map1, map2):
+    """R rounds of (epirect K frames, cv2.remap K frames): the last outputs and
+    JSON, the rounds' ratios and medians; None if epirect failed."""
+    ej, eout, cout, ratios, ep_all, cv_all = None, None, None, [], [], []
+    for _ in range(a.rounds):
+        r = subprocess.run([a.epirect, "undistort", src, "--calib", calib, "--iterations", str(a.iterations),
+                            "--json", "-", "-o", out], capture_output=True, text=True)
+        if r.returncode != 0:
+            sys.stderr.write("compare_undistort.py: epirect undistort failed: %s" % r.stderr)
+            return None
+        ej = json.loads(r.stdout)
+        eout = cv2.imread(out, cv2.IMREAD_UNCHANGED)
+        times = []
+        for _ in range(a.iterations):
+            t0 = time.perf_counter()
+            cout = cv2.remap(img, map1, map2, cv2.INTER_LINEAR)
+            times.append(time.perf_counter() - t0)
+        cv_ms = 1e3 * sorted(times)[len(times) // 2]
+        ep_all.append(ej["frame_ms_median"])
+        cv_all.append(cv_ms)
+        ratios.append(cv_ms / ej["frame_ms_median"])
+    return ej, eout, cout, ratios, ep_all, cv_all
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--epirect", default="build/tools/epirect")
     ap.add_argument("--size", default="1920x1080")
     ap.add_argument("--iterations", type=int, default=15)
+    ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--json")
     a = ap.parse_args()
     w, h = (int(t) for t in a.size.split("x"))
@@ -102,26 +131,17 @@ def main():
         fs.write("M1", K)
         fs.write("D1", D.reshape(1, 5))
         fs.release()
-        r = subprocess.run([a.epirect, "undistort", src, "--calib", calib, "--iterations", str(a.iterations),
-                            "--json", "-", "-o", out], capture_output=True, text=True)
-        if r.returncode != 0:
-            sys.stderr.write("compare_undistort.py: epirect undistort failed: %s" % r.stderr)
+        map1, map2 = cv2.initUndistortRectifyMap(K, D, None, K, (w, h), cv2.CV_16SC2)
+        got = timed_rounds(a, img, src, calib, out, map1, map2)
+        if got is None:
             return 1
-        ej = json.loads(r.stdout)
-        eout = cv2.imread(out, cv2.IMREAD_UNCHANGED)
-    map1, map2 = cv2.initUndistortRectifyMap(K, D, None, K, (w, h), cv2.CV_16SC2)
-    times = []
-    cout = None
-    for _ in range(a.iterations):
-        t0 = time.perf_counter()
-        cout = cv2.remap(img, map1, map2, cv2.INTER_LINEAR)
-        times.append(time.perf_counter() - t0)
-    cv_ms = 1e3 * sorted(times)[len(times) // 2]
+        ej, eout, cout, ratios, ep_all, cv_all = got
     mx, my = exact_map(K, w, h)
     ref, mask = bilinear(img, mx, my)
     e_max, e_rms = diff(eout, ref, mask)
     c_max, c_rms = diff(cout, ref, mask)
-    ep_ms = ej["frame_ms_median"]
+    ep_ms = sorted(ep_all)[len(ep_all) // 2]
+    cv_ms = sorted(cv_all)[len(cv_all) // 2]
     res = {
         "size": [w, h], "iterations": a.iterations, "lens": "Brown " + " ".join("%g" % v for v in D),
         "interior_pixels": int(mask.sum()),
@@ -130,7 +150,9 @@ def main():
                     "memory_bytes": ej["plan_bytes"] + ej["ring_bytes"]},
         "opencv": {"version": cv2.__version__, "max_diff": c_max, "rms_diff": c_rms, "frame_ms": cv_ms,
                    "maps_bytes": int(map1.nbytes + map2.nbytes)},
-        "speed_ratio_epirect_vs_cv2_remap": cv_ms / ep_ms,
+        "speed_ratio_epirect_vs_cv2_remap": sorted(ratios)[len(ratios) // 2],
+        "speed_ratio_per_round": ratios,
+        "speed_ratio_fastest_frames": min(cv_all) / min(ep_all),
         "memory_ratio_maps_vs_plan_ring": (map1.nbytes + map2.nbytes) / (ej["plan_bytes"] + ej["ring_bytes"]),
     }
     text = json.dumps(res, indent=1)
