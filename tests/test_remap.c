@@ -1942,6 +1942,57 @@ static void test_lens_vs_double(void **state)
     printf("# lens plans vs double bilinear (smooth): max diff %u (bound 1)\n", worst);
 }
 
+/* The lens sampler (the quadratic stepped per pixel, SIMD kernels on its
+ * coordinate lists) against the plan's own positions (row_coords: the
+ * generator's one-pixel spans): every pixel of every plain format, both
+ * borders, every kernel this CPU runs, equal to the exact integer bilinear
+ * there; fill outside the row's columns. */
+static void test_lens_sampler_exact(void **state)
+{
+    tu_rng r;
+    int trial, k, checked = 0;
+    (void)state;
+    tu_seed(&r, 614);
+    for (trial = 0; trial < 16; trial++) {
+        int model = 1 + trial % 3, w = 20 + (int)(tu_next(&r) % 300), h = 16 + (int)(tu_next(&r) % 120), u, v, c;
+        epr_remap_pixel_format f = (epr_remap_pixel_format)(trial % 4);
+        lens_case lc;
+        epr_remap_params p;
+        planbuf pb;
+        img src = img_new(w, h, f, 2), out;
+        int32_t *x16 = malloc(sizeof(int32_t) * (size_t)w), *y16 = malloc(sizeof(int32_t) * (size_t)w);
+        fill_random(&src, &r);
+        random_lens_case(&r, model, w, h, &lc);
+        if (trial % 5 == 1) lc.lens.k[0] = -0.3;   /* strong barrel: curved rows, fill at the corners */
+        epr_remap_params_default(&p, w, h, w, h, f);
+        p.border = trial & 4 ? EPR_REMAP_BORDER_REPLICATE : EPR_REMAP_BORDER_CONSTANT;
+        p.fill[0] = 7; p.fill[1] = 77; p.fill[2] = 177; p.fill[3] = 250;
+        if (make_lens_plan(&lc, &p, &pb) != EPR_OK) { free(pb.mem); free(src.d); free(x16); free(y16); continue; }
+        for (k = 0; k < EPR_RM_KERNEL_COUNT; k++) {
+            if (!epr_rm_kernel_available(k)) continue;
+            assert_int_equal(epr_rm_plan_set_kernel(pb.plan, k), EPR_OK);
+            out = warp_frame(pb.plan, &p, &src, 4);
+            for (v = 0; v < h; v++) {
+                int lo, hi;
+                assert_int_equal(coords_s(pb.plan, v, x16, y16, &lo, &hi), EPR_OK);
+                for (u = 0; u < w; u++)
+                    for (c = 0; c < src.C; c++) {
+                        unsigned want = u >= lo && u <= hi ? quantised_ref(&src, x16[u], y16[u], c, p.border, p.fill)
+                                                           : p.fill[c];
+                        if (get_px(&out, u, v, c) != want)
+                            fail_msg("lens kernel %d trial %d fmt %d (%d,%d,%d): %u, want %u", k, trial, (int)f, u, v,
+                                     c, get_px(&out, u, v, c), want);
+                    }
+            }
+            checked++;
+            free(out.d);
+        }
+        plan_free(&pb);
+        free(src.d); free(x16); free(y16);
+    }
+    assert_true(checked >= 12);
+}
+
 /* Sizes at the accepted limits fit a 32-bit size_t (README, "Sizes on
  * 32-bit targets"): the largest RGBA8 plan (8192^2 source, 16384^2 output)
  * and its largest ring (one slot per source row, 8192 * 8192 * 4 = 2^28 bytes
@@ -2023,6 +2074,7 @@ int main(void)
         cmocka_unit_test(test_lens_drivers_and_ring),
         cmocka_unit_test(test_lens_refusals),
         cmocka_unit_test(test_lens_vs_double),
+        cmocka_unit_test(test_lens_sampler_exact),
         cmocka_unit_test(test_sizes_fit_32bit),
         cmocka_unit_test(test_kat),
     };

@@ -35,7 +35,7 @@
 #define KNOT_MARGIN 64.0
 #define TAP_MARGIN 2.0
 #define KNOTS_FIRST 128
-static const int KNOTS[] = {KNOTS_FIRST, 96, 64, 48, 32, 24, 16, 12, 8, 6, 4, 2};
+static const int KNOTS[] = {KNOTS_FIRST, 112, 96, 80, 64, 56, 48, 40, 32, 28, 24, 20, 16, 14, 12, 10, 8, 6, 4, 2};
 #define N_KNOTS ((int)(sizeof KNOTS / sizeof KNOTS[0]))
 typedef char knot_max_check[KNOTS_FIRST <= EPR_RM_LENS_KNOT_MAX ? 1 : -1];
 
@@ -189,15 +189,26 @@ static double row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K)
     return eq;
 }
 
-/* Plan time: the knot spacing K of row v, the largest whose quadratic
- * error leaves room for the fixed-point rounding (2: every pixel a knot or
- * a midpoint, exact). Spans are single pixels (returns 1): the samplers
- * step the quadratic per pixel (epr_rm_lens_run). */
+static int knot_ok(plan_t *pl, int vi, int ua, int ub, int i, double err)
+{
+    return QUAD_SAFETY * row_quad_err(pl, vi, ua, ub, KNOTS[i]) + FIX_ERR_PX <= err;
+}
+
+/* Plan time: the knot spacing K of row v, one whose quadratic error leaves
+ * room for the fixed-point rounding (the last, 2: every pixel a knot or a
+ * midpoint, exact). Rows change slowly, so the search starts at the row
+ * above's K and moves to larger ones while they pass, else to smaller ones
+ * until one passes. Spans are single pixels (returns 1): the samplers step
+ * the quadratic per pixel (epr_rm_lens_run). */
 int epr_rm_lens_span_len(plan_t *pl, int vi, int ua, int ub, double err)
 {
-    int i;
-    for (i = 0; i < N_KNOTS - 1; i++)
-        if (QUAD_SAFETY * row_quad_err(pl, vi, ua, ub, KNOTS[i]) + FIX_ERR_PX <= err) break;
+    int i = 0, prev = vi > 0 ? pl->rows[vi - 1].knot : 0;
+    while (prev > 0 && i < N_KNOTS - 1 && KNOTS[i] > prev) i++;
+    if (knot_ok(pl, vi, ua, ub, i, err)) {
+        while (i > 0 && knot_ok(pl, vi, ua, ub, i - 1, err)) i--;
+    } else {
+        while (i < N_KNOTS - 1 && !knot_ok(pl, vi, ua, ub, i, err)) i++;
+    }
     pl->rows[vi].knot = (int16_t)KNOTS[i];
     return 1;
 }
