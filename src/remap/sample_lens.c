@@ -7,6 +7,7 @@
  * plan's SIMD kernel on the coordinate list where there is one); the rest
  * go pixel by pixel through sample.c's border-aware path. */
 #include "remap_internal.h"
+#include <string.h>
 
 /* Least and largest X_t >> 16 of axis i over the run's pixels: at the ends
  * or next to the vertex of the quadratic (its differences d + t dd change
@@ -73,6 +74,58 @@ static void quad_gray8(const lens_run *r, const unsigned char *const *tab, unsig
     }
 }
 
+/* One pixel at the unbiased 16.16 position (qx, qy >> 8 taken), C-channel
+ * 8-bit or GRAY16 (sample.c's interior formulas per channel). */
+static void px_n8(uint32_t qx, uint32_t qy, int C, const unsigned char *const *tab, unsigned char *o)
+{
+    const int32_t fx = (int32_t)(qx & 255u), fy = (int32_t)(qy & 255u);
+    const unsigned char *r0 = tab[qy >> 8] + (qx >> 8) * (uint32_t)C;
+    const unsigned char *r1 = tab[(qy >> 8) + 1] + (qx >> 8) * (uint32_t)C;
+    int c;
+    for (c = 0; c < C; c++) {
+        int32_t top = ((int32_t)r0[c] << 8) + ((int32_t)r0[c + C] - r0[c]) * fx;
+        int32_t bot = ((int32_t)r1[c] << 8) + ((int32_t)r1[c + C] - r1[c]) * fx;
+        o[c] = (unsigned char)((top * 256 + (bot - top) * fy + 32768) >> 16);
+    }
+}
+
+static void px_gray16(uint32_t qx, uint32_t qy, const unsigned char *const *tab, unsigned char *ob)
+{
+    const uint32_t fx = qx & 255u, fy = qy & 255u;
+    const uint16_t *r0 = (const uint16_t *)(const void *)tab[qy >> 8] + (qx >> 8);
+    const uint16_t *r1 = (const uint16_t *)(const void *)tab[(qy >> 8) + 1] + (qx >> 8);
+    uint32_t top = r0[0] * (256u - fx) + r0[1] * fx;
+    uint32_t bot = r1[0] * (256u - fx) + r1[1] * fx;
+    uint16_t v = (uint16_t)((top * (256u - fy) + bot * fy + 32768u) >> 16);
+    memcpy(ob, &v, sizeof v);
+}
+
+/* The portable path for every plain format: the stepping fused with the
+ * sampling (no coordinate buffer: small stacks on the M4). */
+static void run_portable(const plan_t *pl, const lens_run *r, const unsigned char *const *tab, unsigned char *o)
+{
+    const epr_remap_pixel_format f = pl->p.format;
+    const int C = channels_of(f), bpp = pl->bpp;
+    const uint64_t b = (uint64_t)SAFE << 32;
+    uint64_t X = (uint64_t)r->x[0] - b, Y = (uint64_t)r->x[1] - b, dX = (uint64_t)r->d[0], dY = (uint64_t)r->d[1];
+    const uint64_t ddX = (uint64_t)r->dd[0], ddY = (uint64_t)r->dd[1];
+    int k;
+    if (f == EPR_REMAP_PIX_GRAY8) {
+        quad_gray8(r, tab, o);
+        return;
+    }
+    for (k = 0; k < r->L; k++, o += bpp) {
+        const uint32_t qx = (uint32_t)(X >> 24), qy = (uint32_t)(Y >> 24);
+        if (f == EPR_REMAP_PIX_GRAY16) px_gray16(qx, qy, tab, o);
+        else px_n8(qx, qy, C, tab, o);
+        X += dX;
+        dX += ddX;
+        Y += dY;
+        dY += ddY;
+    }
+}
+
+#if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
 /* The run's positions, unbiased 16.16 with BIAS_ROUND (simd_run's form). */
 static void run_coords(const lens_run *r, int32_t *xs, int32_t *ys)
 {
@@ -90,68 +143,33 @@ static void run_coords(const lens_run *r, int32_t *xs, int32_t *ys)
     }
 }
 
-/* C-channel 8-bit and GRAY16 from a coordinate list (sample.c's interior
- * formulas per channel). */
-static void coords_n8(const int32_t *xs, const int32_t *ys, int n, int C, const unsigned char *const *tab,
-                      unsigned char *o)
+/* The plan's SIMD kernel on the run's coordinate list; 0: not taken. */
+static int run_simd(const plan_t *pl, const lens_run *r, int32_t ylo, int32_t yhi,
+                    const unsigned char *const *tab, unsigned char *o)
 {
-    int k, c;
-    for (k = 0; k < n; k++, o += C) {
-        uint32_t qx = (uint32_t)xs[k] >> 8, qy = (uint32_t)ys[k] >> 8;
-        int32_t fx = (int32_t)(qx & 255u), fy = (int32_t)(qy & 255u);
-        const unsigned char *r0 = tab[qy >> 8] + (qx >> 8) * (uint32_t)C;
-        const unsigned char *r1 = tab[(qy >> 8) + 1] + (qx >> 8) * (uint32_t)C;
-        for (c = 0; c < C; c++) {
-            int32_t top = ((int32_t)r0[c] << 8) + ((int32_t)r0[c + C] - r0[c]) * fx;
-            int32_t bot = ((int32_t)r1[c] << 8) + ((int32_t)r1[c + C] - r1[c]) * fx;
-            o[c] = (unsigned char)((top * 256 + (bot - top) * fy + 32768) >> 16);
-        }
-    }
+    /* a SIMD kernel's last whole group past the run, then its padding */
+    int32_t xs[EPR_RM_LENS_KNOT_MAX + 8 + 2 * SIMD_GROUP], ys[EPR_RM_LENS_KNOT_MAX + 8 + 2 * SIMD_GROUP];
+    if (pl->kernel == EPR_RM_KERNEL_PORTABLE) return 0;
+#if EPR_RM_HAVE_X86
+    if (pl->kernel == EPR_RM_KERNEL_AVX2 || pl->kernel == EPR_RM_KERNEL_AVX512) epr_rm_lens_coords_avx2(r, xs, ys);
+    else run_coords(r, xs, ys);
+#else
+    run_coords(r, xs, ys);
+#endif
+    return epr_rm_sample_coords_simd(pl, xs, ys, r->L, ylo, yhi, tab, o);
 }
-
-static void coords_gray16(const int32_t *xs, const int32_t *ys, int n, const unsigned char *const *tab,
-                          unsigned char *ob)
-{
-    uint16_t *o = (uint16_t *)(void *)ob;
-    int k;
-    for (k = 0; k < n; k++) {
-        uint32_t qx = (uint32_t)xs[k] >> 8, qy = (uint32_t)ys[k] >> 8;
-        uint32_t fx = qx & 255u, fy = qy & 255u;
-        const uint16_t *r0 = (const uint16_t *)(const void *)tab[qy >> 8] + (qx >> 8);
-        const uint16_t *r1 = (const uint16_t *)(const void *)tab[(qy >> 8) + 1] + (qx >> 8);
-        uint32_t top = r0[0] * (256u - fx) + r0[1] * fx;
-        uint32_t bot = r1[0] * (256u - fx) + r1[1] * fx;
-        o[k] = (uint16_t)((top * (256u - fy) + bot * fy + 32768u) >> 16);
-    }
-}
+#endif
 
 /* An interior run (source rows [ylo, yhi]) into o. */
 static void interior_run(const plan_t *pl, const lens_run *r, int32_t ylo, int32_t yhi,
                          const unsigned char *const *tab, unsigned char *o)
 {
-    /* a SIMD kernel's last whole group past the run, then its padding */
-    int32_t xs[EPR_RM_LENS_KNOT_MAX + 8 + 2 * SIMD_GROUP], ys[EPR_RM_LENS_KNOT_MAX + 8 + 2 * SIMD_GROUP];
-    const epr_remap_pixel_format f = pl->p.format;
 #if EPR_RM_HAVE_X86 || EPR_RM_HAVE_NEON
-    if (pl->kernel != EPR_RM_KERNEL_PORTABLE) {
-#if EPR_RM_HAVE_X86
-        if (pl->kernel == EPR_RM_KERNEL_AVX2 || pl->kernel == EPR_RM_KERNEL_AVX512) epr_rm_lens_coords_avx2(r, xs, ys);
-        else run_coords(r, xs, ys);
-#else
-        run_coords(r, xs, ys);
-#endif
-        if (epr_rm_sample_coords_simd(pl, xs, ys, r->L, ylo, yhi, tab, o)) return;
-    }
+    if (run_simd(pl, r, ylo, yhi, tab, o)) return;
 #else
     (void)ylo; (void)yhi;
 #endif
-    if (f == EPR_REMAP_PIX_GRAY8) {
-        quad_gray8(r, tab, o);
-        return;
-    }
-    run_coords(r, xs, ys);
-    if (f == EPR_REMAP_PIX_GRAY16) coords_gray16(xs, ys, r->L, tab, o);
-    else coords_n8(xs, ys, r->L, channels_of(f), tab, o);
+    run_portable(pl, r, tab, o);
 }
 
 void epr_rm_lens_sample_row(const plan_t *pl, const unsigned char *const *tab, span *spans, int v,
