@@ -105,6 +105,18 @@ static inline void epr_k_lens_distort(int model, const double *k, double x, doub
     }
 }
 
+/* Single precision Brown/rational distortion (the remap's knots on FPUs
+ * without double): the expressions of epr_k_lens_distort, in float, no
+ * Jacobian. k as floats. */
+static inline void epr_k_lens_distort_f(const float *k, float x, float y, float *xd, float *yd)
+{
+    float r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+    float s = 1.0f + k[0] * r2 + k[1] * r4 + k[4] * r6, a1 = 2.0f * x * y;
+    if (k[5] != 0.0f || k[6] != 0.0f || k[7] != 0.0f) s = s / (1.0f + k[5] * r2 + k[6] * r4 + k[7] * r6);
+    *xd = x * s + k[2] * a1 + k[3] * (r2 + 2.0f * x * x);
+    *yd = y * s + k[2] * (r2 + 2.0f * y * y) + k[3] * a1;
+}
+
 /* The valid field of a model (see include/epirect/lens.h): the largest
  * ideal radius r <= r_max (fisheye: angle theta <= atan(r_max)) up to
  * which the radial map's derivative (and the rational denominator) stay

@@ -104,6 +104,10 @@ typedef struct hom_gen {
 typedef struct lens_gen {
     double M[9], P[6], k[8];
     int model;
+    /* the same in single precision, for the knots of rows whose rows[v].knot
+     * is positive (span_lens.c; negative: double knots, |knot| apart) */
+    float Mf[9], Pf[6], kf[8];
+    int has_f;
 } lens_gen;
 
 typedef union gen_state {

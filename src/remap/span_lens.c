@@ -23,12 +23,14 @@
 #include "kernel/lens.h"
 #include "kernel/mat3.h"
 #include <math.h>
+#include <stdlib.h>
 
 #define FIX16_ONE 65536.0
 /* 16.16 rounding of a position (2^-17), and of the double arithmetic and
  * the 2^-32 px differences over <= 128 steps (2^-19). */
 #define FIX_ERR_PX (0x1p-17 + 0x1p-19)
 #define QUAD_SAFETY 1.25
+#define LEBESGUE 1.25            /* of the quadratic through t = 0, L/2, L on [0, L] */
 #define Z_MIN_REL 1e-9           /* least ray z over the output, relative to |ray| */
 #define R_SLACK 1e-9             /* relative slack on the output's largest radius */
 /* Knots this far inside the clamp box keep the interval's positions inside it. */
@@ -60,17 +62,39 @@ static void lens_eval(const lens_gen *g, double u, double v, double *x, double *
     *y = P[3] * xd + P[4] * yd + P[5];
 }
 
+/* The same in single precision (Brown/rational: has_f), the knots of rows
+ * with a positive knot: on an FPU without double (Cortex-M4F) about 50
+ * times cheaper than soft double. IEEE float without contraction: the same
+ * bits on every target. Its error at each knot is measured at plan time
+ * (row_bound) and enters the row's bound. */
+static void lens_eval_f(const lens_gen *g, double u, double v, double *x, double *y)
+{
+    const float *M = g->Mf, *P = g->Pf, uf = (float)u, vf = (float)v;
+    float rx = M[0] * uf + M[1] * vf + M[2], ry = M[3] * uf + M[4] * vf + M[5];
+    float rz = M[6] * uf + M[7] * vf + M[8], iz = 1.0f / rz, xd, yd;
+    epr_k_lens_distort_f(g->kf, rx * iz, ry * iz, &xd, &yd);
+    *x = (double)(P[0] * xd + P[1] * yd + P[2]);
+    *y = (double)(P[3] * xd + P[4] * yd + P[5]);
+}
+
+/* A knot: single precision or (dbl) double. */
+static void knot_eval(const lens_gen *g, int dbl, double u, double v, double *x, double *y)
+{
+    if (dbl) lens_eval(g, u, v, x, y);
+    else lens_eval_f(g, u, v, x, y);
+}
+
 /* One knot interval [a, a + L] of a row: q(t) = p0 + t (b + t c) per axis
  * through the exact positions at t = 0, L/2, L; inside: every knot well
  * inside the clamp box. */
 typedef struct lens_iv {
-    double p0[2], p1[2], b[2], c[2];
+    double p0[2], pm[2], p1[2], b[2], c[2];
     int a, L, inside;
 } lens_iv;
 
 /* p0 (may be NULL): the exact position at a, already known (the end of
  * the interval before: one evaluation fewer, the same value). */
-static void iv_init(const plan_t *pl, double v, int a, int L, const double *p0, lens_iv *iv)
+static void iv_init(const plan_t *pl, int dbl, double v, int a, int L, const double *p0, lens_iv *iv)
 {
     const lens_gen *g = &pl->gs.lens;
     const double lo = -(double)(SAFE - 1) + KNOT_MARGIN;
@@ -82,12 +106,14 @@ static void iv_init(const plan_t *pl, double v, int a, int L, const double *p0, 
         iv->p0[0] = p0[0];
         iv->p0[1] = p0[1];
     } else {
-        lens_eval(g, (double)a, v, &iv->p0[0], &iv->p0[1]);
+        knot_eval(g, dbl, (double)a, v, &iv->p0[0], &iv->p0[1]);
     }
     iv->a = a;
     iv->L = L;
-    lens_eval(g, (double)a + 0.5 * (double)L, v, &pm[0], &pm[1]);
-    lens_eval(g, (double)(a + L), v, &iv->p1[0], &iv->p1[1]);
+    knot_eval(g, dbl, (double)a + 0.5 * (double)L, v, &pm[0], &pm[1]);
+    knot_eval(g, dbl, (double)(a + L), v, &iv->p1[0], &iv->p1[1]);
+    iv->pm[0] = pm[0];
+    iv->pm[1] = pm[1];
     iv->inside = 1;
     for (i = 0; i < 2; i++) {
         const double hi = i ? hiy : hix;
@@ -120,6 +146,10 @@ static void lens_setup(plan_t *pl, const epr_rm_lens_map *m)
     g->P[3] = 0.0;         g->P[4] = ai2 * Ks[4]; g->P[5] = ai2 * Ks[5] + ai3;
     g->model = (int)m->lens->model;
     for (i = 0; i < 8; i++) g->k[i] = m->lens->k[i];
+    for (i = 0; i < 9; i++) g->Mf[i] = (float)g->M[i];
+    for (i = 0; i < 6; i++) g->Pf[i] = (float)g->P[i];
+    for (i = 0; i < 8; i++) g->kf[i] = (float)g->k[i];
+    g->has_f = g->model != EPR_K_LENS_FISHEYE;   /* its atan is double only */
 }
 
 epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m)
@@ -165,18 +195,36 @@ void epr_rm_lens_columns(const plan_t *pl, int vi, const double box[4], int *ulo
     }
 }
 
-/* Measured quadratic error over the intervals of knot spacing K of row v,
- * columns [ua, ub). */
-static double row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K)
+/* Largest distance of a knot's value from the exact position. */
+static double node_err(const plan_t *pl, double u, double v, const double *q)
+{
+    double x, y;
+    lens_eval(&pl->gs.lens, u, v, &x, &y);
+    return fmax(fabs(q[0] - x), fabs(q[1] - y));
+}
+
+/* The error bound of row v, columns [ua, ub), knot spacing K, knots single
+ * precision or (dbl) double: over the intervals the sampler steps (inside),
+ * the quadratic through the knots measured against the exact positions
+ * (eq, counted QUAD_SAFETY times), plus the knots' own error en (the
+ * quadratic through knots off by at most en is off by at most 5/4 en on
+ * the interval, its Lebesgue constant; counted again for the measurement's
+ * share), plus the fixed-point rounding. */
+static double row_bound(const plan_t *pl, int vi, int ua, int ub, int K, int dbl)
 {
     const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
-    double eq = 0.0;
+    double eq = 0.0, en = 0.0;
     int a;
     lens_iv iv;
     for (a = ua; a < ub; a += K) {
         int L = ub - a < K ? ub - a : K, j, i;
-        iv_init(pl, v, a, L, a > ua ? iv.p1 : NULL, &iv);
+        iv_init(pl, dbl, v, a, L, a > ua ? iv.p1 : NULL, &iv);
         if (!iv.inside) continue;   /* single exact pixels there */
+        if (!dbl) {
+            en = fmax(en, node_err(pl, (double)a, v, iv.p0));
+            en = fmax(en, node_err(pl, (double)a + 0.5 * (double)L, v, iv.pm));
+            en = fmax(en, node_err(pl, (double)(a + L), v, iv.p1));
+        }
         for (j = 0; j < 2; j++) {
             double t = 0.5 * L * (1.0 + (j ? s3 : -s3)), p[2], q;
             lens_eval(&pl->gs.lens, (double)a + t, v, &p[0], &p[1]);
@@ -186,30 +234,40 @@ static double row_quad_err(const plan_t *pl, int vi, int ua, int ub, int K)
             }
         }
     }
-    return eq;
+    return QUAD_SAFETY * eq + (QUAD_SAFETY + 1.0) * LEBESGUE * en + FIX_ERR_PX;
 }
 
-static int knot_ok(plan_t *pl, int vi, int ua, int ub, int i, double err)
+/* Index into KNOTS of a spacing that meets err for row v (knots single or
+ * double), or -1: none, not even the last (2: every pixel a knot or a
+ * midpoint). Rows change slowly, so the search starts at the row above's
+ * spacing and moves to larger ones while they pass, else to smaller ones
+ * until one passes. */
+static int knot_search(plan_t *pl, int vi, int ua, int ub, double err, int dbl)
 {
-    return QUAD_SAFETY * row_quad_err(pl, vi, ua, ub, KNOTS[i]) + FIX_ERR_PX <= err;
+    int i = 0, prev = vi > 0 ? abs(pl->rows[vi - 1].knot) : 0;
+    while (prev > 0 && i < N_KNOTS - 1 && KNOTS[i] > prev) i++;
+    if (row_bound(pl, vi, ua, ub, KNOTS[i], dbl) <= err) {
+        while (i > 0 && row_bound(pl, vi, ua, ub, KNOTS[i - 1], dbl) <= err) i--;
+        return i;
+    }
+    for (i++; i < N_KNOTS; i++)
+        if (row_bound(pl, vi, ua, ub, KNOTS[i], dbl) <= err) return i;
+    return -1;
 }
 
-/* Plan time: the knot spacing K of row v, one whose quadratic error leaves
- * room for the fixed-point rounding (the last, 2: every pixel a knot or a
- * midpoint, exact). Rows change slowly, so the search starts at the row
- * above's K and moves to larger ones while they pass, else to smaller ones
- * until one passes. Spans are single pixels (returns 1): the samplers step
- * the quadratic per pixel (epr_rm_lens_run). */
+/* Plan time: rows[v].knot, the knot spacing of row v, positive for single
+ * precision knots where they meet the bound, else negative (double; the
+ * last spacing, 2, is exact). Spans are single pixels (returns 1): the
+ * samplers step the quadratic per pixel (epr_rm_lens_run). */
 int epr_rm_lens_span_len(plan_t *pl, int vi, int ua, int ub, double err)
 {
-    int i = 0, prev = vi > 0 ? pl->rows[vi - 1].knot : 0;
-    while (prev > 0 && i < N_KNOTS - 1 && KNOTS[i] > prev) i++;
-    if (knot_ok(pl, vi, ua, ub, i, err)) {
-        while (i > 0 && knot_ok(pl, vi, ua, ub, i - 1, err)) i--;
+    int i = pl->gs.lens.has_f ? knot_search(pl, vi, ua, ub, err, 0) : -1;
+    if (i >= 0) {
+        pl->rows[vi].knot = (int16_t)KNOTS[i];
     } else {
-        while (i < N_KNOTS - 1 && !knot_ok(pl, vi, ua, ub, i, err)) i++;
+        i = knot_search(pl, vi, ua, ub, err, 1);
+        pl->rows[vi].knot = (int16_t)-KNOTS[i < 0 ? N_KNOTS - 1 : i];
     }
-    pl->rows[vi].knot = (int16_t)KNOTS[i];
     return 1;
 }
 
@@ -222,11 +280,11 @@ static int64_t to_fix32(double a) { return (int64_t)floor(a * 4294967296.0 + 0.5
 void epr_rm_lens_run(const plan_t *pl, int vi, int u, int chain, lens_run *r)
 {
     const row_info *ri = &pl->rows[vi];
-    const int K = ri->knot, a = ri->u_lo + (u - ri->u_lo) / K * K;
+    const int K = abs(ri->knot), dbl = ri->knot < 0, a = ri->u_lo + (u - ri->u_lo) / K * K;
     const int L = ri->u_hi + 1 - a < K ? ri->u_hi + 1 - a : K;
     lens_iv iv;
     int i;
-    iv_init(pl, (double)vi, a, L, chain && r->a + r->L == a ? r->p1 : NULL, &iv);
+    iv_init(pl, dbl, (double)vi, a, L, chain && r->a + r->L == a ? r->p1 : NULL, &iv);
     r->a = a;
     r->L = L;
     r->quad = iv.inside;
