@@ -2,23 +2,27 @@
  * (R^T) -> lens model -> source pixel (K_src), for maps that are not
  * homographies (undistortion, calibrated rectification with distortion).
  *
- * Run time, per output row: the exact source position (double) at knots
- * every K pixels and at each interval's midpoint, a quadratic through the
- * three, evaluated at sub-span ends every n pixels, linear 16.16 stepping in
- * between (the spans every sampler takes). Error of a pixel, bounded at plan
- * time per row (K, n chosen so that the sum stays <= max_error_px):
- *   quadratic interpolation error e_q, measured at the extremes of the
- *   cubic remainder t (t - h)(t - 2h) (t = h (1 -+ 1/sqrt 3), h = L / 2) in
- *   every interval of the row and counted 5/4 times (the remainder is not
- *   exactly cubic), and at most half the bound;
- *   + the chord of the quadratic over a sub-span, n^2 |C| / 4 (q'' = 2C);
- *   + rounding of the 16.16 ends (2^-17) and of the step taken from them
- *   ((n + 1) 2^-17 over the span), and of the double arithmetic and the
- *   2^-32 px second differences (2^-19).
+ * Run time, per output row: knots every K pixels (K per row, from the plan)
+ * and at each interval's midpoint, a quadratic through the three, stepped
+ * per pixel in 2^-32 px integers by exact second differences (lens_run:
+ * the lens sampler, sample_lens.c, adds twice per coordinate per pixel;
+ * the generator's spans are those positions one pixel at a time). Knots in
+ * single precision (Brown/rational) or double. Error of a pixel, bounded
+ * at plan time per row (row_bound, K the largest that meets max_error_px):
+ *   the quadratic's interpolation error e_q, measured at the extremes of
+ *   the cubic remainder t (t - h)(t - 2h) (t = h (1 -+ 1/sqrt 3), h = L / 2)
+ *   in every interval of the row and counted 5/4 times (the remainder is
+ *   not exactly cubic);
+ *   + the knots' own error (float rounding), measured at every knot
+ *   against the double position, times (5/4 + 1) 5/4 (the quadratic's
+ *   Lebesgue constant, and its share in the measured e_q);
+ *   + rounding to 16.16 (2^-17), of the double arithmetic and the 2^-32 px
+ *   differences over <= 128 steps (2^-19).
  * tests/test_remap.c checks the bound on every pixel of many seeded random
  * lenses and rotations against a double-precision reference.
- * Deterministic: IEEE double without contraction and the lens kernels'
- * own atan (no libm transcendental): the same integers on every target. */
+ * Deterministic: IEEE float and double without contraction and the lens
+ * kernels' own atan (no libm transcendental): the same integers on every
+ * target. */
 #include "remap_internal.h"
 #include "kernel/lens.h"
 #include "kernel/mat3.h"
