@@ -1993,6 +1993,53 @@ static void test_lens_sampler_exact(void **state)
     assert_true(checked >= 12);
 }
 
+/* Wide lens plans (sources to the 8192 px limit), where the single
+ * precision knots' rounding (about 1e-3 px at x = 8000) is a large share of
+ * the bound: every pixel still within it of the double reference (the
+ * knots' measured error is in the row's bound, else double knots). */
+static void test_lens_float_knots_bound(void **state)
+{
+    static const int widths[] = {8192, 6000, 8192, 4096};
+    tu_rng r;
+    int trial, plans = 0;
+    long pixels = 0;
+    double worst_ratio = 0.0;
+    (void)state;
+    tu_seed(&r, 615);
+    for (trial = 0; trial < 4; trial++) {
+        int model = 1 + trial % 2, w = widths[trial], h = 40, u, v, lo, hi;
+        lens_case lc;
+        epr_remap_params p;
+        planbuf pb;
+        int32_t *x16 = malloc(sizeof(int32_t) * (size_t)w), *y16 = malloc(sizeof(int32_t) * (size_t)w);
+        random_lens_case(&r, model, w, h, &lc);
+        memset(lc.R.m, 0, sizeof lc.R.m);   /* no turn: the band stays on the source */
+        lc.R.m[0] = lc.R.m[4] = lc.R.m[8] = 1.0;
+        epr_remap_params_default(&p, w, h, w, h, EPR_REMAP_PIX_GRAY8);
+        p.max_error_px = trial & 1 ? 1.0 / 256.0 : 1.0 / 512.0;
+        if (make_lens_plan(&lc, &p, &pb) != EPR_OK) { free(pb.mem); free(x16); free(y16); continue; }
+        plans++;
+        for (v = 0; v < h; v++) {
+            assert_int_equal(coords_s(pb.plan, v, x16, y16, &lo, &hi), EPR_OK);
+            for (u = lo; u <= hi; u++) {
+                double x, y, e;
+                assert_true(lens_ref(&lc, u, v, &x, &y));
+                if (x < 8 - EPR_REMAP_SAFE_MARGIN || x > w + EPR_REMAP_SAFE_MARGIN - 8 ||
+                    y < 8 - EPR_REMAP_SAFE_MARGIN || y > h + EPR_REMAP_SAFE_MARGIN - 8)
+                    continue;
+                e = fmax(fabs(x16[u] / 65536.0 - x), fabs(y16[u] / 65536.0 - y));
+                pixels++;
+                if (e / p.max_error_px > worst_ratio) worst_ratio = e / p.max_error_px;
+                if (e > p.max_error_px) fail_msg("wide trial %d (%d,%d): error %.6f > %.6f px", trial, u, v, e, p.max_error_px);
+            }
+        }
+        plan_free(&pb);
+        free(x16); free(y16);
+    }
+    printf("# wide lens plans: %d built, %ld pixels, worst error/bound %.3f\n", plans, pixels, worst_ratio);
+    assert_true(plans >= 3);
+}
+
 /* Sizes at the accepted limits fit a 32-bit size_t (README, "Sizes on
  * 32-bit targets"): the largest RGBA8 plan (8192^2 source, 16384^2 output)
  * and its largest ring (one slot per source row, 8192 * 8192 * 4 = 2^28 bytes
@@ -2075,6 +2122,7 @@ int main(void)
         cmocka_unit_test(test_lens_refusals),
         cmocka_unit_test(test_lens_vs_double),
         cmocka_unit_test(test_lens_sampler_exact),
+        cmocka_unit_test(test_lens_float_knots_bound),
         cmocka_unit_test(test_sizes_fit_32bit),
         cmocka_unit_test(test_kat),
     };
