@@ -31,8 +31,15 @@ static inline double epr_k_lens_s(const double *k, double r2, double *ds)
 {
     double r4 = r2 * r2, r6 = r4 * r2;
     double num = 1.0 + k[0] * r2 + k[1] * r4 + k[4] * r6;
-    double den = 1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6;
-    double s = num / den;
+    double den, s;
+    if (k[5] == 0.0 && k[6] == 0.0 && k[7] == 0.0) {
+        /* Brown: den is exactly 1 and num / 1 exactly num (same bits, no
+         * division: soft-float targets pay most for it) */
+        if (ds) *ds = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r4;
+        return num;
+    }
+    den = 1.0 + k[5] * r2 + k[6] * r4 + k[7] * r6;
+    s = num / den;
     if (ds) {
         double dn = k[0] + 2.0 * k[1] * r2 + 3.0 * k[4] * r4;
         double dd = k[5] + 2.0 * k[6] * r2 + 3.0 * k[7] * r4;
@@ -96,6 +103,18 @@ static inline void epr_k_lens_distort(int model, const double *k, double x, doub
             J[3] = s + 2.0 * y * y * ds + 6.0 * p1 * y + 2.0 * p2 * x;
         }
     }
+}
+
+/* Single precision Brown/rational distortion (the remap's knots on FPUs
+ * without double): the expressions of epr_k_lens_distort, in float, no
+ * Jacobian. k as floats. */
+static inline void epr_k_lens_distort_f(const float *k, float x, float y, float *xd, float *yd)
+{
+    float r2 = x * x + y * y, r4 = r2 * r2, r6 = r4 * r2;
+    float s = 1.0f + k[0] * r2 + k[1] * r4 + k[4] * r6, a1 = 2.0f * x * y;
+    if (k[5] != 0.0f || k[6] != 0.0f || k[7] != 0.0f) s = s / (1.0f + k[5] * r2 + k[6] * r4 + k[7] * r6);
+    *xd = x * s + k[2] * a1 + k[3] * (r2 + 2.0f * x * x);
+    *yd = y * s + k[2] * (r2 + 2.0f * y * y) + k[3] * a1;
 }
 
 /* The valid field of a model (see include/epirect/lens.h): the largest
