@@ -23,14 +23,17 @@
  * Streaming (firmware): rows pushed in sensor order, like
  * epr_remap_push_row, never a frame buffer. The stream holds per pyramid
  * level a ring of 31 rows (the descriptor patch, +-15 rows), three rows of
- * FAST bits, the cell buckets of one band of cells and a candidate store;
- * a level receives a row each time its source level has the rows it reads.
- * A corner is found 5 rows after its own row arrives and described 15
- * rows after, while its patch is in the ring; each level keeps its best
- * candidates (as many as its share of max_features can ever be) and
- * epr_features_stream_finish selects the shares. epr_features_detect_frame
- * is a loop over epr_features_stream_push_row: one implementation, the same
- * output.
+ * FAST bits and the cell buckets of one band of cells, and a candidate
+ * store of max_features features; a level receives a row each time its
+ * source level has the rows it reads. Each level's share of max_features
+ * is fixed from the grid before the first row (see
+ * epr_features_detect_frame), so a level keeps at most its share of
+ * candidates, the best so far, described or not. A corner is found 5 rows
+ * after its own row arrives and described 15 rows after, while its patch
+ * is in the ring, if it is still among them. The store can be the
+ * caller's output array (epr_features_stream_init_into), so that the
+ * workspace holds no features. epr_features_detect_frame is a loop over
+ * epr_features_stream_push_row: one implementation, the same output.
  */
 #ifndef EPIRECT_FEATURES_H
 #define EPIRECT_FEATURES_H
@@ -94,8 +97,8 @@ typedef struct epr_feature {
 } epr_feature;
 
 /* Bytes of workspace epr_features_detect_frame needs for cfg (NULL:
- * defaults) and a width x height image: that of a stream
- * (epr_features_stream_workspace_size). Any alignment is fine.
+ * defaults) and a width x height image: that of a stream whose store is
+ * the output array (epr_features_stream_init_into). Any alignment is fine.
  * Errors: NULL (bytes), SIZE (width or height outside 1..EPR_FEATURES_MAX_DIM),
  * ARG (a config field out of range). */
 epr_status epr_features_workspace_size(const epr_features_config *cfg, int width, int height,
@@ -104,9 +107,15 @@ epr_status epr_features_workspace_size(const epr_features_config *cfg, int width
 /* Detect and describe features on a whole 8-bit gray frame img (row y at
  * img + y * stride). cfg NULL: defaults. feat[capacity] receives *count <=
  * cfg->max_features features ordered by level, then by descending score
- * (ties: by row, then column). The features of a level are at most a
- * share of max_features proportional to its linear size (unused shares
- * pass to the next level). The output depends only on the pixels and cfg.
+ * (ties: by row, then column). Level l reports its best corners (after the
+ * per-cell cap), at most its share s_l, fixed from the grid: with left =
+ * max_features minus the shares of the levels above, s_l = min(cell_cap
+ * times the number of cells that meet the level's detection area [B,
+ * w - B) x [B, h - B), B = EPR_FEATURES_BORDER, floor(left * weight_l /
+ * sum of weight_j, j >= l)) where weight_j = floor(65536 / scale_j), and
+ * for the last level min(that cell bound, left). A level with fewer
+ * corners than its share leaves the rest unused. The output depends only
+ * on the pixels and cfg.
  * Errors: NULL, SIZE (dimensions, or capacity < max_features), ARG (stride
  * < width, config), WORKSPACE (work_bytes too small). On error *count is 0. */
 epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8_t *img,
@@ -120,9 +129,10 @@ typedef struct epr_features_stream epr_features_stream;   /* lives in the caller
 
 /* Bytes of workspace a stream needs for cfg (NULL: defaults) and a width x
  * height image, any alignment; *candidate_bytes (may be NULL) receives the
- * part of it that is the candidate store (described candidates, per level
- * as many as its share of max_features can reach, plus one band of cells),
- * the rest being the rings, FAST bits, buckets and state.
+ * part of it that is the candidate store (the levels' shares, at most
+ * max_features features), the rest being the rings, FAST bits, buckets,
+ * heaps and state: a stream set up by epr_features_stream_init_into needs
+ * bytes - candidate_bytes.
  * Errors: NULL (bytes), SIZE (width or height outside 1..EPR_FEATURES_MAX_DIM),
  * ARG (a config field out of range). */
 epr_status epr_features_stream_workspace_size(const epr_features_config *cfg, int width, int height,
@@ -134,6 +144,17 @@ epr_status epr_features_stream_workspace_size(const epr_features_config *cfg, in
  * Errors: NULL, SIZE, ARG (config), WORKSPACE (work_bytes too small). */
 epr_status epr_features_stream_init(epr_features_stream **st, const epr_features_config *cfg, int width,
                                     int height, void *work, size_t work_bytes);
+
+/* As epr_features_stream_init, but the candidate store is feat[capacity],
+ * the array the features end in, and work_bytes need only be
+ * bytes - candidate_bytes of epr_features_stream_workspace_size. Until
+ * finish, feat belongs to the stream (its content unspecified); give
+ * finish this array, or another one that does not overlap it.
+ * Errors: NULL, SIZE (dimensions, or capacity < max_features), ARG
+ * (config), WORKSPACE (work_bytes too small). */
+epr_status epr_features_stream_init_into(epr_features_stream **st, const epr_features_config *cfg,
+                                         int width, int height, void *work, size_t work_bytes,
+                                         epr_feature *feat, size_t capacity);
 
 /* Feed row y (width pixels, copied; rows in sensor order 0, 1, ...,
  * height - 1). Errors: NULL, ARG (st not set up by

@@ -209,35 +209,6 @@ static double vertex(int64_t m, int64_t c, int64_t p)
     return off > 0.5 ? 0.5 : (off < -0.5 ? -0.5 : off);
 }
 
-/* Keep the cell's cell_cap best, sorted by descending score; an equal score
- * found later (raster order) ranks after. A candidate the heap of
- * finished ones already beats is dropped: it and whatever it would push
- * out can never be reported. */
-static void bucket_insert(const epr_features_stream *st, epr_flevel *lv, const epr_fcand *c)
-{
-    const int cap = st->cell_cap;
-    size_t cell = (size_t)(c->x / st->cell_size);
-    uint32_t *b = lv->bucket + cell * (size_t)cap;
-    int n = lv->counts[cell], i;
-    uint32_t s;
-    if (n == cap && lv->pool[b[n - 1]].score >= c->score)
-        return;
-    if (!epr_features_cand_viable(lv, c))
-        return;
-    if (n == cap)
-        epr_features_slot_free(lv, b[n - 1]);
-    s = epr_features_slot_alloc(lv);
-    lv->pool[s] = *c;
-    i = n < cap ? n : n - 1;
-    while (i > 0 && lv->pool[b[i - 1]].score < c->score) {
-        b[i] = b[i - 1];
-        i--;
-    }
-    b[i] = s;
-    if (n < cap)
-        lv->counts[cell] = (uint8_t)(n + 1);
-}
-
 /* Strict maximum over the earlier neighbours in raster order, at least
  * equal to the later ones: one winner per plateau, deterministically.
  * h[0..2]: rows y - 1, y, y + 1. */
@@ -259,17 +230,14 @@ static int is_local_max(hrow *h, int x, int64_t v)
     return 1;
 }
 
-static void found(const epr_features_stream *st, epr_flevel *lv, hrow *h, int x, int y, int64_t v)
+static void found(epr_features_stream *st, epr_flevel *lv, hrow *h, int x, int y, int64_t v)
 {
-    epr_fcand c;
+    epr_feature c;
     memset(&c, 0, sizeof c);
     c.score = v;
-    c.x = (int16_t)x;
-    c.y = (int16_t)y;
-    c.fx = (float)((x + vertex(harris(&h[1], x - 1), v, harris(&h[1], x + 1)) + 0.5) * lv->scale - 0.5);
-    c.fy = (float)((y + vertex(harris(&h[0], x), v, harris(&h[2], x)) + 0.5) * lv->scale - 0.5);
-    c.state = EPR_FCAND_FOUND;
-    bucket_insert(st, lv, &c);
+    c.x = (float)((x + vertex(harris(&h[1], x - 1), v, harris(&h[1], x + 1)) + 0.5) * lv->scale - 0.5);
+    c.y = (float)((y + vertex(harris(&h[0], x), v, harris(&h[2], x)) + 0.5) * lv->scale - 0.5);
+    epr_features_cand_add(st, lv, &c, x, y);
 }
 
 void epr_features_detect_row(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)

@@ -35,22 +35,18 @@ uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EP
 /* The angle of an orientation bin, radians. */
 float epr_features_bin_angle(uint8_t bin);
 
-/* A candidate corner of one level (the stream's candidate store). */
-typedef struct epr_fcand {
-    int64_t score;     /* Harris score at the integer maximum */
-    float fx, fy;      /* sub-pixel position in input pixels */
-    int16_t x, y;      /* integer maximum on its level */
-    uint8_t bin;       /* orientation bin once described */
-    uint8_t state;     /* EPR_FCAND_* */
-    uint8_t desc[EPR_FEATURES_DESC_BYTES];
-} epr_fcand;
-
-enum { EPR_FCAND_FREE = 0, EPR_FCAND_FOUND = 1, EPR_FCAND_DESCRIBED = 2 };
+/* The candidate store is an array of epr_feature (the caller's output
+ * array with epr_features_stream_init_into): level l owns the slots
+ * [base, base + share). While streaming, a slot's fields x, y (sub-pixel
+ * position), score, angle_bin and desc are final; angle holds the integer
+ * maximum on the level (two int16, epr_features_cand_xy) and level the
+ * EPR_FCAND_* state bits. finish sets both. */
+enum { EPR_FCAND_FOUND = 1, EPR_FCAND_DESCRIBED = 2, EPR_FCAND_OPEN = 4 };
 
 /* One pyramid level of a stream: its ring, FAST bits, the cell buckets of
- * the current band of cells and its candidate store (a pool of slots, a
- * heap of the best finished candidates, the finished ones not yet
- * described). */
+ * the current band of cells and its part of the candidate store: heap[0,
+ * n_heap) a heap of the best candidates so far (root: the worst kept),
+ * heap[n_heap, share) the free slots. */
 typedef struct epr_flevel {
     int w, h, rows;            /* size; rows received so far */
     int src;                   /* level it is made from (-1: the input) */
@@ -61,18 +57,18 @@ typedef struct epr_flevel {
     uint8_t *fast;             /* 3 rows of FAST bits, row j at j % 3 */
     size_t fast_stride;
     int cells_x;
-    uint32_t *bucket;          /* cells_x * cell_cap slot indices */
+    uint16_t *bucket;          /* cells_x * cell_cap store slots, each cell by descending score */
     uint8_t *counts;           /* per cell of the band */
-    epr_fcand *pool;
-    uint32_t *free_slots, n_free;
-    uint32_t *heap, n_heap, heap_cap;   /* root: the worst kept */
-    uint32_t *pending, n_pending;
+    uint32_t base, share;      /* the level's store slots */
+    uint16_t *heap;            /* share entries: the heap, then the free slots */
+    uint32_t n_heap, n_found;  /* kept; kept but not yet described */
 } epr_flevel;
 
 struct epr_features_stream {
     uint32_t magic;
     int width, height, levels, next_row, finished;
     int cell_size, cell_cap, threshold, max_features;
+    epr_feature *store;
     epr_flevel lv[EPR_FEATURES_MAX_LEVELS];
     const uint8_t *rowp[EPR_FEATURES_RING_ROWS];   /* scratch: a level's rows, oldest first */
 };
@@ -83,20 +79,21 @@ struct epr_features_stream {
 void epr_features_detect_row(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y);
 /* detect.c: FAST bits of row y (rows as above, |dy| <= 3). */
 void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y);
-/* stream_pool.c: the candidate store. */
-int epr_features_cand_before(const epr_fcand *a, const epr_fcand *b);
-uint32_t epr_features_slot_alloc(epr_flevel *lv);
-void epr_features_slot_free(epr_flevel *lv, uint32_t s);
-/* Whether c can still be reported: false once the heap is full of better. */
-int epr_features_cand_viable(const epr_flevel *lv, const epr_fcand *c);
-/* The band's bucket survivors into the heap; clears the buckets. */
+/* stream_pool.c: the candidate store. The integer maximum of a slot. */
+void epr_features_cand_xy(const epr_feature *f, int *x, int *y);
+void epr_features_cand_set_xy(epr_feature *f, int x, int y);
+/* Best first: higher score, then smaller y, then smaller x. */
+int epr_features_cand_before(const epr_feature *a, const epr_feature *b);
+/* A new corner c at (x, y) of the current band: kept when its cell and the
+ * level's heap keep it, dropping whatever it pushes out of both. */
+void epr_features_cand_add(epr_features_stream *st, epr_flevel *lv, const epr_feature *c, int x, int y);
+/* The band closes: its candidates now compete in the heap only. */
 void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv);
-/* Describe the candidates of row y (rows[dy]: the row dy away, |dy| <= 15). */
-/* After a band closes: every level's heap cut to what its share can still be. */
-void epr_features_caps_update(epr_features_stream *st);
-/* The heap in best-first order (finish). */
-void epr_features_heap_sort(epr_flevel *lv);
+/* Describe the kept candidates of row y (rows[dy]: the row dy away, |dy| <= 15). */
 void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y);
+/* finish: the level's kept candidates, best first, moved to out[0, n_heap)
+ * (out at or below the level's first slot, or another array). */
+void epr_features_level_emit(epr_features_stream *st, int l, epr_feature *out);
 
 /* stream.c: whether st was set up by epr_features_stream_init. */
 int epr_features_is_stream(const epr_features_stream *st);

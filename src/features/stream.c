@@ -13,23 +13,16 @@ typedef struct layout {
     int levels;
     int w[EPR_FEATURES_MAX_LEVELS], h[EPR_FEATURES_MAX_LEVELS], cells_x[EPR_FEATURES_MAX_LEVELS];
     double scale[EPR_FEATURES_MAX_LEVELS];
-    uint32_t weight[EPR_FEATURES_MAX_LEVELS], pool_n[EPR_FEATURES_MAX_LEVELS];
-    uint32_t heap_cap[EPR_FEATURES_MAX_LEVELS];
+    uint32_t weight[EPR_FEATURES_MAX_LEVELS], share[EPR_FEATURES_MAX_LEVELS];
     size_t fast_stride[EPR_FEATURES_MAX_LEVELS];
     size_t ring[EPR_FEATURES_MAX_LEVELS], fast[EPR_FEATURES_MAX_LEVELS];
     size_t bucket[EPR_FEATURES_MAX_LEVELS], counts[EPR_FEATURES_MAX_LEVELS];
-    size_t pool[EPR_FEATURES_MAX_LEVELS], lists[EPR_FEATURES_MAX_LEVELS];
-    size_t cand_bytes, total;
+    size_t heap, store, slots, cand_bytes, total;
 } layout;
 
 static size_t align_up(size_t n)
 {
     return (n + (ALIGN - 1)) & ~(size_t)(ALIGN - 1);
-}
-
-static uint32_t min_u32(uint32_t a, uint32_t b)
-{
-    return a < b ? a : b;
 }
 
 /* Level sizes, scales and shares; stops at the first level too small. */
@@ -46,51 +39,58 @@ static void make_levels(const epr_features_config *c, int w, int h, layout *L)
     }
 }
 
-/* Candidate slots of level l: the most its share can ever be (all of
- * max_features for the last level, unused shares pass down), bounded by
- * its cells, plus one band of buckets still open. */
-static void level_counts(const epr_features_config *c, int l, layout *L)
+/* Cells of a side of n px that meet the detection span [B, n - B). */
+static uint32_t span_cells(int n, int cell)
 {
-    uint64_t wsum = 0;
-    uint32_t share, cells, band;
-    int j;
-    for (j = l; j < L->levels; j++)
-        wsum += L->weight[j];
-    share = l == L->levels - 1 ? (uint32_t)c->max_features
-                               : (uint32_t)((uint64_t)c->max_features * L->weight[l] / wsum);
-    L->cells_x[l] = (L->w[l] + c->cell_size - 1) / c->cell_size;
-    cells = (uint32_t)L->cells_x[l] * (uint32_t)((L->h[l] + c->cell_size - 1) / c->cell_size);
-    band = (uint32_t)L->cells_x[l] * (uint32_t)c->cell_cap;
-    L->heap_cap[l] = min_u32(share, cells * (uint32_t)c->cell_cap);
-    L->pool_n[l] = min_u32(L->heap_cap[l] + band, cells * (uint32_t)c->cell_cap);
+    return (uint32_t)((n - EPR_FEATURES_BORDER - 1) / cell - EPR_FEATURES_BORDER / cell + 1);
 }
 
+/* The shares, fixed before the first row: level l gets what is left times
+ * its weight over the remaining levels' (the last all that is left), at
+ * most cell_cap per cell meeting its detection area. */
+static void make_shares(const epr_features_config *c, layout *L)
+{
+    uint32_t left = (uint32_t)c->max_features;
+    int l, j;
+    L->slots = 0;
+    for (l = 0; l < L->levels; l++) {
+        uint64_t wsum = 0;
+        uint32_t q, most = span_cells(L->w[l], c->cell_size) * span_cells(L->h[l], c->cell_size) *
+                           (uint32_t)c->cell_cap;
+        for (j = l; j < L->levels; j++)
+            wsum += L->weight[j];
+        q = l == L->levels - 1 ? left : (uint32_t)((uint64_t)left * L->weight[l] / wsum);
+        L->share[l] = q < most ? q : most;
+        left -= L->share[l];
+        L->slots += L->share[l];
+    }
+}
+
+/* State, per level ring, FAST bits, buckets and counts, the heaps, then
+ * the store (left out when it lives in the caller's feature array). */
 static void make_layout(const epr_features_config *c, int w, int h, layout *L)
 {
-    size_t off = align_up(sizeof(epr_features_stream)), cand = 0;
+    size_t off = align_up(sizeof(epr_features_stream));
     int l;
     make_levels(c, w, h, L);
+    make_shares(c, L);
     for (l = 0; l < L->levels; l++) {
-        size_t pool;
-        level_counts(c, l, L);
+        L->cells_x[l] = (L->w[l] + c->cell_size - 1) / c->cell_size;
         L->fast_stride[l] = ((size_t)L->w[l] + 7) / 8;
         L->ring[l] = off;
         off = align_up(off + (size_t)EPR_FEATURES_RING_ROWS * (size_t)L->w[l]);
         L->fast[l] = off;
-        off = align_up(off + 3 * L->fast_stride[l]);
-        L->bucket[l] = off;
-        off = align_up(off + (size_t)L->cells_x[l] * (size_t)c->cell_cap * sizeof(uint32_t));
+        off += 3 * L->fast_stride[l];
         L->counts[l] = off;
         off = align_up(off + (size_t)L->cells_x[l]);
-        pool = align_up((size_t)L->pool_n[l] * sizeof(epr_fcand)) +
-               align_up(3 * (size_t)L->pool_n[l] * sizeof(uint32_t));
-        L->pool[l] = off;
-        L->lists[l] = off + align_up((size_t)L->pool_n[l] * sizeof(epr_fcand));
-        off += pool;
-        cand += pool;
+        L->bucket[l] = off;
+        off += (size_t)L->cells_x[l] * (size_t)c->cell_cap * sizeof(uint16_t);
     }
-    L->cand_bytes = cand;
-    L->total = off + ALIGN;
+    L->heap = off;
+    off = align_up(off + L->slots * sizeof(uint16_t));
+    L->store = off;
+    L->cand_bytes = align_up(L->slots * sizeof(epr_feature));
+    L->total = off + L->cand_bytes + ALIGN;
 }
 
 static epr_status sizes(const epr_features_config *cfg, int width, int height, epr_features_config *c,
@@ -126,14 +126,18 @@ epr_status epr_features_stream_workspace_size(const epr_features_config *cfg, in
 epr_status epr_features_workspace_size(const epr_features_config *cfg, int width, int height,
                                        size_t *bytes)
 {
-    return epr_features_stream_workspace_size(cfg, width, height, bytes, NULL);
+    size_t cand = 0;
+    epr_status s = epr_features_stream_workspace_size(cfg, width, height, bytes, &cand);
+    if (s == EPR_OK)
+        *bytes -= cand;
+    return s;
 }
 
 /* Level l's pointers into the workspace, its source and an empty store. */
-static void level_init(const epr_features_config *c, const layout *L, uint8_t *base, int l,
-                       epr_flevel *lv)
+static void level_init(const epr_features_config *c, const layout *L, uint8_t *base, uint32_t first,
+                       int l, epr_flevel *lv)
 {
-    uint32_t i, n = L->pool_n[l];
+    uint32_t i;
     memset(lv, 0, sizeof *lv);
     lv->w = L->w[l];
     lv->h = L->h[l];
@@ -145,39 +149,31 @@ static void level_init(const epr_features_config *c, const layout *L, uint8_t *b
     lv->fast = base + L->fast[l];
     lv->fast_stride = L->fast_stride[l];
     lv->cells_x = L->cells_x[l];
-    lv->bucket = (uint32_t *)(void *)(base + L->bucket[l]);
+    lv->bucket = (uint16_t *)(void *)(base + L->bucket[l]);
     lv->counts = base + L->counts[l];
     memset(lv->counts, 0, (size_t)lv->cells_x);
-    lv->pool = (epr_fcand *)(void *)(base + L->pool[l]);
-    lv->free_slots = (uint32_t *)(void *)(base + L->lists[l]);
-    lv->heap = lv->free_slots + n;
-    lv->pending = lv->heap + n;
-    lv->heap_cap = L->heap_cap[l];
-    for (i = 0; i < n; i++) {
-        lv->free_slots[i] = n - 1 - i;
-        lv->pool[i].state = EPR_FCAND_FREE;
-    }
-    lv->n_free = n;
+    lv->base = first;
+    lv->share = L->share[l];
+    lv->heap = (uint16_t *)(void *)(base + L->heap) + first;
+    for (i = 0; i < lv->share; i++)
+        lv->heap[i] = (uint16_t)(first + i);
 }
 
-epr_status epr_features_stream_init(epr_features_stream **st, const epr_features_config *cfg, int width,
-                                    int height, void *work, size_t work_bytes)
+/* Both set-ups: store NULL puts the store in the workspace. */
+static epr_status stream_init(epr_features_stream **st, const epr_features_config *cfg, int width,
+                              int height, void *work, size_t work_bytes, epr_feature *store)
 {
     epr_features_config c;
     epr_features_stream *s;
     layout L;
     uint8_t *base;
+    uint32_t first = 0;
     epr_status e;
     int l;
-    if (!st)
-        return EPR_ERR_NULL;
-    *st = NULL;
-    if (!work)
-        return EPR_ERR_NULL;
     e = sizes(cfg, width, height, &c, &L);
     if (e != EPR_OK)
         return e;
-    if (work_bytes < L.total)
+    if (work_bytes < L.total - (store ? L.cand_bytes : 0))
         return EPR_ERR_WORKSPACE;
     base = (uint8_t *)work + ((ALIGN - (uintptr_t)work % ALIGN) % ALIGN);
     s = (epr_features_stream *)(void *)base;
@@ -190,10 +186,43 @@ epr_status epr_features_stream_init(epr_features_stream **st, const epr_features
     s->cell_cap = c.cell_cap;
     s->threshold = c.fast_threshold;
     s->max_features = c.max_features;
-    for (l = 0; l < L.levels; l++)
-        level_init(&c, &L, base, l, &s->lv[l]);
+    s->store = store ? store : (epr_feature *)(void *)(base + L.store);
+    for (l = 0; l < L.levels; l++) {
+        level_init(&c, &L, base, first, l, &s->lv[l]);
+        first += L.share[l];
+    }
     *st = s;
     return EPR_OK;
+}
+
+epr_status epr_features_stream_init(epr_features_stream **st, const epr_features_config *cfg, int width,
+                                    int height, void *work, size_t work_bytes)
+{
+    if (!st)
+        return EPR_ERR_NULL;
+    *st = NULL;
+    if (!work)
+        return EPR_ERR_NULL;
+    return stream_init(st, cfg, width, height, work, work_bytes, NULL);
+}
+
+epr_status epr_features_stream_init_into(epr_features_stream **st, const epr_features_config *cfg,
+                                         int width, int height, void *work, size_t work_bytes,
+                                         epr_feature *feat, size_t capacity)
+{
+    epr_features_config c;
+    epr_status e;
+    if (!st)
+        return EPR_ERR_NULL;
+    *st = NULL;
+    if (!work || !feat)
+        return EPR_ERR_NULL;
+    e = epr_features_config_resolve(cfg, &c);
+    if (e == EPR_OK && (width < 1 || height < 1 || width > EPR_FEATURES_MAX_DIM || height > EPR_FEATURES_MAX_DIM))
+        e = EPR_ERR_SIZE;
+    if (e == EPR_OK && capacity < (size_t)c.max_features)
+        e = EPR_ERR_SIZE;
+    return e == EPR_OK ? stream_init(st, cfg, width, height, work, work_bytes, feat) : e;
 }
 
 int epr_features_is_stream(const epr_features_stream *st)

@@ -1,163 +1,229 @@
-/* The candidate store of a stream level: a pool of slots, a heap of the
- * best finished candidates (root: the worst kept) and the list of finished
- * candidates whose patch is not yet in the ring. */
+/* The candidate store of a stream level: share slots of epr_feature and one
+ * heap over every candidate still in the running, those of the open band
+ * of cells (which a better corner of the same cell can still push out) and
+ * those of closed bands alike. The number of candidates ranked before a
+ * given one never falls (a corner leaves its cell only for a better one),
+ * so once share rank before it, it can never be reported: a level never
+ * holds more than its share, described or not. */
+#include <string.h>
 #include "features_internal.h"
+
+typedef char float_holds_two_int16[sizeof(float) >= 2 * sizeof(int16_t) ? 1 : -1];
+
+void epr_features_cand_xy(const epr_feature *f, int *x, int *y)
+{
+    int16_t p[2];
+    memcpy(p, &f->angle, sizeof p);
+    *x = p[0];
+    *y = p[1];
+}
+
+void epr_features_cand_set_xy(epr_feature *f, int x, int y)
+{
+    int16_t p[2];
+    p[0] = (int16_t)x;
+    p[1] = (int16_t)y;
+    memcpy(&f->angle, p, sizeof p);
+}
 
 /* Best first: higher score, then smaller y, then smaller x (a total order,
  * so every correct selection gives the same list). */
-int epr_features_cand_before(const epr_fcand *a, const epr_fcand *b)
+int epr_features_cand_before(const epr_feature *a, const epr_feature *b)
 {
-    if (a->score != b->score) return a->score > b->score;
-    if (a->y != b->y) return a->y < b->y;
-    return a->x < b->x;
-}
-
-uint32_t epr_features_slot_alloc(epr_flevel *lv)
-{
-    return lv->free_slots[--lv->n_free];
-}
-
-void epr_features_slot_free(epr_flevel *lv, uint32_t s)
-{
-    lv->pool[s].state = EPR_FCAND_FREE;
-    lv->free_slots[lv->n_free++] = s;
-}
-
-int epr_features_cand_viable(const epr_flevel *lv, const epr_fcand *c)
-{
-    return lv->n_heap < lv->heap_cap ||
-           (lv->n_heap > 0 && epr_features_cand_before(c, &lv->pool[lv->heap[0]]));
+    int ax, ay, bx, by;
+    if (a->score != b->score)
+        return a->score > b->score;
+    epr_features_cand_xy(a, &ax, &ay);
+    epr_features_cand_xy(b, &bx, &by);
+    if (ay != by)
+        return ay < by;
+    return ax < bx;
 }
 
 /* Restores the heap below node i: a parent ranks after its children. */
-static void heap_sift(const epr_fcand *pool, uint32_t *h, uint32_t i, uint32_t n)
+static void sift_down(const epr_feature *f, uint16_t *h, uint32_t i, uint32_t n)
 {
     for (;;) {
-        uint32_t c = 2 * i + 1, t;
+        uint32_t c = 2 * i + 1;
+        uint16_t t;
         if (c >= n) return;
-        if (c + 1 < n && epr_features_cand_before(&pool[h[c]], &pool[h[c + 1]])) c++;
-        if (!epr_features_cand_before(&pool[h[i]], &pool[h[c]])) return;
+        if (c + 1 < n && epr_features_cand_before(&f[h[c]], &f[h[c + 1]])) c++;
+        if (!epr_features_cand_before(&f[h[i]], &f[h[c]])) return;
         t = h[i]; h[i] = h[c]; h[c] = t;
         i = c;
     }
 }
 
-static void heap_push(epr_flevel *lv, uint32_t s)
+static void sift_up(const epr_feature *f, uint16_t *h, uint32_t i)
 {
-    uint32_t i = lv->n_heap++;
+    uint16_t s = h[i];
     while (i > 0) {
         uint32_t p = (i - 1) / 2;
-        if (!epr_features_cand_before(&lv->pool[lv->heap[p]], &lv->pool[s])) break;
-        lv->heap[i] = lv->heap[p];
+        if (!epr_features_cand_before(&f[h[p]], &f[s])) break;
+        h[i] = h[p];
         i = p;
     }
-    lv->heap[i] = s;
+    h[i] = s;
 }
 
-/* A finished candidate into the heap (or dropped); an undescribed one
- * that stays is listed as pending. */
-static void heap_offer(epr_flevel *lv, uint32_t s)
+/* Heap entry i out; its slot joins the free ones just past the heap. */
+static void heap_remove_at(epr_features_stream *st, epr_flevel *lv, uint32_t i)
 {
-    if (lv->n_heap < lv->heap_cap) {
-        heap_push(lv, s);
-    } else if (lv->n_heap > 0 && epr_features_cand_before(&lv->pool[s], &lv->pool[lv->heap[0]])) {
-        epr_features_slot_free(lv, lv->heap[0]);
-        lv->heap[0] = s;
-        heap_sift(lv->pool, lv->heap, 0, lv->n_heap);
-    } else {
-        epr_features_slot_free(lv, s);
+    uint32_t last = --lv->n_heap;
+    uint16_t s = lv->heap[i];
+    if (!(st->store[s].level & EPR_FCAND_DESCRIBED))
+        lv->n_found--;
+    lv->heap[i] = lv->heap[last];
+    lv->heap[last] = s;
+    if (i == last)
         return;
+    if (i > 0 && epr_features_cand_before(&st->store[lv->heap[(i - 1) / 2]], &st->store[lv->heap[i]]))
+        sift_up(st->store, lv->heap, i);
+    else
+        sift_down(st->store, lv->heap, i, lv->n_heap);
+}
+
+static void heap_remove_slot(epr_features_stream *st, epr_flevel *lv, uint16_t s)
+{
+    uint32_t i = 0;
+    while (lv->heap[i] != s)
+        i++;
+    heap_remove_at(st, lv, i);
+}
+
+/* Slot s out of its cell of the open band. */
+static void bucket_remove(epr_features_stream *st, epr_flevel *lv, uint16_t s)
+{
+    int x, y, k, n;
+    uint16_t *b;
+    size_t cell;
+    epr_features_cand_xy(&st->store[s], &x, &y);
+    cell = (size_t)(x / st->cell_size);
+    b = lv->bucket + cell * (size_t)st->cell_cap;
+    n = lv->counts[cell];
+    for (k = 0; b[k] != s; k++)
+        ;
+    for (; k + 1 < n; k++)
+        b[k] = b[k + 1];
+    lv->counts[cell] = (uint8_t)(n - 1);
+}
+
+/* Into the cell sorted by descending score; an equal score found later
+ * (raster order) ranks after. */
+static void bucket_put(epr_features_stream *st, epr_flevel *lv, size_t cell, uint16_t s)
+{
+    uint16_t *b = lv->bucket + cell * (size_t)st->cell_cap;
+    int i = lv->counts[cell];
+    while (i > 0 && st->store[b[i - 1]].score < st->store[s].score) {
+        b[i] = b[i - 1];
+        i--;
     }
-    if (lv->pool[s].state == EPR_FCAND_FOUND)
-        lv->pending[lv->n_pending++] = s;
+    b[i] = s;
+    lv->counts[cell]++;
+}
+
+/* A cell keeps its cell_cap best: a corner no better than the last of a
+ * full cell is dropped, as is one the level's heap of share already beats
+ * (then so is anything it would push out). */
+void epr_features_cand_add(epr_features_stream *st, epr_flevel *lv, const epr_feature *c, int x, int y)
+{
+    const size_t cell = (size_t)(x / st->cell_size);
+    const uint16_t *b = lv->bucket + cell * (size_t)st->cell_cap;
+    int n = lv->counts[cell];
+    uint16_t s;
+    if (n == st->cell_cap && st->store[b[n - 1]].score >= c->score)
+        return;
+    if (lv->n_heap == lv->share &&
+        (lv->n_heap == 0 || !epr_features_cand_before(c, &st->store[lv->heap[0]])))
+        return;
+    if (n == st->cell_cap) {
+        /* the cell's last is in the heap and ranks after c: room for c */
+        s = b[n - 1];
+        lv->counts[cell] = (uint8_t)(n - 1);
+        heap_remove_slot(st, lv, s);
+    } else if (lv->n_heap == lv->share) {
+        s = lv->heap[0];
+        if (st->store[s].level & EPR_FCAND_OPEN)
+            bucket_remove(st, lv, s);
+        heap_remove_at(st, lv, 0);
+    }
+    s = lv->heap[lv->n_heap];
+    st->store[s] = *c;
+    epr_features_cand_set_xy(&st->store[s], x, y);
+    st->store[s].level = EPR_FCAND_FOUND | EPR_FCAND_OPEN;
+    lv->n_heap++;
+    lv->n_found++;
+    sift_up(st->store, lv->heap, lv->n_heap - 1);
+    bucket_put(st, lv, cell, s);
 }
 
 void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv)
 {
     int cell, k;
     for (cell = 0; cell < lv->cells_x; cell++) {
-        const uint32_t *b = lv->bucket + (size_t)cell * (size_t)st->cell_cap;
+        const uint16_t *b = lv->bucket + (size_t)cell * (size_t)st->cell_cap;
         for (k = 0; k < lv->counts[cell]; k++)
-            heap_offer(lv, b[k]);
+            st->store[b[k]].level = (uint8_t)(st->store[b[k]].level & ~EPR_FCAND_OPEN);
         lv->counts[cell] = 0;
     }
 }
 
-static void describe_slot(epr_flevel *lv, const uint8_t *const *rows, uint32_t s)
-{
-    epr_fcand *c = &lv->pool[s];
-    c->bin = epr_features_describe(rows, c->x, c->desc);
-    c->state = EPR_FCAND_DESCRIBED;
-}
-
 void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
 {
-    uint32_t i, kept = 0;
-    int cell, k;
-    for (cell = 0; cell < lv->cells_x; cell++) {
-        const uint32_t *b = lv->bucket + (size_t)cell * (size_t)st->cell_cap;
-        for (k = 0; k < lv->counts[cell]; k++)
-            /* one the heap already beats is never reported: not described */
-            if (lv->pool[b[k]].y == y && lv->pool[b[k]].state == EPR_FCAND_FOUND &&
-                epr_features_cand_viable(lv, &lv->pool[b[k]]))
-                describe_slot(lv, rows, b[k]);
-    }
-    /* Pending entries freed since (state FREE) or described go. */
-    for (i = 0; i < lv->n_pending; i++) {
-        uint32_t s = lv->pending[i];
-        if (lv->pool[s].state != EPR_FCAND_FOUND)
+    uint32_t i;
+    for (i = 0; i < lv->n_heap && lv->n_found > 0; i++) {
+        epr_feature *f = &st->store[lv->heap[i]];
+        int cx, cy;
+        if (f->level & EPR_FCAND_DESCRIBED)
             continue;
-        if (lv->pool[s].y == y)
-            describe_slot(lv, rows, s);
-        else
-            lv->pending[kept++] = s;
+        epr_features_cand_xy(f, &cx, &cy);
+        if (cy != y)
+            continue;
+        f->angle_bin = epr_features_describe(rows, cx, f->desc);
+        f->level = (uint8_t)(f->level | EPR_FCAND_DESCRIBED);
+        lv->n_found--;
     }
-    lv->n_pending = kept;
 }
 
-/* In-place heapsort of the heap into best-first order. */
-void epr_features_heap_sort(epr_flevel *lv)
+/* Slot j of the level takes what slot h[j] held: the heap array, sorted
+ * then free slots, is a permutation of the level's slots; followed cycle by
+ * cycle, each entry set to its own slot once placed. */
+static void permute(epr_feature *f, uint16_t *h, uint32_t base, uint32_t n)
 {
     uint32_t i;
-    for (i = lv->n_heap; i-- > 1;) {
-        uint32_t t = lv->heap[0];
-        lv->heap[0] = lv->heap[i];
-        lv->heap[i] = t;
-        heap_sift(lv->pool, lv->heap, 0, i);
+    for (i = 0; i < n; i++) {
+        epr_feature t;
+        uint32_t j = i;
+        if (h[i] == base + i)
+            continue;
+        t = f[base + i];
+        while (h[j] != base + i) {
+            uint32_t k = h[j] - base;
+            f[base + j] = f[base + k];
+            h[j] = (uint16_t)(base + j);
+            j = k;
+        }
+        f[base + j] = t;
+        h[j] = (uint16_t)(base + j);
     }
 }
 
-/* Tighten every level's heap to the most its share can still reach. The
- * share of level l is floor(left * weight_l / sum of weight_j, j >= l),
- * left being what the levels above got: min(survivors, share). Bounds on
- * left from bounds on what each level above gets (at least what its heap
- * holds, up to its share; at most its cap) give bounds on each share; a
- * heap over its upper bound drops its worst, which can then never be
- * reported. */
-void epr_features_caps_update(epr_features_stream *st)
+void epr_features_level_emit(epr_features_stream *st, int l, epr_feature *out)
 {
-    int64_t ub_left = st->max_features;
-    int64_t lb_left = ub_left;
-    uint64_t wsum = 0;
-    int l;
-    for (l = 0; l < st->levels; l++)
-        wsum += st->lv[l].weight;
-    for (l = 0; l < st->levels; l++) {
-        epr_flevel *lv = &st->lv[l];
-        int last = l == st->levels - 1;
-        int64_t ub_q = last ? ub_left : (int64_t)((uint64_t)ub_left * lv->weight / wsum);
-        int64_t lb_q = last ? lb_left : (int64_t)((uint64_t)lb_left * lv->weight / wsum);
-        if (ub_q < (int64_t)lv->heap_cap)
-            lv->heap_cap = (uint32_t)ub_q;
-        while (lv->n_heap > lv->heap_cap) {
-            epr_features_slot_free(lv, lv->heap[0]);
-            lv->heap[0] = lv->heap[--lv->n_heap];
-            heap_sift(lv->pool, lv->heap, 0, lv->n_heap);
-        }
-        ub_left -= (int64_t)lv->n_heap < lb_q ? (int64_t)lv->n_heap : lb_q;
-        lb_left -= (int64_t)lv->heap_cap;
-        if (lb_left < 0)
-            lb_left = 0;
-        wsum -= lv->weight;
+    epr_flevel *lv = &st->lv[l];
+    uint32_t i;
+    /* in-place heapsort: best first */
+    for (i = lv->n_heap; i-- > 1;) {
+        uint16_t t = lv->heap[0];
+        lv->heap[0] = lv->heap[i];
+        lv->heap[i] = t;
+        sift_down(st->store, lv->heap, 0, i);
+    }
+    permute(st->store, lv->heap, lv->base, lv->share);
+    if (lv->n_heap > 0 && out != st->store + lv->base)
+        memmove(out, st->store + lv->base, lv->n_heap * sizeof *out);
+    for (i = 0; i < lv->n_heap; i++) {
+        out[i].angle = epr_features_bin_angle(out[i].angle_bin);
+        out[i].level = (uint8_t)l;
     }
 }

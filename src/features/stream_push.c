@@ -3,8 +3,8 @@
  * half-octave resampling), and each level, on every new row, describes the
  * candidates whose patch is now whole, finds the corners of the row
  * EPR_FEATURES_NMS_LAG rows up and closes a band of cells when it ends.
- * finish selects each level's share; the whole-frame detector is a loop
- * over push_row. */
+ * finish sorts each level's kept candidates; the whole-frame detector is a
+ * loop over push_row, its store in the output array. */
 #include <string.h>
 #include "features_internal.h"
 
@@ -73,10 +73,8 @@ static void level_row(epr_features_stream *st, epr_flevel *lv)
         epr_features_fast_row(st, lv, st->rowp + (R - EPR_FEATURES_NMS_LAG), y + 1);
     if (y >= B && y < lv->h - B) {
         epr_features_detect_row(st, lv, st->rowp + (R - 1 - EPR_FEATURES_NMS_LAG), y);
-        if (y % st->cell_size == st->cell_size - 1 || y == lv->h - B - 1) {
+        if (y % st->cell_size == st->cell_size - 1 || y == lv->h - B - 1)
             epr_features_band_finish(st, lv);
-            epr_features_caps_update(st);
-        }
     }
     lv->rows++;
 }
@@ -112,31 +110,10 @@ epr_status epr_features_stream_push_row(epr_features_stream *st, int y, const ui
     return EPR_OK;
 }
 
-/* Level l's share of what is left: its weight over the remaining levels'. */
-static size_t level_quota(const epr_features_stream *st, size_t left, int l)
-{
-    uint64_t wsum = 0;
-    int j;
-    for (j = l; j < st->levels; j++)
-        wsum += st->lv[j].weight;
-    return l == st->levels - 1 ? left : (size_t)((uint64_t)left * st->lv[l].weight / wsum);
-}
-
-static void emit(int l, const epr_fcand *c, epr_feature *f)
-{
-    f->x = c->fx;
-    f->y = c->fy;
-    f->score = c->score;
-    f->angle = epr_features_bin_angle(c->bin);
-    f->level = (uint8_t)l;
-    f->angle_bin = c->bin;
-    memcpy(f->desc, c->desc, sizeof f->desc);
-}
-
 epr_status epr_features_stream_finish(epr_features_stream *st, epr_feature *feat, size_t capacity,
                                       size_t *count)
 {
-    size_t left, n = 0;
+    size_t n = 0;
     int l;
     if (!count)
         return EPR_ERR_NULL;
@@ -149,17 +126,11 @@ epr_status epr_features_stream_finish(epr_features_stream *st, epr_feature *feat
         return EPR_ERR_ORDER;
     if (capacity < (size_t)st->max_features)
         return EPR_ERR_SIZE;
-    left = (size_t)st->max_features;
+    /* level l's first slot is at or past n: moving down never overwrites a
+     * level still to come */
     for (l = 0; l < st->levels; l++) {
-        epr_flevel *lv = &st->lv[l];
-        size_t q = level_quota(st, left, l), i;
-        epr_features_heap_sort(lv);
-        if (q > lv->n_heap)
-            q = lv->n_heap;
-        for (i = 0; i < q; i++)
-            emit(l, &lv->pool[lv->heap[i]], &feat[n + i]);
-        n += q;
-        left -= q;
+        epr_features_level_emit(st, l, feat + n);
+        n += st->lv[l].n_heap;
     }
     st->finished = 1;
     *count = n;
@@ -189,7 +160,7 @@ epr_status epr_features_detect_frame(const epr_features_config *cfg, const uint8
         return EPR_ERR_ARG;
     if (capacity < (size_t)c.max_features)
         return EPR_ERR_SIZE;
-    s = epr_features_stream_init(&st, &c, width, height, work, work_bytes);
+    s = epr_features_stream_init_into(&st, &c, width, height, work, work_bytes, feat, capacity);
     for (y = 0; y < height && s == EPR_OK; y++)
         s = epr_features_stream_push_row(st, y, img + (size_t)y * stride);
     return s == EPR_OK ? epr_features_stream_finish(st, feat, capacity, count) : s;
