@@ -196,6 +196,17 @@ static size_t ref_level_corners(const rimg *im, const epr_features_config *c, do
     return kept;
 }
 
+/* Cells along a side of n px holding a pixel of [B, n - B): counted one
+ * by one. */
+static int ref_cells(int n, int cell)
+{
+    int k, count = 0;
+    for (k = 0; k * cell < n; k++)
+        if (k * cell + cell - 1 >= B && k * cell <= n - B - 1)
+            count++;
+    return count;
+}
+
 int ref_features_detect(const epr_features_config *cfg, const uint8_t *img, int w, int h,
                         epr_feature *out, size_t *count)
 {
@@ -224,19 +235,26 @@ int ref_features_detect(const epr_features_config *cfg, const uint8_t *img, int 
             ref_box(&lv[c.half_octaves ? l - 2 : l - 1], &lv[l]);
         L = l + 1;
     }
+    /* the shares, from the grid alone: what is left times the level's
+     * weight over the remaining levels' (the last: all that is left), at
+     * most cell_cap per cell that holds a pixel of [B, w - B) x [B, h - B) */
     left = (size_t)c.max_features;
     for (l = 0; l < L; l++) {
         uint64_t wsum = 0;
-        size_t got = ref_level_corners(&lv[l], &c, scale[l], cand), q, i;
+        size_t got = ref_level_corners(&lv[l], &c, scale[l], cand), q, i, most;
         for (j = l; j < L; j++)
             wsum += weight[j];
         q = l == L - 1 ? left : (size_t)((uint64_t)left * weight[l] / wsum);
+        most = (size_t)ref_cells(lv[l].w, c.cell_size) * (size_t)ref_cells(lv[l].h, c.cell_size) *
+               (size_t)c.cell_cap;
+        if (q > most)
+            q = most;
+        left -= q;
         if (got > q)
             got = q;
         for (i = 0; i < got; i++)
             ref_describe(&lv[l], &cand[i], l, &out[n + i]);
         n += got;
-        left -= got;
     }
     for (l = 0; l < L; l++)
         free(lv[l].p);

@@ -184,10 +184,13 @@ static void test_workspace_figures(void **state)
         assert_int_equal(epr_features_workspace_size(&cfg, sizes[k][0], sizes[k][1], &frame), EPR_OK);
         assert_int_equal(epr_features_stream_workspace_size(&cfg, sizes[k][0], sizes[k][1], &bytes, &cand),
                          EPR_OK);
-        printf("workspace %dx%d at %d features: %zu bytes: %zu rings, FAST bits, buckets and state, %zu "
-               "candidate store (+ %zu bytes of features)\n", sizes[k][0], sizes[k][1], cfg.max_features,
-               bytes, bytes - cand, cand, (size_t)cfg.max_features * sizeof(epr_feature));
-        assert_int_equal(frame, bytes);   /* the frame detector is a stream */
+        printf("workspace %dx%d at %d features: %zu bytes (rings, FAST bits, buckets, heaps and state; "
+               "epr_features_detect_frame, epr_features_stream_init_into) + %zu candidate store = %zu "
+               "(epr_features_stream_init); the features: %zu bytes\n", sizes[k][0], sizes[k][1],
+               cfg.max_features, bytes - cand, cand, bytes, (size_t)cfg.max_features * sizeof(epr_feature));
+        assert_int_equal(frame, bytes - cand);   /* the frame detector is a stream into its output */
+        /* the store: the features, no more */
+        assert_true(cand <= (size_t)cfg.max_features * sizeof(epr_feature) + 16);
         /* no frame buffer: well under the w h bytes of one frame */
         assert_true(bytes < (size_t)sizes[k][0] * (size_t)sizes[k][1] / 2);
         if (k == 0)
@@ -321,6 +324,23 @@ static void test_image(int kind, uint32_t seed, int w, int h, uint8_t *img)
     assert_non_null(tmp);
     if (kind == 0) {
         kat_features_texture(seed, w, h, img, tmp);
+    } else if (kind == 3) {
+        /* low-contrast noise bilinearly enlarged 12x: few corners at the
+         * finest levels, more than their shares at coarser ones */
+        const int g = 12, gw = w / g + 2;
+        uint8_t *coarse = (uint8_t *)malloc((size_t)gw * (size_t)(h / g + 2));
+        int x, y;
+        assert_non_null(coarse);
+        for (i = 0; i < (size_t)gw * (size_t)(h / g + 2); i++)
+            coarse[i] = (uint8_t)(78 + (xs32(&s) >> 24) * 100 / 256);
+        for (y = 0; y < h; y++)
+            for (x = 0; x < w; x++) {
+                int cx = x / g, cy = y / g, fx = x % g, fy = y % g;
+                int top = coarse[cy * gw + cx] * (g - fx) + coarse[cy * gw + cx + 1] * fx;
+                int bot = coarse[(cy + 1) * gw + cx] * (g - fx) + coarse[(cy + 1) * gw + cx + 1] * fx;
+                img[(size_t)y * (size_t)w + (size_t)x] = (uint8_t)((top * (g - fy) + bot * fy) / (g * g));
+            }
+        free(coarse);
     } else {
         for (i = 0; i < n; i++)
             img[i] = (uint8_t)(xs32(&s) >> 24);
@@ -359,6 +379,30 @@ static epr_status stream_run(const epr_features_config *cfg, const uint8_t *img,
     return s;
 }
 
+/* The same through epr_features_stream_init_into: the store is store[cap]
+ * (junk first), finish copies into out, another array. */
+static epr_status stream_run_into(const epr_features_config *cfg, const uint8_t *img, int w, int h,
+                                  epr_feature *store, epr_feature *out, size_t cap, size_t *n)
+{
+    size_t bytes = 0, cand = 0;
+    unsigned char *work;
+    epr_features_stream *st;
+    epr_status s;
+    int y;
+    assert_int_equal(epr_features_stream_workspace_size(cfg, w, h, &bytes, &cand), EPR_OK);
+    work = (unsigned char *)malloc(bytes - cand + 3);
+    assert_non_null(work);
+    memset(work, 0xA5, bytes - cand + 3);
+    memset(store, 0x3C, cap * sizeof *store);
+    s = epr_features_stream_init_into(&st, cfg, w, h, work + 3, bytes - cand, store, cap);
+    for (y = 0; y < h && s == EPR_OK; y++)
+        s = epr_features_stream_push_row(st, y, img + (size_t)y * (size_t)w);
+    if (s == EPR_OK)
+        s = epr_features_stream_finish(st, out, cap, n);
+    free(work);
+    return s;
+}
+
 static void assert_same_features(const epr_feature *a, size_t na, const epr_feature *b, size_t nb)
 {
     size_t i;
@@ -376,13 +420,15 @@ static void assert_same_features(const epr_feature *a, size_t na, const epr_feat
 
 /* The stream (rows one at a time) and the whole-frame wrapper against the
  * plain reference (tests/features_ref.c), on textures, noise and plateaus,
- * odd and even sizes, octaves and half octaves, small and large cells,
- * shares that fill up (max_features small) and the defaults. */
+ * smooth low-contrast blobs (fine levels short of their shares, coarse
+ * ones over them), odd and even sizes, octaves and half octaves, small
+ * and large cells, shares that fill up (max_features small) and the
+ * defaults. */
 static void test_stream_equals_reference(void **state)
 {
     static const int sizes[][2] = {{37, 37}, {38, 61}, {64, 48}, {101, 77}, {255, 129}, {333, 251},
-                                   {320, 240}, {640, 480}};
-    enum { NCFG = 7 };
+                                   {320, 240}, {640, 480}, {600, 200}};
+    enum { NCFG = 9 };
     epr_feature *fr = (epr_feature *)malloc(2000 * sizeof *fr), *fs = (epr_feature *)malloc(2000 * sizeof *fs);
     epr_feature *ff = (epr_feature *)malloc(2000 * sizeof *ff);
     size_t k, total = 0, cases = 0;
@@ -395,7 +441,7 @@ static void test_stream_equals_reference(void **state)
         void *work;
         size_t bytes;
         assert_non_null(img);
-        for (kind = 0; kind < 3; kind++) {
+        for (kind = 0; kind < 4; kind++) {
             test_image(kind, (uint32_t)(1000 * k + 7 * (size_t)kind + 1), w, h, img);
             for (c = 0; c < NCFG; c++) {
                 epr_features_config cfg;
@@ -407,10 +453,17 @@ static void test_stream_equals_reference(void **state)
                 if (c == 4) { cfg.max_features = 1; cfg.levels = 8; }
                 if (c == 5) { cfg.fast_threshold = 5; cfg.cell_size = 9; cfg.cell_cap = 64; cfg.max_features = 700; }
                 if (c == 6) { cfg.cell_size = 256; cfg.cell_cap = 2; cfg.half_octaves = false; cfg.levels = 8; }
-                if (w * h > 100000 && c != 0 && c != 3)
+                if (c == 7) cfg.max_features = 100;
+                /* at 600x200 level 0's cells (3 x 11) hold less than its share (34):
+                 * the share rule's cell bound gives level 1 18, not 17 */
+                if (c == 8) { cfg.half_octaves = false; cfg.levels = 3; cfg.cell_size = 256;
+                              cfg.cell_cap = 11; cfg.max_features = 60; }
+                if (w * h > 100000 && c != 0 && c != 3 && c != 8)
                     continue;
                 ref_features_detect(&cfg, img, w, h, fr, &nr);
                 assert_int_equal(stream_run(&cfg, img, w, h, fs, 2000, &ns), EPR_OK);
+                assert_same_features(fr, nr, fs, ns);
+                assert_int_equal(stream_run_into(&cfg, img, w, h, ff, fs, 2000, &ns), EPR_OK);
                 assert_same_features(fr, nr, fs, ns);
                 assert_int_equal(epr_features_workspace_size(&cfg, w, h, &bytes), EPR_OK);
                 work = malloc(bytes);
@@ -556,6 +609,23 @@ static void test_stream_statuses(void **state)
         assert_int_equal(epr_features_stream_push_row(st, y, img), EPR_OK);
     assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_OK);
     assert_int_equal(n, 0);
+    /* the store in the caller's array: the workspace without it, every status */
+    assert_int_equal(epr_features_stream_workspace_size(&cfg, 64, 64, &bytes, &cand), EPR_OK);
+    bytes -= cand;
+    assert_int_equal(epr_features_stream_init_into(NULL, &cfg, 64, 64, work, bytes, f, MAXF), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_init_into(&st, &cfg, 64, 64, NULL, bytes, f, MAXF), EPR_ERR_NULL);
+    assert_null(st);
+    assert_int_equal(epr_features_stream_init_into(&st, &cfg, 64, 64, work, bytes, NULL, MAXF), EPR_ERR_NULL);
+    assert_int_equal(epr_features_stream_init_into(&st, &cfg, 64, 64, work, bytes, f, MAXF - 1), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_init_into(&st, &cfg, 0, 64, work, bytes, f, MAXF), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_stream_init_into(&st, &bad, 64, 64, work, bytes, f, MAXF), EPR_ERR_ARG);
+    assert_int_equal(epr_features_stream_init_into(&st, &cfg, 64, 64, work, bytes - 1, f, MAXF),
+                     EPR_ERR_WORKSPACE);
+    assert_null(st);
+    assert_int_equal(epr_features_stream_init_into(&st, &cfg, 64, 64, work, bytes, f, MAXF), EPR_OK);
+    for (y = 0; y < 64; y++)
+        assert_int_equal(epr_features_stream_push_row(st, y, img + y), EPR_OK);
+    assert_int_equal(epr_features_stream_finish(st, f, MAXF, &n), EPR_OK);
     free(work);
 }
 
