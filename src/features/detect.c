@@ -233,6 +233,8 @@ static int is_local_max(hrow *h, int x, int64_t v)
 static void found(epr_features_stream *st, epr_flevel *lv, hrow *h, int x, int y, int64_t v)
 {
     epr_feature c;
+    if (!epr_features_cand_wanted(st, lv, v, x, y))
+        return;   /* never reported: no sub-pixel fit */
     memset(&c, 0, sizeof c);
     c.score = v;
     c.x = (float)((x + vertex(harris(&h[1], x - 1), v, harris(&h[1], x + 1)) + 0.5) * lv->scale - 0.5);

@@ -62,6 +62,7 @@ typedef struct epr_flevel {
     uint32_t base, share;      /* the level's store slots */
     uint16_t *heap;            /* share entries: the heap, then the free slots */
     uint32_t n_heap, n_found;  /* kept; kept but not yet described */
+    int due_lo;                /* no kept candidate of an earlier row is undescribed */
 } epr_flevel;
 
 struct epr_features_stream {
@@ -84,8 +85,10 @@ void epr_features_cand_xy(const epr_feature *f, int *x, int *y);
 void epr_features_cand_set_xy(epr_feature *f, int x, int y);
 /* Best first: higher score, then smaller y, then smaller x. */
 int epr_features_cand_before(const epr_feature *a, const epr_feature *b);
-/* A new corner c at (x, y) of the current band: kept when its cell and the
- * level's heap keep it, dropping whatever it pushes out of both. */
+/* Whether a new corner of score at (x, y) of the current band would be
+ * kept by its cell and the level's heap; cand_add keeps it (c: its fields
+ * but angle and level), dropping whatever it pushes out of both. */
+int epr_features_cand_wanted(const epr_features_stream *st, const epr_flevel *lv, int64_t score, int x, int y);
 void epr_features_cand_add(epr_features_stream *st, epr_flevel *lv, const epr_feature *c, int x, int y);
 /* The band closes: its candidates now compete in the heap only. */
 void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv);

@@ -5,6 +5,7 @@
  * given one never falls (a corner leaves its cell only for a better one),
  * so once share rank before it, it can never be reported: a level never
  * holds more than its share, described or not. */
+#include <limits.h>
 #include <string.h>
 #include "features_internal.h"
 
@@ -124,18 +125,30 @@ static void bucket_put(epr_features_stream *st, epr_flevel *lv, size_t cell, uin
 
 /* A cell keeps its cell_cap best: a corner no better than the last of a
  * full cell is dropped, as is one the level's heap of share already beats
- * (then so is anything it would push out). */
+ * (then so is anything it would push out). cand_add takes a wanted one. */
+int epr_features_cand_wanted(const epr_features_stream *st, const epr_flevel *lv, int64_t score, int x, int y)
+{
+    const size_t cell = (size_t)(x / st->cell_size);
+    const uint16_t *b = lv->bucket + cell * (size_t)st->cell_cap;
+    const int n = lv->counts[cell];
+    epr_feature c;
+    if (n == st->cell_cap && st->store[b[n - 1]].score >= score)
+        return 0;
+    if (lv->n_heap < lv->share)
+        return 1;
+    if (lv->n_heap == 0)
+        return 0;
+    c.score = score;
+    epr_features_cand_set_xy(&c, x, y);
+    return epr_features_cand_before(&c, &st->store[lv->heap[0]]);
+}
+
 void epr_features_cand_add(epr_features_stream *st, epr_flevel *lv, const epr_feature *c, int x, int y)
 {
     const size_t cell = (size_t)(x / st->cell_size);
     const uint16_t *b = lv->bucket + cell * (size_t)st->cell_cap;
     int n = lv->counts[cell];
     uint16_t s;
-    if (n == st->cell_cap && st->store[b[n - 1]].score >= c->score)
-        return;
-    if (lv->n_heap == lv->share &&
-        (lv->n_heap == 0 || !epr_features_cand_before(c, &st->store[lv->heap[0]])))
-        return;
     if (n == st->cell_cap) {
         /* the cell's last is in the heap and ranks after c: room for c */
         s = b[n - 1];
@@ -153,6 +166,7 @@ void epr_features_cand_add(epr_features_stream *st, epr_flevel *lv, const epr_fe
     st->store[s].level = EPR_FCAND_FOUND | EPR_FCAND_OPEN;
     lv->n_heap++;
     lv->n_found++;
+    lv->due_lo = y < lv->due_lo ? y : lv->due_lo;
     sift_up(st->store, lv->heap, lv->n_heap - 1);
     bucket_put(st, lv, cell, s);
 }
@@ -168,21 +182,29 @@ void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv)
     }
 }
 
+/* due_lo: at most the row of every kept candidate not yet described (a
+ * removal leaves it low, never high), so rows before it need no scan. */
 void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
 {
     uint32_t i;
-    for (i = 0; i < lv->n_heap && lv->n_found > 0; i++) {
+    int lo = INT_MAX;
+    if (lv->n_found == 0 || lv->due_lo > y)
+        return;
+    for (i = 0; i < lv->n_heap; i++) {
         epr_feature *f = &st->store[lv->heap[i]];
         int cx, cy;
         if (f->level & EPR_FCAND_DESCRIBED)
             continue;
         epr_features_cand_xy(f, &cx, &cy);
-        if (cy != y)
+        if (cy != y) {
+            lo = cy < lo ? cy : lo;
             continue;
+        }
         f->angle_bin = epr_features_describe(rows, cx, f->desc);
         f->level = (uint8_t)(f->level | EPR_FCAND_DESCRIBED);
         lv->n_found--;
     }
+    lv->due_lo = lo;
 }
 
 /* Slot j of the level takes what slot h[j] held: the heap array, sorted
