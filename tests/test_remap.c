@@ -863,12 +863,13 @@ static void test_one_row_unbounded_v(void **state)
 }
 
 /* Inverses of extreme scale (reachable from any scale of H since the
- * inverse is scale-free): the numerators of the source position overflow
- * the double range with opposite signs (inf - inf = NaN) across most of
- * the output; every converted position must still be in range (UBSan's
- * float-cast-overflow watches), the drivers agree, and the constant border
- * gives the one pixel that maps near the source (u = v = 0) and fill
- * elsewhere. Scaled copies of H give the same output. */
+ * inverse is scale-free): the numerators of the source position reach
+ * 10^298 across most of the output (just inside what the plan accepts;
+ * 10^308, where they overflow to inf - inf = NaN, is refused:
+ * test_numerators_beyond_range); every converted position must still be
+ * in range (UBSan's float-cast-overflow watches), the drivers agree, and
+ * the constant border gives the one pixel that maps near the source
+ * (u = v = 0) and fill elsewhere. Scaled copies of H give the same output. */
 static void test_overflowing_numerators(void **state)
 {
     static const double sc[] = {1.0, 1e-100, 1e190};
@@ -881,7 +882,7 @@ static void test_overflowing_numerators(void **state)
         fill_random(&src, &r);
         first.d = NULL;
         for (k = 0; k < 3; k++) {
-            epr_mat3 H = {{1e-200, 1e-200, 0, -1e-200, 1e-200, 0, 0, 0, 1e107}};   /* ~ (1, 1, 0; -1, 1, 0; 0, 0, 1e307) */
+            epr_mat3 H = {{1e-200, 1e-200, 0, -1e-200, 1e-200, 0, 0, 0, 1e97}};   /* ~ (1, 1, 0; -1, 1, 0; 0, 0, 1e297) */
             epr_remap_params p;
             planbuf pb;
             for (i = 0; i < 9; i++) H.m[i] *= sc[k];
@@ -1993,6 +1994,59 @@ static void test_kat(void **state)
     assert_int_equal(kat_remap_in_unit_test(stderr), 0);
 }
 
+/* Inverses whose numerators, scaled to w <= 1 over the output, leave the
+ * double range (H's entries spanning 10^400 between rows; issue 13's
+ * fuzz-remap finding): the projection forms 0 inf or inf - inf (NaN),
+ * which the clamp sends to the low edge, so the one pixel that maps onto
+ * the source (u = v = 0) came out about 4 095 px off in an OK plan.
+ * Refused with EPR_ERR_SINGULAR at every scale, also on a one-row output
+ * (v = 0 times an infinite coefficient); entries spanning 10^290 are
+ * planned, and that pixel is exact (position and sample), every other
+ * pixel fill. */
+static void test_numerators_beyond_range(void **state)
+{
+    static const epr_mat3 bad[] = {{{1e-200, 0, 0, 0, 1e-200, 0, 0, 0, 1e200}},
+                                   {{1e-200, 0, 0, 0, 1, 0, 0, 0, 1e200}},
+                                   {{1e-200, 1e-200, 0, -1e-200, 1e-200, 0, 0, 0, 1e107}}};
+    static const epr_mat3 one_row = {{1, 0, 0, 0, 1e-200, 0, 0, 0, 1e200}};
+    static const epr_mat3 good = {{1e-145, 0, 0, 0, 1e-145, 0, 0, 0, 1e145}};
+    static const double sc[] = {1.0, 1e-100, 1e100};
+    epr_remap_params p;
+    planbuf pb;
+    tu_rng r;
+    img src = img_new(64, 48, EPR_REMAP_PIX_GRAY8, 0), out;
+    int32_t xs[64], ys[64];
+    int i, k, lo, hi;
+    (void)state;
+    for (i = 0; i < 3; i++)
+        for (k = 0; k < 3; k++) {
+            epr_mat3 H = bad[i];
+            int j;
+            for (j = 0; j < 9; j++) H.m[j] *= sc[k];
+            epr_remap_params_default(&p, 64, 48, 64, 48, EPR_REMAP_PIX_GRAY8);
+            assert_int_equal(make_plan(&H, &p, &pb), EPR_ERR_SINGULAR);
+            plan_free(&pb);
+        }
+    epr_remap_params_default(&p, 64, 48, 64, 1, EPR_REMAP_PIX_GRAY8);
+    assert_int_equal(make_plan(&one_row, &p, &pb), EPR_ERR_SINGULAR);
+    plan_free(&pb);
+    tu_seed(&r, 4343);
+    fill_random(&src, &r);
+    epr_remap_params_default(&p, 64, 48, 64, 48, EPR_REMAP_PIX_GRAY8);
+    p.fill[0] = 9;
+    assert_int_equal(make_plan(&good, &p, &pb), EPR_OK);
+    assert_int_equal(coords_s(pb.plan, 0, xs, ys, &lo, &hi), EPR_OK);
+    assert_int_equal(lo, 0);
+    assert_int_equal(xs[0], 0);
+    assert_int_equal(ys[0], 0);
+    out = warp_frame(pb.plan, &p, &src, 0);
+    assert_int_equal(get_px(&out, 0, 0, 0), get_px(&src, 0, 0, 0));
+    for (i = 1; i < 64 * 48; i++) assert_int_equal(get_px(&out, i % 64, i / 64, 0), 9);
+    plan_free(&pb);
+    free(out.d);
+    free(src.d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -2025,6 +2079,7 @@ int main(void)
         cmocka_unit_test(test_lens_vs_double),
         cmocka_unit_test(test_sizes_fit_32bit),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_numerators_beyond_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

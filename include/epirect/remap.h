@@ -177,7 +177,8 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes);
  * Errors: EPR_ERR_NULL, EPR_ERR_NOT_FINITE (H or max_error_px), EPR_ERR_SIZE,
  * EPR_ERR_ARG (format, border, fill, error bound), EPR_ERR_WORKSPACE (bytes too small),
  * EPR_ERR_SINGULAR (H not invertible: the test of epr_mat3_inverse, or its
- * inverse overflows), EPR_ERR_W_SIGN (w of the inverse
+ * inverse overflows, or, scaled to w <= 1 over the output, its numerators
+ * exceed 2^1000 there: a degenerate map), EPR_ERR_W_SIGN (w of the inverse
  * mapping is zero or changes sign over the output rectangle [0, W] x [0, H-1]
  * — the horizon is in view), EPR_ERR_RING_LIMIT (ring_rows > max_ring_rows). */
 epr_status epr_remap_plan_init(const epr_mat3 *H, const epr_remap_params *p,

@@ -7,6 +7,7 @@
 
 #define STEP_ROUND_PX 0x1p-17   /* rounding of a 16.16 end or step, px */
 #define W_SIGN_REL 1e-9         /* least w over the output, relative to the largest */
+#define NUM_MAX 0x1p1000        /* most |g0| u + |g1| v + |g2| over the output (and y's) */
 
 /* H^-1 (row-major) into o for a finite H. Singular exactly when the
  * library's one singularity test (epr_k_m3_regular) says so; the inverse
@@ -78,6 +79,17 @@ int epr_rm_hom_span_len(const plan_t *pl, int vi, int ua, int ub, double err)
     return i;
 }
 
+/* The numerators of the normalised inverse g stay below NUM_MAX over the
+ * output [0, dw] x [0, dh1], so the projection never overflows to inf - inf
+ * or 0 inf (a NaN, which the clamp would put anywhere). Beyond that the map
+ * sends an output corner more than 2^997 px away: H is degenerate. */
+static int num_in_range(const double *g, double dw, double dh1)
+{
+    double bx = fabs(g[0]) * dw + fabs(g[1]) * dh1 + fabs(g[2]);
+    double by = fabs(g[3]) * dw + fabs(g[4]) * dh1 + fabs(g[5]);
+    return bx <= NUM_MAX && by <= NUM_MAX;
+}
+
 epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
 {
     const double dw = (double)pl->p.dst_width, dh1 = (double)(pl->p.dst_height - 1);
@@ -101,6 +113,7 @@ epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
     if (!(wmin > W_SIGN_REL * wmax)) return EPR_ERR_W_SIGN;
     pl->gen = GEN_HOMOGRAPHY;
     for (i = 0; i < 9; i++) pl->gs.hom.g[i] = ginv[i] / wmax;   /* w in (0, 1] */
+    if (!num_in_range(pl->gs.hom.g, dw, dh1)) return EPR_ERR_SINGULAR;
     epr_rm_hom_int_setup(pl, wmin / wmax);
     return EPR_OK;
 }

@@ -131,6 +131,7 @@ row "NaN focal in M1" "calibration YAML (rectify --calib)" crect "$T/nanK.yml"
 row "--size 0x0" "args (warp)" "$EPI" warp "$L" -H "$ID" --size 0x0 -o "$T/w.png"
 row "--size 16384x16384" "args (warp)" "$EPI" warp "$L" -H "$ID" --size 16384x16384 -o "$T/w.png"
 row "-H singular (rank 1)" "args (warp)" "$EPI" warp "$L" -H 1,1,0,1,1,0,0,0,1 -o "$T/w.png"
+row "-H entries spanning 1e400" "args (warp)" "$EPI" warp "$L" -H 1e-200,0,0,0,1e-200,0,0,0,1e200 -o "$T/w.png"
 row "-H with 8 numbers" "args (warp)" "$EPI" warp "$L" -H 1,0,0,0,1,0,0,0 -o "$T/w.png"
 row "--focal -1" "args (rectify --size)" "$EPI" rectify --matches "$M" --size 640x480 --focal -1
 row "unknown option --frobnicate" "args (fundamental)" "$EPI" fundamental --matches "$M" --frobnicate
