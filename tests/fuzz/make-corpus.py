@@ -24,6 +24,17 @@ def byte_seeds(out, name, modes, length):
             (out / f"{name}-{mode}-{k}").write_bytes(data)
 
 
+def remap_found_seeds(out):
+    """Inputs of past findings, decoded as fuzz_remap.c reads them: GRAY8,
+    64x48 source and output, constant border, fill 9, raw-double H, scale 1.
+    extreme-h: H = diag(1e-200, 1e-200, 1e200) (entries spanning 1e400),
+    whose inverse overflowed to NaN positions in an OK plan."""
+    head = bytes([0, 0, 63, 47, 0, 63, 47, 1, 9, 9, 9, 9, 0, 3, 3])
+    h = [1e-200, 0, 0, 0, 1e-200, 0, 0, 0, 1e200]
+    (out / "remap-extreme-h").write_bytes(
+        head + b"".join(struct.pack(">d", x) for x in h) + bytes(16))
+
+
 def matches_seeds(out):
     rng = random.Random(7)
     lines = [f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f} "
@@ -88,6 +99,7 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     if name == "remap":
         byte_seeds(out, name, 8, 120)
+        remap_found_seeds(out)
     elif name == "fundamental":
         byte_seeds(out, name, 4, 300)
     elif name == "rectify":
