@@ -1405,6 +1405,45 @@ static void test_kat(void **state)
     assert_int_equal(kat_rectify(stderr), 0);
 }
 
+/* Intrinsics that pass the plausibility bounds but are wrong for the pair
+ * (K0: f = W / 5.6 with skew 0.87 f, K1: f = 908 W with skew 0.78 f,
+ * principal points off-centre; the scene's cameras have f 600..1000 and
+ * no skew), found by a random search over such K: the refinement fits 26
+ * inliers to 0.04 px in rectified pixels, with an H1 that
+ * epr_mat3_inverse calls singular. That result must not come back as OK
+ * or a warning: the library's own singularity test on H0 and H1 refuses
+ * it (EPR_ERR_IMPLAUSIBLE). Without that check this pair returns EPR_OK. */
+static void test_singular_H_refused(void **state)
+{
+    static scene s;
+    static const double k0[9] = {142.32022659115643, 123.67831942301123, 878.88128844366611,
+                                 0, 142.32022659115643, 279.42003095331836, 0, 0, 1};
+    static const double k1[9] = {726039.97035424027, 565513.83230129676, -600.9420593683177,
+                                 0, 726039.97035424027, -231.14110935117714, 0, 0, 1};
+    epr_rectify_params p;
+    epr_rectify_result r;
+    unsigned char mask[MAXM];
+    tu_rng rng;
+    epr_status st;
+    (void)state;
+    rng.s = 12401998511416154761u;
+    assert_true(make_scene(&rng, 10, 0.45138151307271501, 0.5, 0.1, 1, 100, 10, &s));
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.have_K = 1;
+    memcpy(p.K0.m, k0, sizeof k0);
+    memcpy(p.K1.m, k1, sizeof k1);
+    st = epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r);
+    if (!EPR_FAILED(st)) {
+        epr_mat3 Hi;
+        fail_msg("status %d with H0 %s, H1 %s (inverse status %d, %d), %lu inliers at %.3f px", (int)st,
+                 epr_mat3_inverse(&r.H0, &Hi) == EPR_OK ? "regular" : "singular",
+                 epr_mat3_inverse(&r.H1, &Hi) == EPR_OK ? "regular" : "singular",
+                 (int)epr_mat3_inverse(&r.H0, &Hi), (int)epr_mat3_inverse(&r.H1, &Hi),
+                 (unsigned long)r.inliers, r.quality.rms);
+    }
+    assert_int_equal(st, EPR_ERR_IMPLAUSIBLE);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1429,6 +1468,7 @@ int main(void)
         cmocka_unit_test(test_implausible_K_refused),
         cmocka_unit_test(test_status_agrees_with_rectified_error),
         cmocka_unit_test(test_kat),
+        cmocka_unit_test(test_singular_H_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
