@@ -6,8 +6,11 @@
  *   - an OK F is finite, of unit Frobenius norm, its epipoles null vectors,
  *     its mask count equal to `inliers` (>= 8);
  *   - on an exact, non-planar scene the robust F is OK and explains every
- *     match (RMS Sampson distance far below the threshold), and every
- *     7-point solution explains its 7 matches;
+ *     match (RMS Sampson distance far below the threshold), unless one
+ *     homography explains the scene at the threshold's scale (then
+ *     EPR_ERR_PLANAR is the documented answer: e.g. a 206x16 image, f 62 px,
+ *     where a plane fits all 59 exact matches within 3.2 px); every 7-point
+ *     solution explains its 7 matches;
  *   - the refinement never raises the cost. */
 #include "fuzz_scene.h"
 #include <stdlib.h>
@@ -57,6 +60,59 @@ static void check_epipoles(const epr_mat3 *F)
     FUZZ_CHECK(i1 ? largest_positive(&e1) : e1.v[2] > 0.0);
 }
 
+/* Least-squares homography x1 ~ H x0 (h33 = 1) through all n matches, on
+ * coordinates centred on their means; 0 if the normal equations are
+ * singular. A reference for "one plane explains the scene", never better
+ * than the library's dominant plane. */
+static int ls_homography(const scene *s, double h[8], double c[4])
+{
+    long double A[8][9] = {{0}};
+    size_t i;
+    int r, k, q;
+    c[0] = c[1] = c[2] = c[3] = 0.0;
+    for (i = 0; i < s->n; i++) {
+        c[0] += s->m[i].x0; c[1] += s->m[i].y0; c[2] += s->m[i].x1; c[3] += s->m[i].y1;
+    }
+    for (k = 0; k < 4; k++) c[k] /= (double)s->n;
+    for (i = 0; i < s->n; i++) {
+        double x = s->m[i].x0 - c[0], y = s->m[i].y0 - c[1], u = s->m[i].x1 - c[2], v = s->m[i].y1 - c[3];
+        double ru[9] = {x, y, 1, 0, 0, 0, -u * x, -u * y, u}, rv[9] = {0, 0, 0, x, y, 1, -v * x, -v * y, v};
+        for (r = 0; r < 8; r++)
+            for (k = 0; k < 9; k++) A[r][k] += (long double)ru[r] * ru[k] + (long double)rv[r] * rv[k];
+    }
+    for (k = 0; k < 8; k++) {   /* Gauss-Jordan with partial pivoting */
+        int piv = k;
+        for (r = k + 1; r < 8; r++)
+            if (fabsl(A[r][k]) > fabsl(A[piv][k])) piv = r;
+        if (!(fabsl(A[piv][k]) > 1e-300L)) return 0;
+        for (q = 0; q < 9; q++) { long double t = A[k][q]; A[k][q] = A[piv][q]; A[piv][q] = t; }
+        for (r = 0; r < 8; r++) {
+            long double f = A[r][k] / A[k][k];
+            if (r == k) continue;
+            for (q = k; q < 9; q++) A[r][q] -= f * A[k][q];
+        }
+    }
+    for (k = 0; k < 8; k++) h[k] = (double)(A[k][8] / A[k][k]);
+    return 1;
+}
+
+/* One homography leaves fewer than 2 x max(8, 5% of n) matches more than 3
+ * thresholds off (the library's planarity rule, fundamental.h, with a factor
+ * 2 for the least-squares plane being no better than the dominant one). */
+static int explained_by_a_plane(const scene *s, double threshold)
+{
+    double h[8], c[4], lim = 3.0 * threshold, allow = 0.05 * (double)s->n;
+    size_t i, off = 0;
+    if (!ls_homography(s, h, c)) return 0;
+    if (allow < 8.0) allow = 8.0;
+    for (i = 0; i < s->n; i++) {
+        double x = s->m[i].x0 - c[0], y = s->m[i].y0 - c[1], w = h[6] * x + h[7] * y + 1.0;
+        double u = (h[0] * x + h[1] * y + h[2]) / w, v = (h[3] * x + h[4] * y + h[5]) / w;
+        if (!(hypot(u - (s->m[i].x1 - c[2]), v - (s->m[i].y1 - c[3])) <= lim)) off++;
+    }
+    return (double)off < 2.0 * allow;
+}
+
 static void pick_ransac(fuzz_bytes *b, epr_fundamental_ransac_params *p)
 {
     epr_fundamental_ransac_params_default(p);
@@ -94,7 +150,8 @@ static void run_ransac(fuzz_bytes *b, const scene *s)
         if (st[0] != EPR_ERR_NULL && st[0] != EPR_ERR_ARG)
             for (i = 0; i < s->n; i++) FUZZ_CHECK(mask[0][i] == 0);
         FUZZ_CHECK(!(s->exact && !s->planar && s->n >= 16 && p.max_iterations >= 100 &&
-                     p.threshold >= 0.5 && st[0] != EPR_ERR_ARG));
+                     p.threshold >= 0.5 && st[0] != EPR_ERR_ARG &&
+                     !(st[0] == EPR_ERR_PLANAR && explained_by_a_plane(s, p.threshold))));
     } else {
         double rms = 0.0, before = 0.0, after = 0.0;
         epr_mat3 F = r[0].F;

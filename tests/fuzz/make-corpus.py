@@ -35,6 +35,16 @@ def remap_found_seeds(out):
         head + b"".join(struct.pack(">d", x) for x in h) + bytes(16))
 
 
+def fundamental_found_seeds(out):
+    """planar-thin: an exact scene in a 206x16 image with f = 62 px, which
+    one homography explains within 3.2 px; EPR_ERR_PLANAR is right there
+    (the target's exact-scene property now knows it)."""
+    import base64
+    (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
+        "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
+        "GRQjs4A7eR3LIbn87JdeRjOoV/QlB+Zm01t9zG1AnsgRAdPIPINjaCKH+tEQNC6oZHGO4hbMHceObjVU6VgFGVQ="))
+
+
 def matches_seeds(out):
     rng = random.Random(7)
     lines = [f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f} "
@@ -43,6 +53,30 @@ def matches_seeds(out):
     (out / "comments").write_text("# x0 y0 x1 y1\n\n1 2 3 4\n  5.5 6e0 7 8  \n# end")
     (out / "bad").write_text("1 2 3\n1 2 3 4 5\nnan 1 2 3\n0x10 1 2 3\n1e400 1 2 3\n")
     (out / "edge").write_text("-0.5 -0.5 1.5 1.5\n-2.5 1 1 1\n" + "9" * 4090 + " 1 1 1\n")
+
+
+def calib_seeds(out):
+    """OpenCV FileStorage files as stereo_calib writes them; a NUL byte
+    separates the files of one input (fuzz_calib.c)."""
+    def mat(key, rows, cols, data):
+        return (f"{key}: !!opencv-matrix\n   rows: {rows}\n   cols: {cols}\n   dt: d\n"
+                f"   data: [ {', '.join(repr(float(x)) for x in data)} ]\n")
+    head = "%YAML:1.0\n---\n"
+    K = [500, 0, 320, 0, 500, 240, 0, 0, 1]
+    intr = head + mat("M1", 3, 3, K) + mat("D1", 1, 5, [0.1, -0.05, 0, 0, 0.01]) + \
+        mat("M2", 3, 3, K) + mat("D2", 1, 5, [0.1, -0.05, 0, 0, 0.01])
+    extr = head + mat("R", 3, 3, [1, 0, 0, 0, 1, 0, 0, 0, 1]) + mat("T", 3, 1, [-0.1, 0, 0])
+    fish = head + "distortion_model: fisheye\n" + mat("M1", 3, 3, K) + mat("D1", 1, 4, [0.1, 0.01, 0, 0])
+    single = head + "image_width: 640\nimage_height: 480\n" + mat("camera_matrix", 3, 3, K) + \
+        mat("distortion_coefficients", 5, 1, [0, 0, 0, 0, 0])
+    plain = head + "M1: [ 500, 0, 320, 0, 500, 240, 0, 0, 1 ]\nD1: [ 0, 0, 0, 0, 0, 0, 0, 0 ]\n"
+    (out / "stereo").write_bytes((intr + "\0" + extr).encode())
+    (out / "intrinsics").write_text(intr)
+    (out / "fisheye").write_text(fish)
+    (out / "single").write_text(single)
+    (out / "plain").write_text(plain)
+    (out / "twice").write_bytes((intr + "\0" + intr).encode())
+    (out / "broken").write_text(head + "M1: [ 1, 0, 0\nD1: 3\n")
 
 
 def png_chunk(kind, data):
@@ -102,12 +136,15 @@ def main():
         remap_found_seeds(out)
     elif name == "fundamental":
         byte_seeds(out, name, 4, 300)
+        fundamental_found_seeds(out)
     elif name == "rectify":
         byte_seeds(out, name, 6, 300)
     elif name == "matches":
         matches_seeds(out)
     elif name == "png":
         png_seeds(out)
+    elif name == "calib":
+        calib_seeds(out)
     elif name == "jpeg":
         jpeg_seeds(out, cli)
     else:

@@ -36,8 +36,10 @@ if png_dep.found()
   if jpeg_dep.found()
     fuzz_targets += [['jpeg', ['fuzz_jpeg.c'], true]]
   endif
-  # calib (tools/calib_io.c, the YAML calibration reader): add
-  # ['calib', ['fuzz_calib.c'], true] here once that reader is in the tree.
+  if yaml_dep.found()
+    fuzz_cli_src += files('../../tools/calib_io.c')
+    fuzz_targets += [['calib', ['fuzz_calib.c'], true]]
+  endif
 endif
 
 fuzz_run = find_program('run-fuzz.sh')
