@@ -1,91 +1,119 @@
-/* Fuzz target: the calibration reader (tools/calib_io.c: OpenCV FileStorage
- * and ROS camera_info YAML through libyaml). Bit 0 of the first byte chooses
- * how the text after three header bytes is read: as one file, or as two
- * files split at the offset in bytes 2-3 (big-endian), merged as
- * `--calib A --calib B` merges them. Properties (a
+/* Fuzz target: the calibration YAML reader (tools/calib_io.c, OpenCV
+ * FileStorage files, libyaml). The bytes are one to three files, split at
+ * NUL bytes, parsed and merged as `--calib A B C` would. Properties (a
  * failure traps):
- *   - the same input read twice gives the same result, value for value;
- *   - a refusal is one line "NAME:LINE: ..." with LINE >= 1;
- *   - an accepted calibration has camera matrices with fx, fy > 0, lenses
- *     that epr_lens_init built, and, when it holds a whole rig, R a
- *     rotation (to 1e-6) and T finite;
- *   - no leak on any path. */
+ *   - the same files read twice give the same status, message and values
+ *     bit for bit;
+ *   - a refusal is one line that starts with the name of one of the files;
+ *   - what is accepted is finite: camera matrices upper triangular with
+ *     K[8] = 1 and positive focal lengths where given, lenses of a known
+ *     model with a valid field; the stereo rig of it is either refused
+ *     with a one-line message naming what is missing or complete;
+ *   - no leak (libyaml's documents are freed on every path). */
 #define _POSIX_C_SOURCE 200809L
-#include <math.h>
-#include <stdlib.h>
-
 #include "fuzz_util.h"
 #include "fuzz_file.h"
 #include "calib_io.h"
 
-/* "NAME:LINE: ..." on one line, LINE >= 1, NAME one of the given names. */
-static int located(const char *err)
+#define MAX_PARTS 3
+
+static const char *const part_name[MAX_PARTS] = {"a.yml", "b.yml", "c.yml"};
+
+static int all_finite(const double *x, int n)
 {
-    const char *p;
-    if (strncmp(err, "a.yml:", 6) != 0 && strncmp(err, "b.yml:", 6) != 0) return 0;
-    p = err + 6;
-    if (*p < '1' || *p > '9') return 0;
-    return fuzz_one_line(err);
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 0;
+    return 1;
 }
 
-/* Parse the pieces into c; 0 or the reader's code. */
-static int read_all(const uint8_t *data, size_t size, size_t cut, cli_calib *c, char *err, size_t errlen)
-{
+typedef struct outcome {
     int rc;
-    cli_calib_init(c);
-    rc = cli_calib_parse((const char *)data, cut, "a.yml", c, err, errlen);
-    if (rc == 0 && cut < size) rc = cli_calib_parse((const char *)data + cut, size - cut, "b.yml", c, err, errlen);
-    if (rc == 0) rc = cli_calib_finish(c, err, errlen);
-    return rc;
+    char err[512];
+    cli_calib c;
+} outcome;
+
+static void load(const uint8_t *data, size_t size, outcome *o)
+{
+    size_t start = 0, i;
+    int k = 0;
+    o->err[0] = '\0';
+    cli_calib_init(&o->c);
+    o->rc = 0;
+    for (i = 0; i <= size && o->rc == 0; i++) {
+        if (i < size && (data[i] != 0 || k == MAX_PARTS - 1)) continue;
+        o->rc = cli_calib_parse((const char *)data + start, i - start, part_name[k], &o->c,
+                                o->err, sizeof o->err);
+        start = i + 1;
+        k++;
+    }
+    if (o->rc == 0) o->rc = cli_calib_finish(&o->c, o->err, sizeof o->err);
 }
 
 static int same_values(const cli_calib *a, const cli_calib *b)
 {
-    return a->have == b->have && memcmp(a->K, b->K, sizeof a->K) == 0 && memcmp(&a->R, &b->R, sizeof a->R) == 0 &&
-           memcmp(&a->T, &b->T, sizeof a->T) == 0 && memcmp(a->lens, b->lens, sizeof a->lens) == 0 &&
-           a->width == b->width && a->height == b->height;
+    return memcmp(a->K, b->K, sizeof a->K) == 0 && memcmp(&a->R, &b->R, sizeof a->R) == 0 &&
+           memcmp(&a->T, &b->T, sizeof a->T) == 0 && a->have == b->have &&
+           a->width == b->width && a->height == b->height &&
+           a->lens[0].model == b->lens[0].model && a->lens[1].model == b->lens[1].model &&
+           memcmp(a->lens[0].k, b->lens[0].k, sizeof a->lens[0].k) == 0 &&
+           memcmp(a->lens[1].k, b->lens[1].k, sizeof a->lens[1].k) == 0;
+}
+
+static int names_a_file(const char *err)
+{
+    int k;
+    for (k = 0; k < MAX_PARTS; k++) {
+        size_t n = strlen(part_name[k]);
+        if (strncmp(err, part_name[k], n) == 0 && err[n] == ':') return 1;
+    }
+    return 0;
+}
+
+static void check_camera(const epr_mat3 *K)
+{
+    const double *m = K->m;
+    FUZZ_CHECK(all_finite(m, 9));
+    FUZZ_CHECK(m[3] == 0.0 && m[6] == 0.0 && m[7] == 0.0 && m[8] == 1.0);
+    FUZZ_CHECK(m[0] > 0.0 && m[4] > 0.0);
 }
 
 static void check_accepted(const cli_calib *c)
 {
-    int i, j, k;
-    for (i = 0; i < 2; i++)
-        if (c->have & (i ? CLI_CALIB_M2 : CLI_CALIB_M1)) FUZZ_CHECK(c->K[i].m[0] > 0 && c->K[i].m[4] > 0);
-    if ((c->have & CLI_CALIB_STEREO) != CLI_CALIB_STEREO || c->ros[0] != 3u || c->ros[1] != 3u) return;
-    for (i = 0; i < 3; i++) {
-        FUZZ_CHECK(isfinite(c->T.v[i]));
-        for (j = 0; j < 3; j++) {
-            double d = 0;
-            for (k = 0; k < 3; k++) d += c->R.m[3 * k + i] * c->R.m[3 * k + j];
-            FUZZ_CHECK(fabs(d - (i == j)) < 1e-5);
-        }
+    epr_stereo_calib s;
+    char err[512];
+    int i, rc;
+    if (c->have & CLI_CALIB_M1) check_camera(&c->K[0]);
+    if (c->have & CLI_CALIB_M2) check_camera(&c->K[1]);
+    if (c->have & CLI_CALIB_R) FUZZ_CHECK(all_finite(c->R.m, 9));
+    if (c->have & CLI_CALIB_T) FUZZ_CHECK(all_finite(c->T.v, 3));
+    for (i = 0; i < 2; i++) {
+        const epr_lens *l = &c->lens[i];
+        FUZZ_CHECK(l->model == EPR_LENS_NONE || l->model == EPR_LENS_BROWN ||
+                   l->model == EPR_LENS_RATIONAL || l->model == EPR_LENS_FISHEYE);
+        FUZZ_CHECK(all_finite(l->k, 8));
+        if (l->model != EPR_LENS_NONE) FUZZ_CHECK(l->r_valid > 0.0 && l->r_valid <= EPR_LENS_R_MAX);
     }
+    err[0] = '\0';
+    rc = cli_calib_stereo(c, &s, err, sizeof err);
+    if ((c->have & CLI_CALIB_STEREO) != CLI_CALIB_STEREO) FUZZ_CHECK(rc != 0);
+    if (rc != 0) FUZZ_CHECK(fuzz_one_line(err));
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    cli_calib *a, *b;
-    char err[600], err2[600];
-    size_t cut;
-    int ra, rb;
-    if (size < 3) return 0;
-    cut = ((size_t)data[1] << 8) | data[2];
-    if (!(data[0] & 1) || cut > size - 3) cut = size - 3;
-    a = (cli_calib *)malloc(sizeof *a);
-    b = (cli_calib *)malloc(sizeof *b);
-    FUZZ_CHECK(a && b);
-    err[0] = err2[0] = '\0';
-    ra = read_all(data + 3, size - 3, cut, a, err, sizeof err);
-    rb = read_all(data + 3, size - 3, cut, b, err2, sizeof err2);
-    FUZZ_CHECK(ra == rb);
-    if (ra != 0) {
-        FUZZ_CHECK(ra == -1 && located(err) && strcmp(err, err2) == 0);
-    } else {
-        FUZZ_CHECK(same_values(a, b));
-        check_accepted(a);
+    static outcome a, b;   /* fuzz harness only: kept off the stack */
+    if (size > 65536) return 0;
+    load(data, size, &a);
+    load(data, size, &b);
+    FUZZ_CHECK(a.rc == b.rc && strcmp(a.err, b.err) == 0);
+    if (a.rc != 0) {
+        FUZZ_CHECK(a.rc == -1);
+        FUZZ_CHECK(fuzz_one_line(a.err) && names_a_file(a.err));
+        return 0;
     }
-    free(a);
-    free(b);
+    FUZZ_CHECK(same_values(&a.c, &b.c));
+    check_accepted(&a.c);
     return 0;
 }

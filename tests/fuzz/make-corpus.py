@@ -25,6 +25,27 @@ def byte_seeds(out, name, modes, length):
             (out / f"{name}-{mode}-{k}").write_bytes(data)
 
 
+def remap_found_seeds(out):
+    """Inputs of past findings, decoded as fuzz_remap.c reads them: GRAY8,
+    64x48 source and output, constant border, fill 9, raw-double H, scale 1.
+    extreme-h: H = diag(1e-200, 1e-200, 1e200) (entries spanning 1e400),
+    whose inverse overflowed to NaN positions in an OK plan."""
+    head = bytes([0, 0, 63, 47, 0, 63, 47, 1, 9, 9, 9, 9, 0, 3, 3])
+    h = [1e-200, 0, 0, 0, 1e-200, 0, 0, 0, 1e200]
+    (out / "remap-extreme-h").write_bytes(
+        head + b"".join(struct.pack(">d", x) for x in h) + bytes(16))
+
+
+def fundamental_found_seeds(out):
+    """planar-thin: an exact scene in a 206x16 image with f = 62 px, which
+    one homography explains within 3.2 px; EPR_ERR_PLANAR is right there
+    (the target's exact-scene property now knows it)."""
+    import base64
+    (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
+        "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
+        "GRQjs4A7eR3LIbn87JdeRjOoV/QlB+Zm01t9zG1AnsgRAdPIPINjaCKH+tEQNC6oZHGO4hbMHceObjVU6VgFGVQ="))
+
+
 def matches_seeds(out):
     rng = random.Random(7)
     lines = [f"{rng.uniform(0, 639):.3f} {rng.uniform(0, 479):.3f} "
@@ -33,6 +54,40 @@ def matches_seeds(out):
     (out / "comments").write_text("# x0 y0 x1 y1\n\n1 2 3 4\n  5.5 6e0 7 8  \n# end")
     (out / "bad").write_text("1 2 3\n1 2 3 4 5\nnan 1 2 3\n0x10 1 2 3\n1e400 1 2 3\n")
     (out / "edge").write_text("-0.5 -0.5 1.5 1.5\n-2.5 1 1 1\n" + "9" * 4090 + " 1 1 1\n")
+
+
+def calib_seeds(out):
+    """OpenCV FileStorage files as stereo_calib writes them; a NUL byte
+    separates the files of one input (fuzz_calib.c)."""
+    def mat(key, rows, cols, data):
+        return (f"{key}: !!opencv-matrix\n   rows: {rows}\n   cols: {cols}\n   dt: d\n"
+                f"   data: [ {', '.join(repr(float(x)) for x in data)} ]\n")
+    head = "%YAML:1.0\n---\n"
+    K = [500, 0, 320, 0, 500, 240, 0, 0, 1]
+    intr = head + mat("M1", 3, 3, K) + mat("D1", 1, 5, [0.1, -0.05, 0, 0, 0.01]) + \
+        mat("M2", 3, 3, K) + mat("D2", 1, 5, [0.1, -0.05, 0, 0, 0.01])
+    extr = head + mat("R", 3, 3, [1, 0, 0, 0, 1, 0, 0, 0, 1]) + mat("T", 3, 1, [-0.1, 0, 0])
+    fish = head + "distortion_model: fisheye\n" + mat("M1", 3, 3, K) + mat("D1", 1, 4, [0.1, 0.01, 0, 0])
+    single = head + "image_width: 640\nimage_height: 480\n" + mat("camera_matrix", 3, 3, K) + \
+        mat("distortion_coefficients", 5, 1, [0, 0, 0, 0, 0])
+    plain = head + "M1: [ 500, 0, 320, 0, 500, 240, 0, 0, 1 ]\nD1: [ 0, 0, 0, 0, 0, 0, 0, 0 ]\n"
+    (out / "stereo").write_bytes((intr + "\0" + extr).encode())
+    (out / "intrinsics").write_text(intr)
+    (out / "fisheye").write_text(fish)
+    (out / "single").write_text(single)
+    (out / "plain").write_text(plain)
+    (out / "twice").write_bytes((intr + "\0" + intr).encode())
+    (out / "broken").write_text(head + "M1: [ 1, 0, 0\nD1: 3\n")
+    ros = ("image_width: 640\nimage_height: 480\ncamera_name: {0}\n" +
+           "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [500, 0, 319.5, 0, 501, 239.5, 0, 0, 1]\n" +
+           "distortion_model: {1}\ndistortion_coefficients:\n  rows: 1\n  cols: {2}\n  data: [{3}]\n" +
+           "rectification_matrix:\n  rows: 3\n  cols: 3\n  data: [{4}]\n" +
+           "projection_matrix:\n  rows: 3\n  cols: 4\n  data: [480, 0, 320, {5}, 0, 480, 240, 0, 0, 0, 1, 0]\n")
+    rot = "0.99875026039496628, 0, 0.049979169270678331, 0, 1, 0, -0.049979169270678331, 0, 0.99875026039496628"
+    left = ros.format("left", "plumb_bob", 5, "-0.1, 0.02, 0.001, 0, 0", rot, 0)
+    right = ros.format("right", "equidistant", 4, "0.01, -0.002, 0, 0", "1, 0, 0, 0, 1, 0, 0, 0, 1", -60)
+    (out / "ros-pair").write_bytes((left + "\0" + right).encode())   # a rig from R_i, P_i
+    (out / "ros-mono").write_bytes((left + "\0" + left).encode())    # no baseline: refused
 
 
 def png_chunk(kind, data):
@@ -78,60 +133,6 @@ def jpeg_seeds(out, cli):
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-CALIB_STEREO = """%YAML:1.0
----
-M1: !!opencv-matrix
-   rows: 3
-   cols: 3
-   dt: d
-   data: [ 700., 0., 319.5, 0., 701., 239.5, 0., 0., 1. ]
-D1: !!opencv-matrix
-   rows: 1
-   cols: 5
-   dt: d
-   data: [ -0.28, 0.07, 0.0012, -0.0008, -0.01 ]
-M2: [ 690., 0., 320., 0., 691., 240., 0., 0., 1. ]
-D2: [ 0.3, -0.12, 0.0005, 0.0011, 0.02, 0.55, -0.09, 0.04 ]
-R: [ 1., 0., 0., 0., 1., 0., 0., 0., 1. ]
-T: [ -0.12, 0.001, -0.002 ]
-"""
-
-CALIB_ROS = """image_width: 640
-image_height: 480
-camera_name: {name}
-camera_matrix:
-  rows: 3
-  cols: 3
-  data: [500, 0, 319.5, 0, 501, 239.5, 0, 0, 1]
-distortion_model: {model}
-distortion_coefficients:
-  rows: 1
-  cols: {n}
-  data: [{d}]
-rectification_matrix:
-  rows: 3
-  cols: 3
-  data: [0.99875026039496628, 0, 0.049979169270678331, 0, 1, 0, -0.049979169270678331, 0, 0.99875026039496628]
-projection_matrix:
-  rows: 3
-  cols: 4
-  data: [480, 0, 320, {tx}, 0, 480, 240, 0, 0, 0, 1, 0]
-"""
-
-
-def calib_seeds(out):
-    """Header: mode byte (bit 0: two files), then the split offset (16 bits)."""
-    left = CALIB_ROS.format(name="left", model="plumb_bob", n=5, d="-0.1, 0.02, 0.001, 0, 0", tx=0)
-    right = CALIB_ROS.format(name="right", model="equidistant", n=4, d="0.01, -0.002, 0, 0", tx=-60)
-    one = [CALIB_STEREO, left, CALIB_STEREO.replace("M1:", "distortion_model: fisheye\nM1:")]
-    for k, text in enumerate(one):
-        (out / f"calib-one-{k}").write_bytes(bytes([0, 0, 0]) + text.encode())
-    for name, first, second in (("ros-pair", left, right), ("merge", CALIB_STEREO[:CALIB_STEREO.index("R:")],
-                                "%YAML:1.0\n---\n" + CALIB_STEREO[CALIB_STEREO.index("R:"):])):
-        cut = len(first.encode())
-        (out / f"calib-{name}").write_bytes(bytes([1, cut >> 8, cut & 255]) + (first + second).encode())
-
-
 def main():
     args = sys.argv[1:]
     cli = None
@@ -143,14 +144,18 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     if name == "remap":
         byte_seeds(out, name, 8, 120)
+        remap_found_seeds(out)
     elif name == "fundamental":
         byte_seeds(out, name, 4, 300)
+        fundamental_found_seeds(out)
     elif name == "rectify":
         byte_seeds(out, name, 6, 300)
     elif name == "matches":
         matches_seeds(out)
     elif name == "png":
         png_seeds(out)
+    elif name == "calib":
+        calib_seeds(out)
     elif name == "jpeg":
         jpeg_seeds(out, cli)
     elif name == "calib":
