@@ -260,6 +260,76 @@ epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H);
 void epr_rm_hom_int_setup(plan_t *pl, double wmin);
 int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out);
 
+/* round(d / len) (halves up) for len >= 1: a span's step from its ends. */
+static inline int32_t rm_div_round(int32_t d, int32_t len)
+{
+    int32_t t = d + (int32_t)((uint32_t)len >> 1), q = t / len;
+    return q * len > t ? q - 1 : q;
+}
+
+/* span_int.c's chord form (pl->gs.hom.chord; the formula is there) as a
+ * cursor over one row's span ends, so that a sampler can consume the spans
+ * as they come (no span array): epr_rm_chord_begin(pl, v, u, &k) for u a
+ * span end of row v (u_lo, or where an earlier span ended) in [u_lo, u_hi];
+ * then while k.t < k.L: the next span starts at column u_lo + k.t at
+ * (k.px, k.py), len = chord_next(&k) pixels, and ends at the new (k.px,
+ * k.py); its step is rm_div_round(end - start, len). */
+typedef struct chord_row {
+    int64_t cx, cy;        /* chord at the current span end, 2^-32 px (SAFE included), plus
+                              CHORD_BIAS (so that >> 16 is the biased 16.16 chord, rounded) */
+    int64_t sx, sy;        /* chord step over one span of n px */
+    int64_t qxl, qyl;      /* exact far end (t = L) */
+    float k, gx, gy, lf;   /* 1 / W(0) dW/du; D k / L in deviation units; L */
+} chord_row;
+
+typedef struct chord_cur {
+    chord_row c;
+    float tf, nf;          /* t, n as floats */
+    int t, L, n;           /* columns from u_lo of the current end; the row's; its span */
+    int32_t px, py;        /* position at the current end (biased 16.16) */
+    int32_t qxe, qye;      /* position at the far end t = L */
+} chord_cur;
+
+#define CHORD_BIAS (((int64_t)BIAS_ROUND << 16) + 32768)
+
+/* The biased 16.16 position: chord c (biased, 2^-32 px) plus deviation d
+ * (2^-20 px, truncated toward zero), rounded to nearest. */
+static inline int32_t chord_fix(int64_t c, float d)
+{
+    return (int32_t)((c + (int64_t)(int32_t)d * 4096) >> 16);
+}
+
+/* The deviation's factor t (L - t) / (1 + k t) at t (0 at t = 0) */
+static inline float chord_h(const chord_row *c, float t)
+{
+    float a = c->lf - t, den = c->k * t;
+    a = a * t;
+    den = den + 1.0f;
+    return a / den;
+}
+
+void epr_rm_chord_begin(const plan_t *pl, int v, int u, chord_cur *k);
+
+/* Advances k by one span (k->t < k->L) and returns its length. */
+static inline int chord_next(chord_cur *k)
+{
+    const int len = k->L - k->t < k->n ? k->L - k->t : k->n;
+    if (k->t + len == k->L) {   /* the far end: exact */
+        k->px = k->qxe;
+        k->py = k->qye;
+    } else {
+        float h;
+        k->c.cx += k->c.sx;
+        k->c.cy += k->c.sy;
+        k->tf = k->tf + k->nf;
+        h = chord_h(&k->c, k->tf);
+        k->px = chord_fix(k->c.cx, k->c.gx * h);
+        k->py = chord_fix(k->c.cy, k->c.gy * h);
+    }
+    k->t += len;
+    return len;
+}
+
 /* span_double.c */
 int epr_rm_hom_spans_double(const plan_t *pl, int v, int *u, span *out);
 

@@ -254,6 +254,7 @@ static void interior_span(epr_remap_pixel_format fmt, int sw, const span *s, con
     if (fmt == EPR_REMAP_PIX_GRAY8) { epr_rm_dsp_gray8(s, tab, o); return; }
     if (fmt == EPR_REMAP_PIX_RGBA8) { epr_rm_dsp_rgba8(s, tab, o); return; }
     if (fmt == EPR_REMAP_PIX_GRAY16) { epr_rm_dsp_gray16(s, tab, o); return; }
+    if (fmt == EPR_REMAP_PIX_RGB8) { epr_rm_dsp_rgb8(s, tab, o); return; }
 #endif
     if (fmt == EPR_REMAP_PIX_GRAY8) interior_gray8(s, tab, o);
 #if EPR_REMAP_STAGED
@@ -287,7 +288,7 @@ static int interior_run(const plan_t *pl, const span *s, int count, const unsign
 {
     int m;
 #if EPR_REMAP_DSP
-    if (pl->p.format != EPR_REMAP_PIX_RGB8) return epr_rm_dsp_run(pl->p.format, s, count, tab, dst);
+    return epr_rm_dsp_run(pl->p.format, s, count, tab, dst);
 #endif
     if ((m = epr_rm_sample_simd(pl, s, count, tab, dst)) > 0) return m;
     interior_span(pl->p.format, pl->p.src_width, s, tab, dst + (size_t)s->u0 * (size_t)pl->bpp);
@@ -298,7 +299,7 @@ static int interior_run(const plan_t *pl, const span *s, int count, const unsign
  * the inside is a box, so its inside pixels are one run [a, b); that run
  * takes the interior sampler, the pixels before and after it the
  * border-aware one (same bytes either way, far fewer instructions). */
-static void mixed_span(const plan_t *pl, const span *s, const unsigned char *const *tab, unsigned char *dst)
+void epr_rm_sample_mixed(const plan_t *pl, const span *s, const unsigned char *const *tab, unsigned char *dst)
 {
     int32_t a = 0, b = s->n;
     span part = *s;
@@ -338,9 +339,15 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     if (is_yuv_fmt(pl->p.format)) { epr_rm_yuv_sample_row(pl, w, v, dst); return; }
     if (is_plane_fmt(pl->p.format)) { epr_rm_sample_plane_row(pl, w, v, dst); return; }
     fill_pixels(pl, dst, ri->u_lo);
+#if EPR_REMAP_DSP   /* chord-form rows: span generation fused into the DSP samplers */
+    if (pl->gen == GEN_HOMOGRAPHY && pl->int_spans && pl->gs.hom.chord && ri->u_lo <= ri->u_hi) {
+        epr_rm_dsp_row_chord(pl, v, tab, dst);
+        u = ri->u_hi + 1;
+    }
+#endif
     while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (i = 0; i < n; i++) {
-            if (!spans[i].interior) mixed_span(pl, &spans[i], tab, dst);
+            if (!spans[i].interior) epr_rm_sample_mixed(pl, &spans[i], tab, dst);
             else i += interior_run(pl, &spans[i], n - i, tab, dst) - 1;
         }
     }

@@ -49,6 +49,25 @@ static inline unsigned char gray8_px(const unsigned char *r0, const unsigned cha
     return (unsigned char)((uint32_t)__smlad((int32_t)(tb ^ LANE_BIAS), wy, k) >> 16);
 }
 
+#define INLINE static inline __attribute__((always_inline))
+
+/* One interior span of n >= 1 pixels from (x, y) (16.16, SAFE removed,
+ * the rounding bias kept) by (dx, dy) into o. The constants come from the
+ * caller, made opaque there (see OPAQUE). */
+INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *o, int n,
+                       const unsigned char *const *tab, const unsigned char *const *tab1, uint32_t k1,
+                       uint32_t k2, int32_t k)
+{
+    unsigned char *const end = o + n;
+    while (o < end) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        int32_t ix = x >> 16, iy = y >> 16;
+        *o++ = gray8_px(tab[iy] + ix, tab1[iy] + ix, fx, (int32_t)(fy * k1 + k2), k);
+        x += dx;
+        y += dy;
+    }
+}
+
 /* The interior spans s[0], s[1], ... (up to count, stopping before the first
  * that is not interior) of an output row dst: one call for the run, so the
  * set-up is paid once, not per span. Returns how many it sampled. */
@@ -62,21 +81,11 @@ static int gray8_run(const span *s, int count, const unsigned char *const *tab, 
     OPAQUE(k1);
     OPAQUE(k2);
     OPAQUE(k);
-    for (i = 0; i < count && s[i].interior; i++) {
-        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
-        const int32_t dx = s[i].dx, dy = s[i].dy;
-        unsigned char *o = dst + s[i].u0, *const end = o + s[i].n;
-        while (o < end) {
-            uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-            int32_t ix = x >> 16, iy = y >> 16;
-            *o++ = gray8_px(tab[iy] + ix, tab1[iy] + ix, fx, (int32_t)(fy * k1 + k2), k);
-            x += dx;
-            y += dy;
-        }
-    }
+    for (i = 0; i < count && s[i].interior; i++)
+        gray8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
+                   dst + s[i].u0, s[i].n, tab, tab1, k1, k2, k);
     return i;
 }
-
 
 /* Two channels' horizontal lerps in lanes: a, b hold pixel A's and B's
  * bytes (channels c, c + 2 at bytes 0, 2 after UXTB16). */
@@ -99,8 +108,7 @@ static inline uint32_t vlerp2(uint32_t t, uint32_t u, int32_t wy)
     return ((uint32_t)lo >> 16) | ((uint32_t)hi & 0xffff0000u);
 }
 
-/* One 4-channel pixel (C = 4), or the first three of four bytes (C = 3,
- * whose fourth lane is don't-care): RGBA-ordered output word. */
+/* One 4-channel pixel: RGBA-ordered output word. */
 static inline uint32_t pixel4(uint32_t a0, uint32_t b0, uint32_t a1, uint32_t b1, uint32_t fx,
                               int32_t wy)
 {
@@ -110,45 +118,125 @@ static inline uint32_t pixel4(uint32_t a0, uint32_t b0, uint32_t a1, uint32_t b1
     return vlerp2(te, ue, wy) | (vlerp2(to, uo, wy) << 8);
 }
 
+INLINE void rgba8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *o, int n,
+                       const unsigned char *const *tab, const unsigned char *const *tab1)
+{
+    unsigned char *const end = o + 4 * n;
+    for (; o < end; o += 4) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        const unsigned char *r0 = tab[y >> 16] + 4 * (x >> 16), *r1 = tab1[y >> 16] + 4 * (x >> 16);
+        st32(o, pixel4(ld32(r0), ld32(r0 + 4), ld32(r1), ld32(r1 + 4), fx, (int32_t)W_OF(fy)));
+        x += dx;
+        y += dy;
+    }
+}
+
 static int rgba8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
     const unsigned char *const *tab1 = tab + 1;
     int i;
-    for (i = 0; i < count && s[i].interior; i++) {
-        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
-        const int32_t dx = s[i].dx, dy = s[i].dy;
-        unsigned char *o = dst + 4 * s[i].u0, *const end = o + 4 * s[i].n;
-        for (; o < end; o += 4) {
-            uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-            const unsigned char *r0 = tab[y >> 16] + 4 * (x >> 16), *r1 = tab1[y >> 16] + 4 * (x >> 16);
-            st32(o, pixel4(ld32(r0), ld32(r0 + 4), ld32(r1), ld32(r1 + 4), fx, (int32_t)W_OF(fy)));
-            x += dx;
-            y += dy;
-        }
+    for (i = 0; i < count && s[i].interior; i++)
+        rgba8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
+                   dst + 4 * s[i].u0, s[i].n, tab, tab1);
+    return i;
+}
+
+/* RGB8, both taps of a row in two in-bounds words a = [R0 G0 B0 R1] and
+ * b = [B0 R1 G1 B1] (bytes 0..5 of the pixel pair): R, B in the lanes of
+ * UXTB16(a) and UXTB16(b ror 8) (MUL + MLA as for RGBA8); G0 and G1 in
+ * lane 0 of UXTB16(a ror 8) and lane 1 of UXTB16(b), packed by PKHBT for
+ * one SMUAD with lanes (256 - fx, fx). Output word [R G B 0]; the caller
+ * stores three bytes of it (or all four where the next pixel overwrites the
+ * fourth). */
+static inline uint32_t pkhbt(uint32_t lo, uint32_t hi)   /* lo[15:0] | hi[31:16] */
+{
+    uint32_t r;
+    __asm__("pkhbt %0, %1, %2" : "=r"(r) : "r"(lo), "r"(hi));
+    return r;
+}
+
+static inline uint32_t pkhbt16(uint32_t lo, uint32_t hi)   /* lo[15:0] | hi[15:0] << 16 */
+{
+    uint32_t r;
+    __asm__("pkhbt %0, %1, %2, lsl #16" : "=r"(r) : "r"(lo), "r"(hi));
+    return r;
+}
+
+static inline uint32_t pkhtb16(uint32_t hi, uint32_t lo)   /* hi[31:16] | lo[31:16] >> 16 */
+{
+    uint32_t r;
+    __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(r) : "r"(hi), "r"(lo));
+    return r;
+}
+
+INLINE uint32_t rgb8_px(const unsigned char *r0, const unsigned char *r1, uint32_t fx, int32_t wx,
+                        int32_t wy)
+{
+    const uint32_t nfx = 256u - fx, a0 = ld32(r0), b0 = ld32(r0 + 2), a1 = ld32(r1), b1 = ld32(r1 + 2);
+    uint32_t t = __uxtb16(a0) * nfx + uxtb16_ror8(b0) * fx;   /* (R, B) top */
+    uint32_t u = __uxtb16(a1) * nfx + uxtb16_ror8(b1) * fx;   /* (R, B) bottom */
+    uint32_t gt = (uint32_t)__smuad((int32_t)pkhbt(uxtb16_ror8(a0), __uxtb16(b0)), wx);
+    uint32_t gb = (uint32_t)__smuad((int32_t)pkhbt(uxtb16_ror8(a1), __uxtb16(b1)), wx);
+    uint32_t r = (uint32_t)__smlad((int32_t)(pkhbt16(t, u) ^ LANE_BIAS), wy, VERT_K);
+    uint32_t b = (uint32_t)__smlad((int32_t)(pkhtb16(u, t) ^ LANE_BIAS), wy, VERT_K);
+    uint32_t g = (uint32_t)__smlad((int32_t)(pkhbt16(gt, gb) ^ LANE_BIAS), wy, VERT_K);
+    return pkhtb16(b, r) | ((g >> 8) & 0xff00u);   /* b, r, g < 2^24 */
+}
+
+INLINE void rgb8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *o, int n,
+                      const unsigned char *const *tab, const unsigned char *const *tab1)
+{
+    unsigned char *const last = o + 3 * (n - 1);
+    uint32_t w;
+    for (;;) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        const int32_t ix = 3 * (x >> 16);
+        w = rgb8_px(tab[y >> 16] + ix, tab1[y >> 16] + ix, fx, (int32_t)W_OF(fx), (int32_t)W_OF(fy));
+        if (o == last) break;
+        st32(o, w);   /* its fourth byte is the next pixel's, written next */
+        o += 3;
+        x += dx;
+        y += dy;
     }
+    o[0] = (unsigned char)w;
+    o[1] = (unsigned char)(w >> 8);
+    o[2] = (unsigned char)(w >> 16);
+}
+
+static int rgb8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
+{
+    const unsigned char *const *tab1 = tab + 1;
+    int i;
+    for (i = 0; i < count && s[i].interior; i++)
+        rgb8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
+                  dst + 3 * s[i].u0, s[i].n, tab, tab1);
     return i;
 }
 
 /* 16-bit: both taps of a row in one word, biased to int16 lanes:
  * SMLAD(p - 32768, (256 - fx, fx), 256 * 32768) = p0 (256 - fx) + p1 fx. */
+INLINE void gray16_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *ob, int n,
+                        const unsigned char *const *tab, const unsigned char *const *tab1)
+{
+    uint16_t *o = (uint16_t *)(void *)ob, *const end = o + n;
+    while (o < end) {
+        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
+        int32_t ix = 2 * (x >> 16), iy = y >> 16, wx = (int32_t)W_OF(fx);
+        uint32_t top = (uint32_t)__smlad((int32_t)(ld32(tab[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
+        uint32_t bot = (uint32_t)__smlad((int32_t)(ld32(tab1[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
+        *o++ = (uint16_t)((top * 256u + (bot - top) * fy + 32768u) >> 16);
+        x += dx;
+        y += dy;
+    }
+}
+
 static int gray16_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
     const unsigned char *const *tab1 = tab + 1;
     int i;
-    for (i = 0; i < count && s[i].interior; i++) {
-        int32_t x = s[i].x - ((int32_t)SAFE << 16), y = s[i].y - ((int32_t)SAFE << 16);
-        const int32_t dx = s[i].dx, dy = s[i].dy;
-        uint16_t *o = (uint16_t *)(void *)dst + s[i].u0, *const end = o + s[i].n;
-        while (o < end) {
-            uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-            int32_t ix = 2 * (x >> 16), iy = y >> 16, wx = (int32_t)W_OF(fx);
-            uint32_t top = (uint32_t)__smlad((int32_t)(ld32(tab[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
-            uint32_t bot = (uint32_t)__smlad((int32_t)(ld32(tab1[iy] + ix) ^ LANE_BIAS), wx, 256 * 32768);
-            *o++ = (uint16_t)((top * 256u + (bot - top) * fy + 32768u) >> 16);
-            x += dx;
-            y += dy;
-        }
-    }
+    for (i = 0; i < count && s[i].interior; i++)
+        gray16_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
+                    dst + 2 * s[i].u0, s[i].n, tab, tab1);
     return i;
 }
 
@@ -157,7 +245,72 @@ int epr_rm_dsp_run(epr_remap_pixel_format fmt, const span *s, int count, const u
 {
     if (fmt == EPR_REMAP_PIX_GRAY8) return gray8_run(s, count, tab, dst);
     if (fmt == EPR_REMAP_PIX_RGBA8) return rgba8_run(s, count, tab, dst);
+    if (fmt == EPR_REMAP_PIX_RGB8) return rgb8_run(s, count, tab, dst);
     return gray16_run(s, count, tab, dst);
+}
+
+/* Fused rows of a chord-form plan: each span goes to the sampler as the
+ * cursor makes it (no span array written and read back). Which sampler a
+ * span takes changes no byte (the border-aware path gives the same bytes
+ * inside), so the test need only be safe: with step d = round((q - p) / n)
+ * every pixel lies between p and q, give or take n / 2 <= END_SLACK units,
+ * so a span is interior when both its ends are at least END_SLACK inside
+ * the interior box; each end is tested once. A span that is not takes
+ * sample.c's border-aware path. F is the format's span call. */
+#define END_SLACK ((uint32_t)EPR_REMAP_MAX_SPAN / 2u)
+static inline uint32_t inner_box(int size)
+{
+    uint32_t w = (uint32_t)(size - 1) << 16;
+    return w > 2u * END_SLACK ? w - 2u * END_SLACK : 0u;
+}
+
+#define CHORD_ROW(NAME, F)                                                                         \
+static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsigned char *dst)     \
+{                                                                                                  \
+    const unsigned char *const *tab1 = tab + 1;                                                    \
+    const uint32_t lo = ((uint32_t)SAFE << 16) + END_SLACK;                                        \
+    const uint32_t wx = inner_box(pl->p.src_width), wy = inner_box(pl->p.src_height);              \
+    const int ua = pl->rows[v].u_lo;                                                               \
+    uint32_t k1 = 0xffffu, k2 = 256u, in0;                                                         \
+    int32_t k = VERT_K;                                                                            \
+    chord_cur c0, c;                                                                               \
+    OPAQUE(tab1);                                                                                  \
+    OPAQUE(k1);                                                                                    \
+    OPAQUE(k2);                                                                                    \
+    OPAQUE(k);                                                                                     \
+    epr_rm_chord_begin(pl, v, ua, &c0);                                                            \
+    c = c0;   /* a copy whose address is not taken: its fields can live in registers */            \
+    in0 = ((uint32_t)c.px - lo < wx) & ((uint32_t)c.py - lo < wy);                                 \
+    while (c.t < c.L) {                                                                            \
+        const int32_t x0 = c.px, y0 = c.py, u0 = ua + c.t, n = chord_next(&c);                     \
+        const int32_t dx = rm_div_round(c.px - x0, n), dy = rm_div_round(c.py - y0, n);            \
+        const uint32_t in1 = ((uint32_t)c.px - lo < wx) & ((uint32_t)c.py - lo < wy);              \
+        if (in0 & in1) {                                                                           \
+            const int32_t xs = x0 - ((int32_t)SAFE << 16), ys = y0 - ((int32_t)SAFE << 16);        \
+            F;                                                                                     \
+        } else {                                                                                   \
+            span s;                                                                                \
+            s.u0 = u0; s.n = n; s.x = x0; s.y = y0; s.dx = dx; s.dy = dy; s.interior = 0;          \
+            epr_rm_sample_mixed(pl, &s, tab, dst);                                                 \
+        }                                                                                          \
+        in0 = in1;                                                                                 \
+    }                                                                                              \
+    (void)k1; (void)k2; (void)k;                                                                   \
+}
+#define SPAN_ARGS xs, ys, dx, dy
+CHORD_ROW(chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, tab1, k1, k2, k))
+CHORD_ROW(chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, tab1))
+CHORD_ROW(chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
+CHORD_ROW(chord_gray16, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
+
+void epr_rm_dsp_row_chord(const plan_t *pl, int v, const unsigned char *const *tab, unsigned char *dst)
+{
+    switch (pl->p.format) {
+    case EPR_REMAP_PIX_GRAY8: chord_gray8(pl, v, tab, dst); return;
+    case EPR_REMAP_PIX_RGB8: chord_rgb8(pl, v, tab, dst); return;
+    case EPR_REMAP_PIX_RGBA8: chord_rgba8(pl, v, tab, dst); return;
+    default: chord_gray16(pl, v, tab, dst); return;
+    }
 }
 
 /* One span into o (the checks' entry points). */
@@ -183,6 +336,11 @@ void epr_rm_dsp_rgba8(const span *s, const unsigned char *const *tab, unsigned c
 void epr_rm_dsp_gray16(const span *s, const unsigned char *const *tab, unsigned char *o)
 {
     one_span(EPR_REMAP_PIX_GRAY16, s, tab, o);
+}
+
+void epr_rm_dsp_rgb8(const span *s, const unsigned char *const *tab, unsigned char *o)
+{
+    one_span(EPR_REMAP_PIX_RGB8, s, tab, o);
 }
 #else
 typedef int epr_rm_sample_dsp_unused;   /* ISO C: no empty translation unit */

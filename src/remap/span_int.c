@@ -91,13 +91,6 @@ static int32_t end_fix(int64_t X, uint64_t r, uint64_t lo, uint64_t hi)
     return (int32_t)((q + FIX32_TO_16_HALF) >> 16) + BIAS_ROUND;
 }
 
-/* round(d / len) (halves up) for len >= 1 */
-static int32_t div_round(int32_t d, int32_t len)
-{
-    int32_t t = d + len / 2, q = t / len;
-    return q * len > t ? q - 1 : q;
-}
-
 /* Next reciprocal guess: the polynomial through the last span ends while
  * they are equally spaced (even of them in a row, the latest included); the
  * modular arithmetic is exact whenever the result is a sane guess. */
@@ -128,8 +121,8 @@ static void put_span(const plan_t *pl, span *s, int u0, int len, int32_t px, int
     s->n = len;
     s->x = px;
     s->y = py;
-    s->dx = div_round(qx - px, len);
-    s->dy = div_round(qy - py, len);
+    s->dx = rm_div_round(qx - px, len);
+    s->dy = rm_div_round(qy - py, len);
     span_set_interior(pl, s);
 }
 
@@ -196,16 +189,6 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
  * float: C99 drops any excess precision there; no contraction) gives the same
  * integers on every target, hardware or software float.
  * ------------------------------------------------------------------------ */
-typedef struct chord_row {
-    int64_t cx, cy;        /* chord at the current span end, 2^-32 px (SAFE included), plus
-                              CHORD_BIAS (so that >> 16 is the biased 16.16 chord, rounded) */
-    int64_t sx, sy;        /* chord step over one span of n px */
-    int64_t qxl, qyl;      /* exact far end (t = L) */
-    float k, gx, gy, lf;   /* 1 / W(0) dW/du; D k / L in deviation units; L */
-} chord_row;
-
-#define CHORD_BIAS (((int64_t)BIAS_ROUND << 16) + (int64_t)FIX32_TO_16_HALF)
-
 /* floor(a / b) for b in [1, 2^16): four 16-bit digits of 32-bit divides
  * (a 64-bit divide is a long library routine on 32-bit cores) */
 static uint64_t udiv64_16(uint64_t a, uint32_t b)
@@ -259,63 +242,46 @@ static void chord_row_init(const hom_gen *ip, int ua, int v, int L, int n, chord
     c->gy = fd * DEV_SCALE;
 }
 
-/* The biased 16.16 position: chord c (biased, 2^-32 px) plus deviation d
- * (2^-20 px, truncated toward zero), rounded to nearest. */
-static inline int32_t chord_fix(int64_t c, float d)
-{
-    return (int32_t)((c + (int64_t)(int32_t)d * 4096) >> 16);
-}
-
-/* The deviation's factor t (L - t) / (1 + k t) at t (0 at t = 0) */
-static inline float chord_h(const chord_row *c, float t)
-{
-    float a = c->lf - t, den = c->k * t;
-    a = a * t;
-    den = den + 1.0f;
-    return a / den;
-}
-
-/* Spans of a chord-form row (contract: gen_spans). Ends at t = j n and at
- * t = L; the state at *u (a span end of an earlier call) is recomputed, so
- * the same call gives the same spans. */
-static int gen_spans_chord(const plan_t *pl, int v, int *u, span *out)
+/* The cursor at the span end u of row v (contract: remap_internal.h; the
+ * state at u, an end of an earlier call's span, is recomputed, so the same
+ * call gives the same spans). */
+void epr_rm_chord_begin(const plan_t *pl, int v, int u, chord_cur *k)
 {
     const row_info *ri = &pl->rows[v];
     const int ua = ri->u_lo, L = ri->u_hi + 1 - ri->u_lo, n = ri->span;
-    int k = 0, t = *u - ua;
     int64_t qx0, qy0;
-    int32_t px, py;
-    chord_row c;
-    float tf, h, nf = (float)n;
+    float h;
+    chord_row_init(&pl->gs.hom, ua, v, L, n, &k->c, &qx0, &qy0);
+    k->t = u - ua;
+    k->L = L;
+    k->n = n;
+    k->nf = (float)n;
+    k->c.cx = qx0 + CHORD_BIAS + k->c.sx * (k->t / n);
+    k->c.cy = qy0 + CHORD_BIAS + k->c.sy * (k->t / n);
+    k->qxe = chord_fix(k->c.qxl + CHORD_BIAS, 0.0f);
+    k->qye = chord_fix(k->c.qyl + CHORD_BIAS, 0.0f);
+    k->tf = (float)k->t;
+    h = chord_h(&k->c, k->tf);
+    k->px = chord_fix(k->c.cx, k->c.gx * h);
+    k->py = chord_fix(k->c.cy, k->c.gy * h);
+}
+
+/* Spans of a chord-form row (contract: gen_spans). Ends at t = j n and at
+ * t = L. */
+static int gen_spans_chord(const plan_t *pl, int v, int *u, span *out)
+{
+    const row_info *ri = &pl->rows[v];
+    int k = 0;
+    chord_cur c;
     if (*u > ri->u_hi) return 0;
-    chord_row_init(&pl->gs.hom, ua, v, L, n, &c, &qx0, &qy0);
-    c.cx = qx0 + CHORD_BIAS + c.sx * (t / n);
-    c.cy = qy0 + CHORD_BIAS + c.sy * (t / n);
-    tf = (float)t;
-    h = chord_h(&c, tf);
-    px = chord_fix(c.cx, c.gx * h);
-    py = chord_fix(c.cy, c.gy * h);
-    while (k < SPAN_CHUNK && t < L) {
-        int len = L - t < n ? L - t : n;
-        int32_t qx, qy;
-        if (t + len == L) {   /* the far end: exact */
-            qx = chord_fix(c.qxl + CHORD_BIAS, 0.0f);
-            qy = chord_fix(c.qyl + CHORD_BIAS, 0.0f);
-        } else {
-            c.cx += c.sx;
-            c.cy += c.sy;
-            tf = tf + nf;
-            h = chord_h(&c, tf);
-            qx = chord_fix(c.cx, c.gx * h);
-            qy = chord_fix(c.cy, c.gy * h);
-        }
-        put_span(pl, &out[k], ua + t, len, px, py, qx, qy);
+    epr_rm_chord_begin(pl, v, *u, &c);
+    while (k < SPAN_CHUNK && c.t < c.L) {
+        const int32_t px = c.px, py = c.py, u0 = ri->u_lo + c.t;
+        const int len = chord_next(&c);
+        put_span(pl, &out[k], u0, len, px, py, c.px, c.py);
         k++;
-        t += len;
-        px = qx;
-        py = qy;
     }
-    *u = ua + t;
+    *u = ri->u_lo + c.t;
     return k;
 }
 

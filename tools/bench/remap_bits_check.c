@@ -4,7 +4,7 @@
  *                            [2^55, 2^61 + 2^45), from near and wild guesses
  *   mulhi_u64(a, b)          floor(a b 2^-64), against exact 128-bit
  *                            products (GCC/Clang unsigned __int128)
- *   div_round(d, len)        floor(d / len + 1/2)
+ *   rm_div_round(d, len)     floor(d / len + 1/2)
  *   step_fix16(d, n, n, inv) with to_fix16(d / n) of the plain double code
  * over random and boundary inputs. `meson test` runs it with 2 million
  * cases, with and without __int128 (remap_bits, remap_bits_no_int128); the
@@ -68,7 +68,7 @@ static void check_mulhi(uint64_t a, uint64_t b)
 static void check_div_round(int32_t d, int32_t len)
 {
     int32_t want = (int32_t)floor((double)d / len + 0.5);
-    if (div_round(d, len) != want && ++g_bad <= 10) printf("div_round(%ld, %ld) wrong\n", (long)d, (long)len);
+    if (rm_div_round(d, len) != want && ++g_bad <= 10) printf("div_round(%ld, %ld) wrong\n", (long)d, (long)len);
 }
 
 static void check_int_case(uint64_t r)
