@@ -38,34 +38,61 @@ static inline void st32(unsigned char *p, uint32_t v) { memcpy(p, &v, 4); }
  * would cost an instruction per pixel. */
 #define OPAQUE(v) __asm__("" : "+r"(v))
 
-/* [p00 p01 p10 p11] in one word, UXTB16 twice: lanes (p00, p10) and
- * (p01, p11); both rows' horizontal lerps in the lanes of one MUL + MLA
- * (top | bot << 16), then the vertical one by SMLAD. */
-static inline unsigned char gray8_px(const unsigned char *r0, const unsigned char *r1, uint32_t fx,
-                                     int32_t wy, int32_t k)
-{
-    uint32_t p = ld16(r0) | (ld16(r1) << 16);
-    uint32_t tb = __uxtb16(p) * (256u - fx) + uxtb16_ror8(p) * fx;
-    return (unsigned char)((uint32_t)__smlad((int32_t)(tb ^ LANE_BIAS), wy, k) >> 16);
-}
-
 #define INLINE static inline __attribute__((always_inline))
 
 /* One interior span of n >= 1 pixels from (x, y) (16.16, SAFE removed,
  * the rounding bias kept) by (dx, dy) into o. The constants come from the
  * caller, made opaque there (see OPAQUE). */
+/* GRAY8, the pixel at (x, y), stored at o++, x += dx, y += dy: both row
+ * pointers by one LDRD (tab[iy], tab[iy + 1]); [p00 p01 p10 p11] in one
+ * word, UXTB16 twice: lanes (p00, p10) and (p01, p11); both rows'
+ * horizontal lerps in the lanes of one MUL + MLA (top | bot << 16), then
+ * the vertical one by SMLAD. In
+ * assembly so that the loop runs in registers, two pixels per loop test
+ * (the compiler spills the constants when it unrolls). */
+#define GRAY8_ASM_PX                                                     \
+    "asr    %[t0], %[y], #16\n\t"                                        \
+    "add    %[t0], %[tab], %[t0], lsl #2\n\t"                            \
+    "ldrd   %[t1], %[t2], [%[t0]]\n\t"                                   \
+    "asr    %[t0], %[x], #16\n\t"                                        \
+    "ldrh   %[t1], [%[t1], %[t0]]\n\t"                                   \
+    "ldrh   %[t2], [%[t2], %[t0]]\n\t"                                   \
+    "orr    %[t0], %[t1], %[t2], lsl #16\n\t"  /* [p00 p01 p10 p11] */   \
+    "uxtb16 %[t1], %[t0]\n\t"                  /* (p00, p10) */          \
+    "uxtb16 %[t0], %[t0], ror #8\n\t"          /* (p01, p11) */          \
+    "ubfx   %[t2], %[x], #8, #8\n\t"           /* fx */                  \
+    "mul    %[t0], %[t0], %[t2]\n\t"                                     \
+    "rsb    %[t2], %[t2], #256\n\t"                                      \
+    "mla    %[t0], %[t1], %[t2], %[t0]\n\t"    /* (top, bot) */          \
+    "ubfx   %[t1], %[y], #8, #8\n\t"           /* fy */                  \
+    "mla    %[t1], %[t1], %[k1], %[k2]\n\t"    /* (256 - fy, fy) */      \
+    "eor    %[t0], %[t0], #0x80008000\n\t"                               \
+    "smlad  %[t0], %[t0], %[t1], %[k]\n\t"                               \
+    "lsr    %[t0], %[t0], #16\n\t"                                       \
+    "strb   %[t0], [%[o]], #1\n\t"                                       \
+    "add    %[x], %[x], %[dx]\n\t"                                       \
+    "add    %[y], %[y], %[dy]\n\t"
+
 INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *o, int n,
-                       const unsigned char *const *tab, const unsigned char *const *tab1, uint32_t k1,
-                       uint32_t k2, int32_t k)
+                       const unsigned char *const *tab, uint32_t k1, uint32_t k2, int32_t k)
 {
     unsigned char *const end = o + n;
-    while (o < end) {
-        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-        int32_t ix = x >> 16, iy = y >> 16;
-        *o++ = gray8_px(tab[iy] + ix, tab1[iy] + ix, fx, (int32_t)(fy * k1 + k2), k);
-        x += dx;
-        y += dy;
-    }
+    uint32_t t0, t1, t2;
+    __asm__ volatile("tst    %[n], #1\n\t"
+                     "beq    1f\n\t"
+                     GRAY8_ASM_PX
+                     "cmp    %[o], %[end]\n\t"
+                     "beq    2f\n"
+                     "1:\n\t"
+                     GRAY8_ASM_PX
+                     GRAY8_ASM_PX
+                     "cmp    %[o], %[end]\n\t"
+                     "bne    1b\n"
+                     "2:"
+                     : [x] "+r"(x), [y] "+r"(y), [o] "+r"(o), [t0] "=&r"(t0), [t1] "=&r"(t1), [t2] "=&r"(t2)
+                     : [dx] "r"(dx), [dy] "r"(dy), [end] "r"(end), [n] "r"(n), [tab] "r"(tab), [k1] "r"(k1),
+                       [k2] "r"(k2), [k] "r"(k)
+                     : "cc", "memory");
 }
 
 /* The interior spans s[0], s[1], ... (up to count, stopping before the first
@@ -73,17 +100,10 @@ INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
  * set-up is paid once, not per span. Returns how many it sampled. */
 static int gray8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
 {
-    const unsigned char *const *tab1 = tab + 1;
-    uint32_t k1 = 0xffffu, k2 = 256u;
-    int32_t k = VERT_K;
     int i;
-    OPAQUE(tab1);
-    OPAQUE(k1);
-    OPAQUE(k2);
-    OPAQUE(k);
     for (i = 0; i < count && s[i].interior; i++)
         gray8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
-                   dst + s[i].u0, s[i].n, tab, tab1, k1, k2, k);
+                   dst + s[i].u0, s[i].n, tab, 0xffffu, 256u, VERT_K);
     return i;
 }
 
@@ -298,7 +318,7 @@ static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsig
     (void)k1; (void)k2; (void)k;                                                                   \
 }
 #define SPAN_ARGS xs, ys, dx, dy
-CHORD_ROW(chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, tab1, k1, k2, k))
+CHORD_ROW(chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, k1, k2, k))
 CHORD_ROW(chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, tab1))
 CHORD_ROW(chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
 CHORD_ROW(chord_gray16, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
