@@ -340,10 +340,9 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     if (is_plane_fmt(pl->p.format)) { epr_rm_sample_plane_row(pl, w, v, dst); return; }
     fill_pixels(pl, dst, ri->u_lo);
 #if EPR_REMAP_DSP   /* chord-form rows: span generation fused into the DSP samplers */
-    if (pl->gen == GEN_HOMOGRAPHY && pl->int_spans && pl->gs.hom.chord && ri->u_lo <= ri->u_hi) {
+    if (pl->gen == GEN_HOMOGRAPHY && pl->int_spans && pl->gs.hom.chord && ri->u_lo <= ri->u_hi)
         epr_rm_dsp_row_chord(pl, v, tab, dst);
-        u = ri->u_hi + 1;
-    }
+    else
 #endif
     while ((n = gen_spans(pl, v, &u, spans)) > 0) {
         for (i = 0; i < n; i++) {

@@ -48,7 +48,7 @@ static inline void st32(unsigned char *p, uint32_t v) { memcpy(p, &v, 4); }
  * word, UXTB16 twice: lanes (p00, p10) and (p01, p11); both rows'
  * horizontal lerps in the lanes of one MUL + MLA (top | bot << 16), then
  * the vertical one by SMLAD. In
- * assembly so that the loop runs in registers, two pixels per loop test
+ * assembly so that the loop runs in registers, four pixels per loop test
  * (the compiler spills the constants when it unrolls). */
 #define GRAY8_ASM_PX                                                     \
     "asr    %[t0], %[y], #16\n\t"                                        \
@@ -78,19 +78,29 @@ INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
 {
     unsigned char *const end = o + n;
     uint32_t t0, t1, t2;
-    __asm__ volatile("tst    %[n], #1\n\t"
+    __asm__ volatile("sub    %[t0], %[end], %[o]\n\t"   /* n */
+                     "tst    %[t0], #1\n\t"
                      "beq    1f\n\t"
                      GRAY8_ASM_PX
-                     "cmp    %[o], %[end]\n\t"
-                     "beq    2f\n"
                      "1:\n\t"
+                     "sub    %[t0], %[end], %[o]\n\t"
+                     "tst    %[t0], #2\n\t"
+                     "beq    2f\n\t"
+                     GRAY8_ASM_PX
+                     GRAY8_ASM_PX
+                     "2:\n\t"
+                     "cmp    %[o], %[end]\n\t"
+                     "beq    4f\n"
+                     "3:\n\t"
+                     GRAY8_ASM_PX
+                     GRAY8_ASM_PX
                      GRAY8_ASM_PX
                      GRAY8_ASM_PX
                      "cmp    %[o], %[end]\n\t"
-                     "bne    1b\n"
-                     "2:"
+                     "bne    3b\n"
+                     "4:"
                      : [x] "+r"(x), [y] "+r"(y), [o] "+r"(o), [t0] "=&r"(t0), [t1] "=&r"(t1), [t2] "=&r"(t2)
-                     : [dx] "r"(dx), [dy] "r"(dy), [end] "r"(end), [n] "r"(n), [tab] "r"(tab), [k1] "r"(k1),
+                     : [dx] "r"(dx), [dy] "r"(dy), [end] "r"(end), [tab] "r"(tab), [k1] "r"(k1),
                        [k2] "r"(k2), [k] "r"(k)
                      : "cc", "memory");
 }
@@ -293,13 +303,12 @@ static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsig
     const int ua = pl->rows[v].u_lo;                                                               \
     uint32_t k1 = 0xffffu, k2 = 256u, in0;                                                         \
     int32_t k = VERT_K;                                                                            \
-    chord_cur c0, c;                                                                               \
+    chord_cur c;                                                                                   \
     OPAQUE(tab1);                                                                                  \
     OPAQUE(k1);                                                                                    \
     OPAQUE(k2);                                                                                    \
     OPAQUE(k);                                                                                     \
-    epr_rm_chord_begin(pl, v, ua, &c0);                                                            \
-    c = c0;   /* a copy whose address is not taken: its fields can live in registers */            \
+    epr_rm_chord_begin(pl, v, ua, &c);                                                             \
     in0 = ((uint32_t)c.px - lo < wx) & ((uint32_t)c.py - lo < wy);                                 \
     while (c.t < c.L) {                                                                            \
         const int32_t x0 = c.px, y0 = c.py, u0 = ua + c.t, n = chord_next(&c);                     \
