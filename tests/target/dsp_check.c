@@ -1,5 +1,6 @@
 /* The DSP-extension interior samplers (src/remap/sample_dsp.c) against
- * the portable formula of src/remap/sample.c, pixel by pixel: every
+ * the portable formula of src/remap/sample.c, pixel by pixel (and no byte
+ * written past the span): every
  * (fx, fy) pair with extreme taps (0 and the format's maximum), then random
  * taps, positions and steps. Runs on the target (qemu), where the
  * instructions exist; a build without EPR_REMAP_DSP has nothing to check.
@@ -37,16 +38,19 @@ static unsigned ref_px(int C, int b, int c, int32_t x, int32_t y)
     return (top * (256u - fy) + bot * fy + 32768u) >> 16;
 }
 
-/* fmt 0 gray8, 1 rgba8, 2 gray16; returns mismatches */
+/* fmt 0 gray8, 1 rgba8, 2 gray16, 3 rgb8; returns mismatches */
 static unsigned run(int fmt, const span *s)
 {
     const unsigned char *tab[2] = {rows[0], rows[1]};
-    const int C = fmt == 1 ? 4 : 1, b = fmt == 2 ? 2 : 1;
+    const int C = fmt == 1 ? 4 : fmt == 3 ? 3 : 1, b = fmt == 2 ? 2 : 1;
     unsigned bad = 0;
     int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
     int k, c;
+    size_t i;
+    memset(out, 0xa5, sizeof out);   /* nothing past the span's pixels may change */
     if (fmt == 0) epr_rm_dsp_gray8(s, tab, out);
     else if (fmt == 1) epr_rm_dsp_rgba8(s, tab, out);
+    else if (fmt == 3) epr_rm_dsp_rgb8(s, tab, out);
     else epr_rm_dsp_gray16(s, tab, out);
     for (k = 0; k < s->n; k++, x += s->dx, y += s->dy)
         for (c = 0; c < C; c++) {
@@ -55,6 +59,8 @@ static unsigned run(int fmt, const span *s)
             unsigned got = b == 2 ? (unsigned)(out[o] | out[o + 1] << 8) : out[o];
             if (got != v) bad++;
         }
+    for (i = (size_t)s->n * (size_t)(C * b); i < sizeof out; i++)
+        if (out[i] != 0xa5) bad++;
     return bad;
 }
 
@@ -67,12 +73,12 @@ static void fill(int mode)
 
 int main(void)
 {
-    static const char *const names[] = {"gray8", "rgba8", "gray16"};
+    static const char *const names[] = {"gray8", "rgba8", "gray16", "rgb8"};
     unsigned bad = 0, checked = 0;
     int fmt, mode, i, f;
     span s;
     memset(&s, 0, sizeof s);
-    for (fmt = 0; fmt < 3; fmt++) {
+    for (fmt = 0; fmt < 4; fmt++) {
         unsigned before = bad;
         /* every (fx, fy): one span of 256 fx values per fy, taps extreme */
         for (mode = 0; mode < 4; mode++) {
