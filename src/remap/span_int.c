@@ -245,7 +245,12 @@ static void chord_row_init(const hom_gen *ip, int ua, int v, int L, int n, chord
 /* The cursor at the span end u of row v (contract: remap_internal.h; the
  * state at u, an end of an earlier call's span, is recomputed, so the same
  * call gives the same spans). */
-void epr_rm_chord_begin(const plan_t *pl, int v, int u, chord_cur *k)
+#if defined(__GNUC__)
+#define CHORD_INLINE inline __attribute__((always_inline))
+#else
+#define CHORD_INLINE inline
+#endif
+static CHORD_INLINE void chord_begin(const plan_t *pl, int v, int u, chord_cur *k)
 {
     const row_info *ri = &pl->rows[v];
     const int ua = ri->u_lo, L = ri->u_hi + 1 - ri->u_lo, n = ri->span;
@@ -266,15 +271,20 @@ void epr_rm_chord_begin(const plan_t *pl, int v, int u, chord_cur *k)
     k->py = chord_fix(k->c.cy, k->c.gy * h);
 }
 
+void epr_rm_chord_begin(const plan_t *pl, int v, int u, chord_cur *k)
+{
+    chord_begin(pl, v, u, k);
+}
+
 /* Spans of a chord-form row (contract: gen_spans). Ends at t = j n and at
- * t = L. */
+ * t = L; chord_begin inlined so that the cursor can live in registers. */
 static int gen_spans_chord(const plan_t *pl, int v, int *u, span *out)
 {
     const row_info *ri = &pl->rows[v];
     int k = 0;
     chord_cur c;
     if (*u > ri->u_hi) return 0;
-    epr_rm_chord_begin(pl, v, *u, &c);
+    chord_begin(pl, v, *u, &c);
     while (k < SPAN_CHUNK && c.t < c.L) {
         const int32_t px = c.px, py = c.py, u0 = ri->u_lo + c.t;
         const int len = chord_next(&c);
