@@ -16,9 +16,11 @@
  *                        cores such as Cortex-M).
  *   EPR_REMAP_DSP        default: 1 where the core has the Armv7E-M DSP
  *                        extension (__ARM_FEATURE_DSP: Cortex-M4, M7, M33),
- *                        else 0. 1: the GRAY8, GRAY16 and RGBA8 interior
- *                        samplers use its 16-bit lane instructions; 1
- *                        without the extension is a compile error.
+ *                        else 0. 1: the GRAY8, RGB8, RGBA8 and GRAY16
+ *                        interior samplers use its 16-bit lane
+ *                        instructions, and rows of chord-form plans are
+ *                        sampled as their spans are generated; 1 without
+ *                        the extension is a compile error.
  *   EPR_REMAP_NO_INT128  default: 0. 0: the integer span generator's
  *                        64x64 -> 128-bit high product uses unsigned
  *                        __int128 where the compiler has it; 1: 32-bit

@@ -105,18 +105,6 @@ INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
                      : "cc", "memory");
 }
 
-/* The interior spans s[0], s[1], ... (up to count, stopping before the first
- * that is not interior) of an output row dst: one call for the run, so the
- * set-up is paid once, not per span. Returns how many it sampled. */
-static int gray8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
-{
-    int i;
-    for (i = 0; i < count && s[i].interior; i++)
-        gray8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
-                   dst + s[i].u0, s[i].n, tab, 0xffffu, 256u, VERT_K);
-    return i;
-}
-
 /* Two channels' horizontal lerps in lanes: a, b hold pixel A's and B's
  * bytes (channels c, c + 2 at bytes 0, 2 after UXTB16). */
 static inline uint32_t hlerp2(uint32_t a, uint32_t b, uint32_t nfx, uint32_t fx)
@@ -161,15 +149,6 @@ INLINE void rgba8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
     }
 }
 
-static int rgba8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
-{
-    const unsigned char *const *tab1 = tab + 1;
-    int i;
-    for (i = 0; i < count && s[i].interior; i++)
-        rgba8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
-                   dst + 4 * s[i].u0, s[i].n, tab, tab1);
-    return i;
-}
 
 /* RGB8, both taps of a row in two in-bounds words a = [R0 G0 B0 R1] and
  * b = [B0 R1 G1 B1] (bytes 0..5 of the pixel pair): R, B in the lanes of
@@ -233,15 +212,6 @@ INLINE void rgb8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned cha
     o[2] = (unsigned char)(w >> 16);
 }
 
-static int rgb8_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
-{
-    const unsigned char *const *tab1 = tab + 1;
-    int i;
-    for (i = 0; i < count && s[i].interior; i++)
-        rgb8_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
-                  dst + 3 * s[i].u0, s[i].n, tab, tab1);
-    return i;
-}
 
 /* 16-bit: both taps of a row in one word, biased to int16 lanes:
  * SMLAD(p - 32768, (256 - fx, fx), 256 * 32768) = p0 (256 - fx) + p1 fx. */
@@ -260,15 +230,29 @@ INLINE void gray16_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned c
     }
 }
 
-static int gray16_run(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)
-{
-    const unsigned char *const *tab1 = tab + 1;
-    int i;
-    for (i = 0; i < count && s[i].interior; i++)
-        gray16_span(s[i].x - ((int32_t)SAFE << 16), s[i].y - ((int32_t)SAFE << 16), s[i].dx, s[i].dy,
-                    dst + 2 * s[i].u0, s[i].n, tab, tab1);
-    return i;
+
+/* The interior spans s[0], s[1], ... (up to count, stopping before the first
+ * that is not interior) of an output row dst: one call for the run, so the
+ * set-up is paid once, not per span. Returns how many it sampled. F is the
+ * format's span call. */
+#define SPAN_RUN(NAME, F)                                                                         \
+static int NAME(const span *s, int count, const unsigned char *const *tab, unsigned char *dst)     \
+{                                                                                                  \
+    const unsigned char *const *tab1 = tab + 1;                                                    \
+    int i;                                                                                         \
+    for (i = 0; i < count && s[i].interior; i++) {                                                 \
+        const int32_t xs = s[i].x - ((int32_t)SAFE << 16), ys = s[i].y - ((int32_t)SAFE << 16);    \
+        const int32_t dx = s[i].dx, dy = s[i].dy, u0 = s[i].u0, n = s[i].n;                        \
+        F;                                                                                         \
+    }                                                                                              \
+    (void)tab1;                                                                                    \
+    return i;                                                                                      \
 }
+#define SPAN_ARGS xs, ys, dx, dy
+SPAN_RUN(gray8_run, gray8_span(SPAN_ARGS, dst + u0, n, tab, 0xffffu, 256u, VERT_K))
+SPAN_RUN(rgb8_run, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, tab1))
+SPAN_RUN(rgba8_run, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
+SPAN_RUN(gray16_run, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
 
 int epr_rm_dsp_run(epr_remap_pixel_format fmt, const span *s, int count, const unsigned char *const *tab,
                    unsigned char *dst)
@@ -326,7 +310,6 @@ static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsig
     }                                                                                              \
     (void)k1; (void)k2; (void)k;                                                                   \
 }
-#define SPAN_ARGS xs, ys, dx, dy
 CHORD_ROW(chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, k1, k2, k))
 CHORD_ROW(chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, tab1))
 CHORD_ROW(chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
