@@ -801,6 +801,153 @@ static void test_size_limit_exact(void **state)
     }
 }
 
+/* The 64-bit SWAR Hamming distance against a bit-by-bit count: random
+ * descriptors, single bits at every position, 0 and the full 256. */
+static void test_hamming_words(void **state)
+{
+    uint8_t p[EPR_FEATURES_DESC_BYTES], q[EPR_FEATURES_DESC_BYTES];
+    uint32_t seed = 99u;
+    int trial, k;
+    (void)state;
+    for (trial = 0; trial < 2000; trial++) {
+        unsigned want = 0;
+        for (k = 0; k < EPR_FEATURES_DESC_BYTES; k++) {
+            p[k] = (uint8_t)lcg(&seed);
+            q[k] = (uint8_t)(trial < 256 ? p[k] : lcg(&seed));
+            if (trial == 1) q[k] = (uint8_t)~p[k];
+        }
+        if (trial >= 2 && trial < 256) q[trial >> 3] ^= (uint8_t)(1u << (trial & 7));
+        for (k = 0; k < EPR_FEATURES_DESC_BYTES; k++) {
+            unsigned v = (unsigned)(p[k] ^ q[k]);
+            for (; v; v &= v - 1) want++;
+        }
+        assert_int_equal(epr_features_hamming(p, q), want);
+        if (trial == 1) assert_int_equal(want, 256);
+    }
+}
+
+/* Random features and F of three kinds (lines mostly horizontal, mostly
+ * vertical, through an epipole inside the image, a left feature on the
+ * epipole): the grid matcher gives exactly the pairs and positions of the
+ * plain one, at every capacity tried; its statuses. */
+static void test_guided_grid_same(void **state)
+{
+    static epr_feature a[MAXF], b[MAXF];
+    static epr_features_pair got[MAXF], want[MAXF];
+    static epr_match mg[MAXF], mw[MAXF];
+    static uint8_t work[4 * MAXF * 8];
+    uint32_t seed = 777u;
+    size_t total = 0, bytes = 0, n, nw;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 60; trial++) {
+        epr_mat3 Fm;
+        epr_features_guided_config gc;
+        size_t i, k, na = 50 + lcg(&seed) % 400, nb = 1 + lcg(&seed) % 450, cap = trial % 5 ? MAXF : 7;
+        for (i = 0; i < 9; i++) Fm.m[i] = ((double)(lcg(&seed) % 2001) - 1000.0) / 1000.0;
+        if (trial % 3 == 0) { Fm.m[0] *= 1e-6; Fm.m[1] *= 1e-6; Fm.m[3] *= 1e-6; Fm.m[4] *= 1e-6;
+                              Fm.m[2] *= 1e-3; Fm.m[6] *= 1e-3; Fm.m[8] *= 1e-3; }
+        if (trial % 3 == 1) { Fm.m[0] *= 1e-6; Fm.m[1] *= 1e-6; Fm.m[3] *= 1e-6; Fm.m[4] *= 1e-6;
+                              Fm.m[5] *= 1e-3; Fm.m[7] *= 1e-3; Fm.m[8] *= 1e-3; }
+        for (i = 0; i < MAXF; i++) {
+            for (k = 0; k < 2; k++) {
+                epr_feature *f = k ? &b[i] : &a[i];
+                int c;
+                f->x = (float)(lcg(&seed) % 64000) / 100.0f;
+                f->y = (float)(lcg(&seed) % 48000) / 100.0f;
+                for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++)
+                    f->desc[c] = (uint8_t)(c < 26 ? ((i % 6u) * 41u + (unsigned)c) & 0xFF : lcg(&seed) & 0xFF);
+            }
+        }
+        if (trial % 3 == 2) {   /* F = [e]x with e = (300, 200): the left feature 0 sits on it */
+            memset(Fm.m, 0, sizeof Fm.m);
+            Fm.m[1] = -1.0; Fm.m[2] = 200.0; Fm.m[3] = 1.0; Fm.m[5] = -300.0; Fm.m[6] = -200.0; Fm.m[7] = 300.0;
+            a[0].x = 300.0f; a[0].y = 200.0f;
+        }
+        epr_features_guided_config_default(&gc);
+        gc.tolerance = 0.5 + (double)(trial % 4);
+        assert_int_equal(epr_features_guided_workspace_size(nb, &bytes), EPR_OK);
+        assert_true(bytes <= sizeof work);
+        assert_int_equal(epr_features_match_guided(&Fm, a, na, b, nb, &gc, mw, want, cap, &nw), EPR_OK);
+        /* misaligned on purpose */
+        assert_int_equal(epr_features_match_guided_grid(&Fm, a, na, b, nb, &gc, work + 1, bytes, mg, got, cap, &n),
+                         EPR_OK);
+        assert_int_equal(n, nw);
+        assert_memory_equal(got, want, n * sizeof *got);
+        assert_memory_equal(mg, mw, n * sizeof *mg);
+        total += n;
+    }
+    {   /* dense: 4000 right features, small cells, a tight band across the cells */
+        static epr_feature bb[4000];
+        static epr_features_pair g2[MAXF], w2[MAXF];
+        static uint8_t wk[4000 * 6 + 256];
+        epr_mat3 Fe = {{0, 0, 1, 0, 0, -1, -1, 1, 0}};   /* [(1, 1, 0)]x: parallel lines at 45 deg */
+        epr_features_guided_config gc;
+        size_t i;
+        int c;
+        for (i = 0; i < 4000; i++) {
+            bb[i].x = (float)(lcg(&seed) % 64000) / 100.0f;
+            bb[i].y = (float)(lcg(&seed) % 48000) / 100.0f;
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++)
+                bb[i].desc[c] = (uint8_t)(c < 30 ? ((i % 6u) * 41u + (unsigned)c) & 0xFF : lcg(&seed) & 0xFF);
+        }
+        /* bb[i], i < MAXF, carries a[i]'s (otherwise unique) descriptor at
+         * 0.97 tolerance (Sampson) off a[i]'s epipolar line, across it:
+         * a grid cell skipped loses a match. */
+        for (i = 0; i < MAXF; i++) {
+            const double *f = Fe.m;
+            double l0 = f[0] * a[i].x + f[1] * a[i].y + f[2], l1 = f[3] * a[i].x + f[4] * a[i].y + f[5];
+            double l2 = f[6] * a[i].x + f[7] * a[i].y + f[8], ln = sqrt(l0 * l0 + l1 * l1), t = 0.0;
+            double px = 320.0 - l0 * (l0 * 320.0 + l1 * 240.0 + l2) / (ln * ln);
+            double py = 240.0 - l1 * (l0 * 320.0 + l1 * 240.0 + l2) / (ln * ln);
+            double g0 = f[0] * px + f[3] * py + f[6], g1 = f[1] * px + f[4] * py + f[7];
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) a[i].desc[c] = (uint8_t)lcg(&seed);
+            if (!(ln > 0.0)) continue;
+            t = 0.97 * 3.0 * sqrt(ln * ln + g0 * g0 + g1 * g1) / ln;
+            bb[i].x = (float)(px + t * l0 / ln);
+            bb[i].y = (float)(py + t * l1 / ln);
+            memcpy(bb[i].desc, a[i].desc, sizeof bb[i].desc);
+        }
+        epr_features_guided_config_default(&gc);
+        gc.tolerance = 3.0;
+        assert_int_equal(epr_features_guided_workspace_size(4000, &bytes), EPR_OK);
+        assert_true(bytes <= sizeof wk);
+        assert_int_equal(epr_features_match_guided(&Fe, a, MAXF, bb, 4000, &gc, NULL, w2, MAXF, &nw), EPR_OK);
+        assert_int_equal(epr_features_match_guided_grid(&Fe, a, MAXF, bb, 4000, &gc, wk, bytes, NULL, g2, MAXF, &n),
+                         EPR_OK);
+        assert_int_equal(n, nw);
+        assert_memory_equal(g2, w2, n * sizeof *g2);
+        printf("dense grid: %zu matches of %d planted\n", n, MAXF);
+        assert_true(n > MAXF * 9 / 10);
+        total += n;
+    }
+    printf("guided grid against the plain scan: %zu matches over 60 trials\n", total);
+    assert_true(total > 1000);
+    assert_int_equal(epr_features_guided_workspace_size(10, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_guided_workspace_size(EPR_FEATURES_MAX_FEATURES + 1u, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_guided_workspace_size(10, &bytes), EPR_OK);
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 10, NULL, work, bytes - 1, NULL, got,
+                                                    MAXF, &n), EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 10, NULL, NULL, bytes, NULL, got,
+                                                    MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 10, NULL, work, bytes, NULL, NULL,
+                                                    MAXF, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 10, NULL, work, bytes, NULL, got,
+                                                    MAXF, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_grid(NULL, a, 5, b, 10, NULL, work, bytes, NULL, got, MAXF, &n),
+                     EPR_ERR_NULL);
+    b[3].x = NAN;
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 10, NULL, work, bytes, NULL, got,
+                                                    MAXF, &n), EPR_ERR_NOT_FINITE);
+    assert_int_equal(n, 0);
+    b[3].x = 1e30f;   /* finite but far: every feature is a candidate, still OK */
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 10, NULL, work, bytes, NULL, got,
+                                                    MAXF, &n), EPR_OK);
+    assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 0, NULL, work, bytes, NULL, got,
+                                                    MAXF, &n), EPR_OK);
+    assert_int_equal(n, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -820,6 +967,8 @@ int main(void)
         cmocka_unit_test(test_guided_matches_reference),
         cmocka_unit_test(test_guided_recovers_matches),
         cmocka_unit_test(test_guided_statuses),
+        cmocka_unit_test(test_hamming_words),
+        cmocka_unit_test(test_guided_grid_same),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -184,11 +184,19 @@ static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const ep
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
     epr_status st;
+    void *work;
+    size_t wb = 0;
     epr_fundamental_ransac_params_default(&rp);
     rp.seed = seed;
     st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    st = epr_features_match_guided(&r.F, fa, na, fb, nb, NULL, g, pairs, cap, &s->guided);
+    st = epr_features_guided_workspace_size(nb, &wb);
+    work = st == EPR_OK ? malloc(wb) : NULL;
+    if (st == EPR_OK)
+        st = work ? epr_features_match_guided_grid(&r.F, fa, na, fb, nb, NULL, work, wb, g, pairs, cap,
+                                                   &s->guided)
+                  : EPR_ERR_WORKSPACE;
+    free(work);
     if (EPR_FAILED(st)) return st;
     memset(mask, 0, cap);
     st = epr_fundamental_ransac(g, s->guided, NULL, mask, &r);

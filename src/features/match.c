@@ -1,5 +1,6 @@
 /* Hamming nearest-neighbour matching with ratio test and mutual check. */
 #include <math.h>
+#include <string.h>
 #include "features_internal.h"
 
 epr_status epr_features_match_config_default(epr_features_match_config *cfg)
@@ -12,20 +13,28 @@ epr_status epr_features_match_config_default(epr_features_match_config *cfg)
     return EPR_OK;
 }
 
-/* Bits set in 32 bytes, assembled into words byte by byte (any endianness). */
+/* Bits set in the XOR of two descriptors: four 64-bit words (memcpy: any
+ * alignment; the count does not depend on byte order), SWAR popcount with
+ * the byte counts of the four words summed (each byte at most 32), then
+ * folded to 16-bit lanes so that 256 fits. */
 uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b)
 {
-    uint32_t n = 0;
+    const uint64_t m1 = 0x5555555555555555u, m2 = 0x3333333333333333u, m4 = 0x0F0F0F0F0F0F0F0Fu;
+    uint64_t sum = 0;
     int i;
-    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i += 4) {
-        uint32_t v = (uint32_t)(a[i] ^ b[i]) | (uint32_t)(a[i + 1] ^ b[i + 1]) << 8 |
-                     (uint32_t)(a[i + 2] ^ b[i + 2]) << 16 | (uint32_t)(a[i + 3] ^ b[i + 3]) << 24;
-        v = v - ((v >> 1) & 0x55555555u);
-        v = (v & 0x33333333u) + ((v >> 2) & 0x33333333u);
-        v = (v + (v >> 4)) & 0x0F0F0F0Fu;
-        n += (v * 0x01010101u) >> 24;
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i += 8) {
+        uint64_t u, w, v;
+        memcpy(&u, a + i, 8);
+        memcpy(&w, b + i, 8);
+        v = u ^ w;
+        v = v - ((v >> 1) & m1);
+        v = (v & m2) + ((v >> 2) & m2);
+        sum += (v + (v >> 4)) & m4;
     }
-    return n;
+    sum = (sum & 0x00FF00FF00FF00FFu) + ((sum >> 8) & 0x00FF00FF00FF00FFu);
+    sum += sum >> 16;
+    sum += sum >> 32;
+    return (uint32_t)(sum & 0xFFFFu);
 }
 
 /* Nearest of set[n] to q (lowest index on ties), its distance and the
