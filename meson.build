@@ -68,6 +68,7 @@ epr_sources = files(
   'src/features/detect.c',
   'src/features/describe.c',
   'src/features/match.c',
+  'src/features/match_popcnt.c',
   'src/features/guided.c',
   'src/features/pattern.c',
   'src/features/stream.c',

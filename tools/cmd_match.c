@@ -24,8 +24,9 @@ static const char k_help[] =
     "check; robust F (MSAC, 1 px Sampson); then guided re-matching: every left\n"
     "feature against the right features within 2 px (Sampson) of its epipolar\n"
     "line, Hamming distance <= 64 and ratio test 0.8 among those; robust F\n"
-    "again on the guided matches. Five tries (RANSAC seeds 1..5); the one with\n"
-    "the most final inliers is kept, so the output is deterministic.\n"
+    "again on the guided matches. Up to five tries (RANSAC seeds 1..5), stopping\n"
+    "at the first that succeeds with at least half of the guided matches as\n"
+    "inliers; else the one with the most final inliers is kept. Deterministic.\n"
     "Written: the inliers of that last F (--all: every guided match).\n"
     "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
     "\n"
@@ -206,8 +207,11 @@ static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const ep
     return st;
 }
 
-/* Descriptor matches, then MATCH_TRIES attempts (RANSAC seeds 1..): the
- * one with the most final inliers gives *g and *mask (malloc'ed). */
+/* Descriptor matches, then up to MATCH_TRIES attempts (RANSAC seeds 1..):
+ * the one with the most final inliers gives *g and *mask (malloc'ed). The
+ * tries stop at the first clean success (status OK, at least half of the
+ * guided matches inliers): later seeds rarely do better then, and each
+ * try costs two robust fits. */
 #define MATCH_TRIES 5
 static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, size_t na,
                            const epr_feature *fb, size_t nb, cli_match_result *s, epr_match **g,
@@ -226,7 +230,8 @@ static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, siz
     *mask = (unsigned char *)calloc(cap, 1);
     st = !m || !tg || !tm || !pairs || !*g || !*mask ? EPR_ERR_WORKSPACE
                                            : epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
-    for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES; seed++) {
+    for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES &&
+                   !(best == EPR_OK && 2 * s->inliers >= s->guided); seed++) {
         cli_match_result t = *s;
         epr_status ts = attempt(seed, m, s->matches, fa, na, fb, nb, tg, pairs, cap, tm, &t);
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {

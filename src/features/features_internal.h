@@ -5,6 +5,7 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 #include "epirect/features.h"
 
 /* Test pairs of the descriptor. */
@@ -106,6 +107,63 @@ void epr_features_level_size(int half, int l, int w, int h, int *lw, int *lh, do
 
 /* Hamming distance of two descriptors (match.c). */
 uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b);
+
+/* A descriptor as four 64-bit words (memcpy: any alignment; a Hamming
+ * distance does not depend on the byte order), for the inner loops. */
+static inline void epr_features_desc_words(const uint8_t *d, uint64_t w[4])
+{
+    memcpy(w, d, EPR_FEATURES_DESC_BYTES);
+}
+
+/* Hamming distance of the words q to the descriptor d: SWAR popcount, the
+ * 2-bit counts of each word pair summed as nibbles, then bytes (at most
+ * 32), then folded to 16-bit lanes so that 256 fits. */
+static inline uint64_t epr_features_pop8(uint64_t v)
+{
+    v = v - ((v >> 1) & 0x5555555555555555u);
+    return (v & 0x3333333333333333u) + ((v >> 2) & 0x3333333333333333u);
+}
+
+static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t *d)
+{
+    uint64_t w0, w1, w2, w3, s, t;
+    memcpy(&w0, d, 8);
+    memcpy(&w1, d + 8, 8);
+    memcpy(&w2, d + 16, 8);
+    memcpy(&w3, d + 24, 8);
+    s = epr_features_pop8(q[0] ^ w0) + epr_features_pop8(q[1] ^ w1);   /* nibbles <= 8 */
+    t = epr_features_pop8(q[2] ^ w2) + epr_features_pop8(q[3] ^ w3);
+    s = (s & 0x0F0F0F0F0F0F0F0Fu) + ((s >> 4) & 0x0F0F0F0F0F0F0F0Fu) +
+        (t & 0x0F0F0F0F0F0F0F0Fu) + ((t >> 4) & 0x0F0F0F0F0F0F0F0Fu);   /* bytes <= 32 */
+    s = (s & 0x00FF00FF00FF00FFu) + ((s >> 8) & 0x00FF00FF00FF00FFu);
+    s += s >> 16;
+    s += s >> 32;
+    return (uint32_t)(s & 0xFFFFu);
+}
+
+/* The one switch of the features' platform code: on x86-64 with GCC or
+ * Clang, match_popcnt.c builds the nearest-neighbour scan with the POPCNT
+ * instruction, taken at run time when the CPU has it; every other target
+ * (and -DEPR_FEATURES_NO_SIMD=1) has the portable SWAR scan only. Both give
+ * the same distances, so the same output. */
+#if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
+#define EPR_FEATURES_HAVE_POPCNT 1
+#else
+#define EPR_FEATURES_HAVE_POPCNT 0
+#endif
+enum { EPR_FEATURES_KERNEL_PORTABLE = 0, EPR_FEATURES_KERNEL_POPCNT = 1 };
+
+/* match.c: the fastest kernel this build and CPU run; whether k runs. */
+int epr_features_kernel_best(void);
+int epr_features_kernel_available(int k);
+
+/* Nearest of set[n] to the descriptor words q (lowest index on ties), its
+ * distance *d1 and the second-best *d2 (257 when there is none), with
+ * kernel k (available). match.c; the POPCNT one in match_popcnt.c. */
+size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                            uint32_t *d2);
+size_t epr_features_nearest_popcnt(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                   uint32_t *d2);
 
 /* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
  * EPR_OK (match.c). */

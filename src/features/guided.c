@@ -48,6 +48,7 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
 typedef struct band {
     const double *f;
     const epr_feature *q, *b;
+    uint64_t qw[4];
     size_t nb, best;
     epr_k_epi t;
     double tol2;
@@ -67,7 +68,7 @@ static void band_try(band *bd, size_t j)
     bd->t.b1 = f[1] * x1 + f[4] * y1 + f[7];
     if (!(bd->t.e * bd->t.e <= bd->tol2 * epr_k_epi_den(&bd->t)))
         return;
-    d = epr_features_hamming(bd->q->desc, bd->b[j].desc);
+    d = epr_features_hamming_w(bd->qw, bd->b[j].desc);
     if (d < bd->d1 || (d == bd->d1 && j < bd->best)) {
         bd->d2 = bd->d1;
         bd->d1 = d;
@@ -81,6 +82,7 @@ static void band_start(band *bd, const epr_feature *q)
 {
     bd->t = epr_k_epi_terms(bd->f, q->x, q->y, 0.0, 0.0);
     bd->q = q;
+    epr_features_desc_words(q->desc, bd->qw);
     bd->best = bd->nb;
     bd->d1 = 257;
     bd->d2 = 257;

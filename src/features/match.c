@@ -13,40 +13,47 @@ epr_status epr_features_match_config_default(epr_features_match_config *cfg)
     return EPR_OK;
 }
 
-/* Bits set in the XOR of two descriptors: four 64-bit words (memcpy: any
- * alignment; the count does not depend on byte order), SWAR popcount with
- * the byte counts of the four words summed (each byte at most 32), then
- * folded to 16-bit lanes so that 256 fits. */
+/* Bits set in the XOR of two descriptors. */
 uint32_t epr_features_hamming(const uint8_t *a, const uint8_t *b)
 {
-    const uint64_t m1 = 0x5555555555555555u, m2 = 0x3333333333333333u, m4 = 0x0F0F0F0F0F0F0F0Fu;
-    uint64_t sum = 0;
-    int i;
-    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i += 8) {
-        uint64_t u, w, v;
-        memcpy(&u, a + i, 8);
-        memcpy(&w, b + i, 8);
-        v = u ^ w;
-        v = v - ((v >> 1) & m1);
-        v = (v & m2) + ((v >> 2) & m2);
-        sum += (v + (v >> 4)) & m4;
-    }
-    sum = (sum & 0x00FF00FF00FF00FFu) + ((sum >> 8) & 0x00FF00FF00FF00FFu);
-    sum += sum >> 16;
-    sum += sum >> 32;
-    return (uint32_t)(sum & 0xFFFFu);
+    uint64_t q[4];
+    epr_features_desc_words(a, q);
+    return epr_features_hamming_w(q, b);
 }
 
-/* Nearest of set[n] to q (lowest index on ties), its distance and the
- * second-best distance (257 when there is none). */
-static size_t nearest(const epr_feature *q, const epr_feature *set, size_t n, uint32_t *d1,
-                      uint32_t *d2)
+int epr_features_kernel_available(int k)
+{
+    switch (k) {
+    case EPR_FEATURES_KERNEL_PORTABLE: return 1;
+#if EPR_FEATURES_HAVE_POPCNT
+    case EPR_FEATURES_KERNEL_POPCNT:
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("popcnt") != 0;
+#endif
+    default: return 0;
+    }
+}
+
+int epr_features_kernel_best(void)
+{
+    return epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT) ? EPR_FEATURES_KERNEL_POPCNT
+                                                                     : EPR_FEATURES_KERNEL_PORTABLE;
+}
+
+size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                            uint32_t *d2)
 {
     size_t i, best = 0;
+#if EPR_FEATURES_HAVE_POPCNT
+    if (k == EPR_FEATURES_KERNEL_POPCNT)
+        return epr_features_nearest_popcnt(q, set, n, d1, d2);
+#else
+    (void)k;
+#endif
     *d1 = 257;
     *d2 = 257;
     for (i = 0; i < n; i++) {
-        uint32_t d = epr_features_hamming(q->desc, set[i].desc);
+        uint32_t d = epr_features_hamming_w(q, set[i].desc);
         if (d < *d1) {
             *d2 = *d1;
             *d1 = d;
@@ -56,6 +63,15 @@ static size_t nearest(const epr_feature *q, const epr_feature *set, size_t n, ui
         }
     }
     return best;
+}
+
+/* Nearest of set[n] to q (see epr_features_nearest). */
+static size_t nearest(int k, const epr_feature *q, const epr_feature *set, size_t n, uint32_t *d1,
+                      uint32_t *d2)
+{
+    uint64_t qw[4];
+    epr_features_desc_words(q->desc, qw);
+    return epr_features_nearest(k, qw, set, n, d1, d2);
 }
 
 epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const epr_feature *b,
@@ -95,6 +111,7 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
 {
     epr_features_match_config c;
     size_t i, n = 0;
+    int k = epr_features_kernel_best();
     epr_status s;
     if (!count)
         return EPR_ERR_NULL;
@@ -106,10 +123,10 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
         return s;
     for (i = 0; i < na && n < capacity && nb > 0; i++) {
         uint32_t d1, d2, r1, r2;
-        size_t j = nearest(&a[i], b, nb, &d1, &d2);
+        size_t j = nearest(k, &a[i], b, nb, &d1, &d2);
         if (d1 > (uint32_t)c.max_distance || (d2 <= 256 && !((double)d1 < c.ratio * (double)d2)))
             continue;
-        if (c.mutual && nearest(&b[j], a, na, &r1, &r2) != i)
+        if (c.mutual && nearest(k, &b[j], a, na, &r1, &r2) != i)
             continue;
         m[n].x0 = a[i].x;
         m[n].y0 = a[i].y;
