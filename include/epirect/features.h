@@ -19,7 +19,12 @@
  *      plus nb na per match that passes the ratio test (each: four 64-bit
  *      XORs and SWAR popcounts, about 40 integer operations), no workspace;
  *   4. guided: once an F is known, re-matching restricted to a band about
- *      each epipolar line (epr_features_match_guided).
+ *      each epipolar line (epr_features_match_guided; with a workspace,
+ *      epr_features_match_guided_grid gives the same matches testing only
+ *      the grid cells each band crosses).
+ * The descriptor scans take the x86-64 POPCNT instruction when the CPU has
+ * it (chosen at run time), a portable SWAR count elsewhere: the same
+ * distances, so the same output on every target.
  *
  * Streaming (firmware): rows pushed in sensor order, like
  * epr_remap_push_row, never a frame buffer. The stream holds per pyramid

@@ -30,7 +30,8 @@ gray; ORB detect + compute on both images + BFMatcher knnMatch + ratio test
 is timed K times with one OpenCV thread (cv2.setNumThreads(1): epirect's
 matcher is single-threaded), median; `epirect bench --match LEFT RIGHT
 --iterations K` gives epirect's median_ms (decoded images, the whole
-matcher: detection, descriptor matches, five robust-F + guided attempts).
+matcher: detection, descriptor matches, up to five robust-F + guided
+attempts, stopping at the first clean one).
 Ratio = epirect / ORB. The machine may be shared: compare ratios, not ms.
 
 Benchmark helper only, not a build or test dependency: needs Debian's
