@@ -150,11 +150,12 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
         return;
     g->s = sqrt((w + 1.0) * (h + 1.0) / (double)(nb / GRID_PER_CELL + 1));
     g->s = g->s < 2.0 * tol ? 2.0 * tol : (g->s < 1.0 ? 1.0 : g->s);
-    for (;; g->s *= 1.25) {
+    for (;;) {
         g->gx = (int)(w / g->s) + 1;
         g->gy = (int)(h / g->s) + 1;
         if ((double)g->gx * (double)g->gy <= (double)cap)
             break;
+        g->s *= 1.25;
     }
     cells = (size_t)g->gx * (size_t)g->gy;
     g->start = work;
