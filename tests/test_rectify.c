@@ -1466,6 +1466,8 @@ static void test_ransac_runs_shortcut(void **state)
         assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, NULL, mask, &out),
                          EPR_ERR_PLANAR);
     }
+}
+
 /* Intrinsics that pass the plausibility bounds but are wrong for the pair
  * (K0: f = W / 5.6 with skew 0.87 f, K1: f = 908 W with skew 0.78 f,
  * principal points off-centre; the scene's cameras have f 600..1000 and

@@ -2217,6 +2217,8 @@ static void test_plan_rows_float_path(void **state)
     /* the use case (small turns, default bound) takes the float path nearly
      * everywhere (the rows' margin is the error bound: large bounds fall back more) */
     assert_true(tfast * 100 >= trows * 95);
+}
+
 /* Inverses whose numerators, scaled to w <= 1 over the output, leave the
  * double range (H's entries spanning 10^400 between rows; issue 13's
  * fuzz-remap finding): the projection forms 0 inf or inf - inf (NaN),

@@ -335,7 +335,7 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
     const int bpp = pl->bpp;
     const unsigned char *const *tab = w->tab;
     span *const spans = w->spans;
-    int u = ri->u_lo, i, n;
+    int u = ri->u_lo, n;
     if (is_yuv_fmt(pl->p.format)) { epr_rm_yuv_sample_row(pl, w, v, dst); return; }
     if (is_plane_fmt(pl->p.format)) { epr_rm_sample_plane_row(pl, w, v, dst); return; }
     fill_pixels(pl, dst, ri->u_lo);
@@ -348,12 +348,8 @@ void epr_rm_sample_row(const plan_t *pl, const remap_work *w, int v, unsigned ch
         epr_rm_dsp_row_chord(pl, v, tab, dst);
     else
 #endif
-    while ((n = gen_spans(pl, v, &u, spans)) > 0) {
-        for (i = 0; i < n; i++) {
-            if (!spans[i].interior) epr_rm_sample_mixed(pl, &spans[i], tab, dst);
-            else i += interior_run(pl, &spans[i], n - i, tab, dst) - 1;
-        }
-    }
+    while ((n = gen_spans(pl, v, &u, spans)) > 0)
+        epr_rm_sample_spans(pl, spans, n, tab, dst);
     if (ri->u_hi >= ri->u_lo)
         fill_pixels(pl, dst + (size_t)(ri->u_hi + 1) * (size_t)bpp, pl->p.dst_width - 1 - ri->u_hi);
     else
@@ -365,7 +361,7 @@ void epr_rm_sample_spans(const plan_t *pl, span *s, int n, const unsigned char *
 {
     int i;
     for (i = 0; i < n; i++) {
-        if (!s[i].interior) mixed_span(pl, &s[i], tab, dst);
+        if (!s[i].interior) epr_rm_sample_mixed(pl, &s[i], tab, dst);
         else i += interior_run(pl, &s[i], n - i, tab, dst) - 1;
     }
 }
