@@ -112,17 +112,53 @@ static uint64_t int_row_start(const hom_gen *ip, int u0, int v, int n, int64_t *
     return recip_refine((uint64_t)*W, recip_crude((uint64_t)*W));
 }
 
+/* rm_div_round(d, len) for len == n (the span length of nearly every span
+ * of a row) by a multiply where the 64x64 high product is one instruction:
+ * with a = d + len / 2 + len 2^32 (in (0, 2^40)) and m = ceil(2^63 / n),
+ * 2 a m 2^-64 = a / len + under 2^-23, which never reaches the next
+ * multiple of 1 / len: floor gives rm_div_round's value + 2^32 exactly. */
+#if defined(__SIZEOF_INT128__) && !EPR_REMAP_NO_INT128
+#define DIV_BY_MUL 1
+#else
+#define DIV_BY_MUL 0
+#endif
+typedef struct span_div {
+    int32_t n;
+    uint64_t m;
+} span_div;
+
+static span_div span_div_of(int32_t n)
+{
+    span_div dv;
+    dv.n = n;
+#if DIV_BY_MUL
+    dv.m = (((uint64_t)1 << 63) - 1u) / (uint64_t)n + 1u;
+#else
+    dv.m = 0;
+#endif
+    return dv;
+}
+
+static int32_t div_round_by(int32_t d, int32_t len, const span_div *dv)
+{
+    if (DIV_BY_MUL && len == dv->n) {
+        uint64_t a = (uint64_t)((int64_t)d + len / 2 + ((int64_t)len << 32));
+        return (int32_t)((int64_t)mulhi_u64(a << 1, dv->m) - ((int64_t)1 << 32));
+    }
+    return rm_div_round(d, len);
+}
+
 /* A span of the integer generators from its exact ends (px, py) at u0 and
- * (qx, qy) at u0 + len (biased 16.16). */
-static void put_span(const plan_t *pl, span *s, int u0, int len, int32_t px, int32_t py,
-                     int32_t qx, int32_t qy)
+ * (qx, qy) at u0 + len (biased 16.16); dv: the row's usual length. */
+static void put_span(const plan_t *pl, const span_div *dv, span *s, int u0, int len, int32_t px,
+                     int32_t py, int32_t qx, int32_t qy)
 {
     s->u0 = u0;
     s->n = len;
     s->x = px;
     s->y = py;
-    s->dx = rm_div_round(qx - px, len);
-    s->dy = rm_div_round(qy - py, len);
+    s->dx = div_round_by(qx - px, len, dv);
+    s->dy = div_round_by(qy - py, len, dv);
     span_set_interior(pl, s);
 }
 
@@ -135,8 +171,10 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
     int64_t X, Y, W, dX, dY, dW;
     uint64_t r0, r1 = 0, r2 = 0;   /* 1 / W at the last three span ends, r0 the latest */
     int32_t px, py;
+    span_div dv;
     if (u0 > uhi) return 0;
     if (n > uhi - u0 + 1) n = uhi - u0 + 1;   /* one span; keeps gx[0] n within the output */
+    dv = span_div_of(n);
     r0 = int_row_start(ip, u0, v, n, &X, &Y, &W, &dX, &dY, &dW);
     even = 1;   /* ends so far n apart in a row, the latest included (guess order) */
     px = end_fix_in(X, r0);
@@ -164,7 +202,7 @@ static int gen_spans_int_in(const plan_t *pl, int v, int *u, span *out)
         r0 = recip_refine((uint64_t)W, guess);
         qx = end_fix_in(X, r0);
         qy = end_fix_in(Y, r0);
-        put_span(pl, s, u0, len, px, py, qx, qy);
+        put_span(pl, &dv, s, u0, len, px, py, qx, qy);
         k++;
         u0 += len;
         px = qx;
@@ -283,12 +321,14 @@ static int gen_spans_chord(const plan_t *pl, int v, int *u, span *out)
     const row_info *ri = &pl->rows[v];
     int k = 0;
     chord_cur c;
+    span_div dv;
     if (*u > ri->u_hi) return 0;
     chord_begin(pl, v, *u, &c);
+    dv = span_div_of(c.n);
     while (k < SPAN_CHUNK && c.t < c.L) {
         const int32_t px = c.px, py = c.py, u0 = ri->u_lo + c.t;
         const int len = chord_next(&c);
-        put_span(pl, &out[k], u0, len, px, py, c.px, c.py);
+        put_span(pl, &dv, &out[k], u0, len, px, py, c.px, c.py);
         k++;
     }
     *u = ri->u_lo + c.t;
@@ -316,10 +356,12 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
     int64_t X, Y, W, dX, dY, dW;
     uint64_t r0, r1 = 0, r2 = 0;
     int32_t px, py;
+    span_div dv;
     if (ip->chord) return gen_spans_chord(pl, v, u, out);
     if (ip->clamp_free) return gen_spans_int_in(pl, v, u, out);
     if (u0 > uhi) return 0;
     if (n > uhi - u0 + 1) n = uhi - u0 + 1;   /* one span; keeps gx[0] n within the output */
+    dv = span_div_of(n);
     r0 = int_row_start(ip, u0, v, n, &X, &Y, &W, &dX, &dY, &dW);
     even = 1;
     px = end_fix(X, r0, lo, hix);
@@ -361,7 +403,7 @@ int epr_rm_hom_spans_int(const plan_t *pl, int v, int *u, span *out)
         r2 = r1;
         r1 = r0;
         r0 = r;
-        put_span(pl, s, u0, len, px, py, qx, qy);
+        put_span(pl, &dv, s, u0, len, px, py, qx, qy);
         k++;
         u0 += len;
         X = X1;
