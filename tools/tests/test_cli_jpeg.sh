@@ -6,7 +6,7 @@
 # converted to JPEG (by the tool itself) rectifies and matches; the format
 # is chosen by signature, not name; 16-bit / alpha to JPEG, corrupt,
 # truncated and fuzzed JPEGs are refused (exit 1, never a crash or, under
-# ASan, a leak). Without it: JPEG in or out says "built without JPEG
+# ASan, a leak); the size limits hold exactly. Without it: JPEG in or out says "built without JPEG
 # support". Both: an output extension the tool cannot write is refused
 # before any work, leaving no file.
 set -u
@@ -105,6 +105,37 @@ PY
     [ $bad -eq 0 ] && ok "24 fuzzed JPEGs: exit 0 or 1"
 }
 
+# The loader's limits exactly, as for PNG: 32768 on a side and 2^25 pixels
+# load; one more column or row (the same JPEG with its frame header's size
+# raised by one) is refused with the limit said, before any pixel.
+jpeg_limits() {
+    for sz in "32768 1 0" "1 32768 1" "8192 4096 1"; do
+        set -- $sz
+        run 0 "$PT" gen "$T/lim.png" gray8 "$1" "$2" && run 0 "$PT" gray "$T/lim.png" "$T/lim.jpg" || continue
+        if run 0 "$PT" info "$T/lim.jpg" && grep -qx "$1 $2 1 8" "$T/out"; then
+            ok "JPEG input ${1}x${2} (at the limit) read"
+        else
+            fail "JPEG input ${1}x${2} at the limit: $(cat "$T/out" "$T/err")"
+        fi
+        python3 - "$T/lim.jpg" "$T/over.jpg" "$3" <<'EOF' || { fail "no SOF in lim.jpg"; continue; }
+import struct, sys
+b = bytearray(open(sys.argv[1], "rb").read())
+i = 2
+while b[i] == 0xFF and b[i + 1] not in (0xC0, 0xC1, 0xC2):
+    i += 2 + struct.unpack(">H", b[i + 2:i + 4])[0]
+assert b[i] == 0xFF
+h, w = struct.unpack(">HH", b[i + 5:i + 9])
+if sys.argv[3] == "0": w += 1
+else: h += 1
+b[i + 5:i + 9] = struct.pack(">HH", h, w)
+open(sys.argv[2], "wb").write(b)
+EOF
+        run 2 "$PT" info "$T/over.jpg" && err_mentions "too large (limit 32768 per side, 33554432 pixels)" \
+            && ok "JPEG input one past the limit of ${1}x${2} refused"
+    done
+    rm -f "$T/lim.png" "$T/lim.jpg" "$T/over.jpg"
+}
+
 no_jpeg() {
     run 1 "$EPI" warp "$T/s/left.png" -H $ID -o "$T/x.jpg" && err_mentions "built without JPEG support" \
         && [ ! -e "$T/x.jpg" ] && ok "-o x.jpg: built without JPEG support"
@@ -119,6 +150,7 @@ if [ "$MODE" = jpeg ]; then
     roundtrip
     jpeg_pair
     jpeg_refusals
+    jpeg_limits
 else
     no_jpeg
 fi
