@@ -44,6 +44,9 @@ def fundamental_found_seeds(out):
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
         "GRQjs4A7eR3LIbn87JdeRjOoV/QlB+Zm01t9zG1AnsgRAdPIPINjaCKH+tEQNC6oZHGO4hbMHceObjVU6VgFGVQ="))
+    # exact scenes refused as planar by the echo test (open: README "Fuzzing")
+    (out / "fundamental-plane-dominated").write_bytes(base64.b64decode("Aet9AAAAAAAAAAAAAAAAa93dXrO2Ns+B5HNzc3Nzc3Nzc3Nzc3Nzc3Nzc3NXfXYUdouLS5xfFRQa0qBuuRlfBQAAAK+ABYWdINwUG7K6tjbPgeRzc3Nzc3Nzc3Nzc3Nzc3Nzc3Nzc3Nzc3Nzc3M1VOlYBRlU"))
+    (out / "fundamental-false-planar").write_bytes(base64.b64decode("Aet9AAAAAAAAAAJJrHRZ4u/SpUBvc2wZFCOzgHnD8i/Grl5VQnWozMInC7vQCgDlzzlGAo4OPjv+AAAAAAAAAAAAAAAAAAAAAGvd3V6zHCDi75ZFktDyAkmsdKHnWaE="))
 
 
 def matches_seeds(out):
