@@ -197,7 +197,14 @@ static int parse_model(pctx *c, const yaml_node_t *v)
     if (strcmp(s, "fisheye") == 0 || strcmp(s, "equidistant") == 0) m = EPR_LENS_FISHEYE;
     else if (strcmp(s, "plumb_bob") == 0 || strcmp(s, "radtan") == 0) m = EPR_LENS_BROWN;
     else if (strcmp(s, "rational_polynomial") == 0) m = EPR_LENS_RATIONAL;
-    else return fail(c, v, "distortion_model: unknown model '%.60s' (fisheye, equidistant, plumb_bob, radtan, rational_polynomial)", s);
+    else {
+        char shown[61];
+        size_t i;
+        for (i = 0; i < sizeof shown - 1 && s[i]; i++)   /* one line: control bytes shown as '?' */
+            shown[i] = (unsigned char)s[i] < 0x20 || s[i] == 0x7f ? '?' : s[i];
+        shown[i] = '\0';
+        return fail(c, v, "distortion_model: unknown model '%s' (fisheye, equidistant, plumb_bob, radtan, rational_polynomial)", shown);
+    }
     if (c->per_camera) return set_model(c, v, c->cam, m);
     if (set_model(c, v, 0, m) != 0) return -1;
     return set_model(c, v, 1, m);

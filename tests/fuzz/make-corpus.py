@@ -91,6 +91,8 @@ def calib_seeds(out):
     right = ros.format("right", "equidistant", 4, "0.01, -0.002, 0, 0", "1, 0, 0, 0, 1, 0, 0, 0, 1", -60)
     (out / "ros-pair").write_bytes((left + "\0" + right).encode())   # a rig from R_i, P_i
     (out / "ros-mono").write_bytes((left + "\0" + left).encode())    # no baseline: refused
+    # finding: a model name over two lines made a two-line message
+    (out / "model-newline").write_bytes(b"%YAML:1.0\n---\ndistortion_model: \"plumb\\nbob\"\n")
 
 
 def png_chunk(kind, data):
