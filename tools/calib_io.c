@@ -200,8 +200,11 @@ static int parse_model(pctx *c, const yaml_node_t *v)
     else {
         char shown[61];
         size_t i;
-        for (i = 0; i < sizeof shown - 1 && s[i]; i++)   /* one line: control bytes shown as '?' */
-            shown[i] = (unsigned char)s[i] < 0x20 || s[i] == 0x7f ? '?' : s[i];
+        for (i = 0; i < sizeof shown - 1 && s[i]; i++) {   /* one line: control bytes shown as '?' */
+            char ch = s[i];
+            if ((unsigned char)ch < 0x20 || ch == 0x7f) ch = '?';
+            shown[i] = ch;
+        }
         shown[i] = '\0';
         return fail(c, v, "distortion_model: unknown model '%s' (fisheye, equidistant, plumb_bob, radtan, rational_polynomial)", shown);
     }
