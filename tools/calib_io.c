@@ -2,6 +2,7 @@
 #include "calib_io.h"
 
 #include "epirect/mat3.h"
+#include "epirect/rotation.h"
 
 #include <errno.h>
 #include <math.h>
@@ -213,20 +214,15 @@ static int parse_model(pctx *c, const yaml_node_t *v)
     return set_model(c, v, 1, m);
 }
 
-/* A rotation to 1e-6 (R^T R = I, det +1), as ROS writes R_i. */
+/* A rotation by the library's own test (epr_rotation_axis_angle: R^T R = I
+ * and det +1 to 1e-6), the one epr_stereo_rectify applies to the rig. */
 static int is_rotation(const double *r)
 {
-    int i, j, k;
-    double det;
-    for (i = 0; i < 3; i++)
-        for (j = 0; j < 3; j++) {
-            double d = 0;
-            for (k = 0; k < 3; k++) d += r[3 * k + i] * r[3 * k + j];
-            if (fabs(d - (i == j)) > 1e-6) return 0;
-        }
-    det = r[0] * (r[4] * r[8] - r[5] * r[7]) - r[1] * (r[3] * r[8] - r[5] * r[6]) +
-          r[2] * (r[3] * r[7] - r[4] * r[6]);
-    return det > 0;
+    epr_mat3 R;
+    epr_vec3 axis;
+    double theta;
+    memcpy(R.m, r, sizeof R.m);
+    return epr_rotation_axis_angle(&R, &axis, &theta) == EPR_OK;
 }
 
 /* ROS rectification_matrix (isP 0, 3x3 rotation) or projection_matrix
