@@ -17,20 +17,6 @@
 
 #define PI 3.14159265358979323846
 
-static double dot3(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double *a, const double *b, double *o)
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double norm3(const double *a) { return sqrt(dot3(a, a)); }
-
 static void matvec(const epr_mat3 *a, const double *v, double *o)
 {
     int r;
@@ -47,26 +33,11 @@ static void matmul(const epr_mat3 *a, const epr_mat3 *b, epr_mat3 *o)
                             + a->m[3 * r + 2] * b->m[6 + c];
 }
 
-/* Independent Rodrigues (unit axis). */
-static void ref_rodrigues(const double *n, double t, epr_mat3 *R)
-{
-    double c = cos(t), s = sin(t), C = 1.0 - c, x = n[0], y = n[1], z = n[2];
-    R->m[0] = c + x * x * C;     R->m[1] = x * y * C - z * s; R->m[2] = x * z * C + y * s;
-    R->m[3] = y * x * C + z * s; R->m[4] = c + y * y * C;     R->m[5] = y * z * C - x * s;
-    R->m[6] = z * x * C - y * s; R->m[7] = z * y * C + x * s; R->m[8] = c + z * z * C;
-}
-
 /* Rotation angle in [0, pi], accurate at both ends: atan2(|skew|, cos). */
 static double rot_angle(const epr_mat3 *R)
 {
     double v[3] = {0.5 * (R->m[7] - R->m[5]), 0.5 * (R->m[2] - R->m[6]), 0.5 * (R->m[3] - R->m[1])};
-    return atan2(norm3(v), 0.5 * (R->m[0] + R->m[4] + R->m[8] - 1.0));
-}
-
-static void random_K(tu_rng *r, epr_mat3 *K)
-{
-    double w = tu_uniform(r, 320, 4000), h = tu_uniform(r, 240, 3000);
-    tu_random_K(r, 0.3 * w, 3.0 * w, w, h, K);
+    return atan2(tu_norm3(v), 0.5 * (R->m[0] + R->m[4] + R->m[8] - 1.0));
 }
 
 /* p = K^-1 e for the zero-skew, square-pixel K of testutil, written out. */
@@ -116,14 +87,14 @@ static void test_sends_epipole_to_x_infinity(void **state)
             epr_vec3 ev;
             epr_min_rotation_result r;
             double e[3], p[3], me[3], nme, pn, expect, err, cp, sp, mx;
-            random_K(&rng, &K);
+            tu_random_K_any(&rng, &K);
             random_epipole(&rng, &K, kind, e);
             for (i = 0; i < 3; i++) ev.v[i] = e[i];
             assert_int_equal(epr_min_rotation_solve(&ev, &K, &r), EPR_OK);
 
             /* M e = (X, 0, 0): a point at infinity on the x axis */
             matvec(&r.M, e, me);
-            nme = norm3(me);
+            nme = tu_norm3(me);
             err = fabs(me[2]) / nme; if (err > worst_z) worst_z = err;
             err = fabs(me[1]) / nme; if (err > worst_y) worst_y = err;
             err = fabs(fabs(r.e_inf.v[0]) - 1.0);
@@ -134,7 +105,7 @@ static void test_sends_epipole_to_x_infinity(void **state)
 
             /* |theta| is the angle between K^-1 e and the image plane */
             back_project(&K, e, p);
-            pn = norm3(p);
+            pn = tu_norm3(p);
             /* asin(|c|/|p|), switching to the equal acos(rho/|p|) where asin
              * is ill-conditioned (near pi/2) */
             expect = fabs(p[2]) < hypot(p[0], p[1]) ? asin(fabs(p[2]) / pn)
@@ -144,8 +115,8 @@ static void test_sends_epipole_to_x_infinity(void **state)
             if (kind == EP_AT_INF) assert_true(r.theta == 0.0);
 
             /* eq. 11: unit axis in the image plane, orthogonal to p */
-            err = fabs(norm3(r.axis.v) - 1.0);
-            if (fabs(dot3(r.axis.v, p)) / pn > err) err = fabs(dot3(r.axis.v, p)) / pn;
+            err = fabs(tu_norm3(r.axis.v) - 1.0);
+            if (fabs(tu_dot3(r.axis.v, p)) / pn > err) err = fabs(tu_dot3(r.axis.v, p)) / pn;
             if (err > worst_axis) worst_axis = err;
             assert_true(r.axis.v[2] == 0.0);
 
@@ -153,7 +124,7 @@ static void test_sends_epipole_to_x_infinity(void **state)
             assert_true(r.phi > -PI / 2 && r.phi <= PI / 2);
 
             /* R_min = Rodrigues(axis, theta), R = Rz(-phi) R_min, M = K R K^-1 */
-            ref_rodrigues(r.axis.v, r.theta, &Rmin_ref);
+            tu_ref_rodrigues(r.axis.v, r.theta, &Rmin_ref);
             err = tu_mat3_maxdiff(&Rmin_ref, &r.R_min); if (err > worst_R) worst_R = err;
             cp = cos(r.phi); sp = sin(r.phi);
             Rz.m[0] = cp;  Rz.m[1] = sp; Rz.m[2] = 0;
@@ -194,17 +165,17 @@ static void test_sign_convention(void **state)
         epr_vec3 ev;
         epr_min_rotation_result r;
         double e[3], p[3], q[3], pn;
-        random_K(&rng, &K);
+        tu_random_K_any(&rng, &K);
         random_epipole(&rng, &K, EP_FINITE, e);
         for (i = 0; i < 3; i++) ev.v[i] = e[i];
         assert_int_equal(epr_min_rotation_solve(&ev, &K, &r), EPR_OK);
         back_project(&K, e, p);
-        pn = norm3(p);
+        pn = tu_norm3(p);
         for (i = 0; i < 3; i++) p[i] /= pn;
         matvec(&r.R_min, p, q);
         assert_true(fabs(q[2]) < 1e-14);
         if (fabs(r.theta) > 1e-6) {
-            ref_rodrigues(r.axis.v, -r.theta, &Rwrong);
+            tu_ref_rodrigues(r.axis.v, -r.theta, &Rwrong);
             matvec(&Rwrong, p, q);
             assert_true(fabs(fabs(q[2]) - 2.0 * fabs(p[2]) * cos(r.theta)) < 1e-12);
         }
@@ -225,7 +196,7 @@ static void test_sign_of_e_irrelevant(void **state)
             epr_vec3 ev, en;
             epr_min_rotation_result r1, r2;
             double e[3], d;
-            random_K(&rng, &K);
+            tu_random_K_any(&rng, &K);
             random_epipole(&rng, &K, kind, e);
             for (i = 0; i < 3; i++) { ev.v[i] = e[i]; en.v[i] = -e[i]; }
             assert_int_equal(epr_min_rotation_solve(&ev, &K, &r1), EPR_OK);
@@ -253,12 +224,12 @@ static void test_minimality(void **state)
             epr_vec3 ev;
             epr_min_rotation_result r;
             double e[3], p[3], pn, u[3], ax[3], s, c, q[3];
-            random_K(&rng, &K);
+            tu_random_K_any(&rng, &K);
             random_epipole(&rng, &K, kind, e);
             for (i = 0; i < 3; i++) ev.v[i] = e[i];
             assert_int_equal(epr_min_rotation_solve(&ev, &K, &r), EPR_OK);
             back_project(&K, e, p);
-            pn = norm3(p);
+            pn = tu_norm3(p);
             for (i = 0; i < 3; i++) p[i] /= pn;
             for (j = 0; j < 51; j++) {
                 double psi, gamma, lu;
@@ -273,17 +244,17 @@ static void test_minimality(void **state)
                     gamma = (j % 5 == 0) ? 0.0 : tu_uniform(&rng, -PI, PI);
                 }
                 /* A: the shortest turn p -> u; B: a twist about u */
-                cross3(p, u, ax);
-                s = norm3(ax);
-                c = dot3(p, u);
+                tu_cross3(p, u, ax);
+                s = tu_norm3(ax);
+                c = tu_dot3(p, u);
                 if (s > 0) {
                     for (i = 0; i < 3; i++) ax[i] /= s;
-                    ref_rodrigues(ax, atan2(s, c), &A);
+                    tu_ref_rodrigues(ax, atan2(s, c), &A);
                 } else {
                     ax[0] = 0; ax[1] = 0; ax[2] = 1;
-                    ref_rodrigues(ax, c > 0 ? 0.0 : PI, &A);  /* p = -u: half turn */
+                    tu_ref_rodrigues(ax, c > 0 ? 0.0 : PI, &A);  /* p = -u: half turn */
                 }
-                ref_rodrigues(u, gamma, &B);
+                tu_ref_rodrigues(u, gamma, &B);
                 matmul(&B, &A, &Q);
                 matvec(&Q, p, q);
                 assert_true(fabs(q[2]) < 1e-12);     /* Q does send p into z = 0 */
@@ -322,7 +293,7 @@ static void test_vertical_epipole(void **state)
         assert_true(fabs(fabs(r.phi) - PI / 2) < 1e-15);
         assert_true(r.phi > -PI / 2 && r.phi <= PI / 2);
         matvec(&r.M, e.v, me);
-        assert_true(fabs(me[1]) <= 1e-12 * norm3(me) && fabs(me[2]) <= 1e-12 * norm3(me));
+        assert_true(fabs(me[1]) <= 1e-12 * tu_norm3(me) && fabs(me[2]) <= 1e-12 * tu_norm3(me));
         /* a hair off vertical on the -y side: the slope is huge and negative */
         e.v[0] = 639.5 + 1e-300 * (dy[k] > 0 ? 1.0 : -1.0);
         assert_int_equal(epr_min_rotation_solve(&e, &K, &r), EPR_OK);

@@ -49,37 +49,13 @@ static double reldiff(const epr_mat3 *a, const epr_mat3 *b)
     return tu_mat3_maxdiff(a, b) / s;
 }
 
-static double dot3(const double *a, const double *b)
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void cross3(const double *a, const double *b, double *o)
-{
-    o[0] = a[1] * b[2] - a[2] * b[1];
-    o[1] = a[2] * b[0] - a[0] * b[2];
-    o[2] = a[0] * b[1] - a[1] * b[0];
-}
-
-static double norm3(const double *a) { return sqrt(dot3(a, a)); }
-
-/* Reference Rodrigues for a unit axis, written independently of the library
- * (plain 1 - cos; fine at the tolerances used where it serves). */
-static void ref_rodrigues(const double *n, double t, epr_mat3 *R)
-{
-    double c = cos(t), s = sin(t), C = 1.0 - c, x = n[0], y = n[1], z = n[2];
-    R->m[0] = c + x * x * C;     R->m[1] = x * y * C - z * s; R->m[2] = x * z * C + y * s;
-    R->m[3] = y * x * C + z * s; R->m[4] = c + y * y * C;     R->m[5] = y * z * C - x * s;
-    R->m[6] = z * x * C - y * s; R->m[7] = z * y * C + x * s; R->m[8] = c + z * z * C;
-}
-
 static double orth_err(const epr_mat3 *R)
 {
     double e = 0.0;
     int i, j;
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++) {
-            double d = dot3(&R->m[3 * i], &R->m[3 * j]) - (i == j ? 1.0 : 0.0);
+            double d = tu_dot3(&R->m[3 * i], &R->m[3 * j]) - (i == j ? 1.0 : 0.0);
             if (fabs(d) > e) e = fabs(d);
         }
     return e;
@@ -94,12 +70,6 @@ static double det(const epr_mat3 *a)
 
 static double trace(const epr_mat3 *a) { return a->m[0] + a->m[4] + a->m[8]; }
 
-static void random_K(tu_rng *r, epr_mat3 *K)
-{
-    double w = tu_uniform(r, 320, 4000), h = tu_uniform(r, 240, 3000);
-    tu_random_K(r, 0.3 * w, 3.0 * w, w, h, K);
-}
-
 /* Unit vector v with M v = v: the cross product of two rows of M - I (the
  * pair with the largest cross product; M - I has rank 2 for theta != 0). */
 static void unit_eigvec(const epr_mat3 *M, double *v)
@@ -107,13 +77,13 @@ static void unit_eigvec(const epr_mat3 *M, double *v)
     double A[9], c[3][3], best = -1.0;
     int i, k;
     for (i = 0; i < 9; i++) A[i] = M->m[i] - (i % 4 == 0 ? 1.0 : 0.0);
-    cross3(&A[0], &A[3], c[0]);
-    cross3(&A[0], &A[6], c[1]);
-    cross3(&A[3], &A[6], c[2]);
+    tu_cross3(&A[0], &A[3], c[0]);
+    tu_cross3(&A[0], &A[6], c[1]);
+    tu_cross3(&A[3], &A[6], c[2]);
     for (i = 0; i < 3; i++) v[i] = c[0][i];
     for (k = 0; k < 3; k++)
-        if (norm3(c[k]) > best) {
-            best = norm3(c[k]);
+        if (tu_norm3(c[k]) > best) {
+            best = tu_norm3(c[k]);
             for (i = 0; i < 3; i++) v[i] = c[k][i];
         }
     for (i = 0; i < 3; i++) v[i] /= best;
@@ -164,11 +134,11 @@ static void test_rodrigues_properties(void **state)
         {
             double tmp[3] = {1.0, 0.0, 0.0}, ln;
             if (fabs(n.v[0]) > 0.9) { tmp[0] = 0.0; tmp[1] = 1.0; }
-            cross3(n.v, tmp, u);
-            ln = norm3(u);
+            tu_cross3(n.v, tmp, u);
+            ln = tu_norm3(u);
             for (i = 0; i < 3; i++) u[i] /= ln;
         }
-        cross3(n.v, u, nu);
+        tu_cross3(n.v, u, nu);
         {
             epr_vec3 uv = {{u[0], u[1], u[2]}};
             apply(&R, &uv, &Ru);
@@ -177,7 +147,7 @@ static void test_rodrigues_properties(void **state)
             e = fabs(Ru.v[i] - (cos(th) * u[i] + sin(th) * nu[i]));
             if (e > worst_turn) worst_turn = e;
         }
-        ref_rodrigues(n.v, th, &Rr);
+        tu_ref_rodrigues(n.v, th, &Rr);
         e = tu_mat3_maxdiff(&R, &Rr); if (e > worst_ref) worst_ref = e;
     }
     assert_true(worst_orth < 1e-14);
@@ -257,7 +227,7 @@ static void test_axis_angle_round_trip(void **state)
             assert_int_equal(epr_rotation_axis_angle(&R, &ax, &got), EPR_OK);
             assert_true(got >= 0.0 && got <= PI);
             e = fabs(got - th); if (e > worst_th) worst_th = e;
-            assert_true(fabs(norm3(ax.v) - 1.0) < 1e-15);
+            assert_true(fabs(tu_norm3(ax.v) - 1.0) < 1e-15);
             if (th == 0.0) {
                 assert_true(got == 0.0);
                 assert_true(ax.v[0] == 0.0 && ax.v[1] == 0.0 && ax.v[2] == 1.0);
@@ -265,7 +235,7 @@ static void test_axis_angle_round_trip(void **state)
             }
             if (th >= PI - 1e-12) {
                 /* at pi the axis sign is meaningless (R(n, pi) = R(-n, pi)) */
-                double sg = dot3(ax.v, n.v) < 0.0 ? -1.0 : 1.0;
+                double sg = tu_dot3(ax.v, n.v) < 0.0 ? -1.0 : 1.0;
                 e = 0.0;
                 for (i = 0; i < 3; i++) {
                     double ei = fabs(sg * ax.v[i] - n.v[i]);
@@ -304,7 +274,7 @@ static void test_axis_angle_random(void **state)
         tu_random_rotation(&rng, PI, &R);
         assert_int_equal(epr_rotation_axis_angle(&R, &ax, &th), EPR_OK);
         assert_true(th >= 0.0 && th <= PI);
-        ref_rodrigues(ax.v, th, &R2);
+        tu_ref_rodrigues(ax.v, th, &R2);
         if (tu_mat3_maxdiff(&R, &R2) > worst) worst = tu_mat3_maxdiff(&R, &R2);
     }
     assert_true(worst < 1e-14);
@@ -347,10 +317,10 @@ static void test_homography_properties(void **state)
         epr_vec3 n, ax;
         double th, got, lambda, n3[3] = {0, 0, 0}, kn[3], ln, e;
         epr_vec3 n3v, kn3;
-        random_K(&rng, &K);
+        tu_random_K_any(&rng, &K);
         tu_unit_vector(&rng, &n);
         th = tu_uniform(&rng, 1e-3, PI - 1e-3);
-        ref_rodrigues(n.v, th, &R);
+        tu_ref_rodrigues(n.v, th, &R);
         assert_int_equal(epr_rotation_homography(&K, &R, &M), EPR_OK);
 
         /* property 1: det 1 and the eigenvalues 1, e^{+-i theta} show in the
@@ -381,9 +351,9 @@ static void test_homography_properties(void **state)
         for (i = 0; i < 3; i++) n3v.v[i] = n3[i];
         apply(&Ki, &n3v, &kn3);
         for (i = 0; i < 3; i++) kn[i] = kn3.v[i];
-        ln = norm3(kn);
+        ln = tu_norm3(kn);
         e = 0.0;
-        if (dot3(kn, ax.v) < 0) ln = -ln;
+        if (tu_dot3(kn, ax.v) < 0) ln = -ln;
         for (i = 0; i < 3; i++)
             if (fabs(kn[i] / ln - ax.v[i]) > e) e = fabs(kn[i] / ln - ax.v[i]);
         if (e > worst_p4) worst_p4 = e;
@@ -413,7 +383,7 @@ static void test_homography_small_angles(void **state)
             epr_mat3 K, R, M;
             epr_vec3 n, ax;
             double got;
-            random_K(&rng, &K);
+            tu_random_K_any(&rng, &K);
             tu_unit_vector(&rng, &n);
             assert_int_equal(epr_rotation_rodrigues(&n, angles[k], &R), EPR_OK);
             assert_int_equal(epr_rotation_homography(&K, &R, &M), EPR_OK);
@@ -460,10 +430,10 @@ static void test_power_group_laws(void **state)
         epr_vec3 n;
         double th, lambda, s1, s2, e;
         assert_int_equal(epr_mat3_identity(&I3), EPR_OK);
-        random_K(&rng, &K);
+        tu_random_K_any(&rng, &K);
         tu_unit_vector(&rng, &n);
         th = tu_uniform(&rng, 0.0, PI * 0.999);
-        ref_rodrigues(n.v, th, &R);
+        tu_ref_rodrigues(n.v, th, &R);
         assert_int_equal(epr_rotation_homography(&K, &R, &M), EPR_OK);
         lambda = tu_uniform(&rng, -3.0, 3.0);
         lambda = ((t & 1) ? -1.0 : 1.0) * pow(10.0, lambda);
@@ -496,7 +466,7 @@ static void test_power_group_laws(void **state)
         e = reldiff(&P, &Mn); if (e > whalf) whalf = e;
         /* M(s) = K R(n, s theta) K^-1 against the independent reference */
         assert_int_equal(epr_rotation_power(&Ms, &K, s1, &A), EPR_OK);
-        ref_rodrigues(n.v, s1 * th, &Rr);
+        tu_ref_rodrigues(n.v, s1 * th, &Rr);
         inv(&K, &Ki);
         mul(&Rr, &Ki, &P);
         mul(&K, &P, &Ref);
@@ -548,8 +518,8 @@ static void test_reproject_to_parallel(void **state)
     for (t = 0; t < 300; t++) {
         epr_mat3 K0, K1, R0, R1, M;
         int same = t & 1;
-        random_K(&rng, &K0);
-        if (same) K1 = K0; else random_K(&rng, &K1);
+        tu_random_K_any(&rng, &K0);
+        if (same) K1 = K0; else tu_random_K_any(&rng, &K1);
         tu_random_rotation(&rng, PI, &R0);
         {
             epr_mat3 d;
@@ -639,10 +609,10 @@ static void test_rectify_calibrated(void **state)
         epr_vec3 C0, C1, bdir;
         double blen, nf, e, sgn;
         const epr_mat3 *kn = NULL;
-        random_K(&rng, &K0);
-        random_K(&rng, &K1);
+        tu_random_K_any(&rng, &K0);
+        tu_random_K_any(&rng, &K1);
         if (t % 3 == 0) K1 = K0;
-        if (t % 2 == 0) { random_K(&rng, &Kn); kn = &Kn; }
+        if (t % 2 == 0) { tu_random_K_any(&rng, &Kn); kn = &Kn; }
         tu_random_rotation(&rng, PI, &R0);
         tu_random_rotation(&rng, 0.3, &d);
         mul(&d, &R0, &R1);
@@ -663,7 +633,7 @@ static void test_rectify_calibrated(void **state)
         assert_true(fabs(det(&Rc) - 1.0) < 1e-14);
         {
             /* r1 is the baseline direction */
-            double nb = norm3(bdir.v);
+            double nb = tu_norm3(bdir.v);
             for (i = 0; i < 3; i++) {
                 e = fabs(Rc.m[i] - bdir.v[i] / nb);
                 if (e > worst_r1) worst_r1 = e;
@@ -718,8 +688,8 @@ static void test_rectify_calibrated_knew_default(void **state)
     epr_vec3 C0 = {{0, 0, 0}}, C1 = {{1, 0.1, 0.05}};
     (void)state;
     tu_seed(&rng, 607);
-    random_K(&rng, &K0);
-    random_K(&rng, &K1);
+    tu_random_K_any(&rng, &K0);
+    tu_random_K_any(&rng, &K1);
     tu_random_rotation(&rng, 0.2, &R0);
     tu_random_rotation(&rng, 0.2, &R1);
     assert_int_equal(epr_rotation_rectify_calibrated(&K0, &R0, &C0, &K1, &R1, &C1, NULL, &A0, &A1, NULL),

@@ -65,3 +65,31 @@ double tu_mat3_maxdiff(const epr_mat3 *a, const epr_mat3 *b)
     }
     return d;
 }
+
+void tu_random_K_any(tu_rng *r, epr_mat3 *K)
+{
+    double w = tu_uniform(r, 320, 4000), h = tu_uniform(r, 240, 3000);
+    tu_random_K(r, 0.3 * w, 3.0 * w, w, h, K);
+}
+
+double tu_dot3(const double *a, const double *b)
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+void tu_cross3(const double *a, const double *b, double *o)
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+double tu_norm3(const double *a) { return sqrt(tu_dot3(a, a)); }
+
+void tu_ref_rodrigues(const double *n, double t, epr_mat3 *R)
+{
+    double c = cos(t), s = sin(t), C = 1.0 - c, x = n[0], y = n[1], z = n[2];
+    R->m[0] = c + x * x * C;     R->m[1] = x * y * C - z * s; R->m[2] = x * z * C + y * s;
+    R->m[3] = y * x * C + z * s; R->m[4] = c + y * y * C;     R->m[5] = y * z * C - x * s;
+    R->m[6] = z * x * C - y * s; R->m[7] = z * y * C + x * s; R->m[8] = c + z * z * C;
+}
