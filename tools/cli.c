@@ -869,6 +869,22 @@ int cli_load_source(const char *cmd, const char *path, const char *out, int fill
     return 0;
 }
 
+int cli_warp_command(const char *cmd, const char *in, const char *out, int fill, const char *json,
+                     cli_warp_step warp, const void *opts, void *doc, cli_json_body body)
+{
+    cli_image src, dst;
+    int rc;
+    if (cli_load_source(cmd, in, out, fill, json, &src) != 0)
+        return CLI_BAD_INPUT;
+    rc = warp(opts, &src, doc, &dst);
+    cli_image_free(&src);
+    if (rc != CLI_OK)
+        return rc;
+    rc = cli_save_outputs(cmd, out, &dst, json, body, doc);
+    cli_image_free(&dst);
+    return rc;
+}
+
 int cli_json_out_open(cli_json_out *o, const char *path, char *err, size_t errlen)
 {
     memset(o, 0, sizeof *o);

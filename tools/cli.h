@@ -292,6 +292,15 @@ epr_status cli_turn_homography(const cli_turn *t, int w, int h, epr_mat3 *K, epr
 int cli_load_source(const char *cmd, const char *path, const char *out, int fill,
                     const char *json, struct cli_image *img);
 
+/* One warp command's work: the source loaded (cli_load_source), turned
+ * into dst by warp(opts, src, doc, dst) (0, or an exit code it has
+ * reported), then dst and the JSON body(doc) saved (cli_save_outputs).
+ * Returns the exit code; the images are released either way. */
+typedef int (*cli_warp_step)(const void *opts, const struct cli_image *src, void *doc,
+                             struct cli_image *dst);
+int cli_warp_command(const char *cmd, const char *in, const char *out, int fill, const char *json,
+                     cli_warp_step warp, const void *opts, void *doc, cli_json_body body);
+
 /* ---- The matcher of `epirect match`, shared by rectify and bench. ---- */
 typedef struct cli_match_params {
     int max;        /* features per image */

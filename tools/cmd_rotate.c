@@ -78,8 +78,10 @@ static epr_status turn_of(const rotate_opts *o, const cli_image *src, rotate_doc
 }
 
 /* Warp src by d->M into dst. 0, or an exit code (reported). */
-static int warp(const rotate_opts *o, const cli_image *src, rotate_doc *d, cli_image *dst)
+static int warp(const void *opts, const cli_image *src, void *doc, cli_image *dst)
 {
+    const rotate_opts *o = opts;
+    rotate_doc *d = doc;
     char msg[700];
     epr_status s = turn_of(o, src, d);
     if (s < 0) {
@@ -98,19 +100,10 @@ static int warp(const rotate_opts *o, const cli_image *src, rotate_doc *d, cli_i
 int cmd_rotate(int argc, char **argv)
 {
     rotate_opts o;
-    cli_image src, dst;
     rotate_doc d;
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    if (cli_load_source(k_cmd, o.in, o.out, o.fill, o.json, &src) != 0)
-        return CLI_BAD_INPUT;
-    rc = warp(&o, &src, &d, &dst);
-    cli_image_free(&src);
-    if (rc != CLI_OK)
-        return rc;
-    rc = cli_save_outputs(k_cmd, o.out, &dst, o.json, write_rotate_json, &d);
-    cli_image_free(&dst);
-    return rc;
+    return cli_warp_command(k_cmd, o.in, o.out, o.fill, o.json, warp, &o, &d, write_rotate_json);
 }

@@ -178,8 +178,10 @@ static int load_camera(const undistort_opts *o, undistort_doc *d)
     return 0;
 }
 
-static int warp(const undistort_opts *o, const cli_image *src, undistort_doc *d, cli_image *dst)
+static int warp(const void *opts, const cli_image *src, void *doc, cli_image *dst)
 {
+    const undistort_opts *o = opts;
+    undistort_doc *d = doc;
     char msg[700];
     epr_status s = o->has_alpha ? frame_alpha(&d->m, src->w, src->h, o->alpha) : EPR_OK;
     if (s == EPR_OK) s = cli_image_warp_lens(src, &d->m, src->w, src->h, (unsigned)o->fill, o->iterations, dst, &d->st);
@@ -194,7 +196,6 @@ static int warp(const undistort_opts *o, const cli_image *src, undistort_doc *d,
 int cmd_undistort(int argc, char **argv)
 {
     undistort_opts o;
-    cli_image src, dst;
     undistort_doc d;
     int rc = parse_args(argc, argv, &o);
     if (rc != 0)
@@ -202,13 +203,5 @@ int cmd_undistort(int argc, char **argv)
     memset(&d, 0, sizeof d);
     if ((rc = load_camera(&o, &d)) != 0)
         return rc;
-    if (cli_load_source(k_cmd, o.in, o.out, o.fill, o.json, &src) != 0)
-        return CLI_BAD_INPUT;
-    rc = warp(&o, &src, &d, &dst);
-    cli_image_free(&src);
-    if (rc != CLI_OK)
-        return rc;
-    rc = cli_save_outputs(k_cmd, o.out, &dst, o.json, write_undistort_json, &d);
-    cli_image_free(&dst);
-    return rc;
+    return cli_warp_command(k_cmd, o.in, o.out, o.fill, o.json, warp, &o, &d, write_undistort_json);
 }

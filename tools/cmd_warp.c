@@ -49,7 +49,7 @@ static int parse_args(int argc, char **argv, warp_opts *o)
     return cli_parse_with_input(k_cmd, k_help, table, &o->in, &o->json, argc, argv);
 }
 
-typedef struct warp_doc { const warp_opts *o; int w, h; const cli_warp_stats *st; } warp_doc;
+typedef struct warp_doc { const warp_opts *o; int w, h; cli_warp_stats st; } warp_doc;
 
 static void write_warp_json(cli_json *j, const void *ctx)
 {
@@ -58,52 +58,50 @@ static void write_warp_json(cli_json *j, const void *ctx)
     cli_json_key(j, "H"); cli_json_numbers(j, d->o->H.m, 9);
     cli_json_key(j, "size");
     cli_json_begin_array(j); cli_json_int(j, d->w); cli_json_int(j, d->h); cli_json_end_array(j);
-    cli_json_key(j, "passes"); cli_json_int(j, d->st->passes);
-    cli_json_key(j, "ring_rows"); cli_json_int(j, d->st->ring_rows);
-    cli_json_key(j, "ring_bytes"); cli_json_int(j, (long long)d->st->ring_bytes);
-    cli_json_key(j, "plan_bytes"); cli_json_int(j, (long long)d->st->plan_bytes);
+    cli_json_key(j, "passes"); cli_json_int(j, d->st.passes);
+    cli_json_key(j, "ring_rows"); cli_json_int(j, d->st.ring_rows);
+    cli_json_key(j, "ring_bytes"); cli_json_int(j, (long long)d->st.ring_bytes);
+    cli_json_key(j, "plan_bytes"); cli_json_int(j, (long long)d->st.plan_bytes);
     cli_json_end_object(j);
+}
+
+/* The checks of the source and output sizes, then the warp. */
+static int warp(const void *opts, const cli_image *src, void *doc, cli_image *dst)
+{
+    const warp_opts *o = opts;
+    warp_doc *d = doc;
+    epr_status s;
+    char msg[700];
+    if (src->w > EPR_REMAP_MAX_SRC_DIM || src->h > EPR_REMAP_MAX_SRC_DIM) {
+        snprintf(msg, sizeof msg, "%s: %dx%d is above the remap's %dx%d source limit", o->in, src->w,
+                 src->h, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
+        return cli_fail_json(k_cmd, o->json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
+    }
+    d->w = o->size_at ? o->size[0] : src->w;
+    d->h = o->size_at ? o->size[1] : src->h;
+    if ((long)d->w * d->h > CLI_IMAGE_MAX_PIXELS) {
+        snprintf(msg, sizeof msg, "%s: the %dx%d output is above the tool's image limit of %ld pixels "
+                 "(e.g. 8192x4096)", o->in, d->w, d->h, (long)CLI_IMAGE_MAX_PIXELS);
+        return cli_fail_json(k_cmd, o->json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
+    }
+    s = cli_image_warp(src, &o->H, d->w, d->h, (unsigned)o->fill, dst, &d->st);
+    if (s < 0) {
+        snprintf(msg, sizeof msg, "%s: warp failed: %s%s", o->in, cli_status_name(s),
+                 s == EPR_ERR_W_SIGN ? " (H sends part of the output to infinity: the horizon is in view)"
+                 : s == EPR_ERR_SINGULAR ? " (H is not invertible)" : "");
+        return cli_fail_json(k_cmd, o->json, CLI_FAILED, cli_status_name(s), msg, NULL, NULL);
+    }
+    return CLI_OK;
 }
 
 int cmd_warp(int argc, char **argv)
 {
     warp_opts o;
-    cli_image src, dst;
-    cli_warp_stats st;
     warp_doc d;
-    epr_status s;
-    char msg[700];
     int rc = parse_args(argc, argv, &o);
 
     if (rc != 0)
         return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
-    if (cli_load_source(k_cmd, o.in, o.out, o.fill, o.json, &src) != 0)
-        return CLI_BAD_INPUT;
-    if (src.w > EPR_REMAP_MAX_SRC_DIM || src.h > EPR_REMAP_MAX_SRC_DIM) {
-        snprintf(msg, sizeof msg, "%s: %dx%d is above the remap's %dx%d source limit", o.in, src.w,
-                 src.h, EPR_REMAP_MAX_SRC_DIM, EPR_REMAP_MAX_SRC_DIM);
-        cli_image_free(&src);
-        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
-    }
     d.o = &o;
-    d.w = o.size_at ? o.size[0] : src.w;
-    d.h = o.size_at ? o.size[1] : src.h;
-    d.st = &st;
-    if ((long)d.w * d.h > CLI_IMAGE_MAX_PIXELS) {
-        snprintf(msg, sizeof msg, "%s: the %dx%d output is above the tool's image limit of %ld pixels "
-                 "(e.g. 8192x4096)", o.in, d.w, d.h, (long)CLI_IMAGE_MAX_PIXELS);
-        cli_image_free(&src);
-        return cli_fail_json(k_cmd, o.json, CLI_BAD_INPUT, "bad_input", msg, NULL, NULL);
-    }
-    s = cli_image_warp(&src, &o.H, d.w, d.h, (unsigned)o.fill, &dst, &st);
-    cli_image_free(&src);
-    if (s < 0) {
-        snprintf(msg, sizeof msg, "%s: warp failed: %s%s", o.in, cli_status_name(s),
-                 s == EPR_ERR_W_SIGN ? " (H sends part of the output to infinity: the horizon is in view)"
-                 : s == EPR_ERR_SINGULAR ? " (H is not invertible)" : "");
-        return cli_fail_json(k_cmd, o.json, CLI_FAILED, cli_status_name(s), msg, NULL, NULL);
-    }
-    rc = cli_save_outputs(k_cmd, o.out, &dst, o.json, write_warp_json, &d);
-    cli_image_free(&dst);
-    return rc;
+    return cli_warp_command(k_cmd, o.in, o.out, o.fill, o.json, warp, &o, &d, write_warp_json);
 }
