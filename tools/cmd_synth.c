@@ -243,15 +243,22 @@ static double board_half(const object *o, int axis)
     return 0.5 * (double)((axis ? o->sq_y : o->sq_x) + 2) * o->square;
 }
 
+/* Ray org + t dir against a plane of normal n, where num = n.(p0 - org) for
+ * a point p0 of the plane: 1 with t if the ray meets it at t > 1e-9. */
+static int plane_hit(double num, v3 n, v3 dir, double *t)
+{
+    double den = v3_dot(n, dir);
+    if (fabs(den) < 1e-15)
+        return 0;
+    *t = num / den;
+    return *t > 1e-9;
+}
+
 /* Ray org + t dir against the board's rectangle. */
 static int board_hit(const object *o, v3 org, v3 dir, double *t)
 {
-    double den = v3_dot(o->n, dir);
     v3 q;
-    if (fabs(den) < 1e-15)
-        return 0;
-    *t = v3_dot(o->n, v3_sub(o->centre, org)) / den;
-    if (!(*t > 1e-9))
+    if (!plane_hit(v3_dot(o->n, v3_sub(o->centre, org)), o->n, dir, t))
         return 0;
     q = v3_sub(v3_add(org, v3_mul(dir, *t)), o->centre);
     return fabs(v3_dot(q, o->u)) <= board_half(o, 0) && fabs(v3_dot(q, o->v)) <= board_half(o, 1);
@@ -278,12 +285,8 @@ static int scene_hit(const scene *s, v3 org, v3 dir, double *t_out, v3 *normal)
     for (i = 0; i < s->n; i++) {
         const object *o = &s->obj[i];
         if (o->kind == OBJ_PLANE) {
-            double den = v3_dot(o->n, dir);
             double t;
-            if (fabs(den) < 1e-15)
-                continue;
-            t = (o->d - v3_dot(o->n, org)) / den;
-            if (t > 1e-9 && t < tbest) {
+            if (plane_hit(o->d - v3_dot(o->n, org), o->n, dir, &t) && t < tbest) {
                 tbest = t;
                 best = i;
                 nbest = o->n;
