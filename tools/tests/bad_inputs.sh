@@ -48,16 +48,12 @@ mkdir "$T/dir.png"
 cp "$L" "$T/crc.png"
 # flip one byte of the IHDR CRC (bytes 29..32)
 printf '\x00' | dd of="$T/crc.png" bs=1 seek=29 conv=notrunc 2>/dev/null
-python3 -S - "$T" <<'EOF'
-import struct, sys, zlib
+PYTHONPATH="$(dirname "$0")" python3 -S - "$T" <<'EOF'
+import struct, sys
+from pngmini import chunk, write
 d = sys.argv[1]
-def chunk(t, b):
-    return struct.pack('>I', len(b)) + t + b + struct.pack('>I', zlib.crc32(t + b) & 0xffffffff)
 def png(name, ihdr, rows, extra=b''):
-    raw = b''.join(b'\x00' + r for r in rows)
-    with open(d + '/' + name, 'wb') as f:
-        f.write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', ihdr) + extra +
-                chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
+    write(d + '/' + name, ihdr, rows, extra)
 # palette of 2 entries, indices up to 200
 png('palette.png', struct.pack('>IIBBBBB', 4, 4, 8, 3, 0, 0, 0),
     [bytes([0, 1, 200, 1])] * 4, chunk(b'PLTE', b'\x00\x00\x00\xff\xff\xff'))

@@ -97,33 +97,9 @@ group_basics() {
     grep -q '"inner_corners"' "$T/cb/truth.json" || fail "truth.json: no board"
     run 0 "$EPI" synth -o "$T/cbd" --size 320x240 --seed 5 --target chessboard --distortion -0.25,0.06,0,0,0
     if command -v python3 >/dev/null 2>&1; then
-        python3 - "$T/cb" "$T/cbd" <<'EOF' && ok "synth --target chessboard (pinhole, Brown lens): corners where the squares meet" || fail "chessboard corners off the squares"
-import struct, sys, zlib
-def png_gray(path):   # 8-bit RGB, non-interlaced, as epirect writes it
-    b = open(path, "rb").read()
-    pos, idat, w = 8, b"", 0
-    while pos < len(b):
-        n, t = struct.unpack(">I4s", b[pos:pos + 8])
-        if t == b"IHDR":
-            w, h, depth, ctype = struct.unpack(">IIBB", b[pos + 8:pos + 18])
-            assert depth == 8 and ctype == 2
-        if t == b"IDAT":
-            idat += b[pos + 8:pos + 8 + n]
-        pos += 12 + n
-    raw, bpp, st = zlib.decompress(idat), 3, 3 * w
-    rows, prev = [], bytearray(st)
-    for y in range(h):
-        f, line = raw[y * (st + 1)], bytearray(raw[y * (st + 1) + 1:(y + 1) * (st + 1)])
-        for i in range(st):
-            a = line[i - bpp] if i >= bpp else 0
-            c = prev[i - bpp] if i >= bpp else 0
-            p = (a + prev[i] - c)
-            pred = [0, a, prev[i], (a + prev[i]) // 2,
-                    a if abs(p - a) <= abs(p - prev[i]) and abs(p - a) <= abs(p - c) else prev[i] if abs(p - prev[i]) <= abs(p - c) else c][f]
-            line[i] = (line[i] + pred) & 255
-        rows.append([sum(line[3 * x:3 * x + 3]) / 3 for x in range(w)])
-        prev = line
-    return rows
+        PYTHONPATH="$(dirname "$0")" python3 - "$T/cb" "$T/cbd" <<'EOF' && ok "synth --target chessboard (pinhole, Brown lens): corners where the squares meet" || fail "chessboard corners off the squares"
+import sys
+from pngmini import read_rgb_as_gray as png_gray
 bad = seen = 0
 for d in sys.argv[1:]:
     img = [png_gray(d + "/left.png"), png_gray(d + "/right.png")]

@@ -83,14 +83,10 @@ bad_inputs() {
     run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/x.txt" --max 3 && err_mentions max \
         && ok "--max out of range -> 1"
     # A flat image has no corner: too few matches, no match file written.
-    python3 -S - "$T/flat.png" <<'PY'
-import struct, sys, zlib
+    PYTHONPATH="$(dirname "$0")" python3 -S - "$T/flat.png" <<'PY'
+import sys, pngmini
 w, h = 200, 150
-def chunk(t, d):
-    return struct.pack('>I', len(d)) + t + d + struct.pack('>I', zlib.crc32(t + d) & 0xffffffff)
-raw = b''.join(b'\x00' + bytes([90]) * w for _ in range(h))
-open(sys.argv[1], 'wb').write(b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', w, h, 8, 0, 0, 0, 0))
-                             + chunk(b'IDAT', zlib.compress(raw)) + chunk(b'IEND', b''))
+pngmini.write(sys.argv[1], pngmini.ihdr(w, h), [bytes([90]) * w] * h)
 PY
     "$EPI" match "$T/flat.png" "$T/flat.png" -o "$T/flat.txt" --json "$T/flat.json" >"$T/out" 2>"$T/err"
     rc=$?
