@@ -72,6 +72,8 @@ epr_sources = files(
   'src/features/describe.c',
   'src/features/match.c',
   'src/features/match_popcnt.c',
+  'src/features/match_avx2.c',
+  'src/features/fast_sse2.c',
   'src/features/guided.c',
   'src/features/pattern.c',
   'src/features/stream.c',

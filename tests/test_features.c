@@ -1018,36 +1018,45 @@ static void test_guided_grid_same(void **state)
     assert_int_equal(n, 0);
 }
 
-/* The POPCNT scan (when this build and CPU have it) against the portable
- * one: the same nearest (ties: the lowest index), distance and second
- * best, on sets with many equal distances; the kernel choice. */
+/* The POPCNT and AVX2 scans (when this build and CPU have them) against
+ * the portable one: the same nearest (ties: the lowest index), distance
+ * and second best, on sets with many equal distances and every length
+ * modulo 8 (the AVX2 scan's groups and tail); the kernel choice. */
 static void test_nearest_kernels(void **state)
 {
     static epr_feature set[300];
+    static const int kernels[] = {EPR_FEATURES_KERNEL_POPCNT, EPR_FEATURES_KERNEL_AVX2};
     uint32_t seed = 4242u;
-    int trial, c, hw = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
+    int trial, c, k, hw[2];
     (void)state;
+    for (k = 0; k < 2; k++) {
+        hw[k] = epr_features_kernel_available(kernels[k]);
+        printf("kernel %d %s\n", kernels[k], hw[k] ? "available: compared with the portable one" : "not available");
+    }
     assert_true(epr_features_kernel_available(EPR_FEATURES_KERNEL_PORTABLE));
     assert_false(epr_features_kernel_available(99));
-    assert_int_equal(epr_features_kernel_best(), hw ? EPR_FEATURES_KERNEL_POPCNT : EPR_FEATURES_KERNEL_PORTABLE);
-    printf("POPCNT kernel %s\n", hw ? "available: compared with the portable one" : "not available");
-    for (trial = 0; trial < 200; trial++) {
+    assert_int_equal(epr_features_kernel_best(), hw[1] ? EPR_FEATURES_KERNEL_AVX2
+                                                       : (hw[0] ? EPR_FEATURES_KERNEL_POPCNT : EPR_FEATURES_KERNEL_PORTABLE));
+    for (trial = 0; trial < 400; trial++) {
         uint64_t q[4];
         uint8_t qd[EPR_FEATURES_DESC_BYTES];
         uint32_t a1, a2, b1, b2;
-        size_t i, n = (size_t)(trial % 50) * 6, ia, ib;
+        size_t i, n = (size_t)(trial % 50) * 6 + (size_t)(trial / 50) % 8, ia, ib;
         for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) qd[c] = (uint8_t)lcg(&seed);
-        for (i = 0; i < n; i++)   /* few distinct descriptors: ties */
+        for (i = 0; i < n; i++)   /* few distinct descriptors: ties; trial % 4 == 3: far ones first */
             for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++)
-                set[i].desc[c] = (uint8_t)(qd[c] ^ (c < 2 ? (lcg(&seed) % 4u) : (trial & 1 ? 0u : lcg(&seed))));
+                set[i].desc[c] = (uint8_t)(qd[c] ^ (trial % 4 == 3 && i < n / 2 ? lcg(&seed) | 0x81u
+                                           : (c < 2 ? (lcg(&seed) % 4u) : (trial & 1 ? 0u : lcg(&seed)))));
         epr_features_desc_words(qd, q);
         ia = epr_features_nearest(EPR_FEATURES_KERNEL_PORTABLE, q, set, n, &a1, &a2);
         if (n == 0) { assert_int_equal(a1, 257); assert_int_equal(a2, 257); }
-        if (!hw) continue;
-        ib = epr_features_nearest(EPR_FEATURES_KERNEL_POPCNT, q, set, n, &b1, &b2);
-        assert_int_equal(ia, ib);
-        assert_int_equal(a1, b1);
-        assert_int_equal(a2, b2);
+        for (k = 0; k < 2; k++) {
+            if (!hw[k]) continue;
+            ib = epr_features_nearest(kernels[k], q, set, n, &b1, &b2);
+            assert_int_equal(ia, ib);
+            assert_int_equal(a1, b1);
+            assert_int_equal(a2, b2);
+        }
     }
 }
 

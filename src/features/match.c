@@ -30,12 +30,19 @@ int epr_features_kernel_available(int k)
         __builtin_cpu_init();
         return __builtin_cpu_supports("popcnt") != 0;
 #endif
+#if EPR_FEATURES_HAVE_AVX2
+    case EPR_FEATURES_KERNEL_AVX2:
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") != 0;
+#endif
     default: return 0;
     }
 }
 
 int epr_features_kernel_best(void)
 {
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
+        return EPR_FEATURES_KERNEL_AVX2;
     return epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT) ? EPR_FEATURES_KERNEL_POPCNT
                                                                      : EPR_FEATURES_KERNEL_PORTABLE;
 }
@@ -47,7 +54,12 @@ size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, 
 #if EPR_FEATURES_HAVE_POPCNT
     if (k == EPR_FEATURES_KERNEL_POPCNT)
         return epr_features_nearest_popcnt(q, set, n, d1, d2);
-#else
+#endif
+#if EPR_FEATURES_HAVE_AVX2
+    if (k == EPR_FEATURES_KERNEL_AVX2)
+        return epr_features_nearest_avx2(q, set, n, d1, d2);
+#endif
+#if !EPR_FEATURES_HAVE_POPCNT && !EPR_FEATURES_HAVE_AVX2
     (void)k;
 #endif
     *d1 = 257;
