@@ -74,6 +74,7 @@ epr_sources = files(
   'src/features/match_popcnt.c',
   'src/features/match_avx2.c',
   'src/features/fast_sse2.c',
+  'src/features/describe_sse2.c',
   'src/features/guided.c',
   'src/features/pattern.c',
   'src/features/stream.c',

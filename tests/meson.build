@@ -52,6 +52,17 @@ if cmocka_dep.found()
     include_directories : inc, link_with : m4paths_lib,
     dependencies : [cmocka_dep, m_dep]), timeout : 300)
 
+  # The features' portable code (the Cortex-M4's: scalar FAST, descriptor
+  # and Hamming scans, EPR_FEATURES_NO_SIMD) on the host too, golden CRCs
+  # and the whole-frame reference included.
+  fportable_lib = static_library('epirect_features_portable', epr_sources,
+    include_directories : [inc, src_inc], dependencies : m_dep,
+    c_args : ['-DEPR_FEATURES_NO_SIMD=1'])
+  test('features_portable', executable('test_features_portable',
+    ['test_features.c', 'kat_features.c', 'features_ref.c', testutil],
+    include_directories : [inc, src_inc], link_with : fportable_lib,
+    c_args : ['-DEPR_FEATURES_NO_SIMD=1'], dependencies : [cmocka_dep, m_dep]), timeout : 300)
+
   # The integer span generator's arithmetic (reciprocal, high product,
   # rounding divide) and the double generator's divide-free step, against
   # exact references, with and without the 128-bit product: 2 million random

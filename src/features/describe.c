@@ -8,32 +8,25 @@
 /* Columns of the column sums: the test area and the smoothing margin. */
 #define VS_W (TEST_SIDE + 2 * SMOOTH_RADIUS)
 
-/* The bin whose direction has the largest dot product with the intensity
- * centroid (m10, m01) over the disc dx^2 + dy^2 <= r^2: an integer argmax,
- * so no atan2 and no libm. Row sums fit 32 bits. */
-static uint8_t orientation_bin(const uint8_t *const *rows, int x)
+/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|. */
+void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
 {
     const int r = EPR_FEATURES_PATCH_RADIUS;
-    int32_t m10 = 0, m01 = 0;
-    int64_t best = INT64_MIN;
-    int dx, dy, k, chord[EPR_FEATURES_PATCH_RADIUS + 1], c = r;
-    uint8_t bin = 0;
+    int dy, c = r;
     for (dy = 0; dy <= r; dy++) {
         while (c * c + dy * dy > r * r)
             c--;
         chord[dy] = c;
     }
-    for (dy = -r; dy <= r; dy++) {
-        const uint8_t *row = rows[dy] + x;
-        int32_t s0 = 0, s1 = 0;
-        c = chord[dy < 0 ? -dy : dy];
-        for (dx = -c; dx <= c; dx++) {
-            s0 += row[dx];
-            s1 += dx * row[dx];
-        }
-        m10 += s1;
-        m01 += dy * s0;
-    }
+}
+
+/* The bin whose direction has the largest dot product with the intensity
+ * centroid (m10, m01): an integer argmax, so no atan2 and no libm. */
+uint8_t epr_features_bin_of(int32_t m10, int32_t m01)
+{
+    int64_t best = INT64_MIN;
+    uint8_t bin = 0;
+    int k;
     for (k = 0; k < EPR_FEATURES_ANGLE_BINS; k++) {
         int64_t d = (int64_t)m10 * epr_features_bin_cs[k][0] + (int64_t)m01 * epr_features_bin_cs[k][1];
         if (d > best) {
@@ -42,6 +35,27 @@ static uint8_t orientation_bin(const uint8_t *const *rows, int x)
         }
     }
     return bin;
+}
+
+/* The centroid over the disc (epr_features_chords). Row sums fit 32 bits. */
+static uint8_t orientation_bin(const uint8_t *const *rows, int x)
+{
+    const int r = EPR_FEATURES_PATCH_RADIUS;
+    int32_t m10 = 0, m01 = 0;
+    int dx, dy, chord[EPR_FEATURES_PATCH_RADIUS + 1];
+    epr_features_chords(chord);
+    for (dy = -r; dy <= r; dy++) {
+        const uint8_t *row = rows[dy] + x;
+        int32_t s0 = 0, s1 = 0;
+        int c = chord[dy < 0 ? -dy : dy];
+        for (dx = -c; dx <= c; dx++) {
+            s0 += row[dx];
+            s1 += dx * row[dx];
+        }
+        m10 += s1;
+        m01 += dy * s0;
+    }
+    return epr_features_bin_of(m10, m01);
 }
 
 /* Vertical 5-row sums of the test area's rows (+-TEST_RADIUS) over its
@@ -73,8 +87,11 @@ static unsigned box_mean(const uint16_t *vs, int px, int py)
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
     uint16_t vs[TEST_SIDE][VS_W];
-    uint8_t bin = orientation_bin(rows, x);
+    uint8_t bin;
     int i;
+    if (EPR_FEATURES_HAVE_SSE2)
+        return epr_features_describe_sse2(rows, x, desc);
+    bin = orientation_bin(rows, x);
     column_sums(rows, x, vs);
     for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++)
         desc[i] = 0;

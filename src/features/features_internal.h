@@ -33,6 +33,12 @@ extern const int8_t epr_features_pattern[EPR_FEATURES_ANGLE_BINS][EPR_FEATURES_P
  * the row rows[0]; rows[dy] is the level row dy away, for |dy| <= 15, and
  * x is at least EPR_FEATURES_BORDER px inside the level. */
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
+/* describe.c: the orientation disc's half-widths per |dy| (0..15); the
+ * bin of the intensity centroid (m10, m01). */
+void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1]);
+uint8_t epr_features_bin_of(int32_t m10, int32_t m01);
+/* describe_sse2.c: epr_features_describe with SSE2 (the same output). */
+uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
 /* The angle of an orientation bin, radians. */
 float epr_features_bin_angle(uint8_t bin);
 
@@ -148,7 +154,8 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   nibble-table popcount, 8 candidates per step), each taken at run time
  *   when the CPU has it; the rest of the library stays built for the
  *   baseline.
- * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST.
+ * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
+ *   describe_sse2.c computes the orientation and descriptor.
  * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
  * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)

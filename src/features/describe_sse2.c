@@ -1,0 +1,126 @@
+/* Orientation and descriptor with SSE2 (every x86-64; see the switch in
+ * features_internal.h): the integers of describe.c's portable code, in
+ * another order. The disc moments from rows dy and -dy together (same
+ * chord), 8 columns per multiply-add; the 5x5 box means of the whole test
+ * area once, (sum + 12) / 25 as (sum + 12) * 5243 >> 17 (exact for every
+ * sum up to 25 * 255 + 12), then each test two byte loads. */
+#include "features_internal.h"
+
+#if EPR_FEATURES_HAVE_SSE2
+#include <emmintrin.h>
+
+#define TR EPR_FEATURES_TEST_RADIUS
+#define SIDE (2 * TR + 1)
+#define MT_W 32   /* row stride of the mean table */
+
+/* 32 pixels from p as four vectors of 8 16-bit values. */
+static void widen32(const uint8_t *p, __m128i v[4])
+{
+    const __m128i z = _mm_setzero_si128();
+    __m128i a = _mm_loadu_si128((const __m128i *)(const void *)p);
+    __m128i b = _mm_loadu_si128((const __m128i *)(const void *)(p + 16));
+    v[0] = _mm_unpacklo_epi8(a, z);
+    v[1] = _mm_unpackhi_epi8(a, z);
+    v[2] = _mm_unpacklo_epi8(b, z);
+    v[3] = _mm_unpackhi_epi8(b, z);
+}
+
+static int32_t hsum32(__m128i v)
+{
+    v = _mm_add_epi32(v, _mm_shuffle_epi32(v, _MM_SHUFFLE(1, 0, 3, 2)));
+    v = _mm_add_epi32(v, _mm_shuffle_epi32(v, _MM_SHUFFLE(2, 3, 0, 1)));
+    return _mm_cvtsi128_si32(v);
+}
+
+/* The intensity centroid's bin over columns x - 16 .. x + 15 (dx = -16
+ * has weight 0 and is outside every chord). */
+static uint8_t orientation_bin(const uint8_t *const *rows, int x)
+{
+    const __m128i dx[4] = {_mm_setr_epi16(-16, -15, -14, -13, -12, -11, -10, -9),
+                           _mm_setr_epi16(-8, -7, -6, -5, -4, -3, -2, -1),
+                           _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7),
+                           _mm_setr_epi16(8, 9, 10, 11, 12, 13, 14, 15)};
+    const __m128i adx[4] = {_mm_setr_epi16(16, 15, 14, 13, 12, 11, 10, 9),
+                            _mm_setr_epi16(8, 7, 6, 5, 4, 3, 2, 1),
+                            _mm_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7),
+                            _mm_setr_epi16(8, 9, 10, 11, 12, 13, 14, 15)};
+    int chord[EPR_FEATURES_PATCH_RADIUS + 1], dy, k;
+    __m128i m10 = _mm_setzero_si128(), m01 = _mm_setzero_si128(), t[4], b[4];
+    epr_features_chords(chord);
+    widen32(rows[0] + x - 16, t);
+    for (k = 0; k < 4; k++) {
+        __m128i in = _mm_cmpgt_epi16(_mm_set1_epi16((short)(chord[0] + 1)), adx[k]);
+        m10 = _mm_add_epi32(m10, _mm_madd_epi16(_mm_and_si128(t[k], in), dx[k]));
+    }
+    for (dy = 1; dy <= EPR_FEATURES_PATCH_RADIUS; dy++) {
+        const __m128i c1 = _mm_set1_epi16((short)(chord[dy] + 1)), w = _mm_set1_epi16((short)dy);
+        widen32(rows[-dy] + x - 16, t);
+        widen32(rows[dy] + x - 16, b);
+        for (k = 0; k < 4; k++) {
+            __m128i in = _mm_cmpgt_epi16(c1, adx[k]);
+            __m128i s = _mm_and_si128(_mm_add_epi16(b[k], t[k]), in);
+            __m128i d = _mm_and_si128(_mm_sub_epi16(b[k], t[k]), in);
+            m10 = _mm_add_epi32(m10, _mm_madd_epi16(s, dx[k]));
+            m01 = _mm_add_epi32(m01, _mm_madd_epi16(d, w));
+        }
+    }
+    return epr_features_bin_of(hsum32(m10), hsum32(m01));
+}
+
+/* The 5x5 box means of the test area: mt[(py + TR) * MT_W + px + TR]. */
+static void box_means(const uint8_t *const *rows, int x, uint8_t *mt)
+{
+    static const int jo[4] = {0, 8, 16, SIDE - 8};   /* the last overlaps: same values */
+    __m128i vs[SIDE][4], v[4], sub[4];
+    const __m128i r12 = _mm_set1_epi16(12), m25 = _mm_set1_epi16(5243);
+    const uint8_t *p = NULL;
+    int i, j, k, x0 = x - TR - 2;
+    for (j = 0; j < 4; j++)
+        vs[0][j] = _mm_setzero_si128();
+    for (k = -2; k <= 2; k++) {
+        widen32(rows[-TR + k] + x0, v);
+        for (j = 0; j < 4; j++)
+            vs[0][j] = _mm_add_epi16(vs[0][j], v[j]);
+    }
+    for (i = 1; i < SIDE; i++) {
+        widen32(rows[i - TR + 2] + x0, v);
+        widen32(rows[i - TR - 3] + x0, sub);
+        for (j = 0; j < 4; j++)
+            vs[i][j] = _mm_sub_epi16(_mm_add_epi16(vs[i - 1][j], v[j]), sub[j]);
+    }
+    for (i = 0; i < SIDE; i++)
+        for (j = 0; j < 4; j++) {
+            __m128i s = r12;
+            for (k = 0; k < 5; k++) {
+                p = (const uint8_t *)(const void *)vs[i] + 2 * (jo[j] + k);
+                s = _mm_add_epi16(s, _mm_loadu_si128((const __m128i *)(const void *)p));
+            }
+            s = _mm_srli_epi16(_mm_mulhi_epu16(s, m25), 1);
+            _mm_storel_epi64((__m128i *)(void *)(mt + i * MT_W + jo[j]), _mm_packus_epi16(s, s));
+        }
+}
+
+uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    uint8_t mt[SIDE * MT_W];
+    const uint8_t *c = mt + TR * MT_W + TR;
+    uint8_t bin = orientation_bin(rows, x);
+    const int8_t(*t)[4] = epr_features_pattern[bin];
+    int i, k;
+    box_means(rows, x, mt);
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++, t += 8) {
+        unsigned byte = 0;
+        for (k = 0; k < 8; k++)
+            byte |= (unsigned)(c[t[k][1] * MT_W + t[k][0]] < c[t[k][3] * MT_W + t[k][2]]) << k;
+        desc[i] = (uint8_t)byte;
+    }
+    return bin;
+}
+#else
+/* Not built for this target: never called (epr_features_describe). */
+uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    (void)rows; (void)x; (void)desc;
+    return 0;
+}
+#endif
