@@ -73,6 +73,7 @@ epr_sources = files(
   'src/features/match.c',
   'src/features/match_popcnt.c',
   'src/features/match_avx2.c',
+  'src/features/match_avx512.c',
   'src/features/fast_sse2.c',
   'src/features/describe_sse2.c',
   'src/features/guided.c',

@@ -1018,25 +1018,28 @@ static void test_guided_grid_same(void **state)
     assert_int_equal(n, 0);
 }
 
-/* The POPCNT and AVX2 scans (when this build and CPU have them) against
+/* The POPCNT, AVX2 and AVX-512 scans (when this build and CPU have them) against
  * the portable one: the same nearest (ties: the lowest index), distance
  * and second best, on sets with many equal distances and every length
  * modulo 8 (the AVX2 scan's groups and tail); the kernel choice. */
 static void test_nearest_kernels(void **state)
 {
     static epr_feature set[300];
-    static const int kernels[] = {EPR_FEATURES_KERNEL_POPCNT, EPR_FEATURES_KERNEL_AVX2};
+    static const int kernels[] = {EPR_FEATURES_KERNEL_POPCNT, EPR_FEATURES_KERNEL_AVX2,
+                                  EPR_FEATURES_KERNEL_AVX512};
     uint32_t seed = 4242u;
-    int trial, c, k, hw[2];
+    int trial, c, k, hw[3];
     (void)state;
-    for (k = 0; k < 2; k++) {
+    for (k = 0; k < 3; k++) {
         hw[k] = epr_features_kernel_available(kernels[k]);
         printf("kernel %d %s\n", kernels[k], hw[k] ? "available: compared with the portable one" : "not available");
     }
     assert_true(epr_features_kernel_available(EPR_FEATURES_KERNEL_PORTABLE));
     assert_false(epr_features_kernel_available(99));
-    assert_int_equal(epr_features_kernel_best(), hw[1] ? EPR_FEATURES_KERNEL_AVX2
-                                                       : (hw[0] ? EPR_FEATURES_KERNEL_POPCNT : EPR_FEATURES_KERNEL_PORTABLE));
+    assert_int_equal(epr_features_kernel_best(),
+                     hw[2] ? EPR_FEATURES_KERNEL_AVX512
+                           : (hw[1] ? EPR_FEATURES_KERNEL_AVX2
+                                    : (hw[0] ? EPR_FEATURES_KERNEL_POPCNT : EPR_FEATURES_KERNEL_PORTABLE)));
     for (trial = 0; trial < 400; trial++) {
         uint64_t q[4];
         uint8_t qd[EPR_FEATURES_DESC_BYTES];
@@ -1050,7 +1053,7 @@ static void test_nearest_kernels(void **state)
         epr_features_desc_words(qd, q);
         ia = epr_features_nearest(EPR_FEATURES_KERNEL_PORTABLE, q, set, n, &a1, &a2);
         if (n == 0) { assert_int_equal(a1, 257); assert_int_equal(a2, 257); }
-        for (k = 0; k < 2; k++) {
+        for (k = 0; k < 3; k++) {
             if (!hw[k]) continue;
             ib = epr_features_nearest(kernels[k], q, set, n, &b1, &b2);
             assert_int_equal(ia, ib);

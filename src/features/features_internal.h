@@ -150,8 +150,9 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
 /* The one switch of the features' platform code (a portable C path always
  * exists; every path gives the same output, bit for bit):
  * - x86-64 with GCC or Clang: match_popcnt.c builds the nearest-neighbour
- *   scan with the POPCNT instruction and match_avx2.c one with AVX2 (a
- *   nibble-table popcount, 8 candidates per step), each taken at run time
+ *   scan with the POPCNT instruction, match_avx2.c one with AVX2 (a
+ *   nibble-table popcount, 8 candidates per step) and match_avx512.c one
+ *   with AVX-512 VPOPCNTDQ (valgrind does not run it), each taken at run time
  *   when the CPU has it; the rest of the library stays built for the
  *   baseline.
  * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
@@ -161,16 +162,19 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
 #define EPR_FEATURES_HAVE_POPCNT 1
 #define EPR_FEATURES_HAVE_AVX2 1
+#define EPR_FEATURES_HAVE_AVX512 1
 #else
 #define EPR_FEATURES_HAVE_POPCNT 0
 #define EPR_FEATURES_HAVE_AVX2 0
+#define EPR_FEATURES_HAVE_AVX512 0
 #endif
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__SSE2__) && defined(__GNUC__)
 #define EPR_FEATURES_HAVE_SSE2 1
 #else
 #define EPR_FEATURES_HAVE_SSE2 0
 #endif
-enum { EPR_FEATURES_KERNEL_PORTABLE = 0, EPR_FEATURES_KERNEL_POPCNT = 1, EPR_FEATURES_KERNEL_AVX2 = 2 };
+enum { EPR_FEATURES_KERNEL_PORTABLE = 0, EPR_FEATURES_KERNEL_POPCNT = 1, EPR_FEATURES_KERNEL_AVX2 = 2,
+       EPR_FEATURES_KERNEL_AVX512 = 3 };
 
 /* match.c: the fastest kernel this build and CPU run; whether k runs. */
 int epr_features_kernel_best(void);
@@ -179,13 +183,15 @@ int epr_features_kernel_available(int k);
 /* Nearest of set[n] to the descriptor words q (lowest index on ties), its
  * distance *d1 and the second-best *d2 (257 when there is none), with
  * kernel k (available). match.c; the POPCNT one in match_popcnt.c, the
- * AVX2 one in match_avx2.c. */
+ * AVX2 one in match_avx2.c, the AVX-512 one in match_avx512.c. */
 size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                             uint32_t *d2);
 size_t epr_features_nearest_popcnt(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                    uint32_t *d2);
 size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                  uint32_t *d2);
+size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                   uint32_t *d2);
 
 /* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
  * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside

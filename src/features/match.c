@@ -35,12 +35,19 @@ int epr_features_kernel_available(int k)
         __builtin_cpu_init();
         return __builtin_cpu_supports("avx2") != 0;
 #endif
+#if EPR_FEATURES_HAVE_AVX512
+    case EPR_FEATURES_KERNEL_AVX512:
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vpopcntdq");
+#endif
     default: return 0;
     }
 }
 
 int epr_features_kernel_best(void)
 {
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512))
+        return EPR_FEATURES_KERNEL_AVX512;
     if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
         return EPR_FEATURES_KERNEL_AVX2;
     return epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT) ? EPR_FEATURES_KERNEL_POPCNT
@@ -58,6 +65,10 @@ size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, 
 #if EPR_FEATURES_HAVE_AVX2
     if (k == EPR_FEATURES_KERNEL_AVX2)
         return epr_features_nearest_avx2(q, set, n, d1, d2);
+#endif
+#if EPR_FEATURES_HAVE_AVX512
+    if (k == EPR_FEATURES_KERNEL_AVX512)
+        return epr_features_nearest_avx512(q, set, n, d1, d2);
 #endif
 #if !EPR_FEATURES_HAVE_POPCNT && !EPR_FEATURES_HAVE_AVX2
     (void)k;
