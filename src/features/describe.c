@@ -8,35 +8,6 @@
 /* Columns of the column sums: the test area and the smoothing margin. */
 #define VS_W (TEST_SIDE + 2 * SMOOTH_RADIUS)
 
-/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|. */
-void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
-{
-    const int r = EPR_FEATURES_PATCH_RADIUS;
-    int dy, c = r;
-    for (dy = 0; dy <= r; dy++) {
-        while (c * c + dy * dy > r * r)
-            c--;
-        chord[dy] = c;
-    }
-}
-
-/* The bin whose direction has the largest dot product with the intensity
- * centroid (m10, m01): an integer argmax, so no atan2 and no libm. */
-uint8_t epr_features_bin_of(int32_t m10, int32_t m01)
-{
-    int64_t best = INT64_MIN;
-    uint8_t bin = 0;
-    int k;
-    for (k = 0; k < EPR_FEATURES_ANGLE_BINS; k++) {
-        int64_t d = (int64_t)m10 * epr_features_bin_cs[k][0] + (int64_t)m01 * epr_features_bin_cs[k][1];
-        if (d > best) {
-            best = d;
-            bin = (uint8_t)k;
-        }
-    }
-    return bin;
-}
-
 /* The centroid over the disc (epr_features_chords). Row sums fit 32 bits. */
 static uint8_t orientation_bin(const uint8_t *const *rows, int x)
 {

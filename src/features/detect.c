@@ -177,7 +177,8 @@ void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const 
         return;
     for (k = 0; k < 7; k++)
         r[k] = rows[k - 3];
-    x = epr_features_fast_sse2(r + 3, lv->w, st->threshold, bits);   /* 16 when not built */
+    /* rows, not r: r's address must not escape (see above) */
+    x = EPR_FEATURES_HAVE_SSE2 ? epr_features_fast_sse2(rows, lv->w, st->threshold, bits) : B;
     for (x = x > B ? x : B; x < lv->w - B; x++) {
         byte |= (unsigned)fast9(r + 3, x, st->threshold) << (x & 7);
         if ((x & 7) == 7) {

@@ -33,10 +33,36 @@ extern const int8_t epr_features_pattern[EPR_FEATURES_ANGLE_BINS][EPR_FEATURES_P
  * the row rows[0]; rows[dy] is the level row dy away, for |dy| <= 15, and
  * x is at least EPR_FEATURES_BORDER px inside the level. */
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
-/* describe.c: the orientation disc's half-widths per |dy| (0..15); the
- * bin of the intensity centroid (m10, m01). */
-void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1]);
-uint8_t epr_features_bin_of(int32_t m10, int32_t m01);
+/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|. */
+static inline void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
+{
+    const int r = EPR_FEATURES_PATCH_RADIUS;
+    int dy, c = r;
+    for (dy = 0; dy <= r; dy++) {
+        while (c * c + dy * dy > r * r)
+            c--;
+        chord[dy] = c;
+    }
+}
+
+/* The bin whose direction has the largest dot product with the intensity
+ * centroid (m10, m01): an integer argmax, so no atan2 and no libm.
+ * Inline: with the radius a constant, the chords fold away. */
+static inline uint8_t epr_features_bin_of(int32_t m10, int32_t m01)
+{
+    int64_t best = INT64_MIN;
+    uint8_t bin = 0;
+    int k;
+    for (k = 0; k < EPR_FEATURES_ANGLE_BINS; k++) {
+        int64_t d = (int64_t)m10 * epr_features_bin_cs[k][0] + (int64_t)m01 * epr_features_bin_cs[k][1];
+        if (d > best) {
+            best = d;
+            bin = (uint8_t)k;
+        }
+    }
+    return bin;
+}
+
 /* describe_sse2.c: epr_features_describe with SSE2 (the same output). */
 uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
 /* The angle of an orientation bin, radians. */
