@@ -76,6 +76,7 @@ epr_sources = files(
   'src/features/match_avx512.c',
   'src/features/fast_sse2.c',
   'src/features/describe_sse2.c',
+  'src/features/harris_sse2.c',
   'src/features/guided.c',
   'src/features/pattern.c',
   'src/features/stream.c',

@@ -99,6 +99,10 @@ typedef struct hrow {
     int32_t a, b, d;
     int memo_x[4];
     int64_t memo_v[4];
+#if EPR_FEATURES_HAVE_SSE2
+    int cb;                   /* columns cb .. cb + 7 of cs are computed */
+    int32_t cs[3][8];
+#endif
 } hrow;
 
 static void hrow_init(hrow *h, const uint8_t *const *r)
@@ -108,14 +112,29 @@ static void hrow_init(hrow *h, const uint8_t *const *r)
     h->x = INT_MIN;
     for (k = 0; k < 4; k++)
         h->memo_x[k] = -1;
+#if EPR_FEATURES_HAVE_SSE2
+    h->cb = INT_MIN / 2;
+#endif
 }
 
 /* The sums of column j into s and added to abd; slide: s held the column
- * 7 to the left, which leaves abd first. */
-static void col_sums(const uint8_t *const *r, int j, int32_t *s, int slide, int32_t *abd)
+ * 7 to the left, which leaves abd first. With SSE2, 8 columns at a time
+ * (harris_sse2.c: the same integers). */
+static void col_sums(hrow *h, int j, int32_t *s, int slide, int32_t *abd)
 {
+    const uint8_t *const *r = h->r;
     int32_t a = 0, b = 0, d = 0;
     int dy;
+#if EPR_FEATURES_HAVE_SSE2
+    if (j < h->cb || j >= h->cb + 8) {
+        epr_features_harris_cols_sse2(r, j, h->cs);
+        h->cb = j;
+    }
+    a = h->cs[0][j - h->cb];
+    b = h->cs[1][j - h->cb];
+    d = h->cs[2][j - h->cb];
+    (void)dy;
+#else
     for (dy = -HARRIS_RADIUS; dy <= HARRIS_RADIUS; dy++) {
         const uint8_t *row = r[dy];
         int32_t gx = row[j + 1] - row[j - 1], gy = r[dy + 1][j] - r[dy - 1][j];
@@ -123,6 +142,7 @@ static void col_sums(const uint8_t *const *r, int j, int32_t *s, int slide, int3
         b += gx * gy;
         d += gy * gy;
     }
+#endif
     if (slide) {
         abd[0] -= s[0];
         abd[1] -= s[1];
@@ -148,11 +168,11 @@ static int64_t harris(hrow *h, int x)
     abd[2] = h->d;
     if (h->x != INT_MIN && x > h->x && x - h->x < 7) {
         for (k = h->x + 1 + HARRIS_RADIUS; k <= x + HARRIS_RADIUS; k++)
-            col_sums(h->r, k, h->col[k % 7], 1, abd);
+            col_sums(h, k, h->col[k % 7], 1, abd);
     } else {
         abd[0] = abd[1] = abd[2] = 0;
         for (k = x - HARRIS_RADIUS; k <= x + HARRIS_RADIUS; k++)
-            col_sums(h->r, k, h->col[k % 7], 0, abd);
+            col_sums(h, k, h->col[k % 7], 0, abd);
     }
     h->a = abd[0];
     h->b = abd[1];

@@ -182,7 +182,8 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   when the CPU has it; the rest of the library stays built for the
  *   baseline.
  * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
- *   describe_sse2.c computes the orientation and descriptor.
+ *   describe_sse2.c computes the orientation and descriptor, harris_sse2.c
+ *   the Harris column sums of 8 columns at a time.
  * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
  * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
@@ -224,6 +225,9 @@ size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, 
  * [EPR_FEATURES_BORDER, w - EPR_FEATURES_BORDER) cleared; r[dy] is the
  * row dy away (|dy| <= 3), bits zeroed. Returns the first x not done. */
 int epr_features_fast_sse2(const uint8_t *const *r, int w, int t, uint8_t *bits);
+/* harris_sse2.c: cs[0], cs[1], cs[2][i] = the sums over rows |dy| <= 3 of
+ * gx^2, gx gy, gy^2 at column j + i (r[dy]: the row dy away, |dy| <= 4). */
+void epr_features_harris_cols_sse2(const uint8_t *const *r, int j, int32_t cs[3][8]);
 
 /* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
  * EPR_OK (match.c). */
