@@ -4,7 +4,7 @@ each fed to the same rectifier and scored the same way, plus the matcher's
 speed against ORB's, in one run.
 
 usage: compare_match.py [--epirect PATH] [--pairs DIR] [--iterations K]
-                        [--only NAME ...]
+                        [--only NAME ...] [--baseline PATH]
 
 Pairs: books and rig_dev from PAIRS (default tools/eval/pairs: images,
 test.txt, meta.json), and synth640, made here by `epirect synth --size
@@ -33,6 +33,11 @@ matcher is single-threaded), median; `epirect bench --match LEFT RIGHT
 matcher: detection, descriptor matches, up to five robust-F + guided
 attempts, stopping at the first clean one).
 Ratio = epirect / ORB. The machine may be shared: compare ratios, not ms.
+The K timing rounds interleave the two (round i: one ORB run, then one
+`bench --match --iterations 1` run), so that a load change on a shared
+machine hits both alike; --baseline BIN times a second epirect binary
+(e.g. a build of an older commit) in the same rounds and prints its ratio
+too.
 
 Benchmark helper only, not a build or test dependency: needs Debian's
 python3-opencv (and numpy), runs with /usr/bin/python3; exit 2 without it.
@@ -117,25 +122,33 @@ def rectify_score(epirect, path, meta, test):
     return out
 
 
-def orb_ms(a, b, k):
-    """Median ms of ORB(1000) detect + compute on both images + matching."""
-    cv2.setNumThreads(1)
-    t = []
-    for _ in range(k):
-        t0 = time.perf_counter()
-        cv_matches('orb', a, b)
-        t.append(1000.0 * (time.perf_counter() - t0))
-    return statistics.median(t)
+def orb_once(a, b):
+    """ms of one ORB(1000) detect + compute on both images + matching."""
+    t0 = time.perf_counter()
+    cv_matches('orb', a, b)
+    return 1000.0 * (time.perf_counter() - t0)
 
 
 def epirect_ms(epirect, left, right, k):
-    """epirect's median ms, or None when the matcher refuses the pair."""
+    """epirect's median ms of k runs, or None when the matcher refuses the pair."""
     p = subprocess.run([epirect, 'bench', '--size', '64x48', '--iterations', str(k), '--match',
                         left, right], capture_output=True, text=True, timeout=3600)
     try:
         return json.loads(p.stdout)['match']['median_ms']
     except (ValueError, KeyError):
         return None
+
+
+def timings(bins, left, right, a, b, k):
+    """Medians over k interleaved rounds: ORB's ms, then each binary's (None: refused)."""
+    cv2.setNumThreads(1)
+    orb, eps = [], [[] for _ in bins]
+    for _ in range(k):
+        orb.append(orb_once(a, b))
+        for i, e in enumerate(bins):
+            eps[i].append(epirect_ms(e, left, right, 1))
+    med = [None if None in t else statistics.median(t) for t in eps]
+    return statistics.median(orb), med
 
 
 def fmt(v, spec):
@@ -168,8 +181,8 @@ def one_pair(args, name, d, tmp):
         print('%-10s %-8s | %7s %7s | %7s %7s %7s | %s' % (
             name, kind, r['matches'], fmt(r.get('inliers'), '%d'), fmt(r.get('F'), '%.3f'),
             fmt(r.get('norm'), '%.3f'), fmt(r.get('max'), '%.3f'), r['status']))
-    ms_o = orb_ms(a, b, args.iterations)
-    ms_e = epirect_ms(args.epirect, left, right, args.iterations)
+    bins = [args.epirect] + ([args.baseline] if args.baseline else [])
+    ms_o, ms_e = timings(bins, left, right, a, b, args.iterations)
     return name, ms_e, ms_o
 
 
@@ -179,10 +192,12 @@ def main():
     ap.add_argument('--pairs', default=os.path.join(HERE, '..', 'eval', 'pairs'))
     ap.add_argument('--iterations', type=int, default=5, help='timing runs per side (median)')
     ap.add_argument('--only', nargs='*', help='pair names (books rig_dev synth640)')
+    ap.add_argument('--baseline', help='a second epirect binary timed in the same rounds')
     args = ap.parse_args()
-    if not os.access(args.epirect, os.X_OK):
-        print('compare_match.py: %s is not an executable' % args.epirect, file=sys.stderr)
-        return 1
+    for e in [args.epirect] + ([args.baseline] if args.baseline else []):
+        if not os.access(e, os.X_OK):
+            print('compare_match.py: %s is not an executable' % e, file=sys.stderr)
+            return 1
     tmp = tempfile.mkdtemp(prefix='compare_match.')
     try:
         pairs = [('books', os.path.join(args.pairs, 'books')), ('rig_dev', os.path.join(args.pairs, 'rig_dev'))]
@@ -192,13 +207,14 @@ def main():
         print('%-10s %-8s | %7s %7s | %7s %7s %7s | %s' % ('pair', 'matcher', 'matches', 'inliers', 'F',
                                                         'norm', 'max', 'status'))
         times = [one_pair(args, name, d, tmp) for name, d in pairs]
-        print('\nmatching time, decoding excluded, median of %d (ms): epirect bench --match vs '
-              'ORB(1000)+BFMatcher, one OpenCV thread' % args.iterations)
+        print('\nmatching time, decoding excluded, median of %d interleaved rounds (ms): epirect bench '
+              '--match vs ORB(1000)+BFMatcher, one OpenCV thread' % args.iterations)
         for name, ms_e, ms_o in times:
-            if ms_e is None:
-                print('%-10s epirect  (refused)  orb %7.1f' % (name, ms_o))
-            else:
-                print('%-10s epirect %9.1f  orb %7.1f  ratio epirect/orb %6.1f' % (name, ms_e, ms_o, ms_e / ms_o))
+            for label, v in zip(['epirect', 'baseline'], ms_e):
+                if v is None:
+                    print('%-10s %-8s  (refused)  orb %7.1f' % (name, label, ms_o))
+                else:
+                    print('%-10s %-8s %9.1f  orb %7.1f  ratio %s/orb %6.1f' % (name, label, v, ms_o, label, v / ms_o))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return 0
