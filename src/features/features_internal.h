@@ -203,6 +203,35 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
 enum { EPR_FEATURES_KERNEL_PORTABLE = 0, EPR_FEATURES_KERNEL_POPCNT = 1, EPR_FEATURES_KERNEL_AVX2 = 2,
        EPR_FEATURES_KERNEL_AVX512 = 3 };
 
+/* A nearest-neighbour scan's state: the nearest's index, its distance and
+ * the second best (257: none yet). */
+typedef struct epr_fnn {
+    size_t best;
+    uint32_t d1, d2;
+} epr_fnn;
+
+/* Every scan's one update rule, candidates taken in index order: below the
+ * nearest takes its place (ties: the earlier index stays), below the
+ * second best replaces that. A candidate no nearer than d2 changes nothing. */
+static inline void epr_features_nn_take(epr_fnn *s, uint32_t d, size_t i)
+{
+    if (d < s->d1) {
+        s->d2 = s->d1;
+        s->d1 = d;
+        s->best = i;
+    } else if (d < s->d2) {
+        s->d2 = d;
+    }
+}
+
+/* The portable scan of set[i, n) to the descriptor words q into s. */
+static inline void epr_features_nn_scan(epr_fnn *s, const uint64_t q[4], const epr_feature *set, size_t i,
+                                        size_t n)
+{
+    for (; i < n; i++)
+        epr_features_nn_take(s, epr_features_hamming_w(q, set[i].desc), i);
+}
+
 /* match.c: the fastest kernel this build and CPU run; whether k runs. */
 int epr_features_kernel_best(void);
 int epr_features_kernel_available(int k);

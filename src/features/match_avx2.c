@@ -41,51 +41,26 @@ TA size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set,
                                          0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
     const __m256i nib = _mm256_set1_epi8(0x0F);
     const __m256i qv = _mm256_loadu_si256((const __m256i *)(const void *)q);
-    size_t i, best = 0;
-    uint32_t b1 = 257, b2 = 257;
+    epr_fnn s = {0, 257, 257};
+    size_t i;
     for (i = 0; i + 8 <= n; i += 8) {
         __m256i v0 = four(qv, set + i, lut, nib), v1 = four(qv, set + i + 4, lut, nib);
         __m256i d = _mm256_add_epi32(_mm256_permute2x128_si256(v0, v1, 0x20),
                                      _mm256_permute2x128_si256(v0, v1, 0x31));
         uint32_t dist[8];
-        unsigned m = (unsigned)_mm256_movemask_ps(
-            _mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)b2), d)));
         size_t k;
-        if (!m)
+        if (!_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)s.d2), d))))
             continue;
         _mm256_storeu_si256((__m256i *)(void *)dist, d);
-        for (k = 0; k < 8; k++) {
-            if (dist[k] < b1) {
-                b2 = b1;
-                b1 = dist[k];
-                best = i + k;
-            } else if (dist[k] < b2) {
-                b2 = dist[k];
-            }
-        }
+        for (k = 0; k < 8; k++)
+            epr_features_nn_take(&s, dist[k], i + k);
     }
-    for (; i < n; i++) {
-        uint32_t d = epr_features_hamming_w(q, set[i].desc);
-        if (d < b1) {
-            b2 = b1;
-            b1 = d;
-            best = i;
-        } else if (d < b2) {
-            b2 = d;
-        }
-    }
-    *d1 = b1;
-    *d2 = b2;
-    return best;
+    epr_features_nn_scan(&s, q, set, i, n);
+    *d1 = s.d1;
+    *d2 = s.d2;
+    return s.best;
 }
 #else
-/* Not built for this target: never called (epr_features_kernel_available). */
-size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
-                                 uint32_t *d2)
-{
-    (void)q; (void)set; (void)n;
-    *d1 = 257;
-    *d2 = 257;
-    return 0;
-}
+/* Not built for this target (match.c calls it only when it is). */
+typedef int epr_features_no_avx2_scan;
 #endif

@@ -37,48 +37,24 @@ T5 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *se
     static const uint8_t lane[8] = {0, 2, 1, 3, 4, 6, 5, 7};   /* candidate k's lane */
     const __m256i qh = _mm256_loadu_si256((const __m256i *)(const void *)q);
     const __m512i qv = _mm512_inserti64x4(_mm512_castsi256_si512(qh), qh, 1);
-    size_t i, best = 0;
-    uint32_t b1 = 257, b2 = 257;
+    epr_fnn s = {0, 257, 257};
+    size_t i;
     for (i = 0; i + 8 <= n; i += 8) {
         __m512i d = eight(qv, set + i);
         uint64_t dist[8];
         size_t k;
-        if (!_mm512_cmplt_epu64_mask(d, _mm512_set1_epi64((long long)b2)))
+        if (!_mm512_cmplt_epu64_mask(d, _mm512_set1_epi64((long long)s.d2)))
             continue;
         _mm512_storeu_si512((void *)dist, d);
-        for (k = 0; k < 8; k++) {
-            uint32_t v = (uint32_t)dist[lane[k]];
-            if (v < b1) {
-                b2 = b1;
-                b1 = v;
-                best = i + k;
-            } else if (v < b2) {
-                b2 = v;
-            }
-        }
+        for (k = 0; k < 8; k++)
+            epr_features_nn_take(&s, (uint32_t)dist[lane[k]], i + k);
     }
-    for (; i < n; i++) {
-        uint32_t v = epr_features_hamming_w(q, set[i].desc);
-        if (v < b1) {
-            b2 = b1;
-            b1 = v;
-            best = i;
-        } else if (v < b2) {
-            b2 = v;
-        }
-    }
-    *d1 = b1;
-    *d2 = b2;
-    return best;
+    epr_features_nn_scan(&s, q, set, i, n);
+    *d1 = s.d1;
+    *d2 = s.d2;
+    return s.best;
 }
 #else
-/* Not built for this target: never called (epr_features_kernel_available). */
-size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
-                                   uint32_t *d2)
-{
-    (void)q; (void)set; (void)n;
-    *d1 = 257;
-    *d2 = 257;
-    return 0;
-}
+/* Not built for this target (match.c calls it only when it is). */
+typedef int epr_features_no_avx512_scan;
 #endif

@@ -10,34 +10,20 @@
 TP size_t epr_features_nearest_popcnt(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                       uint32_t *d2)
 {
-    size_t i, best = 0;
-    uint32_t b1 = 257, b2 = 257;
+    epr_fnn s = {0, 257, 257};
+    size_t i;
     for (i = 0; i < n; i++) {
         uint64_t w[4];
-        uint32_t d;
         memcpy(w, set[i].desc, sizeof w);
-        d = (uint32_t)(__builtin_popcountll(q[0] ^ w[0]) + __builtin_popcountll(q[1] ^ w[1]) +
-                       __builtin_popcountll(q[2] ^ w[2]) + __builtin_popcountll(q[3] ^ w[3]));
-        if (d < b1) {
-            b2 = b1;
-            b1 = d;
-            best = i;
-        } else if (d < b2) {
-            b2 = d;
-        }
+        epr_features_nn_take(&s, (uint32_t)(__builtin_popcountll(q[0] ^ w[0]) + __builtin_popcountll(q[1] ^ w[1]) +
+                                            __builtin_popcountll(q[2] ^ w[2]) + __builtin_popcountll(q[3] ^ w[3])),
+                             i);
     }
-    *d1 = b1;
-    *d2 = b2;
-    return best;
+    *d1 = s.d1;
+    *d2 = s.d2;
+    return s.best;
 }
 #else
-/* Not built for this target: never called (epr_features_kernel_available). */
-size_t epr_features_nearest_popcnt(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
-                                   uint32_t *d2)
-{
-    (void)q; (void)set; (void)n;
-    *d1 = 257;
-    *d2 = 257;
-    return 0;
-}
+/* Not built for this target (match.c calls it only when it is). */
+typedef int epr_features_no_popcnt_scan;
 #endif
