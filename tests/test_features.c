@@ -1024,7 +1024,7 @@ static void test_guided_grid_same(void **state)
  * modulo 8 (the AVX2 scan's groups and tail); the kernel choice. */
 static void test_nearest_kernels(void **state)
 {
-    static epr_feature set[300];
+    static epr_feature set[304];   /* n up to 49 * 6 + 7 */
     static const int kernels[] = {EPR_FEATURES_KERNEL_POPCNT, EPR_FEATURES_KERNEL_AVX2,
                                   EPR_FEATURES_KERNEL_AVX512};
     uint32_t seed = 4242u;
