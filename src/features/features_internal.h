@@ -33,6 +33,38 @@ extern const int8_t epr_features_pattern[EPR_FEATURES_ANGLE_BINS][EPR_FEATURES_P
  * the row rows[0]; rows[dy] is the level row dy away, for |dy| <= 15, and
  * x is at least EPR_FEATURES_BORDER px inside the level. */
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
+/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|. */
+static inline void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
+{
+    const int r = EPR_FEATURES_PATCH_RADIUS;
+    int dy, c = r;
+    for (dy = 0; dy <= r; dy++) {
+        while (c * c + dy * dy > r * r)
+            c--;
+        chord[dy] = c;
+    }
+}
+
+/* The bin whose direction has the largest dot product with the intensity
+ * centroid (m10, m01): an integer argmax, so no atan2 and no libm.
+ * Inline: with the radius a constant, the chords fold away. */
+static inline uint8_t epr_features_bin_of(int32_t m10, int32_t m01)
+{
+    int64_t best = INT64_MIN;
+    uint8_t bin = 0;
+    int k;
+    for (k = 0; k < EPR_FEATURES_ANGLE_BINS; k++) {
+        int64_t d = (int64_t)m10 * epr_features_bin_cs[k][0] + (int64_t)m01 * epr_features_bin_cs[k][1];
+        if (d > best) {
+            best = d;
+            bin = (uint8_t)k;
+        }
+    }
+    return bin;
+}
+
+/* describe_sse2.c: epr_features_describe with SSE2 (the same output). */
+uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
 /* The angle of an orientation bin, radians. */
 float epr_features_bin_angle(uint8_t bin);
 
@@ -141,17 +173,64 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
     return (uint32_t)(s & 0xFFFFu);
 }
 
-/* The one switch of the features' platform code: on x86-64 with GCC or
- * Clang, match_popcnt.c builds the nearest-neighbour scan with the POPCNT
- * instruction, taken at run time when the CPU has it; every other target
- * (and -DEPR_FEATURES_NO_SIMD=1) has the portable SWAR scan only. Both give
- * the same distances, so the same output. */
+/* The one switch of the features' platform code (a portable C path always
+ * exists; every path gives the same output, bit for bit):
+ * - x86-64 with GCC or Clang: match_popcnt.c builds the nearest-neighbour
+ *   scan with the POPCNT instruction, match_avx2.c one with AVX2 (a
+ *   nibble-table popcount, 8 candidates per step) and match_avx512.c one
+ *   with AVX-512 VPOPCNTDQ (valgrind does not run it), each taken at run time
+ *   when the CPU has it; the rest of the library stays built for the
+ *   baseline.
+ * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
+ *   describe_sse2.c computes the orientation and descriptor, harris_sse2.c
+ *   the Harris column sums of 8 columns at a time.
+ * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
+ * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
 #define EPR_FEATURES_HAVE_POPCNT 1
+#define EPR_FEATURES_HAVE_AVX2 1
+#define EPR_FEATURES_HAVE_AVX512 1
 #else
 #define EPR_FEATURES_HAVE_POPCNT 0
+#define EPR_FEATURES_HAVE_AVX2 0
+#define EPR_FEATURES_HAVE_AVX512 0
 #endif
-enum { EPR_FEATURES_KERNEL_PORTABLE = 0, EPR_FEATURES_KERNEL_POPCNT = 1 };
+#if !defined(EPR_FEATURES_NO_SIMD) && defined(__SSE2__) && defined(__GNUC__)
+#define EPR_FEATURES_HAVE_SSE2 1
+#else
+#define EPR_FEATURES_HAVE_SSE2 0
+#endif
+enum { EPR_FEATURES_KERNEL_PORTABLE = 0, EPR_FEATURES_KERNEL_POPCNT = 1, EPR_FEATURES_KERNEL_AVX2 = 2,
+       EPR_FEATURES_KERNEL_AVX512 = 3 };
+
+/* A nearest-neighbour scan's state: the nearest's index, its distance and
+ * the second best (257: none yet). */
+typedef struct epr_fnn {
+    size_t best;
+    uint32_t d1, d2;
+} epr_fnn;
+
+/* Every scan's one update rule, candidates taken in index order: below the
+ * nearest takes its place (ties: the earlier index stays), below the
+ * second best replaces that. A candidate no nearer than d2 changes nothing. */
+static inline void epr_features_nn_take(epr_fnn *s, uint32_t d, size_t i)
+{
+    if (d < s->d1) {
+        s->d2 = s->d1;
+        s->d1 = d;
+        s->best = i;
+    } else if (d < s->d2) {
+        s->d2 = d;
+    }
+}
+
+/* The portable scan of set[i, n) to the descriptor words q into s. */
+static inline void epr_features_nn_scan(epr_fnn *s, const uint64_t q[4], const epr_feature *set, size_t i,
+                                        size_t n)
+{
+    for (; i < n; i++)
+        epr_features_nn_take(s, epr_features_hamming_w(q, set[i].desc), i);
+}
 
 /* match.c: the fastest kernel this build and CPU run; whether k runs. */
 int epr_features_kernel_best(void);
@@ -159,11 +238,25 @@ int epr_features_kernel_available(int k);
 
 /* Nearest of set[n] to the descriptor words q (lowest index on ties), its
  * distance *d1 and the second-best *d2 (257 when there is none), with
- * kernel k (available). match.c; the POPCNT one in match_popcnt.c. */
+ * kernel k (available). match.c; the POPCNT one in match_popcnt.c, the
+ * AVX2 one in match_avx2.c, the AVX-512 one in match_avx512.c. */
 size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                             uint32_t *d2);
 size_t epr_features_nearest_popcnt(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                    uint32_t *d2);
+size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                 uint32_t *d2);
+size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                   uint32_t *d2);
+
+/* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
+ * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside
+ * [EPR_FEATURES_BORDER, w - EPR_FEATURES_BORDER) cleared; r[dy] is the
+ * row dy away (|dy| <= 3), bits zeroed. Returns the first x not done. */
+int epr_features_fast_sse2(const uint8_t *const *r, int w, int t, uint8_t *bits);
+/* harris_sse2.c: cs[0], cs[1], cs[2][i] = the sums over rows |dy| <= 3 of
+ * gx^2, gx gy, gy^2 at column j + i (r[dy]: the row dy away, |dy| <= 4). */
+void epr_features_harris_cols_sse2(const uint8_t *const *r, int j, int32_t cs[3][8]);
 
 /* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
  * EPR_OK (match.c). */
