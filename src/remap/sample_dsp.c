@@ -150,66 +150,93 @@ INLINE void rgba8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
 }
 
 
-/* RGB8, both taps of a row in two in-bounds words a = [R0 G0 B0 R1] and
- * b = [B0 R1 G1 B1] (bytes 0..5 of the pixel pair): R, B in the lanes of
- * UXTB16(a) and UXTB16(b ror 8) (MUL + MLA as for RGBA8); G0 and G1 in
- * lane 0 of UXTB16(a ror 8) and lane 1 of UXTB16(b), packed by PKHBT for
- * one SMUAD with lanes (256 - fx, fx). Output word [R G B 0]; the caller
- * stores three bytes of it (or all four where the next pixel overwrites the
- * fourth). */
-static inline uint32_t pkhbt(uint32_t lo, uint32_t hi)   /* lo[15:0] | hi[31:16] */
-{
-    uint32_t r;
-    __asm__("pkhbt %0, %1, %2" : "=r"(r) : "r"(lo), "r"(hi));
-    return r;
-}
+/* RGB8, one pixel at (x, y) in assembly (seven temporaries t0..t6): the
+ * taps of a row in two in-bounds words a = [R0 G0 B0 R1] (p) and
+ * b = [B0 R1 G1 B1] (p + 2); top and bottom rows interleaved by PKHBT/PKHTB
+ * into P1 = [R0t G0t R0b G0b], P2 = [B0t R1t B0b R1b],
+ * P3 = [G1t B1t G1b B1b], so that each channel's two taps are two UXTB16
+ * words with lanes (top, bottom): MUL + MLA by 256 - fx, fx gives both
+ * rows' horizontal lerps in lanes, and SMLAD the vertical one (see the
+ * file's head). Output word [R G B 0] in t6. dx, dy come as a pair from
+ * memory (one LDRD), so that the loop fits in 13 registers. */
+#define RGB8_ASM_PX                                                      \
+    "asr    %[t0], %[y], #16\n\t"                                        \
+    "add    %[t0], %[tab], %[t0], lsl #2\n\t"                            \
+    "ldrd   %[t0], %[t1], [%[t0]]\n\t"         /* rows iy, iy + 1 */     \
+    "asr    %[t2], %[x], #16\n\t"                                        \
+    "add    %[t2], %[t2], %[t2], lsl #1\n\t"   /* 3 ix */                \
+    "ldr    %[t3], [%[t0], %[t2]]\n\t"         /* a0 */                  \
+    "ldr    %[t4], [%[t1], %[t2]]\n\t"         /* a1 */                  \
+    "add    %[t2], %[t2], #2\n\t"                                        \
+    "ldr    %[t0], [%[t0], %[t2]]\n\t"         /* b0 */                  \
+    "ldr    %[t1], [%[t1], %[t2]]\n\t"         /* b1 */                  \
+    "pkhtb  %[t2], %[t1], %[t0], asr #16\n\t"  /* P3 */                  \
+    "pkhbt  %[t0], %[t3], %[t4], lsl #16\n\t"  /* P1 */                  \
+    "pkhtb  %[t1], %[t4], %[t3], asr #16\n\t"  /* P2 */                  \
+    "ubfx   %[t3], %[x], #8, #8\n\t"           /* fx */                  \
+    "rsb    %[t4], %[t3], #256\n\t"            /* 256 - fx */            \
+    "uxtb16 %[t5], %[t0]\n\t"                  /* R0 (t, b) */           \
+    "mul    %[t5], %[t5], %[t4]\n\t"                                     \
+    "uxtb16 %[t6], %[t1], ror #8\n\t"          /* R1 */                  \
+    "mla    %[t5], %[t6], %[t3], %[t5]\n\t"    /* R (top, bot) */        \
+    "uxtb16 %[t0], %[t0], ror #8\n\t"          /* G0 */                  \
+    "mul    %[t0], %[t0], %[t4]\n\t"                                     \
+    "uxtb16 %[t6], %[t2]\n\t"                  /* G1 */                  \
+    "mla    %[t0], %[t6], %[t3], %[t0]\n\t"    /* G */                   \
+    "uxtb16 %[t1], %[t1]\n\t"                  /* B0 */                  \
+    "mul    %[t1], %[t1], %[t4]\n\t"                                     \
+    "uxtb16 %[t2], %[t2], ror #8\n\t"          /* B1 */                  \
+    "mla    %[t1], %[t2], %[t3], %[t1]\n\t"    /* B */                   \
+    "ubfx   %[t2], %[y], #8, #8\n\t"           /* fy */                  \
+    "rsb    %[t2], %[t2], %[t2], lsl #16\n\t"                            \
+    "add    %[t2], %[t2], #256\n\t"            /* (256 - fy, fy) */      \
+    "eor    %[t5], %[t5], #0x80008000\n\t"                               \
+    "eor    %[t0], %[t0], #0x80008000\n\t"                               \
+    "eor    %[t1], %[t1], #0x80008000\n\t"                               \
+    "smlad  %[t5], %[t5], %[t2], %[k]\n\t"                               \
+    "smlad  %[t0], %[t0], %[t2], %[k]\n\t"                               \
+    "smlad  %[t1], %[t1], %[t2], %[k]\n\t"                               \
+    "pkhtb  %[t6], %[t1], %[t5], asr #16\n\t"  /* R, B */                \
+    "and    %[t0], %[t0], #0xff0000\n\t"                                 \
+    "orr    %[t6], %[t6], %[t0], lsr #8\n\t"   /* [R G B 0] */
+/* the next pixel: x += dx, y += dy */
+#define RGB8_ASM_STEP                                                    \
+    "ldrd   %[t0], %[t1], %[dxy]\n\t"                                    \
+    "add    %[x], %[x], %[t0]\n\t"                                       \
+    "add    %[y], %[y], %[t1]\n\t"
+/* a pixel whose fourth byte the next one overwrites */
+#define RGB8_ASM_PX_WORD RGB8_ASM_PX "str    %[t6], [%[o]], #3\n\t" RGB8_ASM_STEP
 
-static inline uint32_t pkhbt16(uint32_t lo, uint32_t hi)   /* lo[15:0] | hi[15:0] << 16 */
-{
-    uint32_t r;
-    __asm__("pkhbt %0, %1, %2, lsl #16" : "=r"(r) : "r"(lo), "r"(hi));
-    return r;
-}
-
-static inline uint32_t pkhtb16(uint32_t hi, uint32_t lo)   /* hi[31:16] | lo[31:16] >> 16 */
-{
-    uint32_t r;
-    __asm__("pkhtb %0, %1, %2, asr #16" : "=r"(r) : "r"(hi), "r"(lo));
-    return r;
-}
-
-INLINE uint32_t rgb8_px(const unsigned char *r0, const unsigned char *r1, uint32_t fx, int32_t wx,
-                        int32_t wy)
-{
-    const uint32_t nfx = 256u - fx, a0 = ld32(r0), b0 = ld32(r0 + 2), a1 = ld32(r1), b1 = ld32(r1 + 2);
-    uint32_t t = __uxtb16(a0) * nfx + uxtb16_ror8(b0) * fx;   /* (R, B) top */
-    uint32_t u = __uxtb16(a1) * nfx + uxtb16_ror8(b1) * fx;   /* (R, B) bottom */
-    uint32_t gt = (uint32_t)__smuad((int32_t)pkhbt(uxtb16_ror8(a0), __uxtb16(b0)), wx);
-    uint32_t gb = (uint32_t)__smuad((int32_t)pkhbt(uxtb16_ror8(a1), __uxtb16(b1)), wx);
-    uint32_t r = (uint32_t)__smlad((int32_t)(pkhbt16(t, u) ^ LANE_BIAS), wy, VERT_K);
-    uint32_t b = (uint32_t)__smlad((int32_t)(pkhtb16(u, t) ^ LANE_BIAS), wy, VERT_K);
-    uint32_t g = (uint32_t)__smlad((int32_t)(pkhbt16(gt, gb) ^ LANE_BIAS), wy, VERT_K);
-    return pkhtb16(b, r) | ((g >> 8) & 0xff00u);   /* b, r, g < 2^24 */
-}
-
+/* n >= 1 pixels: the first n - 1 stored as words (each fourth byte is the
+ * next pixel's, written after it), an odd one first, then two per loop
+ * test; the last one as three bytes. */
 INLINE void rgb8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *o, int n,
-                      const unsigned char *const *tab, const unsigned char *const *tab1)
+                      const unsigned char *const *tab, int32_t k)
 {
-    unsigned char *const last = o + 3 * (n - 1);
-    uint32_t w;
-    for (;;) {
-        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-        const int32_t ix = 3 * (x >> 16);
-        w = rgb8_px(tab[y >> 16] + ix, tab1[y >> 16] + ix, fx, (int32_t)W_OF(fx), (int32_t)W_OF(fy));
-        if (o == last) break;
-        st32(o, w);   /* its fourth byte is the next pixel's, written next */
-        o += 3;
-        x += dx;
-        y += dy;
-    }
-    o[0] = (unsigned char)w;
-    o[1] = (unsigned char)(w >> 8);
-    o[2] = (unsigned char)(w >> 16);
+    unsigned char *const end = o + 3 * (n - 1);
+    const int32_t dxy[2] = {dx, dy};
+    uint32_t t0, t1, t2, t3, t4, t5, t6;
+    __asm__ volatile("sub    %[t0], %[end], %[o]\n\t"   /* 3 (n - 1) */
+                     "tst    %[t0], #1\n\t"
+                     "beq    1f\n\t"
+                     RGB8_ASM_PX_WORD
+                     "1:\n\t"
+                     "cmp    %[o], %[end]\n\t"
+                     "beq    3f\n"
+                     "2:\n\t"
+                     RGB8_ASM_PX_WORD
+                     RGB8_ASM_PX_WORD
+                     "cmp    %[o], %[end]\n\t"
+                     "bne    2b\n"
+                     "3:\n\t"
+                     RGB8_ASM_PX
+                     "strh   %[t6], [%[o]]\n\t"
+                     "lsr    %[t6], %[t6], #16\n\t"
+                     "strb   %[t6], [%[o], #2]"
+                     : [x] "+r"(x), [y] "+r"(y), [o] "+r"(o), [t0] "=&r"(t0), [t1] "=&r"(t1),
+                       [t2] "=&r"(t2), [t3] "=&r"(t3), [t4] "=&r"(t4), [t5] "=&r"(t5), [t6] "=&r"(t6)
+                     : [end] "r"(end), [tab] "r"(tab), [k] "r"(k), [dxy] "m"(dxy)
+                     : "cc", "memory");
 }
 
 
@@ -250,7 +277,7 @@ static int NAME(const span *s, int count, const unsigned char *const *tab, unsig
 }
 #define SPAN_ARGS xs, ys, dx, dy
 SPAN_RUN(gray8_run, gray8_span(SPAN_ARGS, dst + u0, n, tab, 0xffffu, 256u, VERT_K))
-SPAN_RUN(rgb8_run, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, tab1))
+SPAN_RUN(rgb8_run, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, VERT_K))
 SPAN_RUN(rgba8_run, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
 SPAN_RUN(gray16_run, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
 
@@ -311,7 +338,7 @@ static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsig
     (void)k1; (void)k2; (void)k;                                                                   \
 }
 CHORD_ROW(chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, k1, k2, k))
-CHORD_ROW(chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, tab1))
+CHORD_ROW(chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, k))
 CHORD_ROW(chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
 CHORD_ROW(chord_gray16, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
 
