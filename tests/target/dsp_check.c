@@ -2,7 +2,8 @@
  * the portable formula of src/remap/sample.c, pixel by pixel (and no byte
  * written past the span): every
  * (fx, fy) pair with extreme taps (0 and the format's maximum), then random
- * taps, positions and steps. Runs on the target (qemu), where the
+ * taps, positions and steps, over rows whose table is not in memory order
+ * (as in a ring) and with vertical steps, so each pixel's row pair differs. Runs on the target (qemu), where the
  * instructions exist; a build without EPR_REMAP_DSP has nothing to check.
  * Exit status 0 when every pixel matches. */
 #include <stdint.h>
@@ -11,9 +12,11 @@
 #include "remap/sample_dsp.h"
 
 #if EPR_REMAP_DSP
-#define W 64                 /* source width (pixels); two rows */
+#define W 64                 /* source width (pixels) */
+#define R 8                  /* source rows */
 #define NMAX 128
-static unsigned char rows[2][W * 4];
+static unsigned char rows[R][W * 4];
+static const unsigned char *tabv[R];   /* row iy of the source: rows[(3 iy) % R] */
 static unsigned char out[NMAX * 4];
 static uint32_t rng = 12345u;
 
@@ -27,10 +30,10 @@ static uint32_t next(void)
 static unsigned ref_px(int C, int b, int c, int32_t x, int32_t y)
 {
     uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-    int ix = x >> 16, k;
+    int ix = x >> 16, iy = y >> 16, k;
     uint32_t t[4], top, bot;
     for (k = 0; k < 4; k++) {
-        const unsigned char *p = rows[k >> 1] + (size_t)((ix + (k & 1)) * C + c) * (size_t)b;
+        const unsigned char *p = tabv[iy + (k >> 1)] + (size_t)((ix + (k & 1)) * C + c) * (size_t)b;
         t[k] = b == 2 ? (uint32_t)(p[0] | p[1] << 8) : p[0];
     }
     top = t[0] * (256u - fx) + t[1] * fx;
@@ -41,17 +44,16 @@ static unsigned ref_px(int C, int b, int c, int32_t x, int32_t y)
 /* fmt 0 gray8, 1 rgba8, 2 gray16, 3 rgb8; returns mismatches */
 static unsigned run(int fmt, const span *s)
 {
-    const unsigned char *tab[2] = {rows[0], rows[1]};
     const int C = fmt == 1 ? 4 : fmt == 3 ? 3 : 1, b = fmt == 2 ? 2 : 1;
     unsigned bad = 0;
     int32_t x = s->x - ((int32_t)SAFE << 16), y = s->y - ((int32_t)SAFE << 16);
     int k, c;
     size_t i;
     memset(out, 0xa5, sizeof out);   /* nothing past the span's pixels may change */
-    if (fmt == 0) epr_rm_dsp_gray8(s, tab, out);
-    else if (fmt == 1) epr_rm_dsp_rgba8(s, tab, out);
-    else if (fmt == 3) epr_rm_dsp_rgb8(s, tab, out);
-    else epr_rm_dsp_gray16(s, tab, out);
+    if (fmt == 0) epr_rm_dsp_gray8(s, tabv, out);
+    else if (fmt == 1) epr_rm_dsp_rgba8(s, tabv, out);
+    else if (fmt == 3) epr_rm_dsp_rgb8(s, tabv, out);
+    else epr_rm_dsp_gray16(s, tabv, out);
     for (k = 0; k < s->n; k++, x += s->dx, y += s->dy)
         for (c = 0; c < C; c++) {
             unsigned v = ref_px(C, b, c, x, y);
@@ -78,6 +80,7 @@ int main(void)
     int fmt, mode, i, f;
     span s;
     memset(&s, 0, sizeof s);
+    for (i = 0; i < R; i++) tabv[i] = rows[(3 * i) % R];
     for (fmt = 0; fmt < 4; fmt++) {
         unsigned before = bad;
         /* every (fx, fy): one span of 256 fx values per fy, taps extreme */
@@ -105,6 +108,22 @@ int main(void)
             s.dx = n > 1 ? (x1 - x0) / (n - 1) : 0;
             s.y = (int32_t)(next() & 0xffffu) + ((int32_t)SAFE << 16);
             s.dy = 0;
+            bad += run(fmt, &s);
+            checked += (unsigned)n;
+        }
+        /* random vertical steps too: the row pair changes along the span */
+        for (i = 0; i < 4000; i++) {
+            int32_t n = 1 + (int32_t)(next() % NMAX), x0, x1, y0, y1;
+            if ((i & 63) == 0) fill(3);
+            x0 = (int32_t)(next() % ((W - 2) << 16));
+            x1 = (int32_t)(next() % ((W - 2) << 16));
+            y0 = (int32_t)(next() % ((R - 1) << 16));
+            y1 = (int32_t)(next() % ((R - 1) << 16));
+            s.n = n;
+            s.x = x0 + ((int32_t)SAFE << 16);
+            s.dx = n > 1 ? (x1 - x0) / (n - 1) : 0;
+            s.y = y0 + ((int32_t)SAFE << 16);
+            s.dy = n > 1 ? (y1 - y0) / (n - 1) : 0;
             bad += run(fmt, &s);
             checked += (unsigned)n;
         }
