@@ -14,6 +14,12 @@
 #ifndef EPR_REMAP_NO_INT128
 #define EPR_REMAP_NO_INT128 0
 #endif
+/* 1: a 64x64 -> 128 product is at hand (one instruction on 64-bit hosts) */
+#if defined(__SIZEOF_INT128__) && !EPR_REMAP_NO_INT128
+#define HAVE_U128 1
+#else
+#define HAVE_U128 0
+#endif
 
 #define NUM_UNIT 0x1p40          /* numerators of x + SAFE, y + SAFE: 2^-40 px units */
 #define W_UNIT 0x1p61            /* w: 2^-61 units */
@@ -34,7 +40,7 @@
 /* floor(a b / 2^64); exact either way (64-bit hosts: one multiply) */
 static uint64_t mulhi_u64(uint64_t a, uint64_t b)
 {
-#if defined(__SIZEOF_INT128__) && !EPR_REMAP_NO_INT128
+#if HAVE_U128
     __extension__ typedef unsigned __int128 u128_t;
     return (uint64_t)(((u128_t)a * b) >> 64);
 #else
@@ -117,11 +123,7 @@ static uint64_t int_row_start(const hom_gen *ip, int u0, int v, int n, int64_t *
  * with a = d + len / 2 + len 2^32 (in (0, 2^40)) and m = ceil(2^63 / n),
  * 2 a m 2^-64 = a / len + under 2^-23, which never reaches the next
  * multiple of 1 / len: floor gives rm_div_round's value + 2^32 exactly. */
-#if defined(__SIZEOF_INT128__) && !EPR_REMAP_NO_INT128
-#define DIV_BY_MUL 1
-#else
-#define DIV_BY_MUL 0
-#endif
+#define DIV_BY_MUL HAVE_U128
 typedef struct span_div {
     int32_t n;
     uint64_t m;
