@@ -41,7 +41,8 @@ int main(void)
     const double cx = (BW - 1) / 2.0, cy = (BH - 1) / 2.0;
     epr_mat3 H = {{c, -s, cx - c * cx + s * cy, s, c, cy - s * cx - c * cy, 0, 0, 1}};
     const uint32_t loop_n = 1000000u;
-    uint32_t t0, t1, empty, cal, td, tm;
+    uint64_t t0, t1;
+    uint32_t empty, cal, td, tm;
     size_t na = 0, nb = 0, nm = 0, ws = 0, wc = 0;
     double per_tick;
     epr_status st;

@@ -45,8 +45,6 @@ static uint64_t src64[BW * BH * 4 / 8], dst64[BW * BH * 4 / 8];
 static uint64_t plan64[8192], ring64[16384], scratch64[1024];
 static int32_t x16[BW], y16[BW];
 
-/* 24-bit down-counter, free running without interrupt; every measured region
- * is far below 2^24 ticks (671 M instructions), so one wrap at most. */
 typedef struct figures { uint64_t plan, frame, push, coords; } figures;
 
 static uint32_t g_empty;        /* ticks of an empty region */
@@ -66,7 +64,7 @@ static int bench_format(const epr_mat3 *H, const bench_lens_map *lm, epr_remap_p
     epr_remap_ring *ring;
     unsigned char *src = (unsigned char *)src64, *dst = (unsigned char *)dst64;
     size_t need, row;
-    uint32_t t0, t1;
+    uint64_t t0, t1;
     int bpp, y, rows;
     epr_status s;
     bench_sink sk;

@@ -24,6 +24,7 @@ extern char *__heap_limit; /* _sbrk refuses to grow the heap past this */
 int main(void);
 void epr_reset_handler(void);
 void epr_fault_handler(void);
+void epr_systick_handler(void);
 void epr_c_start(void);
 void _init(void);
 void _fini(void);
@@ -118,9 +119,15 @@ void epr_fault_handler(void)
     }
 }
 
+/* SysTick wraps (every 2^24 ticks) for the benchmarks' tick counter
+ * (systick.h), so that regions longer than one wrap measure right. */
+volatile uint32_t epr_systick_wraps;
+void epr_systick_handler(void) { epr_systick_wraps++; }
+
 typedef void (*vector)(void);
 
-/* Cortex-M system exceptions (entries 0-15); no interrupt is enabled. */
+/* Cortex-M system exceptions (entries 0-15); no interrupt is enabled, and
+ * SysTick's only where a benchmark starts it (systick.h). */
 __attribute__((section(".vectors"), used)) static const vector vector_table[16] = {
     (vector)(uintptr_t)&__stack_top, /* initial SP */
     epr_reset_handler,
@@ -134,5 +141,5 @@ __attribute__((section(".vectors"), used)) static const vector vector_table[16] 
     epr_fault_handler, /* DebugMonitor */
     0,                 /* reserved */
     epr_fault_handler, /* PendSV */
-    epr_fault_handler, /* SysTick */
+    epr_systick_handler, /* SysTick */
 };
