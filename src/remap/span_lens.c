@@ -181,22 +181,25 @@ epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m)
     return EPR_OK;
 }
 
-/* Columns of row v whose exact position lies in the box: every pixel is
- * evaluated (a curved row can enter and leave the box anywhere); the hull
- * of them, a superset of the contract's interval. */
+/* Columns of row v whose exact position lies in the box: the hull of the
+ * pixels inside (a curved row can enter and leave the box anywhere), a
+ * superset of the contract's interval. Its ends are the first pixel inside
+ * from the left and from the right, so the pixels between them need no
+ * evaluation. */
+static int lens_in_box(const plan_t *pl, int u, int vi, const double box[4])
+{
+    double x, y;
+    lens_eval(&pl->gs.lens, (double)u, (double)vi, &x, &y);
+    return x >= box[0] && x <= box[1] && y >= box[2] && y <= box[3];
+}
+
 void epr_rm_lens_columns(const plan_t *pl, int vi, const double box[4], int *ulo, int *uhi)
 {
-    int u;
-    *ulo = 1;
-    *uhi = 0;
-    for (u = 0; u < pl->p.dst_width; u++) {
-        double x, y;
-        lens_eval(&pl->gs.lens, (double)u, (double)vi, &x, &y);
-        if (x >= box[0] && x <= box[1] && y >= box[2] && y <= box[3]) {
-            if (*ulo > *uhi) *ulo = u;
-            *uhi = u;
-        }
-    }
+    int a = 0, b = pl->p.dst_width - 1;
+    while (a <= b && !lens_in_box(pl, a, vi, box)) a++;
+    while (b > a && !lens_in_box(pl, b, vi, box)) b--;
+    *ulo = a <= b ? a : 1;
+    *uhi = a <= b ? b : 0;
 }
 
 /* Largest distance of a knot's value from the exact position. */
