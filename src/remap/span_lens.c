@@ -221,17 +221,22 @@ static double row_bound(const plan_t *pl, int vi, int ua, int ub, int K, int dbl
 {
     const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
     double eq = 0.0, en = 0.0;
-    int a;
+    int a, prev_in = 0;
     lens_iv iv;
     for (a = ua; a < ub; a += K) {
         int L = ub - a < K ? ub - a : K, j, i;
         iv_init(pl, dbl, v, a, L, a > ua ? iv.p1 : NULL, &iv);
-        if (!iv.inside) continue;   /* single exact pixels there */
+        if (!iv.inside) {
+            prev_in = 0;
+            continue;   /* single exact pixels there */
+        }
         if (!dbl) {
-            en = fmax(en, node_err(pl, (double)a, v, iv.p0));
+            /* the knot at a is the interval before's p1, measured there */
+            if (!prev_in) en = fmax(en, node_err(pl, (double)a, v, iv.p0));
             en = fmax(en, node_err(pl, (double)a + 0.5 * (double)L, v, iv.pm));
             en = fmax(en, node_err(pl, (double)(a + L), v, iv.p1));
         }
+        prev_in = 1;
         for (j = 0; j < 2; j++) {
             double t = 0.5 * L * (1.0 + (j ? s3 : -s3)), p[2], q;
             lens_eval(&pl->gs.lens, (double)a + t, v, &p[0], &p[1]);
