@@ -306,7 +306,8 @@ static inline uint32_t inner_box(int size)
 }
 
 #define CHORD_ROW(NAME, F)                                                                         \
-static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsigned char *dst)     \
+__attribute__((noinline)) static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, \
+                                          unsigned char *dst)                                       \
 {                                                                                                  \
     const unsigned char *const *tab1 = tab + 1;                                                    \
     const uint32_t lo = ((uint32_t)SAFE << 16) + END_SLACK;                                        \
