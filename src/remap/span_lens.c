@@ -8,7 +8,7 @@
  * the lens sampler, sample_lens.c, adds twice per coordinate per pixel;
  * the generator's spans are those positions one pixel at a time). Knots in
  * single precision (Brown/rational) or double. Error of a pixel, bounded
- * at plan time per row (row_bound, K the largest that meets max_error_px):
+ * at plan time per row (row_meets, K the largest that meets max_error_px):
  *   the quadratic's interpolation error e_q, measured at the extremes of
  *   the cubic remainder t (t - h)(t - 2h) (t = h (1 -+ 1/sqrt 3), h = L / 2)
  *   in every interval of the row and counted 5/4 times (the remainder is
@@ -70,7 +70,7 @@ static void lens_eval(const lens_gen *g, double u, double v, double *x, double *
  * with a positive knot: on an FPU without double (Cortex-M4F) about 50
  * times cheaper than soft double. IEEE float without contraction: the same
  * bits on every target. Its error at each knot is measured at plan time
- * (row_bound) and enters the row's bound. */
+ * (row_meets) and enters the row's bound. */
 static void lens_eval_f(const lens_gen *g, double u, double v, double *x, double *y)
 {
     const float *M = g->Mf, *P = g->Pf, uf = (float)u, vf = (float)v;
@@ -216,8 +216,15 @@ static double node_err(const plan_t *pl, double u, double v, const double *q)
  * (eq, counted QUAD_SAFETY times), plus the knots' own error en (the
  * quadratic through knots off by at most en is off by at most 5/4 en on
  * the interval, its Lebesgue constant; counted again for the measurement's
- * share), plus the fixed-point rounding. */
-static double row_bound(const plan_t *pl, int vi, int ua, int ub, int K, int dbl)
+ * share), plus the fixed-point rounding. Whether it meets err: the bound
+ * only grows interval by interval, so the first interval that takes it
+ * past err decides (the rest are not measured). */
+static double bound_of(double eq, double en)
+{
+    return QUAD_SAFETY * eq + (QUAD_SAFETY + 1.0) * LEBESGUE * en + FIX_ERR_PX;
+}
+
+static int row_meets(const plan_t *pl, int vi, int ua, int ub, int K, int dbl, double err)
 {
     const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
     double eq = 0.0, en = 0.0;
@@ -245,8 +252,9 @@ static double row_bound(const plan_t *pl, int vi, int ua, int ub, int K, int dbl
                 if (fabs(q - p[i]) > eq) eq = fabs(q - p[i]);
             }
         }
+        if (!(bound_of(eq, en) <= err)) return 0;
     }
-    return QUAD_SAFETY * eq + (QUAD_SAFETY + 1.0) * LEBESGUE * en + FIX_ERR_PX;
+    return bound_of(eq, en) <= err;
 }
 
 /* Index into KNOTS of a spacing that meets err for row v (knots single or
@@ -258,12 +266,12 @@ static int knot_search(plan_t *pl, int vi, int ua, int ub, double err, int dbl)
 {
     int i = 0, prev = vi > 0 ? abs(pl->rows[vi - 1].knot) : 0;
     while (prev > 0 && i < N_KNOTS - 1 && KNOTS[i] > prev) i++;
-    if (row_bound(pl, vi, ua, ub, KNOTS[i], dbl) <= err) {
-        while (i > 0 && row_bound(pl, vi, ua, ub, KNOTS[i - 1], dbl) <= err) i--;
+    if (row_meets(pl, vi, ua, ub, KNOTS[i], dbl, err)) {
+        while (i > 0 && row_meets(pl, vi, ua, ub, KNOTS[i - 1], dbl, err)) i--;
         return i;
     }
     for (i++; i < N_KNOTS; i++)
-        if (row_bound(pl, vi, ua, ub, KNOTS[i], dbl) <= err) return i;
+        if (row_meets(pl, vi, ua, ub, KNOTS[i], dbl, err)) return i;
     return -1;
 }
 
