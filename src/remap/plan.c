@@ -134,31 +134,44 @@ epr_status epr_remap_plan_size(const epr_remap_params *p, size_t *bytes)
     return EPR_OK;
 }
 
-/* Source rows [*yf, *yl] that output row v reads, from the spans the
- * sampler will use (*yf > *yl: none). */
-static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int *yl)
+/* A span reading source rows lo..hi - 1 and hi (clamped as the border
+ * reads them) into [*yf, *yl]. */
+static void reads_add(const epr_remap_plan *pl, int32_t lo, int32_t hi, int *yf, int *yl)
 {
     const int sh = pl->p.src_height;
+    if (pl->p.border == EPR_REMAP_BORDER_REPLICATE) {
+        lo = lo < 0 ? 0 : lo >= sh ? sh - 1 : lo;
+        hi = hi < 0 ? 0 : hi >= sh ? sh - 1 : hi;
+    } else {
+        if (hi < 0 || lo > sh - 1) return;   /* reads nothing */
+        if (lo < 0) lo = 0;
+        if (hi > sh - 1) hi = sh - 1;
+    }
+    if (lo < *yf) *yf = lo;
+    if (hi > *yl) *yl = hi;
+}
+
+/* Source rows [*yf, *yl] that output row v reads, from the spans the
+ * sampler will use (*yf > *yl: none). A lens row's one-pixel spans each
+ * read rows ya, ya + 1, so its least and greatest ya among those that read
+ * anything (constant border: ya in [-1, sh - 1]) give the same range. */
+static void row_reads(const epr_remap_plan *pl, int v, span *spans, int *yf, int *yl)
+{
+    const int sh = pl->p.src_height, cst = pl->p.border != EPR_REMAP_BORDER_REPLICATE;
     int u = pl->rows[v].u_lo, n, k;
     *yf = sh;
     *yl = -1;
-    while ((n = gen_spans(pl, v, &u, spans)) > 0) {
-        for (k = 0; k < n; k++) {
-            const span *sp = &spans[k];
-            int32_t ya, yb, lo, hi;
-            span_rows(sp, &ya, &yb);
-            lo = ya < yb ? ya : yb;
-            hi = (ya < yb ? yb : ya) + 1;
-            if (pl->p.border == EPR_REMAP_BORDER_REPLICATE) {
-                lo = lo < 0 ? 0 : lo >= sh ? sh - 1 : lo;
-                hi = hi < 0 ? 0 : hi >= sh ? sh - 1 : hi;
-            } else {
-                if (hi < 0 || lo > sh - 1) continue;   /* reads nothing */
-                if (lo < 0) lo = 0;
-                if (hi > sh - 1) hi = sh - 1;
+    if (pl->gen == GEN_LENS) {
+        int32_t mn, mx;
+        epr_rm_lens_reads(pl, v, cst ? -1 : INT32_MIN, cst ? sh - 1 : INT32_MAX, &mn, &mx);
+        if (mn <= mx) reads_add(pl, mn, mx + 1, yf, yl);
+    } else {
+        while ((n = gen_spans(pl, v, &u, spans)) > 0) {
+            for (k = 0; k < n; k++) {
+                int32_t ya, yb;
+                span_rows(&spans[k], &ya, &yb);
+                reads_add(pl, ya < yb ? ya : yb, (ya < yb ? yb : ya) + 1, yf, yl);
             }
-            if (lo < *yf) *yf = lo;
-            if (hi > *yl) *yl = hi;
         }
     }
     if (*yl < *yf) { *yf = 1; *yl = 0; }   /* canonical empty range */
@@ -179,6 +192,7 @@ static int row_columns(epr_remap_plan *pl, int v, double err, const hom_fast *f)
 {
     row_info *ri = &pl->rows[v];
     int ulo = 0, uhi = pl->p.dst_width - 1, n = EPR_REMAP_MAX_SPAN, fast = f != NULL;
+    ri->knot = 0;   /* a row without columns keeps it: the next row's search starts from it */
     if (pl->p.border == EPR_REMAP_BORDER_CONSTANT && !(fast && epr_rm_hom_columns_fast(pl, f, v, &ulo, &uhi))) {
         double box[4];
         tap_box(pl, box);

@@ -416,6 +416,10 @@ epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m);
 void epr_rm_lens_columns(const plan_t *pl, int v, const double box[4], int *ulo, int *uhi);
 int epr_rm_lens_span_len(plan_t *pl, int v, int ua, int ub, double err);
 int epr_rm_lens_spans(const plan_t *pl, int v, int *u, span *out);
+/* Plan time: the least (*mn) and greatest (*mx) source row among output row
+ * v's pixels (the row span_rows gives each of its one-pixel spans) that
+ * lies in [lo, hi]; *mn > *mx if none. */
+void epr_rm_lens_reads(const plan_t *pl, int v, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx);
 
 /* span_lens.c: one knot interval of a lens row, columns [a, a + L): with
  * quad set, the position of pixel a + t (biased as a span's, in 2^-32 px:

@@ -340,6 +340,91 @@ void epr_rm_lens_px(const plan_t *pl, int vi, const lens_run *r, int t, span *s)
     span_set_interior(pl, s);
 }
 
+/* Plan time: the source rows the sampler reads, without walking a quad
+ * run pixel by pixel. span_rows's row of pixel t of run r: */
+static int32_t run_row(const lens_run *r, int t) { return ((lens_run_at(r, 1, t) >> 8) >> 8) - SAFE; }
+
+/* Pixels t0 .. t0 + n - 1 of a run whose rows do not decrease with k, the
+ * pixel t0 + k (rev: t0 + n - 1 - k). */
+typedef struct run_piece {
+    const lens_run *r;
+    int t0, n, rev;
+} run_piece;
+
+static int32_t piece_at(const run_piece *p, int k) { return run_row(p->r, p->rev ? p->t0 + p->n - 1 - k : p->t0 + k); }
+
+/* The least row >= lo and the greatest <= hi of a piece into *mn, *mx
+ * (each kept if it lies in [lo, hi]), by bisection: the rows are monotone. */
+static void piece_reads(const run_piece *p, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx)
+{
+    int a = 0, b = p->n;
+    while (a < b) {   /* first k with row >= lo */
+        int m = a + (b - a) / 2;
+        if (piece_at(p, m) >= lo) b = m;
+        else a = m + 1;
+    }
+    if (a < p->n && piece_at(p, a) <= hi && piece_at(p, a) < *mn) *mn = piece_at(p, a);
+    a = -1;
+    b = p->n - 1;
+    while (a < b) {   /* last k with row <= hi */
+        int m = b - (b - a) / 2;
+        if (piece_at(p, m) <= hi) a = m;
+        else b = m - 1;
+    }
+    if (a >= 0 && piece_at(p, a) >= lo && piece_at(p, a) > *mx) *mx = piece_at(p, a);
+}
+
+/* A quad run from pixel t0: X_t + 1 - X_t = d + t dd is monotone in t, so
+ * X_t (and its row) is monotone on either side of the first t where that
+ * difference turns (>= 0 for dd >= 0, < 0 otherwise; t = L - 1 if none). */
+static void quad_reads(const lens_run *r, int t0, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx)
+{
+    const int t1 = r->L - 1, up = r->dd[1] >= 0;
+    int a = t0, b = t1;
+    run_piece p;
+    while (a < b) {
+        int m = a + (b - a) / 2;
+        int64_t df = r->d[1] + (int64_t)m * r->dd[1];
+        if (up ? df >= 0 : df < 0) b = m;
+        else a = m + 1;
+    }
+    p.r = r;
+    p.t0 = t0;
+    p.n = a - t0 + 1;
+    p.rev = up;   /* before the turn: falling when up */
+    piece_reads(&p, lo, hi, mn, mx);
+    p.t0 = a;
+    p.n = t1 - a + 1;
+    p.rev = !up;
+    piece_reads(&p, lo, hi, mn, mx);
+}
+
+void epr_rm_lens_reads(const plan_t *pl, int vi, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx)
+{
+    const row_info *ri = &pl->rows[vi];
+    int u = ri->u_lo, chain = 0, t;
+    lens_run r;
+    *mn = INT32_MAX;
+    *mx = INT32_MIN;
+    while (u <= ri->u_hi) {
+        epr_rm_lens_run(pl, vi, u, chain, &r);
+        chain = 1;
+        if (r.quad) {
+            quad_reads(&r, u - r.a, lo, hi, mn, mx);
+        } else {
+            for (t = u - r.a; t < r.L; t++) {   /* exact pixels: as the spans give them */
+                span s;
+                int32_t ya, yb;
+                epr_rm_lens_px(pl, vi, &r, t, &s);
+                span_rows(&s, &ya, &yb);
+                if (ya >= lo && ya <= hi && ya < *mn) *mn = ya;
+                if (ya >= lo && ya <= hi && ya > *mx) *mx = ya;
+            }
+        }
+        u = r.a + r.L;
+    }
+}
+
 /* Spans (contract: gen_spans in remap_internal.h): one per pixel, the
  * positions the lens sampler (sample_lens.c) steps to. */
 int epr_rm_lens_spans(const plan_t *pl, int vi, int *u, span *out)
