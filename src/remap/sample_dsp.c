@@ -23,15 +23,6 @@
 
 static inline uint32_t ld16(const unsigned char *p) { uint16_t v; memcpy(&v, p, 2); return v; }
 static inline uint32_t ld32(const unsigned char *p) { uint32_t v; memcpy(&v, p, 4); return v; }
-/* UXTB16 of v rotated by 8: bytes 1 and 3 (the compiler does not fold
- * the rotation into the instruction by itself). */
-static inline uint32_t uxtb16_ror8(uint32_t v)
-{
-    uint32_t r;
-    __asm__("uxtb16 %0, %1, ror #8" : "=r"(r) : "r"(v));
-    return r;
-}
-static inline void st32(unsigned char *p, uint32_t v) { memcpy(p, &v, 4); }
 
 /* An opaque copy of v: keeps the compiler from rebuilding a loop
  * invariant (a constant multiplier, tab + 1) inside the loop, where it
@@ -105,48 +96,90 @@ INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
                      : "cc", "memory");
 }
 
-/* Two channels' horizontal lerps in lanes: a, b hold pixel A's and B's
- * bytes (channels c, c + 2 at bytes 0, 2 after UXTB16). */
-static inline uint32_t hlerp2(uint32_t a, uint32_t b, uint32_t nfx, uint32_t fx)
-{
-    return __uxtb16(a) * nfx + __uxtb16(b) * fx;
-}
-
-static inline uint32_t hlerp2o(uint32_t a, uint32_t b, uint32_t nfx, uint32_t fx)
-{
-    return uxtb16_ror8(a) * nfx + uxtb16_ror8(b) * fx;
-}
-
-/* Channel pair (c, c + 2) of a pixel: the two lane results t (top row)
- * and u (bottom row) -> outputs in bytes 0 and 2. */
-static inline uint32_t vlerp2(uint32_t t, uint32_t u, int32_t wy)
-{
-    int32_t lo = __smlad((int32_t)(((t & 0xffffu) | (u << 16)) ^ LANE_BIAS), wy, VERT_K);
-    int32_t hi = __smlad((int32_t)(((t >> 16) | (u & 0xffff0000u)) ^ LANE_BIAS), wy, VERT_K);
-    return ((uint32_t)lo >> 16) | ((uint32_t)hi & 0xffff0000u);
-}
-
-/* One 4-channel pixel: RGBA-ordered output word. */
-static inline uint32_t pixel4(uint32_t a0, uint32_t b0, uint32_t a1, uint32_t b1, uint32_t fx,
-                              int32_t wy)
-{
-    const uint32_t nfx = 256u - fx;
-    uint32_t te = hlerp2(a0, b0, nfx, fx), to = hlerp2o(a0, b0, nfx, fx);
-    uint32_t ue = hlerp2(a1, b1, nfx, fx), uo = hlerp2o(a1, b1, nfx, fx);
-    return vlerp2(te, ue, wy) | (vlerp2(to, uo, wy) << 8);
-}
+/* RGBA8, one pixel at (x, y) in assembly (eight temporaries t0..t7), as
+ * RGB8's: the taps a = [R0 G0 B0 A0] (p), b = [R1 G1 B1 A1] (p + 4) of
+ * each row, top and bottom interleaved into PA = [R0t G0t R0b G0b],
+ * PB = [B0t A0t B0b A0b] (from the a words) and PC, PD (from the b words);
+ * each channel one MUL + MLA for both rows' horizontal lerps and one SMLAD
+ * for the vertical. Output word in t2. The row table and dx, dy come from
+ * memory (one LDR, one LDRD), so that the loop fits in 13 registers. */
+#define RGBA8_ASM_PX                                                     \
+    "ldr    %[t0], %[tabm]\n\t"                                          \
+    "asr    %[t1], %[y], #16\n\t"                                        \
+    "add    %[t0], %[t0], %[t1], lsl #2\n\t"                             \
+    "ldrd   %[t0], %[t1], [%[t0]]\n\t"         /* rows iy, iy + 1 */     \
+    "asr    %[t2], %[x], #16\n\t"                                        \
+    "ldr    %[t3], [%[t0], %[t2], lsl #2]\n\t" /* a0 */                  \
+    "ldr    %[t4], [%[t1], %[t2], lsl #2]\n\t" /* a1 */                  \
+    "add    %[t2], %[t2], #1\n\t"                                        \
+    "ldr    %[t0], [%[t0], %[t2], lsl #2]\n\t" /* b0 */                  \
+    "ldr    %[t1], [%[t1], %[t2], lsl #2]\n\t" /* b1 */                  \
+    "pkhbt  %[t2], %[t3], %[t4], lsl #16\n\t"  /* PA */                  \
+    "pkhtb  %[t3], %[t4], %[t3], asr #16\n\t"  /* PB */                  \
+    "pkhbt  %[t4], %[t0], %[t1], lsl #16\n\t"  /* PC */                  \
+    "pkhtb  %[t0], %[t1], %[t0], asr #16\n\t"  /* PD */                  \
+    "ubfx   %[t1], %[x], #8, #8\n\t"           /* fx */                  \
+    "rsb    %[t5], %[t1], #256\n\t"            /* 256 - fx */            \
+    "uxtb16 %[t6], %[t2]\n\t"                  /* R0 (t, b) */           \
+    "mul    %[t6], %[t6], %[t5]\n\t"                                     \
+    "uxtb16 %[t7], %[t4]\n\t"                  /* R1 */                  \
+    "mla    %[t6], %[t7], %[t1], %[t6]\n\t"    /* R (top, bot) */        \
+    "uxtb16 %[t2], %[t2], ror #8\n\t"          /* G0 */                  \
+    "mul    %[t2], %[t2], %[t5]\n\t"                                     \
+    "uxtb16 %[t4], %[t4], ror #8\n\t"          /* G1 */                  \
+    "mla    %[t2], %[t4], %[t1], %[t2]\n\t"    /* G */                   \
+    "uxtb16 %[t4], %[t3]\n\t"                  /* B0 */                  \
+    "mul    %[t4], %[t4], %[t5]\n\t"                                     \
+    "uxtb16 %[t7], %[t0]\n\t"                  /* B1 */                  \
+    "mla    %[t4], %[t7], %[t1], %[t4]\n\t"    /* B */                   \
+    "uxtb16 %[t3], %[t3], ror #8\n\t"          /* A0 */                  \
+    "mul    %[t3], %[t3], %[t5]\n\t"                                     \
+    "uxtb16 %[t0], %[t0], ror #8\n\t"          /* A1 */                  \
+    "mla    %[t3], %[t0], %[t1], %[t3]\n\t"    /* A */                   \
+    "ubfx   %[t0], %[y], #8, #8\n\t"           /* fy */                  \
+    "rsb    %[t0], %[t0], %[t0], lsl #16\n\t"                            \
+    "add    %[t0], %[t0], #256\n\t"            /* (256 - fy, fy) */      \
+    "eor    %[t6], %[t6], #0x80008000\n\t"                               \
+    "eor    %[t2], %[t2], #0x80008000\n\t"                               \
+    "eor    %[t4], %[t4], #0x80008000\n\t"                               \
+    "eor    %[t3], %[t3], #0x80008000\n\t"                               \
+    "smlad  %[t6], %[t6], %[t0], %[k]\n\t"                               \
+    "smlad  %[t2], %[t2], %[t0], %[k]\n\t"                               \
+    "smlad  %[t4], %[t4], %[t0], %[k]\n\t"                               \
+    "smlad  %[t3], %[t3], %[t0], %[k]\n\t"                               \
+    "pkhtb  %[t4], %[t4], %[t6], asr #16\n\t"  /* R, B */                \
+    "pkhtb  %[t3], %[t3], %[t2], asr #16\n\t"  /* G, A */                \
+    "orr    %[t2], %[t4], %[t3], lsl #8\n\t"   /* [R G B A] */           \
+    "str    %[t2], [%[o]], #4\n\t"                                       \
+    "ldrd   %[t0], %[t1], %[dxy]\n\t"                                    \
+    "add    %[x], %[x], %[t0]\n\t"                                       \
+    "add    %[y], %[y], %[t1]\n\t"
 
 INLINE void rgba8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned char *o, int n,
-                       const unsigned char *const *tab, const unsigned char *const *tab1)
+                       const unsigned char *const *tab, int32_t k)
 {
     unsigned char *const end = o + 4 * n;
-    for (; o < end; o += 4) {
-        uint32_t fx = ((uint32_t)x >> 8) & 255u, fy = ((uint32_t)y >> 8) & 255u;
-        const unsigned char *r0 = tab[y >> 16] + 4 * (x >> 16), *r1 = tab1[y >> 16] + 4 * (x >> 16);
-        st32(o, pixel4(ld32(r0), ld32(r0 + 4), ld32(r1), ld32(r1 + 4), fx, (int32_t)W_OF(fy)));
-        x += dx;
-        y += dy;
-    }
+    const int32_t dxy[2] = {dx, dy};
+    const unsigned char *const *const tabm = tab;
+    uint32_t t0, t1, t2, t3, t4, t5, t6, t7;
+    __asm__ volatile("sub    %[t0], %[end], %[o]\n\t"   /* 4 n */
+                     "tst    %[t0], #4\n\t"
+                     "beq    1f\n\t"
+                     RGBA8_ASM_PX
+                     "1:\n\t"
+                     "cmp    %[o], %[end]\n\t"
+                     "beq    3f\n"
+                     "2:\n\t"
+                     RGBA8_ASM_PX
+                     RGBA8_ASM_PX
+                     "cmp    %[o], %[end]\n\t"
+                     "bne    2b\n"
+                     "3:"
+                     : [x] "+r"(x), [y] "+r"(y), [o] "+r"(o), [t0] "=&r"(t0), [t1] "=&r"(t1),
+                       [t2] "=&r"(t2), [t3] "=&r"(t3), [t4] "=&r"(t4), [t5] "=&r"(t5), [t6] "=&r"(t6),
+                       [t7] "=&r"(t7)
+                     : [end] "r"(end), [k] "r"(k), [tabm] "m"(tabm), [dxy] "m"(dxy)
+                     : "cc", "memory");
 }
 
 
@@ -278,7 +311,7 @@ static int NAME(const span *s, int count, const unsigned char *const *tab, unsig
 #define SPAN_ARGS xs, ys, dx, dy
 SPAN_RUN(gray8_run, gray8_span(SPAN_ARGS, dst + u0, n, tab, 0xffffu, 256u, VERT_K))
 SPAN_RUN(rgb8_run, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, VERT_K))
-SPAN_RUN(rgba8_run, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
+SPAN_RUN(rgba8_run, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, VERT_K))
 SPAN_RUN(gray16_run, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
 
 int epr_rm_dsp_run(epr_remap_pixel_format fmt, const span *s, int count, const unsigned char *const *tab,
@@ -341,7 +374,7 @@ ATTR static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, 
 }
 CHORD_ROW(, chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, k1, k2, k))
 CHORD_ROW(__attribute__((noinline)), chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, k))
-CHORD_ROW(, chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, tab1))
+CHORD_ROW(__attribute__((noinline)), chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, k))
 CHORD_ROW(, chord_gray16, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
 
 void epr_rm_dsp_row_chord(const plan_t *pl, int v, const unsigned char *const *tab, unsigned char *dst)
