@@ -330,9 +330,10 @@ int epr_rm_dsp_run(epr_remap_pixel_format fmt, const span *s, int count, const u
  * every pixel lies between p and q, give or take n / 2 <= END_SLACK units,
  * so a span is interior when both its ends are at least END_SLACK inside
  * the interior box; each end is tested once. A span that is not takes
- * sample.c's border-aware path. F is the format's span call; ATTR: RGB8's
- * row is kept out of line, so that its assembly's thirteen registers do
- * not change how the compiler allocates the other formats' rows. */
+ * sample.c's border-aware path. F is the format's span call. Each format's
+ * row is a function of its own: the assembly loops' thirteen registers do
+ * not change how the compiler allocates the others, and the dispatch
+ * below adds no frame of its own to the stack. */
 #define END_SLACK ((uint32_t)EPR_REMAP_MAX_SPAN / 2u)
 static inline uint32_t inner_box(int size)
 {
@@ -340,8 +341,9 @@ static inline uint32_t inner_box(int size)
     return w > 2u * END_SLACK ? w - 2u * END_SLACK : 0u;
 }
 
-#define CHORD_ROW(ATTR, NAME, F)                                                                   \
-ATTR static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, unsigned char *dst) \
+#define CHORD_ROW(NAME, F)                                                                         \
+__attribute__((noinline)) static void NAME(const plan_t *pl, int v, const unsigned char *const *tab,  \
+                                           unsigned char *dst)                                      \
 {                                                                                                  \
     const unsigned char *const *tab1 = tab + 1;                                                    \
     const uint32_t lo = ((uint32_t)SAFE << 16) + END_SLACK;                                        \
@@ -372,10 +374,10 @@ ATTR static void NAME(const plan_t *pl, int v, const unsigned char *const *tab, 
     }                                                                                              \
     (void)k1; (void)k2; (void)k;                                                                   \
 }
-CHORD_ROW(, chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, k1, k2, k))
-CHORD_ROW(__attribute__((noinline)), chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, k))
-CHORD_ROW(__attribute__((noinline)), chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, k))
-CHORD_ROW(, chord_gray16, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
+CHORD_ROW(chord_gray8, gray8_span(SPAN_ARGS, dst + u0, n, tab, k1, k2, k))
+CHORD_ROW(chord_rgb8, rgb8_span(SPAN_ARGS, dst + 3 * u0, n, tab, k))
+CHORD_ROW(chord_rgba8, rgba8_span(SPAN_ARGS, dst + 4 * u0, n, tab, k))
+CHORD_ROW(chord_gray16, gray16_span(SPAN_ARGS, dst + 2 * u0, n, tab, tab1))
 
 void epr_rm_dsp_row_chord(const plan_t *pl, int v, const unsigned char *const *tab, unsigned char *dst)
 {
