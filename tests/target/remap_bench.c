@@ -112,11 +112,21 @@ static int bench_format(const epr_mat3 *H, const bench_lens_map *lm, epr_remap_p
     return 0;
 }
 
+/* a 64-bit count in decimal (unsigned long is 32 bits here) */
+static void print_u64(uint64_t x)
+{
+    if (x >= 1000000000u)
+        printf("%lu%09lu", (unsigned long)(x / 1000000000u), (unsigned long)(x % 1000000000u));
+    else
+        printf("%lu", (unsigned long)x);
+}
+
 /* x / n with two decimals, rounded */
 static void print_per_px(uint64_t x, uint32_t n)
 {
     uint64_t c = (x * 100u + n / 2) / n;
-    printf("%lu.%02lu", (unsigned long)(c / 100u), (unsigned long)(c % 100u));
+    print_u64(c / 100u);
+    printf(".%02lu", (unsigned long)(c % 100u));
 }
 
 int main(void)
@@ -151,14 +161,20 @@ int main(void)
             rc = 1;
             continue;
         }
-        printf(" \"%s\": {\"frame_instructions\": %lu, \"frame_instr_per_px\": ", fmts[i].name, (unsigned long)f.frame);
+        printf(" \"%s\": {\"frame_instructions\": ", fmts[i].name);
+        print_u64(f.frame);
+        printf(", \"frame_instr_per_px\": ");
         print_per_px(f.frame, BW * BH);
-        printf(", \"push_instructions\": %lu, \"push_instr_per_px\": ", (unsigned long)f.push);
+        printf(", \"push_instructions\": ");
+        print_u64(f.push);
+        printf(", \"push_instr_per_px\": ");
         print_per_px(f.push, BW * BH);
         printf(", \"row_coords_instr_per_px\": ");
         print_per_px(f.coords, BW * BH);
-        printf(", \"plan_init_instructions\": %lu, \"min_span\": %d, \"max_span\": %d, \"ring_rows\": %d, \"ring_bytes\": %lu, \"plan_bytes\": %lu}%s\n",
-               (unsigned long)f.plan, info.min_span, info.max_span, info.ring_rows, (unsigned long)info.ring_bytes, (unsigned long)info.plan_bytes,
+        printf(", \"plan_init_instructions\": ");
+        print_u64(f.plan);
+        printf(", \"min_span\": %d, \"max_span\": %d, \"ring_rows\": %d, \"ring_bytes\": %lu, \"plan_bytes\": %lu}%s\n",
+               info.min_span, info.max_span, info.ring_rows, (unsigned long)info.ring_bytes, (unsigned long)info.plan_bytes,
                i + 1 < sizeof fmts / sizeof fmts[0] ? "," : "");
     }
     printf("}\n");
