@@ -8,7 +8,7 @@
  * the lens sampler, sample_lens.c, adds twice per coordinate per pixel;
  * the generator's spans are those positions one pixel at a time). Knots in
  * single precision (Brown/rational) or double. Error of a pixel, bounded
- * at plan time per row (row_bound, K the largest that meets max_error_px):
+ * at plan time per row (row_meets, K the largest that meets max_error_px):
  *   the quadratic's interpolation error e_q, measured at the extremes of
  *   the cubic remainder t (t - h)(t - 2h) (t = h (1 -+ 1/sqrt 3), h = L / 2)
  *   in every interval of the row and counted 5/4 times (the remainder is
@@ -70,7 +70,7 @@ static void lens_eval(const lens_gen *g, double u, double v, double *x, double *
  * with a positive knot: on an FPU without double (Cortex-M4F) about 50
  * times cheaper than soft double. IEEE float without contraction: the same
  * bits on every target. Its error at each knot is measured at plan time
- * (row_bound) and enters the row's bound. */
+ * (row_meets) and enters the row's bound. */
 static void lens_eval_f(const lens_gen *g, double u, double v, double *x, double *y)
 {
     const float *M = g->Mf, *P = g->Pf, uf = (float)u, vf = (float)v;
@@ -181,22 +181,25 @@ epr_status epr_rm_lens_init(plan_t *pl, const epr_rm_lens_map *m)
     return EPR_OK;
 }
 
-/* Columns of row v whose exact position lies in the box: every pixel is
- * evaluated (a curved row can enter and leave the box anywhere); the hull
- * of them, a superset of the contract's interval. */
+/* Columns of row v whose exact position lies in the box: the hull of the
+ * pixels inside (a curved row can enter and leave the box anywhere), a
+ * superset of the contract's interval. Its ends are the first pixel inside
+ * from the left and from the right, so the pixels between them need no
+ * evaluation. */
+static int lens_in_box(const plan_t *pl, int u, int vi, const double box[4])
+{
+    double x, y;
+    lens_eval(&pl->gs.lens, (double)u, (double)vi, &x, &y);
+    return x >= box[0] && x <= box[1] && y >= box[2] && y <= box[3];
+}
+
 void epr_rm_lens_columns(const plan_t *pl, int vi, const double box[4], int *ulo, int *uhi)
 {
-    int u;
-    *ulo = 1;
-    *uhi = 0;
-    for (u = 0; u < pl->p.dst_width; u++) {
-        double x, y;
-        lens_eval(&pl->gs.lens, (double)u, (double)vi, &x, &y);
-        if (x >= box[0] && x <= box[1] && y >= box[2] && y <= box[3]) {
-            if (*ulo > *uhi) *ulo = u;
-            *uhi = u;
-        }
-    }
+    int a = 0, b = pl->p.dst_width - 1;
+    while (a <= b && !lens_in_box(pl, a, vi, box)) a++;
+    while (b > a && !lens_in_box(pl, b, vi, box)) b--;
+    *ulo = a <= b ? a : 1;
+    *uhi = a <= b ? b : 0;
 }
 
 /* Largest distance of a knot's value from the exact position. */
@@ -213,22 +216,34 @@ static double node_err(const plan_t *pl, double u, double v, const double *q)
  * (eq, counted QUAD_SAFETY times), plus the knots' own error en (the
  * quadratic through knots off by at most en is off by at most 5/4 en on
  * the interval, its Lebesgue constant; counted again for the measurement's
- * share), plus the fixed-point rounding. */
-static double row_bound(const plan_t *pl, int vi, int ua, int ub, int K, int dbl)
+ * share), plus the fixed-point rounding. Whether it meets err: the bound
+ * only grows interval by interval, so the first interval that takes it
+ * past err decides (the rest are not measured). */
+static double bound_of(double eq, double en)
+{
+    return QUAD_SAFETY * eq + (QUAD_SAFETY + 1.0) * LEBESGUE * en + FIX_ERR_PX;
+}
+
+static int row_meets(const plan_t *pl, int vi, int ua, int ub, int K, int dbl, double err)
 {
     const double v = (double)vi, s3 = 1.0 / sqrt(3.0);
     double eq = 0.0, en = 0.0;
-    int a;
+    int a, prev_in = 0;
     lens_iv iv;
     for (a = ua; a < ub; a += K) {
         int L = ub - a < K ? ub - a : K, j, i;
         iv_init(pl, dbl, v, a, L, a > ua ? iv.p1 : NULL, &iv);
-        if (!iv.inside) continue;   /* single exact pixels there */
+        if (!iv.inside) {
+            prev_in = 0;
+            continue;   /* single exact pixels there */
+        }
         if (!dbl) {
-            en = fmax(en, node_err(pl, (double)a, v, iv.p0));
+            /* the knot at a is the interval before's p1, measured there */
+            if (!prev_in) en = fmax(en, node_err(pl, (double)a, v, iv.p0));
             en = fmax(en, node_err(pl, (double)a + 0.5 * (double)L, v, iv.pm));
             en = fmax(en, node_err(pl, (double)(a + L), v, iv.p1));
         }
+        prev_in = 1;
         for (j = 0; j < 2; j++) {
             double t = 0.5 * L * (1.0 + (j ? s3 : -s3)), p[2], q;
             lens_eval(&pl->gs.lens, (double)a + t, v, &p[0], &p[1]);
@@ -237,8 +252,9 @@ static double row_bound(const plan_t *pl, int vi, int ua, int ub, int K, int dbl
                 if (fabs(q - p[i]) > eq) eq = fabs(q - p[i]);
             }
         }
+        if (!(bound_of(eq, en) <= err)) return 0;
     }
-    return QUAD_SAFETY * eq + (QUAD_SAFETY + 1.0) * LEBESGUE * en + FIX_ERR_PX;
+    return bound_of(eq, en) <= err;
 }
 
 /* Index into KNOTS of a spacing that meets err for row v (knots single or
@@ -250,12 +266,12 @@ static int knot_search(plan_t *pl, int vi, int ua, int ub, double err, int dbl)
 {
     int i = 0, prev = vi > 0 ? abs(pl->rows[vi - 1].knot) : 0;
     while (prev > 0 && i < N_KNOTS - 1 && KNOTS[i] > prev) i++;
-    if (row_bound(pl, vi, ua, ub, KNOTS[i], dbl) <= err) {
-        while (i > 0 && row_bound(pl, vi, ua, ub, KNOTS[i - 1], dbl) <= err) i--;
+    if (row_meets(pl, vi, ua, ub, KNOTS[i], dbl, err)) {
+        while (i > 0 && row_meets(pl, vi, ua, ub, KNOTS[i - 1], dbl, err)) i--;
         return i;
     }
     for (i++; i < N_KNOTS; i++)
-        if (row_bound(pl, vi, ua, ub, KNOTS[i], dbl) <= err) return i;
+        if (row_meets(pl, vi, ua, ub, KNOTS[i], dbl, err)) return i;
     return -1;
 }
 
@@ -322,6 +338,91 @@ void epr_rm_lens_px(const plan_t *pl, int vi, const lens_run *r, int t, span *s)
         s->y = to_fix16(clampd(y, lo, hiy)) + BIAS16;
     }
     span_set_interior(pl, s);
+}
+
+/* Plan time: the source rows the sampler reads, without walking a quad
+ * run pixel by pixel. span_rows's row of pixel t of run r: */
+static int32_t run_row(const lens_run *r, int t) { return ((lens_run_at(r, 1, t) >> 8) >> 8) - SAFE; }
+
+/* Pixels t0 .. t0 + n - 1 of a run whose rows do not decrease with k, the
+ * pixel t0 + k (rev: t0 + n - 1 - k). */
+typedef struct run_piece {
+    const lens_run *r;
+    int t0, n, rev;
+} run_piece;
+
+static int32_t piece_at(const run_piece *p, int k) { return run_row(p->r, p->rev ? p->t0 + p->n - 1 - k : p->t0 + k); }
+
+/* The least row >= lo and the greatest <= hi of a piece into *mn, *mx
+ * (each kept if it lies in [lo, hi]), by bisection: the rows are monotone. */
+static void piece_reads(const run_piece *p, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx)
+{
+    int a = 0, b = p->n;
+    while (a < b) {   /* first k with row >= lo */
+        int m = a + (b - a) / 2;
+        if (piece_at(p, m) >= lo) b = m;
+        else a = m + 1;
+    }
+    if (a < p->n && piece_at(p, a) <= hi && piece_at(p, a) < *mn) *mn = piece_at(p, a);
+    a = -1;
+    b = p->n - 1;
+    while (a < b) {   /* last k with row <= hi */
+        int m = b - (b - a) / 2;
+        if (piece_at(p, m) <= hi) a = m;
+        else b = m - 1;
+    }
+    if (a >= 0 && piece_at(p, a) >= lo && piece_at(p, a) > *mx) *mx = piece_at(p, a);
+}
+
+/* A quad run from pixel t0: X_t + 1 - X_t = d + t dd is monotone in t, so
+ * X_t (and its row) is monotone on either side of the first t where that
+ * difference turns (>= 0 for dd >= 0, < 0 otherwise; t = L - 1 if none). */
+static void quad_reads(const lens_run *r, int t0, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx)
+{
+    const int t1 = r->L - 1, up = r->dd[1] >= 0;
+    int a = t0, b = t1;
+    run_piece p;
+    while (a < b) {
+        int m = a + (b - a) / 2;
+        int64_t df = r->d[1] + (int64_t)m * r->dd[1];
+        if (up ? df >= 0 : df < 0) b = m;
+        else a = m + 1;
+    }
+    p.r = r;
+    p.t0 = t0;
+    p.n = a - t0 + 1;
+    p.rev = up;   /* before the turn: falling when up */
+    piece_reads(&p, lo, hi, mn, mx);
+    p.t0 = a;
+    p.n = t1 - a + 1;
+    p.rev = !up;
+    piece_reads(&p, lo, hi, mn, mx);
+}
+
+void epr_rm_lens_reads(const plan_t *pl, int vi, int32_t lo, int32_t hi, int32_t *mn, int32_t *mx)
+{
+    const row_info *ri = &pl->rows[vi];
+    int u = ri->u_lo, chain = 0, t;
+    lens_run r;
+    *mn = INT32_MAX;
+    *mx = INT32_MIN;
+    while (u <= ri->u_hi) {
+        epr_rm_lens_run(pl, vi, u, chain, &r);
+        chain = 1;
+        if (r.quad) {
+            quad_reads(&r, u - r.a, lo, hi, mn, mx);
+        } else {
+            for (t = u - r.a; t < r.L; t++) {   /* exact pixels: as the spans give them */
+                span s;
+                int32_t ya, yb;
+                epr_rm_lens_px(pl, vi, &r, t, &s);
+                span_rows(&s, &ya, &yb);
+                if (ya >= lo && ya <= hi && ya < *mn) *mn = ya;
+                if (ya >= lo && ya <= hi && ya > *mx) *mx = ya;
+            }
+        }
+        u = r.a + r.L;
+    }
 }
 
 /* Spans (contract: gen_spans in remap_internal.h): one per pixel, the
