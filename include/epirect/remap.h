@@ -15,7 +15,9 @@
  *                        loop, no staging (fewer instructions on scalar
  *                        cores such as Cortex-M).
  *   EPR_REMAP_DSP        default: 1 where the core has the Armv7E-M DSP
- *                        extension (__ARM_FEATURE_DSP: Cortex-M4, M7, M33),
+ *                        extension (__ARM_FEATURE_DSP: Cortex-M4, M7, M33)
+ *                        and the build optimizes (-Og and up; its assembly
+ *                        loops do not fit GCC's -O0 register allocation),
  *                        else 0. 1: the GRAY8, RGB8, RGBA8 and GRAY16
  *                        interior samplers use its 16-bit lane
  *                        instructions, and rows of chord-form plans are

@@ -69,29 +69,33 @@ INLINE void gray8_span(int32_t x, int32_t y, int32_t dx, int32_t dy, unsigned ch
 {
     unsigned char *const end = o + n;
     uint32_t t0, t1, t2;
-    __asm__ volatile("sub    %[t0], %[end], %[o]\n\t"   /* n */
+    __asm__ volatile("ldr    %[t0], %[endm]\n\t"
+                     "sub    %[t0], %[t0], %[o]\n\t"   /* n */
                      "tst    %[t0], #1\n\t"
                      "beq    1f\n\t"
                      GRAY8_ASM_PX
                      "1:\n\t"
-                     "sub    %[t0], %[end], %[o]\n\t"
+                     "ldr    %[t0], %[endm]\n\t"
+                     "sub    %[t0], %[t0], %[o]\n\t"
                      "tst    %[t0], #2\n\t"
                      "beq    2f\n\t"
                      GRAY8_ASM_PX
                      GRAY8_ASM_PX
                      "2:\n\t"
-                     "cmp    %[o], %[end]\n\t"
+                     "ldr    %[t0], %[endm]\n\t"
+                     "cmp    %[o], %[t0]\n\t"
                      "beq    4f\n"
                      "3:\n\t"
                      GRAY8_ASM_PX
                      GRAY8_ASM_PX
                      GRAY8_ASM_PX
                      GRAY8_ASM_PX
-                     "cmp    %[o], %[end]\n\t"
+                     "ldr    %[t0], %[endm]\n\t"
+                     "cmp    %[o], %[t0]\n\t"
                      "bne    3b\n"
                      "4:"
                      : [x] "+r"(x), [y] "+r"(y), [o] "+r"(o), [t0] "=&r"(t0), [t1] "=&r"(t1), [t2] "=&r"(t2)
-                     : [dx] "r"(dx), [dy] "r"(dy), [end] "r"(end), [tab] "r"(tab), [k1] "r"(k1),
+                     : [dx] "r"(dx), [dy] "r"(dy), [endm] "m"(end), [tab] "r"(tab), [k1] "r"(k1),
                        [k2] "r"(k2), [k] "r"(k)
                      : "cc", "memory");
 }

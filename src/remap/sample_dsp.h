@@ -9,8 +9,12 @@
 
 #include "remap_internal.h"
 
+/* Default on where the core has the extension and the build optimizes: the
+ * assembly loops need more free registers than GCC's -O0 leaves them
+ * ("impossible constraints"); -O0 builds take the portable path (same
+ * bytes). */
 #ifndef EPR_REMAP_DSP
-#if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP
+#if defined(__ARM_FEATURE_DSP) && __ARM_FEATURE_DSP && defined(__OPTIMIZE__)
 #define EPR_REMAP_DSP 1
 #else
 #define EPR_REMAP_DSP 0
