@@ -3,7 +3,8 @@
 # Cortex-M4 cross build + meson test (the self-test under qemu mps2-an386),
 # then the firmware report (size, forbidden symbols, stack), then an aarch64
 # Linux cross build whose self-test runs under qemu-user (the NEON remap
-# kernels against the golden CRCs). Build dirs are made fresh: build-ci-host,
+# kernels against the golden CRCs), the Cortex-M0+ and M7 builds and an M4
+# debug build (-Og), each with its self-test under qemu. Build dirs are made fresh: build-ci-host,
 # build-ci-m4 and build-ci-a64 under BUILD_ROOT (default: the source tree).
 # Exit status is non-zero if any step failed; all steps run.
 #   bash tools/test-all.sh
@@ -59,6 +60,14 @@ for core in m0plus m7; do
         step "$core test (qemu)" meson test -C "$dir" --print-errorlogs || true
     fi
 done
+# A debug build of the firmware (-Og, the DSP assembly loops on) gives the
+# same golden CRCs.
+dbg=$root/build-ci-m4-og
+rm -rf "$dbg"
+if step "m4 -Og setup" meson setup "$dbg" "$src" --cross-file "$src/tools/cross/cortex-m4.ini" -Doptimization=g &&
+   step "m4 -Og build" ninja -C "$dbg"; then
+    step "m4 -Og test (qemu)" meson test -C "$dbg" --print-errorlogs || true
+fi
 
 echo
 if [ ${#failed[@]} -ne 0 ]; then
