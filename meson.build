@@ -73,6 +73,7 @@ epr_sources = files(
   'src/features/match.c',
   'src/features/match_popcnt.c',
   'src/features/guided.c',
+  'src/features/refine.c',
   'src/features/pattern.c',
   'src/features/stream.c',
   'src/features/stream_pool.c',

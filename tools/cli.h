@@ -297,9 +297,13 @@ typedef struct cli_match_params {
     int max;        /* features per image */
     int fast;       /* FAST threshold */
     double ratio;   /* ratio test of the descriptor matches */
+    int refine;     /* template half-side of the pixel refinement, 0: off */
+    double min_ncc; /* its normalised cross-correlation floor */
+    double threshold; /* Sampson px of the final robust F */
 } cli_match_params;
 
-/* max 4000, fast 10, ratio 0.8 (match's defaults). */
+/* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.5,
+ * threshold 1. */
 void cli_match_params_default(cli_match_params *p);
 
 typedef struct cli_match_result {

@@ -21,13 +21,18 @@ static const char k_help[] =
     "Pipeline: FAST-9 corners with a Harris score on a 6-level half-octave pyramid,\n"
     "spread over a grid, sub-pixel by a quadratic fit; a steered 256-bit binary\n"
     "descriptor; Hamming nearest neighbour with a ratio test and a mutual\n"
-    "check; robust F (MSAC, 1 px Sampson); then guided re-matching: every left\n"
-    "feature against the right features within 2 px (Sampson) of its epipolar\n"
-    "line, Hamming distance <= 64 and ratio test 0.8 among those; robust F\n"
-    "again on the guided matches. Up to five tries (RANSAC seeds 1..5), stopping\n"
-    "at the first that succeeds with at least half of the guided matches as\n"
-    "inliers; else the one with the most final inliers is kept. Deterministic.\n"
-    "Written: the inliers of that last F (--all: every guided match).\n"
+    "check; each match refined on the pixels (an affine Lucas-Kanade alignment\n"
+    "of a 17x17 left patch to the right image, started from the two features'\n"
+    "scale and orientation; kept when it moves at most 3 px and its normalised\n"
+    "cross-correlation is at least 0.8; of two matches within 2 px on both\n"
+    "sides the better one); robust F (MSAC, 1 px Sampson); then guided\n"
+    "re-matching: every left feature against the right features within 2 px\n"
+    "(Sampson) of its epipolar line, Hamming distance <= 64 and ratio test 0.8\n"
+    "among those, refined the same way; robust F again. Up to five tries\n"
+    "(RANSAC seeds 1..5), stopping at the first that succeeds with at least half\n"
+    "of the guided matches as inliers; else the one with the most final inliers\n"
+    "is kept. Deterministic. Written: the inliers of that last F (--all: every\n"
+    "refined guided match).\n"
     "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
     "\n"
     "options:\n"
@@ -37,6 +42,10 @@ static const char k_help[] =
     "  --ratio R           ratio test of the descriptor matches, 0 < R <= 1\n"
     "                      (default 0.8)\n"
     "  --all               write every guided match, not only the inliers\n"
+    "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
+    "                      0: no refinement (the detector's positions)\n"
+    "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
+    "  --threshold PX      inlier Sampson distance of the last robust F (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches),\n"
     "                      guided, inliers, written, F\n"
@@ -55,6 +64,9 @@ void cli_match_params_default(cli_match_params *p)
     p->max = 4000;
     p->fast = 10;
     p->ratio = 0.8;
+    p->refine = 8;
+    p->min_ncc = 0.8;
+    p->threshold = 1.0;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -66,6 +78,9 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--all", CLI_FLAG, .dst = &o->all, .ival = 1},
         {"--fast-threshold", CLI_INT, .dst = &o->p.fast, .lo = 1, .hi = 254},
         {"--ratio", CLI_DOUBLE, .dst = &o->p.ratio, .lo = 0, .hi = 1, .flags = CLI_GT | CLI_LE},
+        {"--refine", CLI_INT, .dst = &o->p.refine, .lo = 0, .hi = EPR_FEATURES_REFINE_MAX_RADIUS},
+        {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1},
+        {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT},
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
@@ -97,31 +112,36 @@ static unsigned char *to_gray(const cli_image *im)
     return g;
 }
 
-/* Features of one decoded image into *f (malloc'ed), *n of them. */
+/* The detection config of match for a w x h image. */
+static void detect_config(const cli_match_params *o, int w, int h, epr_features_config *cfg)
+{
+    epr_features_config_default(cfg);
+    cfg->max_features = o->max;
+    cfg->fast_threshold = o->fast;
+    /* Room in the cells for twice the features asked for. */
+    cfg->cell_cap = (int)((2L * o->max * cfg->cell_size * cfg->cell_size) / ((long)w * h) + 1);
+    if (cfg->cell_cap < 4) cfg->cell_cap = 4;
+    if (cfg->cell_cap > 64) cfg->cell_cap = 64;
+}
+
+/* Features of one decoded image into *f (malloc'ed), *n of them; its gray
+ * pixels into *g (malloc'ed, kept for the refinement). */
 static epr_status detect_image(const cli_image *im, const cli_match_params *o, epr_feature **f,
-                               size_t *n)
+                               size_t *n, unsigned char **g)
 {
     epr_features_config cfg;
-    unsigned char *g = NULL;
     void *work = NULL;
     size_t bytes = 0;
     epr_status st;
-    epr_features_config_default(&cfg);
-    cfg.max_features = o->max;
-    cfg.fast_threshold = o->fast;
-    /* Room in the cells for twice the features asked for. */
-    cfg.cell_cap = (int)((2L * o->max * cfg.cell_size * cfg.cell_size) / ((long)im->w * im->h) + 1);
-    if (cfg.cell_cap < 4) cfg.cell_cap = 4;
-    if (cfg.cell_cap > 64) cfg.cell_cap = 64;
+    detect_config(o, im->w, im->h, &cfg);
     st = epr_features_workspace_size(&cfg, im->w, im->h, &bytes);
-    g = to_gray(im);
+    *g = to_gray(im);
     work = malloc(bytes ? bytes : 1);
     *f = (epr_feature *)malloc((size_t)o->max * sizeof **f);
-    if (st == EPR_OK && (!g || !work || !*f)) st = EPR_ERR_WORKSPACE;
+    if (st == EPR_OK && (!*g || !work || !*f)) st = EPR_ERR_WORKSPACE;
     if (st == EPR_OK)
-        st = epr_features_detect_frame(&cfg, g, (size_t)im->w, im->w, im->h, work, bytes, *f,
+        st = epr_features_detect_frame(&cfg, *g, (size_t)im->w, im->w, im->h, work, bytes, *f,
                                        (size_t)o->max, n);
-    free(g);
     free(work);
     return st;
 }
@@ -174,11 +194,76 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
     return CLI_OK;
 }
 
+/* What the tries share: the parameters, the detection config, each
+ * image's features and gray pixels. */
+typedef struct mside {
+    const epr_feature *f;
+    size_t n;
+    epr_features_gray g;
+} mside;
+
+typedef struct mctx {
+    const cli_match_params *o;
+    epr_features_config cfg;
+    mside a, b;
+} mctx;
+
+/* Whether match i repeats another kept one of higher NCC (the earlier on
+ * a tie): both points within DEDUP_PX. The same corner found on two
+ * pyramid levels refines to the same pair: twice the weight, and a
+ * cluster that the robust F's echo test reads as a repeated pattern. */
+#define DEDUP_PX 2.0
+static int repeated(const epr_match *m, const float *ncc, const uint8_t *kept, size_t n, size_t i)
+{
+    size_t j;
+    for (j = 0; j < n; j++) {
+        double a = m[j].x0 - m[i].x0, b = m[j].y0 - m[i].y0, c = m[j].x1 - m[i].x1, d = m[j].y1 - m[i].y1;
+        if (j == i || !kept[j] || a * a + b * b > DEDUP_PX * DEDUP_PX || c * c + d * d > DEDUP_PX * DEDUP_PX)
+            continue;
+        if (ncc[j] > ncc[i] || (ncc[j] == ncc[i] && j < i)) return 1;
+    }
+    return 0;
+}
+
+/* Refine the right points of m[*n] (pairs: their features) on the pixels
+ * and keep, in order, those the refinement keeps and that repeat no
+ * better one (m and pairs compacted). */
+static epr_status refine_set(const mctx *c, epr_match *m, epr_features_pair *pairs, size_t *n)
+{
+    epr_features_refine_config rc;
+    float *lin = (float *)malloc((*n + 1) * 4 * sizeof *lin);
+    uint8_t *kept = (uint8_t *)malloc(*n + 1);
+    float *ncc = (float *)malloc((*n + 1) * sizeof *ncc);
+    void *work = NULL;
+    size_t i, j, wb = 0, nk = 0;
+    epr_status st;
+    epr_features_refine_config_default(&rc);
+    rc.radius = c->o->refine;
+    rc.min_ncc = c->o->min_ncc;
+    st = epr_features_refine_workspace_size(&rc, &wb);
+    if (st == EPR_OK) work = malloc(wb);
+    if (st == EPR_OK && (!lin || !kept || !ncc || !work)) st = EPR_ERR_WORKSPACE;
+    for (i = 0; st == EPR_OK && i < *n; i++)
+        st = epr_features_refine_start(&c->cfg, &c->a.f[pairs[i].a], &c->b.f[pairs[i].b], lin + 4 * i);
+    if (st == EPR_OK)
+        st = epr_features_refine(&rc, &c->a.g, &c->b.g, m, lin, *n, work, wb, m, ncc, kept, &nk);
+    for (i = 0; st == EPR_OK && i < *n; i++)   /* marks 2: repeats, dropped below */
+        if (kept[i] && repeated(m, ncc, kept, *n, i)) kept[i] = 2;
+    for (i = j = 0; st == EPR_OK && i < *n; i++)
+        if (kept[i] == 1) {
+            m[j] = m[i];
+            pairs[j++] = pairs[i];
+        }
+    if (st == EPR_OK) *n = j;
+    free(lin); free(kept); free(ncc); free(work);
+    return st;
+}
+
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
  * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
- * their indices), F again with its mask; the counts into *s. */
-static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const epr_feature *fa,
-                          size_t na, const epr_feature *fb, size_t nb, epr_match *g,
+ * their indices), refined on the pixels, F again with its mask; the
+ * counts into *s. */
+static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size_t nm, epr_match *g,
                           epr_features_pair *pairs, size_t cap, unsigned char *mask,
                           cli_match_result *s)
 {
@@ -191,16 +276,19 @@ static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const ep
     rp.seed = seed;
     st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    st = epr_features_guided_workspace_size(nb, &wb);
+    st = epr_features_guided_workspace_size(c->b.n, &wb);
     work = st == EPR_OK ? malloc(wb) : NULL;
     if (st == EPR_OK)
-        st = work ? epr_features_match_guided_grid(&r.F, fa, na, fb, nb, NULL, work, wb, g, pairs, cap,
-                                                   &s->guided)
+        st = work ? epr_features_match_guided_grid(&r.F, c->a.f, c->a.n, c->b.f, c->b.n, NULL, work, wb,
+                                                   g, pairs, cap, &s->guided)
                   : EPR_ERR_WORKSPACE;
     free(work);
+    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
     memset(mask, 0, cap);
-    st = epr_fundamental_ransac(g, s->guided, NULL, mask, &r);
+    epr_fundamental_ransac_params_default(&rp);
+    rp.threshold = c->o->threshold;
+    st = epr_fundamental_ransac(g, s->guided, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
     s->F = r.F;
     s->inliers = r.inliers;
@@ -213,11 +301,9 @@ static epr_status attempt(uint32_t seed, const epr_match *m, size_t nm, const ep
  * guided matches inliers): later seeds rarely do better then, and each
  * try costs two robust fits. */
 #define MATCH_TRIES 5
-static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, size_t na,
-                           const epr_feature *fb, size_t nb, cli_match_result *s, epr_match **g,
-                           unsigned char **mask)
+static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
 {
-    size_t cap = (na > nb ? na : nb) + 1;
+    size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
     epr_match *m = (epr_match *)malloc(cap * sizeof *m), *tg = (epr_match *)malloc(cap * sizeof *tg);
     unsigned char *tm = (unsigned char *)calloc(cap, 1);
     epr_features_pair *pairs = (epr_features_pair *)malloc(cap * sizeof *pairs);
@@ -225,15 +311,17 @@ static epr_status pipeline(const cli_match_params *o, const epr_feature *fa, siz
     epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
     uint32_t seed;
     epr_features_match_config_default(&mc);
-    mc.ratio = o->ratio;
+    mc.ratio = c->o->ratio;
     *g = (epr_match *)malloc(cap * sizeof **g);
     *mask = (unsigned char *)calloc(cap, 1);
-    st = !m || !tg || !tm || !pairs || !*g || !*mask ? EPR_ERR_WORKSPACE
-                                           : epr_features_match(fa, na, fb, nb, &mc, m, NULL, cap, &s->matches);
+    st = !m || !tg || !tm || !pairs || !*g || !*mask
+             ? EPR_ERR_WORKSPACE
+             : epr_features_match(c->a.f, c->a.n, c->b.f, c->b.n, &mc, m, pairs, cap, &s->matches);
+    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, m, pairs, &s->matches);
     for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES &&
                    !(best == EPR_OK && 2 * s->inliers >= s->guided); seed++) {
         cli_match_result t = *s;
-        epr_status ts = attempt(seed, m, s->matches, fa, na, fb, nb, tg, pairs, cap, tm, &t);
+        epr_status ts = attempt(c, seed, m, s->matches, tg, pairs, cap, tm, &t);
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
             epr_match *sw = *g;
             unsigned char *sm = *mask;
@@ -260,12 +348,14 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
                      cli_match_result *r, char *err, size_t errlen)
 {
     epr_feature *f[2] = {NULL, NULL};
+    unsigned char *gray[2] = {NULL, NULL};
     size_t n[2] = {0, 0};
     int k;
     const char *text = "";
+    mctx c;
     memset(r, 0, sizeof *r);
     for (k = 0, r->st = EPR_OK; k < 2 && r->st == EPR_OK; k++) {
-        r->st = detect_image(im[k], p, &f[k], &n[k]);
+        r->st = detect_image(im[k], p, &f[k], &n[k], &gray[k]);
         if (r->st != EPR_OK) snprintf(err, errlen, "%s: %s", names[k], cli_status_name(r->st));
     }
     r->features_left = n[0];
@@ -273,7 +363,13 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     if (r->st == EPR_OK) {
         epr_match *g = NULL;
         unsigned char *mask = NULL;
-        r->st = pipeline(p, f[0], n[0], f[1], n[1], r, &g, &mask);
+        mside sa = {f[0], n[0], {gray[0], (size_t)im[0]->w, im[0]->w, im[0]->h}};
+        mside sb = {f[1], n[1], {gray[1], (size_t)im[1]->w, im[1]->w, im[1]->h}};
+        c.o = p;
+        c.a = sa;
+        c.b = sb;
+        detect_config(p, im[0]->w, im[0]->h, &c.cfg);
+        r->st = pipeline(&c, r, &g, &mask);
         r->m = g;   /* after: pipeline copies whole results */
         r->mask = mask;
         (void)epr_status_message(r->st, &text);
@@ -284,7 +380,7 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     } else {
         k = r->st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
     }
-    free(f[0]); free(f[1]);
+    free(f[0]); free(f[1]); free(gray[0]); free(gray[1]);
     if (k != CLI_OK) cli_match_result_free(r);
     return k;
 }
@@ -299,6 +395,10 @@ int cmd_match(int argc, char **argv)
     char err[512];
     rc = parse_args(argc, argv, &o);
     if (rc != 0) return rc > 0 ? CLI_OK : CLI_BAD_INPUT;
+    if (o.p.refine == 1) {
+        cli_error(k_cmd, "--refine: 0 (off) or a patch half-side of 2..%d", EPR_FEATURES_REFINE_MAX_RADIUS);
+        return CLI_BAD_INPUT;
+    }
     memset(&s, 0, sizeof s);
     memset(im, 0, sizeof im);
     if (cli_png_load(o.in[0], &im[0], err, sizeof err) != 0 || cli_png_load(o.in[1], &im[1], err, sizeof err) != 0) {

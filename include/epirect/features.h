@@ -271,6 +271,77 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
                                           size_t work_bytes, epr_match *m, epr_features_pair *pairs,
                                           size_t capacity, size_t *count);
 
+/* ---- sub-pixel refinement of matches on the pixels ---- */
+
+/* An 8-bit gray image: row y at data + y * stride. */
+typedef struct epr_features_gray {
+    const uint8_t *data;
+    size_t stride;
+    int width, height;
+} epr_features_gray;
+
+/* Largest template half-side of epr_features_refine. */
+#define EPR_FEATURES_REFINE_MAX_RADIUS 32
+
+typedef struct epr_features_refine_config {
+    /* Template half-side, left px, 2..EPR_FEATURES_REFINE_MAX_RADIUS:
+     * (2 radius + 1)^2 samples. Default 8. */
+    int radius;
+    /* Most Gauss-Newton steps, 1..100; the alignment stops earlier once a
+     * step moves no corner of the patch by 1e-3 px. Default 20. */
+    int iterations;
+    /* A match whose right point moves farther than this (px, > 0) is
+     * dropped. Default 3. */
+    double max_shift;
+    /* A match whose normalised cross-correlation after alignment is below
+     * this, in [-1, 1], is dropped. Default 0.5. */
+    double min_ncc;
+} epr_features_refine_config;
+
+/* Fill *cfg with the defaults above. Errors: NULL. */
+epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
+
+/* Bytes of workspace epr_features_refine needs for cfg (NULL: defaults):
+ * 4 (2 radius + 1)^2 floats and 3 bytes of alignment slack, any alignment.
+ * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
+epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);
+
+/* Refine the right point of each match in[i] (left point fixed): the
+ * (2 radius + 1)^2 template about (x0, y0), sampled bilinearly from left
+ * with its gradients, is aligned to right by an affine warp right = A
+ * (u, v) + t of the template offsets (u, v), Gauss-Newton in the inverse
+ * compositional form on intensities normalised to zero mean and equal
+ * norm (gain and offset do not matter), starting from t = (x1, y1) and A
+ * = linear[4 i .. 4 i + 3] (row-major 2x2; linear NULL: the identity; see
+ * epr_features_refine_start). kept[i] is 1 when the alignment stayed in
+ * both images, the template is not flat (its mean absolute deviation
+ * about 1 grey level or more), t moved at most max_shift, det A is in
+ * (1/64, 64) and the final normalised cross-correlation ncc[i] (ncc may
+ * be NULL; -1 when no alignment was made) is at least min_ncc; then
+ * out[i] is in[i] with (x1, y1) = t, else out[i] = in[i]. out may be in.
+ * *n_kept counts the kept matches. Cost: per match (2 radius + 1)^2 (5
+ * bilinear samples + 21 products) for the template and the 6x6 matrix,
+ * then per step (2 radius + 1)^2 (a bilinear sample + about 16 operations).
+ * The output depends only on the inputs (double arithmetic, no libm but
+ * sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
+ * or in with n > 0), SIZE (an image side outside 1..EPR_FEATURES_MAX_DIM,
+ * n over EPR_FEATURES_MAX_FEATURES), ARG (stride < width, config),
+ * NOT_FINITE (a position, a linear entry or a config value), WORKSPACE
+ * (work_bytes too small). On error *n_kept is 0 and out, ncc, kept are
+ * unspecified. */
+epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_features_gray *left,
+                               const epr_features_gray *right, const epr_match *in, const float *linear,
+                               size_t n, void *work, size_t work_bytes, epr_match *out, float *ncc,
+                               uint8_t *kept, size_t *n_kept);
+
+/* The start of the alignment of a matched pair a (left) -> b (right)
+ * from their pyramid levels (cfg: the detection config, NULL: defaults)
+ * and orientation bins: linear = (s_b / s_a) R(angle_b - angle_a), s the
+ * levels' scales, R the rotation by the bins' difference (Q14 table, no
+ * libm). Errors: NULL, ARG (config, a level or a bin out of range). */
+epr_status epr_features_refine_start(const epr_features_config *cfg, const epr_feature *a,
+                                     const epr_feature *b, float linear[4]);
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,309 @@
+/* Sub-pixel refinement of matches on the pixels: an affine Lucas-Kanade
+ * (inverse compositional) alignment of a left template to the right image
+ * with the intensities normalised (zero mean, equal norm), so that gain
+ * and offset between the cameras do not bias it. Only +, -, *, / and sqrt
+ * in double: the same output on every IEEE target. */
+#include <math.h>
+#include <string.h>
+#include "features_internal.h"
+#include "kernel/chol.h"
+
+epr_status epr_features_refine_config_default(epr_features_refine_config *cfg)
+{
+    if (!cfg)
+        return EPR_ERR_NULL;
+    cfg->radius = 8;
+    cfg->iterations = 20;
+    cfg->max_shift = 3.0;
+    cfg->min_ncc = 0.5;
+    return EPR_OK;
+}
+
+static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_refine_config *c)
+{
+    if (in)
+        *c = *in;
+    else
+        epr_features_refine_config_default(c);
+    if (!isfinite(c->max_shift) || !isfinite(c->min_ncc))
+        return EPR_ERR_NOT_FINITE;
+    if (c->radius < 2 || c->radius > EPR_FEATURES_REFINE_MAX_RADIUS || c->iterations < 1 ||
+        c->iterations > 100 || !(c->max_shift > 0.0) || !(c->min_ncc >= -1.0 && c->min_ncc <= 1.0))
+        return EPR_ERR_ARG;
+    return EPR_OK;
+}
+
+/* Floats per template pixel in the workspace: value, x and y gradient,
+ * the right image's sample. */
+#define REFINE_FLOATS 4
+
+static size_t refine_bytes(int radius)
+{
+    size_t side = (size_t)(2 * radius + 1);
+    return 3 + side * side * REFINE_FLOATS * sizeof(float);
+}
+
+epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes)
+{
+    epr_features_refine_config c;
+    epr_status s;
+    if (!bytes)
+        return EPR_ERR_NULL;
+    s = refine_cfg(cfg, &c);
+    if (s != EPR_OK)
+        return s;
+    *bytes = refine_bytes(c.radius);
+    return EPR_OK;
+}
+
+/* Bilinear sample of g at (x, y); 0 when (x, y) is not inside [0, w - 1)
+ * x [0, h - 1) (*ok cleared). */
+static double sample(const epr_features_gray *g, double x, double y, int *ok)
+{
+    int ix, iy;
+    double fx, fy;
+    const uint8_t *p;
+    if (!(x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1))) {
+        *ok = 0;
+        return 0.0;
+    }
+    ix = (int)x;
+    iy = (int)y;
+    fx = x - ix;
+    fy = y - iy;
+    p = g->data + (size_t)iy * g->stride + (size_t)ix;
+    return (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) +
+           fy * ((1.0 - fx) * p[g->stride] + fx * p[g->stride + 1]);
+}
+
+/* One alignment problem: the template (value, gradients; zero mean) and
+ * its norm, the 6x6 Gauss-Newton matrix (its Cholesky factor), the warp
+ * right = A (u, v) + t of template offsets (u, v). */
+typedef struct lk {
+    int r, n;
+    float *tv, *tgx, *tgy, *iv;
+    double tnorm, H[36], A[4], t[2];
+} lk;
+
+/* The template about (x, y) on the left image and its factored H; 0 when
+ * it leaves the image or is flat. */
+static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
+{
+    int u, v, i = 0, j, q, ok = 1;
+    double mean = 0.0, ss = 0.0;
+    memset(k->H, 0, sizeof k->H);
+    for (v = -k->r; v <= k->r; v++)
+        for (u = -k->r; u <= k->r; u++, i++) {
+            double c = sample(g, x + u, y + v, &ok);
+            double gx = 0.5 * (sample(g, x + u + 1, y + v, &ok) - sample(g, x + u - 1, y + v, &ok));
+            double gy = 0.5 * (sample(g, x + u, y + v + 1, &ok) - sample(g, x + u, y + v - 1, &ok));
+            double J[6];
+            k->tv[i] = (float)c;
+            k->tgx[i] = (float)gx;
+            k->tgy[i] = (float)gy;
+            mean += c;
+            J[0] = gx * u; J[1] = gy * u; J[2] = gx * v; J[3] = gy * v; J[4] = gx; J[5] = gy;
+            for (j = 0; j < 6; j++)
+                for (q = 0; q <= j; q++)
+                    k->H[j * 6 + q] += J[j] * J[q];
+        }
+    if (!ok)
+        return 0;
+    mean /= k->n;
+    for (i = 0; i < k->n; i++) {
+        k->tv[i] = (float)(k->tv[i] - mean);
+        ss += (double)k->tv[i] * k->tv[i];
+    }
+    k->tnorm = sqrt(ss);
+    /* Flat: under one grey level of contrast per pixel on average. */
+    return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
+}
+
+/* The right image under the current warp into k->iv, zero mean; its norm
+ * into *norm. 0 when a sample leaves the image or the patch is flat. */
+static int lk_warp(lk *k, const epr_features_gray *g, double *norm)
+{
+    int u, v, i = 0, ok = 1;
+    double mean = 0.0, ss = 0.0;
+    for (v = -k->r; v <= k->r; v++)
+        for (u = -k->r; u <= k->r; u++, i++) {
+            double c = sample(g, k->A[0] * u + k->A[1] * v + k->t[0], k->A[2] * u + k->A[3] * v + k->t[1], &ok);
+            k->iv[i] = (float)c;
+            mean += c;
+        }
+    if (!ok)
+        return 0;
+    mean /= k->n;
+    for (i = 0; i < k->n; i++) {
+        k->iv[i] = (float)(k->iv[i] - mean);
+        ss += (double)k->iv[i] * k->iv[i];
+    }
+    *norm = sqrt(ss);
+    return ss > 0.0;
+}
+
+/* One Gauss-Newton step: the update p solves H p = J^T e, e the right
+ * patch scaled to the template's norm minus the template; the warp becomes
+ * W o W(p)^-1. Returns 0 when the step is not finite or the update is
+ * singular; *step receives the largest change of a right position over
+ * the patch's corners (px). */
+static int lk_step(lk *k, double inorm, double *step)
+{
+    double b[6] = {0}, p[6], s = k->tnorm / inorm, M[4], det, Mi[4], A[4], d0, d1;
+    int u, v, i = 0, j;
+    for (v = -k->r; v <= k->r; v++)
+        for (u = -k->r; u <= k->r; u++, i++) {
+            double e = s * k->iv[i] - k->tv[i], gx = k->tgx[i] * e, gy = k->tgy[i] * e;
+            b[0] += gx * u; b[1] += gy * u; b[2] += gx * v; b[3] += gy * v; b[4] += gx; b[5] += gy;
+        }
+    epr_k_chol_forward(k->H, 6, b, p);
+    epr_k_chol_backward(k->H, 6, p);
+    M[0] = 1.0 + p[0]; M[1] = p[2]; M[2] = p[1]; M[3] = 1.0 + p[3];
+    det = M[0] * M[3] - M[1] * M[2];
+    if (!(fabs(det) > 1e-6) || !isfinite(det))
+        return 0;
+    Mi[0] = M[3] / det; Mi[1] = -M[1] / det; Mi[2] = -M[2] / det; Mi[3] = M[0] / det;
+    A[0] = k->A[0] * Mi[0] + k->A[1] * Mi[2]; A[1] = k->A[0] * Mi[1] + k->A[1] * Mi[3];
+    A[2] = k->A[2] * Mi[0] + k->A[3] * Mi[2]; A[3] = k->A[2] * Mi[1] + k->A[3] * Mi[3];
+    d0 = Mi[0] * p[4] + Mi[1] * p[5];
+    d1 = Mi[2] * p[4] + Mi[3] * p[5];
+    k->t[0] -= k->A[0] * d0 + k->A[1] * d1;
+    k->t[1] -= k->A[2] * d0 + k->A[3] * d1;
+    *step = 0.0;
+    for (j = 0; j < 4; j++) {
+        double cu = (j & 1) ? k->r : -k->r, cv = (j & 2) ? k->r : -k->r;
+        double ex = fabs((A[0] - k->A[0]) * cu + (A[1] - k->A[1]) * cv) + fabs(d0) + fabs(d1);
+        double ey = fabs((A[2] - k->A[2]) * cu + (A[3] - k->A[3]) * cv);
+        *step = ex + ey > *step ? ex + ey : *step;
+    }
+    memcpy(k->A, A, sizeof A);
+    return isfinite(k->t[0]) && isfinite(k->t[1]);
+}
+
+/* Align one match; 1 when kept, with the right point in (*x1, *y1) and
+ * the NCC in *ncc. */
+static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
+                      const epr_features_gray *r, const epr_match *m, const float *lin, double *x1,
+                      double *y1, double *ncc)
+{
+    double inorm = 0.0, step = 0.0, dot = 0.0, det;
+    int it, i;
+    *ncc = -1.0;
+    k->A[0] = lin ? lin[0] : 1.0; k->A[1] = lin ? lin[1] : 0.0;
+    k->A[2] = lin ? lin[2] : 0.0; k->A[3] = lin ? lin[3] : 1.0;
+    k->t[0] = m->x1;
+    k->t[1] = m->y1;
+    if (!lk_template(k, l, m->x0, m->y0) || !lk_warp(k, r, &inorm))
+        return 0;
+    for (it = 0; it < c->iterations; it++) {
+        if (!lk_step(k, inorm, &step) || !lk_warp(k, r, &inorm))
+            return 0;
+        if (step < 1e-3)
+            break;
+    }
+    for (i = 0; i < k->n; i++)
+        dot += (double)k->iv[i] * k->tv[i];
+    *ncc = dot / (inorm * k->tnorm);
+    det = k->A[0] * k->A[3] - k->A[1] * k->A[2];
+    *x1 = k->t[0];
+    *y1 = k->t[1];
+    /* A warp folded or scaled beyond the pyramid's range is no match. */
+    return (k->t[0] - m->x1) * (k->t[0] - m->x1) + (k->t[1] - m->y1) * (k->t[1] - m->y1) <=
+               c->max_shift * c->max_shift &&
+           det > 1.0 / 64.0 && det < 64.0 && *ncc >= c->min_ncc;
+}
+
+static epr_status refine_check(const epr_features_gray *l, const epr_features_gray *r,
+                               const epr_match *in, const float *lin, size_t n)
+{
+    size_t i;
+    const epr_features_gray *g[2] = {l, r};
+    for (i = 0; i < 2; i++) {
+        if (!g[i]->data)
+            return EPR_ERR_NULL;
+        if (g[i]->width < 1 || g[i]->height < 1 || g[i]->width > EPR_FEATURES_MAX_DIM ||
+            g[i]->height > EPR_FEATURES_MAX_DIM)
+            return EPR_ERR_SIZE;
+        if (g[i]->stride < (size_t)g[i]->width)
+            return EPR_ERR_ARG;
+    }
+    if (n > EPR_FEATURES_MAX_FEATURES)
+        return EPR_ERR_SIZE;
+    for (i = 0; i < n; i++)
+        if (!isfinite(in[i].x0) || !isfinite(in[i].y0) || !isfinite(in[i].x1) || !isfinite(in[i].y1))
+            return EPR_ERR_NOT_FINITE;
+    for (i = 0; lin && i < 4 * n; i++)
+        if (!isfinite(lin[i]))
+            return EPR_ERR_NOT_FINITE;
+    return EPR_OK;
+}
+
+epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_features_gray *left,
+                               const epr_features_gray *right, const epr_match *in, const float *linear,
+                               size_t n, void *work, size_t work_bytes, epr_match *out, float *ncc,
+                               uint8_t *kept, size_t *n_kept)
+{
+    epr_features_refine_config c;
+    epr_status s;
+    lk k;
+    size_t i, side;
+    float *w;
+    if (!n_kept)
+        return EPR_ERR_NULL;
+    *n_kept = 0;
+    if (!left || !right || !work || !kept || !out || (n > 0 && !in))
+        return EPR_ERR_NULL;
+    s = refine_cfg(cfg, &c);
+    if (s == EPR_OK)
+        s = refine_check(left, right, in, linear, n);
+    if (s == EPR_OK && work_bytes < refine_bytes(c.radius))
+        s = EPR_ERR_WORKSPACE;
+    if (s != EPR_OK)
+        return s;
+    side = (size_t)(2 * c.radius + 1);
+    w = (float *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
+    k.r = c.radius;
+    k.n = (int)(side * side);
+    k.tv = w; k.tgx = w + k.n; k.tgy = w + 2 * k.n; k.iv = w + 3 * k.n;
+    for (i = 0; i < n; i++) {
+        double x1 = in[i].x1, y1 = in[i].y1, q;
+        epr_match m = in[i];
+        kept[i] = (uint8_t)refine_one(&k, &c, left, right, &m, linear ? linear + 4 * i : NULL, &x1, &y1, &q);
+        out[i] = m;
+        if (kept[i]) {
+            out[i].x1 = x1;
+            out[i].y1 = y1;
+            (*n_kept)++;
+        }
+        if (ncc)
+            ncc[i] = (float)q;
+    }
+    return EPR_OK;
+}
+
+epr_status epr_features_refine_start(const epr_features_config *cfg, const epr_feature *a,
+                                     const epr_feature *b, float linear[4])
+{
+    epr_features_config c;
+    epr_status s;
+    double sa, sb, cs, sn;
+    int lw, lh, d;
+    if (!a || !b || !linear)
+        return EPR_ERR_NULL;
+    s = epr_features_config_resolve(cfg, &c);
+    if (s != EPR_OK)
+        return s;
+    if (a->level >= c.levels || b->level >= c.levels || a->angle_bin >= EPR_FEATURES_ANGLE_BINS ||
+        b->angle_bin >= EPR_FEATURES_ANGLE_BINS)
+        return EPR_ERR_ARG;
+    epr_features_level_size(c.half_octaves, a->level, 1024, 1024, &lw, &lh, &sa);
+    epr_features_level_size(c.half_octaves, b->level, 1024, 1024, &lw, &lh, &sb);
+    d = ((int)b->angle_bin - (int)a->angle_bin + EPR_FEATURES_ANGLE_BINS) % EPR_FEATURES_ANGLE_BINS;
+    cs = epr_features_bin_cs[d][0] / 16384.0 * (sb / sa);
+    sn = epr_features_bin_cs[d][1] / 16384.0 * (sb / sa);
+    linear[0] = (float)cs;
+    linear[1] = (float)-sn;
+    linear[2] = (float)sn;
+    linear[3] = (float)cs;
+    return EPR_OK;
+}
