@@ -12,6 +12,8 @@
 #define KAT_CRC_A 0x576eecc8u
 #define KAT_CRC_B 0x683d1097u
 #define KAT_CRC_M 0xd0e24a97u
+/* The matches refined on the pixels (epr_features_refine) and their flags. */
+#define KAT_CRC_R 0x5ac6b39fu
 
 static uint32_t xs32(uint32_t *s)
 {
@@ -115,14 +117,18 @@ int kat_features(FILE *log)
     static uint64_t a64[KAT_W * KAT_H / 8], b64[KAT_W * KAT_H / 8], t64[KAT_W * KAT_H / 8];
     static uint64_t work64[65536 / 8];
     static epr_feature fa[KAT_MAXF], fb[KAT_MAXF];
-    static epr_match m[KAT_MAXF];
+    static epr_match m[KAT_MAXF], mr[KAT_MAXF];
+    static epr_features_pair pr[KAT_MAXF];
+    static float lin[4 * KAT_MAXF];
+    static uint8_t kept[KAT_MAXF];
     uint8_t *a = (uint8_t *)a64, *b = (uint8_t *)b64;
     /* rotation 0.2 rad (literals: no libm in the golden path), zoom 1.25 */
     const double c = 0.9800665778412416, s = 0.19866933079506122, z = 1.25, cx = KAT_W / 2.0, cy = KAT_H / 2.0;
     epr_mat3 H = {{z * c, -z * s, 0, z * s, z * c, 0, 0, 0, 1}};
     epr_features_config cfg;
-    size_t na = 0, nb = 0, nm = 0;
-    uint32_t ca, cb, cm;
+    size_t na = 0, nb = 0, nm = 0, nk = 0, i;
+    uint32_t ca, cb, cm, cr;
+    epr_features_gray ga = {NULL, KAT_W, KAT_W, KAT_H}, gb = {NULL, KAT_W, KAT_W, KAT_H};
     epr_status st;
     H.m[2] = cx - H.m[0] * cx - H.m[1] * cy;
     H.m[5] = cy - H.m[3] * cx - H.m[4] * cy;
@@ -136,14 +142,22 @@ int kat_features(FILE *log)
     if (st == EPR_OK)
         st = epr_features_detect_frame(&cfg, b, KAT_W, KAT_W, KAT_H, work64, sizeof work64, fb, KAT_MAXF, &nb);
     if (st == EPR_OK)
-        st = epr_features_match(fa, na, fb, nb, NULL, m, NULL, KAT_MAXF, &nm);
+        st = epr_features_match(fa, na, fb, nb, NULL, m, pr, KAT_MAXF, &nm);
+    for (i = 0; st == EPR_OK && i < nm; i++)
+        st = epr_features_refine_start(&cfg, &fa[pr[i].a], &fb[pr[i].b], lin + 4 * i);
+    ga.data = a;
+    gb.data = b;
+    if (st == EPR_OK)
+        st = epr_features_refine(NULL, &ga, &gb, m, lin, nm, work64, sizeof work64, mr, NULL, kept, &nk);
     ca = kat_features_crc_features(fa, na);
     cb = kat_features_crc_features(fb, nb);
     cm = kat_features_crc_matches(m, nm);
-    if (st != EPR_OK || ca != KAT_CRC_A || cb != KAT_CRC_B || cm != KAT_CRC_M) {
-        fprintf(log, "kat_features: status %d, %lu/%lu features crc 0x%08lx 0x%08lx, %lu matches crc 0x%08lx\n",
+    cr = ~crc_bytes(~kat_features_crc_matches(mr, nm), kept, nm);
+    if (st != EPR_OK || ca != KAT_CRC_A || cb != KAT_CRC_B || cm != KAT_CRC_M || cr != KAT_CRC_R) {
+        fprintf(log, "kat_features: status %d, %lu/%lu features crc 0x%08lx 0x%08lx, %lu matches crc 0x%08lx,"
+                " %lu refined crc 0x%08lx\n",
                 (int)st, (unsigned long)na, (unsigned long)nb, (unsigned long)ca, (unsigned long)cb,
-                (unsigned long)nm, (unsigned long)cm);
+                (unsigned long)nm, (unsigned long)cm, (unsigned long)nk, (unsigned long)cr);
         return 1;
     }
     return 0;
