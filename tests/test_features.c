@@ -1051,6 +1051,284 @@ static void test_nearest_kernels(void **state)
     }
 }
 
+/* ---- epr_features_refine ---- */
+
+/* Refine the descriptor matches of the texture and its warp by Hm; the
+ * mean error (px, against Hm) of the matches correct to tol before and
+ * after (kept ones), how many wrong ones (> 3 tol) were kept. */
+typedef struct refine_stats {
+    size_t matches, correct, kept_correct, wrong, kept_wrong;
+    double before, after;
+} refine_stats;
+
+static refine_stats run_refine(const epr_mat3 *Hm, double tol, const epr_features_refine_config *rc)
+{
+    static uint8_t a[W * H], b[W * H], t[W * H];
+    static epr_feature fa[MAXF], fb[MAXF];
+    static epr_match m[MAXF], r[MAXF];
+    static epr_features_pair pr[MAXF];
+    static float lin[4 * MAXF], ncc[MAXF];
+    static uint8_t kept[MAXF];
+    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H};
+    refine_stats rs;
+    void *work = work_buffer();
+    size_t na, nb, i, nk;
+    memset(&rs, 0, sizeof rs);
+    kat_features_texture(777u, W, H, a, t);
+    assert_int_equal(kat_features_warp(Hm, a, W, H, b, W, H, work, WORK_BYTES), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, b, W, W, H, work, WORK_BYTES, fb, MAXF, &nb), EPR_OK);
+    assert_int_equal(epr_features_match(fa, na, fb, nb, NULL, m, pr, MAXF, &rs.matches), EPR_OK);
+    for (i = 0; i < rs.matches; i++)
+        assert_int_equal(epr_features_refine_start(NULL, &fa[pr[i].a], &fb[pr[i].b], lin + 4 * i), EPR_OK);
+    assert_int_equal(epr_features_refine(rc, &ga, &gb, m, lin, rs.matches, work, WORK_BYTES, r, ncc, kept, &nk),
+                     EPR_OK);
+    for (i = 0; i < rs.matches; i++) {
+        double u, v, e0, e1;
+        apply(Hm, m[i].x0, m[i].y0, &u, &v);
+        e0 = hypot(u - m[i].x1, v - m[i].y1);
+        e1 = hypot(u - r[i].x1, v - r[i].y1);
+        assert_true(r[i].x0 == m[i].x0 && r[i].y0 == m[i].y0);
+        if (!kept[i]) assert_true(r[i].x1 == m[i].x1 && r[i].y1 == m[i].y1);
+        if (e0 > 3.0 * tol) {
+            rs.wrong++;
+            rs.kept_wrong += kept[i];
+        } else if (e0 <= tol) {
+            rs.correct++;
+            rs.before += e0;
+            if (kept[i]) {
+                rs.kept_correct++;
+                rs.after += e1;
+            }
+        }
+    }
+    rs.before /= rs.correct ? (double)rs.correct : 1.0;
+    rs.after /= rs.kept_correct ? (double)rs.kept_correct : 1.0;
+    free(work);
+    return rs;
+}
+
+/* The alignment lowers the position error of the true matches (quadratic
+ * fit: 0.37-0.87 px mean here) to at most 0.15 px (0.05-0.14 measured)
+ * and at most the case's fraction, and keeps 95% of them or more. */
+static void test_refine_lowers_error(void **state)
+{
+    /* rotation deg, zoom; floors: error ratio after/before at most, kept
+     * fraction of the correct matches at least */
+    static const double cases[][4] = {{0, 1, 0.4, 0.95}, {10, 1, 0.25, 0.95}, {30, 1, 0.15, 0.95},
+                                      {0, 1.5, 0.15, 0.95}, {15, 1.25, 0.15, 0.95}, {0, 2, 0.1, 0.95}};
+    size_t k;
+    int bad = 0;
+    (void)state;
+    for (k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        epr_mat3 Hm;
+        refine_stats rs;
+        similarity(cases[k][0], cases[k][1], &Hm);
+        Hm.m[2] += 0.37;   /* and a sub-pixel shift */
+        Hm.m[5] -= 0.61;
+        rs = run_refine(&Hm, 2.0 * (cases[k][1] > 1 ? cases[k][1] : 1), NULL);
+        printf("refine rot %4.1f zoom %.2f: %zu matches, %zu correct: error %.3f -> %.3f px, kept %zu; "
+               "%zu wrong, kept %zu\n", cases[k][0], cases[k][1], rs.matches, rs.correct, rs.before, rs.after,
+               rs.kept_correct, rs.wrong, rs.kept_wrong);
+        bad += !(rs.after <= cases[k][2] * rs.before) || !(rs.after <= 0.15) ||
+               rs.kept_correct < cases[k][3] * rs.correct || rs.correct < 50;
+    }
+    assert_int_equal(bad, 0);
+}
+
+/* A pure sub-pixel translation (the remap's resampling of the texture),
+ * the left points at detected corners, started up to 0.5 px off with the
+ * identity: all kept, mean error under 0.12 px (the quadratic fit's: 0.23,
+ * test_subpixel_accuracy), none over 0.4. */
+static void test_refine_translation(void **state)
+{
+    static uint8_t a[W * H], b[W * H], t[W * H];
+    static epr_feature fa[MAXF];
+    const double tx = 3.3, ty = -2.45;
+    epr_mat3 Hm = {{1, 0, tx, 0, 1, ty, 0, 0, 1}};
+    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H};
+    epr_match m[64], r[64];
+    uint8_t kept[64];
+    float ncc[64];
+    void *work = work_buffer();
+    size_t i, nk, na, n = 0;
+    double sum = 0.0, worst = 0.0;
+    (void)state;
+    kat_features_texture(4242u, W, H, a, t);
+    assert_int_equal(kat_features_warp(&Hm, a, W, H, b, W, H, work, WORK_BYTES), EPR_OK);
+    assert_int_equal(epr_features_detect_frame(NULL, a, W, W, H, work, WORK_BYTES, fa, MAXF, &na), EPR_OK);
+    for (i = 0; i < na && n < 64; i++) {
+        if (fa[i].level != 0) continue;
+        m[n].x0 = fa[i].x;
+        m[n].y0 = fa[i].y;
+        m[n].x1 = m[n].x0 + tx + ((n & 1) ? 0.4 : -0.3);
+        m[n].y1 = m[n].y0 + ty + ((n & 2) ? -0.4 : 0.25);
+        n++;
+    }
+    assert_int_equal(n, 64);
+    assert_int_equal(epr_features_refine(NULL, &ga, &gb, m, NULL, n, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    assert_int_equal(nk, 64);
+    for (i = 0; i < n; i++) {
+        double e = hypot(r[i].x1 - (m[i].x0 + tx), r[i].y1 - (m[i].y0 + ty));
+        if (!kept[i]) continue;
+        assert_true(ncc[i] > 0.95f);
+        sum += e;
+        worst = e > worst ? e : worst;
+    }
+    printf("refine translation: %zu of %zu kept, error mean %.4f px, worst %.4f px\n", nk, n, sum / (double)nk, worst);
+    assert_true(worst < 0.4 && sum / (double)nk < 0.12);
+    free(work);
+}
+
+/* What is dropped: a start too far (moves over max_shift or fails), a
+ * flat patch (ncc -1), a patch leaving the image, unrelated pixels (low
+ * correlation); out may be in; the same output twice. */
+static void test_refine_drops(void **state)
+{
+    static uint8_t a[W * H], b[W * H], c[W * H], t[W * H], flat[W * H];
+    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H}, gc = {c, W, W, H}, gf = {flat, W, W, H};
+    epr_features_refine_config rc;
+    epr_match m[8], r[8], r2[8];
+    uint8_t kept[8];
+    float ncc[8];
+    void *work = work_buffer();
+    size_t i, nk, nk2;
+    (void)state;
+    kat_features_texture(4242u, W, H, a, t);
+    memcpy(b, a, sizeof a);
+    kat_features_texture(99u, W, H, c, t);
+    memset(flat, 128, sizeof flat);
+    for (i = 0; i < 8; i++) {
+        m[i].x0 = m[i].x1 = 100.0 + 37.0 * (double)i;
+        m[i].y0 = m[i].y1 = 80.0 + 25.0 * (double)i;
+    }
+    m[1].x1 += 9.0;                 /* far start */
+    m[2].x0 = m[2].x1 = 4.0;        /* template leaves the left image */
+    m[3].y1 = H - 3.0;              /* warp leaves the right image */
+    epr_features_refine_config_default(&rc);
+    assert_int_equal(epr_features_refine(&rc, &ga, &gb, m, NULL, 8, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    assert_int_equal(kept[0], 1);
+    assert_true(fabs(r[0].x1 - m[0].x0) < 1e-3 && ncc[0] > 0.999f);
+    assert_int_equal(kept[1] + kept[2] + kept[3], 0);
+    assert_true(ncc[2] == -1.0f);
+    assert_int_equal(nk, 5);
+    memcpy(r2, m, sizeof m);        /* in place, and again: the same */
+    assert_int_equal(epr_features_refine(&rc, &ga, &gb, r2, NULL, 8, work, WORK_BYTES, r2, NULL, kept, &nk2), EPR_OK);
+    assert_int_equal(nk2, nk);
+    assert_memory_equal(r, r2, sizeof r);
+    assert_int_equal(epr_features_refine(&rc, &gf, &gf, m, NULL, 8, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    assert_int_equal(nk, 0);
+    assert_true(ncc[0] == -1.0f);
+    assert_int_equal(epr_features_refine(&rc, &ga, &gc, m, NULL, 8, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    assert_true(nk <= 1);
+    free(work);
+}
+
+/* The start from two features: identity for the same level and bin, the
+ * bins' rotation (Q14 table) and the levels' scale ratio. */
+static void test_refine_start(void **state)
+{
+    epr_feature fa, fb;
+    epr_features_config cfg;
+    float L[4];
+    int lw, lh;
+    double s1;
+    (void)state;
+    memset(&fa, 0, sizeof fa);
+    fb = fa;
+    assert_int_equal(epr_features_refine_start(NULL, &fa, &fb, L), EPR_OK);
+    assert_true(L[0] == 1.0f && L[1] == 0.0f && L[2] == 0.0f && L[3] == 1.0f);
+    fb.angle_bin = 5;   /* 60 degrees */
+    fb.level = 2;       /* half octaves: scale 2 */
+    assert_int_equal(epr_features_refine_start(NULL, &fa, &fb, L), EPR_OK);
+    assert_true(fabs(L[0] - 1.0) < 1e-3 && fabs(L[2] - 1.7320508) < 1e-3 && fabs(L[1] + L[2]) < 1e-6 &&
+                L[0] == L[3]);
+    fa.angle_bin = 5;
+    fb.angle_bin = 0;   /* the other way round: -60 degrees */
+    fa.level = 1;
+    fb.level = 0;
+    epr_features_level_size(1, 1, 64, 64, &lw, &lh, &s1);
+    assert_int_equal(epr_features_refine_start(NULL, &fa, &fb, L), EPR_OK);
+    assert_true(fabs(L[0] - 0.5 / s1) < 1e-3 && fabs(L[2] + 0.8660254 / s1) < 1e-3);
+    epr_features_config_default(&cfg);
+    cfg.half_octaves = false;   /* octaves: level 1 is scale 2 */
+    assert_int_equal(epr_features_refine_start(&cfg, &fa, &fb, L), EPR_OK);
+    assert_true(fabs(L[0] - 0.25) < 1e-3);
+    cfg.levels = 1;
+    assert_int_equal(epr_features_refine_start(&cfg, &fa, &fb, L), EPR_ERR_ARG);
+    cfg.levels = 0;
+    assert_int_equal(epr_features_refine_start(&cfg, &fb, &fb, L), EPR_ERR_ARG);
+    fa.level = 0;
+    fa.angle_bin = EPR_FEATURES_ANGLE_BINS;
+    assert_int_equal(epr_features_refine_start(NULL, &fa, &fb, L), EPR_ERR_ARG);
+    assert_int_equal(epr_features_refine_start(NULL, NULL, &fb, L), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine_start(NULL, &fb, NULL, L), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine_start(NULL, &fb, &fb, NULL), EPR_ERR_NULL);
+}
+
+static void test_refine_statuses(void **state)
+{
+    static uint8_t img[64 * 48];
+    epr_features_gray g = {img, 64, 64, 48}, bad;
+    epr_features_refine_config rc, c;
+    epr_match m = {10, 10, 10, 10}, out;
+    float lin[4] = {1, 0, 0, 1};
+    uint8_t kept;
+    size_t bytes = 0, nk = 7, need;
+    char work[8192];
+    (void)state;
+    assert_int_equal(epr_features_refine_config_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine_config_default(&rc), EPR_OK);
+    assert_int_equal(epr_features_refine_workspace_size(NULL, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine_workspace_size(NULL, &need), EPR_OK);
+    assert_int_equal(need, 3 + 17 * 17 * 4 * sizeof(float));
+    c = rc; c.radius = 1;
+    assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
+    c.radius = EPR_FEATURES_REFINE_MAX_RADIUS + 1;
+    assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
+    c = rc; c.iterations = 0;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c.iterations = 101;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c = rc; c.max_shift = 0.0;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c = rc; c.min_ncc = 1.5;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c = rc; c.max_shift = NAN;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NOT_FINITE);
+    c = rc; c.min_ncc = INFINITY;
+    assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine(NULL, NULL, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NULL);
+    assert_int_equal(nk, 0);
+    assert_int_equal(epr_features_refine(NULL, &g, NULL, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, NULL, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, NULL, NULL, 0, work, sizeof work, &out, NULL, &kept, &nk), EPR_OK);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, NULL, 1, NULL, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, NULL, 1, work, sizeof work, NULL, NULL, &kept, &nk), EPR_ERR_NULL);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, NULL, &nk), EPR_ERR_NULL);
+    bad = g; bad.data = NULL;
+    assert_int_equal(epr_features_refine(NULL, &g, &bad, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NULL);
+    bad = g; bad.width = 0;
+    assert_int_equal(epr_features_refine(NULL, &bad, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_SIZE);
+    bad = g; bad.height = EPR_FEATURES_MAX_DIM + 1;
+    assert_int_equal(epr_features_refine(NULL, &g, &bad, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, NULL, (size_t)EPR_FEATURES_MAX_FEATURES + 1, work, sizeof work,
+                                         &out, NULL, &kept, &nk), EPR_ERR_SIZE);
+    bad = g; bad.stride = 63;
+    assert_int_equal(epr_features_refine(NULL, &bad, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    m.y1 = NAN;
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NOT_FINITE);
+    m.y1 = 10;
+    lin[2] = INFINITY;
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, lin, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NOT_FINITE);
+    lin[2] = 0;
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, lin, 1, work, need - 1, &out, NULL, &kept, &nk), EPR_ERR_WORKSPACE);
+    nk = 7;
+    assert_int_equal(epr_features_refine(NULL, &g, &g, &m, lin, 1, work + 1, need, &out, NULL, &kept, &nk), EPR_OK);
+    assert_int_equal(nk, 0);   /* a flat image: nothing kept */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1073,6 +1351,11 @@ int main(void)
         cmocka_unit_test(test_hamming_words),
         cmocka_unit_test(test_guided_grid_same),
         cmocka_unit_test(test_nearest_kernels),
+        cmocka_unit_test(test_refine_lowers_error),
+        cmocka_unit_test(test_refine_translation),
+        cmocka_unit_test(test_refine_drops),
+        cmocka_unit_test(test_refine_start),
+        cmocka_unit_test(test_refine_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -294,7 +294,7 @@ typedef struct epr_features_refine_config {
      * dropped. Default 3. */
     double max_shift;
     /* A match whose normalised cross-correlation after alignment is below
-     * this, in [-1, 1], is dropped. Default 0.5. */
+     * this, in [-1, 1], is dropped. Default 0.8. */
     double min_ncc;
 } epr_features_refine_config;
 

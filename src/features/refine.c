@@ -15,7 +15,7 @@ epr_status epr_features_refine_config_default(epr_features_refine_config *cfg)
     cfg->radius = 8;
     cfg->iterations = 20;
     cfg->max_shift = 3.0;
-    cfg->min_ncc = 0.5;
+    cfg->min_ncc = 0.8;
     return EPR_OK;
 }
 
@@ -77,13 +77,23 @@ static double sample(const epr_features_gray *g, double x, double y, int *ok)
 }
 
 /* One alignment problem: the template (value, gradients; zero mean) and
- * its norm, the 6x6 Gauss-Newton matrix (its Cholesky factor), the warp
- * right = A (u, v) + t of template offsets (u, v). */
+ * its norm, the 6x6 Gauss-Newton matrix (its Cholesky factor) and the
+ * centre-weighted translation block Hw (xx, xy, yy), the warp right = A
+ * (u, v) + t of template offsets (u, v); tonly: steps move t only (with
+ * the weights), from the current warp. */
 typedef struct lk {
-    int r, n;
+    int r, n, tonly;
     float *tv, *tgx, *tgy, *iv;
-    double tnorm, H[36], A[4], t[2];
+    double tnorm, H[36], Hw[3], A[4], t[2];
 } lk;
+
+/* Centre weight of template offset (u, v): the biweight (1 - d^2 / R^2)^2,
+ * R = r + 1 (no libm). */
+static double lk_weight(int r, int u, int v)
+{
+    double q = 1.0 - (double)(u * u + v * v) / (double)((r + 1) * (r + 1));
+    return q > 0.0 ? q * q : 0.0;
+}
 
 /* The template about (x, y) on the left image and its factored H; 0 when
  * it leaves the image or is flat. */
@@ -92,6 +102,7 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
     int u, v, i = 0, j, q, ok = 1;
     double mean = 0.0, ss = 0.0;
     memset(k->H, 0, sizeof k->H);
+    memset(k->Hw, 0, sizeof k->Hw);
     for (v = -k->r; v <= k->r; v++)
         for (u = -k->r; u <= k->r; u++, i++) {
             double c = sample(g, x + u, y + v, &ok);
@@ -106,6 +117,9 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
             for (j = 0; j < 6; j++)
                 for (q = 0; q <= j; q++)
                     k->H[j * 6 + q] += J[j] * J[q];
+            k->Hw[0] += lk_weight(k->r, u, v) * gx * gx;
+            k->Hw[1] += lk_weight(k->r, u, v) * gx * gy;
+            k->Hw[2] += lk_weight(k->r, u, v) * gy * gy;
         }
     if (!ok)
         return 0;
@@ -153,11 +167,20 @@ static int lk_step(lk *k, double inorm, double *step)
     int u, v, i = 0, j;
     for (v = -k->r; v <= k->r; v++)
         for (u = -k->r; u <= k->r; u++, i++) {
-            double e = s * k->iv[i] - k->tv[i], gx = k->tgx[i] * e, gy = k->tgy[i] * e;
+            double e = (s * k->iv[i] - k->tv[i]) * (k->tonly ? lk_weight(k->r, u, v) : 1.0);
+            double gx = k->tgx[i] * e, gy = k->tgy[i] * e;
             b[0] += gx * u; b[1] += gy * u; b[2] += gx * v; b[3] += gy * v; b[4] += gx; b[5] += gy;
         }
-    epr_k_chol_forward(k->H, 6, b, p);
-    epr_k_chol_backward(k->H, 6, p);
+    if (k->tonly) {
+        const double *h = k->Hw;
+        double dt = h[0] * h[2] - h[1] * h[1];
+        p[0] = p[1] = p[2] = p[3] = 0.0;
+        p[4] = (h[2] * b[4] - h[1] * b[5]) / dt;
+        p[5] = (h[0] * b[5] - h[1] * b[4]) / dt;
+    } else {
+        epr_k_chol_forward(k->H, 6, b, p);
+        epr_k_chol_backward(k->H, 6, p);
+    }
     M[0] = 1.0 + p[0]; M[1] = p[2]; M[2] = p[1]; M[3] = 1.0 + p[3];
     det = M[0] * M[3] - M[1] * M[2];
     if (!(fabs(det) > 1e-6) || !isfinite(det))
@@ -180,20 +203,21 @@ static int lk_step(lk *k, double inorm, double *step)
     return isfinite(k->t[0]) && isfinite(k->t[1]);
 }
 
-/* Align one match; 1 when kept, with the right point in (*x1, *y1) and
- * the NCC in *ncc. */
-static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
-                      const epr_features_gray *r, const epr_match *m, const float *lin, double *x1,
-                      double *y1, double *ncc)
+/* Gauss-Newton on the template in k, affine from the start (lin, (x1,
+ * y1)) or (tonly) translation from the current warp: the final NCC into
+ * *ncc; 0 when a sample left the image or a step failed. */
+static int lk_run(lk *k, const epr_features_refine_config *c, const epr_features_gray *r,
+                  const epr_match *m, const float *lin, double *ncc)
 {
-    double inorm = 0.0, step = 0.0, dot = 0.0, det;
+    double inorm = 0.0, step = 0.0, dot = 0.0;
     int it, i;
-    *ncc = -1.0;
-    k->A[0] = lin ? lin[0] : 1.0; k->A[1] = lin ? lin[1] : 0.0;
-    k->A[2] = lin ? lin[2] : 0.0; k->A[3] = lin ? lin[3] : 1.0;
-    k->t[0] = m->x1;
-    k->t[1] = m->y1;
-    if (!lk_template(k, l, m->x0, m->y0) || !lk_warp(k, r, &inorm))
+    if (!k->tonly) {
+        k->A[0] = lin ? lin[0] : 1.0; k->A[1] = lin ? lin[1] : 0.0;
+        k->A[2] = lin ? lin[2] : 0.0; k->A[3] = lin ? lin[3] : 1.0;
+        k->t[0] = m->x1;
+        k->t[1] = m->y1;
+    }
+    if (!lk_warp(k, r, &inorm))
         return 0;
     for (it = 0; it < c->iterations; it++) {
         if (!lk_step(k, inorm, &step) || !lk_warp(k, r, &inorm))
@@ -204,13 +228,49 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
     for (i = 0; i < k->n; i++)
         dot += (double)k->iv[i] * k->tv[i];
     *ncc = dot / (inorm * k->tnorm);
-    det = k->A[0] * k->A[3] - k->A[1] * k->A[2];
+    return 1;
+}
+
+/* Whether the alignment in k is acceptable for m at correlation ncc. */
+static int lk_ok(const lk *k, const epr_features_refine_config *c, const epr_match *m, double ncc)
+{
+    double dx = k->t[0] - m->x1, dy = k->t[1] - m->y1, det = k->A[0] * k->A[3] - k->A[1] * k->A[2];
+    /* A warp folded or scaled beyond the pyramid's range is no match. */
+    return dx * dx + dy * dy <= c->max_shift * c->max_shift && det > 1.0 / 64.0 && det < 64.0 &&
+           ncc >= c->min_ncc;
+}
+
+/* Align one match; 1 when kept, with the right point in (*x1, *y1) and
+ * the NCC in *ncc. First the affine alignment of the whole template:
+ * the shape (foreshortening, the rest of the start's 12 degree and half
+ * octave steps) and the correlation that decides. But an affine fit of a
+ * corner patch trades translation against a spurious shape (a few
+ * percent of scale absorbs a blur difference): its right point is then
+ * off by that shape error times the distance of the patch's texture from
+ * its centre. So the point comes from translation steps with that shape
+ * kept, each pixel weighted by the biweight of its distance from the
+ * centre (on the epirect synth 640x480 pair: held-out error 0.058 px
+ * against 0.150 with the affine point). */
+static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
+                      const epr_features_gray *r, const epr_match *m, const float *lin, double *x1,
+                      double *y1, double *ncc)
+{
+    double na = -1.0, nw = -1.0;
+    *ncc = -1.0;
+    if (!lk_template(k, l, m->x0, m->y0))
+        return 0;
+    k->tonly = 0;
+    if (!lk_run(k, c, r, m, lin, &na))
+        return 0;
+    *ncc = na;
+    if (!lk_ok(k, c, m, na))
+        return 0;
+    k->tonly = 1;
+    if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, na))
+        return 0;
     *x1 = k->t[0];
     *y1 = k->t[1];
-    /* A warp folded or scaled beyond the pyramid's range is no match. */
-    return (k->t[0] - m->x1) * (k->t[0] - m->x1) + (k->t[1] - m->y1) * (k->t[1] - m->y1) <=
-               c->max_shift * c->max_shift &&
-           det > 1.0 / 64.0 && det < 64.0 && *ncc >= c->min_ncc;
+    return 1;
 }
 
 static epr_status refine_check(const epr_features_gray *l, const epr_features_gray *r,
