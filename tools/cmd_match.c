@@ -90,28 +90,6 @@ static int parse_args(int argc, char **argv, opts *o)
     return cli_parse_or_report(&spec, argc, argv);
 }
 
-/* EXPERIMENT: 5-tap binomial blur in place (rows then columns). */
-static void blur5(unsigned char *g, int w, int h)
-{
-    unsigned char *t = (unsigned char *)malloc((size_t)w * (size_t)h);
-    int x, y, k;
-    static const int wt[5] = {1, 4, 6, 4, 1};
-    if (!t) return;
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            int s = 0;
-            for (k = -2; k <= 2; k++) { int xx = x + k < 0 ? 0 : (x + k >= w ? w - 1 : x + k); s += wt[k + 2] * g[(size_t)y * w + xx]; }
-            t[(size_t)y * w + x] = (unsigned char)((s + 8) / 16);
-        }
-    for (y = 0; y < h; y++)
-        for (x = 0; x < w; x++) {
-            int s = 0;
-            for (k = -2; k <= 2; k++) { int yy = y + k < 0 ? 0 : (y + k >= h ? h - 1 : y + k); s += wt[k + 2] * t[(size_t)yy * w + x]; }
-            g[(size_t)y * w + x] = (unsigned char)((s + 8) / 16);
-        }
-    free(t);
-}
-
 /* 8-bit gray of any image cli_png_load returns (16-bit: the high byte). */
 static unsigned char *to_gray(const cli_image *im)
 {
@@ -165,7 +143,6 @@ static epr_status detect_image(const cli_image *im, const cli_match_params *o, e
         st = epr_features_detect_frame(&cfg, *g, (size_t)im->w, im->w, im->h, work, bytes, *f,
                                        (size_t)o->max, n);
     free(work);
-    if (getenv("BLUR") && *g) blur5(*g, im->w, im->h);
     return st;
 }
 
