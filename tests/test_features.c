@@ -1221,6 +1221,15 @@ static void test_refine_drops(void **state)
     assert_true(ncc[0] == -1.0f);
     assert_int_equal(epr_features_refine(&rc, &ga, &gc, m, NULL, 8, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
     assert_true(nk <= 1);
+    for (i = 0; i < W * H; i++) {   /* c: a with up to 16 grey levels of noise */
+        int v = (int)a[i] + (int)((uint32_t)(i * 2654435761u) >> 27) - 16;
+        c[i] = (uint8_t)(v < 0 ? 0 : (v > 255 ? 255 : v));
+    }
+    assert_int_equal(epr_features_refine(&rc, &ga, &gc, m, NULL, 8, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    assert_int_equal(kept[0] + kept[4], 2);
+    rc.min_ncc = (ncc[0] > ncc[4] ? ncc[0] : ncc[4]) + 1e-3;   /* the floor alone drops them */
+    assert_int_equal(epr_features_refine(&rc, &ga, &gc, m, NULL, 8, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    assert_int_equal(kept[0] + kept[4], 0);
     free(work);
 }
 
