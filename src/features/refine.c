@@ -100,7 +100,7 @@ static double lk_weight(int r, int u, int v)
 static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
 {
     int u, v, i = 0, j, q, ok = 1;
-    double mean = 0.0, ss = 0.0;
+    double mean = 0.0, ss = 0.0, wt;
     memset(k->H, 0, sizeof k->H);
     memset(k->Hw, 0, sizeof k->Hw);
     for (v = -k->r; v <= k->r; v++)
@@ -117,9 +117,10 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
             for (j = 0; j < 6; j++)
                 for (q = 0; q <= j; q++)
                     k->H[j * 6 + q] += J[j] * J[q];
-            k->Hw[0] += lk_weight(k->r, u, v) * gx * gx;
-            k->Hw[1] += lk_weight(k->r, u, v) * gx * gy;
-            k->Hw[2] += lk_weight(k->r, u, v) * gy * gy;
+            wt = lk_weight(k->r, u, v);
+            k->Hw[0] += wt * gx * gx;
+            k->Hw[1] += wt * gx * gy;
+            k->Hw[2] += wt * gy * gy;
         }
     if (!ok)
         return 0;
@@ -133,20 +134,37 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
     return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
 }
 
+/* Bilinear sample of g at (x, y), inside [0, w - 1) x [0, h - 1). */
+static double sample_in(const epr_features_gray *g, double x, double y)
+{
+    int ix = (int)x, iy = (int)y;
+    double fx = x - ix, fy = y - iy;
+    const uint8_t *p = g->data + (size_t)iy * g->stride + (size_t)ix;
+    return (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) +
+           fy * ((1.0 - fx) * p[g->stride] + fx * p[g->stride + 1]);
+}
+
 /* The right image under the current warp into k->iv, zero mean; its norm
- * into *norm. 0 when a sample leaves the image or the patch is flat. */
+ * into *norm. 0 when a sample leaves the image (the warp is affine: the
+ * patch is inside when its four corners are) or the patch is flat. */
 static int lk_warp(lk *k, const epr_features_gray *g, double *norm)
 {
-    int u, v, i = 0, ok = 1;
-    double mean = 0.0, ss = 0.0;
-    for (v = -k->r; v <= k->r; v++)
+    int u, v, i = 0, j;
+    double mean = 0.0, ss = 0.0, r = k->r;
+    for (j = 0; j < 4; j++) {
+        double cu = (j & 1) ? r : -r, cv = (j & 2) ? r : -r;
+        double x = k->A[0] * cu + (k->A[1] * cv + k->t[0]), y = k->A[2] * cu + (k->A[3] * cv + k->t[1]);
+        if (!(x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1)))
+            return 0;
+    }
+    for (v = -k->r; v <= k->r; v++) {
+        double rx = k->A[1] * v + k->t[0], ry = k->A[3] * v + k->t[1];
         for (u = -k->r; u <= k->r; u++, i++) {
-            double c = sample(g, k->A[0] * u + k->A[1] * v + k->t[0], k->A[2] * u + k->A[3] * v + k->t[1], &ok);
+            double c = sample_in(g, k->A[0] * u + rx, k->A[2] * u + ry);
             k->iv[i] = (float)c;
             mean += c;
         }
-    if (!ok)
-        return 0;
+    }
     mean /= k->n;
     for (i = 0; i < k->n; i++) {
         k->iv[i] = (float)(k->iv[i] - mean);
@@ -222,7 +240,7 @@ static int lk_run(lk *k, const epr_features_refine_config *c, const epr_features
     for (it = 0; it < c->iterations; it++) {
         if (!lk_step(k, inorm, &step) || !lk_warp(k, r, &inorm))
             return 0;
-        if (step < 1e-3)
+        if (step < (k->tonly ? 1e-3 : 1e-2))
             break;
     }
     for (i = 0; i < k->n; i++)
