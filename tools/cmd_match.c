@@ -202,10 +202,12 @@ typedef struct mside {
     epr_features_gray g;
 } mside;
 
+typedef struct rcache rcache;
 typedef struct mctx {
     const cli_match_params *o;
     epr_features_config cfg;
     mside a, b;
+    rcache *cache;   /* per left feature (refine_set) */
 } mctx;
 
 /* Whether match i repeats another kept one of higher NCC (the earlier on
@@ -225,28 +227,74 @@ static int repeated(const epr_match *m, const float *ncc, const uint8_t *kept, s
     return 0;
 }
 
-/* Refine the right points of m[*n] (pairs: their features) on the pixels
- * and keep, in order, those the refinement keeps and that repeat no
- * better one (m and pairs compacted). */
-static epr_status refine_set(const mctx *c, epr_match *m, epr_features_pair *pairs, size_t *n)
+/* The refinement of a left feature's last refined pair: the right
+ * feature (-1: none), whether kept, its NCC and right point. Descriptor
+ * and guided matches share most pairs, and each try re-matches: each pair
+ * is refined once. */
+struct rcache {
+    int32_t b;
+    uint8_t kept;
+    float ncc;
+    double x1, y1;
+};
+
+/* Refine those of m[n] whose pair is not in the cache into the cache:
+ * todo[nt] their indices (caller arrays of n). */
+static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, const epr_features_pair *pairs,
+                             size_t n, size_t *todo)
 {
     epr_features_refine_config rc;
-    float *lin = (float *)malloc((*n + 1) * 4 * sizeof *lin);
-    uint8_t *kept = (uint8_t *)malloc(*n + 1);
-    float *ncc = (float *)malloc((*n + 1) * sizeof *ncc);
+    epr_match *sub = (epr_match *)malloc((n + 1) * sizeof *sub);
+    float *lin = (float *)malloc((n + 1) * 4 * sizeof *lin), *ncc = (float *)malloc((n + 1) * sizeof *ncc);
+    uint8_t *kept = (uint8_t *)malloc(n + 1);
     void *work = NULL;
-    size_t i, j, wb = 0, nk = 0;
+    size_t i, nt = 0, wb = 0, nk = 0;
     epr_status st;
     epr_features_refine_config_default(&rc);
     rc.radius = c->o->refine;
     rc.min_ncc = c->o->min_ncc;
     st = epr_features_refine_workspace_size(&rc, &wb);
     if (st == EPR_OK) work = malloc(wb);
-    if (st == EPR_OK && (!lin || !kept || !ncc || !work)) st = EPR_ERR_WORKSPACE;
-    for (i = 0; st == EPR_OK && i < *n; i++)
-        st = epr_features_refine_start(&c->cfg, &c->a.f[pairs[i].a], &c->b.f[pairs[i].b], lin + 4 * i);
-    if (st == EPR_OK)
-        st = epr_features_refine(&rc, &c->a.g, &c->b.g, m, lin, *n, work, wb, m, ncc, kept, &nk);
+    if (st == EPR_OK && (!sub || !lin || !ncc || !kept || !work)) st = EPR_ERR_WORKSPACE;
+    for (i = 0; st == EPR_OK && i < n; i++)
+        if (rc_[pairs[i].a].b != (int32_t)pairs[i].b) {
+            sub[nt] = m[i];
+            st = epr_features_refine_start(&c->cfg, &c->a.f[pairs[i].a], &c->b.f[pairs[i].b], lin + 4 * nt);
+            todo[nt++] = i;
+        }
+    if (st == EPR_OK && nt > 0)
+        st = epr_features_refine(&rc, &c->a.g, &c->b.g, sub, lin, nt, work, wb, sub, ncc, kept, &nk);
+    for (i = 0; st == EPR_OK && i < nt; i++) {
+        rcache *e = &rc_[pairs[todo[i]].a];
+        e->b = (int32_t)pairs[todo[i]].b;
+        e->kept = kept[i];
+        e->ncc = ncc[i];
+        e->x1 = sub[i].x1;
+        e->y1 = sub[i].y1;
+    }
+    free(sub); free(lin); free(ncc); free(kept); free(work);
+    return st;
+}
+
+/* Refine the right points of m[*n] (pairs: their features) on the pixels
+ * (through the cache) and keep, in order, those the refinement keeps and
+ * that repeat no better one (m and pairs compacted). */
+static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_features_pair *pairs, size_t *n)
+{
+    size_t *todo = (size_t *)malloc((*n + 1) * sizeof *todo);
+    uint8_t *kept = (uint8_t *)malloc(*n + 1);
+    float *ncc = (float *)malloc((*n + 1) * sizeof *ncc);
+    size_t i, j;
+    epr_status st = !todo || !kept || !ncc ? EPR_ERR_WORKSPACE : refine_new(c, cache, m, pairs, *n, todo);
+    for (i = 0; st == EPR_OK && i < *n; i++) {
+        const rcache *e = &cache[pairs[i].a];
+        kept[i] = e->kept;
+        ncc[i] = e->ncc;
+        if (e->kept) {
+            m[i].x1 = e->x1;
+            m[i].y1 = e->y1;
+        }
+    }
     for (i = 0; st == EPR_OK && i < *n; i++)   /* marks 2: repeats, dropped below */
         if (kept[i] && repeated(m, ncc, kept, *n, i)) kept[i] = 2;
     for (i = j = 0; st == EPR_OK && i < *n; i++)
@@ -255,7 +303,7 @@ static epr_status refine_set(const mctx *c, epr_match *m, epr_features_pair *pai
             pairs[j++] = pairs[i];
         }
     if (st == EPR_OK) *n = j;
-    free(lin); free(kept); free(ncc); free(work);
+    free(todo); free(kept); free(ncc);
     return st;
 }
 
@@ -283,7 +331,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
                                                    g, pairs, cap, &s->guided)
                   : EPR_ERR_WORKSPACE;
     free(work);
-    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, g, pairs, &s->guided);
+    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
     memset(mask, 0, cap);
     epr_fundamental_ransac_params_default(&rp);
@@ -317,7 +365,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     st = !m || !tg || !tm || !pairs || !*g || !*mask
              ? EPR_ERR_WORKSPACE
              : epr_features_match(c->a.f, c->a.n, c->b.f, c->b.n, &mc, m, pairs, cap, &s->matches);
-    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, m, pairs, &s->matches);
+    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, m, pairs, &s->matches);
     for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES &&
                    !(best == EPR_OK && 2 * s->inliers >= s->guided); seed++) {
         cli_match_result t = *s;
@@ -369,7 +417,10 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
         c.a = sa;
         c.b = sb;
         detect_config(p, im[0]->w, im[0]->h, &c.cfg);
-        r->st = pipeline(&c, r, &g, &mask);
+        c.cache = (rcache *)malloc((n[0] + 1) * sizeof *c.cache);
+        for (k = 0; c.cache && k < (int)n[0]; k++) c.cache[k].b = -1;
+        r->st = c.cache ? pipeline(&c, r, &g, &mask) : EPR_ERR_WORKSPACE;
+        free(c.cache);
         r->m = g;   /* after: pipeline copies whole results */
         r->mask = mask;
         (void)epr_status_message(r->st, &text);

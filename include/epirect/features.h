@@ -21,7 +21,12 @@
  *   4. guided: once an F is known, re-matching restricted to a band about
  *      each epipolar line (epr_features_match_guided; with a workspace,
  *      epr_features_match_guided_grid gives the same matches testing only
- *      the grid cells each band crosses).
+ *      the grid cells each band crosses);
+ *   5. refine: each match's right point aligned on the pixels of both
+ *      frames (epr_features_refine: affine Lucas-Kanade for the patch's
+ *      shape and a correlation check, then centre-weighted translation
+ *      steps for the point); needs both whole frames, so it runs after
+ *      the stream, on the host or where the frames are kept.
  * The descriptor scans take the x86-64 POPCNT instruction when the CPU has
  * it (chosen at run time), a portable SWAR count elsewhere: the same
  * distances, so the same output on every target.
@@ -288,7 +293,7 @@ typedef struct epr_features_refine_config {
      * (2 radius + 1)^2 samples. Default 8. */
     int radius;
     /* Most Gauss-Newton steps, 1..100; the alignment stops earlier once a
-     * step moves no corner of the patch by 1e-3 px. Default 20. */
+     * step is small enough (see epr_features_refine), per stage. Default 20. */
     int iterations;
     /* A match whose right point moves farther than this (px, > 0) is
      * dropped. Default 3. */
@@ -302,7 +307,8 @@ typedef struct epr_features_refine_config {
 epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
 
 /* Bytes of workspace epr_features_refine needs for cfg (NULL: defaults):
- * 4 (2 radius + 1)^2 floats and 3 bytes of alignment slack, any alignment.
+ * 4 (2 radius + 1)^2 floats and 3 bytes of alignment slack (4 627 bytes
+ * at the default radius), any alignment.
  * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);
 
@@ -313,15 +319,21 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * compositional form on intensities normalised to zero mean and equal
  * norm (gain and offset do not matter), starting from t = (x1, y1) and A
  * = linear[4 i .. 4 i + 3] (row-major 2x2; linear NULL: the identity; see
- * epr_features_refine_start). kept[i] is 1 when the alignment stayed in
- * both images, the template is not flat (its mean absolute deviation
- * about 1 grey level or more), t moved at most max_shift, det A is in
- * (1/64, 64) and the final normalised cross-correlation ncc[i] (ncc may
- * be NULL; -1 when no alignment was made) is at least min_ncc; then
- * out[i] is in[i] with (x1, y1) = t, else out[i] = in[i]. out may be in.
- * *n_kept counts the kept matches. Cost: per match (2 radius + 1)^2 (5
- * bilinear samples + 21 products) for the template and the 6x6 matrix,
- * then per step (2 radius + 1)^2 (a bilinear sample + about 16 operations).
+ * epr_features_refine_start), until a step moves no patch corner by 0.05
+ * px. Then, A kept, translation steps with each template pixel weighted
+ * by the biweight (1 - d^2 / (radius + 1)^2)^2 of its distance d from the
+ * centre, until a step moves t by less than 0.005 px: an affine fit trades
+ * translation against a spurious shape, the weighted steps take the point
+ * from the centre. kept[i] is 1 when both stayed in both images, the
+ * template is not flat (standard deviation of 1 grey level or more), t
+ * moved at most max_shift, det A is in (1/64, 64) and the affine stage's
+ * normalised cross-correlation ncc[i] (ncc may be NULL; -1 when no
+ * alignment was made) is at least min_ncc; then out[i] is in[i] with (x1,
+ * y1) = t, else out[i] = in[i]. out may be in. *n_kept counts the kept
+ * matches. Cost: per match (2 radius + 1)^2 (5 bilinear samples + 30
+ * products) for the template and the 6x6 matrix, then per step (2 radius
+ * + 1)^2 (a bilinear sample + about 16 operations), at most 2 iterations
+ * steps.
  * The output depends only on the inputs (double arithmetic, no libm but
  * sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
  * or in with n > 0), SIZE (an image side outside 1..EPR_FEATURES_MAX_DIM,

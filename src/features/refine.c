@@ -240,7 +240,7 @@ static int lk_run(lk *k, const epr_features_refine_config *c, const epr_features
     for (it = 0; it < c->iterations; it++) {
         if (!lk_step(k, inorm, &step) || !lk_warp(k, r, &inorm))
             return 0;
-        if (step < (k->tonly ? 1e-3 : 1e-2))
+        if (step < (k->tonly ? 5e-3 : 5e-2))
             break;
     }
     for (i = 0; i < k->n; i++)
