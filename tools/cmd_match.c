@@ -45,7 +45,8 @@ static const char k_help[] =
     "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
-    "  --threshold PX      inlier Sampson distance of the last robust F (default 1)\n"
+    "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
+    "                      (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches),\n"
     "                      guided, inliers, written, F\n"
@@ -79,8 +80,8 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--fast-threshold", CLI_INT, .dst = &o->p.fast, .lo = 1, .hi = 254},
         {"--ratio", CLI_DOUBLE, .dst = &o->p.ratio, .lo = 0, .hi = 1, .flags = CLI_GT | CLI_LE},
         {"--refine", CLI_INT, .dst = &o->p.refine, .lo = 0, .hi = EPR_FEATURES_REFINE_MAX_RADIUS},
-        {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1},
-        {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT},
+        {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1, .flags = CLI_GE | CLI_LE},
+        {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT | CLI_LE},
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };

@@ -38,6 +38,28 @@ assert good >= 0.95, good
 PY
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m2.txt" \
         && cmp -s "$T/m.txt" "$T/m2.txt" && ok "same input, same match file" || fail "not deterministic"
+    # The refinement on the pixels: against the detector's positions
+    # (--refine 0), the median Sampson distance under the true F halves.
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m0.txt" --refine 0 \
+        && python3 -S - "$T/m.txt" "$T/m0.txt" "$T/s/truth.json" <<'PY' && ok "refinement: median distance to the true F at most half of --refine 0's" || fail "refinement accuracy"
+import json, math, sys
+F = json.load(open(sys.argv[3]))['F']
+F = [v for row in F for v in row] if isinstance(F[0], list) else F
+def med(path):
+    d = []
+    for l in open(path):
+        if l.startswith('#'): continue
+        x0, y0, x1, y1 = map(float, l.split())
+        a = (F[0]*x0 + F[1]*y0 + F[2], F[3]*x0 + F[4]*y0 + F[5], F[6]*x0 + F[7]*y0 + F[8])
+        b = (F[0]*x1 + F[3]*y1 + F[6], F[1]*x1 + F[4]*y1 + F[7])
+        e = x1*a[0] + y1*a[1] + a[2]
+        d.append(abs(e) / math.sqrt(a[0]**2 + a[1]**2 + b[0]**2 + b[1]**2))
+    d.sort()
+    return d[len(d) // 2]
+r, n = med(sys.argv[1]), med(sys.argv[2])
+print('median Sampson distance: refined %.3f px, --refine 0 %.3f px' % (r, n))
+assert r <= 0.5 * n, (r, n)
+PY
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/all.txt" --all --json - \
         && [ "$(grep -vc '^#' "$T/all.txt")" -ge "$(grep -vc '^#' "$T/m.txt")" ] \
         && ok "--all writes at least the inliers" || fail "--all"
@@ -82,6 +104,11 @@ bad_inputs() {
     run 1 "$EPI" match "$T/s/left.png" -o "$T/x.txt" && ok "one image -> 1"
     run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/x.txt" --max 3 && err_mentions max \
         && ok "--max out of range -> 1"
+    for bad in "--refine 1" "--refine 33" "--min-ncc 1.5" "--threshold 0"; do
+        # shellcheck disable=SC2086
+        run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/x.txt" $bad && err_mentions "${bad%% *}" \
+            && [ ! -e "$T/x.txt" ] && ok "$bad -> 1" || fail "$bad"
+    done
     # A flat image has no corner: too few matches, no match file written.
     python3 -S - "$T/flat.png" <<'PY'
 import struct, sys, zlib
