@@ -223,7 +223,7 @@ static int repeated(const epr_match *m, const float *ncc, const uint8_t *kept, s
         double a = m[j].x0 - m[i].x0, b = m[j].y0 - m[i].y0, c = m[j].x1 - m[i].x1, d = m[j].y1 - m[i].y1;
         if (j == i || !kept[j] || a * a + b * b > DEDUP_PX * DEDUP_PX || c * c + d * d > DEDUP_PX * DEDUP_PX)
             continue;
-        if (ncc[j] > ncc[i] || (ncc[j] == ncc[i] && j < i)) return 1;
+        if (j < i ? ncc[j] >= ncc[i] : ncc[j] > ncc[i]) return 1;
     }
     return 0;
 }

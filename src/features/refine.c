@@ -39,7 +39,7 @@ static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_
 
 static size_t refine_bytes(int radius)
 {
-    size_t side = (size_t)(2 * radius + 1);
+    size_t side = 2 * (size_t)radius + 1;
     return 3 + side * side * REFINE_FLOATS * sizeof(float);
 }
 
@@ -181,7 +181,7 @@ static int lk_warp(lk *k, const epr_features_gray *g, double *norm)
  * the patch's corners (px). */
 static int lk_step(lk *k, double inorm, double *step)
 {
-    double b[6] = {0}, p[6], s = k->tnorm / inorm, M[4], det, Mi[4], A[4], d0, d1;
+    double b[6] = {0}, p[6] = {0}, s = k->tnorm / inorm, M[4], det, Mi[4], A[4], d0, d1;
     int u, v, i = 0, j;
     for (v = -k->r; v <= k->r; v++)
         for (u = -k->r; u <= k->r; u++, i++) {
@@ -338,7 +338,7 @@ epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_
         s = EPR_ERR_WORKSPACE;
     if (s != EPR_OK)
         return s;
-    side = (size_t)(2 * c.radius + 1);
+    side = 2 * (size_t)c.radius + 1;
     w = (float *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
     k.r = c.radius;
     k.n = (int)(side * side);
