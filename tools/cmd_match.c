@@ -182,7 +182,7 @@ static int write_matches(const char *path, const epr_match *m, size_t n, const u
         return CLI_BAD_INPUT;
     }
     fprintf(a.f, "# epirect match: x0 y0 x1 y1 (left, right)\n");
-    for (i = 0; i < n; i++) {
+    for (i = 0; m && i < n; i++) {
         if (mask && !mask[i]) continue;
         /* NOLINTNEXTLINE(clang-analyzer-core.CallAndMessage): m[0..n) filled */
         fprintf(a.f, "%.3f %.3f %.3f %.3f\n", m[i].x0, m[i].y0, m[i].x1, m[i].y1);
@@ -229,11 +229,11 @@ static int repeated(const epr_match *m, const float *ncc, const uint8_t *kept, s
 }
 
 /* The refinement of a left feature's last refined pair: the right
- * feature (-1: none), whether kept, its NCC and right point. Descriptor
+ * feature plus one (0: none), whether kept, its NCC and right point. Descriptor
  * and guided matches share most pairs, and each try re-matches: each pair
  * is refined once. */
 struct rcache {
-    int32_t b;
+    uint32_t b1;
     uint8_t kept;
     float ncc;
     double x1, y1;
@@ -258,7 +258,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
     if (st == EPR_OK) work = malloc(wb);
     if (st == EPR_OK && (!sub || !lin || !ncc || !kept || !work)) st = EPR_ERR_WORKSPACE;
     for (i = 0; st == EPR_OK && i < n; i++)
-        if (rc_[pairs[i].a].b != (int32_t)pairs[i].b) {
+        if (rc_[pairs[i].a].b1 != pairs[i].b + 1) {
             sub[nt] = m[i];
             st = epr_features_refine_start(&c->cfg, &c->a.f[pairs[i].a], &c->b.f[pairs[i].b], lin + 4 * nt);
             todo[nt++] = i;
@@ -267,7 +267,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
         st = epr_features_refine(&rc, &c->a.g, &c->b.g, sub, lin, nt, work, wb, sub, ncc, kept, &nk);
     for (i = 0; st == EPR_OK && i < nt; i++) {
         rcache *e = &rc_[pairs[todo[i]].a];
-        e->b = (int32_t)pairs[todo[i]].b;
+        e->b1 = pairs[todo[i]].b + 1;
         e->kept = kept[i];
         e->ncc = ncc[i];
         e->x1 = sub[i].x1;
@@ -418,8 +418,7 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
         c.a = sa;
         c.b = sb;
         detect_config(p, im[0]->w, im[0]->h, &c.cfg);
-        c.cache = (rcache *)malloc((n[0] + 1) * sizeof *c.cache);
-        for (k = 0; c.cache && k < (int)n[0]; k++) c.cache[k].b = -1;
+        c.cache = (rcache *)calloc(n[0] + 1, sizeof *c.cache);
         r->st = c.cache ? pipeline(&c, r, &g, &mask) : EPR_ERR_WORKSPACE;
         free(c.cache);
         r->m = g;   /* after: pipeline copies whole results */
