@@ -9,6 +9,7 @@
  * measured in pixels through the per-image scales (see sampson2). */
 #include <math.h>
 #include <float.h>
+#include <string.h>
 #include "epirect/fundamental.h"
 #include "epirect/svd.h"
 #include "kernel/chol.h"
@@ -1314,6 +1315,15 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
     for (j = 0; j < 9; j++) raw[j] = F[j];
     local_opt(C, F, &c, &inl, k_lo_sample_iters, EPR_FUNDAMENTAL_8POINT_NORMAL);
     plane_recovery(C, raw, pts, F, &c, &inl);
+    /* Still the raw model (nothing above improved it): det(F) = 0 only as
+     * well as its cubic's root, and for a nearly rank-1 pencil that leaves
+     * sigma_3 near sigma_2 (fuzz finding: 3e-9 and 5e-9), an F of rank 3 the
+     * refinement must not start from. The model that may be returned is
+     * its rank-2 projection: scored as such. */
+    if (memcmp(F, raw, sizeof raw) == 0) {
+        if (EPR_FAILED(rank2(F)) || !unit_sign(F)) return 0;
+        c = msac(C, F, HUGE_VAL, &inl);
+    }
     if (!(c < B->cost)) return 0;
     for (j = 0; j < 9; j++) B->F[j] = F[j];
     B->cost = c; B->inl = inl; B->have = 1;
@@ -1447,43 +1457,74 @@ static const size_t k_planar_off_min = 8;       /* ... or fewer than this many *
 static const double k_echo_r2 = 9.0;            /* echo radius^2, px^2 */
 static const double k_echo_part = 0.2;          /* echoes beyond chance over this part: repeated */
 static const size_t k_echo_probes = 128;        /* off-plane inliers probed for echoes (at most) */
-/* Offsets (px) of the chance control: echoes counted at these shifts. */
+/* An echo is a period of the pattern away from its own left point: a probe
+ * carried back nearer than two echo radii (px^2) only meets that point's
+ * neighbourhood (e.g. when image 0's scale is a fifth of image 1's, every
+ * inlier 3 thresholds off the plane in image 1 comes back within 1 px of
+ * itself), so it is no echo and gets no control either. */
+static const double k_echo_self_r2 = 36.0;
+/* The chance controls: echoes counted at queries where the pattern has no
+ * point. Two sets, as chance is local: fixed offsets (px) around the
+ * carried-back point (its neighbourhood at large), and points of the
+ * segment from the probe's own left point to it (the points' spread along
+ * the parallax: a cloud a few px thin along it, e.g. an image whose scale
+ * is a ninth of the other's, meets every query on that segment, and few of
+ * the fixed ones). The fractions miss the lattice points of a pattern
+ * matched one or two periods off. The larger chance of the two counts. */
 #define ECHO_CTL 4
 static const double k_echo_ctl[ECHO_CTL][2] = {{11.0, 5.0}, {-5.0, 11.0}, {-11.0, -5.0}, {5.0, -11.0}};
-static const double k_echo_box = 14.5;          /* > largest control offset + echo radius, px */
+static const double k_echo_seg[ECHO_CTL] = {0.25, 0.4, 0.6, 0.75};
+#define ECHO_Q (1 + 2 * ECHO_CTL)
+
+typedef struct echo_tally { int own, ctl, seg; } echo_tally;
 
 /* Echoes of the off-plane inlier i (normalised p) under H^-1 (Hi): is
  * another inlier's left point within the echo radius of p's right point
- * carried back (*own), and of that point at each control offset (added to
- * *ctl)? One pass over the matches in pixels, the distance test first. */
+ * carried back (own), of that point at each fixed offset (ctl) and of each
+ * segment point (seg)? One pass over the matches in pixels, a bounding box
+ * of the queries first. */
 static void echo_count(const rctx *C, const double *F, const double *Hi, size_t i, const double *p,
-                       int *own, int *ctl)
+                       echo_tally *T)
 {
     const xform *t = &C->N.t0;
+    const epr_match *mi = &C->m[i];
     double u = Hi[0] * p[2] + Hi[1] * p[3] + Hi[2], v = Hi[3] * p[2] + Hi[4] * p[3] + Hi[5];
-    double w = Hi[6] * p[2] + Hi[7] * p[3] + Hi[8], q[ECHO_CTL + 1][2], pj[4];
-    int hit[ECHO_CTL + 1] = {0}, k;
+    double w = Hi[6] * p[2] + Hi[7] * p[3] + Hi[8], q[ECHO_Q][2], pj[4], dx, dy, lo[2], hi[2];
+    double r = sqrt(k_echo_r2);
+    int hit[ECHO_Q] = {0}, k;
     size_t j;
     if (w == 0.0) return;
     q[0][0] = u / (w * t->s) + t->cx;
     q[0][1] = v / (w * t->s) + t->cy;
-    for (k = 1; k <= ECHO_CTL; k++) {
-        q[k][0] = q[0][0] + k_echo_ctl[k - 1][0];
-        q[k][1] = q[0][1] + k_echo_ctl[k - 1][1];
+    dx = q[0][0] - mi->x0; dy = q[0][1] - mi->y0;
+    if (!(dx * dx + dy * dy >= k_echo_self_r2)) return;
+    for (k = 0; k < ECHO_CTL; k++) {
+        q[1 + k][0] = q[0][0] + k_echo_ctl[k][0];
+        q[1 + k][1] = q[0][1] + k_echo_ctl[k][1];
+        q[1 + ECHO_CTL + k][0] = mi->x0 + k_echo_seg[k] * dx;
+        q[1 + ECHO_CTL + k][1] = mi->y0 + k_echo_seg[k] * dy;
+    }
+    lo[0] = hi[0] = q[0][0]; lo[1] = hi[1] = q[0][1];
+    for (k = 1; k < ECHO_Q; k++) {
+        lo[0] = fmin(lo[0], q[k][0]); hi[0] = fmax(hi[0], q[k][0]);
+        lo[1] = fmin(lo[1], q[k][1]); hi[1] = fmax(hi[1], q[k][1]);
     }
     for (j = 0; j < C->n; j++) {
-        /* Every query lies within k_echo_box px of q[0] in x and y. */
-        if (!(fabs(C->m[j].x0 - q[0][0]) < k_echo_box && fabs(C->m[j].y0 - q[0][1]) < k_echo_box))
+        const epr_match *mj = &C->m[j];
+        if (j == i || !(mj->x0 > lo[0] - r && mj->x0 < hi[0] + r && mj->y0 > lo[1] - r && mj->y0 < hi[1] + r))
             continue;
-        for (k = 0; k <= ECHO_CTL; k++) {
-            double dx = C->m[j].x0 - q[k][0], dy = C->m[j].y0 - q[k][1];
-            if (hit[k] || j == i || !(dx * dx + dy * dy < k_echo_r2)) continue;
-            to_norm(&C->N, &C->m[j], pj);
+        for (k = 0; k < ECHO_Q; k++) {
+            double ex = mj->x0 - q[k][0], ey = mj->y0 - q[k][1];
+            if (hit[k] || !(ex * ex + ey * ey < k_echo_r2)) continue;
+            to_norm(&C->N, mj, pj);
             hit[k] = sampson2_inl(F, pj, C->w0, C->w1) < C->t2;
         }
     }
-    *own += hit[0];
-    for (k = 1; k <= ECHO_CTL; k++) *ctl += hit[k];
+    T->own += hit[0];
+    for (k = 0; k < ECHO_CTL; k++) {
+        T->ctl += hit[1 + k];
+        T->seg += hit[1 + ECHO_CTL + k];
+    }
 }
 
 /* Dominant plane among the inliers of F (DEGENSAC's support search on a
@@ -1528,7 +1569,8 @@ static int planar_model(const rctx *C, const double *F)
 {
     double H[9], Hi[9], p[4], thr2 = k_plane_tol2 * C->t2;
     size_t i, in = 0, off = 0, seen = 0, step, probes = 0;
-    int echo = 0, ctl = 0, o;
+    echo_tally T = {0, 0, 0};
+    int o;
     if (!planar_plane(C, F, thr2, H)) return 0;
     epr_k_m3_adj(H, Hi);
     for (i = 0; i < C->n; i++)
@@ -1538,9 +1580,10 @@ static int planar_model(const rctx *C, const double *F)
     for (i = 0; i < C->n; i++) {
         if (!planar_role(C, F, H, thr2, &C->m[i], p, &o) || !o || seen++ % step != 0) continue;
         probes++;
-        echo_count(C, F, Hi, i, p, &echo, &ctl);
+        echo_count(C, F, Hi, i, p, &T);
     }
-    return (double)echo - (double)ctl / ECHO_CTL > k_echo_part * (double)probes;
+    return (double)T.own - (double)(T.ctl > T.seg ? T.ctl : T.seg) / ECHO_CTL >
+           k_echo_part * (double)probes;
 }
 
 /* Pixel F from the normalised Fn; its inliers, measured in pixels (no frame

@@ -153,7 +153,7 @@ static int explained_by_a_plane(const scene *s, double threshold)
  * heuristic is fixed, EPR_ERR_PLANAR passes on every exact scene; set this
  * to 0 to hunt those scenes. */
 #ifndef OPEN_FALSE_PLANAR
-#define OPEN_FALSE_PLANAR 1
+#define OPEN_FALSE_PLANAR 0
 #endif
 
 static void pick_ransac(fuzz_bytes *b, epr_fundamental_ransac_params *p)

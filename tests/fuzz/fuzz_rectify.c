@@ -125,7 +125,7 @@ static void run_uncal(fuzz_bytes *b, const scene *s, int from_f)
         if (!fm) abort();
         if (epr_fundamental_ransac(s->m, s->n, &p.ransac, fm, &fr) != EPR_OK) { free(fm); return; }
         F = fr.F;
-        if (fb_u8(b) > 200) F.m[fb_u8(b) % 9] = fb_double(b, -1, 1);
+        if (fb_u8(b) > 200) { double v = fb_double(b, -1, 1); F.m[fb_u8(b) % 9] = v; }
         for (k = 0; k < 2 && use_mask; k++) {
             mask[k] = (unsigned char *)malloc(nm);
             if (!mask[k]) abort();
@@ -167,8 +167,8 @@ static void run_cal(fuzz_bytes *b, const scene *s)
     epr_rectify_params_default(&p);
     if (fb_u8(b) > 128) { p.full = fb_u8(b) & 1; p.epipole_margin = fb_double(b, 0.0, 0.99); }
     if (fb_u8(b) > 200) { pick_k(b, s, &K[0], 0); pick_k(b, s, &K[1], 1); exact = 0; }
-    if (fb_u8(b) > 230) { R[1].m[fb_u8(b) % 9] += fb_double(b, -1e-3, 1e-3); exact = 0; }
-    if (fb_u8(b) > 230) { C[1].v[fb_u8(b) % 3] = fb_double(b, -1, 1); exact = 0; }
+    if (fb_u8(b) > 230) { double v = fb_double(b, -1e-3, 1e-3); R[1].m[fb_u8(b) % 9] += v; exact = 0; }
+    if (fb_u8(b) > 230) { double v = fb_double(b, -1, 1); C[1].v[fb_u8(b) % 3] = v; exact = 0; }
     for (k = 0; k < 2; k++) {
         memset(&r[k], 0x3c, sizeof r[k]);
         st[k] = epr_rectify_calibrated_pair(&K[0], &R[0], &C[0], &K[1], &R[1], &C[1],

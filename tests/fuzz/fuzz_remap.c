@@ -53,7 +53,7 @@ static void pick_size(fuzz_bytes *b, int maxdim, int *w, int *h)
  * then an overall scale. */
 static void pick_h(fuzz_bytes *b, int sw, int sh, epr_mat3 *H)
 {
-    int i, mode = fb_u8(b) % 4;
+    int i, e, mode = fb_u8(b) % 4;
     double s;
     if (mode == 0) {
         for (i = 0; i < 9; i++) H->m[i] = fb_double(b, -2.0, 2.0);
@@ -69,7 +69,8 @@ static void pick_h(fuzz_bytes *b, int sw, int sh, epr_mat3 *H)
         H->m[7] = mode == 2 ? fb_unit(b, -4.0, 4.0) / (sh + 1) : 0.0;
         H->m[8] = 1.0;
     }
-    s = pow(10.0, fb_int(b, -30, 30) * (fb_u8(b) < 200 ? 0.0 : 1.0));
+    e = fb_int(b, -30, 30);   /* one read per statement: operand order is the compiler's */
+    s = pow(10.0, e * (fb_u8(b) < 200 ? 0.0 : 1.0));
     for (i = 0; i < 9; i++) H->m[i] *= s;
 }
 
@@ -83,7 +84,8 @@ static void pick_params(fuzz_bytes *b, epr_remap_params *p)
                                                         : EPR_REMAP_BORDER_CONSTANT);
     for (c = 0; c < 4; c++) {
         int k = fb_u8(b);
-        p->fill[c] = (uint16_t)(k < 250 ? k : fb_u8(b) << 8 | fb_u8(b));
+        if (k >= 250) { k = fb_u8(b) << 8; k |= fb_u8(b); }
+        p->fill[c] = (uint16_t)k;
     }
     if (fb_u8(b) > 240) p->max_ring_rows = fb_int(b, -1, 40);
     switch (fb_u8(b) % 8) {

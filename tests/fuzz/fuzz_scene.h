@@ -43,9 +43,12 @@ static inline void scene_make(fuzz_bytes *b, scene *s)
     s->w = fb_int(b, 16, 1600);
     s->h = fb_int(b, 16, 1200);
     for (i = 0; i < 2; i++) {
+        double cx, cy;
         f = fb_unit(b, 0.3, 3.0) * (s->w > s->h ? s->w : s->h);
-        epr_rotation_intrinsics(f, (s->w - 1) / 2.0 + fb_unit(b, -0.1, 0.1) * s->w,
-                                (s->h - 1) / 2.0 + fb_unit(b, -0.1, 0.1) * s->h, &s->K[i]);
+        /* One read per statement: argument order is the compiler's. */
+        cx = (s->w - 1) / 2.0 + fb_unit(b, -0.1, 0.1) * s->w;
+        cy = (s->h - 1) / 2.0 + fb_unit(b, -0.1, 0.1) * s->h;
+        epr_rotation_intrinsics(f, cx, cy, &s->K[i]);
     }
     epr_mat3_identity(&s->R[0]);
     axis.v[0] = fb_unit(b, -1, 1); axis.v[1] = fb_unit(b, -1, 1); axis.v[2] = fb_unit(b, -1, 1) + 1e-3;
@@ -91,7 +94,8 @@ static inline void scene_mutate(fuzz_bytes *b, scene *s)
     for (k = 0; k < count && s->n > 0; k++) {
         size_t i = (size_t)fb_int(b, 0, (int)s->n - 1);
         double *c = &s->m[i].x0;
-        c[fb_u8(b) & 3] = fb_double(b, -2.0 * s->w, 2.0 * s->w);
+        double v = fb_double(b, -2.0 * s->w, 2.0 * s->w);   /* value, then index */
+        c[fb_u8(b) & 3] = v;
     }
     s->exact = 0;
 }

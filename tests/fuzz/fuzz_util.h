@@ -49,14 +49,16 @@ static inline int fb_int(fuzz_bytes *b, int lo, int hi)
 /* Uniform in [lo, hi] at 16-bit resolution. */
 static inline double fb_unit(fuzz_bytes *b, double lo, double hi)
 {
-    uint32_t r = ((uint32_t)fb_u8(b) << 8) | fb_u8(b);
+    uint32_t r = (uint32_t)fb_u8(b) << 8;
+    r |= fb_u8(b);
     return lo + (hi - lo) * (double)r / 65535.0;
 }
 
 /* Any double bit pattern (NaN, Inf, subnormals, huge values included). */
 static inline double fb_raw_double(fuzz_bytes *b)
 {
-    uint64_t u = ((uint64_t)fb_u32(b) << 32) | fb_u32(b);
+    uint64_t u = (uint64_t)fb_u32(b) << 32;
+    u |= fb_u32(b);
     double d;
     memcpy(&d, &u, sizeof d);
     return d;
