@@ -1457,12 +1457,6 @@ static const size_t k_planar_off_min = 8;       /* ... or fewer than this many *
 static const double k_echo_r2 = 9.0;            /* echo radius^2, px^2 */
 static const double k_echo_part = 0.2;          /* echoes beyond chance over this part: repeated */
 static const size_t k_echo_probes = 128;        /* off-plane inliers probed for echoes (at most) */
-/* An echo is a period of the pattern away from its own left point: a probe
- * carried back nearer than two echo radii (px^2) only meets that point's
- * neighbourhood (e.g. when image 0's scale is a fifth of image 1's, every
- * inlier 3 thresholds off the plane in image 1 comes back within 1 px of
- * itself), so it is no echo and gets no control either. */
-static const double k_echo_self_r2 = 36.0;
 /* The chance controls: echoes counted at queries where the pattern has no
  * point. Two sets, as chance is local: fixed offsets (px) around the
  * carried-back point (its neighbourhood at large), and points of the
@@ -1497,7 +1491,6 @@ static void echo_count(const rctx *C, const double *F, const double *Hi, size_t 
     q[0][0] = u / (w * t->s) + t->cx;
     q[0][1] = v / (w * t->s) + t->cy;
     dx = q[0][0] - mi->x0; dy = q[0][1] - mi->y0;
-    if (!(dx * dx + dy * dy >= k_echo_self_r2)) return;
     for (k = 0; k < ECHO_CTL; k++) {
         q[1 + k][0] = q[0][0] + k_echo_ctl[k][0];
         q[1 + k][1] = q[0][1] + k_echo_ctl[k][1];
@@ -1587,13 +1580,18 @@ static int planar_model(const rctx *C, const double *F)
 }
 
 /* Pixel F from the normalised Fn; its inliers, measured in pixels (no frame
- * involved), into mask (may be NULL) and *count. */
+ * involved), into mask (may be NULL) and *count. An F of rank 1 by the
+ * epipoles' own test (matches at a few points only, e.g. duplicates, can
+ * make the fit one) has no epipoles and ill-posed Sampson distances:
+ * degenerate, not a result (fuzz finding: sigma_2 = 1e-16 returned OK). */
 static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *mask,
                                 double *f, size_t *count)
 {
+    double u[9], s[3], v[9];
     size_t i, cnt = 0;
     denormalise(&C->N, Fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    if (EPR_FAILED(svd3(f, u, s, v)) || !(s[1] > k_rank2_rel * s[0])) return EPR_ERR_DEGENERATE;
     for (i = 0; i < C->n; i++) {
         int in = sampson2_pix_inl(f, &C->m[i]) < C->t2;
         if (mask) mask[i] = (unsigned char)in;

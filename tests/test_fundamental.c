@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "epirect/fundamental.h"
+#include "epirect/svd.h"
 #include "testutil.h"
 #include "kat_fundamental.h"
 #include "../src/kernel/sampson.h"   /* the convention on both epipoles */
@@ -1098,6 +1099,121 @@ static void test_ransac_consensus(void **state)
     assert_int_equal(it, -5);
 }
 
+static const epr_match k_thin_cloud[23] = {
+    {93.387508690357208, 5.2555516362190247, 60.196027480847945, 5.5813157866830814},
+    {106.9276961684227, 3.119194507598877, 134.34603651369332, 3.9255556691786224},
+    {91.952869296073914, 6.9421666860580444, 79.671150042109645, 9.7478784180887104},
+    {90.692386627197266, 6.7337080836296082, 67.001765820094704, 8.3009751578003339},
+    {106.11070036888123, 6.4520367980003357, 201.16908713016767, 7.6817212572664682},
+    {92.739391028881073, 5.6512659788131714, 57.866029669662431, 7.9925851407941657},
+    {99.507981836795807, 6.4706084132194519, 134.88848541500391, 10.182335306881885},
+    {94.364181756973267, 7.2989299893379211, 102.3688169957977, 12.658633165742145},
+    {94.798638820648193, 6.0427308082580566, 104.89266397577876, 1.7423221397423676},
+    {100.1598384976387, 2.17620849609375, 29.889659366913051, 8.5244590836332819},
+    {95.758584141731262, 6.8891984224319458, 115.23936192334683, 8.8351696865099303},
+    {97.476703226566315, 7.2533118724822998, 124.60197627085938, 14.371267560395417},
+    {98.274295330047607, 6.506512463092804, 125.27813247823894, 9.926931077148156},
+    {94.575508534908295, 6.5088602900505066, 100.90393188174249, 6.6758160742480985},
+    {104.56292569637299, 4.0224266052246094, 138.345046185321, 3.0504305964813287},
+    {86.678668558597565, 5.5915930867195129, 14.811472777709199, 3.2266312949211731},
+    {107.36684530973434, 3.9346459507942204, 168.30105935190232, 0.86251561551640954},
+    {112.46477544307709, 4.2272105813026428, 191.69860758609752, 12.747247170447523},
+    {100.54522424936295, 7.1923354268074036, 160.90214486347185, 10.672105889628133},
+    {101.25095427036285, 6.4946955442428589, 140.56634968141955, 14.140409356543405},
+    {92.94991135597229, 7.0718005299568176, 90.847919190401328, 10.157582982204564},
+    {103.90437304973602, 7.2967422008514404, 187.65800428455881, 12.939528055180919},
+    {94.481337070465088, 7.1087595820426941, 97.008932052964894, 13.219400300484077},
+};
+
+static const epr_match k_few_points[24] = {
+    {12.941176470588232, 12.941176470588232, -100, -1e-300},
+    {-1e-300, -1e-300, -1e-300, -1e-300},
+    {-1e-300, 1.3202428078732969e-192, 12.941176470588232, 318.8235294117647},
+    {318.8235294117647, 318.8235294117647, 318.8235294117647, 318.8235294117647},
+    {318.8235294117647, 318.8235294117647, 318.8235294117647, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 318.8235294117647, 318.8235294117647},
+    {318.8235294117647, 318.8235294117647, 318.8235294117647, 318.8235294117647},
+    {-0.66376745250629199, 310.94987411306937, 27.370107576104374, 864.4678416113527},
+    {317.2854200045777, -27.360952162966356, 863.88189517051956, 1039.9404898146029},
+    {973.32570382238509, -64.275577935454336, -100, 725.96475165941865},
+    {336.05401693751429, 68.752574959945065, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+};
+
+/* Fuzz findings (tests/fuzz, README "Fuzzing"), reduced. */
+
+/* An exact scene whose image 0 is at a ninth of image 1's scale: its 23
+ * left points lie in a 26 x 5 px cloud, 17 of them off the dominant plane
+ * (they determine F). Every right point carried back through the plane
+ * lands in the cloud, near some left point; the chance control at fixed
+ * offsets (11 px, off the cloud) mostly missed it, and the echo test
+ * refused the scene as a repeated pattern (EPR_ERR_PLANAR). */
+static void test_ransac_thin_cloud(void **state)
+{
+    int seed;
+    (void)state;
+    for (seed = 1; seed <= 10; seed++) {
+        epr_fundamental_ransac_params P;
+        epr_fundamental_result res;
+        double rms;
+        epr_fundamental_ransac_params_default(&P);
+        P.max_iterations = 500;
+        P.seed = (uint32_t)seed;
+        assert_int_equal(epr_fundamental_ransac(k_thin_cloud, 23, &P, g_mask, &res), EPR_OK);
+        assert_int_equal(epr_fundamental_sampson_rms(&res.F, k_thin_cloud, 23, NULL, &rms), EPR_OK);
+        assert_true(rms < 0.01);
+    }
+}
+
+/* Matches at a few points only (duplicates, four left points on a line):
+ * a raw 7-point model that no local optimisation improved was returned
+ * with sigma_3 = 3e-9 sigma_1 (not rank 2; the refinement, which forces
+ * rank 2 first, went from 1.4e-6 px to 1.5e-4 px from it), and for other
+ * seeds an F of rank 1 (sigma_2 = 1e-16 sigma_1: no epipoles). For 100
+ * seeds, an OK F has rank 2 and epipoles, and its refinement does not
+ * raise the RMS (beyond the cost's rounding, about eps x 1000 px here). */
+static void test_ransac_rank_deficient(void **state)
+{
+    int seed, ok = 0;
+    (void)state;
+    for (seed = 1; seed <= 100; seed++) {
+        epr_fundamental_ransac_params P;
+        epr_fundamental_result res;
+        epr_mat3 F;
+        epr_vec3 e0, e1;
+        double a[9], sv[3], v[9], before, after;
+        int i;
+        epr_fundamental_ransac_params_default(&P);
+        P.max_iterations = 500;
+        P.seed = (uint32_t)seed;
+        if (epr_fundamental_ransac(k_few_points, 24, &P, g_mask, &res) != EPR_OK) continue;
+        ok++;
+        for (i = 0; i < 9; i++) a[i] = res.F.m[i];
+        assert_int_equal(epr_svd_jacobi(a, 3, 3, sv, v, 0, NULL), EPR_OK);
+        assert_true(sv[2] <= 1e-12 * sv[0]);
+        assert_int_equal(epr_fundamental_epipoles(&res.F, &e0, &e1, NULL, NULL), EPR_OK);
+        F = res.F;
+        assert_int_equal(epr_fundamental_sampson_rms(&F, k_few_points, 24, g_mask, &before), EPR_OK);
+        assert_false(EPR_FAILED(epr_fundamental_refine(k_few_points, 24, g_mask, 20, &F, NULL)));
+        assert_int_equal(epr_fundamental_sampson_rms(&F, k_few_points, 24, g_mask, &after), EPR_OK);
+        assert_true(after <= before + 1e-11);
+    }
+    print_message("few distinct points: %d of 100 seeds OK, every F of rank 2\n", ok);
+    assert_true(ok >= 10);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1121,6 +1237,8 @@ int main(void)
         cmocka_unit_test(test_sampson_on_epipoles),
         cmocka_unit_test(test_ransac_lm_gain),
         cmocka_unit_test(test_ransac_consensus),
+        cmocka_unit_test(test_ransac_thin_cloud),
+        cmocka_unit_test(test_ransac_rank_deficient),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -73,7 +73,11 @@ typedef struct epr_fundamental_result {
  * ones are echoes of a repeated pattern on that plane: carried back
  * through its homography, more than 20% beyond chance land within 3 px of
  * another inlier's left point, e.g. a chessboard matched one square
- * off). The test costs O(n) per plane trial (60 trials) plus O(n) per
+ * off; chance is the larger hit rate of two controls, fixed offsets around
+ * the carried-back point and points between it and the match's own left
+ * point); EPR_ERR_DEGENERATE also when the best model is of rank 1 by
+ * the test of epr_fundamental_epipoles (e.g. matches at a few distinct
+ * points). The plane test costs O(n) per plane trial (60 trials) plus O(n) per
  * probed off-plane inlier (at most 128). On any error *out is untouched and inlier_mask (when
  * out and m are not NULL) is all zero. Every other function here also
  * leaves its outputs untouched on error (7-point: *count = 0; refine:

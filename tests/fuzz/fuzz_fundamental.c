@@ -3,16 +3,19 @@
  * (a failure traps):
  *   - determinism: the robust estimator twice gives the same bytes;
  *   - on error the result is untouched and the mask all zero (documented);
- *   - an OK F is finite, of unit Frobenius norm, its epipoles null vectors,
- *     its mask count equal to `inliers` (>= 8);
+ *   - an OK F is finite, of unit Frobenius norm and rank 2 (it has
+ *     epipoles, null vectors), its mask count equal to `inliers` (>= 8);
  *   - on an exact, non-planar scene the robust F is OK and explains every
  *     match (RMS Sampson distance far below the threshold), unless one
  *     homography explains the scene at the threshold's scale (then
  *     EPR_ERR_PLANAR is the documented answer: e.g. a 206x16 image, f 62 px,
- *     where a plane fits all 59 exact matches within 3.2 px); every 7-point
- *     solution explains its 7 matches;
- *   - the refinement never raises the cost. */
+ *     where a plane fits all 59 exact matches within 3.2 px); no repeated
+ *     pattern refusal for scenes whose off-plane matches determine F (fuzz
+ *     findings: 16 of 95, 17 of 28); every 7-point solution explains its
+ *     7 matches;
+ *   - the refinement never raises the cost (beyond the cost's rounding). */
 #include "fuzz_scene.h"
+#include <float.h>
 #include <stdlib.h>
 
 static double frob(const epr_mat3 *F)
@@ -45,12 +48,15 @@ static int largest_positive(const epr_vec3 *e)
     return e->v[ib] > 0.0;
 }
 
+/* An OK F has rank 2 by the library's own test (fuzz finding: a rank-1 F
+ * from duplicated matches was returned OK), and its epipoles are null
+ * vectors. */
 static void check_epipoles(const epr_mat3 *F)
 {
     epr_vec3 e0, e1;
     bool i0, i1;
     int r;
-    if (epr_fundamental_epipoles(F, &e0, &e1, &i0, &i1) != EPR_OK) return;
+    FUZZ_CHECK(epr_fundamental_epipoles(F, &e0, &e1, &i0, &i1) == EPR_OK);
     for (r = 0; r < 3; r++) {
         const double *a = F->m + 3 * r;
         FUZZ_CHECK(fabs(a[0] * e0.v[0] + a[1] * e0.v[1] + a[2] * e0.v[2]) < 1e-8);
@@ -115,10 +121,7 @@ static size_t off_plane(const scene *s, const double h[8], const double c[4], do
 
 /* One homography leaves fewer than 2 x max(8, 5% of n) matches more than 3
  * thresholds off (the library's planarity rule, fundamental.h, with a factor
- * 2 for this plane being no better than the dominant one), or fewer than a
- * fifth of them: a plane-dominated scene, where the library's echo test (a
- * heuristic for repeated patterns) may refuse (fuzz finding: 16 of 95
- * exact matches off the plane, refused as echoes). The plane: the
+ * 2 for this plane being no better than the dominant one). The plane: the
  * least-squares one of all matches, or the best of 200 through four random
  * matches (as the library searches), refitted to those it explains. */
 static int explained_by_a_plane(const scene *s, double threshold)
@@ -144,17 +147,24 @@ static int explained_by_a_plane(const scene *s, double threshold)
     }
     free(use);
     free(pick);
-    return (double)best < 2.0 * allow || 5 * best < s->n;
+    return (double)best < 2.0 * allow;
 }
 
-/* Open finding (README "Fuzzing"): the library's echo test refuses some
- * exact scenes as planar whose off-plane matches do determine F (a false
- * refusal, not a wrong answer; e.g. 16 of 95 off the plane). Until that
- * heuristic is fixed, EPR_ERR_PLANAR passes on every exact scene; set this
- * to 0 to hunt those scenes. */
-#ifndef OPEN_FALSE_PLANAR
-#define OPEN_FALSE_PLANAR 0
-#endif
+/* The rounding floor of the Sampson RMS: e = x1^T F x0 is O(X^2) for
+ * coordinates up to X px, its gradient O(X), so a distance carries about
+ * eps X px of rounding (a fuzz finding: 6.3e-12 px "raised" to 7.8e-12 px
+ * by an exact fit's refinement, X = 1065). Below a few dozen of those, a
+ * change of the cost is noise. */
+static double cost_floor(const scene *s, const unsigned char *mask)
+{
+    double x = 1.0;
+    size_t i;
+    for (i = 0; i < s->n; i++) {
+        if (!mask[i]) continue;
+        x = fmax(x, fmax(fmax(fabs(s->m[i].x0), fabs(s->m[i].y0)), fmax(fabs(s->m[i].x1), fabs(s->m[i].y1))));
+    }
+    return 1e-12 + 64.0 * DBL_EPSILON * x;
+}
 
 static void pick_ransac(fuzz_bytes *b, epr_fundamental_ransac_params *p)
 {
@@ -194,7 +204,7 @@ static void run_ransac(fuzz_bytes *b, const scene *s)
             for (i = 0; i < s->n; i++) FUZZ_CHECK(mask[0][i] == 0);
         FUZZ_CHECK(!(s->exact && !s->planar && s->n >= 16 && p.max_iterations >= 100 &&
                      p.threshold >= 0.5 && st[0] != EPR_ERR_ARG &&
-                     !(st[0] == EPR_ERR_PLANAR && (OPEN_FALSE_PLANAR || explained_by_a_plane(s, p.threshold)))));
+                     !(st[0] == EPR_ERR_PLANAR && explained_by_a_plane(s, p.threshold))));
     } else {
         double rms = 0.0, before = 0.0, after = 0.0;
         epr_mat3 F = r[0].F;
@@ -215,7 +225,7 @@ static void run_ransac(fuzz_bytes *b, const scene *s)
             if (rs == EPR_OK || rs == EPR_WARN_NOT_CONVERGED) {
                 check_unit_f(&F);
                 FUZZ_CHECK(epr_fundamental_sampson_rms(&F, s->m, s->n, mask[0], &after) == EPR_OK);
-                FUZZ_CHECK(after <= before * (1.0 + 1e-9) + 1e-12);
+                FUZZ_CHECK(after <= before * (1.0 + 1e-9) + cost_floor(s, mask[0]));
             }
         }
     }

@@ -39,14 +39,29 @@ def remap_found_seeds(out):
 def fundamental_found_seeds(out):
     """planar-thin: an exact scene in a 206x16 image with f = 62 px, which
     one homography explains within 3.2 px; EPR_ERR_PLANAR is right there
-    (the target's exact-scene property now knows it)."""
+    (the target's exact-scene property now knows it). plane-dominated,
+    false-planar: exact scenes (206x16, image 0 at a fifth and a ninth of
+    image 1's scale) refused as repeated patterns by the echo test.
+    refine-rank3: duplicated raw matches where a raw 7-point model of rank
+    3 was returned OK (its refinement raised the cost 100-fold).
+    refine-floor: an exact fit whose refinement moved the RMS by rounding
+    (6.3e-12 to 7.8e-12 px at 1065 px coordinates)."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
         "GRQjs4A7eR3LIbn87JdeRjOoV/QlB+Zm01t9zG1AnsgRAdPIPINjaCKH+tEQNC6oZHGO4hbMHceObjVU6VgFGVQ="))
-    # exact scenes refused as planar by the echo test (open: README "Fuzzing")
+    # exact scenes refused as planar by the echo test (fixed: the segment control)
     (out / "fundamental-plane-dominated").write_bytes(base64.b64decode("Aet9AAAAAAAAAAAAAAAAa93dXrO2Ns+B5HNzc3Nzc3Nzc3Nzc3Nzc3Nzc3NXfXYUdouLS5xfFRQa0qBuuRlfBQAAAK+ABYWdINwUG7K6tjbPgeRzc3Nzc3Nzc3Nzc3Nzc3Nzc3Nzc3Nzc3Nzc3M1VOlYBRlU"))
     (out / "fundamental-false-planar").write_bytes(base64.b64decode("Aet9AAAAAAAAAAJJrHRZ4u/SpUBvc2wZFCOzgHnD8i/Grl5VQnWozMInC7vQCgDlzzlGAo4OPjv+AAAAAAAAAAAAAAAAAAAAAGvd3V6zHCDi75ZFktDyAkmsdKHnWaE="))
+    # "refinement never raises the cost": a rank-3 F returned OK; the RMS floor
+    (out / "fundamental-refine-rank3").write_bytes(base64.b64decode(
+        "ABWRMycAu1lZWVkYGBgYGOjn5+fn5+flGBgYGBgYGBgYGBhZWVlZWVlZWVlZWVlZWVlZWVlZWVlZWVkYGBgWGBgY"
+        "GBgYGBgrGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBhZWVlZWVlZWVlZWVlZWVlZWVlZFTESV6tsGyxu"
+        "zcB/WQUfD3+WzaAA8y+15PlSB5/0s7A0bV0GSSQ="))
+    (out / "fundamental-refine-floor").write_bytes(base64.b64decode(
+        "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgY"
+        "GBgYGBgYOhgYGBgYGBgYiLXWYkNLK7FtuC/4i4xbGBgYGBgYGBhPsBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgY"
+        "GBgYGBgYGBgYGBgYGBgYGBgYGBgYFhYWFhawGBRfGEdp4k8="))
 
 
 def matches_seeds(out):
