@@ -529,7 +529,7 @@ int cli_read_matches_in(const char *path, int w, int h, epr_match **out, size_t 
     fclose(f);
     if (!bad && l.n > MATCH_MANY)
         fprintf(stderr, "epirect: note: %s: %zu matches; robust estimation takes time in proportion to the "
-                "count (about a minute per million matches on one desktop core)\n", path, l.n);
+                "count (about 20 s of one desktop core per million matches)\n", path, l.n);
     if (!bad && l.n == 0) {
         if (err) snprintf(err, errlen, "%s: no matches (empty file or only comments)", path);
         bad = 1;

@@ -18,6 +18,12 @@
  * No allocation: the only buffer that grows with the match count is the
  * caller's inlier mask (n bytes).
  *
+ * Time grows linearly with the match count n and nothing else grows with
+ * it: every step is a pass over the matches (each RANSAC sample scored, at
+ * most ransac.max_iterations of them, fewer once the adaptive count is
+ * met; each plane-test trial; each Levenberg-Marquardt iteration, at most
+ * max_iterations); callers with very many matches may subsample first.
+ *
  * Parameters: every function that takes `const epr_rectify_params *p`
  * accepts p == NULL for the defaults of epr_rectify_params_default.
  */

@@ -240,6 +240,7 @@ static void run_minimal(const scene *s)
     epr_status st;
     if (epr_fundamental_8point(s->m, s->n, &F8) == EPR_OK) {
         check_unit_f(&F8);
+        check_epipoles(&F8);
         if (s->exact && !s->planar) {
             double rms = 0.0;
             FUZZ_CHECK(epr_fundamental_sampson_rms(&F8, s->m, s->n, NULL, &rms) == EPR_OK);
