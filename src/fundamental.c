@@ -89,6 +89,17 @@ static epr_status rank2(double *f)
     return EPR_OK;
 }
 
+/* 1 when the unit-norm pixel f has rank < 2 by the test of
+ * epr_fundamental_epipoles (no epipoles): matches at a few distinct points
+ * (duplicates) can make a fit of rank 1, whose Sampson distances are
+ * ratios of rounding-sized terms; a degenerate fit, not a result (fuzz
+ * findings: sigma_2 = 1e-16 returned OK by the 8-point and RANSAC). */
+static int rank_below_2(const double *f)
+{
+    double u[9], s[3], v[9];
+    return EPR_FAILED(svd3(f, u, s, v)) || !(s[1] > k_rank2_rel * s[0]);
+}
+
 /* LM step cap of epr_fundamental_refine when the caller passes 0. */
 static const int k_refine_default_iters = 50;
 
@@ -358,6 +369,7 @@ epr_status epr_fundamental_8point_with_solver(const epr_match *m, size_t n, cons
     if (EPR_FAILED(st)) return st;
     denormalise(&N, fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    if (rank_below_2(f)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     return EPR_OK;
 }
@@ -1580,18 +1592,15 @@ static int planar_model(const rctx *C, const double *F)
 }
 
 /* Pixel F from the normalised Fn; its inliers, measured in pixels (no frame
- * involved), into mask (may be NULL) and *count. An F of rank 1 by the
- * epipoles' own test (matches at a few points only, e.g. duplicates, can
- * make the fit one) has no epipoles and ill-posed Sampson distances:
- * degenerate, not a result (fuzz finding: sigma_2 = 1e-16 returned OK). */
+ * involved), into mask (may be NULL) and *count. An F of rank 1 is
+ * degenerate (rank_below_2). */
 static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *mask,
                                 double *f, size_t *count)
 {
-    double u[9], s[3], v[9];
     size_t i, cnt = 0;
     denormalise(&C->N, Fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
-    if (EPR_FAILED(svd3(f, u, s, v)) || !(s[1] > k_rank2_rel * s[0])) return EPR_ERR_DEGENERATE;
+    if (rank_below_2(f)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < C->n; i++) {
         int in = sampson2_pix_inl(f, &C->m[i]) < C->t2;
         if (mask) mask[i] = (unsigned char)in;

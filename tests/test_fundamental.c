@@ -1214,6 +1214,37 @@ static void test_ransac_rank_deficient(void **state)
     assert_true(ok >= 10);
 }
 
+static const epr_match k_rank1_rows[10] = {
+    {904.93476768139158, 252.35523002975509, 414.31448844129091, 1065.0629434653238},
+    {329.26070038910507, -1e-300, 12.941176470588232, 12.941176470588232},
+    {13.948271915770192, 1001.1215381094071, -1e-300, -1e-300},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 725.45204852368965, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 3.529411764705884, 3.529411764705884, 12.867933165484089},
+    {13.801785305561907, 960.83772030212867, -100, -100},
+};
+
+/* 10 matches and 31 copies of (-100, -100) <-> (-100, -100) (fuzz finding):
+ * the 8-point fit was returned OK with rank 1 (sigma_2 = 1e-16 sigma_1,
+ * no epipoles); now EPR_ERR_DEGENERATE, F untouched. */
+static void test_8point_rank1_refused(void **state)
+{
+    epr_match m[41];
+    epr_mat3 F;
+    size_t i;
+    (void)state;
+    for (i = 0; i < 41; i++) {
+        if (i < 10) m[i] = k_rank1_rows[i];
+        else m[i].x0 = m[i].y0 = m[i].x1 = m[i].y1 = -100.0;
+    }
+    for (i = 0; i < 9; i++) F.m[i] = 7.0;
+    assert_int_equal(epr_fundamental_8point(m, 41, &F), EPR_ERR_DEGENERATE);
+    for (i = 0; i < 9; i++) assert_true(F.m[i] == 7.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1239,6 +1270,7 @@ int main(void)
         cmocka_unit_test(test_ransac_consensus),
         cmocka_unit_test(test_ransac_thin_cloud),
         cmocka_unit_test(test_ransac_rank_deficient),
+        cmocka_unit_test(test_8point_rank1_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

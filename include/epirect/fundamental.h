@@ -21,8 +21,9 @@ typedef struct epr_match { double x0, y0, x1, y1; } epr_match;
 
 /* Normalised 8-point (Hartley) on all n >= 8 matches; rank 2 enforced; F
  * scaled to unit Frobenius norm. Errors: EPR_ERR_TOO_FEW_MATCHES (n < 8),
- * EPR_ERR_NOT_FINITE, EPR_ERR_DEGENERATE (coincident/collinear points or a
- * null space of dimension > 1). */
+ * EPR_ERR_NOT_FINITE, EPR_ERR_DEGENERATE (coincident/collinear points, a
+ * null space of dimension > 1, or a fit of rank 1 by the test of
+ * epr_fundamental_epipoles, e.g. matches at a few distinct points). */
 epr_status epr_fundamental_8point(const epr_match *m, size_t n, epr_mat3 *F);
 
 /* Same, on the subset with mask[i] != 0 (mask may be NULL: all). */

@@ -45,7 +45,9 @@ def fundamental_found_seeds(out):
     refine-rank3: duplicated raw matches where a raw 7-point model of rank
     3 was returned OK (its refinement raised the cost 100-fold).
     refine-floor: an exact fit whose refinement moved the RMS by rounding
-    (6.3e-12 to 7.8e-12 px at 1065 px coordinates)."""
+    (6.3e-12 to 7.8e-12 px at 1065 px coordinates). rank1-8point: raw
+    matches, 31 of them one duplicated point, whose 8-point F of rank 1 was
+    returned OK."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -62,6 +64,9 @@ def fundamental_found_seeds(out):
         "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgY"
         "GBgYGBgYOhgYGBgYGBgYiLXWYkNLK7FtuC/4i4xbGBgYGBgYGBhPsBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgY"
         "GBgYGBgYGBgYGBgYGBgYGBgYGBgYFhYWFhawGBRfGEdp4k8="))
+    (out / "fundamental-rank1-8point").write_bytes(base64.b64decode(
+        "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGE+wGBgYGBgYGBgY"
+        "GBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgWFhYWFrAYFF8YR2niTw=="))
 
 
 def matches_seeds(out):
