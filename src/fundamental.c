@@ -9,7 +9,6 @@
  * measured in pixels through the per-image scales (see sampson2). */
 #include <math.h>
 #include <float.h>
-#include <string.h>
 #include "epirect/fundamental.h"
 #include "epirect/svd.h"
 #include "kernel/chol.h"
@@ -1318,7 +1317,7 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
 {
     size_t inl;
     double c = msac(C, F, B->raw, &inl), raw[9];
-    int j;
+    int j, same = 1;
     /* So-far-the-best among the raw sample models (not against the locally
      * optimised best: a noisy all-inlier 7-point model rarely beats that,
      * and would never be polished). */
@@ -1332,7 +1331,8 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
      * sigma_3 near sigma_2 (fuzz finding: 3e-9 and 5e-9), an F of rank 3 the
      * refinement must not start from. The model that may be returned is
      * its rank-2 projection: scored as such. */
-    if (memcmp(F, raw, sizeof raw) == 0) {
+    for (j = 0; j < 9; j++) same &= F[j] == raw[j];
+    if (same) {
         if (EPR_FAILED(rank2(F)) || !unit_sign(F)) return 0;
         c = msac(C, F, HUGE_VAL, &inl);
     }
