@@ -99,6 +99,10 @@ static int rank_below_2(const double *f)
     return EPR_FAILED(svd3(f, u, s, v)) || !(s[1] > k_rank2_rel * s[0]);
 }
 
+/* sigma_3 / sigma_1 at or below: rank 2 to rounding (the library's own
+ * outputs are near 1e-17). */
+static const double k_rank2_round = 1e-12;
+
 /* LM step cap of epr_fundamental_refine when the caller passes 0. */
 static const int k_refine_default_iters = 50;
 
@@ -639,16 +643,14 @@ epr_status epr_fundamental_sampson_distance(const epr_mat3 *F, const epr_match *
     return EPR_OK;
 }
 
-epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
-                                       const unsigned char *mask, double *rms)
+/* RMS Sampson distance (px) of the selected matches under the unit-norm
+ * f: the public cost, also the refinement's final test. */
+static epr_status pix_rms(const double *f, const epr_match *m, size_t n, const unsigned char *mask,
+                          double *rms)
 {
-    double f[9], scale = 0.0, ssq = 0.0;
+    double scale = 0.0, ssq = 0.0;
     size_t i, k = 0;
     int inf = 0;
-    if (!F || !m || !rms) return EPR_ERR_NULL;
-    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
-    for (i = 0; i < 9; i++) f[i] = F->m[i];
-    if (!unit_sign(f)) return EPR_ERR_RANK;
     /* sum d_i^2 = scale^2 ssq (the dnrm2 recurrence): squares of distances
      * near DBL_MAX cannot overflow, and the RMS is finite whenever every
      * distance is. */
@@ -667,6 +669,18 @@ epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, si
     if (k == 0) return EPR_ERR_SIZE;
     *rms = inf ? HUGE_VAL : scale * sqrt(ssq / (double)k);
     return EPR_OK;
+}
+
+epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, size_t n,
+                                       const unsigned char *mask, double *rms)
+{
+    double f[9];
+    int i;
+    if (!F || !m || !rms) return EPR_ERR_NULL;
+    if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
+    for (i = 0; i < 9; i++) f[i] = F->m[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    return pix_rms(f, m, n, mask, rms);
 }
 
 /* ------------------------------------------------------------------ */
@@ -858,12 +872,27 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
     return steps;
 }
 
+/* 1 when the caller's start f0 (unit norm) is rank 2 to rounding and no
+ * worse than the refined f by the public cost. The LM descends on the
+ * Sampson cost in the normalised frame, equal to the pixel one up to
+ * rounding; for an F near rank 1 the distances are ratios of tiny terms,
+ * and the rank-2 recomposition alone moved the RMS (fuzz finding: sigma_2 =
+ * 1e-10 sigma_1, 2.48e-6 px refined to 2.60e-6). */
+static int keep_start(const epr_match *m, size_t n, const unsigned char *mask, const double *f0,
+                      const double *f)
+{
+    double u[9], s[3], v[9], c0, c1;
+    if (EPR_FAILED(svd3(f0, u, s, v)) || !(s[2] <= k_rank2_round * s[0])) return 0;
+    if (pix_rms(f0, m, n, mask, &c0) != EPR_OK) return 0;
+    return !(pix_rms(f, m, n, mask, &c1) == EPR_OK && c1 <= c0);
+}
+
 epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned char *mask,
                                   int max_iterations, epr_mat3 *F, int *iterations)
 {
     norm_pair N;
     sel S;
-    double fn[9], f[9];
+    double fn[9], f[9], f0[9];
     size_t cnt;
     int i, capped, steps;
     epr_status st;
@@ -880,6 +909,7 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     if (EPR_FAILED(st)) return st;
     for (i = 0; i < 9; i++) f[i] = F->m[i];
     if (!unit_sign(f)) return EPR_ERR_RANK;
+    for (i = 0; i < 9; i++) f0[i] = f[i];
     normalise_F(&N, f, fn);
     if (!unit_sign(fn)) return EPR_ERR_RANK;
     st = rank2(fn);
@@ -889,6 +919,10 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     steps = lm_run(m, n, &N, &S, fn, max_iterations, &capped);
     denormalise(&N, fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
+    if (keep_start(m, n, mask, f0, f)) {
+        for (i = 0; i < 9; i++) f[i] = f0[i];
+        steps = 0;
+    }
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     if (iterations) *iterations = steps;
     return capped ? EPR_WARN_NOT_CONVERGED : EPR_OK;

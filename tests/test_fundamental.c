@@ -1177,17 +1177,55 @@ static void test_ransac_thin_cloud(void **state)
     }
 }
 
-/* Matches at a few points only (duplicates, four left points on a line):
- * a raw 7-point model that no local optimisation improved was returned
- * with sigma_3 = 3e-9 sigma_1 (not rank 2; the refinement, which forces
- * rank 2 first, went from 1.4e-6 px to 1.5e-4 px from it), and for other
- * seeds an F of rank 1 (sigma_2 = 1e-16 sigma_1: no epipoles). For 100
- * seeds, an OK F has rank 2 and epipoles, and its refinement does not
- * raise the RMS (beyond the cost's rounding, about eps x 1000 px here). */
-static void test_ransac_rank_deficient(void **state)
+static const epr_match k_near_rank1[40] = {
+    {-1.1698476254080418e-224, 543.82696269169151, 162.35751888303957, -36.150148775463492},
+    {377.25337605859465, -100, 926.57816433966582, -100},
+    {-100, -100, 607.82330052643624, 502.95719844357973},
+    {-100, -1e-300, -0, -1e-300},
+    {-1e-300, 982.82902265964753, -100, -100},
+    {92.428473334859234, 320.37994964522773, 1064.0558480201419, 646.36758983749144},
+    {879.59258411535825, 929.34309910734714, -97.656214236667424, 991.74639505607684},
+    {-0, -1e-300, -1e-300, -1e-300},
+    {-100, -100, -100, -95.330739299610897},
+    {-1e-300, -1e-300, -1e-300, -1e-300},
+    {-1e-300, -1e-300, -1e-300, -1e-300},
+    {-1e-300, -1e-300, -1e-300, -1e-300},
+    {-1e-300, -1e-300, -1e-300, -1e-300},
+    {-1e-300, -100, -100, -100},
+    {-100, -100, 318.8235294117647, 318.8235294117647},
+    {318.8235294117647, 318.8235294117647, 318.8235294117647, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 350.44632639047836},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 318.8235294117647, 318.8235294117647},
+    {318.8235294117647, 318.8235294117647, 318.8235294117647, 318.8235294117647},
+    {12.941176470588232, 12.941176470588232, 13.289082169832909, 12.941176470588232},
+    {12.941176470588232, 12.941176470588232, 12.941176470588232, 13.362325474937052},
+    {973.32570382238509, -64.275577935454336, -100, 725.96475165941865},
+    {336.05401693751429, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+    {-100, -100, -100, -100},
+};
+
+/* For 100 seeds on m: an OK F has rank 2 and epipoles, and its refinement
+ * does not raise the RMS (beyond the cost's rounding, about eps x 1000 px
+ * here). Returns the seeds with an OK F. */
+static int rank_deficient_case(const epr_match *m, size_t n)
 {
     int seed, ok = 0;
-    (void)state;
     for (seed = 1; seed <= 100; seed++) {
         epr_fundamental_ransac_params P;
         epr_fundamental_result res;
@@ -1198,20 +1236,37 @@ static void test_ransac_rank_deficient(void **state)
         epr_fundamental_ransac_params_default(&P);
         P.max_iterations = 500;
         P.seed = (uint32_t)seed;
-        if (epr_fundamental_ransac(k_few_points, 24, &P, g_mask, &res) != EPR_OK) continue;
+        if (epr_fundamental_ransac(m, n, &P, g_mask, &res) != EPR_OK) continue;
         ok++;
         for (i = 0; i < 9; i++) a[i] = res.F.m[i];
         assert_int_equal(epr_svd_jacobi(a, 3, 3, sv, v, 0, NULL), EPR_OK);
         assert_true(sv[2] <= 1e-12 * sv[0]);
         assert_int_equal(epr_fundamental_epipoles(&res.F, &e0, &e1, NULL, NULL), EPR_OK);
         F = res.F;
-        assert_int_equal(epr_fundamental_sampson_rms(&F, k_few_points, 24, g_mask, &before), EPR_OK);
-        assert_false(EPR_FAILED(epr_fundamental_refine(k_few_points, 24, g_mask, 20, &F, NULL)));
-        assert_int_equal(epr_fundamental_sampson_rms(&F, k_few_points, 24, g_mask, &after), EPR_OK);
+        assert_int_equal(epr_fundamental_sampson_rms(&F, m, n, g_mask, &before), EPR_OK);
+        assert_false(EPR_FAILED(epr_fundamental_refine(m, n, g_mask, 20, &F, NULL)));
+        assert_int_equal(epr_fundamental_sampson_rms(&F, m, n, g_mask, &after), EPR_OK);
         assert_true(after <= before + 1e-11);
     }
-    print_message("few distinct points: %d of 100 seeds OK, every F of rank 2\n", ok);
-    assert_true(ok >= 10);
+    return ok;
+}
+
+/* Matches at a few points only (duplicates, four left points on a line):
+ * a raw 7-point model that no local optimisation improved was returned
+ * with sigma_3 = 3e-9 sigma_1 (not rank 2; the refinement, which forces
+ * rank 2 first, went from 1.4e-6 px to 1.5e-4 px from it), and for other
+ * seeds an F of rank 1 (sigma_2 = 1e-16 sigma_1: no epipoles). Another
+ * such set (k_near_rank1) gives an F with sigma_2 = 1e-10 sigma_1, whose
+ * refinement went from 2.48e-6 px to 2.60e-6 px (the refinement now keeps
+ * such a start when it is no worse). */
+static void test_ransac_rank_deficient(void **state)
+{
+    int a, b;
+    (void)state;
+    a = rank_deficient_case(k_few_points, 24);
+    b = rank_deficient_case(k_near_rank1, 40);
+    print_message("few distinct points: %d and %d of 100 seeds OK, every F of rank 2\n", a, b);
+    assert_true(a >= 10 && b >= 5);
 }
 
 static const epr_match k_rank1_rows[10] = {

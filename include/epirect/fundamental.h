@@ -131,8 +131,11 @@ epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, si
  * (mask may be NULL: all), F kept exactly rank 2 by the parametrisation
  * F = U diag(1, s, 0) V^T (U, V rotations, updated multiplicatively).
  * F is read (start, any scale, rank is forced to 2 first) and overwritten
- * (unit Frobenius norm). The cost never increases. *iterations (may be NULL)
- * receives the LM steps taken. Returns EPR_OK, EPR_WARN_NOT_CONVERGED when
+ * (unit Frobenius norm). The cost never increases: when the start is
+ * rank 2 to rounding (sigma_3 <= 1e-12 sigma_1) and the LM result's RMS
+ * Sampson distance (epr_fundamental_sampson_rms) is above the start's, the
+ * start is returned (0 steps). *iterations (may be NULL) receives the LM
+ * steps taken. Returns EPR_OK, EPR_WARN_NOT_CONVERGED when
  * the step cap (max_iterations, 0 -> 50) was reached (F is still the best
  * found), EPR_ERR_ARG for max_iterations < 0, EPR_ERR_TOO_FEW_MATCHES for
  * fewer than 8 selected matches, EPR_ERR_RANK for F = 0, and the input

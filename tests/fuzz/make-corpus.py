@@ -47,7 +47,8 @@ def fundamental_found_seeds(out):
     refine-floor: an exact fit whose refinement moved the RMS by rounding
     (6.3e-12 to 7.8e-12 px at 1065 px coordinates). rank1-8point: raw
     matches, 31 of them one duplicated point, whose 8-point F of rank 1 was
-    returned OK."""
+    returned OK. refine-near-rank1: raw matches whose F (sigma_2 = 1e-10
+    sigma_1) its refinement made worse (2.48e-6 to 2.60e-6 px)."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -64,6 +65,11 @@ def fundamental_found_seeds(out):
         "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgY"
         "GBgYGBgYOhgYGBgYGBgYiLXWYkNLK7FtuC/4i4xbGBgYGBgYGBhPsBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgY"
         "GBgYGBgYGBgYGBgYGBgYGBgYGBgYFhYWFhawGBRfGEdp4k8="))
+    (out / "fundamental-refine-near-rank1").write_bytes(base64.b64decode(
+        "ABWRMycAuwhZ69eRcVIbAJbGKQ2JWa43+FQNnzll0Ppu2wAAAAAAAAAAAAAAlwAAgKHo5/fn5wDnAAAAAAAAAMYp"
+        "DYlZrjf4VA2fOWXQ+m7blwAAgKHo5/fn5+cAAAAAAAAAAAAAAP///////////////////////wAAAAAAAAAAAAAA"
+        "AAAAAFlZWVlZWT9ZWVlZWVlZWRgYGBYYGBgYGBgYGCsYGBgYGBgYGBgYGBhgGBgYGBgYGBgYGBgYGBgYGBgYGFlZ"
+        "WVlZWVlZWVlZWVlZWVlZWVkYGBgYGBgYKxgYGBgYGBgYGBgYGBgYL7Xk+VIHn/SzsDRtXQZJAA=="))
     (out / "fundamental-rank1-8point").write_bytes(base64.b64decode(
         "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGE+wGBgYGBgYGBgY"
         "GBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgWFhYWFrAYFF8YR2niTw=="))
