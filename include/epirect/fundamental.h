@@ -21,8 +21,9 @@ typedef struct epr_match { double x0, y0, x1, y1; } epr_match;
 
 /* Normalised 8-point (Hartley) on all n >= 8 matches; rank 2 enforced; F
  * scaled to unit Frobenius norm. Errors: EPR_ERR_TOO_FEW_MATCHES (n < 8),
- * EPR_ERR_NOT_FINITE, EPR_ERR_DEGENERATE (coincident/collinear points or a
- * null space of dimension > 1). */
+ * EPR_ERR_NOT_FINITE, EPR_ERR_DEGENERATE (coincident/collinear points, a
+ * null space of dimension > 1, or a fit of rank 1 by the test of
+ * epr_fundamental_epipoles, e.g. matches at a few distinct points). */
 epr_status epr_fundamental_8point(const epr_match *m, size_t n, epr_mat3 *F);
 
 /* Same, on the subset with mask[i] != 0 (mask may be NULL: all). */
@@ -73,7 +74,11 @@ typedef struct epr_fundamental_result {
  * ones are echoes of a repeated pattern on that plane: carried back
  * through its homography, more than 20% beyond chance land within 3 px of
  * another inlier's left point, e.g. a chessboard matched one square
- * off). The test costs O(n) per plane trial (60 trials) plus O(n) per
+ * off; chance is the larger hit rate of two controls, fixed offsets around
+ * the carried-back point and points between it and the match's own left
+ * point); EPR_ERR_DEGENERATE also when the best model is of rank 1 by
+ * the test of epr_fundamental_epipoles (e.g. matches at a few distinct
+ * points). The plane test costs O(n) per plane trial (60 trials) plus O(n) per
  * probed off-plane inlier (at most 128). On any error *out is untouched and inlier_mask (when
  * out and m are not NULL) is all zero. Every other function here also
  * leaves its outputs untouched on error (7-point: *count = 0; refine:
@@ -126,8 +131,11 @@ epr_status epr_fundamental_sampson_rms(const epr_mat3 *F, const epr_match *m, si
  * (mask may be NULL: all), F kept exactly rank 2 by the parametrisation
  * F = U diag(1, s, 0) V^T (U, V rotations, updated multiplicatively).
  * F is read (start, any scale, rank is forced to 2 first) and overwritten
- * (unit Frobenius norm). The cost never increases. *iterations (may be NULL)
- * receives the LM steps taken. Returns EPR_OK, EPR_WARN_NOT_CONVERGED when
+ * (unit Frobenius norm). The cost never increases: when the start is
+ * rank 2 to rounding (sigma_3 <= 1e-12 sigma_1) and the LM result's RMS
+ * Sampson distance (epr_fundamental_sampson_rms) is above the start's, the
+ * start is returned (0 steps). *iterations (may be NULL) receives the LM
+ * steps taken. Returns EPR_OK, EPR_WARN_NOT_CONVERGED when
  * the step cap (max_iterations, 0 -> 50) was reached (F is still the best
  * found), EPR_ERR_ARG for max_iterations < 0, EPR_ERR_TOO_FEW_MATCHES for
  * fewer than 8 selected matches, EPR_ERR_RANK for F = 0, and the input
