@@ -2272,6 +2272,26 @@ static void test_numerators_beyond_range(void **state)
     free(src.d);
 }
 
+/* One output row of an H whose inverse's v coefficient is about 1e428
+ * after the scaling by 1 / max w: it overflowed to inf, and inf 0 made
+ * every position NaN, clamped to the box corner, in an OK plan (a fuzz
+ * finding). Such an H is refused as singular, like those whose numerators
+ * leave the range (test_numerators_beyond_range). */
+static void test_one_row_huge_v_coefficient(void **state)
+{
+    static const epr_mat3 H = {{5.0940212454828282e-287, -1.1078922079907297e+273, 2.7693141420217832e-194,
+                                8.1367449980384632e-118, 2.7693141420217832e-194, 2.3866768792112037e-117,
+                                -8.9397967206276336e+306, 1.0290798610824863e+183, 0}};
+    epr_remap_params p;
+    planbuf pb;
+    (void)state;
+    epr_remap_params_default(&p, 2, 1, 18, 1, EPR_REMAP_PIX_GRAY8);
+    p.border = EPR_REMAP_BORDER_REPLICATE;
+    p.max_error_px = 1.0;
+    assert_int_equal(make_plan(&H, &p, &pb), EPR_ERR_SINGULAR);
+    plan_free(&pb);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -2288,6 +2308,7 @@ int main(void)
         cmocka_unit_test(test_far_outside_and_tiny),
         cmocka_unit_test(test_one_row_unbounded_v),
         cmocka_unit_test(test_overflowing_numerators),
+        cmocka_unit_test(test_one_row_huge_v_coefficient),
         cmocka_unit_test(test_taps_at_the_row_end),
         cmocka_unit_test(test_simd_kernels_identical),
         cmocka_unit_test(test_simd_kernel_rounding_boundaries),

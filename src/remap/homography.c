@@ -112,8 +112,10 @@ epr_status epr_rm_hom_init(plan_t *pl, const epr_mat3 *H)
     for (i = 1; i < 4; i++) { if (wc[i] > wmax) wmax = wc[i]; if (wc[i] < wmin) wmin = wc[i]; }
     if (!(wmin > W_SIGN_REL * wmax)) return EPR_ERR_W_SIGN;
     pl->gen = GEN_HOMOGRAPHY;
-    for (i = 0; i < 9; i++) pl->gs.hom.g[i] = ginv[i] / wmax;   /* w in (0, 1] */
-    if (!num_in_range(pl->gs.hom.g, dw, dh1)) return EPR_ERR_SINGULAR;
+    /* w in (0, 1]; a coefficient that overflows here (a v one of a single
+     * output row, which no corner bounds) would give inf 0 = NaN */
+    for (i = 0; i < 9; i++) pl->gs.hom.g[i] = ginv[i] / wmax;
+    if (!epr_k_all_finite(pl->gs.hom.g, 9) || !num_in_range(pl->gs.hom.g, dw, dh1)) return EPR_ERR_SINGULAR;
     epr_rm_hom_int_setup(pl, wmin / wmax);
     return EPR_OK;
 }

@@ -29,11 +29,17 @@ def remap_found_seeds(out):
     """Inputs of past findings, decoded as fuzz_remap.c reads them: GRAY8,
     64x48 source and output, constant border, fill 9, raw-double H, scale 1.
     extreme-h: H = diag(1e-200, 1e-200, 1e200) (entries spanning 1e400),
-    whose inverse overflowed to NaN positions in an OK plan."""
+    whose inverse overflowed to NaN positions in an OK plan.
+    one-row-inf: an 18x1 output whose H^-1 v coefficient, scaled by 1 / max w,
+    overflowed to inf (times v = 0: NaN positions, all clamped, in an OK
+    plan)."""
+    import base64
     head = bytes([0, 0, 63, 47, 0, 63, 47, 1, 9, 9, 9, 9, 0, 3, 3])
     h = [1e-200, 0, 0, 0, 1e-200, 0, 0, 0, 1e200]
     (out / "remap-extreme-h").write_bytes(
         head + b"".join(struct.pack(">d", x) for x in h) + bytes(16))
+    (out / "remap-one-row-inf").write_bytes(base64.b64decode(
+        "BJ4BAOBhAABPnP////////8LmRMEfwbaln7KgPigYjjE/ahNF8AsLnild64noGo4xP2oTRfALC54pXeuJ7gS/v8fnv//qXYdaECRb2Xv"))
 
 
 def fundamental_found_seeds(out):
