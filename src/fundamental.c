@@ -922,6 +922,7 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
     if (keep_start(m, n, mask, f0, f)) {
         for (i = 0; i < 9; i++) f[i] = f0[i];
         steps = 0;
+        capped = 0;   /* the start is returned: no step was taken */
     }
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     if (iterations) *iterations = steps;

@@ -311,7 +311,7 @@ typedef struct cli_match_params {
     double threshold; /* Sampson px of the final robust F */
 } cli_match_params;
 
-/* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.5,
+/* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,
  * threshold 1. */
 void cli_match_params_default(cli_match_params *p);
 

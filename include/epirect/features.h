@@ -27,9 +27,11 @@
  *      shape and a correlation check, then centre-weighted translation
  *      steps for the point); needs both whole frames, so it runs after
  *      the stream, on the host or where the frames are kept.
- * The descriptor scans take the x86-64 POPCNT instruction when the CPU has
- * it (chosen at run time), a portable SWAR count elsewhere: the same
- * distances, so the same output on every target.
+ * On x86-64 the FAST test, Harris sums and descriptor use SSE2 and the
+ * descriptor scans AVX-512, AVX2 or POPCNT when the CPU has them (chosen at
+ * run time; the switch block in src/features/features_internal.h,
+ * EPR_FEATURES_NO_SIMD); a portable path elsewhere: the same integers, so
+ * the same output on every target.
  *
  * Streaming (firmware): rows pushed in sensor order, like
  * epr_remap_push_row, never a frame buffer. The stream holds per pyramid

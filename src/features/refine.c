@@ -56,24 +56,25 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
     return EPR_OK;
 }
 
+/* Bilinear sample of g at (x, y), inside [0, w - 1) x [0, h - 1). */
+static double sample_in(const epr_features_gray *g, double x, double y)
+{
+    int ix = (int)x, iy = (int)y;
+    double fx = x - ix, fy = y - iy;
+    const uint8_t *p = g->data + (size_t)iy * g->stride + (size_t)ix;
+    return (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) +
+           fy * ((1.0 - fx) * p[g->stride] + fx * p[g->stride + 1]);
+}
+
 /* Bilinear sample of g at (x, y); 0 when (x, y) is not inside [0, w - 1)
  * x [0, h - 1) (*ok cleared). */
 static double sample(const epr_features_gray *g, double x, double y, int *ok)
 {
-    int ix, iy;
-    double fx, fy;
-    const uint8_t *p;
     if (!(x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1))) {
         *ok = 0;
         return 0.0;
     }
-    ix = (int)x;
-    iy = (int)y;
-    fx = x - ix;
-    fy = y - iy;
-    p = g->data + (size_t)iy * g->stride + (size_t)ix;
-    return (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) +
-           fy * ((1.0 - fx) * p[g->stride] + fx * p[g->stride + 1]);
+    return sample_in(g, x, y);
 }
 
 /* One alignment problem: the template (value, gradients; zero mean) and
@@ -134,15 +135,6 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
     return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
 }
 
-/* Bilinear sample of g at (x, y), inside [0, w - 1) x [0, h - 1). */
-static double sample_in(const epr_features_gray *g, double x, double y)
-{
-    int ix = (int)x, iy = (int)y;
-    double fx = x - ix, fy = y - iy;
-    const uint8_t *p = g->data + (size_t)iy * g->stride + (size_t)ix;
-    return (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) +
-           fy * ((1.0 - fx) * p[g->stride] + fx * p[g->stride + 1]);
-}
 
 /* The right image under the current warp into k->iv, zero mean; its norm
  * into *norm. 0 when a sample leaves the image (the warp is affine: the

@@ -39,4 +39,7 @@ if [ $status -ne 0 ]; then
     echo "fuzz-$name: FAILED (exit $status) after ${done_runs:-?} executions; input in $findings/, log $log" >&2
     exit 1
 fi
+if [ -n "$runs" ] && [ "${done_runs:-0}" -lt "$runs" ]; then
+    echo "fuzz-$name: note: the $secs s cap stopped the run at ${done_runs:-?} of $runs executions"
+fi
 echo "fuzz-$name: ${done_runs:-?} executions${runs:+ of $runs (seed ${FUZZ_SEED:-1})}, at most $secs s, no finding (corpus $(ls "$work" | wc -l) inputs)"
