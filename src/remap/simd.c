@@ -137,6 +137,28 @@ static int32_t fill_positions(int kernel, const span *s, int m, int32_t *xs, int
     return p;
 }
 
+/* The n >= 1 positions xs, ys (room for SIMD_GROUP more) padded by the
+ * last one to a whole group, then the plan's kernel over them from the
+ * rows tab[lo..hi] (q->stride set by rows_uniform) into o. */
+static int run_positions(const plan_t *pl, simd_run *q, const unsigned char *const *tab, int32_t lo, int32_t hi,
+                         int32_t *xs, int32_t *ys, int n, unsigned char *o)
+{
+    int j;
+    for (j = n; j < n + SIMD_GROUP; j++) {
+        /* NOLINTNEXTLINE(clang-analyzer-core.uninitialized.Assign): xs[0..n) filled by the caller */
+        xs[j] = xs[n - 1];
+        ys[j] = ys[n - 1];
+    }
+    q->r0 = tab[lo];
+    q->y0 = lo;
+    q->y1 = hi;
+    q->sw = pl->p.src_width;
+    q->n = n;
+    q->x = xs;
+    q->y = ys;
+    return run_kernel(pl->kernel, pl->p.format, q, o);
+}
+
 /* Samples the interior spans at the start of s[0..n) (output at dst, the
  * row) with the plan's kernel; returns how many, 0 to leave s[0] to the
  * portable sampler. The positions are written out per pixel so that the
@@ -146,7 +168,7 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
 {
     /* room for a fill's last whole vector past the run, then the padding */
     int32_t xs[SIMD_RUN_MAX + 2 * SIMD_GROUP], ys[SIMD_RUN_MAX + 2 * SIMD_GROUP];
-    int32_t lo, hi, p, j;
+    int32_t lo, hi, p;
     simd_run q;
     int m;
     if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4 || !kernel_takes(pl->kernel, pl->p.format))
@@ -158,20 +180,8 @@ int epr_rm_sample_simd(const plan_t *pl, const span *s, int n, const unsigned ch
         run_extent(s, 1, &m, &lo, &hi);
         if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
     }
-    p = fill_positions(pl->kernel, s, m, xs, ys);
-    for (j = p; j < p + SIMD_GROUP; j++) {   /* p >= 1: m >= 1 spans of n >= 1 */
-        /* NOLINTNEXTLINE(clang-analyzer-core.uninitialized.Assign): xs[0..p) filled above */
-        xs[j] = xs[p - 1];
-        ys[j] = ys[p - 1];
-    }
-    q.r0 = tab[lo];
-    q.y0 = lo;
-    q.y1 = hi;
-    q.sw = pl->p.src_width;
-    q.n = p;
-    q.x = xs;
-    q.y = ys;
-    return run_kernel(pl->kernel, pl->p.format, &q, dst + (size_t)s[0].u0 * (size_t)pl->bpp) ? m : 0;
+    p = fill_positions(pl->kernel, s, m, xs, ys);   /* p >= 1: m >= 1 spans of n >= 1 */
+    return run_positions(pl, &q, tab, lo, hi, xs, ys, p, dst + (size_t)s[0].u0 * (size_t)pl->bpp) ? m : 0;
 }
 
 /* The lens sampler's coordinate lists (contract in remap_internal.h). */
@@ -179,22 +189,10 @@ int epr_rm_sample_coords_simd(const plan_t *pl, int32_t *xs, int32_t *ys, int n,
                               const unsigned char *const *tab, unsigned char *o)
 {
     simd_run q;
-    int j;
     if (pl->kernel == EPR_RM_KERNEL_PORTABLE || pl->p.src_width < 4 || !kernel_takes(pl->kernel, pl->p.format))
         return 0;
     if (!rows_uniform(tab, lo, hi, epr_rm_src_row_bytes(pl), &q.stride)) return 0;
-    for (j = n; j < n + SIMD_GROUP; j++) {
-        xs[j] = xs[n - 1];
-        ys[j] = ys[n - 1];
-    }
-    q.r0 = tab[lo];
-    q.y0 = lo;
-    q.y1 = hi;
-    q.sw = pl->p.src_width;
-    q.n = n;
-    q.x = xs;
-    q.y = ys;
-    return run_kernel(pl->kernel, pl->p.format, &q, o);
+    return run_positions(pl, &q, tab, lo, hi, xs, ys, n, o);
 }
 
 #endif
