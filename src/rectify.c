@@ -315,6 +315,16 @@ static double model_cost(const setup *s, const model *md, size_t *count)
 
 /* The damping schedule is kernel/lm.h's (shared with the refinement of F). */
 static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below */
+/* Converged on a flat valley too: where the data barely fix a parameter
+ * (e.g. one focal length of a pair whose cameras hardly turn, whose best
+ * value is at infinity) the cost keeps falling by a tiny relative amount
+ * per iteration and never meets epr_k_lm_rel_tol. The refinement has
+ * stalled when the last LM_FLAT_WINDOW iterations together lowered the
+ * cost by less than k_flat_chi2 residual variances (cost / (count - np)):
+ * a change of chi^2 by 1 is one standard deviation of one parameter, so
+ * what is left to gain is below what the matches can tell apart. */
+#define LM_FLAT_WINDOW 20
+static const double k_flat_chi2 = 0.1;
 
 /* The models md + k_diff_step along each parameter, evaluated: 0, or -1
  * if one cannot be. */
@@ -402,15 +412,22 @@ static int lm_damped_step(const setup *s, model *md, const double *JtJ, const do
 static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
 {
     double lambda = epr_k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
+    double hist[LM_FLAT_WINDOW], dof;   /* hist[i % window]: the cost after i iterations */
     int it, converged = 0;
     size_t cnt = 0;
     double cost = model_cost(s, md, &cnt);
     *iters = 0;
     if (!(cost < HUGE_VAL) || cnt < (size_t)s->np + 1) return -1;
+    dof = (double)(cnt - (size_t)s->np);
+    for (it = 0; it < LM_FLAT_WINDOW; it++) hist[it] = cost;
     for (it = 0; it < max_it && !converged; it++) {
+        int done = it + 1;
         if (lm_normal_equations(s, md, JtJ, Jtr) != 0) return -1;
-        *iters = it + 1;
+        *iters = done;
         converged = lm_damped_step(s, md, JtJ, Jtr, &lambda, &cost);
+        if (!converged && done >= LM_FLAT_WINDOW)
+            converged = (hist[done % LM_FLAT_WINDOW] - cost) * dof < k_flat_chi2 * cost;
+        hist[done % LM_FLAT_WINDOW] = cost;
     }
     if (cost_out) *cost_out = cost;
     return converged;

@@ -1119,6 +1119,43 @@ static void test_status_agrees_with_rectified_error(void **state)
     assert_true(refused > 0);
 }
 
+
+/* A flat valley is convergence, a descent cut short is not. Cameras that
+ * barely turn (0.2 degrees), principal points off the centre the model
+ * assumes: the two focal lengths are hardly fixed by the matches, the
+ * cost falls by ever smaller amounts as they grow and never meets the
+ * relative-decrease test (this scene used to end at the 300-iteration cap
+ * as EPR_WARN_NOT_CONVERGED). The refinement stops once 20 iterations gain
+ * less than a tenth of a residual variance: EPR_OK, well before the cap,
+ * rectifying the held-out matches to about the noise. Capped at 30
+ * iterations, while the cost still falls faster than that, it warns. */
+static void test_flat_valley(void **state)
+{
+    static scene s;
+    tu_rng rng;
+    epr_rectify_params p;
+    epr_rectify_result r, rc;
+    unsigned char mask[MAXM];
+    double h, hc;
+    (void)state;
+    tu_seed(&rng, 3);
+    assert_true(make_scene(&rng, 0.2, 0.0, 0.5, 0.0, 0, 150, 100, &s));
+    assert_int_equal(epr_rectify_params_default(&p), EPR_OK);
+    p.refit_threshold = 0.0;   /* the same inliers in both runs, so costs compare */
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &r), EPR_OK);
+    p.max_iterations = 30;
+    assert_int_equal(epr_rectify_uncalibrated(s.fit, s.n_fit, W, H, &p, mask, &rc), EPR_WARN_NOT_CONVERGED);
+    h = rms_norm(&r.H0, &r.H1, s.test, s.n_test, NULL);
+    hc = rms_norm(&rc.H0, &rc.H1, s.test, s.n_test, NULL);
+    print_message("flat valley: converged after %d iterations (focal %.0f / %.0f px), held-out %.3f px; "
+                  "capped at 30: %.3f px\n", r.iterations, r.focal, r.focal1, h, hc);
+    assert_true(r.iterations < 200);
+    assert_true(r.cost_rms <= rc.cost_rms);
+    assert_true(h < 0.5);
+    assert_not_mirrored(&r.H0);
+    assert_not_mirrored(&r.H1);
+}
+
 /* A refinement that does not converge within max_iterations returns
  * EPR_WARN_NOT_CONVERGED. max_iterations 0: the closed-form start itself
  * (framed); a small cap: the best iterate, whose cost is never above the
@@ -1520,6 +1557,7 @@ int main(void)
         cmocka_unit_test(test_forward_motion),
         cmocka_unit_test(test_too_few_inliers),
         cmocka_unit_test(test_not_converged),
+        cmocka_unit_test(test_flat_valley),
         cmocka_unit_test(test_unexplained_matches_refused),
         cmocka_unit_test(test_capped_refinement_refused),
         cmocka_unit_test(test_vertical_cost),

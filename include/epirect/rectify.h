@@ -86,7 +86,13 @@ typedef struct epr_rectify_params {
                                   EPR_RECTIFY_FREE_FOCAL1 */
     epr_rectify_cost cost;
     epr_rectify_start start;
-    int max_iterations;        /* LM iteration cap per run (default 300) */
+    int max_iterations;        /* LM iteration cap per run (default 300). A run has
+                                  converged when an iteration lowers the cost by a
+                                  relative 1e-10 or less, or no step lowers it, or
+                                  (a flat valley, e.g. focal lengths the matches
+                                  barely fix) the last 20 iterations together
+                                  lowered it by less than 0.1 cost / (matches -
+                                  parameters) */
     /* Matches are re-classified with the refined model (up to 3 rounds of
      * re-classifying and refining again): inliers are those whose Sampson
      * distance is below refit_threshold px (<= 0: keep the RANSAC
