@@ -326,6 +326,27 @@ static const double k_lm_step2_tol = 1e-24;    /* converged: squared step below 
 #define LM_FLAT_WINDOW 20
 static const double k_flat_chi2 = 0.1;
 
+typedef struct flat_window {
+    double hist[LM_FLAT_WINDOW];   /* hist[i % window]: the cost after i iterations */
+    double dof;                    /* selected matches - parameters */
+} flat_window;
+
+static void flat_init(flat_window *w, double cost, double dof)
+{
+    int i;
+    for (i = 0; i < LM_FLAT_WINDOW; i++) w->hist[i] = cost;
+    w->dof = dof;
+}
+
+/* Records the cost after `done` iterations; 1 when the valley is flat. */
+static int flat_valley(flat_window *w, int done, double cost)
+{
+    double *h = &w->hist[done % LM_FLAT_WINDOW];
+    int flat = done >= LM_FLAT_WINDOW && (*h - cost) * w->dof < k_flat_chi2 * cost;
+    *h = cost;
+    return flat;
+}
+
 /* The models md + k_diff_step along each parameter, evaluated: 0, or -1
  * if one cannot be. */
 static int lm_perturbed(const setup *s, const model *md, resmodel *ep)
@@ -412,22 +433,17 @@ static int lm_damped_step(const setup *s, model *md, const double *JtJ, const do
 static int lm_refine(const setup *s, model *md, int max_it, int *iters, double *cost_out)
 {
     double lambda = epr_k_lm_lambda0, JtJ[NP_MAX * NP_MAX], Jtr[NP_MAX];
-    double hist[LM_FLAT_WINDOW], dof;   /* hist[i % window]: the cost after i iterations */
+    flat_window fw;
     int it, converged = 0;
     size_t cnt = 0;
     double cost = model_cost(s, md, &cnt);
     *iters = 0;
     if (!(cost < HUGE_VAL) || cnt < (size_t)s->np + 1) return -1;
-    dof = (double)(cnt - (size_t)s->np);
-    for (it = 0; it < LM_FLAT_WINDOW; it++) hist[it] = cost;
+    flat_init(&fw, cost, (double)(cnt - (size_t)s->np));
     for (it = 0; it < max_it && !converged; it++) {
-        int done = it + 1;
         if (lm_normal_equations(s, md, JtJ, Jtr) != 0) return -1;
-        *iters = done;
-        converged = lm_damped_step(s, md, JtJ, Jtr, &lambda, &cost);
-        if (!converged && done >= LM_FLAT_WINDOW)
-            converged = (hist[done % LM_FLAT_WINDOW] - cost) * dof < k_flat_chi2 * cost;
-        hist[done % LM_FLAT_WINDOW] = cost;
+        *iters = it + 1;
+        converged = lm_damped_step(s, md, JtJ, Jtr, &lambda, &cost) || flat_valley(&fw, it + 1, cost);
     }
     if (cost_out) *cost_out = cost;
     return converged;
