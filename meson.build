@@ -79,6 +79,7 @@ epr_sources = files(
   'src/features/harris_sse2.c',
   'src/features/guided.c',
   'src/features/refine.c',
+  'src/features/refine_avx2.c',
   'src/features/pattern.c',
   'src/features/stream.c',
   'src/features/stream_pool.c',

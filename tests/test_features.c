@@ -1247,6 +1247,86 @@ static void test_refine_drops(void **state)
 
 /* The start from two features: identity for the same level and bin, the
  * bins' rotation (Q14 table) and the levels' scale ratio. */
+/* The refinement's alignment pass: the AVX2 kernel gives the portable
+ * sums bit for bit (random images, warps and templates, every patch
+ * size's tail group), and the portable sums are the plain per-pixel
+ * formula's. */
+static void test_refine_pass_kernels(void **state)
+{
+    enum { IW = 96, IH = 80, NMAX = 65 * 65 + 8 };
+    static uint8_t img[IW * IH];
+    static float u[NMAX], v[NMAX], tv[NMAX], gx[NMAX], gy[NMAX];
+    float a[EPR_FLK_SUMS][8];
+    uint32_t seed = 12345u;
+    int i, t, avx2 = 0, r;
+    (void)state;
+#if EPR_FEATURES_HAVE_AVX2
+    avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+#endif
+    for (i = 0; i < IW * IH; i++)
+        img[i] = (uint8_t)(lcg(&seed) >> 24);
+    for (t = 0; t < 400; t++) {
+        epr_flk_pass q;
+        double ref[EPR_FLK_SUMS] = {0}, got[EPR_FLK_SUMS] = {0}, mag[EPR_FLK_SUMS] = {0};
+        int side, n, l, j;
+        r = 2 + t % 11;
+        side = 2 * r + 1;
+        n = side * side;
+        for (i = 0; i < n + 8; i++) {
+            u[i] = i < n ? (float)(i % side - r) : 0.0f;
+            v[i] = i < n ? (float)(i / side - r) : 0.0f;
+            tv[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 7.0f : 0.0f;
+            gx[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 3.0f : 0.0f;
+            gy[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 5.0f : 0.0f;
+        }
+        q.stride = IW;
+        q.a[0] = 0.8f + (float)(lcg(&seed) >> 24) / 640.0f;
+        q.a[1] = (float)((int)(lcg(&seed) >> 24) - 128) / 1280.0f;
+        q.a[2] = (float)((int)(lcg(&seed) >> 24) - 128) / 1280.0f;
+        q.a[3] = 0.8f + (float)(lcg(&seed) >> 24) / 640.0f;
+        /* Origin at the patch's lowest corner, a sub-pixel margin. */
+        q.f[0] = (float)r * (q.a[0] + fabsf(q.a[1])) + (float)(lcg(&seed) >> 24) / 256.0f;
+        q.f[1] = (float)r * (q.a[3] + fabsf(q.a[2])) + (float)(lcg(&seed) >> 24) / 256.0f;
+        q.p = img + 2 * IW + 3;
+        q.piv = 117.25f;
+        q.u = u; q.v = v; q.tv = tv; q.gx = gx; q.gy = gy;
+        q.n = n;
+        epr_features_lk_sums(&q, a);
+        for (i = 0; i < n; i++) {   /* the formula, lane by lane */
+            float x = (q.a[0] * u[i] + q.a[1] * v[i]) + q.f[0], y = (q.a[2] * u[i] + q.a[3] * v[i]) + q.f[1];
+            int ix = (int)x, iy = (int)y;
+            float fx = x - (float)ix, fy = y - (float)iy;
+            const uint8_t *p = q.p + iy * IW + ix;
+            float top = (float)p[0] + fx * ((float)p[1] - (float)p[0]);
+            float bot = (float)p[IW] + fx * ((float)p[IW + 1] - (float)p[IW]);
+            double c = (double)((top + fy * (bot - top)) - q.piv);
+            double term[EPR_FLK_SUMS];
+            term[0] = c; term[1] = c * c; term[2] = c * tv[i];
+            term[3] = c * gx[i]; term[4] = c * gx[i] * u[i]; term[5] = c * gx[i] * v[i];
+            term[6] = c * gy[i]; term[7] = c * gy[i] * u[i]; term[8] = c * gy[i] * v[i];
+            for (j = 0; j < EPR_FLK_SUMS; j++) {
+                ref[j] += term[j];
+                mag[j] += fabs(term[j]);
+            }
+        }
+        for (j = 0; j < EPR_FLK_SUMS; j++) {   /* float sums: rounding of the magnitudes */
+            for (l = 0; l < 8; l++)
+                got[j] += a[j][l];
+            assert_true(fabs(got[j] - ref[j]) <= 1e-5 * mag[j]);
+        }
+#if EPR_FEATURES_HAVE_AVX2
+        if (avx2) {
+            float b[EPR_FLK_SUMS][8];
+            memset(b, 0xA5, sizeof b);
+            epr_features_lk_sums_avx2(&q, b);
+            assert_memory_equal(a, b, sizeof a);
+        }
+#endif
+    }
+    printf("refine pass: 400 random passes, portable sums = the formula%s\n",
+           avx2 ? ", AVX2 = portable bit for bit" : " (no AVX2 here)");
+}
+
 static void test_refine_start(void **state)
 {
     epr_feature fa, fb;
@@ -1296,13 +1376,13 @@ static void test_refine_statuses(void **state)
     float lin[4] = {1, 0, 0, 1};
     uint8_t kept;
     size_t bytes = 0, nk = 7, need;
-    char work[8192];
+    char work[16384];
     (void)state;
     assert_int_equal(epr_features_refine_config_default(NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_refine_config_default(&rc), EPR_OK);
     assert_int_equal(epr_features_refine_workspace_size(NULL, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_refine_workspace_size(NULL, &need), EPR_OK);
-    assert_int_equal(need, 3 + 17 * 17 * 4 * sizeof(float));
+    assert_int_equal(need, 3 + (296 * 5 + 19 * 19) * sizeof(float));
     c = rc; c.radius = 1;
     assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
     c.radius = EPR_FEATURES_REFINE_MAX_RADIUS + 1;
@@ -1375,6 +1455,7 @@ int main(void)
         cmocka_unit_test(test_refine_lowers_error),
         cmocka_unit_test(test_refine_translation),
         cmocka_unit_test(test_refine_drops),
+        cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_start),
         cmocka_unit_test(test_refine_statuses),
     };

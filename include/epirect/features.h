@@ -309,8 +309,9 @@ typedef struct epr_features_refine_config {
 epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
 
 /* Bytes of workspace epr_features_refine needs for cfg (NULL: defaults):
- * 4 (2 radius + 1)^2 floats and 3 bytes of alignment slack (4 627 bytes
- * at the default radius), any alignment.
+ * 5 P + (2 radius + 3)^2 floats, P = (2 radius + 1)^2 rounded up to a
+ * multiple of 8, and 3 bytes of alignment slack (7 367 bytes at the
+ * default radius), any alignment.
  * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);
 
@@ -332,12 +333,12 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * normalised cross-correlation ncc[i] (ncc may be NULL; -1 when no
  * alignment was made) is at least min_ncc; then out[i] is in[i] with (x1,
  * y1) = t, else out[i] = in[i]. out may be in. *n_kept counts the kept
- * matches. Cost: per match (2 radius + 1)^2 (5 bilinear samples + 30
- * products) for the template and the 6x6 matrix, then per step (2 radius
- * + 1)^2 (a bilinear sample + about 16 operations), at most 2 iterations
- * steps.
- * The output depends only on the inputs (double arithmetic, no libm but
- * sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
+ * matches. Cost: per match (2 radius + 3)^2 bilinear samples and (2
+ * radius + 1)^2 (about 20 products) for the template and the 6x6 matrix,
+ * then per step (2 radius + 1)^2 (a bilinear sample + about 20 float
+ * operations; 8 pixels at a time with AVX2), at most 2 iterations steps.
+ * The output depends only on the inputs (float per pixel, summed in
+ * double, a fixed order on every target; no libm but sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
  * or in with n > 0), SIZE (an image side outside 1..EPR_FEATURES_MAX_DIM,
  * n over EPR_FEATURES_MAX_FEATURES), ARG (stride < width, config),
  * NOT_FINITE (a position, a linear entry or a config value), WORKSPACE

@@ -179,8 +179,9 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   scan with the POPCNT instruction, match_avx2.c one with AVX2 (a
  *   nibble-table popcount, 8 candidates per step) and match_avx512.c one
  *   with AVX-512 VPOPCNTDQ (valgrind does not run it), each taken at run time
- *   when the CPU has it; the rest of the library stays built for the
- *   baseline.
+ *   when the CPU has it; refine_avx2.c the refinement's alignment pass (8
+ *   pixels per step, gathers) when the CPU has AVX2; the rest of the
+ *   library stays built for the baseline.
  * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
  *   describe_sse2.c computes the orientation and descriptor, harris_sse2.c
  *   the Harris column sums of 8 columns at a time.
@@ -248,6 +249,24 @@ size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, si
                                  uint32_t *d2);
 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                    uint32_t *d2);
+
+/* One pass of the refinement's alignment (refine.c): template pixel i at
+ * offset (u[i], v[i]) samples the image bilinearly at x = (a0 u + a1 v)
+ * + f0, y = (a2 u + a3 v) + f1 about p (every sample inside, x, y >= 0);
+ * c = sample - piv. Pixel i adds to lane i % 8 of acc: c, c^2, c tv,
+ * gx c, gx c u, gx c v, gy c, gy c u, gy c v (in that order), in float;
+ * the arrays hold n rounded up to 8 entries. refine_avx2.c gives the same
+ * bits. */
+typedef struct epr_flk_pass {
+    const uint8_t *p;
+    size_t stride;
+    float a[4], f[2], piv;
+    const float *u, *v, *tv, *gx, *gy;
+    int n;
+} epr_flk_pass;
+#define EPR_FLK_SUMS 9
+void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
+void epr_features_lk_sums_avx2(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 
 /* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
  * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside

@@ -1,8 +1,10 @@
 /* Sub-pixel refinement of matches on the pixels: an affine Lucas-Kanade
  * (inverse compositional) alignment of a left template to the right image
  * with the intensities normalised (zero mean, equal norm), so that gain
- * and offset between the cameras do not bias it. Only +, -, *, / and sqrt
- * in double: the same output on every IEEE target. */
+ * and offset between the cameras do not bias it. Only +, -, *, / and sqrt,
+ * per pixel in float (one pass over the patch per step, its sums taken
+ * lane by lane in a fixed order, so refine_avx2.c gives the same bits),
+ * the sums and the warp in double: the same output on every IEEE target. */
 #include <math.h>
 #include <string.h>
 #include "features_internal.h"
@@ -33,14 +35,21 @@ static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_
     return EPR_OK;
 }
 
-/* Floats per template pixel in the workspace: value, x and y gradient,
- * the right image's sample. */
-#define REFINE_FLOATS 4
+/* Floats per template pixel in the workspace (the count rounded up to
+ * 8): value, x and y gradient, offsets u and v; then the
+ * (2 radius + 3)^2 left samples the template and its gradients come from. */
+#define REFINE_FLOATS 5
+
+static size_t refine_pad(int radius)
+{
+    size_t side = 2 * (size_t)radius + 1;
+    return (side * side + 7) / 8 * 8;
+}
 
 static size_t refine_bytes(int radius)
 {
-    size_t side = 2 * (size_t)radius + 1;
-    return 3 + side * side * REFINE_FLOATS * sizeof(float);
+    size_t side = 2 * (size_t)radius + 3;
+    return 3 + (refine_pad(radius) * REFINE_FLOATS + side * side) * sizeof(float);
 }
 
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes)
@@ -56,135 +65,241 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
     return EPR_OK;
 }
 
-/* Bilinear sample of g at (x, y), inside [0, w - 1) x [0, h - 1). */
-static double sample_in(const epr_features_gray *g, double x, double y)
-{
-    int ix = (int)x, iy = (int)y;
-    double fx = x - ix, fy = y - iy;
-    const uint8_t *p = g->data + (size_t)iy * g->stride + (size_t)ix;
-    return (1.0 - fy) * ((1.0 - fx) * p[0] + fx * p[1]) +
-           fy * ((1.0 - fx) * p[g->stride] + fx * p[g->stride + 1]);
-}
-
-/* Bilinear sample of g at (x, y); 0 when (x, y) is not inside [0, w - 1)
- * x [0, h - 1) (*ok cleared). */
-static double sample(const epr_features_gray *g, double x, double y, int *ok)
-{
-    if (!(x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1))) {
-        *ok = 0;
-        return 0.0;
-    }
-    return sample_in(g, x, y);
-}
-
-/* One alignment problem: the template (value, gradients; zero mean) and
- * its norm, the 6x6 Gauss-Newton matrix (its Cholesky factor) and the
- * centre-weighted translation block Hw (xx, xy, yy), the warp right = A
- * (u, v) + t of template offsets (u, v); tonly: steps move t only (with
- * the weights), from the current warp. */
+/* One alignment problem. The template (value with its mean removed,
+ * gradients; the translation stage's gradients weighted in place), its
+ * norm and mean, the 6x6 Gauss-Newton matrix (its Cholesky factor) and
+ * the centre-weighted translation block Hw (xx, xy, yy), the constant
+ * sums of the Jacobian (sj: sum J, sjt: sum J tv; tonly: the weighted
+ * translation columns), the warp right = A (u, v) + t of template
+ * offsets (u, v); tonly: steps move t only (with the weights), from the
+ * current warp. The pass sums of the right patch under the warp: its
+ * mean (less the pivot tmean), norm, dot with the template, and bj =
+ * sum J (sample - tmean). */
 typedef struct lk {
-    int r, n, tonly;
-    float *tv, *tgx, *tgy, *iv;
-    double tnorm, H[36], Hw[3], A[4], t[2];
+    int r, n, tonly, avx2;
+    float *tv, *tgx, *tgy, *u, *v;
+    double tnorm, tmean, H[36], Hw[3], A[4], t[2], sj[6], sjt[6];
+    double imean, inorm, dot, bj[6];
 } lk;
 
 /* Centre weight of template offset (u, v): the biweight (1 - d^2 / R^2)^2,
  * R = r + 1 (no libm). */
-static double lk_weight(int r, int u, int v)
+static float lk_weight(int r, int u, int v)
 {
-    double q = 1.0 - (double)(u * u + v * v) / (double)((r + 1) * (r + 1));
-    return q > 0.0 ? q * q : 0.0;
+    float q = 1.0f - (float)(u * u + v * v) / (float)((r + 1) * (r + 1));
+    return q > 0.0f ? q * q : 0.0f;
 }
 
-/* The template about (x, y) on the left image and its factored H; 0 when
- * it leaves the image or is flat. */
-static int lk_template(lk *k, const epr_features_gray *g, double x, double y)
+/* Whether (x, y) is inside [0, w - 1) x [0, h - 1), where a bilinear
+ * sample reads only pixels of g. */
+static int lk_inside(const epr_features_gray *g, double x, double y)
 {
-    int u, v, i = 0, j, q, ok = 1;
-    double mean = 0.0, ss = 0.0, wt;
-    memset(k->H, 0, sizeof k->H);
-    memset(k->Hw, 0, sizeof k->Hw);
-    for (v = -k->r; v <= k->r; v++)
-        for (u = -k->r; u <= k->r; u++, i++) {
-            double c = sample(g, x + u, y + v, &ok);
-            double gx = 0.5 * (sample(g, x + u + 1, y + v, &ok) - sample(g, x + u - 1, y + v, &ok));
-            double gy = 0.5 * (sample(g, x + u, y + v + 1, &ok) - sample(g, x + u, y + v - 1, &ok));
-            double J[6];
-            k->tv[i] = (float)c;
-            k->tgx[i] = (float)gx;
-            k->tgy[i] = (float)gy;
-            mean += c;
-            J[0] = gx * u; J[1] = gy * u; J[2] = gx * v; J[3] = gy * v; J[4] = gx; J[5] = gy;
-            for (j = 0; j < 6; j++)
-                for (q = 0; q <= j; q++)
-                    k->H[j * 6 + q] += J[j] * J[q];
-            wt = lk_weight(k->r, u, v);
-            k->Hw[0] += wt * gx * gx;
-            k->Hw[1] += wt * gx * gy;
-            k->Hw[2] += wt * gy * gy;
+    return x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1);
+}
+
+/* Row sums of the template's gradient products times 1, u, u^2 into
+ * the moment table m[q][pu][pv] (q: xx, xy, yy; times v^pv). */
+static void lk_moments(const float *gx, const float *gy, int r, int v, double m[3][3][3])
+{
+    double row[3][3] = {{0}};
+    int u, q, pu;
+    for (u = -r; u <= r; u++) {
+        double p[3];
+        p[0] = (double)gx[u + r] * gx[u + r];
+        p[1] = (double)gx[u + r] * gy[u + r];
+        p[2] = (double)gy[u + r] * gy[u + r];
+        for (q = 0; q < 3; q++) {
+            row[q][0] += p[q];
+            row[q][1] += p[q] * u;
+            row[q][2] += p[q] * u * u;
         }
-    if (!ok)
-        return 0;
-    mean /= k->n;
-    for (i = 0; i < k->n; i++) {
-        k->tv[i] = (float)(k->tv[i] - mean);
-        ss += (double)k->tv[i] * k->tv[i];
     }
+    for (q = 0; q < 3; q++)
+        for (pu = 0; pu < 3; pu++) {
+            m[q][pu][0] += row[q][pu];
+            m[q][pu][1] += row[q][pu] * v;
+            m[q][pu][2] += row[q][pu] * v * v;
+        }
+}
+
+/* H = sum J J^T, J = (gx u, gy u, gx v, gy v, gx, gy), from the moments
+ * (lower triangle). */
+static void lk_hessian(double m[3][3][3], double *H)
+{
+    /* Per Jacobian entry: its gradient (0 x, 1 y) and powers of u, v. */
+    static const int gq[6] = {0, 1, 0, 1, 0, 1}, pu[6] = {1, 1, 0, 0, 0, 0}, pv[6] = {0, 0, 1, 1, 0, 0};
+    int j, q;
+    for (j = 0; j < 6; j++)
+        for (q = 0; q <= j; q++)
+            H[j * 6 + q] = m[gq[j] + gq[q]][pu[j] + pu[q]][pv[j] + pv[q]];
+}
+
+/* The (2 r + 3)^2 bilinear samples about (x, y) of g (the same sub-pixel
+ * weights for all) into s, row by row. */
+static void lk_grid(const epr_features_gray *g, double x, double y, int r, float *s)
+{
+    int ix = (int)(x - r - 1), iy = (int)(y - r - 1), side = 2 * r + 3, u, v;
+    float fx = (float)(x - r - 1 - ix), fy = (float)(y - r - 1 - iy);
+    for (v = 0; v < side; v++) {
+        const uint8_t *p = g->data + (size_t)(iy + v) * g->stride + (size_t)ix;
+        for (u = 0; u < side; u++) {
+            float a = (float)p[u] + fx * ((float)p[u + 1] - (float)p[u]);
+            float b = (float)p[u + g->stride] + fx * ((float)p[u + g->stride + 1] - (float)p[u + g->stride]);
+            s[v * side + u] = a + fy * (b - a);
+        }
+    }
+}
+
+/* The template about (x, y) on the left image (grid: (2 r + 3)^2 floats
+ * of scratch), its factored H and constant sums; 0 when it leaves the
+ * image or is flat. */
+static int lk_template(lk *k, const epr_features_gray *g, double x, double y, float *grid)
+{
+    int u, v, i = 0, j, r = k->r, side = 2 * k->r + 3;
+    double mean = 0.0, ss = 0.0, m[3][3][3] = {{{0}}};
+    if (!lk_inside(g, x - r - 1, y - r - 1) || !lk_inside(g, x + r + 1, y + r + 1))
+        return 0;
+    lk_grid(g, x, y, r, grid);
+    memset(k->Hw, 0, sizeof k->Hw);
+    memset(k->sj, 0, sizeof k->sj);
+    for (v = -r; v <= r; v++) {
+        const float *c = grid + (v + r + 1) * side + r + 1;
+        for (u = -r; u <= r; u++, i++) {
+            float gx = 0.5f * (c[u + 1] - c[u - 1]), gy = 0.5f * (c[u + side] - c[u - side]);
+            float w = lk_weight(r, u, v);
+            k->tv[i] = c[u];
+            k->tgx[i] = gx;
+            k->tgy[i] = gy;
+            mean += c[u];
+            k->Hw[0] += (double)(w * gx) * gx;
+            k->Hw[1] += (double)(w * gx) * gy;
+            k->Hw[2] += (double)(w * gy) * gy;
+        }
+        lk_moments(k->tgx + i - (2 * r + 1), k->tgy + i - (2 * r + 1), r, v, m);
+    }
+    lk_hessian(m, k->H);
+    mean /= k->n;
+    k->tmean = mean;
+    memset(k->sjt, 0, sizeof k->sjt);
+    for (v = -r, i = 0; v <= r; v++)
+        for (u = -r; u <= r; u++, i++) {
+            double gx = k->tgx[i], gy = k->tgy[i], J[6];
+            k->tv[i] = (float)(k->tv[i] - mean);
+            ss += (double)k->tv[i] * k->tv[i];
+            J[0] = gx * u; J[1] = gy * u; J[2] = gx * v; J[3] = gy * v; J[4] = gx; J[5] = gy;
+            for (j = 0; j < 6; j++) {
+                k->sj[j] += J[j];
+                k->sjt[j] += J[j] * k->tv[i];
+            }
+        }
     k->tnorm = sqrt(ss);
     /* Flat: under one grey level of contrast per pixel on average. */
     return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
 }
 
-
-/* The right image under the current warp into k->iv, zero mean; its norm
- * into *norm. 0 when a sample leaves the image (the warp is affine: the
- * patch is inside when its four corners are) or the patch is flat. */
-static int lk_warp(lk *k, const epr_features_gray *g, double *norm)
+/* For the translation stage: the gradients weighted in place, their sums. */
+static void lk_weigh(lk *k)
 {
-    int u, v, i = 0, j;
-    double mean = 0.0, ss = 0.0, r = k->r;
+    int i;
+    memset(k->sj, 0, sizeof k->sj);
+    memset(k->sjt, 0, sizeof k->sjt);
+    for (i = 0; i < k->n; i++) {
+        float w = lk_weight(k->r, (int)k->u[i], (int)k->v[i]);
+        k->tgx[i] *= w;
+        k->tgy[i] *= w;
+        k->sj[4] += k->tgx[i];
+        k->sj[5] += k->tgy[i];
+        k->sjt[4] += (double)k->tgx[i] * k->tv[i];
+        k->sjt[5] += (double)k->tgy[i] * k->tv[i];
+    }
+}
+
+void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8])
+{
+    int i;
+    memset(acc, 0, sizeof(float) * EPR_FLK_SUMS * 8);
+    for (i = 0; i < q->n; i++) {
+        const float u = q->u[i], v = q->v[i];
+        const float x = (q->a[0] * u + q->a[1] * v) + q->f[0], y = (q->a[2] * u + q->a[3] * v) + q->f[1];
+        const int ix = (int)x, iy = (int)y, l = i & 7;
+        const float fx = x - (float)ix, fy = y - (float)iy;
+        const uint8_t *p = q->p + (size_t)iy * q->stride + (size_t)ix, *p1 = p + q->stride;
+        const float a = (float)p[0] + fx * ((float)p[1] - (float)p[0]);
+        const float b = (float)p1[0] + fx * ((float)p1[1] - (float)p1[0]);
+        const float c = (a + fy * (b - a)) - q->piv, ex = q->gx[i] * c, ey = q->gy[i] * c;
+        acc[0][l] += c;
+        acc[1][l] += c * c;
+        acc[2][l] += c * q->tv[i];
+        acc[3][l] += ex;
+        acc[4][l] += ex * u;
+        acc[5][l] += ex * v;
+        acc[6][l] += ey;
+        acc[7][l] += ey * u;
+        acc[8][l] += ey * v;
+    }
+}
+
+/* One pass over the right image under the current warp: the sums of k
+ * (mean, norm, dot, bj). 0 when a sample leaves the image (the warp is
+ * affine: the patch is inside when its four corners are, by a margin
+ * that the float positions cannot cross) or the patch is flat. */
+static int lk_pass(lk *k, const epr_features_gray *g)
+{
+    double lo[2] = {1e300, 1e300}, sum[EPR_FLK_SUMS] = {0}, r = k->r, sii;
+    float acc[EPR_FLK_SUMS][8];
+    epr_flk_pass q;
+    int j, l, ox, oy;
     for (j = 0; j < 4; j++) {
         double cu = (j & 1) ? r : -r, cv = (j & 2) ? r : -r;
         double x = k->A[0] * cu + (k->A[1] * cv + k->t[0]), y = k->A[2] * cu + (k->A[3] * cv + k->t[1]);
-        if (!(x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1)))
+        if (!(x >= 0.0 && y >= 0.0 && x < g->width - 1 - 1.0 / 256 && y < g->height - 1 - 1.0 / 256))
             return 0;
+        lo[0] = x < lo[0] ? x : lo[0];
+        lo[1] = y < lo[1] ? y : lo[1];
     }
-    for (v = -k->r; v <= k->r; v++) {
-        double rx = k->A[1] * v + k->t[0], ry = k->A[3] * v + k->t[1];
-        for (u = -k->r; u <= k->r; u++, i++) {
-            double c = sample_in(g, k->A[0] * u + rx, k->A[2] * u + ry);
-            k->iv[i] = (float)c;
-            mean += c;
-        }
-    }
-    mean /= k->n;
-    for (i = 0; i < k->n; i++) {
-        k->iv[i] = (float)(k->iv[i] - mean);
-        ss += (double)k->iv[i] * k->iv[i];
-    }
-    *norm = sqrt(ss);
-    return ss > 0.0;
+    ox = (int)lo[0];
+    oy = (int)lo[1];
+    q.p = g->data + (size_t)oy * g->stride + (size_t)ox;
+    q.stride = g->stride;
+    for (j = 0; j < 4; j++)
+        q.a[j] = (float)k->A[j];
+    q.f[0] = (float)(k->t[0] - ox);
+    q.f[1] = (float)(k->t[1] - oy);
+    q.piv = (float)k->tmean;
+    q.u = k->u; q.v = k->v; q.tv = k->tv; q.gx = k->tgx; q.gy = k->tgy;
+    q.n = k->n;
+#if EPR_FEATURES_HAVE_AVX2
+    if (k->avx2 && g->stride * (size_t)g->height <= 0x7FFFFFFF)
+        epr_features_lk_sums_avx2(&q, acc);
+    else
+#endif
+        epr_features_lk_sums(&q, acc);
+    for (j = 0; j < EPR_FLK_SUMS; j++)
+        for (l = 0; l < 8; l++)
+            sum[j] += acc[j][l];
+    k->imean = sum[0] / k->n;
+    sii = sum[1] - sum[0] * k->imean;
+    k->inorm = sii > 0.0 ? sqrt(sii) : 0.0;
+    k->dot = sum[2];   /* sum tv = 0 to rounding: the mean need not be removed */
+    k->bj[0] = sum[4]; k->bj[1] = sum[7]; k->bj[2] = sum[5]; k->bj[3] = sum[8];
+    k->bj[4] = sum[3]; k->bj[5] = sum[6];
+    return sii > 0.0;
 }
 
-/* One Gauss-Newton step: the update p solves H p = J^T e, e the right
- * patch scaled to the template's norm minus the template; the warp becomes
- * W o W(p)^-1. Returns 0 when the step is not finite or the update is
- * singular; *step receives the largest change of a right position over
- * the patch's corners (px). */
-static int lk_step(lk *k, double inorm, double *step)
+/* One Gauss-Newton step from the pass sums: the update p solves H p =
+ * J^T e, e the right patch (zero mean) scaled to the template's norm
+ * minus the template; the warp becomes W o W(p)^-1. Returns 0 when the
+ * step is not finite or the update is singular; *step receives the
+ * largest change of a right position over the patch's corners (px). */
+static int lk_step(lk *k, double *step)
 {
-    double b[6] = {0}, p[6] = {0}, s = k->tnorm / inorm, M[4], det, Mi[4], A[4], d0, d1;
-    int u, v, i = 0, j;
-    for (v = -k->r; v <= k->r; v++)
-        for (u = -k->r; u <= k->r; u++, i++) {
-            double e = (s * k->iv[i] - k->tv[i]) * (k->tonly ? lk_weight(k->r, u, v) : 1.0);
-            double gx = k->tgx[i] * e, gy = k->tgy[i] * e;
-            b[0] += gx * u; b[1] += gy * u; b[2] += gx * v; b[3] += gy * v; b[4] += gx; b[5] += gy;
-        }
+    double b[6], p[6] = {0}, s = k->tnorm / k->inorm, M[4], det, Mi[4], A[4], d0, d1;
+    int j;
+    for (j = 0; j < 6; j++)
+        b[j] = s * (k->bj[j] - k->imean * k->sj[j]) - k->sjt[j];
     if (k->tonly) {
         const double *h = k->Hw;
         double dt = h[0] * h[2] - h[1] * h[1];
-        p[0] = p[1] = p[2] = p[3] = 0.0;
         p[4] = (h[2] * b[4] - h[1] * b[5]) / dt;
         p[5] = (h[0] * b[5] - h[1] * b[4]) / dt;
     } else {
@@ -219,25 +334,23 @@ static int lk_step(lk *k, double inorm, double *step)
 static int lk_run(lk *k, const epr_features_refine_config *c, const epr_features_gray *r,
                   const epr_match *m, const float *lin, double *ncc)
 {
-    double inorm = 0.0, step = 0.0, dot = 0.0;
-    int it, i;
+    double step = 0.0;
+    int it;
     if (!k->tonly) {
         k->A[0] = lin ? lin[0] : 1.0; k->A[1] = lin ? lin[1] : 0.0;
         k->A[2] = lin ? lin[2] : 0.0; k->A[3] = lin ? lin[3] : 1.0;
         k->t[0] = m->x1;
         k->t[1] = m->y1;
     }
-    if (!lk_warp(k, r, &inorm))
+    if (!lk_pass(k, r))
         return 0;
     for (it = 0; it < c->iterations; it++) {
-        if (!lk_step(k, inorm, &step) || !lk_warp(k, r, &inorm))
+        if (!lk_step(k, &step) || !lk_pass(k, r))
             return 0;
         if (step < (k->tonly ? 5e-3 : 5e-2))
             break;
     }
-    for (i = 0; i < k->n; i++)
-        dot += (double)k->iv[i] * k->tv[i];
-    *ncc = dot / (inorm * k->tnorm);
+    *ncc = k->dot / (k->inorm * k->tnorm);
     return 1;
 }
 
@@ -267,7 +380,7 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
 {
     double na = -1.0, nw = -1.0;
     *ncc = -1.0;
-    if (!lk_template(k, l, m->x0, m->y0))
+    if (!lk_template(k, l, m->x0, m->y0, k->v + (k->v - k->u)))
         return 0;
     k->tonly = 0;
     if (!lk_run(k, c, r, m, lin, &na))
@@ -276,6 +389,7 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
     if (!lk_ok(k, c, m, na))
         return 0;
     k->tonly = 1;
+    lk_weigh(k);
     if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, na))
         return 0;
     *x1 = k->t[0];
@@ -308,6 +422,22 @@ static epr_status refine_check(const epr_features_gray *l, const epr_features_gr
     return EPR_OK;
 }
 
+/* The template arrays of k in w (radius r): the pixel offsets, the
+ * entries past the pixels zero (the pass reads groups of 8). */
+static void lk_layout(lk *k, int r, float *w)
+{
+    int i, side = 2 * r + 1, pad = (int)refine_pad(r);
+    k->r = r;
+    k->n = side * side;
+    k->tv = w; k->tgx = w + pad; k->tgy = w + 2 * pad; k->u = w + 3 * pad; k->v = w + 4 * pad;
+    memset(w, 0, (size_t)pad * REFINE_FLOATS * sizeof *w);
+    for (i = 0; i < k->n; i++) {
+        k->u[i] = (float)(i % side - r);
+        k->v[i] = (float)(i / side - r);
+    }
+    k->avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+}
+
 epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_features_gray *left,
                                const epr_features_gray *right, const epr_match *in, const float *linear,
                                size_t n, void *work, size_t work_bytes, epr_match *out, float *ncc,
@@ -316,7 +446,7 @@ epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_
     epr_features_refine_config c;
     epr_status s;
     lk k;
-    size_t i, side;
+    size_t i;
     float *w;
     if (!n_kept)
         return EPR_ERR_NULL;
@@ -330,11 +460,8 @@ epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_
         s = EPR_ERR_WORKSPACE;
     if (s != EPR_OK)
         return s;
-    side = 2 * (size_t)c.radius + 1;
     w = (float *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
-    k.r = c.radius;
-    k.n = (int)(side * side);
-    k.tv = w; k.tgx = w + k.n; k.tgy = w + 2 * k.n; k.iv = w + 3 * k.n;
+    lk_layout(&k, c.radius, w);
     for (i = 0; i < n; i++) {
         double x1 = in[i].x1, y1 = in[i].y1, q;
         epr_match m = in[i];
