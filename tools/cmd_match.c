@@ -211,21 +211,50 @@ typedef struct mctx {
     rcache *cache;   /* per left feature (refine_set) */
 } mctx;
 
-/* Whether match i repeats another kept one of higher NCC (the earlier on
+/* Whether match i repeats match j (kept) of higher NCC (the earlier on
  * a tie): both points within DEDUP_PX. The same corner found on two
  * pyramid levels refines to the same pair: twice the weight, and a
  * cluster that the robust F's echo test reads as a repeated pattern. */
 #define DEDUP_PX 2.0
-static int repeated(const epr_match *m, const float *ncc, const uint8_t *kept, size_t n, size_t i)
+static int repeated(const epr_match *m, const float *ncc, size_t i, size_t j)
 {
-    size_t j;
-    for (j = 0; j < n; j++) {
-        double a = m[j].x0 - m[i].x0, b = m[j].y0 - m[i].y0, c = m[j].x1 - m[i].x1, d = m[j].y1 - m[i].y1;
-        if (j == i || !kept[j] || a * a + b * b > DEDUP_PX * DEDUP_PX || c * c + d * d > DEDUP_PX * DEDUP_PX)
-            continue;
-        if (j < i ? ncc[j] >= ncc[i] : ncc[j] > ncc[i]) return 1;
+    double a = m[j].x0 - m[i].x0, b = m[j].y0 - m[i].y0, c = m[j].x1 - m[i].x1, d = m[j].y1 - m[i].y1;
+    if (a * a + b * b > DEDUP_PX * DEDUP_PX || c * c + d * d > DEDUP_PX * DEDUP_PX) return 0;
+    return j < i ? ncc[j] >= ncc[i] : ncc[j] > ncc[i];
+}
+
+typedef struct xkey {
+    double x0;
+    size_t i;
+} xkey;
+
+static int by_x0(const void *a, const void *b)
+{
+    const xkey *p = (const xkey *)a, *q = (const xkey *)b;
+    if (p->x0 != q->x0) return p->x0 < q->x0 ? -1 : 1;
+    return p->i < q->i ? -1 : p->i > q->i;
+}
+
+/* Mark 2 each kept (1) match of m[n] that another kept one repeats (see
+ * repeated): the kept ones sorted by x0, each compared with its
+ * neighbours within DEDUP_PX in x0 only (the same marks as all pairs). */
+static epr_status mark_repeats(const epr_match *m, const float *ncc, uint8_t *kept, size_t n)
+{
+    xkey *key = (xkey *)malloc((n + 1) * sizeof *key);
+    size_t i, k = 0, p, q;
+    if (!key) return EPR_ERR_WORKSPACE;
+    for (i = 0; i < n; i++)
+        if (kept[i]) key[k].x0 = m[i].x0, key[k++].i = i;
+    qsort(key, k, sizeof *key, by_x0);
+    for (p = 0; p < k; p++) {
+        size_t a = key[p].i;
+        int rep = 0;
+        for (q = p + 1; !rep && q < k && key[q].x0 - m[a].x0 <= DEDUP_PX; q++) rep = repeated(m, ncc, a, key[q].i);
+        for (q = p; !rep && q-- > 0 && m[a].x0 - key[q].x0 <= DEDUP_PX;) rep = repeated(m, ncc, a, key[q].i);
+        if (rep) kept[a] = 2;   /* still kept for the others' tests */
     }
-    return 0;
+    free(key);
+    return EPR_OK;
 }
 
 /* The refinement of a left feature's last refined pair: the right
@@ -296,8 +325,7 @@ static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_fea
             m[i].y1 = e->y1;
         }
     }
-    for (i = 0; st == EPR_OK && i < *n; i++)   /* marks 2: repeats, dropped below */
-        if (kept[i] && repeated(m, ncc, kept, *n, i)) kept[i] = 2;
+    if (st == EPR_OK) st = mark_repeats(m, ncc, kept, *n);   /* marks 2: repeats, dropped below */
     for (i = j = 0; st == EPR_OK && i < *n; i++)
         if (kept[i] == 1) {
             m[j] = m[i];
