@@ -13,7 +13,7 @@
 #define KAT_CRC_B 0x683d1097u
 #define KAT_CRC_M 0xd0e24a97u
 /* The matches refined on the pixels (epr_features_refine) and their flags. */
-#define KAT_CRC_R 0x602d85dcu
+#define KAT_CRC_R 0x130db4dcu
 
 static uint32_t xs32(uint32_t *s)
 {

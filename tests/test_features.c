@@ -1382,7 +1382,7 @@ static void test_refine_statuses(void **state)
     assert_int_equal(epr_features_refine_config_default(&rc), EPR_OK);
     assert_int_equal(epr_features_refine_workspace_size(NULL, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_refine_workspace_size(NULL, &need), EPR_OK);
-    assert_int_equal(need, 3 + (296 * 5 + 19 * 19) * sizeof(float));
+    assert_int_equal(need, 3 + (296 * 8 + 19 * 19) * sizeof(float));
     c = rc; c.radius = 1;
     assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
     c.radius = EPR_FEATURES_REFINE_MAX_RADIUS + 1;

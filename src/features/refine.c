@@ -36,9 +36,10 @@ static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_
 }
 
 /* Floats per template pixel in the workspace (the count rounded up to
- * 8): value, x and y gradient, offsets u and v; then the
+ * 8): value, x and y gradient, both weighted, offsets u and v, centre
+ * weight; then the
  * (2 radius + 3)^2 left samples the template and its gradients come from. */
-#define REFINE_FLOATS 5
+#define REFINE_FLOATS 8
 
 static size_t refine_pad(int radius)
 {
@@ -66,19 +67,19 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
 }
 
 /* One alignment problem. The template (value with its mean removed,
- * gradients; the translation stage's gradients weighted in place), its
- * norm and mean, the 6x6 Gauss-Newton matrix (its Cholesky factor) and
- * the centre-weighted translation block Hw (xx, xy, yy), the constant
- * sums of the Jacobian (sj: sum J, sjt: sum J tv; tonly: the weighted
- * translation columns), the warp right = A (u, v) + t of template
- * offsets (u, v); tonly: steps move t only (with the weights), from the
- * current warp. The pass sums of the right patch under the warp: its
- * mean (less the pivot tmean), norm, dot with the template, and bj =
- * sum J (sample - tmean). */
+ * gradients, the gradients times the centre weights wt for the
+ * translation stage), its norm and mean, the 6x6 Gauss-Newton matrix
+ * (its Cholesky factor) and the centre-weighted translation block Hw
+ * (xx, xy, yy), the constant sums of the Jacobian (sj: sum J, sjt: sum J
+ * tv; sjw, sjtw: of the weighted translation columns), the warp right =
+ * A (u, v) + t of template offsets (u, v); tonly: steps move t only
+ * (with the weights), from the current warp. The pass sums of the right
+ * patch under the warp: its mean (less the pivot tmean), norm, dot with
+ * the template, and bj = sum J (sample - tmean). */
 typedef struct lk {
-    int r, n, tonly, avx2;
-    float *tv, *tgx, *tgy, *u, *v;
-    double tnorm, tmean, H[36], Hw[3], A[4], t[2], sj[6], sjt[6];
+    int r, n, npad, tonly, avx2;
+    float *tv, *tgx, *tgy, *wgx, *wgy, *u, *v, *wt;
+    double tnorm, tmean, H[36], Hw[3], A[4], t[2], sj[6], sjt[6], sjw[2], sjtw[2];
     double imean, inorm, dot, bj[6];
 } lk;
 
@@ -97,43 +98,6 @@ static int lk_inside(const epr_features_gray *g, double x, double y)
     return x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1);
 }
 
-/* Row sums of the template's gradient products times 1, u, u^2 into
- * the moment table m[q][pu][pv] (q: xx, xy, yy; times v^pv). */
-static void lk_moments(const float *gx, const float *gy, int r, int v, double m[3][3][3])
-{
-    double row[3][3] = {{0}};
-    int u, q, pu;
-    for (u = -r; u <= r; u++) {
-        double p[3];
-        p[0] = (double)gx[u + r] * gx[u + r];
-        p[1] = (double)gx[u + r] * gy[u + r];
-        p[2] = (double)gy[u + r] * gy[u + r];
-        for (q = 0; q < 3; q++) {
-            row[q][0] += p[q];
-            row[q][1] += p[q] * u;
-            row[q][2] += p[q] * u * u;
-        }
-    }
-    for (q = 0; q < 3; q++)
-        for (pu = 0; pu < 3; pu++) {
-            m[q][pu][0] += row[q][pu];
-            m[q][pu][1] += row[q][pu] * v;
-            m[q][pu][2] += row[q][pu] * v * v;
-        }
-}
-
-/* H = sum J J^T, J = (gx u, gy u, gx v, gy v, gx, gy), from the moments
- * (lower triangle). */
-static void lk_hessian(double m[3][3][3], double *H)
-{
-    /* Per Jacobian entry: its gradient (0 x, 1 y) and powers of u, v. */
-    static const int gq[6] = {0, 1, 0, 1, 0, 1}, pu[6] = {1, 1, 0, 0, 0, 0}, pv[6] = {0, 0, 1, 1, 0, 0};
-    int j, q;
-    for (j = 0; j < 6; j++)
-        for (q = 0; q <= j; q++)
-            H[j * 6 + q] = m[gq[j] + gq[q]][pu[j] + pu[q]][pv[j] + pv[q]];
-}
-
 /* The (2 r + 3)^2 bilinear samples about (x, y) of g (the same sub-pixel
  * weights for all) into s, row by row. */
 static void lk_grid(const epr_features_gray *g, double x, double y, int r, float *s)
@@ -150,68 +114,104 @@ static void lk_grid(const epr_features_gray *g, double x, double y, int r, float
     }
 }
 
+/* The template's sums (see lk_template), lane i % 8 in float: c, c^2;
+ * per gradient product (xx, xy, yy) times 1, u, v, u^2, uv, v^2; gx and
+ * gy times 1, u, v; the same times c; the weighted products xx, xy, yy;
+ * wgx, wgy and both times c. Lane by lane: no reassociation, so any
+ * vectorisation a compiler makes gives the same bits. */
+#define LK_TSUMS 39
+static void lk_template_sums(const lk *k, double S[LK_TSUMS])
+{
+    float acc[LK_TSUMS][8];
+    int i, l, j;
+    memset(acc, 0, sizeof acc);
+    for (i = 0; i < k->npad; i += 8)
+        for (l = 0; l < 8; l++) {
+            const float c = k->tv[i + l], gx = k->tgx[i + l], gy = k->tgy[i + l], u = k->u[i + l], v = k->v[i + l];
+            const float wx = k->wgx[i + l], wy = k->wgy[i + l], uu = u * u, uv = u * v, vv = v * v;
+            const float p[3] = {gx * gx, gx * gy, gy * gy}, cx = gx * c, cy = gy * c;
+            acc[0][l] += c;
+            acc[1][l] += c * c;
+            for (j = 0; j < 3; j++) {
+                acc[2 + 6 * j][l] += p[j];
+                acc[3 + 6 * j][l] += p[j] * u;
+                acc[4 + 6 * j][l] += p[j] * v;
+                acc[5 + 6 * j][l] += p[j] * uu;
+                acc[6 + 6 * j][l] += p[j] * uv;
+                acc[7 + 6 * j][l] += p[j] * vv;
+            }
+            acc[20][l] += gx; acc[21][l] += gx * u; acc[22][l] += gx * v;
+            acc[23][l] += gy; acc[24][l] += gy * u; acc[25][l] += gy * v;
+            acc[26][l] += cx; acc[27][l] += cx * u; acc[28][l] += cx * v;
+            acc[29][l] += cy; acc[30][l] += cy * u; acc[31][l] += cy * v;
+            acc[32][l] += wx * gx; acc[33][l] += wx * gy; acc[34][l] += wy * gy;
+            acc[35][l] += wx; acc[36][l] += wy; acc[37][l] += wx * c; acc[38][l] += wy * c;
+        }
+    for (j = 0; j < LK_TSUMS; j++) {
+        S[j] = 0.0;
+        for (l = 0; l < 8; l++)
+            S[j] += acc[j][l];
+    }
+}
+
+/* H = sum J J^T, J = (gx u, gy u, gx v, gy v, gx, gy), from the moment
+ * sums S[2 + 6 q + m] (q: xx, xy, yy; m: 1, u, v, u^2, uv, v^2), lower
+ * triangle. */
+static void lk_hessian(const double *S, double *H)
+{
+    /* Per Jacobian entry: its gradient (0 x, 1 y) and factor (0: 1, 1: u, 2: v). */
+    static const int gq[6] = {0, 1, 0, 1, 0, 1}, mono[6] = {1, 1, 2, 2, 0, 0};
+    /* The monomial index of the product of two factors. */
+    static const int prod[3][3] = {{0, 1, 2}, {1, 3, 4}, {2, 4, 5}};
+    int j, q;
+    for (j = 0; j < 6; j++)
+        for (q = 0; q <= j; q++)
+            H[j * 6 + q] = S[2 + 6 * (gq[j] + gq[q]) + prod[mono[j]][mono[q]]];
+}
+
 /* The template about (x, y) on the left image (grid: (2 r + 3)^2 floats
  * of scratch), its factored H and constant sums; 0 when it leaves the
- * image or is flat. */
+ * image or is flat. Values relative to the centre sample until the mean
+ * is known (less cancellation in float). */
 static int lk_template(lk *k, const epr_features_gray *g, double x, double y, float *grid)
 {
-    int u, v, i = 0, j, r = k->r, side = 2 * k->r + 3;
-    double mean = 0.0, ss = 0.0, m[3][3][3] = {{{0}}};
+    int u, v, i = 0, r = k->r, side = 2 * k->r + 3;
+    double S[LK_TSUMS], mean, ss;
+    float piv, fm;
     if (!lk_inside(g, x - r - 1, y - r - 1) || !lk_inside(g, x + r + 1, y + r + 1))
         return 0;
     lk_grid(g, x, y, r, grid);
-    memset(k->Hw, 0, sizeof k->Hw);
-    memset(k->sj, 0, sizeof k->sj);
+    piv = grid[(r + 1) * side + r + 1];
     for (v = -r; v <= r; v++) {
         const float *c = grid + (v + r + 1) * side + r + 1;
         for (u = -r; u <= r; u++, i++) {
             float gx = 0.5f * (c[u + 1] - c[u - 1]), gy = 0.5f * (c[u + side] - c[u - side]);
-            float w = lk_weight(r, u, v);
-            k->tv[i] = c[u];
+            k->tv[i] = c[u] - piv;
             k->tgx[i] = gx;
             k->tgy[i] = gy;
-            mean += c[u];
-            k->Hw[0] += (double)(w * gx) * gx;
-            k->Hw[1] += (double)(w * gx) * gy;
-            k->Hw[2] += (double)(w * gy) * gy;
+            k->wgx[i] = k->wt[i] * gx;
+            k->wgy[i] = k->wt[i] * gy;
         }
-        lk_moments(k->tgx + i - (2 * r + 1), k->tgy + i - (2 * r + 1), r, v, m);
     }
-    lk_hessian(m, k->H);
-    mean /= k->n;
-    k->tmean = mean;
-    memset(k->sjt, 0, sizeof k->sjt);
-    for (v = -r, i = 0; v <= r; v++)
-        for (u = -r; u <= r; u++, i++) {
-            double gx = k->tgx[i], gy = k->tgy[i], J[6];
-            k->tv[i] = (float)(k->tv[i] - mean);
-            ss += (double)k->tv[i] * k->tv[i];
-            J[0] = gx * u; J[1] = gy * u; J[2] = gx * v; J[3] = gy * v; J[4] = gx; J[5] = gy;
-            for (j = 0; j < 6; j++) {
-                k->sj[j] += J[j];
-                k->sjt[j] += J[j] * k->tv[i];
-            }
-        }
-    k->tnorm = sqrt(ss);
+    lk_template_sums(k, S);
+    mean = S[0] / k->n;
+    fm = (float)mean;
+    for (i = 0; i < k->n; i++)
+        k->tv[i] -= fm;
+    k->tmean = piv + (double)fm;
+    ss = S[1] - S[0] * mean;
+    lk_hessian(S, k->H);
+    k->Hw[0] = S[32]; k->Hw[1] = S[33]; k->Hw[2] = S[34];
+    k->sj[0] = S[21]; k->sj[1] = S[24]; k->sj[2] = S[22]; k->sj[3] = S[25]; k->sj[4] = S[20]; k->sj[5] = S[23];
+    k->sjt[0] = S[27]; k->sjt[1] = S[30]; k->sjt[2] = S[28]; k->sjt[3] = S[31]; k->sjt[4] = S[26]; k->sjt[5] = S[29];
+    for (i = 0; i < 6; i++)   /* sum J (c - mean) */
+        k->sjt[i] -= (double)fm * k->sj[i];
+    k->sjw[0] = S[35]; k->sjw[1] = S[36];
+    k->sjtw[0] = S[37] - (double)fm * S[35];
+    k->sjtw[1] = S[38] - (double)fm * S[36];
+    k->tnorm = ss > 0.0 ? sqrt(ss) : 0.0;
     /* Flat: under one grey level of contrast per pixel on average. */
     return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
-}
-
-/* For the translation stage: the gradients weighted in place, their sums. */
-static void lk_weigh(lk *k)
-{
-    int i;
-    memset(k->sj, 0, sizeof k->sj);
-    memset(k->sjt, 0, sizeof k->sjt);
-    for (i = 0; i < k->n; i++) {
-        float w = lk_weight(k->r, (int)k->u[i], (int)k->v[i]);
-        k->tgx[i] *= w;
-        k->tgy[i] *= w;
-        k->sj[4] += k->tgx[i];
-        k->sj[5] += k->tgy[i];
-        k->sjt[4] += (double)k->tgx[i] * k->tv[i];
-        k->sjt[5] += (double)k->tgy[i] * k->tv[i];
-    }
 }
 
 void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8])
@@ -266,7 +266,9 @@ static int lk_pass(lk *k, const epr_features_gray *g)
     q.f[0] = (float)(k->t[0] - ox);
     q.f[1] = (float)(k->t[1] - oy);
     q.piv = (float)k->tmean;
-    q.u = k->u; q.v = k->v; q.tv = k->tv; q.gx = k->tgx; q.gy = k->tgy;
+    q.u = k->u; q.v = k->v; q.tv = k->tv;
+    q.gx = k->tonly ? k->wgx : k->tgx;
+    q.gy = k->tonly ? k->wgy : k->tgy;
     q.n = k->n;
 #if EPR_FEATURES_HAVE_AVX2
     if (k->avx2 && g->stride * (size_t)g->height <= 0x7FFFFFFF)
@@ -299,6 +301,8 @@ static int lk_step(lk *k, double *step)
         b[j] = s * (k->bj[j] - k->imean * k->sj[j]) - k->sjt[j];
     if (k->tonly) {
         const double *h = k->Hw;
+        b[4] = s * (k->bj[4] - k->imean * k->sjw[0]) - k->sjtw[0];
+        b[5] = s * (k->bj[5] - k->imean * k->sjw[1]) - k->sjtw[1];
         double dt = h[0] * h[2] - h[1] * h[1];
         p[4] = (h[2] * b[4] - h[1] * b[5]) / dt;
         p[5] = (h[0] * b[5] - h[1] * b[4]) / dt;
@@ -380,7 +384,7 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
 {
     double na = -1.0, nw = -1.0;
     *ncc = -1.0;
-    if (!lk_template(k, l, m->x0, m->y0, k->v + (k->v - k->u)))
+    if (!lk_template(k, l, m->x0, m->y0, k->wt + k->npad))
         return 0;
     k->tonly = 0;
     if (!lk_run(k, c, r, m, lin, &na))
@@ -389,7 +393,6 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
     if (!lk_ok(k, c, m, na))
         return 0;
     k->tonly = 1;
-    lk_weigh(k);
     if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, na))
         return 0;
     *x1 = k->t[0];
@@ -429,11 +432,14 @@ static void lk_layout(lk *k, int r, float *w)
     int i, side = 2 * r + 1, pad = (int)refine_pad(r);
     k->r = r;
     k->n = side * side;
-    k->tv = w; k->tgx = w + pad; k->tgy = w + 2 * pad; k->u = w + 3 * pad; k->v = w + 4 * pad;
+    k->npad = pad;
+    k->tv = w; k->tgx = w + pad; k->tgy = w + 2 * pad; k->wgx = w + 3 * pad; k->wgy = w + 4 * pad;
+    k->u = w + 5 * pad; k->v = w + 6 * pad; k->wt = w + 7 * pad;
     memset(w, 0, (size_t)pad * REFINE_FLOATS * sizeof *w);
     for (i = 0; i < k->n; i++) {
         k->u[i] = (float)(i % side - r);
         k->v[i] = (float)(i / side - r);
+        k->wt[i] = lk_weight(r, i % side - r, i / side - r);
     }
     k->avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
 }
