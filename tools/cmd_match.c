@@ -97,14 +97,25 @@ static unsigned char *to_gray(const cli_image *im)
     unsigned char *g = (unsigned char *)malloc((size_t)im->w * (size_t)im->h);
     int x, y, c, bps = im->bitdepth / 8;
     if (!g) return NULL;
-    for (y = 0; y < im->h; y++) {
+    for (y = 0; bps == 1 && y < im->h; y++) {   /* 8 bit: the same values, without the general loop */
+        const unsigned char *row = im->data + (size_t)y * im->stride;
+        unsigned char *d = g + (size_t)y * (size_t)im->w;
+        size_t n = (size_t)im->channels;
+        if (n < 3) {   /* (77 + 151 + 28) v / 256 = v */
+            for (x = 0; x < im->w; x++) d[x] = row[(size_t)x * n];
+            continue;
+        }
+        for (x = 0; x < im->w; x++, row += n)
+            d[x] = (unsigned char)((77u * row[0] + 151u * row[1] + 28u * row[2] + 128u) >> 8);
+    }
+    for (y = 0; bps == 2 && y < im->h; y++) {
         const unsigned char *row = im->data + (size_t)y * im->stride;
         for (x = 0; x < im->w; x++) {
             unsigned v[3];
             for (c = 0; c < 3; c++) {
                 int ch = im->channels >= 3 ? c : 0;
                 const unsigned char *p = row + ((size_t)x * (size_t)im->channels + (size_t)ch) * (size_t)bps;
-                v[c] = bps == 2 ? (unsigned)(*(const uint16_t *)(const void *)p >> 8) : *p;
+                v[c] = (unsigned)(*(const uint16_t *)(const void *)p >> 8);
             }
             g[(size_t)y * (size_t)im->w + (size_t)x] =
                 (unsigned char)((77u * v[0] + 151u * v[1] + 28u * v[2] + 128u) >> 8);
