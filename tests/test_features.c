@@ -1018,6 +1018,46 @@ static void test_guided_grid_same(void **state)
     assert_int_equal(n, 0);
 }
 
+/* The column-keeping scans (epr_features_nearest_cols) of every kernel
+ * against the portable one's columns, started from columns whose best
+ * is often equal to the distance (ties: the earlier query stays). */
+static void nearest_cols_same(int trial, const uint64_t q[4], const epr_feature *set, size_t n, size_t ia,
+                              uint32_t a1, uint32_t a2, const int hw[3])
+{
+    static uint32_t d0[304], i0[304], dk[304], ik[304];
+    static const int kernels[] = {EPR_FEATURES_KERNEL_POPCNT, EPR_FEATURES_KERNEL_AVX2,
+                                  EPR_FEATURES_KERNEL_AVX512};
+    uint32_t b1, b2, seed = (uint32_t)trial * 31u + 7u;
+    epr_fcols c0 = {d0, i0, (uint32_t)trial}, ck = {dk, ik, (uint32_t)trial};
+    size_t j, ib;
+    int k;
+    for (j = 0; j < n; j++) {
+        uint32_t h = epr_features_hamming_w(q, set[j].desc), r = lcg(&seed) % 3u;
+        d0[j] = h + r > 0 ? h + r - 1u : 0u;   /* one less, equal, one more (at most 257) */
+        i0[j] = (uint32_t)j;
+    }
+    memcpy(dk, d0, sizeof d0);
+    memcpy(ik, i0, sizeof i0);
+    ib = epr_features_nearest_cols(EPR_FEATURES_KERNEL_PORTABLE, q, set, n, &b1, &b2, &c0);
+    assert_int_equal(ia, ib);
+    assert_int_equal(a1, b1);
+    assert_int_equal(a2, b2);
+    for (k = 0; k < 3; k++) {
+        uint32_t dd[304], ii[304];
+        if (!hw[k]) continue;
+        memcpy(dd, dk, sizeof dd);
+        memcpy(ii, ik, sizeof ii);
+        ck.d = dd;
+        ck.i = ii;
+        ib = epr_features_nearest_cols(kernels[k], q, set, n, &b1, &b2, &ck);
+        assert_int_equal(ia, ib);
+        assert_int_equal(a1, b1);
+        assert_int_equal(a2, b2);
+        assert_memory_equal(dd, d0, n * sizeof *dd);
+        assert_memory_equal(ii, i0, n * sizeof *ii);
+    }
+}
+
 /* The POPCNT, AVX2 and AVX-512 scans (when this build and CPU have them) against
  * the portable one: the same nearest (ties: the lowest index), distance
  * and second best, on sets with many equal distances and every length
@@ -1060,7 +1100,72 @@ static void test_nearest_kernels(void **state)
             assert_int_equal(a1, b1);
             assert_int_equal(a2, b2);
         }
+        nearest_cols_same(trial, q, set, n, ia, a1, a2, hw);
     }
+}
+
+/* epr_features_match_work against epr_features_match: the same matches
+ * and pairs on seeded sets with many equal distances (near-copies of a
+ * few descriptors: ties in both directions), every length modulo 8, a
+ * capacity that cuts the output, mutual on and off, loose and strict
+ * ratios; then its statuses. */
+static void test_match_work_same(void **state)
+{
+    static epr_feature a[203], b[203];
+    static epr_match m1[203], m2[203];
+    static epr_features_pair p1[203], p2[203];
+    static uint8_t work[8 * 406 + 3];
+    uint32_t seed = 777u;
+    size_t total = 0, bytes = 0, n1, n2;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 300; trial++) {
+        epr_features_match_config mc;
+        size_t i, c, na = (size_t)(trial * 7) % 203, nb = (size_t)(trial * 13 + 5) % 203, cap;
+        for (i = 0; i < na || i < nb; i++)
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) {
+                uint8_t base = (uint8_t)((i % 5u) * 41u + c * 7u);
+                if (i < na) a[i].desc[c] = (uint8_t)(base ^ (c < 3 ? lcg(&seed) % 8u : 0u));
+                if (i < nb) b[i].desc[c] = (uint8_t)(base ^ (c < 3 ? lcg(&seed) % 8u : (trial & 1) * lcg(&seed)));
+            }
+        for (i = 0; i < 203; i++) {
+            a[i].x = (float)i; a[i].y = 1.0f;
+            b[i].x = (float)i; b[i].y = 2.0f;
+        }
+        epr_features_match_config_default(&mc);
+        mc.mutual = trial % 5 != 4;
+        mc.ratio = trial % 3 == 0 ? 1.0 : 0.8;
+        mc.max_distance = trial % 7 == 0 ? 256 : 64;
+        cap = trial % 11 == 0 ? 3 : 203;
+        assert_int_equal(epr_features_match_workspace_size(na, nb, &bytes), EPR_OK);
+        assert_true(bytes <= sizeof work);
+        assert_int_equal(epr_features_match(a, na, b, nb, &mc, m1, p1, cap, &n1), EPR_OK);
+        assert_int_equal(epr_features_match_work(a, na, b, nb, &mc, work + trial % 4, bytes, m2, p2, cap, &n2),
+                         EPR_OK);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(m1, m2, n1 * sizeof *m1);
+        assert_memory_equal(p1, p2, n1 * sizeof *p1);
+        total += n1;
+    }
+    printf("match with a workspace: the same %zu matches over 300 sets\n", total);
+    assert_true(total > 1000);
+    assert_int_equal(epr_features_match_workspace_size(10, 20, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_workspace_size(EPR_FEATURES_MAX_FEATURES + 1u, 2, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_match_workspace_size(2, EPR_FEATURES_MAX_FEATURES + 1u, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_match_workspace_size(10, 20, &bytes), EPR_OK);
+    assert_int_equal(bytes, 3 + 8 * 30);
+    n2 = 9;
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes - 1, m2, NULL, 8, &n2), EPR_ERR_WORKSPACE);
+    assert_int_equal(n2, 0);
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, NULL, bytes, m2, NULL, 8, &n2), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes, NULL, NULL, 8, &n2), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes, m2, NULL, 8, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_work(NULL, 10, b, 20, NULL, work, bytes, m2, NULL, 8, &n2), EPR_ERR_NULL);
+    a[3].x = NAN;
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes, m2, NULL, 8, &n2), EPR_ERR_NOT_FINITE);
+    a[3].x = 3.0f;
+    assert_int_equal(epr_features_match_work(a, EPR_FEATURES_MAX_FEATURES + 1u, b, 20, NULL, work, bytes, m2, NULL, 8, &n2),
+                     EPR_ERR_SIZE);
 }
 
 /* ---- epr_features_refine ---- */
@@ -1455,6 +1560,7 @@ int main(void)
         cmocka_unit_test(test_refine_lowers_error),
         cmocka_unit_test(test_refine_translation),
         cmocka_unit_test(test_refine_drops),
+        cmocka_unit_test(test_match_work_same),
         cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_start),
         cmocka_unit_test(test_refine_statuses),

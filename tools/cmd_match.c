@@ -389,6 +389,21 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
  * guided matches inliers): later seeds rarely do better then, and each
  * try costs two robust fits. */
 #define MATCH_TRIES 5
+/* The descriptor matches of c's features (epr_features_match_work). */
+static epr_status match_all(const mctx *c, const epr_features_match_config *mc, epr_match *m,
+                            epr_features_pair *pairs, size_t cap, size_t *count)
+{
+    size_t wb = 0;
+    void *work;
+    epr_status st = epr_features_match_workspace_size(c->a.n, c->b.n, &wb);
+    work = st == EPR_OK ? malloc(wb) : NULL;
+    if (st == EPR_OK)
+        st = work ? epr_features_match_work(c->a.f, c->a.n, c->b.f, c->b.n, mc, work, wb, m, pairs, cap, count)
+                  : EPR_ERR_WORKSPACE;
+    free(work);
+    return st;
+}
+
 static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
 {
     size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
@@ -404,7 +419,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     *mask = (unsigned char *)calloc(cap, 1);
     st = !m || !tg || !tm || !pairs || !*g || !*mask
              ? EPR_ERR_WORKSPACE
-             : epr_features_match(c->a.f, c->a.n, c->b.f, c->b.n, &mc, m, pairs, cap, &s->matches);
+             : match_all(c, &mc, m, pairs, cap, &s->matches);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, m, pairs, &s->matches);
     for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES &&
                    !(best == EPR_OK && 2 * s->inliers >= s->guided); seed++) {

@@ -215,6 +215,20 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
                               const epr_features_match_config *cfg, epr_match *m,
                               epr_features_pair *pairs, size_t capacity, size_t *count);
 
+/* Bytes of workspace epr_features_match_work needs: 8 (na + nb) + 3.
+ * Errors: NULL, SIZE (na or nb over EPR_FEATURES_MAX_FEATURES). */
+epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes);
+
+/* epr_features_match with a workspace (any alignment): the same matches,
+ * the mutual check taken from the one scan of the left features (each
+ * right feature's nearest left one kept along), so na nb descriptor
+ * distances in all; na is scanned whole even when capacity stops the
+ * output. Errors: those of epr_features_match, NULL (work), WORKSPACE
+ * (work_bytes too small). */
+epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                                   const epr_features_match_config *cfg, void *work, size_t work_bytes,
+                                   epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count);
+
 typedef struct epr_features_guided_config {
     /* Band half-width: a right feature is a candidate when its Sampson
      * distance to the left feature under F is at most this, px, > 0.

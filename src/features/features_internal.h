@@ -233,6 +233,36 @@ static inline void epr_features_nn_scan(epr_fnn *s, const uint64_t q[4], const e
         epr_features_nn_take(s, epr_features_hamming_w(q, set[i].desc), i);
 }
 
+/* A scan that also keeps, per candidate j, the nearest query so far: d[j]
+ * its distance (257: none), i[j] its index; q is the current query's
+ * index. Queries taken in ascending index, a candidate taken only when
+ * strictly nearer: d[j], i[j] end as j's nearest query, the lowest index
+ * on ties, what a scan of the queries for j gives (the mutual check). */
+typedef struct epr_fcols {
+    uint32_t *d, *i;
+    uint32_t q;
+} epr_fcols;
+
+static inline void epr_features_col_take(epr_fcols *c, uint32_t d, size_t j)
+{
+    if (d < c->d[j]) {
+        c->d[j] = d;
+        c->i[j] = c->q;
+    }
+}
+
+/* epr_features_nn_scan, the columns of cols (may be NULL) kept too. */
+static inline void epr_features_nn_scan_cols(epr_fnn *s, const uint64_t q[4], const epr_feature *set, size_t i,
+                                             size_t n, epr_fcols *cols)
+{
+    for (; i < n; i++) {
+        uint32_t d = epr_features_hamming_w(q, set[i].desc);
+        epr_features_nn_take(s, d, i);
+        if (cols)
+            epr_features_col_take(cols, d, i);
+    }
+}
+
 /* match.c: the fastest kernel this build and CPU run; whether k runs. */
 int epr_features_kernel_best(void);
 int epr_features_kernel_available(int k);
@@ -249,6 +279,14 @@ size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, si
                                  uint32_t *d2);
 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                    uint32_t *d2);
+/* The same with the columns of cols kept (see epr_fcols): the AVX2 and
+ * AVX-512 scans with 8 candidates per step, the others the portable one. */
+size_t epr_features_nearest_cols(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                 uint32_t *d2, epr_fcols *cols);
+size_t epr_features_nearest_avx2_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                      uint32_t *d2, epr_fcols *cols);
+size_t epr_features_nearest_avx512_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                        uint32_t *d2, epr_fcols *cols);
 
 /* One pass of the refinement's alignment (refine.c): template pixel i at
  * offset (u[i], v[i]) samples the image bilinearly at x = (a0 u + a1 v)

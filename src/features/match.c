@@ -86,6 +86,25 @@ size_t epr_features_nearest(int k, const uint64_t q[4], const epr_feature *set, 
     return best;
 }
 
+size_t epr_features_nearest_cols(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                 uint32_t *d2, epr_fcols *cols)
+{
+    epr_fnn s = {0, 257, 257};
+#if EPR_FEATURES_HAVE_AVX2
+    if (k == EPR_FEATURES_KERNEL_AVX2)
+        return epr_features_nearest_avx2_cols(q, set, n, d1, d2, cols);
+#endif
+#if EPR_FEATURES_HAVE_AVX512
+    if (k == EPR_FEATURES_KERNEL_AVX512)
+        return epr_features_nearest_avx512_cols(q, set, n, d1, d2, cols);
+#endif
+    (void)k;
+    epr_features_nn_scan_cols(&s, q, set, 0, n, cols);
+    *d1 = s.d1;
+    *d2 = s.d2;
+    return s.best;
+}
+
 /* Nearest of set[n] to q (see epr_features_nearest). */
 static size_t nearest(int k, const epr_feature *q, const epr_feature *set, size_t n, uint32_t *d1,
                       uint32_t *d2)
@@ -126,6 +145,26 @@ static epr_status match_check(const epr_feature *a, size_t na, const epr_feature
     return epr_features_positions_finite(a, na, b, nb);
 }
 
+/* Whether a[i]'s nearest j at d1 (second d2) passes the ratio test and cap. */
+static int match_passes(const epr_features_match_config *c, uint32_t d1, uint32_t d2)
+{
+    return d1 <= (uint32_t)c->max_distance && (d2 > 256 || (double)d1 < c->ratio * (double)d2);
+}
+
+static void match_put(const epr_feature *a, size_t i, const epr_feature *b, size_t j, uint32_t d,
+                      epr_match *m, epr_features_pair *pairs, size_t n)
+{
+    m[n].x0 = a[i].x;
+    m[n].y0 = a[i].y;
+    m[n].x1 = b[j].x;
+    m[n].y1 = b[j].y;
+    if (pairs) {
+        pairs[n].a = (uint32_t)i;
+        pairs[n].b = (uint32_t)j;
+        pairs[n].distance = d;
+    }
+}
+
 epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                               const epr_features_match_config *cfg, epr_match *m,
                               epr_features_pair *pairs, size_t capacity, size_t *count)
@@ -145,21 +184,76 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
     for (i = 0; i < na && n < capacity && nb > 0; i++) {
         uint32_t d1, d2, r1, r2;
         size_t j = nearest(k, &a[i], b, nb, &d1, &d2);
-        if (d1 > (uint32_t)c.max_distance || (d2 <= 256 && !((double)d1 < c.ratio * (double)d2)))
+        if (!match_passes(&c, d1, d2))
             continue;
         if (c.mutual && nearest(k, &b[j], a, na, &r1, &r2) != i)
             continue;
-        m[n].x0 = a[i].x;
-        m[n].y0 = a[i].y;
-        m[n].x1 = b[j].x;
-        m[n].y1 = b[j].y;
-        if (pairs) {
-            pairs[n].a = (uint32_t)i;
-            pairs[n].b = (uint32_t)j;
-            pairs[n].distance = d1;
-        }
-        n++;
+        match_put(a, i, b, j, d1, m, pairs, n++);
     }
+    *count = n;
+    return EPR_OK;
+}
+
+/* Workspace of epr_features_match_work: 3 bytes of alignment slack, per
+ * right feature its nearest left one's distance and index, per left one
+ * its nearest right one (or none) and the distance. */
+static size_t match_work_bytes(size_t na, size_t nb)
+{
+    return 3 + (2 * nb + 2 * na) * sizeof(uint32_t);
+}
+
+epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes)
+{
+    if (!bytes)
+        return EPR_ERR_NULL;
+    if (na > EPR_FEATURES_MAX_FEATURES || nb > EPR_FEATURES_MAX_FEATURES)
+        return EPR_ERR_SIZE;
+    *bytes = match_work_bytes(na, nb);
+    return EPR_OK;
+}
+
+epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                                   const epr_features_match_config *cfg, void *work, size_t work_bytes,
+                                   epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count)
+{
+    epr_features_match_config c;
+    epr_fcols cols;
+    uint32_t *w, *best, *dist;
+    size_t i, n = 0;
+    int k = epr_features_kernel_best();
+    epr_status s;
+    if (!count)
+        return EPR_ERR_NULL;
+    *count = 0;
+    if (!m || !work)
+        return EPR_ERR_NULL;
+    s = match_check(a, na, b, nb, cfg, &c);
+    if (s == EPR_OK && work_bytes < match_work_bytes(na, nb))
+        s = EPR_ERR_WORKSPACE;
+    if (s != EPR_OK || !c.mutual)
+        return s != EPR_OK ? s : epr_features_match(a, na, b, nb, &c, m, pairs, capacity, count);
+    w = (uint32_t *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
+    cols.d = w;
+    cols.i = w + nb;
+    best = w + 2 * nb;
+    dist = best + na;
+    for (i = 0; i < nb; i++) {
+        cols.d[i] = 257;
+        cols.i[i] = 0;
+    }
+    for (i = 0; i < na && nb > 0; i++) {   /* every row: the columns need all of them */
+        uint32_t d1, d2;
+        uint64_t qw[4];
+        epr_features_desc_words(a[i].desc, qw);
+        cols.q = (uint32_t)i;
+        best[i] = (uint32_t)epr_features_nearest_cols(k, qw, b, nb, &d1, &d2, &cols);
+        dist[i] = d1;
+        if (!match_passes(&c, d1, d2))
+            best[i] = UINT32_MAX;
+    }
+    for (i = 0; i < na && n < capacity && nb > 0; i++)
+        if (best[i] != UINT32_MAX && cols.i[best[i]] == i)
+            match_put(a, i, b, best[i], dist[i], m, pairs, n++);
     *count = n;
     return EPR_OK;
 }

@@ -34,8 +34,10 @@ static inline TA __m256i four(__m256i q, const epr_feature *set, __m256i lut, __
     return _mm256_add_epi32(_mm256_unpacklo_epi64(u01, u23), _mm256_unpackhi_epi64(u01, u23));
 }
 
-TA size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
-                                    uint32_t *d2)
+/* The scan; cols (NULL: none) also keeps the columns: a group none of
+ * whose candidates is nearer than its column's best stores nothing. */
+static inline TA size_t scan(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1, uint32_t *d2,
+                             epr_fcols *cols)
 {
     const __m256i lut = _mm256_setr_epi8(0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4,
                                          0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4);
@@ -49,16 +51,38 @@ TA size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set,
                                      _mm256_permute2x128_si256(v0, v1, 0x31));
         uint32_t dist[8];
         size_t k;
+        if (cols) {
+            __m256i cd = _mm256_loadu_si256((const __m256i *)(const void *)(cols->d + i));
+            __m256i nearer = _mm256_cmpgt_epi32(cd, d);
+            if (_mm256_movemask_epi8(nearer)) {
+                __m256i ci = _mm256_loadu_si256((const __m256i *)(const void *)(cols->i + i));
+                _mm256_storeu_si256((__m256i *)(void *)(cols->d + i), _mm256_min_epi32(cd, d));
+                _mm256_storeu_si256((__m256i *)(void *)(cols->i + i),
+                                    _mm256_blendv_epi8(ci, _mm256_set1_epi32((int)cols->q), nearer));
+            }
+        }
         if (!_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)s.d2), d))))
             continue;
         _mm256_storeu_si256((__m256i *)(void *)dist, d);
         for (k = 0; k < 8; k++)
             epr_features_nn_take(&s, dist[k], i + k);
     }
-    epr_features_nn_scan(&s, q, set, i, n);
+    epr_features_nn_scan_cols(&s, q, set, i, n, cols);
     *d1 = s.d1;
     *d2 = s.d2;
     return s.best;
+}
+
+TA size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                    uint32_t *d2)
+{
+    return scan(q, set, n, d1, d2, NULL);
+}
+
+TA size_t epr_features_nearest_avx2_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                         uint32_t *d2, epr_fcols *cols)
+{
+    return scan(q, set, n, d1, d2, cols);
 }
 #else
 /* Not built for this target (match.c calls it only when it is). */

@@ -10,7 +10,7 @@
 #if EPR_FEATURES_HAVE_AVX512
 #include <immintrin.h>
 
-#define T5 __attribute__((target("avx512f,avx512vpopcntdq")))
+#define T5 __attribute__((target("avx512f,avx512vpopcntdq,avx2")))
 
 /* Per 64-bit word, the bits of q XOR set[0] (words 0-3), set[1] (4-7). */
 static inline T5 __m512i two(__m512i q, const epr_feature *set)
@@ -31,8 +31,25 @@ static inline T5 __m512i eight(__m512i q, const epr_feature *set)
                             _mm512_shuffle_i64x2(s01, s23, _MM_SHUFFLE(3, 1, 3, 1)));
 }
 
-T5 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
-                                      uint32_t *d2)
+/* The distances d (lanes as eight's) into the columns of cols: see
+ * match_avx2.c. */
+static inline T5 void columns(__m512i d, size_t i, epr_fcols *cols)
+{
+    const __m512i order = _mm512_setr_epi64(0, 2, 1, 3, 4, 6, 5, 7);
+    __m256i dn = _mm512_cvtepi64_epi32(_mm512_permutexvar_epi64(order, d));
+    __m256i cd = _mm256_loadu_si256((const __m256i *)(const void *)(cols->d + i));
+    __m256i nearer = _mm256_cmpgt_epi32(cd, dn);
+    if (_mm256_movemask_epi8(nearer)) {
+        __m256i ci = _mm256_loadu_si256((const __m256i *)(const void *)(cols->i + i));
+        _mm256_storeu_si256((__m256i *)(void *)(cols->d + i), _mm256_min_epi32(cd, dn));
+        _mm256_storeu_si256((__m256i *)(void *)(cols->i + i),
+                            _mm256_blendv_epi8(ci, _mm256_set1_epi32((int)cols->q), nearer));
+    }
+}
+
+/* The scan; cols (NULL: none) also keeps the columns. */
+static inline T5 size_t scan(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1, uint32_t *d2,
+                             epr_fcols *cols)
 {
     static const uint8_t lane[8] = {0, 2, 1, 3, 4, 6, 5, 7};   /* candidate k's lane */
     const __m256i qh = _mm256_loadu_si256((const __m256i *)(const void *)q);
@@ -43,16 +60,30 @@ T5 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *se
         __m512i d = eight(qv, set + i);
         uint64_t dist[8];
         size_t k;
+        if (cols)
+            columns(d, i, cols);
         if (!_mm512_cmplt_epu64_mask(d, _mm512_set1_epi64((long long)s.d2)))
             continue;
         _mm512_storeu_si512((void *)dist, d);
         for (k = 0; k < 8; k++)
             epr_features_nn_take(&s, (uint32_t)dist[lane[k]], i + k);
     }
-    epr_features_nn_scan(&s, q, set, i, n);
+    epr_features_nn_scan_cols(&s, q, set, i, n, cols);
     *d1 = s.d1;
     *d2 = s.d2;
     return s.best;
+}
+
+T5 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                      uint32_t *d2)
+{
+    return scan(q, set, n, d1, d2, NULL);
+}
+
+T5 size_t epr_features_nearest_avx512_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                           uint32_t *d2, epr_fcols *cols)
+{
+    return scan(q, set, n, d1, d2, cols);
 }
 #else
 /* Not built for this target (match.c calls it only when it is). */
