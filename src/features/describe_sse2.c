@@ -3,7 +3,10 @@
  * another order. The disc moments from rows dy and -dy together (same
  * chord), 8 columns per multiply-add; the 5x5 box means of the whole test
  * area once, (sum + 12) / 25 as (sum + 12) * 5243 >> 17 (exact for every
- * sum up to 25 * 255 + 12), then each test two byte loads. */
+ * sum up to 25 * 255 + 12), then each test two byte loads; with AVX2
+ * (when the CPU has it) 8 tests per step: their 16 offsets from the
+ * pattern, two 32-bit gathers from the table (the low byte), one
+ * compare. */
 #include "features_internal.h"
 
 #if EPR_FEATURES_HAVE_SSE2
@@ -100,14 +103,47 @@ static void box_means(const uint8_t *const *rows, int x, uint8_t *mt)
         }
 }
 
+#if EPR_FEATURES_HAVE_AVX2
+#include <immintrin.h>
+
+#define TA __attribute__((target("avx2")))
+#if MT_W != 32
+#error "tests_avx2 multiplies by MT_W with a shift by 5"
+#endif
+
+/* The tests of pattern t on the mean table about c (every read inside
+ * the table: offsets within +-TR rows and columns, 3 bytes past them). */
+static TA void tests_avx2(const uint8_t *c, const int8_t (*t)[4], uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    const __m256i lo = _mm256_set1_epi32(0xFF);
+    int i;
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++, t += 8) {
+        /* per test: px, py, qx, qy bytes of one 32-bit lane */
+        __m256i v = _mm256_loadu_si256((const __m256i *)(const void *)t);
+        __m256i px = _mm256_srai_epi32(_mm256_slli_epi32(v, 24), 24), py = _mm256_srai_epi32(_mm256_slli_epi32(v, 16), 24);
+        __m256i qx = _mm256_srai_epi32(_mm256_slli_epi32(v, 8), 24), qy = _mm256_srai_epi32(v, 24);
+        __m256i op = _mm256_add_epi32(_mm256_slli_epi32(py, 5), px), oq = _mm256_add_epi32(_mm256_slli_epi32(qy, 5), qx);
+        __m256i p = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)c, op, 1), lo);
+        __m256i q = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)c, oq, 1), lo);
+        desc[i] = (uint8_t)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(q, p)));
+    }
+}
+#endif
+
 uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
-    uint8_t mt[SIDE * MT_W];
+    uint8_t mt[SIDE * MT_W] = {0};   /* columns past SIDE: read by the gathers, never used */
     const uint8_t *c = mt + TR * MT_W + TR;
     uint8_t bin = orientation_bin(rows, x);
     const int8_t(*t)[4] = epr_features_pattern[bin];
     int i, k;
     box_means(rows, x, mt);
+#if EPR_FEATURES_HAVE_AVX2
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2)) {
+        tests_avx2(c, t, desc);
+        return bin;
+    }
+#endif
     for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++, t += 8) {
         unsigned byte = 0;
         for (k = 0; k < 8; k++)
