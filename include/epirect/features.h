@@ -27,11 +27,13 @@
  *      shape and a correlation check, then centre-weighted translation
  *      steps for the point); needs both whole frames, so it runs after
  *      the stream, on the host or where the frames are kept.
- * On x86-64 the FAST test, Harris sums and descriptor use SSE2 and the
+ * On x86-64 the FAST test, Harris sums and descriptor use SSE2, the
+ * descriptor's tests and the refinement's alignment pass AVX2, and the
  * descriptor scans AVX-512, AVX2 or POPCNT when the CPU has them (chosen at
  * run time; the switch block in src/features/features_internal.h,
- * EPR_FEATURES_NO_SIMD); a portable path elsewhere: the same integers, so
- * the same output on every target.
+ * EPR_FEATURES_NO_SIMD); a portable path elsewhere: the same integers (the
+ * refinement: the same float operations in the same order), so the same
+ * output on every target.
  *
  * Streaming (firmware): rows pushed in sensor order, like
  * epr_remap_push_row, never a frame buffer. The stream holds per pyramid
@@ -323,8 +325,8 @@ typedef struct epr_features_refine_config {
 epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
 
 /* Bytes of workspace epr_features_refine needs for cfg (NULL: defaults):
- * 5 P + (2 radius + 3)^2 floats, P = (2 radius + 1)^2 rounded up to a
- * multiple of 8, and 3 bytes of alignment slack (7 367 bytes at the
+ * 9 P + (2 radius + 3)^2 floats, P = (2 radius + 1)^2 rounded up to a
+ * multiple of 8, and 3 bytes of alignment slack (12 103 bytes at the
  * default radius), any alignment.
  * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);

@@ -183,8 +183,9 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   pixels per step, gathers) when the CPU has AVX2; the rest of the
  *   library stays built for the baseline.
  * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
- *   describe_sse2.c computes the orientation and descriptor, harris_sse2.c
- *   the Harris column sums of 8 columns at a time.
+ *   describe_sse2.c computes the orientation and descriptor (its 256 tests
+ *   8 at a time with AVX2 when the CPU has it), harris_sse2.c the Harris
+ *   column sums of 8 columns at a time.
  * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
  * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)

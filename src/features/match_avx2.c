@@ -10,6 +10,7 @@
 
 #if EPR_FEATURES_HAVE_AVX2
 #include <immintrin.h>
+#include "cols_avx2.h"
 
 #define TA __attribute__((target("avx2")))
 
@@ -34,8 +35,7 @@ static inline TA __m256i four(__m256i q, const epr_feature *set, __m256i lut, __
     return _mm256_add_epi32(_mm256_unpacklo_epi64(u01, u23), _mm256_unpackhi_epi64(u01, u23));
 }
 
-/* The scan; cols (NULL: none) also keeps the columns: a group none of
- * whose candidates is nearer than its column's best stores nothing. */
+/* The scan; cols (NULL: none) also keeps the columns (cols_avx2.h). */
 static inline TA size_t scan(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1, uint32_t *d2,
                              epr_fcols *cols)
 {
@@ -51,16 +51,8 @@ static inline TA size_t scan(const uint64_t q[4], const epr_feature *set, size_t
                                      _mm256_permute2x128_si256(v0, v1, 0x31));
         uint32_t dist[8];
         size_t k;
-        if (cols) {
-            __m256i cd = _mm256_loadu_si256((const __m256i *)(const void *)(cols->d + i));
-            __m256i nearer = _mm256_cmpgt_epi32(cd, d);
-            if (_mm256_movemask_epi8(nearer)) {
-                __m256i ci = _mm256_loadu_si256((const __m256i *)(const void *)(cols->i + i));
-                _mm256_storeu_si256((__m256i *)(void *)(cols->d + i), _mm256_min_epi32(cd, d));
-                _mm256_storeu_si256((__m256i *)(void *)(cols->i + i),
-                                    _mm256_blendv_epi8(ci, _mm256_set1_epi32((int)cols->q), nearer));
-            }
-        }
+        if (cols)
+            epr_features_cols8(cols, i, d);
         if (!_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(_mm256_set1_epi32((int)s.d2), d))))
             continue;
         _mm256_storeu_si256((__m256i *)(void *)dist, d);

@@ -9,6 +9,7 @@
 
 #if EPR_FEATURES_HAVE_AVX512
 #include <immintrin.h>
+#include "cols_avx2.h"
 
 #define T5 __attribute__((target("avx512f,avx512vpopcntdq,avx2")))
 
@@ -31,20 +32,11 @@ static inline T5 __m512i eight(__m512i q, const epr_feature *set)
                             _mm512_shuffle_i64x2(s01, s23, _MM_SHUFFLE(3, 1, 3, 1)));
 }
 
-/* The distances d (lanes as eight's) into the columns of cols: see
- * match_avx2.c. */
+/* The distances d (lanes as eight's) into the columns of cols. */
 static inline T5 void columns(__m512i d, size_t i, epr_fcols *cols)
 {
     const __m512i order = _mm512_setr_epi64(0, 2, 1, 3, 4, 6, 5, 7);
-    __m256i dn = _mm512_cvtepi64_epi32(_mm512_permutexvar_epi64(order, d));
-    __m256i cd = _mm256_loadu_si256((const __m256i *)(const void *)(cols->d + i));
-    __m256i nearer = _mm256_cmpgt_epi32(cd, dn);
-    if (_mm256_movemask_epi8(nearer)) {
-        __m256i ci = _mm256_loadu_si256((const __m256i *)(const void *)(cols->i + i));
-        _mm256_storeu_si256((__m256i *)(void *)(cols->d + i), _mm256_min_epi32(cd, dn));
-        _mm256_storeu_si256((__m256i *)(void *)(cols->i + i),
-                            _mm256_blendv_epi8(ci, _mm256_set1_epi32((int)cols->q), nearer));
-    }
+    epr_features_cols8(cols, i, _mm512_cvtepi64_epi32(_mm512_permutexvar_epi64(order, d)));
 }
 
 /* The scan; cols (NULL: none) also keeps the columns. */
