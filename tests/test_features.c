@@ -1018,6 +1018,46 @@ static void test_guided_grid_same(void **state)
     assert_int_equal(n, 0);
 }
 
+/* The column-keeping scans (epr_features_nearest_cols) of every kernel
+ * against the portable one's columns, started from columns whose best
+ * is often equal to the distance (ties: the earlier query stays). */
+static void nearest_cols_same(int trial, const uint64_t q[4], const epr_feature *set, size_t n, size_t ia,
+                              uint32_t a1, uint32_t a2, const int hw[3])
+{
+    static uint32_t d0[304], i0[304], dk[304], ik[304];
+    static const int kernels[] = {EPR_FEATURES_KERNEL_POPCNT, EPR_FEATURES_KERNEL_AVX2,
+                                  EPR_FEATURES_KERNEL_AVX512};
+    uint32_t b1, b2, seed = (uint32_t)trial * 31u + 7u;
+    epr_fcols c0 = {d0, i0, (uint32_t)trial}, ck = {dk, ik, (uint32_t)trial};
+    size_t j, ib;
+    int k;
+    for (j = 0; j < n; j++) {
+        uint32_t h = epr_features_hamming_w(q, set[j].desc), r = lcg(&seed) % 3u;
+        d0[j] = h + r > 0 ? h + r - 1u : 0u;   /* one less, equal, one more (at most 257) */
+        i0[j] = (uint32_t)j;
+    }
+    memcpy(dk, d0, sizeof d0);
+    memcpy(ik, i0, sizeof i0);
+    ib = epr_features_nearest_cols(EPR_FEATURES_KERNEL_PORTABLE, q, set, n, &b1, &b2, &c0);
+    assert_int_equal(ia, ib);
+    assert_int_equal(a1, b1);
+    assert_int_equal(a2, b2);
+    for (k = 0; k < 3; k++) {
+        uint32_t dd[304], ii[304];
+        if (!hw[k]) continue;
+        memcpy(dd, dk, sizeof dd);
+        memcpy(ii, ik, sizeof ii);
+        ck.d = dd;
+        ck.i = ii;
+        ib = epr_features_nearest_cols(kernels[k], q, set, n, &b1, &b2, &ck);
+        assert_int_equal(ia, ib);
+        assert_int_equal(a1, b1);
+        assert_int_equal(a2, b2);
+        assert_memory_equal(dd, d0, n * sizeof *dd);
+        assert_memory_equal(ii, i0, n * sizeof *ii);
+    }
+}
+
 /* The POPCNT, AVX2 and AVX-512 scans (when this build and CPU have them) against
  * the portable one: the same nearest (ties: the lowest index), distance
  * and second best, on sets with many equal distances and every length
@@ -1060,7 +1100,72 @@ static void test_nearest_kernels(void **state)
             assert_int_equal(a1, b1);
             assert_int_equal(a2, b2);
         }
+        nearest_cols_same(trial, q, set, n, ia, a1, a2, hw);
     }
+}
+
+/* epr_features_match_work against epr_features_match: the same matches
+ * and pairs on seeded sets with many equal distances (near-copies of a
+ * few descriptors: ties in both directions), every length modulo 8, a
+ * capacity that cuts the output, mutual on and off, loose and strict
+ * ratios; then its statuses. */
+static void test_match_work_same(void **state)
+{
+    static epr_feature a[203], b[203];
+    static epr_match m1[203], m2[203];
+    static epr_features_pair p1[203], p2[203];
+    static uint8_t work[8 * 406 + 3];
+    uint32_t seed = 777u;
+    size_t total = 0, bytes = 0, n1, n2;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 300; trial++) {
+        epr_features_match_config mc;
+        size_t i, c, na = (size_t)(trial * 7) % 203, nb = (size_t)(trial * 13 + 5) % 203, cap;
+        for (i = 0; i < na || i < nb; i++)
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) {
+                uint8_t base = (uint8_t)((i % 5u) * 41u + c * 7u);
+                if (i < na) a[i].desc[c] = (uint8_t)(base ^ (c < 3 ? lcg(&seed) % 8u : 0u));
+                if (i < nb) b[i].desc[c] = (uint8_t)(base ^ (c < 3 ? lcg(&seed) % 8u : (trial & 1) * lcg(&seed)));
+            }
+        for (i = 0; i < 203; i++) {
+            a[i].x = (float)i; a[i].y = 1.0f;
+            b[i].x = (float)i; b[i].y = 2.0f;
+        }
+        epr_features_match_config_default(&mc);
+        mc.mutual = trial % 5 != 4;
+        mc.ratio = trial % 3 == 0 ? 1.0 : 0.8;
+        mc.max_distance = trial % 7 == 0 ? 256 : 64;
+        cap = trial % 11 == 0 ? 3 : 203;
+        assert_int_equal(epr_features_match_workspace_size(na, nb, &bytes), EPR_OK);
+        assert_true(bytes <= sizeof work);
+        assert_int_equal(epr_features_match(a, na, b, nb, &mc, m1, p1, cap, &n1), EPR_OK);
+        assert_int_equal(epr_features_match_work(a, na, b, nb, &mc, work + trial % 4, bytes, m2, p2, cap, &n2),
+                         EPR_OK);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(m1, m2, n1 * sizeof *m1);
+        assert_memory_equal(p1, p2, n1 * sizeof *p1);
+        total += n1;
+    }
+    printf("match with a workspace: the same %zu matches over 300 sets\n", total);
+    assert_true(total > 1000);
+    assert_int_equal(epr_features_match_workspace_size(10, 20, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_workspace_size(EPR_FEATURES_MAX_FEATURES + 1u, 2, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_match_workspace_size(2, EPR_FEATURES_MAX_FEATURES + 1u, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_match_workspace_size(10, 20, &bytes), EPR_OK);
+    assert_int_equal(bytes, 3 + 8 * 30);
+    n2 = 9;
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes - 1, m2, NULL, 8, &n2), EPR_ERR_WORKSPACE);
+    assert_int_equal(n2, 0);
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, NULL, bytes, m2, NULL, 8, &n2), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes, NULL, NULL, 8, &n2), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes, m2, NULL, 8, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_work(NULL, 10, b, 20, NULL, work, bytes, m2, NULL, 8, &n2), EPR_ERR_NULL);
+    a[3].x = NAN;
+    assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes, m2, NULL, 8, &n2), EPR_ERR_NOT_FINITE);
+    a[3].x = 3.0f;
+    assert_int_equal(epr_features_match_work(a, EPR_FEATURES_MAX_FEATURES + 1u, b, 20, NULL, work, bytes, m2, NULL, 8, &n2),
+                     EPR_ERR_SIZE);
 }
 
 /* ---- epr_features_refine ---- */
@@ -1247,6 +1352,86 @@ static void test_refine_drops(void **state)
 
 /* The start from two features: identity for the same level and bin, the
  * bins' rotation (Q14 table) and the levels' scale ratio. */
+/* The refinement's alignment pass: the AVX2 kernel gives the portable
+ * sums bit for bit (random images, warps and templates, every patch
+ * size's tail group), and the portable sums are the plain per-pixel
+ * formula's. */
+static void test_refine_pass_kernels(void **state)
+{
+    enum { IW = 96, IH = 80, NMAX = 65 * 65 + 8 };
+    static uint8_t img[IW * IH];
+    static float u[NMAX], v[NMAX], tv[NMAX], gx[NMAX], gy[NMAX], cs[NMAX];
+    float a[EPR_FLK_SUMS][8];
+    uint32_t seed = 12345u;
+    int i, t, avx2 = 0, r;
+    (void)state;
+#if EPR_FEATURES_HAVE_AVX2
+    avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+#endif
+    for (i = 0; i < IW * IH; i++)
+        img[i] = (uint8_t)(lcg(&seed) >> 24);
+    for (t = 0; t < 400; t++) {
+        epr_flk_pass q;
+        double ref[EPR_FLK_SUMS] = {0}, got[EPR_FLK_SUMS] = {0}, mag[EPR_FLK_SUMS] = {0};
+        int side, n, l, j;
+        r = 2 + t % 11;
+        side = 2 * r + 1;
+        n = side * side;
+        for (i = 0; i < n + 8; i++) {
+            u[i] = i < n ? (float)(i % side - r) : 0.0f;
+            v[i] = i < n ? (float)(i / side - r) : 0.0f;
+            tv[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 7.0f : 0.0f;
+            gx[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 3.0f : 0.0f;
+            gy[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 5.0f : 0.0f;
+        }
+        q.stride = IW;
+        q.a[0] = 0.8f + (float)(lcg(&seed) >> 24) / 640.0f;
+        q.a[1] = (float)((int)(lcg(&seed) >> 24) - 128) / 1280.0f;
+        q.a[2] = (float)((int)(lcg(&seed) >> 24) - 128) / 1280.0f;
+        q.a[3] = 0.8f + (float)(lcg(&seed) >> 24) / 640.0f;
+        /* Origin at the patch's lowest corner, a sub-pixel margin. */
+        q.f[0] = (float)r * (q.a[0] + fabsf(q.a[1])) + (float)(lcg(&seed) >> 24) / 256.0f;
+        q.f[1] = (float)r * (q.a[3] + fabsf(q.a[2])) + (float)(lcg(&seed) >> 24) / 256.0f;
+        q.p = img + 2 * IW + 3;
+        q.piv = 117.25f;
+        q.u = u; q.v = v; q.tv = tv; q.gx = gx; q.gy = gy; q.c = cs;
+        q.n = n;
+        epr_features_lk_sums(&q, a);
+        for (i = 0; i < n; i++) {   /* the formula, lane by lane */
+            float x = (q.a[0] * u[i] + q.a[1] * v[i]) + q.f[0], y = (q.a[2] * u[i] + q.a[3] * v[i]) + q.f[1];
+            int ix = (int)x, iy = (int)y;
+            float fx = x - (float)ix, fy = y - (float)iy;
+            const uint8_t *p = q.p + iy * IW + ix;
+            float top = (float)p[0] + fx * ((float)p[1] - (float)p[0]);
+            float bot = (float)p[IW] + fx * ((float)p[IW + 1] - (float)p[IW]);
+            double c = (double)((top + fy * (bot - top)) - q.piv);
+            double term[EPR_FLK_SUMS];
+            term[0] = c; term[1] = c * c; term[2] = c * tv[i];
+            term[3] = c * gx[i]; term[4] = c * gx[i] * u[i]; term[5] = c * gx[i] * v[i];
+            term[6] = c * gy[i]; term[7] = c * gy[i] * u[i]; term[8] = c * gy[i] * v[i];
+            for (j = 0; j < EPR_FLK_SUMS; j++) {
+                ref[j] += term[j];
+                mag[j] += fabs(term[j]);
+            }
+        }
+        for (j = 0; j < EPR_FLK_SUMS; j++) {   /* float sums: rounding of the magnitudes */
+            for (l = 0; l < 8; l++)
+                got[j] += a[j][l];
+            assert_true(fabs(got[j] - ref[j]) <= 1e-5 * mag[j]);
+        }
+#if EPR_FEATURES_HAVE_AVX2
+        if (avx2) {
+            float b[EPR_FLK_SUMS][8];
+            memset(b, 0xA5, sizeof b);
+            epr_features_lk_sums_avx2(&q, b);
+            assert_memory_equal(a, b, sizeof a);
+        }
+#endif
+    }
+    printf("refine pass: 400 random passes, portable sums = the formula%s\n",
+           avx2 ? ", AVX2 = portable bit for bit" : " (no AVX2 here)");
+}
+
 static void test_refine_start(void **state)
 {
     epr_feature fa, fb;
@@ -1296,13 +1481,13 @@ static void test_refine_statuses(void **state)
     float lin[4] = {1, 0, 0, 1};
     uint8_t kept;
     size_t bytes = 0, nk = 7, need;
-    char work[8192];
+    char work[16384];
     (void)state;
     assert_int_equal(epr_features_refine_config_default(NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_refine_config_default(&rc), EPR_OK);
     assert_int_equal(epr_features_refine_workspace_size(NULL, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_refine_workspace_size(NULL, &need), EPR_OK);
-    assert_int_equal(need, 3 + 17 * 17 * 4 * sizeof(float));
+    assert_int_equal(need, 3 + (296 * 9 + 19 * 19) * sizeof(float));
     c = rc; c.radius = 1;
     assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
     c.radius = EPR_FEATURES_REFINE_MAX_RADIUS + 1;
@@ -1375,6 +1560,8 @@ int main(void)
         cmocka_unit_test(test_refine_lowers_error),
         cmocka_unit_test(test_refine_translation),
         cmocka_unit_test(test_refine_drops),
+        cmocka_unit_test(test_match_work_same),
+        cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_start),
         cmocka_unit_test(test_refine_statuses),
     };

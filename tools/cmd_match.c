@@ -97,14 +97,25 @@ static unsigned char *to_gray(const cli_image *im)
     unsigned char *g = (unsigned char *)malloc((size_t)im->w * (size_t)im->h);
     int x, y, c, bps = im->bitdepth / 8;
     if (!g) return NULL;
-    for (y = 0; y < im->h; y++) {
+    for (y = 0; bps == 1 && y < im->h; y++) {   /* 8 bit: the same values, without the general loop */
+        const unsigned char *row = im->data + (size_t)y * im->stride;
+        unsigned char *d = g + (size_t)y * (size_t)im->w;
+        size_t n = (size_t)im->channels;
+        if (n < 3) {   /* (77 + 151 + 28) v / 256 = v */
+            for (x = 0; x < im->w; x++) d[x] = row[(size_t)x * n];
+            continue;
+        }
+        for (x = 0; x < im->w; x++, row += n)
+            d[x] = (unsigned char)((77u * row[0] + 151u * row[1] + 28u * row[2] + 128u) >> 8);
+    }
+    for (y = 0; bps == 2 && y < im->h; y++) {
         const unsigned char *row = im->data + (size_t)y * im->stride;
         for (x = 0; x < im->w; x++) {
             unsigned v[3];
             for (c = 0; c < 3; c++) {
                 int ch = im->channels >= 3 ? c : 0;
                 const unsigned char *p = row + ((size_t)x * (size_t)im->channels + (size_t)ch) * (size_t)bps;
-                v[c] = bps == 2 ? (unsigned)(*(const uint16_t *)(const void *)p >> 8) : *p;
+                v[c] = (unsigned)(*(const uint16_t *)(const void *)p >> 8);
             }
             g[(size_t)y * (size_t)im->w + (size_t)x] =
                 (unsigned char)((77u * v[0] + 151u * v[1] + 28u * v[2] + 128u) >> 8);
@@ -211,21 +222,50 @@ typedef struct mctx {
     rcache *cache;   /* per left feature (refine_set) */
 } mctx;
 
-/* Whether match i repeats another kept one of higher NCC (the earlier on
+/* Whether match i repeats match j (kept) of higher NCC (the earlier on
  * a tie): both points within DEDUP_PX. The same corner found on two
  * pyramid levels refines to the same pair: twice the weight, and a
  * cluster that the robust F's echo test reads as a repeated pattern. */
 #define DEDUP_PX 2.0
-static int repeated(const epr_match *m, const float *ncc, const uint8_t *kept, size_t n, size_t i)
+static int repeated(const epr_match *m, const float *ncc, size_t i, size_t j)
 {
-    size_t j;
-    for (j = 0; j < n; j++) {
-        double a = m[j].x0 - m[i].x0, b = m[j].y0 - m[i].y0, c = m[j].x1 - m[i].x1, d = m[j].y1 - m[i].y1;
-        if (j == i || !kept[j] || a * a + b * b > DEDUP_PX * DEDUP_PX || c * c + d * d > DEDUP_PX * DEDUP_PX)
-            continue;
-        if (j < i ? ncc[j] >= ncc[i] : ncc[j] > ncc[i]) return 1;
+    double a = m[j].x0 - m[i].x0, b = m[j].y0 - m[i].y0, c = m[j].x1 - m[i].x1, d = m[j].y1 - m[i].y1;
+    if (a * a + b * b > DEDUP_PX * DEDUP_PX || c * c + d * d > DEDUP_PX * DEDUP_PX) return 0;
+    return j < i ? ncc[j] >= ncc[i] : ncc[j] > ncc[i];
+}
+
+typedef struct xkey {
+    double x0;
+    size_t i;
+} xkey;
+
+static int by_x0(const void *a, const void *b)
+{
+    const xkey *p = (const xkey *)a, *q = (const xkey *)b;
+    if (p->x0 != q->x0) return p->x0 < q->x0 ? -1 : 1;
+    return p->i < q->i ? -1 : p->i > q->i;
+}
+
+/* Mark 2 each kept (1) match of m[n] that another kept one repeats (see
+ * repeated): the kept ones sorted by x0, each compared with its
+ * neighbours within DEDUP_PX in x0 only (the same marks as all pairs). */
+static epr_status mark_repeats(const epr_match *m, const float *ncc, uint8_t *kept, size_t n)
+{
+    xkey *key = (xkey *)malloc((n + 1) * sizeof *key);
+    size_t i, k = 0, p, q;
+    if (!key) return EPR_ERR_WORKSPACE;
+    for (i = 0; i < n; i++)
+        if (kept[i]) key[k].x0 = m[i].x0, key[k++].i = i;
+    qsort(key, k, sizeof *key, by_x0);
+    for (p = 0; p < k; p++) {
+        size_t a = key[p].i;
+        int rep = 0;
+        for (q = p + 1; !rep && q < k && key[q].x0 - m[a].x0 <= DEDUP_PX; q++) rep = repeated(m, ncc, a, key[q].i);
+        for (q = p; !rep && q-- > 0 && m[a].x0 - key[q].x0 <= DEDUP_PX;) rep = repeated(m, ncc, a, key[q].i);
+        if (rep) kept[a] = 2;   /* still kept for the others' tests */
     }
-    return 0;
+    free(key);
+    return EPR_OK;
 }
 
 /* The refinement of a left feature's last refined pair: the right
@@ -296,8 +336,7 @@ static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_fea
             m[i].y1 = e->y1;
         }
     }
-    for (i = 0; st == EPR_OK && i < *n; i++)   /* marks 2: repeats, dropped below */
-        if (kept[i] && repeated(m, ncc, kept, *n, i)) kept[i] = 2;
+    if (st == EPR_OK) st = mark_repeats(m, ncc, kept, *n);   /* marks 2: repeats, dropped below */
     for (i = j = 0; st == EPR_OK && i < *n; i++)
         if (kept[i] == 1) {
             m[j] = m[i];
@@ -350,6 +389,21 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
  * guided matches inliers): later seeds rarely do better then, and each
  * try costs two robust fits. */
 #define MATCH_TRIES 5
+/* The descriptor matches of c's features (epr_features_match_work). */
+static epr_status match_all(const mctx *c, const epr_features_match_config *mc, epr_match *m,
+                            epr_features_pair *pairs, size_t cap, size_t *count)
+{
+    size_t wb = 0;
+    void *work;
+    epr_status st = epr_features_match_workspace_size(c->a.n, c->b.n, &wb);
+    work = st == EPR_OK ? malloc(wb) : NULL;
+    if (st == EPR_OK)
+        st = work ? epr_features_match_work(c->a.f, c->a.n, c->b.f, c->b.n, mc, work, wb, m, pairs, cap, count)
+                  : EPR_ERR_WORKSPACE;
+    free(work);
+    return st;
+}
+
 static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
 {
     size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
@@ -365,7 +419,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     *mask = (unsigned char *)calloc(cap, 1);
     st = !m || !tg || !tm || !pairs || !*g || !*mask
              ? EPR_ERR_WORKSPACE
-             : epr_features_match(c->a.f, c->a.n, c->b.f, c->b.n, &mc, m, pairs, cap, &s->matches);
+             : match_all(c, &mc, m, pairs, cap, &s->matches);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, m, pairs, &s->matches);
     for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES &&
                    !(best == EPR_OK && 2 * s->inliers >= s->guided); seed++) {

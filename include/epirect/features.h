@@ -27,11 +27,13 @@
  *      shape and a correlation check, then centre-weighted translation
  *      steps for the point); needs both whole frames, so it runs after
  *      the stream, on the host or where the frames are kept.
- * On x86-64 the FAST test, Harris sums and descriptor use SSE2 and the
+ * On x86-64 the FAST test, Harris sums and descriptor use SSE2, the
+ * descriptor's tests and the refinement's alignment pass AVX2, and the
  * descriptor scans AVX-512, AVX2 or POPCNT when the CPU has them (chosen at
  * run time; the switch block in src/features/features_internal.h,
- * EPR_FEATURES_NO_SIMD); a portable path elsewhere: the same integers, so
- * the same output on every target.
+ * EPR_FEATURES_NO_SIMD); a portable path elsewhere: the same integers (the
+ * refinement: the same float operations in the same order), so the same
+ * output on every target.
  *
  * Streaming (firmware): rows pushed in sensor order, like
  * epr_remap_push_row, never a frame buffer. The stream holds per pyramid
@@ -215,6 +217,20 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
                               const epr_features_match_config *cfg, epr_match *m,
                               epr_features_pair *pairs, size_t capacity, size_t *count);
 
+/* Bytes of workspace epr_features_match_work needs: 8 (na + nb) + 3.
+ * Errors: NULL, SIZE (na or nb over EPR_FEATURES_MAX_FEATURES). */
+epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes);
+
+/* epr_features_match with a workspace (any alignment): the same matches,
+ * the mutual check taken from the one scan of the left features (each
+ * right feature's nearest left one kept along), so na nb descriptor
+ * distances in all; na is scanned whole even when capacity stops the
+ * output. Errors: those of epr_features_match, NULL (work), WORKSPACE
+ * (work_bytes too small). */
+epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                                   const epr_features_match_config *cfg, void *work, size_t work_bytes,
+                                   epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count);
+
 typedef struct epr_features_guided_config {
     /* Band half-width: a right feature is a candidate when its Sampson
      * distance to the left feature under F is at most this, px, > 0.
@@ -309,8 +325,9 @@ typedef struct epr_features_refine_config {
 epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
 
 /* Bytes of workspace epr_features_refine needs for cfg (NULL: defaults):
- * 4 (2 radius + 1)^2 floats and 3 bytes of alignment slack (4 627 bytes
- * at the default radius), any alignment.
+ * 9 P + (2 radius + 3)^2 floats, P = (2 radius + 1)^2 rounded up to a
+ * multiple of 8, and 3 bytes of alignment slack (12 103 bytes at the
+ * default radius), any alignment.
  * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);
 
@@ -332,12 +349,12 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * normalised cross-correlation ncc[i] (ncc may be NULL; -1 when no
  * alignment was made) is at least min_ncc; then out[i] is in[i] with (x1,
  * y1) = t, else out[i] = in[i]. out may be in. *n_kept counts the kept
- * matches. Cost: per match (2 radius + 1)^2 (5 bilinear samples + 30
- * products) for the template and the 6x6 matrix, then per step (2 radius
- * + 1)^2 (a bilinear sample + about 16 operations), at most 2 iterations
- * steps.
- * The output depends only on the inputs (double arithmetic, no libm but
- * sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
+ * matches. Cost: per match (2 radius + 3)^2 bilinear samples and (2
+ * radius + 1)^2 (about 20 products) for the template and the 6x6 matrix,
+ * then per step (2 radius + 1)^2 (a bilinear sample + about 20 float
+ * operations; 8 pixels at a time with AVX2), at most 2 iterations steps.
+ * The output depends only on the inputs (float per pixel, summed in
+ * double, a fixed order on every target; no libm but sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
  * or in with n > 0), SIZE (an image side outside 1..EPR_FEATURES_MAX_DIM,
  * n over EPR_FEATURES_MAX_FEATURES), ARG (stride < width, config),
  * NOT_FINITE (a position, a linear entry or a config value), WORKSPACE

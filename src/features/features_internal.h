@@ -179,11 +179,13 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   scan with the POPCNT instruction, match_avx2.c one with AVX2 (a
  *   nibble-table popcount, 8 candidates per step) and match_avx512.c one
  *   with AVX-512 VPOPCNTDQ (valgrind does not run it), each taken at run time
- *   when the CPU has it; the rest of the library stays built for the
- *   baseline.
+ *   when the CPU has it; refine_avx2.c the refinement's alignment pass (8
+ *   pixels per step, gathers) when the CPU has AVX2; the rest of the
+ *   library stays built for the baseline.
  * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
- *   describe_sse2.c computes the orientation and descriptor, harris_sse2.c
- *   the Harris column sums of 8 columns at a time.
+ *   describe_sse2.c computes the orientation and descriptor (its 256 tests
+ *   8 at a time with AVX2 when the CPU has it), harris_sse2.c the Harris
+ *   column sums of 8 columns at a time.
  * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
  * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
@@ -232,6 +234,36 @@ static inline void epr_features_nn_scan(epr_fnn *s, const uint64_t q[4], const e
         epr_features_nn_take(s, epr_features_hamming_w(q, set[i].desc), i);
 }
 
+/* A scan that also keeps, per candidate j, the nearest query so far: d[j]
+ * its distance (257: none), i[j] its index; q is the current query's
+ * index. Queries taken in ascending index, a candidate taken only when
+ * strictly nearer: d[j], i[j] end as j's nearest query, the lowest index
+ * on ties, what a scan of the queries for j gives (the mutual check). */
+typedef struct epr_fcols {
+    uint32_t *d, *i;
+    uint32_t q;
+} epr_fcols;
+
+static inline void epr_features_col_take(epr_fcols *c, uint32_t d, size_t j)
+{
+    if (d < c->d[j]) {
+        c->d[j] = d;
+        c->i[j] = c->q;
+    }
+}
+
+/* epr_features_nn_scan, the columns of cols (may be NULL) kept too. */
+static inline void epr_features_nn_scan_cols(epr_fnn *s, const uint64_t q[4], const epr_feature *set, size_t i,
+                                             size_t n, epr_fcols *cols)
+{
+    for (; i < n; i++) {
+        uint32_t d = epr_features_hamming_w(q, set[i].desc);
+        epr_features_nn_take(s, d, i);
+        if (cols)
+            epr_features_col_take(cols, d, i);
+    }
+}
+
 /* match.c: the fastest kernel this build and CPU run; whether k runs. */
 int epr_features_kernel_best(void);
 int epr_features_kernel_available(int k);
@@ -248,6 +280,33 @@ size_t epr_features_nearest_avx2(const uint64_t q[4], const epr_feature *set, si
                                  uint32_t *d2);
 size_t epr_features_nearest_avx512(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                    uint32_t *d2);
+/* The same with the columns of cols kept (see epr_fcols): the AVX2 and
+ * AVX-512 scans with 8 candidates per step, the others the portable one. */
+size_t epr_features_nearest_cols(int k, const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                 uint32_t *d2, epr_fcols *cols);
+size_t epr_features_nearest_avx2_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                      uint32_t *d2, epr_fcols *cols);
+size_t epr_features_nearest_avx512_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
+                                        uint32_t *d2, epr_fcols *cols);
+
+/* One pass of the refinement's alignment (refine.c): template pixel i at
+ * offset (u[i], v[i]) samples the image bilinearly at x = (a0 u + a1 v)
+ * + f0, y = (a2 u + a3 v) + f1 about p (every sample inside, x, y >= 0);
+ * c = sample - piv. Pixel i adds to lane i % 8 of acc: c, c^2, c tv,
+ * gx c, gx c u, gx c v, gy c, gy c u, gy c v (in that order), in float;
+ * the arrays hold n rounded up to 8 entries; c is scratch of as many.
+ * refine_avx2.c gives the same bits. */
+typedef struct epr_flk_pass {
+    const uint8_t *p;
+    size_t stride;
+    float a[4], f[2], piv;
+    const float *u, *v, *tv, *gx, *gy;
+    float *c;
+    int n;
+} epr_flk_pass;
+#define EPR_FLK_SUMS 9
+void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
+void epr_features_lk_sums_avx2(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 
 /* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
  * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside
