@@ -153,6 +153,15 @@ static void test_subpixel_accuracy(void **state)
 }
 
 /* Same input, same output: twice, and with a misaligned workspace. */
+/* The golden CRCs of the self-test (features, matches, refined matches):
+ * in this build too, so that the portable build (EPR_FEATURES_NO_SIMD)
+ * proves its bits equal to the SIMD paths'. */
+static void test_golden_crcs(void **state)
+{
+    (void)state;
+    assert_int_equal(kat_features(stderr), 0);
+}
+
 static void test_determinism(void **state)
 {
     static uint8_t a[W * H], t[W * H];
@@ -1541,6 +1550,7 @@ int main(void)
         cmocka_unit_test(test_precision_recall_rotation_scale),
         cmocka_unit_test(test_subpixel_accuracy),
         cmocka_unit_test(test_determinism),
+        cmocka_unit_test(test_golden_crcs),
         cmocka_unit_test(test_workspace_figures),
         cmocka_unit_test(test_host_time_640x480),
         cmocka_unit_test(test_statuses),
