@@ -9,6 +9,7 @@
  * measured in pixels through the per-image scales (see sampson2). */
 #include <math.h>
 #include <float.h>
+#include <limits.h>
 #include "epirect/fundamental.h"
 #include "epirect/svd.h"
 #include "kernel/chol.h"
@@ -88,15 +89,104 @@ static epr_status rank2(double *f)
     return EPR_OK;
 }
 
-/* 1 when the unit-norm pixel f has rank < 2 by the test of
- * epr_fundamental_epipoles (no epipoles): matches at a few distinct points
- * (duplicates) can make a fit of rank 1, whose Sampson distances are
- * ratios of rounding-sized terms; a degenerate fit, not a result (fuzz
- * findings: sigma_2 = 1e-16 returned OK by the 8-point and RANSAC). */
-static int rank_below_2(const double *f)
+/* Equilibration passes at most (each halves the rows' and columns' spread
+ * in binary exponent: 64 cover any double). */
+static const int k_balance_passes = 64;
+
+/* Scale line i of g (row: stride 3, step 1; column: stride 1, step 3) by
+ * 2^-(e/2), e the binary exponent of its largest entry (zero lines are
+ * left), adding the shifts to d. Returns 1 when a line was scaled. */
+static int balance_lines(double *g, int stride, int step, int *d)
 {
-    double u[9], s[3], v[9];
-    return EPR_FAILED(svd3(f, u, s, v)) || !(s[1] > k_rank2_rel * s[0]);
+    int i, j, e, moved = 0;
+    for (i = 0; i < 3; i++) {
+        double mx = 0.0;
+        for (j = 0; j < 3; j++) mx = fmax(mx, fabs(g[stride * i + step * j]));
+        if (mx == 0.0) continue;
+        (void)frexp(mx, &e);
+        if (e / 2 == 0) continue;
+        for (j = 0; j < 3; j++) g[stride * i + step * j] = ldexp(g[stride * i + step * j], -(e / 2));
+        d[i] -= e / 2;
+        moved = 1;
+    }
+    return moved;
+}
+
+/* g = diag(2^d1) f diag(2^d0) with every row and column's largest entry
+ * near 1 (Ruiz's equilibration, exact in powers of two). */
+static void balance(const double *f, double *g, int *d0, int *d1)
+{
+    int i, pass;
+    for (i = 0; i < 9; i++) g[i] = f[i];
+    for (i = 0; i < 3; i++) d0[i] = d1[i] = 0;
+    for (pass = 0; pass < k_balance_passes; pass++) {
+        int moved = balance_lines(g, 3, 1, d1);
+        if (!(balance_lines(g, 1, 3, d0) | moved)) break;
+    }
+}
+
+/* x_i *= 2^d_i for a nonzero x, times a common power of two that puts
+ * the largest in [0.5, 1): nothing overflows, and only parts below 2^-1074
+ * of it underflow. */
+static void unbalance(double *x, const int *d)
+{
+    int i, e, top = INT_MIN;
+    for (i = 0; i < 3; i++) {
+        if (x[i] == 0.0) continue;
+        (void)frexp(x[i], &e);
+        if (e + d[i] > top) top = e + d[i];
+    }
+    for (i = 0; i < 3; i++) x[i] = ldexp(x[i], d[i] - top);
+}
+
+/* Null vectors of F (any scale) when it has rank 2, a (F a = 0) and
+ * b (F^T b = 0), not normalised: sigma_2 > k_rank2_rel sigma_1 of F, or
+ * of F equilibrated (balance) when F does not pass. A relative test on the
+ * pixel F alone depends on where the points lie: translating exact
+ * scenes by 1e5 px takes sigma_2 / sigma_1 below 1e-12, scaling by 10
+ * to 1e-8; the translation and the scale only grade F's rows and
+ * columns, which the equilibration undoes, while the power-of-two scaling
+ * keeps an F of rank 1 exactly rank 1. The one rank test of
+ * epr_fundamental_epipoles and of the fits' outputs, so they agree.
+ * EPR_ERR_RANK when neither passes. */
+static epr_status null_vectors(const double *F, double *a, double *b)
+{
+    double f[9], u[9], s[3], v[9], g[9];
+    int i, d0[3], d1[3];
+    epr_status st;
+    for (i = 0; i < 9; i++) f[i] = F[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    st = svd3(f, u, s, v);
+    if (EPR_FAILED(st)) return st;
+    if (s[1] > k_rank2_rel * s[0]) {
+        for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
+        return EPR_OK;
+    }
+    balance(f, g, d0, d1);
+    st = svd3(g, u, s, v);
+    if (EPR_FAILED(st)) return st;
+    if (!(s[1] > k_rank2_rel * s[0])) return EPR_ERR_RANK;
+    /* f = diag(2^-d1) g diag(2^-d0): f (2^d0 a) = 0, f^T (2^d1 b) = 0
+     * (a and b are unit vectors of the SVD, so nonzero). */
+    for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
+    unbalance(a, d0);
+    unbalance(b, d1);
+    return EPR_OK;
+}
+
+/* 1 when a fit has rank < 2: its normalised fn (points O(1), so the test
+ * means the same at any pixel origin and scale) has sigma_2 <=
+ * k_rank2_rel sigma_1, or its pixel f has no epipoles by null_vectors
+ * (never true of an exact fit so far: a guard that keeps the two in
+ * agreement). Matches at a few distinct points (duplicates) can make a
+ * fit of rank 1, whose Sampson distances are ratios of rounding-sized
+ * terms; a degenerate fit, not a result (fuzz findings: sigma_2 = 1e-16
+ * returned OK by the 8-point and RANSAC). */
+static int rank_below_2(const double *fn, const double *f)
+{
+    double u[9], s[3], v[9], a[3], b[3];
+    if (EPR_FAILED(svd3(fn, u, s, v)) || !(s[1] > k_rank2_rel * s[0])) return 1;
+    return EPR_FAILED(null_vectors(f, a, b));
 }
 
 /* sigma_3 / sigma_1 at or below: rank 2 to rounding (the library's own
@@ -372,7 +462,7 @@ epr_status epr_fundamental_8point_with_solver(const epr_match *m, size_t n, cons
     if (EPR_FAILED(st)) return st;
     denormalise(&N, fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
-    if (rank_below_2(f)) return EPR_ERR_DEGENERATE;
+    if (rank_below_2(fn, f)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     return EPR_OK;
 }
@@ -1635,7 +1725,7 @@ static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *
     size_t i, cnt = 0;
     denormalise(&C->N, Fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
-    if (rank_below_2(f)) return EPR_ERR_DEGENERATE;
+    if (rank_below_2(Fn, f)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < C->n; i++) {
         int in = sampson2_pix_inl(f, &C->m[i]) < C->t2;
         if (mask) mask[i] = (unsigned char)in;
@@ -1715,17 +1805,13 @@ static void epipole_sign(double *e, bool *at_inf)
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
                                     bool *e0_at_inf, bool *e1_at_inf)
 {
-    double f[9], u[9], s[3], v[9], a[3], b[3];
+    double a[3], b[3];
     int i;
     epr_status st;
     if (!F || !e0 || !e1) return EPR_ERR_NULL;
     if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
-    for (i = 0; i < 9; i++) f[i] = F->m[i];
-    if (!unit_sign(f)) return EPR_ERR_RANK;
-    st = svd3(f, u, s, v);
+    st = null_vectors(F->m, a, b);
     if (EPR_FAILED(st)) return st;
-    if (!(s[1] > k_rank2_rel * s[0])) return EPR_ERR_RANK;
-    for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
     {
         double na = epr_k_norm_n(a, 3), nb = epr_k_norm_n(b, 3);
         for (i = 0; i < 3; i++) { a[i] /= na; b[i] /= nb; }

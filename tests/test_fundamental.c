@@ -1300,6 +1300,162 @@ static void test_8point_rank1_refused(void **state)
     for (i = 0; i < 9; i++) assert_true(F.m[i] == 7.0);
 }
 
+/* ---- the rank test at any pixel origin and scale ---------------------- */
+
+/* Matches of an exact scene moved to x' = k x + off (both images): the
+ * same geometry, so F' = S^-T F S^-1 and e' = S e for S = [k 0 off; 0 k
+ * off; 0 0 1]. */
+static void move_matches(epr_match *m, size_t n, double k, double off)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        m[i].x0 = k * m[i].x0 + off; m[i].y0 = k * m[i].y0 + off;
+        m[i].x1 = k * m[i].x1 + off; m[i].y1 = k * m[i].y1 + off;
+    }
+}
+
+/* sin of the angle between the unit e (pixels of the moved scene), carried
+ * back by S^-1, and the homogeneous t (pixels of the original scene). */
+static double epipole_error(const epr_vec3 *e, double k, double off, const double *t)
+{
+    double a[3], d = 0.0, na, nt;
+    int i;
+    a[0] = (e->v[0] - off * e->v[2]) / k;
+    a[1] = (e->v[1] - off * e->v[2]) / k;
+    a[2] = e->v[2];
+    na = tu_norm3(a); nt = tu_norm3(t);
+    for (i = 0; i < 3; i++) d += a[i] / na * t[i] / nt;
+    return sqrt(fmax(0.0, 1.0 - d * d));
+}
+
+/* The true epipoles of S (pixels): e0 ~ K0 C1 with C1 = -R^T t, e1 ~ K1 t. */
+static void true_epipoles(const scene *S, double *t0, double *t1)
+{
+    epr_mat3 Rt;
+    double c1[3];
+    int i, j;
+    for (i = 0; i < 3; i++)
+        for (j = 0; j < 3; j++) Rt.m[3 * i + j] = S->R.m[3 * j + i];
+    mat_vec(&Rt, S->t, c1);
+    for (i = 0; i < 3; i++) c1[i] = -c1[i];
+    mat_vec(&S->K0, c1, t0);
+    mat_vec(&S->K1, S->t, t1);
+}
+
+/* sigma_2 / sigma_1 of F (pixels). */
+static double sigma21(const epr_mat3 *F)
+{
+    double a[9], sv[3], v[9];
+    int i;
+    for (i = 0; i < 9; i++) a[i] = F->m[i];
+    assert_int_equal(epr_svd_jacobi(a, 3, 3, sv, v, 0, NULL), EPR_OK);
+    return sv[1] / sv[0];
+}
+
+/* The fit's F has epipoles (epr_fundamental_epipoles OK), within 1e-6 rad
+ * of the true ones; returns its sigma_2 / sigma_1. */
+static double check_fit_epipoles(const epr_mat3 *F, const scene *S, double k, double off)
+{
+    epr_vec3 e0, e1;
+    double t0[3], t1[3];
+    assert_int_equal(epr_fundamental_epipoles(F, &e0, &e1, NULL, NULL), EPR_OK);
+    true_epipoles(S, t0, t1);
+    assert_true(epipole_error(&e0, k, off, t0) < 1e-6);
+    assert_true(epipole_error(&e1, k, off, t1) < 1e-6);
+    return sigma21(F);
+}
+
+/* Exact scenes translated by up to 1e5 px and scaled by 0.1 to 10: the
+ * 8-point and RANSAC return OK, and their F has epipoles (the two rank
+ * tests agree), close to the true ones. The pixel F's sigma_2 / sigma_1
+ * falls to about 1e-13 there (a rank test on it alone refused 27% of the
+ * 8-point fits at 1e5 px); the fits test their normalised F, the
+ * epipoles the equilibrated one. */
+static void test_rank_test_free_of_origin(void **state)
+{
+    static const double offs[4] = {0.0, 1e3, 1e4, 1e5}, ks[3] = {0.1, 1.0, 10.0};
+    double low = 1.0;
+    int io, ik, seed;
+    (void)state;
+    for (io = 0; io < 4; io++)
+        for (ik = 0; ik < 3; ik++)
+            for (seed = 0; seed < 24; seed++) {
+                tu_rng r;
+                scene S;
+                scene_opts o = {0, 0.0, 0.0, 0.0};
+                epr_mat3 F;
+                tu_seed(&r, 9100 + (uint64_t)seed);
+                make_scene(&r, 0.5, 0.5, &S);
+                o.n = 8 + (size_t)(tu_next(&r) % 200);
+                make_matches(&r, &S, &o, g_m, NULL);
+                move_matches(g_m, o.n, ks[ik], offs[io]);
+                assert_int_equal(epr_fundamental_8point(g_m, o.n, &F), EPR_OK);
+                low = fmin(low, check_fit_epipoles(&F, &S, ks[ik], offs[io]));
+                if (seed < 3) {
+                    epr_fundamental_ransac_params P;
+                    epr_fundamental_result res;
+                    epr_fundamental_ransac_params_default(&P);
+                    P.max_iterations = 200;
+                    P.seed = (uint32_t)seed + 1;
+                    P.threshold = ks[ik];   /* 1 px of the unscaled scene */
+                    o.n = 100;
+                    make_matches(&r, &S, &o, g_m, NULL);
+                    move_matches(g_m, o.n, ks[ik], offs[io]);
+                    assert_int_equal(epr_fundamental_ransac(g_m, o.n, &P, g_mask, &res), EPR_OK);
+                    assert_int_equal(res.inliers, o.n);
+                    low = fmin(low, check_fit_epipoles(&res.F, &S, ks[ik], offs[io]));
+                }
+            }
+    print_message("exact scenes at offsets up to 1e5 px, scales 0.1 to 10: all fitted, smallest sigma_2/sigma_1 of a pixel F %.3g\n", low);
+    assert_true(low < 1e-12);   /* the cases the pixel test alone refused are here */
+}
+
+/* A fit of rank 1 is refused wherever its points lie, and an F of rank 1
+ * has no epipoles however its rows and columns are graded (the
+ * equilibration must not lift rounding into a second singular value). */
+static void test_rank1_refused_anywhere(void **state)
+{
+    static const double offs[3] = {0.0, 1e3, 1e5}, ks[3] = {0.1, 1.0, 10.0};
+    epr_match m[41];
+    epr_mat3 F;
+    epr_vec3 e0, e1;
+    tu_rng r;
+    size_t i;
+    int io, ik, t, j;
+    (void)state;
+    for (io = 0; io < 3; io++)
+        for (ik = 0; ik < 3; ik++) {
+            for (i = 0; i < 41; i++) {
+                if (i < 10) m[i] = k_rank1_rows[i];
+                else m[i].x0 = m[i].y0 = m[i].x1 = m[i].y1 = -100.0;
+            }
+            move_matches(m, 41, ks[ik], offs[io]);
+            for (j = 0; j < 9; j++) F.m[j] = 7.0;
+            assert_int_equal(epr_fundamental_8point(m, 41, &F), EPR_ERR_DEGENERATE);
+            assert_true(F.m[0] == 7.0 && F.m[8] == 7.0);
+        }
+    tu_seed(&r, 4242);
+    for (t = 0; t < 3000; t++) {
+        double u[3], v[3], spread = (double)(t % 4) * 5.0;   /* up to 1e15 between entries */
+        int a, b;
+        for (j = 0; j < 3; j++) {
+            u[j] = tu_uniform(&r, -1.0, 1.0) * pow(10.0, tu_uniform(&r, -spread, spread));
+            v[j] = tu_uniform(&r, -1.0, 1.0) * pow(10.0, tu_uniform(&r, -spread, spread));
+        }
+        if (t % 5 == 0) u[t % 3] = 0.0;                       /* a zero row */
+        if (t % 7 == 0) v[(t / 7) % 3] = 0.0;                 /* a zero column */
+        if (t % 11 == 0) for (j = 0; j < 3; j++) { u[j] = round(8.0 * u[j]); v[j] = round(8.0 * v[j]); }
+        if (t % 13 == 0) { u[2] = 1e5 * (fabs(u[0]) + 1.0); v[2] = 1e5 * (fabs(v[1]) + 1.0); }   /* far origin */
+        if (u[0] == 0.0 && u[1] == 0.0 && u[2] == 0.0) u[0] = 1.0;
+        if (v[0] == 0.0 && v[1] == 0.0 && v[2] == 0.0) v[2] = 1.0;
+        for (a = 0; a < 3; a++)
+            for (b = 0; b < 3; b++) F.m[3 * a + b] = u[a] * v[b];
+        e0.v[0] = e1.v[0] = 7.0;
+        assert_int_equal(epr_fundamental_epipoles(&F, &e0, &e1, NULL, NULL), EPR_ERR_RANK);
+        assert_true(e0.v[0] == 7.0 && e1.v[0] == 7.0);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1326,6 +1482,8 @@ int main(void)
         cmocka_unit_test(test_ransac_thin_cloud),
         cmocka_unit_test(test_ransac_rank_deficient),
         cmocka_unit_test(test_8point_rank1_refused),
+        cmocka_unit_test(test_rank_test_free_of_origin),
+        cmocka_unit_test(test_rank1_refused_anywhere),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

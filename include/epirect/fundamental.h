@@ -22,8 +22,11 @@ typedef struct epr_match { double x0, y0, x1, y1; } epr_match;
 /* Normalised 8-point (Hartley) on all n >= 8 matches; rank 2 enforced; F
  * scaled to unit Frobenius norm. Errors: EPR_ERR_TOO_FEW_MATCHES (n < 8),
  * EPR_ERR_NOT_FINITE, EPR_ERR_DEGENERATE (coincident/collinear points, a
- * null space of dimension > 1, or a fit of rank 1 by the test of
- * epr_fundamental_epipoles, e.g. matches at a few distinct points). */
+ * null space of dimension > 1, or a fit of rank 1: sigma_2 <= 1e-10
+ * sigma_1 of the F of the normalised points, a test free of the pixels'
+ * origin and scale, or no epipoles by epr_fundamental_epipoles, e.g.
+ * matches at a few distinct points). An F returned OK always has
+ * epipoles. */
 epr_status epr_fundamental_8point(const epr_match *m, size_t n, epr_mat3 *F);
 
 /* Same, on the subset with mask[i] != 0 (mask may be NULL: all). */
@@ -76,9 +79,9 @@ typedef struct epr_fundamental_result {
  * another inlier's left point, e.g. a chessboard matched one square
  * off; chance is the larger hit rate of two controls, fixed offsets around
  * the carried-back point and points between it and the match's own left
- * point); EPR_ERR_DEGENERATE also when the best model is of rank 1 by
- * the test of epr_fundamental_epipoles (e.g. matches at a few distinct
- * points). The plane test costs O(n) per plane trial (60 trials) plus O(n) per
+ * point); EPR_ERR_DEGENERATE also when the best model is of rank 1 as
+ * in the 8-point (e.g. matches at a few distinct points). The plane
+ * test costs O(n) per plane trial (60 trials) plus O(n) per
  * probed off-plane inlier (at most 128). On any error *out is untouched and inlier_mask (when
  * out and m are not NULL) is all zero. Every other function here also
  * leaves its outputs untouched on error (7-point: *count = 0; refine:
@@ -93,8 +96,13 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
  * infinity, the largest component > 0 (the last may then be slightly
  * negative). *_at_inf (may be NULL) set to true when |e[2]| <= 1e-12 (at
  * infinity), else false.
- * EPR_ERR_RANK when F has rank < 2 (two smallest singular values both
- * <= 1e-10 of the largest). */
+ * EPR_ERR_RANK when F has rank < 2: sigma_2 <= 1e-10 sigma_1 both for F
+ * and for F with its rows and columns scaled by powers of two to a
+ * largest entry near 1 (equilibrated). The second test makes it free of
+ * the pixels' origin and scale (the pixel F of points far from the
+ * origin, or of a large image, can have a tiny sigma_2 / sigma_1 and yet
+ * well-defined epipoles), and keeps an F of rank 1 of rank 1. Every F that epr_fundamental_8point or
+ * epr_fundamental_ransac returns OK passes. */
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
                                     bool *e0_at_inf, bool *e1_at_inf);
 
