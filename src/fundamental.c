@@ -1215,34 +1215,42 @@ static size_t count_plane(const rctx *C, const double *H, double thr2)
     return cnt;
 }
 
-/* The local optimisation can turn a sound sample into a plane-degenerate
- * model (an 8-point fit dominated by plane points), which the sample test
- * cannot see. Look for the dominant plane among the model's inliers: H from
- * F and random inlier triplets, scored by their transfer inliers; the model
- * is suspect when one plane holds half of its support. */
-static int degenerate_support(rctx *C, const double *F, size_t inliers, double thr2,
-                              double *Hout, size_t *plane_count)
+/* The best-supported homography compatible with F among `trials` through
+ * triplets of its inliers drawn from rng: H (written when a triplet gives
+ * one) and its transfer count (below thr2, over all matches) *best. 0
+ * when F has no plane basis or k_support_draws draws find no 3 inliers. */
+static int best_plane(const rctx *C, prng *rng, const double *F, double thr2, int trials,
+                      double *H, size_t *best)
 {
-    double e[3], A[9], H[9], pts[3][4];
-    size_t best = 0;
+    double e[3], A[9], Ht[9], pts[3][4];
     int trial, k, tries, j;
-    *plane_count = 0;
+    *best = 0;
     if (!plane_basis(F, e, A)) return 0;
-    for (trial = 0; trial < k_support_trials; trial++) {
-        size_t cnt = 0;
+    for (trial = 0; trial < trials; trial++) {
+        size_t cnt;
         for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
-            size_t idx = prng_index(&C->rng, C->n);
-            to_norm(&C->N, &C->m[idx], pts[k]);
+            to_norm(&C->N, &C->m[prng_index(rng, C->n)], pts[k]);
             if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
         }
         if (k < 3) return 0;
-        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], H)) continue;
-        cnt = count_plane(C, H, thr2);
-        if (cnt > best) {
-            best = cnt;
-            for (j = 0; j < 9; j++) Hout[j] = H[j];
-        }
+        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], Ht)) continue;
+        cnt = count_plane(C, Ht, thr2);
+        if (cnt > *best) { *best = cnt; for (j = 0; j < 9; j++) H[j] = Ht[j]; }
     }
+    return 1;
+}
+
+/* The local optimisation can turn a sound sample into a plane-degenerate
+ * model (an 8-point fit dominated by plane points), which the sample test
+ * cannot see. Look for the dominant plane among the model's inliers
+ * (best_plane on the run's random stream); the model is suspect when one
+ * plane holds half of its support. */
+static int degenerate_support(rctx *C, const double *F, size_t inliers, double thr2,
+                              double *Hout, size_t *plane_count)
+{
+    size_t best;
+    *plane_count = 0;
+    if (!best_plane(C, &C->rng, F, thr2, k_support_trials, Hout, &best)) return 0;
     *plane_count = best;
     return best >= 8 && 2 * best >= inliers;
 }
@@ -1442,7 +1450,7 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
 {
     size_t inl;
     double c = msac(C, F, B->raw, &inl), raw[9];
-    int j, same = 1;
+    int j;
     /* So-far-the-best among the raw sample models (not against the locally
      * optimised best: a noisy all-inlier 7-point model rarely beats that,
      * and would never be polished). */
@@ -1451,13 +1459,13 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
     for (j = 0; j < 9; j++) raw[j] = F[j];
     local_opt(C, F, &c, &inl, k_lo_sample_iters, EPR_FUNDAMENTAL_8POINT_NORMAL);
     plane_recovery(C, raw, pts, F, &c, &inl);
-    /* Still the raw model (nothing above improved it): det(F) = 0 only as
-     * well as its cubic's root, and for a nearly rank-1 pencil that leaves
-     * sigma_3 near sigma_2 (fuzz finding: 3e-9 and 5e-9), an F of rank 3 the
-     * refinement must not start from. The model that may be returned is
-     * its rank-2 projection: scored as such. */
-    for (j = 0; j < 9; j++) same &= F[j] == raw[j];
-    if (same) {
+    /* Still the raw model: both steps above replace F only with a model of
+     * strictly lower cost, so an unchanged cost means an unchanged F. Its
+     * det(F) = 0 holds only as well as its cubic's root, and for a nearly
+     * rank-1 pencil that leaves sigma_3 near sigma_2 (fuzz finding: 3e-9
+     * and 5e-9), an F of rank 3 the refinement must not start from. The
+     * model that may be returned is its rank-2 projection: scored as such. */
+    if (c == B->raw) {
         if (EPR_FAILED(rank2(F)) || !unit_sign(F)) return 0;
         c = msac(C, F, HUGE_VAL, &inl);
     }
@@ -1657,27 +1665,13 @@ static void echo_count(const rctx *C, const double *F, const double *Hi, size_t 
     }
 }
 
-/* Dominant plane among the inliers of F (DEGENSAC's support search on a
- * copy of the context, so the caller's random stream is untouched). */
+/* Dominant plane among the inliers of F (best_plane on a copy of the
+ * random stream, so the caller's is untouched). */
 static int planar_plane(const rctx *C, const double *F, double thr2, double *H)
 {
-    rctx D = *C;
-    double e[3], A[9], Ht[9], pts[3][4];
-    size_t best = 0;
-    int trial, k, tries, j;
-    if (!plane_basis(F, e, A)) return 0;
-    for (trial = 0; trial < k_planar_trials; trial++) {
-        size_t cnt;
-        for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
-            to_norm(&C->N, &C->m[prng_index(&D.rng, C->n)], pts[k]);
-            if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
-        }
-        if (k < 3) return 0;
-        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], Ht)) continue;
-        cnt = count_plane(C, Ht, thr2);
-        if (cnt > best) { best = cnt; for (j = 0; j < 9; j++) H[j] = Ht[j]; }
-    }
-    return best >= 4;
+    prng r = C->rng;
+    size_t best;
+    return best_plane(C, &r, F, thr2, k_planar_trials, H, &best) && best >= 4;
 }
 
 /* Is the normalised match p an inlier of F, and off the plane H? */
