@@ -13,7 +13,11 @@
  *     pattern refusal for scenes whose off-plane matches determine F (fuzz
  *     findings: 16 of 95, 17 of 28); every 7-point solution explains its
  *     7 matches;
- *   - the refinement never raises the cost (beyond the cost's rounding). */
+ *   - the refinement never raises the cost (beyond the cost's rounding);
+ *   - the scene moved to x' = 2^k x + off (off up to 1e6 px): an OK
+ *     8-point F has epipoles there too, and an exact, non-planar scene
+ *     whose 8-point fit is OK stays OK (the rank tests are free of the
+ *     pixels' origin and scale). */
 #include "fuzz_scene.h"
 #include <float.h>
 #include <stdlib.h>
@@ -265,6 +269,35 @@ static void run_minimal(const scene *s)
     }
 }
 
+/* The 8-point on the scene moved by a fuzzer-chosen offset and scale (read
+ * last, so the other checks decode every input as before). */
+static void run_moved(fuzz_bytes *b, const scene *s)
+{
+    static scene t;
+    epr_mat3 F0, F1;
+    double off, k, rms = 0.0;
+    size_t i;
+    epr_status s0, s1;
+    if (fb_u8(b) < 128 || s->n < 8) return;
+    off = pow(10.0, fb_unit(b, 0.0, 6.0)) * (fb_u8(b) & 1 ? -1.0 : 1.0);
+    k = ldexp(1.0, fb_int(b, -4, 4));
+    t = *s;
+    for (i = 0; i < t.n; i++) {
+        t.m[i].x0 = k * t.m[i].x0 + off; t.m[i].y0 = k * t.m[i].y0 + off;
+        t.m[i].x1 = k * t.m[i].x1 + off; t.m[i].y1 = k * t.m[i].y1 + off;
+    }
+    s0 = epr_fundamental_8point(s->m, s->n, &F0);
+    s1 = epr_fundamental_8point(t.m, t.n, &F1);
+    if (s1 == EPR_OK) {
+        check_unit_f(&F1);
+        check_epipoles(&F1);
+    }
+    if (!s->exact || s->planar || s0 != EPR_OK) return;
+    FUZZ_CHECK(s1 == EPR_OK);
+    FUZZ_CHECK(epr_fundamental_sampson_rms(&F1, t.m, t.n, NULL, &rms) == EPR_OK);
+    FUZZ_CHECK(rms < 1e-3 * k);
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -283,5 +316,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     run_minimal(&s);
     run_ransac(&b, &s);
+    run_moved(&b, &s);
     return 0;
 }
