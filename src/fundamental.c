@@ -1132,11 +1132,10 @@ static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int i
 /* One-image transfer error (px^2, in image 1) of a normalised match under H. */
 static double transfer2(const rctx *C, const double *H, const double *p)
 {
-    double u = H[0] * p[0] + H[1] * p[1] + H[2];
-    double v = H[3] * p[0] + H[4] * p[1] + H[5];
-    double w = H[6] * p[0] + H[7] * p[1] + H[8], dx, dy;
-    if (w == 0.0) return HUGE_VAL;
-    dx = u / w - p[2]; dy = v / w - p[3];
+    double h[3], dx, dy;
+    epr_k_m3_apply_xy(H, p[0], p[1], h);
+    if (h[2] == 0.0) return HUGE_VAL;
+    dx = h[0] / h[2] - p[2]; dy = h[1] / h[2] - p[3];
     return (dx * dx + dy * dy) / C->w1;
 }
 
@@ -1165,7 +1164,7 @@ static int h_from_triplet(const double *A, const double *e, const double *q0,
         x0[0] = q[i][0]; x0[1] = q[i][1]; x0[2] = 1.0;
         x1[0] = q[i][2]; x1[1] = q[i][3]; x1[2] = 1.0;
         M[3 * i] = x0[0]; M[3 * i + 1] = x0[1]; M[3 * i + 2] = 1.0;
-        for (j = 0; j < 3; j++) Ax[j] = A[3 * j] * x0[0] + A[3 * j + 1] * x0[1] + A[3 * j + 2];
+        epr_k_m3_apply_xy(A, x0[0], x0[1], Ax);
         epr_k_v3_cross(x1, Ax, c1);
         epr_k_v3_cross(x1, e, c2);
         d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
@@ -1175,7 +1174,8 @@ static int h_from_triplet(const double *A, const double *e, const double *q0,
     det = epr_k_m3_det(M);
     if (!(fabs(det) > k_plane_det_min)) return 0;
     epr_k_m3_adj(M, Mi);
-    for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
+    epr_k_m3_apply(Mi, b, x);
+    for (j = 0; j < 3; j++) x[j] /= det;
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++) H[3 * i + j] = A[3 * i + j] - e[i] * x[j];
     return epr_k_all_finite(H, 9);
@@ -1315,7 +1315,7 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
             }
             if (ok) {
                 double x0[3] = {pp[k][0], pp[k][1], 1.0}, x1[3] = {pp[k][2], pp[k][3], 1.0}, Hx[3];
-                for (j = 0; j < 3; j++) Hx[j] = H[3 * j] * x0[0] + H[3 * j + 1] * x0[1] + H[3 * j + 2];
+                epr_k_m3_apply_xy(H, x0[0], x0[1], Hx);
                 epr_k_v3_cross(x1, Hx, ll[k]);
             }
         }
@@ -1627,14 +1627,14 @@ static void echo_count(const rctx *C, const double *F, const double *Hi, size_t 
 {
     const xform *t = &C->N.t0;
     const epr_match *mi = &C->m[i];
-    double u = Hi[0] * p[2] + Hi[1] * p[3] + Hi[2], v = Hi[3] * p[2] + Hi[4] * p[3] + Hi[5];
-    double w = Hi[6] * p[2] + Hi[7] * p[3] + Hi[8], q[ECHO_Q][2], pj[4], dx, dy, lo[2], hi[2];
+    double h[3], q[ECHO_Q][2], pj[4], dx, dy, lo[2], hi[2];
     double r = sqrt(k_echo_r2);
     int hit[ECHO_Q] = {0}, k;
     size_t j;
-    if (w == 0.0) return;
-    q[0][0] = u / (w * t->s) + t->cx;
-    q[0][1] = v / (w * t->s) + t->cy;
+    epr_k_m3_apply_xy(Hi, p[2], p[3], h);   /* the right point carried back */
+    if (h[2] == 0.0) return;
+    q[0][0] = h[0] / (h[2] * t->s) + t->cx;
+    q[0][1] = h[1] / (h[2] * t->s) + t->cy;
     dx = q[0][0] - mi->x0; dy = q[0][1] - mi->y0;
     for (k = 0; k < ECHO_CTL; k++) {
         q[1 + k][0] = q[0][0] + k_echo_ctl[k][0];
