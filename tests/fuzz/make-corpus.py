@@ -54,7 +54,10 @@ def fundamental_found_seeds(out):
     (6.3e-12 to 7.8e-12 px at 1065 px coordinates). rank1-8point: raw
     matches, 31 of them one duplicated point, whose 8-point F of rank 1 was
     returned OK. refine-near-rank1: raw matches whose F (sigma_2 = 1e-10
-    sigma_1) its refinement made worse (2.48e-6 to 2.60e-6 px)."""
+    sigma_1) its refinement made worse (2.48e-6 to 2.60e-6 px).
+    moved-far: an exact scene moved far from the origin whose 8-point fit
+    a rank test on the pixel F alone refuses (found by the target's moved
+    check with the equilibration of epr_fundamental_epipoles removed)."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -79,6 +82,11 @@ def fundamental_found_seeds(out):
     (out / "fundamental-rank1-8point").write_bytes(base64.b64decode(
         "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGE+wGBgYGBgYGBgY"
         "GBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgWFhYWFrAYFF8YR2niTw=="))
+    (out / "fundamental-moved-far").write_bytes(base64.b64decode(
+        "Aes7CP/Ja6DnNUWiPDn0LAXTMCsOP9yWc9GQxAfradcqKstfHH7k0mmB0VrIiljw2pip6lZPhY/U43csA0zqYjDH"
+        "ZlH8Ohe0d5/pkvbZw/Ivxq5eVUJ1qMzCJwu70AoA5c85RgKODj47/pZFktCh56EYPpvhf1sf4+oab3mz2aNiwVsY"
+        "3yJCfGyUd8Mp59a5lq1Fk/VLJzSXVZ+hjOWqQ8W0Ag2ziP0oEPdBXPD/DpHVrADxFtGRMZ1aONePK+JSdsVR33sI"
+        "w1HTuvnTEns+TIlNAyqfflxwWR0Fe9ogHAFMPinnyJ4="))
 
 
 def matches_seeds(out):
