@@ -101,8 +101,9 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n,
  * largest entry near 1 (equilibrated). The second test makes it free of
  * the pixels' origin and scale (the pixel F of points far from the
  * origin, or of a large image, can have a tiny sigma_2 / sigma_1 and yet
- * well-defined epipoles), and keeps an F of rank 1 of rank 1. Every F that epr_fundamental_8point or
- * epr_fundamental_ransac returns OK passes. */
+ * well-defined epipoles), and keeps an F of rank 1 of rank 1. Every F
+ * that epr_fundamental_8point or epr_fundamental_ransac returns OK
+ * passes. */
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
                                     bool *e0_at_inf, bool *e1_at_inf);
 
