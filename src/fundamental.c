@@ -112,12 +112,11 @@ static int balance_lines(double *g, int stride, int step, int *d)
     return moved;
 }
 
-/* g = diag(2^d1) f diag(2^d0) with every row and column's largest entry
+/* g <- diag(2^d1) g diag(2^d0) with every row and column's largest entry
  * near 1 (Ruiz's equilibration, exact in powers of two). */
-static void balance(const double *f, double *g, int *d0, int *d1)
+static void balance(double *g, int *d0, int *d1)
 {
     int i, pass;
-    for (i = 0; i < 9; i++) g[i] = f[i];
     for (i = 0; i < 3; i++) d0[i] = d1[i] = 0;
     for (pass = 0; pass < k_balance_passes; pass++) {
         int moved = balance_lines(g, 3, 1, d1);
@@ -151,7 +150,7 @@ static void unbalance(double *x, const int *d)
  * EPR_ERR_RANK when neither passes. */
 static epr_status null_vectors(const double *F, double *a, double *b)
 {
-    double f[9], u[9], s[3], v[9], g[9];
+    double f[9], u[9], s[3], v[9];
     int i, d0[3], d1[3];
     epr_status st;
     for (i = 0; i < 9; i++) f[i] = F[i];
@@ -162,11 +161,11 @@ static epr_status null_vectors(const double *F, double *a, double *b)
         for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
         return EPR_OK;
     }
-    balance(f, g, d0, d1);
-    st = svd3(g, u, s, v);
+    balance(f, d0, d1);   /* f is not needed unbalanced any more */
+    st = svd3(f, u, s, v);
     if (EPR_FAILED(st)) return st;
     if (!(s[1] > k_rank2_rel * s[0])) return EPR_ERR_RANK;
-    /* f = diag(2^-d1) g diag(2^-d0): f (2^d0 a) = 0, f^T (2^d1 b) = 0
+    /* F ~ diag(2^-d1) f diag(2^-d0): F (2^d0 a) = 0, F^T (2^d1 b) = 0
      * (a and b are unit vectors of the SVD, so nonzero). */
     for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
     unbalance(a, d0);
