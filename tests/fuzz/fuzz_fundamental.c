@@ -154,17 +154,19 @@ static int explained_by_a_plane(const scene *s, double threshold)
     return (double)best < 2.0 * allow;
 }
 
-/* The rounding floor of the Sampson RMS: e = x1^T F x0 is O(X^2) for
- * coordinates up to X px, its gradient O(X), so a distance carries about
- * eps X px of rounding (a fuzz finding: 6.3e-12 px "raised" to 7.8e-12 px
- * by an exact fit's refinement, X = 1065). Below a few dozen of those, a
- * change of the cost is noise. */
+/* The rounding floor of the Sampson RMS of the matches with mask[i] set
+ * (all: mask NULL): e = x1^T F x0 is O(X^2) for coordinates up to X px,
+ * its gradient O(X), so a distance carries about eps X px of rounding (a
+ * fuzz finding: 6.3e-12 px "raised" to 7.8e-12 px by an exact fit's
+ * refinement, X = 1065). Below a few dozen of those, a change of the cost
+ * is noise, and an exact fit is exact (another: an exact scene fitted to
+ * 8.7e-14 px RMS with a 1.8e-128 px threshold). */
 static double cost_floor(const scene *s, const unsigned char *mask)
 {
     double x = 1.0;
     size_t i;
     for (i = 0; i < s->n; i++) {
-        if (!mask[i]) continue;
+        if (mask && !mask[i]) continue;
         x = fmax(x, fmax(fmax(fabs(s->m[i].x0), fabs(s->m[i].y0)), fmax(fabs(s->m[i].x1), fabs(s->m[i].y1))));
     }
     return 1e-12 + 64.0 * DBL_EPSILON * x;
@@ -221,7 +223,7 @@ static void run_ransac(fuzz_bytes *b, const scene *s)
         FUZZ_CHECK(count == r[0].inliers && count >= 8);
         if (s->exact && !s->planar) {
             FUZZ_CHECK(epr_fundamental_sampson_rms(&r[0].F, s->m, s->n, NULL, &rms) == EPR_OK);
-            FUZZ_CHECK(rms < 0.01 * p.threshold);
+            FUZZ_CHECK(rms < 0.01 * p.threshold + cost_floor(s, NULL));
         }
         if (epr_fundamental_sampson_rms(&F, s->m, s->n, mask[0], &before) == EPR_OK &&
             isfinite(before)) {

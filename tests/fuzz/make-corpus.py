@@ -57,7 +57,11 @@ def fundamental_found_seeds(out):
     sigma_1) its refinement made worse (2.48e-6 to 2.60e-6 px).
     moved-far: an exact scene moved far from the origin whose 8-point fit
     a rank test on the pixel F alone refuses (found by the target's moved
-    check with the equilibration of epr_fundamental_epipoles removed)."""
+    check with the equilibration of epr_fundamental_epipoles removed).
+    tiny-threshold: an exact scene fitted OK to 8.7e-14 px RMS with a
+    1.8e-128 px threshold, which the target's "explains every match" check
+    (RMS below 1% of the threshold) called wrong: the check now allows the
+    rounding floor."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -87,6 +91,9 @@ def fundamental_found_seeds(out):
         "ZlH8Ohe0d5/pkvbZw/Ivxq5eVUJ1qMzCJwu70AoA5c85RgKODj47/pZFktCh56EYPpvhf1sf4+oab3mz2aNiwVsY"
         "3yJCfGyUd8Mp59a5lq1Fk/VLJzSXVZ+hjOWqQ8W0Ag2ziP0oEPdBXPD/DpHVrADxFtGRMZ1aONePK+JSdsVR33sI"
         "w1HTuvnTEns+TIlNAyqfflxwWR0Fe9ogHAFMPinnyJ4="))
+    (out / "fundamental-tiny-threshold").write_bytes(base64.b64decode(
+        "AQNnYnACj5qdv2DrfQAAAAAAAAAAAAAAAGvd3V6ztjbPgeRzc3Nzc3Nzc3Nzc3Nzc6XcJWlzikWhiyZSN8O2wXQe"
+        "BgH2u/uUc3Nzc3NKQOxXfSgrdg=="))
 
 
 def matches_seeds(out):
