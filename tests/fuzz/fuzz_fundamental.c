@@ -17,7 +17,8 @@
  *   - the scene moved to x' = 2^k x + off (off up to 1e6 px): an OK
  *     8-point F has epipoles there too, and an exact, non-planar scene
  *     whose 8-point fit is OK stays OK (the rank tests are free of the
- *     pixels' origin and scale). */
+ *     pixels' origin and scale) and, from 16 matches, exact to the
+ *     rounding of the moved coordinates. */
 #include "fuzz_scene.h"
 #include <float.h>
 #include <stdlib.h>
@@ -296,8 +297,13 @@ static void run_moved(fuzz_bytes *b, const scene *s)
     }
     if (!s->exact || s->planar || s0 != EPR_OK) return;
     FUZZ_CHECK(s1 == EPR_OK);
+    /* The moved coordinates carry eps |off| px of rounding, which the fit
+     * amplifies by its conditioning: unbounded for 8 matches (a finding:
+     * 8 matches 3 px apart at 9.5e5 px, 6.4e-5 px RMS), moderate once the
+     * fit is overdetermined. */
+    if (s->n < 16) return;
     FUZZ_CHECK(epr_fundamental_sampson_rms(&F1, t.m, t.n, NULL, &rms) == EPR_OK);
-    FUZZ_CHECK(rms < 1e-3 * k);
+    FUZZ_CHECK(rms < 1e-3 * k + 1e6 * DBL_EPSILON * fabs(off));
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);

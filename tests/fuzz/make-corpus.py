@@ -61,7 +61,9 @@ def fundamental_found_seeds(out):
     tiny-threshold: an exact scene fitted OK to 8.7e-14 px RMS with a
     1.8e-128 px threshold, which the target's "explains every match" check
     (RMS below 1% of the threshold) called wrong: the check now allows the
-    rounding floor."""
+    rounding floor. moved-8: 8 exact matches 3 px apart moved to 9.5e5 px,
+    whose fit is 6.4e-5 px off there (the input's rounding amplified): the
+    moved check wants exactness from 16 matches only."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -94,6 +96,8 @@ def fundamental_found_seeds(out):
     (out / "fundamental-tiny-threshold").write_bytes(base64.b64decode(
         "AQNnYnACj5qdv2DrfQAAAAAAAAAAAAAAAGvd3V6ztjbPgeRzc3Nzc3Nzc3Nzc3Nzc6XcJWlzikWhiyZSN8O2wXQe"
         "BgH2u/uUc3Nzc3NKQOxXfSgrdg=="))
+    (out / "fundamental-moved-8").write_bytes(base64.b64decode(
+        "AesB630AAAAiAAAA////ADwUHEL9AAAAAAAAAP//AAAAAAAAAAT/////AAAAAAAAAAX//wAgAAAAAANne2d9ng=="))
 
 
 def matches_seeds(out):
