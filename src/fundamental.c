@@ -970,10 +970,16 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
 static int keep_start(const epr_match *m, size_t n, const unsigned char *mask, const double *f0,
                       const double *f)
 {
-    double u[9], s[3], v[9], c0, c1;
+    double u[9], s[3], v[9], c0, c1, g[9];
+    int i;
     if (EPR_FAILED(svd3(f0, u, s, v)) || !(s[2] <= k_rank2_round * s[0])) return 0;
     if (pix_rms(f0, m, n, mask, &c0) != EPR_OK) return 0;
-    return !(pix_rms(f, m, n, mask, &c1) == EPR_OK && c1 <= c0);
+    /* f's cost as epr_fundamental_sampson_rms will give it (normalised
+     * once more): near rank 1 that rounding alone moved the RMS from
+     * 4.3e-7 to 2.8e-6 px (fuzz finding). */
+    for (i = 0; i < 9; i++) g[i] = f[i];
+    if (!unit_sign(g)) return 1;
+    return !(pix_rms(g, m, n, mask, &c1) == EPR_OK && c1 <= c0);
 }
 
 epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned char *mask,

@@ -1456,6 +1456,67 @@ static void test_rank1_refused_anywhere(void **state)
     }
 }
 
+/* A RANSAC F of raw duplicated matches near rank 1 (sigma_2 = 4e-9
+ * sigma_1; fuzz finding) and its inliers: the refinement's own check
+ * measured the refined F before its last normalisation, 4.3e-7 px, while
+ * the F returned measures 2.8e-6 px, above the start's 2.39e-6 px. The
+ * check now measures what the caller gets, and keeps the start. */
+static const epr_match k_refine_renorm[40] = {
+    {-0x1.1521b0096c629p-744, 0x1.0fe9d9e9d9e9ep+9, 0x1.44b70cb70cb7p+7, -0x1.2133813381338p+5},
+    {0x1.7940dd40dd40ep+8, -0x1.9p+6, 0x1.cf4a014a014ap+9, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, 0x1.2fe961e961e96p+9, 0x1.49793b793b794p+9},
+    {-0x1.56e1fc2f8f359p-997, -0x0p+0, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997},
+    {-0x1.7f14af14af14bp+6, -0x1.9p+6, -0x1.9p+6, 0x1.9e71e871e871fp+9},
+    {0x1.0fe9d9e9d9e9ep+9, 0x1.44b70cb70cb7p+7, -0x1.2133813381338p+5, 0x1.7940dd40dd40ep+8},
+    {-0x1.9p+6, 0x1.d0abeaabeaabep+9, -0x1.869ff69ff69ffp+6, 0x1.efdf89df89df8p+9},
+    {-0x0p+0, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.7d52ad52ad52bp+6},
+    {-0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997},
+    {-0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997},
+    {-0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997},
+    {-0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997, -0x1.56e1fc2f8f359p-997},
+    {-0x1.56e1fc2f8f359p-997, -0x1.8e3dfe3dfe3ep+6, 0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3},
+    {0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.5e72427242724p+8},
+    {0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3},
+    {0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.3ed2d2d2d2d2dp+8, 0x1.3ed2d2d2d2d2dp+8},
+    {0x1.3ed2d2d2d2d2dp+8, 0x1.3ed2d2d2d2d2dp+8, 0x1.3ed2d2d2d2d2dp+8, 0x1.3ed2d2d2d2d2dp+8},
+    {0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.a9402940294p+3, 0x1.9e1e1e1e1e1ep+3},
+    {0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.9e1e1e1e1e1ep+3, 0x1.ab982b982b98p+3},
+    {0x1.7072ba72ba72cp+9, 0x1.26aa28aa28aa3p+9, 0x1.7326252625262p+9, 0x1.9ca5f0a5f0a6p+8},
+    {0x1.e462ac62ac62ap+7, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+    {-0x1.9p+6, -0x1.9p+6, -0x1.9p+6, -0x1.9p+6},
+};
+static const unsigned char k_refine_renorm_mask[40] = {0, 0, 1, 1, 1, 0, 0, 1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+
+static void test_refine_cost_as_returned(void **state)
+{
+    epr_mat3 F = {{-0x1.cf62e66945f91p-8, 0x1.cf62e667cc2eap-8, -0x1.13170be491a73p-28, 0x1.5edfe3a91843ep-39, -0x1.2798112a58363p-38, -0x1.777d621d0da1dp-33, -0x1.6a054419223f9p-1, 0x1.6a05443c3ad64p-1, 0x1.748b7f02baa51p-26}};
+    double before, after;
+    (void)state;
+    assert_int_equal(epr_fundamental_sampson_rms(&F, k_refine_renorm, 40, k_refine_renorm_mask, &before), EPR_OK);
+    assert_false(EPR_FAILED(epr_fundamental_refine(k_refine_renorm, 40, k_refine_renorm_mask, 20, &F, NULL)));
+    assert_int_equal(epr_fundamental_sampson_rms(&F, k_refine_renorm, 40, k_refine_renorm_mask, &after), EPR_OK);
+    print_message("near-rank-1 refinement: RMS %.4g px -> %.4g px\n", before, after);
+    assert_true(after <= before);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1484,6 +1545,7 @@ int main(void)
         cmocka_unit_test(test_8point_rank1_refused),
         cmocka_unit_test(test_rank_test_free_of_origin),
         cmocka_unit_test(test_rank1_refused_anywhere),
+        cmocka_unit_test(test_refine_cost_as_returned),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -63,7 +63,9 @@ def fundamental_found_seeds(out):
     (RMS below 1% of the threshold) called wrong: the check now allows the
     rounding floor. moved-8: 8 exact matches 3 px apart moved to 9.5e5 px,
     whose fit is 6.4e-5 px off there (the input's rounding amplified): the
-    moved check wants exactness from 16 matches only."""
+    moved check wants exactness from 16 matches only. refine-renorm: raw
+    matches whose near-rank-1 F the refinement "improved" by its own
+    measure while the F it returned measures worse (2.39e-6 to 2.83e-6 px)."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -98,6 +100,11 @@ def fundamental_found_seeds(out):
         "BgH2u/uUc3Nzc3NKQOxXfSgrdg=="))
     (out / "fundamental-moved-8").write_bytes(base64.b64decode(
         "AesB630AAAAiAAAA////ADwUHEL9AAAAAAAAAP//AAAAAAAAAAT/////AAAAAAAAAAX//wAgAAAAAANne2d9ng=="))
+    (out / "fundamental-refine-renorm").write_bytes(base64.b64decode(
+        "ABWRMycAuwhZ69eRcVIbAJbGKQ2JWa43+FQNnzll0Ppu2wAAAAAAAAAAAAAAlwCAoejn9+fnKQDnAAAAAAAAAMYp"
+        "DYlZrjf4VA2fOWXQ+m7blwAAgKHo5/fn5+cAAAAAAAAAAAAAAP///////////////////////wAAGBgYGCsYGBgY"
+        "GBgYGBgYGBhgGBgYGBgYGBgYGBgYGBgYGBgYGFlZWVlZWVlZWVlZWVlZWVlZWVkYGBgYGBgYKxgYGBgYGBgYGBgY"
+        "GBgYL7WyiQiTDmGzsDRtXQZJAA=="))
 
 
 def matches_seeds(out):
