@@ -9,6 +9,7 @@
  * measured in pixels through the per-image scales (see sampson2). */
 #include <math.h>
 #include <float.h>
+#include <limits.h>
 #include "epirect/fundamental.h"
 #include "epirect/svd.h"
 #include "kernel/chol.h"
@@ -88,15 +89,103 @@ static epr_status rank2(double *f)
     return EPR_OK;
 }
 
-/* 1 when the unit-norm pixel f has rank < 2 by the test of
- * epr_fundamental_epipoles (no epipoles): matches at a few distinct points
- * (duplicates) can make a fit of rank 1, whose Sampson distances are
- * ratios of rounding-sized terms; a degenerate fit, not a result (fuzz
- * findings: sigma_2 = 1e-16 returned OK by the 8-point and RANSAC). */
-static int rank_below_2(const double *f)
+/* Equilibration passes at most (each halves the rows' and columns' spread
+ * in binary exponent: 64 cover any double). */
+static const int k_balance_passes = 64;
+
+/* Scale line i of g (row: stride 3, step 1; column: stride 1, step 3) by
+ * 2^-(e/2), e the binary exponent of its largest entry (zero lines are
+ * left), adding the shifts to d. Returns 1 when a line was scaled. */
+static int balance_lines(double *g, int stride, int step, int *d)
 {
-    double u[9], s[3], v[9];
-    return EPR_FAILED(svd3(f, u, s, v)) || !(s[1] > k_rank2_rel * s[0]);
+    int i, j, e, moved = 0;
+    for (i = 0; i < 3; i++) {
+        double mx = 0.0;
+        for (j = 0; j < 3; j++) mx = fmax(mx, fabs(g[stride * i + step * j]));
+        if (mx == 0.0) continue;
+        (void)frexp(mx, &e);
+        if (e / 2 == 0) continue;
+        for (j = 0; j < 3; j++) g[stride * i + step * j] = ldexp(g[stride * i + step * j], -(e / 2));
+        d[i] -= e / 2;
+        moved = 1;
+    }
+    return moved;
+}
+
+/* g <- diag(2^d1) g diag(2^d0) with every row and column's largest entry
+ * near 1 (Ruiz's equilibration, exact in powers of two). */
+static void balance(double *g, int *d0, int *d1)
+{
+    int i, pass;
+    for (i = 0; i < 3; i++) d0[i] = d1[i] = 0;
+    for (pass = 0; pass < k_balance_passes; pass++) {
+        int moved = balance_lines(g, 3, 1, d1);
+        if (!(balance_lines(g, 1, 3, d0) | moved)) break;
+    }
+}
+
+/* x_i *= 2^d_i for a nonzero x, times a common power of two that puts
+ * the largest in [0.5, 1): nothing overflows, and only parts below 2^-1074
+ * of it underflow. */
+static void unbalance(double *x, const int *d)
+{
+    int i, e, top = INT_MIN;
+    for (i = 0; i < 3; i++) {
+        if (x[i] == 0.0) continue;
+        (void)frexp(x[i], &e);
+        if (e + d[i] > top) top = e + d[i];
+    }
+    for (i = 0; i < 3; i++) x[i] = ldexp(x[i], d[i] - top);
+}
+
+/* Null vectors of F (any scale) when it has rank 2, a (F a = 0) and
+ * b (F^T b = 0), not normalised: sigma_2 > k_rank2_rel sigma_1 of F, or
+ * of F equilibrated (balance) when F does not pass. A relative test on the
+ * pixel F alone depends on where the points lie: translating exact
+ * scenes by 1e5 px takes sigma_2 / sigma_1 below 1e-12, scaling by 10
+ * to 1e-8; the translation and the scale only grade F's rows and
+ * columns, which the equilibration undoes, while the power-of-two scaling
+ * keeps an F of rank 1 exactly rank 1. The one rank test of
+ * epr_fundamental_epipoles and of the fits' outputs, so they agree.
+ * EPR_ERR_RANK when neither passes. */
+static epr_status null_vectors(const double *F, double *a, double *b)
+{
+    double f[9], u[9], s[3], v[9];
+    int i, d0[3], d1[3];
+    epr_status st;
+    for (i = 0; i < 9; i++) f[i] = F[i];
+    if (!unit_sign(f)) return EPR_ERR_RANK;
+    st = svd3(f, u, s, v);
+    if (EPR_FAILED(st)) return st;
+    if (s[1] > k_rank2_rel * s[0]) {
+        for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
+        return EPR_OK;
+    }
+    balance(f, d0, d1);   /* f is not needed unbalanced any more */
+    st = svd3(f, u, s, v);
+    if (EPR_FAILED(st)) return st;
+    if (!(s[1] > k_rank2_rel * s[0])) return EPR_ERR_RANK;
+    /* F ~ diag(2^-d1) f diag(2^-d0): F (2^d0 a) = 0, F^T (2^d1 b) = 0
+     * (a and b are unit vectors of the SVD, so nonzero). */
+    for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
+    unbalance(a, d0);
+    unbalance(b, d1);
+    return EPR_OK;
+}
+
+/* 1 when a fit has rank < 2: its normalised fn (points O(1), so the test
+ * means the same at any pixel origin and scale) has sigma_2 <=
+ * k_rank2_rel sigma_1, or its pixel f has no epipoles by null_vectors
+ * (never true of an exact fit so far: a guard that keeps the two in
+ * agreement). Matches at a few distinct points (duplicates) can make a
+ * fit of rank 1, whose Sampson distances are ratios of rounding-sized
+ * terms; a degenerate fit, not a result (fuzz findings: sigma_2 = 1e-16
+ * returned OK by the 8-point and RANSAC). */
+static int rank_below_2(const double *fn, const double *f)
+{
+    double u[9], s[3], v[9], a[3], b[3];
+    if (EPR_FAILED(svd3(fn, u, s, v)) || !(s[1] > k_rank2_rel * s[0])) return 1;
+    return EPR_FAILED(null_vectors(f, a, b));
 }
 
 /* sigma_3 / sigma_1 at or below: rank 2 to rounding (the library's own
@@ -372,7 +461,7 @@ epr_status epr_fundamental_8point_with_solver(const epr_match *m, size_t n, cons
     if (EPR_FAILED(st)) return st;
     denormalise(&N, fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
-    if (rank_below_2(f)) return EPR_ERR_DEGENERATE;
+    if (rank_below_2(fn, f)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < 9; i++) F->m[i] = f[i];
     return EPR_OK;
 }
@@ -881,10 +970,16 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
 static int keep_start(const epr_match *m, size_t n, const unsigned char *mask, const double *f0,
                       const double *f)
 {
-    double u[9], s[3], v[9], c0, c1;
+    double u[9], s[3], v[9], c0, c1, g[9];
+    int i;
     if (EPR_FAILED(svd3(f0, u, s, v)) || !(s[2] <= k_rank2_round * s[0])) return 0;
     if (pix_rms(f0, m, n, mask, &c0) != EPR_OK) return 0;
-    return !(pix_rms(f, m, n, mask, &c1) == EPR_OK && c1 <= c0);
+    /* f's cost as epr_fundamental_sampson_rms will give it (normalised
+     * once more): near rank 1 that rounding alone moved the RMS from
+     * 4.3e-7 to 2.8e-6 px (fuzz finding). */
+    for (i = 0; i < 9; i++) g[i] = f[i];
+    if (!unit_sign(g)) return 1;
+    return !(pix_rms(g, m, n, mask, &c1) == EPR_OK && c1 <= c0);
 }
 
 epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned char *mask,
@@ -1042,11 +1137,10 @@ static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int i
 /* One-image transfer error (px^2, in image 1) of a normalised match under H. */
 static double transfer2(const rctx *C, const double *H, const double *p)
 {
-    double u = H[0] * p[0] + H[1] * p[1] + H[2];
-    double v = H[3] * p[0] + H[4] * p[1] + H[5];
-    double w = H[6] * p[0] + H[7] * p[1] + H[8], dx, dy;
-    if (w == 0.0) return HUGE_VAL;
-    dx = u / w - p[2]; dy = v / w - p[3];
+    double h[3], dx, dy;
+    epr_k_m3_apply_xy(H, p[0], p[1], h);
+    if (h[2] == 0.0) return HUGE_VAL;
+    dx = h[0] / h[2] - p[2]; dy = h[1] / h[2] - p[3];
     return (dx * dx + dy * dy) / C->w1;
 }
 
@@ -1075,7 +1169,7 @@ static int h_from_triplet(const double *A, const double *e, const double *q0,
         x0[0] = q[i][0]; x0[1] = q[i][1]; x0[2] = 1.0;
         x1[0] = q[i][2]; x1[1] = q[i][3]; x1[2] = 1.0;
         M[3 * i] = x0[0]; M[3 * i + 1] = x0[1]; M[3 * i + 2] = 1.0;
-        for (j = 0; j < 3; j++) Ax[j] = A[3 * j] * x0[0] + A[3 * j + 1] * x0[1] + A[3 * j + 2];
+        epr_k_m3_apply_xy(A, x0[0], x0[1], Ax);
         epr_k_v3_cross(x1, Ax, c1);
         epr_k_v3_cross(x1, e, c2);
         d = c2[0] * c2[0] + c2[1] * c2[1] + c2[2] * c2[2];
@@ -1085,7 +1179,8 @@ static int h_from_triplet(const double *A, const double *e, const double *q0,
     det = epr_k_m3_det(M);
     if (!(fabs(det) > k_plane_det_min)) return 0;
     epr_k_m3_adj(M, Mi);
-    for (j = 0; j < 3; j++) x[j] = (Mi[3 * j] * b[0] + Mi[3 * j + 1] * b[1] + Mi[3 * j + 2] * b[2]) / det;
+    epr_k_m3_apply(Mi, b, x);
+    for (j = 0; j < 3; j++) x[j] /= det;
     for (i = 0; i < 3; i++)
         for (j = 0; j < 3; j++) H[3 * i + j] = A[3 * i + j] - e[i] * x[j];
     return epr_k_all_finite(H, 9);
@@ -1125,34 +1220,42 @@ static size_t count_plane(const rctx *C, const double *H, double thr2)
     return cnt;
 }
 
-/* The local optimisation can turn a sound sample into a plane-degenerate
- * model (an 8-point fit dominated by plane points), which the sample test
- * cannot see. Look for the dominant plane among the model's inliers: H from
- * F and random inlier triplets, scored by their transfer inliers; the model
- * is suspect when one plane holds half of its support. */
-static int degenerate_support(rctx *C, const double *F, size_t inliers, double thr2,
-                              double *Hout, size_t *plane_count)
+/* The best-supported homography compatible with F among `trials` through
+ * triplets of its inliers drawn from rng: H (written when a triplet gives
+ * one) and its transfer count (below thr2, over all matches) *best. 0
+ * when F has no plane basis or k_support_draws draws find no 3 inliers. */
+static int best_plane(const rctx *C, prng *rng, const double *F, double thr2, int trials,
+                      double *H, size_t *best)
 {
-    double e[3], A[9], H[9], pts[3][4];
-    size_t best = 0;
+    double e[3], A[9], Ht[9], pts[3][4];
     int trial, k, tries, j;
-    *plane_count = 0;
+    *best = 0;
     if (!plane_basis(F, e, A)) return 0;
-    for (trial = 0; trial < k_support_trials; trial++) {
-        size_t cnt = 0;
+    for (trial = 0; trial < trials; trial++) {
+        size_t cnt;
         for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
-            size_t idx = prng_index(&C->rng, C->n);
-            to_norm(&C->N, &C->m[idx], pts[k]);
+            to_norm(&C->N, &C->m[prng_index(rng, C->n)], pts[k]);
             if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
         }
         if (k < 3) return 0;
-        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], H)) continue;
-        cnt = count_plane(C, H, thr2);
-        if (cnt > best) {
-            best = cnt;
-            for (j = 0; j < 9; j++) Hout[j] = H[j];
-        }
+        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], Ht)) continue;
+        cnt = count_plane(C, Ht, thr2);
+        if (cnt > *best) { *best = cnt; for (j = 0; j < 9; j++) H[j] = Ht[j]; }
     }
+    return 1;
+}
+
+/* The local optimisation can turn a sound sample into a plane-degenerate
+ * model (an 8-point fit dominated by plane points), which the sample test
+ * cannot see. Look for the dominant plane among the model's inliers
+ * (best_plane on the run's random stream); the model is suspect when one
+ * plane holds half of its support. */
+static int degenerate_support(rctx *C, const double *F, size_t inliers, double thr2,
+                              double *Hout, size_t *plane_count)
+{
+    size_t best;
+    *plane_count = 0;
+    if (!best_plane(C, &C->rng, F, thr2, k_support_trials, Hout, &best)) return 0;
     *plane_count = best;
     return best >= 8 && 2 * best >= inliers;
 }
@@ -1217,7 +1320,7 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
             }
             if (ok) {
                 double x0[3] = {pp[k][0], pp[k][1], 1.0}, x1[3] = {pp[k][2], pp[k][3], 1.0}, Hx[3];
-                for (j = 0; j < 3; j++) Hx[j] = H[3 * j] * x0[0] + H[3 * j + 1] * x0[1] + H[3 * j + 2];
+                epr_k_m3_apply_xy(H, x0[0], x0[1], Hx);
                 epr_k_v3_cross(x1, Hx, ll[k]);
             }
         }
@@ -1352,7 +1455,7 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
 {
     size_t inl;
     double c = msac(C, F, B->raw, &inl), raw[9];
-    int j, same = 1;
+    int j;
     /* So-far-the-best among the raw sample models (not against the locally
      * optimised best: a noisy all-inlier 7-point model rarely beats that,
      * and would never be polished). */
@@ -1361,13 +1464,13 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
     for (j = 0; j < 9; j++) raw[j] = F[j];
     local_opt(C, F, &c, &inl, k_lo_sample_iters, EPR_FUNDAMENTAL_8POINT_NORMAL);
     plane_recovery(C, raw, pts, F, &c, &inl);
-    /* Still the raw model (nothing above improved it): det(F) = 0 only as
-     * well as its cubic's root, and for a nearly rank-1 pencil that leaves
-     * sigma_3 near sigma_2 (fuzz finding: 3e-9 and 5e-9), an F of rank 3 the
-     * refinement must not start from. The model that may be returned is
-     * its rank-2 projection: scored as such. */
-    for (j = 0; j < 9; j++) same &= F[j] == raw[j];
-    if (same) {
+    /* Still the raw model: both steps above replace F only with a model of
+     * strictly lower cost, so an unchanged cost means an unchanged F. Its
+     * det(F) = 0 holds only as well as its cubic's root, and for a nearly
+     * rank-1 pencil that leaves sigma_3 near sigma_2 (fuzz finding: 3e-9
+     * and 5e-9), an F of rank 3 the refinement must not start from. The
+     * model that may be returned is its rank-2 projection: scored as such. */
+    if (c == B->raw) {
         if (EPR_FAILED(rank2(F)) || !unit_sign(F)) return 0;
         c = msac(C, F, HUGE_VAL, &inl);
     }
@@ -1529,14 +1632,14 @@ static void echo_count(const rctx *C, const double *F, const double *Hi, size_t 
 {
     const xform *t = &C->N.t0;
     const epr_match *mi = &C->m[i];
-    double u = Hi[0] * p[2] + Hi[1] * p[3] + Hi[2], v = Hi[3] * p[2] + Hi[4] * p[3] + Hi[5];
-    double w = Hi[6] * p[2] + Hi[7] * p[3] + Hi[8], q[ECHO_Q][2], pj[4], dx, dy, lo[2], hi[2];
+    double h[3], q[ECHO_Q][2], pj[4], dx, dy, lo[2], hi[2];
     double r = sqrt(k_echo_r2);
     int hit[ECHO_Q] = {0}, k;
     size_t j;
-    if (w == 0.0) return;
-    q[0][0] = u / (w * t->s) + t->cx;
-    q[0][1] = v / (w * t->s) + t->cy;
+    epr_k_m3_apply_xy(Hi, p[2], p[3], h);   /* the right point carried back */
+    if (h[2] == 0.0) return;
+    q[0][0] = h[0] / (h[2] * t->s) + t->cx;
+    q[0][1] = h[1] / (h[2] * t->s) + t->cy;
     dx = q[0][0] - mi->x0; dy = q[0][1] - mi->y0;
     for (k = 0; k < ECHO_CTL; k++) {
         q[1 + k][0] = q[0][0] + k_echo_ctl[k][0];
@@ -1567,27 +1670,13 @@ static void echo_count(const rctx *C, const double *F, const double *Hi, size_t 
     }
 }
 
-/* Dominant plane among the inliers of F (DEGENSAC's support search on a
- * copy of the context, so the caller's random stream is untouched). */
+/* Dominant plane among the inliers of F (best_plane on a copy of the
+ * random stream, so the caller's is untouched). */
 static int planar_plane(const rctx *C, const double *F, double thr2, double *H)
 {
-    rctx D = *C;
-    double e[3], A[9], Ht[9], pts[3][4];
-    size_t best = 0;
-    int trial, k, tries, j;
-    if (!plane_basis(F, e, A)) return 0;
-    for (trial = 0; trial < k_planar_trials; trial++) {
-        size_t cnt;
-        for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
-            to_norm(&C->N, &C->m[prng_index(&D.rng, C->n)], pts[k]);
-            if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
-        }
-        if (k < 3) return 0;
-        if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], Ht)) continue;
-        cnt = count_plane(C, Ht, thr2);
-        if (cnt > best) { best = cnt; for (j = 0; j < 9; j++) H[j] = Ht[j]; }
-    }
-    return best >= 4;
+    prng r = C->rng;
+    size_t best;
+    return best_plane(C, &r, F, thr2, k_planar_trials, H, &best) && best >= 4;
 }
 
 /* Is the normalised match p an inlier of F, and off the plane H? */
@@ -1635,7 +1724,7 @@ static epr_status ransac_output(const rctx *C, const double *Fn, unsigned char *
     size_t i, cnt = 0;
     denormalise(&C->N, Fn, f);
     if (!unit_sign(f) || !epr_k_all_finite(f, 9)) return EPR_ERR_NOT_FINITE;
-    if (rank_below_2(f)) return EPR_ERR_DEGENERATE;
+    if (rank_below_2(Fn, f)) return EPR_ERR_DEGENERATE;
     for (i = 0; i < C->n; i++) {
         int in = sampson2_pix_inl(f, &C->m[i]) < C->t2;
         if (mask) mask[i] = (unsigned char)in;
@@ -1715,17 +1804,13 @@ static void epipole_sign(double *e, bool *at_inf)
 epr_status epr_fundamental_epipoles(const epr_mat3 *F, epr_vec3 *e0, epr_vec3 *e1,
                                     bool *e0_at_inf, bool *e1_at_inf)
 {
-    double f[9], u[9], s[3], v[9], a[3], b[3];
+    double a[3], b[3];
     int i;
     epr_status st;
     if (!F || !e0 || !e1) return EPR_ERR_NULL;
     if (!epr_k_all_finite(F->m, 9)) return EPR_ERR_NOT_FINITE;
-    for (i = 0; i < 9; i++) f[i] = F->m[i];
-    if (!unit_sign(f)) return EPR_ERR_RANK;
-    st = svd3(f, u, s, v);
+    st = null_vectors(F->m, a, b);
     if (EPR_FAILED(st)) return st;
-    if (!(s[1] > k_rank2_rel * s[0])) return EPR_ERR_RANK;
-    for (i = 0; i < 3; i++) { a[i] = v[3 * i + 2]; b[i] = u[3 * i + 2]; }
     {
         double na = epr_k_norm_n(a, 3), nb = epr_k_norm_n(b, 3);
         for (i = 0; i < 3; i++) { a[i] /= na; b[i] /= nb; }

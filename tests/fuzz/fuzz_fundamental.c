@@ -13,7 +13,12 @@
  *     pattern refusal for scenes whose off-plane matches determine F (fuzz
  *     findings: 16 of 95, 17 of 28); every 7-point solution explains its
  *     7 matches;
- *   - the refinement never raises the cost (beyond the cost's rounding). */
+ *   - the refinement never raises the cost (beyond the cost's rounding);
+ *   - the scene moved to x' = 2^k x + off (off up to 1e6 px): an OK
+ *     8-point F has epipoles there too, and an exact, non-planar scene
+ *     whose 8-point fit is OK stays OK (the rank tests are free of the
+ *     pixels' origin and scale) and, from 16 matches, exact to the
+ *     rounding of the moved coordinates. */
 #include "fuzz_scene.h"
 #include <float.h>
 #include <stdlib.h>
@@ -150,17 +155,19 @@ static int explained_by_a_plane(const scene *s, double threshold)
     return (double)best < 2.0 * allow;
 }
 
-/* The rounding floor of the Sampson RMS: e = x1^T F x0 is O(X^2) for
- * coordinates up to X px, its gradient O(X), so a distance carries about
- * eps X px of rounding (a fuzz finding: 6.3e-12 px "raised" to 7.8e-12 px
- * by an exact fit's refinement, X = 1065). Below a few dozen of those, a
- * change of the cost is noise. */
+/* The rounding floor of the Sampson RMS of the matches with mask[i] set
+ * (all: mask NULL): e = x1^T F x0 is O(X^2) for coordinates up to X px,
+ * its gradient O(X), so a distance carries about eps X px of rounding (a
+ * fuzz finding: 6.3e-12 px "raised" to 7.8e-12 px by an exact fit's
+ * refinement, X = 1065). Below a few dozen of those, a change of the cost
+ * is noise, and an exact fit is exact (another: an exact scene fitted to
+ * 8.7e-14 px RMS with a 1.8e-128 px threshold). */
 static double cost_floor(const scene *s, const unsigned char *mask)
 {
     double x = 1.0;
     size_t i;
     for (i = 0; i < s->n; i++) {
-        if (!mask[i]) continue;
+        if (mask && !mask[i]) continue;
         x = fmax(x, fmax(fmax(fabs(s->m[i].x0), fabs(s->m[i].y0)), fmax(fabs(s->m[i].x1), fabs(s->m[i].y1))));
     }
     return 1e-12 + 64.0 * DBL_EPSILON * x;
@@ -217,7 +224,7 @@ static void run_ransac(fuzz_bytes *b, const scene *s)
         FUZZ_CHECK(count == r[0].inliers && count >= 8);
         if (s->exact && !s->planar) {
             FUZZ_CHECK(epr_fundamental_sampson_rms(&r[0].F, s->m, s->n, NULL, &rms) == EPR_OK);
-            FUZZ_CHECK(rms < 0.01 * p.threshold);
+            FUZZ_CHECK(rms < 0.01 * p.threshold + cost_floor(s, NULL));
         }
         if (epr_fundamental_sampson_rms(&F, s->m, s->n, mask[0], &before) == EPR_OK &&
             isfinite(before)) {
@@ -265,6 +272,40 @@ static void run_minimal(const scene *s)
     }
 }
 
+/* The 8-point on the scene moved by a fuzzer-chosen offset and scale (read
+ * last, so the other checks decode every input as before). */
+static void run_moved(fuzz_bytes *b, const scene *s)
+{
+    static scene t;
+    epr_mat3 F0, F1;
+    double off, k, rms = 0.0;
+    size_t i;
+    epr_status s0, s1;
+    if (fb_u8(b) < 128 || s->n < 8) return;
+    off = pow(10.0, fb_unit(b, 0.0, 6.0)) * (fb_u8(b) & 1 ? -1.0 : 1.0);
+    k = ldexp(1.0, fb_int(b, -4, 4));
+    t = *s;
+    for (i = 0; i < t.n; i++) {
+        t.m[i].x0 = k * t.m[i].x0 + off; t.m[i].y0 = k * t.m[i].y0 + off;
+        t.m[i].x1 = k * t.m[i].x1 + off; t.m[i].y1 = k * t.m[i].y1 + off;
+    }
+    s0 = epr_fundamental_8point(s->m, s->n, &F0);
+    s1 = epr_fundamental_8point(t.m, t.n, &F1);
+    if (s1 == EPR_OK) {
+        check_unit_f(&F1);
+        check_epipoles(&F1);
+    }
+    if (!s->exact || s->planar || s0 != EPR_OK) return;
+    FUZZ_CHECK(s1 == EPR_OK);
+    /* The moved coordinates carry eps |off| px of rounding, which the fit
+     * amplifies by its conditioning: unbounded for 8 matches (a finding:
+     * 8 matches 3 px apart at 9.5e5 px, 6.4e-5 px RMS), moderate once the
+     * fit is overdetermined. */
+    if (s->n < 16) return;
+    FUZZ_CHECK(epr_fundamental_sampson_rms(&F1, t.m, t.n, NULL, &rms) == EPR_OK);
+    FUZZ_CHECK(rms < 1e-3 * k + 1e6 * DBL_EPSILON * fabs(off));
+}
+
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
@@ -283,5 +324,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     }
     run_minimal(&s);
     run_ransac(&b, &s);
+    run_moved(&b, &s);
     return 0;
 }

@@ -54,7 +54,18 @@ def fundamental_found_seeds(out):
     (6.3e-12 to 7.8e-12 px at 1065 px coordinates). rank1-8point: raw
     matches, 31 of them one duplicated point, whose 8-point F of rank 1 was
     returned OK. refine-near-rank1: raw matches whose F (sigma_2 = 1e-10
-    sigma_1) its refinement made worse (2.48e-6 to 2.60e-6 px)."""
+    sigma_1) its refinement made worse (2.48e-6 to 2.60e-6 px).
+    moved-far: an exact scene moved far from the origin whose 8-point fit
+    a rank test on the pixel F alone refuses (found by the target's moved
+    check with the equilibration of epr_fundamental_epipoles removed).
+    tiny-threshold: an exact scene fitted OK to 8.7e-14 px RMS with a
+    1.8e-128 px threshold, which the target's "explains every match" check
+    (RMS below 1% of the threshold) called wrong: the check now allows the
+    rounding floor. moved-8: 8 exact matches 3 px apart moved to 9.5e5 px,
+    whose fit is 6.4e-5 px off there (the input's rounding amplified): the
+    moved check wants exactness from 16 matches only. refine-renorm: raw
+    matches whose near-rank-1 F the refinement "improved" by its own
+    measure while the F it returned measures worse (2.39e-6 to 2.83e-6 px)."""
     import base64
     (out / "fundamental-planar-thin").write_bytes(base64.b64decode(
         "Aet9AAAAAAAAAAAAAAAAAAAAAAAAAAAAAABr3d1esxwgAkmsdFni79KlQG+s/wkAAAAAAAB0WeLv8qVAb3Ns"
@@ -79,6 +90,21 @@ def fundamental_found_seeds(out):
     (out / "fundamental-rank1-8point").write_bytes(base64.b64decode(
         "ABWRWbsVMRI3KSjWYkNLK7FtuC/4i4xbk/8YGBgYGBgYGE+w6ufn5xgYGBgYGBgYGBgYGBgYGE+wGBgYGBgYGBgY"
         "GBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgYGBgWFhYWFrAYFF8YR2niTw=="))
+    (out / "fundamental-moved-far").write_bytes(base64.b64decode(
+        "Aes7CP/Ja6DnNUWiPDn0LAXTMCsOP9yWc9GQxAfradcqKstfHH7k0mmB0VrIiljw2pip6lZPhY/U43csA0zqYjDH"
+        "ZlH8Ohe0d5/pkvbZw/Ivxq5eVUJ1qMzCJwu70AoA5c85RgKODj47/pZFktCh56EYPpvhf1sf4+oab3mz2aNiwVsY"
+        "3yJCfGyUd8Mp59a5lq1Fk/VLJzSXVZ+hjOWqQ8W0Ag2ziP0oEPdBXPD/DpHVrADxFtGRMZ1aONePK+JSdsVR33sI"
+        "w1HTuvnTEns+TIlNAyqfflxwWR0Fe9ogHAFMPinnyJ4="))
+    (out / "fundamental-tiny-threshold").write_bytes(base64.b64decode(
+        "AQNnYnACj5qdv2DrfQAAAAAAAAAAAAAAAGvd3V6ztjbPgeRzc3Nzc3Nzc3Nzc3Nzc6XcJWlzikWhiyZSN8O2wXQe"
+        "BgH2u/uUc3Nzc3NKQOxXfSgrdg=="))
+    (out / "fundamental-moved-8").write_bytes(base64.b64decode(
+        "AesB630AAAAiAAAA////ADwUHEL9AAAAAAAAAP//AAAAAAAAAAT/////AAAAAAAAAAX//wAgAAAAAANne2d9ng=="))
+    (out / "fundamental-refine-renorm").write_bytes(base64.b64decode(
+        "ABWRMycAuwhZ69eRcVIbAJbGKQ2JWa43+FQNnzll0Ppu2wAAAAAAAAAAAAAAlwCAoejn9+fnKQDnAAAAAAAAAMYp"
+        "DYlZrjf4VA2fOWXQ+m7blwAAgKHo5/fn5+cAAAAAAAAAAAAAAP///////////////////////wAAGBgYGCsYGBgY"
+        "GBgYGBgYGBhgGBgYGBgYGBgYGBgYGBgYGBgYGFlZWVlZWVlZWVlZWVlZWVlZWVkYGBgYGBgYKxgYGBgYGBgYGBgY"
+        "GBgYL7WyiQiTDmGzsDRtXQZJAA=="))
 
 
 def matches_seeds(out):
