@@ -32,7 +32,9 @@ static const char k_help[] =
     "(RANSAC seeds 1..5), stopping at the first that succeeds with at least half\n"
     "of the guided matches as inliers; else the one with the most final inliers\n"
     "is kept. Deterministic. Written: the inliers of that last F (--all: every\n"
-    "refined guided match).\n"
+    "refined guided match). Those inliers must also pass the robust fit that\n"
+    "rectify makes first (MSAC defaults, seed 1): a set it finds explained by a\n"
+    "plane or a repeated pattern is refused (status planar, exit 2).\n"
     "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
     "\n"
     "options:\n"
@@ -404,6 +406,26 @@ static epr_status match_all(const mctx *c, const epr_features_match_config *mc, 
     return st;
 }
 
+/* The written inliers g[mask] through the first robust fit that rectify
+ * makes of a match file (RANSAC defaults, seed 1): a set it calls planar
+ * (one plane or a repeated pattern explains it, e.g. a chessboard matched
+ * a square off) is refused here too, so that match never reports ok for
+ * matches that do not fix F. */
+static epr_status confirm_written(const epr_match *g, const unsigned char *mask, size_t n)
+{
+    epr_match *w = (epr_match *)malloc((n + 1) * sizeof *w);
+    unsigned char *wm = (unsigned char *)malloc(n + 1);
+    epr_fundamental_ransac_params rp;
+    epr_fundamental_result r;
+    size_t i, k = 0;
+    epr_status st = !w || !wm ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
+    for (i = 0; st == EPR_OK && i < n; i++)
+        if (mask[i]) w[k++] = g[i];
+    if (st == EPR_OK) st = epr_fundamental_ransac(w, k, &rp, wm, &r);
+    free(w); free(wm);
+    return st == EPR_ERR_PLANAR ? st : EPR_OK;
+}
+
 static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
 {
     size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
@@ -436,6 +458,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
         }
     }
     free(m); free(tg); free(tm); free(pairs);
+    if (st == EPR_OK && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
     return st == EPR_OK ? best : st;
 }
 

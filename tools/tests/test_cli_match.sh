@@ -140,6 +140,11 @@ planar_pair() {
     run 2 "$EPI" match "$P/left.png" "$P/right.png" -o "$T/rig.txt" --json - \
         && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/rig.txt" ] \
         && ok "rig_dev from pixels: match refuses (planar)" || fail "rig_dev match"
+    # At 1000 features the guided set passes match's own robust fit, but
+    # its inliers (what is written) do not pass rectify's: refused too.
+    run 2 "$EPI" match "$P/left.png" "$P/right.png" -o "$T/rig.txt" --max 1000 \
+        && err_mentions "explained by one plane" && [ ! -e "$T/rig.txt" ] \
+        && ok "rig_dev --max 1000: match refuses what rectify would (planar)" || fail "rig_dev match --max 1000"
 }
 
 good_runs
