@@ -78,6 +78,7 @@ epr_sources = files(
   'src/features/describe_sse2.c',
   'src/features/harris_sse2.c',
   'src/features/guided.c',
+  'src/features/guided_popcnt.c',
   'src/features/refine.c',
   'src/features/pattern.c',
   'src/features/stream.c',

@@ -1,7 +1,7 @@
 /* Guided re-matching along the epipolar lines of a known F. */
 #include <math.h>
 #include <string.h>
-#include "features_internal.h"
+#include "guided_internal.h"
 #include "kernel/sampson.h"
 
 epr_status epr_features_guided_config_default(epr_features_guided_config *cfg)
@@ -43,81 +43,123 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
     return epr_features_positions_finite(a, na, b, nb);
 }
 
-/* Nearest and second-nearest band candidate of one left feature: the
- * terms t of its epipolar line, the best index (nb: none) and distances. */
+/* Candidates whose Hamming distances are taken at once. */
+#define BAND_BATCH 64
+
+/* One left feature's band: the terms a0, a1, a2 of its epipolar line, its
+ * descriptor words, the candidates found so far (cand[nc], waiting for
+ * their distances) and the nearest of those taken (s). */
 typedef struct band {
     const double *f;
-    const epr_feature *q, *b;
+    const epr_feature *b;
     uint64_t qw[4];
-    size_t nb, best;
-    epr_k_epi t;
-    double tol2;
-    uint32_t d1, d2;
+    size_t nb;
+    double a0, a1, a2, tol2;
+    int popcnt;
+    epr_fguided s;
+    uint32_t nc, cand[BAND_BATCH];
 } band;
 
-/* Right feature j when it is in the band (squared Sampson distance <= tol2,
- * tested without a division); ties go to the lower index, so the result
- * does not depend on the order in which candidates come. */
-static void band_try(band *bd, size_t j)
+/* The distances of the waiting candidates into bd->s. */
+static void band_flush(band *bd)
+{
+    uint32_t i;
+#if EPR_FEATURES_HAVE_POPCNT
+    if (bd->popcnt) {
+        epr_features_guided_take_popcnt(&bd->s, bd->qw, bd->b, bd->cand, bd->nc);
+        bd->nc = 0;
+        return;
+    }
+#endif
+    for (i = 0; i < bd->nc; i++)
+        epr_features_guided_take(&bd->s, epr_features_hamming_w(bd->qw, bd->b[bd->cand[i]].desc), bd->cand[i]);
+    bd->nc = 0;
+}
+
+/* Right feature j at (x1, y1) when it is in the band (squared Sampson
+ * distance <= tol2, tested without a division): a candidate. */
+static void band_try(band *bd, uint32_t j, double x1, double y1)
 {
     const double *f = bd->f;
-    double x1 = bd->b[j].x, y1 = bd->b[j].y;
-    uint32_t d;
-    bd->t.e = x1 * bd->t.a0 + y1 * bd->t.a1 + bd->t.a2;
-    bd->t.b0 = f[0] * x1 + f[3] * y1 + f[6];
-    bd->t.b1 = f[1] * x1 + f[4] * y1 + f[7];
-    if (!(bd->t.e * bd->t.e <= bd->tol2 * epr_k_epi_den(&bd->t)))
+    epr_k_epi t;
+    t.a0 = bd->a0;
+    t.a1 = bd->a1;
+    t.e = x1 * bd->a0 + y1 * bd->a1 + bd->a2;
+    t.b0 = f[0] * x1 + f[3] * y1 + f[6];
+    t.b1 = f[1] * x1 + f[4] * y1 + f[7];
+    if (!(t.e * t.e <= bd->tol2 * epr_k_epi_den(&t)))
         return;
-    d = epr_features_hamming_w(bd->qw, bd->b[j].desc);
-    if (d < bd->d1 || (d == bd->d1 && j < bd->best)) {
-        bd->d2 = bd->d1;
-        bd->d1 = d;
-        bd->best = j;
-    } else if (d < bd->d2) {
-        bd->d2 = d;
-    }
+    bd->cand[bd->nc++] = j;
+    if (bd->nc == BAND_BATCH)
+        band_flush(bd);
 }
 
 static void band_start(band *bd, const epr_feature *q)
 {
-    bd->t = epr_k_epi_terms(bd->f, q->x, q->y, 0.0, 0.0);
-    bd->q = q;
+    epr_k_epi t = epr_k_epi_terms(bd->f, q->x, q->y, 0.0, 0.0);
+    bd->a0 = t.a0;
+    bd->a1 = t.a1;
+    bd->a2 = t.a2;
     epr_features_desc_words(q->desc, bd->qw);
-    bd->best = bd->nb;
-    bd->d1 = 257;
-    bd->d2 = 257;
+    bd->s.best = (uint32_t)bd->nb;
+    bd->s.d1 = 257;
+    bd->s.d2 = 257;
+    bd->nc = 0;
 }
 
-/* The right features bucketed by a grid of square cells (side s, origin
- * x0, y0, gx x gy cells): cell c holds order[start[c] .. start[c + 1]),
- * ascending. bmax bounds |(F^T x1)_{0,1}|^2 over the cells' box. all: no
- * grid (every feature is a candidate). */
-typedef struct grid {
-    double x0, y0, s, bmax;
-    int gx, gy, all;
+/* The right features bucketed for one line direction: strips of width w
+ * along u (u = x for lines closer to horizontal, u = y otherwise), each cut
+ * into m rows of height h along v (the other coordinate) and sorted by v:
+ * cell k m + r holds order[start[k m + r] .. start[k m + r + 1]), so
+ * strip k is order[start[k m] .. start[k m + m]), ascending in v (the cell
+ * index is monotone in v); pos[2 i], pos[2 i + 1] are the x, y of
+ * order[i], v is pos[2 i + vi]. bm[k] bounds |(F^T x1)_{0,1}|^2 over strip
+ * k. Cells are found by multiplying with iw = 1 / w, ih = 1 / h, the same
+ * rounding when built and when searched. */
+typedef struct strips {
+    double u0, v0, w, h, iw, ih;
+    int n, m, vi;
     uint32_t *start, *order;
+    float *pos;
+    double *bm;
+} strips;
+
+/* Both directions (st[1]: u = y); all: no buckets (every feature is a
+ * candidate). */
+typedef struct grid {
+    double bmax, span;
+    int all;
+    strips st[2];
 } grid;
 
-/* Cells of about GRID_PER_CELL features; at most this many cells. */
+/* Square cells of about GRID_PER_CELL features, split into STRIP_SPLIT
+ * strips; at most grid_cap cells per direction. */
 #define GRID_PER_CELL 4
-static size_t grid_cap(size_t nb) { return nb / GRID_PER_CELL + 16; }
+#define STRIP_SPLIT 2
+static size_t grid_cap(size_t nb) { return STRIP_SPLIT * (nb / GRID_PER_CELL + 16); }
 
-static int grid_cell(const grid *g, double x, double y)
+static int strips_row(const strips *t, double v)
 {
-    int cx = (int)((x - g->x0) / g->s), cy = (int)((y - g->y0) / g->s);
-    cx = cx < 0 ? 0 : (cx >= g->gx ? g->gx - 1 : cx);
-    cy = cy < 0 ? 0 : (cy >= g->gy ? g->gy - 1 : cy);
-    return cx + g->gx * cy;
+    int r = (int)((v - t->v0) * t->ih);
+    return r < 0 ? 0 : (r >= t->m ? t->m - 1 : r);
 }
 
-/* Bound of |b|^2, b affine in x1, over the box: |b|^2 is convex, so its
- * largest value is at a corner. */
-static double grid_bmax(const double *f, const grid *g)
+static int strips_cell(const strips *t, const epr_feature *f)
+{
+    double u = t->vi ? f->x : f->y, v = t->vi ? f->y : f->x;
+    int k = (int)((u - t->u0) * t->iw);
+    k = k < 0 ? 0 : (k >= t->n ? t->n - 1 : k);
+    return strips_row(t, v) + t->m * k;
+}
+
+/* Bound of |b|^2, b affine in x1, over the box [x0, x1] x [y0, y1]: |b|^2
+ * is convex, so its largest value is at a corner. */
+static double box_bmax(const double *f, double x0, double y0, double x1, double y1)
 {
     double m = 0.0;
     int k;
     for (k = 0; k < 4; k++) {
-        double x = g->x0 + ((k & 1) ? g->gx * g->s : 0.0), y = g->y0 + ((k & 2) ? g->gy * g->s : 0.0);
+        double x = (k & 1) ? x1 : x0, y = (k & 2) ? y1 : y0;
         double b0 = f[0] * x + f[3] * y + f[6], b1 = f[1] * x + f[4] * y + f[7];
         if (b0 * b0 + b1 * b1 > m)
             m = b0 * b0 + b1 * b1;
@@ -125,94 +167,159 @@ static double grid_bmax(const double *f, const grid *g)
     return m;
 }
 
-/* Counting sort of b into cells of about GRID_PER_CELL features, side at
- * least 2 tolerance; g->all when the positions span more than 1e7 px. */
-static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb, double tol,
-                       uint32_t *work)
+/* Counting sort of b into t's cells (index order kept), an insertion sort
+ * by v within each cell (a few features), the positions, the strips'
+ * bounds. */
+static void strips_fill(strips *t, const double *f, const epr_feature *b, size_t nb)
 {
-    double x1, y1, w, h;
-    size_t j, cap = grid_cap(nb), cells;
+    size_t j, cells = (size_t)t->n * (size_t)t->m;
+    int k;
+    memset(t->start, 0, (cells + 1) * sizeof *t->start);
+    for (j = 0; j < nb; j++)
+        t->start[strips_cell(t, &b[j]) + 1]++;
+    for (j = 0; j < cells; j++)
+        t->start[j + 1] += t->start[j];
+    for (j = 0; j < nb; j++)   /* start[c] runs ahead, then is restored */
+        t->order[t->start[strips_cell(t, &b[j])]++] = (uint32_t)j;
+    for (j = cells; j > 0; j--)
+        t->start[j] = t->start[j - 1];
+    t->start[0] = 0;
+    for (j = 0; j < cells; j++) {
+        uint32_t lo = t->start[j], i, h;
+        for (i = lo + 1; i < t->start[j + 1]; i++) {
+            uint32_t o = t->order[i];
+            float v = t->vi ? b[o].y : b[o].x;
+            for (h = i; h > lo && (t->vi ? b[t->order[h - 1]].y : b[t->order[h - 1]].x) > v; h--)
+                t->order[h] = t->order[h - 1];
+            t->order[h] = o;
+        }
+    }
+    for (j = 0; j < nb; j++) {
+        t->pos[2 * j] = b[t->order[j]].x;
+        t->pos[2 * j + 1] = b[t->order[j]].y;
+    }
+    for (k = 0; k < t->n; k++) {
+        double ua = t->u0 + k * t->w, ub = t->u0 + (k + 1) * t->w, va = t->v0, vb = t->v0 + t->m * t->h;
+        t->bm[k] = t->vi ? box_bmax(f, ua, va, ub, vb) : box_bmax(f, va, ua, vb, ub);
+    }
+}
+
+/* Strips of width w along u over the span su, rows of height h over sv,
+ * at most cap cells; the arrays carved from *work and *bm. */
+static void strips_size(strips *t, int vi, double u0, double v0, double su, double sv, double w, double h,
+                        size_t cap, size_t nb, uint32_t *work, double *bm)
+{
+    t->vi = vi;
+    t->u0 = u0;
+    t->v0 = v0;
+    t->w = w;
+    t->h = h;
+    for (;;) {
+        t->n = (int)(su / t->w) + 1;
+        t->m = (int)(sv / t->h) + 1;
+        if ((double)t->n * (double)t->m <= (double)cap)
+            break;
+        t->w *= 1.25;
+        t->h *= 1.25;
+    }
+    t->iw = 1.0 / t->w;
+    t->ih = 1.0 / t->h;
+    t->start = work;
+    t->order = work + cap + 1;
+    t->pos = (float *)(void *)(t->order + nb);
+    t->bm = bm;
+}
+
+/* Words of the workspace per direction: the cell starts, the order, the
+ * positions (uint32 and float). */
+static size_t strips_words(size_t nb) { return grid_cap(nb) + 1 + 3 * nb; }
+
+/* Both directions' buckets of b, cells of side about s (at least 2
+ * tolerance) split into strips; g->all when a position is beyond 1e7 px
+ * (then rounding of the line's terms could exceed the margins below). */
+static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb, double tol,
+                       uint32_t *work, double *bm)
+{
+    double x0, y0, x1, y1, w, h, s;
+    size_t j, cap = grid_cap(nb);
     memset(g, 0, sizeof *g);
     g->all = 1;
     if (nb == 0)
         return;
-    g->x0 = x1 = b[0].x;
-    g->y0 = y1 = b[0].y;
+    x0 = x1 = b[0].x;
+    y0 = y1 = b[0].y;
     for (j = 1; j < nb; j++) {
-        g->x0 = b[j].x < g->x0 ? b[j].x : g->x0;
-        g->y0 = b[j].y < g->y0 ? b[j].y : g->y0;
+        x0 = b[j].x < x0 ? b[j].x : x0;
+        y0 = b[j].y < y0 ? b[j].y : y0;
         x1 = b[j].x > x1 ? b[j].x : x1;
         y1 = b[j].y > y1 ? b[j].y : y1;
     }
-    w = x1 - g->x0;
-    h = y1 - g->y0;
-    if (!(w <= 1e7 && h <= 1e7))
+    if (!(x0 >= -1e7 && y0 >= -1e7 && x1 <= 1e7 && y1 <= 1e7))
         return;
-    g->s = sqrt((w + 1.0) * (h + 1.0) / (double)(nb / GRID_PER_CELL + 1));
-    g->s = g->s < 2.0 * tol ? 2.0 * tol : (g->s < 1.0 ? 1.0 : g->s);
-    for (;;) {
-        g->gx = (int)(w / g->s) + 1;
-        g->gy = (int)(h / g->s) + 1;
-        if ((double)g->gx * (double)g->gy <= (double)cap)
-            break;
-        g->s *= 1.25;
-    }
-    cells = (size_t)g->gx * (size_t)g->gy;
-    g->start = work;
-    g->order = work + cells + 1;
-    memset(g->start, 0, (cells + 1) * sizeof *g->start);
-    for (j = 0; j < nb; j++)
-        g->start[grid_cell(g, b[j].x, b[j].y) + 1]++;
-    for (j = 0; j < cells; j++)
-        g->start[j + 1] += g->start[j];
-    for (j = 0; j < nb; j++)   /* start[c] runs ahead, then is restored */
-        g->order[g->start[grid_cell(g, b[j].x, b[j].y)]++] = (uint32_t)j;
-    for (j = cells; j > 0; j--)
-        g->start[j] = g->start[j - 1];
-    g->start[0] = 0;
-    g->bmax = grid_bmax(f, g);
+    w = x1 - x0;
+    h = y1 - y0;
+    s = sqrt((w + 1.0) * (h + 1.0) / (double)(nb / GRID_PER_CELL + 1));
+    s = s < 2.0 * tol ? 2.0 * tol : (s < 1.0 ? 1.0 : s);
+    strips_size(&g->st[0], 1, x0, y0, w, h, s / STRIP_SPLIT, s, cap, nb, work, bm);
+    strips_size(&g->st[1], 0, y0, x0, h, w, s / STRIP_SPLIT, s, cap, nb, work + strips_words(nb), bm + cap);
+    strips_fill(&g->st[0], f, b, nb);
+    strips_fill(&g->st[1], f, b, nb);
+    g->bmax = box_bmax(f, x0, y0, x1, y1);
+    g->span = w + h + 2.0 * s;
     g->all = 0;
 }
 
-/* The candidates of bd's left feature: every right feature in the cells
- * within the band. A point within Sampson distance tol has |e| <= tol
- * sqrt(|a|^2 + |b|^2), so it lies within w = tol sqrt(1 + bmax / |a|^2)
- * of the line a in the right image (plus a margin for rounding). Per
- * column of cells (per row when the line is steep) the rows it crosses. */
+/* The candidates of bd's left feature in strip k of t (line v = al + be u,
+ * vp its v at the strip's lower edge, band half-height c1 sqrt(l2 + bm[k])
+ * + c2 along v): the features of the strip whose v is within the band's
+ * range over the strip. Returns the line's v at the upper edge. */
+static double band_strip(band *bd, const strips *t, int k, double vp, double al, double be, double c1,
+                         double c2, double l2)
+{
+    double vn = al + be * (t->u0 + (k + 1) * t->w), hv = c1 * sqrt(l2 + t->bm[k]) + c2;
+    double lo = (vp < vn ? vp : vn) - hv, hi = (vp < vn ? vn : vp) + hv;
+    const float *pos = t->pos;
+    uint32_t j, je;
+    if (!(hi >= t->v0 && lo <= t->v0 + t->m * t->h))
+        return vn;
+    je = t->start[k * t->m + strips_row(t, hi) + 1];
+    for (j = t->start[k * t->m + strips_row(t, lo)]; j < je; j++) {
+        double v = pos[2 * j + t->vi];
+        if (v < lo)
+            continue;
+        if (v > hi)
+            break;
+        band_try(bd, t->order[j], pos[2 * j], pos[2 * j + 1]);
+    }
+    return vn;
+}
+
+/* The candidates of bd's left feature: every right feature near the band.
+ * A point within Sampson distance tol has |e| <= tol sqrt(|a|^2 + |b|^2),
+ * so it lies within tol sqrt(l2 + B) / |q| along v of the line a (l2 =
+ * |a|^2, B bounding |b|^2 over the strip, q the larger of a's first two
+ * terms), plus margins (a relative 1e-4 and 1e-3 px) far above rounding. */
 static void band_grid(band *bd, const grid *g, double tol)
 {
-    double l2 = bd->t.a0 * bd->t.a0 + bd->t.a1 * bd->t.a1, w, p, q, uo, vo, vmax, hv;
-    int steep = fabs(bd->t.a0) > fabs(bd->t.a1), nu, nv, iu;
+    double l2 = bd->a0 * bd->a0 + bd->a1 * bd->a1, w, p, q, al, be, c1, c2, vp;
+    int steep = fabs(bd->a0) > fabs(bd->a1), k;
+    const strips *t = &g->st[steep];
     size_t j;
     w = g->all || !(l2 > 0.0) ? HUGE_VAL : tol * sqrt(1.0 + g->bmax / l2) * 1.0001 + 1e-3;
-    if (!(w < g->s * (g->gx + g->gy))) {
+    if (!(w < g->span)) {
         for (j = 0; j < bd->nb; j++)
-            band_try(bd, j);
+            band_try(bd, (uint32_t)j, bd->b[j].x, bd->b[j].y);
         return;
     }
-    p = steep ? bd->t.a1 : bd->t.a0;   /* the line p u + q v + a2 = 0, |q| >= |p| */
-    q = steep ? bd->t.a0 : bd->t.a1;
-    uo = steep ? g->y0 : g->x0;
-    vo = steep ? g->x0 : g->y0;
-    nu = steep ? g->gy : g->gx;
-    nv = steep ? g->gx : g->gy;
-    vmax = vo + nv * g->s;
-    hv = w * sqrt(l2) / fabs(q);
-    for (iu = 0; iu < nu; iu++) {
-        double va = -(p * (uo + iu * g->s) + bd->t.a2) / q, vb = -(p * (uo + (iu + 1) * g->s) + bd->t.a2) / q;
-        double lo = (va < vb ? va : vb) - hv, hi = (va < vb ? vb : va) + hv;
-        int r0, r1, r;
-        if (!(hi >= vo && lo <= vmax))
-            continue;
-        r0 = lo <= vo ? 0 : (int)((lo - vo) / g->s);
-        r1 = hi >= vmax ? nv - 1 : (int)((hi - vo) / g->s);
-        r1 = r1 > nv - 1 ? nv - 1 : r1;
-        for (r = r0; r <= r1; r++) {
-            int c = steep ? r + g->gx * iu : iu + g->gx * r;
-            for (j = g->start[c]; j < g->start[c + 1]; j++)
-                band_try(bd, g->order[j]);
-        }
-    }
+    p = steep ? bd->a1 : bd->a0;   /* the line p u + q v + a2 = 0, |q| >= |p| */
+    q = steep ? bd->a0 : bd->a1;
+    al = -bd->a2 / q;
+    be = -p / q;
+    c1 = tol * 1.0001 / fabs(q);
+    c2 = 1e-3 * sqrt(l2) / fabs(q);
+    vp = al + be * t->u0;
+    for (k = 0; k < t->n; k++)
+        vp = band_strip(bd, t, k, vp, al, be, c1, c2, l2);
 }
 
 /* Add (i, j, d) to pairs[*n] (ordered by i): a right feature already
@@ -252,17 +359,19 @@ static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const
     bd.b = b;
     bd.nb = nb;
     bd.tol2 = c->tolerance * c->tolerance;
+    bd.popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
     for (i = 0; i < na && capacity > 0; i++) {
         band_start(&bd, &a[i]);
         if (g)
             band_grid(&bd, g, c->tolerance);
         else
             for (j = 0; j < nb; j++)
-                band_try(&bd, j);
-        if (bd.best == nb || bd.d1 > (uint32_t)c->max_distance ||
-            (bd.d2 <= 256 && !((double)bd.d1 < c->ratio * (double)bd.d2)))
+                band_try(&bd, (uint32_t)j, b[j].x, b[j].y);
+        band_flush(&bd);
+        if (bd.s.best == nb || bd.s.d1 > (uint32_t)c->max_distance ||
+            (bd.s.d2 <= 256 && !((double)bd.s.d1 < c->ratio * (double)bd.s.d2)))
             continue;
-        claim(pairs, &n, capacity, owned, (uint32_t)i, (uint32_t)bd.best, bd.d1);
+        claim(pairs, &n, capacity, owned, (uint32_t)i, bd.s.best, bd.s.d1);
     }
     for (i = 0; m && i < n; i++) {
         m[i].x0 = a[pairs[i].a].x;
@@ -292,11 +401,12 @@ epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, si
     return EPR_OK;
 }
 
-/* Workspace: 3 bytes of alignment slack, the cell starts and the order
- * (uint32), the claimed flags (bytes). */
+/* Workspace: 7 bytes of alignment slack, per direction the strips' bounds
+ * (double), the cell starts, the order and the positions (32-bit words),
+ * then the claimed flags (bytes). */
 static size_t grid_bytes(size_t nb)
 {
-    return 3 + (grid_cap(nb) + 1 + nb) * sizeof(uint32_t) + nb;
+    return 7 + 2 * grid_cap(nb) * sizeof(double) + 2 * strips_words(nb) * sizeof(uint32_t) + nb;
 }
 
 epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes)
@@ -318,6 +428,7 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
     epr_features_guided_config c;
     grid g;
     uint32_t *w32;
+    double *bm;
     uint8_t *owned;
     epr_status s;
     if (!count)
@@ -330,10 +441,11 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
         return s;
     if (work_bytes < grid_bytes(nb))
         return EPR_ERR_WORKSPACE;
-    w32 = (uint32_t *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
-    owned = (uint8_t *)(w32 + grid_cap(nb) + 1 + nb);
+    bm = (double *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
+    w32 = (uint32_t *)(void *)(bm + 2 * grid_cap(nb));
+    owned = (uint8_t *)(w32 + 2 * strips_words(nb));
     memset(owned, 0, nb);
-    grid_build(&g, F->m, b, nb, c.tolerance, w32);
+    grid_build(&g, F->m, b, nb, c.tolerance, w32, bm);
     guided_run(F, a, na, b, nb, &c, &g, owned, m, pairs, capacity, count);
     return EPR_OK;
 }
