@@ -905,7 +905,7 @@ static void test_guided_grid_same(void **state)
     static epr_feature a[MAXF], b[MAXF];
     static epr_features_pair got[MAXF], want[MAXF];
     static epr_match mg[MAXF], mw[MAXF];
-    static uint8_t work[4 * MAXF * 8];
+    static uint8_t work[40 * MAXF + 1024];
     uint32_t seed = 777u;
     size_t total = 0, bytes = 0, n, nw;
     int trial;
@@ -950,7 +950,7 @@ static void test_guided_grid_same(void **state)
     {   /* dense: 4000 right features, small cells, a tight band across the cells */
         static epr_feature bb[4000];
         static epr_features_pair g2[MAXF], w2[MAXF];
-        static uint8_t wk[4000 * 6 + 256];
+        static uint8_t wk[4000 * 40 + 1024];
         epr_mat3 Fe = {{0, 0, 1, 0, 0, -1, -1, 1, 0}};   /* [(1, 1, 0)]x: parallel lines at 45 deg */
         epr_features_guided_config gc;
         size_t i;
@@ -1016,6 +1016,101 @@ static void test_guided_grid_same(void **state)
     assert_int_equal(epr_features_match_guided_grid(&k_rows_F, a, 5, b, 0, NULL, work, bytes, NULL, got,
                                                     MAXF, &n), EPR_OK);
     assert_int_equal(n, 0);
+}
+
+/* A right feature at Sampson distance tol (1 + rel) from a's epipolar line
+ * under F, near (px, py): a step along the line's normal, the |F^T x1|
+ * term fixed by a few iterations (its float position then lands within
+ * rounding of that distance). Returns 0 when a has no line. */
+static int plant_at(const epr_mat3 *Fm, const epr_feature *a, double px, double py, double tol, double rel,
+                    epr_feature *out)
+{
+    const double *f = Fm->m;
+    double l0 = f[0] * a->x + f[1] * a->y + f[2], l1 = f[3] * a->x + f[4] * a->y + f[5];
+    double l2 = f[6] * a->x + f[7] * a->y + f[8], ln = sqrt(l0 * l0 + l1 * l1), t = 0.0, x, y;
+    int it;
+    if (!(ln > 1e-12))
+        return 0;
+    x = px - l0 * (l0 * px + l1 * py + l2) / (ln * ln);   /* on the line */
+    y = py - l1 * (l0 * px + l1 * py + l2) / (ln * ln);
+    for (it = 0; it < 4; it++) {
+        double qx = x + t * l0 / ln, qy = y + t * l1 / ln;
+        double g0 = f[0] * qx + f[3] * qy + f[6], g1 = f[1] * qx + f[4] * qy + f[7];
+        t = tol * (1.0 + rel) * sqrt(ln * ln + g0 * g0 + g1 * g1) / ln;
+    }
+    out->x = (float)(x + t * l0 / ln);
+    out->y = (float)(y + t * l1 / ln);
+    return 1;
+}
+
+/* Property: the strip search of epr_features_match_guided_grid gives
+ * exactly the plain scan's pairs on seeded random F (lines of every
+ * direction, |F^T x1| terms from vanishing to dominant) with half of the
+ * right features planted at the band's edge (Sampson distance tol (1 +
+ * rel), rel from -1e-3 to 1e-3 and within float rounding of 0) of some
+ * left feature, carrying that feature's descriptor with a few bits
+ * flipped: a candidate missed or let in at the edge changes the pairs;
+ * both equal the plain rule written out (guided_reference). */
+static void test_guided_grid_band_edge(void **state)
+{
+    static epr_feature a[MAXF], b[MAXF];
+    static epr_features_pair got[MAXF], want[MAXF];
+    static epr_match mg[MAXF], mw[MAXF];
+    static uint8_t work[40 * MAXF + 1024];
+    static const double rels[6] = {-1e-3, -1e-7, 0.0, 1e-9, 1e-7, 1e-3};
+    uint32_t seed = 4242u;
+    size_t total = 0, planted = 0, bytes = 0, n, nw;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 80; trial++) {
+        epr_mat3 Fm;
+        epr_features_guided_config gc;
+        size_t i, na = 100 + lcg(&seed) % 300, nb = 100 + lcg(&seed) % 400;
+        int c;
+        for (i = 0; i < 9; i++) Fm.m[i] = ((double)(lcg(&seed) % 2001) - 1000.0) / 1000.0;
+        for (i = 0; i < 4; i++)   /* the quadratic terms: from dominant to tiny */
+            Fm.m[i < 2 ? i : i + 1] *= trial % 4 == 0 ? 1e-2 : (trial % 4 == 1 ? 1e-4 : 1e-6);
+        Fm.m[2 + 3 * (trial % 3)] *= trial % 2 ? 1e-3 : 1.0;
+        if (trial % 5 == 4)   /* one line for every left feature, |F^T x1| ~ 1e-6 |l|: the edge at tol px */
+            for (i = 0; i < 9; i++) Fm.m[i] *= i % 3 == 2 ? 1.0 : 1e-9;
+        for (i = 0; i < na; i++) {
+            a[i].x = (float)(lcg(&seed) % 64000) / 100.0f;
+            a[i].y = (float)(lcg(&seed) % 48000) / 100.0f;
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) a[i].desc[c] = (uint8_t)lcg(&seed);
+        }
+        for (i = 0; i < nb; i++) {
+            size_t k = lcg(&seed) % na;
+            b[i].x = (float)(lcg(&seed) % 64000) / 100.0f;
+            b[i].y = (float)(lcg(&seed) % 48000) / 100.0f;
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) b[i].desc[c] = (uint8_t)lcg(&seed);
+            if (i % 2 == 0 && plant_at(&Fm, &a[k], b[i].x, b[i].y, 0.5 + (double)(trial % 3),
+                                       rels[lcg(&seed) % 6], &b[i])) {
+                memcpy(b[i].desc, a[k].desc, sizeof b[i].desc);
+                b[i].desc[lcg(&seed) % EPR_FEATURES_DESC_BYTES] ^= (uint8_t)(1u << (lcg(&seed) % 8));
+                planted++;
+            }
+        }
+        epr_features_guided_config_default(&gc);
+        gc.tolerance = 0.5 + (double)(trial % 3);
+        assert_int_equal(epr_features_guided_workspace_size(nb, &bytes), EPR_OK);
+        assert_true(bytes <= sizeof work);
+        assert_int_equal(epr_features_match_guided(&Fm, a, na, b, nb, &gc, mw, want, MAXF, &nw), EPR_OK);
+        assert_int_equal(epr_features_match_guided_grid(&Fm, a, na, b, nb, &gc, work + (trial % 8), bytes, mg, got,
+                                                        MAXF, &n), EPR_OK);
+        assert_int_equal(n, nw);
+        assert_memory_equal(got, want, n * sizeof *got);
+        assert_memory_equal(mg, mw, n * sizeof *mg);
+        assert_int_equal(guided_reference(&Fm, a, na, b, nb, gc.tolerance, want), n);   /* the plain rule */
+        for (i = 0; i < n; i++) {
+            assert_int_equal(got[i].a, want[i].a);
+            assert_int_equal(got[i].b, want[i].b);
+            assert_int_equal(got[i].distance, want[i].distance);
+        }
+        total += n;
+    }
+    printf("guided grid at the band's edge: %zu matches over 80 trials, %zu right features planted\n", total,
+           planted);
+    assert_true(total > 2000 && planted > 10000);
 }
 
 /* The POPCNT, AVX2 and AVX-512 scans (when this build and CPU have them) against
@@ -1371,6 +1466,7 @@ int main(void)
         cmocka_unit_test(test_guided_statuses),
         cmocka_unit_test(test_hamming_words),
         cmocka_unit_test(test_guided_grid_same),
+        cmocka_unit_test(test_guided_grid_band_edge),
         cmocka_unit_test(test_nearest_kernels),
         cmocka_unit_test(test_refine_lowers_error),
         cmocka_unit_test(test_refine_translation),

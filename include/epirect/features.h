@@ -253,23 +253,27 @@ epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, si
                                      epr_features_pair *pairs, size_t capacity, size_t *count);
 
 /* Bytes of workspace epr_features_match_guided_grid needs for nb right
- * features (about 5.25 nb + 80), any alignment. Errors: NULL, SIZE (nb over
+ * features (about 37 nb + 800), any alignment. Errors: NULL, SIZE (nb over
  * EPR_FEATURES_MAX_FEATURES). */
 epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes);
 
 /* epr_features_match_guided, the same output bit for bit, with the right
- * features bucketed by a grid of square cells (about 4 features each, side
- * at least 2 tolerance) so that each left feature tests only the cells its
- * band crosses: the band of Sampson distance tolerance lies within
+ * features bucketed twice, for lines nearer horizontal and nearer
+ * vertical: strips as wide as a square cell of about 4 features (side at
+ * least 2 tolerance), each sorted along the strip, so that each left
+ * feature tests, per strip, only the features within its band's extent
+ * over the strip: the band of Sampson distance tolerance lies within
  * tolerance sqrt(1 + B / |l|^2) px of the epipolar line l, B the largest
- * |(F^T x1)_{1,2}|^2 over the right features' bounding box.
- * Cost, bounded: O(nb) to build the grid; per left feature O(gx + gy)
- * cell ranges (gx x gy cells, gx gy <= nb / 4 + 16) and one band test per
- * feature in the cells crossed: for N features spread over the image
- * about N (2 tolerance' / cell side + 1)(gx + gy) 4 band tests, i.e.
- * O(N^1.5), with tolerance' the band's half-width in px. A left feature
- * whose band would cover the box (or positions spanning more than 1e7 px)
- * tests every right feature, as epr_features_match_guided does.
+ * |(F^T x1)_{1,2}|^2 over the strip's box.
+ * Cost, bounded: O(nb log nb) to build the buckets (O(nb) when the
+ * features spread); per left feature O(gx) strips (gx x gy square
+ * cells, gx gy <= nb / 4 + 16) and one band test per feature in the
+ * band's extent over each strip: for N features spread over the image
+ * about N 4 gx (2 tolerance' + slope side) / side band tests, i.e.
+ * O(N^1.5), with tolerance' the band's half-width in px and slope that of
+ * the line against the strips (at most 1). A left feature whose band
+ * would cover the box (or positions beyond 1e7 px) tests every right
+ * feature, as epr_features_match_guided does.
  * Errors: those of epr_features_match_guided, NULL (work), WORKSPACE
  * (work_bytes below epr_features_guided_workspace_size). */
 epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *a, size_t na,

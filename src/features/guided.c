@@ -54,7 +54,7 @@ typedef struct band {
     const epr_feature *b;
     uint64_t qw[4];
     size_t nb;
-    double a0, a1, a2, tol2;
+    double a0, a1, a2, tol2, tol2l2;
     int popcnt;
     epr_fguided s;
     uint32_t nc, cand[BAND_BATCH];
@@ -85,10 +85,12 @@ static void band_try(band *bd, uint32_t j, double x1, double y1)
     t.a0 = bd->a0;
     t.a1 = bd->a1;
     t.e = x1 * bd->a0 + y1 * bd->a1 + bd->a2;
-    t.b0 = f[0] * x1 + f[3] * y1 + f[6];
-    t.b1 = f[1] * x1 + f[4] * y1 + f[7];
-    if (!(t.e * t.e <= bd->tol2 * epr_k_epi_den(&t)))
-        return;
+    if (!(t.e * t.e <= bd->tol2l2)) {   /* else in: den >= l2 as rounded (both sums start so) */
+        t.b0 = f[0] * x1 + f[3] * y1 + f[6];
+        t.b1 = f[1] * x1 + f[4] * y1 + f[7];
+        if (!(t.e * t.e <= bd->tol2 * epr_k_epi_den(&t)))
+            return;
+    }
     bd->cand[bd->nc++] = j;
     if (bd->nc == BAND_BATCH)
         band_flush(bd);
@@ -100,6 +102,7 @@ static void band_start(band *bd, const epr_feature *q)
     bd->a0 = t.a0;
     bd->a1 = t.a1;
     bd->a2 = t.a2;
+    bd->tol2l2 = bd->tol2 * (t.a0 * t.a0 + t.a1 * t.a1);
     epr_features_desc_words(q->desc, bd->qw);
     bd->s.best = (uint32_t)bd->nb;
     bd->s.d1 = 257;
@@ -132,11 +135,13 @@ typedef struct grid {
     strips st[2];
 } grid;
 
-/* Square cells of about GRID_PER_CELL features, split into STRIP_SPLIT
- * strips; at most grid_cap cells per direction. */
+/* Strips as wide as square cells of about GRID_PER_CELL features, cut into
+ * STRIP_ROWS rows per cell side: at most grid_cap cells and strip_cap
+ * strips per direction. */
 #define GRID_PER_CELL 4
-#define STRIP_SPLIT 2
-static size_t grid_cap(size_t nb) { return STRIP_SPLIT * (nb / GRID_PER_CELL + 16); }
+#define STRIP_ROWS 4
+static size_t strip_cap(size_t nb) { return nb / GRID_PER_CELL + 16; }
+static size_t grid_cap(size_t nb) { return STRIP_ROWS * strip_cap(nb); }
 
 static int strips_row(const strips *t, double v)
 {
@@ -167,9 +172,56 @@ static double box_bmax(const double *f, double x0, double y0, double x1, double 
     return m;
 }
 
-/* Counting sort of b into t's cells (index order kept), an insertion sort
- * by v within each cell (a few features), the positions, the strips'
- * bounds. */
+/* Whether entry i of t sorts after entry j: by v, then by index (a total
+ * order, so the result is unique). */
+static int strips_after(const strips *t, uint32_t i, uint32_t j)
+{
+    float vi = t->pos[2 * i + t->vi], vj = t->pos[2 * j + t->vi];
+    return vi > vj || (vi == vj && t->order[i] > t->order[j]);
+}
+
+static void strips_swap(strips *t, uint32_t i, uint32_t j)
+{
+    uint32_t o = t->order[i];
+    float x = t->pos[2 * i], y = t->pos[2 * i + 1];
+    t->order[i] = t->order[j];
+    t->pos[2 * i] = t->pos[2 * j];
+    t->pos[2 * i + 1] = t->pos[2 * j + 1];
+    t->order[j] = o;
+    t->pos[2 * j] = x;
+    t->pos[2 * j + 1] = y;
+}
+
+/* Heap sort of the entries [lo, lo + n) (O(n log n) however they cluster,
+ * no memory): sift entry lo + r down the heap of n. */
+static void strips_sift(strips *t, uint32_t lo, uint32_t r, uint32_t n)
+{
+    for (;;) {
+        uint32_t c = 2 * r + 1;
+        if (c >= n)
+            return;
+        if (c + 1 < n && strips_after(t, lo + c + 1, lo + c))
+            c++;
+        if (!strips_after(t, lo + c, lo + r))
+            return;
+        strips_swap(t, lo + r, lo + c);
+        r = c;
+    }
+}
+
+static void strips_sort(strips *t, uint32_t lo, uint32_t n)
+{
+    uint32_t r;
+    for (r = n / 2; r-- > 0;)
+        strips_sift(t, lo, r, n);
+    for (r = n; r-- > 1;) {
+        strips_swap(t, lo, lo + r);
+        strips_sift(t, lo, 0, r);
+    }
+}
+
+/* Counting sort of b into t's cells, the positions, a sort by v within
+ * each cell, the strips' bounds. */
 static void strips_fill(strips *t, const double *f, const epr_feature *b, size_t nb)
 {
     size_t j, cells = (size_t)t->n * (size_t)t->m;
@@ -184,20 +236,12 @@ static void strips_fill(strips *t, const double *f, const epr_feature *b, size_t
     for (j = cells; j > 0; j--)
         t->start[j] = t->start[j - 1];
     t->start[0] = 0;
-    for (j = 0; j < cells; j++) {
-        uint32_t lo = t->start[j], i, h;
-        for (i = lo + 1; i < t->start[j + 1]; i++) {
-            uint32_t o = t->order[i];
-            float v = t->vi ? b[o].y : b[o].x;
-            for (h = i; h > lo && (t->vi ? b[t->order[h - 1]].y : b[t->order[h - 1]].x) > v; h--)
-                t->order[h] = t->order[h - 1];
-            t->order[h] = o;
-        }
-    }
     for (j = 0; j < nb; j++) {
         t->pos[2 * j] = b[t->order[j]].x;
         t->pos[2 * j + 1] = b[t->order[j]].y;
     }
+    for (j = 0; j < cells; j++)
+        strips_sort(t, t->start[j], t->start[j + 1] - t->start[j]);
     for (k = 0; k < t->n; k++) {
         double ua = t->u0 + k * t->w, ub = t->u0 + (k + 1) * t->w, va = t->v0, vb = t->v0 + t->m * t->h;
         t->bm[k] = t->vi ? box_bmax(f, ua, va, ub, vb) : box_bmax(f, va, ua, vb, ub);
@@ -217,7 +261,7 @@ static void strips_size(strips *t, int vi, double u0, double v0, double su, doub
     for (;;) {
         t->n = (int)(su / t->w) + 1;
         t->m = (int)(sv / t->h) + 1;
-        if ((double)t->n * (double)t->m <= (double)cap)
+        if ((double)t->n * (double)t->m <= (double)cap && (double)t->n <= (double)(cap / STRIP_ROWS))
             break;
         t->w *= 1.25;
         t->h *= 1.25;
@@ -260,8 +304,8 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
     h = y1 - y0;
     s = sqrt((w + 1.0) * (h + 1.0) / (double)(nb / GRID_PER_CELL + 1));
     s = s < 2.0 * tol ? 2.0 * tol : (s < 1.0 ? 1.0 : s);
-    strips_size(&g->st[0], 1, x0, y0, w, h, s / STRIP_SPLIT, s, cap, nb, work, bm);
-    strips_size(&g->st[1], 0, y0, x0, h, w, s / STRIP_SPLIT, s, cap, nb, work + strips_words(nb), bm + cap);
+    strips_size(&g->st[0], 1, x0, y0, w, h, s, s / STRIP_ROWS, cap, nb, work, bm);
+    strips_size(&g->st[1], 0, y0, x0, h, w, s, s / STRIP_ROWS, cap, nb, work + strips_words(nb), bm + strip_cap(nb));
     strips_fill(&g->st[0], f, b, nb);
     strips_fill(&g->st[1], f, b, nb);
     g->bmax = box_bmax(f, x0, y0, x1, y1);
@@ -303,7 +347,8 @@ static void band_grid(band *bd, const grid *g, double tol)
 {
     double l2 = bd->a0 * bd->a0 + bd->a1 * bd->a1, w, p, q, al, be, c1, c2, vp;
     int steep = fabs(bd->a0) > fabs(bd->a1), k;
-    const strips *t = &g->st[steep];
+    strips t_ = g->st[steep];   /* a local copy: the candidates' stores cannot alias it */
+    const strips *t = &t_;
     size_t j;
     w = g->all || !(l2 > 0.0) ? HUGE_VAL : tol * sqrt(1.0 + g->bmax / l2) * 1.0001 + 1e-3;
     if (!(w < g->span)) {
@@ -406,7 +451,7 @@ epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, si
  * then the claimed flags (bytes). */
 static size_t grid_bytes(size_t nb)
 {
-    return 7 + 2 * grid_cap(nb) * sizeof(double) + 2 * strips_words(nb) * sizeof(uint32_t) + nb;
+    return 7 + 2 * strip_cap(nb) * sizeof(double) + 2 * strips_words(nb) * sizeof(uint32_t) + nb;
 }
 
 epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes)
@@ -442,7 +487,7 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
     if (work_bytes < grid_bytes(nb))
         return EPR_ERR_WORKSPACE;
     bm = (double *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
-    w32 = (uint32_t *)(void *)(bm + 2 * grid_cap(nb));
+    w32 = (uint32_t *)(void *)(bm + 2 * strip_cap(nb));
     owned = (uint8_t *)(w32 + 2 * strips_words(nb));
     memset(owned, 0, nb);
     grid_build(&g, F->m, b, nb, c.tolerance, w32, bm);
