@@ -274,6 +274,8 @@ static void strips_size(strips *t, int vi, double u0, double v0, double su, doub
     t->bm = bm;
 }
 
+static double pos_v(const strips *t, uint32_t j) { return t->pos[2 * j + t->vi]; }
+
 /* Words of the workspace per direction: the cell starts, the order, the
  * positions (uint32 and float). */
 static size_t strips_words(size_t nb) { return grid_cap(nb) + 1 + 3 * nb; }
@@ -313,6 +315,39 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
     g->all = 0;
 }
 
+/* The band candidates among the entries [j, je) of t (at most BAND_BATCH
+ * - bd->nc of them) whose v is in [lo, hi]: the loop without a call, its
+ * state in locals. Returns the entry it stopped at. */
+static uint32_t strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
+{
+    const float *pos = t->pos;
+    const double *f = bd->f;
+    double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2;
+    uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
+    for (; j < je; j++) {
+        double v = pos[2 * j + vi], x1, y1, e;
+        if (v < lo)
+            continue;
+        if (v > hi)
+            break;
+        x1 = pos[2 * j];
+        y1 = pos[2 * j + 1];
+        e = x1 * a0 + y1 * a1 + a2;
+        if (!(e * e <= tl)) {   /* else in: den >= l2 as rounded (both sums start so) */
+            epr_k_epi tt;
+            tt.a0 = a0;
+            tt.a1 = a1;
+            tt.b0 = f[0] * x1 + f[3] * y1 + f[6];
+            tt.b1 = f[1] * x1 + f[4] * y1 + f[7];
+            if (!(e * e <= t2 * epr_k_epi_den(&tt)))
+                continue;
+        }
+        cand[nc++] = t->order[j];
+    }
+    bd->nc = nc;
+    return j;
+}
+
 /* The candidates of bd's left feature in strip k of t (line v = al + be u,
  * vp its v at the strip's lower edge, band half-height c1 sqrt(l2 + bm[k])
  * + c2 along v): the features of the strip whose v is within the band's
@@ -322,18 +357,20 @@ static double band_strip(band *bd, const strips *t, int k, double vp, double al,
 {
     double vn = al + be * (t->u0 + (k + 1) * t->w), hv = c1 * sqrt(l2 + t->bm[k]) + c2;
     double lo = (vp < vn ? vp : vn) - hv, hi = (vp < vn ? vn : vp) + hv;
-    const float *pos = t->pos;
     uint32_t j, je;
     if (!(hi >= t->v0 && lo <= t->v0 + t->m * t->h))
         return vn;
     je = t->start[k * t->m + strips_row(t, hi) + 1];
-    for (j = t->start[k * t->m + strips_row(t, lo)]; j < je; j++) {
-        double v = pos[2 * j + t->vi];
-        if (v < lo)
-            continue;
-        if (v > hi)
+    j = t->start[k * t->m + strips_row(t, lo)];
+    while (j < je) {
+        uint32_t room = BAND_BATCH - bd->nc;
+        if (room < je - j && bd->nc > 0) {
+            band_flush(bd);
+            room = BAND_BATCH;
+        }
+        j = strip_scan(bd, t, j, je - j > room ? j + room : je, lo, hi);
+        if (j < je && !(pos_v(t, j) <= hi))
             break;
-        band_try(bd, t->order[j], pos[2 * j], pos[2 * j + 1]);
     }
     return vn;
 }
