@@ -259,8 +259,8 @@ epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes);
 
 /* epr_features_match_guided, the same output bit for bit, with the right
  * features bucketed twice, for lines nearer horizontal and nearer
- * vertical: strips as wide as a square cell of about 4 features (side at
- * least 2 tolerance), each sorted along the strip, so that each left
+ * vertical: strips 1.5 times as wide as a square cell of about 4 features
+ * (side at least 2 tolerance), each sorted along the strip, so that each left
  * feature tests, per strip, only the features within its band's extent
  * over the strip: the band of Sampson distance tolerance lies within
  * tolerance sqrt(1 + B / |l|^2) px of the epipolar line l, B the largest
@@ -269,7 +269,7 @@ epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes);
  * features spread); per left feature O(gx) strips (gx x gy square
  * cells, gx gy <= nb / 4 + 16) and one band test per feature in the
  * band's extent over each strip: for N features spread over the image
- * about N 4 gx (2 tolerance' + slope side) / side band tests, i.e.
+ * about N 4 gx (2 tolerance' + 1.5 slope side) / side band tests, i.e.
  * O(N^1.5), with tolerance' the band's half-width in px and slope that of
  * the line against the strips (at most 1). A left feature whose band
  * would cover the box (or positions beyond 1e7 px) tests every right

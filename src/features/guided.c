@@ -135,10 +135,13 @@ typedef struct grid {
     strips st[2];
 } grid;
 
-/* Strips as wide as square cells of about GRID_PER_CELL features, cut into
- * STRIP_ROWS rows per cell side: at most grid_cap cells and strip_cap
- * strips per direction. */
+/* Strips STRIP_WIDTH times as wide as square cells of about GRID_PER_CELL
+ * features (wider: fewer strips per line, narrower: fewer features beside
+ * a sloped band; 1.5 is the least work over the books and synth pairs),
+ * cut into STRIP_ROWS rows per cell side: at most grid_cap cells and
+ * strip_cap strips per direction. */
 #define GRID_PER_CELL 4
+#define STRIP_WIDTH 1.5
 #define STRIP_ROWS 4
 static size_t strip_cap(size_t nb) { return nb / GRID_PER_CELL + 16; }
 static size_t grid_cap(size_t nb) { return STRIP_ROWS * strip_cap(nb); }
@@ -306,8 +309,8 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
     h = y1 - y0;
     s = sqrt((w + 1.0) * (h + 1.0) / (double)(nb / GRID_PER_CELL + 1));
     s = s < 2.0 * tol ? 2.0 * tol : (s < 1.0 ? 1.0 : s);
-    strips_size(&g->st[0], 1, x0, y0, w, h, s, s / STRIP_ROWS, cap, nb, work, bm);
-    strips_size(&g->st[1], 0, y0, x0, h, w, s, s / STRIP_ROWS, cap, nb, work + strips_words(nb), bm + strip_cap(nb));
+    strips_size(&g->st[0], 1, x0, y0, w, h, s * STRIP_WIDTH, s / STRIP_ROWS, cap, nb, work, bm);
+    strips_size(&g->st[1], 0, y0, x0, h, w, s * STRIP_WIDTH, s / STRIP_ROWS, cap, nb, work + strips_words(nb), bm + strip_cap(nb));
     strips_fill(&g->st[0], f, b, nb);
     strips_fill(&g->st[1], f, b, nb);
     g->bmax = box_bmax(f, x0, y0, x1, y1);
