@@ -76,21 +76,29 @@ static void band_flush(band *bd)
     bd->nc = 0;
 }
 
-/* Right feature j at (x1, y1) when it is in the band (squared Sampson
- * distance <= tol2, tested without a division): a candidate. */
+/* Whether (x1, y1) is in the band of the line (a0, a1, a2): squared
+ * Sampson distance <= t2, tested without a division; e^2 <= tl = t2 (a0^2
+ * + a1^2) accepts at once (the denominator's sum starts with those terms,
+ * so it is no smaller as rounded). */
+static inline int band_in(const double *f, double a0, double a1, double a2, double t2, double tl, double x1,
+                          double y1)
+{
+    epr_k_epi t;
+    double e = x1 * a0 + y1 * a1 + a2;
+    if (e * e <= tl)
+        return 1;
+    t.a0 = a0;
+    t.a1 = a1;
+    t.b0 = f[0] * x1 + f[3] * y1 + f[6];
+    t.b1 = f[1] * x1 + f[4] * y1 + f[7];
+    return e * e <= t2 * epr_k_epi_den(&t);
+}
+
+/* Right feature j at (x1, y1), when in the band: a candidate. */
 static void band_try(band *bd, uint32_t j, double x1, double y1)
 {
-    const double *f = bd->f;
-    epr_k_epi t;
-    t.a0 = bd->a0;
-    t.a1 = bd->a1;
-    t.e = x1 * bd->a0 + y1 * bd->a1 + bd->a2;
-    if (!(t.e * t.e <= bd->tol2l2)) {   /* else in: den >= l2 as rounded (both sums start so) */
-        t.b0 = f[0] * x1 + f[3] * y1 + f[6];
-        t.b1 = f[1] * x1 + f[4] * y1 + f[7];
-        if (!(t.e * t.e <= bd->tol2 * epr_k_epi_den(&t)))
-            return;
-    }
+    if (!band_in(bd->f, bd->a0, bd->a1, bd->a2, bd->tol2, bd->tol2l2, x1, y1))
+        return;
     bd->cand[bd->nc++] = j;
     if (bd->nc == BAND_BATCH)
         band_flush(bd);
@@ -328,24 +336,13 @@ static uint32_t strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, d
     double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2;
     uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
     for (; j < je; j++) {
-        double v = pos[2 * j + vi], x1, y1, e;
+        double v = pos[2 * j + vi];
         if (v < lo)
             continue;
         if (v > hi)
             break;
-        x1 = pos[2 * j];
-        y1 = pos[2 * j + 1];
-        e = x1 * a0 + y1 * a1 + a2;
-        if (!(e * e <= tl)) {   /* else in: den >= l2 as rounded (both sums start so) */
-            epr_k_epi tt;
-            tt.a0 = a0;
-            tt.a1 = a1;
-            tt.b0 = f[0] * x1 + f[3] * y1 + f[6];
-            tt.b1 = f[1] * x1 + f[4] * y1 + f[7];
-            if (!(e * e <= t2 * epr_k_epi_den(&tt)))
-                continue;
-        }
-        cand[nc++] = t->order[j];
+        if (band_in(f, a0, a1, a2, t2, tl, pos[2 * j], pos[2 * j + 1]))
+            cand[nc++] = t->order[j];
     }
     bd->nc = nc;
     return j;
