@@ -44,7 +44,7 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
 }
 
 /* Candidates whose Hamming distances are taken at once. */
-#define BAND_BATCH 64
+#define BAND_BATCH 16
 
 /* One left feature's band: the terms a0, a1, a2 of its epipolar line, its
  * descriptor words, the candidates found so far (cand[nc], waiting for
@@ -318,7 +318,8 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
     s = sqrt((w + 1.0) * (h + 1.0) / (double)(nb / GRID_PER_CELL + 1));
     s = s < 2.0 * tol ? 2.0 * tol : (s < 1.0 ? 1.0 : s);
     strips_size(&g->st[0], 1, x0, y0, w, h, s * STRIP_WIDTH, s / STRIP_ROWS, cap, nb, work, bm);
-    strips_size(&g->st[1], 0, y0, x0, h, w, s * STRIP_WIDTH, s / STRIP_ROWS, cap, nb, work + strips_words(nb), bm + strip_cap(nb));
+    strips_size(&g->st[1], 0, y0, x0, h, w, s * STRIP_WIDTH, s / STRIP_ROWS, cap, nb, work + strips_words(nb),
+                bm + strip_cap(nb));
     strips_fill(&g->st[0], f, b, nb);
     strips_fill(&g->st[1], f, b, nb);
     g->bmax = box_bmax(f, x0, y0, x1, y1);
@@ -384,8 +385,7 @@ static void band_grid(band *bd, const grid *g, double tol)
 {
     double l2 = bd->a0 * bd->a0 + bd->a1 * bd->a1, w, p, q, al, be, c1, c2, vp;
     int steep = fabs(bd->a0) > fabs(bd->a1), k;
-    strips t_ = g->st[steep];   /* a local copy: the candidates' stores cannot alias it */
-    const strips *t = &t_;
+    const strips *t = &g->st[steep];
     size_t j;
     w = g->all || !(l2 > 0.0) ? HUGE_VAL : tol * sqrt(1.0 + g->bmax / l2) * 1.0001 + 1e-3;
     if (!(w < g->span)) {
@@ -483,12 +483,13 @@ epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, si
     return EPR_OK;
 }
 
-/* Workspace: 7 bytes of alignment slack, per direction the strips' bounds
+/* Workspace: 7 bytes of alignment slack, the grid (there, not on the
+ * stack: firmware stacks are small), per direction the strips' bounds
  * (double), the cell starts, the order and the positions (32-bit words),
  * then the claimed flags (bytes). */
 static size_t grid_bytes(size_t nb)
 {
-    return 7 + 2 * strip_cap(nb) * sizeof(double) + 2 * strips_words(nb) * sizeof(uint32_t) + nb;
+    return 7 + sizeof(grid) + 2 * strip_cap(nb) * sizeof(double) + 2 * strips_words(nb) * sizeof(uint32_t) + nb;
 }
 
 epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes)
@@ -508,7 +509,7 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
                                           size_t capacity, size_t *count)
 {
     epr_features_guided_config c;
-    grid g;
+    grid *g;
     uint32_t *w32;
     double *bm;
     uint8_t *owned;
@@ -523,11 +524,12 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
         return s;
     if (work_bytes < grid_bytes(nb))
         return EPR_ERR_WORKSPACE;
-    bm = (double *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
+    g = (grid *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
+    bm = (double *)(void *)(g + 1);
     w32 = (uint32_t *)(void *)(bm + 2 * strip_cap(nb));
     owned = (uint8_t *)(w32 + 2 * strips_words(nb));
     memset(owned, 0, nb);
-    grid_build(&g, F->m, b, nb, c.tolerance, w32, bm);
-    guided_run(F, a, na, b, nb, &c, &g, owned, m, pairs, capacity, count);
+    grid_build(g, F->m, b, nb, c.tolerance, w32, bm);
+    guided_run(F, a, na, b, nb, &c, g, owned, m, pairs, capacity, count);
     return EPR_OK;
 }
