@@ -253,7 +253,7 @@ epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, si
                                      epr_features_pair *pairs, size_t capacity, size_t *count);
 
 /* Bytes of workspace epr_features_match_guided_grid needs for nb right
- * features (about 37 nb + 800), any alignment. Errors: NULL, SIZE (nb over
+ * features (about 37 nb + 1000), any alignment. Errors: NULL, SIZE (nb over
  * EPR_FEATURES_MAX_FEATURES). */
 epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes);
 
