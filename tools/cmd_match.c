@@ -385,12 +385,6 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     return st;
 }
 
-/* Descriptor matches, then up to MATCH_TRIES attempts (RANSAC seeds 1..):
- * the one with the most final inliers gives *g and *mask (malloc'ed). The
- * tries stop at the first clean success (status OK, at least half of the
- * guided matches inliers): later seeds rarely do better then, and each
- * try costs two robust fits. */
-#define MATCH_TRIES 5
 /* The descriptor matches of c's features (epr_features_match_work). */
 static epr_status match_all(const mctx *c, const epr_features_match_config *mc, epr_match *m,
                             epr_features_pair *pairs, size_t cap, size_t *count)
@@ -423,9 +417,16 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
         if (mask[i]) w[k++] = g[i];
     if (st == EPR_OK) st = epr_fundamental_ransac(w, k, &rp, wm, &r);
     free(w); free(wm);
-    return st == EPR_ERR_PLANAR ? st : EPR_OK;
+    return st == EPR_ERR_PLANAR || st == EPR_ERR_WORKSPACE ? st : EPR_OK;
 }
 
+/* Descriptor matches, then up to MATCH_TRIES attempts (RANSAC seeds 1..):
+ * the one with the most final inliers gives *g and *mask (malloc'ed). The
+ * tries stop at the first clean success (status OK, at least half of the
+ * guided matches inliers): later seeds rarely do better then, and each
+ * try costs two robust fits. The winner's inliers then pass
+ * confirm_written. */
+#define MATCH_TRIES 5
 static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
 {
     size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
