@@ -114,6 +114,18 @@ static void lk_grid(const epr_features_gray *g, double x, double y, int r, float
     }
 }
 
+/* S[j] = the 8 lanes of acc[j] added in double, lane 0 first (the one
+ * fixed order every kernel's lanes are reduced in). */
+static void lk_lanes(float (*acc)[8], int rows, double *S)
+{
+    int j, l;
+    for (j = 0; j < rows; j++) {
+        S[j] = 0.0;
+        for (l = 0; l < 8; l++)
+            S[j] += acc[j][l];
+    }
+}
+
 /* The template's sums (see lk_template), lane i % 8 in float: c, c^2;
  * per gradient product (xx, xy, yy) times 1, u, v, u^2, uv, v^2; gx and
  * gy times 1, u, v; the same times c; the weighted products xx, xy, yy;
@@ -147,11 +159,7 @@ static void lk_template_sums(const lk *k, double S[LK_TSUMS])
             acc[32][l] += wx * gx; acc[33][l] += wx * gy; acc[34][l] += wy * gy;
             acc[35][l] += wx; acc[36][l] += wy; acc[37][l] += wx * c; acc[38][l] += wy * c;
         }
-    for (j = 0; j < LK_TSUMS; j++) {
-        S[j] = 0.0;
-        for (l = 0; l < 8; l++)
-            S[j] += acc[j][l];
-    }
+    lk_lanes(acc, LK_TSUMS, S);
 }
 
 /* H = sum J J^T, J = (gx u, gy u, gx v, gy v, gx, gy), from the moment
@@ -245,10 +253,10 @@ void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8])
  * that the float positions cannot cross) or the patch is flat. */
 static int lk_pass(lk *k, const epr_features_gray *g)
 {
-    double lo[2] = {1e300, 1e300}, sum[EPR_FLK_SUMS] = {0}, r = k->r, sii;
+    double lo[2] = {1e300, 1e300}, sum[EPR_FLK_SUMS], r = k->r, sii;
     float acc[EPR_FLK_SUMS][8];
     epr_flk_pass q;
-    int j, l, ox, oy;
+    int j, ox, oy;
     for (j = 0; j < 4; j++) {
         double cu = (j & 1) ? r : -r, cv = (j & 2) ? r : -r;
         double x = k->A[0] * cu + (k->A[1] * cv + k->t[0]), y = k->A[2] * cu + (k->A[3] * cv + k->t[1]);
@@ -276,9 +284,7 @@ static int lk_pass(lk *k, const epr_features_gray *g)
     else
 #endif
         epr_features_lk_sums(&q, acc);
-    for (j = 0; j < EPR_FLK_SUMS; j++)
-        for (l = 0; l < 8; l++)
-            sum[j] += acc[j][l];
+    lk_lanes(acc, EPR_FLK_SUMS, sum);
     k->imean = sum[0] / k->n;
     sii = sum[1] - sum[0] * k->imean;
     k->inorm = sii > 0.0 ? sqrt(sii) : 0.0;
