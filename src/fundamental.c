@@ -1082,6 +1082,15 @@ static const double k_sigma_g_min = 1e-6;     /* the cut factor below: sigma >> 
 static const double k_sigma_rel_tol = 1e-9;   /* converged: relative change below */
 static const double k_sigma_max_rel = 1e3;    /* sigma beyond this many t: no estimate */
 
+/* A recent plane fit of a run (refit_homography): its selecting H, the
+ * threshold, the result (ok 0: no fit), when it was last used. */
+typedef struct plane_memo {
+    double key[9], out[9], thr2;
+    unsigned long used;
+    int ok, have;
+} plane_memo;
+#define PLANE_MEMOS 2
+
 typedef struct rctx {
     const epr_match *m;
     size_t n;
@@ -1090,6 +1099,8 @@ typedef struct rctx {
     double t2;         /* squared inlier threshold, px^2 */
     double conf;
     prng rng;
+    plane_memo plane[PLANE_MEMOS];
+    unsigned long plane_clock;
 } rctx;
 
 /* Truncated-quadratic (MSAC) cost; stops early once above bound. */
@@ -1260,35 +1271,80 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
     return best >= 8 && 2 * best >= inliers;
 }
 
-/* Least-squares homography (DLT in the normalised frame, streaming QR) on
- * the points whose transfer error under Href is below thr2; iterated so the
- * plane estimated from a noisy triplet becomes the plane of all its points. */
-static void refit_homography(const rctx *C, double *Hm, double thr2)
+/* 1 when H and G select the same matches (transfer error below thr2). */
+static int same_plane_set(const rctx *C, const double *H, const double *G, double thr2)
 {
-    int pass, j;
+    double p[4];
+    size_t i;
+    for (i = 0; i < C->n; i++) {
+        to_norm(&C->N, &C->m[i], p);
+        if ((transfer2(C, H, p) < thr2) != (transfer2(C, G, p) < thr2)) return 0;
+    }
+    return 1;
+}
+
+/* Least-squares homography (DLT in the normalised frame, streaming QR) on
+ * the points whose transfer error under Hsel is below thr2, into H.
+ * Returns 0 (H untouched) when they do not fix one. */
+static int plane_dlt(const rctx *C, const double *Hsel, double thr2, double *H)
+{
+    double R[81], r[9], s[9], v[81], p[4];
+    size_t i, k = 0;
+    int j;
+    for (j = 0; j < 81; j++) R[j] = 0.0;
+    for (i = 0; i < C->n; i++) {
+        to_norm(&C->N, &C->m[i], p);
+        if (!(transfer2(C, Hsel, p) < thr2)) continue;
+        k++;
+        r[0] = 0; r[1] = 0; r[2] = 0;
+        r[3] = -p[0]; r[4] = -p[1]; r[5] = -1.0;
+        r[6] = p[3] * p[0]; r[7] = p[3] * p[1]; r[8] = p[3];
+        givens_add(R, r);
+        r[0] = p[0]; r[1] = p[1]; r[2] = 1.0;
+        r[3] = 0; r[4] = 0; r[5] = 0;
+        r[6] = -p[2] * p[0]; r[7] = -p[2] * p[1]; r[8] = -p[2];
+        givens_add(R, r);
+    }
+    if (k < 5) return 0;
+    if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return 0;
+    if (!(s[7] > k_null2_rel * s[0])) return 0;
+    for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
+    if (!epr_k_all_finite(r, 9)) return 0;
+    for (j = 0; j < 9; j++) H[j] = r[j];
+    return 1;
+}
+
+/* plane_dlt, iterated so the plane estimated from a noisy triplet becomes
+ * the plane of all its points. The fit depends on the selected set only:
+ * a pass that selects the previous pass's set returns its result again
+ * (so the loop ends), and one that selects the set of one of the run's
+ * last fits (C->plane, the same plane found again by another model) takes
+ * its result without refitting. */
+static void refit_homography(rctx *C, double *Hm, double thr2)
+{
+    double prev[9], out[9];
+    int pass, j, ok, e;
     for (pass = 0; pass < 3; pass++) {
-        double R[81], r[9], s[9], v[81], p[4];
-        size_t i, k = 0;
-        for (j = 0; j < 81; j++) R[j] = 0.0;
-        for (i = 0; i < C->n; i++) {
-            to_norm(&C->N, &C->m[i], p);
-            if (!(transfer2(C, Hm, p) < thr2)) continue;
-            k++;
-            r[0] = 0; r[1] = 0; r[2] = 0;
-            r[3] = -p[0]; r[4] = -p[1]; r[5] = -1.0;
-            r[6] = p[3] * p[0]; r[7] = p[3] * p[1]; r[8] = p[3];
-            givens_add(R, r);
-            r[0] = p[0]; r[1] = p[1]; r[2] = 1.0;
-            r[3] = 0; r[4] = 0; r[5] = 0;
-            r[6] = -p[2] * p[0]; r[7] = -p[2] * p[1]; r[8] = -p[2];
-            givens_add(R, r);
+        plane_memo *M = C->plane;
+        if (pass > 0 && same_plane_set(C, Hm, prev, thr2)) return;
+        for (e = 0; e < PLANE_MEMOS; e++) {
+            M = &C->plane[e];
+            if (M->have && M->thr2 == thr2 && same_plane_set(C, Hm, M->key, thr2)) break;
         }
-        if (k < 5) return;
-        if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return;
-        if (!(s[7] > k_null2_rel * s[0])) return;
-        for (j = 0; j < 9; j++) r[j] = v[9 * j + 8];
-        if (!epr_k_all_finite(r, 9)) return;
-        for (j = 0; j < 9; j++) Hm[j] = r[j];
+        if (e < PLANE_MEMOS) {
+            ok = M->ok;
+            for (j = 0; j < 9; j++) out[j] = M->out[j];
+        } else {
+            /* Replace the entry used least recently. */
+            M = &C->plane[C->plane[0].used < C->plane[1].used ? 0 : 1];
+            for (j = 0; j < 9; j++) out[j] = Hm[j];
+            ok = plane_dlt(C, Hm, thr2, out);
+            for (j = 0; j < 9; j++) { M->key[j] = Hm[j]; M->out[j] = out[j]; }
+            M->thr2 = thr2; M->ok = ok; M->have = 1;
+        }
+        M->used = ++C->plane_clock;
+        if (!ok) return;
+        for (j = 0; j < 9; j++) { prev[j] = Hm[j]; Hm[j] = out[j]; }
     }
 }
 
@@ -1592,6 +1648,9 @@ static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundament
     C->t2 = P->threshold * P->threshold;
     C->conf = P->confidence;
     C->rng.s = (uint64_t)P->seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
+    C->plane[0].have = C->plane[1].have = 0;
+    C->plane[0].used = C->plane[1].used = 0;
+    C->plane_clock = 0;
     return EPR_OK;
 }
 
