@@ -369,26 +369,52 @@ static void epi_row(const double *p, double w, double *r)
     }
 }
 
-/* R (9x9 upper triangle, row-major) <- QR update with one more row a. */
-static void givens_add(double *R, double *a)
+/* Column j of givens_add: the rotation of row j of R and a that zeroes
+ * a[j] (j constant after inlining: the loop over k unrolls and pairs up
+ * into vector operations, each entry computed as in scalar code). */
+static inline void givens_col(double *restrict R, double *restrict a, int j)
 {
-    int j, k;
-    for (j = 0; j < 9; j++) {
-        double rjj = R[9 * j + j], aj = a[j], h, c, s;
-        if (aj == 0.0) continue;
-        /* Rows are O(1) in the normalised frame: plain sqrt (hypot was a
-         * sixth of a RANSAC run); hypot only if the squares underflow. */
-        h = sqrt(rjj * rjj + aj * aj);
-        if (!(h > 0.0)) h = hypot(rjj, aj);
-        c = rjj / h; s = aj / h;
-        R[9 * j + j] = h;
-        a[j] = 0.0;
-        for (k = j + 1; k < 9; k++) {
-            double rk = R[9 * j + k], ak = a[k];
-            R[9 * j + k] = c * rk + s * ak;
-            a[k] = c * ak - s * rk;
-        }
+    double rjj = R[9 * j + j], aj = a[j], h, c, s;
+    int k;
+    if (aj == 0.0) return;
+    /* Rows are O(1) in the normalised frame: plain sqrt (hypot was a
+     * sixth of a RANSAC run); hypot only if the squares underflow. */
+    h = sqrt(rjj * rjj + aj * aj);
+    if (!(h > 0.0)) h = hypot(rjj, aj);
+    c = rjj / h; s = aj / h;
+    R[9 * j + j] = h;
+    a[j] = 0.0;
+    for (k = j + 1; k < 9; k++) {
+        double rk = R[9 * j + k], ak = a[k];
+        R[9 * j + k] = c * rk + s * ak;
+        a[k] = c * ak - s * rk;
     }
+}
+
+/* R (9x9 upper triangle, row-major) <- QR update with one more row a. */
+static void givens_add(double *restrict R, double *restrict a)
+{
+    givens_col(R, a, 0); givens_col(R, a, 1); givens_col(R, a, 2);
+    givens_col(R, a, 3); givens_col(R, a, 4); givens_col(R, a, 5);
+    givens_col(R, a, 6); givens_col(R, a, 7); givens_col(R, a, 8);
+}
+
+/* One row of normal_add: A[b] += r[a] r[b], b = a..8 (a constant after
+ * inlining, so the loop unrolls and pairs up into vector operations; the
+ * entries are independent, each still summed in row order). */
+static inline void normal_row(double *restrict A, const double *restrict r, int a)
+{
+    double ra = r[a];
+    int b;
+    for (b = a; b < 9; b++) A[9 * a + b] += ra * r[b];
+}
+
+/* A (9x9, upper triangle) += r r^T. */
+static void normal_add(double *restrict A, const double *restrict r)
+{
+    normal_row(A, r, 0); normal_row(A, r, 1); normal_row(A, r, 2);
+    normal_row(A, r, 3); normal_row(A, r, 4); normal_row(A, r, 5);
+    normal_row(A, r, 6); normal_row(A, r, 7); normal_row(A, r, 8);
 }
 
 /* Least-squares null vector of the selected epipolar rows, rank 2 enforced,
@@ -408,9 +434,7 @@ static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, c
         if (solver == EPR_FUNDAMENTAL_8POINT_QR) {
             givens_add(A, r);
         } else {
-            int a, b;
-            for (a = 0; a < 9; a++)
-                for (b = a; b < 9; b++) A[9 * a + b] += r[a] * r[b];
+            normal_add(A, r);
         }
     }
     if (count) *count = k;
