@@ -834,9 +834,11 @@ static int lm_model_from(const double *Fn, lm_model *M)
 }
 
 /* dF/dparam: U <- U R(wu): U [e_k]x D V^T; V <- V R(wv): -U D [e_k]x V^T;
- * s: U diag(0,1,0) V^T. */
-static void lm_basis(const lm_model *M, double dF[7][9])
+ * s: U diag(0,1,0) V^T. Into the columns 0..6 of dFt (dFt[j][k]: entry j
+ * of direction k; column 7 zero), the layout of epr_k_sampson_signed_grad8. */
+static void lm_basis(const lm_model *M, double dFt[9][8])
 {
+    double dF[7][9];
     int j, k;
     for (k = 0; k < 3; k++) {
         double E[9], e[3] = {0, 0, 0}, D[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0}, Vt[9], t[9];
@@ -852,25 +854,42 @@ static void lm_basis(const lm_model *M, double dF[7][9])
         int r = j / 3, c = j % 3;
         dF[6][j] = M->U[3 * r + 1] * M->V[3 * c + 1];
     }
+    for (j = 0; j < 9; j++) {
+        for (k = 0; k < 7; k++) dFt[j][k] = dF[k][j];
+        dFt[j][7] = 0.0;
+    }
 }
 
 /* Signed Sampson residual (px) of the normalised match p under F and its
- * gradient J[7] along dF. 0 when the denominator vanishes. */
-static int lm_point(const double *F, const double dF[7][9], const double *p, double w0, double w1,
+ * gradient J[0..6] along dFt (lm_basis; J[7] is scratch). 0 when the
+ * denominator vanishes. */
+static int lm_point(const double *F, const double dFt[9][8], const double *p, double w0, double w1,
                     double *res, double *J)
 {
-    epr_k_epi t, d;
+    epr_k_epi t;
     double den, sd, r;
-    int k;
     t = epi_terms_of(F, p);
     den = epr_k_epi_den_w(&t, w0, w1);
     if (!epr_k_sampson_signed(t.e, den, &r, &sd)) return 0;
-    for (k = 0; k < 7; k++) {
-        d = epi_terms_of(dF[k], p);
-        J[k] = epr_k_sampson_signed_deriv(&t, &d, w0, w1, den, sd, r);
-    }
+    epr_k_sampson_signed_grad8(&t, dFt, p[0], p[1], p[2], p[3], w0, w1, den, sd, r, J);
     *res = r;
     return 1;
+}
+
+/* One row of jtj_add (j constant after inlining: the loop unrolls and
+ * pairs up into vector operations, each entry summed as before). */
+static inline void jtj_row(double *restrict A, const double *restrict J, int j)
+{
+    double jj = J[j];
+    int k;
+    for (k = j; k < 7; k++) A[7 * j + k] += jj * J[k];
+}
+
+/* A (7x7, upper triangle) += J J^T. */
+static void jtj_add(double *restrict A, const double *restrict J)
+{
+    jtj_row(A, J, 0); jtj_row(A, J, 1); jtj_row(A, J, 2); jtj_row(A, J, 3);
+    jtj_row(A, J, 4); jtj_row(A, J, 5); jtj_row(A, J, 6);
 }
 
 /* Leave-one-out view of a least-squares fit: a match with leverage h (its
@@ -880,7 +899,7 @@ static int lm_point(const double *F, const double dF[7][9], const double *p, dou
  * enough to pass a distance test, yet fails this one; an inlier's deleted
  * residual is only slightly larger than its own. */
 typedef struct lev {
-    double F[9], dF[7][9];
+    double F[9], dFt[9][8];
     double L[49];           /* Cholesky factor of sum J J^T over the base set */
 } lev;
 
@@ -889,9 +908,9 @@ typedef struct lev {
  * catch the outliers that matter). */
 static int lev_take(const lev *L, const double *p, double w0, double w1, double thr2)
 {
-    double r, J[7], y[7], h = 0.0;
+    double r, J[8], y[7], h = 0.0;
     int i;
-    if (!lm_point(L->F, (const double (*)[9])L->dF, p, w0, w1, &r, J)) return 0;
+    if (!lm_point(L->F, (const double (*)[8])L->dFt, p, w0, w1, &r, J)) return 0;
     epr_k_chol_forward(L->L, 7, J, y);   /* h = |L^-1 J|^2 */
     for (i = 0; i < 7; i++) h += y[i] * y[i];
     return h < 1.0 && r * r < thr2 * (1.0 - h) * (1.0 - h);
@@ -902,24 +921,23 @@ static int lev_build(const epr_match *m, size_t n, const norm_pair *N, const sel
                      const double *Fn, lev *L)
 {
     lm_model M;
-    double A[49], p[4], w, r, J[7];
+    double A[49], p[4], w, r, J[8];
     double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
     size_t i, cnt = 0;
     int j, k;
     if (!lm_model_from(Fn, &M)) return 0;
     lm_compose(&M, L->F);
-    lm_basis(&M, L->dF);
+    lm_basis(&M, L->dFt);
     for (j = 0; j < 49; j++) A[j] = 0.0;
     for (i = 0; i < n; i++) {
         if (!sel_take(S, N, m, i, p, &w)) continue;
-        if (!lm_point(L->F, (const double (*)[9])L->dF, p, w0, w1, &r, J)) continue;
+        if (!lm_point(L->F, (const double (*)[8])L->dFt, p, w0, w1, &r, J)) continue;
         cnt++;
-        for (j = 0; j < 7; j++)
-            for (k = 0; k <= j; k++) A[7 * j + k] += J[j] * J[k];
+        jtj_add(A, J);
     }
     if (cnt < 8) return 0;
     for (j = 0; j < 7; j++)
-        for (k = j + 1; k < 7; k++) A[7 * j + k] = A[7 * k + j];
+        for (k = 0; k < j; k++) A[7 * j + k] = A[7 * k + j];
     if (!epr_k_chol_factor(A, 7)) return 0;
     for (j = 0; j < 49; j++) L->L[j] = A[j];
     return epr_k_all_finite(L->L, 49);
@@ -931,7 +949,7 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
                   double *Fn, int max_it, int *capped)
 {
     lm_model M, T;
-    double F[9], dF[7][9], cost, lambda = epr_k_lm_lambda0;
+    double F[9], dFt[9][8], cost, lambda = epr_k_lm_lambda0;
     double w0 = N->t0.s * N->t0.s, w1 = N->t1.s * N->t1.s;
     int it, steps = 0, j, k, done = 0;
     *capped = 0;
@@ -942,17 +960,15 @@ static int lm_run(const epr_match *m, size_t n, const norm_pair *N, const sel *S
     for (it = 0; it < max_it && !done; it++) {
         double JtJ[49], Jtr[7], p[4], w;
         size_t i;
-        lm_basis(&M, dF);
+        lm_basis(&M, dFt);
         for (j = 0; j < 49; j++) JtJ[j] = 0.0;
         for (j = 0; j < 7; j++) Jtr[j] = 0.0;
         for (i = 0; i < n; i++) {
-            double res, J[7];
+            double res, J[8];
             if (!sel_take(S, N, m, i, p, &w)) continue;
-            if (!lm_point(F, (const double (*)[9])dF, p, w0, w1, &res, J)) continue;
-            for (j = 0; j < 7; j++) {
-                Jtr[j] += J[j] * res;
-                for (k = j; k < 7; k++) JtJ[7 * j + k] += J[j] * J[k];
-            }
+            if (!lm_point(F, (const double (*)[8])dFt, p, w0, w1, &res, J)) continue;
+            for (j = 0; j < 7; j++) Jtr[j] += J[j] * res;
+            jtj_add(JtJ, J);
         }
         for (j = 0; j < 7; j++)
             for (k = 0; k < j; k++) JtJ[7 * j + k] = JtJ[7 * k + j];

@@ -93,6 +93,30 @@ static inline double epr_k_sampson_signed_deriv(const epr_k_epi *t, const epr_k_
     return d->e / sd - 0.5 * r * dden / den;
 }
 
+/* The derivatives J[k] of the signed residual along 8 changes of F at
+ * once, change k given as column k of dFt (dFt[j][k]: its entry j), at
+ * the match (x0, y0) <-> (x1, y1) with terms t: each J[k] is bit for bit
+ * epr_k_sampson_signed_deriv of the terms of change k (the same operations
+ * in the same order), the layout only lets the loop over k vectorise. */
+static inline void epr_k_sampson_signed_grad8(const epr_k_epi *t, const double dFt[9][8],
+                                              double x0, double y0, double x1, double y1,
+                                              double w0, double w1, double den, double sd,
+                                              double r, double *restrict J)
+{
+    int k;
+    for (k = 0; k < 8; k++) {
+        /* epr_k_epi_terms with z = 1 (the products by 1 are exact) */
+        double a0 = dFt[0][k] * x0 + dFt[1][k] * y0 + dFt[2][k];
+        double a1 = dFt[3][k] * x0 + dFt[4][k] * y0 + dFt[5][k];
+        double a2 = dFt[6][k] * x0 + dFt[7][k] * y0 + dFt[8][k];
+        double b0 = dFt[0][k] * x1 + dFt[3][k] * y1 + dFt[6][k];
+        double b1 = dFt[1][k] * x1 + dFt[4][k] * y1 + dFt[7][k];
+        double e = x1 * a0 + y1 * a1 + a2;
+        double dden = 2.0 * (w1 * (t->a0 * a0 + t->a1 * a1) + w0 * (t->b0 * b0 + t->b1 * b1));
+        J[k] = e / sd - 0.5 * r * dden / den;
+    }
+}
+
 /* Squared distance for an inlier test: e^2 / den, +Inf when den is not
  * positive (convention above), so no threshold admits such a match. */
 static inline double epr_k_sampson2_inl(double e, double den)
