@@ -1139,6 +1139,9 @@ typedef struct rctx {
     double t2;         /* squared inlier threshold, px^2 */
     double conf;
     prng rng;
+    /* The caller's inlier mask (or NULL) as scratch until the output is
+     * written: one selection at a time, for the final fit's LM runs. */
+    unsigned char *scratch;
     plane_memo plane[PLANE_MEMOS];
     unsigned long plane_clock;
 } rctx;
@@ -1608,6 +1611,20 @@ static double final_threshold(const rctx *C, const double *F, double t)
     return tf;
 }
 
+/* T: the selection S (unweighted, no mask) read from the run's scratch
+ * mask, written here, when it has one (else T = S). lm_run gives the same
+ * on T as on S (it takes no weights) without re-deriving the selection on
+ * each of its passes. */
+static void sel_cached(const rctx *C, const sel *S, sel *T)
+{
+    double p[4], w;
+    size_t i;
+    *T = *S;
+    if (!C->scratch) return;
+    for (i = 0; i < C->n; i++) C->scratch[i] = (unsigned char)sel_take(S, &C->N, C->m, i, p, &w);
+    T->mask = C->scratch; T->Fref = NULL; T->lev = NULL;
+}
+
 /* LM on the inlier set of the current F (fixed during the run), repeated on
  * the refined F's set; kept only if MSAC agrees. */
 static void final_lm(const rctx *CF, double *best, double *cost, size_t *inl)
@@ -1617,10 +1634,11 @@ static void final_lm(const rctx *CF, double *best, double *cost, size_t *inl)
         double ref[9], cand[9], c;
         size_t ni;
         int capped;
-        sel S;
+        sel S, T;
         for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
         S.mask = NULL; S.Fref = ref; S.thr2 = CF->t2; S.weighted = 0; S.lev = NULL;
-        lm_run(CF->m, CF->n, &CF->N, &S, cand, k_lm_final_iters, &capped);
+        sel_cached(CF, &S, &T);
+        lm_run(CF->m, CF->n, &CF->N, &T, cand, k_lm_final_iters, &capped);
         c = msac(CF, cand, HUGE_VAL, &ni);
         if (!(c < *cost)) break;
         for (j = 0; j < 9; j++) best[j] = cand[j];
@@ -1631,7 +1649,8 @@ static void final_lm(const rctx *CF, double *best, double *cost, size_t *inl)
 /* Drop the matches that only pass because they pulled the fit towards
  * themselves (leave-one-out residual above the threshold), refit without
  * them. MSAC cannot judge this step (it counts such matches as inliers): it
- * is kept when it removes at most 1/k_loo_max_drop of the matches. */
+ * is kept when it removes at most 1/k_loo_max_drop of the matches. The
+ * kept set goes to the run's scratch mask when it has one (sel_cached). */
 static void prune_leverage(const rctx *CF, double *best)
 {
     int pass, j;
@@ -1645,10 +1664,17 @@ static void prune_leverage(const rctx *CF, double *best)
         for (j = 0; j < 9; j++) { ref[j] = best[j]; cand[j] = best[j]; }
         S.mask = NULL; S.Fref = ref; S.thr2 = CF->t2; S.weighted = 0; S.lev = NULL;
         if (!lev_build(CF->m, CF->n, &CF->N, &S, ref, &L)) break;
-        for (i = 0; i < CF->n; i++) base += (size_t)sel_take(&S, &CF->N, CF->m, i, p4, &w);
-        S.lev = &L;
-        for (i = 0; i < CF->n; i++) kept += (size_t)sel_take(&S, &CF->N, CF->m, i, p4, &w);
+        for (i = 0; i < CF->n; i++) {
+            /* sel_take with S.lev = &L, in one pass with the base set */
+            int b = sel_take(&S, &CF->N, CF->m, i, p4, &w);
+            int k = b && lev_take(&L, p4, CF->w0, CF->w1, S.thr2);
+            base += (size_t)b;
+            kept += (size_t)k;
+            if (CF->scratch) CF->scratch[i] = (unsigned char)k;
+        }
         if (kept == base || kept < 8 || (size_t)k_loo_max_drop * (base - kept) > base) break;
+        S.lev = &L;
+        if (CF->scratch) { S.mask = CF->scratch; S.Fref = NULL; S.lev = NULL; }
         lm_run(CF->m, CF->n, &CF->N, &S, cand, k_lm_final_iters, &capped);
         for (j = 0; j < 9; j++) best[j] = cand[j];
     }
@@ -1688,6 +1714,7 @@ static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundament
     C->t2 = P->threshold * P->threshold;
     C->conf = P->confidence;
     C->rng.s = (uint64_t)P->seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
+    C->scratch = NULL;
     C->plane[0].have = C->plane[1].have = 0;
     C->plane[0].used = C->plane[1].used = 0;
     C->plane_clock = 0;
@@ -1854,10 +1881,14 @@ epr_status epr_fundamental_ransac(const epr_match *m, size_t n, const epr_fundam
     if (EPR_FAILED(st)) return st;
     it = sample_loop(&C, P.max_iterations, &B);
     if (!B.have || B.inl < 8) return EPR_ERR_TOO_FEW_INLIERS;
+    C.scratch = inlier_mask;
     final_fit(&C, &P, &B);
-    if (planar_model(&C, B.F)) return EPR_ERR_PLANAR;
-    st = ransac_output(&C, B.F, inlier_mask, f, &cnt);
-    if (EPR_FAILED(st)) return st;
+    C.scratch = NULL;
+    st = planar_model(&C, B.F) ? EPR_ERR_PLANAR : ransac_output(&C, B.F, inlier_mask, f, &cnt);
+    if (EPR_FAILED(st)) {
+        if (inlier_mask) for (i = 0; i < n; i++) inlier_mask[i] = 0;   /* the scratch too */
+        return st;
+    }
     for (j = 0; j < 9; j++) out->F.m[j] = f[j];
     out->inliers = cnt;
     out->iterations = it;

@@ -168,7 +168,9 @@ epr_status epr_fundamental_ransac_consensus(const epr_match *m, size_t n,
 
 /* Memory: every function above uses a fixed amount of stack (a few KiB),
  * whatever n is; the robust estimator needs no workspace besides the
- * optional inlier mask (it re-derives inlier sets from F on the fly). */
+ * optional inlier mask (it re-derives inlier sets from F on the fly, and
+ * uses the mask, when given, as scratch during the call: results are the
+ * same with and without it). */
 
 #ifdef __cplusplus
 }
