@@ -419,25 +419,33 @@ static void normal_add(double *restrict A, const double *restrict r)
 
 /* Least-squares null vector of the selected epipolar rows, rank 2 enforced,
  * in the frame N. */
+static epr_status fit_solve(double *A, size_t k, epr_fundamental_8point_solver solver, double *f);
+
 static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
                              epr_fundamental_8point_solver solver, double *f, size_t *count)
 {
-    double A[81], s[9], v[81], p[4], r[9], w;
+    double A[81], p[4], r[9], w;
     size_t i, k = 0;
     int j;
-    epr_status st;
     for (j = 0; j < 81; j++) A[j] = 0.0;
     for (i = 0; i < n; i++) {
         if (!sel_take(S, N, m, i, p, &w)) continue;
         k++;
         epi_row(p, w, r);
-        if (solver == EPR_FUNDAMENTAL_8POINT_QR) {
-            givens_add(A, r);
-        } else {
-            normal_add(A, r);
-        }
+        if (solver == EPR_FUNDAMENTAL_8POINT_QR) givens_add(A, r);
+        else normal_add(A, r);
     }
     if (count) *count = k;
+    return fit_solve(A, k, solver, f);
+}
+
+/* The null vector of the accumulated rows A (k of them: the QR's R, or
+ * the normal matrix's upper triangle), rank 2 enforced. */
+static epr_status fit_solve(double *A, size_t k, epr_fundamental_8point_solver solver, double *f)
+{
+    double s[9], v[81];
+    int j;
+    epr_status st;
     if (k < 8) return EPR_ERR_TOO_FEW_MATCHES;
     if (solver == EPR_FUNDAMENTAL_8POINT_QR) {
         st = epr_svd_jacobi(A, 9, 9, s, v, 0, NULL);
@@ -1162,28 +1170,73 @@ static double msac(const rctx *C, const double *F, double bound, size_t *inliers
     return cost;
 }
 
+/* MSAC cost (threshold t2, no bound) of the reference of a selection. */
+typedef struct msac_score { double t2, cost; size_t inl; } msac_score;
+
+/* fit_linear on the weighted selection {Fref, thr2} (no mask, no lev) with,
+ * in the same pass, *sc = msac of Fref over all matches: the Sampson terms
+ * of each match computed once for both. The same sums in the same order
+ * as sel_take + fit_linear, and as msac. */
+static epr_status fit_scored(const rctx *C, const sel *S, epr_fundamental_8point_solver solver,
+                             double *f, msac_score *sc)
+{
+    double A[81], p[4], r[9];
+    size_t i, k = 0;
+    int j;
+    for (j = 0; j < 81; j++) A[j] = 0.0;
+    sc->cost = 0.0; sc->inl = 0;
+    for (i = 0; i < C->n; i++) {
+        epr_k_epi t;
+        double den, d2;
+        to_norm(&C->N, &C->m[i], p);
+        t = epi_terms_of(S->Fref, p);
+        den = epr_k_epi_den_w(&t, C->w0, C->w1);
+        d2 = epr_k_sampson2_inl(t.e, den);
+        if (d2 < sc->t2) { sc->cost += d2; sc->inl++; } else sc->cost += sc->t2;
+        if (!(den > 0.0) || !(t.e * t.e < S->thr2 * den)) continue;
+        k++;
+        epi_row(p, (C->w0 + C->w1) / den, r);
+        if (solver == EPR_FUNDAMENTAL_8POINT_QR) givens_add(A, r);
+        else normal_add(A, r);
+    }
+    return fit_solve(A, k, solver, f);
+}
+
 /* Iterated re-fit: Sampson-weighted 8-point on the inliers of the current
  * estimate (threshold shrinking from 2t to t), kept while MSAC improves.
  * The solver: the normal equations for the many sample LOs (a third of the
  * QR's work per row; the normalised rows keep A^T A well conditioned), QR
- * for the final model's. */
+ * for the final model's. Each re-fit's pass also scores the previous
+ * re-fit (fit_scored); the last one is scored on its own. */
 static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int iters,
                       epr_fundamental_8point_solver solver)
 {
     double cur[9], nf[9];
-    int k, j;
+    int k, j, pending = 0;
     for (j = 0; j < 9; j++) cur[j] = F[j];
     for (k = 0; k < iters; k++) {
         sel S;
-        size_t cnt, ni;
-        double c, mult = k == 0 ? 2.0 : (k == 1 ? 1.5 : 1.0);
+        msac_score sc;
+        epr_status st;
+        double mult = k == 0 ? 2.0 : (k == 1 ? 1.5 : 1.0);
         S.mask = NULL; S.Fref = cur; S.thr2 = C->t2 * mult * mult; S.weighted = 1; S.lev = NULL;
-        if (EPR_FAILED(fit_linear(C->m, C->n, &C->N, &S, solver, nf, &cnt))) break;
-        c = msac(C, nf, HUGE_VAL, &ni);
+        sc.t2 = C->t2;
+        st = fit_scored(C, &S, solver, nf, &sc);
+        if (pending && sc.cost < *cost) {   /* the score of cur, the last re-fit */
+            *cost = sc.cost; *inl = sc.inl;
+            for (j = 0; j < 9; j++) F[j] = cur[j];
+        }
+        pending = 0;
+        if (EPR_FAILED(st)) break;
         for (j = 0; j < 9; j++) cur[j] = nf[j];
+        pending = 1;
+    }
+    if (pending) {
+        size_t ni;
+        double c = msac(C, cur, HUGE_VAL, &ni);
         if (c < *cost) {
             *cost = c; *inl = ni;
-            for (j = 0; j < 9; j++) F[j] = nf[j];
+            for (j = 0; j < 9; j++) F[j] = cur[j];
         }
     }
 }
