@@ -1327,6 +1327,19 @@ static size_t count_plane(const rctx *C, const double *H, double thr2)
     return cnt;
 }
 
+/* count_plane when it exceeds floor; otherwise some count <= floor (it
+ * stops once the matches left cannot take it above floor). */
+static size_t count_plane_above(const rctx *C, const double *H, double thr2, size_t floor)
+{
+    double p[4];
+    size_t i, cnt = 0;
+    for (i = 0; i < C->n && cnt + (C->n - i) > floor; i++) {
+        to_norm(&C->N, &C->m[i], p);
+        if (transfer2(C, H, p) < thr2) cnt++;
+    }
+    return cnt;
+}
+
 /* The best-supported homography compatible with F among `trials` through
  * triplets of its inliers drawn from rng: H (written when a triplet gives
  * one) and its transfer count (below thr2, over all matches) *best. 0
@@ -1346,7 +1359,7 @@ static int best_plane(const rctx *C, prng *rng, const double *F, double thr2, in
         }
         if (k < 3) return 0;
         if (!h_from_triplet(A, e, pts[0], pts[1], pts[2], Ht)) continue;
-        cnt = count_plane(C, Ht, thr2);
+        cnt = count_plane_above(C, Ht, thr2, *best);   /* only a count above *best matters */
         if (cnt > *best) { *best = cnt; for (j = 0; j < 9; j++) H[j] = Ht[j]; }
     }
     return 1;
