@@ -665,6 +665,43 @@ static void test_ransac_deterministic(void **state)
     assert_memory_equal(&a.F, &b.F, sizeof a.F);
 }
 
+/* The robust fit uses the inlier mask as scratch during the call: with a
+ * mask (even one holding stale values) and without one, the same F, count
+ * and iterations bit for bit, on scenes where the final LM and the
+ * leave-one-out prune run (outliers, a dominant plane). */
+static void test_ransac_mask_scratch(void **state)
+{
+    tu_rng r;
+    int seed, ok = 0;
+    (void)state;
+    for (seed = 0; seed < 12; seed++) {
+        scene S;
+        scene_opts o = {300, 0.5, seed % 2 ? 0.1 : 0.3, seed % 2 ? 0.8 / 0.9 : 0.0};
+        epr_fundamental_ransac_params P;
+        epr_fundamental_result a, b;
+        size_t i;
+        epr_status sa, sb;
+        tu_seed(&r, 9900 + (uint64_t)seed);
+        make_scene(&r, 0.3, 0.3, &S);
+        make_matches(&r, &S, &o, g_m, g_truth);
+        epr_fundamental_ransac_params_default(&P);
+        P.seed = (uint32_t)seed + 1;
+        for (i = 0; i < o.n; i++) g_mask[i] = (unsigned char)(i % 3 == 0);
+        memset(&a, 0, sizeof a);
+        memset(&b, 0, sizeof b);
+        sa = epr_fundamental_ransac(g_m, o.n, &P, g_mask, &a);
+        sb = epr_fundamental_ransac(g_m, o.n, &P, NULL, &b);
+        assert_int_equal(sb, sa);
+        ok += sa == EPR_OK;
+        assert_memory_equal(&a.F, &b.F, sizeof a.F);
+        assert_int_equal(a.inliers, b.inliers);
+        assert_int_equal(a.iterations, b.iterations);
+        for (i = 0, b.inliers = 0; i < o.n; i++) b.inliers += g_mask[i];
+        assert_int_equal(a.inliers, b.inliers);
+    }
+    assert_int_equal(ok, 12);
+}
+
 /* Refinement: rank 2 kept, Sampson cost never above the start. */
 static void test_refine(void **state)
 {
@@ -1531,6 +1568,7 @@ int main(void)
         cmocka_unit_test(test_ransac_planar_refused),
         cmocka_unit_test(test_ransac_repeated_pattern),
         cmocka_unit_test(test_ransac_deterministic),
+        cmocka_unit_test(test_ransac_mask_scratch),
         cmocka_unit_test(test_refine),
         cmocka_unit_test(test_sampson_huge),
         cmocka_unit_test(test_epipoles),
