@@ -1137,7 +1137,7 @@ typedef struct plane_memo {
     unsigned long used;
     int ok, have;
 } plane_memo;
-#define PLANE_MEMOS 2
+#define PLANE_MEMOS 4
 
 typedef struct rctx {
     const epr_match *m;
@@ -1150,7 +1150,7 @@ typedef struct rctx {
     /* The caller's inlier mask (or NULL) as scratch until the output is
      * written: one selection at a time, for the final fit's LM runs. */
     unsigned char *scratch;
-    plane_memo plane[PLANE_MEMOS];
+    plane_memo *plane;           /* [PLANE_MEMOS], in sample_loop's frame */
     unsigned long plane_clock;
 } rctx;
 
@@ -1423,35 +1423,44 @@ static int plane_dlt(const rctx *C, const double *Hsel, double thr2, double *H)
     return 1;
 }
 
+/* The plane memo used least recently. */
+static plane_memo *plane_oldest(rctx *C)
+{
+    int e, o = 0;
+    for (e = 1; e < PLANE_MEMOS; e++) if (C->plane[e].used < C->plane[o].used) o = e;
+    return &C->plane[o];
+}
+
 /* plane_dlt, iterated so the plane estimated from a noisy triplet becomes
  * the plane of all its points. The fit depends on the selected set only:
  * a pass that selects the previous pass's set returns its result again
- * (so the loop ends), and one that selects the set of one of the run's
- * last fits (C->plane, the same plane found again by another model) takes
- * its result without refitting. */
+ * (so the loop ends), and one that selects the set of one of the sample
+ * loop's last PLANE_MEMOS fits (C->plane; the same plane found again by
+ * another model) takes its result without refitting. */
 static void refit_homography(rctx *C, double *Hm, double thr2)
 {
     double prev[9], out[9];
-    int pass, j, ok, e;
+    int pass, j, ok, e = PLANE_MEMOS;
     for (pass = 0; pass < 3; pass++) {
-        plane_memo *M = C->plane;
+        plane_memo *M = NULL;
         if (pass > 0 && same_plane_set(C, Hm, prev, thr2)) return;
-        for (e = 0; e < PLANE_MEMOS; e++) {
+        for (e = 0; C->plane && e < PLANE_MEMOS; e++) {
             M = &C->plane[e];
             if (M->have && M->thr2 == thr2 && same_plane_set(C, Hm, M->key, thr2)) break;
         }
-        if (e < PLANE_MEMOS) {
+        if (M && e < PLANE_MEMOS) {
             ok = M->ok;
             for (j = 0; j < 9; j++) out[j] = M->out[j];
         } else {
-            /* Replace the entry used least recently. */
-            M = &C->plane[C->plane[0].used < C->plane[1].used ? 0 : 1];
             for (j = 0; j < 9; j++) out[j] = Hm[j];
             ok = plane_dlt(C, Hm, thr2, out);
-            for (j = 0; j < 9; j++) { M->key[j] = Hm[j]; M->out[j] = out[j]; }
-            M->thr2 = thr2; M->ok = ok; M->have = 1;
+            if (C->plane) {   /* replaces the entry used least recently */
+                M = plane_oldest(C);
+                for (j = 0; j < 9; j++) { M->key[j] = Hm[j]; M->out[j] = out[j]; }
+                M->thr2 = thr2; M->ok = ok; M->have = 1;
+            }
         }
-        M->used = ++C->plane_clock;
+        if (M) M->used = ++C->plane_clock;
         if (!ok) return;
         for (j = 0; j < 9; j++) { prev[j] = Hm[j]; Hm[j] = out[j]; }
     }
@@ -1649,8 +1658,11 @@ static int try_model(rctx *C, const double pts[7][4], double *F, search *B)
  * max_it) is reached. Returns the samples drawn. */
 static int sample_loop(rctx *C, int max_it, search *B)
 {
-    int it = 0, needed = max_it;
+    plane_memo memo[PLANE_MEMOS];
+    int it = 0, needed = max_it, e;
     B->cost = HUGE_VAL; B->raw = HUGE_VAL; B->inl = 0; B->have = 0;
+    for (e = 0; e < PLANE_MEMOS; e++) { memo[e].have = 0; memo[e].used = 0; }
+    C->plane = memo;
     while (it < needed) {
         double pts[7][4], Fs[3][9];
         int k, nr;
@@ -1663,6 +1675,7 @@ static int sample_loop(rctx *C, int max_it, search *B)
             if (needed < it) needed = it;
         }
     }
+    C->plane = NULL;   /* memo is gone with this frame */
     return it;
 }
 
@@ -1781,8 +1794,7 @@ static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundament
     C->conf = P->confidence;
     C->rng.s = (uint64_t)P->seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
     C->scratch = NULL;
-    C->plane[0].have = C->plane[1].have = 0;
-    C->plane[0].used = C->plane[1].used = 0;
+    C->plane = NULL;
     C->plane_clock = 0;
     return EPR_OK;
 }
