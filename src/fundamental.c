@@ -846,7 +846,7 @@ static int lm_model_from(const double *Fn, lm_model *M)
  * of direction k; column 7 zero), the layout of epr_k_sampson_signed_grad8. */
 static void lm_basis(const lm_model *M, double dFt[9][8])
 {
-    double dF[7][9];
+    double g[9], h[9];
     int j, k;
     for (k = 0; k < 3; k++) {
         double E[9], e[3] = {0, 0, 0}, D[9] = {1, 0, 0, 0, 0, 0, 0, 0, 0}, Vt[9], t[9];
@@ -854,16 +854,13 @@ static void lm_basis(const lm_model *M, double dFt[9][8])
         e[k] = 1.0;
         epr_k_m3_cross_matrix(e, E);
         epr_k_m3_transpose(M->V, Vt);
-        epr_k_m3_mul(M->U, E, t); epr_k_m3_mul(t, D, t); epr_k_m3_mul(t, Vt, dF[k]);
-        epr_k_m3_mul(M->U, D, t); epr_k_m3_mul(t, E, t); epr_k_m3_mul(t, Vt, dF[3 + k]);
-        for (j = 0; j < 9; j++) dF[3 + k][j] = -dF[3 + k][j];
+        epr_k_m3_mul(M->U, E, t); epr_k_m3_mul(t, D, t); epr_k_m3_mul(t, Vt, g);
+        epr_k_m3_mul(M->U, D, t); epr_k_m3_mul(t, E, t); epr_k_m3_mul(t, Vt, h);
+        for (j = 0; j < 9; j++) { dFt[j][k] = g[j]; dFt[j][3 + k] = -h[j]; }
     }
     for (j = 0; j < 9; j++) {
         int r = j / 3, c = j % 3;
-        dF[6][j] = M->U[3 * r + 1] * M->V[3 * c + 1];
-    }
-    for (j = 0; j < 9; j++) {
-        for (k = 0; k < 7; k++) dFt[j][k] = dF[k][j];
+        dFt[j][6] = M->U[3 * r + 1] * M->V[3 * c + 1];
         dFt[j][7] = 0.0;
     }
 }
