@@ -1152,17 +1152,39 @@ typedef struct rctx {
 } rctx;
 
 /* Truncated-quadratic (MSAC) cost; stops early once above bound. */
+/* Matches per block of the blocked loops below. */
+#define SBLK 16
+
+/* The squared pixel Sampson distances under F of m[0..k), k <= SBLK, into
+ * d2: sampson2_inl's value where its denominator is positive, else +Inf or
+ * NaN (e^2 / 0) where it gives +Inf; both fail every "d2 < t" test as +Inf
+ * does. No branch, so that the loop vectorises. */
+static void sampson2_block(const rctx *C, const double *F, const epr_match *m, size_t k,
+                           double *restrict d2)
+{
+    size_t j;
+    for (j = 0; j < k; j++) {
+        double p[4];
+        epr_k_epi t;
+        to_norm(&C->N, &m[j], p);
+        t = epi_terms_of(F, p);
+        d2[j] = t.e * t.e / epr_k_epi_den_w(&t, C->w0, C->w1);
+    }
+}
+
 static double msac(const rctx *C, const double *F, double bound, size_t *inliers)
 {
-    double cost = 0.0, p[4];
-    size_t i, k = 0;
-    for (i = 0; i < C->n; i++) {
-        double d2;
-        to_norm(&C->N, &C->m[i], p);
-        d2 = sampson2_inl(F, p, C->w0, C->w1);
-        if (d2 < C->t2) { cost += d2; k++; } else cost += C->t2;
-        if (cost > bound) break;
+    double cost = 0.0, d2[SBLK];
+    size_t i, j, b, k = 0;
+    for (i = 0; i < C->n; i += b) {
+        b = C->n - i < SBLK ? C->n - i : SBLK;
+        sampson2_block(C, F, &C->m[i], b, d2);
+        for (j = 0; j < b; j++) {
+            if (d2[j] < C->t2) { cost += d2[j]; k++; } else cost += C->t2;
+            if (cost > bound) goto done;
+        }
     }
+done:
     if (inliers) *inliers = k;
     return cost;
 }
@@ -1248,6 +1270,22 @@ static double transfer2(const rctx *C, const double *H, const double *p)
     return (dx * dx + dy * dy) / C->w1;
 }
 
+/* transfer2 under H of m[0..k), k <= SBLK, into v, for "v < thr2" tests
+ * only: where h[2] = 0 (transfer2's HUGE_VAL) the value is +Inf or NaN,
+ * which fails them as well. No branch, so that the loop vectorises. */
+static void transfer2_block(const rctx *C, const double *H, const epr_match *m, size_t k,
+                            double *restrict v)
+{
+    size_t j;
+    for (j = 0; j < k; j++) {
+        double p[4], h[3], dx, dy;
+        to_norm(&C->N, &m[j], p);
+        epr_k_m3_apply_xy(H, p[0], p[1], h);
+        dx = h[0] / h[2] - p[2]; dy = h[1] / h[2] - p[3];
+        v[j] = (dx * dx + dy * dy) / C->w1;
+    }
+}
+
 /* e' (F^T e' = 0) and A = [e']x F: with them, three matches fix the
  * homography of their plane compatible with F (Hartley-Zisserman 13.6). */
 static int plane_basis(const double *F, double *e, double *A)
@@ -1312,29 +1350,24 @@ static int degenerate_sample(const rctx *C, const double *F, const double p[7][4
     return 0;
 }
 
-/* Matches whose transfer error under H is below thr2. */
-static size_t count_plane(const rctx *C, const double *H, double thr2)
-{
-    double p[4];
-    size_t i, cnt = 0;
-    for (i = 0; i < C->n; i++) {
-        to_norm(&C->N, &C->m[i], p);
-        if (transfer2(C, H, p) < thr2) cnt++;
-    }
-    return cnt;
-}
-
 /* count_plane when it exceeds floor; otherwise some count <= floor (it
  * stops once the matches left cannot take it above floor). */
 static size_t count_plane_above(const rctx *C, const double *H, double thr2, size_t floor)
 {
-    double p[4];
-    size_t i, cnt = 0;
-    for (i = 0; i < C->n && cnt + (C->n - i) > floor; i++) {
-        to_norm(&C->N, &C->m[i], p);
-        if (transfer2(C, H, p) < thr2) cnt++;
+    double v[SBLK];
+    size_t i, j, b, cnt = 0;
+    for (i = 0; i < C->n && cnt + (C->n - i) > floor; i += b) {
+        b = C->n - i < SBLK ? C->n - i : SBLK;
+        transfer2_block(C, H, &C->m[i], b, v);
+        for (j = 0; j < b; j++) cnt += (size_t)(v[j] < thr2);
     }
     return cnt;
+}
+
+/* Matches whose transfer error under H is below thr2. */
+static size_t count_plane(const rctx *C, const double *H, double thr2)
+{
+    return count_plane_above(C, H, thr2, 0);
 }
 
 /* The best-supported homography compatible with F among `trials` through
@@ -1380,11 +1413,13 @@ static int degenerate_support(rctx *C, const double *F, size_t inliers, double t
 /* 1 when H and G select the same matches (transfer error below thr2). */
 static int same_plane_set(const rctx *C, const double *H, const double *G, double thr2)
 {
-    double p[4];
-    size_t i;
-    for (i = 0; i < C->n; i++) {
-        to_norm(&C->N, &C->m[i], p);
-        if ((transfer2(C, H, p) < thr2) != (transfer2(C, G, p) < thr2)) return 0;
+    double u[SBLK], v[SBLK];
+    size_t i, j, b;
+    for (i = 0; i < C->n; i += b) {
+        b = C->n - i < SBLK ? C->n - i : SBLK;
+        transfer2_block(C, H, &C->m[i], b, u);
+        transfer2_block(C, G, &C->m[i], b, v);
+        for (j = 0; j < b; j++) if ((u[j] < thr2) != (v[j] < thr2)) return 0;
     }
     return 1;
 }
