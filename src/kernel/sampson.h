@@ -106,14 +106,14 @@ static inline void epr_k_sampson_signed_grad8(const epr_k_epi *t, const double d
     int k;
     for (k = 0; k < 8; k++) {
         /* epr_k_epi_terms with z = 1 (the products by 1 are exact) */
-        double a0 = dFt[0][k] * x0 + dFt[1][k] * y0 + dFt[2][k];
-        double a1 = dFt[3][k] * x0 + dFt[4][k] * y0 + dFt[5][k];
-        double a2 = dFt[6][k] * x0 + dFt[7][k] * y0 + dFt[8][k];
-        double b0 = dFt[0][k] * x1 + dFt[3][k] * y1 + dFt[6][k];
-        double b1 = dFt[1][k] * x1 + dFt[4][k] * y1 + dFt[7][k];
-        double e = x1 * a0 + y1 * a1 + a2;
-        double dden = 2.0 * (w1 * (t->a0 * a0 + t->a1 * a1) + w0 * (t->b0 * b0 + t->b1 * b1));
-        J[k] = e / sd - 0.5 * r * dden / den;
+        epr_k_epi d;
+        d.a0 = dFt[0][k] * x0 + dFt[1][k] * y0 + dFt[2][k];
+        d.a1 = dFt[3][k] * x0 + dFt[4][k] * y0 + dFt[5][k];
+        d.a2 = dFt[6][k] * x0 + dFt[7][k] * y0 + dFt[8][k];
+        d.b0 = dFt[0][k] * x1 + dFt[3][k] * y1 + dFt[6][k];
+        d.b1 = dFt[1][k] * x1 + dFt[4][k] * y1 + dFt[7][k];
+        d.e = x1 * d.a0 + y1 * d.a1 + d.a2;
+        J[k] = epr_k_sampson_signed_deriv(t, &d, w0, w1, den, sd, r);
     }
 }
 
