@@ -309,16 +309,18 @@ typedef struct cli_match_params {
     int refine;     /* template half-side of the pixel refinement, 0: off */
     double min_ncc; /* its normalised cross-correlation floor */
     double threshold; /* Sampson px of the final robust F */
+    int coarse;     /* features per image of the first, coarse pass; 0: off */
 } cli_match_params;
 
 /* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,
- * threshold 1. */
+ * threshold 1, coarse 1000. */
 void cli_match_params_default(cli_match_params *p);
 
 typedef struct cli_match_result {
     epr_status st;                  /* of the last robust F (or the failure) */
     size_t features_left, features_right;
-    size_t matches;                 /* descriptor matches */
+    size_t matches;                 /* descriptor matches (of the pass used) */
+    int coarse;                     /* 1: the coarse pass's result, 0: the full pass's */
     size_t guided;                  /* guided matches: m[guided] */
     size_t inliers;                 /* of them, inliers of F (mask set) */
     epr_mat3 F;

@@ -28,10 +28,16 @@ static const char k_help[] =
     "sides the better one); robust F (MSAC, 1 px Sampson); then guided\n"
     "re-matching: every left feature against the right features within 2 px\n"
     "(Sampson) of its epipolar line, Hamming distance <= 64 and ratio test 0.8\n"
-    "among those, refined the same way; robust F again. Up to five tries\n"
-    "(RANSAC seeds 1..5), stopping at the first that succeeds with at least half\n"
-    "of the guided matches as inliers; else the one with the most final inliers\n"
-    "is kept. Deterministic. Written: the inliers of that last F (--all: every\n"
+    "among those, refined the same way; robust F again. A try is clean when it\n"
+    "succeeds with at least half of the guided matches as inliers.\n"
+    "Coarse pass first (--coarse N, when an image has more than N features):\n"
+    "the descriptor matches among N features per image only (in each 80 px\n"
+    "cell and pyramid level the strongest first, cells taken in turn), then\n"
+    "one try (RANSAC seed 1; guided matching over all features). If it is not\n"
+    "clean, the full pass: descriptor matches among all features, up to five\n"
+    "tries (RANSAC seeds 1..5), stopping at the first clean one; else the one\n"
+    "with the most final inliers is kept (the same result as --coarse 0).\n"
+    "Deterministic. Written: the inliers of that last F (--all: every\n"
     "refined guided match). Those inliers must also pass the robust fit that\n"
     "rectify makes first (MSAC defaults, seed 1): a set it finds explained by a\n"
     "plane or a repeated pattern is refused (status planar, exit 2).\n"
@@ -47,11 +53,14 @@ static const char k_help[] =
     "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
+    "  --coarse N          features per image of the coarse pass, 0: off (full\n"
+    "                      pass only; default 1000)\n"
     "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
     "                      (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
-    "                      features_right, matches (descriptor matches),\n"
-    "                      guided, inliers, written, F\n"
+    "                      features_right, matches (descriptor matches of the\n"
+    "                      pass used), pass (coarse or full), guided, inliers,\n"
+    "                      written, F\n"
     "\n"
     "example:\n"
     "  epirect match left.png right.png -o m.txt && epirect rectify left.png right.png --matches m.txt -o out\n";
@@ -70,6 +79,7 @@ void cli_match_params_default(cli_match_params *p)
     p->refine = 8;
     p->min_ncc = 0.8;
     p->threshold = 1.0;
+    p->coarse = 1000;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -84,6 +94,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--refine", CLI_INT, .dst = &o->p.refine, .lo = 0, .hi = EPR_FEATURES_REFINE_MAX_RADIUS},
         {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1, .flags = CLI_GE | CLI_LE},
         {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT | CLI_LE},
+        {"--coarse", CLI_INT, .dst = &o->p.coarse, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
@@ -175,6 +186,7 @@ static void write_summary(cli_json *j, const void *ctx)
     cli_json_key(j, "features_left"); cli_json_int(j, (long long)s->features_left);
     cli_json_key(j, "features_right"); cli_json_int(j, (long long)s->features_right);
     cli_json_key(j, "matches"); cli_json_int(j, (long long)s->matches);
+    cli_json_key(j, "pass"); cli_json_string(j, s->coarse ? "coarse" : "full");
     cli_json_key(j, "guided"); cli_json_int(j, (long long)s->guided);
     cli_json_key(j, "inliers"); cli_json_int(j, (long long)s->inliers);
     cli_json_key(j, "written"); cli_json_int(j, (long long)u->written);
@@ -385,18 +397,72 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     return st;
 }
 
-/* The descriptor matches of c's features (epr_features_match_work). */
-static epr_status match_all(const mctx *c, const epr_features_match_config *mc, epr_match *m,
-                            epr_features_pair *pairs, size_t cap, size_t *count)
+/* The descriptor matches of a[na] and b[nb] (epr_features_match_work). */
+static epr_status match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                             const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
+                             size_t cap, size_t *count)
 {
     size_t wb = 0;
     void *work;
-    epr_status st = epr_features_match_workspace_size(c->a.n, c->b.n, &wb);
+    epr_status st = epr_features_match_workspace_size(na, nb, &wb);
     work = st == EPR_OK ? malloc(wb) : NULL;
     if (st == EPR_OK)
-        st = work ? epr_features_match_work(c->a.f, c->a.n, c->b.f, c->b.n, mc, work, wb, m, pairs, cap, count)
-                  : EPR_ERR_WORKSPACE;
+        st = work ? epr_features_match_work(a, na, b, nb, mc, work, wb, m, pairs, cap, count) : EPR_ERR_WORKSPACE;
     free(work);
+    return st;
+}
+
+/* Side in input px of the cells of the coarse pass's subset. */
+#define COARSE_CELL 80
+
+/* Into idx[*nk] (ascending) a well-spread strong subset of at most k of
+ * s's features: each feature ranked among those of its pyramid level in
+ * its COARSE_CELL cell (the features come by level, then by descending
+ * score), the ranks taken in turn 0, 1, ..., the last one by index. */
+static epr_status spread_subset(const mside *s, size_t k, uint32_t *idx, size_t *nk)
+{
+    size_t gx = (size_t)(s->g.width + COARSE_CELL - 1) / COARSE_CELL;
+    size_t gy = (size_t)(s->g.height + COARSE_CELL - 1) / COARSE_CELL;
+    uint32_t *cnt = (uint32_t *)malloc((gx * gy + s->n + 1) * sizeof *cnt), *hist, *rank = idx;
+    size_t i, r = 0, below = 0, take;
+    if (!cnt) return EPR_ERR_WORKSPACE;
+    hist = cnt + gx * gy;
+    memset(hist, 0, (s->n + 1) * sizeof *hist);
+    for (i = 0; i < s->n; i++) {
+        size_t cx = (size_t)(s->f[i].x < 0 ? 0 : s->f[i].x) / COARSE_CELL;
+        size_t cy = (size_t)(s->f[i].y < 0 ? 0 : s->f[i].y) / COARSE_CELL;
+        if (i == 0 || s->f[i].level != s->f[i - 1].level) memset(cnt, 0, gx * gy * sizeof *cnt);
+        cx = cx < gx ? cx : gx - 1;
+        cy = cy < gy ? cy : gy - 1;
+        rank[i] = cnt[cy * gx + cx]++;   /* idx holds the ranks until the selection */
+        hist[rank[i]]++;
+    }
+    while (r < s->n && below + hist[r] < k) below += hist[r++];
+    take = k - below;   /* of rank r, in index order */
+    for (i = *nk = 0; i < s->n; i++)
+        if (rank[i] < r || (rank[i] == r && take > 0 && take--)) idx[(*nk)++] = (uint32_t)i;
+    free(cnt);
+    return EPR_OK;
+}
+
+/* The descriptor matches among the subsets (spread_subset, k per image)
+ * of c's features, their pairs indexing the whole feature arrays. */
+static epr_status match_subset(const mctx *c, const epr_features_match_config *mc, size_t k, epr_match *m,
+                               epr_features_pair *pairs, size_t cap, size_t *count)
+{
+    uint32_t *ia = (uint32_t *)malloc((c->a.n + c->b.n + 1) * sizeof *ia), *ib = ia ? ia + c->a.n : NULL;
+    epr_feature *fa = (epr_feature *)malloc((2 * k + 1) * sizeof *fa);
+    size_t na = 0, nb = 0, i;
+    epr_status st = !ia || !fa ? EPR_ERR_WORKSPACE : spread_subset(&c->a, k, ia, &na);
+    if (st == EPR_OK) st = spread_subset(&c->b, k, ib, &nb);
+    for (i = 0; st == EPR_OK && i < na + nb; i++)
+        fa[i] = i < na ? c->a.f[ia[i]] : c->b.f[ib[i - na]];
+    if (st == EPR_OK) st = match_work(fa, na, fa + na, nb, mc, m, pairs, cap, count);
+    for (i = 0; st == EPR_OK && i < *count; i++) {
+        pairs[i].a = ia[pairs[i].a];
+        pairs[i].b = ib[pairs[i].b];
+    }
+    free(ia); free(fa);
     return st;
 }
 
@@ -420,45 +486,98 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
     return st == EPR_ERR_PLANAR || st == EPR_ERR_WORKSPACE ? st : EPR_OK;
 }
 
-/* Descriptor matches, then up to MATCH_TRIES attempts (RANSAC seeds 1..):
- * the one with the most final inliers gives *g and *mask (malloc'ed). The
- * tries stop at the first clean success (status OK, at least half of the
- * guided matches inliers): later seeds rarely do better then, and each
- * try costs two robust fits. The winner's inliers then pass
- * confirm_written. */
-#define MATCH_TRIES 5
-static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
+/* The buffers of the tries, cap entries each: descriptor matches m and
+ * their pairs, the current try's guided matches tg and mask tm, the best
+ * try's g and mask (the two swapped when a try is better). */
+typedef struct mbufs {
+    epr_match *m, *tg, *g;
+    unsigned char *tm, *mask;
+    epr_features_pair *pairs;
+    size_t cap;
+} mbufs;
+
+/* A try that stops the tries: status OK, at least half of the guided
+ * matches inliers. */
+static int clean(epr_status st, const cli_match_result *s)
 {
-    size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
-    epr_match *m = (epr_match *)malloc(cap * sizeof *m), *tg = (epr_match *)malloc(cap * sizeof *tg);
-    unsigned char *tm = (unsigned char *)calloc(cap, 1);
-    epr_features_pair *pairs = (epr_features_pair *)malloc(cap * sizeof *pairs);
-    epr_features_match_config mc;
-    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
+    return st == EPR_OK && 2 * s->inliers >= s->guided;
+}
+
+/* Up to n attempts (RANSAC seeds 1..n) on the descriptor matches
+ * b->m[s->matches]: the one with the most final inliers into b->g,
+ * b->mask and *s; its status returned. They stop at the first clean one:
+ * later seeds rarely do better then, and each try costs two robust fits. */
+static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s)
+{
+    epr_status best = EPR_ERR_TOO_FEW_MATCHES;
     uint32_t seed;
-    epr_features_match_config_default(&mc);
-    mc.ratio = c->o->ratio;
-    *g = (epr_match *)malloc(cap * sizeof **g);
-    *mask = (unsigned char *)calloc(cap, 1);
-    st = !m || !tg || !tm || !pairs || !*g || !*mask
-             ? EPR_ERR_WORKSPACE
-             : match_all(c, &mc, m, pairs, cap, &s->matches);
-    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, m, pairs, &s->matches);
-    for (seed = 1; st == EPR_OK && seed <= MATCH_TRIES &&
-                   !(best == EPR_OK && 2 * s->inliers >= s->guided); seed++) {
+    for (seed = 1; seed <= n && !clean(best, s); seed++) {
         cli_match_result t = *s;
-        epr_status ts = attempt(c, seed, m, s->matches, tg, pairs, cap, tm, &t);
+        epr_status ts = attempt(c, seed, b->m, s->matches, b->tg, b->pairs, b->cap, b->tm, &t);
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
-            epr_match *sw = *g;
-            unsigned char *sm = *mask;
-            *g = tg; tg = sw; *mask = tm; tm = sm;
+            epr_match *sw = b->g;
+            unsigned char *sm = b->mask;
+            b->g = b->tg; b->tg = sw; b->mask = b->tm; b->tm = sm;
             *s = t;
             best = ts;
         } else if (EPR_FAILED(best)) {
             best = ts;
         }
     }
-    free(m); free(tg); free(tm); free(pairs);
+    return best;
+}
+
+/* The coarse pass: descriptor matches among a spread strong subset of
+ * o->coarse features per image (match_subset), refined, one try (guided
+ * matching over all features). Into *s and b only when that try is clean;
+ * else *done 0 and the caller makes the full pass. */
+static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc, mbufs *b,
+                              cli_match_result *s, int *done)
+{
+    cli_match_result t = *s;
+    epr_status st = match_subset(c, mc, (size_t)c->o->coarse, b->m, b->pairs, b->cap, &t.matches), best;
+    *done = 0;
+    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, b->m, b->pairs, &t.matches);
+    if (st != EPR_OK) return st;
+    best = tries(c, b, 1, &t);
+    t.coarse = 1;
+    if (clean(best, &t)) *s = t, *done = 1;
+    return EPR_OK;
+}
+
+/* Descriptor matches (the coarse pass first when o->coarse is below a
+ * side's feature count; then, unless that gave a clean try, every
+ * feature), then up to MATCH_TRIES tries: the one with the most final
+ * inliers gives *g and *mask (malloc'ed), and its inliers then pass
+ * confirm_written. A try of the full pass depends only on its seed: a
+ * pair the coarse pass does not settle gets the full pass's answer. */
+#define MATCH_TRIES 5
+static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
+{
+    size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
+    mbufs b;
+    epr_features_match_config mc;
+    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
+    int done = 0;
+    epr_features_match_config_default(&mc);
+    mc.ratio = c->o->ratio;
+    b.cap = cap;
+    b.m = (epr_match *)malloc(cap * sizeof *b.m);
+    b.tg = (epr_match *)malloc(cap * sizeof *b.tg);
+    b.g = (epr_match *)malloc(cap * sizeof *b.g);
+    b.tm = (unsigned char *)calloc(cap, 1);
+    b.mask = (unsigned char *)calloc(cap, 1);
+    b.pairs = (epr_features_pair *)malloc(cap * sizeof *b.pairs);
+    st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs ? EPR_ERR_WORKSPACE : EPR_OK;
+    if (st == EPR_OK && c->o->coarse > 0 && ((size_t)c->o->coarse < c->a.n || (size_t)c->o->coarse < c->b.n))
+        st = coarse_pass(c, &mc, &b, s, &done);
+    if (done) best = EPR_OK;
+    if (st == EPR_OK && !done) st = match_work(c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
+    if (st == EPR_OK && !done && c->o->refine > 0) st = refine_set(c, c->cache, b.m, b.pairs, &s->matches);
+    if (st == EPR_OK && !done) best = tries(c, &b, MATCH_TRIES, s);
+    *g = b.g;
+    *mask = b.mask;
+    free(b.m); free(b.tg); free(b.tm); free(b.pairs);
     if (st == EPR_OK && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
     return st == EPR_OK ? best : st;
 }
