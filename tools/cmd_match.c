@@ -11,8 +11,8 @@
 static const char k_cmd[] = "match";
 
 static const char k_help[] =
-    "usage: epirect match LEFT.png RIGHT.png -o MATCHES.txt [--max N] [--all]\n"
-    "                     [--json FILE|-]\n"
+    "usage: epirect match LEFT.png RIGHT.png -o MATCHES.txt [--max N] [--coarse N]\n"
+    "                     [--all] [--json FILE|-]\n"
     "\n"
     "Point matches of a stereo pair from the pixels alone, in the match-file\n"
     "format that fundamental and rectify read: one 'x0 y0 x1 y1' line per match\n"
