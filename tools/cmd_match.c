@@ -30,13 +30,14 @@ static const char k_help[] =
     "(Sampson) of its epipolar line, Hamming distance <= 64 and ratio test 0.8\n"
     "among those, refined the same way; robust F again. A try is clean when it\n"
     "succeeds with at least half of the guided matches as inliers.\n"
-    "Coarse pass first (--coarse N, when an image has more than N features):\n"
+    "Coarse pass first (--coarse N, when an image has at least 2N features):\n"
     "the descriptor matches among N features per image only (in each 80 px\n"
-    "cell and pyramid level the strongest first, cells taken in turn), then\n"
-    "one try (RANSAC seed 1; guided matching over all features). If it is not\n"
-    "clean, the full pass: descriptor matches among all features, up to five\n"
-    "tries (RANSAC seeds 1..5), stopping at the first clean one; else the one\n"
-    "with the most final inliers is kept (the same result as --coarse 0).\n"
+    "cell and pyramid level the strongest first, cells taken in turn), then,\n"
+    "if there are at least 32, one try (RANSAC seed 1; guided matching over all\n"
+    "features), kept when at least 95% of its guided matches are inliers. Else\n"
+    "the full pass, the same as --coarse 0: descriptor matches among all\n"
+    "features, up to five tries (RANSAC seeds 1..5), stopping at the first\n"
+    "clean one; else the one with the most final inliers is kept.\n"
     "Deterministic. Written: the inliers of that last F (--all: every\n"
     "refined guided match). Those inliers must also pass the robust fit that\n"
     "rectify makes first (MSAC defaults, seed 1): a set it finds explained by a\n"
@@ -54,7 +55,7 @@ static const char k_help[] =
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
     "  --coarse N          features per image of the coarse pass, 0: off (full\n"
-    "                      pass only; default 1000)\n"
+    "                      pass only; default 800)\n"
     "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
     "                      (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
@@ -79,7 +80,7 @@ void cli_match_params_default(cli_match_params *p)
     p->refine = 8;
     p->min_ncc = 0.8;
     p->threshold = 1.0;
-    p->coarse = 1000;
+    p->coarse = 800;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -527,26 +528,38 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
     return best;
 }
 
+/* The coarse pass's try is the answer only when at least COARSE_CLEAN
+ * percent of its guided matches are inliers, a stricter test than clean's
+ * half: on 57 synth scenes without a repeated pattern 95.6-99.8%, on 22
+ * chessboard scenes 87-95%, where a wrong first F of a subset can still
+ * look clean (see README). A subset with fewer than COARSE_MIN descriptor
+ * matches (before the refinement) is not tried: books has about a dozen, the clean
+ * tries measured 39 or more. */
+#define COARSE_CLEAN 95
+#define COARSE_MIN 32
+
 /* The coarse pass: descriptor matches among a spread strong subset of
  * o->coarse features per image (match_subset), refined, one try (guided
- * matching over all features). Into *s and b only when that try is clean;
- * else *done 0 and the caller makes the full pass. */
+ * matching over all features). Into *s and b only when that try passes
+ * COARSE_CLEAN; else *done 0 and the caller makes the full pass. */
 static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc, mbufs *b,
                               cli_match_result *s, int *done)
 {
     cli_match_result t = *s;
     epr_status st = match_subset(c, mc, (size_t)c->o->coarse, b->m, b->pairs, b->cap, &t.matches), best;
     *done = 0;
-    if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, b->m, b->pairs, &t.matches);
+    if (st != EPR_OK || t.matches < COARSE_MIN) return st;
+    if (c->o->refine > 0) st = refine_set(c, c->cache, b->m, b->pairs, &t.matches);
     if (st != EPR_OK) return st;
     best = tries(c, b, 1, &t);
     t.coarse = 1;
-    if (clean(best, &t)) *s = t, *done = 1;
+    if (best == EPR_OK && 100 * t.inliers >= COARSE_CLEAN * t.guided) *s = t, *done = 1;
     return EPR_OK;
 }
 
-/* Descriptor matches (the coarse pass first when o->coarse is below a
- * side's feature count; then, unless that gave a clean try, every
+/* Descriptor matches (the coarse pass first when o->coarse is at most
+ * half of a side's feature count: else it saves little; then, unless that
+ * settled the pair, every
  * feature), then up to MATCH_TRIES tries: the one with the most final
  * inliers gives *g and *mask (malloc'ed), and its inliers then pass
  * confirm_written. A try of the full pass depends only on its seed: a
@@ -569,7 +582,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     b.mask = (unsigned char *)calloc(cap, 1);
     b.pairs = (epr_features_pair *)malloc(cap * sizeof *b.pairs);
     st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs ? EPR_ERR_WORKSPACE : EPR_OK;
-    if (st == EPR_OK && c->o->coarse > 0 && ((size_t)c->o->coarse < c->a.n || (size_t)c->o->coarse < c->b.n))
+    if (st == EPR_OK && c->o->coarse > 0 && 2 * (size_t)c->o->coarse <= (c->a.n > c->b.n ? c->a.n : c->b.n))
         st = coarse_pass(c, &mc, &b, s, &done);
     if (done) best = EPR_OK;
     if (st == EPR_OK && !done) st = match_work(c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
