@@ -530,11 +530,12 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
 
 /* The coarse pass's try is the answer only when at least COARSE_CLEAN
  * percent of its guided matches are inliers, a stricter test than clean's
- * half: on 57 synth scenes without a repeated pattern 95.6-99.8%, on 22
- * chessboard scenes 87-95%, where a wrong first F of a subset can still
- * look clean (see README). A subset with fewer than COARSE_MIN descriptor
- * matches (before the refinement) is not tried: books has about a dozen, the clean
- * tries measured 39 or more. */
+ * half: 95.6-99.8% on the synth scenes without a chessboard
+ * (match_scenes.py, 1000 features), 87-95% on 22 chessboard scenes and 53%
+ * on rig_dev (800), where a wrong F of a subset can still look clean. A
+ * subset with fewer than COARSE_MIN descriptor matches (before the
+ * refinement) is not tried: books has about a dozen, the clean tries
+ * measured 39 or more. */
 #define COARSE_CLEAN 95
 #define COARSE_MIN 32
 
