@@ -39,13 +39,20 @@ PY
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m2.txt" \
         && cmp -s "$T/m.txt" "$T/m2.txt" && ok "same input, same match file" || fail "not deterministic"
     # The coarse pass (default) settles this pair; --coarse 0 is the full
-    # pass alone, as accurate; a subset too small for a clean try falls
-    # back to the full pass: its file byte for byte.
+    # pass alone; a subset too small for a clean try falls back to the
+    # full pass: its file byte for byte.
     grep -q '"pass": "coarse"' "$T/m.json" && ok "the coarse pass settles the synthetic pair" \
         || fail "coarse pass: $(cat "$T/m.json")"
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/full.txt" --coarse 0 --json "$T/full.json" \
-        && grep -q '"pass": "full"' "$T/full.json" \
-        && python3 -S - "$T/m.txt" "$T/full.txt" "$T/s/truth.json" <<'PY' && ok "--coarse 0: the full pass, the coarse pass as accurate" || fail "--coarse 0"
+        && grep -q '"pass": "full"' "$T/full.json" && ok "--coarse 0: the full pass" || fail "--coarse 0"
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/c16.txt" --coarse 16 --json - \
+        && grep -q '"pass": "full"' "$T/out" && cmp -s "$T/c16.txt" "$T/full.txt" \
+        && ok "--coarse 16: no clean try, the full pass's file" || fail "--coarse 16 fallback"
+    # The refinement on the pixels: against the detector's positions
+    # (--refine 0), the median Sampson distance under the true F halves;
+    # the coarse pass's file as accurate as the full pass's (--coarse 0).
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m0.txt" --refine 0 \
+        && python3 -S - "$T/m.txt" "$T/m0.txt" "$T/s/truth.json" "$T/full.txt" <<'PY' && ok "refinement: median distance to the true F at most half of --refine 0's; coarse as accurate as full" || fail "refinement accuracy"
 import json, math, sys
 F = json.load(open(sys.argv[3]))['F']
 F = [v for row in F for v in row] if isinstance(F[0], list) else F
@@ -59,34 +66,12 @@ def dists(path):
         e = x1*a[0] + y1*a[1] + a[2]
         d.append(abs(e) / math.sqrt(a[0]**2 + a[1]**2 + b[0]**2 + b[1]**2))
     return sorted(d)
-c, f = dists(sys.argv[1]), dists(sys.argv[2])
-print('coarse %d matches, median %.3f px; full %d, %.3f px' % (len(c), c[len(c) // 2], len(f), f[len(f) // 2]))
-assert len(c) >= 0.95 * len(f) and c[len(c) // 2] <= 1.5 * f[len(f) // 2] + 0.01, (len(c), len(f))
-PY
-    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/c16.txt" --coarse 16 --json - \
-        && grep -q '"pass": "full"' "$T/out" && cmp -s "$T/c16.txt" "$T/full.txt" \
-        && ok "--coarse 16: no clean try, the full pass's file" || fail "--coarse 16 fallback"
-    # The refinement on the pixels: against the detector's positions
-    # (--refine 0), the median Sampson distance under the true F halves.
-    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/m0.txt" --refine 0 \
-        && python3 -S - "$T/m.txt" "$T/m0.txt" "$T/s/truth.json" <<'PY' && ok "refinement: median distance to the true F at most half of --refine 0's" || fail "refinement accuracy"
-import json, math, sys
-F = json.load(open(sys.argv[3]))['F']
-F = [v for row in F for v in row] if isinstance(F[0], list) else F
-def med(path):
-    d = []
-    for l in open(path):
-        if l.startswith('#'): continue
-        x0, y0, x1, y1 = map(float, l.split())
-        a = (F[0]*x0 + F[1]*y0 + F[2], F[3]*x0 + F[4]*y0 + F[5], F[6]*x0 + F[7]*y0 + F[8])
-        b = (F[0]*x1 + F[3]*y1 + F[6], F[1]*x1 + F[4]*y1 + F[7])
-        e = x1*a[0] + y1*a[1] + a[2]
-        d.append(abs(e) / math.sqrt(a[0]**2 + a[1]**2 + b[0]**2 + b[1]**2))
-    d.sort()
-    return d[len(d) // 2]
-r, n = med(sys.argv[1]), med(sys.argv[2])
-print('median Sampson distance: refined %.3f px, --refine 0 %.3f px' % (r, n))
-assert r <= 0.5 * n, (r, n)
+med = lambda d: d[len(d) // 2]
+c, n, f = dists(sys.argv[1]), dists(sys.argv[2]), dists(sys.argv[4])
+print('median Sampson distance: refined %.3f px, --refine 0 %.3f px' % (med(c), med(n)))
+assert med(c) <= 0.5 * med(n), (med(c), med(n))
+print('coarse %d matches, median %.3f px; full %d, %.3f px' % (len(c), med(c), len(f), med(f)))
+assert len(c) >= 0.95 * len(f) and med(c) <= 1.5 * med(f) + 0.01, (len(c), len(f))
 PY
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/all.txt" --all --json - \
         && [ "$(grep -vc '^#' "$T/all.txt")" -ge "$(grep -vc '^#' "$T/m.txt")" ] \
