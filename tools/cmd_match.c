@@ -34,14 +34,15 @@ static const char k_help[] =
     "the descriptor matches among N features per image only (in each 80 px\n"
     "cell and pyramid level the strongest first, cells taken in turn), then,\n"
     "if there are at least 32, one try (RANSAC seed 1; guided matching over all\n"
-    "features), kept when at least 95% of its guided matches are inliers. Else\n"
-    "the full pass, the same as --coarse 0: descriptor matches among all\n"
-    "features, up to five tries (RANSAC seeds 1..5), stopping at the first\n"
-    "clean one; else the one with the most final inliers is kept.\n"
-    "Deterministic. Written: the inliers of that last F (--all: every\n"
-    "refined guided match). Those inliers must also pass the robust fit that\n"
-    "rectify makes first (MSAC defaults, seed 1): a set it finds explained by a\n"
-    "plane or a repeated pattern is refused (status planar, exit 2).\n"
+    "features), kept when at least 95% of its guided matches are inliers and\n"
+    "those pass the check below. Else the full pass, the same as --coarse 0:\n"
+    "descriptor matches among all features, up to five tries (RANSAC seeds\n"
+    "1..5), stopping at the first clean one; else the one with the most final\n"
+    "inliers is kept. Deterministic. Written: the inliers of that last F\n"
+    "(--all: every refined guided match). Those inliers must also pass the\n"
+    "robust fit that rectify makes first (MSAC defaults, seed 1): a set it\n"
+    "finds explained by a plane or a repeated pattern is refused (status\n"
+    "planar, exit 2).\n"
     "Colour images are converted to gray (0.30 R + 0.59 G + 0.11 B).\n"
     "\n"
     "options:\n"
@@ -542,7 +543,8 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
 /* The coarse pass: descriptor matches among a spread strong subset of
  * o->coarse features per image (match_subset), refined, one try (guided
  * matching over all features). Into *s and b only when that try passes
- * COARSE_CLEAN; else *done 0 and the caller makes the full pass. */
+ * COARSE_CLEAN and confirm_written; else *done 0 and the caller makes the
+ * full pass. */
 static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc, mbufs *b,
                               cli_match_result *s, int *done)
 {
@@ -554,17 +556,19 @@ static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc
     if (st != EPR_OK) return st;
     best = tries(c, b, 1, &t);
     t.coarse = 1;
-    if (best == EPR_OK && 100 * t.inliers >= COARSE_CLEAN * t.guided) *s = t, *done = 1;
-    return EPR_OK;
+    if (best != EPR_OK || 100 * t.inliers < COARSE_CLEAN * t.guided) return EPR_OK;
+    st = confirm_written(b->g, b->mask, t.guided);
+    if (st == EPR_OK) *s = t, *done = 1;
+    return st == EPR_ERR_PLANAR ? EPR_OK : st;
 }
 
 /* Descriptor matches (the coarse pass first when o->coarse is at most
  * half of a side's feature count: else it saves little; then, unless that
- * settled the pair, every
- * feature), then up to MATCH_TRIES tries: the one with the most final
- * inliers gives *g and *mask (malloc'ed), and its inliers then pass
- * confirm_written. A try of the full pass depends only on its seed: a
- * pair the coarse pass does not settle gets the full pass's answer. */
+ * settled the pair, among every feature), then up to MATCH_TRIES tries:
+ * the one with the most final inliers gives *g and *mask (malloc'ed), and
+ * its inliers then pass confirm_written. A try of the full pass depends
+ * only on its seed: a pair the coarse pass does not settle gets the full
+ * pass's answer. */
 #define MATCH_TRIES 5
 static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, unsigned char **mask)
 {
@@ -592,7 +596,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     *g = b.g;
     *mask = b.mask;
     free(b.m); free(b.tg); free(b.tm); free(b.pairs);
-    if (st == EPR_OK && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
+    if (st == EPR_OK && !done && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
     return st == EPR_OK ? best : st;
 }
 
