@@ -4,13 +4,17 @@ compare_match.py's synth640 (split by tools/eval/split_synth.py, the matches
 fed to `epirect rectify --matches`, held-out figures of score.py), one
 column per binary, so two builds compare scene by scene.
 
-usage: match_scenes.py BIN [BIN ...] [--scenes FILE]
+usage: match_scenes.py BIN [BIN ...] [--set default|more|chessboards] [--scenes FILE]
 
 BIN may carry `epirect match` options after it in the same argument,
 e.g. 'build/tools/epirect --coarse 0'.
 
-A scene is one line of synth options (without -o): the default list is
-SCENES below (seeds, rotations, forward motion, a chessboard, lenses off).
+A scene is one line of synth options (without -o): --set picks one of
+SETS below (default: seeds, rotations, forward motion, chessboards 1-4 and
+make-synth.sh's scenes; more: other seeds, rotations, sizes and
+chessboards 5-8; chessboards: seeds 9-22), --scenes FILE takes one per
+line. Printed last, per binary: how many rectify, and on the scenes all
+rectify the median and mean held-out norm and F RMS.
 Columns per binary: the pass that gave the matches (c: coarse, f: full),
 the held-out RMS Sampson distance of match's own F (px), matches written,
 held-out norm of rectify's result (px), status.
@@ -41,6 +45,14 @@ SCENES = ['--seed %d %s' % (s, BASE) for s in range(1, 9)] + [
     '--seed %d --rotation %d%s --size 800x600 --count 600 --outliers 0.1 --noise 0.5'
     % (s, r, ' --direction 1,0,0.3' if f else '', ) for r, f in ((5, 0), (15, 0), (15, 1), (25, 0), (30, 1), (35, 0),
                                                               (45, 0)) for s in (1, 2)]
+MORE = ['--seed %d %s' % (s, BASE) for s in range(9, 17)] + [
+    sc for s in (3, 4, 5, 6) for sc in ('--seed %d --rotation 20 %s' % (s, BASE),
+                                        '--seed %d --rotation 10 --direction 1,0,0.2 --size 800x600 --count 600 '
+                                        '--outliers 0.1 --noise 0.5' % s)] + [
+    '--seed %d --target chessboard %s' % (s, BASE) for s in (5, 6, 7, 8)] + [
+    '--seed %d --size 1280x720 --count 600 --outliers 0.1 --noise 0.5' % s for s in (3, 4)]
+SETS = {'default': SCENES, 'more': MORE,
+        'chessboards': ['--seed %d --target chessboard %s' % (s, BASE) for s in range(9, 23)]}
 
 
 def scene_pair(epirect, opts, tmp, i):
@@ -87,6 +99,10 @@ def run(binopts, s, d, tmp):
 def main():
     args = sys.argv[1:]
     scenes = SCENES
+    if '--set' in args:
+        k = args.index('--set')
+        scenes = SETS[args[k + 1]]
+        del args[k:k + 2]
     if '--scenes' in args:
         k = args.index('--scenes')
         with open(args[k + 1]) as f:
