@@ -75,6 +75,7 @@ float epr_features_bin_angle(uint8_t bin);
  * maximum on the level (two int16, epr_features_cand_xy) and level the
  * EPR_FCAND_* state bits. finish sets both. */
 enum { EPR_FCAND_FOUND = 1, EPR_FCAND_DESCRIBED = 2, EPR_FCAND_OPEN = 4 };
+#define EPR_FCAND_NONE 0xFFFFFFFFu
 
 /* One pyramid level of a stream: its ring, FAST bits, the cell buckets of
  * the current band of cells and its part of the candidate store: heap[0,
@@ -84,6 +85,7 @@ typedef struct epr_flevel {
     int w, h, rows;            /* size; rows received so far */
     int src;                   /* level it is made from (-1: the input) */
     int half;                  /* 1: resampled by 181/256, 0: 2x2 box (or the input) */
+    uint32_t pend_tail;        /* last of the pending list (see pend_head) */
     double scale;              /* input px per level px */
     uint32_t weight;           /* share of the features, 2^16 / scale */
     uint8_t *ring;             /* EPR_FEATURES_RING_ROWS rows of w */
@@ -95,7 +97,9 @@ typedef struct epr_flevel {
     uint32_t base, share;      /* the level's store slots */
     uint16_t *heap;            /* share entries: the heap, then the free slots */
     uint32_t n_heap, n_found;  /* kept; kept but not yet described */
-    int due_lo;                /* no kept candidate of an earlier row is undescribed */
+    uint32_t pend_head;        /* first kept candidate not yet described (EPR_FCAND_NONE: none); the
+                                * list, in the order found (rows ascending), links through
+                                * the unused desc bytes (stream_pool.c) */
 } epr_flevel;
 
 struct epr_features_stream {

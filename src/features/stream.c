@@ -154,6 +154,7 @@ static void level_init(const epr_features_config *c, const layout *L, uint8_t *b
     memset(lv->counts, 0, (size_t)lv->cells_x);
     lv->base = first;
     lv->share = L->share[l];
+    lv->pend_head = lv->pend_tail = EPR_FCAND_NONE;
     lv->heap = (uint16_t *)(void *)(base + L->heap) + first;
     for (i = 0; i < lv->share; i++)
         lv->heap[i] = (uint16_t)(first + i);

@@ -5,7 +5,6 @@
  * given one never falls (a corner leaves its cell only for a better one),
  * so once share rank before it, it can never be reported: a level never
  * holds more than its share, described or not. */
-#include <limits.h>
 #include <string.h>
 #include "features_internal.h"
 
@@ -67,13 +66,54 @@ static void sift_up(const epr_feature *f, uint16_t *h, uint32_t i)
     h[i] = s;
 }
 
+/* The pending list: a kept candidate not yet described has no descriptor
+ * yet, so its desc bytes hold the list's links (next, then previous). */
+static uint32_t pend_link(const epr_feature *f, int k)
+{
+    uint32_t v;
+    memcpy(&v, f->desc + 4 * k, sizeof v);
+    return v;
+}
+
+static void pend_set(epr_feature *f, int k, uint32_t v)
+{
+    memcpy(f->desc + 4 * k, &v, sizeof v);
+}
+
+/* Slot s at the tail (candidates come in row order: the list stays sorted by row). */
+static void pend_append(epr_features_stream *st, epr_flevel *lv, uint32_t s)
+{
+    pend_set(&st->store[s], 0, EPR_FCAND_NONE);
+    pend_set(&st->store[s], 1, lv->pend_tail);
+    if (lv->pend_tail == EPR_FCAND_NONE)
+        lv->pend_head = s;
+    else
+        pend_set(&st->store[lv->pend_tail], 0, s);
+    lv->pend_tail = s;
+    lv->n_found++;
+}
+
+static void pend_unlink(epr_features_stream *st, epr_flevel *lv, uint32_t s)
+{
+    uint32_t next = pend_link(&st->store[s], 0), prev = pend_link(&st->store[s], 1);
+    if (prev == EPR_FCAND_NONE)
+        lv->pend_head = next;
+    else
+        pend_set(&st->store[prev], 0, next);
+    if (next == EPR_FCAND_NONE)
+        lv->pend_tail = prev;
+    else
+        pend_set(&st->store[next], 1, prev);
+    lv->n_found--;
+}
+
 /* Heap entry i out; its slot joins the free ones just past the heap. */
 static void heap_remove_at(epr_features_stream *st, epr_flevel *lv, uint32_t i)
 {
     uint32_t last = --lv->n_heap;
     uint16_t s = lv->heap[i];
     if (!(st->store[s].level & EPR_FCAND_DESCRIBED))
-        lv->n_found--;
+        pend_unlink(st, lv, s);
     lv->heap[i] = lv->heap[last];
     lv->heap[last] = s;
     if (i == last)
@@ -165,8 +205,7 @@ void epr_features_cand_add(epr_features_stream *st, epr_flevel *lv, const epr_fe
     epr_features_cand_set_xy(&st->store[s], x, y);
     st->store[s].level = EPR_FCAND_FOUND | EPR_FCAND_OPEN;
     lv->n_heap++;
-    lv->n_found++;
-    lv->due_lo = y < lv->due_lo ? y : lv->due_lo;
+    pend_append(st, lv, s);
     sift_up(st->store, lv->heap, lv->n_heap - 1);
     bucket_put(st, lv, cell, s);
 }
@@ -182,29 +221,21 @@ void epr_features_band_finish(epr_features_stream *st, epr_flevel *lv)
     }
 }
 
-/* due_lo: at most the row of every kept candidate not yet described (a
- * removal leaves it low, never high), so rows before it need no scan. */
+/* The pending list is sorted by row and the rows come in order: the
+ * candidates of row y are at its head (none of an earlier row is left). */
 void epr_features_describe_due(epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
 {
-    uint32_t i;
-    int lo = INT_MAX;
-    if (lv->n_found == 0 || lv->due_lo > y)
-        return;
-    for (i = 0; i < lv->n_heap; i++) {
-        epr_feature *f = &st->store[lv->heap[i]];
+    while (lv->pend_head != EPR_FCAND_NONE) {
+        uint32_t s = lv->pend_head;
+        epr_feature *f = &st->store[s];
         int cx, cy;
-        if (f->level & EPR_FCAND_DESCRIBED)
-            continue;
         epr_features_cand_xy(f, &cx, &cy);
-        if (cy != y) {
-            lo = cy < lo ? cy : lo;
-            continue;
-        }
+        if (cy != y)
+            return;
+        pend_unlink(st, lv, s);
         f->angle_bin = epr_features_describe(rows, cx, f->desc);
         f->level = (uint8_t)(f->level | EPR_FCAND_DESCRIBED);
-        lv->n_found--;
     }
-    lv->due_lo = lo;
 }
 
 /* Slot j of the level takes what slot h[j] held: the heap array, sorted
