@@ -30,6 +30,7 @@ if cmocka_dep.found()
     ['rectify',      ['test_rectify.c', 'kat_rectify.c']],
     ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
     ['features',     ['test_features.c', 'kat_features.c', 'features_ref.c']],
+    ['features_kernels', ['test_features_kernels.c']],
     ['lens',         ['test_lens.c', 'kat_lens.c']],
     ['stereo',       ['test_stereo.c']],
   ]

@@ -198,7 +198,13 @@ void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const 
     for (k = 0; k < 7; k++)
         r[k] = rows[k - 3];
     /* rows, not r: r's address must not escape (see above) */
-    x = EPR_FEATURES_HAVE_SSE2 ? epr_features_fast_sse2(rows, lv->w, st->threshold, bits) : B;
+    x = B;
+    if (EPR_FEATURES_HAVE_SSE2) {
+        x = 16;
+        if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
+            x = epr_features_fast_avx2(rows, x, lv->w, st->threshold, bits);
+        x = epr_features_fast_sse2(rows, x, lv->w, st->threshold, bits);
+    }
     for (x = x > B ? x : B; x < lv->w - B; x++) {
         byte |= (unsigned)fast9(r + 3, x, st->threshold) << (x & 7);
         if ((x & 7) == 7) {

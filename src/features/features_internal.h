@@ -186,7 +186,8 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   when the CPU has it; refine_avx2.c the refinement's alignment pass (8
  *   pixels per step, gathers) when the CPU has AVX2; the rest of the
  *   library stays built for the baseline.
- * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
+ * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST
+ *   (32 with AVX2 when the CPU has it),
  *   describe_sse2.c computes the orientation and descriptor (its 256 tests
  *   8 at a time with AVX2 when the CPU has it), harris_sse2.c the Harris
  *   column sums of 8 columns at a time.
@@ -313,10 +314,13 @@ void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 void epr_features_lk_sums_avx2(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 
 /* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
- * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside
- * [EPR_FEATURES_BORDER, w - EPR_FEATURES_BORDER) cleared; r[dy] is the
- * row dy away (|dy| <= 3), bits zeroed. Returns the first x not done. */
-int epr_features_fast_sse2(const uint8_t *const *r, int w, int t, uint8_t *bits);
+ * [x, x + 16) for x = x0, x0 + 16, ... while x + 19 <= w (x0 a multiple
+ * of 8, at least 3), those outside [EPR_FEATURES_BORDER, w -
+ * EPR_FEATURES_BORDER) cleared; r[dy] is the row dy away (|dy| <= 3).
+ * Returns the first x not done. The AVX2 one (CPU permitting): [x, x + 32)
+ * while x + 35 <= w. */
+int epr_features_fast_sse2(const uint8_t *const *r, int x0, int w, int t, uint8_t *bits);
+int epr_features_fast_avx2(const uint8_t *const *r, int x0, int w, int t, uint8_t *bits);
 /* harris_sse2.c: cs[0], cs[1], cs[2][i] = the sums over rows |dy| <= 3 of
  * gx^2, gx gy, gy^2 at column j + i (r[dy]: the row dy away, |dy| <= 4). */
 void epr_features_harris_cols_sse2(const uint8_t *const *r, int j, int32_t cs[3][8]);
