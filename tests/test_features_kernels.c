@@ -116,10 +116,76 @@ static void test_fast_kernels(void **state)
         assert_true(corners > 2000 && done > 50000);
 }
 
+/* The Harris response as written in detect.c: the 7x7 sums of the
+ * central differences' products, det - trace^2 / 16 (integer). */
+static int64_t plain_harris(const uint8_t *const *r, int x, int32_t *col_a, int j)
+{
+    int64_t a = 0, b = 0, d = 0;
+    int dx, dy;
+    for (dy = -3; dy <= 3; dy++)
+        for (dx = -3; dx <= 3; dx++) {
+            int gx = r[dy][x + dx + 1] - r[dy][x + dx - 1], gy = r[dy + 1][x + dx] - r[dy - 1][x + dx];
+            a += gx * gx;
+            b += gx * gy;
+            d += gy * gy;
+            if (col_a && dx == j - x)
+                col_a[0] += gx * gx, col_a[1] += gx * gy, col_a[2] += gy * gy;
+        }
+    return a * d - b * b - ((a + d) * (a + d) >> 4);
+}
+
+static void test_harris_kernels(void **state)
+{
+    static uint8_t img[KROWS][KW];
+    const uint8_t *rows[9];
+    uint32_t seed = 4242u;
+    int trial, k, i, avx2 = have_avx2(), pos = 0, neg = 0;
+    (void)state;
+    for (trial = 0; trial < 3000; trial++) {
+        int x0 = 4 + (int)(lcg(&seed) % (KW - 4 - 14 - 8));   /* reads x0 - 4 .. x0 + 13 */
+        int64_t v[8];
+        int32_t cs[3][8];
+        random_rows(&seed, trial % 4, img);
+        if (trial % 5 == 0)   /* the largest gradients: 0 / 255 stripes (edges: < 0) */
+            for (k = 0; k < 9; k++)
+                for (i = 0; i < KW; i++)
+                    img[k][i] = (uint8_t)((((i + (trial / 5 % 2) * k) >> 1) & 1) ? 255 : 0);
+        for (k = 0; k < 9; k++)
+            rows[k] = img[k];
+        if (EPR_FEATURES_HAVE_SSE2) {
+            epr_features_harris_cols_sse2(rows + 4, x0, cs);
+            for (i = 0; i < 8; i++) {
+                int32_t want[3] = {0, 0, 0};
+                (void)plain_harris(rows + 4, x0 + i, want, x0 + i);
+                assert_int_equal(cs[0][i], want[0]);
+                assert_int_equal(cs[1][i], want[1]);
+                assert_int_equal(cs[2][i], want[2]);
+            }
+        }
+        if (!avx2)
+            continue;
+        memset(v, 0xA5, sizeof v);
+        epr_features_harris8_avx2(rows + 4, x0, v);
+        for (i = 0; i < 8; i++) {
+            int64_t want = plain_harris(rows + 4, x0 + i, NULL, 0);
+            if (v[i] != want)
+                fail_msg("Harris of x0 + %d (x0 %d, trial %d): %lld, want %lld", i, x0, trial, (long long)v[i],
+                         (long long)want);
+            pos += want > 0;
+            neg += want < 0;
+        }
+    }
+    printf("Harris kernels: 3000 rows, SSE2 column sums%s = the plain sums (%d > 0, %d < 0)\n",
+           avx2 ? " and AVX2 responses" : "", pos, neg);
+    if (avx2)
+        assert_true(pos > 1000 && neg > 500);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fast_kernels),
+        cmocka_unit_test(test_harris_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -103,9 +103,14 @@ typedef struct hrow {
     int cb;                   /* columns cb .. cb + 7 of cs are computed */
     int32_t cs[3][8];
 #endif
+#if EPR_FEATURES_HAVE_AVX2
+    int avx2;                 /* responses 8 at a time: pixels 8 c .. 8 c + 7 in v8[c & 1] */
+    int c8[2];
+    int64_t v8[2][8];
+#endif
 } hrow;
 
-static void hrow_init(hrow *h, const uint8_t *const *r)
+static void hrow_init(hrow *h, const uint8_t *const *r, int avx2)
 {
     int k;
     h->r = r;
@@ -114,6 +119,12 @@ static void hrow_init(hrow *h, const uint8_t *const *r)
         h->memo_x[k] = -1;
 #if EPR_FEATURES_HAVE_SSE2
     h->cb = INT_MIN / 2;
+#endif
+#if EPR_FEATURES_HAVE_AVX2
+    h->avx2 = avx2;
+    h->c8[0] = h->c8[1] = INT_MIN;
+#else
+    (void)avx2;
 #endif
 }
 
@@ -161,6 +172,16 @@ static int64_t harris(hrow *h, int x)
     int32_t abd[3];
     int64_t v;
     int k;
+#if EPR_FEATURES_HAVE_AVX2
+    if (h->avx2) {
+        int c = x >> 3;
+        if (h->c8[c & 1] != c) {
+            epr_features_harris8_avx2(h->r, c * 8, h->v8[c & 1]);
+            h->c8[c & 1] = c;
+        }
+        return h->v8[c & 1][x & 7];
+    }
+#endif
     if (h->memo_x[x & 3] == x)
         return h->memo_v[x & 3];
     abd[0] = h->a;
@@ -275,9 +296,9 @@ void epr_features_detect_row(epr_features_stream *st, epr_flevel *lv, const uint
     const int B = EPR_FEATURES_BORDER;
     hrow h[3];
     int x;
-    int k;
+    int k, avx2 = EPR_FEATURES_HAVE_AVX2 && epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
     for (k = 0; k < 3; k++) {
-        hrow_init(&h[k], rows + k - 1);
+        hrow_init(&h[k], rows + k - 1, avx2);
         h[k].bits = lv->fast + (size_t)((y + k - 1) % 3) * lv->fast_stride;
     }
     /* FAST bits are 0 outside [B, w - B): visit the set ones, a byte at a time */

@@ -324,6 +324,9 @@ int epr_features_fast_avx2(const uint8_t *const *r, int x0, int w, int t, uint8_
 /* harris_sse2.c: cs[0], cs[1], cs[2][i] = the sums over rows |dy| <= 3 of
  * gx^2, gx gy, gy^2 at column j + i (r[dy]: the row dy away, |dy| <= 4). */
 void epr_features_harris_cols_sse2(const uint8_t *const *r, int j, int32_t cs[3][8]);
+/* harris_sse2.c, AVX2 (CPU permitting): v[i] = the Harris response (detect.c)
+ * of pixel x0 + i of the row (r as above; reads columns x0 - 4 .. x0 + 13). */
+void epr_features_harris8_avx2(const uint8_t *const *r, int x0, int64_t v[8]);
 
 /* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
  * EPR_OK (match.c). */
