@@ -181,11 +181,58 @@ static void test_harris_kernels(void **state)
         assert_true(pos > 1000 && neg > 500);
 }
 
+/* The descriptor kernels against the portable code (itself checked against
+ * the plain whole-frame reference in test_features.c): the bin and the 256
+ * bits, on patches of every kind and every bin. */
+static void test_describe_kernels(void **state)
+{
+    static uint8_t img[KROWS][KW];
+    const uint8_t *rows[KROWS];
+    uint32_t seed = 777u;
+    int trial, k, avx2 = have_avx2(), bins[EPR_FEATURES_ANGLE_BINS] = {0}, nbins = 0, ones = 0;
+    (void)state;
+    for (k = 0; k < KROWS; k++)
+        rows[k] = img[k];
+    for (trial = 0; trial < 1500; trial++) {
+        int x = 16 + (int)(lcg(&seed) % (KW - 16 - 17));   /* reads x - 16 .. x + 16 */
+        uint8_t want[EPR_FEATURES_DESC_BYTES], got[EPR_FEATURES_DESC_BYTES], bw, bg;
+        random_rows(&seed, trial % 4, img);
+        if (trial % 3 == 0)   /* a bright blob off centre: every orientation */
+            for (k = 0; k < KROWS; k++) {
+                int i, cy = 15 + (int)(lcg(&seed) % 17) - 8, cx = x + (int)(lcg(&seed) % 17) - 8;
+                for (i = x - 16; i <= x + 16; i++)
+                    if ((i - cx) * (i - cx) + (k - cy) * (k - cy) < 40)
+                        img[k][i] = (uint8_t)(200 + (img[k][i] & 55));
+            }
+        bw = EPR_FEATURES_HAVE_SSE2 ? epr_features_describe_portable(rows + 15, x, want)
+                                    : epr_features_describe(rows + 15, x, want);
+        nbins += !bins[bw]++;
+        for (k = 0; k < EPR_FEATURES_DESC_BYTES; k++)
+            ones += __builtin_popcount(want[k]);
+        if (EPR_FEATURES_HAVE_SSE2) {
+            memset(got, 0xA5, sizeof got);
+            bg = epr_features_describe_sse2(rows + 15, x, got);
+            assert_int_equal(bg, bw);
+            assert_memory_equal(got, want, sizeof want);
+        }
+        if (avx2) {
+            memset(got, 0x5A, sizeof got);
+            bg = epr_features_describe_avx2(rows + 15, x, got);
+            assert_int_equal(bg, bw);
+            assert_memory_equal(got, want, sizeof want);
+        }
+    }
+    printf("describe kernels: 1500 patches, %d of %d bins, %d bits set; %s = portable\n", nbins,
+           EPR_FEATURES_ANGLE_BINS, ones, avx2 ? "SSE2, AVX2" : (EPR_FEATURES_HAVE_SSE2 ? "SSE2" : "none"));
+    assert_int_equal(nbins, EPR_FEATURES_ANGLE_BINS);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fast_kernels),
         cmocka_unit_test(test_harris_kernels),
+        cmocka_unit_test(test_describe_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

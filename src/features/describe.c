@@ -55,13 +55,12 @@ static unsigned box_mean(const uint16_t *vs, int px, int py)
     return ((unsigned)v[0] + v[1] + v[2] + v[3] + v[4] + 12u) / 25u;
 }
 
-uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+/* Inline: on targets without SSE2 epr_features_describe is this code alone. */
+static inline uint8_t describe_portable(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
     uint16_t vs[TEST_SIDE][VS_W];
     uint8_t bin;
     int i;
-    if (EPR_FEATURES_HAVE_SSE2)
-        return epr_features_describe_sse2(rows, x, desc);
     bin = orientation_bin(rows, x);
     column_sums(rows, x, vs);
     for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++)
@@ -73,6 +72,22 @@ uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EP
     }
     return bin;
 }
+
+uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    if (EPR_FEATURES_HAVE_AVX2 && epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
+        return epr_features_describe_avx2(rows, x, desc);
+    if (EPR_FEATURES_HAVE_SSE2)
+        return epr_features_describe_sse2(rows, x, desc);
+    return describe_portable(rows, x, desc);
+}
+
+#if EPR_FEATURES_HAVE_SSE2
+uint8_t epr_features_describe_portable(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    return describe_portable(rows, x, desc);
+}
+#endif
 
 float epr_features_bin_angle(uint8_t bin)
 {

@@ -3,10 +3,11 @@
  * another order. The disc moments from rows dy and -dy together (same
  * chord), 8 columns per multiply-add; the 5x5 box means of the whole test
  * area once, (sum + 12) / 25 as (sum + 12) * 5243 >> 17 (exact for every
- * sum up to 25 * 255 + 12), then each test two byte loads; with AVX2
- * (when the CPU has it) 8 tests per step: their 16 offsets from the
- * pattern, two 32-bit gathers from the table (the low byte), one
- * compare. */
+ * sum up to 25 * 255 + 12), then each test two byte loads. With AVX2
+ * (epr_features_describe takes it when the CPU has it) 16 columns per
+ * register for the moments and the box sums, and 8 tests per step: their
+ * 16 offsets from the pattern, two 32-bit gathers from the table (the low
+ * byte), one compare. */
 #include "features_internal.h"
 
 #if EPR_FEATURES_HAVE_SSE2
@@ -103,6 +104,23 @@ static void box_means(const uint8_t *const *rows, int x, uint8_t *mt)
         }
 }
 
+uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    uint8_t mt[SIDE * MT_W];
+    const uint8_t *c = mt + TR * MT_W + TR;
+    uint8_t bin = orientation_bin(rows, x);
+    const int8_t(*t)[4] = epr_features_pattern[bin];
+    int i, k;
+    box_means(rows, x, mt);
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++, t += 8) {
+        unsigned byte = 0;
+        for (k = 0; k < 8; k++)
+            byte |= (unsigned)(c[t[k][1] * MT_W + t[k][0]] < c[t[k][3] * MT_W + t[k][2]]) << k;
+        desc[i] = (uint8_t)byte;
+    }
+    return bin;
+}
+
 #if EPR_FEATURES_HAVE_AVX2
 #include <immintrin.h>
 
@@ -110,6 +128,74 @@ static void box_means(const uint8_t *const *rows, int x, uint8_t *mt)
 #if MT_W != 32
 #error "tests_avx2 multiplies by MT_W with a shift by 5"
 #endif
+
+/* 16 pixels from p as 16-bit lanes. */
+static TA __m256i widen16(const uint8_t *p)
+{
+    return _mm256_cvtepu8_epi16(_mm_loadu_si128((const __m128i *)(const void *)p));
+}
+
+/* orientation_bin with 16 columns per register: columns x - 16 .. x - 1, then x .. x + 15. */
+static TA uint8_t orientation_avx2(const uint8_t *const *rows, int x)
+{
+    const __m256i dx[2] = {_mm256_setr_epi16(-16, -15, -14, -13, -12, -11, -10, -9, -8, -7, -6, -5, -4, -3, -2, -1),
+                           _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15)};
+    const __m256i adx[2] = {_mm256_setr_epi16(16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1), dx[1]};
+    int chord[EPR_FEATURES_PATCH_RADIUS + 1], dy, k;
+    __m256i m10 = _mm256_setzero_si256(), m01 = _mm256_setzero_si256();
+    __m128i h10, h01;
+    epr_features_chords(chord);
+    for (k = 0; k < 2; k++) {
+        __m256i in = _mm256_cmpgt_epi16(_mm256_set1_epi16((short)(chord[0] + 1)), adx[k]);
+        m10 = _mm256_add_epi32(m10, _mm256_madd_epi16(_mm256_and_si256(widen16(rows[0] + x - 16 + 16 * k), in), dx[k]));
+    }
+    for (dy = 1; dy <= EPR_FEATURES_PATCH_RADIUS; dy++) {
+        const __m256i c1 = _mm256_set1_epi16((short)(chord[dy] + 1)), w = _mm256_set1_epi16((short)dy);
+        for (k = 0; k < 2; k++) {
+            __m256i t = widen16(rows[-dy] + x - 16 + 16 * k), b = widen16(rows[dy] + x - 16 + 16 * k);
+            __m256i in = _mm256_cmpgt_epi16(c1, adx[k]);
+            m10 = _mm256_add_epi32(m10, _mm256_madd_epi16(_mm256_and_si256(_mm256_add_epi16(b, t), in), dx[k]));
+            m01 = _mm256_add_epi32(m01, _mm256_madd_epi16(_mm256_and_si256(_mm256_sub_epi16(b, t), in), w));
+        }
+    }
+    h10 = _mm_add_epi32(_mm256_castsi256_si128(m10), _mm256_extracti128_si256(m10, 1));
+    h01 = _mm_add_epi32(_mm256_castsi256_si128(m01), _mm256_extracti128_si256(m01, 1));
+    return epr_features_bin_of(hsum32(h10), hsum32(h01));
+}
+
+/* box_means with AVX2: the running column sums of the 32 columns from
+ * x - TR - 2 in two registers, each row's 5-column sums of columns 0-15
+ * and 11-26 (overlapping: the same values) from a store of them; columns
+ * 27-31 of the table zero (the gathers read them, the tests do not). */
+static TA void box_means_avx2(const uint8_t *const *rows, int x, uint8_t *mt)
+{
+    const __m256i r12 = _mm256_set1_epi16(12), m25 = _mm256_set1_epi16(5243);
+    uint16_t vs[32];
+    __m256i v[2], s[2];
+    int i, j, k, x0 = x - TR - 2;
+    v[0] = v[1] = _mm256_setzero_si256();
+    for (k = -2; k <= 2; k++)
+        for (j = 0; j < 2; j++)
+            v[j] = _mm256_add_epi16(v[j], widen16(rows[-TR + k] + x0 + 16 * j));
+    for (i = 0; i < SIDE; i++) {
+        if (i > 0)
+            for (j = 0; j < 2; j++)
+                v[j] = _mm256_sub_epi16(_mm256_add_epi16(v[j], widen16(rows[i - TR + 2] + x0 + 16 * j)),
+                                        widen16(rows[i - TR - 3] + x0 + 16 * j));
+        _mm256_storeu_si256((__m256i *)(void *)vs, v[0]);
+        _mm256_storeu_si256((__m256i *)(void *)(vs + 16), v[1]);
+        for (j = 0; j < 2; j++) {
+            s[j] = r12;
+            for (k = 0; k < 5; k++)
+                s[j] = _mm256_add_epi16(s[j], _mm256_loadu_si256((const __m256i *)(const void *)(vs + 11 * j + k)));
+            s[j] = _mm256_srli_epi16(_mm256_mulhi_epu16(s[j], m25), 1);
+        }
+        s[0] = _mm256_permute4x64_epi64(_mm256_packus_epi16(s[0], s[1]), 0xD8);   /* columns 0-15, 11-26 */
+        _mm_storel_epi64((__m128i *)(void *)(mt + i * MT_W + 24), _mm_setzero_si128());
+        _mm_storeu_si128((__m128i *)(void *)(mt + i * MT_W), _mm256_castsi256_si128(s[0]));
+        _mm_storeu_si128((__m128i *)(void *)(mt + i * MT_W + 11), _mm256_extracti128_si256(s[0], 1));
+    }
+}
 
 /* The tests of pattern t on the mean table about c (every read inside
  * the table: offsets within +-TR rows and columns, 3 bytes past them). */
@@ -128,33 +214,31 @@ static TA void tests_avx2(const uint8_t *c, const int8_t (*t)[4], uint8_t desc[E
         desc[i] = (uint8_t)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(q, p)));
     }
 }
-#endif
 
-uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+TA uint8_t epr_features_describe_avx2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
-    uint8_t mt[SIDE * MT_W] = {0};   /* columns past SIDE: read by the gathers, never used */
-    const uint8_t *c = mt + TR * MT_W + TR;
-    uint8_t bin = orientation_bin(rows, x);
-    const int8_t(*t)[4] = epr_features_pattern[bin];
-    int i, k;
-    box_means(rows, x, mt);
-#if EPR_FEATURES_HAVE_AVX2
-    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2)) {
-        tests_avx2(c, t, desc);
-        return bin;
-    }
-#endif
-    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++, t += 8) {
-        unsigned byte = 0;
-        for (k = 0; k < 8; k++)
-            byte |= (unsigned)(c[t[k][1] * MT_W + t[k][0]] < c[t[k][3] * MT_W + t[k][2]]) << k;
-        desc[i] = (uint8_t)byte;
-    }
+    uint8_t mt[SIDE * MT_W];
+    uint8_t bin = orientation_avx2(rows, x);
+    box_means_avx2(rows, x, mt);
+    tests_avx2(mt + TR * MT_W + TR, epr_features_pattern[bin], desc);
     return bin;
 }
 #else
+uint8_t epr_features_describe_avx2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    (void)rows; (void)x; (void)desc;
+    return 0;
+}
+#endif
+#else
 /* Not built for this target: never called (epr_features_describe). */
 uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
+{
+    (void)rows; (void)x; (void)desc;
+    return 0;
+}
+
+uint8_t epr_features_describe_avx2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
     (void)rows; (void)x; (void)desc;
     return 0;

@@ -63,8 +63,12 @@ static inline uint8_t epr_features_bin_of(int32_t m10, int32_t m01)
     return bin;
 }
 
-/* describe_sse2.c: epr_features_describe with SSE2 (the same output). */
+/* describe_sse2.c: epr_features_describe with SSE2, and with AVX2 (CPU
+ * permitting); describe.c: the portable code alone, where SSE2 is built
+ * (elsewhere epr_features_describe is that). The same output. */
 uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
+uint8_t epr_features_describe_avx2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
+uint8_t epr_features_describe_portable(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
 /* The angle of an orientation bin, radians. */
 float epr_features_bin_angle(uint8_t bin);
 
