@@ -10,6 +10,7 @@
 
 #define HALF_NUM 181
 #define HALF_STEP ((1L << 24) / HALF_NUM)
+typedef char half_step_odd[HALF_STEP % 2 == 1 ? 1 : -1];
 
 static uint8_t *ring_row(const epr_flevel *lv, int y)
 {
@@ -43,19 +44,20 @@ static void box_row(const epr_flevel *src, epr_flevel *lv, int y)
 }
 
 /* Row y of a half-octave level: bilinear in 16.16, 8-bit weights, rounded
- * half up (integers: the same everywhere). */
+ * half up (integers: the same everywhere). HALF_STEP is odd, so
+ * half_pos(x) = x HALF_STEP + (HALF_STEP - 1) / 2 - 32768: a step per
+ * pixel; a (256 - f) + b f as a 256 + (b - a) f, one product (exact). */
 static void half_row(const epr_flevel *src, epr_flevel *lv, int y)
 {
-    int32_t sy = half_pos(y);
+    int32_t sy = half_pos(y), sx = half_pos(0);
     int iy = sy >> 16, fy = (sy >> 8) & 255, iy1 = iy + 1 < src->h ? iy + 1 : iy, x;
     const uint8_t *r0 = ring_row(src, iy), *r1 = ring_row(src, iy1);
     uint8_t *d = ring_row(lv, y);
-    for (x = 0; x < lv->w; x++) {
-        int32_t sx = half_pos(x);
+    for (x = 0; x < lv->w; x++, sx += HALF_STEP) {
         int ix = sx >> 16, fx = (sx >> 8) & 255, ix1 = ix + 1 < src->w ? ix + 1 : ix;
-        uint32_t top = (uint32_t)(r0[ix] * (256 - fx) + r0[ix1] * fx);
-        uint32_t bot = (uint32_t)(r1[ix] * (256 - fx) + r1[ix1] * fx);
-        d[x] = (uint8_t)((top * (uint32_t)(256 - fy) + bot * (uint32_t)fy + 32768u) >> 16);
+        int32_t top = r0[ix] * 256 + (r0[ix1] - r0[ix]) * fx;
+        int32_t bot = r1[ix] * 256 + (r1[ix1] - r1[ix]) * fx;
+        d[x] = (uint8_t)((top * 256 + (bot - top) * fy + 32768) >> 16);
     }
 }
 
