@@ -77,6 +77,7 @@ epr_sources = files(
   'src/features/fast_sse2.c',
   'src/features/describe_sse2.c',
   'src/features/harris_sse2.c',
+  'src/features/pyramid_simd.c',
   'src/features/guided.c',
   'src/features/guided_popcnt.c',
   'src/features/refine.c',

@@ -227,12 +227,58 @@ static void test_describe_kernels(void **state)
     assert_int_equal(nbins, EPR_FEATURES_ANGLE_BINS);
 }
 
+/* The pyramid rows: the 2x2 box mean and the half-octave bilinear row
+ * (features.h: 181/256 of the size, source position (x + 1/2) 2^24/181 -
+ * 1/2 in 16.16) as plain formulas. */
+static void test_pyramid_kernels(void **state)
+{
+    static uint8_t img[KROWS][KW];
+    const int32_t step = (int32_t)((1L << 24) / 181);
+    uint8_t d[KW];
+    uint32_t seed = 31337u;
+    int trial, x, avx2 = have_avx2(), box_done = 0, half_done = 0;
+    (void)state;
+    for (trial = 0; trial < 2000; trial++) {
+        int sw = 1 + (int)(lcg(&seed) % KW), w = sw / 2, hw = (int)(((long)sw * 181) >> 8), fy = (int)(lcg(&seed) % 256);
+        int n;
+        random_rows(&seed, trial % 4, img);
+        memset(d, 0, sizeof d);
+        n = epr_features_box_row_sse2(img[0], img[1], w, d);
+        assert_true(n <= w && (EPR_FEATURES_HAVE_SSE2 ? n > w - 8 : n == 0));
+        for (x = 0; x < n; x++)
+            assert_int_equal(d[x], (img[0][2 * x] + img[0][2 * x + 1] + img[1][2 * x] + img[1][2 * x + 1] + 2) >> 2);
+        box_done += n;
+        if (!avx2)
+            continue;
+        memset(d, 0, sizeof d);
+        n = epr_features_half_row_avx2(img[0], img[1], fy, step / 2 - 32768, step, hw, sw, d);
+        {   /* done: the groups of 8 whose every read (bytes ix .. ix + 3) is inside the row */
+            int want = 0;
+            while (want + 8 <= hw && (int)((((2L * (want + 7) + 1) * step / 2 - 32768) >> 16) + 3) < sw)
+                want += 8;
+            assert_int_equal(n, want);
+            assert_true(n >= (hw - 16 > 0 ? hw - 16 : 0));
+        }
+        for (x = 0; x < n; x++) {
+            long sx = (2L * x + 1) * step / 2 - 32768;
+            int ix = (int)(sx >> 16), fx = (int)((sx >> 8) & 255), ix1 = ix + 1 < sw ? ix + 1 : ix;
+            unsigned top = (unsigned)(img[0][ix] * (256 - fx) + img[0][ix1] * fx);
+            unsigned bot = (unsigned)(img[1][ix] * (256 - fx) + img[1][ix1] * fx);
+            assert_int_equal(d[x], (top * (unsigned)(256 - fy) + bot * (unsigned)fy + 32768u) >> 16);
+        }
+        half_done += n;
+    }
+    printf("pyramid kernels: %d box pixels (SSE2), %d half-octave pixels (%s) = the formulas\n", box_done,
+           half_done, avx2 ? "AVX2" : "no AVX2 here");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_fast_kernels),
         cmocka_unit_test(test_harris_kernels),
         cmocka_unit_test(test_describe_kernels),
+        cmocka_unit_test(test_pyramid_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

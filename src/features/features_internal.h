@@ -194,7 +194,8 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   (32 with AVX2 when the CPU has it),
  *   describe_sse2.c computes the orientation and descriptor (its 256 tests
  *   8 at a time with AVX2 when the CPU has it), harris_sse2.c the Harris
- *   column sums of 8 columns at a time.
+ *   column sums of 8 columns at a time, pyramid_simd.c the 2x2 box rows
+ *   (the half-octave rows with AVX2 when the CPU has it).
  * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
  * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
@@ -331,6 +332,15 @@ void epr_features_harris_cols_sse2(const uint8_t *const *r, int j, int32_t cs[3]
 /* harris_sse2.c, AVX2 (CPU permitting): v[i] = the Harris response (detect.c)
  * of pixel x0 + i of the row (r as above; reads columns x0 - 4 .. x0 + 13). */
 void epr_features_harris8_avx2(const uint8_t *const *r, int x0, int64_t v[8]);
+
+/* pyramid_simd.c: the first pixels of a pyramid row (stream_push.c's
+ * box_row and half_row: r0, r1 the source rows, d the level row of w);
+ * returns how many are done. Box: d[x] from source pixels 2x, 2x + 1 (SSE2).
+ * Half octave (AVX2, CPU permitting): source row weight fy, source column
+ * position sx + x step (16.16) of pixel x, source rows of src_w. */
+int epr_features_box_row_sse2(const uint8_t *r0, const uint8_t *r1, int w, uint8_t *d);
+int epr_features_half_row_avx2(const uint8_t *r0, const uint8_t *r1, int fy, int32_t sx, int32_t step, int w,
+                               int src_w, uint8_t *d);
 
 /* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
  * EPR_OK (match.c). */

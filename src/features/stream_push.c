@@ -38,8 +38,8 @@ static void box_row(const epr_flevel *src, epr_flevel *lv, int y)
 {
     const uint8_t *r0 = ring_row(src, 2 * y), *r1 = ring_row(src, 2 * y + 1);
     uint8_t *d = ring_row(lv, y);
-    int x;
-    for (x = 0; x < lv->w; x++)
+    int x = EPR_FEATURES_HAVE_SSE2 ? epr_features_box_row_sse2(r0, r1, lv->w, d) : 0;
+    for (; x < lv->w; x++)
         d[x] = (uint8_t)((r0[2 * x] + r0[2 * x + 1] + r1[2 * x] + r1[2 * x + 1] + 2) >> 2);
 }
 
@@ -53,7 +53,12 @@ static void half_row(const epr_flevel *src, epr_flevel *lv, int y)
     int iy = sy >> 16, fy = (sy >> 8) & 255, iy1 = iy + 1 < src->h ? iy + 1 : iy, x;
     const uint8_t *r0 = ring_row(src, iy), *r1 = ring_row(src, iy1);
     uint8_t *d = ring_row(lv, y);
-    for (x = 0; x < lv->w; x++, sx += HALF_STEP) {
+    x = 0;
+    if (EPR_FEATURES_HAVE_AVX2 && epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2)) {
+        x = epr_features_half_row_avx2(r0, r1, fy, sx, (int32_t)HALF_STEP, lv->w, src->w, d);
+        sx += (int32_t)(x * HALF_STEP);
+    }
+    for (; x < lv->w; x++, sx += HALF_STEP) {
         int ix = sx >> 16, fx = (sx >> 8) & 255, ix1 = ix + 1 < src->w ? ix + 1 : ix;
         int32_t top = r0[ix] * 256 + (r0[ix1] - r0[ix]) * fx;
         int32_t bot = r1[ix] * 256 + (r1[ix1] - r1[ix]) * fx;
