@@ -142,7 +142,7 @@ static TA uint8_t orientation_avx2(const uint8_t *const *rows, int x)
                            _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15)};
     const __m256i adx[2] = {_mm256_setr_epi16(16, 15, 14, 13, 12, 11, 10, 9, 8, 7, 6, 5, 4, 3, 2, 1), dx[1]};
     int chord[EPR_FEATURES_PATCH_RADIUS + 1], dy, k;
-    __m256i m10 = _mm256_setzero_si256(), m01 = _mm256_setzero_si256();
+    __m256i m10 = _mm256_setzero_si256(), m01 = _mm256_setzero_si256(), d[2];
     __m128i h10, h01;
     epr_features_chords(chord);
     for (k = 0; k < 2; k++) {
@@ -155,8 +155,10 @@ static TA uint8_t orientation_avx2(const uint8_t *const *rows, int x)
             __m256i t = widen16(rows[-dy] + x - 16 + 16 * k), b = widen16(rows[dy] + x - 16 + 16 * k);
             __m256i in = _mm256_cmpgt_epi16(c1, adx[k]);
             m10 = _mm256_add_epi32(m10, _mm256_madd_epi16(_mm256_and_si256(_mm256_add_epi16(b, t), in), dx[k]));
-            m01 = _mm256_add_epi32(m01, _mm256_madd_epi16(_mm256_and_si256(_mm256_sub_epi16(b, t), in), w));
+            d[k] = _mm256_and_si256(_mm256_sub_epi16(b, t), in);
         }
+        /* |b - t| <= 255: the two halves' sum fits 16 bits */
+        m01 = _mm256_add_epi32(m01, _mm256_madd_epi16(_mm256_add_epi16(d[0], d[1]), w));
     }
     h10 = _mm_add_epi32(_mm256_castsi256_si128(m10), _mm256_extracti128_si256(m10, 1));
     h01 = _mm_add_epi32(_mm256_castsi256_si128(m01), _mm256_extracti128_si256(m01, 1));
@@ -201,14 +203,13 @@ static TA void box_means_avx2(const uint8_t *const *rows, int x, uint8_t *mt)
  * the table: offsets within +-TR rows and columns, 3 bytes past them). */
 static TA void tests_avx2(const uint8_t *c, const int8_t (*t)[4], uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
-    const __m256i lo = _mm256_set1_epi32(0xFF);
+    const __m256i lo = _mm256_set1_epi32(0xFF), row = _mm256_set1_epi16(MT_W << 8 | 1);
     int i;
     for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++, t += 8) {
-        /* per test: px, py, qx, qy bytes of one 32-bit lane */
-        __m256i v = _mm256_loadu_si256((const __m256i *)(const void *)t);
-        __m256i px = _mm256_srai_epi32(_mm256_slli_epi32(v, 24), 24), py = _mm256_srai_epi32(_mm256_slli_epi32(v, 16), 24);
-        __m256i qx = _mm256_srai_epi32(_mm256_slli_epi32(v, 8), 24), qy = _mm256_srai_epi32(v, 24);
-        __m256i op = _mm256_add_epi32(_mm256_slli_epi32(py, 5), px), oq = _mm256_add_epi32(_mm256_slli_epi32(qy, 5), qx);
+        /* per test: px, py, qx, qy bytes of one 32-bit lane; px + 32 py and
+         * qx + 32 qy (|.| <= 33 TR) as its two 16-bit halves */
+        __m256i o = _mm256_maddubs_epi16(row, _mm256_loadu_si256((const __m256i *)(const void *)t));
+        __m256i op = _mm256_srai_epi32(_mm256_slli_epi32(o, 16), 16), oq = _mm256_srai_epi32(o, 16);
         __m256i p = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)c, op, 1), lo);
         __m256i q = _mm256_and_si256(_mm256_i32gather_epi32((const int *)(const void *)c, oq, 1), lo);
         desc[i] = (uint8_t)_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(q, p)));
