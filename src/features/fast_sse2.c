@@ -64,7 +64,10 @@ static unsigned fast16(const uint8_t *const *r, int x, __m128i t)
         b[i] = _mm_cmpgt_epi8(c[i], hi);
         d[i] = _mm_cmpgt_epi8(lo, c[i]);
     }
-    return (unsigned)_mm_movemask_epi8(_mm_or_si128(any_arc9(b), any_arc9(d)));
+    /* a polarity no lane of which passed the compass test has no arc */
+    pb = _mm_movemask_epi8(pb) ? any_arc9(b) : pb;
+    pd = _mm_movemask_epi8(pd) ? any_arc9(d) : pd;
+    return (unsigned)_mm_movemask_epi8(_mm_or_si128(pb, pd));
 }
 
 /* Bits of the pixels [x, x + n) outside [EPR_FEATURES_BORDER, w - EPR_FEATURES_BORDER) cleared from m. */
@@ -139,7 +142,10 @@ static TA uint32_t fast32(const uint8_t *const *r, int x, __m256i t)
         b[i] = _mm256_cmpgt_epi8(c, hi);
         d[i] = _mm256_cmpgt_epi8(lo, c);
     }
-    return (uint32_t)_mm256_movemask_epi8(_mm256_or_si256(any_arc9_32(b), any_arc9_32(d)));
+    /* a polarity no lane of which passed the compass test has no arc */
+    pb = _mm256_movemask_epi8(pb) ? any_arc9_32(b) : pb;
+    pd = _mm256_movemask_epi8(pd) ? any_arc9_32(d) : pd;
+    return (uint32_t)_mm256_movemask_epi8(_mm256_or_si256(pb, pd));
 }
 
 TA int epr_features_fast_avx2(const uint8_t *const *r, int x, int w, int t, uint8_t *bits)
