@@ -165,15 +165,32 @@ static TA uint8_t orientation_avx2(const uint8_t *const *rows, int x)
     return epr_features_bin_of(hsum32(h10), hsum32(h01));
 }
 
+/* Plus 12, the 5-column sums of columns o .. o + 15 (o: 0 or 11) from the
+ * column sums x (columns 8-23) and v (columns 0-15 for o = 0, 16-31 for
+ * o = 11), shifted in registers: a store and unaligned reloads would stall
+ * on store forwarding. */
+static TA __m256i sum5(__m256i v, __m256i x, __m256i r12, int o)
+{
+    __m256i s;
+    if (o == 0) {
+        s = _mm256_add_epi16(_mm256_add_epi16(v, _mm256_alignr_epi8(x, v, 2)), _mm256_alignr_epi8(x, v, 4));
+        s = _mm256_add_epi16(s, _mm256_add_epi16(_mm256_alignr_epi8(x, v, 6), _mm256_alignr_epi8(x, v, 8)));
+    } else {
+        s = _mm256_add_epi16(_mm256_add_epi16(_mm256_alignr_epi8(v, x, 6), _mm256_alignr_epi8(v, x, 8)),
+                             _mm256_alignr_epi8(v, x, 10));
+        s = _mm256_add_epi16(s, _mm256_add_epi16(_mm256_alignr_epi8(v, x, 12), _mm256_alignr_epi8(v, x, 14)));
+    }
+    return _mm256_add_epi16(s, r12);
+}
+
 /* box_means with AVX2: the running column sums of the 32 columns from
  * x - TR - 2 in two registers, each row's 5-column sums of columns 0-15
- * and 11-26 (overlapping: the same values) from a store of them; columns
- * 27-31 of the table zero (the gathers read them, the tests do not). */
+ * and 11-26 (overlapping: the same values); columns 27-31 of the table
+ * zero (the gathers read them, the tests do not). */
 static TA void box_means_avx2(const uint8_t *const *rows, int x, uint8_t *mt)
 {
     const __m256i r12 = _mm256_set1_epi16(12), m25 = _mm256_set1_epi16(5243);
-    uint16_t vs[32];
-    __m256i v[2], s[2];
+    __m256i v[2], s[2], mid;
     int i, j, k, x0 = x - TR - 2;
     v[0] = v[1] = _mm256_setzero_si256();
     for (k = -2; k <= 2; k++)
@@ -184,14 +201,11 @@ static TA void box_means_avx2(const uint8_t *const *rows, int x, uint8_t *mt)
             for (j = 0; j < 2; j++)
                 v[j] = _mm256_sub_epi16(_mm256_add_epi16(v[j], widen16(rows[i - TR + 2] + x0 + 16 * j)),
                                         widen16(rows[i - TR - 3] + x0 + 16 * j));
-        _mm256_storeu_si256((__m256i *)(void *)vs, v[0]);
-        _mm256_storeu_si256((__m256i *)(void *)(vs + 16), v[1]);
-        for (j = 0; j < 2; j++) {
-            s[j] = r12;
-            for (k = 0; k < 5; k++)
-                s[j] = _mm256_add_epi16(s[j], _mm256_loadu_si256((const __m256i *)(const void *)(vs + 11 * j + k)));
+        mid = _mm256_permute2x128_si256(v[0], v[1], 0x21);   /* columns 8-23 */
+        s[0] = sum5(v[0], mid, r12, 0);
+        s[1] = sum5(v[1], mid, r12, 11);
+        for (j = 0; j < 2; j++)
             s[j] = _mm256_srli_epi16(_mm256_mulhi_epu16(s[j], m25), 1);
-        }
         s[0] = _mm256_permute4x64_epi64(_mm256_packus_epi16(s[0], s[1]), 0xD8);   /* columns 0-15, 11-26 */
         _mm_storel_epi64((__m128i *)(void *)(mt + i * MT_W + 24), _mm_setzero_si128());
         _mm_storeu_si128((__m128i *)(void *)(mt + i * MT_W), _mm256_castsi256_si128(s[0]));
@@ -218,9 +232,9 @@ static TA void tests_avx2(const uint8_t *c, const int8_t (*t)[4], uint8_t desc[E
 
 TA uint8_t epr_features_describe_avx2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES])
 {
-    uint8_t mt[SIDE * MT_W];
-    uint8_t bin = orientation_avx2(rows, x);
-    box_means_avx2(rows, x, mt);
+    uint8_t mt[SIDE * MT_W], bin;
+    box_means_avx2(rows, x, mt);   /* first: its stores drain while the moments are summed */
+    bin = orientation_avx2(rows, x);
     tests_avx2(mt + TR * MT_W + TR, epr_features_pattern[bin], desc);
     return bin;
 }

@@ -68,18 +68,16 @@ static TA void pair_add(__m256i gxu, __m256i gyu, __m256i gxv, __m256i gyv, __m2
     acc[2][1] = _mm256_add_epi32(acc[2][1], _mm256_madd_epi16(yh, yh));
 }
 
-/* The 7-column window sums of 8 pixels from 16 columns' sums (acc's lane order). */
+/* The 7-column window sums of 8 pixels from 16 columns' sums (acc's lane
+ * order), shifted in registers (a store and unaligned reloads would stall
+ * on store forwarding): v columns 0-7, w 8-15, x 4-11. */
 static TA __m256i window7(const __m256i acc[2])
 {
-    int32_t c[16];
-    __m256i s;
-    int k;
-    _mm256_storeu_si256((__m256i *)(void *)c, _mm256_permute2x128_si256(acc[0], acc[1], 0x20));
-    _mm256_storeu_si256((__m256i *)(void *)(c + 8), _mm256_permute2x128_si256(acc[0], acc[1], 0x31));
-    s = _mm256_loadu_si256((const __m256i *)(const void *)c);
-    for (k = 1; k < 7; k++)
-        s = _mm256_add_epi32(s, _mm256_loadu_si256((const __m256i *)(const void *)(c + k)));
-    return s;
+    __m256i v = _mm256_permute2x128_si256(acc[0], acc[1], 0x20), w = _mm256_permute2x128_si256(acc[0], acc[1], 0x31);
+    __m256i x = _mm256_permute2x128_si256(v, w, 0x21);
+    __m256i s = _mm256_add_epi32(_mm256_add_epi32(v, _mm256_alignr_epi8(x, v, 4)), _mm256_alignr_epi8(x, v, 8));
+    s = _mm256_add_epi32(_mm256_add_epi32(s, _mm256_alignr_epi8(x, v, 12)), x);
+    return _mm256_add_epi32(_mm256_add_epi32(s, _mm256_alignr_epi8(w, x, 4)), _mm256_alignr_epi8(w, x, 8));
 }
 
 /* a d - b^2 - ((a + d)^2 >> 4) of the even 32-bit lanes (a, d >= 0, so
