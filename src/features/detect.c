@@ -206,6 +206,16 @@ static int64_t harris(hrow *h, int x)
     return v;
 }
 
+/* The SIMD FAST bits from x = 16 on (AVX2 when the CPU has it, then SSE2);
+ * the first x not done. */
+static int fast_simd(const uint8_t *const *rows, int w, int t, uint8_t *bits)
+{
+    int x = 16;
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
+        x = epr_features_fast_avx2(rows, x, w, t, bits);
+    return epr_features_fast_sse2(rows, x, w, t, bits);
+}
+
 void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const uint8_t *const *rows, int y)
 {
     const int B = EPR_FEATURES_BORDER;
@@ -219,13 +229,7 @@ void epr_features_fast_row(const epr_features_stream *st, epr_flevel *lv, const 
     for (k = 0; k < 7; k++)
         r[k] = rows[k - 3];
     /* rows, not r: r's address must not escape (see above) */
-    x = B;
-    if (EPR_FEATURES_HAVE_SSE2) {
-        x = 16;
-        if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
-            x = epr_features_fast_avx2(rows, x, lv->w, st->threshold, bits);
-        x = epr_features_fast_sse2(rows, x, lv->w, st->threshold, bits);
-    }
+    x = EPR_FEATURES_HAVE_SSE2 ? fast_simd(rows, lv->w, st->threshold, bits) : B;
     for (x = x > B ? x : B; x < lv->w - B; x++) {
         byte |= (unsigned)fast9(r + 3, x, st->threshold) << (x & 7);
         if ((x & 7) == 7) {
