@@ -189,7 +189,7 @@ static void test_describe_kernels(void **state)
     static uint8_t img[KROWS][KW];
     const uint8_t *rows[KROWS];
     uint32_t seed = 777u;
-    int trial, k, avx2 = have_avx2(), bins[EPR_FEATURES_ANGLE_BINS] = {0}, nbins = 0, ones = 0;
+    int trial, k, avx2 = have_avx2(), bins[EPR_FEATURES_ANGLE_BINS] = {0}, nbins = 0, ones = 0, ties = 0;
     (void)state;
     for (k = 0; k < KROWS; k++)
         rows[k] = img[k];
@@ -197,7 +197,12 @@ static void test_describe_kernels(void **state)
         int x = 16 + (int)(lcg(&seed) % (KW - 16 - 17));   /* reads x - 16 .. x + 16 */
         uint8_t want[EPR_FEATURES_DESC_BYTES], got[EPR_FEATURES_DESC_BYTES], bw, bg;
         random_rows(&seed, trial % 4, img);
-        if (trial % 3 == 0)   /* a bright blob off centre: every orientation */
+        if (trial % 50 == 7 || trial % 50 == 9)   /* flat: m10 = m01 = 0, every bin ties */
+            memset(img, trial % 50 == 7 ? 0 : 255, sizeof img);
+        if (trial % 50 == 8 || trial % 50 == 10)   /* rows constant: m10 = 0, bins 7 and 8 tie */
+            for (k = 0; k < KROWS; k++)
+                memset(img[k], trial % 50 == 8 ? 8 * k : 240 - 8 * k, KW);
+        if (trial % 3 == 0 && trial % 50 < 7)   /* a bright blob off centre: every orientation */
             for (k = 0; k < KROWS; k++) {
                 int i, cy = 15 + (int)(lcg(&seed) % 17) - 8, cx = x + (int)(lcg(&seed) % 17) - 8;
                 for (i = x - 16; i <= x + 16; i++)
@@ -207,6 +212,10 @@ static void test_describe_kernels(void **state)
         bw = EPR_FEATURES_HAVE_SSE2 ? epr_features_describe_portable(rows + 15, x, want)
                                     : epr_features_describe(rows + 15, x, want);
         nbins += !bins[bw]++;
+        if (trial % 50 >= 7 && trial % 50 <= 10) {   /* the first of the tied bins */
+            assert_int_equal(bw, trial % 50 <= 8 ? (trial % 50 == 7 ? 0 : 7) : (trial % 50 == 9 ? 0 : 22));
+            ties++;
+        }
         for (k = 0; k < EPR_FEATURES_DESC_BYTES; k++)
             ones += __builtin_popcount(want[k]);
         if (EPR_FEATURES_HAVE_SSE2) {
@@ -225,6 +234,20 @@ static void test_describe_kernels(void **state)
     printf("describe kernels: 1500 patches, %d of %d bins, %d bits set; %s = portable\n", nbins,
            EPR_FEATURES_ANGLE_BINS, ones, avx2 ? "SSE2, AVX2" : (EPR_FEATURES_HAVE_SSE2 ? "SSE2" : "none"));
     assert_int_equal(nbins, EPR_FEATURES_ANGLE_BINS);
+    assert_int_equal(ties, 4 * 30);
+}
+
+/* The disc's chord table against its rule: the largest c with c^2 + dy^2 <= r^2. */
+static void test_chords(void **state)
+{
+    const int r = EPR_FEATURES_PATCH_RADIUS;
+    int chord[EPR_FEATURES_PATCH_RADIUS + 1], dy;
+    (void)state;
+    epr_features_chords(chord);
+    for (dy = 0; dy <= r; dy++) {
+        assert_true(chord[dy] * chord[dy] + dy * dy <= r * r);
+        assert_true((chord[dy] + 1) * (chord[dy] + 1) + dy * dy > r * r);
+    }
 }
 
 /* The pyramid rows: the 2x2 box mean and the half-octave bilinear row
@@ -279,6 +302,7 @@ int main(void)
         cmocka_unit_test(test_harris_kernels),
         cmocka_unit_test(test_describe_kernels),
         cmocka_unit_test(test_pyramid_kernels),
+        cmocka_unit_test(test_chords),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

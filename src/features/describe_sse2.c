@@ -135,6 +135,48 @@ static TA __m256i widen16(const uint8_t *p)
     return _mm256_cvtepu8_epi16(_mm_loadu_si128((const __m128i *)(const void *)p));
 }
 
+/* The dot products m10 c + m01 s (64-bit) of the bins 4 g .. 4 g + 3
+ * (n of them, the rest INT64_MIN). */
+static TA __m256i dots4(int32_t m10, int32_t m01, int g, int n)
+{
+    const int16_t *cs = epr_features_bin_cs[4 * g];
+    __m128i p = n == 4 ? _mm_loadu_si128((const __m128i *)(const void *)cs)
+                       : _mm_loadl_epi64((const __m128i *)(const void *)cs);
+    __m256i v = _mm256_cvtepi16_epi32(p);   /* c0 s0 c1 s1 ... */
+    __m256i d = _mm256_add_epi64(_mm256_mul_epi32(v, _mm256_set1_epi32(m10)),
+                                 _mm256_mul_epi32(_mm256_srli_epi64(v, 32), _mm256_set1_epi32(m01)));
+    return n == 4 ? d : _mm256_blend_epi32(d, _mm256_set1_epi64x(INT64_MIN), 0xF0);
+}
+
+static TA __m256i max64(__m256i a, __m256i b)
+{
+    return _mm256_blendv_epi8(a, b, _mm256_cmpgt_epi64(b, a));
+}
+
+/* epr_features_bin_of, 4 bins per step: the largest dot product, then
+ * the first bin that has it (the scalar argmax keeps the first too). */
+#define BIN_GROUPS ((EPR_FEATURES_ANGLE_BINS + 3) / 4)
+#if EPR_FEATURES_ANGLE_BINS % 4 != 2
+#error "bin_of_avx2 takes the last group as 2 bins"
+#endif
+static TA uint8_t bin_of_avx2(int32_t m10, int32_t m01)
+{
+    __m256i d[BIN_GROUPS], m;
+    int g, mask;
+    for (g = 0; g < BIN_GROUPS; g++)
+        d[g] = dots4(m10, m01, g, g == BIN_GROUPS - 1 ? 2 : 4);
+    m = d[0];
+    for (g = 1; g < BIN_GROUPS; g++)
+        m = max64(m, d[g]);
+    m = max64(m, _mm256_permute4x64_epi64(m, 0x4E));
+    m = max64(m, _mm256_permute4x64_epi64(m, 0xB1));
+    for (g = 0; g < BIN_GROUPS - 1; g++)   /* some lane holds m: the last group if no other */
+        if ((mask = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(d[g], m)))) != 0)
+            break;
+    mask = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(d[g], m)));
+    return (uint8_t)(4 * g + __builtin_ctz((unsigned)mask | 0x10u));
+}
+
 /* orientation_bin with 16 columns per register: columns x - 16 .. x - 1, then x .. x + 15. */
 static TA uint8_t orientation_avx2(const uint8_t *const *rows, int x)
 {
@@ -162,7 +204,7 @@ static TA uint8_t orientation_avx2(const uint8_t *const *rows, int x)
     }
     h10 = _mm_add_epi32(_mm256_castsi256_si128(m10), _mm256_extracti128_si256(m10, 1));
     h01 = _mm_add_epi32(_mm256_castsi256_si128(m01), _mm256_extracti128_si256(m01, 1));
-    return epr_features_bin_of(hsum32(h10), hsum32(h01));
+    return bin_of_avx2(hsum32(h10), hsum32(h01));
 }
 
 /* Plus 12, the 5-column sums of columns o .. o + 15 (o: 0 or 11) from the

@@ -33,16 +33,16 @@ extern const int8_t epr_features_pattern[EPR_FEATURES_ANGLE_BINS][EPR_FEATURES_P
  * the row rows[0]; rows[dy] is the level row dy away, for |dy| <= 15, and
  * x is at least EPR_FEATURES_BORDER px inside the level. */
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
-/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|. */
+/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|: the
+ * largest such dx, a table for r = 15 (tests/test_features_kernels.c
+ * checks it against that rule). */
+typedef char epr_features_chords_r15[EPR_FEATURES_PATCH_RADIUS == 15 ? 1 : -1];
 static inline void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
 {
-    const int r = EPR_FEATURES_PATCH_RADIUS;
-    int dy, c = r;
-    for (dy = 0; dy <= r; dy++) {
-        while (c * c + dy * dy > r * r)
-            c--;
-        chord[dy] = c;
-    }
+    static const int8_t k[EPR_FEATURES_PATCH_RADIUS + 1] = {15, 14, 14, 14, 14, 14, 13, 13, 12, 12, 11, 10, 9, 7, 5, 0};
+    int dy;
+    for (dy = 0; dy <= EPR_FEATURES_PATCH_RADIUS; dy++)
+        chord[dy] = k[dy];
 }
 
 /* The bin whose direction has the largest dot product with the intensity
