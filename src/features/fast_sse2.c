@@ -17,58 +17,73 @@ static const int8_t k_circle[16][2] = {
     {0, 3}, {-1, 3}, {-2, 2}, {-3, 1}, {-3, 0}, {-3, -1}, {-2, -2}, {-1, -3},
 };
 
-/* Circle pixels of the 16 pixels at x, offset by 128. */
-static __m128i circle(const uint8_t *const *r, int x, int i)
-{
-    const __m128i bias = _mm_set1_epi8((char)0x80);
-    const uint8_t *p = r[k_circle[i][1]] + x + k_circle[i][0];
-    return _mm_xor_si128(_mm_loadu_si128((const __m128i *)(const void *)p), bias);
-}
+/* One body for both vector widths: W the intrinsics' infix ("" for SSE2,
+ * 256 for AVX2), B the register bits, attr the function attributes. */
+#define V(W, op) _mm##W##_##op
+#define VT(B) __m##B##i
+
+/* Circle pixel i of the pixels at x, offset by 128. */
+#define DEFINE_CIRCLE(name, attr, W, B)                                                        \
+    static attr VT(B) name(const uint8_t *const *r, int x, int i)                              \
+    {                                                                                          \
+        const uint8_t *p = r[k_circle[i][1]] + x + k_circle[i][0];                             \
+        return V(W, xor_si##B)(V(W, loadu_si##B)((const VT(B) *)(const void *)p),              \
+                               V(W, set1_epi8)((char)0x80));                                   \
+    }
 
 /* Lanes with 9 contiguous set masks among m[0..15] (circularly): runs of
  * 2, 4, 8, then 9. */
-static __m128i any_arc9(const __m128i m[16])
-{
-    __m128i a2[16], a4[16], any = _mm_setzero_si128();
-    int i;
-    for (i = 0; i < 16; i++)
-        a2[i] = _mm_and_si128(m[i], m[(i + 1) & 15]);
-    for (i = 0; i < 16; i++)
-        a4[i] = _mm_and_si128(a2[i], a2[(i + 2) & 15]);
-    for (i = 0; i < 16; i++)
-        any = _mm_or_si128(any, _mm_and_si128(_mm_and_si128(a4[i], a4[(i + 4) & 15]), m[(i + 8) & 15]));
-    return any;
-}
+#define DEFINE_ANY_ARC9(name, attr, W, B)                                                      \
+    static attr VT(B) name(const VT(B) m[16])                                                  \
+    {                                                                                          \
+        VT(B) a2[16], a4[16], any = V(W, setzero_si##B)();                                     \
+        int i;                                                                                 \
+        for (i = 0; i < 16; i++)                                                               \
+            a2[i] = V(W, and_si##B)(m[i], m[(i + 1) & 15]);                                    \
+        for (i = 0; i < 16; i++)                                                               \
+            a4[i] = V(W, and_si##B)(a2[i], a2[(i + 2) & 15]);                                  \
+        for (i = 0; i < 16; i++)                                                               \
+            any = V(W, or_si##B)(any, V(W, and_si##B)(V(W, and_si##B)(a4[i], a4[(i + 4) & 15]), \
+                                                      m[(i + 8) & 15]));                       \
+        return any;                                                                            \
+    }
 
+/* The corner mask of the pixels x .. x + B / 8 - 1: the compass pixels
+ * first (none passing: 0), then the rest; a polarity no lane of which
+ * passed the compass test has no arc. */
+#define DEFINE_FAST(name, attr, W, B, circle_, arc_)                                           \
+    static attr uint32_t name(const uint8_t *const *r, int x, VT(B) t)                         \
+    {                                                                                          \
+        const VT(B) bias = V(W, set1_epi8)((char)0x80);                                        \
+        VT(B) p = V(W, loadu_si##B)((const VT(B) *)(const void *)(r[0] + x)), c, b[16], d[16]; \
+        VT(B) hi = V(W, xor_si##B)(V(W, adds_epu8)(p, t), bias);                               \
+        VT(B) lo = V(W, xor_si##B)(V(W, subs_epu8)(p, t), bias), pb, pd;                       \
+        int i;                                                                                 \
+        for (i = 0; i < 16; i += 4) {                                                          \
+            c = circle_(r, x, i);                                                              \
+            b[i] = V(W, cmpgt_epi8)(c, hi);                                                    \
+            d[i] = V(W, cmpgt_epi8)(lo, c);                                                    \
+        }                                                                                      \
+        pb = V(W, and_si##B)(V(W, or_si##B)(b[0], b[8]), V(W, or_si##B)(b[4], b[12]));         \
+        pd = V(W, and_si##B)(V(W, or_si##B)(d[0], d[8]), V(W, or_si##B)(d[4], d[12]));         \
+        if (!V(W, movemask_epi8)(V(W, or_si##B)(pb, pd)))                                      \
+            return 0;                                                                          \
+        for (i = 1; i < 16; i++) {                                                             \
+            if (!(i & 3))                                                                      \
+                continue;                                                                      \
+            c = circle_(r, x, i);                                                              \
+            b[i] = V(W, cmpgt_epi8)(c, hi);                                                    \
+            d[i] = V(W, cmpgt_epi8)(lo, c);                                                    \
+        }                                                                                      \
+        pb = V(W, movemask_epi8)(pb) ? arc_(b) : pb;                                           \
+        pd = V(W, movemask_epi8)(pd) ? arc_(d) : pd;                                           \
+        return (uint32_t)V(W, movemask_epi8)(V(W, or_si##B)(pb, pd));                          \
+    }
+
+DEFINE_CIRCLE(circle, , , 128)
+DEFINE_ANY_ARC9(any_arc9, , , 128)
 /* 16-bit mask of the corners among pixels x .. x + 15. */
-static unsigned fast16(const uint8_t *const *r, int x, __m128i t)
-{
-    const __m128i bias = _mm_set1_epi8((char)0x80);
-    __m128i p = _mm_loadu_si128((const __m128i *)(const void *)(r[0] + x)), c[16], b[16], d[16];
-    __m128i hi = _mm_xor_si128(_mm_adds_epu8(p, t), bias), lo = _mm_xor_si128(_mm_subs_epu8(p, t), bias);
-    __m128i pb, pd;
-    int i;
-    for (i = 0; i < 16; i += 4) {
-        c[i] = circle(r, x, i);
-        b[i] = _mm_cmpgt_epi8(c[i], hi);
-        d[i] = _mm_cmpgt_epi8(lo, c[i]);
-    }
-    pb = _mm_and_si128(_mm_or_si128(b[0], b[8]), _mm_or_si128(b[4], b[12]));
-    pd = _mm_and_si128(_mm_or_si128(d[0], d[8]), _mm_or_si128(d[4], d[12]));
-    if (!_mm_movemask_epi8(_mm_or_si128(pb, pd)))
-        return 0;
-    for (i = 0; i < 16; i++) {
-        if (!(i & 3))
-            continue;
-        c[i] = circle(r, x, i);
-        b[i] = _mm_cmpgt_epi8(c[i], hi);
-        d[i] = _mm_cmpgt_epi8(lo, c[i]);
-    }
-    /* a polarity no lane of which passed the compass test has no arc */
-    pb = _mm_movemask_epi8(pb) ? any_arc9(b) : pb;
-    pd = _mm_movemask_epi8(pd) ? any_arc9(d) : pd;
-    return (unsigned)_mm_movemask_epi8(_mm_or_si128(pb, pd));
-}
+DEFINE_FAST(fast16, , , 128, circle, any_arc9)
 
 /* Bits of the pixels [x, x + n) outside [EPR_FEATURES_BORDER, w - EPR_FEATURES_BORDER) cleared from m. */
 static uint32_t border_mask(uint32_t m, int x, int n, int w)
@@ -97,56 +112,9 @@ int epr_features_fast_sse2(const uint8_t *const *r, int x, int w, int t, uint8_t
 
 #define TA __attribute__((target("avx2")))
 
-static TA __m256i circle32(const uint8_t *const *r, int x, int i)
-{
-    const __m256i bias = _mm256_set1_epi8((char)0x80);
-    const uint8_t *p = r[k_circle[i][1]] + x + k_circle[i][0];
-    return _mm256_xor_si256(_mm256_loadu_si256((const __m256i *)(const void *)p), bias);
-}
-
-/* any_arc9 on 32 lanes. */
-static TA __m256i any_arc9_32(const __m256i m[16])
-{
-    __m256i a2[16], a4[16], any = _mm256_setzero_si256();
-    int i;
-    for (i = 0; i < 16; i++)
-        a2[i] = _mm256_and_si256(m[i], m[(i + 1) & 15]);
-    for (i = 0; i < 16; i++)
-        a4[i] = _mm256_and_si256(a2[i], a2[(i + 2) & 15]);
-    for (i = 0; i < 16; i++)
-        any = _mm256_or_si256(any, _mm256_and_si256(_mm256_and_si256(a4[i], a4[(i + 4) & 15]), m[(i + 8) & 15]));
-    return any;
-}
-
-/* fast16 on the 32 pixels at x. */
-static TA uint32_t fast32(const uint8_t *const *r, int x, __m256i t)
-{
-    const __m256i bias = _mm256_set1_epi8((char)0x80);
-    __m256i p = _mm256_loadu_si256((const __m256i *)(const void *)(r[0] + x)), c, b[16], d[16];
-    __m256i hi = _mm256_xor_si256(_mm256_adds_epu8(p, t), bias), lo = _mm256_xor_si256(_mm256_subs_epu8(p, t), bias);
-    __m256i pb, pd;
-    int i;
-    for (i = 0; i < 16; i += 4) {
-        c = circle32(r, x, i);
-        b[i] = _mm256_cmpgt_epi8(c, hi);
-        d[i] = _mm256_cmpgt_epi8(lo, c);
-    }
-    pb = _mm256_and_si256(_mm256_or_si256(b[0], b[8]), _mm256_or_si256(b[4], b[12]));
-    pd = _mm256_and_si256(_mm256_or_si256(d[0], d[8]), _mm256_or_si256(d[4], d[12]));
-    if (!_mm256_movemask_epi8(_mm256_or_si256(pb, pd)))
-        return 0;
-    for (i = 0; i < 16; i++) {
-        if (!(i & 3))
-            continue;
-        c = circle32(r, x, i);
-        b[i] = _mm256_cmpgt_epi8(c, hi);
-        d[i] = _mm256_cmpgt_epi8(lo, c);
-    }
-    /* a polarity no lane of which passed the compass test has no arc */
-    pb = _mm256_movemask_epi8(pb) ? any_arc9_32(b) : pb;
-    pd = _mm256_movemask_epi8(pd) ? any_arc9_32(d) : pd;
-    return (uint32_t)_mm256_movemask_epi8(_mm256_or_si256(pb, pd));
-}
+DEFINE_CIRCLE(circle32, TA, 256, 256)
+DEFINE_ANY_ARC9(any_arc9_32, TA, 256, 256)
+DEFINE_FAST(fast32, TA, 256, 256, circle32, any_arc9_32)
 
 TA int epr_features_fast_avx2(const uint8_t *const *r, int x, int w, int t, uint8_t *bits)
 {
