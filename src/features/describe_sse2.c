@@ -171,7 +171,7 @@ static TA uint8_t bin_of_avx2(int32_t m10, int32_t m01)
     m = max64(m, _mm256_permute4x64_epi64(m, 0x4E));
     m = max64(m, _mm256_permute4x64_epi64(m, 0xB1));
     for (g = 0; g < BIN_GROUPS - 1; g++)   /* some lane holds m: the last group if no other */
-        if ((mask = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(d[g], m)))) != 0)
+        if (_mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(d[g], m))))
             break;
     mask = _mm256_movemask_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(d[g], m)));
     return (uint8_t)(4 * g + __builtin_ctz((unsigned)mask | 0x10u));

@@ -39,7 +39,7 @@ uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EP
 typedef char epr_features_chords_r15[EPR_FEATURES_PATCH_RADIUS == 15 ? 1 : -1];
 static inline void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
 {
-    static const int8_t k[EPR_FEATURES_PATCH_RADIUS + 1] = {15, 14, 14, 14, 14, 14, 13, 13, 12, 12, 11, 10, 9, 7, 5, 0};
+    static const uint8_t k[EPR_FEATURES_PATCH_RADIUS + 1] = {15, 14, 14, 14, 14, 14, 13, 13, 12, 12, 11, 10, 9, 7, 5, 0};
     int dy;
     for (dy = 0; dy <= EPR_FEATURES_PATCH_RADIUS; dy++)
         chord[dy] = k[dy];
