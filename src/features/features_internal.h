@@ -33,16 +33,16 @@ extern const int8_t epr_features_pattern[EPR_FEATURES_ANGLE_BINS][EPR_FEATURES_P
  * the row rows[0]; rows[dy] is the level row dy away, for |dy| <= 15, and
  * x is at least EPR_FEATURES_BORDER px inside the level. */
 uint8_t epr_features_describe(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
-/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|. */
+/* Half-widths of the orientation disc dx^2 + dy^2 <= r^2 per |dy|: the
+ * largest such dx, a table for r = 15 (tests/test_features_kernels.c
+ * checks it against that rule). */
+typedef char epr_features_chords_r15[EPR_FEATURES_PATCH_RADIUS == 15 ? 1 : -1];
 static inline void epr_features_chords(int chord[EPR_FEATURES_PATCH_RADIUS + 1])
 {
-    const int r = EPR_FEATURES_PATCH_RADIUS;
-    int dy, c = r;
-    for (dy = 0; dy <= r; dy++) {
-        while (c * c + dy * dy > r * r)
-            c--;
-        chord[dy] = c;
-    }
+    static const uint8_t k[EPR_FEATURES_PATCH_RADIUS + 1] = {15, 14, 14, 14, 14, 14, 13, 13, 12, 12, 11, 10, 9, 7, 5, 0};
+    int dy;
+    for (dy = 0; dy <= EPR_FEATURES_PATCH_RADIUS; dy++)
+        chord[dy] = k[dy];
 }
 
 /* The bin whose direction has the largest dot product with the intensity
@@ -63,8 +63,12 @@ static inline uint8_t epr_features_bin_of(int32_t m10, int32_t m01)
     return bin;
 }
 
-/* describe_sse2.c: epr_features_describe with SSE2 (the same output). */
+/* describe_sse2.c: epr_features_describe with SSE2, and with AVX2 (CPU
+ * permitting); describe.c: the portable code alone, where SSE2 is built
+ * (elsewhere epr_features_describe is that). The same output. */
 uint8_t epr_features_describe_sse2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
+uint8_t epr_features_describe_avx2(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
+uint8_t epr_features_describe_portable(const uint8_t *const *rows, int x, uint8_t desc[EPR_FEATURES_DESC_BYTES]);
 /* The angle of an orientation bin, radians. */
 float epr_features_bin_angle(uint8_t bin);
 
@@ -75,6 +79,7 @@ float epr_features_bin_angle(uint8_t bin);
  * maximum on the level (two int16, epr_features_cand_xy) and level the
  * EPR_FCAND_* state bits. finish sets both. */
 enum { EPR_FCAND_FOUND = 1, EPR_FCAND_DESCRIBED = 2, EPR_FCAND_OPEN = 4 };
+#define EPR_FCAND_NONE 0xFFFFFFFFu
 
 /* One pyramid level of a stream: its ring, FAST bits, the cell buckets of
  * the current band of cells and its part of the candidate store: heap[0,
@@ -84,6 +89,7 @@ typedef struct epr_flevel {
     int w, h, rows;            /* size; rows received so far */
     int src;                   /* level it is made from (-1: the input) */
     int half;                  /* 1: resampled by 181/256, 0: 2x2 box (or the input) */
+    uint32_t pend_tail;        /* last of the pending list (see pend_head) */
     double scale;              /* input px per level px */
     uint32_t weight;           /* share of the features, 2^16 / scale */
     uint8_t *ring;             /* EPR_FEATURES_RING_ROWS rows of w */
@@ -95,7 +101,9 @@ typedef struct epr_flevel {
     uint32_t base, share;      /* the level's store slots */
     uint16_t *heap;            /* share entries: the heap, then the free slots */
     uint32_t n_heap, n_found;  /* kept; kept but not yet described */
-    int due_lo;                /* no kept candidate of an earlier row is undescribed */
+    uint32_t pend_head;        /* first kept candidate not yet described (EPR_FCAND_NONE: none); the
+                                * list, in the order found (rows ascending), links through
+                                * the unused desc bytes (stream_pool.c) */
 } epr_flevel;
 
 struct epr_features_stream {
@@ -182,10 +190,12 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   when the CPU has it; refine_avx2.c the refinement's alignment pass (8
  *   pixels per step, gathers) when the CPU has AVX2; the rest of the
  *   library stays built for the baseline.
- * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
+ * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST
+ *   (32 with AVX2 when the CPU has it),
  *   describe_sse2.c computes the orientation and descriptor (its 256 tests
  *   8 at a time with AVX2 when the CPU has it), harris_sse2.c the Harris
- *   column sums of 8 columns at a time.
+ *   column sums of 8 columns at a time, pyramid_simd.c the 2x2 box rows
+ *   (the half-octave rows with AVX2 when the CPU has it).
  * Every other target, and -DEPR_FEATURES_NO_SIMD=1, has the portable code
  * only (the SWAR popcount, the scalar segment test). */
 #if !defined(EPR_FEATURES_NO_SIMD) && defined(__x86_64__) && defined(__GNUC__)
@@ -309,13 +319,28 @@ void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 void epr_features_lk_sums_avx2(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 
 /* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
- * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside
- * [EPR_FEATURES_BORDER, w - EPR_FEATURES_BORDER) cleared; r[dy] is the
- * row dy away (|dy| <= 3), bits zeroed. Returns the first x not done. */
-int epr_features_fast_sse2(const uint8_t *const *r, int w, int t, uint8_t *bits);
+ * [x, x + 16) for x = x0, x0 + 16, ... while x + 19 <= w (x0 a multiple
+ * of 8, at least 3), those outside [EPR_FEATURES_BORDER, w -
+ * EPR_FEATURES_BORDER) cleared; r[dy] is the row dy away (|dy| <= 3).
+ * Returns the first x not done. The AVX2 one (CPU permitting): [x, x + 32)
+ * while x + 35 <= w. */
+int epr_features_fast_sse2(const uint8_t *const *r, int x0, int w, int t, uint8_t *bits);
+int epr_features_fast_avx2(const uint8_t *const *r, int x0, int w, int t, uint8_t *bits);
 /* harris_sse2.c: cs[0], cs[1], cs[2][i] = the sums over rows |dy| <= 3 of
  * gx^2, gx gy, gy^2 at column j + i (r[dy]: the row dy away, |dy| <= 4). */
 void epr_features_harris_cols_sse2(const uint8_t *const *r, int j, int32_t cs[3][8]);
+/* harris_sse2.c, AVX2 (CPU permitting): v[i] = the Harris response (detect.c)
+ * of pixel x0 + i of the row (r as above; reads columns x0 - 4 .. x0 + 13). */
+void epr_features_harris8_avx2(const uint8_t *const *r, int x0, int64_t v[8]);
+
+/* pyramid_simd.c: the first pixels of a pyramid row (stream_push.c's
+ * box_row and half_row: r0, r1 the source rows, d the level row of w);
+ * returns how many are done. Box: d[x] from source pixels 2x, 2x + 1 (SSE2).
+ * Half octave (AVX2, CPU permitting): source row weight fy, source column
+ * position sx + x step (16.16) of pixel x, source rows of src_w. */
+int epr_features_box_row_sse2(const uint8_t *r0, const uint8_t *r1, int w, uint8_t *d);
+int epr_features_half_row_avx2(const uint8_t *r0, const uint8_t *r1, int fy, int32_t sx, int32_t step, int w,
+                               int src_w, uint8_t *d);
 
 /* EPR_ERR_NOT_FINITE when a position of a[na] or b[nb] is NaN/Inf, else
  * EPR_OK (match.c). */
