@@ -1473,7 +1473,7 @@ static void test_refine_pass_kernels(void **state)
     avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
 #endif
     for (i = 0; i < IW * IH; i++)
-        img[i] = (uint8_t)(lcg(&seed) >> 24);
+        img[i] = (uint8_t)(lcg(&seed) >> 16);
     for (t = 0; t < 400; t++) {
         epr_flk_pass q;
         double ref[EPR_FLK_SUMS] = {0}, got[EPR_FLK_SUMS] = {0}, mag[EPR_FLK_SUMS] = {0};
@@ -1484,18 +1484,18 @@ static void test_refine_pass_kernels(void **state)
         for (i = 0; i < n + 8; i++) {
             u[i] = i < n ? (float)(i % side - r) : 0.0f;
             v[i] = i < n ? (float)(i / side - r) : 0.0f;
-            tv[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 7.0f : 0.0f;
-            gx[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 3.0f : 0.0f;
-            gy[i] = i < n ? (float)((int)(lcg(&seed) >> 24) - 128) / 5.0f : 0.0f;
+            tv[i] = i < n ? (float)((int)(lcg(&seed) >> 16) - 128) / 7.0f : 0.0f;
+            gx[i] = i < n ? (float)((int)(lcg(&seed) >> 16) - 128) / 3.0f : 0.0f;
+            gy[i] = i < n ? (float)((int)(lcg(&seed) >> 16) - 128) / 5.0f : 0.0f;
         }
         q.stride = IW;
-        q.a[0] = 0.8f + (float)(lcg(&seed) >> 24) / 640.0f;
-        q.a[1] = (float)((int)(lcg(&seed) >> 24) - 128) / 1280.0f;
-        q.a[2] = (float)((int)(lcg(&seed) >> 24) - 128) / 1280.0f;
-        q.a[3] = 0.8f + (float)(lcg(&seed) >> 24) / 640.0f;
+        q.a[0] = 0.8f + (float)(lcg(&seed) >> 16) / 640.0f;
+        q.a[1] = (float)((int)(lcg(&seed) >> 16) - 128) / 1280.0f;
+        q.a[2] = (float)((int)(lcg(&seed) >> 16) - 128) / 1280.0f;
+        q.a[3] = 0.8f + (float)(lcg(&seed) >> 16) / 640.0f;
         /* Origin at the patch's lowest corner, a sub-pixel margin. */
-        q.f[0] = (float)r * (q.a[0] + fabsf(q.a[1])) + (float)(lcg(&seed) >> 24) / 256.0f;
-        q.f[1] = (float)r * (q.a[3] + fabsf(q.a[2])) + (float)(lcg(&seed) >> 24) / 256.0f;
+        q.f[0] = (float)r * (q.a[0] + fabsf(q.a[1])) + (float)(lcg(&seed) >> 16) / 256.0f;
+        q.f[1] = (float)r * (q.a[3] + fabsf(q.a[2])) + (float)(lcg(&seed) >> 16) / 256.0f;
         q.p = img + 2 * IW + 3;
         q.piv = 117.25f;
         q.u = u; q.v = v; q.tv = tv; q.gx = gx; q.gy = gy; q.c = cs;
@@ -1534,6 +1534,82 @@ static void test_refine_pass_kernels(void **state)
     }
     printf("refine pass: 400 random passes, portable sums = the formula%s\n",
            avx2 ? ", AVX2 = portable bit for bit" : " (no AVX2 here)");
+}
+
+/* The refinement's template kernels: the AVX2 samples and gradients, the
+ * template sums and the lane reduction give the portable ones bit for bit
+ * (random images, sub-pixel offsets, weights, every radius; the rows
+ * under 8 pixels wide), and the portable reduction is lane 0 first. */
+static void test_refine_template_kernels(void **state)
+{
+    enum { IW = 64, IH = 48, NP = 25 * 25 + 8, NG = 27 * 27 };
+    static uint8_t img[IW * IH];
+    static float ws[2][6][NP], gr[2][NG], wt[NP], u[NP], v[NP];
+    float a[EPR_FLK_TSUMS][8];
+    double S[EPR_FLK_TSUMS];
+    uint32_t seed = 777u;
+    int i, t, avx2 = 0;
+    (void)state;
+#if EPR_FEATURES_HAVE_AVX2
+    avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+#endif
+    for (i = 0; i < IW * IH; i++)
+        img[i] = (uint8_t)(lcg(&seed) >> 16);
+    for (t = 0; t < 300; t++) {
+        epr_flk_tmpl q[2];
+        int r = 2 + t % 11, w = 2 * r + 1, n = w * w, side = w + 2, k, j, l;
+        float piv[2];
+        memset(ws, 0, sizeof ws);
+        for (i = 0; i < NP; i++) {
+            u[i] = i < n ? (float)(i % w - r) : 0.0f;
+            v[i] = i < n ? (float)(i / w - r) : 0.0f;
+            wt[i] = i < n ? (float)(lcg(&seed) >> 16) / 255.0f : 0.0f;
+        }
+        for (k = 0; k < 2; k++) {
+            q[k].p = img + (lcg(&seed) >> 20) * IW + (lcg(&seed) >> 20);
+            q[k].stride = IW;
+            q[k].fx = (float)lcg(&seed) / 16777216.0f;
+            q[k].fy = (float)lcg(&seed) / 16777216.0f;
+            q[k].r = r;
+            q[k].npad = (n + 7) / 8 * 8;
+            q[k].grid = gr[k]; q[k].tv = ws[k][0]; q[k].tgx = ws[k][1]; q[k].tgy = ws[k][2];
+            q[k].wgx = ws[k][3]; q[k].wgy = ws[k][4]; q[k].wt = wt; q[k].u = u; q[k].v = v;
+        }
+        q[1].p = q[0].p; q[1].fx = q[0].fx; q[1].fy = q[0].fy;
+        piv[0] = epr_features_lk_tpx(&q[0]);
+        assert_true(piv[0] == gr[0][(r + 1) * side + r + 1] && ws[0][0][n / 2] == 0.0f);
+        epr_features_lk_tsums(&q[0], a);
+        epr_features_lk_lanes(a, EPR_FLK_TSUMS, S);
+        for (j = 0; j < EPR_FLK_TSUMS; j++) {   /* lane 0 first, in double */
+            double e = 0.0;
+            for (l = 0; l < 8; l++)
+                e += a[j][l];
+            assert_true(S[j] == e);
+        }
+#if EPR_FEATURES_HAVE_AVX2
+        if (avx2) {
+            float b[EPR_FLK_TSUMS][8];
+            double S2[EPR_FLK_TSUMS];
+            memset(b, 0xA5, sizeof b);
+            piv[1] = epr_features_lk_tpx_avx2(&q[1]);
+            assert_true(piv[1] == piv[0]);
+            assert_memory_equal(gr[0], gr[1], sizeof(float) * (size_t)(side * side));
+            assert_memory_equal(ws[0], ws[1], sizeof ws[0]);
+            epr_features_lk_tsums_avx2(&q[1], b);
+            assert_memory_equal(a, b, sizeof a);
+            for (j = 0; j < EPR_FLK_TSUMS * 8; j++)   /* lanes 2^-40 to 2^40 apart: the order shows */
+                b[j / 8][j % 8] = ldexpf((float)((int)(lcg(&seed) >> 12) - 2048), (int)(lcg(&seed) >> 16) % 80 - 40);
+            epr_features_lk_lanes(b, EPR_FLK_TSUMS, S);
+            for (j = 1; j <= EPR_FLK_TSUMS; j++) {   /* every row count: the 4-row steps and the rest */
+                memset(S2, 0xA5, sizeof S2);
+                epr_features_lk_lanes_avx2(b, j, S2);
+                assert_memory_equal(S, S2, sizeof(double) * (size_t)j);
+            }
+        }
+#endif
+    }
+    printf("refine template: 300 random templates%s\n",
+           avx2 ? ", AVX2 samples, gradients, sums and lanes = portable bit for bit" : " (no AVX2 here)");
 }
 
 static void test_refine_start(void **state)
@@ -1668,6 +1744,7 @@ int main(void)
         cmocka_unit_test(test_refine_drops),
         cmocka_unit_test(test_match_work_same),
         cmocka_unit_test(test_refine_pass_kernels),
+        cmocka_unit_test(test_refine_template_kernels),
         cmocka_unit_test(test_refine_start),
         cmocka_unit_test(test_refine_statuses),
     };

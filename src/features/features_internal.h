@@ -307,6 +307,29 @@ typedef struct epr_flk_pass {
 #define EPR_FLK_SUMS 9
 void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
 void epr_features_lk_sums_avx2(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8]);
+/* The refinement's template (refine.c): the (2 r + 3)^2 bilinear samples
+ * of the image at p (row stride), sub-pixel weights fx, fy, into grid row
+ * by row; then per template pixel i (row by row, offset in [-r, r]^2): tv
+ * = its sample - the centre sample (returned), tgx, tgy = 0.5 (right -
+ * left), 0.5 (below - above), wgx, wgy = those times wt[i]. Then the
+ * template sums (see lk_template_sums) over the npad pixels into acc;
+ * lk_lanes adds the 8 lanes of each of rows sums in double, lane 0
+ * first. refine_avx2.c gives the same bits. */
+typedef struct epr_flk_tmpl {
+    const uint8_t *p;
+    size_t stride;
+    float fx, fy;
+    int r, npad;
+    float *grid, *tv, *tgx, *tgy, *wgx, *wgy;
+    const float *wt, *u, *v;
+} epr_flk_tmpl;
+#define EPR_FLK_TSUMS 39
+float epr_features_lk_tpx(const epr_flk_tmpl *t);
+float epr_features_lk_tpx_avx2(const epr_flk_tmpl *t);
+void epr_features_lk_tsums(const epr_flk_tmpl *t, float acc[EPR_FLK_TSUMS][8]);
+void epr_features_lk_tsums_avx2(const epr_flk_tmpl *t, float acc[EPR_FLK_TSUMS][8]);
+void epr_features_lk_lanes(float (*acc)[8], int rows, double *S);
+void epr_features_lk_lanes_avx2(float (*acc)[8], int rows, double *S);
 
 /* fast_sse2.c: the FAST bits (see epr_features_fast_row) of the pixels
  * [x, x + 16) for x = 16, 32, ... while x + 19 <= w, those outside

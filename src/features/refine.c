@@ -98,25 +98,38 @@ static int lk_inside(const epr_features_gray *g, double x, double y)
     return x >= 0.0 && y >= 0.0 && x < (double)(g->width - 1) && y < (double)(g->height - 1);
 }
 
-/* The (2 r + 3)^2 bilinear samples about (x, y) of g (the same sub-pixel
- * weights for all) into s, row by row. */
-static void lk_grid(const epr_features_gray *g, double x, double y, int r, float *s)
+/* The template's samples and gradients (see epr_flk_tmpl). */
+float epr_features_lk_tpx(const epr_flk_tmpl *t)
 {
-    int ix = (int)(x - r - 1), iy = (int)(y - r - 1), side = 2 * r + 3, u, v;
-    float fx = (float)(x - r - 1 - ix), fy = (float)(y - r - 1 - iy);
+    int side = 2 * t->r + 3, r = t->r, u, v, i = 0;
+    const size_t st = t->stride;
+    float piv;
     for (v = 0; v < side; v++) {
-        const uint8_t *p = g->data + (size_t)(iy + v) * g->stride + (size_t)ix;
+        const uint8_t *p = t->p + (size_t)v * st;
         for (u = 0; u < side; u++) {
-            float a = (float)p[u] + fx * ((float)p[u + 1] - (float)p[u]);
-            float b = (float)p[u + g->stride] + fx * ((float)p[u + g->stride + 1] - (float)p[u + g->stride]);
-            s[v * side + u] = a + fy * (b - a);
+            float a = (float)p[u] + t->fx * ((float)p[u + 1] - (float)p[u]);
+            float b = (float)p[u + st] + t->fx * ((float)p[u + st + 1] - (float)p[u + st]);
+            t->grid[v * side + u] = a + t->fy * (b - a);
         }
     }
+    piv = t->grid[(r + 1) * side + r + 1];
+    for (v = -r; v <= r; v++) {
+        const float *c = t->grid + (v + r + 1) * side + r + 1;
+        for (u = -r; u <= r; u++, i++) {
+            float gx = 0.5f * (c[u + 1] - c[u - 1]), gy = 0.5f * (c[u + side] - c[u - side]);
+            t->tv[i] = c[u] - piv;
+            t->tgx[i] = gx;
+            t->tgy[i] = gy;
+            t->wgx[i] = t->wt[i] * gx;
+            t->wgy[i] = t->wt[i] * gy;
+        }
+    }
+    return piv;
 }
 
 /* S[j] = the 8 lanes of acc[j] added in double, lane 0 first (the one
  * fixed order every kernel's lanes are reduced in). */
-static void lk_lanes(float (*acc)[8], int rows, double *S)
+void epr_features_lk_lanes(float (*acc)[8], int rows, double *S)
 {
     int j, l;
     for (j = 0; j < rows; j++) {
@@ -126,21 +139,31 @@ static void lk_lanes(float (*acc)[8], int rows, double *S)
     }
 }
 
+static void lk_lanes(const lk *k, float (*acc)[8], int rows, double *S)
+{
+#if EPR_FEATURES_HAVE_AVX2
+    if (k->avx2) {
+        epr_features_lk_lanes_avx2(acc, rows, S);
+        return;
+    }
+#endif
+    (void)k;
+    epr_features_lk_lanes(acc, rows, S);
+}
+
 /* The template's sums (see lk_template), lane i % 8 in float: c, c^2;
  * per gradient product (xx, xy, yy) times 1, u, v, u^2, uv, v^2; gx and
  * gy times 1, u, v; the same times c; the weighted products xx, xy, yy;
  * wgx, wgy and both times c. Lane by lane: no reassociation, so any
  * vectorisation a compiler makes gives the same bits. */
-#define LK_TSUMS 39
-static void lk_template_sums(const lk *k, double S[LK_TSUMS])
+void epr_features_lk_tsums(const epr_flk_tmpl *t, float acc[EPR_FLK_TSUMS][8])
 {
-    float acc[LK_TSUMS][8];
     int i, l, j;
-    memset(acc, 0, sizeof acc);
-    for (i = 0; i < k->npad; i += 8)
+    memset(acc, 0, sizeof(float) * EPR_FLK_TSUMS * 8);
+    for (i = 0; i < t->npad; i += 8)
         for (l = 0; l < 8; l++) {
-            const float c = k->tv[i + l], gx = k->tgx[i + l], gy = k->tgy[i + l], u = k->u[i + l], v = k->v[i + l];
-            const float wx = k->wgx[i + l], wy = k->wgy[i + l], uu = u * u, uv = u * v, vv = v * v;
+            const float c = t->tv[i + l], gx = t->tgx[i + l], gy = t->tgy[i + l], u = t->u[i + l], v = t->v[i + l];
+            const float wx = t->wgx[i + l], wy = t->wgy[i + l], uu = u * u, uv = u * v, vv = v * v;
             const float p[3] = {gx * gx, gx * gy, gy * gy}, cx = gx * c, cy = gy * c;
             acc[0][l] += c;
             acc[1][l] += c * c;
@@ -159,7 +182,35 @@ static void lk_template_sums(const lk *k, double S[LK_TSUMS])
             acc[32][l] += wx * gx; acc[33][l] += wx * gy; acc[34][l] += wy * gy;
             acc[35][l] += wx; acc[36][l] += wy; acc[37][l] += wx * c; acc[38][l] += wy * c;
         }
-    lk_lanes(acc, LK_TSUMS, S);
+}
+
+/* The template pixels and sums of k about (x, y) on g (inside it), the
+ * kernels the CPU has; returns the centre sample. */
+static float lk_template_sums(const lk *k, const epr_features_gray *g, double x, double y, float *grid,
+                              double S[EPR_FLK_TSUMS])
+{
+    float acc[EPR_FLK_TSUMS][8], piv;
+    epr_flk_tmpl t;
+    int r = k->r, ix = (int)(x - r - 1), iy = (int)(y - r - 1);
+    t.p = g->data + (size_t)iy * g->stride + (size_t)ix;
+    t.stride = g->stride;
+    t.fx = (float)(x - r - 1 - ix);
+    t.fy = (float)(y - r - 1 - iy);
+    t.r = r; t.npad = k->npad; t.grid = grid;
+    t.tv = k->tv; t.tgx = k->tgx; t.tgy = k->tgy; t.wgx = k->wgx; t.wgy = k->wgy;
+    t.wt = k->wt; t.u = k->u; t.v = k->v;
+#if EPR_FEATURES_HAVE_AVX2
+    if (k->avx2) {
+        piv = epr_features_lk_tpx_avx2(&t);
+        epr_features_lk_tsums_avx2(&t, acc);
+    } else
+#endif
+    {
+        piv = epr_features_lk_tpx(&t);
+        epr_features_lk_tsums(&t, acc);
+    }
+    lk_lanes(k, acc, EPR_FLK_TSUMS, S);
+    return piv;
 }
 
 /* H = sum J J^T, J = (gx u, gy u, gx v, gy v, gx, gy), from the moment
@@ -183,25 +234,12 @@ static void lk_hessian(const double *S, double *H)
  * is known (less cancellation in float). */
 static int lk_template(lk *k, const epr_features_gray *g, double x, double y, float *grid)
 {
-    int u, v, i = 0, r = k->r, side = 2 * k->r + 3;
-    double S[LK_TSUMS], mean, ss;
+    int i, r = k->r;
+    double S[EPR_FLK_TSUMS], mean, ss;
     float piv, fm;
     if (!lk_inside(g, x - r - 1, y - r - 1) || !lk_inside(g, x + r + 1, y + r + 1))
         return 0;
-    lk_grid(g, x, y, r, grid);
-    piv = grid[(r + 1) * side + r + 1];
-    for (v = -r; v <= r; v++) {
-        const float *c = grid + (v + r + 1) * side + r + 1;
-        for (u = -r; u <= r; u++, i++) {
-            float gx = 0.5f * (c[u + 1] - c[u - 1]), gy = 0.5f * (c[u + side] - c[u - side]);
-            k->tv[i] = c[u] - piv;
-            k->tgx[i] = gx;
-            k->tgy[i] = gy;
-            k->wgx[i] = k->wt[i] * gx;
-            k->wgy[i] = k->wt[i] * gy;
-        }
-    }
-    lk_template_sums(k, S);
+    piv = lk_template_sums(k, g, x, y, grid, S);
     mean = S[0] / k->n;
     fm = (float)mean;
     for (i = 0; i < k->n; i++)
@@ -284,7 +322,7 @@ static int lk_pass(lk *k, const epr_features_gray *g)
     else
 #endif
         epr_features_lk_sums(&q, acc);
-    lk_lanes(acc, EPR_FLK_SUMS, sum);
+    lk_lanes(k, acc, EPR_FLK_SUMS, sum);
     k->imean = sum[0] / k->n;
     sii = sum[1] - sum[0] * k->imean;
     k->inorm = sii > 0.0 ? sqrt(sii) : 0.0;
