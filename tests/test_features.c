@@ -1456,6 +1456,19 @@ static void test_refine_drops(void **state)
 
 /* The start from two features: identity for the same level and bin, the
  * bins' rotation (Q14 table) and the levels' scale ratio. */
+/* Random pixels into img[n]; whether the AVX2 kernels run here. */
+static int refine_kernel_image(uint8_t *img, int n, uint32_t *seed)
+{
+    int i;
+    for (i = 0; i < n; i++)
+        img[i] = (uint8_t)(lcg(seed) >> 16);
+#if EPR_FEATURES_HAVE_AVX2
+    return epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+#else
+    return 0;
+#endif
+}
+
 /* The refinement's alignment pass: the AVX2 kernel gives the portable
  * sums bit for bit (random images, warps and templates, every patch
  * size's tail group), and the portable sums are the plain per-pixel
@@ -1469,11 +1482,7 @@ static void test_refine_pass_kernels(void **state)
     uint32_t seed = 12345u;
     int i, t, avx2 = 0, r;
     (void)state;
-#if EPR_FEATURES_HAVE_AVX2
-    avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
-#endif
-    for (i = 0; i < IW * IH; i++)
-        img[i] = (uint8_t)(lcg(&seed) >> 16);
+    avx2 = refine_kernel_image(img, IW * IH, &seed);
     for (t = 0; t < 400; t++) {
         epr_flk_pass q;
         double ref[EPR_FLK_SUMS] = {0}, got[EPR_FLK_SUMS] = {0}, mag[EPR_FLK_SUMS] = {0};
@@ -1550,11 +1559,7 @@ static void test_refine_template_kernels(void **state)
     uint32_t seed = 777u;
     int i, t, avx2 = 0;
     (void)state;
-#if EPR_FEATURES_HAVE_AVX2
-    avx2 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
-#endif
-    for (i = 0; i < IW * IH; i++)
-        img[i] = (uint8_t)(lcg(&seed) >> 16);
+    avx2 = refine_kernel_image(img, IW * IH, &seed);
     for (t = 0; t < 300; t++) {
         epr_flk_tmpl q[2];
         int r = 2 + t % 11, w = 2 * r + 1, n = w * w, side = w + 2, k, j, l;
