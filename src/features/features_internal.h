@@ -180,7 +180,8 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  *   nibble-table popcount, 8 candidates per step) and match_avx512.c one
  *   with AVX-512 VPOPCNTDQ (valgrind does not run it), each taken at run time
  *   when the CPU has it; refine_avx2.c the refinement's alignment pass (8
- *   pixels per step, gathers) when the CPU has AVX2; the rest of the
+ *   pixels per step, gathers), its template's samples, gradients and sums
+ *   and its lane reduction when the CPU has AVX2; the rest of the
  *   library stays built for the baseline.
  * - SSE2 (every x86-64): fast_sse2.c tests 16 pixels at a time for FAST,
  *   describe_sse2.c computes the orientation and descriptor (its 256 tests

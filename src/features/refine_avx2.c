@@ -4,7 +4,8 @@
  * row at its left pixel, the lower one two bytes before it, so that no
  * read leaves the rows the samples use). The same float operations in
  * the same order as epr_features_lk_sums, lane for lane: the same bits.
- * One loop; the last group of 8 masked after it. */
+ * One loop; the last group of 8 masked after it. And the template's
+ * kernels (samples, gradients, sums, lane reduction), the same way. */
 #include "features_internal.h"
 
 #if EPR_FEATURES_HAVE_AVX2
