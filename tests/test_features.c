@@ -1454,8 +1454,6 @@ static void test_refine_drops(void **state)
     free(work);
 }
 
-/* The start from two features: identity for the same level and bin, the
- * bins' rotation (Q14 table) and the levels' scale ratio. */
 /* Random pixels into img[n]; whether the AVX2 kernels run here. */
 static int refine_kernel_image(uint8_t *img, int n, uint32_t *seed)
 {
@@ -1477,7 +1475,7 @@ static void test_refine_pass_kernels(void **state)
 {
     enum { IW = 96, IH = 80, NMAX = 65 * 65 + 8 };
     static uint8_t img[IW * IH];
-    static float u[NMAX], v[NMAX], tv[NMAX], gx[NMAX], gy[NMAX], cs[NMAX];
+    static float u[NMAX], v[NMAX], tv[NMAX], gx[NMAX], gy[NMAX];
     float a[EPR_FLK_SUMS][8];
     uint32_t seed = 12345u;
     int i, t, avx2 = 0, r;
@@ -1507,7 +1505,7 @@ static void test_refine_pass_kernels(void **state)
         q.f[1] = (float)r * (q.a[3] + fabsf(q.a[2])) + (float)(lcg(&seed) >> 16) / 256.0f;
         q.p = img + 2 * IW + 3;
         q.piv = 117.25f;
-        q.u = u; q.v = v; q.tv = tv; q.gx = gx; q.gy = gy; q.c = cs;
+        q.u = u; q.v = v; q.tv = tv; q.gx = gx; q.gy = gy;
         q.n = n;
         epr_features_lk_sums(&q, a);
         for (i = 0; i < n; i++) {   /* the formula, lane by lane */
@@ -1617,6 +1615,8 @@ static void test_refine_template_kernels(void **state)
            avx2 ? ", AVX2 samples, gradients, sums and lanes = portable bit for bit" : " (no AVX2 here)");
 }
 
+/* The start from two features: identity for the same level and bin, the
+ * bins' rotation (Q14 table) and the levels' scale ratio. */
 static void test_refine_start(void **state)
 {
     epr_feature fa, fb;
@@ -1672,7 +1672,7 @@ static void test_refine_statuses(void **state)
     assert_int_equal(epr_features_refine_config_default(&rc), EPR_OK);
     assert_int_equal(epr_features_refine_workspace_size(NULL, NULL), EPR_ERR_NULL);
     assert_int_equal(epr_features_refine_workspace_size(NULL, &need), EPR_OK);
-    assert_int_equal(need, 3 + (296 * 9 + 19 * 19) * sizeof(float));
+    assert_int_equal(need, 3 + (296 * 8 + 19 * 19) * sizeof(float));
     c = rc; c.radius = 1;
     assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
     c.radius = EPR_FEATURES_REFINE_MAX_RADIUS + 1;

@@ -329,8 +329,8 @@ typedef struct epr_features_refine_config {
 epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
 
 /* Bytes of workspace epr_features_refine needs for cfg (NULL: defaults):
- * 9 P + (2 radius + 3)^2 floats, P = (2 radius + 1)^2 rounded up to a
- * multiple of 8, and 3 bytes of alignment slack (12 103 bytes at the
+ * 8 P + (2 radius + 3)^2 floats, P = (2 radius + 1)^2 rounded up to a
+ * multiple of 8, and 3 bytes of alignment slack (10 919 bytes at the
  * default radius), any alignment.
  * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);

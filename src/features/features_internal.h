@@ -305,14 +305,13 @@ size_t epr_features_nearest_avx512_cols(const uint64_t q[4], const epr_feature *
  * + f0, y = (a2 u + a3 v) + f1 about p (every sample inside, x, y >= 0);
  * c = sample - piv. Pixel i adds to lane i % 8 of acc: c, c^2, c tv,
  * gx c, gx c u, gx c v, gy c, gy c u, gy c v (in that order), in float;
- * the arrays hold n rounded up to 8 entries; c is scratch of as many.
+ * the arrays hold n rounded up to 8 entries.
  * refine_avx2.c gives the same bits. */
 typedef struct epr_flk_pass {
     const uint8_t *p;
     size_t stride;
     float a[4], f[2], piv;
     const float *u, *v, *tv, *gx, *gy;
-    float *c;
     int n;
 } epr_flk_pass;
 #define EPR_FLK_SUMS 9

@@ -37,9 +37,9 @@ static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_
 
 /* Floats per template pixel in the workspace (the count rounded up to
  * 8): value, x and y gradient, both weighted, offsets u and v, centre
- * weight, the right patch's samples; then the
- * (2 radius + 3)^2 left samples the template and its gradients come from. */
-#define REFINE_FLOATS 9
+ * weight; then the (2 radius + 3)^2 left samples the template and its
+ * gradients come from. */
+#define REFINE_FLOATS 8
 
 static size_t refine_pad(int radius)
 {
@@ -78,7 +78,7 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * the template, and bj = sum J (sample - tmean). */
 typedef struct lk {
     int r, n, npad, tonly, avx2;
-    float *tv, *tgx, *tgy, *wgx, *wgy, *u, *v, *wt, *iv;
+    float *tv, *tgx, *tgy, *wgx, *wgy, *u, *v, *wt, *grid;
     double tnorm, tmean, H[36], Hw[3], A[4], t[2], sj[6], sjt[6], sjw[2], sjtw[2];
     double imean, inorm, dot, bj[6];
 } lk;
@@ -312,7 +312,7 @@ static int lk_pass(lk *k, const epr_features_gray *g)
     q.f[0] = (float)(k->t[0] - ox);
     q.f[1] = (float)(k->t[1] - oy);
     q.piv = (float)k->tmean;
-    q.u = k->u; q.v = k->v; q.tv = k->tv; q.c = k->iv;
+    q.u = k->u; q.v = k->v; q.tv = k->tv;
     q.gx = k->tonly ? k->wgx : k->tgx;
     q.gy = k->tonly ? k->wgy : k->tgy;
     q.n = k->n;
@@ -428,7 +428,7 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
 {
     double na = -1.0, nw = -1.0;
     *ncc = -1.0;
-    if (!lk_template(k, l, m->x0, m->y0, k->iv + k->npad))
+    if (!lk_template(k, l, m->x0, m->y0, k->grid))
         return 0;
     k->tonly = 0;
     if (!lk_run(k, c, r, m, lin, &na))
@@ -478,7 +478,7 @@ static void lk_layout(lk *k, int r, float *w)
     k->n = side * side;
     k->npad = pad;
     k->tv = w; k->tgx = w + pad; k->tgy = w + 2 * pad; k->wgx = w + 3 * pad; k->wgy = w + 4 * pad;
-    k->u = w + 5 * pad; k->v = w + 6 * pad; k->wt = w + 7 * pad; k->iv = w + 8 * pad;
+    k->u = w + 5 * pad; k->v = w + 6 * pad; k->wt = w + 7 * pad; k->grid = w + 8 * pad;
     memset(w, 0, (size_t)pad * REFINE_FLOATS * sizeof *w);
     for (i = 0; i < k->n; i++) {
         k->u[i] = (float)(i % side - r);
