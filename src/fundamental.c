@@ -399,6 +399,41 @@ static void givens_add(double *restrict R, double *restrict a)
     givens_col(R, a, 6); givens_col(R, a, 7); givens_col(R, a, 8);
 }
 
+/* givens_add(R, a) then givens_add(R, b), the same operations on the same
+ * values: b's rotation at column j needs only row j of R, which a is done
+ * with once its column j is, so the two run as a wavefront (b one column
+ * behind a) and their sqrt/div chains overlap (each row alone is a serial
+ * chain of 9 of them). */
+static void givens_add2(double *restrict R, double *restrict a, double *restrict b)
+{
+    givens_col(R, a, 0);
+    givens_col(R, a, 1); givens_col(R, b, 0);
+    givens_col(R, a, 2); givens_col(R, b, 1);
+    givens_col(R, a, 3); givens_col(R, b, 2);
+    givens_col(R, a, 4); givens_col(R, b, 3);
+    givens_col(R, a, 5); givens_col(R, b, 4);
+    givens_col(R, a, 6); givens_col(R, b, 5);
+    givens_col(R, a, 7); givens_col(R, b, 6);
+    givens_col(R, a, 8); givens_col(R, b, 7);
+    givens_col(R, b, 8);
+}
+
+/* A stream of QR rows in pairs: the row r (scratch) goes in with the one
+ * held in P (*held), or is held there for the next one. qr_flush adds a
+ * row still held. The same R as givens_add on each row in turn. */
+static void qr_push(double *restrict R, double *restrict P, double *restrict r, int *held)
+{
+    int k;
+    if (*held) givens_add2(R, P, r);
+    else for (k = 0; k < 9; k++) P[k] = r[k];
+    *held = !*held;
+}
+
+static void qr_flush(double *restrict R, double *restrict P, int held)
+{
+    if (held) givens_add(R, P);
+}
+
 /* One row of normal_add: A[b] += r[a] r[b], b = a..8 (a constant after
  * inlining, so the loop unrolls and pairs up into vector operations; the
  * entries are independent, each still summed in row order). */
@@ -424,17 +459,18 @@ static epr_status fit_solve(double *A, size_t k, epr_fundamental_8point_solver s
 static epr_status fit_linear(const epr_match *m, size_t n, const norm_pair *N, const sel *S,
                              epr_fundamental_8point_solver solver, double *f, size_t *count)
 {
-    double A[81], p[4], r[9], w;
+    double A[81], p[4], r[9], P[9], w;
     size_t i, k = 0;
-    int j;
+    int j, held = 0;
     for (j = 0; j < 81; j++) A[j] = 0.0;
     for (i = 0; i < n; i++) {
         if (!sel_take(S, N, m, i, p, &w)) continue;
         k++;
         epi_row(p, w, r);
-        if (solver == EPR_FUNDAMENTAL_8POINT_QR) givens_add(A, r);
+        if (solver == EPR_FUNDAMENTAL_8POINT_QR) qr_push(A, P, r, &held);
         else normal_add(A, r);
     }
+    qr_flush(A, P, held);
     if (count) *count = k;
     return fit_solve(A, k, solver, f);
 }
@@ -1199,9 +1235,9 @@ typedef struct msac_score { double t2, cost; size_t inl; } msac_score;
 static epr_status fit_scored(const rctx *C, const sel *S, epr_fundamental_8point_solver solver,
                              double *f, msac_score *sc)
 {
-    double A[81], p[4], r[9];
+    double A[81], p[4], r[9], P[9];
     size_t i, k = 0;
-    int j;
+    int j, held = 0;
     for (j = 0; j < 81; j++) A[j] = 0.0;
     sc->cost = 0.0; sc->inl = 0;
     for (i = 0; i < C->n; i++) {
@@ -1215,9 +1251,10 @@ static epr_status fit_scored(const rctx *C, const sel *S, epr_fundamental_8point
         if (!(den > 0.0) || !(t.e * t.e < S->thr2 * den)) continue;
         k++;
         epi_row(p, (C->w0 + C->w1) / den, r);
-        if (solver == EPR_FUNDAMENTAL_8POINT_QR) givens_add(A, r);
+        if (solver == EPR_FUNDAMENTAL_8POINT_QR) qr_push(A, P, r, &held);
         else normal_add(A, r);
     }
+    qr_flush(A, P, held);
     return fit_solve(A, k, solver, f);
 }
 
@@ -1429,7 +1466,7 @@ static int same_plane_set(const rctx *C, const double *H, const double *G, doubl
  * Returns 0 (H untouched) when they do not fix one. */
 static int plane_dlt(const rctx *C, const double *Hsel, double thr2, double *H)
 {
-    double R[81], r[9], s[9], v[81], p[4];
+    double R[81], r[9], q[9], s[9], v[81], p[4];
     size_t i, k = 0;
     int j;
     for (j = 0; j < 81; j++) R[j] = 0.0;
@@ -1440,11 +1477,10 @@ static int plane_dlt(const rctx *C, const double *Hsel, double thr2, double *H)
         r[0] = 0; r[1] = 0; r[2] = 0;
         r[3] = -p[0]; r[4] = -p[1]; r[5] = -1.0;
         r[6] = p[3] * p[0]; r[7] = p[3] * p[1]; r[8] = p[3];
-        givens_add(R, r);
-        r[0] = p[0]; r[1] = p[1]; r[2] = 1.0;
-        r[3] = 0; r[4] = 0; r[5] = 0;
-        r[6] = -p[2] * p[0]; r[7] = -p[2] * p[1]; r[8] = -p[2];
-        givens_add(R, r);
+        q[0] = p[0]; q[1] = p[1]; q[2] = 1.0;
+        q[3] = 0; q[4] = 0; q[5] = 0;
+        q[6] = -p[2] * p[0]; q[7] = -p[2] * p[1]; q[8] = -p[2];
+        givens_add2(R, r, q);
     }
     if (k < 5) return 0;
     if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return 0;
