@@ -116,16 +116,19 @@ static void rotate_cols(double *x, size_t rows, size_t n, size_t p, size_t q, do
 }
 
 /* One one-sided Jacobi rotation of columns p, q of a (and of V) unless they
- * are orthogonal to tol already; returns 1 when it rotated. */
+ * are orthogonal to tol already; returns 1 when it rotated. n2[j] and
+ * nr[j] hold col_dot(j, j) and its sqrt for every column j (kept up to
+ * date here: a column's dot product changes only when it rotates, so the
+ * same values as computed afresh at each visit). */
 static int svd_rotate_pair(double *a, size_t M, size_t N, double *v, size_t p, size_t q,
-                           double tol)
+                           double tol, double *n2, double *nr)
 {
-    double alpha = col_dot(a, M, N, p, p);
-    double beta = col_dot(a, M, N, q, q);
+    double alpha = n2[p];
+    double beta = n2[q];
     double gamma = col_dot(a, M, N, p, q);
     double zeta, t, c, sn;
     if (alpha <= k_tiny_col2 || beta <= k_tiny_col2 || gamma == 0.0 ||
-        fabs(gamma) <= tol * sqrt(alpha) * sqrt(beta))
+        fabs(gamma) <= tol * nr[p] * nr[q])
         return 0;
     zeta = (beta - alpha) / (2.0 * gamma);
     t = jacobi_tan(zeta);
@@ -133,6 +136,8 @@ static int svd_rotate_pair(double *a, size_t M, size_t N, double *v, size_t p, s
     sn = c * t;
     rotate_cols(a, M, N, p, q, c, sn);
     rotate_cols(v, N, N, p, q, c, sn);
+    n2[p] = col_dot(a, M, N, p, p); nr[p] = sqrt(n2[p]);
+    n2[q] = col_dot(a, M, N, q, q); nr[q] = sqrt(n2[q]);
     return 1;
 }
 
@@ -140,17 +145,19 @@ static int svd_rotate_pair(double *a, size_t M, size_t N, double *v, size_t p, s
  * done, *converged set when the last one rotated nothing. */
 static int svd_sweeps(double *a, size_t M, size_t N, double *v, int cap, int *converged)
 {
+    double n2[EPR_SVD_MAX_COLS], nr[EPR_SVD_MAX_COLS];
     int sweep;
     size_t p, q;
     /* Columns p, q count as orthogonal when |a_p.a_q| <= tol |a_p| |a_q|;
      * the dot product's own rounding grows like sqrt(m) eps. */
     double tol = sqrt((double)M) * DBL_EPSILON;
     if (tol < k_orth_tol_min) tol = k_orth_tol_min;
+    for (p = 0; p < N; p++) { n2[p] = col_dot(a, M, N, p, p); nr[p] = sqrt(n2[p]); }
     *converged = 0;
     for (sweep = 0; sweep < cap && !*converged; sweep++) {
         int rotated = 0;
         for (p = 0; p + 1 < N; p++)
-            for (q = p + 1; q < N; q++) rotated |= svd_rotate_pair(a, M, N, v, p, q, tol);
+            for (q = p + 1; q < N; q++) rotated |= svd_rotate_pair(a, M, N, v, p, q, tol, n2, nr);
         if (!rotated) *converged = 1;
     }
     return sweep;
@@ -254,14 +261,15 @@ static double eig_prescale(double *a, size_t N, int *e)
 
 /* One two-sided Jacobi rotation annihilating a_pq (and V updated) unless it
  * is negligible: |a_pq| <= floor_abs, or <= tol sqrt(|a_pp| |a_qq|)
- * (relative accuracy, Demmel-Veselic). Returns 1 when it rotated. */
+ * (relative accuracy, Demmel-Veselic). Returns 1 when it rotated. rd[j]
+ * holds sqrt(|a_jj|) for every j (kept up to date here: a diagonal entry
+ * changes only when it rotates). */
 static int eig_rotate_pair(double *a, size_t N, double *v, size_t p, size_t q, double tol,
-                           double floor_abs)
+                           double floor_abs, double *rd)
 {
     double apq = a[p * N + q], theta, t, c, sn;
     size_t r;
-    if (apq == 0.0 || fabs(apq) <= floor_abs ||
-        fabs(apq) <= tol * sqrt(fabs(a[p * N + p])) * sqrt(fabs(a[q * N + q])))
+    if (apq == 0.0 || fabs(apq) <= floor_abs || fabs(apq) <= tol * rd[p] * rd[q])
         return 0;
     theta = (a[q * N + q] - a[p * N + p]) / (2.0 * apq);
     t = jacobi_tan(theta);
@@ -271,6 +279,8 @@ static int eig_rotate_pair(double *a, size_t N, double *v, size_t p, size_t q, d
     a[q * N + q] += t * apq;
     a[p * N + q] = 0.0;
     a[q * N + p] = 0.0;
+    rd[p] = sqrt(fabs(a[p * N + p]));
+    rd[q] = sqrt(fabs(a[q * N + q]));
     for (r = 0; r < N; r++) {
         double x, y;
         if (r == p || r == q) continue;
@@ -304,7 +314,7 @@ epr_status epr_svd_eig_sym(double *a, int n, double *w, double *v,
 {
     size_t N, i, j, p, q;
     int e, sweep, cap, converged = 0;
-    double tol, floor_abs, fro;
+    double tol, floor_abs, fro, rd[EPR_SVD_MAX_COLS];
 
     if (!a || !w || !v) return EPR_ERR_NULL;
     if (n < 1 || n > EPR_SVD_MAX_COLS) return EPR_ERR_SIZE;
@@ -322,10 +332,11 @@ epr_status epr_svd_eig_sym(double *a, int n, double *w, double *v,
     /* The norm floor lets exact zero eigenvalues terminate too. */
     tol = (double)N * DBL_EPSILON;
     floor_abs = fro * DBL_EPSILON * DBL_EPSILON;
+    for (p = 0; p < N; p++) rd[p] = sqrt(fabs(a[p * N + p]));
     for (sweep = 0; sweep < cap && !converged; sweep++) {
         int rotated = 0;
         for (p = 0; p + 1 < N; p++)
-            for (q = p + 1; q < N; q++) rotated |= eig_rotate_pair(a, N, v, p, q, tol, floor_abs);
+            for (q = p + 1; q < N; q++) rotated |= eig_rotate_pair(a, N, v, p, q, tol, floor_abs, rd);
         if (!rotated) converged = 1;
     }
     if (sweeps) *sweeps = sweep;
