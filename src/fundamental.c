@@ -14,6 +14,7 @@
 #include "epirect/svd.h"
 #include "kernel/chol.h"
 #include "kernel/const.h"
+#include "kernel/givens.h"
 #include "kernel/lm.h"
 #include "kernel/mat3.h"
 #include "kernel/rotation.h"
@@ -369,69 +370,45 @@ static void epi_row(const double *p, double w, double *r)
     }
 }
 
-/* Column j of givens_add: the rotation of row j of R and a that zeroes
- * a[j] (j constant after inlining: the loop over k unrolls and pairs up
- * into vector operations, each entry computed as in scalar code). */
-static inline void givens_col(double *restrict R, double *restrict a, int j)
+/* kernel/givens.h's row updates (their one copy: out of line). */
+void epr_k_givens_add(double *restrict R, double *restrict a)
 {
-    double rjj = R[9 * j + j], aj = a[j], h, c, s;
-    int k;
-    if (aj == 0.0) return;
-    /* Rows are O(1) in the normalised frame: plain sqrt (hypot was a
-     * sixth of a RANSAC run); hypot only if the squares underflow. */
-    h = sqrt(rjj * rjj + aj * aj);
-    if (!(h > 0.0)) h = hypot(rjj, aj);
-    c = rjj / h; s = aj / h;
-    R[9 * j + j] = h;
-    a[j] = 0.0;
-    for (k = j + 1; k < 9; k++) {
-        double rk = R[9 * j + k], ak = a[k];
-        R[9 * j + k] = c * rk + s * ak;
-        a[k] = c * ak - s * rk;
-    }
+    epr_k_givens_col(R, a, 0); epr_k_givens_col(R, a, 1); epr_k_givens_col(R, a, 2);
+    epr_k_givens_col(R, a, 3); epr_k_givens_col(R, a, 4); epr_k_givens_col(R, a, 5);
+    epr_k_givens_col(R, a, 6); epr_k_givens_col(R, a, 7); epr_k_givens_col(R, a, 8);
 }
 
-/* R (9x9 upper triangle, row-major) <- QR update with one more row a. */
-static void givens_add(double *restrict R, double *restrict a)
+/* b's rotation at column j needs only row j of R, which a is done with
+ * once its column j is: the two run as a wavefront, b one column behind
+ * (each row alone is a serial chain of 9 sqrt/div steps). */
+void epr_k_givens_add2(double *restrict R, double *restrict a, double *restrict b)
 {
-    givens_col(R, a, 0); givens_col(R, a, 1); givens_col(R, a, 2);
-    givens_col(R, a, 3); givens_col(R, a, 4); givens_col(R, a, 5);
-    givens_col(R, a, 6); givens_col(R, a, 7); givens_col(R, a, 8);
-}
-
-/* givens_add(R, a) then givens_add(R, b), the same operations on the same
- * values: b's rotation at column j needs only row j of R, which a is done
- * with once its column j is, so the two run as a wavefront (b one column
- * behind a) and their sqrt/div chains overlap (each row alone is a serial
- * chain of 9 of them). */
-static void givens_add2(double *restrict R, double *restrict a, double *restrict b)
-{
-    givens_col(R, a, 0);
-    givens_col(R, a, 1); givens_col(R, b, 0);
-    givens_col(R, a, 2); givens_col(R, b, 1);
-    givens_col(R, a, 3); givens_col(R, b, 2);
-    givens_col(R, a, 4); givens_col(R, b, 3);
-    givens_col(R, a, 5); givens_col(R, b, 4);
-    givens_col(R, a, 6); givens_col(R, b, 5);
-    givens_col(R, a, 7); givens_col(R, b, 6);
-    givens_col(R, a, 8); givens_col(R, b, 7);
-    givens_col(R, b, 8);
+    epr_k_givens_col(R, a, 0);
+    epr_k_givens_col(R, a, 1); epr_k_givens_col(R, b, 0);
+    epr_k_givens_col(R, a, 2); epr_k_givens_col(R, b, 1);
+    epr_k_givens_col(R, a, 3); epr_k_givens_col(R, b, 2);
+    epr_k_givens_col(R, a, 4); epr_k_givens_col(R, b, 3);
+    epr_k_givens_col(R, a, 5); epr_k_givens_col(R, b, 4);
+    epr_k_givens_col(R, a, 6); epr_k_givens_col(R, b, 5);
+    epr_k_givens_col(R, a, 7); epr_k_givens_col(R, b, 6);
+    epr_k_givens_col(R, a, 8); epr_k_givens_col(R, b, 7);
+    epr_k_givens_col(R, b, 8);
 }
 
 /* A stream of QR rows in pairs: the row r (scratch) goes in with the one
  * held in P (*held), or is held there for the next one. qr_flush adds a
- * row still held. The same R as givens_add on each row in turn. */
+ * row still held. The same R as epr_k_givens_add on each row in turn. */
 static void qr_push(double *restrict R, double *restrict P, double *restrict r, int *held)
 {
     int k;
-    if (*held) givens_add2(R, P, r);
+    if (*held) epr_k_givens_add2(R, P, r);
     else for (k = 0; k < 9; k++) P[k] = r[k];
     *held = !*held;
 }
 
 static void qr_flush(double *restrict R, double *restrict P, int held)
 {
-    if (held) givens_add(R, P);
+    if (held) epr_k_givens_add(R, P);
 }
 
 /* One row of normal_add: A[b] += r[a] r[b], b = a..8 (a constant after
@@ -1480,7 +1457,7 @@ static int plane_dlt(const rctx *C, const double *Hsel, double thr2, double *H)
         q[0] = p[0]; q[1] = p[1]; q[2] = 1.0;
         q[3] = 0; q[4] = 0; q[5] = 0;
         q[6] = -p[2] * p[0]; q[7] = -p[2] * p[1]; q[8] = -p[2];
-        givens_add2(R, r, q);
+        epr_k_givens_add2(R, r, q);
     }
     if (k < 5) return 0;
     if (EPR_FAILED(epr_svd_jacobi(R, 9, 9, s, v, 0, NULL))) return 0;

@@ -17,6 +17,7 @@
 #include "testutil.h"
 #include "kat_fundamental.h"
 #include "../src/kernel/sampson.h"   /* the convention on both epipoles */
+#include "../src/kernel/givens.h"
 
 #define W 800.0
 #define H 600.0
@@ -1554,6 +1555,85 @@ static void test_refine_cost_as_returned(void **state)
     assert_true(after <= before);
 }
 
+/* ---- kernel/givens.h --------------------------------------------------- */
+
+/* A seeded row of kind k: dense (0), the homography DLT's two kinds (1, 2:
+ * columns 0-2 or 3-5 zero), some exact zeros at random (3). */
+static void givens_row(tu_rng *g, int k, double *r)
+{
+    int j;
+    for (j = 0; j < 9; j++) r[j] = tu_uniform(g, -2.0, 2.0);
+    if (k == 1) r[0] = r[1] = r[2] = 0.0;
+    if (k == 2) r[3] = r[4] = r[5] = 0.0;
+    if (k == 3)
+        for (j = 0; j < 9; j++) if (tu_next(g) % 3 == 0) r[j] = 0.0;
+}
+
+/* Rows in pairs through epr_k_givens_add2 give R bit for bit as one at a
+ * time through epr_k_givens_add, the rows left zero alike. */
+static void test_givens_add2_bits(void **state)
+{
+    tu_rng g;
+    int trial, i, j;
+    (void)state;
+    tu_seed(&g, 0x61e25);
+    for (trial = 0; trial < 200; trial++) {
+        double R1[81] = {0}, R2[81] = {0};
+        int rows = 2 + 2 * (trial % 40);
+        for (i = 0; i < rows; i += 2) {
+            double a[9], b[9], a2[9], b2[9];
+            givens_row(&g, (trial + i) % 4, a);
+            givens_row(&g, trial % 2 ? (trial + i + 1) % 4 : 3 - (trial + i) % 4, b);
+            memcpy(a2, a, sizeof a); memcpy(b2, b, sizeof b);
+            epr_k_givens_add(R1, a); epr_k_givens_add(R1, b);
+            epr_k_givens_add2(R2, a2, b2);
+            assert_memory_equal(a, a2, sizeof a);
+            assert_memory_equal(b, b2, sizeof b);
+            for (j = 0; j < 9; j++) assert_true(a[j] == 0.0 && b[j] == 0.0);
+        }
+        assert_memory_equal(R1, R2, sizeof R1);
+    }
+}
+
+/* The plain formula: R^T R = sum of r r^T over the rows added, R upper
+ * triangular with a non-negative diagonal. */
+static void test_givens_normal_equations(void **state)
+{
+    tu_rng g;
+    int trial, i, j, k;
+    (void)state;
+    tu_seed(&g, 0x9e2b);
+    for (trial = 0; trial < 100; trial++) {
+        double R[81] = {0}, A[81] = {0}, scale = 0.0;
+        int rows = 1 + trial % 30;
+        for (i = 0; i < rows; i++) {
+            double r[9], a[9];
+            givens_row(&g, (trial + i) % 4, r);
+            for (j = 0; j < 81; j++) A[j] += r[j / 9] * r[j % 9];
+            memcpy(a, r, sizeof r);
+            if (i % 2 == 1 || i + 1 == rows) epr_k_givens_add(R, a);
+            else {
+                double b[9];
+                givens_row(&g, trial % 4, b);
+                for (j = 0; j < 81; j++) A[j] += b[j / 9] * b[j % 9];
+                epr_k_givens_add2(R, a, b);
+                i++;
+            }
+        }
+        for (j = 0; j < 81; j++) if (fabs(A[j]) > scale) scale = fabs(A[j]);
+        for (j = 0; j < 9; j++) {
+            assert_true(R[9 * j + j] >= 0.0);
+            for (k = 0; k < 9; k++) {
+                double rtr = 0.0;
+                int q;
+                if (k < j) assert_true(R[9 * j + k] == 0.0);
+                for (q = 0; q < 9; q++) rtr += R[9 * q + j] * R[9 * q + k];
+                assert_true(fabs(rtr - A[9 * j + k]) <= 1e-13 * scale);
+            }
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1584,6 +1664,8 @@ int main(void)
         cmocka_unit_test(test_rank_test_free_of_origin),
         cmocka_unit_test(test_rank1_refused_anywhere),
         cmocka_unit_test(test_refine_cost_as_returned),
+        cmocka_unit_test(test_givens_add2_bits),
+        cmocka_unit_test(test_givens_normal_equations),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -607,6 +607,61 @@ static void test_report_figures(void **state)
     assert_true(g_svd_count > 0 && g_eig_count > 0);
 }
 
+/* ---- the same bits as the plain cyclic order ----------------------------- */
+
+/* FNV-1a over bytes. */
+static uint64_t bits_hash(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *c = (const unsigned char *)p;
+    while (n--) { h ^= *c++; h *= 1099511628211ull; }
+    return h;
+}
+
+/* Every output bit (values, vectors, U, sweeps, status) of both solvers
+ * on seeded inputs of the 8-point fits' shapes (the QR's triangular R,
+ * 10 x 9 rows, normal matrices) and others. The golden values are those
+ * of the row-by-row cyclic sweeps with every dot product and sqrt
+ * computed afresh at each visit (the code before its norms were kept):
+ * keeping them, or specialising the 9 x 9 loops, must not move a bit.
+ * Only IEEE +, -, *, /, sqrt, ldexp, frexp: the same on every target. */
+static void test_bits_golden(void **state)
+{
+    static const int shapes[6][2] = {{9, 9}, {10, 9}, {9, 9}, {5, 3}, {4, 4}, {7, 2}};
+    tu_rng g;
+    uint64_t hs = 1469598103934665603ull, he = hs;
+    int t, i, j;
+    (void)state;
+    tu_seed(&g, 0x5bd1);
+    for (t = 0; t < 120; t++) {
+        int m = shapes[t % 6][0], n = shapes[t % 6][1], sw = -1, k;
+        double a[90], s[9], v[81], b[81], w[9];
+        epr_status st;
+        for (i = 0; i < m * n; i++) a[i] = tu_uniform(&g, -1.0, 1.0);
+        if (t % 6 == 0)   /* upper triangular, like the streaming QR's R */
+            for (i = 0; i < m; i++) for (j = 0; j < i; j++) a[i * n + j] = 0.0;
+        for (i = 0; i < n; i++)   /* b = a^T a, plus a shift for indefinite ones */
+            for (j = 0; j < n; j++) {
+                double x = 0.0;
+                for (k = 0; k < m; k++) x += a[k * n + i] * a[k * n + j];
+                b[i * n + j] = x - (i == j && t % 4 == 1 ? 0.5 : 0.0);
+            }
+        st = epr_svd_jacobi(a, m, n, s, v, 0, &sw);
+        hs = bits_hash(hs, &st, sizeof st); hs = bits_hash(hs, &sw, sizeof sw);
+        hs = bits_hash(hs, a, sizeof(double) * (size_t)(m * n));
+        hs = bits_hash(hs, s, sizeof(double) * (size_t)n);
+        hs = bits_hash(hs, v, sizeof(double) * (size_t)(n * n));
+        st = epr_svd_eig_sym(b, n, w, v, 0, &sw);
+        he = bits_hash(he, &st, sizeof st); he = bits_hash(he, &sw, sizeof sw);
+        he = bits_hash(he, w, sizeof(double) * (size_t)n);
+        he = bits_hash(he, v, sizeof(double) * (size_t)(n * n));
+    }
+    if (hs != 0x464bcb9b4376ea38ull || he != 0xd95c2a4d0e06bec9ull)
+        printf("svd bits 0x%016llxull, eig bits 0x%016llxull\n", (unsigned long long)hs,
+               (unsigned long long)he);
+    assert_true(hs == 0x464bcb9b4376ea38ull);
+    assert_true(he == 0xd95c2a4d0e06bec9ull);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -625,6 +680,7 @@ int main(void)
         cmocka_unit_test(test_overlap_rejected),
         cmocka_unit_test(test_kat),
         cmocka_unit_test(test_report_figures),
+        cmocka_unit_test(test_bits_golden),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
