@@ -383,15 +383,12 @@ void epr_k_givens_add(double *restrict R, double *restrict a)
  * (each row alone is a serial chain of 9 sqrt/div steps). */
 void epr_k_givens_add2(double *restrict R, double *restrict a, double *restrict b)
 {
+    int j;
     epr_k_givens_col(R, a, 0);
-    epr_k_givens_col(R, a, 1); epr_k_givens_col(R, b, 0);
-    epr_k_givens_col(R, a, 2); epr_k_givens_col(R, b, 1);
-    epr_k_givens_col(R, a, 3); epr_k_givens_col(R, b, 2);
-    epr_k_givens_col(R, a, 4); epr_k_givens_col(R, b, 3);
-    epr_k_givens_col(R, a, 5); epr_k_givens_col(R, b, 4);
-    epr_k_givens_col(R, a, 6); epr_k_givens_col(R, b, 5);
-    epr_k_givens_col(R, a, 7); epr_k_givens_col(R, b, 6);
-    epr_k_givens_col(R, a, 8); epr_k_givens_col(R, b, 7);
+    for (j = 1; j < 9; j++) {
+        epr_k_givens_col(R, a, j);
+        epr_k_givens_col(R, b, j - 1);
+    }
     epr_k_givens_col(R, b, 8);
 }
 

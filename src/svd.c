@@ -293,24 +293,6 @@ static int eig_rotate_pair(double *a, size_t N, double *v, size_t p, size_t q, d
     return 1;
 }
 
-/* Cyclic sweeps of eig_rotate_pair until one rotates nothing or cap is
- * hit; returns the sweeps done, *converged set when the last one rotated
- * nothing. Called with N = 9 (the 8-point fits' size) as a constant, so
- * that the loops unroll: the same operations. */
-static inline int eig_sweeps(double *a, size_t N, double *v, double tol, double floor_abs, double *rd,
-                             int cap, int *converged)
-{
-    int sweep;
-    size_t p, q;
-    for (sweep = 0; sweep < cap && !*converged; sweep++) {
-        int rotated = 0;
-        for (p = 0; p + 1 < N; p++)
-            for (q = p + 1; q < N; q++) rotated |= eig_rotate_pair(a, N, v, p, q, tol, floor_abs, rd);
-        if (!rotated) *converged = 1;
-    }
-    return sweep;
-}
-
 /* w = diag(a) sorted increasing, V's columns permuted alike. */
 static void eig_finish(const double *a, size_t N, double *w, double *v)
 {
@@ -330,7 +312,7 @@ static void eig_finish(const double *a, size_t N, double *w, double *v)
 epr_status epr_svd_eig_sym(double *a, int n, double *w, double *v,
                            int max_sweeps, int *sweeps)
 {
-    size_t N, i, j, p;
+    size_t N, i, j, p, q;
     int e, sweep, cap, converged = 0;
     double tol, floor_abs, fro, rd[EPR_SVD_MAX_COLS];
 
@@ -351,8 +333,12 @@ epr_status epr_svd_eig_sym(double *a, int n, double *w, double *v,
     tol = (double)N * DBL_EPSILON;
     floor_abs = fro * DBL_EPSILON * DBL_EPSILON;
     for (p = 0; p < N; p++) rd[p] = sqrt(fabs(a[p * N + p]));
-    sweep = N == 9 ? eig_sweeps(a, 9, v, tol, floor_abs, rd, cap, &converged)
-                   : eig_sweeps(a, N, v, tol, floor_abs, rd, cap, &converged);
+    for (sweep = 0; sweep < cap && !converged; sweep++) {
+        int rotated = 0;
+        for (p = 0; p + 1 < N; p++)
+            for (q = p + 1; q < N; q++) rotated |= eig_rotate_pair(a, N, v, p, q, tol, floor_abs, rd);
+        if (!rotated) converged = 1;
+    }
     if (sweeps) *sweeps = sweep;
     eig_finish(a, N, w, v);
     if (!unscale(w, N, e)) return EPR_ERR_NOT_FINITE;
