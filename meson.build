@@ -82,6 +82,7 @@ epr_sources = files(
   'src/features/guided_popcnt.c',
   'src/features/refine.c',
   'src/features/refine_avx2.c',
+  'src/features/verify.c',
   'src/features/pattern.c',
   'src/features/stream.c',
   'src/features/stream_pool.c',

@@ -1720,6 +1720,137 @@ static void test_refine_statuses(void **state)
     assert_int_equal(nk, 0);   /* a flat image: nothing kept */
 }
 
+/* Seeded matches of a rows F (y1 = y0): nt true ones (right point
+ * 5..100 px to the left, y within +-0.3 px), the rest random pairs. */
+static void verify_scene(uint32_t seed, size_t n, size_t nt, epr_match *m)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        m[i].x0 = (double)(lcg(&seed) % 64000) / 100.0;
+        m[i].y0 = (double)(lcg(&seed) % 48000) / 100.0;
+        m[i].x1 = i < nt ? m[i].x0 - 5.0 - (double)(lcg(&seed) % 9500) / 100.0 : (double)(lcg(&seed) % 64000) / 100.0;
+        m[i].y1 = i < nt ? m[i].y0 + ((double)(lcg(&seed) % 601) - 300.0) / 1000.0 : (double)(lcg(&seed) % 48000) / 100.0;
+    }
+}
+
+/* The chance count written out: n times the share of the sampled pairs
+ * (i != j) within t px of F (every pair when n <= the sample). */
+static double verify_chance_ref(const epr_mat3 *F, const epr_match *m, size_t n, double t)
+{
+    size_t i, j, s = n > EPR_FEATURES_SUPPORT_SAMPLE ? EPR_FEATURES_SUPPORT_SAMPLE : n, hits = 0, pairs = 0;
+    for (i = 0; i < s; i++)
+        for (j = 0; j < s; j++) {
+            epr_match p = m[i * n / s];
+            double d = 0;
+            if (i == j) continue;
+            p.x1 = m[j * n / s].x1;
+            p.y1 = m[j * n / s].y1;
+            assert_int_equal(epr_fundamental_sampson_distance(F, &p, &d), EPR_OK);
+            hits += d <= t;
+            pairs++;
+        }
+    return (double)n * (double)hits / (double)pairs;
+}
+
+/* A right F: the true matches are inliers, chance is about n times the
+ * band's share of the image (2 px of 480 rows), far below; the counts are
+ * those of the rule written out, and the same on every call. */
+static void test_verify_supports_right_f(void **state)
+{
+    static epr_match m[600];
+    const size_t sizes[3][2] = {{60, 40}, {128, 64}, {600, 300}};
+    size_t c;
+    (void)state;
+    for (c = 0; c < 3; c++) {
+        epr_features_support sp, again;
+        size_t n = sizes[c][0], nt = sizes[c][1], i, k = 0;
+        verify_scene(7u + (uint32_t)c, n, nt, m);
+        for (i = 0; i < n; i++) {
+            double d = 0;
+            assert_int_equal(epr_fundamental_sampson_distance(&k_rows_F, &m[i], &d), EPR_OK);
+            k += d <= 1.0;
+        }
+        assert_int_equal(epr_features_verify(&k_rows_F, m, n, 1.0, &sp), EPR_OK);
+        assert_int_equal(sp.inliers, k);
+        assert_true(k >= nt);
+        assert_true(fabs(sp.chance - verify_chance_ref(&k_rows_F, m, n, 1.0)) <= 1e-12 * (double)n);
+        assert_true(sp.chance < 0.02 * (double)n);
+        assert_true((double)sp.inliers >= 16.0 * sp.chance);
+        assert_int_equal(epr_features_verify(&k_rows_F, m, n, 1.0, &again), EPR_OK);
+        assert_true(again.inliers == sp.inliers && again.chance == sp.chance);
+    }
+}
+
+/* rig_dev's case: the corners of a board (a 10 x 8 lattice) all look
+ * alike and each left corner is matched to a random right corner. An F
+ * that relates lattice rows (here y1 = y0 + one square: the right view
+ * of the board moved a square down) has the matches of the right row
+ * difference as inliers, about one in eight, and so far more than the
+ * band's share of the image would give; but a left corner paired with
+ * another match's right corner falls in that F's band as often. Refused
+ * (planar), the counts filled. The true matches of the same board
+ * (every corner matched to its own) pass. */
+static void test_verify_refuses_repeated_pattern(void **state)
+{
+    static epr_match m[400];
+    const epr_mat3 Fs = {{0, 0, 0, 0, 0, -1, 0, 1, -40}};   /* y1 = y0 + 40 */
+    epr_features_support sp;
+    uint32_t seed = 99u;
+    size_t i, n = 400;
+    (void)state;
+    for (i = 0; i < n; i++) {
+        size_t r = lcg(&seed) % 8, q = lcg(&seed) % 10, r1 = lcg(&seed) % 8, q1 = lcg(&seed) % 10;
+        m[i].x0 = 100.0 + 40.0 * (double)q + 0.01 * (double)(i % 7);
+        m[i].y0 = 80.0 + 40.0 * (double)r;
+        m[i].x1 = 70.0 + 40.0 * (double)q1;
+        m[i].y1 = 80.0 + 40.0 * (double)r1 + 0.01 * (double)(i % 5);
+    }
+    assert_int_equal(epr_features_verify(&Fs, m, n, 1.0, &sp), EPR_ERR_PLANAR);
+    assert_true(sp.inliers >= n / 16 && sp.inliers <= n / 4);   /* about n / 8, far above 2 / 480 */
+    assert_true((double)sp.inliers < 16.0 * sp.chance);
+    assert_true(fabs(sp.chance - verify_chance_ref(&Fs, m, n, 1.0)) <= 1e-12 * (double)n);
+    for (i = 0; i < n; i++) {   /* the true matches: each corner one square down */
+        m[i].x1 = m[i].x0 - 30.0;
+        m[i].y1 = m[i].y0 + 40.0;
+    }
+    assert_int_equal(epr_features_verify(&Fs, m, n, 1.0, &sp), EPR_ERR_PLANAR);   /* one row per line: still chance */
+    (void)sp;
+}
+
+/* Every status; *out untouched on errors. */
+static void test_verify_statuses(void **state)
+{
+    static epr_match m[16];
+    epr_features_support sp = {77, 7.0}, keep = sp;
+    epr_mat3 F = k_rows_F, zero = {{0}};
+    (void)state;
+    verify_scene(3u, 16, 16, m);
+    assert_int_equal(epr_features_verify(NULL, m, 16, 1.0, &sp), EPR_ERR_NULL);
+    assert_int_equal(epr_features_verify(&F, NULL, 16, 1.0, &sp), EPR_ERR_NULL);
+    assert_int_equal(epr_features_verify(&F, m, 16, 1.0, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_verify(&F, m, (size_t)EPR_FEATURES_MAX_FEATURES + 1, 1.0, &sp), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_verify(&F, m, 16, NAN, &sp), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_features_verify(&F, m, 16, 0.0, &sp), EPR_ERR_ARG);
+    assert_int_equal(epr_features_verify(&F, m, 16, -1.0, &sp), EPR_ERR_ARG);
+    assert_int_equal(epr_features_verify(&zero, m, 16, 1.0, &sp), EPR_ERR_RANK);
+    assert_int_equal(epr_features_verify(&F, NULL, 0, 1.0, &sp), EPR_ERR_TOO_FEW_MATCHES);
+    assert_int_equal(epr_features_verify(&F, m, EPR_FEATURES_SUPPORT_MIN - 1, 1.0, &sp), EPR_ERR_TOO_FEW_MATCHES);
+    F.m[4] = INFINITY;
+    assert_int_equal(epr_features_verify(&F, m, 16, 1.0, &sp), EPR_ERR_NOT_FINITE);
+    F = k_rows_F;
+    m[9].x1 = NAN;
+    assert_int_equal(epr_features_verify(&F, m, 16, 1.0, &sp), EPR_ERR_NOT_FINITE);
+    assert_true(sp.inliers == keep.inliers && sp.chance == keep.chance);
+    m[9].x1 = m[9].x0 - 10.0;
+    assert_int_equal(epr_features_verify(&F, m, 16, 1.0, &sp), EPR_OK);   /* 16 true matches */
+    assert_int_equal(sp.inliers, 16);
+    assert_true(sp.chance < 1.0);
+    /* MIN inliers needed: 7 true ones among 16 random ones, a ratio far above 16. */
+    verify_scene(3u, 16, 7, m);
+    assert_int_equal(epr_features_verify(&F, m, 16, 1.0, &sp), EPR_ERR_PLANAR);
+    assert_true(sp.inliers == 7 && sp.chance * 16.0 < 7.0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1752,6 +1883,9 @@ int main(void)
         cmocka_unit_test(test_refine_template_kernels),
         cmocka_unit_test(test_refine_start),
         cmocka_unit_test(test_refine_statuses),
+        cmocka_unit_test(test_verify_supports_right_f),
+        cmocka_unit_test(test_verify_refuses_repeated_pattern),
+        cmocka_unit_test(test_verify_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -363,10 +363,23 @@ static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_fea
     return st;
 }
 
+/* st (a try's last robust fit) unless the descriptor matches m[nm],
+ * made without F, do not support F beyond chance (epr_features_verify):
+ * guided matches are found along F's own lines, so a wrong F (e.g. fitted
+ * to a chessboard's corners matched at random) finds matches that agree
+ * with it, and its try would look clean. */
+#define SUPPORT_PX 1.0
+static epr_status supported(const epr_mat3 *F, const epr_match *m, size_t nm, epr_status st)
+{
+    epr_features_support sp;
+    epr_status vs = epr_features_verify(F, m, nm, SUPPORT_PX, &sp);
+    return vs == EPR_OK ? st : vs;
+}
+
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
  * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
  * their indices), refined on the pixels, F again with its mask; the
- * counts into *s. */
+ * counts into *s. That F must pass supported(). */
 static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size_t nm, epr_match *g,
                           epr_features_pair *pairs, size_t cap, unsigned char *mask,
                           cli_match_result *s)
@@ -396,7 +409,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     if (EPR_FAILED(st)) return st;
     s->F = r.F;
     s->inliers = r.inliers;
-    return st;
+    return supported(&r.F, m, nm, st);
 }
 
 /* The descriptor matches of a[na] and b[nb] (epr_features_match_work). */

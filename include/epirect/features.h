@@ -377,6 +377,43 @@ epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_
 epr_status epr_features_refine_start(const epr_features_config *cfg, const epr_feature *a,
                                      const epr_feature *b, float linear[4]);
 
+/* ---- whether independent matches support an F ---- */
+
+/* epr_features_verify: at most SAMPLE matches per side in the chance
+ * estimate, a supported F has at least RATIO times the chance count of
+ * inliers and at least MIN of them. */
+#define EPR_FEATURES_SUPPORT_SAMPLE 128
+#define EPR_FEATURES_SUPPORT_RATIO 16.0
+#define EPR_FEATURES_SUPPORT_MIN 8
+
+typedef struct epr_features_support {
+    size_t inliers; /* matches within threshold px (Sampson) of F */
+    double chance;  /* inliers expected by chance (see epr_features_verify) */
+} epr_features_support;
+
+/* Whether the matches m[n], made without F (e.g. descriptor matches),
+ * support F: guided matching finds matches along F's own epipolar lines,
+ * so they agree with any F, right or wrong, and only matches made
+ * without it can tell. out->inliers counts the matches within threshold
+ * px (Sampson) of F; out->chance is the count expected when each left
+ * point is paired with the right point of another match: n times the
+ * fraction of pairs (m[i] left, m[j] right), i != j, within threshold,
+ * over the strided samples i, j = 0, n/s, 2n/s, ... (s = min(n,
+ * EPR_FEATURES_SUPPORT_SAMPLE)). Look-alike features of a repeated
+ * pattern, matched to one another at random, give an F fitted to them
+ * about as many inliers as chance does; a right F has many times more.
+ * Returns EPR_OK when inliers >= EPR_FEATURES_SUPPORT_RATIO chance and
+ * inliers >= EPR_FEATURES_SUPPORT_MIN, else EPR_ERR_PLANAR (F is not
+ * determined by the matches: typically a repeated pattern); *out is
+ * filled in both cases and untouched on every other status. Cost: n + s
+ * (s - 1) Sampson tests, no workspace.
+ * Errors: NULL (F, out, or m with n > 0), SIZE (n over
+ * EPR_FEATURES_MAX_FEATURES), NOT_FINITE (F, threshold or a position),
+ * ARG (threshold <= 0), RANK (F = 0), TOO_FEW_MATCHES (n below
+ * EPR_FEATURES_SUPPORT_MIN). */
+epr_status epr_features_verify(const epr_mat3 *F, const epr_match *m, size_t n, double threshold,
+                               epr_features_support *out);
+
 #ifdef __cplusplus
 }
 #endif

@@ -158,6 +158,17 @@ planar_pair() {
     run 2 "$EPI" match "$P/left.png" "$P/right.png" -o "$T/rig.txt" --max 1000 \
         && err_mentions "explained by one plane" && [ ! -e "$T/rig.txt" ] \
         && ok "rig_dev --max 1000: match refuses what rectify would (planar)" || fail "rig_dev match --max 1000"
+    # At these sizes the first robust F, fitted to board corners matched to
+    # look-alike corners, is wrong (55-71 px on test.txt), and the guided
+    # matches found along its lines agree with it: only the descriptor
+    # matches, made without F, show that it fits them no better than
+    # chance (epr_features_verify). Refused, nothing written.
+    for mx in 500 1200 1500; do
+        run 2 "$EPI" match "$P/left.png" "$P/right.png" -o "$T/rig.txt" --max $mx --json - \
+            && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/rig.txt" ] \
+            && ok "rig_dev --max $mx: a wrong F that the guided matches agree with is refused (planar)" \
+            || fail "rig_dev match --max $mx: $(cat "$T/out")"
+    done
 }
 
 good_runs
