@@ -1783,17 +1783,18 @@ static void test_verify_supports_right_f(void **state)
 
 /* rig_dev's case: the corners of a board (a 10 x 8 lattice) all look
  * alike and each left corner is matched to a random right corner. An F
- * that relates lattice rows (here y1 = y0 + one square: the right view
- * of the board moved a square down) has the matches of the right row
+ * that relates lattice rows (here y1 = y0 - one square: the right view
+ * of the board moved a square up) has the matches of the right row
  * difference as inliers, about one in eight, and so far more than the
  * band's share of the image would give; but a left corner paired with
  * another match's right corner falls in that F's band as often. Refused
- * (planar), the counts filled. The true matches of the same board
- * (every corner matched to its own) pass. */
+ * (planar), the counts filled. The board's true matches under the same F
+ * are refused too: points on R rows of a rows F give R times chance (8:
+ * one plane, F is not determined by them anyway), while 24 rows pass. */
 static void test_verify_refuses_repeated_pattern(void **state)
 {
     static epr_match m[400];
-    const epr_mat3 Fs = {{0, 0, 0, 0, 0, -1, 0, 1, -40}};   /* y1 = y0 + 40 */
+    const epr_mat3 Fs = {{0, 0, 0, 0, 0, -1, 0, 1, -40}};   /* y1 = y0 - 40 */
     epr_features_support sp;
     uint32_t seed = 99u;
     size_t i, n = 400;
@@ -1809,12 +1810,20 @@ static void test_verify_refuses_repeated_pattern(void **state)
     assert_true(sp.inliers >= n / 16 && sp.inliers <= n / 4);   /* about n / 8, far above 2 / 480 */
     assert_true((double)sp.inliers < 16.0 * sp.chance);
     assert_true(fabs(sp.chance - verify_chance_ref(&Fs, m, n, 1.0)) <= 1e-12 * (double)n);
-    for (i = 0; i < n; i++) {   /* the true matches: each corner one square down */
+    for (i = 0; i < n; i++) {   /* the true matches: each corner one square up */
         m[i].x1 = m[i].x0 - 30.0;
-        m[i].y1 = m[i].y0 + 40.0;
+        m[i].y1 = m[i].y0 - 40.0;
     }
-    assert_int_equal(epr_features_verify(&Fs, m, n, 1.0, &sp), EPR_ERR_PLANAR);   /* one row per line: still chance */
-    (void)sp;
+    assert_int_equal(epr_features_verify(&Fs, m, n, 1.0, &sp), EPR_ERR_PLANAR);
+    assert_int_equal(sp.inliers, n);
+    assert_true(sp.chance > (double)n / 16.0 && sp.chance < (double)n / 4.0);   /* n 7/64 */
+    for (i = 0; i < n; i++) {   /* 24 rows 20 px apart */
+        m[i].y0 = 10.0 + 20.0 * (double)(i % 24);
+        m[i].y1 = m[i].y0 - 40.0;
+    }
+    assert_int_equal(epr_features_verify(&Fs, m, n, 1.0, &sp), EPR_OK);
+    assert_int_equal(sp.inliers, n);
+    assert_true(sp.chance > (double)n / 32.0 && sp.chance < (double)n / 16.0);
 }
 
 /* Every status; *out untouched on errors. */
