@@ -324,6 +324,7 @@ typedef struct cli_match_result {
     size_t guided;                  /* guided matches: m[guided] */
     size_t inliers;                 /* of them, inliers of F (mask set) */
     epr_mat3 F;
+    epr_features_support support;   /* of F by the descriptor matches (epr_features_verify) */
     epr_match *m;                   /* malloc'ed; cli_match_result_free */
     unsigned char *mask;
 } cli_match_result;

@@ -67,7 +67,8 @@ static const char k_help[] =
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches of the\n"
     "                      pass used), pass (coarse or full), guided, inliers,\n"
-    "                      written, F\n"
+    "                      written, support_inliers and support_chance (the\n"
+    "                      descriptor matches within 1 px of F, and by chance), F\n"
     "\n"
     "example:\n"
     "  epirect match left.png right.png -o m.txt && epirect rectify left.png right.png --matches m.txt -o out\n";
@@ -197,6 +198,8 @@ static void write_summary(cli_json *j, const void *ctx)
     cli_json_key(j, "guided"); cli_json_int(j, (long long)s->guided);
     cli_json_key(j, "inliers"); cli_json_int(j, (long long)s->inliers);
     cli_json_key(j, "written"); cli_json_int(j, (long long)u->written);
+    cli_json_key(j, "support_inliers"); cli_json_int(j, (long long)s->support.inliers);
+    cli_json_key(j, "support_chance"); cli_json_number(j, s->support.chance);
     cli_json_key(j, "F"); cli_json_numbers(j, s->F.m, 9);
     cli_json_end_object(j);
 }
@@ -374,10 +377,10 @@ static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_fea
  * to a chessboard's corners matched at random) finds matches that agree
  * with it, and its try would look clean. */
 #define SUPPORT_PX 1.0
-static epr_status supported(const epr_mat3 *F, const epr_match *m, size_t nm, epr_status st)
+static epr_status supported(const epr_mat3 *F, const epr_match *m, size_t nm, epr_status st,
+                            epr_features_support *sp)
 {
-    epr_features_support sp;
-    epr_status vs = epr_features_verify(F, m, nm, SUPPORT_PX, &sp);
+    epr_status vs = epr_features_verify(F, m, nm, SUPPORT_PX, sp);
     return vs == EPR_OK ? st : vs;
 }
 
@@ -414,7 +417,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     if (EPR_FAILED(st)) return st;
     s->F = r.F;
     s->inliers = r.inliers;
-    return supported(&r.F, m, nm, st);
+    return supported(&r.F, m, nm, st, &s->support);
 }
 
 /* The descriptor matches of a[na] and b[nb] (epr_features_match_work). */

@@ -1,5 +1,15 @@
 /* Whether matches made without F (descriptor matches) support it beyond
- * chance: see epr_features_verify in features.h. */
+ * chance: see epr_features_verify in features.h.
+ * Why the chance of another match's right point, not the band's share of
+ * the image: on rig_dev (a chessboard whose corners match look-alike
+ * corners) the wrong F of `epirect match --max 800` has 23 of 99
+ * descriptor matches within 1 px, 40 times what the band's share of the
+ * image gives, as many as right F do; against the other right points it
+ * is 5 times chance. Why RATIO 16: over the tries of match at --max 300..
+ * 4000 on rig_dev the wrong F reach 1.0-6.9 (14.8 for one that the plane
+ * test refuses anyway); the right F of 145 synthetic runs (48 chessboard
+ * seeds, the other scenes of tools/bench/match_scenes.py, --coarse 0 and
+ * 800) 34 or more, books 52; 16 is about their geometric middle. */
 #include <math.h>
 #include "epirect/features.h"
 #include "kernel/sampson.h"

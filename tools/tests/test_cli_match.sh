@@ -25,6 +25,7 @@ num = r'-?\d+\.\d{3}'
 assert all(re.fullmatch(r'%s %s %s %s\n' % (num, num, num, num), l) for l in lines), 'format'
 assert js['status'] == 'ok' and js['written'] == len(lines) and js['inliers'] == len(lines), js
 assert len(lines) >= 300, len(lines)
+assert js['support_inliers'] >= max(8, 16 * js['support_chance']), js   # epr_features_verify's bar
 def sampson(m):
     x0, y0, x1, y1 = m
     a = (F[0]*x0 + F[1]*y0 + F[2], F[3]*x0 + F[4]*y0 + F[5], F[6]*x0 + F[7]*y0 + F[8])
