@@ -26,7 +26,10 @@
  *      frames (epr_features_refine: affine Lucas-Kanade for the patch's
  *      shape and a correlation check, then centre-weighted translation
  *      steps for the point); needs both whole frames, so it runs after
- *      the stream, on the host or where the frames are kept.
+ *      the stream, on the host or where the frames are kept;
+ *   6. verify: whether matches made without an F (descriptor matches)
+ *      support it beyond chance (epr_features_verify), since guided
+ *      matches agree with any F they were found along.
  * On x86-64 the FAST test, Harris sums and descriptor use SSE2, the
  * descriptor's tests and the refinement's alignment pass AVX2, and the
  * descriptor scans AVX-512, AVX2 or POPCNT when the CPU has them (chosen at
