@@ -28,8 +28,13 @@ static const char k_help[] =
     "sides the better one); robust F (MSAC, 1 px Sampson); then guided\n"
     "re-matching: every left feature against the right features within 2 px\n"
     "(Sampson) of its epipolar line, Hamming distance <= 64 and ratio test 0.8\n"
-    "among those, refined the same way; robust F again. A try is clean when it\n"
-    "succeeds with at least half of the guided matches as inliers.\n"
+    "among those, refined the same way; robust F again. That F must be supported\n"
+    "by the descriptor matches, made without it (the guided ones are found along\n"
+    "its lines and agree with any F): at least 8 of them within 1 px of it and\n"
+    "16 times as many as chance (each left point against the other matches'\n"
+    "right points), else the try fails, planar (e.g. a chessboard whose\n"
+    "look-alike corners, matched at random, fit a wrong F). A try is clean when\n"
+    "it succeeds with at least half of the guided matches as inliers.\n"
     "Coarse pass first (--coarse N, when an image has at least 2N features):\n"
     "the descriptor matches among N features per image only (in each 80 px\n"
     "cell and pyramid level the strongest first, cells taken in turn), then,\n"
@@ -62,7 +67,8 @@ static const char k_help[] =
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches of the\n"
     "                      pass used), pass (coarse or full), guided, inliers,\n"
-    "                      written, F\n"
+    "                      written, support_inliers and support_chance (the\n"
+    "                      descriptor matches within 1 px of F, and by chance), F\n"
     "\n"
     "example:\n"
     "  epirect match left.png right.png -o m.txt && epirect rectify left.png right.png --matches m.txt -o out\n";
@@ -192,6 +198,8 @@ static void write_summary(cli_json *j, const void *ctx)
     cli_json_key(j, "guided"); cli_json_int(j, (long long)s->guided);
     cli_json_key(j, "inliers"); cli_json_int(j, (long long)s->inliers);
     cli_json_key(j, "written"); cli_json_int(j, (long long)u->written);
+    cli_json_key(j, "support_inliers"); cli_json_int(j, (long long)s->support.inliers);
+    cli_json_key(j, "support_chance"); cli_json_number(j, s->support.chance);
     cli_json_key(j, "F"); cli_json_numbers(j, s->F.m, 9);
     cli_json_end_object(j);
 }
@@ -363,10 +371,23 @@ static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_fea
     return st;
 }
 
+/* st (a try's last robust fit) unless the descriptor matches m[nm],
+ * made without F, do not support F beyond chance (epr_features_verify):
+ * guided matches are found along F's own lines, so a wrong F (e.g. fitted
+ * to a chessboard's corners matched at random) finds matches that agree
+ * with it, and its try would look clean. */
+#define SUPPORT_PX 1.0
+static epr_status supported(const epr_mat3 *F, const epr_match *m, size_t nm, epr_status st,
+                            epr_features_support *sp)
+{
+    epr_status vs = epr_features_verify(F, m, nm, SUPPORT_PX, sp);
+    return vs == EPR_OK ? st : vs;
+}
+
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
  * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
  * their indices), refined on the pixels, F again with its mask; the
- * counts into *s. */
+ * counts into *s. That F must pass supported(). */
 static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size_t nm, epr_match *g,
                           epr_features_pair *pairs, size_t cap, unsigned char *mask,
                           cli_match_result *s)
@@ -396,7 +417,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     if (EPR_FAILED(st)) return st;
     s->F = r.F;
     s->inliers = r.inliers;
-    return st;
+    return supported(&r.F, m, nm, st, &s->support);
 }
 
 /* The descriptor matches of a[na] and b[nb] (epr_features_match_work). */
