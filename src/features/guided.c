@@ -43,8 +43,11 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
     return epr_features_positions_finite(a, na, b, nb);
 }
 
-/* Candidates whose Hamming distances are taken at once. */
+/* Candidates whose Hamming distances are taken at once (at least), and
+ * room for the candidates waiting (the strip scan stores before it
+ * counts). */
 #define BAND_BATCH 16
+#define BAND_CAP 48
 
 /* One left feature's band: the terms a0, a1, a2 of its epipolar line, its
  * descriptor words, the candidates found so far (cand[nc], waiting for
@@ -57,7 +60,7 @@ typedef struct band {
     double a0, a1, a2, tol2, tol2l2;
     int popcnt;
     epr_fguided s;
-    uint32_t nc, cand[BAND_BATCH];
+    uint32_t nc, cand[BAND_CAP];
 } band;
 
 /* The distances of the waiting candidates into bd->s. */
@@ -285,8 +288,6 @@ static void strips_size(strips *t, int vi, double u0, double v0, double su, doub
     t->bm = bm;
 }
 
-static double pos_v(const strips *t, uint32_t j) { return t->pos[2 * j + t->vi]; }
-
 /* Words of the workspace per direction: the cell starts, the order, the
  * positions (uint32 and float). */
 static size_t strips_words(size_t nb) { return grid_cap(nb) + 1 + 3 * nb; }
@@ -327,26 +328,27 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
     g->all = 0;
 }
 
-/* The band candidates among the entries [j, je) of t (at most BAND_BATCH
- * - bd->nc of them) whose v is in [lo, hi]: the loop without a call, its
- * state in locals. Returns the entry it stopped at. */
-static uint32_t strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
+/* The band candidates among the entries [j, je) of t (je - j at most
+ * BAND_CAP - bd->nc) whose v is in [lo, hi]: band_in and the range
+ * written out without a branch (each entry stored, counted when in: about
+ * half of the entries a band scans are in it, a branch there is a coin
+ * toss), the same decisions. */
+static void strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
 {
     const float *pos = t->pos;
+    const uint32_t *order = t->order;
     const double *f = bd->f;
-    double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2;
+    double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2, l2 = a0 * a0 + a1 * a1;
     uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
     for (; j < je; j++) {
-        double v = pos[2 * j + vi];
-        if (v < lo)
-            continue;
-        if (v > hi)
-            break;
-        if (band_in(f, a0, a1, a2, t2, tl, pos[2 * j], pos[2 * j + 1]))
-            cand[nc++] = t->order[j];
+        double x1 = pos[2 * j], y1 = pos[2 * j + 1], v = vi ? y1 : x1;
+        double e = x1 * a0 + y1 * a1 + a2;
+        double b0 = f[0] * x1 + f[3] * y1 + f[6], b1 = f[1] * x1 + f[4] * y1 + f[7];
+        int in = !(v < lo) & !(v > hi) & ((e * e <= tl) | (e * e <= t2 * (l2 + b0 * b0 + b1 * b1)));
+        cand[nc] = order[j];
+        nc += (uint32_t)in;
     }
     bd->nc = nc;
-    return j;
 }
 
 /* The candidates of bd's left feature in strip k of t (line v = al + be u,
@@ -364,14 +366,11 @@ static double band_strip(band *bd, const strips *t, int k, double vp, double al,
     je = t->start[k * t->m + strips_row(t, hi) + 1];
     j = t->start[k * t->m + strips_row(t, lo)];
     while (j < je) {
-        uint32_t room = BAND_BATCH - bd->nc;
-        if (room < je - j && bd->nc > 0) {
+        uint32_t room = BAND_CAP - bd->nc, jn = je - j > room ? j + room : je;
+        strip_scan(bd, t, j, jn, lo, hi);
+        j = jn;
+        if (bd->nc >= BAND_BATCH)
             band_flush(bd);
-            room = BAND_BATCH;
-        }
-        j = strip_scan(bd, t, j, je - j > room ? j + room : je, lo, hi);
-        if (j < je && !(pos_v(t, j) <= hi))
-            break;
     }
     return vn;
 }
