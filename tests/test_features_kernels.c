@@ -1,6 +1,7 @@
 /* The features' SIMD kernels (x86-64: SSE2, AVX2 when the CPU has it)
  * against plain formulas on seeded random inputs, bit for bit: the FAST
- * bits of a row, the Harris scores, the orientation bin and descriptor.
+ * bits of a row, the Harris scores, the orientation bin and descriptor,
+ * the multi-query descriptor scan.
  * On other targets and in the portable build the kernels are stubs and
  * these tests check the portable code alone. */
 #include <stdarg.h>
@@ -295,6 +296,102 @@ static void test_pyramid_kernels(void **state)
            half_done, avx2 ? "AVX2" : "no AVX2 here");
 }
 
+/* Hamming distance written out: the bits of each byte's XOR, one by one. */
+static uint32_t plain_hamming(const uint8_t *a, const uint8_t *b)
+{
+    uint32_t n = 0;
+    int i, k;
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++)
+        for (k = 0; k < 8; k++)
+            n += (uint32_t)(((a[i] ^ b[i]) >> k) & 1);
+    return n;
+}
+
+/* epr_features_nearest_rows of every kernel (the AVX-512 one: 4 queries
+ * per pass) against the scan written out (queries in order, candidates in
+ * order; a row takes below its nearest or below its second best, a column
+ * only strictly below its best): each query's nearest, distance and
+ * second best, and the columns, on sets of near-copies of a few
+ * descriptors (ties everywhere), every candidate count modulo 8, every
+ * query count modulo 4, columns started at, below or above the distances
+ * to come. */
+static void test_rows_kernels(void **state)
+{
+    static epr_feature qs[23], set[150];
+    static const int kernels[] = {EPR_FEATURES_KERNEL_PORTABLE, EPR_FEATURES_KERNEL_POPCNT,
+                                  EPR_FEATURES_KERNEL_AVX2, EPR_FEATURES_KERNEL_AVX512};
+    uint32_t seed = 777u;
+    long pairs = 0;
+    int trial, k, c;
+    (void)state;
+    for (trial = 0; trial < 600; trial++) {
+        uint8_t base[3][EPR_FEATURES_DESC_BYTES];
+        uint32_t wd[150], wi[150], cd0[150], ci0[150];
+        size_t na = 1 + (size_t)trial % 23, n = (size_t)(trial / 23) % 150, i, j;
+        epr_fnn want[23];
+        for (i = 0; i < 3; i++)
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) base[i][c] = (uint8_t)lcg(&seed);
+        for (i = 0; i < na + n; i++) {   /* a base with a few bits changed, or (trial % 5 == 0) random */
+            epr_feature *f = i < na ? &qs[i] : &set[i - na];
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++)
+                f->desc[c] = trial % 5 == 0 ? (uint8_t)lcg(&seed)
+                                            : (uint8_t)(base[lcg(&seed) % 3][c] ^ (c < 3 ? lcg(&seed) % 4u : 0u));
+        }
+        for (j = 0; j < n; j++) {
+            uint32_t h = plain_hamming(qs[0].desc, set[j].desc), r = lcg(&seed) % 4u;
+            cd0[j] = r == 3 ? 257u : (h + r > 0 ? h + r - 1u : 0u);
+            ci0[j] = 1000u + (uint32_t)j;
+        }
+        memcpy(wd, cd0, sizeof wd);
+        memcpy(wi, ci0, sizeof wi);
+        for (i = 0; i < na; i++) {   /* the scan written out */
+            want[i].best = 0;
+            want[i].d1 = want[i].d2 = 257;
+            for (j = 0; j < n; j++) {
+                uint32_t d = plain_hamming(qs[i].desc, set[j].desc);
+                if (d < want[i].d1) {
+                    want[i].d2 = want[i].d1;
+                    want[i].d1 = d;
+                    want[i].best = j;
+                } else if (d < want[i].d2) {
+                    want[i].d2 = d;
+                }
+                if (d < wd[j]) {
+                    wd[j] = d;
+                    wi[j] = 50u + (uint32_t)i;
+                }
+            }
+        }
+        for (k = 0; k < 4; k++) {
+            uint32_t cd[150], ci[150];
+            epr_fcols cols = {cd, ci, 0};
+            epr_fnn got[23 + EPR_FEATURES_ROWS];
+            size_t done = 0, r;
+            if (!epr_features_kernel_available(kernels[k]))
+                continue;
+            memcpy(cd, cd0, sizeof cd);
+            memcpy(ci, ci0, sizeof ci);
+            while (done < na) {
+                cols.q = 50u + (uint32_t)done;
+                r = epr_features_nearest_rows(kernels[k], qs + done, na - done, set, n, got + done, &cols);
+                assert_true(r >= 1 && r <= na - done);
+                done += r;
+            }
+            for (i = 0; i < na; i++) {
+                assert_int_equal(got[i].best, want[i].best);
+                assert_int_equal(got[i].d1, want[i].d1);
+                assert_int_equal(got[i].d2, want[i].d2);
+            }
+            assert_memory_equal(cd, wd, n * sizeof *cd);
+            assert_memory_equal(ci, wi, n * sizeof *ci);
+            pairs += (long)(na * n);
+        }
+        assert_int_equal(epr_features_nearest_rows(EPR_FEATURES_KERNEL_PORTABLE, qs, 0, set, n, want, NULL), 0);
+    }
+    printf("nearest rows: %ld query-candidate pairs over the kernels here (AVX-512 %s) = the scan written out\n",
+           pairs, epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512) ? "among them" : "not available");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -303,6 +400,7 @@ int main(void)
         cmocka_unit_test(test_describe_kernels),
         cmocka_unit_test(test_pyramid_kernels),
         cmocka_unit_test(test_chords),
+        cmocka_unit_test(test_rows_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

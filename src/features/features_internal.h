@@ -186,7 +186,8 @@ static inline uint32_t epr_features_hamming_w(const uint64_t q[4], const uint8_t
  * - x86-64 with GCC or Clang: match_popcnt.c builds the nearest-neighbour
  *   scan with the POPCNT instruction, match_avx2.c one with AVX2 (a
  *   nibble-table popcount, 8 candidates per step) and match_avx512.c one
- *   with AVX-512 VPOPCNTDQ (valgrind does not run it), each taken at run time
+ *   with AVX-512 VPOPCNTDQ (valgrind does not run it; 4 queries per pass
+ *   for epr_features_match_work), each taken at run time
  *   when the CPU has it; refine_avx2.c the refinement's alignment pass (8
  *   pixels per step, gathers), its template's samples, gradients and sums
  *   and its lane reduction when the CPU has AVX2; the rest of the
@@ -299,6 +300,18 @@ size_t epr_features_nearest_avx2_cols(const uint64_t q[4], const epr_feature *se
                                       uint32_t *d2, epr_fcols *cols);
 size_t epr_features_nearest_avx512_cols(const uint64_t q[4], const epr_feature *set, size_t n, uint32_t *d1,
                                         uint32_t *d2, epr_fcols *cols);
+
+/* Several queries at once, the columns kept: the scans of a[0, r) (r, the
+ * count returned, at least 1 when na > 0) into s[r], each as
+ * epr_features_nearest_cols gives it, and cols as after those r scans one
+ * by one (cols->q: the index of a[0]). The AVX-512 kernel takes
+ * EPR_FEATURES_ROWS queries per pass (each candidate's words loaded once
+ * for all of them), the others one. */
+#define EPR_FEATURES_ROWS 4
+size_t epr_features_nearest_rows(int k, const epr_feature *a, size_t na, const epr_feature *set, size_t n,
+                                 epr_fnn *s, epr_fcols *cols);
+void epr_features_nearest_avx512_rows(const epr_feature *a, const epr_feature *set, size_t n, epr_fnn *s,
+                                      epr_fcols *cols);
 
 /* One pass of the refinement's alignment (refine.c): template pixel i at
  * offset (u[i], v[i]) samples the image bilinearly at x = (a0 u + a1 v)

@@ -105,6 +105,23 @@ size_t epr_features_nearest_cols(int k, const uint64_t q[4], const epr_feature *
     return s.best;
 }
 
+size_t epr_features_nearest_rows(int k, const epr_feature *a, size_t na, const epr_feature *set, size_t n,
+                                 epr_fnn *s, epr_fcols *cols)
+{
+    uint64_t qw[4];
+#if EPR_FEATURES_HAVE_AVX512
+    if (k == EPR_FEATURES_KERNEL_AVX512 && na >= EPR_FEATURES_ROWS) {
+        epr_features_nearest_avx512_rows(a, set, n, s, cols);
+        return EPR_FEATURES_ROWS;
+    }
+#endif
+    if (na == 0)
+        return 0;
+    epr_features_desc_words(a[0].desc, qw);
+    s[0].best = epr_features_nearest_cols(k, qw, set, n, &s[0].d1, &s[0].d2, cols);
+    return 1;
+}
+
 /* Nearest of set[n] to q (see epr_features_nearest). */
 static size_t nearest(int k, const epr_feature *q, const epr_feature *set, size_t n, uint32_t *d1,
                       uint32_t *d2)
@@ -241,15 +258,15 @@ epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_fe
         cols.d[i] = 257;
         cols.i[i] = 0;
     }
-    for (i = 0; i < na && nb > 0; i++) {   /* every row: the columns need all of them */
-        uint32_t d1, d2;
-        uint64_t qw[4];
-        epr_features_desc_words(a[i].desc, qw);
+    for (i = 0; i < na && nb > 0;) {   /* every row: the columns need all of them */
+        epr_fnn r[EPR_FEATURES_ROWS];
+        size_t q, rn;
         cols.q = (uint32_t)i;
-        best[i] = (uint32_t)epr_features_nearest_cols(k, qw, b, nb, &d1, &d2, &cols);
-        dist[i] = d1;
-        if (!match_passes(&c, d1, d2))
-            best[i] = UINT32_MAX;
+        rn = epr_features_nearest_rows(k, a + i, na - i, b, nb, r, &cols);
+        for (q = 0; q < rn; q++, i++) {
+            best[i] = match_passes(&c, r[q].d1, r[q].d2) ? (uint32_t)r[q].best : UINT32_MAX;
+            dist[i] = r[q].d1;
+        }
     }
     for (i = 0; i < na && n < capacity && nb > 0; i++)
         if (best[i] != UINT32_MAX && cols.i[best[i]] == i)
