@@ -1,7 +1,7 @@
 /* The features' SIMD kernels (x86-64: SSE2, AVX2 when the CPU has it)
  * against plain formulas on seeded random inputs, bit for bit: the FAST
  * bits of a row, the Harris scores, the orientation bin and descriptor,
- * the multi-query descriptor scan.
+ * the multi-query descriptor scan, guided matching's strip scan.
  * On other targets and in the portable build the kernels are stubs and
  * these tests check the portable code alone. */
 #include <stdarg.h>
@@ -13,6 +13,7 @@
 #include <cmocka.h>
 
 #include "../src/features/features_internal.h"
+#include "../src/features/guided_internal.h"
 
 #define KW 320          /* widest row of the random rows */
 #define KROWS 31        /* rows of a random patch: +-15 about the middle */
@@ -392,6 +393,89 @@ static void test_rows_kernels(void **state)
            pairs, epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512) ? "among them" : "not available");
 }
 
+/* The band test of guided matching's strip scan written out (guided.c's
+ * portable loop): entry (x, y), v = y when vi else x, is in when v is in
+ * [lo, hi] and e^2 <= tl or e^2 <= t2 (l2 + b0^2 + b1^2). */
+static int plain_in_band(const double *f, const double ln[6], double lo, double hi, int vi, float xf, float yf)
+{
+    double x = xf, y = yf, v = vi ? y : x, e = x * ln[0] + y * ln[1] + ln[2];
+    double b0 = f[0] * x + f[3] * y + f[6], b1 = f[1] * x + f[4] * y + f[7];
+    return !(v < lo) && !(v > hi) && (e * e <= ln[4] || e * e <= ln[5] * (ln[3] + b0 * b0 + b1 * b1));
+}
+
+/* e^2 and the denominator of entry (x, y) under the line ln and f. */
+static void plain_terms(const double *f, const double ln[6], float xf, float yf, double *ee, double *den)
+{
+    double x = xf, y = yf, e = x * ln[0] + y * ln[1] + ln[2];
+    double b0 = f[0] * x + f[3] * y + f[6], b1 = f[1] * x + f[4] * y + f[7];
+    *ee = e * e;
+    *den = ln[3] + b0 * b0 + b1 * b1;
+}
+
+/* epr_features_strip_scan_avx512 (when the CPU has AVX-512) against the
+ * band test written out on seeded strips: the same candidates in entry
+ * order after those already waiting, with ties planted (tl equal to an
+ * entry's e^2, t2 making e^2 = t2 den as rounded, lo and hi equal to
+ * entries' v) and every start and length modulo 8. */
+static void test_strip_scan_kernel(void **state)
+{
+    static float pos[2 * 80];
+    static uint32_t order[80], cand[80 + 16 + 8];
+    uint32_t seed = 99u;
+    long in = 0, out = 0;
+    int trial;
+    (void)state;
+    if (!epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)) {
+        printf("strip scan kernel: no AVX-512 here\n");
+        return;
+    }
+    for (trial = 0; trial < 4000; trial++) {
+        double f[9], ln[6], lo, hi, ee, den;
+        uint32_t j0 = lcg(&seed) % 8u, n = lcg(&seed) % 41u, nc0 = lcg(&seed) % 4u, nc, k, want = nc0, p;
+        int vi = trial & 1, i;
+        for (i = 0; i < 9; i++) f[i] = ((double)(lcg(&seed) % 2001) - 1000.0) * (i % 3 == 2 ? 1e-3 : 1e-6);
+        for (i = 0; i < 3; i++) ln[i] = ((double)(lcg(&seed) % 2001) - 1000.0) * (i == 2 ? 0.3 : 1e-3);
+        ln[3] = ln[0] * ln[0] + ln[1] * ln[1];
+        ln[5] = 0.25 + (double)(lcg(&seed) % 1000) / 100.0;
+        ln[4] = ln[5] * ln[3];
+        for (k = 0; k < j0 + n; k++) {   /* near the line: x random, y from it plus a little */
+            double x = (double)(lcg(&seed) % 64000) / 100.0;
+            pos[2 * k] = (float)x;
+            pos[2 * k + 1] = (float)(-(ln[0] * x + ln[2]) / (ln[1] != 0.0 ? ln[1] : 1.0) +
+                                     ((double)(lcg(&seed) % 2001) - 1000.0) / 200.0);
+            order[k] = lcg(&seed);
+        }
+        lo = -1e9;
+        hi = 1e9;
+        if (n > 0) {
+            p = j0 + lcg(&seed) % n;
+            plain_terms(f, ln, pos[2 * p], pos[2 * p + 1], &ee, &den);
+            if (trial % 4 == 0) ln[4] = ee;   /* the fast accept's edge */
+            if (trial % 4 == 1) { ln[5] = ee / den; ln[4] = 0.5 * ln[5] * ln[3]; }   /* the full test's edge */
+            if (trial % 4 == 2) {   /* lo and hi at entries' v */
+                lo = pos[2 * p + vi];
+                hi = pos[2 * (j0 + lcg(&seed) % n) + vi];
+            }
+        }
+        for (k = 0; k < nc0; k++) cand[k] = 7u * k;
+        nc = epr_features_strip_scan_avx512(f, ln, lo, hi, vi, pos, order, j0, j0 + n, cand, nc0);
+        for (k = 0; k < nc0; k++) assert_int_equal(cand[k], 7u * k);
+        for (k = j0; k < j0 + n; k++) {
+            if (!plain_in_band(f, ln, lo, hi, vi, pos[2 * k], pos[2 * k + 1])) {
+                out++;
+                continue;
+            }
+            assert_true(want < nc);
+            assert_int_equal(cand[want], order[k]);
+            want++;
+            in++;
+        }
+        assert_int_equal(nc, want);
+    }
+    printf("strip scan kernel: %ld entries in, %ld out = the band test written out\n", in, out);
+    assert_true(in > 10000 && out > 10000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -401,6 +485,7 @@ int main(void)
         cmocka_unit_test(test_pyramid_kernels),
         cmocka_unit_test(test_chords),
         cmocka_unit_test(test_rows_kernels),
+        cmocka_unit_test(test_strip_scan_kernel),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -58,9 +58,9 @@ typedef struct band {
     uint64_t qw[4];
     size_t nb;
     double a0, a1, a2, tol2, tol2l2;
-    int popcnt;
+    int popcnt, avx512;
     epr_fguided s;
-    uint32_t nc, cand[BAND_CAP];
+    uint32_t nc, cand[BAND_CAP + 16];
 } band;
 
 /* The distances of the waiting candidates into bd->s. */
@@ -340,6 +340,13 @@ static void strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, doubl
     const double *f = bd->f;
     double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2, l2 = a0 * a0 + a1 * a1;
     uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
+#if EPR_FEATURES_HAVE_AVX512
+    if (bd->avx512) {
+        const double ln[6] = {a0, a1, a2, l2, tl, t2};
+        bd->nc = epr_features_strip_scan_avx512(f, ln, lo, hi, t->vi, pos, order, j, je, cand, nc);
+        return;
+    }
+#endif
     for (; j < je; j++) {
         double x1 = pos[2 * j], y1 = pos[2 * j + 1], v = vi ? y1 : x1;
         double e = x1 * a0 + y1 * a1 + a2;
@@ -441,6 +448,7 @@ static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const
     bd.nb = nb;
     bd.tol2 = c->tolerance * c->tolerance;
     bd.popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
+    bd.avx512 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512);
     for (i = 0; i < na && capacity > 0; i++) {
         band_start(&bd, &a[i]);
         if (g)

@@ -30,4 +30,11 @@ static inline void epr_features_guided_take(epr_fguided *s, uint32_t d, uint32_t
 void epr_features_guided_take_popcnt(epr_fguided *s, const uint64_t q[4], const epr_feature *b,
                                      const uint32_t *idx, size_t n);
 
+/* guided_avx512.c (x86-64 builds, the CPU having AVX-512 F; see
+ * features_internal.h): guided.c's strip scan (see there) on 8 entries
+ * per step, the same candidates. */
+uint32_t epr_features_strip_scan_avx512(const double *f, const double ln[6], double lo, double hi, int vi,
+                                        const float *pos, const uint32_t *order, uint32_t j, uint32_t je,
+                                        uint32_t *cand, uint32_t nc);
+
 #endif
