@@ -393,6 +393,7 @@ static void test_rows_kernels(void **state)
            pairs, epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512) ? "among them" : "not available");
 }
 
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
 /* The band test of guided matching's strip scan written out (guided.c's
  * portable loop): entry (x, y), v = y when vi else x, is in when v is in
  * [lo, hi] and e^2 <= tl or e^2 <= t2 (l2 + b0^2 + b1^2). */
@@ -412,23 +413,21 @@ static void plain_terms(const double *f, const double ln[6], float xf, float yf,
     *den = ln[3] + b0 * b0 + b1 * b1;
 }
 
-/* epr_features_strip_scan_avx512 (when the CPU has AVX-512) against the
- * band test written out on seeded strips: the same candidates in entry
- * order after those already waiting, with ties planted (tl equal to an
- * entry's e^2, t2 making e^2 = t2 den as rounded, lo and hi equal to
- * entries' v) and every start and length modulo 8. */
-static void test_strip_scan_kernel(void **state)
+typedef uint32_t (*strip_scan_fn)(const double *, const double *, double, double, int, const float *,
+                                  const uint32_t *, uint32_t, uint32_t, uint32_t *, uint32_t);
+
+/* epr_features_strip_scan_avx512 and _avx2 (when the CPU has them)
+ * against the band test written out on seeded strips: the same candidates
+ * in entry order after those already waiting, with ties planted (tl equal
+ * to an entry's e^2, t2 making e^2 = t2 den as rounded, lo and hi equal
+ * to entries' v) and every start and length modulo 8. */
+static void strip_scan_kernel(strip_scan_fn scan, const char *name)
 {
     static float pos[2 * 80];
     static uint32_t order[80], cand[80 + 16 + 8];
     uint32_t seed = 99u;
     long in = 0, out = 0;
     int trial;
-    (void)state;
-    if (!epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)) {
-        printf("strip scan kernel: no AVX-512 here\n");
-        return;
-    }
     for (trial = 0; trial < 4000; trial++) {
         double f[9], ln[6], lo, hi, ee, den;
         uint32_t j0 = lcg(&seed) % 8u, n = lcg(&seed) % 41u, nc0 = lcg(&seed) % 4u, nc, k, want = nc0, p;
@@ -458,7 +457,7 @@ static void test_strip_scan_kernel(void **state)
             }
         }
         for (k = 0; k < nc0; k++) cand[k] = 7u * k;
-        nc = epr_features_strip_scan_avx512(f, ln, lo, hi, vi, pos, order, j0, j0 + n, cand, nc0);
+        nc = scan(f, ln, lo, hi, vi, pos, order, j0, j0 + n, cand, nc0);
         for (k = 0; k < nc0; k++) assert_int_equal(cand[k], 7u * k);
         for (k = j0; k < j0 + n; k++) {
             if (!plain_in_band(f, ln, lo, hi, vi, pos[2 * k], pos[2 * k + 1])) {
@@ -472,8 +471,22 @@ static void test_strip_scan_kernel(void **state)
         }
         assert_int_equal(nc, want);
     }
-    printf("strip scan kernel: %ld entries in, %ld out = the band test written out\n", in, out);
+    printf("strip scan kernel %s: %ld entries in, %ld out = the band test written out\n", name, in, out);
     assert_true(in > 10000 && out > 10000);
+}
+
+#endif
+
+static void test_strip_scan_kernels(void **state)
+{
+    (void)state;
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512))
+        strip_scan_kernel(epr_features_strip_scan_avx512, "AVX-512");
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
+        strip_scan_kernel(epr_features_strip_scan_avx2, "AVX2");
+#endif
+    printf("strip scan kernels: %s\n", epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2) ? "compared" : "none here");
 }
 
 int main(void)
@@ -485,7 +498,7 @@ int main(void)
         cmocka_unit_test(test_pyramid_kernels),
         cmocka_unit_test(test_chords),
         cmocka_unit_test(test_rows_kernels),
-        cmocka_unit_test(test_strip_scan_kernel),
+        cmocka_unit_test(test_strip_scan_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

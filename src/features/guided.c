@@ -58,7 +58,7 @@ typedef struct band {
     uint64_t qw[4];
     size_t nb;
     double a0, a1, a2, tol2, tol2l2;
-    int popcnt, avx512;
+    int popcnt, simd;   /* simd: 2 AVX-512, 1 AVX2, 0 the portable strip scan */
     epr_fguided s;
     uint32_t nc, cand[BAND_CAP + 16];
 } band;
@@ -340,10 +340,11 @@ static void strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, doubl
     const double *f = bd->f;
     double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2, l2 = a0 * a0 + a1 * a1;
     uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
-#if EPR_FEATURES_HAVE_AVX512
-    if (bd->avx512) {
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    if (bd->simd) {
         const double ln[6] = {a0, a1, a2, l2, tl, t2};
-        bd->nc = epr_features_strip_scan_avx512(f, ln, lo, hi, t->vi, pos, order, j, je, cand, nc);
+        bd->nc = bd->simd == 2 ? epr_features_strip_scan_avx512(f, ln, lo, hi, t->vi, pos, order, j, je, cand, nc)
+                               : epr_features_strip_scan_avx2(f, ln, lo, hi, t->vi, pos, order, j, je, cand, nc);
         return;
     }
 #endif
@@ -448,7 +449,9 @@ static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const
     bd.nb = nb;
     bd.tol2 = c->tolerance * c->tolerance;
     bd.popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
-    bd.avx512 = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512);
+    bd.simd = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)
+                  ? 2
+                  : epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
     for (i = 0; i < na && capacity > 0; i++) {
         band_start(&bd, &a[i]);
         if (g)

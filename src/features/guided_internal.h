@@ -36,5 +36,10 @@ void epr_features_guided_take_popcnt(epr_fguided *s, const uint64_t q[4], const 
 uint32_t epr_features_strip_scan_avx512(const double *f, const double ln[6], double lo, double hi, int vi,
                                         const float *pos, const uint32_t *order, uint32_t j, uint32_t je,
                                         uint32_t *cand, uint32_t nc);
+/* guided_avx2.c (x86-64 builds, the CPU having AVX2): the same on 4
+ * entries per step. */
+uint32_t epr_features_strip_scan_avx2(const double *f, const double ln[6], double lo, double hi, int vi,
+                                      const float *pos, const uint32_t *order, uint32_t j, uint32_t je,
+                                      uint32_t *cand, uint32_t nc);
 
 #endif
