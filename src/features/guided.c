@@ -47,7 +47,7 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
  * room for the candidates waiting (the strip scan stores before it
  * counts). */
 #define BAND_BATCH 16
-#define BAND_CAP 48
+#define BAND_CAP 32
 
 /* One left feature's band: the terms a0, a1, a2 of its epipolar line, its
  * descriptor words, the candidates found so far (cand[nc], waiting for
