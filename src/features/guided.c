@@ -44,10 +44,16 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
 }
 
 /* Candidates whose Hamming distances are taken at once (at least), and
- * room for the candidates waiting (the strip scan stores before it
- * counts). */
+ * room for the candidates waiting: the SIMD strip scans take a chunk of
+ * up to BAND_CAP - nc entries at once and store whole registers (slack). */
 #define BAND_BATCH 16
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
 #define BAND_CAP 32
+#define BAND_SLACK 16
+#else
+#define BAND_CAP BAND_BATCH
+#define BAND_SLACK 0
+#endif
 
 /* One left feature's band: the terms a0, a1, a2 of its epipolar line, its
  * descriptor words, the candidates found so far (cand[nc], waiting for
@@ -58,9 +64,12 @@ typedef struct band {
     uint64_t qw[4];
     size_t nb;
     double a0, a1, a2, tol2, tol2l2;
-    int popcnt, simd;   /* simd: 2 AVX-512, 1 AVX2, 0 the portable strip scan */
+    int popcnt;
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    int simd;   /* 2 AVX-512, 1 AVX2, 0 the portable strip scan */
+#endif
     epr_fguided s;
-    uint32_t nc, cand[BAND_CAP + 16];
+    uint32_t nc, cand[BAND_CAP + BAND_SLACK];
 } band;
 
 /* The distances of the waiting candidates into bd->s. */
@@ -329,34 +338,37 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
 }
 
 /* The band candidates among the entries [j, je) of t (je - j at most
- * BAND_CAP - bd->nc) whose v is in [lo, hi]: band_in and the range
- * written out without a branch (each entry stored, counted when in: about
- * half of the entries a band scans are in it, a branch there is a coin
- * toss), the same decisions. */
-static void strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
+ * BAND_CAP - bd->nc) whose v is in [lo, hi]; 0 when it met an entry past
+ * hi (the rest of the strip is). The SIMD kernels test every entry
+ * without a branch (about half of the entries a band scans are in it: a
+ * branch there is a coin toss on x86-64), the same decisions as band_in
+ * and the range; the portable loop, for targets where a branch is cheap
+ * and a double operation is not, stops early. */
+static int strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
 {
     const float *pos = t->pos;
-    const uint32_t *order = t->order;
     const double *f = bd->f;
-    double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2, l2 = a0 * a0 + a1 * a1;
+    double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2;
     uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
 #if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
     if (bd->simd) {
-        const double ln[6] = {a0, a1, a2, l2, tl, t2};
-        bd->nc = bd->simd == 2 ? epr_features_strip_scan_avx512(f, ln, lo, hi, t->vi, pos, order, j, je, cand, nc)
-                               : epr_features_strip_scan_avx2(f, ln, lo, hi, t->vi, pos, order, j, je, cand, nc);
-        return;
+        const double ln[6] = {a0, a1, a2, a0 * a0 + a1 * a1, tl, t2};
+        bd->nc = bd->simd == 2 ? epr_features_strip_scan_avx512(f, ln, lo, hi, t->vi, pos, t->order, j, je, cand, nc)
+                               : epr_features_strip_scan_avx2(f, ln, lo, hi, t->vi, pos, t->order, j, je, cand, nc);
+        return 1;
     }
 #endif
     for (; j < je; j++) {
-        double x1 = pos[2 * j], y1 = pos[2 * j + 1], v = vi ? y1 : x1;
-        double e = x1 * a0 + y1 * a1 + a2;
-        double b0 = f[0] * x1 + f[3] * y1 + f[6], b1 = f[1] * x1 + f[4] * y1 + f[7];
-        int in = !(v < lo) & !(v > hi) & ((e * e <= tl) | (e * e <= t2 * (l2 + b0 * b0 + b1 * b1)));
-        cand[nc] = order[j];
-        nc += (uint32_t)in;
+        double v = pos[2 * j + vi];
+        if (v < lo)
+            continue;
+        if (v > hi)
+            break;
+        if (band_in(f, a0, a1, a2, t2, tl, pos[2 * j], pos[2 * j + 1]))
+            cand[nc++] = t->order[j];
     }
     bd->nc = nc;
+    return j == je;
 }
 
 /* The candidates of bd's left feature in strip k of t (line v = al + be u,
@@ -375,10 +387,12 @@ static double band_strip(band *bd, const strips *t, int k, double vp, double al,
     j = t->start[k * t->m + strips_row(t, lo)];
     while (j < je) {
         uint32_t room = BAND_CAP - bd->nc, jn = je - j > room ? j + room : je;
-        strip_scan(bd, t, j, jn, lo, hi);
+        int more = strip_scan(bd, t, j, jn, lo, hi);
         j = jn;
         if (bd->nc >= BAND_BATCH)
             band_flush(bd);
+        if (!more)
+            break;
     }
     return vn;
 }
@@ -449,9 +463,11 @@ static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const
     bd.nb = nb;
     bd.tol2 = c->tolerance * c->tolerance;
     bd.popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
     bd.simd = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)
                   ? 2
                   : epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+#endif
     for (i = 0; i < na && capacity > 0; i++) {
         band_start(&bd, &a[i]);
         if (g)
