@@ -1,6 +1,7 @@
 /* The features' SIMD kernels (x86-64: SSE2, AVX2 when the CPU has it)
  * against plain formulas on seeded random inputs, bit for bit: the FAST
- * bits of a row, the Harris scores, the orientation bin and descriptor.
+ * bits of a row, the Harris scores, the orientation bin and descriptor,
+ * the multi-query descriptor scan, guided matching's strip scan.
  * On other targets and in the portable build the kernels are stubs and
  * these tests check the portable code alone. */
 #include <stdarg.h>
@@ -12,6 +13,7 @@
 #include <cmocka.h>
 
 #include "../src/features/features_internal.h"
+#include "../src/features/guided_internal.h"
 
 #define KW 320          /* widest row of the random rows */
 #define KROWS 31        /* rows of a random patch: +-15 about the middle */
@@ -295,6 +297,198 @@ static void test_pyramid_kernels(void **state)
            half_done, avx2 ? "AVX2" : "no AVX2 here");
 }
 
+/* Hamming distance written out: the bits of each byte's XOR, one by one. */
+static uint32_t plain_hamming(const uint8_t *a, const uint8_t *b)
+{
+    uint32_t n = 0;
+    int i, k;
+    for (i = 0; i < EPR_FEATURES_DESC_BYTES; i++)
+        for (k = 0; k < 8; k++)
+            n += (uint32_t)(((a[i] ^ b[i]) >> k) & 1);
+    return n;
+}
+
+/* epr_features_nearest_rows of every kernel (the AVX-512 one: 4 queries
+ * per pass) against the scan written out (queries in order, candidates in
+ * order; a row takes below its nearest or below its second best, a column
+ * only strictly below its best): each query's nearest, distance and
+ * second best, and the columns, on sets of near-copies of a few
+ * descriptors (ties everywhere), every candidate count modulo 8, every
+ * query count modulo 4, columns started at, below or above the distances
+ * to come. */
+static void test_rows_kernels(void **state)
+{
+    static epr_feature qs[23], set[150];
+    static const int kernels[] = {EPR_FEATURES_KERNEL_PORTABLE, EPR_FEATURES_KERNEL_POPCNT,
+                                  EPR_FEATURES_KERNEL_AVX2, EPR_FEATURES_KERNEL_AVX512};
+    uint32_t seed = 777u;
+    long pairs = 0;
+    int trial, k, c;
+    (void)state;
+    for (trial = 0; trial < 600; trial++) {
+        uint8_t base[3][EPR_FEATURES_DESC_BYTES];
+        uint32_t wd[150], wi[150], cd0[150], ci0[150];
+        size_t na = 1 + (size_t)trial % 23, n = (size_t)(trial / 23) % 150, i, j;
+        epr_fnn want[23];
+        for (i = 0; i < 3; i++)
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) base[i][c] = (uint8_t)lcg(&seed);
+        for (i = 0; i < na + n; i++) {   /* a base with a few bits changed, or (trial % 5 == 0) random */
+            epr_feature *f = i < na ? &qs[i] : &set[i - na];
+            for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++)
+                f->desc[c] = trial % 5 == 0 ? (uint8_t)lcg(&seed)
+                                            : (uint8_t)(base[lcg(&seed) % 3][c] ^ (c < 3 ? lcg(&seed) % 4u : 0u));
+        }
+        for (j = 0; j < n; j++) {
+            uint32_t h = plain_hamming(qs[0].desc, set[j].desc), r = lcg(&seed) % 4u;
+            cd0[j] = r == 3 ? 257u : (h + r > 0 ? h + r - 1u : 0u);
+            ci0[j] = 1000u + (uint32_t)j;
+        }
+        memcpy(wd, cd0, sizeof wd);
+        memcpy(wi, ci0, sizeof wi);
+        for (i = 0; i < na; i++) {   /* the scan written out */
+            want[i].best = 0;
+            want[i].d1 = want[i].d2 = 257;
+            for (j = 0; j < n; j++) {
+                uint32_t d = plain_hamming(qs[i].desc, set[j].desc);
+                if (d < want[i].d1) {
+                    want[i].d2 = want[i].d1;
+                    want[i].d1 = d;
+                    want[i].best = j;
+                } else if (d < want[i].d2) {
+                    want[i].d2 = d;
+                }
+                if (d < wd[j]) {
+                    wd[j] = d;
+                    wi[j] = 50u + (uint32_t)i;
+                }
+            }
+        }
+        for (k = 0; k < 4; k++) {
+            uint32_t cd[150], ci[150];
+            epr_fcols cols = {cd, ci, 0};
+            epr_fnn got[23 + EPR_FEATURES_ROWS];
+            size_t done = 0, r;
+            if (!epr_features_kernel_available(kernels[k]))
+                continue;
+            memcpy(cd, cd0, sizeof cd);
+            memcpy(ci, ci0, sizeof ci);
+            while (done < na) {
+                cols.q = 50u + (uint32_t)done;
+                r = epr_features_nearest_rows(kernels[k], qs + done, na - done, set, n, got + done, &cols);
+                assert_true(r >= 1 && r <= na - done);
+                done += r;
+            }
+            for (i = 0; i < na; i++) {
+                assert_int_equal(got[i].best, want[i].best);
+                assert_int_equal(got[i].d1, want[i].d1);
+                assert_int_equal(got[i].d2, want[i].d2);
+            }
+            assert_memory_equal(cd, wd, n * sizeof *cd);
+            assert_memory_equal(ci, wi, n * sizeof *ci);
+            pairs += (long)(na * n);
+        }
+        assert_int_equal(epr_features_nearest_rows(EPR_FEATURES_KERNEL_PORTABLE, qs, 0, set, n, want, NULL), 0);
+    }
+    printf("nearest rows: %ld query-candidate pairs over the kernels here (AVX-512 %s) = the scan written out\n",
+           pairs, epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512) ? "among them" : "not available");
+}
+
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+/* The band test of guided matching's strip scan written out (guided.c's
+ * portable loop): entry (x, y), v = y when vi else x, is in when v is in
+ * [lo, hi] and e^2 <= tl or e^2 <= t2 (l2 + b0^2 + b1^2). */
+static int plain_in_band(const double *f, const double ln[6], double lo, double hi, int vi, float xf, float yf)
+{
+    double x = xf, y = yf, v = vi ? y : x, e = x * ln[0] + y * ln[1] + ln[2];
+    double b0 = f[0] * x + f[3] * y + f[6], b1 = f[1] * x + f[4] * y + f[7];
+    return !(v < lo) && !(v > hi) && (e * e <= ln[4] || e * e <= ln[5] * (ln[3] + b0 * b0 + b1 * b1));
+}
+
+/* e^2 and the denominator of entry (x, y) under the line ln and f. */
+static void plain_terms(const double *f, const double ln[6], float xf, float yf, double *ee, double *den)
+{
+    double x = xf, y = yf, e = x * ln[0] + y * ln[1] + ln[2];
+    double b0 = f[0] * x + f[3] * y + f[6], b1 = f[1] * x + f[4] * y + f[7];
+    *ee = e * e;
+    *den = ln[3] + b0 * b0 + b1 * b1;
+}
+
+typedef uint32_t (*strip_scan_fn)(const double *, const double *, double, double, int, const float *,
+                                  const uint32_t *, uint32_t, uint32_t, uint32_t *, uint32_t);
+
+/* epr_features_strip_scan_avx512 and _avx2 (when the CPU has them)
+ * against the band test written out on seeded strips: the same candidates
+ * in entry order after those already waiting, with ties planted (tl equal
+ * to an entry's e^2, t2 making e^2 = t2 den as rounded, lo and hi equal
+ * to entries' v) and every start and length modulo 8. */
+static void strip_scan_kernel(strip_scan_fn scan, const char *name)
+{
+    static float pos[2 * 80];
+    static uint32_t order[80], cand[80 + 16 + 8];
+    uint32_t seed = 99u;
+    long in = 0, out = 0;
+    int trial;
+    for (trial = 0; trial < 4000; trial++) {
+        double f[9], ln[6], lo, hi, ee, den;
+        uint32_t j0 = lcg(&seed) % 8u, n = lcg(&seed) % 41u, nc0 = lcg(&seed) % 4u, nc, k, want = nc0, p;
+        int vi = trial & 1, i;
+        for (i = 0; i < 9; i++) f[i] = ((double)(lcg(&seed) % 2001) - 1000.0) * (i % 3 == 2 ? 1e-3 : 1e-6);
+        for (i = 0; i < 3; i++) ln[i] = ((double)(lcg(&seed) % 2001) - 1000.0) * (i == 2 ? 0.3 : 1e-3);
+        ln[3] = ln[0] * ln[0] + ln[1] * ln[1];
+        ln[5] = 0.25 + (double)(lcg(&seed) % 1000) / 100.0;
+        ln[4] = ln[5] * ln[3];
+        for (k = 0; k < j0 + n; k++) {   /* near the line: x random, y from it plus a little */
+            double x = (double)(lcg(&seed) % 64000) / 100.0;
+            pos[2 * k] = (float)x;
+            pos[2 * k + 1] = (float)(-(ln[0] * x + ln[2]) / (ln[1] != 0.0 ? ln[1] : 1.0) +
+                                     ((double)(lcg(&seed) % 2001) - 1000.0) / 200.0);
+            order[k] = lcg(&seed);
+        }
+        lo = -1e9;
+        hi = 1e9;
+        if (n > 0) {
+            p = j0 + lcg(&seed) % n;
+            plain_terms(f, ln, pos[2 * p], pos[2 * p + 1], &ee, &den);
+            if (trial % 4 == 0) ln[4] = ee;   /* the fast accept's edge */
+            if (trial % 4 == 1) { ln[5] = ee / den; ln[4] = 0.5 * ln[5] * ln[3]; }   /* the full test's edge */
+            if (trial % 4 == 2) {   /* lo and hi at entries' v */
+                lo = pos[2 * p + vi];
+                hi = pos[2 * (j0 + lcg(&seed) % n) + vi];
+            }
+        }
+        for (k = 0; k < nc0; k++) cand[k] = 7u * k;
+        nc = scan(f, ln, lo, hi, vi, pos, order, j0, j0 + n, cand, nc0);
+        for (k = 0; k < nc0; k++) assert_int_equal(cand[k], 7u * k);
+        for (k = j0; k < j0 + n; k++) {
+            if (!plain_in_band(f, ln, lo, hi, vi, pos[2 * k], pos[2 * k + 1])) {
+                out++;
+                continue;
+            }
+            assert_true(want < nc);
+            assert_int_equal(cand[want], order[k]);
+            want++;
+            in++;
+        }
+        assert_int_equal(nc, want);
+    }
+    printf("strip scan kernel %s: %ld entries in, %ld out = the band test written out\n", name, in, out);
+    assert_true(in > 10000 && out > 10000);
+}
+
+#endif
+
+static void test_strip_scan_kernels(void **state)
+{
+    (void)state;
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512))
+        strip_scan_kernel(epr_features_strip_scan_avx512, "AVX-512");
+    if (epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2))
+        strip_scan_kernel(epr_features_strip_scan_avx2, "AVX2");
+#endif
+    printf("strip scan kernels: %s\n", epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2) ? "compared" : "none here");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -303,6 +497,8 @@ int main(void)
         cmocka_unit_test(test_describe_kernels),
         cmocka_unit_test(test_pyramid_kernels),
         cmocka_unit_test(test_chords),
+        cmocka_unit_test(test_rows_kernels),
+        cmocka_unit_test(test_strip_scan_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -43,8 +43,17 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
     return epr_features_positions_finite(a, na, b, nb);
 }
 
-/* Candidates whose Hamming distances are taken at once. */
+/* Candidates whose Hamming distances are taken at once (at least), and
+ * room for the candidates waiting: the SIMD strip scans take a chunk of
+ * up to BAND_CAP - nc entries at once and store whole registers (slack). */
 #define BAND_BATCH 16
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+#define BAND_CAP 32
+#define BAND_SLACK 16
+#else
+#define BAND_CAP BAND_BATCH
+#define BAND_SLACK 0
+#endif
 
 /* One left feature's band: the terms a0, a1, a2 of its epipolar line, its
  * descriptor words, the candidates found so far (cand[nc], waiting for
@@ -56,8 +65,11 @@ typedef struct band {
     size_t nb;
     double a0, a1, a2, tol2, tol2l2;
     int popcnt;
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    int simd;   /* 2 AVX-512, 1 AVX2, 0 the portable strip scan */
+#endif
     epr_fguided s;
-    uint32_t nc, cand[BAND_BATCH];
+    uint32_t nc, cand[BAND_CAP + BAND_SLACK];
 } band;
 
 /* The distances of the waiting candidates into bd->s. */
@@ -285,8 +297,6 @@ static void strips_size(strips *t, int vi, double u0, double v0, double su, doub
     t->bm = bm;
 }
 
-static double pos_v(const strips *t, uint32_t j) { return t->pos[2 * j + t->vi]; }
-
 /* Words of the workspace per direction: the cell starts, the order, the
  * positions (uint32 and float). */
 static size_t strips_words(size_t nb) { return grid_cap(nb) + 1 + 3 * nb; }
@@ -327,15 +337,27 @@ static void grid_build(grid *g, const double *f, const epr_feature *b, size_t nb
     g->all = 0;
 }
 
-/* The band candidates among the entries [j, je) of t (at most BAND_BATCH
- * - bd->nc of them) whose v is in [lo, hi]: the loop without a call, its
- * state in locals. Returns the entry it stopped at. */
-static uint32_t strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
+/* The band candidates among the entries [j, je) of t (je - j at most
+ * BAND_CAP - bd->nc) whose v is in [lo, hi]; 0 when it met an entry past
+ * hi (the rest of the strip is). The SIMD kernels test every entry
+ * without a branch (about half of the entries a band scans are in it: a
+ * branch there is a coin toss on x86-64), the same decisions as band_in
+ * and the range; the portable loop, for targets where a branch is cheap
+ * and a double operation is not, stops early. */
+static int strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, double lo, double hi)
 {
     const float *pos = t->pos;
     const double *f = bd->f;
     double a0 = bd->a0, a1 = bd->a1, a2 = bd->a2, tl = bd->tol2l2, t2 = bd->tol2;
     uint32_t nc = bd->nc, *cand = bd->cand, vi = (uint32_t)t->vi;
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    if (bd->simd) {
+        const double ln[6] = {a0, a1, a2, a0 * a0 + a1 * a1, tl, t2};
+        bd->nc = bd->simd == 2 ? epr_features_strip_scan_avx512(f, ln, lo, hi, t->vi, pos, t->order, j, je, cand, nc)
+                               : epr_features_strip_scan_avx2(f, ln, lo, hi, t->vi, pos, t->order, j, je, cand, nc);
+        return 1;
+    }
+#endif
     for (; j < je; j++) {
         double v = pos[2 * j + vi];
         if (v < lo)
@@ -346,7 +368,7 @@ static uint32_t strip_scan(band *bd, const strips *t, uint32_t j, uint32_t je, d
             cand[nc++] = t->order[j];
     }
     bd->nc = nc;
-    return j;
+    return j == je;
 }
 
 /* The candidates of bd's left feature in strip k of t (line v = al + be u,
@@ -364,13 +386,12 @@ static double band_strip(band *bd, const strips *t, int k, double vp, double al,
     je = t->start[k * t->m + strips_row(t, hi) + 1];
     j = t->start[k * t->m + strips_row(t, lo)];
     while (j < je) {
-        uint32_t room = BAND_BATCH - bd->nc;
-        if (room < je - j && bd->nc > 0) {
+        uint32_t room = BAND_CAP - bd->nc, jn = je - j > room ? j + room : je;
+        int more = strip_scan(bd, t, j, jn, lo, hi);
+        j = jn;
+        if (bd->nc >= BAND_BATCH)
             band_flush(bd);
-            room = BAND_BATCH;
-        }
-        j = strip_scan(bd, t, j, je - j > room ? j + room : je, lo, hi);
-        if (j < je && !(pos_v(t, j) <= hi))
+        if (!more)
             break;
     }
     return vn;
@@ -442,6 +463,11 @@ static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const
     bd.nb = nb;
     bd.tol2 = c->tolerance * c->tolerance;
     bd.popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
+#if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
+    bd.simd = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)
+                  ? 2
+                  : epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+#endif
     for (i = 0; i < na && capacity > 0; i++) {
         band_start(&bd, &a[i]);
         if (g)
