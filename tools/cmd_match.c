@@ -488,13 +488,129 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
     return st == EPR_ERR_PLANAR || st == EPR_ERR_WORKSPACE ? st : EPR_OK;
 }
 
+
+/* The ambiguity check of the written inliers. A written match is
+ * ambiguous when another right feature, more than AMB_NEAR px from its
+ * own, lies within Sampson distance AMB_BAND of its epipolar line and
+ * looks alike: its Hamming distance to the left feature is at most
+ * AMB_HAMMING, or the match's own is not below AMB_RATIO times it (the
+ * guided ratio test over a wider band). A repeated pattern along the
+ * epipolar lines (a chessboard, tiles) gives such matches, and a set of
+ * them matched a period or two off is a fake plane that a bent F takes
+ * in: the echo test misses it when the off-plane inliers are not the
+ * plane's own points. Measured on chessboard scenes, see MATCHER.md. */
+#define AMB_BAND 10.0
+#define AMB_NEAR 4.0
+#define AMB_RATIO 0.8
+#define AMB_HAMMING 24
+#define AMB_MIN 8
+
+static unsigned desc_distance(const uint8_t *p, const uint8_t *q)
+{
+    unsigned d = 0;
+    size_t k;
+    for (k = 0; k < EPR_FEATURES_DESC_BYTES; k += 8) {
+        uint64_t a, b;
+        memcpy(&a, p + k, 8);
+        memcpy(&b, q + k, 8);
+        a ^= b;   /* SWAR popcount */
+        a = a - ((a >> 1) & 0x5555555555555555ull);
+        a = (a & 0x3333333333333333ull) + ((a >> 2) & 0x3333333333333333ull);
+        a = (a + (a >> 4)) & 0x0f0f0f0f0f0f0f0full;
+        d += (unsigned)((a * 0x0101010101010101ull) >> 56);
+    }
+    return d;
+}
+
+/* Bound of |F^T x1|^2 (its first two terms) over the right image: the
+ * largest at a corner (convex), for a cheap band pre-test. */
+static double right_bmax(const epr_mat3 *F, double w, double h)
+{
+    double m = 0.0;
+    int k;
+    for (k = 0; k < 4; k++) {
+        double x = (k & 1) ? w : 0.0, y = (k & 2) ? h : 0.0;
+        double b0 = F->m[0] * x + F->m[3] * y + F->m[6], b1 = F->m[1] * x + F->m[4] * y + F->m[7];
+        m = b0 * b0 + b1 * b1 > m ? b0 * b0 + b1 * b1 : m;
+    }
+    return m;
+}
+
+/* Whether the pair p is ambiguous under F (see AMB_BAND); bmax from
+ * right_bmax. */
+static int ambiguous(const mctx *c, const epr_mat3 *F, const epr_features_pair *p, double bmax)
+{
+    const epr_feature *fa = &c->a.f[p->a], *fb = &c->b.f[p->b];
+    const double *f = F->m;
+    double l0 = f[0] * fa->x + f[1] * fa->y + f[2], l1 = f[3] * fa->x + f[4] * fa->y + f[5];
+    double l2 = f[6] * fa->x + f[7] * fa->y + f[8], lim = AMB_BAND * sqrt(l0 * l0 + l1 * l1 + bmax);
+    unsigned d1 = desc_distance(fa->desc, fb->desc);
+    size_t j;
+    for (j = 0; j < c->b.n; j++) {
+        const epr_feature *q = &c->b.f[j];
+        double e = l0 * q->x + l1 * q->y + l2, dx = q->x - fb->x, dy = q->y - fb->y, sd;
+        epr_match m;
+        unsigned d2;
+        if (!(fabs(e) <= lim) || dx * dx + dy * dy <= AMB_NEAR * AMB_NEAR) continue;
+        m.x0 = fa->x; m.y0 = fa->y; m.x1 = q->x; m.y1 = q->y;
+        if (epr_fundamental_sampson_distance(F, &m, &sd) != EPR_OK || !(sd <= AMB_BAND)) continue;
+        d2 = desc_distance(fa->desc, q->desc);
+        if (d2 <= AMB_HAMMING || !((double)d1 < AMB_RATIO * (double)d2)) return 1;
+    }
+    return 0;
+}
+
+/* The written inliers g[mask] of F (pairs: their features) split into
+ * the unambiguous ones u[*nu] and the ambiguous ones a[*na]. */
+static void split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g, const epr_features_pair *pairs,
+                            const unsigned char *mask, size_t n, epr_match *u, size_t *nu, epr_match *a,
+                            size_t *na)
+{
+    double bmax = right_bmax(F, (double)c->b.g.width, (double)c->b.g.height);
+    size_t i;
+    *nu = *na = 0;
+    for (i = 0; i < n; i++) {
+        if (!mask[i]) continue;
+        if (ambiguous(c, F, &pairs[i], bmax)) a[(*na)++] = g[i];
+        else u[(*nu)++] = g[i];
+    }
+}
+
+/* Refuse (planar) written inliers that an ambiguous part bends: with at
+ * least AMB_MIN ambiguous ones, the unambiguous ones alone must give a
+ * robust F (rectify's first fit: defaults, seed 1) that is not planar and
+ * that keeps at least half of the ambiguous ones as inliers. A chessboard
+ * matched right keeps them (the board's corners fit the background's F);
+ * one matched a period or two off does not. */
+static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
+                                  const epr_features_pair *pairs, const unsigned char *mask, size_t n)
+{
+    epr_match *u = (epr_match *)malloc((n + 1) * sizeof *u), *a = (epr_match *)malloc((n + 1) * sizeof *a);
+    unsigned char *um = (unsigned char *)malloc(n + 1);
+    epr_fundamental_ransac_params rp;
+    epr_fundamental_result r;
+    size_t nu = 0, na = 0, i, in = 0;
+    epr_status st = !u || !a || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
+    if (st == EPR_OK) split_ambiguous(c, F, g, pairs, mask, n, u, &nu, a, &na);
+    if (st == EPR_OK && na >= AMB_MIN) {
+        st = epr_fundamental_ransac(u, nu, &rp, um, &r);
+        for (i = 0; !EPR_FAILED(st) && i < na; i++) {
+            double d;
+            in += epr_fundamental_sampson_distance(&r.F, &a[i], &d) == EPR_OK && d < rp.threshold;
+        }
+        if (st != EPR_ERR_WORKSPACE) st = EPR_FAILED(st) || 2 * in < na ? EPR_ERR_PLANAR : EPR_OK;
+    }
+    free(u); free(a); free(um);
+    return st;
+}
+
 /* The buffers of the tries, cap entries each: descriptor matches m and
  * their pairs, the current try's guided matches tg and mask tm, the best
  * try's g and mask (the two swapped when a try is better). */
 typedef struct mbufs {
     epr_match *m, *tg, *g;
     unsigned char *tm, *mask;
-    epr_features_pair *pairs;
+    epr_features_pair *pairs, *gp;   /* the current try's pairs, the best's */
     size_t cap;
 } mbufs;
 
@@ -519,7 +635,9 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
             epr_match *sw = b->g;
             unsigned char *sm = b->mask;
+            epr_features_pair *sp = b->gp;
             b->g = b->tg; b->tg = sw; b->mask = b->tm; b->tm = sm;
+            b->gp = b->pairs; b->pairs = sp;
             *s = t;
             best = ts;
         } else if (EPR_FAILED(best)) {
@@ -586,7 +704,8 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     b.tm = (unsigned char *)calloc(cap, 1);
     b.mask = (unsigned char *)calloc(cap, 1);
     b.pairs = (epr_features_pair *)malloc(cap * sizeof *b.pairs);
-    st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs ? EPR_ERR_WORKSPACE : EPR_OK;
+    b.gp = (epr_features_pair *)malloc(cap * sizeof *b.gp);
+    st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs || !b.gp ? EPR_ERR_WORKSPACE : EPR_OK;
     if (st == EPR_OK && c->o->coarse > 0 && 2 * (size_t)c->o->coarse <= (c->a.n > c->b.n ? c->a.n : c->b.n))
         st = coarse_pass(c, &mc, &b, s, &done);
     if (done) best = EPR_OK;
@@ -595,8 +714,9 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     if (st == EPR_OK && !done) best = tries(c, &b, MATCH_TRIES, s);
     *g = b.g;
     *mask = b.mask;
-    free(b.m); free(b.tg); free(b.tm); free(b.pairs);
     if (st == EPR_OK && !done && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
+    if (st == EPR_OK && !EPR_FAILED(best)) st = check_ambiguous(c, &s->F, *g, b.gp, *mask, s->guided);
+    free(b.m); free(b.tg); free(b.tm); free(b.pairs); free(b.gp);
     return st == EPR_OK ? best : st;
 }
 

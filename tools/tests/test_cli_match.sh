@@ -160,9 +160,22 @@ planar_pair() {
         && ok "rig_dev --max 1000: match refuses what rectify would (planar)" || fail "rig_dev match --max 1000"
 }
 
+# A chessboard scene (synth seed 20) whose board corners match two
+# squares off, consistently: a fake plane that bends the F (4 px RMS on
+# the true matches) and that the echo test does not see; the floor's tiles
+# repeat too. match must refuse it (planar), not write a wrong F as ok.
+fake_plane() {
+    "$EPI" synth -o "$T/cb" --seed 20 --target chessboard --size 640x480 --count 600 --outliers 0.1 \
+        --noise 0.5 >/dev/null 2>&1 || { fail "synth chessboard"; return; }
+    run 2 "$EPI" match "$T/cb/left.png" "$T/cb/right.png" -o "$T/cb.txt" --json - \
+        && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/cb.txt" ] \
+        && ok "chessboard matched two squares off: match refuses (planar)" || fail "chessboard fake plane"
+}
+
 good_runs
 bad_inputs
 planar_pair
+fake_plane
 if [ "$FAILS" -ne 0 ]; then
     echo "$FAILS failure(s)"
     exit 1
