@@ -548,12 +548,12 @@ static int ambiguous(const mctx *c, const epr_mat3 *F, const epr_features_pair *
     size_t j;
     for (j = 0; j < c->b.n; j++) {
         const epr_feature *q = &c->b.f[j];
-        double e = l0 * q->x + l1 * q->y + l2, dx = q->x - fb->x, dy = q->y - fb->y, sd;
-        epr_match m;
+        double e = l0 * q->x + l1 * q->y + l2, dx = q->x - fb->x, dy = q->y - fb->y, b0, b1;
         unsigned d2;
         if (!(fabs(e) <= lim) || dx * dx + dy * dy <= AMB_NEAR * AMB_NEAR) continue;
-        m.x0 = fa->x; m.y0 = fa->y; m.x1 = q->x; m.y1 = q->y;
-        if (epr_fundamental_sampson_distance(F, &m, &sd) != EPR_OK || !(sd <= AMB_BAND)) continue;
+        b0 = f[0] * q->x + f[3] * q->y + f[6];   /* Sampson distance <= AMB_BAND */
+        b1 = f[1] * q->x + f[4] * q->y + f[7];
+        if (!(e * e <= AMB_BAND * AMB_BAND * (l0 * l0 + l1 * l1 + b0 * b0 + b1 * b1))) continue;
         d2 = desc_distance(fa->desc, q->desc);
         if (d2 <= AMB_HAMMING || !((double)d1 < AMB_RATIO * (double)d2)) return 1;
     }
