@@ -80,6 +80,7 @@ epr_sources = files(
   'src/features/pyramid_simd.c',
   'src/features/guided.c',
   'src/features/guided_popcnt.c',
+  'src/features/ambiguity.c',
   'src/features/refine.c',
   'src/features/refine_avx2.c',
   'src/features/pattern.c',

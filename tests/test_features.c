@@ -905,6 +905,198 @@ static void test_hamming_words(void **state)
     }
 }
 
+/* The plain rule of epr_features_ambiguous: every right feature tested. */
+static int amb_ref(const epr_mat3 *F, const epr_feature *fa, const epr_feature *fb, const epr_feature *b, size_t nb,
+                   const epr_features_ambiguity_config *c)
+{
+    const double *f = F->m;
+    double a0 = f[0] * fa->x + f[1] * fa->y + f[2], a1 = f[3] * fa->x + f[4] * fa->y + f[5];
+    double a2 = f[6] * fa->x + f[7] * fa->y + f[8];
+    uint32_t d1 = epr_features_hamming(fa->desc, fb->desc);
+    size_t j;
+    for (j = 0; j < nb; j++) {
+        double b0 = f[0] * b[j].x + f[3] * b[j].y + f[6], b1 = f[1] * b[j].x + f[4] * b[j].y + f[7];
+        double e = a0 * b[j].x + a1 * b[j].y + a2, dx = b[j].x - fb->x, dy = b[j].y - fb->y;
+        uint32_t d2;
+        if (dx * dx + dy * dy <= c->near * c->near ||
+            !(e * e <= c->band * c->band * (a0 * a0 + a1 * a1 + b0 * b0 + b1 * b1)))
+            continue;
+        d2 = epr_features_hamming(fa->desc, b[j].desc);
+        if (d2 <= (uint32_t)c->max_distance || !((double)d1 < c->ratio * (double)d2)) return 1;
+    }
+    return 0;
+}
+
+/* Hand-built: rows as epipolar lines; a copy of the right feature along
+ * the row makes the match ambiguous, one off the band, one beside its own
+ * (the same corner) or one that looks different does not. */
+static void test_ambiguity_rules(void **state)
+{
+    static epr_feature a[1], b[4];
+    static uint8_t work[4096];
+    epr_features_pair pr[1] = {{0, 0, 0}};
+    uint8_t amb[1];
+    size_t n = 9, bytes = 0;
+    (void)state;
+    memset(a, 0, sizeof a);
+    memset(b, 0, sizeof b);
+    assert_int_equal(epr_features_ambiguity_workspace_size(4, &bytes), EPR_OK);
+    assert_true(bytes <= sizeof work);
+    a[0].x = 100; a[0].y = 50; memset(a[0].desc, 0x5A, sizeof a[0].desc);
+    b[0].x = 90; b[0].y = 50.5f; memset(b[0].desc, 0x5A, sizeof b[0].desc); b[0].desc[0] = 0x5B;
+    b[1].x = 93; b[1].y = 50; memset(b[1].desc, 0x5A, sizeof b[1].desc);    /* 3 px from its own */
+    b[2].x = 40; b[2].y = 80; memset(b[2].desc, 0x5A, sizeof b[2].desc);    /* 30 px off the row */
+    b[3].x = 40; b[3].y = 57; memset(b[3].desc, 0xA5, sizeof b[3].desc);    /* in the band, unlike */
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 1, b, 4, pr, 1, NULL, work, bytes, amb, &n), EPR_OK);
+    assert_int_equal(n, 0);
+    assert_int_equal(amb[0], 0);
+    b[3].desc[5] = 0x5A;   /* still 248 bits away: the ratio test keeps the match apart */
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 1, b, 4, pr, 1, NULL, work, bytes, amb, &n), EPR_OK);
+    assert_int_equal(amb[0], 0);
+    memset(b[3].desc, 0x5A, 29);   /* 24 bits: alike */
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 1, b, 4, pr, 1, NULL, work, bytes, amb, &n), EPR_OK);
+    assert_int_equal(n, 1);
+    assert_int_equal(amb[0], 1);
+    b[3].y = 61;   /* 11 px off the row: Sampson 11 / sqrt(2) = 7.8, in the band */
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 1, b, 4, pr, 1, NULL, work, bytes, amb, &n), EPR_OK);
+    assert_int_equal(amb[0], 1);
+    b[3].y = 65;   /* 15 px: Sampson 10.6 */
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 1, b, 4, pr, 1, NULL, work, bytes, amb, &n), EPR_OK);
+    assert_int_equal(amb[0], 0);
+    b[2].y = 50;   /* the exact copy 50 px along the row */
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 1, b, 4, pr, 1, NULL, work, bytes, amb, &n), EPR_OK);
+    assert_int_equal(amb[0], 1);
+}
+
+/* Random features (descriptors in six families, so that many look alike)
+ * and F of three kinds (lines mostly horizontal, mostly vertical, through
+ * an epipole in the image): the flags of the plain rule. */
+static void test_ambiguity_reference(void **state)
+{
+    static epr_feature a[MAXF], b[MAXF];
+    static epr_features_pair pr[MAXF];
+    static uint8_t work[80 * MAXF + 2048], amb[MAXF];
+    uint32_t seed = 4242u;
+    size_t flagged = 0, tested = 0;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 45; trial++) {
+        epr_mat3 Fm;
+        epr_features_ambiguity_config c;
+        size_t i, k, na = 20 + lcg(&seed) % 300, nb = 1 + lcg(&seed) % 450, n = 1 + lcg(&seed) % 200, cnt = 0;
+        size_t bytes = 0, want = 0;
+        for (i = 0; i < 9; i++) Fm.m[i] = ((double)(lcg(&seed) % 2001) - 1000.0) / 1000.0;
+        if (trial % 3 == 0) { Fm.m[0] *= 1e-6; Fm.m[1] *= 1e-6; Fm.m[3] *= 1e-6; Fm.m[4] *= 1e-6;
+                              Fm.m[2] *= 1e-3; Fm.m[6] *= 1e-3; Fm.m[8] *= 1e-3; }
+        if (trial % 3 == 1) { Fm.m[0] *= 1e-6; Fm.m[1] *= 1e-6; Fm.m[3] *= 1e-6; Fm.m[4] *= 1e-6;
+                              Fm.m[5] *= 1e-3; Fm.m[7] *= 1e-3; Fm.m[8] *= 1e-3; }
+        for (i = 0; i < MAXF; i++)
+            for (k = 0; k < 2; k++) {
+                epr_feature *f = k ? &b[i] : &a[i];
+                int ch;
+                f->x = (float)(lcg(&seed) % 64000) / 100.0f;
+                f->y = (float)(lcg(&seed) % 48000) / 100.0f;
+                for (ch = 0; ch < EPR_FEATURES_DESC_BYTES; ch++)
+                    f->desc[ch] = (uint8_t)(ch < 29 ? ((i % 6u) * 41u + (unsigned)ch) & 0xFF : lcg(&seed) & 0xFF);
+            }
+        if (trial % 3 == 2) {   /* F = [e]x, e = (300, 200), left feature 0 on it */
+            memset(Fm.m, 0, sizeof Fm.m);
+            Fm.m[1] = -1.0; Fm.m[2] = 200.0; Fm.m[3] = 1.0; Fm.m[5] = -300.0; Fm.m[6] = -200.0; Fm.m[7] = 300.0;
+            a[0].x = 300.0f; a[0].y = 200.0f;
+        }
+        for (i = 0; i < n; i++) {
+            pr[i].a = (uint32_t)(i == 0 ? 0 : lcg(&seed) % na);
+            pr[i].b = (uint32_t)(lcg(&seed) % nb);
+        }
+        epr_features_ambiguity_config_default(&c);
+        c.band = 1.0 + (double)(trial % 4) * 4.0;
+        c.near = (double)(trial % 5);
+        c.max_distance = trial % 2 ? 24 : 0;
+        assert_int_equal(epr_features_ambiguity_workspace_size(nb, &bytes), EPR_OK);
+        assert_true(bytes <= sizeof work);
+        assert_int_equal(epr_features_ambiguous(&Fm, a, na, b, nb, pr, n, &c, work + 3, bytes, amb, &cnt), EPR_OK);
+        for (i = 0; i < n; i++) {
+            int r = amb_ref(&Fm, &a[pr[i].a], &b[pr[i].b], b, nb, &c);
+            assert_int_equal(amb[i], r);
+            want += (size_t)r;
+        }
+        assert_int_equal(cnt, want);
+        flagged += want;
+        tested += n;
+    }
+    assert_true(flagged > tested / 10 && flagged < tested - tested / 10);   /* both answers exercised */
+}
+
+/* Every status of epr_features_ambiguous and its size query. */
+static void test_ambiguity_statuses(void **state)
+{
+    static epr_feature a[2], b[2];
+    static uint8_t work[4096];
+    epr_features_pair pr[1] = {{0, 1, 0}};
+    epr_features_ambiguity_config c, d;
+    epr_mat3 Fb = k_rows_F;
+    uint8_t amb[1];
+    size_t n = 7, bytes = 0;
+    (void)state;
+    memset(a, 0, sizeof a);
+    memset(b, 0, sizeof b);
+    assert_int_equal(epr_features_ambiguity_config_default(NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_ambiguity_config_default(&d), EPR_OK);
+    assert_true(d.band == 10.0 && d.near == 4.0 && d.ratio == 0.8 && d.max_distance == 24);
+    assert_int_equal(epr_features_ambiguity_workspace_size(2, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_ambiguity_workspace_size(EPR_FEATURES_MAX_FEATURES + 1, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_ambiguity_workspace_size(2, &bytes), EPR_OK);
+#define AMB(F_, a_, na_, b_, nb_, p_, np_, c_, w_, wb_, o_) \
+    epr_features_ambiguous(F_, a_, na_, b_, nb_, p_, np_, c_, w_, wb_, o_, &n)
+    assert_int_equal(epr_features_ambiguous(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes, amb, NULL), EPR_ERR_NULL);
+    assert_int_equal(AMB(NULL, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_NULL);
+    assert_int_equal(n, 0);
+    assert_int_equal(AMB(&k_rows_F, NULL, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_NULL);
+    assert_int_equal(AMB(&k_rows_F, a, 2, NULL, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_NULL);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, NULL, 1, NULL, work, bytes, amb), EPR_ERR_NULL);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, NULL, bytes, amb), EPR_ERR_NULL);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes, NULL), EPR_ERR_NULL);
+    assert_int_equal(AMB(&k_rows_F, a, EPR_FEATURES_MAX_FEATURES + 1, b, 2, pr, 1, NULL, work, bytes, amb),
+                     EPR_ERR_SIZE);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, EPR_FEATURES_MAX_FEATURES + 1, pr, 1, NULL, work, bytes, amb),
+                     EPR_ERR_SIZE);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, EPR_FEATURES_MAX_FEATURES + 1, NULL, work, bytes, amb),
+                     EPR_ERR_SIZE);
+    Fb.m[4] = NAN;
+    assert_int_equal(AMB(&Fb, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_NOT_FINITE);
+    memset(Fb.m, 0, sizeof Fb.m);
+    assert_int_equal(AMB(&Fb, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_RANK);
+    b[1].y = INFINITY;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_NOT_FINITE);
+    b[1].y = 0;
+    c = d; c.band = NAN;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_NOT_FINITE);
+    c = d; c.near = INFINITY;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_NOT_FINITE);
+    c = d; c.ratio = NAN;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_NOT_FINITE);
+    c = d; c.band = 0.0;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_ARG);
+    c = d; c.near = -1.0;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_ARG);
+    c = d; c.ratio = 1.5;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_ARG);
+    c = d; c.max_distance = 257;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_ARG);
+    c = d; c.max_distance = -1;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, &c, work, bytes, amb), EPR_ERR_ARG);
+    pr[0].b = 2;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_ARG);
+    pr[0].b = 1; pr[0].a = 2;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_ERR_ARG);
+    pr[0].a = 0;
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes - 1, amb), EPR_ERR_WORKSPACE);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 2, pr, 1, NULL, work, bytes, amb), EPR_OK);
+    assert_int_equal(AMB(&k_rows_F, a, 2, b, 0, pr, 0, NULL, work, bytes, amb), EPR_OK);
+    assert_int_equal(n, 0);
+#undef AMB
+}
+
 /* Random features and F of three kinds (lines mostly horizontal, mostly
  * vertical, through an epipole inside the image, a left feature on the
  * epipole): the grid matcher gives exactly the pairs and positions of the
@@ -1752,6 +1944,9 @@ int main(void)
         cmocka_unit_test(test_refine_template_kernels),
         cmocka_unit_test(test_refine_start),
         cmocka_unit_test(test_refine_statuses),
+        cmocka_unit_test(test_ambiguity_rules),
+        cmocka_unit_test(test_ambiguity_reference),
+        cmocka_unit_test(test_ambiguity_statuses),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -489,91 +489,41 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
 }
 
 
-/* The ambiguity check of the written inliers. A written match is
- * ambiguous when another right feature, more than AMB_NEAR px from its
- * own, lies within Sampson distance AMB_BAND of its epipolar line and
- * looks alike: its Hamming distance to the left feature is at most
- * AMB_HAMMING, or the match's own is not below AMB_RATIO times it (the
- * guided ratio test over a wider band). A repeated pattern along the
+
+/* The ambiguity check of the written inliers (epr_features_ambiguous,
+ * defaults: another right feature within 10 px Sampson of a match's
+ * epipolar line, more than 4 px from its own, that looks alike: Hamming
+ * <= 24 or not beaten by the ratio 0.8). A repeated pattern along the
  * epipolar lines (a chessboard, tiles) gives such matches, and a set of
  * them matched a period or two off is a fake plane that a bent F takes
  * in: the echo test misses it when the off-plane inliers are not the
  * plane's own points. Measured on chessboard scenes, see MATCHER.md. */
-#define AMB_BAND 10.0
-#define AMB_NEAR 4.0
-#define AMB_RATIO 0.8
-#define AMB_HAMMING 24
 #define AMB_MIN 8
 
-static unsigned desc_distance(const uint8_t *p, const uint8_t *q)
-{
-    unsigned d = 0;
-    size_t k;
-    for (k = 0; k < EPR_FEATURES_DESC_BYTES; k += 8) {
-        uint64_t a, b;
-        memcpy(&a, p + k, 8);
-        memcpy(&b, q + k, 8);
-        a ^= b;   /* SWAR popcount */
-        a = a - ((a >> 1) & 0x5555555555555555ull);
-        a = (a & 0x3333333333333333ull) + ((a >> 2) & 0x3333333333333333ull);
-        a = (a + (a >> 4)) & 0x0f0f0f0f0f0f0f0full;
-        d += (unsigned)((a * 0x0101010101010101ull) >> 56);
-    }
-    return d;
-}
-
-/* Bound of |F^T x1|^2 (its first two terms) over the right image: the
- * largest at a corner (convex), for a cheap band pre-test. */
-static double right_bmax(const epr_mat3 *F, double w, double h)
-{
-    double m = 0.0;
-    int k;
-    for (k = 0; k < 4; k++) {
-        double x = (k & 1) ? w : 0.0, y = (k & 2) ? h : 0.0;
-        double b0 = F->m[0] * x + F->m[3] * y + F->m[6], b1 = F->m[1] * x + F->m[4] * y + F->m[7];
-        m = b0 * b0 + b1 * b1 > m ? b0 * b0 + b1 * b1 : m;
-    }
-    return m;
-}
-
-/* Whether the pair p is ambiguous under F (see AMB_BAND); bmax from
- * right_bmax. */
-static int ambiguous(const mctx *c, const epr_mat3 *F, const epr_features_pair *p, double bmax)
-{
-    const epr_feature *fa = &c->a.f[p->a], *fb = &c->b.f[p->b];
-    const double *f = F->m;
-    double l0 = f[0] * fa->x + f[1] * fa->y + f[2], l1 = f[3] * fa->x + f[4] * fa->y + f[5];
-    double l2 = f[6] * fa->x + f[7] * fa->y + f[8], lim = AMB_BAND * sqrt(l0 * l0 + l1 * l1 + bmax);
-    unsigned d1 = desc_distance(fa->desc, fb->desc);
-    size_t j;
-    for (j = 0; j < c->b.n; j++) {
-        const epr_feature *q = &c->b.f[j];
-        double e = l0 * q->x + l1 * q->y + l2, dx = q->x - fb->x, dy = q->y - fb->y, b0, b1;
-        unsigned d2;
-        if (!(fabs(e) <= lim) || dx * dx + dy * dy <= AMB_NEAR * AMB_NEAR) continue;
-        b0 = f[0] * q->x + f[3] * q->y + f[6];   /* Sampson distance <= AMB_BAND */
-        b1 = f[1] * q->x + f[4] * q->y + f[7];
-        if (!(e * e <= AMB_BAND * AMB_BAND * (l0 * l0 + l1 * l1 + b0 * b0 + b1 * b1))) continue;
-        d2 = desc_distance(fa->desc, q->desc);
-        if (d2 <= AMB_HAMMING || !((double)d1 < AMB_RATIO * (double)d2)) return 1;
-    }
-    return 0;
-}
-
 /* The written inliers g[mask] of F (pairs: their features) split into
- * the unambiguous ones u[*nu] and the ambiguous ones a[*na]. */
-static void split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g, const epr_features_pair *pairs,
-                            const unsigned char *mask, size_t n, epr_match *u, size_t *nu, epr_match *a,
-                            size_t *na)
+ * the unambiguous ones u[*nu] and the ambiguous ones a[*na]; p[n] and
+ * flag[n] scratch. */
+static epr_status split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
+                                  const epr_features_pair *pairs, const unsigned char *mask, size_t n,
+                                  epr_features_pair *p, uint8_t *flag, epr_match *u, size_t *nu, epr_match *a,
+                                  size_t *na)
 {
-    double bmax = right_bmax(F, (double)c->b.g.width, (double)c->b.g.height);
-    size_t i;
+    size_t i, k = 0, wb = 0, cnt = 0;
+    void *work = NULL;
+    epr_status st = epr_features_ambiguity_workspace_size(c->b.n, &wb);
+    if (st == EPR_OK) st = (work = malloc(wb)) ? EPR_OK : EPR_ERR_WORKSPACE;
+    for (i = 0; i < n; i++)
+        if (mask[i]) p[k++] = pairs[i];
+    if (st == EPR_OK)
+        st = epr_features_ambiguous(F, c->a.f, c->a.n, c->b.f, c->b.n, p, k, NULL, work, wb, flag, &cnt);
+    free(work);
     *nu = *na = 0;
-    for (i = 0; i < n; i++) {
+    for (i = 0, k = 0; st == EPR_OK && i < n; i++) {
         if (!mask[i]) continue;
-        if (ambiguous(c, F, &pairs[i], bmax)) a[(*na)++] = g[i];
+        if (flag[k++]) a[(*na)++] = g[i];
         else u[(*nu)++] = g[i];
     }
+    return st;
 }
 
 /* Refuse (planar) written inliers that an ambiguous part bends: with at
@@ -586,12 +536,13 @@ static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
                                   const epr_features_pair *pairs, const unsigned char *mask, size_t n)
 {
     epr_match *u = (epr_match *)malloc((n + 1) * sizeof *u), *a = (epr_match *)malloc((n + 1) * sizeof *a);
-    unsigned char *um = (unsigned char *)malloc(n + 1);
+    epr_features_pair *p = (epr_features_pair *)malloc((n + 1) * sizeof *p);
+    unsigned char *um = (unsigned char *)malloc(2 * n + 1);
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
     size_t nu = 0, na = 0, i, in = 0;
-    epr_status st = !u || !a || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
-    if (st == EPR_OK) split_ambiguous(c, F, g, pairs, mask, n, u, &nu, a, &na);
+    epr_status st = !u || !a || !p || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
+    if (st == EPR_OK) st = split_ambiguous(c, F, g, pairs, mask, n, p, um + n, u, &nu, a, &na);
     if (st == EPR_OK && na >= AMB_MIN) {
         st = epr_fundamental_ransac(u, nu, &rp, um, &r);
         for (i = 0; !EPR_FAILED(st) && i < na; i++) {
@@ -600,7 +551,7 @@ static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
         }
         if (st != EPR_ERR_WORKSPACE) st = EPR_FAILED(st) || 2 * in < na ? EPR_ERR_PLANAR : EPR_OK;
     }
-    free(u); free(a); free(um);
+    free(u); free(a); free(p); free(um);
     return st;
 }
 

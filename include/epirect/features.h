@@ -298,6 +298,55 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
                                           size_t work_bytes, epr_match *m, epr_features_pair *pairs,
                                           size_t capacity, size_t *count);
 
+typedef struct epr_features_ambiguity_config {
+    /* Band half-width about a match's epipolar line: a right feature is in
+     * the band when its Sampson distance to the left feature under F is
+     * at most this, px, > 0. Default 10.0. */
+    double band;
+    /* Right features at most this far from the match's own, px, are the
+     * same corner (not another one), >= 0. Default 4.0. */
+    double near;
+    /* Looks alike: the match's own Hamming distance is not below ratio
+     * times the other's, in (0, 1]. Default 0.8. */
+    double ratio;
+    /* Looks alike also: a Hamming distance to the left feature of at
+     * most this, 0..256. Default 24. */
+    int max_distance;
+} epr_features_ambiguity_config;
+
+/* Fill *cfg with the defaults above. Errors: NULL. */
+epr_status epr_features_ambiguity_config_default(epr_features_ambiguity_config *cfg);
+
+/* Bytes of workspace epr_features_ambiguous needs for nb right features
+ * (about 64 nb + 1600), any alignment. Errors: NULL, SIZE (nb over
+ * EPR_FEATURES_MAX_FEATURES). */
+epr_status epr_features_ambiguity_workspace_size(size_t nb, size_t *bytes);
+
+/* Which matches a repeated pattern along their epipolar lines makes
+ * ambiguous: ambiguous[i] = 1 when some right feature other than
+ * b[pairs[i].b] (more than cfg->near px from it) lies within cfg->band
+ * (Sampson, under F, x1^T F x0 = 0) of the line of a[pairs[i].a] and
+ * looks alike (see the config), else 0; *count of them. cfg NULL:
+ * defaults. Deterministic, independent of the order of b.
+ * Cost, bounded: O(nb) to bucket b in square cells of about 2 features;
+ * per pair a Hamming distance and, in the strips (cell columns or rows,
+ * whichever the line is nearer) the band crosses, one band test per
+ * feature of the cells within the band's extent there: for N features
+ * spread over the image about N^0.5 strips and 2 (2 band' + side) / side
+ * tests each, band' the band's half-width in px (band sqrt(1 + B / |l|^2),
+ * B the largest |(F^T x1)_{1,2}|^2 over the strip), and a Hamming
+ * distance per feature in the band; it stops at the first alike one. A
+ * line whose first two terms vanish (or positions beyond 1e7 px) tests
+ * every right feature.
+ * Errors: NULL, NOT_FINITE (F, a position, band, near or ratio), RANK
+ * (F = 0), SIZE (na, nb or n over EPR_FEATURES_MAX_FEATURES), ARG (config
+ * out of range, a pair's index beyond na or nb), WORKSPACE (work_bytes
+ * below epr_features_ambiguity_workspace_size). On error *count is 0. */
+epr_status epr_features_ambiguous(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
+                                  size_t nb, const epr_features_pair *pairs, size_t n,
+                                  const epr_features_ambiguity_config *cfg, void *work, size_t work_bytes,
+                                  uint8_t *ambiguous, size_t *count);
+
 /* ---- sub-pixel refinement of matches on the pixels ---- */
 
 /* An 8-bit gray image: row y at data + y * stride. */
