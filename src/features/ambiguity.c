@@ -104,24 +104,21 @@ static void amb_build(amb_grid *g, const double *f, const epr_feature *b, size_t
     memset(g, 0, sizeof *g);
     g->all = 1;
     g->rec = bm + 2 * cap;
-    for (j = 0; j < nb; j++) {
-        double b0 = f[0] * b[j].x + f[3] * b[j].y + f[6], b1 = f[1] * b[j].x + f[4] * b[j].y + f[7];
-        g->rec[4 * j] = b[j].x;
-        g->rec[4 * j + 1] = b[j].y;
-        g->rec[4 * j + 2] = b0 * b0;
-        g->rec[4 * j + 3] = b1 * b1;
+    x0 = y0 = HUGE_VAL;
+    x1 = y1 = -HUGE_VAL;
+    for (j = 0; j < nb; j++) {   /* the records, and the features' box */
+        double x = b[j].x, y = b[j].y, b0 = f[0] * x + f[3] * y + f[6], b1 = f[1] * x + f[4] * y + f[7];
+        double *r = g->rec + 4 * j;
+        r[0] = x;
+        r[1] = y;
+        r[2] = b0 * b0;
+        r[3] = b1 * b1;
+        if (x < x0) x0 = x;
+        if (x > x1) x1 = x;
+        if (y < y0) y0 = y;
+        if (y > y1) y1 = y;
     }
-    if (nb == 0)
-        return;
-    x0 = x1 = b[0].x;
-    y0 = y1 = b[0].y;
-    for (j = 1; j < nb; j++) {
-        x0 = b[j].x < x0 ? b[j].x : x0;
-        y0 = b[j].y < y0 ? b[j].y : y0;
-        x1 = b[j].x > x1 ? b[j].x : x1;
-        y1 = b[j].y > y1 ? b[j].y : y1;
-    }
-    if (!(x0 >= -1e7 && y0 >= -1e7 && x1 <= 1e7 && y1 <= 1e7))
+    if (nb == 0 || !(x0 >= -1e7 && y0 >= -1e7 && x1 <= 1e7 && y1 <= 1e7))
         return;
     g->s = sqrt((x1 - x0 + 1.0) * (y1 - y0 + 1.0) / (double)(nb / AMB_PER_CELL + 1));
     for (;; g->s *= 1.25) {
@@ -280,12 +277,10 @@ static size_t amb_bytes(size_t nb)
 
 epr_status epr_features_ambiguity_workspace_size(size_t nb, size_t *bytes)
 {
-    if (!bytes)
-        return EPR_ERR_NULL;
-    if (nb > EPR_FEATURES_MAX_FEATURES)
-        return EPR_ERR_SIZE;
-    *bytes = amb_bytes(nb);
-    return EPR_OK;
+    epr_status s = !bytes ? EPR_ERR_NULL : (nb > EPR_FEATURES_MAX_FEATURES ? EPR_ERR_SIZE : EPR_OK);
+    if (s == EPR_OK)
+        *bytes = amb_bytes(nb);
+    return s;
 }
 
 epr_status epr_features_ambiguous(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
