@@ -17,13 +17,17 @@ epr_status epr_features_ambiguity_config_default(epr_features_ambiguity_config *
     return EPR_OK;
 }
 
-/* Cells: square, of about AMB_PER_CELL features each over the right
- * features' box, at most nb + AMB_SLACK per orientation. */
+/* Strips as wide as square cells of about AMB_PER_CELL features each over
+ * the right features' box, at most amb_strips per orientation, each cut
+ * into rows AMB_ROWS times shorter (fewer features tested beyond the
+ * band's ends), at most amb_cap cells per orientation. */
 #define AMB_PER_CELL 2
+#define AMB_ROWS 4
 #define AMB_SLACK 64
-static size_t amb_cap(size_t nb) { return nb + AMB_SLACK; }
+static size_t amb_strips(size_t nb) { return nb / AMB_PER_CELL + AMB_SLACK; }
+static size_t amb_cap(size_t nb) { return AMB_ROWS * amb_strips(nb); }
 
-/* The right features in cells of side s, for one line orientation: n
+/* The right features in cells s wide and h high, for one line orientation: n
  * strips along u (x for lines nearer horizontal, y otherwise), each of m
  * cells along v, so that the cells of strip k along v are k m .. k m + m - 1
  * and their features order[start[k m] .. start[k m + m]) lie together.
@@ -39,7 +43,7 @@ typedef struct amb_axis {
  * feature j's x, y and the squares of its terms b0, b1 (they depend on F
  * only): the band test then takes the denominator's sum in its order. */
 typedef struct amb_grid {
-    double s, is;
+    double s, is, h, ih;
     int all;
     double *rec;
     amb_axis ax[2];
@@ -59,7 +63,7 @@ static int amb_idx(double t, double t0, double is, int n)
 static size_t amb_cell(const amb_grid *g, const amb_axis *x, const epr_feature *f)
 {
     double u = x->vi ? f->x : f->y, v = x->vi ? f->y : f->x;
-    return (size_t)amb_idx(u, x->u0, g->is, x->n) * (size_t)x->m + (size_t)amb_idx(v, x->v0, g->is, x->m);
+    return (size_t)amb_idx(u, x->u0, g->is, x->n) * (size_t)x->m + (size_t)amb_idx(v, x->v0, g->ih, x->m);
 }
 
 /* Bound of |b|^2, b = (F^T x1)_{0,1} affine in x1, over the box of centre
@@ -88,8 +92,8 @@ static void amb_fill(const amb_grid *g, amb_axis *x, const double *f, const epr_
         x->start[j] = x->start[j - 1];
     x->start[0] = 0;
     for (k = 0; k < x->n; k++) {
-        double cu = x->u0 + (k + 0.5) * g->s, cv = x->v0 + 0.5 * x->m * g->s;
-        double hu = 0.5 * g->s, hv = 0.5 * x->m * g->s;
+        double cu = x->u0 + (k + 0.5) * g->s, cv = x->v0 + 0.5 * x->m * g->h;
+        double hu = 0.5 * g->s, hv = 0.5 * x->m * g->h;
         x->bm[k] = x->vi ? amb_bound(f, cu, cv, hu, hv) : amb_bound(f, cv, cu, hv, hu);
     }
 }
@@ -100,10 +104,10 @@ static void amb_build(amb_grid *g, const double *f, const epr_feature *b, size_t
 {
     double x0, y0, x1, y1;
     size_t j, cap = amb_cap(nb);
-    int nx, ny;
+    int nx, ny, mx, my;
     memset(g, 0, sizeof *g);
     g->all = 1;
-    g->rec = bm + 2 * cap;
+    g->rec = bm + 2 * amb_strips(nb);
     x0 = y0 = HUGE_VAL;
     x1 = y1 = -HUGE_VAL;
     for (j = 0; j < nb; j++) {   /* the records, and the features' box */
@@ -122,22 +126,27 @@ static void amb_build(amb_grid *g, const double *f, const epr_feature *b, size_t
         return;
     g->s = sqrt((x1 - x0 + 1.0) * (y1 - y0 + 1.0) / (double)(nb / AMB_PER_CELL + 1));
     for (;; g->s *= 1.25) {
+        g->h = g->s / AMB_ROWS;
         nx = (int)((x1 - x0) / g->s) + 1;
         ny = (int)((y1 - y0) / g->s) + 1;
-        if ((double)nx * (double)ny <= (double)cap)
+        mx = (int)((x1 - x0) / g->h) + 1;
+        my = (int)((y1 - y0) / g->h) + 1;
+        if ((size_t)nx <= amb_strips(nb) && (size_t)ny <= amb_strips(nb) && (double)nx * (double)my <= (double)cap &&
+            (double)ny * (double)mx <= (double)cap)
             break;
     }
     g->is = 1.0 / g->s;
+    g->ih = 1.0 / g->h;
     for (j = 0; j < 2; j++) {
         amb_axis *x = &g->ax[j];
         x->vi = j == 0;
         x->n = j == 0 ? nx : ny;
-        x->m = j == 0 ? ny : nx;
+        x->m = j == 0 ? my : mx;
         x->u0 = j == 0 ? x0 : y0;
         x->v0 = j == 0 ? y0 : x0;
         x->start = w32 + j * (cap + 1 + nb);
         x->order = x->start + cap + 1;
-        x->bm = bm + j * cap;
+        x->bm = bm + j * amb_strips(nb);
         amb_fill(g, x, f, b, nb);
     }
     g->all = 0;
@@ -230,10 +239,10 @@ static int amb_scan(amb_one *o, const amb_grid *g, size_t nb)
         double va = al + be * (x->u0 + k * g->s), vb = al + be * (x->u0 + (k + 1) * g->s);
         double hv = c1 * sqrt(l2 + x->bm[k]) + c2, lo = (va < vb ? va : vb) - hv, hi = (va < vb ? vb : va) + hv;
         uint32_t i, ie;
-        if (!(hi >= x->v0 && lo <= x->v0 + x->m * g->s))
+        if (!(hi >= x->v0 && lo <= x->v0 + x->m * g->h))
             continue;
-        i = x->start[(size_t)k * (size_t)x->m + (size_t)amb_idx(lo, x->v0, g->is, x->m)];
-        ie = x->start[(size_t)k * (size_t)x->m + (size_t)amb_idx(hi, x->v0, g->is, x->m) + 1];
+        i = x->start[(size_t)k * (size_t)x->m + (size_t)amb_idx(lo, x->v0, g->ih, x->m)];
+        ie = x->start[(size_t)k * (size_t)x->m + (size_t)amb_idx(hi, x->v0, g->ih, x->m) + 1];
         for (; i < ie; i++)
             if (amb_try(o, x->order[i]))
                 return 1;
@@ -269,7 +278,7 @@ static epr_status amb_check(const epr_mat3 *F, const epr_feature *a, size_t na, 
 /* Workspace: 7 bytes of alignment slack, the grid, per orientation the
  * strips' bounds (double), the features' records (4 doubles each), per
  * orientation the cell starts and the order (32-bit words). */
-static size_t amb_words(size_t nb) { return 2 * amb_cap(nb) + 4 * nb; }
+static size_t amb_words(size_t nb) { return 2 * amb_strips(nb) + 4 * nb; }
 static size_t amb_bytes(size_t nb)
 {
     return 7 + sizeof(amb_grid) + amb_words(nb) * sizeof(double) + 2 * (amb_cap(nb) + 1 + nb) * sizeof(uint32_t);
