@@ -318,7 +318,7 @@ typedef struct epr_features_ambiguity_config {
 epr_status epr_features_ambiguity_config_default(epr_features_ambiguity_config *cfg);
 
 /* Bytes of workspace epr_features_ambiguous needs for nb right features
- * (about 64 nb + 1600), any alignment. Errors: NULL, SIZE (nb over
+ * (about 64 nb + 3300), any alignment. Errors: NULL, SIZE (nb over
  * EPR_FEATURES_MAX_FEATURES). */
 epr_status epr_features_ambiguity_workspace_size(size_t nb, size_t *bytes);
 
@@ -328,16 +328,16 @@ epr_status epr_features_ambiguity_workspace_size(size_t nb, size_t *bytes);
  * (Sampson, under F, x1^T F x0 = 0) of the line of a[pairs[i].a] and
  * looks alike (see the config), else 0; *count of them. cfg NULL:
  * defaults. Deterministic, independent of the order of b.
- * Cost, bounded: O(nb) to bucket b in square cells of about 2 features;
- * per pair a Hamming distance and, in the strips (cell columns or rows,
- * whichever the line is nearer) the band crosses, one band test per
- * feature of the cells within the band's extent there: for N features
- * spread over the image about N^0.5 strips and 2 (2 band' + side) / side
- * tests each, band' the band's half-width in px (band sqrt(1 + B / |l|^2),
- * B the largest |(F^T x1)_{1,2}|^2 over the strip), and a Hamming
- * distance per feature in the band; it stops at the first alike one. A
- * line whose first two terms vanish (or positions beyond 1e7 px) tests
- * every right feature.
+ * Cost, bounded: O(nb) to bucket b in strips as wide as square cells of
+ * about 2 features, cut in rows a quarter as high; per pair a Hamming
+ * distance and, in each strip (columns or rows, whichever the line is
+ * nearer) the band crosses, one band test per feature of the rows within
+ * the band's extent there (half-width band sqrt(1 + B / |l|^2) px, B the
+ * largest |(F^T x1)_{1,2}|^2 over the strip, l the line), and a Hamming
+ * distance per feature in the band, until one looks alike: for N features
+ * spread over the image O(N^0.5) strips and O(band' N^0.5) tests per pair,
+ * band' the band's half-width in cell sides. A line whose first two terms
+ * vanish (or positions beyond 1e7 px) tests every right feature.
  * Errors: NULL, NOT_FINITE (F, a position, band, near or ratio), RANK
  * (F = 0), SIZE (na, nb or n over EPR_FEATURES_MAX_FEATURES), ARG (config
  * out of range, a pair's index beyond na or nb), WORKSPACE (work_bytes
