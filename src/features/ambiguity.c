@@ -125,7 +125,7 @@ static void amb_build(amb_grid *g, const double *f, const epr_feature *b, size_t
     if (nb == 0 || !(x0 >= -1e7 && y0 >= -1e7 && x1 <= 1e7 && y1 <= 1e7))
         return;
     g->s = sqrt((x1 - x0 + 1.0) * (y1 - y0 + 1.0) / (double)(nb / AMB_PER_CELL + 1));
-    for (;; g->s *= 1.25) {
+    for (;;) {   /* grown until the cells fit (w / s <= sqrt(w nb): no int overflow) */
         g->h = g->s / AMB_ROWS;
         nx = (int)((x1 - x0) / g->s) + 1;
         ny = (int)((y1 - y0) / g->s) + 1;
@@ -134,6 +134,7 @@ static void amb_build(amb_grid *g, const double *f, const epr_feature *b, size_t
         if ((size_t)nx <= amb_strips(nb) && (size_t)ny <= amb_strips(nb) && (double)nx * (double)my <= (double)cap &&
             (double)ny * (double)mx <= (double)cap)
             break;
+        g->s *= 1.25;
     }
     g->is = 1.0 / g->s;
     g->ih = 1.0 / g->h;
