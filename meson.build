@@ -82,6 +82,7 @@ epr_sources = files(
   'src/features/guided_popcnt.c',
   'src/features/guided_avx2.c',
   'src/features/guided_avx512.c',
+  'src/features/ambiguity.c',
   'src/features/refine.c',
   'src/features/refine_avx2.c',
   'src/features/verify.c',

@@ -509,13 +509,80 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
     return st == EPR_ERR_PLANAR || st == EPR_ERR_WORKSPACE ? st : EPR_OK;
 }
 
+
+
+/* The ambiguity check of the written inliers (epr_features_ambiguous,
+ * defaults: another right feature within 10 px Sampson of a match's
+ * epipolar line, more than 4 px from its own, that looks alike: Hamming
+ * <= 24 or not beaten by the ratio 0.8). A repeated pattern along the
+ * epipolar lines (a chessboard, tiles) gives such matches, and a set of
+ * them matched a period or two off is a fake plane that a bent F takes
+ * in: the echo test misses it when the off-plane inliers are not the
+ * plane's own points. Measured on chessboard scenes, see MATCHER.md. */
+#define AMB_MIN 8
+
+/* The written inliers g[mask] of F (pairs: their features) split into
+ * the unambiguous ones u[*nu] and the ambiguous ones a[*na]; p[n] and
+ * flag[n] scratch. */
+static epr_status split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
+                                  const epr_features_pair *pairs, const unsigned char *mask, size_t n,
+                                  epr_features_pair *p, uint8_t *flag, epr_match *u, size_t *nu, epr_match *a,
+                                  size_t *na)
+{
+    size_t i, k = 0, wb = 0, cnt = 0;
+    void *work = NULL;
+    epr_status st = epr_features_ambiguity_workspace_size(c->b.n, &wb);
+    if (st == EPR_OK) st = (work = malloc(wb)) ? EPR_OK : EPR_ERR_WORKSPACE;
+    for (i = 0; i < n; i++)
+        if (mask[i]) p[k++] = pairs[i];
+    if (st == EPR_OK)
+        st = epr_features_ambiguous(F, c->a.f, c->a.n, c->b.f, c->b.n, p, k, NULL, work, wb, flag, &cnt);
+    free(work);
+    *nu = *na = 0;
+    for (i = 0, k = 0; st == EPR_OK && i < n; i++) {
+        if (!mask[i]) continue;
+        if (flag[k++]) a[(*na)++] = g[i];
+        else u[(*nu)++] = g[i];
+    }
+    return st;
+}
+
+/* Refuse (planar) written inliers that an ambiguous part bends: with at
+ * least AMB_MIN ambiguous ones, the unambiguous ones alone must give a
+ * robust F (rectify's first fit: defaults, seed 1) that is not planar and
+ * that keeps at least half of the ambiguous ones as inliers. A chessboard
+ * matched right keeps them (the board's corners fit the background's F);
+ * one matched a period or two off does not. */
+static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
+                                  const epr_features_pair *pairs, const unsigned char *mask, size_t n)
+{
+    epr_match *u = (epr_match *)malloc((n + 1) * sizeof *u), *a = (epr_match *)malloc((n + 1) * sizeof *a);
+    epr_features_pair *p = (epr_features_pair *)malloc((n + 1) * sizeof *p);
+    unsigned char *um = (unsigned char *)malloc(2 * n + 1);
+    epr_fundamental_ransac_params rp;
+    epr_fundamental_result r;
+    size_t nu = 0, na = 0, i, in = 0;
+    epr_status st = !u || !a || !p || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
+    if (st == EPR_OK) st = split_ambiguous(c, F, g, pairs, mask, n, p, um + n, u, &nu, a, &na);
+    if (st == EPR_OK && na >= AMB_MIN) {
+        st = epr_fundamental_ransac(u, nu, &rp, um, &r);
+        for (i = 0; !EPR_FAILED(st) && i < na; i++) {
+            double d;
+            in += epr_fundamental_sampson_distance(&r.F, &a[i], &d) == EPR_OK && d < rp.threshold;
+        }
+        if (st != EPR_ERR_WORKSPACE) st = EPR_FAILED(st) || 2 * in < na ? EPR_ERR_PLANAR : EPR_OK;
+    }
+    free(u); free(a); free(p); free(um);
+    return st;
+}
+
 /* The buffers of the tries, cap entries each: descriptor matches m and
  * their pairs, the current try's guided matches tg and mask tm, the best
  * try's g and mask (the two swapped when a try is better). */
 typedef struct mbufs {
     epr_match *m, *tg, *g;
     unsigned char *tm, *mask;
-    epr_features_pair *pairs;
+    epr_features_pair *pairs, *gp;   /* the current try's pairs, the best's */
     size_t cap;
 } mbufs;
 
@@ -540,7 +607,9 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
         if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
             epr_match *sw = b->g;
             unsigned char *sm = b->mask;
+            epr_features_pair *sp = b->gp;
             b->g = b->tg; b->tg = sw; b->mask = b->tm; b->tm = sm;
+            b->gp = b->pairs; b->pairs = sp;
             *s = t;
             best = ts;
         } else if (EPR_FAILED(best)) {
@@ -607,7 +676,8 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     b.tm = (unsigned char *)calloc(cap, 1);
     b.mask = (unsigned char *)calloc(cap, 1);
     b.pairs = (epr_features_pair *)malloc(cap * sizeof *b.pairs);
-    st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs ? EPR_ERR_WORKSPACE : EPR_OK;
+    b.gp = (epr_features_pair *)malloc(cap * sizeof *b.gp);
+    st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs || !b.gp ? EPR_ERR_WORKSPACE : EPR_OK;
     if (st == EPR_OK && c->o->coarse > 0 && 2 * (size_t)c->o->coarse <= (c->a.n > c->b.n ? c->a.n : c->b.n))
         st = coarse_pass(c, &mc, &b, s, &done);
     if (done) best = EPR_OK;
@@ -616,8 +686,9 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     if (st == EPR_OK && !done) best = tries(c, &b, MATCH_TRIES, s);
     *g = b.g;
     *mask = b.mask;
-    free(b.m); free(b.tg); free(b.tm); free(b.pairs);
     if (st == EPR_OK && !done && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
+    if (st == EPR_OK && !EPR_FAILED(best)) st = check_ambiguous(c, &s->F, *g, b.gp, *mask, s->guided);
+    free(b.m); free(b.tg); free(b.tm); free(b.pairs); free(b.gp);
     return st == EPR_OK ? best : st;
 }
 
