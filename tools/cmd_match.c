@@ -509,8 +509,6 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
     return st == EPR_ERR_PLANAR || st == EPR_ERR_WORKSPACE ? st : EPR_OK;
 }
 
-
-
 /* The ambiguity check of the written inliers (epr_features_ambiguous,
  * defaults: another right feature within 10 px Sampson of a match's
  * epipolar line, more than 4 px from its own, that looks alike: Hamming

@@ -108,9 +108,9 @@ def main():
         with open(args[k + 1]) as f:
             scenes = [ln.strip() for ln in f if ln.strip() and not ln.startswith('#')]
         del args[k:k + 2]
-    if not args:
+    if not args or args[0] in ('-h', '--help'):
         print(__doc__, file=sys.stderr)
-        return 1
+        return 0 if args else 1
     tmp = tempfile.mkdtemp(prefix='match_scenes.')
     try:
         norms = [[] for _ in args]
