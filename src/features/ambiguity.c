@@ -258,11 +258,8 @@ static epr_status amb_check(const epr_mat3 *F, const epr_feature *a, size_t na, 
     double fn = 0.0;
     if (na > EPR_FEATURES_MAX_FEATURES || nb > EPR_FEATURES_MAX_FEATURES || n > EPR_FEATURES_MAX_FEATURES)
         return EPR_ERR_SIZE;
-    for (i = 0; i < 9; i++) {
-        if (!isfinite(F->m[i]))
-            return EPR_ERR_NOT_FINITE;
-        fn += F->m[i] * F->m[i];
-    }
+    if (epr_features_F_norm2(F, &fn) != EPR_OK)
+        return EPR_ERR_NOT_FINITE;
     if (!isfinite(c->band) || !isfinite(c->near) || !isfinite(c->ratio))
         return EPR_ERR_NOT_FINITE;
     if (!(fn > 0.0))

@@ -383,4 +383,9 @@ int epr_features_half_row_avx2(const uint8_t *r0, const uint8_t *r1, int fy, int
 epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const epr_feature *b,
                                          size_t nb);
 
+/* EPR_ERR_NOT_FINITE when an entry of F is NaN/Inf, else EPR_OK and
+ * *norm2 = the sum of its squared entries in order (match.c); the F
+ * checks of guided matching, the ambiguity check and verify. */
+epr_status epr_features_F_norm2(const epr_mat3 *F, double *norm2);
+
 #endif

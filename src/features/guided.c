@@ -18,7 +18,6 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
                                const epr_feature *b, size_t nb,
                                const epr_features_guided_config *in, epr_features_guided_config *c)
 {
-    size_t i;
     double fn = 0.0;
     if (!F || !a || !b)
         return EPR_ERR_NULL;
@@ -28,11 +27,8 @@ static epr_status guided_check(const epr_mat3 *F, const epr_feature *a, size_t n
         *c = *in;
     else
         epr_features_guided_config_default(c);
-    for (i = 0; i < 9; i++) {
-        if (!isfinite(F->m[i]))
-            return EPR_ERR_NOT_FINITE;
-        fn += F->m[i] * F->m[i];
-    }
+    if (epr_features_F_norm2(F, &fn) != EPR_OK)
+        return EPR_ERR_NOT_FINITE;
     if (!isfinite(c->tolerance) || !isfinite(c->ratio))
         return EPR_ERR_NOT_FINITE;
     if (!(fn > 0.0))

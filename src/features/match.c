@@ -144,6 +144,19 @@ epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const 
     return EPR_OK;
 }
 
+epr_status epr_features_F_norm2(const epr_mat3 *F, double *norm2)
+{
+    size_t i;
+    double fn = 0.0;
+    for (i = 0; i < 9; i++) {
+        if (!isfinite(F->m[i]))
+            return EPR_ERR_NOT_FINITE;
+        fn += F->m[i] * F->m[i];
+    }
+    *norm2 = fn;
+    return EPR_OK;
+}
+
 static epr_status match_check(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                               const epr_features_match_config *in, epr_features_match_config *c)
 {

@@ -12,6 +12,7 @@
  * 800) 34 or more, books 52; 16 is about their geometric middle. */
 #include <math.h>
 #include "epirect/features.h"
+#include "features_internal.h"
 #include "kernel/sampson.h"
 
 /* Whether (x0, y0) <-> (x1, y1) lies within threshold px (Sampson) of F. */
@@ -30,11 +31,8 @@ static epr_status verify_check(const epr_mat3 *F, const epr_match *m, size_t n, 
         return EPR_ERR_NULL;
     if (n > EPR_FEATURES_MAX_FEATURES)
         return EPR_ERR_SIZE;
-    for (i = 0; i < 9; i++) {
-        if (!isfinite(F->m[i]))
-            return EPR_ERR_NOT_FINITE;
-        fn += F->m[i] * F->m[i];
-    }
+    if (epr_features_F_norm2(F, &fn) != EPR_OK)
+        return EPR_ERR_NOT_FINITE;
     if (!isfinite(threshold))
         return EPR_ERR_NOT_FINITE;
     for (i = 0; i < n; i++)
