@@ -4,7 +4,7 @@ each fed to the same rectifier and scored the same way, plus the matcher's
 speed against ORB's, in one run.
 
 usage: compare_match.py [--epirect PATH] [--pairs DIR] [--iterations K]
-                        [--only NAME ...] [--baseline PATH]
+                        [--only NAME ...] [--baseline PATH] [--keep-test]
 
 Pairs: books and rig_dev from PAIRS (default tools/eval/pairs: images,
 test.txt, meta.json), and synth640, made here by `epirect synth --size
@@ -21,7 +21,13 @@ result is scored with tools/eval/score.py's rect_figures on test.txt, also
 when rectify warns (status not_converged: the homographies are returned and
 the score shows whether they are usable). A refusal (non-zero exit, e.g.
 planar, epipole_in_image) is printed as such: no rectification returned.
-Columns: matches in the file, rectify's inliers, held-out RMS Sampson
+Held out for real: a match of a file that is also a test.txt match (all
+four coordinates within LEAK_PX = 0.5 px) is dropped before rectify (and
+counted in the `dropped` column): books' fit.txt and test.txt are OpenCV
+SIFT keypoints, and 20 of books' 30 test.txt matches are also in SIFT(4000)'s
+own match list; scored with them, SIFT is scored on its own input
+(--keep-test: keep them, the figures before this check).
+Columns: matches in the file (after that drop), dropped, rectify's inliers, held-out RMS Sampson
 distance of rectify's F (px), norm = normalised vertical disparity (px, the
 README's figure), max = largest |dy| (px), status.
 
@@ -104,6 +110,18 @@ def write_rows(path, rows):
             f.write('%.3f %.3f %.3f %.3f\n' % tuple(r))
 
 
+LEAK_PX = 0.5
+
+
+def drop_test_matches(path, test):
+    """Drop from the match file path the matches that are test.txt matches
+    (every coordinate within LEAK_PX); returns how many."""
+    rows = score.load_matches(path)
+    kept = [r for r in rows if not any(max(abs(a - b) for a, b in zip(r, t)) <= LEAK_PX for t in test)]
+    write_rows(path, kept)
+    return len(rows) - len(kept)
+
+
 def rectify_score(epirect, path, meta, test):
     """Figures of `epirect rectify --matches path` on test.txt (a dict)."""
     n = len(score.load_matches(path))
@@ -176,11 +194,12 @@ def one_pair(args, name, d, tmp):
                 continue
         else:
             write_rows(path, cv_matches(kind, a, b))
-        rows.append((kind, rectify_score(args.epirect, path, meta, test)))
+        dropped = 0 if args.keep_test else drop_test_matches(path, test)
+        rows.append((kind, dict(rectify_score(args.epirect, path, meta, test), dropped=dropped)))
     for kind, r in rows:
-        print('%-10s %-8s | %7s %7s | %7s %7s %7s | %s' % (
-            name, kind, r['matches'], fmt(r.get('inliers'), '%d'), fmt(r.get('F'), '%.3f'),
-            fmt(r.get('norm'), '%.3f'), fmt(r.get('max'), '%.3f'), r['status']))
+        print('%-10s %-8s | %7s %7s %7s | %7s %7s %7s | %s' % (
+            name, kind, r['matches'], fmt(r.get('dropped'), '%d'), fmt(r.get('inliers'), '%d'),
+            fmt(r.get('F'), '%.3f'), fmt(r.get('norm'), '%.3f'), fmt(r.get('max'), '%.3f'), r['status']))
     bins = [args.epirect] + ([args.baseline] if args.baseline else [])
     ms_o, ms_e = timings(bins, left, right, a, b, args.iterations)
     return name, ms_e, ms_o
@@ -193,6 +212,8 @@ def main():
     ap.add_argument('--iterations', type=int, default=5, help='timing runs per side (median)')
     ap.add_argument('--only', nargs='*', help='pair names (books rig_dev synth640)')
     ap.add_argument('--baseline', help='a second epirect binary timed in the same rounds')
+    ap.add_argument('--keep-test', action='store_true',
+                    help='keep the matches that are test.txt matches (scored on their own input)')
     args = ap.parse_args()
     for e in [args.epirect] + ([args.baseline] if args.baseline else []):
         if not os.access(e, os.X_OK):
@@ -204,8 +225,8 @@ def main():
         pairs.append(('synth640', make_synth(args.epirect, tmp)))
         pairs = [p for p in pairs if not args.only or p[0] in args.only]
         print('OpenCV %s; held-out scores of `epirect rectify --matches` on each matcher\'s file' % cv2.__version__)
-        print('%-10s %-8s | %7s %7s | %7s %7s %7s | %s' % ('pair', 'matcher', 'matches', 'inliers', 'F',
-                                                        'norm', 'max', 'status'))
+        print('%-10s %-8s | %7s %7s %7s | %7s %7s %7s | %s' % ('pair', 'matcher', 'matches', 'dropped', 'inliers',
+                                                             'F', 'norm', 'max', 'status'))
         times = [one_pair(args, name, d, tmp) for name, d in pairs]
         print('\nmatching time, decoding excluded, median of %d interleaved rounds (ms): epirect bench '
               '--match vs ORB(1000)+BFMatcher, one OpenCV thread' % args.iterations)
