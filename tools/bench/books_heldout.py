@@ -1,0 +1,101 @@
+#!/usr/bin/python3
+"""Where books' held-out matches come from, and OpenCV SIFT's coordinates.
+
+usage: books_heldout.py [--pairs DIR]
+
+Prints, for PAIRS/books (default tools/eval/pairs/books):
+  1. for fit.txt and test.txt, the median distance of their points to the
+     nearest OpenCV SIFT keypoint of the same image, and how many are
+     within 0.01 px (a few hundredths of a px: SIFT keypoints, perhaps of
+     another OpenCV build; ORB or AKAZE keypoints are 0.8-3 px off);
+  2. how many test.txt matches are also in SIFT(4000)'s own match list
+     (BFMatcher L2, ratio 0.8, as compare_match.py makes it), all four
+     coordinates within 0.05 and 0.5 px, and how many of SIFT's matches
+     are within 0.5 px of a test.txt match (what compare_match.py drops);
+  3. OpenCV SIFT's offset from the pixel-centre convention (centres at
+     integers): SIFT on left.png against its mirror image (x, then y); a
+     keypoint reported o px off the convention comes back, mirrored, 2 o
+     below its original, so o = -median / 2.
+
+Diagnosis helper only, not a build or test dependency: needs Debian's
+python3-opencv (and numpy), runs with /usr/bin/python3; exit 2 without it.
+"""
+import argparse
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+try:
+    import cv2
+    import numpy as np
+except ImportError as e:
+    print('books_heldout.py: %s. Needs OpenCV for Python (Debian: python3-opencv), '
+          'runs with /usr/bin/python3.' % e, file=sys.stderr)
+    sys.exit(2)
+
+
+def load(path):
+    with open(path) as f:
+        return np.array([[float(v) for v in ln.split()[:4]] for ln in f if ln.strip() and not ln.startswith('#')])
+
+
+def nearest(pts, kps):
+    return np.array([np.min(np.hypot(kps[:, 0] - p[0], kps[:, 1] - p[1])) for p in pts])
+
+
+def sift_matches(a, b):
+    det = cv2.SIFT_create(4000)
+    ka, da = det.detectAndCompute(a, None)
+    kb, db = det.detectAndCompute(b, None)
+    return np.array([ka[p[0].queryIdx].pt + kb[p[0].trainIdx].pt
+                     for p in cv2.BFMatcher(cv2.NORM_L2).knnMatch(da, db, k=2)
+                     if len(p) == 2 and p[0].distance < 0.8 * p[1].distance])
+
+
+def mirror_offset(a, axis):
+    """Median (mirrored back - original) of SIFT keypoints matched across a mirror."""
+    m = a[:, ::-1].copy() if axis == 0 else a[::-1].copy()
+    size = a.shape[1 - axis]
+    det = cv2.SIFT_create(4000)
+    k1, d1 = det.detectAndCompute(a, None)
+    k2, d2 = det.detectAndCompute(m, None)
+    r = []
+    for p in cv2.BFMatcher(cv2.NORM_L2).knnMatch(d1, d2, k=2):
+        if len(p) == 2 and p[0].distance < 0.9 * p[1].distance:
+            u, v = k1[p[0].queryIdx].pt, list(k2[p[0].trainIdx].pt)
+            v[axis] = size - 1 - v[axis]
+            if np.hypot(v[0] - u[0], v[1] - u[1]) < 1.5:
+                r.append(v[axis] - u[axis])
+    return len(r), float(np.median(r)) if r else float('nan')
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--pairs', default=os.path.join(HERE, '..', 'eval', 'pairs'))
+    d = os.path.join(ap.parse_args().pairs, 'books')
+    a = cv2.imread(os.path.join(d, 'left.png'), cv2.IMREAD_GRAYSCALE)
+    b = cv2.imread(os.path.join(d, 'right.png'), cv2.IMREAD_GRAYSCALE)
+    det = cv2.SIFT_create()
+    ka = np.array([k.pt for k in det.detect(a, None)])
+    kb = np.array([k.pt for k in det.detect(b, None)])
+    test = load(os.path.join(d, 'test.txt'))
+    print('OpenCV %s' % cv2.__version__)
+    for name in ('fit', 'test'):
+        t = load(os.path.join(d, name + '.txt'))
+        dl, dr = nearest(t[:, :2], ka), nearest(t[:, 2:], kb)
+        print('%s.txt: %d matches; nearest SIFT keypoint, median px: left %.4f right %.4f; within 0.01 px: '
+              'left %d right %d' % (name, len(t), np.median(dl), np.median(dr), (dl < 0.01).sum(), (dr < 0.01).sum()))
+    s = sift_matches(a, b)
+    dt = np.array([np.min(np.max(np.abs(s - r), 1)) for r in test])
+    ds = np.array([np.min(np.max(np.abs(test - r), 1)) for r in s])
+    print('test.txt matches in SIFT(4000)\'s %d matches: %d within 0.05 px, %d within 0.5 px; SIFT matches within '
+          '0.5 px of a test.txt match: %d' % (len(s), (dt < 0.05).sum(), (dt <= 0.5).sum(), (ds <= 0.5).sum()))
+    for axis, name in ((0, 'x'), (1, 'y')):
+        n, med = mirror_offset(a, axis)
+        print('SIFT mirrored in %s: %d matches, median (mirrored back - original) %.3f px: offset %+.3f px'
+              % (name, n, med, -med / 2))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
