@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Where books' held-out matches come from, and OpenCV SIFT's coordinates.
 
-usage: books_heldout.py [--pairs DIR]
+usage: books_heldout.py [--pairs DIR] [--epirect BIN --loo FILE ...]
 
 Prints, for PAIRS/books (default tools/eval/pairs/books):
   1. for fit.txt and test.txt, the median distance of their points to the
@@ -16,15 +16,26 @@ Prints, for PAIRS/books (default tools/eval/pairs/books):
      integers): SIFT on left.png against its mirror image (x, then y); a
      keypoint reported o px off the convention comes back, mirrored, 2 o
      below its original, so o = -median / 2.
+With --loo, for each match FILE instead: the spread of books' held-out
+normalised error (tools/eval/score.py's figure) over leaving out each of
+its matches in turn (`epirect rectify --matches ... --seed 1`); FILE
+`sift`: SIFT(4000)'s matches without those within 0.5 px of a test.txt
+match (what compare_match.py scores).
 
 Diagnosis helper only, not a build or test dependency: needs Debian's
 python3-opencv (and numpy), runs with /usr/bin/python3; exit 2 without it.
 """
 import argparse
+import json
 import os
+import subprocess
 import sys
+import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.dont_write_bytecode = True  # no __pycache__ left in the source tree
+sys.path.insert(0, os.path.join(HERE, '..', 'eval'))
+import score  # noqa: E402  (tools/eval/score.py: rect_figures)
 try:
     import cv2
     import numpy as np
@@ -69,10 +80,53 @@ def mirror_offset(a, axis):
     return len(r), float(np.median(r)) if r else float('nan')
 
 
+def leave_one_out(epirect, x, test, w, h):
+    """Sorted held-out norms of `rectify` on the matches x, each left out in turn."""
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        f = os.path.join(tmp, 'm.txt')
+        for i in range(len(x)):
+            np.savetxt(f, np.delete(x, i, 0), fmt='%.3f')
+            p = subprocess.run([epirect, 'rectify', '--matches', f, '--size', '%dx%d' % (w, h), '--seed', '1',
+                                '--json', '-'], capture_output=True, text=True, timeout=600)
+            try:
+                js = json.loads(p.stdout)
+                out.append((score.rect_figures(js['H_left'], js['H_right'], test, w, h)['norm'], i))
+            except (ValueError, KeyError):
+                out.append((float('inf'), i))
+    return sorted(out)
+
+
+def report_loo(epirect, path, x, test, w, h):
+    res = leave_one_out(epirect, x, test, w, h)
+    v = np.array([r for r, _ in res])
+    fin = v[np.isfinite(v)]
+    print('%s: %d matches; leaving one out: norm min %.3f p10 %.3f median %.3f p90 %.3f max %.3f (of the '
+          'rectified; %d refused); lowest without %s'
+          % (path, len(x), fin[0], np.percentile(v, 10), np.median(v), np.percentile(v, 90), fin[-1],
+             len(v) - len(fin), ' '.join('%.1f' % c for c in x[res[0][1]])))
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--pairs', default=os.path.join(HERE, '..', 'eval', 'pairs'))
-    d = os.path.join(ap.parse_args().pairs, 'books')
+    ap.add_argument('--epirect', default='build/tools/epirect')
+    ap.add_argument('--loo', nargs='+', metavar='FILE', help='match files to leave out one match at a time')
+    args = ap.parse_args()
+    d = os.path.join(args.pairs, 'books')
+    if args.loo:
+        with open(os.path.join(d, 'meta.json')) as f:
+            meta = json.load(f)
+        test = score.load_matches(os.path.join(d, 'test.txt'))
+        for path in args.loo:
+            if path == 'sift':
+                x = sift_matches(*(cv2.imread(os.path.join(d, f), cv2.IMREAD_GRAYSCALE)
+                                   for f in ('left.png', 'right.png')))
+                x = x[[np.min(np.max(np.abs(np.array(test) - r), 1)) > 0.5 for r in x]]
+            else:
+                x = load(path)
+            report_loo(args.epirect, path, x, test, meta['width'], meta['height'])
+        return 0
     a = cv2.imread(os.path.join(d, 'left.png'), cv2.IMREAD_GRAYSCALE)
     b = cv2.imread(os.path.join(d, 'right.png'), cv2.IMREAD_GRAYSCALE)
     det = cv2.SIFT_create()
