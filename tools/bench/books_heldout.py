@@ -11,7 +11,8 @@ Prints, for PAIRS/books (default tools/eval/pairs/books):
   2. how many test.txt matches are also in SIFT(4000)'s own match list
      (BFMatcher L2, ratio 0.8, as compare_match.py makes it), all four
      coordinates within 0.05 and 0.5 px, and how many of SIFT's matches
-     are within 0.5 px of a test.txt match (what compare_match.py drops);
+     are within 0.5 px of a test.txt match (what compare_match.py drops),
+     and how many test.txt matches are also fit.txt matches;
   3. OpenCV SIFT's offset from the pixel-centre convention (centres at
      integers): SIFT on left.png against its mirror image (x, then y); a
      keypoint reported o px off the convention comes back, mirrored, 2 o
@@ -139,6 +140,9 @@ def main():
         dl, dr = nearest(t[:, :2], ka), nearest(t[:, 2:], kb)
         print('%s.txt: %d matches; nearest SIFT keypoint, median px: left %.4f right %.4f; within 0.01 px: '
               'left %d right %d' % (name, len(t), np.median(dl), np.median(dr), (dl < 0.01).sum(), (dr < 0.01).sum()))
+    fit = load(os.path.join(d, 'fit.txt'))
+    df = np.array([np.min(np.max(np.abs(fit - r), 1)) for r in test])
+    print('test.txt matches also in fit.txt (within 0.5 px): %d' % (df <= 0.5).sum())
     s = sift_matches(a, b)
     dt = np.array([np.min(np.max(np.abs(s - r), 1)) for r in test])
     ds = np.array([np.min(np.max(np.abs(test - r), 1)) for r in s])
