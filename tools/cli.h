@@ -310,10 +310,11 @@ typedef struct cli_match_params {
     double min_ncc; /* its normalised cross-correlation floor */
     double threshold; /* Sampson px of the final robust F */
     int coarse;     /* features per image of the first, coarse pass; 0: off */
+    int refine_loose; /* epr_features_refine_config.loose */
 } cli_match_params;
 
 /* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,
- * threshold 1, coarse 800. */
+ * threshold 1, coarse 800, refine_loose 0. */
 void cli_match_params_default(cli_match_params *p);
 
 typedef struct cli_match_result {

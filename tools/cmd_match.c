@@ -60,6 +60,9 @@ static const char k_help[] =
     "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
+    "  --refine-loose      a refined point that the patch's shape does not fix\n"
+    "                      (edges meeting off its centre) from translation steps\n"
+    "                      with the start's shape (default: the affine fit's)\n"
     "  --coarse N          features per image of the coarse pass, 0: off (full\n"
     "                      pass only; default 800)\n"
     "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
@@ -88,6 +91,7 @@ void cli_match_params_default(cli_match_params *p)
     p->min_ncc = 0.8;
     p->threshold = 1.0;
     p->coarse = 800;
+    p->refine_loose = 0;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -100,6 +104,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--fast-threshold", CLI_INT, .dst = &o->p.fast, .lo = 1, .hi = 254},
         {"--ratio", CLI_DOUBLE, .dst = &o->p.ratio, .lo = 0, .hi = 1, .flags = CLI_GT | CLI_LE},
         {"--refine", CLI_INT, .dst = &o->p.refine, .lo = 0, .hi = EPR_FEATURES_REFINE_MAX_RADIUS},
+        {"--refine-loose", CLI_FLAG, .dst = &o->p.refine_loose, .ival = 1},
         {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1, .flags = CLI_GE | CLI_LE},
         {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT | CLI_LE},
         {"--coarse", CLI_INT, .dst = &o->p.coarse, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
@@ -318,6 +323,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
     epr_features_refine_config_default(&rc);
     rc.radius = c->o->refine;
     rc.min_ncc = c->o->min_ncc;
+    rc.loose = c->o->refine_loose;
     st = epr_features_refine_workspace_size(&rc, &wb);
     if (st == EPR_OK) work = malloc(wb);
     if (st == EPR_OK && (!sub || !lin || !ncc || !kept || !work)) st = EPR_ERR_WORKSPACE;

@@ -375,6 +375,10 @@ typedef struct epr_features_refine_config {
     /* A match whose normalised cross-correlation after alignment is below
      * this, in [-1, 1], is dropped. Default 0.8. */
     double min_ncc;
+    /* 0 (default) or 1: when the affine fit does not determine the
+     * point (see epr_features_refine), take it from translation steps
+     * with the start's shape instead. */
+    int loose;
 } epr_features_refine_config;
 
 /* Fill *cfg with the defaults above. Errors: NULL. */
@@ -399,7 +403,13 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * by the biweight (1 - d^2 / (radius + 1)^2)^2 of its distance d from the
  * centre, until a step moves t by less than 0.005 px: an affine fit trades
  * translation against a spurious shape, the weighted steps take the point
- * from the centre. kept[i] is 1 when both stayed in both images, the
+ * from the centre. With loose set, when the information on t left once
+ * the shape is fitted too is in some direction under 0.2 of that of t
+ * alone (the patch's edges meet off its centre: a change of scale about
+ * where they meet moves the point and leaves the patch alike), those
+ * steps start again from the start's A and t instead, and their
+ * normalised cross-correlation must be min_ncc too. kept[i] is 1 when
+ * both stayed in both images, the
  * template is not flat (standard deviation of 1 grey level or more), t
  * moved at most max_shift, det A is in (1/64, 64) and the affine stage's
  * normalised cross-correlation ncc[i] (ncc may be NULL; -1 when no

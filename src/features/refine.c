@@ -18,6 +18,7 @@ epr_status epr_features_refine_config_default(epr_features_refine_config *cfg)
     cfg->iterations = 20;
     cfg->max_shift = 3.0;
     cfg->min_ncc = 0.8;
+    cfg->loose = 0;
     return EPR_OK;
 }
 
@@ -30,7 +31,8 @@ static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_
     if (!isfinite(c->max_shift) || !isfinite(c->min_ncc))
         return EPR_ERR_NOT_FINITE;
     if (c->radius < 2 || c->radius > EPR_FEATURES_REFINE_MAX_RADIUS || c->iterations < 1 ||
-        c->iterations > 100 || !(c->max_shift > 0.0) || !(c->min_ncc >= -1.0 && c->min_ncc <= 1.0))
+        c->iterations > 100 || !(c->max_shift > 0.0) || !(c->min_ncc >= -1.0 && c->min_ncc <= 1.0) ||
+        (c->loose != 0 && c->loose != 1))
         return EPR_ERR_ARG;
     return EPR_OK;
 }
@@ -75,11 +77,12 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * A (u, v) + t of template offsets (u, v); tonly: steps move t only
  * (with the weights), from the current warp. The pass sums of the right
  * patch under the warp: its mean (less the pivot tmean), norm, dot with
- * the template, and bj = sum J (sample - tmean). */
+ * the template, and bj = sum J (sample - tmean). Ht: the translation
+ * block of H (xx, xy, yy) before it is factored. */
 typedef struct lk {
     int r, n, npad, tonly, avx2;
     float *tv, *tgx, *tgy, *wgx, *wgy, *u, *v, *wt, *grid;
-    double tnorm, tmean, H[36], Hw[3], A[4], t[2], sj[6], sjt[6], sjw[2], sjtw[2];
+    double tnorm, tmean, H[36], Hw[3], Ht[3], A[4], t[2], sj[6], sjt[6], sjw[2], sjtw[2];
     double imean, inorm, dot, bj[6];
 } lk;
 
@@ -248,6 +251,7 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y, fl
     ss = S[1] - S[0] * mean;
     lk_hessian(S, k->H);
     k->Hw[0] = S[32]; k->Hw[1] = S[33]; k->Hw[2] = S[34];
+    k->Ht[0] = S[2]; k->Ht[1] = S[8]; k->Ht[2] = S[14];
     k->sj[0] = S[21]; k->sj[1] = S[24]; k->sj[2] = S[22]; k->sj[3] = S[25]; k->sj[4] = S[20]; k->sj[5] = S[23];
     k->sjt[0] = S[27]; k->sjt[1] = S[30]; k->sjt[2] = S[28]; k->sjt[3] = S[31]; k->sjt[4] = S[26]; k->sjt[5] = S[29];
     for (i = 0; i < 6; i++)   /* sum J (c - mean) */
@@ -376,6 +380,41 @@ static int lk_step(lk *k, double *step)
     return isfinite(k->t[0]) && isfinite(k->t[1]);
 }
 
+/* Share of the translation's information an affine fit keeps, below
+ * which its point is not determined (the board corners of epirect synth
+ * --target chessboard --seed 28: 0.006-0.18; its other matches: median
+ * 0.76, 5% under 0.19). */
+#define REFINE_MIN_TINFO 0.2
+
+/* Whether the affine fit of the template in k leaves its centre's
+ * translation undetermined: the information on t once the shape is
+ * fitted too (the Schur complement of the shape block, L22 L22^T of the
+ * factor L of H, t last) is in some direction under REFINE_MIN_TINFO of
+ * that of t alone (Ht): the smaller generalised eigenvalue of the pair.
+ * So it is when the patch's edges meet off its centre (a chessboard's
+ * corner seen from a point beside it): a change of scale about where
+ * they meet leaves the patch as it is and moves the centre, and the
+ * affine point slides by that scale error times the distance. */
+static int lk_loose(const lk *k)
+{
+    const double *L = k->H, a = k->Ht[0], b = k->Ht[1], d = k->Ht[2];
+    double s00 = L[28] * L[28], s01 = L[34] * L[28], s11 = L[34] * L[34] + L[35] * L[35];
+    double det = a * d - b * b, q = s00 * d + s11 * a - 2.0 * s01 * b, sdet = s00 * s11 - s01 * s01;
+    double disc = q * q - 4.0 * det * sdet;
+    /* the smaller root of det x^2 - q x + sdet, as 2 sdet / (q + sqrt(disc)) */
+    return 2.0 * sdet < REFINE_MIN_TINFO * (q + sqrt(disc > 0.0 ? disc : 0.0));
+}
+
+/* The warp of k back to the start of match m (lin: its linear part,
+ * NULL the identity). */
+static void lk_start(lk *k, const epr_match *m, const float *lin)
+{
+    k->A[0] = lin ? lin[0] : 1.0; k->A[1] = lin ? lin[1] : 0.0;
+    k->A[2] = lin ? lin[2] : 0.0; k->A[3] = lin ? lin[3] : 1.0;
+    k->t[0] = m->x1;
+    k->t[1] = m->y1;
+}
+
 /* Gauss-Newton on the template in k, affine from the start (lin, (x1,
  * y1)) or (tonly) translation from the current warp: the final NCC into
  * *ncc; 0 when a sample left the image or a step failed. */
@@ -384,12 +423,8 @@ static int lk_run(lk *k, const epr_features_refine_config *c, const epr_features
 {
     double step = 0.0;
     int it;
-    if (!k->tonly) {
-        k->A[0] = lin ? lin[0] : 1.0; k->A[1] = lin ? lin[1] : 0.0;
-        k->A[2] = lin ? lin[2] : 0.0; k->A[3] = lin ? lin[3] : 1.0;
-        k->t[0] = m->x1;
-        k->t[1] = m->y1;
-    }
+    if (!k->tonly)
+        lk_start(k, m, lin);
     if (!lk_pass(k, r))
         return 0;
     for (it = 0; it < c->iterations; it++) {
@@ -421,12 +456,15 @@ static int lk_ok(const lk *k, const epr_features_refine_config *c, const epr_mat
  * its centre. So the point comes from translation steps with that shape
  * kept, each pixel weighted by the biweight of its distance from the
  * centre (on the epirect synth 640x480 pair: held-out error 0.058 px
- * against 0.150 with the affine point). */
+ * against 0.150 with the affine point). With c->loose, when the affine
+ * fit does not determine the point at all (lk_loose), the translation
+ * steps start again from the start's warp, and must correlate too. */
 static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
                       const epr_features_gray *r, const epr_match *m, const float *lin, double *x1,
                       double *y1, double *ncc)
 {
     double na = -1.0, nw = -1.0;
+    int loose;
     *ncc = -1.0;
     if (!lk_template(k, l, m->x0, m->y0, k->grid))
         return 0;
@@ -437,7 +475,10 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
     if (!lk_ok(k, c, m, na))
         return 0;
     k->tonly = 1;
-    if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, na))
+    loose = c->loose && lk_loose(k);
+    if (loose)
+        lk_start(k, m, lin);
+    if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, loose && nw < na ? nw : na))
         return 0;
     *x1 = k->t[0];
     *y1 = k->t[1];
