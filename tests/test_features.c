@@ -1593,6 +1593,97 @@ static void test_refine_translation(void **state)
     free(work);
 }
 
+/* A point-sampled (aliased, as epirect synth renders it) chessboard of
+ * 30 px squares seen through Hm: grey 40 / 215 by the parity of the
+ * square of Hm^-1 (x, y), 128 off the board. */
+static void board_image(const epr_mat3 *Hm, uint8_t *img)
+{
+    epr_mat3 Hi;
+    int x, y;
+    assert_int_equal(epr_mat3_inverse(Hm, &Hi), EPR_OK);
+    for (y = 0; y < H; y++)
+        for (x = 0; x < W; x++) {
+            double u, v;
+            int i, j;
+            apply(&Hi, x, y, &u, &v);
+            i = (int)floor((u - 45.0) / 30.0);
+            j = (int)floor((v - 45.0) / 30.0);
+            img[y * W + x] = (uint8_t)(i < 0 || j < 0 || i >= 13 || j >= 9 ? 128 : ((i + j) & 1 ? 215 : 40));
+        }
+}
+
+/* Board corners seen from 3-5 px beside them (a coarse level's corner
+ * point), the right view turned 2 degrees more, 4% larger (other
+ * aliasing) and shifted: the 17x17 patch holds one corner off its
+ * centre, a scale about that corner leaves it alike, and the affine fit
+ * slides its point along that scale (here 1.6 px on average, up to 2.8,
+ * at NCC 0.98-0.99, as on epirect synth --target chessboard --seed 28).
+ * With loose, the point comes from the start's shape (here the true
+ * one): within 0.5 px, the aliased edges' limit. */
+static void test_refine_loose_board(void **state)
+{
+    static uint8_t a[W * H], b[W * H];
+    epr_mat3 Hl, Hr, Hli, Hlr;
+    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H};
+    epr_features_refine_config rc;
+    epr_match m[64], r[64];
+    uint8_t kept[64];
+    float ncc[64], lin[4 * 64];
+    void *work = work_buffer();
+    static const double off[4][2] = {{4.2, 3.1}, {-3.6, 4.4}, {-4.5, -3.2}, {3.3, -4.1}};
+    double err[2][2] = {{0, 0}, {0, 0}};
+    size_t i, j, n = 0, nk[2];
+    int pass;
+    (void)state;
+    similarity(3.0, 1.0, &Hl);
+    similarity(5.0, 1.04, &Hr);
+    Hr.m[2] += 9.3;
+    Hr.m[5] -= 4.6;
+    board_image(&Hl, a);
+    board_image(&Hr, b);
+    assert_int_equal(epr_mat3_inverse(&Hl, &Hli), EPR_OK);
+    assert_int_equal(epr_mat3_mul(&Hr, &Hli, &Hlr), EPR_OK);   /* left -> right */
+    for (j = 1; j < 9 && n < 64; j++)
+        for (i = 1; i < 13 && n < 64; i += 2) {
+            double cx, cy, x1, y1;
+            apply(&Hl, 45.0 + 30.0 * (double)(i + (j & 1)), 45.0 + 30.0 * (double)j, &cx, &cy);
+            if (i + (j & 1) > 12) continue;
+            m[n].x0 = cx + off[n % 4][0];
+            m[n].y0 = cy + off[n % 4][1];
+            apply(&Hlr, m[n].x0, m[n].y0, &x1, &y1);
+            m[n].x1 = x1 + ((n & 1) ? 0.4 : -0.3);   /* a detector's start */
+            m[n].y1 = y1 + ((n & 2) ? -0.35 : 0.3);
+            n++;
+        }
+    assert_true(n >= 30);
+    for (i = 0; i < n; i++) {   /* the start's shape: left -> right's linear part */
+        lin[4 * i] = (float)Hlr.m[0]; lin[4 * i + 1] = (float)Hlr.m[1];
+        lin[4 * i + 2] = (float)Hlr.m[3]; lin[4 * i + 3] = (float)Hlr.m[4];
+    }
+    epr_features_refine_config_default(&rc);
+    assert_int_equal(rc.loose, 0);
+    for (pass = 0; pass < 2; pass++) {
+        rc.loose = pass;
+        assert_int_equal(epr_features_refine(&rc, &ga, &gb, m, lin, n, work, WORK_BYTES, r, ncc, kept, &nk[pass]),
+                         EPR_OK);
+        for (i = 0; i < n; i++) {
+            double x1, y1, e;
+            if (!kept[i]) continue;
+            apply(&Hlr, m[i].x0, m[i].y0, &x1, &y1);
+            e = hypot(r[i].x1 - x1, r[i].y1 - y1);
+            err[pass][0] += e / (double)nk[pass];
+            err[pass][1] = e > err[pass][1] ? e : err[pass][1];
+        }
+    }
+    printf("refine loose board: %zu corners 3-5 px off centre; default: %zu kept, error mean %.3f worst %.3f px; "
+           "loose: %zu kept, mean %.3f worst %.3f px\n",
+           n, nk[0], err[0][0], err[0][1], nk[1], err[1][0], err[1][1]);
+    assert_true(err[0][0] > 0.8 && err[0][1] > 1.5);   /* the case: the default slides */
+    assert_true(nk[1] >= n / 3 && nk[1] + 2 >= nk[0]);
+    assert_true(err[1][0] < 0.3 && err[1][1] < 0.5);
+    free(work);
+}
+
 /* What is dropped: a start too far (moves over max_shift or fails), a
  * flat patch (ncc -1), a patch leaving the image, unrelated pixels (low
  * correlation); out may be in; the same output twice. */
@@ -1877,6 +1968,10 @@ static void test_refine_statuses(void **state)
     assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
     c = rc; c.min_ncc = 1.5;
     assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c = rc; c.loose = 2;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c.loose = -1;
+    assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
     c = rc; c.max_shift = NAN;
     assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NOT_FINITE);
     c = rc; c.min_ncc = INFINITY;
@@ -2079,6 +2174,7 @@ int main(void)
         cmocka_unit_test(test_refine_lowers_error),
         cmocka_unit_test(test_refine_translation),
         cmocka_unit_test(test_refine_drops),
+        cmocka_unit_test(test_refine_loose_board),
         cmocka_unit_test(test_match_work_same),
         cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_template_kernels),
