@@ -77,6 +77,9 @@ PY
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/all.txt" --all --json - \
         && [ "$(grep -vc '^#' "$T/all.txt")" -ge "$(grep -vc '^#' "$T/m.txt")" ] \
         && ok "--all writes at least the inliers" || fail "--all"
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/loose.txt" --refine-loose --json - \
+        && python3 -S -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["status"] == "ok" and j["written"] >= 300, j' "$T/out" \
+        && ok "--refine-loose: ok" || fail "--refine-loose"
     run 0 "$EPI" rectify "$T/s/left.png" "$T/s/right.png" --matches "$T/m.txt" -o "$T/r" \
         && ok "rectify from the match file"
     # Without --matches, rectify runs the matcher itself and says so.
