@@ -187,10 +187,38 @@ fake_plane() {
         && ok "chessboard matched two squares off: match refuses (planar)" || fail "chessboard fake plane"
 }
 
+# Two fronto-parallel planes (bands of 60 rows, disparities 18 and 37 px)
+# under a texture that repeats every 32 px along the rows, the epipolar
+# lines: the F is right, but almost every written match has a look-alike
+# along its line (26 of 32) and the 6 others are too few for the
+# unambiguous fit of the ambiguity check: refused (planar), nothing
+# written. (Without that check: ok.)
+all_ambiguous() {
+    PYTHONPATH="$(dirname "$0")" python3 -S - "$T/pl.png" "$T/pr.png" <<'PY'
+import sys, pngmini
+W, H, P = 640, 480, 32
+def cell(seed, i, j):   # 30..225, an integer hash of the 4x4 cell
+    h = (i * 73856093 ^ j * 19349663 ^ seed * 83492791) & 0xffffffff
+    return 30 + (((h * 2654435761) & 0xffffffff) >> 16) % 196
+L, R = [], []
+for y in range(H):
+    seed, d = (5, 18) if (y // 60) % 2 == 0 else (6, 37)
+    L.append(bytes(cell(seed, (x % P) // 4, y // 4) for x in range(W)))
+    R.append(bytes(cell(seed, ((x + d) % P) // 4, y // 4) for x in range(W)))
+pngmini.write(sys.argv[1], pngmini.ihdr(W, H), L)
+pngmini.write(sys.argv[2], pngmini.ihdr(W, H), R)
+PY
+    run 2 "$EPI" match "$T/pl.png" "$T/pr.png" -o "$T/pm.txt" --json - \
+        && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/pm.txt" ] && err_mentions "repeated pattern" \
+        && ok "a texture repeated along the epipolar lines: too few unambiguous matches, refused (planar)" \
+        || fail "all ambiguous: $(head -c 300 "$T/out")"
+}
+
 good_runs
 bad_inputs
 planar_pair
 fake_plane
+all_ambiguous
 if [ "$FAILS" -ne 0 ]; then
     echo "$FAILS failure(s)"
     exit 1
