@@ -86,6 +86,7 @@ epr_sources = files(
   'src/features/refine.c',
   'src/features/refine_avx2.c',
   'src/features/verify.c',
+  'src/features/spread.c',
   'src/features/pattern.c',
   'src/features/stream.c',
   'src/features/stream_pool.c',

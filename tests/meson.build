@@ -31,6 +31,7 @@ if cmocka_dep.found()
     ['remap',        ['test_remap.c']],                 # #includes kat_remap.c
     ['features',     ['test_features.c', 'kat_features.c', 'features_ref.c']],
     ['features_kernels', ['test_features_kernels.c']],
+    ['features_spread', ['test_features_spread.c']],
     ['lens',         ['test_lens.c', 'kat_lens.c']],
     ['stereo',       ['test_stereo.c']],
   ]

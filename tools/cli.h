@@ -310,6 +310,7 @@ typedef struct cli_match_params {
     double min_ncc; /* its normalised cross-correlation floor */
     double threshold; /* Sampson px of the final robust F */
     int coarse;     /* features per image of the first, coarse pass; 0: off */
+    int guided_max; /* guided matches refined and fitted, spread; 0: all */
 } cli_match_params;
 
 /* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,

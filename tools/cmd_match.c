@@ -12,7 +12,7 @@ static const char k_cmd[] = "match";
 
 static const char k_help[] =
     "usage: epirect match LEFT.png RIGHT.png -o MATCHES.txt [--max N] [--coarse N]\n"
-    "                     [--all] [--json FILE|-]\n"
+    "                     [--all] [--guided-max N] [--json FILE|-]\n"
     "\n"
     "Point matches of a stereo pair from the pixels alone, in the match-file\n"
     "format that fundamental and rectify read: one 'x0 y0 x1 y1' line per match\n"
@@ -62,6 +62,8 @@ static const char k_help[] =
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
     "  --coarse N          features per image of the coarse pass, 0: off (full\n"
     "                      pass only; default 800)\n"
+    "  --guided-max N      guided matches refined and fitted per try, spread over\n"
+    "                      the image (epr_features_spread); 0: all (default 0)\n"
     "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
     "                      (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
@@ -88,6 +90,7 @@ void cli_match_params_default(cli_match_params *p)
     p->min_ncc = 0.8;
     p->threshold = 1.0;
     p->coarse = 800;
+    p->guided_max = 0;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -103,6 +106,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1, .flags = CLI_GE | CLI_LE},
         {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT | CLI_LE},
         {"--coarse", CLI_INT, .dst = &o->p.coarse, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
+        {"--guided-max", CLI_INT, .dst = &o->p.guided_max, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
@@ -384,6 +388,32 @@ static epr_status supported(const epr_mat3 *F, const epr_match *m, size_t nm, ep
     return vs == EPR_OK ? st : vs;
 }
 
+/* Side in left-image px of the cells that spread the guided matches. */
+#define GUIDED_CELL 80
+
+/* At most o->guided_max (0: all) of the guided matches g[*n] (pairs:
+ * their features) go on to the refinement and the last robust fit, spread
+ * over the left image (epr_features_spread, GUIDED_CELL cells; within a
+ * cell in their order: by left feature, i.e. pyramid level, then
+ * detector score): a textured pair finds far more along F than the
+ * rectifier needs, and each costs a refinement, a share of two robust
+ * fits and of the ambiguity check. */
+static epr_status cap_guided(const mctx *c, epr_match *g, epr_features_pair *pairs, size_t *n)
+{
+    size_t wb = 0;
+    void *work;
+    epr_status st;
+    if (c->o->guided_max <= 0 || *n <= (size_t)c->o->guided_max) return EPR_OK;
+    st = epr_features_spread_workspace_size(*n, c->a.g.width, c->a.g.height, GUIDED_CELL, &wb);
+    work = st == EPR_OK ? malloc(wb) : NULL;
+    if (st == EPR_OK)
+        st = work ? epr_features_spread(g, pairs, *n, c->a.g.width, c->a.g.height, GUIDED_CELL,
+                                        (size_t)c->o->guided_max, work, wb, n)
+                  : EPR_ERR_WORKSPACE;
+    free(work);
+    return st;
+}
+
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
  * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
  * their indices), refined on the pixels, F again with its mask; the
@@ -408,6 +438,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
                                                    g, pairs, cap, &s->guided)
                   : EPR_ERR_WORKSPACE;
     free(work);
+    if (st == EPR_OK) st = cap_guided(c, g, pairs, &s->guided);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
     memset(mask, 0, cap);

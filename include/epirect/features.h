@@ -466,6 +466,27 @@ typedef struct epr_features_support {
 epr_status epr_features_verify(const epr_mat3 *F, const epr_match *m, size_t n, double threshold,
                                epr_features_support *out);
 
+/* Keep at most max of the matches m[n] (pairs[n], may be NULL: their
+ * features, kept alongside), spread over the left image (width x height
+ * px, in cells of cell x cell px; a point outside goes to the nearest
+ * cell): each match ranked within its cell by its order in m (callers
+ * put the preferred ones first); every match of rank below r kept, r the
+ * highest rank for which that makes at most max, and of rank r the first
+ * ones in order until max. m and pairs are compacted in place in their
+ * order; *count the number kept (n when n <= max: nothing changes).
+ * Deterministic. Cost O(n + cells).
+ * Errors: NULL (count, work, or m with n > 0), NOT_FINITE (a left point),
+ * SIZE (n over EPR_FEATURES_MAX_FEATURES, width, height or cell below 1,
+ * more than 65536 cells), WORKSPACE (work_bytes below
+ * epr_features_spread_workspace_size). On error m and pairs are unchanged
+ * and *count (when count is not NULL) is 0. */
+epr_status epr_features_spread(epr_match *m, epr_features_pair *pairs, size_t n, int width, int height,
+                               int cell, size_t max, void *work, size_t work_bytes, size_t *count);
+
+/* Bytes of workspace epr_features_spread needs (4 (cells + 2 n + 1) + 3,
+ * any alignment). Errors: NULL, SIZE (as epr_features_spread). */
+epr_status epr_features_spread_workspace_size(size_t n, int width, int height, int cell, size_t *bytes);
+
 #ifdef __cplusplus
 }
 #endif

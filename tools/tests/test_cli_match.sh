@@ -49,6 +49,13 @@ PY
     run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/c16.txt" --coarse 16 --json - \
         && grep -q '"pass": "full"' "$T/out" && cmp -s "$T/c16.txt" "$T/full.txt" \
         && ok "--coarse 16: no clean try, the full pass's file" || fail "--coarse 16 fallback"
+    # --guided-max: at most N guided matches refined and fitted; 0: all of them.
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/g100.txt" --guided-max 100 --json - \
+        && python3 -S -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["status"] == "ok" and 40 <= j["guided"] <= 100, j' "$T/out" \
+        && ok "--guided-max 100: at most 100 guided matches" || fail "--guided-max 100: $(cat "$T/out")"
+    run 0 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/g0.txt" --guided-max 0 --json - \
+        && python3 -S -c 'import json,sys; j=json.load(open(sys.argv[1])); assert j["guided"] > 300, j' "$T/out" \
+        && ok "--guided-max 0: every guided match" || fail "--guided-max 0: $(cat "$T/out")"
     # The refinement on the pixels: against the detector's positions
     # (--refine 0), the median Sampson distance under the true F halves;
     # the coarse pass's file as accurate as the full pass's (--coarse 0).
@@ -118,7 +125,7 @@ bad_inputs() {
     run 1 "$EPI" match "$T/s/left.png" -o "$T/x.txt" && ok "one image -> 1"
     run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/x.txt" --max 3 && err_mentions max \
         && ok "--max out of range -> 1"
-    for bad in "--refine 1" "--refine 33" "--min-ncc 1.5" "--threshold 0" "--coarse -1"; do
+    for bad in "--refine 1" "--refine 33" "--min-ncc 1.5" "--threshold 0" "--coarse -1" "--guided-max -1"; do
         # shellcheck disable=SC2086
         run 1 "$EPI" match "$T/s/left.png" "$T/s/right.png" -o "$T/x.txt" $bad && err_mentions "${bad%% *}" \
             && [ ! -e "$T/x.txt" ] && ok "$bad -> 1" || fail "$bad"
