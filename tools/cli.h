@@ -314,7 +314,7 @@ typedef struct cli_match_params {
 } cli_match_params;
 
 /* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,
- * threshold 1, coarse 800. */
+ * threshold 1, coarse 800, guided_max 900. */
 void cli_match_params_default(cli_match_params *p);
 
 typedef struct cli_match_result {

@@ -63,7 +63,7 @@ static const char k_help[] =
     "  --coarse N          features per image of the coarse pass, 0: off (full\n"
     "                      pass only; default 800)\n"
     "  --guided-max N      guided matches refined and fitted per try, spread over\n"
-    "                      the image (epr_features_spread); 0: all (default 0)\n"
+    "                      the image (epr_features_spread); 0: all (default 900)\n"
     "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
     "                      (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
@@ -90,7 +90,7 @@ void cli_match_params_default(cli_match_params *p)
     p->min_ncc = 0.8;
     p->threshold = 1.0;
     p->coarse = 800;
-    p->guided_max = 0;
+    p->guided_max = 900;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
