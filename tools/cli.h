@@ -337,4 +337,10 @@ int cli_match_images(const struct cli_image *im[2], const char *const names[2],
                      const cli_match_params *p, cli_match_result *r, char *err, size_t errlen);
 void cli_match_result_free(cli_match_result *r);
 
+/* A buffer of bytes for a command to fill (cli_mem.c): on Linux, large
+ * ones mapped with their pages provided at once; else malloc. NULL when
+ * out of memory. Free it with cli_buf_free and the same size (NULL: no-op). */
+void *cli_buf_alloc(size_t bytes);
+void cli_buf_free(void *p, size_t bytes);
+
 #endif

@@ -119,7 +119,7 @@ static int parse_args(int argc, char **argv, opts *o)
 /* 8-bit gray of any image cli_png_load returns (16-bit: the high byte). */
 static unsigned char *to_gray(const cli_image *im)
 {
-    unsigned char *g = (unsigned char *)malloc((size_t)im->w * (size_t)im->h);
+    unsigned char *g = (unsigned char *)cli_buf_alloc((size_t)im->w * (size_t)im->h);
     int x, y, c, bps = im->bitdepth / 8;
     if (!g) return NULL;
     for (y = 0; bps == 1 && y < im->h; y++) {   /* 8 bit: the same values, without the general loop */
@@ -174,7 +174,7 @@ static epr_status detect_image(const cli_image *im, const cli_match_params *o, e
     st = epr_features_workspace_size(&cfg, im->w, im->h, &bytes);
     *g = to_gray(im);
     work = malloc(bytes ? bytes : 1);
-    *f = (epr_feature *)malloc((size_t)o->max * sizeof **f);
+    *f = (epr_feature *)cli_buf_alloc((size_t)o->max * sizeof **f);
     if (st == EPR_OK && (!*g || !work || !*f)) st = EPR_ERR_WORKSPACE;
     if (st == EPR_OK)
         st = epr_features_detect_frame(&cfg, *g, (size_t)im->w, im->w, im->h, work, bytes, *f,
@@ -767,7 +767,10 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     } else {
         k = r->st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
     }
-    free(f[0]); free(f[1]); free(gray[0]); free(gray[1]);
+    cli_buf_free(f[0], (size_t)p->max * sizeof *f[0]);
+    cli_buf_free(f[1], (size_t)p->max * sizeof *f[1]);
+    cli_buf_free(gray[0], (size_t)im[0]->w * (size_t)im[0]->h);
+    cli_buf_free(gray[1], (size_t)im[1]->w * (size_t)im[1]->h);
     if (k != CLI_OK) cli_match_result_free(r);
     return k;
 }

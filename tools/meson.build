@@ -6,7 +6,7 @@ jpeg_dep = dependency('libjpeg', required : get_option('jpeg').disable_auto_if(n
 # libyaml is optional: without it calibration files are refused with a message.
 yaml_dep = dependency('yaml-0.1', required : get_option('yaml').disable_auto_if(not png_dep.found()))
 if png_dep.found()
-  cli_support_src = files('cli.c', 'cli_args.c', 'png_io.c', 'image_warp.c')
+  cli_support_src = files('cli.c', 'cli_args.c', 'png_io.c', 'image_warp.c', 'cli_mem.c')
   cli_image_deps = [png_dep]
   if jpeg_dep.found()
     cli_support_src += files('jpeg_io.c')
