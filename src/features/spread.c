@@ -84,7 +84,7 @@ epr_status epr_features_spread(epr_match *m, epr_features_pair *pairs, size_t n,
         *count = n;
         return EPR_OK;
     }
-    cnt = (uint32_t *)(void *)((uintptr_t)work + (4u - (uintptr_t)work % 4u) % 4u);
+    cnt = (uint32_t *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
     rank = cnt + cells;
     ranks = rank + n;
     memset(cnt, 0, cells * sizeof *cnt);
