@@ -311,10 +311,11 @@ typedef struct cli_match_params {
     double threshold; /* Sampson px of the final robust F */
     int coarse;     /* features per image of the first, coarse pass; 0: off */
     int refine_loose; /* epr_features_refine_config.loose */
+    int guided_max; /* guided matches refined and fitted, spread; 0: all */
 } cli_match_params;
 
 /* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,
- * threshold 1, coarse 800, refine_loose 0. */
+ * threshold 1, coarse 800, refine_loose 0, guided_max 900. */
 void cli_match_params_default(cli_match_params *p);
 
 typedef struct cli_match_result {
@@ -336,5 +337,11 @@ typedef struct cli_match_result {
 int cli_match_images(const struct cli_image *im[2], const char *const names[2],
                      const cli_match_params *p, cli_match_result *r, char *err, size_t errlen);
 void cli_match_result_free(cli_match_result *r);
+
+/* A buffer of bytes for a command to fill (cli_mem.c): on Linux, large
+ * ones mapped with their pages provided at once; else malloc. NULL when
+ * out of memory. Free it with cli_buf_free and the same size (NULL: no-op). */
+void *cli_buf_alloc(size_t bytes);
+void cli_buf_free(void *p, size_t bytes);
 
 #endif

@@ -12,7 +12,7 @@ static const char k_cmd[] = "match";
 
 static const char k_help[] =
     "usage: epirect match LEFT.png RIGHT.png -o MATCHES.txt [--max N] [--coarse N]\n"
-    "                     [--all] [--json FILE|-]\n"
+    "                     [--all] [--guided-max N] [--json FILE|-]\n"
     "\n"
     "Point matches of a stereo pair from the pixels alone, in the match-file\n"
     "format that fundamental and rectify read: one 'x0 y0 x1 y1' line per match\n"
@@ -65,6 +65,8 @@ static const char k_help[] =
     "                      with the start's shape (default: the affine fit's)\n"
     "  --coarse N          features per image of the coarse pass, 0: off (full\n"
     "                      pass only; default 800)\n"
+    "  --guided-max N      guided matches refined and fitted per try, spread over\n"
+    "                      the image (epr_features_spread); 0: all (default 900)\n"
     "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
     "                      (default 1)\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
@@ -92,6 +94,7 @@ void cli_match_params_default(cli_match_params *p)
     p->threshold = 1.0;
     p->coarse = 800;
     p->refine_loose = 0;
+    p->guided_max = 900;
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -108,6 +111,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--min-ncc", CLI_DOUBLE, .dst = &o->p.min_ncc, .lo = -1, .hi = 1, .flags = CLI_GE | CLI_LE},
         {"--threshold", CLI_DOUBLE, .dst = &o->p.threshold, .lo = 0, .hi = 100, .flags = CLI_GT | CLI_LE},
         {"--coarse", CLI_INT, .dst = &o->p.coarse, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
+        {"--guided-max", CLI_INT, .dst = &o->p.guided_max, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--json", CLI_PATH, .dst = &o->json},
         {0},
     };
@@ -120,7 +124,7 @@ static int parse_args(int argc, char **argv, opts *o)
 /* 8-bit gray of any image cli_png_load returns (16-bit: the high byte). */
 static unsigned char *to_gray(const cli_image *im)
 {
-    unsigned char *g = (unsigned char *)malloc((size_t)im->w * (size_t)im->h);
+    unsigned char *g = (unsigned char *)cli_buf_alloc((size_t)im->w * (size_t)im->h);
     int x, y, c, bps = im->bitdepth / 8;
     if (!g) return NULL;
     for (y = 0; bps == 1 && y < im->h; y++) {   /* 8 bit: the same values, without the general loop */
@@ -175,7 +179,7 @@ static epr_status detect_image(const cli_image *im, const cli_match_params *o, e
     st = epr_features_workspace_size(&cfg, im->w, im->h, &bytes);
     *g = to_gray(im);
     work = malloc(bytes ? bytes : 1);
-    *f = (epr_feature *)malloc((size_t)o->max * sizeof **f);
+    *f = (epr_feature *)cli_buf_alloc((size_t)o->max * sizeof **f);
     if (st == EPR_OK && (!*g || !work || !*f)) st = EPR_ERR_WORKSPACE;
     if (st == EPR_OK)
         st = epr_features_detect_frame(&cfg, *g, (size_t)im->w, im->w, im->h, work, bytes, *f,
@@ -390,6 +394,32 @@ static epr_status supported(const epr_mat3 *F, const epr_match *m, size_t nm, ep
     return vs == EPR_OK ? st : vs;
 }
 
+/* Side in left-image px of the cells that spread the guided matches. */
+#define GUIDED_CELL 80
+
+/* At most o->guided_max (0: all) of the guided matches g[*n] (pairs:
+ * their features) go on to the refinement and the last robust fit, spread
+ * over the left image (epr_features_spread, GUIDED_CELL cells; within a
+ * cell in their order: by left feature, i.e. pyramid level, then
+ * detector score): a textured pair finds far more along F than the
+ * rectifier needs, and each costs a refinement, a share of two robust
+ * fits and of the ambiguity check. */
+static epr_status cap_guided(const mctx *c, epr_match *g, epr_features_pair *pairs, size_t *n)
+{
+    size_t wb = 0;
+    void *work;
+    epr_status st;
+    if (c->o->guided_max <= 0 || *n <= (size_t)c->o->guided_max) return EPR_OK;
+    st = epr_features_spread_workspace_size(*n, c->a.g.width, c->a.g.height, GUIDED_CELL, &wb);
+    work = st == EPR_OK ? malloc(wb) : NULL;
+    if (st == EPR_OK)
+        st = work ? epr_features_spread(g, pairs, *n, c->a.g.width, c->a.g.height, GUIDED_CELL,
+                                        (size_t)c->o->guided_max, work, wb, n)
+                  : EPR_ERR_WORKSPACE;
+    free(work);
+    return st;
+}
+
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
  * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
  * their indices), refined on the pixels, F again with its mask; the
@@ -414,6 +444,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
                                                    g, pairs, cap, &s->guided)
                   : EPR_ERR_WORKSPACE;
     free(work);
+    if (st == EPR_OK) st = cap_guided(c, g, pairs, &s->guided);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
     memset(mask, 0, cap);
@@ -742,7 +773,10 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     } else {
         k = r->st == EPR_ERR_SIZE ? CLI_BAD_INPUT : CLI_FAILED;
     }
-    free(f[0]); free(f[1]); free(gray[0]); free(gray[1]);
+    cli_buf_free(f[0], (size_t)p->max * sizeof *f[0]);
+    cli_buf_free(f[1], (size_t)p->max * sizeof *f[1]);
+    cli_buf_free(gray[0], (size_t)im[0]->w * (size_t)im[0]->h);
+    cli_buf_free(gray[1], (size_t)im[1]->w * (size_t)im[1]->h);
     if (k != CLI_OK) cli_match_result_free(r);
     return k;
 }
