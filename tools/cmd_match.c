@@ -580,6 +580,115 @@ static epr_status split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
     return st;
 }
 
+/* The plane of a repeated pattern: a lattice (a chessboard) is planar,
+ * and its matches a period off are those of another plane, so every
+ * match of that plane is as uncertain as its flagged ones, flagged or not
+ * (a corner whose look-alike the detector missed, or left just outside
+ * the band, is matched a period off like its neighbours). Planes here:
+ * robust homographies (HOM_TRIES 4-point samples from a fixed seed, in
+ * coordinates centred on each sample), a match on one when its transfer
+ * error (right image) is below HOM_PX (the library's plane test's 3
+ * thresholds). */
+#define HOM_TRIES 500
+#define HOM_PX 3.0
+typedef struct hom { double h[9], c0[2], c1[2]; } hom;
+
+/* The homography of q[4] (h[8] = 1), Gaussian elimination; 0 if singular. */
+static int hom4(const epr_match *q[4], hom *H)
+{
+    double A[8][9], cm[8] = {0};
+    int i, j, k;
+    memset(H, 0, sizeof *H);
+    for (i = 0; i < 4; i++) {
+        H->c0[0] += 0.25 * q[i]->x0; H->c0[1] += 0.25 * q[i]->y0;
+        H->c1[0] += 0.25 * q[i]->x1; H->c1[1] += 0.25 * q[i]->y1;
+    }
+    for (i = 0; i < 4; i++) {
+        double x = q[i]->x0 - H->c0[0], y = q[i]->y0 - H->c0[1], u = q[i]->x1 - H->c1[0], v = q[i]->y1 - H->c1[1];
+        double r0[9] = {x, y, 1, 0, 0, 0, -u * x, -u * y, u}, r1[9] = {0, 0, 0, x, y, 1, -v * x, -v * y, v};
+        memcpy(A[2 * i], r0, sizeof r0);
+        memcpy(A[2 * i + 1], r1, sizeof r1);
+        for (j = 0; j < 8; j++) cm[j] = fmax(cm[j], fmax(fabs(r0[j]), fabs(r1[j])));
+    }
+    for (k = 0; k < 8; k++) {   /* a pivot relative to its column's scale */
+        int p = k;
+        for (i = k + 1; i < 8; i++) if (fabs(A[i][k]) > fabs(A[p][k])) p = i;
+        if (!(fabs(A[p][k]) > 1e-9 * cm[k])) return 0;
+        for (j = 0; j < 9 && p != k; j++) { double t = A[k][j]; A[k][j] = A[p][j]; A[p][j] = t; }
+        for (i = k + 1; i < 8; i++) {
+            double f = A[i][k] / A[k][k];
+            for (j = k; j < 9; j++) A[i][j] -= f * A[k][j];
+        }
+    }
+    for (k = 7; k >= 0; k--) {
+        double t = A[k][8];
+        for (j = k + 1; j < 8; j++) t -= A[k][j] * H->h[j];
+        H->h[k] = t / A[k][k];
+    }
+    H->h[8] = 1.0;
+    return 1;
+}
+
+/* Whether m is on H's plane: transfer error below HOM_PX. */
+static int hom_in(const hom *H, const epr_match *m)
+{
+    const double *h = H->h;
+    double x = m->x0 - H->c0[0], y = m->y0 - H->c0[1], w = h[6] * x + h[7] * y + h[8];
+    double du = (h[0] * x + h[1] * y + h[2]) / w - (m->x1 - H->c1[0]);
+    double dv = (h[3] * x + h[4] * y + h[5]) / w - (m->y1 - H->c1[1]);
+    return du * du + dv * dv < HOM_PX * HOM_PX;
+}
+
+/* The homography of the most of a[na] (na >= 4) into *H; its count. */
+static size_t hom_ransac(const epr_match *a, size_t na, hom *H)
+{
+    uint32_t r = 1u;
+    size_t best = 0, t, i;
+    for (t = 0; t < HOM_TRIES; t++) {
+        const epr_match *q[4];
+        size_t id[4], k, cnt = 0;
+        hom c;
+        for (k = 0; k < 4; k++) {   /* 4 distinct indices (an LCG) */
+            size_t j;
+            do {
+                r = r * 1664525u + 1013904223u;
+                id[k] = (size_t)(r >> 8) % na;
+                for (j = 0; j < k && id[j] != id[k]; j++) {}
+            } while (j < k);
+            q[k] = &a[id[k]];
+        }
+        if (!hom4(q, &c)) continue;
+        for (i = 0; i < na; i++) cnt += (size_t)hom_in(&c, &a[i]);
+        if (cnt > best) best = cnt, *H = c;
+    }
+    return best;
+}
+
+/* The pattern's plane P2: the dominant plane of the ambiguous ones a[na]
+ * off the dominant plane P1 of all the written ones u[*nu] and a (P1: a
+ * wall, one homography; what fixes F lies off it, and P2 decides F when
+ * the rest off P1 is thin). The matches of u on P2 and off P1 are moved
+ * out of u (u keeps its order) when P2 holds at least AMB_MIN ambiguous
+ * ones. w: scratch of 2 na + *nu entries. */
+static void plane_out(const epr_match *a, size_t na, epr_match *u, size_t *nu, epr_match *w)
+{
+    hom H1, H2;
+    size_t i, k = 0, no = 0;
+    epr_match *off = w + na + *nu;
+    memset(&H1, 0, sizeof H1);
+    memset(&H2, 0, sizeof H2);
+    if (na + *nu < 4) return;
+    memcpy(w, a, na * sizeof *a);
+    memcpy(w + na, u, *nu * sizeof *u);
+    hom_ransac(w, na + *nu, &H1);
+    for (i = 0; i < na; i++)
+        if (!hom_in(&H1, &a[i])) off[no++] = a[i];
+    if (no < 4 || hom_ransac(off, no, &H2) < AMB_MIN) return;
+    for (i = 0; i < *nu; i++)
+        if (!hom_in(&H2, &u[i]) || hom_in(&H1, &u[i])) u[k++] = u[i];
+    *nu = k;
+}
+
 /* Refuse (planar) written inliers that an ambiguous part bends: with at
  * least AMB_MIN ambiguous ones, the unambiguous ones alone must give a
  * robust F (rectify's first fit: defaults, seed 1) that is not planar and
@@ -590,14 +699,16 @@ static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
                                   const epr_features_pair *pairs, const unsigned char *mask, size_t n)
 {
     epr_match *u = (epr_match *)malloc((n + 1) * sizeof *u), *a = (epr_match *)malloc((n + 1) * sizeof *a);
+    epr_match *w = (epr_match *)malloc((2 * n + 1) * sizeof *w);
     epr_features_pair *p = (epr_features_pair *)malloc((n + 1) * sizeof *p);
     unsigned char *um = (unsigned char *)malloc(2 * n + 1);
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
     size_t nu = 0, na = 0, i, in = 0;
-    epr_status st = !u || !a || !p || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
+    epr_status st = !u || !a || !w || !p || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
     if (st == EPR_OK) st = split_ambiguous(c, F, g, pairs, mask, n, p, um + n, u, &nu, a, &na);
     if (st == EPR_OK && na >= AMB_MIN) {
+        plane_out(a, na, u, &nu, w);
         st = epr_fundamental_ransac(u, nu, &rp, um, &r);
         for (i = 0; !EPR_FAILED(st) && i < na; i++) {
             double d;
@@ -605,7 +716,7 @@ static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
         }
         if (st != EPR_ERR_WORKSPACE) st = EPR_FAILED(st) || 2 * in < na ? EPR_ERR_PLANAR : EPR_OK;
     }
-    free(u); free(a); free(p); free(um);
+    free(u); free(a); free(w); free(p); free(um);
     return st;
 }
 

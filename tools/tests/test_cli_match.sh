@@ -194,6 +194,19 @@ fake_plane() {
         && ok "chessboard matched two squares off: match refuses (planar)" || fail "chessboard fake plane"
 }
 
+# Seed 91: the board matched two squares off (mostly), but 18 of its
+# lattice-shifted matches have no look-alike found along their lines, so
+# the ambiguity check's unflagged fit took them with the back wall and
+# bent too (ok, 5.0 px RMS off the true matches). The unflagged matches
+# on the flagged ones' plane (off the wall's) leave that fit: refused.
+pattern_plane() {
+    "$EPI" synth -o "$T/cb91" --seed 91 --target chessboard --size 640x480 --count 600 --outliers 0.1 \
+        --noise 0.5 >/dev/null 2>&1 || { fail "synth chessboard 91"; return; }
+    run 2 "$EPI" match "$T/cb91/left.png" "$T/cb91/right.png" -o "$T/cb91.txt" --json - \
+        && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/cb91.txt" ] \
+        && ok "chessboard with unflagged shifted corners: match refuses (planar)" || fail "chessboard 91: $(head -c 300 "$T/out")"
+}
+
 # Two fronto-parallel planes (bands of 60 rows, disparities 18 and 37 px)
 # under a texture that repeats every 32 px along the rows, the epipolar
 # lines: the F is right, but almost every written match has a look-alike
@@ -225,6 +238,7 @@ good_runs
 bad_inputs
 planar_pair
 fake_plane
+pattern_plane
 all_ambiguous
 if [ "$FAILS" -ne 0 ]; then
     echo "$FAILS failure(s)"
