@@ -689,12 +689,33 @@ static void plane_out(const epr_match *a, size_t na, epr_match *u, size_t *nu, e
     *nu = k;
 }
 
+/* How many of a[na] F's robust fit of u[nu] (rectify's first fit:
+ * defaults, seed 1) keeps as inliers; that fit's status. um: nu bytes. */
+static epr_status kept_by(const epr_match *u, size_t nu, const epr_match *a, size_t na, unsigned char *um,
+                          size_t *in)
+{
+    epr_fundamental_ransac_params rp;
+    epr_fundamental_result r;
+    epr_status st = epr_fundamental_ransac_params_default(&rp);
+    size_t i;
+    *in = 0;
+    if (st == EPR_OK) st = epr_fundamental_ransac(u, nu, &rp, um, &r);
+    for (i = 0; !EPR_FAILED(st) && i < na; i++) {
+        double d;
+        *in += epr_fundamental_sampson_distance(&r.F, &a[i], &d) == EPR_OK && d < rp.threshold;
+    }
+    return st;
+}
+
 /* Refuse (planar) written inliers that an ambiguous part bends: with at
  * least AMB_MIN ambiguous ones, the unambiguous ones alone must give a
- * robust F (rectify's first fit: defaults, seed 1) that is not planar and
- * that keeps at least half of the ambiguous ones as inliers. A chessboard
- * matched right keeps them (the board's corners fit the background's F);
- * one matched a period or two off does not. */
+ * robust F that is not planar and that keeps at least half of the
+ * ambiguous ones as inliers. A chessboard matched right keeps them (the
+ * board's corners fit the background's F); one matched a period or two
+ * off does not. The same once the unambiguous ones on the pattern's plane
+ * (plane_out) are left out too, when the rest still gives an F (not
+ * planar): else the rest has no verdict of its own, as when the pattern
+ * is a floor whose unambiguous matches hold the parallax. */
 static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
                                   const epr_features_pair *pairs, const unsigned char *mask, size_t n)
 {
@@ -702,19 +723,18 @@ static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
     epr_match *w = (epr_match *)malloc((2 * n + 1) * sizeof *w);
     epr_features_pair *p = (epr_features_pair *)malloc((n + 1) * sizeof *p);
     unsigned char *um = (unsigned char *)malloc(2 * n + 1);
-    epr_fundamental_ransac_params rp;
-    epr_fundamental_result r;
-    size_t nu = 0, na = 0, i, in = 0;
-    epr_status st = !u || !a || !w || !p || !um ? EPR_ERR_WORKSPACE : epr_fundamental_ransac_params_default(&rp);
+    size_t nu = 0, na = 0, nr = 0, in = 0;
+    epr_status st = !u || !a || !w || !p || !um ? EPR_ERR_WORKSPACE : EPR_OK;
     if (st == EPR_OK) st = split_ambiguous(c, F, g, pairs, mask, n, p, um + n, u, &nu, a, &na);
     if (st == EPR_OK && na >= AMB_MIN) {
-        plane_out(a, na, u, &nu, w);
-        st = epr_fundamental_ransac(u, nu, &rp, um, &r);
-        for (i = 0; !EPR_FAILED(st) && i < na; i++) {
-            double d;
-            in += epr_fundamental_sampson_distance(&r.F, &a[i], &d) == EPR_OK && d < rp.threshold;
-        }
+        st = kept_by(u, nu, a, na, um, &in);
         if (st != EPR_ERR_WORKSPACE) st = EPR_FAILED(st) || 2 * in < na ? EPR_ERR_PLANAR : EPR_OK;
+        nr = nu;
+        if (st == EPR_OK) plane_out(a, na, u, &nr, w);
+        if (st == EPR_OK && nr < nu) {   /* the rest's verdict, when it has one */
+            epr_status rs = kept_by(u, nr, a, na, um, &in);
+            st = rs == EPR_ERR_WORKSPACE ? rs : (!EPR_FAILED(rs) && 2 * in < na ? EPR_ERR_PLANAR : EPR_OK);
+        }
     }
     free(u); free(a); free(w); free(p); free(um);
     return st;
