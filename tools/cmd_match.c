@@ -585,8 +585,8 @@ static epr_status split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_ma
  * match of that plane is as uncertain as its flagged ones, flagged or not
  * (a corner whose look-alike the detector missed, or left just outside
  * the band, is matched a period off like its neighbours). Planes here:
- * robust homographies (HOM_TRIES 4-point samples from a fixed seed, in
- * coordinates centred on each sample), a match on one when its transfer
+ * robust homographies (at most HOM_TRIES 4-point samples from a fixed
+ * seed, in coordinates centred on each sample), a match on one when its transfer
  * error (right image) is below HOM_PX (the library's plane test's 3
  * thresholds). */
 #define HOM_TRIES 500
@@ -639,12 +639,15 @@ static int hom_in(const hom *H, const epr_match *m)
     return du * du + dv * dv < HOM_PX * HOM_PX;
 }
 
-/* The homography of the most of a[na] (na >= 4) into *H; its count. */
+/* The homography of the most of a[na] (na >= 4) into *H; its count. The
+ * tries stop once an all-inlier sample of the best's share would have
+ * been drawn with probability HOM_CONF (at most HOM_TRIES). */
+#define HOM_CONF 0.999
 static size_t hom_ransac(const epr_match *a, size_t na, hom *H)
 {
     uint32_t r = 1u;
-    size_t best = 0, t, i;
-    for (t = 0; t < HOM_TRIES; t++) {
+    size_t best = 0, t, i, need = HOM_TRIES;
+    for (t = 0; t < need; t++) {
         const epr_match *q[4];
         size_t id[4], k, cnt = 0;
         hom c;
@@ -659,7 +662,13 @@ static size_t hom_ransac(const epr_match *a, size_t na, hom *H)
         }
         if (!hom4(q, &c)) continue;
         for (i = 0; i < na; i++) cnt += (size_t)hom_in(&c, &a[i]);
-        if (cnt > best) best = cnt, *H = c;
+        if (cnt > best) {
+            double w = (double)cnt / (double)na, p4 = w * w * w * w;
+            double k = p4 < 1.0 ? ceil(log(1.0 - HOM_CONF) / log(1.0 - p4)) : 1.0;
+            best = cnt;
+            *H = c;
+            need = k < (double)HOM_TRIES ? (size_t)k : HOM_TRIES;
+        }
     }
     return best;
 }
