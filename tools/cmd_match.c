@@ -664,10 +664,10 @@ static size_t hom_ransac(const epr_match *a, size_t na, hom *H)
         for (i = 0; i < na; i++) cnt += (size_t)hom_in(&c, &a[i]);
         if (cnt > best) {
             double w = (double)cnt / (double)na, p4 = w * w * w * w;
-            double k = p4 < 1.0 ? ceil(log(1.0 - HOM_CONF) / log(1.0 - p4)) : 1.0;
+            double tries = p4 < 1.0 ? ceil(log(1.0 - HOM_CONF) / log(1.0 - p4)) : 1.0;
             best = cnt;
             *H = c;
-            need = k < (double)HOM_TRIES ? (size_t)k : HOM_TRIES;
+            need = tries < (double)HOM_TRIES ? (size_t)tries : HOM_TRIES;
         }
     }
     return best;
