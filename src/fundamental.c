@@ -15,8 +15,10 @@
 #include "kernel/chol.h"
 #include "kernel/const.h"
 #include "kernel/givens.h"
+#include "kernel/homography.h"
 #include "kernel/lm.h"
 #include "kernel/mat3.h"
+#include "kernel/prng.h"
 #include "kernel/rotation.h"
 #include "kernel/sampson.h"
 
@@ -1082,22 +1084,6 @@ epr_status epr_fundamental_refine(const epr_match *m, size_t n, const unsigned c
 /* ------------------------------------------------------------------ */
 /* Robust estimation                                                     */
 
-typedef struct prng { uint64_t s; } prng;
-
-/* splitmix64: tiny, full period, good enough to draw samples. */
-static uint64_t prng_next(prng *r)
-{
-    uint64_t z = (r->s += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-static size_t prng_index(prng *r, size_t n)
-{
-    return (size_t)(prng_next(r) % (uint64_t)n);
-}
-
 epr_status epr_fundamental_ransac_params_default(epr_fundamental_ransac_params *p)
 {
     if (!p) return EPR_ERR_NULL;
@@ -1153,7 +1139,7 @@ typedef struct rctx {
     double w0, w1;     /* squared normalisation scales */
     double t2;         /* squared inlier threshold, px^2 */
     double conf;
-    prng rng;
+    epr_k_prng rng;
     /* The caller's inlier mask (or NULL) as scratch until the output is
      * written: one selection at a time, for the final fit's LM runs. */
     unsigned char *scratch;
@@ -1274,11 +1260,7 @@ static void local_opt(const rctx *C, double *F, double *cost, size_t *inl, int i
 /* One-image transfer error (px^2, in image 1) of a normalised match under H. */
 static double transfer2(const rctx *C, const double *H, const double *p)
 {
-    double h[3], dx, dy;
-    epr_k_m3_apply_xy(H, p[0], p[1], h);
-    if (h[2] == 0.0) return HUGE_VAL;
-    dx = h[0] / h[2] - p[2]; dy = h[1] / h[2] - p[3];
-    return (dx * dx + dy * dy) / C->w1;
+    return epr_k_h_err2_checked(H, p) / C->w1;   /* HUGE_VAL stays +Inf */
 }
 
 /* transfer2 under H of m[0..k), k <= SBLK, into v, for "v < thr2" tests
@@ -1289,11 +1271,9 @@ static void transfer2_block(const rctx *C, const double *H, const epr_match *m, 
 {
     size_t j;
     for (j = 0; j < k; j++) {
-        double p[4], h[3], dx, dy;
+        double p[4];
         to_norm(&C->N, &m[j], p);
-        epr_k_m3_apply_xy(H, p[0], p[1], h);
-        dx = h[0] / h[2] - p[2]; dy = h[1] / h[2] - p[3];
-        v[j] = (dx * dx + dy * dy) / C->w1;
+        v[j] = epr_k_h_err2(H, p) / C->w1;
     }
 }
 
@@ -1385,7 +1365,7 @@ static size_t count_plane(const rctx *C, const double *H, double thr2)
  * triplets of its inliers drawn from rng: H (written when a triplet gives
  * one) and its transfer count (below thr2, over all matches) *best. 0
  * when F has no plane basis or k_support_draws draws find no 3 inliers. */
-static int best_plane(const rctx *C, prng *rng, const double *F, double thr2, int trials,
+static int best_plane(const rctx *C, epr_k_prng *rng, const double *F, double thr2, int trials,
                       double *H, size_t *best)
 {
     double e[3], A[9], Ht[9], pts[3][4];
@@ -1395,7 +1375,7 @@ static int best_plane(const rctx *C, prng *rng, const double *F, double thr2, in
     for (trial = 0; trial < trials; trial++) {
         size_t cnt;
         for (k = 0, tries = 0; tries < k_support_draws && k < 3; tries++) {
-            to_norm(&C->N, &C->m[prng_index(rng, C->n)], pts[k]);
+            to_norm(&C->N, &C->m[epr_k_prng_index(rng, C->n)], pts[k]);
             if (sampson2_inl(F, pts[k], C->w0, C->w1) < C->t2) k++;
         }
         if (k < 3) return 0;
@@ -1530,7 +1510,7 @@ static void plane_parallax(rctx *C, const double *H, double thr2, double *F, dou
             int tries;
             ok = 0;
             for (tries = 0; tries < k_parallax_draws; tries++) {
-                size_t idx = prng_index(&C->rng, C->n);
+                size_t idx = epr_k_prng_index(&C->rng, C->n);
                 to_norm(&C->N, &C->m[idx], pp[k]);
                 if (transfer2(C, H, pp[k]) >= thr2) { ok = 1; break; }
             }
@@ -1624,7 +1604,7 @@ static void draw_sample(rctx *C, double pts[7][4])
         int dup;
         do {
             int q;
-            idx[k] = prng_index(&C->rng, C->n);
+            idx[k] = epr_k_prng_index(&C->rng, C->n);
             dup = 0;
             for (q = 0; q < k; q++) if (idx[q] == idx[k]) dup = 1;
         } while (dup);
@@ -1834,7 +1814,7 @@ static epr_status ransac_setup(const epr_match *m, size_t n, const epr_fundament
     C->w0 = C->N.t0.s * C->N.t0.s; C->w1 = C->N.t1.s * C->N.t1.s;
     C->t2 = P->threshold * P->threshold;
     C->conf = P->confidence;
-    C->rng.s = (uint64_t)P->seed * 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull;
+    epr_k_prng_seed(&C->rng, P->seed);
     C->scratch = NULL;
     C->plane = NULL;
     C->plane_clock = 0;
@@ -1920,7 +1900,7 @@ static void echo_count(const rctx *C, const double *F, const double *Hi, size_t 
  * random stream, so the caller's is untouched). */
 static int planar_plane(const rctx *C, const double *F, double thr2, double *H)
 {
-    prng r = C->rng;
+    epr_k_prng r = C->rng;
     size_t best;
     return best_plane(C, &r, F, thr2, k_planar_trials, H, &best) && best >= 4;
 }

@@ -544,208 +544,30 @@ static epr_status confirm_written(const epr_match *g, const unsigned char *mask,
     return st == EPR_ERR_PLANAR || st == EPR_ERR_WORKSPACE ? st : EPR_OK;
 }
 
-/* The ambiguity check of the written inliers (epr_features_ambiguous,
- * defaults: another right feature within 10 px Sampson of a match's
- * epipolar line, more than 4 px from its own, that looks alike: Hamming
- * <= 24 or not beaten by the ratio 0.8). A repeated pattern along the
- * epipolar lines (a chessboard, tiles) gives such matches, and a set of
- * them matched a period or two off is a fake plane that a bent F takes
- * in: the echo test misses it when the off-plane inliers are not the
- * plane's own points. Measured on chessboard scenes, see MATCHER.md. */
-#define AMB_MIN 8
-
-/* The written inliers g[mask] of F (pairs: their features) split into
- * the unambiguous ones u[*nu] and the ambiguous ones a[*na]; p[n] and
- * flag[n] scratch. */
-static epr_status split_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
-                                  const epr_features_pair *pairs, const unsigned char *mask, size_t n,
-                                  epr_features_pair *p, uint8_t *flag, epr_match *u, size_t *nu, epr_match *a,
-                                  size_t *na)
-{
-    size_t i, k = 0, wb = 0, cnt = 0;
-    void *work = NULL;
-    epr_status st = epr_features_ambiguity_workspace_size(c->b.n, &wb);
-    if (st == EPR_OK) st = (work = malloc(wb)) ? EPR_OK : EPR_ERR_WORKSPACE;
-    for (i = 0; i < n; i++)
-        if (mask[i]) p[k++] = pairs[i];
-    if (st == EPR_OK)
-        st = epr_features_ambiguous(F, c->a.f, c->a.n, c->b.f, c->b.n, p, k, NULL, work, wb, flag, &cnt);
-    free(work);
-    *nu = *na = 0;
-    for (i = 0, k = 0; st == EPR_OK && i < n; i++) {
-        if (!mask[i]) continue;
-        if (flag[k++]) a[(*na)++] = g[i];
-        else u[(*nu)++] = g[i];
-    }
-    return st;
-}
-
-/* The plane of a repeated pattern: a lattice (a chessboard) is planar,
- * and its matches a period off are those of another plane, so every
- * match of that plane is as uncertain as its flagged ones, flagged or not
- * (a corner whose look-alike the detector missed, or left just outside
- * the band, is matched a period off like its neighbours). Planes here:
- * robust homographies (at most HOM_TRIES 4-point samples from a fixed
- * seed, in coordinates centred on each sample), a match on one when its transfer
- * error (right image) is below HOM_PX (the library's plane test's 3
- * thresholds). */
-#define HOM_TRIES 500
-#define HOM_PX 3.0
-typedef struct hom { double h[9], c0[2], c1[2]; } hom;
-
-/* The homography of q[4] (h[8] = 1), Gaussian elimination; 0 if singular. */
-static int hom4(const epr_match *q[4], hom *H)
-{
-    double A[8][9], cm[8] = {0};
-    int i, j, k;
-    memset(H, 0, sizeof *H);
-    for (i = 0; i < 4; i++) {
-        H->c0[0] += 0.25 * q[i]->x0; H->c0[1] += 0.25 * q[i]->y0;
-        H->c1[0] += 0.25 * q[i]->x1; H->c1[1] += 0.25 * q[i]->y1;
-    }
-    for (i = 0; i < 4; i++) {
-        double x = q[i]->x0 - H->c0[0], y = q[i]->y0 - H->c0[1], u = q[i]->x1 - H->c1[0], v = q[i]->y1 - H->c1[1];
-        double r0[9] = {x, y, 1, 0, 0, 0, -u * x, -u * y, u}, r1[9] = {0, 0, 0, x, y, 1, -v * x, -v * y, v};
-        memcpy(A[2 * i], r0, sizeof r0);
-        memcpy(A[2 * i + 1], r1, sizeof r1);
-        for (j = 0; j < 8; j++) cm[j] = fmax(cm[j], fmax(fabs(r0[j]), fabs(r1[j])));
-    }
-    for (k = 0; k < 8; k++) {   /* a pivot relative to its column's scale */
-        int p = k;
-        for (i = k + 1; i < 8; i++) if (fabs(A[i][k]) > fabs(A[p][k])) p = i;
-        if (!(fabs(A[p][k]) > 1e-9 * cm[k])) return 0;
-        for (j = 0; j < 9 && p != k; j++) { double t = A[k][j]; A[k][j] = A[p][j]; A[p][j] = t; }
-        for (i = k + 1; i < 8; i++) {
-            double f = A[i][k] / A[k][k];
-            for (j = k; j < 9; j++) A[i][j] -= f * A[k][j];
-        }
-    }
-    for (k = 7; k >= 0; k--) {
-        double t = A[k][8];
-        for (j = k + 1; j < 8; j++) t -= A[k][j] * H->h[j];
-        H->h[k] = t / A[k][k];
-    }
-    H->h[8] = 1.0;
-    return 1;
-}
-
-/* Whether m is on H's plane: transfer error below HOM_PX. */
-static int hom_in(const hom *H, const epr_match *m)
-{
-    const double *h = H->h;
-    double x = m->x0 - H->c0[0], y = m->y0 - H->c0[1], w = h[6] * x + h[7] * y + h[8];
-    double du = (h[0] * x + h[1] * y + h[2]) / w - (m->x1 - H->c1[0]);
-    double dv = (h[3] * x + h[4] * y + h[5]) / w - (m->y1 - H->c1[1]);
-    return du * du + dv * dv < HOM_PX * HOM_PX;
-}
-
-/* The homography of the most of a[na] (na >= 4) into *H; its count. The
- * tries stop once an all-inlier sample of the best's share would have
- * been drawn with probability HOM_CONF (at most HOM_TRIES). */
-#define HOM_CONF 0.999
-static size_t hom_ransac(const epr_match *a, size_t na, hom *H)
-{
-    uint32_t r = 1u;
-    size_t best = 0, t, i, need = HOM_TRIES;
-    for (t = 0; t < need; t++) {
-        const epr_match *q[4];
-        size_t id[4], k, cnt = 0;
-        hom c;
-        for (k = 0; k < 4; k++) {   /* 4 distinct indices (an LCG) */
-            size_t j;
-            do {
-                r = r * 1664525u + 1013904223u;
-                id[k] = (size_t)(r >> 8) % na;
-                for (j = 0; j < k && id[j] != id[k]; j++) {}
-            } while (j < k);
-            q[k] = &a[id[k]];
-        }
-        if (!hom4(q, &c)) continue;
-        for (i = 0; i < na; i++) cnt += (size_t)hom_in(&c, &a[i]);
-        if (cnt > best) {
-            double w = (double)cnt / (double)na, p4 = w * w * w * w;
-            double tries = p4 < 1.0 ? ceil(log(1.0 - HOM_CONF) / log(1.0 - p4)) : 1.0;
-            best = cnt;
-            *H = c;
-            need = tries < (double)HOM_TRIES ? (size_t)tries : HOM_TRIES;
-        }
-    }
-    return best;
-}
-
-/* The pattern's plane P2: the dominant plane of the ambiguous ones a[na]
- * off the dominant plane P1 of all the written ones u[*nu] and a (P1: a
- * wall, one homography; what fixes F lies off it, and P2 decides F when
- * the rest off P1 is thin). The matches of u on P2 and off P1 are moved
- * out of u (u keeps its order) when P2 holds at least AMB_MIN ambiguous
- * ones. w: scratch of 2 na + *nu entries. */
-static void plane_out(const epr_match *a, size_t na, epr_match *u, size_t *nu, epr_match *w)
-{
-    hom H1, H2;
-    size_t i, k = 0, no = 0;
-    epr_match *off = w + na + *nu;
-    memset(&H1, 0, sizeof H1);
-    memset(&H2, 0, sizeof H2);
-    if (na + *nu < 4) return;
-    memcpy(w, a, na * sizeof *a);
-    memcpy(w + na, u, *nu * sizeof *u);
-    hom_ransac(w, na + *nu, &H1);
-    for (i = 0; i < na; i++)
-        if (!hom_in(&H1, &a[i])) off[no++] = a[i];
-    if (no < 4 || hom_ransac(off, no, &H2) < AMB_MIN) return;
-    for (i = 0; i < *nu; i++)
-        if (!hom_in(&H2, &u[i]) || hom_in(&H1, &u[i])) u[k++] = u[i];
-    *nu = k;
-}
-
-/* How many of a[na] F's robust fit of u[nu] (rectify's first fit:
- * defaults, seed 1) keeps as inliers; that fit's status. um: nu bytes. */
-static epr_status kept_by(const epr_match *u, size_t nu, const epr_match *a, size_t na, unsigned char *um,
-                          size_t *in)
-{
-    epr_fundamental_ransac_params rp;
-    epr_fundamental_result r;
-    epr_status st = epr_fundamental_ransac_params_default(&rp);
-    size_t i;
-    *in = 0;
-    if (st == EPR_OK) st = epr_fundamental_ransac(u, nu, &rp, um, &r);
-    for (i = 0; !EPR_FAILED(st) && i < na; i++) {
-        double d;
-        *in += epr_fundamental_sampson_distance(&r.F, &a[i], &d) == EPR_OK && d < rp.threshold;
-    }
-    return st;
-}
-
-/* Refuse (planar) written inliers that an ambiguous part bends: with at
- * least AMB_MIN ambiguous ones, the unambiguous ones alone must give a
- * robust F that is not planar and that keeps at least half of the
- * ambiguous ones as inliers. A chessboard matched right keeps them (the
- * board's corners fit the background's F); one matched a period or two
- * off does not. The same once the unambiguous ones on the pattern's plane
- * (plane_out) are left out too, when the rest still gives an F (not
- * planar): else the rest has no verdict of its own, as when the pattern
- * is a floor whose unambiguous matches hold the parallax. */
+/* Refuse (planar) written inliers g[mask] (pairs: their features) that
+ * an ambiguous part bends: epr_features_ambiguity_verdict, defaults (a
+ * repeated pattern along the epipolar lines, a chessboard, tiles, gives
+ * matches a period or two off: a fake plane that a bent F takes in; the
+ * echo test misses it when the off-plane inliers are not the plane's own
+ * points). Measured on chessboard scenes, see MATCHER.md. */
 static epr_status check_ambiguous(const mctx *c, const epr_mat3 *F, const epr_match *g,
                                   const epr_features_pair *pairs, const unsigned char *mask, size_t n)
 {
-    epr_match *u = (epr_match *)malloc((n + 1) * sizeof *u), *a = (epr_match *)malloc((n + 1) * sizeof *a);
-    epr_match *w = (epr_match *)malloc((2 * n + 1) * sizeof *w);
+    epr_match *w = (epr_match *)malloc((n + 1) * sizeof *w);
     epr_features_pair *p = (epr_features_pair *)malloc((n + 1) * sizeof *p);
-    unsigned char *um = (unsigned char *)malloc(2 * n + 1);
-    size_t nu = 0, na = 0, nr = 0, in = 0;
-    epr_status st = !u || !a || !w || !p || !um ? EPR_ERR_WORKSPACE : EPR_OK;
-    if (st == EPR_OK) st = split_ambiguous(c, F, g, pairs, mask, n, p, um + n, u, &nu, a, &na);
-    if (st == EPR_OK && na >= AMB_MIN) {
-        st = kept_by(u, nu, a, na, um, &in);
-        if (st != EPR_ERR_WORKSPACE) st = EPR_FAILED(st) || 2 * in < na ? EPR_ERR_PLANAR : EPR_OK;
-        nr = nu;
-        if (st == EPR_OK) plane_out(a, na, u, &nr, w);
-        if (st == EPR_OK && nr < nu) {   /* the rest's verdict, when it has one */
-            epr_status rs = kept_by(u, nr, a, na, um, &in);
-            st = rs == EPR_ERR_WORKSPACE ? rs : (!EPR_FAILED(rs) && 2 * in < na ? EPR_ERR_PLANAR : EPR_OK);
+    size_t i, k = 0, wb = 0;
+    void *work = NULL;
+    epr_status st = !w || !p ? EPR_ERR_WORKSPACE : EPR_OK;
+    for (i = 0; st == EPR_OK && i < n; i++)
+        if (mask[i]) {
+            w[k] = g[i];
+            p[k++] = pairs[i];
         }
-    }
-    free(u); free(a); free(w); free(p); free(um);
+    if (st == EPR_OK) st = epr_features_ambiguity_verdict_workspace_size(k, c->b.n, &wb);
+    if (st == EPR_OK) st = (work = malloc(wb)) ? EPR_OK : EPR_ERR_WORKSPACE;
+    if (st == EPR_OK)
+        st = epr_features_ambiguity_verdict(F, c->a.f, c->a.n, c->b.f, c->b.n, w, p, k, NULL, work, wb, NULL);
+    free(w); free(p); free(work);
     return st;
 }
 

@@ -350,6 +350,76 @@ epr_status epr_features_ambiguous(const epr_mat3 *F, const epr_feature *a, size_
                                   const epr_features_ambiguity_config *cfg, void *work, size_t work_bytes,
                                   uint8_t *ambiguous, size_t *count);
 
+typedef struct epr_features_ambiguity_verdict_config {
+    /* Which matches are ambiguous (epr_features_ambiguous). Default: its
+     * defaults. */
+    epr_features_ambiguity_config ambiguity;
+    /* Fewest ambiguous matches that call for a verdict (with fewer the
+     * matches pass), 1..EPR_FEATURES_MAX_FEATURES. Default 8. */
+    uint32_t min_ambiguous;
+    /* A match is on a plane when its transfer error (right image) is
+     * below this, px, in (0, 1e150]. Default 3.0 (3 thresholds of the robust fit,
+     * as the plane test of epr_fundamental_ransac). */
+    double plane_px;
+    /* Most 4-point samples per plane, 1..100000. Default 500. */
+    uint32_t plane_tries;
+    /* A plane's sampling stops once an all-inlier sample of the best
+     * one's share would have been drawn with this probability, in (0, 1).
+     * Default 0.999. */
+    double plane_confidence;
+    /* Seed of each plane's samples: same seed, same verdict. Default 1. */
+    uint32_t plane_seed;
+} epr_features_ambiguity_verdict_config;
+
+/* What the verdict saw (epr_features_ambiguity_verdict), counts of the
+ * n matches. */
+typedef struct epr_features_ambiguity_verdict_info {
+    size_t ambiguous;   /* flagged by epr_features_ambiguous */
+    size_t kept;        /* ambiguous ones the others' robust F keeps */
+    size_t on_pattern;  /* others left out as on the pattern's plane */
+    size_t kept_rest;   /* ambiguous ones the rest's robust F keeps */
+} epr_features_ambiguity_verdict_info;
+
+/* Fill *cfg with the defaults above. Errors: NULL. */
+epr_status epr_features_ambiguity_verdict_config_default(epr_features_ambiguity_verdict_config *cfg);
+
+/* Bytes of workspace epr_features_ambiguity_verdict needs for n matches
+ * and nb right features: 66 n + 7 plus those of
+ * epr_features_ambiguity_workspace_size(nb), any alignment. Errors: NULL,
+ * SIZE (n or nb over EPR_FEATURES_MAX_FEATURES). */
+epr_status epr_features_ambiguity_verdict_workspace_size(size_t n, size_t nb, size_t *bytes);
+
+/* Whether matches m[n] (pairs[n]: their features, a left, b right; m may
+ * be refined positions) fix F or are bent by a repeated pattern along
+ * their epipolar lines (x1^T F x0 = 0), e.g. a chessboard matched a
+ * period or two off: a fake plane that a wrong F takes in. The ambiguous
+ * matches (epr_features_ambiguous with cfg->ambiguity) are A, the others
+ * U. With fewer than cfg->min_ambiguous in A: EPR_OK. Else the robust F
+ * of U (epr_fundamental_ransac, defaults, seed 1: the first fit that
+ * rectify makes of a match file) must succeed and keep (Sampson distance
+ * below its threshold) at least half of A. Then the pattern's plane: P1
+ * is the dominant homography of all n (A then U, order kept), P2 that of
+ * the matches of A off P1 (4-point RANSAC, see the config; a match is on
+ * a plane below cfg->plane_px); when P2 holds cfg->min_ambiguous of
+ * them, the matches of U on P2 and off P1 leave U, and if that changed U
+ * and the rest gives a robust F, that F too must keep half of A (a rest
+ * without an F has no verdict). A lattice is planar, so a match on its
+ * plane is as uncertain as the flagged ones whether flagged or not. Any
+ * check failed: EPR_ERR_PLANAR. cfg NULL: defaults; info (may be NULL)
+ * receives the counts, zero on an input error. Deterministic.
+ * Cost: epr_features_ambiguous, up to two robust fits of at most n
+ * matches, and at most 2 plane_tries samples of O(n) each. No heap;
+ * stack: that of epr_fundamental_ransac and a little.
+ * Errors: NULL, NOT_FINITE (F, a position, a match, a config value),
+ * RANK (F = 0), SIZE (na, nb or n over EPR_FEATURES_MAX_FEATURES), ARG
+ * (config out of range, a pair's index beyond na or nb), WORKSPACE
+ * (work_bytes below epr_features_ambiguity_verdict_workspace_size). */
+epr_status epr_features_ambiguity_verdict(const epr_mat3 *F, const epr_feature *a, size_t na,
+                                          const epr_feature *b, size_t nb, const epr_match *m,
+                                          const epr_features_pair *pairs, size_t n,
+                                          const epr_features_ambiguity_verdict_config *cfg, void *work,
+                                          size_t work_bytes, epr_features_ambiguity_verdict_info *info);
+
 /* ---- sub-pixel refinement of matches on the pixels ---- */
 
 /* An 8-bit gray image: row y at data + y * stride. */

@@ -251,8 +251,9 @@ static int amb_scan(amb_one *o, const amb_grid *g, size_t nb)
     return amb_flush(o);
 }
 
-static epr_status amb_check(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
-                            const epr_features_pair *pairs, size_t n, const epr_features_ambiguity_config *c)
+epr_status epr_features_ambiguity_check(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
+                                        size_t nb, const epr_features_pair *pairs, size_t n,
+                                        const epr_features_ambiguity_config *c)
 {
     size_t i;
     double fn = 0.0;
@@ -309,7 +310,7 @@ epr_status epr_features_ambiguous(const epr_mat3 *F, const epr_feature *a, size_
         c = *cfg;
     else
         epr_features_ambiguity_config_default(&c);
-    s = amb_check(F, a, na, b, nb, pairs, n, &c);
+    s = epr_features_ambiguity_check(F, a, na, b, nb, pairs, n, &c);
     if (s != EPR_OK)
         return s;
     if (work_bytes < amb_bytes(nb))

@@ -388,4 +388,11 @@ epr_status epr_features_positions_finite(const epr_feature *a, size_t na, const 
  * checks of guided matching, the ambiguity check and verify. */
 epr_status epr_features_F_norm2(const epr_mat3 *F, double *norm2);
 
+/* The input checks of epr_features_ambiguous (ambiguity.c), its statuses
+ * but NULL and WORKSPACE: the ambiguity verdict checks before its own
+ * workspace test. */
+epr_status epr_features_ambiguity_check(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
+                                        size_t nb, const epr_features_pair *pairs, size_t n,
+                                        const epr_features_ambiguity_config *c);
+
 #endif
