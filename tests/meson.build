@@ -32,6 +32,7 @@ if cmocka_dep.found()
     ['features',     ['test_features.c', 'kat_features.c', 'features_ref.c']],
     ['features_kernels', ['test_features_kernels.c']],
     ['features_spread', ['test_features_spread.c']],
+    ['features_ambiguity', ['test_features_ambiguity.c']],
     ['lens',         ['test_lens.c', 'kat_lens.c']],
     ['stereo',       ['test_stereo.c']],
   ]
