@@ -18,6 +18,7 @@
 #include "kat_fundamental.h"
 #include "../src/kernel/sampson.h"   /* the convention on both epipoles */
 #include "../src/kernel/givens.h"
+#include "../src/kernel/homography.h"
 
 #define W 800.0
 #define H 600.0
@@ -1634,6 +1635,158 @@ static void test_givens_normal_equations(void **state)
     }
 }
 
+/* ---- kernel/homography.h, kernel/prng.h -------------------------------- */
+
+/* A seeded homography of a 640x480 view: near the identity, shifted,
+ * with some perspective (w stays in [0.5, 1.5] over the image). */
+static void hom_random(tu_rng *g, double *Hm)
+{
+    int j;
+    for (j = 0; j < 9; j++) Hm[j] = (j % 4 == 0 ? 1.0 : 0.0) + tu_uniform(g, -0.2, 0.2);
+    Hm[2] = tu_uniform(g, -80.0, 80.0);
+    Hm[5] = tu_uniform(g, -80.0, 80.0);
+    Hm[6] = tu_uniform(g, -4e-4, 4e-4);
+    Hm[7] = tu_uniform(g, -4e-4, 4e-4);
+    Hm[8] = 1.0;
+}
+
+static void hom_map(const double *Hm, double x, double y, epr_match *m)
+{
+    double w = Hm[6] * x + Hm[7] * y + Hm[8];
+    m->x0 = x; m->y0 = y;
+    m->x1 = (Hm[0] * x + Hm[1] * y + Hm[2]) / w;
+    m->y1 = (Hm[3] * x + Hm[4] * y + Hm[5]) / w;
+}
+
+/* Four points in general position (every triangle of them at least 2000
+ * px^2) of a random H: epr_k_hom4 gives H, every other point of the view
+ * carried within 1e-6 px; three collinear or two coincident: none. */
+static void test_hom4_exact(void **state)
+{
+    tu_rng g;
+    int trial, i;
+    (void)state;
+    tu_seed(&g, 0x40b4);
+    for (trial = 0; trial < 500; trial++) {
+        double Hm[9], area = 0.0;
+        epr_match m[4];
+        const epr_match *q[4] = {&m[0], &m[1], &m[2], &m[3]};
+        epr_k_hom h;
+        hom_random(&g, Hm);
+        while (!(area >= 2000.0)) {
+            int a, b, c;
+            for (i = 0; i < 4; i++) hom_map(Hm, tu_uniform(&g, 0, 639), tu_uniform(&g, 0, 479), &m[i]);
+            area = HUGE_VAL;
+            for (a = 0; a < 4; a++)
+                for (b = a + 1; b < 4; b++)
+                    for (c = b + 1; c < 4; c++) {
+                        double t = 0.5 * fabs((m[b].x0 - m[a].x0) * (m[c].y0 - m[a].y0) -
+                                              (m[c].x0 - m[a].x0) * (m[b].y0 - m[a].y0));
+                        if (t < area) area = t;
+                    }
+        }
+        assert_true(epr_k_hom4(q, &h));
+        assert_true(h.h[8] == 1.0);
+        for (i = 0; i < 50; i++) {
+            epr_match t;
+            hom_map(Hm, tu_uniform(&g, 0, 639), tu_uniform(&g, 0, 479), &t);
+            assert_true(epr_k_hom_err2(&h, &t) < 1e-12);
+        }
+        m[3].x0 = 0.5 * (m[0].x0 + m[1].x0);   /* on the line of 0 and 1 */
+        m[3].y0 = 0.5 * (m[0].y0 + m[1].y0);
+        hom_map(Hm, m[3].x0, m[3].y0, &m[3]);
+        assert_false(epr_k_hom4(q, &h));
+        m[3] = m[2];
+        assert_false(epr_k_hom4(q, &h));
+    }
+}
+
+/* The transfer error's two forms: the plain formula where w != 0; where
+ * w = 0 the unchecked one fails "< t" (+Inf or NaN), the checked one is
+ * HUGE_VAL. */
+static void test_hom_err2(void **state)
+{
+    double Hm[9] = {1, 0, 2, 0, 1, -3, 0.01, 0, 1}, p[4] = {4, 5, 7, 1};
+    double w = 1.04, dx = 6 / w - 7, dy = 2 / w - 1;
+    (void)state;
+    assert_true(epr_k_h_err2(Hm, p) == dx * dx + dy * dy);
+    assert_true(epr_k_h_err2_checked(Hm, p) == dx * dx + dy * dy);
+    p[0] = -100.0;   /* w = 0 */
+    assert_false(epr_k_h_err2(Hm, p) < DBL_MAX);
+    assert_true(epr_k_h_err2_checked(Hm, p) == HUGE_VAL);
+}
+
+/* RANSAC with outliers: k of n matches on a random H, the others
+ * anywhere; the plane found holds every one of the k, or 90% of them
+ * with noise of 0.3 px (a 4-point sample's H, no re-fit), the same from
+ * the same stream; n < 4 or all coincident: 0, H zero. */
+static void test_hom_ransac(void **state)
+{
+    static epr_match m[300];
+    epr_k_hom_ransac_cfg c = {9.0, 0.999, 500};
+    tu_rng g;
+    int trial;
+    (void)state;
+    tu_seed(&g, 0x5a4c);
+    for (trial = 0; trial < 40; trial++) {
+        double Hm[9];
+        size_t n = 20 + (size_t)(tu_next(&g) % 281), k = n / 2 + (size_t)(tu_next(&g) % (n / 2)), i, cnt, cnt2;
+        epr_k_lcg r = {(uint32_t)trial + 1u}, r2 = r;
+        epr_k_hom h, h2;
+        hom_random(&g, Hm);
+        for (i = 0; i < n; i++) {
+            hom_map(Hm, tu_uniform(&g, 0, 639), tu_uniform(&g, 0, 479), &m[i]);
+            if (i % 2 == 0 && i / 2 < n - k) {   /* outliers spread through the array */
+                m[i].x1 = tu_uniform(&g, 0, 639);
+                m[i].y1 = tu_uniform(&g, 0, 479);
+            } else if (trial % 2) {
+                m[i].x1 += 0.3 * tu_gauss(&g);
+                m[i].y1 += 0.3 * tu_gauss(&g);
+            }
+        }
+        cnt = epr_k_hom_ransac(m, n, &c, &r, &h);
+        for (i = 0, cnt2 = 0; i < n; i++)
+            if (!(i % 2 == 0 && i / 2 < n - k)) cnt2 += epr_k_hom_err2(&h, &m[i]) < c.px2;
+        assert_true(cnt >= cnt2 && (trial % 2 ? 10 * cnt2 >= 9 * k : cnt2 == k));
+        cnt2 = epr_k_hom_ransac(m, n, &c, &r2, &h2);
+        assert_true(cnt2 == cnt && r2.s == r.s);
+        assert_memory_equal(&h, &h2, sizeof h);
+    }
+    {
+        epr_k_lcg r = {1};
+        epr_k_hom h, z;
+        size_t i;
+        memset(&z, 0, sizeof z);
+        assert_int_equal(epr_k_hom_ransac(m, 3, &c, &r, &h), 0);
+        assert_memory_equal(&h, &z, sizeof h);
+        for (i = 1; i < 8; i++) m[i] = m[0];
+        assert_int_equal(epr_k_hom_ransac(m, 8, &c, &r, &h), 0);
+        assert_memory_equal(&h, &z, sizeof h);
+    }
+}
+
+/* The streams, pinned: splitmix64 (as the tests' own generator from the
+ * same state) and its seeding; the LCG's indices (the ambiguity verdict's
+ * samples, and so its verdicts, depend on them). */
+static void test_prng_streams(void **state)
+{
+    epr_k_prng p;
+    epr_k_lcg l = {1};
+    tu_rng t;
+    uint32_t s = 1;
+    int i;
+    (void)state;
+    epr_k_prng_seed(&p, 1);
+    assert_true(p.s == 0xD1B54A32D192ED03ull + 0x8BB84B93962EACC9ull);
+    t.s = p.s;
+    for (i = 0; i < 1000; i++) assert_true(epr_k_prng_next(&p) == tu_next(&t));
+    for (i = 0; i < 1000; i++) {
+        s = s * 1664525u + 1013904223u;
+        assert_true(epr_k_lcg_index(&l, 997) == (size_t)((s >> 8) % 997));
+    }
+    for (i = 0; i < 1000; i++) assert_true(epr_k_prng_index(&p, 7) < 7);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1666,6 +1819,10 @@ int main(void)
         cmocka_unit_test(test_refine_cost_as_returned),
         cmocka_unit_test(test_givens_add2_bits),
         cmocka_unit_test(test_givens_normal_equations),
+        cmocka_unit_test(test_hom4_exact),
+        cmocka_unit_test(test_hom_err2),
+        cmocka_unit_test(test_hom_ransac),
+        cmocka_unit_test(test_prng_streams),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -11,8 +11,8 @@
 #include <stddef.h>
 
 #include "epirect/fundamental.h"
-#include "kernel/mat3.h"
-#include "kernel/prng.h"
+#include "mat3.h"   /* kernel/: beside this header */
+#include "prng.h"
 
 /* The squared transfer error |H x0 - x1|^2 of p = (x0, y0, x1, y1); +Inf or
  * NaN where H x0 is at infinity (w = 0), which fails every "< t" test as
