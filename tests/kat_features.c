@@ -111,6 +111,48 @@ uint32_t kat_features_crc_matches(const epr_match *m, size_t n)
     return ~crc_bytes(0xFFFFFFFFu, m, n * sizeof *m);
 }
 
+/* The ambiguity verdict (epr_features_ambiguity_verdict, defaults) on a
+ * rectified pair (F: y1 = y0): 40 background matches of random disparity,
+ * and a 6 x 5 lattice of look-alike corners (rows 40 px apart, disparity 20)
+ * matched right (OK) or a row off (PLANAR: the background's F keeps
+ * none of the 24 ambiguous ones). Returns the number of failures. */
+static int kat_verdict(FILE *log, void *work, size_t bytes)
+{
+    static epr_feature fa[70], fb[70];
+    static epr_match m[70];
+    static epr_features_pair p[70];
+    const epr_mat3 F = {{0, 0, 0, 0, 0, -1, 0, 1, 0}};
+    uint32_t r = 777u;
+    int shift, fails = 0;
+    for (shift = 0; shift < 2; shift++) {
+        size_t i, k;
+        epr_status st;
+        for (i = 0; i < 70; i++) {
+            double x = i < 40 ? 8 + xs32(&r) % 240 : 40 + 30.0 * ((i - 40) % 6);
+            double y = i < 40 ? 8 + xs32(&r) % 176 : 16 + 40.0 * (double)((i - 40) / 6);
+            double d = i < 40 ? 5 + xs32(&r) % 36 : 20;
+            fa[i].x = (float)x;
+            fa[i].y = (float)y;
+            fb[i].x = (float)(x - d);
+            fb[i].y = (float)(y + (i < 40 ? 0 : 40 * shift));
+            for (k = 0; k < EPR_FEATURES_DESC_BYTES; k++)
+                fa[i].desc[k] = fb[i].desc[k] = (uint8_t)(i < 40 ? xs32(&r) : 0xA5);
+            m[i].x0 = fa[i].x;
+            m[i].y0 = fa[i].y;
+            m[i].x1 = fb[i].x;
+            m[i].y1 = fb[i].y;
+            p[i].a = p[i].b = (uint32_t)i;
+            p[i].distance = 0;
+        }
+        st = epr_features_ambiguity_verdict(&F, fa, 70, fb, 70, m, p, 70, NULL, work, bytes, NULL);
+        if (st != (shift ? EPR_ERR_PLANAR : EPR_OK)) {
+            fprintf(log, "kat_features: ambiguity verdict, lattice shift %d: status %d\n", shift, (int)st);
+            fails++;
+        }
+    }
+    return fails;
+}
+
 int kat_features(FILE *log)
 {
     /* uint64_t storage keeps the buffers 8-byte aligned. */
@@ -160,5 +202,5 @@ int kat_features(FILE *log)
                 (unsigned long)nm, (unsigned long)cm, (unsigned long)nk, (unsigned long)cr);
         return 1;
     }
-    return 0;
+    return kat_verdict(log, work64, sizeof work64);
 }

@@ -4,6 +4,12 @@
 
 #include "kernel/homography.h"
 
+double epr_k_h_err2_checked(const double *H, const double *p)
+{
+    double w = H[6] * p[0] + H[7] * p[1] + H[8];
+    return w == 0.0 ? HUGE_VAL : epr_k_h_err2(H, p);
+}
+
 /* The two rows of q's constraint, centred, into r0 and r1 (last column:
  * the right-hand side). */
 static void hom4_rows(const epr_match *q, const epr_k_hom *H, double *r0, double *r1)

@@ -26,12 +26,9 @@ static inline double epr_k_h_err2(const double *H, const double *p)
     return dx * dx + dy * dy;
 }
 
-/* epr_k_h_err2, HUGE_VAL where w = 0 (so "> t" tests see it off H too). */
-static inline double epr_k_h_err2_checked(const double *H, const double *p)
-{
-    double w = H[6] * p[0] + H[7] * p[1] + H[8];
-    return w == 0.0 ? HUGE_VAL : epr_k_h_err2(H, p);
-}
+/* epr_k_h_err2, HUGE_VAL where w = 0 (so "> t" tests see it off H too).
+ * Out of line: the callers outside loops stay small. */
+double epr_k_h_err2_checked(const double *H, const double *p);
 
 /* A homography in coordinates centred on its sample: x1 - c1 ~ h (x0 - c0),
  * h[8] = 1 (the 4-point solve's conditioning without a scaling pass). */
