@@ -61,8 +61,8 @@ typedef struct epr_k_hom_ransac_cfg {
     size_t tries;
 } epr_k_hom_ransac_cfg;
 
-/* The homography of the most of m[n] (samples of 4 distinct indices drawn
- * from r) into *H; its count (0, *H all zero, when n < 4 or no sample
+/* The homography of the most of m[n], n <= 2^24 (samples of 4 distinct
+ * indices drawn from r) into *H; its count (0, *H all zero, when n < 4 or no sample
  * fixes one: every transfer error is then NaN, no match on it). */
 size_t epr_k_hom_ransac(const epr_match *m, size_t n, const epr_k_hom_ransac_cfg *c, epr_k_lcg *r,
                         epr_k_hom *H);
