@@ -56,7 +56,11 @@ static epr_status kept_by(const epr_match *u, size_t nu, const epr_match *a, siz
     return st;
 }
 
-/* The pattern's plane P2: the dominant plane of the ambiguous ones w[na]
+/* A lattice is planar and its matches a period off are those of another
+ * plane, so every match on that plane is as uncertain as its flagged
+ * ones, flagged or not (a corner whose look-alike the detector missed, or
+ * left just outside the band, is matched a period off like its
+ * neighbours). The pattern's plane P2: the dominant plane of the ambiguous ones w[na]
  * off the dominant plane P1 of all of w[n] (the ambiguous ones, then the
  * others u = w + na: P1 a wall, one homography; what fixes F lies off it,
  * and P2 decides F when the rest off P1 is thin). The matches of u on P2
