@@ -325,6 +325,7 @@ typedef struct cli_match_result {
     int coarse;                     /* 1: the coarse pass's result, 0: the full pass's */
     size_t guided;                  /* guided matches: m[guided] */
     size_t inliers;                 /* of them, inliers of F (mask set) */
+    size_t fit_inliers;             /* inliers of the fit at threshold (before the tight one) */
     epr_mat3 F;
     epr_features_support support;   /* of F by the descriptor matches (epr_features_verify) */
     epr_match *m;                   /* malloc'ed; cli_match_result_free */

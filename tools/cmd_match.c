@@ -24,11 +24,13 @@ static const char k_help[] =
     "check; each match refined on the pixels (an affine Lucas-Kanade alignment\n"
     "of a 17x17 left patch to the right image, started from the two features'\n"
     "scale and orientation; kept when it moves at most 3 px and its normalised\n"
-    "cross-correlation is at least 0.8; of two matches within 2 px on both\n"
-    "sides the better one); robust F (MSAC, 1 px Sampson); then guided\n"
+    "cross-correlation is at least 0.8; a point beside a corner moved to it;\n"
+    "of two matches within 2 px on both sides the better);\n"
+    "robust F (MSAC, 1 px Sampson); then guided\n"
     "re-matching: every left feature against the right features within 2 px\n"
     "(Sampson) of its epipolar line, Hamming distance <= 64 and ratio test 0.8\n"
-    "among those, refined the same way; robust F again. That F must be supported\n"
+    "among those, refined the same way; robust F again, refit at 3 sigma of its\n"
+    "inliers (min 0.2 px). That F must be supported\n"
     "by the descriptor matches, made without it (the guided ones are found along\n"
     "its lines and agree with any F): at least 8 of them within 1 px of it and\n"
     "16 times as many as chance (each left point against the other matches'\n"
@@ -59,8 +61,7 @@ static const char k_help[] =
     "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
-    "  --refine-loose      a point the patch's shape does not fix (edges meeting\n"
-    "                      off centre): from translation steps, the start's shape\n"
+    "  --refine-loose      a loose point: translation steps, the start's shape\n"
     "  --coarse N          features per image of the coarse pass, 0: off (full\n"
     "                      pass only; default 800)\n"
     "  --guided-max N      guided matches refined and fitted per try, spread over\n"
@@ -300,14 +301,14 @@ static epr_status mark_repeats(const epr_match *m, const float *ncc, uint8_t *ke
 }
 
 /* The refinement of a left feature's last refined pair: the right
- * feature plus one (0: none), whether kept, its NCC and right point. Descriptor
+ * feature plus one (0: none), whether kept, its NCC and points. Descriptor
  * and guided matches share most pairs, and each try re-matches: each pair
  * is refined once. */
 struct rcache {
     uint32_t b1;
     uint8_t kept;
     float ncc;
-    double x1, y1;
+    double x0, y0, x1, y1;   /* the refined match (the left point may move) */
 };
 
 /* Refine those of m[n] whose pair is not in the cache into the cache:
@@ -326,6 +327,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
     rc.radius = c->o->refine;
     rc.min_ncc = c->o->min_ncc;
     rc.loose = c->o->refine_loose;
+    rc.recentre = 1;
     st = epr_features_refine_workspace_size(&rc, &wb);
     if (st == EPR_OK) work = malloc(wb);
     if (st == EPR_OK && (!sub || !lin || !ncc || !kept || !work)) st = EPR_ERR_WORKSPACE;
@@ -342,6 +344,8 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
         e->b1 = pairs[todo[i]].b + 1;
         e->kept = kept[i];
         e->ncc = ncc[i];
+        e->x0 = sub[i].x0;
+        e->y0 = sub[i].y0;
         e->x1 = sub[i].x1;
         e->y1 = sub[i].y1;
     }
@@ -349,7 +353,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
     return st;
 }
 
-/* Refine the right points of m[*n] (pairs: their features) on the pixels
+/* Refine m[*n] (pairs: their features) on the pixels
  * (through the cache) and keep, in order, those the refinement keeps and
  * that repeat no better one (m and pairs compacted). */
 static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_features_pair *pairs, size_t *n)
@@ -364,6 +368,8 @@ static epr_status refine_set(const mctx *c, rcache *cache, epr_match *m, epr_fea
         kept[i] = e->kept;
         ncc[i] = e->ncc;
         if (e->kept) {
+            m[i].x0 = e->x0;
+            m[i].y0 = e->y0;
             m[i].x1 = e->x1;
             m[i].y1 = e->y1;
         }
@@ -418,6 +424,57 @@ static epr_status cap_guided(const mctx *c, epr_match *g, epr_features_pair *pai
     return st;
 }
 
+static int by_value(const void *a, const void *b)
+{
+    double p = *(const double *)a, q = *(const double *)b;
+    return p < q ? -1 : p > q;
+}
+
+/* The fit at --threshold (1 px) takes in matches that are off by a
+ * steady fraction of a pixel, far above the refined matches' noise: a
+ * chessboard's corners matched a square or two along the epipolar lines,
+ * or not precisely on the corner, 0.4-2 px off the true F where the
+ * others are 0.01-0.1 (epirect synth --target chessboard, seeds 1-100),
+ * and they bend F by 0.5-0.9 px RMS. So F is fitted again (same seed) at
+ * TIGHT_K times the inliers' noise (1.4826 times their median Sampson
+ * distance, a Gaussian's sigma), at least TIGHT_MIN px, when that is
+ * below the threshold. Measured, chessboards 1-100: K 2.5-3 none ok with
+ * a wrong F, 3.5-5 two or three; TIGHT_MIN 0.1-0.2 the same, 0.25-0.3 one
+ * (seed 91). That fit only narrows the set: when it fails (its plane
+ * test, made at a fifth of the threshold, calls near-planar texture
+ * planar: synth seed 3 at 0.2 px), the first fit stands; the plane test
+ * that decides is rectify's, on the written set (confirm_written). */
+#define TIGHT_K 3.0
+#define TIGHT_MIN 0.2
+static epr_status tighten(const epr_match *g, size_t n, epr_fundamental_ransac_params *rp, unsigned char *mask,
+                          epr_fundamental_result *r)
+{
+    double *d = (double *)malloc((n + 1) * sizeof *d), t2;
+    unsigned char *m2 = (unsigned char *)calloc(n + 1, 1);
+    epr_fundamental_result r2;
+    size_t i, k = 0;
+    int use = 0;
+    if (!d || !m2) {
+        free(d); free(m2);
+        return EPR_ERR_WORKSPACE;
+    }
+    for (i = 0; i < n; i++)
+        if (mask[i] && epr_fundamental_sampson_distance(&r->F, &g[i], &d[k]) == EPR_OK) k++;
+    qsort(d, k, sizeof *d, by_value);
+    t2 = k > 0 ? TIGHT_K * 1.4826 * d[k / 2] : rp->threshold;
+    t2 = t2 > TIGHT_MIN ? t2 : TIGHT_MIN;
+    if (t2 < rp->threshold) {
+        rp->threshold = t2;
+        use = !EPR_FAILED(epr_fundamental_ransac(g, n, rp, m2, &r2));
+    }
+    if (use) {
+        memcpy(mask, m2, n);
+        *r = r2;
+    }
+    free(d); free(m2);
+    return EPR_OK;
+}
+
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
  * guided matches (library, default band 2 px) into g[cap] (pairs[cap]
  * their indices), refined on the pixels, F again with its mask; the
@@ -450,6 +507,8 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     rp.threshold = c->o->threshold;
     st = epr_fundamental_ransac(g, s->guided, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
+    s->fit_inliers = r.inliers;   /* what the tries and the coarse pass compare */
+    if (tighten(g, s->guided, &rp, mask, &r) != EPR_OK) return EPR_ERR_WORKSPACE;
     s->F = r.F;
     s->inliers = r.inliers;
     return supported(&r.F, m, nm, st, &s->support);
@@ -760,16 +819,16 @@ typedef struct mbufs {
 } mbufs;
 
 /* A try that stops the tries: status OK, at least half of the guided
- * matches inliers. */
+ * matches inliers (of the fit at --threshold). */
 static int clean(epr_status st, const cli_match_result *s)
 {
-    return st == EPR_OK && 2 * s->inliers >= s->guided;
+    return st == EPR_OK && 2 * s->fit_inliers >= s->guided;
 }
 
 /* Up to n attempts (RANSAC seeds 1..n) on the descriptor matches
  * b->m[s->matches]: the one with the most final inliers into b->g,
  * b->mask and *s; its status returned. They stop at the first clean one:
- * later seeds rarely do better then, and each try costs two robust fits. */
+ * later seeds rarely do better then, and each try costs three robust fits. */
 static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s)
 {
     epr_status best = EPR_ERR_TOO_FEW_MATCHES;
@@ -777,7 +836,7 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
     for (seed = 1; seed <= n && !clean(best, s); seed++) {
         cli_match_result t = *s;
         epr_status ts = attempt(c, seed, b->m, s->matches, b->tg, b->pairs, b->cap, b->tm, &t);
-        if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.inliers > s->inliers)) {
+        if (!EPR_FAILED(ts) && (EPR_FAILED(best) || t.fit_inliers > s->fit_inliers)) {
             epr_match *sw = b->g;
             unsigned char *sm = b->mask;
             epr_features_pair *sp = b->gp;
@@ -819,7 +878,7 @@ static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc
     if (st != EPR_OK) return st;
     best = tries(c, b, 1, &t);
     t.coarse = 1;
-    if (best != EPR_OK || 100 * t.inliers < COARSE_CLEAN * t.guided) return EPR_OK;
+    if (best != EPR_OK || 100 * t.fit_inliers < COARSE_CLEAN * t.guided) return EPR_OK;
     st = confirm_written(b->g, b->mask, t.guided);
     if (st == EPR_OK) *s = t, *done = 1;
     return st == EPR_ERR_PLANAR ? EPR_OK : st;

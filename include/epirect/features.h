@@ -379,6 +379,10 @@ typedef struct epr_features_refine_config {
      * point (see epr_features_refine), take it from translation steps
      * with the start's shape instead. */
     int loose;
+    /* 0 or 1 (default): when the affine fit does not determine the point,
+     * move the left point onto its patch's corner and align again (see
+     * epr_features_refine). */
+    int recentre;
 } epr_features_refine_config;
 
 /* Fill *cfg with the defaults above. Errors: NULL. */

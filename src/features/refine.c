@@ -19,6 +19,7 @@ epr_status epr_features_refine_config_default(epr_features_refine_config *cfg)
     cfg->max_shift = 3.0;
     cfg->min_ncc = 0.8;
     cfg->loose = 0;
+    cfg->recentre = 0;
     return EPR_OK;
 }
 
@@ -32,7 +33,7 @@ static epr_status refine_cfg(const epr_features_refine_config *in, epr_features_
         return EPR_ERR_NOT_FINITE;
     if (c->radius < 2 || c->radius > EPR_FEATURES_REFINE_MAX_RADIUS || c->iterations < 1 ||
         c->iterations > 100 || !(c->max_shift > 0.0) || !(c->min_ncc >= -1.0 && c->min_ncc <= 1.0) ||
-        (c->loose != 0 && c->loose != 1))
+        (c->loose != 0 && c->loose != 1) || (c->recentre != 0 && c->recentre != 1))
         return EPR_ERR_ARG;
     return EPR_OK;
 }
@@ -84,6 +85,8 @@ typedef struct lk {
     float *tv, *tgx, *tgy, *wgx, *wgy, *u, *v, *wt, *grid;
     double tnorm, tmean, H[36], Hw[3], Ht[3], A[4], t[2], sj[6], sjt[6], sjw[2], sjtw[2];
     double imean, inorm, dot, bj[6];
+    double cw[2];   /* the template's corner (lk_corner) less its centre */
+    int corner;     /* whether cw is determined */
 } lk;
 
 /* Centre weight of template offset (u, v): the biweight (1 - d^2 / R^2)^2,
@@ -231,6 +234,35 @@ static void lk_hessian(const double *S, double *H)
             H[j * 6 + q] = S[2 + 6 * (gq[j] + gq[q]) + prod[mono[j]][mono[q]]];
 }
 
+/* Whether the template's gradients fix a point where its edges meet:
+ * the one nearest, in least squares, to the lines through each pixel
+ * along its edge (sum g g^T (c - p) = 0, Forstner's corner), into k->cw
+ * relative to the centre, from the unweighted moment sums S (see
+ * lk_hessian). Not when the gradients' matrix is near rank one (an edge:
+ * its smaller eigenvalue under REFINE_CORNER_COND of the larger), nor
+ * when those lines miss c by more than REFINE_CORNER_RMS px (gradient-
+ * weighted RMS: texture, not edges meeting at one point; a point-sampled
+ * chessboard's corners give 0.6-1.0, its staircase edges; the other
+ * recentred patches of an epirect synth 640x480 pair 1.06-3.9). */
+#define REFINE_CORNER_COND 0.05
+#define REFINE_CORNER_RMS 1.5
+static int lk_corner(lk *k, const double *S)
+{
+    double a = S[2], b = S[8], d = S[14], det = a * d - b * b, tr = a + d;
+    double bx = S[3] + S[10], by = S[9] + S[16], cx, cy, res;
+    /* det / tr^2 = l1 l2 / (l1 + l2)^2 >= q / (1 + q)^2 for l2 >= q l1 */
+    if (!(det * (1.0 + REFINE_CORNER_COND) * (1.0 + REFINE_CORNER_COND) >= REFINE_CORNER_COND * tr * tr) ||
+        !(tr > 0.0))
+        return 0;
+    cx = (d * bx - b * by) / det;
+    cy = (a * by - b * bx) / det;
+    /* sum (g . (p - c))^2 = sum (g . p)^2 - 2 c . sum g g^T p + c^T (sum g g^T) c */
+    res = (S[5] + 2.0 * S[12] + S[19]) - 2.0 * (cx * bx + cy * by) + (a * cx * cx + 2.0 * b * cx * cy + d * cy * cy);
+    k->cw[0] = cx;
+    k->cw[1] = cy;
+    return isfinite(cx) && isfinite(cy) && res <= REFINE_CORNER_RMS * REFINE_CORNER_RMS * tr;
+}
+
 /* The template about (x, y) on the left image (grid: (2 r + 3)^2 floats
  * of scratch), its factored H and constant sums; 0 when it leaves the
  * image or is flat. Values relative to the centre sample until the mean
@@ -260,6 +292,7 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y, fl
     k->sjtw[0] = S[37] - (double)fm * S[35];
     k->sjtw[1] = S[38] - (double)fm * S[36];
     k->tnorm = ss > 0.0 ? sqrt(ss) : 0.0;
+    k->corner = lk_corner(k, S);
     /* Flat: under one grey level of contrast per pixel on average. */
     return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
 }
@@ -446,26 +479,29 @@ static int lk_ok(const lk *k, const epr_features_refine_config *c, const epr_mat
            ncc >= c->min_ncc;
 }
 
-/* Align one match; 1 when kept, with the right point in (*x1, *y1) and
- * the NCC in *ncc. First the affine alignment of the whole template:
- * the shape (foreshortening, the rest of the start's 12 degree and half
- * octave steps) and the correlation that decides. But an affine fit of a
- * corner patch trades translation against a spurious shape (a few
- * percent of scale absorbs a blur difference): its right point is then
- * off by that shape error times the distance of the patch's texture from
- * its centre. So the point comes from translation steps with that shape
- * kept, each pixel weighted by the biweight of its distance from the
- * centre (on the epirect synth 640x480 pair: held-out error 0.058 px
- * against 0.150 with the affine point). With c->loose, when the affine
- * fit does not determine the point at all (lk_loose), the translation
- * steps start again from the start's warp, and must correlate too. */
-static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
-                      const epr_features_gray *r, const epr_match *m, const float *lin, double *x1,
-                      double *y1, double *ncc)
+/* Align the template about m's left point (made here) from m's right
+ * point and lin; 1 when kept, with the right point in (*x1, *y1), the
+ * NCC in *ncc and whether the affine fit left it loose (lk_loose) in
+ * *loose. First the affine alignment of the whole template: the shape
+ * (foreshortening, the rest of the start's 12 degree and half octave
+ * steps) and the correlation that decides. But an affine fit of a corner
+ * patch trades translation against a spurious shape (a few percent of
+ * scale absorbs a blur difference): its right point is then off by that
+ * shape error times the distance of the patch's texture from its centre.
+ * So the point comes from translation steps with that shape kept, each
+ * pixel weighted by the biweight of its distance from the centre (on the
+ * epirect synth 640x480 pair: held-out error 0.058 px against 0.150 with
+ * the affine point). With c->loose, when the affine fit does not
+ * determine the point at all, the translation steps start again from the
+ * start's warp, and must correlate too. */
+static int refine_at(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
+                     const epr_features_gray *r, const epr_match *m, const float *lin, double *x1,
+                     double *y1, double *ncc, int *loose)
 {
     double na = -1.0, nw = -1.0;
-    int loose;
+    int lo;
     *ncc = -1.0;
+    *loose = 0;
     if (!lk_template(k, l, m->x0, m->y0, k->grid))
         return 0;
     k->tonly = 0;
@@ -475,13 +511,75 @@ static int refine_one(lk *k, const epr_features_refine_config *c, const epr_feat
     if (!lk_ok(k, c, m, na))
         return 0;
     k->tonly = 1;
-    loose = c->loose && lk_loose(k);
-    if (loose)
+    *loose = lk_loose(k);
+    lo = c->loose && *loose;
+    if (lo)
         lk_start(k, m, lin);
-    if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, loose && nw < na ? nw : na))
+    if (!lk_run(k, c, r, m, lin, &nw) || !lk_ok(k, c, m, lo && nw < na ? nw : na))
         return 0;
     *x1 = k->t[0];
     *y1 = k->t[1];
+    return 1;
+}
+
+/* Most re-templates of lk_recentre, and how far (in template half-sides)
+ * its point may move in all. */
+#define REFINE_RECENTRE_STEPS 4
+#define REFINE_RECENTRE_REACH 0.75
+
+/* Move (*x, *y), whose template is in k, onto the template's corner
+ * (lk_corner), re-made there, until the move is under 0.01 px; 0 when no
+ * corner is fixed, it leaves the image or lies farther than
+ * REFINE_RECENTRE_REACH r from the start. */
+static int lk_recentre(lk *k, const epr_features_gray *l, double *x, double *y)
+{
+    const double x0 = *x, y0 = *y, reach = REFINE_RECENTRE_REACH * k->r;
+    int it;
+    for (it = 0; it < REFINE_RECENTRE_STEPS; it++) {
+        double dx = k->cw[0], dy = k->cw[1];
+        if (!k->corner)
+            return 0;
+        *x += dx;
+        *y += dy;
+        if ((*x - x0) * (*x - x0) + (*y - y0) * (*y - y0) > reach * reach || !lk_template(k, l, *x, *y, k->grid))
+            return 0;
+        if (dx * dx + dy * dy < 1e-4)
+            return 1;
+    }
+    return k->corner && k->cw[0] * k->cw[0] + k->cw[1] * k->cw[1] < 1e-2;
+}
+
+/* Align one match m into *o (kept: 1) and its NCC into *ncc (see
+ * refine_at). With c->recentre, a match the affine fit leaves loose has
+ * its left point moved onto its patch's corner (lk_recentre: there a
+ * change of shape about the corner moves no point) and is aligned again
+ * from there, its right point started where the first fit's warp takes
+ * the new left point: kept when that fit is kept and not loose; else the
+ * first fit stands. */
+static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
+                      const epr_features_gray *r, const epr_match *m, const float *lin, epr_match *o,
+                      double *ncc)
+{
+    epr_match mm = *m;
+    double A[4], x1, y1, q;
+    int loose, lo2;
+    *o = *m;
+    if (!refine_at(k, c, l, r, m, lin, &o->x1, &o->y1, ncc, &loose))
+        return 0;
+    if (!loose || !c->recentre)
+        return 1;
+    memcpy(A, k->A, sizeof A);
+    if (!lk_recentre(k, l, &mm.x0, &mm.y0))
+        return 1;
+    mm.x1 = o->x1 + A[0] * (mm.x0 - m->x0) + A[1] * (mm.y0 - m->y0);
+    mm.y1 = o->y1 + A[2] * (mm.x0 - m->x0) + A[3] * (mm.y0 - m->y0);
+    if (!refine_at(k, c, l, r, &mm, lin, &x1, &y1, &q, &lo2) || lo2)
+        return 1;
+    o->x0 = mm.x0;
+    o->y0 = mm.y0;
+    o->x1 = x1;
+    o->y1 = y1;
+    *ncc = q;
     return 1;
 }
 
@@ -554,15 +652,11 @@ epr_status epr_features_refine(const epr_features_refine_config *cfg, const epr_
     w = (float *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
     lk_layout(&k, c.radius, w);
     for (i = 0; i < n; i++) {
-        double x1 = in[i].x1, y1 = in[i].y1, q;
-        epr_match m = in[i];
-        kept[i] = (uint8_t)refine_one(&k, &c, left, right, &m, linear ? linear + 4 * i : NULL, &x1, &y1, &q);
-        out[i] = m;
-        if (kept[i]) {
-            out[i].x1 = x1;
-            out[i].y1 = y1;
-            (*n_kept)++;
-        }
+        double q;
+        epr_match m = in[i], o;
+        kept[i] = (uint8_t)refine_one(&k, &c, left, right, &m, linear ? linear + 4 * i : NULL, &o, &q);
+        out[i] = kept[i] ? o : m;
+        *n_kept += kept[i];
         if (ncc)
             ncc[i] = (float)q;
     }
