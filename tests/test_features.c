@@ -1618,23 +1618,15 @@ static void board_image(const epr_mat3 *Hm, uint8_t *img)
  * centre, a scale about that corner leaves it alike, and the affine fit
  * slides its point along that scale (here 1.6 px on average, up to 2.8,
  * at NCC 0.98-0.99, as on epirect synth --target chessboard --seed 28).
- * With loose, the point comes from the start's shape (here the true
- * one): within 0.5 px, the aliased edges' limit. */
-static void test_refine_loose_board(void **state)
+ * Into a and b the views, m[*n] the matches (a detector's right start),
+ * lin their start shape (the true one), c[2 i] the corner beside m[i]'s
+ * left point, *Hlr left -> right. */
+static void board_corners(uint8_t *a, uint8_t *b, epr_match *m, float *lin, double *c, size_t *n,
+                          epr_mat3 *Hlr)
 {
-    static uint8_t a[W * H], b[W * H];
-    epr_mat3 Hl, Hr, Hli, Hlr;
-    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H};
-    epr_features_refine_config rc;
-    epr_match m[64], r[64];
-    uint8_t kept[64];
-    float ncc[64], lin[4 * 64];
-    void *work = work_buffer();
     static const double off[4][2] = {{4.2, 3.1}, {-3.6, 4.4}, {-4.5, -3.2}, {3.3, -4.1}};
-    double err[2][2] = {{0, 0}, {0, 0}};
-    size_t i, j, n = 0, nk[2];
-    int pass;
-    (void)state;
+    epr_mat3 Hl, Hr, Hli;
+    size_t i, j;
     similarity(3.0, 1.0, &Hl);
     similarity(5.0, 1.04, &Hr);
     Hr.m[2] += 9.3;
@@ -1642,38 +1634,70 @@ static void test_refine_loose_board(void **state)
     board_image(&Hl, a);
     board_image(&Hr, b);
     assert_int_equal(epr_mat3_inverse(&Hl, &Hli), EPR_OK);
-    assert_int_equal(epr_mat3_mul(&Hr, &Hli, &Hlr), EPR_OK);   /* left -> right */
-    for (j = 1; j < 9 && n < 64; j++)
-        for (i = 1; i < 13 && n < 64; i += 2) {
+    assert_int_equal(epr_mat3_mul(&Hr, &Hli, Hlr), EPR_OK);
+    *n = 0;
+    for (j = 1; j < 9 && *n < 64; j++)
+        for (i = 1; i < 13 && *n < 64; i += 2) {
             double cx, cy, x1, y1;
+            size_t k = *n;
             apply(&Hl, 45.0 + 30.0 * (double)(i + (j & 1)), 45.0 + 30.0 * (double)j, &cx, &cy);
             if (i + (j & 1) > 12) continue;
-            m[n].x0 = cx + off[n % 4][0];
-            m[n].y0 = cy + off[n % 4][1];
-            apply(&Hlr, m[n].x0, m[n].y0, &x1, &y1);
-            m[n].x1 = x1 + ((n & 1) ? 0.4 : -0.3);   /* a detector's start */
-            m[n].y1 = y1 + ((n & 2) ? -0.35 : 0.3);
-            n++;
+            c[2 * k] = cx;
+            c[2 * k + 1] = cy;
+            m[k].x0 = cx + off[k % 4][0];
+            m[k].y0 = cy + off[k % 4][1];
+            apply(Hlr, m[k].x0, m[k].y0, &x1, &y1);
+            m[k].x1 = x1 + ((k & 1) ? 0.4 : -0.3);
+            m[k].y1 = y1 + ((k & 2) ? -0.35 : 0.3);
+            lin[4 * k] = (float)Hlr->m[0]; lin[4 * k + 1] = (float)Hlr->m[1];
+            lin[4 * k + 2] = (float)Hlr->m[3]; lin[4 * k + 3] = (float)Hlr->m[4];
+            (*n)++;
         }
-    assert_true(n >= 30);
-    for (i = 0; i < n; i++) {   /* the start's shape: left -> right's linear part */
-        lin[4 * i] = (float)Hlr.m[0]; lin[4 * i + 1] = (float)Hlr.m[1];
-        lin[4 * i + 2] = (float)Hlr.m[3]; lin[4 * i + 3] = (float)Hlr.m[4];
+    assert_true(*n >= 30);
+}
+
+/* The error of the kept r[n] against the truth (Hlr of their own left
+ * point): mean into e[0], worst into e[1]. */
+static void board_errors(const epr_mat3 *Hlr, const epr_match *r, const uint8_t *kept, size_t n, size_t nk,
+                         double e[2])
+{
+    size_t i;
+    e[0] = e[1] = 0.0;
+    for (i = 0; i < n; i++) {
+        double x1, y1, d;
+        if (!kept[i]) continue;
+        apply(Hlr, r[i].x0, r[i].y0, &x1, &y1);
+        d = hypot(r[i].x1 - x1, r[i].y1 - y1);
+        e[0] += d / (double)nk;
+        e[1] = d > e[1] ? d : e[1];
     }
+}
+
+/* The board of board_corners. With loose, the point comes from the
+ * start's shape (here the true one): within 0.5 px, the aliased edges'
+ * limit. */
+static void test_refine_loose_board(void **state)
+{
+    static uint8_t a[W * H], b[W * H];
+    epr_mat3 Hlr;
+    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H};
+    epr_features_refine_config rc;
+    epr_match m[64], r[64];
+    uint8_t kept[64];
+    float ncc[64], lin[4 * 64];
+    void *work = work_buffer();
+    double err[2][2], cor[2 * 64];
+    size_t n, nk[2];
+    int pass;
+    (void)state;
+    board_corners(a, b, m, lin, cor, &n, &Hlr);
     epr_features_refine_config_default(&rc);
     assert_int_equal(rc.loose, 0);
     for (pass = 0; pass < 2; pass++) {
         rc.loose = pass;
         assert_int_equal(epr_features_refine(&rc, &ga, &gb, m, lin, n, work, WORK_BYTES, r, ncc, kept, &nk[pass]),
                          EPR_OK);
-        for (i = 0; i < n; i++) {
-            double x1, y1, e;
-            if (!kept[i]) continue;
-            apply(&Hlr, m[i].x0, m[i].y0, &x1, &y1);
-            e = hypot(r[i].x1 - x1, r[i].y1 - y1);
-            err[pass][0] += e / (double)nk[pass];
-            err[pass][1] = e > err[pass][1] ? e : err[pass][1];
-        }
+        board_errors(&Hlr, r, kept, n, nk[pass], err[pass]);
     }
     printf("refine loose board: %zu corners 3-5 px off centre; default: %zu kept, error mean %.3f worst %.3f px; "
            "loose: %zu kept, mean %.3f worst %.3f px\n",
@@ -1681,6 +1705,48 @@ static void test_refine_loose_board(void **state)
     assert_true(err[0][0] > 0.8 && err[0][1] > 1.5);   /* the case: the default slides */
     assert_true(nk[1] >= n / 3 && nk[1] + 2 >= nk[0]);
     assert_true(err[1][0] < 0.3 && err[1][1] < 0.5);
+    free(work);
+}
+
+/* The board of board_corners, recentre set: the left point moves onto
+ * the corner it was beside (within 0.75 px: edges point-sampled at 3
+ * degrees, a staircase), where a change of shape about the corner moves
+ * no point, and the right point is that corner's: within 0.35 px of where
+ * Hlr takes the moved left point (the default: 1.6 px mean off its own
+ * left point's), for nearly every match the default keeps; the same
+ * matches kept (the first fit decides). */
+static void test_refine_recentre_board(void **state)
+{
+    static uint8_t a[W * H], b[W * H];
+    epr_mat3 Hlr;
+    epr_features_gray ga = {a, W, W, H}, gb = {b, W, W, H};
+    epr_features_refine_config rc;
+    epr_match m[64], r[64];
+    uint8_t kept[64], kept0[64], mv[64] = {0};
+    float ncc[64], lin[4 * 64];
+    void *work = work_buffer();
+    double err[2], cor[2 * 64], worst = 0.0;
+    size_t i, n, nk, nk0, moved = 0;
+    (void)state;
+    board_corners(a, b, m, lin, cor, &n, &Hlr);
+    epr_features_refine_config_default(&rc);
+    assert_int_equal(rc.recentre, 0);
+    assert_int_equal(epr_features_refine(&rc, &ga, &gb, m, lin, n, work, WORK_BYTES, r, ncc, kept0, &nk0), EPR_OK);
+    rc.recentre = 1;
+    assert_int_equal(epr_features_refine(&rc, &ga, &gb, m, lin, n, work, WORK_BYTES, r, ncc, kept, &nk), EPR_OK);
+    for (i = 0; i < n; i++) {
+        double d = hypot(r[i].x0 - cor[2 * i], r[i].y0 - cor[2 * i + 1]);
+        assert_int_equal(kept[i], kept0[i]);
+        mv[i] = (uint8_t)(kept[i] && (r[i].x0 != m[i].x0 || r[i].y0 != m[i].y0));
+        if (!mv[i]) continue;
+        moved++;
+        worst = d > worst ? d : worst;
+    }
+    board_errors(&Hlr, r, mv, n, moved, err);
+    printf("refine recentre board: %zu of %zu kept, %zu moved onto the corner (worst %.3f px from it), "
+           "their error mean %.3f worst %.3f px\n", nk, n, moved, worst, err[0], err[1]);
+    assert_true(nk >= n / 3 && moved + 2 >= nk && worst < 0.75);
+    assert_true(err[0] < 0.2 && err[1] < 0.35);
     free(work);
 }
 
@@ -1972,6 +2038,10 @@ static void test_refine_statuses(void **state)
     assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
     c.loose = -1;
     assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
+    c = rc; c.recentre = 2;
+    assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_ARG);
+    c.recentre = -1;
+    assert_int_equal(epr_features_refine_workspace_size(&c, &bytes), EPR_ERR_ARG);
     c = rc; c.max_shift = NAN;
     assert_int_equal(epr_features_refine(&c, &g, &g, &m, NULL, 1, work, sizeof work, &out, NULL, &kept, &nk), EPR_ERR_NOT_FINITE);
     c = rc; c.min_ncc = INFINITY;
@@ -2175,6 +2245,7 @@ int main(void)
         cmocka_unit_test(test_refine_translation),
         cmocka_unit_test(test_refine_drops),
         cmocka_unit_test(test_refine_loose_board),
+        cmocka_unit_test(test_refine_recentre_board),
         cmocka_unit_test(test_match_work_same),
         cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_template_kernels),

@@ -440,12 +440,17 @@ static int by_value(const void *a, const void *b)
  * distance, a Gaussian's sigma), at least TIGHT_MIN px, when that is
  * below the threshold. Measured, chessboards 1-100: K 2.5-3 none ok with
  * a wrong F, 3.5-5 two or three; TIGHT_MIN 0.1-0.2 the same, 0.25-0.3 one
- * (seed 91). That fit only narrows the set: when it fails (its plane
- * test, made at a fifth of the threshold, calls near-planar texture
- * planar: synth seed 3 at 0.2 px), the first fit stands; the plane test
- * that decides is rectify's, on the written set (confirm_written). */
+ * (seed 91). Only where those errors live: when at least TIGHT_CORNERS
+ * inliers are corners the refinement moved its left point onto (a
+ * pattern of corners: 37-122 on those chessboards; books 2, synth640 3,
+ * where the refit only loses matches: books' held-out norm 0.355 ->
+ * 0.78). That fit only narrows the set: when it fails (its plane test,
+ * made at a fifth of the threshold, calls near-planar texture planar),
+ * the first fit stands; the plane test that decides is rectify's, on the
+ * written set (confirm_written). */
 #define TIGHT_K 3.0
 #define TIGHT_MIN 0.2
+#define TIGHT_CORNERS 16
 static epr_status tighten(const epr_match *g, size_t n, epr_fundamental_ransac_params *rp, unsigned char *mask,
                           epr_fundamental_result *r)
 {
@@ -473,6 +478,19 @@ static epr_status tighten(const epr_match *g, size_t n, epr_fundamental_ransac_p
     }
     free(d); free(m2);
     return EPR_OK;
+}
+
+/* How many of g[n] with mask set have a left point off their feature's
+ * (pairs): the refinement moved it onto a corner. */
+static size_t corners_in(const mctx *c, const epr_match *g, const epr_features_pair *pairs,
+                         const unsigned char *mask, size_t n)
+{
+    size_t i, k = 0;
+    for (i = 0; i < n; i++) {
+        const epr_feature *f = &c->a.f[pairs[i].a];
+        k += mask[i] && (g[i].x0 != (double)f->x || g[i].y0 != (double)f->y);
+    }
+    return k;
 }
 
 /* One try with RANSAC seed `seed`: F on the descriptor matches m[nm],
@@ -508,7 +526,8 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     st = epr_fundamental_ransac(g, s->guided, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
     s->fit_inliers = r.inliers;   /* what the tries and the coarse pass compare */
-    if (tighten(g, s->guided, &rp, mask, &r) != EPR_OK) return EPR_ERR_WORKSPACE;
+    if (corners_in(c, g, pairs, mask, s->guided) >= TIGHT_CORNERS && tighten(g, s->guided, &rp, mask, &r) != EPR_OK)
+        return EPR_ERR_WORKSPACE;
     s->F = r.F;
     s->inliers = r.inliers;
     return supported(&r.F, m, nm, st, &s->support);

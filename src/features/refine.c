@@ -86,6 +86,7 @@ typedef struct lk {
     double tnorm, tmean, H[36], Hw[3], Ht[3], A[4], t[2], sj[6], sjt[6], sjw[2], sjtw[2];
     double imean, inorm, dot, bj[6];
     double cw[2];   /* the template's corner (lk_corner) less its centre */
+    double cmiss;   /* the squared RMS distance of its edges' lines from it */
     int corner;     /* whether cw is determined */
 } lk;
 
@@ -237,36 +238,35 @@ static void lk_hessian(const double *S, double *H)
 /* Whether the template's gradients fix a point where its edges meet:
  * the one nearest, in least squares, to the lines through each pixel
  * along its edge (sum g g^T (c - p) = 0, Forstner's corner), into k->cw
- * relative to the centre, from the unweighted moment sums S (see
- * lk_hessian). Not when the gradients' matrix is near rank one (an edge:
- * its smaller eigenvalue under REFINE_CORNER_COND of the larger), nor
- * when those lines miss c by more than REFINE_CORNER_RMS px (gradient-
- * weighted RMS: texture, not edges meeting at one point; a point-sampled
- * chessboard's corners give 0.6-1.0, its staircase edges; the other
- * recentred patches of an epirect synth 640x480 pair 1.06-3.9). */
+ * relative to the centre, and the squared gradient-weighted RMS distance
+ * of those lines from it into k->cmiss, from the unweighted moment sums
+ * S (see lk_hessian). Not when the gradients' matrix is near rank one (an
+ * edge): its smaller eigenvalue under REFINE_CORNER_COND of the larger. */
 #define REFINE_CORNER_COND 0.05
-#define REFINE_CORNER_RMS 1.5
 static int lk_corner(lk *k, const double *S)
 {
     double a = S[2], b = S[8], d = S[14], det = a * d - b * b, tr = a + d;
-    double bx = S[3] + S[10], by = S[9] + S[16], cx, cy, res;
+    double bx = S[3] + S[10], by = S[9] + S[16], cx, cy;
     /* det / tr^2 = l1 l2 / (l1 + l2)^2 >= q / (1 + q)^2 for l2 >= q l1 */
     if (!(det * (1.0 + REFINE_CORNER_COND) * (1.0 + REFINE_CORNER_COND) >= REFINE_CORNER_COND * tr * tr) ||
         !(tr > 0.0))
         return 0;
     cx = (d * bx - b * by) / det;
     cy = (a * by - b * bx) / det;
-    /* sum (g . (p - c))^2 = sum (g . p)^2 - 2 c . sum g g^T p + c^T (sum g g^T) c */
-    res = (S[5] + 2.0 * S[12] + S[19]) - 2.0 * (cx * bx + cy * by) + (a * cx * cx + 2.0 * b * cx * cy + d * cy * cy);
     k->cw[0] = cx;
     k->cw[1] = cy;
-    return isfinite(cx) && isfinite(cy) && res <= REFINE_CORNER_RMS * REFINE_CORNER_RMS * tr;
+    /* sum (g . (p - c))^2 = sum (g . p)^2 - 2 c . sum g g^T p + c^T (sum g g^T) c */
+    k->cmiss = ((S[5] + 2.0 * S[12] + S[19]) - 2.0 * (cx * bx + cy * by) +
+                (a * cx * cx + 2.0 * b * cx * cy + d * cy * cy)) / tr;
+    return isfinite(cx) && isfinite(cy) && isfinite(k->cmiss);
 }
 
 /* The template about (x, y) on the left image (grid: (2 r + 3)^2 floats
- * of scratch), its factored H and constant sums; 0 when it leaves the
- * image or is flat. Values relative to the centre sample until the mean
- * is known (less cancellation in float). */
+ * of scratch), its factored H and constant sums: 2; 1 when H is singular
+ * (a change of shape leaves the patch alike: a corner at its centre; the
+ * translation steps can still be made); 0 when it leaves the image or is
+ * flat. Values relative to the centre sample until the mean is known
+ * (less cancellation in float). */
 static int lk_template(lk *k, const epr_features_gray *g, double x, double y, float *grid)
 {
     int i, r = k->r;
@@ -294,7 +294,7 @@ static int lk_template(lk *k, const epr_features_gray *g, double x, double y, fl
     k->tnorm = ss > 0.0 ? sqrt(ss) : 0.0;
     k->corner = lk_corner(k, S);
     /* Flat: under one grey level of contrast per pixel on average. */
-    return ss >= (double)k->n && epr_k_chol_factor(k->H, 6);
+    return ss >= (double)k->n ? 1 + epr_k_chol_factor(k->H, 6) : 0;
 }
 
 void epr_features_lk_sums(const epr_flk_pass *q, float acc[EPR_FLK_SUMS][8])
@@ -502,7 +502,7 @@ static int refine_at(lk *k, const epr_features_refine_config *c, const epr_featu
     int lo;
     *ncc = -1.0;
     *loose = 0;
-    if (!lk_template(k, l, m->x0, m->y0, k->grid))
+    if (lk_template(k, l, m->x0, m->y0, k->grid) != 2)
         return 0;
     k->tonly = 0;
     if (!lk_run(k, c, r, m, lin, &na))
@@ -522,15 +522,21 @@ static int refine_at(lk *k, const epr_features_refine_config *c, const epr_featu
     return 1;
 }
 
-/* Most re-templates of lk_recentre, and how far (in template half-sides)
- * its point may move in all. */
-#define REFINE_RECENTRE_STEPS 4
+/* Most re-templates of lk_recentre, how far (in template half-sides) its
+ * point may move in all, and how far (RMS, px) the edges' lines may miss
+ * the corner it ends on: a point-sampled chessboard's corners 0.7-1.2
+ * (staircase edges; tests/test_features.c, epirect synth --target
+ * chessboard), textured patches 1.06-3.9 (those of epirect synth's
+ * 640x480 pair that the affine fit leaves loose; over 2: their recentred
+ * matches 0.6-3.7 px off the true F). */
+#define REFINE_RECENTRE_STEPS 6
 #define REFINE_RECENTRE_REACH 0.75
+#define REFINE_CORNER_RMS 1.5
 
 /* Move (*x, *y), whose template is in k, onto the template's corner
  * (lk_corner), re-made there, until the move is under 0.01 px; 0 when no
- * corner is fixed, it leaves the image or lies farther than
- * REFINE_RECENTRE_REACH r from the start. */
+ * corner is fixed, its edges miss it (REFINE_CORNER_RMS), it leaves the
+ * image or lies farther than REFINE_RECENTRE_REACH r from the start. */
 static int lk_recentre(lk *k, const epr_features_gray *l, double *x, double *y)
 {
     const double x0 = *x, y0 = *y, reach = REFINE_RECENTRE_REACH * k->r;
@@ -543,42 +549,43 @@ static int lk_recentre(lk *k, const epr_features_gray *l, double *x, double *y)
         *y += dy;
         if ((*x - x0) * (*x - x0) + (*y - y0) * (*y - y0) > reach * reach || !lk_template(k, l, *x, *y, k->grid))
             return 0;
-        if (dx * dx + dy * dy < 1e-4)
-            return 1;
+        if (k->corner && k->cw[0] * k->cw[0] + k->cw[1] * k->cw[1] < 1e-4)
+            return k->cmiss <= REFINE_CORNER_RMS * REFINE_CORNER_RMS;
     }
-    return k->corner && k->cw[0] * k->cw[0] + k->cw[1] * k->cw[1] < 1e-2;
+    return 0;
 }
 
 /* Align one match m into *o (kept: 1) and its NCC into *ncc (see
  * refine_at). With c->recentre, a match the affine fit leaves loose has
- * its left point moved onto its patch's corner (lk_recentre: there a
- * change of shape about the corner moves no point) and is aligned again
- * from there, its right point started where the first fit's warp takes
- * the new left point: kept when that fit is kept and not loose; else the
- * first fit stands. */
+ * its left point moved onto its patch's corner (lk_recentre): there a
+ * change of shape about the corner moves no point, so translation steps
+ * with the first fit's shape (from where that fit's warp takes the moved
+ * point) give the right point; it stands when those steps are kept
+ * (lk_ok: within max_shift of that start, at min_ncc). Else the first
+ * fit's point does. */
 static int refine_one(lk *k, const epr_features_refine_config *c, const epr_features_gray *l,
                       const epr_features_gray *r, const epr_match *m, const float *lin, epr_match *o,
                       double *ncc)
 {
     epr_match mm = *m;
-    double A[4], x1, y1, q;
-    int loose, lo2;
+    double q;
+    int loose;
     *o = *m;
     if (!refine_at(k, c, l, r, m, lin, &o->x1, &o->y1, ncc, &loose))
         return 0;
-    if (!loose || !c->recentre)
+    if (!loose || !c->recentre || !lk_recentre(k, l, &mm.x0, &mm.y0))
         return 1;
-    memcpy(A, k->A, sizeof A);
-    if (!lk_recentre(k, l, &mm.x0, &mm.y0))
-        return 1;
-    mm.x1 = o->x1 + A[0] * (mm.x0 - m->x0) + A[1] * (mm.y0 - m->y0);
-    mm.y1 = o->y1 + A[2] * (mm.x0 - m->x0) + A[3] * (mm.y0 - m->y0);
-    if (!refine_at(k, c, l, r, &mm, lin, &x1, &y1, &q, &lo2) || lo2)
+    mm.x1 = o->x1 + k->A[0] * (mm.x0 - m->x0) + k->A[1] * (mm.y0 - m->y0);
+    mm.y1 = o->y1 + k->A[2] * (mm.x0 - m->x0) + k->A[3] * (mm.y0 - m->y0);
+    k->t[0] = mm.x1;
+    k->t[1] = mm.y1;
+    k->tonly = 1;
+    if (!lk_run(k, c, r, &mm, NULL, &q) || !lk_ok(k, c, &mm, q))
         return 1;
     o->x0 = mm.x0;
     o->y0 = mm.y0;
-    o->x1 = x1;
-    o->y1 = y1;
+    o->x1 = k->t[0];
+    o->y1 = k->t[1];
     *ncc = q;
     return 1;
 }

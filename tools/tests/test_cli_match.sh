@@ -194,17 +194,55 @@ fake_plane() {
         && ok "chessboard matched two squares off: match refuses (planar)" || fail "chessboard fake plane"
 }
 
+# `epirect match` on chessboard seed $1 (synth, 640x480): refused
+# (planar, nothing written) or ok with an F within $2 px RMS Sampson of
+# the scene's true matches, its JSON inliers the lines written.
+board_right_or_refused() {
+    "$EPI" synth -o "$T/cb$1" --seed "$1" --target chessboard --size 640x480 --count 600 --outliers 0.1 \
+        --noise 0.5 >/dev/null 2>&1 || return 1
+    "$EPI" match "$T/cb$1/left.png" "$T/cb$1/right.png" -o "$T/cb$1.txt" --json - >"$T/out" 2>"$T/err"
+    python3 -S - "$?" "$T/out" "$T/cb$1/truth.json" "$T/cb$1.txt" "$2" <<'PY'
+import json, math, os, sys
+rc, j, t = int(sys.argv[1]), json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
+if rc == 2 and j['status'] == 'planar' and not os.path.exists(sys.argv[4]):
+    sys.exit(0)
+assert rc == 0 and j['status'] == 'ok', (rc, j['status'])
+assert j['inliers'] == j['written'] == sum(1 for l in open(sys.argv[4]) if not l.startswith('#')), j
+F = j['F']
+def s2(x0, y0, x1, y1):
+    a, b = (x0, y0, 1.0), (x1, y1, 1.0)
+    Fa = [sum(F[3 * i + k] * a[k] for k in range(3)) for i in range(3)]
+    Ftb = [sum(F[3 * k + i] * b[k] for k in range(3)) for i in range(3)]
+    e = sum(b[i] * Fa[i] for i in range(3))
+    return e * e / (Fa[0] ** 2 + Fa[1] ** 2 + Ftb[0] ** 2 + Ftb[1] ** 2)
+tm = t['true_matches']
+rms = math.sqrt(sum(s2(*m) for m in tm) / len(tm))
+assert rms < float(sys.argv[5]), rms
+PY
+}
+
 # Seed 91: the board matched two squares off (mostly), but 18 of its
 # lattice-shifted matches have no look-alike found along their lines, so
 # the ambiguity check's unflagged fit took them with the back wall and
 # bent too (ok, 5.0 px RMS off the true matches). The unflagged matches
-# on the flagged ones' plane (off the wall's) leave that fit: refused.
+# on the flagged ones' plane (off the wall's) leave that fit: refused
+# (since the tight refit of corner matches, ok with the right F).
 pattern_plane() {
-    "$EPI" synth -o "$T/cb91" --seed 91 --target chessboard --size 640x480 --count 600 --outliers 0.1 \
-        --noise 0.5 >/dev/null 2>&1 || { fail "synth chessboard 91"; return; }
-    run 2 "$EPI" match "$T/cb91/left.png" "$T/cb91/right.png" -o "$T/cb91.txt" --json - \
-        && grep -q '"status": "planar"' "$T/out" && [ ! -e "$T/cb91.txt" ] \
-        && ok "chessboard with unflagged shifted corners: match refuses (planar)" || fail "chessboard 91: $(head -c 300 "$T/out")"
+    board_right_or_refused 91 0.3 \
+        && ok "chessboard with unflagged shifted corners: refused (planar) or the right F" \
+        || fail "chessboard 91: $(head -c 300 "$T/out")"
+}
+
+# Seeds 1 and 64: the board's corners seen from beside them (left points
+# 2-6 px off, a coarse level's) refine 0.5-0.9 px off the true F, some
+# matched a square or two along the rows, and the 1 px fit takes them
+# in: ok with an F 0.90 and 0.72 px off. The corners recentred and the F
+# refit at 3 sigma of its inliers: within 0.35 px (0.29, 0.03).
+board_corners() {
+    for s in 1 64; do
+        board_right_or_refused $s 0.35 && ok "chessboard $s: corner matches do not bend F" \
+            || fail "chessboard $s: $(head -c 300 "$T/out")"
+    done
 }
 
 # Two fronto-parallel planes (bands of 60 rows, disparities 18 and 37 px)
@@ -239,6 +277,7 @@ bad_inputs
 planar_pair
 fake_plane
 pattern_plane
+board_corners
 all_ambiguous
 if [ "$FAILS" -ne 0 ]; then
     echo "$FAILS failure(s)"
