@@ -233,13 +233,14 @@ pattern_plane() {
         || fail "chessboard 91: $(head -c 300 "$T/out")"
 }
 
-# Seeds 1 and 64: the board's corners seen from beside them (left points
-# 2-6 px off, a coarse level's) refine 0.5-0.9 px off the true F, some
-# matched a square or two along the rows, and the 1 px fit takes them
-# in: ok with an F 0.90 and 0.72 px off. The corners recentred and the F
-# refit at 3 sigma of its inliers: within 0.35 px (0.29, 0.03).
+# Seeds 1, 45 and 64: the board's corners seen from beside them (left
+# points 2-6 px off, a coarse level's) refine 0.5-0.9 px off the true F,
+# most matched a square or two along the rows, and the 1 px fit takes
+# them in: ok with an F 0.90, 0.67 and 0.72 px off. The corners
+# recentred (1 and 64 need it) and the F refit at 3 sigma of its inliers
+# (45 needs it): within 0.35 px (0.29, 0.03, 0.03).
 board_corners() {
-    for s in 1 64; do
+    for s in 1 45 64; do
         board_right_or_refused $s 0.35 && ok "chessboard $s: corner matches do not bend F" \
             || fail "chessboard $s: $(head -c 300 "$T/out")"
     done
