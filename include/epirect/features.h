@@ -379,9 +379,9 @@ typedef struct epr_features_refine_config {
      * point (see epr_features_refine), take it from translation steps
      * with the start's shape instead. */
     int loose;
-    /* 0 or 1 (default): when the affine fit does not determine the point,
-     * move the left point onto its patch's corner and align again (see
-     * epr_features_refine). */
+    /* 0 (default) or 1: when the affine fit does not determine the point,
+     * move the left point onto its patch's corner and take the right
+     * point from there (see epr_features_refine). */
     int recentre;
 } epr_features_refine_config;
 
@@ -395,7 +395,8 @@ epr_status epr_features_refine_config_default(epr_features_refine_config *cfg);
  * Errors: NULL (bytes), NOT_FINITE, ARG (a config field out of range). */
 epr_status epr_features_refine_workspace_size(const epr_features_refine_config *cfg, size_t *bytes);
 
-/* Refine the right point of each match in[i] (left point fixed): the
+/* Refine the right point of each match in[i] (left point fixed but with
+ * recentre, below): the
  * (2 radius + 1)^2 template about (x0, y0), sampled bilinearly from left
  * with its gradients, is aligned to right by an affine warp right = A
  * (u, v) + t of the template offsets (u, v), Gauss-Newton in the inverse
@@ -412,17 +413,31 @@ epr_status epr_features_refine_workspace_size(const epr_features_refine_config *
  * alone (the patch's edges meet off its centre: a change of scale about
  * where they meet moves the point and leaves the patch alike), those
  * steps start again from the start's A and t instead, and their
- * normalised cross-correlation must be min_ncc too. kept[i] is 1 when
+ * normalised cross-correlation must be min_ncc too. With recentre set,
+ * such a match's left point moves instead onto its patch's corner, the
+ * point nearest in least squares to the lines along the template's
+ * edges (sum g g^T (c - p) = 0 over its gradients g), iterated with the
+ * template re-made there (at most 6 times) until it moves under 0.01 px,
+ * when the gradients fix such a point (their 2x2 matrix's eigenvalues
+ * within a factor 20), the edges' lines miss it by at most 1.5 px RMS
+ * (gradient-weighted) and it lies within 0.75 radius of the start;
+ * there a change of shape about the corner moves no point, so weighted
+ * translation steps with the affine stage's A, from where that warp takes
+ * the moved point, give the right point, kept when they move it at most
+ * max_shift and correlate at min_ncc (else the point of the steps above
+ * stands). kept[i] is 1 when
  * both stayed in both images, the
  * template is not flat (standard deviation of 1 grey level or more), t
  * moved at most max_shift, det A is in (1/64, 64) and the affine stage's
  * normalised cross-correlation ncc[i] (ncc may be NULL; -1 when no
  * alignment was made) is at least min_ncc; then out[i] is in[i] with (x1,
- * y1) = t, else out[i] = in[i]. out may be in. *n_kept counts the kept
+ * y1) = t (and, recentred, (x0, y0) the corner), else out[i] = in[i].
+ * out may be in. *n_kept counts the kept
  * matches. Cost: per match (2 radius + 3)^2 bilinear samples and (2
  * radius + 1)^2 (about 20 products) for the template and the 6x6 matrix,
  * then per step (2 radius + 1)^2 (a bilinear sample + about 20 float
- * operations; 8 pixels at a time with AVX2), at most 2 iterations steps.
+ * operations; 8 pixels at a time with AVX2), at most 2 iterations steps
+ * (recentred: up to 6 more templates and iterations more steps).
  * The output depends only on the inputs (float per pixel, summed in
  * double, a fixed order on every target; no libm but sqrt). Errors: NULL (n_kept, left, right, their data, work, out, kept,
  * or in with n > 0), SIZE (an image side outside 1..EPR_FEATURES_MAX_DIM,
