@@ -312,10 +312,12 @@ typedef struct cli_match_params {
     int coarse;     /* features per image of the first, coarse pass; 0: off */
     int refine_loose; /* epr_features_refine_config.loose */
     int guided_max; /* guided matches refined and fitted, spread; 0: all */
+    int threads;    /* host threads (cli_thread.h); the output is the same for any */
 } cli_match_params;
 
 /* match's defaults: max 4000, fast 10, ratio 0.8, refine 8, min_ncc 0.8,
- * threshold 1, coarse 800, refine_loose 0, guided_max 900. */
+ * threshold 1, coarse 800, refine_loose 0, guided_max 900, threads
+ * cli_thread_default(). */
 void cli_match_params_default(cli_match_params *p);
 
 typedef struct cli_match_result {

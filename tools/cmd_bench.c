@@ -1,9 +1,10 @@
 /* epirect bench: throughput of the fixed-point remap (whole frame and push),
  * its ring/plan sizes, and the time of robust F estimation and uncalibrated
  * rectification on synthetic data. One JSON object on stdout. Medians of K
- * runs; single thread. */
+ * runs; single thread (but the matcher: --threads). */
 #define _POSIX_C_SOURCE 200809L
 #include "cli.h"
+#include "cli_thread.h"
 #include "bench/bench_scene.h"
 #include "png_io.h"
 
@@ -17,7 +18,7 @@ static const char k_cmd[] = "bench";
 
 static const char k_help[] =
         "usage: epirect bench [--size WxH] [--iterations K] [--matches FILE]\n"
-        "                     [--match LEFT RIGHT]\n"
+        "                     [--match LEFT RIGHT] [--threads N]\n"
         "\n"
         "Prints one JSON object:\n"
         "  \"remap\": {\"gray8\": {...}, \"rgb8\": {...}, \"ring_by_angle\": [...]}\n"
@@ -40,13 +41,15 @@ static const char k_help[] =
         "  \"match\" (with --match): the matcher of `epirect match` (its defaults) on\n"
         "     the pair, decoding excluded (gray conversion included), K runs:\n"
         "     median_ms, features_left, features_right, matches (descriptor\n"
-        "     matches), guided, inliers.\n"
+        "     matches), guided, inliers, threads.\n"
         "\n"
         "options:\n"
         "  --size WxH        frame size for the remap (default 1920x1080)\n"
         "  --iterations K    runs per figure, the median is reported (default 7)\n"
         "  --matches FILE    time F and rectify on these matches (see above)\n"
         "  --match           also time the matcher on the pair LEFT RIGHT (PNG or JPEG)\n"
+        "  --threads N       the matcher's threads, as match --threads (default: the\n"
+        "                    online cores, at most 4)\n"
         "\n"
         "example:\n"
         "  epirect bench --size 1920x1080 --iterations 9 > bench.json\n"
@@ -339,6 +342,7 @@ done:
 
 typedef struct match_figures {
     int on;                  /* --match given */
+    int threads;             /* --threads, 0: the default */
     const char *in[2];       /* LEFT.png, RIGHT.png */
     double median_ms;
     cli_match_result r;      /* counts of the last run (m, mask freed) */
@@ -356,6 +360,8 @@ static int bench_match(int iters, match_figures *mf)
     int k, rc = 0;
     memset(im, 0, sizeof im);
     cli_match_params_default(&p);
+    if (mf->threads > 0) p.threads = mf->threads;
+    mf->threads = p.threads;
     if (!t || cli_png_load(mf->in[0], &im[0], err, sizeof err) != 0 ||
         cli_png_load(mf->in[1], &im[1], err, sizeof err) != 0) {
         bench_fail("bad_input", "%s", t ? err : "out of memory");
@@ -391,6 +397,7 @@ static void json_match(cli_json *j, const match_figures *mf)
     cli_json_key(j, "matches"); cli_json_int(j, (long long)mf->r.matches);
     cli_json_key(j, "guided"); cli_json_int(j, (long long)mf->r.guided);
     cli_json_key(j, "inliers"); cli_json_int(j, (long long)mf->r.inliers);
+    cli_json_key(j, "threads"); cli_json_int(j, (long long)mf->threads);
     cli_json_end_object(j);
 }
 
@@ -402,6 +409,7 @@ static int parse_args(int argc, char **argv, int wh[2], int *iters, const char *
         {"--iterations", CLI_INT, .dst = iters, .lo = 1, .hi = 1000},
         {"--match", CLI_FLAG, .dst = &mf->on, .ival = 1},
         {"--matches", CLI_PATH, .dst = matches},
+        {"--threads", CLI_INT, .dst = &mf->threads, .lo = 1, .hi = CLI_THREADS_MAX},
         {0},
     };
     int npos = 0;

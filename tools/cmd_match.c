@@ -2,6 +2,7 @@
  * the library's features: detection, Hamming matching, robust F, guided
  * re-matching along the epipolar lines, robust F again. */
 #include "cli.h"
+#include "cli_thread.h"
 #include "png_io.h"
 
 #include <math.h>
@@ -53,20 +54,18 @@ static const char k_help[] =
     "  -o, --output FILE   match file to write (required)\n"
     "  --max N             features per image, 16..65536 (default 4000)\n"
     "  --fast-threshold T  FAST intensity threshold, 1..254 (default 10)\n"
-    "  --ratio R           ratio test of the descriptor matches, 0 < R <= 1\n"
-    "                      (default 0.8)\n"
+    "  --ratio R           the descriptor matches' ratio test, 0 < R <= 1 (def. 0.8)\n"
     "  --all               write every guided match, not only the inliers\n"
     "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
     "  --refine-loose      a point the patch's shape does not fix (edges meeting\n"
     "                      off centre): from translation steps, the start's shape\n"
-    "  --coarse N          features per image of the coarse pass, 0: off (full\n"
-    "                      pass only; default 800)\n"
+    "  --coarse N          features per image of the coarse pass (def. 800), 0: off\n"
     "  --guided-max N      guided matches refined and fitted per try, spread over\n"
     "                      the image (epr_features_spread); 0: all (default 900)\n"
-    "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
-    "                      (default 1)\n"
+    "  --threshold PX      last robust F's inlier Sampson px, 0 < PX <= 100 (def. 1)\n"
+    "  --threads N         threads, 1..16 (default: cores, at most 4), same output\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches of the\n"
     "                      pass used), pass (coarse or full), guided, inliers,\n"
@@ -74,7 +73,7 @@ static const char k_help[] =
     "                      descriptor matches within 1 px of F, and by chance), F\n"
     "\n"
     "example:\n"
-    "  epirect match left.png right.png -o m.txt && epirect rectify left.png right.png --matches m.txt -o out\n";
+    "  epirect match l.png r.png -o m.txt && epirect rectify l.png r.png --matches m.txt -o out\n";
 
 typedef struct opts {
     const char *in[2], *out, *json;
@@ -93,6 +92,7 @@ void cli_match_params_default(cli_match_params *p)
     p->coarse = 800;
     p->refine_loose = 0;
     p->guided_max = 900;
+    p->threads = cli_thread_default();
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -111,6 +111,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--coarse", CLI_INT, .dst = &o->p.coarse, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--guided-max", CLI_INT, .dst = &o->p.guided_max, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--json", CLI_PATH, .dst = &o->json},
+        {"--threads", CLI_INT, .dst = &o->p.threads, .lo = 1, .hi = CLI_THREADS_MAX},
         {0},
     };
     const cli_spec spec = {k_cmd, k_help, table, o->in, 2, 2, names, NULL};
@@ -184,6 +185,42 @@ static epr_status detect_image(const cli_image *im, const cli_match_params *o, e
                                        (size_t)o->max, n);
     free(work);
     return st;
+}
+
+/* The two images' detect_image, at once with two threads or more. */
+typedef struct dpair {
+    const cli_image *const *im;
+    const cli_match_params *o;
+    epr_feature *f[2];
+    size_t n[2];
+    unsigned char *g[2];
+    epr_status st[2];
+} dpair;
+
+static void detect_task(void *ctx, int k)
+{
+    dpair *d = (dpair *)ctx;
+    d->st[k] = detect_image(d->im[k], d->o, &d->f[k], &d->n[k], &d->g[k]);
+}
+
+/* Both images into *d (zeroed here; free its buffers after, also on
+ * failure); the first failure (left first) named in err. */
+static epr_status detect_both(const cli_image *const im[2], const char *const names[2],
+                              const cli_match_params *p, dpair *d, char *err, size_t errlen)
+{
+    int k;
+    memset(d, 0, sizeof *d);
+    d->im = im;
+    d->o = p;
+    if (p->threads > 1) cli_thread_run(2, detect_task, d);
+    for (k = 0; k < 2; k++) {
+        if (p->threads <= 1) detect_task(d, k);
+        if (d->st[k] != EPR_OK) {
+            snprintf(err, errlen, "%s: %s", names[k], cli_status_name(d->st[k]));
+            return d->st[k];
+        }
+    }
+    return EPR_OK;
 }
 
 /* What match reports: the matcher's result and how many lines it wrote. */
@@ -319,24 +356,22 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
     epr_match *sub = (epr_match *)malloc((n + 1) * sizeof *sub);
     float *lin = (float *)malloc((n + 1) * 4 * sizeof *lin), *ncc = (float *)malloc((n + 1) * sizeof *ncc);
     uint8_t *kept = (uint8_t *)malloc(n + 1);
-    void *work = NULL;
-    size_t i, nt = 0, wb = 0, nk = 0;
+    size_t i, nt = 0, wb = 0;
     epr_status st;
     epr_features_refine_config_default(&rc);
     rc.radius = c->o->refine;
     rc.min_ncc = c->o->min_ncc;
     rc.loose = c->o->refine_loose;
-    st = epr_features_refine_workspace_size(&rc, &wb);
-    if (st == EPR_OK) work = malloc(wb);
-    if (st == EPR_OK && (!sub || !lin || !ncc || !kept || !work)) st = EPR_ERR_WORKSPACE;
+    st = epr_features_refine_workspace_size(&rc, &wb);   /* the config's check */
+    if (st == EPR_OK && (!sub || !lin || !ncc || !kept)) st = EPR_ERR_WORKSPACE;
     for (i = 0; st == EPR_OK && i < n; i++)
         if (rc_[pairs[i].a].b1 != pairs[i].b + 1) {
             sub[nt] = m[i];
             st = epr_features_refine_start(&c->cfg, &c->a.f[pairs[i].a], &c->b.f[pairs[i].b], lin + 4 * nt);
             todo[nt++] = i;
         }
-    if (st == EPR_OK && nt > 0)
-        st = epr_features_refine(&rc, &c->a.g, &c->b.g, sub, lin, nt, work, wb, sub, ncc, kept, &nk);
+    if (st == EPR_OK && nt > 0)   /* each thread its share of todo, in place */
+        st = cli_refine_threads(c->o->threads, &rc, &c->a.g, &c->b.g, sub, lin, nt, sub, ncc, kept);
     for (i = 0; st == EPR_OK && i < nt; i++) {
         rcache *e = &rc_[pairs[todo[i]].a];
         e->b1 = pairs[todo[i]].b + 1;
@@ -345,7 +380,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
         e->x1 = sub[i].x1;
         e->y1 = sub[i].y1;
     }
-    free(sub); free(lin); free(ncc); free(kept); free(work);
+    free(sub); free(lin); free(ncc); free(kept);
     return st;
 }
 
@@ -429,19 +464,11 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
     epr_status st;
-    void *work;
-    size_t wb = 0;
     epr_fundamental_ransac_params_default(&rp);
     rp.seed = seed;
     st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    st = epr_features_guided_workspace_size(c->b.n, &wb);
-    work = st == EPR_OK ? malloc(wb) : NULL;
-    if (st == EPR_OK)
-        st = work ? epr_features_match_guided_grid(&r.F, c->a.f, c->a.n, c->b.f, c->b.n, NULL, work, wb,
-                                                   g, pairs, cap, &s->guided)
-                  : EPR_ERR_WORKSPACE;
-    free(work);
+    st = cli_guided_threads(c->o->threads, &r.F, c->a.f, c->a.n, c->b.f, c->b.n, g, pairs, cap, &s->guided);
     if (st == EPR_OK) st = cap_guided(c, g, pairs, &s->guided);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
@@ -876,17 +903,15 @@ void cli_match_result_free(cli_match_result *r)
 int cli_match_images(const cli_image *im[2], const char *const names[2], const cli_match_params *p,
                      cli_match_result *r, char *err, size_t errlen)
 {
-    epr_feature *f[2] = {NULL, NULL};
-    unsigned char *gray[2] = {NULL, NULL};
-    size_t n[2] = {0, 0};
+    dpair d;
+    epr_feature *const *f = d.f;
+    unsigned char *const *gray = d.g;
+    const size_t *n = d.n;
     int k;
     const char *text = "";
     mctx c;
     memset(r, 0, sizeof *r);
-    for (k = 0, r->st = EPR_OK; k < 2 && r->st == EPR_OK; k++) {
-        r->st = detect_image(im[k], p, &f[k], &n[k], &gray[k]);
-        if (r->st != EPR_OK) snprintf(err, errlen, "%s: %s", names[k], cli_status_name(r->st));
-    }
+    r->st = detect_both(im, names, p, &d, err, errlen);
     r->features_left = n[0];
     r->features_right = n[1];
     if (r->st == EPR_OK) {

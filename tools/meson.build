@@ -18,6 +18,13 @@ if png_dep.found()
     cli_image_deps += [yaml_dep]
   endif
   cli_c_args += ['-DEPR_TOOL_YAML=' + (yaml_dep.found() ? '1' : '0')]
+  # Host threads for match (tools/cli_thread.c); without them, serial.
+  threads_dep = dependency('threads', required : false)
+  cli_c_args += ['-DEPR_TOOL_THREADS=' + (threads_dep.found() ? '1' : '0')]
+  cli_support_src += files('cli_thread.c')
+  if threads_dep.found()
+    cli_image_deps += [threads_dep]
+  endif
   epirect_exe = executable('epirect',
     files('epirect.c',
           'cmd_selftest.c', 'cmd_fundamental.c', 'cmd_rectify.c', 'cmd_warp.c',

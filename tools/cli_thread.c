@@ -1,0 +1,232 @@
+/* Host threads for the CLI (cli_thread.h): a fork-join runner and the
+ * library calls of match split over it. */
+#define _POSIX_C_SOURCE 200809L
+#include "cli_thread.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+/* The switch: POSIX threads when Meson found them (EPR_TOOL_THREADS=1),
+ * else every task on the caller, in order. */
+#if defined(EPR_TOOL_THREADS) && EPR_TOOL_THREADS
+#include <pthread.h>
+#include <unistd.h>
+#define CLI_THREADS 1
+#else
+#define CLI_THREADS 0
+#endif
+
+int cli_thread_default(void)
+{
+#if CLI_THREADS && defined(_SC_NPROCESSORS_ONLN)
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    if (n < 1) return 1;
+    return n > CLI_THREADS_AUTO_MAX ? CLI_THREADS_AUTO_MAX : (int)n;
+#else
+    return 1;
+#endif
+}
+
+#if CLI_THREADS
+typedef struct slot {
+    cli_task task;
+    void *ctx;
+    int k;
+} slot;
+
+static void *slot_main(void *p)
+{
+    const slot *s = (const slot *)p;
+    s->task(s->ctx, s->k);
+    return NULL;
+}
+#endif
+
+void cli_thread_run(int n, cli_task task, void *ctx)
+{
+#if CLI_THREADS
+    pthread_t th[CLI_THREADS_MAX];
+    slot sl[CLI_THREADS_MAX];
+    int started[CLI_THREADS_MAX] = {0};
+    int k;
+    if (n > CLI_THREADS_MAX) n = CLI_THREADS_MAX;
+    for (k = 1; k < n; k++) {
+        sl[k].task = task;
+        sl[k].ctx = ctx;
+        sl[k].k = k;
+        started[k] = pthread_create(&th[k], NULL, slot_main, &sl[k]) == 0;
+    }
+    if (n > 0) task(ctx, 0);
+    for (k = 1; k < n; k++) {
+        if (started[k]) (void)pthread_join(th[k], NULL);
+        else task(ctx, k);   /* no thread for it: here */
+    }
+#else
+    int k;
+    for (k = 0; k < n; k++) task(ctx, k);
+#endif
+}
+
+int cli_thread_parts(size_t n, int threads, size_t min_items)
+{
+    size_t p = min_items ? n / min_items : n;
+    if (threads < 1) threads = 1;
+    if (threads > CLI_THREADS_MAX) threads = CLI_THREADS_MAX;
+    return p < 1 ? 1 : (p < (size_t)threads ? (int)p : threads);
+}
+
+void cli_thread_range(size_t n, int parts, int k, size_t *lo, size_t *hi)
+{
+    *lo = n * (size_t)k / (size_t)parts;
+    *hi = n * (size_t)(k + 1) / (size_t)parts;
+}
+
+/* ---- guided matching, the left features split ---- */
+
+/* Fewest left features per thread: below, the threads cost more than the
+ * bands they share. */
+#define GUIDED_MIN 256
+
+typedef struct gpart {
+    const epr_mat3 *F;
+    const epr_feature *a, *b;
+    size_t na, nb, lo[CLI_THREADS_MAX], n[CLI_THREADS_MAX];
+    int parts;
+    epr_features_pair *p[CLI_THREADS_MAX];   /* part k's claims, left indices of the part */
+    epr_status st[CLI_THREADS_MAX];
+} gpart;
+
+static void guided_task(void *ctx, int k)
+{
+    gpart *g = (gpart *)ctx;
+    size_t lo, hi, wb = 0;
+    void *work;
+    cli_thread_range(g->na, g->parts, k, &lo, &hi);
+    g->lo[k] = lo;
+    g->st[k] = epr_features_guided_workspace_size(g->nb, &wb);
+    work = g->st[k] == EPR_OK ? malloc(wb) : NULL;
+    g->p[k] = (epr_features_pair *)malloc((hi - lo + 1) * sizeof *g->p[k]);
+    if (g->st[k] == EPR_OK && (!work || !g->p[k])) g->st[k] = EPR_ERR_WORKSPACE;
+    if (g->st[k] == EPR_OK)
+        g->st[k] = epr_features_match_guided_grid(g->F, g->a + lo, hi - lo, g->b, g->nb, NULL, work, wb, NULL,
+                                                  g->p[k], hi - lo + 1, &g->n[k]);
+    free(work);
+}
+
+/* The parts' claims into pairs[capacity] (left indices made whole) and
+ * m: per right feature its winner's part wp[j] and entry we[j], then the
+ * winners in part order (by left index, as one call gives them). */
+static epr_status guided_merge(const gpart *g, epr_match *m, epr_features_pair *pairs, size_t capacity,
+                               size_t *count)
+{
+    int *wp = (int *)malloc((g->nb + 1) * sizeof *wp);
+    size_t *we = (size_t *)malloc((g->nb + 1) * sizeof *we), i, n = 0;
+    int k;
+    if (!wp || !we) {
+        free(wp); free(we);
+        return EPR_ERR_WORKSPACE;
+    }
+    for (i = 0; i < g->nb; i++) wp[i] = -1;
+    for (k = 0; k < g->parts; k++)
+        for (i = 0; i < g->n[k]; i++) {
+            const epr_features_pair *q = &g->p[k][i];
+            if (wp[q->b] < 0 || q->distance < g->p[wp[q->b]][we[q->b]].distance) wp[q->b] = k, we[q->b] = i;
+        }
+    for (k = 0; k < g->parts; k++)
+        for (i = 0; i < g->n[k] && n < capacity; i++) {
+            const epr_features_pair *q = &g->p[k][i];
+            if (wp[q->b] != k || we[q->b] != i) continue;
+            pairs[n] = *q;
+            pairs[n].a += (uint32_t)g->lo[k];
+            if (m) {
+                m[n].x0 = g->a[pairs[n].a].x;
+                m[n].y0 = g->a[pairs[n].a].y;
+                m[n].x1 = g->b[q->b].x;
+                m[n].y1 = g->b[q->b].y;
+            }
+            n++;
+        }
+    *count = n;
+    free(wp); free(we);
+    return EPR_OK;
+}
+
+epr_status cli_guided_threads(int threads, const epr_mat3 *F, const epr_feature *a, size_t na,
+                              const epr_feature *b, size_t nb, epr_match *m, epr_features_pair *pairs,
+                              size_t capacity, size_t *count)
+{
+    gpart g;
+    int k, parts = cli_thread_parts(na, threads, GUIDED_MIN);
+    epr_status st = EPR_OK;
+    if (parts == 1 || !count || !pairs) {   /* one call: the library's own checks */
+        size_t wb = 0;
+        void *work;
+        st = epr_features_guided_workspace_size(nb, &wb);
+        work = st == EPR_OK ? malloc(wb) : NULL;
+        if (st == EPR_OK)
+            st = work ? epr_features_match_guided_grid(F, a, na, b, nb, NULL, work, wb, m, pairs, capacity, count)
+                      : EPR_ERR_WORKSPACE;
+        free(work);
+        return st;
+    }
+    memset(&g, 0, sizeof g);
+    g.F = F; g.a = a; g.b = b; g.na = na; g.nb = nb; g.parts = parts;
+    cli_thread_run(parts, guided_task, &g);
+    for (k = 0; k < parts && st == EPR_OK; k++) st = g.st[k];
+    *count = 0;
+    if (st == EPR_OK) st = guided_merge(&g, m, pairs, capacity, count);
+    for (k = 0; k < parts; k++) free(g.p[k]);
+    return st;
+}
+
+/* ---- the refinement, the matches split ---- */
+
+/* Fewest matches per thread. */
+#define REFINE_MIN 32
+
+typedef struct rpart {
+    const epr_features_refine_config *cfg;
+    const epr_features_gray *left, *right;
+    const epr_match *in;
+    const float *linear;
+    size_t n;
+    int parts;
+    epr_match *out;
+    float *ncc;
+    uint8_t *kept;
+    epr_status st[CLI_THREADS_MAX];
+} rpart;
+
+static void refine_task(void *ctx, int k)
+{
+    rpart *r = (rpart *)ctx;
+    size_t lo, hi, wb = 0, nk = 0;
+    void *work;
+    cli_thread_range(r->n, r->parts, k, &lo, &hi);
+    r->st[k] = epr_features_refine_workspace_size(r->cfg, &wb);
+    work = r->st[k] == EPR_OK ? malloc(wb ? wb : 1) : NULL;
+    if (r->st[k] == EPR_OK && !work) r->st[k] = EPR_ERR_WORKSPACE;
+    if (r->st[k] == EPR_OK)
+        r->st[k] = epr_features_refine(r->cfg, r->left, r->right, r->in + lo, r->linear ? r->linear + 4 * lo : NULL,
+                                       hi - lo, work, wb, r->out + lo, r->ncc ? r->ncc + lo : NULL, r->kept + lo,
+                                       &nk);
+    free(work);
+}
+
+epr_status cli_refine_threads(int threads, const epr_features_refine_config *cfg,
+                              const epr_features_gray *left, const epr_features_gray *right,
+                              const epr_match *in, const float *linear, size_t n, epr_match *out,
+                              float *ncc, uint8_t *kept)
+{
+    rpart r;
+    int k;
+    epr_status st = EPR_OK;
+    if (!out || !kept || (n > 0 && !in)) return EPR_ERR_NULL;
+    memset(&r, 0, sizeof r);
+    r.cfg = cfg; r.left = left; r.right = right; r.in = in; r.linear = linear; r.n = n;
+    r.out = out; r.ncc = ncc; r.kept = kept;
+    r.parts = cli_thread_parts(n, threads, REFINE_MIN);
+    cli_thread_run(r.parts, refine_task, &r);
+    for (k = 0; k < r.parts && st == EPR_OK; k++) st = r.st[k];
+    return st;
+}
