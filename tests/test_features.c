@@ -1410,7 +1410,7 @@ static void test_match_work_same(void **state)
     static epr_feature a[203], b[203];
     static epr_match m1[203], m2[203];
     static epr_features_pair p1[203], p2[203];
-    static uint8_t work[8 * 406 + 3];
+    static uint8_t work[8 * 406 + 23];
     uint32_t seed = 777u;
     size_t total = 0, bytes = 0, n1, n2;
     int trial;
@@ -1449,7 +1449,7 @@ static void test_match_work_same(void **state)
     assert_int_equal(epr_features_match_workspace_size(EPR_FEATURES_MAX_FEATURES + 1u, 2, &bytes), EPR_ERR_SIZE);
     assert_int_equal(epr_features_match_workspace_size(2, EPR_FEATURES_MAX_FEATURES + 1u, &bytes), EPR_ERR_SIZE);
     assert_int_equal(epr_features_match_workspace_size(10, 20, &bytes), EPR_OK);
-    assert_int_equal(bytes, 3 + 8 * 30);
+    assert_int_equal(bytes, 23 + 8 * 30);
     n2 = 9;
     assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes - 1, m2, NULL, 8, &n2), EPR_ERR_WORKSPACE);
     assert_int_equal(n2, 0);
@@ -1462,6 +1462,107 @@ static void test_match_work_same(void **state)
     a[3].x = 3.0f;
     assert_int_equal(epr_features_match_work(a, EPR_FEATURES_MAX_FEATURES + 1u, b, 20, NULL, work, bytes, m2, NULL, 8, &n2),
                      EPR_ERR_SIZE);
+}
+
+/* epr_features_match_part + epr_features_match_join: for 1..4 parts
+ * (random cuts, empty parts included), the matches of
+ * epr_features_match_work; then every status. */
+static void match_parts_set(epr_feature *a, size_t na, epr_feature *b, size_t nb, uint32_t *seed, int trial)
+{
+    size_t i, c;
+    for (i = 0; i < na || i < nb; i++)
+        for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) {
+            uint8_t base = (uint8_t)((i % 5u) * 41u + c * 7u);
+            if (i < na) a[i].desc[c] = (uint8_t)(base ^ (c < 3 ? lcg(seed) % 8u : 0u));
+            if (i < nb) b[i].desc[c] = (uint8_t)(base ^ (c < 3 ? lcg(seed) % 8u : (trial & 1) * lcg(seed)));
+        }
+    for (i = 0; i < 203; i++) {
+        a[i].x = (float)i; a[i].y = 1.0f;
+        b[i].x = (float)i; b[i].y = 3.0f;
+    }
+}
+
+static void test_match_parts_same(void **state)
+{
+    static epr_feature a[203], b[203];
+    static epr_match m1[203], m2[203];
+    static epr_features_pair p1[203], p2[203];
+    static uint8_t work[4][8 * 406 + 24];
+    void *w[4] = {work[0], work[1] + 1, work[2] + 2, work[3] + 3};
+    epr_features_match_config mc;
+    size_t n1, n2, bytes = 0, total = 0;
+    uint32_t seed = 11;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 200; trial++) {
+        size_t na = (size_t)(trial * 7) % 203, nb = (size_t)(trial * 13 + 5) % 203, cut[5], k, parts = 1 + (size_t)trial % 4;
+        match_parts_set(a, na, b, nb, &seed, trial);
+        epr_features_match_config_default(&mc);
+        mc.mutual = trial % 5 != 4;
+        mc.ratio = trial % 3 == 0 ? 1.0 : 0.8;
+        cut[0] = 0;
+        cut[parts] = na;
+        for (k = 1; k < parts; k++) cut[k] = cut[k - 1] + (na - cut[k - 1] ? lcg(&seed) % (na - cut[k - 1] + 1) : 0);
+        assert_int_equal(epr_features_match_workspace_size(na, nb, &bytes), EPR_OK);
+        assert_int_equal(epr_features_match_work(a, na, b, nb, &mc, w[0], bytes, m1, p1, 203, &n1), EPR_OK);
+        for (k = parts; k-- > 0;)   /* any order of the scans */
+            assert_int_equal(epr_features_match_part(a, na, cut[k], cut[k + 1] - cut[k], b, nb, &mc, w[k], bytes), EPR_OK);
+        assert_int_equal(epr_features_match_join(a, na, b, nb, &mc, w, parts, bytes, m2, p2, 203, &n2), EPR_OK);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(m1, m2, n1 * sizeof *m1);
+        assert_memory_equal(p1, p2, n1 * sizeof *p1);
+        total += n1;
+    }
+    printf("match in parts: the same %zu matches over 200 sets\n", total);
+    assert_true(total > 500);
+}
+
+static void test_match_parts_status(void **state)
+{
+    static epr_feature a[203], b[203];
+    static epr_match m[203];
+    static uint8_t work[2][8 * 406 + 24];
+    void *w[2] = {work[0], work[1]}, *wn[2] = {work[0], NULL}, *ws[2] = {work[1], work[0]};
+    size_t n = 9, bytes = 0;
+    uint32_t seed = 5;
+    (void)state;
+    match_parts_set(a, 100, b, 100, &seed, 0);
+    assert_int_equal(epr_features_match_workspace_size(100, 100, &bytes), EPR_OK);
+    assert_int_equal(epr_features_match_part(a, 100, 0, 40, b, 100, NULL, NULL, bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_part(NULL, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_part(a, 100, 0, 40, NULL, 100, NULL, w[0], bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_part(a, 100, 61, 40, b, 100, NULL, w[0], bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_part(a, 100, 101, 0, b, 100, NULL, w[0], bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_part(a, 100, 0, 40, b, 100, NULL, w[0], bytes - 1), EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_features_match_part(a, EPR_FEATURES_MAX_FEATURES + 1u, 0, 40, b, 100, NULL, w[0], bytes),
+                     EPR_ERR_SIZE);
+    a[3].x = NAN;
+    assert_int_equal(epr_features_match_part(a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_NOT_FINITE);
+    a[3].x = 3.0f;
+    memset(work, 0, sizeof work);
+    /* unscanned works: not parts */
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_match_part(a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_OK);
+    assert_int_equal(epr_features_match_part(a, 100, 40, 60, b, 100, NULL, w[1], bytes), EPR_OK);
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_OK);
+    assert_true(n > 0);
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes, m, NULL, 203, NULL), EPR_ERR_NULL);
+    n = 9;
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes, NULL, NULL, 203, &n), EPR_ERR_NULL);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, NULL, 2, bytes, m, NULL, 203, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, wn, 2, bytes, m, NULL, 203, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_join(NULL, 100, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 0, bytes, m, NULL, 203, &n), EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 1, bytes, m, NULL, 203, &n), EPR_ERR_ARG);   /* a gap */
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, ws, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);  /* order */
+    assert_int_equal(epr_features_match_join(a, 99, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);    /* na */
+    assert_int_equal(epr_features_match_join(a, 100, b, 99, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);    /* nb */
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes - 1, m, NULL, 203, &n), EPR_ERR_WORKSPACE);
+    b[7].y = INFINITY;
+    assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_NOT_FINITE);
+    assert_int_equal(n, 0);
 }
 
 /* ---- epr_features_refine ---- */
@@ -2176,6 +2277,8 @@ int main(void)
         cmocka_unit_test(test_refine_drops),
         cmocka_unit_test(test_refine_loose_board),
         cmocka_unit_test(test_match_work_same),
+        cmocka_unit_test(test_match_parts_same),
+        cmocka_unit_test(test_match_parts_status),
         cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_template_kernels),
         cmocka_unit_test(test_refine_start),

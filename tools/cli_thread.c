@@ -179,6 +179,56 @@ epr_status cli_guided_threads(int threads, const epr_mat3 *F, const epr_feature 
     return st;
 }
 
+/* ---- descriptor matches, the left features split ---- */
+
+/* Fewest left features per thread. */
+#define MATCH_MIN 128
+
+typedef struct mpart {
+    const epr_feature *a, *b;
+    size_t na, nb, wb;
+    const epr_features_match_config *mc;
+    int parts;
+    void *work[CLI_THREADS_MAX];
+    epr_status st[CLI_THREADS_MAX];
+} mpart;
+
+static void match_task(void *ctx, int k)
+{
+    mpart *p = (mpart *)ctx;
+    size_t lo, hi;
+    cli_thread_range(p->na, p->parts, k, &lo, &hi);
+    p->work[k] = malloc(p->wb);
+    p->st[k] = p->work[k] ? epr_features_match_part(p->a, p->na, lo, hi - lo, p->b, p->nb, p->mc, p->work[k], p->wb)
+                          : EPR_ERR_WORKSPACE;
+}
+
+epr_status cli_match_threads(int threads, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                             const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
+                             size_t capacity, size_t *count)
+{
+    mpart p;
+    int k;
+    epr_status st;
+    memset(&p, 0, sizeof p);
+    p.a = a; p.b = b; p.na = na; p.nb = nb; p.mc = mc;
+    p.parts = cli_thread_parts(na, threads, MATCH_MIN);
+    st = epr_features_match_workspace_size(na, nb, &p.wb);
+    if (st != EPR_OK) return st;
+    if (p.parts == 1 || (mc && !mc->mutual)) {   /* one call */
+        void *work = malloc(p.wb);
+        st = work ? epr_features_match_work(a, na, b, nb, mc, work, p.wb, m, pairs, capacity, count) : EPR_ERR_WORKSPACE;
+        free(work);
+        return st;
+    }
+    cli_thread_run(p.parts, match_task, &p);
+    for (k = 0; k < p.parts && st == EPR_OK; k++) st = p.st[k];
+    if (st == EPR_OK)
+        st = epr_features_match_join(a, na, b, nb, mc, p.work, (size_t)p.parts, p.wb, m, pairs, capacity, count);
+    for (k = 0; k < p.parts; k++) free(p.work[k]);
+    return st;
+}
+
 /* ---- the refinement, the matches split ---- */
 
 /* Fewest matches per thread. */

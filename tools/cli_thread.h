@@ -39,6 +39,13 @@ epr_status cli_guided_threads(int threads, const epr_mat3 *F, const epr_feature 
                               const epr_feature *b, size_t nb, epr_match *m, epr_features_pair *pairs,
                               size_t capacity, size_t *count);
 
+/* epr_features_match_work over `threads` threads: the left features in
+ * contiguous parts (epr_features_match_part), joined in order
+ * (epr_features_match_join): the same m, pairs and count as one call. */
+epr_status cli_match_threads(int threads, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                             const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
+                             size_t capacity, size_t *count);
+
 /* epr_features_refine over `threads` threads (contiguous parts of the n
  * matches, each with its own workspace): the same out, ncc and kept as
  * one call (each match's refinement depends only on its own inputs). */

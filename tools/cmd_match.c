@@ -482,19 +482,13 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     return supported(&r.F, m, nm, st, &s->support);
 }
 
-/* The descriptor matches of a[na] and b[nb] (epr_features_match_work). */
-static epr_status match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+/* The descriptor matches of a[na] and b[nb] (epr_features_match_work,
+ * over c's threads). */
+static epr_status match_work(const mctx *c, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                              const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
                              size_t cap, size_t *count)
 {
-    size_t wb = 0;
-    void *work;
-    epr_status st = epr_features_match_workspace_size(na, nb, &wb);
-    work = st == EPR_OK ? malloc(wb) : NULL;
-    if (st == EPR_OK)
-        st = work ? epr_features_match_work(a, na, b, nb, mc, work, wb, m, pairs, cap, count) : EPR_ERR_WORKSPACE;
-    free(work);
-    return st;
+    return cli_match_threads(c->o->threads, a, na, b, nb, mc, m, pairs, cap, count);
 }
 
 /* Side in input px of the cells of the coarse pass's subset. */
@@ -542,7 +536,7 @@ static epr_status match_subset(const mctx *c, const epr_features_match_config *m
     if (st == EPR_OK) st = spread_subset(&c->b, k, ib, &nb);
     for (i = 0; st == EPR_OK && i < na + nb; i++)
         fa[i] = i < na ? c->a.f[ia[i]] : c->b.f[ib[i - na]];
-    if (st == EPR_OK) st = match_work(fa, na, fa + na, nb, mc, m, pairs, cap, count);
+    if (st == EPR_OK) st = match_work(c, fa, na, fa + na, nb, mc, m, pairs, cap, count);
     for (i = 0; st == EPR_OK && i < *count; i++) {
         pairs[i].a = ia[pairs[i].a];
         pairs[i].b = ib[pairs[i].b];
@@ -881,7 +875,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     if (st == EPR_OK && c->o->coarse > 0 && 2 * (size_t)c->o->coarse <= (c->a.n > c->b.n ? c->a.n : c->b.n))
         st = coarse_pass(c, &mc, &b, s, &done);
     if (done) best = EPR_OK;
-    if (st == EPR_OK && !done) st = match_work(c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
+    if (st == EPR_OK && !done) st = match_work(c, c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
     if (st == EPR_OK && !done && c->o->refine > 0) st = refine_set(c, c->cache, b.m, b.pairs, &s->matches);
     if (st == EPR_OK && !done) best = tries(c, &b, MATCH_TRIES, s);
     *g = b.g;

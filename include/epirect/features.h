@@ -220,7 +220,8 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
                               const epr_features_match_config *cfg, epr_match *m,
                               epr_features_pair *pairs, size_t capacity, size_t *count);
 
-/* Bytes of workspace epr_features_match_work needs: 8 (na + nb) + 3.
+/* Bytes of workspace epr_features_match_work (and each part of
+ * epr_features_match_part) needs: 8 (na + nb) + 23.
  * Errors: NULL, SIZE (na or nb over EPR_FEATURES_MAX_FEATURES). */
 epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes);
 
@@ -233,6 +234,30 @@ epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes
 epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                                    const epr_features_match_config *cfg, void *work, size_t work_bytes,
                                    epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count);
+
+/* epr_features_match_work in parts, e.g. one per thread of a host:
+ * epr_features_match_part scans the left features a[first, first + n) of
+ * a[na] against b[nb] into its own work (work_bytes at least
+ * epr_features_match_workspace_size(na, nb), any alignment), reading only
+ * a, b and cfg; parts may run at once. epr_features_match_join then gives,
+ * from the parts' works[parts] (in order of first, covering [0, na) one
+ * after the other, each scanned with the same a, b, cfg), exactly the
+ * matches of epr_features_match_work with that cfg (the mutual check takes
+ * each right feature's nearest left one over all parts, the lowest index
+ * on ties); it only reads the works.
+ * Errors (part): NULL (work), those of epr_features_match (a, b, sizes,
+ * config), ARG (first + n over na), WORKSPACE (work_bytes too small).
+ * Errors (join): NULL (count, m, works or one of them), those of
+ * epr_features_match, WORKSPACE (work_bytes too small), ARG (parts 0, or
+ * works that are not parts of a[na] x b[nb] covering [0, na) in order).
+ * On error *count is 0. */
+epr_status epr_features_match_part(const epr_feature *a, size_t na, size_t first, size_t n,
+                                   const epr_feature *b, size_t nb, const epr_features_match_config *cfg,
+                                   void *work, size_t work_bytes);
+epr_status epr_features_match_join(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                                   const epr_features_match_config *cfg, void *const *works, size_t parts,
+                                   size_t work_bytes, epr_match *m, epr_features_pair *pairs,
+                                   size_t capacity, size_t *count);
 
 typedef struct epr_features_guided_config {
     /* Band half-width: a right feature is a candidate when its Sampson

@@ -224,12 +224,16 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
     return EPR_OK;
 }
 
-/* Workspace of epr_features_match_work: 3 bytes of alignment slack, per
- * right feature its nearest left one's distance and index, per left one
- * its nearest right one (or none) and the distance. */
+/* Workspace of epr_features_match_work and of each part: 3 bytes of
+ * alignment slack, a header (MATCH_TAG, first, n, na, nb: what the part
+ * scanned), per right feature its nearest left one's distance and index
+ * (among the part's), per left one its nearest right one (or none) and
+ * the distance. */
+#define MATCH_HEAD 5
+#define MATCH_TAG 0x4d415443u
 static size_t match_work_bytes(size_t na, size_t nb)
 {
-    return 3 + (2 * nb + 2 * na) * sizeof(uint32_t);
+    return 3 + (MATCH_HEAD + 2 * nb + 2 * na) * sizeof(uint32_t);
 }
 
 epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes)
@@ -242,15 +246,121 @@ epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes
     return EPR_OK;
 }
 
+/* The 32-bit words of work (4-aligned). */
+static uint32_t *match_words(const void *work)
+{
+    return (uint32_t *)(uintptr_t)((const uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
+}
+
+epr_status epr_features_match_part(const epr_feature *a, size_t na, size_t first, size_t n,
+                                   const epr_feature *b, size_t nb, const epr_features_match_config *cfg,
+                                   void *work, size_t work_bytes)
+{
+    epr_features_match_config c;
+    epr_fcols cols;
+    uint32_t *w, *best, *dist;
+    size_t i;
+    int k = epr_features_kernel_best();
+    epr_status s;
+    if (!work)
+        return EPR_ERR_NULL;
+    s = match_check(a, na, b, nb, cfg, &c);
+    if (s == EPR_OK && (first > na || n > na - first))
+        s = EPR_ERR_ARG;
+    if (s == EPR_OK && work_bytes < match_work_bytes(na, nb))
+        s = EPR_ERR_WORKSPACE;
+    if (s != EPR_OK)
+        return s;
+    w = match_words(work);
+    cols.d = w + MATCH_HEAD;
+    cols.i = cols.d + nb;
+    best = cols.i + nb;
+    dist = best + na;
+    for (i = 0; i < nb; i++) {
+        cols.d[i] = 257;
+        cols.i[i] = 0;
+    }
+    for (i = first; i < first + n && nb > 0;) {   /* every row: the columns need all of them */
+        epr_fnn r[EPR_FEATURES_ROWS];
+        size_t q, rn;
+        cols.q = (uint32_t)i;
+        rn = epr_features_nearest_rows(k, a + i, first + n - i, b, nb, r, &cols);
+        for (q = 0; q < rn; q++, i++) {
+            best[i] = match_passes(&c, r[q].d1, r[q].d2) ? (uint32_t)r[q].best : UINT32_MAX;
+            dist[i] = r[q].d1;
+        }
+    }
+    w[0] = MATCH_TAG;
+    w[1] = (uint32_t)first;
+    w[2] = (uint32_t)n;
+    w[3] = (uint32_t)na;
+    w[4] = (uint32_t)nb;
+    return EPR_OK;
+}
+
+/* Whether works[parts] are parts of a[na] x b[nb] covering [0, na) in order. */
+static int match_parts_cover(void *const *works, size_t parts, size_t na, size_t nb)
+{
+    size_t k, next = 0;
+    for (k = 0; k < parts; k++) {
+        const uint32_t *w = match_words(works[k]);
+        if (w[0] != MATCH_TAG || w[1] != next || w[3] != na || w[4] != nb)
+            return 0;
+        next += w[2];
+    }
+    return next == na;
+}
+
+/* Whether left i is the nearest left one of right j over the parts: the
+ * first part with the least distance, as one scan of them all. */
+static int match_mutual(void *const *works, size_t parts, size_t nb, uint32_t i, uint32_t j)
+{
+    size_t k, win = 0;
+    uint32_t d = 258;
+    for (k = 0; k < parts; k++) {
+        const uint32_t *cd = match_words(works[k]) + MATCH_HEAD;
+        if (cd[j] < d)
+            d = cd[j], win = k;
+    }
+    return match_words(works[win])[MATCH_HEAD + nb + j] == i;
+}
+
+epr_status epr_features_match_join(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+                                   const epr_features_match_config *cfg, void *const *works, size_t parts,
+                                   size_t work_bytes, epr_match *m, epr_features_pair *pairs,
+                                   size_t capacity, size_t *count)
+{
+    epr_features_match_config c;
+    size_t i, k, n = 0;
+    epr_status s;
+    if (!count)
+        return EPR_ERR_NULL;
+    *count = 0;
+    if (!m || !works)
+        return EPR_ERR_NULL;
+    for (k = 0; k < parts; k++)
+        if (!works[k])
+            return EPR_ERR_NULL;
+    s = match_check(a, na, b, nb, cfg, &c);
+    if (s == EPR_OK && work_bytes < match_work_bytes(na, nb))
+        s = EPR_ERR_WORKSPACE;
+    if (s == EPR_OK && (parts == 0 || !match_parts_cover(works, parts, na, nb)))
+        s = EPR_ERR_ARG;
+    for (k = 0, i = 0; s == EPR_OK && k < parts && nb > 0; k++) {
+        const uint32_t *w = match_words(works[k]), *best = w + MATCH_HEAD + 2 * nb, *dist = best + na;
+        for (; i < w[1] + w[2] && n < capacity; i++)
+            if (best[i] != UINT32_MAX && (!c.mutual || match_mutual(works, parts, nb, (uint32_t)i, best[i])))
+                match_put(a, i, b, best[i], dist[i], m, pairs, n++);
+    }
+    *count = n;
+    return s;
+}
+
 epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                                    const epr_features_match_config *cfg, void *work, size_t work_bytes,
                                    epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count)
 {
     epr_features_match_config c;
-    epr_fcols cols;
-    uint32_t *w, *best, *dist;
-    size_t i, n = 0;
-    int k = epr_features_kernel_best();
     epr_status s;
     if (!count)
         return EPR_ERR_NULL;
@@ -262,28 +372,6 @@ epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_fe
         s = EPR_ERR_WORKSPACE;
     if (s != EPR_OK || !c.mutual)
         return s != EPR_OK ? s : epr_features_match(a, na, b, nb, &c, m, pairs, capacity, count);
-    w = (uint32_t *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
-    cols.d = w;
-    cols.i = w + nb;
-    best = w + 2 * nb;
-    dist = best + na;
-    for (i = 0; i < nb; i++) {
-        cols.d[i] = 257;
-        cols.i[i] = 0;
-    }
-    for (i = 0; i < na && nb > 0;) {   /* every row: the columns need all of them */
-        epr_fnn r[EPR_FEATURES_ROWS];
-        size_t q, rn;
-        cols.q = (uint32_t)i;
-        rn = epr_features_nearest_rows(k, a + i, na - i, b, nb, r, &cols);
-        for (q = 0; q < rn; q++, i++) {
-            best[i] = match_passes(&c, r[q].d1, r[q].d2) ? (uint32_t)r[q].best : UINT32_MAX;
-            dist[i] = r[q].d1;
-        }
-    }
-    for (i = 0; i < na && n < capacity && nb > 0; i++)
-        if (best[i] != UINT32_MAX && cols.i[best[i]] == i)
-            match_put(a, i, b, best[i], dist[i], m, pairs, n++);
-    *count = n;
-    return EPR_OK;
+    s = epr_features_match_part(a, na, 0, na, b, nb, &c, work, work_bytes);
+    return s != EPR_OK ? s : epr_features_match_join(a, na, b, nb, &c, &work, 1, work_bytes, m, pairs, capacity, count);
 }

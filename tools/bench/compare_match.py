@@ -31,19 +31,27 @@ Columns: matches in the file (after that drop), dropped, rectify's inliers, held
 distance of rectify's F (px), norm = normalised vertical disparity (px, the
 README's figure), max = largest |dy| (px), status.
 
-Speed (decoding excluded on both sides): the pair is decoded once as 8-bit
-gray; ORB detect + compute on both images + BFMatcher knnMatch + ratio test
-is timed K times with one OpenCV thread (cv2.setNumThreads(1): epirect's
-matcher is single-threaded), median; `epirect bench --match LEFT RIGHT
---iterations K` gives epirect's median_ms (decoded images, the whole
-matcher: detection, descriptor matches, up to five robust-F + guided
-attempts, stopping at the first clean one).
-Ratio = epirect / ORB. The machine may be shared: compare ratios, not ms.
-The K timing rounds interleave the two (round i: one ORB run, then one
-`bench --match --iterations 1` run), so that a load change on a shared
-machine hits both alike; --baseline BIN times a second epirect binary
-(e.g. a build of an older commit) in the same rounds and prints its ratio
-too.
+Speed (decoding excluded on both sides), in two settings, each side with
+the same threads: the pair is decoded once as 8-bit gray; ORB detect +
+compute on both images + BFMatcher knnMatch + ratio test is timed
+  serial    with one OpenCV thread (cv2.setNumThreads(1)) against
+            `epirect bench --match LEFT RIGHT --threads 1`;
+  threads   with OpenCV's default threads (cv2.setNumThreads(-1), the count
+            cv2.getNumThreads() then gives is printed) against epirect's
+            default threads (no --threads: the online cores, at most 4;
+            `bench --match` prints the count);
+bench gives epirect's median_ms (decoded images, the whole matcher:
+detection, descriptor matches, up to five robust-F + guided attempts,
+stopping at the first clean one). Both run on the same cores: with other
+load on the machine the threads setting is the one that suffers.
+Ratio = epirect / ORB of the same setting. The machine may be shared:
+compare ratios, not ms. The K timing rounds interleave everything (round
+i: ORB serial, each binary serial, ORB threads, each binary threads; one
+`bench --match --iterations 1` run each), so that a load change on a shared
+machine hits all alike; --baseline BIN times a second epirect binary (e.g.
+a build of an older commit) in the same rounds and prints its ratios too
+(a binary without --threads, older than it, is single-threaded: the same
+run in both settings, marked "serial only").
 
 Benchmark helper only, not a build or test dependency: needs Debian's
 python3-opencv (and numpy), runs with /usr/bin/python3; exit 2 without it.
@@ -147,26 +155,49 @@ def orb_once(a, b):
     return 1000.0 * (time.perf_counter() - t0)
 
 
-def epirect_ms(epirect, left, right, k):
-    """epirect's median ms of k runs, or None when the matcher refuses the pair."""
+def has_threads(epirect):
+    """Whether the binary's bench takes --threads (older ones are single-threaded)."""
+    p = subprocess.run([epirect, 'bench', '--help'], capture_output=True, text=True, timeout=60)
+    return '--threads' in p.stdout
+
+
+def epirect_ms(epirect, left, right, k, threads):
+    """epirect's (median ms of k runs, threads used), or (None, None) when the
+    matcher refuses the pair. threads: a count, 0 for the default, None for
+    a binary without the option."""
+    opt = [] if not threads else ['--threads', str(threads)]
     p = subprocess.run([epirect, 'bench', '--size', '64x48', '--iterations', str(k), '--match',
-                        left, right], capture_output=True, text=True, timeout=3600)
+                        left, right] + opt, capture_output=True, text=True, timeout=3600)
     try:
-        return json.loads(p.stdout)['match']['median_ms']
+        js = json.loads(p.stdout)['match']
+        return js['median_ms'], js.get('threads', 1)
     except (ValueError, KeyError):
-        return None
+        return None, None
 
 
 def timings(bins, left, right, a, b, k):
-    """Medians over k interleaved rounds: ORB's ms, then each binary's (None: refused)."""
-    cv2.setNumThreads(1)
-    orb, eps = [], [[] for _ in bins]
+    """Medians over k interleaved rounds, per setting (serial, threads): ORB's
+    ms and its thread count, then per binary (ms or None: refused, threads)."""
+    out = {}
+    runs = {s: ([], [[] for _ in bins], [None for _ in bins]) for s in ('serial', 'threads')}
+    thr = [has_threads(e) for e in bins]
     for _ in range(k):
-        orb.append(orb_once(a, b))
-        for i, e in enumerate(bins):
-            eps[i].append(epirect_ms(e, left, right, 1))
-    med = [None if None in t else statistics.median(t) for t in eps]
-    return statistics.median(orb), med
+        for setting in ('serial', 'threads'):
+            orb, eps, used = runs[setting]
+            cv2.setNumThreads(1 if setting == 'serial' else -1)
+            orb.append(orb_once(a, b))
+            for i, e in enumerate(bins):
+                if setting == 'threads' and not thr[i]:
+                    continue   # serial only: its serial runs stand for both
+                ms, used[i] = epirect_ms(e, left, right, 1, (1 if setting == 'serial' else 0) if thr[i] else None)
+                eps[i].append(ms)
+    for setting in ('serial', 'threads'):
+        orb, eps, used = runs[setting]
+        cv2.setNumThreads(1 if setting == 'serial' else -1)
+        med = [None if None in t or not t else statistics.median(t) for t in eps]
+        out[setting] = (statistics.median(orb), cv2.getNumThreads(), med, used)
+    cv2.setNumThreads(1)
+    return out, thr
 
 
 def fmt(v, spec):
@@ -201,8 +232,7 @@ def one_pair(args, name, d, tmp):
             name, kind, r['matches'], fmt(r.get('dropped'), '%d'), fmt(r.get('inliers'), '%d'),
             fmt(r.get('F'), '%.3f'), fmt(r.get('norm'), '%.3f'), fmt(r.get('max'), '%.3f'), r['status']))
     bins = [args.epirect] + ([args.baseline] if args.baseline else [])
-    ms_o, ms_e = timings(bins, left, right, a, b, args.iterations)
-    return name, ms_e, ms_o
+    return name, timings(bins, left, right, a, b, args.iterations)
 
 
 def main():
@@ -229,13 +259,21 @@ def main():
                                                              'F', 'norm', 'max', 'status'))
         times = [one_pair(args, name, d, tmp) for name, d in pairs]
         print('\nmatching time, decoding excluded, median of %d interleaved rounds (ms): epirect bench '
-              '--match vs ORB(1000)+BFMatcher, one OpenCV thread' % args.iterations)
-        for name, ms_e, ms_o in times:
-            for label, v in zip(['epirect', 'baseline'], ms_e):
-                if v is None:
-                    print('%-10s %-8s  (refused)  orb %7.1f' % (name, label, ms_o))
-                else:
-                    print('%-10s %-8s %9.1f  orb %7.1f  ratio %s/orb %6.1f' % (name, label, v, ms_o, label, v / ms_o))
+              '--match vs ORB(1000)+BFMatcher, each setting with the same threads on both sides' % args.iterations)
+        print('%-10s %-8s %-8s | %7s %7s | %7s %7s | %s' % ('pair', 'binary', 'setting', 'threads', 'ms',
+                                                        'orb thr', 'orb ms', 'ratio binary/orb'))
+        for name, (t, thr) in times:
+            for setting in ('serial', 'threads'):
+                ms_o, n_o, med, used = t[setting]
+                for i, label in enumerate(['epirect', 'baseline'][:len(med)]):
+                    src = t['serial'] if setting == 'threads' and not thr[i] else t[setting]
+                    v, n = src[2][i], src[3][i]
+                    note = '' if thr[i] else '  (serial only: no --threads)'
+                    if v is None:
+                        print('%-10s %-8s %-8s | %7s %7s | %7d %7.1f | refused' % (name, label, setting, '-', '-', n_o, ms_o))
+                    else:
+                        print('%-10s %-8s %-8s | %7d %7.1f | %7d %7.1f | %6.2f%s' % (
+                            name, label, setting, n or 1, v, n_o, ms_o, v / ms_o, note))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return 0
