@@ -813,6 +813,40 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
     return best;
 }
 
+/* The two checks of a try's written inliers g[mask] (gp: their pairs)
+ * under F: confirm_written's status returned, check_ambiguous's into *amb
+ * (what counts only when the first is OK). With threads, at once (both
+ * only read); else the second only when the first passes. */
+typedef struct checks {
+    const mctx *c;
+    const epr_mat3 *F;
+    const epr_match *g;
+    const epr_features_pair *gp;
+    const unsigned char *mask;
+    size_t n;
+    epr_status st[2];
+} checks;
+
+static void check_task(void *ctx, int k)
+{
+    checks *h = (checks *)ctx;
+    h->st[k] = k == 0 ? confirm_written(h->g, h->mask, h->n) : check_ambiguous(h->c, h->F, h->g, h->gp, h->mask, h->n);
+}
+
+static epr_status both_checks(const mctx *c, const epr_mat3 *F, const epr_match *g, const epr_features_pair *gp,
+                              const unsigned char *mask, size_t n, epr_status *amb)
+{
+    checks h = {c, F, g, gp, mask, n, {EPR_OK, EPR_OK}};
+    if (c->o->threads > 1) {
+        cli_thread_run(2, check_task, &h);
+    } else {
+        check_task(&h, 0);
+        if (h.st[0] == EPR_OK) check_task(&h, 1);
+    }
+    *amb = h.st[1];
+    return h.st[0];
+}
+
 /* The coarse pass's try is the answer only when at least COARSE_CLEAN
  * percent of its guided matches are inliers, a stricter test than clean's
  * half: 95.6-99.8% on the synth scenes without a chessboard
@@ -827,10 +861,10 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
 /* The coarse pass: descriptor matches among a spread strong subset of
  * o->coarse features per image (match_subset), refined, one try (guided
  * matching over all features). Into *s and b only when that try passes
- * COARSE_CLEAN and confirm_written; else *done 0 and the caller makes the
- * full pass. */
+ * COARSE_CLEAN and confirm_written (*amb: its check_ambiguous, both_checks);
+ * else *done 0 and the caller makes the full pass. */
 static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc, mbufs *b,
-                              cli_match_result *s, int *done)
+                              cli_match_result *s, int *done, epr_status *amb)
 {
     cli_match_result t = *s;
     epr_status st = match_subset(c, mc, (size_t)c->o->coarse, b->m, b->pairs, b->cap, &t.matches), best;
@@ -841,7 +875,7 @@ static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc
     best = tries(c, b, 1, &t);
     t.coarse = 1;
     if (best != EPR_OK || 100 * t.inliers < COARSE_CLEAN * t.guided) return EPR_OK;
-    st = confirm_written(b->g, b->mask, t.guided);
+    st = both_checks(c, &t.F, b->g, b->gp, b->mask, t.guided, amb);
     if (st == EPR_OK) *s = t, *done = 1;
     return st == EPR_ERR_PLANAR ? EPR_OK : st;
 }
@@ -859,7 +893,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
     mbufs b;
     epr_features_match_config mc;
-    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
+    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES, amb = EPR_OK;
     int done = 0;
     epr_features_match_config_default(&mc);
     mc.ratio = c->o->ratio;
@@ -873,15 +907,15 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     b.gp = (epr_features_pair *)malloc(cap * sizeof *b.gp);
     st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs || !b.gp ? EPR_ERR_WORKSPACE : EPR_OK;
     if (st == EPR_OK && c->o->coarse > 0 && 2 * (size_t)c->o->coarse <= (c->a.n > c->b.n ? c->a.n : c->b.n))
-        st = coarse_pass(c, &mc, &b, s, &done);
+        st = coarse_pass(c, &mc, &b, s, &done, &amb);
     if (done) best = EPR_OK;
     if (st == EPR_OK && !done) st = match_work(c, c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
     if (st == EPR_OK && !done && c->o->refine > 0) st = refine_set(c, c->cache, b.m, b.pairs, &s->matches);
     if (st == EPR_OK && !done) best = tries(c, &b, MATCH_TRIES, s);
     *g = b.g;
     *mask = b.mask;
-    if (st == EPR_OK && !done && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
-    if (st == EPR_OK && !EPR_FAILED(best)) st = check_ambiguous(c, &s->F, *g, b.gp, *mask, s->guided);
+    if (st == EPR_OK && !done && !EPR_FAILED(best)) st = both_checks(c, &s->F, *g, b.gp, *mask, s->guided, &amb);
+    if (st == EPR_OK && !EPR_FAILED(best)) st = amb;   /* check_ambiguous's */
     free(b.m); free(b.tg); free(b.tm); free(b.pairs); free(b.gp);
     return st == EPR_OK ? best : st;
 }
