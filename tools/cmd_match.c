@@ -972,6 +972,42 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     return k;
 }
 
+/* The two images decoded, at once with two threads or more (libpng and
+ * libjpeg keep their state per image); the first failure (left first)
+ * into err, both freed then. 0 or -1. */
+typedef struct lpair {
+    const char *const *in;
+    cli_image *im;
+    int rc[2];
+    char err[2][512];
+} lpair;
+
+static void load_task(void *ctx, int k)
+{
+    lpair *l = (lpair *)ctx;
+    l->rc[k] = cli_png_load(l->in[k], &l->im[k], l->err[k], sizeof l->err[k]);
+}
+
+static int load_both(const char *const in[2], cli_image im[2], int threads, char *err, size_t errlen)
+{
+    lpair l;
+    int k;
+    memset(&l, 0, sizeof l);
+    l.in = in;
+    l.im = im;
+    if (threads > 1) cli_thread_run(2, load_task, &l);
+    for (k = 0; k < 2; k++) {
+        if (threads <= 1) load_task(&l, k);
+        if (l.rc[k] != 0) {
+            snprintf(err, errlen, "%s", l.err[k]);
+            cli_image_free(&im[0]);
+            cli_image_free(&im[1]);
+            return -1;
+        }
+    }
+    return 0;
+}
+
 int cmd_match(int argc, char **argv)
 {
     opts o;
@@ -988,8 +1024,7 @@ int cmd_match(int argc, char **argv)
     }
     memset(&s, 0, sizeof s);
     memset(im, 0, sizeof im);
-    if (cli_png_load(o.in[0], &im[0], err, sizeof err) != 0 || cli_png_load(o.in[1], &im[1], err, sizeof err) != 0) {
-        cli_image_free(&im[0]);
+    if (load_both(o.in, im, o.p.threads, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
         return CLI_BAD_INPUT;
     }
