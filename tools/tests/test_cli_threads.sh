@@ -45,6 +45,12 @@ for s in s1 s2 cb cb20 books; do
     same_for_all "$s" "$l" "$r" --guided-max 0 --all
 done
 
+# Unreadable inputs: the same first error (the left one first).
+printf 'not a png' >"$T/bad.png"
+same_for_all "missing left" "$T/none.png" "$T/s1/right.png"
+same_for_all "bad right" "$T/s1/left.png" "$T/bad.png"
+same_for_all "both bad" "$T/bad.png" "$T/none.png"
+
 for bad in 0 17 x; do
     run 1 "$EPI" match "$T/s1/left.png" "$T/s1/right.png" -o "$T/bad.txt" --threads "$bad" \
         && err_mentions "--threads" && [ ! -e "$T/bad.txt" ] && ok "--threads $bad refused"
