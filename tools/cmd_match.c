@@ -2,6 +2,7 @@
  * the library's features: detection, Hamming matching, robust F, guided
  * re-matching along the epipolar lines, robust F again. */
 #include "cli.h"
+#include "cli_gray.h"
 #include "cli_thread.h"
 #include "png_io.h"
 
@@ -124,7 +125,7 @@ static int parse_args(int argc, char **argv, opts *o)
 static unsigned char *to_gray(const cli_image *im)
 {
     unsigned char *g = (unsigned char *)cli_buf_alloc((size_t)im->w * (size_t)im->h);
-    int x, y, c, bps = im->bitdepth / 8;
+    int x, y, c, bps = im->bitdepth / 8, simd = cli_gray_simd();
     if (!g) return NULL;
     for (y = 0; bps == 1 && y < im->h; y++) {   /* 8 bit: the same values, without the general loop */
         const unsigned char *row = im->data + (size_t)y * im->stride;
@@ -134,8 +135,7 @@ static unsigned char *to_gray(const cli_image *im)
             for (x = 0; x < im->w; x++) d[x] = row[(size_t)x * n];
             continue;
         }
-        for (x = 0; x < im->w; x++, row += n)
-            d[x] = (unsigned char)((77u * row[0] + 151u * row[1] + 28u * row[2] + 128u) >> 8);
+        cli_gray_row(simd, row, d, im->w, (int)n);
     }
     for (y = 0; bps == 2 && y < im->h; y++) {
         const unsigned char *row = im->data + (size_t)y * im->stride;

@@ -21,7 +21,7 @@ if png_dep.found()
   # Host threads for match (tools/cli_thread.c); without them, serial.
   threads_dep = dependency('threads', required : false)
   cli_c_args += ['-DEPR_TOOL_THREADS=' + (threads_dep.found() ? '1' : '0')]
-  cli_support_src += files('cli_thread.c')
+  cli_support_src += files('cli_thread.c', 'cli_gray.c')
   if threads_dep.found()
     cli_image_deps += [threads_dep]
   endif

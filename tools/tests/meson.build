@@ -14,6 +14,8 @@ foreach group : ['basics', 'roundtrip', 'formats', 'badinput', 'matches', 'recti
 endforeach
 test('cli_fundamental', find_program('test_cli_fundamental.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
 test('cli_match', find_program('test_cli_match.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
+graytest = executable('graytest', 'graytest.c', '../cli_gray.c', include_directories : include_directories('..'))
+test('cli_gray', graytest, suite : 'cli')
 test('cli_threads', find_program('test_cli_threads.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 240, suite : 'cli')
 test('cli_jpeg', find_program('test_cli_jpeg.sh'), args : [epirect_exe.full_path(), pngtool.full_path(), jpeg_dep.found() ? 'jpeg' : 'nojpeg'], depends : [epirect_exe, pngtool], timeout : 120, suite : 'cli')
 test('cli_outputs', find_program('test_cli_outputs.sh'), args : [epirect_exe.full_path()], depends : [epirect_exe], timeout : 120, suite : 'cli')
