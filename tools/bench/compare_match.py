@@ -42,7 +42,9 @@ compute on both images + BFMatcher knnMatch + ratio test is timed
             `bench --match` prints the count);
 bench gives epirect's median_ms (decoded images, the whole matcher:
 detection, descriptor matches, up to five robust-F + guided attempts,
-stopping at the first clean one). Both run on the same cores: with other
+stopping at the first clean one), each run a fresh process (its first
+touches of memory and its thread starts included), while ORB runs in this
+one (warm after its first round). Both run on the same cores: with other
 load on the machine the threads setting is the one that suffers.
 Ratio = epirect / ORB of the same setting. The machine may be shared:
 compare ratios, not ms. The K timing rounds interleave everything (round
