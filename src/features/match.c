@@ -247,9 +247,9 @@ epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes
 }
 
 /* The 32-bit words of work (4-aligned). */
-static uint32_t *match_words(const void *work)
+static uint32_t *match_words(void *work)
 {
-    return (uint32_t *)(uintptr_t)((const uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
+    return (uint32_t *)(void *)((uint8_t *)work + ((4 - (uintptr_t)work % 4) % 4));
 }
 
 epr_status epr_features_match_part(const epr_feature *a, size_t na, size_t first, size_t n,
