@@ -1410,7 +1410,7 @@ static void test_match_work_same(void **state)
     static epr_feature a[203], b[203];
     static epr_match m1[203], m2[203];
     static epr_features_pair p1[203], p2[203];
-    static uint8_t work[8 * 406 + 23];
+    static uint8_t work[8 * 406 + 31];
     uint32_t seed = 777u;
     size_t total = 0, bytes = 0, n1, n2;
     int trial;
@@ -1449,7 +1449,7 @@ static void test_match_work_same(void **state)
     assert_int_equal(epr_features_match_workspace_size(EPR_FEATURES_MAX_FEATURES + 1u, 2, &bytes), EPR_ERR_SIZE);
     assert_int_equal(epr_features_match_workspace_size(2, EPR_FEATURES_MAX_FEATURES + 1u, &bytes), EPR_ERR_SIZE);
     assert_int_equal(epr_features_match_workspace_size(10, 20, &bytes), EPR_OK);
-    assert_int_equal(bytes, 23 + 8 * 30);
+    assert_int_equal(bytes, 31 + 8 * 30);
     n2 = 9;
     assert_int_equal(epr_features_match_work(a, 10, b, 20, NULL, work, bytes - 1, m2, NULL, 8, &n2), EPR_ERR_WORKSPACE);
     assert_int_equal(n2, 0);
@@ -1487,7 +1487,7 @@ static void test_match_parts_same(void **state)
     static epr_feature a[203], b[203];
     static epr_match m1[203], m2[203];
     static epr_features_pair p1[203], p2[203];
-    static uint8_t work[4][8 * 406 + 24];
+    static uint8_t work[4][8 * 406 + 32];
     void *w[4] = {work[0], work[1] + 1, work[2] + 2, work[3] + 3};
     epr_features_match_config mc;
     size_t n1, n2, bytes = 0, total = 0;
@@ -1521,7 +1521,7 @@ static void test_match_parts_status(void **state)
 {
     static epr_feature a[203], b[203];
     static epr_match m[203];
-    static uint8_t work[2][8 * 406 + 24];
+    static uint8_t work[2][8 * 406 + 32];
     void *w[2] = {work[0], work[1]}, *wn[2] = {work[0], NULL}, *ws[2] = {work[1], work[0]};
     size_t n = 9, bytes = 0;
     uint32_t seed = 5;
@@ -1559,6 +1559,20 @@ static void test_match_parts_status(void **state)
     assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, ws, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);  /* order */
     assert_int_equal(epr_features_match_join(a, 99, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);    /* na */
     assert_int_equal(epr_features_match_join(a, 100, b, 99, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);    /* nb */
+    {
+        epr_features_match_config mc;
+        epr_features_match_config_default(&mc);
+        mc.ratio = 0.7;   /* another config than the parts' */
+        assert_int_equal(epr_features_match_join(a, 100, b, 100, &mc, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);
+        mc.ratio = 0.8;
+        mc.max_distance = 63;
+        assert_int_equal(epr_features_match_join(a, 100, b, 100, &mc, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);
+        mc.max_distance = 64;
+        mc.mutual = false;
+        assert_int_equal(epr_features_match_join(a, 100, b, 100, &mc, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_ARG);
+        mc.mutual = true;
+        assert_int_equal(epr_features_match_join(a, 100, b, 100, &mc, w, 2, bytes, m, NULL, 203, &n), EPR_OK);
+    }
     assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes - 1, m, NULL, 203, &n), EPR_ERR_WORKSPACE);
     b[7].y = INFINITY;
     assert_int_equal(epr_features_match_join(a, 100, b, 100, NULL, w, 2, bytes, m, NULL, 203, &n), EPR_ERR_NOT_FINITE);

@@ -221,7 +221,7 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
                               epr_features_pair *pairs, size_t capacity, size_t *count);
 
 /* Bytes of workspace epr_features_match_work (and each part of
- * epr_features_match_part) needs: 8 (na + nb) + 23.
+ * epr_features_match_part) needs: 8 (na + nb) + 31.
  * Errors: NULL, SIZE (na or nb over EPR_FEATURES_MAX_FEATURES). */
 epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes);
 
@@ -249,7 +249,8 @@ epr_status epr_features_match_work(const epr_feature *a, size_t na, const epr_fe
  * config), ARG (first + n over na), WORKSPACE (work_bytes too small).
  * Errors (join): NULL (count, m, works or one of them), those of
  * epr_features_match, WORKSPACE (work_bytes too small), ARG (parts 0, or
- * works that are not parts of a[na] x b[nb] covering [0, na) in order).
+ * works that are not parts of a[na] x b[nb] under the same cfg covering
+ * [0, na) in order).
  * On error *count is 0. */
 epr_status epr_features_match_part(const epr_feature *a, size_t na, size_t first, size_t n,
                                    const epr_feature *b, size_t nb, const epr_features_match_config *cfg,

@@ -225,11 +225,11 @@ epr_status epr_features_match(const epr_feature *a, size_t na, const epr_feature
 }
 
 /* Workspace of epr_features_match_work and of each part: 3 bytes of
- * alignment slack, a header (MATCH_TAG, first, n, na, nb: what the part
- * scanned), per right feature its nearest left one's distance and index
+ * alignment slack, a header (MATCH_TAG, first, n, na, nb, the config's
+ * cap and mutual flag, its ratio's bits: what the part scanned), per right feature its nearest left one's distance and index
  * (among the part's), per left one its nearest right one (or none) and
  * the distance. */
-#define MATCH_HEAD 5
+#define MATCH_HEAD 7
 #define MATCH_TAG 0x4d415443u
 static size_t match_work_bytes(size_t na, size_t nb)
 {
@@ -244,6 +244,14 @@ epr_status epr_features_match_workspace_size(size_t na, size_t nb, size_t *bytes
         return EPR_ERR_SIZE;
     *bytes = match_work_bytes(na, nb);
     return EPR_OK;
+}
+
+/* The header words of cfg c: max_distance and mutual, the ratio's float bits. */
+static void match_cfg_words(const epr_features_match_config *c, uint32_t w[2])
+{
+    float r = (float)c->ratio;
+    w[0] = (uint32_t)c->max_distance | (c->mutual ? 0x10000u : 0u);
+    memcpy(&w[1], &r, sizeof r);
 }
 
 /* The 32-bit words of work (4-aligned). */
@@ -295,16 +303,21 @@ epr_status epr_features_match_part(const epr_feature *a, size_t na, size_t first
     w[2] = (uint32_t)n;
     w[3] = (uint32_t)na;
     w[4] = (uint32_t)nb;
+    match_cfg_words(&c, w + 5);
     return EPR_OK;
 }
 
-/* Whether works[parts] are parts of a[na] x b[nb] covering [0, na) in order. */
-static int match_parts_cover(void *const *works, size_t parts, size_t na, size_t nb)
+/* Whether works[parts] are parts of a[na] x b[nb] under c covering [0,
+ * na) in order. */
+static int match_parts_cover(void *const *works, size_t parts, size_t na, size_t nb,
+                             const epr_features_match_config *c)
 {
     size_t k, next = 0;
+    uint32_t cw[2];
+    match_cfg_words(c, cw);
     for (k = 0; k < parts; k++) {
         const uint32_t *w = match_words(works[k]);
-        if (w[0] != MATCH_TAG || w[1] != next || w[3] != na || w[4] != nb)
+        if (w[0] != MATCH_TAG || w[1] != next || w[3] != na || w[4] != nb || w[5] != cw[0] || w[6] != cw[1])
             return 0;
         next += w[2];
     }
@@ -344,7 +357,7 @@ epr_status epr_features_match_join(const epr_feature *a, size_t na, const epr_fe
     s = match_check(a, na, b, nb, cfg, &c);
     if (s == EPR_OK && work_bytes < match_work_bytes(na, nb))
         s = EPR_ERR_WORKSPACE;
-    if (s == EPR_OK && (parts == 0 || !match_parts_cover(works, parts, na, nb)))
+    if (s == EPR_OK && (parts == 0 || !match_parts_cover(works, parts, na, nb, &c)))
         s = EPR_ERR_ARG;
     for (k = 0, i = 0; s == EPR_OK && k < parts && nb > 0; k++) {
         const uint32_t *w = match_words(works[k]), *best = w + MATCH_HEAD + 2 * nb, *dist = best + na;
