@@ -49,8 +49,7 @@ void cli_thread_run(int n, cli_task task, void *ctx)
     slot sl[CLI_THREADS_MAX];
     int started[CLI_THREADS_MAX] = {0};
     int k;
-    if (n > CLI_THREADS_MAX) n = CLI_THREADS_MAX;
-    for (k = 1; k < n; k++) {
+    for (k = 1; k < n && k < CLI_THREADS_MAX; k++) {
         sl[k].task = task;
         sl[k].ctx = ctx;
         sl[k].k = k;
@@ -58,7 +57,7 @@ void cli_thread_run(int n, cli_task task, void *ctx)
     }
     if (n > 0) task(ctx, 0);
     for (k = 1; k < n; k++) {
-        if (started[k]) (void)pthread_join(th[k], NULL);
+        if (k < CLI_THREADS_MAX && started[k]) (void)pthread_join(th[k], NULL);
         else task(ctx, k);   /* no thread for it: here */
     }
 #else

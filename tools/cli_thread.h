@@ -19,8 +19,9 @@
 int cli_thread_default(void);
 
 /* task(ctx, k) for k = 0..n-1, at once (task 0 on the caller, the others
- * on threads of their own); a task whose thread cannot start runs on the
- * caller. Returns once every task is done. */
+ * on threads of their own, at most CLI_THREADS_MAX at once); a task whose
+ * thread cannot start (or past that count) runs on the caller. Returns
+ * once every task is done. */
 typedef void (*cli_task)(void *ctx, int k);
 void cli_thread_run(int n, cli_task task, void *ctx);
 
