@@ -1,5 +1,5 @@
-/* Host threads for the CLI (cli_thread.h): a fork-join runner and the
- * library calls of match split over it. */
+/* Host threads for the CLI (cli_thread.h): a fork-join runner, a pool,
+ * and the library calls of match split over the pool. */
 #define _POSIX_C_SOURCE 200809L
 #include "cli_thread.h"
 
@@ -64,6 +64,127 @@ void cli_thread_run(int n, cli_task task, void *ctx)
     int k;
     for (k = 0; k < n; k++) task(ctx, k);
 #endif
+}
+
+/* ---- the pool ---- */
+
+#if CLI_THREADS
+struct cli_pool {
+    pthread_mutex_t mu;
+    pthread_cond_t work, done;   /* a new job; the job's last task done */
+    pthread_t th[CLI_THREADS_MAX];
+    int nth, quit, n, next, finished;
+    unsigned gen;                /* jobs posted */
+    cli_task task;
+    void *ctx;
+};
+
+/* Take the current job's tasks until none is left (mu held on entry and
+ * on return). */
+static void pool_take(cli_pool *p)
+{
+    while (p->next < p->n) {
+        int k = p->next++;
+        (void)pthread_mutex_unlock(&p->mu);
+        p->task(p->ctx, k);
+        (void)pthread_mutex_lock(&p->mu);
+        if (++p->finished == p->n) (void)pthread_cond_signal(&p->done);
+    }
+}
+
+static void *pool_main(void *arg)
+{
+    cli_pool *p = (cli_pool *)arg;
+    unsigned seen = 0;
+    (void)pthread_mutex_lock(&p->mu);
+    for (;;) {
+        while (!p->quit && p->gen == seen) (void)pthread_cond_wait(&p->work, &p->mu);
+        if (p->quit) break;
+        seen = p->gen;
+        pool_take(p);
+    }
+    (void)pthread_mutex_unlock(&p->mu);
+    return NULL;
+}
+#endif
+
+cli_pool *cli_pool_start(int threads)
+{
+#if CLI_THREADS
+    cli_pool *p;
+    if (threads < 2) return NULL;
+    p = (cli_pool *)calloc(1, sizeof *p);
+    if (!p) return NULL;
+    if (pthread_mutex_init(&p->mu, NULL) != 0) {
+        free(p);
+        return NULL;
+    }
+    (void)pthread_cond_init(&p->work, NULL);
+    (void)pthread_cond_init(&p->done, NULL);
+    if (threads > CLI_THREADS_MAX) threads = CLI_THREADS_MAX;
+    while (p->nth < threads - 1 && pthread_create(&p->th[p->nth], NULL, pool_main, p) == 0) p->nth++;
+    if (p->nth == 0) {
+        cli_pool_stop(p);
+        return NULL;
+    }
+    return p;
+#else
+    (void)threads;
+    return NULL;
+#endif
+}
+
+void cli_pool_stop(cli_pool *p)
+{
+#if CLI_THREADS
+    int k;
+    if (!p) return;
+    (void)pthread_mutex_lock(&p->mu);
+    p->quit = 1;
+    (void)pthread_cond_broadcast(&p->work);
+    (void)pthread_mutex_unlock(&p->mu);
+    for (k = 0; k < p->nth; k++) (void)pthread_join(p->th[k], NULL);
+    (void)pthread_cond_destroy(&p->work);
+    (void)pthread_cond_destroy(&p->done);
+    (void)pthread_mutex_destroy(&p->mu);
+    free(p);
+#else
+    (void)p;
+#endif
+}
+
+int cli_pool_threads(const cli_pool *p)
+{
+#if CLI_THREADS
+    return p ? p->nth + 1 : 1;
+#else
+    (void)p;
+    return 1;
+#endif
+}
+
+void cli_pool_run(cli_pool *p, int n, cli_task task, void *ctx)
+{
+    int k;
+#if CLI_THREADS
+    if (p && n > 1) {
+        (void)pthread_mutex_lock(&p->mu);
+        p->task = task;
+        p->ctx = ctx;
+        p->n = n;
+        p->next = 0;
+        p->finished = 0;
+        p->gen++;
+        (void)pthread_cond_broadcast(&p->work);
+        pool_take(p);   /* the caller takes tasks too: a late worker costs nothing */
+        while (p->finished < p->n) (void)pthread_cond_wait(&p->done, &p->mu);
+        (void)pthread_mutex_unlock(&p->mu);
+        return;
+    }
+#else
+    (void)p;
+#endif
+    for (k = 0; k < n; k++) task(ctx, k);
 }
 
 int cli_thread_parts(size_t n, int threads, size_t min_items)
@@ -150,12 +271,12 @@ static epr_status guided_merge(const gpart *g, epr_match *m, epr_features_pair *
     return EPR_OK;
 }
 
-epr_status cli_guided_threads(int threads, const epr_mat3 *F, const epr_feature *a, size_t na,
+epr_status cli_guided_threads(cli_pool *pool, const epr_mat3 *F, const epr_feature *a, size_t na,
                               const epr_feature *b, size_t nb, epr_match *m, epr_features_pair *pairs,
                               size_t capacity, size_t *count)
 {
     gpart g;
-    int k, parts = cli_thread_parts(na, threads, GUIDED_MIN);
+    int k, parts = cli_thread_parts(na, cli_pool_threads(pool), GUIDED_MIN);
     epr_status st = EPR_OK;
     if (parts == 1 || !count || !pairs) {   /* one call: the library's own checks */
         size_t wb = 0;
@@ -170,7 +291,7 @@ epr_status cli_guided_threads(int threads, const epr_mat3 *F, const epr_feature 
     }
     memset(&g, 0, sizeof g);
     g.F = F; g.a = a; g.b = b; g.na = na; g.nb = nb; g.parts = parts;
-    cli_thread_run(parts, guided_task, &g);
+    cli_pool_run(pool, parts, guided_task, &g);
     for (k = 0; k < parts && st == EPR_OK; k++) st = g.st[k];
     *count = 0;
     if (st == EPR_OK) st = guided_merge(&g, m, pairs, capacity, count);
@@ -202,7 +323,7 @@ static void match_task(void *ctx, int k)
                           : EPR_ERR_WORKSPACE;
 }
 
-epr_status cli_match_threads(int threads, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+epr_status cli_match_threads(cli_pool *pool, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                              const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
                              size_t capacity, size_t *count)
 {
@@ -211,7 +332,7 @@ epr_status cli_match_threads(int threads, const epr_feature *a, size_t na, const
     epr_status st;
     memset(&p, 0, sizeof p);
     p.a = a; p.b = b; p.na = na; p.nb = nb; p.mc = mc;
-    p.parts = cli_thread_parts(na, threads, MATCH_MIN);
+    p.parts = cli_thread_parts(na, cli_pool_threads(pool), MATCH_MIN);
     st = epr_features_match_workspace_size(na, nb, &p.wb);
     if (st != EPR_OK) return st;
     if (p.parts == 1 || (mc && !mc->mutual)) {   /* one call */
@@ -220,7 +341,7 @@ epr_status cli_match_threads(int threads, const epr_feature *a, size_t na, const
         free(work);
         return st;
     }
-    cli_thread_run(p.parts, match_task, &p);
+    cli_pool_run(pool, p.parts, match_task, &p);
     for (k = 0; k < p.parts && st == EPR_OK; k++) st = p.st[k];
     if (st == EPR_OK)
         st = epr_features_match_join(a, na, b, nb, mc, p.work, (size_t)p.parts, p.wb, m, pairs, capacity, count);
@@ -230,8 +351,10 @@ epr_status cli_match_threads(int threads, const epr_feature *a, size_t na, const
 
 /* ---- the refinement, the matches split ---- */
 
-/* Fewest matches per thread. */
+/* Fewest matches per part, and parts per thread: a match's refinement
+ * takes 1 to 20 steps, so smaller parts than halves even the threads out. */
 #define REFINE_MIN 32
+#define REFINE_CHUNKS 4
 
 typedef struct rpart {
     const epr_features_refine_config *cfg;
@@ -262,7 +385,7 @@ static void refine_task(void *ctx, int k)
     free(work);
 }
 
-epr_status cli_refine_threads(int threads, const epr_features_refine_config *cfg,
+epr_status cli_refine_threads(cli_pool *pool, const epr_features_refine_config *cfg,
                               const epr_features_gray *left, const epr_features_gray *right,
                               const epr_match *in, const float *linear, size_t n, epr_match *out,
                               float *ncc, uint8_t *kept)
@@ -274,8 +397,9 @@ epr_status cli_refine_threads(int threads, const epr_features_refine_config *cfg
     memset(&r, 0, sizeof r);
     r.cfg = cfg; r.left = left; r.right = right; r.in = in; r.linear = linear; r.n = n;
     r.out = out; r.ncc = ncc; r.kept = kept;
-    r.parts = cli_thread_parts(n, threads, REFINE_MIN);
-    cli_thread_run(r.parts, refine_task, &r);
+    k = cli_pool_threads(pool);
+    r.parts = cli_thread_parts(n, k > 1 ? REFINE_CHUNKS * k : 1, REFINE_MIN);
+    cli_pool_run(pool, r.parts, refine_task, &r);
     for (k = 0; k < r.parts && st == EPR_OK; k++) st = r.st[k];
     return st;
 }

@@ -206,15 +206,14 @@ static void detect_task(void *ctx, int k)
 /* Both images into *d (zeroed here; free its buffers after, also on
  * failure); the first failure (left first) named in err. */
 static epr_status detect_both(const cli_image *const im[2], const char *const names[2],
-                              const cli_match_params *p, dpair *d, char *err, size_t errlen)
+                              const cli_match_params *p, cli_pool *pool, dpair *d, char *err, size_t errlen)
 {
     int k;
     memset(d, 0, sizeof *d);
     d->im = im;
     d->o = p;
-    if (p->threads > 1) cli_thread_run(2, detect_task, d);
+    cli_pool_run(pool, 2, detect_task, d);
     for (k = 0; k < 2; k++) {
-        if (p->threads <= 1) detect_task(d, k);
         if (d->st[k] != EPR_OK) {
             snprintf(err, errlen, "%s: %s", names[k], cli_status_name(d->st[k]));
             return d->st[k];
@@ -288,6 +287,7 @@ typedef struct mctx {
     epr_features_config cfg;
     mside a, b;
     rcache *cache;   /* per left feature (refine_set) */
+    cli_pool *pool;  /* o->threads (NULL: serial) */
 } mctx;
 
 /* Whether match i repeats match j (kept) of higher NCC (the earlier on
@@ -371,7 +371,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
             todo[nt++] = i;
         }
     if (st == EPR_OK && nt > 0)   /* each thread its share of todo, in place */
-        st = cli_refine_threads(c->o->threads, &rc, &c->a.g, &c->b.g, sub, lin, nt, sub, ncc, kept);
+        st = cli_refine_threads(c->pool, &rc, &c->a.g, &c->b.g, sub, lin, nt, sub, ncc, kept);
     for (i = 0; st == EPR_OK && i < nt; i++) {
         rcache *e = &rc_[pairs[todo[i]].a];
         e->b1 = pairs[todo[i]].b + 1;
@@ -468,7 +468,7 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     rp.seed = seed;
     st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    st = cli_guided_threads(c->o->threads, &r.F, c->a.f, c->a.n, c->b.f, c->b.n, g, pairs, cap, &s->guided);
+    st = cli_guided_threads(c->pool, &r.F, c->a.f, c->a.n, c->b.f, c->b.n, g, pairs, cap, &s->guided);
     if (st == EPR_OK) st = cap_guided(c, g, pairs, &s->guided);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
@@ -488,7 +488,7 @@ static epr_status match_work(const mctx *c, const epr_feature *a, size_t na, con
                              const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
                              size_t cap, size_t *count)
 {
-    return cli_match_threads(c->o->threads, a, na, b, nb, mc, m, pairs, cap, count);
+    return cli_match_threads(c->pool, a, na, b, nb, mc, m, pairs, cap, count);
 }
 
 /* Side in input px of the cells of the coarse pass's subset. */
@@ -837,8 +837,8 @@ static epr_status both_checks(const mctx *c, const epr_mat3 *F, const epr_match 
                               const unsigned char *mask, size_t n, epr_status *amb)
 {
     checks h = {c, F, g, gp, mask, n, {EPR_OK, EPR_OK}};
-    if (c->o->threads > 1) {
-        cli_thread_run(2, check_task, &h);
+    if (c->pool) {
+        cli_pool_run(c->pool, 2, check_task, &h);
     } else {
         check_task(&h, 0);
         if (h.st[0] == EPR_OK) check_task(&h, 1);
@@ -939,7 +939,8 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     const char *text = "";
     mctx c;
     memset(r, 0, sizeof *r);
-    r->st = detect_both(im, names, p, &d, err, errlen);
+    c.pool = cli_pool_start(p->threads);
+    r->st = detect_both(im, names, p, c.pool, &d, err, errlen);
     r->features_left = n[0];
     r->features_right = n[1];
     if (r->st == EPR_OK) {
@@ -968,6 +969,7 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     cli_buf_free(f[1], (size_t)p->max * sizeof *f[1]);
     cli_buf_free(gray[0], (size_t)im[0]->w * (size_t)im[0]->h);
     cli_buf_free(gray[1], (size_t)im[1]->w * (size_t)im[1]->h);
+    cli_pool_stop(c.pool);
     if (k != CLI_OK) cli_match_result_free(r);
     return k;
 }
