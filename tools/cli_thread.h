@@ -35,7 +35,8 @@ void cli_pool_stop(cli_pool *p);
 int cli_pool_threads(const cli_pool *p);
 /* task(ctx, k) for k = 0..n-1, each once, taken in turn by the caller and
  * the workers as they come free (which thread runs which k varies: the
- * tasks' results must not depend on it); returns once every task is done. */
+ * tasks' results must not depend on it); returns once every task is done.
+ * One job at a time: not from inside a task. */
 void cli_pool_run(cli_pool *p, int n, cli_task task, void *ctx);
 
 /* Parts of n items for `threads` threads, each of at least min_items
