@@ -207,11 +207,16 @@ void cli_thread_range(size_t n, int parts, int k, size_t *lo, size_t *hi)
  * bands they share. */
 #define GUIDED_MIN 256
 
+/* The parts' buffers are the caller's (allocated before the job, from
+ * its heap, where earlier sections' freed memory is already mapped: a
+ * fresh process pays a page fault per first touch, and the workers'
+ * own heaps would be fresh in every run). */
 typedef struct gpart {
     const epr_mat3 *F;
     const epr_feature *a, *b;
-    size_t na, nb, lo[CLI_THREADS_MAX], n[CLI_THREADS_MAX];
+    size_t na, nb, wb, lo[CLI_THREADS_MAX], n[CLI_THREADS_MAX];
     int parts;
+    void *work[CLI_THREADS_MAX];
     epr_features_pair *p[CLI_THREADS_MAX];   /* part k's claims, left indices of the part */
     epr_status st[CLI_THREADS_MAX];
 } gpart;
@@ -219,18 +224,11 @@ typedef struct gpart {
 static void guided_task(void *ctx, int k)
 {
     gpart *g = (gpart *)ctx;
-    size_t lo, hi, wb = 0;
-    void *work;
+    size_t lo, hi;
     cli_thread_range(g->na, g->parts, k, &lo, &hi);
     g->lo[k] = lo;
-    g->st[k] = epr_features_guided_workspace_size(g->nb, &wb);
-    work = g->st[k] == EPR_OK ? malloc(wb) : NULL;
-    g->p[k] = (epr_features_pair *)malloc((hi - lo + 1) * sizeof *g->p[k]);
-    if (g->st[k] == EPR_OK && (!work || !g->p[k])) g->st[k] = EPR_ERR_WORKSPACE;
-    if (g->st[k] == EPR_OK)
-        g->st[k] = epr_features_match_guided_grid(g->F, g->a + lo, hi - lo, g->b, g->nb, NULL, work, wb, NULL,
-                                                  g->p[k], hi - lo + 1, &g->n[k]);
-    free(work);
+    g->st[k] = epr_features_match_guided_grid(g->F, g->a + lo, hi - lo, g->b, g->nb, NULL, g->work[k], g->wb,
+                                              NULL, g->p[k], hi - lo + 1, &g->n[k]);
 }
 
 /* The parts' claims into pairs[capacity] (left indices made whole) and
@@ -291,11 +289,20 @@ epr_status cli_guided_threads(cli_pool *pool, const epr_mat3 *F, const epr_featu
     }
     memset(&g, 0, sizeof g);
     g.F = F; g.a = a; g.b = b; g.na = na; g.nb = nb; g.parts = parts;
-    cli_pool_run(pool, parts, guided_task, &g);
-    for (k = 0; k < parts && st == EPR_OK; k++) st = g.st[k];
     *count = 0;
+    st = epr_features_guided_workspace_size(nb, &g.wb);
+    for (k = 0; k < parts && st == EPR_OK; k++) {
+        g.work[k] = malloc(g.wb);
+        g.p[k] = (epr_features_pair *)malloc((na / (size_t)parts + 2) * sizeof *g.p[k]);   /* a part's size + 1 */
+        if (!g.work[k] || !g.p[k]) st = EPR_ERR_WORKSPACE;
+    }
+    if (st == EPR_OK) cli_pool_run(pool, parts, guided_task, &g);
+    for (k = 0; k < parts && st == EPR_OK; k++) st = g.st[k];
     if (st == EPR_OK) st = guided_merge(&g, m, pairs, capacity, count);
-    for (k = 0; k < parts; k++) free(g.p[k]);
+    for (k = 0; k < parts; k++) {
+        free(g.work[k]);
+        free(g.p[k]);
+    }
     return st;
 }
 
@@ -318,9 +325,7 @@ static void match_task(void *ctx, int k)
     mpart *p = (mpart *)ctx;
     size_t lo, hi;
     cli_thread_range(p->na, p->parts, k, &lo, &hi);
-    p->work[k] = malloc(p->wb);
-    p->st[k] = p->work[k] ? epr_features_match_part(p->a, p->na, lo, hi - lo, p->b, p->nb, p->mc, p->work[k], p->wb)
-                          : EPR_ERR_WORKSPACE;
+    p->st[k] = epr_features_match_part(p->a, p->na, lo, hi - lo, p->b, p->nb, p->mc, p->work[k], p->wb);
 }
 
 epr_status cli_match_threads(cli_pool *pool, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
@@ -341,7 +346,9 @@ epr_status cli_match_threads(cli_pool *pool, const epr_feature *a, size_t na, co
         free(work);
         return st;
     }
-    cli_pool_run(pool, p.parts, match_task, &p);
+    for (k = 0; k < p.parts && st == EPR_OK; k++)   /* the caller's heap, as guided's */
+        if (!(p.work[k] = malloc(p.wb))) st = EPR_ERR_WORKSPACE;
+    if (st == EPR_OK) cli_pool_run(pool, p.parts, match_task, &p);
     for (k = 0; k < p.parts && st == EPR_OK; k++) st = p.st[k];
     if (st == EPR_OK)
         st = epr_features_match_join(a, na, b, nb, mc, p.work, (size_t)p.parts, p.wb, m, pairs, capacity, count);
@@ -361,28 +368,23 @@ typedef struct rpart {
     const epr_features_gray *left, *right;
     const epr_match *in;
     const float *linear;
-    size_t n;
+    size_t n, wb;
     int parts;
     epr_match *out;
     float *ncc;
     uint8_t *kept;
+    void *work[CLI_THREADS_MAX];   /* the caller's heap, as guided's */
     epr_status st[CLI_THREADS_MAX];
 } rpart;
 
 static void refine_task(void *ctx, int k)
 {
     rpart *r = (rpart *)ctx;
-    size_t lo, hi, wb = 0, nk = 0;
-    void *work;
+    size_t lo, hi, nk = 0;
     cli_thread_range(r->n, r->parts, k, &lo, &hi);
-    r->st[k] = epr_features_refine_workspace_size(r->cfg, &wb);
-    work = r->st[k] == EPR_OK ? malloc(wb ? wb : 1) : NULL;
-    if (r->st[k] == EPR_OK && !work) r->st[k] = EPR_ERR_WORKSPACE;
-    if (r->st[k] == EPR_OK)
-        r->st[k] = epr_features_refine(r->cfg, r->left, r->right, r->in + lo, r->linear ? r->linear + 4 * lo : NULL,
-                                       hi - lo, work, wb, r->out + lo, r->ncc ? r->ncc + lo : NULL, r->kept + lo,
-                                       &nk);
-    free(work);
+    r->st[k] = epr_features_refine(r->cfg, r->left, r->right, r->in + lo, r->linear ? r->linear + 4 * lo : NULL,
+                                   hi - lo, r->work[k], r->wb, r->out + lo, r->ncc ? r->ncc + lo : NULL, r->kept + lo,
+                                   &nk);
 }
 
 epr_status cli_refine_threads(cli_pool *pool, const epr_features_refine_config *cfg,
@@ -399,7 +401,11 @@ epr_status cli_refine_threads(cli_pool *pool, const epr_features_refine_config *
     r.out = out; r.ncc = ncc; r.kept = kept;
     k = cli_pool_threads(pool);
     r.parts = cli_thread_parts(n, k > 1 ? REFINE_CHUNKS * k : 1, REFINE_MIN);
-    cli_pool_run(pool, r.parts, refine_task, &r);
+    st = epr_features_refine_workspace_size(cfg, &r.wb);
+    for (k = 0; k < r.parts && st == EPR_OK; k++)
+        if (!(r.work[k] = malloc(r.wb ? r.wb : 1))) st = EPR_ERR_WORKSPACE;
+    if (st == EPR_OK) cli_pool_run(pool, r.parts, refine_task, &r);
     for (k = 0; k < r.parts && st == EPR_OK; k++) st = r.st[k];
+    for (k = 0; k < r.parts; k++) free(r.work[k]);
     return st;
 }
