@@ -2,6 +2,8 @@
  * the library's features: detection, Hamming matching, robust F, guided
  * re-matching along the epipolar lines, robust F again. */
 #include "cli.h"
+#include "cli_gray.h"
+#include "cli_thread.h"
 #include "png_io.h"
 
 #include <math.h>
@@ -55,19 +57,17 @@ static const char k_help[] =
     "  -o, --output FILE   match file to write (required)\n"
     "  --max N             features per image, 16..65536 (default 4000)\n"
     "  --fast-threshold T  FAST intensity threshold, 1..254 (default 10)\n"
-    "  --ratio R           ratio test of the descriptor matches, 0 < R <= 1\n"
-    "                      (default 0.8)\n"
+    "  --ratio R           the descriptor matches' ratio test, 0 < R <= 1 (def. 0.8)\n"
     "  --all               write every guided match, not only the inliers\n"
     "  --refine R          half-side of the refinement patch, 2..32 (default 8),\n"
     "                      0: no refinement (the detector's positions)\n"
     "  --min-ncc C         correlation a refined match needs, -1..1 (default 0.8)\n"
     "  --refine-loose      a loose point: translation steps, the start's shape\n"
-    "  --coarse N          features per image of the coarse pass, 0: off (full\n"
-    "                      pass only; default 800)\n"
+    "  --coarse N          features per image of the coarse pass (def. 800), 0: off\n"
     "  --guided-max N      guided matches refined and fitted per try, spread over\n"
     "                      the image (epr_features_spread); 0: all (default 900)\n"
-    "  --threshold PX      inlier Sampson distance of the last robust F, 0 < PX <= 100\n"
-    "                      (default 1)\n"
+    "  --threshold PX      last robust F's inlier Sampson px, 0 < PX <= 100 (def. 1)\n"
+    "  --threads N         threads, 1..16 (default: cores, at most 4), same output\n"
     "  --json FILE|-       a summary as JSON: status, features_left,\n"
     "                      features_right, matches (descriptor matches of the\n"
     "                      pass used), pass (coarse or full), guided, inliers,\n"
@@ -75,7 +75,7 @@ static const char k_help[] =
     "                      descriptor matches within 1 px of F, and by chance), F\n"
     "\n"
     "example:\n"
-    "  epirect match left.png right.png -o m.txt && epirect rectify left.png right.png --matches m.txt -o out\n";
+    "  epirect match l.png r.png -o m.txt && epirect rectify l.png r.png --matches m.txt -o out\n";
 
 typedef struct opts {
     const char *in[2], *out, *json;
@@ -94,6 +94,7 @@ void cli_match_params_default(cli_match_params *p)
     p->coarse = 800;
     p->refine_loose = 0;
     p->guided_max = 900;
+    p->threads = cli_thread_default();
 }
 
 static int parse_args(int argc, char **argv, opts *o)
@@ -112,6 +113,7 @@ static int parse_args(int argc, char **argv, opts *o)
         {"--coarse", CLI_INT, .dst = &o->p.coarse, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--guided-max", CLI_INT, .dst = &o->p.guided_max, .lo = 0, .hi = EPR_FEATURES_MAX_FEATURES},
         {"--json", CLI_PATH, .dst = &o->json},
+        {"--threads", CLI_INT, .dst = &o->p.threads, .lo = 1, .hi = CLI_THREADS_MAX},
         {0},
     };
     const cli_spec spec = {k_cmd, k_help, table, o->in, 2, 2, names, NULL};
@@ -124,7 +126,7 @@ static int parse_args(int argc, char **argv, opts *o)
 static unsigned char *to_gray(const cli_image *im)
 {
     unsigned char *g = (unsigned char *)cli_buf_alloc((size_t)im->w * (size_t)im->h);
-    int x, y, c, bps = im->bitdepth / 8;
+    int x, y, c, bps = im->bitdepth / 8, simd = cli_gray_simd();
     if (!g) return NULL;
     for (y = 0; bps == 1 && y < im->h; y++) {   /* 8 bit: the same values, without the general loop */
         const unsigned char *row = im->data + (size_t)y * im->stride;
@@ -134,8 +136,7 @@ static unsigned char *to_gray(const cli_image *im)
             for (x = 0; x < im->w; x++) d[x] = row[(size_t)x * n];
             continue;
         }
-        for (x = 0; x < im->w; x++, row += n)
-            d[x] = (unsigned char)((77u * row[0] + 151u * row[1] + 28u * row[2] + 128u) >> 8);
+        cli_gray_row(simd, row, d, im->w, (int)n);
     }
     for (y = 0; bps == 2 && y < im->h; y++) {
         const unsigned char *row = im->data + (size_t)y * im->stride;
@@ -185,6 +186,41 @@ static epr_status detect_image(const cli_image *im, const cli_match_params *o, e
                                        (size_t)o->max, n);
     free(work);
     return st;
+}
+
+/* The two images' detect_image, at once with two threads or more. */
+typedef struct dpair {
+    const cli_image *const *im;
+    const cli_match_params *o;
+    epr_feature *f[2];
+    size_t n[2];
+    unsigned char *g[2];
+    epr_status st[2];
+} dpair;
+
+static void detect_task(void *ctx, int k)
+{
+    dpair *d = (dpair *)ctx;
+    d->st[k] = detect_image(d->im[k], d->o, &d->f[k], &d->n[k], &d->g[k]);
+}
+
+/* Both images into *d (zeroed here; free its buffers after, also on
+ * failure); the first failure (left first) named in err. */
+static epr_status detect_both(const cli_image *const im[2], const char *const names[2],
+                              const cli_match_params *p, cli_pool *pool, dpair *d, char *err, size_t errlen)
+{
+    int k;
+    memset(d, 0, sizeof *d);
+    d->im = im;
+    d->o = p;
+    cli_pool_run(pool, 2, detect_task, d);
+    for (k = 0; k < 2; k++) {
+        if (d->st[k] != EPR_OK) {
+            snprintf(err, errlen, "%s: %s", names[k], cli_status_name(d->st[k]));
+            return d->st[k];
+        }
+    }
+    return EPR_OK;
 }
 
 /* What match reports: the matcher's result and how many lines it wrote. */
@@ -252,6 +288,7 @@ typedef struct mctx {
     epr_features_config cfg;
     mside a, b;
     rcache *cache;   /* per left feature (refine_set) */
+    cli_pool *pool;  /* o->threads (NULL: serial) */
 } mctx;
 
 /* Whether match i repeats match j (kept) of higher NCC (the earlier on
@@ -320,25 +357,23 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
     epr_match *sub = (epr_match *)malloc((n + 1) * sizeof *sub);
     float *lin = (float *)malloc((n + 1) * 4 * sizeof *lin), *ncc = (float *)malloc((n + 1) * sizeof *ncc);
     uint8_t *kept = (uint8_t *)malloc(n + 1);
-    void *work = NULL;
-    size_t i, nt = 0, wb = 0, nk = 0;
+    size_t i, nt = 0, wb = 0;
     epr_status st;
     epr_features_refine_config_default(&rc);
     rc.radius = c->o->refine;
     rc.min_ncc = c->o->min_ncc;
     rc.loose = c->o->refine_loose;
     rc.recentre = 1;
-    st = epr_features_refine_workspace_size(&rc, &wb);
-    if (st == EPR_OK) work = malloc(wb);
-    if (st == EPR_OK && (!sub || !lin || !ncc || !kept || !work)) st = EPR_ERR_WORKSPACE;
+    st = epr_features_refine_workspace_size(&rc, &wb);   /* the config's check */
+    if (st == EPR_OK && (!sub || !lin || !ncc || !kept)) st = EPR_ERR_WORKSPACE;
     for (i = 0; st == EPR_OK && i < n; i++)
         if (rc_[pairs[i].a].b1 != pairs[i].b + 1) {
             sub[nt] = m[i];
             st = epr_features_refine_start(&c->cfg, &c->a.f[pairs[i].a], &c->b.f[pairs[i].b], lin + 4 * nt);
             todo[nt++] = i;
         }
-    if (st == EPR_OK && nt > 0)
-        st = epr_features_refine(&rc, &c->a.g, &c->b.g, sub, lin, nt, work, wb, sub, ncc, kept, &nk);
+    if (st == EPR_OK && nt > 0)   /* each thread its share of todo, in place */
+        st = cli_refine_threads(c->pool, &rc, &c->a.g, &c->b.g, sub, lin, nt, sub, ncc, kept);
     for (i = 0; st == EPR_OK && i < nt; i++) {
         rcache *e = &rc_[pairs[todo[i]].a];
         e->b1 = pairs[todo[i]].b + 1;
@@ -349,7 +384,7 @@ static epr_status refine_new(const mctx *c, rcache *rc_, const epr_match *m, con
         e->x1 = sub[i].x1;
         e->y1 = sub[i].y1;
     }
-    free(sub); free(lin); free(ncc); free(kept); free(work);
+    free(sub); free(lin); free(ncc); free(kept);
     return st;
 }
 
@@ -504,19 +539,11 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     epr_fundamental_ransac_params rp;
     epr_fundamental_result r;
     epr_status st;
-    void *work;
-    size_t wb = 0;
     epr_fundamental_ransac_params_default(&rp);
     rp.seed = seed;
     st = epr_fundamental_ransac(m, nm, &rp, mask, &r);
     if (EPR_FAILED(st)) return st;
-    st = epr_features_guided_workspace_size(c->b.n, &wb);
-    work = st == EPR_OK ? malloc(wb) : NULL;
-    if (st == EPR_OK)
-        st = work ? epr_features_match_guided_grid(&r.F, c->a.f, c->a.n, c->b.f, c->b.n, NULL, work, wb,
-                                                   g, pairs, cap, &s->guided)
-                  : EPR_ERR_WORKSPACE;
-    free(work);
+    st = cli_guided_threads(c->pool, &r.F, c->a.f, c->a.n, c->b.f, c->b.n, g, pairs, cap, &s->guided);
     if (st == EPR_OK) st = cap_guided(c, g, pairs, &s->guided);
     if (st == EPR_OK && c->o->refine > 0) st = refine_set(c, c->cache, g, pairs, &s->guided);
     if (EPR_FAILED(st)) return st;
@@ -533,19 +560,13 @@ static epr_status attempt(const mctx *c, uint32_t seed, const epr_match *m, size
     return supported(&r.F, m, nm, st, &s->support);
 }
 
-/* The descriptor matches of a[na] and b[nb] (epr_features_match_work). */
-static epr_status match_work(const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
+/* The descriptor matches of a[na] and b[nb] (epr_features_match_work,
+ * over c's threads). */
+static epr_status match_work(const mctx *c, const epr_feature *a, size_t na, const epr_feature *b, size_t nb,
                              const epr_features_match_config *mc, epr_match *m, epr_features_pair *pairs,
                              size_t cap, size_t *count)
 {
-    size_t wb = 0;
-    void *work;
-    epr_status st = epr_features_match_workspace_size(na, nb, &wb);
-    work = st == EPR_OK ? malloc(wb) : NULL;
-    if (st == EPR_OK)
-        st = work ? epr_features_match_work(a, na, b, nb, mc, work, wb, m, pairs, cap, count) : EPR_ERR_WORKSPACE;
-    free(work);
-    return st;
+    return cli_match_threads(c->pool, a, na, b, nb, mc, m, pairs, cap, count);
 }
 
 /* Side in input px of the cells of the coarse pass's subset. */
@@ -593,7 +614,7 @@ static epr_status match_subset(const mctx *c, const epr_features_match_config *m
     if (st == EPR_OK) st = spread_subset(&c->b, k, ib, &nb);
     for (i = 0; st == EPR_OK && i < na + nb; i++)
         fa[i] = i < na ? c->a.f[ia[i]] : c->b.f[ib[i - na]];
-    if (st == EPR_OK) st = match_work(fa, na, fa + na, nb, mc, m, pairs, cap, count);
+    if (st == EPR_OK) st = match_work(c, fa, na, fa + na, nb, mc, m, pairs, cap, count);
     for (i = 0; st == EPR_OK && i < *count; i++) {
         pairs[i].a = ia[pairs[i].a];
         pairs[i].b = ib[pairs[i].b];
@@ -692,6 +713,40 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
     return best;
 }
 
+/* The two checks of a try's written inliers g[mask] (gp: their pairs)
+ * under F: confirm_written's status returned, check_ambiguous's into *amb
+ * (what counts only when the first is OK). With threads, at once (both
+ * only read); else the second only when the first passes. */
+typedef struct checks {
+    const mctx *c;
+    const epr_mat3 *F;
+    const epr_match *g;
+    const epr_features_pair *gp;
+    const unsigned char *mask;
+    size_t n;
+    epr_status st[2];
+} checks;
+
+static void check_task(void *ctx, int k)
+{
+    checks *h = (checks *)ctx;
+    h->st[k] = k == 0 ? confirm_written(h->g, h->mask, h->n) : check_ambiguous(h->c, h->F, h->g, h->gp, h->mask, h->n);
+}
+
+static epr_status both_checks(const mctx *c, const epr_mat3 *F, const epr_match *g, const epr_features_pair *gp,
+                              const unsigned char *mask, size_t n, epr_status *amb)
+{
+    checks h = {c, F, g, gp, mask, n, {EPR_OK, EPR_OK}};
+    if (c->pool) {
+        cli_pool_run(c->pool, 2, check_task, &h);
+    } else {
+        check_task(&h, 0);
+        if (h.st[0] == EPR_OK) check_task(&h, 1);
+    }
+    *amb = h.st[1];
+    return h.st[0];
+}
+
 /* The coarse pass's try is the answer only when at least COARSE_CLEAN
  * percent of its guided matches are inliers, a stricter test than clean's
  * half: 95.6-99.8% on the synth scenes without a chessboard
@@ -706,10 +761,10 @@ static epr_status tries(const mctx *c, mbufs *b, uint32_t n, cli_match_result *s
 /* The coarse pass: descriptor matches among a spread strong subset of
  * o->coarse features per image (match_subset), refined, one try (guided
  * matching over all features). Into *s and b only when that try passes
- * COARSE_CLEAN and confirm_written; else *done 0 and the caller makes the
- * full pass. */
+ * COARSE_CLEAN and confirm_written (*amb: its check_ambiguous, both_checks);
+ * else *done 0 and the caller makes the full pass. */
 static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc, mbufs *b,
-                              cli_match_result *s, int *done)
+                              cli_match_result *s, int *done, epr_status *amb)
 {
     cli_match_result t = *s;
     epr_status st = match_subset(c, mc, (size_t)c->o->coarse, b->m, b->pairs, b->cap, &t.matches), best;
@@ -720,7 +775,7 @@ static epr_status coarse_pass(const mctx *c, const epr_features_match_config *mc
     best = tries(c, b, 1, &t);
     t.coarse = 1;
     if (best != EPR_OK || 100 * t.fit_inliers < COARSE_CLEAN * t.guided) return EPR_OK;
-    st = confirm_written(b->g, b->mask, t.guided);
+    st = both_checks(c, &t.F, b->g, b->gp, b->mask, t.guided, amb);
     if (st == EPR_OK) *s = t, *done = 1;
     return st == EPR_ERR_PLANAR ? EPR_OK : st;
 }
@@ -738,7 +793,7 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     size_t cap = (c->a.n > c->b.n ? c->a.n : c->b.n) + 1;
     mbufs b;
     epr_features_match_config mc;
-    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES;
+    epr_status st, best = EPR_ERR_TOO_FEW_MATCHES, amb = EPR_OK;
     int done = 0;
     epr_features_match_config_default(&mc);
     mc.ratio = c->o->ratio;
@@ -752,15 +807,15 @@ static epr_status pipeline(const mctx *c, cli_match_result *s, epr_match **g, un
     b.gp = (epr_features_pair *)malloc(cap * sizeof *b.gp);
     st = !b.m || !b.tg || !b.g || !b.tm || !b.mask || !b.pairs || !b.gp ? EPR_ERR_WORKSPACE : EPR_OK;
     if (st == EPR_OK && c->o->coarse > 0 && 2 * (size_t)c->o->coarse <= (c->a.n > c->b.n ? c->a.n : c->b.n))
-        st = coarse_pass(c, &mc, &b, s, &done);
+        st = coarse_pass(c, &mc, &b, s, &done, &amb);
     if (done) best = EPR_OK;
-    if (st == EPR_OK && !done) st = match_work(c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
+    if (st == EPR_OK && !done) st = match_work(c, c->a.f, c->a.n, c->b.f, c->b.n, &mc, b.m, b.pairs, cap, &s->matches);
     if (st == EPR_OK && !done && c->o->refine > 0) st = refine_set(c, c->cache, b.m, b.pairs, &s->matches);
     if (st == EPR_OK && !done) best = tries(c, &b, MATCH_TRIES, s);
     *g = b.g;
     *mask = b.mask;
-    if (st == EPR_OK && !done && !EPR_FAILED(best)) st = confirm_written(*g, *mask, s->guided);
-    if (st == EPR_OK && !EPR_FAILED(best)) st = check_ambiguous(c, &s->F, *g, b.gp, *mask, s->guided);
+    if (st == EPR_OK && !done && !EPR_FAILED(best)) st = both_checks(c, &s->F, *g, b.gp, *mask, s->guided, &amb);
+    if (st == EPR_OK && !EPR_FAILED(best)) st = amb;   /* check_ambiguous's */
     free(b.m); free(b.tg); free(b.tm); free(b.pairs); free(b.gp);
     return st == EPR_OK ? best : st;
 }
@@ -776,17 +831,16 @@ void cli_match_result_free(cli_match_result *r)
 int cli_match_images(const cli_image *im[2], const char *const names[2], const cli_match_params *p,
                      cli_match_result *r, char *err, size_t errlen)
 {
-    epr_feature *f[2] = {NULL, NULL};
-    unsigned char *gray[2] = {NULL, NULL};
-    size_t n[2] = {0, 0};
+    dpair d;
+    epr_feature *const *f = d.f;
+    unsigned char *const *gray = d.g;
+    const size_t *n = d.n;
     int k;
     const char *text = "";
     mctx c;
     memset(r, 0, sizeof *r);
-    for (k = 0, r->st = EPR_OK; k < 2 && r->st == EPR_OK; k++) {
-        r->st = detect_image(im[k], p, &f[k], &n[k], &gray[k]);
-        if (r->st != EPR_OK) snprintf(err, errlen, "%s: %s", names[k], cli_status_name(r->st));
-    }
+    c.pool = cli_pool_start(p->threads);
+    r->st = detect_both(im, names, p, c.pool, &d, err, errlen);
     r->features_left = n[0];
     r->features_right = n[1];
     if (r->st == EPR_OK) {
@@ -815,8 +869,45 @@ int cli_match_images(const cli_image *im[2], const char *const names[2], const c
     cli_buf_free(f[1], (size_t)p->max * sizeof *f[1]);
     cli_buf_free(gray[0], (size_t)im[0]->w * (size_t)im[0]->h);
     cli_buf_free(gray[1], (size_t)im[1]->w * (size_t)im[1]->h);
+    cli_pool_stop(c.pool);
     if (k != CLI_OK) cli_match_result_free(r);
     return k;
+}
+
+/* The two images decoded, at once with two threads or more (libpng and
+ * libjpeg keep their state per image); the first failure (left first)
+ * into err, both freed then. 0 or -1. */
+typedef struct lpair {
+    const char *const *in;
+    cli_image *im;
+    int rc[2];
+    char err[2][512];
+} lpair;
+
+static void load_task(void *ctx, int k)
+{
+    lpair *l = (lpair *)ctx;
+    l->rc[k] = cli_png_load(l->in[k], &l->im[k], l->err[k], sizeof l->err[k]);
+}
+
+static int load_both(const char *const in[2], cli_image im[2], int threads, char *err, size_t errlen)
+{
+    lpair l;
+    int k;
+    memset(&l, 0, sizeof l);
+    l.in = in;
+    l.im = im;
+    if (threads > 1) cli_thread_run(2, load_task, &l);
+    for (k = 0; k < 2; k++) {
+        if (threads <= 1) load_task(&l, k);
+        if (l.rc[k] != 0) {
+            snprintf(err, errlen, "%s", l.err[k]);
+            cli_image_free(&im[0]);
+            cli_image_free(&im[1]);
+            return -1;
+        }
+    }
+    return 0;
 }
 
 int cmd_match(int argc, char **argv)
@@ -835,8 +926,7 @@ int cmd_match(int argc, char **argv)
     }
     memset(&s, 0, sizeof s);
     memset(im, 0, sizeof im);
-    if (cli_png_load(o.in[0], &im[0], err, sizeof err) != 0 || cli_png_load(o.in[1], &im[1], err, sizeof err) != 0) {
-        cli_image_free(&im[0]);
+    if (load_both(o.in, im, o.p.threads, err, sizeof err) != 0) {
         cli_error(k_cmd, "%s", err);
         return CLI_BAD_INPUT;
     }
