@@ -208,6 +208,42 @@ static void apply_H(const double *H, const double *x, double *u)
     u[1] = (H[3] * x[0] + H[4] * x[1] + H[5]) / w;
 }
 
+/* Part of a lattice matched a row off (chessboard 144: the others' F
+ * keeps 46 of 55 ambiguous ones, the 9 it leaves a period off and
+ * bending the written F): 35 corners alike, every third a row off. The
+ * background's F keeps the other 23, more than half, and leaves 12: at
+ * least min_ambiguous left, PLANAR; with min_ambiguous 13, OK. */
+static void test_verdict_part_off(void **state)
+{
+    static scene s;
+    epr_features_ambiguity_verdict_config c;
+    epr_features_ambiguity_verdict_info in;
+    epr_mat3 F;
+    tu_rng r;
+    size_t i, k = 40;
+    (void)state;
+    tu_seed(&r, 9);
+    scene_init(&s, 0.03);
+    add_background(&s, &r, k);
+    scene_F(&s, k, &F);
+    add_lattice(&s, &r, 7, 5, 0);
+    for (i = k; i < s.n; i += 3) {   /* a row off: the right point of the corner below */
+        double X[3] = {-1.5 + 0.5 * (double)((i - k) % 7), -1.2 + 0.5 * (double)((i - k) / 7) + 0.5, 6.0}, u[2];
+        project(&s, X, 1, u);
+        s.b[i].x = (float)u[0];
+        s.b[i].y = (float)u[1];
+        s.m[i].x1 = s.b[i].x;
+        s.m[i].y1 = s.b[i].y;
+    }
+    wide_config(&c);
+    assert_int_equal(verdict(&s, &F, &c, &in), EPR_ERR_PLANAR);
+    assert_int_equal(in.ambiguous, 35);
+    assert_int_equal(in.kept, 23);
+    c.min_ambiguous = 13;
+    assert_int_equal(verdict(&s, &F, &c, &in), EPR_OK);
+    assert_int_equal(in.kept, 23);
+}
+
 /* The pattern's plane (cf. chessboard 91 in tools/bench/MATCHER.md): a
  * wall P1 (k_wall matches), a thin right background (k_bg), and a lattice
  * (48 corners) whose right points are those of a plane P2 compatible with
@@ -414,6 +450,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_verdict_lattice),
         cmocka_unit_test(test_verdict_min_ambiguous),
+        cmocka_unit_test(test_verdict_part_off),
         cmocka_unit_test(test_verdict_pattern_plane),
         cmocka_unit_test(test_verdict_random),
         cmocka_unit_test(test_verdict_status),
