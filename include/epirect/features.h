@@ -428,8 +428,9 @@ epr_status epr_features_ambiguity_verdict_workspace_size(size_t n, size_t nb, si
  * cfg->min_ambiguous of A (so many left are a pattern a period off).
  * Then the pattern's plane: P1 is the dominant homography of all n (A
  * then U, order kept), P2 that of the matches of A off P1 (4-point
- * RANSAC, see the config; a match is on a plane below cfg->plane_px); when P2 holds cfg->min_ambiguous of
- * them, the matches of U on P2 and off P1 leave U, and if that changed U
+ * RANSAC, see the config; a match is on a plane below cfg->plane_px);
+ * when P2 holds cfg->min_ambiguous of them, the matches of U on P2 and
+ * off P1 leave U, and if that changed U
  * and the rest gives a robust F, that F too must keep half of A (a rest
  * without an F has no verdict). A lattice is planar, so a match on its
  * plane is as uncertain as the flagged ones whether flagged or not. Any
