@@ -208,11 +208,33 @@ static void apply_H(const double *H, const double *x, double *u)
     u[1] = (H[3] * x[0] + H[4] * x[1] + H[5]) / w;
 }
 
-/* Part of a lattice matched a row off (chessboard 144: the others' F
- * keeps 46 of 55 ambiguous ones, the 9 it leaves a period off and
- * bending the written F): 35 corners alike, every third a row off. The
- * background's F keeps the other 23, more than half, and leaves 12: at
- * least min_ambiguous left, PLANAR; with min_ambiguous 13, OK. */
+/* A cols x rows lattice beside a 40-point background, every 'every'-th
+ * corner a row off (the right point of the corner below); *F the
+ * background's. */
+static void part_off_scene(scene *s, tu_rng *r, int cols, int rows, size_t every, epr_mat3 *F)
+{
+    size_t i, k = 40;
+    scene_init(s, 0.03);
+    add_background(s, r, k);
+    scene_F(s, k, F);
+    add_lattice(s, r, cols, rows, 0);
+    for (i = k; i < s->n; i += every) {
+        double X[3] = {-1.5 + 0.5 * (double)((i - k) % (size_t)cols),
+                       -1.2 + 0.5 * (double)((i - k) / (size_t)cols) + 0.5, 6.0}, u[2];
+        project(s, X, 1, u);
+        s->b[i].x = (float)u[0];
+        s->b[i].y = (float)u[1];
+        s->m[i].x1 = s->b[i].x;
+        s->m[i].y1 = s->b[i].y;
+    }
+}
+
+/* Part of a lattice a row off (chessboard 144: the others' F keeps 46 of
+ * 55 ambiguous ones, the 9 it leaves a period off and bending the
+ * written F): 35 alike, every third off; the background's F keeps 23,
+ * more than half, and leaves 12, at least min_ambiguous and an eighth:
+ * PLANAR; with min_ambiguous 13, OK. 80 alike, every ninth off: 9 left,
+ * under an eighth, OK (a right F leaves some to noise). */
 static void test_verdict_part_off(void **state)
 {
     static scene s;
@@ -220,21 +242,9 @@ static void test_verdict_part_off(void **state)
     epr_features_ambiguity_verdict_info in;
     epr_mat3 F;
     tu_rng r;
-    size_t i, k = 40;
     (void)state;
     tu_seed(&r, 9);
-    scene_init(&s, 0.03);
-    add_background(&s, &r, k);
-    scene_F(&s, k, &F);
-    add_lattice(&s, &r, 7, 5, 0);
-    for (i = k; i < s.n; i += 3) {   /* a row off: the right point of the corner below */
-        double X[3] = {-1.5 + 0.5 * (double)((i - k) % 7), -1.2 + 0.5 * (double)((i - k) / 7) + 0.5, 6.0}, u[2];
-        project(&s, X, 1, u);
-        s.b[i].x = (float)u[0];
-        s.b[i].y = (float)u[1];
-        s.m[i].x1 = s.b[i].x;
-        s.m[i].y1 = s.b[i].y;
-    }
+    part_off_scene(&s, &r, 7, 5, 3, &F);
     wide_config(&c);
     assert_int_equal(verdict(&s, &F, &c, &in), EPR_ERR_PLANAR);
     assert_int_equal(in.ambiguous, 35);
@@ -242,6 +252,12 @@ static void test_verdict_part_off(void **state)
     c.min_ambiguous = 13;
     assert_int_equal(verdict(&s, &F, &c, &in), EPR_OK);
     assert_int_equal(in.kept, 23);
+    tu_seed(&r, 9);
+    part_off_scene(&s, &r, 10, 8, 9, &F);
+    wide_config(&c);
+    assert_int_equal(verdict(&s, &F, &c, &in), EPR_OK);
+    assert_int_equal(in.ambiguous, 80);
+    assert_int_equal(in.kept, 71);
 }
 
 /* The pattern's plane (cf. chessboard 91 in tools/bench/MATCHER.md): a

@@ -381,8 +381,8 @@ typedef struct epr_features_ambiguity_verdict_config {
      * defaults. */
     epr_features_ambiguity_config ambiguity;
     /* Fewest ambiguous matches that call for a verdict (with fewer the
-     * matches pass), and fewest the others' F may leave to refuse,
-     * 1..EPR_FEATURES_MAX_FEATURES. Default 8. */
+     * matches pass), and fewest the others' F must leave (with an eighth
+     * of them) to refuse, 1..EPR_FEATURES_MAX_FEATURES. Default 8. */
     uint32_t min_ambiguous;
     /* A match is on a plane when its transfer error (right image) is
      * below this, px, in (0, 1e150]. Default 3.0 (3 thresholds of the robust fit,
@@ -425,7 +425,8 @@ epr_status epr_features_ambiguity_verdict_workspace_size(size_t n, size_t nb, si
  * of U (epr_fundamental_ransac, defaults, seed 1: the first fit that
  * rectify makes of a match file) must succeed, keep (Sampson distance
  * below its threshold) at least half of A and leave fewer than
- * cfg->min_ambiguous of A (so many left are a pattern a period off).
+ * cfg->min_ambiguous of A or fewer than an eighth of A (so many left
+ * are a pattern a period off).
  * Then the pattern's plane: P1 is the dominant homography of all n (A
  * then U, order kept), P2 that of the matches of A off P1 (4-point
  * RANSAC, see the config; a match is on a plane below cfg->plane_px);

@@ -120,16 +120,17 @@ static epr_status verdict_check(const epr_mat3 *F, const epr_feature *a, size_t 
 /* The verdict on the split matches w[n] (the ambiguous ones first, na of
  * them), from the unambiguous ones' robust F and, with the pattern's
  * plane left out, the rest's. The first must also leave fewer than
- * min_ambiguous: that many a period off bend a written F while the rest
- * keep the half (chessboard 144: 9 of 55); the rest's F gets only the
- * half rule, its own fit being loose when the pattern held F (MATCHER.md).
+ * min_ambiguous or an eighth: so many a period off bend a written F
+ * while the rest keep the half (chessboard 144: 9 of 55; a right F
+ * leaves at most 10 of 131, synth seed 2 rotation 30); the rest's F gets
+ * only the half rule, its own fit being loose when the pattern held F.
  * off: na entries; um: n bytes. */
 static epr_status verdict_run(const epr_features_ambiguity_verdict_config *c, epr_match *w, size_t na, size_t n,
                               epr_match *off, unsigned char *um, epr_features_ambiguity_verdict_info *info)
 {
     size_t nu = n - na, nr = nu;
     epr_status st = kept_by(w + na, nu, w, na, um, &info->kept);
-    if (EPR_FAILED(st) || 2 * info->kept < na || na - info->kept >= c->min_ambiguous)
+    if (EPR_FAILED(st) || 2 * info->kept < na || (na - info->kept >= c->min_ambiguous && 8 * (na - info->kept) >= na))
         return EPR_ERR_PLANAR;
     plane_out(c, w, na, n, off, &nr);
     info->on_pattern = nu - nr;
