@@ -208,6 +208,58 @@ static void apply_H(const double *H, const double *x, double *u)
     u[1] = (H[3] * x[0] + H[4] * x[1] + H[5]) / w;
 }
 
+/* A cols x rows lattice beside a 40-point background, every 'every'-th
+ * corner a row off (the right point of the corner below); *F the
+ * background's. */
+static void part_off_scene(scene *s, tu_rng *r, int cols, int rows, size_t every, epr_mat3 *F)
+{
+    size_t i, k = 40;
+    scene_init(s, 0.03);
+    add_background(s, r, k);
+    scene_F(s, k, F);
+    add_lattice(s, r, cols, rows, 0);
+    for (i = k; i < s->n; i += every) {
+        double X[3] = {-1.5 + 0.5 * (double)((i - k) % (size_t)cols),
+                       -1.2 + 0.5 * (double)((i - k) / (size_t)cols) + 0.5, 6.0}, u[2];
+        project(s, X, 1, u);
+        s->b[i].x = (float)u[0];
+        s->b[i].y = (float)u[1];
+        s->m[i].x1 = s->b[i].x;
+        s->m[i].y1 = s->b[i].y;
+    }
+}
+
+/* Part of a lattice a row off (chessboard 144: the others' F keeps 46 of
+ * 55 ambiguous ones, the 9 it leaves a period off and bending the
+ * written F): 35 alike, every third off; the background's F keeps 23,
+ * more than half, and leaves 12, at least min_ambiguous and an eighth:
+ * PLANAR; with min_ambiguous 13, OK. 80 alike, every ninth off: 9 left,
+ * under an eighth, OK (a right F leaves some to noise). */
+static void test_verdict_part_off(void **state)
+{
+    static scene s;
+    epr_features_ambiguity_verdict_config c;
+    epr_features_ambiguity_verdict_info in;
+    epr_mat3 F;
+    tu_rng r;
+    (void)state;
+    tu_seed(&r, 9);
+    part_off_scene(&s, &r, 7, 5, 3, &F);
+    wide_config(&c);
+    assert_int_equal(verdict(&s, &F, &c, &in), EPR_ERR_PLANAR);
+    assert_int_equal(in.ambiguous, 35);
+    assert_int_equal(in.kept, 23);
+    c.min_ambiguous = 13;
+    assert_int_equal(verdict(&s, &F, &c, &in), EPR_OK);
+    assert_int_equal(in.kept, 23);
+    tu_seed(&r, 9);
+    part_off_scene(&s, &r, 10, 8, 9, &F);
+    wide_config(&c);
+    assert_int_equal(verdict(&s, &F, &c, &in), EPR_OK);
+    assert_int_equal(in.ambiguous, 80);
+    assert_int_equal(in.kept, 71);
+}
+
 /* The pattern's plane (cf. chessboard 91 in tools/bench/MATCHER.md): a
  * wall P1 (k_wall matches), a thin right background (k_bg), and a lattice
  * (48 corners) whose right points are those of a plane P2 compatible with
@@ -414,6 +466,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_verdict_lattice),
         cmocka_unit_test(test_verdict_min_ambiguous),
+        cmocka_unit_test(test_verdict_part_off),
         cmocka_unit_test(test_verdict_pattern_plane),
         cmocka_unit_test(test_verdict_random),
         cmocka_unit_test(test_verdict_status),
