@@ -1579,6 +1579,197 @@ static void test_match_parts_status(void **state)
     assert_int_equal(n, 0);
 }
 
+/* Seeded sets for the guided parts: right features on a few rows (lines
+ * of k_rows_F, or spread under a random F), several left features copying
+ * each right one's descriptor with 0..2 bits flipped, so that claims
+ * conflict and often tie. */
+static void guided_parts_set(epr_feature *a, size_t na, epr_feature *b, size_t nb, uint32_t *seed, int rows)
+{
+    size_t i;
+    int c;
+    for (i = 0; i < nb; i++) {
+        b[i].x = (float)(lcg(seed) % 64000) / 100.0f;
+        b[i].y = rows ? (float)(lcg(seed) % 6) * 40.0f : (float)(lcg(seed) % 48000) / 100.0f;
+        for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) b[i].desc[c] = (uint8_t)lcg(seed);
+    }
+    for (i = 0; i < na; i++) {
+        size_t j = nb ? lcg(seed) % nb : 0, f, flips = lcg(seed) % 3;
+        a[i].x = (float)(lcg(seed) % 64000) / 100.0f;
+        a[i].y = nb ? b[j].y : 0.0f;
+        if (!rows || !nb)
+            a[i].y = (float)(lcg(seed) % 48000) / 100.0f;
+        for (c = 0; c < EPR_FEATURES_DESC_BYTES; c++) a[i].desc[c] = nb ? b[j].desc[c] : (uint8_t)lcg(seed);
+        for (f = 0; f < flips; f++) a[i].desc[lcg(seed) % EPR_FEATURES_DESC_BYTES] ^= (uint8_t)(1u << (lcg(seed) % 8));
+    }
+}
+
+/* Property: random cuts into 1..4 parts, scanned in any order, joined:
+ * the output of one epr_features_match_guided_grid call (any capacity)
+ * and, at full capacity, that of the plain reference rule (claims
+ * resolved to the lowest distance, the earlier left feature on a tie). */
+static void test_guided_parts_same(void **state)
+{
+    static epr_feature a[MAXF], b[MAXF];
+    static epr_match m1[MAXF], m2[MAXF];
+    static epr_features_pair p1[MAXF], p2[MAXF], pr[MAXF];
+    static uint8_t work[4][48 * MAXF + 2048];
+    void *w[4] = {work[0] + 3, work[1] + 1, work[2] + 2, work[3]};
+    size_t n1, n2, bytes = 0, gbytes = 0, total = 0, ties = 0;
+    uint32_t seed = 2027u;
+    int trial;
+    (void)state;
+    for (trial = 0; trial < 150; trial++) {
+        epr_mat3 Fm = k_rows_F;
+        epr_features_guided_config gc;
+        size_t i, k, na = (size_t)lcg(&seed) % 451, nb = (size_t)lcg(&seed) % 451, cut[5];
+        size_t parts = 1 + (size_t)trial % 4, cap = trial % 5 == 3 ? 1 + lcg(&seed) % 20 : MAXF;
+        int rows = trial % 3 != 2;
+        guided_parts_set(a, na, b, nb, &seed, rows);
+        if (!rows)
+            for (i = 0; i < 9; i++) Fm.m[i] = ((double)(lcg(&seed) % 2001) - 1000.0) / 1000.0;
+        epr_features_guided_config_default(&gc);
+        cut[0] = 0;
+        cut[parts] = na;
+        for (k = 1; k < parts; k++) cut[k] = cut[k - 1] + lcg(&seed) % (na - cut[k - 1] + 1);
+        assert_int_equal(epr_features_guided_part_workspace_size(na, nb, &bytes), EPR_OK);
+        assert_int_equal(epr_features_guided_workspace_size(nb, &gbytes), EPR_OK);
+        assert_true(bytes + 3 <= sizeof work[0] && bytes == 8 * na + 119 + gbytes);
+        assert_int_equal(epr_features_match_guided_grid(&Fm, a, na, b, nb, &gc, w[0], gbytes, m1, p1, cap, &n1),
+                         EPR_OK);
+        for (k = parts; k-- > 0;)   /* any order of the parts */
+            assert_int_equal(epr_features_match_guided_part(&Fm, a, na, cut[k], cut[k + 1] - cut[k], b, nb, &gc,
+                                                            w[k], bytes), EPR_OK);
+        n2 = 999;
+        assert_int_equal(epr_features_match_guided_join(&Fm, a, na, b, nb, &gc, w, parts, bytes, m2, p2, cap, &n2),
+                         EPR_OK);
+        assert_int_equal(n1, n2);
+        assert_memory_equal(p1, p2, n1 * sizeof *p1);
+        assert_memory_equal(m1, m2, n1 * sizeof *m1);
+        if (cap == MAXF) {
+            size_t nr = guided_reference(&Fm, a, na, b, nb, gc.tolerance, pr);
+            assert_int_equal(nr, n2);
+            assert_memory_equal(pr, p2, nr * sizeof *pr);
+        }
+        for (i = 0; i + 1 < n2; i++)   /* left features claiming the same right one at one distance */
+            for (k = 0; k < na && k < 64; k++)
+                ties += k != p2[i].a && memcmp(a[k].desc, a[p2[i].a].desc, EPR_FEATURES_DESC_BYTES) == 0 &&
+                        a[k].y == a[p2[i].a].y && rows;
+        total += n1;
+    }
+    printf("guided in parts: the same %zu matches over 150 sets (%zu equal-descriptor rivals)\n", total, ties);
+    assert_true(total > 2000);
+    assert_true(ties > 10);
+}
+
+static void test_guided_parts_status(void **state)
+{
+    static epr_feature a[100], b[100];
+    static epr_features_pair p[100];
+    static uint8_t work[3][48 * 100 + 2048];
+    epr_mat3 Fz, Fn = k_rows_F;
+    epr_features_guided_config gc;
+    void *w[2] = {work[0], work[1]}, *wn[2] = {work[0], NULL}, *ws[2] = {work[1], work[0]};
+    size_t n = 9, bytes = 0;
+    uint32_t seed = 5;
+    (void)state;
+    memset(&Fz, 0, sizeof Fz);
+    Fn.m[4] = NAN;
+    guided_parts_set(a, 100, b, 100, &seed, 1);
+    assert_int_equal(epr_features_guided_part_workspace_size(100, 100, NULL), EPR_ERR_NULL);
+    assert_int_equal(epr_features_guided_part_workspace_size(EPR_FEATURES_MAX_FEATURES + 1u, 100, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_guided_part_workspace_size(100, EPR_FEATURES_MAX_FEATURES + 1u, &bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_guided_part_workspace_size(100, 100, &bytes), EPR_OK);
+    assert_true(bytes <= sizeof work[0]);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, b, 100, NULL, NULL, bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_part(NULL, a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, NULL, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, NULL, 100, NULL, w[0], bytes), EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 61, 40, b, 100, NULL, w[0], bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 101, 0, b, 100, NULL, w[0], bytes), EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, b, 100, NULL, w[0], bytes - 1),
+                     EPR_ERR_WORKSPACE);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, EPR_FEATURES_MAX_FEATURES + 1u, 0, 40, b, 100, NULL,
+                                                    w[0], bytes), EPR_ERR_SIZE);
+    assert_int_equal(epr_features_match_guided_part(&Fn, a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_features_match_guided_part(&Fz, a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_RANK);
+    epr_features_guided_config_default(&gc);
+    gc.tolerance = NAN;
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, b, 100, &gc, w[0], bytes), EPR_ERR_NOT_FINITE);
+    gc.tolerance = 2.0;
+    gc.ratio = 0.0;
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, b, 100, &gc, w[0], bytes), EPR_ERR_ARG);
+    gc.ratio = 0.8;
+    a[3].x = NAN;
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_ERR_NOT_FINITE);
+    a[3].x = 3.0f;
+    memset(work, 0, sizeof work);
+    /* unscanned works: not parts */
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 0, 40, b, 100, NULL, w[0], bytes), EPR_OK);
+    assert_int_equal(epr_features_match_guided_part(&k_rows_F, a, 100, 40, 60, b, 100, NULL, w[1], bytes), EPR_OK);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n), EPR_OK);
+    assert_true(n > 0);
+    n = 9;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, NULL),
+                     EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 2, bytes, NULL, NULL, 100, &n),
+                     EPR_ERR_NULL);
+    assert_int_equal(n, 0);
+    n = 9;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, NULL, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_NULL);
+    assert_int_equal(n, 0);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, wn, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_join(NULL, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_NULL);
+    assert_int_equal(epr_features_match_guided_join(&Fn, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_NOT_FINITE);
+    assert_int_equal(epr_features_match_guided_join(&Fz, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_RANK);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 2, bytes - 1, NULL, p, 100, &n),
+                     EPR_ERR_WORKSPACE);
+    n = 9;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 0, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    assert_int_equal(n, 0);
+    /* out of order, a part missing, another na, nb, cfg or F */
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, ws, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 1, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 99, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 99, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    gc.max_distance = 63;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, &gc, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    gc.max_distance = 64;
+    gc.tolerance = 2.5;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, &gc, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    gc.tolerance = 2.0;
+    gc.ratio = 0.75;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, &gc, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_ARG);
+    gc.ratio = 0.8;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, &gc, w, 2, bytes, NULL, p, 100, &n), EPR_OK);
+    Fz = k_rows_F;
+    Fz.m[5] = -2.0;
+    assert_int_equal(epr_features_match_guided_join(&Fz, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n), EPR_ERR_ARG);
+    assert_int_equal(n, 0);
+    a[7].y = NAN;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, 100, b, 100, NULL, w, 2, bytes, NULL, p, 100, &n),
+                     EPR_ERR_NOT_FINITE);
+    a[7].y = 0.0f;
+    assert_int_equal(epr_features_match_guided_join(&k_rows_F, a, EPR_FEATURES_MAX_FEATURES + 1u, b, 100, NULL, w, 2,
+                                                    bytes, NULL, p, 100, &n), EPR_ERR_SIZE);
+    (void)work[2];
+}
+
 /* ---- epr_features_refine ---- */
 
 /* Refine the descriptor matches of the texture and its warp by Hm; the
@@ -2364,6 +2555,8 @@ int main(void)
         cmocka_unit_test(test_match_work_same),
         cmocka_unit_test(test_match_parts_same),
         cmocka_unit_test(test_match_parts_status),
+        cmocka_unit_test(test_guided_parts_same),
+        cmocka_unit_test(test_guided_parts_status),
         cmocka_unit_test(test_refine_pass_kernels),
         cmocka_unit_test(test_refine_template_kernels),
         cmocka_unit_test(test_refine_start),

@@ -207,17 +207,16 @@ void cli_thread_range(size_t n, int parts, int k, size_t *lo, size_t *hi)
  * bands they share. */
 #define GUIDED_MIN 256
 
-/* The parts' buffers are the caller's (allocated before the job, from
- * its heap, where earlier sections' freed memory is already mapped: a
- * fresh process pays a page fault per first touch, and the workers'
- * own heaps would be fresh in every run). */
+/* The parts' works are the caller's (allocated before the job, from its
+ * heap, where earlier sections' freed memory is already mapped: a fresh
+ * process pays a page fault per first touch, and the workers' own heaps
+ * would be fresh in every run). */
 typedef struct gpart {
     const epr_mat3 *F;
     const epr_feature *a, *b;
-    size_t na, nb, wb, lo[CLI_THREADS_MAX], n[CLI_THREADS_MAX];
+    size_t na, nb, wb;
     int parts;
     void *work[CLI_THREADS_MAX];
-    epr_features_pair *p[CLI_THREADS_MAX];   /* part k's claims, left indices of the part */
     epr_status st[CLI_THREADS_MAX];
 } gpart;
 
@@ -226,47 +225,7 @@ static void guided_task(void *ctx, int k)
     gpart *g = (gpart *)ctx;
     size_t lo, hi;
     cli_thread_range(g->na, g->parts, k, &lo, &hi);
-    g->lo[k] = lo;
-    g->st[k] = epr_features_match_guided_grid(g->F, g->a + lo, hi - lo, g->b, g->nb, NULL, g->work[k], g->wb,
-                                              NULL, g->p[k], hi - lo + 1, &g->n[k]);
-}
-
-/* The parts' claims into pairs[capacity] (left indices made whole) and
- * m: per right feature its winner's part wp[j] and entry we[j], then the
- * winners in part order (by left index, as one call gives them). */
-static epr_status guided_merge(const gpart *g, epr_match *m, epr_features_pair *pairs, size_t capacity,
-                               size_t *count)
-{
-    int *wp = (int *)malloc((g->nb + 1) * sizeof *wp);
-    size_t *we = (size_t *)malloc((g->nb + 1) * sizeof *we), i, n = 0;
-    int k;
-    if (!wp || !we) {
-        free(wp); free(we);
-        return EPR_ERR_WORKSPACE;
-    }
-    for (i = 0; i < g->nb; i++) wp[i] = -1;
-    for (k = 0; k < g->parts; k++)
-        for (i = 0; i < g->n[k]; i++) {
-            const epr_features_pair *q = &g->p[k][i];
-            if (wp[q->b] < 0 || q->distance < g->p[wp[q->b]][we[q->b]].distance) wp[q->b] = k, we[q->b] = i;
-        }
-    for (k = 0; k < g->parts; k++)
-        for (i = 0; i < g->n[k] && n < capacity; i++) {
-            const epr_features_pair *q = &g->p[k][i];
-            if (wp[q->b] != k || we[q->b] != i) continue;
-            pairs[n] = *q;
-            pairs[n].a += (uint32_t)g->lo[k];
-            if (m) {
-                m[n].x0 = g->a[pairs[n].a].x;
-                m[n].y0 = g->a[pairs[n].a].y;
-                m[n].x1 = g->b[q->b].x;
-                m[n].y1 = g->b[q->b].y;
-            }
-            n++;
-        }
-    *count = n;
-    free(wp); free(we);
-    return EPR_OK;
+    g->st[k] = epr_features_match_guided_part(g->F, g->a, g->na, lo, hi - lo, g->b, g->nb, NULL, g->work[k], g->wb);
 }
 
 epr_status cli_guided_threads(cli_pool *pool, const epr_mat3 *F, const epr_feature *a, size_t na,
@@ -276,7 +235,7 @@ epr_status cli_guided_threads(cli_pool *pool, const epr_mat3 *F, const epr_featu
     gpart g;
     int k, parts = cli_thread_parts(na, cli_pool_threads(pool), GUIDED_MIN);
     epr_status st = EPR_OK;
-    if (parts == 1 || !count || !pairs) {   /* one call: the library's own checks */
+    if (parts == 1) {   /* one call */
         size_t wb = 0;
         void *work;
         st = epr_features_guided_workspace_size(nb, &wb);
@@ -289,20 +248,16 @@ epr_status cli_guided_threads(cli_pool *pool, const epr_mat3 *F, const epr_featu
     }
     memset(&g, 0, sizeof g);
     g.F = F; g.a = a; g.b = b; g.na = na; g.nb = nb; g.parts = parts;
-    *count = 0;
-    st = epr_features_guided_workspace_size(nb, &g.wb);
-    for (k = 0; k < parts && st == EPR_OK; k++) {
-        g.work[k] = malloc(g.wb);
-        g.p[k] = (epr_features_pair *)malloc((na / (size_t)parts + 2) * sizeof *g.p[k]);   /* a part's size + 1 */
-        if (!g.work[k] || !g.p[k]) st = EPR_ERR_WORKSPACE;
-    }
+    st = epr_features_guided_part_workspace_size(na, nb, &g.wb);
+    for (k = 0; k < parts && st == EPR_OK; k++)
+        if (!(g.work[k] = malloc(g.wb))) st = EPR_ERR_WORKSPACE;
     if (st == EPR_OK) cli_pool_run(pool, parts, guided_task, &g);
     for (k = 0; k < parts && st == EPR_OK; k++) st = g.st[k];
-    if (st == EPR_OK) st = guided_merge(&g, m, pairs, capacity, count);
-    for (k = 0; k < parts; k++) {
-        free(g.work[k]);
-        free(g.p[k]);
-    }
+    if (st == EPR_OK)
+        st = epr_features_match_guided_join(F, a, na, b, nb, NULL, g.work, (size_t)parts, g.wb, m, pairs, capacity, count);
+    else if (count)
+        *count = 0;
+    for (k = 0; k < parts; k++) free(g.work[k]);
     return st;
 }
 

@@ -46,10 +46,9 @@ int cli_thread_parts(size_t n, int threads, size_t min_items);
 void cli_thread_range(size_t n, int parts, int k, size_t *lo, size_t *hi);
 
 /* epr_features_match_guided_grid (default config) over the pool's
- * threads, the left features split in contiguous parts, each part's
- * claims merged in part order (a right feature claimed by several parts
- * goes to the lowest distance, the earlier part on a tie: the library's
- * own rule), so the same m, pairs and count as one call. */
+ * threads, the left features split in contiguous parts
+ * (epr_features_match_guided_part, then _join): the same m, pairs and
+ * count as one call. */
 epr_status cli_guided_threads(cli_pool *pool, const epr_mat3 *F, const epr_feature *a, size_t na,
                               const epr_feature *b, size_t nb, epr_match *m, epr_features_pair *pairs,
                               size_t capacity, size_t *count);

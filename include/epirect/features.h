@@ -327,6 +327,41 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
                                           size_t work_bytes, epr_match *m, epr_features_pair *pairs,
                                           size_t capacity, size_t *count);
 
+/* Bytes of workspace each part of epr_features_match_guided_part (and the
+ * join) needs for a[na] x b[nb]: 8 na + 119 plus
+ * epr_features_guided_workspace_size(nb), any alignment.
+ * Errors: NULL, SIZE (na or nb over EPR_FEATURES_MAX_FEATURES). */
+epr_status epr_features_guided_part_workspace_size(size_t na, size_t nb, size_t *bytes);
+
+/* epr_features_match_guided_grid in parts, e.g. one per thread of a host:
+ * epr_features_match_guided_part finds the claims of the left features
+ * a[first, first + n) of a[na] against b[nb] under F into its own work
+ * (work_bytes at least epr_features_guided_part_workspace_size(na, nb)),
+ * reading only F, a, b and cfg; parts may run at once.
+ * epr_features_match_guided_join then gives, from the parts' works[parts]
+ * (in order of first, covering [0, na) one after the other, each made
+ * with the same F, a, b, cfg), exactly the output of
+ * epr_features_match_guided_grid with that capacity: the claims taken in
+ * order of a, a right feature claimed by several left ones going to the
+ * lowest distance (the earlier left one on a tie). The join uses the grid
+ * area of works[0] as scratch; the parts' claims stay as they were.
+ * cfg NULL: defaults.
+ * Errors (part): NULL (work), those of epr_features_match_guided (F, a,
+ * b, sizes, config), ARG (first + n over na), WORKSPACE (work_bytes too
+ * small).
+ * Errors (join): NULL (count, pairs, works or one of them), those of
+ * epr_features_match_guided, WORKSPACE (work_bytes too small), ARG (parts
+ * 0, or works that are not parts of a[na] x b[nb] under the same F and
+ * cfg covering [0, na) in order). On error *count is 0. */
+epr_status epr_features_match_guided_part(const epr_mat3 *F, const epr_feature *a, size_t na, size_t first,
+                                          size_t n, const epr_feature *b, size_t nb,
+                                          const epr_features_guided_config *cfg, void *work, size_t work_bytes);
+epr_status epr_features_match_guided_join(const epr_mat3 *F, const epr_feature *a, size_t na,
+                                          const epr_feature *b, size_t nb,
+                                          const epr_features_guided_config *cfg, void *const *works,
+                                          size_t parts, size_t work_bytes, epr_match *m,
+                                          epr_features_pair *pairs, size_t capacity, size_t *count);
+
 typedef struct epr_features_ambiguity_config {
     /* Band half-width about a match's epipolar line: a right feature is in
      * the band when its Sampson distance to the left feature under F is

@@ -447,42 +447,61 @@ static void claim(epr_features_pair *pairs, size_t *n, size_t capacity, uint8_t 
     (*n)++;
 }
 
-/* Both entry points: g NULL scans every right feature. */
-static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
-                       size_t nb, const epr_features_guided_config *c, const grid *g, uint8_t *owned,
-                       epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count)
+static void band_setup(band *bd, const epr_mat3 *F, const epr_feature *b, size_t nb,
+                       const epr_features_guided_config *c)
 {
-    band bd;
-    size_t i, j, n = 0;
-    bd.f = F->m;
-    bd.b = b;
-    bd.nb = nb;
-    bd.tol2 = c->tolerance * c->tolerance;
-    bd.popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
+    bd->f = F->m;
+    bd->b = b;
+    bd->nb = nb;
+    bd->tol2 = c->tolerance * c->tolerance;
+    bd->popcnt = epr_features_kernel_available(EPR_FEATURES_KERNEL_POPCNT);
 #if EPR_FEATURES_HAVE_AVX2 && EPR_FEATURES_HAVE_AVX512
-    bd.simd = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)
-                  ? 2
-                  : epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
+    bd->simd = epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX512)
+                   ? 2
+                   : epr_features_kernel_available(EPR_FEATURES_KERNEL_AVX2);
 #endif
-    for (i = 0; i < na && capacity > 0; i++) {
-        band_start(&bd, &a[i]);
-        if (g)
-            band_grid(&bd, g, c->tolerance);
-        else
-            for (j = 0; j < nb; j++)
-                band_try(&bd, (uint32_t)j, b[j].x, b[j].y);
-        band_flush(&bd);
-        if (bd.s.best == nb || bd.s.d1 > (uint32_t)c->max_distance ||
-            (bd.s.d2 <= 256 && !((double)bd.s.d1 < c->ratio * (double)bd.s.d2)))
-            continue;
-        claim(pairs, &n, capacity, owned, (uint32_t)i, bd.s.best, bd.s.d1);
-    }
+}
+
+/* Left feature q's claim: 1 with its nearest right feature in bd->s when
+ * that passes the cap and the ratio test. g NULL scans every right one. */
+static int band_claim(band *bd, const epr_feature *q, const grid *g, const epr_features_guided_config *c)
+{
+    size_t j;
+    band_start(bd, q);
+    if (g)
+        band_grid(bd, g, c->tolerance);
+    else
+        for (j = 0; j < bd->nb; j++)
+            band_try(bd, (uint32_t)j, bd->b[j].x, bd->b[j].y);
+    band_flush(bd);
+    return !(bd->s.best == bd->nb || bd->s.d1 > (uint32_t)c->max_distance ||
+             (bd->s.d2 <= 256 && !((double)bd->s.d1 < c->ratio * (double)bd->s.d2)));
+}
+
+static void guided_positions(const epr_feature *a, const epr_feature *b, const epr_features_pair *pairs,
+                             size_t n, epr_match *m)
+{
+    size_t i;
     for (i = 0; m && i < n; i++) {
         m[i].x0 = a[pairs[i].a].x;
         m[i].y0 = a[pairs[i].a].y;
         m[i].x1 = b[pairs[i].b].x;
         m[i].y1 = b[pairs[i].b].y;
     }
+}
+
+/* Both entry points: g NULL scans every right feature. */
+static void guided_run(const epr_mat3 *F, const epr_feature *a, size_t na, const epr_feature *b,
+                       size_t nb, const epr_features_guided_config *c, const grid *g, uint8_t *owned,
+                       epr_match *m, epr_features_pair *pairs, size_t capacity, size_t *count)
+{
+    band bd;
+    size_t i, n = 0;
+    band_setup(&bd, F, b, nb, c);
+    for (i = 0; i < na && capacity > 0; i++)
+        if (band_claim(&bd, &a[i], g, c))
+            claim(pairs, &n, capacity, owned, (uint32_t)i, bd.s.best, bd.s.d1);
+    guided_positions(a, b, pairs, n, m);
     *count = n;
 }
 
@@ -512,6 +531,16 @@ epr_status epr_features_match_guided(const epr_mat3 *F, const epr_feature *a, si
 static size_t grid_bytes(size_t nb)
 {
     return 7 + sizeof(grid) + 2 * strip_cap(nb) * sizeof(double) + 2 * strips_words(nb) * sizeof(uint32_t) + nb;
+}
+
+/* The grid's parts in a workspace of grid_bytes(nb) at work (any alignment). */
+static grid *grid_carve(void *work, size_t nb, double **bm, uint32_t **w32, uint8_t **owned)
+{
+    grid *g = (grid *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
+    *bm = (double *)(void *)(g + 1);
+    *w32 = (uint32_t *)(void *)(*bm + 2 * strip_cap(nb));
+    *owned = (uint8_t *)(*w32 + 2 * strips_words(nb));
+    return g;
 }
 
 epr_status epr_features_guided_workspace_size(size_t nb, size_t *bytes)
@@ -546,12 +575,150 @@ epr_status epr_features_match_guided_grid(const epr_mat3 *F, const epr_feature *
         return s;
     if (work_bytes < grid_bytes(nb))
         return EPR_ERR_WORKSPACE;
-    g = (grid *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
-    bm = (double *)(void *)(g + 1);
-    w32 = (uint32_t *)(void *)(bm + 2 * strip_cap(nb));
-    owned = (uint8_t *)(w32 + 2 * strips_words(nb));
+    g = grid_carve(work, nb, &bm, &w32, &owned);
     memset(owned, 0, nb);
     grid_build(g, F->m, b, nb, c.tolerance, w32, bm);
     guided_run(F, a, na, b, nb, &c, g, owned, m, pairs, capacity, count);
+    return EPR_OK;
+}
+
+/* Workspace of a part: 7 bytes of alignment slack, a header (what the
+ * part scanned: GUIDED_TAG, first, n, na, nb, the cap, F, tolerance and
+ * ratio), per left feature its claim (right index or none, distance),
+ * then a grid's workspace (whose claimed flags the join uses). */
+#define GUIDED_TAG 0x47554944u
+typedef struct ghead {
+    uint32_t tag, first, n, na, nb, maxd;
+    double f[9], tol, ratio;
+} ghead;
+
+static size_t part_bytes(size_t na, size_t nb)
+{
+    return 7 + sizeof(ghead) + 2 * na * sizeof(uint32_t) + grid_bytes(nb);
+}
+
+static ghead *part_head(void *work)
+{
+    return (ghead *)(void *)((uint8_t *)work + ((8 - (uintptr_t)work % 8) % 8));
+}
+
+static void part_fill_head(ghead *h, const epr_mat3 *F, size_t first, size_t n, size_t na, size_t nb,
+                           const epr_features_guided_config *c)
+{
+    memset(h, 0, sizeof *h);
+    h->first = (uint32_t)first;
+    h->n = (uint32_t)n;
+    h->na = (uint32_t)na;
+    h->nb = (uint32_t)nb;
+    h->maxd = (uint32_t)c->max_distance;
+    memcpy(h->f, F->m, sizeof h->f);
+    h->tol = c->tolerance;
+    h->ratio = c->ratio;
+}
+
+epr_status epr_features_guided_part_workspace_size(size_t na, size_t nb, size_t *bytes)
+{
+    if (!bytes)
+        return EPR_ERR_NULL;
+    if (na > EPR_FEATURES_MAX_FEATURES || nb > EPR_FEATURES_MAX_FEATURES)
+        return EPR_ERR_SIZE;
+    *bytes = part_bytes(na, nb);
+    return EPR_OK;
+}
+
+epr_status epr_features_match_guided_part(const epr_mat3 *F, const epr_feature *a, size_t na, size_t first,
+                                          size_t n, const epr_feature *b, size_t nb,
+                                          const epr_features_guided_config *cfg, void *work, size_t work_bytes)
+{
+    epr_features_guided_config c;
+    ghead *h;
+    grid *g;
+    band bd;
+    uint32_t *props, *w32;
+    double *bm;
+    uint8_t *owned;
+    size_t i;
+    epr_status s;
+    if (!work)
+        return EPR_ERR_NULL;
+    s = guided_check(F, a, na, b, nb, cfg, &c);
+    if (s == EPR_OK && (first > na || n > na - first))
+        s = EPR_ERR_ARG;
+    if (s == EPR_OK && work_bytes < part_bytes(na, nb))
+        s = EPR_ERR_WORKSPACE;
+    if (s != EPR_OK)
+        return s;
+    h = part_head(work);
+    h->tag = 0;
+    props = (uint32_t *)(void *)(h + 1);
+    g = grid_carve(props + 2 * na, nb, &bm, &w32, &owned);
+    grid_build(g, F->m, b, nb, c.tolerance, w32, bm);
+    band_setup(&bd, F, b, nb, &c);
+    for (i = first; i < first + n; i++) {
+        int ok = band_claim(&bd, &a[i], g, &c);
+        props[2 * i] = ok ? bd.s.best : UINT32_MAX;
+        props[2 * i + 1] = bd.s.d1;
+    }
+    part_fill_head(h, F, first, n, na, nb, &c);
+    h->tag = GUIDED_TAG;
+    return EPR_OK;
+}
+
+/* Whether works[parts] are parts of a[na] x b[nb] under F and c covering
+ * [0, na) in order. */
+static int guided_parts_cover(void *const *works, size_t parts, const epr_mat3 *F, size_t na, size_t nb,
+                              const epr_features_guided_config *c)
+{
+    ghead want;
+    size_t k, next = 0;
+    for (k = 0; k < parts; k++) {
+        const ghead *h = part_head(works[k]);
+        part_fill_head(&want, F, next, h->n, na, nb, c);
+        want.tag = GUIDED_TAG;
+        if (h->n > na - next || memcmp(h, &want, sizeof want) != 0)
+            return 0;
+        next += h->n;
+    }
+    return next == na;
+}
+
+epr_status epr_features_match_guided_join(const epr_mat3 *F, const epr_feature *a, size_t na,
+                                          const epr_feature *b, size_t nb,
+                                          const epr_features_guided_config *cfg, void *const *works,
+                                          size_t parts, size_t work_bytes, epr_match *m,
+                                          epr_features_pair *pairs, size_t capacity, size_t *count)
+{
+    epr_features_guided_config c;
+    uint32_t *w32;
+    double *bm;
+    uint8_t *owned;
+    size_t i, k, n = 0;
+    epr_status s;
+    if (!count)
+        return EPR_ERR_NULL;
+    *count = 0;
+    if (!pairs || !works)
+        return EPR_ERR_NULL;
+    for (k = 0; k < parts; k++)
+        if (!works[k])
+            return EPR_ERR_NULL;
+    s = guided_check(F, a, na, b, nb, cfg, &c);
+    if (s == EPR_OK && work_bytes < part_bytes(na, nb))
+        s = EPR_ERR_WORKSPACE;
+    if (s == EPR_OK && (parts == 0 || !guided_parts_cover(works, parts, F, na, nb, &c)))
+        s = EPR_ERR_ARG;
+    if (s != EPR_OK)
+        return s;
+    (void)grid_carve((uint32_t *)(void *)(part_head(works[0]) + 1) + 2 * na, nb, &bm, &w32, &owned);
+    memset(owned, 0, nb);
+    for (k = 0; k < parts; k++) {   /* the claims in order of a, as one call makes them */
+        const ghead *h = part_head(works[k]);
+        const uint32_t *props = (const uint32_t *)(const void *)(h + 1);
+        for (i = h->first; i < (size_t)h->first + h->n && capacity > 0; i++)
+            if (props[2 * i] != UINT32_MAX)
+                claim(pairs, &n, capacity, owned, (uint32_t)i, props[2 * i], props[2 * i + 1]);
+    }
+    guided_positions(a, b, pairs, n, m);
+    *count = n;
     return EPR_OK;
 }
