@@ -464,7 +464,7 @@ static void band_setup(band *bd, const epr_mat3 *F, const epr_feature *b, size_t
 
 /* Left feature q's claim: 1 with its nearest right feature in bd->s when
  * that passes the cap and the ratio test. g NULL scans every right one. */
-static int band_claim(band *bd, const epr_feature *q, const grid *g, const epr_features_guided_config *c)
+static inline int band_claim(band *bd, const epr_feature *q, const grid *g, const epr_features_guided_config *c)
 {
     size_t j;
     band_start(bd, q);
