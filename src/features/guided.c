@@ -669,13 +669,14 @@ epr_status epr_features_match_guided_part(const epr_mat3 *F, const epr_feature *
 static int guided_parts_cover(void *const *works, size_t parts, const epr_mat3 *F, size_t na, size_t nb,
                               const epr_features_guided_config *c)
 {
-    ghead want;
-    size_t k, next = 0;
+    size_t k, next = 0, i;
     for (k = 0; k < parts; k++) {
         const ghead *h = part_head(works[k]);
-        part_fill_head(&want, F, next, h->n, na, nb, c);
-        want.tag = GUIDED_TAG;
-        if (h->n > na - next || memcmp(h, &want, sizeof want) != 0)
+        int same = h->tag == GUIDED_TAG && h->first == next && h->n <= na - next && h->na == na && h->nb == nb &&
+                   h->maxd == (uint32_t)c->max_distance && h->tol == c->tolerance && h->ratio == c->ratio;
+        for (i = 0; i < 9; i++)
+            same = same && h->f[i] == F->m[i];
+        if (!same)
             return 0;
         next += h->n;
     }
